@@ -1,0 +1,1 @@
+//! pns-station: the monitoring station of a personal navigation and activity-monitoring system.

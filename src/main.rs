@@ -1,0 +1,3 @@
+//! The pns-station binary.
+
+fn main() {}
