@@ -1,1 +1,10 @@
 //! pns-station: the monitoring station of a personal navigation and activity-monitoring system.
+//!
+//! Bytes from the station node's serial port become [`protocol::Event`]s; later layers (the
+//! model, recording and replay, the simulator, the GUI) build on them. See `docs/` for the
+//! architecture and the wire protocol.
+
+pub mod cli;
+pub mod protocol;
+pub mod rng;
+pub mod sample;

@@ -1,3 +1,5 @@
-//! The pns-station binary.
+//! The `pns-station` binary: parses the command line and runs a subcommand.
 
-fn main() {}
+fn main() {
+    std::process::exit(pns_station::cli::main());
+}

@@ -1,0 +1,237 @@
+//! The wire contract (protocol.md): XBee API framing ([`xbee`]), PNS messages ([`pns`]), and
+//! [`Decoder`], which turns serial bytes into [`Event`]s for the rest of the program. The JSON
+//! lines of the `decode` command live in [`json`].
+//!
+//! Everything here is pure: bytes in, typed values out, nothing read from a clock or a file.
+
+pub mod json;
+pub mod pns;
+pub mod xbee;
+
+use pns::{MessageError, MessageKind, Packet};
+use xbee::{ApiMode, Frame, FrameDecoder, FrameKind, FrameStats};
+
+/// Link-layer facts about the frame a PNS message came in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LinkInfo {
+    /// 0x90, 0x80 or 0x81.
+    pub kind: FrameKind,
+    /// 64-bit source address, where the frame type carries it.
+    pub src64: Option<u64>,
+    /// 16-bit source address, where the frame type carries it.
+    pub src16: Option<u16>,
+    /// Link-layer RSSI in dBm (negative), where the frame type carries it.
+    pub rssi_dbm: Option<i16>,
+    /// Receive options byte.
+    pub options: u8,
+}
+
+/// A PNS message accepted from one receive frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Received {
+    /// How it arrived.
+    pub link: LinkInfo,
+    /// What it says.
+    pub packet: Packet,
+}
+
+/// What the station learns from the serial stream, one item at a time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Event {
+    /// A valid PNS message.
+    Received(Received),
+    /// 0x8B: the fate of a downlink transmit request.
+    TransmitStatus {
+        /// The request's frame id.
+        frame_id: u8,
+        /// Delivery status, 0 = success.
+        delivery: u8,
+        /// Transmit retries.
+        retries: u8,
+    },
+    /// 0x89: the fate of an 802.15.4 transmit request.
+    TxStatus {
+        /// The request's frame id.
+        frame_id: u8,
+        /// 0 = success.
+        status: u8,
+    },
+    /// 0x8A: the station node's modem status (e.g. 0 hardware reset).
+    ModemStatus(u8),
+}
+
+/// Counters of accepted and rejected PNS messages.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct MessageStats {
+    accepted: [u64; MessageKind::ALL.len()],
+    rejected: [u64; MessageError::ALL.len()],
+}
+
+impl MessageStats {
+    /// Messages accepted of one kind (a relay counts as a relay).
+    #[must_use]
+    pub fn accepted(&self, kind: MessageKind) -> u64 {
+        self.accepted[kind.index()]
+    }
+
+    /// Messages rejected for one reason.
+    #[must_use]
+    pub fn rejected(&self, reason: MessageError) -> u64 {
+        self.rejected[reason.index()]
+    }
+
+    /// All messages accepted.
+    #[must_use]
+    pub fn accepted_total(&self) -> u64 {
+        self.accepted.iter().sum()
+    }
+
+    /// All messages rejected.
+    #[must_use]
+    pub fn rejected_total(&self) -> u64 {
+        self.rejected.iter().sum()
+    }
+
+    /// Counts one accepted message.
+    pub fn count_accepted(&mut self, kind: MessageKind) {
+        self.accepted[kind.index()] += 1;
+    }
+
+    /// Counts one rejected message.
+    pub fn count_rejected(&mut self, reason: MessageError) {
+        self.rejected[reason.index()] += 1;
+    }
+}
+
+/// Serial bytes in, [`Event`]s out: framing, message validation and every counter. Rejections
+/// are counted and skipped; they never stop the stream.
+#[derive(Debug)]
+pub struct Decoder {
+    frames: FrameDecoder,
+    messages: MessageStats,
+}
+
+impl Decoder {
+    /// A decoder for one API mode.
+    #[must_use]
+    pub fn new(mode: ApiMode) -> Self {
+        Self {
+            frames: FrameDecoder::new(mode),
+            messages: MessageStats::default(),
+        }
+    }
+
+    /// Adds bytes from the wire.
+    pub fn push(&mut self, bytes: &[u8]) {
+        self.frames.push(bytes);
+    }
+
+    /// Marks the end of the stream (see [`FrameDecoder::finish`]).
+    pub fn finish(&mut self) {
+        self.frames.finish();
+    }
+
+    /// Frame counters.
+    #[must_use]
+    pub fn frame_stats(&self) -> &FrameStats {
+        self.frames.stats()
+    }
+
+    /// Message counters.
+    #[must_use]
+    pub fn message_stats(&self) -> &MessageStats {
+        &self.messages
+    }
+
+    /// Wire bytes held back (see [`FrameDecoder::buffered`]).
+    #[must_use]
+    pub fn buffered(&self) -> usize {
+        self.frames.buffered()
+    }
+
+    /// The API mode read.
+    #[must_use]
+    pub fn mode(&self) -> ApiMode {
+        self.frames.mode()
+    }
+
+    /// The next event, or `None` when more bytes are needed.
+    pub fn next_event(&mut self) -> Option<Event> {
+        loop {
+            let Ok(frame) = self.frames.next_frame()? else {
+                continue;
+            };
+            let (link, data) = match frame {
+                Frame::ZigbeeRx {
+                    src64,
+                    src16,
+                    options,
+                    data,
+                } => (
+                    LinkInfo {
+                        kind: FrameKind::ZigbeeRx,
+                        src64: Some(src64),
+                        src16: Some(src16),
+                        rssi_dbm: None,
+                        options,
+                    },
+                    data,
+                ),
+                Frame::Rx64 {
+                    src64,
+                    rssi_dbm,
+                    options,
+                    data,
+                } => (
+                    LinkInfo {
+                        kind: FrameKind::Rx64,
+                        src64: Some(src64),
+                        src16: None,
+                        rssi_dbm: Some(rssi_dbm),
+                        options,
+                    },
+                    data,
+                ),
+                Frame::Rx16 {
+                    src16,
+                    rssi_dbm,
+                    options,
+                    data,
+                } => (
+                    LinkInfo {
+                        kind: FrameKind::Rx16,
+                        src64: None,
+                        src16: Some(src16),
+                        rssi_dbm: Some(rssi_dbm),
+                        options,
+                    },
+                    data,
+                ),
+                Frame::TransmitStatus {
+                    frame_id,
+                    delivery,
+                    retries,
+                    ..
+                } => {
+                    return Some(Event::TransmitStatus {
+                        frame_id,
+                        delivery,
+                        retries,
+                    });
+                }
+                Frame::TxStatus { frame_id, status } => {
+                    return Some(Event::TxStatus { frame_id, status });
+                }
+                Frame::ModemStatus { status } => return Some(Event::ModemStatus(status)),
+                Frame::TransmitRequest { .. } | Frame::Unhandled { .. } => continue,
+            };
+            match Packet::decode(data) {
+                Ok(packet) => {
+                    self.messages.count_accepted(packet.kind());
+                    return Some(Event::Received(Received { link, packet }));
+                }
+                Err(e) => self.messages.count_rejected(e),
+            }
+        }
+    }
+}

@@ -1,0 +1,817 @@
+//! PNS messages (protocol.md §2 and §3): the RF data of every frame, typed, validated and
+//! encoded.
+//!
+//! ```text
+//! header, 10 bytes, big-endian:
+//! | version=1 | type | node id (u16) | sequence (u16) | device time ms (u32) | body ...
+//! ```
+//!
+//! A node's own message is a [`Message`]; a beacon passing one on wraps it in a [`Relay`].
+//! [`Packet`] is either. Decoding applies every validity rule of §3 and says which one failed
+//! with a [`MessageError`]; encoding writes exactly the bytes decoding reads.
+
+use std::fmt;
+
+/// The protocol version this program speaks.
+pub const VERSION: u8 = 1;
+/// Bytes in the header.
+pub const HEADER_LEN: usize = 10;
+/// The largest heading value, tenths of a degree (359.9°).
+pub const HEADING_MAX: u16 = 3599;
+/// `heading2` when the unit has one compass.
+pub const NO_HEADING: u16 = 0xFFFF;
+/// The most samples one RAW message carries.
+pub const RAW_MAX_SAMPLES: usize = 8;
+/// The fastest RAW sample rate, Hz.
+pub const RAW_MAX_RATE_HZ: u16 = 200;
+/// The shortest and longest inner message a RELAY may carry.
+pub const RELAY_INNER_LEN: std::ops::RangeInclusive<usize> = 10..=72;
+
+/// Message type bytes.
+pub mod msg_type {
+    /// One detected step.
+    pub const STEP: u8 = 0x01;
+    /// One minute of activity.
+    pub const ACTIVITY: u8 = 0x02;
+    /// Raw accelerometer samples (calibration walks).
+    pub const RAW: u8 = 0x03;
+    /// Wearer status.
+    pub const STATUS: u8 = 0x04;
+    /// A beacon relaying a wearer message.
+    pub const RELAY: u8 = 0x10;
+    /// Beacon status.
+    pub const BEACON_STATUS: u8 = 0x11;
+    /// Station-to-wearer configuration.
+    pub const CONFIG: u8 = 0x20;
+    /// Wearer's answer to a configuration.
+    pub const CONFIG_ACK: u8 = 0x21;
+}
+
+/// Why a PNS message was rejected (§3). Cheap to copy and count.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum MessageError {
+    /// Fewer than 10 bytes: no complete header.
+    ShortHeader,
+    /// Version other than 1.
+    BadVersion,
+    /// A message type this version does not define.
+    UnknownType,
+    /// The body length is not the one the type requires.
+    BadLength,
+    /// A heading above 3599 (0xFFFF is allowed in `heading2` only).
+    BadHeading,
+    /// RAW with n = 0 or n > 8.
+    BadSampleCount,
+    /// RAW with rate 0 or above 200 Hz.
+    BadRate,
+    /// RELAY whose m disagrees with the body or is outside 10..=72.
+    BadRelayLength,
+    /// RELAY whose inner message is itself a RELAY.
+    NestedRelay,
+    /// RELAY whose inner message is invalid.
+    BadInner,
+}
+
+impl MessageError {
+    /// Every reason, in the order counters list them.
+    pub const ALL: [Self; 10] = [
+        Self::ShortHeader,
+        Self::BadVersion,
+        Self::UnknownType,
+        Self::BadLength,
+        Self::BadHeading,
+        Self::BadSampleCount,
+        Self::BadRate,
+        Self::BadRelayLength,
+        Self::NestedRelay,
+        Self::BadInner,
+    ];
+
+    /// The name used in counters and JSON.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::ShortHeader => "short_header",
+            Self::BadVersion => "bad_version",
+            Self::UnknownType => "unknown_type",
+            Self::BadLength => "bad_length",
+            Self::BadHeading => "bad_heading",
+            Self::BadSampleCount => "bad_sample_count",
+            Self::BadRate => "bad_rate",
+            Self::BadRelayLength => "bad_relay_length",
+            Self::NestedRelay => "nested_relay",
+            Self::BadInner => "bad_inner",
+        }
+    }
+
+    /// Position in [`Self::ALL`].
+    #[must_use]
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+impl fmt::Display for MessageError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::error::Error for MessageError {}
+
+/// The 10-byte header every message starts with (the version byte is implied).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct Header {
+    /// The sending wearer or beacon; for downlink, the target wearer.
+    pub node: u16,
+    /// +1 for each message the node sends, wrapping at 65536.
+    pub seq: u16,
+    /// Milliseconds since the node booted, wrapping at 2^32.
+    pub time_ms: u32,
+}
+
+/// STEP: one detected step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Step {
+    /// Steps since boot, this one included.
+    pub step_total: u32,
+    /// Compass 1, tenths of a degree clockwise from magnetic north, uncompensated.
+    pub heading1: u16,
+    /// Compass 2 (turned 180°), same units; [`NO_HEADING`] with one compass.
+    pub heading2: u16,
+    /// The wearer's own dead-reckoned position north of its start, cm.
+    pub north_cm: i32,
+    /// Likewise east, cm.
+    pub east_cm: i32,
+}
+
+/// ACTIVITY: one minute of counts (may arrive late, out of order or twice).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Activity {
+    /// Device minute index: floor(device time at the minute's start / 60000).
+    pub minute: u32,
+    /// Counts/min of that minute.
+    pub counts: u32,
+    /// Steps detected in that minute.
+    pub steps: u16,
+}
+
+/// RAW: up to eight accelerometer samples, for calibration walks.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Raw {
+    /// Sample rate, 1..=200 Hz.
+    pub rate_hz: u16,
+    /// Compass 1 at the first sample.
+    pub heading1: u16,
+    /// Compass 2 at the first sample, or [`NO_HEADING`].
+    pub heading2: u16,
+    /// Samples used in `samples`, 1..=8.
+    pub n: u8,
+    /// (ax, ay, az) in milli-g; sample i was taken at device time + i·1000/rate ms.
+    pub samples: [[i16; 3]; RAW_MAX_SAMPLES],
+}
+
+impl Raw {
+    /// The samples carried.
+    #[must_use]
+    pub fn samples(&self) -> &[[i16; 3]] {
+        self.samples
+            .get(..usize::from(self.n))
+            .unwrap_or(&self.samples)
+    }
+}
+
+/// STATUS flag: a second compass is fitted.
+pub const STATUS_DUAL_COMPASS: u8 = 1 << 0;
+/// STATUS flag: raw streaming is on.
+pub const STATUS_RAW_STREAMING: u8 = 1 << 1;
+/// STATUS flag: stored activity was lost because the memory was full.
+pub const STATUS_ACTIVITY_LOST: u8 = 1 << 2;
+/// BEACON_STATUS flag: mains powered.
+pub const BEACON_MAINS: u8 = 1 << 0;
+
+/// STATUS: wearer health, every 30 s and at boot.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Status {
+    /// Battery voltage, mV.
+    pub battery_mv: u16,
+    /// `STATUS_*` bits.
+    pub flags: u8,
+    /// CRC-32 (zlib) of the CONFIG body in force.
+    pub config_crc: u32,
+    /// Firmware major version.
+    pub fw_major: u8,
+    /// Firmware minor version.
+    pub fw_minor: u8,
+    /// Reserved, 0.
+    pub reserved: u8,
+}
+
+/// BEACON_STATUS: beacon health, every 60 s.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct BeaconStatus {
+    /// Battery voltage, mV.
+    pub battery_mv: u16,
+    /// `BEACON_*` bits.
+    pub flags: u8,
+    /// Reserved, 0.
+    pub reserved: u8,
+}
+
+/// CONFIG: station-to-wearer settings. Decoding keeps any values; [`Config::check`] tells
+/// whether a wearer would accept them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Config {
+    /// Stride, mm (300..=1500).
+    pub stride_mm: u16,
+    /// Step threshold on the moving average of ax²+ay²+az², milli-g² (1000..=4000).
+    pub threshold_mg2: u16,
+    /// Moving-average length, samples (1..=50).
+    pub window: u8,
+    /// 0 single compass, 1 dual.
+    pub compass_mode: u8,
+    /// A of φ = θ − A·sin θ, tenths of a degree (−300..=300).
+    pub comp_a_ddeg: i16,
+    /// 0 raw streaming off, 1 on.
+    pub raw_stream: u8,
+}
+
+impl Default for Config {
+    /// The paper's settings: 71.4 cm stride, 1.3 g², W = 10, one compass, A = 10.2°.
+    fn default() -> Self {
+        Self {
+            stride_mm: 714,
+            threshold_mg2: 1300,
+            window: 10,
+            compass_mode: 0,
+            comp_a_ddeg: 102,
+            raw_stream: 0,
+        }
+    }
+}
+
+/// A CONFIG field outside its valid range.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum ConfigError {
+    /// Stride outside 300..=1500 mm.
+    #[error("stride {0} mm is outside 300..=1500 mm")]
+    Stride(u16),
+    /// Threshold outside 1000..=4000 milli-g².
+    #[error("step threshold {0} mg² is outside 1000..=4000 mg²")]
+    Threshold(u16),
+    /// Window outside 1..=50 samples.
+    #[error("window {0} is outside 1..=50 samples")]
+    Window(u8),
+    /// Compass mode other than 0 or 1.
+    #[error("compass mode {0} is neither 0 (single) nor 1 (dual)")]
+    CompassMode(u8),
+    /// Compensation outside −300..=300 tenths of a degree.
+    #[error("compensation A {0} tenths of a degree is outside -300..=300")]
+    CompA(i16),
+    /// Raw streaming other than 0 or 1.
+    #[error("raw streaming {0} is neither 0 (off) nor 1 (on)")]
+    RawStream(u8),
+}
+
+impl Config {
+    /// Body length on the wire.
+    pub const LEN: usize = 9;
+
+    /// The first field outside its valid range, if any (a wearer rejects such a CONFIG).
+    pub fn check(&self) -> Result<(), ConfigError> {
+        if !(300..=1500).contains(&self.stride_mm) {
+            return Err(ConfigError::Stride(self.stride_mm));
+        }
+        if !(1000..=4000).contains(&self.threshold_mg2) {
+            return Err(ConfigError::Threshold(self.threshold_mg2));
+        }
+        if !(1..=50).contains(&self.window) {
+            return Err(ConfigError::Window(self.window));
+        }
+        if self.compass_mode > 1 {
+            return Err(ConfigError::CompassMode(self.compass_mode));
+        }
+        if !(-300..=300).contains(&self.comp_a_ddeg) {
+            return Err(ConfigError::CompA(self.comp_a_ddeg));
+        }
+        if self.raw_stream > 1 {
+            return Err(ConfigError::RawStream(self.raw_stream));
+        }
+        Ok(())
+    }
+
+    /// The 9-byte body as sent.
+    #[must_use]
+    pub fn body_bytes(&self) -> [u8; Self::LEN] {
+        let mut b = [0u8; Self::LEN];
+        b[0..2].copy_from_slice(&self.stride_mm.to_be_bytes());
+        b[2..4].copy_from_slice(&self.threshold_mg2.to_be_bytes());
+        b[4] = self.window;
+        b[5] = self.compass_mode;
+        b[6..8].copy_from_slice(&self.comp_a_ddeg.to_be_bytes());
+        b[8] = self.raw_stream;
+        b
+    }
+
+    /// CRC-32 (ISO-HDLC, zlib's) of the body: what STATUS and CONFIG_ACK report.
+    #[must_use]
+    pub fn crc(&self) -> u32 {
+        crc32(&self.body_bytes())
+    }
+}
+
+/// CONFIG_ACK: the wearer's answer to a CONFIG.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ConfigAck {
+    /// CRC-32 of the CONFIG body the wearer now runs.
+    pub config_crc: u32,
+    /// 0 applied, 1 rejected as out of range.
+    pub result: u8,
+}
+
+/// The body of a node's own message (every type but RELAY).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Body {
+    /// 0x01.
+    Step(Step),
+    /// 0x02.
+    Activity(Activity),
+    /// 0x03.
+    Raw(Raw),
+    /// 0x04.
+    Status(Status),
+    /// 0x11.
+    BeaconStatus(BeaconStatus),
+    /// 0x20.
+    Config(Config),
+    /// 0x21.
+    ConfigAck(ConfigAck),
+}
+
+impl Body {
+    /// The message type byte.
+    #[must_use]
+    pub fn msg_type(&self) -> u8 {
+        match self {
+            Body::Step(_) => msg_type::STEP,
+            Body::Activity(_) => msg_type::ACTIVITY,
+            Body::Raw(_) => msg_type::RAW,
+            Body::Status(_) => msg_type::STATUS,
+            Body::BeaconStatus(_) => msg_type::BEACON_STATUS,
+            Body::Config(_) => msg_type::CONFIG,
+            Body::ConfigAck(_) => msg_type::CONFIG_ACK,
+        }
+    }
+
+    /// The kind, for counting and JSON.
+    #[must_use]
+    pub fn kind(&self) -> MessageKind {
+        match self {
+            Body::Step(_) => MessageKind::Step,
+            Body::Activity(_) => MessageKind::Activity,
+            Body::Raw(_) => MessageKind::Raw,
+            Body::Status(_) => MessageKind::Status,
+            Body::BeaconStatus(_) => MessageKind::BeaconStatus,
+            Body::Config(_) => MessageKind::Config,
+            Body::ConfigAck(_) => MessageKind::ConfigAck,
+        }
+    }
+}
+
+/// Message kinds, for counting and the `type` key of the JSON output.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum MessageKind {
+    /// STEP.
+    Step,
+    /// ACTIVITY.
+    Activity,
+    /// RAW.
+    Raw,
+    /// STATUS.
+    Status,
+    /// RELAY.
+    Relay,
+    /// BEACON_STATUS.
+    BeaconStatus,
+    /// CONFIG.
+    Config,
+    /// CONFIG_ACK.
+    ConfigAck,
+}
+
+impl MessageKind {
+    /// Every kind, in the order counters list them.
+    pub const ALL: [Self; 8] = [
+        Self::Step,
+        Self::Activity,
+        Self::Raw,
+        Self::Status,
+        Self::Relay,
+        Self::BeaconStatus,
+        Self::Config,
+        Self::ConfigAck,
+    ];
+
+    /// The name used in counters and JSON.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Step => "step",
+            Self::Activity => "activity",
+            Self::Raw => "raw",
+            Self::Status => "status",
+            Self::Relay => "relay",
+            Self::BeaconStatus => "beacon_status",
+            Self::Config => "config",
+            Self::ConfigAck => "config_ack",
+        }
+    }
+
+    /// Position in [`Self::ALL`].
+    #[must_use]
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// A node's own message: header and body.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Message {
+    /// Who sent it, its sequence number and device time.
+    pub header: Header,
+    /// What it says.
+    pub body: Body,
+}
+
+/// RELAY: a wearer message a beacon heard and passed on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Relay {
+    /// The beacon's own header (its node id, sequence, time).
+    pub header: Header,
+    /// dBm at which the beacon heard the inner message.
+    pub rssi_dbm: i8,
+    /// The wearer's complete message.
+    pub inner: Message,
+}
+
+/// One decoded RF data field.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Packet {
+    /// A node speaking for itself.
+    Message(Message),
+    /// A beacon passing a wearer's message on.
+    Relay(Relay),
+}
+
+impl Packet {
+    /// The kind of the outer message.
+    #[must_use]
+    pub fn kind(&self) -> MessageKind {
+        match self {
+            Packet::Message(m) => m.body.kind(),
+            Packet::Relay(_) => MessageKind::Relay,
+        }
+    }
+
+    /// The outer header.
+    #[must_use]
+    pub fn header(&self) -> Header {
+        match self {
+            Packet::Message(m) => m.header,
+            Packet::Relay(r) => r.header,
+        }
+    }
+
+    /// The message a node originally sent (the inner one of a relay).
+    #[must_use]
+    pub fn origin(&self) -> &Message {
+        match self {
+            Packet::Message(m) => m,
+            Packet::Relay(r) => &r.inner,
+        }
+    }
+
+    /// Decodes one RF data field, applying every rule of §3.
+    pub fn decode(rf: &[u8]) -> Result<Self, MessageError> {
+        let (ty, header, body) = split_header(rf)?;
+        if ty == msg_type::RELAY {
+            let [rssi, m, inner @ ..] = body else {
+                return Err(MessageError::BadLength);
+            };
+            let m = usize::from(*m);
+            if !RELAY_INNER_LEN.contains(&m) || inner.len() != m {
+                return Err(MessageError::BadRelayLength);
+            }
+            let (inner_ty, inner_header, inner_body) =
+                split_header(inner).map_err(|_| MessageError::BadInner)?;
+            if inner_ty == msg_type::RELAY {
+                return Err(MessageError::NestedRelay);
+            }
+            let inner_body =
+                decode_body(inner_ty, inner_body).map_err(|_| MessageError::BadInner)?;
+            Ok(Packet::Relay(Relay {
+                header,
+                rssi_dbm: *rssi as i8,
+                inner: Message {
+                    header: inner_header,
+                    body: inner_body,
+                },
+            }))
+        } else {
+            Ok(Packet::Message(Message {
+                header,
+                body: decode_body(ty, body)?,
+            }))
+        }
+    }
+
+    /// Appends the encoded packet to `out`.
+    pub fn encode(&self, out: &mut Vec<u8>) {
+        match self {
+            Packet::Message(m) => m.encode(out),
+            Packet::Relay(r) => r.encode(out),
+        }
+    }
+
+    /// The encoded packet.
+    #[must_use]
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut out = Vec::with_capacity(48);
+        self.encode(&mut out);
+        out
+    }
+}
+
+impl Message {
+    /// Appends the encoded message to `out`.
+    pub fn encode(&self, out: &mut Vec<u8>) {
+        write_header(out, self.body.msg_type(), self.header);
+        match &self.body {
+            Body::Step(s) => {
+                out.extend_from_slice(&s.step_total.to_be_bytes());
+                out.extend_from_slice(&s.heading1.to_be_bytes());
+                out.extend_from_slice(&s.heading2.to_be_bytes());
+                out.extend_from_slice(&s.north_cm.to_be_bytes());
+                out.extend_from_slice(&s.east_cm.to_be_bytes());
+            }
+            Body::Activity(a) => {
+                out.extend_from_slice(&a.minute.to_be_bytes());
+                out.extend_from_slice(&a.counts.to_be_bytes());
+                out.extend_from_slice(&a.steps.to_be_bytes());
+            }
+            Body::Raw(r) => {
+                out.extend_from_slice(&r.rate_hz.to_be_bytes());
+                out.extend_from_slice(&r.heading1.to_be_bytes());
+                out.extend_from_slice(&r.heading2.to_be_bytes());
+                let samples = r.samples();
+                out.push(samples.len() as u8);
+                for s in samples {
+                    for v in s {
+                        out.extend_from_slice(&v.to_be_bytes());
+                    }
+                }
+            }
+            Body::Status(s) => {
+                out.extend_from_slice(&s.battery_mv.to_be_bytes());
+                out.push(s.flags);
+                out.extend_from_slice(&s.config_crc.to_be_bytes());
+                out.extend_from_slice(&[s.fw_major, s.fw_minor, s.reserved]);
+            }
+            Body::BeaconStatus(b) => {
+                out.extend_from_slice(&b.battery_mv.to_be_bytes());
+                out.extend_from_slice(&[b.flags, b.reserved]);
+            }
+            Body::Config(c) => out.extend_from_slice(&c.body_bytes()),
+            Body::ConfigAck(a) => {
+                out.extend_from_slice(&a.config_crc.to_be_bytes());
+                out.push(a.result);
+            }
+        }
+    }
+
+    /// The encoded message.
+    #[must_use]
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut out = Vec::with_capacity(32);
+        self.encode(&mut out);
+        out
+    }
+}
+
+impl Relay {
+    /// Appends the encoded relay to `out`.
+    pub fn encode(&self, out: &mut Vec<u8>) {
+        write_header(out, msg_type::RELAY, self.header);
+        let at = out.len();
+        out.extend_from_slice(&[self.rssi_dbm as u8, 0]);
+        self.inner.encode(out);
+        let m = out.len() - at - 2;
+        if let Some(slot) = out.get_mut(at + 1) {
+            *slot = m.min(255) as u8;
+        }
+    }
+}
+
+fn write_header(out: &mut Vec<u8>, ty: u8, h: Header) {
+    out.extend_from_slice(&[VERSION, ty]);
+    out.extend_from_slice(&h.node.to_be_bytes());
+    out.extend_from_slice(&h.seq.to_be_bytes());
+    out.extend_from_slice(&h.time_ms.to_be_bytes());
+}
+
+fn split_header(rf: &[u8]) -> Result<(u8, Header, &[u8]), MessageError> {
+    let Some((h, body)) = rf.split_first_chunk::<HEADER_LEN>() else {
+        return Err(MessageError::ShortHeader);
+    };
+    if h[0] != VERSION {
+        return Err(MessageError::BadVersion);
+    }
+    let header = Header {
+        node: u16::from_be_bytes([h[2], h[3]]),
+        seq: u16::from_be_bytes([h[4], h[5]]),
+        time_ms: u32::from_be_bytes([h[6], h[7], h[8], h[9]]),
+    };
+    Ok((h[1], header, body))
+}
+
+fn check_heading(h: u16, may_be_absent: bool) -> Result<u16, MessageError> {
+    if h <= HEADING_MAX || (may_be_absent && h == NO_HEADING) {
+        Ok(h)
+    } else {
+        Err(MessageError::BadHeading)
+    }
+}
+
+/// The body as an array of exactly `N` bytes, or [`MessageError::BadLength`].
+fn exact<const N: usize>(body: &[u8]) -> Result<&[u8; N], MessageError> {
+    body.try_into().map_err(|_| MessageError::BadLength)
+}
+
+// Fixed-offset big-endian reads from a fixed-size array: the offsets are checked at compile
+// time, so there is nothing to fail and nothing to bounds-check at run time.
+fn u16_at<const N: usize>(b: &[u8; N], at: usize) -> u16 {
+    u16::from_be_bytes([b[at], b[at + 1]])
+}
+fn i16_at<const N: usize>(b: &[u8; N], at: usize) -> i16 {
+    i16::from_be_bytes([b[at], b[at + 1]])
+}
+fn u32_at<const N: usize>(b: &[u8; N], at: usize) -> u32 {
+    u32::from_be_bytes([b[at], b[at + 1], b[at + 2], b[at + 3]])
+}
+fn i32_at<const N: usize>(b: &[u8; N], at: usize) -> i32 {
+    i32::from_be_bytes([b[at], b[at + 1], b[at + 2], b[at + 3]])
+}
+
+fn decode_body(ty: u8, body: &[u8]) -> Result<Body, MessageError> {
+    Ok(match ty {
+        msg_type::STEP => {
+            let b = exact::<16>(body)?;
+            Body::Step(Step {
+                step_total: u32_at(b, 0),
+                heading1: check_heading(u16_at(b, 4), false)?,
+                heading2: check_heading(u16_at(b, 6), true)?,
+                north_cm: i32_at(b, 8),
+                east_cm: i32_at(b, 12),
+            })
+        }
+        msg_type::ACTIVITY => {
+            let b = exact::<10>(body)?;
+            Body::Activity(Activity {
+                minute: u32_at(b, 0),
+                counts: u32_at(b, 4),
+                steps: u16_at(b, 8),
+            })
+        }
+        msg_type::RAW => decode_raw(body)?,
+        msg_type::STATUS => {
+            let b = exact::<10>(body)?;
+            Body::Status(Status {
+                battery_mv: u16_at(b, 0),
+                flags: b[2],
+                config_crc: u32_at(b, 3),
+                fw_major: b[7],
+                fw_minor: b[8],
+                reserved: b[9],
+            })
+        }
+        msg_type::BEACON_STATUS => {
+            let b = exact::<4>(body)?;
+            Body::BeaconStatus(BeaconStatus {
+                battery_mv: u16_at(b, 0),
+                flags: b[2],
+                reserved: b[3],
+            })
+        }
+        msg_type::CONFIG => {
+            let b = exact::<{ Config::LEN }>(body)?;
+            Body::Config(Config {
+                stride_mm: u16_at(b, 0),
+                threshold_mg2: u16_at(b, 2),
+                window: b[4],
+                compass_mode: b[5],
+                comp_a_ddeg: i16_at(b, 6),
+                raw_stream: b[8],
+            })
+        }
+        msg_type::CONFIG_ACK => {
+            let b = exact::<5>(body)?;
+            Body::ConfigAck(ConfigAck {
+                config_crc: u32_at(b, 0),
+                result: b[4],
+            })
+        }
+        _ => return Err(MessageError::UnknownType),
+    })
+}
+
+/// RAW: the sample count decides the length, so it is read (and checked) first.
+fn decode_raw(body: &[u8]) -> Result<Body, MessageError> {
+    let Some((fixed, rest)) = body.split_first_chunk::<7>() else {
+        return Err(MessageError::BadLength);
+    };
+    let n = usize::from(fixed[6]);
+    if n == 0 || n > RAW_MAX_SAMPLES {
+        return Err(MessageError::BadSampleCount);
+    }
+    if rest.len() != 6 * n {
+        return Err(MessageError::BadLength);
+    }
+    let rate_hz = u16_at(fixed, 0);
+    if rate_hz == 0 || rate_hz > RAW_MAX_RATE_HZ {
+        return Err(MessageError::BadRate);
+    }
+    let mut samples = [[0i16; 3]; RAW_MAX_SAMPLES];
+    for (s, b) in samples.iter_mut().zip(rest.as_chunks::<6>().0) {
+        *s = [i16_at(b, 0), i16_at(b, 2), i16_at(b, 4)];
+    }
+    Ok(Body::Raw(Raw {
+        rate_hz,
+        heading1: check_heading(u16_at(fixed, 2), false)?,
+        heading2: check_heading(u16_at(fixed, 4), true)?,
+        n: n as u8,
+        samples,
+    }))
+}
+
+/// CRC-32/ISO-HDLC (the zlib and Ethernet CRC), bitwise over a table built at compile time.
+#[must_use]
+pub fn crc32(bytes: &[u8]) -> u32 {
+    const TABLE: [u32; 256] = {
+        let mut t = [0u32; 256];
+        let mut i = 0;
+        while i < 256 {
+            let mut c = i as u32;
+            let mut k = 0;
+            while k < 8 {
+                c = if c & 1 != 0 {
+                    0xEDB8_8320 ^ (c >> 1)
+                } else {
+                    c >> 1
+                };
+                k += 1;
+            }
+            t[i] = c;
+            i += 1;
+        }
+        t
+    };
+    let mut crc = !0u32;
+    for &b in bytes {
+        crc = TABLE[((crc ^ u32::from(b)) & 0xFF) as usize] ^ (crc >> 8);
+    }
+    !crc
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn crc32_check_value() {
+        // The catalogue check value of CRC-32/ISO-HDLC.
+        assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
+    }
+
+    #[test]
+    fn relay_length_is_filled_in() {
+        let inner = Message {
+            header: Header {
+                node: 7,
+                seq: 1,
+                time_ms: 2,
+            },
+            body: Body::ConfigAck(ConfigAck {
+                config_crc: 5,
+                result: 0,
+            }),
+        };
+        let p = Packet::Relay(Relay {
+            header: Header::default(),
+            rssi_dbm: -62,
+            inner,
+        });
+        let bytes = p.to_bytes();
+        assert_eq!(bytes[11], 15);
+        assert_eq!(Packet::decode(&bytes), Ok(p));
+    }
+}

@@ -1,0 +1,964 @@
+//! XBee API framing (protocol.md §1): a push decoder for API mode 1 and 2, typed frames, and
+//! the encoder.
+//!
+//! ```text
+//! 0x7E | length (u16 BE) | frame data (length bytes: type + fields) | checksum (u8)
+//! checksum = 0xFF - (sum of frame-data bytes & 0xFF)
+//! mode 2: every byte after 0x7E that is 0x7E, 0x7D, 0x11 or 0x13 goes as 0x7D, byte ^ 0x20
+//! ```
+//!
+//! The receive policy, exactly as the contract states it:
+//! * hunt for a raw 0x7E, ignoring everything else;
+//! * a candidate whose length is 0 or above [`MAX_FRAME_DATA`] is rejected as soon as the
+//!   length is read; one whose checksum fails is rejected when its last byte arrives;
+//! * in mode 2 a raw 0x7E inside a candidate (also right after a 0x7D) rejects it, and that
+//!   0x7E starts the next candidate;
+//! * after any rejection the hunt resumes at the byte right after the rejected candidate's own
+//!   0x7E, so a good frame hidden behind a bad length is still found.
+//!
+//! At the end of a stream ([`FrameDecoder::finish`]) a candidate that is still incomplete is
+//! rejected as [`Reject::Truncated`] and its bytes are searched again by the same rule. A live
+//! stream never ends, so there the decoder simply waits for more bytes.
+//!
+//! Memory is bounded: between pushes the decoder keeps at most one candidate's bytes
+//! ([`MAX_CANDIDATE_WIRE_BYTES`]) plus whatever the last push brought that has not been taken out
+//! yet. Bytes that cannot start a frame are dropped at once.
+
+use std::fmt;
+
+/// The start delimiter.
+pub const START: u8 = 0x7E;
+/// The escape byte of API mode 2.
+pub const ESCAPE: u8 = 0x7D;
+/// XON, escaped in mode 2.
+pub const XON: u8 = 0x11;
+/// XOFF, escaped in mode 2.
+pub const XOFF: u8 = 0x13;
+/// The largest frame-data length accepted (protocol.md §1); longer candidates are rejected.
+pub const MAX_FRAME_DATA: usize = 512;
+/// The largest RF data of a unicast ZigBee frame without fragmentation.
+pub const MAX_RF_DATA: usize = 84;
+/// The most wire bytes one candidate can span: delimiter, then length, data and checksum, all
+/// escaped in mode 2.
+pub const MAX_CANDIDATE_WIRE_BYTES: usize = 1 + 2 * (2 + MAX_FRAME_DATA + 1);
+
+/// The serial framing the station node is configured for (`AP` parameter).
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize,
+)]
+pub enum ApiMode {
+    /// `AP=1`: bytes as they are.
+    Unescaped,
+    /// `AP=2`: special bytes escaped. The default.
+    #[default]
+    Escaped,
+}
+
+impl ApiMode {
+    /// The mode for an `AP` value (1 or 2).
+    #[must_use]
+    pub fn from_ap(ap: u8) -> Option<Self> {
+        match ap {
+            1 => Some(Self::Unescaped),
+            2 => Some(Self::Escaped),
+            _ => None,
+        }
+    }
+
+    /// The `AP` value of this mode.
+    #[must_use]
+    pub fn ap(self) -> u8 {
+        match self {
+            Self::Unescaped => 1,
+            Self::Escaped => 2,
+        }
+    }
+}
+
+/// Why a candidate frame was rejected. Cheap to copy and count.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Reject {
+    /// The checksum over the frame data did not come to 0xFF.
+    BadChecksum,
+    /// The length field was 0.
+    ZeroLength,
+    /// The length field was above [`MAX_FRAME_DATA`].
+    TooLong,
+    /// Mode 2: a raw 0x7E arrived inside the candidate (it starts the next one).
+    Interrupted,
+    /// The stream ended inside the candidate.
+    Truncated,
+    /// Framing was good but the frame is shorter than its type's fixed fields.
+    ShortForType,
+}
+
+impl Reject {
+    /// Every reason, in the order counters list them.
+    pub const ALL: [Self; 6] = [
+        Self::BadChecksum,
+        Self::ZeroLength,
+        Self::TooLong,
+        Self::Interrupted,
+        Self::Truncated,
+        Self::ShortForType,
+    ];
+
+    /// The name used in counters and JSON.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::BadChecksum => "bad_checksum",
+            Self::ZeroLength => "zero_length",
+            Self::TooLong => "too_long",
+            Self::Interrupted => "interrupted",
+            Self::Truncated => "truncated",
+            Self::ShortForType => "short_for_type",
+        }
+    }
+
+    /// Whether this is a framing rejection (a failed candidate) rather than a well-framed frame
+    /// whose fields do not fit its type.
+    #[must_use]
+    pub fn is_framing(self) -> bool {
+        !matches!(self, Self::ShortForType)
+    }
+
+    fn index(self) -> usize {
+        self as usize
+    }
+}
+
+impl fmt::Display for Reject {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::error::Error for Reject {}
+
+/// The kinds of frame the station tells apart, for counting.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum FrameKind {
+    /// 0x90 ZigBee Receive Packet.
+    ZigbeeRx,
+    /// 0x80 RX Packet, 64-bit source.
+    Rx64,
+    /// 0x81 RX Packet, 16-bit source.
+    Rx16,
+    /// 0x8B ZigBee Transmit Status.
+    TransmitStatus,
+    /// 0x89 TX Status.
+    TxStatus,
+    /// 0x8A Modem Status.
+    ModemStatus,
+    /// Any other type, 0x10 Transmit Request included (the station writes it, never reads it).
+    Unhandled,
+}
+
+impl FrameKind {
+    /// Every kind, in the order counters list them.
+    pub const ALL: [Self; 7] = [
+        Self::ZigbeeRx,
+        Self::Rx64,
+        Self::Rx16,
+        Self::TransmitStatus,
+        Self::TxStatus,
+        Self::ModemStatus,
+        Self::Unhandled,
+    ];
+
+    /// The name used in counters and in the `frame` key of the JSON output.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::ZigbeeRx => "zigbee_rx",
+            Self::Rx64 => "rx64",
+            Self::Rx16 => "rx16",
+            Self::TransmitStatus => "transmit_status",
+            Self::TxStatus => "tx_status",
+            Self::ModemStatus => "modem_status",
+            Self::Unhandled => "unhandled",
+        }
+    }
+
+    fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// Frame type bytes.
+pub mod frame_type {
+    /// ZigBee Transmit Request (station → node).
+    pub const TRANSMIT_REQUEST: u8 = 0x10;
+    /// RX Packet, 64-bit source (802.15.4).
+    pub const RX64: u8 = 0x80;
+    /// RX Packet, 16-bit source (802.15.4).
+    pub const RX16: u8 = 0x81;
+    /// TX Status (802.15.4).
+    pub const TX_STATUS: u8 = 0x89;
+    /// Modem Status.
+    pub const MODEM_STATUS: u8 = 0x8A;
+    /// ZigBee Transmit Status.
+    pub const TRANSMIT_STATUS: u8 = 0x8B;
+    /// ZigBee Receive Packet.
+    pub const ZIGBEE_RX: u8 = 0x90;
+}
+
+/// One well-framed XBee API frame, its fields parsed, its RF data borrowed from the decoder.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Frame<'a> {
+    /// 0x90 ZigBee Receive Packet.
+    ZigbeeRx {
+        /// 64-bit source address.
+        src64: u64,
+        /// 16-bit network address of the source.
+        src16: u16,
+        /// Receive options.
+        options: u8,
+        /// RF data: one PNS message.
+        data: &'a [u8],
+    },
+    /// 0x80 RX Packet with 64-bit source (802.15.4).
+    Rx64 {
+        /// 64-bit source address.
+        src64: u64,
+        /// Received signal strength, dBm (negative).
+        rssi_dbm: i16,
+        /// Receive options.
+        options: u8,
+        /// RF data: one PNS message.
+        data: &'a [u8],
+    },
+    /// 0x81 RX Packet with 16-bit source (802.15.4).
+    Rx16 {
+        /// 16-bit source address.
+        src16: u16,
+        /// Received signal strength, dBm (negative).
+        rssi_dbm: i16,
+        /// Receive options.
+        options: u8,
+        /// RF data: one PNS message.
+        data: &'a [u8],
+    },
+    /// 0x8B ZigBee Transmit Status.
+    TransmitStatus {
+        /// Frame id of the transmit request this answers.
+        frame_id: u8,
+        /// 16-bit destination address.
+        dst16: u16,
+        /// Transmit retries.
+        retries: u8,
+        /// Delivery status, 0 = success.
+        delivery: u8,
+        /// Discovery status.
+        discovery: u8,
+    },
+    /// 0x89 TX Status (802.15.4).
+    TxStatus {
+        /// Frame id of the request this answers.
+        frame_id: u8,
+        /// 0 = success.
+        status: u8,
+    },
+    /// 0x8A Modem Status.
+    ModemStatus {
+        /// Status code.
+        status: u8,
+    },
+    /// 0x10 ZigBee Transmit Request (what the station writes; the simulated node reads it).
+    TransmitRequest {
+        /// Frame id, nonzero to get a 0x8B back.
+        frame_id: u8,
+        /// 64-bit destination address.
+        dst64: u64,
+        /// 16-bit destination address, 0xFFFE when unknown.
+        dst16: u16,
+        /// Broadcast radius, 0 = maximum.
+        radius: u8,
+        /// Transmit options.
+        options: u8,
+        /// RF data: one PNS message.
+        data: &'a [u8],
+    },
+    /// Any other frame type: valid framing, skipped.
+    Unhandled {
+        /// The frame type byte.
+        frame_type: u8,
+        /// The fields after the type byte.
+        fields: &'a [u8],
+    },
+}
+
+fn be16(b: &[u8], at: usize) -> Option<u16> {
+    let s = b.get(at..at + 2)?;
+    Some(u16::from_be_bytes([s[0], s[1]]))
+}
+
+fn be64(b: &[u8], at: usize) -> Option<u64> {
+    let s: [u8; 8] = b.get(at..at + 8)?.try_into().ok()?;
+    Some(u64::from_be_bytes(s))
+}
+
+impl<'a> Frame<'a> {
+    /// Parses frame data (type byte first). `Err` when it is shorter than its type's fields.
+    pub fn parse(frame_data: &'a [u8]) -> Result<Self, Reject> {
+        use frame_type as t;
+        let short = Reject::ShortForType;
+        let (&ty, f) = frame_data.split_first().ok_or(short)?;
+        let byte = |i: usize| f.get(i).copied().ok_or(short);
+        Ok(match ty {
+            t::ZIGBEE_RX => Frame::ZigbeeRx {
+                src64: be64(f, 0).ok_or(short)?,
+                src16: be16(f, 8).ok_or(short)?,
+                options: byte(10)?,
+                data: f.get(11..).ok_or(short)?,
+            },
+            t::RX64 => Frame::Rx64 {
+                src64: be64(f, 0).ok_or(short)?,
+                rssi_dbm: -i16::from(byte(8)?),
+                options: byte(9)?,
+                data: f.get(10..).ok_or(short)?,
+            },
+            t::RX16 => Frame::Rx16 {
+                src16: be16(f, 0).ok_or(short)?,
+                rssi_dbm: -i16::from(byte(2)?),
+                options: byte(3)?,
+                data: f.get(4..).ok_or(short)?,
+            },
+            t::TRANSMIT_STATUS => Frame::TransmitStatus {
+                frame_id: byte(0)?,
+                dst16: be16(f, 1).ok_or(short)?,
+                retries: byte(3)?,
+                delivery: byte(4)?,
+                discovery: byte(5)?,
+            },
+            t::TX_STATUS => Frame::TxStatus {
+                frame_id: byte(0)?,
+                status: byte(1)?,
+            },
+            t::MODEM_STATUS => Frame::ModemStatus { status: byte(0)? },
+            t::TRANSMIT_REQUEST => Frame::TransmitRequest {
+                frame_id: byte(0)?,
+                dst64: be64(f, 1).ok_or(short)?,
+                dst16: be16(f, 9).ok_or(short)?,
+                radius: byte(11)?,
+                options: byte(12)?,
+                data: f.get(13..).ok_or(short)?,
+            },
+            other => Frame::Unhandled {
+                frame_type: other,
+                fields: f,
+            },
+        })
+    }
+
+    /// The frame type byte.
+    #[must_use]
+    pub fn frame_type(&self) -> u8 {
+        use frame_type as t;
+        match self {
+            Frame::ZigbeeRx { .. } => t::ZIGBEE_RX,
+            Frame::Rx64 { .. } => t::RX64,
+            Frame::Rx16 { .. } => t::RX16,
+            Frame::TransmitStatus { .. } => t::TRANSMIT_STATUS,
+            Frame::TxStatus { .. } => t::TX_STATUS,
+            Frame::ModemStatus { .. } => t::MODEM_STATUS,
+            Frame::TransmitRequest { .. } => t::TRANSMIT_REQUEST,
+            Frame::Unhandled { frame_type, .. } => *frame_type,
+        }
+    }
+
+    /// The counting kind of this frame, as the station reads it.
+    #[must_use]
+    pub fn kind(&self) -> FrameKind {
+        match self {
+            Frame::ZigbeeRx { .. } => FrameKind::ZigbeeRx,
+            Frame::Rx64 { .. } => FrameKind::Rx64,
+            Frame::Rx16 { .. } => FrameKind::Rx16,
+            Frame::TransmitStatus { .. } => FrameKind::TransmitStatus,
+            Frame::TxStatus { .. } => FrameKind::TxStatus,
+            Frame::ModemStatus { .. } => FrameKind::ModemStatus,
+            Frame::TransmitRequest { .. } | Frame::Unhandled { .. } => FrameKind::Unhandled,
+        }
+    }
+
+    /// The RF data of a receive frame (0x90, 0x80, 0x81), which carries one PNS message.
+    #[must_use]
+    pub fn rf_data(&self) -> Option<&'a [u8]> {
+        match self {
+            Frame::ZigbeeRx { data, .. } | Frame::Rx64 { data, .. } | Frame::Rx16 { data, .. } => {
+                Some(data)
+            }
+            _ => None,
+        }
+    }
+
+    /// Appends this frame's data (type byte first, unescaped, no delimiter) to `out`.
+    pub fn write_frame_data(&self, out: &mut Vec<u8>) {
+        out.push(self.frame_type());
+        match *self {
+            Frame::ZigbeeRx {
+                src64,
+                src16,
+                options,
+                data,
+            } => {
+                out.extend_from_slice(&src64.to_be_bytes());
+                out.extend_from_slice(&src16.to_be_bytes());
+                out.push(options);
+                out.extend_from_slice(data);
+            }
+            Frame::Rx64 {
+                src64,
+                rssi_dbm,
+                options,
+                data,
+            } => {
+                out.extend_from_slice(&src64.to_be_bytes());
+                out.push(rssi_byte(rssi_dbm));
+                out.push(options);
+                out.extend_from_slice(data);
+            }
+            Frame::Rx16 {
+                src16,
+                rssi_dbm,
+                options,
+                data,
+            } => {
+                out.extend_from_slice(&src16.to_be_bytes());
+                out.push(rssi_byte(rssi_dbm));
+                out.push(options);
+                out.extend_from_slice(data);
+            }
+            Frame::TransmitStatus {
+                frame_id,
+                dst16,
+                retries,
+                delivery,
+                discovery,
+            } => {
+                out.push(frame_id);
+                out.extend_from_slice(&dst16.to_be_bytes());
+                out.extend_from_slice(&[retries, delivery, discovery]);
+            }
+            Frame::TxStatus { frame_id, status } => out.extend_from_slice(&[frame_id, status]),
+            Frame::ModemStatus { status } => out.push(status),
+            Frame::TransmitRequest {
+                frame_id,
+                dst64,
+                dst16,
+                radius,
+                options,
+                data,
+            } => {
+                out.push(frame_id);
+                out.extend_from_slice(&dst64.to_be_bytes());
+                out.extend_from_slice(&dst16.to_be_bytes());
+                out.extend_from_slice(&[radius, options]);
+                out.extend_from_slice(data);
+            }
+            Frame::Unhandled { fields, .. } => out.extend_from_slice(fields),
+        }
+    }
+
+    /// Appends this frame, delimited, escaped as `mode` says and with its checksum, to `out`.
+    pub fn encode(&self, mode: ApiMode, out: &mut Vec<u8>) {
+        let mut data = Vec::with_capacity(32);
+        self.write_frame_data(&mut data);
+        encode_frame_data(&data, mode, out);
+    }
+}
+
+/// An RSSI in dBm as the 0x80/0x81 byte carries it (minus dBm, clamped to 0..=255).
+fn rssi_byte(rssi_dbm: i16) -> u8 {
+    (-rssi_dbm).clamp(0, 255) as u8
+}
+
+/// The checksum of a frame's data: 0xFF minus the low byte of its sum.
+#[must_use]
+pub fn checksum(frame_data: &[u8]) -> u8 {
+    0xFF - byte_sum(frame_data)
+}
+
+/// The low byte of the sum of `bytes`, written so that it vectorises.
+fn byte_sum(bytes: &[u8]) -> u8 {
+    let mut acc = [0u8; 16];
+    let mut chunks = bytes.chunks_exact(16);
+    for c in &mut chunks {
+        for (a, b) in acc.iter_mut().zip(c) {
+            *a = a.wrapping_add(*b);
+        }
+    }
+    let mut s = chunks
+        .remainder()
+        .iter()
+        .fold(0u8, |s, b| s.wrapping_add(*b));
+    for a in acc {
+        s = s.wrapping_add(a);
+    }
+    s
+}
+
+fn needs_escape(b: u8) -> bool {
+    matches!(b, START | ESCAPE | XON | XOFF)
+}
+
+/// Appends a complete frame around `frame_data` to `out`: delimiter, length, data, checksum,
+/// escaped in mode 2. `frame_data` longer than 0xFFFF bytes is a caller bug; it is cut there.
+pub fn encode_frame_data(frame_data: &[u8], mode: ApiMode, out: &mut Vec<u8>) {
+    let data = frame_data
+        .get(..usize::from(u16::MAX))
+        .unwrap_or(frame_data);
+    let len = (data.len() as u16).to_be_bytes();
+    let cs = checksum(data);
+    out.push(START);
+    match mode {
+        ApiMode::Unescaped => {
+            out.extend_from_slice(&len);
+            out.extend_from_slice(data);
+            out.push(cs);
+        }
+        ApiMode::Escaped => {
+            for &b in len.iter().chain(data).chain(std::iter::once(&cs)) {
+                if needs_escape(b) {
+                    out.extend_from_slice(&[ESCAPE, b ^ 0x20]);
+                } else {
+                    out.push(b);
+                }
+            }
+        }
+    }
+}
+
+/// Counters kept by a [`FrameDecoder`].
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct FrameStats {
+    /// Bytes pushed in.
+    pub bytes: u64,
+    /// Frames accepted, indexed like [`FrameKind::ALL`].
+    accepted: [u64; FrameKind::ALL.len()],
+    /// Frames rejected, indexed like [`Reject::ALL`].
+    rejected: [u64; Reject::ALL.len()],
+}
+
+impl FrameStats {
+    /// Frames accepted of one kind.
+    #[must_use]
+    pub fn accepted(&self, kind: FrameKind) -> u64 {
+        self.accepted[kind.index()]
+    }
+
+    /// Candidates or frames rejected for one reason.
+    #[must_use]
+    pub fn rejected(&self, reason: Reject) -> u64 {
+        self.rejected[reason.index()]
+    }
+
+    /// All frames accepted.
+    #[must_use]
+    pub fn accepted_total(&self) -> u64 {
+        self.accepted.iter().sum()
+    }
+
+    /// All rejections, framing and short-for-type alike.
+    #[must_use]
+    pub fn rejected_total(&self) -> u64 {
+        self.rejected.iter().sum()
+    }
+
+    /// Rejected candidates only (what the framing corpus counts).
+    #[must_use]
+    pub fn rejected_candidates(&self) -> u64 {
+        Reject::ALL
+            .iter()
+            .filter(|r| r.is_framing())
+            .map(|r| self.rejected(*r))
+            .sum()
+    }
+
+    /// Adds `other` into `self`.
+    pub fn add(&mut self, other: &Self) {
+        self.bytes += other.bytes;
+        for (a, b) in self.accepted.iter_mut().zip(other.accepted) {
+            *a += b;
+        }
+        for (a, b) in self.rejected.iter_mut().zip(other.rejected) {
+            *a += b;
+        }
+    }
+}
+
+/// Where the decoder is inside the current candidate (mode 2 scans incrementally).
+#[derive(Clone, Copy, Debug, Default)]
+struct Scan {
+    /// Wire index (into `buf`) of the next byte to read; 0 = no candidate under way.
+    next: usize,
+    /// Logical bytes needed in `scratch`: 2 for the length, then 2 + length + 1.
+    need: usize,
+}
+
+/// A push decoder of XBee API frames: [`push`](Self::push) bytes as they arrive, then call
+/// [`next_frame`](Self::next_frame) until it returns `None`.
+///
+/// ```
+/// use pns_station::protocol::xbee::{ApiMode, Frame, FrameDecoder, encode_frame_data};
+/// let mut wire = Vec::new();
+/// encode_frame_data(&[0x8A, 0x06], ApiMode::Escaped, &mut wire);
+/// let mut dec = FrameDecoder::new(ApiMode::Escaped);
+/// dec.push(&wire);
+/// assert_eq!(dec.next_frame(), Some(Ok(Frame::ModemStatus { status: 6 })));
+/// assert_eq!(dec.next_frame(), None);
+/// ```
+#[derive(Debug)]
+pub struct FrameDecoder {
+    mode: ApiMode,
+    /// Wire bytes not yet resolved, from `pos` on.
+    buf: Vec<u8>,
+    /// Start of the unresolved bytes in `buf` (a 0x7E while a candidate is under way).
+    pos: usize,
+    /// Mode 2: the candidate's logical (unescaped) bytes: length, frame data, checksum.
+    scratch: Vec<u8>,
+    scan: Scan,
+    /// Set by [`finish`](Self::finish): incomplete candidates are rejected, not waited on.
+    at_end: bool,
+    stats: FrameStats,
+}
+
+enum Step {
+    /// Need more bytes.
+    Wait,
+    /// A candidate was rejected; the hunt resumes at this wire index.
+    Reject(Reject, usize),
+    /// A good frame: data at `range` of `buf` (mode 1) or of `scratch` (mode 2); resume at `next`.
+    Good {
+        start: usize,
+        end: usize,
+        next: usize,
+    },
+}
+
+impl FrameDecoder {
+    /// A decoder for one API mode.
+    #[must_use]
+    pub fn new(mode: ApiMode) -> Self {
+        Self {
+            mode,
+            buf: Vec::with_capacity(4096),
+            pos: 0,
+            scratch: Vec::with_capacity(MAX_FRAME_DATA + 3),
+            scan: Scan::default(),
+            at_end: false,
+            stats: FrameStats::default(),
+        }
+    }
+
+    /// The API mode this decoder reads.
+    #[must_use]
+    pub fn mode(&self) -> ApiMode {
+        self.mode
+    }
+
+    /// The counters so far.
+    #[must_use]
+    pub fn stats(&self) -> &FrameStats {
+        &self.stats
+    }
+
+    /// Wire bytes held back (an incomplete candidate, or pushed bytes not yet taken out).
+    #[must_use]
+    pub fn buffered(&self) -> usize {
+        self.buf.len() - self.pos
+    }
+
+    /// Adds bytes from the wire. Take the frames out with [`next_frame`](Self::next_frame).
+    pub fn push(&mut self, bytes: &[u8]) {
+        self.stats.bytes += bytes.len() as u64;
+        if self.pos > 0 {
+            self.compact();
+        }
+        if self.buf.is_empty() {
+            // Nothing pending: bytes before the first 0x7E can never matter.
+            match memchr::memchr(START, bytes) {
+                Some(p) => self.buf.extend_from_slice(&bytes[p..]),
+                None => return,
+            }
+        } else {
+            self.buf.extend_from_slice(bytes);
+        }
+        self.at_end = false;
+    }
+
+    /// Marks the end of the stream: an incomplete candidate is then rejected as
+    /// [`Reject::Truncated`] (and its bytes searched again) instead of waited on. Take the
+    /// remaining frames out with [`next_frame`](Self::next_frame) afterwards.
+    pub fn finish(&mut self) {
+        self.at_end = true;
+    }
+
+    /// Drops the resolved bytes at the front of the buffer.
+    fn compact(&mut self) {
+        let pos = self.pos;
+        self.buf.drain(..pos);
+        if self.scan.next != 0 {
+            self.scan.next -= pos;
+        }
+        self.pos = 0;
+    }
+
+    /// The next frame or rejection, or `None` when more bytes are needed.
+    pub fn next_frame(&mut self) -> Option<Result<Frame<'_>, Reject>> {
+        if self.scan.next == 0 {
+            // Hunt for the next delimiter.
+            let rest = self.buf.get(self.pos..).unwrap_or_default();
+            let Some(k) = memchr::memchr(START, rest) else {
+                self.buf.clear();
+                self.pos = 0;
+                return None;
+            };
+            self.pos += k;
+        }
+        let step = match self.mode {
+            ApiMode::Unescaped => self.step_unescaped(),
+            ApiMode::Escaped => self.step_escaped(),
+        };
+        match step {
+            Step::Wait => None,
+            Step::Reject(reason, resume) => {
+                self.scan = Scan::default();
+                self.pos = resume;
+                self.stats.rejected[reason.index()] += 1;
+                Some(Err(reason))
+            }
+            Step::Good { start, end, next } => {
+                self.scan = Scan::default();
+                self.pos = next;
+                let src = match self.mode {
+                    ApiMode::Unescaped => &self.buf,
+                    ApiMode::Escaped => &self.scratch,
+                };
+                let data = src.get(start..end).unwrap_or_default();
+                Some(match Frame::parse(data) {
+                    Ok(frame) => {
+                        self.stats.accepted[frame.kind().index()] += 1;
+                        Ok(frame)
+                    }
+                    Err(reason) => {
+                        self.stats.rejected[reason.index()] += 1;
+                        Err(reason)
+                    }
+                })
+            }
+        }
+    }
+
+    /// Mode 1: the candidate at `pos` (a 0x7E).
+    fn step_unescaped(&mut self) -> Step {
+        let p = self.pos;
+        let retry = p + 1;
+        let incomplete = if self.at_end {
+            Step::Reject(Reject::Truncated, retry)
+        } else {
+            Step::Wait
+        };
+        let Some(len) = be16(&self.buf, p + 1) else {
+            return incomplete;
+        };
+        let len = usize::from(len);
+        if len == 0 {
+            return Step::Reject(Reject::ZeroLength, retry);
+        }
+        if len > MAX_FRAME_DATA {
+            return Step::Reject(Reject::TooLong, retry);
+        }
+        let start = p + 3;
+        let end = start + len;
+        let Some(data) = self.buf.get(start..=end) else {
+            return incomplete;
+        };
+        if byte_sum(data) == 0xFF {
+            Step::Good {
+                start,
+                end,
+                next: end + 1,
+            }
+        } else {
+            Step::Reject(Reject::BadChecksum, retry)
+        }
+    }
+
+    /// Mode 2: unescapes the candidate at `pos` into `scratch`, resuming where the last call
+    /// stopped.
+    fn step_escaped(&mut self) -> Step {
+        let p = self.pos;
+        let retry = p + 1;
+        if self.scan.next == 0 {
+            self.scan = Scan {
+                next: p + 1,
+                need: 2,
+            };
+            self.scratch.clear();
+        }
+        let mut j = self.scan.next;
+        loop {
+            while self.scratch.len() < self.scan.need {
+                let want = self.scan.need - self.scratch.len();
+                let avail = self.buf.get(j..).unwrap_or_default();
+                if avail.is_empty() {
+                    self.scan.next = j;
+                    return if self.at_end {
+                        Step::Reject(Reject::Truncated, retry)
+                    } else {
+                        Step::Wait
+                    };
+                }
+                let run = &avail[..want.min(avail.len())];
+                match memchr::memchr2(START, ESCAPE, run) {
+                    None => {
+                        self.scratch.extend_from_slice(run);
+                        j += run.len();
+                    }
+                    Some(k) => {
+                        self.scratch.extend_from_slice(&run[..k]);
+                        j += k;
+                        if run[k] == START {
+                            return Step::Reject(Reject::Interrupted, j);
+                        }
+                        // An escape: its partner may not have arrived yet.
+                        match self.buf.get(j + 1) {
+                            None => {
+                                self.scan.next = j;
+                                return if self.at_end {
+                                    Step::Reject(Reject::Truncated, retry)
+                                } else {
+                                    Step::Wait
+                                };
+                            }
+                            Some(&START) => return Step::Reject(Reject::Interrupted, j + 1),
+                            Some(&b) => {
+                                self.scratch.push(b ^ 0x20);
+                                j += 2;
+                            }
+                        }
+                    }
+                }
+            }
+            if self.scan.need == 2 {
+                let len = usize::from(u16::from_be_bytes([self.scratch[0], self.scratch[1]]));
+                if len == 0 {
+                    return Step::Reject(Reject::ZeroLength, retry);
+                }
+                if len > MAX_FRAME_DATA {
+                    return Step::Reject(Reject::TooLong, retry);
+                }
+                self.scan.need = 2 + len + 1;
+                continue;
+            }
+            let data = self.scratch.get(2..).unwrap_or_default();
+            return if byte_sum(data) == 0xFF {
+                Step::Good {
+                    start: 2,
+                    end: self.scratch.len() - 1,
+                    next: j,
+                }
+            } else {
+                Step::Reject(Reject::BadChecksum, retry)
+            };
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frames(mode: ApiMode, wire: &[u8]) -> (Vec<Vec<u8>>, Vec<Reject>) {
+        let mut dec = FrameDecoder::new(mode);
+        dec.push(wire);
+        dec.finish();
+        let (mut good, mut bad) = (Vec::new(), Vec::new());
+        while let Some(r) = dec.next_frame() {
+            match r {
+                Ok(f) => {
+                    let mut d = Vec::new();
+                    f.write_frame_data(&mut d);
+                    good.push(d);
+                }
+                Err(e) => bad.push(e),
+            }
+        }
+        (good, bad)
+    }
+
+    #[test]
+    fn checksum_matches_digi_example() {
+        // Digi's documented AT command frame: 7E 00 04 08 01 4E 49 5F.
+        assert_eq!(checksum(&[0x08, 0x01, 0x4E, 0x49]), 0x5F);
+    }
+
+    #[test]
+    fn escapes_in_mode_2() {
+        let mut out = Vec::new();
+        encode_frame_data(&[0x8A, 0x7E, 0x11], ApiMode::Escaped, &mut out);
+        assert_eq!(
+            out,
+            vec![0x7E, 0x00, 0x03, 0x8A, 0x7D, 0x5E, 0x7D, 0x31, 0xE6]
+        );
+    }
+
+    #[test]
+    fn good_frame_behind_bad_length_is_found() {
+        for mode in [ApiMode::Unescaped, ApiMode::Escaped] {
+            let mut good = Vec::new();
+            encode_frame_data(&[0x8A, 0x02], mode, &mut good);
+            // A candidate that claims 100 bytes swallows the good frame; rescan finds it.
+            let mut wire = vec![0x7E, 0x00, 0x64, 0x01];
+            wire.extend_from_slice(&good);
+            wire.extend(std::iter::repeat_n(0x00, 120));
+            let (g, b) = frames(mode, &wire);
+            assert_eq!(g, vec![vec![0x8A, 0x02]], "{mode:?}");
+            assert_eq!(b.len(), 1, "{mode:?}: {b:?}");
+        }
+    }
+
+    #[test]
+    fn zero_and_huge_lengths_reject_at_once() {
+        let (g, b) = frames(
+            ApiMode::Unescaped,
+            &[0x7E, 0x00, 0x00, 0xFF, 0x7E, 0xFF, 0xF0],
+        );
+        assert!(g.is_empty());
+        assert_eq!(b, vec![Reject::ZeroLength, Reject::TooLong]);
+    }
+
+    #[test]
+    fn raw_delimiter_interrupts_in_mode_2() {
+        let mut wire = vec![0x7E, 0x00, 0x05, 0x90, 0x7D];
+        encode_frame_data(&[0x8A, 0x00], ApiMode::Escaped, &mut wire);
+        let (g, b) = frames(ApiMode::Escaped, &wire);
+        assert_eq!(g, vec![vec![0x8A, 0x00]]);
+        assert_eq!(b, vec![Reject::Interrupted]);
+    }
+
+    #[test]
+    fn waits_for_more_then_truncates_at_end() {
+        let mut dec = FrameDecoder::new(ApiMode::Unescaped);
+        dec.push(&[0x7E, 0x00, 0x02, 0x8A]);
+        assert_eq!(dec.next_frame(), None);
+        assert_eq!(dec.buffered(), 4);
+        dec.finish();
+        assert_eq!(dec.next_frame(), Some(Err(Reject::Truncated)));
+        assert_eq!(dec.next_frame(), None);
+        assert_eq!(dec.buffered(), 0);
+    }
+
+    #[test]
+    fn short_frame_for_its_type_is_counted() {
+        let (g, b) = frames(ApiMode::Escaped, &{
+            let mut w = Vec::new();
+            encode_frame_data(&[0x90, 0x00, 0x13], ApiMode::Escaped, &mut w);
+            w
+        });
+        assert!(g.is_empty());
+        assert_eq!(b, vec![Reject::ShortForType]);
+    }
+}
