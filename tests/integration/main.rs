@@ -1,1 +1,6 @@
-//! The one integration-test binary.
+//! The one integration-test binary: every area of the program, driven from outside.
+
+mod cli_decode;
+mod corpus;
+mod protocol;
+mod util;

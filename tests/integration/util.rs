@@ -1,0 +1,65 @@
+//! Small helpers shared by the tests.
+
+use pns_station::protocol::xbee::{ApiMode, Frame, FrameDecoder, Reject};
+
+/// What a frame decoder made of a stream: every frame's data (type byte first) or rejection,
+/// in order.
+#[derive(Debug, PartialEq, Eq)]
+pub enum Item {
+    Frame(Vec<u8>),
+    Rejected(Reject),
+}
+
+/// Decodes `wire` pushed in chunks of `chunk` bytes, then finishes the stream.
+pub fn frame_items(mode: ApiMode, wire: &[u8], chunk: usize) -> Vec<Item> {
+    let mut dec = FrameDecoder::new(mode);
+    let mut items = Vec::new();
+    let drain = |dec: &mut FrameDecoder, items: &mut Vec<Item>| {
+        while let Some(r) = dec.next_frame() {
+            items.push(match r {
+                Ok(f) => Item::Frame(frame_data(&f)),
+                Err(e) => Item::Rejected(e),
+            });
+        }
+    };
+    for c in wire.chunks(chunk.max(1)) {
+        dec.push(c);
+        drain(&mut dec, &mut items);
+        assert!(
+            dec.buffered() <= pns_station::protocol::xbee::MAX_CANDIDATE_WIRE_BYTES,
+            "decoder holds {} bytes after draining",
+            dec.buffered()
+        );
+    }
+    dec.finish();
+    drain(&mut dec, &mut items);
+    items
+}
+
+/// A frame's data, type byte first.
+pub fn frame_data(f: &Frame<'_>) -> Vec<u8> {
+    let mut d = Vec::new();
+    f.write_frame_data(&mut d);
+    d
+}
+
+/// Upper-case hex.
+pub fn hex(b: &[u8]) -> String {
+    use std::fmt::Write as _;
+    b.iter().fold(String::new(), |mut s, x| {
+        let _ = write!(s, "{x:02X}");
+        s
+    })
+}
+
+/// Bytes from hex.
+pub fn unhex(s: &str) -> Vec<u8> {
+    (0..s.len() / 2)
+        .map(|i| u8::from_str_radix(&s[2 * i..2 * i + 2], 16).expect("hex"))
+        .collect()
+}
+
+/// The framing corpus folder in this repository.
+pub fn corpus_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/xbee")
+}
