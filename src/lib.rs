@@ -4,7 +4,9 @@
 //! model, recording and replay, the simulator, the GUI) build on them. See `docs/` for the
 //! architecture and the wire protocol.
 
+pub mod algo;
 pub mod cli;
 pub mod protocol;
+pub mod recording;
 pub mod rng;
 pub mod sample;

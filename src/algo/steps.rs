@@ -1,0 +1,329 @@
+//! Step detection: the paper's method to the letter, and our default.
+//!
+//! **Paper** (eq. 2): Σa = (1/W)·Σ over the last W samples of (ax² + ay² + az²), in g²; a step
+//! is counted each time Σa rises through the threshold Th (from below Th to Th or above). W and
+//! Th are in samples and g², so the method's behaviour depends on the sample rate: W = 10 at
+//! 50 Hz smooths over 0.2 s, at 100 Hz over 0.1 s. [`PaperDetector`].
+//!
+//! **Default** ([`StepDetector`]): the same physics — each step is one bounce of the body's
+//! acceleration magnitude — made independent of the rate, the placement and the person:
+//! 1. input is resampled to 50 Hz, so every window below is in seconds;
+//! 2. the magnitude ‖a‖ is low-passed (2nd-order Butterworth, 3 Hz: walking and running
+//!    cadences sit at 1.4–3.3 Hz, while the heel-strike/push-off double peaks that make the paper's
+//!    method overcount at the waist and in a back pocket sit near 10 Hz);
+//! 3. its slow mean (gravity and posture, time constant 1.5 s) is removed;
+//! 4. a Schmitt trigger counts one step per bounce: it arms when the signal falls below
+//!    −h/2 and fires when it then rises above +h, where h follows the recent amplitude
+//!    (a fraction of the running RMS, so a soft shuffle and a hard run both count once per bounce)
+//!    but never drops below a floor set by the per-wearer *sensitivity*;
+//! 5. a step is at least 0.25 s after the last (no one takes four steps a second walking);
+//! 6. steps count only in bouts: the first [`StepParams::min_bout`] steps of a walk, each within
+//!    2 s of the one before, are held back until the bout is confirmed, so standing up,
+//!    gesturing or putting the unit down does not add steps.
+//!
+//! Sensitivity 1–10 (default 5) sets the floor of h: 1 counts only firm steps (0.12 g bounces),
+//! 10 counts very gentle ones (0.02 g). A caregiver raises it for a wearer with a shuffling
+//! gait whose steps are missed, and lowers it when sitting fidgets are counted.
+
+use super::Sample;
+use super::resample::Resampler;
+
+/// The paper's step detector (eq. 2 and the crossing rule), on samples at a fixed rate.
+#[derive(Clone, Debug)]
+pub struct PaperDetector {
+    window: usize,
+    threshold_g2: f64,
+    ring: Vec<f64>,
+    at: usize,
+    filled: usize,
+    sum: f64,
+    above: bool,
+    /// Samples seen (for recomputing the sum now and then, against drift).
+    seen: u64,
+}
+
+impl PaperDetector {
+    /// The paper's W = 10 samples.
+    pub const DEFAULT_WINDOW: usize = 10;
+    /// The paper's Th = 1.3 g².
+    pub const DEFAULT_THRESHOLD_G2: f64 = 1.3;
+
+    /// A detector with window `window` samples (at least 1) and threshold `threshold_g2`.
+    #[must_use]
+    pub fn new(window: usize, threshold_g2: f64) -> Self {
+        let window = window.max(1);
+        Self {
+            window,
+            threshold_g2,
+            ring: vec![0.0; window],
+            at: 0,
+            filled: 0,
+            sum: 0.0,
+            above: false,
+            seen: 0,
+        }
+    }
+
+    /// Σa after the last sample, g² (`None` until W samples have been seen).
+    #[must_use]
+    pub fn level_g2(&self) -> Option<f64> {
+        (self.filled == self.window).then(|| self.sum / self.window as f64)
+    }
+
+    /// Feeds one sample (g); true when it completes a step.
+    pub fn push(&mut self, a_g: [f64; 3]) -> bool {
+        let v = super::norm2(a_g);
+        let slot = &mut self.ring[self.at];
+        self.sum += v - *slot;
+        *slot = v;
+        self.at = (self.at + 1) % self.window;
+        self.filled = (self.filled + 1).min(self.window);
+        self.seen += 1;
+        if self.seen.is_multiple_of(4096) {
+            self.sum = self.ring.iter().sum();
+        }
+        let Some(level) = self.level_g2() else {
+            return false;
+        };
+        let now_above = level >= self.threshold_g2;
+        let step = now_above && !self.above;
+        self.above = now_above;
+        step
+    }
+}
+
+/// Runs the paper's detector over samples at a fixed rate; returns the indices of the samples
+/// that completed a step.
+#[must_use]
+pub fn paper_steps(samples: &[[f64; 3]], window: usize, threshold_g2: f64) -> Vec<usize> {
+    let mut d = PaperDetector::new(window, threshold_g2);
+    samples
+        .iter()
+        .enumerate()
+        .filter_map(|(i, a)| d.push(*a).then_some(i))
+        .collect()
+}
+
+/// Settings of the default detector.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct StepParams {
+    /// 1 (firm steps only) ..= 10 (gentle steps too); 5 by default.
+    pub sensitivity: u8,
+    /// Shortest time between two steps, s.
+    pub min_interval_s: f64,
+    /// Steps needed, each within [`Self::max_gap_s`] of the last, before a walk counts.
+    pub min_bout: usize,
+    /// Longest time between two steps of one walk, s.
+    pub max_gap_s: f64,
+}
+
+impl Default for StepParams {
+    fn default() -> Self {
+        Self {
+            sensitivity: 5,
+            min_interval_s: 0.25,
+            min_bout: 4,
+            max_gap_s: 2.0,
+        }
+    }
+}
+
+impl StepParams {
+    /// The floor of the trigger level for this sensitivity, g.
+    #[must_use]
+    pub fn floor_g(&self) -> f64 {
+        let s = f64::from(self.sensitivity.clamp(1, 10));
+        // Geometric from 0.12 g at 1 to 0.02 g at 10.
+        0.12 * (0.02f64 / 0.12).powf((s - 1.0) / 9.0)
+    }
+}
+
+/// Internal rate of the default detector, Hz.
+pub const INTERNAL_RATE_HZ: f64 = 50.0;
+/// Low-pass corner, Hz.
+const LOWPASS_HZ: f64 = 3.0;
+/// Time constant of the removed slow mean, s.
+const MEAN_TAU_S: f64 = 1.5;
+/// Time constant of the amplitude estimate, s.
+const RMS_TAU_S: f64 = 2.0;
+/// The trigger level as a fraction of the running RMS.
+const RMS_FRACTION: f64 = 0.7;
+
+/// A 2nd-order Butterworth low-pass (bilinear transform), direct form II transposed.
+#[derive(Clone, Debug)]
+struct Biquad {
+    b: [f64; 3],
+    a: [f64; 2],
+    z: [f64; 2],
+}
+
+impl Biquad {
+    fn lowpass(corner_hz: f64, rate_hz: f64) -> Self {
+        let k = (std::f64::consts::PI * corner_hz / rate_hz).tan();
+        let q = std::f64::consts::FRAC_1_SQRT_2;
+        let norm = 1.0 / (1.0 + k / q + k * k);
+        let b0 = k * k * norm;
+        Self {
+            b: [b0, 2.0 * b0, b0],
+            a: [2.0 * (k * k - 1.0) * norm, (1.0 - k / q + k * k) * norm],
+            z: [0.0; 2],
+        }
+    }
+
+    fn reset_to(&mut self, x: f64) {
+        // Steady state for a constant input x.
+        let y = x;
+        self.z[0] = y - self.b[0] * x;
+        self.z[1] = self.b[2] * x - self.a[1] * y;
+        self.z[0] = self.b[1] * x - self.a[0] * y + self.z[1];
+    }
+
+    fn push(&mut self, x: f64) -> f64 {
+        let y = self.b[0] * x + self.z[0];
+        self.z[0] = self.b[1] * x - self.a[0] * y + self.z[1];
+        self.z[1] = self.b[2] * x - self.a[1] * y;
+        y
+    }
+}
+
+/// The default step detector: feed raw samples with their own timestamps, at any rate.
+#[derive(Clone, Debug)]
+pub struct StepDetector {
+    params: StepParams,
+    resampler: Resampler,
+    lowpass: Biquad,
+    started: bool,
+    mean: f64,
+    ms: f64,
+    armed: bool,
+    last_candidate_s: f64,
+    /// Candidate steps of a walk not yet confirmed.
+    pending: Vec<f64>,
+    in_bout: bool,
+    /// Mean step interval of the walk under way, s.
+    mean_interval_s: Option<f64>,
+    /// Confirmed steps not yet taken out.
+    out: Vec<f64>,
+}
+
+impl StepDetector {
+    /// A detector with the given settings.
+    #[must_use]
+    pub fn new(params: StepParams) -> Self {
+        Self {
+            params,
+            resampler: Resampler::new(INTERNAL_RATE_HZ),
+            lowpass: Biquad::lowpass(LOWPASS_HZ, INTERNAL_RATE_HZ),
+            started: false,
+            mean: 0.0,
+            ms: 0.0,
+            armed: false,
+            last_candidate_s: f64::NEG_INFINITY,
+            pending: Vec::new(),
+            in_bout: false,
+            mean_interval_s: None,
+            out: Vec::new(),
+        }
+    }
+
+    /// The settings in force.
+    #[must_use]
+    pub fn params(&self) -> StepParams {
+        self.params
+    }
+
+    /// Feeds one raw sample; returns the times (s) of the steps confirmed by it (usually none,
+    /// sometimes several when a walk is confirmed).
+    pub fn push(&mut self, s: Sample) -> std::vec::Drain<'_, f64> {
+        let mut resampler = self.resampler;
+        resampler.push(s, |r| self.step_internal(r));
+        self.resampler = resampler;
+        self.out.drain(..)
+    }
+
+    fn step_internal(&mut self, s: Sample) {
+        let dt = 1.0 / INTERNAL_RATE_HZ;
+        let m = super::norm2(s.a_g).sqrt();
+        if !self.started {
+            self.started = true;
+            self.lowpass.reset_to(m);
+            self.mean = m;
+        }
+        let lp = self.lowpass.push(m);
+        self.mean += (lp - self.mean) * (dt / MEAN_TAU_S);
+        let d = lp - self.mean;
+        self.ms += (d * d - self.ms) * (dt / RMS_TAU_S);
+        let h = (RMS_FRACTION * self.ms.sqrt()).max(self.params.floor_g());
+        if d < -0.5 * h {
+            self.armed = true;
+        } else if self.armed && d > h && s.t_s - self.last_candidate_s >= self.params.min_interval_s
+        {
+            self.armed = false;
+            self.candidate(s.t_s);
+        }
+    }
+
+    fn candidate(&mut self, t_s: f64) {
+        let gap = t_s - self.last_candidate_s;
+        self.last_candidate_s = t_s;
+        // A walk goes on while steps keep their rhythm: a gap much longer than the walk's own
+        // step interval (or than `max_gap_s`) ends it.
+        let limit = match self.mean_interval_s {
+            Some(m) if self.in_bout => (PAUSE_FACTOR * m).min(self.params.max_gap_s),
+            _ => self.params.max_gap_s,
+        };
+        if gap > limit {
+            self.pending.clear();
+            self.in_bout = false;
+            self.mean_interval_s = None;
+        }
+        if self.in_bout {
+            if let Some(m) = &mut self.mean_interval_s {
+                *m += 0.2 * (gap - *m);
+            }
+            self.out.push(t_s);
+            return;
+        }
+        self.pending.push(t_s);
+        let need = self.params.min_bout.max(1);
+        if self.pending.len() > need {
+            self.pending.remove(0);
+        }
+        if self.pending.len() == need && regular(&self.pending) {
+            self.in_bout = true;
+            let span = self.pending.last().copied().unwrap_or(t_s) - self.pending[0];
+            self.mean_interval_s = Some(span / (need.max(2) - 1) as f64);
+            self.out.append(&mut self.pending);
+        }
+    }
+}
+
+/// How much longer than the walk's mean step interval a gap may be before the walk ends.
+const PAUSE_FACTOR: f64 = 1.8;
+/// How much the strides of a starting walk may differ.
+const REGULARITY: f64 = 1.6;
+
+/// Whether these step times are alike enough to be a walk: the strides (spans of two steps, so
+/// that a foot or waist unit whose left and right steps differ is still regular) differ by at
+/// most [`REGULARITY`] times.
+fn regular(times: &[f64]) -> bool {
+    let mut lo = f64::INFINITY;
+    let mut hi = 0.0f64;
+    for w in times.windows(3) {
+        let d = w[2] - w[0];
+        lo = lo.min(d);
+        hi = hi.max(d);
+    }
+    times.len() < 3 || hi <= REGULARITY * lo
+}
+
+/// Runs the default detector over a whole recording; returns the step times, s.
+#[must_use]
+pub fn default_steps(samples: &[Sample], params: StepParams) -> Vec<f64> {
+    let mut d = StepDetector::new(params);
+    let mut out = Vec::new();
+    for s in samples {
+        out.extend(d.push(*s));
+    }
+    out
+}
