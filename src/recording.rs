@@ -1,0 +1,338 @@
+//! Accelerometer recordings from files: our CSV (`t_s,ax,ay,az[,heading1_deg[,heading2_deg]]`,
+//! g or m/s²), the two Oxford step-counter formats and the gaitmap foot-IMU format, plain or
+//! gzip-compressed (recognised by content, not by name).
+//!
+//! Errors say what is wrong and where: `FILE:LINE: message`.
+
+use std::io::Read as _;
+use std::path::{Path, PathBuf};
+
+use crate::algo::{STANDARD_GRAVITY, Sample};
+
+/// The gaitmap example's sample rate, Hz.
+const GAITMAP_RATE_HZ: f64 = 204.8;
+
+/// Acceleration units of a CSV file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Units {
+    /// Standard gravities.
+    G,
+    /// Metres per second squared (converted with 9.80665 m/s² per g).
+    Ms2,
+}
+
+/// The layout a file was recognised as.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// Header `t_s,ax,ay,az` and optionally `heading1_deg`, `heading2_deg` (or the ActiGraph
+    /// raw export's `t_unix_s,x_g,y_g,z_g`).
+    Csv,
+    /// Oxford validation set: `timestamp_ns, ax, ay, az, app, truth, hw` (m/s², no header).
+    OxfordValidation,
+    /// Oxford optimisation subset: `timestamp_ns, 3, ax, ay, az` (m/s², no header).
+    OxfordOptimisation,
+    /// gaitmap: two header rows (sensor, axis), 204.8 Hz, m/s²; the left sensor by default.
+    Gaitmap,
+}
+
+/// A loaded recording.
+#[derive(Clone, Debug, Default)]
+pub struct Recording {
+    /// Samples in g, time in s from the first sample.
+    pub samples: Vec<Sample>,
+    /// Compass headings per sample, degrees (CSV with heading columns only).
+    pub headings: Vec<[Option<f64>; 2]>,
+    /// Step times the file itself records as ground truth (Oxford validation), s.
+    pub truth_step_times_s: Vec<f64>,
+}
+
+/// A file that could not be read or understood.
+#[derive(Debug, thiserror::Error)]
+pub enum LoadError {
+    /// The file could not be opened or read.
+    #[error("cannot read {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The content is wrong at a line.
+    #[error("{path}:{line}: {message}")]
+    Bad {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number (0 = the file as a whole).
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// Reads a file, gunzipping it when it starts with the gzip magic.
+pub fn read_text(path: &Path) -> Result<String, LoadError> {
+    let io = |source| LoadError::Io {
+        path: path.to_owned(),
+        source,
+    };
+    let bytes = std::fs::read(path).map_err(io)?;
+    let bytes = if bytes.starts_with(&[0x1F, 0x8B]) {
+        let mut out = Vec::new();
+        flate2::read::MultiGzDecoder::new(&bytes[..])
+            .read_to_end(&mut out)
+            .map_err(io)?;
+        out
+    } else {
+        bytes
+    };
+    String::from_utf8(bytes).map_err(|e| LoadError::Bad {
+        path: path.to_owned(),
+        line: 0,
+        message: format!(
+            "not text (invalid UTF-8 at byte {})",
+            e.utf8_error().valid_up_to()
+        ),
+    })
+}
+
+/// Recognises the layout from the first line.
+#[must_use]
+pub fn recognise(first_line: &str) -> Option<Format> {
+    let cols: Vec<&str> = first_line.split(',').map(str::trim).collect();
+    if cols.first() == Some(&"sensor") {
+        return Some(Format::Gaitmap);
+    }
+    if cols
+        .first()
+        .is_some_and(|c| c.eq_ignore_ascii_case("t_s") || c.eq_ignore_ascii_case("t_unix_s"))
+    {
+        return Some(Format::Csv);
+    }
+    let numeric = cols.iter().all(|c| c.parse::<f64>().is_ok());
+    match (numeric, cols.len()) {
+        (true, 7) => Some(Format::OxfordValidation),
+        (true, 5) => Some(Format::OxfordOptimisation),
+        _ => None,
+    }
+}
+
+/// Loads a recording. `units` overrides unit recognition for [`Format::Csv`]; `sensor` picks
+/// the gaitmap sensor (`left_sensor` when `None`).
+pub fn load(
+    path: &Path,
+    units: Option<Units>,
+    sensor: Option<&str>,
+) -> Result<Recording, LoadError> {
+    let text = read_text(path)?;
+    parse(&text, path, units, sensor)
+}
+
+/// Parses a recording's text (see [`load`]).
+#[allow(clippy::too_many_lines)] // one arm per file layout, each read top to bottom
+pub fn parse(
+    text: &str,
+    path: &Path,
+    units: Option<Units>,
+    sensor: Option<&str>,
+) -> Result<Recording, LoadError> {
+    let bad = |line: usize, message: String| LoadError::Bad {
+        path: path.to_owned(),
+        line,
+        message,
+    };
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
+    let Some((_, first)) = lines.next() else {
+        return Err(bad(0, "the file is empty".into()));
+    };
+    let format = recognise(first).ok_or_else(|| {
+        bad(
+            1,
+            "unknown layout: expected a header `t_s,ax,ay,az`, an Oxford step-counter file or a gaitmap IMU file".into(),
+        )
+    })?;
+    let num = |line: usize, field: &str, what: &str| -> Result<f64, LoadError> {
+        field
+            .trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| bad(line, format!("{what} is not a number: {:?}", field.trim())))
+    };
+    let mut rec = Recording::default();
+    let mut scale = 1.0 / STANDARD_GRAVITY;
+    match format {
+        Format::Csv => {
+            let header: Vec<String> = first.split(',').map(|c| c.trim().to_lowercase()).collect();
+            let want = ["t_s", "ax", "ay", "az"];
+            // The ActiGraph raw exports of ../shared/data: unix time, acceleration in g.
+            let actigraph = ["t_unix_s", "x_g", "y_g", "z_g"];
+            let is_actigraph = header.len() == 4 && header[..] == actigraph;
+            if is_actigraph && units.is_none() {
+                return parse(text, path, Some(Units::G), sensor);
+            }
+            if !is_actigraph && (header.len() < 4 || header[..4] != want) {
+                return Err(bad(
+                    1,
+                    format!("header must start t_s,ax,ay,az; found {first:?}"),
+                ));
+            }
+            let h1 = header.iter().position(|c| c == "heading1_deg");
+            let h2 = header.iter().position(|c| c == "heading2_deg");
+            for (i, l) in lines {
+                let n = i + 1;
+                let f: Vec<&str> = l.split(',').collect();
+                if f.len() != header.len() {
+                    return Err(bad(
+                        n,
+                        format!("{} fields, the header has {}", f.len(), header.len()),
+                    ));
+                }
+                let t = num(n, f[0], "t_s")?;
+                if let Some(prev) = rec.samples.last()
+                    && t < prev.t_s
+                {
+                    return Err(bad(
+                        n,
+                        format!("time goes backwards ({t} after {})", prev.t_s),
+                    ));
+                }
+                rec.samples.push(Sample {
+                    t_s: t,
+                    a_g: [
+                        num(n, f[1], "ax")?,
+                        num(n, f[2], "ay")?,
+                        num(n, f[3], "az")?,
+                    ],
+                });
+                if h1.is_some() || h2.is_some() {
+                    let h = |k: Option<usize>, what| -> Result<Option<f64>, LoadError> {
+                        match k {
+                            None => Ok(None),
+                            Some(k) if f[k].trim().is_empty() => Ok(None),
+                            Some(k) => num(n, f[k], what).map(Some),
+                        }
+                    };
+                    rec.headings
+                        .push([h(h1, "heading1_deg")?, h(h2, "heading2_deg")?]);
+                }
+            }
+            scale = match units {
+                Some(Units::G) => 1.0,
+                Some(Units::Ms2) => 1.0 / STANDARD_GRAVITY,
+                None => {
+                    // Gravity alone makes the median magnitude about 1 in g and 9.8 in m/s².
+                    let mut mags: Vec<f64> = rec
+                        .samples
+                        .iter()
+                        .map(|s| crate::algo::norm2(s.a_g).sqrt())
+                        .collect();
+                    let mid = mags.len() / 2;
+                    if mags.is_empty() {
+                        1.0
+                    } else {
+                        let (_, m, _) = mags.select_nth_unstable_by(mid, f64::total_cmp);
+                        if *m > 4.0 {
+                            1.0 / STANDARD_GRAVITY
+                        } else {
+                            1.0
+                        }
+                    }
+                }
+            };
+        }
+        Format::OxfordValidation | Format::OxfordOptimisation => {
+            let (cols, ax) = if format == Format::OxfordValidation {
+                (7, 1)
+            } else {
+                (5, 2)
+            };
+            let mut last_truth: Option<f64> = None;
+            let mut t0 = None;
+            for (i, l) in std::iter::once((0, first)).chain(lines) {
+                let n = i + 1;
+                let f: Vec<&str> = l.split(',').collect();
+                if f.len() != cols {
+                    return Err(bad(n, format!("{} fields, expected {cols}", f.len())));
+                }
+                let t_ns = num(n, f[0], "timestamp")?;
+                let t0 = *t0.get_or_insert(t_ns);
+                let t = (t_ns - t0) * 1e-9;
+                let a = [
+                    num(n, f[ax], "ax")?,
+                    num(n, f[ax + 1], "ay")?,
+                    num(n, f[ax + 2], "az")?,
+                ];
+                // The validation files start with an all-zero sample before the sensor runs.
+                if a.iter().all(|v| v.abs() < f64::MIN_POSITIVE) {
+                    continue;
+                }
+                if let Some(prev) = rec.samples.last()
+                    && t < prev.t_s
+                {
+                    continue; // out-of-order timestamps from the phone: drop
+                }
+                rec.samples.push(Sample { t_s: t, a_g: a });
+                if format == Format::OxfordValidation {
+                    let truth = num(n, f[5], "truth steps")?;
+                    if let Some(p) = last_truth {
+                        for _ in 0..(truth - p).max(0.0) as usize {
+                            rec.truth_step_times_s.push(t);
+                        }
+                    }
+                    last_truth = Some(truth);
+                }
+            }
+        }
+        Format::Gaitmap => {
+            let sensor = sensor.unwrap_or("left_sensor");
+            let sensors: Vec<&str> = first.split(',').map(str::trim).collect();
+            let Some((i2, axes_line)) = lines.next() else {
+                return Err(bad(2, "the axis header row is missing".into()));
+            };
+            let axes: Vec<&str> = axes_line.split(',').map(str::trim).collect();
+            let col = |axis: &str| {
+                sensors
+                    .iter()
+                    .zip(&axes)
+                    .position(|(s, a)| *s == sensor && *a == axis)
+                    .ok_or_else(|| bad(i2 + 1, format!("no column {sensor}/{axis}")))
+            };
+            let cx = [col("acc_x")?, col("acc_y")?, col("acc_z")?];
+            for (k, (i, l)) in lines.enumerate() {
+                let n = i + 1;
+                let f: Vec<&str> = l.split(',').collect();
+                if f.len() != sensors.len() {
+                    return Err(bad(
+                        n,
+                        format!("{} fields, expected {}", f.len(), sensors.len()),
+                    ));
+                }
+                rec.samples.push(Sample {
+                    t_s: k as f64 / GAITMAP_RATE_HZ,
+                    a_g: [
+                        num(n, f[cx[0]], "acc_x")?,
+                        num(n, f[cx[1]], "acc_y")?,
+                        num(n, f[cx[2]], "acc_z")?,
+                    ],
+                });
+            }
+        }
+    }
+    if rec.samples.len() < 2 {
+        return Err(bad(0, "fewer than two samples".into()));
+    }
+    let t0 = rec.samples[0].t_s;
+    for s in &mut rec.samples {
+        s.t_s -= t0;
+        for v in &mut s.a_g {
+            *v *= scale;
+        }
+    }
+    for t in &mut rec.truth_step_times_s {
+        *t -= t0;
+    }
+    Ok(rec)
+}
