@@ -2,6 +2,7 @@
 //! standard error and exit code 2.
 
 mod decode;
+mod measure;
 
 use std::path::PathBuf;
 
@@ -22,6 +23,7 @@ pub struct Cli {
 
 /// The subcommands.
 #[derive(Debug, Subcommand)]
+#[allow(clippy::doc_markdown)] // these lines are the --help text, shown as written
 pub enum Command {
     /// Decode a raw serial capture into JSON lines (protocol.md §5); counts go to standard error
     Decode {
@@ -31,6 +33,71 @@ pub enum Command {
         /// The capture; standard input when absent or `-`
         file: Option<PathBuf>,
     },
+    /// Count steps in an accelerometer recording (CSV t_s,ax,ay,az, plain or .gz, or an Oxford or gaitmap file)
+    Steps {
+        /// The recording
+        file: PathBuf,
+        /// paper: eq. (2) as published; default: rate- and placement-independent
+        #[arg(long, value_enum, default_value_t = measure::Method::Default)]
+        method: measure::Method,
+        /// Rate the input is resampled to before the paper method, Hz
+        #[arg(long = "rate", default_value_t = 50.0)]
+        rate_hz: f64,
+        /// Paper method: moving-average window W, samples
+        #[arg(long, default_value_t = 10)]
+        window: usize,
+        /// Paper method: threshold Th, g²
+        #[arg(long = "threshold", default_value_t = 1.3)]
+        threshold_g2: f64,
+        /// Acceleration units of a t_s,ax,ay,az file (recognised when absent)
+        #[arg(long, value_enum)]
+        units: Option<crate::recording::Units>,
+    },
+    /// Activity counts per minute and level of a recording
+    Counts {
+        /// The recording
+        file: PathBuf,
+        /// Rate the input is resampled to, Hz
+        #[arg(long = "rate", default_value_t = 50.0)]
+        rate_hz: f64,
+        /// Acceleration units (recognised when absent)
+        #[arg(long, value_enum)]
+        units: Option<crate::recording::Units>,
+    },
+    /// Fit the five-coefficient compass deviation curve to a calibration swing
+    CompassFit {
+        /// CSV measured_deg,true_deg or measured1_deg,measured2_deg,true_deg
+        file: PathBuf,
+    },
+    /// Dead-reckon a track from a recording with compass headings
+    Track {
+        /// CSV t_s,ax,ay,az,heading1_deg[,heading2_deg]
+        file: PathBuf,
+        /// Stride, m (default 0.714, the paper's)
+        #[arg(long = "stride")]
+        stride_m: Option<f64>,
+        /// Compass mode
+        #[arg(long, value_enum, default_value_t = CompassArg::Single)]
+        compass: CompassArg,
+        /// Compensation A of eq. (5), degrees (default 10.2 single, 5 dual)
+        #[arg(long = "comp-a", allow_negative_numbers = true)]
+        comp_a_deg: Option<f64>,
+        /// A calibration: the JSON compass-fit printed, or its CSV input
+        #[arg(long)]
+        calibration: Option<PathBuf>,
+        /// Acceleration units (recognised when absent)
+        #[arg(long, value_enum)]
+        units: Option<crate::recording::Units>,
+    },
+}
+
+/// Compass mode on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum CompassArg {
+    /// One compass.
+    Single,
+    /// Two compasses, 180° apart.
+    Dual,
 }
 
 /// Runs the program; returns the process exit code.
@@ -53,6 +120,38 @@ pub fn main() -> i32 {
     };
     let result = match cli.command {
         Some(Command::Decode { api_mode, file }) => decode::run(api_mode, file.as_deref()),
+        Some(Command::Steps {
+            file,
+            method,
+            rate_hz,
+            window,
+            threshold_g2,
+            units,
+        }) => measure::steps(&file, method, rate_hz, window, threshold_g2, units),
+        Some(Command::Counts {
+            file,
+            rate_hz,
+            units,
+        }) => measure::counts(&file, rate_hz, units),
+        Some(Command::CompassFit { file }) => measure::compass_fit(&file),
+        Some(Command::Track {
+            file,
+            stride_m,
+            compass,
+            comp_a_deg,
+            calibration,
+            units,
+        }) => measure::track(
+            &file,
+            stride_m,
+            match compass {
+                CompassArg::Single => crate::algo::heading::CompassMode::Single,
+                CompassArg::Dual => crate::algo::heading::CompassMode::Dual,
+            },
+            comp_a_deg,
+            calibration.as_deref(),
+            units,
+        ),
         None => {
             use clap::CommandFactory;
             let _ = Cli::command().print_help();

@@ -1,6 +1,8 @@
 //! The one integration-test binary: every area of the program, driven from outside.
 
+mod algo;
 mod cli_decode;
+mod cli_measure;
 mod corpus;
 mod protocol;
 mod util;

@@ -1,0 +1,283 @@
+//! `steps`, `counts`, `compass-fit` and `track`: the algorithms run on a recording, one JSON
+//! object on standard output.
+
+use std::path::Path;
+
+use anyhow::{Context as _, bail};
+use serde_json::json;
+
+use crate::algo::counts::{CutPoints, minute_counts};
+use crate::algo::heading::{self, CompassMode, Compensation, Deviation};
+use crate::algo::resample::resample;
+use crate::algo::steps::{StepDetector, StepParams, default_steps, paper_steps};
+use crate::algo::stride::DEFAULT_STRIDE_M;
+use crate::algo::track::{DeadReckoner, Position};
+use crate::recording::{Units, load, read_text};
+
+/// Step-detection method.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Method {
+    /// The paper's eq. (2): moving average of ax²+ay²+az² over W samples crossing Th.
+    Paper,
+    /// Our rate- and placement-independent detector.
+    Default,
+}
+
+/// `pns-station steps`.
+pub fn steps(
+    file: &Path,
+    method: Method,
+    rate_hz: f64,
+    window: usize,
+    threshold_g2: f64,
+    units: Option<Units>,
+) -> anyhow::Result<()> {
+    if !(1.0..=1000.0).contains(&rate_hz) {
+        bail!("--rate must be between 1 and 1000 Hz, got {rate_hz}");
+    }
+    if window == 0 || window > 1000 {
+        bail!("--window must be between 1 and 1000 samples, got {window}");
+    }
+    if !(threshold_g2 > 0.0 && threshold_g2.is_finite()) {
+        bail!("--threshold must be a positive number of g², got {threshold_g2}");
+    }
+    let rec = load(file, units, None)?;
+    let (times, name): (Vec<f64>, &str) = match method {
+        Method::Paper => {
+            let fixed = resample(&rec.samples, rate_hz);
+            let a: Vec<[f64; 3]> = fixed.iter().map(|s| s.a_g).collect();
+            let idx = paper_steps(&a, window, threshold_g2);
+            (idx.iter().map(|&i| fixed[i].t_s).collect(), "paper")
+        }
+        Method::Default => (
+            default_steps(&rec.samples, StepParams::default()),
+            "default",
+        ),
+    };
+    let rounded: Vec<f64> = times
+        .iter()
+        .map(|t| (t * 1000.0).round() / 1000.0)
+        .collect();
+    println!(
+        "{}",
+        json!({"steps": times.len(), "step_times_s": rounded, "method": name, "rate_hz": rate_hz})
+    );
+    Ok(())
+}
+
+/// `pns-station counts`.
+pub fn counts(file: &Path, rate_hz: f64, units: Option<Units>) -> anyhow::Result<()> {
+    if !(1.0..=1000.0).contains(&rate_hz) {
+        bail!("--rate must be between 1 and 1000 Hz, got {rate_hz}");
+    }
+    let rec = load(file, units, None)?;
+    let fixed = resample(&rec.samples, rate_hz);
+    let cuts = CutPoints::default();
+    let minutes: Vec<_> = minute_counts(&fixed)
+        .into_iter()
+        .map(|m| json!({"minute": m.minute, "counts": m.counts, "level": cuts.level(m.counts).name()}))
+        .collect();
+    println!("{}", json!({"minutes": minutes, "rate_hz": rate_hz}));
+    Ok(())
+}
+
+/// Reads a headed CSV into rows of numbers, with `FILE:LINE:` errors.
+fn numeric_csv(file: &Path, want: &[&[&str]]) -> anyhow::Result<(usize, Vec<Vec<f64>>)> {
+    let text = read_text(file)?;
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
+    let (_, header) = lines
+        .next()
+        .with_context(|| format!("{}: the file is empty", file.display()))?;
+    let cols: Vec<String> = header.split(',').map(|c| c.trim().to_lowercase()).collect();
+    let Some(layout) = want
+        .iter()
+        .position(|w| cols.iter().map(String::as_str).eq(w.iter().copied()))
+    else {
+        let options: Vec<String> = want.iter().map(|w| w.join(",")).collect();
+        bail!(
+            "{}:1: header must be one of {}; found {header:?}",
+            file.display(),
+            options.join(" or ")
+        );
+    };
+    let mut rows = Vec::new();
+    for (i, l) in lines {
+        let f: Vec<&str> = l.split(',').map(str::trim).collect();
+        if f.len() != cols.len() {
+            bail!(
+                "{}:{}: {} fields, the header has {}",
+                file.display(),
+                i + 1,
+                f.len(),
+                cols.len()
+            );
+        }
+        let mut row = Vec::with_capacity(f.len());
+        for (k, v) in f.iter().enumerate() {
+            let x: f64 = v
+                .parse()
+                .ok()
+                .filter(|x: &f64| x.is_finite())
+                .with_context(|| {
+                    format!(
+                        "{}:{}: {} is not a number: {v:?}",
+                        file.display(),
+                        i + 1,
+                        cols[k]
+                    )
+                })?;
+            row.push(x);
+        }
+        rows.push(row);
+    }
+    Ok((layout, rows))
+}
+
+/// `pns-station compass-fit`.
+pub fn compass_fit(file: &Path) -> anyhow::Result<()> {
+    let (layout, rows) = numeric_csv(
+        file,
+        &[
+            &["measured_deg", "true_deg"],
+            &["measured1_deg", "measured2_deg", "true_deg"],
+        ],
+    )?;
+    let pairs: Vec<(f64, f64)> = rows
+        .iter()
+        .map(|r| {
+            if layout == 0 {
+                (r[0], r[1])
+            } else {
+                (heading::dual(r[0], r[1]), r[2])
+            }
+        })
+        .collect();
+    let fit = heading::fit(&pairs).with_context(|| file.display().to_string())?;
+    let d = fit.deviation;
+    println!(
+        "{}",
+        json!({
+            "coefficients": {"a": d.a, "b": d.b, "c": d.c, "d": d.d, "e": d.e},
+            "residual_max_deg": fit.residual_max_deg,
+            "residual_rms_deg": fit.residual_rms_deg,
+            "raw_max_deg": fit.raw_max_deg,
+            "compass": if layout == 0 { "single" } else { "dual" },
+            "pairs": pairs.len(),
+        })
+    );
+    Ok(())
+}
+
+/// Reads a calibration file: the JSON `compass-fit` printed, or its CSV input.
+fn calibration(file: &Path) -> anyhow::Result<Deviation> {
+    let text = read_text(file)?;
+    if let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) {
+        let c = &v["coefficients"];
+        let get = |k: &str| {
+            c[k].as_f64()
+                .with_context(|| format!("{}: coefficients.{k} is missing", file.display()))
+        };
+        return Ok(Deviation {
+            a: get("a")?,
+            b: get("b")?,
+            c: get("c")?,
+            d: get("d")?,
+            e: get("e")?,
+        });
+    }
+    let (layout, rows) = numeric_csv(
+        file,
+        &[
+            &["measured_deg", "true_deg"],
+            &["measured1_deg", "measured2_deg", "true_deg"],
+        ],
+    )?;
+    let pairs: Vec<(f64, f64)> = rows
+        .iter()
+        .map(|r| {
+            if layout == 0 {
+                (r[0], r[1])
+            } else {
+                (heading::dual(r[0], r[1]), r[2])
+            }
+        })
+        .collect();
+    Ok(heading::fit(&pairs)
+        .with_context(|| file.display().to_string())?
+        .deviation)
+}
+
+/// `pns-station track`.
+pub fn track(
+    file: &Path,
+    stride_m: Option<f64>,
+    compass: CompassMode,
+    comp_a_deg: Option<f64>,
+    calibration_file: Option<&Path>,
+    units: Option<Units>,
+) -> anyhow::Result<()> {
+    let stride = stride_m.unwrap_or(DEFAULT_STRIDE_M);
+    if !(0.3..=1.5).contains(&stride) {
+        bail!("--stride must be between 0.3 and 1.5 m, got {stride}");
+    }
+    let comp = match (comp_a_deg, calibration_file) {
+        (Some(_), Some(_)) => bail!("give --comp-a or --calibration, not both"),
+        (Some(a), None) => {
+            if !(-30.0..=30.0).contains(&a) {
+                bail!("--comp-a must be between -30 and 30 degrees, got {a}");
+            }
+            Compensation::PaperA(a)
+        }
+        (None, Some(f)) => Compensation::Fitted(calibration(f)?),
+        (None, None) => Compensation::PaperA(match compass {
+            CompassMode::Single => 10.2,
+            CompassMode::Dual => 5.0,
+        }),
+    };
+    let rec = load(file, units, None)?;
+    if rec.headings.is_empty() {
+        bail!(
+            "{}:1: track needs a heading1_deg column (t_s,ax,ay,az,heading1_deg[,heading2_deg])",
+            file.display()
+        );
+    }
+    if compass == CompassMode::Dual && rec.headings.iter().all(|h| h[1].is_none()) {
+        bail!(
+            "{}:1: --compass dual needs a heading2_deg column",
+            file.display()
+        );
+    }
+    let mut det = StepDetector::new(StepParams::default());
+    let mut dr = DeadReckoner::new(Position::default(), 0.0);
+    let mut out = vec![json!([0.0, 0.0, 0.0])];
+    let mut n = 0u64;
+    // Headings at each input sample, to look up the heading at each step's time.
+    let times: Vec<f64> = rec.samples.iter().map(|s| s.t_s).collect();
+    for s in &rec.samples {
+        for t in det.push(*s).collect::<Vec<_>>() {
+            let i = times.partition_point(|x| *x < t).min(times.len() - 1);
+            let [h1, h2] = rec.headings[i];
+            let Some(h1) = h1 else { continue };
+            let phi = heading::heading(h1, h2, compass, comp);
+            let p = dr.step(stride, phi);
+            n += 1;
+            out.push(json!([
+                (t * 1000.0).round() / 1000.0,
+                round_cm(p.east_m),
+                round_cm(p.north_m)
+            ]));
+        }
+    }
+    println!(
+        "{}",
+        json!({"steps": n, "distance_m": round_cm(n as f64 * stride), "track": out})
+    );
+    Ok(())
+}
+
+fn round_cm(v: f64) -> f64 {
+    (v * 100.0).round() / 100.0
+}

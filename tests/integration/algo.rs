@@ -1,0 +1,225 @@
+//! The algorithms on synthetic signals with a known truth: the paper's step method behaves as
+//! the paper says, the heading fit leaves at most ±1°, dead reckoning closes the square.
+
+use pns_station::algo::Sample;
+use pns_station::algo::counts::{COUNTS_PER_G_S, CountsMeter, CutPoints, Level};
+use pns_station::algo::heading::{self, CompassMode, Compensation, Deviation};
+use pns_station::algo::steps::{StepParams, default_steps, paper_steps};
+use pns_station::algo::stride::{Sex, suggested_stride_m};
+use pns_station::algo::track::{DeadReckoner, Position};
+use pns_station::rng::Rng;
+
+/// A chest-like walk: a clean vertical bounce per step (1 g ± 0.45 g at 1.8 steps/s) with white
+/// noise of `noise_g` per axis, at 50 Hz. Returns the samples and the true step count.
+fn chest_walk(steps: usize, noise_g: f64, seed: u64) -> (Vec<[f64; 3]>, usize) {
+    let mut rng = Rng::new(seed);
+    let rate = 50.0;
+    let f = 1.8;
+    let n = (steps as f64 / f * rate) as usize + 100;
+    let a = (0..n)
+        .map(|i| {
+            let t = i as f64 / rate;
+            let bounce = if t > 1.0 && t < 1.0 + steps as f64 / f {
+                0.45 * (std::f64::consts::TAU * f * (t - 1.0)).sin()
+            } else {
+                0.0
+            };
+            [
+                noise_g * rng.normal(),
+                noise_g * rng.normal(),
+                1.0 + bounce + noise_g * rng.normal(),
+            ]
+        })
+        .collect();
+    (a, steps)
+}
+
+#[test]
+fn paper_window_10_counts_a_noisy_walk_that_windows_1_and_5_miscount() {
+    let (a, truth) = chest_walk(100, 0.12, 7);
+    let count = |w| paper_steps(&a, w, 1.3).len();
+    assert_eq!(count(10), truth, "W = 10");
+    assert!(count(1) > truth + 5, "W = 1 gave {}", count(1));
+    assert!(count(5) > truth, "W = 5 gave {}", count(5));
+}
+
+#[test]
+fn default_method_counts_the_same_walk_at_any_rate() {
+    let (a, truth) = chest_walk(100, 0.12, 9);
+    for (every, rate) in [(1, 50.0), (2, 25.0)] {
+        let samples: Vec<Sample> = a
+            .iter()
+            .enumerate()
+            .step_by(every)
+            .map(|(i, a)| Sample {
+                t_s: i as f64 / 50.0,
+                a_g: *a,
+            })
+            .collect();
+        let n = default_steps(&samples, StepParams::default()).len();
+        assert!(
+            (n as i64 - truth as i64).abs() <= 1,
+            "{rate} Hz: {n} of {truth}"
+        );
+    }
+}
+
+#[test]
+fn default_method_ignores_sitting_still() {
+    let mut rng = Rng::new(3);
+    let samples: Vec<Sample> = (0..50 * 600)
+        .map(|i| Sample {
+            t_s: f64::from(i) / 50.0,
+            a_g: [
+                0.3 + 0.004 * rng.normal(),
+                0.01 * rng.normal(),
+                0.95 + 0.004 * rng.normal(),
+            ],
+        })
+        .collect();
+    assert_eq!(default_steps(&samples, StepParams::default()).len(), 0);
+}
+
+#[test]
+fn counts_scale_gives_the_papers_figures() {
+    // A signal whose mean absolute dynamic acceleration summed over the axes is `level` g.
+    let minute = |level: f64| {
+        let mut m = CountsMeter::new();
+        let mut last = None;
+        for i in 0..=(50 * 120) {
+            let t = f64::from(i) / 50.0;
+            // A square wave of ±level on z has mean |·| = level.
+            let s = if (i / 10) % 2 == 0 { level } else { -level };
+            if let Some(done) = m.push(t, [0.0, 0.0, 1.0 + s]) {
+                last = Some(done.counts);
+            }
+        }
+        last.expect("a whole minute")
+    };
+    let expect = |g: f64| g * 60.0 * COUNTS_PER_G_S;
+    for (g, paper) in [(0.03, 50.0), (0.4, 650.0), (1.3, 2100.0)] {
+        let c = f64::from(minute(g));
+        assert!((c - expect(g)).abs() / expect(g) < 0.05, "{g} g: {c}");
+        assert!(
+            (c - paper).abs() / paper < 0.15,
+            "{g} g: {c} vs the paper's {paper}"
+        );
+    }
+    let cuts = CutPoints::default();
+    assert_eq!(cuts.level(50), Level::Sitting);
+    assert_eq!(cuts.level(650), Level::Walking);
+    assert_eq!(cuts.level(2100), Level::Running);
+}
+
+#[test]
+fn posture_alone_makes_no_counts() {
+    let mut m = CountsMeter::new();
+    let mut counts = Vec::new();
+    for i in 0..(50 * 180) {
+        let t = f64::from(i) / 50.0;
+        // Lying tilted: |ax| + |ay| + |az| = 1.6 g, but nothing moves.
+        if let Some(c) = m.push(t, [0.57, 0.57, 0.57]) {
+            counts.push(c.counts);
+        }
+    }
+    assert_eq!(counts, vec![0, 0]);
+}
+
+/// A compass with the paper's ±12.5° sinusoidal error, a phase offset and a second harmonic.
+fn reading(true_deg: f64) -> f64 {
+    let t = true_deg.to_radians();
+    heading::wrap_deg(true_deg + 12.5 * (t + 0.35).sin() + 2.0 * (2.0 * t + 1.0).sin() + 0.8)
+}
+
+#[test]
+fn five_coefficient_fit_leaves_at_most_one_degree() {
+    let swing: Vec<(f64, f64)> = (0..72)
+        .map(|k| f64::from(k) * 5.0)
+        .map(|t| (reading(t), t))
+        .collect();
+    let fit = heading::fit(&swing).expect("fit");
+    assert!(fit.raw_max_deg > 12.0, "{}", fit.raw_max_deg);
+    assert!(fit.residual_max_deg <= 1.0, "{fit:?}");
+    // And on headings the swing did not contain.
+    for k in 0..360 {
+        let t = f64::from(k) + 0.5;
+        let e = heading::diff_deg(fit.deviation.correct(reading(t)), t);
+        assert!(e.abs() <= 1.0, "{t}: {e}");
+    }
+    // The paper's single A cannot do as well on this compass.
+    let paper = swing
+        .iter()
+        .map(|(r, t)| heading::diff_deg(heading::compensate(*r, 10.2), *t).abs())
+        .fold(0.0, f64::max);
+    assert!(paper > 4.0, "{paper}");
+}
+
+#[test]
+fn dual_compass_wraps_correctly_at_north() {
+    for (t1, t2, want) in [
+        (359.0, 181.0, 0.0),
+        (1.0, 179.0, 0.0),
+        (10.0, 190.0, 10.0),
+        (200.0, 20.0, 200.0),
+        (358.0, 180.0, 359.0),
+    ] {
+        let got = heading::dual(t1, t2);
+        assert!(
+            heading::diff_deg(got, want).abs() < 1e-9,
+            "{t1} {t2}: {got}"
+        );
+    }
+    // Errors of opposite sign cancel.
+    let h = heading::dual(90.0 + 12.0, 270.0 - 12.0);
+    assert!((h - 90.0).abs() < 1e-9);
+}
+
+#[test]
+fn fitted_track_closes_the_papers_square_within_half_a_metre() {
+    // 10 m square walked twice, 14 steps of 0.714 m a side.
+    let comp = |c: Compensation| {
+        let mut dr = DeadReckoner::new(Position::default(), 0.0);
+        for _ in 0..2 {
+            for side in [0.0, 90.0, 180.0, 270.0] {
+                for _ in 0..14 {
+                    dr.step(
+                        0.714,
+                        heading::heading(reading(side), None, CompassMode::Single, c),
+                    );
+                }
+            }
+        }
+        dr.position.east_m.hypot(dr.position.north_m)
+    };
+    let swing: Vec<(f64, f64)> = (0..36)
+        .map(|k| f64::from(k) * 10.0)
+        .map(|t| (reading(t), t))
+        .collect();
+    let fitted = comp(Compensation::Fitted(
+        heading::fit(&swing).expect("fit").deviation,
+    ));
+    let raw = comp(Compensation::Fitted(Deviation::default()));
+    assert!(fitted <= 0.5, "fitted closes at {fitted} m");
+    assert!(raw > 2.0 * fitted, "raw {raw} m");
+}
+
+#[test]
+fn stride_suggestions_follow_the_paper() {
+    assert!((suggested_stride_m(30, Sex::Male) - 0.745).abs() < 1e-9);
+    assert!((suggested_stride_m(45, Sex::Male) - 0.712).abs() < 1e-9);
+    assert!((suggested_stride_m(55, Sex::Male) - 0.678).abs() < 1e-9);
+    assert!((suggested_stride_m(80, Sex::Male) - 0.63).abs() < 1e-9);
+    let w = suggested_stride_m(45, Sex::Female);
+    assert!((0.562..=0.612).contains(&w), "{w}");
+}
+
+#[test]
+fn north_is_cos_and_east_is_sin() {
+    let mut dr = DeadReckoner::new(Position::default(), 0.0);
+    let p = dr.step(1.0, 90.0);
+    assert!((p.east_m - 1.0).abs() < 1e-12 && p.north_m.abs() < 1e-12);
+    // On a map whose up points 90° east of magnetic north, walking east is walking up.
+    let mut dr = DeadReckoner::new(Position::default(), 90.0);
+    let p = dr.step(1.0, 90.0);
+    assert!((p.north_m - 1.0).abs() < 1e-12 && p.east_m.abs() < 1e-12);
+}
