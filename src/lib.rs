@@ -10,3 +10,4 @@ pub mod protocol;
 pub mod recording;
 pub mod rng;
 pub mod sample;
+pub mod sim;

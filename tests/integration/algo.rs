@@ -223,3 +223,87 @@ fn north_is_cos_and_east_is_sin() {
     let p = dr.step(1.0, 90.0);
     assert!((p.north_m - 1.0).abs() < 1e-12 && p.east_m.abs() < 1e-12);
 }
+
+/// The paper's two compasses, as a model consistent with every figure it reports: compass 1
+/// errs by 10.6·sin θ − 4.5·cos θ + 1.1·sin 2θ (within ±12.5°, sin-shaped; ±5.2° after eq. (5)
+/// with A = 10.2°), compass 2, turned 180°, by −3.2·sin θ + 3.2·cos θ + 4.5·sin 2θ, so that
+/// their eq. (6) combination is within ±6.1° and, with A = 5°, within ±4.3°.
+fn paper_compasses(true_deg: f64) -> (f64, f64) {
+    let t = true_deg.to_radians();
+    let d1 = 10.6 * t.sin() - 4.5 * t.cos() + 1.1 * (2.0 * t).sin();
+    let d2 = -3.2 * t.sin() + 3.2 * t.cos() + 4.5 * (2.0 * t).sin();
+    (
+        heading::wrap_deg(true_deg + d1),
+        heading::wrap_deg(true_deg + 180.0 + d2),
+    )
+}
+
+fn max_error(f: impl Fn(f64) -> f64) -> f64 {
+    (0..3600)
+        .map(|k| f64::from(k) / 10.0)
+        .map(|t| heading::diff_deg(f(t), t).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn the_papers_compass_model_matches_its_figures() {
+    let one = |t| paper_compasses(t).0;
+    let both = |t| {
+        let (a, b) = paper_compasses(t);
+        heading::dual(a, b)
+    };
+    let within = |got: f64, paper: f64| (got - paper).abs() <= 0.4;
+    assert!(within(max_error(one), 12.5), "{}", max_error(one));
+    assert!(within(
+        max_error(|t| heading::compensate(one(t), 10.2)),
+        5.2
+    ));
+    assert!(within(max_error(both), 6.1), "{}", max_error(both));
+    assert!(within(
+        max_error(|t| heading::compensate(both(t), 5.0)),
+        4.3
+    ));
+}
+
+/// Walks the paper's 10 m square twice (14 steps of 0.714 m a side); returns the distance
+/// between the end and the start, m.
+fn square_closure(heading_of: impl Fn(f64, f64) -> f64) -> f64 {
+    let mut dr = DeadReckoner::new(Position::default(), 0.0);
+    for _ in 0..2 {
+        for side in [0.0, 90.0, 180.0, 270.0] {
+            let (h1, h2) = paper_compasses(side);
+            for _ in 0..14 {
+                dr.step(0.714, heading_of(h1, h2));
+            }
+        }
+    }
+    dr.position.east_m.hypot(dr.position.north_m)
+}
+
+#[test]
+fn the_papers_square_closes_within_1_5_m_and_within_0_5_m_when_fitted() {
+    let paper = square_closure(|a, b| {
+        heading::heading(a, Some(b), CompassMode::Dual, Compensation::PaperA(5.0))
+    });
+    assert!(paper <= 1.5, "dual + A = 5: {paper} m");
+    // A calibration swing of the dual combination, every 15 degrees.
+    let swing: Vec<(f64, f64)> = (0..24)
+        .map(|k| f64::from(k) * 15.0)
+        .map(|t| {
+            let (a, b) = paper_compasses(t);
+            (heading::dual(a, b), t)
+        })
+        .collect();
+    let fit = heading::fit(&swing).expect("fit");
+    let fitted = square_closure(|a, b| {
+        heading::heading(
+            a,
+            Some(b),
+            CompassMode::Dual,
+            Compensation::Fitted(fit.deviation),
+        )
+    });
+    assert!(fitted <= 0.5, "dual + fit: {fitted} m");
+    let raw = square_closure(|a, _| a);
+    assert!(raw > 3.0 * paper.max(fitted), "uncorrected: {raw} m");
+}

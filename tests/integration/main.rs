@@ -5,4 +5,5 @@ mod cli_decode;
 mod cli_measure;
 mod corpus;
 mod protocol;
+mod sim;
 mod util;

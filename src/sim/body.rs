@@ -1,0 +1,267 @@
+//! What the wearer unit's accelerometer feels: 3-axis acceleration in g for a placement and an
+//! activity, as the SMB380 delivers it (±2 g, 10 bits: 3.9 mg steps, clipped).
+//!
+//! Axes of the unit: x forward, y left, z up (gravity reads +1 g on z when upright).
+//!
+//! Each step is drawn on its own: its length follows the cadence with a few per cent of
+//! jitter, its strength varies from step to step, and left and right steps differ. The shapes
+//! follow the paper's Fig. 9–11 and gait biomechanics:
+//! * **chest**: one smooth, symmetric vertical bounce per step (±0.45 g walking), small
+//!   forward and sideways sway;
+//! * **waist**: the same bounce with a second (push-off) hump and a left/right asymmetry
+//!   (the unit sits on one hip);
+//! * **ankle**: a sharp impact of up to 2 g when its own foot lands, a weaker one when the
+//!   other foot does, and the swing of its own leg in between;
+//! * **running**: faster (2.7 steps/s) and about three times stronger, clipped at ±2 g.
+//!
+//! Sitting adds breathing, small fidgets and sensor noise; lying turns gravity onto x; a unit
+//! taken off lies still on a table.
+
+use crate::rng::Rng;
+
+/// Where the unit is worn.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Placement {
+    /// On the chest (a neck strap or clip).
+    Chest,
+    /// On a belt at the right hip.
+    Waist,
+    /// Strapped above the right ankle.
+    Ankle,
+}
+
+/// What the wearer is doing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Motion {
+    /// Sitting (or standing) still, with breathing and small fidgets.
+    Sitting,
+    /// Lying down.
+    Lying,
+    /// Walking, in place or along a path.
+    Walking,
+    /// Running, in place or along a path.
+    Running,
+    /// The unit is off the body, lying still.
+    NotWorn,
+}
+
+impl Motion {
+    /// Steps per second.
+    #[must_use]
+    pub fn cadence_hz(self) -> f64 {
+        match self {
+            Self::Walking => 1.8,
+            Self::Running => 2.7,
+            _ => 0.0,
+        }
+    }
+
+    /// Whether this motion takes steps.
+    #[must_use]
+    pub fn is_stepping(self) -> bool {
+        matches!(self, Self::Walking | Self::Running)
+    }
+}
+
+/// One step's own parameters.
+#[derive(Clone, Copy, Debug)]
+struct StepShape {
+    start_s: f64,
+    duration_s: f64,
+    /// Vertical bounce, g.
+    strength: f64,
+    /// Waist: the weight of the second hump, 0..1.
+    hump: f64,
+    /// Whether the right foot (the unit's side) lands at this step's start.
+    right: bool,
+}
+
+/// The SMB380 at ±2 g: 10-bit two's complement, 256 LSB/g.
+#[must_use]
+pub fn quantise(a_g: f64) -> f64 {
+    (a_g.clamp(-2.0, 2.0 - 1.0 / 256.0) * 256.0).round() / 256.0
+}
+
+/// A body and its unit, sampled in time order.
+#[derive(Clone, Debug)]
+pub struct Body {
+    placement: Placement,
+    rng: Rng,
+    motion: Motion,
+    step: Option<StepShape>,
+    right_next: bool,
+    /// Steps begun (the truth).
+    steps: u64,
+    fidget: [f64; 3],
+    fidget_until_s: f64,
+}
+
+/// Waist: weight of the push-off hump, 0..1.
+const WAIST_HUMP: f64 = 0.3;
+/// Waist: bounce of right (the unit's side) and left steps relative to the chest's.
+const WAIST_RIGHT: f64 = 1.15;
+const WAIST_LEFT: f64 = 0.85;
+
+/// Vertical bounce of a running step, g.
+const RUN_BOUNCE_G: f64 = 1.5;
+
+/// Vertical bounce of a walking step, g.
+const WALK_BOUNCE_G: f64 = 0.44;
+
+/// Sensor noise per axis, g (SMB380 at 25 Hz bandwidth is about 2 mg; mounting adds some).
+const NOISE_G: f64 = 0.004;
+
+impl Body {
+    /// A body with a unit at `placement`, its randomness from `seed`.
+    #[must_use]
+    pub fn new(placement: Placement, seed: u64) -> Self {
+        Self {
+            placement,
+            rng: Rng::new(seed),
+            motion: Motion::Sitting,
+            step: None,
+            right_next: true,
+            steps: 0,
+            fidget: [0.0; 3],
+            fidget_until_s: 0.0,
+        }
+    }
+
+    /// Steps begun so far (ground truth).
+    #[must_use]
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Changes what the wearer does from now on.
+    pub fn set_motion(&mut self, motion: Motion) {
+        if motion != self.motion {
+            self.motion = motion;
+            self.step = None;
+        }
+    }
+
+    /// What the wearer does.
+    #[must_use]
+    pub fn motion(&self) -> Motion {
+        self.motion
+    }
+
+    /// The acceleration at time `t_s` (call with increasing times), quantised as the unit
+    /// reads it. Returns it and whether a step began since the last call.
+    pub fn sample(&mut self, t_s: f64) -> ([f64; 3], bool) {
+        let mut began = false;
+        let mut a = match self.motion {
+            Motion::NotWorn | Motion::Sitting => [0.0, 0.0, 1.0],
+            Motion::Lying => [1.0, 0.0, 0.0],
+            Motion::Walking | Motion::Running => {
+                began = self.advance_step(t_s);
+                self.gait(t_s)
+            }
+        };
+        if matches!(self.motion, Motion::Sitting | Motion::Lying) {
+            self.add_rest_motion(t_s, &mut a);
+        }
+        let noise = if self.motion == Motion::NotWorn {
+            NOISE_G * 0.5
+        } else {
+            NOISE_G
+        };
+        for v in &mut a {
+            *v = quantise(*v + noise * self.rng.normal());
+        }
+        (a, began)
+    }
+
+    fn advance_step(&mut self, t_s: f64) -> bool {
+        let due = self.step.is_none_or(|s| t_s >= s.start_s + s.duration_s);
+        if !due {
+            return false;
+        }
+        let start = self.step.map_or(t_s, |s| s.start_s + s.duration_s);
+        let period = 1.0 / self.motion.cadence_hz();
+        let running = self.motion == Motion::Running;
+        let right = self.right_next;
+        self.right_next = !right;
+        self.step = Some(StepShape {
+            start_s: start,
+            duration_s: period * (1.0 + 0.03 * self.rng.normal()).clamp(0.85, 1.15),
+            strength: if running { RUN_BOUNCE_G } else { WALK_BOUNCE_G }
+                * (1.0 + 0.08 * self.rng.normal()).clamp(0.7, 1.3),
+            hump: WAIST_HUMP * (1.0 + 0.3 * self.rng.normal()).clamp(0.3, 1.7),
+            right,
+        });
+        self.steps += 1;
+        true
+    }
+
+    /// Acceleration during a step (before noise).
+    fn gait(&self, t_s: f64) -> [f64; 3] {
+        let Some(s) = self.step else {
+            return [0.0, 0.0, 1.0];
+        };
+        let u = ((t_s - s.start_s) / s.duration_s).clamp(0.0, 1.0);
+        let tau = std::f64::consts::TAU;
+        let side = if s.right { 1.0 } else { -1.0 };
+        let bounce = s.strength * (tau * u).cos();
+        let sway = 0.35 * s.strength * side * (std::f64::consts::PI * u).sin();
+        let surge = 0.3 * s.strength * (tau * u + 1.2).sin();
+        match self.placement {
+            Placement::Chest => [surge, 0.5 * sway, 1.0 + bounce],
+            Placement::Waist => {
+                // The unit sits on the right hip: right steps load it harder than left ones
+                // (Fig. 10), and loading and push-off put a second hump on each bounce.
+                let k = s.hump;
+                let st = s.strength * if s.right { WAIST_RIGHT } else { WAIST_LEFT };
+                let v = st * ((1.0 - k) * (tau * u).cos() + k * (2.0 * tau * u).cos());
+                [surge, sway, 1.0 + v]
+            }
+            Placement::Ankle => {
+                let dt = (t_s - s.start_s) - 0.03;
+                let own = if s.right { 1.0 } else { 0.3 };
+                let sharp = if self.motion == Motion::Running {
+                    2.2
+                } else {
+                    1.3
+                };
+                let impact = own
+                    * sharp
+                    * (s.strength / WALK_BOUNCE_G).min(1.6)
+                    * (-dt * dt / (2.0 * 0.03 * 0.03)).exp();
+                // The own leg swings forward during the other foot's step.
+                let swing = if s.right {
+                    0.0
+                } else {
+                    0.6 * s.strength / WALK_BOUNCE_G * (tau * u).sin().max(0.0)
+                };
+                [surge + swing, 0.3 * sway, 1.0 + 0.5 * bounce + impact]
+            }
+        }
+    }
+
+    /// Breathing, posture shifts and fidgets while sitting or lying.
+    fn add_rest_motion(&mut self, t_s: f64, a: &mut [f64; 3]) {
+        let breath = 0.006 * (std::f64::consts::TAU * 0.25 * t_s).sin();
+        a[0] += breath;
+        if t_s >= self.fidget_until_s {
+            // A new small movement every few seconds: a hand, a shift on the chair.
+            let scale = if self.motion == Motion::Lying {
+                0.012
+            } else {
+                0.03
+            };
+            // A random direction, a strength within ±20 % of the scale.
+            let d = [self.rng.normal(), self.rng.normal(), self.rng.normal()];
+            let norm = crate::algo::norm2(d).sqrt().max(1e-9);
+            let k = scale * (0.8 + 0.4 * self.rng.f64()) / norm;
+            self.fidget = [k * d[0], k * d[1], k * d[2]];
+            self.fidget_until_s = t_s + 0.5 + 3.0 * self.rng.f64();
+        }
+        let wobble = (std::f64::consts::TAU * 1.3 * t_s).sin();
+        for (v, f) in a.iter_mut().zip(self.fidget) {
+            *v += f * wobble;
+        }
+    }
+}

@@ -1,0 +1,84 @@
+//! The simulated body: its signals give the paper's counts at the waist, and walks whose steps
+//! the station's own detector counts.
+
+use pns_station::algo::Sample;
+use pns_station::algo::counts::CountsMeter;
+use pns_station::algo::steps::{StepParams, default_steps};
+use pns_station::sim::body::{Body, Motion, Placement};
+
+const RATE_HZ: f64 = 50.0;
+
+fn record(body: &mut Body, from_s: f64, seconds: f64, out: &mut Vec<Sample>) -> f64 {
+    let n = (seconds * RATE_HZ) as usize;
+    for i in 0..n {
+        let t = from_s + i as f64 / RATE_HZ;
+        out.push(Sample {
+            t_s: t,
+            a_g: body.sample(t).0,
+        });
+    }
+    from_s + n as f64 / RATE_HZ
+}
+
+#[test]
+fn waist_counts_are_the_papers_for_sitting_walking_and_running_in_place() {
+    for (motion, paper) in [
+        (Motion::Sitting, 50.0),
+        (Motion::Walking, 650.0),
+        (Motion::Running, 2100.0),
+    ] {
+        for seed in 0..3 {
+            let mut body = Body::new(Placement::Waist, seed);
+            body.set_motion(motion);
+            let mut s = Vec::new();
+            record(&mut body, 0.0, 240.0, &mut s);
+            let mut meter = CountsMeter::new();
+            let minutes: Vec<f64> = s
+                .iter()
+                .filter_map(|x| meter.push(x.t_s, x.a_g))
+                .map(|m| f64::from(m.counts))
+                .collect();
+            assert_eq!(minutes.len(), 3);
+            for c in minutes {
+                assert!(
+                    (c - paper).abs() <= 0.15 * paper,
+                    "{motion:?} seed {seed}: {c} vs {paper}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_unit_taken_off_counts_almost_nothing() {
+    let mut body = Body::new(Placement::Chest, 1);
+    body.set_motion(Motion::NotWorn);
+    let mut s = Vec::new();
+    record(&mut body, 0.0, 120.0, &mut s);
+    let mut meter = CountsMeter::new();
+    let first = s
+        .iter()
+        .find_map(|x| meter.push(x.t_s, x.a_g))
+        .expect("a minute");
+    assert!(first.counts < 15, "{first:?}");
+}
+
+#[test]
+fn the_default_detector_counts_simulated_walks_at_every_placement() {
+    for placement in [Placement::Chest, Placement::Waist, Placement::Ankle] {
+        for seed in 0..4 {
+            let mut body = Body::new(placement, 100 + seed);
+            let mut s = Vec::new();
+            let mut t = record(&mut body, 0.0, 3.0, &mut s);
+            body.set_motion(Motion::Walking);
+            while body.steps() < 100 {
+                t = record(&mut body, t, 0.02, &mut s);
+            }
+            t = record(&mut body, t, 0.4, &mut s);
+            body.set_motion(Motion::Sitting);
+            record(&mut body, t, 3.0, &mut s);
+            let n = default_steps(&s, StepParams::default()).len();
+            assert!((98..=102).contains(&n), "{placement:?} seed {seed}: {n}");
+        }
+    }
+}
