@@ -14,12 +14,14 @@
 //! 3. its slow mean (gravity and posture, time constant 1.5 s) is removed;
 //! 4. a Schmitt trigger counts one step per bounce: it arms when the signal falls below
 //!    −h/2 and fires when it then rises above +h, where h follows the recent amplitude
-//!    (a fraction of the running RMS, so a soft shuffle and a hard run both count once per bounce)
+//!    (0.65 × the RMS over the last ~3 s, so a soft shuffle and a hard run both count once per bounce)
 //!    but never drops below a floor set by the per-wearer *sensitivity*;
 //! 5. a step is at least 0.25 s after the last (no one takes four steps a second walking);
-//! 6. steps count only in bouts: the first [`StepParams::min_bout`] steps of a walk, each within
-//!    2 s of the one before, are held back until the bout is confirmed, so standing up,
-//!    gesturing or putting the unit down does not add steps.
+//! 6. steps count only in walks: the first [`StepParams::min_bout`] (4) steps are held back
+//!    until their rhythm confirms a walk (strides, i.e. two-step spans so that unequal left and
+//!    right steps still qualify, within 1.5× of each other), then released together; a walk ends
+//!    at a pause longer than 2.5× its own step interval or 2 s. Standing up, gesturing, putting
+//!    the unit down or a bag swinging after the walk does not add steps.
 //!
 //! Sensitivity 1–10 (default 5) sets the floor of h: 1 counts only firm steps (0.12 g bounces),
 //! 10 counts very gentle ones (0.02 g). A caregiver raises it for a wearer with a shuffling
@@ -145,9 +147,9 @@ const LOWPASS_HZ: f64 = 3.0;
 /// Time constant of the removed slow mean, s.
 const MEAN_TAU_S: f64 = 1.5;
 /// Time constant of the amplitude estimate, s.
-const RMS_TAU_S: f64 = 2.0;
+const RMS_TAU_S: f64 = 3.0;
 /// The trigger level as a fraction of the running RMS.
-const RMS_FRACTION: f64 = 0.7;
+const RMS_FRACTION: f64 = 0.65;
 
 /// A 2nd-order Butterworth low-pass (bilinear transform), direct form II transposed.
 #[derive(Clone, Debug)]
@@ -299,7 +301,7 @@ impl StepDetector {
 }
 
 /// How much longer than the walk's mean step interval a gap may be before the walk ends.
-const PAUSE_FACTOR: f64 = 1.8;
+const PAUSE_FACTOR: f64 = 2.5;
 /// How much the strides of a starting walk may differ.
 const REGULARITY: f64 = 1.6;
 

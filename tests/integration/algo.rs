@@ -307,3 +307,54 @@ fn the_papers_square_closes_within_1_5_m_and_within_0_5_m_when_fitted() {
     let raw = square_closure(|a, _| a);
     assert!(raw > 3.0 * paper.max(fitted), "uncorrected: {raw} m");
 }
+
+/// The real walks of `../shared/data` (present beside the project in CI and on the developers'
+/// machines; required when `CI` is set).
+fn shared_data() -> Option<std::path::PathBuf> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
+    if dir.join("steps_truth.csv").exists() {
+        return Some(dir);
+    }
+    assert!(
+        std::env::var_os("CI").is_none(),
+        "CI must have ../shared/data"
+    );
+    eprintln!("../shared/data is absent: skipping the real-walk test");
+    None
+}
+
+#[test]
+fn default_method_is_within_3_percent_on_every_real_walk() {
+    let Some(dir) = shared_data() else { return };
+    let truth = std::fs::read_to_string(dir.join("steps_truth.csv")).expect("truth");
+    let mut errors = Vec::new();
+    let mut walks: Vec<(std::path::PathBuf, Option<&str>, f64)> = truth
+        .lines()
+        .skip(1)
+        .filter_map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            Some((dir.join(f.first()?), None, f.get(3)?.parse().ok()?))
+        })
+        .collect();
+    for sensor in ["left_sensor", "right_sensor"] {
+        walks.push((
+            dir.join("gaitmap_foot_example/imu_sample.csv.gz"),
+            Some(sensor),
+            58.0,
+        ));
+    }
+    assert!(walks.len() >= 15);
+    for (file, sensor, steps) in walks {
+        let rec = pns_station::recording::load(&file, None, sensor).expect("loads");
+        let n = default_steps(&rec.samples, StepParams::default()).len() as f64;
+        let e = 100.0 * (n - steps) / steps;
+        assert!(
+            e.abs() <= 3.0,
+            "{}: {n} of {steps} ({e:+.1} %)",
+            file.display()
+        );
+        errors.push(e.abs());
+    }
+    let mae = errors.iter().sum::<f64>() / errors.len() as f64;
+    assert!(mae <= 1.5, "mean absolute error {mae:.2} %");
+}

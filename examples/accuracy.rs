@@ -1,0 +1,114 @@
+//! Step-count accuracy of the paper's method and the default method on every real walk in
+//! `../shared/data` (or `PNS_DATA_DIR`): `cargo run --release --example accuracy`.
+//!
+//! Prints a Markdown table (the one in docs/accuracy.md) and the mean absolute error per method.
+
+use std::path::{Path, PathBuf};
+
+use pns_station::algo::resample::{median_rate_hz, resample};
+use pns_station::algo::steps::{PaperDetector, StepParams, default_steps, paper_steps};
+use pns_station::recording::load;
+
+struct Walk {
+    file: PathBuf,
+    label: String,
+    sensor: Option<&'static str>,
+    truth: u64,
+}
+
+fn walks(data: &Path) -> Vec<Walk> {
+    let mut out = Vec::new();
+    let text = std::fs::read_to_string(data.join("steps_truth.csv")).expect("steps_truth.csv");
+    for line in text.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        if f.len() < 4 {
+            continue;
+        }
+        out.push(Walk {
+            file: data.join(f[0]),
+            label: format!("{} ({})", f[1], f[0].split('/').nth(1).unwrap_or("")),
+            sensor: None,
+            truth: f[3].parse().expect("true_steps"),
+        });
+    }
+    // gaitmap: one IMU on each foot; 28 left and 30 right hand-labelled strides, so the walk
+    // has 58 steps, and each foot's sensor should report them all.
+    for sensor in ["left_sensor", "right_sensor"] {
+        out.push(Walk {
+            file: data.join("gaitmap_foot_example/imu_sample.csv.gz"),
+            label: format!("foot ({sensor})"),
+            sensor: Some(sensor),
+            truth: 58,
+        });
+    }
+    out
+}
+
+fn pct(got: usize, truth: u64) -> f64 {
+    100.0 * (got as f64 - truth as f64) / truth as f64
+}
+
+fn main() {
+    let data = std::env::var_os("PNS_DATA_DIR")
+        .map_or_else(|| PathBuf::from("../shared/data"), PathBuf::from);
+    let rates = [25.0, 50.0, 100.0];
+    println!(
+        "| walk | rate in | true | paper 25 Hz | paper 50 Hz | paper 100 Hz | default | default err | default, input at 25 Hz | default, input at 100 Hz |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    let mut abs = vec![Vec::new(); rates.len() + 3];
+    for w in walks(&data) {
+        let rec = match load(&w.file, None, w.sensor) {
+            Ok(r) => r,
+            Err(e) => {
+                eprintln!("skipping: {e}");
+                continue;
+            }
+        };
+        let mut cells = Vec::new();
+        for (k, rate) in rates.iter().enumerate() {
+            let a: Vec<[f64; 3]> = resample(&rec.samples, *rate)
+                .iter()
+                .map(|s| s.a_g)
+                .collect();
+            let n = paper_steps(
+                &a,
+                PaperDetector::DEFAULT_WINDOW,
+                PaperDetector::DEFAULT_THRESHOLD_G2,
+            )
+            .len();
+            let e = pct(n, w.truth);
+            abs[k].push(e.abs());
+            cells.push(format!("{n} ({e:+.1} %)"));
+        }
+        let n = default_steps(&rec.samples, StepParams::default()).len();
+        let e = pct(n, w.truth);
+        abs[rates.len()].push(e.abs());
+        // The same walk as a slower or faster unit would have recorded it.
+        let mut at = Vec::new();
+        for (k, rate) in [25.0, 100.0].iter().enumerate() {
+            let m = default_steps(&resample(&rec.samples, *rate), StepParams::default()).len();
+            let e = pct(m, w.truth);
+            abs[rates.len() + 1 + k].push(e.abs());
+            at.push(format!("{m} ({e:+.1} %)"));
+        }
+        println!(
+            "| {} | {:.0} Hz | {} | {} | {n} | {e:+.1} % | {} |",
+            w.label,
+            median_rate_hz(&rec.samples),
+            w.truth,
+            cells.join(" | "),
+            at.join(" | ")
+        );
+    }
+    let mean = |v: &Vec<f64>| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    println!(
+        "| **mean absolute error** | | | {:.1} % | {:.1} % | {:.1} % | | {:.2} % | {:.2} % | {:.2} % |",
+        mean(&abs[0]),
+        mean(&abs[1]),
+        mean(&abs[2]),
+        mean(&abs[3]),
+        mean(&abs[4]),
+        mean(&abs[5])
+    );
+}
