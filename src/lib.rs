@@ -7,6 +7,7 @@
 pub mod algo;
 pub mod cli;
 pub mod protocol;
+pub mod record;
 pub mod recording;
 pub mod rng;
 pub mod sample;
