@@ -1,5 +1,14 @@
-//! The simulated network: wearers' bodies and units, beacons, the station node.
+//! The simulated network: wearers' bodies and units, beacons, the station node, producing the
+//! bytes a real station node would write, with the ground truth beside them.
 //!
-//! [`body`] synthesises what a wearer's accelerometer feels at each placement and activity.
+//! * [`scenario`]: the RON description of a site, its wearers and their day;
+//! * [`body`]: what a wearer's accelerometer feels;
+//! * [`unit`]: the wearer unit's firmware;
+//! * [`network`]: radio, beacons and station node, in time order;
+//! * [`truth`]: what really happened.
 
 pub mod body;
+pub mod network;
+pub mod scenario;
+pub mod truth;
+pub mod unit;

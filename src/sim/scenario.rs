@@ -1,0 +1,451 @@
+//! Scenarios in RON (`assets/scenarios/*.ron`): the site and its beacons, the wearers and
+//! their day, the radio, the duration and the seed. Read raw, then validated into the same
+//! types with every problem named.
+//!
+//! ```ron
+//! Scenario(
+//!     name: "square-walk",
+//!     duration_s: 150.0,
+//!     seed: 1,
+//!     site: Site(rotation_deg: 0.0, beacons: [
+//!         Beacon(id: 101, name: "Hall", address: 0x0013A20040A10101, east_m: 0.0, north_m: 0.0),
+//!     ]),
+//!     wearers: [Wearer(id: 1, name: "Mr Park", address: 0x0013A20040B20001,
+//!         placement: waist, start: (0.0, 0.0),
+//!         schedule: [Sit(s: 10.0), Walk(path: [(0.0, 10.0), (10.0, 10.0)], laps: 2)])],
+//! )
+//! ```
+
+use serde::{Deserialize, Serialize};
+
+use crate::algo::stride::DEFAULT_STRIDE_M;
+use crate::protocol::pns::Config;
+use crate::sim::body::Placement;
+
+/// A whole simulated network and its day.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Short name, used for files.
+    pub name: String,
+    /// Simulated time, s.
+    pub duration_s: f64,
+    /// Seed of every random choice.
+    #[serde(default)]
+    pub seed: u64,
+    /// Wall-clock start, Unix seconds (so logs and replays show real dates).
+    #[serde(default = "default_start")]
+    pub start_unix_s: i64,
+    /// Accelerometer sample rate of every unit, Hz.
+    #[serde(default = "default_rate")]
+    pub rate_hz: f64,
+    /// XBee API mode of the station node (1 or 2).
+    #[serde(default = "default_api_mode")]
+    pub api_mode: u8,
+    /// The site.
+    pub site: Site,
+    /// The radio.
+    #[serde(default)]
+    pub radio: Radio,
+    /// The wearers.
+    pub wearers: Vec<Wearer>,
+}
+
+fn default_start() -> i64 {
+    // 2026-03-02 00:00:00 UTC, a Monday.
+    1_772_409_600
+}
+fn default_rate() -> f64 {
+    50.0
+}
+fn default_api_mode() -> u8 {
+    2
+}
+
+/// The site: beacons on a map.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Site {
+    /// Map rotation: degrees clockwise from magnetic north to the map's up.
+    #[serde(default)]
+    pub rotation_deg: f64,
+    /// A floor plan image in `assets/`, and its scale.
+    #[serde(default)]
+    pub floor_plan: Option<FloorPlan>,
+    /// The beacons.
+    pub beacons: Vec<Beacon>,
+}
+
+/// A floor-plan image placed on the map.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FloorPlan {
+    /// Image path, relative to `assets/`.
+    pub image: String,
+    /// Metres per image pixel.
+    pub m_per_px: f64,
+    /// Map position of the image's bottom-left corner, (east, north) m.
+    #[serde(default)]
+    pub origin: (f64, f64),
+}
+
+/// A fixed beacon.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Beacon {
+    /// PNS node id.
+    pub id: u16,
+    /// Name shown on the map.
+    pub name: String,
+    /// 64-bit XBee address.
+    pub address: u64,
+    /// Position, m east on the map.
+    pub east_m: f64,
+    /// Position, m north on the map.
+    pub north_m: f64,
+    /// Mains powered (else on battery).
+    #[serde(default = "yes")]
+    pub mains: bool,
+    /// Battery voltage, mV.
+    #[serde(default = "default_beacon_mv")]
+    pub battery_mv: u16,
+    /// Switched off for good from this time on, s (to test "beacon silent").
+    #[serde(default)]
+    pub off_from_s: Option<f64>,
+}
+
+fn yes() -> bool {
+    true
+}
+fn default_beacon_mv() -> u16 {
+    3300
+}
+
+/// The radio between wearers and beacons: log-distance path loss with shadowing.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Radio {
+    /// Received power at 1 m, dBm.
+    pub rssi_at_1m_dbm: f64,
+    /// Path-loss exponent.
+    pub exponent: f64,
+    /// Standard deviation of log-normal shadowing, dB.
+    pub shadowing_db: f64,
+    /// Weakest signal a beacon receives, dBm (with the defaults about 50 m).
+    pub sensitivity_dbm: f64,
+    /// Chance that a message a beacon could hear is lost anyway.
+    pub loss: f64,
+}
+
+impl Default for Radio {
+    fn default() -> Self {
+        Self {
+            rssi_at_1m_dbm: -40.0,
+            exponent: 2.7,
+            shadowing_db: 3.0,
+            sensitivity_dbm: -86.0,
+            loss: 0.02,
+        }
+    }
+}
+
+/// One compass and its deviation δ(θ) = amplitude·sin(θ + phase) + second·sin(2θ).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Compass {
+    /// First-harmonic amplitude, degrees (the paper: 12.5).
+    pub amplitude_deg: f64,
+    /// First-harmonic phase, degrees.
+    pub phase_deg: f64,
+    /// Second-harmonic amplitude, degrees.
+    pub second_deg: f64,
+    /// Reading noise, degrees (1 σ).
+    pub noise_deg: f64,
+}
+
+impl Default for Compass {
+    fn default() -> Self {
+        Self {
+            amplitude_deg: 12.5,
+            phase_deg: 0.0,
+            second_deg: 1.0,
+            noise_deg: 0.5,
+        }
+    }
+}
+
+/// A wearer and their unit.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Wearer {
+    /// PNS node id.
+    pub id: u16,
+    /// Name.
+    pub name: String,
+    /// 64-bit XBee address.
+    pub address: u64,
+    /// Where the unit is worn.
+    pub placement: Placement,
+    /// True stride, m.
+    #[serde(default = "default_stride")]
+    pub stride_m: f64,
+    /// One or two compasses (the second mounted turned by 180°).
+    #[serde(default = "one_compass")]
+    pub compasses: Vec<Compass>,
+    /// Start position (east, north), m.
+    #[serde(default)]
+    pub start: (f64, f64),
+    /// Battery at the start, mV.
+    #[serde(default = "default_wearer_mv")]
+    pub battery_mv: f64,
+    /// Battery drain, mV per hour.
+    #[serde(default = "default_drain")]
+    pub drain_mv_per_h: f64,
+    /// Device time at the start of the scenario, ms (to test wrap-around).
+    #[serde(default)]
+    pub boot_time_ms: u32,
+    /// First sequence number (to test wrap-around).
+    #[serde(default)]
+    pub first_seq: u16,
+    /// The configuration the unit starts with.
+    #[serde(default = "default_config")]
+    pub config: ConfigSpec,
+    /// The day, in order; after the last item the wearer sits.
+    pub schedule: Vec<Activity>,
+}
+
+fn default_stride() -> f64 {
+    DEFAULT_STRIDE_M
+}
+fn one_compass() -> Vec<Compass> {
+    vec![Compass::default()]
+}
+fn default_wearer_mv() -> f64 {
+    4000.0
+}
+fn default_drain() -> f64 {
+    8.0
+}
+fn default_config() -> ConfigSpec {
+    ConfigSpec::from(Config::default())
+}
+
+/// A unit configuration as written in a scenario (the CONFIG fields, by name).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConfigSpec {
+    /// Stride, mm.
+    pub stride_mm: u16,
+    /// Threshold, milli-g².
+    pub threshold_mg2: u16,
+    /// Window, samples.
+    pub window: u8,
+    /// 0 single, 1 dual.
+    pub compass_mode: u8,
+    /// A, tenths of a degree.
+    pub comp_a_ddeg: i16,
+    /// 0 off, 1 on.
+    pub raw_stream: u8,
+}
+
+impl From<Config> for ConfigSpec {
+    fn from(c: Config) -> Self {
+        Self {
+            stride_mm: c.stride_mm,
+            threshold_mg2: c.threshold_mg2,
+            window: c.window,
+            compass_mode: c.compass_mode,
+            comp_a_ddeg: c.comp_a_ddeg,
+            raw_stream: c.raw_stream,
+        }
+    }
+}
+
+impl From<ConfigSpec> for Config {
+    fn from(c: ConfigSpec) -> Self {
+        Self {
+            stride_mm: c.stride_mm,
+            threshold_mg2: c.threshold_mg2,
+            window: c.window,
+            compass_mode: c.compass_mode,
+            comp_a_ddeg: c.comp_a_ddeg,
+            raw_stream: c.raw_stream,
+        }
+    }
+}
+
+/// One item of a wearer's day.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Activity {
+    /// Sit still for `s` seconds.
+    Sit {
+        /// Seconds.
+        s: f64,
+    },
+    /// Lie down for `s` seconds.
+    Lie {
+        /// Seconds.
+        s: f64,
+    },
+    /// Walk in place for `s` seconds.
+    WalkInPlace {
+        /// Seconds.
+        s: f64,
+    },
+    /// Run in place for `s` seconds.
+    RunInPlace {
+        /// Seconds.
+        s: f64,
+    },
+    /// Walk through waypoints (east, north) in metres, `laps` times (default once).
+    Walk {
+        /// Waypoints.
+        path: Vec<(f64, f64)>,
+        /// Times round the path.
+        #[serde(default = "one_lap")]
+        laps: u32,
+    },
+    /// Take the unit off and leave it still for `s` seconds.
+    TakeOff {
+        /// Seconds.
+        s: f64,
+    },
+}
+
+fn one_lap() -> u32 {
+    1
+}
+
+/// What is wrong with a scenario.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The file could not be read.
+    #[error("cannot read {path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The RON did not parse.
+    #[error("{path}:{line}:{col}: {message}")]
+    Syntax {
+        /// The file.
+        path: String,
+        /// Line, 1-based.
+        line: usize,
+        /// Column, 1-based.
+        col: usize,
+        /// What the parser said.
+        message: String,
+    },
+    /// A value is out of range or inconsistent.
+    #[error("{path}: {message}")]
+    Invalid {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+impl Scenario {
+    /// Parses and validates RON text; `path` names it in errors.
+    pub fn from_ron(text: &str, path: &str) -> Result<Self, ScenarioError> {
+        let s: Self = ron::from_str(text).map_err(|e| ScenarioError::Syntax {
+            path: path.to_owned(),
+            line: e.position.line,
+            col: e.position.col,
+            message: e.code.to_string(),
+        })?;
+        s.validate().map_err(|message| ScenarioError::Invalid {
+            path: path.to_owned(),
+            message,
+        })?;
+        Ok(s)
+    }
+
+    /// Reads and validates a scenario file.
+    pub fn load(path: &std::path::Path) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        Self::from_ron(&text, &path.display().to_string())
+    }
+
+    /// Every rule a scenario must follow; the first broken one is named.
+    pub fn validate(&self) -> Result<(), String> {
+        let finite = |v: f64| v.is_finite();
+        if !(self.duration_s > 0.0 && self.duration_s <= 7.0 * 86_400.0) {
+            return Err(format!(
+                "duration_s {} must be in (0, 604800]",
+                self.duration_s
+            ));
+        }
+        if !(1.0..=200.0).contains(&self.rate_hz) {
+            return Err(format!("rate_hz {} must be in 1..=200", self.rate_hz));
+        }
+        if !matches!(self.api_mode, 1 | 2) {
+            return Err(format!("api_mode {} must be 1 or 2", self.api_mode));
+        }
+        if self.site.beacons.is_empty() {
+            return Err("the site has no beacons".into());
+        }
+        let mut ids = std::collections::HashSet::new();
+        let mut addrs = std::collections::HashSet::new();
+        for b in &self.site.beacons {
+            if !ids.insert(b.id) || !addrs.insert(b.address) {
+                return Err(format!(
+                    "beacon {} ({}): id or address used twice",
+                    b.id, b.name
+                ));
+            }
+            if !finite(b.east_m) || !finite(b.north_m) {
+                return Err(format!("beacon {}: position is not finite", b.id));
+            }
+        }
+        let r = &self.radio;
+        if !(r.exponent > 0.0 && (0.0..1.0).contains(&r.loss) && r.shadowing_db >= 0.0) {
+            return Err("radio: exponent must be > 0, loss in [0, 1), shadowing_db >= 0".into());
+        }
+        for w in &self.wearers {
+            if !ids.insert(w.id) || !addrs.insert(w.address) {
+                return Err(format!(
+                    "wearer {} ({}): id or address used twice",
+                    w.id, w.name
+                ));
+            }
+            if !(0.3..=1.5).contains(&w.stride_m) {
+                return Err(format!(
+                    "wearer {}: stride_m {} must be in 0.3..=1.5",
+                    w.id, w.stride_m
+                ));
+            }
+            if !(1..=2).contains(&w.compasses.len()) {
+                return Err(format!("wearer {}: one or two compasses", w.id));
+            }
+            if let Err(e) = Config::from(w.config).check() {
+                return Err(format!("wearer {}: config: {e}", w.id));
+            }
+            for a in &w.schedule {
+                let ok = match a {
+                    Activity::Sit { s }
+                    | Activity::Lie { s }
+                    | Activity::WalkInPlace { s }
+                    | Activity::RunInPlace { s }
+                    | Activity::TakeOff { s } => *s >= 0.0 && s.is_finite(),
+                    Activity::Walk { path, laps } => {
+                        !path.is_empty()
+                            && *laps >= 1
+                            && path.iter().all(|p| finite(p.0) && finite(p.1))
+                    }
+                };
+                if !ok {
+                    return Err(format!("wearer {}: bad schedule item {a:?}", w.id));
+                }
+            }
+        }
+        Ok(())
+    }
+}
