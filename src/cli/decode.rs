@@ -1,4 +1,5 @@
-//! `pns-station decode`: a raw serial capture in, the JSON lines of protocol.md §5 out.
+//! `pns-station decode`: a raw serial capture (or a pns-station log) in, the JSON lines of
+//! protocol.md §5 out.
 
 use std::io::{self, BufWriter, Read, Write};
 use std::path::Path;
@@ -20,7 +21,53 @@ pub fn run(ap: u8, file: Option<&Path>) -> anyhow::Result<()> {
     };
     let name = file.map_or_else(|| "standard input".to_owned(), |p| p.display().to_string());
     let mut out = BufWriter::with_capacity(1 << 16, io::stdout().lock());
+    // A pns-station log: decode the bytes of its records, in the mode it was recorded in.
+    let mut head = [0u8; 8];
+    let mut got = 0;
+    while got < head.len() {
+        match input.read(&mut head[got..]) {
+            Ok(0) => break,
+            Ok(n) => got += n,
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e).with_context(|| format!("cannot read {name}")),
+        }
+    }
+    if head[..got].starts_with(&[0x1F, 0x8B]) {
+        // Gzip: a compressed log or capture. Read it whole, then decode what it holds.
+        let mut all = head[..got].to_vec();
+        input
+            .read_to_end(&mut all)
+            .with_context(|| format!("cannot read {name}"))?;
+        let mut plain = Vec::new();
+        flate2::read::MultiGzDecoder::new(&all[..])
+            .read_to_end(&mut plain)
+            .with_context(|| format!("{name}: damaged gzip data"))?;
+        got = plain.len().min(head.len());
+        head[..got].copy_from_slice(&plain[..got]);
+        input = Box::new(io::Cursor::new(plain.split_off(got)));
+    }
+    if &head[..got] == crate::record::MAGIC {
+        let mut log = head.to_vec();
+        input
+            .read_to_end(&mut log)
+            .with_context(|| format!("cannot read {name}"))?;
+        let (header, start) = crate::record::parse_header(&log).with_context(|| name.clone())?;
+        let mut dec = Decoder::new(header.mode);
+        for rec in crate::record::Records::new(&log, start) {
+            dec.push(rec.bytes);
+            if !drain(&mut dec, &mut out)? {
+                return Ok(());
+            }
+        }
+        dec.finish();
+        if !drain(&mut dec, &mut out)? || !flush(&mut out)? {
+            return Ok(());
+        }
+        eprintln!("{}", json::counts(dec.frame_stats(), dec.message_stats()));
+        return Ok(());
+    }
     let mut dec = Decoder::new(mode);
+    dec.push(&head[..got]);
     let mut buf = vec![0u8; 1 << 16];
     let mut at_end = false;
     while !at_end {
@@ -35,13 +82,9 @@ pub fn run(ap: u8, file: Option<&Path>) -> anyhow::Result<()> {
         } else {
             dec.push(&buf[..n]);
         }
-        while let Some(ev) = dec.next_event() {
-            if let Event::Received(r) = ev
-                && !write_line(&mut out, &json::received(&r))?
-            {
-                // The reader went away (`| head`): stop quietly, as Unix tools do.
-                return Ok(());
-            }
+        if !drain(&mut dec, &mut out)? {
+            // The reader went away (`| head`): stop quietly, as Unix tools do.
+            return Ok(());
         }
     }
     if !flush(&mut out)? {
@@ -49,6 +92,18 @@ pub fn run(ap: u8, file: Option<&Path>) -> anyhow::Result<()> {
     }
     eprintln!("{}", json::counts(dec.frame_stats(), dec.message_stats()));
     Ok(())
+}
+
+/// Prints every message the decoder has ready; `Ok(false)` when standard output was closed.
+fn drain(dec: &mut Decoder, out: &mut impl Write) -> anyhow::Result<bool> {
+    while let Some(ev) = dec.next_event() {
+        if let Event::Received(r) = ev
+            && !write_line(out, &json::received(&r))?
+        {
+            return Ok(false);
+        }
+    }
+    Ok(true)
 }
 
 /// Writes one line; `Ok(false)` when standard output was closed.

@@ -3,6 +3,7 @@
 
 mod decode;
 mod measure;
+pub mod simulate;
 
 use std::path::PathBuf;
 
@@ -89,6 +90,25 @@ pub enum Command {
         #[arg(long, value_enum)]
         units: Option<crate::recording::Units>,
     },
+    /// Simulate wearers, beacons and the station node: to a log, or live on a pseudo-terminal
+    #[command(group = clap::ArgGroup::new("sink").required(true).args(["out", "pty"]))]
+    Simulate {
+        /// The scenario (RON), e.g. assets/scenarios/care-home-day.ron
+        #[arg(long)]
+        scenario: PathBuf,
+        /// Write the log here as fast as possible (the truth goes to LOG.truth.json)
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Open a pseudo-terminal, print its path, and stream in real time
+        #[arg(long)]
+        pty: bool,
+        /// With --pty: simulated seconds per real second
+        #[arg(long, default_value_t = 1.0)]
+        speed: f64,
+        /// Override the scenario's seed
+        #[arg(long)]
+        seed: Option<u64>,
+    },
 }
 
 /// Compass mode on the command line.
@@ -134,6 +154,17 @@ pub fn main() -> i32 {
             units,
         }) => measure::counts(&file, rate_hz, units),
         Some(Command::CompassFit { file }) => measure::compass_fit(&file),
+        Some(Command::Simulate {
+            scenario,
+            out,
+            pty,
+            speed,
+            seed,
+        }) => simulate::load_scenario(&scenario, seed).and_then(|s| match (out, pty) {
+            (Some(out), false) => simulate::to_log(s, &out),
+            (None, true) => simulate::to_pty(s, speed),
+            _ => anyhow::bail!("give --out LOG or --pty"),
+        }),
         Some(Command::Track {
             file,
             stride_m,
