@@ -6,4 +6,5 @@ mod cli_measure;
 mod corpus;
 mod protocol;
 mod sim;
+mod simulate;
 mod util;
