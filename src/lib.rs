@@ -6,9 +6,11 @@
 
 pub mod algo;
 pub mod cli;
+pub mod model;
 pub mod protocol;
 pub mod record;
 pub mod recording;
+pub mod replay;
 pub mod rng;
 pub mod sample;
 pub mod sim;

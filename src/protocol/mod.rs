@@ -105,7 +105,7 @@ impl MessageStats {
 
 /// Serial bytes in, [`Event`]s out: framing, message validation and every counter. Rejections
 /// are counted and skipped; they never stop the stream.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct Decoder {
     frames: FrameDecoder,
     messages: MessageStats,

@@ -609,7 +609,7 @@ struct Scan {
 /// assert_eq!(dec.next_frame(), Some(Ok(Frame::ModemStatus { status: 6 })));
 /// assert_eq!(dec.next_frame(), None);
 /// ```
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct FrameDecoder {
     mode: ApiMode,
     /// Wire bytes not yet resolved, from `pos` on.

@@ -1,0 +1,165 @@
+//! The station's picture of the network, pure: fed `(receive time, event)`, no clock inside.
+//!
+//! * one processing per wearer message however many beacons relay it (key: wearer node id and
+//!   sequence number, remembered for [`DEDUP_WINDOW_S`]), every (beacon, RSSI) kept;
+//! * per wearer: configuration, the STEP events with their raw headings, from which the
+//!   station-side track is recomputed with the configured stride and compensation (so changing
+//!   them redraws the whole track at once), beside the unit's own on-board position; steps and
+//!   distance; counts/min per wall-clock minute; link health; battery; configuration sync;
+//! * per beacon: name and position (configured), last heard, battery, messages relayed, the
+//!   RSSI at which it hears each wearer.
+//!
+//! **Device minutes to wall-clock time.** A unit's clock is milliseconds since it booted. Each
+//! message tells the station the unit's time at (nearly) the moment it was received, so
+//! `offset = receive time − device time` maps device time to wall-clock time; the station keeps
+//! the offset of the latest message (radio latency is milliseconds, clock drift negligible over
+//! a day). An ACTIVITY for device minute k covers device time [60k, 60k + 60) s and lands in
+//! the wall-clock minute containing `offset + 60k + 30` s (its middle), so a minute re-sent an
+//! hour late lands where it was measured, and a repeat overwrites itself. When device time
+//! wraps (every 49.7 days) or the unit reboots, the offset jumps and is re-learned from the
+//! next message.
+
+pub mod site;
+mod wearer;
+
+use std::collections::BTreeMap;
+
+pub use wearer::{ConfigSync, StepEvent, WearerConfig, WearerState};
+
+use crate::protocol::pns::{Body, Message, Packet};
+use crate::protocol::{Event, Received};
+
+/// How long a (wearer, sequence) pair is remembered to drop duplicate relays, s.
+pub const DEDUP_WINDOW_S: f64 = 120.0;
+
+/// A configured beacon.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct BeaconConfig {
+    /// PNS node id.
+    pub id: u16,
+    /// Name shown.
+    pub name: String,
+    /// Position east on the map, m.
+    pub east_m: f64,
+    /// Position north on the map, m.
+    pub north_m: f64,
+}
+
+/// What the station knows of a beacon.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct BeaconState {
+    /// Configuration, if this beacon is configured.
+    pub config: Option<BeaconConfig>,
+    /// Last time anything arrived from it, s.
+    pub last_heard_s: Option<f64>,
+    /// Battery from its BEACON_STATUS, mV.
+    pub battery_mv: Option<u16>,
+    /// Mains powered, from its BEACON_STATUS.
+    pub mains: Option<bool>,
+    /// Wearer messages it relayed.
+    pub relayed: u64,
+    /// Per wearer: last RSSI (dBm) and when, s.
+    pub rssi: BTreeMap<u16, (i8, f64)>,
+}
+
+/// The whole station.
+#[derive(Clone, Debug, Default)]
+pub struct Station {
+    /// Beacons by node id.
+    pub beacons: BTreeMap<u16, BeaconState>,
+    /// Wearers by node id.
+    pub wearers: BTreeMap<u16, WearerState>,
+    /// Site rotation, degrees clockwise from magnetic north to the map's up.
+    pub rotation_deg: f64,
+    /// Time of the latest event, s.
+    pub now_s: f64,
+    /// Modem status codes seen (e.g. 0 = hardware reset), with their time.
+    pub modem_status: Vec<(f64, u8)>,
+    /// Downlink results: frame id → delivery status (0 = delivered).
+    pub transmit_status: BTreeMap<u8, u8>,
+    /// Duplicate relays dropped.
+    pub duplicates: u64,
+}
+
+impl Station {
+    /// A station with configured beacons and wearers.
+    #[must_use]
+    pub fn new(beacons: Vec<BeaconConfig>, wearers: Vec<WearerConfig>, rotation_deg: f64) -> Self {
+        let mut s = Self {
+            rotation_deg,
+            ..Self::default()
+        };
+        for b in beacons {
+            s.beacons.insert(
+                b.id,
+                BeaconState {
+                    config: Some(b),
+                    ..BeaconState::default()
+                },
+            );
+        }
+        for w in wearers {
+            s.wearers.insert(w.id, WearerState::new(w, rotation_deg));
+        }
+        s
+    }
+
+    /// Feeds one event received at `t_s` (seconds on the station's clock).
+    pub fn apply(&mut self, t_s: f64, event: &Event) {
+        self.now_s = self.now_s.max(t_s);
+        match event {
+            Event::Received(r) => self.received(t_s, r),
+            Event::ModemStatus(code) => self.modem_status.push((t_s, *code)),
+            Event::TransmitStatus {
+                frame_id, delivery, ..
+            } => {
+                self.transmit_status.insert(*frame_id, *delivery);
+                for w in self.wearers.values_mut() {
+                    w.transmit_status(*frame_id, *delivery);
+                }
+            }
+            Event::TxStatus { frame_id, status } => {
+                self.transmit_status.insert(*frame_id, *status);
+            }
+        }
+    }
+
+    fn received(&mut self, t_s: f64, r: &Received) {
+        match &r.packet {
+            Packet::Relay(relay) => {
+                let beacon = self.beacons.entry(relay.header.node).or_default();
+                beacon.last_heard_s = Some(t_s);
+                beacon.relayed += 1;
+                beacon
+                    .rssi
+                    .insert(relay.inner.header.node, (relay.rssi_dbm, t_s));
+                self.wearer_message(t_s, &relay.inner, Some((relay.header.node, relay.rssi_dbm)));
+            }
+            Packet::Message(m) => {
+                if let Body::BeaconStatus(s) = m.body {
+                    let beacon = self.beacons.entry(m.header.node).or_default();
+                    beacon.last_heard_s = Some(t_s);
+                    beacon.battery_mv = Some(s.battery_mv);
+                    beacon.mains = Some(s.flags & crate::protocol::pns::BEACON_MAINS != 0);
+                } else {
+                    // A wearer heard directly by the station node.
+                    let rssi = r.link.rssi_dbm.map(|v| (0u16, v.clamp(-128, 0) as i8));
+                    self.wearer_message(t_s, m, rssi);
+                }
+            }
+        }
+    }
+
+    fn wearer_message(&mut self, t_s: f64, m: &Message, via: Option<(u16, i8)>) {
+        if matches!(m.body, Body::Config(_)) {
+            return; // our own downlink echoed: not a wearer's word
+        }
+        let rotation = self.rotation_deg;
+        let w = self.wearers.entry(m.header.node).or_insert_with(|| {
+            WearerState::new(WearerConfig::unconfigured(m.header.node), rotation)
+        });
+        if !w.observe(t_s, m, via) {
+            self.duplicates += 1;
+        }
+    }
+}

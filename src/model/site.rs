@@ -1,0 +1,46 @@
+//! The station's configuration of a site, from a scenario (the simulator's sites) — so that a
+//! simulated log replays with the beacons and wearers it was made with.
+
+use super::{BeaconConfig, Station, WearerConfig};
+use crate::algo::heading::{CompassMode, Compensation};
+use crate::sim::scenario::Scenario;
+
+/// The station as configured for a scenario's site and wearers.
+#[must_use]
+pub fn station_for(s: &Scenario) -> Station {
+    let beacons = s
+        .site
+        .beacons
+        .iter()
+        .map(|b| BeaconConfig {
+            id: b.id,
+            name: b.name.clone(),
+            east_m: b.east_m,
+            north_m: b.north_m,
+        })
+        .collect();
+    let wearers = s
+        .wearers
+        .iter()
+        .map(|w| {
+            let c = crate::protocol::pns::Config::from(w.config);
+            WearerConfig {
+                id: w.id,
+                name: w.name.clone(),
+                address: w.address,
+                stride_m: f64::from(c.stride_mm) / 1000.0,
+                threshold_g2: f64::from(c.threshold_mg2) / 1000.0,
+                window: c.window,
+                compass: if c.compass_mode == 1 && w.compasses.len() == 2 {
+                    CompassMode::Dual
+                } else {
+                    CompassMode::Single
+                },
+                compensation: Compensation::PaperA(f64::from(c.comp_a_ddeg) / 10.0),
+                cut_points: crate::algo::counts::CutPoints::default(),
+                start: w.start,
+            }
+        })
+        .collect();
+    Station::new(beacons, wearers, s.site.rotation_deg)
+}

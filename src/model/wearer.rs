@@ -1,0 +1,422 @@
+//! One wearer as the station sees them.
+
+use std::collections::{BTreeMap, VecDeque};
+
+use crate::algo::counts::{CutPoints, Level};
+use crate::algo::heading::{self, CompassMode, Compensation};
+use crate::algo::track::{DeadReckoner, Position};
+use crate::protocol::pns::{Body, Config, Message, NO_HEADING};
+
+use super::DEDUP_WINDOW_S;
+
+/// A wearer's settings on the station.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+pub struct WearerConfig {
+    /// PNS node id.
+    pub id: u16,
+    /// Name shown.
+    pub name: String,
+    /// 64-bit XBee address (for downlink).
+    pub address: u64,
+    /// Stride, m.
+    pub stride_m: f64,
+    /// Step threshold the unit uses, g².
+    pub threshold_g2: f64,
+    /// Moving-average window the unit uses, samples.
+    pub window: u8,
+    /// Compass mode.
+    pub compass: CompassMode,
+    /// Heading compensation.
+    pub compensation: Compensation,
+    /// Activity cut points, counts/min.
+    pub cut_points: CutPoints,
+    /// Where the wearer's track starts on the map, (east, north) m.
+    pub start: (f64, f64),
+}
+
+impl Default for WearerConfig {
+    fn default() -> Self {
+        Self::unconfigured(0)
+    }
+}
+
+impl WearerConfig {
+    /// The settings of a wearer the station has not been told about: the paper's defaults.
+    #[must_use]
+    pub fn unconfigured(id: u16) -> Self {
+        Self {
+            id,
+            name: format!("Wearer {id}"),
+            address: 0,
+            stride_m: crate::algo::stride::DEFAULT_STRIDE_M,
+            threshold_g2: 1.3,
+            window: 10,
+            compass: CompassMode::Single,
+            compensation: Compensation::PaperA(10.2),
+            cut_points: CutPoints::default(),
+            start: (0.0, 0.0),
+        }
+    }
+
+    /// The CONFIG body these settings send to the unit (fitted curves send no A: 0).
+    #[must_use]
+    pub fn to_config(&self, raw_stream: bool) -> Config {
+        Config {
+            stride_mm: (self.stride_m * 1000.0).round().clamp(0.0, 65535.0) as u16,
+            threshold_mg2: (self.threshold_g2 * 1000.0).round().clamp(0.0, 65535.0) as u16,
+            window: self.window,
+            compass_mode: u8::from(self.compass == CompassMode::Dual),
+            comp_a_ddeg: match self.compensation {
+                Compensation::PaperA(a) => (a * 10.0).round().clamp(-32768.0, 32767.0) as i16,
+                Compensation::Fitted(_) => 0,
+            },
+            raw_stream: u8::from(raw_stream),
+        }
+    }
+}
+
+/// One STEP as received.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepEvent {
+    /// Receive time, s.
+    pub t_s: f64,
+    /// Steps since boot, this one included.
+    pub step_total: u32,
+    /// Compass 1, degrees.
+    pub heading1_deg: f64,
+    /// Compass 2, degrees.
+    pub heading2_deg: Option<f64>,
+    /// The unit's own position, (east, north) m from its start.
+    pub onboard: (f64, f64),
+}
+
+/// Whether the unit runs the configuration the station sent.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ConfigSync {
+    /// Nothing sent yet; the unit reports its own.
+    #[default]
+    Unknown,
+    /// Sent, not yet confirmed.
+    Pending {
+        /// CRC of what was sent.
+        crc: u32,
+        /// Downlink frame id.
+        frame_id: u8,
+    },
+    /// The unit reports the CRC that was sent.
+    InSync,
+    /// The unit refused it (CONFIG_ACK result 1).
+    Rejected,
+    /// The station node could not deliver it (0x8B delivery status).
+    Undelivered(u8),
+}
+
+/// One wall-clock minute of activity.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Minute {
+    /// Counts/min.
+    pub counts: u32,
+    /// Steps in the minute.
+    pub steps: u16,
+    /// The unit's device minute index it came from.
+    pub device_index: u32,
+}
+
+/// What the station knows of a wearer.
+#[derive(Clone, Debug)]
+pub struct WearerState {
+    /// Settings.
+    pub config: WearerConfig,
+    rotation_deg: f64,
+    recent: VecDeque<(u16, f64)>,
+    last_seq: Option<u16>,
+    expected: u64,
+    received: u64,
+    /// Last time a message arrived, s.
+    pub last_seen_s: Option<f64>,
+    /// Battery from STATUS, mV.
+    pub battery_mv: Option<u16>,
+    /// STATUS flags.
+    pub status_flags: Option<u8>,
+    /// Firmware version.
+    pub firmware: Option<(u8, u8)>,
+    /// CONFIG CRC the unit last reported.
+    pub reported_crc: Option<u32>,
+    /// Sync state of the station's configuration.
+    pub sync: ConfigSync,
+    /// STEP events, in arrival order.
+    pub steps: Vec<StepEvent>,
+    /// Station-side track: (time s, east m, north m), one point per STEP, from `start`.
+    pub track: Vec<(f64, f64, f64)>,
+    reckoner: DeadReckoner,
+    /// Counts per wall-clock minute (Unix minute index).
+    pub minutes: BTreeMap<i64, Minute>,
+    /// receive time − device time, s.
+    offset_s: Option<f64>,
+    /// Per beacon: last RSSI and when; and how many messages it carried.
+    pub rssi: BTreeMap<u16, (i8, f64, u64)>,
+}
+
+impl WearerState {
+    /// A wearer with these settings on a map with this rotation.
+    #[must_use]
+    pub fn new(config: WearerConfig, rotation_deg: f64) -> Self {
+        let start = Position {
+            east_m: config.start.0,
+            north_m: config.start.1,
+        };
+        Self {
+            config,
+            rotation_deg,
+            recent: VecDeque::new(),
+            last_seq: None,
+            expected: 0,
+            received: 0,
+            last_seen_s: None,
+            battery_mv: None,
+            status_flags: None,
+            firmware: None,
+            reported_crc: None,
+            sync: ConfigSync::Unknown,
+            steps: Vec::new(),
+            track: Vec::new(),
+            reckoner: DeadReckoner::new(start, rotation_deg),
+            minutes: BTreeMap::new(),
+            offset_s: None,
+            rssi: BTreeMap::new(),
+        }
+    }
+
+    /// Processes one of the wearer's messages (relayed by `via`: beacon id and RSSI). Returns
+    /// false for a duplicate, which only adds its observation.
+    pub fn observe(&mut self, t_s: f64, m: &Message, via: Option<(u16, i8)>) -> bool {
+        if let Some((beacon, rssi)) = via {
+            let e = self.rssi.entry(beacon).or_insert((rssi, t_s, 0));
+            *e = (rssi, t_s, e.2 + 1);
+        }
+        self.last_seen_s = Some(self.last_seen_s.map_or(t_s, |l| l.max(t_s)));
+        while self
+            .recent
+            .front()
+            .is_some_and(|(_, t)| t_s - t > DEDUP_WINDOW_S)
+        {
+            self.recent.pop_front();
+        }
+        let seq = m.header.seq;
+        if self.recent.iter().any(|(s, _)| *s == seq) {
+            return false;
+        }
+        self.recent.push_back((seq, t_s));
+        self.count_sequence(seq);
+        self.offset_s = Some(t_s - f64::from(m.header.time_ms) / 1000.0);
+        match m.body {
+            Body::Step(s) => {
+                let ev = StepEvent {
+                    t_s,
+                    step_total: s.step_total,
+                    heading1_deg: f64::from(s.heading1) / 10.0,
+                    heading2_deg: (s.heading2 != NO_HEADING).then(|| f64::from(s.heading2) / 10.0),
+                    onboard: (f64::from(s.east_cm) / 100.0, f64::from(s.north_cm) / 100.0),
+                };
+                self.steps.push(ev);
+                self.extend_track(ev);
+            }
+            Body::Activity(a) => {
+                let offset = self.offset_s.unwrap_or(0.0);
+                let mid_s = offset + f64::from(a.minute) * 60.0 + 30.0;
+                self.minutes.insert(
+                    (mid_s / 60.0).floor() as i64,
+                    Minute {
+                        counts: a.counts,
+                        steps: a.steps,
+                        device_index: a.minute,
+                    },
+                );
+            }
+            Body::Status(s) => {
+                self.battery_mv = Some(s.battery_mv);
+                self.status_flags = Some(s.flags);
+                self.firmware = Some((s.fw_major, s.fw_minor));
+                self.reported_crc = Some(s.config_crc);
+                if let ConfigSync::Pending { crc, .. } = self.sync
+                    && crc == s.config_crc
+                {
+                    self.sync = ConfigSync::InSync;
+                }
+            }
+            Body::ConfigAck(a) => {
+                self.reported_crc = Some(a.config_crc);
+                if let ConfigSync::Pending { crc, .. } = self.sync {
+                    self.sync = if a.result == 0 && a.config_crc == crc {
+                        ConfigSync::InSync
+                    } else {
+                        ConfigSync::Rejected
+                    };
+                }
+            }
+            Body::Raw(_) | Body::BeaconStatus(_) | Body::Config(_) => {}
+        }
+        true
+    }
+
+    fn count_sequence(&mut self, seq: u16) {
+        self.received += 1;
+        match self.last_seq {
+            None => {
+                self.expected += 1;
+                self.last_seq = Some(seq);
+            }
+            Some(last) => {
+                let ahead = seq.wrapping_sub(last);
+                if (1..0x8000).contains(&ahead) {
+                    self.expected += u64::from(ahead);
+                    self.last_seq = Some(seq);
+                }
+                // Otherwise an older message arriving late: it fills a gap already counted.
+            }
+        }
+    }
+
+    /// Messages lost on the way, per cent (sequence gaps against what arrived).
+    #[must_use]
+    pub fn loss_pct(&self) -> f64 {
+        if self.expected == 0 {
+            return 0.0;
+        }
+        (100.0 * (1.0 - self.received as f64 / self.expected as f64)).max(0.0)
+    }
+
+    fn heading_of(&self, ev: &StepEvent) -> f64 {
+        heading::heading(
+            ev.heading1_deg,
+            ev.heading2_deg,
+            self.config.compass,
+            self.config.compensation,
+        )
+    }
+
+    fn extend_track(&mut self, ev: StepEvent) {
+        let phi = self.heading_of(&ev);
+        let p = self.reckoner.step(self.config.stride_m, phi);
+        self.track.push((ev.t_s, p.east_m, p.north_m));
+    }
+
+    /// New settings: the whole station-side track is recomputed at once.
+    pub fn set_config(&mut self, config: WearerConfig) {
+        self.config = config;
+        self.recompute_track();
+    }
+
+    /// Recomputes the station-side track from the raw STEP headings.
+    pub fn recompute_track(&mut self) {
+        self.reckoner = DeadReckoner::new(
+            Position {
+                east_m: self.config.start.0,
+                north_m: self.config.start.1,
+            },
+            self.rotation_deg,
+        );
+        self.track.clear();
+        let steps = std::mem::take(&mut self.steps);
+        for ev in &steps {
+            self.extend_track(*ev);
+        }
+        self.steps = steps;
+    }
+
+    /// The latest station-side position, or the start.
+    #[must_use]
+    pub fn position(&self) -> (f64, f64) {
+        self.track
+            .last()
+            .map_or(self.config.start, |&(_, e, n)| (e, n))
+    }
+
+    /// The latest compensated heading, degrees.
+    #[must_use]
+    pub fn heading_deg(&self) -> Option<f64> {
+        self.steps.last().map(|ev| self.heading_of(ev))
+    }
+
+    /// The unit's own latest position on the map: its start plus its on-board offset, which
+    /// the unit keeps in magnetic axes, turned into the map's.
+    #[must_use]
+    pub fn onboard_position(&self) -> Option<(f64, f64)> {
+        let (s, c) = self.rotation_deg.to_radians().sin_cos();
+        self.steps.last().map(|ev| {
+            let (e, n) = ev.onboard;
+            (
+                self.config.start.0 + e * c - n * s,
+                self.config.start.1 + n * c + e * s,
+            )
+        })
+    }
+
+    /// Steps taken between two times (from step totals, so dropped STEP messages still
+    /// count; a unit reboot restarts its total and is handled).
+    #[must_use]
+    pub fn steps_between(&self, from_s: f64, to_s: f64) -> u64 {
+        let mut prev: Option<u32> = None;
+        let mut n = 0u64;
+        for ev in &self.steps {
+            if ev.t_s > to_s {
+                break;
+            }
+            let delta = match prev {
+                Some(p) if ev.step_total > p => u64::from(ev.step_total - p),
+                Some(_) => u64::from(ev.step_total.min(1)), // reboot or a repeat
+                None => 1,
+            };
+            prev = Some(ev.step_total);
+            if ev.t_s >= from_s {
+                n += delta;
+            }
+        }
+        n
+    }
+
+    /// All steps seen.
+    #[must_use]
+    pub fn total_steps(&self) -> u64 {
+        self.steps_between(f64::NEG_INFINITY, f64::INFINITY)
+    }
+
+    /// Distance walked between two times, m.
+    #[must_use]
+    pub fn distance_between_m(&self, from_s: f64, to_s: f64) -> f64 {
+        self.steps_between(from_s, to_s) as f64 * self.config.stride_m
+    }
+
+    /// Minutes at each level in a time range (Unix seconds).
+    #[must_use]
+    pub fn minutes_per_level(&self, from_s: f64, to_s: f64) -> [u32; 3] {
+        let mut out = [0; 3];
+        let lo = (from_s / 60.0).floor() as i64;
+        let hi = (to_s / 60.0).ceil() as i64;
+        for (_, m) in self.minutes.range(lo..hi) {
+            let k = match self.config.cut_points.level(m.counts) {
+                Level::Sitting => 0,
+                Level::Walking => 1,
+                Level::Running => 2,
+            };
+            out[k] += 1;
+        }
+        out
+    }
+
+    /// The station sent a CONFIG with this CRC in downlink frame `frame_id`.
+    pub fn config_sent(&mut self, crc: u32, frame_id: u8) {
+        self.sync = ConfigSync::Pending { crc, frame_id };
+    }
+
+    /// A 0x8B arrived for `frame_id`.
+    pub fn transmit_status(&mut self, frame_id: u8, delivery: u8) {
+        if let ConfigSync::Pending { frame_id: f, .. } = self.sync
+            && f == frame_id
+            && delivery != 0
+        {
+            self.sync = ConfigSync::Undelivered(delivery);
+        }
+    }
+}
