@@ -3,6 +3,7 @@
 
 mod decode;
 mod measure;
+pub mod replay;
 pub mod simulate;
 
 use std::path::PathBuf;
@@ -90,6 +91,17 @@ pub enum Command {
         #[arg(long, value_enum)]
         units: Option<crate::recording::Units>,
     },
+    /// Replay a session log; with --summary print the state it ends in as JSON
+    Replay {
+        /// The log (.pnslog, or .pnslog.gz)
+        log: PathBuf,
+        /// Print the final state as one JSON object
+        #[arg(long)]
+        summary: bool,
+        /// The site and wearers (a scenario file); a simulated log finds its own
+        #[arg(long)]
+        site: Option<PathBuf>,
+    },
     /// Simulate wearers, beacons and the station node: to a log, or live on a pseudo-terminal
     #[command(group = clap::ArgGroup::new("sink").required(true).args(["out", "pty"]))]
     Simulate {
@@ -154,6 +166,15 @@ pub fn main() -> i32 {
             units,
         }) => measure::counts(&file, rate_hz, units),
         Some(Command::CompassFit { file }) => measure::compass_fit(&file),
+        Some(Command::Replay { log, summary, site }) => {
+            if summary {
+                replay::summary(&log, site.as_deref())
+            } else {
+                Err(anyhow::anyhow!(
+                    "replay without --summary opens the GUI, which is not built yet; use --summary"
+                ))
+            }
+        }
         Some(Command::Simulate {
             scenario,
             out,

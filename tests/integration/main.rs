@@ -5,6 +5,7 @@ mod cli_decode;
 mod cli_measure;
 mod corpus;
 mod protocol;
+mod replay;
 mod sim;
 mod simulate;
 mod util;

@@ -1,0 +1,97 @@
+//! `pns-station replay LOG --summary`: the state a log ends in, as one JSON object.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context as _;
+use serde_json::json;
+
+use crate::model::{Station, site::station_for};
+use crate::replay::Replay;
+use crate::sim::scenario::Scenario;
+
+/// The scenario a simulated log names in its header ("simulation NAME seed N"), looked up in
+/// `assets/scenarios/` here and beside the program's sources.
+#[must_use]
+pub fn scenario_of(source: &str) -> Option<PathBuf> {
+    let name = source
+        .strip_prefix("simulation ")?
+        .split_whitespace()
+        .next()?;
+    let file = format!("{name}.ron");
+    [
+        PathBuf::from("assets/scenarios").join(&file),
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("assets/scenarios")
+            .join(&file),
+    ]
+    .into_iter()
+    .find(|p| p.exists())
+}
+
+/// Opens a log with the site it belongs to: `site` (a scenario file) if given, else the
+/// scenario its header names, else an unconfigured station.
+pub fn open(log: &Path, site: Option<&Path>) -> anyhow::Result<Replay> {
+    let probe = Replay::open(log, Station::default())?;
+    let scenario = match site {
+        Some(p) => Some(Scenario::load(p)?),
+        None => scenario_of(&probe.header.source).and_then(|p| Scenario::load(&p).ok()),
+    };
+    match scenario {
+        Some(s) => Ok(Replay::open(log, station_for(&s))?),
+        None => Ok(probe),
+    }
+}
+
+/// `replay LOG --summary`.
+pub fn summary(log: &Path, site: Option<&Path>) -> anyhow::Result<()> {
+    let mut r = open(log, site).with_context(|| format!("cannot replay {}", log.display()))?;
+    r.run_to_end();
+    println!("{}", summary_json(r.station()));
+    Ok(())
+}
+
+/// The summary object of a station's state.
+#[must_use]
+pub fn summary_json(st: &Station) -> serde_json::Value {
+    let wearers: Vec<_> = st
+        .wearers
+        .values()
+        .map(|w| {
+            let (east, north) = w.position();
+            let levels = w.minutes_per_level(f64::NEG_INFINITY, f64::INFINITY);
+            let onboard = w.onboard_position();
+            json!({
+                "id": w.config.id,
+                "name": w.config.name,
+                "steps": w.total_steps(),
+                "distance_m": round2(w.distance_between_m(f64::NEG_INFINITY, f64::INFINITY)),
+                "east_m": round2(east),
+                "north_m": round2(north),
+                "onboard_east_m": onboard.map(|p| round2(p.0)),
+                "onboard_north_m": onboard.map(|p| round2(p.1)),
+                "minutes": {"sitting": levels[0], "walking": levels[1], "running": levels[2]},
+                "loss_pct": round2(w.loss_pct()),
+                "battery_mv": w.battery_mv,
+                "last_seen_unix_s": w.last_seen_s,
+            })
+        })
+        .collect();
+    let beacons: Vec<_> = st
+        .beacons
+        .iter()
+        .map(|(id, b)| {
+            json!({
+                "id": id,
+                "name": b.config.as_ref().map_or_else(|| format!("Beacon {id}"), |c| c.name.clone()),
+                "relayed": b.relayed,
+                "battery_mv": b.battery_mv,
+                "last_heard_unix_s": b.last_heard_s,
+            })
+        })
+        .collect();
+    json!({"wearers": wearers, "beacons": beacons, "duplicates_dropped": st.duplicates})
+}
+
+fn round2(v: f64) -> f64 {
+    (v * 100.0).round() / 100.0
+}
