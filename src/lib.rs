@@ -6,6 +6,7 @@
 
 pub mod algo;
 pub mod cli;
+pub mod link;
 pub mod model;
 pub mod protocol;
 pub mod record;

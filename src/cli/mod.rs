@@ -3,6 +3,7 @@
 
 mod decode;
 mod measure;
+mod record;
 pub mod replay;
 pub mod simulate;
 
@@ -91,6 +92,24 @@ pub enum Command {
         #[arg(long, value_enum)]
         units: Option<crate::recording::Units>,
     },
+    /// Record a serial port into session logs, without the GUI
+    Record {
+        /// The port: /dev/ttyUSB0, /dev/serial/by-id/..., or a pseudo-terminal
+        #[arg(long)]
+        port: String,
+        /// Baud rate
+        #[arg(long, default_value_t = 115_200)]
+        baud: u32,
+        /// XBee API mode of the station node: 1 or 2
+        #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(1..=2))]
+        api_mode: u8,
+        /// Folder for the logs (one per session, a new one each day or at 256 MB)
+        #[arg(long)]
+        out: PathBuf,
+        /// Stop after this many seconds (default: run until killed)
+        #[arg(long)]
+        seconds: Option<f64>,
+    },
     /// Replay a session log; with --summary print the state it ends in as JSON
     Replay {
         /// The log (.pnslog, or .pnslog.gz)
@@ -166,6 +185,13 @@ pub fn main() -> i32 {
             units,
         }) => measure::counts(&file, rate_hz, units),
         Some(Command::CompassFit { file }) => measure::compass_fit(&file),
+        Some(Command::Record {
+            port,
+            baud,
+            api_mode,
+            out,
+            seconds,
+        }) => record::run(&port, baud, api_mode, &out, seconds),
         Some(Command::Replay { log, summary, site }) => {
             if summary {
                 replay::summary(&log, site.as_deref())

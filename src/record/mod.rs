@@ -11,6 +11,8 @@
 
 use std::io::Write;
 
+pub mod writer;
+
 use crate::protocol::pns::crc32;
 use crate::protocol::xbee::ApiMode;
 

@@ -4,6 +4,7 @@ mod algo;
 mod cli_decode;
 mod cli_measure;
 mod corpus;
+mod link;
 mod protocol;
 mod replay;
 mod sim;

@@ -160,3 +160,30 @@ fn summary_command_prints_the_day() {
         1
     );
 }
+
+#[test]
+fn minutes_lost_out_of_range_are_complete_after_re_sends() {
+    use pns_station::sim::scenario::Activity;
+    let mut sc = scenario("square-walk");
+    sc.wearers[0].schedule = vec![
+        Activity::Sit { s: 90.0 },
+        Activity::Walk {
+            path: vec![(0.0, 100.0), (0.0, 0.0)],
+            laps: 1,
+        },
+        Activity::Sit { s: 400.0 },
+    ];
+    sc.duration_s = 900.0;
+    let (log, truth) = simulate_to_log(sc.clone());
+    assert!(truth.messages.iter().any(|m| m.relayed_by.is_empty()));
+    let mut r = Replay::from_bytes(log, station_for(&sc)).expect("log");
+    r.run_to_end();
+    let w = &r.station().wearers[&1];
+    let got: std::collections::BTreeSet<u32> = w.minutes.values().map(|m| m.device_index).collect();
+    let sent: std::collections::BTreeSet<u32> =
+        truth.minutes_sent.iter().map(|m| m.minute).collect();
+    assert_eq!(got, sent);
+    // Each device minute sits in its own wall-clock minute, late or not.
+    assert_eq!(w.minutes.len(), sent.len());
+    assert!(w.loss_pct() > 0.0);
+}

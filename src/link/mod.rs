@@ -1,0 +1,364 @@
+//! The live serial link: a named reader thread that owns the port, decodes in the thread,
+//! records every byte, and sends decoded events with their receive time over a bounded
+//! channel, waking the UI through an injected closure (no egui here).
+//!
+//! * It opens only the port it was given (a path; `/dev/serial/by-id/...` names survive
+//!   re-plugging) with 8N1 and a short read timeout, and clears stale input on open.
+//! * On unplug or error it reports it and reconnects with capped exponential back-off
+//!   (0.1 s doubling to [`MAX_BACKOFF`]); when the path is gone but a USB serial number was
+//!   given, it finds the device again under its new name by that number (Linux sysfs).
+//! * Downlink frames are written by [`LinkHandle::send`]; their 0x8B answers come back as
+//!   events and the model matches them.
+//! * Dropping the handle stops the thread cleanly; its last event is [`LinkEvent::Stopped`].
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant, SystemTime};
+
+use crossbeam_channel::{Receiver, Sender, bounded};
+
+use crate::protocol::xbee::{ApiMode, FrameStats};
+use crate::protocol::{Decoder, Event};
+use crate::record::writer::Recorder;
+
+/// Longest wait between reconnection attempts.
+pub const MAX_BACKOFF: Duration = Duration::from_millis(1600);
+/// Read timeout: how often the thread looks up from the port.
+pub const READ_TIMEOUT: Duration = Duration::from_millis(20);
+/// Event batches the channel holds before the reader waits for the UI.
+pub const CHANNEL_BATCHES: usize = 1024;
+
+/// What to open.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct LinkConfig {
+    /// Device path, as the user gave it.
+    pub path: String,
+    /// Baud rate.
+    pub baud: u32,
+    /// XBee API mode of the station node.
+    pub mode: ApiMode,
+    /// The adapter's USB serial number, to find it again under another name.
+    pub usb_serial: Option<String>,
+    /// Folder for session logs; `None` records nothing.
+    pub record_dir: Option<PathBuf>,
+}
+
+impl LinkConfig {
+    /// 115200 baud, mode 2, no recording.
+    #[must_use]
+    pub fn new(path: &str) -> Self {
+        Self {
+            path: path.to_owned(),
+            baud: 115_200,
+            mode: ApiMode::Escaped,
+            usb_serial: None,
+            record_dir: None,
+        }
+    }
+}
+
+/// Counters of the link.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LinkStats {
+    /// Bytes per second over the last second.
+    pub bytes_per_s: f64,
+    /// Frame counters since the link started.
+    pub frames: FrameStats,
+    /// Time of the last accepted frame, Unix s.
+    pub last_frame_s: Option<f64>,
+    /// The device actually open.
+    pub device: Option<String>,
+    /// The log being written.
+    pub recording: Option<PathBuf>,
+}
+
+/// What the link tells the rest of the program.
+#[derive(Clone, Debug)]
+pub enum LinkEvent {
+    /// The port is open.
+    Connected(String),
+    /// Decoded events with their receive time (Unix s).
+    Events(Vec<(f64, Event)>),
+    /// Counters, about once a second.
+    Stats(LinkStats),
+    /// The port went away or failed; reconnecting.
+    Disconnected(String),
+    /// The last event: the thread ended (with the error that ended it, if any).
+    Stopped(Option<String>),
+}
+
+enum Command {
+    Send(Vec<u8>),
+}
+
+/// The owner of a running link. Dropping it stops the thread.
+pub struct LinkHandle {
+    events: Receiver<LinkEvent>,
+    commands: Sender<Command>,
+    stop: Arc<AtomicBool>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl LinkHandle {
+    /// Starts the reader thread. `wake` is called after each batch of events (the UI's
+    /// `request_repaint`).
+    pub fn start(config: LinkConfig, wake: impl Fn() + Send + 'static) -> std::io::Result<Self> {
+        let (tx, events) = bounded(CHANNEL_BATCHES);
+        let (commands, rx_cmd) = bounded(64);
+        let stop = Arc::new(AtomicBool::new(false));
+        let stop2 = Arc::clone(&stop);
+        let thread = std::thread::Builder::new()
+            .name(format!("pns-link {}", config.path))
+            .spawn(move || {
+                let mut link = Reader {
+                    config,
+                    tx,
+                    rx_cmd,
+                    stop: stop2,
+                    wake: Box::new(wake),
+                };
+                let end = link.run();
+                let _ = link
+                    .tx
+                    .send_timeout(LinkEvent::Stopped(end), Duration::from_millis(200));
+                (link.wake)();
+            })?;
+        Ok(Self {
+            events,
+            commands,
+            stop,
+            thread: Some(thread),
+        })
+    }
+
+    /// Takes the events waiting, without blocking.
+    #[must_use]
+    pub fn try_recv(&self) -> Option<LinkEvent> {
+        self.events.try_recv().ok()
+    }
+
+    /// Waits up to `timeout` for an event.
+    #[must_use]
+    pub fn recv_timeout(&self, timeout: Duration) -> Option<LinkEvent> {
+        self.events.recv_timeout(timeout).ok()
+    }
+
+    /// Writes bytes (downlink frames) to the port. False when the link is stopping.
+    #[must_use]
+    pub fn send(&self, bytes: Vec<u8>) -> bool {
+        self.commands.try_send(Command::Send(bytes)).is_ok()
+    }
+}
+
+impl Drop for LinkHandle {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+struct Reader {
+    config: LinkConfig,
+    tx: Sender<LinkEvent>,
+    rx_cmd: Receiver<Command>,
+    stop: Arc<AtomicBool>,
+    wake: Box<dyn Fn() + Send>,
+}
+
+fn now_unix_s() -> f64 {
+    SystemTime::now()
+        .duration_since(SystemTime::UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64())
+}
+
+impl Reader {
+    fn stopping(&self) -> bool {
+        self.stop.load(Ordering::Relaxed)
+    }
+
+    /// Sends an event, waiting (in short steps, so a stop is noticed) while the UI is behind.
+    fn emit(&self, mut ev: LinkEvent) {
+        loop {
+            match self.tx.send_timeout(ev, Duration::from_millis(50)) {
+                Ok(()) => break,
+                Err(crossbeam_channel::SendTimeoutError::Timeout(back)) => {
+                    if self.stopping() {
+                        return;
+                    }
+                    ev = back;
+                }
+                Err(crossbeam_channel::SendTimeoutError::Disconnected(_)) => return,
+            }
+        }
+        (self.wake)();
+    }
+
+    fn run(&mut self) -> Option<String> {
+        let mut recorder = match &self.config.record_dir {
+            Some(dir) => match Recorder::new(
+                dir,
+                self.config.mode,
+                &format!("{} {} 8N1", self.config.path, self.config.baud),
+            ) {
+                Ok(r) => Some(r),
+                Err(e) => return Some(format!("cannot record into {}: {e}", dir.display())),
+            },
+            None => None,
+        };
+        let mut decoder = Decoder::new(self.config.mode);
+        let mut backoff = Duration::from_millis(100);
+        while !self.stopping() {
+            let device = self.resolve();
+            let opened = serialport::new(&device, self.config.baud)
+                .data_bits(serialport::DataBits::Eight)
+                .parity(serialport::Parity::None)
+                .stop_bits(serialport::StopBits::One)
+                .flow_control(serialport::FlowControl::None)
+                .timeout(READ_TIMEOUT)
+                .open();
+            let mut port = match opened {
+                Ok(p) => p,
+                Err(e) => {
+                    self.emit(LinkEvent::Disconnected(format!(
+                        "cannot open {device}: {e}"
+                    )));
+                    self.sleep(backoff);
+                    backoff = (backoff * 2).min(MAX_BACKOFF);
+                    continue;
+                }
+            };
+            let _ = port.clear(serialport::ClearBuffer::Input);
+            backoff = Duration::from_millis(100);
+            self.emit(LinkEvent::Connected(device.clone()));
+            let why = self.pump(&mut *port, &device, &mut decoder, recorder.as_mut());
+            drop(port);
+            if let Some(why) = why {
+                self.emit(LinkEvent::Disconnected(why));
+                self.sleep(backoff);
+            }
+        }
+        None
+    }
+
+    fn sleep(&self, d: Duration) {
+        let until = Instant::now() + d;
+        while Instant::now() < until && !self.stopping() {
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+
+    /// The device to open: the configured path, or where the USB serial number is now.
+    fn resolve(&self) -> String {
+        if Path::new(&self.config.path).exists() {
+            return self.config.path.clone();
+        }
+        self.config
+            .usb_serial
+            .as_deref()
+            .and_then(find_by_usb_serial)
+            .unwrap_or_else(|| self.config.path.clone())
+    }
+
+    /// Reads until the port fails (returns why) or the link is stopped (returns `None`).
+    fn pump(
+        &self,
+        port: &mut dyn serialport::SerialPort,
+        device: &str,
+        decoder: &mut Decoder,
+        mut recorder: Option<&mut Recorder>,
+    ) -> Option<String> {
+        let mut buf = vec![0u8; 4096];
+        let mut window_start = Instant::now();
+        let mut window_bytes = 0usize;
+        let mut last_frame_s = None;
+        let mut frames_before = decoder.frame_stats().accepted_total();
+        while !self.stopping() {
+            while let Ok(Command::Send(bytes)) = self.rx_cmd.try_recv() {
+                if let Err(e) = port.write_all(&bytes).and_then(|()| port.flush()) {
+                    return Some(format!("cannot write {device}: {e}"));
+                }
+            }
+            let n = match port.read(&mut buf) {
+                Ok(0) => return Some(format!("{device} closed")),
+                Ok(n) => n,
+                Err(e) if e.kind() == std::io::ErrorKind::TimedOut => 0,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => 0,
+                Err(e) => return Some(format!("{device}: {e}")),
+            };
+            let now = now_unix_s();
+            if n > 0 {
+                let bytes = &buf[..n];
+                window_bytes += n;
+                if let Some(r) = recorder.as_deref_mut()
+                    && let Err(e) = r.write(now, bytes)
+                {
+                    return Some(format!("cannot write the log: {e}"));
+                }
+                decoder.push(bytes);
+                let mut batch = Vec::new();
+                while let Some(ev) = decoder.next_event() {
+                    batch.push((now, ev));
+                }
+                let frames = decoder.frame_stats().accepted_total();
+                if frames != frames_before {
+                    frames_before = frames;
+                    last_frame_s = Some(now);
+                }
+                if !batch.is_empty() {
+                    self.emit(LinkEvent::Events(batch));
+                }
+            } else if let Some(r) = recorder.as_deref_mut() {
+                let _ = r.tick(now);
+            }
+            let elapsed = window_start.elapsed();
+            if elapsed >= Duration::from_secs(1) {
+                self.emit(LinkEvent::Stats(LinkStats {
+                    bytes_per_s: window_bytes as f64 / elapsed.as_secs_f64(),
+                    frames: decoder.frame_stats().clone(),
+                    last_frame_s,
+                    device: Some(device.to_owned()),
+                    recording: recorder
+                        .as_deref()
+                        .and_then(|r| r.current().map(Path::to_path_buf)),
+                }));
+                window_start = Instant::now();
+                window_bytes = 0;
+            }
+        }
+        None
+    }
+}
+
+/// The `/dev` path of the tty whose USB device has this serial number (Linux sysfs).
+#[must_use]
+pub fn find_by_usb_serial(serial: &str) -> Option<String> {
+    let entries = std::fs::read_dir("/sys/class/tty").ok()?;
+    for e in entries.flatten() {
+        let Ok(mut dev) = std::fs::canonicalize(e.path().join("device")) else {
+            continue;
+        };
+        // Walk up to the USB device, which has a `serial` file.
+        for _ in 0..4 {
+            if let Ok(s) = std::fs::read_to_string(dev.join("serial"))
+                && s.trim() == serial
+            {
+                return Some(format!("/dev/{}", e.file_name().to_string_lossy()));
+            }
+            if !dev.pop() {
+                break;
+            }
+        }
+    }
+    None
+}
+
+/// The serial ports present (pseudo-terminals are never listed: type their path).
+#[must_use]
+pub fn available_ports() -> Vec<String> {
+    serialport::available_ports()
+        .map(|v| v.into_iter().map(|p| p.port_name).collect())
+        .unwrap_or_default()
+}

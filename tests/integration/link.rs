@@ -1,0 +1,218 @@
+//! The live link over real pseudo-terminals: the simulator writes, the link thread reads
+//! through serialport, records every byte, and the model matches the simulator's truth; the
+//! plug is pulled and the link comes back within 2 s with every byte in the log.
+
+use std::io::Write as _;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use pns_station::link::{LinkConfig, LinkEvent, LinkHandle};
+use pns_station::model::Station;
+use pns_station::model::site::station_for;
+use pns_station::protocol::Event;
+use pns_station::record::{Records, parse_header};
+use pns_station::sim::network::Simulation;
+use pns_station::sim::scenario::Scenario;
+
+fn scenario(name: &str) -> Scenario {
+    Scenario::load(
+        &PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("assets/scenarios/{name}.ron")),
+    )
+    .expect("scenario")
+}
+
+fn temp_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("pns-link-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("temp dir");
+    d
+}
+
+/// Drains link events into the station until `done` or the deadline; returns what it saw.
+fn pump(
+    link: &LinkHandle,
+    station: &mut Station,
+    until: Instant,
+    mut done: impl FnMut(&Station) -> bool,
+) -> Vec<String> {
+    let mut notes = Vec::new();
+    while Instant::now() < until && !done(station) {
+        match link.recv_timeout(Duration::from_millis(20)) {
+            Some(LinkEvent::Events(batch)) => {
+                for (t, ev) in &batch {
+                    station.apply(*t, ev);
+                }
+            }
+            Some(LinkEvent::Connected(d)) => notes.push(format!("connected {d}")),
+            Some(LinkEvent::Disconnected(w)) => notes.push(format!("disconnected {w}")),
+            Some(LinkEvent::Stopped(e)) => panic!("link stopped: {e:?}"),
+            Some(LinkEvent::Stats(_)) | None => {}
+        }
+    }
+    notes
+}
+
+fn wait_connected(link: &LinkHandle) {
+    let until = Instant::now() + Duration::from_secs(5);
+    while Instant::now() < until {
+        if let Some(LinkEvent::Connected(_)) = link.recv_timeout(Duration::from_millis(20)) {
+            std::thread::sleep(Duration::from_millis(50));
+            return;
+        }
+    }
+    panic!("the link did not connect");
+}
+
+fn logged_bytes(dir: &std::path::Path) -> Vec<u8> {
+    let mut files: Vec<_> = std::fs::read_dir(dir)
+        .expect("dir")
+        .flatten()
+        .map(|e| e.path())
+        .collect();
+    files.sort();
+    let mut out = Vec::new();
+    for f in files {
+        let b = std::fs::read(&f).expect("log");
+        let (_, start) = parse_header(&b).expect("header");
+        for r in Records::new(&b, start) {
+            out.extend_from_slice(r.bytes);
+        }
+    }
+    out
+}
+
+#[test]
+fn live_link_matches_the_simulators_truth() {
+    let sc = scenario("square-walk");
+    let (mut master, slave) = serialport::TTYPort::pair().expect("pty");
+    let path = serialport::SerialPort::name(&slave).expect("name");
+    let dir = temp_dir("live");
+    let mut cfg = LinkConfig::new(&path);
+    cfg.record_dir = Some(dir.clone());
+    let link = LinkHandle::start(cfg, || {}).expect("link");
+    let mut station = station_for(&sc);
+    // Wait for the link to open the port before writing (it clears stale input on open).
+    wait_connected(&link);
+    let mut sim = Simulation::new(sc.clone());
+    let mut written = Vec::new();
+    while !sim.is_done() {
+        sim.run_until(sim.time_s() + 5.0);
+        let b = sim.take_wire();
+        master.write_all(&b).expect("write");
+        written.extend_from_slice(&b);
+    }
+    let truth = sim.into_truth();
+    let firmware_steps = u64::from(truth.final_step_total[0].1);
+    pump(
+        &link,
+        &mut station,
+        Instant::now() + Duration::from_secs(10),
+        |st| st.wearers[&1].total_steps() >= firmware_steps && !st.wearers[&1].minutes.is_empty(),
+    );
+    let w = &station.wearers[&1];
+    assert_eq!(
+        w.total_steps(),
+        firmware_steps,
+        "steps exactly as the firmware counted"
+    );
+    // (Minutes land in wall-clock minutes; the simulator ran faster than real time here, so
+    // the station rightly files them together. Which device minutes arrived is what counts.)
+    assert!(!w.minutes.is_empty());
+    let (e, n) = w.position();
+    let (oe, on) = w.onboard_position().expect("steps");
+    assert!((e - oe).abs() < 0.02 && (n - on).abs() < 0.02);
+    drop(link);
+    assert_eq!(logged_bytes(&dir), written, "the log holds every byte");
+    drop(slave);
+}
+
+#[test]
+fn pulling_the_plug_reconnects_within_2_s_and_loses_no_logged_byte() {
+    let dir = temp_dir("plug");
+    let link_path = dir.join("ttyPNS");
+    let (mut m1, s1) = serialport::TTYPort::pair().expect("pty");
+    std::os::unix::fs::symlink(serialport::SerialPort::name(&s1).expect("name"), &link_path)
+        .expect("symlink");
+    let logs = dir.join("logs");
+    let mut cfg = LinkConfig::new(link_path.to_str().expect("utf-8"));
+    cfg.record_dir = Some(logs.clone());
+    let link = LinkHandle::start(cfg, || {}).expect("link");
+    let mut station = Station::default();
+    let connected = |st: &Station| st.wearers.contains_key(&1);
+    wait_connected(&link);
+    let mut sim = Simulation::new(scenario("square-walk"));
+    sim.run_until(40.0);
+    let a = sim.take_wire();
+    m1.write_all(&a).expect("write A");
+    pump(
+        &link,
+        &mut station,
+        Instant::now() + Duration::from_secs(5),
+        connected,
+    );
+    std::thread::sleep(Duration::from_millis(200));
+    // Pull the plug: the device disappears; a new one appears under the same stable name.
+    let pulled = Instant::now();
+    drop(m1);
+    drop(s1);
+    let (mut m2, s2) = serialport::TTYPort::pair().expect("pty 2");
+    std::fs::remove_file(&link_path).expect("unlink");
+    std::os::unix::fs::symlink(serialport::SerialPort::name(&s2).expect("name"), &link_path)
+        .expect("symlink 2");
+    let mut reconnected = None;
+    while pulled.elapsed() < Duration::from_secs(5) && reconnected.is_none() {
+        match link.recv_timeout(Duration::from_millis(10)) {
+            Some(LinkEvent::Connected(_)) => reconnected = Some(pulled.elapsed()),
+            Some(LinkEvent::Events(b)) => {
+                for (t, ev) in &b {
+                    station.apply(*t, ev);
+                }
+            }
+            _ => {}
+        }
+    }
+    let took = reconnected.expect("reconnected");
+    assert!(took <= Duration::from_secs(2), "reconnected after {took:?}");
+    std::thread::sleep(Duration::from_millis(100));
+    sim.run_until(150.0);
+    let b = sim.take_wire();
+    m2.write_all(&b).expect("write B");
+    let steps_before = station
+        .wearers
+        .get(&1)
+        .map_or(0, pns_station::model::WearerState::total_steps);
+    pump(
+        &link,
+        &mut station,
+        Instant::now() + Duration::from_secs(5),
+        |st| st.wearers[&1].total_steps() > steps_before + 50,
+    );
+    std::thread::sleep(Duration::from_millis(300));
+    drop(link);
+    let mut all = a.clone();
+    all.extend_from_slice(&b);
+    assert_eq!(
+        logged_bytes(&logs),
+        all,
+        "every byte that arrived is in the log"
+    );
+    drop(s2);
+    let _ = Event::ModemStatus(0);
+}
+
+#[test]
+fn a_port_that_does_not_exist_is_reported_and_retried_not_fatal() {
+    let link = LinkHandle::start(LinkConfig::new("/dev/pns-no-such-port"), || {}).expect("link");
+    let mut failures = 0;
+    let until = Instant::now() + Duration::from_secs(2);
+    while Instant::now() < until {
+        if let Some(LinkEvent::Disconnected(why)) = link.recv_timeout(Duration::from_millis(50)) {
+            assert!(why.contains("/dev/pns-no-such-port"), "{why}");
+            failures += 1;
+        }
+    }
+    assert!(failures >= 2, "retried with back-off: {failures}");
+    let t = Instant::now();
+    drop(link);
+    assert!(t.elapsed() < Duration::from_millis(500), "stops promptly");
+}
