@@ -129,6 +129,8 @@ pub struct WearerState {
     /// Settings.
     pub config: WearerConfig,
     rotation_deg: f64,
+    /// Sequence numbers seen within the dedup window: a bit per number, and their expiry order.
+    seen: Box<[u64; 1024]>,
     recent: VecDeque<(u16, f64)>,
     last_seq: Option<u16>,
     expected: u64,
@@ -169,6 +171,7 @@ impl WearerState {
         Self {
             config,
             rotation_deg,
+            seen: Box::new([0; 1024]),
             recent: VecDeque::new(),
             last_seq: None,
             expected: 0,
@@ -196,17 +199,19 @@ impl WearerState {
             *e = (rssi, t_s, e.2 + 1);
         }
         self.last_seen_s = Some(self.last_seen_s.map_or(t_s, |l| l.max(t_s)));
-        while self
-            .recent
-            .front()
-            .is_some_and(|(_, t)| t_s - t > DEDUP_WINDOW_S)
-        {
+        while let Some(&(old, t)) = self.recent.front() {
+            if t_s - t <= DEDUP_WINDOW_S {
+                break;
+            }
+            self.seen[usize::from(old >> 6)] &= !(1u64 << (old & 63));
             self.recent.pop_front();
         }
         let seq = m.header.seq;
-        if self.recent.iter().any(|(s, _)| *s == seq) {
+        let (word, bit) = (usize::from(seq >> 6), 1u64 << (seq & 63));
+        if self.seen[word] & bit != 0 {
             return false;
         }
+        self.seen[word] |= bit;
         self.recent.push_back((seq, t_s));
         self.count_sequence(seq);
         self.offset_s = Some(t_s - f64::from(m.header.time_ms) / 1000.0);

@@ -13,7 +13,7 @@ use crate::protocol::Decoder;
 use crate::record::{LogHeader, Records, parse_header};
 
 /// Log time between checkpoints, s.
-pub const CHECKPOINT_S: f64 = 7200.0;
+pub const CHECKPOINT_S: f64 = 1800.0;
 
 /// Why a log cannot be replayed.
 #[derive(Debug, thiserror::Error)]

@@ -216,3 +216,31 @@ fn a_port_that_does_not_exist_is_reported_and_retried_not_fatal() {
     drop(link);
     assert!(t.elapsed() < Duration::from_millis(500), "stops promptly");
 }
+
+#[test]
+fn what_arrived_a_second_before_kill_9_is_in_the_log() {
+    let dir = temp_dir("kill9");
+    let (mut master, slave) = serialport::TTYPort::pair().expect("pty");
+    let path = serialport::SerialPort::name(&slave).expect("name");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_pns-station"))
+        .args(["record", "--port", &path, "--out"])
+        .arg(&dir)
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("record starts");
+    // Wait for the log file to appear (the port is open).
+    let until = Instant::now() + Duration::from_secs(5);
+    while std::fs::read_dir(&dir).map_or(0, Iterator::count) == 0 && Instant::now() < until {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(100));
+    let mut sim = Simulation::new(scenario("square-walk"));
+    sim.run_until(60.0);
+    let bytes = sim.take_wire();
+    master.write_all(&bytes).expect("write");
+    std::thread::sleep(Duration::from_millis(1100));
+    child.kill().expect("kill -9");
+    let _ = child.wait();
+    assert_eq!(logged_bytes(&dir), bytes);
+    drop(slave);
+}
