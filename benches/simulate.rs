@@ -13,7 +13,10 @@ fn main() {
 }
 
 fn twenty_wearers() -> Scenario {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scenarios/care-home-day.ron");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/scenarios/care-home-day.ron"
+    );
     let mut s = Scenario::load(std::path::Path::new(path)).unwrap_or_else(|e| panic!("{e}"));
     let base = s.wearers.clone();
     s.wearers.clear();

@@ -230,11 +230,7 @@ pub fn main() -> i32 {
             calibration.as_deref(),
             units,
         ),
-        None => {
-            use clap::CommandFactory;
-            let _ = Cli::command().print_help();
-            Ok(())
-        }
+        None => crate::ui::run(),
     };
     match result {
         Ok(()) => 0,

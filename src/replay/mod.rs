@@ -172,6 +172,12 @@ impl Replay {
         &self.station
     }
 
+    /// The model, to change wearer settings (kept across seeks: checkpoints hold the settings
+    /// of their time, so a seek re-applies the current ones).
+    pub fn station_mut(&mut self) -> &mut Station {
+        &mut self.station
+    }
+
     /// The decoder's counters as of the current position.
     #[must_use]
     pub fn decoder(&self) -> &Decoder {

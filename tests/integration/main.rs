@@ -4,6 +4,7 @@ mod algo;
 mod cli_decode;
 mod cli_measure;
 mod corpus;
+mod gui;
 mod link;
 mod protocol;
 mod replay;

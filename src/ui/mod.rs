@@ -1,0 +1,490 @@
+//! The monitoring-station GUI (eframe/egui). State lives in [`App`] and its [`Source`]; each
+//! panel is a `*_ui` function that reads it and pushes [`Command`]s, applied once after
+//! drawing in [`App::apply`].
+
+mod panels;
+pub mod source;
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use crate::model::WearerConfig;
+pub use source::{Source, SourceKind};
+
+/// What persists between runs (eframe storage).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+pub struct Persisted {
+    /// The last source kind chosen.
+    pub source: SourceKind,
+    /// Serial port path typed or picked.
+    pub port_path: String,
+    /// Baud rate.
+    pub baud: u32,
+    /// The last log opened.
+    pub log_path: String,
+    /// The selected wearer.
+    pub selected: Option<u16>,
+    /// Minutes of track shown (0 = the whole day).
+    pub track_minutes: u32,
+    /// Keep the selected wearer in view.
+    pub follow: bool,
+}
+
+impl Default for Persisted {
+    fn default() -> Self {
+        Self {
+            source: SourceKind::Demo,
+            port_path: String::new(),
+            baud: 115_200,
+            log_path: String::new(),
+            selected: None,
+            track_minutes: 60,
+            follow: false,
+        }
+    }
+}
+
+/// Something the user asked for, applied after drawing.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Command {
+    /// Select a wearer.
+    Select(u16),
+    /// Switch to the built-in simulation.
+    OpenDemo,
+    /// Connect to the serial port in the settings.
+    ConnectSerial,
+    /// Open a log.
+    OpenLog(PathBuf),
+    /// Play or pause a replay.
+    TogglePlay,
+    /// Seek a replay to a time (Unix s).
+    Seek(f64),
+    /// One step of a replay (forward or back, in records or a minute).
+    Step(bool),
+    /// Replay speed up or down.
+    Faster(bool),
+    /// Set the replay speed.
+    Speed(f64),
+    /// New settings for a wearer (validated already): recompute the track.
+    Apply(WearerConfig),
+    /// Send a wearer's settings to the unit.
+    Send(u16),
+}
+
+/// The settings being edited for a wearer, as text, validated on Apply.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SettingsForm {
+    /// Which wearer.
+    pub wearer: u16,
+    /// Name.
+    pub name: String,
+    /// Stride, m.
+    pub stride_m: String,
+    /// Threshold, g².
+    pub threshold_g2: String,
+    /// Window, samples.
+    pub window: String,
+    /// Dual compass.
+    pub dual: bool,
+    /// Compensation A, degrees.
+    pub comp_a_deg: String,
+    /// Walking cut point.
+    pub cut_walking: String,
+    /// Running cut point.
+    pub cut_running: String,
+    /// Age, for the stride suggestion.
+    pub age: String,
+    /// Female, for the stride suggestion.
+    pub female: bool,
+    /// The last message (error or "saved to …").
+    pub message: String,
+}
+
+impl SettingsForm {
+    /// A form showing a wearer's settings.
+    #[must_use]
+    pub fn of(c: &WearerConfig) -> Self {
+        Self {
+            wearer: c.id,
+            name: c.name.clone(),
+            stride_m: format!("{:.3}", c.stride_m),
+            threshold_g2: format!("{:.2}", c.threshold_g2),
+            window: c.window.to_string(),
+            dual: c.compass == crate::algo::heading::CompassMode::Dual,
+            comp_a_deg: match c.compensation {
+                crate::algo::heading::Compensation::PaperA(a) => format!("{a:.1}"),
+                crate::algo::heading::Compensation::Fitted(_) => "fitted".into(),
+            },
+            cut_walking: c.cut_points.walking.to_string(),
+            cut_running: c.cut_points.running.to_string(),
+            age: String::new(),
+            female: false,
+            message: String::new(),
+        }
+    }
+
+    /// Validates the form into settings based on `base`; the error names the field.
+    pub fn validate(&self, base: &WearerConfig) -> Result<WearerConfig, String> {
+        let num = |s: &str, what: &str| -> Result<f64, String> {
+            s.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| format!("{what}: {s:?} is not a number"))
+        };
+        let mut c = base.clone();
+        let name = self.name.trim();
+        if name.is_empty() || name.len() > 60 {
+            return Err("Name: 1 to 60 characters".into());
+        }
+        name.clone_into(&mut c.name);
+        let stride = num(&self.stride_m, "Stride")?;
+        if !(0.3..=1.5).contains(&stride) {
+            return Err(format!("Stride: {stride} m is outside 0.30–1.50 m"));
+        }
+        c.stride_m = stride;
+        let th = num(&self.threshold_g2, "Step threshold")?;
+        if !(1.0..=4.0).contains(&th) {
+            return Err(format!("Step threshold: {th} g² is outside 1.00–4.00 g²"));
+        }
+        c.threshold_g2 = th;
+        let w = num(&self.window, "Window")?;
+        if !(1.0..=50.0).contains(&w) || w.fract() != 0.0 {
+            return Err(format!(
+                "Window: {w} is not a whole number of samples in 1–50"
+            ));
+        }
+        c.window = w as u8;
+        c.compass = if self.dual {
+            crate::algo::heading::CompassMode::Dual
+        } else {
+            crate::algo::heading::CompassMode::Single
+        };
+        if self.comp_a_deg.trim() != "fitted" {
+            let a = num(&self.comp_a_deg, "Compensation A")?;
+            if !(-30.0..=30.0).contains(&a) {
+                return Err(format!("Compensation A: {a}° is outside -30–30°"));
+            }
+            c.compensation = crate::algo::heading::Compensation::PaperA(a);
+        }
+        let walking = num(&self.cut_walking, "Walking cut point")?;
+        let running = num(&self.cut_running, "Running cut point")?;
+        let cuts = crate::algo::counts::CutPoints {
+            walking: walking.clamp(0.0, 1e9) as u32,
+            running: running.clamp(0.0, 1e9) as u32,
+        };
+        if !cuts.is_valid() || walking.fract() != 0.0 || running.fract() != 0.0 {
+            return Err("Cut points: whole counts/min, walking above 0 and below running".into());
+        }
+        c.cut_points = cuts;
+        Ok(c)
+    }
+}
+
+/// The application.
+pub struct App {
+    /// Persisted state.
+    pub persisted: Persisted,
+    /// The source shown.
+    pub source: Source,
+    /// Wearer settings the user applied (kept across replay seeks and saved to disk).
+    pub overrides: BTreeMap<u16, WearerConfig>,
+    /// The settings form.
+    pub form: Option<SettingsForm>,
+    /// Commands pushed while drawing.
+    pub commands: Vec<Command>,
+    /// Where wearer settings are saved.
+    pub settings_path: PathBuf,
+    next_frame_id: u8,
+    /// Text of the log-path field.
+    pub log_field: String,
+    last_time: Option<f64>,
+}
+
+/// The scenario the demo runs.
+pub const DEMO_SCENARIO: &str = include_str!("../../assets/scenarios/care-home-day.ron");
+/// Where in its day the demo starts: 07:00, as the residents get up.
+pub const DEMO_START_S: f64 = 7.0 * 3600.0;
+
+/// The folder for the station's own files (`$XDG_CONFIG_HOME/pns-station`).
+#[must_use]
+pub fn config_dir() -> PathBuf {
+    std::env::var_os("XDG_CONFIG_HOME")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".config")))
+        .unwrap_or_else(|| PathBuf::from("."))
+        .join("pns-station")
+}
+
+impl App {
+    /// The app on a source, with persisted state.
+    #[must_use]
+    pub fn new(persisted: Persisted, source: Source, settings_path: PathBuf) -> Self {
+        let overrides = load_overrides(&settings_path);
+        let log_field = persisted.log_path.clone();
+        let mut app = Self {
+            persisted,
+            source,
+            overrides,
+            form: None,
+            commands: Vec::new(),
+            settings_path,
+            next_frame_id: 1,
+            log_field,
+            last_time: None,
+        };
+        app.reapply_overrides();
+        app
+    }
+
+    /// The built-in demo, `from_s` into its day.
+    #[must_use]
+    pub fn demo_source(from_s: f64) -> Source {
+        match crate::sim::scenario::Scenario::from_ron(DEMO_SCENARIO, "care-home-day.ron") {
+            Ok(s) => Source::Demo(Box::new(source::Demo::new(s, from_s))),
+            Err(e) => Source::None(e.to_string()),
+        }
+    }
+
+    fn reapply_overrides(&mut self) {
+        let overrides = self.overrides.clone();
+        if let Some(st) = self.source.station_mut() {
+            for (id, c) in overrides {
+                if let Some(w) = st.wearers.get_mut(&id)
+                    && w.config != c
+                {
+                    w.set_config(c);
+                }
+            }
+        }
+    }
+
+    /// Advances live sources and the replay clock by `dt_s` real seconds.
+    pub fn tick(&mut self, dt_s: f64) {
+        match &mut self.source {
+            Source::Demo(d) => {
+                let t = d.time_s() + dt_s.clamp(0.0, 1.0);
+                d.advance(t);
+            }
+            Source::Serial(s) => s.drain(Duration::from_millis(10)),
+            Source::Log(l) => l.tick(dt_s.clamp(0.0, 1.0)),
+            Source::None(_) => {}
+        }
+    }
+
+    /// Applies the commands pushed while drawing.
+    pub fn apply(&mut self, wake: &(impl Fn() + Send + Clone + 'static)) {
+        for c in std::mem::take(&mut self.commands) {
+            match c {
+                Command::Select(id) => {
+                    self.persisted.selected = Some(id);
+                    self.form = self
+                        .source
+                        .station()
+                        .and_then(|st| st.wearers.get(&id))
+                        .map(|w| SettingsForm::of(&w.config));
+                }
+                Command::OpenDemo => {
+                    self.persisted.source = SourceKind::Demo;
+                    self.source = Self::demo_source(DEMO_START_S);
+                    self.reapply_overrides();
+                }
+                Command::ConnectSerial => {
+                    self.persisted.source = SourceKind::Serial;
+                    let mut cfg = crate::link::LinkConfig::new(self.persisted.port_path.trim());
+                    cfg.baud = self.persisted.baud;
+                    cfg.record_dir = Some(config_dir().join("logs"));
+                    let wake = wake.clone();
+                    self.source = match source::Serial::connect(
+                        cfg,
+                        crate::model::Station::default(),
+                        wake,
+                    ) {
+                        Ok(s) => Source::Serial(Box::new(s)),
+                        Err(e) => Source::None(format!("cannot start the link: {e}")),
+                    };
+                    self.reapply_overrides();
+                }
+                Command::OpenLog(p) => {
+                    self.persisted.source = SourceKind::Log;
+                    self.persisted.log_path = p.display().to_string();
+                    self.source = match source::Log::open(&p) {
+                        Ok(l) => Source::Log(Box::new(l)),
+                        Err(e) => Source::None(format!("{e:#}")),
+                    };
+                    self.reapply_overrides();
+                }
+                Command::TogglePlay => {
+                    if let Source::Log(l) = &mut self.source {
+                        l.playback.playing = !l.playback.playing;
+                    }
+                }
+                Command::Seek(t) => {
+                    if let Source::Log(l) = &mut self.source {
+                        l.seek(t);
+                    }
+                    self.reapply_overrides();
+                }
+                Command::Step(forward) => {
+                    if let Source::Log(l) = &mut self.source {
+                        let t = l.playback.t_s + if forward { 60.0 } else { -60.0 };
+                        l.seek(t);
+                    }
+                    self.reapply_overrides();
+                }
+                Command::Faster(up) => {
+                    if let Source::Log(l) = &mut self.source {
+                        l.playback.faster(up);
+                    }
+                }
+                Command::Speed(s) => {
+                    if let Source::Log(l) = &mut self.source {
+                        l.playback.speed = s.clamp(0.25, 10_000.0);
+                    }
+                }
+                Command::Apply(c) => {
+                    let id = c.id;
+                    self.overrides.insert(id, c.clone());
+                    if let Some(w) = self
+                        .source
+                        .station_mut()
+                        .and_then(|st| st.wearers.get_mut(&id))
+                    {
+                        w.set_config(c);
+                    }
+                    let msg = match save_overrides(&self.settings_path, &self.overrides) {
+                        Ok(()) => format!("Applied and saved to {}", self.settings_path.display()),
+                        Err(e) => format!("Applied, but not saved: {e}"),
+                    };
+                    if let Some(f) = &mut self.form {
+                        f.message = msg;
+                    }
+                }
+                Command::Send(id) => {
+                    let config = self
+                        .source
+                        .station()
+                        .and_then(|st| st.wearers.get(&id))
+                        .map(|w| w.config.to_config(false));
+                    let frame_id = self.next_frame_id;
+                    self.next_frame_id = self.next_frame_id.checked_add(1).unwrap_or(1);
+                    let msg = match config.map(|c| (c.check(), c)) {
+                        None => "no such wearer".to_owned(),
+                        Some((Err(e), _)) => format!("Not sent: {e}"),
+                        Some((Ok(()), c)) => match self.source.send_config(id, frame_id, c) {
+                            Ok(()) => "Sent; waiting for the wearer's answer".to_owned(),
+                            Err(e) => format!("Not sent: {e}"),
+                        },
+                    };
+                    if let Some(f) = &mut self.form {
+                        f.message = msg;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Draws the whole window (and applies commands, and advances time).
+    pub fn ui(&mut self, ui: &mut egui::Ui) {
+        let now = ui.input(|i| i.time);
+        let dt = self.last_time.map_or(0.0, |t| now - t);
+        self.last_time = Some(now);
+        self.tick(dt);
+        panels::keys(ui, self);
+        egui::Panel::top("source").show(ui, |ui| panels::source_ui(ui, self));
+        egui::Panel::bottom("activity")
+            .resizable(true)
+            .default_size(260.0)
+            .show(ui, |ui| panels::bottom_ui(ui, self));
+        egui::Panel::left("wearers")
+            .resizable(true)
+            .default_size(330.0)
+            .show(ui, |ui| panels::wearers_ui(ui, self));
+        if self.form.is_some() {
+            egui::Panel::right("settings")
+                .resizable(true)
+                .default_size(290.0)
+                .show(ui, |ui| panels::settings_ui(ui, self));
+        }
+        egui::CentralPanel::default().show(ui, |ui| panels::map_ui(ui, self));
+        let ctx = ui.ctx().clone();
+        let wake = move || ctx.request_repaint();
+        self.apply(&wake);
+        ui.ctx()
+            .send_viewport_cmd(egui::ViewportCommand::Title(format!(
+                "pns-station — {}",
+                self.source.describe()
+            )));
+        ui.ctx().request_repaint_after(Duration::from_millis(100));
+    }
+}
+
+fn load_overrides(path: &std::path::Path) -> BTreeMap<u16, WearerConfig> {
+    std::fs::read_to_string(path)
+        .ok()
+        .and_then(|t| ron::from_str::<Vec<WearerConfig>>(&t).ok())
+        .map(|v| v.into_iter().map(|c| (c.id, c)).collect())
+        .unwrap_or_default()
+}
+
+fn save_overrides(path: &std::path::Path, o: &BTreeMap<u16, WearerConfig>) -> std::io::Result<()> {
+    let list: Vec<&WearerConfig> = o.values().collect();
+    let text = ron::ser::to_string_pretty(&list, ron::ser::PrettyConfig::default())
+        .map_err(std::io::Error::other)?;
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    crate::record::write_atomically(path, text.as_bytes())
+}
+
+/// The eframe wrapper: persistence through eframe storage.
+pub struct EframeApp(pub App);
+
+impl eframe::App for EframeApp {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        self.0.ui(ui);
+    }
+
+    fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        eframe::set_value(storage, eframe::APP_KEY, &self.0.persisted);
+    }
+}
+
+/// Opens the GUI window (blocks until it is closed).
+pub fn run() -> anyhow::Result<()> {
+    let options = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_inner_size([1400.0, 880.0])
+            .with_min_inner_size([900.0, 600.0])
+            .with_title("pns-station"),
+        ..eframe::NativeOptions::default()
+    };
+    eframe::run_native(
+        "pns-station",
+        options,
+        Box::new(|cc| {
+            let persisted: Persisted = cc
+                .storage
+                .and_then(|s| eframe::get_value(s, eframe::APP_KEY))
+                .unwrap_or_default();
+            let source = match persisted.source {
+                SourceKind::Log if !persisted.log_path.is_empty() => {
+                    match source::Log::open(std::path::Path::new(&persisted.log_path)) {
+                        Ok(l) => Source::Log(Box::new(l)),
+                        Err(_) => App::demo_source(DEMO_START_S),
+                    }
+                }
+                // A serial port is never opened unasked: start on the demo.
+                _ => App::demo_source(DEMO_START_S),
+            };
+            Ok(Box::new(EframeApp(App::new(
+                persisted,
+                source,
+                config_dir().join("wearers.ron"),
+            ))))
+        }),
+    )
+    .map_err(|e| anyhow::anyhow!("cannot open the window: {e}"))
+}

@@ -1,0 +1,583 @@
+//! The panels: each reads the app's state and pushes commands.
+
+use egui::{Color32, RichText};
+use egui_plot::{
+    Arrows, Bar, BarChart, HLine, Line, MarkerShape, Plot, PlotPoint, PlotPoints, Points, Text,
+};
+
+use super::{App, Command, Source};
+use crate::algo::counts::Level;
+use crate::model::{ConfigSync, WearerState};
+
+/// Colours of wearers' tracks, in order.
+const PALETTE: [Color32; 8] = [
+    Color32::from_rgb(0x1f, 0x77, 0xb4),
+    Color32::from_rgb(0xd6, 0x27, 0x28),
+    Color32::from_rgb(0x2c, 0xa0, 0x2c),
+    Color32::from_rgb(0x94, 0x67, 0xbd),
+    Color32::from_rgb(0xff, 0x7f, 0x0e),
+    Color32::from_rgb(0x8c, 0x56, 0x4b),
+    Color32::from_rgb(0xe3, 0x77, 0xc2),
+    Color32::from_rgb(0x17, 0xbe, 0xcf),
+];
+
+fn wearer_color(index: usize) -> Color32 {
+    PALETTE[index % PALETTE.len()]
+}
+
+fn level_color(l: Level) -> Color32 {
+    match l {
+        Level::Sitting => Color32::from_rgb(0x7f, 0x8c, 0x9d),
+        Level::Walking => Color32::from_rgb(0x2e, 0xa0, 0x43),
+        Level::Running => Color32::from_rgb(0xe0, 0x6c, 0x00),
+    }
+}
+
+/// Wall-clock time of day, UTC.
+fn clock(t_unix_s: f64) -> String {
+    chrono::DateTime::from_timestamp(t_unix_s.floor() as i64, 0)
+        .map_or_else(|| "--:--:--".into(), |d| d.format("%H:%M:%S").to_string())
+}
+
+fn day_start(t_unix_s: f64) -> f64 {
+    (t_unix_s / 86_400.0).floor() * 86_400.0
+}
+
+/// The level of the wearer's latest minute.
+fn current_level(w: &WearerState, now: f64) -> Option<Level> {
+    let minute = (now / 60.0).floor() as i64;
+    w.minutes
+        .range(minute - 3..=minute)
+        .next_back()
+        .map(|(_, m)| w.config.cut_points.level(m.counts))
+}
+
+/// Keyboard: Space play/pause, ←/→ a minute back/forward, +/− speed.
+pub fn keys(ui: &egui::Ui, app: &mut App) {
+    if !matches!(app.source, Source::Log(_)) || ui.ctx().egui_wants_keyboard_input() {
+        return;
+    }
+    ui.input(|i| {
+        if i.key_pressed(egui::Key::Space) {
+            app.commands.push(Command::TogglePlay);
+        }
+        if i.key_pressed(egui::Key::ArrowRight) {
+            app.commands.push(Command::Step(true));
+        }
+        if i.key_pressed(egui::Key::ArrowLeft) {
+            app.commands.push(Command::Step(false));
+        }
+        if i.key_pressed(egui::Key::Plus) || i.key_pressed(egui::Key::Equals) {
+            app.commands.push(Command::Faster(true));
+        }
+        if i.key_pressed(egui::Key::Minus) {
+            app.commands.push(Command::Faster(false));
+        }
+    });
+}
+
+/// Source choice and status line.
+pub fn source_ui(ui: &mut egui::Ui, app: &mut App) {
+    ui.horizontal_wrapped(|ui| {
+        ui.strong("Source");
+        if ui
+            .selectable_label(matches!(app.source, Source::Demo(_)), "Demo")
+            .clicked()
+        {
+            app.commands.push(Command::OpenDemo);
+        }
+        ui.separator();
+        let label = ui.label("Serial port");
+        let ports = crate::link::available_ports();
+        egui::ComboBox::from_id_salt("ports")
+            .selected_text(if app.persisted.port_path.is_empty() {
+                "pick…"
+            } else {
+                "present"
+            })
+            .show_ui(ui, |ui| {
+                if ports.is_empty() {
+                    ui.label("no serial ports found; type a path");
+                }
+                for p in ports {
+                    ui.selectable_value(&mut app.persisted.port_path, p.clone(), p);
+                }
+            });
+        ui.add(
+            egui::TextEdit::singleline(&mut app.persisted.port_path)
+                .hint_text("/dev/ttyUSB0")
+                .desired_width(170.0),
+        )
+        .labelled_by(label.id);
+        let baud = ui.label("Baud");
+        ui.add(egui::DragValue::new(&mut app.persisted.baud).range(1200..=921_600))
+            .labelled_by(baud.id);
+        let connected = matches!(app.source, Source::Serial(_));
+        if ui
+            .add_enabled(
+                !app.persisted.port_path.trim().is_empty(),
+                egui::Button::new(if connected { "Reconnect" } else { "Connect" }),
+            )
+            .clicked()
+        {
+            app.commands.push(Command::ConnectSerial);
+        }
+        if connected && ui.button("Disconnect").clicked() {
+            app.commands.push(Command::OpenDemo);
+        }
+        ui.separator();
+        let log_label = ui.label("Log");
+        ui.add(
+            egui::TextEdit::singleline(&mut app.log_field)
+                .hint_text("sample-logs/care-home-day.pnslog.gz")
+                .desired_width(240.0),
+        )
+        .labelled_by(log_label.id);
+        if ui.button("Open log").clicked() && !app.log_field.trim().is_empty() {
+            app.commands
+                .push(Command::OpenLog(app.log_field.trim().into()));
+        }
+    });
+    ui.horizontal_wrapped(|ui| {
+        let now = app.source.now_unix_s();
+        ui.label(RichText::new(clock(now)).monospace().strong());
+        ui.label(app.source.describe());
+        if let Source::Serial(s) = &app.source {
+            ui.label(format!(
+                "{:.0} B/s · frames ok {} · rejected {}",
+                s.stats.bytes_per_s,
+                s.stats.frames.accepted_total(),
+                s.stats.frames.rejected_total()
+            ));
+        }
+        let decoder = match &app.source {
+            Source::Demo(d) => Some(d.decoder()),
+            Source::Log(l) => Some(l.replay.decoder()),
+            _ => None,
+        };
+        if let Some(d) = decoder {
+            ui.label(format!(
+                "frames ok {} · rejected {} · messages {}",
+                d.frame_stats().accepted_total(),
+                d.frame_stats().rejected_total(),
+                d.message_stats().accepted_total()
+            ));
+        }
+    });
+}
+
+/// The wearer list.
+pub fn wearers_ui(ui: &mut egui::Ui, app: &mut App) {
+    ui.heading("Wearers");
+    let Some(st) = app.source.station() else {
+        ui.label("No source.");
+        return;
+    };
+    let now = app.source.now_unix_s();
+    let today = day_start(now);
+    egui::ScrollArea::vertical().show(ui, |ui| {
+        for (k, (id, w)) in st.wearers.iter().enumerate() {
+            let selected = app.persisted.selected == Some(*id);
+            egui::Frame::group(ui.style()).show(ui, |ui| {
+                ui.horizontal(|ui| {
+                    let (rect, _) =
+                        ui.allocate_exact_size(egui::vec2(12.0, 12.0), egui::Sense::hover());
+                    ui.painter()
+                        .circle_filled(rect.center(), 5.0, wearer_color(k));
+                    if ui
+                        .selectable_label(selected, RichText::new(&w.config.name).strong())
+                        .clicked()
+                    {
+                        app.commands.push(Command::Select(*id));
+                    }
+                    if let Some(l) = current_level(w, now) {
+                        ui.label(
+                            RichText::new(l.name())
+                                .color(Color32::WHITE)
+                                .background_color(level_color(l)),
+                        );
+                    }
+                });
+                let steps = w.steps_between(today, now);
+                ui.label(format!(
+                    "{steps} steps · {:.0} m today",
+                    steps as f64 * w.config.stride_m
+                ));
+                let seen = w.last_seen_s.map_or_else(
+                    || "never heard".into(),
+                    |t| {
+                        let ago = (now - t).max(0.0);
+                        if ago < 90.0 {
+                            format!("seen {ago:.0} s ago")
+                        } else {
+                            format!("seen {:.0} min ago", ago / 60.0)
+                        }
+                    },
+                );
+                let battery = w.battery_mv.map_or_else(
+                    || "battery ?".into(),
+                    |mv| format!("{:.2} V", f64::from(mv) / 1000.0),
+                );
+                let sync = match w.sync {
+                    ConfigSync::Unknown => "settings: unit's own",
+                    ConfigSync::Pending { .. } => "settings: pending",
+                    ConfigSync::InSync => "settings: applied",
+                    ConfigSync::Rejected => "settings: REJECTED",
+                    ConfigSync::Undelivered(_) => "settings: not delivered",
+                };
+                ui.label(format!(
+                    "{seen} · {battery} · loss {:.1} % · {sync}",
+                    w.loss_pct()
+                ));
+            });
+        }
+    });
+}
+
+/// The site map.
+pub fn map_ui(ui: &mut egui::Ui, app: &mut App) {
+    ui.horizontal(|ui| {
+        ui.strong("Site map");
+        let l = ui.label("Track");
+        egui::ComboBox::from_id_salt("track-span")
+            .selected_text(if app.persisted.track_minutes == 0 {
+                "whole day".to_owned()
+            } else {
+                format!("last {} min", app.persisted.track_minutes)
+            })
+            .show_ui(ui, |ui| {
+                for m in [10, 30, 60, 180, 0] {
+                    let text = if m == 0 {
+                        "whole day".to_owned()
+                    } else {
+                        format!("last {m} min")
+                    };
+                    ui.selectable_value(&mut app.persisted.track_minutes, m, text);
+                }
+            })
+            .response
+            .labelled_by(l.id);
+        ui.checkbox(&mut app.persisted.follow, "Follow selected");
+    });
+    let Some(st) = app.source.station() else {
+        return;
+    };
+    let now = app.source.now_unix_s();
+    let since = if app.persisted.track_minutes == 0 {
+        day_start(now)
+    } else {
+        now - 60.0 * f64::from(app.persisted.track_minutes)
+    };
+    let selected = app.persisted.selected;
+    let follow = app.persisted.follow;
+    let mut plot = Plot::new("map")
+        .data_aspect(1.0)
+        .show_crosshair(false)
+        .allow_double_click_reset(true);
+    if !follow {
+        for b in st.beacons.values().filter_map(|b| b.config.as_ref()) {
+            plot = plot
+                .include_x(b.east_m - 3.0)
+                .include_x(b.east_m + 3.0)
+                .include_y(b.north_m - 3.0)
+                .include_y(b.north_m + 3.0);
+        }
+    }
+    plot.show(ui, |p| {
+        for (id, b) in &st.beacons {
+            let Some(c) = &b.config else { continue };
+            p.points(
+                Points::new(format!("beacon {id}"), vec![[c.east_m, c.north_m]])
+                    .shape(MarkerShape::Square)
+                    .radius(6.0)
+                    .color(Color32::DARK_GRAY),
+            );
+            let mut label = c.name.clone();
+            if let Some((rssi, _)) = selected.and_then(|w| b.rssi.get(&w)) {
+                label = format!("{label}\n{rssi} dBm");
+            }
+            p.text(
+                Text::new(
+                    format!("beacon label {id}"),
+                    PlotPoint::new(c.east_m, c.north_m + 1.2),
+                    label,
+                )
+                .color(Color32::DARK_GRAY),
+            );
+        }
+        for (k, (id, w)) in st.wearers.iter().enumerate() {
+            let color = wearer_color(k);
+            let start = w.track.partition_point(|p| p.0 < since);
+            let part = &w.track[start..];
+            // Older parts fade: four segments, each stronger.
+            let n = part.len();
+            for seg in 0..4 {
+                let (a, b) = (n * seg / 4, (n * (seg + 1) / 4 + 1).min(n));
+                if b <= a + 1 {
+                    continue;
+                }
+                let stride = ((b - a) / 1500).max(1);
+                let pts: PlotPoints = part[a..b]
+                    .iter()
+                    .step_by(stride)
+                    .map(|q| [q.1, q.2])
+                    .chain(std::iter::once([part[b - 1].1, part[b - 1].2]))
+                    .collect();
+                let alpha = [60u8, 110, 170, 255][seg];
+                let width = if selected == Some(*id) { 2.5 } else { 1.5 };
+                p.line(
+                    Line::new(format!("track {id}"), pts)
+                        .color(Color32::from_rgba_unmultiplied(
+                            color.r(),
+                            color.g(),
+                            color.b(),
+                            alpha,
+                        ))
+                        .width(width),
+                );
+            }
+            let (e, n_) = w.position();
+            p.points(
+                Points::new(w.config.name.clone(), vec![[e, n_]])
+                    .radius(if selected == Some(*id) { 7.0 } else { 5.0 })
+                    .color(color)
+                    .filled(true),
+            );
+            if let Some(h) = w.heading_deg() {
+                let map_h = (h - st.rotation_deg).to_radians();
+                p.arrows(
+                    Arrows::new(
+                        format!("heading {id}"),
+                        vec![[e, n_]],
+                        vec![[e + 1.5 * map_h.sin(), n_ + 1.5 * map_h.cos()]],
+                    )
+                    .color(color),
+                );
+            }
+            p.text(
+                Text::new(
+                    format!("name {id}"),
+                    PlotPoint::new(e + 0.8, n_ - 0.8),
+                    w.config.name.clone(),
+                )
+                .color(color),
+            );
+            if follow && selected == Some(*id) {
+                p.set_plot_bounds(egui_plot::PlotBounds::from_min_max(
+                    [e - 15.0, n_ - 15.0],
+                    [e + 15.0, n_ + 15.0],
+                ));
+            }
+        }
+    });
+}
+
+/// Activity bars for the selected wearer, and the replay bar.
+pub fn bottom_ui(ui: &mut egui::Ui, app: &mut App) {
+    replay_bar_ui(ui, app);
+    ui.separator();
+    let now = app.source.now_unix_s();
+    let Some(st) = app.source.station() else {
+        return;
+    };
+    let Some((k, w)) = app.persisted.selected.and_then(|id| {
+        st.wearers
+            .iter()
+            .enumerate()
+            .find(|(_, (i, _))| **i == id)
+            .map(|(k, (_, w))| (k, w))
+    }) else {
+        ui.label("Select a wearer to see their activity.");
+        return;
+    };
+    let today = day_start(now);
+    let levels = w.minutes_per_level(today, now);
+    ui.horizontal(|ui| {
+        ui.colored_label(wearer_color(k), RichText::new(&w.config.name).strong());
+        ui.label(format!(
+            "counts/min, last hour · today: sitting {} min, walking {} min, running {} min",
+            levels[0], levels[1], levels[2]
+        ));
+    });
+    let minute_now = (now / 60.0).floor() as i64;
+    let bars: Vec<Bar> = w
+        .minutes
+        .range(minute_now - 60..=minute_now)
+        .map(|(m, v)| {
+            let l = w.config.cut_points.level(v.counts);
+            Bar::new((*m - minute_now) as f64, f64::from(v.counts))
+                .width(0.9)
+                .fill(level_color(l))
+        })
+        .collect();
+    let cuts = w.config.cut_points;
+    Plot::new("activity")
+        .height((ui.available_height() - 4.0).clamp(80.0, 400.0))
+        .include_x(-60.0)
+        .include_x(0.5)
+        .include_y(0.0)
+        .include_y(f64::from(cuts.running) * 1.3)
+        .allow_drag(false)
+        .allow_zoom(false)
+        .allow_scroll(false)
+        .show_crosshair(false)
+        .x_axis_label("minutes before now")
+        .y_axis_label("counts/min")
+        .show(ui, |p| {
+            p.bar_chart(BarChart::new("counts", bars));
+            p.hline(
+                HLine::new("walking", f64::from(cuts.walking)).color(level_color(Level::Walking)),
+            );
+            p.hline(
+                HLine::new("running", f64::from(cuts.running)).color(level_color(Level::Running)),
+            );
+        });
+}
+
+fn replay_bar_ui(ui: &mut egui::Ui, app: &mut App) {
+    let Source::Log(l) = &app.source else {
+        ui.label(match &app.source {
+            Source::Demo(_) => {
+                "Live: the built-in simulation of a care home (Open log… to replay a day)"
+            }
+            Source::Serial(_) => "Live: serial port (every byte is recorded)",
+            _ => "",
+        });
+        return;
+    };
+    let (t0, t1) = l.replay.span_s();
+    let mut t = l.playback.t_s;
+    let playing = l.playback.playing;
+    let speed = l.playback.speed;
+    ui.horizontal(|ui| {
+        if ui.button(if playing { "Pause" } else { "Play" }).clicked() {
+            app.commands.push(Command::TogglePlay);
+        }
+        if ui.button("Step back").clicked() {
+            app.commands.push(Command::Step(false));
+        }
+        if ui.button("Step").clicked() {
+            app.commands.push(Command::Step(true));
+        }
+        let sl = ui.label("Speed");
+        egui::ComboBox::from_id_salt("speed")
+            .selected_text(format!("{speed}×"))
+            .show_ui(ui, |ui| {
+                for s in crate::replay::Playback::SPEEDS {
+                    if ui
+                        .selectable_label((speed - s).abs() < 1e-9, format!("{s}×"))
+                        .clicked()
+                    {
+                        app.commands.push(Command::Speed(s));
+                    }
+                }
+            })
+            .response
+            .labelled_by(sl.id);
+        let tl = ui.label("Time");
+        ui.spacing_mut().slider_width = (ui.available_width() - 90.0).max(200.0);
+        let r = ui
+            .add(
+                egui::Slider::new(&mut t, t0..=t1.max(t0 + 1.0))
+                    .custom_formatter(|v, _| clock(v))
+                    .show_value(true),
+            )
+            .labelled_by(tl.id);
+        if r.changed() {
+            app.commands.push(Command::Seek(t));
+        }
+    });
+}
+
+/// Settings of the selected wearer.
+pub fn settings_ui(ui: &mut egui::Ui, app: &mut App) {
+    let Some(form) = &mut app.form else { return };
+    let Some(base) = app
+        .source
+        .station()
+        .and_then(|st| st.wearers.get(&form.wearer))
+        .map(|w| w.config.clone())
+    else {
+        ui.label("This wearer is not in the current source.");
+        return;
+    };
+    ui.heading("Wearer settings");
+    let field = |ui: &mut egui::Ui, label: &str, value: &mut String, hint: &str| {
+        ui.horizontal(|ui| {
+            let l = ui.label(label);
+            ui.add(
+                egui::TextEdit::singleline(value)
+                    .desired_width(110.0)
+                    .hint_text(hint),
+            )
+            .labelled_by(l.id);
+        });
+    };
+    field(ui, "Name", &mut form.name, "");
+    field(ui, "Stride (m)", &mut form.stride_m, "0.30–1.50");
+    ui.horizontal(|ui| {
+        let l = ui.label("Age");
+        ui.add(egui::TextEdit::singleline(&mut form.age).desired_width(40.0))
+            .labelled_by(l.id);
+        ui.checkbox(&mut form.female, "Female");
+        if let Ok(age) = form.age.trim().parse::<u32>() {
+            let sex = if form.female {
+                crate::algo::stride::Sex::Female
+            } else {
+                crate::algo::stride::Sex::Male
+            };
+            let s = crate::algo::stride::suggested_stride_m(age, sex);
+            if ui
+                .button(format!("Use {s:.3} m"))
+                .on_hover_text("The paper's typical stride for this age and sex")
+                .clicked()
+            {
+                form.stride_m = format!("{s:.3}");
+            }
+        }
+    });
+    field(
+        ui,
+        "Step threshold (g²)",
+        &mut form.threshold_g2,
+        "1.00–4.00",
+    );
+    field(ui, "Window (samples)", &mut form.window, "1–50");
+    ui.checkbox(&mut form.dual, "Two compasses");
+    field(ui, "Compensation A (°)", &mut form.comp_a_deg, "-30–30");
+    field(
+        ui,
+        "Walking from (counts/min)",
+        &mut form.cut_walking,
+        "180",
+    );
+    field(
+        ui,
+        "Running from (counts/min)",
+        &mut form.cut_running,
+        "1170",
+    );
+    let mut close = false;
+    ui.horizontal(|ui| {
+        if ui.button("Apply").clicked() {
+            match form.validate(&base) {
+                Ok(c) => app.commands.push(Command::Apply(c)),
+                Err(e) => form.message = format!("Refused: {e}. Nothing was saved."),
+            }
+        }
+        if ui.button("Send to wearer").clicked() {
+            app.commands.push(Command::Send(form.wearer));
+        }
+        close = ui.button("Close").clicked();
+    });
+    if close {
+        app.form = None;
+        return;
+    }
+    if let Some(form) = &app.form {
+        if !form.message.is_empty() {
+            ui.label(RichText::new(&form.message).italics());
+        }
+        ui.label(RichText::new(format!("Settings file: {}", app.settings_path.display())).small());
+    }
+}

@@ -1,0 +1,172 @@
+//! The GUI driven by its accessible labels (`egui_kittest`, no display): open a sample log,
+//! play and seek and see the clock and steps change; change a stride and see the distance
+//! change; an invalid stride is refused; a serial port fed by the simulator shows a wearer.
+
+use std::io::Write as _;
+use std::path::PathBuf;
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable as _;
+use pns_station::ui::{App, Persisted, Source};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn harness(tag: &str) -> Harness<'static, App> {
+    let dir = std::env::temp_dir().join(format!("pns-gui-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let app = App::new(
+        Persisted::default(),
+        Source::None("test".into()),
+        dir.join("wearers.ron"),
+    );
+    let mut h = Harness::new_ui_state(|ui, app: &mut App| app.ui(ui), app);
+    h.set_size(egui::vec2(1400.0, 900.0));
+    h.run_steps(2);
+    h
+}
+
+fn open_log(h: &mut Harness<'static, App>, file: &str) {
+    let path = root().join("sample-logs").join(file);
+    h.get_by_label("Log").click();
+    h.run_steps(1);
+    h.get_by_label("Log")
+        .type_text(path.to_str().expect("utf-8"));
+    h.run_steps(1);
+    h.get_by_label("Open log").click();
+    h.run_steps(3);
+}
+
+fn label_containing(h: &Harness<'static, App>, part: &str) -> String {
+    h.get_by_label_contains(part).value().unwrap_or_default()
+}
+
+fn clock(h: &Harness<'static, App>) -> String {
+    // The status line starts with the clock, HH:MM:SS.
+    h.get_all_by_label_contains(":")
+        .filter_map(|n| n.value())
+        .find(|l| l.len() == 8 && l.as_bytes()[2] == b':' && l.as_bytes()[5] == b':')
+        .unwrap_or_default()
+}
+
+#[test]
+fn open_a_sample_log_play_and_seek() {
+    let mut h = harness("log");
+    open_log(&mut h, "square-walk.pnslog");
+    assert!(
+        matches!(h.state().source, Source::Log(_)),
+        "{}",
+        h.state().source.describe()
+    );
+    let before = clock(&h);
+    assert_eq!(before, "00:00:00");
+    h.get_by_label("Test walker").click();
+    // The panels settle around the new content over a few frames.
+    h.run_steps(5);
+    let steps0 = label_containing(&h, "steps ·");
+    // Play for a few frames: the clock moves.
+    h.get_by_label("Play").click();
+    h.run_steps(1);
+    let mut during = clock(&h);
+    for _ in 0..600 {
+        h.run_steps(1);
+        during = clock(&h);
+        if during != before {
+            break;
+        }
+    }
+    assert_ne!(during, before, "the clock moves while playing");
+    if h.query_by_label("Pause").is_some() {
+        h.get_by_label("Pause").click();
+        h.run_steps(1);
+    }
+    // Seek a minute forward twice with the keyboard.
+    h.key_press(egui::Key::ArrowRight);
+    h.run_steps(2);
+    h.key_press(egui::Key::ArrowRight);
+    h.run_steps(2);
+    let after = clock(&h);
+    assert!(after > during, "{after} after {during}");
+    let steps1 = label_containing(&h, "steps ·");
+    assert_ne!(steps0, steps1, "steps change as the walk replays");
+    assert!(steps1.starts_with("113 steps"), "{steps1}");
+}
+
+#[test]
+fn a_new_stride_changes_the_distance_and_a_bad_one_is_refused() {
+    let mut h = harness("stride");
+    open_log(&mut h, "square-walk.pnslog");
+    h.key_press(egui::Key::ArrowRight);
+    h.run_steps(1);
+    h.key_press(egui::Key::ArrowRight);
+    h.run_steps(1);
+    h.key_press(egui::Key::ArrowRight);
+    h.run_steps(2);
+    h.get_by_label("Test walker").click();
+    h.run_steps(2);
+    let before = label_containing(&h, "steps ·");
+    assert!(before.contains(" 81 m today"), "{before}");
+    // A stride out of range is refused, and nothing changes.
+    h.get_by_label("Stride (m)").focus();
+    h.run_steps(1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.get_by_label("Stride (m)").type_text("2.5");
+    h.run_steps(1);
+    h.get_by_label("Apply").click();
+    h.run_steps(2);
+    assert!(
+        label_containing(&h, "Refused").contains("Stride"),
+        "refused with a reason"
+    );
+    assert_eq!(label_containing(&h, "steps ·"), before);
+    assert!(!h.state().settings_path.exists(), "nothing saved");
+    // A good one applies at once and is saved.
+    h.get_by_label("Stride (m)").focus();
+    h.run_steps(1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.get_by_label("Stride (m)").type_text("0.800");
+    h.run_steps(1);
+    h.get_by_label("Apply").click();
+    h.run_steps(3);
+    let after = label_containing(&h, "steps ·");
+    assert!(after.contains(" 90 m today"), "{after}");
+    assert!(h.state().settings_path.exists(), "saved");
+    let saved = std::fs::read_to_string(&h.state().settings_path).expect("settings");
+    assert!(saved.contains("stride_m: 0.8"), "{saved}");
+}
+
+#[test]
+fn a_serial_port_fed_by_the_simulator_shows_its_wearer() {
+    let (mut master, slave) = serialport::TTYPort::pair().expect("pty");
+    let path = serialport::SerialPort::name(&slave).expect("name");
+    let mut h = harness("serial");
+    h.get_by_label("Serial port").click();
+    h.run_steps(1);
+    h.get_by_label("Serial port").type_text(&path);
+    h.run_steps(1);
+    h.get_by_label("Connect").click();
+    h.run_steps(2);
+    // Wait for the link to open, then feed it.
+    let until = std::time::Instant::now() + std::time::Duration::from_secs(5);
+    while !h.state().source.describe().contains("connected to") && std::time::Instant::now() < until
+    {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        h.run_steps(1);
+    }
+    let scenario = pns_station::sim::scenario::Scenario::load(
+        &root().join("assets/scenarios/square-walk.ron"),
+    )
+    .expect("scenario");
+    let mut sim = pns_station::sim::network::Simulation::new(scenario);
+    sim.run_until(30.0);
+    master.write_all(&sim.take_wire()).expect("write");
+    let until = std::time::Instant::now() + std::time::Duration::from_secs(5);
+    while h.query_by_label("Wearer 1").is_none() && std::time::Instant::now() < until {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        h.run_steps(1);
+    }
+    assert!(h.query_by_label("Wearer 1").is_some(), "the wearer appears");
+    assert!(h.state().source.describe().starts_with("Serial port"));
+    drop(slave);
+}
