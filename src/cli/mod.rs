@@ -19,9 +19,18 @@ pub const EXIT_USAGE: i32 = 2;
 #[derive(Debug, Parser)]
 #[command(name = "pns-station", version, about)]
 pub struct Cli {
-    /// What to do.
+    /// What to do (no command: open the GUI).
     #[command(subcommand)]
     pub command: Option<Command>,
+    /// GUI: open this log instead of the built-in demo
+    #[arg(long, global = false)]
+    pub log: Option<PathBuf>,
+    /// GUI: with --log, start at this time of day (HH:MM or HH:MM:SS, UTC)
+    #[arg(long)]
+    pub at: Option<String>,
+    /// GUI: select this wearer (node id)
+    #[arg(long)]
+    pub select: Option<u16>,
 }
 
 /// The subcommands.
@@ -151,6 +160,20 @@ pub enum CompassArg {
     Dual,
 }
 
+/// Parses `HH:MM[:SS]` into seconds of the day.
+fn parse_at(at: Option<&str>) -> anyhow::Result<Option<f64>> {
+    let Some(at) = at else { return Ok(None) };
+    let parts: Vec<&str> = at.split(':').collect();
+    let nums: Option<Vec<u32>> = parts.iter().map(|p| p.parse().ok()).collect();
+    match nums.as_deref() {
+        Some([h, m]) if *h < 24 && *m < 60 => Ok(Some(f64::from(h * 3600 + m * 60))),
+        Some([h, m, s]) if *h < 24 && *m < 60 && *s < 60 => {
+            Ok(Some(f64::from(h * 3600 + m * 60 + s)))
+        }
+        _ => anyhow::bail!("--at {at:?}: expected HH:MM or HH:MM:SS"),
+    }
+}
+
 /// Runs the program; returns the process exit code.
 #[must_use]
 pub fn main() -> i32 {
@@ -230,7 +253,13 @@ pub fn main() -> i32 {
             calibration.as_deref(),
             units,
         ),
-        None => crate::ui::run(),
+        None => parse_at(cli.at.as_deref()).and_then(|at| {
+            crate::ui::run(crate::ui::Start {
+                log: cli.log,
+                at_s: at,
+                select: cli.select,
+            })
+        }),
     };
     match result {
         Ok(()) => 0,

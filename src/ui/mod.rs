@@ -200,6 +200,8 @@ pub struct App {
     next_frame_id: u8,
     /// Text of the log-path field.
     pub log_field: String,
+    /// Fit the map to the site on the next frame (at start, on a new source, on request).
+    pub fit_map: bool,
     last_time: Option<f64>,
 }
 
@@ -233,6 +235,7 @@ impl App {
             settings_path,
             next_frame_id: 1,
             log_field,
+            fit_map: true,
             last_time: None,
         };
         app.reapply_overrides();
@@ -287,11 +290,13 @@ impl App {
                         .map(|w| SettingsForm::of(&w.config));
                 }
                 Command::OpenDemo => {
+                    self.fit_map = true;
                     self.persisted.source = SourceKind::Demo;
                     self.source = Self::demo_source(DEMO_START_S);
                     self.reapply_overrides();
                 }
                 Command::ConnectSerial => {
+                    self.fit_map = true;
                     self.persisted.source = SourceKind::Serial;
                     let mut cfg = crate::link::LinkConfig::new(self.persisted.port_path.trim());
                     cfg.baud = self.persisted.baud;
@@ -308,6 +313,7 @@ impl App {
                     self.reapply_overrides();
                 }
                 Command::OpenLog(p) => {
+                    self.fit_map = true;
                     self.persisted.source = SourceKind::Log;
                     self.persisted.log_path = p.display().to_string();
                     self.source = match source::Log::open(&p) {
@@ -344,45 +350,49 @@ impl App {
                         l.playback.speed = s.clamp(0.25, 10_000.0);
                     }
                 }
-                Command::Apply(c) => {
-                    let id = c.id;
-                    self.overrides.insert(id, c.clone());
-                    if let Some(w) = self
-                        .source
-                        .station_mut()
-                        .and_then(|st| st.wearers.get_mut(&id))
-                    {
-                        w.set_config(c);
-                    }
-                    let msg = match save_overrides(&self.settings_path, &self.overrides) {
-                        Ok(()) => format!("Applied and saved to {}", self.settings_path.display()),
-                        Err(e) => format!("Applied, but not saved: {e}"),
-                    };
-                    if let Some(f) = &mut self.form {
-                        f.message = msg;
-                    }
-                }
-                Command::Send(id) => {
-                    let config = self
-                        .source
-                        .station()
-                        .and_then(|st| st.wearers.get(&id))
-                        .map(|w| w.config.to_config(false));
-                    let frame_id = self.next_frame_id;
-                    self.next_frame_id = self.next_frame_id.checked_add(1).unwrap_or(1);
-                    let msg = match config.map(|c| (c.check(), c)) {
-                        None => "no such wearer".to_owned(),
-                        Some((Err(e), _)) => format!("Not sent: {e}"),
-                        Some((Ok(()), c)) => match self.source.send_config(id, frame_id, c) {
-                            Ok(()) => "Sent; waiting for the wearer's answer".to_owned(),
-                            Err(e) => format!("Not sent: {e}"),
-                        },
-                    };
-                    if let Some(f) = &mut self.form {
-                        f.message = msg;
-                    }
-                }
+                Command::Apply(c) => self.apply_settings(c),
+                Command::Send(id) => self.send_settings(id),
             }
+        }
+    }
+
+    fn apply_settings(&mut self, c: WearerConfig) {
+        let id = c.id;
+        self.overrides.insert(id, c.clone());
+        if let Some(w) = self
+            .source
+            .station_mut()
+            .and_then(|st| st.wearers.get_mut(&id))
+        {
+            w.set_config(c);
+        }
+        let msg = match save_overrides(&self.settings_path, &self.overrides) {
+            Ok(()) => format!("Applied and saved to {}", self.settings_path.display()),
+            Err(e) => format!("Applied, but not saved: {e}"),
+        };
+        if let Some(f) = &mut self.form {
+            f.message = msg;
+        }
+    }
+
+    fn send_settings(&mut self, id: u16) {
+        let config = self
+            .source
+            .station()
+            .and_then(|st| st.wearers.get(&id))
+            .map(|w| w.config.to_config(false));
+        let frame_id = self.next_frame_id;
+        self.next_frame_id = self.next_frame_id.checked_add(1).unwrap_or(1);
+        let msg = match config.map(|c| (c.check(), c)) {
+            None => "no such wearer".to_owned(),
+            Some((Err(e), _)) => format!("Not sent: {e}"),
+            Some((Ok(()), c)) => match self.source.send_config(id, frame_id, c) {
+                Ok(()) => "Sent; waiting for the wearer's answer".to_owned(),
+                Err(e) => format!("Not sent: {e}"),
+            },
+        };
+        if let Some(f) = &mut self.form {
+            f.message = msg;
         }
     }
 
@@ -396,7 +406,8 @@ impl App {
         egui::Panel::top("source").show(ui, |ui| panels::source_ui(ui, self));
         egui::Panel::bottom("activity")
             .resizable(true)
-            .default_size(260.0)
+            .min_size(230.0)
+            .default_size(280.0)
             .show(ui, |ui| panels::bottom_ui(ui, self));
         egui::Panel::left("wearers")
             .resizable(true)
@@ -452,8 +463,48 @@ impl eframe::App for EframeApp {
     }
 }
 
+/// How the GUI starts (from the command line).
+#[derive(Clone, Debug, Default)]
+pub struct Start {
+    /// Open this log instead of the demo.
+    pub log: Option<PathBuf>,
+    /// With a log: seek to this time of its first day, s.
+    pub at_s: Option<f64>,
+    /// Select this wearer.
+    pub select: Option<u16>,
+}
+
+/// The source a start asks for, or the persisted one, or the demo.
+fn first_source(start: &Start, persisted: &mut Persisted) -> anyhow::Result<Source> {
+    if let Some(p) = &start.log {
+        let mut log = source::Log::open(p).map_err(|e| anyhow::anyhow!("{e:#}"))?;
+        if let Some(at) = start.at_s {
+            let day = (log.replay.span_s().0 / 86_400.0).floor() * 86_400.0;
+            log.seek(day + at);
+        }
+        persisted.source = SourceKind::Log;
+        persisted.log_path = p.display().to_string();
+        return Ok(Source::Log(Box::new(log)));
+    }
+    Ok(match persisted.source {
+        SourceKind::Log if !persisted.log_path.is_empty() => {
+            match source::Log::open(std::path::Path::new(&persisted.log_path)) {
+                Ok(l) => Source::Log(Box::new(l)),
+                Err(_) => App::demo_source(DEMO_START_S),
+            }
+        }
+        // A serial port is never opened unasked: start on the demo.
+        _ => App::demo_source(DEMO_START_S),
+    })
+}
+
 /// Opens the GUI window (blocks until it is closed).
-pub fn run() -> anyhow::Result<()> {
+pub fn run(start: Start) -> anyhow::Result<()> {
+    if let Some(p) = &start.log {
+        // Fail on the command line, before any window, if the log cannot be read.
+        crate::replay::read_maybe_gz(p)
+            .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", p.display()))?;
+    }
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_inner_size([1400.0, 880.0])
@@ -464,26 +515,18 @@ pub fn run() -> anyhow::Result<()> {
     eframe::run_native(
         "pns-station",
         options,
-        Box::new(|cc| {
-            let persisted: Persisted = cc
+        Box::new(move |cc| {
+            let mut persisted: Persisted = cc
                 .storage
                 .and_then(|s| eframe::get_value(s, eframe::APP_KEY))
                 .unwrap_or_default();
-            let source = match persisted.source {
-                SourceKind::Log if !persisted.log_path.is_empty() => {
-                    match source::Log::open(std::path::Path::new(&persisted.log_path)) {
-                        Ok(l) => Source::Log(Box::new(l)),
-                        Err(_) => App::demo_source(DEMO_START_S),
-                    }
-                }
-                // A serial port is never opened unasked: start on the demo.
-                _ => App::demo_source(DEMO_START_S),
-            };
-            Ok(Box::new(EframeApp(App::new(
-                persisted,
-                source,
-                config_dir().join("wearers.ron"),
-            ))))
+            let source = first_source(&start, &mut persisted)
+                .unwrap_or_else(|e| Source::None(e.to_string()));
+            let mut app = App::new(persisted, source, config_dir().join("wearers.ron"));
+            if let Some(id) = start.select {
+                app.commands.push(Command::Select(id));
+            }
+            Ok(Box::new(EframeApp(app)))
         }),
     )
     .map_err(|e| anyhow::anyhow!("cannot open the window: {e}"))

@@ -258,6 +258,9 @@ pub fn map_ui(ui: &mut egui::Ui, app: &mut App) {
             .response
             .labelled_by(l.id);
         ui.checkbox(&mut app.persisted.follow, "Follow selected");
+        if ui.button("Fit site").clicked() {
+            app.fit_map = true;
+        }
     });
     let Some(st) = app.source.station() else {
         return;
@@ -270,20 +273,26 @@ pub fn map_ui(ui: &mut egui::Ui, app: &mut App) {
     };
     let selected = app.persisted.selected;
     let follow = app.persisted.follow;
-    let mut plot = Plot::new("map")
+    let mut site = egui_plot::PlotBounds::NOTHING;
+    for b in st.beacons.values().filter_map(|b| b.config.as_ref()) {
+        site.extend_with(&PlotPoint::new(b.east_m, b.north_m));
+    }
+    for w in st.wearers.values() {
+        site.extend_with(&PlotPoint::new(w.config.start.0, w.config.start.1));
+    }
+    let fit = std::mem::take(&mut app.fit_map) && site.is_valid();
+    let plot = Plot::new("map")
         .data_aspect(1.0)
         .show_crosshair(false)
-        .allow_double_click_reset(true);
-    if !follow {
-        for b in st.beacons.values().filter_map(|b| b.config.as_ref()) {
-            plot = plot
-                .include_x(b.east_m - 3.0)
-                .include_x(b.east_m + 3.0)
-                .include_y(b.north_m - 3.0)
-                .include_y(b.north_m + 3.0);
-        }
-    }
+        .auto_bounds(egui::Vec2b::FALSE);
     plot.show(ui, |p| {
+        if fit {
+            let (min, max) = (site.min(), site.max());
+            p.set_plot_bounds(egui_plot::PlotBounds::from_min_max(
+                [min[0] - 5.0, min[1] - 5.0],
+                [max[0] + 5.0, max[1] + 5.0],
+            ));
+        }
         for (id, b) in &st.beacons {
             let Some(c) = &b.config else { continue };
             p.points(
@@ -306,70 +315,82 @@ pub fn map_ui(ui: &mut egui::Ui, app: &mut App) {
             );
         }
         for (k, (id, w)) in st.wearers.iter().enumerate() {
-            let color = wearer_color(k);
-            let start = w.track.partition_point(|p| p.0 < since);
-            let part = &w.track[start..];
-            // Older parts fade: four segments, each stronger.
-            let n = part.len();
-            for seg in 0..4 {
-                let (a, b) = (n * seg / 4, (n * (seg + 1) / 4 + 1).min(n));
-                if b <= a + 1 {
-                    continue;
-                }
-                let stride = ((b - a) / 1500).max(1);
-                let pts: PlotPoints = part[a..b]
-                    .iter()
-                    .step_by(stride)
-                    .map(|q| [q.1, q.2])
-                    .chain(std::iter::once([part[b - 1].1, part[b - 1].2]))
-                    .collect();
-                let alpha = [60u8, 110, 170, 255][seg];
-                let width = if selected == Some(*id) { 2.5 } else { 1.5 };
-                p.line(
-                    Line::new(format!("track {id}"), pts)
-                        .color(Color32::from_rgba_unmultiplied(
-                            color.r(),
-                            color.g(),
-                            color.b(),
-                            alpha,
-                        ))
-                        .width(width),
-                );
-            }
-            let (e, n_) = w.position();
-            p.points(
-                Points::new(w.config.name.clone(), vec![[e, n_]])
-                    .radius(if selected == Some(*id) { 7.0 } else { 5.0 })
-                    .color(color)
-                    .filled(true),
-            );
-            if let Some(h) = w.heading_deg() {
-                let map_h = (h - st.rotation_deg).to_radians();
-                p.arrows(
-                    Arrows::new(
-                        format!("heading {id}"),
-                        vec![[e, n_]],
-                        vec![[e + 1.5 * map_h.sin(), n_ + 1.5 * map_h.cos()]],
-                    )
-                    .color(color),
-                );
-            }
-            p.text(
-                Text::new(
-                    format!("name {id}"),
-                    PlotPoint::new(e + 0.8, n_ - 0.8),
-                    w.config.name.clone(),
-                )
-                .color(color),
-            );
+            let bounds = wearer_on_map(p, k, *id, w, since, selected == Some(*id), st.rotation_deg);
             if follow && selected == Some(*id) {
-                p.set_plot_bounds(egui_plot::PlotBounds::from_min_max(
-                    [e - 15.0, n_ - 15.0],
-                    [e + 15.0, n_ + 15.0],
-                ));
+                p.set_plot_bounds(bounds);
             }
         }
     });
+}
+
+/// One wearer on the map: the fading track since `since`, the position, the heading arrow and
+/// the name. Returns the bounds that keep the wearer in the middle (for "follow").
+fn wearer_on_map(
+    plot: &mut egui_plot::PlotUi<'_>,
+    index: usize,
+    id: u16,
+    w: &WearerState,
+    since: f64,
+    selected: bool,
+    rotation_deg: f64,
+) -> egui_plot::PlotBounds {
+    let color = wearer_color(index);
+    let start = w.track.partition_point(|q| q.0 < since);
+    let part = &w.track[start..];
+    // Older parts fade: four segments, each stronger; long tracks are thinned for drawing only.
+    let len = part.len();
+    for seg in 0..4 {
+        let (a, b) = (len * seg / 4, (len * (seg + 1) / 4 + 1).min(len));
+        if b <= a + 1 {
+            continue;
+        }
+        let stride = ((b - a) / 1500).max(1);
+        let pts: PlotPoints = part[a..b]
+            .iter()
+            .step_by(stride)
+            .map(|q| [q.1, q.2])
+            .chain(std::iter::once([part[b - 1].1, part[b - 1].2]))
+            .collect();
+        let alpha = [60u8, 110, 170, 255][seg];
+        let width = if selected { 2.5 } else { 1.5 };
+        plot.line(
+            Line::new(format!("track {id}"), pts)
+                .color(Color32::from_rgba_unmultiplied(
+                    color.r(),
+                    color.g(),
+                    color.b(),
+                    alpha,
+                ))
+                .width(width),
+        );
+    }
+    let (east, north) = w.position();
+    plot.points(
+        Points::new(w.config.name.clone(), vec![[east, north]])
+            .radius(if selected { 7.0 } else { 5.0 })
+            .color(color)
+            .filled(true),
+    );
+    if let Some(h) = w.heading_deg() {
+        let map_h = (h - rotation_deg).to_radians();
+        plot.arrows(
+            Arrows::new(
+                format!("heading {id}"),
+                vec![[east, north]],
+                vec![[east + 1.5 * map_h.sin(), north + 1.5 * map_h.cos()]],
+            )
+            .color(color),
+        );
+    }
+    plot.text(
+        Text::new(
+            format!("name {id}"),
+            PlotPoint::new(east + 0.8, north - 0.8),
+            w.config.name.clone(),
+        )
+        .color(color),
+    );
+    egui_plot::PlotBounds::from_min_max([east - 15.0, north - 15.0], [east + 15.0, north + 15.0])
 }
 
 /// Activity bars for the selected wearer, and the replay bar.
