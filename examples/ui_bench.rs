@@ -1,0 +1,125 @@
+//! GUI frame cost, headless (logic, layout and tessellation; no GPU):
+//! `cargo run --release --example ui_bench`.
+//!
+//! On a 24 h log of 20 wearers (the station_bench cache, or simulated here once): the whole
+//! day's tracks shown ("whole day"), a wearer selected, 300 frames at the end of the day; then
+//! replay at 3600x from 07:00 for 600 frames of 16.7 ms each. Prints one JSON object with the
+//! median, p99 and max frame time of each.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use pns_station::model::site::station_for;
+use pns_station::replay::Replay;
+use pns_station::ui::source::Log;
+use pns_station::ui::{App, Command, Persisted, Source};
+
+fn twenty_wearer_day() -> pns_station::sim::scenario::Scenario {
+    use pns_station::sim::scenario::{Activity, Scenario};
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/scenarios/care-home-day.ron"
+    );
+    let mut s = Scenario::load(std::path::Path::new(path)).unwrap_or_else(|e| panic!("{e}"));
+    let base = s.wearers.clone();
+    s.wearers.clear();
+    for k in 0..5u16 {
+        for w in &base {
+            let mut w = w.clone();
+            w.id += 10 * k;
+            w.address += u64::from(k) << 16;
+            if let Some(Activity::Lie { s } | Activity::TakeOff { s }) = w.schedule.first_mut() {
+                *s += f64::from(k) * 300.0;
+            }
+            s.wearers.push(w);
+        }
+    }
+    s.name = "care-home-day-x5".into();
+    s
+}
+
+fn stats(mut v: Vec<f64>) -> serde_json::Value {
+    v.sort_by(f64::total_cmp);
+    let p = |q: f64| v[((v.len() as f64 - 1.0) * q) as usize];
+    serde_json::json!({"median_ms": p(0.5), "p99_ms": p(0.99), "max_ms": p(1.0)})
+}
+
+fn frame(ctx: &egui::Context, app: &mut App, t: f64) -> f64 {
+    let input = egui::RawInput {
+        screen_rect: Some(egui::Rect::from_min_size(
+            egui::Pos2::ZERO,
+            egui::vec2(1400.0, 880.0),
+        )),
+        time: Some(t),
+        ..egui::RawInput::default()
+    };
+    let start = Instant::now();
+    let out = ctx.run_ui(input, |ui| app.ui(ui));
+    let prims = ctx.tessellate(out.shapes, out.pixels_per_point);
+    std::hint::black_box(prims);
+    start.elapsed().as_secs_f64() * 1000.0
+}
+
+fn main() {
+    let cache = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/bench-data/day20.pnslog");
+    let scenario = twenty_wearer_day();
+    if !cache.exists() {
+        eprintln!(
+            "simulating 24 h of 20 wearers once (cached in {})…",
+            cache.display()
+        );
+        let (log, _) = pns_station::cli::simulate::simulate_to_log(scenario.clone());
+        std::fs::create_dir_all(cache.parent().expect("dir")).expect("cache dir");
+        std::fs::write(&cache, log).expect("cache");
+    }
+    let replay = Replay::from_bytes(std::fs::read(&cache).expect("log"), station_for(&scenario))
+        .expect("log");
+    let (t0, t1) = replay.span_s();
+    let mut log = Log {
+        replay,
+        playback: pns_station::replay::Playback::new(t0),
+        path: cache.clone(),
+    };
+    log.seek(t1);
+    let persisted = Persisted {
+        track_minutes: 0,
+        ..Persisted::default()
+    };
+    let dir = std::env::temp_dir().join("pns-ui-bench");
+    let mut app = App::new(
+        persisted,
+        Source::Log(Box::new(log)),
+        dir.join("wearers.ron"),
+    );
+    app.commands.push(Command::Select(1));
+    let ctx = egui::Context::default();
+    let mut t = 0.0;
+    for _ in 0..5 {
+        t += 1.0 / 60.0;
+        frame(&ctx, &mut app, t);
+    }
+    let mut still = Vec::new();
+    for _ in 0..300 {
+        t += 1.0 / 60.0;
+        still.push(frame(&ctx, &mut app, t));
+    }
+    // Replay at 3600x from 07:00.
+    if let Source::Log(l) = &mut app.source {
+        l.seek((t0 / 86_400.0).floor() * 86_400.0 + 7.0 * 3600.0);
+        l.playback.speed = 3600.0;
+        l.playback.playing = true;
+    }
+    let mut playing = Vec::new();
+    for _ in 0..600 {
+        t += 1.0 / 60.0;
+        playing.push(frame(&ctx, &mut app, t));
+    }
+    println!(
+        "{}",
+        serde_json::json!({
+            "wearers": 20,
+            "whole_day_tracks_frame": stats(still),
+            "replay_3600x_frame": stats(playing),
+        })
+    );
+}
