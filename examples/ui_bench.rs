@@ -1,7 +1,7 @@
 //! GUI frame cost, headless (logic, layout and tessellation; no GPU):
 //! `cargo run --release --example ui_bench`.
 //!
-//! On a 24 h log of 20 wearers (the station_bench cache, or simulated here once): the whole
+//! On a 24 h log of 20 wearers (the `station_bench` cache, or simulated here once): the whole
 //! day's tracks shown ("whole day"), a wearer selected, 300 frames at the end of the day; then
 //! replay at 3600x from 07:00 for 600 frames of 16.7 ms each. Prints one JSON object with the
 //! median, p99 and max frame time of each.
