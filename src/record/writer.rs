@@ -53,15 +53,15 @@ impl Recorder {
 
     fn open(&mut self, now_unix_s: f64) -> std::io::Result<()> {
         let secs = now_unix_s.floor() as i64;
-        let when = chrono::DateTime::from_timestamp(secs, 0).unwrap_or_default();
-        let mut path = self
-            .dir
-            .join(format!("pns-{}.pnslog", when.format("%Y%m%d-%H%M%S")));
+        let ms = ((now_unix_s - now_unix_s.floor()) * 1000.0).floor() as u32;
+        let when = chrono::DateTime::from_timestamp(secs, ms * 1_000_000).unwrap_or_default();
+        // Names sort in time order: fixed-width UTC time to the millisecond ("~" sorts after
+        // ".", for the rare second file in the same millisecond).
+        let stem = format!("pns-{}", when.format("%Y%m%d-%H%M%S%.3f"));
+        let mut path = self.dir.join(format!("{stem}.pnslog"));
         let mut k = 1;
         while path.exists() {
-            path = self
-                .dir
-                .join(format!("pns-{}-{k}.pnslog", when.format("%Y%m%d-%H%M%S")));
+            path = self.dir.join(format!("{stem}~{k}.pnslog"));
             k += 1;
         }
         self.start_us = (now_unix_s * 1e6).round() as i64;

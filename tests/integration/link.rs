@@ -122,7 +122,9 @@ fn live_link_matches_the_simulators_truth() {
     let (oe, on) = w.onboard_position().expect("steps");
     assert!((e - oe).abs() < 0.02 && (n - on).abs() < 0.02);
     drop(link);
-    assert_eq!(logged_bytes(&dir), written, "the log holds every byte");
+    let logged = logged_bytes(&dir);
+    assert_eq!(logged.len(), written.len());
+    assert!(logged == written, "the log holds every byte");
     drop(slave);
 }
 
@@ -241,6 +243,49 @@ fn what_arrived_a_second_before_kill_9_is_in_the_log() {
     std::thread::sleep(Duration::from_millis(1100));
     child.kill().expect("kill -9");
     let _ = child.wait();
-    assert_eq!(logged_bytes(&dir), bytes);
+    let logged = logged_bytes(&dir);
+    assert_eq!(logged.len(), bytes.len());
+    assert!(logged == bytes, "the log holds what arrived");
     drop(slave);
+}
+
+#[test]
+fn the_recorder_starts_a_new_file_at_midnight_and_at_its_size_limit() {
+    use pns_station::record::writer::Recorder;
+    let dir = temp_dir("rotate");
+    let mut r = Recorder::new(&dir, pns_station::protocol::xbee::ApiMode::Escaped, "test")
+        .expect("recorder");
+    r.set_max_bytes(8192);
+    // 2026-03-02 23:59:58 UTC, then past midnight, then enough bytes to pass the size limit.
+    let t0 = 1_772_495_998.0;
+    let mut written = Vec::new();
+    for (t, n) in [(t0, 100usize), (t0 + 1.0, 100), (t0 + 3.0, 100)] {
+        let bytes = vec![0x55u8; n];
+        r.write(t, &bytes).expect("write");
+        written.extend_from_slice(&bytes);
+    }
+    assert_eq!(r.files.len(), 2, "a new file after midnight");
+    for k in 0..100u32 {
+        let bytes = vec![k as u8; 200];
+        r.write(t0 + 4.0 + f64::from(k) * 0.01, &bytes)
+            .expect("write");
+        written.extend_from_slice(&bytes);
+    }
+    assert!(
+        r.files.len() >= 4,
+        "new files at the size limit: {}",
+        r.files.len()
+    );
+    let files = r.files.clone();
+    drop(r);
+    for f in &files {
+        assert!(
+            std::fs::metadata(f).expect("file").len() <= 8192 + 300,
+            "{}",
+            f.display()
+        );
+    }
+    let logged = logged_bytes(&dir);
+    assert_eq!(logged.len(), written.len(), "nothing lost across files");
+    assert!(logged == written, "the files hold the bytes in order");
 }
