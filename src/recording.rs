@@ -50,12 +50,12 @@ pub struct Recording {
 #[derive(Debug, thiserror::Error)]
 pub enum LoadError {
     /// The file could not be opened or read.
-    #[error("cannot read {path}: {source}")]
+    #[error("cannot read {path}: {cause}")]
     Io {
         /// The file.
         path: PathBuf,
-        /// Why.
-        source: std::io::Error,
+        /// Why (shown in the message, so not chained as a source).
+        cause: std::io::Error,
     },
     /// The content is wrong at a line.
     #[error("{path}:{line}: {message}")]
@@ -71,9 +71,9 @@ pub enum LoadError {
 
 /// Reads a file, gunzipping it when it starts with the gzip magic.
 pub fn read_text(path: &Path) -> Result<String, LoadError> {
-    let io = |source| LoadError::Io {
+    let io = |cause| LoadError::Io {
         path: path.to_owned(),
-        source,
+        cause,
     };
     let bytes = std::fs::read(path).map_err(io)?;
     let bytes = if bytes.starts_with(&[0x1F, 0x8B]) {

@@ -329,3 +329,45 @@ pub fn default_steps(samples: &[Sample], params: StepParams) -> Vec<f64> {
     }
     out
 }
+
+/// The thresholds (g², in steps of 0.01 from 1.00 to 4.00) at which the paper's method counts
+/// exactly `steps` steps in a calibration walk: the paper's upper and lower bounds (Fig. 9–11),
+/// as the widest contiguous range. `None` when no threshold gives that count.
+#[must_use]
+pub fn threshold_range(samples: &[[f64; 3]], window: usize, steps: usize) -> Option<(f64, f64)> {
+    // Σa once; then count upward crossings per threshold.
+    let mut d = PaperDetector::new(window, 1.0);
+    let levels: Vec<f64> = samples
+        .iter()
+        .filter_map(|a| {
+            d.push(*a);
+            d.level_g2()
+        })
+        .collect();
+    let count = |th: f64| {
+        let mut above = false;
+        let mut n = 0usize;
+        for &l in &levels {
+            let now = l >= th;
+            n += usize::from(now && !above);
+            above = now;
+        }
+        n
+    };
+    let mut best: Option<(f64, f64)> = None;
+    let mut run: Option<(f64, f64)> = None;
+    for k in 100..=400u32 {
+        let th = f64::from(k) / 100.0;
+        if count(th) == steps {
+            run = Some(run.map_or((th, th), |(lo, _)| (lo, th)));
+            if let Some(r) = run
+                && best.is_none_or(|b| r.1 - r.0 > b.1 - b.0)
+            {
+                best = Some(r);
+            }
+        } else {
+            run = None;
+        }
+    }
+    best
+}

@@ -158,7 +158,15 @@ pub struct WearerState {
     offset_s: Option<f64>,
     /// Per beacon: last RSSI and when; and how many messages it carried.
     pub rssi: BTreeMap<u16, (i8, f64, u64)>,
+    /// Recent raw samples (RAW messages, while streaming is on): time s and acceleration g,
+    /// at most [`RAW_KEEP_S`] of them.
+    pub raw: VecDeque<(f64, [f64; 3])>,
+    /// Sample rate of the latest RAW message, Hz.
+    pub raw_rate_hz: Option<u16>,
 }
+
+/// Seconds of raw samples kept per wearer (a calibration walk).
+pub const RAW_KEEP_S: f64 = 120.0;
 
 impl WearerState {
     /// A wearer with these settings on a map with this rotation.
@@ -188,6 +196,8 @@ impl WearerState {
             minutes: BTreeMap::new(),
             offset_s: None,
             rssi: BTreeMap::new(),
+            raw: VecDeque::new(),
+            raw_rate_hz: None,
         }
     }
 
@@ -260,7 +270,30 @@ impl WearerState {
                     };
                 }
             }
-            Body::Raw(_) | Body::BeaconStatus(_) | Body::Config(_) => {}
+            Body::Raw(r) => {
+                // Sample i was taken at device time + i/rate; place them on the receive clock.
+                let offset = self.offset_s.unwrap_or(t_s);
+                let t0 = offset + f64::from(m.header.time_ms) / 1000.0;
+                let dt = 1.0 / f64::from(r.rate_hz.max(1));
+                for (i, s) in r.samples().iter().enumerate() {
+                    let a = [
+                        f64::from(s[0]) / 1000.0,
+                        f64::from(s[1]) / 1000.0,
+                        f64::from(s[2]) / 1000.0,
+                    ];
+                    self.raw.push_back((t0 + i as f64 * dt, a));
+                }
+                self.raw_rate_hz = Some(r.rate_hz);
+                while self
+                    .raw
+                    .front()
+                    .zip(self.raw.back())
+                    .is_some_and(|(f, b)| b.0 - f.0 > RAW_KEEP_S)
+                {
+                    self.raw.pop_front();
+                }
+            }
+            Body::BeaconStatus(_) | Body::Config(_) => {}
         }
         true
     }

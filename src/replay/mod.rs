@@ -19,12 +19,12 @@ pub const CHECKPOINT_S: f64 = 1800.0;
 #[derive(Debug, thiserror::Error)]
 pub enum ReplayError {
     /// It could not be read.
-    #[error("cannot read {path}: {source}")]
+    #[error("cannot read {path}: {cause}")]
     Io {
         /// The file.
         path: String,
-        /// Why.
-        source: std::io::Error,
+        /// Why (shown in the message, so not chained as a source).
+        cause: std::io::Error,
     },
     /// It is not a log, or a newer one.
     #[error("{path}: {source}")]
@@ -81,9 +81,9 @@ pub fn read_maybe_gz(path: &Path) -> std::io::Result<Vec<u8>> {
 impl Replay {
     /// Opens and indexes a log; `initial` is the station as configured before any byte.
     pub fn open(path: &Path, initial: Station) -> Result<Self, ReplayError> {
-        let bytes = read_maybe_gz(path).map_err(|source| ReplayError::Io {
+        let bytes = read_maybe_gz(path).map_err(|cause| ReplayError::Io {
             path: path.display().to_string(),
-            source,
+            cause,
         })?;
         Self::from_bytes(bytes, initial).map_err(|source| ReplayError::Format {
             path: path.display().to_string(),

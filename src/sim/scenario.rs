@@ -320,12 +320,12 @@ fn one_lap() -> u32 {
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
     /// The file could not be read.
-    #[error("cannot read {path}: {source}")]
+    #[error("cannot read {path}: {cause}")]
     Io {
         /// The file.
         path: String,
-        /// Why.
-        source: std::io::Error,
+        /// Why (shown in the message, so not chained as a source).
+        cause: std::io::Error,
     },
     /// The RON did not parse.
     #[error("{path}:{line}:{col}: {message}")]
@@ -367,9 +367,9 @@ impl Scenario {
 
     /// Reads and validates a scenario file.
     pub fn load(path: &std::path::Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+        let text = std::fs::read_to_string(path).map_err(|cause| ScenarioError::Io {
             path: path.display().to_string(),
-            source,
+            cause,
         })?;
         Self::from_ron(&text, &path.display().to_string())
     }

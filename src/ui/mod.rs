@@ -71,6 +71,10 @@ pub enum Command {
     Apply(WearerConfig),
     /// Send a wearer's settings to the unit.
     Send(u16),
+    /// Turn a wearer's raw streaming on or off (sends its settings with the flag).
+    Stream(u16, bool),
+    /// Use this step threshold (g²) for a wearer: apply, save and send.
+    UseThreshold(u16, f64),
 }
 
 /// The settings being edited for a wearer, as text, validated on Apply.
@@ -100,6 +104,8 @@ pub struct SettingsForm {
     pub female: bool,
     /// The last message (error or "saved to …").
     pub message: String,
+    /// Calibration walk: the steps the wearer walked.
+    pub walked_steps: String,
 }
 
 impl SettingsForm {
@@ -122,6 +128,7 @@ impl SettingsForm {
             age: String::new(),
             female: false,
             message: String::new(),
+            walked_steps: String::new(),
         }
     }
 
@@ -202,6 +209,8 @@ pub struct App {
     pub log_field: String,
     /// Fit the map to the site on the next frame (at start, on a new source, on request).
     pub fit_map: bool,
+    /// Wearers asked to stream raw samples.
+    pub raw_on: std::collections::BTreeSet<u16>,
     last_time: Option<f64>,
 }
 
@@ -236,6 +245,7 @@ impl App {
             next_frame_id: 1,
             log_field,
             fit_map: true,
+            raw_on: std::collections::BTreeSet::new(),
             last_time: None,
         };
         app.reapply_overrides();
@@ -352,6 +362,29 @@ impl App {
                 }
                 Command::Apply(c) => self.apply_settings(c),
                 Command::Send(id) => self.send_settings(id),
+                Command::Stream(id, on) => {
+                    if on {
+                        self.raw_on.insert(id);
+                    } else {
+                        self.raw_on.remove(&id);
+                    }
+                    self.send_settings(id);
+                }
+                Command::UseThreshold(id, th) => {
+                    let base = self
+                        .source
+                        .station()
+                        .and_then(|st| st.wearers.get(&id))
+                        .map(|w| w.config.clone());
+                    if let Some(mut c) = base {
+                        c.threshold_g2 = th;
+                        self.apply_settings(c);
+                        if let Some(f) = &mut self.form {
+                            f.threshold_g2 = format!("{th:.2}");
+                        }
+                        self.send_settings(id);
+                    }
+                }
             }
         }
     }
@@ -380,7 +413,7 @@ impl App {
             .source
             .station()
             .and_then(|st| st.wearers.get(&id))
-            .map(|w| w.config.to_config(false));
+            .map(|w| w.config.to_config(self.raw_on.contains(&id)));
         let frame_id = self.next_frame_id;
         self.next_frame_id = self.next_frame_id.checked_add(1).unwrap_or(1);
         let msg = match config.map(|c| (c.check(), c)) {

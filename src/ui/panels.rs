@@ -595,10 +595,89 @@ pub fn settings_ui(ui: &mut egui::Ui, app: &mut App) {
         app.form = None;
         return;
     }
+    calibration_ui(ui, app, &base);
     if let Some(form) = &app.form {
         if !form.message.is_empty() {
             ui.label(RichText::new(&form.message).italics());
         }
         ui.label(RichText::new(format!("Settings file: {}", app.settings_path.display())).small());
+    }
+}
+
+/// The calibration walk (the paper's test walk for setting the threshold): with raw streaming
+/// on, the Σa curve with the threshold line; the caregiver enters the steps walked and gets the
+/// range of thresholds that count exactly that many, and its middle to send.
+fn calibration_ui(ui: &mut egui::Ui, app: &mut App, base: &crate::model::WearerConfig) {
+    let id = base.id;
+    let streaming = app.raw_on.contains(&id);
+    ui.separator();
+    ui.strong("Calibration walk");
+    if ui
+        .button(if streaming {
+            "Stop raw streaming"
+        } else {
+            "Start raw streaming"
+        })
+        .clicked()
+    {
+        app.commands.push(Command::Stream(id, !streaming));
+    }
+    let Some(w) = app.source.station().and_then(|st| st.wearers.get(&id)) else {
+        return;
+    };
+    if w.raw.is_empty() {
+        ui.label("No raw samples yet: start raw streaming, then let the wearer walk a counted number of steps.");
+        return;
+    }
+    let window = usize::from(base.window.max(1));
+    let samples: Vec<[f64; 3]> = w.raw.iter().map(|(_, a)| *a).collect();
+    let mut det = crate::algo::steps::PaperDetector::new(window, base.threshold_g2);
+    let t_end = w.raw.back().map_or(0.0, |r| r.0);
+    let curve: PlotPoints = w
+        .raw
+        .iter()
+        .filter_map(|(t, a)| {
+            det.push(*a);
+            det.level_g2().map(|l| [t - t_end, l])
+        })
+        .collect();
+    Plot::new("calibration")
+        .height(120.0)
+        .allow_drag(false)
+        .allow_zoom(false)
+        .allow_scroll(false)
+        .show_crosshair(false)
+        .y_axis_label("mean |a|² (g²)")
+        .show(ui, |p| {
+            p.line(Line::new("moving average of |a|²", curve));
+            p.hline(
+                HLine::new("threshold", base.threshold_g2)
+                    .color(Color32::from_rgb(0xe0, 0x6c, 0x00)),
+            );
+        });
+    let Some(form) = &mut app.form else { return };
+    ui.horizontal(|ui| {
+        let l = ui.label("Steps walked");
+        ui.add(egui::TextEdit::singleline(&mut form.walked_steps).desired_width(60.0))
+            .labelled_by(l.id);
+    });
+    let Ok(n) = form.walked_steps.trim().parse::<usize>() else {
+        return;
+    };
+    match crate::algo::steps::threshold_range(&samples, window, n) {
+        Some((lo, hi)) => {
+            let mid = (f64::midpoint(lo, hi) * 100.0).round() / 100.0;
+            ui.label(format!(
+                "Thresholds from {lo:.2} to {hi:.2} g² count {n} steps; the middle is {mid:.2} g²."
+            ));
+            if ui.button(format!("Use {mid:.2} g² and send")).clicked() {
+                app.commands.push(Command::UseThreshold(id, mid));
+            }
+        }
+        None => {
+            ui.label(format!(
+                "No threshold from 1.00 to 4.00 g² counts exactly {n} steps in these samples."
+            ));
+        }
     }
 }

@@ -358,3 +358,19 @@ fn default_method_is_within_3_percent_on_every_real_walk() {
     let mae = errors.iter().sum::<f64>() / errors.len() as f64;
     assert!(mae <= 1.5, "mean absolute error {mae:.2} %");
 }
+
+#[test]
+fn calibration_walk_gives_the_range_of_thresholds_that_count_it() {
+    let (a, truth) = chest_walk(40, 0.03, 11);
+    let (lo, hi) = pns_station::algo::steps::threshold_range(&a, 10, truth).expect("a range");
+    assert!(lo <= 1.3 && 1.3 <= hi, "{lo}..{hi}");
+    assert!(hi - lo > 0.2, "a usable range: {lo}..{hi}");
+    let mid = f64::midpoint(lo, hi);
+    assert_eq!(paper_steps(&a, 10, mid).len(), truth);
+    assert_ne!(
+        paper_steps(&a, 10, hi + 0.05).len(),
+        truth,
+        "just above the range miscounts"
+    );
+    assert!(pns_station::algo::steps::threshold_range(&a, 10, 1000).is_none());
+}

@@ -170,3 +170,43 @@ fn a_serial_port_fed_by_the_simulator_shows_its_wearer() {
     assert!(h.state().source.describe().starts_with("Serial port"));
     drop(slave);
 }
+
+#[test]
+fn a_calibration_walk_proposes_a_threshold() {
+    let mut sc = pns_station::sim::scenario::Scenario::load(
+        &root().join("assets/scenarios/square-walk.ron"),
+    )
+    .expect("scenario");
+    sc.wearers[0].config.raw_stream = 1;
+    sc.duration_s = 50.0;
+    let (log, truth) = pns_station::cli::simulate::simulate_to_log(sc);
+    let dir = std::env::temp_dir().join(format!("pns-gui-calibration-log-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let path = dir.join("calibration.pnslog");
+    std::fs::write(&path, log).expect("log");
+    let mut h = harness("cal");
+    h.get_by_label("Log").click();
+    h.run_steps(1);
+    h.get_by_label("Log")
+        .type_text(path.to_str().expect("utf-8"));
+    h.run_steps(1);
+    h.get_by_label("Open log").click();
+    h.run_steps(3);
+    for _ in 0..3 {
+        h.key_press(egui::Key::ArrowRight);
+        h.run_steps(1);
+    }
+    h.get_by_label("Test walker").click();
+    h.run_steps(5);
+    h.get_by_label("Steps walked").click();
+    h.run_steps(1);
+    h.get_by_label("Steps walked")
+        .type_text(&truth.step_times.len().to_string());
+    h.run_steps(3);
+    let text = label_containing(&h, "Thresholds from");
+    assert!(
+        text.contains(&format!("count {} steps", truth.step_times.len())),
+        "{text}"
+    );
+    assert!(h.query_by_label_contains("and send").is_some());
+}

@@ -309,3 +309,23 @@ fn every_frame_crosses_a_real_pseudo_terminal() {
     assert_eq!(relays, want);
     drop(slave);
 }
+
+#[test]
+fn raw_streaming_feeds_a_calibration_walk() {
+    let mut sc = scenario("square-walk");
+    sc.wearers[0].config.raw_stream = 1;
+    sc.duration_s = 50.0;
+    let (log, truth) = simulate_to_log(sc.clone());
+    let mut r =
+        pns_station::replay::Replay::from_bytes(log, pns_station::model::site::station_for(&sc))
+            .expect("log");
+    r.run_to_end();
+    let w = &r.station().wearers[&1];
+    assert_eq!(w.raw_rate_hz, Some(50));
+    let span = w.raw.back().expect("raw").0 - w.raw.front().expect("raw").0;
+    assert!(span > 45.0, "{span} s of samples");
+    let samples: Vec<[f64; 3]> = w.raw.iter().map(|s| s.1).collect();
+    let walked = truth.step_times.len();
+    let (lo, hi) = pns_station::algo::steps::threshold_range(&samples, 10, walked).expect("range");
+    assert!(lo < hi, "{lo}..{hi} for {walked} steps");
+}
