@@ -42,7 +42,7 @@ pub fn run(port: &str, baud: u32, ap: u8, out: &Path, seconds: Option<f64>) -> a
             }
             Some(LinkEvent::Stopped(Some(e))) => anyhow::bail!("{e}"),
             Some(LinkEvent::Stopped(None)) => break,
-            None => {}
+            Some(LinkEvent::Bytes(..)) | None => {}
         }
     }
     Ok(())

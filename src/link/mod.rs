@@ -80,6 +80,8 @@ pub enum LinkEvent {
     Connected(String),
     /// Decoded events with their receive time (Unix s).
     Events(Vec<(f64, Event)>),
+    /// The bytes of one read and its receive time (Unix s), for looking back in time.
+    Bytes(f64, Vec<u8>),
     /// Counters, about once a second.
     Stats(LinkStats),
     /// The port went away or failed; reconnecting.
@@ -297,6 +299,7 @@ impl Reader {
                 {
                     return Some(format!("cannot write the log: {e}"));
                 }
+                self.emit(LinkEvent::Bytes(now, bytes.to_vec()));
                 decoder.push(bytes);
                 let mut batch = Vec::new();
                 while let Some(ev) = decoder.next_event() {

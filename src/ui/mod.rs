@@ -75,6 +75,10 @@ pub enum Command {
     Stream(u16, bool),
     /// Use this step threshold (g²) for a wearer: apply, save and send.
     UseThreshold(u16, f64),
+    /// Look back to this time (Unix s) while a live source keeps running.
+    LookBack(f64),
+    /// Back to the live picture.
+    Live,
 }
 
 /// The settings being edited for a wearer, as text, validated on Apply.
@@ -263,6 +267,15 @@ impl App {
 
     fn reapply_overrides(&mut self) {
         let overrides = self.overrides.clone();
+        if let Some(b) = self.source.back_mut() {
+            for (id, c) in &overrides {
+                if let Some(w) = b.replay.station_mut().wearers.get_mut(id)
+                    && w.config != *c
+                {
+                    w.set_config(c.clone());
+                }
+            }
+        }
         if let Some(st) = self.source.station_mut() {
             for (id, c) in overrides {
                 if let Some(w) = st.wearers.get_mut(&id)
@@ -284,6 +297,11 @@ impl App {
             Source::Serial(s) => s.drain(Duration::from_millis(10)),
             Source::Log(l) => l.tick(dt_s.clamp(0.0, 1.0)),
             Source::None(_) => {}
+        }
+        if let Some(b) = self.source.back_mut()
+            && b.playback.playing
+        {
+            b.tick(dt_s.clamp(0.0, 1.0));
         }
     }
 
@@ -335,6 +353,14 @@ impl App {
                 Command::TogglePlay => {
                     if let Source::Log(l) = &mut self.source {
                         l.playback.playing = !l.playback.playing;
+                    } else if let Some(b) = self.source.back_mut() {
+                        b.playback.playing = !b.playback.playing;
+                    }
+                }
+                Command::LookBack(t) => self.look_back(t),
+                Command::Live => {
+                    if let Some((_, back)) = self.source.history_and_back() {
+                        *back = None;
                     }
                 }
                 Command::Seek(t) => {
@@ -370,22 +396,42 @@ impl App {
                     }
                     self.send_settings(id);
                 }
-                Command::UseThreshold(id, th) => {
-                    let base = self
-                        .source
-                        .station()
-                        .and_then(|st| st.wearers.get(&id))
-                        .map(|w| w.config.clone());
-                    if let Some(mut c) = base {
-                        c.threshold_g2 = th;
-                        self.apply_settings(c);
-                        if let Some(f) = &mut self.form {
-                            f.threshold_g2 = format!("{th:.2}");
-                        }
-                        self.send_settings(id);
-                    }
-                }
+                Command::UseThreshold(id, th) => self.use_threshold(id, th),
             }
+        }
+    }
+
+    fn look_back(&mut self, t: f64) {
+        if let Some((history, back)) = self.source.history_and_back() {
+            // A fresh snapshot when looking past the one held.
+            let stale = back.as_ref().is_none_or(|b| t > b.replay.span_s().1);
+            if stale && let Some(replay) = history.replay() {
+                *back = Some(Box::new(source::Log {
+                    playback: crate::replay::Playback::new(t),
+                    replay,
+                    path: "this session".into(),
+                }));
+            }
+            if let Some(b) = back {
+                b.seek(t);
+            }
+        }
+        self.reapply_overrides();
+    }
+
+    fn use_threshold(&mut self, id: u16, th: f64) {
+        let base = self
+            .source
+            .station()
+            .and_then(|st| st.wearers.get(&id))
+            .map(|w| w.config.clone());
+        if let Some(mut c) = base {
+            c.threshold_g2 = th;
+            self.apply_settings(c);
+            if let Some(f) = &mut self.form {
+                f.threshold_g2 = format!("{th:.2}");
+            }
+            self.send_settings(id);
         }
     }
 

@@ -455,15 +455,56 @@ pub fn bottom_ui(ui: &mut egui::Ui, app: &mut App) {
         });
 }
 
+/// For a live source: a slider back through this session and a Live button.
+fn live_bar_ui(ui: &mut egui::Ui, app: &mut App) {
+    let (start, now) = match &app.source {
+        Source::Demo(d) => (d.history.start_unix_s(), app.source.live_now_unix_s()),
+        Source::Serial(s) => (s.history.start_unix_s(), app.source.live_now_unix_s()),
+        _ => return,
+    };
+    let back = app
+        .source
+        .back()
+        .map(|b| (b.playback.t_s, b.playback.playing));
+    ui.horizontal(|ui| {
+        if ui
+            .add_enabled(back.is_some(), egui::Button::new("Live"))
+            .clicked()
+        {
+            app.commands.push(Command::Live);
+        }
+        if let Some((_, playing)) = back
+            && ui.button(if playing { "Pause" } else { "Play" }).clicked()
+        {
+            app.commands.push(Command::TogglePlay);
+        }
+        ui.label(if back.is_some() {
+            "Looking back; live goes on"
+        } else {
+            "Live"
+        });
+        let tl = ui.label("Time");
+        let mut t = back.map_or(now, |b| b.0);
+        ui.spacing_mut().slider_width = (ui.available_width() - 90.0).max(200.0);
+        let r = ui
+            .add(
+                egui::Slider::new(&mut t, start..=now.max(start + 1.0))
+                    .custom_formatter(|v, _| clock(v)),
+            )
+            .labelled_by(tl.id);
+        if r.changed() {
+            app.commands.push(if t >= now - 0.5 {
+                Command::Live
+            } else {
+                Command::LookBack(t)
+            });
+        }
+    });
+}
+
 fn replay_bar_ui(ui: &mut egui::Ui, app: &mut App) {
     let Source::Log(l) = &app.source else {
-        ui.label(match &app.source {
-            Source::Demo(_) => {
-                "Live: the built-in simulation of a care home (Open log… to replay a day)"
-            }
-            Source::Serial(_) => "Live: serial port (every byte is recorded)",
-            _ => "",
-        });
+        live_bar_ui(ui, app);
         return;
     };
     let (t0, t1) = l.replay.span_s();

@@ -25,6 +25,51 @@ pub enum SourceKind {
     Log,
 }
 
+/// What a live source has delivered so far, as a log in memory, so that the caregiver can look
+/// back in time while it keeps running.
+pub struct History {
+    log: Vec<u8>,
+    start_unix_s: f64,
+    /// The station as configured at the start (replays start from it).
+    initial: Station,
+}
+
+impl History {
+    /// An empty history starting at `start_unix_s`.
+    #[must_use]
+    pub fn new(mode: ApiMode, start_unix_s: f64, source: &str, initial: Station) -> Self {
+        let header = crate::record::LogHeader {
+            version: crate::record::VERSION,
+            mode,
+            start_unix_us: (start_unix_s * 1e6) as i64,
+            source: source.to_owned(),
+        };
+        Self {
+            log: header.to_bytes(),
+            start_unix_s,
+            initial,
+        }
+    }
+
+    /// Adds bytes received at `t_unix_s`.
+    pub fn push(&mut self, t_unix_s: f64, bytes: &[u8]) {
+        let t_us = ((t_unix_s - self.start_unix_s) * 1e6).max(0.0).round() as u64;
+        crate::record::write_record(&mut self.log, t_us, bytes);
+    }
+
+    /// When the history starts, Unix s.
+    #[must_use]
+    pub fn start_unix_s(&self) -> f64 {
+        self.start_unix_s
+    }
+
+    /// A replay of everything so far.
+    #[must_use]
+    pub fn replay(&self) -> Option<Replay> {
+        Replay::from_bytes(self.log.clone(), self.initial.clone()).ok()
+    }
+}
+
 /// The built-in simulation, running live in real time.
 pub struct Demo {
     sim: Simulation,
@@ -34,6 +79,10 @@ pub struct Demo {
     start_unix_s: f64,
     /// Scenario name.
     pub name: String,
+    /// Everything delivered, for looking back.
+    pub history: History,
+    /// Looking back in time (the demo keeps running meanwhile).
+    pub back: Option<Box<Log>>,
 }
 
 impl Demo {
@@ -44,12 +93,20 @@ impl Demo {
         let mode = ApiMode::from_ap(scenario.api_mode).unwrap_or_default();
         let start_unix_s = scenario.start_unix_s as f64;
         let name = scenario.name.clone();
+        let history = History::new(
+            mode,
+            start_unix_s,
+            &format!("simulation {name}"),
+            station.clone(),
+        );
         let mut demo = Self {
             sim: Simulation::new(scenario),
             decoder: Decoder::new(mode),
             station,
             start_unix_s,
             name,
+            history,
+            back: None,
         };
         demo.advance(from_s);
         demo
@@ -65,6 +122,7 @@ impl Demo {
                 continue;
             }
             let now = self.start_unix_s + self.sim.time_s();
+            self.history.push(now, &bytes);
             self.decoder.push(&bytes);
             while let Some(ev) = self.decoder.next_event() {
                 self.station.apply(now, &ev);
@@ -107,6 +165,10 @@ pub struct Serial {
     pub status: String,
     /// The configured path.
     pub path: String,
+    /// Everything delivered, for looking back.
+    pub history: History,
+    /// Looking back in time (the link keeps running meanwhile).
+    pub back: Option<Box<Log>>,
 }
 
 impl Serial {
@@ -117,12 +179,18 @@ impl Serial {
         wake: impl Fn() + Send + 'static,
     ) -> std::io::Result<Self> {
         let path = config.path.clone();
+        let now = std::time::SystemTime::now()
+            .duration_since(std::time::SystemTime::UNIX_EPOCH)
+            .map_or(0.0, |d| d.as_secs_f64());
+        let history = History::new(config.mode, now, &path, station.clone());
         Ok(Self {
             link: LinkHandle::start(config, wake)?,
             station,
             stats: LinkStats::default(),
             status: "connecting…".into(),
             path,
+            history,
+            back: None,
         })
     }
 
@@ -142,6 +210,7 @@ impl Serial {
                     }
                 }
                 LinkEvent::Stats(s) => self.stats = s,
+                LinkEvent::Bytes(t, b) => self.history.push(t, &b),
                 LinkEvent::Stopped(e) => {
                     self.status = e.map_or_else(|| "stopped".into(), |e| format!("stopped: {e}"));
                 }
@@ -210,9 +279,40 @@ pub enum Source {
 }
 
 impl Source {
-    /// The model as of the source's time.
+    /// The view back in time of a live source, if the caregiver is looking back.
+    #[must_use]
+    pub fn back(&self) -> Option<&Log> {
+        match self {
+            Source::Demo(d) => d.back.as_deref(),
+            Source::Serial(s) => s.back.as_deref(),
+            _ => None,
+        }
+    }
+
+    /// The same, to move it.
+    pub fn back_mut(&mut self) -> Option<&mut Log> {
+        match self {
+            Source::Demo(d) => d.back.as_deref_mut(),
+            Source::Serial(s) => s.back.as_deref_mut(),
+            _ => None,
+        }
+    }
+
+    /// A live source's history and its view back (to set or clear).
+    pub fn history_and_back(&mut self) -> Option<(&History, &mut Option<Box<Log>>)> {
+        match self {
+            Source::Demo(d) => Some((&d.history, &mut d.back)),
+            Source::Serial(s) => Some((&s.history, &mut s.back)),
+            _ => None,
+        }
+    }
+
+    /// The model as of the time shown.
     #[must_use]
     pub fn station(&self) -> Option<&Station> {
+        if let Some(b) = self.back() {
+            return Some(b.replay.station());
+        }
         match self {
             Source::Demo(d) => Some(&d.station),
             Source::Serial(s) => Some(&s.station),
@@ -235,6 +335,15 @@ impl Source {
     /// The time shown, Unix s.
     #[must_use]
     pub fn now_unix_s(&self) -> f64 {
+        if let Some(b) = self.back() {
+            return b.playback.t_s;
+        }
+        self.live_now_unix_s()
+    }
+
+    /// The source's own present (for live sources, even while looking back).
+    #[must_use]
+    pub fn live_now_unix_s(&self) -> f64 {
         match self {
             Source::Demo(d) => d.now_unix_s(),
             Source::Serial(s) => s.station.now_s,
@@ -247,6 +356,9 @@ impl Source {
     #[must_use]
     pub fn describe(&self) -> String {
         match self {
+            Source::Demo(d) if d.back.is_some() => {
+                format!("Demo: simulated {} (looking back; live goes on)", d.name)
+            }
             Source::Demo(d) => format!("Demo: simulated {} (live)", d.name),
             Source::Serial(s) => format!("Serial port {}: {}", s.path, s.status),
             Source::Log(l) => format!("Replay of {}", l.path.display()),

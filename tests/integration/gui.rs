@@ -210,3 +210,34 @@ fn a_calibration_walk_proposes_a_threshold() {
     );
     assert!(h.query_by_label_contains("and send").is_some());
 }
+
+#[test]
+fn a_live_source_can_be_looked_back_on_while_it_runs() {
+    let sc = pns_station::sim::scenario::Scenario::load(
+        &root().join("assets/scenarios/square-walk.ron"),
+    )
+    .expect("scenario");
+    let start = sc.start_unix_s as f64;
+    let mut h = harness("back");
+    h.state_mut().source = Source::Demo(Box::new(pns_station::ui::source::Demo::new(sc, 80.0)));
+    h.run_steps(2);
+    h.get_by_label("Test walker").click();
+    h.run_steps(5);
+    let live = label_containing(&h, "steps ·");
+    // Back to 30 s into the session, with the slider.
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "Time")
+        .set_value_accesskit(start + 30.0);
+    h.run_steps(3);
+    assert!(h.state().source.back().is_some(), "looking back");
+    let back = label_containing(&h, "steps ·");
+    assert_ne!(back, live, "{back} vs {live}");
+    assert!(h.state().source.describe().contains("looking back"));
+    // The demo keeps running meanwhile.
+    if let Source::Demo(d) = &mut h.state_mut().source {
+        d.advance(120.0);
+    }
+    h.get_by_label("Live").click();
+    h.run_steps(3);
+    assert!(h.state().source.back().is_none());
+    assert!(label_containing(&h, "steps ·").starts_with("113 steps"));
+}
