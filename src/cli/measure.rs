@@ -172,7 +172,7 @@ pub fn compass_fit(file: &Path) -> anyhow::Result<()> {
 }
 
 /// Reads a calibration file: the JSON `compass-fit` printed, or its CSV input.
-fn calibration(file: &Path) -> anyhow::Result<Deviation> {
+pub fn calibration(file: &Path) -> anyhow::Result<Deviation> {
     let text = read_text(file)?;
     if let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) {
         let c = &v["coefficients"];

@@ -2,7 +2,7 @@
 //! standard error and exit code 2.
 
 mod decode;
-mod measure;
+pub mod measure;
 mod record;
 pub mod replay;
 pub mod simulate;

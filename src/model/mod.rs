@@ -45,6 +45,17 @@ pub struct BeaconConfig {
     pub north_m: f64,
 }
 
+/// A floor-plan image under the site map.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FloorPlan {
+    /// Image path, relative to the program's `assets/` folder (or absolute).
+    pub image: String,
+    /// Metres per image pixel.
+    pub m_per_px: f64,
+    /// Map position of the image's bottom-left corner, (east, north) m.
+    pub origin: (f64, f64),
+}
+
 /// What the station knows of a beacon.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct BeaconState {
@@ -79,6 +90,8 @@ pub struct Station {
     pub transmit_status: BTreeMap<u8, u8>,
     /// Duplicate relays dropped.
     pub duplicates: u64,
+    /// The site's floor plan, if configured.
+    pub floor_plan: Option<FloorPlan>,
 }
 
 impl Station {

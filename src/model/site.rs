@@ -42,5 +42,11 @@ pub fn station_for(s: &Scenario) -> Station {
             }
         })
         .collect();
-    Station::new(beacons, wearers, s.site.rotation_deg)
+    let mut station = Station::new(beacons, wearers, s.site.rotation_deg);
+    station.floor_plan = s.site.floor_plan.as_ref().map(|f| super::FloorPlan {
+        image: f.image.clone(),
+        m_per_px: f.m_per_px,
+        origin: f.origin,
+    });
+    station
 }

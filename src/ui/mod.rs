@@ -30,6 +30,8 @@ pub struct Persisted {
     pub track_minutes: u32,
     /// Keep the selected wearer in view.
     pub follow: bool,
+    /// Activity bars for the whole day (else the last hour).
+    pub activity_day: bool,
 }
 
 impl Default for Persisted {
@@ -42,6 +44,7 @@ impl Default for Persisted {
             selected: None,
             track_minutes: 60,
             follow: false,
+            activity_day: false,
         }
     }
 }
@@ -110,6 +113,10 @@ pub struct SettingsForm {
     pub message: String,
     /// Calibration walk: the steps the wearer walked.
     pub walked_steps: String,
+    /// A compass calibration file (what `compass-fit` printed, or its CSV input).
+    pub calibration_file: String,
+    /// The five-coefficient curve loaded from it.
+    pub fitted: Option<crate::algo::heading::Deviation>,
 }
 
 impl SettingsForm {
@@ -133,6 +140,11 @@ impl SettingsForm {
             female: false,
             message: String::new(),
             walked_steps: String::new(),
+            calibration_file: String::new(),
+            fitted: match c.compensation {
+                crate::algo::heading::Compensation::Fitted(d) => Some(d),
+                crate::algo::heading::Compensation::PaperA(_) => None,
+            },
         }
     }
 
@@ -173,7 +185,11 @@ impl SettingsForm {
         } else {
             crate::algo::heading::CompassMode::Single
         };
-        if self.comp_a_deg.trim() != "fitted" {
+        if self.comp_a_deg.trim() == "fitted" {
+            if let Some(d) = self.fitted {
+                c.compensation = crate::algo::heading::Compensation::Fitted(d);
+            }
+        } else {
             let a = num(&self.comp_a_deg, "Compensation A")?;
             if !(-30.0..=30.0).contains(&a) {
                 return Err(format!("Compensation A: {a}° is outside -30–30°"));
@@ -215,6 +231,8 @@ pub struct App {
     pub fit_map: bool,
     /// Wearers asked to stream raw samples.
     pub raw_on: std::collections::BTreeSet<u16>,
+    /// The floor-plan texture loaded, by image path (or why it could not be).
+    pub floor_texture: Option<(String, Result<egui::TextureHandle, String>)>,
     last_time: Option<f64>,
 }
 
@@ -222,6 +240,33 @@ pub struct App {
 pub const DEMO_SCENARIO: &str = include_str!("../../assets/scenarios/care-home-day.ron");
 /// Where in its day the demo starts: 07:00, as the residents get up.
 pub const DEMO_START_S: f64 = 7.0 * 3600.0;
+
+/// Loads a floor-plan image (relative paths are looked up in `assets/` here, then beside the
+/// program's sources) into a texture.
+pub fn load_floor_plan(ctx: &egui::Context, image: &str) -> Result<egui::TextureHandle, String> {
+    let candidates = [
+        PathBuf::from(image),
+        PathBuf::from("assets").join(image),
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("assets")
+            .join(image),
+    ];
+    let path = candidates
+        .iter()
+        .find(|p| p.is_file())
+        .ok_or_else(|| format!("floor plan {image} not found"))?;
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let img = image::load_from_memory(&bytes)
+        .map_err(|e| format!("{}: {e}", path.display()))?
+        .to_rgba8();
+    let size = [img.width() as usize, img.height() as usize];
+    let color = egui::ColorImage::from_rgba_unmultiplied(size, img.as_raw());
+    Ok(ctx.load_texture(
+        format!("floor plan {image}"),
+        color,
+        egui::TextureOptions::LINEAR,
+    ))
+}
 
 /// The folder for the station's own files (`$XDG_CONFIG_HOME/pns-station`).
 #[must_use]
@@ -250,6 +295,7 @@ impl App {
             log_field,
             fit_map: true,
             raw_on: std::collections::BTreeSet::new(),
+            floor_texture: None,
             last_time: None,
         };
         app.reapply_overrides();

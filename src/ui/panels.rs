@@ -262,6 +262,7 @@ pub fn map_ui(ui: &mut egui::Ui, app: &mut App) {
             app.fit_map = true;
         }
     });
+    let texture = floor_plan_texture(ui, app);
     let Some(st) = app.source.station() else {
         return;
     };
@@ -286,6 +287,9 @@ pub fn map_ui(ui: &mut egui::Ui, app: &mut App) {
         .show_crosshair(false)
         .auto_bounds(egui::Vec2b::FALSE);
     plot.show(ui, |p| {
+        if let Some((fp, id, px)) = &texture {
+            p.image(floor_plan_image(fp, *id, *px));
+        }
         if fit {
             let (min, max) = (site.min(), site.max());
             p.set_plot_bounds(egui_plot::PlotBounds::from_min_max(
@@ -321,6 +325,45 @@ pub fn map_ui(ui: &mut egui::Ui, app: &mut App) {
             }
         }
     });
+}
+
+/// The floor plan's texture, loaded once per image.
+fn floor_plan_texture(
+    ui: &egui::Ui,
+    app: &mut App,
+) -> Option<(crate::model::FloorPlan, egui::TextureId, egui::Vec2)> {
+    let plan = app.source.station().and_then(|st| st.floor_plan.clone())?;
+    if app
+        .floor_texture
+        .as_ref()
+        .is_none_or(|(img, _)| *img != plan.image)
+    {
+        app.floor_texture = Some((
+            plan.image.clone(),
+            super::load_floor_plan(ui.ctx(), &plan.image),
+        ));
+    }
+    match &app.floor_texture {
+        Some((_, Ok(t))) => Some((plan, t.id(), t.size_vec2())),
+        _ => None,
+    }
+}
+
+/// The floor plan placed on the map at its scale and origin.
+fn floor_plan_image(
+    fp: &crate::model::FloorPlan,
+    id: egui::TextureId,
+    px: egui::Vec2,
+) -> egui_plot::PlotImage {
+    let extent = egui::vec2(
+        (f64::from(px.x) * fp.m_per_px) as f32,
+        (f64::from(px.y) * fp.m_per_px) as f32,
+    );
+    let center = PlotPoint::new(
+        fp.origin.0 + f64::from(extent.x) / 2.0,
+        fp.origin.1 + f64::from(extent.y) / 2.0,
+    );
+    egui_plot::PlotImage::new("floor plan", id, center, extent)
 }
 
 /// One wearer on the map: the fading track since `since`, the position, the heading arrow and
@@ -413,46 +456,66 @@ pub fn bottom_ui(ui: &mut egui::Ui, app: &mut App) {
     };
     let today = day_start(now);
     let levels = w.minutes_per_level(today, now);
+    let mut whole_day = app.persisted.activity_day;
     ui.horizontal(|ui| {
         ui.colored_label(wearer_color(k), RichText::new(&w.config.name).strong());
+        ui.selectable_value(&mut whole_day, false, "Last hour");
+        ui.selectable_value(&mut whole_day, true, "Whole day");
         ui.label(format!(
-            "counts/min, last hour · today: sitting {} min, walking {} min, running {} min",
+            "counts/min · today: sitting {} min, walking {} min, running {} min",
             levels[0], levels[1], levels[2]
         ));
     });
     let minute_now = (now / 60.0).floor() as i64;
+    let day_minute = (today / 60.0).floor() as i64;
+    let range = if whole_day {
+        day_minute..=day_minute + 1439
+    } else {
+        minute_now - 60..=minute_now
+    };
     let bars: Vec<Bar> = w
         .minutes
-        .range(minute_now - 60..=minute_now)
+        .range(range)
         .map(|(m, v)| {
             let l = w.config.cut_points.level(v.counts);
-            Bar::new((*m - minute_now) as f64, f64::from(v.counts))
-                .width(0.9)
+            let (x, width) = if whole_day {
+                ((*m - day_minute) as f64 / 60.0, 1.0 / 60.0)
+            } else {
+                ((*m - minute_now) as f64, 0.9)
+            };
+            Bar::new(x, f64::from(v.counts))
+                .width(width)
                 .fill(level_color(l))
         })
         .collect();
     let cuts = w.config.cut_points;
-    Plot::new("activity")
-        .height((ui.available_height() - 4.0).clamp(80.0, 400.0))
-        .include_x(-60.0)
-        .include_x(0.5)
-        .include_y(0.0)
-        .include_y(f64::from(cuts.running) * 1.3)
-        .allow_drag(false)
-        .allow_zoom(false)
-        .allow_scroll(false)
-        .show_crosshair(false)
-        .x_axis_label("minutes before now")
-        .y_axis_label("counts/min")
-        .show(ui, |p| {
-            p.bar_chart(BarChart::new("counts", bars));
-            p.hline(
-                HLine::new("walking", f64::from(cuts.walking)).color(level_color(Level::Walking)),
-            );
-            p.hline(
-                HLine::new("running", f64::from(cuts.running)).color(level_color(Level::Running)),
-            );
-        });
+    let (x0, x1, label) = if whole_day {
+        (0.0, 24.0, "hour of the day (UTC)")
+    } else {
+        (-60.0, 0.5, "minutes before now")
+    };
+    Plot::new(if whole_day {
+        "activity-day"
+    } else {
+        "activity-hour"
+    })
+    .height((ui.available_height() - 4.0).clamp(80.0, 400.0))
+    .include_x(x0)
+    .include_x(x1)
+    .include_y(0.0)
+    .include_y(f64::from(cuts.running) * 1.3)
+    .allow_drag(false)
+    .allow_zoom(false)
+    .allow_scroll(false)
+    .show_crosshair(false)
+    .x_axis_label(label)
+    .y_axis_label("counts/min")
+    .show(ui, |p| {
+        p.bar_chart(BarChart::new("counts", bars));
+        p.hline(HLine::new("walking", f64::from(cuts.walking)).color(level_color(Level::Walking)));
+        p.hline(HLine::new("running", f64::from(cuts.running)).color(level_color(Level::Running)));
+    });
+    app.persisted.activity_day = whole_day;
 }
 
 /// For a live source: a slider back through this session and a Live button.
@@ -606,7 +669,13 @@ pub fn settings_ui(ui: &mut egui::Ui, app: &mut App) {
     );
     field(ui, "Window (samples)", &mut form.window, "1–50");
     ui.checkbox(&mut form.dual, "Two compasses");
-    field(ui, "Compensation A (°)", &mut form.comp_a_deg, "-30–30");
+    field(
+        ui,
+        "Compensation A (°)",
+        &mut form.comp_a_deg,
+        "-30–30 or fitted",
+    );
+    calibration_file_ui(ui, form);
     field(
         ui,
         "Walking from (counts/min)",
@@ -721,4 +790,29 @@ fn calibration_ui(ui: &mut egui::Ui, app: &mut App, base: &crate::model::WearerC
             ));
         }
     }
+}
+
+/// Loading a compass calibration (what `compass-fit` printed, or its CSV input).
+fn calibration_file_ui(ui: &mut egui::Ui, form: &mut super::SettingsForm) {
+    ui.horizontal(|ui| {
+        let l = ui.label("Calibration file");
+        ui.add(
+            egui::TextEdit::singleline(&mut form.calibration_file)
+                .desired_width(120.0)
+                .hint_text("fit.json"),
+        )
+        .labelled_by(l.id);
+        if ui.button("Load").clicked() {
+            match crate::cli::measure::calibration(std::path::Path::new(
+                form.calibration_file.trim(),
+            )) {
+                Ok(d) => {
+                    form.fitted = Some(d);
+                    form.comp_a_deg = "fitted".into();
+                    form.message = "Calibration loaded: Apply to use it.".into();
+                }
+                Err(e) => form.message = format!("Calibration not loaded: {e:#}"),
+            }
+        }
+    });
 }

@@ -241,3 +241,43 @@ fn a_live_source_can_be_looked_back_on_while_it_runs() {
     assert!(h.state().source.back().is_none());
     assert!(label_containing(&h, "steps ·").starts_with("113 steps"));
 }
+
+#[test]
+fn floor_plan_whole_day_and_a_fitted_calibration() {
+    let mut h = harness("plan");
+    open_log(&mut h, "care-home-day.pnslog.gz");
+    h.run_steps(2);
+    assert!(
+        matches!(&h.state().floor_texture, Some((_, Ok(_)))),
+        "the care home's floor plan is drawn"
+    );
+    h.get_by_label("Mrs Kim").click();
+    h.run_steps(5);
+    h.get_by_label("Whole day").click();
+    h.run_steps(2);
+    assert!(h.state().persisted.activity_day);
+    // A five-coefficient calibration from compass-fit's output.
+    let dir = std::env::temp_dir().join(format!("pns-gui-fit-file-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let fit = dir.join("fit.json");
+    std::fs::write(
+        &fit,
+        r#"{"coefficients":{"a":0.5,"b":11.0,"c":-2.0,"d":1.0,"e":0.0}}"#,
+    )
+    .expect("fit");
+    h.get_by_label("Calibration file").click();
+    h.run_steps(1);
+    h.get_by_label("Calibration file")
+        .type_text(fit.to_str().expect("utf-8"));
+    h.run_steps(1);
+    h.get_by_label("Load").click();
+    h.run_steps(2);
+    h.get_by_label("Apply").click();
+    h.run_steps(3);
+    let c = &h.state().overrides[&1];
+    assert!(
+        matches!(c.compensation, pns_station::algo::heading::Compensation::Fitted(d) if (d.b - 11.0).abs() < 1e-9),
+        "{:?}",
+        c.compensation
+    );
+}
