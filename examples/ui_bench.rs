@@ -15,27 +15,13 @@ use pns_station::ui::source::Log;
 use pns_station::ui::{App, Command, Persisted, Source};
 
 fn twenty_wearer_day() -> pns_station::sim::scenario::Scenario {
-    use pns_station::sim::scenario::{Activity, Scenario};
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/assets/scenarios/care-home-day.ron"
     );
-    let mut s = Scenario::load(std::path::Path::new(path)).unwrap_or_else(|e| panic!("{e}"));
-    let base = s.wearers.clone();
-    s.wearers.clear();
-    for k in 0..5u16 {
-        for w in &base {
-            let mut w = w.clone();
-            w.id += 10 * k;
-            w.address += u64::from(k) << 16;
-            if let Some(Activity::Lie { s } | Activity::TakeOff { s }) = w.schedule.first_mut() {
-                *s += f64::from(k) * 300.0;
-            }
-            s.wearers.push(w);
-        }
-    }
-    s.name = "care-home-day-x5".into();
-    s
+    pns_station::sim::scenario::Scenario::load(std::path::Path::new(path))
+        .unwrap_or_else(|e| panic!("{e}"))
+        .replicated(5, 300.0)
 }
 
 fn stats(mut v: Vec<f64>) -> serde_json::Value {

@@ -374,6 +374,28 @@ impl Scenario {
         Self::from_ron(&text, &path.display().to_string())
     }
 
+    /// The same site with every wearer `times` times over (new ids and addresses), each copy's
+    /// first night item `stagger_s` longer than the last: a bigger home for load tests.
+    #[must_use]
+    pub fn replicated(&self, times: u16, stagger_s: f64) -> Self {
+        let mut s = self.clone();
+        s.wearers.clear();
+        for k in 0..times {
+            for w in &self.wearers {
+                let mut w = w.clone();
+                w.id += 10 * k;
+                w.address += u64::from(k) << 16;
+                if let Some(Activity::Lie { s } | Activity::TakeOff { s }) = w.schedule.first_mut()
+                {
+                    *s += f64::from(k) * stagger_s;
+                }
+                s.wearers.push(w);
+            }
+        }
+        s.name = format!("{}-x{times}", self.name);
+        s
+    }
+
     /// Every rule a scenario must follow; the first broken one is named.
     pub fn validate(&self) -> Result<(), String> {
         let finite = |v: f64| v.is_finite();
