@@ -136,8 +136,9 @@ fn numeric_csv(file: &Path, want: &[&[&str]]) -> anyhow::Result<(usize, Vec<Vec<
     Ok((layout, rows))
 }
 
-/// `pns-station compass-fit`.
-pub fn compass_fit(file: &Path) -> anyhow::Result<()> {
+/// A calibration swing's (reading, true) pairs: one compass, or two combined by eq. (6).
+/// Returns whether the file had two compasses.
+fn swing_pairs(file: &Path) -> anyhow::Result<(Vec<(f64, f64)>, bool)> {
     let (layout, rows) = numeric_csv(
         file,
         &[
@@ -145,16 +146,23 @@ pub fn compass_fit(file: &Path) -> anyhow::Result<()> {
             &["measured1_deg", "measured2_deg", "true_deg"],
         ],
     )?;
-    let pairs: Vec<(f64, f64)> = rows
+    let dual = layout == 1;
+    let pairs = rows
         .iter()
         .map(|r| {
-            if layout == 0 {
-                (r[0], r[1])
-            } else {
+            if dual {
                 (heading::dual(r[0], r[1]), r[2])
+            } else {
+                (r[0], r[1])
             }
         })
         .collect();
+    Ok((pairs, dual))
+}
+
+/// `pns-station compass-fit`.
+pub fn compass_fit(file: &Path) -> anyhow::Result<()> {
+    let (pairs, dual) = swing_pairs(file)?;
     let fit = heading::fit(&pairs).with_context(|| file.display().to_string())?;
     let d = fit.deviation;
     println!(
@@ -164,7 +172,7 @@ pub fn compass_fit(file: &Path) -> anyhow::Result<()> {
             "residual_max_deg": fit.residual_max_deg,
             "residual_rms_deg": fit.residual_rms_deg,
             "raw_max_deg": fit.raw_max_deg,
-            "compass": if layout == 0 { "single" } else { "dual" },
+            "compass": if dual { "dual" } else { "single" },
             "pairs": pairs.len(),
         })
     );
@@ -188,23 +196,7 @@ pub fn calibration(file: &Path) -> anyhow::Result<Deviation> {
             e: get("e")?,
         });
     }
-    let (layout, rows) = numeric_csv(
-        file,
-        &[
-            &["measured_deg", "true_deg"],
-            &["measured1_deg", "measured2_deg", "true_deg"],
-        ],
-    )?;
-    let pairs: Vec<(f64, f64)> = rows
-        .iter()
-        .map(|r| {
-            if layout == 0 {
-                (r[0], r[1])
-            } else {
-                (heading::dual(r[0], r[1]), r[2])
-            }
-        })
-        .collect();
+    let (pairs, _) = swing_pairs(file)?;
     Ok(heading::fit(&pairs)
         .with_context(|| file.display().to_string())?
         .deviation)

@@ -28,7 +28,10 @@ fn harness(tag: &str) -> Harness<'static, App> {
 }
 
 fn open_log(h: &mut Harness<'static, App>, file: &str) {
-    let path = root().join("sample-logs").join(file);
+    open_log_at(h, &root().join("sample-logs").join(file));
+}
+
+fn open_log_at(h: &mut Harness<'static, App>, path: &std::path::Path) {
     h.get_by_label("Log").click();
     h.run_steps(1);
     h.get_by_label("Log")
@@ -185,13 +188,7 @@ fn a_calibration_walk_proposes_a_threshold() {
     let path = dir.join("calibration.pnslog");
     std::fs::write(&path, log).expect("log");
     let mut h = harness("cal");
-    h.get_by_label("Log").click();
-    h.run_steps(1);
-    h.get_by_label("Log")
-        .type_text(path.to_str().expect("utf-8"));
-    h.run_steps(1);
-    h.get_by_label("Open log").click();
-    h.run_steps(3);
+    open_log_at(&mut h, &path);
     for _ in 0..3 {
         h.key_press(egui::Key::ArrowRight);
         h.run_steps(1);
