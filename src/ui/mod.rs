@@ -268,6 +268,29 @@ pub fn load_floor_plan(ctx: &egui::Context, image: &str) -> Result<egui::Texture
     ))
 }
 
+/// The real site for a serial port: `site.ron` in the config folder (the format of a scenario
+/// file; its site — beacons, floor plan, rotation — and wearers are used), or an empty station
+/// that learns wearers and beacons as they speak. Returns a note when the file is unusable.
+#[must_use]
+pub fn site_station() -> (crate::model::Station, Option<String>) {
+    site_station_from(&config_dir().join("site.ron"))
+}
+
+/// [`site_station`] from a given file.
+#[must_use]
+pub fn site_station_from(path: &std::path::Path) -> (crate::model::Station, Option<String>) {
+    if !path.exists() {
+        return (crate::model::Station::default(), None);
+    }
+    match crate::sim::scenario::Scenario::load(path) {
+        Ok(s) => (crate::model::site::station_for(&s), None),
+        Err(e) => (
+            crate::model::Station::default(),
+            Some(format!("Site not loaded: {e}")),
+        ),
+    }
+}
+
 /// The folder for the station's own files (`$XDG_CONFIG_HOME/pns-station`).
 #[must_use]
 pub fn config_dir() -> PathBuf {
@@ -376,11 +399,11 @@ impl App {
                     cfg.baud = self.persisted.baud;
                     cfg.record_dir = Some(config_dir().join("logs"));
                     let wake = wake.clone();
-                    self.source = match source::Serial::connect(
-                        cfg,
-                        crate::model::Station::default(),
-                        wake,
-                    ) {
+                    let (station, note) = site_station();
+                    if let (Some(note), Some(f)) = (note, &mut self.form) {
+                        f.message = note;
+                    }
+                    self.source = match source::Serial::connect(cfg, station, wake) {
                         Ok(s) => Source::Serial(Box::new(s)),
                         Err(e) => Source::None(format!("cannot start the link: {e}")),
                     };

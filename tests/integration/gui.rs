@@ -278,3 +278,22 @@ fn floor_plan_whole_day_and_a_fitted_calibration() {
         c.compensation
     );
 }
+
+#[test]
+fn a_site_file_configures_the_serial_station() {
+    let (st, note) =
+        pns_station::ui::site_station_from(&root().join("assets/scenarios/care-home-day.ron"));
+    assert!(note.is_none());
+    assert_eq!(st.beacons.len(), 5);
+    assert_eq!(st.wearers[&2].config.name, "Mr Park");
+    assert!(st.floor_plan.is_some());
+    let (empty, no_file_note) =
+        pns_station::ui::site_station_from(std::path::Path::new("/nonexistent/site.ron"));
+    assert!(empty.beacons.is_empty() && no_file_note.is_none());
+    let dir = std::env::temp_dir().join(format!("pns-site-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let bad = dir.join("site.ron");
+    std::fs::write(&bad, "Scenario(").expect("write");
+    let (_, note) = pns_station::ui::site_station_from(&bad);
+    assert!(note.expect("a note").contains("site.ron"));
+}
