@@ -165,6 +165,8 @@ pub struct Serial {
     pub status: String,
     /// The configured path.
     pub path: String,
+    /// The station node's API mode (downlink is framed in it too).
+    pub mode: ApiMode,
     /// Everything delivered, for looking back.
     pub history: History,
     /// Looking back in time (the link keeps running meanwhile).
@@ -182,13 +184,15 @@ impl Serial {
         let now = std::time::SystemTime::now()
             .duration_since(std::time::SystemTime::UNIX_EPOCH)
             .map_or(0.0, |d| d.as_secs_f64());
-        let history = History::new(config.mode, now, &path, station.clone());
+        let mode = config.mode;
+        let history = History::new(mode, now, &path, station.clone());
         Ok(Self {
             link: LinkHandle::start(config, wake)?,
             station,
             stats: LinkStats::default(),
             status: "connecting…".into(),
             path,
+            mode,
             history,
             back: None,
         })
@@ -393,7 +397,12 @@ impl Source {
         }
         .to_bytes();
         let mut frame = Vec::new();
-        let mode = ApiMode::Escaped;
+        // The station node reads downlink in the API mode it writes.
+        let mode = match self {
+            Source::Serial(s) => s.mode,
+            Source::Demo(d) => d.decoder().mode(),
+            Source::Log(_) | Source::None(_) => ApiMode::Escaped,
+        };
         Frame::TransmitRequest {
             frame_id,
             dst64: address,
