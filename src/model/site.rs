@@ -23,7 +23,7 @@ pub fn station_for(s: &Scenario) -> Station {
         .wearers
         .iter()
         .map(|w| {
-            let c = crate::protocol::pns::Config::from(w.config);
+            let c = w.config;
             WearerConfig {
                 id: w.id,
                 name: w.name.clone(),

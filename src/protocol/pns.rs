@@ -220,7 +220,7 @@ pub struct BeaconStatus {
 
 /// CONFIG: station-to-wearer settings. Decoding keeps any values; [`Config::check`] tells
 /// whether a wearer would accept them.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub struct Config {
     /// Stride, mm (300..=1500).
     pub stride_mm: u16,

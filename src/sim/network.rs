@@ -89,7 +89,7 @@ impl Simulation {
                 SimWearer {
                     spec: w.clone(),
                     body: Physique::new(w.placement, rng.next_u64()),
-                    unit: Unit::new(w.id, w.boot_time_ms, w.first_seq, w.config.into(), dual),
+                    unit: Unit::new(w.id, w.boot_time_ms, w.first_seq, w.config, dual),
                     east_m: w.start.0,
                     north_m: w.start.1,
                     heading_deg: 0.0,

@@ -209,7 +209,7 @@ pub struct Wearer {
     pub first_seq: u16,
     /// The configuration the unit starts with.
     #[serde(default = "default_config")]
-    pub config: ConfigSpec,
+    pub config: Config,
     /// The day, in order; after the last item the wearer sits.
     pub schedule: Vec<Activity>,
 }
@@ -226,52 +226,8 @@ fn default_wearer_mv() -> f64 {
 fn default_drain() -> f64 {
     8.0
 }
-fn default_config() -> ConfigSpec {
-    ConfigSpec::from(Config::default())
-}
-
-/// A unit configuration as written in a scenario (the CONFIG fields, by name).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ConfigSpec {
-    /// Stride, mm.
-    pub stride_mm: u16,
-    /// Threshold, milli-g².
-    pub threshold_mg2: u16,
-    /// Window, samples.
-    pub window: u8,
-    /// 0 single, 1 dual.
-    pub compass_mode: u8,
-    /// A, tenths of a degree.
-    pub comp_a_ddeg: i16,
-    /// 0 off, 1 on.
-    pub raw_stream: u8,
-}
-
-impl From<Config> for ConfigSpec {
-    fn from(c: Config) -> Self {
-        Self {
-            stride_mm: c.stride_mm,
-            threshold_mg2: c.threshold_mg2,
-            window: c.window,
-            compass_mode: c.compass_mode,
-            comp_a_ddeg: c.comp_a_ddeg,
-            raw_stream: c.raw_stream,
-        }
-    }
-}
-
-impl From<ConfigSpec> for Config {
-    fn from(c: ConfigSpec) -> Self {
-        Self {
-            stride_mm: c.stride_mm,
-            threshold_mg2: c.threshold_mg2,
-            window: c.window,
-            compass_mode: c.compass_mode,
-            comp_a_ddeg: c.comp_a_ddeg,
-            raw_stream: c.raw_stream,
-        }
-    }
+fn default_config() -> Config {
+    Config::default()
 }
 
 /// One item of a wearer's day.
@@ -447,7 +403,7 @@ impl Scenario {
             if !(1..=2).contains(&w.compasses.len()) {
                 return Err(format!("wearer {}: one or two compasses", w.id));
             }
-            if let Err(e) = Config::from(w.config).check() {
+            if let Err(e) = w.config.check() {
                 return Err(format!("wearer {}: config: {e}", w.id));
             }
             for a in &w.schedule {
