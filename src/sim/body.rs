@@ -8,10 +8,12 @@
 //! follow the paper's Fig. 9–11 and gait biomechanics:
 //! * **chest**: one smooth, symmetric vertical bounce per step (±0.45 g walking), small
 //!   forward and sideways sway;
-//! * **waist**: the same bounce with a second (push-off) hump and a left/right asymmetry
-//!   (the unit sits on one hip);
-//! * **ankle**: a sharp impact of up to 2 g when its own foot lands, a weaker one when the
-//!   other foot does, and the swing of its own leg in between;
+//! * **waist**: walking, a heel-strike peak, a mid-stance plateau and a push-off hump of
+//!   its own, stronger on the unit's (right) side than on the left (Fig. 10); running, the
+//!   bounce with a second harmonic;
+//! * **ankle**: a sharp impact of up to 2 g when its own foot lands, the forefoot's slap
+//!   0.24 s later, a weaker impact when the other foot lands, and the swing of its own leg in
+//!   between;
 //! * **running**: faster (2.7 steps/s) and about three times stronger, clipped at ±2 g.
 //!
 //! Sitting adds breathing, small fidgets and sensor noise; lying turns gravity onto x; a unit
@@ -72,10 +74,56 @@ struct StepShape {
     duration_s: f64,
     /// Vertical bounce, g.
     strength: f64,
-    /// Waist: the weight of the second hump, 0..1.
+    /// Waist walking: the push-off hump; waist running: the second harmonic's weight; ankle
+    /// walking: the forefoot slap, g.
     hump: f64,
     /// Whether the right foot (the unit's side) lands at this step's start.
     right: bool,
+    /// Waist walking: the mean of [`waist_walk`] over the step, removed so that it averages 0.
+    offset: f64,
+}
+
+/// Keypoints (phase, value) of a waist walking step.
+///
+/// The heel strike's peak, a mid-stance plateau, the push-off hump (of height `push`), then the
+/// long low of the swing. Measured from 1 g and in units of the step's bounce; the mean is
+/// removed afterwards ([`waist_mean`]), which lifts the plateau to about +0.06 bounce: above the
+/// signal's mean, so a detector with hysteresis sees one step, yet low enough between the two
+/// peaks that a fixed threshold on a 0.2 s average is often crossed twice (the paper's waist
+/// overcount, Table 1).
+fn waist_keys(push: f64) -> [(f64, f64); 7] {
+    [
+        (0.0, -0.6),
+        (0.10, 1.0),
+        (0.30, 0.0),
+        (0.55, push),
+        (0.75, -0.95),
+        (0.9, -0.95),
+        (1.0, -0.6),
+    ]
+}
+
+/// A waist walking step's vertical shape at phase `u` (0..1), before its mean is removed.
+fn waist_walk(u: f64, push: f64) -> f64 {
+    let keys = waist_keys(push);
+    for w in keys.windows(2) {
+        let ((u0, v0), (u1, v1)) = (w[0], w[1]);
+        if u <= u1 {
+            let x = ((u - u0) / (u1 - u0)).clamp(0.0, 1.0);
+            let c = 0.5 - 0.5 * (std::f64::consts::PI * x).cos();
+            return v0 + (v1 - v0) * c;
+        }
+    }
+    keys[keys.len() - 1].1
+}
+
+/// The mean of [`waist_walk`] over a step.
+fn waist_mean(push: f64) -> f64 {
+    const N: u32 = 200;
+    (0..N)
+        .map(|i| waist_walk((f64::from(i) + 0.5) / f64::from(N), push))
+        .sum::<f64>()
+        / f64::from(N)
 }
 
 /// The SMB380 at ±2 g: 10-bit two's complement, 256 LSB/g.
@@ -98,8 +146,16 @@ pub struct Body {
     fidget_until_s: f64,
 }
 
-/// Waist: weight of the push-off hump, 0..1.
+/// Waist running: weight of the second harmonic, 0..1.
 const WAIST_HUMP: f64 = 0.3;
+/// Waist walking: height of the push-off hump (mean, standard deviation) in units of the
+/// bounce, for right (the unit's side) and left steps.
+const WAIST_PUSH_RIGHT: (f64, f64) = (0.6, 0.2);
+const WAIST_PUSH_LEFT: (f64, f64) = (0.4, 0.15);
+/// Ankle walking: the forefoot's slap after its own heel strike, s, and its height, g (mean,
+/// standard deviation).
+const ANKLE_SLAP_S: f64 = 0.24;
+const ANKLE_SLAP_G: (f64, f64) = (0.4, 0.2);
 /// Waist: bounce of right (the unit's side) and left steps relative to the chest's.
 const WAIST_RIGHT: f64 = 1.15;
 const WAIST_LEFT: f64 = 0.85;
@@ -184,14 +240,29 @@ impl Body {
         let period = 1.0 / self.motion.cadence_hz();
         let running = self.motion == Motion::Running;
         let right = self.right_next;
+        let hump = match (self.motion, self.placement) {
+            (Motion::Walking, Placement::Ankle) => {
+                (ANKLE_SLAP_G.0 + ANKLE_SLAP_G.1 * self.rng.normal()).max(0.0)
+            }
+            (Motion::Walking, Placement::Waist) => {
+                let (mean, sd) = if right {
+                    WAIST_PUSH_RIGHT
+                } else {
+                    WAIST_PUSH_LEFT
+                };
+                mean + sd * self.rng.normal()
+            }
+            _ => WAIST_HUMP * (1.0 + 0.3 * self.rng.normal()).clamp(0.3, 1.7),
+        };
         self.right_next = !right;
         self.step = Some(StepShape {
             start_s: start,
             duration_s: period * (1.0 + 0.03 * self.rng.normal()).clamp(0.85, 1.15),
             strength: if running { RUN_BOUNCE_G } else { WALK_BOUNCE_G }
                 * (1.0 + 0.08 * self.rng.normal()).clamp(0.7, 1.3),
-            hump: WAIST_HUMP * (1.0 + 0.3 * self.rng.normal()).clamp(0.3, 1.7),
+            hump,
             right,
+            offset: waist_mean(hump),
         });
         self.steps += 1;
         true
@@ -213,9 +284,13 @@ impl Body {
             Placement::Waist => {
                 // The unit sits on the right hip: right steps load it harder than left ones
                 // (Fig. 10), and loading and push-off put a second hump on each bounce.
-                let k = s.hump;
                 let st = s.strength * if s.right { WAIST_RIGHT } else { WAIST_LEFT };
-                let v = st * ((1.0 - k) * (tau * u).cos() + k * (2.0 * tau * u).cos());
+                let v = if self.motion == Motion::Walking {
+                    st * (waist_walk(u, s.hump) - s.offset)
+                } else {
+                    let k = s.hump;
+                    st * ((1.0 - k) * (tau * u).cos() + k * (2.0 * tau * u).cos())
+                };
                 [surge, sway, 1.0 + v]
             }
             Placement::Ankle => {
@@ -236,7 +311,18 @@ impl Body {
                 } else {
                     0.6 * s.strength / WALK_BOUNCE_G * (tau * u).sin().max(0.0)
                 };
-                [surge + swing, 0.3 * sway, 1.0 + 0.5 * bounce + impact]
+                // The forefoot slaps down after the heel.
+                let slap = if s.right && self.motion == Motion::Walking {
+                    let ds = dt - ANKLE_SLAP_S;
+                    s.hump * (-ds * ds / (2.0 * 0.03 * 0.03)).exp()
+                } else {
+                    0.0
+                };
+                [
+                    surge + swing,
+                    0.3 * sway,
+                    1.0 + 0.5 * bounce + impact + slap,
+                ]
             }
         }
     }

@@ -93,7 +93,7 @@ fn open_a_sample_log_play_and_seek() {
     assert!(after > during, "{after} after {during}");
     let steps1 = label_containing(&h, "steps ·");
     assert_ne!(steps0, steps1, "steps change as the walk replays");
-    assert!(steps1.starts_with("113 steps"), "{steps1}");
+    assert!(steps1.starts_with("112 steps"), "{steps1}");
 }
 
 #[test]
@@ -109,7 +109,7 @@ fn a_new_stride_changes_the_distance_and_a_bad_one_is_refused() {
     h.get_by_label("Test walker").click();
     h.run_steps(2);
     let before = label_containing(&h, "steps ·");
-    assert!(before.contains(" 81 m today"), "{before}");
+    assert!(before.contains(" 80 m today"), "{before}");
     // A stride out of range is refused, and nothing changes.
     h.get_by_label("Stride (m)").focus();
     h.run_steps(1);
@@ -236,7 +236,7 @@ fn a_live_source_can_be_looked_back_on_while_it_runs() {
     h.get_by_label("Live").click();
     h.run_steps(3);
     assert!(h.state().source.back().is_none());
-    assert!(label_containing(&h, "steps ·").starts_with("113 steps"));
+    assert!(label_containing(&h, "steps ·").starts_with("112 steps"));
 }
 
 #[test]

@@ -55,7 +55,7 @@ fn replay_ends_in_the_state_reached_live() {
         (e - oe).abs() < 0.02 && (n - on).abs() < 0.02,
         "{e},{n} vs {oe},{on}"
     );
-    assert_eq!(w.total_steps(), 113);
+    assert_eq!(w.total_steps(), 112);
 }
 
 #[test]
@@ -134,7 +134,7 @@ fn summary_command_prints_the_day() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
     let w = &v["wearers"][0];
     assert_eq!(w["id"], 1);
-    assert_eq!(w["steps"], 113);
+    assert_eq!(w["steps"], 112);
     for key in [
         "name",
         "distance_m",

@@ -3,7 +3,7 @@
 
 use pns_station::algo::Sample;
 use pns_station::algo::counts::CountsMeter;
-use pns_station::algo::steps::{StepParams, default_steps};
+use pns_station::algo::steps::{PaperDetector, StepParams, default_steps, paper_steps};
 use pns_station::sim::body::{Body, Motion, Placement};
 
 const RATE_HZ: f64 = 50.0;
@@ -67,18 +67,58 @@ fn a_unit_taken_off_counts_almost_nothing() {
 fn the_default_detector_counts_simulated_walks_at_every_placement() {
     for placement in [Placement::Chest, Placement::Waist, Placement::Ankle] {
         for seed in 0..4 {
-            let mut body = Body::new(placement, 100 + seed);
-            let mut s = Vec::new();
-            let mut t = record(&mut body, 0.0, 3.0, &mut s);
-            body.set_motion(Motion::Walking);
-            while body.steps() < 100 {
-                t = record(&mut body, t, 0.02, &mut s);
-            }
-            t = record(&mut body, t, 0.4, &mut s);
-            body.set_motion(Motion::Sitting);
-            record(&mut body, t, 3.0, &mut s);
+            let s = hundred_steps(placement, 100 + seed);
             let n = default_steps(&s, StepParams::default()).len();
             assert!((98..=102).contains(&n), "{placement:?} seed {seed}: {n}");
         }
     }
+}
+
+/// A 100-step walk at `placement`, as the unit samples it.
+fn hundred_steps(placement: Placement, seed: u64) -> Vec<Sample> {
+    let mut body = Body::new(placement, seed);
+    let mut s = Vec::new();
+    let mut t = record(&mut body, 0.0, 3.0, &mut s);
+    body.set_motion(Motion::Walking);
+    while body.steps() < 100 {
+        t = record(&mut body, t, 0.02, &mut s);
+    }
+    t = record(&mut body, t, 0.4, &mut s);
+    body.set_motion(Motion::Sitting);
+    record(&mut body, t, 3.0, &mut s);
+    s
+}
+
+/// The paper's Table 1: six 100-step walks per placement counted by its own method gave chest
+/// 99.83, right waist 105.33 (left and right steps differ there) and right ankle 101.83.
+#[test]
+fn the_papers_method_counts_simulated_walks_in_the_pattern_of_table_1() {
+    let mean_count = |placement| {
+        let counts: Vec<usize> = (0..6)
+            .map(|seed| {
+                let a: Vec<[f64; 3]> = hundred_steps(placement, 1000 + seed)
+                    .iter()
+                    .map(|x| x.a_g)
+                    .collect();
+                paper_steps(
+                    &a,
+                    PaperDetector::DEFAULT_WINDOW,
+                    PaperDetector::DEFAULT_THRESHOLD_G2,
+                )
+                .len()
+            })
+            .collect();
+        counts.iter().sum::<usize>() as f64 / counts.len() as f64
+    };
+    let chest = mean_count(Placement::Chest);
+    let waist = mean_count(Placement::Waist);
+    let ankle = mean_count(Placement::Ankle);
+    let error = |c: f64| (c - 100.0).abs();
+    assert!(error(chest) <= 1.0, "chest {chest}");
+    assert!(error(chest) < error(ankle), "chest {chest}, ankle {ankle}");
+    assert!(
+        ankle > 100.0 && ankle < waist,
+        "ankle {ankle}, waist {waist}"
+    );
+    assert!((103.0..=110.0).contains(&waist), "waist {waist}");
 }
