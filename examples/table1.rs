@@ -39,6 +39,10 @@ fn walk(placement: Placement, seed: u64) -> Vec<Sample> {
 }
 
 fn main() {
+    if std::env::var("LEVELS").is_ok() {
+        levels();
+        return;
+    }
     println!("placement  paper W=10 Th=1.3 (6 trials)        mean   default");
     for placement in [Placement::Chest, Placement::Waist, Placement::Ankle] {
         let mut paper = Vec::new();
@@ -94,6 +98,25 @@ fn ranges() {
                 "{placement:?} {:?}",
                 pns_station::algo::steps::threshold_range(&a, 10, 100)
             );
+        }
+    }
+}
+
+#[allow(dead_code)]
+fn levels() {
+    for motion in [Motion::Sitting, Motion::Lying, Motion::NotWorn] {
+        for placement in [Placement::Chest, Placement::Waist, Placement::Ankle] {
+            let mut body = Body::new(placement, 7);
+            body.set_motion(motion);
+            let mut s = Vec::new();
+            record(&mut body, 0.0, 240.0, &mut s);
+            let mut meter = CountsMeter::new();
+            let m: Vec<u32> = s
+                .iter()
+                .filter_map(|x| meter.push(x.t_s, x.a_g))
+                .map(|m| m.counts)
+                .collect();
+            println!("{motion:?} {placement:?} {m:?}");
         }
     }
 }

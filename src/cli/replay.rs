@@ -89,7 +89,37 @@ pub fn summary_json(st: &Station) -> serde_json::Value {
             })
         })
         .collect();
-    json!({"wearers": wearers, "beacons": beacons, "duplicates_dropped": st.duplicates})
+    json!({
+        "wearers": wearers,
+        "beacons": beacons,
+        "alerts": alerts_json(st),
+        "duplicates_dropped": st.duplicates,
+    })
+}
+
+/// Every alert: kind, subject, when raised, cleared and acknowledged (Unix s), and in words.
+#[must_use]
+pub fn alerts_json(st: &Station) -> serde_json::Value {
+    use crate::model::alerts::Subject;
+    st.alerts
+        .list
+        .iter()
+        .map(|a| {
+            let (wearer, beacon) = match a.subject {
+                Subject::Wearer(id) => (Some(id), None),
+                Subject::Beacon(id) => (None, Some(id)),
+            };
+            json!({
+                "kind": a.kind,
+                "wearer": wearer,
+                "beacon": beacon,
+                "raised_unix_s": round2(a.raised_s),
+                "cleared_unix_s": a.cleared_s.map(round2),
+                "acknowledged_unix_s": a.acked_s.map(round2),
+                "detail": a.detail,
+            })
+        })
+        .collect()
 }
 
 fn round2(v: f64) -> f64 {

@@ -19,6 +19,7 @@
 //! wraps (every 49.7 days) or the unit reboots, the offset jumps and is re-learned from the
 //! next message.
 
+pub mod alerts;
 pub mod site;
 mod wearer;
 
@@ -92,6 +93,8 @@ pub struct Station {
     pub duplicates: u64,
     /// The site's floor plan, if configured.
     pub floor_plan: Option<FloorPlan>,
+    /// Caregiver alerts.
+    pub alerts: alerts::Alerts,
 }
 
 impl Station {
@@ -119,7 +122,8 @@ impl Station {
 
     /// Feeds one event received at `t_s` (seconds on the station's clock).
     pub fn apply(&mut self, t_s: f64, event: &Event) {
-        self.now_s = self.now_s.max(t_s);
+        self.alerts.seen_event(t_s);
+        self.tick(t_s);
         match event {
             Event::Received(r) => self.received(t_s, r),
             Event::ModemStatus(code) => self.modem_status.push((t_s, *code)),
@@ -137,6 +141,13 @@ impl Station {
         }
     }
 
+    /// Moves the station's clock to `t_s` (no event): raises the alerts of silence that have
+    /// become due. Events call it themselves; a live view calls it every frame.
+    pub fn tick(&mut self, t_s: f64) {
+        self.now_s = self.now_s.max(t_s);
+        self.alerts.tick(t_s, &self.wearers, &self.beacons);
+    }
+
     fn received(&mut self, t_s: f64, r: &Received) {
         match &r.packet {
             Packet::Relay(relay) => {
@@ -146,6 +157,7 @@ impl Station {
                 beacon
                     .rssi
                     .insert(relay.inner.header.node, (relay.rssi_dbm, t_s));
+                self.alerts.beacon_heard(relay.header.node, t_s);
                 self.wearer_message(t_s, &relay.inner, Some((relay.header.node, relay.rssi_dbm)));
             }
             Packet::Message(m) => {
@@ -154,6 +166,7 @@ impl Station {
                     beacon.last_heard_s = Some(t_s);
                     beacon.battery_mv = Some(s.battery_mv);
                     beacon.mains = Some(s.flags & crate::protocol::pns::BEACON_MAINS != 0);
+                    self.alerts.beacon_heard(m.header.node, t_s);
                 } else {
                     // A wearer heard directly by the station node.
                     let rssi = r.link.rssi_dbm.map(|v| (0u16, v.clamp(-128, 0) as i8));
@@ -171,8 +184,11 @@ impl Station {
         let w = self.wearers.entry(m.header.node).or_insert_with(|| {
             WearerState::new(WearerConfig::unconfigured(m.header.node), rotation)
         });
-        if !w.observe(t_s, m, via) {
+        let fresh = w.observe(t_s, m, via);
+        if !fresh {
             self.duplicates += 1;
         }
+        self.alerts
+            .wearer_message(t_s, w, &m.body, via.map(|v| v.0), fresh);
     }
 }

@@ -39,6 +39,7 @@ pub fn station_for(s: &Scenario) -> Station {
                 compensation: Compensation::PaperA(f64::from(c.comp_a_ddeg) / 10.0),
                 cut_points: crate::algo::counts::CutPoints::default(),
                 start: w.start,
+                alerts: w.alerts,
             }
         })
         .collect();

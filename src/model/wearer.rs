@@ -8,6 +8,7 @@ use crate::algo::track::{DeadReckoner, Position};
 use crate::protocol::pns::{Body, Config, Message, NO_HEADING};
 
 use super::DEDUP_WINDOW_S;
+use super::alerts::AlertRules;
 
 /// A wearer's settings on the station.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -33,6 +34,8 @@ pub struct WearerConfig {
     pub cut_points: CutPoints,
     /// Where the wearer's track starts on the map, (east, north) m.
     pub start: (f64, f64),
+    /// Alert thresholds and hours.
+    pub alerts: AlertRules,
 }
 
 impl Default for WearerConfig {
@@ -56,6 +59,7 @@ impl WearerConfig {
             compensation: Compensation::PaperA(10.2),
             cut_points: CutPoints::default(),
             start: (0.0, 0.0),
+            alerts: AlertRules::default(),
         }
     }
 
@@ -137,6 +141,8 @@ pub struct WearerState {
     received: u64,
     /// Last time a message arrived, s.
     pub last_seen_s: Option<f64>,
+    /// First message, s.
+    pub first_seen_s: Option<f64>,
     /// Battery from STATUS, mV.
     pub battery_mv: Option<u16>,
     /// STATUS flags.
@@ -185,6 +191,7 @@ impl WearerState {
             expected: 0,
             received: 0,
             last_seen_s: None,
+            first_seen_s: None,
             battery_mv: None,
             status_flags: None,
             firmware: None,
@@ -209,6 +216,7 @@ impl WearerState {
             *e = (rssi, t_s, e.2 + 1);
         }
         self.last_seen_s = Some(self.last_seen_s.map_or(t_s, |l| l.max(t_s)));
+        self.first_seen_s.get_or_insert(t_s);
         while let Some(&(old, t)) = self.recent.front() {
             if t_s - t <= DEDUP_WINDOW_S {
                 break;

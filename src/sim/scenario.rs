@@ -210,6 +210,9 @@ pub struct Wearer {
     /// The configuration the unit starts with.
     #[serde(default = "default_config")]
     pub config: Config,
+    /// The station's alert thresholds for this wearer (the station's defaults if absent).
+    #[serde(default)]
+    pub alerts: crate::model::alerts::AlertRules,
     /// The day, in order; after the last item the wearer sits.
     pub schedule: Vec<Activity>,
 }

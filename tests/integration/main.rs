@@ -1,5 +1,6 @@
 //! The one integration-test binary: every area of the program, driven from outside.
 
+mod alerts;
 mod algo;
 mod cli_decode;
 mod cli_measure;

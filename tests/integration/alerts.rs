@@ -1,0 +1,358 @@
+//! Caregiver alerts on simulated days: every alert of a day with one of each event fires once,
+//! at the right time, and clears when its condition ends; none fires on a normal day; replay,
+//! seek and live agree; and the rules that need hand-made traffic (no beacon, configuration
+//! refused) work over the real decoder.
+
+use std::path::PathBuf;
+
+use pns_station::cli::simulate::simulate_to_log;
+use pns_station::model::Station;
+use pns_station::model::alerts::{Alert, AlertKind, Hours, Subject};
+use pns_station::model::site::station_for;
+use pns_station::protocol::Decoder;
+use pns_station::protocol::pns::{Body, Config, ConfigAck, Header, Message, Packet, Relay, Status};
+use pns_station::protocol::xbee::{ApiMode, Frame};
+use pns_station::replay::Replay;
+use pns_station::sim::network::Simulation;
+use pns_station::sim::scenario::Scenario;
+
+fn scenario(name: &str) -> Scenario {
+    Scenario::load(
+        &PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("assets/scenarios/{name}.ron")),
+    )
+    .expect("scenario")
+}
+
+fn replayed(sc: &Scenario) -> (Replay, pns_station::sim::truth::Truth) {
+    let (log, truth) = simulate_to_log(sc.clone());
+    let mut r = Replay::from_bytes(log, station_for(sc)).expect("log");
+    r.run_to_end();
+    (r, truth)
+}
+
+/// The first and one-past-last minute (Unix s) of each run of `motion` for `wearer` in the
+/// truth.
+fn runs(truth: &pns_station::sim::truth::Truth, wearer: u16, motion: &str) -> Vec<(f64, f64)> {
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    let t0 = truth.start_unix_s as f64;
+    for (w, minute, m) in &truth.minute_motion {
+        if *w != wearer || m != motion {
+            continue;
+        }
+        let a = t0 + f64::from(*minute) * 60.0;
+        match out.last_mut() {
+            Some(last) if (last.1 - a).abs() < 1.0 => last.1 = a + 60.0,
+            _ => out.push((a, a + 60.0)),
+        }
+    }
+    out
+}
+
+fn only(alerts: &[Alert], subject: Subject, kind: AlertKind) -> &Alert {
+    let of: Vec<&Alert> = alerts
+        .iter()
+        .filter(|a| a.subject == subject && a.kind == kind)
+        .collect();
+    assert_eq!(of.len(), 1, "{kind:?} about {subject:?}: {alerts:#?}");
+    of[0]
+}
+
+fn near(what: &str, got: Option<f64>, want: f64, within_s: f64) {
+    let got = got.unwrap_or_else(|| panic!("{what}: none, want {want}"));
+    assert!(
+        (got - want).abs() <= within_s,
+        "{what}: {got} is {:.0} s from {want}",
+        got - want
+    );
+}
+
+#[test]
+fn a_day_with_one_of_each_event_raises_each_alert_once_at_its_time() {
+    let sc = scenario("alerts-day");
+    let (r, truth) = replayed(&sc);
+    let alerts = &r.station().alerts.list;
+    assert_eq!(alerts.len(), 5, "{alerts:#?}");
+    let t0 = sc.start_unix_s as f64;
+
+    // Mrs Kim lies motionless: raised an hour into it, cleared when she gets up.
+    let lying = runs(&truth, 1, "lying");
+    assert_eq!(lying.len(), 1, "{lying:?}");
+    let a = only(alerts, Subject::Wearer(1), AlertKind::Inactivity);
+    near(
+        "inactivity raised",
+        Some(a.raised_s),
+        lying[0].0 + 3600.0,
+        90.0,
+    );
+    near("inactivity cleared", a.cleared_s, lying[0].1, 90.0);
+
+    // Mr Park's unit on the table: not worn after 90 minutes, and not "inactive".
+    let off = runs(&truth, 2, "notworn");
+    assert_eq!(off.len(), 1, "{off:?}");
+    let a = only(alerts, Subject::Wearer(2), AlertKind::NotWorn);
+    near("not worn raised", Some(a.raised_s), off[0].0 + 5400.0, 90.0);
+    near("not worn cleared", a.cleared_s, off[0].1, 90.0);
+
+    // Mrs Lee out of range: silent 120 s after the last message heard before she left, until
+    // the first one after she is back.
+    let heard: Vec<f64> = truth
+        .messages
+        .iter()
+        .filter(|m| m.node == 3 && !m.relayed_by.is_empty())
+        .map(|m| t0 + m.t_s)
+        .collect();
+    let (gap_from, gap_to) = heard
+        .windows(2)
+        .map(|w| (w[0], w[1]))
+        .max_by(|a, b| (a.1 - a.0).total_cmp(&(b.1 - b.0)))
+        .expect("messages");
+    assert!(
+        gap_to - gap_from > 600.0,
+        "a long gap: {gap_from}..{gap_to}"
+    );
+    let a = only(alerts, Subject::Wearer(3), AlertKind::WearerSilent);
+    near("silent raised", Some(a.raised_s), gap_from + 120.0, 1.0);
+    near("silent cleared", a.cleared_s, gap_to, 1.0);
+
+    // Mr Choi's battery: 3550 mV draining 40 mV/h passes 3400 after 3 h 45 min; it stays low.
+    let a = only(alerts, Subject::Wearer(4), AlertKind::LowBattery);
+    near("low battery", Some(a.raised_s), t0 + 3.75 * 3600.0, 60.0);
+    assert!(a.cleared_s.is_none());
+
+    // The East rooms beacon fails at 12:00: silent three minutes after its last status.
+    let a = only(alerts, Subject::Beacon(105), AlertKind::BeaconSilent);
+    let last = r.station().beacons[&105].last_heard_s.expect("heard");
+    assert!(last <= t0 + 14400.0 + 0.5, "{last}");
+    near("beacon silent", Some(a.raised_s), last + 180.0, 0.01);
+    assert!(a.cleared_s.is_none());
+}
+
+#[test]
+fn a_normal_day_raises_no_alert() {
+    let (r, _) = replayed(&scenario("quiet-day"));
+    assert!(
+        r.station().alerts.list.is_empty(),
+        "{:#?}",
+        r.station().alerts.list
+    );
+}
+
+#[test]
+fn seeking_and_playing_agree_on_the_alerts() {
+    let sc = scenario("alerts-day");
+    let (log, _) = simulate_to_log(sc.clone());
+    let mut played = Replay::from_bytes(log.clone(), station_for(&sc)).expect("log");
+    let mut sought = Replay::from_bytes(log, station_for(&sc)).expect("log");
+    let t0 = sc.start_unix_s as f64;
+    // 09:40: Mrs Kim's inactivity is ongoing, nothing else yet.
+    let at = t0 + 100.0 * 60.0;
+    sought.seek(t0 + 6.0 * 3600.0);
+    sought.seek(at);
+    played.advance_to(at);
+    let ongoing = |r: &Replay| {
+        r.station()
+            .alerts
+            .list
+            .iter()
+            .filter(|a| a.active())
+            .map(|a| (a.kind, a.subject))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(
+        ongoing(&sought),
+        vec![(AlertKind::Inactivity, Subject::Wearer(1))]
+    );
+    assert_eq!(ongoing(&sought), ongoing(&played));
+    assert_eq!(sought.station().alerts.list, played.station().alerts.list);
+    played.run_to_end();
+    sought.seek(f64::INFINITY);
+    assert_eq!(sought.station().alerts.list, played.station().alerts.list);
+}
+
+/// Feeds a wearer message framed as the station node would (heard directly when `beacon` is
+/// `None`, else relayed by that beacon) through the real decoder.
+fn feed(st: &mut Station, dec: &mut Decoder, t_s: f64, seq: u16, body: Body, beacon: Option<u16>) {
+    let inner = Message {
+        header: Header {
+            node: 7,
+            seq,
+            time_ms: (t_s * 1000.0) as u32,
+        },
+        body,
+    };
+    let rf = match beacon {
+        None => inner.to_bytes(),
+        Some(b) => Packet::Relay(Relay {
+            header: Header {
+                node: b,
+                seq,
+                time_ms: 0,
+            },
+            rssi_dbm: -60,
+            inner,
+        })
+        .to_bytes(),
+    };
+    let mut wire = Vec::new();
+    Frame::ZigbeeRx {
+        src64: 0x0013_A200_0000_0007,
+        src16: 0x1234,
+        options: 1,
+        data: &rf,
+    }
+    .encode(ApiMode::Escaped, &mut wire);
+    dec.push(&wire);
+    while let Some(ev) = dec.next_event() {
+        st.apply(t_s, &ev);
+    }
+}
+
+fn status(mv: u16) -> Body {
+    Body::Status(Status {
+        battery_mv: mv,
+        flags: 0,
+        config_crc: 0,
+        fw_major: 1,
+        fw_minor: 0,
+        reserved: 0,
+    })
+}
+
+#[test]
+fn a_wearer_heard_only_by_the_station_node_is_heard_by_no_beacon() {
+    let mut st = Station::default();
+    let mut dec = Decoder::new(ApiMode::Escaped);
+    let t0 = 1_772_438_400.0;
+    feed(&mut st, &mut dec, t0, 1, status(4000), Some(101));
+    // Then only straight to the node, every 30 s, for ten minutes.
+    for i in 1..=20u16 {
+        feed(
+            &mut st,
+            &mut dec,
+            t0 + 30.0 * f64::from(i),
+            1 + i,
+            status(4000),
+            None,
+        );
+    }
+    let a = only(&st.alerts.list, Subject::Wearer(7), AlertKind::NoBeacon).clone();
+    // The first message straight to the node 300 s after the last relayed one.
+    near("no beacon", Some(a.raised_s), t0 + 300.0, 0.01);
+    assert!(a.active());
+    assert!(
+        st.alerts
+            .ongoing(Subject::Wearer(7), AlertKind::WearerSilent)
+            .is_none(),
+        "it is not silent"
+    );
+    feed(&mut st, &mut dec, t0 + 631.0, 40, status(4000), Some(102));
+    near(
+        "still the same alert",
+        Some(st.alerts.list[0].raised_s),
+        a.raised_s,
+        0.0,
+    );
+    assert_eq!(st.alerts.list[0].cleared_s, Some(t0 + 631.0));
+    assert_eq!(st.alerts.list.len(), 1, "{:#?}", st.alerts.list);
+}
+
+#[test]
+fn a_refused_configuration_is_an_alert_until_one_is_applied() {
+    let mut st = Station::default();
+    let mut dec = Decoder::new(ApiMode::Escaped);
+    let t0 = 1_772_438_400.0;
+    let ack = |result| {
+        Body::ConfigAck(ConfigAck {
+            config_crc: 0xDEAD_BEEF,
+            result,
+        })
+    };
+    feed(&mut st, &mut dec, t0, 1, ack(1), Some(101));
+    // The same refusal relayed by a second beacon, and a second refusal: still one alert.
+    feed(&mut st, &mut dec, t0, 1, ack(1), Some(102));
+    feed(&mut st, &mut dec, t0 + 5.0, 2, ack(1), Some(101));
+    let a = only(
+        &st.alerts.list,
+        Subject::Wearer(7),
+        AlertKind::ConfigRejected,
+    );
+    near("refused", Some(a.raised_s), t0, 0.0);
+    assert!(a.active());
+    feed(&mut st, &mut dec, t0 + 10.0, 3, ack(0), Some(101));
+    assert_eq!(st.alerts.list[0].cleared_s, Some(t0 + 10.0));
+}
+
+#[test]
+fn the_simulated_unit_refusing_a_config_raises_the_alert() {
+    let sc = scenario("square-walk");
+    let mut sim = Simulation::new(sc.clone());
+    let mut st = station_for(&sc);
+    let mode = ApiMode::from_ap(sc.api_mode).expect("mode");
+    let mut dec = Decoder::new(mode);
+    let bad = Config {
+        stride_mm: 100,
+        ..Config::default()
+    };
+    let rf = Message {
+        header: Header {
+            node: 1,
+            seq: 9,
+            time_ms: 0,
+        },
+        body: Body::Config(bad),
+    }
+    .to_bytes();
+    let mut frame = Vec::new();
+    Frame::TransmitRequest {
+        frame_id: 9,
+        dst64: sc.wearers[0].address,
+        dst16: 0xFFFE,
+        radius: 0,
+        options: 0,
+        data: &rf,
+    }
+    .encode(mode, &mut frame);
+    sim.run_until(5.0);
+    sim.write_downlink(&frame);
+    sim.run_until(15.0);
+    dec.push(&sim.take_wire());
+    while let Some(ev) = dec.next_event() {
+        st.apply(sc.start_unix_s as f64 + 15.0, &ev);
+    }
+    let a = only(
+        &st.alerts.list,
+        Subject::Wearer(1),
+        AlertKind::ConfigRejected,
+    );
+    assert!(a.active());
+}
+
+#[test]
+fn hours_wrap_past_midnight_and_count_from_their_start() {
+    let day = 1_772_409_600.0; // 00:00 UTC
+    let night = Hours {
+        from_min: 22 * 60,
+        to_min: 7 * 60,
+    };
+    assert!(night.contains(day + 23.0 * 3600.0));
+    assert!(night.contains(day + 3.0 * 3600.0));
+    assert!(!night.contains(day + 12.0 * 3600.0));
+    // Inactive since 06:30 in the day hours: due at 08:00, not 07:30.
+    let since = day + 6.5 * 3600.0;
+    assert_eq!(
+        Hours::DAY.due(since, 3600.0, day + 86400.0),
+        Some(day + 8.0 * 3600.0)
+    );
+    // Since 21:30: not enough day left; due at 08:00 the next day if it lasts.
+    let since = day + 21.5 * 3600.0;
+    assert_eq!(Hours::DAY.due(since, 3600.0, day + 86400.0), None);
+    assert_eq!(
+        Hours::DAY.due(since, 3600.0, day + 2.0 * 86400.0),
+        Some(day + 86400.0 + 8.0 * 3600.0)
+    );
+    assert_eq!(
+        Hours::ALL_DAY.due(since, 3600.0, day + 86400.0),
+        Some(since + 3600.0)
+    );
+    assert_eq!(Hours::DAY.label(), "07:00–22:00");
+}
