@@ -65,6 +65,7 @@ fn main() {
         replay,
         playback: pns_station::replay::Playback::new(t0),
         path: cache.clone(),
+        acks: Vec::new(),
     };
     log.seek(t1);
     let persisted = Persisted {

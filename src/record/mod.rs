@@ -11,6 +11,7 @@
 
 use std::io::Write;
 
+pub mod journal;
 pub mod writer;
 
 use crate::protocol::pns::crc32;

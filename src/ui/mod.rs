@@ -80,6 +80,12 @@ pub enum Command {
     UseThreshold(u16, f64),
     /// Look back to this time (Unix s) while a live source keeps running.
     LookBack(f64),
+    /// Acknowledge an alert.
+    Acknowledge(crate::model::alerts::AlertKey),
+    /// Acknowledge every alert not yet acknowledged.
+    AcknowledgeAll,
+    /// Show or hide the alert list.
+    ToggleAlerts,
     /// Back to the live picture.
     Live,
 }
@@ -234,6 +240,25 @@ pub struct App {
     /// The floor-plan texture loaded, by image path (or why it could not be).
     pub floor_texture: Option<(String, Result<egui::TextureHandle, String>)>,
     last_time: Option<f64>,
+    /// Show the alert list.
+    pub show_alerts: bool,
+    /// The last word on alerts ("acknowledged, but not saved: …").
+    pub alert_message: String,
+    /// Send desktop notifications of new alerts (off in tests).
+    pub notify: bool,
+    /// Where a serial session's alerts are journaled.
+    pub journal: Option<crate::record::journal::Journal>,
+    watch: AlertWatch,
+    notifiers: Vec<std::process::Child>,
+}
+
+/// What of a live source's alerts has been journaled and notified.
+#[derive(Debug, Default)]
+struct AlertWatch {
+    /// Alerts seen so far (indices below are handled); `None` before the first look.
+    raised: Option<usize>,
+    /// Alerts whose clearing was handled.
+    cleared: std::collections::BTreeSet<usize>,
 }
 
 /// The scenario the demo runs.
@@ -320,6 +345,12 @@ impl App {
             raw_on: std::collections::BTreeSet::new(),
             floor_texture: None,
             last_time: None,
+            show_alerts: false,
+            alert_message: String::new(),
+            notify: false,
+            journal: None,
+            watch: AlertWatch::default(),
+            notifiers: Vec::new(),
         };
         app.reapply_overrides();
         app
@@ -363,7 +394,14 @@ impl App {
                 let t = d.time_s() + dt_s.clamp(0.0, 1.0);
                 d.advance(t);
             }
-            Source::Serial(s) => s.drain(Duration::from_millis(10)),
+            Source::Serial(s) => {
+                s.drain(Duration::from_millis(10));
+                // Silence is an alert even when nothing at all arrives.
+                let now = std::time::SystemTime::now()
+                    .duration_since(std::time::SystemTime::UNIX_EPOCH)
+                    .map_or(0.0, |d| d.as_secs_f64());
+                s.station.tick(now);
+            }
             Source::Log(l) => l.tick(dt_s.clamp(0.0, 1.0)),
             Source::None(_) => {}
         }
@@ -390,7 +428,7 @@ impl App {
                     self.fit_map = true;
                     self.persisted.source = SourceKind::Demo;
                     self.source = Self::demo_source(DEMO_START_S);
-                    self.reapply_overrides();
+                    self.new_source(None);
                 }
                 Command::ConnectSerial => {
                     self.fit_map = true;
@@ -407,7 +445,7 @@ impl App {
                         Ok(s) => Source::Serial(Box::new(s)),
                         Err(e) => Source::None(format!("cannot start the link: {e}")),
                     };
-                    self.reapply_overrides();
+                    self.new_source(Some(config_dir().join("logs")));
                 }
                 Command::OpenLog(p) => {
                     self.fit_map = true;
@@ -417,7 +455,7 @@ impl App {
                         Ok(l) => Source::Log(Box::new(l)),
                         Err(e) => Source::None(format!("{e:#}")),
                     };
-                    self.reapply_overrides();
+                    self.new_source(None);
                 }
                 Command::TogglePlay => {
                     if let Source::Log(l) = &mut self.source {
@@ -466,7 +504,26 @@ impl App {
                     self.send_settings(id);
                 }
                 Command::UseThreshold(id, th) => self.use_threshold(id, th),
+                Command::Acknowledge(key) => self.acknowledge(key),
+                Command::AcknowledgeAll => self.acknowledge_all(),
+                Command::ToggleAlerts => self.show_alerts = !self.show_alerts,
             }
+        }
+    }
+
+    fn acknowledge_all(&mut self) {
+        let keys: Vec<_> = self
+            .source
+            .live_station()
+            .map(|st| {
+                st.alerts
+                    .unacknowledged()
+                    .map(crate::model::alerts::Alert::key)
+                    .collect()
+            })
+            .unwrap_or_default();
+        for k in keys {
+            self.acknowledge(k);
         }
     }
 
@@ -479,6 +536,7 @@ impl App {
                     playback: crate::replay::Playback::new(t),
                     replay,
                     path: "this session".into(),
+                    acks: Vec::new(),
                 }));
             }
             if let Some(b) = back {
@@ -486,6 +544,101 @@ impl App {
             }
         }
         self.reapply_overrides();
+    }
+
+    /// After the source changed: its alerts are new; a serial session journals them in `dir`.
+    fn new_source(&mut self, journal_dir: Option<PathBuf>) {
+        self.watch = AlertWatch::default();
+        self.journal = None;
+        self.alert_message.clear();
+        if let Some(dir) = journal_dir {
+            match crate::record::journal::Journal::open_in(&dir) {
+                Ok(j) => self.journal = Some(j),
+                Err(e) => self.alert_message = format!("alerts will not be saved: {e}"),
+            }
+        }
+        self.reapply_overrides();
+    }
+
+    fn acknowledge(&mut self, key: crate::model::alerts::AlertKey) {
+        use crate::record::journal::{JournalEntry, JournalEvent};
+        if let Source::Log(l) = &mut self.source {
+            self.alert_message = l.acknowledge(key).err().unwrap_or_default();
+            return;
+        }
+        let now = self.source.live_now_unix_s();
+        let Some(st) = self.source.station_mut() else {
+            return;
+        };
+        if !st.alerts.acknowledge(key, now) {
+            return;
+        }
+        let entry = st
+            .alerts
+            .list
+            .iter()
+            .find(|a| a.key() == key)
+            .map(|a| JournalEntry::of(a, JournalEvent::Acknowledged, now));
+        if let (Some(j), Some(e)) = (&mut self.journal, entry)
+            && let Err(err) = j.append(&e)
+        {
+            self.alert_message = format!("acknowledged, but not saved: {err}");
+        }
+    }
+
+    /// Journals and notifies what a live source's alerts did since the last frame.
+    fn watch_alerts(&mut self) {
+        use crate::record::journal::{JournalEntry, JournalEvent};
+        self.notifiers
+            .retain_mut(|c| c.try_wait().is_ok_and(|done| done.is_none()));
+        if matches!(self.source, Source::Log(_) | Source::None(_)) {
+            return;
+        }
+        let Some(st) = self.source.live_station() else {
+            return;
+        };
+        let list = &st.alerts.list;
+        let first = self.watch.raised.is_none();
+        let from = self.watch.raised.unwrap_or(0);
+        let mut entries = Vec::new();
+        let mut fresh = Vec::new();
+        for a in list.iter().skip(from) {
+            entries.push(JournalEntry::of(a, JournalEvent::Raised, a.raised_s));
+            if !first {
+                fresh.push(alert_text(st, a));
+            }
+        }
+        for (i, a) in list.iter().enumerate() {
+            if let Some(c) = a.cleared_s
+                && self.watch.cleared.insert(i)
+            {
+                entries.push(JournalEntry::of(a, JournalEvent::Cleared, c));
+            }
+        }
+        self.watch.raised = Some(list.len());
+        if let Some(j) = &mut self.journal {
+            for e in &entries {
+                if let Err(err) = j.append(e) {
+                    self.alert_message = format!("alerts not saved: {err}");
+                    break;
+                }
+            }
+        }
+        if self.notify {
+            for text in fresh {
+                // Where the desktop offers notifications (notify-send, libnotify); else the
+                // window's badge and flash are the alert.
+                if let Ok(child) = std::process::Command::new("notify-send")
+                    .args(["--app-name=pns-station", "pns-station alert", &text])
+                    .stdin(std::process::Stdio::null())
+                    .stdout(std::process::Stdio::null())
+                    .stderr(std::process::Stdio::null())
+                    .spawn()
+                {
+                    self.notifiers.push(child);
+                }
+            }
+        }
     }
 
     fn use_threshold(&mut self, id: u16, th: f64) {
@@ -550,6 +703,7 @@ impl App {
         let dt = self.last_time.map_or(0.0, |t| now - t);
         self.last_time = Some(now);
         self.tick(dt);
+        self.watch_alerts();
         panels::keys(ui, self);
         egui::Panel::top("source").show(ui, |ui| panels::source_ui(ui, self));
         egui::Panel::bottom("activity")
@@ -561,6 +715,12 @@ impl App {
             .resizable(true)
             .default_size(330.0)
             .show(ui, |ui| panels::wearers_ui(ui, self));
+        if self.show_alerts {
+            egui::Panel::right("alerts")
+                .resizable(true)
+                .default_size(330.0)
+                .show(ui, |ui| panels::alerts_ui(ui, self));
+        }
         if self.form.is_some() {
             egui::Panel::right("settings")
                 .resizable(true)
@@ -577,6 +737,34 @@ impl App {
                 self.source.describe()
             )));
         ui.ctx().request_repaint_after(Duration::from_millis(100));
+    }
+}
+
+/// An alert in one line, for lists and notifications: "Mrs Kim: inactive — no steps, …".
+#[must_use]
+pub fn alert_text(st: &crate::model::Station, a: &crate::model::alerts::Alert) -> String {
+    format!(
+        "{}: {} — {}",
+        subject_name(st, a.subject),
+        a.kind.label(),
+        a.detail
+    )
+}
+
+/// A wearer's or beacon's name.
+#[must_use]
+pub fn subject_name(st: &crate::model::Station, s: crate::model::alerts::Subject) -> String {
+    use crate::model::alerts::Subject;
+    match s {
+        Subject::Wearer(id) => st
+            .wearers
+            .get(&id)
+            .map_or_else(|| format!("Wearer {id}"), |w| w.config.name.clone()),
+        Subject::Beacon(id) => st
+            .beacons
+            .get(&id)
+            .and_then(|b| b.config.as_ref())
+            .map_or_else(|| format!("Beacon {id}"), |c| format!("beacon {}", c.name)),
     }
 }
 
@@ -671,6 +859,10 @@ pub fn run(start: Start) -> anyhow::Result<()> {
             let source = first_source(&start, &mut persisted)
                 .unwrap_or_else(|e| Source::None(e.to_string()));
             let mut app = App::new(persisted, source, config_dir().join("wearers.ron"));
+            app.notify = true;
+            if matches!(app.source, Source::Serial(_)) {
+                app.new_source(Some(config_dir().join("logs")));
+            }
             if let Some(id) = start.select {
                 app.commands.push(Command::Select(id));
             }

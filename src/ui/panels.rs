@@ -137,6 +137,8 @@ pub fn source_ui(ui: &mut egui::Ui, app: &mut App) {
             app.commands
                 .push(Command::OpenLog(app.log_field.trim().into()));
         }
+        ui.separator();
+        alert_badge(ui, app);
     });
     ui.horizontal_wrapped(|ui| {
         let now = app.source.now_unix_s();
@@ -167,6 +169,103 @@ pub fn source_ui(ui: &mut egui::Ui, app: &mut App) {
 }
 
 /// The wearer list.
+/// The alert badge: how many alerts wait for a caregiver, flashing red while any does.
+fn alert_badge(ui: &mut egui::Ui, app: &mut App) {
+    let (waiting, urgent) = app.source.live_station().map_or((0, false), |st| {
+        let mut n = 0;
+        let mut urgent = false;
+        for a in st.alerts.unacknowledged() {
+            n += 1;
+            urgent |= a.kind.urgent() || a.active();
+        }
+        (n, urgent)
+    });
+    let text = if waiting == 0 {
+        RichText::new("Alerts: none waiting")
+    } else {
+        let on = (ui.input(|i| i.time) * 2.0).floor() as i64 % 2 == 0;
+        let bg = if on && urgent {
+            Color32::from_rgb(220, 30, 30)
+        } else {
+            Color32::from_rgb(150, 20, 20)
+        };
+        RichText::new(format!("Alerts: {waiting} waiting"))
+            .strong()
+            .color(Color32::WHITE)
+            .background_color(bg)
+    };
+    if ui.selectable_label(app.show_alerts, text).clicked() {
+        app.commands.push(Command::ToggleAlerts);
+    }
+}
+
+/// The alert list, newest first: time, who, what, ongoing or cleared, acknowledge.
+pub fn alerts_ui(ui: &mut egui::Ui, app: &mut App) {
+    ui.horizontal(|ui| {
+        ui.heading("Alerts");
+        if ui.button("Acknowledge all").clicked() {
+            app.commands.push(Command::AcknowledgeAll);
+        }
+    });
+    if !app.alert_message.is_empty() {
+        ui.colored_label(Color32::from_rgb(200, 120, 0), &app.alert_message);
+    }
+    let Some(st) = app.source.live_station() else {
+        ui.label("No source.");
+        return;
+    };
+    if st.alerts.list.is_empty() {
+        ui.label("No alerts.");
+        return;
+    }
+    egui::ScrollArea::vertical().show(ui, |ui| {
+        for a in st.alerts.list.iter().rev() {
+            egui::Frame::group(ui.style()).show(ui, |ui| {
+                ui.horizontal_wrapped(|ui| {
+                    let color = if a.kind.urgent() {
+                        Color32::from_rgb(200, 30, 30)
+                    } else {
+                        Color32::from_rgb(200, 120, 0)
+                    };
+                    ui.label(RichText::new(clock(a.raised_s)).monospace());
+                    ui.label(
+                        RichText::new(a.kind.label())
+                            .strong()
+                            .color(Color32::WHITE)
+                            .background_color(if a.active() { color } else { Color32::GRAY }),
+                    );
+                    ui.strong(super::subject_name(st, a.subject));
+                });
+                ui.label(&a.detail);
+                ui.horizontal(|ui| {
+                    ui.label(
+                        a.cleared_s.map_or_else(
+                            || "ongoing".to_owned(),
+                            |c| format!("over at {}", clock(c)),
+                        ),
+                    );
+                    if let Some(t) = a.acked_s {
+                        ui.label(format!("acknowledged {}", clock(t)));
+                    } else {
+                        let name = format!(
+                            "Acknowledge {} {}",
+                            super::subject_name(st, a.subject),
+                            a.kind.label()
+                        );
+                        if ui
+                            .add(egui::Button::new("Acknowledge"))
+                            .on_hover_text(&name)
+                            .clicked()
+                        {
+                            app.commands.push(Command::Acknowledge(a.key()));
+                        }
+                    }
+                });
+            });
+        }
+    });
+}
+
 pub fn wearers_ui(ui: &mut egui::Ui, app: &mut App) {
     ui.heading("Wearers");
     let Some(st) = app.source.station() else {
@@ -195,6 +294,17 @@ pub fn wearers_ui(ui: &mut egui::Ui, app: &mut App) {
                             RichText::new(l.name())
                                 .color(Color32::WHITE)
                                 .background_color(level_color(l)),
+                        );
+                    }
+                    // Ongoing alerts about this wearer.
+                    for a in st.alerts.list.iter().filter(|a| {
+                        a.active() && a.subject == crate::model::alerts::Subject::Wearer(*id)
+                    }) {
+                        ui.label(
+                            RichText::new(a.kind.label())
+                                .strong()
+                                .color(Color32::WHITE)
+                                .background_color(Color32::from_rgb(200, 30, 30)),
                         );
                     }
                 });

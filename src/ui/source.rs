@@ -236,6 +236,9 @@ pub struct Log {
     pub playback: Playback,
     /// The file.
     pub path: PathBuf,
+    /// Acknowledgements from the journal beside the log (and made while replaying): when, and
+    /// which alert. Applied as the replay passes their time.
+    pub acks: Vec<(f64, crate::model::alerts::AlertKey)>,
 }
 
 impl Log {
@@ -243,11 +246,53 @@ impl Log {
     pub fn open(path: &Path) -> anyhow::Result<Self> {
         let replay = crate::cli::replay::open(path, None)?;
         let (t0, _) = replay.span_s();
-        Ok(Self {
+        let journal = crate::record::journal::read_beside(path);
+        let mut log = Self {
             replay,
             playback: Playback::new(t0),
             path: path.to_owned(),
-        })
+            acks: crate::record::journal::acknowledgements(&journal),
+        };
+        log.apply_acks();
+        Ok(log)
+    }
+
+    /// Marks the alerts acknowledged by the time the replay has reached.
+    pub fn apply_acks(&mut self) {
+        let at = self.replay.position_s().max(self.playback.t_s);
+        let alerts = &mut self.replay.station_mut().alerts;
+        for &(t, key) in &self.acks {
+            if t <= at {
+                alerts.acknowledge(key, t);
+            }
+        }
+    }
+
+    /// Acknowledges an alert at the replay's time, and writes it to the journal beside the log
+    /// (so the next replay shows it).
+    pub fn acknowledge(&mut self, key: crate::model::alerts::AlertKey) -> Result<(), String> {
+        let t = self.playback.t_s;
+        self.acks.push((t, key));
+        self.apply_acks();
+        let alert = self
+            .replay
+            .station()
+            .alerts
+            .list
+            .iter()
+            .find(|a| a.key() == key)
+            .cloned()
+            .ok_or("no such alert")?;
+        let dir = self.path.parent().unwrap_or_else(|| Path::new("."));
+        crate::record::journal::Journal::open_in(dir)
+            .and_then(|mut j| {
+                j.append(&crate::record::journal::JournalEntry::of(
+                    &alert,
+                    crate::record::journal::JournalEvent::Acknowledged,
+                    t,
+                ))
+            })
+            .map_err(|e| format!("acknowledged, but not saved: {e}"))
     }
 
     /// Advances the clock by real time and applies the log up to it.
@@ -259,6 +304,7 @@ impl Log {
             self.playback.playing = false;
         }
         self.replay.advance_to(t);
+        self.apply_acks();
     }
 
     /// Moves to a time.
@@ -267,6 +313,7 @@ impl Log {
         let t = t_s.clamp(t0, t1);
         self.playback.t_s = t;
         self.replay.seek(t);
+        self.apply_acks();
     }
 }
 
@@ -317,6 +364,17 @@ impl Source {
         if let Some(b) = self.back() {
             return Some(b.replay.station());
         }
+        match self {
+            Source::Demo(d) => Some(&d.station),
+            Source::Serial(s) => Some(&s.station),
+            Source::Log(l) => Some(l.replay.station()),
+            Source::None(_) => None,
+        }
+    }
+
+    /// The live model (not the view back in time).
+    #[must_use]
+    pub fn live_station(&self) -> Option<&Station> {
         match self {
             Source::Demo(d) => Some(&d.station),
             Source::Serial(s) => Some(&s.station),

@@ -297,3 +297,81 @@ fn a_site_file_configures_the_serial_station() {
     let (_, note) = pns_station::ui::site_station_from(&bad);
     assert!(note.expect("a note").contains("site.ron"));
 }
+
+fn badge(h: &Harness<'static, App>) -> String {
+    [
+        "none waiting",
+        "1 waiting",
+        "2 waiting",
+        "3 waiting",
+        "4 waiting",
+        "5 waiting",
+    ]
+    .iter()
+    .map(|w| format!("Alerts: {w}"))
+    .find(|l| h.query_by_label(l).is_some())
+    .unwrap_or_default()
+}
+
+#[test]
+fn alerts_show_in_a_badge_and_a_list_and_an_acknowledgement_is_saved_and_replayed() {
+    let dir = std::env::temp_dir().join(format!("pns-alert-log-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("dir");
+    let sc =
+        pns_station::sim::scenario::Scenario::load(&root().join("assets/scenarios/alerts-day.ron"))
+            .expect("scenario");
+    let (log, _) = pns_station::cli::simulate::simulate_to_log(sc);
+    let path = dir.join("alerts-day.pnslog");
+    std::fs::write(&path, log).expect("write");
+
+    let mut h = harness("alerts");
+    open_log_at(&mut h, &path);
+    assert!(badge(&h).contains("none waiting"));
+    // To the end of the day: five alerts wait.
+    if let Source::Log(l) = &mut h.state_mut().source {
+        l.seek(f64::INFINITY);
+    }
+    h.run_steps(3);
+    assert!(badge(&h).contains("5 waiting"), "{}", badge(&h));
+    h.get_by_label_contains("Alerts:").click();
+    h.run_steps(4);
+    assert!(h.state().show_alerts);
+    // The list names the wearer and the kind; the newest first is the beacon.
+    h.get_by_label("beacon East rooms");
+    assert_eq!(
+        h.get_all_by_label("Mrs Kim").count(),
+        2,
+        "in the list of wearers and of alerts"
+    );
+    h.get_by_label("nothing heard since 11:59");
+    let before = h.get_all_by_label("Acknowledge").count();
+    assert_eq!(before, 5);
+    h.get_all_by_label("Acknowledge")
+        .next()
+        .expect("a button")
+        .click();
+    h.run_steps(3);
+    assert_eq!(h.get_all_by_label("Acknowledge").count(), 4);
+    assert!(badge(&h).contains("4 waiting"));
+    assert!(
+        h.state().alert_message.is_empty(),
+        "{}",
+        h.state().alert_message
+    );
+    // Saved beside the log...
+    let journal = pns_station::record::journal::read(&dir.join("alerts.jsonl"));
+    assert_eq!(journal.len(), 1, "{journal:?}");
+    assert_eq!(
+        journal[0].key.subject,
+        pns_station::model::alerts::Subject::Beacon(105)
+    );
+    // ...and replayed: open the log again and go to the end.
+    let mut h = harness("alerts-again");
+    open_log_at(&mut h, &path);
+    if let Source::Log(l) = &mut h.state_mut().source {
+        l.seek(f64::INFINITY);
+    }
+    h.run_steps(3);
+    assert!(badge(&h).contains("4 waiting"), "{}", badge(&h));
+}

@@ -1,0 +1,125 @@
+//! The alert journal: every alert raised, cleared and acknowledged in a live session, one JSON
+//! object per line, appended and flushed as it happens (a crash loses at most the line being
+//! written; a torn last line is skipped on reading). It lives beside the session logs, as
+//! `alerts.jsonl` in their folder, so a replay of any of them finds its acknowledgements.
+//!
+//! ```text
+//! {"t_unix_s":1772443860.0,"event":"raised","kind":"inactivity","subject":{"wearer":1},"raised_ms":1772443860000,"detail":"no steps, under 35 counts/min since 08:31"}
+//! {"t_unix_s":1772444100.5,"event":"acknowledged","kind":"inactivity","subject":{"wearer":1},"raised_ms":1772443860000}
+//! ```
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use crate::model::alerts::{Alert, AlertKey};
+
+/// The journal's file name in a log folder.
+pub const FILE_NAME: &str = "alerts.jsonl";
+
+/// What happened to an alert.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum JournalEvent {
+    /// The condition began.
+    Raised,
+    /// The condition ended.
+    Cleared,
+    /// A caregiver acknowledged it.
+    Acknowledged,
+}
+
+/// One line of the journal.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct JournalEntry {
+    /// When it happened, Unix s.
+    pub t_unix_s: f64,
+    /// What happened.
+    pub event: JournalEvent,
+    /// Which alert.
+    #[serde(flatten)]
+    pub key: AlertKey,
+    /// The alert in words (raised only).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub detail: String,
+}
+
+impl JournalEntry {
+    /// The entry for `event` happening to `alert` at `t_unix_s`.
+    #[must_use]
+    pub fn of(alert: &Alert, event: JournalEvent, t_unix_s: f64) -> Self {
+        Self {
+            t_unix_s,
+            event,
+            key: alert.key(),
+            detail: if event == JournalEvent::Raised {
+                alert.detail.clone()
+            } else {
+                String::new()
+            },
+        }
+    }
+}
+
+/// An open journal, appending.
+#[derive(Debug)]
+pub struct Journal {
+    path: PathBuf,
+    file: std::fs::File,
+}
+
+impl Journal {
+    /// Opens (creating) the journal in folder `dir`.
+    pub fn open_in(dir: &Path) -> std::io::Result<Self> {
+        std::fs::create_dir_all(dir)?;
+        let path = dir.join(FILE_NAME);
+        let file = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&path)?;
+        Ok(Self { path, file })
+    }
+
+    /// Its path.
+    #[must_use]
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Appends one entry and flushes it to the file.
+    pub fn append(&mut self, e: &JournalEntry) -> std::io::Result<()> {
+        let mut line = serde_json::to_vec(e).map_err(std::io::Error::other)?;
+        line.push(b'\n');
+        // One write per line: with O_APPEND a line is never interleaved with another's.
+        self.file.write_all(&line)?;
+        self.file.flush()
+    }
+}
+
+/// Reads the journal of the folder holding `log`: every well-formed line (a torn or foreign
+/// line is skipped). No journal is an empty one.
+#[must_use]
+pub fn read_beside(log: &Path) -> Vec<JournalEntry> {
+    let dir = log.parent().unwrap_or_else(|| Path::new("."));
+    read(&dir.join(FILE_NAME))
+}
+
+/// Reads a journal file (see [`read_beside`]).
+#[must_use]
+pub fn read(path: &Path) -> Vec<JournalEntry> {
+    let Ok(text) = std::fs::read(path) else {
+        return Vec::new();
+    };
+    text.split(|&b| b == b'\n')
+        .filter_map(|line| serde_json::from_slice::<JournalEntry>(line).ok())
+        .collect()
+}
+
+/// The acknowledgements in a journal: when, and which alert.
+#[must_use]
+pub fn acknowledgements(entries: &[JournalEntry]) -> Vec<(f64, AlertKey)> {
+    entries
+        .iter()
+        .filter(|e| e.event == JournalEvent::Acknowledged)
+        .map(|e| (e.t_unix_s, e.key))
+        .collect()
+}
