@@ -12,6 +12,7 @@ pub mod protocol;
 pub mod record;
 pub mod recording;
 pub mod replay;
+pub mod report;
 pub mod rng;
 pub mod sample;
 pub mod sim;

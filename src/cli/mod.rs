@@ -5,6 +5,7 @@ mod decode;
 pub mod measure;
 mod record;
 pub mod replay;
+pub mod report;
 pub mod simulate;
 
 use std::path::PathBuf;
@@ -130,6 +131,22 @@ pub enum Command {
         #[arg(long)]
         site: Option<PathBuf>,
     },
+    /// The day report of session logs: per-wearer figures, counts/min per minute (CSV) and a
+    /// PNG chart
+    Report {
+        /// The logs (.pnslog or .pnslog.gz): one, or a day split over several
+        #[arg(required = true)]
+        logs: Vec<PathBuf>,
+        /// The day, YYYY-MM-DD (UTC; default: the day the first log starts)
+        #[arg(long)]
+        day: Option<String>,
+        /// Folder for the report's files
+        #[arg(long, default_value = ".")]
+        out: PathBuf,
+        /// The site and wearers (a scenario file); a simulated log finds its own
+        #[arg(long)]
+        site: Option<PathBuf>,
+    },
     /// Simulate wearers, beacons and the station node: to a log, or live on a pseudo-terminal
     #[command(group = clap::ArgGroup::new("sink").required(true).args(["out", "pty"]))]
     Simulate {
@@ -224,6 +241,12 @@ pub fn main() -> i32 {
                 ))
             }
         }
+        Some(Command::Report {
+            logs,
+            day,
+            out,
+            site,
+        }) => report::run(&logs, day.as_deref(), &out, site.as_deref()),
         Some(Command::Simulate {
             scenario,
             out,

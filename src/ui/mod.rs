@@ -86,6 +86,8 @@ pub enum Command {
     AcknowledgeAll,
     /// Show or hide the alert list.
     ToggleAlerts,
+    /// Write the day report of the day shown.
+    ExportReport,
     /// Back to the live picture.
     Live,
 }
@@ -248,6 +250,10 @@ pub struct App {
     pub notify: bool,
     /// Where a serial session's alerts are journaled.
     pub journal: Option<crate::record::journal::Journal>,
+    /// Where day reports go.
+    pub report_dir: PathBuf,
+    /// The last word on the day report ("written to …").
+    pub report_message: String,
     watch: AlertWatch,
     notifiers: Vec<std::process::Child>,
 }
@@ -331,6 +337,10 @@ impl App {
     #[must_use]
     pub fn new(persisted: Persisted, source: Source, settings_path: PathBuf) -> Self {
         let overrides = load_overrides(&settings_path);
+        let report_dir = settings_path
+            .parent()
+            .map_or_else(|| PathBuf::from("."), std::path::Path::to_path_buf)
+            .join("reports");
         let log_field = persisted.log_path.clone();
         let mut app = Self {
             persisted,
@@ -349,6 +359,8 @@ impl App {
             alert_message: String::new(),
             notify: false,
             journal: None,
+            report_dir,
+            report_message: String::new(),
             watch: AlertWatch::default(),
             notifiers: Vec::new(),
         };
@@ -507,8 +519,27 @@ impl App {
                 Command::Acknowledge(key) => self.acknowledge(key),
                 Command::AcknowledgeAll => self.acknowledge_all(),
                 Command::ToggleAlerts => self.show_alerts = !self.show_alerts,
+                Command::ExportReport => self.export_report(),
             }
         }
+    }
+
+    fn export_report(&mut self) {
+        let Some(st) = self.source.station() else {
+            self.report_message = "No source to report on.".into();
+            return;
+        };
+        let day = crate::report::day_of(self.source.now_unix_s());
+        let report = crate::report::DayReport::of(st, day);
+        self.report_message = match report.write(&self.report_dir) {
+            Ok(files) => format!(
+                "Day report {} written to {} ({} files)",
+                report.date(),
+                self.report_dir.display(),
+                files.len()
+            ),
+            Err(e) => format!("Day report not written: {e}"),
+        };
     }
 
     fn acknowledge_all(&mut self) {
@@ -860,6 +891,9 @@ pub fn run(start: Start) -> anyhow::Result<()> {
                 .unwrap_or_else(|e| Source::None(e.to_string()));
             let mut app = App::new(persisted, source, config_dir().join("wearers.ron"));
             app.notify = true;
+            if let Some(home) = std::env::var_os("HOME") {
+                app.report_dir = PathBuf::from(home).join("pns-station-reports");
+            }
             if matches!(app.source, Source::Serial(_)) {
                 app.new_source(Some(config_dir().join("logs")));
             }

@@ -139,6 +139,16 @@ pub fn source_ui(ui: &mut egui::Ui, app: &mut App) {
         }
         ui.separator();
         alert_badge(ui, app);
+        if ui
+            .button("Export day report…")
+            .on_hover_text("CSV files and a PNG chart of the day shown")
+            .clicked()
+        {
+            app.commands.push(Command::ExportReport);
+        }
+        if !app.report_message.is_empty() {
+            ui.label(&app.report_message);
+        }
     });
     ui.horizontal_wrapped(|ui| {
         let now = app.source.now_unix_s();

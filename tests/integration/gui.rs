@@ -375,3 +375,29 @@ fn alerts_show_in_a_badge_and_a_list_and_an_acknowledgement_is_saved_and_replaye
     h.run_steps(3);
     assert!(badge(&h).contains("4 waiting"), "{}", badge(&h));
 }
+
+#[test]
+fn export_day_report_writes_the_days_files() {
+    let mut h = harness("export");
+    open_log(&mut h, "square-walk.pnslog");
+    if let Source::Log(l) = &mut h.state_mut().source {
+        l.seek(f64::INFINITY);
+    }
+    h.run_steps(2);
+    h.get_by_label("Export day report…").click();
+    h.run_steps(2);
+    let dir = h.state().report_dir.clone();
+    assert!(
+        h.state().report_message.contains("written to"),
+        "{}",
+        h.state().report_message
+    );
+    for f in ["wearers.csv", "minutes.csv", "alerts.csv"] {
+        let text = std::fs::read_to_string(dir.join(format!("report-2026-03-02-{f}")))
+            .unwrap_or_else(|e| panic!("{f}: {e}"));
+        assert!(text.lines().count() > 1 || f == "alerts.csv", "{f}: {text}");
+    }
+    let wearers = std::fs::read_to_string(dir.join("report-2026-03-02-wearers.csv")).expect("csv");
+    assert!(wearers.contains("Test walker,112,"), "{wearers}");
+    image::open(dir.join("report-2026-03-02.png")).expect("a PNG");
+}

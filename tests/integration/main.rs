@@ -9,6 +9,7 @@ mod gui;
 mod link;
 mod protocol;
 mod replay;
+mod report;
 mod sim;
 mod simulate;
 mod util;

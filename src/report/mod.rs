@@ -1,0 +1,301 @@
+//! The day report: per wearer, one day's steps, distance, minutes per activity level, active
+//! minutes, the longest inactive stretch and the alerts; counts/min per minute as CSV; and a
+//! PNG chart of the day ([`chart`]). Computed from a [`Station`] that has seen the day (live
+//! or replayed), so the command line and the GUI give the same report.
+//!
+//! Definitions, per UTC day (the station shows UTC):
+//! * **active minutes**: minutes at the walking or running level (the wearer's cut points);
+//! * **longest inactive stretch**: the longest run of consecutive minutes, within the wearer's
+//!   inactivity hours (07:00–22:00 by default, so a night's sleep does not count), at the
+//!   sitting level and without steps; a minute the station never received ends a run.
+
+pub mod chart;
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use crate::algo::counts::Level;
+use crate::model::Station;
+use crate::model::alerts::{Alert, Subject};
+
+/// Minutes in a day.
+pub const DAY_MIN: usize = 1440;
+
+/// One minute of a wearer's day.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MinuteRow {
+    /// Counts/min.
+    pub counts: u32,
+    /// Steps.
+    pub steps: u16,
+    /// Level by the wearer's cut points.
+    pub level: Level,
+}
+
+/// A wearer's day.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WearerDay {
+    /// Node id.
+    pub id: u16,
+    /// Name.
+    pub name: String,
+    /// Steps.
+    pub steps: u64,
+    /// Distance, m.
+    pub distance_m: f64,
+    /// Minutes at sitting, walking, running.
+    pub minutes: [u32; 3],
+    /// Minutes walking or running.
+    pub active_min: u32,
+    /// The longest inactive stretch: its length, min, and start, Unix s.
+    pub longest_inactive: Option<(u32, f64)>,
+    /// Alerts raised about the wearer that day.
+    pub alerts: usize,
+    /// Each minute of the day (`None`: nothing received).
+    pub by_minute: Vec<Option<MinuteRow>>,
+}
+
+/// One day's report.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DayReport {
+    /// Midnight UTC starting the day, Unix s.
+    pub day_start_s: f64,
+    /// Wearers, by node id.
+    pub wearers: Vec<WearerDay>,
+    /// Alerts raised that day (about wearers and beacons), with the name of whom they concern.
+    pub alerts: Vec<(String, Alert)>,
+}
+
+/// Midnight UTC of the day containing `t_s`.
+#[must_use]
+pub fn day_of(t_s: f64) -> f64 {
+    (t_s / 86_400.0).floor() * 86_400.0
+}
+
+/// "2026-03-02".
+#[must_use]
+pub fn date_label(day_start_s: f64) -> String {
+    chrono::DateTime::from_timestamp(day_start_s as i64, 0).map_or_else(
+        || "unknown-day".into(),
+        |d| d.format("%Y-%m-%d").to_string(),
+    )
+}
+
+fn hhmm(t_s: f64) -> String {
+    chrono::DateTime::from_timestamp(t_s.floor() as i64, 0)
+        .map_or_else(String::new, |d| d.format("%H:%M").to_string())
+}
+
+impl DayReport {
+    /// The report of the UTC day starting at `day_start_s`.
+    #[must_use]
+    pub fn of(st: &Station, day_start_s: f64) -> Self {
+        let end = day_start_s + 86_400.0;
+        let first_min = (day_start_s / 60.0).floor() as i64;
+        let wearers = st
+            .wearers
+            .values()
+            .map(|w| {
+                let by_minute: Vec<Option<MinuteRow>> = (0..DAY_MIN as i64)
+                    .map(|i| {
+                        w.minutes.get(&(first_min + i)).map(|m| MinuteRow {
+                            counts: m.counts,
+                            steps: m.steps,
+                            level: w.config.cut_points.level(m.counts),
+                        })
+                    })
+                    .collect();
+                let minutes = w.minutes_per_level(day_start_s, end);
+                let hours = w.config.alerts.inactivity_hours;
+                WearerDay {
+                    id: w.config.id,
+                    name: w.config.name.clone(),
+                    steps: w.steps_between(day_start_s, end),
+                    distance_m: w.distance_between_m(day_start_s, end),
+                    minutes,
+                    active_min: minutes[1] + minutes[2],
+                    longest_inactive: longest_inactive(&by_minute, day_start_s, |t| {
+                        hours.contains(t)
+                    }),
+                    alerts: st
+                        .alerts
+                        .list
+                        .iter()
+                        .filter(|a| {
+                            a.subject == Subject::Wearer(w.config.id)
+                                && (day_start_s..end).contains(&a.raised_s)
+                        })
+                        .count(),
+                    by_minute,
+                }
+            })
+            .collect();
+        let alerts = st
+            .alerts
+            .list
+            .iter()
+            .filter(|a| (day_start_s..end).contains(&a.raised_s))
+            .map(|a| (crate::ui::subject_name(st, a.subject), a.clone()))
+            .collect();
+        Self {
+            day_start_s,
+            wearers,
+            alerts,
+        }
+    }
+
+    /// The day, "2026-03-02".
+    #[must_use]
+    pub fn date(&self) -> String {
+        date_label(self.day_start_s)
+    }
+
+    /// One row per wearer.
+    #[must_use]
+    pub fn wearers_csv(&self) -> String {
+        let mut out = String::from(
+            "id,name,steps,distance_m,sitting_min,walking_min,running_min,active_min,\
+             longest_inactive_min,longest_inactive_from,alerts\n",
+        );
+        for w in &self.wearers {
+            let (len, from) = w
+                .longest_inactive
+                .map_or((String::new(), String::new()), |(n, t)| {
+                    (n.to_string(), hhmm(t))
+                });
+            let _ = writeln!(
+                out,
+                "{},{},{},{:.1},{},{},{},{},{},{},{}",
+                w.id,
+                csv_field(&w.name),
+                w.steps,
+                w.distance_m,
+                w.minutes[0],
+                w.minutes[1],
+                w.minutes[2],
+                w.active_min,
+                len,
+                from,
+                w.alerts
+            );
+        }
+        out
+    }
+
+    /// One row per minute of the day: the time, then each wearer's counts, steps and level
+    /// (empty where nothing was received).
+    #[must_use]
+    pub fn minutes_csv(&self) -> String {
+        let mut out = String::from("time_utc");
+        for w in &self.wearers {
+            for what in ["counts", "steps", "level"] {
+                out.push(',');
+                out.push_str(&csv_field(&format!("{} {what}", w.name)));
+            }
+        }
+        out.push('\n');
+        for i in 0..DAY_MIN {
+            let t = self.day_start_s + i as f64 * 60.0;
+            let _ = write!(out, "{} {}", self.date(), hhmm(t));
+            for w in &self.wearers {
+                match w.by_minute[i] {
+                    Some(m) => {
+                        let _ = write!(out, ",{},{},{}", m.counts, m.steps, m.level.name());
+                    }
+                    None => out.push_str(",,,"),
+                }
+            }
+            out.push('\n');
+        }
+        out
+    }
+
+    /// One row per alert raised that day.
+    #[must_use]
+    pub fn alerts_csv(&self) -> String {
+        let mut out = String::from("raised_utc,who,kind,cleared_utc,acknowledged_utc,detail\n");
+        let stamp = |t: Option<f64>| {
+            t.map_or_else(String::new, |t| {
+                format!("{} {}", date_label(day_of(t)), hhmm(t))
+            })
+        };
+        for (who, a) in &self.alerts {
+            let _ = writeln!(
+                out,
+                "{},{},{},{},{},{}",
+                stamp(Some(a.raised_s)),
+                csv_field(who),
+                a.kind.label(),
+                stamp(a.cleared_s),
+                stamp(a.acked_s),
+                csv_field(&a.detail)
+            );
+        }
+        out
+    }
+
+    /// Writes the three CSV files and the PNG chart into `dir` (created), each atomically;
+    /// returns their paths.
+    pub fn write(&self, dir: &Path) -> std::io::Result<Vec<PathBuf>> {
+        std::fs::create_dir_all(dir)?;
+        let base = format!("report-{}", self.date());
+        let files = [
+            (
+                format!("{base}-wearers.csv"),
+                self.wearers_csv().into_bytes(),
+            ),
+            (
+                format!("{base}-minutes.csv"),
+                self.minutes_csv().into_bytes(),
+            ),
+            (format!("{base}-alerts.csv"), self.alerts_csv().into_bytes()),
+            (
+                format!("{base}.png"),
+                chart::png(self).map_err(std::io::Error::other)?,
+            ),
+        ];
+        let mut paths = Vec::new();
+        for (name, bytes) in files {
+            let p = dir.join(name);
+            crate::record::write_atomically(&p, &bytes)?;
+            paths.push(p);
+        }
+        Ok(paths)
+    }
+}
+
+/// A CSV field, quoted when it holds a comma, a quote or a line break.
+#[must_use]
+pub fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_owned()
+    }
+}
+
+/// The longest run of received minutes at the sitting level without steps whose minutes all
+/// fall within `applies`: length in minutes and start time.
+fn longest_inactive(
+    by_minute: &[Option<MinuteRow>],
+    day_start_s: f64,
+    applies: impl Fn(f64) -> bool,
+) -> Option<(u32, f64)> {
+    let mut best: Option<(u32, f64)> = None;
+    let mut run: Option<(u32, f64)> = None;
+    for (i, m) in by_minute.iter().enumerate() {
+        let t = day_start_s + i as f64 * 60.0;
+        let inactive = applies(t) && m.is_some_and(|m| m.level == Level::Sitting && m.steps == 0);
+        run = if inactive {
+            Some(run.map_or((1, t), |(n, from)| (n + 1, from)))
+        } else {
+            None
+        };
+        if let Some(r) = run
+            && best.is_none_or(|b| r.0 > b.0)
+        {
+            best = Some(r);
+        }
+    }
+    best
+}
