@@ -46,8 +46,50 @@ pub fn open(log: &Path, site: Option<&Path>) -> anyhow::Result<Replay> {
 pub fn summary(log: &Path, site: Option<&Path>) -> anyhow::Result<()> {
     let mut r = open(log, site).with_context(|| format!("cannot replay {}", log.display()))?;
     r.run_to_end();
-    println!("{}", summary_json(r.station()));
+    let mut out = summary_json(r.station());
+    if let Some(truth) = crate::sim::truth::Truth::beside(log) {
+        add_errors(&mut out, r.station(), &truth, r.span_s().1);
+    }
+    println!("{out}");
     Ok(())
+}
+
+/// Adds to each wearer of a summary its position errors against the simulator's truth:
+/// `error_*` for the corrected track, `raw_error_*` for plain dead reckoning, and the distance
+/// truly walked.
+pub fn add_errors(
+    summary: &mut serde_json::Value,
+    st: &Station,
+    truth: &crate::sim::truth::Truth,
+    until_unix_s: f64,
+) {
+    let Some(list) = summary["wearers"].as_array_mut() else {
+        return;
+    };
+    for item in list {
+        let Some(w) = item["id"]
+            .as_u64()
+            .and_then(|id| u16::try_from(id).ok())
+            .and_then(|id| st.wearers.get(&id))
+        else {
+            continue;
+        };
+        let start = w.config.start;
+        let raw = truth.position_errors(w.config.id, &w.track, start, until_unix_s);
+        let corrected = w
+            .fusion
+            .as_ref()
+            .and_then(|f| truth.position_errors(w.config.id, &f.track, start, until_unix_s));
+        for (prefix, e) in [("", corrected), ("raw_", raw)] {
+            if let Some(e) = e {
+                item[format!("{prefix}error_p50_m")] = json!(round2(e.p50_m));
+                item[format!("{prefix}error_p75_m")] = json!(round2(e.p75_m));
+                item[format!("{prefix}error_max_m")] = json!(round2(e.max_m));
+                item[format!("{prefix}error_final_m")] = json!(round2(e.final_m));
+                item["walked_m"] = json!(round2(e.walked_m));
+            }
+        }
+    }
 }
 
 /// The summary object of a station's state.
@@ -60,6 +102,10 @@ pub fn summary_json(st: &Station) -> serde_json::Value {
             let (east, north) = w.position();
             let levels = w.minutes_per_level(f64::NEG_INFINITY, f64::INFINITY);
             let onboard = w.onboard_position();
+            let corrected = w
+                .fusion
+                .as_ref()
+                .map(crate::model::fusion::Fusion::position);
             json!({
                 "id": w.config.id,
                 "name": w.config.name,
@@ -69,6 +115,8 @@ pub fn summary_json(st: &Station) -> serde_json::Value {
                 "north_m": round2(north),
                 "onboard_east_m": onboard.map(|p| round2(p.0)),
                 "onboard_north_m": onboard.map(|p| round2(p.1)),
+                "corrected_east_m": corrected.map(|p| round2(p.0)),
+                "corrected_north_m": corrected.map(|p| round2(p.1)),
                 "minutes": {"sitting": levels[0], "walking": levels[1], "running": levels[2]},
                 "loss_pct": round2(w.loss_pct()),
                 "battery_mv": w.battery_mv,
@@ -92,6 +140,12 @@ pub fn summary_json(st: &Station) -> serde_json::Value {
     json!({
         "wearers": wearers,
         "beacons": beacons,
+        "radio": {
+            "p0_dbm": round2(st.radio.p0_dbm),
+            "exponent": round2(st.radio.exponent),
+            "sigma_db": round2(st.radio.sigma_db),
+            "calibrated_from": st.radio_fit.samples(),
+        },
         "alerts": alerts_json(st),
         "duplicates_dropped": st.duplicates,
     })

@@ -20,6 +20,7 @@
 //! next message.
 
 pub mod alerts;
+pub mod fusion;
 pub mod site;
 mod wearer;
 
@@ -95,6 +96,13 @@ pub struct Station {
     pub floor_plan: Option<FloorPlan>,
     /// Caregiver alerts.
     pub alerts: alerts::Alerts,
+    /// The site's radio as the drift correction models it (fitted from the data once it can be).
+    pub radio: fusion::RadioModel,
+    /// The calibration behind it.
+    pub radio_fit: fusion::RadioCalibration,
+    /// The building's outline, (min east, min north, max east, max north) m: a wearer a beacon
+    /// hears is most likely inside it.
+    pub site_bounds: Option<[f64; 4]>,
 }
 
 impl Station {
@@ -117,7 +125,18 @@ impl Station {
         for w in wearers {
             s.wearers.insert(w.id, WearerState::new(w, rotation_deg));
         }
+        if s.fusion_on() {
+            for w in s.wearers.values_mut() {
+                w.enable_fusion();
+            }
+        }
         s
+    }
+
+    /// Whether beacon-assisted correction runs: the site's beacons have positions.
+    #[must_use]
+    pub fn fusion_on(&self) -> bool {
+        self.beacons.values().any(|b| b.config.is_some())
     }
 
     /// Feeds one event received at `t_s` (seconds on the station's clock).
@@ -181,12 +200,57 @@ impl Station {
             return; // our own downlink echoed: not a wearer's word
         }
         let rotation = self.rotation_deg;
+        let fusion_on = self.fusion_on();
         let w = self.wearers.entry(m.header.node).or_insert_with(|| {
-            WearerState::new(WearerConfig::unconfigured(m.header.node), rotation)
+            let mut w = WearerState::new(WearerConfig::unconfigured(m.header.node), rotation);
+            if fusion_on {
+                w.enable_fusion();
+            }
+            w
         });
+        let at_start = w.steps.is_empty();
         let fresh = w.observe(t_s, m, via);
         if !fresh {
             self.duplicates += 1;
+        }
+        if fresh && at_start && w.fusion.is_some() {
+            self.radio_fit.message_at_start(w.config.id);
+        }
+        // Drift correction: a new step moves the particles, every relay weighs them.
+        let stride = w.config.stride_m;
+        let heading = w.map_heading_deg();
+        let missed = w.missed_steps();
+        if let Some(f) = &mut w.fusion {
+            if fresh
+                && matches!(m.body, Body::Step(_))
+                && let Some(h) = heading
+            {
+                if let Some((k, delta)) = missed {
+                    f.bridge(delta, k);
+                }
+                f.step(t_s, stride, h);
+            }
+            let beacon = via.and_then(|(b, rssi)| {
+                self.beacons
+                    .get(&b)
+                    .and_then(|s| s.config.as_ref())
+                    .map(|c| (b, (c.east_m, c.north_m), f64::from(rssi)))
+            });
+            if let Some((b, pos, rssi)) = beacon {
+                self.radio.sensitivity_dbm = self.radio.sensitivity_dbm.min(rssi - 0.5);
+                f.observe(t_s, b, pos, rssi, &self.radio, self.site_bounds);
+                // Calibration: the wearer has not stepped yet, so is at the configured start.
+                if w.steps.is_empty() {
+                    let (se, sn) = w.config.start;
+                    let d = (pos.0 - se).hypot(pos.1 - sn);
+                    if let Some(model) = self.radio_fit.relay_at_start(w.config.id, b, d, rssi) {
+                        self.radio = fusion::RadioModel {
+                            sensitivity_dbm: self.radio.sensitivity_dbm,
+                            ..model
+                        };
+                    }
+                }
+            }
         }
         self.alerts
             .wearer_message(t_s, w, &m.body, via.map(|v| v.0), fresh);

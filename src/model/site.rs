@@ -49,5 +49,31 @@ pub fn station_for(s: &Scenario) -> Station {
         m_per_px: f.m_per_px,
         origin: f.origin,
     });
+    // The building's outline for the drift correction: the floor plan's extent, when its image
+    // can be found (only its header is read).
+    station.site_bounds = s.site.floor_plan.as_ref().and_then(|f| {
+        let (w, h) = image::image_dimensions(find_asset(&f.image)?).ok()?;
+        Some([
+            f.origin.0,
+            f.origin.1,
+            f.origin.0 + f64::from(w) * f.m_per_px,
+            f.origin.1 + f64::from(h) * f.m_per_px,
+        ])
+    });
     station
+}
+
+/// An asset (a floor-plan image): the path as given, else under `assets/` here, else beside
+/// the program's sources.
+#[must_use]
+pub fn find_asset(image: &str) -> Option<std::path::PathBuf> {
+    [
+        std::path::PathBuf::from(image),
+        std::path::PathBuf::from("assets").join(image),
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("assets")
+            .join(image),
+    ]
+    .into_iter()
+    .find(|p| p.is_file())
 }

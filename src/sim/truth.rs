@@ -90,3 +90,94 @@ impl Truth {
         }
     }
 }
+
+impl Truth {
+    /// Reads a truth file (plain or gzip JSON).
+    pub fn load(path: &std::path::Path) -> Result<Self, String> {
+        let bytes = crate::replay::read_maybe_gz(path)
+            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        serde_json::from_slice(&bytes).map_err(|e| format!("{}: {e}", path.display()))
+    }
+
+    /// The truth file beside a log (`LOG.truth.json`, or `NAME.truth.json.gz` beside
+    /// `NAME.gz`), if there is one.
+    #[must_use]
+    pub fn beside(log: &std::path::Path) -> Option<Self> {
+        let mut plain = log.as_os_str().to_owned();
+        plain.push(".truth.json");
+        let mut gz = log.with_extension("").into_os_string();
+        gz.push(".truth.json.gz");
+        [
+            std::path::PathBuf::from(plain),
+            std::path::PathBuf::from(gz),
+        ]
+        .into_iter()
+        .find(|p| p.is_file())
+        .and_then(|p| Self::load(&p).ok())
+    }
+
+    /// How far an estimated track (`(Unix s, east, north)`, in time order) is from this
+    /// wearer's true track: sampled every [`ERROR_SAMPLE_S`] from the first true point to
+    /// `until_unix_s`, each sample comparing the latest true point with the latest estimate at
+    /// that time (before the first estimate, the estimate is the start `start`).
+    #[must_use]
+    pub fn position_errors(
+        &self,
+        wearer: u16,
+        track: &[(f64, f64, f64)],
+        start: (f64, f64),
+        until_unix_s: f64,
+    ) -> Option<PositionErrors> {
+        let t0 = self.start_unix_s as f64;
+        let truth: Vec<&TruthPoint> = self.track.iter().filter(|p| p.wearer == wearer).collect();
+        let first = truth.first()?;
+        let mut errors = Vec::new();
+        let (mut ti, mut ei) = (0usize, 0usize);
+        let mut t = t0 + first.t_s;
+        while t <= until_unix_s {
+            while ti + 1 < truth.len() && t0 + truth[ti + 1].t_s <= t {
+                ti += 1;
+            }
+            while ei < track.len() && track[ei].0 <= t {
+                ei += 1;
+            }
+            let (e, n) = ei
+                .checked_sub(1)
+                .map_or(start, |i| (track[i].1, track[i].2));
+            errors.push((e - truth[ti].east_m).hypot(n - truth[ti].north_m));
+            t += ERROR_SAMPLE_S;
+        }
+        let last = *errors.last()?;
+        let walked = truth
+            .windows(2)
+            .map(|w| (w[1].east_m - w[0].east_m).hypot(w[1].north_m - w[0].north_m))
+            .sum();
+        errors.sort_by(f64::total_cmp);
+        let pct = |p: f64| errors[((errors.len() - 1) as f64 * p).round() as usize];
+        Some(PositionErrors {
+            p50_m: pct(0.5),
+            p75_m: pct(0.75),
+            max_m: pct(1.0),
+            final_m: last,
+            walked_m: walked,
+        })
+    }
+}
+
+/// How often [`Truth::position_errors`] samples the error, s.
+pub const ERROR_SAMPLE_S: f64 = 10.0;
+
+/// Position error statistics of a track against the truth, m.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PositionErrors {
+    /// Median.
+    pub p50_m: f64,
+    /// 75th percentile.
+    pub p75_m: f64,
+    /// Largest.
+    pub max_m: f64,
+    /// At the end.
+    pub final_m: f64,
+    /// Distance truly walked (along paths; walking in place goes nowhere), m.
+    pub walked_m: f64,
+}

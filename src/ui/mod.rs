@@ -275,18 +275,9 @@ pub const DEMO_START_S: f64 = 7.0 * 3600.0;
 /// Loads a floor-plan image (relative paths are looked up in `assets/` here, then beside the
 /// program's sources) into a texture.
 pub fn load_floor_plan(ctx: &egui::Context, image: &str) -> Result<egui::TextureHandle, String> {
-    let candidates = [
-        PathBuf::from(image),
-        PathBuf::from("assets").join(image),
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("assets")
-            .join(image),
-    ];
-    let path = candidates
-        .iter()
-        .find(|p| p.is_file())
+    let path = crate::model::site::find_asset(image)
         .ok_or_else(|| format!("floor plan {image} not found"))?;
-    let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let bytes = std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     let img = image::load_from_memory(&bytes)
         .map_err(|e| format!("{}: {e}", path.display()))?
         .to_rgba8();

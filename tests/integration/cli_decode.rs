@@ -15,6 +15,7 @@ fn bin() -> Command {
 }
 
 fn run_stdin(args: &[&str], input: &[u8]) -> (i32, String, String) {
+    let _children = crate::util::children();
     let mut child = bin()
         .args(args)
         .stdin(Stdio::piped())
@@ -211,6 +212,7 @@ fn decodes_a_file_and_counts_rejections() {
     }
     .encode(ApiMode::Escaped, &mut wire);
     std::fs::write(&path, &wire).expect("write capture");
+    let _children = crate::util::children();
     let out = bin()
         .args(["decode", path.to_str().expect("utf-8 path")])
         .output()
@@ -226,6 +228,7 @@ fn decodes_a_file_and_counts_rejections() {
 
 #[test]
 fn unreadable_file_is_one_line_and_exit_2() {
+    let _children = crate::util::children();
     let out = bin()
         .args(["decode", "/nonexistent/capture.bin"])
         .output()
@@ -246,6 +249,7 @@ fn bad_arguments_are_one_line_and_exit_2() {
         &["frobnicate"],
         &["decode", "a", "b"],
     ] {
+        let _children = crate::util::children();
         let out = bin().args(args).output().expect("runs");
         assert_eq!(out.status.code(), Some(2), "{args:?}");
         let err = String::from_utf8(out.stderr).expect("utf-8");

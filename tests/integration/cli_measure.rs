@@ -6,6 +6,7 @@ use std::process::Command;
 use serde_json::Value;
 
 fn run(args: &[&str]) -> (i32, Value, String) {
+    let _children = crate::util::children();
     let out = Command::new(env!("CARGO_BIN_EXE_pns-station"))
         .args(args)
         .output()

@@ -132,6 +132,10 @@ fn live_link_matches_the_simulators_truth() {
 fn pulling_the_plug_reconnects_within_2_s_and_loses_no_logged_byte() {
     let dir = temp_dir("plug");
     let link_path = dir.join("ttyPNS");
+    // No child process may inherit this PTY's master while it is unplugged.
+    let _unplugging = crate::util::CHILDREN
+        .write()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
     let (mut m1, s1) = serialport::TTYPort::pair().expect("pty");
     std::os::unix::fs::symlink(serialport::SerialPort::name(&s1).expect("name"), &link_path)
         .expect("symlink");
@@ -224,6 +228,7 @@ fn what_arrived_a_second_before_kill_9_is_in_the_log() {
     let dir = temp_dir("kill9");
     let (mut master, slave) = serialport::TTYPort::pair().expect("pty");
     let path = serialport::SerialPort::name(&slave).expect("name");
+    let _children = crate::util::children();
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_pns-station"))
         .args(["record", "--port", &path, "--out"])
         .arg(&dir)

@@ -5,6 +5,7 @@ mod algo;
 mod cli_decode;
 mod cli_measure;
 mod corpus;
+mod fusion;
 mod gui;
 mod link;
 mod protocol;

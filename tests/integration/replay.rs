@@ -120,6 +120,7 @@ fn a_log_cut_anywhere_replays_up_to_the_cut() {
 
 #[test]
 fn summary_command_prints_the_day() {
+    let _children = crate::util::children();
     let out = Command::new(env!("CARGO_BIN_EXE_pns-station"))
         .args(["replay", "--summary"])
         .arg(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("sample-logs/square-walk.pnslog"))
@@ -147,6 +148,7 @@ fn summary_command_prints_the_day() {
         assert!(!w[key].is_null(), "{key}");
     }
     assert_eq!(v["beacons"].as_array().expect("beacons").len(), 4);
+    let _children = crate::util::children();
     let bad = Command::new(env!("CARGO_BIN_EXE_pns-station"))
         .args(["replay", "--summary", "/nonexistent.pnslog"])
         .output()

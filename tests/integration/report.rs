@@ -25,6 +25,7 @@ fn temp(tag: &str) -> PathBuf {
 }
 
 fn report(args: &[&Path], out: &Path) -> (i32, String, String) {
+    let _children = crate::util::children();
     let o = Command::new(env!("CARGO_BIN_EXE_pns-station"))
         .arg("report")
         .args(args)
@@ -166,6 +167,7 @@ fn bad_input_gets_a_clear_message_and_exit_2() {
     assert_eq!(code, 2);
     assert!(err.contains("not a session log"), "{err}");
     let log = root().join("sample-logs/square-walk.pnslog");
+    let _children = crate::util::children();
     let o = Command::new(env!("CARGO_BIN_EXE_pns-station"))
         .args(["report", log.to_str().expect("utf-8"), "--day", "March 2nd"])
         .arg("--out")

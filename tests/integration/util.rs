@@ -63,3 +63,17 @@ pub fn unhex(s: &str) -> Vec<u8> {
 pub fn corpus_dir() -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/xbee")
 }
+
+/// Child processes inherit every file descriptor not marked close-on-exec, and serialport
+/// opens its pseudo-terminals without that flag: a child started while a test holds a PTY
+/// master keeps that "device" alive after the test drops it, so an unplugged port is not
+/// unplugged. Tests that start the program hold this for reading while their child runs; a
+/// test that unplugs a PTY holds it for writing.
+pub static CHILDREN: std::sync::RwLock<()> = std::sync::RwLock::new(());
+
+/// Held while a child process runs.
+pub fn children() -> std::sync::RwLockReadGuard<'static, ()> {
+    CHILDREN
+        .read()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}

@@ -1,0 +1,517 @@
+//! Beacon-assisted drift correction: a particle filter per wearer that fuses the steps and
+//! headings (dead reckoning) with the RSSI at which the beacons hear the wearer.
+//!
+//! **Motion** (at each STEP): every particle moves one stride along the compensated heading,
+//! with its own heading bias (a compass residual the filter learns, ±[`BIAS_SD_DEG`]), its
+//! own stride scale (±[`SCALE_SD`]) and per-step noise. A particle may also be *in place*: a
+//! step that goes nowhere (walking or running in place, shuffling on the spot), rarely entered
+//! and soon left, so an exercise session in a chair does not carry the estimate off the map,
+//! yet out of the beacons' range the estimate still follows the steps. Steps lost on the
+//! radio (a STEP's total runs ahead) are bridged by the unit's own on-board displacement,
+//! which every STEP carries. Between steps the particles diffuse slowly
+//! ([`DIFFUSION_M_PER_SQRT_S`]): a still wearer shifts about, and an estimate that cannot move
+//! cannot be corrected.
+//!
+//! **Measurement** (at each beacon relay): the RSSI's likelihood under the site's log-distance
+//! path-loss model, `rssi = P0 − 10·n·log10(d) + N(0, σ)`, from each particle's distance to
+//! the beacon, given that it was heard at all (a far wearer is heard only on kind fades, so
+//! RSSIs near the beacons' sensitivity are censored, not ranges), with a heavy tail (a
+//! reflection or a body in the way does not throw the estimate away). A strong RSSI is
+//! proximity (within a couple of metres of the beacon); weaker ones are ranges. A particle
+//! outside the building's outline (the floor plan's extent) when a beacon hears the wearer
+//! loses half its weight. Resampling is systematic, when the effective sample size falls under
+//! half, and regularised (a jitter in proportion to the cloud's spread).
+//!
+//! **Radio calibration from the data** ([`RadioCalibration`]): RSSIs heard from wearers at
+//! their known start positions fit P0, n and σ for the site; before there are enough, typical
+//! indoor values.
+//!
+//! **Marks**: when a relay at proximity strength moves the estimate by [`FIX_MIN_M`] or more,
+//! that pull is kept as a [`Fix`], drawn on the map.
+//!
+//! Deterministic: the filter's randomness is seeded from the wearer's id, so a replay or a
+//! seek gives the very same corrected track. Measured in `docs/accuracy.md`
+//! (`cargo run --release --example drift`).
+
+use crate::rng::Rng;
+
+/// How fast the estimate of a still wearer diffuses, m/√s.
+pub const DIFFUSION_M_PER_SQRT_S: f64 = 0.03;
+/// Regularisation bandwidth at resampling, a fraction of the cloud's spread (about what the
+/// optimal kernel gives for this many particles in two dimensions).
+const BANDWIDTH: f64 = 0.4;
+
+/// Particles per wearer.
+pub const PARTICLES: usize = 160;
+/// Spread of a particle's heading bias, degrees.
+pub const BIAS_SD_DEG: f64 = 6.0;
+/// Spread of a particle's stride scale.
+pub const SCALE_SD: f64 = 0.08;
+/// Per-step heading noise, degrees.
+const STEP_HEADING_SD_DEG: f64 = 4.0;
+/// Per-step length noise, fraction of the stride.
+const STEP_LENGTH_SD: f64 = 0.1;
+/// Per-step chances of starting and of stopping to step in place: rare to start, so that
+/// without a beacon in range the estimate follows the steps (the cloud's mean is not split
+/// between "walked on" and "stayed"), and the beacons single out the particles that stayed.
+const ENTER_IN_PLACE: f64 = 0.005;
+const LEAVE_IN_PLACE: f64 = 0.03;
+/// Chance that a measurement is an outlier (the heavy tail).
+const OUTLIER: f64 = 0.05;
+/// A proximity pull at least this long is kept as a mark, m.
+pub const FIX_MIN_M: f64 = 0.3;
+/// Weight of a particle outside the building when a beacon hears the wearer (they may be in
+/// the garden, but seldom are).
+const OUTSIDE: f64 = 0.5;
+/// A still wearer's corrected track gets a point at least this often, s.
+pub const POINT_EVERY_S: f64 = 60.0;
+/// RSSI at or above this distance's expected value is proximity, m.
+pub const PROXIMITY_M: f64 = 2.5;
+
+/// The site's radio, as the filter models it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RadioModel {
+    /// RSSI at 1 m, dBm.
+    pub p0_dbm: f64,
+    /// Path-loss exponent.
+    pub exponent: f64,
+    /// Spread of an RSSI about the model, dB.
+    pub sigma_db: f64,
+    /// The weakest RSSI the beacons report (their sensitivity, learnt as the weakest seen):
+    /// a wearer far away is heard only when the fading happens to be kind, so RSSIs near it
+    /// are read as censored, not as ranges.
+    pub sensitivity_dbm: f64,
+}
+
+impl Default for RadioModel {
+    /// Typical indoor values (walls, furniture, people).
+    fn default() -> Self {
+        Self {
+            p0_dbm: -45.0,
+            exponent: 3.0,
+            sigma_db: 5.0,
+            sensitivity_dbm: -100.0,
+        }
+    }
+}
+
+impl RadioModel {
+    /// The RSSI expected at `d_m`.
+    #[must_use]
+    pub fn expected_dbm(&self, d_m: f64) -> f64 {
+        self.p0_dbm - 10.0 * self.exponent * d_m.max(0.5).log10()
+    }
+
+    /// The likelihood of hearing `rssi_dbm` at `d_m`: the model's Gaussian, given that it was
+    /// heard at all (above the sensitivity), with a heavy tail for outliers.
+    #[must_use]
+    pub fn likelihood(&self, d_m: f64, rssi_dbm: f64) -> f64 {
+        self.likelihood_d2(d_m * d_m, rssi_dbm)
+    }
+
+    /// [`Self::likelihood`] from the squared distance (no square root on the hot path).
+    #[must_use]
+    pub fn likelihood_d2(&self, d2_m2: f64, rssi_dbm: f64) -> f64 {
+        let mu = self.p0_dbm - 5.0 * self.exponent * d2_m2.max(0.25).log10();
+        let z = (rssi_dbm - mu) / self.sigma_db;
+        let margin = (mu - self.sensitivity_dbm) / self.sigma_db;
+        let heard = if margin > 4.0 {
+            1.0
+        } else {
+            normal_cdf(margin).max(1e-3)
+        };
+        let gauss = (-0.5 * z * z).exp() / (self.sigma_db * (2.0 * std::f64::consts::PI).sqrt());
+        (1.0 - OUTLIER) * gauss / heard + OUTLIER / 60.0
+    }
+}
+
+/// The standard normal distribution function (Abramowitz and Stegun 7.1.26, |error| < 1.5e-7).
+#[must_use]
+pub fn normal_cdf(x: f64) -> f64 {
+    let z = x.abs() / std::f64::consts::SQRT_2;
+    let t = 1.0 / (1.0 + 0.327_591_1 * z);
+    let poly = t
+        * (0.254_829_592
+            + t * (-0.284_496_736
+                + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
+    let erf = 1.0 - poly * (-z * z).exp();
+    if x >= 0.0 {
+        0.5 * (1.0 + erf)
+    } else {
+        0.5 * (1.0 - erf)
+    }
+}
+
+/// The site's radio calibrated from the data itself: while a wearer has not yet taken a step
+/// since the station started, they are at their configured start (in bed, in their chair), a
+/// known distance from every beacon. Each (wearer, beacon) pair heard from there gives a mean
+/// RSSI at a known distance; a pair counts only when the beacon heard nearly every message
+/// (at least [`UNCENSORED_SHARE`]), so that a far beacon heard only on lucky fades does not
+/// flatten the fit. A least-squares line through the pairs' means, weighted by their counts,
+/// gives P0 and n; their pooled spread gives σ.
+///
+/// (Fitting to the filter's own estimates instead would confirm whatever model it started
+/// with: the estimates were made with it.)
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RadioCalibration {
+    pairs: std::collections::BTreeMap<(u16, u16), PairStats>,
+    messages: std::collections::BTreeMap<u16, u64>,
+    relays: u64,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct PairStats {
+    d_m: f64,
+    n: f64,
+    sum: f64,
+    sum_sq: f64,
+}
+
+/// A (wearer, beacon) pair is uncensored when the beacon relayed at least this share of the
+/// wearer's messages.
+pub const UNCENSORED_SHARE: f64 = 0.95;
+/// Relays a pair needs before it counts.
+const PAIR_MIN: f64 = 30.0;
+
+impl RadioCalibration {
+    /// A new message from `wearer`, still at their start.
+    pub fn message_at_start(&mut self, wearer: u16) {
+        *self.messages.entry(wearer).or_default() += 1;
+    }
+
+    /// A relay of it by `beacon`, `d_m` away, at `rssi_dbm`. Returns a new fit every so often.
+    pub fn relay_at_start(
+        &mut self,
+        wearer: u16,
+        beacon: u16,
+        d_m: f64,
+        rssi_dbm: f64,
+    ) -> Option<RadioModel> {
+        let p = self.pairs.entry((wearer, beacon)).or_default();
+        p.d_m = d_m;
+        p.n += 1.0;
+        p.sum += rssi_dbm;
+        p.sum_sq += rssi_dbm * rssi_dbm;
+        self.relays += 1;
+        if self.relays.is_multiple_of(200) {
+            self.fit()
+        } else {
+            None
+        }
+    }
+
+    /// Relays collected.
+    #[must_use]
+    pub fn samples(&self) -> u64 {
+        self.relays
+    }
+
+    /// The fit, when at least three uncensored pairs span enough distance and it is physical
+    /// (exponent 1.5–5, P0 between −70 and −20 dBm).
+    #[must_use]
+    pub fn fit(&self) -> Option<RadioModel> {
+        let good: Vec<&PairStats> = self
+            .pairs
+            .iter()
+            .filter(|((w, _), p)| {
+                let sent = self.messages.get(w).copied().unwrap_or(0) as f64;
+                p.n >= PAIR_MIN && sent > 0.0 && p.n / sent >= UNCENSORED_SHARE
+            })
+            .map(|(_, p)| p)
+            .collect();
+        if good.len() < 3 {
+            return None;
+        }
+        let (mut sw, mut sx, mut sy, mut sxx, mut sxy, mut within, mut dof) =
+            (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        for p in &good {
+            let x = p.d_m.max(0.5).log10();
+            let mean = p.sum / p.n;
+            sw += p.n;
+            sx += p.n * x;
+            sy += p.n * mean;
+            sxx += p.n * x * x;
+            sxy += p.n * x * mean;
+            within += p.sum_sq - p.n * mean * mean;
+            dof += p.n - 1.0;
+        }
+        let vx = sxx / sw - (sx / sw).powi(2);
+        if vx < 0.01 {
+            return None; // all at one distance: the slope is unknown
+        }
+        let slope = (sxy / sw - (sx / sw) * (sy / sw)) / vx;
+        let intercept = sy / sw - slope * sx / sw;
+        let exponent = -slope / 10.0;
+        let sigma = (within / dof.max(1.0)).max(0.0).sqrt();
+        ((1.5..=5.0).contains(&exponent) && (-70.0..=-20.0).contains(&intercept)).then_some(
+            RadioModel {
+                p0_dbm: intercept,
+                exponent,
+                // Rounded RSSIs and a person moving in a chair: never tighter than 2 dB.
+                sigma_db: sigma.clamp(2.0, 10.0),
+                sensitivity_dbm: -100.0,
+            },
+        )
+    }
+}
+
+/// Where a beacon pass pulled the estimate back.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fix {
+    /// When, Unix s.
+    pub t_s: f64,
+    /// The beacon.
+    pub beacon: u16,
+    /// The estimate before, (east, north) m.
+    pub from: (f64, f64),
+    /// And after.
+    pub to: (f64, f64),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Particle {
+    east: f64,
+    north: f64,
+    bias_deg: f64,
+    scale: f64,
+    in_place: bool,
+    /// Weight; the weights sum to 1.
+    w: f64,
+}
+
+/// One wearer's filter.
+#[derive(Clone, Debug)]
+pub struct Fusion {
+    particles: Vec<Particle>,
+    rng: Rng,
+    /// Corrected track: (Unix s, east, north), one point per step and per correction.
+    pub track: Vec<(f64, f64, f64)>,
+    /// Beacon passes that pulled the estimate.
+    pub fixes: Vec<Fix>,
+    start: (f64, f64),
+    seed: u64,
+    last_was_step: bool,
+    diffused_s: f64,
+}
+
+impl Fusion {
+    /// A filter starting at `start` (the wearer's configured start, known to about a metre).
+    #[must_use]
+    pub fn new(start: (f64, f64), seed: u64) -> Self {
+        let mut f = Self {
+            particles: Vec::new(),
+            rng: Rng::new(seed ^ 0x5EED_F00D),
+            track: Vec::new(),
+            fixes: Vec::new(),
+            start,
+            seed,
+            last_was_step: false,
+            diffused_s: f64::NEG_INFINITY,
+        };
+        f.reset();
+        f
+    }
+
+    /// Back to the start (the track is being recomputed).
+    pub fn reset(&mut self) {
+        self.rng = Rng::new(self.seed ^ 0x5EED_F00D);
+        let (e, n) = self.start;
+        let rng = &mut self.rng;
+        self.particles = (0..PARTICLES)
+            .map(|_| Particle {
+                east: e + 0.7 * rng.normal(),
+                north: n + 0.7 * rng.normal(),
+                bias_deg: BIAS_SD_DEG * rng.normal(),
+                scale: 1.0 + SCALE_SD * rng.normal(),
+                in_place: false,
+                w: 1.0 / PARTICLES as f64,
+            })
+            .collect();
+        self.track.clear();
+        self.fixes.clear();
+    }
+
+    /// The estimate: the weighted mean of the particles, and their spread (m).
+    #[must_use]
+    pub fn estimate(&self) -> ((f64, f64), f64) {
+        let (mut e, mut n) = (0.0, 0.0);
+        for p in &self.particles {
+            e += p.w * p.east;
+            n += p.w * p.north;
+        }
+        let mut var = 0.0;
+        for p in &self.particles {
+            var += p.w * ((p.east - e).powi(2) + (p.north - n).powi(2));
+        }
+        ((e, n), var.sqrt())
+    }
+
+    /// Adds the estimate to the track. A correction while the wearer stands still moves the
+    /// last point instead of adding one, unless it moved the estimate or the last point is
+    /// [`POINT_EVERY_S`] old (the track stays about one point per step).
+    fn push_point(&mut self, t_s: f64, from_step: bool) {
+        let ((e, n), _) = self.estimate();
+        match self.track.last_mut() {
+            Some(last)
+                if !from_step
+                    && !self.last_was_step
+                    && t_s - last.0 < POINT_EVERY_S
+                    && (e - last.1).hypot(n - last.2) < 0.3 =>
+            {
+                *last = (t_s, e, n);
+            }
+            _ => self.track.push((t_s, e, n)),
+        }
+        self.last_was_step = from_step;
+    }
+
+    /// One step of `stride_m` at map heading `map_heading_deg` (clockwise from the map's up).
+    pub fn step(&mut self, t_s: f64, stride_m: f64, map_heading_deg: f64) {
+        let rng = &mut self.rng;
+        for p in &mut self.particles {
+            let switch = if p.in_place {
+                LEAVE_IN_PLACE
+            } else {
+                ENTER_IN_PLACE
+            };
+            if rng.chance(switch) {
+                p.in_place = !p.in_place;
+            }
+            if p.in_place {
+                continue;
+            }
+            let h =
+                (map_heading_deg + p.bias_deg + STEP_HEADING_SD_DEG * rng.normal()).to_radians();
+            let len = stride_m * p.scale * (1.0 + STEP_LENGTH_SD * rng.normal()).max(0.0);
+            p.east += len * h.sin();
+            p.north += len * h.cos();
+        }
+        self.push_point(t_s, true);
+    }
+
+    /// `steps` steps were lost on the radio (out of range): move by the unit's own
+    /// displacement over them (`delta`, on the map), as each particle sees it through its
+    /// heading bias and stride scale, with the uncertainty of that many steps.
+    pub fn bridge(&mut self, delta: (f64, f64), steps: u32) {
+        let rng = &mut self.rng;
+        let k = f64::from(steps);
+        for p in &mut self.particles {
+            let (s, c) = p.bias_deg.to_radians().sin_cos();
+            let (de, dn) = (delta.0 * c + delta.1 * s, delta.1 * c - delta.0 * s);
+            let noise = 0.3 * k.sqrt() * STEP_LENGTH_SD;
+            p.east += p.scale * de + noise * rng.normal();
+            p.north += p.scale * dn + noise * rng.normal();
+        }
+    }
+
+    /// A beacon at `beacon_pos` heard the wearer at `rssi_dbm`. Returns the spread after, and
+    /// the distance from the estimate to the beacon (for the radio fit).
+    pub fn observe(
+        &mut self,
+        t_s: f64,
+        beacon: u16,
+        beacon_pos: (f64, f64),
+        rssi_dbm: f64,
+        radio: &RadioModel,
+        bounds: Option<[f64; 4]>,
+    ) -> (f64, f64) {
+        let proximity = rssi_dbm >= radio.expected_dbm(PROXIMITY_M);
+        let before = if proximity {
+            self.estimate().0
+        } else {
+            (0.0, 0.0)
+        };
+        // Between steps a wearer still shifts about a little, and the estimate must stay
+        // open to being wrong: the particles diffuse with time.
+        let dt = (t_s - self.diffused_s).clamp(0.0, 600.0);
+        self.diffused_s = self.diffused_s.max(t_s);
+        let sd = DIFFUSION_M_PER_SQRT_S * dt.sqrt();
+        for p in &mut self.particles {
+            if sd > 0.0 {
+                p.east += sd * self.rng.normal();
+                p.north += sd * self.rng.normal();
+            }
+            let (de, dn) = (p.east - beacon_pos.0, p.north - beacon_pos.1);
+            p.w *= radio.likelihood_d2(de * de + dn * dn, rssi_dbm);
+            if let Some([e0, n0, e1, n1]) = bounds
+                && !(e0..=e1).contains(&p.east) | !(n0..=n1).contains(&p.north)
+            {
+                p.w *= OUTSIDE;
+            }
+        }
+        self.resample_if_needed();
+        let (after, spread) = self.estimate();
+        if proximity {
+            let pull = (after.0 - before.0).hypot(after.1 - before.1);
+            if pull >= FIX_MIN_M {
+                self.fixes.push(Fix {
+                    t_s,
+                    beacon,
+                    from: before,
+                    to: after,
+                });
+            }
+        }
+        self.push_point(t_s, false);
+        (
+            spread,
+            (after.0 - beacon_pos.0).hypot(after.1 - beacon_pos.1),
+        )
+    }
+
+    fn resample_if_needed(&mut self) {
+        let sum: f64 = self.particles.iter().map(|p| p.w).sum();
+        if !(sum.is_finite() && sum > 0.0) {
+            // Every particle ruled out (an RSSI no position explains): start the weights over.
+            for p in &mut self.particles {
+                p.w = 1.0 / PARTICLES as f64;
+            }
+            return;
+        }
+        let mut sq = 0.0;
+        for p in &mut self.particles {
+            p.w /= sum;
+            sq += p.w * p.w;
+        }
+        if 1.0 / sq >= PARTICLES as f64 / 2.0 {
+            return;
+        }
+        let n = self.particles.len();
+        let step = 1.0 / n as f64;
+        let mut u = self.rng.f64() * step;
+        let mut cum = 0.0;
+        let mut next = Vec::with_capacity(n);
+        for p in &self.particles {
+            cum += p.w;
+            while u < cum && next.len() < n {
+                next.push(Particle { w: step, ..*p });
+                u += step;
+            }
+        }
+        while next.len() < n {
+            next.push(Particle {
+                w: step,
+                ..self.particles[n - 1]
+            });
+        }
+        // Regularise: jitter in proportion to the cloud's own spread (the kernel bandwidth of
+        // a regularised particle filter, about 0.4 σ for 160 particles in two dimensions)
+        // keeps the cloud from collapsing onto copies of a few particles, which would then
+        // stay put whatever the beacons say.
+        let ((_, _), spread) = self.estimate();
+        let h = BANDWIDTH * spread / std::f64::consts::SQRT_2 + 0.02;
+        for p in &mut next {
+            p.east += h * self.rng.normal();
+            p.north += h * self.rng.normal();
+            p.bias_deg += 0.3 * self.rng.normal();
+            p.scale += 0.005 * self.rng.normal();
+        }
+        self.particles = next;
+    }
+
+    /// The latest corrected position.
+    #[must_use]
+    pub fn position(&self) -> (f64, f64) {
+        self.track.last().map_or(self.start, |&(_, e, n)| (e, n))
+    }
+}

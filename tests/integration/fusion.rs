@@ -1,0 +1,205 @@
+//! Beacon-assisted drift correction, as a user measures it: `replay --summary` beside a truth
+//! file gives the corrected and the raw position errors; on the shipped care-home day the
+//! corrected track stays within the targets where dead reckoning drifts far beyond; the radio
+//! is calibrated from the data; and the filter itself behaves (walking in place stays put,
+//! a beacon pass pulls the estimate back and is marked).
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use pns_station::model::fusion::{Fusion, RadioCalibration, RadioModel, normal_cdf};
+use serde_json::Value;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn the_care_home_day_is_corrected_within_the_targets_where_dead_reckoning_drifts() {
+    let _children = crate::util::children();
+    let o = Command::new(env!("CARGO_BIN_EXE_pns-station"))
+        .args(["replay", "--summary"])
+        .arg(root().join("sample-logs/care-home-day.pnslog.gz"))
+        .output()
+        .expect("run");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value = serde_json::from_slice(&o.stdout).expect("json");
+    let wearers = v["wearers"].as_array().expect("wearers");
+    assert_eq!(wearers.len(), 4);
+    for w in wearers {
+        let f = |k: &str| w[k].as_f64().unwrap_or_else(|| panic!("{k} in {w}"));
+        let name = w["name"].as_str().unwrap_or_default();
+        assert!(
+            f("error_p75_m") <= 1.5,
+            "{name}: corrected p75 {}",
+            f("error_p75_m")
+        );
+        assert!(
+            f("error_final_m") <= 0.01 * f("walked_m"),
+            "{name}: final {} of {} m walked",
+            f("error_final_m"),
+            f("walked_m")
+        );
+        assert!(f("error_p50_m") <= f("error_p75_m") && f("error_p75_m") <= f("error_max_m"));
+        // Plain dead reckoning drifts far beyond.
+        assert!(
+            f("raw_error_p75_m") >= 4.0 * f("error_p75_m"),
+            "{name}: raw p75 {} vs corrected {}",
+            f("raw_error_p75_m"),
+            f("error_p75_m")
+        );
+    }
+    // The radio model was fitted from the day itself, close to the scenario's own
+    // (P0 -40 dBm, n 3.3, shadowing 4 dB), which the station is never told.
+    let r = &v["radio"];
+    let p0 = r["p0_dbm"].as_f64().expect("p0");
+    let n = r["exponent"].as_f64().expect("n");
+    let sigma = r["sigma_db"].as_f64().expect("sigma");
+    assert!((p0 + 40.0).abs() < 1.5, "P0 {p0}");
+    assert!((n - 3.3).abs() < 0.15, "n {n}");
+    assert!((sigma - 4.0).abs() < 0.8, "sigma {sigma}");
+}
+
+#[test]
+fn a_log_without_truth_has_no_error_fields() {
+    let dir = std::env::temp_dir().join(format!("pns-fusion-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let log = dir.join("walk.pnslog");
+    std::fs::copy(root().join("sample-logs/square-walk.pnslog"), &log).expect("copy");
+    let _children = crate::util::children();
+    let o = Command::new(env!("CARGO_BIN_EXE_pns-station"))
+        .args(["replay", "--summary"])
+        .arg(&log)
+        .output()
+        .expect("run");
+    let v: Value = serde_json::from_slice(&o.stdout).expect("json");
+    assert!(v["wearers"][0].get("error_p75_m").is_none(), "{v}");
+    assert!(v["wearers"][0]["corrected_east_m"].is_number());
+}
+
+/// Three beacons around (10, 10); RSSIs exactly as the model expects from `at`.
+fn hear(f: &mut Fusion, t: f64, at: (f64, f64), radio: &RadioModel) {
+    for (id, pos) in [(1, (4.0, 10.0)), (2, (16.0, 12.0)), (3, (10.0, 3.0))] {
+        let d = (at.0 - pos.0).hypot(at.1 - pos.1);
+        let rssi = radio.expected_dbm(d).round();
+        f.observe(t, id, pos, rssi, radio, None);
+    }
+}
+
+#[test]
+fn walking_in_place_beside_beacons_stays_put() {
+    let radio = RadioModel {
+        p0_dbm: -40.0,
+        exponent: 3.0,
+        sigma_db: 4.0,
+        sensitivity_dbm: -95.0,
+    };
+    let start = (10.0, 10.0);
+    let mut f = Fusion::new(start, 1);
+    // Ten minutes of steps heading north, each heard by the three beacons, standing still.
+    let mut t = 0.0;
+    for _ in 0..1000 {
+        t += 0.55;
+        f.step(t, 0.6, 0.0);
+        hear(&mut f, t, start, &radio);
+    }
+    let (e, n) = f.position();
+    // Dead reckoning would be 600 m north.
+    assert!((e - start.0).hypot(n - start.1) < 2.0, "({e:.1}, {n:.1})");
+}
+
+#[test]
+fn a_beacon_pass_pulls_a_drifted_estimate_back_and_is_marked() {
+    let radio = RadioModel {
+        p0_dbm: -40.0,
+        exponent: 3.0,
+        sigma_db: 4.0,
+        sensitivity_dbm: -95.0,
+    };
+    // The unit believes it walks north, but truly walks a little east of it (a 10° compass
+    // error the filter does not know): after 60 steps heard by nobody, it passes beside a
+    // beacon.
+    let mut f = Fusion::new((0.0, 0.0), 7);
+    let mut truth = (0.0, 0.0);
+    let mut t = 0.0;
+    for _ in 0..60 {
+        t += 0.55;
+        f.step(t, 0.7, 0.0);
+        truth.0 += 0.7 * 10f64.to_radians().sin();
+        truth.1 += 0.7 * 10f64.to_radians().cos();
+    }
+    let before = f.position();
+    let drift = (before.0 - truth.0).hypot(before.1 - truth.1);
+    assert!(drift > 5.0, "drifted {drift}");
+    // A beacon 1 m from the true position hears it strongly, several times.
+    let beacon = (truth.0 + 1.0, truth.1);
+    for k in 0..20 {
+        let rssi = radio.expected_dbm(1.0);
+        f.observe(t + f64::from(k), 9, beacon, rssi, &radio, None);
+    }
+    let after = f.position();
+    let left = (after.0 - truth.0).hypot(after.1 - truth.1);
+    assert!(left < 0.4 * drift, "{drift} → {left}");
+    assert!(!f.fixes.is_empty(), "the pull is marked");
+    assert!(f.fixes.iter().all(|x| x.beacon == 9));
+}
+
+#[test]
+fn the_radio_is_calibrated_from_wearers_at_their_start_and_far_beacons_are_left_out() {
+    let mut cal = RadioCalibration::default();
+    let truth = RadioModel {
+        p0_dbm: -42.0,
+        exponent: 3.1,
+        sigma_db: 4.0,
+        sensitivity_dbm: -86.0,
+    };
+    let mut rng = pns_station::rng::Rng::new(3);
+    let mut fitted = None;
+    // Three wearers; beacons at several distances, the farthest heard only when the fade
+    // lifts it over the sensitivity.
+    for i in 0..3000 {
+        for (w, dists) in [
+            (1u16, [2.0, 6.0, 30.0]),
+            (2, [3.5, 9.0, 40.0]),
+            (3, [5.0, 12.0, 35.0]),
+        ] {
+            if i % 3 != usize::from(w - 1) {
+                continue;
+            }
+            cal.message_at_start(w);
+            for (b, d) in dists.iter().enumerate() {
+                let rssi = (truth.expected_dbm(*d) + truth.sigma_db * rng.normal()).round();
+                if rssi >= truth.sensitivity_dbm
+                    && let Some(m) = cal.relay_at_start(w, b as u16, *d, rssi)
+                {
+                    fitted = Some(m);
+                }
+            }
+        }
+    }
+    let m = fitted.expect("a fit");
+    assert!((m.p0_dbm - truth.p0_dbm).abs() < 1.0, "{m:?}");
+    assert!((m.exponent - truth.exponent).abs() < 0.1, "{m:?}");
+    assert!((m.sigma_db - truth.sigma_db).abs() < 0.5, "{m:?}");
+    // Only one distance: no slope, no fit.
+    let mut one = RadioCalibration::default();
+    for _ in 0..500 {
+        one.message_at_start(1);
+        for b in 0..3 {
+            one.relay_at_start(1, b, 5.0, -60.0);
+        }
+    }
+    assert!(one.fit().is_none());
+}
+
+#[test]
+fn the_normal_distribution_function_is_right() {
+    for (x, p) in [
+        (0.0, 0.5),
+        (1.0, 0.841_344_7),
+        (-1.959_964, 0.025),
+        (3.0, 0.998_650_1),
+    ] {
+        assert!((normal_cdf(x) - p).abs() < 1e-6, "{x}: {}", normal_cdf(x));
+    }
+}
