@@ -28,6 +28,8 @@ pub struct Persisted {
     pub selected: Option<u16>,
     /// Minutes of track shown (0 = the whole day).
     pub track_minutes: u32,
+    /// Draw the plain dead-reckoned track beside the corrected one.
+    pub show_raw: bool,
     /// Keep the selected wearer in view.
     pub follow: bool,
     /// Activity bars for the whole day (else the last hour).
@@ -43,6 +45,7 @@ impl Default for Persisted {
             log_path: String::new(),
             selected: None,
             track_minutes: 60,
+            show_raw: true,
             follow: false,
             activity_day: false,
         }

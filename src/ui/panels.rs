@@ -378,6 +378,11 @@ pub fn map_ui(ui: &mut egui::Ui, app: &mut App) {
             .response
             .labelled_by(l.id);
         ui.checkbox(&mut app.persisted.follow, "Follow selected");
+        ui.checkbox(&mut app.persisted.show_raw, "Dead reckoning")
+            .on_hover_text(
+                "Solid: the position corrected by the beacons. Dashed: plain dead reckoning \
+                 from steps and headings. Rings: where a beacon pass pulled the estimate back.",
+            );
         if ui.button("Fit site").clicked() {
             app.fit_map = true;
         }
@@ -394,6 +399,7 @@ pub fn map_ui(ui: &mut egui::Ui, app: &mut App) {
     };
     let selected = app.persisted.selected;
     let follow = app.persisted.follow;
+    let show_raw = app.persisted.show_raw;
     let mut site = egui_plot::PlotBounds::NOTHING;
     for b in st.beacons.values().filter_map(|b| b.config.as_ref()) {
         site.extend_with(&PlotPoint::new(b.east_m, b.north_m));
@@ -439,7 +445,13 @@ pub fn map_ui(ui: &mut egui::Ui, app: &mut App) {
             );
         }
         for (k, (id, w)) in st.wearers.iter().enumerate() {
-            let bounds = wearer_on_map(p, k, *id, w, since, selected == Some(*id), st.rotation_deg);
+            let view = MapView {
+                since,
+                selected: selected == Some(*id),
+                rotation_deg: st.rotation_deg,
+                show_raw,
+            };
+            let bounds = wearer_on_map(p, k, *id, w, &view);
             if follow && selected == Some(*id) {
                 p.set_plot_bounds(bounds);
             }
@@ -488,19 +500,31 @@ fn floor_plan_image(
 
 /// One wearer on the map: the fading track since `since`, the position, the heading arrow and
 /// the name. Returns the bounds that keep the wearer in the middle (for "follow").
-fn wearer_on_map(
-    plot: &mut egui_plot::PlotUi<'_>,
-    index: usize,
-    id: u16,
-    w: &WearerState,
+/// What of a wearer the map draws.
+struct MapView {
     since: f64,
     selected: bool,
     rotation_deg: f64,
-) -> egui_plot::PlotBounds {
-    let color = wearer_color(index);
-    let start = w.track.partition_point(|q| q.0 < since);
-    let part = &w.track[start..];
-    // Older parts fade: four segments, each stronger; long tracks are thinned for drawing only.
+    show_raw: bool,
+}
+
+fn with_alpha(c: Color32, alpha: u8) -> Color32 {
+    Color32::from_rgba_unmultiplied(c.r(), c.g(), c.b(), alpha)
+}
+
+/// A track since `since`, older parts fading in four segments; long tracks are thinned for
+/// drawing only.
+fn draw_track(
+    plot: &mut egui_plot::PlotUi<'_>,
+    name: &str,
+    track: &[(f64, f64, f64)],
+    since: f64,
+    color: Color32,
+    width: f32,
+    style: egui_plot::LineStyle,
+) {
+    let start = track.partition_point(|q| q.0 < since);
+    let part = &track[start..];
     let len = part.len();
     for seg in 0..4 {
         let (a, b) = (len * seg / 4, (len * (seg + 1) / 4 + 1).min(len));
@@ -515,27 +539,82 @@ fn wearer_on_map(
             .chain(std::iter::once([part[b - 1].1, part[b - 1].2]))
             .collect();
         let alpha = [60u8, 110, 170, 255][seg];
-        let width = if selected { 2.5 } else { 1.5 };
+        let faded = with_alpha(color, (u16::from(alpha) * u16::from(color.a()) / 255) as u8);
         plot.line(
-            Line::new(format!("track {id}"), pts)
-                .color(Color32::from_rgba_unmultiplied(
-                    color.r(),
-                    color.g(),
-                    color.b(),
-                    alpha,
-                ))
-                .width(width),
+            Line::new(name.to_owned(), pts)
+                .color(faded)
+                .width(width)
+                .style(style),
         );
     }
-    let (east, north) = w.position();
+}
+
+fn wearer_on_map(
+    plot: &mut egui_plot::PlotUi<'_>,
+    index: usize,
+    id: u16,
+    w: &WearerState,
+    view: &MapView,
+) -> egui_plot::PlotBounds {
+    let color = wearer_color(index);
+    let width = if view.selected { 2.5 } else { 1.5 };
+    let corrected = w.fusion.as_ref();
+    if view.show_raw || corrected.is_none() {
+        // With a correction beside it, the plain dead reckoning is a thin dashed line.
+        let (c, wd, style) = if corrected.is_some() {
+            (with_alpha(color, 150), 1.0, egui_plot::LineStyle::dashed_dense())
+        } else {
+            (color, width, egui_plot::LineStyle::Solid)
+        };
+        draw_track(plot, &format!("dead reckoning {id}"), &w.track, view.since, c, wd, style);
+    }
+    if let Some(f) = corrected {
+        draw_track(
+            plot,
+            &format!("track {id}"),
+            &f.track,
+            view.since,
+            color,
+            width,
+            egui_plot::LineStyle::Solid,
+        );
+        // Where a beacon pass pulled the estimate back: a ring at the corrected place and the
+        // pull as a line from where the estimate was.
+        let from = f.fixes.partition_point(|x| x.t_s < view.since);
+        let marks = &f.fixes[from..];
+        let marks = &marks[marks.len().saturating_sub(200)..];
+        if !marks.is_empty() {
+            for x in marks {
+                plot.line(
+                    Line::new(
+                        format!("pull {id}"),
+                        vec![[x.from.0, x.from.1], [x.to.0, x.to.1]],
+                    )
+                    .color(color)
+                    .width(1.0),
+                );
+            }
+            plot.points(
+                Points::new(
+                    format!("beacon pass {id}"),
+                    marks.iter().map(|x| [x.to.0, x.to.1]).collect::<Vec<_>>(),
+                )
+                .shape(MarkerShape::Circle)
+                .filled(false)
+                .radius(4.0)
+                .color(color),
+            );
+        }
+    }
+    let (east, north) = w.best_position();
     plot.points(
         Points::new(w.config.name.clone(), vec![[east, north]])
-            .radius(if selected { 7.0 } else { 5.0 })
+            .radius(if view.selected { 7.0 } else { 5.0 })
             .color(color)
             .filled(true),
     );
     if let Some(h) = w.heading_deg() {
-        let map_h = (h - rotation_deg).to_radians();
+        let map_h = (h - view.rotation_deg).to_radians();
         plot.arrows(
             Arrows::new(
                 format!("heading {id}"),
