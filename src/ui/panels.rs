@@ -356,6 +356,12 @@ pub fn wearers_ui(ui: &mut egui::Ui, app: &mut App) {
 
 /// The site map.
 pub fn map_ui(ui: &mut egui::Ui, app: &mut App) {
+    map_header(ui, app);
+    map_plot(ui, app);
+}
+
+/// The map's header: track span, follow, dead reckoning, fit.
+fn map_header(ui: &mut egui::Ui, app: &mut App) {
     ui.horizontal(|ui| {
         ui.strong("Site map");
         let l = ui.label("Track");
@@ -387,6 +393,9 @@ pub fn map_ui(ui: &mut egui::Ui, app: &mut App) {
             app.fit_map = true;
         }
     });
+}
+
+fn map_plot(ui: &mut egui::Ui, app: &mut App) {
     let texture = floor_plan_texture(ui, app);
     let Some(st) = app.source.station() else {
         return;
