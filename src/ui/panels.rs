@@ -571,11 +571,23 @@ fn wearer_on_map(
     if view.show_raw || corrected.is_none() {
         // With a correction beside it, the plain dead reckoning is a thin dashed line.
         let (c, wd, style) = if corrected.is_some() {
-            (with_alpha(color, 150), 1.0, egui_plot::LineStyle::dashed_dense())
+            (
+                with_alpha(color, 150),
+                1.0,
+                egui_plot::LineStyle::dashed_dense(),
+            )
         } else {
             (color, width, egui_plot::LineStyle::Solid)
         };
-        draw_track(plot, &format!("dead reckoning {id}"), &w.track, view.since, c, wd, style);
+        draw_track(
+            plot,
+            &format!("dead reckoning {id}"),
+            &w.track,
+            view.since,
+            c,
+            wd,
+            style,
+        );
     }
     if let Some(f) = corrected {
         draw_track(
