@@ -28,6 +28,7 @@ fn main() {
     r.run_to_end();
     eprintln!("replayed in {:.2} s", t.elapsed().as_secs_f64());
     let st = r.station();
+    let fusion = pns_station::model::fusion::FusionCache::of(st);
     println!(
         "radio: P0 {:.1} dBm, n {:.2}, sigma {:.1} dB ({} samples); scenario: P0 {:.1}, n {:.2}, shadowing {:.1}",
         st.radio.p0_dbm,
@@ -41,7 +42,9 @@ fn main() {
     let t0 = sc.start_unix_s as f64;
     let hours = (sc.duration_s / 3600.0).ceil() as usize;
     for w in st.wearers.values() {
-        let Some(f) = &w.fusion else { continue };
+        let Some(f) = fusion.get(w.config.id) else {
+            continue;
+        };
         let all_raw = truth.position_errors(w.config.id, &w.track, w.config.start, r.span_s().1);
         let all = truth.position_errors(w.config.id, &f.track, w.config.start, r.span_s().1);
         println!(

@@ -66,6 +66,7 @@ pub fn add_errors(
     let Some(list) = summary["wearers"].as_array_mut() else {
         return;
     };
+    let fusion = crate::model::fusion::FusionCache::of(st);
     for item in list {
         let Some(w) = item["id"]
             .as_u64()
@@ -76,9 +77,8 @@ pub fn add_errors(
         };
         let start = w.config.start;
         let raw = truth.position_errors(w.config.id, &w.track, start, until_unix_s);
-        let corrected = w
-            .fusion
-            .as_ref()
+        let corrected = fusion
+            .get(w.config.id)
             .and_then(|f| truth.position_errors(w.config.id, &f.track, start, until_unix_s));
         for (prefix, e) in [("", corrected), ("raw_", raw)] {
             if let Some(e) = e {
@@ -95,6 +95,7 @@ pub fn add_errors(
 /// The summary object of a station's state.
 #[must_use]
 pub fn summary_json(st: &Station) -> serde_json::Value {
+    let fusion = crate::model::fusion::FusionCache::of(st);
     let wearers: Vec<_> = st
         .wearers
         .values()
@@ -102,9 +103,8 @@ pub fn summary_json(st: &Station) -> serde_json::Value {
             let (east, north) = w.position();
             let levels = w.minutes_per_level(f64::NEG_INFINITY, f64::INFINITY);
             let onboard = w.onboard_position();
-            let corrected = w
-                .fusion
-                .as_ref()
+            let corrected = fusion
+                .get(w.config.id)
                 .map(crate::model::fusion::Fusion::position);
             json!({
                 "id": w.config.id,

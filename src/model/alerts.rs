@@ -302,7 +302,9 @@ pub struct Alerts {
     pub list: Vec<Alert>,
     /// Station-wide thresholds.
     pub rules: StationRules,
-    ongoing: BTreeMap<(Subject, AlertKind), usize>,
+    /// What is ongoing: (subject, kind, index in `list`). Few at a time, so a short list is
+    /// quicker than a map on the path of every message.
+    ongoing: Vec<(Subject, AlertKind, usize)>,
     /// Time of the first event seen (beacons never heard count from it).
     first_s: Option<f64>,
     /// No time-based condition can become true before this.
@@ -327,7 +329,14 @@ impl Alerts {
     /// The ongoing alert of this kind about this subject.
     #[must_use]
     pub fn ongoing(&self, subject: Subject, kind: AlertKind) -> Option<&Alert> {
-        self.ongoing.get(&(subject, kind)).map(|&i| &self.list[i])
+        self.ongoing_index(subject, kind).map(|i| &self.list[i])
+    }
+
+    fn ongoing_index(&self, subject: Subject, kind: AlertKind) -> Option<usize> {
+        self.ongoing
+            .iter()
+            .find(|(s, k, _)| *s == subject && *k == kind)
+            .map(|&(_, _, i)| i)
     }
 
     /// Alerts raised and not yet acknowledged.
@@ -349,10 +358,10 @@ impl Alerts {
     }
 
     fn raise(&mut self, subject: Subject, kind: AlertKind, t_s: f64, detail: String) {
-        if self.ongoing.contains_key(&(subject, kind)) {
+        if self.ongoing_index(subject, kind).is_some() {
             return;
         }
-        self.ongoing.insert((subject, kind), self.list.len());
+        self.ongoing.push((subject, kind, self.list.len()));
         self.list.push(Alert {
             kind,
             subject,
@@ -364,7 +373,18 @@ impl Alerts {
     }
 
     fn clear(&mut self, subject: Subject, kind: AlertKind, t_s: f64) {
-        if let Some(i) = self.ongoing.remove(&(subject, kind)) {
+        if self.ongoing.is_empty() {
+            return; // the usual case, on the hot path of every message
+        }
+        let Some(at) = self
+            .ongoing
+            .iter()
+            .position(|(s, k, _)| *s == subject && *k == kind)
+        else {
+            return;
+        };
+        let (_, _, i) = self.ongoing.swap_remove(at);
+        {
             let a = &mut self.list[i];
             a.cleared_s = Some(t_s.max(a.raised_s));
         }
@@ -399,12 +419,7 @@ impl Alerts {
         if relayed {
             self.clear(who, AlertKind::NoBeacon, t_s);
         } else if rules.no_beacon_s > 0 {
-            let since = w
-                .rssi
-                .iter()
-                .filter(|(b, _)| **b != 0)
-                .map(|(_, (_, t, _))| *t)
-                .fold(w.first_seen_s.unwrap_or(t_s), f64::max);
+            let since = w.last_relayed_s.or(w.first_seen_s).unwrap_or(t_s);
             if t_s - since >= f64::from(rules.no_beacon_s) {
                 self.raise(
                     who,
@@ -444,7 +459,14 @@ impl Alerts {
                     );
                 }
             }
-            Body::Activity(_) | Body::Step(_) => self.rest(w),
+            Body::Activity(_) => self.rest(w),
+            // A step only ends a stretch (a new minute decides whether one began).
+            Body::Step(_)
+                if self.ongoing_index(who, AlertKind::Inactivity).is_some()
+                    || self.ongoing_index(who, AlertKind::NotWorn).is_some() =>
+            {
+                self.rest(w);
+            }
             _ => {}
         }
     }
@@ -453,9 +475,16 @@ impl Alerts {
     fn rest(&mut self, w: &WearerState) {
         let rules = w.config.alerts;
         let who = Subject::Wearer(w.config.id);
-        let Some((&last, _)) = w.minutes.last_key_value() else {
+        let Some((&last, latest)) = w.minutes.last_key_value() else {
             return;
         };
+        let quiet = latest.steps == 0
+            && latest.counts < rules.inactive_counts.max(rules.not_worn_counts + 1);
+        let ongoing = self.ongoing_index(who, AlertKind::Inactivity).is_some()
+            || self.ongoing_index(who, AlertKind::NotWorn).is_some();
+        if !quiet && !ongoing {
+            return; // a lively minute, nothing to end: the usual case
+        }
         let last_end = (last + 1) as f64 * 60.0;
         let last_step = w.steps.last().map(|s| s.t_s);
         let inactive = Stretch::back_from(w, last, rules.inactive_counts.saturating_sub(1));
@@ -492,11 +521,7 @@ impl Alerts {
                         .range(stretch.first_min + TRANSITION_MIN..due_min)
                         .all(|(_, m)| m.counts <= rules.not_worn_counts)
                 });
-            match self
-                .ongoing
-                .get(&(who, kind))
-                .map(|&i| self.list[i].raised_s)
-            {
+            match self.ongoing_index(who, kind).map(|i| self.list[i].raised_s) {
                 Some(raised) => {
                     // Over when the stretch it was raised in has been broken.
                     if since > raised - f64::from(need_min) * 60.0 + 1e-6 || since >= last_end {

@@ -37,6 +37,8 @@ use crate::rng::Rng;
 
 /// How fast the estimate of a still wearer diffuses, m/√s.
 pub const DIFFUSION_M_PER_SQRT_S: f64 = 0.03;
+/// Diffusion is applied when at least this long has passed, s.
+const DIFFUSE_EVERY_S: f64 = 5.0;
 /// Regularisation bandwidth at resampling, a fraction of the cloud's spread (about what the
 /// optimal kernel gives for this many particles in two dimensions).
 const BANDWIDTH: f64 = 0.4;
@@ -255,6 +257,15 @@ impl RadioCalibration {
     }
 }
 
+/// Two independent standard normal deviates from one Box–Muller draw (the filter needs them
+/// in pairs, and half the transcendental work).
+fn normal_pair(rng: &mut Rng) -> (f64, f64) {
+    let u1 = rng.f64().max(f64::MIN_POSITIVE);
+    let r = (-2.0 * u1.ln()).sqrt();
+    let (s, c) = (std::f64::consts::TAU * rng.f64()).sin_cos();
+    (r * c, r * s)
+}
+
 /// Where a beacon pass pulled the estimate back.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Fix {
@@ -292,9 +303,27 @@ pub struct Fusion {
     seed: u64,
     last_was_step: bool,
     diffused_s: f64,
+    /// (In a runner's checkpoint: the track's length and last point, and the number of marks,
+    /// when it was taken: the last point may be moved afterwards.)
+    at_checkpoint: (usize, Option<(f64, f64, f64)>, usize),
 }
 
 impl Fusion {
+    /// A copy without the track and marks (for a checkpoint).
+    fn clone_core(&self) -> Self {
+        Self {
+            particles: self.particles.clone(),
+            rng: self.rng.clone(),
+            track: Vec::new(),
+            fixes: Vec::new(),
+            start: self.start,
+            seed: self.seed,
+            last_was_step: self.last_was_step,
+            diffused_s: self.diffused_s,
+            at_checkpoint: (0, None, 0),
+        }
+    }
+
     /// A filter starting at `start` (the wearer's configured start, known to about a metre).
     #[must_use]
     pub fn new(start: (f64, f64), seed: u64) -> Self {
@@ -307,6 +336,7 @@ impl Fusion {
             seed,
             last_was_step: false,
             diffused_s: f64::NEG_INFINITY,
+            at_checkpoint: (0, None, 0),
         };
         f.reset();
         f
@@ -380,9 +410,9 @@ impl Fusion {
             if p.in_place {
                 continue;
             }
-            let h =
-                (map_heading_deg + p.bias_deg + STEP_HEADING_SD_DEG * rng.normal()).to_radians();
-            let len = stride_m * p.scale * (1.0 + STEP_LENGTH_SD * rng.normal()).max(0.0);
+            let (nh, nl) = normal_pair(rng);
+            let h = (map_heading_deg + p.bias_deg + STEP_HEADING_SD_DEG * nh).to_radians();
+            let len = stride_m * p.scale * (1.0 + STEP_LENGTH_SD * nl).max(0.0);
             p.east += len * h.sin();
             p.north += len * h.cos();
         }
@@ -399,8 +429,9 @@ impl Fusion {
             let (s, c) = p.bias_deg.to_radians().sin_cos();
             let (de, dn) = (delta.0 * c + delta.1 * s, delta.1 * c - delta.0 * s);
             let noise = 0.3 * k.sqrt() * STEP_LENGTH_SD;
-            p.east += p.scale * de + noise * rng.normal();
-            p.north += p.scale * dn + noise * rng.normal();
+            let (ne, nn) = normal_pair(rng);
+            p.east += p.scale * de + noise * ne;
+            p.north += p.scale * dn + noise * nn;
         }
     }
 
@@ -423,13 +454,19 @@ impl Fusion {
         };
         // Between steps a wearer still shifts about a little, and the estimate must stay
         // open to being wrong: the particles diffuse with time.
+        // (Applied at most every few seconds: the same spread, a fraction of the work.)
         let dt = (t_s - self.diffused_s).clamp(0.0, 600.0);
-        self.diffused_s = self.diffused_s.max(t_s);
-        let sd = DIFFUSION_M_PER_SQRT_S * dt.sqrt();
+        let sd = if dt >= DIFFUSE_EVERY_S {
+            self.diffused_s = t_s;
+            DIFFUSION_M_PER_SQRT_S * dt.sqrt()
+        } else {
+            0.0
+        };
         for p in &mut self.particles {
             if sd > 0.0 {
-                p.east += sd * self.rng.normal();
-                p.north += sd * self.rng.normal();
+                let (ne, nn) = normal_pair(&mut self.rng);
+                p.east += sd * ne;
+                p.north += sd * nn;
             }
             let (de, dn) = (p.east - beacon_pos.0, p.north - beacon_pos.1);
             p.w *= radio.likelihood_d2(de * de + dn * dn, rssi_dbm);
@@ -501,10 +538,12 @@ impl Fusion {
         let ((_, _), spread) = self.estimate();
         let h = BANDWIDTH * spread / std::f64::consts::SQRT_2 + 0.02;
         for p in &mut next {
-            p.east += h * self.rng.normal();
-            p.north += h * self.rng.normal();
-            p.bias_deg += 0.3 * self.rng.normal();
-            p.scale += 0.005 * self.rng.normal();
+            let (ne, nn) = normal_pair(&mut self.rng);
+            let (nb, ns) = normal_pair(&mut self.rng);
+            p.east += h * ne;
+            p.north += h * nn;
+            p.bias_deg += 0.3 * nb;
+            p.scale += 0.005 * ns;
         }
         self.particles = next;
     }
@@ -513,5 +552,267 @@ impl Fusion {
     #[must_use]
     pub fn position(&self) -> (f64, f64) {
         self.track.last().map_or(self.start, |&(_, e, n)| (e, n))
+    }
+}
+
+/// What the filter is fed, as the station model logs it per wearer (the model itself only
+/// appends: the filter runs as a view, [`FusionCache`], so decoding and replay stay as fast as
+/// without it, and a seek rewinds the filter from its own checkpoints).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Input {
+    /// A new STEP: its index in the wearer's steps.
+    Step(u32),
+    /// A beacon relayed a message of the wearer.
+    Relay {
+        /// When, Unix s.
+        t_s: f64,
+        /// The beacon's position, (east, north) m.
+        pos: (f32, f32),
+        /// RSSI, dBm.
+        rssi_dbm: f32,
+        /// The beacon.
+        beacon: u16,
+    },
+    /// The site's radio model changed: its index in the station's radio history.
+    Radio(u32),
+}
+
+/// An append-only log whose clones share all but the newest entries (the model is cloned at
+/// every replay checkpoint).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct InputLog {
+    chunks: Vec<std::sync::Arc<[Input]>>,
+    tail: Vec<Input>,
+}
+
+const CHUNK: usize = 1024;
+
+impl InputLog {
+    /// Appends one input.
+    pub fn push(&mut self, x: Input) {
+        self.tail.push(x);
+        if self.tail.len() == CHUNK {
+            let full = std::mem::take(&mut self.tail);
+            self.chunks.push(full.into());
+        }
+    }
+
+    /// Inputs logged.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.chunks.len() * CHUNK + self.tail.len()
+    }
+
+    /// Whether nothing is logged.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Input `i`.
+    #[must_use]
+    pub fn get(&self, i: usize) -> Option<&Input> {
+        match self.chunks.get(i / CHUNK) {
+            Some(c) => c.get(i % CHUNK),
+            None if i / CHUNK == self.chunks.len() => self.tail.get(i % CHUNK),
+            None => None,
+        }
+    }
+}
+
+/// The filter of one wearer, run over its input log, with checkpoints to rewind to.
+#[derive(Clone, Debug)]
+struct Runner {
+    config: super::WearerConfig,
+    rotation_deg: f64,
+    filter: Fusion,
+    radio: RadioModel,
+    next: usize,
+    checkpoints: Vec<Checkpoint>,
+}
+
+#[derive(Clone, Debug)]
+struct Checkpoint {
+    next: usize,
+    filter: Fusion,
+    radio: RadioModel,
+}
+
+/// Inputs between the runner's checkpoints.
+const CHECKPOINT_EVERY: usize = 500;
+
+impl Runner {
+    fn new(config: &super::WearerConfig, rotation_deg: f64) -> Self {
+        Self {
+            config: config.clone(),
+            rotation_deg,
+            filter: Fusion::new(config.start, u64::from(config.id)),
+            radio: RadioModel::default(),
+            next: 0,
+            checkpoints: Vec::new(),
+        }
+    }
+
+    /// Back to the newest checkpoint at or before input `n`.
+    fn rewind(&mut self, n: usize) {
+        let k = self.checkpoints.partition_point(|c| c.next <= n);
+        if k == 0 {
+            *self = Self::new(&self.config, self.rotation_deg);
+            return;
+        }
+        self.checkpoints.truncate(k);
+        let c = &self.checkpoints[k - 1];
+        let (track, fixes) = (
+            std::mem::take(&mut self.filter.track),
+            std::mem::take(&mut self.filter.fixes),
+        );
+        self.filter = c.filter.clone();
+        self.radio = c.radio;
+        self.next = c.next;
+        // The checkpoint holds no track: keep what was drawn up to it, as it was then.
+        let (len, last, marks) = self.filter.at_checkpoint;
+        self.filter.track = track;
+        self.filter.track.truncate(len);
+        if let (Some(p), Some(q)) = (self.filter.track.last_mut(), last) {
+            *p = q;
+        }
+        self.filter.fixes = fixes;
+        self.filter.fixes.truncate(marks);
+    }
+
+    fn run(&mut self, w: &super::WearerState, log: &InputLog, st: &super::Station) {
+        while self.next < log.len() {
+            if self.next.is_multiple_of(CHECKPOINT_EVERY) {
+                let mut filter = self.filter.clone_core();
+                filter.at_checkpoint = (
+                    self.filter.track.len(),
+                    self.filter.track.last().copied(),
+                    self.filter.fixes.len(),
+                );
+                self.checkpoints.push(Checkpoint {
+                    next: self.next,
+                    filter,
+                    radio: self.radio,
+                });
+            }
+            match log.get(self.next) {
+                Some(Input::Step(i)) => self.step(w, *i as usize),
+                Some(Input::Relay {
+                    t_s,
+                    pos,
+                    rssi_dbm,
+                    beacon,
+                }) => {
+                    self.filter.observe(
+                        *t_s,
+                        *beacon,
+                        (f64::from(pos.0), f64::from(pos.1)),
+                        f64::from(*rssi_dbm),
+                        &self.radio,
+                        st.site_bounds,
+                    );
+                }
+                Some(Input::Radio(k)) => {
+                    if let Some(r) = st.radio_history.get(*k as usize) {
+                        self.radio = *r;
+                    }
+                }
+                None => {}
+            }
+            self.next += 1;
+        }
+    }
+
+    fn step(&mut self, w: &super::WearerState, i: usize) {
+        let Some(ev) = w.steps.get(i) else {
+            return;
+        };
+        let heading = crate::algo::heading::heading(
+            ev.heading1_deg,
+            ev.heading2_deg,
+            self.config.compass,
+            self.config.compensation,
+        ) - self.rotation_deg;
+        if let Some(before) = i.checked_sub(1).and_then(|k| w.steps.get(k))
+            && let Some((k, delta)) = missed_steps(before, ev, self.rotation_deg)
+        {
+            self.filter.bridge(delta, k);
+        }
+        self.filter.step(ev.t_s, self.config.stride_m, heading);
+    }
+}
+
+/// Steps lost on the radio between two STEPs (the later one's total ran ahead by more than
+/// one), and the unit's own displacement over them on the map, m.
+#[must_use]
+pub fn missed_steps(
+    before: &super::StepEvent,
+    last: &super::StepEvent,
+    rotation_deg: f64,
+) -> Option<(u32, (f64, f64))> {
+    let missed = last.step_total.wrapping_sub(before.step_total);
+    if !(2..=MAX_BRIDGED_STEPS).contains(&missed) {
+        return None; // none missed, or a reboot
+    }
+    let de = last.onboard.0 - before.onboard.0;
+    let dn = last.onboard.1 - before.onboard.1;
+    let (sin, cos) = rotation_deg.to_radians().sin_cos();
+    // The latest step itself is stepped on its own heading: bridge the others.
+    let share = f64::from(missed - 1) / f64::from(missed);
+    Some((
+        missed - 1,
+        (share * (de * cos - dn * sin), share * (dn * cos + de * sin)),
+    ))
+}
+
+/// The most lost steps bridged by the unit's own displacement (more is a reboot or a day
+/// out of range).
+pub const MAX_BRIDGED_STEPS: u32 = 3000;
+
+/// The corrected position of every wearer of a station, computed from the station's input
+/// logs and kept up to date with [`Self::sync`]: forwards from where it got to, or back from
+/// its checkpoints when the station was sought back. One cache follows one source.
+#[derive(Clone, Debug, Default)]
+pub struct FusionCache {
+    runners: std::collections::BTreeMap<u16, Runner>,
+}
+
+impl FusionCache {
+    /// Brings every wearer's filter to the station's state.
+    pub fn sync(&mut self, st: &super::Station) {
+        if !st.fusion_on() {
+            self.runners.clear();
+            return;
+        }
+        for (id, w) in &st.wearers {
+            let log = &w.fusion_inputs;
+            let r = self
+                .runners
+                .entry(*id)
+                .or_insert_with(|| Runner::new(&w.config, st.rotation_deg));
+            if r.config != w.config || r.rotation_deg.to_bits() != st.rotation_deg.to_bits() {
+                // New settings: the whole corrected track is recomputed, as the raw one is.
+                *r = Runner::new(&w.config, st.rotation_deg);
+            }
+            if r.next > log.len() {
+                r.rewind(log.len());
+            }
+            r.run(w, log, st);
+        }
+        self.runners.retain(|id, _| st.wearers.contains_key(id));
+    }
+
+    /// A wearer's filter (its corrected track and marks), once synced.
+    #[must_use]
+    pub fn get(&self, wearer: u16) -> Option<&Fusion> {
+        self.runners.get(&wearer).map(|r| &r.filter)
+    }
+
+    /// A fresh cache synced to `st` (for one-off uses: a summary, a report).
+    #[must_use]
+    pub fn of(st: &super::Station) -> Self {
+        let mut c = Self::default();
+        c.sync(st);
+        c
     }
 }

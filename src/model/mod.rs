@@ -100,6 +100,10 @@ pub struct Station {
     pub radio: fusion::RadioModel,
     /// The calibration behind it.
     pub radio_fit: fusion::RadioCalibration,
+    /// Every radio model in force so far (the drift correction's inputs refer to them).
+    pub radio_history: Vec<fusion::RadioModel>,
+    /// Configured beacons exist (set at construction: beacons heard later have no position).
+    fusion_on: bool,
     /// The building's outline, (min east, min north, max east, max north) m: a wearer a beacon
     /// hears is most likely inside it.
     pub site_bounds: Option<[f64; 4]>,
@@ -125,18 +129,15 @@ impl Station {
         for w in wearers {
             s.wearers.insert(w.id, WearerState::new(w, rotation_deg));
         }
-        if s.fusion_on() {
-            for w in s.wearers.values_mut() {
-                w.enable_fusion();
-            }
-        }
+        s.radio_history.push(s.radio);
+        s.fusion_on = s.beacons.values().any(|b| b.config.is_some());
         s
     }
 
     /// Whether beacon-assisted correction runs: the site's beacons have positions.
     #[must_use]
     pub fn fusion_on(&self) -> bool {
-        self.beacons.values().any(|b| b.config.is_some())
+        self.fusion_on
     }
 
     /// Feeds one event received at `t_s` (seconds on the station's clock).
@@ -202,33 +203,21 @@ impl Station {
         let rotation = self.rotation_deg;
         let fusion_on = self.fusion_on();
         let w = self.wearers.entry(m.header.node).or_insert_with(|| {
-            let mut w = WearerState::new(WearerConfig::unconfigured(m.header.node), rotation);
-            if fusion_on {
-                w.enable_fusion();
-            }
-            w
+            WearerState::new(WearerConfig::unconfigured(m.header.node), rotation)
         });
         let at_start = w.steps.is_empty();
         let fresh = w.observe(t_s, m, via);
         if !fresh {
             self.duplicates += 1;
         }
-        if fresh && at_start && w.fusion.is_some() {
-            self.radio_fit.message_at_start(w.config.id);
-        }
-        // Drift correction: a new step moves the particles, every relay weighs them.
-        let stride = w.config.stride_m;
-        let heading = w.map_heading_deg();
-        let missed = w.missed_steps();
-        if let Some(f) = &mut w.fusion {
-            if fresh
-                && matches!(m.body, Body::Step(_))
-                && let Some(h) = heading
-            {
-                if let Some((k, delta)) = missed {
-                    f.bridge(delta, k);
-                }
-                f.step(t_s, stride, h);
+        if fusion_on {
+            // Drift correction's inputs: a new step, and every relay by a placed beacon.
+            if fresh && at_start {
+                self.radio_fit.message_at_start(w.config.id);
+            }
+            if fresh && matches!(m.body, Body::Step(_)) && !w.steps.is_empty() {
+                let i = u32::try_from(w.steps.len() - 1).unwrap_or(u32::MAX);
+                w.fusion_inputs.push(fusion::Input::Step(i));
             }
             let beacon = via.and_then(|(b, rssi)| {
                 self.beacons
@@ -237,21 +226,42 @@ impl Station {
                     .map(|c| (b, (c.east_m, c.north_m), f64::from(rssi)))
             });
             if let Some((b, pos, rssi)) = beacon {
-                self.radio.sensitivity_dbm = self.radio.sensitivity_dbm.min(rssi - 0.5);
-                f.observe(t_s, b, pos, rssi, &self.radio, self.site_bounds);
+                let mut radio = fusion::RadioModel {
+                    sensitivity_dbm: self.radio.sensitivity_dbm.min(rssi - 0.5),
+                    ..self.radio
+                };
                 // Calibration: the wearer has not stepped yet, so is at the configured start.
                 if w.steps.is_empty() {
                     let (se, sn) = w.config.start;
                     let d = (pos.0 - se).hypot(pos.1 - sn);
                     if let Some(model) = self.radio_fit.relay_at_start(w.config.id, b, d, rssi) {
-                        self.radio = fusion::RadioModel {
-                            sensitivity_dbm: self.radio.sensitivity_dbm,
+                        radio = fusion::RadioModel {
+                            sensitivity_dbm: radio.sensitivity_dbm,
                             ..model
                         };
                     }
                 }
+                if radio != self.radio {
+                    self.radio = radio;
+                    self.radio_history.push(radio);
+                    let k = u32::try_from(self.radio_history.len() - 1).unwrap_or(u32::MAX);
+                    for other in self.wearers.values_mut() {
+                        other.fusion_inputs.push(fusion::Input::Radio(k));
+                    }
+                }
+                if let Some(w) = self.wearers.get_mut(&m.header.node) {
+                    w.fusion_inputs.push(fusion::Input::Relay {
+                        t_s,
+                        pos: (pos.0 as f32, pos.1 as f32),
+                        rssi_dbm: rssi as f32,
+                        beacon: b,
+                    });
+                }
             }
         }
+        let Some(w) = self.wearers.get(&m.header.node) else {
+            return;
+        };
         self.alerts
             .wearer_message(t_s, w, &m.body, via.map(|v| v.0), fresh);
     }

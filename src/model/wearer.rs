@@ -143,6 +143,8 @@ pub struct WearerState {
     pub last_seen_s: Option<f64>,
     /// First message, s.
     pub first_seen_s: Option<f64>,
+    /// Last message a beacon (not the station node itself) relayed, s.
+    pub last_relayed_s: Option<f64>,
     /// Battery from STATUS, mV.
     pub battery_mv: Option<u16>,
     /// STATUS flags.
@@ -169,13 +171,9 @@ pub struct WearerState {
     pub raw: VecDeque<(f64, [f64; 3])>,
     /// Sample rate of the latest RAW message, Hz.
     pub raw_rate_hz: Option<u16>,
-    /// The beacon-corrected position (when the site's beacons are configured).
-    pub fusion: Option<super::fusion::Fusion>,
+    /// What the drift correction is fed (when the site's beacons are configured).
+    pub fusion_inputs: super::fusion::InputLog,
 }
-
-/// The most lost steps bridged by the unit's own displacement (more is a reboot or a day
-/// out of range).
-pub const MAX_BRIDGED_STEPS: u32 = 3000;
 
 /// Seconds of raw samples kept per wearer (a calibration walk).
 pub const RAW_KEEP_S: f64 = 120.0;
@@ -198,6 +196,7 @@ impl WearerState {
             received: 0,
             last_seen_s: None,
             first_seen_s: None,
+            last_relayed_s: None,
             battery_mv: None,
             status_flags: None,
             firmware: None,
@@ -211,7 +210,7 @@ impl WearerState {
             rssi: BTreeMap::new(),
             raw: VecDeque::new(),
             raw_rate_hz: None,
-            fusion: None,
+            fusion_inputs: super::fusion::InputLog::default(),
         }
     }
 
@@ -221,6 +220,9 @@ impl WearerState {
         if let Some((beacon, rssi)) = via {
             let e = self.rssi.entry(beacon).or_insert((rssi, t_s, 0));
             *e = (rssi, t_s, e.2 + 1);
+            if beacon != 0 {
+                self.last_relayed_s = Some(self.last_relayed_s.map_or(t_s, |l| l.max(t_s)));
+            }
         }
         self.last_seen_s = Some(self.last_seen_s.map_or(t_s, |l| l.max(t_s)));
         self.first_seen_s.get_or_insert(t_s);
@@ -355,50 +357,10 @@ impl WearerState {
         self.track.push((ev.t_s, p.east_m, p.north_m));
     }
 
-    /// Turns on beacon-assisted correction from now on.
-    pub fn enable_fusion(&mut self) {
-        if self.fusion.is_none() {
-            self.fusion = Some(super::fusion::Fusion::new(
-                self.config.start,
-                u64::from(self.config.id),
-            ));
-        }
-    }
-
     /// The latest step's compensated heading on the map (clockwise from the map's up).
     #[must_use]
     pub fn map_heading_deg(&self) -> Option<f64> {
         self.heading_deg().map(|h| h - self.rotation_deg)
-    }
-
-    /// Steps lost on the radio before the latest STEP (its step total ran ahead of the one
-    /// before by more than one), and the unit's own displacement over them on the map, m.
-    #[must_use]
-    pub fn missed_steps(&self) -> Option<(u32, (f64, f64))> {
-        let [.., before, last] = self.steps.as_slice() else {
-            return None;
-        };
-        let missed = last.step_total.wrapping_sub(before.step_total);
-        if !(2..=MAX_BRIDGED_STEPS).contains(&missed) {
-            return None; // none missed, or a reboot
-        }
-        let de = last.onboard.0 - before.onboard.0;
-        let dn = last.onboard.1 - before.onboard.1;
-        let (sin, cos) = self.rotation_deg.to_radians().sin_cos();
-        // The latest step itself is stepped on its own heading: bridge the others.
-        let share = f64::from(missed - 1) / f64::from(missed);
-        Some((
-            missed - 1,
-            (share * (de * cos - dn * sin), share * (dn * cos + de * sin)),
-        ))
-    }
-
-    /// The corrected position if there is one, else the dead-reckoned one.
-    #[must_use]
-    pub fn best_position(&self) -> (f64, f64) {
-        self.fusion
-            .as_ref()
-            .map_or_else(|| self.position(), super::fusion::Fusion::position)
     }
 
     /// New settings: the whole station-side track is recomputed at once.

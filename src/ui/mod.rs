@@ -259,6 +259,8 @@ pub struct App {
     pub report_message: String,
     watch: AlertWatch,
     notifiers: Vec<std::process::Child>,
+    /// The beacon-corrected positions of the source shown.
+    pub fusion: crate::model::fusion::FusionCache,
 }
 
 /// What of a live source's alerts has been journaled and notified.
@@ -357,6 +359,7 @@ impl App {
             report_message: String::new(),
             watch: AlertWatch::default(),
             notifiers: Vec::new(),
+            fusion: crate::model::fusion::FusionCache::default(),
         };
         app.reapply_overrides();
         app
@@ -574,6 +577,7 @@ impl App {
     /// After the source changed: its alerts are new; a serial session journals them in `dir`.
     fn new_source(&mut self, journal_dir: Option<PathBuf>) {
         self.watch = AlertWatch::default();
+        self.fusion = crate::model::fusion::FusionCache::default();
         self.journal = None;
         self.alert_message.clear();
         if let Some(dir) = journal_dir {
@@ -729,6 +733,9 @@ impl App {
         self.last_time = Some(now);
         self.tick(dt);
         self.watch_alerts();
+        if let Some(st) = self.source.station() {
+            self.fusion.sync(st);
+        }
         panels::keys(ui, self);
         egui::Panel::top("source").show(ui, |ui| panels::source_ui(ui, self));
         egui::Panel::bottom("activity")

@@ -456,6 +456,7 @@ fn map_plot(ui: &mut egui::Ui, app: &mut App) {
         for (k, (id, w)) in st.wearers.iter().enumerate() {
             let view = MapView {
                 since,
+                fusion: app.fusion.get(*id),
                 selected: selected == Some(*id),
                 rotation_deg: st.rotation_deg,
                 show_raw,
@@ -510,8 +511,9 @@ fn floor_plan_image(
 /// One wearer on the map: the fading track since `since`, the position, the heading arrow and
 /// the name. Returns the bounds that keep the wearer in the middle (for "follow").
 /// What of a wearer the map draws.
-struct MapView {
+struct MapView<'a> {
     since: f64,
+    fusion: Option<&'a crate::model::fusion::Fusion>,
     selected: bool,
     rotation_deg: f64,
     show_raw: bool,
@@ -563,11 +565,11 @@ fn wearer_on_map(
     index: usize,
     id: u16,
     w: &WearerState,
-    view: &MapView,
+    view: &MapView<'_>,
 ) -> egui_plot::PlotBounds {
     let color = wearer_color(index);
     let width = if view.selected { 2.5 } else { 1.5 };
-    let corrected = w.fusion.as_ref();
+    let corrected = view.fusion;
     if view.show_raw || corrected.is_none() {
         // With a correction beside it, the plain dead reckoning is a thin dashed line.
         let (c, wd, style) = if corrected.is_some() {
@@ -627,7 +629,10 @@ fn wearer_on_map(
             );
         }
     }
-    let (east, north) = w.best_position();
+    let (east, north) = corrected.map_or_else(
+        || w.position(),
+        super::super::model::fusion::Fusion::position,
+    );
     plot.points(
         Points::new(w.config.name.clone(), vec![[east, north]])
             .radius(if view.selected { 7.0 } else { 5.0 })

@@ -203,3 +203,36 @@ fn the_normal_distribution_function_is_right() {
         assert!((normal_cdf(x) - p).abs() < 1e-6, "{x}: {}", normal_cdf(x));
     }
 }
+
+#[test]
+fn a_seek_back_rewinds_the_correction_to_exactly_what_playing_gives() {
+    use pns_station::model::fusion::FusionCache;
+    use pns_station::replay::Replay;
+    let sc = pns_station::sim::scenario::Scenario::load(
+        &root().join("assets/scenarios/care-home-day.ron"),
+    )
+    .expect("scenario");
+    let log =
+        pns_station::replay::read_maybe_gz(&root().join("sample-logs/care-home-day.pnslog.gz"))
+            .expect("log");
+    let site = pns_station::model::site::station_for(&sc);
+    let mut played = Replay::from_bytes(log.clone(), site.clone()).expect("log");
+    played.run_to_end();
+    let whole = FusionCache::of(played.station());
+
+    // Follow a replay the way the GUI does: sync after every move, forwards and back.
+    let mut r = Replay::from_bytes(log, site).expect("log");
+    let (t0, t1) = r.span_s();
+    let mut cache = FusionCache::default();
+    for f in [0.6, 0.35, 0.4, 1.0] {
+        r.seek(t0 + f * (t1 - t0));
+        cache.sync(r.station());
+    }
+    for id in 1..=4 {
+        let (a, b) = (whole.get(id).expect("fused"), cache.get(id).expect("fused"));
+        assert!(a.track.len() > 1000, "{}", a.track.len());
+        assert_eq!(a.track.len(), b.track.len());
+        assert!(a.track == b.track, "the same corrected track");
+        assert!(a.fixes == b.fixes, "the same marks");
+    }
+}
