@@ -570,7 +570,9 @@ fn wearer_on_map(
     let color = wearer_color(index);
     let width = if view.selected { 2.5 } else { 1.5 };
     let corrected = view.fusion;
-    if view.show_raw || corrected.is_none() {
+    // Beside a correction, only the selected wearer's plain dead reckoning is drawn (twenty
+    // dashed tracks are clutter, and slow to draw).
+    if corrected.is_none() || (view.show_raw && view.selected) {
         // With a correction beside it, the plain dead reckoning is a thin dashed line.
         let (c, wd, style) = if corrected.is_some() {
             (
@@ -605,7 +607,8 @@ fn wearer_on_map(
         // pull as a line from where the estimate was.
         let from = f.fixes.partition_point(|x| x.t_s < view.since);
         let marks = &f.fixes[from..];
-        let marks = &marks[marks.len().saturating_sub(200)..];
+        let keep = if view.selected { 150 } else { 15 };
+        let marks = &marks[marks.len().saturating_sub(keep)..];
         if !marks.is_empty() {
             for x in marks {
                 plot.line(
