@@ -85,6 +85,24 @@ fn main() {
         t += 1.0 / 60.0;
         frame(&ctx, &mut app, t);
     }
+    // The drift correction catches up over frames, a few ms each, as in the window: run frames
+    // until it has, then measure the frames of the caught-up day.
+    let catch_up = Instant::now();
+    let mut catch_up_frames = 0;
+    loop {
+        t += 1.0 / 60.0;
+        frame(&ctx, &mut app, t);
+        catch_up_frames += 1;
+        // (A zero budget does no work: it only says whether any is left.)
+        let caught_up = app
+            .source
+            .station()
+            .is_some_and(|st| app.fusion.sync_within(st, Some(std::time::Duration::ZERO)));
+        if caught_up || catch_up_frames > 5000 {
+            break;
+        }
+    }
+    let fusion_catch_up_s = catch_up.elapsed().as_secs_f64();
     let mut still = Vec::new();
     for _ in 0..300 {
         t += 1.0 / 60.0;
@@ -105,6 +123,8 @@ fn main() {
         "{}",
         serde_json::json!({
             "wearers": 20,
+            "fusion_catch_up_whole_day_s": fusion_catch_up_s,
+            "fusion_catch_up_frames": catch_up_frames,
             "whole_day_tracks_frame": stats(still),
             "replay_3600x_frame": stats(playing),
         })

@@ -680,8 +680,9 @@ impl Runner {
         self.filter.fixes.truncate(marks);
     }
 
-    fn run(&mut self, w: &super::WearerState, log: &InputLog, st: &super::Station) {
-        while self.next < log.len() {
+    /// Runs up to input `until` (at most the log's end).
+    fn run(&mut self, w: &super::WearerState, log: &InputLog, st: &super::Station, until: usize) {
+        while self.next < log.len().min(until) {
             if self.next.is_multiple_of(CHECKPOINT_EVERY) {
                 let mut filter = self.filter.clone_core();
                 filter.at_checkpoint = (
@@ -775,20 +776,45 @@ pub const MAX_BRIDGED_STEPS: u32 = 3000;
 #[derive(Clone, Debug, Default)]
 pub struct FusionCache {
     runners: std::collections::BTreeMap<u16, Runner>,
+    /// Where a budgeted sync goes on.
+    turn: usize,
 }
+
+/// Inputs run between looks at the clock in a budgeted sync.
+const SLICE: usize = 200;
 
 impl FusionCache {
     /// Brings every wearer's filter to the station's state.
     pub fn sync(&mut self, st: &super::Station) {
+        self.sync_within(st, None);
+    }
+
+    /// Like [`Self::sync`], but stops once `budget` is spent (a GUI frame replaying at
+    /// thousands of times real time); the next call goes on where this one stopped, starting
+    /// with the wearer after the last one served, so every wearer catches up. Returns whether
+    /// every wearer is up to date.
+    pub fn sync_within(
+        &mut self,
+        st: &super::Station,
+        budget: Option<std::time::Duration>,
+    ) -> bool {
         if !st.fusion_on() {
             self.runners.clear();
-            return;
+            return true;
         }
-        for (id, w) in &st.wearers {
+        let started = std::time::Instant::now();
+        let mut done = true;
+        let ids: Vec<u16> = st.wearers.keys().copied().collect();
+        let n = ids.len();
+        for k in 0..n {
+            let id = ids[(self.turn + k) % n.max(1)];
+            let Some(w) = st.wearers.get(&id) else {
+                continue;
+            };
             let log = &w.fusion_inputs;
             let r = self
                 .runners
-                .entry(*id)
+                .entry(id)
                 .or_insert_with(|| Runner::new(&w.config, st.rotation_deg));
             if r.config != w.config || r.rotation_deg.to_bits() != st.rotation_deg.to_bits() {
                 // New settings: the whole corrected track is recomputed, as the raw one is.
@@ -797,9 +823,25 @@ impl FusionCache {
             if r.next > log.len() {
                 r.rewind(log.len());
             }
-            r.run(w, log, st);
+            match budget {
+                None => r.run(w, log, st, usize::MAX),
+                Some(b) => {
+                    while r.next < log.len() {
+                        if started.elapsed() >= b {
+                            done = false;
+                            self.turn = (self.turn + k) % n.max(1);
+                            break;
+                        }
+                        r.run(w, log, st, r.next + SLICE);
+                    }
+                }
+            }
+            if !done {
+                break;
+            }
         }
         self.runners.retain(|id, _| st.wearers.contains_key(id));
+        done
     }
 
     /// A wearer's filter (its corrected track and marks), once synced.

@@ -272,6 +272,10 @@ struct AlertWatch {
     cleared: std::collections::BTreeSet<usize>,
 }
 
+/// The share of a frame the drift correction may take to catch up; a replay at thousands of
+/// times real time sees the corrected track follow a few frames behind.
+const FUSION_BUDGET: Duration = Duration::from_millis(8);
+
 /// The scenario the demo runs.
 pub const DEMO_SCENARIO: &str = include_str!("../../assets/scenarios/care-home-day.ron");
 /// Where in its day the demo starts: 07:00, as the residents get up.
@@ -733,8 +737,11 @@ impl App {
         self.last_time = Some(now);
         self.tick(dt);
         self.watch_alerts();
-        if let Some(st) = self.source.station() {
-            self.fusion.sync(st);
+        if let Some(st) = self.source.station()
+            && !self.fusion.sync_within(st, Some(FUSION_BUDGET))
+        {
+            // Catching up (a fast replay, a long jump): go on next frame.
+            ui.ctx().request_repaint();
         }
         panels::keys(ui, self);
         egui::Panel::top("source").show(ui, |ui| panels::source_ui(ui, self));
