@@ -523,6 +523,9 @@ fn with_alpha(c: Color32, alpha: u8) -> Color32 {
     Color32::from_rgba_unmultiplied(c.r(), c.g(), c.b(), alpha)
 }
 
+/// Track points nearer than this to the last one drawn are left out of the drawing, m.
+const MIN_SEPARATION_M: f64 = 0.25;
+
 /// A track since `since`, older parts fading in four segments; long tracks are thinned for
 /// drawing only.
 fn draw_track(
@@ -543,10 +546,21 @@ fn draw_track(
             continue;
         }
         let stride = ((b - a) / 1500).max(1);
+        // Points closer than a few centimetres to the last one drawn add nothing visible (a
+        // still wearer's corrected estimate trembles about one place).
+        let mut last = [f64::NAN, f64::NAN];
         let pts: PlotPoints = part[a..b]
             .iter()
             .step_by(stride)
             .map(|q| [q.1, q.2])
+            .filter(|p| {
+                let keep = !((p[0] - last[0]).abs() < MIN_SEPARATION_M
+                    && (p[1] - last[1]).abs() < MIN_SEPARATION_M);
+                if keep {
+                    last = *p;
+                }
+                keep
+            })
             .chain(std::iter::once([part[b - 1].1, part[b - 1].2]))
             .collect();
         let alpha = [60u8, 110, 170, 255][seg];
