@@ -10,7 +10,6 @@
 //! Prints one JSON object.
 
 use std::io::Write as _;
-use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use pns_station::link::{LinkConfig, LinkEvent, LinkHandle};
@@ -20,15 +19,8 @@ use pns_station::protocol::xbee::{ApiMode, Frame};
 use pns_station::protocol::{Decoder, pns};
 use pns_station::replay::Replay;
 
-fn twenty_wearer_day() -> pns_station::sim::scenario::Scenario {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/assets/scenarios/care-home-day.ron"
-    );
-    pns_station::sim::scenario::Scenario::load(std::path::Path::new(path))
-        .unwrap_or_else(|e| panic!("{e}"))
-        .replicated(5, 300.0)
-}
+#[path = "common/mod.rs"]
+mod common;
 
 fn peak_rss_mb() -> f64 {
     std::fs::read_to_string("/proc/self/status")
@@ -67,18 +59,7 @@ fn main() {
     let decode_model_msgs_per_s = median(&mut rates);
 
     // 2. A day of 20 wearers.
-    let cache = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/bench-data/day20.pnslog");
-    let scenario = twenty_wearer_day();
-    if !cache.exists() {
-        eprintln!(
-            "simulating 24 h of 20 wearers once (cached in {})…",
-            cache.display()
-        );
-        let (log, _) = pns_station::cli::simulate::simulate_to_log(scenario.clone());
-        std::fs::create_dir_all(cache.parent().expect("dir")).expect("cache dir");
-        std::fs::write(&cache, log).expect("cache");
-    }
-    let bytes = std::fs::read(&cache).expect("cached log");
+    let (scenario, _, bytes) = common::twenty_wearer_log();
     let log_mb = bytes.len() as f64 / 1e6;
     let rss_before = peak_rss_mb();
     let t = Instant::now();

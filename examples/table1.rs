@@ -5,50 +5,19 @@
 //!
 //! `cargo run --release --example table1`
 
-use pns_station::algo::Sample;
 use pns_station::algo::counts::CountsMeter;
 use pns_station::algo::steps::{PaperDetector, StepParams, default_steps, paper_steps};
-use pns_station::sim::body::{Body, Motion, Placement};
+use pns_station::sim::body::{Body, Motion, Placement, counted_walk};
 
 const RATE_HZ: f64 = 50.0;
 
-fn record(body: &mut Body, from_s: f64, seconds: f64, out: &mut Vec<Sample>) -> f64 {
-    let n = (seconds * RATE_HZ).round() as usize;
-    for i in 0..n {
-        let t = from_s + i as f64 / RATE_HZ;
-        out.push(Sample {
-            t_s: t,
-            a_g: body.sample(t).0,
-        });
-    }
-    from_s + n as f64 / RATE_HZ
-}
-
-fn walk(placement: Placement, seed: u64) -> Vec<Sample> {
-    let mut body = Body::new(placement, seed);
-    let mut s = Vec::new();
-    let mut t = record(&mut body, 0.0, 3.0, &mut s);
-    body.set_motion(Motion::Walking);
-    while body.steps() < 100 {
-        t = record(&mut body, t, 0.02, &mut s);
-    }
-    t = record(&mut body, t, 0.4, &mut s);
-    body.set_motion(Motion::Sitting);
-    record(&mut body, t, 3.0, &mut s);
-    s
-}
-
 fn main() {
-    if std::env::var("LEVELS").is_ok() {
-        levels();
-        return;
-    }
     println!("placement  paper W=10 Th=1.3 (6 trials)        mean   default");
     for placement in [Placement::Chest, Placement::Waist, Placement::Ankle] {
         let mut paper = Vec::new();
         let mut ours = Vec::new();
         for seed in 0..6 {
-            let s = walk(placement, 1000 + seed);
+            let s = counted_walk(placement, 1000 + seed, 100, RATE_HZ);
             let a: Vec<[f64; 3]> = s.iter().map(|x| x.a_g).collect();
             paper.push(
                 paper_steps(
@@ -74,7 +43,7 @@ fn main() {
             let mut body = Body::new(Placement::Waist, seed);
             body.set_motion(motion);
             let mut s = Vec::new();
-            record(&mut body, 0.0, 240.0, &mut s);
+            body.record(0.0, 240.0, RATE_HZ, &mut s);
             let mut meter = CountsMeter::new();
             minutes.extend(
                 s.iter()
@@ -92,31 +61,12 @@ fn main() {
 fn ranges() {
     for placement in [Placement::Chest, Placement::Waist, Placement::Ankle] {
         for seed in 0..6 {
-            let s = walk(placement, 1000 + seed);
+            let s = counted_walk(placement, 1000 + seed, 100, RATE_HZ);
             let a: Vec<[f64; 3]> = s.iter().map(|x| x.a_g).collect();
             println!(
                 "{placement:?} {:?}",
                 pns_station::algo::steps::threshold_range(&a, 10, 100)
             );
-        }
-    }
-}
-
-#[allow(dead_code)]
-fn levels() {
-    for motion in [Motion::Sitting, Motion::Lying, Motion::NotWorn] {
-        for placement in [Placement::Chest, Placement::Waist, Placement::Ankle] {
-            let mut body = Body::new(placement, 7);
-            body.set_motion(motion);
-            let mut s = Vec::new();
-            record(&mut body, 0.0, 240.0, &mut s);
-            let mut meter = CountsMeter::new();
-            let m: Vec<u32> = s
-                .iter()
-                .filter_map(|x| meter.push(x.t_s, x.a_g))
-                .map(|m| m.counts)
-                .collect();
-            println!("{motion:?} {placement:?} {m:?}");
         }
     }
 }

@@ -6,7 +6,6 @@
 //! replay at 3600x from 07:00 for 600 frames of 16.7 ms each. Prints one JSON object with the
 //! median, p99 and max frame time of each.
 
-use std::path::PathBuf;
 use std::time::Instant;
 
 use pns_station::model::site::station_for;
@@ -14,15 +13,8 @@ use pns_station::replay::Replay;
 use pns_station::ui::source::Log;
 use pns_station::ui::{App, Command, Persisted, Source};
 
-fn twenty_wearer_day() -> pns_station::sim::scenario::Scenario {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/assets/scenarios/care-home-day.ron"
-    );
-    pns_station::sim::scenario::Scenario::load(std::path::Path::new(path))
-        .unwrap_or_else(|e| panic!("{e}"))
-        .replicated(5, 300.0)
-}
+#[path = "common/mod.rs"]
+mod common;
 
 fn stats(mut v: Vec<f64>) -> serde_json::Value {
     v.sort_by(f64::total_cmp);
@@ -47,19 +39,8 @@ fn frame(ctx: &egui::Context, app: &mut App, t: f64) -> f64 {
 }
 
 fn main() {
-    let cache = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/bench-data/day20.pnslog");
-    let scenario = twenty_wearer_day();
-    if !cache.exists() {
-        eprintln!(
-            "simulating 24 h of 20 wearers once (cached in {})…",
-            cache.display()
-        );
-        let (log, _) = pns_station::cli::simulate::simulate_to_log(scenario.clone());
-        std::fs::create_dir_all(cache.parent().expect("dir")).expect("cache dir");
-        std::fs::write(&cache, log).expect("cache");
-    }
-    let replay = Replay::from_bytes(std::fs::read(&cache).expect("log"), station_for(&scenario))
-        .expect("log");
+    let (scenario, cache, bytes) = common::twenty_wearer_log();
+    let replay = Replay::from_bytes(bytes, station_for(&scenario)).expect("log");
     let (t0, t1) = replay.span_s();
     let mut log = Log {
         replay,
@@ -93,11 +74,10 @@ fn main() {
         t += 1.0 / 60.0;
         frame(&ctx, &mut app, t);
         catch_up_frames += 1;
-        // (A zero budget does no work: it only says whether any is left.)
         let caught_up = app
             .source
             .station()
-            .is_some_and(|st| app.fusion.sync_within(st, Some(std::time::Duration::ZERO)));
+            .is_some_and(|st| app.fusion.caught_up(st));
         if caught_up || catch_up_frames > 5000 {
             break;
         }

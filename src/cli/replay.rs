@@ -46,9 +46,10 @@ pub fn open(log: &Path, site: Option<&Path>) -> anyhow::Result<Replay> {
 pub fn summary(log: &Path, site: Option<&Path>) -> anyhow::Result<()> {
     let mut r = open(log, site).with_context(|| format!("cannot replay {}", log.display()))?;
     r.run_to_end();
-    let mut out = summary_json(r.station());
+    let fusion = crate::model::fusion::FusionCache::of(r.station());
+    let mut out = summary_with(r.station(), &fusion);
     if let Some(truth) = crate::sim::truth::Truth::beside(log) {
-        add_errors(&mut out, r.station(), &truth, r.span_s().1);
+        add_errors(&mut out, r.station(), &fusion, &truth, r.span_s().1);
     }
     println!("{out}");
     Ok(())
@@ -60,13 +61,13 @@ pub fn summary(log: &Path, site: Option<&Path>) -> anyhow::Result<()> {
 pub fn add_errors(
     summary: &mut serde_json::Value,
     st: &Station,
+    fusion: &crate::model::fusion::FusionCache,
     truth: &crate::sim::truth::Truth,
     until_unix_s: f64,
 ) {
     let Some(list) = summary["wearers"].as_array_mut() else {
         return;
     };
-    let fusion = crate::model::fusion::FusionCache::of(st);
     for item in list {
         let Some(w) = item["id"]
             .as_u64()
@@ -95,7 +96,12 @@ pub fn add_errors(
 /// The summary object of a station's state.
 #[must_use]
 pub fn summary_json(st: &Station) -> serde_json::Value {
-    let fusion = crate::model::fusion::FusionCache::of(st);
+    summary_with(st, &crate::model::fusion::FusionCache::of(st))
+}
+
+/// [`summary_json`] with the corrected positions already computed.
+#[must_use]
+pub fn summary_with(st: &Station, fusion: &crate::model::fusion::FusionCache) -> serde_json::Value {
     let wearers: Vec<_> = st
         .wearers
         .values()

@@ -311,7 +311,9 @@ pub struct Alerts {
     next_check_s: f64,
 }
 
-fn clock(t_s: f64) -> String {
+/// "14:05": a time of day in UTC, as the station shows it.
+#[must_use]
+pub fn hhmm(t_s: f64) -> String {
     chrono::DateTime::from_timestamp(t_s.floor() as i64, 0)
         .map_or_else(String::new, |d| d.format("%H:%M").to_string())
 }
@@ -425,7 +427,7 @@ impl Alerts {
                     who,
                     AlertKind::NoBeacon,
                     t_s,
-                    format!("no beacon has relayed it since {}", clock(since)),
+                    format!("no beacon has relayed it since {}", hhmm(since)),
                 );
             }
         }
@@ -535,7 +537,7 @@ impl Alerts {
                     {
                         let text = format!(
                             "{detail} since {}",
-                            clock(since.max(due - f64::from(need_min) * 60.0))
+                            hhmm(since.max(due - f64::from(need_min) * 60.0))
                         );
                         self.raise(who, kind, due, text);
                     }
@@ -569,7 +571,7 @@ impl Alerts {
                     Subject::Wearer(w.config.id),
                     AlertKind::WearerSilent,
                     due,
-                    format!("nothing heard since {}", clock(last)),
+                    format!("nothing heard since {}", hhmm(last)),
                 );
             } else {
                 next = next.min(due);
@@ -584,7 +586,7 @@ impl Alerts {
                 if due <= t_s {
                     let text = b.last_heard_s.map_or_else(
                         || "never heard".to_owned(),
-                        |l| format!("nothing heard since {}", clock(l)),
+                        |l| format!("nothing heard since {}", hhmm(l)),
                     );
                     self.raise(Subject::Beacon(id), AlertKind::BeaconSilent, due, text);
                 } else {

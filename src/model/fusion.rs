@@ -104,14 +104,9 @@ impl RadioModel {
         self.p0_dbm - 10.0 * self.exponent * d_m.max(0.5).log10()
     }
 
-    /// The likelihood of hearing `rssi_dbm` at `d_m`: the model's Gaussian, given that it was
-    /// heard at all (above the sensitivity), with a heavy tail for outliers.
-    #[must_use]
-    pub fn likelihood(&self, d_m: f64, rssi_dbm: f64) -> f64 {
-        self.likelihood_d2(d_m * d_m, rssi_dbm)
-    }
-
-    /// [`Self::likelihood`] from the squared distance (no square root on the hot path).
+    /// The likelihood of hearing `rssi_dbm` at a squared distance `d2_m2` (no square root on
+    /// the hot path): the model's Gaussian, given that it was heard at all (above the
+    /// sensitivity), with a heavy tail for outliers.
     #[must_use]
     pub fn likelihood_d2(&self, d2_m2: f64, rssi_dbm: f64) -> f64 {
         let mu = self.p0_dbm - 5.0 * self.exponent * d2_m2.max(0.25).log10();
@@ -300,12 +295,8 @@ pub struct Fusion {
     /// Beacon passes that pulled the estimate.
     pub fixes: Vec<Fix>,
     start: (f64, f64),
-    seed: u64,
     last_was_step: bool,
     diffused_s: f64,
-    /// (In a runner's checkpoint: the track's length and last point, and the number of marks,
-    /// when it was taken: the last point may be moved afterwards.)
-    at_checkpoint: (usize, Option<(f64, f64, f64)>, usize),
 }
 
 impl Fusion {
@@ -317,37 +308,17 @@ impl Fusion {
             track: Vec::new(),
             fixes: Vec::new(),
             start: self.start,
-            seed: self.seed,
             last_was_step: self.last_was_step,
             diffused_s: self.diffused_s,
-            at_checkpoint: (0, None, 0),
         }
     }
 
     /// A filter starting at `start` (the wearer's configured start, known to about a metre).
     #[must_use]
     pub fn new(start: (f64, f64), seed: u64) -> Self {
-        let mut f = Self {
-            particles: Vec::new(),
-            rng: Rng::new(seed ^ 0x5EED_F00D),
-            track: Vec::new(),
-            fixes: Vec::new(),
-            start,
-            seed,
-            last_was_step: false,
-            diffused_s: f64::NEG_INFINITY,
-            at_checkpoint: (0, None, 0),
-        };
-        f.reset();
-        f
-    }
-
-    /// Back to the start (the track is being recomputed).
-    pub fn reset(&mut self) {
-        self.rng = Rng::new(self.seed ^ 0x5EED_F00D);
-        let (e, n) = self.start;
-        let rng = &mut self.rng;
-        self.particles = (0..PARTICLES)
+        let mut rng = Rng::new(seed ^ 0x5EED_F00D);
+        let (e, n) = start;
+        let particles = (0..PARTICLES)
             .map(|_| Particle {
                 east: e + 0.7 * rng.normal(),
                 north: n + 0.7 * rng.normal(),
@@ -357,8 +328,15 @@ impl Fusion {
                 w: 1.0 / PARTICLES as f64,
             })
             .collect();
-        self.track.clear();
-        self.fixes.clear();
+        Self {
+            particles,
+            rng,
+            track: Vec::new(),
+            fixes: Vec::new(),
+            start,
+            last_was_step: false,
+            diffused_s: f64::NEG_INFINITY,
+        }
     }
 
     /// The estimate: the weighted mean of the particles, and their spread (m).
@@ -634,8 +612,14 @@ struct Runner {
 #[derive(Clone, Debug)]
 struct Checkpoint {
     next: usize,
+    /// The filter without its track and marks...
     filter: Fusion,
     radio: RadioModel,
+    /// ...which are kept as their lengths and the track's last point (later corrections may
+    /// move that point).
+    track_len: usize,
+    track_last: Option<(f64, f64, f64)>,
+    marks: usize,
 }
 
 /// Inputs between the runner's checkpoints.
@@ -669,31 +653,27 @@ impl Runner {
         self.filter = c.filter.clone();
         self.radio = c.radio;
         self.next = c.next;
-        // The checkpoint holds no track: keep what was drawn up to it, as it was then.
-        let (len, last, marks) = self.filter.at_checkpoint;
+        // Keep what was drawn up to the checkpoint, as it was then.
         self.filter.track = track;
-        self.filter.track.truncate(len);
-        if let (Some(p), Some(q)) = (self.filter.track.last_mut(), last) {
+        self.filter.track.truncate(c.track_len);
+        if let (Some(p), Some(q)) = (self.filter.track.last_mut(), c.track_last) {
             *p = q;
         }
         self.filter.fixes = fixes;
-        self.filter.fixes.truncate(marks);
+        self.filter.fixes.truncate(c.marks);
     }
 
     /// Runs up to input `until` (at most the log's end).
     fn run(&mut self, w: &super::WearerState, log: &InputLog, st: &super::Station, until: usize) {
         while self.next < log.len().min(until) {
             if self.next.is_multiple_of(CHECKPOINT_EVERY) {
-                let mut filter = self.filter.clone_core();
-                filter.at_checkpoint = (
-                    self.filter.track.len(),
-                    self.filter.track.last().copied(),
-                    self.filter.fixes.len(),
-                );
                 self.checkpoints.push(Checkpoint {
                     next: self.next,
-                    filter,
+                    filter: self.filter.clone_core(),
                     radio: self.radio,
+                    track_len: self.filter.track.len(),
+                    track_last: self.filter.track.last().copied(),
+                    marks: self.filter.fixes.len(),
                 });
             }
             match log.get(self.next) {
@@ -728,12 +708,8 @@ impl Runner {
         let Some(ev) = w.steps.get(i) else {
             return;
         };
-        let heading = crate::algo::heading::heading(
-            ev.heading1_deg,
-            ev.heading2_deg,
-            self.config.compass,
-            self.config.compensation,
-        ) - self.rotation_deg;
+        // The runner is reset whenever the wearer's settings change, so they are its own.
+        let heading = w.heading_of(ev) - self.rotation_deg;
         if let Some(before) = i.checked_sub(1).and_then(|k| w.steps.get(k))
             && let Some((k, delta)) = missed_steps(before, ev, self.rotation_deg)
         {
@@ -842,6 +818,17 @@ impl FusionCache {
         }
         self.runners.retain(|id, _| st.wearers.contains_key(id));
         done
+    }
+
+    /// Whether every wearer's filter has seen all of the station's inputs.
+    #[must_use]
+    pub fn caught_up(&self, st: &super::Station) -> bool {
+        !st.fusion_on()
+            || st.wearers.iter().all(|(id, w)| {
+                self.runners
+                    .get(id)
+                    .is_some_and(|r| r.next == w.fusion_inputs.len())
+            })
     }
 
     /// A wearer's filter (its corrected track and marks), once synced.

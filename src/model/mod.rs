@@ -134,6 +134,22 @@ impl Station {
         s
     }
 
+    /// A wearer's or beacon's name, as lists and reports show it.
+    #[must_use]
+    pub fn name_of(&self, s: alerts::Subject) -> String {
+        match s {
+            alerts::Subject::Wearer(id) => self
+                .wearers
+                .get(&id)
+                .map_or_else(|| format!("Wearer {id}"), |w| w.config.name.clone()),
+            alerts::Subject::Beacon(id) => self
+                .beacons
+                .get(&id)
+                .and_then(|b| b.config.as_ref())
+                .map_or_else(|| format!("Beacon {id}"), |c| format!("beacon {}", c.name)),
+        }
+    }
+
     /// Whether beacon-assisted correction runs: the site's beacons have positions.
     #[must_use]
     pub fn fusion_on(&self) -> bool {

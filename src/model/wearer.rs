@@ -342,7 +342,9 @@ impl WearerState {
         (100.0 * (1.0 - self.received as f64 / self.expected as f64)).max(0.0)
     }
 
-    fn heading_of(&self, ev: &StepEvent) -> f64 {
+    /// A step's compensated magnetic heading under the wearer's settings, degrees.
+    #[must_use]
+    pub fn heading_of(&self, ev: &StepEvent) -> f64 {
         heading::heading(
             ev.heading1_deg,
             ev.heading2_deg,
@@ -355,12 +357,6 @@ impl WearerState {
         let phi = self.heading_of(&ev);
         let p = self.reckoner.step(self.config.stride_m, phi);
         self.track.push((ev.t_s, p.east_m, p.north_m));
-    }
-
-    /// The latest step's compensated heading on the map (clockwise from the map's up).
-    #[must_use]
-    pub fn map_heading_deg(&self) -> Option<f64> {
-        self.heading_deg().map(|h| h - self.rotation_deg)
     }
 
     /// New settings: the whole station-side track is recomputed at once.

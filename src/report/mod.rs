@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 
 use crate::algo::counts::Level;
 use crate::model::Station;
-use crate::model::alerts::{Alert, Subject};
+use crate::model::alerts::{Alert, Subject, hhmm};
 
 /// Minutes in a day.
 pub const DAY_MIN: usize = 1440;
@@ -81,11 +81,6 @@ pub fn date_label(day_start_s: f64) -> String {
     )
 }
 
-fn hhmm(t_s: f64) -> String {
-    chrono::DateTime::from_timestamp(t_s.floor() as i64, 0)
-        .map_or_else(String::new, |d| d.format("%H:%M").to_string())
-}
-
 impl DayReport {
     /// The report of the UTC day starting at `day_start_s`.
     #[must_use]
@@ -135,7 +130,7 @@ impl DayReport {
             .list
             .iter()
             .filter(|a| (day_start_s..end).contains(&a.raised_s))
-            .map(|a| (crate::ui::subject_name(st, a.subject), a.clone()))
+            .map(|a| (st.name_of(a.subject), a.clone()))
             .collect();
         Self {
             day_start_s,

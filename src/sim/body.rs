@@ -351,3 +351,47 @@ impl Body {
         }
     }
 }
+
+impl Body {
+    /// Samples `seconds` of this body at `rate_hz`, from `from_s`, into `out`; returns the time
+    /// after the last sample.
+    pub fn record(
+        &mut self,
+        from_s: f64,
+        seconds: f64,
+        rate_hz: f64,
+        out: &mut Vec<crate::algo::Sample>,
+    ) -> f64 {
+        let n = (seconds * rate_hz).round() as usize;
+        for i in 0..n {
+            let t = from_s + i as f64 / rate_hz;
+            out.push(crate::algo::Sample {
+                t_s: t,
+                a_g: self.sample(t).0,
+            });
+        }
+        from_s + n as f64 / rate_hz
+    }
+}
+
+/// A counted walk as the unit samples it (the paper's test walks): 3 s still, `steps` steps,
+/// 0.4 s to finish the last, 3 s still.
+#[must_use]
+pub fn counted_walk(
+    placement: Placement,
+    seed: u64,
+    steps: u64,
+    rate_hz: f64,
+) -> Vec<crate::algo::Sample> {
+    let mut body = Body::new(placement, seed);
+    let mut s = Vec::new();
+    let mut t = body.record(0.0, 3.0, rate_hz, &mut s);
+    body.set_motion(Motion::Walking);
+    while body.steps() < steps {
+        t = body.record(t, 0.02, rate_hz, &mut s);
+    }
+    t = body.record(t, 0.4, rate_hz, &mut s);
+    body.set_motion(Motion::Sitting);
+    body.record(t, 3.0, rate_hz, &mut s);
+    s
+}

@@ -693,12 +693,12 @@ impl App {
     fn apply_settings(&mut self, c: WearerConfig) {
         let id = c.id;
         self.overrides.insert(id, c.clone());
-        if let Some(w) = self
-            .source
-            .station_mut()
-            .and_then(|st| st.wearers.get_mut(&id))
+        if let Some(st) = self.source.station_mut()
+            && let Some(w) = st.wearers.get_mut(&id)
         {
             w.set_config(c);
+            // New alert thresholds may make a silence due sooner than last reckoned.
+            st.alerts.recheck();
         }
         let msg = match save_overrides(&self.settings_path, &self.overrides) {
             Ok(()) => format!("Applied and saved to {}", self.settings_path.display()),
@@ -784,27 +784,10 @@ impl App {
 pub fn alert_text(st: &crate::model::Station, a: &crate::model::alerts::Alert) -> String {
     format!(
         "{}: {} — {}",
-        subject_name(st, a.subject),
+        st.name_of(a.subject),
         a.kind.label(),
         a.detail
     )
-}
-
-/// A wearer's or beacon's name.
-#[must_use]
-pub fn subject_name(st: &crate::model::Station, s: crate::model::alerts::Subject) -> String {
-    use crate::model::alerts::Subject;
-    match s {
-        Subject::Wearer(id) => st
-            .wearers
-            .get(&id)
-            .map_or_else(|| format!("Wearer {id}"), |w| w.config.name.clone()),
-        Subject::Beacon(id) => st
-            .beacons
-            .get(&id)
-            .and_then(|b| b.config.as_ref())
-            .map_or_else(|| format!("Beacon {id}"), |c| format!("beacon {}", c.name)),
-    }
 }
 
 fn load_overrides(path: &std::path::Path) -> BTreeMap<u16, WearerConfig> {

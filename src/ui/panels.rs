@@ -244,7 +244,7 @@ pub fn alerts_ui(ui: &mut egui::Ui, app: &mut App) {
                             .color(Color32::WHITE)
                             .background_color(if a.active() { color } else { Color32::GRAY }),
                     );
-                    ui.strong(super::subject_name(st, a.subject));
+                    ui.strong(st.name_of(a.subject));
                 });
                 ui.label(&a.detail);
                 ui.horizontal(|ui| {
@@ -257,11 +257,8 @@ pub fn alerts_ui(ui: &mut egui::Ui, app: &mut App) {
                     if let Some(t) = a.acked_s {
                         ui.label(format!("acknowledged {}", clock(t)));
                     } else {
-                        let name = format!(
-                            "Acknowledge {} {}",
-                            super::subject_name(st, a.subject),
-                            a.kind.label()
-                        );
+                        let name =
+                            format!("Acknowledge {} {}", st.name_of(a.subject), a.kind.label());
                         if ui
                             .add(egui::Button::new("Acknowledge"))
                             .on_hover_text(&name)

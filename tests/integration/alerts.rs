@@ -3,8 +3,6 @@
 //! seek and live agree; and the rules that need hand-made traffic (no beacon, configuration
 //! refused) work over the real decoder.
 
-use std::path::PathBuf;
-
 use pns_station::cli::simulate::simulate_to_log;
 use pns_station::model::Station;
 use pns_station::model::alerts::{Alert, AlertKind, Hours, Subject};
@@ -16,12 +14,7 @@ use pns_station::replay::Replay;
 use pns_station::sim::network::Simulation;
 use pns_station::sim::scenario::Scenario;
 
-fn scenario(name: &str) -> Scenario {
-    Scenario::load(
-        &PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("assets/scenarios/{name}.ron")),
-    )
-    .expect("scenario")
-}
+use crate::util::scenario;
 
 fn replayed(sc: &Scenario) -> (Replay, pns_station::sim::truth::Truth) {
     let (log, truth) = simulate_to_log(sc.clone());

@@ -12,14 +12,8 @@ use pns_station::model::site::station_for;
 use pns_station::protocol::Event;
 use pns_station::record::{Records, parse_header};
 use pns_station::sim::network::Simulation;
-use pns_station::sim::scenario::Scenario;
 
-fn scenario(name: &str) -> Scenario {
-    Scenario::load(
-        &PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("assets/scenarios/{name}.ron")),
-    )
-    .expect("scenario")
-}
+use crate::util::scenario;
 
 fn temp_dir(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("pns-link-{tag}-{}", std::process::id()));

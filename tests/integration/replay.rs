@@ -12,12 +12,7 @@ use pns_station::replay::Replay;
 use pns_station::sim::network::Simulation;
 use pns_station::sim::scenario::Scenario;
 
-fn scenario(name: &str) -> Scenario {
-    Scenario::load(
-        &PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("assets/scenarios/{name}.ron")),
-    )
-    .expect("scenario")
-}
+use crate::util::scenario;
 
 /// The model fed live: the simulator's bytes straight into decoder and station, in 100 ms
 /// slices stamped as the log stamps them.

@@ -1,24 +1,11 @@
 //! The simulated body: its signals give the paper's counts at the waist, and walks whose steps
 //! the station's own detector counts.
 
-use pns_station::algo::Sample;
 use pns_station::algo::counts::CountsMeter;
 use pns_station::algo::steps::{PaperDetector, StepParams, default_steps, paper_steps};
-use pns_station::sim::body::{Body, Motion, Placement};
+use pns_station::sim::body::{Body, Motion, Placement, counted_walk};
 
 const RATE_HZ: f64 = 50.0;
-
-fn record(body: &mut Body, from_s: f64, seconds: f64, out: &mut Vec<Sample>) -> f64 {
-    let n = (seconds * RATE_HZ) as usize;
-    for i in 0..n {
-        let t = from_s + i as f64 / RATE_HZ;
-        out.push(Sample {
-            t_s: t,
-            a_g: body.sample(t).0,
-        });
-    }
-    from_s + n as f64 / RATE_HZ
-}
 
 #[test]
 fn waist_counts_are_the_papers_for_sitting_walking_and_running_in_place() {
@@ -31,7 +18,7 @@ fn waist_counts_are_the_papers_for_sitting_walking_and_running_in_place() {
             let mut body = Body::new(Placement::Waist, seed);
             body.set_motion(motion);
             let mut s = Vec::new();
-            record(&mut body, 0.0, 240.0, &mut s);
+            body.record(0.0, 240.0, RATE_HZ, &mut s);
             let mut meter = CountsMeter::new();
             let minutes: Vec<f64> = s
                 .iter()
@@ -54,7 +41,7 @@ fn a_unit_taken_off_counts_almost_nothing() {
     let mut body = Body::new(Placement::Chest, 1);
     body.set_motion(Motion::NotWorn);
     let mut s = Vec::new();
-    record(&mut body, 0.0, 120.0, &mut s);
+    body.record(0.0, 120.0, RATE_HZ, &mut s);
     let mut meter = CountsMeter::new();
     let first = s
         .iter()
@@ -67,26 +54,11 @@ fn a_unit_taken_off_counts_almost_nothing() {
 fn the_default_detector_counts_simulated_walks_at_every_placement() {
     for placement in [Placement::Chest, Placement::Waist, Placement::Ankle] {
         for seed in 0..4 {
-            let s = hundred_steps(placement, 100 + seed);
+            let s = counted_walk(placement, 100 + seed, 100, RATE_HZ);
             let n = default_steps(&s, StepParams::default()).len();
             assert!((98..=102).contains(&n), "{placement:?} seed {seed}: {n}");
         }
     }
-}
-
-/// A 100-step walk at `placement`, as the unit samples it.
-fn hundred_steps(placement: Placement, seed: u64) -> Vec<Sample> {
-    let mut body = Body::new(placement, seed);
-    let mut s = Vec::new();
-    let mut t = record(&mut body, 0.0, 3.0, &mut s);
-    body.set_motion(Motion::Walking);
-    while body.steps() < 100 {
-        t = record(&mut body, t, 0.02, &mut s);
-    }
-    t = record(&mut body, t, 0.4, &mut s);
-    body.set_motion(Motion::Sitting);
-    record(&mut body, t, 3.0, &mut s);
-    s
 }
 
 /// The paper's Table 1: six 100-step walks per placement counted by its own method gave chest
@@ -96,7 +68,7 @@ fn the_papers_method_counts_simulated_walks_in_the_pattern_of_table_1() {
     let mean_count = |placement| {
         let counts: Vec<usize> = (0..6)
             .map(|seed| {
-                let a: Vec<[f64; 3]> = hundred_steps(placement, 1000 + seed)
+                let a: Vec<[f64; 3]> = counted_walk(placement, 1000 + seed, 100, RATE_HZ)
                     .iter()
                     .map(|x| x.a_g)
                     .collect();

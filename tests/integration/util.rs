@@ -77,3 +77,12 @@ pub fn children() -> std::sync::RwLockReadGuard<'static, ()> {
         .read()
         .unwrap_or_else(std::sync::PoisonError::into_inner)
 }
+
+/// A shipped scenario, by name (`assets/scenarios/NAME.ron`).
+pub fn scenario(name: &str) -> pns_station::sim::scenario::Scenario {
+    pns_station::sim::scenario::Scenario::load(
+        &std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join(format!("assets/scenarios/{name}.ron")),
+    )
+    .expect("scenario")
+}
