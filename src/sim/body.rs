@@ -81,6 +81,19 @@ struct StepShape {
     right: bool,
     /// Waist walking: the mean of [`waist_walk`] over the step, removed so that it averages 0.
     offset: f64,
+    /// The part of the bounce's cycle the step covers: all of it in a walk; three quarters
+    /// for the last step before standing still (its heel strike, then back to rest, without
+    /// the next step's strike). Chest only.
+    cycle: f64,
+}
+
+/// How a walk whose step times are given paces its steps ([`Body::set_pace`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pace {
+    /// The length of the steps begun from now on, s.
+    pub step_s: f64,
+    /// The walker stands still after it.
+    pub to_rest: bool,
 }
 
 /// Keypoints (phase, value) of a waist walking step.
@@ -144,6 +157,9 @@ pub struct Body {
     steps: u64,
     fidget: [f64; 3],
     fidget_until_s: f64,
+    /// The length of the steps begun from now on, s, when a recorded walk sets the pace
+    /// (else the motion's cadence with a few per cent of jitter).
+    pace: Option<Pace>,
 }
 
 /// Waist running: weight of the second harmonic, 0..1.
@@ -182,6 +198,7 @@ impl Body {
             steps: 0,
             fidget: [0.0; 3],
             fidget_until_s: 0.0,
+            pace: None,
         }
     }
 
@@ -197,6 +214,12 @@ impl Body {
             self.motion = motion;
             self.step = None;
         }
+    }
+
+    /// Sets how the steps begun from now on are paced (`None`: the motion's own cadence): a
+    /// walk whose step times are given, such as one along a recorded path.
+    pub fn set_pace(&mut self, pace: Option<Pace>) {
+        self.pace = pace.filter(|p| p.step_s.is_finite() && p.step_s > 0.0);
     }
 
     /// What the wearer does.
@@ -257,12 +280,19 @@ impl Body {
         self.right_next = !right;
         self.step = Some(StepShape {
             start_s: start,
-            duration_s: period * (1.0 + 0.03 * self.rng.normal()).clamp(0.85, 1.15),
+            duration_s: self.pace.map_or_else(
+                || period * (1.0 + 0.03 * self.rng.normal()).clamp(0.85, 1.15),
+                |p| p.step_s,
+            ),
             strength: if running { RUN_BOUNCE_G } else { WALK_BOUNCE_G }
                 * (1.0 + 0.08 * self.rng.normal()).clamp(0.7, 1.3),
             hump,
             right,
             offset: waist_mean(hump),
+            cycle: match self.pace {
+                Some(p) if p.to_rest && self.placement == Placement::Chest => 0.75,
+                _ => 1.0,
+            },
         });
         self.steps += 1;
         true
@@ -273,7 +303,7 @@ impl Body {
         let Some(s) = self.step else {
             return [0.0, 0.0, 1.0];
         };
-        let u = ((t_s - s.start_s) / s.duration_s).clamp(0.0, 1.0);
+        let u = s.cycle * ((t_s - s.start_s) / s.duration_s).clamp(0.0, 1.0);
         let tau = std::f64::consts::TAU;
         let side = if s.right { 1.0 } else { -1.0 };
         let bounce = s.strength * (tau * u).cos();
