@@ -22,6 +22,7 @@
 pub mod alerts;
 pub mod fusion;
 pub mod site;
+pub mod survey;
 mod wearer;
 
 use std::collections::BTreeMap;
@@ -41,6 +42,9 @@ pub struct BeaconConfig {
     pub id: u16,
     /// Name shown.
     pub name: String,
+    /// 64-bit address (0 if not known).
+    #[serde(default)]
+    pub address: u64,
     /// Position east on the map, m.
     pub east_m: f64,
     /// Position north on the map, m.
@@ -102,11 +106,22 @@ pub struct Station {
     pub radio_fit: fusion::RadioCalibration,
     /// Every radio model in force so far (the drift correction's inputs refer to them).
     pub radio_history: Vec<fusion::RadioModel>,
+    /// With each, the beacons' own offsets (dB) fitted at the wearers' starts.
+    pub radio_offsets: Vec<std::sync::Arc<BTreeMap<u16, f64>>>,
+    /// The beacons' offsets of the latest fit at the wearers' starts, dB.
+    pub start_offsets: std::sync::Arc<BTreeMap<u16, f64>>,
     /// Configured beacons exist (set at construction: beacons heard later have no position).
     fusion_on: bool,
     /// The building's outline, (min east, min north, max east, max north) m: a wearer a beacon
     /// hears is most likely inside it.
     pub site_bounds: Option<[f64; 4]>,
+    /// The site's walls, when its configuration has them.
+    pub walls: Option<std::sync::Arc<survey::Walls>>,
+    /// The site's radio survey, when there is one: the drift correction's radio is then the
+    /// survey's, with each beacon's own offset, and is not re-fitted at the wearers' starts.
+    pub survey: Option<survey::RadioSurvey>,
+    /// Per beacon: its surveyed offset and mounting height.
+    pub beacon_radio: BTreeMap<u16, fusion::BeaconRadio>,
 }
 
 impl Station {
@@ -130,6 +145,7 @@ impl Station {
             s.wearers.insert(w.id, WearerState::new(w, rotation_deg));
         }
         s.radio_history.push(s.radio);
+        s.radio_offsets.push(s.start_offsets.clone());
         s.fusion_on = s.beacons.values().any(|b| b.config.is_some());
         s
     }
@@ -154,6 +170,46 @@ impl Station {
     #[must_use]
     pub fn fusion_on(&self) -> bool {
         self.fusion_on
+    }
+
+    /// Configures the site's survey: the radio the drift correction models, and each
+    /// configured beacon's offset (by its address, as the survey names it) and height.
+    pub fn set_survey(
+        &mut self,
+        survey: Option<survey::RadioSurvey>,
+        heights: &BTreeMap<u16, f64>,
+    ) {
+        self.beacon_radio.clear();
+        let unit_h = survey
+            .as_ref()
+            .map_or(fusion::UNIT_HEIGHT_M, |s| s.unit_height_m);
+        for (id, b) in &self.beacons {
+            let Some(c) = &b.config else { continue };
+            let offset = survey
+                .as_ref()
+                .and_then(|s| s.offset_of(&crate::sim::recorded::mac_of_address(c.address)))
+                .unwrap_or(0.0);
+            let dz = heights.get(id).map_or(0.0, |h| h - unit_h);
+            self.beacon_radio.insert(
+                *id,
+                fusion::BeaconRadio {
+                    offset_db: offset,
+                    dz_m: dz,
+                },
+            );
+        }
+        if let Some(s) = &survey {
+            self.radio = fusion::RadioModel {
+                p0_dbm: s.p0_dbm,
+                exponent: s.exponent,
+                sigma_db: s.sigma_db,
+                sensitivity_dbm: self.radio.sensitivity_dbm,
+                correlation_s: s.correlation_s,
+            };
+            self.radio_history = vec![self.radio];
+            self.radio_offsets = vec![self.start_offsets.clone()];
+        }
+        self.survey = survey;
     }
 
     /// Feeds one event received at `t_s` (seconds on the station's clock).
@@ -247,19 +303,29 @@ impl Station {
                     ..self.radio
                 };
                 // Calibration: the wearer has not stepped yet, so is at the configured start.
-                if w.steps.is_empty() {
+                // (A surveyed site's radio is the survey's.)
+                if w.steps.is_empty() && self.survey.is_none() {
                     let (se, sn) = w.config.start;
                     let d = (pos.0 - se).hypot(pos.1 - sn);
-                    if let Some(model) = self.radio_fit.relay_at_start(w.config.id, b, d, rssi) {
+                    if let Some((model, offsets)) =
+                        self.radio_fit.relay_at_start(w.config.id, b, d, rssi)
+                    {
                         radio = fusion::RadioModel {
                             sensitivity_dbm: radio.sensitivity_dbm,
                             ..model
                         };
+                        self.start_offsets = std::sync::Arc::new(offsets);
                     }
                 }
-                if radio != self.radio {
+                if radio != self.radio
+                    || !std::sync::Arc::ptr_eq(
+                        &self.start_offsets,
+                        self.radio_offsets.last().unwrap_or(&self.start_offsets),
+                    )
+                {
                     self.radio = radio;
                     self.radio_history.push(radio);
+                    self.radio_offsets.push(self.start_offsets.clone());
                     let k = u32::try_from(self.radio_history.len() - 1).unwrap_or(u32::MAX);
                     for other in self.wearers.values_mut() {
                         other.fusion_inputs.push(fusion::Input::Radio(k));

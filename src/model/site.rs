@@ -1,7 +1,7 @@
 //! The station's configuration of a site, from a scenario (the simulator's sites) — so that a
 //! simulated log replays with the beacons and wearers it was made with.
 
-use super::{BeaconConfig, Station, WearerConfig};
+use super::{BeaconConfig, Station, WearerConfig, survey};
 use crate::algo::heading::{CompassMode, Compensation};
 use crate::sim::scenario::Scenario;
 
@@ -15,6 +15,7 @@ pub fn station_for(s: &Scenario) -> Station {
         .map(|b| BeaconConfig {
             id: b.id,
             name: b.name.clone(),
+            address: b.address,
             east_m: b.east_m,
             north_m: b.north_m,
         })
@@ -60,6 +61,24 @@ pub fn station_for(s: &Scenario) -> Station {
             f.origin.1 + f64::from(h) * f.m_per_px,
         ])
     });
+    let heights = s
+        .site
+        .beacons
+        .iter()
+        .filter_map(|b| Some((b.id, b.height_m?)))
+        .collect();
+    station.set_survey(s.site.survey.clone(), &heights);
+    station.walls = s
+        .site
+        .walls
+        .as_ref()
+        .and_then(|w| match survey::Walls::load(w) {
+            Ok(w) => Some(std::sync::Arc::new(w)),
+            Err(e) => {
+                eprintln!("pns-station: {e} (the drift correction goes on without walls)");
+                None
+            }
+        });
     station
 }
 

@@ -74,6 +74,13 @@ pub struct Site {
     pub floor_plan: Option<FloorPlan>,
     /// The beacons.
     pub beacons: Vec<Beacon>,
+    /// The site's walls, for the drift correction (a person does not walk through them).
+    #[serde(default)]
+    pub walls: Option<crate::model::survey::WallsSpec>,
+    /// The site's radio from a survey (`pns-station radio-fit`): the drift correction's model
+    /// of it, with each beacon's own offset. (Not the simulator's radio: that is `radio`.)
+    #[serde(default)]
+    pub survey: Option<crate::model::survey::RadioSurvey>,
 }
 
 /// A floor-plan image placed on the map.
@@ -103,6 +110,9 @@ pub struct Beacon {
     pub east_m: f64,
     /// Position, m north on the map.
     pub north_m: f64,
+    /// Mounting height above the floor, m (unknown: the unit's own height).
+    #[serde(default)]
+    pub height_m: Option<f64>,
     /// Mains powered (else on battery).
     #[serde(default = "yes")]
     pub mains: bool,
@@ -121,7 +131,15 @@ fn default_beacon_mv() -> u16 {
     3300
 }
 
-/// The radio between wearers and beacons: log-distance path loss with shadowing.
+/// The radio between wearers and beacons: log-distance path loss with shadowing, as real
+/// 2.4 GHz indoors shows it. The defaults are measured on the real recordings of
+/// `shared/data/ble_tracks/` (11,571 readings of twelve receivers, distances in 3-D; see
+/// `docs/accuracy.md`): P0 −59.3 dBm, n 1.70, a residual spread of 5.35 dB of which a quarter
+/// changes slowly (correlation 0.2–0.34 up to 3 s, under 0.05 past 8 s: a slow part with a
+/// 5 s time constant), tails heavier than a Gaussian's (0.69 % of readings beyond 3σ, a
+/// Gaussian has 0.27 %: 3 % of readings drawn 2.2× wider), receivers whose own offsets
+/// spread by 3.1 dB, the weakest reading −102 dBm, and about one reading in eight missed.
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Radio {
@@ -129,22 +147,47 @@ pub struct Radio {
     pub rssi_at_1m_dbm: f64,
     /// Path-loss exponent.
     pub exponent: f64,
-    /// Standard deviation of log-normal shadowing, dB.
+    /// Standard deviation of the shadowing, all parts together, dB.
     pub shadowing_db: f64,
-    /// Weakest signal a beacon receives, dBm (with the defaults about 50 m).
+    /// Weakest signal a beacon receives, dBm.
     pub sensitivity_dbm: f64,
     /// Chance that a message a beacon could hear is lost anyway.
     pub loss: f64,
+    /// Spread of the beacons' own offsets (antenna, mounting, the wall behind), dB; each
+    /// beacon's is drawn once, zero-mean over the site.
+    pub beacon_offset_db: f64,
+    /// Share of the shadowing's variance that changes slowly (a body in the way, the
+    /// multipath of where the wearer is), per wearer and beacon.
+    pub slow_share: f64,
+    /// Time constant of that slow part, s.
+    pub slow_s: f64,
+    /// Share of readings whose fast part is drawn [`TAIL_SCALE`] times wider (the tails).
+    pub tail_share: f64,
 }
+
+impl Radio {
+    /// The mean RSSI at `d_m` (at least 1 m), before the beacon's offset and the shadowing.
+    #[must_use]
+    pub fn mean_dbm(&self, d_m: f64) -> f64 {
+        self.rssi_at_1m_dbm - 10.0 * self.exponent * d_m.max(1.0).log10()
+    }
+}
+
+/// How much wider a tail reading's fast part is drawn.
+pub const TAIL_SCALE: f64 = 2.2;
 
 impl Default for Radio {
     fn default() -> Self {
         Self {
-            rssi_at_1m_dbm: -40.0,
-            exponent: 2.7,
-            shadowing_db: 3.0,
-            sensitivity_dbm: -86.0,
-            loss: 0.02,
+            rssi_at_1m_dbm: -59.3,
+            exponent: 1.7,
+            shadowing_db: 5.35,
+            sensitivity_dbm: -100.0,
+            loss: 0.12,
+            beacon_offset_db: 3.1,
+            slow_share: 0.25,
+            slow_s: 5.0,
+            tail_share: 0.03,
         }
     }
 }
@@ -389,6 +432,16 @@ impl Scenario {
         let r = &self.radio;
         if !(r.exponent > 0.0 && (0.0..1.0).contains(&r.loss) && r.shadowing_db >= 0.0) {
             return Err("radio: exponent must be > 0, loss in [0, 1), shadowing_db >= 0".into());
+        }
+        if !(r.beacon_offset_db >= 0.0
+            && (0.0..=1.0).contains(&r.slow_share)
+            && r.slow_s > 0.0
+            && (0.0..=1.0).contains(&r.tail_share))
+        {
+            return Err(
+                "radio: beacon_offset_db >= 0, slow_share and tail_share in [0, 1], slow_s > 0"
+                    .into(),
+            );
         }
         for w in &self.wearers {
             if !ids.insert(w.id) || !addrs.insert(w.address) {

@@ -1,0 +1,477 @@
+//! What a site survey tells the drift correction: the radio of the site fitted from readings
+//! taken where the emitter truly was ([`RadioSurvey`], `pns-station radio-fit`), and the
+//! site's walls ([`Walls`], from an occupancy grid or an image).
+//!
+//! **The survey's model.** `rssi = P0 + o_b − 10·n·log10(d)`, `d` the 3-D distance from the
+//! beacon (at its mounting height) to the unit (at the survey's median unit height), at least
+//! 0.5 m; `o_b` the beacon's own offset (its antenna, its mounting, the wall behind it), zero
+//! mean over the site's beacons, so P0 stays the site's. Fitted by least squares over every
+//! reading; σ is the spread of the residuals, and the share of residuals beyond 2σ says how
+//! heavy the tails are (a Gaussian has 4.6 %).
+
+use serde::{Deserialize, Serialize};
+
+/// A beacon's offset from the site's radio, as surveyed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BeaconOffset {
+    /// The beacon's MAC-48 (12 hex digits), or its EUI-64 (16): see
+    /// [`crate::sim::recorded::mac_of_address`].
+    pub beacon: String,
+    /// dB above the site's P0 (a receiver that reads 5 dB low: −5).
+    pub offset_db: f64,
+    /// Readings it rests on.
+    pub readings: u64,
+}
+
+/// A site's radio from a survey.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RadioSurvey {
+    /// The site's RSSI at 1 m, dBm.
+    pub p0_dbm: f64,
+    /// Path-loss exponent.
+    pub exponent: f64,
+    /// Spread of a reading about the model, dB.
+    pub sigma_db: f64,
+    /// Share of readings more than 2σ off the model (a Gaussian: 0.046).
+    #[serde(default)]
+    pub beyond_2_sigma: f64,
+    /// The unit's height above the floor the distances were taken to, m.
+    pub unit_height_m: f64,
+    /// How long one beacon's readings of a unit take to amount to one independent reading, s:
+    /// the residuals' integrated autocorrelation time (fading and a body in the way change
+    /// slowly, so readings twice a second are far from independent).
+    #[serde(default = "default_correlation")]
+    pub correlation_s: f64,
+    /// Readings the fit rests on.
+    pub readings: u64,
+    /// What it was fitted from (file names).
+    #[serde(default)]
+    pub sources: Vec<String>,
+    /// Per-beacon offsets.
+    pub beacons: Vec<BeaconOffset>,
+}
+
+impl RadioSurvey {
+    /// The offset of the beacon with this MAC (or EUI-64) name, dB (0 if not surveyed).
+    #[must_use]
+    pub fn offset_of(&self, beacon: &str) -> Option<f64> {
+        self.beacons
+            .iter()
+            .find(|b| b.beacon.eq_ignore_ascii_case(beacon))
+            .map(|b| b.offset_db)
+    }
+
+    /// Reads a survey (RON); errors name the file and where.
+    pub fn load(path: &std::path::Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let s: Self = ron::from_str(&text).map_err(|e| {
+            format!(
+                "{}:{}:{}: {}",
+                path.display(),
+                e.position.line,
+                e.position.col,
+                e.code
+            )
+        })?;
+        s.check().map_err(|m| format!("{}: {m}", path.display()))?;
+        Ok(s)
+    }
+
+    /// Every rule a survey must follow.
+    pub fn check(&self) -> Result<(), String> {
+        let ok = self.p0_dbm.is_finite()
+            && (0.3..=6.0).contains(&self.exponent)
+            && (0.5..=20.0).contains(&self.sigma_db)
+            && (0.0..=5.0).contains(&self.unit_height_m)
+            && self
+                .beacons
+                .iter()
+                .all(|b| b.offset_db.is_finite() && b.offset_db.abs() <= 40.0);
+        if ok {
+            Ok(())
+        } else {
+            Err(
+                "survey out of range: exponent 0.3..=6, sigma_db 0.5..=20, unit_height_m \
+                 0..=5, offsets within ±40 dB"
+                    .into(),
+            )
+        }
+    }
+
+    /// The survey as RON text.
+    #[must_use]
+    pub fn to_ron(&self) -> String {
+        ron::ser::to_string_pretty(self, ron::ser::PrettyConfig::default()).unwrap_or_default()
+    }
+}
+
+/// One surveyed reading: the beacon (an index), its position, the unit's true position, RSSI.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurveyReading {
+    /// The beacon, an index into the fit's beacons.
+    pub beacon: usize,
+    /// The beacon's position (x, y, z), m.
+    pub beacon_pos: [f64; 3],
+    /// The unit's true position (x, y, z), m.
+    pub unit_pos: [f64; 3],
+    /// RSSI, dBm.
+    pub rssi_dbm: f64,
+    /// When, s (any origin).
+    pub t_s: f64,
+    /// The recording it belongs to (readings of different recordings are not compared in
+    /// time).
+    pub session: usize,
+}
+
+/// Fits the survey's model to readings taken where the unit truly was. `beacons` names the
+/// beacons by index. `None` with fewer than 50 readings, fewer than three beacons heard, or
+/// distances too alike to tell the exponent.
+#[must_use]
+pub fn fit(readings: &[SurveyReading], beacons: &[String]) -> Option<RadioSurvey> {
+    let nb = beacons.len();
+    if readings.len() < 50 || nb == 0 {
+        return None;
+    }
+    let mut heights: Vec<f64> = readings.iter().map(|r| r.unit_pos[2]).collect();
+    heights.sort_by(f64::total_cmp);
+    let unit_h = heights[heights.len() / 2];
+    let x_of = |r: &SurveyReading| {
+        let d = ((r.beacon_pos[0] - r.unit_pos[0]).powi(2)
+            + (r.beacon_pos[1] - r.unit_pos[1]).powi(2)
+            + (r.beacon_pos[2] - unit_h).powi(2))
+        .sqrt()
+        .max(0.5);
+        -10.0 * d.log10()
+    };
+    // Unknowns: one intercept per beacon, then n. Normal equations, solved by elimination.
+    let m = nb + 1;
+    let mut a = vec![vec![0.0; m + 1]; m];
+    let mut count = vec![0u64; nb];
+    for r in readings {
+        if r.beacon >= nb {
+            continue;
+        }
+        count[r.beacon] += 1;
+        let x = x_of(r);
+        let (i, j) = (r.beacon, nb);
+        a[i][i] += 1.0;
+        a[i][j] += x;
+        a[j][i] += x;
+        a[j][j] += x * x;
+        a[i][m] += r.rssi_dbm;
+        a[j][m] += x * r.rssi_dbm;
+    }
+    if count.iter().filter(|&&c| c > 0).count() < 3 {
+        return None;
+    }
+    // A beacon never heard keeps the site's P0 (its row says intercept = mean of the others).
+    for i in 0..nb {
+        if count[i] == 0 {
+            a[i][i] = 1.0;
+        }
+    }
+    let sol = solve(a)?;
+    let exponent = sol[nb];
+    let heard: Vec<usize> = (0..nb).filter(|&i| count[i] > 0).collect();
+    let p0 = heard.iter().map(|&i| sol[i]).sum::<f64>() / heard.len() as f64;
+    let residual = |r: &SurveyReading| r.rssi_dbm - (sol[r.beacon] + exponent * x_of(r));
+    let mut res: Vec<f64> = readings
+        .iter()
+        .filter(|r| r.beacon < nb)
+        .map(residual)
+        .collect();
+    let correlation_s = correlation_time(readings, nb, &residual);
+    let sigma = (res.iter().map(|v| v * v).sum::<f64>() / res.len() as f64).sqrt();
+    res.retain(|v| v.abs() > 2.0 * sigma);
+    let beyond = res.len() as f64 / readings.len() as f64;
+    if !(exponent.is_finite() && sigma.is_finite()) {
+        return None;
+    }
+    Some(RadioSurvey {
+        p0_dbm: round2(p0),
+        exponent: round2(exponent),
+        sigma_db: round2(sigma),
+        beyond_2_sigma: round2(beyond * 100.0) / 100.0,
+        unit_height_m: round2(unit_h),
+        correlation_s: round2(correlation_s),
+        readings: readings.len() as u64,
+        sources: Vec::new(),
+        beacons: heard
+            .iter()
+            .map(|&i| BeaconOffset {
+                beacon: beacons[i].clone(),
+                offset_db: round2(sol[i] - p0),
+                readings: count[i],
+            })
+            .collect(),
+    })
+}
+
+fn default_correlation() -> f64 {
+    crate::model::fusion::CORRELATION_S
+}
+
+fn round2(v: f64) -> f64 {
+    (v * 100.0).round() / 100.0
+}
+
+/// The residuals' integrated autocorrelation time, s: per (recording, beacon) series in time
+/// order, the correlation of residual pairs in lag bins of [`LAG_BIN_S`], summed while it
+/// stays above [`CORRELATION_FLOOR`] (up to [`MAX_LAG_S`]): `τ = δ + 2·Σ ρ_b·Δ`, δ the mean
+/// time between one beacon's readings. A stream of readings over time T is then worth T/τ
+/// independent ones.
+fn correlation_time(
+    readings: &[SurveyReading],
+    nb: usize,
+    residual: &dyn Fn(&SurveyReading) -> f64,
+) -> f64 {
+    let mut series: std::collections::BTreeMap<(usize, usize), Vec<(f64, f64)>> =
+        std::collections::BTreeMap::new();
+    for r in readings.iter().filter(|r| r.beacon < nb) {
+        series
+            .entry((r.session, r.beacon))
+            .or_default()
+            .push((r.t_s, residual(r)));
+    }
+    let bins = (MAX_LAG_S / LAG_BIN_S) as usize;
+    // Per bin: n, Σx, Σy, Σxx, Σyy, Σxy.
+    let mut acc = vec![[0.0f64; 6]; bins];
+    let (mut gaps, mut gap_n) = (0.0, 0.0);
+    for s in series.values_mut() {
+        s.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for w in s.windows(2) {
+            gaps += w[1].0 - w[0].0;
+            gap_n += 1.0;
+        }
+        for i in 0..s.len() {
+            for j in i + 1..s.len() {
+                let lag = s[j].0 - s[i].0;
+                let b = (lag / LAG_BIN_S) as usize;
+                if b >= bins {
+                    break;
+                }
+                let (x, y) = (s[i].1, s[j].1);
+                let a = &mut acc[b];
+                a[0] += 1.0;
+                a[1] += x;
+                a[2] += y;
+                a[3] += x * x;
+                a[4] += y * y;
+                a[5] += x * y;
+            }
+        }
+    }
+    let mut tau = if gap_n > 0.0 { gaps / gap_n } else { 0.0 };
+    for a in &acc {
+        if a[0] < 30.0 {
+            break;
+        }
+        let (mx, my) = (a[1] / a[0], a[2] / a[0]);
+        let cov = a[5] / a[0] - mx * my;
+        let (vx, vy) = (a[3] / a[0] - mx * mx, a[4] / a[0] - my * my);
+        let rho = cov / (vx * vy).sqrt().max(1e-9);
+        if rho < CORRELATION_FLOOR {
+            break;
+        }
+        tau += 2.0 * rho * LAG_BIN_S;
+    }
+    tau.clamp(0.1, MAX_LAG_S)
+}
+
+/// Lag bins of the residuals' autocorrelation, s.
+const LAG_BIN_S: f64 = 0.5;
+/// The longest lag looked at, s.
+const MAX_LAG_S: f64 = 20.0;
+/// Correlations below this are taken as none (the estimate's own noise).
+const CORRELATION_FLOOR: f64 = 0.05;
+
+/// Solves the augmented system `a` (n rows of n + 1) by Gaussian elimination with partial
+/// pivoting; `None` when singular.
+pub(crate) fn solve(mut a: Vec<Vec<f64>>) -> Option<Vec<f64>> {
+    let n = a.len();
+    for c in 0..n {
+        let p = (c..n).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
+        if a[p][c].abs() < 1e-9 {
+            return None;
+        }
+        a.swap(c, p);
+        for r in 0..n {
+            if r != c {
+                let f = a[r][c] / a[c][c];
+                if f != 0.0 {
+                    for k in c..=n {
+                        a[r][k] -= f * a[c][k];
+                    }
+                }
+            }
+        }
+    }
+    Some((0..n).map(|i| a[i][n] / a[i][i]).collect())
+}
+
+/// A site's walls: which places a person can stand on, on a grid.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Walls {
+    /// The grid's lower-left corner, (east, north) m.
+    pub origin: (f64, f64),
+    /// Cell size, m.
+    pub cell_m: f64,
+    /// Cells across (east) and up (north).
+    pub size: (usize, usize),
+    /// Walkable cells, row by row from the south.
+    walkable: Vec<bool>,
+}
+
+/// Where a site's walls come from, in a site file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WallsSpec {
+    /// An occupancy grid (`.occ` or `.occ.gz`, the format of `ble_tracks/occ/`), or an image
+    /// (PNG: light walkable, dark walls), relative to `assets/` or absolute.
+    pub file: String,
+    /// For an image: metres per pixel.
+    #[serde(default)]
+    pub m_per_px: Option<f64>,
+    /// For an image: the map position of its bottom-left corner, (east, north) m.
+    #[serde(default)]
+    pub origin: (f64, f64),
+    /// For an occupancy grid: the value that marks a walkable cell (1, as the format's
+    /// description says; 0 for a grid written the other way round — check it against where
+    /// recorded walks went).
+    #[serde(default = "one")]
+    pub walkable_cell: u8,
+}
+
+fn one() -> u8 {
+    1
+}
+
+impl Walls {
+    /// Whether a person can stand at (east, north). Outside the grid nothing is known: yes
+    /// (the building's outline is the drift correction's other constraint).
+    #[must_use]
+    pub fn walkable(&self, e: f64, n: f64) -> bool {
+        let i = (e - self.origin.0) / self.cell_m;
+        let j = (n - self.origin.1) / self.cell_m;
+        if !(i >= 0.0 && j >= 0.0) {
+            return true;
+        }
+        let (i, j) = (i as usize, j as usize);
+        i >= self.size.0 || j >= self.size.1 || self.walkable[j * self.size.0 + i]
+    }
+
+    /// Whether the straight move from `a` to `b` goes through a wall, looked at every half
+    /// cell.
+    #[must_use]
+    pub fn blocked(&self, a: (f64, f64), b: (f64, f64)) -> bool {
+        let d = (b.0 - a.0).hypot(b.1 - a.1);
+        let n = (d / (0.5 * self.cell_m)).ceil().clamp(1.0, 200.0) as usize;
+        (1..=n).any(|k| {
+            let f = k as f64 / n as f64;
+            !self.walkable(a.0 + f * (b.0 - a.0), a.1 + f * (b.1 - a.1))
+        })
+    }
+
+    /// Share of the grid that is walkable.
+    #[must_use]
+    pub fn walkable_share(&self) -> f64 {
+        self.walkable.iter().filter(|&&w| w).count() as f64 / self.walkable.len().max(1) as f64
+    }
+
+    /// Reads walls as a site file gives them; errors name the file and line.
+    pub fn load(spec: &WallsSpec) -> Result<Self, String> {
+        let path = crate::model::site::find_asset(&spec.file)
+            .ok_or_else(|| format!("walls: cannot find {}", spec.file))?;
+        let name = path.display().to_string();
+        let lower = name.to_ascii_lowercase();
+        if lower.ends_with(".occ") || lower.ends_with(".occ.gz") {
+            let bytes = crate::replay::read_maybe_gz(&path)
+                .map_err(|e| format!("cannot read {name}: {e}"))?;
+            let text = String::from_utf8(bytes).map_err(|e| format!("{name}: not text: {e}"))?;
+            return Self::from_occ(&text, &name, spec.walkable_cell);
+        }
+        let m_per_px = spec
+            .m_per_px
+            .filter(|m| m.is_finite() && *m > 0.0)
+            .ok_or_else(|| format!("walls {name}: an image needs m_per_px > 0"))?;
+        let img = image::open(&path)
+            .map_err(|e| format!("cannot read {name}: {e}"))?
+            .to_luma8();
+        let (w, h) = (img.width() as usize, img.height() as usize);
+        let mut walkable = vec![false; w * h];
+        for (x, y, p) in img.enumerate_pixels() {
+            let row_from_south = h - 1 - y as usize;
+            walkable[row_from_south * w + x as usize] = p.0[0] >= 128;
+        }
+        Ok(Self {
+            origin: spec.origin,
+            cell_m: m_per_px,
+            size: (w, h),
+            walkable,
+        })
+    }
+
+    /// Parses an occupancy grid: a header `[[x0, y0], [x1, y1]]::cell_m`, then a line
+    /// `[x, y]::0|1` per cell (`walkable_cell` marks a walkable one), `x, y` the cell's
+    /// lower-left corner. Cells the file does not list are walls.
+    pub fn from_occ(text: &str, name: &str, walkable_cell: u8) -> Result<Self, String> {
+        let mut lines = text
+            .lines()
+            .enumerate()
+            .filter(|(_, l)| !l.trim().is_empty());
+        let (_, header) = lines
+            .next()
+            .ok_or_else(|| format!("{name}: empty occupancy grid"))?;
+        let nums = |s: &str| -> Option<Vec<f64>> {
+            s.split(|c: char| c == '[' || c == ']' || c == ',' || c.is_whitespace())
+                .filter(|p| !p.is_empty())
+                .map(|p| p.parse::<f64>().ok().filter(|v| v.is_finite()))
+                .collect()
+        };
+        let bad_header = || format!("{name}:1: the header is not `[[x0, y0], [x1, y1]]::cell_m`");
+        let (lim, cell) = header.split_once("::").ok_or_else(bad_header)?;
+        let lim = nums(lim).ok_or_else(bad_header)?;
+        let cell: f64 = cell.trim().parse().map_err(|_| bad_header())?;
+        let [x0, y0, x1, y1] = lim[..] else {
+            return Err(bad_header());
+        };
+        if !(cell > 0.0 && x1 > x0 && y1 > y0 && (x1 - x0) / cell < 1e5 && (y1 - y0) / cell < 1e5) {
+            return Err(bad_header());
+        }
+        // Cells start at x0 + k·cell; the last may start at or past x1 (a grid rounded up).
+        let w = ((x1 - x0) / cell).ceil() as usize + 1;
+        let h = ((y1 - y0) / cell).ceil() as usize + 1;
+        let mut walkable = vec![false; w * h];
+        for (i, line) in lines {
+            let bad = || format!("{name}:{}: not `[x, y]::0|1`", i + 1);
+            let (xy, v) = line.split_once("::").ok_or_else(bad)?;
+            let xy = nums(xy).ok_or_else(bad)?;
+            let [x, y] = xy[..] else {
+                return Err(bad());
+            };
+            let v = match v.trim() {
+                "1" => walkable_cell == 1,
+                "0" => walkable_cell == 0,
+                _ => return Err(bad()),
+            };
+            let ci = ((x - x0) / cell).round();
+            let cj = ((y - y0) / cell).round();
+            if ci < 0.0 || cj < 0.0 || ci as usize >= w || cj as usize >= h {
+                return Err(format!(
+                    "{name}:{}: cell [{x}, {y}] is outside the grid",
+                    i + 1
+                ));
+            }
+            walkable[cj as usize * w + ci as usize] = v;
+        }
+        Ok(Self {
+            origin: (x0, y0),
+            cell_m: cell,
+            size: (w, h),
+            walkable,
+        })
+    }
+}
