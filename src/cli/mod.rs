@@ -120,6 +120,19 @@ pub enum Command {
         #[arg(long)]
         seconds: Option<f64>,
     },
+    /// Fit a site's radio (P0, exponent, spread, each beacon's offset) from recorded walks
+    /// with truth, for the drift correction (a site survey)
+    RadioFit {
+        /// The recorded walks (.mbd or .mbd.gz)
+        #[arg(required = true)]
+        tracks: Vec<PathBuf>,
+        /// The receivers file (.dev)
+        #[arg(long)]
+        devices: PathBuf,
+        /// Write the survey here (RON)
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Replay a session log; with --summary print the state it ends in as JSON
     Replay {
         /// The log (.pnslog, or .pnslog.gz)
@@ -147,12 +160,33 @@ pub enum Command {
         #[arg(long)]
         site: Option<PathBuf>,
     },
-    /// Simulate wearers, beacons and the station node: to a log, or live on a pseudo-terminal
+    /// Simulate wearers, beacons and the station node: to a log, or live on a pseudo-terminal;
+    /// or turn a recorded walk with real RSSI (--recorded-track) into a log
     #[command(group = clap::ArgGroup::new("sink").required(true).args(["out", "pty"]))]
+    #[command(group = clap::ArgGroup::new("source").required(true).args(["scenario", "recorded_track"]))]
     Simulate {
         /// The scenario (RON), e.g. assets/scenarios/care-home-day.ron
         #[arg(long)]
-        scenario: PathBuf,
+        scenario: Option<PathBuf>,
+        /// A recorded walk (.mbd or .mbd.gz, the format of ble_tracks/): its receivers become
+        /// the beacons, its emitter a wearer, each reading a relay at the recorded RSSI
+        #[arg(long, requires = "devices", conflicts_with = "pty")]
+        recorded_track: Option<PathBuf>,
+        /// With --recorded-track: the receivers file (.dev)
+        #[arg(long)]
+        devices: Option<PathBuf>,
+        /// With --recorded-track: the unit's stride error, a signed fraction (-0.08: its
+        /// strides are 8 % short; default drawn from the seed within ±0.10)
+        #[arg(long, allow_hyphen_values = true)]
+        stride_error: Option<f64>,
+        /// With --recorded-track: the compass's fixed bias, degrees (default drawn from the
+        /// seed within ±8)
+        #[arg(long, allow_hyphen_values = true)]
+        heading_bias_deg: Option<f64>,
+        /// With --recorded-track: the site's radio survey (from radio-fit); default the
+        /// shipped survey of the room whose receivers match the devices file, if any
+        #[arg(long)]
+        radio_calibration: Option<PathBuf>,
         /// Write the log here as fast as possible (the truth goes to LOG.truth.json)
         #[arg(long)]
         out: Option<PathBuf>,
@@ -249,15 +283,43 @@ pub fn main() -> i32 {
         }) => report::run(&logs, day.as_deref(), &out, site.as_deref()),
         Some(Command::Simulate {
             scenario,
+            recorded_track,
+            devices,
+            stride_error,
+            heading_bias_deg,
+            radio_calibration,
             out,
             pty,
             speed,
             seed,
-        }) => simulate::load_scenario(&scenario, seed).and_then(|s| match (out, pty) {
-            (Some(out), false) => simulate::to_log(s, &out),
-            (None, true) => simulate::to_pty(s, speed),
-            _ => anyhow::bail!("give --out LOG or --pty"),
-        }),
+        }) => match (scenario, recorded_track, devices, out) {
+            (None, Some(track), Some(devices), Some(out)) => simulate::recorded_to_log(
+                &track,
+                &devices,
+                &out,
+                &simulate::RecordedArgs {
+                    seed: seed.unwrap_or(0),
+                    stride_error,
+                    heading_bias_deg,
+                    radio_calibration,
+                },
+            ),
+            (Some(scenario), None, _, out) => {
+                simulate::load_scenario(&scenario, seed).and_then(|s| match (out, pty) {
+                    (Some(out), false) => simulate::to_log(s, &out),
+                    (None, true) => simulate::to_pty(s, speed),
+                    _ => anyhow::bail!("give --out LOG or --pty"),
+                })
+            }
+            _ => Err(anyhow::anyhow!(
+                "give --scenario FILE, or --recorded-track TRACK --devices DEV --out LOG"
+            )),
+        },
+        Some(Command::RadioFit {
+            tracks,
+            devices,
+            out,
+        }) => simulate::radio_fit(&tracks, &devices, &out),
         Some(Command::Track {
             file,
             stride_m,

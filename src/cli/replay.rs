@@ -29,11 +29,14 @@ pub fn scenario_of(source: &str) -> Option<PathBuf> {
 }
 
 /// Opens a log with the site it belongs to: `site` (a scenario file) if given, else the
-/// scenario its header names, else an unconfigured station.
+/// `LOG.site.ron` beside it, else the scenario its header names, else an unconfigured
+/// station.
 pub fn open(log: &Path, site: Option<&Path>) -> anyhow::Result<Replay> {
     let probe = Replay::open(log, Station::default())?;
+    let beside = crate::cli::simulate::site_path(log);
     let scenario = match site {
         Some(p) => Some(Scenario::load(p)?),
+        None if beside.is_file() => Some(Scenario::load(&beside)?),
         None => scenario_of(&probe.header.source).and_then(|p| Scenario::load(&p).ok()),
     };
     match scenario {
@@ -87,6 +90,7 @@ pub fn add_errors(
                 item[format!("{prefix}error_p75_m")] = json!(round2(e.p75_m));
                 item[format!("{prefix}error_max_m")] = json!(round2(e.max_m));
                 item[format!("{prefix}error_final_m")] = json!(round2(e.final_m));
+                item[format!("{prefix}error_samples")] = json!(e.samples);
                 item["walked_m"] = json!(round2(e.walked_m));
             }
         }

@@ -136,3 +136,225 @@ pub fn to_pty(scenario: Scenario, speed: f64) -> anyhow::Result<()> {
     drop(slave);
     Ok(())
 }
+
+/// `simulate --recorded-track`'s options beyond the files.
+#[derive(Clone, Debug, Default)]
+pub struct RecordedArgs {
+    /// Seed of the unit's randomness.
+    pub seed: u64,
+    /// The unit's stride error (drawn when absent).
+    pub stride_error: Option<f64>,
+    /// The compass's bias, degrees (drawn when absent).
+    pub heading_bias_deg: Option<f64>,
+    /// The survey to use instead of the matching shipped room's.
+    pub radio_calibration: Option<std::path::PathBuf>,
+}
+
+/// Where the site of a log goes: `LOG.site.ron` (`X.site.ron` for `X.gz`).
+#[must_use]
+pub fn site_path(log: &Path) -> std::path::PathBuf {
+    let base = if is_gz(log) {
+        log.with_extension("")
+    } else {
+        log.to_path_buf()
+    };
+    let mut s = base.into_os_string();
+    s.push(".site.ron");
+    s.into()
+}
+
+/// A site the project ships (`assets/sites/NAME/site.ron`: the beacons, floor plan and walls
+/// of a room that recordings were made in, and `survey.ron` beside it, its radio survey), whose beacons are every one of `devices`'
+/// receivers, by address.
+#[must_use]
+pub fn shipped_room(devices: &crate::sim::recorded::Devices) -> Option<crate::sim::scenario::Site> {
+    use crate::sim::recorded::eui64_of_mac;
+    let wanted: std::collections::BTreeSet<u64> = devices
+        .receivers
+        .iter()
+        .filter_map(|r| eui64_of_mac(&r.mac))
+        .collect();
+    let roots = [
+        std::path::PathBuf::from("assets/sites"),
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/sites"),
+    ];
+    let root = roots.iter().find(|p| p.is_dir())?;
+    let mut dirs: Vec<_> = std::fs::read_dir(root)
+        .ok()?
+        .flatten()
+        .map(|e| e.path())
+        .collect();
+    dirs.sort();
+    dirs.into_iter().find_map(|d| {
+        let text = std::fs::read_to_string(d.join("site.ron")).ok()?;
+        let mut site: crate::sim::scenario::Site = ron::from_str(&text).ok()?;
+        let have: std::collections::BTreeSet<u64> =
+            site.beacons.iter().map(|b| b.address).collect();
+        if wanted.is_empty() || wanted != have {
+            return None;
+        }
+        // Its survey, as radio-fit wrote it.
+        if site.survey.is_none() {
+            site.survey = crate::model::survey::RadioSurvey::load(&d.join("survey.ron")).ok();
+        }
+        Some(site)
+    })
+}
+
+/// A recorded walk simulated with the site it was recorded in: the receivers as beacons,
+/// and the shipped room's floor plan, walls and survey when its receivers match (the survey
+/// given by `args.radio_calibration` instead, if any). Returns it and the readings used.
+pub fn recorded_simulation(
+    track: &Path,
+    devices: &Path,
+    args: &RecordedArgs,
+) -> anyhow::Result<(crate::sim::recorded::Simulated, usize)> {
+    use crate::sim::recorded;
+    let dev = recorded::load_devices(devices).map_err(anyhow::Error::msg)?;
+    let (readings, notes) = recorded::load_track(track, &dev).map_err(anyhow::Error::msg)?;
+    for n in &notes {
+        eprintln!("pns-station: {n}");
+    }
+    for (what, v, limit) in [
+        ("--stride-error", args.stride_error, 0.5),
+        ("--heading-bias-deg", args.heading_bias_deg, 90.0),
+    ] {
+        if let Some(v) = v
+            && !(v.is_finite() && v.abs() <= limit)
+        {
+            bail!("{what} {v} must be within ±{limit}");
+        }
+    }
+    let room = shipped_room(&dev);
+    let survey = match &args.radio_calibration {
+        Some(p) => Some(crate::model::survey::RadioSurvey::load(p).map_err(anyhow::Error::msg)?),
+        None => room.as_ref().and_then(|r| r.survey.clone()),
+    };
+    let name = track
+        .file_name()
+        .and_then(|n| n.to_str())
+        .map_or("track", |n| n.split('.').next().unwrap_or(n))
+        .to_owned();
+    let mut sim = recorded::simulate(
+        &dev,
+        &readings,
+        &recorded::Options {
+            seed: args.seed,
+            stride_error: args.stride_error,
+            heading_bias_deg: args.heading_bias_deg,
+            stride_m: crate::algo::stride::DEFAULT_STRIDE_M,
+            name,
+        },
+    );
+    sim.site.site.survey = survey;
+    if let Some(room) = room {
+        sim.site.site.floor_plan = room.floor_plan;
+        sim.site.site.walls = room.walls;
+    }
+    Ok((sim, readings.len()))
+}
+
+/// `simulate --recorded-track TRACK --devices DEV --out LOG`: the log, `LOG.truth.json` and
+/// `LOG.site.ron`. Bad input writes nothing.
+pub fn recorded_to_log(
+    track: &Path,
+    devices: &Path,
+    out: &Path,
+    args: &RecordedArgs,
+) -> anyhow::Result<()> {
+    let (sim, readings) = recorded_simulation(track, devices, args)?;
+    let site = sim.site;
+    let name = site.name.clone();
+    let ron_text =
+        ron::ser::to_string_pretty(&site, ron::ser::PrettyConfig::default()).context("site")?;
+    let json = serde_json::to_vec(&sim.truth).context("truth")?;
+    let (log, json) = if is_gz(out) {
+        (gzip(&sim.log), gzip(&json))
+    } else {
+        (sim.log, json)
+    };
+    let truth_path = truth_path(out);
+    let site_path = site_path(out);
+    write_atomically(out, &log).with_context(|| format!("cannot write {}", out.display()))?;
+    write_atomically(&truth_path, &json)
+        .with_context(|| format!("cannot write {}", truth_path.display()))?;
+    write_atomically(&site_path, ron_text.as_bytes())
+        .with_context(|| format!("cannot write {}", site_path.display()))?;
+    eprintln!(
+        "pns-station: recorded track {name}: {readings} readings, stride error {:+.3}, compass \
+         bias {:+.1}°, radio {}: {} bytes to {}, truth in {}, site in {}",
+        sim.errors.0,
+        sim.errors.1,
+        if site.site.survey.is_some() {
+            "surveyed"
+        } else {
+            "not surveyed"
+        },
+        log.len(),
+        out.display(),
+        truth_path.display(),
+        site_path.display()
+    );
+    Ok(())
+}
+
+/// `radio-fit TRACK... --devices DEV --out FILE`: the site's radio fitted to recorded walks.
+pub fn radio_fit(tracks: &[std::path::PathBuf], devices: &Path, out: &Path) -> anyhow::Result<()> {
+    use crate::model::survey::{SurveyReading, fit};
+    use crate::sim::recorded;
+    let dev = recorded::load_devices(devices).map_err(anyhow::Error::msg)?;
+    let mut all = Vec::new();
+    let mut sources = Vec::new();
+    for (session, t) in tracks.iter().enumerate() {
+        let (readings, notes) = recorded::load_track(t, &dev).map_err(anyhow::Error::msg)?;
+        for n in &notes {
+            eprintln!("pns-station: {n}");
+        }
+        all.extend(readings.iter().map(|r| SurveyReading {
+            beacon: r.receiver,
+            beacon_pos: dev.receivers[r.receiver].pos,
+            unit_pos: r.truth,
+            rssi_dbm: f64::from(r.rssi_dbm),
+            t_s: r.t_unix_s,
+            session,
+        }));
+        sources.push(
+            t.file_name()
+                .map_or_else(String::new, |n| n.to_string_lossy().into_owned()),
+        );
+    }
+    let macs: Vec<String> = dev.receivers.iter().map(|r| r.mac.clone()).collect();
+    let Some(mut survey) = fit(&all, &macs) else {
+        bail!(
+            "{} readings from {} tracks are too few to fit (at least 50, from three receivers)",
+            all.len(),
+            tracks.len()
+        );
+    };
+    survey.sources = sources;
+    write_atomically(out, survey.to_ron().as_bytes())
+        .with_context(|| format!("cannot write {}", out.display()))?;
+    eprintln!(
+        "pns-station: radio of {} readings: P0 {:.1} dBm, exponent {:.2}, sigma {:.1} dB \
+         ({:.1} % beyond 2 sigma), readings independent over {:.1} s, offsets {:+.1}..{:+.1} \
+         dB; survey in {}",
+        survey.readings,
+        survey.p0_dbm,
+        survey.exponent,
+        survey.sigma_db,
+        survey.beyond_2_sigma * 100.0,
+        survey.correlation_s,
+        survey
+            .beacons
+            .iter()
+            .map(|b| b.offset_db)
+            .fold(f64::INFINITY, f64::min),
+        survey
+            .beacons
+            .iter()
+            .map(|b| b.offset_db)
+            .fold(f64::NEG_INFINITY, f64::max),
+        out.display()
+    );
+    Ok(())
+}

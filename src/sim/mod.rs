@@ -5,10 +5,12 @@
 //! * [`body`]: what a wearer's accelerometer feels;
 //! * [`unit`]: the wearer unit's firmware;
 //! * [`network`]: radio, beacons and station node, in time order;
-//! * [`truth`]: what really happened.
+//! * [`truth`]: what really happened;
+//! * [`recorded`]: a recorded walk with real RSSI as the source instead of a scenario.
 
 pub mod body;
 pub mod network;
+pub mod recorded;
 pub mod scenario;
 pub mod truth;
 pub mod unit;

@@ -76,6 +76,9 @@ pub struct Truth {
     pub final_step_total: Vec<(u16, u32)>,
     /// BEACON_STATUS messages sent.
     pub beacon_messages: u64,
+    /// Each beacon's own radio offset as simulated, dB (beacon id, offset).
+    #[serde(default)]
+    pub beacon_offsets_db: Vec<(u16, f64)>,
 }
 
 impl Truth {
@@ -160,12 +163,13 @@ impl Truth {
             max_m: pct(1.0),
             final_m: last,
             walked_m: walked,
+            samples: errors.len(),
         })
     }
 }
 
 /// How often [`Truth::position_errors`] samples the error, s.
-pub const ERROR_SAMPLE_S: f64 = 10.0;
+pub const ERROR_SAMPLE_S: f64 = 1.0;
 
 /// Position error statistics of a track against the truth, m.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -180,4 +184,6 @@ pub struct PositionErrors {
     pub final_m: f64,
     /// Distance truly walked (along paths; walking in place goes nowhere), m.
     pub walked_m: f64,
+    /// Samples the percentiles rest on (one every [`ERROR_SAMPLE_S`]).
+    pub samples: usize,
 }

@@ -1,0 +1,628 @@
+//! A recorded walk as a simulation source: real RSSI, heard by real receivers at known
+//! positions from an emitter carried along a path known to centimetres (the format of
+//! `ble_tracks/`: a `.dev` receivers file and `.mbd` tracks), turned into the station log the
+//! network would have produced had the emitter been a wearer's unit.
+//!
+//! * The receivers become the site's beacons (named by alias, at their recorded x, y; their
+//!   MAC-48 becomes the EUI-64 address `xx:xx:xx:FF:FE:xx:xx:xx`).
+//! * The emitter becomes one wearer, starting at the track's first true position. The unit
+//!   walks the true path: a step each time the path has gone one true stride on, the heading of
+//!   travel from that step's position to the next one's, a pause where the path stands still.
+//!   Its accelerometer, compass and firmware are the simulator's own ([`super::body`],
+//!   [`super::unit`]); the unit's configured stride is off by `stride_error` (−0.08: its
+//!   strides are 8 % short) and its compass by a fixed `heading_bias_deg`, on top of the
+//!   compass's deviation curve and noise.
+//! * **Each recorded reading becomes a relay**, by that receiver, at the recorded RSSI and the
+//!   reading's own time, of the wearer's message nearest to it in time. The radio is the
+//!   recording: nothing is modelled. A receiver may relay one message twice (it reads about
+//!   twice a second, the unit steps about twice a second); a message no reading falls on is
+//!   lost, as on air. The unit treats every message as acknowledged (the recording says
+//!   nothing of acknowledgements), so it re-sends nothing.
+//! * The truth is the recorded positions.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use crate::algo::heading;
+use crate::protocol::pns::{
+    BEACON_MAINS, BeaconStatus, Body, Config, Header, Message, Packet, Relay,
+};
+use crate::protocol::xbee::{ApiMode, Frame};
+use crate::rng::Rng;
+use crate::sim::body::{Body as Physique, Motion, Pace, Placement};
+use crate::sim::scenario::{Compass, Scenario};
+use crate::sim::truth::{Truth, TruthMessage, TruthPoint};
+use crate::sim::unit::Unit;
+
+/// A fixed receiver of a recording.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Receiver {
+    /// MAC-48, 12 lower-case hex digits.
+    pub mac: String,
+    /// Position (x, y, z), m.
+    pub pos: [f64; 3],
+    /// Its name.
+    pub alias: String,
+}
+
+/// A recording's devices (the `.dev` file): the receivers, and the emitters' MACs.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Devices {
+    /// Receivers, in the file's order.
+    pub receivers: Vec<Receiver>,
+    /// Emitters' MACs.
+    pub emitters: Vec<String>,
+}
+
+impl Devices {
+    /// The receiver with this MAC.
+    #[must_use]
+    pub fn index_of(&self, mac: &str) -> Option<usize> {
+        self.receivers.iter().position(|r| r.mac == mac)
+    }
+}
+
+/// One reading of a track.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reading {
+    /// When, Unix s.
+    pub t_unix_s: f64,
+    /// The receiver (index into [`Devices::receivers`]).
+    pub receiver: usize,
+    /// RSSI, dBm.
+    pub rssi_dbm: i8,
+    /// The emitter's true position (x, y, z), m.
+    pub truth: [f64; 3],
+}
+
+/// The EUI-64 of a MAC-48 (`FF FE` in the middle), as an XBee 64-bit address.
+#[must_use]
+pub fn eui64_of_mac(mac: &str) -> Option<u64> {
+    if mac.len() != 12 || !mac.bytes().all(|b| b.is_ascii_hexdigit()) {
+        return None;
+    }
+    let v = u64::from_str_radix(mac, 16).ok()?;
+    Some(((v >> 24) << 40) | (0xFFFE << 24) | (v & 0xFF_FFFF))
+}
+
+/// The MAC-48 inside an EUI-64 made by [`eui64_of_mac`], else the EUI-64 itself, as hex:
+/// the name a survey gives a beacon.
+#[must_use]
+pub fn mac_of_address(address: u64) -> String {
+    if (address >> 24) & 0xFFFF == 0xFFFE {
+        format!("{:012x}", ((address >> 40) << 24) | (address & 0xFF_FFFF))
+    } else {
+        format!("{address:016x}")
+    }
+}
+
+/// Reads a `.dev` file: lines `Dongles:{MAC: [[x, y, z], colour, alias], ...}` (the receivers)
+/// and `Beacons:{MAC: [...], ...}` (the emitters). Errors name the file and line.
+pub fn load_devices(path: &Path) -> Result<Devices, String> {
+    let name = path.display();
+    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {name}: {e}"))?;
+    let mut d = Devices::default();
+    let mut saw_dongles = false;
+    for (i, line) in text.lines().enumerate() {
+        let line = line.trim();
+        let at = |what: &str| format!("{name}:{}: {what}", i + 1);
+        let (key, rest) = match line.split_once(':') {
+            Some((k, r)) if k == "Dongles" || k == "Beacons" => (k, r),
+            _ => continue,
+        };
+        let map: serde_json::Map<String, serde_json::Value> = serde_json::from_str(rest)
+            .map_err(|e| at(&format!("{key}: not a JSON object: {e}")))?;
+        if key == "Beacons" {
+            d.emitters
+                .extend(map.keys().map(|k| k.to_ascii_lowercase()));
+            continue;
+        }
+        saw_dongles = true;
+        for (mac, v) in map {
+            let mac = mac.to_ascii_lowercase();
+            if eui64_of_mac(&mac).is_none() {
+                return Err(at(&format!(
+                    "receiver {mac:?} is not a MAC-48 (12 hex digits)"
+                )));
+            }
+            let pos: Option<Vec<f64>> = v
+                .get(0)
+                .and_then(serde_json::Value::as_array)
+                .map(|a| a.iter().filter_map(serde_json::Value::as_f64).collect());
+            let pos = match pos.as_deref() {
+                Some([x, y, z]) if [x, y, z].iter().all(|v| v.is_finite()) => [*x, *y, *z],
+                Some([x, y]) if x.is_finite() && y.is_finite() => [*x, *y, 0.0],
+                _ => {
+                    return Err(at(&format!(
+                        "receiver {mac}: position is not [x, y, z] in m"
+                    )));
+                }
+            };
+            let alias = v
+                .get(2)
+                .and_then(serde_json::Value::as_str)
+                .map_or_else(|| mac.clone(), str::to_owned);
+            if d.index_of(&mac).is_some() {
+                return Err(at(&format!("receiver {mac} listed twice")));
+            }
+            d.receivers.push(Receiver { mac, pos, alias });
+        }
+    }
+    if !saw_dongles || d.receivers.is_empty() {
+        return Err(format!(
+            "{name}: no receivers (no \"Dongles:\" line with any)"
+        ));
+    }
+    Ok(d)
+}
+
+/// Reads a track (`.mbd`, or `.mbd.gz`): one reading a line, `unix_time_s, receiver_mac,
+/// emitter_mac, rssi_dbm, x_m, y_m, z_m` and optionally the nine numbers of the emitter's
+/// orientation. Readings are put in time order. Every reading must come from one emitter and
+/// be heard by a receiver of `devices`; errors name the file, line and problem. A reading
+/// whose RSSI no receiver can report (above 0 dBm: a corrupted record) is left out, and said
+/// in the returned notes.
+pub fn load_track(path: &Path, devices: &Devices) -> Result<(Vec<Reading>, Vec<String>), String> {
+    let name = path.display();
+    let bytes =
+        crate::replay::read_maybe_gz(path).map_err(|e| format!("cannot read {name}: {e}"))?;
+    let text = String::from_utf8(bytes).map_err(|e| format!("{name}: not text: {e}"))?;
+    let mut out = Vec::new();
+    let mut notes = Vec::new();
+    let mut emitter: Option<String> = None;
+    for (i, line) in text.lines().enumerate() {
+        let at = |what: String| format!("{name}:{}: {what}", i + 1);
+        let line = line.trim();
+        if line.is_empty() {
+            continue;
+        }
+        let f: Vec<&str> = line.split(',').map(str::trim).collect();
+        if f.len() != 7 && f.len() != 16 {
+            return Err(at(format!(
+                "{} fields; a reading has 7 (time, receiver, emitter, RSSI, x, y, z) or 16 \
+                 (with the orientation)",
+                f.len()
+            )));
+        }
+        let num = |k: usize, what: &str| -> Result<f64, String> {
+            f[k].parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| at(format!("{what} {:?} is not a number", f[k])))
+        };
+        let t = num(0, "time")?;
+        for k in 7..f.len() {
+            num(k, "orientation")?;
+        }
+        let rx = f[1].to_ascii_lowercase();
+        let receiver = devices
+            .index_of(&rx)
+            .ok_or_else(|| at(format!("receiver {rx} is not in the devices file")))?;
+        let tx = f[2].to_ascii_lowercase();
+        match &emitter {
+            None => emitter = Some(tx),
+            Some(e) if *e != tx => {
+                return Err(at(format!(
+                    "a second emitter {tx} (the track's first is {e}); one emitter a track"
+                )));
+            }
+            Some(_) => {}
+        }
+        let rssi = num(3, "RSSI")?;
+        if !(-127.0..=0.0).contains(&rssi) {
+            notes.push(at(format!(
+                "RSSI {rssi} dBm is outside -127..=0 (a corrupted reading): left out"
+            )));
+            continue;
+        }
+        out.push(Reading {
+            t_unix_s: t,
+            receiver,
+            rssi_dbm: rssi.round() as i8,
+            truth: [num(4, "x")?, num(5, "y")?, num(6, "z")?],
+        });
+    }
+    if out.is_empty() {
+        return Err(format!("{name}: the track has no readings"));
+    }
+    out.sort_by(|a, b| a.t_unix_s.total_cmp(&b.t_unix_s));
+    Ok((out, notes))
+}
+
+/// How a recorded walk is simulated.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Options {
+    /// Seed of the unit's randomness (and of the errors not given).
+    pub seed: u64,
+    /// The unit's stride error, a signed fraction (drawn within ±0.10 when `None`).
+    pub stride_error: Option<f64>,
+    /// The compass's fixed bias, degrees (drawn within ±8° when `None`).
+    pub heading_bias_deg: Option<f64>,
+    /// The walker's true stride, m.
+    pub stride_m: f64,
+    /// A name for the log (the track's file name without extensions).
+    pub name: String,
+}
+
+/// Wearer node id of the emitter.
+pub const WEARER_ID: u16 = 1;
+/// Node id of the first receiver (the others follow in the `.dev` file's order).
+pub const FIRST_BEACON_ID: u16 = 101;
+/// Steps further apart than this are a pause: the walker stood still in between, s (a slow
+/// shuffle still steps every two or three seconds).
+const LONGEST_STEP_S: f64 = 3.0;
+/// How long the step into a pause lasts, s.
+const STEP_INTO_PAUSE_S: f64 = 0.6;
+/// Path moves shorter than this are the position system's jitter, not walking, m.
+const JITTER_M: f64 = 0.05;
+/// Accelerometer sample rate of the unit, Hz.
+const RATE_HZ: f64 = 50.0;
+/// Seconds between a receiver's BEACON_STATUS messages.
+const BEACON_STATUS_S: f64 = 60.0;
+
+/// What a recorded walk becomes.
+#[derive(Clone, Debug)]
+pub struct Simulated {
+    /// The station log.
+    pub log: Vec<u8>,
+    /// The truth: the recorded positions, the true steps, every message and who relayed it.
+    pub truth: Truth,
+    /// The site and wearer, as a scenario (its `radio` is unused: the radio was recorded).
+    pub site: Scenario,
+    /// The errors the unit was given: (stride error, heading bias °).
+    pub errors: (f64, f64),
+}
+
+/// The times at which a walker of `stride_m` completes each step along the recorded path, and
+/// each step's heading of travel (map degrees, clockwise from up = +y), from the readings'
+/// true positions (relative to `t0`).
+fn step_schedule(points: &[(f64, f64, f64)], stride_m: f64) -> Vec<(f64, f64)> {
+    // The path without the position system's jitter.
+    let mut path: Vec<(f64, f64, f64)> = Vec::new();
+    for &p in points {
+        match path.last() {
+            Some(&(_, x, y)) if (p.1 - x).hypot(p.2 - y) < JITTER_M => {}
+            _ => path.push(p),
+        }
+    }
+    let mut times = Vec::new();
+    let mut walked = 0.0;
+    let mut next = stride_m;
+    for w in path.windows(2) {
+        let ((t0, x0, y0), (t1, x1, y1)) = (w[0], w[1]);
+        let d = (x1 - x0).hypot(y1 - y0);
+        while walked + d >= next {
+            let f = (next - walked) / d;
+            times.push(t0 + f * (t1 - t0));
+            next += stride_m;
+        }
+        walked += d;
+    }
+    // Each step's heading: from where it began to where it ends.
+    let at = |t: f64| -> (f64, f64) {
+        let k = path
+            .partition_point(|p| p.0 <= t)
+            .clamp(1, path.len().max(1))
+            - 1;
+        match (path.get(k), path.get(k + 1)) {
+            (Some(a), Some(b)) if b.0 > a.0 => {
+                let f = ((t - a.0) / (b.0 - a.0)).clamp(0.0, 1.0);
+                (a.1 + f * (b.1 - a.1), a.2 + f * (b.2 - a.2))
+            }
+            (Some(a), _) => (a.1, a.2),
+            _ => (0.0, 0.0),
+        }
+    };
+    let mut out = Vec::with_capacity(times.len());
+    let mut from = path.first().map_or((0.0, 0.0), |p| (p.1, p.2));
+    for &t in &times {
+        let to = at(t);
+        let h = heading::wrap_deg((to.0 - from.0).atan2(to.1 - from.1).to_degrees());
+        out.push((t, h));
+        from = to;
+    }
+    // A step's heading is the one it walks: the unit reads its compass as the step lands, so
+    // step k carries the heading from step k−1's end to its own.
+    out
+}
+
+/// Simulates a recorded walk. `beacons` gives the site the receivers make (their ids, names,
+/// addresses and positions, from [`site_beacons`]).
+#[must_use]
+pub fn simulate(devices: &Devices, readings: &[Reading], opts: &Options) -> Simulated {
+    let mut rng = Rng::new(opts.seed ^ 0x7EC0_12DE);
+    let stride_error = opts
+        .stride_error
+        .unwrap_or_else(|| 0.10 * (2.0 * rng.f64() - 1.0));
+    let bias = opts
+        .heading_bias_deg
+        .unwrap_or_else(|| 8.0 * (2.0 * rng.f64() - 1.0));
+    let t0_unix = readings.first().map_or(0.0, |r| r.t_unix_s);
+    let start_unix_s = t0_unix.floor() as i64;
+    let rel = |t: f64| t - start_unix_s as f64;
+    let points: Vec<(f64, f64, f64)> = readings
+        .iter()
+        .map(|r| (rel(r.t_unix_s), r.truth[0], r.truth[1]))
+        .collect();
+    let start = points.first().map_or((0.0, 0.0), |p| (p.1, p.2));
+    let end_s = points.last().map_or(0.0, |p| p.0) + 1.0;
+    let schedule = step_schedule(&points, opts.stride_m);
+
+    let config = Config {
+        stride_mm: ((opts.stride_m * (1.0 + stride_error)) * 1000.0)
+            .round()
+            .clamp(300.0, 1500.0) as u16,
+        ..Config::default()
+    };
+    let site = site_scenario(devices, opts, start, start_unix_s, end_s, config);
+
+    // The walk: body, compass and firmware, sampled at the unit's rate.
+    let mut body = Physique::new(Placement::Chest, rng.next_u64());
+    let mut unit = Unit::new(WEARER_ID, (rng.below(3_600_000)) as u32, 0, config, false);
+    let compass = Compass::default();
+    let mut messages: Vec<(f64, Message)> = Vec::new();
+    let mut truth = Truth {
+        scenario: opts.name.clone(),
+        seed: opts.seed,
+        start_unix_s,
+        ..Truth::default()
+    };
+    let mut next = 0usize; // the next scheduled step
+    let mut heading_deg = schedule.first().map_or(0.0, |s| s.1);
+    let mut pause_from = f64::INFINITY;
+    let tick = 1.0 / RATE_HZ;
+    let mut out = Vec::new();
+    let mut k = 0u64;
+    loop {
+        let t = k as f64 * tick;
+        if t > end_s {
+            break;
+        }
+        k += 1;
+        if t >= pause_from {
+            body.set_motion(Motion::Sitting);
+            pause_from = f64::INFINITY;
+        }
+        if let Some(&(ts, h)) = schedule.get(next)
+            && t + 0.5 * tick >= ts
+        {
+            // This step begins now (its heel strike): its length is the time to the next
+            // one, or a short step into standing still when the walker pauses in between.
+            let gap = schedule.get(next + 1).map_or(f64::INFINITY, |n| n.0 - ts);
+            let to_rest = gap > LONGEST_STEP_S;
+            let len = if to_rest { STEP_INTO_PAUSE_S } else { gap };
+            if body.motion() != Motion::Walking {
+                body.set_motion(Motion::Walking);
+            }
+            body.set_pace(Some(Pace {
+                step_s: len,
+                to_rest,
+            }));
+            if to_rest {
+                // (From this sample: the body's step runs from here.)
+                pause_from = t + len;
+            }
+            heading_deg = h;
+            next += 1;
+        }
+        let (a, began) = body.sample(t);
+        if began {
+            truth.step_times.push((WEARER_ID, t));
+        }
+        let magnetic = heading_deg;
+        let read = |rng: &mut Rng| {
+            let th = magnetic.to_radians();
+            let dev = compass.amplitude_deg * (th + compass.phase_deg.to_radians()).sin()
+                + compass.second_deg * (2.0 * th).sin();
+            heading::wrap_deg(magnetic + bias + dev + compass.noise_deg * rng.normal())
+        };
+        let h1 = read(&mut rng);
+        out.clear();
+        unit.sample(t, a, (h1, None), 4000, &mut out);
+        for m in out.drain(..) {
+            unit.acknowledged(&m);
+            messages.push((t, m));
+        }
+    }
+
+    // The radio: each reading relays the message nearest to it in time.
+    let mode = ApiMode::Escaped;
+    let addresses: Vec<u64> = site.site.beacons.iter().map(|b| b.address).collect();
+    let mut seqs: Vec<u16> = (0..devices.receivers.len())
+        .map(|_| (rng.next_u64() & 0xFFFF) as u16)
+        .collect();
+    let boots: Vec<u32> = (0..devices.receivers.len())
+        .map(|_| rng.below(3_600_000) as u32)
+        .collect();
+    let mut heard: Vec<Vec<(u16, i8)>> = vec![Vec::new(); messages.len()];
+    let mut frames: Vec<(f64, Vec<u8>)> = Vec::with_capacity(readings.len() + 64);
+    let mut scratch = Vec::new();
+    for r in readings {
+        let t = rel(r.t_unix_s);
+        let Some(i) = nearest(&messages, t) else {
+            continue;
+        };
+        let id = FIRST_BEACON_ID + r.receiver as u16;
+        heard[i].push((id, r.rssi_dbm));
+        let relay = Packet::Relay(Relay {
+            header: Header {
+                node: id,
+                seq: seqs[r.receiver],
+                time_ms: boots[r.receiver].wrapping_add((t * 1000.0) as u32),
+            },
+            rssi_dbm: r.rssi_dbm,
+            inner: messages[i].1,
+        });
+        seqs[r.receiver] = seqs[r.receiver].wrapping_add(1);
+        scratch.clear();
+        relay.encode(&mut scratch);
+        let mut bytes = Vec::new();
+        Frame::ZigbeeRx {
+            src64: addresses[r.receiver],
+            src16: 0x1000 + r.receiver as u16 * 0x111,
+            options: 0x01,
+            data: &scratch,
+        }
+        .encode(mode, &mut bytes);
+        frames.push((t, bytes));
+        truth.track.push(TruthPoint {
+            t_s: t,
+            wearer: WEARER_ID,
+            east_m: r.truth[0],
+            north_m: r.truth[1],
+            steps: truth.step_times.iter().filter(|s| s.1 <= t).count() as u64,
+        });
+    }
+    // The receivers say they are alive, as beacons do.
+    for (b, &address) in addresses.iter().enumerate() {
+        let mut t = rng.f64() * BEACON_STATUS_S;
+        while t < end_s {
+            let m = Message {
+                header: Header {
+                    node: FIRST_BEACON_ID + b as u16,
+                    seq: seqs[b],
+                    time_ms: boots[b].wrapping_add((t * 1000.0) as u32),
+                },
+                body: Body::BeaconStatus(BeaconStatus {
+                    battery_mv: 3300,
+                    flags: BEACON_MAINS,
+                    reserved: 0,
+                }),
+            };
+            seqs[b] = seqs[b].wrapping_add(1);
+            scratch.clear();
+            m.encode(&mut scratch);
+            let mut bytes = Vec::new();
+            Frame::ZigbeeRx {
+                src64: address,
+                src16: 0x1000 + b as u16 * 0x111,
+                options: 0x01,
+                data: &scratch,
+            }
+            .encode(mode, &mut bytes);
+            frames.push((t, bytes));
+            truth.beacon_messages += 1;
+            t += BEACON_STATUS_S;
+        }
+    }
+    frames.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for ((t, m), by) in messages.iter().zip(heard) {
+        truth.messages.push(TruthMessage {
+            t_s: *t,
+            node: m.header.node,
+            seq: m.header.seq,
+            kind: m.body.kind().name().to_owned(),
+            relayed_by: by.iter().map(|h| h.0).collect(),
+            rssi_dbm: by.iter().map(|h| h.1).collect(),
+        });
+    }
+    truth.final_step_total.push((WEARER_ID, unit.step_total()));
+    if let Some(first) = truth.track.first().copied() {
+        // The walk starts where the first reading was taken.
+        truth.track.insert(0, TruthPoint { t_s: 0.0, ..first });
+    }
+
+    let header = crate::record::LogHeader {
+        version: crate::record::VERSION,
+        mode,
+        start_unix_us: start_unix_s * 1_000_000,
+        source: format!("recorded track {} seed {}", opts.name, opts.seed),
+    };
+    let mut log = header.to_bytes();
+    for (t, bytes) in &frames {
+        crate::record::write_record(&mut log, (t.max(0.0) * 1e6).round() as u64, bytes);
+    }
+    Simulated {
+        log,
+        truth,
+        site,
+        errors: (stride_error, bias),
+    }
+}
+
+/// The message sent nearest in time to `t` (messages are in time order).
+fn nearest(messages: &[(f64, Message)], t: f64) -> Option<usize> {
+    let k = messages.partition_point(|m| m.0 < t);
+    match (k.checked_sub(1), messages.get(k)) {
+        (Some(a), Some(b)) if t - messages[a].0 <= b.0 - t => Some(a),
+        (_, Some(_)) => Some(k),
+        (Some(a), None) => Some(a),
+        (None, None) => None,
+    }
+}
+
+/// The site and wearer a recording makes, as a scenario: the receivers as beacons, the
+/// emitter as one wearer with the unit's configuration.
+fn site_scenario(
+    devices: &Devices,
+    opts: &Options,
+    start: (f64, f64),
+    start_unix_s: i64,
+    end_s: f64,
+    config: Config,
+) -> Scenario {
+    use crate::sim::scenario::{Beacon, Site, Wearer};
+    let beacons = devices
+        .receivers
+        .iter()
+        .enumerate()
+        .map(|(i, r)| Beacon {
+            id: FIRST_BEACON_ID + i as u16,
+            name: r.alias.clone(),
+            address: eui64_of_mac(&r.mac).unwrap_or(i as u64),
+            east_m: r.pos[0],
+            north_m: r.pos[1],
+            height_m: Some(r.pos[2]),
+            mains: true,
+            battery_mv: 3300,
+            off_from_s: None,
+        })
+        .collect();
+    let emitter = devices.emitters.first().cloned().unwrap_or_default();
+    Scenario {
+        name: opts.name.clone(),
+        duration_s: end_s,
+        seed: opts.seed,
+        start_unix_s,
+        rate_hz: RATE_HZ,
+        api_mode: 2,
+        site: Site {
+            rotation_deg: 0.0,
+            floor_plan: None,
+            beacons,
+            walls: None,
+            survey: None,
+        },
+        radio: crate::sim::scenario::Radio::default(),
+        wearers: vec![Wearer {
+            id: WEARER_ID,
+            name: if emitter.is_empty() {
+                "Walker".to_owned()
+            } else {
+                format!("Walker ({emitter})")
+            },
+            address: eui64_of_mac(&emitter).unwrap_or(0x0013_A200_0000_0001),
+            placement: Placement::Chest,
+            stride_m: opts.stride_m,
+            compasses: vec![Compass::default()],
+            start,
+            battery_mv: 4000.0,
+            drain_mv_per_h: 0.0,
+            boot_time_ms: 0,
+            first_seq: 0,
+            config,
+            alerts: crate::model::alerts::AlertRules::default(),
+            schedule: Vec::new(),
+        }],
+    }
+}
+
+/// Counts, per receiver, the readings of a track (for checks and the survey).
+#[must_use]
+pub fn readings_per_receiver(readings: &[Reading]) -> BTreeMap<usize, usize> {
+    let mut m = BTreeMap::new();
+    for r in readings {
+        *m.entry(r.receiver).or_default() += 1;
+    }
+    m
+}
