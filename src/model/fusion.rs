@@ -39,31 +39,51 @@ use crate::rng::Rng;
 pub const DIFFUSION_M_PER_SQRT_S: f64 = 0.03;
 /// Diffusion is applied when at least this long has passed, s.
 const DIFFUSE_EVERY_S: f64 = 5.0;
-/// Regularisation bandwidth at resampling, a fraction of the cloud's spread (about what the
-/// optimal kernel gives for this many particles in two dimensions).
-const BANDWIDTH: f64 = 0.4;
 
 /// Particles per wearer.
-pub const PARTICLES: usize = 160;
-/// Spread of a particle's heading bias, degrees.
-pub const BIAS_SD_DEG: f64 = 6.0;
-/// Spread of a particle's stride scale.
-pub const SCALE_SD: f64 = 0.08;
+pub const PARTICLES: usize = 200;
+/// Spread of a particle's heading bias, degrees (a compass's residual after compensation
+/// and a unit worn a little turned: up to about ±10°).
+pub const BIAS_SD_DEG: f64 = 8.0;
+/// Spread of a particle's stride scale (a configured stride is seldom more than 10 % off).
+pub const SCALE_SD: f64 = 0.07;
 /// Per-step heading noise, degrees.
-const STEP_HEADING_SD_DEG: f64 = 4.0;
+const STEP_HEADING_SD_DEG: f64 = 3.0;
 /// Per-step length noise, fraction of the stride.
 const STEP_LENGTH_SD: f64 = 0.1;
+/// Per-step position noise, m (a step is not a straight stride: sway, a sidestep).
+const STEP_POSITION_SD_M: f64 = 0.02;
+/// Jitter at resampling: position (m), heading bias (degrees), stride scale. Fixed, not in
+/// proportion to the cloud: a cloud spread by weak radio must not be spread further.
+const JITTER_M: f64 = 0.1;
+const JITTER_BIAS_DEG: f64 = 1.0;
+const JITTER_SCALE: f64 = 0.02;
+/// A beacon's offset is learnt while tracking as the mean residual at the estimate, over its
+/// independent readings and this many more of none (a prior that holds to the survey, or to
+/// none, until the beacon has been heard at length).
+const OFFSET_PRIOR: f64 = 100.0;
+/// Offsets are learnt only while the estimate's spread is below this, m (an estimate that
+/// is unsure would teach the beacons its own error).
+const LEARN_SPREAD_M: f64 = 1.5;
+/// The most the on-line offset strays from the surveyed one, dB.
+const OFFSET_MAX_DB: f64 = 6.0;
 /// Per-step chances of starting and of stopping to step in place: rare to start, so that
 /// without a beacon in range the estimate follows the steps (the cloud's mean is not split
 /// between "walked on" and "stayed"), and the beacons single out the particles that stayed.
 const ENTER_IN_PLACE: f64 = 0.005;
 const LEAVE_IN_PLACE: f64 = 0.03;
-/// Chance that a measurement is an outlier (the heavy tail).
-const OUTLIER: f64 = 0.05;
+/// How long one beacon's readings of a wearer take to amount to one independent reading, s,
+/// when no survey says: the integrated autocorrelation time of the residuals of the real
+/// 2.4 GHz recordings in `ble_tracks/` (3.2 s: correlation 0.34 within half a second, about
+/// 0.2 up to 3 s, under 0.05 past 8 s; `pns-station radio-fit` measures it for a site).
+pub const CORRELATION_S: f64 = 3.2;
+/// Share of its weight a particle keeps when its step went through a wall (walls are soft:
+/// a map is never exact, and a particle must be able to come back).
+const THROUGH_WALL: f64 = 0.3;
 /// A proximity pull at least this long is kept as a mark, m.
 pub const FIX_MIN_M: f64 = 0.3;
-/// Weight of a particle outside the building when a beacon hears the wearer (they may be in
-/// the garden, but seldom are).
+/// Share of its weight a particle keeps when it steps out of the building (a wearer may go
+/// into the garden, but seldom does; being outside is not penalised again at every step).
 const OUTSIDE: f64 = 0.5;
 /// A still wearer's corrected track gets a point at least this often, s.
 pub const POINT_EVERY_S: f64 = 60.0;
@@ -83,16 +103,21 @@ pub struct RadioModel {
     /// a wearer far away is heard only when the fading happens to be kind, so RSSIs near it
     /// are read as censored, not as ranges.
     pub sensitivity_dbm: f64,
+    /// How long one beacon's readings take to amount to one independent reading, s.
+    pub correlation_s: f64,
 }
 
 impl Default for RadioModel {
-    /// Typical indoor values (walls, furniture, people).
+    /// Indoor 2.4 GHz as the real recordings of `ble_tracks/` show it (fitted in 3-D over
+    /// their 11,571 readings: P0 −59.3 dBm, n 1.70, σ 5.35 dB, readings independent over
+    /// 3.2 s), until a site's own fit or survey replaces it.
     fn default() -> Self {
         Self {
-            p0_dbm: -45.0,
-            exponent: 3.0,
-            sigma_db: 5.0,
+            p0_dbm: -59.3,
+            exponent: 1.7,
+            sigma_db: 5.35,
             sensitivity_dbm: -100.0,
+            correlation_s: CORRELATION_S,
         }
     }
 }
@@ -101,25 +126,46 @@ impl RadioModel {
     /// The RSSI expected at `d_m`.
     #[must_use]
     pub fn expected_dbm(&self, d_m: f64) -> f64 {
-        self.p0_dbm - 10.0 * self.exponent * d_m.max(0.5).log10()
+        self.expected_d2(d_m * d_m)
     }
 
-    /// The likelihood of hearing `rssi_dbm` at a squared distance `d2_m2` (no square root on
-    /// the hot path): the model's Gaussian, given that it was heard at all (above the
-    /// sensitivity), with a heavy tail for outliers.
+    /// The RSSI expected at a squared distance.
+    fn expected_d2(&self, d2_m2: f64) -> f64 {
+        self.p0_dbm - 5.0 * self.exponent * d2_m2.max(0.25).log10()
+    }
+
+    /// The log-likelihood of hearing `rssi_dbm` at a squared distance `d2_m2` (no square
+    /// root on the hot path), up to a constant: Student's t with [`NU`] degrees of freedom
+    /// about the model (real 2.4 GHz readings have tails far heavier than a Gaussian's: a
+    /// body in the way, a reflection), given that it was heard at all (above the
+    /// sensitivity: a far wearer is heard only on kind fades).
     #[must_use]
-    pub fn likelihood_d2(&self, d2_m2: f64, rssi_dbm: f64) -> f64 {
-        let mu = self.p0_dbm - 5.0 * self.exponent * d2_m2.max(0.25).log10();
+    pub fn log_likelihood_d2(&self, d2_m2: f64, rssi_dbm: f64) -> f64 {
+        let mu = self.expected_d2(d2_m2);
         let z = (rssi_dbm - mu) / self.sigma_db;
         let margin = (mu - self.sensitivity_dbm) / self.sigma_db;
         let heard = if margin > 4.0 {
-            1.0
+            0.0
         } else {
-            normal_cdf(margin).max(1e-3)
+            normal_cdf(margin).max(1e-3).ln()
         };
-        let gauss = (-0.5 * z * z).exp() / (self.sigma_db * (2.0 * std::f64::consts::PI).sqrt());
-        (1.0 - OUTLIER) * gauss / heard + OUTLIER / 60.0
+        -0.5 * (NU + 1.0) * (z * z / NU).ln_1p() - heard
     }
+}
+
+/// Degrees of freedom of the measurement's Student's t.
+pub const NU: f64 = 4.0;
+
+/// The unit's height above the floor when a site's survey does not say, m (worn at the waist).
+pub const UNIT_HEIGHT_M: f64 = 1.0;
+
+/// What the site knows of one beacon's radio.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BeaconRadio {
+    /// Its surveyed offset from the site's P0, dB.
+    pub offset_db: f64,
+    /// Its height above the unit's, m.
+    pub dz_m: f64,
 }
 
 /// The standard normal distribution function (Abramowitz and Stegun 7.1.26, |error| < 1.5e-7).
@@ -165,8 +211,9 @@ struct PairStats {
 }
 
 /// A (wearer, beacon) pair is uncensored when the beacon relayed at least this share of the
-/// wearer's messages.
-pub const UNCENSORED_SHARE: f64 = 0.95;
+/// wearer's messages (real receivers miss about one reading in eight even close by; near
+/// their sensitivity the share falls away fast).
+pub const UNCENSORED_SHARE: f64 = 0.75;
 /// Relays a pair needs before it counts.
 const PAIR_MIN: f64 = 30.0;
 
@@ -183,7 +230,7 @@ impl RadioCalibration {
         beacon: u16,
         d_m: f64,
         rssi_dbm: f64,
-    ) -> Option<RadioModel> {
+    ) -> Option<(RadioModel, std::collections::BTreeMap<u16, f64>)> {
         let p = self.pairs.entry((wearer, beacon)).or_default();
         p.d_m = d_m;
         p.n += 1.0;
@@ -191,7 +238,7 @@ impl RadioCalibration {
         p.sum_sq += rssi_dbm * rssi_dbm;
         self.relays += 1;
         if self.relays.is_multiple_of(200) {
-            self.fit()
+            self.fit_with_offsets()
         } else {
             None
         }
@@ -204,51 +251,94 @@ impl RadioCalibration {
     }
 
     /// The fit, when at least three uncensored pairs span enough distance and it is physical
-    /// (exponent 1.5–5, P0 between −70 and −20 dBm).
+    /// (exponent 0.8–5: real 2.4 GHz indoors fits 1.2–1.8; P0 between −85 and −20 dBm).
     #[must_use]
     pub fn fit(&self) -> Option<RadioModel> {
-        let good: Vec<&PairStats> = self
+        self.fit_with_offsets().map(|f| f.0)
+    }
+
+    /// The fit and each beacon's own offset from it (dB, zero-mean over the beacons fitted):
+    /// a line per beacon through its pairs' mean RSSIs against log-distance, one slope for
+    /// all, least squares weighted by the pairs' counts. σ is the readings' spread about it.
+    #[must_use]
+    pub fn fit_with_offsets(&self) -> Option<(RadioModel, std::collections::BTreeMap<u16, f64>)> {
+        let good: Vec<(u16, &PairStats)> = self
             .pairs
             .iter()
             .filter(|((w, _), p)| {
                 let sent = self.messages.get(w).copied().unwrap_or(0) as f64;
                 p.n >= PAIR_MIN && sent > 0.0 && p.n / sent >= UNCENSORED_SHARE
             })
-            .map(|(_, p)| p)
+            .map(|((_, b), p)| (*b, p))
             .collect();
         if good.len() < 3 {
             return None;
         }
-        let (mut sw, mut sx, mut sy, mut sxx, mut sxy, mut within, mut dof) =
-            (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-        for p in &good {
-            let x = p.d_m.max(0.5).log10();
+        let beacons: Vec<u16> = {
+            let mut v: Vec<u16> = good.iter().map(|g| g.0).collect();
+            v.dedup();
+            v.sort_unstable();
+            v.dedup();
+            v
+        };
+        let nb = beacons.len();
+        let idx = |b: u16| beacons.binary_search(&b).unwrap_or(0);
+        // The slope needs distances that differ within some beacon's pairs.
+        let (mut sw, mut sx, mut sxx) = (vec![0.0; nb], vec![0.0; nb], vec![0.0; nb]);
+        for (b, p) in &good {
+            let x = -10.0 * p.d_m.max(0.5).log10();
+            let i = idx(*b);
+            sw[i] += p.n;
+            sx[i] += p.n * x;
+            sxx[i] += p.n * x * x;
+        }
+        let spread: f64 =
+            (0..nb).map(|i| sxx[i] - sx[i] * sx[i] / sw[i]).sum::<f64>() / sw.iter().sum::<f64>();
+        if spread < 1.0 {
+            return None; // all at one distance from each beacon: the slope is unknown
+        }
+        let m = nb + 1;
+        let mut a = vec![vec![0.0; m + 1]; m];
+        for (b, p) in &good {
+            let (i, j) = (idx(*b), nb);
+            let x = -10.0 * p.d_m.max(0.5).log10();
             let mean = p.sum / p.n;
-            sw += p.n;
-            sx += p.n * x;
-            sy += p.n * mean;
-            sxx += p.n * x * x;
-            sxy += p.n * x * mean;
-            within += p.sum_sq - p.n * mean * mean;
-            dof += p.n - 1.0;
+            a[i][i] += p.n;
+            a[i][j] += p.n * x;
+            a[j][i] += p.n * x;
+            a[j][j] += p.n * x * x;
+            a[i][m] += p.n * mean;
+            a[j][m] += p.n * x * mean;
         }
-        let vx = sxx / sw - (sx / sw).powi(2);
-        if vx < 0.01 {
-            return None; // all at one distance: the slope is unknown
+        let sol = super::survey::solve(a)?;
+        let exponent = sol[nb];
+        let p0 = sol[..nb].iter().sum::<f64>() / nb as f64;
+        let (mut sq, mut count) = (0.0, 0.0);
+        for (b, p) in &good {
+            let x = -10.0 * p.d_m.max(0.5).log10();
+            let mean = p.sum / p.n;
+            let r = mean - (sol[idx(*b)] + exponent * x);
+            // Readings about the pair's mean, and the pair's mean about the line.
+            sq += p.sum_sq - p.n * mean * mean + p.n * r * r;
+            count += p.n;
         }
-        let slope = (sxy / sw - (sx / sw) * (sy / sw)) / vx;
-        let intercept = sy / sw - slope * sx / sw;
-        let exponent = -slope / 10.0;
-        let sigma = (within / dof.max(1.0)).max(0.0).sqrt();
-        ((1.5..=5.0).contains(&exponent) && (-70.0..=-20.0).contains(&intercept)).then_some(
+        let sigma = (sq / count.max(1.0)).max(0.0).sqrt();
+        let offsets = beacons
+            .iter()
+            .enumerate()
+            .map(|(i, b)| (*b, sol[i] - p0))
+            .collect();
+        ((0.8..=5.0).contains(&exponent) && (-85.0..=-20.0).contains(&p0)).then_some((
             RadioModel {
-                p0_dbm: intercept,
+                p0_dbm: p0,
                 exponent,
                 // Rounded RSSIs and a person moving in a chair: never tighter than 2 dB.
-                sigma_db: sigma.clamp(2.0, 10.0),
+                sigma_db: sigma.clamp(2.0, 12.0),
                 sensitivity_dbm: -100.0,
+                correlation_s: CORRELATION_S,
             },
-        )
+            offsets,
+        ))
     }
 }
 
@@ -297,6 +387,14 @@ pub struct Fusion {
     start: (f64, f64),
     last_was_step: bool,
     diffused_s: f64,
+    /// When each beacon last heard the wearer, s.
+    last_heard: std::collections::BTreeMap<u16, f64>,
+    /// Each beacon's offset as learnt while tracking, beyond the survey's, dB.
+    offsets: std::collections::BTreeMap<u16, f64>,
+    /// Per beacon: the weighted sum of residuals behind it, and the weights.
+    offset_sums: std::collections::BTreeMap<u16, (f64, f64)>,
+    /// Per-particle log-likelihoods of the measurement at hand (kept to spare allocations).
+    scratch: Vec<f64>,
 }
 
 impl Fusion {
@@ -310,6 +408,10 @@ impl Fusion {
             start: self.start,
             last_was_step: self.last_was_step,
             diffused_s: self.diffused_s,
+            last_heard: self.last_heard.clone(),
+            offsets: self.offsets.clone(),
+            offset_sums: self.offset_sums.clone(),
+            scratch: Vec::new(),
         }
     }
 
@@ -336,6 +438,10 @@ impl Fusion {
             start,
             last_was_step: false,
             diffused_s: f64::NEG_INFINITY,
+            last_heard: std::collections::BTreeMap::new(),
+            offsets: std::collections::BTreeMap::new(),
+            offset_sums: std::collections::BTreeMap::new(),
+            scratch: Vec::with_capacity(PARTICLES),
         }
     }
 
@@ -373,9 +479,22 @@ impl Fusion {
         self.last_was_step = from_step;
     }
 
-    /// One step of `stride_m` at map heading `map_heading_deg` (clockwise from the map's up).
-    pub fn step(&mut self, t_s: f64, stride_m: f64, map_heading_deg: f64) {
+    /// One step of `stride_m` at map heading `map_heading_deg` (clockwise from the map's up);
+    /// a particle whose step goes through one of the site's `walls` keeps [`THROUGH_WALL`] of
+    /// its weight, one that steps out of the building's outline `bounds` [`OUTSIDE`].
+    pub fn step(
+        &mut self,
+        t_s: f64,
+        stride_m: f64,
+        map_heading_deg: f64,
+        walls: Option<&super::survey::Walls>,
+        bounds: Option<[f64; 4]>,
+    ) {
+        let inside = |e: f64, n: f64| {
+            bounds.is_none_or(|[e0, n0, e1, n1]| (e0..=e1).contains(&e) && (n0..=n1).contains(&n))
+        };
         let rng = &mut self.rng;
+        let mut hit = false;
         for p in &mut self.particles {
             let switch = if p.in_place {
                 LEAVE_IN_PLACE
@@ -391,8 +510,23 @@ impl Fusion {
             let (nh, nl) = normal_pair(rng);
             let h = (map_heading_deg + p.bias_deg + STEP_HEADING_SD_DEG * nh).to_radians();
             let len = stride_m * p.scale * (1.0 + STEP_LENGTH_SD * nl).max(0.0);
-            p.east += len * h.sin();
-            p.north += len * h.cos();
+            let from = (p.east, p.north);
+            let (ne, nn) = normal_pair(rng);
+            p.east += len * h.sin() + STEP_POSITION_SD_M * ne;
+            p.north += len * h.cos() + STEP_POSITION_SD_M * nn;
+            if let Some(w) = walls
+                && w.blocked(from, (p.east, p.north))
+            {
+                p.w *= THROUGH_WALL;
+                hit = true;
+            }
+            if inside(from.0, from.1) && !inside(p.east, p.north) {
+                p.w *= OUTSIDE;
+                hit = true;
+            }
+        }
+        if hit {
+            self.resample_if_needed();
         }
         self.push_point(t_s, true);
     }
@@ -415,6 +549,11 @@ impl Fusion {
 
     /// A beacon at `beacon_pos` heard the wearer at `rssi_dbm`. Returns the spread after, and
     /// the distance from the estimate to the beacon (for the radio fit).
+    ///
+    /// Readings of one beacon close together in time are not independent (the fading and a
+    /// body in the way change over about [`CORRELATION_S`]), so a reading counts for the
+    /// share of that time since the beacon's previous one: two readings a second weigh as
+    /// one a second would.
     pub fn observe(
         &mut self,
         t_s: f64,
@@ -422,13 +561,19 @@ impl Fusion {
         beacon_pos: (f64, f64),
         rssi_dbm: f64,
         radio: &RadioModel,
-        bounds: Option<[f64; 4]>,
+        beacon_radio: BeaconRadio,
     ) -> (f64, f64) {
-        let proximity = rssi_dbm >= radio.expected_dbm(PROXIMITY_M);
+        let learnt = self.offsets.get(&beacon).copied().unwrap_or(0.0);
+        let rssi = rssi_dbm - beacon_radio.offset_db - learnt;
+        let proximity = rssi >= radio.expected_dbm(PROXIMITY_M);
         let before = if proximity {
             self.estimate().0
         } else {
             (0.0, 0.0)
+        };
+        let weight = match self.last_heard.insert(beacon, t_s) {
+            Some(prev) => ((t_s - prev) / radio.correlation_s.max(0.01)).clamp(0.0, 1.0),
+            None => 1.0,
         };
         // Between steps a wearer still shifts about a little, and the estimate must stay
         // open to being wrong: the particles diffuse with time.
@@ -440,6 +585,9 @@ impl Fusion {
         } else {
             0.0
         };
+        let dz2 = beacon_radio.dz_m * beacon_radio.dz_m;
+        let mut best = f64::NEG_INFINITY;
+        self.scratch.clear();
         for p in &mut self.particles {
             if sd > 0.0 {
                 let (ne, nn) = normal_pair(&mut self.rng);
@@ -447,15 +595,31 @@ impl Fusion {
                 p.north += sd * nn;
             }
             let (de, dn) = (p.east - beacon_pos.0, p.north - beacon_pos.1);
-            p.w *= radio.likelihood_d2(de * de + dn * dn, rssi_dbm);
-            if let Some([e0, n0, e1, n1]) = bounds
-                && !(e0..=e1).contains(&p.east) | !(n0..=n1).contains(&p.north)
-            {
-                p.w *= OUTSIDE;
+            let ll = weight * radio.log_likelihood_d2(de * de + dn * dn + dz2, rssi);
+            best = best.max(ll);
+            self.scratch.push(ll);
+        }
+        if best.is_finite() {
+            for (p, ll) in self.particles.iter_mut().zip(&self.scratch) {
+                p.w *= (ll - best).exp();
             }
         }
         self.resample_if_needed();
         let (after, spread) = self.estimate();
+        // The beacon's offset, learnt from what it reads where the estimate is (the
+        // dead-reckoned geometry pins the estimate better than any one reading), within
+        // [`OFFSET_MAX_DB`] of the survey's.
+        let (de, dn) = (after.0 - beacon_pos.0, after.1 - beacon_pos.1);
+        let expected = radio.expected_dbm((de * de + dn * dn + dz2).sqrt());
+        if spread < LEARN_SPREAD_M && rssi - radio.sensitivity_dbm > 2.0 * radio.sigma_db {
+            // The mean residual beyond the survey's offset, over the independent readings so
+            // far and [`OFFSET_PRIOR`] more of none (the survey's word weighs that much).
+            let (sum, n) = self.offset_sums.entry(beacon).or_default();
+            *sum += weight * (rssi + learnt - expected);
+            *n += weight;
+            let o = (*sum / (*n + OFFSET_PRIOR)).clamp(-OFFSET_MAX_DB, OFFSET_MAX_DB);
+            self.offsets.insert(beacon, o);
+        }
         if proximity {
             let pull = (after.0 - before.0).hypot(after.1 - before.1);
             if pull >= FIX_MIN_M {
@@ -509,19 +673,15 @@ impl Fusion {
                 ..self.particles[n - 1]
             });
         }
-        // Regularise: jitter in proportion to the cloud's own spread (the kernel bandwidth of
-        // a regularised particle filter, about 0.4 σ for 160 particles in two dimensions)
-        // keeps the cloud from collapsing onto copies of a few particles, which would then
-        // stay put whatever the beacons say.
-        let ((_, _), spread) = self.estimate();
-        let h = BANDWIDTH * spread / std::f64::consts::SQRT_2 + 0.02;
+        // Regularise: a jitter keeps the cloud from collapsing onto copies of a few
+        // particles, which would then stay put whatever the beacons say.
         for p in &mut next {
             let (ne, nn) = normal_pair(&mut self.rng);
             let (nb, ns) = normal_pair(&mut self.rng);
-            p.east += h * ne;
-            p.north += h * nn;
-            p.bias_deg += 0.3 * nb;
-            p.scale += 0.005 * ns;
+            p.east += JITTER_M * ne;
+            p.north += JITTER_M * nn;
+            p.bias_deg += JITTER_BIAS_DEG * nb;
+            p.scale += JITTER_SCALE * ns;
         }
         self.particles = next;
     }
@@ -605,6 +765,8 @@ struct Runner {
     rotation_deg: f64,
     filter: Fusion,
     radio: RadioModel,
+    /// The beacons' offsets fitted at the wearers' starts, in force.
+    start_offsets: std::sync::Arc<std::collections::BTreeMap<u16, f64>>,
     next: usize,
     checkpoints: Vec<Checkpoint>,
 }
@@ -615,6 +777,7 @@ struct Checkpoint {
     /// The filter without its track and marks...
     filter: Fusion,
     radio: RadioModel,
+    start_offsets: std::sync::Arc<std::collections::BTreeMap<u16, f64>>,
     /// ...which are kept as their lengths and the track's last point (later corrections may
     /// move that point).
     track_len: usize,
@@ -632,6 +795,7 @@ impl Runner {
             rotation_deg,
             filter: Fusion::new(config.start, u64::from(config.id)),
             radio: RadioModel::default(),
+            start_offsets: std::sync::Arc::default(),
             next: 0,
             checkpoints: Vec::new(),
         }
@@ -652,6 +816,7 @@ impl Runner {
         );
         self.filter = c.filter.clone();
         self.radio = c.radio;
+        self.start_offsets = c.start_offsets.clone();
         self.next = c.next;
         // Keep what was drawn up to the checkpoint, as it was then.
         self.filter.track = track;
@@ -671,13 +836,14 @@ impl Runner {
                     next: self.next,
                     filter: self.filter.clone_core(),
                     radio: self.radio,
+                    start_offsets: self.start_offsets.clone(),
                     track_len: self.filter.track.len(),
                     track_last: self.filter.track.last().copied(),
                     marks: self.filter.fixes.len(),
                 });
             }
             match log.get(self.next) {
-                Some(Input::Step(i)) => self.step(w, *i as usize),
+                Some(Input::Step(i)) => self.step(w, st, *i as usize),
                 Some(Input::Relay {
                     t_s,
                     pos,
@@ -690,12 +856,19 @@ impl Runner {
                         (f64::from(pos.0), f64::from(pos.1)),
                         f64::from(*rssi_dbm),
                         &self.radio,
-                        st.site_bounds,
+                        {
+                            let mut b = st.beacon_radio.get(beacon).copied().unwrap_or_default();
+                            b.offset_db += self.start_offsets.get(beacon).copied().unwrap_or(0.0);
+                            b
+                        },
                     );
                 }
                 Some(Input::Radio(k)) => {
                     if let Some(r) = st.radio_history.get(*k as usize) {
                         self.radio = *r;
+                    }
+                    if let Some(o) = st.radio_offsets.get(*k as usize) {
+                        self.start_offsets = o.clone();
                     }
                 }
                 None => {}
@@ -704,7 +877,7 @@ impl Runner {
         }
     }
 
-    fn step(&mut self, w: &super::WearerState, i: usize) {
+    fn step(&mut self, w: &super::WearerState, st: &super::Station, i: usize) {
         let Some(ev) = w.steps.get(i) else {
             return;
         };
@@ -715,7 +888,13 @@ impl Runner {
         {
             self.filter.bridge(delta, k);
         }
-        self.filter.step(ev.t_s, self.config.stride_m, heading);
+        self.filter.step(
+            ev.t_s,
+            self.config.stride_m,
+            heading,
+            st.walls.as_deref(),
+            st.site_bounds,
+        );
     }
 }
 

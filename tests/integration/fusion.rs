@@ -7,7 +7,7 @@
 use std::path::PathBuf;
 use std::process::Command;
 
-use pns_station::model::fusion::{Fusion, RadioCalibration, RadioModel, normal_cdf};
+use pns_station::model::fusion::{BeaconRadio, Fusion, RadioCalibration, RadioModel, normal_cdf};
 use serde_json::Value;
 
 fn root() -> PathBuf {
@@ -82,7 +82,7 @@ fn hear(f: &mut Fusion, t: f64, at: (f64, f64), radio: &RadioModel) {
     for (id, pos) in [(1, (4.0, 10.0)), (2, (16.0, 12.0)), (3, (10.0, 3.0))] {
         let d = (at.0 - pos.0).hypot(at.1 - pos.1);
         let rssi = radio.expected_dbm(d).round();
-        f.observe(t, id, pos, rssi, radio, None);
+        f.observe(t, id, pos, rssi, radio, BeaconRadio::default());
     }
 }
 
@@ -93,6 +93,7 @@ fn walking_in_place_beside_beacons_stays_put() {
         exponent: 3.0,
         sigma_db: 4.0,
         sensitivity_dbm: -95.0,
+        ..RadioModel::default()
     };
     let start = (10.0, 10.0);
     let mut f = Fusion::new(start, 1);
@@ -100,7 +101,7 @@ fn walking_in_place_beside_beacons_stays_put() {
     let mut t = 0.0;
     for _ in 0..1000 {
         t += 0.55;
-        f.step(t, 0.6, 0.0);
+        f.step(t, 0.6, 0.0, None, None);
         hear(&mut f, t, start, &radio);
     }
     let (e, n) = f.position();
@@ -115,6 +116,7 @@ fn a_beacon_pass_pulls_a_drifted_estimate_back_and_is_marked() {
         exponent: 3.0,
         sigma_db: 4.0,
         sensitivity_dbm: -95.0,
+        ..RadioModel::default()
     };
     // The unit believes it walks north, but truly walks a little east of it (a 10° compass
     // error the filter does not know): after 60 steps heard by nobody, it passes beside a
@@ -124,7 +126,7 @@ fn a_beacon_pass_pulls_a_drifted_estimate_back_and_is_marked() {
     let mut t = 0.0;
     for _ in 0..60 {
         t += 0.55;
-        f.step(t, 0.7, 0.0);
+        f.step(t, 0.7, 0.0, None, None);
         truth.0 += 0.7 * 10f64.to_radians().sin();
         truth.1 += 0.7 * 10f64.to_radians().cos();
     }
@@ -135,7 +137,14 @@ fn a_beacon_pass_pulls_a_drifted_estimate_back_and_is_marked() {
     let beacon = (truth.0 + 1.0, truth.1);
     for k in 0..20 {
         let rssi = radio.expected_dbm(1.0);
-        f.observe(t + f64::from(k), 9, beacon, rssi, &radio, None);
+        f.observe(
+            t + f64::from(k),
+            9,
+            beacon,
+            rssi,
+            &radio,
+            BeaconRadio::default(),
+        );
     }
     let after = f.position();
     let left = (after.0 - truth.0).hypot(after.1 - truth.1);
@@ -152,6 +161,7 @@ fn the_radio_is_calibrated_from_wearers_at_their_start_and_far_beacons_are_left_
         exponent: 3.1,
         sigma_db: 4.0,
         sensitivity_dbm: -86.0,
+        ..RadioModel::default()
     };
     let mut rng = pns_station::rng::Rng::new(3);
     let mut fitted = None;
@@ -168,7 +178,9 @@ fn the_radio_is_calibrated_from_wearers_at_their_start_and_far_beacons_are_left_
             }
             cal.message_at_start(w);
             for (b, d) in dists.iter().enumerate() {
-                let rssi = (truth.expected_dbm(*d) + truth.sigma_db * rng.normal()).round();
+                // Beacon 1 reads 6 dB higher than beacon 0 (its own antenna, its mounting).
+                let own = [-3.0, 3.0, 0.0][b];
+                let rssi = (truth.expected_dbm(*d) + own + truth.sigma_db * rng.normal()).round();
                 if rssi >= truth.sensitivity_dbm
                     && let Some(m) = cal.relay_at_start(w, b as u16, *d, rssi)
                 {
@@ -177,7 +189,12 @@ fn the_radio_is_calibrated_from_wearers_at_their_start_and_far_beacons_are_left_
             }
         }
     }
-    let m = fitted.expect("a fit");
+    let (m, offsets) = fitted.expect("a fit");
+    // The far beacon, heard only on kind fades, is left out; the other two's offsets are
+    // found (zero-mean over them), and P0 is the site's.
+    assert!(!offsets.contains_key(&2), "{offsets:?}");
+    let (o0, o1) = (offsets[&0], offsets[&1]);
+    assert!((o1 - o0 - 6.0).abs() < 1.0, "{offsets:?}");
     assert!((m.p0_dbm - truth.p0_dbm).abs() < 1.0, "{m:?}");
     assert!((m.exponent - truth.exponent).abs() < 0.1, "{m:?}");
     assert!((m.sigma_db - truth.sigma_db).abs() < 0.5, "{m:?}");
