@@ -11,7 +11,7 @@ use crate::protocol::pns::{BEACON_MAINS, BeaconStatus, Body, Header, Message, Pa
 use crate::protocol::xbee::{ApiMode, Frame, FrameDecoder};
 use crate::rng::Rng;
 use crate::sim::body::{Body as Physique, Motion};
-use crate::sim::scenario::{Activity, Compass, Scenario};
+use crate::sim::scenario::{Activity, Compass, Scenario, TAIL_SCALE};
 use crate::sim::truth::{Truth, TruthMessage, TruthMinute, TruthPoint};
 use crate::sim::unit::Unit;
 
@@ -20,6 +20,8 @@ use crate::sim::unit::Unit;
 const ACK_LOSS: f64 = 0.03;
 /// Seconds between BEACON_STATUS messages.
 const BEACON_STATUS_S: f64 = 60.0;
+/// A wearer's unit is worn this high, m (for beacons whose mounting height is given).
+const UNIT_HEIGHT_M: f64 = 1.0;
 
 struct SimWearer {
     spec: crate::sim::scenario::Wearer,
@@ -60,6 +62,10 @@ pub struct Simulation {
     wire: Vec<u8>,
     downlink: FrameDecoder,
     scratch: Vec<u8>,
+    /// Each beacon's own offset, dB.
+    beacon_offsets: Vec<f64>,
+    /// The slow part of the shadowing per (wearer, beacon): its value (dB) and when, s.
+    slow: Vec<(f64, f64)>,
 }
 
 impl Simulation {
@@ -68,7 +74,7 @@ impl Simulation {
     pub fn new(scenario: Scenario) -> Self {
         let mut rng = Rng::new(scenario.seed);
         let mode = ApiMode::from_ap(scenario.api_mode).unwrap_or_default();
-        let beacons = scenario
+        let beacons: Vec<SimBeacon> = scenario
             .site
             .beacons
             .iter()
@@ -81,7 +87,7 @@ impl Simulation {
                 src16: 0x1000 + i as u16 * 0x111,
             })
             .collect();
-        let wearers = scenario
+        let wearers: Vec<SimWearer> = scenario
             .wearers
             .iter()
             .map(|w| {
@@ -102,7 +108,23 @@ impl Simulation {
                 }
             })
             .collect();
+        let mut offsets: Vec<f64> = beacons
+            .iter()
+            .map(|_| scenario.radio.beacon_offset_db * rng.normal())
+            .collect();
+        let mean = offsets.iter().sum::<f64>() / offsets.len().max(1) as f64;
+        for o in &mut offsets {
+            *o -= mean;
+        }
+        let slow = vec![(0.0, f64::NEG_INFINITY); beacons.len() * wearers.len()];
         let mut truth = Truth::new(&scenario);
+        truth.beacon_offsets_db = scenario
+            .site
+            .beacons
+            .iter()
+            .zip(&offsets)
+            .map(|(b, o)| (b.id, (o * 100.0).round() / 100.0))
+            .collect();
         for w in &scenario.wearers {
             truth.track.push(TruthPoint {
                 t_s: 0.0,
@@ -124,6 +146,8 @@ impl Simulation {
             wire: Vec::new(),
             downlink: FrameDecoder::new(mode),
             scratch: Vec::new(),
+            beacon_offsets: offsets,
+            slow,
         };
         for i in 0..sim.wearers.len() {
             sim.start_item(i);
@@ -404,16 +428,34 @@ impl Simulation {
         let now = self.t_s;
         let (east, north) = (self.wearers[wearer].east_m, self.wearers[wearer].north_m);
         let radio = self.scenario.radio.clone();
+        let slow_sd = radio.shadowing_db * radio.slow_share.sqrt();
+        let fast_sd = radio.shadowing_db * (1.0 - radio.slow_share).sqrt()
+            / (1.0 + radio.tail_share * (TAIL_SCALE * TAIL_SCALE - 1.0)).sqrt();
+        let nb = self.beacons.len();
         let mut out = Vec::new();
         for (k, b) in self.beacons.iter().enumerate() {
             if b.spec.off_from_s.is_some_and(|off| now >= off) {
                 continue;
             }
-            let dist = (b.spec.east_m - east)
-                .hypot(b.spec.north_m - north)
-                .max(1.0);
-            let rssi = radio.rssi_at_1m_dbm - 10.0 * radio.exponent * dist.log10()
-                + radio.shadowing_db * self.rng.normal();
+            let dz = b.spec.height_m.map_or(0.0, |h| h - UNIT_HEIGHT_M);
+            let dist =
+                ((b.spec.east_m - east).powi(2) + (b.spec.north_m - north).powi(2) + dz * dz)
+                    .sqrt()
+                    .max(1.0);
+            // The slow part: an Ornstein–Uhlenbeck process per wearer and beacon.
+            let (value, at) = &mut self.slow[wearer * nb + k];
+            let keep = (-(now - *at).max(0.0) / radio.slow_s).exp();
+            *value = *value * keep + slow_sd * (1.0 - keep * keep).sqrt() * self.rng.normal();
+            *at = now;
+            let wide = if self.rng.chance(radio.tail_share) {
+                TAIL_SCALE
+            } else {
+                1.0
+            };
+            let rssi = radio.mean_dbm(dist)
+                + self.beacon_offsets[k]
+                + *value
+                + wide * fast_sd * self.rng.normal();
             if rssi >= radio.sensitivity_dbm && !self.rng.chance(radio.loss) {
                 out.push((k, rssi.round().clamp(-127.0, 0.0) as i8));
             }
