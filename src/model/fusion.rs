@@ -65,6 +65,8 @@ const OFFSET_PRIOR: f64 = 100.0;
 /// Offsets are learnt only while the estimate's spread is below this, m (an estimate that
 /// is unsure would teach the beacons its own error).
 const LEARN_SPREAD_M: f64 = 1.5;
+/// Offsets are learnt from readings at most this long after a step, s.
+const LEARN_AFTER_STEP_S: f64 = 3.0;
 /// The most the on-line offset strays from the surveyed one, dB.
 const OFFSET_MAX_DB: f64 = 6.0;
 /// Per-step chances of starting and of stopping to step in place: rare to start, so that
@@ -386,6 +388,8 @@ pub struct Fusion {
     pub fixes: Vec<Fix>,
     start: (f64, f64),
     last_was_step: bool,
+    /// When the wearer last stepped, s (never: still at their known start).
+    last_step_s: f64,
     diffused_s: f64,
     /// When each beacon last heard the wearer, s.
     last_heard: std::collections::BTreeMap<u16, f64>,
@@ -407,6 +411,7 @@ impl Fusion {
             fixes: Vec::new(),
             start: self.start,
             last_was_step: self.last_was_step,
+            last_step_s: self.last_step_s,
             diffused_s: self.diffused_s,
             last_heard: self.last_heard.clone(),
             offsets: self.offsets.clone(),
@@ -437,6 +442,7 @@ impl Fusion {
             fixes: Vec::new(),
             start,
             last_was_step: false,
+            last_step_s: f64::NEG_INFINITY,
             diffused_s: f64::NEG_INFINITY,
             last_heard: std::collections::BTreeMap::new(),
             offsets: std::collections::BTreeMap::new(),
@@ -493,6 +499,10 @@ impl Fusion {
         let inside = |e: f64, n: f64| {
             bounds.is_none_or(|[e0, n0, e1, n1]| (e0..=e1).contains(&e) && (n0..=n1).contains(&n))
         };
+        if !self.last_step_s.is_finite() {
+            self.diffused_s = t_s; // the start was known until now
+        }
+        self.last_step_s = t_s;
         let rng = &mut self.rng;
         let mut hit = false;
         for p in &mut self.particles {
@@ -579,7 +589,8 @@ impl Fusion {
         // open to being wrong: the particles diffuse with time.
         // (Applied at most every few seconds: the same spread, a fraction of the work.)
         let dt = (t_s - self.diffused_s).clamp(0.0, 600.0);
-        let sd = if dt >= DIFFUSE_EVERY_S {
+        // (Not before the first step: the wearer is still at their known start.)
+        let sd = if dt >= DIFFUSE_EVERY_S && self.last_step_s.is_finite() {
             self.diffused_s = t_s;
             DIFFUSION_M_PER_SQRT_S * dt.sqrt()
         } else {
@@ -611,7 +622,11 @@ impl Fusion {
         // [`OFFSET_MAX_DB`] of the survey's.
         let (de, dn) = (after.0 - beacon_pos.0, after.1 - beacon_pos.1);
         let expected = radio.expected_dbm((de * de + dn * dn + dz2).sqrt());
-        if spread < LEARN_SPREAD_M && rssi - radio.sensitivity_dbm > 2.0 * radio.sigma_db {
+        // Only while walking: the geometry of a walk tells a beacon's offset from where the
+        // wearer is; a still wearer's readings would confirm whatever the estimate says.
+        let walking = t_s - self.last_step_s <= LEARN_AFTER_STEP_S;
+        if walking && spread < LEARN_SPREAD_M && rssi - radio.sensitivity_dbm > 2.0 * radio.sigma_db
+        {
             // The mean residual beyond the survey's offset, over the independent readings so
             // far and [`OFFSET_PRIOR`] more of none (the survey's word weighs that much).
             let (sum, n) = self.offset_sums.entry(beacon).or_default();

@@ -50,17 +50,8 @@ pub fn station_for(s: &Scenario) -> Station {
         m_per_px: f.m_per_px,
         origin: f.origin,
     });
-    // The building's outline for the drift correction: the floor plan's extent, when its image
-    // can be found (only its header is read).
-    station.site_bounds = s.site.floor_plan.as_ref().and_then(|f| {
-        let (w, h) = image::image_dimensions(find_asset(&f.image)?).ok()?;
-        Some([
-            f.origin.0,
-            f.origin.1,
-            f.origin.0 + f64::from(w) * f.m_per_px,
-            f.origin.1 + f64::from(h) * f.m_per_px,
-        ])
-    });
+    // The building's outline for the drift correction.
+    station.site_bounds = floor_plan_bounds(s);
     let heights = s
         .site
         .beacons
@@ -80,6 +71,21 @@ pub fn station_for(s: &Scenario) -> Station {
             }
         });
     station
+}
+
+/// The building's outline: the floor plan's extent (min east, min north, max east, max
+/// north, m), when its image can be found (only its header is read).
+#[must_use]
+pub fn floor_plan_bounds(s: &Scenario) -> Option<[f64; 4]> {
+    s.site.floor_plan.as_ref().and_then(|f| {
+        let (w, h) = image::image_dimensions(find_asset(&f.image)?).ok()?;
+        Some([
+            f.origin.0,
+            f.origin.1,
+            f.origin.0 + f64::from(w) * f.m_per_px,
+            f.origin.1 + f64::from(h) * f.m_per_px,
+        ])
+    })
 }
 
 /// An asset (a floor-plan image): the path as given, else under `assets/` here, else beside

@@ -66,6 +66,9 @@ pub struct Simulation {
     beacon_offsets: Vec<f64>,
     /// The slow part of the shadowing per (wearer, beacon): its value (dB) and when, s.
     slow: Vec<(f64, f64)>,
+    /// The building's outline (the floor plan's extent): min east, min north, max east, max
+    /// north, m.
+    building: Option<[f64; 4]>,
 }
 
 impl Simulation {
@@ -148,7 +151,9 @@ impl Simulation {
             scratch: Vec::new(),
             beacon_offsets: offsets,
             slow,
+            building: None,
         };
+        sim.building = crate::model::site::floor_plan_bounds(&sim.scenario);
         for i in 0..sim.wearers.len() {
             sim.start_item(i);
         }
@@ -432,6 +437,10 @@ impl Simulation {
         let fast_sd = radio.shadowing_db * (1.0 - radio.slow_share).sqrt()
             / (1.0 + radio.tail_share * (TAIL_SCALE * TAIL_SCALE - 1.0)).sqrt();
         let nb = self.beacons.len();
+        let outside = self.building.is_some_and(|[e0, n0, e1, n1]| {
+            !((e0..=e1).contains(&east) && (n0..=n1).contains(&north))
+        });
+        let walls = if outside { radio.outside_loss_db } else { 0.0 };
         let mut out = Vec::new();
         for (k, b) in self.beacons.iter().enumerate() {
             if b.spec.off_from_s.is_some_and(|off| now >= off) {
@@ -452,8 +461,7 @@ impl Simulation {
             } else {
                 1.0
             };
-            let rssi = radio.mean_dbm(dist)
-                + self.beacon_offsets[k]
+            let rssi = radio.mean_dbm(dist) + self.beacon_offsets[k] - walls
                 + *value
                 + wide * fast_sd * self.rng.normal();
             if rssi >= radio.sensitivity_dbm && !self.rng.chance(radio.loss) {

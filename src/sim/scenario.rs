@@ -139,6 +139,10 @@ fn default_beacon_mv() -> u16 {
 /// 5 s time constant), tails heavier than a Gaussian's (0.69 % of readings beyond 3σ, a
 /// Gaussian has 0.27 %: 3 % of readings drawn 2.2× wider), receivers whose own offsets
 /// spread by 3.1 dB, the weakest reading −102 dBm, and about one reading in eight missed.
+/// The recordings are of one open room; a wearer outside the building (outside the floor
+/// plan's extent) is heard through its outer walls, `outside_loss_db` weaker (brick and
+/// concrete at 2.4 GHz take 10–25 dB a wall; the default, 25 dB, a wall and the rooms
+/// behind it).
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -163,6 +167,8 @@ pub struct Radio {
     pub slow_s: f64,
     /// Share of readings whose fast part is drawn [`TAIL_SCALE`] times wider (the tails).
     pub tail_share: f64,
+    /// Extra loss to a wearer outside the building (the floor plan's extent), dB.
+    pub outside_loss_db: f64,
 }
 
 impl Radio {
@@ -188,6 +194,7 @@ impl Default for Radio {
             slow_share: 0.25,
             slow_s: 5.0,
             tail_share: 0.03,
+            outside_loss_db: 25.0,
         }
     }
 }
@@ -436,10 +443,12 @@ impl Scenario {
         if !(r.beacon_offset_db >= 0.0
             && (0.0..=1.0).contains(&r.slow_share)
             && r.slow_s > 0.0
-            && (0.0..=1.0).contains(&r.tail_share))
+            && (0.0..=1.0).contains(&r.tail_share)
+            && r.outside_loss_db >= 0.0)
         {
             return Err(
-                "radio: beacon_offset_db >= 0, slow_share and tail_share in [0, 1], slow_s > 0"
+                "radio: beacon_offset_db >= 0, slow_share and tail_share in [0, 1], slow_s > 0, \
+                 outside_loss_db >= 0"
                     .into(),
             );
         }
