@@ -155,6 +155,16 @@ pub fn summary_with(st: &Station, fusion: &crate::model::fusion::FusionCache) ->
             "exponent": round2(st.radio.exponent),
             "sigma_db": round2(st.radio.sigma_db),
             "calibrated_from": st.radio_fit.samples(),
+            "surveyed": st.survey.is_some(),
+            "beacon_offsets_db": st
+                .beacons
+                .keys()
+                .map(|id| {
+                    let surveyed = st.beacon_radio.get(id).map_or(0.0, |b| b.offset_db);
+                    let at_start = st.start_offsets.get(id).map_or(0.0, |o| o.0);
+                    (id.to_string(), json!(round2(surveyed + at_start)))
+                })
+                .collect::<serde_json::Map<_, _>>(),
         },
         "alerts": alerts_json(st),
         "duplicates_dropped": st.duplicates,

@@ -59,8 +59,9 @@ const JITTER_M: f64 = 0.1;
 const JITTER_BIAS_DEG: f64 = 1.0;
 const JITTER_SCALE: f64 = 0.02;
 /// A beacon's offset is learnt while tracking as the mean residual at the estimate, over its
-/// independent readings and this many more of none (a prior that holds to the survey, or to
-/// none, until the beacon has been heard at length).
+/// independent readings and as many more of none as its calibration rests on, at least this
+/// many (a prior that holds to the survey or the starts' fit, or to none, until the beacon has
+/// been heard at length).
 const OFFSET_PRIOR: f64 = 100.0;
 /// Offsets are learnt only while the estimate's spread is below this, m (an estimate that
 /// is unsure would teach the beacons its own error).
@@ -85,8 +86,11 @@ const THROUGH_WALL: f64 = 0.3;
 /// A proximity pull at least this long is kept as a mark, m.
 pub const FIX_MIN_M: f64 = 0.3;
 /// Share of its weight a particle keeps when it steps out of the building (a wearer may go
-/// into the garden, but seldom does; being outside is not penalised again at every step).
+/// into the garden, but seldom does).
 const OUTSIDE: f64 = 0.5;
+/// How long a wearer stays out of the building, typically, s (a walk in the garden): the
+/// longer an estimate stays outside, the less likely it is.
+const OUTSIDE_STAY_S: f64 = 1800.0;
 /// A still wearer's corrected track gets a point at least this often, s.
 pub const POINT_EVERY_S: f64 = 60.0;
 /// RSSI at or above this distance's expected value is proximity, m.
@@ -168,6 +172,9 @@ pub struct BeaconRadio {
     pub offset_db: f64,
     /// Its height above the unit's, m.
     pub dz_m: f64,
+    /// How many independent readings its offset rests on (a survey's, the wearers' starts'):
+    /// what the filter learns while tracking weighs against that many.
+    pub evidence: f64,
 }
 
 /// The standard normal distribution function (Abramowitz and Stegun 7.1.26, |error| < 1.5e-7).
@@ -232,7 +239,7 @@ impl RadioCalibration {
         beacon: u16,
         d_m: f64,
         rssi_dbm: f64,
-    ) -> Option<(RadioModel, std::collections::BTreeMap<u16, f64>)> {
+    ) -> Option<(RadioModel, std::collections::BTreeMap<u16, (f64, f64)>)> {
         let p = self.pairs.entry((wearer, beacon)).or_default();
         p.d_m = d_m;
         p.n += 1.0;
@@ -259,11 +266,15 @@ impl RadioCalibration {
         self.fit_with_offsets().map(|f| f.0)
     }
 
-    /// The fit and each beacon's own offset from it (dB, zero-mean over the beacons fitted):
+    /// The fit and each beacon's own offset from it (dB, zero-mean over the beacons fitted;
+    /// with the readings it rests on, each taken as independent — a still wearer's unit sends
+    /// a few messages a minute):
     /// a line per beacon through its pairs' mean RSSIs against log-distance, one slope for
     /// all, least squares weighted by the pairs' counts. σ is the readings' spread about it.
     #[must_use]
-    pub fn fit_with_offsets(&self) -> Option<(RadioModel, std::collections::BTreeMap<u16, f64>)> {
+    pub fn fit_with_offsets(
+        &self,
+    ) -> Option<(RadioModel, std::collections::BTreeMap<u16, (f64, f64)>)> {
         let good: Vec<(u16, &PairStats)> = self
             .pairs
             .iter()
@@ -328,7 +339,7 @@ impl RadioCalibration {
         let offsets = beacons
             .iter()
             .enumerate()
-            .map(|(i, b)| (*b, sol[i] - p0))
+            .map(|(i, b)| (*b, (sol[i] - p0, sw[i])))
             .collect();
         ((0.8..=5.0).contains(&exponent) && (-85.0..=-20.0).contains(&p0)).then_some((
             RadioModel {
@@ -390,6 +401,8 @@ pub struct Fusion {
     last_was_step: bool,
     /// When the wearer last stepped, s (never: still at their known start).
     last_step_s: f64,
+    /// The building's outline (min east, min north, max east, max north), m.
+    pub bounds: Option<[f64; 4]>,
     diffused_s: f64,
     /// When each beacon last heard the wearer, s.
     last_heard: std::collections::BTreeMap<u16, f64>,
@@ -412,6 +425,7 @@ impl Fusion {
             start: self.start,
             last_was_step: self.last_was_step,
             last_step_s: self.last_step_s,
+            bounds: self.bounds,
             diffused_s: self.diffused_s,
             last_heard: self.last_heard.clone(),
             offsets: self.offsets.clone(),
@@ -443,6 +457,7 @@ impl Fusion {
             start,
             last_was_step: false,
             last_step_s: f64::NEG_INFINITY,
+            bounds: None,
             diffused_s: f64::NEG_INFINITY,
             last_heard: std::collections::BTreeMap::new(),
             offsets: std::collections::BTreeMap::new(),
@@ -494,8 +509,8 @@ impl Fusion {
         stride_m: f64,
         map_heading_deg: f64,
         walls: Option<&super::survey::Walls>,
-        bounds: Option<[f64; 4]>,
     ) {
+        let bounds = self.bounds;
         let inside = |e: f64, n: f64| {
             bounds.is_none_or(|[e0, n0, e1, n1]| (e0..=e1).contains(&e) && (n0..=n1).contains(&n))
         };
@@ -599,11 +614,20 @@ impl Fusion {
         let dz2 = beacon_radio.dz_m * beacon_radio.dz_m;
         let mut best = f64::NEG_INFINITY;
         self.scratch.clear();
+        // A wearer seldom stays out of the building for long: over the time diffused, a
+        // particle outside keeps exp(−dt / OUTSIDE_STAY_S) of its weight.
+        let stay = (-dt / OUTSIDE_STAY_S).exp();
+        let bounds = self.bounds;
         for p in &mut self.particles {
             if sd > 0.0 {
                 let (ne, nn) = normal_pair(&mut self.rng);
                 p.east += sd * ne;
                 p.north += sd * nn;
+                if let Some([e0, n0, e1, n1]) = bounds
+                    && !((e0..=e1).contains(&p.east) && (n0..=n1).contains(&p.north))
+                {
+                    p.w *= stay;
+                }
             }
             let (de, dn) = (p.east - beacon_pos.0, p.north - beacon_pos.1);
             let ll = weight * radio.log_likelihood_d2(de * de + dn * dn + dz2, rssi);
@@ -632,7 +656,8 @@ impl Fusion {
             let (sum, n) = self.offset_sums.entry(beacon).or_default();
             *sum += weight * (rssi + learnt - expected);
             *n += weight;
-            let o = (*sum / (*n + OFFSET_PRIOR)).clamp(-OFFSET_MAX_DB, OFFSET_MAX_DB);
+            let prior = OFFSET_PRIOR.max(beacon_radio.evidence);
+            let o = (*sum / (*n + prior)).clamp(-OFFSET_MAX_DB, OFFSET_MAX_DB);
             self.offsets.insert(beacon, o);
         }
         if proximity {
@@ -780,8 +805,9 @@ struct Runner {
     rotation_deg: f64,
     filter: Fusion,
     radio: RadioModel,
-    /// The beacons' offsets fitted at the wearers' starts, in force.
-    start_offsets: std::sync::Arc<std::collections::BTreeMap<u16, f64>>,
+    /// The beacons' offsets fitted at the wearers' starts (dB, and the readings behind), in
+    /// force.
+    start_offsets: std::sync::Arc<std::collections::BTreeMap<u16, (f64, f64)>>,
     next: usize,
     checkpoints: Vec<Checkpoint>,
 }
@@ -792,7 +818,7 @@ struct Checkpoint {
     /// The filter without its track and marks...
     filter: Fusion,
     radio: RadioModel,
-    start_offsets: std::sync::Arc<std::collections::BTreeMap<u16, f64>>,
+    start_offsets: std::sync::Arc<std::collections::BTreeMap<u16, (f64, f64)>>,
     /// ...which are kept as their lengths and the track's last point (later corrections may
     /// move that point).
     track_len: usize,
@@ -845,6 +871,7 @@ impl Runner {
 
     /// Runs up to input `until` (at most the log's end).
     fn run(&mut self, w: &super::WearerState, log: &InputLog, st: &super::Station, until: usize) {
+        self.filter.bounds = st.site_bounds;
         while self.next < log.len().min(until) {
             if self.next.is_multiple_of(CHECKPOINT_EVERY) {
                 self.checkpoints.push(Checkpoint {
@@ -873,7 +900,10 @@ impl Runner {
                         &self.radio,
                         {
                             let mut b = st.beacon_radio.get(beacon).copied().unwrap_or_default();
-                            b.offset_db += self.start_offsets.get(beacon).copied().unwrap_or(0.0);
+                            if let Some((o, n)) = self.start_offsets.get(beacon) {
+                                b.offset_db += o;
+                                b.evidence += n;
+                            }
                             b
                         },
                     );
@@ -903,13 +933,8 @@ impl Runner {
         {
             self.filter.bridge(delta, k);
         }
-        self.filter.step(
-            ev.t_s,
-            self.config.stride_m,
-            heading,
-            st.walls.as_deref(),
-            st.site_bounds,
-        );
+        self.filter
+            .step(ev.t_s, self.config.stride_m, heading, st.walls.as_deref());
     }
 }
 

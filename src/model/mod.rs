@@ -106,10 +106,11 @@ pub struct Station {
     pub radio_fit: fusion::RadioCalibration,
     /// Every radio model in force so far (the drift correction's inputs refer to them).
     pub radio_history: Vec<fusion::RadioModel>,
-    /// With each, the beacons' own offsets (dB) fitted at the wearers' starts.
-    pub radio_offsets: Vec<std::sync::Arc<BTreeMap<u16, f64>>>,
-    /// The beacons' offsets of the latest fit at the wearers' starts, dB.
-    pub start_offsets: std::sync::Arc<BTreeMap<u16, f64>>,
+    /// With each, the beacons' own offsets fitted at the wearers' starts (dB, and the
+    /// readings each rests on).
+    pub radio_offsets: Vec<std::sync::Arc<BTreeMap<u16, (f64, f64)>>>,
+    /// The beacons' offsets of the latest fit at the wearers' starts (dB, readings).
+    pub start_offsets: std::sync::Arc<BTreeMap<u16, (f64, f64)>>,
     /// Configured beacons exist (set at construction: beacons heard later have no position).
     fusion_on: bool,
     /// The building's outline, (min east, min north, max east, max north) m: a wearer a beacon
@@ -190,11 +191,23 @@ impl Station {
                 .and_then(|s| s.offset_of(&crate::sim::recorded::mac_of_address(c.address)))
                 .unwrap_or(0.0);
             let dz = heights.get(id).map_or(0.0, |h| h - unit_h);
+            // The survey's readings of this beacon, as independent ones: a beacon reads a
+            // unit every `gap` s, and readings are independent over the correlation time.
+            let evidence = survey.as_ref().map_or(0.0, |s| {
+                let mac = crate::sim::recorded::mac_of_address(c.address);
+                s.beacons
+                    .iter()
+                    .find(|b| b.beacon.eq_ignore_ascii_case(&mac))
+                    .map_or(0.0, |b| {
+                        b.readings as f64 * (s.reading_gap_s / s.correlation_s).min(1.0)
+                    })
+            });
             self.beacon_radio.insert(
                 *id,
                 fusion::BeaconRadio {
                     offset_db: offset,
                     dz_m: dz,
+                    evidence,
                 },
             );
         }

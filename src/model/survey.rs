@@ -44,6 +44,9 @@ pub struct RadioSurvey {
     /// slowly, so readings twice a second are far from independent).
     #[serde(default = "default_correlation")]
     pub correlation_s: f64,
+    /// The mean time between one beacon's readings of the unit, s.
+    #[serde(default = "default_gap")]
+    pub reading_gap_s: f64,
     /// Readings the fit rests on.
     pub readings: u64,
     /// What it was fitted from (file names).
@@ -183,7 +186,7 @@ pub fn fit(readings: &[SurveyReading], beacons: &[String]) -> Option<RadioSurvey
         .filter(|r| r.beacon < nb)
         .map(residual)
         .collect();
-    let correlation_s = correlation_time(readings, nb, &residual);
+    let (correlation_s, gap_s) = correlation_time(readings, nb, &residual);
     let sigma = (res.iter().map(|v| v * v).sum::<f64>() / res.len() as f64).sqrt();
     res.retain(|v| v.abs() > 2.0 * sigma);
     let beyond = res.len() as f64 / readings.len() as f64;
@@ -197,6 +200,7 @@ pub fn fit(readings: &[SurveyReading], beacons: &[String]) -> Option<RadioSurvey
         beyond_2_sigma: round2(beyond * 100.0) / 100.0,
         unit_height_m: round2(unit_h),
         correlation_s: round2(correlation_s),
+        reading_gap_s: round2(gap_s),
         readings: readings.len() as u64,
         sources: Vec::new(),
         beacons: heard
@@ -210,6 +214,10 @@ pub fn fit(readings: &[SurveyReading], beacons: &[String]) -> Option<RadioSurvey
     })
 }
 
+fn default_gap() -> f64 {
+    0.5
+}
+
 fn default_correlation() -> f64 {
     crate::model::fusion::CORRELATION_S
 }
@@ -218,7 +226,8 @@ fn round2(v: f64) -> f64 {
     (v * 100.0).round() / 100.0
 }
 
-/// The residuals' integrated autocorrelation time, s: per (recording, beacon) series in time
+/// The residuals' integrated autocorrelation time and the mean gap between a beacon's
+/// readings, s: per (recording, beacon) series in time
 /// order, the correlation of residual pairs in lag bins of [`LAG_BIN_S`], summed while it
 /// stays above [`CORRELATION_FLOOR`] (up to [`MAX_LAG_S`]): `τ = δ + 2·Σ ρ_b·Δ`, δ the mean
 /// time between one beacon's readings. A stream of readings over time T is then worth T/τ
@@ -227,7 +236,7 @@ fn correlation_time(
     readings: &[SurveyReading],
     nb: usize,
     residual: &dyn Fn(&SurveyReading) -> f64,
-) -> f64 {
+) -> (f64, f64) {
     let mut series: std::collections::BTreeMap<(usize, usize), Vec<(f64, f64)>> =
         std::collections::BTreeMap::new();
     for r in readings.iter().filter(|r| r.beacon < nb) {
@@ -264,7 +273,8 @@ fn correlation_time(
             }
         }
     }
-    let mut tau = if gap_n > 0.0 { gaps / gap_n } else { 0.0 };
+    let gap = if gap_n > 0.0 { gaps / gap_n } else { 0.0 };
+    let mut tau = gap;
     for a in &acc {
         if a[0] < 30.0 {
             break;
@@ -278,7 +288,7 @@ fn correlation_time(
         }
         tau += 2.0 * rho * LAG_BIN_S;
     }
-    tau.clamp(0.1, MAX_LAG_S)
+    (tau.clamp(0.1, MAX_LAG_S), gap)
 }
 
 /// Lag bins of the residuals' autocorrelation, s.

@@ -101,7 +101,7 @@ fn walking_in_place_beside_beacons_stays_put() {
     let mut t = 0.0;
     for _ in 0..1000 {
         t += 0.55;
-        f.step(t, 0.6, 0.0, None, None);
+        f.step(t, 0.6, 0.0, None);
         hear(&mut f, t, start, &radio);
     }
     let (e, n) = f.position();
@@ -126,7 +126,7 @@ fn a_beacon_pass_pulls_a_drifted_estimate_back_and_is_marked() {
     let mut t = 0.0;
     for _ in 0..60 {
         t += 0.55;
-        f.step(t, 0.7, 0.0, None, None);
+        f.step(t, 0.7, 0.0, None);
         truth.0 += 0.7 * 10f64.to_radians().sin();
         truth.1 += 0.7 * 10f64.to_radians().cos();
     }
@@ -193,7 +193,7 @@ fn the_radio_is_calibrated_from_wearers_at_their_start_and_far_beacons_are_left_
     // The far beacon, heard only on kind fades, is left out; the other two's offsets are
     // found (zero-mean over them), and P0 is the site's.
     assert!(!offsets.contains_key(&2), "{offsets:?}");
-    let (o0, o1) = (offsets[&0], offsets[&1]);
+    let (o0, o1) = (offsets[&0].0, offsets[&1].0);
     assert!((o1 - o0 - 6.0).abs() < 1.0, "{offsets:?}");
     assert!((m.p0_dbm - truth.p0_dbm).abs() < 1.0, "{m:?}");
     assert!((m.exponent - truth.exponent).abs() < 0.1, "{m:?}");

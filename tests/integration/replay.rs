@@ -171,6 +171,9 @@ fn minutes_lost_out_of_range_are_complete_after_re_sends() {
         Activity::Sit { s: 400.0 },
     ];
     sc.duration_s = 900.0;
+    // Receivers of a shorter range than the default's (about 37 m at −86 dBm), so that 100 m
+    // away is out of range.
+    sc.radio.sensitivity_dbm = -86.0;
     let (log, truth) = simulate_to_log(sc.clone());
     assert!(truth.messages.iter().any(|m| m.relayed_by.is_empty()));
     let mut r = Replay::from_bytes(log, station_for(&sc)).expect("log");

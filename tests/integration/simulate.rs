@@ -125,6 +125,8 @@ fn a_wearer_out_of_range_loses_messages_but_not_minutes() {
             pns_station::sim::scenario::Activity::Sit { s: 400.0 },
         ];
         s.duration_s = 900.0;
+        // Receivers of a shorter range than the default's (about 37 m at −86 dBm).
+        s.radio.sensitivity_dbm = -86.0;
         s
     });
     assert!(
