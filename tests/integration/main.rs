@@ -9,6 +9,7 @@ mod fusion;
 mod gui;
 mod link;
 mod protocol;
+mod recorded;
 mod replay;
 mod report;
 mod sim;
