@@ -34,6 +34,8 @@ pub struct Persisted {
     pub follow: bool,
     /// Activity bars for the whole day (else the last hour).
     pub activity_day: bool,
+    /// Draw the true path, when a truth file sits beside the log.
+    pub show_truth: bool,
 }
 
 impl Default for Persisted {
@@ -48,6 +50,7 @@ impl Default for Persisted {
             show_raw: true,
             follow: false,
             activity_day: false,
+            show_truth: true,
         }
     }
 }
@@ -569,6 +572,7 @@ impl App {
                     replay,
                     path: "this session".into(),
                     acks: Vec::new(),
+                    truth: None,
                 }));
             }
             if let Some(b) = back {

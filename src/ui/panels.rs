@@ -381,6 +381,13 @@ fn map_header(ui: &mut egui::Ui, app: &mut App) {
             .response
             .labelled_by(l.id);
         ui.checkbox(&mut app.persisted.follow, "Follow selected");
+        if app.source.truth().is_some() {
+            ui.checkbox(&mut app.persisted.show_truth, "True path")
+                .on_hover_text(
+                    "Thin grey: where the wearer truly was (the truth file beside this log), to \
+                 judge the corrected track by.",
+                );
+        }
         ui.checkbox(&mut app.persisted.show_raw, "Dead reckoning")
             .on_hover_text(
                 "Solid: the position corrected by the beacons. Dashed: plain dead reckoning \
@@ -390,6 +397,72 @@ fn map_header(ui: &mut egui::Ui, app: &mut App) {
             app.fit_map = true;
         }
     });
+    if let Some(st) = app.source.station() {
+        let (text, hover) = radio_status(st);
+        ui.small(text).on_hover_text(hover);
+    }
+}
+
+/// The site's radio as the drift correction models it, in a line: where it comes from and
+/// what it rests on, or that it is not yet known (and the typical values in use meanwhile).
+#[must_use]
+pub fn radio_status(st: &crate::model::Station) -> (String, String) {
+    let r = &st.radio;
+    let model = format!(
+        "P0 {:.1} dBm, exponent {:.2}, spread {:.1} dB",
+        r.p0_dbm, r.exponent, r.sigma_db
+    );
+    if !st.fusion_on() {
+        return (
+            "Radio: no placed beacons, no correction".to_owned(),
+            "The site has no beacons with positions: the map shows plain dead reckoning.".into(),
+        );
+    }
+    if let Some(s) = &st.survey {
+        let n = st.beacon_radio.len();
+        return (
+            format!(
+                "Radio: surveyed — {model}; each of {n} beacons' offsets from {} readings",
+                s.readings
+            ),
+            format!(
+                "From the site survey ({}). Readings of one beacon count as independent \
+                 every {:.1} s. Offsets are refined while wearers walk.",
+                if s.sources.is_empty() {
+                    "radio-fit".to_owned()
+                } else {
+                    s.sources.join(", ")
+                },
+                s.correlation_s
+            ),
+        );
+    }
+    let fitted = st.start_offsets.len();
+    if fitted > 0 {
+        (
+            format!(
+                "Radio: fitted at the wearers' starts — {model}; {fitted} of {} beacons' \
+                 offsets; {} readings",
+                st.beacon_radio.len().max(fitted),
+                st.radio_fit.samples()
+            ),
+            "Fitted from what the beacons heard while each wearer was still at their \
+             configured start (a known place). Beacons without an offset use the site's P0."
+                .into(),
+        )
+    } else {
+        (
+            format!(
+                "Radio: not yet fitted — typical indoor values ({model}); {} readings so far",
+                st.radio_fit.samples()
+            ),
+            "The site's radio is fitted once at least three beacons have heard wearers at \
+             their configured starts at different distances, nearly every message. Until then \
+             the correction uses values measured on real 2.4 GHz recordings, and a survey \
+             (pns-station radio-fit) would pin each beacon's own offset."
+                .into(),
+        )
+    }
 }
 
 fn map_plot(ui: &mut egui::Ui, app: &mut App) {
@@ -406,6 +479,8 @@ fn map_plot(ui: &mut egui::Ui, app: &mut App) {
     let selected = app.persisted.selected;
     let follow = app.persisted.follow;
     let show_raw = app.persisted.show_raw;
+    let show_truth = app.persisted.show_truth;
+    let truth = app.source.truth();
     let mut site = egui_plot::PlotBounds::NOTHING;
     for b in st.beacons.values().filter_map(|b| b.config.as_ref()) {
         site.extend_with(&PlotPoint::new(b.east_m, b.north_m));
@@ -449,6 +524,22 @@ fn map_plot(ui: &mut egui::Ui, app: &mut App) {
                 )
                 .color(Color32::DARK_GRAY),
             );
+        }
+        if let Some(truth) = truth.filter(|_| show_truth) {
+            let t0 = truth.start_unix_s as f64;
+            for id in st.wearers.keys() {
+                let pts: PlotPoints = truth
+                    .track
+                    .iter()
+                    .filter(|q| q.wearer == *id && t0 + q.t_s >= since && t0 + q.t_s <= now)
+                    .map(|q| [q.east_m, q.north_m])
+                    .collect();
+                p.line(
+                    Line::new(format!("true path {id}"), pts)
+                        .color(Color32::from_gray(95))
+                        .width(1.5),
+                );
+            }
         }
         for (k, (id, w)) in st.wearers.iter().enumerate() {
             let view = MapView {

@@ -239,6 +239,8 @@ pub struct Log {
     /// Acknowledgements from the journal beside the log (and made while replaying): when, and
     /// which alert. Applied as the replay passes their time.
     pub acks: Vec<(f64, crate::model::alerts::AlertKey)>,
+    /// The simulator's truth beside the log (a simulated or recorded walk), if any.
+    pub truth: Option<std::sync::Arc<crate::sim::truth::Truth>>,
 }
 
 impl Log {
@@ -252,6 +254,7 @@ impl Log {
             playback: Playback::new(t0),
             path: path.to_owned(),
             acks: crate::record::journal::acknowledgements(&journal),
+            truth: crate::sim::truth::Truth::beside(path).map(std::sync::Arc::new),
         };
         log.apply_acks();
         Ok(log)
@@ -369,6 +372,15 @@ impl Source {
             Source::Serial(s) => Some(&s.station),
             Source::Log(l) => Some(l.replay.station()),
             Source::None(_) => None,
+        }
+    }
+
+    /// The true tracks of the log shown, when a truth file sits beside it.
+    #[must_use]
+    pub fn truth(&self) -> Option<&crate::sim::truth::Truth> {
+        match self {
+            Source::Log(l) => l.truth.as_deref(),
+            _ => None,
         }
     }
 

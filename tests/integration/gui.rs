@@ -401,3 +401,45 @@ fn export_day_report_writes_the_days_files() {
     assert!(wearers.contains("Test walker,112,"), "{wearers}");
     image::open(dir.join("report-2026-03-02.png")).expect("a PNG");
 }
+
+#[test]
+fn a_recorded_walk_opens_with_its_receivers_its_true_path_and_its_surveyed_radio() {
+    let dir = std::env::temp_dir().join(format!("pns-gui-walk-log-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("dir");
+    let data = root().join("../shared/data/ble_tracks");
+    let log = dir.join("straight_04.pnslog");
+    let o = {
+        let _children = crate::util::children();
+        std::process::Command::new(env!("CARGO_BIN_EXE_pns-station"))
+            .arg("simulate")
+            .arg("--recorded-track")
+            .arg(data.join("trk/straight_04_all_sensors.mbd.gz"))
+            .arg("--devices")
+            .arg(data.join("cnf/tetam.dev"))
+            .arg("--out")
+            .arg(&log)
+            .args(["--seed", "2"])
+            .output()
+            .expect("simulate")
+    };
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut h = harness("recorded");
+    open_log_at(&mut h, &log);
+    // The receivers are the site's beacons, the radio is the survey's, the truth can be drawn.
+    if let Source::None(e) = &h.state().source {
+        panic!("{e}");
+    }
+    let st = h.state().source.station().expect("station");
+    assert_eq!(
+        st.beacons.values().filter(|b| b.config.is_some()).count(),
+        12
+    );
+    assert!(st.walls.is_some());
+    assert!(label_containing(&h, "Radio:").contains("surveyed"));
+    assert!(h.state().source.truth().is_some());
+    h.get_by_label("True path").click();
+    h.run_steps(2);
+    assert!(!h.state().persisted.show_truth);
+    let _ = std::fs::remove_dir_all(&dir);
+}
