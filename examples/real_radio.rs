@@ -1,22 +1,24 @@
 //! Drift correction on real radio: every shared BLE track (real RSSI, synthesised steps), five
 //! seeds each with the issue's errors (stride ±0.08, compass ±6°), through the station as
 //! `simulate --recorded-track` and `replay --summary` run them. Prints, per track, the p75
-//! position error of plain dead reckoning, of the best RSSI-only method (the survey's model
-//! on a 0.25 m grid, each second's readings alone, and the strongest-receiver and weighted-
-//! centroid positions), and of the corrected track; then the medians and worsts, and the
-//! filter's CPU time.
+//! position error (sampled every second) of plain dead reckoning, of three RSSI-only methods
+//! (the strongest receiver; a weighted centroid; the survey's own model maximised on a 0.25 m
+//! grid, each from one second's readings) and of the corrected track, with p50 and max of its
+//! worst seed; then the medians and worsts, and the filter's CPU time per wearer-day.
 //!
 //! `cargo run --release --example real_radio [-- TRACK...]` (default: the seven tracks of
 //! `../shared/data/ble_tracks/trk/`)
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use pns_station::cli::simulate::{RecordedArgs, recorded_simulation};
 use pns_station::model::fusion::FusionCache;
 use pns_station::model::site::station_for;
+use pns_station::model::survey::RadioSurvey;
 use pns_station::replay::Replay;
-use pns_station::sim::recorded;
+use pns_station::sim::recorded::{Devices, Reading, load_devices, load_track};
 
+/// (seed, stride error, compass bias °): the issue's five.
 const SEEDS: [(u64, f64, f64); 5] = [
     (1, 0.08, 6.0),
     (2, -0.08, 6.0),
@@ -25,88 +27,130 @@ const SEEDS: [(u64, f64, f64); 5] = [
     (5, 0.08, -6.0),
 ];
 
-fn p75(mut v: Vec<f64>) -> f64 {
+fn percentile(mut v: Vec<f64>, p: f64) -> f64 {
     v.sort_by(f64::total_cmp);
-    v[((v.len() - 1) as f64 * 0.75).round() as usize]
+    v[((v.len() - 1) as f64 * p).round() as usize]
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
-/// RSSI-only positions, once a second from that second's readings: (strongest receiver,
-/// weighted centroid, maximum likelihood on a grid with the survey's model) p75 errors.
-fn rssi_only(
-    dev: &recorded::Devices,
-    readings: &[recorded::Reading],
-    survey: Option<&pns_station::model::survey::RadioSurvey>,
-) -> (f64, f64, f64) {
-    let (p0, n, sigma, h) = survey.map_or((-62.0, 1.4, 6.2, 1.0), |s| {
+/// The RSSI-only methods' p75 errors: (strongest receiver, weighted centroid, grid maximum
+/// likelihood), each position from one second's readings alone.
+fn rssi_only(dev: &Devices, readings: &[Reading], survey: Option<&RadioSurvey>) -> [f64; 3] {
+    let (p0, exponent, sigma, height) = survey.map_or((-62.0, 1.4, 6.2, 1.0), |s| {
         (s.p0_dbm, s.exponent, s.sigma_db, s.unit_height_m)
     });
-    let off = |k: usize| {
+    let offset = |k: usize| {
         survey
             .and_then(|s| s.offset_of(&dev.receivers[k].mac))
             .unwrap_or(0.0)
     };
-    let t0 = readings[0].t_unix_s;
-    let t1 = readings[readings.len() - 1].t_unix_s;
-    let (mut e_s, mut e_c, mut e_ml) = (Vec::new(), Vec::new(), Vec::new());
-    let mut t = t0 + 1.0;
-    while t <= t1 {
-        let win: Vec<&recorded::Reading> = readings
+    let level = |r: &Reading| f64::from(r.rssi_dbm) - offset(r.receiver);
+    let first = readings[0].t_unix_s;
+    let last = readings[readings.len() - 1].t_unix_s;
+    let mut errors = [Vec::new(), Vec::new(), Vec::new()];
+    let mut now = first + 1.0;
+    while now <= last {
+        let second: Vec<&Reading> = readings
             .iter()
-            .filter(|r| r.t_unix_s > t - 1.0 && r.t_unix_s <= t)
+            .filter(|r| r.t_unix_s > now - 1.0 && r.t_unix_s <= now)
             .collect();
-        if let Some(last) = readings.iter().rev().find(|r| r.t_unix_s <= t)
-            && !win.is_empty()
-        {
-            let truth = (last.truth[0], last.truth[1]);
-            let err = |p: (f64, f64)| (p.0 - truth.0).hypot(p.1 - truth.1);
-            let best = win
-                .iter()
-                .max_by(|a, b| {
-                    (f64::from(a.rssi_dbm) - off(a.receiver))
-                        .total_cmp(&(f64::from(b.rssi_dbm) - off(b.receiver)))
-                })
-                .unwrap();
-            let rp = dev.receivers[best.receiver].pos;
-            e_s.push(err((rp[0], rp[1])));
-            let (mut sx, mut sy, mut sw) = (0.0, 0.0, 0.0);
-            for r in &win {
-                let w = 10f64.powf((f64::from(r.rssi_dbm) - off(r.receiver)) / 10.0);
-                let p = dev.receivers[r.receiver].pos;
-                sx += w * p[0];
-                sy += w * p[1];
-                sw += w;
+        let truth = readings.iter().rev().find(|r| r.t_unix_s <= now);
+        if let (Some(truth), false) = (truth, second.is_empty()) {
+            let error = |p: (f64, f64)| (p.0 - truth.truth[0]).hypot(p.1 - truth.truth[1]);
+            if let Some(best) = second.iter().max_by(|a, b| level(a).total_cmp(&level(b))) {
+                let pos = dev.receivers[best.receiver].pos;
+                errors[0].push(error((pos[0], pos[1])));
             }
-            e_c.push(err((sx / sw, sy / sw)));
+            let (mut sum_e, mut sum_n, mut sum_w) = (0.0, 0.0, 0.0);
+            for r in &second {
+                let weight = 10f64.powf(level(r) / 10.0);
+                let pos = dev.receivers[r.receiver].pos;
+                sum_e += weight * pos[0];
+                sum_n += weight * pos[1];
+                sum_w += weight;
+            }
+            errors[1].push(error((sum_e / sum_w, sum_n / sum_w)));
             let mut best = (f64::NEG_INFINITY, (0.0, 0.0));
             for i in 0..=84 {
                 for j in 0..=72 {
-                    let (x, y) = (f64::from(i) * 0.25, f64::from(j) * 0.25);
-                    let mut ll = 0.0;
-                    for r in &win {
-                        let p = dev.receivers[r.receiver].pos;
-                        let d = ((p[0] - x).powi(2) + (p[1] - y).powi(2) + (p[2] - h).powi(2))
+                    let cell = (f64::from(i) * 0.25, f64::from(j) * 0.25);
+                    let ll: f64 = second
+                        .iter()
+                        .map(|r| {
+                            let pos = dev.receivers[r.receiver].pos;
+                            let dist = ((pos[0] - cell.0).powi(2)
+                                + (pos[1] - cell.1).powi(2)
+                                + (pos[2] - height).powi(2))
                             .sqrt()
                             .max(0.5);
-                        let z = (f64::from(r.rssi_dbm)
-                            - (p0 + off(r.receiver) - 10.0 * n * d.log10()))
-                            / sigma;
-                        ll -= 2.5 * (z * z / 4.0).ln_1p();
-                    }
+                            let z = (level(r) - (p0 - 10.0 * exponent * dist.log10())) / sigma;
+                            -2.5 * (z * z / 4.0).ln_1p()
+                        })
+                        .sum();
                     if ll > best.0 {
-                        best = (ll, (x, y));
+                        best = (ll, cell);
                     }
                 }
             }
-            e_ml.push(err(best.1));
+            errors[2].push(error(best.1));
         }
-        t += 1.0;
+        now += 1.0;
     }
-    (p75(e_s), p75(e_c), p75(e_ml))
+    errors.map(|e| percentile(e, 0.75))
+}
+
+/// One track's five seeds.
+struct Run {
+    raw_p75: Vec<f64>,
+    cor_p75: Vec<f64>,
+    /// The worst seed's corrected (p75, p50, max).
+    worst: (f64, f64, f64),
+    survey: Option<RadioSurvey>,
+    filter_cpu_s: f64,
+    walked_s: f64,
+}
+
+fn run_seeds(track: &std::path::Path, devices: &std::path::Path) -> Run {
+    let mut run = Run {
+        raw_p75: Vec::new(),
+        cor_p75: Vec::new(),
+        worst: (0.0, 0.0, 0.0),
+        survey: None,
+        filter_cpu_s: 0.0,
+        walked_s: 0.0,
+    };
+    for (seed, stride_error, bias) in SEEDS {
+        let args = RecordedArgs {
+            seed,
+            stride_error: Some(stride_error),
+            heading_bias_deg: Some(bias),
+            radio_calibration: None,
+        };
+        let (sim, _) = recorded_simulation(track, devices, &args).expect("simulate");
+        run.survey.clone_from(&sim.site.site.survey);
+        let mut replay = Replay::from_bytes(sim.log, station_for(&sim.site)).expect("log");
+        replay.run_to_end();
+        let st = replay.station();
+        let clock = std::time::Instant::now();
+        let fusion = FusionCache::of(st);
+        run.filter_cpu_s += clock.elapsed().as_secs_f64();
+        let (t0, t1) = replay.span_s();
+        run.walked_s += t1 - t0;
+        let w = st.wearers.values().next().expect("wearer");
+        let f = fusion.get(w.config.id).expect("filter");
+        let dr = sim
+            .truth
+            .position_errors(w.config.id, &w.track, w.config.start, t1);
+        let cor = sim
+            .truth
+            .position_errors(w.config.id, &f.track, w.config.start, t1);
+        let (dr, cor) = (dr.expect("raw"), cor.expect("corrected"));
+        run.raw_p75.push(dr.p75_m);
+        run.cor_p75.push(cor.p75_m);
+        if cor.p75_m > run.worst.0 {
+            run.worst = (cor.p75_m, cor.p50_m, cor.max_m);
+        }
+    }
+    run
 }
 
 fn main() {
@@ -122,91 +166,70 @@ fn main() {
             .collect();
         tracks.sort();
     }
-    let dev = recorded::load_devices(&devices).expect("devices");
+    let dev = load_devices(&devices).expect("devices");
     println!(
-        "track: raw p75 x5 | rssi-only p75 (strongest, centroid, grid ML) | corrected p75 x5 (p50 / max of the worst seed)"
+        "| track | dead reckoning p75 (5 seeds) | RSSI-only p75: strongest, centroid, grid ML \
+         | corrected p75 (5 seeds) | worst seed p50 / max |"
     );
-    let (mut all_c, mut all_raw, mut best_rssi) = (Vec::new(), Vec::new(), Vec::new());
-    let mut cpu = 0.0;
-    let mut track_s = 0.0;
+    println!("|---|---|---|---|---|");
+    let (mut corrected, mut raw, mut best_rssi) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut filter_cpu_s, mut walked_s) = (0.0, 0.0);
+    let mut survey = None;
     for track in &tracks {
-        let name = track
-            .file_name()
-            .unwrap()
-            .to_string_lossy()
-            .replace("_all_sensors.mbd.gz", "");
-        let (readings, _) = recorded::load_track(track, &dev).expect("track");
-        let mut raw = Vec::new();
-        let mut cor = Vec::new();
-        let mut worst = (0.0, 0.0, 0.0);
-        let mut survey = None;
-        for (seed, se, hb) in SEEDS {
-            let (sim, _) = recorded_simulation(
-                track,
-                &devices,
-                &RecordedArgs {
-                    seed,
-                    stride_error: Some(se),
-                    heading_bias_deg: Some(hb),
-                    radio_calibration: None,
-                },
-            )
-            .expect("simulate");
-            survey.clone_from(&sim.site.site.survey);
-            let mut r = Replay::from_bytes(sim.log, station_for(&sim.site)).expect("log");
-            r.run_to_end();
-            let st = r.station();
-            let t = std::time::Instant::now();
-            let fusion = FusionCache::of(st);
-            cpu += t.elapsed().as_secs_f64();
-            let end = r.span_s().1;
-            let w = st.wearers.values().next().expect("wearer");
-            track_s += end - r.span_s().0;
-            let e_raw = sim
-                .truth
-                .position_errors(w.config.id, &w.track, w.config.start, end)
-                .expect("raw");
-            let f = fusion.get(w.config.id).expect("filter");
-            let e = sim
-                .truth
-                .position_errors(w.config.id, &f.track, w.config.start, end)
-                .expect("corrected");
-            raw.push(e_raw.p75_m);
-            cor.push(e.p75_m);
-            if e.p75_m > worst.0 {
-                worst = (e.p75_m, e.p50_m, e.max_m);
-            }
-        }
-        let (s, c, ml) = rssi_only(&dev, &readings, survey.as_ref());
-        let fmt = |v: &[f64]| {
+        let name = track.file_name().map_or_else(String::new, |n| {
+            n.to_string_lossy().replace("_all_sensors.mbd.gz", "")
+        });
+        let (readings, _) = load_track(track, &dev).expect("track");
+        let run = run_seeds(track, &devices);
+        survey.clone_from(&run.survey);
+        filter_cpu_s += run.filter_cpu_s;
+        walked_s += run.walked_s;
+        let (raw_p75, cor_p75, worst) = (run.raw_p75, run.cor_p75, run.worst);
+        let rssi = rssi_only(&dev, &readings, survey.as_ref());
+        let list = |v: &[f64]| {
             v.iter()
                 .map(|x| format!("{x:.2}"))
                 .collect::<Vec<_>>()
                 .join(" ")
         };
         println!(
-            "{name}: raw {} | rssi-only {s:.2} {c:.2} {ml:.2} | corrected {} ({:.2} / {:.2})",
-            fmt(&raw),
-            fmt(&cor),
+            "| {name} | {} | {:.2}, {:.2}, {:.2} | {} | {:.2} / {:.2} |",
+            list(&raw_p75),
+            rssi[0],
+            rssi[1],
+            rssi[2],
+            list(&cor_p75),
             worst.1,
             worst.2
         );
-        best_rssi.push(s.min(c).min(ml));
-        all_raw.extend(raw);
-        all_c.extend(cor);
+        best_rssi.push(rssi.iter().copied().fold(f64::INFINITY, f64::min));
+        raw.extend(raw_p75);
+        corrected.extend(cor_p75);
     }
-    let worst = all_c.iter().copied().fold(0.0, f64::max);
+    let worst = corrected.iter().copied().fold(0.0, f64::max);
     println!(
-        "median corrected p75 {:.2} m, worst {worst:.2} m; median raw {:.2} m; best RSSI-only median {:.2} m",
-        median(all_c.clone()),
-        median(all_raw),
-        median(best_rssi)
+        "\nmedian corrected p75 {:.2} m, worst {worst:.2} m; median dead reckoning {:.2} m; \
+         best RSSI-only method's median {:.2} m",
+        percentile(corrected, 0.5),
+        percentile(raw, 0.5),
+        percentile(best_rssi, 0.5)
     );
+    if let Some(s) = &survey {
+        println!(
+            "survey: P0 {:.1} dBm, exponent {:.2}, sigma {:.2} dB, {:.1} % beyond 2 sigma, \
+             independent over {:.1} s, unit height {:.2} m, {} readings",
+            s.p0_dbm,
+            s.exponent,
+            s.sigma_db,
+            100.0 * s.beyond_2_sigma,
+            s.correlation_s,
+            s.unit_height_m,
+            s.readings
+        );
+    }
     println!(
-        "filter CPU {:.3} s for {:.0} s of tracks: {:.3} s per wearer-day",
-        cpu,
-        track_s,
-        cpu / track_s * 86400.0
+        "filter CPU {filter_cpu_s:.3} s for {walked_s:.0} s of walks: {:.2} s per wearer-day \
+         at this reading rate",
+        filter_cpu_s / walked_s * 86_400.0
     );
-    let _ = Path::new(".");
 }

@@ -47,6 +47,7 @@ fn main() {
         playback: pns_station::replay::Playback::new(t0),
         path: cache.clone(),
         acks: Vec::new(),
+        truth: None,
     };
     log.seek(t1);
     let persisted = Persisted {

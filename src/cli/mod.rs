@@ -225,6 +225,48 @@ fn parse_at(at: Option<&str>) -> anyhow::Result<Option<f64>> {
     }
 }
 
+/// `simulate`: a scenario to a log or a pseudo-terminal, or a recorded walk to a log.
+fn simulate_command(c: Command) -> anyhow::Result<()> {
+    let Command::Simulate {
+        scenario,
+        recorded_track,
+        devices,
+        stride_error,
+        heading_bias_deg,
+        radio_calibration,
+        out,
+        pty,
+        speed,
+        seed,
+    } = c
+    else {
+        return Ok(());
+    };
+    match (scenario, recorded_track, devices, out) {
+        (None, Some(track), Some(devices), Some(out)) => simulate::recorded_to_log(
+            &track,
+            &devices,
+            &out,
+            &simulate::RecordedArgs {
+                seed: seed.unwrap_or(0),
+                stride_error,
+                heading_bias_deg,
+                radio_calibration,
+            },
+        ),
+        (Some(scenario), None, _, out) => {
+            simulate::load_scenario(&scenario, seed).and_then(|s| match (out, pty) {
+                (Some(out), false) => simulate::to_log(s, &out),
+                (None, true) => simulate::to_pty(s, speed),
+                _ => anyhow::bail!("give --out LOG or --pty"),
+            })
+        }
+        _ => Err(anyhow::anyhow!(
+            "give --scenario FILE, or --recorded-track TRACK --devices DEV --out LOG"
+        )),
+    }
+}
+
 /// Runs the program; returns the process exit code.
 #[must_use]
 pub fn main() -> i32 {
@@ -281,40 +323,7 @@ pub fn main() -> i32 {
             out,
             site,
         }) => report::run(&logs, day.as_deref(), &out, site.as_deref()),
-        Some(Command::Simulate {
-            scenario,
-            recorded_track,
-            devices,
-            stride_error,
-            heading_bias_deg,
-            radio_calibration,
-            out,
-            pty,
-            speed,
-            seed,
-        }) => match (scenario, recorded_track, devices, out) {
-            (None, Some(track), Some(devices), Some(out)) => simulate::recorded_to_log(
-                &track,
-                &devices,
-                &out,
-                &simulate::RecordedArgs {
-                    seed: seed.unwrap_or(0),
-                    stride_error,
-                    heading_bias_deg,
-                    radio_calibration,
-                },
-            ),
-            (Some(scenario), None, _, out) => {
-                simulate::load_scenario(&scenario, seed).and_then(|s| match (out, pty) {
-                    (Some(out), false) => simulate::to_log(s, &out),
-                    (None, true) => simulate::to_pty(s, speed),
-                    _ => anyhow::bail!("give --out LOG or --pty"),
-                })
-            }
-            _ => Err(anyhow::anyhow!(
-                "give --scenario FILE, or --recorded-track TRACK --devices DEV --out LOG"
-            )),
-        },
+        Some(c @ Command::Simulate { .. }) => simulate_command(c),
         Some(Command::RadioFit {
             tracks,
             devices,

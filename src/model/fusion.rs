@@ -239,7 +239,7 @@ impl RadioCalibration {
         beacon: u16,
         d_m: f64,
         rssi_dbm: f64,
-    ) -> Option<(RadioModel, std::collections::BTreeMap<u16, (f64, f64)>)> {
+    ) -> Option<(RadioModel, BeaconOffsets)> {
         let p = self.pairs.entry((wearer, beacon)).or_default();
         p.d_m = d_m;
         p.n += 1.0;
@@ -272,9 +272,7 @@ impl RadioCalibration {
     /// a line per beacon through its pairs' mean RSSIs against log-distance, one slope for
     /// all, least squares weighted by the pairs' counts. σ is the readings' spread about it.
     #[must_use]
-    pub fn fit_with_offsets(
-        &self,
-    ) -> Option<(RadioModel, std::collections::BTreeMap<u16, (f64, f64)>)> {
+    pub fn fit_with_offsets(&self) -> Option<(RadioModel, BeaconOffsets)> {
         let good: Vec<(u16, &PairStats)> = self
             .pairs
             .iter()
@@ -310,20 +308,20 @@ impl RadioCalibration {
         if spread < 1.0 {
             return None; // all at one distance from each beacon: the slope is unknown
         }
-        let m = nb + 1;
-        let mut a = vec![vec![0.0; m + 1]; m];
+        let unknowns = nb + 1;
+        let mut normal = vec![vec![0.0; unknowns + 1]; unknowns];
         for (b, p) in &good {
             let (i, j) = (idx(*b), nb);
             let x = -10.0 * p.d_m.max(0.5).log10();
             let mean = p.sum / p.n;
-            a[i][i] += p.n;
-            a[i][j] += p.n * x;
-            a[j][i] += p.n * x;
-            a[j][j] += p.n * x * x;
-            a[i][m] += p.n * mean;
-            a[j][m] += p.n * x * mean;
+            normal[i][i] += p.n;
+            normal[i][j] += p.n * x;
+            normal[j][i] += p.n * x;
+            normal[j][j] += p.n * x * x;
+            normal[i][unknowns] += p.n * mean;
+            normal[j][unknowns] += p.n * x * mean;
         }
-        let sol = super::survey::solve(a)?;
+        let sol = super::survey::solve(normal)?;
         let exponent = sol[nb];
         let p0 = sol[..nb].iter().sum::<f64>() / nb as f64;
         let (mut sq, mut count) = (0.0, 0.0);
@@ -354,6 +352,9 @@ impl RadioCalibration {
         ))
     }
 }
+
+/// Each beacon's offset from a fit at the wearers' starts: dB, and the readings behind it.
+pub type BeaconOffsets = std::collections::BTreeMap<u16, (f64, f64)>;
 
 /// Two independent standard normal deviates from one Box–Muller draw (the filter needs them
 /// in pairs, and half the transcendental work).

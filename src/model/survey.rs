@@ -150,8 +150,8 @@ pub fn fit(readings: &[SurveyReading], beacons: &[String]) -> Option<RadioSurvey
         -10.0 * d.log10()
     };
     // Unknowns: one intercept per beacon, then n. Normal equations, solved by elimination.
-    let m = nb + 1;
-    let mut a = vec![vec![0.0; m + 1]; m];
+    let unknowns = nb + 1;
+    let mut normal = vec![vec![0.0; unknowns + 1]; unknowns];
     let mut count = vec![0u64; nb];
     for r in readings {
         if r.beacon >= nb {
@@ -160,12 +160,12 @@ pub fn fit(readings: &[SurveyReading], beacons: &[String]) -> Option<RadioSurvey
         count[r.beacon] += 1;
         let x = x_of(r);
         let (i, j) = (r.beacon, nb);
-        a[i][i] += 1.0;
-        a[i][j] += x;
-        a[j][i] += x;
-        a[j][j] += x * x;
-        a[i][m] += r.rssi_dbm;
-        a[j][m] += x * r.rssi_dbm;
+        normal[i][i] += 1.0;
+        normal[i][j] += x;
+        normal[j][i] += x;
+        normal[j][j] += x * x;
+        normal[i][unknowns] += r.rssi_dbm;
+        normal[j][unknowns] += x * r.rssi_dbm;
     }
     if count.iter().filter(|&&c| c > 0).count() < 3 {
         return None;
@@ -173,10 +173,10 @@ pub fn fit(readings: &[SurveyReading], beacons: &[String]) -> Option<RadioSurvey
     // A beacon never heard keeps the site's P0 (its row says intercept = mean of the others).
     for i in 0..nb {
         if count[i] == 0 {
-            a[i][i] = 1.0;
+            normal[i][i] = 1.0;
         }
     }
-    let sol = solve(a)?;
+    let sol = solve(normal)?;
     let exponent = sol[nb];
     let heard: Vec<usize> = (0..nb).filter(|&i| count[i] > 0).collect();
     let p0 = heard.iter().map(|&i| sol[i]).sum::<f64>() / heard.len() as f64;
@@ -308,13 +308,15 @@ pub(crate) fn solve(mut a: Vec<Vec<f64>>) -> Option<Vec<f64>> {
             return None;
         }
         a.swap(c, p);
-        for r in 0..n {
-            if r != c {
-                let f = a[r][c] / a[c][c];
-                if f != 0.0 {
-                    for k in c..=n {
-                        a[r][k] -= f * a[c][k];
-                    }
+        let pivot = a[c].clone();
+        for (r, row) in a.iter_mut().enumerate() {
+            if r == c {
+                continue;
+            }
+            let f = row[c] / pivot[c];
+            if f != 0.0 {
+                for (v, pv) in row.iter_mut().zip(&pivot).skip(c) {
+                    *v -= f * pv;
                 }
             }
         }
@@ -376,12 +378,12 @@ impl Walls {
     /// Whether the straight move from `a` to `b` goes through a wall, looked at every half
     /// cell.
     #[must_use]
-    pub fn blocked(&self, a: (f64, f64), b: (f64, f64)) -> bool {
-        let d = (b.0 - a.0).hypot(b.1 - a.1);
-        let n = (d / (0.5 * self.cell_m)).ceil().clamp(1.0, 200.0) as usize;
-        (1..=n).any(|k| {
-            let f = k as f64 / n as f64;
-            !self.walkable(a.0 + f * (b.0 - a.0), a.1 + f * (b.1 - a.1))
+    pub fn blocked(&self, from: (f64, f64), to: (f64, f64)) -> bool {
+        let len = (to.0 - from.0).hypot(to.1 - from.1);
+        let looks = (len / (0.5 * self.cell_m)).ceil().clamp(1.0, 200.0) as usize;
+        (1..=looks).any(|k| {
+            let f = k as f64 / looks as f64;
+            !self.walkable(from.0 + f * (to.0 - from.0), from.1 + f * (to.1 - from.1))
         })
     }
 
@@ -397,7 +399,9 @@ impl Walls {
             .ok_or_else(|| format!("walls: cannot find {}", spec.file))?;
         let name = path.display().to_string();
         let lower = name.to_ascii_lowercase();
-        if lower.ends_with(".occ") || lower.ends_with(".occ.gz") {
+        #[allow(clippy::case_sensitive_file_extension_comparisons)] // lower-cased above
+        let occ = lower.ends_with(".occ") || lower.ends_with(".occ.gz");
+        if occ {
             let bytes = crate::replay::read_maybe_gz(&path)
                 .map_err(|e| format!("cannot read {name}: {e}"))?;
             let text = String::from_utf8(bytes).map_err(|e| format!("{name}: not text: {e}"))?;
@@ -452,9 +456,9 @@ impl Walls {
             return Err(bad_header());
         }
         // Cells start at x0 + k·cell; the last may start at or past x1 (a grid rounded up).
-        let w = ((x1 - x0) / cell).ceil() as usize + 1;
-        let h = ((y1 - y0) / cell).ceil() as usize + 1;
-        let mut walkable = vec![false; w * h];
+        let cols = ((x1 - x0) / cell).ceil() as usize + 1;
+        let rows = ((y1 - y0) / cell).ceil() as usize + 1;
+        let mut walkable = vec![false; cols * rows];
         for (i, line) in lines {
             let bad = || format!("{name}:{}: not `[x, y]::0|1`", i + 1);
             let (xy, v) = line.split_once("::").ok_or_else(bad)?;
@@ -469,18 +473,18 @@ impl Walls {
             };
             let ci = ((x - x0) / cell).round();
             let cj = ((y - y0) / cell).round();
-            if ci < 0.0 || cj < 0.0 || ci as usize >= w || cj as usize >= h {
+            if ci < 0.0 || cj < 0.0 || ci as usize >= cols || cj as usize >= rows {
                 return Err(format!(
                     "{name}:{}: cell [{x}, {y}] is outside the grid",
                     i + 1
                 ));
             }
-            walkable[cj as usize * w + ci as usize] = v;
+            walkable[cj as usize * cols + ci as usize] = v;
         }
         Ok(Self {
             origin: (x0, y0),
             cell_m: cell,
-            size: (w, h),
+            size: (cols, rows),
             walkable,
         })
     }

@@ -331,12 +331,12 @@ fn step_schedule(points: &[(f64, f64, f64)], stride_m: f64) -> Vec<(f64, f64)> {
 #[must_use]
 pub fn simulate(devices: &Devices, readings: &[Reading], opts: &Options) -> Simulated {
     let mut rng = Rng::new(opts.seed ^ 0x7EC0_12DE);
-    let stride_error = opts
-        .stride_error
-        .unwrap_or_else(|| 0.10 * (2.0 * rng.f64() - 1.0));
-    let bias = opts
-        .heading_bias_deg
-        .unwrap_or_else(|| 8.0 * (2.0 * rng.f64() - 1.0));
+    let mut draw =
+        |given: Option<f64>, within: f64| given.unwrap_or_else(|| within * (2.0 * rng.f64() - 1.0));
+    let (stride_error, bias) = (
+        draw(opts.stride_error, 0.10),
+        draw(opts.heading_bias_deg, 8.0),
+    );
     let t0_unix = readings.first().map_or(0.0, |r| r.t_unix_s);
     let start_unix_s = t0_unix.floor() as i64;
     let rel = |t: f64| t - start_unix_s as f64;
@@ -356,17 +356,99 @@ pub fn simulate(devices: &Devices, readings: &[Reading], opts: &Options) -> Simu
     };
     let site = site_scenario(devices, opts, start, start_unix_s, end_s, config);
 
-    // The walk: body, compass and firmware, sampled at the unit's rate.
-    let mut body = Physique::new(Placement::Chest, rng.next_u64());
-    let mut unit = Unit::new(WEARER_ID, (rng.below(3_600_000)) as u32, 0, config, false);
-    let compass = Compass::default();
-    let mut messages: Vec<(f64, Message)> = Vec::new();
     let mut truth = Truth {
         scenario: opts.name.clone(),
         seed: opts.seed,
         start_unix_s,
         ..Truth::default()
     };
+    let (messages, step_total) = walk(&schedule, config, bias, end_s, &mut rng, &mut truth);
+
+    // The radio: each reading relays the message nearest to it in time.
+    let mode = ApiMode::Escaped;
+    let addresses: Vec<u64> = site.site.beacons.iter().map(|b| b.address).collect();
+    let n = devices.receivers.len();
+    let seqs: Vec<u16> = (0..n).map(|_| (rng.next_u64() & 0xFFFF) as u16).collect();
+    let boots: Vec<u32> = (0..n).map(|_| rng.below(3_600_000) as u32).collect();
+    let mut rx = Receivers {
+        mode,
+        addresses,
+        seqs,
+        boots,
+    };
+    let (mut frames, heard) = rx.relay(readings, start_unix_s as f64, &messages, &mut truth);
+    let Receivers {
+        addresses,
+        mut seqs,
+        boots,
+        ..
+    } = rx;
+    // The receivers say they are alive, as beacons do.
+    for (b, &address) in addresses.iter().enumerate() {
+        let first = rng.f64() * BEACON_STATUS_S;
+        for (t, bytes) in beacon_statuses(mode, (b, address), &mut seqs[b], boots[b], first, end_s)
+        {
+            frames.push((t, bytes));
+            truth.beacon_messages += 1;
+        }
+    }
+    frames.sort_by(|a, b| a.0.total_cmp(&b.0));
+    truth.messages = messages
+        .iter()
+        .zip(heard)
+        .map(|((t, m), by)| TruthMessage {
+            t_s: *t,
+            node: m.header.node,
+            seq: m.header.seq,
+            kind: m.body.kind().name().to_owned(),
+            relayed_by: by.iter().map(|h| h.0).collect(),
+            rssi_dbm: by.iter().map(|h| h.1).collect(),
+        })
+        .collect();
+    truth.final_step_total.push((WEARER_ID, step_total));
+    if let Some(first) = truth.track.first().copied() {
+        // The walk starts where the first reading was taken.
+        truth.track.insert(0, TruthPoint { t_s: 0.0, ..first });
+    }
+
+    let header = crate::record::LogHeader {
+        version: crate::record::VERSION,
+        mode,
+        start_unix_us: start_unix_s * 1_000_000,
+        source: format!("recorded track {} seed {}", opts.name, opts.seed),
+    };
+    Simulated {
+        log: log_of(&header, &frames),
+        truth,
+        site,
+        errors: (stride_error, bias),
+    }
+}
+
+/// A log of frames stamped with their times (s since the header's start), in order.
+fn log_of(header: &crate::record::LogHeader, frames: &[(f64, Vec<u8>)]) -> Vec<u8> {
+    let mut log = header.to_bytes();
+    for (t, bytes) in frames {
+        crate::record::write_record(&mut log, (t.max(0.0) * 1e6).round() as u64, bytes);
+    }
+    log
+}
+
+/// The walk along the schedule of steps (time, heading): body, compass (with its fixed
+/// `bias`) and firmware, sampled at the unit's rate up to `end_s`. Returns every message the
+/// unit sent, with its time, and the steps it counted; the true step times go to `truth`.
+fn walk(
+    schedule: &[(f64, f64)],
+    config: Config,
+    bias: f64,
+    end_s: f64,
+    rng: &mut Rng,
+    truth: &mut Truth,
+) -> (Vec<(f64, Message)>, u32) {
+    let mut body = Physique::new(Placement::Chest, rng.next_u64());
+    let mut unit = Unit::new(WEARER_ID, (rng.below(3_600_000)) as u32, 0, config, false);
+    let compass = Compass::default();
+    let mut messages: Vec<(f64, Message)> = Vec::new();
     let mut next = 0usize; // the next scheduled step
     let mut heading_deg = schedule.first().map_or(0.0, |s| s.1);
     let mut pause_from = f64::INFINITY;
@@ -416,7 +498,7 @@ pub fn simulate(devices: &Devices, readings: &[Reading], opts: &Options) -> Simu
                 + compass.second_deg * (2.0 * th).sin();
             heading::wrap_deg(magnetic + bias + dev + compass.noise_deg * rng.normal())
         };
-        let h1 = read(&mut rng);
+        let h1 = read(rng);
         out.clear();
         unit.sample(t, a, (h1, None), 4000, &mut out);
         for m in out.drain(..) {
@@ -425,119 +507,115 @@ pub fn simulate(devices: &Devices, readings: &[Reading], opts: &Options) -> Simu
         }
     }
 
-    // The radio: each reading relays the message nearest to it in time.
-    let mode = ApiMode::Escaped;
-    let addresses: Vec<u64> = site.site.beacons.iter().map(|b| b.address).collect();
-    let mut seqs: Vec<u16> = (0..devices.receivers.len())
-        .map(|_| (rng.next_u64() & 0xFFFF) as u16)
-        .collect();
-    let boots: Vec<u32> = (0..devices.receivers.len())
-        .map(|_| rng.below(3_600_000) as u32)
-        .collect();
-    let mut heard: Vec<Vec<(u16, i8)>> = vec![Vec::new(); messages.len()];
-    let mut frames: Vec<(f64, Vec<u8>)> = Vec::with_capacity(readings.len() + 64);
-    let mut scratch = Vec::new();
-    for r in readings {
-        let t = rel(r.t_unix_s);
-        let Some(i) = nearest(&messages, t) else {
-            continue;
-        };
-        let id = FIRST_BEACON_ID + r.receiver as u16;
-        heard[i].push((id, r.rssi_dbm));
-        let relay = Packet::Relay(Relay {
-            header: Header {
-                node: id,
-                seq: seqs[r.receiver],
-                time_ms: boots[r.receiver].wrapping_add((t * 1000.0) as u32),
-            },
-            rssi_dbm: r.rssi_dbm,
-            inner: messages[i].1,
-        });
-        seqs[r.receiver] = seqs[r.receiver].wrapping_add(1);
-        scratch.clear();
-        relay.encode(&mut scratch);
-        let mut bytes = Vec::new();
-        Frame::ZigbeeRx {
-            src64: addresses[r.receiver],
-            src16: 0x1000 + r.receiver as u16 * 0x111,
-            options: 0x01,
-            data: &scratch,
-        }
-        .encode(mode, &mut bytes);
-        frames.push((t, bytes));
-        truth.track.push(TruthPoint {
-            t_s: t,
-            wearer: WEARER_ID,
-            east_m: r.truth[0],
-            north_m: r.truth[1],
-            steps: truth.step_times.iter().filter(|s| s.1 <= t).count() as u64,
-        });
-    }
-    // The receivers say they are alive, as beacons do.
-    for (b, &address) in addresses.iter().enumerate() {
-        let mut t = rng.f64() * BEACON_STATUS_S;
-        while t < end_s {
-            let m = Message {
-                header: Header {
-                    node: FIRST_BEACON_ID + b as u16,
-                    seq: seqs[b],
-                    time_ms: boots[b].wrapping_add((t * 1000.0) as u32),
-                },
-                body: Body::BeaconStatus(BeaconStatus {
-                    battery_mv: 3300,
-                    flags: BEACON_MAINS,
-                    reserved: 0,
-                }),
-            };
-            seqs[b] = seqs[b].wrapping_add(1);
-            scratch.clear();
-            m.encode(&mut scratch);
-            let mut bytes = Vec::new();
-            Frame::ZigbeeRx {
-                src64: address,
-                src16: 0x1000 + b as u16 * 0x111,
-                options: 0x01,
-                data: &scratch,
-            }
-            .encode(mode, &mut bytes);
-            frames.push((t, bytes));
-            truth.beacon_messages += 1;
-            t += BEACON_STATUS_S;
-        }
-    }
-    frames.sort_by(|a, b| a.0.total_cmp(&b.0));
-    for ((t, m), by) in messages.iter().zip(heard) {
-        truth.messages.push(TruthMessage {
-            t_s: *t,
-            node: m.header.node,
-            seq: m.header.seq,
-            kind: m.body.kind().name().to_owned(),
-            relayed_by: by.iter().map(|h| h.0).collect(),
-            rssi_dbm: by.iter().map(|h| h.1).collect(),
-        });
-    }
-    truth.final_step_total.push((WEARER_ID, unit.step_total()));
-    if let Some(first) = truth.track.first().copied() {
-        // The walk starts where the first reading was taken.
-        truth.track.insert(0, TruthPoint { t_s: 0.0, ..first });
-    }
+    (messages, unit.step_total())
+}
 
-    let header = crate::record::LogHeader {
-        version: crate::record::VERSION,
-        mode,
-        start_unix_us: start_unix_s * 1_000_000,
-        source: format!("recorded track {} seed {}", opts.name, opts.seed),
-    };
-    let mut log = header.to_bytes();
-    for (t, bytes) in &frames {
-        crate::record::write_record(&mut log, (t.max(0.0) * 1e6).round() as u64, bytes);
+/// Frames the station node writes, with their times (s since the log's start).
+type Frames = Vec<(f64, Vec<u8>)>;
+
+/// The receivers of a recording, as the station node frames what they send.
+struct Receivers {
+    mode: ApiMode,
+    addresses: Vec<u64>,
+    seqs: Vec<u16>,
+    boots: Vec<u32>,
+}
+
+impl Receivers {
+    /// Each reading as a relay, by its receiver at its RSSI and time (s since
+    /// `start_unix_s`), of the message nearest it in time. Returns the frames and, per
+    /// message, who relayed it at what RSSI; the readings' true positions go to `truth`.
+    fn relay(
+        &mut self,
+        readings: &[Reading],
+        start_unix_s: f64,
+        messages: &[(f64, Message)],
+        truth: &mut Truth,
+    ) -> (Frames, Vec<Vec<(u16, i8)>>) {
+        let mut heard: Vec<Vec<(u16, i8)>> = vec![Vec::new(); messages.len()];
+        let mut frames: Vec<(f64, Vec<u8>)> = Vec::with_capacity(readings.len() + 64);
+        let mut scratch = Vec::new();
+        for r in readings {
+            let t = r.t_unix_s - start_unix_s;
+            let Some(i) = nearest(messages, t) else {
+                continue;
+            };
+            let id = FIRST_BEACON_ID + r.receiver as u16;
+            heard[i].push((id, r.rssi_dbm));
+            let relay = Packet::Relay(Relay {
+                header: Header {
+                    node: id,
+                    seq: self.seqs[r.receiver],
+                    time_ms: self.boots[r.receiver].wrapping_add((t * 1000.0) as u32),
+                },
+                rssi_dbm: r.rssi_dbm,
+                inner: messages[i].1,
+            });
+            self.seqs[r.receiver] = self.seqs[r.receiver].wrapping_add(1);
+            scratch.clear();
+            relay.encode(&mut scratch);
+            frames.push((
+                t,
+                from_beacon(self.mode, self.addresses[r.receiver], r.receiver, &scratch),
+            ));
+            truth.track.push(TruthPoint {
+                t_s: t,
+                wearer: WEARER_ID,
+                east_m: r.truth[0],
+                north_m: r.truth[1],
+                steps: truth.step_times.partition_point(|s| s.1 <= t) as u64,
+            });
+        }
+        (frames, heard)
     }
-    Simulated {
-        log,
-        truth,
-        site,
-        errors: (stride_error, bias),
+}
+
+/// A frame from the `k`-th receiver (its 64-bit address), as the station node writes it.
+fn from_beacon(mode: ApiMode, address: u64, k: usize, data: &[u8]) -> Vec<u8> {
+    let mut bytes = Vec::new();
+    Frame::ZigbeeRx {
+        src64: address,
+        src16: 0x1000 + k as u16 * 0x111,
+        options: 0x01,
+        data,
     }
+    .encode(mode, &mut bytes);
+    bytes
+}
+
+/// The BEACON_STATUS frames of receiver `(k, address)` from `first` s to `end_s`, every
+/// [`BEACON_STATUS_S`], its sequence numbers from `seq` on, its clock `boot_ms` at time 0.
+fn beacon_statuses(
+    mode: ApiMode,
+    (k, address): (usize, u64),
+    seq: &mut u16,
+    boot_ms: u32,
+    first: f64,
+    end_s: f64,
+) -> Vec<(f64, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut scratch = Vec::new();
+    let mut t = first;
+    while t < end_s {
+        let m = Message {
+            header: Header {
+                node: FIRST_BEACON_ID + k as u16,
+                seq: *seq,
+                time_ms: boot_ms.wrapping_add((t * 1000.0) as u32),
+            },
+            body: Body::BeaconStatus(BeaconStatus {
+                battery_mv: 3300,
+                flags: BEACON_MAINS,
+                reserved: 0,
+            }),
+        };
+        *seq = seq.wrapping_add(1);
+        scratch.clear();
+        m.encode(&mut scratch);
+        out.push((t, from_beacon(mode, address, k, &scratch)));
+        t += BEACON_STATUS_S;
+    }
+    out
 }
 
 /// The message sent nearest in time to `t` (messages are in time order).

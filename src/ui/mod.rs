@@ -15,6 +15,7 @@ pub use source::{Source, SourceKind};
 /// What persists between runs (eframe storage).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default)]
+#[allow(clippy::struct_excessive_bools)] // each is one of the caregiver's on/off choices
 pub struct Persisted {
     /// The last source kind chosen.
     pub source: SourceKind,

@@ -4,6 +4,7 @@
 //! beats plain dead reckoning on it; the site's radio is fitted from recordings with truth;
 //! and bad recordings are refused with the file, line and problem, writing nothing.
 
+use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -84,7 +85,7 @@ fn a_recorded_track_becomes_a_log_whose_relays_are_the_recording() {
                 && let Packet::Relay(rel) = rx.packet
             {
                 assert_eq!(rel.inner.header.node, recorded::WEARER_ID);
-                let t_ms = (header.start_unix_us as i64 + r.t_us as i64) / 1000;
+                let t_ms = (header.start_unix_us + r.t_us as i64) / 1000;
                 got.push((rel.header.node, rel.rssi_dbm, t_ms));
             }
         }
@@ -178,20 +179,19 @@ fn radio_fit_finds_each_receivers_offset_from_a_walk_with_truth() {
     let macs = ["aa0000000001", "aa0000000002", "aa0000000003"];
     let pos = [(0.0, 0.0), (10.0, 0.0), (5.0, 8.0)];
     for k in 0..3000 {
-        let t = 1000.0 + f64::from(k) * 0.1;
-        let (x, y) = (
-            1.0 + 8.0 * (f64::from(k) / 3000.0),
-            1.0 + 5.0 * ((f64::from(k) / 300.0).sin() + 1.0) / 2.0,
-        );
-        let b = k as usize % 3;
-        let d = ((x - pos[b].0).powi(2) + (y - pos[b].1).powi(2))
+        let time = 1000.0 + f64::from(k) * 0.1;
+        let east = 1.0 + 8.0 * (f64::from(k) / 3000.0);
+        let north = 1.0 + 5.0 * ((f64::from(k) / 300.0).sin() + 1.0) / 2.0;
+        let rx = k as usize % 3;
+        let dist = ((east - pos[rx].0).powi(2) + (north - pos[rx].1).powi(2))
             .sqrt()
             .max(0.5);
-        let rssi = (-60.0 + offsets[b] - 17.0 * d.log10() + 3.0 * rng.normal()).round();
-        text.push_str(&format!(
-            "{t},{},bb0000000001,{rssi},{x},{y},1.0\n",
-            macs[b]
-        ));
+        let rssi = (-60.0 + offsets[rx] - 17.0 * dist.log10() + 3.0 * rng.normal()).round();
+        let _ = writeln!(
+            text,
+            "{time},{},bb0000000001,{rssi},{east},{north},1.0",
+            macs[rx]
+        );
     }
     let trk = dir.join("walk.mbd");
     std::fs::write(&trk, text).expect("track");
