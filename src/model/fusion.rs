@@ -80,6 +80,12 @@ const LEAVE_IN_PLACE: f64 = 0.03;
 /// 2.4 GHz recordings in `ble_tracks/` (3.2 s: correlation 0.34 within half a second, about
 /// 0.2 up to 3 s, under 0.05 past 8 s; `pns-station radio-fit` measures it for a site).
 pub const CORRELATION_S: f64 = 3.2;
+/// How long a still wearer's readings of one beacon take to amount to one independent
+/// reading, s. A still unit's multipath does not change with its own movement, only with the
+/// people and doors around it: in the recordings' pauses the residuals' correlation stays
+/// 0.4–0.55 over the 4 s they last (twice a walk's, and not falling); past that there is no
+/// data, and half a minute is taken.
+pub const STILL_CORRELATION_S: f64 = 30.0;
 /// Share of its weight a particle keeps when its step went through a wall (walls are soft:
 /// a map is never exact, and a particle must be able to come back).
 const THROUGH_WALL: f64 = 0.3;
@@ -597,8 +603,17 @@ impl Fusion {
         } else {
             (0.0, 0.0)
         };
+        // Readings decorrelate as the wearer moves through the fading (the survey's
+        // correlation time, measured on walks); a still wearer's stay alike far longer.
+        let moved = self.last_step_s
+            > self
+                .last_heard
+                .get(&beacon)
+                .copied()
+                .unwrap_or(f64::NEG_INFINITY);
         let weight = match self.last_heard.insert(beacon, t_s) {
-            Some(prev) => ((t_s - prev) / radio.correlation_s.max(0.01)).clamp(0.0, 1.0),
+            Some(prev) if moved => ((t_s - prev) / radio.correlation_s.max(0.01)).clamp(0.0, 1.0),
+            Some(prev) => ((t_s - prev) / STILL_CORRELATION_S).clamp(0.0, 1.0),
             None => 1.0,
         };
         // Between steps a wearer still shifts about a little, and the estimate must stay

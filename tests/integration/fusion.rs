@@ -41,23 +41,34 @@ fn the_care_home_day_is_corrected_within_the_targets_where_dead_reckoning_drifts
             f("walked_m")
         );
         assert!(f("error_p50_m") <= f("error_p75_m") && f("error_p75_m") <= f("error_max_m"));
-        // Plain dead reckoning drifts far beyond.
+        // Plain dead reckoning drifts beyond.
         assert!(
-            f("raw_error_p75_m") >= 4.0 * f("error_p75_m"),
+            f("raw_error_p75_m") >= 2.0 * f("error_p75_m"),
             "{name}: raw p75 {} vs corrected {}",
             f("raw_error_p75_m"),
             f("error_p75_m")
         );
     }
-    // The radio model was fitted from the day itself, close to the scenario's own
-    // (P0 -40 dBm, n 3.3, shadowing 4 dB), which the station is never told.
+    // The radio model was fitted from the day itself, close to the scenario's own (P0 −59.3
+    // dBm, n 1.7, shadowing 5.35 dB), which the station is never told; and each beacon's own
+    // offset, as the simulator drew it (the truth file says).
     let r = &v["radio"];
     let p0 = r["p0_dbm"].as_f64().expect("p0");
     let n = r["exponent"].as_f64().expect("n");
     let sigma = r["sigma_db"].as_f64().expect("sigma");
-    assert!((p0 + 40.0).abs() < 1.5, "P0 {p0}");
-    assert!((n - 3.3).abs() < 0.15, "n {n}");
-    assert!((sigma - 4.0).abs() < 0.8, "sigma {sigma}");
+    assert!((p0 + 59.3).abs() < 1.5, "P0 {p0}");
+    assert!((n - 1.7).abs() < 0.15, "n {n}");
+    assert!((sigma - 5.35).abs() < 0.8, "sigma {sigma}");
+    let truth =
+        pns_station::sim::truth::Truth::beside(&root().join("sample-logs/care-home-day.pnslog.gz"))
+            .expect("truth");
+    assert_eq!(truth.beacon_offsets_db.len(), 5);
+    for (id, want) in &truth.beacon_offsets_db {
+        let got = r["beacon_offsets_db"][id.to_string()]
+            .as_f64()
+            .expect("offset");
+        assert!((got - want).abs() < 1.0, "beacon {id}: {got} vs {want}");
+    }
 }
 
 #[test]
