@@ -4,6 +4,7 @@
 //! 1. decode + model update, messages per second, on an 8 MB realistic stream;
 //! 2. a 24 h log of 20 wearers (simulated once and cached in target/): open and index time,
 //!    seek time to random times (p50, max), and peak memory (`VmHWM`) of the whole process;
+//!    and the drift correction's CPU time over the whole day (per wearer-day);
 //! 3. latency from bytes written to a pseudo-terminal to the model updated, through the real
 //!    link thread: p50, p99, max over 2,000 frames.
 //!
@@ -77,6 +78,19 @@ fn main() {
     let seek_max_ms = seeks.iter().copied().fold(0.0, f64::max);
     let seek_p50_ms = median(&mut seeks);
     let rss_after = peak_rss_mb();
+    // The drift correction over the whole day, every wearer (the GUI runs it as a view).
+    replay.seek(t1);
+    let t = Instant::now();
+    let fusion = pns_station::model::fusion::FusionCache::of(replay.station());
+    let fusion_s = t.elapsed().as_secs_f64();
+    let wearers = replay.station().wearers.len().max(1) as f64;
+    let relays: usize = replay
+        .station()
+        .wearers
+        .values()
+        .map(|w| w.fusion_inputs.len())
+        .sum();
+    drop(fusion);
 
     // 3. Latency through a real pseudo-terminal and the link thread.
     let (mut master, slave) = serialport::TTYPort::pair().expect("pty");
@@ -141,6 +155,9 @@ fn main() {
             "seek_max_ms": (seek_max_ms * 100.0).round() / 100.0,
             "peak_rss_mb_before_open": rss_before.round(),
             "peak_rss_mb_after_open_and_seeks": rss_after.round(),
+            "fusion_whole_day_s": (fusion_s * 1000.0).round() / 1000.0,
+            "fusion_s_per_wearer_day": (fusion_s / wearers * 1000.0).round() / 1000.0,
+            "fusion_inputs": relays,
             "pty_to_model_latency_ms": {"p50": p(0.5), "p99": p(0.99), "max": p(1.0)},
         })
     );
