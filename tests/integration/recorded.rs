@@ -310,3 +310,53 @@ fn walls_from_an_occupancy_grid_block_moves_through_them() {
     .expect_err("bad");
     assert!(e.contains("bad.occ:2:"), "{e}");
 }
+
+#[test]
+fn a_survey_can_be_chosen_and_a_bad_one_is_named() {
+    let dir = tmp("survey");
+    let shipped = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/sites/tetam/survey.ron");
+    let mut s = pns_station::model::survey::RadioSurvey::load(&shipped).expect("shipped survey");
+    s.p0_dbm = -70.0;
+    s.exponent = 2.2;
+    let chosen = dir.join("chosen.ron");
+    std::fs::write(&chosen, s.to_ron()).expect("survey");
+    let log = dir.join("s4.pnslog");
+    let o = run(&[
+        "simulate".as_ref(),
+        "--recorded-track".as_ref(),
+        track("straight_04").as_os_str(),
+        "--devices".as_ref(),
+        devices().as_os_str(),
+        "--out".as_ref(),
+        log.as_os_str(),
+        "--radio-calibration".as_ref(),
+        chosen.as_os_str(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v = summary(&log);
+    assert_eq!(v["radio"]["p0_dbm"], -70.0, "{v}");
+    assert_eq!(v["radio"]["exponent"], 2.2, "{v}");
+    // A survey out of range is refused, naming the file; nothing is written.
+    s.exponent = 40.0;
+    std::fs::write(&chosen, s.to_ron()).expect("survey");
+    let bad_log = dir.join("bad.pnslog");
+    let o = run(&[
+        "simulate".as_ref(),
+        "--recorded-track".as_ref(),
+        track("straight_04").as_os_str(),
+        "--devices".as_ref(),
+        devices().as_os_str(),
+        "--out".as_ref(),
+        bad_log.as_os_str(),
+        "--radio-calibration".as_ref(),
+        chosen.as_os_str(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("chosen.ron") && err.contains("exponent"),
+        "{err}"
+    );
+    assert!(!bad_log.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
