@@ -846,23 +846,25 @@ struct Checkpoint {
 const CHECKPOINT_EVERY: usize = 500;
 
 impl Runner {
-    fn new(config: &super::WearerConfig, rotation_deg: f64) -> Self {
+    /// A runner at the start of the log, with the station's first radio model (a survey's,
+    /// or the typical one) in force.
+    fn new(config: &super::WearerConfig, st: &super::Station) -> Self {
         Self {
             config: config.clone(),
-            rotation_deg,
+            rotation_deg: st.rotation_deg,
             filter: Fusion::new(config.start, u64::from(config.id)),
-            radio: RadioModel::default(),
-            start_offsets: std::sync::Arc::default(),
+            radio: st.radio_history.first().copied().unwrap_or_default(),
+            start_offsets: st.radio_offsets.first().cloned().unwrap_or_default(),
             next: 0,
             checkpoints: Vec::new(),
         }
     }
 
     /// Back to the newest checkpoint at or before input `n`.
-    fn rewind(&mut self, n: usize) {
+    fn rewind(&mut self, n: usize, st: &super::Station) {
         let k = self.checkpoints.partition_point(|c| c.next <= n);
         if k == 0 {
-            *self = Self::new(&self.config, self.rotation_deg);
+            *self = Self::new(&self.config, st);
             return;
         }
         self.checkpoints.truncate(k);
@@ -1026,13 +1028,13 @@ impl FusionCache {
             let r = self
                 .runners
                 .entry(id)
-                .or_insert_with(|| Runner::new(&w.config, st.rotation_deg));
+                .or_insert_with(|| Runner::new(&w.config, st));
             if r.config != w.config || r.rotation_deg.to_bits() != st.rotation_deg.to_bits() {
                 // New settings: the whole corrected track is recomputed, as the raw one is.
-                *r = Runner::new(&w.config, st.rotation_deg);
+                *r = Runner::new(&w.config, st);
             }
             if r.next > log.len() {
-                r.rewind(log.len());
+                r.rewind(log.len(), st);
             }
             match budget {
                 None => r.run(w, log, st, usize::MAX),

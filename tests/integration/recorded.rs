@@ -336,6 +336,31 @@ fn a_survey_can_be_chosen_and_a_bad_one_is_named() {
     let v = summary(&log);
     assert_eq!(v["radio"]["p0_dbm"], -70.0, "{v}");
     assert_eq!(v["radio"]["exponent"], 2.2, "{v}");
+    // The filter itself runs on it: the same walk (seed 0) with the room's own survey is
+    // corrected differently.
+    let own = dir.join("own.pnslog");
+    simulate(&track("straight_04"), &own, 0, -0.08, 6.0);
+    let o = run(&[
+        "simulate".as_ref(),
+        "--recorded-track".as_ref(),
+        track("straight_04").as_os_str(),
+        "--devices".as_ref(),
+        devices().as_os_str(),
+        "--out".as_ref(),
+        log.as_os_str(),
+        "--seed=0".as_ref(),
+        "--stride-error=-0.08".as_ref(),
+        "--heading-bias-deg=6".as_ref(),
+        "--radio-calibration".as_ref(),
+        chosen.as_os_str(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let p75 = |x: &Value| x["wearers"][0]["error_p75_m"].as_f64().expect("p75");
+    let (mine, theirs) = (p75(&summary(&own)), p75(&summary(&log)));
+    assert!(
+        (mine - theirs).abs() > 1e-6,
+        "the filter ignored the chosen survey: {mine} vs {theirs}"
+    );
     // A survey out of range is refused, naming the file; nothing is written.
     s.exponent = 40.0;
     std::fs::write(&chosen, s.to_ron()).expect("survey");
