@@ -275,11 +275,22 @@ pub fn recorded_to_log(
     };
     let truth_path = truth_path(out);
     let site_path = site_path(out);
-    write_atomically(out, &log).with_context(|| format!("cannot write {}", out.display()))?;
-    write_atomically(&truth_path, &json)
-        .with_context(|| format!("cannot write {}", truth_path.display()))?;
-    write_atomically(&site_path, ron_text.as_bytes())
-        .with_context(|| format!("cannot write {}", site_path.display()))?;
+    // The site and truth first, the log last: a failure leaves no log without its site, and
+    // what was written of the three is taken back.
+    let mut written: Vec<&Path> = Vec::new();
+    for (path, bytes) in [
+        (site_path.as_path(), ron_text.as_bytes()),
+        (truth_path.as_path(), json.as_slice()),
+        (out, log.as_slice()),
+    ] {
+        if let Err(e) = write_atomically(path, bytes) {
+            for p in written {
+                let _ = std::fs::remove_file(p);
+            }
+            bail!("cannot write {}: {e}", path.display());
+        }
+        written.push(path);
+    }
     eprintln!(
         "pns-station: recorded track {name}: {readings} readings, stride error {:+.3}, compass \
          bias {:+.1}°, radio {}: {} bytes to {}, truth in {}, site in {}",
@@ -332,6 +343,9 @@ pub fn radio_fit(tracks: &[std::path::PathBuf], devices: &Path, out: &Path) -> a
         );
     };
     survey.sources = sources;
+    survey.check().map_err(|m| {
+        anyhow::anyhow!("the fit is not physical, so nothing was written ({m}): {survey:?}")
+    })?;
     write_atomically(out, survey.to_ron().as_bytes())
         .with_context(|| format!("cannot write {}", out.display()))?;
     eprintln!(

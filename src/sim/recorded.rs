@@ -209,6 +209,7 @@ pub fn load_track(path: &Path, devices: &Devices) -> Result<(Vec<Reading>, Vec<S
             Some(_) => {}
         }
         let rssi = num(3, "RSSI")?;
+        let truth = [num(4, "x")?, num(5, "y")?, num(6, "z")?];
         if !(-127.0..=0.0).contains(&rssi) {
             notes.push(at(format!(
                 "RSSI {rssi} dBm is outside -127..=0 (a corrupted reading): left out"
@@ -219,7 +220,7 @@ pub fn load_track(path: &Path, devices: &Devices) -> Result<(Vec<Reading>, Vec<S
             t_unix_s: t,
             receiver,
             rssi_dbm: rssi.round() as i8,
-            truth: [num(4, "x")?, num(5, "y")?, num(6, "z")?],
+            truth,
         });
     }
     if out.is_empty() {

@@ -419,10 +419,19 @@ pub fn radio_status(st: &crate::model::Station) -> (String, String) {
         );
     }
     if let Some(s) = &st.survey {
-        let n = st.beacon_radio.len();
+        let n = st
+            .beacons
+            .values()
+            .filter_map(|b| b.config.as_ref())
+            .filter(|c| {
+                s.offset_of(&crate::sim::recorded::mac_of_address(c.address))
+                    .is_some()
+            })
+            .count();
         return (
             format!(
-                "Radio: surveyed — {model}; each of {n} beacons' offsets from {} readings",
+                "Radio: surveyed — {model}; {n} of {} beacons' own offsets; {} readings",
+                st.beacon_radio.len(),
                 s.readings
             ),
             format!(

@@ -118,10 +118,21 @@ fn a_recorded_track_becomes_a_log_whose_relays_are_the_recording() {
         assert!((t0 + p.t_s - r.t_unix_s).abs() < 1e-3);
         assert!((p.east_m - r.truth[0]).abs() < 1e-9 && (p.north_m - r.truth[1]).abs() < 1e-9);
     }
-    // The unit counted the steps it took along the path.
+    // The unit took a step each true stride along the recorded path (its jitter under 5 cm
+    // left out), and counted each.
+    let mut path = 0.0;
+    let mut last = (readings[0].truth[0], readings[0].truth[1]);
+    for r in &readings {
+        let d = (r.truth[0] - last.0).hypot(r.truth[1] - last.1);
+        if d >= 0.05 {
+            path += d;
+            last = (r.truth[0], r.truth[1]);
+        }
+    }
+    let strides = (path / pns_station::algo::stride::DEFAULT_STRIDE_M).floor() as usize;
+    assert_eq!(truth.step_times.len(), strides, "{path} m walked");
     assert_eq!(
-        truth.final_step_total[0].1 as usize,
-        truth.step_times.len(),
+        truth.final_step_total[0].1 as usize, strides,
         "steps counted"
     );
 
