@@ -109,7 +109,36 @@ struct Run {
     walked_s: f64,
 }
 
-fn run_seeds(track: &std::path::Path, devices: &std::path::Path) -> Run {
+/// The room's survey fitted on every track but `left_out`, written to a temporary file (a
+/// survey that never saw the walk it is scored on).
+fn survey_without(dev: &Devices, tracks: &[PathBuf], left_out: &std::path::Path) -> PathBuf {
+    use pns_station::model::survey::{SurveyReading, fit};
+    let mut all = Vec::new();
+    for (session, t) in tracks.iter().enumerate().filter(|(_, t)| *t != left_out) {
+        let (readings, _) = load_track(t, dev).expect("track");
+        all.extend(readings.iter().map(|r| SurveyReading {
+            beacon: r.receiver,
+            beacon_pos: dev.receivers[r.receiver].pos,
+            unit_pos: r.truth,
+            rssi_dbm: f64::from(r.rssi_dbm),
+            t_s: r.t_unix_s,
+            session,
+        }));
+    }
+    let macs: Vec<String> = dev.receivers.iter().map(|r| r.mac.clone()).collect();
+    let survey = fit(&all, &macs).expect("fit");
+    let path = std::env::temp_dir().join(format!(
+        "pns-real-radio-{}-{}.ron",
+        std::process::id(),
+        left_out
+            .file_name()
+            .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+    ));
+    std::fs::write(&path, survey.to_ron()).expect("survey file");
+    path
+}
+
+fn run_seeds(track: &std::path::Path, devices: &std::path::Path, survey: Option<PathBuf>) -> Run {
     let mut run = Run {
         raw_p75: Vec::new(),
         cor_p75: Vec::new(),
@@ -123,7 +152,7 @@ fn run_seeds(track: &std::path::Path, devices: &std::path::Path) -> Run {
             seed,
             stride_error: Some(stride_error),
             heading_bias_deg: Some(bias),
-            radio_calibration: None,
+            radio_calibration: survey.clone(),
         };
         let (sim, _) = recorded_simulation(track, devices, &args).expect("simulate");
         run.survey.clone_from(&sim.site.site.survey);
@@ -169,10 +198,12 @@ fn main() {
     let dev = load_devices(&devices).expect("devices");
     println!(
         "| track | dead reckoning p75 (5 seeds) | RSSI-only p75: strongest, centroid, grid ML \
-         | corrected p75 (5 seeds) | worst seed p50 / max |"
+         | corrected p75 (5 seeds) | worst seed p50 / max | corrected p75, survey of the other \
+         six tracks |"
     );
-    println!("|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|");
     let (mut corrected, mut raw, mut best_rssi) = (Vec::new(), Vec::new(), Vec::new());
+    let mut corrected_loo = Vec::new();
     let (mut filter_cpu_s, mut walked_s) = (0.0, 0.0);
     let mut survey = None;
     for track in &tracks {
@@ -180,7 +211,11 @@ fn main() {
             n.to_string_lossy().replace("_all_sensors.mbd.gz", "")
         });
         let (readings, _) = load_track(track, &dev).expect("track");
-        let run = run_seeds(track, &devices);
+        let run = run_seeds(track, &devices, None);
+        let loo_path = survey_without(&dev, &tracks, track);
+        let loo = run_seeds(track, &devices, Some(loo_path.clone()));
+        let _ = std::fs::remove_file(&loo_path);
+        corrected_loo.extend(loo.cor_p75.iter().copied());
         survey.clone_from(&run.survey);
         filter_cpu_s += run.filter_cpu_s;
         walked_s += run.walked_s;
@@ -193,23 +228,30 @@ fn main() {
                 .join(" ")
         };
         println!(
-            "| {name} | {} | {:.2}, {:.2}, {:.2} | {} | {:.2} / {:.2} |",
+            "| {name} | {} | {:.2}, {:.2}, {:.2} | {} | {:.2} / {:.2} | {} |",
             list(&raw_p75),
             rssi[0],
             rssi[1],
             rssi[2],
             list(&cor_p75),
             worst.1,
-            worst.2
+            worst.2,
+            list(&loo.cor_p75)
         );
         best_rssi.push(rssi.iter().copied().fold(f64::INFINITY, f64::min));
         raw.extend(raw_p75);
         corrected.extend(cor_p75);
     }
     let worst = corrected.iter().copied().fold(0.0, f64::max);
+    let worst_loo = corrected_loo.iter().copied().fold(0.0, f64::max);
     println!(
-        "\nmedian corrected p75 {:.2} m, worst {worst:.2} m; median dead reckoning {:.2} m; \
-         best RSSI-only method's median {:.2} m",
+        "\nwith the survey of the other six tracks: median corrected p75 {:.2} m, worst \
+         {worst_loo:.2} m",
+        percentile(corrected_loo, 0.5)
+    );
+    println!(
+        "median corrected p75 {:.2} m, worst {worst:.2} m; median dead reckoning {:.2} m; \
+         the best of the three RSSI-only methods per track, median {:.2} m",
         percentile(corrected, 0.5),
         percentile(raw, 0.5),
         percentile(best_rssi, 0.5)
