@@ -138,7 +138,11 @@ fn survey_without(dev: &Devices, tracks: &[PathBuf], left_out: &std::path::Path)
     path
 }
 
-fn run_seeds(track: &std::path::Path, devices: &std::path::Path, survey: Option<PathBuf>) -> Run {
+fn run_seeds(
+    track: &std::path::Path,
+    devices: &std::path::Path,
+    survey: Option<&std::path::Path>,
+) -> Run {
     let mut run = Run {
         raw_p75: Vec::new(),
         cor_p75: Vec::new(),
@@ -152,7 +156,7 @@ fn run_seeds(track: &std::path::Path, devices: &std::path::Path, survey: Option<
             seed,
             stride_error: Some(stride_error),
             heading_bias_deg: Some(bias),
-            radio_calibration: survey.clone(),
+            radio_calibration: survey.map(std::path::Path::to_path_buf),
         };
         let (sim, _) = recorded_simulation(track, devices, &args).expect("simulate");
         run.survey.clone_from(&sim.site.site.survey);
@@ -213,7 +217,7 @@ fn main() {
         let (readings, _) = load_track(track, &dev).expect("track");
         let run = run_seeds(track, &devices, None);
         let loo_path = survey_without(&dev, &tracks, track);
-        let loo = run_seeds(track, &devices, Some(loo_path.clone()));
+        let loo = run_seeds(track, &devices, Some(&loo_path));
         let _ = std::fs::remove_file(&loo_path);
         corrected_loo.extend(loo.cor_p75.iter().copied());
         survey.clone_from(&run.survey);
