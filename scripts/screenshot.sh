@@ -14,12 +14,12 @@ fi
 cargo build --release --quiet
 XDG_CONFIG_HOME=$(mktemp -d)   # a clean first start: nothing persisted
 export XDG_CONFIG_HOME
-xvfb-run -a -s "-screen 0 1400x900x24" bash -c '
+xvfb-run -a -s "-screen 0 ${SCREEN:-1400x900}x24" bash -c '
   target/release/pns-station "$@" &
   pid=$!
   sleep 6
   # egui_plot draws a crosshair under the pointer: move it off the plots.
-  xdotool mousemove 1399 899 || true
+  xdotool mousemove 5 5 || true
   sleep 1
   import -window root "'"$out"'"
   kill $pid

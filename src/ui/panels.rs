@@ -359,7 +359,8 @@ pub fn map_ui(ui: &mut egui::Ui, app: &mut App) {
 
 /// The map's header: track span, follow, dead reckoning, fit.
 fn map_header(ui: &mut egui::Ui, app: &mut App) {
-    ui.horizontal(|ui| {
+    // Wrapped: a narrow window puts the toggles on a second line instead of cutting them off.
+    ui.horizontal_wrapped(|ui| {
         ui.strong("Site map");
         let l = ui.label("Track");
         egui::ComboBox::from_id_salt("track-span")
@@ -399,7 +400,8 @@ fn map_header(ui: &mut egui::Ui, app: &mut App) {
     });
     if let Some(st) = app.source.station() {
         let (text, hover) = radio_status(st);
-        ui.small(text).on_hover_text(hover);
+        ui.add(egui::Label::new(egui::RichText::new(text).small()).wrap())
+            .on_hover_text(hover);
     }
 }
 
