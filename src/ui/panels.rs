@@ -400,7 +400,7 @@ fn map_header(ui: &mut egui::Ui, app: &mut App) {
     });
     if let Some(st) = app.source.station() {
         let (text, hover) = radio_status(st);
-        ui.add(egui::Label::new(egui::RichText::new(text).small()).wrap())
+        ui.add(egui::Label::new(RichText::new(text).small()).wrap())
             .on_hover_text(hover);
     }
 }
