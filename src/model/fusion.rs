@@ -86,6 +86,9 @@ pub const CORRELATION_S: f64 = 3.2;
 /// 0.4–0.55 over the 4 s they last (twice a walk's, and not falling); past that there is no
 /// data, and half a minute is taken.
 pub const STILL_CORRELATION_S: f64 = 30.0;
+/// A wearer who has not stepped for this long is standing still, s (the slowest shuffle
+/// still steps every four or five seconds).
+pub const STILL_AFTER_S: f64 = 5.0;
 /// Share of its weight a particle keeps when its step went through a wall (walls are soft:
 /// a map is never exact, and a particle must be able to come back).
 const THROUGH_WALL: f64 = 0.3;
@@ -408,6 +411,8 @@ pub struct Fusion {
     last_was_step: bool,
     /// When the wearer last stepped, s (never: still at their known start).
     last_step_s: f64,
+    /// When the track's last point was added, s.
+    point_since_s: f64,
     /// The building's outline (min east, min north, max east, max north), m.
     pub bounds: Option<[f64; 4]>,
     diffused_s: f64,
@@ -432,6 +437,7 @@ impl Fusion {
             start: self.start,
             last_was_step: self.last_was_step,
             last_step_s: self.last_step_s,
+            point_since_s: self.point_since_s,
             bounds: self.bounds,
             diffused_s: self.diffused_s,
             last_heard: self.last_heard.clone(),
@@ -464,6 +470,7 @@ impl Fusion {
             start,
             last_was_step: false,
             last_step_s: f64::NEG_INFINITY,
+            point_since_s: f64::NEG_INFINITY,
             bounds: None,
             diffused_s: f64::NEG_INFINITY,
             last_heard: std::collections::BTreeMap::new(),
@@ -493,16 +500,21 @@ impl Fusion {
     /// [`POINT_EVERY_S`] old (the track stays about one point per step).
     fn push_point(&mut self, t_s: f64, from_step: bool) {
         let ((e, n), _) = self.estimate();
+        // (How old the last point is counts from when it was added, not last moved: a still
+        // wearer's track gets a point a minute, so that it says where the estimate was.)
         match self.track.last_mut() {
             Some(last)
                 if !from_step
                     && !self.last_was_step
-                    && t_s - last.0 < POINT_EVERY_S
+                    && t_s - self.point_since_s < POINT_EVERY_S
                     && (e - last.1).hypot(n - last.2) < 0.3 =>
             {
                 *last = (t_s, e, n);
             }
-            _ => self.track.push((t_s, e, n)),
+            _ => {
+                self.track.push((t_s, e, n));
+                self.point_since_s = t_s;
+            }
         }
         self.last_was_step = from_step;
     }
@@ -605,12 +617,7 @@ impl Fusion {
         };
         // Readings decorrelate as the wearer moves through the fading (the survey's
         // correlation time, measured on walks); a still wearer's stay alike far longer.
-        let moved = self.last_step_s
-            > self
-                .last_heard
-                .get(&beacon)
-                .copied()
-                .unwrap_or(f64::NEG_INFINITY);
+        let moved = t_s - self.last_step_s <= STILL_AFTER_S;
         let weight = match self.last_heard.insert(beacon, t_s) {
             Some(prev) if moved => ((t_s - prev) / radio.correlation_s.max(0.01)).clamp(0.0, 1.0),
             Some(prev) => ((t_s - prev) / STILL_CORRELATION_S).clamp(0.0, 1.0),

@@ -264,3 +264,25 @@ fn a_seek_back_rewinds_the_correction_to_exactly_what_playing_gives() {
         assert!(a.fixes == b.fixes, "the same marks");
     }
 }
+
+#[test]
+fn a_still_wearers_track_says_where_the_estimate_was_every_minute() {
+    // One step, then an hour sitting, heard every 20 s by three beacons: the track must hold
+    // a point at least every POINT_EVERY_S (a replay's error, the map's trail read it), not
+    // one point whose time keeps moving.
+    let radio = RadioModel::default();
+    let mut f = Fusion::new((10.0, 10.0), 3);
+    f.step(1.0, 0.6, 0.0, None);
+    let mut t = 1.0;
+    while t < 3601.0 {
+        t += 20.0;
+        hear(&mut f, t, (10.0, 10.6), &radio);
+    }
+    let times: Vec<f64> = f.track.iter().map(|p| p.0).collect();
+    assert!(times.len() >= 55, "{} points in an hour", times.len());
+    let gap = times.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
+    assert!(
+        gap <= pns_station::model::fusion::POINT_EVERY_S + 20.0,
+        "a {gap} s gap between track points"
+    );
+}
