@@ -365,13 +365,19 @@ impl RadioCalibration {
 /// Each beacon's offset from a fit at the wearers' starts: dB, and the readings behind it.
 pub type BeaconOffsets = std::collections::BTreeMap<u16, (f64, f64)>;
 
-/// Two independent standard normal deviates from one Box–Muller draw (the filter needs them
-/// in pairs, and half the transcendental work).
+/// Two independent standard normal deviates from one draw (the filter needs them in pairs,
+/// and half the transcendental work).
 fn normal_pair(rng: &mut Rng) -> (f64, f64) {
-    let u1 = rng.f64().max(f64::MIN_POSITIVE);
-    let r = (-2.0 * u1.ln()).sqrt();
-    let (s, c) = (std::f64::consts::TAU * rng.f64()).sin_cos();
-    (r * c, r * s)
+    // Marsaglia's polar method: a point in the unit disc, no sine or cosine.
+    loop {
+        let u = 2.0 * rng.f64() - 1.0;
+        let v = 2.0 * rng.f64() - 1.0;
+        let s = u * u + v * v;
+        if s > 0.0 && s < 1.0 {
+            let f = (-2.0 * s.ln() / s).sqrt();
+            return (u * f, v * f);
+        }
+    }
 }
 
 /// Where a beacon pass pulled the estimate back.
@@ -499,7 +505,12 @@ impl Fusion {
     /// last point instead of adding one, unless it moved the estimate or the last point is
     /// [`POINT_EVERY_S`] old (the track stays about one point per step).
     fn push_point(&mut self, t_s: f64, from_step: bool) {
-        let ((e, n), _) = self.estimate();
+        let (at, _) = self.estimate();
+        self.push_point_at(t_s, from_step, at);
+    }
+
+    /// [`Self::push_point`] with the estimate already computed.
+    fn push_point_at(&mut self, t_s: f64, from_step: bool, (e, n): (f64, f64)) {
         // (How old the last point is counts from when it was added, not last moved: a still
         // wearer's track gets a point a minute, so that it says where the estimate was.)
         match self.track.last_mut() {
@@ -694,7 +705,7 @@ impl Fusion {
                 });
             }
         }
-        self.push_point(t_s, false);
+        self.push_point_at(t_s, false, after);
         (
             spread,
             (after.0 - beacon_pos.0).hypot(after.1 - beacon_pos.1),
