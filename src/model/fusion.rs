@@ -159,7 +159,8 @@ impl RadioModel {
         let mu = self.expected_d2(d2_m2);
         let z = (rssi_dbm - mu) / self.sigma_db;
         let margin = (mu - self.sensitivity_dbm) / self.sigma_db;
-        let heard = if margin > 4.0 {
+        // (Beyond 3σ of the sensitivity the term is under a thousandth: not worth its cost.)
+        let heard = if margin > 3.0 {
             0.0
         } else {
             normal_cdf(margin).max(1e-3).ln()
