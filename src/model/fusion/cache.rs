@@ -1,0 +1,345 @@
+//! The filter as a view over the inputs the station model logs: an append-only [`InputLog`]
+//! per wearer, a runner per wearer with checkpoints to rewind to, and the [`FusionCache`] that
+//! keeps every wearer's filter in step with the station.
+
+use super::{Fusion, RadioModel};
+
+/// What the filter is fed, as the station model logs it per wearer (the model itself only
+/// appends: the filter runs as a view, [`FusionCache`], so decoding and replay stay as fast as
+/// without it, and a seek rewinds the filter from its own checkpoints).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Input {
+    /// A new STEP: its index in the wearer's steps.
+    Step(u32),
+    /// A beacon relayed a message of the wearer.
+    Relay {
+        /// When, Unix s.
+        t_s: f64,
+        /// The beacon's position, (east, north) m.
+        pos: (f32, f32),
+        /// RSSI, dBm.
+        rssi_dbm: f32,
+        /// The beacon.
+        beacon: u16,
+    },
+    /// The site's radio model changed: its index in the station's radio history.
+    Radio(u32),
+}
+
+/// An append-only log whose clones share all but the newest entries (the model is cloned at
+/// every replay checkpoint).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct InputLog {
+    chunks: Vec<std::sync::Arc<[Input]>>,
+    tail: Vec<Input>,
+}
+
+const CHUNK: usize = 1024;
+
+impl InputLog {
+    /// Appends one input.
+    pub fn push(&mut self, x: Input) {
+        self.tail.push(x);
+        if self.tail.len() == CHUNK {
+            let full = std::mem::take(&mut self.tail);
+            self.chunks.push(full.into());
+        }
+    }
+
+    /// Inputs logged.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.chunks.len() * CHUNK + self.tail.len()
+    }
+
+    /// Whether nothing is logged.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Input `i`.
+    #[must_use]
+    pub fn get(&self, i: usize) -> Option<&Input> {
+        match self.chunks.get(i / CHUNK) {
+            Some(c) => c.get(i % CHUNK),
+            None if i / CHUNK == self.chunks.len() => self.tail.get(i % CHUNK),
+            None => None,
+        }
+    }
+}
+
+/// The filter of one wearer, run over its input log, with checkpoints to rewind to.
+#[derive(Clone, Debug)]
+struct Runner {
+    config: crate::model::WearerConfig,
+    rotation_deg: f64,
+    filter: Fusion,
+    radio: RadioModel,
+    /// The beacons' offsets fitted at the wearers' starts (dB, and the readings behind), in
+    /// force.
+    start_offsets: std::sync::Arc<std::collections::BTreeMap<u16, (f64, f64)>>,
+    next: usize,
+    checkpoints: Vec<Checkpoint>,
+}
+
+#[derive(Clone, Debug)]
+struct Checkpoint {
+    next: usize,
+    /// The filter without its track and marks...
+    filter: Fusion,
+    radio: RadioModel,
+    start_offsets: std::sync::Arc<std::collections::BTreeMap<u16, (f64, f64)>>,
+    /// ...which are kept as their lengths and the track's last point (later corrections may
+    /// move that point).
+    track_len: usize,
+    track_last: Option<(f64, f64, f64)>,
+    marks: usize,
+}
+
+/// Inputs between the runner's checkpoints.
+const CHECKPOINT_EVERY: usize = 500;
+
+impl Runner {
+    /// A runner at the start of the log, with the station's first radio model (a survey's,
+    /// or the typical one) in force.
+    fn new(config: &crate::model::WearerConfig, st: &crate::model::Station) -> Self {
+        Self {
+            config: config.clone(),
+            rotation_deg: st.rotation_deg,
+            filter: Fusion::new(config.start, u64::from(config.id)),
+            radio: st.radio_history.first().copied().unwrap_or_default(),
+            start_offsets: st.radio_offsets.first().cloned().unwrap_or_default(),
+            next: 0,
+            checkpoints: Vec::new(),
+        }
+    }
+
+    /// Back to the newest checkpoint at or before input `n`.
+    fn rewind(&mut self, n: usize, st: &crate::model::Station) {
+        let k = self.checkpoints.partition_point(|c| c.next <= n);
+        if k == 0 {
+            *self = Self::new(&self.config, st);
+            return;
+        }
+        self.checkpoints.truncate(k);
+        let c = &self.checkpoints[k - 1];
+        let (track, fixes) = (
+            std::mem::take(&mut self.filter.track),
+            std::mem::take(&mut self.filter.fixes),
+        );
+        self.filter = c.filter.clone();
+        self.radio = c.radio;
+        self.start_offsets = c.start_offsets.clone();
+        self.next = c.next;
+        // Keep what was drawn up to the checkpoint, as it was then.
+        self.filter.track = track;
+        self.filter.track.truncate(c.track_len);
+        if let (Some(p), Some(q)) = (self.filter.track.last_mut(), c.track_last) {
+            *p = q;
+        }
+        self.filter.fixes = fixes;
+        self.filter.fixes.truncate(c.marks);
+    }
+
+    /// Runs up to input `until` (at most the log's end).
+    fn run(
+        &mut self,
+        w: &crate::model::WearerState,
+        log: &InputLog,
+        st: &crate::model::Station,
+        until: usize,
+    ) {
+        self.filter.bounds = st.site_bounds;
+        while self.next < log.len().min(until) {
+            if self.next.is_multiple_of(CHECKPOINT_EVERY) {
+                self.checkpoints.push(Checkpoint {
+                    next: self.next,
+                    filter: self.filter.clone_core(),
+                    radio: self.radio,
+                    start_offsets: self.start_offsets.clone(),
+                    track_len: self.filter.track.len(),
+                    track_last: self.filter.track.last().copied(),
+                    marks: self.filter.fixes.len(),
+                });
+            }
+            match log.get(self.next) {
+                Some(Input::Step(i)) => self.step(w, st, *i as usize),
+                Some(Input::Relay {
+                    t_s,
+                    pos,
+                    rssi_dbm,
+                    beacon,
+                }) => {
+                    self.filter.observe(
+                        *t_s,
+                        *beacon,
+                        (f64::from(pos.0), f64::from(pos.1)),
+                        f64::from(*rssi_dbm),
+                        &self.radio,
+                        {
+                            let mut b = st.beacon_radio.get(beacon).copied().unwrap_or_default();
+                            if let Some((o, n)) = self.start_offsets.get(beacon) {
+                                b.offset_db += o;
+                                b.evidence += n;
+                            }
+                            b
+                        },
+                    );
+                }
+                Some(Input::Radio(k)) => {
+                    if let Some(r) = st.radio_history.get(*k as usize) {
+                        self.radio = *r;
+                    }
+                    if let Some(o) = st.radio_offsets.get(*k as usize) {
+                        self.start_offsets = o.clone();
+                    }
+                }
+                None => {}
+            }
+            self.next += 1;
+        }
+    }
+
+    fn step(&mut self, w: &crate::model::WearerState, st: &crate::model::Station, i: usize) {
+        let Some(ev) = w.steps.get(i) else {
+            return;
+        };
+        // The runner is reset whenever the wearer's settings change, so they are its own.
+        let heading = w.heading_of(ev) - self.rotation_deg;
+        if let Some(before) = i.checked_sub(1).and_then(|k| w.steps.get(k))
+            && let Some((k, delta)) = missed_steps(before, ev, self.rotation_deg)
+        {
+            self.filter.bridge(delta, k);
+        }
+        self.filter
+            .step(ev.t_s, self.config.stride_m, heading, st.walls.as_deref());
+    }
+}
+
+/// Steps lost on the radio between two STEPs (the later one's total ran ahead by more than
+/// one), and the unit's own displacement over them on the map, m.
+#[must_use]
+pub fn missed_steps(
+    before: &crate::model::StepEvent,
+    last: &crate::model::StepEvent,
+    rotation_deg: f64,
+) -> Option<(u32, (f64, f64))> {
+    let missed = last.step_total.wrapping_sub(before.step_total);
+    if !(2..=MAX_BRIDGED_STEPS).contains(&missed) {
+        return None; // none missed, or a reboot
+    }
+    let de = last.onboard.0 - before.onboard.0;
+    let dn = last.onboard.1 - before.onboard.1;
+    let (sin, cos) = rotation_deg.to_radians().sin_cos();
+    // The latest step itself is stepped on its own heading: bridge the others.
+    let share = f64::from(missed - 1) / f64::from(missed);
+    Some((
+        missed - 1,
+        (share * (de * cos - dn * sin), share * (dn * cos + de * sin)),
+    ))
+}
+
+/// The most lost steps bridged by the unit's own displacement (more is a reboot or a day
+/// out of range).
+pub const MAX_BRIDGED_STEPS: u32 = 3000;
+
+/// The corrected position of every wearer of a station, computed from the station's input
+/// logs and kept up to date with [`Self::sync`]: forwards from where it got to, or back from
+/// its checkpoints when the station was sought back. One cache follows one source.
+#[derive(Clone, Debug, Default)]
+pub struct FusionCache {
+    runners: std::collections::BTreeMap<u16, Runner>,
+    /// Where a budgeted sync goes on.
+    turn: usize,
+}
+
+/// Inputs run between looks at the clock in a budgeted sync.
+const SLICE: usize = 200;
+
+impl FusionCache {
+    /// Brings every wearer's filter to the station's state.
+    pub fn sync(&mut self, st: &crate::model::Station) {
+        self.sync_within(st, None);
+    }
+
+    /// Like [`Self::sync`], but stops once `budget` is spent (a GUI frame replaying at
+    /// thousands of times real time); the next call goes on where this one stopped, starting
+    /// with the wearer after the last one served, so every wearer catches up. Returns whether
+    /// every wearer is up to date.
+    pub fn sync_within(
+        &mut self,
+        st: &crate::model::Station,
+        budget: Option<std::time::Duration>,
+    ) -> bool {
+        if !st.fusion_on() {
+            self.runners.clear();
+            return true;
+        }
+        let started = std::time::Instant::now();
+        let mut done = true;
+        let ids: Vec<u16> = st.wearers.keys().copied().collect();
+        let n = ids.len();
+        for k in 0..n {
+            let id = ids[(self.turn + k) % n.max(1)];
+            let Some(w) = st.wearers.get(&id) else {
+                continue;
+            };
+            let log = &w.fusion_inputs;
+            let r = self
+                .runners
+                .entry(id)
+                .or_insert_with(|| Runner::new(&w.config, st));
+            if r.config != w.config || r.rotation_deg.to_bits() != st.rotation_deg.to_bits() {
+                // New settings: the whole corrected track is recomputed, as the raw one is.
+                *r = Runner::new(&w.config, st);
+            }
+            if r.next > log.len() {
+                r.rewind(log.len(), st);
+            }
+            match budget {
+                None => r.run(w, log, st, usize::MAX),
+                Some(b) => {
+                    while r.next < log.len() {
+                        if started.elapsed() >= b {
+                            done = false;
+                            self.turn = (self.turn + k) % n.max(1);
+                            break;
+                        }
+                        r.run(w, log, st, r.next + SLICE);
+                    }
+                }
+            }
+            if !done {
+                break;
+            }
+        }
+        self.runners.retain(|id, _| st.wearers.contains_key(id));
+        done
+    }
+
+    /// Whether every wearer's filter has seen all of the station's inputs.
+    #[must_use]
+    pub fn caught_up(&self, st: &crate::model::Station) -> bool {
+        !st.fusion_on()
+            || st.wearers.iter().all(|(id, w)| {
+                self.runners
+                    .get(id)
+                    .is_some_and(|r| r.next == w.fusion_inputs.len())
+            })
+    }
+
+    /// A wearer's filter (its corrected track and marks), once synced.
+    #[must_use]
+    pub fn get(&self, wearer: u16) -> Option<&Fusion> {
+        self.runners.get(&wearer).map(|r| &r.filter)
+    }
+
+    /// A fresh cache synced to `st` (for one-off uses: a summary, a report).
+    #[must_use]
+    pub fn of(st: &crate::model::Station) -> Self {
+        let mut c = Self::default();
+        c.sync(st);
+        c
+    }
+}

@@ -1,0 +1,265 @@
+//! The site's radio as the drift correction models it ([`RadioModel`]), and its calibration
+//! from wearers at their known starts ([`RadioCalibration`]).
+
+use super::CORRELATION_S;
+
+/// The site's radio, as the filter models it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RadioModel {
+    /// RSSI at 1 m, dBm.
+    pub p0_dbm: f64,
+    /// Path-loss exponent.
+    pub exponent: f64,
+    /// Spread of an RSSI about the model, dB.
+    pub sigma_db: f64,
+    /// The weakest RSSI the beacons report (their sensitivity, learnt as the weakest seen):
+    /// a wearer far away is heard only when the fading happens to be kind, so RSSIs near it
+    /// are read as censored, not as ranges.
+    pub sensitivity_dbm: f64,
+    /// How long one beacon's readings take to amount to one independent reading, s.
+    pub correlation_s: f64,
+}
+
+impl Default for RadioModel {
+    /// Indoor 2.4 GHz as the real recordings of `ble_tracks/` show it (fitted in 3-D over
+    /// their 11,571 readings: P0 −59.3 dBm, n 1.70, σ 5.35 dB, readings independent over
+    /// 3.2 s), until a site's own fit or survey replaces it.
+    fn default() -> Self {
+        Self {
+            p0_dbm: -59.3,
+            exponent: 1.7,
+            sigma_db: 5.35,
+            sensitivity_dbm: -100.0,
+            correlation_s: CORRELATION_S,
+        }
+    }
+}
+
+impl RadioModel {
+    /// The RSSI expected at `d_m`.
+    #[must_use]
+    pub fn expected_dbm(&self, d_m: f64) -> f64 {
+        self.expected_d2(d_m * d_m)
+    }
+
+    /// The RSSI expected at a squared distance.
+    fn expected_d2(&self, d2_m2: f64) -> f64 {
+        self.p0_dbm - 5.0 * self.exponent * d2_m2.max(0.25).log10()
+    }
+
+    /// The log-likelihood of hearing `rssi_dbm` at a squared distance `d2_m2` (no square
+    /// root on the hot path), up to a constant: Student's t with [`NU`] degrees of freedom
+    /// about the model (real 2.4 GHz readings have tails far heavier than a Gaussian's: a
+    /// body in the way, a reflection), given that it was heard at all (above the
+    /// sensitivity: a far wearer is heard only on kind fades).
+    #[must_use]
+    pub fn log_likelihood_d2(&self, d2_m2: f64, rssi_dbm: f64) -> f64 {
+        let mu = self.expected_d2(d2_m2);
+        let z = (rssi_dbm - mu) / self.sigma_db;
+        let margin = (mu - self.sensitivity_dbm) / self.sigma_db;
+        // (Beyond 3σ of the sensitivity the term is under a thousandth: not worth its cost.)
+        let heard = if margin > 3.0 {
+            0.0
+        } else {
+            normal_cdf(margin).max(1e-3).ln()
+        };
+        -0.5 * (NU + 1.0) * (z * z / NU).ln_1p() - heard
+    }
+}
+
+/// Degrees of freedom of the measurement's Student's t.
+pub const NU: f64 = 4.0;
+
+/// The unit's height above the floor when a site's survey does not say, m (worn at the waist).
+pub const UNIT_HEIGHT_M: f64 = 1.0;
+
+/// What the site knows of one beacon's radio.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BeaconRadio {
+    /// Its surveyed offset from the site's P0, dB.
+    pub offset_db: f64,
+    /// Its height above the unit's, m.
+    pub dz_m: f64,
+    /// How many independent readings its offset rests on (a survey's, the wearers' starts'):
+    /// what the filter learns while tracking weighs against that many.
+    pub evidence: f64,
+}
+
+/// The standard normal distribution function (Abramowitz and Stegun 7.1.26, |error| < 1.5e-7).
+#[must_use]
+pub fn normal_cdf(x: f64) -> f64 {
+    let z = x.abs() / std::f64::consts::SQRT_2;
+    let t = 1.0 / (1.0 + 0.327_591_1 * z);
+    let poly = t
+        * (0.254_829_592
+            + t * (-0.284_496_736
+                + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
+    let erf = 1.0 - poly * (-z * z).exp();
+    if x >= 0.0 {
+        0.5 * (1.0 + erf)
+    } else {
+        0.5 * (1.0 - erf)
+    }
+}
+
+/// The site's radio calibrated from the data itself: while a wearer has not yet taken a step
+/// since the station started, they are at their configured start (in bed, in their chair), a
+/// known distance from every beacon. Each (wearer, beacon) pair heard from there gives a mean
+/// RSSI at a known distance; a pair counts only when the beacon heard nearly every message
+/// (at least [`UNCENSORED_SHARE`]), so that a far beacon heard only on lucky fades does not
+/// flatten the fit. A least-squares line through the pairs' means, weighted by their counts,
+/// gives P0 and n; their pooled spread gives σ.
+///
+/// (Fitting to the filter's own estimates instead would confirm whatever model it started
+/// with: the estimates were made with it.)
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RadioCalibration {
+    pairs: std::collections::BTreeMap<(u16, u16), PairStats>,
+    messages: std::collections::BTreeMap<u16, u64>,
+    relays: u64,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct PairStats {
+    d_m: f64,
+    n: f64,
+    sum: f64,
+    sum_sq: f64,
+}
+
+/// A (wearer, beacon) pair is uncensored when the beacon relayed at least this share of the
+/// wearer's messages (real receivers miss about one reading in eight even close by; near
+/// their sensitivity the share falls away fast).
+pub const UNCENSORED_SHARE: f64 = 0.75;
+/// Relays a pair needs before it counts.
+const PAIR_MIN: f64 = 30.0;
+
+impl RadioCalibration {
+    /// A new message from `wearer`, still at their start.
+    pub fn message_at_start(&mut self, wearer: u16) {
+        *self.messages.entry(wearer).or_default() += 1;
+    }
+
+    /// A relay of it by `beacon`, `d_m` away, at `rssi_dbm`. Returns a new fit every so often.
+    pub fn relay_at_start(
+        &mut self,
+        wearer: u16,
+        beacon: u16,
+        d_m: f64,
+        rssi_dbm: f64,
+    ) -> Option<(RadioModel, BeaconOffsets)> {
+        let p = self.pairs.entry((wearer, beacon)).or_default();
+        p.d_m = d_m;
+        p.n += 1.0;
+        p.sum += rssi_dbm;
+        p.sum_sq += rssi_dbm * rssi_dbm;
+        self.relays += 1;
+        if self.relays.is_multiple_of(200) {
+            self.fit_with_offsets()
+        } else {
+            None
+        }
+    }
+
+    /// Relays collected.
+    #[must_use]
+    pub fn samples(&self) -> u64 {
+        self.relays
+    }
+
+    /// The fit, when at least three uncensored pairs span enough distance and it is physical
+    /// (exponent 0.8–5: real 2.4 GHz indoors fits 1.2–1.8; P0 between −85 and −20 dBm).
+    #[must_use]
+    pub fn fit(&self) -> Option<RadioModel> {
+        self.fit_with_offsets().map(|f| f.0)
+    }
+
+    /// The fit and each beacon's own offset from it (dB, zero-mean over the beacons fitted;
+    /// with the readings it rests on, each taken as independent — a still wearer's unit sends
+    /// a few messages a minute):
+    /// a line per beacon through its pairs' mean RSSIs against log-distance, one slope for
+    /// all, least squares weighted by the pairs' counts. σ is the readings' spread about it.
+    #[must_use]
+    pub fn fit_with_offsets(&self) -> Option<(RadioModel, BeaconOffsets)> {
+        let good: Vec<(u16, &PairStats)> = self
+            .pairs
+            .iter()
+            .filter(|((w, _), p)| {
+                let sent = self.messages.get(w).copied().unwrap_or(0) as f64;
+                p.n >= PAIR_MIN && sent > 0.0 && p.n / sent >= UNCENSORED_SHARE
+            })
+            .map(|((_, b), p)| (*b, p))
+            .collect();
+        if good.len() < 3 {
+            return None;
+        }
+        let beacons: Vec<u16> = {
+            let mut v: Vec<u16> = good.iter().map(|g| g.0).collect();
+            v.dedup();
+            v.sort_unstable();
+            v.dedup();
+            v
+        };
+        let nb = beacons.len();
+        let idx = |b: u16| beacons.binary_search(&b).unwrap_or(0);
+        // The slope needs distances that differ within some beacon's pairs.
+        let (mut sw, mut sx, mut sxx) = (vec![0.0; nb], vec![0.0; nb], vec![0.0; nb]);
+        for (b, p) in &good {
+            let x = -10.0 * p.d_m.max(0.5).log10();
+            let i = idx(*b);
+            sw[i] += p.n;
+            sx[i] += p.n * x;
+            sxx[i] += p.n * x * x;
+        }
+        let spread: f64 =
+            (0..nb).map(|i| sxx[i] - sx[i] * sx[i] / sw[i]).sum::<f64>() / sw.iter().sum::<f64>();
+        if spread < 1.0 {
+            return None; // all at one distance from each beacon: the slope is unknown
+        }
+        let unknowns = nb + 1;
+        let mut normal = vec![vec![0.0; unknowns + 1]; unknowns];
+        for (b, p) in &good {
+            let (i, j) = (idx(*b), nb);
+            let x = -10.0 * p.d_m.max(0.5).log10();
+            let mean = p.sum / p.n;
+            normal[i][i] += p.n;
+            normal[i][j] += p.n * x;
+            normal[j][i] += p.n * x;
+            normal[j][j] += p.n * x * x;
+            normal[i][unknowns] += p.n * mean;
+            normal[j][unknowns] += p.n * x * mean;
+        }
+        let sol = crate::model::survey::solve(normal)?;
+        let exponent = sol[nb];
+        let p0 = sol[..nb].iter().sum::<f64>() / nb as f64;
+        let (mut sq, mut count) = (0.0, 0.0);
+        for (b, p) in &good {
+            let x = -10.0 * p.d_m.max(0.5).log10();
+            let mean = p.sum / p.n;
+            let r = mean - (sol[idx(*b)] + exponent * x);
+            // Readings about the pair's mean, and the pair's mean about the line.
+            sq += p.sum_sq - p.n * mean * mean + p.n * r * r;
+            count += p.n;
+        }
+        let sigma = (sq / count.max(1.0)).max(0.0).sqrt();
+        let offsets = beacons
+            .iter()
+            .enumerate()
+            .map(|(i, b)| (*b, (sol[i] - p0, sw[i])))
+            .collect();
+        ((0.8..=5.0).contains(&exponent) && (-85.0..=-20.0).contains(&p0)).then_some((
+            RadioModel {
+                p0_dbm: p0,
+                exponent,
+                // Rounded RSSIs and a person moving in a chair: never tighter than 2 dB.
+                sigma_db: sigma.clamp(2.0, 12.0),
+                sensitivity_dbm: -100.0,
+                correlation_s: CORRELATION_S,
+            },
+            offsets,
+        ))
+    }
+}
+
+/// Each beacon's offset from a fit at the wearers' starts: dB, and the readings behind it.
+pub type BeaconOffsets = std::collections::BTreeMap<u16, (f64, f64)>;
