@@ -112,18 +112,11 @@ struct Run {
 /// The room's survey fitted on every track but `left_out`, written to a temporary file (a
 /// survey that never saw the walk it is scored on).
 fn survey_without(dev: &Devices, tracks: &[PathBuf], left_out: &std::path::Path) -> PathBuf {
-    use pns_station::model::survey::{SurveyReading, fit};
+    use pns_station::model::survey::fit;
     let mut all = Vec::new();
     for (session, t) in tracks.iter().enumerate().filter(|(_, t)| *t != left_out) {
         let (readings, _) = load_track(t, dev).expect("track");
-        all.extend(readings.iter().map(|r| SurveyReading {
-            beacon: r.receiver,
-            beacon_pos: dev.receivers[r.receiver].pos,
-            unit_pos: r.truth,
-            rssi_dbm: f64::from(r.rssi_dbm),
-            t_s: r.t_unix_s,
-            session,
-        }));
+        all.extend(readings.iter().map(|r| r.survey(dev, session)));
     }
     let macs: Vec<String> = dev.receivers.iter().map(|r| r.mac.clone()).collect();
     let survey = fit(&all, &macs).expect("fit");

@@ -311,7 +311,7 @@ pub fn recorded_to_log(
 
 /// `radio-fit TRACK... --devices DEV --out FILE`: the site's radio fitted to recorded walks.
 pub fn radio_fit(tracks: &[std::path::PathBuf], devices: &Path, out: &Path) -> anyhow::Result<()> {
-    use crate::model::survey::{SurveyReading, fit};
+    use crate::model::survey::fit;
     use crate::sim::recorded;
     let dev = recorded::load_devices(devices).map_err(anyhow::Error::msg)?;
     let mut all = Vec::new();
@@ -321,14 +321,7 @@ pub fn radio_fit(tracks: &[std::path::PathBuf], devices: &Path, out: &Path) -> a
         for n in &notes {
             eprintln!("pns-station: {n}");
         }
-        all.extend(readings.iter().map(|r| SurveyReading {
-            beacon: r.receiver,
-            beacon_pos: dev.receivers[r.receiver].pos,
-            unit_pos: r.truth,
-            rssi_dbm: f64::from(r.rssi_dbm),
-            t_s: r.t_unix_s,
-            session,
-        }));
+        all.extend(readings.iter().map(|r| r.survey(&dev, session)));
         sources.push(
             t.file_name()
                 .map_or_else(String::new, |n| n.to_string_lossy().into_owned()),
