@@ -41,20 +41,32 @@ fn run(args: &[&std::ffi::OsStr]) -> std::process::Output {
         .expect("run")
 }
 
-fn simulate(track: &Path, out: &Path, seed: u64, stride_error: f64, bias_deg: f64) {
-    let o = run(&[
+/// `simulate --recorded-track TRACK --devices (the room's) --out OUT` and `extra` arguments.
+fn simulate_walk(track: &Path, out: &Path, extra: &[&std::ffi::OsStr]) -> std::process::Output {
+    let dev = devices();
+    let mut args: Vec<&std::ffi::OsStr> = vec![
         "simulate".as_ref(),
         "--recorded-track".as_ref(),
         track.as_os_str(),
         "--devices".as_ref(),
-        devices().as_os_str(),
+        dev.as_os_str(),
         "--out".as_ref(),
         out.as_os_str(),
-        "--seed".as_ref(),
-        seed.to_string().as_ref(),
-        format!("--stride-error={stride_error}").as_ref(),
-        format!("--heading-bias-deg={bias_deg}").as_ref(),
-    ]);
+    ];
+    args.extend_from_slice(extra);
+    run(&args)
+}
+
+fn simulate(track: &Path, out: &Path, seed: u64, stride_error: f64, bias_deg: f64) {
+    let o = simulate_walk(
+        track,
+        out,
+        &[
+            format!("--seed={seed}").as_ref(),
+            format!("--stride-error={stride_error}").as_ref(),
+            format!("--heading-bias-deg={bias_deg}").as_ref(),
+        ],
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
@@ -332,17 +344,8 @@ fn a_survey_can_be_chosen_and_a_bad_one_is_named() {
     let chosen = dir.join("chosen.ron");
     std::fs::write(&chosen, s.to_ron()).expect("survey");
     let log = dir.join("s4.pnslog");
-    let o = run(&[
-        "simulate".as_ref(),
-        "--recorded-track".as_ref(),
-        track("straight_04").as_os_str(),
-        "--devices".as_ref(),
-        devices().as_os_str(),
-        "--out".as_ref(),
-        log.as_os_str(),
-        "--radio-calibration".as_ref(),
-        chosen.as_os_str(),
-    ]);
+    let calibration: [&std::ffi::OsStr; 2] = ["--radio-calibration".as_ref(), chosen.as_os_str()];
+    let o = simulate_walk(&track("straight_04"), &log, &calibration);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v = summary(&log);
     assert_eq!(v["radio"]["p0_dbm"], -70.0, "{v}");
@@ -351,20 +354,17 @@ fn a_survey_can_be_chosen_and_a_bad_one_is_named() {
     // corrected differently.
     let own = dir.join("own.pnslog");
     simulate(&track("straight_04"), &own, 0, -0.08, 6.0);
-    let o = run(&[
-        "simulate".as_ref(),
-        "--recorded-track".as_ref(),
-        track("straight_04").as_os_str(),
-        "--devices".as_ref(),
-        devices().as_os_str(),
-        "--out".as_ref(),
-        log.as_os_str(),
-        "--seed=0".as_ref(),
-        "--stride-error=-0.08".as_ref(),
-        "--heading-bias-deg=6".as_ref(),
-        "--radio-calibration".as_ref(),
-        chosen.as_os_str(),
-    ]);
+    let o = simulate_walk(
+        &track("straight_04"),
+        &log,
+        &[
+            "--seed=0".as_ref(),
+            "--stride-error=-0.08".as_ref(),
+            "--heading-bias-deg=6".as_ref(),
+            calibration[0],
+            calibration[1],
+        ],
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let p75 = |x: &Value| x["wearers"][0]["error_p75_m"].as_f64().expect("p75");
     let (mine, theirs) = (p75(&summary(&own)), p75(&summary(&log)));
@@ -376,17 +376,7 @@ fn a_survey_can_be_chosen_and_a_bad_one_is_named() {
     s.exponent = 40.0;
     std::fs::write(&chosen, s.to_ron()).expect("survey");
     let bad_log = dir.join("bad.pnslog");
-    let o = run(&[
-        "simulate".as_ref(),
-        "--recorded-track".as_ref(),
-        track("straight_04").as_os_str(),
-        "--devices".as_ref(),
-        devices().as_os_str(),
-        "--out".as_ref(),
-        bad_log.as_os_str(),
-        "--radio-calibration".as_ref(),
-        chosen.as_os_str(),
-    ]);
+    let o = simulate_walk(&track("straight_04"), &bad_log, &calibration);
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
