@@ -2,6 +2,7 @@
 //! panel is a `*_ui` function that reads it and pushes [`Command`]s, applied once after
 //! drawing in [`App::apply`].
 
+mod map;
 mod panels;
 pub mod source;
 
@@ -771,7 +772,7 @@ impl App {
                 .default_size(290.0)
                 .show(ui, |ui| panels::settings_ui(ui, self));
         }
-        egui::CentralPanel::default().show(ui, |ui| panels::map_ui(ui, self));
+        egui::CentralPanel::default().show(ui, |ui| map::map_ui(ui, self));
         let ctx = ui.ctx().clone();
         let wake = move || ctx.request_repaint();
         self.apply(&wake);

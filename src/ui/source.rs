@@ -2,6 +2,7 @@
 //! replay are one type to the rest of the UI: each gives a [`Station`] as of its time.
 //! No egui in here.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use crate::link::{LinkConfig, LinkEvent, LinkHandle, LinkStats};
@@ -239,8 +240,43 @@ pub struct Log {
     /// Acknowledgements from the journal beside the log (and made while replaying): when, and
     /// which alert. Applied as the replay passes their time.
     pub acks: Vec<(f64, crate::model::alerts::AlertKey)>,
-    /// The simulator's truth beside the log (a simulated or recorded walk), if any.
-    pub truth: Option<std::sync::Arc<crate::sim::truth::Truth>>,
+    /// The true tracks from the truth file beside the log (a simulated or recorded walk),
+    /// if any.
+    pub truth: Option<std::sync::Arc<TrueTracks>>,
+}
+
+/// Each wearer's true track, (Unix s, east, north) in time order, grouped once when a log
+/// opens (the map draws a time window of it every frame).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TrueTracks(pub BTreeMap<u16, Vec<(f64, f64, f64)>>);
+
+impl TrueTracks {
+    /// The tracks of a truth file.
+    #[must_use]
+    pub fn of(truth: &crate::sim::truth::Truth) -> Self {
+        let t0 = truth.start_unix_s as f64;
+        let mut by: BTreeMap<u16, Vec<(f64, f64, f64)>> = BTreeMap::new();
+        for p in &truth.track {
+            by.entry(p.wearer)
+                .or_default()
+                .push((t0 + p.t_s, p.east_m, p.north_m));
+        }
+        for v in by.values_mut() {
+            v.sort_by(|a, b| a.0.total_cmp(&b.0));
+        }
+        Self(by)
+    }
+
+    /// A wearer's true track from `since` to `until` (Unix s).
+    #[must_use]
+    pub fn between(&self, wearer: u16, since: f64, until: f64) -> &[(f64, f64, f64)] {
+        let Some(v) = self.0.get(&wearer) else {
+            return &[];
+        };
+        let a = v.partition_point(|p| p.0 < since);
+        let b = v.partition_point(|p| p.0 <= until);
+        &v[a..b.max(a)]
+    }
 }
 
 impl Log {
@@ -254,7 +290,8 @@ impl Log {
             playback: Playback::new(t0),
             path: path.to_owned(),
             acks: crate::record::journal::acknowledgements(&journal),
-            truth: crate::sim::truth::Truth::beside(path).map(std::sync::Arc::new),
+            truth: crate::sim::truth::Truth::beside(path)
+                .map(|t| std::sync::Arc::new(TrueTracks::of(&t))),
         };
         log.apply_acks();
         Ok(log)
@@ -377,7 +414,7 @@ impl Source {
 
     /// The true tracks of the log shown, when a truth file sits beside it.
     #[must_use]
-    pub fn truth(&self) -> Option<&crate::sim::truth::Truth> {
+    pub fn truth(&self) -> Option<&TrueTracks> {
         match self {
             Source::Log(l) => l.truth.as_deref(),
             _ => None,

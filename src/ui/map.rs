@@ -1,0 +1,433 @@
+//! The site map: the floor plan, beacons, every wearer's corrected and dead-reckoned track,
+//! the true path beside a log that has one, and the site's radio in a line.
+
+use egui::{Color32, RichText};
+use egui_plot::{Arrows, Line, MarkerShape, Plot, PlotPoint, PlotPoints, Points, Text};
+
+use super::App;
+use super::panels::{day_start, wearer_color};
+use crate::model::WearerState;
+
+/// The site map.
+pub fn map_ui(ui: &mut egui::Ui, app: &mut App) {
+    map_header(ui, app);
+    map_plot(ui, app);
+}
+
+/// The map's header: track span, follow, dead reckoning, fit.
+fn map_header(ui: &mut egui::Ui, app: &mut App) {
+    // Wrapped: a narrow window puts the toggles on a second line instead of cutting them off.
+    ui.horizontal_wrapped(|ui| {
+        ui.strong("Site map");
+        let l = ui.label("Track");
+        egui::ComboBox::from_id_salt("track-span")
+            .selected_text(if app.persisted.track_minutes == 0 {
+                "whole day".to_owned()
+            } else {
+                format!("last {} min", app.persisted.track_minutes)
+            })
+            .show_ui(ui, |ui| {
+                for m in [10, 30, 60, 180, 0] {
+                    let text = if m == 0 {
+                        "whole day".to_owned()
+                    } else {
+                        format!("last {m} min")
+                    };
+                    ui.selectable_value(&mut app.persisted.track_minutes, m, text);
+                }
+            })
+            .response
+            .labelled_by(l.id);
+        ui.checkbox(&mut app.persisted.follow, "Follow selected");
+        if app.source.truth().is_some() {
+            ui.checkbox(&mut app.persisted.show_truth, "True path")
+                .on_hover_text(
+                    "Thin grey: where the wearer truly was (the truth file beside this log), to \
+                 judge the corrected track by.",
+                );
+        }
+        ui.checkbox(&mut app.persisted.show_raw, "Dead reckoning")
+            .on_hover_text(
+                "Solid: the position corrected by the beacons. Dashed: plain dead reckoning \
+                 from steps and headings. Rings: where a beacon pass pulled the estimate back.",
+            );
+        if ui.button("Fit site").clicked() {
+            app.fit_map = true;
+        }
+    });
+    if let Some(st) = app.source.station() {
+        let (text, hover) = radio_status(st);
+        ui.add(egui::Label::new(RichText::new(text).small()).wrap())
+            .on_hover_text(hover);
+    }
+}
+
+/// The site's radio as the drift correction models it, in a line: where it comes from and
+/// what it rests on, or that it is not yet known (and the typical values in use meanwhile).
+#[must_use]
+pub fn radio_status(st: &crate::model::Station) -> (String, String) {
+    let r = &st.radio;
+    let model = format!(
+        "P0 {:.1} dBm, exponent {:.2}, spread {:.1} dB",
+        r.p0_dbm, r.exponent, r.sigma_db
+    );
+    if !st.fusion_on() {
+        return (
+            "Radio: no placed beacons, no correction".to_owned(),
+            "The site has no beacons with positions: the map shows plain dead reckoning.".into(),
+        );
+    }
+    if let Some(s) = &st.survey {
+        let n = st
+            .beacons
+            .values()
+            .filter_map(|b| b.config.as_ref())
+            .filter(|c| {
+                s.offset_of(&crate::sim::recorded::mac_of_address(c.address))
+                    .is_some()
+            })
+            .count();
+        return (
+            format!(
+                "Radio: surveyed — {model}; {n} of {} beacons' own offsets; {} readings",
+                st.beacon_radio.len(),
+                s.readings
+            ),
+            format!(
+                "From the site survey ({}). Readings of one beacon count as independent \
+                 every {:.1} s. Offsets are refined while wearers walk.",
+                if s.sources.is_empty() {
+                    "radio-fit".to_owned()
+                } else {
+                    s.sources.join(", ")
+                },
+                s.correlation_s
+            ),
+        );
+    }
+    let fitted = st.start_offsets.len();
+    if fitted > 0 {
+        (
+            format!(
+                "Radio: fitted at the wearers' starts — {model}; {fitted} of {} beacons' \
+                 offsets; {} readings",
+                st.beacon_radio.len().max(fitted),
+                st.radio_fit.samples()
+            ),
+            "Fitted from what the beacons heard while each wearer was still at their \
+             configured start (a known place). Beacons without an offset use the site's P0."
+                .into(),
+        )
+    } else {
+        (
+            format!(
+                "Radio: not yet fitted — typical indoor values ({model}); {} readings so far",
+                st.radio_fit.samples()
+            ),
+            "The site's radio is fitted once at least three beacons have heard wearers at \
+             their configured starts at different distances, nearly every message. Until then \
+             the correction uses values measured on real 2.4 GHz recordings, and a survey \
+             (pns-station radio-fit) would pin each beacon's own offset."
+                .into(),
+        )
+    }
+}
+
+fn map_plot(ui: &mut egui::Ui, app: &mut App) {
+    let texture = floor_plan_texture(ui, app);
+    let Some(st) = app.source.station() else {
+        return;
+    };
+    let now = app.source.now_unix_s();
+    let since = if app.persisted.track_minutes == 0 {
+        day_start(now)
+    } else {
+        now - 60.0 * f64::from(app.persisted.track_minutes)
+    };
+    let selected = app.persisted.selected;
+    let follow = app.persisted.follow;
+    let show_raw = app.persisted.show_raw;
+    let show_truth = app.persisted.show_truth;
+    let truth = app.source.truth();
+    let mut site = egui_plot::PlotBounds::NOTHING;
+    for b in st.beacons.values().filter_map(|b| b.config.as_ref()) {
+        site.extend_with(&PlotPoint::new(b.east_m, b.north_m));
+    }
+    for w in st.wearers.values() {
+        site.extend_with(&PlotPoint::new(w.config.start.0, w.config.start.1));
+    }
+    let fit = std::mem::take(&mut app.fit_map) && site.is_valid();
+    let plot = Plot::new("map")
+        .data_aspect(1.0)
+        .show_crosshair(false)
+        .auto_bounds(egui::Vec2b::FALSE);
+    plot.show(ui, |p| {
+        if let Some((fp, id, px)) = &texture {
+            p.image(floor_plan_image(fp, *id, *px));
+        }
+        if fit {
+            let (min, max) = (site.min(), site.max());
+            p.set_plot_bounds(egui_plot::PlotBounds::from_min_max(
+                [min[0] - 5.0, min[1] - 5.0],
+                [max[0] + 5.0, max[1] + 5.0],
+            ));
+        }
+        for (id, b) in &st.beacons {
+            let Some(c) = &b.config else { continue };
+            p.points(
+                Points::new(format!("beacon {id}"), vec![[c.east_m, c.north_m]])
+                    .shape(MarkerShape::Square)
+                    .radius(6.0)
+                    .color(Color32::DARK_GRAY),
+            );
+            let mut label = c.name.clone();
+            if let Some((rssi, _)) = selected.and_then(|w| b.rssi.get(&w)) {
+                label = format!("{label}\n{rssi} dBm");
+            }
+            p.text(
+                Text::new(
+                    format!("beacon label {id}"),
+                    PlotPoint::new(c.east_m, c.north_m + 1.2),
+                    label,
+                )
+                .color(Color32::DARK_GRAY),
+            );
+        }
+        if let Some(truth) = truth.filter(|_| show_truth) {
+            for id in st.wearers.keys() {
+                let pts: PlotPoints = truth
+                    .between(*id, since, now)
+                    .iter()
+                    .map(|q| [q.1, q.2])
+                    .collect();
+                p.line(
+                    Line::new(format!("true path {id}"), pts)
+                        .color(Color32::from_gray(95))
+                        .width(1.5),
+                );
+            }
+        }
+        for (k, (id, w)) in st.wearers.iter().enumerate() {
+            let view = MapView {
+                since,
+                fusion: app.fusion.get(*id),
+                selected: selected == Some(*id),
+                rotation_deg: st.rotation_deg,
+                show_raw,
+            };
+            let bounds = wearer_on_map(p, k, *id, w, &view);
+            if follow && selected == Some(*id) {
+                p.set_plot_bounds(bounds);
+            }
+        }
+    });
+}
+
+/// The floor plan's texture, loaded once per image.
+fn floor_plan_texture(
+    ui: &egui::Ui,
+    app: &mut App,
+) -> Option<(crate::model::FloorPlan, egui::TextureId, egui::Vec2)> {
+    let plan = app.source.station().and_then(|st| st.floor_plan.clone())?;
+    if app
+        .floor_texture
+        .as_ref()
+        .is_none_or(|(img, _)| *img != plan.image)
+    {
+        app.floor_texture = Some((
+            plan.image.clone(),
+            super::load_floor_plan(ui.ctx(), &plan.image),
+        ));
+    }
+    match &app.floor_texture {
+        Some((_, Ok(t))) => Some((plan, t.id(), t.size_vec2())),
+        _ => None,
+    }
+}
+
+/// The floor plan placed on the map at its scale and origin.
+fn floor_plan_image(
+    fp: &crate::model::FloorPlan,
+    id: egui::TextureId,
+    px: egui::Vec2,
+) -> egui_plot::PlotImage {
+    let extent = egui::vec2(
+        (f64::from(px.x) * fp.m_per_px) as f32,
+        (f64::from(px.y) * fp.m_per_px) as f32,
+    );
+    let center = PlotPoint::new(
+        fp.origin.0 + f64::from(extent.x) / 2.0,
+        fp.origin.1 + f64::from(extent.y) / 2.0,
+    );
+    egui_plot::PlotImage::new("floor plan", id, center, extent)
+}
+
+/// One wearer on the map: the fading track since `since`, the position, the heading arrow and
+/// the name. Returns the bounds that keep the wearer in the middle (for "follow").
+/// What of a wearer the map draws.
+struct MapView<'a> {
+    since: f64,
+    fusion: Option<&'a crate::model::fusion::Fusion>,
+    selected: bool,
+    rotation_deg: f64,
+    show_raw: bool,
+}
+
+fn with_alpha(c: Color32, alpha: u8) -> Color32 {
+    Color32::from_rgba_unmultiplied(c.r(), c.g(), c.b(), alpha)
+}
+
+/// Track points nearer than this to the last one drawn are left out of the drawing, m.
+const MIN_SEPARATION_M: f64 = 0.25;
+
+/// A track since `since`, older parts fading in four segments; long tracks are thinned for
+/// drawing only.
+fn draw_track(
+    plot: &mut egui_plot::PlotUi<'_>,
+    name: &str,
+    track: &[(f64, f64, f64)],
+    since: f64,
+    color: Color32,
+    width: f32,
+    style: egui_plot::LineStyle,
+) {
+    let start = track.partition_point(|q| q.0 < since);
+    let part = &track[start..];
+    let len = part.len();
+    for seg in 0..4 {
+        let (a, b) = (len * seg / 4, (len * (seg + 1) / 4 + 1).min(len));
+        if b <= a + 1 {
+            continue;
+        }
+        let stride = ((b - a) / 1500).max(1);
+        // Points closer than a few centimetres to the last one drawn add nothing visible (a
+        // still wearer's corrected estimate trembles about one place).
+        let mut last = [f64::NAN, f64::NAN];
+        let pts: PlotPoints = part[a..b]
+            .iter()
+            .step_by(stride)
+            .map(|q| [q.1, q.2])
+            .filter(|p| {
+                let keep = !((p[0] - last[0]).abs() < MIN_SEPARATION_M
+                    && (p[1] - last[1]).abs() < MIN_SEPARATION_M);
+                if keep {
+                    last = *p;
+                }
+                keep
+            })
+            .chain(std::iter::once([part[b - 1].1, part[b - 1].2]))
+            .collect();
+        let alpha = [60u8, 110, 170, 255][seg];
+        let faded = with_alpha(color, (u16::from(alpha) * u16::from(color.a()) / 255) as u8);
+        plot.line(
+            Line::new(name.to_owned(), pts)
+                .color(faded)
+                .width(width)
+                .style(style),
+        );
+    }
+}
+
+fn wearer_on_map(
+    plot: &mut egui_plot::PlotUi<'_>,
+    index: usize,
+    id: u16,
+    w: &WearerState,
+    view: &MapView<'_>,
+) -> egui_plot::PlotBounds {
+    let color = wearer_color(index);
+    let width = if view.selected { 2.5 } else { 1.5 };
+    let corrected = view.fusion;
+    // Beside a correction, only the selected wearer's plain dead reckoning is drawn (twenty
+    // dashed tracks are clutter, and slow to draw).
+    if corrected.is_none() || (view.show_raw && view.selected) {
+        // With a correction beside it, the plain dead reckoning is a thin dashed line.
+        let (c, wd, style) = if corrected.is_some() {
+            (
+                with_alpha(color, 150),
+                1.0,
+                egui_plot::LineStyle::dashed_dense(),
+            )
+        } else {
+            (color, width, egui_plot::LineStyle::Solid)
+        };
+        draw_track(
+            plot,
+            &format!("dead reckoning {id}"),
+            &w.track,
+            view.since,
+            c,
+            wd,
+            style,
+        );
+    }
+    if let Some(f) = corrected {
+        draw_track(
+            plot,
+            &format!("track {id}"),
+            &f.track,
+            view.since,
+            color,
+            width,
+            egui_plot::LineStyle::Solid,
+        );
+        // Where a beacon pass pulled the estimate back: a ring at the corrected place and the
+        // pull as a line from where the estimate was.
+        let from = f.fixes.partition_point(|x| x.t_s < view.since);
+        let marks = &f.fixes[from..];
+        let keep = if view.selected { 150 } else { 15 };
+        let marks = &marks[marks.len().saturating_sub(keep)..];
+        if !marks.is_empty() {
+            for x in marks {
+                plot.line(
+                    Line::new(
+                        format!("pull {id}"),
+                        vec![[x.from.0, x.from.1], [x.to.0, x.to.1]],
+                    )
+                    .color(color)
+                    .width(1.0),
+                );
+            }
+            plot.points(
+                Points::new(
+                    format!("beacon pass {id}"),
+                    marks.iter().map(|x| [x.to.0, x.to.1]).collect::<Vec<_>>(),
+                )
+                .shape(MarkerShape::Circle)
+                .filled(false)
+                .radius(4.0)
+                .color(color),
+            );
+        }
+    }
+    let (east, north) = corrected.map_or_else(
+        || w.position(),
+        super::super::model::fusion::Fusion::position,
+    );
+    plot.points(
+        Points::new(w.config.name.clone(), vec![[east, north]])
+            .radius(if view.selected { 7.0 } else { 5.0 })
+            .color(color)
+            .filled(true),
+    );
+    if let Some(h) = w.heading_deg() {
+        let map_h = (h - view.rotation_deg).to_radians();
+        plot.arrows(
+            Arrows::new(
+                format!("heading {id}"),
+                vec![[east, north]],
+                vec![[east + 1.5 * map_h.sin(), north + 1.5 * map_h.cos()]],
+            )
+            .color(color),
+        );
+    }
+    plot.text(
+        Text::new(
+            format!("name {id}"),
+            PlotPoint::new(east + 0.8, north - 0.8),
+            w.config.name.clone(),
+        )
+        .color(color),
+    );
+    egui_plot::PlotBounds::from_min_max([east - 15.0, north - 15.0], [east + 15.0, north + 15.0])
+}
