@@ -1,6 +1,7 @@
 //! Beacon-assisted drift correction measured on a simulated day: per wearer, the position
 //! error of plain dead reckoning and of the corrected track against the simulator's truth,
-//! hour by hour (75th percentile of 10-s samples), and the radio model the station fitted.
+//! hour by hour (75th percentile of the error sampled every second), and the radio model the
+//! station fitted.
 //!
 //! `cargo run --release --example drift [-- SCENARIO.ron [SEED]]` (default: care-home-day and
 //! its own seed)
