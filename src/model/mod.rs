@@ -186,22 +186,15 @@ impl Station {
             .map_or(fusion::UNIT_HEIGHT_M, |s| s.unit_height_m);
         for (id, b) in &self.beacons {
             let Some(c) = &b.config else { continue };
-            let offset = survey
-                .as_ref()
-                .and_then(|s| s.offset_of(&crate::sim::recorded::mac_of_address(c.address)))
-                .unwrap_or(0.0);
-            let dz = heights.get(id).map_or(0.0, |h| h - unit_h);
-            // The survey's readings of this beacon, as independent ones: a beacon reads a
-            // unit every `gap` s, and readings are independent over the correlation time.
-            let evidence = survey.as_ref().map_or(0.0, |s| {
-                let mac = crate::sim::recorded::mac_of_address(c.address);
-                s.beacons
-                    .iter()
-                    .find(|b| b.beacon.eq_ignore_ascii_case(&mac))
-                    .map_or(0.0, |b| {
-                        b.readings as f64 * (s.reading_gap_s / s.correlation_s).min(1.0)
-                    })
+            let surveyed = survey.as_ref().and_then(|s| {
+                let b = s.beacon(&crate::sim::recorded::mac_of_address(c.address))?;
+                // Its readings as independent ones: a beacon reads a unit every `gap` s, and
+                // readings are independent over the correlation time.
+                let independent = (s.reading_gap_s / s.correlation_s).min(1.0);
+                Some((b.offset_db, b.readings as f64 * independent))
             });
+            let (offset, evidence) = surveyed.unwrap_or((0.0, 0.0));
+            let dz = heights.get(id).map_or(0.0, |h| h - unit_h);
             self.beacon_radio.insert(
                 *id,
                 fusion::BeaconRadio {

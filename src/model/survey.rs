@@ -57,13 +57,18 @@ pub struct RadioSurvey {
 }
 
 impl RadioSurvey {
-    /// The offset of the beacon with this MAC (or EUI-64) name, dB (0 if not surveyed).
+    /// The offset of the beacon with this MAC (or EUI-64) name, dB.
     #[must_use]
     pub fn offset_of(&self, beacon: &str) -> Option<f64> {
+        self.beacon(beacon).map(|b| b.offset_db)
+    }
+
+    /// The surveyed beacon with this MAC (or EUI-64) name.
+    #[must_use]
+    pub fn beacon(&self, name: &str) -> Option<&BeaconOffset> {
         self.beacons
             .iter()
-            .find(|b| b.beacon.eq_ignore_ascii_case(beacon))
-            .map(|b| b.offset_db)
+            .find(|b| b.beacon.eq_ignore_ascii_case(name))
     }
 
     /// Reads a survey (RON); errors name the file and where.

@@ -353,13 +353,12 @@ impl Fusion {
         }
     }
 
-    /// A beacon at `beacon_pos` heard the wearer at `rssi_dbm`. Returns the spread after, and
-    /// the distance from the estimate to the beacon (for the radio fit).
+    /// A beacon at `beacon_pos` heard the wearer at `rssi_dbm`.
     ///
     /// Readings of one beacon close together in time are not independent (the fading and a
-    /// body in the way change over about [`CORRELATION_S`]), so a reading counts for the
-    /// share of that time since the beacon's previous one: two readings a second weigh as
-    /// one a second would.
+    /// body in the way change over about the radio's correlation time while the wearer walks,
+    /// [`STILL_CORRELATION_S`] while they stand still), so a reading counts for the share of
+    /// that time since the beacon's previous one.
     pub fn observe(
         &mut self,
         t_s: f64,
@@ -368,7 +367,7 @@ impl Fusion {
         rssi_dbm: f64,
         radio: &RadioModel,
         beacon_radio: BeaconRadio,
-    ) -> (f64, f64) {
+    ) {
         let learnt = self.offsets.get(&beacon).copied().unwrap_or(0.0);
         let rssi = rssi_dbm - beacon_radio.offset_db - learnt;
         let proximity = rssi >= radio.expected_dbm(PROXIMITY_M);
@@ -457,10 +456,6 @@ impl Fusion {
             }
         }
         self.push_point_at(t_s, false, after);
-        (
-            spread,
-            (after.0 - beacon_pos.0).hypot(after.1 - beacon_pos.1),
-        )
     }
 
     fn resample_if_needed(&mut self) {
