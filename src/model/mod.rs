@@ -123,6 +123,8 @@ pub struct Station {
     pub survey: Option<survey::RadioSurvey>,
     /// Per beacon: its surveyed offset and mounting height.
     pub beacon_radio: BTreeMap<u16, fusion::BeaconRadio>,
+    /// What of the site's configuration could not be used, in words (shown on the map).
+    pub site_problems: Vec<String>,
 }
 
 impl Station {

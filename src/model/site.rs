@@ -59,17 +59,16 @@ pub fn station_for(s: &Scenario) -> Station {
         .filter_map(|b| Some((b.id, b.height_m?)))
         .collect();
     station.set_survey(s.site.survey.clone(), &heights);
-    station.walls = s
-        .site
-        .walls
-        .as_ref()
-        .and_then(|w| match survey::Walls::load(w) {
-            Ok(w) => Some(std::sync::Arc::new(w)),
+    if let Some(spec) = &s.site.walls {
+        match survey::Walls::load(spec) {
+            Ok(w) => station.walls = Some(std::sync::Arc::new(w)),
             Err(e) => {
-                eprintln!("pns-station: {e} (the drift correction goes on without walls)");
-                None
+                let problem = format!("{e} (the drift correction goes on without walls)");
+                eprintln!("pns-station: {problem}");
+                station.site_problems.push(problem);
             }
-        });
+        }
+    }
     station
 }
 

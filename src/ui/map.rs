@@ -59,6 +59,10 @@ fn map_header(ui: &mut egui::Ui, app: &mut App) {
         let (text, hover) = radio_status(st);
         ui.add(egui::Label::new(RichText::new(text).small()).wrap())
             .on_hover_text(hover);
+        for problem in &st.site_problems {
+            let text = RichText::new(problem).small().color(Color32::LIGHT_RED);
+            ui.add(egui::Label::new(text).wrap());
+        }
     }
 }
 

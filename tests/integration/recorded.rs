@@ -386,3 +386,26 @@ fn a_survey_can_be_chosen_and_a_bad_one_is_named() {
     assert!(!bad_log.exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_site_whose_walls_cannot_be_read_still_replays_and_says_so() {
+    let dir = tmp("walls");
+    let log = dir.join("s4.pnslog");
+    simulate(&track("straight_04"), &log, 1, 0.08, -6.0);
+    let site = pns_station::cli::simulate::site_path(&log);
+    let text = std::fs::read_to_string(&site).expect("site");
+    assert!(text.contains("walls_0.1.occ.gz"), "{text}");
+    std::fs::write(&site, text.replace("walls_0.1.occ.gz", "no_such_walls.occ")).expect("site");
+    let o = run(&["replay".as_ref(), log.as_os_str(), "--summary".as_ref()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("no_such_walls.occ") && err.contains("without walls"),
+        "{err}"
+    );
+    let scenario = pns_station::sim::scenario::Scenario::load(&site).expect("site");
+    let st = pns_station::model::site::station_for(&scenario);
+    assert!(st.walls.is_none());
+    assert_eq!(st.site_problems.len(), 1, "{:?}", st.site_problems);
+    let _ = std::fs::remove_dir_all(&dir);
+}
