@@ -4,6 +4,7 @@
 
 mod map;
 mod panels;
+mod settings;
 pub mod source;
 
 use std::collections::BTreeMap;
@@ -770,7 +771,7 @@ impl App {
             egui::Panel::right("settings")
                 .resizable(true)
                 .default_size(290.0)
-                .show(ui, |ui| panels::settings_ui(ui, self));
+                .show(ui, |ui| settings::settings_ui(ui, self));
         }
         egui::CentralPanel::default().show(ui, |ui| map::map_ui(ui, self));
         let ctx = ui.ctx().clone();
