@@ -104,13 +104,11 @@ pub struct Station {
     pub radio: fusion::RadioModel,
     /// The calibration behind it.
     pub radio_fit: fusion::RadioCalibration,
-    /// Every radio model in force so far (the drift correction's inputs refer to them).
-    pub radio_history: Vec<fusion::RadioModel>,
-    /// With each, the beacons' own offsets fitted at the wearers' starts (dB, and the
-    /// readings each rests on).
-    pub radio_offsets: Vec<std::sync::Arc<BTreeMap<u16, (f64, f64)>>>,
+    /// Every radio model in force so far, with the beacons' own offsets fitted at the
+    /// wearers' starts then (the drift correction's inputs refer to them).
+    pub radio_history: Vec<(fusion::RadioModel, std::sync::Arc<fusion::BeaconOffsets>)>,
     /// The beacons' offsets of the latest fit at the wearers' starts (dB, readings).
-    pub start_offsets: std::sync::Arc<BTreeMap<u16, (f64, f64)>>,
+    pub start_offsets: std::sync::Arc<fusion::BeaconOffsets>,
     /// Configured beacons exist (set at construction: beacons heard later have no position).
     fusion_on: bool,
     /// The building's outline, (min east, min north, max east, max north) m: a wearer a beacon
@@ -147,8 +145,7 @@ impl Station {
         for w in wearers {
             s.wearers.insert(w.id, WearerState::new(w, rotation_deg));
         }
-        s.radio_history.push(s.radio);
-        s.radio_offsets.push(s.start_offsets.clone());
+        s.radio_history.push((s.radio, s.start_offsets.clone()));
         s.fusion_on = s.beacons.values().any(|b| b.config.is_some());
         s
     }
@@ -214,8 +211,7 @@ impl Station {
                 sensitivity_dbm: self.radio.sensitivity_dbm,
                 correlation_s: s.correlation_s,
             };
-            self.radio_history = vec![self.radio];
-            self.radio_offsets = vec![self.start_offsets.clone()];
+            self.radio_history = vec![(self.radio, self.start_offsets.clone())];
         }
         self.survey = survey;
     }
@@ -328,12 +324,13 @@ impl Station {
                 if radio != self.radio
                     || !std::sync::Arc::ptr_eq(
                         &self.start_offsets,
-                        self.radio_offsets.last().unwrap_or(&self.start_offsets),
+                        self.radio_history
+                            .last()
+                            .map_or(&self.start_offsets, |h| &h.1),
                     )
                 {
                     self.radio = radio;
-                    self.radio_history.push(radio);
-                    self.radio_offsets.push(self.start_offsets.clone());
+                    self.radio_history.push((radio, self.start_offsets.clone()));
                     let k = u32::try_from(self.radio_history.len() - 1).unwrap_or(u32::MAX);
                     for other in self.wearers.values_mut() {
                         other.fusion_inputs.push(fusion::Input::Radio(k));

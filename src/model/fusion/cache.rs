@@ -78,7 +78,7 @@ struct Runner {
     radio: RadioModel,
     /// The beacons' offsets fitted at the wearers' starts (dB, and the readings behind), in
     /// force.
-    start_offsets: std::sync::Arc<std::collections::BTreeMap<u16, (f64, f64)>>,
+    start_offsets: std::sync::Arc<super::BeaconOffsets>,
     next: usize,
     checkpoints: Vec<Checkpoint>,
 }
@@ -89,7 +89,7 @@ struct Checkpoint {
     /// The filter without its track and marks...
     filter: Fusion,
     radio: RadioModel,
-    start_offsets: std::sync::Arc<std::collections::BTreeMap<u16, (f64, f64)>>,
+    start_offsets: std::sync::Arc<super::BeaconOffsets>,
     /// ...which are kept as their lengths and the track's last point (later corrections may
     /// move that point).
     track_len: usize,
@@ -108,8 +108,12 @@ impl Runner {
             config: config.clone(),
             rotation_deg: st.rotation_deg,
             filter: Fusion::new(config.start, u64::from(config.id)),
-            radio: st.radio_history.first().copied().unwrap_or_default(),
-            start_offsets: st.radio_offsets.first().cloned().unwrap_or_default(),
+            radio: st.radio_history.first().map(|h| h.0).unwrap_or_default(),
+            start_offsets: st
+                .radio_history
+                .first()
+                .map(|h| h.1.clone())
+                .unwrap_or_default(),
             next: 0,
             checkpoints: Vec::new(),
         }
@@ -188,10 +192,8 @@ impl Runner {
                     );
                 }
                 Some(Input::Radio(k)) => {
-                    if let Some(r) = st.radio_history.get(*k as usize) {
+                    if let Some((r, o)) = st.radio_history.get(*k as usize) {
                         self.radio = *r;
-                    }
-                    if let Some(o) = st.radio_offsets.get(*k as usize) {
                         self.start_offsets = o.clone();
                     }
                 }
