@@ -8,10 +8,10 @@
 
 use std::time::Instant;
 
+use pns_station::app::{Feed, Log};
 use pns_station::model::site::station_for;
 use pns_station::replay::Replay;
-use pns_station::ui::source::Log;
-use pns_station::ui::{App, Command, Persisted, Source};
+use pns_station::ui::{App, Command, Persisted};
 
 #[path = "common/mod.rs"]
 mod common;
@@ -55,11 +55,7 @@ fn main() {
         ..Persisted::default()
     };
     let dir = std::env::temp_dir().join("pns-ui-bench");
-    let mut app = App::new(
-        persisted,
-        Source::Log(Box::new(log)),
-        dir.join("wearers.ron"),
-    );
+    let mut app = App::new(persisted, Feed::Log(Box::new(log)), dir.join("wearers.ron"));
     app.commands.push(Command::Select(1));
     let ctx = egui::Context::default();
     let mut t = 0.0;
@@ -76,9 +72,10 @@ fn main() {
         frame(&ctx, &mut app, t);
         catch_up_frames += 1;
         let caught_up = app
-            .source
+            .session
+            .feed
             .station()
-            .is_some_and(|st| app.fusion.caught_up(st));
+            .is_some_and(|st| app.session.fusion.caught_up(st));
         if caught_up || catch_up_frames > 5000 {
             break;
         }
@@ -90,7 +87,7 @@ fn main() {
         still.push(frame(&ctx, &mut app, t));
     }
     // Replay at 3600x from 07:00.
-    if let Source::Log(l) = &mut app.source {
+    if let Feed::Log(l) = &mut app.session.feed {
         l.seek((t0 / 86_400.0).floor() * 86_400.0 + 7.0 * 3600.0);
         l.playback.speed = 3600.0;
         l.playback.playing = true;

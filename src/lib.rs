@@ -5,7 +5,9 @@
 //! architecture and the wire protocol.
 
 pub mod algo;
+pub mod app;
 pub mod cli;
+pub mod config;
 pub mod link;
 pub mod model;
 pub mod protocol;

@@ -8,6 +8,7 @@ use std::io::Read as _;
 use std::path::{Path, PathBuf};
 
 use crate::algo::{STANDARD_GRAVITY, Sample};
+use anyhow::{Context as _, bail};
 
 /// The gaitmap example's sample rate, Hz.
 const GAITMAP_RATE_HZ: f64 = 204.8;
@@ -335,4 +336,59 @@ pub fn parse(
         *t -= t0;
     }
     Ok(rec)
+}
+
+/// Reads a headed CSV into rows of numbers, with `FILE:LINE:` errors.
+pub fn numeric_csv(file: &Path, want: &[&[&str]]) -> anyhow::Result<(usize, Vec<Vec<f64>>)> {
+    let text = read_text(file)?;
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
+    let (_, header) = lines
+        .next()
+        .with_context(|| format!("{}: the file is empty", file.display()))?;
+    let cols: Vec<String> = header.split(',').map(|c| c.trim().to_lowercase()).collect();
+    let Some(layout) = want
+        .iter()
+        .position(|w| cols.iter().map(String::as_str).eq(w.iter().copied()))
+    else {
+        let options: Vec<String> = want.iter().map(|w| w.join(",")).collect();
+        bail!(
+            "{}:1: header must be one of {}; found {header:?}",
+            file.display(),
+            options.join(" or ")
+        );
+    };
+    let mut rows = Vec::new();
+    for (i, l) in lines {
+        let f: Vec<&str> = l.split(',').map(str::trim).collect();
+        if f.len() != cols.len() {
+            bail!(
+                "{}:{}: {} fields, the header has {}",
+                file.display(),
+                i + 1,
+                f.len(),
+                cols.len()
+            );
+        }
+        let mut row = Vec::with_capacity(f.len());
+        for (k, v) in f.iter().enumerate() {
+            let x: f64 = v
+                .parse()
+                .ok()
+                .filter(|x: &f64| x.is_finite())
+                .with_context(|| {
+                    format!(
+                        "{}:{}: {} is not a number: {v:?}",
+                        file.display(),
+                        i + 1,
+                        cols[k]
+                    )
+                })?;
+            row.push(x);
+        }
+        rows.push(row);
+    }
+    Ok((layout, rows))
 }

@@ -7,12 +7,13 @@ use anyhow::{Context as _, bail};
 use serde_json::json;
 
 use crate::algo::counts::{CutPoints, minute_counts};
-use crate::algo::heading::{self, CompassMode, Compensation, Deviation};
+use crate::algo::heading::{self, CompassMode, Compensation};
 use crate::algo::resample::resample;
 use crate::algo::steps::{StepDetector, StepParams, default_steps, paper_steps};
 use crate::algo::stride::DEFAULT_STRIDE_M;
 use crate::algo::track::{DeadReckoner, Position};
-use crate::recording::{Units, load, read_text};
+use crate::config::calibration::{calibration, swing_pairs};
+use crate::recording::{Units, load};
 
 /// Step-detection method.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -81,85 +82,6 @@ pub fn counts(file: &Path, rate_hz: f64, units: Option<Units>) -> anyhow::Result
     Ok(())
 }
 
-/// Reads a headed CSV into rows of numbers, with `FILE:LINE:` errors.
-fn numeric_csv(file: &Path, want: &[&[&str]]) -> anyhow::Result<(usize, Vec<Vec<f64>>)> {
-    let text = read_text(file)?;
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty());
-    let (_, header) = lines
-        .next()
-        .with_context(|| format!("{}: the file is empty", file.display()))?;
-    let cols: Vec<String> = header.split(',').map(|c| c.trim().to_lowercase()).collect();
-    let Some(layout) = want
-        .iter()
-        .position(|w| cols.iter().map(String::as_str).eq(w.iter().copied()))
-    else {
-        let options: Vec<String> = want.iter().map(|w| w.join(",")).collect();
-        bail!(
-            "{}:1: header must be one of {}; found {header:?}",
-            file.display(),
-            options.join(" or ")
-        );
-    };
-    let mut rows = Vec::new();
-    for (i, l) in lines {
-        let f: Vec<&str> = l.split(',').map(str::trim).collect();
-        if f.len() != cols.len() {
-            bail!(
-                "{}:{}: {} fields, the header has {}",
-                file.display(),
-                i + 1,
-                f.len(),
-                cols.len()
-            );
-        }
-        let mut row = Vec::with_capacity(f.len());
-        for (k, v) in f.iter().enumerate() {
-            let x: f64 = v
-                .parse()
-                .ok()
-                .filter(|x: &f64| x.is_finite())
-                .with_context(|| {
-                    format!(
-                        "{}:{}: {} is not a number: {v:?}",
-                        file.display(),
-                        i + 1,
-                        cols[k]
-                    )
-                })?;
-            row.push(x);
-        }
-        rows.push(row);
-    }
-    Ok((layout, rows))
-}
-
-/// A calibration swing's (reading, true) pairs: one compass, or two combined by eq. (6).
-/// Returns whether the file had two compasses.
-fn swing_pairs(file: &Path) -> anyhow::Result<(Vec<(f64, f64)>, bool)> {
-    let (layout, rows) = numeric_csv(
-        file,
-        &[
-            &["measured_deg", "true_deg"],
-            &["measured1_deg", "measured2_deg", "true_deg"],
-        ],
-    )?;
-    let dual = layout == 1;
-    let pairs = rows
-        .iter()
-        .map(|r| {
-            if dual {
-                (heading::dual(r[0], r[1]), r[2])
-            } else {
-                (r[0], r[1])
-            }
-        })
-        .collect();
-    Ok((pairs, dual))
-}
-
 /// `pns-station compass-fit`.
 pub fn compass_fit(file: &Path) -> anyhow::Result<()> {
     let (pairs, dual) = swing_pairs(file)?;
@@ -179,29 +101,6 @@ pub fn compass_fit(file: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Reads a calibration file: the JSON `compass-fit` printed, or its CSV input.
-pub fn calibration(file: &Path) -> anyhow::Result<Deviation> {
-    let text = read_text(file)?;
-    if let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) {
-        let c = &v["coefficients"];
-        let get = |k: &str| {
-            c[k].as_f64()
-                .with_context(|| format!("{}: coefficients.{k} is missing", file.display()))
-        };
-        return Ok(Deviation {
-            a: get("a")?,
-            b: get("b")?,
-            c: get("c")?,
-            d: get("d")?,
-            e: get("e")?,
-        });
-    }
-    let (pairs, _) = swing_pairs(file)?;
-    Ok(heading::fit(&pairs)
-        .with_context(|| file.display().to_string())?
-        .deviation)
-}
-
 /// `pns-station track`.
 pub fn track(
     file: &Path,
@@ -212,14 +111,14 @@ pub fn track(
     units: Option<Units>,
 ) -> anyhow::Result<()> {
     let stride = stride_m.unwrap_or(DEFAULT_STRIDE_M);
-    if !(0.3..=1.5).contains(&stride) {
-        bail!("--stride must be between 0.3 and 1.5 m, got {stride}");
+    if let Err(e) = crate::config::ranges::STRIDE_M.check(stride) {
+        bail!("--stride: {e}");
     }
     let comp = match (comp_a_deg, calibration_file) {
         (Some(_), Some(_)) => bail!("give --comp-a or --calibration, not both"),
         (Some(a), None) => {
-            if !(-30.0..=30.0).contains(&a) {
-                bail!("--comp-a must be between -30 and 30 degrees, got {a}");
+            if let Err(e) = crate::config::ranges::COMP_A_DEG.check(a) {
+                bail!("--comp-a: {e}");
             }
             Compensation::PaperA(a)
         }

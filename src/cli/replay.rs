@@ -1,53 +1,16 @@
 //! `pns-station replay LOG --summary`: the state a log ends in, as one JSON object.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use anyhow::Context as _;
 use serde_json::json;
 
-use crate::model::{Station, site::station_for};
-use crate::replay::Replay;
-use crate::sim::scenario::Scenario;
-
-/// The scenario a simulated log names in its header ("simulation NAME seed N"), looked up in
-/// `assets/scenarios/` here and beside the program's sources.
-#[must_use]
-pub fn scenario_of(source: &str) -> Option<PathBuf> {
-    let name = source
-        .strip_prefix("simulation ")?
-        .split_whitespace()
-        .next()?;
-    let file = format!("{name}.ron");
-    [
-        PathBuf::from("assets/scenarios").join(&file),
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("assets/scenarios")
-            .join(&file),
-    ]
-    .into_iter()
-    .find(|p| p.exists())
-}
-
-/// Opens a log with the site it belongs to: `site` (a scenario file) if given, else the
-/// `LOG.site.ron` beside it, else the scenario its header names, else an unconfigured
-/// station.
-pub fn open(log: &Path, site: Option<&Path>) -> anyhow::Result<Replay> {
-    let probe = Replay::open(log, Station::default())?;
-    let beside = crate::cli::simulate::site_path(log);
-    let scenario = match site {
-        Some(p) => Some(Scenario::load(p)?),
-        None if beside.is_file() => Some(Scenario::load(&beside)?),
-        None => scenario_of(&probe.header.source).and_then(|p| Scenario::load(&p).ok()),
-    };
-    match scenario {
-        Some(s) => Ok(Replay::open(log, station_for(&s))?),
-        None => Ok(probe),
-    }
-}
+use crate::model::Station;
 
 /// `replay LOG --summary`.
 pub fn summary(log: &Path, site: Option<&Path>) -> anyhow::Result<()> {
-    let mut r = open(log, site).with_context(|| format!("cannot replay {}", log.display()))?;
+    let mut r = crate::app::open_log(log, site)
+        .with_context(|| format!("cannot replay {}", log.display()))?;
     r.run_to_end();
     let fusion = crate::model::fusion::FusionCache::of(r.station());
     let mut out = summary_with(r.station(), &fusion);

@@ -74,11 +74,7 @@ fn feed(
     let mut last = start;
     let mut records = Records::new(bytes, start);
     for r in records.by_ref() {
-        decoder.push(r.bytes);
-        let t = t0 + r.t_us as f64 / 1e6;
-        while let Some(ev) = decoder.next_event() {
-            station.apply(t, &ev);
-        }
+        station.ingest(decoder, t0 + r.t_us as f64 / 1e6, r.bytes);
         let end = r.offset + crate::record::RECORD_HEADER + r.bytes.len();
         progress.advance(end.saturating_sub(last), name);
         last = end;
@@ -131,7 +127,7 @@ pub fn run(
     files.sort_by_key(|f| f.0);
     let scenario = match site {
         Some(p) => Some(Scenario::load(p)?),
-        None => crate::cli::replay::scenario_of(&files[0].1).and_then(|p| Scenario::load(&p).ok()),
+        None => crate::app::scenario_of(&files[0].1).and_then(|p| Scenario::load(&p).ok()),
     };
     let mut station = scenario.as_ref().map_or_else(Station::default, station_for);
     let mut decoder = None;

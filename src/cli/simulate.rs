@@ -150,18 +150,7 @@ pub struct RecordedArgs {
     pub radio_calibration: Option<std::path::PathBuf>,
 }
 
-/// Where the site of a log goes: `LOG.site.ron` (`X.site.ron` for `X.gz`).
-#[must_use]
-pub fn site_path(log: &Path) -> std::path::PathBuf {
-    let base = if is_gz(log) {
-        log.with_extension("")
-    } else {
-        log.to_path_buf()
-    };
-    let mut s = base.into_os_string();
-    s.push(".site.ron");
-    s.into()
-}
+pub use crate::app::site_path;
 
 /// A site the project ships (`assets/sites/NAME/site.ron`: the beacons, floor plan and walls
 /// of a room that recordings were made in, and `survey.ron` beside it, its radio survey), whose beacons are every one of `devices`'

@@ -300,11 +300,8 @@ impl Reader {
                     return Some(format!("cannot write the log: {e}"));
                 }
                 self.emit(LinkEvent::Bytes(now, bytes.to_vec()));
-                decoder.push(bytes);
                 let mut batch = Vec::new();
-                while let Some(ev) = decoder.next_event() {
-                    batch.push((now, ev));
-                }
+                decoder.decode(bytes, |ev| batch.push((now, ev)));
                 let frames = decoder.frame_stats().accepted_total();
                 if frames != frames_before {
                     frames_before = frames;

@@ -216,6 +216,12 @@ impl Station {
         self.survey = survey;
     }
 
+    /// Decodes wire bytes received at `t_s` with `decoder` and applies every event they
+    /// complete: the one decode-and-apply path of every source of bytes.
+    pub fn ingest(&mut self, decoder: &mut crate::protocol::Decoder, t_s: f64, bytes: &[u8]) {
+        decoder.decode(bytes, |ev| self.apply(t_s, &ev));
+    }
+
     /// Feeds one event received at `t_s` (seconds on the station's clock).
     pub fn apply(&mut self, t_s: f64, event: &Event) {
         self.alerts.seen_event(t_s);

@@ -126,6 +126,16 @@ impl Decoder {
         self.frames.push(bytes);
     }
 
+    /// Adds bytes from the wire and hands each event they complete to `each`: the one
+    /// decode loop of the program (the live link, the demo, a replay and a report all feed
+    /// bytes through it).
+    pub fn decode(&mut self, bytes: &[u8], mut each: impl FnMut(Event)) {
+        self.frames.push(bytes);
+        while let Some(ev) = self.next_event() {
+            each(ev);
+        }
+    }
+
     /// Marks the end of the stream (see [`FrameDecoder::finish`]).
     pub fn finish(&mut self) {
         self.frames.finish();

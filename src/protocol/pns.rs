@@ -279,19 +279,20 @@ impl Config {
 
     /// The first field outside its valid range, if any (a wearer rejects such a CONFIG).
     pub fn check(&self) -> Result<(), ConfigError> {
-        if !(300..=1500).contains(&self.stride_mm) {
+        use crate::config::ranges;
+        if !ranges::STRIDE_M.contains_scaled(i64::from(self.stride_mm), 1000.0) {
             return Err(ConfigError::Stride(self.stride_mm));
         }
-        if !(1000..=4000).contains(&self.threshold_mg2) {
+        if !ranges::THRESHOLD_G2.contains_scaled(i64::from(self.threshold_mg2), 1000.0) {
             return Err(ConfigError::Threshold(self.threshold_mg2));
         }
-        if !(1..=50).contains(&self.window) {
+        if !ranges::WINDOW.contains_scaled(i64::from(self.window), 1.0) {
             return Err(ConfigError::Window(self.window));
         }
         if self.compass_mode > 1 {
             return Err(ConfigError::CompassMode(self.compass_mode));
         }
-        if !(-300..=300).contains(&self.comp_a_ddeg) {
+        if !ranges::COMP_A_DEG.contains_scaled(i64::from(self.comp_a_ddeg), 10.0) {
             return Err(ConfigError::CompA(self.comp_a_ddeg));
         }
         if self.raw_stream > 1 {

@@ -158,10 +158,7 @@ impl Replay {
         let r = self.records[i];
         let t = self.wall_s(r.t_us);
         if let Some(bytes) = self.bytes.get(r.start..r.start + r.len) {
-            self.decoder.push(bytes);
-        }
-        while let Some(ev) = self.decoder.next_event() {
-            self.station.apply(t, &ev);
+            self.station.ingest(&mut self.decoder, t, bytes);
         }
         self.next_record = i + 1;
     }

@@ -459,11 +459,8 @@ impl Scenario {
                     w.id, w.name
                 ));
             }
-            if !(0.3..=1.5).contains(&w.stride_m) {
-                return Err(format!(
-                    "wearer {}: stride_m {} must be in 0.3..=1.5",
-                    w.id, w.stride_m
-                ));
+            if let Err(e) = crate::config::ranges::STRIDE_M.check(w.stride_m) {
+                return Err(format!("wearer {}: stride_m: {e}", w.id));
             }
             if !(1..=2).contains(&w.compasses.len()) {
                 return Err(format!("wearer {}: one or two compasses", w.id));

@@ -4,27 +4,27 @@
 use egui::{Color32, RichText};
 use egui_plot::{Arrows, Line, MarkerShape, Plot, PlotPoint, PlotPoints, Points, Text};
 
-use super::App;
 use super::panels::{day_start, wearer_color};
+use super::{Session, View};
 use crate::model::WearerState;
 
 /// The site map.
-pub fn map_ui(ui: &mut egui::Ui, app: &mut App) {
-    map_header(ui, app);
-    map_plot(ui, app);
+pub fn map_ui(ui: &mut egui::Ui, session: &Session, view: &mut View) {
+    map_header(ui, session, view);
+    map_plot(ui, session, view);
 }
 
 /// The map's header: track span, follow, dead reckoning, fit.
-fn map_header(ui: &mut egui::Ui, app: &mut App) {
+fn map_header(ui: &mut egui::Ui, session: &Session, view: &mut View) {
     // Wrapped: a narrow window puts the toggles on a second line instead of cutting them off.
     ui.horizontal_wrapped(|ui| {
         ui.strong("Site map");
         let l = ui.label("Track");
         egui::ComboBox::from_id_salt("track-span")
-            .selected_text(if app.persisted.track_minutes == 0 {
+            .selected_text(if view.persisted.track_minutes == 0 {
                 "whole day".to_owned()
             } else {
-                format!("last {} min", app.persisted.track_minutes)
+                format!("last {} min", view.persisted.track_minutes)
             })
             .show_ui(ui, |ui| {
                 for m in [10, 30, 60, 180, 0] {
@@ -33,29 +33,29 @@ fn map_header(ui: &mut egui::Ui, app: &mut App) {
                     } else {
                         format!("last {m} min")
                     };
-                    ui.selectable_value(&mut app.persisted.track_minutes, m, text);
+                    ui.selectable_value(&mut view.persisted.track_minutes, m, text);
                 }
             })
             .response
             .labelled_by(l.id);
-        ui.checkbox(&mut app.persisted.follow, "Follow selected");
-        if app.source.truth().is_some() {
-            ui.checkbox(&mut app.persisted.show_truth, "True path")
+        ui.checkbox(&mut view.persisted.follow, "Follow selected");
+        if session.feed.truth().is_some() {
+            ui.checkbox(&mut view.persisted.show_truth, "True path")
                 .on_hover_text(
                     "Thin grey: where the wearer truly was (the truth file beside this log), to \
                  judge the corrected track by.",
                 );
         }
-        ui.checkbox(&mut app.persisted.show_raw, "Dead reckoning")
+        ui.checkbox(&mut view.persisted.show_raw, "Dead reckoning")
             .on_hover_text(
                 "Solid: the position corrected by the beacons. Dashed: plain dead reckoning \
                  from steps and headings. Rings: where a beacon pass pulled the estimate back.",
             );
         if ui.button("Fit site").clicked() {
-            app.fit_map = true;
+            view.fit_map = true;
         }
     });
-    if let Some(st) = app.source.station() {
+    if let Some(st) = session.feed.station() {
         let (text, hover) = radio_status(st);
         ui.add(egui::Label::new(RichText::new(text).small()).wrap())
             .on_hover_text(hover);
@@ -137,22 +137,22 @@ pub fn radio_status(st: &crate::model::Station) -> (String, String) {
     }
 }
 
-fn map_plot(ui: &mut egui::Ui, app: &mut App) {
-    let texture = floor_plan_texture(ui, app);
-    let Some(st) = app.source.station() else {
+fn map_plot(ui: &mut egui::Ui, session: &Session, view: &mut View) {
+    let texture = floor_plan_texture(session, view);
+    let Some(st) = session.feed.station() else {
         return;
     };
-    let now = app.source.now_unix_s();
-    let since = if app.persisted.track_minutes == 0 {
+    let now = session.feed.now_unix_s();
+    let since = if view.persisted.track_minutes == 0 {
         day_start(now)
     } else {
-        now - 60.0 * f64::from(app.persisted.track_minutes)
+        now - 60.0 * f64::from(view.persisted.track_minutes)
     };
-    let selected = app.persisted.selected;
-    let follow = app.persisted.follow;
-    let show_raw = app.persisted.show_raw;
-    let show_truth = app.persisted.show_truth;
-    let truth = app.source.truth();
+    let selected = view.persisted.selected;
+    let follow = view.persisted.follow;
+    let show_raw = view.persisted.show_raw;
+    let show_truth = view.persisted.show_truth;
+    let truth = session.feed.truth();
     let mut site = egui_plot::PlotBounds::NOTHING;
     for b in st.beacons.values().filter_map(|b| b.config.as_ref()) {
         site.extend_with(&PlotPoint::new(b.east_m, b.north_m));
@@ -160,7 +160,7 @@ fn map_plot(ui: &mut egui::Ui, app: &mut App) {
     for w in st.wearers.values() {
         site.extend_with(&PlotPoint::new(w.config.start.0, w.config.start.1));
     }
-    let fit = std::mem::take(&mut app.fit_map) && site.is_valid();
+    let fit = std::mem::take(&mut view.fit_map) && site.is_valid();
     let plot = Plot::new("map")
         .data_aspect(1.0)
         .show_crosshair(false)
@@ -214,7 +214,7 @@ fn map_plot(ui: &mut egui::Ui, app: &mut App) {
         for (k, (id, w)) in st.wearers.iter().enumerate() {
             let view = MapView {
                 since,
-                fusion: app.fusion.get(*id),
+                fusion: session.fusion.get(*id),
                 selected: selected == Some(*id),
                 rotation_deg: st.rotation_deg,
                 show_raw,
@@ -227,24 +227,17 @@ fn map_plot(ui: &mut egui::Ui, app: &mut App) {
     });
 }
 
-/// The floor plan's texture, loaded once per image.
+/// The floor plan's texture (loaded by the app before drawing).
 fn floor_plan_texture(
-    ui: &egui::Ui,
-    app: &mut App,
+    session: &Session,
+    view: &View,
 ) -> Option<(crate::model::FloorPlan, egui::TextureId, egui::Vec2)> {
-    let plan = app.source.station().and_then(|st| st.floor_plan.clone())?;
-    if app
-        .floor_texture
-        .as_ref()
-        .is_none_or(|(img, _)| *img != plan.image)
-    {
-        app.floor_texture = Some((
-            plan.image.clone(),
-            super::load_floor_plan(ui.ctx(), &plan.image),
-        ));
-    }
-    match &app.floor_texture {
-        Some((_, Ok(t))) => Some((plan, t.id(), t.size_vec2())),
+    let plan = session
+        .feed
+        .station()
+        .and_then(|st| st.floor_plan.clone())?;
+    match &view.floor_texture {
+        Some((image, Ok(t))) if *image == plan.image => Some((plan, t.id(), t.size_vec2())),
         _ => None,
     }
 }

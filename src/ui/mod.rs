@@ -1,18 +1,29 @@
-//! The monitoring-station GUI (eframe/egui). State lives in [`App`] and its [`Source`]; each
-//! panel is a `*_ui` function that reads it and pushes [`Command`]s, applied once after
-//! drawing in [`App::apply`].
+//! The monitoring-station GUI (eframe/egui). What is watched is a [`Session`] (`app`); the
+//! window adds a [`View`]. Each panel is a `*_ui` function that reads the session, changes
+//! only the view, and pushes [`Command`]s, applied once after drawing in [`App::apply`].
 
 mod map;
 mod panels;
 mod settings;
-pub mod source;
 
-use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::Duration;
 
+pub use crate::app::{DEMO_SCENARIO, DEMO_START_S, Feed, Session, alert_text};
+use crate::config::ranges;
 use crate::model::WearerConfig;
-pub use source::{Source, SourceKind};
+
+/// The kind of source, as persisted.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum SourceKind {
+    /// The built-in simulation.
+    #[default]
+    Demo,
+    /// A serial port.
+    Serial,
+    /// A log file.
+    Log,
+}
 
 /// What persists between runs (eframe storage).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -73,8 +84,8 @@ pub enum Command {
     TogglePlay,
     /// Seek a replay to a time (Unix s).
     Seek(f64),
-    /// One step of a replay (forward or back, in records or a minute).
-    Step(bool),
+    /// A minute forward (`true`) or back in a replay.
+    StepMinute(bool),
     /// Replay speed up or down.
     Faster(bool),
     /// Set the replay speed.
@@ -97,6 +108,10 @@ pub enum Command {
     ToggleAlerts,
     /// Write the day report of the day shown.
     ExportReport,
+    /// Load a compass calibration file into the settings form.
+    LoadCalibration(String),
+    /// List the serial ports again.
+    RefreshPorts,
     /// Back to the live picture.
     Live,
 }
@@ -180,23 +195,9 @@ impl SettingsForm {
             return Err("Name: 1 to 60 characters".into());
         }
         name.clone_into(&mut c.name);
-        let stride = num(&self.stride_m, "Stride")?;
-        if !(0.3..=1.5).contains(&stride) {
-            return Err(format!("Stride: {stride} m is outside 0.30–1.50 m"));
-        }
-        c.stride_m = stride;
-        let th = num(&self.threshold_g2, "Step threshold")?;
-        if !(1.0..=4.0).contains(&th) {
-            return Err(format!("Step threshold: {th} g² is outside 1.00–4.00 g²"));
-        }
-        c.threshold_g2 = th;
-        let w = num(&self.window, "Window")?;
-        if !(1.0..=50.0).contains(&w) || w.fract() != 0.0 {
-            return Err(format!(
-                "Window: {w} is not a whole number of samples in 1–50"
-            ));
-        }
-        c.window = w as u8;
+        c.stride_m = ranges::STRIDE_M.check(num(&self.stride_m, "Stride")?)?;
+        c.threshold_g2 = ranges::THRESHOLD_G2.check(num(&self.threshold_g2, "Step threshold")?)?;
+        c.window = ranges::WINDOW.check(num(&self.window, "Window")?)? as u8;
         c.compass = if self.dual {
             crate::algo::heading::CompassMode::Dual
         } else {
@@ -207,85 +208,61 @@ impl SettingsForm {
                 c.compensation = crate::algo::heading::Compensation::Fitted(d);
             }
         } else {
-            let a = num(&self.comp_a_deg, "Compensation A")?;
-            if !(-30.0..=30.0).contains(&a) {
-                return Err(format!("Compensation A: {a}° is outside -30–30°"));
-            }
+            let a = ranges::COMP_A_DEG.check(num(&self.comp_a_deg, "Compensation A")?)?;
             c.compensation = crate::algo::heading::Compensation::PaperA(a);
         }
         let walking = num(&self.cut_walking, "Walking cut point")?;
         let running = num(&self.cut_running, "Running cut point")?;
         let cuts = crate::algo::counts::CutPoints {
-            walking: walking.clamp(0.0, 1e9) as u32,
-            running: running.clamp(0.0, 1e9) as u32,
+            walking: ranges::CUT_POINT.check(walking)? as u32,
+            running: ranges::CUT_POINT.check(running)? as u32,
         };
-        if !cuts.is_valid() || walking.fract() != 0.0 || running.fract() != 0.0 {
-            return Err("Cut points: whole counts/min, walking above 0 and below running".into());
+        if !cuts.is_valid() {
+            return Err("Cut points: walking must be below running".into());
         }
         c.cut_points = cuts;
         Ok(c)
     }
 }
 
-/// The application.
-pub struct App {
+/// What the window shows beside the session: choices, fields being typed, textures. The
+/// panels draw a [`Session`] and change only this; what they ask of the session they push
+/// as [`Command`]s, applied once after drawing.
+pub struct View {
     /// Persisted state.
     pub persisted: Persisted,
-    /// The source shown.
-    pub source: Source,
-    /// Wearer settings the user applied (kept across replay seeks and saved to disk).
-    pub overrides: BTreeMap<u16, WearerConfig>,
     /// The settings form.
     pub form: Option<SettingsForm>,
-    /// Commands pushed while drawing.
-    pub commands: Vec<Command>,
-    /// Where wearer settings are saved.
-    pub settings_path: PathBuf,
-    next_frame_id: u8,
     /// Text of the log-path field.
     pub log_field: String,
     /// Fit the map to the site on the next frame (at start, on a new source, on request).
     pub fit_map: bool,
-    /// Wearers asked to stream raw samples.
-    pub raw_on: std::collections::BTreeSet<u16>,
     /// The floor-plan texture loaded, by image path (or why it could not be).
     pub floor_texture: Option<(String, Result<egui::TextureHandle, String>)>,
-    last_time: Option<f64>,
     /// Show the alert list.
     pub show_alerts: bool,
-    /// The last word on alerts ("acknowledged, but not saved: …").
-    pub alert_message: String,
-    /// Send desktop notifications of new alerts (off in tests).
-    pub notify: bool,
-    /// Where a serial session's alerts are journaled.
-    pub journal: Option<crate::record::journal::Journal>,
-    /// Where day reports go.
-    pub report_dir: PathBuf,
-    /// The last word on the day report ("written to …").
-    pub report_message: String,
-    watch: AlertWatch,
-    notifiers: Vec<std::process::Child>,
-    /// The beacon-corrected positions of the source shown.
-    pub fusion: crate::model::fusion::FusionCache,
+    /// The serial ports offered (refreshed on a timer and on request, never each frame).
+    pub ports: Vec<String>,
 }
 
-/// What of a live source's alerts has been journaled and notified.
-#[derive(Debug, Default)]
-struct AlertWatch {
-    /// Alerts seen so far (indices below are handled); `None` before the first look.
-    raised: Option<usize>,
-    /// Alerts whose clearing was handled.
-    cleared: std::collections::BTreeSet<usize>,
+/// The application: a [`Session`] and the [`View`] of it.
+pub struct App {
+    /// What is watched, and everything about it that is not drawing.
+    pub session: Session,
+    /// What the window adds.
+    pub view: View,
+    /// Commands pushed while drawing.
+    pub commands: Vec<Command>,
+    last_time: Option<f64>,
+    /// Send desktop notifications of new alerts (off in tests).
+    pub notify: bool,
+    notifiers: Vec<std::process::Child>,
+    ports_listed_at: Option<f64>,
 }
 
 /// The share of a frame the drift correction may take to catch up; a replay at thousands of
 /// times real time sees the corrected track follow a few frames behind.
 const FUSION_BUDGET: Duration = Duration::from_millis(8);
-
-/// The scenario the demo runs.
-pub const DEMO_SCENARIO: &str = include_str!("../../assets/scenarios/care-home-day.ron");
-/// Where in its day the demo starts: 07:00, as the residents get up.
-pub const DEMO_START_S: f64 = 7.0 * 3600.0;
 
 /// Loads a floor-plan image (relative paths are looked up in `assets/` here, then beside the
 /// program's sources) into a texture.
@@ -305,435 +282,178 @@ pub fn load_floor_plan(ctx: &egui::Context, image: &str) -> Result<egui::Texture
     ))
 }
 
-/// The real site for a serial port: `site.ron` in the config folder (the format of a scenario
-/// file; its site — beacons, floor plan, rotation — and wearers are used), or an empty station
-/// that learns wearers and beacons as they speak. Returns a note when the file is unusable.
-#[must_use]
-pub fn site_station() -> (crate::model::Station, Option<String>) {
-    site_station_from(&config_dir().join("site.ron"))
-}
-
-/// [`site_station`] from a given file.
-#[must_use]
-pub fn site_station_from(path: &std::path::Path) -> (crate::model::Station, Option<String>) {
-    if !path.exists() {
-        return (crate::model::Station::default(), None);
-    }
-    match crate::sim::scenario::Scenario::load(path) {
-        Ok(s) => (crate::model::site::station_for(&s), None),
-        Err(e) => (
-            crate::model::Station::default(),
-            Some(format!("Site not loaded: {e}")),
-        ),
-    }
-}
-
-/// The folder for the station's own files (`$XDG_CONFIG_HOME/pns-station`).
-#[must_use]
-pub fn config_dir() -> PathBuf {
-    std::env::var_os("XDG_CONFIG_HOME")
-        .map(PathBuf::from)
-        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".config")))
-        .unwrap_or_else(|| PathBuf::from("."))
-        .join("pns-station")
-}
+/// How often the serial-port list is refreshed while the source bar is shown, s.
+const PORTS_EVERY_S: f64 = 3.0;
 
 impl App {
-    /// The app on a source, with persisted state.
+    /// The app on a source, with persisted state; wearer settings from `settings_path`.
     #[must_use]
-    pub fn new(persisted: Persisted, source: Source, settings_path: PathBuf) -> Self {
-        let overrides = load_overrides(&settings_path);
-        let report_dir = settings_path
-            .parent()
-            .map_or_else(|| PathBuf::from("."), std::path::Path::to_path_buf)
-            .join("reports");
+    pub fn new(persisted: Persisted, feed: Feed, settings_path: PathBuf) -> Self {
         let log_field = persisted.log_path.clone();
-        let mut app = Self {
-            persisted,
-            source,
-            overrides,
-            form: None,
+        Self {
+            session: Session::new(feed, settings_path),
+            view: View {
+                persisted,
+                form: None,
+                log_field,
+                fit_map: true,
+                floor_texture: None,
+                show_alerts: false,
+                ports: Vec::new(),
+            },
             commands: Vec::new(),
-            settings_path,
-            next_frame_id: 1,
-            log_field,
-            fit_map: true,
-            raw_on: std::collections::BTreeSet::new(),
-            floor_texture: None,
             last_time: None,
-            show_alerts: false,
-            alert_message: String::new(),
             notify: false,
-            journal: None,
-            report_dir,
-            report_message: String::new(),
-            watch: AlertWatch::default(),
             notifiers: Vec::new(),
-            fusion: crate::model::fusion::FusionCache::default(),
-        };
-        app.reapply_overrides();
-        app
-    }
-
-    /// The built-in demo, `from_s` into its day.
-    #[must_use]
-    pub fn demo_source(from_s: f64) -> Source {
-        match crate::sim::scenario::Scenario::from_ron(DEMO_SCENARIO, "care-home-day.ron") {
-            Ok(s) => Source::Demo(Box::new(source::Demo::new(s, from_s))),
-            Err(e) => Source::None(e.to_string()),
+            ports_listed_at: None,
         }
     }
 
-    fn reapply_overrides(&mut self) {
-        let overrides = self.overrides.clone();
-        if let Some(b) = self.source.back_mut() {
-            for (id, c) in &overrides {
-                if let Some(w) = b.replay.station_mut().wearers.get_mut(id)
-                    && w.config != *c
-                {
-                    w.set_config(c.clone());
-                }
-            }
-        }
-        if let Some(st) = self.source.station_mut() {
-            for (id, c) in overrides {
-                if let Some(w) = st.wearers.get_mut(&id)
-                    && w.config != c
-                {
-                    w.set_config(c);
-                }
-            }
-        }
-    }
-
-    /// Advances live sources and the replay clock by `dt_s` real seconds.
-    pub fn tick(&mut self, dt_s: f64) {
-        match &mut self.source {
-            Source::Demo(d) => {
-                let t = d.time_s() + dt_s.clamp(0.0, 1.0);
-                d.advance(t);
-            }
-            Source::Serial(s) => {
-                s.drain(Duration::from_millis(10));
-                // Silence is an alert even when nothing at all arrives.
-                let now = std::time::SystemTime::now()
-                    .duration_since(std::time::SystemTime::UNIX_EPOCH)
-                    .map_or(0.0, |d| d.as_secs_f64());
-                s.station.tick(now);
-            }
-            Source::Log(l) => l.tick(dt_s.clamp(0.0, 1.0)),
-            Source::None(_) => {}
-        }
-        if let Some(b) = self.source.back_mut()
-            && b.playback.playing
-        {
-            b.tick(dt_s.clamp(0.0, 1.0));
+    /// Says `msg` in the settings form, when one is open.
+    fn say(&mut self, msg: String) {
+        if let Some(f) = &mut self.view.form {
+            f.message = msg;
         }
     }
 
     /// Applies the commands pushed while drawing.
     pub fn apply(&mut self, wake: &(impl Fn() + Send + Clone + 'static)) {
         for c in std::mem::take(&mut self.commands) {
+            let s = &mut self.session;
             match c {
                 Command::Select(id) => {
-                    self.persisted.selected = Some(id);
-                    self.form = self
-                        .source
+                    self.view.persisted.selected = Some(id);
+                    self.view.form = s
+                        .feed
                         .station()
                         .and_then(|st| st.wearers.get(&id))
                         .map(|w| SettingsForm::of(&w.config));
                 }
                 Command::OpenDemo => {
-                    self.fit_map = true;
-                    self.persisted.source = SourceKind::Demo;
-                    self.source = Self::demo_source(DEMO_START_S);
-                    self.new_source(None);
+                    self.view.fit_map = true;
+                    self.view.persisted.source = SourceKind::Demo;
+                    s.open_demo();
                 }
                 Command::ConnectSerial => {
-                    self.fit_map = true;
-                    self.persisted.source = SourceKind::Serial;
-                    let mut cfg = crate::link::LinkConfig::new(self.persisted.port_path.trim());
-                    cfg.baud = self.persisted.baud;
-                    cfg.record_dir = Some(config_dir().join("logs"));
-                    let wake = wake.clone();
-                    let (station, note) = site_station();
-                    if let (Some(note), Some(f)) = (note, &mut self.form) {
-                        f.message = note;
+                    self.view.fit_map = true;
+                    self.view.persisted.source = SourceKind::Serial;
+                    if let Some(note) = s.connect_serial(
+                        &self.view.persisted.port_path,
+                        self.view.persisted.baud,
+                        wake.clone(),
+                    ) {
+                        self.say(note);
                     }
-                    self.source = match source::Serial::connect(cfg, station, wake) {
-                        Ok(s) => Source::Serial(Box::new(s)),
-                        Err(e) => Source::None(format!("cannot start the link: {e}")),
-                    };
-                    self.new_source(Some(config_dir().join("logs")));
                 }
                 Command::OpenLog(p) => {
-                    self.fit_map = true;
-                    self.persisted.source = SourceKind::Log;
-                    self.persisted.log_path = p.display().to_string();
-                    self.source = match source::Log::open(&p) {
-                        Ok(l) => Source::Log(Box::new(l)),
-                        Err(e) => Source::None(format!("{e:#}")),
-                    };
-                    self.new_source(None);
+                    self.view.fit_map = true;
+                    self.view.persisted.source = SourceKind::Log;
+                    self.view.persisted.log_path = p.display().to_string();
+                    s.open_log(&p);
                 }
-                Command::TogglePlay => {
-                    if let Source::Log(l) = &mut self.source {
-                        l.playback.playing = !l.playback.playing;
-                    } else if let Some(b) = self.source.back_mut() {
-                        b.playback.playing = !b.playback.playing;
-                    }
+                Command::TogglePlay => s.toggle_play(),
+                Command::LookBack(t) => s.look_back(t),
+                Command::Live => s.live(),
+                Command::Seek(t) => s.seek(t),
+                Command::StepMinute(forward) => s.step_minute(forward),
+                Command::Faster(up) => s.faster(up),
+                Command::Speed(v) => s.set_speed(v),
+                Command::Apply(c) => {
+                    let msg = s.apply_settings(c);
+                    self.say(msg);
                 }
-                Command::LookBack(t) => self.look_back(t),
-                Command::Live => {
-                    if let Some((_, back)) = self.source.history_and_back() {
-                        *back = None;
-                    }
+                Command::Send(id) => {
+                    let msg = s.send_settings(id);
+                    self.say(msg);
                 }
-                Command::Seek(t) => {
-                    if let Source::Log(l) = &mut self.source {
-                        l.seek(t);
-                    }
-                    self.reapply_overrides();
-                }
-                Command::Step(forward) => {
-                    if let Source::Log(l) = &mut self.source {
-                        let t = l.playback.t_s + if forward { 60.0 } else { -60.0 };
-                        l.seek(t);
-                    }
-                    self.reapply_overrides();
-                }
-                Command::Faster(up) => {
-                    if let Source::Log(l) = &mut self.source {
-                        l.playback.faster(up);
-                    }
-                }
-                Command::Speed(s) => {
-                    if let Source::Log(l) = &mut self.source {
-                        l.playback.speed = s.clamp(0.25, 10_000.0);
-                    }
-                }
-                Command::Apply(c) => self.apply_settings(c),
-                Command::Send(id) => self.send_settings(id),
                 Command::Stream(id, on) => {
-                    if on {
-                        self.raw_on.insert(id);
-                    } else {
-                        self.raw_on.remove(&id);
-                    }
-                    self.send_settings(id);
+                    let msg = s.stream(id, on);
+                    self.say(msg);
                 }
-                Command::UseThreshold(id, th) => self.use_threshold(id, th),
-                Command::Acknowledge(key) => self.acknowledge(key),
-                Command::AcknowledgeAll => self.acknowledge_all(),
-                Command::ToggleAlerts => self.show_alerts = !self.show_alerts,
-                Command::ExportReport => self.export_report(),
+                Command::UseThreshold(id, th) => {
+                    if let Some(msg) = s.use_threshold(id, th) {
+                        if let Some(f) = &mut self.view.form {
+                            f.threshold_g2 = format!("{th:.2}");
+                        }
+                        self.say(msg);
+                    }
+                }
+                Command::LoadCalibration(file) => self.load_calibration(&file),
+                Command::RefreshPorts => self.ports_listed_at = None,
+                Command::Acknowledge(key) => s.acknowledge(key),
+                Command::AcknowledgeAll => s.acknowledge_all(),
+                Command::ToggleAlerts => self.view.show_alerts = !self.view.show_alerts,
+                Command::ExportReport => s.export_report(),
             }
         }
     }
 
-    fn export_report(&mut self) {
-        let Some(st) = self.source.station() else {
-            self.report_message = "No source to report on.".into();
+    /// Loads a compass calibration into the settings form (Apply then uses it).
+    fn load_calibration(&mut self, file: &str) {
+        let Some(form) = &mut self.view.form else {
             return;
         };
-        let day = crate::report::day_of(self.source.now_unix_s());
-        let report = crate::report::DayReport::of(st, day);
-        self.report_message = match report.write(&self.report_dir) {
-            Ok(files) => format!(
-                "Day report {} written to {} ({} files)",
-                report.date(),
-                self.report_dir.display(),
-                files.len()
-            ),
-            Err(e) => format!("Day report not written: {e}"),
-        };
-    }
-
-    fn acknowledge_all(&mut self) {
-        let keys: Vec<_> = self
-            .source
-            .live_station()
-            .map(|st| {
-                st.alerts
-                    .unacknowledged()
-                    .map(crate::model::alerts::Alert::key)
-                    .collect()
-            })
-            .unwrap_or_default();
-        for k in keys {
-            self.acknowledge(k);
-        }
-    }
-
-    fn look_back(&mut self, t: f64) {
-        if let Some((history, back)) = self.source.history_and_back() {
-            // A fresh snapshot when looking past the one held.
-            let stale = back.as_ref().is_none_or(|b| t > b.replay.span_s().1);
-            if stale && let Some(replay) = history.replay() {
-                *back = Some(Box::new(source::Log {
-                    playback: crate::replay::Playback::new(t),
-                    replay,
-                    path: "this session".into(),
-                    acks: Vec::new(),
-                    truth: None,
-                }));
+        match crate::config::calibration::calibration(std::path::Path::new(file.trim())) {
+            Ok(d) => {
+                form.fitted = Some(d);
+                form.comp_a_deg = "fitted".into();
+                form.message = "Calibration loaded: Apply to use it.".into();
             }
-            if let Some(b) = back {
-                b.seek(t);
-            }
+            Err(e) => form.message = format!("Calibration not loaded: {e:#}"),
         }
-        self.reapply_overrides();
     }
 
-    /// After the source changed: its alerts are new; a serial session journals them in `dir`.
-    fn new_source(&mut self, journal_dir: Option<PathBuf>) {
-        self.watch = AlertWatch::default();
-        self.fusion = crate::model::fusion::FusionCache::default();
-        self.journal = None;
-        self.alert_message.clear();
-        if let Some(dir) = journal_dir {
-            match crate::record::journal::Journal::open_in(&dir) {
-                Ok(j) => self.journal = Some(j),
-                Err(e) => self.alert_message = format!("alerts will not be saved: {e}"),
-            }
-        }
-        self.reapply_overrides();
-    }
-
-    fn acknowledge(&mut self, key: crate::model::alerts::AlertKey) {
-        use crate::record::journal::{JournalEntry, JournalEvent};
-        if let Source::Log(l) = &mut self.source {
-            self.alert_message = l.acknowledge(key).err().unwrap_or_default();
-            return;
-        }
-        let now = self.source.live_now_unix_s();
-        let Some(st) = self.source.station_mut() else {
+    /// Loads the floor plan of the site shown into a texture, once per image.
+    fn load_floor_plan(&mut self, ctx: &egui::Context) {
+        let Some(image) = self
+            .session
+            .feed
+            .station()
+            .and_then(|st| st.floor_plan.as_ref())
+            .map(|p| p.image.clone())
+        else {
             return;
         };
-        if !st.alerts.acknowledge(key, now) {
-            return;
-        }
-        let entry = st
-            .alerts
-            .list
-            .iter()
-            .find(|a| a.key() == key)
-            .map(|a| JournalEntry::of(a, JournalEvent::Acknowledged, now));
-        if let (Some(j), Some(e)) = (&mut self.journal, entry)
-            && let Err(err) = j.append(&e)
+        if self
+            .view
+            .floor_texture
+            .as_ref()
+            .is_none_or(|(img, _)| *img != image)
         {
-            self.alert_message = format!("acknowledged, but not saved: {err}");
+            let texture = load_floor_plan(ctx, &image);
+            self.view.floor_texture = Some((image, texture));
         }
     }
 
-    /// Journals and notifies what a live source's alerts did since the last frame.
-    fn watch_alerts(&mut self) {
-        use crate::record::journal::{JournalEntry, JournalEvent};
+    /// Lists the serial ports again when the list is stale (and the source bar wants it).
+    fn refresh_ports(&mut self, now: f64) {
+        if self
+            .ports_listed_at
+            .is_none_or(|t| now - t >= PORTS_EVERY_S || now < t)
+        {
+            self.view.ports = crate::link::available_ports();
+            self.ports_listed_at = Some(now);
+        }
+    }
+
+    /// Notifies the desktop of alerts just raised (where it offers notifications:
+    /// notify-send, libnotify; else the window's badge and flash are the alert).
+    fn notify_alerts(&mut self, fresh: Vec<String>) {
         self.notifiers
             .retain_mut(|c| c.try_wait().is_ok_and(|done| done.is_none()));
-        if matches!(self.source, Source::Log(_) | Source::None(_)) {
+        if !self.notify {
             return;
         }
-        let Some(st) = self.source.live_station() else {
-            return;
-        };
-        let list = &st.alerts.list;
-        let first = self.watch.raised.is_none();
-        let from = self.watch.raised.unwrap_or(0);
-        let mut entries = Vec::new();
-        let mut fresh = Vec::new();
-        for a in list.iter().skip(from) {
-            entries.push(JournalEntry::of(a, JournalEvent::Raised, a.raised_s));
-            if !first {
-                fresh.push(alert_text(st, a));
-            }
-        }
-        for (i, a) in list.iter().enumerate() {
-            if let Some(c) = a.cleared_s
-                && self.watch.cleared.insert(i)
+        for text in fresh {
+            if let Ok(child) = std::process::Command::new("notify-send")
+                .args(["--app-name=pns-station", "pns-station alert", &text])
+                .stdin(std::process::Stdio::null())
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::null())
+                .spawn()
             {
-                entries.push(JournalEntry::of(a, JournalEvent::Cleared, c));
+                self.notifiers.push(child);
             }
-        }
-        self.watch.raised = Some(list.len());
-        if let Some(j) = &mut self.journal {
-            for e in &entries {
-                if let Err(err) = j.append(e) {
-                    self.alert_message = format!("alerts not saved: {err}");
-                    break;
-                }
-            }
-        }
-        if self.notify {
-            for text in fresh {
-                // Where the desktop offers notifications (notify-send, libnotify); else the
-                // window's badge and flash are the alert.
-                if let Ok(child) = std::process::Command::new("notify-send")
-                    .args(["--app-name=pns-station", "pns-station alert", &text])
-                    .stdin(std::process::Stdio::null())
-                    .stdout(std::process::Stdio::null())
-                    .stderr(std::process::Stdio::null())
-                    .spawn()
-                {
-                    self.notifiers.push(child);
-                }
-            }
-        }
-    }
-
-    fn use_threshold(&mut self, id: u16, th: f64) {
-        let base = self
-            .source
-            .station()
-            .and_then(|st| st.wearers.get(&id))
-            .map(|w| w.config.clone());
-        if let Some(mut c) = base {
-            c.threshold_g2 = th;
-            self.apply_settings(c);
-            if let Some(f) = &mut self.form {
-                f.threshold_g2 = format!("{th:.2}");
-            }
-            self.send_settings(id);
-        }
-    }
-
-    fn apply_settings(&mut self, c: WearerConfig) {
-        let id = c.id;
-        self.overrides.insert(id, c.clone());
-        if let Some(st) = self.source.station_mut()
-            && let Some(w) = st.wearers.get_mut(&id)
-        {
-            w.set_config(c);
-            // New alert thresholds may make a silence due sooner than last reckoned.
-            st.alerts.recheck();
-        }
-        let msg = match save_overrides(&self.settings_path, &self.overrides) {
-            Ok(()) => format!("Applied and saved to {}", self.settings_path.display()),
-            Err(e) => format!("Applied, but not saved: {e}"),
-        };
-        if let Some(f) = &mut self.form {
-            f.message = msg;
-        }
-    }
-
-    fn send_settings(&mut self, id: u16) {
-        let config = self
-            .source
-            .station()
-            .and_then(|st| st.wearers.get(&id))
-            .map(|w| w.config.to_config(self.raw_on.contains(&id)));
-        let frame_id = self.next_frame_id;
-        self.next_frame_id = self.next_frame_id.checked_add(1).unwrap_or(1);
-        let msg = match config.map(|c| (c.check(), c)) {
-            None => "no such wearer".to_owned(),
-            Some((Err(e), _)) => format!("Not sent: {e}"),
-            Some((Ok(()), c)) => match self.source.send_config(id, frame_id, c) {
-                Ok(()) => "Sent; waiting for the wearer's answer".to_owned(),
-                Err(e) => format!("Not sent: {e}"),
-            },
-        };
-        if let Some(f) = &mut self.form {
-            f.message = msg;
         }
     }
 
@@ -742,77 +462,59 @@ impl App {
         let now = ui.input(|i| i.time);
         let dt = self.last_time.map_or(0.0, |t| now - t);
         self.last_time = Some(now);
-        self.tick(dt);
-        self.watch_alerts();
-        if let Some(st) = self.source.station()
-            && !self.fusion.sync_within(st, Some(FUSION_BUDGET))
-        {
+        self.session.tick(dt);
+        let fresh = self.session.watch_alerts();
+        self.notify_alerts(fresh);
+        self.refresh_ports(now);
+        if !self.session.sync_fusion(Some(FUSION_BUDGET)) {
             // Catching up (a fast replay, a long jump): go on next frame.
             ui.ctx().request_repaint();
         }
-        panels::keys(ui, self);
-        egui::Panel::top("source").show(ui, |ui| panels::source_ui(ui, self));
+        panels::keys(ui, &self.session, &mut self.commands);
+        egui::Panel::top("source").show(ui, |ui| {
+            panels::source_ui(ui, &self.session, &mut self.view, &mut self.commands);
+        });
         egui::Panel::bottom("activity")
             .resizable(true)
             .min_size(230.0)
             .default_size(280.0)
-            .show(ui, |ui| panels::bottom_ui(ui, self));
+            .show(ui, |ui| {
+                panels::bottom_ui(ui, &self.session, &mut self.view, &mut self.commands);
+            });
         egui::Panel::left("wearers")
             .resizable(true)
             .default_size(330.0)
-            .show(ui, |ui| panels::wearers_ui(ui, self));
-        if self.show_alerts {
+            .show(ui, |ui| {
+                panels::wearers_ui(ui, &self.session, &mut self.view, &mut self.commands);
+            });
+        self.load_floor_plan(ui.ctx());
+        if self.view.show_alerts {
             egui::Panel::right("alerts")
                 .resizable(true)
                 .default_size(330.0)
-                .show(ui, |ui| panels::alerts_ui(ui, self));
+                .show(ui, |ui| {
+                    panels::alerts_ui(ui, &self.session, &mut self.commands);
+                });
         }
-        if self.form.is_some() {
+        if self.view.form.is_some() {
             egui::Panel::right("settings")
                 .resizable(true)
                 .default_size(290.0)
-                .show(ui, |ui| settings::settings_ui(ui, self));
+                .show(ui, |ui| {
+                    settings::settings_ui(ui, &self.session, &mut self.view, &mut self.commands);
+                });
         }
-        egui::CentralPanel::default().show(ui, |ui| map::map_ui(ui, self));
+        egui::CentralPanel::default().show(ui, |ui| map::map_ui(ui, &self.session, &mut self.view));
         let ctx = ui.ctx().clone();
         let wake = move || ctx.request_repaint();
         self.apply(&wake);
         ui.ctx()
             .send_viewport_cmd(egui::ViewportCommand::Title(format!(
                 "pns-station — {}",
-                self.source.describe()
+                self.session.feed.describe()
             )));
         ui.ctx().request_repaint_after(Duration::from_millis(100));
     }
-}
-
-/// An alert in one line, for lists and notifications: "Mrs Kim: inactive — no steps, …".
-#[must_use]
-pub fn alert_text(st: &crate::model::Station, a: &crate::model::alerts::Alert) -> String {
-    format!(
-        "{}: {} — {}",
-        st.name_of(a.subject),
-        a.kind.label(),
-        a.detail
-    )
-}
-
-fn load_overrides(path: &std::path::Path) -> BTreeMap<u16, WearerConfig> {
-    std::fs::read_to_string(path)
-        .ok()
-        .and_then(|t| ron::from_str::<Vec<WearerConfig>>(&t).ok())
-        .map(|v| v.into_iter().map(|c| (c.id, c)).collect())
-        .unwrap_or_default()
-}
-
-fn save_overrides(path: &std::path::Path, o: &BTreeMap<u16, WearerConfig>) -> std::io::Result<()> {
-    let list: Vec<&WearerConfig> = o.values().collect();
-    let text = ron::ser::to_string_pretty(&list, ron::ser::PrettyConfig::default())
-        .map_err(std::io::Error::other)?;
-    if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir)?;
-    }
-    crate::record::write_atomically(path, text.as_bytes())
 }
 
 /// The eframe wrapper: persistence through eframe storage.
@@ -824,7 +526,7 @@ impl eframe::App for EframeApp {
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
-        eframe::set_value(storage, eframe::APP_KEY, &self.0.persisted);
+        eframe::set_value(storage, eframe::APP_KEY, &self.0.view.persisted);
     }
 }
 
@@ -840,26 +542,26 @@ pub struct Start {
 }
 
 /// The source a start asks for, or the persisted one, or the demo.
-fn first_source(start: &Start, persisted: &mut Persisted) -> anyhow::Result<Source> {
+fn first_source(start: &Start, persisted: &mut Persisted) -> anyhow::Result<Feed> {
     if let Some(p) = &start.log {
-        let mut log = source::Log::open(p).map_err(|e| anyhow::anyhow!("{e:#}"))?;
+        let mut log = crate::app::Log::open(p).map_err(|e| anyhow::anyhow!("{e:#}"))?;
         if let Some(at) = start.at_s {
             let day = (log.replay.span_s().0 / 86_400.0).floor() * 86_400.0;
             log.seek(day + at);
         }
         persisted.source = SourceKind::Log;
         persisted.log_path = p.display().to_string();
-        return Ok(Source::Log(Box::new(log)));
+        return Ok(Feed::Log(Box::new(log)));
     }
     Ok(match persisted.source {
         SourceKind::Log if !persisted.log_path.is_empty() => {
-            match source::Log::open(std::path::Path::new(&persisted.log_path)) {
-                Ok(l) => Source::Log(Box::new(l)),
-                Err(_) => App::demo_source(DEMO_START_S),
+            match crate::app::Log::open(std::path::Path::new(&persisted.log_path)) {
+                Ok(l) => Feed::Log(Box::new(l)),
+                Err(_) => Session::demo_feed(DEMO_START_S),
             }
         }
         // A serial port is never opened unasked: start on the demo.
-        _ => App::demo_source(DEMO_START_S),
+        _ => Session::demo_feed(DEMO_START_S),
     })
 }
 
@@ -885,15 +587,13 @@ pub fn run(start: Start) -> anyhow::Result<()> {
                 .storage
                 .and_then(|s| eframe::get_value(s, eframe::APP_KEY))
                 .unwrap_or_default();
-            let source = first_source(&start, &mut persisted)
-                .unwrap_or_else(|e| Source::None(e.to_string()));
-            let mut app = App::new(persisted, source, config_dir().join("wearers.ron"));
+            let feed =
+                first_source(&start, &mut persisted).unwrap_or_else(|e| Feed::None(e.to_string()));
+            let settings = crate::config::config_dir().join("wearers.ron");
+            let mut app = App::new(persisted, feed, settings);
             app.notify = true;
             if let Some(home) = std::env::var_os("HOME") {
-                app.report_dir = PathBuf::from(home).join("pns-station-reports");
-            }
-            if matches!(app.source, Source::Serial(_)) {
-                app.new_source(Some(config_dir().join("logs")));
+                app.session.report_dir = PathBuf::from(home).join("pns-station-reports");
             }
             if let Some(id) = start.select {
                 app.commands.push(Command::Select(id));

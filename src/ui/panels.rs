@@ -1,9 +1,9 @@
-//! The panels: each reads the app's state and pushes commands.
+//! The panels: each reads the session, changes only the view, and pushes commands.
 
 use egui::{Color32, RichText};
 use egui_plot::{Bar, BarChart, HLine, Plot};
 
-use super::{App, Command, Source};
+use super::{Command, Feed, Session, View};
 use crate::algo::counts::Level;
 use crate::model::{ConfigSync, WearerState};
 
@@ -51,108 +51,114 @@ fn current_level(w: &WearerState, now: f64) -> Option<Level> {
 }
 
 /// Keyboard: Space play/pause, ←/→ a minute back/forward, +/− speed.
-pub fn keys(ui: &egui::Ui, app: &mut App) {
-    if !matches!(app.source, Source::Log(_)) || ui.ctx().egui_wants_keyboard_input() {
+pub fn keys(ui: &egui::Ui, session: &Session, out: &mut Vec<Command>) {
+    if !matches!(session.feed, Feed::Log(_)) || ui.ctx().egui_wants_keyboard_input() {
         return;
     }
     ui.input(|i| {
         if i.key_pressed(egui::Key::Space) {
-            app.commands.push(Command::TogglePlay);
+            out.push(Command::TogglePlay);
         }
         if i.key_pressed(egui::Key::ArrowRight) {
-            app.commands.push(Command::Step(true));
+            out.push(Command::StepMinute(true));
         }
         if i.key_pressed(egui::Key::ArrowLeft) {
-            app.commands.push(Command::Step(false));
+            out.push(Command::StepMinute(false));
         }
         if i.key_pressed(egui::Key::Plus) || i.key_pressed(egui::Key::Equals) {
-            app.commands.push(Command::Faster(true));
+            out.push(Command::Faster(true));
         }
         if i.key_pressed(egui::Key::Minus) {
-            app.commands.push(Command::Faster(false));
+            out.push(Command::Faster(false));
         }
     });
 }
 
 /// Source choice and status line.
-pub fn source_ui(ui: &mut egui::Ui, app: &mut App) {
+pub fn source_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mut Vec<Command>) {
     ui.horizontal_wrapped(|ui| {
         ui.strong("Source");
         if ui
-            .selectable_label(matches!(app.source, Source::Demo(_)), "Demo")
+            .selectable_label(matches!(session.feed, Feed::Demo(_)), "Demo")
             .clicked()
         {
-            app.commands.push(Command::OpenDemo);
+            out.push(Command::OpenDemo);
         }
         ui.separator();
         let label = ui.label("Serial port");
-        let ports = crate::link::available_ports();
-        egui::ComboBox::from_id_salt("ports")
-            .selected_text(if app.persisted.port_path.is_empty() {
+        let combo = egui::ComboBox::from_id_salt("ports")
+            .selected_text(if view.persisted.port_path.is_empty() {
                 "pick…"
             } else {
                 "present"
             })
             .show_ui(ui, |ui| {
-                if ports.is_empty() {
+                if view.ports.is_empty() {
                     ui.label("no serial ports found; type a path");
                 }
-                for p in ports {
-                    ui.selectable_value(&mut app.persisted.port_path, p.clone(), p);
+                for p in &view.ports {
+                    ui.selectable_value(&mut view.persisted.port_path, p.clone(), p);
                 }
             });
+        if combo.response.clicked() {
+            out.push(Command::RefreshPorts);
+        }
         ui.add(
-            egui::TextEdit::singleline(&mut app.persisted.port_path)
+            egui::TextEdit::singleline(&mut view.persisted.port_path)
                 .hint_text("/dev/ttyUSB0")
                 .desired_width(170.0),
         )
         .labelled_by(label.id);
         let baud = ui.label("Baud");
-        ui.add(egui::DragValue::new(&mut app.persisted.baud).range(1200..=921_600))
+        ui.add(egui::DragValue::new(&mut view.persisted.baud).range(1200..=921_600))
             .labelled_by(baud.id);
-        let connected = matches!(app.source, Source::Serial(_));
+        let connected = matches!(session.feed, Feed::Serial(_));
         if ui
             .add_enabled(
-                !app.persisted.port_path.trim().is_empty(),
+                !view.persisted.port_path.trim().is_empty(),
                 egui::Button::new(if connected { "Reconnect" } else { "Connect" }),
             )
             .clicked()
         {
-            app.commands.push(Command::ConnectSerial);
+            out.push(Command::ConnectSerial);
         }
         if connected && ui.button("Disconnect").clicked() {
-            app.commands.push(Command::OpenDemo);
+            out.push(Command::OpenDemo);
         }
         ui.separator();
         let log_label = ui.label("Log");
         ui.add(
-            egui::TextEdit::singleline(&mut app.log_field)
+            egui::TextEdit::singleline(&mut view.log_field)
                 .hint_text("sample-logs/care-home-day.pnslog.gz")
                 .desired_width(240.0),
         )
         .labelled_by(log_label.id);
-        if ui.button("Open log").clicked() && !app.log_field.trim().is_empty() {
-            app.commands
-                .push(Command::OpenLog(app.log_field.trim().into()));
+        if ui.button("Open log").clicked() && !view.log_field.trim().is_empty() {
+            out.push(Command::OpenLog(view.log_field.trim().into()));
         }
         ui.separator();
-        alert_badge(ui, app);
+        alert_badge(ui, session, view, out);
         if ui
             .button("Export day report…")
             .on_hover_text("CSV files and a PNG chart of the day shown")
             .clicked()
         {
-            app.commands.push(Command::ExportReport);
+            out.push(Command::ExportReport);
         }
-        if !app.report_message.is_empty() {
-            ui.label(&app.report_message);
+        if !session.report_message.is_empty() {
+            ui.label(&session.report_message);
         }
     });
+    status_ui(ui, session);
+}
+
+/// The status line: the clock, the source, its counters, and what is wrong with the files.
+fn status_ui(ui: &mut egui::Ui, session: &Session) {
     ui.horizontal_wrapped(|ui| {
-        let now = app.source.now_unix_s();
+        let now = session.feed.now_unix_s();
         ui.label(RichText::new(clock(now)).monospace().strong());
-        ui.label(app.source.describe());
-        if let Source::Serial(s) = &app.source {
+        ui.label(session.feed.describe());
+        if let Feed::Serial(s) = &session.feed {
             ui.label(format!(
                 "{:.0} B/s · frames ok {} · rejected {}",
                 s.stats.bytes_per_s,
@@ -160,9 +166,9 @@ pub fn source_ui(ui: &mut egui::Ui, app: &mut App) {
                 s.stats.frames.rejected_total()
             ));
         }
-        let decoder = match &app.source {
-            Source::Demo(d) => Some(d.decoder()),
-            Source::Log(l) => Some(l.replay.decoder()),
+        let decoder = match &session.feed {
+            Feed::Demo(d) => Some(d.decoder()),
+            Feed::Log(l) => Some(l.replay.decoder()),
             _ => None,
         };
         if let Some(d) = decoder {
@@ -174,12 +180,15 @@ pub fn source_ui(ui: &mut egui::Ui, app: &mut App) {
             ));
         }
     });
+    for problem in session.problems() {
+        ui.colored_label(Color32::from_rgb(200, 40, 40), problem);
+    }
 }
 
 /// The wearer list.
 /// The alert badge: how many alerts wait for a caregiver, flashing red while any does.
-fn alert_badge(ui: &mut egui::Ui, app: &mut App) {
-    let (waiting, urgent) = app.source.live_station().map_or((0, false), |st| {
+fn alert_badge(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mut Vec<Command>) {
+    let (waiting, urgent) = session.feed.live_station().map_or((0, false), |st| {
         let mut n = 0;
         let mut urgent = false;
         for a in st.alerts.unacknowledged() {
@@ -202,23 +211,23 @@ fn alert_badge(ui: &mut egui::Ui, app: &mut App) {
             .color(Color32::WHITE)
             .background_color(bg)
     };
-    if ui.selectable_label(app.show_alerts, text).clicked() {
-        app.commands.push(Command::ToggleAlerts);
+    if ui.selectable_label(view.show_alerts, text).clicked() {
+        out.push(Command::ToggleAlerts);
     }
 }
 
 /// The alert list, newest first: time, who, what, ongoing or cleared, acknowledge.
-pub fn alerts_ui(ui: &mut egui::Ui, app: &mut App) {
+pub fn alerts_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
     ui.horizontal(|ui| {
         ui.heading("Alerts");
         if ui.button("Acknowledge all").clicked() {
-            app.commands.push(Command::AcknowledgeAll);
+            out.push(Command::AcknowledgeAll);
         }
     });
-    if !app.alert_message.is_empty() {
-        ui.colored_label(Color32::from_rgb(200, 120, 0), &app.alert_message);
+    if !session.alert_message.is_empty() {
+        ui.colored_label(Color32::from_rgb(200, 120, 0), &session.alert_message);
     }
-    let Some(st) = app.source.live_station() else {
+    let Some(st) = session.feed.live_station() else {
         ui.label("No source.");
         return;
     };
@@ -262,7 +271,7 @@ pub fn alerts_ui(ui: &mut egui::Ui, app: &mut App) {
                             .on_hover_text(&name)
                             .clicked()
                         {
-                            app.commands.push(Command::Acknowledge(a.key()));
+                            out.push(Command::Acknowledge(a.key()));
                         }
                     }
                 });
@@ -271,17 +280,17 @@ pub fn alerts_ui(ui: &mut egui::Ui, app: &mut App) {
     });
 }
 
-pub fn wearers_ui(ui: &mut egui::Ui, app: &mut App) {
+pub fn wearers_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mut Vec<Command>) {
     ui.heading("Wearers");
-    let Some(st) = app.source.station() else {
+    let Some(st) = session.feed.station() else {
         ui.label("No source.");
         return;
     };
-    let now = app.source.now_unix_s();
+    let now = session.feed.now_unix_s();
     let today = day_start(now);
     egui::ScrollArea::vertical().show(ui, |ui| {
         for (k, (id, w)) in st.wearers.iter().enumerate() {
-            let selected = app.persisted.selected == Some(*id);
+            let selected = view.persisted.selected == Some(*id);
             egui::Frame::group(ui.style()).show(ui, |ui| {
                 ui.horizontal(|ui| {
                     let (rect, _) =
@@ -292,7 +301,7 @@ pub fn wearers_ui(ui: &mut egui::Ui, app: &mut App) {
                         .selectable_label(selected, RichText::new(&w.config.name).strong())
                         .clicked()
                     {
-                        app.commands.push(Command::Select(*id));
+                        out.push(Command::Select(*id));
                     }
                     if let Some(l) = current_level(w, now) {
                         ui.label(
@@ -350,14 +359,14 @@ pub fn wearers_ui(ui: &mut egui::Ui, app: &mut App) {
 }
 
 /// Activity bars for the selected wearer, and the replay bar.
-pub fn bottom_ui(ui: &mut egui::Ui, app: &mut App) {
-    replay_bar_ui(ui, app);
+pub fn bottom_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mut Vec<Command>) {
+    replay_bar_ui(ui, session, out);
     ui.separator();
-    let now = app.source.now_unix_s();
-    let Some(st) = app.source.station() else {
+    let now = session.feed.now_unix_s();
+    let Some(st) = session.feed.station() else {
         return;
     };
-    let Some((k, w)) = app.persisted.selected.and_then(|id| {
+    let Some((k, w)) = view.persisted.selected.and_then(|id| {
         st.wearers
             .iter()
             .enumerate()
@@ -369,7 +378,7 @@ pub fn bottom_ui(ui: &mut egui::Ui, app: &mut App) {
     };
     let today = day_start(now);
     let levels = w.minutes_per_level(today, now);
-    let mut whole_day = app.persisted.activity_day;
+    let mut whole_day = view.persisted.activity_day;
     ui.horizontal(|ui| {
         ui.colored_label(wearer_color(k), RichText::new(&w.config.name).strong());
         ui.selectable_value(&mut whole_day, false, "Last hour");
@@ -428,18 +437,18 @@ pub fn bottom_ui(ui: &mut egui::Ui, app: &mut App) {
         p.hline(HLine::new("walking", f64::from(cuts.walking)).color(level_color(Level::Walking)));
         p.hline(HLine::new("running", f64::from(cuts.running)).color(level_color(Level::Running)));
     });
-    app.persisted.activity_day = whole_day;
+    view.persisted.activity_day = whole_day;
 }
 
 /// For a live source: a slider back through this session and a Live button.
-fn live_bar_ui(ui: &mut egui::Ui, app: &mut App) {
-    let (start, now) = match &app.source {
-        Source::Demo(d) => (d.history.start_unix_s(), app.source.live_now_unix_s()),
-        Source::Serial(s) => (s.history.start_unix_s(), app.source.live_now_unix_s()),
+fn live_bar_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
+    let (start, now) = match &session.feed {
+        Feed::Demo(d) => (d.history.start_unix_s(), session.feed.live_now_unix_s()),
+        Feed::Serial(s) => (s.history.start_unix_s(), session.feed.live_now_unix_s()),
         _ => return,
     };
-    let back = app
-        .source
+    let back = session
+        .feed
         .back()
         .map(|b| (b.playback.t_s, b.playback.playing));
     ui.horizontal(|ui| {
@@ -447,12 +456,12 @@ fn live_bar_ui(ui: &mut egui::Ui, app: &mut App) {
             .add_enabled(back.is_some(), egui::Button::new("Live"))
             .clicked()
         {
-            app.commands.push(Command::Live);
+            out.push(Command::Live);
         }
         if let Some((_, playing)) = back
             && ui.button(if playing { "Pause" } else { "Play" }).clicked()
         {
-            app.commands.push(Command::TogglePlay);
+            out.push(Command::TogglePlay);
         }
         ui.label(if back.is_some() {
             "Looking back; live goes on"
@@ -469,7 +478,7 @@ fn live_bar_ui(ui: &mut egui::Ui, app: &mut App) {
             )
             .labelled_by(tl.id);
         if r.changed() {
-            app.commands.push(if t >= now - 0.5 {
+            out.push(if t >= now - 0.5 {
                 Command::Live
             } else {
                 Command::LookBack(t)
@@ -478,9 +487,9 @@ fn live_bar_ui(ui: &mut egui::Ui, app: &mut App) {
     });
 }
 
-fn replay_bar_ui(ui: &mut egui::Ui, app: &mut App) {
-    let Source::Log(l) = &app.source else {
-        live_bar_ui(ui, app);
+fn replay_bar_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
+    let Feed::Log(l) = &session.feed else {
+        live_bar_ui(ui, session, out);
         return;
     };
     let (t0, t1) = l.replay.span_s();
@@ -489,13 +498,13 @@ fn replay_bar_ui(ui: &mut egui::Ui, app: &mut App) {
     let speed = l.playback.speed;
     ui.horizontal(|ui| {
         if ui.button(if playing { "Pause" } else { "Play" }).clicked() {
-            app.commands.push(Command::TogglePlay);
+            out.push(Command::TogglePlay);
         }
         if ui.button("Step back").clicked() {
-            app.commands.push(Command::Step(false));
+            out.push(Command::StepMinute(false));
         }
         if ui.button("Step").clicked() {
-            app.commands.push(Command::Step(true));
+            out.push(Command::StepMinute(true));
         }
         let sl = ui.label("Speed");
         egui::ComboBox::from_id_salt("speed")
@@ -506,7 +515,7 @@ fn replay_bar_ui(ui: &mut egui::Ui, app: &mut App) {
                         .selectable_label((speed - s).abs() < 1e-9, format!("{s}×"))
                         .clicked()
                     {
-                        app.commands.push(Command::Speed(s));
+                        out.push(Command::Speed(s));
                     }
                 }
             })
@@ -522,7 +531,7 @@ fn replay_bar_ui(ui: &mut egui::Ui, app: &mut App) {
             )
             .labelled_by(tl.id);
         if r.changed() {
-            app.commands.push(Command::Seek(t));
+            out.push(Command::Seek(t));
         }
     });
 }

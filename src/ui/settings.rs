@@ -5,13 +5,14 @@
 use egui::{Color32, RichText};
 use egui_plot::{HLine, Line, Plot, PlotPoints};
 
-use super::{App, Command};
+use super::{Command, Session, View};
+use crate::config::ranges;
 
 /// Settings of the selected wearer.
-pub fn settings_ui(ui: &mut egui::Ui, app: &mut App) {
-    let Some(form) = &mut app.form else { return };
-    let Some(base) = app
-        .source
+pub fn settings_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mut Vec<Command>) {
+    let Some(form) = &mut view.form else { return };
+    let Some(base) = session
+        .feed
         .station()
         .and_then(|st| st.wearers.get(&form.wearer))
         .map(|w| w.config.clone())
@@ -20,99 +21,51 @@ pub fn settings_ui(ui: &mut egui::Ui, app: &mut App) {
         return;
     };
     ui.heading("Wearer settings");
-    let field = |ui: &mut egui::Ui, label: &str, value: &mut String, hint: &str| {
-        ui.horizontal(|ui| {
-            let l = ui.label(label);
-            ui.add(
-                egui::TextEdit::singleline(value)
-                    .desired_width(110.0)
-                    .hint_text(hint),
-            )
-            .labelled_by(l.id);
-        });
-    };
-    field(ui, "Name", &mut form.name, "");
-    field(ui, "Stride (m)", &mut form.stride_m, "0.30–1.50");
-    ui.horizontal(|ui| {
-        let l = ui.label("Age");
-        ui.add(egui::TextEdit::singleline(&mut form.age).desired_width(40.0))
-            .labelled_by(l.id);
-        ui.checkbox(&mut form.female, "Female");
-        if let Ok(age) = form.age.trim().parse::<u32>() {
-            let sex = if form.female {
-                crate::algo::stride::Sex::Female
-            } else {
-                crate::algo::stride::Sex::Male
-            };
-            let s = crate::algo::stride::suggested_stride_m(age, sex);
-            if ui
-                .button(format!("Use {s:.3} m"))
-                .on_hover_text("The paper's typical stride for this age and sex")
-                .clicked()
-            {
-                form.stride_m = format!("{s:.3}");
-            }
-        }
-    });
-    field(
-        ui,
-        "Step threshold (g²)",
-        &mut form.threshold_g2,
-        "1.00–4.00",
-    );
-    field(ui, "Window (samples)", &mut form.window, "1–50");
-    ui.checkbox(&mut form.dual, "Two compasses");
-    field(
-        ui,
-        "Compensation A (°)",
-        &mut form.comp_a_deg,
-        "-30–30 or fitted",
-    );
-    calibration_file_ui(ui, form);
-    field(
-        ui,
-        "Walking from (counts/min)",
-        &mut form.cut_walking,
-        "180",
-    );
-    field(
-        ui,
-        "Running from (counts/min)",
-        &mut form.cut_running,
-        "1170",
-    );
+    form_fields(ui, form, out);
     let mut close = false;
     ui.horizontal(|ui| {
         if ui.button("Apply").clicked() {
             match form.validate(&base) {
-                Ok(c) => app.commands.push(Command::Apply(c)),
+                Ok(c) => out.push(Command::Apply(c)),
                 Err(e) => form.message = format!("Refused: {e}. Nothing was saved."),
             }
         }
         if ui.button("Send to wearer").clicked() {
-            app.commands.push(Command::Send(form.wearer));
+            out.push(Command::Send(form.wearer));
         }
         close = ui.button("Close").clicked();
     });
     if close {
-        app.form = None;
+        view.form = None;
         return;
     }
-    calibration_ui(ui, app, &base);
-    if let Some(form) = &app.form {
+    calibration_ui(ui, session, view, out, &base);
+    if let Some(form) = &view.form {
         if !form.message.is_empty() {
             ui.label(RichText::new(&form.message).italics());
         }
-        ui.label(RichText::new(format!("Settings file: {}", app.settings_path.display())).small());
+        ui.label(
+            RichText::new(format!(
+                "Settings file: {}",
+                session.settings.path.display()
+            ))
+            .small(),
+        );
     }
 }
 
 /// The calibration walk (the paper's test walk for setting the threshold): with raw streaming
 /// on, the Σa curve with the threshold line; the caregiver enters the steps walked and gets the
 /// range of thresholds that count exactly that many, and its middle to send.
-fn calibration_ui(ui: &mut egui::Ui, app: &mut App, base: &crate::model::WearerConfig) {
+fn calibration_ui(
+    ui: &mut egui::Ui,
+    session: &Session,
+    view: &mut View,
+    out: &mut Vec<Command>,
+    base: &crate::model::WearerConfig,
+) {
     let id = base.id;
-    let streaming = app.raw_on.contains(&id);
+    let streaming = session.raw_on.contains(&id);
     ui.separator();
     ui.strong("Calibration walk");
     if ui
@@ -123,9 +76,9 @@ fn calibration_ui(ui: &mut egui::Ui, app: &mut App, base: &crate::model::WearerC
         })
         .clicked()
     {
-        app.commands.push(Command::Stream(id, !streaming));
+        out.push(Command::Stream(id, !streaming));
     }
-    let Some(w) = app.source.station().and_then(|st| st.wearers.get(&id)) else {
+    let Some(w) = session.feed.station().and_then(|st| st.wearers.get(&id)) else {
         return;
     };
     if w.raw.is_empty() {
@@ -158,7 +111,7 @@ fn calibration_ui(ui: &mut egui::Ui, app: &mut App, base: &crate::model::WearerC
                     .color(Color32::from_rgb(0xe0, 0x6c, 0x00)),
             );
         });
-    let Some(form) = &mut app.form else { return };
+    let Some(form) = &mut view.form else { return };
     ui.horizontal(|ui| {
         let l = ui.label("Steps walked");
         ui.add(egui::TextEdit::singleline(&mut form.walked_steps).desired_width(60.0))
@@ -174,7 +127,7 @@ fn calibration_ui(ui: &mut egui::Ui, app: &mut App, base: &crate::model::WearerC
                 "Thresholds from {lo:.2} to {hi:.2} g² count {n} steps; the middle is {mid:.2} g²."
             ));
             if ui.button(format!("Use {mid:.2} g² and send")).clicked() {
-                app.commands.push(Command::UseThreshold(id, mid));
+                out.push(Command::UseThreshold(id, mid));
             }
         }
         None => {
@@ -186,7 +139,7 @@ fn calibration_ui(ui: &mut egui::Ui, app: &mut App, base: &crate::model::WearerC
 }
 
 /// Loading a compass calibration (what `compass-fit` printed, or its CSV input).
-fn calibration_file_ui(ui: &mut egui::Ui, form: &mut super::SettingsForm) {
+fn calibration_file_ui(ui: &mut egui::Ui, form: &mut super::SettingsForm, out: &mut Vec<Command>) {
     ui.horizontal(|ui| {
         let l = ui.label("Calibration file");
         ui.add(
@@ -196,15 +149,86 @@ fn calibration_file_ui(ui: &mut egui::Ui, form: &mut super::SettingsForm) {
         )
         .labelled_by(l.id);
         if ui.button("Load").clicked() {
-            match crate::cli::measure::calibration(std::path::Path::new(
-                form.calibration_file.trim(),
-            )) {
-                Ok(d) => {
-                    form.fitted = Some(d);
-                    form.comp_a_deg = "fitted".into();
-                    form.message = "Calibration loaded: Apply to use it.".into();
-                }
-                Err(e) => form.message = format!("Calibration not loaded: {e:#}"),
+            out.push(Command::LoadCalibration(form.calibration_file.clone()));
+        }
+    });
+}
+
+/// The form's fields.
+fn form_fields(ui: &mut egui::Ui, form: &mut super::SettingsForm, out: &mut Vec<Command>) {
+    let field = |ui: &mut egui::Ui, label: &str, value: &mut String, hint: &str| {
+        ui.horizontal(|ui| {
+            let l = ui.label(label);
+            ui.add(
+                egui::TextEdit::singleline(value)
+                    .desired_width(110.0)
+                    .hint_text(hint),
+            )
+            .labelled_by(l.id);
+        });
+    };
+    field(ui, "Name", &mut form.name, "");
+    field(
+        ui,
+        "Stride (m)",
+        &mut form.stride_m,
+        &ranges::STRIDE_M.span(),
+    );
+    stride_suggestion(ui, form);
+    field(
+        ui,
+        "Step threshold (g²)",
+        &mut form.threshold_g2,
+        &ranges::THRESHOLD_G2.span(),
+    );
+    field(
+        ui,
+        "Window (samples)",
+        &mut form.window,
+        &ranges::WINDOW.span(),
+    );
+    ui.checkbox(&mut form.dual, "Two compasses");
+    field(
+        ui,
+        "Compensation A (°)",
+        &mut form.comp_a_deg,
+        &format!("{} or fitted", ranges::COMP_A_DEG.span()),
+    );
+    calibration_file_ui(ui, form, out);
+    field(
+        ui,
+        "Walking from (counts/min)",
+        &mut form.cut_walking,
+        "180",
+    );
+    field(
+        ui,
+        "Running from (counts/min)",
+        &mut form.cut_running,
+        "1170",
+    );
+}
+
+/// A stride for the wearer's age and sex (the paper's typical one), to use at a click.
+fn stride_suggestion(ui: &mut egui::Ui, form: &mut super::SettingsForm) {
+    ui.horizontal(|ui| {
+        let l = ui.label("Age");
+        ui.add(egui::TextEdit::singleline(&mut form.age).desired_width(40.0))
+            .labelled_by(l.id);
+        ui.checkbox(&mut form.female, "Female");
+        if let Ok(age) = form.age.trim().parse::<u32>() {
+            let sex = if form.female {
+                crate::algo::stride::Sex::Female
+            } else {
+                crate::algo::stride::Sex::Male
+            };
+            let s = crate::algo::stride::suggested_stride_m(age, sex);
+            if ui
+                .button(format!("Use {s:.3} m"))
+                .on_hover_text("The paper's typical stride for this age and sex")
+                .clicked()
+            {
+                form.stride_m = format!("{s:.3}");
             }
         }
     });

@@ -7,7 +7,8 @@ use std::path::PathBuf;
 
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;
-use pns_station::ui::{App, Persisted, Source};
+use pns_station::app::Feed;
+use pns_station::ui::{App, Persisted};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -18,7 +19,7 @@ fn harness(tag: &str) -> Harness<'static, App> {
     let _ = std::fs::remove_dir_all(&dir);
     let app = App::new(
         Persisted::default(),
-        Source::None("test".into()),
+        Feed::None("test".into()),
         dir.join("wearers.ron"),
     );
     let mut h = Harness::new_ui_state(|ui, app: &mut App| app.ui(ui), app);
@@ -58,9 +59,9 @@ fn open_a_sample_log_play_and_seek() {
     let mut h = harness("log");
     open_log(&mut h, "square-walk.pnslog");
     assert!(
-        matches!(h.state().source, Source::Log(_)),
+        matches!(h.state().session.feed, Feed::Log(_)),
         "{}",
-        h.state().source.describe()
+        h.state().session.feed.describe()
     );
     let before = clock(&h);
     assert_eq!(before, "00:00:00");
@@ -123,7 +124,7 @@ fn a_new_stride_changes_the_distance_and_a_bad_one_is_refused() {
         "refused with a reason"
     );
     assert_eq!(label_containing(&h, "steps ·"), before);
-    assert!(!h.state().settings_path.exists(), "nothing saved");
+    assert!(!h.state().session.settings.path.exists(), "nothing saved");
     // A good one applies at once and is saved.
     h.get_by_label("Stride (m)").focus();
     h.run_steps(1);
@@ -134,8 +135,8 @@ fn a_new_stride_changes_the_distance_and_a_bad_one_is_refused() {
     h.run_steps(3);
     let after = label_containing(&h, "steps ·");
     assert!(after.contains(" 90 m today"), "{after}");
-    assert!(h.state().settings_path.exists(), "saved");
-    let saved = std::fs::read_to_string(&h.state().settings_path).expect("settings");
+    assert!(h.state().session.settings.path.exists(), "saved");
+    let saved = std::fs::read_to_string(&h.state().session.settings.path).expect("settings");
     assert!(saved.contains("stride_m: 0.8"), "{saved}");
 }
 
@@ -152,7 +153,8 @@ fn a_serial_port_fed_by_the_simulator_shows_its_wearer() {
     h.run_steps(2);
     // Wait for the link to open, then feed it.
     let until = std::time::Instant::now() + std::time::Duration::from_secs(5);
-    while !h.state().source.describe().contains("connected to") && std::time::Instant::now() < until
+    while !h.state().session.feed.describe().contains("connected to")
+        && std::time::Instant::now() < until
     {
         std::thread::sleep(std::time::Duration::from_millis(20));
         h.run_steps(1);
@@ -170,7 +172,7 @@ fn a_serial_port_fed_by_the_simulator_shows_its_wearer() {
         h.run_steps(1);
     }
     assert!(h.query_by_label("Wearer 1").is_some(), "the wearer appears");
-    assert!(h.state().source.describe().starts_with("Serial port"));
+    assert!(h.state().session.feed.describe().starts_with("Serial port"));
     drop(slave);
 }
 
@@ -216,7 +218,7 @@ fn a_live_source_can_be_looked_back_on_while_it_runs() {
     .expect("scenario");
     let start = sc.start_unix_s as f64;
     let mut h = harness("back");
-    h.state_mut().source = Source::Demo(Box::new(pns_station::ui::source::Demo::new(sc, 80.0)));
+    h.state_mut().session.feed = Feed::Demo(Box::new(pns_station::app::Demo::new(sc, 80.0)));
     h.run_steps(2);
     h.get_by_label("Test walker").click();
     h.run_steps(5);
@@ -225,17 +227,17 @@ fn a_live_source_can_be_looked_back_on_while_it_runs() {
     h.get_by_role_and_label(egui::accesskit::Role::Slider, "Time")
         .set_value_accesskit(start + 30.0);
     h.run_steps(3);
-    assert!(h.state().source.back().is_some(), "looking back");
+    assert!(h.state().session.feed.back().is_some(), "looking back");
     let back = label_containing(&h, "steps ·");
     assert_ne!(back, live, "{back} vs {live}");
-    assert!(h.state().source.describe().contains("looking back"));
+    assert!(h.state().session.feed.describe().contains("looking back"));
     // The demo keeps running meanwhile.
-    if let Source::Demo(d) = &mut h.state_mut().source {
+    if let Feed::Demo(d) = &mut h.state_mut().session.feed {
         d.advance(120.0);
     }
     h.get_by_label("Live").click();
     h.run_steps(3);
-    assert!(h.state().source.back().is_none());
+    assert!(h.state().session.feed.back().is_none());
     assert!(label_containing(&h, "steps ·").starts_with("112 steps"));
 }
 
@@ -245,14 +247,14 @@ fn floor_plan_whole_day_and_a_fitted_calibration() {
     open_log(&mut h, "care-home-day.pnslog.gz");
     h.run_steps(2);
     assert!(
-        matches!(&h.state().floor_texture, Some((_, Ok(_)))),
+        matches!(&h.state().view.floor_texture, Some((_, Ok(_)))),
         "the care home's floor plan is drawn"
     );
     h.get_by_label("Mrs Kim").click();
     h.run_steps(5);
     h.get_by_label("Whole day").click();
     h.run_steps(2);
-    assert!(h.state().persisted.activity_day);
+    assert!(h.state().view.persisted.activity_day);
     // A five-coefficient calibration from compass-fit's output.
     let dir = std::env::temp_dir().join(format!("pns-gui-fit-file-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("dir");
@@ -271,7 +273,7 @@ fn floor_plan_whole_day_and_a_fitted_calibration() {
     h.run_steps(2);
     h.get_by_label("Apply").click();
     h.run_steps(3);
-    let c = &h.state().overrides[&1];
+    let c = &h.state().session.settings.wearers[&1];
     assert!(
         matches!(c.compensation, pns_station::algo::heading::Compensation::Fitted(d) if (d.b - 11.0).abs() < 1e-9),
         "{:?}",
@@ -282,19 +284,19 @@ fn floor_plan_whole_day_and_a_fitted_calibration() {
 #[test]
 fn a_site_file_configures_the_serial_station() {
     let (st, note) =
-        pns_station::ui::site_station_from(&root().join("assets/scenarios/care-home-day.ron"));
+        pns_station::config::site_station_from(&root().join("assets/scenarios/care-home-day.ron"));
     assert!(note.is_none());
     assert_eq!(st.beacons.len(), 5);
     assert_eq!(st.wearers[&2].config.name, "Mr Park");
     assert!(st.floor_plan.is_some());
     let (empty, no_file_note) =
-        pns_station::ui::site_station_from(std::path::Path::new("/nonexistent/site.ron"));
+        pns_station::config::site_station_from(std::path::Path::new("/nonexistent/site.ron"));
     assert!(empty.beacons.is_empty() && no_file_note.is_none());
     let dir = std::env::temp_dir().join(format!("pns-site-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("dir");
     let bad = dir.join("site.ron");
     std::fs::write(&bad, "Scenario(").expect("write");
-    let (_, note) = pns_station::ui::site_station_from(&bad);
+    let (_, note) = pns_station::config::site_station_from(&bad);
     assert!(note.expect("a note").contains("site.ron"));
 }
 
@@ -329,14 +331,14 @@ fn alerts_show_in_a_badge_and_a_list_and_an_acknowledgement_is_saved_and_replaye
     open_log_at(&mut h, &path);
     assert!(badge(&h).contains("none waiting"));
     // To the end of the day: five alerts wait.
-    if let Source::Log(l) = &mut h.state_mut().source {
+    if let Feed::Log(l) = &mut h.state_mut().session.feed {
         l.seek(f64::INFINITY);
     }
     h.run_steps(3);
     assert!(badge(&h).contains("5 waiting"), "{}", badge(&h));
     h.get_by_label_contains("Alerts:").click();
     h.run_steps(4);
-    assert!(h.state().show_alerts);
+    assert!(h.state().view.show_alerts);
     // The list names the wearer and the kind; the newest first is the beacon.
     h.get_by_label("beacon East rooms");
     assert_eq!(
@@ -355,9 +357,9 @@ fn alerts_show_in_a_badge_and_a_list_and_an_acknowledgement_is_saved_and_replaye
     assert_eq!(h.get_all_by_label("Acknowledge").count(), 4);
     assert!(badge(&h).contains("4 waiting"));
     assert!(
-        h.state().alert_message.is_empty(),
+        h.state().session.alert_message.is_empty(),
         "{}",
-        h.state().alert_message
+        h.state().session.alert_message
     );
     // Saved beside the log...
     let journal = pns_station::record::journal::read(&dir.join("alerts.jsonl"));
@@ -369,7 +371,7 @@ fn alerts_show_in_a_badge_and_a_list_and_an_acknowledgement_is_saved_and_replaye
     // ...and replayed: open the log again and go to the end.
     let mut h = harness("alerts-again");
     open_log_at(&mut h, &path);
-    if let Source::Log(l) = &mut h.state_mut().source {
+    if let Feed::Log(l) = &mut h.state_mut().session.feed {
         l.seek(f64::INFINITY);
     }
     h.run_steps(3);
@@ -380,17 +382,17 @@ fn alerts_show_in_a_badge_and_a_list_and_an_acknowledgement_is_saved_and_replaye
 fn export_day_report_writes_the_days_files() {
     let mut h = harness("export");
     open_log(&mut h, "square-walk.pnslog");
-    if let Source::Log(l) = &mut h.state_mut().source {
+    if let Feed::Log(l) = &mut h.state_mut().session.feed {
         l.seek(f64::INFINITY);
     }
     h.run_steps(2);
     h.get_by_label("Export day report…").click();
     h.run_steps(2);
-    let dir = h.state().report_dir.clone();
+    let dir = h.state().session.report_dir.clone();
     assert!(
-        h.state().report_message.contains("written to"),
+        h.state().session.report_message.contains("written to"),
         "{}",
-        h.state().report_message
+        h.state().session.report_message
     );
     for f in ["wearers.csv", "minutes.csv", "alerts.csv"] {
         let text = std::fs::read_to_string(dir.join(format!("report-2026-03-02-{f}")))
@@ -427,19 +429,152 @@ fn a_recorded_walk_opens_with_its_receivers_its_true_path_and_its_surveyed_radio
     let mut h = harness("recorded");
     open_log_at(&mut h, &log);
     // The receivers are the site's beacons, the radio is the survey's, the truth can be drawn.
-    if let Source::None(e) = &h.state().source {
+    if let Feed::None(e) = &h.state().session.feed {
         panic!("{e}");
     }
-    let st = h.state().source.station().expect("station");
+    let st = h.state().session.feed.station().expect("station");
     assert_eq!(
         st.beacons.values().filter(|b| b.config.is_some()).count(),
         12
     );
     assert!(st.walls.is_some());
     assert!(label_containing(&h, "Radio:").contains("surveyed"));
-    assert!(h.state().source.truth().is_some());
+    assert!(h.state().session.feed.truth().is_some());
     h.get_by_label("True path").click();
     h.run_steps(2);
-    assert!(!h.state().persisted.show_truth);
+    assert!(!h.state().view.persisted.show_truth);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A harness whose station files live in `dir` (left as the test made it).
+fn harness_in(dir: &std::path::Path) -> Harness<'static, App> {
+    let app = App::new(
+        Persisted::default(),
+        Feed::None("test".into()),
+        dir.join("wearers.ron"),
+    );
+    let mut h = Harness::new_ui_state(|ui, app: &mut App| app.ui(ui), app);
+    h.set_size(egui::vec2(1400.0, 900.0));
+    h.run_steps(2);
+    h
+}
+
+fn fresh_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("pns-gui-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("dir");
+    dir
+}
+
+/// Whether `text` names `file` with a line and column ("…/wearers.ron:3:1: …").
+fn names_line_and_column(text: &str, file: &str) -> bool {
+    text.split(file).skip(1).any(|rest| {
+        let mut parts = rest.split(':');
+        parts.next() == Some("")
+            && parts.next().is_some_and(|l| l.parse::<u32>().is_ok())
+            && parts.next().is_some_and(|c| c.parse::<u32>().is_ok())
+    })
+}
+
+fn set_stride(h: &mut Harness<'static, App>, stride: &str) {
+    h.get_by_label("Stride (m)").focus();
+    h.run_steps(1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.get_by_label("Stride (m)").type_text(stride);
+    h.run_steps(1);
+    h.get_by_label("Apply").click();
+    h.run_steps(3);
+}
+
+#[test]
+fn a_broken_settings_file_is_reported_and_kept_until_a_save_moves_it_aside() {
+    let dir = fresh_dir("broken-settings");
+    let broken = "(\n    version: 1,\n    wearers: [\n        (id: 1, name: \"Kim\"\n";
+    std::fs::write(dir.join("wearers.ron"), broken).expect("write");
+    let mut h = harness_in(&dir);
+    let status = label_containing(&h, "Wearer settings not loaded");
+    assert!(names_line_and_column(&status, "wearers.ron"), "{status}");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("wearers.ron")).expect("read"),
+        broken,
+        "the file is left as it is"
+    );
+    open_log(&mut h, "square-walk.pnslog");
+    h.get_by_label("Test walker").click();
+    h.run_steps(2);
+    set_stride(&mut h, "0.800");
+    let aside: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("dir")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.to_string_lossy().contains("wearers.ron.broken-"))
+        .collect();
+    assert_eq!(aside.len(), 1, "moved aside once: {aside:?}");
+    assert_eq!(std::fs::read_to_string(&aside[0]).expect("read"), broken);
+    let saved = std::fs::read_to_string(dir.join("wearers.ron")).expect("saved");
+    assert!(
+        saved.contains("version: 1") && saved.contains("stride_m: 0.8"),
+        "{saved}"
+    );
+    assert!(
+        h.query_by_label_contains("Wearer settings not loaded")
+            .is_none()
+    );
+}
+
+#[test]
+fn a_settings_file_broken_while_running_keeps_the_last_good_settings() {
+    let dir = fresh_dir("settings-turn-bad");
+    let mut h = harness_in(&dir);
+    open_log(&mut h, "square-walk.pnslog");
+    h.get_by_label("Test walker").click();
+    h.run_steps(2);
+    set_stride(&mut h, "0.800");
+    let good = std::fs::read_to_string(dir.join("wearers.ron")).expect("saved");
+    assert!(good.contains("stride_m: 0.8"), "{good}");
+    // Half written by an editor: reported, the settings held stay, the file is not touched.
+    std::fs::write(dir.join("wearers.ron"), &good[..good.len() / 2]).expect("write");
+    h.state_mut().session.tick(1.0);
+    h.state_mut().session.tick(1.0);
+    h.state_mut().session.tick(1.0);
+    h.run_steps(2);
+    let status = label_containing(&h, "Wearer settings not loaded");
+    assert!(names_line_and_column(&status, "wearers.ron"), "{status}");
+    let held = &h.state().session.settings.wearers[&1];
+    assert!((held.stride_m - 0.8).abs() < 1e-9, "{}", held.stride_m);
+    let st = h.state().session.feed.station().expect("station");
+    assert!((st.wearers[&1].config.stride_m - 0.8).abs() < 1e-9);
+    // Mended: read again.
+    std::fs::write(dir.join("wearers.ron"), good.replace("0.8", "0.7")).expect("write");
+    for _ in 0..3 {
+        h.state_mut().session.tick(1.0);
+    }
+    h.run_steps(2);
+    assert!(
+        h.query_by_label_contains("Wearer settings not loaded")
+            .is_none()
+    );
+    let st = h.state().session.feed.station().expect("station");
+    assert!((st.wearers[&1].config.stride_m - 0.7).abs() < 1e-9);
+}
+
+#[test]
+fn a_broken_site_file_is_reported_at_connect_with_its_line_and_column() {
+    let dir = fresh_dir("broken-site");
+    std::fs::write(
+        dir.join("site.ron"),
+        "Scenario(\n    name: \"home\",\n    oops\n",
+    )
+    .expect("write");
+    let (_master, slave) = serialport::TTYPort::pair().expect("pty");
+    let path = serialport::SerialPort::name(&slave).expect("name");
+    let mut h = harness_in(&dir);
+    h.get_by_label("Serial port").click();
+    h.run_steps(1);
+    h.get_by_label("Serial port").type_text(&path);
+    h.run_steps(1);
+    h.get_by_label("Connect").click();
+    h.run_steps(3);
+    let status = label_containing(&h, "Site not loaded");
+    assert!(names_line_and_column(&status, "site.ron"), "{status}");
+    drop(slave);
 }

@@ -149,9 +149,8 @@ fn a_recorded_track_becomes_a_log_whose_relays_are_the_recording() {
     );
 
     // The site beside it: the receivers as beacons by alias, the room's survey and walls.
-    let site =
-        pns_station::sim::scenario::Scenario::load(&pns_station::cli::simulate::site_path(&log))
-            .expect("site");
+    let site = pns_station::sim::scenario::Scenario::load(&pns_station::app::site_path(&log))
+        .expect("site");
     assert_eq!(site.site.beacons.len(), 12);
     assert!(site.site.beacons.iter().any(|b| b.name == "sensor41"));
     assert!(site.site.survey.is_some() && site.site.walls.is_some());
@@ -301,7 +300,7 @@ fn bad_recordings_are_named_by_file_line_and_problem_and_nothing_is_written() {
         assert!(err.contains(&file.display().to_string()), "{tag}: {err}");
         assert!(!out.exists(), "{tag}: a log was written");
         assert!(!pns_station::cli::simulate::truth_path(&out).exists());
-        assert!(!pns_station::cli::simulate::site_path(&out).exists());
+        assert!(!pns_station::app::site_path(&out).exists());
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -392,7 +391,7 @@ fn a_site_whose_walls_cannot_be_read_still_replays_and_says_so() {
     let dir = tmp("walls");
     let log = dir.join("s4.pnslog");
     simulate(&track("straight_04"), &log, 1, 0.08, -6.0);
-    let site = pns_station::cli::simulate::site_path(&log);
+    let site = pns_station::app::site_path(&log);
     let text = std::fs::read_to_string(&site).expect("site");
     assert!(text.contains("walls_0.1.occ.gz"), "{text}");
     std::fs::write(&site, text.replace("walls_0.1.occ.gz", "no_such_walls.occ")).expect("site");

@@ -1,6 +1,5 @@
 //! Where the picture comes from: the built-in simulation, a serial port, or a log. Live and
-//! replay are one type to the rest of the UI: each gives a [`Station`] as of its time.
-//! No egui in here.
+//! replay are one type to the rest of the program: each gives a [`Station`] as of its time.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -13,18 +12,6 @@ use crate::protocol::xbee::{ApiMode, Frame};
 use crate::replay::{Playback, Replay};
 use crate::sim::network::Simulation;
 use crate::sim::scenario::Scenario;
-
-/// The kind of source, as persisted.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub enum SourceKind {
-    /// The built-in simulation.
-    #[default]
-    Demo,
-    /// A serial port.
-    Serial,
-    /// A log file.
-    Log,
-}
 
 /// What a live source has delivered so far, as a log in memory, so that the caregiver can look
 /// back in time while it keeps running.
@@ -124,10 +111,7 @@ impl Demo {
             }
             let now = self.start_unix_s + self.sim.time_s();
             self.history.push(now, &bytes);
-            self.decoder.push(&bytes);
-            while let Some(ev) = self.decoder.next_event() {
-                self.station.apply(now, &ev);
-            }
+            self.station.ingest(&mut self.decoder, now, &bytes);
         }
     }
 
@@ -282,7 +266,7 @@ impl TrueTracks {
 impl Log {
     /// Opens a log, with its site if it names one.
     pub fn open(path: &Path) -> anyhow::Result<Self> {
-        let replay = crate::cli::replay::open(path, None)?;
+        let replay = crate::app::open_log(path, None)?;
         let (t0, _) = replay.span_s();
         let journal = crate::record::journal::read_beside(path);
         let mut log = Self {
@@ -357,8 +341,8 @@ impl Log {
     }
 }
 
-/// The source in use.
-pub enum Source {
+/// The feed being watched.
+pub enum Feed {
     /// Built-in simulation.
     Demo(Box<Demo>),
     /// Serial port.
@@ -369,13 +353,13 @@ pub enum Source {
     None(String),
 }
 
-impl Source {
+impl Feed {
     /// The view back in time of a live source, if the caregiver is looking back.
     #[must_use]
     pub fn back(&self) -> Option<&Log> {
         match self {
-            Source::Demo(d) => d.back.as_deref(),
-            Source::Serial(s) => s.back.as_deref(),
+            Feed::Demo(d) => d.back.as_deref(),
+            Feed::Serial(s) => s.back.as_deref(),
             _ => None,
         }
     }
@@ -383,8 +367,8 @@ impl Source {
     /// The same, to move it.
     pub fn back_mut(&mut self) -> Option<&mut Log> {
         match self {
-            Source::Demo(d) => d.back.as_deref_mut(),
-            Source::Serial(s) => s.back.as_deref_mut(),
+            Feed::Demo(d) => d.back.as_deref_mut(),
+            Feed::Serial(s) => s.back.as_deref_mut(),
             _ => None,
         }
     }
@@ -392,8 +376,8 @@ impl Source {
     /// A live source's history and its view back (to set or clear).
     pub fn history_and_back(&mut self) -> Option<(&History, &mut Option<Box<Log>>)> {
         match self {
-            Source::Demo(d) => Some((&d.history, &mut d.back)),
-            Source::Serial(s) => Some((&s.history, &mut s.back)),
+            Feed::Demo(d) => Some((&d.history, &mut d.back)),
+            Feed::Serial(s) => Some((&s.history, &mut s.back)),
             _ => None,
         }
     }
@@ -405,10 +389,10 @@ impl Source {
             return Some(b.replay.station());
         }
         match self {
-            Source::Demo(d) => Some(&d.station),
-            Source::Serial(s) => Some(&s.station),
-            Source::Log(l) => Some(l.replay.station()),
-            Source::None(_) => None,
+            Feed::Demo(d) => Some(&d.station),
+            Feed::Serial(s) => Some(&s.station),
+            Feed::Log(l) => Some(l.replay.station()),
+            Feed::None(_) => None,
         }
     }
 
@@ -416,7 +400,7 @@ impl Source {
     #[must_use]
     pub fn truth(&self) -> Option<&TrueTracks> {
         match self {
-            Source::Log(l) => l.truth.as_deref(),
+            Feed::Log(l) => l.truth.as_deref(),
             _ => None,
         }
     }
@@ -425,21 +409,21 @@ impl Source {
     #[must_use]
     pub fn live_station(&self) -> Option<&Station> {
         match self {
-            Source::Demo(d) => Some(&d.station),
-            Source::Serial(s) => Some(&s.station),
-            Source::Log(l) => Some(l.replay.station()),
-            Source::None(_) => None,
+            Feed::Demo(d) => Some(&d.station),
+            Feed::Serial(s) => Some(&s.station),
+            Feed::Log(l) => Some(l.replay.station()),
+            Feed::None(_) => None,
         }
     }
 
     /// The model, to change settings.
     pub fn station_mut(&mut self) -> Option<&mut Station> {
         match self {
-            Source::Demo(d) => Some(&mut d.station),
-            Source::Serial(s) => Some(&mut s.station),
+            Feed::Demo(d) => Some(&mut d.station),
+            Feed::Serial(s) => Some(&mut s.station),
             // A replay's model is rebuilt from the log; settings changes apply to it too.
-            Source::Log(l) => Some(l.replay.station_mut()),
-            Source::None(_) => None,
+            Feed::Log(l) => Some(l.replay.station_mut()),
+            Feed::None(_) => None,
         }
     }
 
@@ -456,10 +440,10 @@ impl Source {
     #[must_use]
     pub fn live_now_unix_s(&self) -> f64 {
         match self {
-            Source::Demo(d) => d.now_unix_s(),
-            Source::Serial(s) => s.station.now_s,
-            Source::Log(l) => l.playback.t_s,
-            Source::None(_) => 0.0,
+            Feed::Demo(d) => d.now_unix_s(),
+            Feed::Serial(s) => s.station.now_s,
+            Feed::Log(l) => l.playback.t_s,
+            Feed::None(_) => 0.0,
         }
     }
 
@@ -467,13 +451,13 @@ impl Source {
     #[must_use]
     pub fn describe(&self) -> String {
         match self {
-            Source::Demo(d) if d.back.is_some() => {
+            Feed::Demo(d) if d.back.is_some() => {
                 format!("Demo: simulated {} (looking back; live goes on)", d.name)
             }
-            Source::Demo(d) => format!("Demo: simulated {} (live)", d.name),
-            Source::Serial(s) => format!("Serial port {}: {}", s.path, s.status),
-            Source::Log(l) => format!("Replay of {}", l.path.display()),
-            Source::None(why) => format!("No source: {why}"),
+            Feed::Demo(d) => format!("Demo: simulated {} (live)", d.name),
+            Feed::Serial(s) => format!("Serial port {}: {}", s.path, s.status),
+            Feed::Log(l) => format!("Replay of {}", l.path.display()),
+            Feed::None(why) => format!("No source: {why}"),
         }
     }
 
@@ -506,9 +490,9 @@ impl Source {
         let mut frame = Vec::new();
         // The station node reads downlink in the API mode it writes.
         let mode = match self {
-            Source::Serial(s) => s.mode,
-            Source::Demo(d) => d.decoder().mode(),
-            Source::Log(_) | Source::None(_) => ApiMode::Escaped,
+            Feed::Serial(s) => s.mode,
+            Feed::Demo(d) => d.decoder().mode(),
+            Feed::Log(_) | Feed::None(_) => ApiMode::Escaped,
         };
         Frame::TransmitRequest {
             frame_id,
@@ -520,13 +504,13 @@ impl Source {
         }
         .encode(mode, &mut frame);
         match self {
-            Source::Demo(d) => d.write(&frame),
-            Source::Serial(s) => {
+            Feed::Demo(d) => d.write(&frame),
+            Feed::Serial(s) => {
                 if !s.write(frame) {
                     return Err("the link is not running".into());
                 }
             }
-            Source::Log(_) | Source::None(_) => {
+            Feed::Log(_) | Feed::None(_) => {
                 return Err("a replay cannot send to a wearer".into());
             }
         }

@@ -1,0 +1,472 @@
+//! The application core, outside the GUI: a [`Session`] owns what is being watched (one
+//! [`Feed`]: the built-in simulation, a serial port or a log), the wearers' settings, the
+//! alert journal, the day report and the corrected tracks. The GUI draws a session and turns
+//! clicks into calls on it; the command line uses the same code. No egui in here.
+
+pub mod feed;
+mod open;
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+pub use feed::{Demo, Feed, History, Log, Serial, TrueTracks};
+pub use open::{open_log, scenario_of, site_path};
+
+use crate::config::WearerSettings;
+use crate::model::alerts::{Alert, AlertKey};
+use crate::model::{Station, WearerConfig};
+use crate::record::journal::{Journal, JournalEntry, JournalEvent};
+
+/// The scenario the demo runs.
+pub const DEMO_SCENARIO: &str = include_str!("../../assets/scenarios/care-home-day.ron");
+/// Where in its day the demo starts: 07:00, as the residents get up.
+pub const DEMO_START_S: f64 = 7.0 * 3600.0;
+
+/// What of a live feed's alerts has been journaled and notified.
+#[derive(Debug, Default)]
+struct AlertWatch {
+    /// Alerts seen so far (indices below are handled); `None` before the first look.
+    raised: Option<usize>,
+    /// Alerts whose clearing was handled.
+    cleared: std::collections::BTreeSet<usize>,
+}
+
+/// One watched site: its feed, settings, journal and corrected tracks.
+pub struct Session {
+    /// What is being watched.
+    pub feed: Feed,
+    /// The wearers' settings the user applied (kept across replay seeks, saved to disk).
+    pub settings: WearerSettings,
+    /// Where a serial session's alerts are journaled.
+    pub journal: Option<Journal>,
+    watch: AlertWatch,
+    /// The last word on alerts ("acknowledged, but not saved: …").
+    pub alert_message: String,
+    /// Where day reports go.
+    pub report_dir: PathBuf,
+    /// The last word on the day report ("written to …").
+    pub report_message: String,
+    /// Wearers asked to stream raw samples.
+    pub raw_on: std::collections::BTreeSet<u16>,
+    next_frame_id: u8,
+    /// The beacon-corrected positions of the feed.
+    pub fusion: crate::model::fusion::FusionCache,
+    /// The site file for a serial port (`site.ron` beside the settings).
+    pub site_path: PathBuf,
+    /// Where a serial port's logs and alert journal go (`logs` beside the settings).
+    pub logs_dir: PathBuf,
+    /// Why the site file (`site.ron`) could not be used at the last connect.
+    pub site_problem: Option<String>,
+    /// The last site read well (kept when the file turns bad).
+    last_site: Option<Station>,
+    /// Seconds of ticks since the settings file was last looked at.
+    since_settings_check_s: f64,
+}
+
+/// How often the settings file is looked at for changes made outside the program, s.
+const SETTINGS_CHECK_S: f64 = 2.0;
+
+/// An alert in one line, for lists and notifications: "Mrs Kim: inactive — no steps, …".
+#[must_use]
+pub fn alert_text(st: &Station, a: &Alert) -> String {
+    format!(
+        "{}: {} — {}",
+        st.name_of(a.subject),
+        a.kind.label(),
+        a.detail
+    )
+}
+
+impl Session {
+    /// A session on `feed`, with the wearers' settings of `settings_path`; the site file,
+    /// the logs and the reports are beside it (`site.ron`, `logs/`, `reports/`).
+    #[must_use]
+    pub fn new(feed: Feed, settings_path: PathBuf) -> Self {
+        let dir = settings_path
+            .parent()
+            .map_or_else(|| PathBuf::from("."), std::path::Path::to_path_buf);
+        let mut s = Self {
+            feed,
+            settings: WearerSettings::load(settings_path),
+            journal: None,
+            watch: AlertWatch::default(),
+            alert_message: String::new(),
+            report_dir: dir.join("reports"),
+            site_path: dir.join("site.ron"),
+            logs_dir: dir.join("logs"),
+            report_message: String::new(),
+            raw_on: std::collections::BTreeSet::new(),
+            next_frame_id: 1,
+            fusion: crate::model::fusion::FusionCache::default(),
+            site_problem: None,
+            last_site: None,
+            since_settings_check_s: 0.0,
+        };
+        s.reapply_settings();
+        s
+    }
+
+    /// What is wrong with the station's own files, in words (for the status line).
+    #[must_use]
+    pub fn problems(&self) -> Vec<String> {
+        let settings = self.settings.problem.as_ref().map(|p| {
+            format!(
+                "Wearer settings not loaded: {p} (the file is left as it is; the next Apply \
+                     moves it aside)"
+            )
+        });
+        settings
+            .into_iter()
+            .chain(self.site_problem.clone())
+            .collect()
+    }
+
+    /// The built-in demo, `from_s` into its day.
+    #[must_use]
+    pub fn demo_feed(from_s: f64) -> Feed {
+        match crate::sim::scenario::Scenario::from_ron(DEMO_SCENARIO, "care-home-day.ron") {
+            Ok(s) => Feed::Demo(Box::new(Demo::new(s, from_s))),
+            Err(e) => Feed::None(e.to_string()),
+        }
+    }
+
+    /// The applied settings onto every model the feed holds (after a seek rebuilt one).
+    fn reapply_settings(&mut self) {
+        let settings = &self.settings.wearers;
+        let apply = |st: &mut Station| {
+            for (id, c) in settings {
+                if let Some(w) = st.wearers.get_mut(id)
+                    && w.config != *c
+                {
+                    w.set_config(c.clone());
+                }
+            }
+        };
+        if let Some(b) = self.feed.back_mut() {
+            apply(b.replay.station_mut());
+        }
+        if let Some(st) = self.feed.station_mut() {
+            apply(st);
+        }
+    }
+
+    /// Advances live feeds and the replay clock by `dt_s` real seconds.
+    pub fn tick(&mut self, dt_s: f64) {
+        let dt_s = dt_s.clamp(0.0, 1.0);
+        self.since_settings_check_s += dt_s;
+        if self.since_settings_check_s >= SETTINGS_CHECK_S {
+            self.since_settings_check_s = 0.0;
+            if self.settings.reload_if_changed() {
+                self.reapply_settings();
+            }
+        }
+        match &mut self.feed {
+            Feed::Demo(d) => {
+                let t = d.time_s() + dt_s;
+                d.advance(t);
+            }
+            Feed::Serial(s) => {
+                s.drain(Duration::from_millis(10));
+                // Silence is an alert even when nothing at all arrives.
+                let now = std::time::SystemTime::now()
+                    .duration_since(std::time::SystemTime::UNIX_EPOCH)
+                    .map_or(0.0, |d| d.as_secs_f64());
+                s.station.tick(now);
+            }
+            Feed::Log(l) => l.tick(dt_s),
+            Feed::None(_) => {}
+        }
+        if let Some(b) = self.feed.back_mut()
+            && b.playback.playing
+        {
+            b.tick(dt_s);
+        }
+    }
+
+    /// Brings the corrected tracks up to the model, spending at most `budget`; whether they
+    /// are there.
+    pub fn sync_fusion(&mut self, budget: Option<Duration>) -> bool {
+        match self.feed.station() {
+            Some(st) => self.fusion.sync_within(st, budget),
+            None => true,
+        }
+    }
+
+    /// Watches a new feed: its alerts are new; a serial session journals them in `dir`.
+    pub fn set_feed(&mut self, feed: Feed, journal_dir: Option<PathBuf>) {
+        self.feed = feed;
+        self.watch = AlertWatch::default();
+        self.fusion = crate::model::fusion::FusionCache::default();
+        self.journal = None;
+        self.alert_message.clear();
+        if let Some(dir) = journal_dir {
+            match Journal::open_in(&dir) {
+                Ok(j) => self.journal = Some(j),
+                Err(e) => self.alert_message = format!("alerts will not be saved: {e}"),
+            }
+        }
+        self.reapply_settings();
+    }
+
+    /// Switches to the built-in simulation.
+    pub fn open_demo(&mut self) {
+        self.set_feed(Self::demo_feed(DEMO_START_S), None);
+    }
+
+    /// Connects to a serial port (in the background), with the site of `site.ron` in the
+    /// config folder. Returns a note when that site could not be used.
+    pub fn connect_serial(
+        &mut self,
+        port: &str,
+        baud: u32,
+        wake: impl Fn() + Send + 'static,
+    ) -> Option<String> {
+        let logs = self.logs_dir.clone();
+        let mut cfg = crate::link::LinkConfig::new(port.trim());
+        cfg.baud = baud;
+        cfg.record_dir = Some(logs.clone());
+        let (station, note) = crate::config::site_station_from(&self.site_path);
+        let station = if note.is_some() {
+            self.last_site.clone().unwrap_or(station)
+        } else {
+            self.last_site = Some(station.clone());
+            station
+        };
+        let feed = match Serial::connect(cfg, station, wake) {
+            Ok(s) => Feed::Serial(Box::new(s)),
+            Err(e) => Feed::None(format!("cannot start the link: {e}")),
+        };
+        self.set_feed(feed, Some(logs));
+        if let Some(n) = &note {
+            eprintln!("pns-station: {n}");
+        }
+        self.site_problem.clone_from(&note);
+        note
+    }
+
+    /// Opens a log to replay.
+    pub fn open_log(&mut self, path: &std::path::Path) {
+        let feed = match Log::open(path) {
+            Ok(l) => Feed::Log(Box::new(l)),
+            Err(e) => Feed::None(format!("{e:#}")),
+        };
+        self.set_feed(feed, None);
+    }
+
+    /// Plays or pauses the replay (or the view back in time).
+    pub fn toggle_play(&mut self) {
+        if let Feed::Log(l) = &mut self.feed {
+            l.playback.playing = !l.playback.playing;
+        } else if let Some(b) = self.feed.back_mut() {
+            b.playback.playing = !b.playback.playing;
+        }
+    }
+
+    /// Seeks the replay to `t` (Unix s).
+    pub fn seek(&mut self, t: f64) {
+        if let Feed::Log(l) = &mut self.feed {
+            l.seek(t);
+        }
+        self.reapply_settings();
+    }
+
+    /// Moves the replay a minute forward or back.
+    pub fn step_minute(&mut self, forward: bool) {
+        if let Feed::Log(l) = &self.feed {
+            let t = l.playback.t_s + if forward { 60.0 } else { -60.0 };
+            self.seek(t);
+        }
+    }
+
+    /// Replay speed one notch up or down.
+    pub fn faster(&mut self, up: bool) {
+        if let Feed::Log(l) = &mut self.feed {
+            l.playback.faster(up);
+        }
+    }
+
+    /// Sets the replay speed.
+    pub fn set_speed(&mut self, speed: f64) {
+        if let Feed::Log(l) = &mut self.feed {
+            l.playback.speed = speed.clamp(0.25, 10_000.0);
+        }
+    }
+
+    /// Looks back to `t` (Unix s) while a live feed keeps running.
+    pub fn look_back(&mut self, t: f64) {
+        if let Some((history, back)) = self.feed.history_and_back() {
+            // A fresh snapshot when looking past the one held.
+            let stale = back.as_ref().is_none_or(|b| t > b.replay.span_s().1);
+            if stale && let Some(replay) = history.replay() {
+                *back = Some(Box::new(Log {
+                    playback: crate::replay::Playback::new(t),
+                    replay,
+                    path: "this session".into(),
+                    acks: Vec::new(),
+                    truth: None,
+                }));
+            }
+            if let Some(b) = back {
+                b.seek(t);
+            }
+        }
+        self.reapply_settings();
+    }
+
+    /// Back to the live picture.
+    pub fn live(&mut self) {
+        if let Some((_, back)) = self.feed.history_and_back() {
+            *back = None;
+        }
+    }
+
+    /// Writes the day report of the day shown.
+    pub fn export_report(&mut self) {
+        let Some(st) = self.feed.station() else {
+            self.report_message = "No source to report on.".into();
+            return;
+        };
+        let day = crate::report::day_of(self.feed.now_unix_s());
+        let report = crate::report::DayReport::of(st, day);
+        self.report_message = match report.write(&self.report_dir) {
+            Ok(files) => format!(
+                "Day report {} written to {} ({} files)",
+                report.date(),
+                self.report_dir.display(),
+                files.len()
+            ),
+            Err(e) => format!("Day report not written: {e}"),
+        };
+    }
+
+    /// Acknowledges every alert not yet acknowledged.
+    pub fn acknowledge_all(&mut self) {
+        let keys: Vec<_> = self
+            .feed
+            .live_station()
+            .map(|st| st.alerts.unacknowledged().map(Alert::key).collect())
+            .unwrap_or_default();
+        for k in keys {
+            self.acknowledge(k);
+        }
+    }
+
+    /// Acknowledges an alert (journaled for a live feed; beside the log for a replay).
+    pub fn acknowledge(&mut self, key: AlertKey) {
+        if let Feed::Log(l) = &mut self.feed {
+            self.alert_message = l.acknowledge(key).err().unwrap_or_default();
+            return;
+        }
+        let now = self.feed.live_now_unix_s();
+        let Some(st) = self.feed.station_mut() else {
+            return;
+        };
+        if !st.alerts.acknowledge(key, now) {
+            return;
+        }
+        let entry = st
+            .alerts
+            .list
+            .iter()
+            .find(|a| a.key() == key)
+            .map(|a| JournalEntry::of(a, JournalEvent::Acknowledged, now));
+        if let (Some(j), Some(e)) = (&mut self.journal, entry)
+            && let Err(err) = j.append(&e)
+        {
+            self.alert_message = format!("acknowledged, but not saved: {err}");
+        }
+    }
+
+    /// Journals what a live feed's alerts did since the last look; returns the alerts raised
+    /// since then, in words (for desktop notifications). The first look only journals.
+    pub fn watch_alerts(&mut self) -> Vec<String> {
+        if matches!(self.feed, Feed::Log(_) | Feed::None(_)) {
+            return Vec::new();
+        }
+        let Some(st) = self.feed.live_station() else {
+            return Vec::new();
+        };
+        let list = &st.alerts.list;
+        let first = self.watch.raised.is_none();
+        let from = self.watch.raised.unwrap_or(0);
+        let mut entries = Vec::new();
+        let mut fresh = Vec::new();
+        for a in list.iter().skip(from) {
+            entries.push(JournalEntry::of(a, JournalEvent::Raised, a.raised_s));
+            if !first {
+                fresh.push(alert_text(st, a));
+            }
+        }
+        for (i, a) in list.iter().enumerate() {
+            if let Some(c) = a.cleared_s
+                && self.watch.cleared.insert(i)
+            {
+                entries.push(JournalEntry::of(a, JournalEvent::Cleared, c));
+            }
+        }
+        self.watch.raised = Some(list.len());
+        if let Some(j) = &mut self.journal {
+            for e in &entries {
+                if let Err(err) = j.append(e) {
+                    self.alert_message = format!("alerts not saved: {err}");
+                    break;
+                }
+            }
+        }
+        fresh
+    }
+
+    /// Applies new settings to a wearer and saves them; the word on it.
+    pub fn apply_settings(&mut self, c: WearerConfig) -> String {
+        let id = c.id;
+        if let Some(st) = self.feed.station_mut()
+            && let Some(w) = st.wearers.get_mut(&id)
+        {
+            w.set_config(c.clone());
+            // New alert thresholds may make a silence due sooner than last reckoned.
+            st.alerts.recheck();
+        }
+        match self.settings.set(c) {
+            Ok(()) => format!("Applied and saved to {}", self.settings.path.display()),
+            Err(e) => format!("Applied, but not saved: {e}"),
+        }
+    }
+
+    /// Uses this step threshold (g²) for a wearer: applies, saves and sends it; the word on
+    /// it, or `None` for an unknown wearer.
+    pub fn use_threshold(&mut self, id: u16, th: f64) -> Option<String> {
+        let mut c = self.feed.station()?.wearers.get(&id)?.config.clone();
+        c.threshold_g2 = th;
+        self.apply_settings(c);
+        Some(self.send_settings(id))
+    }
+
+    /// Turns a wearer's raw streaming on or off (sends its settings with the flag).
+    pub fn stream(&mut self, id: u16, on: bool) -> String {
+        if on {
+            self.raw_on.insert(id);
+        } else {
+            self.raw_on.remove(&id);
+        }
+        self.send_settings(id)
+    }
+
+    /// Sends a wearer's settings to the unit; the word on it.
+    pub fn send_settings(&mut self, id: u16) -> String {
+        let config = self
+            .feed
+            .station()
+            .and_then(|st| st.wearers.get(&id))
+            .map(|w| w.config.to_config(self.raw_on.contains(&id)));
+        let frame_id = self.next_frame_id;
+        self.next_frame_id = self.next_frame_id.checked_add(1).unwrap_or(1);
+        match config.map(|c| (c.check(), c)) {
+            None => "no such wearer".to_owned(),
+            Some((Err(e), _)) => format!("Not sent: {e}"),
+            Some((Ok(()), c)) => match self.feed.send_config(id, frame_id, c) {
+                Ok(()) => "Sent; waiting for the wearer's answer".to_owned(),
+                Err(e) => format!("Not sent: {e}"),
+            },
+        }
+    }
+}

@@ -1,0 +1,56 @@
+//! Opening a log with the site it belongs to.
+
+use std::path::{Path, PathBuf};
+
+use crate::model::{Station, site::station_for};
+use crate::replay::Replay;
+use crate::sim::scenario::Scenario;
+
+/// Where the site of a log goes: `LOG.site.ron` (`X.site.ron` for `X.gz`).
+#[must_use]
+pub fn site_path(log: &Path) -> PathBuf {
+    let base = if log.extension().is_some_and(|e| e == "gz") {
+        log.with_extension("")
+    } else {
+        log.to_path_buf()
+    };
+    let mut s = base.into_os_string();
+    s.push(".site.ron");
+    s.into()
+}
+
+/// The scenario a simulated log names in its header ("simulation NAME seed N"), looked up in
+/// `assets/scenarios/` here and beside the program's sources.
+#[must_use]
+pub fn scenario_of(source: &str) -> Option<PathBuf> {
+    let name = source
+        .strip_prefix("simulation ")?
+        .split_whitespace()
+        .next()?;
+    let file = format!("{name}.ron");
+    [
+        PathBuf::from("assets/scenarios").join(&file),
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("assets/scenarios")
+            .join(&file),
+    ]
+    .into_iter()
+    .find(|p| p.exists())
+}
+
+/// Opens a log with the site it belongs to: `site` (a scenario file) if given, else the
+/// `LOG.site.ron` beside it, else the scenario its header names, else an unconfigured
+/// station.
+pub fn open_log(log: &Path, site: Option<&Path>) -> anyhow::Result<Replay> {
+    let probe = Replay::open(log, Station::default())?;
+    let beside = site_path(log);
+    let scenario = match site {
+        Some(p) => Some(Scenario::load(p)?),
+        None if beside.is_file() => Some(Scenario::load(&beside)?),
+        None => scenario_of(&probe.header.source).and_then(|p| Scenario::load(&p).ok()),
+    };
+    match scenario {
+        Some(s) => Ok(Replay::open(log, station_for(&s))?),
+        None => Ok(probe),
+    }
+}
