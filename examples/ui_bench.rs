@@ -1,8 +1,10 @@
 //! GUI frame cost, headless (logic, layout and tessellation; no GPU):
 //! `cargo run --release --example ui_bench`.
 //!
-//! On a 24 h log of 20 wearers (the `station_bench` cache, or simulated here once): the whole
-//! day's tracks shown ("whole day"), a wearer selected, 300 frames at the end of the day; then
+//! On a 24 h log of 20 wearers (the `station_bench` cache, or simulated here once): frames at
+//! 60 Hz until the corrected tracks' worker has finished the day (`fusion_catch_up_whole_day_s`
+//! from the app's opening, and those frames' times); the whole day's tracks shown ("whole
+//! day"), a wearer selected, 300 frames at the end of the day; then
 //! replay at 3600x from 07:00 for 600 frames of 16.7 ms each. Prints one JSON object with the
 //! median, p99 and max frame time of each.
 
@@ -22,7 +24,8 @@ fn stats(mut v: Vec<f64>) -> serde_json::Value {
     serde_json::json!({"median_ms": p(0.5), "p99_ms": p(0.99), "max_ms": p(1.0)})
 }
 
-fn frame(ctx: &egui::Context, app: &mut App, t: f64) -> f64 {
+/// One frame at time `t`: its cost, ms, and the delay the app asked before the next repaint.
+fn paced_frame(ctx: &egui::Context, app: &mut App, t: f64) -> (f64, std::time::Duration) {
     let input = egui::RawInput {
         screen_rect: Some(egui::Rect::from_min_size(
             egui::Pos2::ZERO,
@@ -33,9 +36,17 @@ fn frame(ctx: &egui::Context, app: &mut App, t: f64) -> f64 {
     };
     let start = Instant::now();
     let out = ctx.run_ui(input, |ui| app.ui(ui));
+    let delay = out
+        .viewport_output
+        .get(&egui::ViewportId::ROOT)
+        .map_or(std::time::Duration::ZERO, |v| v.repaint_delay);
     let prims = ctx.tessellate(out.shapes, out.pixels_per_point);
     std::hint::black_box(prims);
-    start.elapsed().as_secs_f64() * 1000.0
+    (start.elapsed().as_secs_f64() * 1000.0, delay)
+}
+
+fn frame(ctx: &egui::Context, app: &mut App, t: f64) -> f64 {
+    paced_frame(ctx, app, t).0
 }
 
 fn main() {
@@ -55,30 +66,24 @@ fn main() {
         ..Persisted::default()
     };
     let dir = std::env::temp_dir().join("pns-ui-bench");
+    // The corrected tracks start on their worker as the app opens the log; the window's
+    // frames go on meanwhile as eframe would run them: when the app asks for a repaint, and
+    // no faster than 60 Hz (vsync).
+    let catch_up = Instant::now();
     let mut app = App::new(persisted, Feed::Log(Box::new(log)), dir.join("wearers.ron"));
     app.commands.push(Command::Select(1));
     let ctx = egui::Context::default();
     let mut t = 0.0;
-    for _ in 0..5 {
-        t += 1.0 / 60.0;
-        frame(&ctx, &mut app, t);
-    }
-    // The drift correction catches up over frames, a few ms each, as in the window: run frames
-    // until it has, then measure the frames of the caught-up day.
-    let catch_up = Instant::now();
-    let mut catch_up_frames = 0;
+    let mut catch_up_frames = Vec::new();
     loop {
-        t += 1.0 / 60.0;
-        frame(&ctx, &mut app, t);
-        catch_up_frames += 1;
-        let caught_up = app
-            .session
-            .feed
-            .station()
-            .is_some_and(|st| app.session.fusion.caught_up(st));
-        if caught_up || catch_up_frames > 5000 {
+        let (ms, delay) = paced_frame(&ctx, &mut app, t);
+        catch_up_frames.push(ms);
+        if app.session.tracks_caught_up() || catch_up_frames.len() > 5000 {
             break;
         }
+        let wait = delay.as_secs_f64().max(1.0 / 60.0 - ms / 1000.0).max(0.0);
+        std::thread::sleep(std::time::Duration::from_secs_f64(wait));
+        t += (ms / 1000.0 + wait).max(1.0 / 60.0);
     }
     let fusion_catch_up_s = catch_up.elapsed().as_secs_f64();
     let mut still = Vec::new();
@@ -102,7 +107,8 @@ fn main() {
         serde_json::json!({
             "wearers": 20,
             "fusion_catch_up_whole_day_s": fusion_catch_up_s,
-            "fusion_catch_up_frames": catch_up_frames,
+            "fusion_catch_up_frames": catch_up_frames.len(),
+            "catch_up_frame": stats(catch_up_frames),
             "whole_day_tracks_frame": stats(still),
             "replay_3600x_frame": stats(playing),
         })

@@ -17,6 +17,9 @@ use crate::sim::scenario::Scenario;
 /// back in time while it keeps running.
 pub struct History {
     log: Vec<u8>,
+    mode: ApiMode,
+    /// Bytes pushed and not yet taken by [`Self::take_new`].
+    outbox: Vec<(f64, Vec<u8>)>,
     start_unix_s: f64,
     /// The station as configured at the start (replays start from it).
     initial: Station,
@@ -34,6 +37,8 @@ impl History {
         };
         Self {
             log: header.to_bytes(),
+            outbox: Vec::new(),
+            mode,
             start_unix_s,
             initial,
         }
@@ -43,6 +48,24 @@ impl History {
     pub fn push(&mut self, t_unix_s: f64, bytes: &[u8]) {
         let t_us = ((t_unix_s - self.start_unix_s) * 1e6).max(0.0).round() as u64;
         crate::record::write_record(&mut self.log, t_us, bytes);
+        self.outbox.push((t_unix_s, bytes.to_vec()));
+    }
+
+    /// The bytes pushed since the last call, with their times (Unix s).
+    pub fn take_new(&mut self) -> Vec<(f64, Vec<u8>)> {
+        std::mem::take(&mut self.outbox)
+    }
+
+    /// The API mode of its bytes.
+    #[must_use]
+    pub fn mode(&self) -> ApiMode {
+        self.mode
+    }
+
+    /// The model the history starts from.
+    #[must_use]
+    pub fn initial(&self) -> &Station {
+        &self.initial
     }
 
     /// When the history starts, Unix s.

@@ -5,6 +5,7 @@
 
 pub mod feed;
 mod open;
+pub mod tracks;
 
 use std::path::PathBuf;
 use std::time::Duration;
@@ -15,6 +16,7 @@ pub use open::{open_log, scenario_of, site_path};
 use crate::config::WearerSettings;
 use crate::model::alerts::{Alert, AlertKey};
 use crate::model::{Station, WearerConfig};
+use crate::protocol::xbee::ApiMode;
 use crate::record::journal::{Journal, JournalEntry, JournalEvent};
 
 /// The scenario the demo runs.
@@ -49,8 +51,8 @@ pub struct Session {
     /// Wearers asked to stream raw samples.
     pub raw_on: std::collections::BTreeSet<u16>,
     next_frame_id: u8,
-    /// The beacon-corrected positions of the feed.
-    pub fusion: crate::model::fusion::FusionCache,
+    /// The beacon-corrected tracks of the feed, computed on their own threads.
+    pub tracks: tracks::Tracks,
     /// The site file for a serial port (`site.ron` beside the settings).
     pub site_path: PathBuf,
     /// Where a serial port's logs and alert journal go (`logs` beside the settings).
@@ -97,13 +99,58 @@ impl Session {
             report_message: String::new(),
             raw_on: std::collections::BTreeSet::new(),
             next_frame_id: 1,
-            fusion: crate::model::fusion::FusionCache::default(),
+            tracks: tracks::Tracks::new(),
             site_problem: None,
             last_site: None,
             since_settings_check_s: 0.0,
         };
         s.reapply_settings();
+        s.restart_tracks();
         s
+    }
+
+    /// Starts the corrected tracks anew on the feed's model and settings.
+    fn restart_tracks(&mut self) {
+        match &mut self.feed {
+            Feed::Log(l) => {
+                let mode = l.replay.header.mode;
+                let end = l
+                    .replay
+                    .take_end()
+                    .unwrap_or_else(|| l.replay.station().clone());
+                self.tracks.start(end, mode);
+            }
+            Feed::Demo(d) => {
+                self.tracks
+                    .start(d.history.initial().clone(), d.history.mode());
+                for (t, b) in d.history.take_new() {
+                    self.tracks.bytes(t, b);
+                }
+            }
+            Feed::Serial(s) => {
+                self.tracks
+                    .start(s.history.initial().clone(), s.history.mode());
+                for (t, b) in s.history.take_new() {
+                    self.tracks.bytes(t, b);
+                }
+            }
+            Feed::None(_) => self.tracks.start(Station::default(), ApiMode::default()),
+        }
+        for c in self.settings.wearers.values() {
+            self.tracks.config(c.clone());
+        }
+    }
+
+    /// Hands the corrected tracks' worker what the feed received since the last time.
+    fn forward_bytes(&mut self) {
+        let history = match &mut self.feed {
+            Feed::Demo(d) => &mut d.history,
+            Feed::Serial(s) => &mut s.history,
+            Feed::Log(_) | Feed::None(_) => return,
+        };
+        for (t, b) in history.take_new() {
+            self.tracks.bytes(t, b);
+        }
     }
 
     /// What is wrong with the station's own files, in words (for the status line).
@@ -158,6 +205,9 @@ impl Session {
             self.since_settings_check_s = 0.0;
             if self.settings.reload_if_changed() {
                 self.reapply_settings();
+                for c in self.settings.wearers.values() {
+                    self.tracks.config(c.clone());
+                }
             }
         }
         match &mut self.feed {
@@ -181,22 +231,21 @@ impl Session {
         {
             b.tick(dt_s);
         }
+        self.forward_bytes();
+        self.tracks.update();
     }
 
-    /// Brings the corrected tracks up to the model, spending at most `budget`; whether they
-    /// are there.
-    pub fn sync_fusion(&mut self, budget: Option<Duration>) -> bool {
-        match self.feed.station() {
-            Some(st) => self.fusion.sync_within(st, budget),
-            None => true,
-        }
+    /// Takes in the corrected tracks computed since the last look; whether they have caught
+    /// up with everything the feed delivered.
+    pub fn tracks_caught_up(&mut self) -> bool {
+        self.tracks.update();
+        self.tracks.caught_up()
     }
 
     /// Watches a new feed: its alerts are new; a serial session journals them in `dir`.
     pub fn set_feed(&mut self, feed: Feed, journal_dir: Option<PathBuf>) {
         self.feed = feed;
         self.watch = AlertWatch::default();
-        self.fusion = crate::model::fusion::FusionCache::default();
         self.journal = None;
         self.alert_message.clear();
         if let Some(dir) = journal_dir {
@@ -206,6 +255,7 @@ impl Session {
             }
         }
         self.reapply_settings();
+        self.restart_tracks();
     }
 
     /// Switches to the built-in simulation.
@@ -426,6 +476,7 @@ impl Session {
             // New alert thresholds may make a silence due sooner than last reckoned.
             st.alerts.recheck();
         }
+        self.tracks.config(c.clone());
         match self.settings.set(c) {
             Ok(()) => format!("Applied and saved to {}", self.settings.path.display()),
             Err(e) => format!("Applied, but not saved: {e}"),

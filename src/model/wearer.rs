@@ -173,6 +173,9 @@ pub struct WearerState {
     pub raw_rate_hz: Option<u16>,
     /// What the drift correction is fed (when the site's beacons are configured).
     pub fusion_inputs: super::fusion::InputLog,
+    /// Counts the settings given by [`Self::set_config`] (views that follow the settings
+    /// compare this number, not the settings).
+    pub config_version: u64,
 }
 
 /// Seconds of raw samples kept per wearer (a calibration walk).
@@ -211,6 +214,7 @@ impl WearerState {
             raw: VecDeque::new(),
             raw_rate_hz: None,
             fusion_inputs: super::fusion::InputLog::default(),
+            config_version: 0,
         }
     }
 
@@ -362,6 +366,7 @@ impl WearerState {
     /// New settings: the whole station-side track is recomputed at once.
     pub fn set_config(&mut self, config: WearerConfig) {
         self.config = config;
+        self.config_version += 1;
         self.recompute_track();
     }
 

@@ -64,6 +64,8 @@ pub struct Replay {
     decoder: Decoder,
     /// Bytes skipped because they were damaged, and whether the tail was torn.
     pub damage: (usize, bool),
+    /// The model at the log's end, as the checkpoints' pass left it (until taken).
+    end: Option<Box<Station>>,
 }
 
 /// Reads a file whole, gunzipping it if it is gzip.
@@ -114,6 +116,7 @@ impl Replay {
             station: initial,
             decoder,
             damage,
+            end: None,
         };
         replay.build_checkpoints();
         Ok(replay)
@@ -129,8 +132,10 @@ impl Replay {
             }
             self.apply_record(i);
         }
-        // Back to the start.
+        // Back to the start, keeping the end.
         if let Some(first) = self.checkpoints.first().cloned() {
+            let end = std::mem::replace(&mut self.station, first.station.clone());
+            self.end = Some(Box::new(end));
             self.restore(first);
         }
     }
@@ -161,6 +166,12 @@ impl Replay {
             self.station.ingest(&mut self.decoder, t, bytes);
         }
         self.next_record = i + 1;
+    }
+
+    /// The model at the log's end, once (the corrected tracks' worker starts from it rather
+    /// than decoding the log again).
+    pub fn take_end(&mut self) -> Option<Station> {
+        self.end.take().map(|b| *b)
     }
 
     /// The model as of the current position.

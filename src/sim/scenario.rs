@@ -459,8 +459,14 @@ impl Scenario {
                     w.id, w.name
                 ));
             }
-            if let Err(e) = crate::config::ranges::STRIDE_M.check(w.stride_m) {
-                return Err(format!("wearer {}: stride_m: {e}", w.id));
+            let stride = crate::config::ranges::STRIDE_M;
+            if !stride.contains(w.stride_m) {
+                return Err(format!(
+                    "wearer {}: stride_m {} must be in {}",
+                    w.id,
+                    w.stride_m,
+                    stride.span()
+                ));
             }
             if !(1..=2).contains(&w.compasses.len()) {
                 return Err(format!("wearer {}: one or two compasses", w.id));

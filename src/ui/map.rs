@@ -214,7 +214,8 @@ fn map_plot(ui: &mut egui::Ui, session: &Session, view: &mut View) {
         for (k, (id, w)) in st.wearers.iter().enumerate() {
             let view = MapView {
                 since,
-                fusion: session.fusion.get(*id),
+                fusion: session.tracks.get(*id),
+                now,
                 selected: selected == Some(*id),
                 rotation_deg: st.rotation_deg,
                 show_raw,
@@ -264,7 +265,9 @@ fn floor_plan_image(
 /// What of a wearer the map draws.
 struct MapView<'a> {
     since: f64,
-    fusion: Option<&'a crate::model::fusion::Fusion>,
+    /// The time shown, Unix s.
+    now: f64,
+    fusion: Option<&'a crate::app::tracks::Corrected>,
     selected: bool,
     rotation_deg: f64,
     show_raw: bool,
@@ -362,7 +365,7 @@ fn wearer_on_map(
         draw_track(
             plot,
             &format!("track {id}"),
-            &f.track,
+            f.track_until(view.now),
             view.since,
             color,
             width,
@@ -370,8 +373,9 @@ fn wearer_on_map(
         );
         // Where a beacon pass pulled the estimate back: a ring at the corrected place and the
         // pull as a line from where the estimate was.
-        let from = f.fixes.partition_point(|x| x.t_s < view.since);
-        let marks = &f.fixes[from..];
+        let fixes = f.fixes_until(view.now);
+        let from = fixes.partition_point(|x| x.t_s < view.since);
+        let marks = &fixes[from..];
         let keep = if view.selected { 150 } else { 15 };
         let marks = &marks[marks.len().saturating_sub(keep)..];
         if !marks.is_empty() {
@@ -397,10 +401,7 @@ fn wearer_on_map(
             );
         }
     }
-    let (east, north) = corrected.map_or_else(
-        || w.position(),
-        super::super::model::fusion::Fusion::position,
-    );
+    let (east, north) = corrected.map_or_else(|| w.position(), |f| f.position_at(view.now));
     plot.points(
         Points::new(w.config.name.clone(), vec![[east, north]])
             .radius(if view.selected { 7.0 } else { 5.0 })

@@ -260,10 +260,6 @@ pub struct App {
     ports_listed_at: Option<f64>,
 }
 
-/// The share of a frame the drift correction may take to catch up; a replay at thousands of
-/// times real time sees the corrected track follow a few frames behind.
-const FUSION_BUDGET: Duration = Duration::from_millis(8);
-
 /// Loads a floor-plan image (relative paths are looked up in `assets/` here, then beside the
 /// program's sources) into a texture.
 pub fn load_floor_plan(ctx: &egui::Context, image: &str) -> Result<egui::TextureHandle, String> {
@@ -466,9 +462,9 @@ impl App {
         let fresh = self.session.watch_alerts();
         self.notify_alerts(fresh);
         self.refresh_ports(now);
-        if !self.session.sync_fusion(Some(FUSION_BUDGET)) {
-            // Catching up (a fast replay, a long jump): go on next frame.
-            ui.ctx().request_repaint();
+        if !self.session.tracks_caught_up() {
+            // The corrected tracks are being computed: show them as they come.
+            ui.ctx().request_repaint_after(Duration::from_millis(50));
         }
         panels::keys(ui, &self.session, &mut self.commands);
         egui::Panel::top("source").show(ui, |ui| {

@@ -12,6 +12,7 @@ mod protocol;
 mod recorded;
 mod replay;
 mod report;
+mod session;
 mod sim;
 mod simulate;
 mod util;

@@ -73,6 +73,8 @@ impl InputLog {
 #[derive(Clone, Debug)]
 struct Runner {
     config: crate::model::WearerConfig,
+    /// The wearer's settings version the runner follows.
+    config_version: u64,
     rotation_deg: f64,
     filter: Fusion,
     radio: RadioModel,
@@ -103,9 +105,10 @@ const CHECKPOINT_EVERY: usize = 500;
 impl Runner {
     /// A runner at the start of the log, with the station's first radio model (a survey's,
     /// or the typical one) in force.
-    fn new(config: &crate::model::WearerConfig, st: &crate::model::Station) -> Self {
+    fn new(config: &crate::model::WearerConfig, version: u64, st: &crate::model::Station) -> Self {
         Self {
             config: config.clone(),
+            config_version: version,
             rotation_deg: st.rotation_deg,
             filter: Fusion::new(config.start, u64::from(config.id)),
             radio: st.radio_history.first().map(|h| h.0).unwrap_or_default(),
@@ -123,7 +126,7 @@ impl Runner {
     fn rewind(&mut self, n: usize, st: &crate::model::Station) {
         let k = self.checkpoints.partition_point(|c| c.next <= n);
         if k == 0 {
-            *self = Self::new(&self.config, st);
+            *self = Self::new(&self.config, self.config_version, st);
             return;
         }
         self.checkpoints.truncate(k);
@@ -274,13 +277,25 @@ impl FusionCache {
         st: &crate::model::Station,
         budget: Option<std::time::Duration>,
     ) -> bool {
+        self.sync_share(st, budget, (0, 1))
+    }
+
+    /// Like [`Self::sync_within`], for the wearers whose id is `share.0` modulo `share.1`
+    /// only (one of several caches that split the wearers between threads).
+    pub fn sync_share(
+        &mut self,
+        st: &crate::model::Station,
+        budget: Option<std::time::Duration>,
+        share: (u16, u16),
+    ) -> bool {
+        let ours = |id: u16| id % share.1.max(1) == share.0;
         if !st.fusion_on() {
             self.runners.clear();
             return true;
         }
         let started = std::time::Instant::now();
         let mut done = true;
-        let ids: Vec<u16> = st.wearers.keys().copied().collect();
+        let ids: Vec<u16> = st.wearers.keys().copied().filter(|id| ours(*id)).collect();
         let n = ids.len();
         for k in 0..n {
             let id = ids[(self.turn + k) % n.max(1)];
@@ -291,10 +306,12 @@ impl FusionCache {
             let r = self
                 .runners
                 .entry(id)
-                .or_insert_with(|| Runner::new(&w.config, st));
-            if r.config != w.config || r.rotation_deg.to_bits() != st.rotation_deg.to_bits() {
+                .or_insert_with(|| Runner::new(&w.config, w.config_version, st));
+            if r.config_version != w.config_version
+                || r.rotation_deg.to_bits() != st.rotation_deg.to_bits()
+            {
                 // New settings: the whole corrected track is recomputed, as the raw one is.
-                *r = Runner::new(&w.config, st);
+                *r = Runner::new(&w.config, w.config_version, st);
             }
             if r.next > log.len() {
                 r.rewind(log.len(), st);
@@ -316,7 +333,8 @@ impl FusionCache {
                 break;
             }
         }
-        self.runners.retain(|id, _| st.wearers.contains_key(id));
+        self.runners
+            .retain(|id, _| ours(*id) && st.wearers.contains_key(id));
         done
     }
 
@@ -329,6 +347,13 @@ impl FusionCache {
                     .get(id)
                     .is_some_and(|r| r.next == w.fusion_inputs.len())
             })
+    }
+
+    /// Every wearer's filter, with the settings version it follows.
+    pub fn filters(&self) -> impl Iterator<Item = (u16, u64, &Fusion)> {
+        self.runners
+            .iter()
+            .map(|(id, r)| (*id, r.config_version, &r.filter))
     }
 
     /// A wearer's filter (its corrected track and marks), once synced.

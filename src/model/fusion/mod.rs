@@ -511,4 +511,10 @@ impl Fusion {
     pub fn position(&self) -> (f64, f64) {
         self.track.last().map_or(self.start, |&(_, e, n)| (e, n))
     }
+
+    /// The known start the filter began at, (east, north) m.
+    #[must_use]
+    pub fn start(&self) -> (f64, f64) {
+        self.start
+    }
 }

@@ -1,0 +1,380 @@
+//! The corrected tracks, computed on worker threads beside the GUI's.
+//!
+//! The worker keeps its own copy of the model, fed the very bytes the feed delivers (and the
+//! settings the user applies, in the same order), so the GUI never waits on a lock of it. Two
+//! filter threads split the wearers between them (by id) and run each filter to the newest
+//! input; after every slice of work they send what changed in each track (the points after
+//! the last one sent, and that last one, which a still wearer's correction may move) and
+//! the session applies it to its own copy, which the map draws without any lock. Filtering
+//! is causal, so the map of any time shown (a replay sought back, a look back at a live feed)
+//! draws the corrected track up to that time. Named threads, owned handle, bounded channels;
+//! dropping the handle stops the threads.
+
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Condvar, Mutex, RwLock};
+use std::time::Duration;
+
+use crossbeam_channel::{Receiver, Sender, bounded};
+
+use crate::model::fusion::{Fix, FusionCache};
+use crate::model::{Station, WearerConfig};
+use crate::protocol::Decoder;
+use crate::protocol::xbee::ApiMode;
+
+/// What the worker is told.
+enum Job {
+    /// Follow a new model: this one, as it stands, decoding further bytes in `mode`.
+    Start(Box<Station>, ApiMode),
+    /// Bytes received at a time (Unix s).
+    Bytes(f64, Vec<u8>),
+    /// New settings of a wearer.
+    Config(WearerConfig),
+}
+
+/// What changed in one wearer's corrected track.
+struct Change {
+    /// Which model the change belongs to (changes of a model since replaced are dropped).
+    epoch: u64,
+    wearer: u16,
+    /// The track anew (new settings, a new model): its start.
+    reset: Option<(f64, f64)>,
+    /// Keep this many points, then add these.
+    keep: usize,
+    points: Vec<(f64, f64, f64)>,
+    /// Marks to add.
+    fixes: Vec<Fix>,
+}
+
+/// Jobs waiting at most (a live feed sends one a read; a burst waits for the worker).
+const QUEUE: usize = 4096;
+/// Changes waiting at most for the session to take them (a few a slice).
+const CHANGES: usize = 16_384;
+/// How long a filter thread runs between looks for jobs and sending what changed.
+const SLICE: Duration = Duration::from_millis(3);
+/// Filter threads: the wearers are split between them by id (two: this machine's cores; the
+/// GUI thread needs only part of one).
+const THREADS: u16 = 2;
+
+/// The worker's state, shared by its threads.
+struct Shared {
+    /// The worker's own model, and the decoder of the bytes it is fed.
+    model: RwLock<Option<(Station, Decoder)>>,
+    /// Changes of the model: a filter thread seeing a new epoch starts its tracks anew.
+    epoch: AtomicU64,
+    /// Jobs sent, and taken in.
+    sent: AtomicU64,
+    taken: AtomicU64,
+    /// Each filter thread: every one of its filters at the newest input taken in, and what
+    /// changed sent.
+    synced: Vec<AtomicBool>,
+    /// Rung when a job was taken in (the filter threads wait on it when synced).
+    news: (Mutex<u64>, Condvar),
+    stop: AtomicBool,
+}
+
+/// One wearer's corrected track, as the session holds it.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Corrected {
+    /// Where the filter started, (east, north) m.
+    pub start: (f64, f64),
+    /// (Unix s, east, north), in time order.
+    pub track: Vec<(f64, f64, f64)>,
+    /// Where beacon passes pulled the estimate back.
+    pub fixes: Vec<Fix>,
+}
+
+impl Corrected {
+    /// The track up to `t_s` (Unix s): the filter is causal, so this is the track as it
+    /// stood then.
+    #[must_use]
+    pub fn track_until(&self, t_s: f64) -> &[(f64, f64, f64)] {
+        &self.track[..self.track.partition_point(|q| q.0 <= t_s)]
+    }
+
+    /// The marks up to `t_s` (Unix s).
+    #[must_use]
+    pub fn fixes_until(&self, t_s: f64) -> &[Fix] {
+        &self.fixes[..self.fixes.partition_point(|x| x.t_s <= t_s)]
+    }
+
+    /// The corrected position at `t_s` (Unix s).
+    #[must_use]
+    pub fn position_at(&self, t_s: f64) -> (f64, f64) {
+        self.track_until(t_s)
+            .last()
+            .map_or(self.start, |&(_, e, n)| (e, n))
+    }
+}
+
+/// The owner of the corrected-tracks worker, and the session's copy of its tracks.
+pub struct Tracks {
+    jobs: Sender<Job>,
+    changes: Receiver<Change>,
+    shared: Arc<Shared>,
+    threads: Vec<std::thread::JoinHandle<()>>,
+    /// The epoch of the newest model sent.
+    epoch: u64,
+    by_wearer: BTreeMap<u16, Corrected>,
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+impl Tracks {
+    /// Starts the worker's threads (idle until [`Self::start`]).
+    ///
+    /// # Panics
+    /// If the system cannot start a thread.
+    #[must_use]
+    pub fn new() -> Self {
+        let (jobs, rx) = bounded(QUEUE);
+        let (tx, changes) = bounded(CHANGES);
+        let shared = Arc::new(Shared {
+            model: RwLock::new(None),
+            epoch: AtomicU64::new(0),
+            sent: AtomicU64::new(0),
+            taken: AtomicU64::new(0),
+            synced: (0..THREADS).map(|_| AtomicBool::new(true)).collect(),
+            news: (Mutex::new(0), Condvar::new()),
+            stop: AtomicBool::new(false),
+        });
+        let threads = (0..THREADS)
+            .map(|k| {
+                let theirs = shared.clone();
+                let rx = (k == 0).then(|| rx.clone());
+                let tx = tx.clone();
+                std::thread::Builder::new()
+                    .name(format!("pns-tracks-{k}"))
+                    .spawn(move || work(k, rx.as_ref(), &tx, &theirs))
+                    .expect("cannot start a corrected-tracks thread")
+            })
+            .collect();
+        Self {
+            jobs,
+            changes,
+            shared,
+            threads,
+            epoch: 0,
+            by_wearer: BTreeMap::new(),
+        }
+    }
+
+    fn send(&self, job: Job) {
+        self.shared.sent.fetch_add(1, Ordering::SeqCst);
+        // Blocks only while the worker takes in a burst (it takes jobs before filtering).
+        let _ = self.jobs.send(job);
+    }
+
+    /// Follows a new model from `station` on (its tracks are computed anew).
+    pub fn start(&mut self, station: Station, mode: ApiMode) {
+        self.epoch += 1;
+        self.by_wearer.clear();
+        self.send(Job::Start(Box::new(station), mode));
+    }
+
+    /// Bytes the feed received at `t_s` (Unix s).
+    pub fn bytes(&self, t_s: f64, bytes: Vec<u8>) {
+        self.send(Job::Bytes(t_s, bytes));
+    }
+
+    /// A wearer's new settings.
+    pub fn config(&self, c: WearerConfig) {
+        self.send(Job::Config(c));
+    }
+
+    /// Takes in what the worker sent; whether anything changed.
+    pub fn update(&mut self) -> bool {
+        let mut any = false;
+        while let Ok(c) = self.changes.try_recv() {
+            if c.epoch != self.epoch {
+                continue;
+            }
+            any = true;
+            let t = self.by_wearer.entry(c.wearer).or_default();
+            if let Some(start) = c.reset {
+                *t = Corrected {
+                    start,
+                    ..Corrected::default()
+                };
+            }
+            t.track.truncate(c.keep);
+            t.track.extend(c.points);
+            t.fixes.extend(c.fixes);
+        }
+        any
+    }
+
+    /// A wearer's corrected track as far as the worker has got.
+    #[must_use]
+    pub fn get(&self, wearer: u16) -> Option<&Corrected> {
+        self.by_wearer.get(&wearer)
+    }
+
+    /// Whether every job sent has been taken in, every filter is at the newest input and
+    /// what changed has been taken in by [`Self::update`].
+    #[must_use]
+    pub fn caught_up(&self) -> bool {
+        self.shared.taken.load(Ordering::SeqCst) == self.shared.sent.load(Ordering::SeqCst)
+            && self.shared.synced.iter().all(|s| s.load(Ordering::SeqCst))
+            && self.changes.is_empty()
+    }
+}
+
+impl Default for Tracks {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Drop for Tracks {
+    fn drop(&mut self) {
+        self.shared.stop.store(true, Ordering::SeqCst);
+        self.shared.news.1.notify_all();
+        // A thread blocked on a full channel of changes is let go.
+        while self.changes.try_recv().is_ok() {}
+        for t in self.threads.drain(..) {
+            while !t.is_finished() {
+                while self.changes.try_recv().is_ok() {}
+                std::thread::sleep(Duration::from_millis(1));
+            }
+            let _ = t.join();
+        }
+    }
+}
+
+/// What a filter thread has sent of each wearer's track: its settings version, its points
+/// and marks, and its last point.
+type Sent = BTreeMap<u16, (u64, usize, usize, Option<(f64, f64, f64)>)>;
+
+/// Filter thread `k` (thread 0 also takes in the jobs): takes in every job waiting, then runs
+/// its wearers' filters a slice at a time and sends what changed; waits for news when they
+/// are at the newest input.
+fn work(k: u16, jobs: Option<&Receiver<Job>>, out: &Sender<Change>, shared: &Shared) {
+    let mut cache = FusionCache::default();
+    let mut sent = Sent::new();
+    let mut epoch = 0;
+    let mut seen = 0u64;
+    while !shared.stop.load(Ordering::SeqCst) {
+        if let Some(rx) = jobs
+            && !rx.is_empty()
+        {
+            while let Ok(job) = rx.try_recv() {
+                take(job, shared);
+            }
+            continue;
+        }
+        let synced = {
+            let model = shared
+                .model
+                .read()
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
+            let now = shared.epoch.load(Ordering::SeqCst);
+            if now != epoch {
+                epoch = now;
+                cache = FusionCache::default();
+                sent.clear();
+            }
+            let synced = match &*model {
+                Some((st, _)) => cache.sync_share(st, Some(SLICE), (k, THREADS)),
+                None => true,
+            };
+            send_changes(&cache, &mut sent, epoch, out, shared);
+            // Said while the model is held: a job taken in after this clears it.
+            shared.synced[usize::from(k)].store(synced, Ordering::SeqCst);
+            synced
+        };
+        if !synced {
+            continue;
+        }
+        if let Some(rx) = jobs {
+            if let Ok(job) = rx.recv_timeout(Duration::from_millis(50)) {
+                take(job, shared);
+            }
+        } else {
+            let (news, ring) = &shared.news;
+            let mut n = lock(news);
+            if *n == seen && !shared.stop.load(Ordering::SeqCst) {
+                n = ring
+                    .wait_timeout(n, Duration::from_millis(50))
+                    .unwrap_or_else(std::sync::PoisonError::into_inner)
+                    .0;
+            }
+            seen = *n;
+        }
+    }
+}
+
+/// Sends what changed in each track since the last time: the points after the last one
+/// sent, and that one again (a still wearer's correction moves it), and the new marks.
+fn send_changes(
+    cache: &FusionCache,
+    sent: &mut Sent,
+    epoch: u64,
+    out: &Sender<Change>,
+    shared: &Shared,
+) {
+    for (wearer, version, f) in cache.filters() {
+        let now = (
+            version,
+            f.track.len(),
+            f.fixes.len(),
+            f.track.last().copied(),
+        );
+        let was = sent.get(&wearer).copied();
+        if was == Some(now) {
+            continue;
+        }
+        let reset = was.is_none_or(|w| w.0 != version);
+        let (points, marks) = match was {
+            Some(w) if !reset => (w.1, w.2),
+            _ => (0, 0),
+        };
+        let keep = points.saturating_sub(1).min(f.track.len());
+        let change = Change {
+            epoch,
+            wearer,
+            reset: reset.then(|| f.start()),
+            keep,
+            points: f.track[keep..].to_vec(),
+            fixes: f.fixes[marks.min(f.fixes.len())..].to_vec(),
+        };
+        sent.insert(wearer, now);
+        if shared.stop.load(Ordering::SeqCst) || out.send(change).is_err() {
+            return;
+        }
+    }
+}
+
+/// Takes in one job: the model changes, every filter thread has work again.
+fn take(job: Job, shared: &Shared) {
+    {
+        let mut model = shared
+            .model
+            .write()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        match job {
+            Job::Start(st, mode) => {
+                *model = Some((*st, Decoder::new(mode)));
+                shared.epoch.fetch_add(1, Ordering::SeqCst);
+            }
+            Job::Bytes(t, b) => {
+                if let Some((st, dec)) = &mut *model {
+                    st.ingest(dec, t, &b);
+                }
+            }
+            Job::Config(c) => {
+                if let Some(w) = model.as_mut().and_then(|(st, _)| st.wearers.get_mut(&c.id)) {
+                    w.set_config(c);
+                }
+            }
+        }
+        for s in &shared.synced {
+            s.store(false, Ordering::SeqCst);
+        }
+    }
+    shared.taken.fetch_add(1, Ordering::SeqCst);
+    *lock(&shared.news.0) += 1;
+    shared.news.1.notify_all();
+}

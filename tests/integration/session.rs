@@ -1,0 +1,75 @@
+//! The application core without a window: a session opens a log, its corrected tracks are
+//! computed on their own thread and come out the same as the filter run in line; a settings
+//! change recomputes them; a demo's bytes reach the worker as they arrive.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use pns_station::app::{Feed, Session};
+use pns_station::model::fusion::FusionCache;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn settings_in(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("pns-session-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir.join("wearers.ron")
+}
+
+fn wait_for_tracks(s: &mut Session) {
+    let until = Instant::now() + Duration::from_mins(1);
+    while !s.tracks_caught_up() {
+        assert!(Instant::now() < until, "the tracks never caught up");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+/// Every wearer's corrected track on the worker, against the filter run in line on `st`.
+fn assert_same_tracks(s: &Session, st: &pns_station::model::Station) {
+    let inline = FusionCache::of(st);
+    for id in st.wearers.keys() {
+        let a = s.tracks.get(*id).expect("worker track");
+        let b = inline.get(*id).expect("inline track");
+        assert!(!b.track.is_empty(), "wearer {id} has a corrected track");
+        assert_eq!(a.track, b.track, "wearer {id}");
+        assert_eq!(a.fixes, b.fixes, "wearer {id}");
+    }
+}
+
+#[test]
+fn a_logs_corrected_tracks_come_from_the_worker_as_the_filter_gives_them() {
+    let log = root().join("sample-logs/square-walk.pnslog");
+    let mut s = Session::new(Feed::None("start".into()), settings_in("log"));
+    s.open_log(&log);
+    wait_for_tracks(&mut s);
+    let mut end = pns_station::app::open_log(&log, None).expect("open");
+    end.run_to_end();
+    assert_same_tracks(&s, end.station());
+    // A new stride: the worker recomputes that wearer's track.
+    let mut c = end.station().wearers[&1].config.clone();
+    c.stride_m = 0.8;
+    s.apply_settings(c.clone());
+    end.station_mut()
+        .wearers
+        .get_mut(&1)
+        .expect("wearer")
+        .set_config(c);
+    wait_for_tracks(&mut s);
+    assert_same_tracks(&s, end.station());
+}
+
+#[test]
+fn a_demos_bytes_reach_the_worker_as_they_arrive() {
+    let mut s = Session::new(Session::demo_feed(8.0 * 3600.0), settings_in("demo"));
+    for _ in 0..20 {
+        s.tick(1.0);
+    }
+    wait_for_tracks(&mut s);
+    let Feed::Demo(d) = &s.feed else {
+        panic!("a demo")
+    };
+    let st = d.station.clone();
+    assert_same_tracks(&s, &st);
+}
