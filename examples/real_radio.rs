@@ -179,9 +179,8 @@ fn run_seeds(
     run
 }
 
-fn main() {
-    let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/ble_tracks");
-    let devices = data.join("cnf/tetam.dev");
+/// The tracks named on the command line, or every shared one.
+fn tracks_asked(data: &std::path::Path) -> Vec<PathBuf> {
     let mut tracks: Vec<PathBuf> = std::env::args().skip(1).map(PathBuf::from).collect();
     if tracks.is_empty() {
         tracks = std::fs::read_dir(data.join("trk"))
@@ -192,6 +191,28 @@ fn main() {
             .collect();
         tracks.sort();
     }
+    tracks
+}
+
+/// The room's survey in a line.
+fn print_survey(s: &RadioSurvey) {
+    println!(
+        "survey: P0 {:.1} dBm, exponent {:.2}, sigma {:.2} dB, {:.1} % beyond 2 sigma, \
+         independent over {:.1} s, unit height {:.2} m, {} readings",
+        s.p0_dbm,
+        s.exponent,
+        s.sigma_db,
+        100.0 * s.beyond_2_sigma,
+        s.correlation_s,
+        s.unit_height_m,
+        s.readings
+    );
+}
+
+fn main() {
+    let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/ble_tracks");
+    let devices = data.join("cnf/tetam.dev");
+    let tracks = tracks_asked(&data);
     let dev = load_devices(&devices).expect("devices");
     println!(
         "| track | dead reckoning p75 (5 seeds) | RSSI-only p75: strongest, centroid, grid ML \
@@ -254,17 +275,7 @@ fn main() {
         percentile(best_rssi, 0.5)
     );
     if let Some(s) = &survey {
-        println!(
-            "survey: P0 {:.1} dBm, exponent {:.2}, sigma {:.2} dB, {:.1} % beyond 2 sigma, \
-             independent over {:.1} s, unit height {:.2} m, {} readings",
-            s.p0_dbm,
-            s.exponent,
-            s.sigma_db,
-            100.0 * s.beyond_2_sigma,
-            s.correlation_s,
-            s.unit_height_m,
-            s.readings
-        );
+        print_survey(s);
     }
     println!(
         "filter CPU {filter_cpu_s:.3} s for {walked_s:.0} s of walks: {:.2} s per wearer-day \

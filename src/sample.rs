@@ -43,36 +43,7 @@ pub fn stream(seed: u64, target_bytes: usize, mode: ApiMode) -> (Vec<u8>, Vec<Pa
         } else {
             let w = rng.below(u64::from(wearers)) as u16;
             let seq = next_seq(&mut seqs, usize::from(w));
-            let body = if roll < 900 {
-                let s = &mut steps[usize::from(w)];
-                *s += 1;
-                Body::Step(Step {
-                    step_total: *s,
-                    heading1: rng.below(3600) as u16,
-                    heading2: if w.is_multiple_of(2) {
-                        NO_HEADING
-                    } else {
-                        rng.below(3600) as u16
-                    },
-                    north_cm: rng.below(4000) as i32 - 2000,
-                    east_cm: rng.below(4000) as i32 - 2000,
-                })
-            } else if roll < 980 {
-                Body::Activity(Activity {
-                    minute: t_ms / 60_000,
-                    counts: rng.below(2500) as u32,
-                    steps: rng.below(120) as u16,
-                })
-            } else {
-                Body::Status(Status {
-                    battery_mv: 3300 + rng.below(900) as u16,
-                    flags: (w % 2) as u8,
-                    config_crc: rng.next_u64() as u32,
-                    fw_major: 1,
-                    fw_minor: 2,
-                    reserved: 0,
-                })
-            };
+            let body = wearer_body(&mut rng, roll, w, t_ms, &mut steps[usize::from(w)]);
             let inner = Message {
                 header: Header {
                     node: w + 1,
@@ -107,6 +78,39 @@ pub fn stream(seed: u64, target_bytes: usize, mode: ApiMode) -> (Vec<u8>, Vec<Pa
         }
     }
     (wire, packets)
+}
+
+/// A wearer's message body: mostly STEP, some ACTIVITY, the odd STATUS (by `roll` of 1000).
+fn wearer_body(rng: &mut Rng, roll: u64, w: u16, t_ms: u32, total: &mut u32) -> Body {
+    if roll < 900 {
+        *total += 1;
+        Body::Step(Step {
+            step_total: *total,
+            heading1: rng.below(3600) as u16,
+            heading2: if w.is_multiple_of(2) {
+                NO_HEADING
+            } else {
+                rng.below(3600) as u16
+            },
+            north_cm: rng.below(4000) as i32 - 2000,
+            east_cm: rng.below(4000) as i32 - 2000,
+        })
+    } else if roll < 980 {
+        Body::Activity(Activity {
+            minute: t_ms / 60_000,
+            counts: rng.below(2500) as u32,
+            steps: rng.below(120) as u16,
+        })
+    } else {
+        Body::Status(Status {
+            battery_mv: 3300 + rng.below(900) as u16,
+            flags: (w % 2) as u8,
+            config_crc: rng.next_u64() as u32,
+            fw_major: 1,
+            fw_minor: 2,
+            reserved: 0,
+        })
+    }
 }
 
 fn next_seq(seqs: &mut [u16], i: usize) -> u16 {

@@ -286,67 +286,7 @@ pub fn main() -> i32 {
         }
     };
     let result = match cli.command {
-        Some(Command::Decode { api_mode, file }) => decode::run(api_mode, file.as_deref()),
-        Some(Command::Steps {
-            file,
-            method,
-            rate_hz,
-            window,
-            threshold_g2,
-            units,
-        }) => measure::steps(&file, method, rate_hz, window, threshold_g2, units),
-        Some(Command::Counts {
-            file,
-            rate_hz,
-            units,
-        }) => measure::counts(&file, rate_hz, units),
-        Some(Command::CompassFit { file }) => measure::compass_fit(&file),
-        Some(Command::Record {
-            port,
-            baud,
-            api_mode,
-            out,
-            seconds,
-        }) => record::run(&port, baud, api_mode, &out, seconds),
-        Some(Command::Replay { log, summary, site }) => {
-            if summary {
-                replay::summary(&log, site.as_deref())
-            } else {
-                Err(anyhow::anyhow!(
-                    "replay without --summary opens the GUI, which is not built yet; use --summary"
-                ))
-            }
-        }
-        Some(Command::Report {
-            logs,
-            day,
-            out,
-            site,
-        }) => report::run(&logs, day.as_deref(), &out, site.as_deref()),
-        Some(c @ Command::Simulate { .. }) => simulate_command(c),
-        Some(Command::RadioFit {
-            tracks,
-            devices,
-            out,
-        }) => simulate::radio_fit(&tracks, &devices, &out),
-        Some(Command::Track {
-            file,
-            stride_m,
-            compass,
-            comp_a_deg,
-            calibration,
-            units,
-        }) => measure::track(
-            &file,
-            stride_m,
-            match compass {
-                CompassArg::Single => crate::algo::heading::CompassMode::Single,
-                CompassArg::Dual => crate::algo::heading::CompassMode::Dual,
-            },
-            comp_a_deg,
-            calibration.as_deref(),
-            units,
-        ),
+        Some(c) => run(c),
         None => parse_at(cli.at.as_deref()).and_then(|at| {
             crate::ui::run(crate::ui::Start {
                 log: cli.log,
@@ -361,5 +301,77 @@ pub fn main() -> i32 {
             eprintln!("pns-station: {e:#}");
             EXIT_USAGE
         }
+    }
+}
+
+/// Runs one command.
+fn run(command: Command) -> anyhow::Result<()> {
+    match command {
+        Command::Decode { api_mode, file } => decode::run(api_mode, file.as_deref()),
+        Command::Steps {
+            file,
+            method,
+            rate_hz,
+            window,
+            threshold_g2,
+            units,
+        } => measure::steps(&file, method, rate_hz, window, threshold_g2, units),
+        Command::Counts {
+            file,
+            rate_hz,
+            units,
+        } => measure::counts(&file, rate_hz, units),
+        Command::CompassFit { file } => measure::compass_fit(&file),
+        Command::Record {
+            port,
+            baud,
+            api_mode,
+            out,
+            seconds,
+        } => record::run(&port, baud, api_mode, &out, seconds),
+        Command::Replay { log, summary, site } => {
+            if summary {
+                replay::summary(&log, site.as_deref())
+            } else if site.is_some() {
+                Err(anyhow::anyhow!(
+                    "--site is for --summary; the GUI uses the site beside the log"
+                ))
+            } else {
+                crate::ui::run(crate::ui::Start {
+                    log: Some(log),
+                    ..crate::ui::Start::default()
+                })
+            }
+        }
+        Command::Report {
+            logs,
+            day,
+            out,
+            site,
+        } => report::run(&logs, day.as_deref(), &out, site.as_deref()),
+        c @ Command::Simulate { .. } => simulate_command(c),
+        Command::RadioFit {
+            tracks,
+            devices,
+            out,
+        } => simulate::radio_fit(&tracks, &devices, &out),
+        Command::Track {
+            file,
+            stride_m,
+            compass,
+            comp_a_deg,
+            calibration,
+            units,
+        } => measure::track(
+            &file,
+            stride_m,
+            match compass {
+                CompassArg::Single => crate::algo::heading::CompassMode::Single,
+                CompassArg::Dual => crate::algo::heading::CompassMode::Dual,
+            },
+            comp_a_deg,
+            calibration.as_deref(),
+            units,
+        ),
     }
 }

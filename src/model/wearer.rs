@@ -246,6 +246,12 @@ impl WearerState {
         self.recent.push_back((seq, t_s));
         self.count_sequence(seq);
         self.offset_s = Some(t_s - f64::from(m.header.time_ms) / 1000.0);
+        self.apply_body(t_s, m);
+        true
+    }
+
+    /// What a new (not duplicate) message says, into the wearer's state.
+    fn apply_body(&mut self, t_s: f64, m: &Message) {
         match m.body {
             Body::Step(s) => {
                 let ev = StepEvent {
@@ -291,32 +297,34 @@ impl WearerState {
                     };
                 }
             }
-            Body::Raw(r) => {
-                // Sample i was taken at device time + i/rate; place them on the receive clock.
-                let offset = self.offset_s.unwrap_or(t_s);
-                let t0 = offset + f64::from(m.header.time_ms) / 1000.0;
-                let dt = 1.0 / f64::from(r.rate_hz.max(1));
-                for (i, s) in r.samples().iter().enumerate() {
-                    let a = [
-                        f64::from(s[0]) / 1000.0,
-                        f64::from(s[1]) / 1000.0,
-                        f64::from(s[2]) / 1000.0,
-                    ];
-                    self.raw.push_back((t0 + i as f64 * dt, a));
-                }
-                self.raw_rate_hz = Some(r.rate_hz);
-                while self
-                    .raw
-                    .front()
-                    .zip(self.raw.back())
-                    .is_some_and(|(f, b)| b.0 - f.0 > RAW_KEEP_S)
-                {
-                    self.raw.pop_front();
-                }
-            }
+            Body::Raw(r) => self.add_raw(t_s, m, &r),
             Body::BeaconStatus(_) | Body::Config(_) => {}
         }
-        true
+    }
+
+    /// Raw samples, placed on the receive clock (sample i was taken at device time + i/rate),
+    /// the last [`RAW_KEEP_S`] kept.
+    fn add_raw(&mut self, t_s: f64, m: &Message, r: &crate::protocol::pns::Raw) {
+        let offset = self.offset_s.unwrap_or(t_s);
+        let t0 = offset + f64::from(m.header.time_ms) / 1000.0;
+        let dt = 1.0 / f64::from(r.rate_hz.max(1));
+        for (i, s) in r.samples().iter().enumerate() {
+            let a = [
+                f64::from(s[0]) / 1000.0,
+                f64::from(s[1]) / 1000.0,
+                f64::from(s[2]) / 1000.0,
+            ];
+            self.raw.push_back((t0 + i as f64 * dt, a));
+        }
+        self.raw_rate_hz = Some(r.rate_hz);
+        while self
+            .raw
+            .front()
+            .zip(self.raw.back())
+            .is_some_and(|(f, b)| b.0 - f.0 > RAW_KEEP_S)
+        {
+            self.raw.pop_front();
+        }
     }
 
     fn count_sequence(&mut self, seq: u16) {

@@ -71,6 +71,27 @@ pub struct Simulation {
     building: Option<[f64; 4]>,
 }
 
+impl SimWearer {
+    /// A wearer at the start of the scenario, its body seeded with `body_seed`.
+    fn new(w: &super::scenario::Wearer, body_seed: u64) -> Self {
+        let dual = w.compasses.len() == 2;
+        Self {
+            spec: w.clone(),
+            body: Physique::new(w.placement, body_seed),
+            unit: Unit::new(w.id, w.boot_time_ms, w.first_seq, w.config, dual),
+            east_m: w.start.0,
+            north_m: w.start.1,
+            heading_deg: 0.0,
+            item: 0,
+            item_until_s: 0.0,
+            path: Vec::new(),
+            next_wp: 0,
+            laps_left: 0,
+            minute_motion: Vec::new(),
+        }
+    }
+}
+
 impl Simulation {
     /// A simulation at time 0 of a validated scenario.
     #[must_use]
@@ -93,23 +114,7 @@ impl Simulation {
         let wearers: Vec<SimWearer> = scenario
             .wearers
             .iter()
-            .map(|w| {
-                let dual = w.compasses.len() == 2;
-                SimWearer {
-                    spec: w.clone(),
-                    body: Physique::new(w.placement, rng.next_u64()),
-                    unit: Unit::new(w.id, w.boot_time_ms, w.first_seq, w.config, dual),
-                    east_m: w.start.0,
-                    north_m: w.start.1,
-                    heading_deg: 0.0,
-                    item: 0,
-                    item_until_s: 0.0,
-                    path: Vec::new(),
-                    next_wp: 0,
-                    laps_left: 0,
-                    minute_motion: Vec::new(),
-                }
-            })
+            .map(|w| SimWearer::new(w, rng.next_u64()))
             .collect();
         let mut offsets: Vec<f64> = beacons
             .iter()

@@ -436,7 +436,24 @@ impl Scenario {
                 return Err(format!("beacon {}: position is not finite", b.id));
             }
         }
-        let r = &self.radio;
+        self.radio.validate()?;
+        for w in &self.wearers {
+            if !ids.insert(w.id) || !addrs.insert(w.address) {
+                return Err(format!(
+                    "wearer {} ({}): id or address used twice",
+                    w.id, w.name
+                ));
+            }
+            w.validate()?;
+        }
+        Ok(())
+    }
+}
+
+impl Radio {
+    /// The radio's rules; the first broken one is named.
+    fn validate(&self) -> Result<(), String> {
+        let r = self;
         if !(r.exponent > 0.0 && (0.0..1.0).contains(&r.loss) && r.shadowing_db >= 0.0) {
             return Err("radio: exponent must be > 0, loss in [0, 1), shadowing_db >= 0".into());
         }
@@ -452,44 +469,44 @@ impl Scenario {
                     .into(),
             );
         }
-        for w in &self.wearers {
-            if !ids.insert(w.id) || !addrs.insert(w.address) {
-                return Err(format!(
-                    "wearer {} ({}): id or address used twice",
-                    w.id, w.name
-                ));
-            }
-            let stride = crate::config::ranges::STRIDE_M;
-            if !stride.contains(w.stride_m) {
-                return Err(format!(
-                    "wearer {}: stride_m {} must be in {}",
-                    w.id,
-                    w.stride_m,
-                    stride.span()
-                ));
-            }
-            if !(1..=2).contains(&w.compasses.len()) {
-                return Err(format!("wearer {}: one or two compasses", w.id));
-            }
-            if let Err(e) = w.config.check() {
-                return Err(format!("wearer {}: config: {e}", w.id));
-            }
-            for a in &w.schedule {
-                let ok = match a {
-                    Activity::Sit { s }
-                    | Activity::Lie { s }
-                    | Activity::WalkInPlace { s }
-                    | Activity::RunInPlace { s }
-                    | Activity::TakeOff { s } => *s >= 0.0 && s.is_finite(),
-                    Activity::Walk { path, laps } => {
-                        !path.is_empty()
-                            && *laps >= 1
-                            && path.iter().all(|p| finite(p.0) && finite(p.1))
-                    }
-                };
-                if !ok {
-                    return Err(format!("wearer {}: bad schedule item {a:?}", w.id));
+        Ok(())
+    }
+}
+
+impl Wearer {
+    /// A wearer's rules (beside the uniqueness of ids and addresses); the first broken one
+    /// is named.
+    fn validate(&self) -> Result<(), String> {
+        let stride = crate::config::ranges::STRIDE_M;
+        if !stride.contains(self.stride_m) {
+            return Err(format!(
+                "wearer {}: stride_m {} must be in {}",
+                self.id,
+                self.stride_m,
+                stride.span()
+            ));
+        }
+        if !(1..=2).contains(&self.compasses.len()) {
+            return Err(format!("wearer {}: one or two compasses", self.id));
+        }
+        if let Err(e) = self.config.check() {
+            return Err(format!("wearer {}: config: {e}", self.id));
+        }
+        for a in &self.schedule {
+            let ok = match a {
+                Activity::Sit { s }
+                | Activity::Lie { s }
+                | Activity::WalkInPlace { s }
+                | Activity::RunInPlace { s }
+                | Activity::TakeOff { s } => *s >= 0.0 && s.is_finite(),
+                Activity::Walk { path, laps } => {
+                    !path.is_empty()
+                        && *laps >= 1
+                        && path.iter().all(|p| p.0.is_finite() && p.1.is_finite())
                 }
+            };
+            if !ok {
+                return Err(format!("wearer {}: bad schedule item {a:?}", self.id));
             }
         }
         Ok(())

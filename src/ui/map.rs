@@ -176,27 +176,7 @@ fn map_plot(ui: &mut egui::Ui, session: &Session, view: &mut View) {
                 [max[0] + 5.0, max[1] + 5.0],
             ));
         }
-        for (id, b) in &st.beacons {
-            let Some(c) = &b.config else { continue };
-            p.points(
-                Points::new(format!("beacon {id}"), vec![[c.east_m, c.north_m]])
-                    .shape(MarkerShape::Square)
-                    .radius(6.0)
-                    .color(Color32::DARK_GRAY),
-            );
-            let mut label = c.name.clone();
-            if let Some((rssi, _)) = selected.and_then(|w| b.rssi.get(&w)) {
-                label = format!("{label}\n{rssi} dBm");
-            }
-            p.text(
-                Text::new(
-                    format!("beacon label {id}"),
-                    PlotPoint::new(c.east_m, c.north_m + 1.2),
-                    label,
-                )
-                .color(Color32::DARK_GRAY),
-            );
-        }
+        beacons_on_map(p, st, selected);
         if let Some(truth) = truth.filter(|_| show_truth) {
             for id in st.wearers.keys() {
                 let pts: PlotPoints = truth
@@ -226,6 +206,35 @@ fn map_plot(ui: &mut egui::Ui, session: &Session, view: &mut View) {
             }
         }
     });
+}
+
+/// The beacons, named, with the RSSI at which each last heard the selected wearer.
+fn beacons_on_map(
+    p: &mut egui_plot::PlotUi<'_>,
+    st: &crate::model::Station,
+    selected: Option<u16>,
+) {
+    for (id, b) in &st.beacons {
+        let Some(c) = &b.config else { continue };
+        p.points(
+            Points::new(format!("beacon {id}"), vec![[c.east_m, c.north_m]])
+                .shape(MarkerShape::Square)
+                .radius(6.0)
+                .color(Color32::DARK_GRAY),
+        );
+        let mut label = c.name.clone();
+        if let Some((rssi, _)) = selected.and_then(|w| b.rssi.get(&w)) {
+            label = format!("{label}\n{rssi} dBm");
+        }
+        p.text(
+            Text::new(
+                format!("beacon label {id}"),
+                PlotPoint::new(c.east_m, c.north_m + 1.2),
+                label,
+            )
+            .color(Color32::DARK_GRAY),
+        );
+    }
 }
 
 /// The floor plan's texture (loaded by the app before drawing).
@@ -328,6 +337,44 @@ fn draw_track(
     }
 }
 
+/// Where beacon passes pulled the estimate back: a ring at the corrected place and the pull
+/// as a line from where the estimate was (the newest few; more for the selected wearer).
+fn marks_on_map(
+    plot: &mut egui_plot::PlotUi<'_>,
+    id: u16,
+    f: &crate::app::tracks::Corrected,
+    view: &MapView<'_>,
+    color: Color32,
+) {
+    let fixes = f.fixes_until(view.now);
+    let from = fixes.partition_point(|x| x.t_s < view.since);
+    let marks = &fixes[from..];
+    let keep = if view.selected { 150 } else { 15 };
+    let marks = &marks[marks.len().saturating_sub(keep)..];
+    if !marks.is_empty() {
+        for x in marks {
+            plot.line(
+                Line::new(
+                    format!("pull {id}"),
+                    vec![[x.from.0, x.from.1], [x.to.0, x.to.1]],
+                )
+                .color(color)
+                .width(1.0),
+            );
+        }
+        plot.points(
+            Points::new(
+                format!("beacon pass {id}"),
+                marks.iter().map(|x| [x.to.0, x.to.1]).collect::<Vec<_>>(),
+            )
+            .shape(MarkerShape::Circle)
+            .filled(false)
+            .radius(4.0)
+            .color(color),
+        );
+    }
+}
+
 fn wearer_on_map(
     plot: &mut egui_plot::PlotUi<'_>,
     index: usize,
@@ -371,35 +418,7 @@ fn wearer_on_map(
             width,
             egui_plot::LineStyle::Solid,
         );
-        // Where a beacon pass pulled the estimate back: a ring at the corrected place and the
-        // pull as a line from where the estimate was.
-        let fixes = f.fixes_until(view.now);
-        let from = fixes.partition_point(|x| x.t_s < view.since);
-        let marks = &fixes[from..];
-        let keep = if view.selected { 150 } else { 15 };
-        let marks = &marks[marks.len().saturating_sub(keep)..];
-        if !marks.is_empty() {
-            for x in marks {
-                plot.line(
-                    Line::new(
-                        format!("pull {id}"),
-                        vec![[x.from.0, x.from.1], [x.to.0, x.to.1]],
-                    )
-                    .color(color)
-                    .width(1.0),
-                );
-            }
-            plot.points(
-                Points::new(
-                    format!("beacon pass {id}"),
-                    marks.iter().map(|x| [x.to.0, x.to.1]).collect::<Vec<_>>(),
-                )
-                .shape(MarkerShape::Circle)
-                .filled(false)
-                .radius(4.0)
-                .color(color),
-            );
-        }
+        marks_on_map(plot, id, f, view, color);
     }
     let (east, north) = corrected.map_or_else(|| w.position(), |f| f.position_at(view.now));
     plot.points(

@@ -1,4 +1,5 @@
 //! The one integration-test binary: every area of the program, driven from outside.
+#![allow(clippy::too_many_lines)] // test tables and scripted walks read best whole
 
 mod alerts;
 mod algo;

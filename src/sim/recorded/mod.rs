@@ -134,6 +134,22 @@ fn step_schedule(points: &[(f64, f64, f64)], stride_m: f64) -> Vec<(f64, f64)> {
     out
 }
 
+/// Each message of the walk and who heard it, for the truth file.
+fn truth_messages(messages: &[(f64, Message)], heard: Vec<Vec<(u16, i8)>>) -> Vec<TruthMessage> {
+    messages
+        .iter()
+        .zip(heard)
+        .map(|((t, m), by)| TruthMessage {
+            t_s: *t,
+            node: m.header.node,
+            seq: m.header.seq,
+            kind: m.body.kind().name().to_owned(),
+            relayed_by: by.iter().map(|h| h.0).collect(),
+            rssi_dbm: by.iter().map(|h| h.1).collect(),
+        })
+        .collect()
+}
+
 /// Simulates a recorded walk. `beacons` gives the site the receivers make (their ids, names,
 /// addresses and positions, from [`site_beacons`]).
 #[must_use]
@@ -201,18 +217,7 @@ pub fn simulate(devices: &Devices, readings: &[Reading], opts: &Options) -> Simu
         }
     }
     frames.sort_by(|a, b| a.0.total_cmp(&b.0));
-    truth.messages = messages
-        .iter()
-        .zip(heard)
-        .map(|((t, m), by)| TruthMessage {
-            t_s: *t,
-            node: m.header.node,
-            seq: m.header.seq,
-            kind: m.body.kind().name().to_owned(),
-            relayed_by: by.iter().map(|h| h.0).collect(),
-            rssi_dbm: by.iter().map(|h| h.1).collect(),
-        })
-        .collect();
+    truth.messages = truth_messages(&messages, heard);
     truth.final_step_total.push((WEARER_ID, step_total));
     if let Some(first) = truth.track.first().copied() {
         // The walk starts where the first reading was taken.
