@@ -21,6 +21,7 @@ pub fn run(ap: u8, file: Option<&Path>) -> anyhow::Result<()> {
     };
     let name = file.map_or_else(|| "standard input".to_owned(), |p| p.display().to_string());
     let mut out = BufWriter::with_capacity(1 << 16, io::stdout().lock());
+    let mut line = Vec::with_capacity(512);
     // A pns-station log: decode the bytes of its records, in the mode it was recorded in.
     let mut head = [0u8; 8];
     let mut got = 0;
@@ -55,15 +56,15 @@ pub fn run(ap: u8, file: Option<&Path>) -> anyhow::Result<()> {
         let mut dec = Decoder::new(header.mode);
         for rec in crate::record::Records::new(&log, start) {
             dec.push(rec.bytes);
-            if !drain(&mut dec, &mut out)? {
+            if !drain(&mut dec, &mut out, &mut line)? {
                 return Ok(());
             }
         }
         dec.finish();
-        if !drain(&mut dec, &mut out)? || !flush(&mut out)? {
+        if !drain(&mut dec, &mut out, &mut line)? || !flush(&mut out)? {
             return Ok(());
         }
-        eprintln!("{}", json::counts(dec.frame_stats(), dec.message_stats()));
+        print_counts(&dec);
         return Ok(());
     }
     let mut dec = Decoder::new(mode);
@@ -82,7 +83,7 @@ pub fn run(ap: u8, file: Option<&Path>) -> anyhow::Result<()> {
         } else {
             dec.push(&buf[..n]);
         }
-        if !drain(&mut dec, &mut out)? {
+        if !drain(&mut dec, &mut out, &mut line)? {
             // The reader went away (`| head`): stop quietly, as Unix tools do.
             return Ok(());
         }
@@ -90,29 +91,40 @@ pub fn run(ap: u8, file: Option<&Path>) -> anyhow::Result<()> {
     if !flush(&mut out)? {
         return Ok(());
     }
-    eprintln!("{}", json::counts(dec.frame_stats(), dec.message_stats()));
+    print_counts(&dec);
     Ok(())
 }
 
 /// Prints every message the decoder has ready; `Ok(false)` when standard output was closed.
-fn drain(dec: &mut Decoder, out: &mut impl Write) -> anyhow::Result<bool> {
+/// `line` is the buffer each line is written in, kept from one call to the next.
+fn drain(dec: &mut Decoder, out: &mut impl Write, line: &mut Vec<u8>) -> anyhow::Result<bool> {
     while let Some(ev) = dec.next_event() {
-        if let Event::Received(r) = ev
-            && !write_line(out, &json::received(&r))?
-        {
-            return Ok(false);
+        if let Event::Received(r) = ev {
+            line.clear();
+            json::write_received(line, &r);
+            line.push(b'\n');
+            if !write_line(out, line)? {
+                return Ok(false);
+            }
         }
     }
     Ok(true)
 }
 
 /// Writes one line; `Ok(false)` when standard output was closed.
-fn write_line(out: &mut impl Write, v: &serde_json::Value) -> anyhow::Result<bool> {
-    match writeln!(out, "{v}") {
+fn write_line(out: &mut impl Write, line: &[u8]) -> anyhow::Result<bool> {
+    match out.write_all(line) {
         Ok(()) => Ok(true),
         Err(e) if e.kind() == io::ErrorKind::BrokenPipe => Ok(false),
         Err(e) => Err(e).context("cannot write standard output"),
     }
+}
+
+/// The counts object, on standard error.
+fn print_counts(dec: &Decoder) {
+    let mut line = Vec::new();
+    json::write_counts(&mut line, dec.frame_stats(), dec.message_stats());
+    eprintln!("{}", String::from_utf8_lossy(&line));
 }
 
 fn flush(out: &mut impl Write) -> anyhow::Result<bool> {
