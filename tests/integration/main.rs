@@ -7,6 +7,7 @@ mod cli_measure;
 mod corpus;
 mod fusion;
 mod gui;
+mod json_lines;
 mod link;
 mod protocol;
 mod recorded;
