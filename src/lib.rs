@@ -8,6 +8,8 @@ pub mod algo;
 pub mod app;
 pub mod cli;
 pub mod config;
+pub mod days;
+pub mod files;
 pub mod link;
 pub mod model;
 pub mod protocol;

@@ -4,7 +4,6 @@
 //!
 //! Errors say what is wrong and where: `FILE:LINE: message`.
 
-use std::io::Read as _;
 use std::path::{Path, PathBuf};
 
 use crate::algo::{STANDARD_GRAVITY, Sample};
@@ -76,16 +75,7 @@ pub fn read_text(path: &Path) -> Result<String, LoadError> {
         path: path.to_owned(),
         cause,
     };
-    let bytes = std::fs::read(path).map_err(io)?;
-    let bytes = if bytes.starts_with(&[0x1F, 0x8B]) {
-        let mut out = Vec::new();
-        flate2::read::MultiGzDecoder::new(&bytes[..])
-            .read_to_end(&mut out)
-            .map_err(io)?;
-        out
-    } else {
-        bytes
-    };
+    let bytes = crate::files::read_maybe_gz(path).map_err(io)?;
     String::from_utf8(bytes).map_err(|e| LoadError::Bad {
         path: path.to_owned(),
         line: 0,

@@ -221,7 +221,7 @@ impl Serial {
                         self.station.apply(*t, e);
                     }
                 }
-                LinkEvent::Stats(s) => self.stats = s,
+                LinkEvent::Stats(s) => self.stats = *s,
                 LinkEvent::Bytes(t, b) => self.history.push(t, &b),
                 LinkEvent::Stopped(e) => {
                     self.status = e.map_or_else(|| "stopped".into(), |e| format!("stopped: {e}"));

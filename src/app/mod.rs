@@ -376,7 +376,7 @@ impl Session {
             self.report_message = "No source to report on.".into();
             return;
         };
-        let day = crate::report::day_of(self.feed.now_unix_s());
+        let day = crate::days::day_start(self.feed.now_unix_s());
         let report = crate::report::DayReport::of(st, day);
         self.report_message = match report.write(&self.report_dir) {
             Ok(files) => format!(

@@ -24,28 +24,14 @@ pub fn run(ap: u8, file: Option<&Path>) -> anyhow::Result<()> {
     let mut line = Vec::with_capacity(512);
     // A pns-station log: decode the bytes of its records, in the mode it was recorded in.
     let mut head = [0u8; 8];
-    let mut got = 0;
-    while got < head.len() {
-        match input.read(&mut head[got..]) {
-            Ok(0) => break,
-            Ok(n) => got += n,
-            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
-            Err(e) => return Err(e).with_context(|| format!("cannot read {name}")),
-        }
-    }
-    if head[..got].starts_with(&[0x1F, 0x8B]) {
-        // Gzip: a compressed log or capture. Read it whole, then decode what it holds.
-        let mut all = head[..got].to_vec();
-        input
-            .read_to_end(&mut all)
-            .with_context(|| format!("cannot read {name}"))?;
-        let mut plain = Vec::new();
-        flate2::read::MultiGzDecoder::new(&all[..])
-            .read_to_end(&mut plain)
+    let mut got =
+        read_head(&mut input, &mut head).with_context(|| format!("cannot read {name}"))?;
+    if crate::files::is_gzip(&head[..got]) {
+        // Gzip: a compressed log or capture, decompressed as it is read.
+        let read = io::Cursor::new(head[..got].to_vec()).chain(input);
+        input = Box::new(flate2::read::MultiGzDecoder::new(read));
+        got = read_head(&mut input, &mut head)
             .with_context(|| format!("{name}: damaged gzip data"))?;
-        got = plain.len().min(head.len());
-        head[..got].copy_from_slice(&plain[..got]);
-        input = Box::new(io::Cursor::new(plain.split_off(got)));
     }
     if &head[..got] == crate::record::MAGIC {
         let mut log = head.to_vec();
@@ -133,4 +119,18 @@ fn flush(out: &mut impl Write) -> anyhow::Result<bool> {
         Err(e) if e.kind() == io::ErrorKind::BrokenPipe => Ok(false),
         Err(e) => Err(e).context("cannot write standard output"),
     }
+}
+
+/// Reads up to `head.len()` bytes (fewer only at the end of the input); how many.
+fn read_head(input: &mut dyn Read, head: &mut [u8]) -> io::Result<usize> {
+    let mut got = 0;
+    while got < head.len() {
+        match input.read(&mut head[got..]) {
+            Ok(0) => break,
+            Ok(n) => got += n,
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(got)
 }

@@ -9,11 +9,12 @@ use std::path::{Path, PathBuf};
 use anyhow::Context as _;
 use serde_json::json;
 
+use crate::days::day_start;
 use crate::model::Station;
 use crate::model::site::station_for;
 use crate::protocol::Decoder;
 use crate::record::{Records, parse_header};
-use crate::report::{DayReport, date_label, day_of};
+use crate::report::{DayReport, date_label};
 use crate::sim::scenario::Scenario;
 
 /// A progress bar on standard error, drawn only when it is a terminal.
@@ -108,7 +109,7 @@ pub fn run(
     // Read every log first: order them by start time, and know the total for the progress bar.
     let mut files = Vec::new();
     for p in logs {
-        let bytes = crate::replay::read_maybe_gz(p)
+        let bytes = crate::files::read_maybe_gz(p)
             .with_context(|| format!("cannot read {}", p.display()))?;
         let (header, start) = parse_header(&bytes)
             .with_context(|| format!("{} is not a session log", p.display()))?;
@@ -148,7 +149,7 @@ pub fn run(
     progress.finish();
     let day_start = match day {
         Some(d) => parse_day(d)?,
-        None => day_of(files[0].0 as f64 / 1e6),
+        None => day_start(files[0].0 as f64 / 1e6),
     };
     let report = DayReport::of(&station, day_start);
     let written = report

@@ -83,7 +83,7 @@ pub enum LinkEvent {
     /// The bytes of one read and its receive time (Unix s), for looking back in time.
     Bytes(f64, Vec<u8>),
     /// Counters, about once a second.
-    Stats(LinkStats),
+    Stats(Box<LinkStats>),
     /// The port went away or failed; reconnecting.
     Disconnected(String),
     /// The last event: the thread ended (with the error that ended it, if any).
@@ -315,7 +315,7 @@ impl Reader {
             }
             let elapsed = window_start.elapsed();
             if elapsed >= Duration::from_secs(1) {
-                self.emit(LinkEvent::Stats(LinkStats {
+                self.emit(LinkEvent::Stats(Box::new(LinkStats {
                     bytes_per_s: window_bytes as f64 / elapsed.as_secs_f64(),
                     frames: decoder.frame_stats().clone(),
                     last_frame_s,
@@ -323,7 +323,7 @@ impl Reader {
                     recording: recorder
                         .as_deref()
                         .and_then(|r| r.current().map(Path::to_path_buf)),
-                }));
+                })));
                 window_start = Instant::now();
                 window_bytes = 0;
             }

@@ -66,8 +66,8 @@ impl Hours {
         if self.all_day() {
             return Some((f64::NEG_INFINITY, f64::INFINITY));
         }
-        let day = (t_s / 86400.0).floor() * 86400.0;
-        [day - 86400.0, day]
+        let day = crate::days::day_start(t_s);
+        [day - crate::days::DAY_S, day]
             .into_iter()
             .map(|d| self.window_of_day(d))
             .find(|&(a, b)| a <= t_s && t_s < b)
@@ -77,7 +77,7 @@ impl Hours {
         let from = day_s + f64::from(self.from_min) * 60.0;
         let mut to = day_s + f64::from(self.to_min) * 60.0;
         if to <= from {
-            to += 86400.0;
+            to += crate::days::DAY_S;
         }
         (from, to)
     }
@@ -91,14 +91,14 @@ impl Hours {
             let due = since_s + need_s;
             return (due <= until_s).then_some(due);
         }
-        let mut day = (since_s / 86400.0).floor() * 86400.0 - 86400.0;
+        let mut day = crate::days::day_start(since_s) - crate::days::DAY_S;
         while day <= until_s {
             let (a, b) = self.window_of_day(day);
             let due = a.max(since_s) + need_s;
             if due <= b && b > since_s {
                 return (due <= until_s).then_some(due);
             }
-            day += 86400.0;
+            day += crate::days::DAY_S;
         }
         None
     }

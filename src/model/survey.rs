@@ -407,7 +407,7 @@ impl Walls {
         #[allow(clippy::case_sensitive_file_extension_comparisons)] // lower-cased above
         let occ = lower.ends_with(".occ") || lower.ends_with(".occ.gz");
         if occ {
-            let bytes = crate::replay::read_maybe_gz(&path)
+            let bytes = crate::files::read_maybe_gz(&path)
                 .map_err(|e| format!("cannot read {name}: {e}"))?;
             let text = String::from_utf8(bytes).map_err(|e| format!("{name}: not text: {e}"))?;
             return Self::from_occ(&text, &name, spec.walkable_cell);

@@ -4,6 +4,7 @@
 //!
 //! Everything here is pure: bytes in, typed values out, nothing read from a clock or a file.
 
+pub mod counters;
 pub mod json;
 pub mod pns;
 pub mod xbee;
@@ -61,47 +62,7 @@ pub enum Event {
 }
 
 /// Counters of accepted and rejected PNS messages.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
-pub struct MessageStats {
-    accepted: [u64; MessageKind::ALL.len()],
-    rejected: [u64; MessageError::ALL.len()],
-}
-
-impl MessageStats {
-    /// Messages accepted of one kind (a relay counts as a relay).
-    #[must_use]
-    pub fn accepted(&self, kind: MessageKind) -> u64 {
-        self.accepted[kind.index()]
-    }
-
-    /// Messages rejected for one reason.
-    #[must_use]
-    pub fn rejected(&self, reason: MessageError) -> u64 {
-        self.rejected[reason.index()]
-    }
-
-    /// All messages accepted.
-    #[must_use]
-    pub fn accepted_total(&self) -> u64 {
-        self.accepted.iter().sum()
-    }
-
-    /// All messages rejected.
-    #[must_use]
-    pub fn rejected_total(&self) -> u64 {
-        self.rejected.iter().sum()
-    }
-
-    /// Counts one accepted message.
-    pub fn count_accepted(&mut self, kind: MessageKind) {
-        self.accepted[kind.index()] += 1;
-    }
-
-    /// Counts one rejected message.
-    pub fn count_rejected(&mut self, reason: MessageError) {
-        self.rejected[reason.index()] += 1;
-    }
-}
+pub type MessageStats = counters::Counters<MessageKind, MessageError>;
 
 /// Serial bytes in, [`Event`]s out: framing, message validation and every counter. Rejections
 /// are counted and skipped; they never stop the stream.

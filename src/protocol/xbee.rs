@@ -122,10 +122,6 @@ impl Reject {
     pub fn is_framing(self) -> bool {
         !matches!(self, Self::ShortForType)
     }
-
-    fn index(self) -> usize {
-        self as usize
-    }
 }
 
 impl fmt::Display for Reject {
@@ -179,10 +175,6 @@ impl FrameKind {
             Self::ModemStatus => "modem_status",
             Self::Unhandled => "unhandled",
         }
-    }
-
-    fn index(self) -> usize {
-        self as usize
     }
 }
 
@@ -530,42 +522,23 @@ pub fn encode_frame_data(frame_data: &[u8], mode: ApiMode, out: &mut Vec<u8>) {
     }
 }
 
-/// Counters kept by a [`FrameDecoder`].
+/// Counters kept by a [`FrameDecoder`]: the bytes pushed in, and the frames accepted by
+/// kind and rejected by reason ([`super::counters::Counters`], read through it).
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct FrameStats {
     /// Bytes pushed in.
     pub bytes: u64,
-    /// Frames accepted, indexed like [`FrameKind::ALL`].
-    accepted: [u64; FrameKind::ALL.len()],
-    /// Frames rejected, indexed like [`Reject::ALL`].
-    rejected: [u64; Reject::ALL.len()],
+    counts: super::counters::Counters<FrameKind, Reject>,
+}
+
+impl std::ops::Deref for FrameStats {
+    type Target = super::counters::Counters<FrameKind, Reject>;
+    fn deref(&self) -> &Self::Target {
+        &self.counts
+    }
 }
 
 impl FrameStats {
-    /// Frames accepted of one kind.
-    #[must_use]
-    pub fn accepted(&self, kind: FrameKind) -> u64 {
-        self.accepted[kind.index()]
-    }
-
-    /// Candidates or frames rejected for one reason.
-    #[must_use]
-    pub fn rejected(&self, reason: Reject) -> u64 {
-        self.rejected[reason.index()]
-    }
-
-    /// All frames accepted.
-    #[must_use]
-    pub fn accepted_total(&self) -> u64 {
-        self.accepted.iter().sum()
-    }
-
-    /// All rejections, framing and short-for-type alike.
-    #[must_use]
-    pub fn rejected_total(&self) -> u64 {
-        self.rejected.iter().sum()
-    }
-
     /// Rejected candidates only (what the framing corpus counts).
     #[must_use]
     pub fn rejected_candidates(&self) -> u64 {
@@ -579,12 +552,7 @@ impl FrameStats {
     /// Adds `other` into `self`.
     pub fn add(&mut self, other: &Self) {
         self.bytes += other.bytes;
-        for (a, b) in self.accepted.iter_mut().zip(other.accepted) {
-            *a += b;
-        }
-        for (a, b) in self.rejected.iter_mut().zip(other.rejected) {
-            *a += b;
-        }
+        self.counts.add(&other.counts);
     }
 }
 
@@ -726,7 +694,7 @@ impl FrameDecoder {
             Step::Reject(reason, resume) => {
                 self.scan = Scan::default();
                 self.pos = resume;
-                self.stats.rejected[reason.index()] += 1;
+                self.stats.counts.count_rejected(reason);
                 Some(Err(reason))
             }
             Step::Good { start, end, next } => {
@@ -739,11 +707,11 @@ impl FrameDecoder {
                 let data = src.get(start..end).unwrap_or_default();
                 Some(match Frame::parse(data) {
                     Ok(frame) => {
-                        self.stats.accepted[frame.kind().index()] += 1;
+                        self.stats.counts.count_accepted(frame.kind());
                         Ok(frame)
                     }
                     Err(reason) => {
-                        self.stats.rejected[reason.index()] += 1;
+                        self.stats.counts.count_rejected(reason);
                         Err(reason)
                     }
                 })

@@ -5,7 +5,6 @@
 //! [`CHECKPOINT_S`] of log time. Seeking restores the checkpoint at or before the target and
 //! replays the records up to it, so the model at time t is the same however t was reached.
 
-use std::io::Read as _;
 use std::path::Path;
 
 use crate::model::Station;
@@ -68,17 +67,7 @@ pub struct Replay {
     end: Option<Box<Station>>,
 }
 
-/// Reads a file whole, gunzipping it if it is gzip.
-pub fn read_maybe_gz(path: &Path) -> std::io::Result<Vec<u8>> {
-    let bytes = std::fs::read(path)?;
-    if bytes.starts_with(&[0x1F, 0x8B]) {
-        let mut out = Vec::with_capacity(bytes.len() * 4);
-        flate2::read::MultiGzDecoder::new(&bytes[..]).read_to_end(&mut out)?;
-        Ok(out)
-    } else {
-        Ok(bytes)
-    }
-}
+use crate::files::read_maybe_gz;
 
 impl Replay {
     /// Opens and indexes a log; `initial` is the station as configured before any byte.

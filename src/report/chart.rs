@@ -202,7 +202,7 @@ fn row(canvas: &mut Canvas<'_>, report: &DayReport, w: &WearerDay, row_y: u32) {
     canvas.rect(LEFT, base, DAY_MIN as u32, 1, INK);
     // Alerts: a red bar over the time each lasted (to the day's end if it goes on), and a
     // tick where it was raised.
-    let day_end = report.day_start_s + 86_400.0;
+    let day_end = report.day_start_s + crate::days::DAY_S;
     let mut label_end = [0.0f32; 2];
     for (_, a) in report
         .alerts

@@ -66,12 +66,6 @@ pub struct DayReport {
     pub alerts: Vec<(String, Alert)>,
 }
 
-/// Midnight UTC of the day containing `t_s`.
-#[must_use]
-pub fn day_of(t_s: f64) -> f64 {
-    (t_s / 86_400.0).floor() * 86_400.0
-}
-
 /// "2026-03-02".
 #[must_use]
 pub fn date_label(day_start_s: f64) -> String {
@@ -85,7 +79,7 @@ impl DayReport {
     /// The report of the UTC day starting at `day_start_s`.
     #[must_use]
     pub fn of(st: &Station, day_start_s: f64) -> Self {
-        let end = day_start_s + 86_400.0;
+        let end = day_start_s + crate::days::DAY_S;
         let first_min = (day_start_s / 60.0).floor() as i64;
         let wearers = st
             .wearers
@@ -211,7 +205,7 @@ impl DayReport {
         let mut out = String::from("raised_utc,who,kind,cleared_utc,acknowledged_utc,detail\n");
         let stamp = |t: Option<f64>| {
             t.map_or_else(String::new, |t| {
-                format!("{} {}", date_label(day_of(t)), hhmm(t))
+                format!("{} {}", date_label(crate::days::day_start(t)), hhmm(t))
             })
         };
         for (who, a) in &self.alerts {

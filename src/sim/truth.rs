@@ -97,7 +97,7 @@ impl Truth {
 impl Truth {
     /// Reads a truth file (plain or gzip JSON).
     pub fn load(path: &std::path::Path) -> Result<Self, String> {
-        let bytes = crate::replay::read_maybe_gz(path)
+        let bytes = crate::files::read_maybe_gz(path)
             .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
         serde_json::from_slice(&bytes).map_err(|e| format!("{}: {e}", path.display()))
     }

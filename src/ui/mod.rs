@@ -542,7 +542,7 @@ fn first_source(start: &Start, persisted: &mut Persisted) -> anyhow::Result<Feed
     if let Some(p) = &start.log {
         let mut log = crate::app::Log::open(p).map_err(|e| anyhow::anyhow!("{e:#}"))?;
         if let Some(at) = start.at_s {
-            let day = (log.replay.span_s().0 / 86_400.0).floor() * 86_400.0;
+            let day = crate::days::day_start(log.replay.span_s().0);
             log.seek(day + at);
         }
         persisted.source = SourceKind::Log;
@@ -565,7 +565,7 @@ fn first_source(start: &Start, persisted: &mut Persisted) -> anyhow::Result<Feed
 pub fn run(start: Start) -> anyhow::Result<()> {
     if let Some(p) = &start.log {
         // Fail on the command line, before any window, if the log cannot be read.
-        crate::replay::read_maybe_gz(p)
+        crate::files::read_maybe_gz(p)
             .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", p.display()))?;
     }
     let options = eframe::NativeOptions {

@@ -37,9 +37,7 @@ fn clock(t_unix_s: f64) -> String {
         .map_or_else(|| "--:--:--".into(), |d| d.format("%H:%M:%S").to_string())
 }
 
-pub(super) fn day_start(t_unix_s: f64) -> f64 {
-    (t_unix_s / 86_400.0).floor() * 86_400.0
-}
+pub(super) use crate::days::day_start;
 
 /// The level of the wearer's latest minute.
 fn current_level(w: &WearerState, now: f64) -> Option<Level> {

@@ -56,7 +56,7 @@ fn replay_ends_in_the_state_reached_live() {
 #[test]
 fn seeking_gives_the_same_model_as_playing() {
     let s = scenario("care-home-day");
-    let log = pns_station::replay::read_maybe_gz(
+    let log = pns_station::files::read_maybe_gz(
         &PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("sample-logs/care-home-day.pnslog.gz"),
     )
     .expect("sample log");

@@ -134,7 +134,7 @@ pub fn load_devices(path: &Path) -> Result<Devices, String> {
 pub fn load_track(path: &Path, devices: &Devices) -> Result<(Vec<Reading>, Vec<String>), String> {
     let name = path.display();
     let bytes =
-        crate::replay::read_maybe_gz(path).map_err(|e| format!("cannot read {name}: {e}"))?;
+        crate::files::read_maybe_gz(path).map_err(|e| format!("cannot read {name}: {e}"))?;
     let text = String::from_utf8(bytes).map_err(|e| format!("{name}: not text: {e}"))?;
     let mut out = Vec::new();
     let mut notes = Vec::new();
