@@ -6,14 +6,20 @@
 //! * [`heading`]: compass compensation (eqs. 5 and 6) and the five-coefficient deviation fit;
 //! * [`stride`]: stride length and the paper's age-and-sex suggestions;
 //! * [`track`]: dead reckoning (eqs. 3 and 4) in the frames of protocol.md §4;
-//! * [`resample`]: jittery timestamps onto a fixed rate.
+//! * [`resample`]: jittery timestamps onto a fixed rate;
+//! * [`fusion`]: the beacon-assisted drift correction (a particle filter) and its radio model;
+//! * [`walls`]: a site's walkable cells, which the drift correction keeps its steps to;
+//! * [`solve`]: the small linear solver the radio fits use.
 
 pub mod counts;
+pub mod fusion;
 pub mod heading;
 pub mod resample;
+pub mod solve;
 pub mod steps;
 pub mod stride;
 pub mod track;
+pub mod walls;
 
 /// Standard gravity, m/s², for converting m/s² recordings to g.
 pub const STANDARD_GRAVITY: f64 = 9.806_65;

@@ -50,8 +50,9 @@ struct Change {
 const QUEUE: usize = 4096;
 /// Changes waiting at most for the session to take them (a few a slice).
 const CHANGES: usize = 16_384;
-/// How long a filter thread runs between looks for jobs and sending what changed.
-const SLICE: Duration = Duration::from_millis(3);
+/// Inputs a filter thread runs between looks for jobs and sending what changed (a few
+/// milliseconds' work: a STEP moves 200 particles, a reading weighs them).
+const SLICE: usize = 1000;
 /// Filter threads: the wearers are split between them by id (two: this machine's cores; the
 /// GUI thread needs only part of one).
 const THREADS: u16 = 2;

@@ -181,7 +181,7 @@ pub fn fit(readings: &[SurveyReading], beacons: &[String]) -> Option<RadioSurvey
             normal[i][i] = 1.0;
         }
     }
-    let sol = solve(normal)?;
+    let sol = crate::algo::solve::solve(normal)?;
     let exponent = sol[nb];
     let heard: Vec<usize> = (0..nb).filter(|&i| count[i] > 0).collect();
     let p0 = heard.iter().map(|&i| sol[i]).sum::<f64>() / heard.len() as f64;
@@ -303,44 +303,7 @@ const MAX_LAG_S: f64 = 20.0;
 /// Correlations below this are taken as none (the estimate's own noise).
 const CORRELATION_FLOOR: f64 = 0.05;
 
-/// Solves the augmented system `a` (n rows of n + 1) by Gaussian elimination with partial
-/// pivoting; `None` when singular.
-pub(crate) fn solve(mut a: Vec<Vec<f64>>) -> Option<Vec<f64>> {
-    let n = a.len();
-    for c in 0..n {
-        let p = (c..n).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
-        if a[p][c].abs() < 1e-9 {
-            return None;
-        }
-        a.swap(c, p);
-        let pivot = a[c].clone();
-        for (r, row) in a.iter_mut().enumerate() {
-            if r == c {
-                continue;
-            }
-            let f = row[c] / pivot[c];
-            if f != 0.0 {
-                for (v, pv) in row.iter_mut().zip(&pivot).skip(c) {
-                    *v -= f * pv;
-                }
-            }
-        }
-    }
-    Some((0..n).map(|i| a[i][n] / a[i][i]).collect())
-}
-
-/// A site's walls: which places a person can stand on, on a grid.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Walls {
-    /// The grid's lower-left corner, (east, north) m.
-    pub origin: (f64, f64),
-    /// Cell size, m.
-    pub cell_m: f64,
-    /// Cells across (east) and up (north).
-    pub size: (usize, usize),
-    /// Walkable cells, row by row from the south.
-    walkable: Vec<bool>,
-}
+pub use crate::algo::walls::Walls;
 
 /// Where a site's walls come from, in a site file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -367,37 +330,6 @@ fn one() -> u8 {
 }
 
 impl Walls {
-    /// Whether a person can stand at (east, north). Outside the grid nothing is known: yes
-    /// (the building's outline is the drift correction's other constraint).
-    #[must_use]
-    pub fn walkable(&self, e: f64, n: f64) -> bool {
-        let i = (e - self.origin.0) / self.cell_m;
-        let j = (n - self.origin.1) / self.cell_m;
-        if !(i >= 0.0 && j >= 0.0) {
-            return true;
-        }
-        let (i, j) = (i as usize, j as usize);
-        i >= self.size.0 || j >= self.size.1 || self.walkable[j * self.size.0 + i]
-    }
-
-    /// Whether the straight move from `a` to `b` goes through a wall, looked at every half
-    /// cell.
-    #[must_use]
-    pub fn blocked(&self, from: (f64, f64), to: (f64, f64)) -> bool {
-        let len = (to.0 - from.0).hypot(to.1 - from.1);
-        let looks = (len / (0.5 * self.cell_m)).ceil().clamp(1.0, 200.0) as usize;
-        (1..=looks).any(|k| {
-            let f = k as f64 / looks as f64;
-            !self.walkable(from.0 + f * (to.0 - from.0), from.1 + f * (to.1 - from.1))
-        })
-    }
-
-    /// Share of the grid that is walkable.
-    #[must_use]
-    pub fn walkable_share(&self) -> f64 {
-        self.walkable.iter().filter(|&&w| w).count() as f64 / self.walkable.len().max(1) as f64
-    }
-
     /// Reads walls as a site file gives them; errors name the file and line.
     pub fn load(spec: &WallsSpec) -> Result<Self, String> {
         let path = crate::model::site::find_asset(&spec.file)
@@ -425,72 +357,6 @@ impl Walls {
             let row_from_south = h - 1 - y as usize;
             walkable[row_from_south * w + x as usize] = p.0[0] >= 128;
         }
-        Ok(Self {
-            origin: spec.origin,
-            cell_m: m_per_px,
-            size: (w, h),
-            walkable,
-        })
-    }
-
-    /// Parses an occupancy grid: a header `[[x0, y0], [x1, y1]]::cell_m`, then a line
-    /// `[x, y]::0|1` per cell (`walkable_cell` marks a walkable one), `x, y` the cell's
-    /// lower-left corner. Cells the file does not list are walls.
-    pub fn from_occ(text: &str, name: &str, walkable_cell: u8) -> Result<Self, String> {
-        let mut lines = text
-            .lines()
-            .enumerate()
-            .filter(|(_, l)| !l.trim().is_empty());
-        let (_, header) = lines
-            .next()
-            .ok_or_else(|| format!("{name}: empty occupancy grid"))?;
-        let nums = |s: &str| -> Option<Vec<f64>> {
-            s.split(|c: char| c == '[' || c == ']' || c == ',' || c.is_whitespace())
-                .filter(|p| !p.is_empty())
-                .map(|p| p.parse::<f64>().ok().filter(|v| v.is_finite()))
-                .collect()
-        };
-        let bad_header = || format!("{name}:1: the header is not `[[x0, y0], [x1, y1]]::cell_m`");
-        let (lim, cell) = header.split_once("::").ok_or_else(bad_header)?;
-        let lim = nums(lim).ok_or_else(bad_header)?;
-        let cell: f64 = cell.trim().parse().map_err(|_| bad_header())?;
-        let [x0, y0, x1, y1] = lim[..] else {
-            return Err(bad_header());
-        };
-        if !(cell > 0.0 && x1 > x0 && y1 > y0 && (x1 - x0) / cell < 1e5 && (y1 - y0) / cell < 1e5) {
-            return Err(bad_header());
-        }
-        // Cells start at x0 + k·cell; the last may start at or past x1 (a grid rounded up).
-        let cols = ((x1 - x0) / cell).ceil() as usize + 1;
-        let rows = ((y1 - y0) / cell).ceil() as usize + 1;
-        let mut walkable = vec![false; cols * rows];
-        for (i, line) in lines {
-            let bad = || format!("{name}:{}: not `[x, y]::0|1`", i + 1);
-            let (xy, v) = line.split_once("::").ok_or_else(bad)?;
-            let xy = nums(xy).ok_or_else(bad)?;
-            let [x, y] = xy[..] else {
-                return Err(bad());
-            };
-            let v = match v.trim() {
-                "1" => walkable_cell == 1,
-                "0" => walkable_cell == 0,
-                _ => return Err(bad()),
-            };
-            let ci = ((x - x0) / cell).round();
-            let cj = ((y - y0) / cell).round();
-            if ci < 0.0 || cj < 0.0 || ci as usize >= cols || cj as usize >= rows {
-                return Err(format!(
-                    "{name}:{}: cell [{x}, {y}] is outside the grid",
-                    i + 1
-                ));
-            }
-            walkable[cj as usize * cols + ci as usize] = v;
-        }
-        Ok(Self {
-            origin: (x0, y0),
-            cell_m: cell,
-            size: (cols, rows),
-            walkable,
-        })
+        Ok(Self::from_cells(spec.origin, m_per_px, (w, h), walkable))
     }
 }

@@ -6,11 +6,12 @@ mod map;
 mod panels;
 mod settings;
 
+pub use settings::SettingsForm;
+
 use std::path::PathBuf;
 use std::time::Duration;
 
 pub use crate::app::{DEMO_SCENARIO, DEMO_START_S, Feed, Session, alert_text};
-use crate::config::ranges;
 use crate::model::WearerConfig;
 
 /// The kind of source, as persisted.
@@ -114,115 +115,6 @@ pub enum Command {
     RefreshPorts,
     /// Back to the live picture.
     Live,
-}
-
-/// The settings being edited for a wearer, as text, validated on Apply.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct SettingsForm {
-    /// Which wearer.
-    pub wearer: u16,
-    /// Name.
-    pub name: String,
-    /// Stride, m.
-    pub stride_m: String,
-    /// Threshold, g².
-    pub threshold_g2: String,
-    /// Window, samples.
-    pub window: String,
-    /// Dual compass.
-    pub dual: bool,
-    /// Compensation A, degrees.
-    pub comp_a_deg: String,
-    /// Walking cut point.
-    pub cut_walking: String,
-    /// Running cut point.
-    pub cut_running: String,
-    /// Age, for the stride suggestion.
-    pub age: String,
-    /// Female, for the stride suggestion.
-    pub female: bool,
-    /// The last message (error or "saved to …").
-    pub message: String,
-    /// Calibration walk: the steps the wearer walked.
-    pub walked_steps: String,
-    /// A compass calibration file (what `compass-fit` printed, or its CSV input).
-    pub calibration_file: String,
-    /// The five-coefficient curve loaded from it.
-    pub fitted: Option<crate::algo::heading::Deviation>,
-}
-
-impl SettingsForm {
-    /// A form showing a wearer's settings.
-    #[must_use]
-    pub fn of(c: &WearerConfig) -> Self {
-        Self {
-            wearer: c.id,
-            name: c.name.clone(),
-            stride_m: format!("{:.3}", c.stride_m),
-            threshold_g2: format!("{:.2}", c.threshold_g2),
-            window: c.window.to_string(),
-            dual: c.compass == crate::algo::heading::CompassMode::Dual,
-            comp_a_deg: match c.compensation {
-                crate::algo::heading::Compensation::PaperA(a) => format!("{a:.1}"),
-                crate::algo::heading::Compensation::Fitted(_) => "fitted".into(),
-            },
-            cut_walking: c.cut_points.walking.to_string(),
-            cut_running: c.cut_points.running.to_string(),
-            age: String::new(),
-            female: false,
-            message: String::new(),
-            walked_steps: String::new(),
-            calibration_file: String::new(),
-            fitted: match c.compensation {
-                crate::algo::heading::Compensation::Fitted(d) => Some(d),
-                crate::algo::heading::Compensation::PaperA(_) => None,
-            },
-        }
-    }
-
-    /// Validates the form into settings based on `base`; the error names the field.
-    pub fn validate(&self, base: &WearerConfig) -> Result<WearerConfig, String> {
-        let num = |s: &str, what: &str| -> Result<f64, String> {
-            s.trim()
-                .parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| format!("{what}: {s:?} is not a number"))
-        };
-        let mut c = base.clone();
-        let name = self.name.trim();
-        if name.is_empty() || name.len() > 60 {
-            return Err("Name: 1 to 60 characters".into());
-        }
-        name.clone_into(&mut c.name);
-        c.stride_m = ranges::STRIDE_M.check(num(&self.stride_m, "Stride")?)?;
-        c.threshold_g2 = ranges::THRESHOLD_G2.check(num(&self.threshold_g2, "Step threshold")?)?;
-        c.window = ranges::WINDOW.check(num(&self.window, "Window")?)? as u8;
-        c.compass = if self.dual {
-            crate::algo::heading::CompassMode::Dual
-        } else {
-            crate::algo::heading::CompassMode::Single
-        };
-        if self.comp_a_deg.trim() == "fitted" {
-            if let Some(d) = self.fitted {
-                c.compensation = crate::algo::heading::Compensation::Fitted(d);
-            }
-        } else {
-            let a = ranges::COMP_A_DEG.check(num(&self.comp_a_deg, "Compensation A")?)?;
-            c.compensation = crate::algo::heading::Compensation::PaperA(a);
-        }
-        let walking = num(&self.cut_walking, "Walking cut point")?;
-        let running = num(&self.cut_running, "Running cut point")?;
-        let cuts = crate::algo::counts::CutPoints {
-            walking: ranges::CUT_POINT.check(walking)? as u32,
-            running: ranges::CUT_POINT.check(running)? as u32,
-        };
-        if !cuts.is_valid() {
-            return Err("Cut points: walking must be below running".into());
-        }
-        c.cut_points = cuts;
-        Ok(c)
-    }
 }
 
 /// What the window shows beside the session: choices, fields being typed, textures. The

@@ -9,6 +9,7 @@ mod corpus;
 mod fusion;
 mod gui;
 mod json_lines;
+mod layers;
 mod link;
 mod protocol;
 mod recorded;

@@ -30,15 +30,14 @@
 //! **Marks**: when a relay at proximity strength moves the estimate by [`FIX_MIN_M`] or more,
 //! that pull is kept as a [`Fix`], drawn on the map.
 //!
-//! The filter runs as a view over the inputs the station model logs ([`cache`]).
+//! Pure: no clock, no station; the model feeds it (`model::fusion` runs it as a view over the
+//! inputs the station logs).
 //! Deterministic: the filter's randomness is seeded from the wearer's id, so a replay or a
 //! seek gives the very same corrected track. Measured in `docs/accuracy.md`
 //! (`cargo run --release --example drift`, `--example real_radio`).
 
-mod cache;
 pub mod radio;
 
-pub use cache::{FusionCache, Input, InputLog, MAX_BRIDGED_STEPS, missed_steps};
 pub use radio::{
     BeaconOffsets, BeaconRadio, NU, RadioCalibration, RadioModel, UNCENSORED_SHARE, UNIT_HEIGHT_M,
     normal_cdf,
@@ -185,7 +184,8 @@ pub struct Fusion {
 
 impl Fusion {
     /// A copy without the track and marks (for a checkpoint).
-    fn clone_core(&self) -> Self {
+    #[must_use]
+    pub fn clone_core(&self) -> Self {
         Self {
             particles: self.particles.clone(),
             rng: self.rng.clone(),
@@ -289,7 +289,7 @@ impl Fusion {
         t_s: f64,
         stride_m: f64,
         map_heading_deg: f64,
-        walls: Option<&crate::model::survey::Walls>,
+        walls: Option<&crate::algo::walls::Walls>,
     ) {
         let bounds = self.bounds;
         let inside = |e: f64, n: f64| {

@@ -229,7 +229,7 @@ impl RadioCalibration {
             normal[i][unknowns] += p.n * mean;
             normal[j][unknowns] += p.n * x * mean;
         }
-        let sol = crate::model::survey::solve(normal)?;
+        let sol = crate::algo::solve::solve(normal)?;
         let exponent = sol[nb];
         let p0 = sol[..nb].iter().sum::<f64>() / nb as f64;
         let (mut sq, mut count) = (0.0, 0.0);

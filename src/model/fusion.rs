@@ -2,7 +2,7 @@
 //! per wearer, a runner per wearer with checkpoints to rewind to, and the [`FusionCache`] that
 //! keeps every wearer's filter in step with the station.
 
-use super::{Fusion, RadioModel};
+pub use crate::algo::fusion::*;
 
 /// What the filter is fed, as the station model logs it per wearer (the model itself only
 /// appends: the filter runs as a view, [`FusionCache`], so decoding and replay stay as fast as
@@ -80,7 +80,7 @@ struct Runner {
     radio: RadioModel,
     /// The beacons' offsets fitted at the wearers' starts (dB, and the readings behind), in
     /// force.
-    start_offsets: std::sync::Arc<super::BeaconOffsets>,
+    start_offsets: std::sync::Arc<BeaconOffsets>,
     next: usize,
     checkpoints: Vec<Checkpoint>,
 }
@@ -91,7 +91,7 @@ struct Checkpoint {
     /// The filter without its track and marks...
     filter: Fusion,
     radio: RadioModel,
-    start_offsets: std::sync::Arc<super::BeaconOffsets>,
+    start_offsets: std::sync::Arc<BeaconOffsets>,
     /// ...which are kept as their lengths and the track's last point (later corrections may
     /// move that point).
     track_len: usize,
@@ -259,24 +259,17 @@ pub struct FusionCache {
     turn: usize,
 }
 
-/// Inputs run between looks at the clock in a budgeted sync.
-const SLICE: usize = 200;
-
 impl FusionCache {
     /// Brings every wearer's filter to the station's state.
     pub fn sync(&mut self, st: &crate::model::Station) {
         self.sync_within(st, None);
     }
 
-    /// Like [`Self::sync`], but stops once `budget` is spent (a GUI frame replaying at
-    /// thousands of times real time); the next call goes on where this one stopped, starting
-    /// with the wearer after the last one served, so every wearer catches up. Returns whether
-    /// every wearer is up to date.
-    pub fn sync_within(
-        &mut self,
-        st: &crate::model::Station,
-        budget: Option<std::time::Duration>,
-    ) -> bool {
+    /// Like [`Self::sync`], but stops after about `budget` inputs (a worker that looks for
+    /// news between slices); the next call goes on where this one stopped, starting with the
+    /// wearer after the last one served, so every wearer catches up. Returns whether every
+    /// wearer is up to date. (No clock: the caller sizes the slice.)
+    pub fn sync_within(&mut self, st: &crate::model::Station, budget: Option<usize>) -> bool {
         self.sync_share(st, budget, (0, 1))
     }
 
@@ -285,7 +278,7 @@ impl FusionCache {
     pub fn sync_share(
         &mut self,
         st: &crate::model::Station,
-        budget: Option<std::time::Duration>,
+        budget: Option<usize>,
         share: (u16, u16),
     ) -> bool {
         let ours = |id: u16| id % share.1.max(1) == share.0;
@@ -293,7 +286,7 @@ impl FusionCache {
             self.runners.clear();
             return true;
         }
-        let started = std::time::Instant::now();
+        let mut left = budget.unwrap_or(usize::MAX);
         let mut done = true;
         let ids: Vec<u16> = st.wearers.keys().copied().filter(|id| ours(*id)).collect();
         let n = ids.len();
@@ -316,20 +309,12 @@ impl FusionCache {
             if r.next > log.len() {
                 r.rewind(log.len(), st);
             }
-            match budget {
-                None => r.run(w, log, st, usize::MAX),
-                Some(b) => {
-                    while r.next < log.len() {
-                        if started.elapsed() >= b {
-                            done = false;
-                            self.turn = (self.turn + k) % n.max(1);
-                            break;
-                        }
-                        r.run(w, log, st, r.next + SLICE);
-                    }
-                }
-            }
-            if !done {
+            let before = r.next;
+            r.run(w, log, st, r.next.saturating_add(left));
+            left -= (r.next - before).min(left);
+            if r.next < log.len() {
+                done = false;
+                self.turn = (self.turn + k) % n.max(1);
                 break;
             }
         }

@@ -1,0 +1,124 @@
+//! A site's walls as the drift correction sees them: a grid of walkable cells, and whether a
+//! step goes through a wall. (Reading them from a site's files is the model's: `survey`.)
+
+/// A site's walls: which places a person can stand on, on a grid.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Walls {
+    /// The grid's lower-left corner, (east, north) m.
+    pub origin: (f64, f64),
+    /// Cell size, m.
+    pub cell_m: f64,
+    /// Cells across (east) and up (north).
+    pub size: (usize, usize),
+    /// Walkable cells, row by row from the south.
+    walkable: Vec<bool>,
+}
+
+impl Walls {
+    /// Whether a person can stand at (east, north). Outside the grid nothing is known: yes
+    /// (the building's outline is the drift correction's other constraint).
+    #[must_use]
+    pub fn walkable(&self, e: f64, n: f64) -> bool {
+        let i = (e - self.origin.0) / self.cell_m;
+        let j = (n - self.origin.1) / self.cell_m;
+        if !(i >= 0.0 && j >= 0.0) {
+            return true;
+        }
+        let (i, j) = (i as usize, j as usize);
+        i >= self.size.0 || j >= self.size.1 || self.walkable[j * self.size.0 + i]
+    }
+
+    /// Whether the straight move from `a` to `b` goes through a wall, looked at every half
+    /// cell.
+    #[must_use]
+    pub fn blocked(&self, from: (f64, f64), to: (f64, f64)) -> bool {
+        let len = (to.0 - from.0).hypot(to.1 - from.1);
+        let looks = (len / (0.5 * self.cell_m)).ceil().clamp(1.0, 200.0) as usize;
+        (1..=looks).any(|k| {
+            let f = k as f64 / looks as f64;
+            !self.walkable(from.0 + f * (to.0 - from.0), from.1 + f * (to.1 - from.1))
+        })
+    }
+
+    /// Share of the grid that is walkable.
+    #[must_use]
+    pub fn walkable_share(&self) -> f64 {
+        self.walkable.iter().filter(|&&w| w).count() as f64 / self.walkable.len().max(1) as f64
+    }
+
+    /// Walls from their cells: `walkable`, row by row from the south, `size.0` across.
+    ///
+    /// # Panics
+    /// If `walkable` does not hold `size.0 × size.1` cells.
+    #[must_use]
+    pub fn from_cells(
+        origin: (f64, f64),
+        cell_m: f64,
+        size: (usize, usize),
+        walkable: Vec<bool>,
+    ) -> Self {
+        assert_eq!(walkable.len(), size.0 * size.1, "a cell for every place");
+        Self {
+            origin,
+            cell_m,
+            size,
+            walkable,
+        }
+    }
+
+    /// Parses an occupancy grid: a header `[[x0, y0], [x1, y1]]::cell_m`, then a line
+    /// `[x, y]::0|1` per cell (`walkable_cell` marks a walkable one), `x, y` the cell's
+    /// lower-left corner. Cells the file does not list are walls.
+    pub fn from_occ(text: &str, name: &str, walkable_cell: u8) -> Result<Self, String> {
+        let mut lines = text
+            .lines()
+            .enumerate()
+            .filter(|(_, l)| !l.trim().is_empty());
+        let (_, header) = lines
+            .next()
+            .ok_or_else(|| format!("{name}: empty occupancy grid"))?;
+        let nums = |s: &str| -> Option<Vec<f64>> {
+            s.split(|c: char| c == '[' || c == ']' || c == ',' || c.is_whitespace())
+                .filter(|p| !p.is_empty())
+                .map(|p| p.parse::<f64>().ok().filter(|v| v.is_finite()))
+                .collect()
+        };
+        let bad_header = || format!("{name}:1: the header is not `[[x0, y0], [x1, y1]]::cell_m`");
+        let (lim, cell) = header.split_once("::").ok_or_else(bad_header)?;
+        let lim = nums(lim).ok_or_else(bad_header)?;
+        let cell: f64 = cell.trim().parse().map_err(|_| bad_header())?;
+        let [x0, y0, x1, y1] = lim[..] else {
+            return Err(bad_header());
+        };
+        if !(cell > 0.0 && x1 > x0 && y1 > y0 && (x1 - x0) / cell < 1e5 && (y1 - y0) / cell < 1e5) {
+            return Err(bad_header());
+        }
+        // Cells start at x0 + k·cell; the last may start at or past x1 (a grid rounded up).
+        let cols = ((x1 - x0) / cell).ceil() as usize + 1;
+        let rows = ((y1 - y0) / cell).ceil() as usize + 1;
+        let mut walkable = vec![false; cols * rows];
+        for (i, line) in lines {
+            let bad = || format!("{name}:{}: not `[x, y]::0|1`", i + 1);
+            let (xy, v) = line.split_once("::").ok_or_else(bad)?;
+            let xy = nums(xy).ok_or_else(bad)?;
+            let [x, y] = xy[..] else {
+                return Err(bad());
+            };
+            let v = match v.trim() {
+                "1" => walkable_cell == 1,
+                "0" => walkable_cell == 0,
+                _ => return Err(bad()),
+            };
+            let ci = ((x - x0) / cell).round();
+            let cj = ((y - y0) / cell).round();
+            if ci < 0.0 || cj < 0.0 || ci as usize >= cols || cj as usize >= rows {
+                return Err(format!(
+                    "{name}:{}: cell [{x}, {y}] is outside the grid",
+                    i + 1
+                ));
+            }
+            walkable[cj as usize * cols + ci as usize] = v;
+        }
+        Ok(Self::from_cells((x0, y0), cell, (cols, rows), walkable))
+    }
+}

@@ -1,0 +1,321 @@
+//! Caregiver alerts, pure: derived from what the station model knows, with the time each
+//! condition became true (not the time it was noticed), so a replay or a seek raises the very
+//! same alerts at the very same times as the live session did.
+//!
+//! | kind | condition (defaults) | clears when |
+//! |---|---|---|
+//! | inactivity | no steps and every minute under 35 counts/min (quieter than sitting, 50) for 60 min, 07:00–22:00 | a step or a livelier minute |
+//! | not worn | every minute at most 12 counts/min and no steps for 90 min, 07:00–22:00 | a livelier minute or a step |
+//! | wearer silent | no message for 120 s | any message |
+//! | heard by no beacon | messages arrive (straight to the station node) but no beacon relayed one for 300 s | a relayed message |
+//! | low battery | a STATUS under 3400 mV | a STATUS at or above 3500 mV |
+//! | beacon silent | nothing from a beacon for 180 s (three BEACON_STATUS missed) | anything from it |
+//! | configuration rejected | a CONFIG_ACK with result 1 | a CONFIG_ACK with result 0 |
+//!
+//! **One alert per ongoing condition.** While a condition holds its alert stays raised, however
+//! long; it is raised again only after it has cleared. Inactivity and not worn are decided on
+//! the per-minute counts (ACTIVITY messages): a stretch whose every minute is at most the
+//! not-worn level is left to the not-worn rule (a unit on a table is not a collapsed person),
+//! so one stretch does not raise both. A minute re-sent late (the unit was out of range) is
+//! judged where it was measured.
+//!
+//! **Hours** are of the day in UTC, as the station shows times; `from == to` is all day, and
+//! `from > to` wraps past midnight. An inactivity stretch counts from the start of the hours at
+//! the earliest: someone asleep at 06:30 is inactive from 07:00.
+
+use std::collections::BTreeMap;
+
+use super::{BeaconState, WearerState};
+
+/// Hours of the day when a rule applies, minutes since midnight UTC.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Hours {
+    /// Start, minutes after midnight (0..1440).
+    pub from_min: u16,
+    /// End, minutes after midnight (0..1440); equal to `from_min` for all day.
+    pub to_min: u16,
+}
+
+impl Hours {
+    /// All day.
+    pub const ALL_DAY: Self = Self {
+        from_min: 0,
+        to_min: 0,
+    };
+    /// The day hours, 07:00–22:00.
+    pub const DAY: Self = Self {
+        from_min: 7 * 60,
+        to_min: 22 * 60,
+    };
+
+    /// Whether these are all day.
+    #[must_use]
+    pub fn all_day(self) -> bool {
+        self.from_min % 1440 == self.to_min % 1440
+    }
+
+    /// Whether time `t_s` (Unix seconds) falls within the hours.
+    #[must_use]
+    pub fn contains(self, t_s: f64) -> bool {
+        self.window_at(t_s).is_some()
+    }
+
+    /// The window of these hours that contains `t_s`: its start and end, Unix seconds.
+    #[must_use]
+    pub fn window_at(self, t_s: f64) -> Option<(f64, f64)> {
+        if self.all_day() {
+            return Some((f64::NEG_INFINITY, f64::INFINITY));
+        }
+        let day = crate::days::day_start(t_s);
+        [day - crate::days::DAY_S, day]
+            .into_iter()
+            .map(|d| self.window_of_day(d))
+            .find(|&(a, b)| a <= t_s && t_s < b)
+    }
+
+    fn window_of_day(self, day_s: f64) -> (f64, f64) {
+        let from = day_s + f64::from(self.from_min) * 60.0;
+        let mut to = day_s + f64::from(self.to_min) * 60.0;
+        if to <= from {
+            to += crate::days::DAY_S;
+        }
+        (from, to)
+    }
+
+    /// The first time a condition that has held since `since_s` has held for `need_s` within
+    /// one window of these hours (counting from the window's start at the earliest), if that is
+    /// no later than `until_s`.
+    #[must_use]
+    pub fn due(self, since_s: f64, need_s: f64, until_s: f64) -> Option<f64> {
+        if self.all_day() {
+            let due = since_s + need_s;
+            return (due <= until_s).then_some(due);
+        }
+        let mut day = crate::days::day_start(since_s) - crate::days::DAY_S;
+        while day <= until_s {
+            let (a, b) = self.window_of_day(day);
+            let due = a.max(since_s) + need_s;
+            if due <= b && b > since_s {
+                return (due <= until_s).then_some(due);
+            }
+            day += crate::days::DAY_S;
+        }
+        None
+    }
+
+    /// "07:00–22:00", or "all day".
+    #[must_use]
+    pub fn label(self) -> String {
+        if self.all_day() {
+            return "all day".into();
+        }
+        let hm = |m: u16| format!("{:02}:{:02}", m / 60, m % 60);
+        format!("{}–{}", hm(self.from_min), hm(self.to_min))
+    }
+}
+
+/// A wearer's alert thresholds. A zero duration or threshold turns its rule off.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+pub struct AlertRules {
+    /// Inactivity: minutes without steps and under [`Self::inactive_counts`].
+    pub inactivity_min: u32,
+    /// Inactivity: a minute under this many counts is inactive (sitting gives about 50).
+    pub inactive_counts: u32,
+    /// Inactivity: when it applies.
+    pub inactivity_hours: Hours,
+    /// Not worn: minutes at or under [`Self::not_worn_counts`] and without steps.
+    pub not_worn_min: u32,
+    /// Not worn: at most this many counts/min is no motion at all.
+    pub not_worn_counts: u32,
+    /// Not worn: when it applies.
+    pub not_worn_hours: Hours,
+    /// Wearer silent: seconds without a message.
+    pub silent_s: u32,
+    /// Heard by no beacon: seconds without a relayed message while messages still arrive.
+    pub no_beacon_s: u32,
+    /// Low battery: a reported battery under this, mV.
+    pub low_battery_mv: u16,
+}
+
+impl Default for AlertRules {
+    fn default() -> Self {
+        Self {
+            inactivity_min: 60,
+            inactive_counts: 35,
+            inactivity_hours: Hours::DAY,
+            not_worn_min: 90,
+            not_worn_counts: 12,
+            not_worn_hours: Hours::DAY,
+            silent_s: 120,
+            no_beacon_s: 300,
+            low_battery_mv: 3400,
+        }
+    }
+}
+
+/// How far over the low-battery threshold a battery must be again to clear the alert, mV.
+pub const BATTERY_CLEAR_MARGIN_MV: u16 = 100;
+
+/// Station-wide thresholds.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+pub struct StationRules {
+    /// Beacon silent: seconds without anything from a beacon (0: off).
+    pub beacon_silent_s: u32,
+}
+
+impl Default for StationRules {
+    fn default() -> Self {
+        Self {
+            beacon_silent_s: 180,
+        }
+    }
+}
+
+/// What an alert is about.
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum AlertKind {
+    /// No steps and very low counts for long.
+    Inactivity,
+    /// No motion at all for long: the unit is off the body.
+    NotWorn,
+    /// No message from the wearer.
+    WearerSilent,
+    /// Messages arrive, but no beacon relays them.
+    NoBeacon,
+    /// The wearer's battery is low.
+    LowBattery,
+    /// Nothing from a beacon.
+    BeaconSilent,
+    /// The wearer refused a configuration.
+    ConfigRejected,
+}
+
+impl AlertKind {
+    /// Every kind, in display order.
+    pub const ALL: [Self; 7] = [
+        Self::Inactivity,
+        Self::NotWorn,
+        Self::WearerSilent,
+        Self::NoBeacon,
+        Self::LowBattery,
+        Self::BeaconSilent,
+        Self::ConfigRejected,
+    ];
+
+    /// A short name for lists.
+    #[must_use]
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Inactivity => "inactive",
+            Self::NotWorn => "not worn",
+            Self::WearerSilent => "silent",
+            Self::NoBeacon => "no beacon",
+            Self::LowBattery => "low battery",
+            Self::BeaconSilent => "beacon silent",
+            Self::ConfigRejected => "config rejected",
+        }
+    }
+
+    /// Whether it may be someone in danger (shown first, flashed).
+    #[must_use]
+    pub fn urgent(self) -> bool {
+        matches!(self, Self::Inactivity | Self::WearerSilent)
+    }
+}
+
+/// Who an alert is about.
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum Subject {
+    /// A wearer, by node id.
+    Wearer(u16),
+    /// A beacon, by node id.
+    Beacon(u16),
+}
+
+/// Identifies an alert across sessions (live, replay, the journal): kind, subject and the
+/// millisecond it was raised at.
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
+)]
+pub struct AlertKey {
+    /// Kind.
+    pub kind: AlertKind,
+    /// Subject.
+    pub subject: Subject,
+    /// When raised, Unix milliseconds.
+    pub raised_ms: i64,
+}
+
+/// One alert.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Alert {
+    /// Kind.
+    pub kind: AlertKind,
+    /// Who.
+    pub subject: Subject,
+    /// When the condition became true, Unix s.
+    pub raised_s: f64,
+    /// When it ended, Unix s.
+    pub cleared_s: Option<f64>,
+    /// When a caregiver acknowledged it, Unix s.
+    pub acked_s: Option<f64>,
+    /// What was seen, in words ("no steps, under 35 counts/min since 10:02").
+    pub detail: String,
+}
+
+impl Alert {
+    /// Its key.
+    #[must_use]
+    pub fn key(&self) -> AlertKey {
+        AlertKey {
+            kind: self.kind,
+            subject: self.subject,
+            raised_ms: (self.raised_s * 1000.0).round() as i64,
+        }
+    }
+
+    /// Whether the condition still holds.
+    #[must_use]
+    pub fn active(&self) -> bool {
+        self.cleared_s.is_none()
+    }
+
+    /// Whether it still needs a caregiver: raised and not acknowledged.
+    #[must_use]
+    pub fn needs_attention(&self) -> bool {
+        self.acked_s.is_none()
+    }
+}
+
+/// Every alert so far and what is ongoing.
+#[derive(Clone, Debug, Default)]
+pub struct Alerts {
+    /// Every alert, in the order raised.
+    pub list: Vec<Alert>,
+    /// Station-wide thresholds.
+    pub rules: StationRules,
+    /// What is ongoing: (subject, kind, index in `list`). Few at a time, so a short list is
+    /// quicker than a map on the path of every message.
+    ongoing: Vec<(Subject, AlertKind, usize)>,
+    /// Time of the first event seen (beacons never heard count from it).
+    first_s: Option<f64>,
+    /// No time-based condition can become true before this.
+    next_check_s: f64,
+}
+
+/// "14:05": a time of day in UTC, as the station shows it.
+#[must_use]
+pub fn hhmm(t_s: f64) -> String {
+    chrono::DateTime::from_timestamp(t_s.floor() as i64, 0)
+        .map_or_else(String::new, |d| d.format("%H:%M").to_string())
+}
+
+mod engine;
