@@ -4,7 +4,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use crate::link::{LinkConfig, LinkEvent, LinkHandle, LinkStats};
+pub use super::serial::{LinkNote, Serial};
 use crate::model::Station;
 use crate::model::site::station_for;
 use crate::protocol::Decoder;
@@ -16,6 +16,8 @@ use crate::sim::scenario::Scenario;
 /// What a live source has delivered so far, as a log in memory, so that the caregiver can look
 /// back in time while it keeps running.
 pub struct History {
+    /// Whether bytes are kept at all (not by a headless recorder, which writes its log).
+    pub keep: bool,
     log: Vec<u8>,
     mode: ApiMode,
     /// Bytes pushed and not yet taken by [`Self::take_new`].
@@ -36,6 +38,7 @@ impl History {
             source: source.to_owned(),
         };
         Self {
+            keep: true,
             log: header.to_bytes(),
             outbox: Vec::new(),
             mode,
@@ -46,6 +49,9 @@ impl History {
 
     /// Adds bytes received at `t_unix_s`.
     pub fn push(&mut self, t_unix_s: f64, bytes: &[u8]) {
+        if !self.keep {
+            return;
+        }
         let t_us = ((t_unix_s - self.start_unix_s) * 1e6).max(0.0).round() as u64;
         crate::record::write_record(&mut self.log, t_us, bytes);
         self.outbox.push((t_unix_s, bytes.to_vec()));
@@ -159,80 +165,6 @@ impl Demo {
     #[must_use]
     pub fn decoder(&self) -> &Decoder {
         &self.decoder
-    }
-}
-
-/// A serial port through the link thread.
-pub struct Serial {
-    link: LinkHandle,
-    /// The model.
-    pub station: Station,
-    /// Latest counters.
-    pub stats: LinkStats,
-    /// "connected", "reconnecting…: why".
-    pub status: String,
-    /// The configured path.
-    pub path: String,
-    /// The station node's API mode (downlink is framed in it too).
-    pub mode: ApiMode,
-    /// Everything delivered, for looking back.
-    pub history: History,
-    /// Looking back in time (the link keeps running meanwhile).
-    pub back: Option<Box<Log>>,
-}
-
-impl Serial {
-    /// Connects (in the background) to `config.path`.
-    pub fn connect(
-        config: LinkConfig,
-        station: Station,
-        wake: impl Fn() + Send + 'static,
-    ) -> std::io::Result<Self> {
-        let path = config.path.clone();
-        let now = std::time::SystemTime::now()
-            .duration_since(std::time::SystemTime::UNIX_EPOCH)
-            .map_or(0.0, |d| d.as_secs_f64());
-        let mode = config.mode;
-        let history = History::new(mode, now, &path, station.clone());
-        Ok(Self {
-            link: LinkHandle::start(config, wake)?,
-            station,
-            stats: LinkStats::default(),
-            status: "connecting…".into(),
-            path,
-            mode,
-            history,
-            back: None,
-        })
-    }
-
-    /// Drains the link's events into the model, for at most `budget`.
-    pub fn drain(&mut self, budget: std::time::Duration) {
-        let until = std::time::Instant::now() + budget;
-        while std::time::Instant::now() < until {
-            let Some(ev) = self.link.try_recv() else {
-                break;
-            };
-            match ev {
-                LinkEvent::Connected(d) => self.status = format!("connected to {d}"),
-                LinkEvent::Disconnected(why) => self.status = format!("reconnecting… ({why})"),
-                LinkEvent::Events(batch) => {
-                    for (t, e) in &batch {
-                        self.station.apply(*t, e);
-                    }
-                }
-                LinkEvent::Stats(s) => self.stats = *s,
-                LinkEvent::Bytes(t, b) => self.history.push(t, &b),
-                LinkEvent::Stopped(e) => {
-                    self.status = e.map_or_else(|| "stopped".into(), |e| format!("stopped: {e}"));
-                }
-            }
-        }
-    }
-
-    /// Writes downlink bytes.
-    pub fn write(&mut self, bytes: Vec<u8>) -> bool {
-        self.link.send(bytes)
     }
 }
 

@@ -5,13 +5,14 @@
 
 pub mod feed;
 mod open;
+mod serial;
 pub mod tracks;
 
 use std::path::PathBuf;
 use std::time::Duration;
 
-pub use feed::{Demo, Feed, History, Log, Serial, TrueTracks};
-pub use open::{open_log, scenario_of, site_path};
+pub use feed::{Demo, Feed, History, LinkNote, Log, Serial, TrueTracks};
+pub use open::{feed_log, open_log, scenario_of, site_path};
 
 use crate::config::WearerSettings;
 use crate::model::alerts::{Alert, AlertKey};

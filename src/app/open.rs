@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::model::{Station, site::station_for};
+use crate::protocol::Decoder;
 use crate::replay::Replay;
 use crate::sim::scenario::Scenario;
 
@@ -53,4 +54,32 @@ pub fn open_log(log: &Path, site: Option<&Path>) -> anyhow::Result<Replay> {
         Some(s) => Ok(Replay::open(log, station_for(&s))?),
         None => Ok(probe),
     }
+}
+
+/// Feeds one log's records into `station` in one pass (no checkpoints: a report, a day of
+/// several logs). The decoder carries on from the log before (a frame cut by a log's
+/// rotation is still whole), unless the API mode changed. `progress` is told each stretch of
+/// the log's bytes read; returns the damaged bytes skipped.
+pub fn feed_log(
+    bytes: &[u8],
+    decoder: &mut Option<Decoder>,
+    station: &mut Station,
+    mut progress: impl FnMut(usize),
+) -> Result<usize, crate::record::LogError> {
+    let (header, start) = crate::record::parse_header(bytes)?;
+    let decoder = match decoder {
+        Some(d) if d.mode() == header.mode => d,
+        _ => decoder.insert(Decoder::new(header.mode)),
+    };
+    let t0 = header.start_unix_us as f64 / 1e6;
+    let mut last = start;
+    let mut records = crate::record::Records::new(bytes, start);
+    for r in records.by_ref() {
+        station.ingest(decoder, t0 + r.t_us as f64 / 1e6, r.bytes);
+        let end = r.offset + crate::record::RECORD_HEADER + r.bytes.len();
+        progress(end.saturating_sub(last));
+        last = end;
+    }
+    progress(bytes.len().saturating_sub(last));
+    Ok(records.skipped_bytes)
 }

@@ -1,9 +1,11 @@
-//! `pns-station record`: headless recording of a serial port into session logs.
+//! `pns-station record`: headless recording of a serial port into session logs, through the
+//! same serial feed the GUI watches (`app::Serial`).
 
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use crate::link::{LinkConfig, LinkEvent, LinkHandle};
+use crate::app::feed::{LinkNote, Serial};
+use crate::link::LinkConfig;
 use crate::protocol::xbee::ApiMode;
 
 /// Records `port` into `out` until killed (or for `seconds`).
@@ -16,33 +18,40 @@ pub fn run(port: &str, baud: u32, ap: u8, out: &Path, seconds: Option<f64>) -> a
         usb_serial: None,
         record_dir: Some(out.to_owned()),
     };
-    let link = LinkHandle::start(config, || {})?;
+    let mut serial = Serial::headless(config)?;
     let started = Instant::now();
-    let mut messages = 0usize;
     loop {
         if seconds.is_some_and(|s| started.elapsed().as_secs_f64() >= s) {
             break;
         }
-        match link.recv_timeout(Duration::from_millis(200)) {
-            Some(LinkEvent::Connected(dev)) => {
-                eprintln!("pns-station: recording {dev} into {}", out.display());
-            }
-            Some(LinkEvent::Disconnected(why)) => eprintln!("pns-station: {why}; reconnecting…"),
-            Some(LinkEvent::Events(batch)) => messages += batch.len(),
-            Some(LinkEvent::Stats(s)) => {
-                if let Some(p) = s.recording {
-                    eprintln!(
-                        "pns-station: {:.0} B/s, {} frames ok, {} rejected, {messages} events, log {}",
-                        s.bytes_per_s,
-                        s.frames.accepted_total(),
-                        s.frames.rejected_total(),
-                        p.display()
-                    );
+        serial.wait(Duration::from_millis(200));
+        for note in serial
+            .notes
+            .as_mut()
+            .map(std::mem::take)
+            .unwrap_or_default()
+        {
+            match note {
+                LinkNote::Connected(dev) => {
+                    eprintln!("pns-station: recording {dev} into {}", out.display());
                 }
+                LinkNote::Disconnected(why) => eprintln!("pns-station: {why}; reconnecting…"),
+                LinkNote::Stats => {
+                    let s = &serial.stats;
+                    if let Some(p) = &s.recording {
+                        eprintln!(
+                            "pns-station: {:.0} B/s, {} frames ok, {} rejected, {} events, log {}",
+                            s.bytes_per_s,
+                            s.frames.accepted_total(),
+                            s.frames.rejected_total(),
+                            serial.events,
+                            p.display()
+                        );
+                    }
+                }
+                LinkNote::Stopped(Some(e)) => anyhow::bail!("{e}"),
+                LinkNote::Stopped(None) => return Ok(()),
             }
-            Some(LinkEvent::Stopped(Some(e))) => anyhow::bail!("{e}"),
-            Some(LinkEvent::Stopped(None)) => break,
-            Some(LinkEvent::Bytes(..)) | None => {}
         }
     }
     Ok(())

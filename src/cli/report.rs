@@ -54,9 +54,8 @@ impl Progress {
     }
 }
 
-/// Feeds one log's records into `station` (no checkpoints: one pass). The decoder carries on
-/// from the log before (a frame cut by a log's rotation is still whole), unless the API mode
-/// changed.
+/// Feeds one log into `station` ([`crate::app::feed_log`]), saying how far it got and what
+/// was damaged.
 fn feed(
     bytes: &[u8],
     decoder: &mut Option<Decoder>,
@@ -64,28 +63,9 @@ fn feed(
     progress: &mut Progress,
     name: &str,
 ) -> anyhow::Result<()> {
-    let (header, start) = parse_header(bytes)?;
-    if decoder.as_ref().is_none_or(|d| d.mode() != header.mode) {
-        *decoder = Some(Decoder::new(header.mode));
-    }
-    let Some(decoder) = decoder.as_mut() else {
-        return Ok(());
-    };
-    let t0 = header.start_unix_us as f64 / 1e6;
-    let mut last = start;
-    let mut records = Records::new(bytes, start);
-    for r in records.by_ref() {
-        station.ingest(decoder, t0 + r.t_us as f64 / 1e6, r.bytes);
-        let end = r.offset + crate::record::RECORD_HEADER + r.bytes.len();
-        progress.advance(end.saturating_sub(last), name);
-        last = end;
-    }
-    progress.advance(bytes.len().saturating_sub(last), name);
-    if records.skipped_bytes > 0 {
-        eprintln!(
-            "pns-station: {name}: skipped {} damaged bytes",
-            records.skipped_bytes
-        );
+    let skipped = crate::app::feed_log(bytes, decoder, station, |n| progress.advance(n, name))?;
+    if skipped > 0 {
+        eprintln!("pns-station: {name}: skipped {skipped} damaged bytes");
     }
     Ok(())
 }

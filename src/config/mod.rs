@@ -58,6 +58,18 @@ struct SettingsOut<'a> {
     wearers: Vec<&'a WearerConfig>,
 }
 
+/// A RON file's syntax error as `PATH:LINE:COLUMN: what`.
+#[must_use]
+pub fn ron_error(path: &Path, e: &ron::error::SpannedError) -> String {
+    format!(
+        "{}:{}:{}: {}",
+        path.display(),
+        e.position.line,
+        e.position.col,
+        e.code
+    )
+}
+
 /// Checks one wearer's settings against the table of ranges.
 pub fn check_wearer(c: &WearerConfig) -> Result<(), String> {
     ranges::STRIDE_M.check(c.stride_m)?;
@@ -81,15 +93,7 @@ pub fn check_wearer(c: &WearerConfig) -> Result<(), String> {
 /// Parses a settings file's text: every wearer, validated; the error names the line and
 /// column (of the file, or of the wearer whose values are out of range).
 pub fn parse_settings(text: &str, path: &Path) -> Result<Vec<WearerConfig>, String> {
-    let at = |e: ron::error::SpannedError| {
-        format!(
-            "{}:{}:{}: {}",
-            path.display(),
-            e.position.line,
-            e.position.col,
-            e.code
-        )
-    };
+    let at = |e: ron::error::SpannedError| ron_error(path, &e);
     let wearers = if text.trim_start().starts_with('[') {
         ron::from_str::<Vec<WearerConfig>>(text).map_err(at)?
     } else {

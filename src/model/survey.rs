@@ -75,15 +75,7 @@ impl RadioSurvey {
     pub fn load(path: &std::path::Path) -> Result<Self, String> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        let s: Self = ron::from_str(&text).map_err(|e| {
-            format!(
-                "{}:{}:{}: {}",
-                path.display(),
-                e.position.line,
-                e.position.col,
-                e.code
-            )
-        })?;
+        let s: Self = ron::from_str(&text).map_err(|e| crate::config::ron_error(path, &e))?;
         s.check().map_err(|m| format!("{}: {m}", path.display()))?;
         Ok(s)
     }

@@ -1,0 +1,145 @@
+//! A serial port as a feed: the link thread's events into the model and the history.
+
+use crate::link::{LinkConfig, LinkEvent, LinkHandle, LinkStats};
+use crate::model::Station;
+use crate::protocol::xbee::ApiMode;
+
+use super::feed::{History, Log};
+
+/// A serial port through the link thread.
+pub struct Serial {
+    link: LinkHandle,
+    /// The model.
+    pub station: Station,
+    /// Latest counters.
+    pub stats: LinkStats,
+    /// "connected", "reconnecting…: why".
+    pub status: String,
+    /// The configured path.
+    pub path: String,
+    /// The station node's API mode (downlink is framed in it too).
+    pub mode: ApiMode,
+    /// Everything delivered, for looking back.
+    pub history: History,
+    /// Looking back in time (the link keeps running meanwhile).
+    pub back: Option<Box<Log>>,
+    /// Events applied to the model since the link started.
+    pub events: u64,
+    /// Without a window: what the link said (connected, reconnecting, stopped), in order,
+    /// for the command line to print; no history is kept and no model built.
+    pub notes: Option<Vec<LinkNote>>,
+}
+
+/// What the link said, for a headless session to print.
+#[derive(Clone, Debug, PartialEq)]
+pub enum LinkNote {
+    /// The port is open.
+    Connected(String),
+    /// The port went away; reconnecting.
+    Disconnected(String),
+    /// New counters.
+    Stats,
+    /// The link ended (with the error that ended it).
+    Stopped(Option<String>),
+}
+
+impl Serial {
+    /// A serial session without a window (`record`): no history to look back on, and what
+    /// the link says kept in [`Self::notes`].
+    pub fn headless(config: LinkConfig) -> std::io::Result<Self> {
+        let mut s = Self::connect(config, Station::default(), || {})?;
+        s.history.keep = false;
+        s.notes = Some(Vec::new());
+        Ok(s)
+    }
+
+    /// Waits up to `timeout` for the link to say something, then drains what it said.
+    pub fn wait(&mut self, timeout: std::time::Duration) {
+        if let Some(ev) = self.link.recv_timeout(timeout) {
+            self.take(ev);
+        }
+        self.drain(std::time::Duration::from_millis(10));
+    }
+    /// Connects (in the background) to `config.path`.
+    pub fn connect(
+        config: LinkConfig,
+        station: Station,
+        wake: impl Fn() + Send + 'static,
+    ) -> std::io::Result<Self> {
+        let path = config.path.clone();
+        let now = std::time::SystemTime::now()
+            .duration_since(std::time::SystemTime::UNIX_EPOCH)
+            .map_or(0.0, |d| d.as_secs_f64());
+        let mode = config.mode;
+        let history = History::new(mode, now, &path, station.clone());
+        Ok(Self {
+            link: LinkHandle::start(config, wake)?,
+            station,
+            stats: LinkStats::default(),
+            status: "connecting…".into(),
+            path,
+            mode,
+            history,
+            back: None,
+            events: 0,
+            notes: None,
+        })
+    }
+
+    /// Drains the link's events into the model, for at most `budget`.
+    pub fn drain(&mut self, budget: std::time::Duration) {
+        let until = std::time::Instant::now() + budget;
+        while std::time::Instant::now() < until {
+            let Some(ev) = self.link.try_recv() else {
+                break;
+            };
+            self.take(ev);
+        }
+    }
+
+    fn take(&mut self, ev: LinkEvent) {
+        let note = match ev {
+            LinkEvent::Connected(d) => {
+                self.status = format!("connected to {d}");
+                Some(LinkNote::Connected(d))
+            }
+            LinkEvent::Disconnected(why) => {
+                self.status = format!("reconnecting… ({why})");
+                Some(LinkNote::Disconnected(why))
+            }
+            LinkEvent::Events(batch) => {
+                // A headless recorder counts what it hears; its log is the record, and a
+                // model grown over days of recording would serve nobody.
+                if self.notes.is_none() {
+                    for (t, e) in &batch {
+                        self.station.apply(*t, e);
+                    }
+                }
+                self.events += batch.len() as u64;
+                None
+            }
+            LinkEvent::Stats(s) => {
+                self.stats = *s;
+                Some(LinkNote::Stats)
+            }
+            LinkEvent::Bytes(t, b) => {
+                self.history.push(t, &b);
+                None
+            }
+            LinkEvent::Stopped(e) => {
+                self.status = e
+                    .as_ref()
+                    .map_or_else(|| "stopped".into(), |e| format!("stopped: {e}"));
+                Some(LinkNote::Stopped(e))
+            }
+        };
+        if let (Some(notes), Some(n)) = (&mut self.notes, note) {
+            notes.push(n);
+        }
+    }
+
+    /// Writes downlink bytes.
+    pub fn write(&mut self, bytes: Vec<u8>) -> bool {
+        self.link.send(bytes)
+    }
+}
