@@ -22,3 +22,22 @@ pub fn read_maybe_gz(path: &Path) -> std::io::Result<Vec<u8>> {
     flate2::read::MultiGzDecoder::new(&bytes[..]).read_to_end(&mut out)?;
     Ok(out)
 }
+
+/// Creates `dir` and its missing parents, readable by their owner only (0700 on Unix): the
+/// station's files are health data, and a care-station PC is often shared.
+pub fn private_dir_all(dir: &Path) -> std::io::Result<()> {
+    let mut b = std::fs::DirBuilder::new();
+    b.recursive(true);
+    #[cfg(unix)]
+    std::os::unix::fs::DirBuilderExt::mode(&mut b, 0o700);
+    b.create(dir)
+}
+
+/// Options that create a file readable and writable by its owner only (0600 on Unix).
+#[must_use]
+pub fn private_file() -> std::fs::OpenOptions {
+    let mut o = std::fs::OpenOptions::new();
+    #[cfg(unix)]
+    std::os::unix::fs::OpenOptionsExt::mode(&mut o, 0o600);
+    o
+}

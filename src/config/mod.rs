@@ -207,7 +207,7 @@ impl WearerSettings {
         let text = ron::ser::to_string_pretty(&out, ron::ser::PrettyConfig::default())
             .map_err(std::io::Error::other)?;
         if let Some(dir) = self.path.parent() {
-            std::fs::create_dir_all(dir)?;
+            crate::files::private_dir_all(dir)?;
         }
         crate::record::write_atomically(&self.path, text.as_bytes())
     }

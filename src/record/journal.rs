@@ -70,9 +70,9 @@ pub struct Journal {
 impl Journal {
     /// Opens (creating) the journal in folder `dir`.
     pub fn open_in(dir: &Path) -> std::io::Result<Self> {
-        std::fs::create_dir_all(dir)?;
+        crate::files::private_dir_all(dir)?;
         let path = dir.join(FILE_NAME);
-        let file = std::fs::OpenOptions::new()
+        let file = crate::files::private_file()
             .create(true)
             .append(true)
             .open(&path)?;

@@ -222,7 +222,11 @@ pub fn write_atomically(path: &std::path::Path, bytes: &[u8]) -> std::io::Result
         path.extension().and_then(|e| e.to_str()).unwrap_or("")
     ));
     {
-        let mut f = std::fs::File::create(&tmp)?;
+        let mut f = crate::files::private_file()
+            .write(true)
+            .create(true)
+            .truncate(true)
+            .open(&tmp)?;
         f.write_all(bytes)?;
         f.sync_all()?;
     }

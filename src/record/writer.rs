@@ -2,7 +2,7 @@
 //! [`FLUSH_EVERY_S`] so that what arrived more than a second before a crash is on disk, and
 //! starting a new file at UTC midnight or at [`DEFAULT_MAX_BYTES`].
 
-use std::fs::{File, OpenOptions};
+use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
@@ -32,7 +32,7 @@ pub struct Recorder {
 impl Recorder {
     /// A recorder writing into `dir` (created if missing).
     pub fn new(dir: &Path, mode: ApiMode, source: &str) -> std::io::Result<Self> {
-        std::fs::create_dir_all(dir)?;
+        crate::files::private_dir_all(dir)?;
         Ok(Self {
             dir: dir.to_owned(),
             mode,
@@ -71,7 +71,7 @@ impl Recorder {
             start_unix_us: self.start_us,
             source: self.source.clone(),
         };
-        let file = OpenOptions::new()
+        let file = crate::files::private_file()
             .create_new(true)
             .write(true)
             .open(&path)?;

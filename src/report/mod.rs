@@ -226,7 +226,7 @@ impl DayReport {
     /// Writes the three CSV files and the PNG chart into `dir` (created), each atomically;
     /// returns their paths.
     pub fn write(&self, dir: &Path) -> std::io::Result<Vec<PathBuf>> {
-        std::fs::create_dir_all(dir)?;
+        crate::files::private_dir_all(dir)?;
         let base = format!("report-{}", self.date());
         let files = [
             (
