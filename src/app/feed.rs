@@ -221,7 +221,7 @@ impl TrueTracks {
 impl Log {
     /// Opens a log, with its site if it names one.
     pub fn open(path: &Path) -> anyhow::Result<Self> {
-        let replay = crate::app::open_log(path, None)?;
+        let replay = crate::app::open::open_log_keeping_end(path, None)?;
         let (t0, _) = replay.span_s();
         let journal = crate::record::journal::read_beside(path);
         let mut log = Self {

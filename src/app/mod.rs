@@ -4,7 +4,7 @@
 //! clicks into calls on it; the command line uses the same code. No egui in here.
 
 pub mod feed;
-mod open;
+pub(crate) mod open;
 mod serial;
 pub mod tracks;
 
@@ -36,7 +36,8 @@ struct AlertWatch {
 
 /// One watched site: its feed, settings, journal and corrected tracks.
 pub struct Session {
-    /// What is being watched.
+    /// What is being watched (read it freely; replace it only through [`Self::set_feed`],
+    /// which restarts the corrected tracks on it).
     pub feed: Feed,
     /// The wearers' settings the user applied (kept across replay seeks, saved to disk).
     pub settings: WearerSettings,
@@ -122,11 +123,11 @@ impl Session {
                 self.tracks.start(end, mode);
             }
             Feed::Demo(d) => {
+                // The model as it stands (the demo runs hours ahead at its start), and the
+                // decoder as it left it: the bytes so far need not be decoded again.
                 self.tracks
-                    .start(d.history.initial().clone(), d.history.mode());
-                for (t, b) in d.history.take_new() {
-                    self.tracks.bytes(t, b);
-                }
+                    .start_with(d.station.clone(), d.decoder().clone());
+                d.history.take_new();
             }
             Feed::Serial(s) => {
                 self.tracks
@@ -163,9 +164,15 @@ impl Session {
                      moves it aside)"
             )
         });
+        let tracks = self.tracks.failed().then(|| {
+            "The corrected tracks stopped (their worker failed): the map shows dead reckoning \
+             only; restart the program"
+                .to_owned()
+        });
         settings
             .into_iter()
             .chain(self.site_problem.clone())
+            .chain(tracks)
             .collect()
     }
 
@@ -179,22 +186,38 @@ impl Session {
     }
 
     /// The applied settings onto every model the feed holds (after a seek rebuilt one).
+    ///
+    /// A live feed's model is the one the corrected tracks' worker copies: what changed in it
+    /// is sent to the worker too (a wearer the station learnt since, given its saved
+    /// settings). A replay's model is rebuilt by every seek, and the worker's copy of the log
+    /// has the settings already.
     fn reapply_settings(&mut self) {
         let settings = &self.settings.wearers;
         let apply = |st: &mut Station| {
+            let mut changed = Vec::new();
             for (id, c) in settings {
                 if let Some(w) = st.wearers.get_mut(id)
                     && w.config != *c
                 {
                     w.set_config(c.clone());
+                    changed.push(c.clone());
                 }
             }
+            if !changed.is_empty() {
+                // New alert thresholds may make a silence due sooner than last reckoned.
+                st.alerts.recheck();
+            }
+            changed
         };
         if let Some(b) = self.feed.back_mut() {
             apply(b.replay.station_mut());
         }
-        if let Some(st) = self.feed.station_mut() {
-            apply(st);
+        let live = matches!(self.feed, Feed::Demo(_) | Feed::Serial(_));
+        let changed = self.feed.station_mut().map(apply).unwrap_or_default();
+        if live {
+            for c in changed {
+                self.tracks.config(c);
+            }
         }
     }
 
@@ -204,10 +227,16 @@ impl Session {
         self.since_settings_check_s += dt_s;
         if self.since_settings_check_s >= SETTINGS_CHECK_S {
             self.since_settings_check_s = 0.0;
+            let before = self.settings.wearers.clone();
             if self.settings.reload_if_changed() {
                 self.reapply_settings();
-                for c in self.settings.wearers.values() {
-                    self.tracks.config(c.clone());
+                if matches!(self.feed, Feed::Log(_)) {
+                    // The worker's copy of the log: the settings that changed.
+                    for (id, c) in &self.settings.wearers {
+                        if before.get(id) != Some(c) {
+                            self.tracks.config(c.clone());
+                        }
+                    }
                 }
             }
         }

@@ -43,17 +43,31 @@ pub fn scenario_of(source: &str) -> Option<PathBuf> {
 /// `LOG.site.ron` beside it, else the scenario its header names, else an unconfigured
 /// station.
 pub fn open_log(log: &Path, site: Option<&Path>) -> anyhow::Result<Replay> {
-    let probe = Replay::open(log, Station::default())?;
+    open_log_as(log, site, false)
+}
+
+/// Like [`open_log`], keeping the model at the log's end ([`Replay::take_end`]).
+pub fn open_log_keeping_end(log: &Path, site: Option<&Path>) -> anyhow::Result<Replay> {
+    open_log_as(log, site, true)
+}
+
+fn open_log_as(log: &Path, site: Option<&Path>, keep_end: bool) -> anyhow::Result<Replay> {
     let beside = site_path(log);
-    let scenario = match site {
+    let given = match site {
         Some(p) => Some(Scenario::load(p)?),
         None if beside.is_file() => Some(Scenario::load(&beside)?),
-        None => scenario_of(&probe.header.source).and_then(|p| Scenario::load(&p).ok()),
+        None => None,
     };
-    match scenario {
-        Some(s) => Ok(Replay::open(log, station_for(&s))?),
-        None => Ok(probe),
-    }
+    let initial = |header: &crate::record::LogHeader| {
+        given
+            .or_else(|| scenario_of(&header.source).and_then(|p| Scenario::load(&p).ok()))
+            .map_or_else(Station::default, |s| station_for(&s))
+    };
+    Ok(if keep_end {
+        Replay::open_keeping_end(log, initial)?
+    } else {
+        Replay::open_with(log, initial)?
+    })
 }
 
 /// Feeds one log's records into `station` in one pass (no checkpoints: a report, a day of

@@ -24,8 +24,8 @@ use crate::protocol::xbee::ApiMode;
 
 /// What the worker is told.
 enum Job {
-    /// Follow a new model: this one, as it stands, decoding further bytes in `mode`.
-    Start(Box<Station>, ApiMode),
+    /// Follow a new model: this one, as it stands, decoding further bytes with this decoder.
+    Start(Box<(Station, Decoder)>),
     /// Bytes received at a time (Unix s).
     Bytes(f64, Vec<u8>),
     /// New settings of a wearer.
@@ -39,9 +39,10 @@ struct Change {
     wearer: u16,
     /// The track anew (new settings, a new model): its start.
     reset: Option<(f64, f64)>,
-    /// Keep this many points, then add these.
+    /// Keep this many points, then add these (and when each was first added).
     keep: usize,
     points: Vec<(f64, f64, f64)>,
+    added: Vec<f64>,
     /// Marks to add.
     fixes: Vec<Fix>,
 }
@@ -81,6 +82,9 @@ pub struct Corrected {
     pub start: (f64, f64),
     /// (Unix s, east, north), in time order.
     pub track: Vec<(f64, f64, f64)>,
+    /// When each point was first added, Unix s (a still wearer's last point is moved on in
+    /// place, its time with it, for up to a minute).
+    pub added: Vec<f64>,
     /// Where beacon passes pulled the estimate back.
     pub fixes: Vec<Fix>,
 }
@@ -90,7 +94,7 @@ impl Corrected {
     /// stood then.
     #[must_use]
     pub fn track_until(&self, t_s: f64) -> &[(f64, f64, f64)] {
-        &self.track[..self.track.partition_point(|q| q.0 <= t_s)]
+        &self.track[..self.added.partition_point(|a| *a <= t_s)]
     }
 
     /// The marks up to `t_s` (Unix s).
@@ -162,27 +166,53 @@ impl Tracks {
         }
     }
 
-    fn send(&self, job: Job) {
+    fn send(&mut self, job: Job) {
         self.shared.sent.fetch_add(1, Ordering::SeqCst);
-        // Blocks only while the worker takes in a burst (it takes jobs before filtering).
-        let _ = self.jobs.send(job);
+        // A full queue is a burst the worker is taking in; it never waits on the session
+        // (its changes wait in its own backlog), so taking in its changes meanwhile is all
+        // the wait needs.
+        let mut job = job;
+        loop {
+            match self.jobs.try_send(job) {
+                Err(crossbeam_channel::TrySendError::Full(j)) => {
+                    job = j;
+                    self.update();
+                    std::thread::sleep(Duration::from_micros(200));
+                }
+                Ok(()) | Err(crossbeam_channel::TrySendError::Disconnected(_)) => return,
+            }
+        }
     }
 
-    /// Follows a new model from `station` on (its tracks are computed anew).
+    /// Follows a new model from `station` on, decoding further bytes in `mode` (its tracks
+    /// are computed anew).
     pub fn start(&mut self, station: Station, mode: ApiMode) {
+        self.start_with(station, Decoder::new(mode));
+    }
+
+    /// Like [`Self::start`], with the decoder as the feed left it (a frame half read goes on).
+    pub fn start_with(&mut self, station: Station, decoder: Decoder) {
         self.epoch += 1;
         self.by_wearer.clear();
-        self.send(Job::Start(Box::new(station), mode));
+        self.send(Job::Start(Box::new((station, decoder))));
     }
 
     /// Bytes the feed received at `t_s` (Unix s).
-    pub fn bytes(&self, t_s: f64, bytes: Vec<u8>) {
+    pub fn bytes(&mut self, t_s: f64, bytes: Vec<u8>) {
         self.send(Job::Bytes(t_s, bytes));
     }
 
     /// A wearer's new settings.
-    pub fn config(&self, c: WearerConfig) {
+    pub fn config(&mut self, c: WearerConfig) {
         self.send(Job::Config(c));
+    }
+
+    /// Whether a worker thread has stopped (it panicked: the tracks no longer follow).
+    #[must_use]
+    pub fn failed(&self) -> bool {
+        self.threads
+            .iter()
+            .any(std::thread::JoinHandle::is_finished)
     }
 
     /// Takes in what the worker sent; whether anything changed.
@@ -201,7 +231,9 @@ impl Tracks {
                 };
             }
             t.track.truncate(c.keep);
+            t.added.truncate(c.keep);
             t.track.extend(c.points);
+            t.added.extend(c.added);
             t.fixes.extend(c.fixes);
         }
         any
@@ -257,7 +289,15 @@ fn work(k: u16, jobs: Option<&Receiver<Job>>, out: &Sender<Change>, shared: &Sha
     let mut sent = Sent::new();
     let mut epoch = 0;
     let mut seen = 0u64;
+    // Changes the session has not room for yet: the thread never waits on the session.
+    let mut backlog: std::collections::VecDeque<Change> = std::collections::VecDeque::new();
     while !shared.stop.load(Ordering::SeqCst) {
+        while let Some(c) = backlog.pop_front() {
+            if let Err(crossbeam_channel::TrySendError::Full(c)) = out.try_send(c) {
+                backlog.push_front(c);
+                break;
+            }
+        }
         if let Some(rx) = jobs
             && !rx.is_empty()
         {
@@ -281,11 +321,22 @@ fn work(k: u16, jobs: Option<&Receiver<Job>>, out: &Sender<Change>, shared: &Sha
                 Some((st, _)) => cache.sync_share(st, Some(SLICE), (k, THREADS)),
                 None => true,
             };
-            send_changes(&cache, &mut sent, epoch, out, shared);
-            // Said while the model is held: a job taken in after this clears it.
-            shared.synced[usize::from(k)].store(synced, Ordering::SeqCst);
+            changes_of(&cache, &mut sent, epoch, &mut backlog);
+            // Said while the model is held: a job taken in after this clears it. Changes not
+            // yet handed over are not caught up.
+            shared.synced[usize::from(k)].store(synced && backlog.is_empty(), Ordering::SeqCst);
             synced
         };
+        while let Some(c) = backlog.pop_front() {
+            if let Err(crossbeam_channel::TrySendError::Full(c)) = out.try_send(c) {
+                backlog.push_front(c);
+                std::thread::sleep(Duration::from_millis(1));
+                break;
+            }
+        }
+        if !backlog.is_empty() {
+            continue;
+        }
         if !synced {
             continue;
         }
@@ -307,14 +358,14 @@ fn work(k: u16, jobs: Option<&Receiver<Job>>, out: &Sender<Change>, shared: &Sha
     }
 }
 
-/// Sends what changed in each track since the last time: the points after the last one
-/// sent, and that one again (a still wearer's correction moves it), and the new marks.
-fn send_changes(
+/// What changed in each track since the last time, into `backlog`: the points after the
+/// last one sent, and that one again (a still wearer's correction moves it), and the new
+/// marks.
+fn changes_of(
     cache: &FusionCache,
     sent: &mut Sent,
     epoch: u64,
-    out: &Sender<Change>,
-    shared: &Shared,
+    backlog: &mut std::collections::VecDeque<Change>,
 ) {
     for (wearer, version, f) in cache.filters() {
         let now = (
@@ -333,18 +384,16 @@ fn send_changes(
             _ => (0, 0),
         };
         let keep = points.saturating_sub(1).min(f.track.len());
-        let change = Change {
+        backlog.push_back(Change {
             epoch,
             wearer,
             reset: reset.then(|| f.start()),
             keep,
             points: f.track[keep..].to_vec(),
+            added: f.track_added[keep.min(f.track_added.len())..].to_vec(),
             fixes: f.fixes[marks.min(f.fixes.len())..].to_vec(),
-        };
+        });
         sent.insert(wearer, now);
-        if shared.stop.load(Ordering::SeqCst) || out.send(change).is_err() {
-            return;
-        }
     }
 }
 
@@ -356,8 +405,8 @@ fn take(job: Job, shared: &Shared) {
             .write()
             .unwrap_or_else(std::sync::PoisonError::into_inner);
         match job {
-            Job::Start(st, mode) => {
-                *model = Some((*st, Decoder::new(mode)));
+            Job::Start(start) => {
+                *model = Some(*start);
                 shared.epoch.fetch_add(1, Ordering::SeqCst);
             }
             Job::Bytes(t, b) => {

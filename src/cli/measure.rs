@@ -59,10 +59,10 @@ pub fn steps(
         .iter()
         .map(|t| (t * 1000.0).round() / 1000.0)
         .collect();
-    println!(
+    super::print_line(format_args!(
         "{}",
         json!({"steps": times.len(), "step_times_s": rounded, "method": name, "rate_hz": rate_hz})
-    );
+    ))?;
     Ok(())
 }
 
@@ -78,7 +78,10 @@ pub fn counts(file: &Path, rate_hz: f64, units: Option<Units>) -> anyhow::Result
         .into_iter()
         .map(|m| json!({"minute": m.minute, "counts": m.counts, "level": cuts.level(m.counts).name()}))
         .collect();
-    println!("{}", json!({"minutes": minutes, "rate_hz": rate_hz}));
+    super::print_line(format_args!(
+        "{}",
+        json!({"minutes": minutes, "rate_hz": rate_hz})
+    ))?;
     Ok(())
 }
 
@@ -87,7 +90,7 @@ pub fn compass_fit(file: &Path) -> anyhow::Result<()> {
     let (pairs, dual) = swing_pairs(file)?;
     let fit = heading::fit(&pairs).with_context(|| file.display().to_string())?;
     let d = fit.deviation;
-    println!(
+    super::print_line(format_args!(
         "{}",
         json!({
             "coefficients": {"a": d.a, "b": d.b, "c": d.c, "d": d.d, "e": d.e},
@@ -97,7 +100,7 @@ pub fn compass_fit(file: &Path) -> anyhow::Result<()> {
             "compass": if dual { "dual" } else { "single" },
             "pairs": pairs.len(),
         })
-    );
+    ))?;
     Ok(())
 }
 
@@ -162,10 +165,10 @@ pub fn track(
             ]));
         }
     }
-    println!(
+    super::print_line(format_args!(
         "{}",
         json!({"steps": n, "distance_m": round_cm(n as f64 * stride), "track": out})
-    );
+    ))?;
     Ok(())
 }
 

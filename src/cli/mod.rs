@@ -119,6 +119,9 @@ pub enum Command {
         /// Stop after this many seconds (default: run until killed)
         #[arg(long)]
         seconds: Option<f64>,
+        /// Wait for a port that is not there yet (else: exit 2)
+        #[arg(long)]
+        wait: bool,
     },
     /// Fit a site's radio (P0, exponent, spread, each beacon's offset) from recorded walks
     /// with truth, for the drift correction (a site survey)
@@ -267,15 +270,50 @@ fn simulate_command(c: Command) -> anyhow::Result<()> {
     }
 }
 
+/// Standard output was closed under a command (its reader left: `| head`): the command ends
+/// quietly, with success.
+#[derive(Debug, thiserror::Error)]
+#[error("standard output is closed")]
+pub struct ClosedOutput;
+
+/// Writes one line to standard output. A closed output ends the command quietly
+/// ([`ClosedOutput`]); any other failure (a full disk) is an error that names it.
+pub fn print_line(line: impl std::fmt::Display) -> anyhow::Result<()> {
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    match writeln!(out, "{line}").and_then(|()| out.flush()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(ClosedOutput.into()),
+        Err(e) => Err(anyhow::anyhow!("cannot write standard output: {e}")),
+        Ok(()) => Ok(()),
+    }
+}
+
+/// clap's message in one line: its first, with the argument it names when that is on the
+/// lines below ("the following required arguments were not provided: --out <OUT>").
+fn one_line(text: &str) -> String {
+    let mut lines = text
+        .lines()
+        .map(str::trim)
+        .take_while(|l| !l.starts_with("Usage:"));
+    let first = lines.next().unwrap_or("bad arguments");
+    let first = first.strip_prefix("error: ").unwrap_or(first);
+    let rest: Vec<&str> = lines
+        .filter(|l| !l.is_empty() && !l.starts_with("tip:"))
+        .collect();
+    if rest.is_empty() {
+        first.to_owned()
+    } else {
+        format!("{first} {}", rest.join(", "))
+    }
+}
+
 /// Runs the program; returns the process exit code.
 #[must_use]
 pub fn main() -> i32 {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) if e.use_stderr() => {
-            let text = e.to_string();
-            let line = text.lines().next().unwrap_or("bad arguments");
-            let line = line.strip_prefix("error: ").unwrap_or(line);
+            let line = one_line(&e.to_string());
             eprintln!("pns-station: {line} (see pns-station --help)");
             return EXIT_USAGE;
         }
@@ -297,6 +335,7 @@ pub fn main() -> i32 {
     };
     match result {
         Ok(()) => 0,
+        Err(e) if e.chain().any(<dyn std::error::Error>::is::<ClosedOutput>) => 0,
         Err(e) => {
             eprintln!("pns-station: {e:#}");
             EXIT_USAGE
@@ -328,7 +367,8 @@ fn run(command: Command) -> anyhow::Result<()> {
             api_mode,
             out,
             seconds,
-        } => record::run(&port, baud, api_mode, &out, seconds),
+            wait,
+        } => record::run(&port, baud, api_mode, &out, seconds, wait),
         Command::Replay { log, summary, site } => {
             if summary {
                 replay::summary(&log, site.as_deref())

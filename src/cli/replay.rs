@@ -17,7 +17,7 @@ pub fn summary(log: &Path, site: Option<&Path>) -> anyhow::Result<()> {
     if let Some(truth) = crate::sim::truth::Truth::beside(log) {
         add_errors(&mut out, r.station(), &fusion, &truth, r.span_s().1);
     }
-    println!("{out}");
+    super::print_line(format_args!("{out}"))?;
     Ok(())
 }
 

@@ -152,7 +152,7 @@ pub fn run(
             })
         })
         .collect();
-    println!(
+    super::print_line(format_args!(
         "{}",
         json!({
             "day": date_label(day_start),
@@ -160,6 +160,6 @@ pub fn run(
             "wearers": wearers,
             "alerts": report.alerts.len(),
         })
-    );
+    ))?;
     Ok(())
 }

@@ -77,13 +77,12 @@ pub fn to_log(scenario: Scenario, out: &Path) -> anyhow::Result<()> {
     write_atomically(out, &log).with_context(|| format!("cannot write {}", out.display()))?;
     write_atomically(&truth_path, &json)
         .with_context(|| format!("cannot write {}", truth_path.display()))?;
-    eprintln!(
-        "pns-station: simulated {name}: {} bytes to {}, truth in {}",
-        log.len(),
-        out.display(),
-        truth_path.display()
-    );
-    Ok(())
+    super::print_line(serde_json::json!({
+        "scenario": name,
+        "log": out.display().to_string(),
+        "log_bytes": log.len(),
+        "truth": truth_path.display().to_string(),
+    }))
 }
 
 /// Where the truth of a log goes: `LOG.truth.json` (`X.truth.json.gz` for `X.gz`).
@@ -108,8 +107,7 @@ pub fn to_pty(scenario: Scenario, speed: f64) -> anyhow::Result<()> {
     let (mut master, slave) =
         serialport::TTYPort::pair().context("cannot open a pseudo-terminal pair")?;
     let path = slave.name().context("the pseudo-terminal has no name")?;
-    println!("{path}");
-    std::io::stdout().flush().ok();
+    super::print_line(serde_json::json!({ "pty": path }))?;
     master
         .set_timeout(Duration::from_millis(5))
         .context("pseudo-terminal timeout")?;
@@ -280,22 +278,17 @@ pub fn recorded_to_log(
         }
         written.push(path);
     }
-    eprintln!(
-        "pns-station: recorded track {name}: {readings} readings, stride error {:+.3}, compass \
-         bias {:+.1}°, radio {}: {} bytes to {}, truth in {}, site in {}",
-        sim.errors.0,
-        sim.errors.1,
-        if site.site.survey.is_some() {
-            "surveyed"
-        } else {
-            "not surveyed"
-        },
-        log.len(),
-        out.display(),
-        truth_path.display(),
-        site_path.display()
-    );
-    Ok(())
+    super::print_line(serde_json::json!({
+        "recorded_track": name,
+        "readings": readings,
+        "stride_error": (sim.errors.0 * 1000.0).round() / 1000.0,
+        "heading_bias_deg": (sim.errors.1 * 10.0).round() / 10.0,
+        "surveyed": site.site.survey.is_some(),
+        "log": out.display().to_string(),
+        "log_bytes": log.len(),
+        "truth": truth_path.display().to_string(),
+        "site": site_path.display().to_string(),
+    }))
 }
 
 /// `radio-fit TRACK... --devices DEV --out FILE`: the site's radio fitted to recorded walks.

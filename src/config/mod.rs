@@ -78,6 +78,12 @@ pub fn check_wearer(c: &WearerConfig) -> Result<(), String> {
     if let crate::algo::heading::Compensation::PaperA(a) = c.compensation {
         ranges::COMP_A_DEG.check(a)?;
     }
+    ranges::CUT_POINT
+        .check(f64::from(c.cut_points.walking))
+        .map_err(|e| format!("walking {e}"))?;
+    ranges::CUT_POINT
+        .check(f64::from(c.cut_points.running))
+        .map_err(|e| format!("running {e}"))?;
     if !c.cut_points.is_valid() {
         return Err(format!(
             "cut points {} and {}: whole counts/min, walking above 0 and below running",
@@ -185,6 +191,12 @@ impl WearerSettings {
     /// Sets one wearer's settings and saves the file (atomically). A file that could not be
     /// read is first renamed `*.broken-UNIXTIME`, so nothing it held is lost.
     pub fn set(&mut self, c: WearerConfig) -> std::io::Result<()> {
+        // What another program or a hand wrote since the last look is taken in first (or,
+        // when it does not parse, moved aside below), not overwritten.
+        self.reload_if_changed();
+        if self.problem.is_some() && !self.path.exists() {
+            self.problem = None;
+        }
         self.wearers.insert(c.id, c);
         self.version += 1;
         if self.problem.is_some() && self.path.exists() {
@@ -193,6 +205,14 @@ impl WearerSettings {
                 .map_or(0, |d| d.as_secs());
             let mut aside = self.path.clone().into_os_string();
             aside.push(format!(".broken-{now}"));
+            let mut aside = PathBuf::from(aside);
+            let mut n = 1;
+            while aside.exists() {
+                n += 1;
+                let mut next = self.path.clone().into_os_string();
+                next.push(format!(".broken-{now}-{n}"));
+                aside = next.into();
+            }
             std::fs::rename(&self.path, &aside)?;
             self.problem = None;
         }

@@ -51,7 +51,7 @@ pub const COMP_A_DEG: Range = Range {
 };
 /// An activity cut point, counts/min (walking above 0 and below running).
 pub const CUT_POINT: Range = Range {
-    name: "Cut point",
+    name: "cut point",
     unit: "counts/min",
     min: 1.0,
     max: 100_000.0,

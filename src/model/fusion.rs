@@ -131,8 +131,9 @@ impl Runner {
         }
         self.checkpoints.truncate(k);
         let c = &self.checkpoints[k - 1];
-        let (track, fixes) = (
+        let (track, added, fixes) = (
             std::mem::take(&mut self.filter.track),
+            std::mem::take(&mut self.filter.track_added),
             std::mem::take(&mut self.filter.fixes),
         );
         self.filter = c.filter.clone();
@@ -142,6 +143,8 @@ impl Runner {
         // Keep what was drawn up to the checkpoint, as it was then.
         self.filter.track = track;
         self.filter.track.truncate(c.track_len);
+        self.filter.track_added = added;
+        self.filter.track_added.truncate(c.track_len);
         if let (Some(p), Some(q)) = (self.filter.track.last_mut(), c.track_last) {
             *p = q;
         }

@@ -63,8 +63,10 @@ pub struct Replay {
     decoder: Decoder,
     /// Bytes skipped because they were damaged, and whether the tail was torn.
     pub damage: (usize, bool),
-    /// The model at the log's end, as the checkpoints' pass left it (until taken).
+    /// The model at the log's end, as the checkpoints' pass left it (until taken), when
+    /// asked for ([`Self::open_keeping_end`]).
     end: Option<Box<Station>>,
+    keep_end: bool,
 }
 
 use crate::files::read_maybe_gz;
@@ -72,18 +74,54 @@ use crate::files::read_maybe_gz;
 impl Replay {
     /// Opens and indexes a log; `initial` is the station as configured before any byte.
     pub fn open(path: &Path, initial: Station) -> Result<Self, ReplayError> {
+        Self::open_with(path, |_| initial)
+    }
+
+    /// Opens and indexes a log, reading it once (a FIFO can be read only once); `initial`
+    /// gives the station as configured before any byte, from the log's header.
+    pub fn open_with(
+        path: &Path,
+        initial: impl FnOnce(&LogHeader) -> Station,
+    ) -> Result<Self, ReplayError> {
+        Self::open_as(path, initial, false)
+    }
+
+    /// Like [`Self::open_with`], keeping the model at the log's end for [`Self::take_end`]
+    /// (a view that runs a worker over the whole log).
+    pub fn open_keeping_end(
+        path: &Path,
+        initial: impl FnOnce(&LogHeader) -> Station,
+    ) -> Result<Self, ReplayError> {
+        Self::open_as(path, initial, true)
+    }
+
+    fn open_as(
+        path: &Path,
+        initial: impl FnOnce(&LogHeader) -> Station,
+        keep_end: bool,
+    ) -> Result<Self, ReplayError> {
         let bytes = read_maybe_gz(path).map_err(|cause| ReplayError::Io {
             path: path.display().to_string(),
             cause,
         })?;
-        Self::from_bytes(bytes, initial).map_err(|source| ReplayError::Format {
+        let format = |source| ReplayError::Format {
             path: path.display().to_string(),
             source,
-        })
+        };
+        let (header, _) = parse_header(&bytes).map_err(format)?;
+        Self::index(bytes, initial(&header), keep_end).map_err(format)
     }
 
     /// Indexes a log held in memory.
     pub fn from_bytes(bytes: Vec<u8>, initial: Station) -> Result<Self, crate::record::LogError> {
+        Self::index(bytes, initial, false)
+    }
+
+    fn index(
+        bytes: Vec<u8>,
+        initial: Station,
+        keep_end: bool,
+    ) -> Result<Self, crate::record::LogError> {
         let (header, start) = parse_header(&bytes)?;
         let mut it = Records::new(&bytes, start);
         let records: Vec<RecordRef> = it
@@ -106,6 +144,7 @@ impl Replay {
             decoder,
             damage,
             end: None,
+            keep_end,
         };
         replay.build_checkpoints();
         Ok(replay)
@@ -121,10 +160,12 @@ impl Replay {
             }
             self.apply_record(i);
         }
-        // Back to the start, keeping the end.
+        // Back to the start, keeping the end when asked for.
         if let Some(first) = self.checkpoints.first().cloned() {
             let end = std::mem::replace(&mut self.station, first.station.clone());
-            self.end = Some(Box::new(end));
+            if self.keep_end {
+                self.end = Some(Box::new(end));
+            }
             self.restore(first);
         }
     }

@@ -107,8 +107,12 @@ impl SettingsForm {
         let walking = num(&self.cut_walking, "Walking cut point")?;
         let running = num(&self.cut_running, "Running cut point")?;
         let cuts = crate::algo::counts::CutPoints {
-            walking: ranges::CUT_POINT.check(walking)? as u32,
-            running: ranges::CUT_POINT.check(running)? as u32,
+            walking: ranges::CUT_POINT
+                .check(walking)
+                .map_err(|e| format!("Walking {e}"))? as u32,
+            running: ranges::CUT_POINT
+                .check(running)
+                .map_err(|e| format!("Running {e}"))? as u32,
         };
         if !cuts.is_valid() {
             return Err("Cut points: walking must be below running".into());

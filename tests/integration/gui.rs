@@ -218,7 +218,10 @@ fn a_live_source_can_be_looked_back_on_while_it_runs() {
     .expect("scenario");
     let start = sc.start_unix_s as f64;
     let mut h = harness("back");
-    h.state_mut().session.feed = Feed::Demo(Box::new(pns_station::app::Demo::new(sc, 80.0)));
+    h.state_mut().session.set_feed(
+        Feed::Demo(Box::new(pns_station::app::Demo::new(sc, 80.0))),
+        None,
+    );
     h.run_steps(2);
     h.get_by_label("Test walker").click();
     h.run_steps(5);

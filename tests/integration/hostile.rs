@@ -48,7 +48,9 @@ fn logs_journals_settings_and_reports_are_private() {
         station_dir.join("wearers.ron"),
     );
     s.open_log(&log);
-    let mut c = s.feed.station().expect("station").wearers[&1].config.clone();
+    let mut c = s.feed.station().expect("station").wearers[&1]
+        .config
+        .clone();
     c.stride_m = 0.75;
     let said = s.apply_settings(c);
     assert!(said.starts_with("Applied and saved"), "{said}");
@@ -76,4 +78,115 @@ fn logs_journals_settings_and_reports_are_private() {
         .expect("append");
     }
     assert_private(&root.join("config"));
+}
+
+fn station() -> std::process::Command {
+    std::process::Command::new(env!("CARGO_BIN_EXE_pns-station"))
+}
+
+fn sample(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("sample-logs")
+        .join(name)
+}
+
+#[test]
+fn a_closed_standard_output_ends_a_command_quietly() {
+    let _children = crate::util::children();
+    for args in [
+        vec!["replay", "--summary"],
+        vec!["decode"],
+        vec!["report", "--out"],
+    ] {
+        let (reader, writer) = std::io::pipe().expect("pipe");
+        drop(reader); // the reader has left before anything is written
+        let mut cmd = station();
+        cmd.args(&args);
+        if args[0] == "report" {
+            cmd.arg(fresh_dir("closed-report"));
+        }
+        let o = cmd
+            .arg(sample("square-walk.pnslog"))
+            .stdout(writer)
+            .output()
+            .expect("run");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn a_full_standard_output_is_an_error_that_says_so() {
+    let _children = crate::util::children();
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .expect("/dev/full");
+    let o = station()
+        .args(["replay", "--summary"])
+        .arg(sample("square-walk.pnslog"))
+        .stdout(full)
+        .output()
+        .expect("run");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("cannot write standard output"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn a_missing_argument_is_named() {
+    let o = station().args(["replay"]).output().expect("run");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("<LOG>"), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+}
+
+#[test]
+fn simulate_says_what_it_wrote_in_json() {
+    let dir = fresh_dir("simulate-json");
+    std::fs::create_dir_all(&dir).expect("dir");
+    let out = dir.join("walk.pnslog");
+    let o = station()
+        .args(["simulate", "--scenario"])
+        .arg(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/square-walk.ron"))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .expect("run");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON on stdout");
+    assert_eq!(v["log"].as_str(), Some(out.to_str().expect("utf-8")));
+    assert!(v["log_bytes"].as_u64().is_some_and(|n| n > 0), "{v}");
+}
+
+#[test]
+fn record_refuses_what_is_not_a_serial_port_and_a_folder_it_cannot_write() {
+    let _children = crate::util::children();
+    let out = fresh_dir("record-refuses");
+    let file = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("Cargo.toml");
+    let not_a_folder = file.join("logs");
+    let (_master, slave) = serialport::TTYPort::pair().expect("pty");
+    let pty = serialport::SerialPort::name(&slave).expect("name");
+    let cases: [(&str, &Path, &str); 5] = [
+        ("/dev/null", &out, "serial device"),
+        (file.to_str().expect("utf-8"), &out, "not a serial device"),
+        ("/tmp", &out, "not a serial device"),
+        ("/dev/pns-station-no-such-port", &out, "--wait"),
+        (&pty, &not_a_folder, "cannot write logs"),
+    ];
+    for (port, dir, says) in cases {
+        let o = station()
+            .args(["record", "--seconds", "5", "--port", port, "--out"])
+            .arg(dir)
+            .output()
+            .expect("run");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{port}: {err}");
+        assert!(err.contains(says), "{port}: {err}");
+        assert_eq!(err.lines().count(), 1, "{port}: {err}");
+    }
+    drop(slave);
 }

@@ -73,3 +73,27 @@ fn a_demos_bytes_reach_the_worker_as_they_arrive() {
     let st = d.station.clone();
     assert_same_tracks(&s, &st);
 }
+
+#[test]
+fn the_track_drawn_for_an_earlier_time_is_the_track_as_it_stood_then() {
+    let log = root().join("sample-logs/square-walk.pnslog");
+    let mut s = Session::new(Feed::None("start".into()), settings_in("earlier"));
+    s.open_log(&log);
+    wait_for_tracks(&mut s);
+    let mut then = pns_station::app::open_log(&log, None).expect("open");
+    let (t0, t1) = then.span_s();
+    for k in 1..=6 {
+        let t = t0 + (t1 - t0) * f64::from(k) / 7.0;
+        then.seek(t);
+        let inline = FusionCache::of(then.station());
+        for id in then.station().wearers.keys() {
+            let was = &inline.get(*id).expect("inline").track;
+            let drawn = s.tracks.get(*id).expect("worker").track_until(t);
+            assert_eq!(drawn.len(), was.len(), "wearer {id} at {t}");
+            // Every point but the newest is final then; the newest may have moved on since
+            // (a still wearer's estimate).
+            let n = was.len().saturating_sub(1);
+            assert_eq!(drawn[..n], was[..n], "wearer {id} at {t}");
+        }
+    }
+}

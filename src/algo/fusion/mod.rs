@@ -161,6 +161,9 @@ pub struct Fusion {
     rng: Rng,
     /// Corrected track: (Unix s, east, north), one point per step and per correction.
     pub track: Vec<(f64, f64, f64)>,
+    /// When each track point was first added, Unix s (a still wearer's last point is moved
+    /// on in place, its time with it, for up to [`POINT_EVERY_S`]).
+    pub track_added: Vec<f64>,
     /// Beacon passes that pulled the estimate.
     pub fixes: Vec<Fix>,
     start: (f64, f64),
@@ -190,6 +193,7 @@ impl Fusion {
             particles: self.particles.clone(),
             rng: self.rng.clone(),
             track: Vec::new(),
+            track_added: Vec::new(),
             fixes: Vec::new(),
             start: self.start,
             last_was_step: self.last_was_step,
@@ -223,6 +227,7 @@ impl Fusion {
             particles,
             rng,
             track: Vec::new(),
+            track_added: Vec::new(),
             fixes: Vec::new(),
             start,
             last_was_step: false,
@@ -275,6 +280,7 @@ impl Fusion {
             }
             _ => {
                 self.track.push((t_s, e, n));
+                self.track_added.push(t_s);
                 self.point_since_s = t_s;
             }
         }
