@@ -4,6 +4,7 @@
 //! it is; the settings held before it stay.
 
 pub mod calibration;
+pub mod numbers;
 pub mod ranges;
 
 use std::collections::BTreeMap;
@@ -90,6 +91,9 @@ pub fn check_wearer(c: &WearerConfig) -> Result<(), String> {
             c.cut_points.walking, c.cut_points.running
         ));
     }
+    if !(c.start.0.is_finite() && c.start.1.is_finite()) {
+        return Err("the start position is not a finite number".into());
+    }
     if c.name.trim().is_empty() {
         return Err("the name is empty".into());
     }
@@ -100,6 +104,12 @@ pub fn check_wearer(c: &WearerConfig) -> Result<(), String> {
 /// column (of the file, or of the wearer whose values are out of range).
 pub fn parse_settings(text: &str, path: &Path) -> Result<Vec<WearerConfig>, String> {
     let at = |e: ron::error::SpannedError| ron_error(path, &e);
+    if let Some((line, col, token)) = numbers::first_non_finite(text) {
+        return Err(format!(
+            "{}:{line}:{col}: {token} is not a finite number",
+            path.display()
+        ));
+    }
     let wearers = if text.trim_start().starts_with('[') {
         ron::from_str::<Vec<WearerConfig>>(text).map_err(at)?
     } else {

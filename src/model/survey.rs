@@ -75,6 +75,12 @@ impl RadioSurvey {
     pub fn load(path: &std::path::Path) -> Result<Self, String> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        if let Some((line, col, token)) = crate::config::numbers::first_non_finite(&text) {
+            return Err(format!(
+                "{}:{line}:{col}: {token} is not a finite number",
+                path.display()
+            ));
+        }
         let s: Self = ron::from_str(&text).map_err(|e| crate::config::ron_error(path, &e))?;
         s.check().map_err(|m| format!("{}: {m}", path.display()))?;
         Ok(s)

@@ -85,6 +85,10 @@ pub fn parse_header(b: &[u8]) -> Result<(LogHeader, usize), LogError> {
     let mode = ApiMode::from_ap(fixed[2]).ok_or(LogError::BadHeader)?;
     let start_unix_us =
         i64::from_le_bytes(fixed[4..12].try_into().map_err(|_| LogError::BadHeader)?);
+    // 1970 to 2100: a start past it is a damaged or hostile header (days would never end).
+    if !(0..=crate::sim::scenario::LATEST_START_S * 1_000_000).contains(&start_unix_us) {
+        return Err(LogError::BadHeader);
+    }
     let n = usize::from(u16::from_le_bytes([fixed[12], fixed[13]]));
     let src = b.get(22..22 + n).ok_or(LogError::BadHeader)?;
     let source = String::from_utf8_lossy(src).into_owned();

@@ -358,9 +358,21 @@ pub enum ScenarioError {
     },
 }
 
+/// The latest start a scenario, a log or a truth file may give: 2100-01-01, Unix s (a time
+/// past it is a corrupt or hostile file, and the loops that step through a day must end).
+pub const LATEST_START_S: i64 = 4_102_444_800;
+
 impl Scenario {
     /// Parses and validates RON text; `path` names it in errors.
     pub fn from_ron(text: &str, path: &str) -> Result<Self, ScenarioError> {
+        if let Some((line, col, token)) = crate::config::numbers::first_non_finite(text) {
+            return Err(ScenarioError::Syntax {
+                path: path.to_owned(),
+                line,
+                col,
+                message: format!("{token} is not a finite number"),
+            });
+        }
         let s: Self = ron::from_str(text).map_err(|e| ScenarioError::Syntax {
             path: path.to_owned(),
             line: e.position.line,
@@ -412,6 +424,12 @@ impl Scenario {
             return Err(format!(
                 "duration_s {} must be in (0, 604800]",
                 self.duration_s
+            ));
+        }
+        if !(0..=LATEST_START_S).contains(&self.start_unix_s) {
+            return Err(format!(
+                "start_unix_s {} must be in 0..={LATEST_START_S} (1970 to 2100)",
+                self.start_unix_s
             ));
         }
         if !(1.0..=200.0).contains(&self.rate_hz) {

@@ -99,7 +99,23 @@ impl Truth {
     pub fn load(path: &std::path::Path) -> Result<Self, String> {
         let bytes = crate::files::read_maybe_gz(path)
             .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        serde_json::from_slice(&bytes).map_err(|e| format!("{}: {e}", path.display()))
+        let t: Self =
+            serde_json::from_slice(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+        if !(0..=crate::sim::scenario::LATEST_START_S).contains(&t.start_unix_s) {
+            return Err(format!(
+                "{}: start_unix_s {} is not between 1970 and 2100",
+                path.display(),
+                t.start_unix_s
+            ));
+        }
+        if let Some(p) = t.track.iter().find(|p| !(-1e8..=1e8).contains(&p.t_s)) {
+            return Err(format!(
+                "{}: a track point at t_s {} is not within a few years of the start",
+                path.display(),
+                p.t_s
+            ));
+        }
+        Ok(t)
     }
 
     /// The truth file beside a log (`LOG.truth.json`, or `NAME.truth.json.gz` beside

@@ -190,3 +190,182 @@ fn record_refuses_what_is_not_a_serial_port_and_a_folder_it_cannot_write() {
     }
     drop(slave);
 }
+
+#[test]
+fn a_log_from_a_fifo_is_read_once() {
+    let _children = crate::util::children();
+    let dir = fresh_dir("fifo");
+    std::fs::create_dir_all(&dir).expect("dir");
+    let fifo = dir.join("walk.pnslog");
+    let made = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .expect("mkfifo");
+    assert!(made.success());
+    let mut child = station()
+        .args(["replay", "--summary"])
+        .arg(&fifo)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("replay");
+    let bytes = std::fs::read(sample("square-walk.pnslog")).expect("sample");
+    let writer = {
+        let fifo = fifo.clone();
+        std::thread::Builder::new()
+            .name("fifo writer".into())
+            .spawn(move || {
+                // A second open (the old probe-then-open) would wait here for ever.
+                if let Ok(mut f) = std::fs::OpenOptions::new().write(true).open(&fifo) {
+                    use std::io::Write as _;
+                    let _ = f.write_all(&bytes);
+                }
+            })
+            .expect("thread")
+    };
+    let until = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    let status = loop {
+        if let Some(s) = child.try_wait().expect("wait") {
+            break Some(s);
+        }
+        if std::time::Instant::now() > until {
+            let _ = child.kill();
+            break None;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    let o = child.wait_with_output().expect("output");
+    assert!(status.is_some(), "replay of a FIFO hung");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    assert!(
+        v["wearers"].as_array().is_some_and(|w| !w.is_empty()),
+        "{v}"
+    );
+    writer.join().expect("writer");
+}
+
+/// Every number of a RON text, by byte range (not inside strings or comments).
+fn numbers_in(text: &str) -> Vec<std::ops::Range<usize>> {
+    let b = text.as_bytes();
+    let mut out = Vec::new();
+    let (mut i, mut in_str) = (0, false);
+    while i < b.len() {
+        let c = b[i];
+        if in_str {
+            in_str = c != b'"' || b[i - 1] == b'\\';
+            i += 1;
+            continue;
+        }
+        if c == b'"' {
+            in_str = true;
+            i += 1;
+        } else if c == b'/' && b.get(i + 1) == Some(&b'/') {
+            while i < b.len() && b[i] != b'\n' {
+                i += 1;
+            }
+        } else if c.is_ascii_digit()
+            && (i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_'))
+        {
+            let start = if i > 0 && b[i - 1] == b'-' { i - 1 } else { i };
+            while i < b.len() && (b[i].is_ascii_alphanumeric() || b[i] == b'.' || b[i] == b'_') {
+                i += 1;
+            }
+            if !text[start..i].starts_with("0x") {
+                out.push(start..i);
+            }
+        } else {
+            i += 1;
+        }
+    }
+    out
+}
+
+fn line_col(text: &str, at: usize) -> (usize, usize) {
+    let before = &text[..at];
+    let line = before.matches('\n').count() + 1;
+    let col = at - before.rfind('\n').map_or(0, |n| n + 1) + 1;
+    (line, col)
+}
+
+#[test]
+fn nan_or_inf_in_any_number_of_a_scenario_or_settings_file_is_named_by_line_and_column() {
+    let text = std::fs::read_to_string(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/square-walk.ron"),
+    )
+    .expect("scenario");
+    let numbers = numbers_in(&text);
+    assert!(numbers.len() > 20, "{} numbers", numbers.len());
+    for r in &numbers {
+        for bad in ["NaN", "inf", "1e999"] {
+            let broken = format!("{}{bad}{}", &text[..r.start], &text[r.end..]);
+            let e = pns_station::sim::scenario::Scenario::from_ron(&broken, "s.ron")
+                .expect_err("a non-finite number is refused");
+            let (line, col) = line_col(&broken, r.start);
+            assert!(
+                e.to_string().starts_with(&format!("s.ron:{line}:{col}:")),
+                "{bad} at {line}:{col}: {e}"
+            );
+        }
+    }
+    // A settings file as the station writes it.
+    let dir = fresh_dir("nan-settings");
+    let mut s = pns_station::app::Session::new(
+        pns_station::app::Feed::None("test".into()),
+        dir.join("wearers.ron"),
+    );
+    s.open_log(&sample("square-walk.pnslog"));
+    let c = s.feed.station().expect("station").wearers[&1]
+        .config
+        .clone();
+    s.apply_settings(c);
+    let path = dir.join("wearers.ron");
+    let saved = std::fs::read_to_string(&path).expect("saved");
+    pns_station::config::parse_settings(&saved, &path).expect("the saved file reads back");
+    for r in numbers_in(&saved) {
+        let broken = format!("{}NaN{}", &saved[..r.start], &saved[r.end..]);
+        let e = pns_station::config::parse_settings(&broken, &path).expect_err("NaN refused");
+        let (line, col) = line_col(&broken, r.start);
+        assert!(e.contains(&format!("wearers.ron:{line}:{col}:")), "{e}");
+    }
+}
+
+#[test]
+fn times_out_of_any_calendar_are_refused_in_a_log_header_a_scenario_and_a_truth_file() {
+    // A log header that starts at i64::MAX µs.
+    let mut log = std::fs::read(sample("square-walk.pnslog")).expect("log");
+    log[12..20].copy_from_slice(&i64::MAX.to_le_bytes());
+    assert!(pns_station::record::parse_header(&log).is_err());
+    let dir = fresh_dir("times");
+    std::fs::create_dir_all(&dir).expect("dir");
+    let bad_log = dir.join("far.pnslog");
+    std::fs::write(&bad_log, &log).expect("write");
+    let o = station()
+        .args(["replay", "--summary"])
+        .arg(&bad_log)
+        .output()
+        .expect("run");
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    // A scenario and a truth file at the end of time.
+    let text = std::fs::read_to_string(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/square-walk.ron"),
+    )
+    .expect("scenario");
+    let far = text.replacen(
+        "Scenario(",
+        "Scenario(\n    start_unix_s: 9223372036854775807,",
+        1,
+    );
+    assert!(pns_station::sim::scenario::Scenario::from_ron(&far, "far.ron").is_err());
+    let truth = std::fs::read_to_string(sample("square-walk.pnslog.truth.json")).expect("truth");
+    let mut v: serde_json::Value = serde_json::from_str(&truth).expect("json");
+    v["start_unix_s"] = serde_json::json!(i64::MAX);
+    let far_truth = dir.join("far.truth.json");
+    std::fs::write(&far_truth, v.to_string()).expect("write");
+    assert!(pns_station::sim::truth::Truth::load(&far_truth).is_err());
+}
