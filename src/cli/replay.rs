@@ -145,6 +145,7 @@ pub fn alerts_json(st: &Station) -> serde_json::Value {
             let (wearer, beacon) = match a.subject {
                 Subject::Wearer(id) => (Some(id), None),
                 Subject::Beacon(id) => (None, Some(id)),
+                Subject::Site => (None, None),
             };
             json!({
                 "kind": a.kind,

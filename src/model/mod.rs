@@ -23,6 +23,7 @@ pub mod alerts;
 pub mod fusion;
 pub mod site;
 pub mod survey;
+pub mod unknown;
 mod wearer;
 
 use std::collections::BTreeMap;
@@ -86,6 +87,10 @@ pub struct Station {
     pub beacons: BTreeMap<u16, BeaconState>,
     /// Wearers by node id.
     pub wearers: BTreeMap<u16, WearerState>,
+    /// Units heard that the station does not follow ([`unknown`]).
+    pub unknown: unknown::Unknown,
+    /// The site lists its wearers (others are not followed), and its beacons.
+    listed: (bool, bool),
     /// Site rotation, degrees clockwise from magnetic north to the map's up.
     pub rotation_deg: f64,
     /// Time of the latest event, s.
@@ -147,7 +152,36 @@ impl Station {
         }
         s.radio_history.push((s.radio, s.start_offsets.clone()));
         s.fusion_on = s.beacons.values().any(|b| b.config.is_some());
+        s.listed = (!s.wearers.is_empty(), !s.beacons.is_empty());
         s
+    }
+
+    /// Whether a message from `node` is followed: a wearer or beacon already known, or a new
+    /// one the site allows (it lists none, and there is room). Else it is counted among the
+    /// unknown units, and the first raises an alert.
+    fn admit(&mut self, node: u16, beacon: bool, rssi: Option<i8>, t_s: f64) -> bool {
+        let (known, listed, full) = if beacon {
+            (
+                self.beacons.contains_key(&node),
+                self.listed.1,
+                self.beacons.len() >= unknown::MAX_BEACONS,
+            )
+        } else {
+            (
+                self.wearers.contains_key(&node),
+                self.listed.0,
+                self.wearers.len() >= unknown::MAX_WEARERS,
+            )
+        };
+        if known || !(listed || full) {
+            return true;
+        }
+        if self.unknown.heard(node, beacon, rssi, t_s)
+            && let Some(what) = self.unknown.summary()
+        {
+            self.alerts.unknown_units(t_s, what);
+        }
+        false
     }
 
     /// A wearer's or beacon's name, as lists and reports show it.
@@ -163,6 +197,7 @@ impl Station {
                 .get(&id)
                 .and_then(|b| b.config.as_ref())
                 .map_or_else(|| format!("Beacon {id}"), |c| format!("beacon {}", c.name)),
+            alerts::Subject::Site => "Site".to_owned(),
         }
     }
 
@@ -253,6 +288,11 @@ impl Station {
     fn received(&mut self, t_s: f64, r: &Received) {
         match &r.packet {
             Packet::Relay(relay) => {
+                if !self.admit(relay.header.node, true, None, t_s) {
+                    // The message still counts; who relayed it is not known.
+                    self.wearer_message(t_s, &relay.inner, None);
+                    return;
+                }
                 let beacon = self.beacons.entry(relay.header.node).or_default();
                 beacon.last_heard_s = Some(t_s);
                 beacon.relayed += 1;
@@ -264,6 +304,9 @@ impl Station {
             }
             Packet::Message(m) => {
                 if let Body::BeaconStatus(s) = m.body {
+                    if !self.admit(m.header.node, true, None, t_s) {
+                        return;
+                    }
                     let beacon = self.beacons.entry(m.header.node).or_default();
                     beacon.last_heard_s = Some(t_s);
                     beacon.battery_mv = Some(s.battery_mv);
@@ -281,6 +324,9 @@ impl Station {
     fn wearer_message(&mut self, t_s: f64, m: &Message, via: Option<(u16, i8)>) {
         if matches!(m.body, Body::Config(_)) {
             return; // our own downlink echoed: not a wearer's word
+        }
+        if !self.admit(m.header.node, false, via.map(|v| v.1), t_s) {
+            return;
         }
         let rotation = self.rotation_deg;
         let fusion_on = self.fusion_on();

@@ -181,6 +181,9 @@ fn status_ui(ui: &mut egui::Ui, session: &Session) {
     for problem in session.problems() {
         ui.colored_label(Color32::from_rgb(200, 40, 40), problem);
     }
+    if let Some(unknown) = session.feed.station().and_then(|st| st.unknown.summary()) {
+        ui.colored_label(Color32::from_rgb(200, 120, 0), unknown);
+    }
 }
 
 /// The wearer list.

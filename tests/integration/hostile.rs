@@ -369,3 +369,88 @@ fn times_out_of_any_calendar_are_refused_in_a_log_header_a_scenario_and_a_truth_
     std::fs::write(&far_truth, v.to_string()).expect("write");
     assert!(pns_station::sim::truth::Truth::load(&far_truth).is_err());
 }
+
+/// A STEP from `node` (relayed by `beacon` when given) on the wire.
+fn step_frame(node: u16, beacon: Option<u16>, wire: &mut Vec<u8>) {
+    use pns_station::protocol::pns::{Body, Header, Message, NO_HEADING, Packet, Relay, Step};
+    let inner = Message {
+        header: Header {
+            node,
+            seq: 1,
+            time_ms: 1000,
+        },
+        body: Body::Step(Step {
+            step_total: 1,
+            heading1: 900,
+            heading2: NO_HEADING,
+            north_cm: 0,
+            east_cm: 70,
+        }),
+    };
+    let packet = match beacon {
+        None => Packet::Message(inner),
+        Some(b) => Packet::Relay(Relay {
+            header: Header {
+                node: b,
+                seq: node,
+                time_ms: 1000,
+            },
+            rssi_dbm: -60,
+            inner,
+        }),
+    };
+    let mut rf = Vec::new();
+    packet.encode(&mut rf);
+    pns_station::protocol::xbee::Frame::ZigbeeRx {
+        src64: 0x0013_A200_0000_0000 | u64::from(node),
+        src16: 0x1000,
+        options: 1,
+        data: &rf,
+    }
+    .encode(pns_station::protocol::xbee::ApiMode::Escaped, wire);
+}
+
+#[test]
+fn a_flood_of_wearer_and_beacon_ids_keeps_the_state_bounded_and_raises_one_alert() {
+    use pns_station::model::unknown::{MAX_BEACONS, MAX_UNKNOWN, MAX_WEARERS};
+    // No site: the first wearers and beacons heard are followed, up to the caps.
+    let mut wire = Vec::new();
+    for id in 1..=60_000u16 {
+        step_frame(id, None, &mut wire);
+    }
+    for b in 0..=u16::MAX {
+        step_frame(7, Some(b), &mut wire);
+    }
+    let mut st = pns_station::model::Station::default();
+    let mut dec =
+        pns_station::protocol::Decoder::new(pns_station::protocol::xbee::ApiMode::Escaped);
+    st.ingest(&mut dec, 1_772_409_600.0, &wire);
+    assert_eq!(dec.message_stats().accepted_total(), 60_000 + 65_536);
+    assert_eq!(st.wearers.len(), MAX_WEARERS);
+    assert_eq!(st.beacons.len(), MAX_BEACONS);
+    assert_eq!(st.unknown.units.len(), MAX_UNKNOWN);
+    assert_eq!(
+        st.unknown.more + st.unknown.units.values().map(|u| u.heard).sum::<u64>(),
+        (60_000 - MAX_WEARERS as u64) + (65_536 - MAX_BEACONS as u64),
+        "every message of a unit not followed is counted"
+    );
+    let unknown: Vec<_> = st
+        .alerts
+        .list
+        .iter()
+        .filter(|a| a.kind == pns_station::model::alerts::AlertKind::UnknownUnits)
+        .collect();
+    assert_eq!(unknown.len(), 1, "one alert");
+    // A site that lists its wearers and beacons follows those only.
+    let sc = pns_station::sim::scenario::Scenario::load(
+        &PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/square-walk.ron"),
+    )
+    .expect("scenario");
+    let mut site = pns_station::model::site::station_for(&sc);
+    let (wearers, beacons) = (site.wearers.len(), site.beacons.len());
+    let mut dec =
+        pns_station::protocol::Decoder::new(pns_station::protocol::xbee::ApiMode::Escaped);
+    site.ingest(&mut dec, 1_772_409_600.0, &wire);
+    assert_eq!((site.wearers.len(), site.beacons.len()), (wearers, beacons));
+    assert!(site.unknown.units.len() == MAX_UNKNOWN && site.unknown.more > 0);
+}

@@ -45,6 +45,18 @@ impl Alerts {
         }
     }
 
+    /// Units the site does not list are heard: one alert, its words kept up to date.
+    pub fn unknown_units(&mut self, t_s: f64, detail: String) {
+        match self.ongoing_index(Subject::Site, AlertKind::UnknownUnits) {
+            Some(i) => {
+                if let Some(a) = self.list.get_mut(i) {
+                    a.detail = detail;
+                }
+            }
+            None => self.raise(Subject::Site, AlertKind::UnknownUnits, t_s, detail),
+        }
+    }
+
     fn raise(&mut self, subject: Subject, kind: AlertKind, t_s: f64, detail: String) {
         if self.ongoing_index(subject, kind).is_some() {
             return;

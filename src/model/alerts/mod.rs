@@ -193,11 +193,13 @@ pub enum AlertKind {
     BeaconSilent,
     /// The wearer refused a configuration.
     ConfigRejected,
+    /// Units the site does not list are heard (a neighbour's system, or someone sending).
+    UnknownUnits,
 }
 
 impl AlertKind {
     /// Every kind, in display order.
-    pub const ALL: [Self; 7] = [
+    pub const ALL: [Self; 8] = [
         Self::Inactivity,
         Self::NotWorn,
         Self::WearerSilent,
@@ -205,6 +207,7 @@ impl AlertKind {
         Self::LowBattery,
         Self::BeaconSilent,
         Self::ConfigRejected,
+        Self::UnknownUnits,
     ];
 
     /// A short name for lists.
@@ -218,6 +221,7 @@ impl AlertKind {
             Self::LowBattery => "low battery",
             Self::BeaconSilent => "beacon silent",
             Self::ConfigRejected => "config rejected",
+            Self::UnknownUnits => "unknown units",
         }
     }
 
@@ -238,6 +242,8 @@ pub enum Subject {
     Wearer(u16),
     /// A beacon, by node id.
     Beacon(u16),
+    /// The site as a whole.
+    Site,
 }
 
 /// Identifies an alert across sessions (live, replay, the journal): kind, subject and the
