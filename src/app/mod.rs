@@ -164,6 +164,10 @@ impl Session {
                      moves it aside)"
             )
         });
+        let recording = match &self.feed {
+            Feed::Serial(s) => s.stats.recording_problem.clone(),
+            _ => None,
+        };
         let tracks = self.tracks.failed().then(|| {
             "The corrected tracks stopped (their worker failed): the map shows dead reckoning \
              only; restart the program"
@@ -172,6 +176,7 @@ impl Session {
         settings
             .into_iter()
             .chain(self.site_problem.clone())
+            .chain(recording)
             .chain(tracks)
             .collect()
     }

@@ -41,6 +41,8 @@ pub enum LinkNote {
     Stats,
     /// The link ended (with the error that ended it).
     Stopped(Option<String>),
+    /// The log cannot be written (why), or can again (`None`).
+    Recording(Option<String>),
 }
 
 impl Serial {
@@ -119,7 +121,16 @@ impl Serial {
                 None
             }
             LinkEvent::Stats(s) => {
+                let was = self.stats.recording_problem.take();
                 self.stats = *s;
+                let now = self.stats.recording_problem.clone();
+                if now != was {
+                    let t = self.station.now_s.max(self.history.start_unix_s());
+                    self.station.alerts.recording(t, now.clone());
+                    if let (Some(notes), true) = (&mut self.notes, now.is_some() != was.is_some()) {
+                        notes.push(LinkNote::Recording(now));
+                    }
+                }
                 Some(LinkNote::Stats)
             }
             LinkEvent::Bytes(t, b) => {

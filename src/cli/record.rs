@@ -28,6 +28,7 @@ pub fn run(
         mode,
         usb_serial: None,
         record_dir: Some(out.to_owned()),
+        log_opener: None,
     };
     let mut serial = Serial::headless(config)?;
     let started = Instant::now();
@@ -60,6 +61,8 @@ pub fn run(
                         );
                     }
                 }
+                LinkNote::Recording(Some(why)) => eprintln!("pns-station: {why}"),
+                LinkNote::Recording(None) => eprintln!("pns-station: recording again"),
                 LinkNote::Stopped(Some(e)) => anyhow::bail!("{e}"),
                 LinkNote::Stopped(None) => return Ok(()),
             }

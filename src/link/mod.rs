@@ -30,7 +30,7 @@ pub const READ_TIMEOUT: Duration = Duration::from_millis(20);
 pub const CHANNEL_BATCHES: usize = 1024;
 
 /// What to open.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone)]
 pub struct LinkConfig {
     /// Device path, as the user gave it.
     pub path: String,
@@ -42,6 +42,21 @@ pub struct LinkConfig {
     pub usb_serial: Option<String>,
     /// Folder for session logs; `None` records nothing.
     pub record_dir: Option<PathBuf>,
+    /// How the log files are created (the disk; tests inject one that fills up).
+    pub log_opener: Option<crate::record::writer::Opener>,
+}
+
+impl std::fmt::Debug for LinkConfig {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LinkConfig")
+            .field("path", &self.path)
+            .field("baud", &self.baud)
+            .field("mode", &self.mode)
+            .field("usb_serial", &self.usb_serial)
+            .field("record_dir", &self.record_dir)
+            .field("log_opener", &self.log_opener.is_some())
+            .finish()
+    }
 }
 
 impl LinkConfig {
@@ -54,6 +69,7 @@ impl LinkConfig {
             mode: ApiMode::Escaped,
             usb_serial: None,
             record_dir: None,
+            log_opener: None,
         }
     }
 }
@@ -71,6 +87,9 @@ pub struct LinkStats {
     pub device: Option<String>,
     /// The log being written.
     pub recording: Option<PathBuf>,
+    /// What keeps the log from being written, while it lasts (the bytes still reach the
+    /// model; see [`crate::record::writer`]).
+    pub recording_problem: Option<String>,
 }
 
 /// What the link tells the rest of the program.
@@ -200,10 +219,14 @@ impl Reader {
 
     fn run(&mut self) -> Option<String> {
         let mut recorder = match &self.config.record_dir {
-            Some(dir) => match Recorder::new(
+            Some(dir) => match Recorder::with_opener(
                 dir,
                 self.config.mode,
                 &format!("{} {} 8N1", self.config.path, self.config.baud),
+                self.config
+                    .log_opener
+                    .clone()
+                    .unwrap_or_else(crate::record::writer::disk),
             ) {
                 Ok(r) => Some(r),
                 Err(e) => return Some(format!("cannot record into {}: {e}", dir.display())),
@@ -277,6 +300,9 @@ impl Reader {
         let mut window_bytes = 0usize;
         let mut last_frame_s = None;
         let mut frames_before = decoder.frame_stats().accepted_total();
+        let mut problem_before = recorder
+            .as_deref()
+            .and_then(|r| r.problem().map(str::to_owned));
         while !self.stopping() {
             while let Ok(Command::Send(bytes)) = self.rx_cmd.try_recv() {
                 if let Err(e) = port.write_all(&bytes).and_then(|()| port.flush()) {
@@ -294,10 +320,10 @@ impl Reader {
             if n > 0 {
                 let bytes = &buf[..n];
                 window_bytes += n;
-                if let Some(r) = recorder.as_deref_mut()
-                    && let Err(e) = r.write(now, bytes)
-                {
-                    return Some(format!("cannot write the log: {e}"));
+                // The disk never decides what the model sees: a write the disk refuses waits
+                // in the recorder, which says so (below), and the bytes go on regardless.
+                if let Some(r) = recorder.as_deref_mut() {
+                    let _ = r.write(now, bytes);
                 }
                 self.emit(LinkEvent::Bytes(now, bytes.to_vec()));
                 let mut batch = Vec::new();
@@ -313,8 +339,13 @@ impl Reader {
             } else if let Some(r) = recorder.as_deref_mut() {
                 let _ = r.tick(now);
             }
+            let problem = recorder
+                .as_deref()
+                .and_then(|r| r.problem().map(str::to_owned));
+            let changed = problem.is_some() != problem_before.is_some();
+            problem_before = problem;
             let elapsed = window_start.elapsed();
-            if elapsed >= Duration::from_secs(1) {
+            if elapsed >= Duration::from_secs(1) || changed {
                 self.emit(LinkEvent::Stats(Box::new(LinkStats {
                     bytes_per_s: window_bytes as f64 / elapsed.as_secs_f64(),
                     frames: decoder.frame_stats().clone(),
@@ -323,6 +354,7 @@ impl Reader {
                     recording: recorder
                         .as_deref()
                         .and_then(|r| r.current().map(Path::to_path_buf)),
+                    recording_problem: problem_before.clone(),
                 })));
                 window_start = Instant::now();
                 window_bytes = 0;

@@ -288,3 +288,107 @@ fn the_recorder_starts_a_new_file_at_midnight_and_at_its_size_limit() {
     assert_eq!(logged.len(), written.len(), "nothing lost across files");
     assert!(logged == written, "the files hold the bytes in order");
 }
+
+/// A disk that refuses every write while `full` is set.
+struct Filling {
+    file: std::fs::File,
+    full: std::sync::Arc<std::sync::atomic::AtomicBool>,
+}
+
+impl std::io::Write for Filling {
+    fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+        if self.full.load(std::sync::atomic::Ordering::SeqCst) {
+            return Err(std::io::ErrorKind::StorageFull.into());
+        }
+        self.file.write(b)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.file.flush()
+    }
+}
+
+impl pns_station::record::writer::LogFile for Filling {
+    fn sync(&mut self) -> std::io::Result<()> {
+        self.file.sync_data()
+    }
+}
+
+#[test]
+fn a_full_disk_stops_only_the_recording_and_what_waited_is_written_when_it_frees() {
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let dir = temp_dir("disk-full");
+    let (mut master, slave) = serialport::TTYPort::pair().expect("pty");
+    let path = serialport::SerialPort::name(&slave).expect("name");
+    let full = Arc::new(AtomicBool::new(true));
+    let theirs = full.clone();
+    let mut config = LinkConfig::new(&path);
+    config.record_dir = Some(dir.clone());
+    config.log_opener = Some(Arc::new(move |p: &std::path::Path| {
+        let file = std::fs::OpenOptions::new()
+            .create_new(true)
+            .write(true)
+            .open(p)?;
+        let f: Box<dyn pns_station::record::writer::LogFile> = Box::new(Filling {
+            file,
+            full: theirs.clone(),
+        });
+        Ok(f)
+    }));
+    let mut serial =
+        pns_station::app::Serial::connect(config, Station::default(), || {}).expect("link");
+    let until = Instant::now() + Duration::from_secs(5);
+    while !serial.status.starts_with("connected") && Instant::now() < until {
+        serial.wait(Duration::from_millis(20));
+    }
+    let mut sim = Simulation::new(scenario("square-walk"));
+    sim.run_until(60.0);
+    let bytes = sim.take_wire();
+    let mut dec =
+        pns_station::protocol::Decoder::new(pns_station::protocol::xbee::ApiMode::Escaped);
+    let mut expected = 0u64;
+    dec.decode(&bytes, |_| expected += 1);
+    master.write_all(&bytes).expect("write");
+    // Every event reaches the model while the disk is full; the recording says it stopped.
+    let until = Instant::now() + Duration::from_secs(10);
+    let stopped = |s: &pns_station::app::Serial| {
+        s.station.alerts.list.iter().any(|a| {
+            a.kind == pns_station::model::alerts::AlertKind::RecordingStopped
+                && a.cleared_s.is_none()
+        })
+    };
+    while (serial.events < expected || !stopped(&serial)) && Instant::now() < until {
+        serial.wait(Duration::from_millis(20));
+    }
+    assert_eq!(serial.events, expected, "every event reached the model");
+    assert!(stopped(&serial), "a 'recording stopped' alert");
+    let problem = serial.stats.recording_problem.clone().unwrap_or_default();
+    assert!(problem.contains("the disk is full"), "{problem}");
+    assert!(
+        serial.status.starts_with("connected"),
+        "no reconnect: {}",
+        serial.status
+    );
+    let files = std::fs::read_dir(&dir).expect("dir").count();
+    assert_eq!(files, 0, "no empty log left behind");
+    // Space again: what waited is written, the alert clears.
+    full.store(false, Ordering::SeqCst);
+    let until = Instant::now() + Duration::from_secs(15);
+    while stopped(&serial) && Instant::now() < until {
+        serial.wait(Duration::from_millis(20));
+    }
+    assert!(
+        !stopped(&serial),
+        "the alert clears when the disk takes the bytes again"
+    );
+    let until = Instant::now() + Duration::from_secs(3);
+    while logged_bytes(&dir).len() < bytes.len() && Instant::now() < until {
+        serial.wait(Duration::from_millis(20));
+    }
+    assert!(
+        logged_bytes(&dir) == bytes,
+        "the log holds every byte, in order"
+    );
+    drop(serial);
+    drop(slave);
+}

@@ -45,6 +45,21 @@ impl Alerts {
         }
     }
 
+    /// The session log cannot be written (`Some`: why, kept up to date), or can again.
+    pub fn recording(&mut self, t_s: f64, problem: Option<String>) {
+        let ongoing = self.ongoing_index(Subject::Site, AlertKind::RecordingStopped);
+        match (problem, ongoing) {
+            (Some(why), Some(i)) => {
+                if let Some(a) = self.list.get_mut(i) {
+                    a.detail = why;
+                }
+            }
+            (Some(why), None) => self.raise(Subject::Site, AlertKind::RecordingStopped, t_s, why),
+            (None, Some(_)) => self.clear(Subject::Site, AlertKind::RecordingStopped, t_s),
+            (None, None) => {}
+        }
+    }
+
     /// Units the site does not list are heard: one alert, its words kept up to date.
     pub fn unknown_units(&mut self, t_s: f64, detail: String) {
         match self.ongoing_index(Subject::Site, AlertKind::UnknownUnits) {

@@ -195,11 +195,14 @@ pub enum AlertKind {
     ConfigRejected,
     /// Units the site does not list are heard (a neighbour's system, or someone sending).
     UnknownUnits,
+    /// The session log cannot be written (a full or read-only disk); the station still sees
+    /// everything.
+    RecordingStopped,
 }
 
 impl AlertKind {
     /// Every kind, in display order.
-    pub const ALL: [Self; 8] = [
+    pub const ALL: [Self; 9] = [
         Self::Inactivity,
         Self::NotWorn,
         Self::WearerSilent,
@@ -208,6 +211,7 @@ impl AlertKind {
         Self::BeaconSilent,
         Self::ConfigRejected,
         Self::UnknownUnits,
+        Self::RecordingStopped,
     ];
 
     /// A short name for lists.
@@ -222,6 +226,7 @@ impl AlertKind {
             Self::BeaconSilent => "beacon silent",
             Self::ConfigRejected => "config rejected",
             Self::UnknownUnits => "unknown units",
+            Self::RecordingStopped => "recording stopped",
         }
     }
 
