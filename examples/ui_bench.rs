@@ -59,6 +59,7 @@ fn main() {
         path: cache.clone(),
         acks: Vec::new(),
         truth: None,
+        journal: None,
     };
     log.seek(t1);
     let persisted = Persisted {

@@ -182,6 +182,10 @@ pub struct Log {
     /// The true tracks from the truth file beside the log (a simulated or recorded walk),
     /// if any.
     pub truth: Option<std::sync::Arc<TrueTracks>>,
+    /// Where acknowledgements made while replaying are journaled: a file of the user's own,
+    /// named by the log's identity ([`Self::journal_in`]), never beside a log the user did
+    /// not ask to write to. `None`: not saved.
+    pub journal: Option<PathBuf>,
 }
 
 /// Each wearer's true track, (Unix s, east, north) in time order, grouped once when a log
@@ -231,9 +235,28 @@ impl Log {
             acks: crate::record::journal::acknowledgements(&journal),
             truth: crate::sim::truth::Truth::beside(path)
                 .map(|t| std::sync::Arc::new(TrueTracks::of(&t))),
+            journal: None,
         };
         log.apply_acks();
         Ok(log)
+    }
+
+    /// Journals this log's acknowledgements in `dir` (the user's folder of replay journals),
+    /// in a file named by the log's identity (its start and source), and takes in those
+    /// made before.
+    pub fn journal_in(&mut self, dir: &Path) {
+        let h = &self.replay.header;
+        let name = format!(
+            "replay-{}-{:08x}.jsonl",
+            h.start_unix_us,
+            crate::protocol::pns::crc32(h.source.as_bytes())
+        );
+        let path = dir.join(name);
+        let earlier = crate::record::journal::read(&path);
+        self.acks
+            .extend(crate::record::journal::acknowledgements(&earlier));
+        self.journal = Some(path);
+        self.apply_acks();
     }
 
     /// Marks the alerts acknowledged by the time the replay has reached.
@@ -262,8 +285,10 @@ impl Log {
             .find(|a| a.key() == key)
             .cloned()
             .ok_or("no such alert")?;
-        let dir = self.path.parent().unwrap_or_else(|| Path::new("."));
-        crate::record::journal::Journal::open_in(dir)
+        let Some(journal) = &self.journal else {
+            return Err("acknowledged, but not saved (no journal for this replay)".into());
+        };
+        crate::record::journal::Journal::open_file(journal)
             .and_then(|mut j| {
                 j.append(&crate::record::journal::JournalEntry::of(
                     &alert,

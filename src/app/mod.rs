@@ -59,6 +59,9 @@ pub struct Session {
     pub site_path: PathBuf,
     /// Where a serial port's logs and alert journal go (`logs` beside the settings).
     pub logs_dir: PathBuf,
+    /// Where acknowledgements made while replaying a log are journaled, one file a log
+    /// (`replays` beside the settings: the user's own station folder).
+    pub replays_dir: PathBuf,
     /// Why the site file (`site.ron`) could not be used at the last connect.
     pub site_problem: Option<String>,
     /// The last site read well (kept when the file turns bad).
@@ -98,6 +101,7 @@ impl Session {
             report_dir: dir.join("reports"),
             site_path: dir.join("site.ron"),
             logs_dir: dir.join("logs"),
+            replays_dir: dir.join("replays"),
             report_message: String::new(),
             raw_on: std::collections::BTreeSet::new(),
             next_frame_id: 1,
@@ -106,6 +110,9 @@ impl Session {
             last_site: None,
             since_settings_check_s: 0.0,
         };
+        if let Feed::Log(l) = &mut s.feed {
+            l.journal_in(&s.replays_dir);
+        }
         s.reapply_settings();
         s.restart_tracks();
         s
@@ -332,7 +339,10 @@ impl Session {
     /// Opens a log to replay.
     pub fn open_log(&mut self, path: &std::path::Path) {
         let feed = match Log::open(path) {
-            Ok(l) => Feed::Log(Box::new(l)),
+            Ok(mut l) => {
+                l.journal_in(&self.replays_dir);
+                Feed::Log(Box::new(l))
+            }
             Err(e) => Feed::None(format!("{e:#}")),
         };
         self.set_feed(feed, None);
@@ -389,6 +399,7 @@ impl Session {
                     path: "this session".into(),
                     acks: Vec::new(),
                     truth: None,
+                    journal: None,
                 }));
             }
             if let Some(b) = back {

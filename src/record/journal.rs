@@ -70,8 +70,15 @@ pub struct Journal {
 impl Journal {
     /// Opens (creating) the journal in folder `dir`.
     pub fn open_in(dir: &Path) -> std::io::Result<Self> {
-        crate::files::private_dir_all(dir)?;
-        let path = dir.join(FILE_NAME);
+        Self::open_file(&dir.join(FILE_NAME))
+    }
+
+    /// Opens (creating, with its folder) the journal file `path`.
+    pub fn open_file(path: &Path) -> std::io::Result<Self> {
+        if let Some(dir) = path.parent() {
+            crate::files::private_dir_all(dir)?;
+        }
+        let path = path.to_owned();
         let file = crate::files::private_file()
             .create(true)
             .append(true)

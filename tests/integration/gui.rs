@@ -330,7 +330,8 @@ fn alerts_show_in_a_badge_and_a_list_and_an_acknowledgement_is_saved_and_replaye
     let path = dir.join("alerts-day.pnslog");
     std::fs::write(&path, log).expect("write");
 
-    let mut h = harness("alerts");
+    let station_dir = fresh_dir("alerts-station");
+    let mut h = harness_in(&station_dir);
     open_log_at(&mut h, &path);
     assert!(badge(&h).contains("none waiting"));
     // To the end of the day: five alerts wait.
@@ -364,15 +365,24 @@ fn alerts_show_in_a_badge_and_a_list_and_an_acknowledgement_is_saved_and_replaye
         "{}",
         h.state().session.alert_message
     );
-    // Saved beside the log...
-    let journal = pns_station::record::journal::read(&dir.join("alerts.jsonl"));
+    // Saved in the station's own folder, not beside the log (which is not ours to write)...
+    assert!(
+        !dir.join("alerts.jsonl").exists(),
+        "nothing written beside the log"
+    );
+    let journals: Vec<PathBuf> = std::fs::read_dir(station_dir.join("replays"))
+        .expect("replay journals")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .collect();
+    assert_eq!(journals.len(), 1, "{journals:?}");
+    let journal = pns_station::record::journal::read(&journals[0]);
     assert_eq!(journal.len(), 1, "{journal:?}");
     assert_eq!(
         journal[0].key.subject,
         pns_station::model::alerts::Subject::Beacon(105)
     );
     // ...and replayed: open the log again and go to the end.
-    let mut h = harness("alerts-again");
+    let mut h = harness_in(&station_dir);
     open_log_at(&mut h, &path);
     if let Feed::Log(l) = &mut h.state_mut().session.feed {
         l.seek(f64::INFINITY);
