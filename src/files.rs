@@ -12,15 +12,89 @@ pub fn is_gzip(bytes: &[u8]) -> bool {
     bytes.starts_with(&GZIP_MAGIC)
 }
 
-/// Reads a file whole, gunzipping it if it is gzip (every member of a multi-member file).
+/// The most a file may hold once decompressed, by default: 256 MiB (the recorder starts a
+/// new log each day and at 256 MB; a busy site's day is about 25 MB). More is refused, so a
+/// gzip bomb or an endless input (`/dev/zero`) costs at most about twice that in memory;
+/// `PNS_STATION_MAX_INPUT_MB` sets another cap.
+pub const DEFAULT_MAX_INPUT: u64 = 256 << 20;
+
+/// The cap in force: [`DEFAULT_MAX_INPUT`], or `PNS_STATION_MAX_INPUT_MB` when set.
+#[must_use]
+pub fn max_input() -> u64 {
+    std::env::var("PNS_STATION_MAX_INPUT_MB")
+        .ok()
+        .and_then(|v| v.trim().parse::<u64>().ok())
+        .map_or(DEFAULT_MAX_INPUT, |mb| mb.saturating_mul(1 << 20))
+}
+
+/// Reads a file whole, gunzipping it as it reads if it is gzip (every member of a
+/// multi-member file), refusing more than [`max_input`] bytes of content. A gzip cut short
+/// yields what came before the cut (as a torn plain log does).
 pub fn read_maybe_gz(path: &Path) -> std::io::Result<Vec<u8>> {
-    let bytes = std::fs::read(path)?;
-    if !is_gzip(&bytes) {
-        return Ok(bytes);
+    read_maybe_gz_within(path, max_input(), None)
+}
+
+/// [`read_maybe_gz`] with a cap of `cap` bytes, and, with `magic`, the content's first bytes
+/// checked before reading on (an input that is not what is asked for is refused at once).
+pub fn read_maybe_gz_within(
+    path: &Path,
+    cap: u64,
+    magic: Option<(&[u8], &str)>,
+) -> std::io::Result<Vec<u8>> {
+    let mut file = std::fs::File::open(path)?;
+    let mut head = [0u8; 2];
+    let got = read_full(&mut file, &mut head)?;
+    let prefix = std::io::Cursor::new(head[..got].to_vec());
+    let gzip = is_gzip(&head[..got]);
+    let mut input: Box<dyn std::io::Read> = if gzip {
+        Box::new(flate2::read::MultiGzDecoder::new(prefix.chain(file)))
+    } else {
+        Box::new(prefix.chain(file))
+    };
+    let mut out = Vec::new();
+    if let Some((magic, what)) = magic {
+        let mut first = vec![0u8; magic.len()];
+        let n = read_full(&mut *input, &mut first)?;
+        if first[..n] != *magic {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!("not {what}"),
+            ));
+        }
+        out.extend_from_slice(&first[..n]);
     }
-    let mut out = Vec::with_capacity(bytes.len() * 4);
-    flate2::read::MultiGzDecoder::new(&bytes[..]).read_to_end(&mut out)?;
+    let mut limited = input.take(cap.saturating_add(1).saturating_sub(out.len() as u64));
+    match limited.read_to_end(&mut out) {
+        Ok(_) => {}
+        // A gzip cut short, or damaged past some point: what came before.
+        Err(_) if gzip && !out.is_empty() => {}
+        Err(e) => return Err(e),
+    }
+    if out.len() as u64 > cap {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::FileTooLarge,
+            format!(
+                "more than {} MB{} (the cap on any input; PNS_STATION_MAX_INPUT_MB sets another)",
+                cap >> 20,
+                if gzip { " once decompressed" } else { "" }
+            ),
+        ));
+    }
     Ok(out)
+}
+
+/// Reads until `buf` is full or the input ends; how many bytes.
+fn read_full(input: &mut dyn std::io::Read, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut got = 0;
+    while got < buf.len() {
+        match input.read(&mut buf[got..]) {
+            Ok(0) => break,
+            Ok(n) => got += n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(got)
 }
 
 /// Creates `dir` and its missing parents, readable by their owner only (0700 on Unix): the

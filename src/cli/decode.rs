@@ -35,9 +35,17 @@ pub fn run(ap: u8, file: Option<&Path>) -> anyhow::Result<()> {
     }
     if &head[..got] == crate::record::MAGIC {
         let mut log = head.to_vec();
-        input
-            .read_to_end(&mut log)
-            .with_context(|| format!("cannot read {name}"))?;
+        let cap = crate::files::max_input();
+        if let Err(e) = input.by_ref().take(cap).read_to_end(&mut log) {
+            // A gzip cut short: the records before the cut, as from a torn plain log.
+            anyhow::ensure!(log.len() > head.len(), "cannot read {name}: {e}");
+        }
+        anyhow::ensure!(
+            (log.len() as u64) < cap,
+            "{name}: more than {} MB (the cap on any input; PNS_STATION_MAX_INPUT_MB sets \
+             another)",
+            cap >> 20
+        );
         let (header, start) = crate::record::parse_header(&log).with_context(|| name.clone())?;
         let mut dec = Decoder::new(header.mode);
         for rec in crate::record::Records::new(&log, start) {

@@ -89,8 +89,12 @@ pub fn run(
     // Read every log first: order them by start time, and know the total for the progress bar.
     let mut files = Vec::new();
     for p in logs {
-        let bytes = crate::files::read_maybe_gz(p)
-            .with_context(|| format!("cannot read {}", p.display()))?;
+        let bytes = crate::files::read_maybe_gz_within(
+            p,
+            crate::files::max_input(),
+            Some((crate::record::MAGIC, "a pns-station log")),
+        )
+        .with_context(|| format!("cannot read {}", p.display()))?;
         let (header, start) = parse_header(&bytes)
             .with_context(|| format!("{} is not a session log", p.display()))?;
         // Ordered by the wall-clock time of their first record (a log's header may start

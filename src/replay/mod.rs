@@ -69,8 +69,6 @@ pub struct Replay {
     keep_end: bool,
 }
 
-use crate::files::read_maybe_gz;
-
 impl Replay {
     /// Opens and indexes a log; `initial` is the station as configured before any byte.
     pub fn open(path: &Path, initial: Station) -> Result<Self, ReplayError> {
@@ -100,7 +98,12 @@ impl Replay {
         initial: impl FnOnce(&LogHeader) -> Station,
         keep_end: bool,
     ) -> Result<Self, ReplayError> {
-        let bytes = read_maybe_gz(path).map_err(|cause| ReplayError::Io {
+        let bytes = crate::files::read_maybe_gz_within(
+            path,
+            crate::files::max_input(),
+            Some((crate::record::MAGIC, "a pns-station log")),
+        )
+        .map_err(|cause| ReplayError::Io {
             path: path.display().to_string(),
             cause,
         })?;

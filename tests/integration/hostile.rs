@@ -454,3 +454,69 @@ fn a_flood_of_wearer_and_beacon_ids_keeps_the_state_bounded_and_raises_one_alert
     assert_eq!((site.wearers.len(), site.beacons.len()), (wearers, beacons));
     assert!(site.unknown.units.len() == MAX_UNKNOWN && site.unknown.more > 0);
 }
+
+fn gzip(bytes: &[u8]) -> Vec<u8> {
+    use std::io::Write as _;
+    let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
+    e.write_all(bytes).expect("gzip");
+    e.finish().expect("gzip")
+}
+
+#[test]
+fn a_gzip_bomb_is_stopped_at_the_cap_and_what_is_not_a_log_at_once() {
+    let _children = crate::util::children();
+    let dir = fresh_dir("bomb");
+    std::fs::create_dir_all(&dir).expect("dir");
+    // 64 MB of a log's worth of zeros behind a real header: 64 kB on disk.
+    let mut log = std::fs::read(sample("square-walk.pnslog")).expect("log");
+    log.resize(64 << 20, 0);
+    let bomb = dir.join("bomb.pnslog.gz");
+    std::fs::write(&bomb, gzip(&log)).expect("write");
+    for args in [vec!["replay", "--summary"], vec!["decode"]] {
+        let o = station()
+            .args(&args)
+            .arg(&bomb)
+            .env("PNS_STATION_MAX_INPUT_MB", "8")
+            .output()
+            .expect("run");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains("more than 8 MB"), "{args:?}: {err}");
+    }
+    // Gzipped zeros are not a log: refused after the first bytes, whatever their size.
+    let zeros = dir.join("zeros.pnslog.gz");
+    std::fs::write(&zeros, gzip(&vec![0u8; 32 << 20])).expect("write");
+    let o = station()
+        .args(["replay", "--summary"])
+        .arg(&zeros)
+        .output()
+        .expect("run");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("not a pns-station log"), "{err}");
+}
+
+#[test]
+fn half_a_gzipped_log_yields_the_records_before_the_cut() {
+    let _children = crate::util::children();
+    let dir = fresh_dir("half-gz");
+    std::fs::create_dir_all(&dir).expect("dir");
+    let whole = gzip(&std::fs::read(sample("square-walk.pnslog")).expect("log"));
+    let half = dir.join("half.pnslog.gz");
+    std::fs::write(&half, &whole[..whole.len() / 2]).expect("write");
+    let o = station()
+        .args(["replay", "--summary"])
+        .arg(&half)
+        .output()
+        .expect("run");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    let steps = v["wearers"][0]["steps"].as_u64().unwrap_or(0);
+    assert!(steps > 0, "the first half's steps: {v}");
+    let o = station().arg("decode").arg(&half).output().expect("run");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.stdout.split(|&b| b == b'\n').count() > 10,
+        "the first half's messages"
+    );
+}
