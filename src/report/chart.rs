@@ -14,6 +14,9 @@ const LEFT: u32 = 200;
 const RIGHT: u32 = 24;
 const TOP: u32 = 84;
 const ROW: u32 = 160;
+/// Wearers the chart draws at most (a flood of ids must not make a picture miles high); the
+/// CSV files have them all.
+pub const MAX_ROWS: usize = 40;
 const BARS: u32 = 92;
 const BOTTOM: u32 = 40;
 /// Counts/min at the top of a row.
@@ -89,7 +92,9 @@ impl Canvas<'_> {
 pub fn png(report: &DayReport) -> Result<Vec<u8>, String> {
     let font = FontRef::try_from_slice(epaint_default_fonts::UBUNTU_LIGHT)
         .map_err(|e| format!("font: {e}"))?;
-    let rows = u32::try_from(report.wearers.len().max(1)).unwrap_or(u32::MAX / ROW);
+    let shown = report.wearers.len().min(MAX_ROWS);
+    let more = report.wearers.len() - shown;
+    let rows = u32::try_from(shown.max(1) + usize::from(more > 0)).unwrap_or(1);
     let width = LEFT + DAY_MIN as u32 + RIGHT;
     let height = TOP + rows * ROW + BOTTOM;
     let mut c = Canvas {
@@ -113,9 +118,18 @@ pub fn png(report: &DayReport) -> Result<Vec<u8>, String> {
             "No wearers in this log.",
         );
     }
-    for (i, w) in report.wearers.iter().enumerate() {
+    for (i, w) in report.wearers.iter().take(MAX_ROWS).enumerate() {
         let y = TOP + i as u32 * ROW;
         row(&mut c, report, w, y);
+    }
+    if more > 0 {
+        c.text(
+            LEFT as f32,
+            (TOP + shown as u32 * ROW + 40) as f32,
+            18.0,
+            INK,
+            &format!("… and {more} more wearers: see the CSV files of this report."),
+        );
     }
     // Hours along the bottom.
     let axis_y = TOP + rows * ROW;

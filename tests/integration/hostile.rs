@@ -520,3 +520,29 @@ fn half_a_gzipped_log_yields_the_records_before_the_cut() {
         "the first half's messages"
     );
 }
+
+#[test]
+fn the_report_of_a_flooded_day_keeps_its_chart_a_readable_size() {
+    let mut wire = Vec::new();
+    for id in 1..=1000u16 {
+        step_frame(id, None, &mut wire);
+    }
+    let mut st = pns_station::model::Station::default();
+    let mut dec =
+        pns_station::protocol::Decoder::new(pns_station::protocol::xbee::ApiMode::Escaped);
+    let t0 = 1_772_409_600.0;
+    st.ingest(&mut dec, t0 + 3600.0, &wire);
+    let report = pns_station::report::DayReport::of(&st, t0);
+    assert_eq!(
+        report.wearers.len(),
+        pns_station::model::unknown::MAX_WEARERS
+    );
+    let dir = fresh_dir("flood-report");
+    let files = report.write(&dir).expect("report");
+    let png = files
+        .iter()
+        .find(|p| p.extension().is_some_and(|e| e == "png"))
+        .expect("a chart");
+    let img = image::open(png).expect("png");
+    assert!(img.height() <= 8000, "{} px tall", img.height());
+}
