@@ -92,9 +92,9 @@ pub fn run(
         let bytes = crate::files::read_maybe_gz_within(
             p,
             crate::files::max_input(),
-            Some((crate::record::MAGIC, "a pns-station log")),
+            Some((crate::record::MAGIC, "a session log")),
         )
-        .with_context(|| format!("cannot read {}", p.display()))?;
+        .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
         let (header, start) = parse_header(&bytes)
             .with_context(|| format!("{} is not a session log", p.display()))?;
         // Ordered by the wall-clock time of their first record (a log's header may start
