@@ -308,7 +308,7 @@ fn draw_track(
         if b <= a + 1 {
             continue;
         }
-        let stride = ((b - a) / 500).max(1);
+        let stride = ((b - a) / 250).max(1);
         // Points closer than a few centimetres to the last one drawn add nothing visible (a
         // still wearer's corrected estimate trembles about one place).
         let mut last = [f64::NAN, f64::NAN];
