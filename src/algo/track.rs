@@ -12,6 +12,26 @@ pub struct Position {
     pub north_m: f64,
 }
 
+impl Position {
+    /// A position (east, north), m.
+    #[must_use]
+    pub const fn new(east_m: f64, north_m: f64) -> Self {
+        Self { east_m, north_m }
+    }
+
+    /// The distance to `other`, m.
+    #[must_use]
+    pub fn distance(self, other: Self) -> f64 {
+        (self.east_m - other.east_m).hypot(self.north_m - other.north_m)
+    }
+}
+
+impl From<(f64, f64)> for Position {
+    fn from((east_m, north_m): (f64, f64)) -> Self {
+        Self { east_m, north_m }
+    }
+}
+
 /// A dead-reckoning integrator.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DeadReckoner {

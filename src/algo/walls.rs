@@ -1,6 +1,8 @@
 //! A site's walls as the drift correction sees them: a grid of walkable cells, and whether a
 //! step goes through a wall. (Reading them from a site's files is the model's: `survey`.)
 
+use super::track::Position;
+
 /// A site's walls: which places a person can stand on, on a grid.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Walls {
@@ -18,9 +20,9 @@ impl Walls {
     /// Whether a person can stand at (east, north). Outside the grid nothing is known: yes
     /// (the building's outline is the drift correction's other constraint).
     #[must_use]
-    pub fn walkable(&self, e: f64, n: f64) -> bool {
-        let i = (e - self.origin.0) / self.cell_m;
-        let j = (n - self.origin.1) / self.cell_m;
+    pub fn walkable(&self, p: Position) -> bool {
+        let i = (p.east_m - self.origin.0) / self.cell_m;
+        let j = (p.north_m - self.origin.1) / self.cell_m;
         if !(i >= 0.0 && j >= 0.0) {
             return true;
         }
@@ -31,12 +33,15 @@ impl Walls {
     /// Whether the straight move from `a` to `b` goes through a wall, looked at every half
     /// cell.
     #[must_use]
-    pub fn blocked(&self, from: (f64, f64), to: (f64, f64)) -> bool {
-        let len = (to.0 - from.0).hypot(to.1 - from.1);
+    pub fn blocked(&self, from: Position, to: Position) -> bool {
+        let len = from.distance(to);
         let looks = (len / (0.5 * self.cell_m)).ceil().clamp(1.0, 200.0) as usize;
         (1..=looks).any(|k| {
             let f = k as f64 / looks as f64;
-            !self.walkable(from.0 + f * (to.0 - from.0), from.1 + f * (to.1 - from.1))
+            !self.walkable(Position::new(
+                from.east_m + f * (to.east_m - from.east_m),
+                from.north_m + f * (to.north_m - from.north_m),
+            ))
         })
     }
 

@@ -17,6 +17,7 @@ use std::time::Duration;
 
 use crossbeam_channel::{Receiver, Sender, bounded};
 
+use crate::algo::track::Position;
 use crate::model::fusion::{Fix, FusionCache};
 use crate::model::{Station, WearerConfig};
 use crate::protocol::Decoder;
@@ -38,7 +39,7 @@ struct Change {
     epoch: u64,
     wearer: u16,
     /// The track anew (new settings, a new model): its start.
-    reset: Option<(f64, f64)>,
+    reset: Option<Position>,
     /// Keep this many points, then add these (and when each was first added).
     keep: usize,
     points: Vec<(f64, f64, f64)>,
@@ -78,8 +79,8 @@ struct Shared {
 /// One wearer's corrected track, as the session holds it.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Corrected {
-    /// Where the filter started, (east, north) m.
-    pub start: (f64, f64),
+    /// Where the filter started.
+    pub start: Position,
     /// (Unix s, east, north), in time order.
     pub track: Vec<(f64, f64, f64)>,
     /// When each point was first added, Unix s (a still wearer's last point is moved on in
@@ -105,10 +106,10 @@ impl Corrected {
 
     /// The corrected position at `t_s` (Unix s).
     #[must_use]
-    pub fn position_at(&self, t_s: f64) -> (f64, f64) {
+    pub fn position_at(&self, t_s: f64) -> Position {
         self.track_until(t_s)
             .last()
-            .map_or(self.start, |&(_, e, n)| (e, n))
+            .map_or(self.start, |&(_, e, n)| Position::new(e, n))
     }
 }
 

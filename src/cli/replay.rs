@@ -73,7 +73,10 @@ pub fn summary_with(st: &Station, fusion: &crate::model::fusion::FusionCache) ->
         .wearers
         .values()
         .map(|w| {
-            let (east, north) = w.position();
+            let crate::algo::track::Position {
+                east_m: east,
+                north_m: north,
+            } = w.position();
             let levels = w.minutes_per_level(f64::NEG_INFINITY, f64::INFINITY);
             let onboard = w.onboard_position();
             let corrected = fusion
@@ -88,8 +91,8 @@ pub fn summary_with(st: &Station, fusion: &crate::model::fusion::FusionCache) ->
                 "north_m": round2(north),
                 "onboard_east_m": onboard.map(|p| round2(p.0)),
                 "onboard_north_m": onboard.map(|p| round2(p.1)),
-                "corrected_east_m": corrected.map(|p| round2(p.0)),
-                "corrected_north_m": corrected.map(|p| round2(p.1)),
+                "corrected_east_m": corrected.map(|p| round2(p.east_m)),
+                "corrected_north_m": corrected.map(|p| round2(p.north_m)),
                 "minutes": {"sitting": levels[0], "walking": levels[1], "running": levels[2]},
                 "loss_pct": round2(w.loss_pct()),
                 "battery_mv": w.battery_mv,

@@ -110,7 +110,7 @@ impl Runner {
             config: config.clone(),
             config_version: version,
             rotation_deg: st.rotation_deg,
-            filter: Fusion::new(config.start, u64::from(config.id)),
+            filter: Fusion::new(config.start.into(), u64::from(config.id)),
             radio: st.radio_history.first().map(|h| h.0).unwrap_or_default(),
             start_offsets: st
                 .radio_history

@@ -397,10 +397,10 @@ impl WearerState {
 
     /// The latest station-side position, or the start.
     #[must_use]
-    pub fn position(&self) -> (f64, f64) {
+    pub fn position(&self) -> Position {
         self.track
             .last()
-            .map_or(self.config.start, |&(_, e, n)| (e, n))
+            .map_or(self.config.start.into(), |&(_, e, n)| Position::new(e, n))
     }
 
     /// The latest compensated heading, degrees.

@@ -356,7 +356,7 @@ fn marks_on_map(
             plot.line(
                 Line::new(
                     format!("pull {id}"),
-                    vec![[x.from.0, x.from.1], [x.to.0, x.to.1]],
+                    vec![[x.from.east_m, x.from.north_m], [x.to.east_m, x.to.north_m]],
                 )
                 .color(color)
                 .width(1.0),
@@ -365,7 +365,10 @@ fn marks_on_map(
         plot.points(
             Points::new(
                 format!("beacon pass {id}"),
-                marks.iter().map(|x| [x.to.0, x.to.1]).collect::<Vec<_>>(),
+                marks
+                    .iter()
+                    .map(|x| [x.to.east_m, x.to.north_m])
+                    .collect::<Vec<_>>(),
             )
             .shape(MarkerShape::Circle)
             .filled(false)
@@ -420,7 +423,8 @@ fn wearer_on_map(
         );
         marks_on_map(plot, id, f, view, color);
     }
-    let (east, north) = corrected.map_or_else(|| w.position(), |f| f.position_at(view.now));
+    let at = corrected.map_or_else(|| w.position(), |f| f.position_at(view.now));
+    let (east, north) = (at.east_m, at.north_m);
     plot.points(
         Points::new(w.config.name.clone(), vec![[east, north]])
             .radius(if view.selected { 7.0 } else { 5.0 })

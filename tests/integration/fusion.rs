@@ -107,7 +107,7 @@ fn walking_in_place_beside_beacons_stays_put() {
         ..RadioModel::default()
     };
     let start = (10.0, 10.0);
-    let mut f = Fusion::new(start, 1);
+    let mut f = Fusion::new(start.into(), 1);
     // Ten minutes of steps heading north, each heard by the three beacons, standing still.
     let mut t = 0.0;
     for _ in 0..1000 {
@@ -115,7 +115,8 @@ fn walking_in_place_beside_beacons_stays_put() {
         f.step(t, 0.6, 0.0, None);
         hear(&mut f, t, start, &radio);
     }
-    let (e, n) = f.position();
+    let at = f.position();
+    let (e, n) = (at.east_m, at.north_m);
     // Dead reckoning would be 600 m north.
     assert!((e - start.0).hypot(n - start.1) < 2.0, "({e:.1}, {n:.1})");
 }
@@ -132,7 +133,7 @@ fn a_beacon_pass_pulls_a_drifted_estimate_back_and_is_marked() {
     // The unit believes it walks north, but truly walks a little east of it (a 10° compass
     // error the filter does not know): after 60 steps heard by nobody, it passes beside a
     // beacon.
-    let mut f = Fusion::new((0.0, 0.0), 7);
+    let mut f = Fusion::new((0.0, 0.0).into(), 7);
     let mut truth = (0.0, 0.0);
     let mut t = 0.0;
     for _ in 0..60 {
@@ -142,7 +143,7 @@ fn a_beacon_pass_pulls_a_drifted_estimate_back_and_is_marked() {
         truth.1 += 0.7 * 10f64.to_radians().cos();
     }
     let before = f.position();
-    let drift = (before.0 - truth.0).hypot(before.1 - truth.1);
+    let drift = (before.east_m - truth.0).hypot(before.north_m - truth.1);
     assert!(drift > 5.0, "drifted {drift}");
     // A beacon 1 m from the true position hears it strongly, several times.
     let beacon = (truth.0 + 1.0, truth.1);
@@ -158,7 +159,7 @@ fn a_beacon_pass_pulls_a_drifted_estimate_back_and_is_marked() {
         );
     }
     let after = f.position();
-    let left = (after.0 - truth.0).hypot(after.1 - truth.1);
+    let left = (after.east_m - truth.0).hypot(after.north_m - truth.1);
     assert!(left < 0.4 * drift, "{drift} → {left}");
     assert!(!f.fixes.is_empty(), "the pull is marked");
     assert!(f.fixes.iter().all(|x| x.beacon == 9));
@@ -271,7 +272,7 @@ fn a_still_wearers_track_says_where_the_estimate_was_every_minute() {
     // a point at least every POINT_EVERY_S (a replay's error, the map's trail read it), not
     // one point whose time keeps moving.
     let radio = RadioModel::default();
-    let mut f = Fusion::new((10.0, 10.0), 3);
+    let mut f = Fusion::new((10.0, 10.0).into(), 3);
     f.step(1.0, 0.6, 0.0, None);
     let mut t = 1.0;
     while t < 3601.0 {

@@ -112,7 +112,8 @@ fn live_link_matches_the_simulators_truth() {
     // (Minutes land in wall-clock minutes; the simulator ran faster than real time here, so
     // the station rightly files them together. Which device minutes arrived is what counts.)
     assert!(!w.minutes.is_empty());
-    let (e, n) = w.position();
+    let p = w.position();
+    let (e, n) = (p.east_m, p.north_m);
     let (oe, on) = w.onboard_position().expect("steps");
     assert!((e - oe).abs() < 0.02 && (n - on).abs() < 0.02);
     drop(link);

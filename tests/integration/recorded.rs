@@ -310,9 +310,10 @@ fn walls_from_an_occupancy_grid_block_moves_through_them() {
     // 1 m cells, 3 × 2: a wall in the middle of the bottom row.
     let occ = "[[0.0, 0.0], [3.0, 2.0]]::1.0\n[0.0, 0.0]::1\n[1.0, 0.0]::0\n[2.0, 0.0]::1\n[0.0, 1.0]::1\n[1.0, 1.0]::1\n[2.0, 1.0]::1\n";
     let w = pns_station::model::survey::Walls::from_occ(occ, "test.occ", 1).expect("grid");
-    assert!(w.walkable(0.5, 0.5) && !w.walkable(1.5, 0.5) && w.walkable(1.5, 1.5));
-    assert!(w.blocked((0.5, 0.5), (2.5, 0.5)), "through the wall");
-    assert!(!w.blocked((0.5, 1.5), (2.5, 1.5)), "along the free row");
+    let at = |e: f64, n: f64| pns_station::algo::track::Position::new(e, n);
+    assert!(w.walkable(at(0.5, 0.5)) && !w.walkable(at(1.5, 0.5)) && w.walkable(at(1.5, 1.5)));
+    assert!(w.blocked(at(0.5, 0.5), at(2.5, 0.5)), "through the wall");
+    assert!(!w.blocked(at(0.5, 1.5), at(2.5, 1.5)), "along the free row");
     // The same grid written the other way round.
     let flipped = pns_station::model::survey::Walls::from_occ(
         &occ.replace("::1\n", "::x\n")
@@ -322,7 +323,7 @@ fn walls_from_an_occupancy_grid_block_moves_through_them() {
         0,
     )
     .expect("grid");
-    assert!(!flipped.walkable(1.5, 0.5) && flipped.walkable(0.5, 0.5));
+    assert!(!flipped.walkable(at(1.5, 0.5)) && flipped.walkable(at(0.5, 0.5)));
     // A bad line is named.
     let e = pns_station::model::survey::Walls::from_occ(
         "[[0.0, 0.0], [3.0, 2.0]]::1.0\n[0.0, 0.0]::7\n",

@@ -44,7 +44,8 @@ fn replay_ends_in_the_state_reached_live() {
     assert_eq!(summary_json(replay.station()), summary_json(&live(&sc)));
     let w = &replay.station().wearers[&1];
     // The station-side track equals the unit's own when their configurations agree.
-    let (e, n) = w.position();
+    let p = w.position();
+    let (e, n) = (p.east_m, p.north_m);
     let (oe, on) = w.onboard_position().expect("steps");
     assert!(
         (e - oe).abs() < 0.02 && (n - on).abs() < 0.02,

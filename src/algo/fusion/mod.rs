@@ -43,6 +43,7 @@ pub use radio::{
     normal_cdf,
 };
 
+use crate::algo::track::Position;
 use crate::rng::Rng;
 
 /// How fast the estimate of a still wearer diffuses, m/√s.
@@ -137,10 +138,10 @@ pub struct Fix {
     pub t_s: f64,
     /// The beacon.
     pub beacon: u16,
-    /// The estimate before, (east, north) m.
-    pub from: (f64, f64),
+    /// The estimate before.
+    pub from: Position,
     /// And after.
-    pub to: (f64, f64),
+    pub to: Position,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -166,7 +167,7 @@ pub struct Fusion {
     pub track_added: Vec<f64>,
     /// Beacon passes that pulled the estimate.
     pub fixes: Vec<Fix>,
-    start: (f64, f64),
+    start: Position,
     last_was_step: bool,
     /// When the wearer last stepped, s (never: still at their known start).
     last_step_s: f64,
@@ -210,9 +211,12 @@ impl Fusion {
 
     /// A filter starting at `start` (the wearer's configured start, known to about a metre).
     #[must_use]
-    pub fn new(start: (f64, f64), seed: u64) -> Self {
+    pub fn new(start: Position, seed: u64) -> Self {
         let mut rng = Rng::new(seed ^ 0x5EED_F00D);
-        let (e, n) = start;
+        let Position {
+            east_m: e,
+            north_m: n,
+        } = start;
         let particles = (0..PARTICLES)
             .map(|_| Particle {
                 east: e + 0.7 * rng.normal(),
@@ -322,17 +326,17 @@ impl Fusion {
             let (nh, nl) = normal_pair(rng);
             let h = (map_heading_deg + p.bias_deg + STEP_HEADING_SD_DEG * nh).to_radians();
             let len = stride_m * p.scale * (1.0 + STEP_LENGTH_SD * nl).max(0.0);
-            let from = (p.east, p.north);
+            let from = Position::new(p.east, p.north);
             let (ne, nn) = normal_pair(rng);
             p.east += len * h.sin() + STEP_POSITION_SD_M * ne;
             p.north += len * h.cos() + STEP_POSITION_SD_M * nn;
             if let Some(w) = walls
-                && w.blocked(from, (p.east, p.north))
+                && w.blocked(from, Position::new(p.east, p.north))
             {
                 p.w *= THROUGH_WALL;
                 hit = true;
             }
-            if inside(from.0, from.1) && !inside(p.east, p.north) {
+            if inside(from.east_m, from.north_m) && !inside(p.east, p.north) {
                 p.w *= OUTSIDE;
                 hit = true;
             }
@@ -456,8 +460,8 @@ impl Fusion {
                 self.fixes.push(Fix {
                     t_s,
                     beacon,
-                    from: before,
-                    to: after,
+                    from: before.into(),
+                    to: after.into(),
                 });
             }
         }
@@ -514,13 +518,15 @@ impl Fusion {
 
     /// The latest corrected position.
     #[must_use]
-    pub fn position(&self) -> (f64, f64) {
-        self.track.last().map_or(self.start, |&(_, e, n)| (e, n))
+    pub fn position(&self) -> Position {
+        self.track
+            .last()
+            .map_or(self.start, |&(_, e, n)| Position::new(e, n))
     }
 
     /// The known start the filter began at, (east, north) m.
     #[must_use]
-    pub fn start(&self) -> (f64, f64) {
+    pub fn start(&self) -> Position {
         self.start
     }
 }
