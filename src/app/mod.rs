@@ -68,6 +68,9 @@ pub struct Session {
     last_site: Option<Station>,
     /// Seconds of ticks since the settings file was last looked at.
     since_settings_check_s: f64,
+    /// The site file's modification time when last read (it is read at the start and
+    /// again when it changes, so its errors show before a port is connected).
+    site_seen: Option<std::time::SystemTime>,
 }
 
 /// How often the settings file is looked at for changes made outside the program, s.
@@ -109,7 +112,9 @@ impl Session {
             site_problem: None,
             last_site: None,
             since_settings_check_s: 0.0,
+            site_seen: None,
         };
+        s.check_site();
         if let Feed::Log(l) = &mut s.feed {
             l.journal_in(&s.replays_dir);
         }
@@ -239,6 +244,7 @@ impl Session {
         self.since_settings_check_s += dt_s;
         if self.since_settings_check_s >= SETTINGS_CHECK_S {
             self.since_settings_check_s = 0.0;
+            self.check_site();
             let before = self.settings.wearers.clone();
             if self.settings.reload_if_changed() {
                 self.reapply_settings();
@@ -334,6 +340,37 @@ impl Session {
         }
         self.site_problem.clone_from(&note);
         note
+    }
+
+    /// Reads the site file when it is new or changed: its problem, if any, is shown at once
+    /// (a serial station uses the site from its next Connect).
+    fn check_site(&mut self) {
+        let seen = std::fs::metadata(&self.site_path)
+            .and_then(|m| m.modified())
+            .ok();
+        if seen == self.site_seen {
+            return;
+        }
+        self.site_seen = seen;
+        if seen.is_none() {
+            self.site_problem = None;
+            return;
+        }
+        let (station, note) = crate::config::site_station_from(&self.site_path);
+        if note.is_none() {
+            self.last_site = Some(station);
+        } else if let Some(n) = &note {
+            eprintln!("pns-station: {n}");
+        }
+        let connected = matches!(self.feed, Feed::Serial(_));
+        self.site_problem = match note {
+            Some(n) => Some(n),
+            None if connected && self.last_site.is_some() => Some(format!(
+                "{} changed: it is used from the next Connect",
+                self.site_path.display()
+            )),
+            None => None,
+        };
     }
 
     /// Opens a log to replay.

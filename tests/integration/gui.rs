@@ -591,3 +591,25 @@ fn a_broken_site_file_is_reported_at_connect_with_its_line_and_column() {
     assert!(names_line_and_column(&status, "site.ron"), "{status}");
     drop(slave);
 }
+
+#[test]
+fn a_broken_site_file_is_reported_at_start_and_when_it_changes() {
+    let dir = fresh_dir("site-at-start");
+    std::fs::write(
+        dir.join("site.ron"),
+        "Scenario(\n    name: \"home\",\n    oops\n",
+    )
+    .expect("write");
+    let mut h = harness_in(&dir);
+    let status = label_containing(&h, "Site not loaded");
+    assert!(names_line_and_column(&status, "site.ron"), "{status}");
+    // Mended: the problem goes once the file is read again.
+    let good =
+        std::fs::read_to_string(root().join("assets/scenarios/square-walk.ron")).expect("scenario");
+    std::fs::write(dir.join("site.ron"), good).expect("write");
+    for _ in 0..3 {
+        h.state_mut().session.tick(1.0);
+    }
+    h.run_steps(2);
+    assert!(h.query_by_label_contains("Site not loaded").is_none());
+}
