@@ -1,0 +1,84 @@
+//! A session's alerts: acknowledging them, and journaling what a live feed's alerts do.
+
+use super::{Feed, Session, alert_text};
+use crate::model::alerts::{Alert, AlertKey};
+use crate::record::journal::{JournalEntry, JournalEvent};
+
+impl Session {
+    /// Acknowledges every alert not yet acknowledged.
+    pub fn acknowledge_all(&mut self) {
+        let keys: Vec<_> = self
+            .feed
+            .live_station()
+            .map(|st| st.alerts.unacknowledged().map(Alert::key).collect())
+            .unwrap_or_default();
+        for k in keys {
+            self.acknowledge(k);
+        }
+    }
+
+    /// Acknowledges an alert (journaled for a live feed; beside the log for a replay).
+    pub fn acknowledge(&mut self, key: AlertKey) {
+        if let Feed::Log(l) = &mut self.feed {
+            self.alert_message = l.acknowledge(key).err().unwrap_or_default();
+            return;
+        }
+        let now = self.feed.live_now_unix_s();
+        let Some(st) = self.feed.station_mut() else {
+            return;
+        };
+        if !st.alerts.acknowledge(key, now) {
+            return;
+        }
+        let entry = st
+            .alerts
+            .list
+            .iter()
+            .find(|a| a.key() == key)
+            .map(|a| JournalEntry::of(a, JournalEvent::Acknowledged, now));
+        if let (Some(j), Some(e)) = (&mut self.journal, entry)
+            && let Err(err) = j.append(&e)
+        {
+            self.alert_message = format!("acknowledged, but not saved: {err}");
+        }
+    }
+
+    /// Journals what a live feed's alerts did since the last look; returns the alerts raised
+    /// since then, in words (for desktop notifications). The first look only journals.
+    pub fn watch_alerts(&mut self) -> Vec<String> {
+        if matches!(self.feed, Feed::Log(_) | Feed::None(_)) {
+            return Vec::new();
+        }
+        let Some(st) = self.feed.live_station() else {
+            return Vec::new();
+        };
+        let list = &st.alerts.list;
+        let first = self.watch.raised.is_none();
+        let from = self.watch.raised.unwrap_or(0);
+        let mut entries = Vec::new();
+        let mut fresh = Vec::new();
+        for a in list.iter().skip(from) {
+            entries.push(JournalEntry::of(a, JournalEvent::Raised, a.raised_s));
+            if !first {
+                fresh.push(alert_text(st, a));
+            }
+        }
+        for (i, a) in list.iter().enumerate() {
+            if let Some(c) = a.cleared_s
+                && self.watch.cleared.insert(i)
+            {
+                entries.push(JournalEntry::of(a, JournalEvent::Cleared, c));
+            }
+        }
+        self.watch.raised = Some(list.len());
+        if let Some(j) = &mut self.journal {
+            for e in &entries {
+                if let Err(err) = j.append(e) {
+                    self.alert_message = format!("alerts not saved: {err}");
+                    break;
+                }
+            }
+        }
+        fresh
+    }
+}
