@@ -59,15 +59,29 @@ struct SettingsOut<'a> {
     wearers: Vec<&'a WearerConfig>,
 }
 
-/// A RON file's syntax error as `PATH:LINE:COLUMN: what`.
+/// A RON file's syntax error as `PATH:LINE:COLUMN: what`; a file that stops before it is
+/// complete (an editor's half-written save) says so, rather than what the parser expected
+/// past its end.
 #[must_use]
-pub fn ron_error(path: &Path, e: &ron::error::SpannedError) -> String {
+pub fn ron_error(path: &Path, text: &str, e: &ron::error::SpannedError) -> String {
+    let rest_blank = text
+        .lines()
+        .skip(e.position.line.saturating_sub(1))
+        .collect::<Vec<_>>()
+        .concat()
+        .chars()
+        .skip(e.position.col.saturating_sub(1))
+        .all(char::is_whitespace);
+    let what = if rest_blank {
+        format!("the file ends before it is complete ({})", e.code)
+    } else {
+        e.code.to_string()
+    };
     format!(
-        "{}:{}:{}: {}",
+        "{}:{}:{}: {what}",
         path.display(),
         e.position.line,
-        e.position.col,
-        e.code
+        e.position.col
     )
 }
 
@@ -103,7 +117,7 @@ pub fn check_wearer(c: &WearerConfig) -> Result<(), String> {
 /// Parses a settings file's text: every wearer, validated; the error names the line and
 /// column (of the file, or of the wearer whose values are out of range).
 pub fn parse_settings(text: &str, path: &Path) -> Result<Vec<WearerConfig>, String> {
-    let at = |e: ron::error::SpannedError| ron_error(path, &e);
+    let at = |e: ron::error::SpannedError| ron_error(path, text, &e);
     if let Some((line, col, token)) = numbers::first_non_finite(text) {
         return Err(format!(
             "{}:{line}:{col}: {token} is not a finite number",
@@ -252,4 +266,18 @@ impl WearerSettings {
 
 fn modified(path: &Path) -> Option<std::time::SystemTime> {
     std::fs::metadata(path).and_then(|m| m.modified()).ok()
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_file_cut_short_says_so() {
+        let path = std::path::Path::new("w.ron");
+        let cut = "(\n version: 1,\n wearers: [\n (id: 1, name: \"Kim\"\n";
+        let e = super::parse_settings(cut, path).expect_err("cut short");
+        assert!(e.contains("ends before it is complete"), "{e}");
+        let bad = "(\n version: 1,\n wearers: [ 7 ],\n)\n";
+        let e = super::parse_settings(bad, path).expect_err("bad");
+        assert!(!e.contains("ends before"), "{e}");
+    }
 }

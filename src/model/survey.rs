@@ -81,7 +81,8 @@ impl RadioSurvey {
                 path.display()
             ));
         }
-        let s: Self = ron::from_str(&text).map_err(|e| crate::config::ron_error(path, &e))?;
+        let s: Self =
+            ron::from_str(&text).map_err(|e| crate::config::ron_error(path, &text, &e))?;
         s.check().map_err(|m| format!("{}: {m}", path.display()))?;
         Ok(s)
     }

@@ -150,6 +150,8 @@ pub struct App {
     pub notify: bool,
     notifiers: Vec<std::process::Child>,
     ports_listed_at: Option<f64>,
+    /// The settings' version the form was filled from.
+    settings_seen: u64,
 }
 
 /// Loads a floor-plan image (relative paths are looked up in `assets/` here, then beside the
@@ -194,6 +196,7 @@ impl App {
             notify: false,
             notifiers: Vec::new(),
             ports_listed_at: None,
+            settings_seen: 0,
         }
     }
 
@@ -207,72 +210,78 @@ impl App {
     /// Applies the commands pushed while drawing.
     pub fn apply(&mut self, wake: &(impl Fn() + Send + Clone + 'static)) {
         for c in std::mem::take(&mut self.commands) {
-            let s = &mut self.session;
-            match c {
-                Command::Select(id) => {
-                    self.view.persisted.selected = Some(id);
-                    self.view.form = s
-                        .feed
-                        .station()
-                        .and_then(|st| st.wearers.get(&id))
-                        .map(|w| SettingsForm::of(&w.config));
-                }
-                Command::OpenDemo => {
-                    self.view.fit_map = true;
-                    self.view.persisted.source = SourceKind::Demo;
-                    s.open_demo();
-                }
-                Command::ConnectSerial => {
-                    self.view.fit_map = true;
-                    self.view.persisted.source = SourceKind::Serial;
-                    if let Some(note) = s.connect_serial(
-                        &self.view.persisted.port_path,
-                        self.view.persisted.baud,
-                        wake.clone(),
-                    ) {
-                        self.say(note);
-                    }
-                }
-                Command::OpenLog(p) => {
-                    self.view.fit_map = true;
-                    self.view.persisted.source = SourceKind::Log;
-                    self.view.persisted.log_path = p.display().to_string();
-                    s.open_log(&p);
-                }
-                Command::TogglePlay => s.toggle_play(),
-                Command::LookBack(t) => s.look_back(t),
-                Command::Live => s.live(),
-                Command::Seek(t) => s.seek(t),
-                Command::StepMinute(forward) => s.step_minute(forward),
-                Command::Faster(up) => s.faster(up),
-                Command::Speed(v) => s.set_speed(v),
-                Command::Apply(c) => {
-                    let msg = s.apply_settings(c);
-                    self.say(msg);
-                }
-                Command::Send(id) => {
-                    let msg = s.send_settings(id);
-                    self.say(msg);
-                }
-                Command::Stream(id, on) => {
-                    let msg = s.stream(id, on);
-                    self.say(msg);
-                }
-                Command::UseThreshold(id, th) => {
-                    if let Some(msg) = s.use_threshold(id, th) {
-                        if let Some(f) = &mut self.view.form {
-                            f.threshold_g2 = format!("{th:.2}");
-                        }
-                        self.say(msg);
-                    }
-                }
-                Command::LoadCalibration(file) => self.load_calibration(&file),
-                Command::RefreshPorts => self.ports_listed_at = None,
-                Command::Acknowledge(key) => s.acknowledge(key),
-                Command::AcknowledgeAll => s.acknowledge_all(),
-                Command::ToggleAlerts => self.view.show_alerts = !self.view.show_alerts,
-                Command::ExportReport => s.export_report(),
+            self.apply_one(c, wake);
+        }
+        // What this window saved is no news to its own form.
+        self.settings_seen = self.session.settings.version;
+    }
+
+    fn apply_one(&mut self, c: Command, wake: &(impl Fn() + Send + Clone + 'static)) {
+        let s = &mut self.session;
+        match c {
+            Command::Select(id) => {
+                self.view.persisted.selected = Some(id);
+                self.view.form = s
+                    .feed
+                    .station()
+                    .and_then(|st| st.wearers.get(&id))
+                    .map(|w| SettingsForm::of(&w.config));
             }
+            Command::OpenDemo => {
+                self.view.fit_map = true;
+                self.view.persisted.source = SourceKind::Demo;
+                s.open_demo();
+            }
+            Command::ConnectSerial => {
+                self.view.fit_map = true;
+                self.view.persisted.source = SourceKind::Serial;
+                if let Some(note) = s.connect_serial(
+                    &self.view.persisted.port_path,
+                    self.view.persisted.baud,
+                    wake.clone(),
+                ) {
+                    self.say(note);
+                }
+            }
+            Command::OpenLog(p) => {
+                self.view.fit_map = true;
+                self.view.persisted.source = SourceKind::Log;
+                self.view.persisted.log_path = p.display().to_string();
+                s.open_log(&p);
+            }
+            Command::TogglePlay => s.toggle_play(),
+            Command::LookBack(t) => s.look_back(t),
+            Command::Live => s.live(),
+            Command::Seek(t) => s.seek(t),
+            Command::StepMinute(forward) => s.step_minute(forward),
+            Command::Faster(up) => s.faster(up),
+            Command::Speed(v) => s.set_speed(v),
+            Command::Apply(c) => {
+                let msg = s.apply_settings(c);
+                self.say(msg);
+            }
+            Command::Send(id) => {
+                let msg = s.send_settings(id);
+                self.say(msg);
+            }
+            Command::Stream(id, on) => {
+                let msg = s.stream(id, on);
+                self.say(msg);
+            }
+            Command::UseThreshold(id, th) => {
+                if let Some(msg) = s.use_threshold(id, th) {
+                    if let Some(f) = &mut self.view.form {
+                        f.threshold_g2 = format!("{th:.2}");
+                    }
+                    self.say(msg);
+                }
+            }
+            Command::LoadCalibration(file) => self.load_calibration(&file),
+            Command::RefreshPorts => self.ports_listed_at = None,
+            Command::Acknowledge(key) => s.acknowledge(key),
+            Command::AcknowledgeAll => s.acknowledge_all(),
+            Command::ToggleAlerts => self.view.show_alerts = !self.view.show_alerts,
+            Command::ExportReport => s.export_report(),
         }
     }
 
@@ -313,6 +322,25 @@ impl App {
         }
     }
 
+    /// When the settings file changed outside the program, the open form shows its values
+    /// (an Apply from a stale form would put the old ones back).
+    fn follow_settings_file(&mut self) {
+        let version = self.session.settings.version;
+        if version == self.settings_seen {
+            return;
+        }
+        self.settings_seen = version;
+        let Some(form) = &self.view.form else {
+            return;
+        };
+        let Some(saved) = self.session.settings.wearers.get(&form.wearer) else {
+            return;
+        };
+        let mut fresh = SettingsForm::of(saved);
+        fresh.message = "The settings file changed: the form shows what it holds now.".into();
+        self.view.form = Some(fresh);
+    }
+
     /// Lists the serial ports again when the list is stale (and the source bar wants it).
     fn refresh_ports(&mut self, now: f64) {
         if self
@@ -351,6 +379,7 @@ impl App {
         let dt = self.last_time.map_or(0.0, |t| now - t);
         self.last_time = Some(now);
         self.session.tick(dt);
+        self.follow_settings_file();
         let fresh = self.session.watch_alerts();
         self.notify_alerts(fresh);
         self.refresh_ports(now);

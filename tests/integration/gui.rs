@@ -568,6 +568,14 @@ fn a_settings_file_broken_while_running_keeps_the_last_good_settings() {
     );
     let st = h.state().session.feed.station().expect("station");
     assert!((st.wearers[&1].config.stride_m - 0.7).abs() < 1e-9);
+    // The open form shows what the file holds now (an Apply from it keeps 0.7).
+    let form = h.state().view.form.clone().expect("the form is open");
+    assert_eq!(form.stride_m, "0.700");
+    assert!(
+        form.message.contains("settings file changed"),
+        "{}",
+        form.message
+    );
 }
 
 #[test]
