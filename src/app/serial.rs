@@ -25,6 +25,8 @@ pub struct Serial {
     pub back: Option<Box<Log>>,
     /// Events applied to the model since the link started.
     pub events: u64,
+    /// Bytes the link delivered since it started.
+    pub bytes: u64,
     /// Without a window: what the link said (connected, reconnecting, stopped), in order,
     /// for the command line to print; no history is kept and no model built.
     pub notes: Option<Vec<LinkNote>>,
@@ -69,9 +71,14 @@ impl Serial {
         wake: impl Fn() + Send + 'static,
     ) -> std::io::Result<Self> {
         let path = config.path.clone();
-        let now = std::time::SystemTime::now()
-            .duration_since(std::time::SystemTime::UNIX_EPOCH)
-            .map_or(0.0, |d| d.as_secs_f64());
+        let now = config.clock.as_ref().map_or_else(
+            || {
+                std::time::SystemTime::now()
+                    .duration_since(std::time::SystemTime::UNIX_EPOCH)
+                    .map_or(0.0, |d| d.as_secs_f64())
+            },
+            |c| c(),
+        );
         let mode = config.mode;
         let history = History::new(mode, now, &path, station.clone());
         Ok(Self {
@@ -84,6 +91,7 @@ impl Serial {
             history,
             back: None,
             events: 0,
+            bytes: 0,
             notes: None,
         })
     }
@@ -134,6 +142,7 @@ impl Serial {
                 Some(LinkNote::Stats)
             }
             LinkEvent::Bytes(t, b) => {
+                self.bytes += b.len() as u64;
                 self.history.push(t, &b);
                 None
             }

@@ -29,6 +29,7 @@ pub fn run(
         usb_serial: None,
         record_dir: Some(out.to_owned()),
         log_opener: None,
+        clock: None,
     };
     let mut serial = Serial::headless(config)?;
     let started = Instant::now();

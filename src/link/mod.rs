@@ -44,6 +44,9 @@ pub struct LinkConfig {
     pub record_dir: Option<PathBuf>,
     /// How the log files are created (the disk; tests inject one that fills up).
     pub log_opener: Option<crate::record::writer::Opener>,
+    /// The receive clock, Unix s: the system's when `None`; a soak runs a simulated day's
+    /// clock faster than real time.
+    pub clock: Option<Arc<dyn Fn() -> f64 + Send + Sync>>,
 }
 
 impl std::fmt::Debug for LinkConfig {
@@ -55,6 +58,7 @@ impl std::fmt::Debug for LinkConfig {
             .field("usb_serial", &self.usb_serial)
             .field("record_dir", &self.record_dir)
             .field("log_opener", &self.log_opener.is_some())
+            .field("clock", &self.clock.is_some())
             .finish()
     }
 }
@@ -70,6 +74,7 @@ impl LinkConfig {
             usb_serial: None,
             record_dir: None,
             log_opener: None,
+            clock: None,
         }
     }
 }
@@ -316,7 +321,7 @@ impl Reader {
                 Err(e) if e.kind() == std::io::ErrorKind::Interrupted => 0,
                 Err(e) => return Some(format!("{device}: {e}")),
             };
-            let now = now_unix_s();
+            let now = self.config.clock.as_ref().map_or_else(now_unix_s, |c| c());
             if n > 0 {
                 let bytes = &buf[..n];
                 window_bytes += n;
