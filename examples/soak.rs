@@ -21,29 +21,8 @@ use pns_station::protocol::xbee::ApiMode;
 use pns_station::sim::network::Simulation;
 use pns_station::sim::scenario::Scenario;
 
-/// A disk that refuses every write while `full` is set.
-struct Filling {
-    file: std::fs::File,
-    full: Arc<AtomicBool>,
-}
-
-impl std::io::Write for Filling {
-    fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
-        if self.full.load(Ordering::SeqCst) {
-            return Err(std::io::ErrorKind::StorageFull.into());
-        }
-        self.file.write(b)
-    }
-    fn flush(&mut self) -> std::io::Result<()> {
-        self.file.flush()
-    }
-}
-
-impl pns_station::record::writer::LogFile for Filling {
-    fn sync(&mut self) -> std::io::Result<()> {
-        self.file.sync_data()
-    }
-}
+#[path = "common/mod.rs"]
+mod common;
 
 /// The bytes of every log in `dir`, in order.
 fn logged_bytes(dir: &std::path::Path) -> Vec<u8> {
@@ -62,17 +41,6 @@ fn logged_bytes(dir: &std::path::Path) -> Vec<u8> {
         }
     }
     out
-}
-
-fn rss_mb() -> f64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmRSS:"))
-                .and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok())
-        })
-        .map_or(0.0, |kb| kb / 1024.0)
 }
 
 fn arg(name: &str, default: f64) -> f64 {
@@ -113,24 +81,13 @@ fn main() {
     let link_path = dir.join("ttyPNS");
     let (mut master, mut slave) = plug_in(&link_path);
     let full = Arc::new(AtomicBool::new(false));
-    let theirs = full.clone();
     let wall0 = Instant::now();
     let mut config = LinkConfig::new(link_path.to_str().expect("utf-8"));
     config.record_dir = Some(dir.join("logs"));
     config.clock = Some(Arc::new(move || {
         start + wall0.elapsed().as_secs_f64() * speed
     }));
-    config.log_opener = Some(Arc::new(move |p: &std::path::Path| {
-        let file = std::fs::OpenOptions::new()
-            .create_new(true)
-            .write(true)
-            .open(p)?;
-        let f: Box<dyn pns_station::record::writer::LogFile> = Box::new(Filling {
-            file,
-            full: theirs.clone(),
-        });
-        Ok(f)
-    }));
+    config.log_opener = Some(pns_station::record::writer::filling(full.clone()));
     let mut serial = Serial::connect(config, station_for(&scenario), || {}).expect("link");
     wait_connected(&mut serial);
     let mut sim = Simulation::new(scenario.clone());
@@ -188,7 +145,7 @@ fn main() {
             wait_connected(&mut serial);
         }
         if t % 3600.0 == 0.0 {
-            let mb = rss_mb();
+            let mb = common::memory_mb("VmRSS:");
             rss.push((mb * 10.0).round() / 10.0);
             eprintln!(
                 "{:02}:00 simulated: {written} bytes written, {} received, {} events, {mb:.1} MB \

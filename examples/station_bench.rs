@@ -24,14 +24,7 @@ use pns_station::replay::Replay;
 mod common;
 
 fn peak_rss_mb() -> f64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmHWM:"))
-                .and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok())
-        })
-        .map_or(0.0, |kb| kb / 1024.0)
+    common::memory_mb("VmHWM:")
 }
 
 fn median(v: &mut [f64]) -> f64 {

@@ -1,4 +1,6 @@
-//! What the station and GUI benches share: the day of 20 wearers they measure on.
+//! What the benches and examples share: the day of 20 wearers they measure on, and the
+//! process's memory. (Each example uses part of it.)
+#![allow(dead_code)]
 
 use std::path::PathBuf;
 
@@ -29,4 +31,17 @@ pub fn twenty_wearer_log() -> (pns_station::sim::scenario::Scenario, PathBuf, Ve
     }
     let bytes = std::fs::read(&cache).expect("cached log");
     (scenario, cache, bytes)
+}
+
+/// A memory figure of this process from `/proc/self/status` (`VmRSS`: resident now;
+/// `VmHWM`: the peak), MB.
+pub fn memory_mb(key: &str) -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with(key))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok())
+        })
+        .map_or(0.0, |kb| kb / 1024.0)
 }

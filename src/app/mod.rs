@@ -246,8 +246,7 @@ impl Session {
         if self.since_settings_check_s >= SETTINGS_CHECK_S {
             self.since_settings_check_s = 0.0;
             self.check_site();
-            let before = self.settings.wearers.clone();
-            if self.settings.reload_if_changed() {
+            if let Some(before) = self.settings.reload_if_changed() {
                 self.reapply_settings();
                 if matches!(self.feed, Feed::Log(_)) {
                     // The worker's copy of the log: the settings that changed.

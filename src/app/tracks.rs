@@ -266,13 +266,9 @@ impl Drop for Tracks {
     fn drop(&mut self) {
         self.shared.stop.store(true, Ordering::SeqCst);
         self.shared.news.1.notify_all();
-        // A thread blocked on a full channel of changes is let go.
-        while self.changes.try_recv().is_ok() {}
+        // The threads never wait on the session (their changes wait in their own backlog):
+        // each sees the stop within its 50 ms wait.
         for t in self.threads.drain(..) {
-            while !t.is_finished() {
-                while self.changes.try_recv().is_ok() {}
-                std::thread::sleep(Duration::from_millis(1));
-            }
             let _ = t.join();
         }
     }

@@ -197,14 +197,14 @@ impl WearerSettings {
     }
 
     /// Reads the file again if it changed since it was last read or written (an editor, or
-    /// another station program); whether the settings changed.
-    pub fn reload_if_changed(&mut self) -> bool {
+    /// another station program); when the settings changed, those held before.
+    pub fn reload_if_changed(&mut self) -> Option<BTreeMap<u16, WearerConfig>> {
         if modified(&self.path) == self.seen {
-            return false;
+            return None;
         }
-        let before = self.version;
+        let (version, before) = (self.version, self.wearers.clone());
         self.reload();
-        self.version != before
+        (self.version != version).then_some(before)
     }
 
     fn report(&mut self, why: String) {

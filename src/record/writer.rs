@@ -54,6 +54,43 @@ pub fn disk() -> Opener {
     })
 }
 
+/// Log files on the disk that refuse every write while `full` is set, as a disk that fills
+/// up and frees again would (tests and soaks of the recorder under a full disk).
+#[must_use]
+pub fn filling(full: Arc<std::sync::atomic::AtomicBool>) -> Opener {
+    struct Filling {
+        file: std::fs::File,
+        full: Arc<std::sync::atomic::AtomicBool>,
+    }
+    impl Write for Filling {
+        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+            if self.full.load(std::sync::atomic::Ordering::SeqCst) {
+                return Err(std::io::ErrorKind::StorageFull.into());
+            }
+            self.file.write(b)
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            self.file.flush()
+        }
+    }
+    impl LogFile for Filling {
+        fn sync(&mut self) -> std::io::Result<()> {
+            self.file.sync_data()
+        }
+    }
+    Arc::new(move |p: &Path| {
+        let file = crate::files::private_file()
+            .create_new(true)
+            .write(true)
+            .open(p)?;
+        let f: Box<dyn LogFile> = Box::new(Filling {
+            file,
+            full: full.clone(),
+        });
+        Ok(f)
+    })
+}
+
 /// The file of the current segment, once created.
 struct Open {
     w: Box<dyn LogFile>,

@@ -307,7 +307,7 @@ impl App {
             .feed
             .station()
             .and_then(|st| st.floor_plan.as_ref())
-            .map(|p| p.image.clone())
+            .map(|p| &p.image)
         else {
             return;
         };
@@ -315,10 +315,10 @@ impl App {
             .view
             .floor_texture
             .as_ref()
-            .is_none_or(|(img, _)| *img != image)
+            .is_none_or(|(img, _)| img != image)
         {
-            let texture = load_floor_plan(ctx, &image);
-            self.view.floor_texture = Some((image, texture));
+            let texture = load_floor_plan(ctx, image);
+            self.view.floor_texture = Some((image.clone(), texture));
         }
     }
 

@@ -17,15 +17,7 @@ fn root() -> PathBuf {
 fn harness(tag: &str) -> Harness<'static, App> {
     let dir = std::env::temp_dir().join(format!("pns-gui-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let app = App::new(
-        Persisted::default(),
-        Feed::None("test".into()),
-        dir.join("wearers.ron"),
-    );
-    let mut h = Harness::new_ui_state(|ui, app: &mut App| app.ui(ui), app);
-    h.set_size(egui::vec2(1400.0, 900.0));
-    h.run_steps(2);
-    h
+    harness_in(&dir)
 }
 
 fn open_log(h: &mut Harness<'static, App>, file: &str) {

@@ -290,30 +290,6 @@ fn the_recorder_starts_a_new_file_at_midnight_and_at_its_size_limit() {
     assert!(logged == written, "the files hold the bytes in order");
 }
 
-/// A disk that refuses every write while `full` is set.
-struct Filling {
-    file: std::fs::File,
-    full: std::sync::Arc<std::sync::atomic::AtomicBool>,
-}
-
-impl std::io::Write for Filling {
-    fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
-        if self.full.load(std::sync::atomic::Ordering::SeqCst) {
-            return Err(std::io::ErrorKind::StorageFull.into());
-        }
-        self.file.write(b)
-    }
-    fn flush(&mut self) -> std::io::Result<()> {
-        self.file.flush()
-    }
-}
-
-impl pns_station::record::writer::LogFile for Filling {
-    fn sync(&mut self) -> std::io::Result<()> {
-        self.file.sync_data()
-    }
-}
-
 #[test]
 fn a_full_disk_stops_only_the_recording_and_what_waited_is_written_when_it_frees() {
     use std::sync::Arc;
@@ -322,20 +298,9 @@ fn a_full_disk_stops_only_the_recording_and_what_waited_is_written_when_it_frees
     let (mut master, slave) = serialport::TTYPort::pair().expect("pty");
     let path = serialport::SerialPort::name(&slave).expect("name");
     let full = Arc::new(AtomicBool::new(true));
-    let theirs = full.clone();
     let mut config = LinkConfig::new(&path);
     config.record_dir = Some(dir.clone());
-    config.log_opener = Some(Arc::new(move |p: &std::path::Path| {
-        let file = std::fs::OpenOptions::new()
-            .create_new(true)
-            .write(true)
-            .open(p)?;
-        let f: Box<dyn pns_station::record::writer::LogFile> = Box::new(Filling {
-            file,
-            full: theirs.clone(),
-        });
-        Ok(f)
-    }));
+    config.log_opener = Some(pns_station::record::writer::filling(full.clone()));
     let mut serial =
         pns_station::app::Serial::connect(config, Station::default(), || {}).expect("link");
     let until = Instant::now() + Duration::from_secs(5);
