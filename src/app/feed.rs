@@ -5,6 +5,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 pub use super::serial::{LinkNote, Serial};
+use crate::algo::track::Position;
 use crate::model::Station;
 use crate::model::site::station_for;
 use crate::protocol::Decoder;
@@ -20,9 +21,10 @@ pub struct History {
     pub keep: bool,
     log: Vec<u8>,
     mode: ApiMode,
-    /// Bytes pushed and not yet taken by [`Self::take_new`].
-    outbox: Vec<(f64, Vec<u8>)>,
+    /// What happened and was not yet taken by [`Self::take_new`].
+    outbox: Vec<Arrival>,
     start_unix_s: f64,
+    source: String,
     /// The station as configured at the start (replays start from it).
     initial: Station,
 }
@@ -43,8 +45,29 @@ impl History {
             outbox: Vec::new(),
             mode,
             start_unix_s,
+            source: source.to_owned(),
             initial,
         }
+    }
+
+    /// Whether bytes arriving at `t_unix_s` begin a new day (UTC, [`crate::days`]): a live
+    /// source then holds one day at a time, so that weeks of running cost what a day does.
+    #[must_use]
+    pub fn day_ends_before(&self, t_unix_s: f64) -> bool {
+        self.keep && crate::days::day_start(t_unix_s) > crate::days::day_start(self.start_unix_s)
+    }
+
+    /// Starts the history anew at `t_unix_s` from `station` (the model at the day's start,
+    /// [`Station::next_day`]); the days before are in the recorded logs. What was not yet
+    /// taken stays, followed by the new day.
+    pub fn new_day(&mut self, t_unix_s: f64, station: Station) {
+        let mut next = Self::new(self.mode, t_unix_s, &self.source, station.clone());
+        // A day is much like the day before: room for as much at once, rather than growing
+        // by doubling (which leaves the allocator holding every size on the way).
+        next.log.reserve(self.log.len());
+        let outbox = std::mem::take(&mut self.outbox);
+        *self = Self { outbox, ..next };
+        self.outbox.push(Arrival::NewDay(Box::new(station)));
     }
 
     /// Adds bytes received at `t_unix_s`.
@@ -54,11 +77,11 @@ impl History {
         }
         let t_us = ((t_unix_s - self.start_unix_s) * 1e6).max(0.0).round() as u64;
         crate::record::write_record(&mut self.log, t_us, bytes);
-        self.outbox.push((t_unix_s, bytes.to_vec()));
+        self.outbox.push(Arrival::Bytes(t_unix_s, bytes.to_vec()));
     }
 
-    /// The bytes pushed since the last call, with their times (Unix s).
-    pub fn take_new(&mut self) -> Vec<(f64, Vec<u8>)> {
+    /// What arrived since the last call, in order.
+    pub fn take_new(&mut self) -> Vec<Arrival> {
         std::mem::take(&mut self.outbox)
     }
 
@@ -87,6 +110,15 @@ impl History {
     }
 }
 
+/// What a live source's history hands on ([`History::take_new`]).
+#[derive(Debug)]
+pub enum Arrival {
+    /// Bytes received at a time, Unix s.
+    Bytes(f64, Vec<u8>),
+    /// A new day began here, from this model ([`History::new_day`]).
+    NewDay(Box<Station>),
+}
+
 /// The built-in simulation, running live in real time.
 pub struct Demo {
     sim: Simulation,
@@ -100,6 +132,9 @@ pub struct Demo {
     pub history: History,
     /// Looking back in time (the demo keeps running meanwhile).
     pub back: Option<Box<Log>>,
+    /// Where each wearer is by the drift correction (kept current by the session): a new
+    /// day starts there.
+    pub origins: BTreeMap<u16, Position>,
 }
 
 impl Demo {
@@ -124,7 +159,9 @@ impl Demo {
             name,
             history,
             back: None,
+            origins: BTreeMap::new(),
         };
+        demo.write(&crate::model::node::query_frames(mode));
         demo.advance(from_s);
         demo
     }
@@ -139,6 +176,11 @@ impl Demo {
                 continue;
             }
             let now = self.start_unix_s + self.sim.time_s();
+            if self.history.day_ends_before(now) {
+                let day = std::mem::take(&mut self.station);
+                self.station = day.next_day(|id| self.origins.get(&id).copied());
+                self.history.new_day(now, self.station.clone());
+            }
             self.history.push(now, &bytes);
             self.station.ingest(&mut self.decoder, now, &bytes);
         }

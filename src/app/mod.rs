@@ -5,6 +5,7 @@
 
 mod alerts;
 pub mod feed;
+mod node;
 pub(crate) mod open;
 mod serial;
 pub mod tracks;
@@ -51,6 +52,8 @@ pub struct Session {
     pub report_dir: PathBuf,
     /// The last word on the day report ("written to …").
     pub report_message: String,
+    /// The last word on the station node ("asked", "sent").
+    pub node_message: String,
     /// Wearers asked to stream raw samples.
     pub raw_on: std::collections::BTreeSet<u16>,
     next_frame_id: u8,
@@ -107,6 +110,7 @@ impl Session {
             logs_dir: dir.join("logs"),
             replays_dir: dir.join("replays"),
             report_message: String::new(),
+            node_message: String::new(),
             raw_on: std::collections::BTreeSet::new(),
             next_frame_id: 1,
             tracks: tracks::Tracks::new(),
@@ -145,8 +149,8 @@ impl Session {
             Feed::Serial(s) => {
                 self.tracks
                     .start(s.history.initial().clone(), s.history.mode());
-                for (t, b) in s.history.take_new() {
-                    self.tracks.bytes(t, b);
+                for a in s.history.take_new() {
+                    self.tracks.arrival(a);
                 }
             }
             Feed::None(_) => self.tracks.start(Station::default(), ApiMode::default()),
@@ -163,8 +167,8 @@ impl Session {
             Feed::Serial(s) => &mut s.history,
             Feed::Log(_) | Feed::None(_) => return,
         };
-        for (t, b) in history.take_new() {
-            self.tracks.bytes(t, b);
+        for a in history.take_new() {
+            self.tracks.arrival(a);
         }
     }
 
@@ -260,10 +264,12 @@ impl Session {
         }
         match &mut self.feed {
             Feed::Demo(d) => {
+                d.origins = self.tracks.positions();
                 let t = d.time_s() + dt_s;
                 d.advance(t);
             }
             Feed::Serial(s) => {
+                s.origins = self.tracks.positions();
                 s.drain(Duration::from_millis(10));
                 // Silence is an alert even when nothing at all arrives.
                 let now = std::time::SystemTime::now()
@@ -311,17 +317,19 @@ impl Session {
         self.set_feed(Self::demo_feed(DEMO_START_S), None);
     }
 
-    /// Connects to a serial port (in the background), with the site of `site.ron` in the
+    /// Connects to a serial port (in the background) at `baud`, reading API mode `mode`, with the site of `site.ron` in the
     /// config folder. Returns a note when that site could not be used.
     pub fn connect_serial(
         &mut self,
         port: &str,
         baud: u32,
+        mode: ApiMode,
         wake: impl Fn() + Send + 'static,
     ) -> Option<String> {
         let logs = self.logs_dir.clone();
         let mut cfg = crate::link::LinkConfig::new(port.trim());
         cfg.baud = baud;
+        cfg.mode = mode;
         cfg.record_dir = Some(logs.clone());
         let (station, note) = crate::config::site_station_from(&self.site_path);
         let station = if note.is_some() {

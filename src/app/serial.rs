@@ -27,10 +27,26 @@ pub struct Serial {
     pub events: u64,
     /// Bytes the link delivered since it started.
     pub bytes: u64,
+    /// When the port last opened (the node is asked then).
+    pub connected_at: Option<std::time::Instant>,
+    /// The node has answered an AT query since the port opened.
+    pub answered: bool,
+    /// A probe of the node is running.
+    pub probing: bool,
+    /// What the last probe (or switch to API mode) found.
+    pub probe: Option<crate::link::probe::ProbeResult>,
+    /// The baud the link was started with.
+    pub baud: u32,
+    /// Where each wearer is by the drift correction (kept current by the session): a new
+    /// day starts there.
+    pub origins: std::collections::BTreeMap<u16, crate::algo::track::Position>,
     /// Without a window: what the link said (connected, reconnecting, stopped), in order,
     /// for the command line to print; no history is kept and no model built.
     pub notes: Option<Vec<LinkNote>>,
 }
+
+/// How long the node has to answer the queries at connect before the station says so, s.
+pub const NO_ANSWER_S: f64 = 3.0;
 
 /// What the link said, for a headless session to print.
 #[derive(Clone, Debug, PartialEq)]
@@ -80,6 +96,7 @@ impl Serial {
             |c| c(),
         );
         let mode = config.mode;
+        let baud = config.baud;
         let history = History::new(mode, now, &path, station.clone());
         Ok(Self {
             link: LinkHandle::start(config, wake)?,
@@ -92,6 +109,12 @@ impl Serial {
             back: None,
             events: 0,
             bytes: 0,
+            origins: std::collections::BTreeMap::new(),
+            connected_at: None,
+            answered: false,
+            probing: false,
+            probe: None,
+            baud,
             notes: None,
         })
     }
@@ -111,6 +134,10 @@ impl Serial {
         let note = match ev {
             LinkEvent::Connected(d) => {
                 self.status = format!("connected to {d}");
+                // A node may have been swapped while the port was away: ask it again.
+                self.write(crate::model::node::query_frames(self.mode));
+                self.connected_at = Some(std::time::Instant::now());
+                self.answered = false;
                 Some(LinkNote::Connected(d))
             }
             LinkEvent::Disconnected(why) => {
@@ -120,6 +147,9 @@ impl Serial {
             LinkEvent::Events(batch) => {
                 // A headless recorder counts what it hears; its log is the record, and a
                 // model grown over days of recording would serve nobody.
+                self.answered |= batch
+                    .iter()
+                    .any(|(_, e)| matches!(e, crate::protocol::Event::AtResponse(_)));
                 if self.notes.is_none() {
                     for (t, e) in &batch {
                         self.station.apply(*t, e);
@@ -143,7 +173,18 @@ impl Serial {
             }
             LinkEvent::Bytes(t, b) => {
                 self.bytes += b.len() as u64;
+                // The events of these bytes follow them: the day before is complete here.
+                if self.history.day_ends_before(t) {
+                    let day = std::mem::take(&mut self.station);
+                    self.station = day.next_day(|id| self.origins.get(&id).copied());
+                    self.history.new_day(t, self.station.clone());
+                }
                 self.history.push(t, &b);
+                None
+            }
+            LinkEvent::Probe(found) => {
+                self.probing = false;
+                self.probe = Some(found);
                 None
             }
             LinkEvent::Stopped(e) => {
@@ -156,6 +197,34 @@ impl Serial {
         if let (Some(notes), Some(n)) = (&mut self.notes, note) {
             notes.push(n);
         }
+    }
+
+    /// Looks for the node's baud and API mode (the link stops reading meanwhile).
+    pub fn probe(&mut self) -> bool {
+        self.probing = self.link.probe();
+        self.probe = None;
+        self.probing
+    }
+
+    /// Switches a transparent node at `baud` to API mode 2 (the station's mode) and saves it.
+    pub fn switch_to_api(&mut self, baud: u32) -> bool {
+        self.probing = self.link.switch_to_api(baud, self.mode);
+        self.probe = None;
+        self.probing
+    }
+
+    /// Seconds the node has been asked without answering (from 3 s on): then nothing of it
+    /// parses at this baud and mode, or it is in transparent mode.
+    #[must_use]
+    pub fn unanswered_s(&self) -> Option<f64> {
+        let s = self.connected_at?.elapsed().as_secs_f64();
+        (!self.answered && s >= NO_ANSWER_S).then_some(s)
+    }
+
+    /// Starts a new log file with the next bytes.
+    #[must_use]
+    pub fn new_log(&self) -> bool {
+        self.link.new_log()
     }
 
     /// Writes downlink bytes.

@@ -31,6 +31,8 @@ enum Job {
     Bytes(f64, Vec<u8>),
     /// New settings of a wearer.
     Config(WearerConfig),
+    /// A new day: this model from now on, the decoder kept.
+    NewDay(Box<Station>),
 }
 
 /// What changed in one wearer's corrected track.
@@ -201,6 +203,28 @@ impl Tracks {
     /// Bytes the feed received at `t_s` (Unix s).
     pub fn bytes(&mut self, t_s: f64, bytes: Vec<u8>) {
         self.send(Job::Bytes(t_s, bytes));
+    }
+
+    /// What a live feed's history handed on: bytes, or a new day (the tracks start anew from
+    /// the day's model; the bytes' decoder goes on as it was, mid-frame or not).
+    pub fn arrival(&mut self, a: super::feed::Arrival) {
+        match a {
+            super::feed::Arrival::Bytes(t, b) => self.bytes(t, b),
+            super::feed::Arrival::NewDay(st) => {
+                self.epoch += 1;
+                self.by_wearer.clear();
+                self.send(Job::NewDay(st));
+            }
+        }
+    }
+
+    /// Where each wearer's corrected track has got to (a new day starts there).
+    #[must_use]
+    pub fn positions(&self) -> BTreeMap<u16, Position> {
+        self.by_wearer
+            .iter()
+            .filter_map(|(id, c)| c.track.last().map(|&(_, e, n)| (*id, Position::new(e, n))))
+            .collect()
     }
 
     /// A wearer's new settings.
@@ -410,6 +434,12 @@ fn take(job: Job, shared: &Shared) {
                 if let Some((st, dec)) = &mut *model {
                     st.ingest(dec, t, &b);
                 }
+            }
+            Job::NewDay(st) => {
+                if let Some((model, _)) = &mut *model {
+                    *model = *st;
+                }
+                shared.epoch.fetch_add(1, Ordering::SeqCst);
             }
             Job::Config(c) => {
                 if let Some(w) = model.as_mut().and_then(|(st, _)| st.wearers.get_mut(&c.id)) {

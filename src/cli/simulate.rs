@@ -1,12 +1,11 @@
 //! `pns-station simulate`: a scenario's bytes to a log (as fast as it goes) or to a
 //! pseudo-terminal (in real time × speed), with the ground truth beside the log.
 
-use std::io::{Read as _, Write as _};
+use std::io::Write as _;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context as _, bail};
-use serialport::SerialPort as _;
 
 use crate::record::{LogHeader, VERSION, write_atomically, write_record};
 use crate::sim::network::Simulation;
@@ -104,34 +103,18 @@ pub fn to_pty(scenario: Scenario, speed: f64) -> anyhow::Result<()> {
     if !(speed > 0.0 && speed <= 100_000.0) {
         bail!("--speed must be in (0, 100000], got {speed}");
     }
-    let (mut master, slave) =
-        serialport::TTYPort::pair().context("cannot open a pseudo-terminal pair")?;
-    let path = slave.name().context("the pseudo-terminal has no name")?;
-    super::print_line(serde_json::json!({ "pty": path }))?;
-    master
-        .set_timeout(Duration::from_millis(5))
-        .context("pseudo-terminal timeout")?;
-    let mut sim = Simulation::new(scenario);
+    let mut node = crate::sim::pty::PtyNode::open(Simulation::new(scenario))
+        .context("cannot open a pseudo-terminal pair")?;
+    super::print_line(serde_json::json!({ "pty": node.path() }))?;
     let started = Instant::now();
-    let mut buf = [0u8; 1024];
-    while !sim.is_done() {
+    while !node.sim.is_done() {
         let target = started.elapsed().as_secs_f64() * speed;
-        sim.run_until(target);
-        let bytes = sim.take_wire();
-        if !bytes.is_empty() {
-            master
-                .write_all(&bytes)
-                .context("cannot write the pseudo-terminal")?;
-        }
-        match master.read(&mut buf) {
-            Ok(n) if n > 0 => sim.write_downlink(&buf[..n]),
-            _ => {}
-        }
+        node.step(target)
+            .context("cannot write the pseudo-terminal")?;
         std::thread::sleep(Duration::from_millis(5));
     }
     // Keep the slave open until the bytes have been read.
     std::thread::sleep(Duration::from_millis(200));
-    drop(slave);
     Ok(())
 }
 

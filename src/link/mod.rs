@@ -22,6 +22,8 @@ use crate::protocol::xbee::{ApiMode, FrameStats};
 use crate::protocol::{Decoder, Event};
 use crate::record::writer::Recorder;
 
+pub mod probe;
+
 /// Longest wait between reconnection attempts.
 pub const MAX_BACKOFF: Duration = Duration::from_millis(1600);
 /// Read timeout: how often the thread looks up from the port.
@@ -112,10 +114,15 @@ pub enum LinkEvent {
     Disconnected(String),
     /// The last event: the thread ended (with the error that ended it, if any).
     Stopped(Option<String>),
+    /// What a probe of the station node found, or how a switch to API mode went.
+    Probe(probe::ProbeResult),
 }
 
 enum Command {
     Send(Vec<u8>),
+    Probe,
+    SwitchToApi(u32, ApiMode),
+    NewLog,
 }
 
 /// The owner of a running link. Dropping it stops the thread.
@@ -174,6 +181,28 @@ impl LinkHandle {
     #[must_use]
     pub fn send(&self, bytes: Vec<u8>) -> bool {
         self.commands.try_send(Command::Send(bytes)).is_ok()
+    }
+
+    /// Looks for the node's baud and mode ([`probe::probe`]); the answer comes as
+    /// [`LinkEvent::Probe`]. Reading stops meanwhile (up to about 20 s).
+    #[must_use]
+    pub fn probe(&self) -> bool {
+        self.commands.try_send(Command::Probe).is_ok()
+    }
+
+    /// Starts a new log file with the next bytes (the node's API mode changes).
+    #[must_use]
+    pub fn new_log(&self) -> bool {
+        self.commands.try_send(Command::NewLog).is_ok()
+    }
+
+    /// Switches a transparent node at `baud` to API mode `mode` ([`probe::switch_to_api`]);
+    /// the answer comes as [`LinkEvent::Probe`].
+    #[must_use]
+    pub fn switch_to_api(&self, baud: u32, mode: ApiMode) -> bool {
+        self.commands
+            .try_send(Command::SwitchToApi(baud, mode))
+            .is_ok()
     }
 }
 
@@ -292,6 +321,28 @@ impl Reader {
             .unwrap_or_else(|| self.config.path.clone())
     }
 
+    /// Carries out one command on the port.
+    fn command(&self, cmd: Command, port: &mut dyn serialport::SerialPort) -> std::io::Result<()> {
+        let sleep = |d| self.sleep(d);
+        let stop = || self.stopping();
+        match cmd {
+            Command::Send(bytes) => port.write_all(&bytes).and_then(|()| port.flush()),
+            Command::NewLog => Ok(()),
+            Command::Probe => {
+                let configured = (self.config.baud, self.config.mode);
+                let found = probe::probe(&mut probe::Port(port), configured, &sleep, &stop)?;
+                self.emit(LinkEvent::Probe(found));
+                Ok(())
+            }
+            Command::SwitchToApi(baud, mode) => {
+                let done = probe::switch_to_api(&mut probe::Port(port), baud, mode, &sleep, &stop);
+                let _ = port.set_baud_rate(self.config.baud);
+                self.emit(LinkEvent::Probe(done?));
+                Ok(())
+            }
+        }
+    }
+
     /// Reads until the port fails (returns why) or the link is stopped (returns `None`).
     fn pump(
         &self,
@@ -309,8 +360,14 @@ impl Reader {
             .as_deref()
             .and_then(|r| r.problem().map(str::to_owned));
         while !self.stopping() {
-            while let Ok(Command::Send(bytes)) = self.rx_cmd.try_recv() {
-                if let Err(e) = port.write_all(&bytes).and_then(|()| port.flush()) {
+            while let Ok(cmd) = self.rx_cmd.try_recv() {
+                if matches!(cmd, Command::NewLog) {
+                    if let Some(r) = recorder.as_deref_mut() {
+                        r.new_file();
+                    }
+                    continue;
+                }
+                if let Err(e) = self.command(cmd, port) {
                     return Some(format!("cannot write {device}: {e}"));
                 }
             }

@@ -105,12 +105,22 @@ const CHECKPOINT_EVERY: usize = 500;
 impl Runner {
     /// A runner at the start of the log, with the station's first radio model (a survey's,
     /// or the typical one) in force.
-    fn new(config: &crate::model::WearerConfig, version: u64, st: &crate::model::Station) -> Self {
+    fn new(w: &crate::model::WearerState, version: u64, st: &crate::model::Station) -> Self {
+        Self::at(&w.config, version, w.origin(), st)
+    }
+
+    /// A runner from `origin` (the wearer's [`crate::model::WearerState::origin`]).
+    fn at(
+        config: &crate::model::WearerConfig,
+        version: u64,
+        origin: crate::algo::track::Position,
+        st: &crate::model::Station,
+    ) -> Self {
         Self {
             config: config.clone(),
             config_version: version,
             rotation_deg: st.rotation_deg,
-            filter: Fusion::new(config.start.into(), u64::from(config.id)),
+            filter: Fusion::new(origin, u64::from(config.id)),
             radio: st.radio_history.first().map(|h| h.0).unwrap_or_default(),
             start_offsets: st
                 .radio_history
@@ -126,7 +136,7 @@ impl Runner {
     fn rewind(&mut self, n: usize, st: &crate::model::Station) {
         let k = self.checkpoints.partition_point(|c| c.next <= n);
         if k == 0 {
-            *self = Self::new(&self.config, self.config_version, st);
+            *self = Self::at(&self.config, self.config_version, self.filter.start(), st);
             return;
         }
         self.checkpoints.truncate(k);
@@ -302,12 +312,12 @@ impl FusionCache {
             let r = self
                 .runners
                 .entry(id)
-                .or_insert_with(|| Runner::new(&w.config, w.config_version, st));
+                .or_insert_with(|| Runner::new(w, w.config_version, st));
             if r.config_version != w.config_version
                 || r.rotation_deg.to_bits() != st.rotation_deg.to_bits()
             {
                 // New settings: the whole corrected track is recomputed, as the raw one is.
-                *r = Runner::new(&w.config, w.config_version, st);
+                *r = Runner::new(w, w.config_version, st);
             }
             if r.next > log.len() {
                 r.rewind(log.len(), st);

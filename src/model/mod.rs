@@ -21,6 +21,7 @@
 
 pub mod alerts;
 pub mod fusion;
+pub mod node;
 pub mod site;
 pub mod survey;
 pub mod unknown;
@@ -28,8 +29,9 @@ mod wearer;
 
 use std::collections::BTreeMap;
 
-pub use wearer::{ConfigSync, StepEvent, WearerConfig, WearerState};
+pub use wearer::{ConfigSync, Minute, StepEvent, WearerConfig, WearerState};
 
+use crate::algo::track::Position;
 use crate::protocol::pns::{Body, Message, Packet};
 use crate::protocol::{Event, Received};
 
@@ -99,6 +101,12 @@ pub struct Station {
     pub modem_status: Vec<(f64, u8)>,
     /// Downlink results: frame id → delivery status (0 = delivered).
     pub transmit_status: BTreeMap<u8, u8>,
+    /// What the station node said of itself (its AT answers).
+    pub node: node::NodeInfo,
+    /// The site requires encrypted frames: others are not believed ([`unknown::Untrusted`]).
+    pub require_encrypted: bool,
+    /// What was not believed.
+    pub untrusted: unknown::Untrusted,
     /// Duplicate relays dropped.
     pub duplicates: u64,
     /// The site's floor plan, if configured.
@@ -201,6 +209,25 @@ impl Station {
         }
     }
 
+    /// The station at the start of a new day, so that a live station running for weeks
+    /// holds one day at a time (the days before are in the logs): every wearer starts the day
+    /// where `origin` says it is (its corrected position, when the caller has one) or where
+    /// its track ended, and keeps what is known of its unit; the alerts (acknowledged or not)
+    /// and the beacons, units heard and radio model are kept as they are.
+    #[must_use]
+    pub fn next_day(mut self, origin: impl Fn(u16) -> Option<Position>) -> Self {
+        self.wearers = std::mem::take(&mut self.wearers)
+            .into_iter()
+            .map(|(id, w)| {
+                let at = origin(id).unwrap_or_else(|| w.position());
+                (id, w.into_next_day(at))
+            })
+            .collect();
+        self.modem_status = Vec::new();
+        self.radio_history = vec![(self.radio, self.start_offsets.clone())];
+        self
+    }
+
     /// Whether beacon-assisted correction runs: the site's beacons have positions.
     #[must_use]
     pub fn fusion_on(&self) -> bool {
@@ -275,6 +302,7 @@ impl Station {
             Event::TxStatus { frame_id, status } => {
                 self.transmit_status.insert(*frame_id, *status);
             }
+            Event::AtResponse(a) => self.node.answer(t_s, a),
         }
     }
 
@@ -286,6 +314,24 @@ impl Station {
     }
 
     fn received(&mut self, t_s: f64, r: &Received) {
+        let encrypted = r.link.encrypted();
+        if self.require_encrypted && encrypted != Some(true) {
+            let node = match &r.packet {
+                Packet::Relay(relay) => relay.inner.header.node,
+                Packet::Message(m) => m.header.node,
+            };
+            if self.untrusted.count(r.link.src64, node) {
+                self.alerts.untrusted(t_s, self.untrusted.summary());
+            }
+            return;
+        }
+        let wearer = match &r.packet {
+            Packet::Relay(relay) => relay.inner.header.node,
+            Packet::Message(m) => m.header.node,
+        };
+        if let (Some(e), Some(w)) = (encrypted, self.wearers.get_mut(&wearer)) {
+            w.encrypted = Some(e);
+        }
         match &r.packet {
             Packet::Relay(relay) => {
                 if !self.admit(relay.header.node, true, None, t_s) {
@@ -358,9 +404,10 @@ impl Station {
                     sensitivity_dbm: self.radio.sensitivity_dbm.min(rssi - 0.5),
                     ..self.radio
                 };
-                // Calibration: the wearer has not stepped yet, so is at the configured start.
+                // Calibration: the wearer has not stepped yet (on its first day), so is at the
+                // configured start.
                 // (A surveyed site's radio is the survey's.)
-                if w.steps.is_empty() && self.survey.is_none() {
+                if w.steps.is_empty() && w.origin.is_none() && self.survey.is_none() {
                     let (se, sn) = w.config.start;
                     let d = (pos.0 - se).hypot(pos.1 - sn);
                     if let Some((model, offsets)) =

@@ -45,6 +45,7 @@ pub fn station_for(s: &Scenario) -> Station {
         })
         .collect();
     let mut station = Station::new(beacons, wearers, s.site.rotation_deg);
+    station.require_encrypted = s.site.require_encrypted;
     station.floor_plan = s.site.floor_plan.as_ref().map(|f| super::FloorPlan {
         image: f.image.clone(),
         m_per_px: f.m_per_px,

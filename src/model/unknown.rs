@@ -80,3 +80,42 @@ impl Unknown {
         ))
     }
 }
+
+/// Messages a site that requires encrypted frames did not believe: they came in a frame
+/// without the APS-encrypted receive option (0x20), or in an 802.15.4 frame (0x80, 0x81),
+/// which cannot say. For a relay the bit describes the last hop, beacon to station, so the
+/// inner message is not believed either.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Untrusted {
+    /// Messages not believed.
+    pub messages: u64,
+    /// The last one: the frame's 64-bit source (where the frame carries it) and the
+    /// message's node id.
+    pub last: Option<(Option<u64>, u16)>,
+}
+
+impl Untrusted {
+    /// Counts one; whether the alert's words should be renewed (the first ten, then every
+    /// hundredth: a flood costs no formatting).
+    pub fn count(&mut self, src64: Option<u64>, node: u16) -> bool {
+        self.messages += 1;
+        self.last = Some((src64, node));
+        self.messages <= 10 || self.messages.is_multiple_of(100)
+    }
+
+    /// In words.
+    #[must_use]
+    pub fn summary(&self) -> String {
+        let from = match self.last {
+            Some((Some(a), node)) => format!(" (the last from {a:016X}, as node {node})"),
+            Some((None, node)) => format!(" (the last as node {node})"),
+            None => String::new(),
+        };
+        format!(
+            "{} message{} arrived without encryption and {} not believed{from}",
+            self.messages,
+            if self.messages == 1 { "" } else { "s" },
+            if self.messages == 1 { "was" } else { "were" },
+        )
+    }
+}

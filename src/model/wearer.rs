@@ -162,8 +162,9 @@ pub struct WearerState {
     reckoner: DeadReckoner,
     /// Counts per wall-clock minute (Unix minute index).
     pub minutes: BTreeMap<i64, Minute>,
-    /// receive time − device time, s.
-    offset_s: Option<f64>,
+    /// Receive time − device time, s, as [`Self::clock_offset`] keeps it, and when it was
+    /// last updated (receive time, s).
+    offset_s: Option<(f64, f64)>,
     /// Per beacon: last RSSI and when; and how many messages it carried.
     pub rssi: BTreeMap<u16, (i8, f64, u64)>,
     /// Recent raw samples (RAW messages, while streaming is on): time s and acceleration g,
@@ -176,7 +177,20 @@ pub struct WearerState {
     /// Counts the settings given by [`Self::set_config`] (views that follow the settings
     /// compare this number, not the settings).
     pub config_version: u64,
+    /// Whether the frame that last carried one of its messages was encrypted on its last
+    /// hop (receive option 0x20); `None` until a frame that can say (0x90, 0x91) arrives.
+    pub encrypted: Option<bool>,
+    /// Where today's tracks start when the wearer was followed before today: the position at
+    /// the end of the day before ([`super::Station::next_day`]); `None` on the first day,
+    /// whose tracks start at the configured start.
+    pub origin: Option<Position>,
 }
+
+/// How fast the clock offset may grow without a message to show it, s per s: 200 ppm, four
+/// times a cheap crystal's worst.
+pub const OFFSET_CREEP: f64 = 200e-6;
+/// A clock offset that changes by more than this is a new clock (a reboot, a wrap), s.
+pub const OFFSET_JUMP_S: f64 = 600.0;
 
 /// Seconds of raw samples kept per wearer (a calibration walk).
 pub const RAW_KEEP_S: f64 = 120.0;
@@ -215,6 +229,8 @@ impl WearerState {
             raw_rate_hz: None,
             fusion_inputs: super::fusion::InputLog::default(),
             config_version: 0,
+            encrypted: None,
+            origin: None,
         }
     }
 
@@ -245,9 +261,30 @@ impl WearerState {
         self.seen[word] |= bit;
         self.recent.push_back((seq, t_s));
         self.count_sequence(seq);
-        self.offset_s = Some(t_s - f64::from(m.header.time_ms) / 1000.0);
+        self.clock_offset(t_s, f64::from(m.header.time_ms) / 1000.0);
         self.apply_body(t_s, m);
         true
+    }
+
+    /// Learns the unit's clock from a message received at `t_s` stamped `device_s`. A message
+    /// is only ever late (the radio, a beacon's queue, a busy port, a reconnect), never early,
+    /// so the smallest receive − device difference is the truest: the offset follows a
+    /// smaller one at once and a larger one only as fast as a unit's crystal can drift
+    /// ([`OFFSET_CREEP`]); a jump of more than [`OFFSET_JUMP_S`] is a reboot or a wrapped
+    /// clock, and is taken as it is.
+    fn clock_offset(&mut self, t_s: f64, device_s: f64) {
+        let sample = t_s - device_s;
+        self.offset_s = Some(match self.offset_s {
+            Some((o, at)) => {
+                let crept = o + OFFSET_CREEP * (t_s - at).max(0.0);
+                if (sample - crept).abs() > OFFSET_JUMP_S {
+                    (sample, t_s)
+                } else {
+                    (sample.min(crept), t_s)
+                }
+            }
+            None => (sample, t_s),
+        });
     }
 
     /// What a new (not duplicate) message says, into the wearer's state.
@@ -265,7 +302,7 @@ impl WearerState {
                 self.extend_track(ev);
             }
             Body::Activity(a) => {
-                let offset = self.offset_s.unwrap_or(0.0);
+                let offset = self.offset_s.map_or(0.0, |o| o.0);
                 let mid_s = offset + f64::from(a.minute) * 60.0 + 30.0;
                 self.minutes.insert(
                     (mid_s / 60.0).floor() as i64,
@@ -305,7 +342,7 @@ impl WearerState {
     /// Raw samples, placed on the receive clock (sample i was taken at device time + i/rate),
     /// the last [`RAW_KEEP_S`] kept.
     fn add_raw(&mut self, t_s: f64, m: &Message, r: &crate::protocol::pns::Raw) {
-        let offset = self.offset_s.unwrap_or(t_s);
+        let offset = self.offset_s.map_or(t_s, |o| o.0);
         let t0 = offset + f64::from(m.header.time_ms) / 1000.0;
         let dt = 1.0 / f64::from(r.rate_hz.max(1));
         for (i, s) in r.samples().iter().enumerate() {
@@ -380,13 +417,7 @@ impl WearerState {
 
     /// Recomputes the station-side track from the raw STEP headings.
     pub fn recompute_track(&mut self) {
-        self.reckoner = DeadReckoner::new(
-            Position {
-                east_m: self.config.start.0,
-                north_m: self.config.start.1,
-            },
-            self.rotation_deg,
-        );
+        self.reckoner = DeadReckoner::new(self.origin(), self.rotation_deg);
         self.track.clear();
         let steps = std::mem::take(&mut self.steps);
         for ev in &steps {
@@ -395,12 +426,34 @@ impl WearerState {
         self.steps = steps;
     }
 
-    /// The latest station-side position, or the start.
+    /// The latest station-side position, or where the day's track starts.
     #[must_use]
     pub fn position(&self) -> Position {
         self.track
             .last()
-            .map_or(self.config.start.into(), |&(_, e, n)| Position::new(e, n))
+            .map_or(self.origin(), |&(_, e, n)| Position::new(e, n))
+    }
+
+    /// Where the day's tracks start: the configured start on the first day, then where the
+    /// day before ended.
+    #[must_use]
+    pub fn origin(&self) -> Position {
+        self.origin.unwrap_or_else(|| self.config.start.into())
+    }
+
+    /// The same wearer at the start of a new day that begins at `origin`: what it knows of
+    /// the unit (sequence numbers, battery, firmware, clock, settings, last heard) is kept,
+    /// the day's steps, track, minutes and filter inputs are not.
+    #[must_use]
+    pub fn into_next_day(self, origin: Position) -> Self {
+        let mut w = self;
+        w.steps = Vec::new();
+        w.track = Vec::new();
+        w.minutes = BTreeMap::new();
+        w.fusion_inputs = super::fusion::InputLog::default();
+        w.origin = Some(origin);
+        w.reckoner = DeadReckoner::new(origin, w.rotation_deg);
+        w
     }
 
     /// The latest compensated heading, degrees.

@@ -15,7 +15,7 @@ use xbee::{ApiMode, Frame, FrameDecoder, FrameKind, FrameStats};
 /// Link-layer facts about the frame a PNS message came in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct LinkInfo {
-    /// 0x90, 0x80 or 0x81.
+    /// 0x90, 0x91, 0x80 or 0x81.
     pub kind: FrameKind,
     /// 64-bit source address, where the frame type carries it.
     pub src64: Option<u64>,
@@ -25,6 +25,16 @@ pub struct LinkInfo {
     pub rssi_dbm: Option<i16>,
     /// Receive options byte.
     pub options: u8,
+}
+
+impl LinkInfo {
+    /// Whether the frame's last hop was APS-encrypted (receive option 0x20): `None` for the
+    /// 802.15.4 frames (0x80, 0x81), which cannot say.
+    #[must_use]
+    pub fn encrypted(&self) -> Option<bool> {
+        matches!(self.kind, FrameKind::ZigbeeRx | FrameKind::ExplicitRx)
+            .then_some(self.options & xbee::rx_options::ENCRYPTED != 0)
+    }
 }
 
 /// A PNS message accepted from one receive frame.
@@ -59,6 +69,126 @@ pub enum Event {
     },
     /// 0x8A: the station node's modem status (e.g. 0 hardware reset).
     ModemStatus(u8),
+    /// 0x88: the station node answered an AT command.
+    AtResponse(AtAnswer),
+}
+
+/// The most value bytes an [`AtAnswer`] keeps (the longest the station asks for is `NI`, at
+/// most 20 characters; longer values are cut here).
+pub const AT_VALUE_MAX: usize = 32;
+
+/// An AT command response (0x88), its value held inline.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct AtAnswer {
+    /// Frame id of the command it answers.
+    pub frame_id: u8,
+    /// The command, two ASCII letters.
+    pub command: [u8; 2],
+    /// 0 OK, 1 error, 2 invalid command, 3 invalid parameter.
+    pub status: u8,
+    value: [u8; AT_VALUE_MAX],
+    len: u8,
+}
+
+impl AtAnswer {
+    /// An answer; a value longer than [`AT_VALUE_MAX`] is cut.
+    #[must_use]
+    pub fn new(frame_id: u8, command: [u8; 2], status: u8, value: &[u8]) -> Self {
+        let n = value.len().min(AT_VALUE_MAX);
+        let mut v = [0; AT_VALUE_MAX];
+        v[..n].copy_from_slice(&value[..n]);
+        Self {
+            frame_id,
+            command,
+            status,
+            value: v,
+            len: n as u8,
+        }
+    }
+
+    /// The value, big-endian.
+    #[must_use]
+    pub fn value(&self) -> &[u8] {
+        &self.value[..usize::from(self.len)]
+    }
+
+    /// The value as an unsigned number (up to 8 bytes, big-endian).
+    #[must_use]
+    pub fn number(&self) -> Option<u64> {
+        let v = self.value();
+        (!v.is_empty() && v.len() <= 8).then(|| v.iter().fold(0, |n, b| n << 8 | u64::from(*b)))
+    }
+}
+
+/// The link facts and RF data of a receive frame that carries a PNS message (0x90, 0x80,
+/// 0x81, and 0x91 on the data endpoints).
+fn received<'a>(frame: &Frame<'a>) -> Option<(LinkInfo, &'a [u8])> {
+    let (kind, src64, src16, rssi_dbm, options, data) = match *frame {
+        Frame::ZigbeeRx {
+            src64,
+            src16,
+            options,
+            data,
+        } => (
+            FrameKind::ZigbeeRx,
+            Some(src64),
+            Some(src16),
+            None,
+            options,
+            data,
+        ),
+        Frame::ExplicitRx {
+            src64,
+            src16,
+            options,
+            data,
+            ..
+        } if frame.is_data() => (
+            FrameKind::ExplicitRx,
+            Some(src64),
+            Some(src16),
+            None,
+            options,
+            data,
+        ),
+        Frame::Rx64 {
+            src64,
+            rssi_dbm,
+            options,
+            data,
+        } => (
+            FrameKind::Rx64,
+            Some(src64),
+            None,
+            Some(rssi_dbm),
+            options,
+            data,
+        ),
+        Frame::Rx16 {
+            src16,
+            rssi_dbm,
+            options,
+            data,
+        } => (
+            FrameKind::Rx16,
+            None,
+            Some(src16),
+            Some(rssi_dbm),
+            options,
+            data,
+        ),
+        _ => return None,
+    };
+    Some((
+        LinkInfo {
+            kind,
+            src64,
+            src16,
+            rssi_dbm,
+            options,
+        },
+        data,
+    ))
 }
 
 /// Counters of accepted and rejected PNS messages.
@@ -133,51 +263,6 @@ impl Decoder {
                 continue;
             };
             let (link, data) = match frame {
-                Frame::ZigbeeRx {
-                    src64,
-                    src16,
-                    options,
-                    data,
-                } => (
-                    LinkInfo {
-                        kind: FrameKind::ZigbeeRx,
-                        src64: Some(src64),
-                        src16: Some(src16),
-                        rssi_dbm: None,
-                        options,
-                    },
-                    data,
-                ),
-                Frame::Rx64 {
-                    src64,
-                    rssi_dbm,
-                    options,
-                    data,
-                } => (
-                    LinkInfo {
-                        kind: FrameKind::Rx64,
-                        src64: Some(src64),
-                        src16: None,
-                        rssi_dbm: Some(rssi_dbm),
-                        options,
-                    },
-                    data,
-                ),
-                Frame::Rx16 {
-                    src16,
-                    rssi_dbm,
-                    options,
-                    data,
-                } => (
-                    LinkInfo {
-                        kind: FrameKind::Rx16,
-                        src64: None,
-                        src16: Some(src16),
-                        rssi_dbm: Some(rssi_dbm),
-                        options,
-                    },
-                    data,
-                ),
                 Frame::TransmitStatus {
                     frame_id,
                     delivery,
@@ -194,7 +279,20 @@ impl Decoder {
                     return Some(Event::TxStatus { frame_id, status });
                 }
                 Frame::ModemStatus { status } => return Some(Event::ModemStatus(status)),
-                Frame::TransmitRequest { .. } | Frame::Unhandled { .. } => continue,
+                Frame::AtResponse {
+                    frame_id,
+                    command,
+                    status,
+                    value,
+                } => {
+                    return Some(Event::AtResponse(AtAnswer::new(
+                        frame_id, command, status, value,
+                    )));
+                }
+                other => match received(&other) {
+                    Some(r) => r,
+                    None => continue,
+                },
             };
             match Packet::decode(data) {
                 Ok(packet) => {

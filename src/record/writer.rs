@@ -156,6 +156,12 @@ impl Recorder {
         })
     }
 
+    /// Starts a new file with the next bytes (the station node's API mode changed: a log
+    /// holds one stream as one node wrote it).
+    pub fn new_file(&mut self) {
+        self.segment = None;
+    }
+
     /// Sets the size at which a new file is started.
     pub fn set_max_bytes(&mut self, max: u64) {
         self.max_bytes = max.max(4096);

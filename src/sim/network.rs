@@ -8,7 +8,7 @@
 
 use crate::algo::heading;
 use crate::protocol::pns::{BEACON_MAINS, BeaconStatus, Body, Header, Message, Packet, Relay};
-use crate::protocol::xbee::{ApiMode, Frame, FrameDecoder};
+use crate::protocol::xbee::Frame;
 use crate::rng::Rng;
 use crate::sim::body::{Body as Physique, Motion};
 use crate::sim::scenario::{Activity, Compass, Scenario, TAIL_SCALE};
@@ -51,7 +51,8 @@ struct SimBeacon {
 /// The running simulation.
 pub struct Simulation {
     scenario: Scenario,
-    mode: ApiMode,
+    /// The station node: its settings and modes, as AT commands leave them.
+    node: crate::sim::node::Node,
     rng: Rng,
     t_s: f64,
     tick_s: f64,
@@ -60,7 +61,6 @@ pub struct Simulation {
     truth: Truth,
     /// Bytes ready for the serial port.
     wire: Vec<u8>,
-    downlink: FrameDecoder,
     scratch: Vec<u8>,
     /// Each beacon's own offset, dB.
     beacon_offsets: Vec<f64>,
@@ -97,7 +97,6 @@ impl Simulation {
     #[must_use]
     pub fn new(scenario: Scenario) -> Self {
         let mut rng = Rng::new(scenario.seed);
-        let mode = ApiMode::from_ap(scenario.api_mode).unwrap_or_default();
         let beacons: Vec<SimBeacon> = scenario
             .site
             .beacons
@@ -144,15 +143,14 @@ impl Simulation {
         }
         let mut sim = Self {
             tick_s: 1.0 / scenario.rate_hz,
+            node: crate::sim::node::Node::new(scenario.node.clone(), scenario.api_mode),
             scenario,
-            mode,
             rng,
             t_s: 0.0,
             wearers,
             beacons,
             truth,
             wire: Vec::new(),
-            downlink: FrameDecoder::new(mode),
             scratch: Vec::new(),
             beacon_offsets: offsets,
             slow,
@@ -196,27 +194,21 @@ impl Simulation {
         self.truth
     }
 
+    /// The station node as it runs.
+    #[must_use]
+    pub fn node(&self) -> &crate::sim::node::Node {
+        &self.node
+    }
+
     /// Takes the serial bytes produced so far.
     pub fn take_wire(&mut self) -> Vec<u8> {
         std::mem::take(&mut self.wire)
     }
 
-    /// Bytes the station wrote to the serial port (0x10 Transmit Requests).
+    /// Bytes the station wrote to the serial port (0x10 Transmit Requests, and 0x08 AT
+    /// Commands, which the node answers at once).
     pub fn write_downlink(&mut self, bytes: &[u8]) {
-        self.downlink.push(bytes);
-        let mut requests = Vec::new();
-        while let Some(r) = self.downlink.next_frame() {
-            if let Ok(Frame::TransmitRequest {
-                frame_id,
-                dst64,
-                dst16,
-                data,
-                ..
-            }) = r
-            {
-                requests.push((frame_id, dst64, dst16, data.to_vec()));
-            }
-        }
+        let requests = self.node.downlink(self.t_s, bytes, &mut self.wire);
         for (frame_id, dst64, dst16, data) in requests {
             self.deliver_downlink(frame_id, dst64, dst16, &data);
         }
@@ -235,15 +227,17 @@ impl Simulation {
             self.transmit(i, ack, false);
         }
         if frame_id != 0 {
-            Frame::TransmitStatus {
-                frame_id,
-                dst16,
-                retries: if reachable { 0 } else { 3 },
-                // 0x00 success, 0x21 network ACK failure (the wearer is out of range).
-                delivery: if reachable { 0x00 } else { 0x21 },
-                discovery: 0,
-            }
-            .encode(self.mode, &mut self.wire);
+            self.node.emit(
+                &Frame::TransmitStatus {
+                    frame_id,
+                    dst16,
+                    retries: if reachable { 0 } else { 3 },
+                    // 0x00 success, 0x21 network ACK failure (the wearer is out of range).
+                    delivery: if reachable { 0x00 } else { 0x21 },
+                    discovery: 0,
+                },
+                &mut self.wire,
+            );
         }
     }
 
@@ -258,6 +252,7 @@ impl Simulation {
 
     fn tick(&mut self) {
         let t = self.t_s;
+        self.node.tick(t, &mut self.wire);
         for i in 0..self.beacons.len() {
             if t >= self.beacons[i].next_status_s {
                 self.beacons[i].next_status_s += BEACON_STATUS_S;
@@ -291,13 +286,10 @@ impl Simulation {
         self.scratch.clear();
         m.encode(&mut self.scratch);
         let (src64, src16) = (b.spec.address, b.src16);
-        Frame::ZigbeeRx {
-            src64,
-            src16,
-            options: 0x01,
-            data: &self.scratch,
+        if self.node.joined() {
+            let frame = self.node.spec.rx_frame(src64, src16, &self.scratch);
+            self.node.emit(&frame, &mut self.wire);
         }
-        .encode(self.mode, &mut self.wire);
         self.truth.beacon_messages += 1;
     }
 
@@ -514,13 +506,13 @@ impl Simulation {
             b.seq = b.seq.wrapping_add(1);
             self.scratch.clear();
             relay.encode(&mut self.scratch);
-            Frame::ZigbeeRx {
-                src64: b.spec.address,
-                src16: b.src16,
-                options: 0x01,
-                data: &self.scratch,
+            if self.node.joined() {
+                let frame = self
+                    .node
+                    .spec
+                    .rx_frame(b.spec.address, b.src16, &self.scratch);
+                self.node.emit(&frame, &mut self.wire);
             }
-            .encode(self.mode, &mut self.wire);
         }
         if !hearers.is_empty() && !self.rng.chance(ACK_LOSS) {
             let w = &mut self.wearers[i];

@@ -42,6 +42,9 @@ pub struct Scenario {
     /// XBee API mode of the station node (1 or 2).
     #[serde(default = "default_api_mode")]
     pub api_mode: u8,
+    /// The station node's own settings (its AT parameters).
+    #[serde(default)]
+    pub node: crate::sim::node::NodeSpec,
     /// The site.
     pub site: Site,
     /// The radio.
@@ -81,6 +84,10 @@ pub struct Site {
     /// of it, with each beacon's own offset. (Not the simulator's radio: that is `radio`.)
     #[serde(default)]
     pub survey: Option<crate::model::survey::RadioSurvey>,
+    /// Believe only frames encrypted on their last hop (receive option 0x20): a guard
+    /// against forged messages, for a network with encryption on (`EE` = 1).
+    #[serde(default)]
+    pub require_encrypted: bool,
 }
 
 /// A floor-plan image placed on the map.
@@ -435,6 +442,7 @@ impl Scenario {
         if !(1.0..=200.0).contains(&self.rate_hz) {
             return Err(format!("rate_hz {} must be in 1..=200", self.rate_hz));
         }
+        self.node.validate()?;
         if !matches!(self.api_mode, 1 | 2) {
             return Err(format!("api_mode {} must be 1 or 2", self.api_mode));
         }

@@ -3,6 +3,7 @@
 //! only the view, and pushes [`Command`]s, applied once after drawing in [`App::apply`].
 
 mod map;
+mod node;
 mod panels;
 mod settings;
 
@@ -13,6 +14,7 @@ use std::time::Duration;
 
 pub use crate::app::{DEMO_SCENARIO, DEMO_START_S, Feed, Session, alert_text};
 use crate::model::WearerConfig;
+use crate::protocol::xbee::ApiMode;
 
 /// The kind of source, as persisted.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -37,6 +39,8 @@ pub struct Persisted {
     pub port_path: String,
     /// Baud rate.
     pub baud: u32,
+    /// The station node's API mode (1 or 2).
+    pub api_mode: u8,
     /// The last log opened.
     pub log_path: String,
     /// The selected wearer.
@@ -59,6 +63,7 @@ impl Default for Persisted {
             source: SourceKind::Demo,
             port_path: String::new(),
             baud: 115_200,
+            api_mode: 2,
             log_path: String::new(),
             selected: None,
             track_minutes: 60,
@@ -115,6 +120,18 @@ pub enum Command {
     RefreshPorts,
     /// Back to the live picture.
     Live,
+    /// Show or hide the station node panel.
+    ToggleNode,
+    /// Ask the station node for its settings.
+    QueryNode,
+    /// Send a confirmed fix to the station node (settings, then `WR`).
+    FixNode(Vec<([u8; 2], Vec<u8>)>),
+    /// Look for the node's baud and API mode.
+    ProbeNode,
+    /// Switch a transparent node at this baud to API mode 2 (confirmed).
+    SwitchNodeToApi(u32),
+    /// Connect again at this baud and API mode.
+    UseLink(u32, ApiMode),
 }
 
 /// What the window shows beside the session: choices, fields being typed, textures. The
@@ -133,6 +150,10 @@ pub struct View {
     pub floor_texture: Option<(String, Result<egui::TextureHandle, String>)>,
     /// Show the alert list.
     pub show_alerts: bool,
+    /// Show the station node panel.
+    pub show_node: bool,
+    /// The station node fix waiting for the user's yes.
+    pub node_confirm: Option<usize>,
     /// The serial ports offered (refreshed on a timer and on request, never each frame).
     pub ports: Vec<String>,
 }
@@ -189,6 +210,8 @@ impl App {
                 fit_map: true,
                 floor_texture: None,
                 show_alerts: false,
+                show_node: false,
+                node_confirm: None,
                 ports: Vec::new(),
             },
             commands: Vec::new(),
@@ -238,6 +261,7 @@ impl App {
                 if let Some(note) = s.connect_serial(
                     &self.view.persisted.port_path,
                     self.view.persisted.baud,
+                    ApiMode::from_ap(self.view.persisted.api_mode).unwrap_or_default(),
                     wake.clone(),
                 ) {
                     self.say(note);
@@ -281,6 +305,16 @@ impl App {
             Command::Acknowledge(key) => s.acknowledge(key),
             Command::AcknowledgeAll => s.acknowledge_all(),
             Command::ToggleAlerts => self.view.show_alerts = !self.view.show_alerts,
+            Command::ToggleNode => self.view.show_node = !self.view.show_node,
+            Command::ProbeNode => s.node_message = s.probe_node(),
+            Command::SwitchNodeToApi(baud) => s.node_message = s.switch_node_to_api(baud),
+            Command::UseLink(baud, mode) => {
+                self.view.persisted.baud = baud;
+                self.view.persisted.api_mode = mode.ap();
+                self.commands.push(Command::ConnectSerial);
+            }
+            Command::QueryNode => s.node_message = s.query_node(),
+            Command::FixNode(commands) => s.node_message = s.fix_node(&commands),
             Command::ExportReport => s.export_report(),
         }
     }
@@ -411,6 +445,14 @@ impl App {
                 .default_size(330.0)
                 .show(ui, |ui| {
                     panels::alerts_ui(ui, &self.session, &mut self.commands);
+                });
+        }
+        if self.view.show_node {
+            egui::Panel::right("station node")
+                .resizable(true)
+                .default_size(330.0)
+                .show(ui, |ui| {
+                    node::node_ui(ui, &self.session, &mut self.view, &mut self.commands);
                 });
         }
         if self.view.form.is_some() {

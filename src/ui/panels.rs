@@ -110,6 +110,7 @@ pub fn source_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mu
         let baud = ui.label("Baud");
         ui.add(egui::DragValue::new(&mut view.persisted.baud).range(1200..=921_600))
             .labelled_by(baud.id);
+        api_mode_ui(ui, view);
         let connected = matches!(session.feed, Feed::Serial(_));
         if ui
             .add_enabled(
@@ -136,6 +137,7 @@ pub fn source_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mu
         }
         ui.separator();
         alert_badge(ui, session, view, out);
+        node_button(ui, session, view, out);
         if ui
             .button("Export day report…")
             .on_hover_text("CSV files and a PNG chart of the day shown")
@@ -184,6 +186,11 @@ fn status_ui(ui: &mut egui::Ui, session: &Session) {
     if let Some(unknown) = session.feed.station().and_then(|st| st.unknown.summary()) {
         ui.colored_label(Color32::from_rgb(200, 120, 0), unknown);
     }
+    if let Some(st) = session.feed.station()
+        && st.untrusted.messages > 0
+    {
+        ui.colored_label(Color32::from_rgb(200, 120, 0), st.untrusted.summary());
+    }
 }
 
 /// The wearer list.
@@ -214,6 +221,37 @@ fn alert_badge(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mut 
     };
     if ui.selectable_label(view.show_alerts, text).clicked() {
         out.push(Command::ToggleAlerts);
+    }
+}
+
+/// The station node's API mode, as the station reads it.
+fn api_mode_ui(ui: &mut egui::Ui, view: &mut View) {
+    egui::ComboBox::from_id_salt("api mode")
+        .selected_text(format!("API {}", view.persisted.api_mode))
+        .show_ui(ui, |ui| {
+            ui.selectable_value(&mut view.persisted.api_mode, 2, "API 2 (escaped)");
+            ui.selectable_value(&mut view.persisted.api_mode, 1, "API 1");
+        })
+        .response
+        .on_hover_text("The station node's API mode (AP)");
+}
+
+/// The station node button: names what the node's answers show is wrong, if anything.
+fn node_button(ui: &mut egui::Ui, session: &Session, view: &View, out: &mut Vec<Command>) {
+    let problems = session.feed.station().map_or(0, |st| {
+        let live = matches!(session.feed, Feed::Serial(_) | Feed::Demo(_));
+        st.node
+            .findings_reading(live.then(|| session.feed.mode()))
+            .len()
+    });
+    let text = if problems == 0 {
+        RichText::new("Station node")
+    } else {
+        RichText::new(format!("Station node: {problems} to check"))
+            .color(Color32::from_rgb(190, 100, 0))
+    };
+    if ui.selectable_label(view.show_node, text).clicked() {
+        out.push(Command::ToggleNode);
     }
 }
 

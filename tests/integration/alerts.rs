@@ -349,3 +349,58 @@ fn hours_wrap_past_midnight_and_count_from_their_start() {
     );
     assert_eq!(Hours::DAY.label(), "07:00–22:00");
 }
+
+/// Bytes that arrive late, in bursts (a busy port, a reconnect), are filed by the minute the
+/// unit measured them in: every minute and every alert as if they had come at once.
+#[test]
+fn minutes_delivered_late_in_bursts_are_filed_where_they_were_measured() {
+    let sc = scenario("alerts-day");
+    let start = sc.start_unix_s as f64;
+    let mut sim = Simulation::new(sc.clone());
+    let (mut prompt, mut late) = (station_for(&sc), station_for(&sc));
+    let (mut dp, mut dl) = (
+        Decoder::new(ApiMode::Escaped),
+        Decoder::new(ApiMode::Escaped),
+    );
+    let mut waiting = Vec::new();
+    let mut t = 0.0;
+    while !sim.is_done() {
+        t += 1.0;
+        sim.run_until(t);
+        let b = sim.take_wire();
+        prompt.ingest(&mut dp, start + t, &b);
+        waiting.extend_from_slice(&b);
+        // Every 97 s what waited arrives at once: up to 97 s late.
+        if t % 97.0 == 0.0 {
+            late.ingest(&mut dl, start + t, &std::mem::take(&mut waiting));
+        }
+    }
+    late.ingest(&mut dl, start + t, &waiting);
+    // (Until the first burst nothing shows how late it is: its minutes may sit a minute off.)
+    let settled = ((start + 97.0) / 60.0).ceil() as i64 + 1;
+    for (id, w) in &prompt.wearers {
+        assert!(w.minutes.len() > 400, "wearer {id}: hours of minutes");
+        let after = |m: &std::collections::BTreeMap<i64, pns_station::model::Minute>| {
+            m.range(settled..)
+                .map(|(k, v)| (*k, *v))
+                .collect::<Vec<_>>()
+        };
+        let (a, b) = (after(&w.minutes), after(&late.wearers[id].minutes));
+        let differ: Vec<_> = a.iter().zip(&b).filter(|(x, y)| x != y).take(3).collect();
+        assert!(
+            a.len() == b.len() && differ.is_empty(),
+            "wearer {id}: {} vs {} minutes; {differ:?}",
+            a.len(),
+            b.len()
+        );
+    }
+    let kinds = |st: &Station| {
+        st.alerts
+            .list
+            .iter()
+            .filter(|a| !matches!(a.kind, AlertKind::WearerSilent | AlertKind::BeaconSilent))
+            .map(|a| (a.kind, a.subject))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(kinds(&prompt), kinds(&late));
+}

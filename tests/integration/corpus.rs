@@ -155,6 +155,51 @@ fn typed_fields_match_the_library() {
                     assert_eq!(Some(u64::from(options)), n("tx_options"));
                     assert_eq!(Some(hex(data)), s("payload_hex"));
                 }
+                Frame::ExplicitRx {
+                    src64,
+                    src16,
+                    src_endpoint,
+                    dst_endpoint,
+                    cluster,
+                    profile,
+                    options,
+                    data,
+                } => {
+                    assert_eq!(Some(format!("{src64:016X}")), s("src64"));
+                    assert_eq!(Some(format!("{src16:04X}")), s("src16"));
+                    assert_eq!(Some(u64::from(src_endpoint)), n("src_endpoint"));
+                    assert_eq!(Some(u64::from(dst_endpoint)), n("dst_endpoint"));
+                    assert_eq!(Some(u64::from(cluster)), n("cluster_id"));
+                    assert_eq!(Some(u64::from(profile)), n("profile_id"));
+                    assert_eq!(Some(u64::from(options)), n("rx_options"));
+                    assert_eq!(Some(hex(data)), s("payload_hex"));
+                }
+                Frame::AtResponse {
+                    frame_id,
+                    command,
+                    status,
+                    value,
+                } => {
+                    assert_eq!(Some(u64::from(frame_id)), n("frame_id"));
+                    assert_eq!(
+                        Some(String::from_utf8_lossy(&command).into()),
+                        s("at_command")
+                    );
+                    assert_eq!(Some(u64::from(status)), n("at_status"));
+                    assert_eq!(Some(hex(value)), s("payload_hex"));
+                }
+                Frame::AtCommand {
+                    frame_id,
+                    command,
+                    parameter,
+                } => {
+                    assert_eq!(Some(u64::from(frame_id)), n("frame_id"));
+                    assert_eq!(
+                        Some(String::from_utf8_lossy(&command).into()),
+                        s("at_command")
+                    );
+                    assert_eq!(Some(hex(parameter)), s("payload_hex"));
+                }
                 Frame::TxStatus { .. } | Frame::Unhandled { .. } => {}
             }
         }

@@ -613,3 +613,50 @@ fn a_broken_site_file_is_reported_at_start_and_when_it_changes() {
     h.run_steps(2);
     assert!(h.query_by_label_contains("Site not loaded").is_none());
 }
+
+#[test]
+fn the_station_node_panel_names_a_mistake_and_fixes_it_once_confirmed() {
+    let mut scenario = pns_station::sim::scenario::Scenario::load(
+        &root().join("assets/scenarios/square-walk.ron"),
+    )
+    .expect("scenario");
+    scenario.node.ee = 0;
+    let dir = fresh_dir("node");
+    let app = App::new(
+        Persisted::default(),
+        Feed::Demo(Box::new(pns_station::app::Demo::new(scenario, 0.0))),
+        dir.join("wearers.ron"),
+    );
+    let mut h = Harness::new_ui_state(|ui, app: &mut App| app.ui(ui), app);
+    h.set_size(egui::vec2(1400.0, 900.0));
+    h.run_steps(5);
+    h.get_by_label_contains("Station node: 1 to check").click();
+    h.run_steps(2);
+    assert!(
+        h.query_by_label("coordinator").is_some(),
+        "its role in words"
+    );
+    assert!(h.query_by_label("0x2026").is_some(), "its PAN");
+    assert!(
+        h.query_by_label_contains("not encrypted (EE = 0)")
+            .is_some(),
+        "the mistake in a sentence"
+    );
+    // Nothing is sent until the user says yes.
+    h.get_by_label_contains("Turn encryption on").click();
+    h.run_steps(2);
+    assert!(h.query_by_label_contains("send EE1 and WR").is_some());
+    h.get_by_label("Yes, send").click();
+    let until = std::time::Instant::now() + std::time::Duration::from_secs(5);
+    while h.query_by_label("Nothing to fix.").is_none() && std::time::Instant::now() < until {
+        h.run_steps(1);
+    }
+    assert!(
+        h.query_by_label("Nothing to fix.").is_some(),
+        "the node asked again"
+    );
+    let Feed::Demo(d) = &h.state().session.feed else {
+        panic!("a demo")
+    };
+    assert_eq!(d.station.node.number(*b"EE"), Some(1));
+}

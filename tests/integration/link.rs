@@ -40,7 +40,7 @@ fn pump(
             Some(LinkEvent::Connected(d)) => notes.push(format!("connected {d}")),
             Some(LinkEvent::Disconnected(w)) => notes.push(format!("disconnected {w}")),
             Some(LinkEvent::Stopped(e)) => panic!("link stopped: {e:?}"),
-            Some(LinkEvent::Stats(_) | LinkEvent::Bytes(..)) | None => {}
+            Some(LinkEvent::Stats(_) | LinkEvent::Bytes(..) | LinkEvent::Probe(_)) | None => {}
         }
     }
     notes

@@ -19,4 +19,5 @@ mod report;
 mod session;
 mod sim;
 mod simulate;
+mod station_node;
 mod util;

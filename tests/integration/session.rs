@@ -97,3 +97,73 @@ fn the_track_drawn_for_an_earlier_time_is_the_track_as_it_stood_then() {
         }
     }
 }
+
+/// A live session holds one day at a time: at midnight (UTC) the model and the history
+/// start anew where the wearers are, the corrected track goes on from its last point, and
+/// the day before is in the logs only.
+#[test]
+fn a_live_day_ends_at_midnight_and_the_next_starts_where_the_wearers_are() {
+    use pns_station::app::Demo;
+    let text =
+        std::fs::read_to_string(root().join("assets/scenarios/square-walk.ron")).expect("scenario");
+    let mut scenario =
+        pns_station::sim::scenario::Scenario::from_ron(&text, "square-walk.ron").expect("ron");
+    let midnight = 20_000 * 86_400;
+    scenario.start_unix_s = midnight - 45;
+    let mut s = Session::new(
+        Feed::Demo(Box::new(Demo::new(scenario, 0.0))),
+        settings_in("midnight"),
+    );
+    let time = |s: &Session| match &s.feed {
+        Feed::Demo(d) => d.now_unix_s(),
+        _ => panic!("a demo"),
+    };
+    while time(&s) < midnight as f64 - 1.0 {
+        s.tick(1.0);
+    }
+    wait_for_tracks(&mut s);
+    let before = s.tracks.positions()[&1];
+    let steps_before = match &s.feed {
+        Feed::Demo(d) => d.station.wearers[&1].steps.len(),
+        _ => unreachable!(),
+    };
+    assert!(
+        (20..100).contains(&steps_before),
+        "midnight is mid-walk: {steps_before} steps before"
+    );
+    for _ in 0..80 {
+        s.tick(1.0);
+    }
+    wait_for_tracks(&mut s);
+    let Feed::Demo(d) = &s.feed else {
+        unreachable!()
+    };
+    let w = &d.station.wearers[&1];
+    assert_eq!(
+        w.origin,
+        Some(before),
+        "the day starts at the corrected position"
+    );
+    assert!(!w.steps.is_empty(), "walked after midnight");
+    assert!(
+        w.steps.iter().all(|e| e.t_s >= midnight as f64),
+        "the day before is not held"
+    );
+    assert!(d.history.start_unix_s() >= midnight as f64);
+    // Looking back within the day replays from the day's start to the same model.
+    let mut back = d.history.replay().expect("replay");
+    back.run_to_end();
+    // (The log keeps times to the microsecond.)
+    let b = &back.station().wearers[&1];
+    let totals = |w: &pns_station::model::WearerState| {
+        w.steps.iter().map(|e| e.step_total).collect::<Vec<_>>()
+    };
+    assert_eq!(totals(b), totals(w));
+    let places = |w: &pns_station::model::WearerState| {
+        w.track.iter().map(|p| (p.1, p.2)).collect::<Vec<_>>()
+    };
+    assert_eq!(places(b), places(w));
+    // The corrected track starts at the day's origin and is the filter's over the day.
+    assert_eq!(s.tracks.get(1).expect("track").start, before);
+    assert_same_tracks(&s, &d.station);
+}

@@ -62,13 +62,23 @@ impl Alerts {
 
     /// Units the site does not list are heard: one alert, its words kept up to date.
     pub fn unknown_units(&mut self, t_s: f64, detail: String) {
-        match self.ongoing_index(Subject::Site, AlertKind::UnknownUnits) {
+        self.site_notice(AlertKind::UnknownUnits, t_s, detail);
+    }
+
+    /// Frames arrive unencrypted at a site that requires encryption: one alert, its words
+    /// kept up to date.
+    pub fn untrusted(&mut self, t_s: f64, detail: String) {
+        self.site_notice(AlertKind::Untrusted, t_s, detail);
+    }
+
+    fn site_notice(&mut self, kind: AlertKind, t_s: f64, detail: String) {
+        match self.ongoing_index(Subject::Site, kind) {
             Some(i) => {
                 if let Some(a) = self.list.get_mut(i) {
                     a.detail = detail;
                 }
             }
-            None => self.raise(Subject::Site, AlertKind::UnknownUnits, t_s, detail),
+            None => self.raise(Subject::Site, kind, t_s, detail),
         }
     }
 

@@ -198,11 +198,14 @@ pub enum AlertKind {
     /// The session log cannot be written (a full or read-only disk); the station still sees
     /// everything.
     RecordingStopped,
+    /// Frames arrive unencrypted at a site that requires encryption: someone may be sending
+    /// forged messages; they are not believed.
+    Untrusted,
 }
 
 impl AlertKind {
     /// Every kind, in display order.
-    pub const ALL: [Self; 9] = [
+    pub const ALL: [Self; 10] = [
         Self::Inactivity,
         Self::NotWorn,
         Self::WearerSilent,
@@ -212,6 +215,7 @@ impl AlertKind {
         Self::ConfigRejected,
         Self::UnknownUnits,
         Self::RecordingStopped,
+        Self::Untrusted,
     ];
 
     /// A short name for lists.
@@ -227,6 +231,7 @@ impl AlertKind {
             Self::ConfigRejected => "config rejected",
             Self::UnknownUnits => "unknown units",
             Self::RecordingStopped => "recording stopped",
+            Self::Untrusted => "untrusted frames",
         }
     }
 

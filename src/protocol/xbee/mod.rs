@@ -147,19 +147,26 @@ pub enum FrameKind {
     TxStatus,
     /// 0x8A Modem Status.
     ModemStatus,
-    /// Any other type, 0x10 Transmit Request included (the station writes it, never reads it).
+    /// 0x91 Explicit Rx Indicator on Digi's data endpoints (a coordinator with `AO` = 1).
+    ExplicitRx,
+    /// 0x88 AT Command Response (the station node answering the station).
+    AtResponse,
+    /// Any other type, 0x10 Transmit Request and 0x08 AT Command included (the station writes
+    /// them, never reads them), and a 0x91 off the data endpoints.
     Unhandled,
 }
 
 impl FrameKind {
     /// Every kind, in the order counters list them.
-    pub const ALL: [Self; 7] = [
+    pub const ALL: [Self; 9] = [
         Self::ZigbeeRx,
         Self::Rx64,
         Self::Rx16,
         Self::TransmitStatus,
         Self::TxStatus,
         Self::ModemStatus,
+        Self::ExplicitRx,
+        Self::AtResponse,
         Self::Unhandled,
     ];
 
@@ -173,6 +180,8 @@ impl FrameKind {
             Self::TransmitStatus => "transmit_status",
             Self::TxStatus => "tx_status",
             Self::ModemStatus => "modem_status",
+            Self::ExplicitRx => "explicit_rx",
+            Self::AtResponse => "at_response",
             Self::Unhandled => "unhandled",
         }
     }
@@ -194,276 +203,42 @@ pub mod frame_type {
     pub const TRANSMIT_STATUS: u8 = 0x8B;
     /// ZigBee Receive Packet.
     pub const ZIGBEE_RX: u8 = 0x90;
+    /// Explicit Rx Indicator (ZigBee, `AO` = 1 or 3).
+    pub const EXPLICIT_RX: u8 = 0x91;
+    /// AT Command (station → its own node).
+    pub const AT_COMMAND: u8 = 0x08;
+    /// AT Command Response.
+    pub const AT_RESPONSE: u8 = 0x88;
 }
 
-/// One well-framed XBee API frame, its fields parsed, its RF data borrowed from the decoder.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Frame<'a> {
-    /// 0x90 ZigBee Receive Packet.
-    ZigbeeRx {
-        /// 64-bit source address.
-        src64: u64,
-        /// 16-bit network address of the source.
-        src16: u16,
-        /// Receive options.
-        options: u8,
-        /// RF data: one PNS message.
-        data: &'a [u8],
-    },
-    /// 0x80 RX Packet with 64-bit source (802.15.4).
-    Rx64 {
-        /// 64-bit source address.
-        src64: u64,
-        /// Received signal strength, dBm (negative).
-        rssi_dbm: i16,
-        /// Receive options.
-        options: u8,
-        /// RF data: one PNS message.
-        data: &'a [u8],
-    },
-    /// 0x81 RX Packet with 16-bit source (802.15.4).
-    Rx16 {
-        /// 16-bit source address.
-        src16: u16,
-        /// Received signal strength, dBm (negative).
-        rssi_dbm: i16,
-        /// Receive options.
-        options: u8,
-        /// RF data: one PNS message.
-        data: &'a [u8],
-    },
-    /// 0x8B ZigBee Transmit Status.
-    TransmitStatus {
-        /// Frame id of the transmit request this answers.
-        frame_id: u8,
-        /// 16-bit destination address.
-        dst16: u16,
-        /// Transmit retries.
-        retries: u8,
-        /// Delivery status, 0 = success.
-        delivery: u8,
-        /// Discovery status.
-        discovery: u8,
-    },
-    /// 0x89 TX Status (802.15.4).
-    TxStatus {
-        /// Frame id of the request this answers.
-        frame_id: u8,
-        /// 0 = success.
-        status: u8,
-    },
-    /// 0x8A Modem Status.
-    ModemStatus {
-        /// Status code.
-        status: u8,
-    },
-    /// 0x10 ZigBee Transmit Request (what the station writes; the simulated node reads it).
-    TransmitRequest {
-        /// Frame id, nonzero to get a 0x8B back.
-        frame_id: u8,
-        /// 64-bit destination address.
-        dst64: u64,
-        /// 16-bit destination address, 0xFFFE when unknown.
-        dst16: u16,
-        /// Broadcast radius, 0 = maximum.
-        radius: u8,
-        /// Transmit options.
-        options: u8,
-        /// RF data: one PNS message.
-        data: &'a [u8],
-    },
-    /// Any other frame type: valid framing, skipped.
-    Unhandled {
-        /// The frame type byte.
-        frame_type: u8,
-        /// The fields after the type byte.
-        fields: &'a [u8],
-    },
+/// Digi's data endpoint: a 0x91 between two of them, on [`DATA_CLUSTER`] and
+/// [`DIGI_PROFILE`], is ordinary data, decoded like a 0x90.
+pub const DATA_ENDPOINT: u8 = 0xE8;
+/// The cluster of ordinary data.
+pub const DATA_CLUSTER: u16 = 0x0011;
+/// Digi's profile.
+pub const DIGI_PROFILE: u16 = 0xC105;
+
+/// Receive options bits (0x90, 0x91).
+pub mod rx_options {
+    /// The packet was acknowledged.
+    pub const ACKNOWLEDGED: u8 = 0x01;
+    /// A broadcast.
+    pub const BROADCAST: u8 = 0x02;
+    /// APS-encrypted on its last hop.
+    pub const ENCRYPTED: u8 = 0x20;
+    /// Sent from an end device.
+    pub const FROM_END_DEVICE: u8 = 0x40;
 }
 
-fn be16(b: &[u8], at: usize) -> Option<u16> {
+pub(crate) fn be16(b: &[u8], at: usize) -> Option<u16> {
     let s = b.get(at..at + 2)?;
     Some(u16::from_be_bytes([s[0], s[1]]))
 }
 
-fn be64(b: &[u8], at: usize) -> Option<u64> {
+pub(crate) fn be64(b: &[u8], at: usize) -> Option<u64> {
     let s: [u8; 8] = b.get(at..at + 8)?.try_into().ok()?;
     Some(u64::from_be_bytes(s))
-}
-
-impl<'a> Frame<'a> {
-    /// Parses frame data (type byte first). `Err` when it is shorter than its type's fields.
-    pub fn parse(frame_data: &'a [u8]) -> Result<Self, Reject> {
-        use frame_type as t;
-        let short = Reject::ShortForType;
-        let (&ty, f) = frame_data.split_first().ok_or(short)?;
-        let byte = |i: usize| f.get(i).copied().ok_or(short);
-        Ok(match ty {
-            t::ZIGBEE_RX => Frame::ZigbeeRx {
-                src64: be64(f, 0).ok_or(short)?,
-                src16: be16(f, 8).ok_or(short)?,
-                options: byte(10)?,
-                data: f.get(11..).ok_or(short)?,
-            },
-            t::RX64 => Frame::Rx64 {
-                src64: be64(f, 0).ok_or(short)?,
-                rssi_dbm: -i16::from(byte(8)?),
-                options: byte(9)?,
-                data: f.get(10..).ok_or(short)?,
-            },
-            t::RX16 => Frame::Rx16 {
-                src16: be16(f, 0).ok_or(short)?,
-                rssi_dbm: -i16::from(byte(2)?),
-                options: byte(3)?,
-                data: f.get(4..).ok_or(short)?,
-            },
-            t::TRANSMIT_STATUS => Frame::TransmitStatus {
-                frame_id: byte(0)?,
-                dst16: be16(f, 1).ok_or(short)?,
-                retries: byte(3)?,
-                delivery: byte(4)?,
-                discovery: byte(5)?,
-            },
-            t::TX_STATUS => Frame::TxStatus {
-                frame_id: byte(0)?,
-                status: byte(1)?,
-            },
-            t::MODEM_STATUS => Frame::ModemStatus { status: byte(0)? },
-            t::TRANSMIT_REQUEST => Frame::TransmitRequest {
-                frame_id: byte(0)?,
-                dst64: be64(f, 1).ok_or(short)?,
-                dst16: be16(f, 9).ok_or(short)?,
-                radius: byte(11)?,
-                options: byte(12)?,
-                data: f.get(13..).ok_or(short)?,
-            },
-            other => Frame::Unhandled {
-                frame_type: other,
-                fields: f,
-            },
-        })
-    }
-
-    /// The frame type byte.
-    #[must_use]
-    pub fn frame_type(&self) -> u8 {
-        use frame_type as t;
-        match self {
-            Frame::ZigbeeRx { .. } => t::ZIGBEE_RX,
-            Frame::Rx64 { .. } => t::RX64,
-            Frame::Rx16 { .. } => t::RX16,
-            Frame::TransmitStatus { .. } => t::TRANSMIT_STATUS,
-            Frame::TxStatus { .. } => t::TX_STATUS,
-            Frame::ModemStatus { .. } => t::MODEM_STATUS,
-            Frame::TransmitRequest { .. } => t::TRANSMIT_REQUEST,
-            Frame::Unhandled { frame_type, .. } => *frame_type,
-        }
-    }
-
-    /// The counting kind of this frame, as the station reads it.
-    #[must_use]
-    pub fn kind(&self) -> FrameKind {
-        match self {
-            Frame::ZigbeeRx { .. } => FrameKind::ZigbeeRx,
-            Frame::Rx64 { .. } => FrameKind::Rx64,
-            Frame::Rx16 { .. } => FrameKind::Rx16,
-            Frame::TransmitStatus { .. } => FrameKind::TransmitStatus,
-            Frame::TxStatus { .. } => FrameKind::TxStatus,
-            Frame::ModemStatus { .. } => FrameKind::ModemStatus,
-            Frame::TransmitRequest { .. } | Frame::Unhandled { .. } => FrameKind::Unhandled,
-        }
-    }
-
-    /// The RF data of a receive frame (0x90, 0x80, 0x81), which carries one PNS message.
-    #[must_use]
-    pub fn rf_data(&self) -> Option<&'a [u8]> {
-        match self {
-            Frame::ZigbeeRx { data, .. } | Frame::Rx64 { data, .. } | Frame::Rx16 { data, .. } => {
-                Some(data)
-            }
-            _ => None,
-        }
-    }
-
-    /// Appends this frame's data (type byte first, unescaped, no delimiter) to `out`.
-    pub fn write_frame_data(&self, out: &mut Vec<u8>) {
-        out.push(self.frame_type());
-        match *self {
-            Frame::ZigbeeRx {
-                src64,
-                src16,
-                options,
-                data,
-            } => {
-                out.extend_from_slice(&src64.to_be_bytes());
-                out.extend_from_slice(&src16.to_be_bytes());
-                out.push(options);
-                out.extend_from_slice(data);
-            }
-            Frame::Rx64 {
-                src64,
-                rssi_dbm,
-                options,
-                data,
-            } => {
-                out.extend_from_slice(&src64.to_be_bytes());
-                out.push(rssi_byte(rssi_dbm));
-                out.push(options);
-                out.extend_from_slice(data);
-            }
-            Frame::Rx16 {
-                src16,
-                rssi_dbm,
-                options,
-                data,
-            } => {
-                out.extend_from_slice(&src16.to_be_bytes());
-                out.push(rssi_byte(rssi_dbm));
-                out.push(options);
-                out.extend_from_slice(data);
-            }
-            Frame::TransmitStatus {
-                frame_id,
-                dst16,
-                retries,
-                delivery,
-                discovery,
-            } => {
-                out.push(frame_id);
-                out.extend_from_slice(&dst16.to_be_bytes());
-                out.extend_from_slice(&[retries, delivery, discovery]);
-            }
-            Frame::TxStatus { frame_id, status } => out.extend_from_slice(&[frame_id, status]),
-            Frame::ModemStatus { status } => out.push(status),
-            Frame::TransmitRequest {
-                frame_id,
-                dst64,
-                dst16,
-                radius,
-                options,
-                data,
-            } => {
-                out.push(frame_id);
-                out.extend_from_slice(&dst64.to_be_bytes());
-                out.extend_from_slice(&dst16.to_be_bytes());
-                out.extend_from_slice(&[radius, options]);
-                out.extend_from_slice(data);
-            }
-            Frame::Unhandled { fields, .. } => out.extend_from_slice(fields),
-        }
-    }
-
-    /// Appends this frame, delimited, escaped as `mode` says and with its checksum, to `out`.
-    pub fn encode(&self, mode: ApiMode, out: &mut Vec<u8>) {
-        let mut data = Vec::with_capacity(32);
-        self.write_frame_data(&mut data);
-        encode_frame_data(&data, mode, out);
-    }
-}
-
-/// An RSSI in dBm as the 0x80/0x81 byte carries it (minus dBm, clamped to 0..=255).
-fn rssi_byte(rssi_dbm: i16) -> u8 {
-    (-rssi_dbm).clamp(0, 255) as u8
 }
 
 /// The checksum of a frame's data: 0xFF minus the low byte of its sum.
@@ -523,5 +298,7 @@ pub fn encode_frame_data(frame_data: &[u8], mode: ApiMode, out: &mut Vec<u8>) {
 }
 
 mod decoder;
+mod frame;
 
 pub use decoder::{FrameDecoder, FrameStats};
+pub use frame::Frame;

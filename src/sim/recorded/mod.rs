@@ -477,12 +477,14 @@ fn site_scenario(
         start_unix_s,
         rate_hz: RATE_HZ,
         api_mode: 2,
+        node: crate::sim::node::NodeSpec::default(),
         site: Site {
             rotation_deg: 0.0,
             floor_plan: None,
             beacons,
             walls: None,
             survey: None,
+            require_encrypted: false,
         },
         radio: crate::sim::scenario::Radio::default(),
         wearers: vec![Wearer {

@@ -1,0 +1,171 @@
+//! The *Station node* panel: what the XBee on the serial port says of itself, in plain words,
+//! the classic mistakes its answers show, and their fixes (sent only once confirmed).
+
+use egui::{Color32, RichText};
+
+use super::{Command, View};
+use crate::app::{Feed, Session};
+
+/// A node that does not answer: say so, look for its baud and mode, and offer what was found.
+fn link_ui(ui: &mut egui::Ui, s: &crate::app::Serial, view: &mut View, out: &mut Vec<Command>) {
+    use crate::link::probe::ProbeResult;
+    if s.probing {
+        ui.horizontal(|ui| {
+            ui.spinner();
+            ui.label("Looking for the node…");
+        });
+        return;
+    }
+    if let Some(secs) = s.unanswered_s() {
+        ui.label(
+            RichText::new(format!(
+                "The node has not answered for {secs:.0} s at {} baud in API mode {}: \
+                 nothing from it parses. It may use another baud or API mode, or be in \
+                 transparent mode.",
+                s.baud,
+                s.mode.ap()
+            ))
+            .color(Color32::from_rgb(190, 100, 0)),
+        );
+        if ui.button("Find the node's settings").clicked() {
+            out.push(Command::ProbeNode);
+        }
+    }
+    let Some(found) = &s.probe else { return };
+    ui.label(found.describe());
+    match *found {
+        ProbeResult::Api { baud, mode } | ProbeResult::Switched { baud, mode } => {
+            if ui
+                .button(format!("Connect at {baud} baud, API mode {}", mode.ap()))
+                .clicked()
+            {
+                out.push(Command::UseLink(baud, mode));
+            }
+        }
+        ProbeResult::Transparent { baud } => {
+            if view.node_confirm == Some(usize::MAX) {
+                ui.label(format!(
+                    "Send +++, ATAP{}, ATWR and ATCN to the node at {baud} baud?",
+                    s.mode.ap()
+                ));
+                ui.horizontal(|ui| {
+                    if ui.button("Yes, switch it").clicked() {
+                        out.push(Command::SwitchNodeToApi(baud));
+                        view.node_confirm = None;
+                    }
+                    if ui.button("Cancel").clicked() {
+                        view.node_confirm = None;
+                    }
+                });
+            } else if ui
+                .button(format!("Switch the node to API mode {}…", s.mode.ap()))
+                .clicked()
+            {
+                view.node_confirm = Some(usize::MAX);
+            }
+        }
+        ProbeResult::Nothing | ProbeResult::SwitchFailed(_) => {}
+    }
+}
+
+/// The panel.
+pub fn node_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mut Vec<Command>) {
+    ui.horizontal(|ui| {
+        ui.heading("Station node");
+        if ui.button("Close").clicked() {
+            out.push(Command::ToggleNode);
+        }
+    });
+    let Some(st) = session.feed.station() else {
+        ui.label("No source.");
+        return;
+    };
+    let live = matches!(session.feed, Feed::Serial(_) | Feed::Demo(_));
+    if live {
+        if ui
+            .button("Ask the node again")
+            .on_hover_text("Sends the AT queries (AP, AO, BD, ID, CE, VR, HV, SH, SL, NI, EE, AI)")
+            .clicked()
+        {
+            out.push(Command::QueryNode);
+        }
+    } else {
+        ui.label("What the node said while this log was recorded.");
+    }
+    if !session.node_message.is_empty() {
+        ui.label(&session.node_message);
+    }
+    if let Feed::Serial(s) = &session.feed {
+        link_ui(ui, s, view, out);
+    }
+    ui.separator();
+    let facts = st.node.facts();
+    if facts.is_empty() {
+        ui.label(if live {
+            "The node has not answered yet. A node in transparent mode (AP = 0), or read at \
+             the wrong baud or API mode, never answers."
+        } else {
+            "The node's answers are not in this log."
+        });
+    } else {
+        egui::Grid::new("node facts")
+            .num_columns(2)
+            .striped(true)
+            .show(ui, |ui| {
+                for f in &facts {
+                    ui.label(f.label).on_hover_text(format!("AT {}", f.command));
+                    ui.label(&f.value);
+                    ui.end_row();
+                }
+            });
+    }
+    if st.require_encrypted {
+        ui.label(format!(
+            "The site believes only encrypted frames; {} message{} not believed.",
+            st.untrusted.messages,
+            if st.untrusted.messages == 1 { "" } else { "s" }
+        ));
+    }
+    findings_ui(ui, session, view, out);
+}
+
+/// What the node's answers show is wrong, each with its fix (confirmed before it is sent).
+fn findings_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mut Vec<Command>) {
+    let Some(st) = session.feed.station() else {
+        return;
+    };
+    let live = matches!(session.feed, Feed::Serial(_) | Feed::Demo(_));
+    let no_facts = st.node.is_empty();
+    let findings = st.node.findings_reading(live.then(|| session.feed.mode()));
+    if findings.is_empty() {
+        if !no_facts {
+            ui.colored_label(Color32::from_rgb(30, 130, 60), "Nothing to fix.");
+        }
+        return;
+    }
+    ui.separator();
+    for (k, f) in findings.iter().enumerate() {
+        ui.label(RichText::new(&f.problem).color(Color32::from_rgb(190, 100, 0)));
+        if f.commands.is_empty() || !live {
+            ui.label(format!("Fix: {}", f.fix));
+        } else if view.node_confirm == Some(k) {
+            ui.label(format!(
+                "{}: send {} and WR to the station node?",
+                f.fix,
+                f.commands_text()
+            ));
+            ui.horizontal(|ui| {
+                if ui.button("Yes, send").clicked() {
+                    out.push(Command::FixNode(f.commands.clone()));
+                    view.node_confirm = None;
+                }
+                if ui.button("Cancel").clicked() {
+                    view.node_confirm = None;
+                }
+            });
+        } else if ui.button(format!("{}…", f.fix)).clicked() {
+            view.node_confirm = Some(k);
+        }
+        ui.add_space(6.0);
+    }
+}
