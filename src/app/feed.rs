@@ -19,7 +19,10 @@ use crate::sim::scenario::Scenario;
 pub struct History {
     /// Whether bytes are kept at all (not by a headless recorder, which writes its log).
     pub keep: bool,
-    log: Vec<u8>,
+    /// The log, in chunks of [`HISTORY_CHUNK`] (a day of a large site is hundreds of MB:
+    /// growing one buffer would copy it all at each doubling, on the GUI's thread, and leave
+    /// the allocator holding every size on the way; equal chunks are reused day after day).
+    log: Vec<Vec<u8>>,
     mode: ApiMode,
     /// What happened and was not yet taken by [`Self::take_new`].
     outbox: Vec<Arrival>,
@@ -41,7 +44,7 @@ impl History {
         };
         Self {
             keep: true,
-            log: header.to_bytes(),
+            log: vec![header.to_bytes()],
             outbox: Vec::new(),
             mode,
             start_unix_s,
@@ -61,10 +64,7 @@ impl History {
     /// [`Station::next_day`]); the days before are in the recorded logs. What was not yet
     /// taken stays, followed by the new day.
     pub fn new_day(&mut self, t_unix_s: f64, station: Station) {
-        let mut next = Self::new(self.mode, t_unix_s, &self.source, station.clone());
-        // A day is much like the day before: room for as much at once, rather than growing
-        // by doubling (which leaves the allocator holding every size on the way).
-        next.log.reserve(self.log.len());
+        let next = Self::new(self.mode, t_unix_s, &self.source, station.clone());
         let outbox = std::mem::take(&mut self.outbox);
         *self = Self { outbox, ..next };
         self.outbox.push(Arrival::NewDay(Box::new(station)));
@@ -76,7 +76,18 @@ impl History {
             return;
         }
         let t_us = ((t_unix_s - self.start_unix_s) * 1e6).max(0.0).round() as u64;
-        crate::record::write_record(&mut self.log, t_us, bytes);
+        // (A record: a 15-byte head for each 64 KiB of the read.)
+        let need = bytes.len() + 15 * (bytes.len() / usize::from(u16::MAX) + 1);
+        if self
+            .log
+            .last()
+            .is_none_or(|c| c.capacity() - c.len() < need)
+        {
+            self.log.push(Vec::with_capacity(HISTORY_CHUNK.max(need)));
+        }
+        if let Some(chunk) = self.log.last_mut() {
+            crate::record::write_record(chunk, t_us, bytes);
+        }
         self.outbox.push(Arrival::Bytes(t_unix_s, bytes.to_vec()));
     }
 
@@ -106,9 +117,12 @@ impl History {
     /// A replay of everything so far.
     #[must_use]
     pub fn replay(&self) -> Option<Replay> {
-        Replay::from_bytes(self.log.clone(), self.initial.clone()).ok()
+        Replay::from_bytes(self.log.concat(), self.initial.clone()).ok()
     }
 }
+
+/// Bytes of a history chunk.
+pub const HISTORY_CHUNK: usize = 1 << 20;
 
 /// What a live source's history hands on ([`History::take_new`]).
 #[derive(Debug)]

@@ -32,6 +32,15 @@ pub struct Cli {
     /// GUI: select this wearer (node id)
     #[arg(long)]
     pub select: Option<u16>,
+    /// GUI: connect to this serial port at start (a station PC that starts on its own)
+    #[arg(long)]
+    pub port: Option<String>,
+    /// GUI: with --port, at this baud
+    #[arg(long, default_value_t = 115_200)]
+    pub baud: u32,
+    /// GUI: with --port, the station node's API mode, 1 or 2
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(1..=2))]
+    pub api_mode: u8,
 }
 
 /// The subcommands.
@@ -330,6 +339,7 @@ pub fn main() -> i32 {
                 log: cli.log,
                 at_s: at,
                 select: cli.select,
+                port: cli.port.map(|p| (p, cli.baud, cli.api_mode)),
             })
         }),
     };

@@ -498,6 +498,8 @@ pub struct Start {
     pub at_s: Option<f64>,
     /// Select this wearer.
     pub select: Option<u16>,
+    /// Connect to this serial port at start: path, baud, API mode.
+    pub port: Option<(String, u32, u8)>,
 }
 
 /// The source a start asks for, or the persisted one, or the demo.
@@ -553,6 +555,12 @@ pub fn run(start: Start) -> anyhow::Result<()> {
             app.notify = true;
             if let Some(home) = std::env::var_os("HOME") {
                 app.session.report_dir = PathBuf::from(home).join("pns-station-reports");
+            }
+            if let Some((path, baud, mode)) = &start.port {
+                app.view.persisted.port_path.clone_from(path);
+                app.view.persisted.baud = *baud;
+                app.view.persisted.api_mode = *mode;
+                app.commands.push(Command::ConnectSerial);
             }
             if let Some(id) = start.select {
                 app.commands.push(Command::Select(id));

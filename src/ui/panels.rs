@@ -388,8 +388,13 @@ pub fn wearers_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &m
                     ConfigSync::Rejected => "settings: REJECTED",
                     ConfigSync::Undelivered(_) => "settings: not delivered",
                 };
+                let radio = match w.encrypted {
+                    Some(true) => " · encrypted",
+                    Some(false) => " · not encrypted",
+                    None => "",
+                };
                 ui.label(format!(
-                    "{seen} · {battery} · loss {:.1} % · {sync}",
+                    "{seen} · {battery} · loss {:.1} % · {sync}{radio}",
                     w.loss_pct()
                 ));
             });

@@ -406,3 +406,28 @@ fn a_router_is_named_and_made_the_coordinator_once_confirmed() {
     assert!(walking(&serial), "the coordinator forms the network");
     assert!(serial.station.node.findings().is_empty());
 }
+
+#[test]
+fn a_network_without_encryption_is_named_and_encrypted_once_confirmed() {
+    let mut sc = long_walk();
+    sc.node.ee = 0;
+    let mut node = PtyNode::open(Simulation::new(sc.clone())).expect("pty");
+    let mut serial = station_at(&node, &sc, 115_200, ApiMode::Escaped);
+    drive(&mut node, &mut serial, Duration::from_secs(10), |s| {
+        walking(s) && s.station.node.number(*b"AI").is_some()
+    });
+    assert_eq!(serial.station.wearers[&1].encrypted, Some(false));
+    let findings = serial.station.node.findings();
+    assert_eq!(findings.len(), 1, "{findings:?}");
+    assert!(findings[0].problem.contains("not encrypted"));
+    assert!(serial.write(node::fix_frames(&findings[0].commands, ApiMode::Escaped)));
+    drive(&mut node, &mut serial, Duration::from_secs(10), |s| {
+        s.station.wearers[&1].encrypted == Some(true)
+    });
+    assert_eq!(serial.station.node.number(*b"EE"), Some(1));
+    assert_eq!(
+        serial.station.wearers[&1].encrypted,
+        Some(true),
+        "frames now encrypted"
+    );
+}
