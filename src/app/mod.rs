@@ -299,6 +299,7 @@ impl Session {
     /// Watches a new feed: its alerts are new; a serial session journals them in `dir`.
     pub fn set_feed(&mut self, feed: Feed, journal_dir: Option<PathBuf>) {
         self.feed = feed;
+        self.node_message.clear();
         self.watch = AlertWatch::default();
         self.journal = None;
         self.alert_message.clear();

@@ -54,9 +54,8 @@ impl Session {
         match &mut self.feed {
             Feed::Serial(s) => {
                 if s.probe() {
-                    "Looking for the node: each baud in API mode 1 and 2, then transparent \
-                     mode (up to 20 s; nothing is read meanwhile)"
-                        .into()
+                    // (The panel shows the search while it runs, then what it found.)
+                    String::new()
                 } else {
                     "Not started: the link is not running".into()
                 }
@@ -70,10 +69,7 @@ impl Session {
         match &mut self.feed {
             Feed::Serial(s) => {
                 if s.switch_to_api(baud) {
-                    format!(
-                        "Switching the node at {baud} baud to API mode {}…",
-                        s.mode.ap()
-                    )
+                    String::new()
                 } else {
                     "Not sent: the link is not running".into()
                 }

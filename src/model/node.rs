@@ -348,10 +348,12 @@ impl NodeInfo {
                 problem: "The network is not encrypted (EE = 0): anyone in radio range can \
                           read the residents' data and send frames the station would believe."
                     .into(),
-                fix: "Turn encryption on (EE = 1) here and on every beacon and unit, with the \
-                      same network key"
+                // Not one click: a coordinator that encrypts alone cuts off every beacon and
+                // unit without the key.
+                fix: "Turn encryption on (EE = 1) with one network key (KY) on every beacon and \
+                      unit, then on this node (on this node alone it would cut them all off)"
                     .into(),
-                commands: vec![(*b"EE", vec![1])],
+                commands: Vec::new(),
             });
         }
         out
@@ -406,6 +408,7 @@ mod tests {
         assert_eq!(f[1].commands, vec![(*b"CE", vec![1])]);
         assert!(f[2].problem.contains("allows joining"));
         assert!(f[3].problem.contains("not encrypted"));
+        assert!(f[3].commands.is_empty(), "no one-click encryption");
     }
 
     #[test]

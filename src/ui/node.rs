@@ -12,7 +12,10 @@ fn link_ui(ui: &mut egui::Ui, s: &crate::app::Serial, view: &mut View, out: &mut
     if s.probing {
         ui.horizontal(|ui| {
             ui.spinner();
-            ui.label("Looking for the node…");
+            ui.label(
+                "Looking for the node: each baud in API mode 1 and 2, then transparent mode \
+                 (up to 20 s; nothing is read meanwhile)…",
+            );
         });
         return;
     }

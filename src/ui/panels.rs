@@ -244,7 +244,10 @@ fn node_button(ui: &mut egui::Ui, session: &Session, view: &View, out: &mut Vec<
             .findings_reading(live.then(|| session.feed.mode()))
             .len()
     });
-    let text = if problems == 0 {
+    let silent = matches!(&session.feed, Feed::Serial(s) if s.unanswered_s().is_some());
+    let text = if silent {
+        RichText::new("Station node: not answering").color(Color32::from_rgb(190, 100, 0))
+    } else if problems == 0 {
         RichText::new("Station node")
     } else {
         RichText::new(format!("Station node: {problems} to check"))

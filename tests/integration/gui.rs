@@ -620,7 +620,7 @@ fn the_station_node_panel_names_a_mistake_and_fixes_it_once_confirmed() {
         &root().join("assets/scenarios/square-walk.ron"),
     )
     .expect("scenario");
-    scenario.node.ee = 0;
+    scenario.node.ao = 1;
     let dir = fresh_dir("node");
     let app = App::new(
         Persisted::default(),
@@ -638,14 +638,20 @@ fn the_station_node_panel_names_a_mistake_and_fixes_it_once_confirmed() {
     );
     assert!(h.query_by_label("0x2026").is_some(), "its PAN");
     assert!(
-        h.query_by_label_contains("not encrypted (EE = 0)")
+        h.query_by_label_contains("explicit frame (AO = 1)")
             .is_some(),
         "the mistake in a sentence"
     );
     // Nothing is sent until the user says yes.
-    h.get_by_label_contains("Turn encryption on").click();
+    h.get_by_label_contains("Set AO to 0").click();
     h.run_steps(2);
-    assert!(h.query_by_label_contains("send EE1 and WR").is_some());
+    assert!(h.query_by_label_contains("send AO0 and WR").is_some());
+    {
+        let Feed::Demo(d) = &h.state().session.feed else {
+            panic!("a demo")
+        };
+        assert_eq!(d.station.node.number(*b"AO"), Some(1), "not sent yet");
+    }
     h.get_by_label("Yes, send").click();
     let until = std::time::Instant::now() + std::time::Duration::from_secs(5);
     while h.query_by_label("Nothing to fix.").is_none() && std::time::Instant::now() < until {
@@ -658,5 +664,5 @@ fn the_station_node_panel_names_a_mistake_and_fixes_it_once_confirmed() {
     let Feed::Demo(d) = &h.state().session.feed else {
         panic!("a demo")
     };
-    assert_eq!(d.station.node.number(*b"EE"), Some(1));
+    assert_eq!(d.station.node.number(*b"AO"), Some(0));
 }

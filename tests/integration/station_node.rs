@@ -408,7 +408,7 @@ fn a_router_is_named_and_made_the_coordinator_once_confirmed() {
 }
 
 #[test]
-fn a_network_without_encryption_is_named_and_encrypted_once_confirmed() {
+fn a_network_without_encryption_is_named_and_its_wearers_marked() {
     let mut sc = long_walk();
     sc.node.ee = 0;
     let mut node = PtyNode::open(Simulation::new(sc.clone())).expect("pty");
@@ -420,14 +420,7 @@ fn a_network_without_encryption_is_named_and_encrypted_once_confirmed() {
     let findings = serial.station.node.findings();
     assert_eq!(findings.len(), 1, "{findings:?}");
     assert!(findings[0].problem.contains("not encrypted"));
-    assert!(serial.write(node::fix_frames(&findings[0].commands, ApiMode::Escaped)));
-    drive(&mut node, &mut serial, Duration::from_secs(10), |s| {
-        s.station.wearers[&1].encrypted == Some(true)
-    });
-    assert_eq!(serial.station.node.number(*b"EE"), Some(1));
-    assert_eq!(
-        serial.station.wearers[&1].encrypted,
-        Some(true),
-        "frames now encrypted"
-    );
+    // Encryption is the whole network's: the station sends nothing for it by itself.
+    assert!(findings[0].commands.is_empty());
+    assert!(findings[0].fix.contains("every beacon and unit"));
 }
