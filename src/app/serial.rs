@@ -184,6 +184,10 @@ impl Serial {
             }
             LinkEvent::Probe(found) => {
                 self.probing = false;
+                if matches!(found, crate::link::probe::ProbeResult::Switched { .. }) {
+                    // The node now writes API frames: a log holds one mode as it was written.
+                    let _ = self.link.new_log();
+                }
                 self.probe = Some(found);
                 None
             }

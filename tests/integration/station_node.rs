@@ -319,7 +319,11 @@ fn a_transparent_node_is_found_and_switched_to_api_mode_once_confirmed() {
     let mut sc = long_walk();
     sc.node.transparent = true;
     let mut node = PtyNode::open(Simulation::new(sc.clone())).expect("pty");
-    let mut serial = station_at(&node, &sc, 115_200, ApiMode::Escaped);
+    let dir = std::env::temp_dir().join(format!("pns-node-tp-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut cfg = LinkConfig::new(&node.path());
+    cfg.record_dir = Some(dir.clone());
+    let mut serial = Serial::connect(cfg, station_for(&sc), || {}).expect("link");
     drive(&mut node, &mut serial, Duration::from_secs(6), |s| {
         s.unanswered_s().is_some()
     });
@@ -348,7 +352,14 @@ fn a_transparent_node_is_found_and_switched_to_api_mode_once_confirmed() {
         })
     );
     assert_eq!(node.sim.node().mode(), Some(ApiMode::Escaped));
+    // What the node writes from now on goes to a log of its own.
+    drive(&mut node, &mut serial, Duration::from_secs(2), |_| false);
     drop(serial);
+    let logs = std::fs::read_dir(&dir).expect("logs").count();
+    assert_eq!(
+        logs, 2,
+        "the transparent bytes and the API frames in logs of their own"
+    );
     let mut serial = station_at(&node, &sc, 115_200, ApiMode::Escaped);
     drive(&mut node, &mut serial, Duration::from_secs(10), walking);
     assert!(walking(&serial), "in API mode, the wearer shows");
