@@ -216,11 +216,13 @@ impl Station {
     /// and the beacons, units heard and radio model are kept as they are.
     #[must_use]
     pub fn next_day(mut self, origin: impl Fn(u16) -> Option<Position>) -> Self {
+        // The alerts look back over at most a day of minutes.
+        let minutes_from = (self.now_s / 60.0).floor() as i64 - alerts::LOOK_BACK_MIN;
         self.wearers = std::mem::take(&mut self.wearers)
             .into_iter()
             .map(|(id, w)| {
                 let at = origin(id).unwrap_or_else(|| w.position());
-                (id, w.into_next_day(at))
+                (id, w.into_next_day(at, minutes_from))
             })
             .collect();
         self.modem_status = Vec::new();

@@ -443,13 +443,15 @@ impl WearerState {
 
     /// The same wearer at the start of a new day that begins at `origin`: what it knows of
     /// the unit (sequence numbers, battery, firmware, clock, settings, last heard) is kept,
-    /// the day's steps, track, minutes and filter inputs are not.
+    /// and the minutes from `minutes_from` on (an inactivity or not-worn stretch that runs
+    /// through midnight goes on being judged, and its alert is not ended by the date); the
+    /// day's steps, track and filter inputs are not.
     #[must_use]
-    pub fn into_next_day(self, origin: Position) -> Self {
+    pub fn into_next_day(self, origin: Position, minutes_from: i64) -> Self {
         let mut w = self;
         w.steps = Vec::new();
         w.track = Vec::new();
-        w.minutes = BTreeMap::new();
+        w.minutes = w.minutes.split_off(&minutes_from);
         w.fusion_inputs = super::fusion::InputLog::default();
         w.origin = Some(origin);
         w.reckoner = DeadReckoner::new(origin, w.rotation_deg);

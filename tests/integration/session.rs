@@ -150,6 +150,13 @@ fn a_live_day_ends_at_midnight_and_the_next_starts_where_the_wearers_are() {
         "the day before is not held"
     );
     assert!(d.history.start_unix_s() >= midnight as f64);
+    // The minutes before midnight stay for the alerts to judge a stretch that runs through it.
+    assert!(
+        w.minutes
+            .keys()
+            .any(|m| (*m as f64) * 60.0 < midnight as f64),
+        "the minutes of the evening"
+    );
     // Looking back within the day replays from the day's start to the same model.
     let mut back = d.history.replay().expect("replay");
     back.run_to_end();

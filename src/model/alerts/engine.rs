@@ -337,7 +337,7 @@ struct Stretch {
 const TRANSITION_MIN: i64 = 2;
 
 /// The longest run looked back over, minutes.
-const LOOK_BACK_MIN: i64 = 1440;
+pub const LOOK_BACK_MIN: i64 = 1440;
 
 impl Stretch {
     /// Walks back from minute `last` while minutes are at most `max` counts without steps.

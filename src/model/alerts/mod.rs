@@ -335,3 +335,4 @@ pub fn hhmm(t_s: f64) -> String {
 }
 
 mod engine;
+pub use engine::LOOK_BACK_MIN;
