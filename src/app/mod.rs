@@ -262,14 +262,15 @@ impl Session {
                 }
             }
         }
+        let origins = self.day_origins();
         match &mut self.feed {
             Feed::Demo(d) => {
-                d.origins = self.tracks.positions();
+                d.origins = origins;
                 let t = d.time_s() + dt_s;
                 d.advance(t);
             }
             Feed::Serial(s) => {
-                s.origins = self.tracks.positions();
+                s.origins = origins;
                 s.drain(Duration::from_millis(10));
                 // Silence is an alert even when nothing at all arrives.
                 let now = std::time::SystemTime::now()
@@ -287,6 +288,18 @@ impl Session {
         }
         self.forward_bytes();
         self.tracks.update();
+    }
+
+    /// Where a new day would start each wearer: the corrected track's last point once the
+    /// tracks have caught up with the feed (while they lag or are being recomputed after new
+    /// settings, their last point is not where the wearer is: none, and the dead-reckoned
+    /// position is used).
+    fn day_origins(&self) -> std::collections::BTreeMap<u16, crate::algo::track::Position> {
+        if self.tracks.caught_up() {
+            self.tracks.positions()
+        } else {
+            std::collections::BTreeMap::new()
+        }
     }
 
     /// Takes in the corrected tracks computed since the last look; whether they have caught

@@ -138,9 +138,12 @@ impl Serial {
                 self.write(crate::model::node::query_frames(self.mode));
                 self.connected_at = Some(std::time::Instant::now());
                 self.answered = false;
+                // What another node said is not this one's.
+                self.station.node = crate::model::node::NodeInfo::default();
                 Some(LinkNote::Connected(d))
             }
             LinkEvent::Disconnected(why) => {
+                self.probing = false;
                 self.status = format!("reconnecting… ({why})");
                 Some(LinkNote::Disconnected(why))
             }

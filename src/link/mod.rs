@@ -328,17 +328,25 @@ impl Reader {
         match cmd {
             Command::Send(bytes) => port.write_all(&bytes).and_then(|()| port.flush()),
             Command::NewLog => Ok(()),
+            // A result is always said, so that the panel never waits for ever.
             Command::Probe => {
                 let configured = (self.config.baud, self.config.mode);
-                let found = probe::probe(&mut probe::Port(port), configured, &sleep, &stop)?;
-                self.emit(LinkEvent::Probe(found));
-                Ok(())
+                let found = probe::probe(&mut probe::Port(port), configured, &sleep, &stop);
+                let said = found
+                    .as_ref()
+                    .map_or_else(|e| probe::ProbeResult::Failed(e.to_string()), Clone::clone);
+                self.emit(LinkEvent::Probe(said));
+                found.map(|_| ())
             }
             Command::SwitchToApi(baud, mode) => {
                 let done = probe::switch_to_api(&mut probe::Port(port), baud, mode, &sleep, &stop);
                 let _ = port.set_baud_rate(self.config.baud);
-                self.emit(LinkEvent::Probe(done?));
-                Ok(())
+                let said = done.as_ref().map_or_else(
+                    |e| probe::ProbeResult::SwitchFailed(e.to_string()),
+                    Clone::clone,
+                );
+                self.emit(LinkEvent::Probe(said));
+                done.map(|_| ())
             }
         }
     }

@@ -41,6 +41,8 @@ pub enum ProbeResult {
     },
     /// Switching failed: why.
     SwitchFailed(String),
+    /// The port failed while looking: why.
+    Failed(String),
 }
 
 impl ProbeResult {
@@ -63,6 +65,7 @@ impl ProbeResult {
                 mode.ap()
             ),
             Self::SwitchFailed(why) => format!("The node could not be switched: {why}"),
+            Self::Failed(why) => format!("The search stopped: {why}"),
         }
     }
 }
@@ -122,13 +125,15 @@ fn collect(
     Ok(got)
 }
 
-/// Whether the node answers an AT query at `baud` in `mode`.
+/// The API mode the node says it speaks when asked `AP` at `baud` in `mode` (an `AP` query and
+/// its answer hold no byte that mode 2 escapes, so both modes read them: the answer's value
+/// decides), or `None` when nothing answers.
 fn answers(
     port: &mut dyn ProbePort,
     baud: u32,
     mode: ApiMode,
     stop: &dyn Fn() -> bool,
-) -> std::io::Result<bool> {
+) -> std::io::Result<Option<ApiMode>> {
     port.set_baud(baud)?;
     port.discard_input();
     let mut q = Vec::new();
@@ -139,14 +144,24 @@ fn answers(
     }
     .encode(mode, &mut q);
     port.send(&q)?;
-    let answered = |b: &[u8]| {
+    let said = |b: &[u8]| {
         let mut d = Decoder::new(mode);
-        let mut yes = false;
-        d.decode(b, |ev| yes |= matches!(ev, Event::AtResponse(_)));
-        yes
+        let mut ap = None;
+        d.decode(b, |ev| {
+            if let Event::AtResponse(a) = ev
+                && &a.command == b"AP"
+            {
+                ap = Some(
+                    a.number()
+                        .and_then(|v| ApiMode::from_ap(v as u8))
+                        .unwrap_or(mode),
+                );
+            }
+        });
+        ap
     };
-    let got = collect(port, ANSWER_WAIT, stop, answered)?;
-    Ok(answered(&got))
+    let got = collect(port, ANSWER_WAIT, stop, |b| said(b).is_some())?;
+    Ok(said(&got))
 }
 
 /// Enters command mode at `baud` (guard, `+++`, guard, `OK`); whether the node said OK.
@@ -203,8 +218,8 @@ pub fn probe(
             if stop() {
                 break 'api;
             }
-            if answers(port, baud, mode, stop)? {
-                found = ProbeResult::Api { baud, mode };
+            if let Some(spoken) = answers(port, baud, mode, stop)? {
+                found = ProbeResult::Api { baud, mode: spoken };
                 break 'api;
             }
         }

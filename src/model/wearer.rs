@@ -165,6 +165,9 @@ pub struct WearerState {
     /// Receive time − device time, s, as [`Self::clock_offset`] keeps it, and when it was
     /// last updated (receive time, s).
     offset_s: Option<(f64, f64)>,
+    /// Since when (receive time, s) every message has been later than the offset allows, and
+    /// the least of their differences: a new clock once it persists.
+    offset_above: Option<(f64, f64)>,
     /// Per beacon: last RSSI and when; and how many messages it carried.
     pub rssi: BTreeMap<u16, (i8, f64, u64)>,
     /// Recent raw samples (RAW messages, while streaming is on): time s and acceleration g,
@@ -191,6 +194,11 @@ pub struct WearerState {
 pub const OFFSET_CREEP: f64 = 200e-6;
 /// A clock offset that changes by more than this is a new clock (a reboot, a wrap), s.
 pub const OFFSET_JUMP_S: f64 = 600.0;
+/// A message this much later than the clock offset allows counts as late, s.
+pub const OFFSET_LATE_S: f64 = 2.0;
+/// Every message late for this long (receive time) is a new clock, s: longer than a
+/// reconnect, shorter than a minute of activity.
+pub const OFFSET_NEW_CLOCK_S: f64 = 45.0;
 
 /// Seconds of raw samples kept per wearer (a calibration walk).
 pub const RAW_KEEP_S: f64 = 120.0;
@@ -224,6 +232,7 @@ impl WearerState {
             reckoner: DeadReckoner::new(start, rotation_deg),
             minutes: BTreeMap::new(),
             offset_s: None,
+            offset_above: None,
             rssi: BTreeMap::new(),
             raw: VecDeque::new(),
             raw_rate_hz: None,
@@ -272,14 +281,31 @@ impl WearerState {
     /// smaller one at once and a larger one only as fast as a unit's crystal can drift
     /// ([`OFFSET_CREEP`]); a jump of more than [`OFFSET_JUMP_S`] is a reboot or a wrapped
     /// clock, and is taken as it is.
+    ///
+    /// A unit that reboots soon after its last boot moves its clock by less than that: when
+    /// every message for [`OFFSET_NEW_CLOCK_S`] of receive time has been later than the
+    /// offset by more than [`OFFSET_LATE_S`], the least of them is the new clock (a burst of
+    /// late messages arrives at one moment, and carries prompt ones at its end).
     fn clock_offset(&mut self, t_s: f64, device_s: f64) {
         let sample = t_s - device_s;
         self.offset_s = Some(match self.offset_s {
             Some((o, at)) => {
                 let crept = o + OFFSET_CREEP * (t_s - at).max(0.0);
                 if (sample - crept).abs() > OFFSET_JUMP_S {
+                    self.offset_above = None;
                     (sample, t_s)
+                } else if sample > crept + OFFSET_LATE_S {
+                    let (since, least) = self.offset_above.unwrap_or((t_s, sample));
+                    let least = least.min(sample);
+                    if t_s - since >= OFFSET_NEW_CLOCK_S {
+                        self.offset_above = None;
+                        (least, t_s)
+                    } else {
+                        self.offset_above = Some((since, least));
+                        (crept, t_s)
+                    }
                 } else {
+                    self.offset_above = None;
                     (sample.min(crept), t_s)
                 }
             }

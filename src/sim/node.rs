@@ -337,7 +337,11 @@ impl Node {
             wire.extend_from_slice(b"ERROR\r");
             return;
         };
-        let (cmd, arg) = rest.split_at(rest.len().min(2));
+        // (By characters: a byte that is not ASCII must not split one.)
+        let (cmd, arg) = match rest.char_indices().nth(2) {
+            Some((i, _)) => rest.split_at(i),
+            None => (rest, ""),
+        };
         let answer = match (cmd, arg.trim()) {
             ("CN", "") => {
                 self.command_until = None;

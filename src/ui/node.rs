@@ -67,7 +67,7 @@ fn link_ui(ui: &mut egui::Ui, s: &crate::app::Serial, view: &mut View, out: &mut
                 view.node_confirm = Some(usize::MAX);
             }
         }
-        ProbeResult::Nothing | ProbeResult::SwitchFailed(_) => {}
+        ProbeResult::Nothing | ProbeResult::SwitchFailed(_) | ProbeResult::Failed(_) => {}
     }
 }
 

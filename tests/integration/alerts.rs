@@ -404,3 +404,65 @@ fn minutes_delivered_late_in_bursts_are_filed_where_they_were_measured() {
     };
     assert_eq!(kinds(&prompt), kinds(&late));
 }
+
+/// A unit that reboots minutes after its last boot moves its clock by less than any jump a
+/// clock wrap makes: once its messages have all been "late" for longer than a burst lasts,
+/// the station takes the new clock, and its minutes are filed where they were measured.
+#[test]
+fn a_unit_rebooted_soon_after_its_last_boot_has_its_minutes_filed_on_its_new_clock() {
+    let mut st = Station::default();
+    let mut dec = Decoder::new(ApiMode::Escaped);
+    let t0 = 1_772_438_400.0;
+    let mut seq = 0u16;
+    let mut send = |st: &mut Station, t_s: f64, device_s: f64, body: Body| {
+        seq = seq.wrapping_add(1);
+        let rf = Message {
+            header: Header {
+                node: 7,
+                seq,
+                time_ms: (device_s * 1000.0) as u32,
+            },
+            body,
+        }
+        .to_bytes();
+        let mut wire = Vec::new();
+        Frame::ZigbeeRx {
+            src64: 0x0013_A200_0000_0007,
+            src16: 0x1234,
+            options: 1,
+            data: &rf,
+        }
+        .encode(ApiMode::Escaped, &mut wire);
+        st.ingest(&mut dec, t_s, &wire);
+    };
+    let activity = |minute: u32| {
+        Body::Activity(pns_station::protocol::pns::Activity {
+            minute,
+            counts: 100 + minute,
+            steps: 0,
+        })
+    };
+    // Boot at t0: a status every 10 s, a minute every 60 s, all prompt.
+    let reboot = t0 + 8.0 * 60.0 + 30.0;
+    for (boot, until) in [(t0, reboot), (reboot, reboot + 10.0 * 60.0)] {
+        let mut d = 10.0;
+        while boot + d < until {
+            if d % 60.0 == 0.0 {
+                send(&mut st, boot + d + 0.2, d, activity((d / 60.0) as u32 - 1));
+            } else {
+                send(&mut st, boot + d + 0.2, d, status(4000));
+            }
+            d += 10.0;
+        }
+    }
+    let minutes = &st.wearers[&7].minutes;
+    for k in 0..9u32 {
+        let measured = reboot + f64::from(k) * 60.0 + 30.0;
+        let key = (measured / 60.0).floor() as i64;
+        assert_eq!(
+            minutes.get(&key).map(|m| m.counts),
+            Some(100 + k),
+            "minute {k} after the reboot, filed at {key}: {minutes:?}"
+        );
+    }
+}

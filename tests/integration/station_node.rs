@@ -253,7 +253,9 @@ fn station_at(node: &PtyNode, sc: &Scenario, baud: u32, mode: ApiMode) -> Serial
 fn drive(node: &mut PtyNode, serial: &mut Serial, wall: Duration, done: impl Fn(&Serial) -> bool) {
     let until = Instant::now() + wall;
     while Instant::now() < until && !done(serial) {
-        let t = node.sim.time_s() + 1.0;
+        // While the link probes, the node's guard and command-mode times are of the clock's
+        // order (a tenth of a second of its day per step), not sixty times shorter.
+        let t = node.sim.time_s() + if serial.probing { 0.1 } else { 1.0 };
         node.step(t).expect("pty");
         std::thread::sleep(Duration::from_millis(15));
         serial.drain(Duration::from_millis(2));
@@ -388,6 +390,7 @@ fn api_mode_1_against_a_mode_2_reader_is_named_and_fixed_with_a_new_log() {
     });
     assert_eq!(serial.station.node.number(*b"AP"), Some(2));
     assert!(walking(&serial));
+    drive(&mut node, &mut serial, Duration::from_secs(2), |_| false);
     drop(serial);
     let logs = std::fs::read_dir(&dir).expect("logs").count();
     assert_eq!(logs, 2, "a log for each mode");
