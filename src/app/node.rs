@@ -6,6 +6,12 @@ use crate::model::node;
 use crate::protocol::xbee::ApiMode;
 
 impl Feed {
+    /// Whether the feed has a station node to ask (a serial port's, or the simulation's).
+    #[must_use]
+    pub fn has_node(&self) -> bool {
+        matches!(self, Feed::Serial(_) | Feed::Demo(_))
+    }
+
     /// The API mode the feed's station node reads and writes.
     #[must_use]
     pub fn mode(&self) -> ApiMode {
@@ -40,6 +46,16 @@ impl Feed {
 }
 
 impl Session {
+    /// What the node's answers show is wrong, knowing the mode a live feed reads it in.
+    #[must_use]
+    pub fn node_findings(&self) -> Vec<node::Finding> {
+        let reader = self.feed.has_node().then(|| self.feed.mode());
+        self.feed
+            .station()
+            .map(|st| st.node.findings_reading(reader))
+            .unwrap_or_default()
+    }
+
     /// Asks the station node for its settings (the answers fill the *Station node* panel).
     pub fn query_node(&mut self) -> String {
         let frames = node::query_frames(self.feed.mode());

@@ -317,20 +317,17 @@ impl Station {
 
     fn received(&mut self, t_s: f64, r: &Received) {
         let encrypted = r.link.encrypted();
-        if self.require_encrypted && encrypted != Some(true) {
-            let node = match &r.packet {
-                Packet::Relay(relay) => relay.inner.header.node,
-                Packet::Message(m) => m.header.node,
-            };
-            if self.untrusted.count(r.link.src64, node) {
-                self.alerts.untrusted(t_s, self.untrusted.summary());
-            }
-            return;
-        }
+        // Whose message it is (a relay's inner one).
         let wearer = match &r.packet {
             Packet::Relay(relay) => relay.inner.header.node,
             Packet::Message(m) => m.header.node,
         };
+        if self.require_encrypted && encrypted != Some(true) {
+            if self.untrusted.count(r.link.src64, wearer) {
+                self.alerts.untrusted(t_s, self.untrusted.summary());
+            }
+            return;
+        }
         if let (Some(e), Some(w)) = (encrypted, self.wearers.get_mut(&wearer)) {
             w.encrypted = Some(e);
         }

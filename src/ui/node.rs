@@ -83,7 +83,7 @@ pub fn node_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mut 
         ui.label("No source.");
         return;
     };
-    let live = matches!(session.feed, Feed::Serial(_) | Feed::Demo(_));
+    let live = session.feed.has_node();
     if live {
         if ui
             .button("Ask the node again")
@@ -137,9 +137,9 @@ fn findings_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mut 
     let Some(st) = session.feed.station() else {
         return;
     };
-    let live = matches!(session.feed, Feed::Serial(_) | Feed::Demo(_));
+    let live = session.feed.has_node();
     let no_facts = st.node.is_empty();
-    let findings = st.node.findings_reading(live.then(|| session.feed.mode()));
+    let findings = session.node_findings();
     if findings.is_empty() {
         if !no_facts {
             ui.colored_label(Color32::from_rgb(30, 130, 60), "Nothing to fix.");

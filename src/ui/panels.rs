@@ -238,12 +238,7 @@ fn api_mode_ui(ui: &mut egui::Ui, view: &mut View) {
 
 /// The station node button: names what the node's answers show is wrong, if anything.
 fn node_button(ui: &mut egui::Ui, session: &Session, view: &View, out: &mut Vec<Command>) {
-    let problems = session.feed.station().map_or(0, |st| {
-        let live = matches!(session.feed, Feed::Serial(_) | Feed::Demo(_));
-        st.node
-            .findings_reading(live.then(|| session.feed.mode()))
-            .len()
-    });
+    let problems = session.node_findings().len();
     let silent = matches!(&session.feed, Feed::Serial(s) if s.unanswered_s().is_some());
     let text = if silent {
         RichText::new("Station node: not answering").color(Color32::from_rgb(190, 100, 0))

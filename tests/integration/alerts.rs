@@ -173,6 +173,18 @@ fn feed(st: &mut Station, dec: &mut Decoder, t_s: f64, seq: u16, body: Body, bea
         },
         body,
     };
+    feed_message(st, dec, t_s, inner, beacon);
+}
+
+/// Feeds one message of wearer 7 as [`feed`] does, its header as given.
+fn feed_message(
+    st: &mut Station,
+    dec: &mut Decoder,
+    t_s: f64,
+    inner: Message,
+    beacon: Option<u16>,
+) {
+    let seq = inner.header.seq;
     let rf = match beacon {
         None => inner.to_bytes(),
         Some(b) => Packet::Relay(Relay {
@@ -416,24 +428,12 @@ fn a_unit_rebooted_soon_after_its_last_boot_has_its_minutes_filed_on_its_new_clo
     let mut seq = 0u16;
     let mut send = |st: &mut Station, t_s: f64, device_s: f64, body: Body| {
         seq = seq.wrapping_add(1);
-        let rf = Message {
-            header: Header {
-                node: 7,
-                seq,
-                time_ms: (device_s * 1000.0) as u32,
-            },
-            body,
-        }
-        .to_bytes();
-        let mut wire = Vec::new();
-        Frame::ZigbeeRx {
-            src64: 0x0013_A200_0000_0007,
-            src16: 0x1234,
-            options: 1,
-            data: &rf,
-        }
-        .encode(ApiMode::Escaped, &mut wire);
-        st.ingest(&mut dec, t_s, &wire);
+        let header = Header {
+            node: 7,
+            seq,
+            time_ms: (device_s * 1000.0) as u32,
+        };
+        feed_message(st, &mut dec, t_s, Message { header, body }, None);
     };
     let activity = |minute: u32| {
         Body::Activity(pns_station::protocol::pns::Activity {

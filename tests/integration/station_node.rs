@@ -3,7 +3,6 @@
 //! pseudo-terminal and a confirmed fix changes it; a site that requires encryption believes
 //! no unencrypted frame.
 
-use std::io::{Read as _, Write as _};
 use std::time::{Duration, Instant};
 
 use pns_station::app::Serial;
@@ -126,54 +125,13 @@ fn at_answers_are_counted_and_parsed() {
     assert_eq!(a.number(), Some(0x4061));
 }
 
-/// The simulated node on the far side of a pseudo-terminal: what the station writes reaches
-/// it, what it says reaches the station, a second of its day at a time.
-struct FarSide {
-    master: serialport::TTYPort,
-    sim: Simulation,
-}
-
-impl FarSide {
-    fn run(&mut self, serial: &mut Serial, seconds: f64, done: impl Fn(&Serial) -> bool) {
-        let until = Instant::now() + Duration::from_secs(20);
-        let end = self.sim.time_s() + seconds;
-        while self.sim.time_s() < end && Instant::now() < until {
-            let waiting = serialport::SerialPort::bytes_to_read(&self.master).unwrap_or(0);
-            if waiting > 0 {
-                let mut b = vec![0; waiting as usize];
-                self.master.read_exact(&mut b).expect("read");
-                self.sim.write_downlink(&b);
-            }
-            let t = self.sim.time_s() + 1.0;
-            self.sim.run_until(t);
-            self.master.write_all(&self.sim.take_wire()).expect("write");
-            // (The link's counters come once a second: a second of the day each 20 ms.)
-            std::thread::sleep(Duration::from_millis(15));
-            serial.wait(Duration::from_millis(5));
-            if done(serial) {
-                return;
-            }
-        }
-    }
-}
-
 #[test]
 fn the_station_asks_its_node_and_a_confirmed_fix_changes_it() {
-    let mut sc = scenario("square-walk");
+    let mut sc = long_walk();
     sc.node.ao = 1;
-    let (master, slave) = serialport::TTYPort::pair().expect("pty");
-    let path = serialport::SerialPort::name(&slave).expect("name");
-    let mut serial =
-        Serial::connect(LinkConfig::new(&path), station_for(&sc), || {}).expect("link");
-    let until = Instant::now() + Duration::from_secs(5);
-    while !serial.status.starts_with("connected") && Instant::now() < until {
-        serial.wait(Duration::from_millis(5));
-    }
-    let mut far = FarSide {
-        master,
-        sim: Simulation::new(sc),
-    };
-    far.run(&mut serial, 40.0, |s| {
+    let mut node = PtyNode::open(Simulation::new(sc.clone())).expect("pty");
+    let mut serial = station_at(&node, &sc, 115_200, ApiMode::Escaped, None);
+    drive(&mut node, &mut serial, Duration::from_secs(20), |s| {
         s.station.node.number(*b"AI").is_some() && !s.station.wearers[&1].steps.is_empty()
     });
     let st = &serial.station;
@@ -189,7 +147,7 @@ fn the_station_asks_its_node_and_a_confirmed_fix_changes_it() {
     // The user confirms the fix: AO 0, WR, and the queries again.
     assert!(serial.write(node::fix_frames(&findings[0].commands, serial.mode)));
     let steps_before = serial.station.wearers[&1].steps.len();
-    far.run(&mut serial, 100.0, |s| {
+    drive(&mut node, &mut serial, Duration::from_secs(20), |s| {
         s.station.node.number(*b"AO") == Some(0)
             && s.station.wearers[&1].steps.len() > steps_before
             && s.stats.frames.accepted(FrameKind::ZigbeeRx) > 0
@@ -203,7 +161,6 @@ fn the_station_asks_its_node_and_a_confirmed_fix_changes_it() {
         "0x90 after the fix: {:?}",
         FrameKind::ALL.map(|k| serial.stats.frames.accepted(k))
     );
-    drop(slave);
 }
 
 #[test]
@@ -236,11 +193,19 @@ fn a_site_that_requires_encryption_believes_no_unencrypted_frame() {
     }
 }
 
-/// Connects a station to the node at `baud` in `mode` and waits for the port to open.
-fn station_at(node: &PtyNode, sc: &Scenario, baud: u32, mode: ApiMode) -> Serial {
+/// Connects a station to the node at `baud` in `mode` (recording into `logs`) and waits for
+/// the port to open.
+fn station_at(
+    node: &PtyNode,
+    sc: &Scenario,
+    baud: u32,
+    mode: ApiMode,
+    logs: Option<&std::path::Path>,
+) -> Serial {
     let mut cfg = LinkConfig::new(&node.path());
     cfg.baud = baud;
     cfg.mode = mode;
+    cfg.record_dir = logs.map(std::path::Path::to_path_buf);
     let mut s = Serial::connect(cfg, station_for(sc), || {}).expect("link");
     let until = Instant::now() + Duration::from_secs(5);
     while !s.status.starts_with("connected") && Instant::now() < until {
@@ -287,7 +252,7 @@ fn a_node_at_another_baud_is_found_and_then_shows_its_wearer() {
     let mut sc = long_walk();
     sc.node.bd = 3; // 9600
     let mut node = PtyNode::open(Simulation::new(sc.clone())).expect("pty");
-    let mut serial = station_at(&node, &sc, 115_200, ApiMode::Escaped);
+    let mut serial = station_at(&node, &sc, 115_200, ApiMode::Escaped, None);
     drive(&mut node, &mut serial, Duration::from_secs(6), |s| {
         s.unanswered_s().is_some()
     });
@@ -311,7 +276,7 @@ fn a_node_at_another_baud_is_found_and_then_shows_its_wearer() {
         })
     );
     drop(serial);
-    let mut serial = station_at(&node, &sc, 9600, ApiMode::Escaped);
+    let mut serial = station_at(&node, &sc, 9600, ApiMode::Escaped, None);
     drive(&mut node, &mut serial, Duration::from_secs(10), walking);
     assert!(walking(&serial), "at the baud found, the wearer shows");
 }
@@ -323,9 +288,7 @@ fn a_transparent_node_is_found_and_switched_to_api_mode_once_confirmed() {
     let mut node = PtyNode::open(Simulation::new(sc.clone())).expect("pty");
     let dir = std::env::temp_dir().join(format!("pns-node-tp-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let mut cfg = LinkConfig::new(&node.path());
-    cfg.record_dir = Some(dir.clone());
-    let mut serial = Serial::connect(cfg, station_for(&sc), || {}).expect("link");
+    let mut serial = station_at(&node, &sc, 115_200, ApiMode::Escaped, Some(&dir));
     drive(&mut node, &mut serial, Duration::from_secs(6), |s| {
         s.unanswered_s().is_some()
     });
@@ -362,7 +325,7 @@ fn a_transparent_node_is_found_and_switched_to_api_mode_once_confirmed() {
         logs, 2,
         "the transparent bytes and the API frames in logs of their own"
     );
-    let mut serial = station_at(&node, &sc, 115_200, ApiMode::Escaped);
+    let mut serial = station_at(&node, &sc, 115_200, ApiMode::Escaped, None);
     drive(&mut node, &mut serial, Duration::from_secs(10), walking);
     assert!(walking(&serial), "in API mode, the wearer shows");
 }
@@ -374,9 +337,7 @@ fn api_mode_1_against_a_mode_2_reader_is_named_and_fixed_with_a_new_log() {
     let mut node = PtyNode::open(Simulation::new(sc.clone())).expect("pty");
     let dir = std::env::temp_dir().join(format!("pns-node-ap-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let mut cfg = LinkConfig::new(&node.path());
-    cfg.record_dir = Some(dir.clone());
-    let mut serial = Serial::connect(cfg, station_for(&sc), || {}).expect("link");
+    let mut serial = station_at(&node, &sc, 115_200, ApiMode::Escaped, Some(&dir));
     drive(&mut node, &mut serial, Duration::from_secs(10), |s| {
         s.station.node.number(*b"AI").is_some()
     });
@@ -401,7 +362,7 @@ fn a_router_is_named_and_made_the_coordinator_once_confirmed() {
     let mut sc = long_walk();
     sc.node.ce = 0;
     let mut node = PtyNode::open(Simulation::new(sc.clone())).expect("pty");
-    let mut serial = station_at(&node, &sc, 115_200, ApiMode::Escaped);
+    let mut serial = station_at(&node, &sc, 115_200, ApiMode::Escaped, None);
     drive(&mut node, &mut serial, Duration::from_secs(10), |s| {
         s.station.node.number(*b"AI").is_some()
     });
@@ -426,7 +387,7 @@ fn a_network_without_encryption_is_named_and_its_wearers_marked() {
     let mut sc = long_walk();
     sc.node.ee = 0;
     let mut node = PtyNode::open(Simulation::new(sc.clone())).expect("pty");
-    let mut serial = station_at(&node, &sc, 115_200, ApiMode::Escaped);
+    let mut serial = station_at(&node, &sc, 115_200, ApiMode::Escaped, None);
     drive(&mut node, &mut serial, Duration::from_secs(10), |s| {
         walking(s) && s.station.node.number(*b"AI").is_some()
     });
