@@ -53,11 +53,13 @@ impl History {
         }
     }
 
-    /// Whether bytes arriving at `t_unix_s` begin a new day (UTC, [`crate::days`]): a live
-    /// source then holds one day at a time, so that weeks of running cost what a day does.
+    /// Whether bytes arriving at `t_unix_s` begin a new day (the site's local day,
+    /// [`crate::days`]): a live source then holds one day at a time, so that weeks of running
+    /// cost what a day does.
     #[must_use]
     pub fn day_ends_before(&self, t_unix_s: f64) -> bool {
-        self.keep && crate::days::day_start(t_unix_s) > crate::days::day_start(self.start_unix_s)
+        let zone = self.initial.zone();
+        self.keep && zone.day_start(t_unix_s) > zone.day_start(self.start_unix_s)
     }
 
     /// Starts the history anew at `t_unix_s` from `station` (the model at the day's start,

@@ -172,6 +172,14 @@ impl Session {
         }
     }
 
+    /// The clock of the site shown: its `timezone`, else the system's.
+    #[must_use]
+    pub fn zone(&self) -> &crate::days::Zone {
+        static SYSTEM: std::sync::LazyLock<crate::days::Zone> =
+            std::sync::LazyLock::new(crate::days::Zone::system);
+        self.feed.station().map_or(&SYSTEM, |st| st.zone())
+    }
+
     /// What is wrong with the station's own files, in words (for the status line).
     #[must_use]
     pub fn problems(&self) -> Vec<String> {
@@ -481,8 +489,7 @@ impl Session {
             self.report_message = "No source to report on.".into();
             return;
         };
-        let day = crate::days::day_start(self.feed.now_unix_s());
-        let report = crate::report::DayReport::of(st, day);
+        let report = crate::report::DayReport::of(st, self.feed.now_unix_s());
         self.report_message = match report.write(&self.report_dir) {
             Ok(files) => format!(
                 "Day report {} written to {} ({} files)",

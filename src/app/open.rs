@@ -61,7 +61,7 @@ fn open_log_as(log: &Path, site: Option<&Path>, keep_end: bool) -> anyhow::Resul
     let initial = |header: &crate::record::LogHeader| {
         given
             .or_else(|| scenario_of(&header.source).and_then(|p| Scenario::load(&p).ok()))
-            .map_or_else(Station::default, |s| station_for(&s))
+            .map_or_else(Station::unconfigured, |s| station_for(&s))
     };
     Ok(if keep_end {
         Replay::open_keeping_end(log, initial)?

@@ -67,7 +67,7 @@ impl Serial {
     /// A serial session without a window (`record`): no history to look back on, and what
     /// the link says kept in [`Self::notes`].
     pub fn headless(config: LinkConfig) -> std::io::Result<Self> {
-        let mut s = Self::connect(config, Station::default(), || {})?;
+        let mut s = Self::connect(config, Station::unconfigured(), || {})?;
         s.history.keep = false;
         s.notes = Some(Vec::new());
         Ok(s)

@@ -9,12 +9,11 @@ use std::path::{Path, PathBuf};
 use anyhow::Context as _;
 use serde_json::json;
 
-use crate::days::day_start;
 use crate::model::Station;
 use crate::model::site::station_for;
 use crate::protocol::Decoder;
 use crate::record::{Records, parse_header};
-use crate::report::{DayReport, date_label};
+use crate::report::DayReport;
 use crate::sim::scenario::Scenario;
 
 /// A progress bar on standard error, drawn only when it is a terminal.
@@ -71,11 +70,9 @@ fn feed(
 }
 
 /// Parses "2026-03-02" into its midnight UTC, Unix s.
-pub fn parse_day(s: &str) -> anyhow::Result<f64> {
-    let d = chrono::NaiveDate::parse_from_str(s.trim(), "%Y-%m-%d")
-        .with_context(|| format!("--day {s:?}: expected YYYY-MM-DD"))?;
-    Ok(d.and_hms_opt(0, 0, 0)
-        .map_or(0.0, |t| t.and_utc().timestamp() as f64))
+pub fn parse_day(s: &str, zone: &crate::days::Zone) -> anyhow::Result<f64> {
+    zone.parse_day(s)
+        .map_err(|e| anyhow::anyhow!("--day {s:?}: expected YYYY-MM-DD ({e})"))
 }
 
 /// `report`.
@@ -114,7 +111,9 @@ pub fn run(
         Some(p) => Some(Scenario::load(p)?),
         None => crate::app::scenario_of(&files[0].1).and_then(|p| Scenario::load(&p).ok()),
     };
-    let mut station = scenario.as_ref().map_or_else(Station::default, station_for);
+    let mut station = scenario
+        .as_ref()
+        .map_or_else(Station::unconfigured, station_for);
     let mut decoder = None;
     let mut progress = Progress::new(files.iter().map(|f| f.3.len()).sum());
     for (_, _, path, bytes) in &files {
@@ -132,8 +131,8 @@ pub fn run(
     }
     progress.finish();
     let day_start = match day {
-        Some(d) => parse_day(d)?,
-        None => day_start(files[0].0 as f64 / 1e6),
+        Some(d) => parse_day(d, station.zone())?,
+        None => files[0].0 as f64 / 1e6,
     };
     let report = DayReport::of(&station, day_start);
     let written = report
@@ -159,7 +158,8 @@ pub fn run(
     super::print_line(format_args!(
         "{}",
         json!({
-            "day": date_label(day_start),
+            "day": report.date(),
+            "timezone": report.zone.name(),
             "files": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
             "wearers": wearers,
             "alerts": report.alerts.len(),

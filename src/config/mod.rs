@@ -32,11 +32,14 @@ pub fn config_dir() -> PathBuf {
 #[must_use]
 pub fn site_station_from(path: &Path) -> (Station, Option<String>) {
     if !path.exists() {
-        return (Station::default(), None);
+        return (Station::unconfigured(), None);
     }
     match crate::sim::scenario::Scenario::load(path) {
         Ok(s) => (crate::model::site::station_for(&s), None),
-        Err(e) => (Station::default(), Some(format!("Site not loaded: {e}"))),
+        Err(e) => (
+            Station::unconfigured(),
+            Some(format!("Site not loaded: {e}")),
+        ),
     }
 }
 

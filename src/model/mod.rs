@@ -164,6 +164,26 @@ impl Station {
         s
     }
 
+    /// A station with no site file: it learns wearers and beacons as they speak, and keeps
+    /// the system's clock.
+    #[must_use]
+    pub fn unconfigured() -> Self {
+        let mut s = Self::default();
+        s.set_zone(crate::days::Zone::system());
+        s
+    }
+
+    /// The site's clock: every time shown, typed and reported is read on it.
+    #[must_use]
+    pub fn zone(&self) -> &crate::days::Zone {
+        &self.alerts.zone
+    }
+
+    /// Sets the site's clock.
+    pub fn set_zone(&mut self, zone: crate::days::Zone) {
+        self.alerts.zone = zone;
+    }
+
     /// Whether a message from `node` is followed: a wearer or beacon already known, or a new
     /// one the site allows (it lists none, and there is room). Else it is counted among the
     /// unknown units, and the first raises an alert.

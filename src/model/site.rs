@@ -46,6 +46,9 @@ pub fn station_for(s: &Scenario) -> Station {
         .collect();
     let mut station = Station::new(beacons, wearers, s.site.rotation_deg);
     station.require_encrypted = s.site.require_encrypted;
+    let (zone, problem) = crate::days::Zone::of_site(s.site.timezone.as_deref());
+    station.set_zone(zone);
+    station.site_problems.extend(problem);
     station.floor_plan = s.site.floor_plan.as_ref().map(|f| super::FloorPlan {
         image: f.image.clone(),
         m_per_px: f.m_per_px,

@@ -192,11 +192,11 @@ impl Recorder {
     /// The path of a new file begun at `start_us`.
     fn new_path(&self) -> PathBuf {
         let secs = self.start_us.div_euclid(1_000_000);
-        let ms = (self.start_us.rem_euclid(1_000_000) / 1000) as u32;
-        let when = chrono::DateTime::from_timestamp(secs, ms * 1_000_000).unwrap_or_default();
+        let ms = self.start_us.rem_euclid(1_000_000) / 1000;
+        let when = jiff::Timestamp::from_second(secs).unwrap_or(jiff::Timestamp::UNIX_EPOCH);
         // Names sort in time order: fixed-width UTC time to the millisecond ("~" sorts after
         // ".", for the rare second file in the same millisecond).
-        let stem = format!("pns-{}", when.format("%Y%m%d-%H%M%S%.3f"));
+        let stem = format!("pns-{}.{ms:03}", when.strftime("%Y%m%d-%H%M%S"));
         let mut path = self.dir.join(format!("{stem}.pnslog"));
         let mut k = 1;
         while path.exists() {

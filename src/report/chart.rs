@@ -6,7 +6,7 @@
 use ab_glyph::{Font as _, FontRef, PxScale, ScaleFont as _, point};
 use image::{Rgb, RgbImage};
 
-use super::{DAY_MIN, DayReport, WearerDay, hhmm};
+use super::{DAY_MIN, DayReport, WearerDay};
 use crate::algo::counts::Level;
 use crate::model::alerts::Subject;
 
@@ -95,7 +95,8 @@ pub fn png(report: &DayReport) -> Result<Vec<u8>, String> {
     let shown = report.wearers.len().min(MAX_ROWS);
     let more = report.wearers.len() - shown;
     let rows = u32::try_from(shown.max(1) + usize::from(more > 0)).unwrap_or(1);
-    let width = LEFT + DAY_MIN as u32 + RIGHT;
+    let day_min = report.minutes_in_day().max(DAY_MIN) as u32;
+    let width = LEFT + day_min + RIGHT;
     let height = TOP + rows * ROW + BOTTOM;
     let mut c = Canvas {
         img: RgbImage::from_pixel(width, height, BG),
@@ -106,7 +107,12 @@ pub fn png(report: &DayReport) -> Result<Vec<u8>, String> {
         34.0,
         26.0,
         INK,
-        &format!("pns-station · day report {} (UTC)", report.date()),
+        &format!(
+            "pns-station · day report {} ({}, UTC{})",
+            report.date(),
+            report.zone.name(),
+            report.zone.offset_label(report.day_start_s)
+        ),
     );
     legend(&mut c, 16.0, 64.0);
     if report.wearers.is_empty() {
@@ -133,16 +139,19 @@ pub fn png(report: &DayReport) -> Result<Vec<u8>, String> {
     }
     // Hours along the bottom.
     let axis_y = TOP + rows * ROW;
-    for h in (0..=24).step_by(3) {
+    let hours = report.minutes_in_day() as u32 / 60;
+    for h in (0..=hours).step_by(3) {
         let x = LEFT + h * 60;
+        // The hour the local clock shows there (on a day the clocks change, 03:00 may be
+        // two hours after 00:00).
+        let t = report.day_start_s + f64::from(h) * 3600.0;
+        let label = if h == hours {
+            "24:00".to_owned()
+        } else {
+            report.hm(t)
+        };
         c.rect(x.min(width - 1), axis_y, 1, 6, INK);
-        c.text(
-            x as f32 - 16.0,
-            (axis_y + 24) as f32,
-            14.0,
-            INK,
-            &format!("{h:02}:00"),
-        );
+        c.text(x as f32 - 16.0, (axis_y + 24) as f32, 14.0, INK, &label);
     }
     let mut out = Vec::new();
     image::DynamicImage::ImageRgb8(c.img)
@@ -185,7 +194,7 @@ fn row(canvas: &mut Canvas<'_>, report: &DayReport, w: &WearerDay, row_y: u32) {
     );
     let inactive = w.longest_inactive.map_or_else(
         || "no inactive stretch".to_owned(),
-        |(n, t)| format!("longest inactive {n} min from {}", hhmm(t)),
+        |(n, t)| format!("longest inactive {n} min from {}", report.hm(t)),
     );
     let words = format!(
         "{} steps · {:.0} m · active {} min (walking {}, running {}) · {inactive} · {} alert{}",
@@ -199,7 +208,7 @@ fn row(canvas: &mut Canvas<'_>, report: &DayReport, w: &WearerDay, row_y: u32) {
     );
     canvas.text(LEFT as f32, (row_y + 24) as f32, 15.0, INK, &words);
     // Hour grid.
-    for h in 0..=24 {
+    for h in 0..=report.minutes_in_day() as u32 / 60 {
         canvas.rect(LEFT + h * 60, top, 1, BARS, GRID);
     }
     for (m, minute) in w.by_minute.iter().enumerate() {
@@ -213,10 +222,10 @@ fn row(canvas: &mut Canvas<'_>, report: &DayReport, w: &WearerDay, row_y: u32) {
             }
         }
     }
-    canvas.rect(LEFT, base, DAY_MIN as u32, 1, INK);
+    canvas.rect(LEFT, base, report.minutes_in_day() as u32, 1, INK);
     // Alerts: a red bar over the time each lasted (to the day's end if it goes on), and a
     // tick where it was raised.
-    let day_end = report.day_start_s + crate::days::DAY_S;
+    let day_end = report.day_end_s;
     let mut label_end = [0.0f32; 2];
     for (_, a) in report
         .alerts

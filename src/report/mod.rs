@@ -3,7 +3,8 @@
 //! PNG chart of the day ([`chart`]). Computed from a [`Station`] that has seen the day (live
 //! or replayed), so the command line and the GUI give the same report.
 //!
-//! Definitions, per UTC day (the station shows UTC):
+//! Definitions, per local day of the site (its `timezone`, else the system's; a day the
+//! clocks change has 23 or 25 hours, and the minutes file has that many rows):
 //! * **active minutes**: minutes at the walking or running level (the wearer's cut points);
 //! * **longest inactive stretch**: the longest run of consecutive minutes, within the wearer's
 //!   inactivity hours (07:00–22:00 by default, so a night's sleep does not count), at the
@@ -15,10 +16,11 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use crate::algo::counts::Level;
+use crate::days::Zone;
 use crate::model::Station;
-use crate::model::alerts::{Alert, Subject, hhmm};
+use crate::model::alerts::{Alert, Subject};
 
-/// Minutes in a day.
+/// Minutes in a day without a clock change (the chart's width).
 pub const DAY_MIN: usize = 1440;
 
 /// One minute of a wearer's day.
@@ -58,34 +60,32 @@ pub struct WearerDay {
 /// One day's report.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DayReport {
-    /// Midnight UTC starting the day, Unix s.
+    /// Local midnight starting the day, Unix s.
     pub day_start_s: f64,
+    /// The next local midnight, Unix s (23, 24 or 25 hours later).
+    pub day_end_s: f64,
+    /// The site's clock the day is read on.
+    pub zone: Zone,
     /// Wearers, by node id.
     pub wearers: Vec<WearerDay>,
     /// Alerts raised that day (about wearers and beacons), with the name of whom they concern.
     pub alerts: Vec<(String, Alert)>,
 }
 
-/// "2026-03-02".
-#[must_use]
-pub fn date_label(day_start_s: f64) -> String {
-    chrono::DateTime::from_timestamp(day_start_s as i64, 0).map_or_else(
-        || "unknown-day".into(),
-        |d| d.format("%Y-%m-%d").to_string(),
-    )
-}
-
 impl DayReport {
-    /// The report of the UTC day starting at `day_start_s`.
+    /// The report of the site's local day holding `t_s`.
     #[must_use]
-    pub fn of(st: &Station, day_start_s: f64) -> Self {
-        let end = day_start_s + crate::days::DAY_S;
+    pub fn of(st: &Station, t_s: f64) -> Self {
+        let zone = st.zone().clone();
+        let day_start_s = zone.day_start(t_s);
+        let end = zone.next_day_start(day_start_s);
         let first_min = (day_start_s / 60.0).floor() as i64;
+        let day_min = ((end - day_start_s) / 60.0).round() as i64;
         let wearers = st
             .wearers
             .values()
             .map(|w| {
-                let by_minute: Vec<Option<MinuteRow>> = (0..DAY_MIN as i64)
+                let by_minute: Vec<Option<MinuteRow>> = (0..day_min)
                     .map(|i| {
                         w.minutes.get(&(first_min + i)).map(|m| MinuteRow {
                             counts: m.counts,
@@ -104,7 +104,7 @@ impl DayReport {
                     minutes,
                     active_min: minutes[1] + minutes[2],
                     longest_inactive: longest_inactive(&by_minute, day_start_s, |t| {
-                        hours.contains(t)
+                        hours.contains(t, &zone)
                     }),
                     alerts: st
                         .alerts
@@ -128,6 +128,8 @@ impl DayReport {
             .collect();
         Self {
             day_start_s,
+            day_end_s: end,
+            zone,
             wearers,
             alerts,
         }
@@ -136,7 +138,19 @@ impl DayReport {
     /// The day, "2026-03-02".
     #[must_use]
     pub fn date(&self) -> String {
-        date_label(self.day_start_s)
+        self.zone.date(self.day_start_s)
+    }
+
+    /// Minutes in the day (1440, or 1380 / 1500 on the days the clocks change).
+    #[must_use]
+    pub fn minutes_in_day(&self) -> usize {
+        ((self.day_end_s - self.day_start_s) / 60.0).round() as usize
+    }
+
+    /// "14:05", local.
+    #[must_use]
+    pub fn hm(&self, t_s: f64) -> String {
+        self.zone.hm(t_s)
     }
 
     /// One row per wearer.
@@ -150,7 +164,7 @@ impl DayReport {
             let (len, from) = w
                 .longest_inactive
                 .map_or((String::new(), String::new()), |(n, t)| {
-                    (n.to_string(), hhmm(t))
+                    (n.to_string(), self.hm(t))
                 });
             let _ = writeln!(
                 out,
@@ -171,11 +185,12 @@ impl DayReport {
         out
     }
 
-    /// One row per minute of the day: the time, then each wearer's counts, steps and level
+    /// One row per minute of the day: the local time (with its offset from UTC, so the hour
+    /// the clocks go back is not ambiguous), then each wearer's counts, steps and level
     /// (empty where nothing was received).
     #[must_use]
     pub fn minutes_csv(&self) -> String {
-        let mut out = String::from("time_utc");
+        let mut out = String::from("time");
         for w in &self.wearers {
             for what in ["counts", "steps", "level"] {
                 out.push(',');
@@ -183,9 +198,9 @@ impl DayReport {
             }
         }
         out.push('\n');
-        for i in 0..DAY_MIN {
+        for i in 0..self.minutes_in_day() {
             let t = self.day_start_s + i as f64 * 60.0;
-            let _ = write!(out, "{} {}", self.date(), hhmm(t));
+            let _ = write!(out, "{}", self.zone.iso(t));
             for w in &self.wearers {
                 match w.by_minute[i] {
                     Some(m) => {
@@ -202,12 +217,8 @@ impl DayReport {
     /// One row per alert raised that day.
     #[must_use]
     pub fn alerts_csv(&self) -> String {
-        let mut out = String::from("raised_utc,who,kind,cleared_utc,acknowledged_utc,detail\n");
-        let stamp = |t: Option<f64>| {
-            t.map_or_else(String::new, |t| {
-                format!("{} {}", date_label(crate::days::day_start(t)), hhmm(t))
-            })
-        };
+        let mut out = String::from("raised,who,kind,cleared,acknowledged,detail\n");
+        let stamp = |t: Option<f64>| t.map_or_else(String::new, |t| self.zone.iso(t));
         for (who, a) in &self.alerts {
             let _ = writeln!(
                 out,
@@ -229,15 +240,9 @@ impl DayReport {
         crate::files::private_dir_all(dir)?;
         let base = format!("report-{}", self.date());
         let files = [
-            (
-                format!("{base}-wearers.csv"),
-                self.wearers_csv().into_bytes(),
-            ),
-            (
-                format!("{base}-minutes.csv"),
-                self.minutes_csv().into_bytes(),
-            ),
-            (format!("{base}-alerts.csv"), self.alerts_csv().into_bytes()),
+            (format!("{base}-wearers.csv"), with_bom(&self.wearers_csv())),
+            (format!("{base}-minutes.csv"), with_bom(&self.minutes_csv())),
+            (format!("{base}-alerts.csv"), with_bom(&self.alerts_csv())),
             (
                 format!("{base}.png"),
                 chart::png(self).map_err(std::io::Error::other)?,
@@ -251,6 +256,15 @@ impl DayReport {
         }
         Ok(paths)
     }
+}
+
+/// A CSV file's bytes: UTF-8 after a byte-order mark, which is how a spreadsheet (Excel,
+/// `LibreOffice`) knows the file is UTF-8 and shows 김영희 rather than mojibake.
+fn with_bom(csv: &str) -> Vec<u8> {
+    let mut out = Vec::with_capacity(csv.len() + 3);
+    out.extend_from_slice("\u{feff}".as_bytes());
+    out.extend_from_slice(csv.as_bytes());
+    out
 }
 
 /// A CSV field, quoted when it holds a comma, a quote or a line break.

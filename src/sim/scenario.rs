@@ -88,6 +88,25 @@ pub struct Site {
     /// against forged messages, for a network with encryption on (`EE` = 1).
     #[serde(default)]
     pub require_encrypted: bool,
+    /// The site's time zone, an IANA name (`timezone: "Asia/Seoul"`): every time shown, typed
+    /// and reported is on its clock. None: the system's zone.
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "plain_string",
+        deserialize_with = "some_string"
+    )]
+    pub timezone: Option<String>,
+}
+
+/// An optional text written as the text itself (`timezone: "UTC"`, not `Some("UTC")`).
+#[allow(clippy::ref_option)] // the signature serde's `serialize_with` calls
+fn plain_string<S: serde::Serializer>(v: &Option<String>, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(v.as_deref().unwrap_or_default())
+}
+
+fn some_string<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<String>, D::Error> {
+    String::deserialize(d).map(Some)
 }
 
 /// A floor-plan image placed on the map.

@@ -4,7 +4,7 @@
 use egui::{Color32, RichText};
 use egui_plot::{Arrows, Line, MarkerShape, Plot, PlotPoint, PlotPoints, Points, Text};
 
-use super::panels::{day_start, wearer_color};
+use super::panels::wearer_color;
 use super::{Session, View};
 use crate::model::WearerState;
 
@@ -144,7 +144,7 @@ fn map_plot(ui: &mut egui::Ui, session: &Session, view: &mut View) {
     };
     let now = session.feed.now_unix_s();
     let since = if view.persisted.track_minutes == 0 {
-        day_start(now)
+        st.zone().day_start(now)
     } else {
         now - 60.0 * f64::from(view.persisted.track_minutes)
     };

@@ -507,8 +507,11 @@ fn first_source(start: &Start, persisted: &mut Persisted) -> anyhow::Result<Feed
     if let Some(p) = &start.log {
         let mut log = crate::app::Log::open(p).map_err(|e| anyhow::anyhow!("{e:#}"))?;
         if let Some(at) = start.at_s {
-            let day = crate::days::day_start(log.replay.span_s().0);
-            log.seek(day + at);
+            let t0 = log.replay.span_s().0;
+            // A wall-clock time of the log's first local day.
+            let zone = log.replay.station().zone();
+            let t = zone.at_minute(t0, (at / 60.0).floor() as u32) + at.rem_euclid(60.0);
+            log.seek(t);
         }
         persisted.source = SourceKind::Log;
         persisted.log_path = p.display().to_string();

@@ -31,14 +31,6 @@ fn level_color(l: Level) -> Color32 {
     }
 }
 
-/// Wall-clock time of day, UTC.
-fn clock(t_unix_s: f64) -> String {
-    chrono::DateTime::from_timestamp(t_unix_s.floor() as i64, 0)
-        .map_or_else(|| "--:--:--".into(), |d| d.format("%H:%M:%S").to_string())
-}
-
-pub(super) use crate::days::day_start;
-
 /// The level of the wearer's latest minute.
 fn current_level(w: &WearerState, now: f64) -> Option<Level> {
     let minute = (now / 60.0).floor() as i64;
@@ -156,7 +148,15 @@ pub fn source_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mu
 fn status_ui(ui: &mut egui::Ui, session: &Session) {
     ui.horizontal_wrapped(|ui| {
         let now = session.feed.now_unix_s();
-        ui.label(RichText::new(clock(now)).monospace().strong());
+        let zone = session.zone();
+        ui.label(RichText::new(zone.hms(now)).monospace().strong())
+            .on_hover_text(format!(
+                "{} {}, {} (UTC{})",
+                zone.date(now),
+                zone.hms(now),
+                zone.name(),
+                zone.offset_label(now)
+            ));
         ui.label(session.feed.describe());
         if let Feed::Serial(s) = &session.feed {
             ui.label(format!(
@@ -268,6 +268,7 @@ pub fn alerts_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
         ui.label("No source.");
         return;
     };
+    let zone = st.zone();
     if st.alerts.list.is_empty() {
         ui.label("No alerts.");
         return;
@@ -281,7 +282,7 @@ pub fn alerts_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
                     } else {
                         Color32::from_rgb(200, 120, 0)
                     };
-                    ui.label(RichText::new(clock(a.raised_s)).monospace());
+                    ui.label(RichText::new(zone.hms(a.raised_s)).monospace());
                     ui.label(
                         RichText::new(a.kind.label())
                             .strong()
@@ -292,14 +293,12 @@ pub fn alerts_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
                 });
                 ui.label(&a.detail);
                 ui.horizontal(|ui| {
-                    ui.label(
-                        a.cleared_s.map_or_else(
-                            || "ongoing".to_owned(),
-                            |c| format!("over at {}", clock(c)),
-                        ),
-                    );
+                    ui.label(a.cleared_s.map_or_else(
+                        || "ongoing".to_owned(),
+                        |c| format!("over at {}", zone.hms(c)),
+                    ));
                     if let Some(t) = a.acked_s {
-                        ui.label(format!("acknowledged {}", clock(t)));
+                        ui.label(format!("acknowledged {}", zone.hms(t)));
                     } else {
                         let name =
                             format!("Acknowledge {} {}", st.name_of(a.subject), a.kind.label());
@@ -324,7 +323,7 @@ pub fn wearers_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &m
         return;
     };
     let now = session.feed.now_unix_s();
-    let today = day_start(now);
+    let today = st.zone().day_start(now);
     egui::ScrollArea::vertical().show(ui, |ui| {
         for (k, (id, w)) in st.wearers.iter().enumerate() {
             let selected = view.persisted.selected == Some(*id);
@@ -418,7 +417,8 @@ pub fn bottom_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mu
         ui.label("Select a wearer to see their activity.");
         return;
     };
-    let today = day_start(now);
+    let zone = st.zone();
+    let today = zone.day_start(now);
     let levels = w.minutes_per_level(today, now);
     let mut whole_day = view.persisted.activity_day;
     ui.horizontal(|ui| {
@@ -453,8 +453,9 @@ pub fn bottom_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mu
         })
         .collect();
     let cuts = w.config.cut_points;
+    let hour_label = format!("hour of the day ({})", zone.abbreviation(now));
     let (x0, x1, label) = if whole_day {
-        (0.0, 24.0, "hour of the day (UTC)")
+        (0.0, 24.0, hour_label.as_str())
     } else {
         (-60.0, 0.5, "minutes before now")
     };
@@ -484,6 +485,7 @@ pub fn bottom_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mu
 
 /// For a live source: a slider back through this session and a Live button.
 fn live_bar_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
+    let zone = session.zone();
     let (start, now) = match &session.feed {
         Feed::Demo(d) => (d.history.start_unix_s(), session.feed.live_now_unix_s()),
         Feed::Serial(s) => (s.history.start_unix_s(), session.feed.live_now_unix_s()),
@@ -516,7 +518,7 @@ fn live_bar_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
         let r = ui
             .add(
                 egui::Slider::new(&mut t, start..=now.max(start + 1.0))
-                    .custom_formatter(|v, _| clock(v)),
+                    .custom_formatter(|v, _| zone.hms(v)),
             )
             .labelled_by(tl.id);
         if r.changed() {
@@ -534,6 +536,7 @@ fn replay_bar_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
         live_bar_ui(ui, session, out);
         return;
     };
+    let zone = session.zone();
     let (t0, t1) = l.replay.span_s();
     let mut t = l.playback.t_s;
     let playing = l.playback.playing;
@@ -568,7 +571,7 @@ fn replay_bar_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
         let r = ui
             .add(
                 egui::Slider::new(&mut t, t0..=t1.max(t0 + 1.0))
-                    .custom_formatter(|v, _| clock(v))
+                    .custom_formatter(|v, _| zone.hms(v))
                     .show_value(true),
             )
             .labelled_by(tl.id);

@@ -5,7 +5,7 @@
 
 use pns_station::cli::simulate::simulate_to_log;
 use pns_station::model::Station;
-use pns_station::model::alerts::{Alert, AlertKind, Hours, Subject};
+use pns_station::model::alerts::{Alert, AlertKind, Hours, Subject, Zone};
 use pns_station::model::site::station_for;
 use pns_station::protocol::Decoder;
 use pns_station::protocol::pns::{Body, Config, ConfigAck, Header, Message, Packet, Relay, Status};
@@ -332,33 +332,47 @@ fn the_simulated_unit_refusing_a_config_raises_the_alert() {
     assert!(a.active());
 }
 
+/// Alert hours are read on the site's clock: the same checks hold on a UTC day, a Seoul day
+/// and the 23-hour Berlin day the clocks go forward (07:00 is 07:00 on the wall).
 #[test]
-fn hours_wrap_past_midnight_and_count_from_their_start() {
-    let day = 1_772_409_600.0; // 00:00 UTC
-    let night = Hours {
-        from_min: 22 * 60,
-        to_min: 7 * 60,
-    };
-    assert!(night.contains(day + 23.0 * 3600.0));
-    assert!(night.contains(day + 3.0 * 3600.0));
-    assert!(!night.contains(day + 12.0 * 3600.0));
-    // Inactive since 06:30 in the day hours: due at 08:00, not 07:30.
-    let since = day + 6.5 * 3600.0;
-    assert_eq!(
-        Hours::DAY.due(since, 3600.0, day + 86400.0),
-        Some(day + 8.0 * 3600.0)
-    );
-    // Since 21:30: not enough day left; due at 08:00 the next day if it lasts.
-    let since = day + 21.5 * 3600.0;
-    assert_eq!(Hours::DAY.due(since, 3600.0, day + 86400.0), None);
-    assert_eq!(
-        Hours::DAY.due(since, 3600.0, day + 2.0 * 86400.0),
-        Some(day + 86400.0 + 8.0 * 3600.0)
-    );
-    assert_eq!(
-        Hours::ALL_DAY.due(since, 3600.0, day + 86400.0),
-        Some(since + 3600.0)
-    );
+fn hours_wrap_past_midnight_and_count_from_their_start_on_the_sites_clock() {
+    for (zone, date) in [
+        ("UTC", "2026-03-02"),
+        ("Asia/Seoul", "2026-03-02"),
+        ("Europe/Berlin", "2026-03-29"),
+    ] {
+        let zone = Zone::named(zone).expect("zone");
+        let day = zone.parse_day(date).expect("date");
+        let next = zone.next_day_start(day);
+        let at = |day: f64, h: f64| zone.at_minute(day, (h * 60.0) as u32);
+        let night = Hours {
+            from_min: 22 * 60,
+            to_min: 7 * 60,
+        };
+        assert!(night.contains(at(day, 23.0), &zone), "{zone:?}");
+        assert!(night.contains(at(day, 3.0), &zone), "{zone:?}");
+        assert!(!night.contains(at(day, 12.0), &zone), "{zone:?}");
+        assert!(!night.contains(at(day, 7.0), &zone), "{zone:?}");
+        // Inactive since 06:30 in the day hours: due at 08:00, not 07:30.
+        let since = at(day, 6.5);
+        assert_eq!(
+            Hours::DAY.due(since, 3600.0, next, &zone),
+            Some(at(day, 8.0)),
+            "{zone:?}"
+        );
+        // Since 21:30: not enough day left; due at 08:00 the next day if it lasts.
+        let since = at(day, 21.5);
+        assert_eq!(Hours::DAY.due(since, 3600.0, next, &zone), None);
+        assert_eq!(
+            Hours::DAY.due(since, 3600.0, zone.next_day_start(next), &zone),
+            Some(at(next, 8.0)),
+            "{zone:?}"
+        );
+        assert_eq!(
+            Hours::ALL_DAY.due(since, 3600.0, next, &zone),
+            Some(since + 3600.0)
+        );
+    }
     assert_eq!(Hours::DAY.label(), "07:00–22:00");
 }
 

@@ -10,21 +10,21 @@ use egui_kittest::kittest::Queryable as _;
 use pns_station::app::Feed;
 use pns_station::ui::{App, Persisted};
 
-fn root() -> PathBuf {
+pub(crate) fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn harness(tag: &str) -> Harness<'static, App> {
+pub(crate) fn harness(tag: &str) -> Harness<'static, App> {
     let dir = std::env::temp_dir().join(format!("pns-gui-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     harness_in(&dir)
 }
 
-fn open_log(h: &mut Harness<'static, App>, file: &str) {
+pub(crate) fn open_log(h: &mut Harness<'static, App>, file: &str) {
     open_log_at(h, &root().join("sample-logs").join(file));
 }
 
-fn open_log_at(h: &mut Harness<'static, App>, path: &std::path::Path) {
+pub(crate) fn open_log_at(h: &mut Harness<'static, App>, path: &std::path::Path) {
     h.get_by_label("Log").click();
     h.run_steps(1);
     h.get_by_label("Log")
@@ -34,11 +34,11 @@ fn open_log_at(h: &mut Harness<'static, App>, path: &std::path::Path) {
     h.run_steps(3);
 }
 
-fn label_containing(h: &Harness<'static, App>, part: &str) -> String {
+pub(crate) fn label_containing(h: &Harness<'static, App>, part: &str) -> String {
     h.get_by_label_contains(part).value().unwrap_or_default()
 }
 
-fn clock(h: &Harness<'static, App>) -> String {
+pub(crate) fn clock(h: &Harness<'static, App>) -> String {
     // The status line starts with the clock, HH:MM:SS.
     h.get_all_by_label_contains(":")
         .filter_map(|n| n.value())
@@ -295,7 +295,7 @@ fn a_site_file_configures_the_serial_station() {
     assert!(note.expect("a note").contains("site.ron"));
 }
 
-fn badge(h: &Harness<'static, App>) -> String {
+pub(crate) fn badge(h: &Harness<'static, App>) -> String {
     [
         "none waiting",
         "1 waiting",
@@ -452,7 +452,7 @@ fn a_recorded_walk_opens_with_its_receivers_its_true_path_and_its_surveyed_radio
 }
 
 /// A harness whose station files live in `dir` (left as the test made it).
-fn harness_in(dir: &std::path::Path) -> Harness<'static, App> {
+pub(crate) fn harness_in(dir: &std::path::Path) -> Harness<'static, App> {
     let app = App::new(
         Persisted::default(),
         Feed::None("test".into()),
@@ -464,7 +464,7 @@ fn harness_in(dir: &std::path::Path) -> Harness<'static, App> {
     h
 }
 
-fn fresh_dir(tag: &str) -> PathBuf {
+pub(crate) fn fresh_dir(tag: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("pns-gui-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("dir");

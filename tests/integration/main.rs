@@ -8,6 +8,7 @@ mod cli_measure;
 mod corpus;
 mod fusion;
 mod gui;
+mod gui_caregiver;
 mod hostile;
 mod json_lines;
 mod layers;

@@ -67,7 +67,13 @@ fn a_days_report_has_its_figures_its_minutes_its_alerts_and_a_chart() {
     }
 
     // Per wearer: a header and one row each, with the same steps.
-    let wearers = std::fs::read_to_string(out.join("report-2026-03-02-wearers.csv")).expect("csv");
+    let csv = |name: &str| {
+        let text = std::fs::read_to_string(out.join(name)).expect("csv");
+        text.strip_prefix('\u{feff}')
+            .expect("a byte-order mark, so a spreadsheet reads UTF-8")
+            .to_owned()
+    };
+    let wearers = csv("report-2026-03-02-wearers.csv");
     let lines: Vec<&str> = wearers.lines().collect();
     assert!(
         lines[0].starts_with("id,name,steps,distance_m,"),
@@ -83,22 +89,22 @@ fn a_days_report_has_its_figures_its_minutes_its_alerts_and_a_chart() {
     );
 
     // Per minute: a header and 1440 rows; the cells are the station's minutes.
-    let minutes = std::fs::read_to_string(out.join("report-2026-03-02-minutes.csv")).expect("csv");
+    let minutes = csv("report-2026-03-02-minutes.csv");
     let rows: Vec<Vec<&str>> = minutes.lines().map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 1441);
-    assert_eq!(rows[0][0], "time_utc");
+    assert_eq!(rows[0][0], "time");
     assert_eq!(rows[0][1], "Mrs Kim counts");
     assert!(rows.iter().all(|r| r.len() == 1 + 3 * 4));
     // 10:00 (minute 600): received for everyone (the scenario runs 08:00-16:00).
     let day_min: i64 = 1_772_409_600 / 60;
     let row = &rows[1 + 600];
-    assert_eq!(row[0], "2026-03-02 10:00");
+    assert_eq!(row[0], "2026-03-02T10:00:00+00:00");
     let m = st.wearers[&1].minutes[&(day_min + 600)];
     assert_eq!(row[1].parse::<u32>().ok(), Some(m.counts));
     // 03:00: nothing received, empty cells.
     assert_eq!(rows[1 + 180][1], "");
 
-    let alerts = std::fs::read_to_string(out.join("report-2026-03-02-alerts.csv")).expect("csv");
+    let alerts = csv("report-2026-03-02-alerts.csv");
     assert_eq!(alerts.lines().count(), 6, "{alerts}");
     assert!(alerts.contains("Mrs Kim,inactive,"), "{alerts}");
     assert!(
@@ -118,6 +124,55 @@ fn a_days_report_has_its_figures_its_minutes_its_alerts_and_a_chart() {
     assert!(
         has([250, 228, 228]) > 4 * 900 * 80,
         "nothing received before 08:00 and after 16:00"
+    );
+}
+
+/// A site without a `timezone` keeps the system's: with `TZ=Asia/Seoul` the report's day is
+/// the Seoul day, and its minutes are Seoul's wall clock. (The scenario runs 08:00–16:00 UTC,
+/// which is 17:00–01:00 in Seoul: the first local day holds 17:00 to midnight.)
+#[test]
+fn with_tz_seoul_the_reports_day_and_times_are_seouls() {
+    let dir = temp("seoul");
+    let (log, replay) = alerts_day_log(&dir);
+    let text =
+        std::fs::read_to_string(root().join("assets/scenarios/alerts-day.ron")).expect("scenario");
+    let site = dir.join("site.ron");
+    std::fs::write(&site, text.replace("timezone: \"UTC\",", "")).expect("site");
+    let out = dir.join("out");
+    let _children = crate::util::children();
+    let o = Command::new(env!("CARGO_BIN_EXE_pns-station"))
+        .arg("report")
+        .arg(&log)
+        .arg("--site")
+        .arg(&site)
+        .arg("--out")
+        .arg(&out)
+        .env("TZ", "Asia/Seoul")
+        .output()
+        .expect("run");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{stderr}");
+    let v: Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+    assert_eq!(v["day"], "2026-03-02");
+    assert_eq!(v["timezone"], "Asia/Seoul");
+    let minutes = std::fs::read_to_string(out.join("report-2026-03-02-minutes.csv")).expect("csv");
+    let rows: Vec<Vec<&str>> = minutes.lines().map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 1441);
+    assert_eq!(rows[1][0], "2026-03-02T00:00:00+09:00");
+    // 17:30 in Seoul is 08:30 UTC: Mrs Kim's minute then.
+    let row = &rows[1 + 17 * 60 + 30];
+    assert_eq!(row[0], "2026-03-02T17:30:00+09:00");
+    let utc_min: i64 = 1_772_409_600 / 60 + 8 * 60 + 30;
+    let m = replay.station().wearers[&1].minutes[&utc_min];
+    assert_eq!(row[1].parse::<u32>().ok(), Some(m.counts));
+    // 12:00 in Seoul (03:00 UTC): nothing yet.
+    assert_eq!(rows[1 + 12 * 60][1], "");
+    // Steps only of the local day: those before 15:00 UTC.
+    let st = replay.station();
+    let kim = &v["wearers"][0];
+    assert_eq!(
+        kim["steps"].as_u64(),
+        Some(st.wearers[&1].steps_between(1_772_377_200.0, 1_772_463_600.0))
     );
 }
 

@@ -1,7 +1,7 @@
 //! How alerts are raised and cleared as the station's state changes.
 use super::{
     Alert, AlertKey, AlertKind, AlertRules, Alerts, BATTERY_CLEAR_MARGIN_MV, BTreeMap, BeaconState,
-    StationRules, Subject, WearerState, hhmm,
+    StationRules, Subject, WearerState,
 };
 
 impl Alerts {
@@ -150,7 +150,7 @@ impl Alerts {
                     who,
                     AlertKind::NoBeacon,
                     t_s,
-                    format!("no beacon has relayed it since {}", hhmm(since)),
+                    format!("no beacon has relayed it since {}", self.zone.hm(since)),
                 );
             }
         }
@@ -235,7 +235,7 @@ impl Alerts {
             }
             let since = stretch.start_s(last_step);
             let due = (need_min > 0 && since < last_end)
-                .then(|| hours.due(since, f64::from(need_min) * 60.0, last_end))
+                .then(|| hours.due(since, f64::from(need_min) * 60.0, last_end, &self.zone))
                 .flatten();
             // A stretch with no motion at all until it became due (but for the minutes it
             // began in) is the not-worn rule's.
@@ -260,7 +260,7 @@ impl Alerts {
                     {
                         let text = format!(
                             "{detail} since {}",
-                            hhmm(since.max(due - f64::from(need_min) * 60.0))
+                            self.zone.hm(since.max(due - f64::from(need_min) * 60.0))
                         );
                         self.raise(who, kind, due, text);
                     }
@@ -294,7 +294,7 @@ impl Alerts {
                     Subject::Wearer(w.config.id),
                     AlertKind::WearerSilent,
                     due,
-                    format!("nothing heard since {}", hhmm(last)),
+                    format!("nothing heard since {}", self.zone.hm(last)),
                 );
             } else {
                 next = next.min(due);
@@ -309,7 +309,7 @@ impl Alerts {
                 if due <= t_s {
                     let text = b.last_heard_s.map_or_else(
                         || "never heard".to_owned(),
-                        |l| format!("nothing heard since {}", hhmm(l)),
+                        |l| format!("nothing heard since {}", self.zone.hm(l)),
                     );
                     self.raise(Subject::Beacon(id), AlertKind::BeaconSilent, due, text);
                 } else {

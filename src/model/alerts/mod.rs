@@ -26,6 +26,7 @@
 use std::collections::BTreeMap;
 
 use super::{BeaconState, WearerState};
+pub use crate::days::Zone;
 
 /// Hours of the day when a rule applies, minutes since midnight UTC.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -54,30 +55,32 @@ impl Hours {
         self.from_min % 1440 == self.to_min % 1440
     }
 
-    /// Whether time `t_s` (Unix seconds) falls within the hours.
+    /// Whether time `t_s` (Unix seconds) falls within the hours, read on the site's clock.
     #[must_use]
-    pub fn contains(self, t_s: f64) -> bool {
-        self.window_at(t_s).is_some()
+    pub fn contains(self, t_s: f64, zone: &Zone) -> bool {
+        self.window_at(t_s, zone).is_some()
     }
 
     /// The window of these hours that contains `t_s`: its start and end, Unix seconds.
     #[must_use]
-    pub fn window_at(self, t_s: f64) -> Option<(f64, f64)> {
+    pub fn window_at(self, t_s: f64, zone: &Zone) -> Option<(f64, f64)> {
         if self.all_day() {
             return Some((f64::NEG_INFINITY, f64::INFINITY));
         }
-        let day = crate::days::day_start(t_s);
-        [day - crate::days::DAY_S, day]
+        let day = zone.day_start(t_s);
+        [zone.day_start_after(day, -1), day]
             .into_iter()
-            .map(|d| self.window_of_day(d))
+            .map(|d| self.window_of_day(d, zone))
             .find(|&(a, b)| a <= t_s && t_s < b)
     }
 
-    fn window_of_day(self, day_s: f64) -> (f64, f64) {
-        let from = day_s + f64::from(self.from_min) * 60.0;
-        let mut to = day_s + f64::from(self.to_min) * 60.0;
+    /// The window that starts on the local day starting at `day_s`: wall-clock times, so a
+    /// window ends at its hour on the days the clocks change.
+    fn window_of_day(self, day_s: f64, zone: &Zone) -> (f64, f64) {
+        let from = zone.at_minute(day_s, u32::from(self.from_min));
+        let mut to = zone.at_minute(day_s, u32::from(self.to_min));
         if to <= from {
-            to += crate::days::DAY_S;
+            to = zone.at_minute(zone.next_day_start(day_s), u32::from(self.to_min));
         }
         (from, to)
     }
@@ -86,19 +89,19 @@ impl Hours {
     /// one window of these hours (counting from the window's start at the earliest), if that is
     /// no later than `until_s`.
     #[must_use]
-    pub fn due(self, since_s: f64, need_s: f64, until_s: f64) -> Option<f64> {
+    pub fn due(self, since_s: f64, need_s: f64, until_s: f64, zone: &Zone) -> Option<f64> {
         if self.all_day() {
             let due = since_s + need_s;
             return (due <= until_s).then_some(due);
         }
-        let mut day = crate::days::day_start(since_s) - crate::days::DAY_S;
+        let mut day = zone.day_start_after(since_s, -1);
         while day <= until_s {
-            let (a, b) = self.window_of_day(day);
+            let (a, b) = self.window_of_day(day, zone);
             let due = a.max(since_s) + need_s;
             if due <= b && b > since_s {
                 return (due <= until_s).then_some(due);
             }
-            day += crate::days::DAY_S;
+            day = zone.next_day_start(day);
         }
         None
     }
@@ -325,13 +328,8 @@ pub struct Alerts {
     first_s: Option<f64>,
     /// No time-based condition can become true before this.
     next_check_s: f64,
-}
-
-/// "14:05": a time of day in UTC, as the station shows it.
-#[must_use]
-pub fn hhmm(t_s: f64) -> String {
-    chrono::DateTime::from_timestamp(t_s.floor() as i64, 0)
-        .map_or_else(String::new, |d| d.format("%H:%M").to_string())
+    /// The site's clock: alert hours and the times in alert texts are read on it.
+    pub zone: Zone,
 }
 
 mod engine;

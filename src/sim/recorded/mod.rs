@@ -485,6 +485,8 @@ fn site_scenario(
             walls: None,
             survey: None,
             require_encrypted: false,
+            // A recording's clock is its own: shown as it is, on any machine.
+            timezone: Some("UTC".into()),
         },
         radio: crate::sim::scenario::Radio::default(),
         wearers: vec![Wearer {
