@@ -10,6 +10,7 @@ pub mod cli;
 pub mod config;
 pub mod days;
 pub mod files;
+pub mod fonts;
 pub mod link;
 pub mod model;
 pub mod protocol;

@@ -38,7 +38,8 @@ fn level_rgb(l: Level) -> Rgb<u8> {
 
 struct Canvas<'f> {
     img: RgbImage,
-    font: FontRef<'f>,
+    /// The shipped font, then the system's for other scripts ([`crate::fonts`]).
+    fonts: Vec<FontRef<'f>>,
 }
 
 impl Canvas<'_> {
@@ -54,19 +55,28 @@ impl Canvas<'_> {
     /// Draws `text` with its baseline at `y`; returns the x after it.
     fn text(&mut self, x: f32, y: f32, size: f32, color: Rgb<u8>, text: &str) -> f32 {
         let scale = PxScale::from(size);
-        let scaled = self.font.as_scaled(scale);
         let mut pen = x;
         let mut prev = None;
         let (iw, ih) = self.img.dimensions();
         for ch in text.chars() {
-            let id = self.font.glyph_id(ch);
-            if let Some(p) = prev {
+            // The first font that has the letter (else the shipped one's box).
+            let which = self
+                .fonts
+                .iter()
+                .position(|f| f.glyph_id(ch).0 != 0)
+                .unwrap_or(0);
+            let font = &self.fonts[which];
+            let scaled = font.as_scaled(scale);
+            let id = font.glyph_id(ch);
+            if let Some((before, p)) = prev
+                && before == which
+            {
                 pen += scaled.kern(p, id);
             }
             let glyph = id.with_scale_and_position(scale, point(pen, y));
             pen += scaled.h_advance(id);
-            prev = Some(id);
-            let Some(outline) = self.font.outline_glyph(glyph) else {
+            prev = Some((which, id));
+            let Some(outline) = font.outline_glyph(glyph) else {
                 continue;
             };
             let bounds = outline.px_bounds();
@@ -90,8 +100,11 @@ impl Canvas<'_> {
 
 /// Renders the report's chart as PNG bytes.
 pub fn png(report: &DayReport) -> Result<Vec<u8>, String> {
-    let font = FontRef::try_from_slice(epaint_default_fonts::UBUNTU_LIGHT)
-        .map_err(|e| format!("font: {e}"))?;
+    let mut fonts = vec![
+        FontRef::try_from_slice(epaint_default_fonts::UBUNTU_LIGHT)
+            .map_err(|e| format!("font: {e}"))?,
+    ];
+    fonts.extend(crate::fonts::fallbacks().iter().filter_map(crate::fonts::Fallback::face));
     let shown = report.wearers.len().min(MAX_ROWS);
     let more = report.wearers.len() - shown;
     let rows = u32::try_from(shown.max(1) + usize::from(more > 0)).unwrap_or(1);
@@ -100,7 +113,7 @@ pub fn png(report: &DayReport) -> Result<Vec<u8>, String> {
     let height = TOP + rows * ROW + BOTTOM;
     let mut c = Canvas {
         img: RgbImage::from_pixel(width, height, BG),
-        font,
+        fonts,
     };
     c.text(
         16.0,

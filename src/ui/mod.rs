@@ -173,6 +173,8 @@ pub struct App {
     ports_listed_at: Option<f64>,
     /// The settings' version the form was filled from.
     settings_seen: u64,
+    /// The system's fonts are installed in the context.
+    fonts_installed: bool,
 }
 
 /// Loads a floor-plan image (relative paths are looked up in `assets/` here, then beside the
@@ -191,6 +193,24 @@ pub fn load_floor_plan(ctx: &egui::Context, image: &str) -> Result<egui::Texture
         color,
         egui::TextureOptions::LINEAR,
     ))
+}
+
+/// Gives egui the system's fonts for the scripts its own lack ([`crate::fonts`]), after its
+/// own, for proportional and monospace text alike.
+pub fn install_fonts(ctx: &egui::Context) {
+    let mut defs = egui::FontDefinitions::default();
+    for f in crate::fonts::fallbacks() {
+        let name = format!("{} ({})", f.family, f.index);
+        let blob: egui::epaint::text::Blob = f.data.clone();
+        defs.font_data.insert(
+            name.clone(),
+            std::sync::Arc::new(egui::FontData::from_blob(blob, f.index)),
+        );
+        for family in [egui::FontFamily::Proportional, egui::FontFamily::Monospace] {
+            defs.families.entry(family).or_default().push(name.clone());
+        }
+    }
+    ctx.set_fonts(defs);
 }
 
 /// How often the serial-port list is refreshed while the source bar is shown, s.
@@ -220,6 +240,7 @@ impl App {
             notifiers: Vec::new(),
             ports_listed_at: None,
             settings_seen: 0,
+            fonts_installed: false,
         }
     }
 
@@ -409,6 +430,10 @@ impl App {
 
     /// Draws the whole window (and applies commands, and advances time).
     pub fn ui(&mut self, ui: &mut egui::Ui) {
+        if !self.fonts_installed {
+            install_fonts(ui.ctx());
+            self.fonts_installed = true;
+        }
         let now = ui.input(|i| i.time);
         let dt = self.last_time.map_or(0.0, |t| now - t);
         self.last_time = Some(now);

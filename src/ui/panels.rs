@@ -183,6 +183,11 @@ fn status_ui(ui: &mut egui::Ui, session: &Session) {
     for problem in session.problems() {
         ui.colored_label(Color32::from_rgb(200, 40, 40), problem);
     }
+    if let Some(st) = session.feed.station()
+        && let Some(words) = unshown_names(st)
+    {
+        ui.colored_label(Color32::from_rgb(200, 120, 0), words);
+    }
     if let Some(unknown) = session.feed.station().and_then(|st| st.unknown.summary()) {
         ui.colored_label(Color32::from_rgb(200, 120, 0), unknown);
     }
@@ -193,7 +198,43 @@ fn status_ui(ui: &mut egui::Ui, session: &Session) {
     }
 }
 
-/// The wearer list.
+/// Names of the site with letters no font here has, in words (else they would show as boxes).
+fn unshown_names(st: &crate::model::Station) -> Option<String> {
+    let names = st.wearers.values().map(|w| w.config.name.as_str()).chain(
+        st.beacons
+            .values()
+            .filter_map(|b| b.config.as_ref().map(|c| c.name.as_str())),
+    );
+    let mut bad: Vec<&str> = Vec::new();
+    let mut letters: Vec<char> = Vec::new();
+    for name in names {
+        let missing = crate::fonts::missing(name);
+        if !missing.is_empty() {
+            bad.push(name);
+            for c in missing {
+                if !letters.contains(&c) {
+                    letters.push(c);
+                }
+            }
+        }
+    }
+    if bad.is_empty() {
+        return None;
+    }
+    let shown: String = letters.iter().take(8).collect();
+    Some(format!(
+        "No font on this computer has the letters {shown:?} of {} name{} ({}): install a font \
+         for that script (on Debian, fonts-noto-cjk or fonts-noto-core).",
+        bad.len(),
+        if bad.len() == 1 { "" } else { "s" },
+        bad.iter()
+            .take(3)
+            .map(|n| format!("{n:?}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    ))
+}
+
 /// The alert badge: how many alerts wait for a caregiver, flashing red while any does.
 fn alert_badge(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mut Vec<Command>) {
     let (waiting, urgent) = session.feed.live_station().map_or((0, false), |st| {
