@@ -8,6 +8,7 @@ pub mod feed;
 mod node;
 pub(crate) mod open;
 mod serial;
+mod source;
 pub mod tracks;
 
 use std::path::PathBuf;
@@ -75,6 +76,21 @@ pub struct Session {
     /// The site file's modification time when last read (it is read at the start and
     /// again when it changes, so its errors show before a port is connected).
     site_seen: Option<std::time::SystemTime>,
+    /// Counts the feeds watched: a view of one wearer knows when the source changed under it.
+    pub generation: u64,
+    /// A source asked for while a serial port is watched live: it waits for a yes
+    /// ([`Self::confirm_switch`]), and the port goes on meanwhile.
+    pub pending: Option<Pending>,
+    /// The last word on choosing a source ("cannot open …"): the source shown stays.
+    pub source_message: String,
+}
+
+/// A source waiting for the user's yes before it replaces a live one.
+pub struct Pending {
+    /// The source, opened already (so a bad one is refused before anything is asked).
+    pub feed: Feed,
+    /// What it is, in words ("the log care-home-day.pnslog.gz").
+    pub what: String,
 }
 
 /// How often the settings file is looked at for changes made outside the program, s.
@@ -118,6 +134,9 @@ impl Session {
             last_site: None,
             since_settings_check_s: 0.0,
             site_seen: None,
+            generation: 0,
+            pending: None,
+            source_message: String::new(),
         };
         s.check_site();
         if let Feed::Log(l) = &mut s.feed {
@@ -315,104 +334,6 @@ impl Session {
     pub fn tracks_caught_up(&mut self) -> bool {
         self.tracks.update();
         self.tracks.caught_up()
-    }
-
-    /// Watches a new feed: its alerts are new; a serial session journals them in `dir`.
-    pub fn set_feed(&mut self, feed: Feed, journal_dir: Option<PathBuf>) {
-        self.feed = feed;
-        self.node_message.clear();
-        self.watch = AlertWatch::default();
-        self.journal = None;
-        self.alert_message.clear();
-        if let Some(dir) = journal_dir {
-            match Journal::open_in(&dir) {
-                Ok(j) => self.journal = Some(j),
-                Err(e) => self.alert_message = format!("alerts will not be saved: {e}"),
-            }
-        }
-        self.reapply_settings();
-        self.restart_tracks();
-    }
-
-    /// Switches to the built-in simulation.
-    pub fn open_demo(&mut self) {
-        self.set_feed(Self::demo_feed(DEMO_START_S), None);
-    }
-
-    /// Connects to a serial port (in the background) at `baud`, reading API mode `mode`, with the site of `site.ron` in the
-    /// config folder. Returns a note when that site could not be used.
-    pub fn connect_serial(
-        &mut self,
-        port: &str,
-        baud: u32,
-        mode: ApiMode,
-        wake: impl Fn() + Send + 'static,
-    ) -> Option<String> {
-        let logs = self.logs_dir.clone();
-        let mut cfg = crate::link::LinkConfig::new(port.trim());
-        cfg.baud = baud;
-        cfg.mode = mode;
-        cfg.record_dir = Some(logs.clone());
-        let (station, note) = crate::config::site_station_from(&self.site_path);
-        let station = if note.is_some() {
-            self.last_site.clone().unwrap_or(station)
-        } else {
-            self.last_site = Some(station.clone());
-            station
-        };
-        let feed = match Serial::connect(cfg, station, wake) {
-            Ok(s) => Feed::Serial(Box::new(s)),
-            Err(e) => Feed::None(format!("cannot start the link: {e}")),
-        };
-        self.set_feed(feed, Some(logs));
-        if let Some(n) = &note {
-            eprintln!("pns-station: {n}");
-        }
-        self.site_problem.clone_from(&note);
-        note
-    }
-
-    /// Reads the site file when it is new or changed: its problem, if any, is shown at once
-    /// (a serial station uses the site from its next Connect).
-    fn check_site(&mut self) {
-        let seen = std::fs::metadata(&self.site_path)
-            .and_then(|m| m.modified())
-            .ok();
-        if seen == self.site_seen {
-            return;
-        }
-        self.site_seen = seen;
-        if seen.is_none() {
-            self.site_problem = None;
-            return;
-        }
-        let (station, note) = crate::config::site_station_from(&self.site_path);
-        if note.is_none() {
-            self.last_site = Some(station);
-        } else if let Some(n) = &note {
-            eprintln!("pns-station: {n}");
-        }
-        let connected = matches!(self.feed, Feed::Serial(_));
-        self.site_problem = match note {
-            Some(n) => Some(n),
-            None if connected && self.last_site.is_some() => Some(format!(
-                "{} changed: it is used from the next Connect",
-                self.site_path.display()
-            )),
-            None => None,
-        };
-    }
-
-    /// Opens a log to replay.
-    pub fn open_log(&mut self, path: &std::path::Path) {
-        let feed = match Log::open(path) {
-            Ok(mut l) => {
-                l.journal_in(&self.replays_dir);
-                Feed::Log(Box::new(l))
-            }
-            Err(e) => Feed::None(format!("{e:#}")),
-        };
-        self.set_feed(feed, None);
     }
 
     /// Plays or pauses the replay (or the view back in time).

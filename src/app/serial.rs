@@ -13,7 +13,7 @@ pub struct Serial {
     pub station: Station,
     /// Latest counters.
     pub stats: LinkStats,
-    /// "connected", "reconnecting…: why".
+    /// "connected to …", "cannot open …; trying again in 0.4 s (3 of 6)", "stopped: …".
     pub status: String,
     /// The configured path.
     pub path: String,
@@ -144,7 +144,7 @@ impl Serial {
             }
             LinkEvent::Disconnected(why) => {
                 self.probing = false;
-                self.status = format!("reconnecting… ({why})");
+                self.status.clone_from(&why);
                 Some(LinkNote::Disconnected(why))
             }
             LinkEvent::Events(batch) => {

@@ -30,6 +30,9 @@ pub fn run(
         record_dir: Some(out.to_owned()),
         log_opener: None,
         clock: None,
+        // `--wait` waited for the port already; once recording, a lost port is sought for
+        // ever.
+        tries_until_opened: None,
     };
     let mut serial = Serial::headless(config)?;
     let started = Instant::now();
@@ -48,7 +51,9 @@ pub fn run(
                 LinkNote::Connected(dev) => {
                     eprintln!("pns-station: recording {dev} into {}", out.display());
                 }
-                LinkNote::Disconnected(why) => eprintln!("pns-station: {why}; reconnecting…"),
+                LinkNote::Disconnected(why) | LinkNote::Recording(Some(why)) => {
+                    eprintln!("pns-station: {why}");
+                }
                 LinkNote::Stats => {
                     let s = &serial.stats;
                     if let Some(p) = &s.recording {
@@ -62,7 +67,6 @@ pub fn run(
                         );
                     }
                 }
-                LinkNote::Recording(Some(why)) => eprintln!("pns-station: {why}"),
                 LinkNote::Recording(None) => eprintln!("pns-station: recording again"),
                 LinkNote::Stopped(Some(e)) => anyhow::bail!("{e}"),
                 LinkNote::Stopped(None) => return Ok(()),

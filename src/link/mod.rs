@@ -49,6 +49,10 @@ pub struct LinkConfig {
     /// The receive clock, Unix s: the system's when `None`; a soak runs a simulated day's
     /// clock faster than real time.
     pub clock: Option<Arc<dyn Fn() -> f64 + Send + Sync>>,
+    /// How often a port that has never opened is tried before the link stops with why
+    /// (a mistyped name is not retried for ever); `None` tries for ever (a recorder started
+    /// before its adapter is plugged in). A port that opened once is always tried again.
+    pub tries_until_opened: Option<u32>,
 }
 
 impl std::fmt::Debug for LinkConfig {
@@ -61,6 +65,7 @@ impl std::fmt::Debug for LinkConfig {
             .field("record_dir", &self.record_dir)
             .field("log_opener", &self.log_opener.is_some())
             .field("clock", &self.clock.is_some())
+            .field("tries_until_opened", &self.tries_until_opened)
             .finish()
     }
 }
@@ -77,8 +82,27 @@ impl LinkConfig {
             record_dir: None,
             log_opener: None,
             clock: None,
+            tries_until_opened: Some(TRIES_UNTIL_OPENED),
         }
     }
+}
+
+/// How often [`LinkConfig::new`] tries a port that never opened: 0.1 s doubling, about 3 s.
+pub const TRIES_UNTIL_OPENED: u32 = 6;
+
+/// Why a port did not open, in the words of someone at the machine.
+fn open_error(device: &str, e: &serialport::Error) -> String {
+    use serialport::ErrorKind as K;
+    use std::io::ErrorKind as Io;
+    let why = match e.kind() {
+        K::Io(Io::NotFound) => "no such device".to_owned(),
+        K::Io(Io::PermissionDenied) => {
+            "permission denied: the user must be in the port's group, often dialout".to_owned()
+        }
+        K::NoDevice => "in use by another program, or not a serial port".to_owned(),
+        _ => e.to_string(),
+    };
+    format!("cannot open {device} ({why})")
 }
 
 /// Counters of the link.
@@ -269,6 +293,8 @@ impl Reader {
         };
         let mut decoder = Decoder::new(self.config.mode);
         let mut backoff = Duration::from_millis(100);
+        let mut opened_once = false;
+        let mut tries = 0_u32;
         while !self.stopping() {
             let device = self.resolve();
             let opened = serialport::new(&device, self.config.baud)
@@ -281,9 +307,24 @@ impl Reader {
             let mut port = match opened {
                 Ok(p) => p,
                 Err(e) => {
-                    self.emit(LinkEvent::Disconnected(format!(
-                        "cannot open {device}: {e}"
-                    )));
+                    let why = open_error(&device, &e);
+                    tries += 1;
+                    match self.config.tries_until_opened {
+                        Some(most) if !opened_once && tries >= most => {
+                            return Some(format!(
+                                "{why}; tried {tries} times. Check the name and the cable, \
+                                 then Connect again"
+                            ));
+                        }
+                        Some(most) if !opened_once => self.emit(LinkEvent::Disconnected(format!(
+                            "{why}; trying again in {:.1} s ({tries} of {most})",
+                            backoff.as_secs_f64()
+                        ))),
+                        _ => self.emit(LinkEvent::Disconnected(format!(
+                            "{why}; trying again in {:.1} s",
+                            backoff.as_secs_f64()
+                        ))),
+                    }
                     self.sleep(backoff);
                     backoff = (backoff * 2).min(MAX_BACKOFF);
                     continue;
@@ -291,11 +332,15 @@ impl Reader {
             };
             let _ = port.clear(serialport::ClearBuffer::Input);
             backoff = Duration::from_millis(100);
+            opened_once = true;
             self.emit(LinkEvent::Connected(device.clone()));
             let why = self.pump(&mut *port, &device, &mut decoder, recorder.as_mut());
             drop(port);
             if let Some(why) = why {
-                self.emit(LinkEvent::Disconnected(why));
+                self.emit(LinkEvent::Disconnected(format!(
+                    "{why}; reconnecting in {:.1} s",
+                    backoff.as_secs_f64()
+                )));
                 self.sleep(backoff);
             }
         }

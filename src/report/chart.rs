@@ -104,7 +104,11 @@ pub fn png(report: &DayReport) -> Result<Vec<u8>, String> {
         FontRef::try_from_slice(epaint_default_fonts::UBUNTU_LIGHT)
             .map_err(|e| format!("font: {e}"))?,
     ];
-    fonts.extend(crate::fonts::fallbacks().iter().filter_map(crate::fonts::Fallback::face));
+    fonts.extend(
+        crate::fonts::fallbacks()
+            .iter()
+            .filter_map(crate::fonts::Fallback::face),
+    );
     let shown = report.wearers.len().min(MAX_ROWS);
     let more = report.wearers.len() - shown;
     let rows = u32::try_from(shown.max(1) + usize::from(more > 0)).unwrap_or(1);

@@ -2,19 +2,21 @@
 //! window adds a [`View`]. Each panel is a `*_ui` function that reads the session, changes
 //! only the view, and pushes [`Command`]s, applied once after drawing in [`App::apply`].
 
+mod bar;
+mod commands;
 mod map;
 mod node;
 mod panels;
 mod settings;
+mod source;
 
+pub use commands::Command;
 pub use settings::SettingsForm;
 
 use std::path::PathBuf;
 use std::time::Duration;
 
 pub use crate::app::{DEMO_SCENARIO, DEMO_START_S, Feed, Session, alert_text};
-use crate::model::WearerConfig;
-use crate::protocol::xbee::ApiMode;
 
 /// The kind of source, as persisted.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -75,65 +77,6 @@ impl Default for Persisted {
     }
 }
 
-/// Something the user asked for, applied after drawing.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Command {
-    /// Select a wearer.
-    Select(u16),
-    /// Switch to the built-in simulation.
-    OpenDemo,
-    /// Connect to the serial port in the settings.
-    ConnectSerial,
-    /// Open a log.
-    OpenLog(PathBuf),
-    /// Play or pause a replay.
-    TogglePlay,
-    /// Seek a replay to a time (Unix s).
-    Seek(f64),
-    /// A minute forward (`true`) or back in a replay.
-    StepMinute(bool),
-    /// Replay speed up or down.
-    Faster(bool),
-    /// Set the replay speed.
-    Speed(f64),
-    /// New settings for a wearer (validated already): recompute the track.
-    Apply(WearerConfig),
-    /// Send a wearer's settings to the unit.
-    Send(u16),
-    /// Turn a wearer's raw streaming on or off (sends its settings with the flag).
-    Stream(u16, bool),
-    /// Use this step threshold (g²) for a wearer: apply, save and send.
-    UseThreshold(u16, f64),
-    /// Look back to this time (Unix s) while a live source keeps running.
-    LookBack(f64),
-    /// Acknowledge an alert.
-    Acknowledge(crate::model::alerts::AlertKey),
-    /// Acknowledge every alert not yet acknowledged.
-    AcknowledgeAll,
-    /// Show or hide the alert list.
-    ToggleAlerts,
-    /// Write the day report of the day shown.
-    ExportReport,
-    /// Load a compass calibration file into the settings form.
-    LoadCalibration(String),
-    /// List the serial ports again.
-    RefreshPorts,
-    /// Back to the live picture.
-    Live,
-    /// Show or hide the station node panel.
-    ToggleNode,
-    /// Ask the station node for its settings.
-    QueryNode,
-    /// Send a confirmed fix to the station node (settings, then `WR`).
-    FixNode(Vec<([u8; 2], Vec<u8>)>),
-    /// Look for the node's baud and API mode.
-    ProbeNode,
-    /// Switch a transparent node at this baud to API mode 2 (confirmed).
-    SwitchNodeToApi(u32),
-    /// Connect again at this baud and API mode.
-    UseLink(u32, ApiMode),
-}
-
 /// What the window shows beside the session: choices, fields being typed, textures. The
 /// panels draw a [`Session`] and change only this; what they ask of the session they push
 /// as [`Command`]s, applied once after drawing.
@@ -175,6 +118,8 @@ pub struct App {
     settings_seen: u64,
     /// The system's fonts are installed in the context.
     fonts_installed: bool,
+    /// The session's feed the settings form was filled from ([`Session::generation`]).
+    form_generation: u64,
 }
 
 /// Loads a floor-plan image (relative paths are looked up in `assets/` here, then beside the
@@ -241,6 +186,7 @@ impl App {
             ports_listed_at: None,
             settings_seen: 0,
             fonts_installed: false,
+            form_generation: 0,
         }
     }
 
@@ -248,95 +194,6 @@ impl App {
     fn say(&mut self, msg: String) {
         if let Some(f) = &mut self.view.form {
             f.message = msg;
-        }
-    }
-
-    /// Applies the commands pushed while drawing.
-    pub fn apply(&mut self, wake: &(impl Fn() + Send + Clone + 'static)) {
-        for c in std::mem::take(&mut self.commands) {
-            self.apply_one(c, wake);
-        }
-        // What this window saved is no news to its own form.
-        self.settings_seen = self.session.settings.version;
-    }
-
-    fn apply_one(&mut self, c: Command, wake: &(impl Fn() + Send + Clone + 'static)) {
-        let s = &mut self.session;
-        match c {
-            Command::Select(id) => {
-                self.view.persisted.selected = Some(id);
-                self.view.form = s
-                    .feed
-                    .station()
-                    .and_then(|st| st.wearers.get(&id))
-                    .map(|w| SettingsForm::of(&w.config));
-            }
-            Command::OpenDemo => {
-                self.view.fit_map = true;
-                self.view.persisted.source = SourceKind::Demo;
-                s.open_demo();
-            }
-            Command::ConnectSerial => {
-                self.view.fit_map = true;
-                self.view.persisted.source = SourceKind::Serial;
-                if let Some(note) = s.connect_serial(
-                    &self.view.persisted.port_path,
-                    self.view.persisted.baud,
-                    ApiMode::from_ap(self.view.persisted.api_mode).unwrap_or_default(),
-                    wake.clone(),
-                ) {
-                    self.say(note);
-                }
-            }
-            Command::OpenLog(p) => {
-                self.view.fit_map = true;
-                self.view.persisted.source = SourceKind::Log;
-                self.view.persisted.log_path = p.display().to_string();
-                s.open_log(&p);
-            }
-            Command::TogglePlay => s.toggle_play(),
-            Command::LookBack(t) => s.look_back(t),
-            Command::Live => s.live(),
-            Command::Seek(t) => s.seek(t),
-            Command::StepMinute(forward) => s.step_minute(forward),
-            Command::Faster(up) => s.faster(up),
-            Command::Speed(v) => s.set_speed(v),
-            Command::Apply(c) => {
-                let msg = s.apply_settings(c);
-                self.say(msg);
-            }
-            Command::Send(id) => {
-                let msg = s.send_settings(id);
-                self.say(msg);
-            }
-            Command::Stream(id, on) => {
-                let msg = s.stream(id, on);
-                self.say(msg);
-            }
-            Command::UseThreshold(id, th) => {
-                if let Some(msg) = s.use_threshold(id, th) {
-                    if let Some(f) = &mut self.view.form {
-                        f.threshold_g2 = format!("{th:.2}");
-                    }
-                    self.say(msg);
-                }
-            }
-            Command::LoadCalibration(file) => self.load_calibration(&file),
-            Command::RefreshPorts => self.ports_listed_at = None,
-            Command::Acknowledge(key) => s.acknowledge(key),
-            Command::AcknowledgeAll => s.acknowledge_all(),
-            Command::ToggleAlerts => self.view.show_alerts = !self.view.show_alerts,
-            Command::ToggleNode => self.view.show_node = !self.view.show_node,
-            Command::ProbeNode => s.node_message = s.probe_node(),
-            Command::SwitchNodeToApi(baud) => s.node_message = s.switch_node_to_api(baud),
-            Command::UseLink(baud, mode) => {
-                self.view.persisted.baud = baud;
-                self.view.persisted.api_mode = mode.ap();
-                self.commands.push(Command::ConnectSerial);
-            }
-            Command::QueryNode => s.node_message = s.query_node(),
-            Command::FixNode(commands) => s.node_message = s.fix_node(&commands),
-            Command::ExportReport => s.export_report(),
         }
     }
 
@@ -375,6 +232,29 @@ impl App {
             let texture = load_floor_plan(ctx, image);
             self.view.floor_texture = Some((image.clone(), texture));
         }
+    }
+
+    /// The open settings form is always of the selected wearer as the source shown has it:
+    /// after a change of source (another site's wearer 1 is not this one) it is filled
+    /// again, or closed when the new source has no such wearer.
+    fn follow_selection(&mut self) {
+        let Some(form) = &self.view.form else {
+            return;
+        };
+        let generation = self.session.generation;
+        if form.wearer == self.view.persisted.selected.unwrap_or(form.wearer)
+            && self.form_generation == generation
+        {
+            return;
+        }
+        self.form_generation = generation;
+        let wanted = self.view.persisted.selected.unwrap_or(form.wearer);
+        self.view.form = self
+            .session
+            .feed
+            .station()
+            .and_then(|st| st.wearers.get(&wanted))
+            .map(|w| SettingsForm::of(&w.config));
     }
 
     /// When the settings file changed outside the program, the open form shows its values
@@ -439,6 +319,7 @@ impl App {
         self.last_time = Some(now);
         self.session.tick(dt);
         self.follow_settings_file();
+        self.follow_selection();
         let fresh = self.session.watch_alerts();
         self.notify_alerts(fresh);
         self.refresh_ports(now);
@@ -448,14 +329,14 @@ impl App {
         }
         panels::keys(ui, &self.session, &mut self.commands);
         egui::Panel::top("source").show(ui, |ui| {
-            panels::source_ui(ui, &self.session, &mut self.view, &mut self.commands);
+            source::source_ui(ui, &self.session, &mut self.view, &mut self.commands);
         });
         egui::Panel::bottom("activity")
             .resizable(true)
             .min_size(230.0)
             .default_size(280.0)
             .show(ui, |ui| {
-                panels::bottom_ui(ui, &self.session, &mut self.view, &mut self.commands);
+                bar::bottom_ui(ui, &self.session, &mut self.view, &mut self.commands);
             });
         egui::Panel::left("wearers")
             .resizable(true)
@@ -489,6 +370,7 @@ impl App {
                 });
         }
         egui::CentralPanel::default().show(ui, |ui| map::map_ui(ui, &self.session, &mut self.view));
+        source::switch_question(ui.ctx(), &self.session, &mut self.commands);
         let ctx = ui.ctx().clone();
         let wake = move || ctx.request_repaint();
         self.apply(&wake);

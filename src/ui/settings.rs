@@ -9,6 +9,25 @@ use super::{Command, Session, View};
 use crate::config::ranges;
 use crate::model::WearerConfig;
 
+/// A field of the form (what a refusal is about).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Field {
+    /// The name.
+    Name,
+    /// The stride.
+    Stride,
+    /// The step threshold.
+    Threshold,
+    /// The detector's window.
+    Window,
+    /// The compass compensation.
+    CompA,
+    /// The walking cut point.
+    CutWalking,
+    /// The running cut point.
+    CutRunning,
+}
+
 /// The settings being edited for a wearer, as text, validated on Apply.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct SettingsForm {
@@ -42,6 +61,8 @@ pub struct SettingsForm {
     pub calibration_file: String,
     /// The five-coefficient curve loaded from it.
     pub fitted: Option<crate::algo::heading::Deviation>,
+    /// The last refusal: the field, and why (shown in red beside it).
+    pub refusal: Option<(Field, String)>,
 }
 
 impl SettingsForm {
@@ -70,27 +91,68 @@ impl SettingsForm {
                 crate::algo::heading::Compensation::Fitted(d) => Some(d),
                 crate::algo::heading::Compensation::PaperA(_) => None,
             },
+            refusal: None,
         }
     }
 
+    /// The text of a field.
+    fn text_mut(&mut self, f: Field) -> &mut String {
+        match f {
+            Field::Name => &mut self.name,
+            Field::Stride => &mut self.stride_m,
+            Field::Threshold => &mut self.threshold_g2,
+            Field::Window => &mut self.window,
+            Field::CompA => &mut self.comp_a_deg,
+            Field::CutWalking => &mut self.cut_walking,
+            Field::CutRunning => &mut self.cut_running,
+        }
+    }
+
+    /// Refuses what was typed in `field`: the field goes back to its value in `base` (the
+    /// last good one) and the reason is shown beside it.
+    pub fn refuse(&mut self, field: Field, why: &str, base: &WearerConfig) {
+        let mut good = Self::of(base);
+        std::mem::swap(self.text_mut(field), good.text_mut(field));
+        let kept = self.text_mut(field).clone();
+        self.refusal = Some((
+            field,
+            format!("Refused: {why}. Back to {kept}; nothing was saved."),
+        ));
+        self.message.clear();
+    }
+
     /// Validates the form into settings based on `base`; the error names the field.
-    pub fn validate(&self, base: &WearerConfig) -> Result<WearerConfig, String> {
-        let num = |s: &str, what: &str| -> Result<f64, String> {
+    pub fn validate(&self, base: &WearerConfig) -> Result<WearerConfig, (Field, String)> {
+        let num = |s: &str, what: &str, f: Field| -> Result<f64, (Field, String)> {
             s.trim()
                 .parse::<f64>()
                 .ok()
                 .filter(|v| v.is_finite())
-                .ok_or_else(|| format!("{what}: {s:?} is not a number"))
+                .ok_or_else(|| (f, format!("{what}: {s:?} is not a number")))
         };
+        let check = |r: Result<f64, String>, f: Field| r.map_err(|e| (f, e));
         let mut c = base.clone();
         let name = self.name.trim();
-        if name.is_empty() || name.len() > 60 {
-            return Err("Name: 1 to 60 characters".into());
+        if name.is_empty() || name.chars().count() > 60 {
+            return Err((Field::Name, "Name: 1 to 60 characters".into()));
         }
         name.clone_into(&mut c.name);
-        c.stride_m = ranges::STRIDE_M.check(num(&self.stride_m, "Stride")?)?;
-        c.threshold_g2 = ranges::THRESHOLD_G2.check(num(&self.threshold_g2, "Step threshold")?)?;
-        c.window = ranges::WINDOW.check(num(&self.window, "Window")?)? as u8;
+        c.stride_m = check(
+            ranges::STRIDE_M.check(num(&self.stride_m, "Stride", Field::Stride)?),
+            Field::Stride,
+        )?;
+        c.threshold_g2 = check(
+            ranges::THRESHOLD_G2.check(num(
+                &self.threshold_g2,
+                "Step threshold",
+                Field::Threshold,
+            )?),
+            Field::Threshold,
+        )?;
+        c.window = check(
+            ranges::WINDOW.check(num(&self.window, "Window", Field::Window)?),
+            Field::Window,
+        )? as u8;
         c.compass = if self.dual {
             crate::algo::heading::CompassMode::Dual
         } else {
@@ -101,21 +163,33 @@ impl SettingsForm {
                 c.compensation = crate::algo::heading::Compensation::Fitted(d);
             }
         } else {
-            let a = ranges::COMP_A_DEG.check(num(&self.comp_a_deg, "Compensation A")?)?;
+            let a = check(
+                ranges::COMP_A_DEG.check(num(
+                    &self.comp_a_deg,
+                    "Compass correction",
+                    Field::CompA,
+                )?),
+                Field::CompA,
+            )?;
             c.compensation = crate::algo::heading::Compensation::PaperA(a);
         }
-        let walking = num(&self.cut_walking, "Walking cut point")?;
-        let running = num(&self.cut_running, "Running cut point")?;
+        let walking = num(&self.cut_walking, "Walking cut point", Field::CutWalking)?;
+        let running = num(&self.cut_running, "Running cut point", Field::CutRunning)?;
         let cuts = crate::algo::counts::CutPoints {
             walking: ranges::CUT_POINT
                 .check(walking)
-                .map_err(|e| format!("Walking {e}"))? as u32,
+                .map_err(|e| (Field::CutWalking, format!("Walking {e}")))?
+                as u32,
             running: ranges::CUT_POINT
                 .check(running)
-                .map_err(|e| format!("Running {e}"))? as u32,
+                .map_err(|e| (Field::CutRunning, format!("Running {e}")))?
+                as u32,
         };
         if !cuts.is_valid() {
-            return Err("Cut points: walking must be below running".into());
+            return Err((
+                Field::CutRunning,
+                "Cut points: walking must be below running".into(),
+            ));
         }
         c.cut_points = cuts;
         Ok(c)
@@ -140,8 +214,11 @@ pub fn settings_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &
     ui.horizontal(|ui| {
         if ui.button("Apply").clicked() {
             match form.validate(&base) {
-                Ok(c) => out.push(Command::Apply(c)),
-                Err(e) => form.message = format!("Refused: {e}. Nothing was saved."),
+                Ok(c) => {
+                    form.refusal = None;
+                    out.push(Command::Apply(c));
+                }
+                Err((field, why)) => form.refuse(field, &why, &base),
             }
         }
         if ui.button("Send to wearer").clicked() {
@@ -156,7 +233,7 @@ pub fn settings_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &
     calibration_ui(ui, session, view, out, &base);
     if let Some(form) = &view.form {
         if !form.message.is_empty() {
-            ui.label(RichText::new(&form.message).italics());
+            ui.label(&form.message);
         }
         ui.label(
             RichText::new(format!(
@@ -268,59 +345,85 @@ fn calibration_file_ui(ui: &mut egui::Ui, form: &mut SettingsForm, out: &mut Vec
     });
 }
 
-/// The form's fields.
+/// One labelled field, with its refusal in red beside it.
+fn field(ui: &mut egui::Ui, form: &mut SettingsForm, which: Field, label: &str, hint: &str) {
+    ui.horizontal_wrapped(|ui| {
+        let l = ui.label(label);
+        let refused = form.refusal.as_ref().filter(|(f, _)| *f == which).cloned();
+        let mut edit = egui::TextEdit::singleline(form.text_mut(which))
+            .desired_width(110.0)
+            .hint_text(hint);
+        if refused.is_some() {
+            edit = edit.text_color(Color32::from_rgb(200, 30, 30));
+        }
+        let r = ui.add(edit).labelled_by(l.id);
+        if r.changed() && refused.is_some() {
+            form.refusal = None;
+        }
+        if let Some((_, why)) = refused {
+            ui.label(RichText::new(why).color(Color32::from_rgb(200, 30, 30)));
+        }
+    });
+}
+
+/// The form's fields: what a caregiver sets, then the technical ones under *Advanced*.
 fn form_fields(ui: &mut egui::Ui, form: &mut SettingsForm, out: &mut Vec<Command>) {
-    let field = |ui: &mut egui::Ui, label: &str, value: &mut String, hint: &str| {
-        ui.horizontal(|ui| {
-            let l = ui.label(label);
-            ui.add(
-                egui::TextEdit::singleline(value)
-                    .desired_width(110.0)
-                    .hint_text(hint),
-            )
-            .labelled_by(l.id);
-        });
-    };
-    field(ui, "Name", &mut form.name, "");
+    field(ui, form, Field::Name, "Name", "");
     field(
         ui,
+        form,
+        Field::Stride,
         "Stride (m)",
-        &mut form.stride_m,
         &ranges::STRIDE_M.span(),
     );
     stride_suggestion(ui, form);
     field(
         ui,
-        "Step threshold (g²)",
-        &mut form.threshold_g2,
-        &ranges::THRESHOLD_G2.span(),
-    );
-    field(
-        ui,
-        "Window (samples)",
-        &mut form.window,
-        &ranges::WINDOW.span(),
-    );
-    ui.checkbox(&mut form.dual, "Two compasses");
-    field(
-        ui,
-        "Compensation A (°)",
-        &mut form.comp_a_deg,
-        &format!("{} or fitted", ranges::COMP_A_DEG.span()),
-    );
-    calibration_file_ui(ui, form, out);
-    field(
-        ui,
+        form,
+        Field::CutWalking,
         "Walking from (counts/min)",
-        &mut form.cut_walking,
         "180",
     );
     field(
         ui,
+        form,
+        Field::CutRunning,
         "Running from (counts/min)",
-        &mut form.cut_running,
         "1170",
     );
+    // A refusal in a folded field opens the fold.
+    let advanced = matches!(
+        form.refusal,
+        Some((Field::Threshold | Field::Window | Field::CompA, _))
+    );
+    egui::CollapsingHeader::new("Advanced")
+        .id_salt("advanced settings")
+        .open(advanced.then_some(true))
+        .show(ui, |ui| {
+            field(
+                ui,
+                form,
+                Field::Threshold,
+                "Step threshold (g²)",
+                &ranges::THRESHOLD_G2.span(),
+            );
+            field(
+                ui,
+                form,
+                Field::Window,
+                "Window (samples)",
+                &ranges::WINDOW.span(),
+            );
+            ui.checkbox(&mut form.dual, "Two compasses");
+            field(
+                ui,
+                form,
+                Field::CompA,
+                "Compass correction A (°)",
+                &format!("{} or fitted", ranges::COMP_A_DEG.span()),
+            );
+            calibration_file_ui(ui, form, out);
+        });
 }
 
 /// A stride for the wearer's age and sex (the paper's typical one), to use at a click.

@@ -122,7 +122,8 @@ fn a_new_stride_changes_the_distance_and_a_bad_one_is_refused() {
     h.run_steps(1);
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
     h.get_by_label("Stride (m)").type_text("0.800");
-    h.run_steps(1);
+    // Typing clears the refusal beside the field: the buttons move up a line.
+    h.run_steps(2);
     h.get_by_label("Apply").click();
     h.run_steps(3);
     let after = label_containing(&h, "steps ·");
@@ -259,6 +260,9 @@ fn floor_plan_whole_day_and_a_fitted_calibration() {
         r#"{"coefficients":{"a":0.5,"b":11.0,"c":-2.0,"d":1.0,"e":0.0}}"#,
     )
     .expect("fit");
+    // The calibration is a technical setting: under the Advanced fold.
+    h.get_by_label("Advanced").click();
+    h.run_steps(5);
     h.get_by_label("Calibration file").click();
     h.run_steps(1);
     h.get_by_label("Calibration file")

@@ -108,3 +108,192 @@ fn korean_names_are_drawn_with_a_loaded_font_and_a_letter_no_font_has_is_named()
         .unwrap_or_default();
     assert!(status.contains("𐀀𐀁 walker"), "{status}");
 }
+
+/// Connects the harness to a fresh pseudo-terminal and waits until the link is open.
+fn connect_pty(
+    h: &mut egui_kittest::Harness<'static, pns_station::ui::App>,
+) -> serialport::TTYPort {
+    let (master, slave) = serialport::TTYPort::pair().expect("pty");
+    let path = serialport::SerialPort::name(&slave).expect("name");
+    h.get_by_label("Serial port").click();
+    h.run_steps(1);
+    h.get_by_label("Serial port").type_text(&path);
+    h.run_steps(1);
+    h.get_by_label("Connect").click();
+    h.run_steps(2);
+    let until = std::time::Instant::now() + std::time::Duration::from_secs(5);
+    while !h.state().session.feed.describe().contains("connected to")
+        && std::time::Instant::now() < until
+    {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        h.run_steps(1);
+    }
+    assert!(
+        h.state().session.feed.describe().contains("connected to"),
+        "{}",
+        h.state().session.feed.describe()
+    );
+    drop(slave);
+    master
+}
+
+/// A mistyped log path is named and the live port goes on; a good one asks before live
+/// monitoring stops, and "keep watching" keeps it.
+#[test]
+fn a_bad_log_path_keeps_the_live_port_and_a_good_one_asks_first() {
+    let mut h = harness("keep-live");
+    let _master = connect_pty(&mut h);
+    open_log_at(&mut h, std::path::Path::new("/nonexistent/typo.pnslog"));
+    assert!(
+        matches!(h.state().session.feed, Feed::Serial(_)),
+        "{}",
+        h.state().session.feed.describe()
+    );
+    let said = h
+        .get_by_label_contains("Not opened")
+        .value()
+        .unwrap_or_default();
+    assert!(
+        said.contains("typo.pnslog") && said.contains("Serial port"),
+        "{said}"
+    );
+
+    h.state_mut().view.log_field.clear();
+    open_log_at(&mut h, &root().join("sample-logs/square-walk.pnslog"));
+    assert!(h.query_by_label("Stop live monitoring?").is_some());
+    assert!(matches!(h.state().session.feed, Feed::Serial(_)));
+    h.get_by_label("Keep watching live").click();
+    h.run_steps(2);
+    assert!(matches!(h.state().session.feed, Feed::Serial(_)));
+    assert!(h.query_by_label("Stop live monitoring?").is_none());
+
+    // The demo asks too; yes shows it.
+    h.get_by_label("Demo").click();
+    h.run_steps(2);
+    assert!(matches!(h.state().session.feed, Feed::Serial(_)));
+    h.get_by_label_contains("Stop live and show").click();
+    h.run_steps(2);
+    assert!(
+        matches!(h.state().session.feed, Feed::Demo(_)),
+        "{}",
+        h.state().session.feed.describe()
+    );
+}
+
+/// The settings form is of the wearer selected in the source shown: after a change of
+/// source, not the last source's wearer of the same number.
+#[test]
+fn the_settings_panel_follows_the_selected_wearer() {
+    let mut h = harness("follow");
+    open_log_at(&mut h, &root().join("sample-logs/care-home-day.pnslog.gz"));
+    h.get_by_label("Mrs Kim").click();
+    h.run_steps(3);
+    assert_eq!(h.get_by_label("Name").value().as_deref(), Some("Mrs Kim"));
+    h.get_by_label("Mr Park").click();
+    h.run_steps(3);
+    assert_eq!(h.get_by_label("Name").value().as_deref(), Some("Mr Park"));
+    // Another site: its wearer 2 does not exist, so the form of Mr Park closes; its wearer 1
+    // is not Mrs Kim.
+    h.state_mut().view.log_field.clear();
+    open_log_at(&mut h, &root().join("sample-logs/square-walk.pnslog"));
+    h.run_steps(2);
+    assert!(
+        h.query_by_label("Name").is_none(),
+        "no form of a wearer not here"
+    );
+    h.get_by_label("Test walker").click();
+    h.run_steps(3);
+    assert_eq!(
+        h.get_by_label("Name").value().as_deref(),
+        Some("Test walker")
+    );
+    h.state_mut().view.log_field.clear();
+    open_log_at(&mut h, &root().join("sample-logs/care-home-day.pnslog.gz"));
+    h.run_steps(2);
+    assert_eq!(h.get_by_label("Name").value().as_deref(), Some("Mrs Kim"));
+}
+
+/// A refused value is named in red beside its field, and the field is back to the last good
+/// value; a refusal in a folded technical field opens the fold.
+#[test]
+fn a_refusal_is_beside_its_field_which_is_back_to_its_last_good_value() {
+    let mut h = harness("refusal");
+    open_log_at(&mut h, &root().join("sample-logs/square-walk.pnslog"));
+    h.get_by_label("Test walker").click();
+    h.run_steps(3);
+    let good = h.get_by_label("Stride (m)").value().unwrap_or_default();
+    h.get_by_label("Stride (m)").focus();
+    h.run_steps(1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.get_by_label("Stride (m)").type_text("2.5");
+    h.run_steps(1);
+    h.get_by_label("Apply").click();
+    h.run_steps(2);
+    assert_eq!(h.get_by_label("Stride (m)").value(), Some(good.clone()));
+    let why = h
+        .get_by_label_contains("Refused")
+        .value()
+        .unwrap_or_default();
+    assert!(why.contains("Stride") && why.contains(&good), "{why}");
+    assert!(h.query_by_label("Window (samples)").is_none(), "folded");
+    h.get_by_label("Advanced").click();
+    h.run_steps(2);
+    h.get_by_label("Window (samples)").focus();
+    h.run_steps(1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.get_by_label("Window (samples)").type_text("x");
+    h.run_steps(1);
+    // Fold it again: the refusal opens it.
+    h.get_by_label("Advanced").click();
+    h.run_steps(1);
+    h.get_by_label("Apply").click();
+    h.run_steps(3);
+    assert!(
+        h.query_by_label("Window (samples)").is_some(),
+        "opened by the refusal"
+    );
+    let why = h
+        .get_by_label_contains("Refused")
+        .value()
+        .unwrap_or_default();
+    assert!(why.contains("Window"), "{why}");
+}
+
+/// A port that never opened says why and stops after a short back-off it shows, instead of
+/// "reconnecting…" for ever; the port list does not call a typed name "listed".
+#[test]
+fn a_port_that_does_not_exist_is_named_and_not_retried_for_ever() {
+    let mut h = harness("no-port");
+    h.get_by_label("Serial port").click();
+    h.run_steps(1);
+    h.get_by_label("Serial port").type_text("/dev/ttyNOSUCH9");
+    // The list is drawn before the field: it says so a frame later.
+    h.run_steps(2);
+    assert!(
+        h.query_by_value("not listed").is_some(),
+        "the port list says a typed name is not listed"
+    );
+    h.get_by_label("Connect").click();
+    let mut seen = Vec::new();
+    let until = std::time::Instant::now() + std::time::Duration::from_secs(10);
+    while std::time::Instant::now() < until {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        h.run_steps(1);
+        let now = h.state().session.feed.describe();
+        if seen.last() != Some(&now) {
+            seen.push(now.clone());
+        }
+        if now.contains("stopped") {
+            break;
+        }
+    }
+    let last = seen.last().cloned().unwrap_or_default();
+    assert!(
+        last.contains("stopped") && last.contains("cannot open /dev/ttyNOSUCH9 (no such device)"),
+        "{seen:#?}"
+    );
+    assert!(
+        seen.iter().any(|s| s.contains("trying again in")),
+        "the back-off is shown: {seen:#?}"
+    );
+}

@@ -1,0 +1,190 @@
+//! The bottom bar: the selected wearer's activity bars, and the replay or live bar.
+
+use egui::RichText;
+use egui_plot::{Bar, BarChart, HLine, Plot};
+
+use super::panels::{level_color, wearer_color};
+use super::{Command, Feed, Session, View};
+use crate::algo::counts::Level;
+
+/// Activity bars for the selected wearer, and the replay bar.
+pub fn bottom_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mut Vec<Command>) {
+    replay_bar_ui(ui, session, out);
+    ui.separator();
+    let now = session.feed.now_unix_s();
+    let Some(st) = session.feed.station() else {
+        return;
+    };
+    let Some((k, w)) = view.persisted.selected.and_then(|id| {
+        st.wearers
+            .iter()
+            .enumerate()
+            .find(|(_, (i, _))| **i == id)
+            .map(|(k, (_, w))| (k, w))
+    }) else {
+        ui.label("Select a wearer to see their activity.");
+        return;
+    };
+    let zone = st.zone();
+    let today = zone.day_start(now);
+    let levels = w.minutes_per_level(today, now);
+    let mut whole_day = view.persisted.activity_day;
+    ui.horizontal(|ui| {
+        ui.colored_label(wearer_color(k), RichText::new(&w.config.name).strong());
+        ui.selectable_value(&mut whole_day, false, "Last hour");
+        ui.selectable_value(&mut whole_day, true, "Whole day");
+        ui.label(format!(
+            "counts/min · today: sitting {} min, walking {} min, running {} min",
+            levels[0], levels[1], levels[2]
+        ));
+    });
+    let minute_now = (now / 60.0).floor() as i64;
+    let day_minute = (today / 60.0).floor() as i64;
+    let range = if whole_day {
+        day_minute..=day_minute + 1439
+    } else {
+        minute_now - 60..=minute_now
+    };
+    let bars: Vec<Bar> = w
+        .minutes
+        .range(range)
+        .map(|(m, v)| {
+            let l = w.config.cut_points.level(v.counts);
+            let (x, width) = if whole_day {
+                ((*m - day_minute) as f64 / 60.0, 1.0 / 60.0)
+            } else {
+                ((*m - minute_now) as f64, 0.9)
+            };
+            Bar::new(x, f64::from(v.counts))
+                .width(width)
+                .fill(level_color(l))
+        })
+        .collect();
+    let cuts = w.config.cut_points;
+    let hour_label = format!("hour of the day ({})", zone.abbreviation(now));
+    let (x0, x1, label) = if whole_day {
+        (0.0, 24.0, hour_label.as_str())
+    } else {
+        (-60.0, 0.5, "minutes before now")
+    };
+    Plot::new(if whole_day {
+        "activity-day"
+    } else {
+        "activity-hour"
+    })
+    .height((ui.available_height() - 4.0).clamp(80.0, 400.0))
+    .include_x(x0)
+    .include_x(x1)
+    .include_y(0.0)
+    .include_y(f64::from(cuts.running) * 1.3)
+    .allow_drag(false)
+    .allow_zoom(false)
+    .allow_scroll(false)
+    .show_crosshair(false)
+    .x_axis_label(label)
+    .y_axis_label("counts/min")
+    .show(ui, |p| {
+        p.bar_chart(BarChart::new("counts", bars));
+        p.hline(HLine::new("walking", f64::from(cuts.walking)).color(level_color(Level::Walking)));
+        p.hline(HLine::new("running", f64::from(cuts.running)).color(level_color(Level::Running)));
+    });
+    view.persisted.activity_day = whole_day;
+}
+
+/// For a live source: a slider back through this session and a Live button.
+fn live_bar_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
+    let zone = session.zone();
+    let (start, now) = match &session.feed {
+        Feed::Demo(d) => (d.history.start_unix_s(), session.feed.live_now_unix_s()),
+        Feed::Serial(s) => (s.history.start_unix_s(), session.feed.live_now_unix_s()),
+        _ => return,
+    };
+    let back = session
+        .feed
+        .back()
+        .map(|b| (b.playback.t_s, b.playback.playing));
+    ui.horizontal(|ui| {
+        if ui
+            .add_enabled(back.is_some(), egui::Button::new("Live"))
+            .clicked()
+        {
+            out.push(Command::Live);
+        }
+        if let Some((_, playing)) = back
+            && ui.button(if playing { "Pause" } else { "Play" }).clicked()
+        {
+            out.push(Command::TogglePlay);
+        }
+        ui.label(if back.is_some() {
+            "Looking back; live goes on"
+        } else {
+            "Live"
+        });
+        let tl = ui.label("Time");
+        let mut t = back.map_or(now, |b| b.0);
+        ui.spacing_mut().slider_width = (ui.available_width() - 90.0).max(200.0);
+        let r = ui
+            .add(
+                egui::Slider::new(&mut t, start..=now.max(start + 1.0))
+                    .custom_formatter(|v, _| zone.hms(v)),
+            )
+            .labelled_by(tl.id);
+        if r.changed() {
+            out.push(if t >= now - 0.5 {
+                Command::Live
+            } else {
+                Command::LookBack(t)
+            });
+        }
+    });
+}
+
+fn replay_bar_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
+    let Feed::Log(l) = &session.feed else {
+        live_bar_ui(ui, session, out);
+        return;
+    };
+    let zone = session.zone();
+    let (t0, t1) = l.replay.span_s();
+    let mut t = l.playback.t_s;
+    let playing = l.playback.playing;
+    let speed = l.playback.speed;
+    ui.horizontal(|ui| {
+        if ui.button(if playing { "Pause" } else { "Play" }).clicked() {
+            out.push(Command::TogglePlay);
+        }
+        if ui.button("Step back").clicked() {
+            out.push(Command::StepMinute(false));
+        }
+        if ui.button("Step").clicked() {
+            out.push(Command::StepMinute(true));
+        }
+        let sl = ui.label("Speed");
+        egui::ComboBox::from_id_salt("speed")
+            .selected_text(format!("{speed}×"))
+            .show_ui(ui, |ui| {
+                for s in crate::replay::Playback::SPEEDS {
+                    if ui
+                        .selectable_label((speed - s).abs() < 1e-9, format!("{s}×"))
+                        .clicked()
+                    {
+                        out.push(Command::Speed(s));
+                    }
+                }
+            })
+            .response
+            .labelled_by(sl.id);
+        let tl = ui.label("Time");
+        ui.spacing_mut().slider_width = (ui.available_width() - 90.0).max(200.0);
+        let r = ui
+            .add(
+                egui::Slider::new(&mut t, t0..=t1.max(t0 + 1.0))
+                    .custom_formatter(|v, _| zone.hms(v))
+                    .show_value(true),
+            )
+            .labelled_by(tl.id);
+        if r.changed() {
+            out.push(Command::Seek(t));
+        }
+    });
+}

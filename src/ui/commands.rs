@@ -1,0 +1,173 @@
+//! What the user asks for while the window is drawn, and how it is applied once after.
+
+use std::path::PathBuf;
+
+use super::{App, Feed, SettingsForm, SourceKind};
+use crate::model::WearerConfig;
+use crate::protocol::xbee::ApiMode;
+
+/// Something the user asked for, applied after drawing.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Command {
+    /// Select a wearer.
+    Select(u16),
+    /// Switch to the built-in simulation.
+    OpenDemo,
+    /// Connect to the serial port in the settings.
+    ConnectSerial,
+    /// Open a log.
+    OpenLog(PathBuf),
+    /// Play or pause a replay.
+    TogglePlay,
+    /// Seek a replay to a time (Unix s).
+    Seek(f64),
+    /// A minute forward (`true`) or back in a replay.
+    StepMinute(bool),
+    /// Replay speed up or down.
+    Faster(bool),
+    /// Set the replay speed.
+    Speed(f64),
+    /// New settings for a wearer (validated already): recompute the track.
+    Apply(WearerConfig),
+    /// Send a wearer's settings to the unit.
+    Send(u16),
+    /// Turn a wearer's raw streaming on or off (sends its settings with the flag).
+    Stream(u16, bool),
+    /// Use this step threshold (g²) for a wearer: apply, save and send.
+    UseThreshold(u16, f64),
+    /// Look back to this time (Unix s) while a live source keeps running.
+    LookBack(f64),
+    /// Acknowledge an alert.
+    Acknowledge(crate::model::alerts::AlertKey),
+    /// Acknowledge every alert not yet acknowledged.
+    AcknowledgeAll,
+    /// Show or hide the alert list.
+    ToggleAlerts,
+    /// Write the day report of the day shown.
+    ExportReport,
+    /// Load a compass calibration file into the settings form.
+    LoadCalibration(String),
+    /// List the serial ports again.
+    RefreshPorts,
+    /// Back to the live picture.
+    Live,
+    /// Stop watching the serial port (the demo is shown).
+    Disconnect,
+    /// The answer to "stop watching the port live?": yes switches to the source asked for.
+    ConfirmSwitch(bool),
+    /// Show or hide the station node panel.
+    ToggleNode,
+    /// Ask the station node for its settings.
+    QueryNode,
+    /// Send a confirmed fix to the station node (settings, then `WR`).
+    FixNode(Vec<([u8; 2], Vec<u8>)>),
+    /// Look for the node's baud and API mode.
+    ProbeNode,
+    /// Switch a transparent node at this baud to API mode 2 (confirmed).
+    SwitchNodeToApi(u32),
+    /// Connect again at this baud and API mode.
+    UseLink(u32, ApiMode),
+}
+
+impl App {
+    /// Applies the commands pushed while drawing.
+    pub fn apply(&mut self, wake: &(impl Fn() + Send + Clone + 'static)) {
+        let generation = self.session.generation;
+        for c in std::mem::take(&mut self.commands) {
+            self.apply_one(c, wake);
+        }
+        if self.session.generation != generation {
+            self.view.fit_map = true;
+            self.remember_source();
+        }
+        // What this window saved is no news to its own form.
+        self.settings_seen = self.session.settings.version;
+    }
+
+    fn apply_one(&mut self, c: Command, wake: &(impl Fn() + Send + Clone + 'static)) {
+        let s = &mut self.session;
+        match c {
+            Command::Select(id) => {
+                self.view.persisted.selected = Some(id);
+                self.view.form = s
+                    .feed
+                    .station()
+                    .and_then(|st| st.wearers.get(&id))
+                    .map(|w| SettingsForm::of(&w.config));
+                self.form_generation = s.generation;
+            }
+            Command::OpenDemo => s.open_demo(),
+            Command::ConnectSerial => {
+                if let Some(note) = s.connect_serial(
+                    &self.view.persisted.port_path,
+                    self.view.persisted.baud,
+                    ApiMode::from_ap(self.view.persisted.api_mode).unwrap_or_default(),
+                    wake.clone(),
+                ) {
+                    self.say(note);
+                }
+            }
+            Command::OpenLog(p) => s.open_log(&p),
+            Command::TogglePlay => s.toggle_play(),
+            Command::LookBack(t) => s.look_back(t),
+            Command::Live => s.live(),
+            Command::Seek(t) => s.seek(t),
+            Command::StepMinute(forward) => s.step_minute(forward),
+            Command::Faster(up) => s.faster(up),
+            Command::Speed(v) => s.set_speed(v),
+            Command::Apply(c) => {
+                let msg = s.apply_settings(c);
+                self.say(msg);
+            }
+            Command::Send(id) => {
+                let msg = s.send_settings(id);
+                self.say(msg);
+            }
+            Command::Stream(id, on) => {
+                let msg = s.stream(id, on);
+                self.say(msg);
+            }
+            Command::UseThreshold(id, th) => {
+                if let Some(msg) = s.use_threshold(id, th) {
+                    if let Some(f) = &mut self.view.form {
+                        f.threshold_g2 = format!("{th:.2}");
+                    }
+                    self.say(msg);
+                }
+            }
+            Command::LoadCalibration(file) => self.load_calibration(&file),
+            Command::RefreshPorts => self.ports_listed_at = None,
+            Command::Acknowledge(key) => s.acknowledge(key),
+            Command::AcknowledgeAll => s.acknowledge_all(),
+            Command::ToggleAlerts => self.view.show_alerts = !self.view.show_alerts,
+            Command::ToggleNode => self.view.show_node = !self.view.show_node,
+            Command::ProbeNode => s.node_message = s.probe_node(),
+            Command::SwitchNodeToApi(baud) => s.node_message = s.switch_node_to_api(baud),
+            Command::UseLink(baud, mode) => {
+                self.view.persisted.baud = baud;
+                self.view.persisted.api_mode = mode.ap();
+                self.commands.push(Command::ConnectSerial);
+            }
+            Command::QueryNode => s.node_message = s.query_node(),
+            Command::FixNode(commands) => s.node_message = s.fix_node(&commands),
+            Command::ExportReport => s.export_report(),
+            Command::Disconnect => s.disconnect(),
+            Command::ConfirmSwitch(yes) => s.confirm_switch(yes),
+        }
+    }
+
+    /// What is remembered for the next start is the source shown (a refused switch, or one
+    /// still waiting for a yes, changes nothing).
+    fn remember_source(&mut self) {
+        let p = &mut self.view.persisted;
+        match &self.session.feed {
+            Feed::Demo(_) => p.source = SourceKind::Demo,
+            Feed::Serial(_) => p.source = SourceKind::Serial,
+            Feed::Log(l) => {
+                p.source = SourceKind::Log;
+                p.log_path = l.path.display().to_string();
+            }
+            Feed::None(_) => {}
+        }
+    }
+}
