@@ -234,9 +234,14 @@ pub struct Log {
     pub playback: Playback,
     /// The file.
     pub path: PathBuf,
-    /// Acknowledgements from the journal beside the log (and made while replaying): when, and
-    /// which alert. Applied as the replay passes their time.
+    /// Acknowledgements from the journal beside the log, made live that day: when, and which
+    /// alert. Applied as the replay passes their time (at 12:11 an alert acknowledged at 12:20
+    /// was waiting).
     pub acks: Vec<(f64, crate::model::alerts::AlertKey)>,
+    /// Acknowledgements made while replaying (now, or in an earlier replay of this log): facts
+    /// of the review, kept whatever the playhead (a seek back does not make them wait again).
+    /// The time is the playhead's when it was made.
+    pub reviewed: Vec<(f64, crate::model::alerts::AlertKey)>,
     /// The true tracks from the truth file beside the log (a simulated or recorded walk),
     /// if any.
     pub truth: Option<std::sync::Arc<TrueTracks>>,
@@ -291,6 +296,7 @@ impl Log {
             playback: Playback::new(t0),
             path: path.to_owned(),
             acks: crate::record::journal::acknowledgements(&journal),
+            reviewed: Vec::new(),
             truth: crate::sim::truth::Truth::beside(path)
                 .map(|t| std::sync::Arc::new(TrueTracks::of(&t))),
             journal: None,
@@ -311,13 +317,14 @@ impl Log {
         );
         let path = dir.join(name);
         let earlier = crate::record::journal::read(&path);
-        self.acks
+        self.reviewed
             .extend(crate::record::journal::acknowledgements(&earlier));
         self.journal = Some(path);
         self.apply_acks();
     }
 
-    /// Marks the alerts acknowledged by the time the replay has reached.
+    /// Marks the alerts acknowledged live by the time the replay has reached, and those
+    /// acknowledged in review whenever they were.
     pub fn apply_acks(&mut self) {
         let at = self.replay.position_s().max(self.playback.t_s);
         let alerts = &mut self.replay.station_mut().alerts;
@@ -326,13 +333,16 @@ impl Log {
                 alerts.acknowledge(key, t);
             }
         }
+        for &(t, key) in &self.reviewed {
+            alerts.acknowledge(key, t);
+        }
     }
 
     /// Acknowledges an alert at the replay's time, and writes it to the journal beside the log
     /// (so the next replay shows it).
     pub fn acknowledge(&mut self, key: crate::model::alerts::AlertKey) -> Result<(), String> {
         let t = self.playback.t_s;
-        self.acks.push((t, key));
+        self.reviewed.push((t, key));
         self.apply_acks();
         let alert = self
             .replay

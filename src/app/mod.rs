@@ -386,6 +386,7 @@ impl Session {
                     replay,
                     path: "this session".into(),
                     acks: Vec::new(),
+                    reviewed: Vec::new(),
                     truth: None,
                     journal: None,
                 }));

@@ -78,51 +78,69 @@ pub fn alerts_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
         ui.label("No source.");
         return;
     };
-    let zone = st.zone();
     if st.alerts.list.is_empty() {
         ui.label("No alerts.");
         return;
     }
     egui::ScrollArea::vertical().show(ui, |ui| {
         for a in st.alerts.list.iter().rev() {
-            egui::Frame::group(ui.style()).show(ui, |ui| {
-                ui.horizontal_wrapped(|ui| {
-                    let color = if a.kind.urgent() {
-                        Color32::from_rgb(200, 30, 30)
-                    } else {
-                        Color32::from_rgb(200, 120, 0)
-                    };
-                    ui.label(RichText::new(zone.hms(a.raised_s)).monospace());
-                    ui.label(
-                        RichText::new(a.kind.label())
-                            .strong()
-                            .color(Color32::WHITE)
-                            .background_color(if a.active() { color } else { Color32::GRAY }),
-                    );
-                    ui.strong(st.name_of(a.subject));
-                });
-                ui.label(&a.detail);
-                ui.horizontal(|ui| {
-                    ui.label(a.cleared_s.map_or_else(
-                        || "ongoing".to_owned(),
-                        |c| format!("over at {}", zone.hms(c)),
-                    ));
-                    if let Some(t) = a.acked_s {
-                        ui.label(format!("acknowledged {}", zone.hms(t)));
-                    } else {
-                        let name =
-                            format!("Acknowledge {} {}", st.name_of(a.subject), a.kind.label());
-                        if ui
-                            .add(egui::Button::new("Acknowledge"))
-                            .on_hover_text(&name)
-                            .clicked()
-                        {
-                            out.push(Command::Acknowledge(a.key()));
-                        }
-                    }
-                });
-            });
+            alert_card(ui, st, a, out);
         }
+    });
+}
+
+/// One alert: open ones in colour with an *Acknowledge* button; acknowledged ones faded,
+/// with a tick and when; over ones with a grey badge.
+fn alert_card(
+    ui: &mut egui::Ui,
+    st: &crate::model::Station,
+    a: &crate::model::alerts::Alert,
+    out: &mut Vec<Command>,
+) {
+    let zone = st.zone();
+    egui::Frame::group(ui.style()).show(ui, |ui| {
+        ui.set_width(ui.available_width());
+        if a.acked_s.is_some() {
+            ui.set_opacity(0.6);
+        }
+        ui.horizontal_wrapped(|ui| {
+            let color = if a.kind.urgent() {
+                Color32::from_rgb(200, 30, 30)
+            } else {
+                Color32::from_rgb(200, 120, 0)
+            };
+            let open = a.active() && a.acked_s.is_none();
+            ui.label(RichText::new(zone.hms(a.raised_s)).monospace());
+            ui.label(
+                RichText::new(a.kind.label())
+                    .strong()
+                    .color(Color32::WHITE)
+                    .background_color(if open { color } else { Color32::GRAY }),
+            );
+            ui.strong(st.name_of(a.subject));
+        });
+        ui.label(&a.detail);
+        ui.horizontal(|ui| {
+            ui.label(a.cleared_s.map_or_else(
+                || "ongoing".to_owned(),
+                |c| format!("over at {}", zone.hms(c)),
+            ));
+            if let Some(t) = a.acked_s {
+                ui.label(
+                    RichText::new(format!("✔ acknowledged {}", zone.hms(t)))
+                        .color(Color32::from_rgb(0x2e, 0xa0, 0x43)),
+                );
+            } else {
+                let name = format!("Acknowledge {} {}", st.name_of(a.subject), a.kind.label());
+                if ui
+                    .add(egui::Button::new("Acknowledge"))
+                    .on_hover_text(&name)
+                    .clicked()
+                {
+                    out.push(Command::Acknowledge(a.key()));
+                }
+            }
+        });
     });
 }
 

@@ -4,7 +4,7 @@
 use egui_kittest::kittest::Queryable as _;
 use pns_station::app::Feed;
 
-use crate::gui::{clock, fresh_dir, harness, open_log_at, root};
+use crate::gui::{badge, clock, fresh_dir, harness, open_log_at, root};
 
 /// A copy of a sample log with the scenario it was made from beside it as `LOG.site.ron`,
 /// changed by `edit`.
@@ -296,4 +296,58 @@ fn a_port_that_does_not_exist_is_named_and_not_retried_for_ever() {
         seen.iter().any(|s| s.contains("trying again in")),
         "the back-off is shown: {seen:#?}"
     );
+}
+
+/// Acknowledgements made in a replay are facts of the review: a seek back does not make the
+/// alerts wait again, and an acknowledged alert looks acknowledged.
+#[test]
+fn an_acknowledgement_survives_a_seek_back() {
+    let dir = fresh_dir("ack-seek-log");
+    let sc =
+        pns_station::sim::scenario::Scenario::load(&root().join("assets/scenarios/alerts-day.ron"))
+            .expect("scenario");
+    let (log, _) = pns_station::cli::simulate::simulate_to_log(sc);
+    let path = dir.join("alerts-day.pnslog");
+    std::fs::write(&path, log).expect("write");
+    let mut h = harness("ack-seek");
+    open_log_at(&mut h, &path);
+    h.state_mut().session.seek(f64::INFINITY);
+    h.run_steps(3);
+    assert!(badge(&h).contains("5 waiting"), "{}", badge(&h));
+    h.get_by_label_contains("Alerts:").click();
+    h.run_steps(3);
+    h.get_by_label("Acknowledge all").click();
+    h.run_steps(3);
+    assert!(badge(&h).contains("none waiting"), "{}", badge(&h));
+    assert_eq!(h.get_all_by_label_contains("✔ acknowledged").count(), 5);
+    // Back to just after the fourth alert's time (an alert may be raised later than the time it
+    // names, when what it says has lasted long enough): fewer alerts, all still acknowledged.
+    let mut raised: Vec<f64> = h
+        .state()
+        .session
+        .feed
+        .live_station()
+        .expect("station")
+        .alerts
+        .list
+        .iter()
+        .map(|a| a.raised_s)
+        .collect();
+    assert_eq!(raised.len(), 5);
+    raised.sort_by(f64::total_cmp);
+    h.state_mut().session.seek(raised[3] + 1.0);
+    h.run_steps(3);
+    let shown = h
+        .state()
+        .session
+        .feed
+        .live_station()
+        .expect("station")
+        .alerts
+        .list
+        .len();
+    assert!((1..5).contains(&shown), "{shown} alerts back then");
+    assert!(badge(&h).contains("none waiting"), "{}", badge(&h));
+    assert_eq!(h.get_all_by_label_contains("✔ acknowledged").count(), shown);
+    assert_eq!(h.query_all_by_label("Acknowledge").count(), 0);
 }
