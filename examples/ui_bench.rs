@@ -53,14 +53,7 @@ fn main() {
     let (scenario, cache, bytes) = common::twenty_wearer_log();
     let replay = Replay::from_bytes(bytes, station_for(&scenario)).expect("log");
     let (t0, t1) = replay.span_s();
-    let mut log = Log {
-        replay,
-        playback: pns_station::replay::Playback::new(t0),
-        path: cache.clone(),
-        acks: Vec::new(),
-        truth: None,
-        journal: None,
-    };
+    let mut log = Log::of_replay(replay, cache.clone());
     log.seek(t1);
     let persisted = Persisted {
         track_minutes: 0,

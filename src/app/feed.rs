@@ -2,7 +2,8 @@
 //! replay are one type to the rest of the program: each gives a [`Station`] as of its time.
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+
+pub use super::log::{Log, TrueTracks};
 
 pub use super::serial::{LinkNote, Serial};
 use crate::algo::track::Position;
@@ -10,7 +11,7 @@ use crate::model::Station;
 use crate::model::site::station_for;
 use crate::protocol::Decoder;
 use crate::protocol::xbee::{ApiMode, Frame};
-use crate::replay::{Playback, Replay};
+use crate::replay::Replay;
 use crate::sim::network::Simulation;
 use crate::sim::scenario::Scenario;
 
@@ -223,169 +224,6 @@ impl Demo {
     #[must_use]
     pub fn decoder(&self) -> &Decoder {
         &self.decoder
-    }
-}
-
-/// A log being replayed.
-pub struct Log {
-    /// The replay.
-    pub replay: Replay,
-    /// Its clock.
-    pub playback: Playback,
-    /// The file.
-    pub path: PathBuf,
-    /// Acknowledgements from the journal beside the log, made live that day: when, and which
-    /// alert. Applied as the replay passes their time (at 12:11 an alert acknowledged at 12:20
-    /// was waiting).
-    pub acks: Vec<(f64, crate::model::alerts::AlertKey)>,
-    /// Acknowledgements made while replaying (now, or in an earlier replay of this log): facts
-    /// of the review, kept whatever the playhead (a seek back does not make them wait again).
-    /// The time is the playhead's when it was made.
-    pub reviewed: Vec<(f64, crate::model::alerts::AlertKey)>,
-    /// The true tracks from the truth file beside the log (a simulated or recorded walk),
-    /// if any.
-    pub truth: Option<std::sync::Arc<TrueTracks>>,
-    /// Where acknowledgements made while replaying are journaled: a file of the user's own,
-    /// named by the log's identity ([`Self::journal_in`]), never beside a log the user did
-    /// not ask to write to. `None`: not saved.
-    pub journal: Option<PathBuf>,
-}
-
-/// Each wearer's true track, (Unix s, east, north) in time order, grouped once when a log
-/// opens (the map draws a time window of it every frame).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct TrueTracks(pub BTreeMap<u16, Vec<(f64, f64, f64)>>);
-
-impl TrueTracks {
-    /// The tracks of a truth file.
-    #[must_use]
-    pub fn of(truth: &crate::sim::truth::Truth) -> Self {
-        let t0 = truth.start_unix_s as f64;
-        let mut by: BTreeMap<u16, Vec<(f64, f64, f64)>> = BTreeMap::new();
-        for p in &truth.track {
-            by.entry(p.wearer)
-                .or_default()
-                .push((t0 + p.t_s, p.east_m, p.north_m));
-        }
-        for v in by.values_mut() {
-            v.sort_by(|a, b| a.0.total_cmp(&b.0));
-        }
-        Self(by)
-    }
-
-    /// A wearer's true track from `since` to `until` (Unix s).
-    #[must_use]
-    pub fn between(&self, wearer: u16, since: f64, until: f64) -> &[(f64, f64, f64)] {
-        let Some(v) = self.0.get(&wearer) else {
-            return &[];
-        };
-        let a = v.partition_point(|p| p.0 < since);
-        let b = v.partition_point(|p| p.0 <= until);
-        &v[a..b.max(a)]
-    }
-}
-
-impl Log {
-    /// Opens a log, with its site if it names one.
-    pub fn open(path: &Path) -> anyhow::Result<Self> {
-        let replay = crate::app::open::open_log_keeping_end(path, None)?;
-        let (t0, _) = replay.span_s();
-        let journal = crate::record::journal::read_beside(path);
-        let mut log = Self {
-            replay,
-            playback: Playback::new(t0),
-            path: path.to_owned(),
-            acks: crate::record::journal::acknowledgements(&journal),
-            reviewed: Vec::new(),
-            truth: crate::sim::truth::Truth::beside(path)
-                .map(|t| std::sync::Arc::new(TrueTracks::of(&t))),
-            journal: None,
-        };
-        log.apply_acks();
-        Ok(log)
-    }
-
-    /// Journals this log's acknowledgements in `dir` (the user's folder of replay journals),
-    /// in a file named by the log's identity (its start and source), and takes in those
-    /// made before.
-    pub fn journal_in(&mut self, dir: &Path) {
-        let h = &self.replay.header;
-        let name = format!(
-            "replay-{}-{:08x}.jsonl",
-            h.start_unix_us,
-            crate::protocol::pns::crc32(h.source.as_bytes())
-        );
-        let path = dir.join(name);
-        let earlier = crate::record::journal::read(&path);
-        self.reviewed
-            .extend(crate::record::journal::acknowledgements(&earlier));
-        self.journal = Some(path);
-        self.apply_acks();
-    }
-
-    /// Marks the alerts acknowledged live by the time the replay has reached, and those
-    /// acknowledged in review whenever they were.
-    pub fn apply_acks(&mut self) {
-        let at = self.replay.position_s().max(self.playback.t_s);
-        let alerts = &mut self.replay.station_mut().alerts;
-        for &(t, key) in &self.acks {
-            if t <= at {
-                alerts.acknowledge(key, t);
-            }
-        }
-        for &(t, key) in &self.reviewed {
-            alerts.acknowledge(key, t);
-        }
-    }
-
-    /// Acknowledges an alert at the replay's time, and writes it to the journal beside the log
-    /// (so the next replay shows it).
-    pub fn acknowledge(&mut self, key: crate::model::alerts::AlertKey) -> Result<(), String> {
-        let t = self.playback.t_s;
-        self.reviewed.push((t, key));
-        self.apply_acks();
-        let alert = self
-            .replay
-            .station()
-            .alerts
-            .list
-            .iter()
-            .find(|a| a.key() == key)
-            .cloned()
-            .ok_or("no such alert")?;
-        let Some(journal) = &self.journal else {
-            return Err("acknowledged, but not saved (no journal for this replay)".into());
-        };
-        crate::record::journal::Journal::open_file(journal)
-            .and_then(|mut j| {
-                j.append(&crate::record::journal::JournalEntry::of(
-                    &alert,
-                    crate::record::journal::JournalEvent::Acknowledged,
-                    t,
-                ))
-            })
-            .map_err(|e| format!("acknowledged, but not saved: {e}"))
-    }
-
-    /// Advances the clock by real time and applies the log up to it.
-    pub fn tick(&mut self, real_dt_s: f64) {
-        let (t0, t1) = self.replay.span_s();
-        let t = self.playback.tick(real_dt_s).clamp(t0, t1);
-        self.playback.t_s = t;
-        if t >= t1 {
-            self.playback.playing = false;
-        }
-        self.replay.advance_to(t);
-        self.apply_acks();
-    }
-
-    /// Moves to a time.
-    pub fn seek(&mut self, t_s: f64) {
-        let (t0, t1) = self.replay.span_s();
-        let t = t_s.clamp(t0, t1);
-        self.playback.t_s = t;
-        self.replay.seek(t);
-        self.apply_acks();
     }
 }
 

@@ -5,6 +5,7 @@
 
 mod alerts;
 pub mod feed;
+mod log;
 mod node;
 pub(crate) mod open;
 mod serial;
@@ -381,15 +382,7 @@ impl Session {
             // A fresh snapshot when looking past the one held.
             let stale = back.as_ref().is_none_or(|b| t > b.replay.span_s().1);
             if stale && let Some(replay) = history.replay() {
-                *back = Some(Box::new(Log {
-                    playback: crate::replay::Playback::new(t),
-                    replay,
-                    path: "this session".into(),
-                    acks: Vec::new(),
-                    reviewed: Vec::new(),
-                    truth: None,
-                    journal: None,
-                }));
+                *back = Some(Box::new(Log::of_replay(replay, "this session".into())));
             }
             if let Some(b) = back {
                 b.seek(t);
@@ -405,22 +398,44 @@ impl Session {
         }
     }
 
-    /// Writes the day report of the day shown.
-    pub fn export_report(&mut self) {
-        let Some(st) = self.feed.station() else {
-            self.report_message = "No source to report on.".into();
-            return;
+    /// Writes the day report of the day shown into `dir` (remembered as the report folder):
+    /// from a replay, the whole local day the log holds, whatever the playhead; from a live
+    /// source, the day until now. Returns the files written; [`Self::report_message`] says
+    /// what happened.
+    pub fn export_report(&mut self, dir: &std::path::Path) -> Vec<PathBuf> {
+        let now = self.feed.now_unix_s();
+        let report = match &mut self.feed {
+            Feed::Log(l) => {
+                let (t0, t1) = l.replay.span_s();
+                crate::report::DayReport::of(&l.day_station(now), now).covering(t0, t1)
+            }
+            feed => {
+                let from = feed
+                    .history_and_back()
+                    .map_or(now, |(h, _)| h.start_unix_s());
+                let Some(st) = feed.live_station() else {
+                    self.report_message = "No source to report on.".into();
+                    return Vec::new();
+                };
+                crate::report::DayReport::of(st, now).covering(from, now)
+            }
         };
-        let report = crate::report::DayReport::of(st, self.feed.now_unix_s());
-        self.report_message = match report.write(&self.report_dir) {
-            Ok(files) => format!(
-                "Day report {} written to {} ({} files)",
-                report.date(),
-                self.report_dir.display(),
-                files.len()
-            ),
-            Err(e) => format!("Day report not written: {e}"),
-        };
+        dir.clone_into(&mut self.report_dir);
+        match report.write(dir) {
+            Ok(files) => {
+                self.report_message = format!(
+                    "Day report {} written to {} ({} files)",
+                    report.date(),
+                    dir.display(),
+                    files.len()
+                );
+                files
+            }
+            Err(e) => {
+                self.report_message = format!("Day report not written into {}: {e}", dir.display());
+                Vec::new()
+            }
+        }
     }
 
     /// Applies new settings to a wearer and saves them; the word on it.

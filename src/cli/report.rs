@@ -75,14 +75,12 @@ pub fn parse_day(s: &str, zone: &crate::days::Zone) -> anyhow::Result<f64> {
         .map_err(|e| anyhow::anyhow!("--day {s:?}: expected YYYY-MM-DD ({e})"))
 }
 
-/// `report`.
-pub fn run(
-    logs: &[PathBuf],
-    day: Option<&str>,
-    out: &Path,
-    site: Option<&Path>,
-) -> anyhow::Result<()> {
-    anyhow::ensure!(!logs.is_empty(), "give at least one log");
+/// A log read for the report: the wall-clock time of its first record (µs), its source, its
+/// path and its bytes.
+type LogRead = (i64, String, PathBuf, Vec<u8>);
+
+/// Reads every log, ordered by the time of its first record.
+fn read_logs(logs: &[PathBuf]) -> anyhow::Result<Vec<LogRead>> {
     // Read every log first: order them by start time, and know the total for the progress bar.
     let mut files = Vec::new();
     for p in logs {
@@ -107,6 +105,18 @@ pub fn run(
         ));
     }
     files.sort_by_key(|f| f.0);
+    Ok(files)
+}
+
+/// `report`.
+pub fn run(
+    logs: &[PathBuf],
+    day: Option<&str>,
+    out: &Path,
+    site: Option<&Path>,
+) -> anyhow::Result<()> {
+    anyhow::ensure!(!logs.is_empty(), "give at least one log");
+    let files = read_logs(logs)?;
     let scenario = match site {
         Some(p) => Some(Scenario::load(p)?),
         None => crate::app::scenario_of(&files[0].1).and_then(|p| Scenario::load(&p).ok()),
@@ -134,7 +144,8 @@ pub fn run(
         Some(d) => parse_day(d, station.zone())?,
         None => files[0].0 as f64 / 1e6,
     };
-    let report = DayReport::of(&station, day_start);
+    let report =
+        DayReport::of(&station, day_start).covering(files[0].0 as f64 / 1e6, station.now_s);
     let written = report
         .write(out)
         .with_context(|| format!("cannot write the report to {}", out.display()))?;

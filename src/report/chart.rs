@@ -1,6 +1,6 @@
 //! The day at a glance, as a PNG: a row per wearer with the day's counts/min as bars, one
 //! pixel per minute, coloured by activity level (the GUI's colours), on a square-root scale so
-//! that sitting (≈50) shows as well as running (≈2100); minutes never received are shaded;
+//! that sitting (≈50) shows as well as running (≈2100); minutes never received are shaded pink, minutes the source does not cover hatched grey;
 //! alerts are red marks over the time they lasted; each row says the day's figures in words.
 
 use ab_glyph::{Font as _, FontRef, PxScale, ScaleFont as _, point};
@@ -26,6 +26,8 @@ const BG: Rgb<u8> = Rgb([255, 255, 255]);
 const INK: Rgb<u8> = Rgb([30, 30, 30]);
 const GRID: Rgb<u8> = Rgb([225, 225, 225]);
 const NO_DATA: Rgb<u8> = Rgb([250, 228, 228]);
+/// Minutes the source does not cover (before the log starts, after it ends, not yet come).
+const NOT_RECORDED: Rgb<u8> = Rgb([236, 236, 236]);
 const ALERT: Rgb<u8> = Rgb([210, 30, 30]);
 
 fn level_rgb(l: Level) -> Rgb<u8> {
@@ -184,6 +186,7 @@ fn legend(c: &mut Canvas<'_>, x: f32, y: f32) {
         ("walking", level_rgb(Level::Walking)),
         ("running", level_rgb(Level::Running)),
         ("nothing received", NO_DATA),
+        ("not recorded", NOT_RECORDED),
         ("alert", ALERT),
     ] {
         c.rect(x as u32, (y - 11.0) as u32, 14, 12, color);
@@ -231,6 +234,12 @@ fn row(canvas: &mut Canvas<'_>, report: &DayReport, w: &WearerDay, row_y: u32) {
     for (m, minute) in w.by_minute.iter().enumerate() {
         let col = LEFT + m as u32;
         match minute {
+            None if !report.recorded(report.day_start_s + m as f64 * 60.0) => {
+                // Hatched: every other pixel, so it reads as "no record", not as a colour.
+                for y in (top..base).step_by(2) {
+                    canvas.rect(col, y + (m as u32 % 2), 1, 1, NOT_RECORDED);
+                }
+            }
             None => canvas.rect(col, top, 1, BARS, NO_DATA),
             Some(r) => {
                 let f = (f64::from(r.counts) / FULL_SCALE).clamp(0.0, 1.0).sqrt();

@@ -70,6 +70,10 @@ pub struct DayReport {
     pub wearers: Vec<WearerDay>,
     /// Alerts raised that day (about wearers and beacons), with the name of whom they concern.
     pub alerts: Vec<(String, Alert)>,
+    /// The part of the day the source covers, Unix s (a log from its first record to its
+    /// last; a live day until now): a minute outside it was not recorded, which is not the
+    /// same as nothing received from a wearer while the station listened.
+    pub covered_s: (f64, f64),
 }
 
 impl DayReport {
@@ -132,7 +136,22 @@ impl DayReport {
             zone,
             wearers,
             alerts,
+            covered_s: (day_start_s, st.now_s.clamp(day_start_s, end)),
         }
+    }
+
+    /// The same report, saying the source covers `from`..`to` (Unix s) of the day.
+    #[must_use]
+    pub fn covering(mut self, from: f64, to: f64) -> Self {
+        let (a, b) = (self.day_start_s, self.day_end_s);
+        self.covered_s = (from.clamp(a, b), to.clamp(a, b).max(from.clamp(a, b)));
+        self
+    }
+
+    /// Whether the minute starting at `t_s` lies in what the source covers.
+    #[must_use]
+    pub fn recorded(&self, t_s: f64) -> bool {
+        t_s + 60.0 > self.covered_s.0 && t_s < self.covered_s.1
     }
 
     /// The day, "2026-03-02".
@@ -187,7 +206,7 @@ impl DayReport {
 
     /// One row per minute of the day: the local time (with its offset from UTC, so the hour
     /// the clocks go back is not ambiguous), then each wearer's counts, steps and level
-    /// (empty where nothing was received).
+    /// (empty where nothing was received, or the source does not cover the minute).
     #[must_use]
     pub fn minutes_csv(&self) -> String {
         let mut out = String::from("time");

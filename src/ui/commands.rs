@@ -43,8 +43,12 @@ pub enum Command {
     AcknowledgeAll,
     /// Show or hide the alert list.
     ToggleAlerts,
-    /// Write the day report of the day shown.
-    ExportReport,
+    /// Open the *Export day report* dialog.
+    ShowExport,
+    /// Write the day report of the day shown into this folder.
+    ExportReport(PathBuf),
+    /// Open this folder in the desktop's file manager.
+    OpenFolder(PathBuf),
     /// Load a compass calibration file into the settings form.
     LoadCalibration(String),
     /// List the serial ports again.
@@ -150,9 +154,42 @@ impl App {
             }
             Command::QueryNode => s.node_message = s.query_node(),
             Command::FixNode(commands) => s.node_message = s.fix_node(&commands),
-            Command::ExportReport => s.export_report(),
+            c @ (Command::ShowExport | Command::ExportReport(_) | Command::OpenFolder(_)) => {
+                self.apply_export(c);
+            }
             Command::Disconnect => s.disconnect(),
             Command::ConfirmSwitch(yes) => s.confirm_switch(yes),
+        }
+    }
+
+    /// The *Export day report* dialog's commands.
+    fn apply_export(&mut self, c: Command) {
+        match c {
+            Command::ShowExport => {
+                self.view.export = Some(super::export::ExportDialog {
+                    folder: self.session.report_dir.display().to_string(),
+                    ..Default::default()
+                });
+                self.session.report_message.clear();
+            }
+            Command::ExportReport(dir) => {
+                let written = self.session.export_report(&dir);
+                if !written.is_empty() {
+                    self.view.persisted.report_dir = dir.display().to_string();
+                }
+                if let Some(d) = &mut self.view.export {
+                    d.written = written;
+                }
+            }
+            Command::OpenFolder(dir) => match super::export::open_folder(&dir) {
+                Ok(child) => self.notifiers.push(child),
+                Err(why) => {
+                    if let Some(d) = &mut self.view.export {
+                        d.open_message = why;
+                    }
+                }
+            },
+            _ => {}
         }
     }
 

@@ -4,6 +4,7 @@
 
 mod bar;
 mod commands;
+mod export;
 mod map;
 mod node;
 mod panels;
@@ -57,6 +58,8 @@ pub struct Persisted {
     pub activity_day: bool,
     /// Draw the true path, when a truth file sits beside the log.
     pub show_truth: bool,
+    /// The folder day reports were last exported into (empty: the default).
+    pub report_dir: String,
 }
 
 impl Default for Persisted {
@@ -73,6 +76,7 @@ impl Default for Persisted {
             follow: false,
             activity_day: false,
             show_truth: true,
+            report_dir: String::new(),
         }
     }
 }
@@ -99,6 +103,8 @@ pub struct View {
     pub node_confirm: Option<usize>,
     /// The serial ports offered (refreshed on a timer and on request, never each frame).
     pub ports: Vec<String>,
+    /// The *Export day report* dialog, when open.
+    pub export: Option<export::ExportDialog>,
 }
 
 /// The application: a [`Session`] and the [`View`] of it.
@@ -178,6 +184,7 @@ impl App {
                 show_node: false,
                 node_confirm: None,
                 ports: Vec::new(),
+                export: None,
             },
             commands: Vec::new(),
             last_time: None,
@@ -371,6 +378,7 @@ impl App {
         }
         egui::CentralPanel::default().show(ui, |ui| map::map_ui(ui, &self.session, &mut self.view));
         source::switch_question(ui.ctx(), &self.session, &mut self.commands);
+        export::export_ui(ui.ctx(), &self.session, &mut self.view, &mut self.commands);
         let ctx = ui.ctx().clone();
         let wake = move || ctx.request_repaint();
         self.apply(&wake);
@@ -463,7 +471,9 @@ pub fn run(start: Start) -> anyhow::Result<()> {
             let settings = crate::config::config_dir().join("wearers.ron");
             let mut app = App::new(persisted, feed, settings);
             app.notify = true;
-            if let Some(home) = std::env::var_os("HOME") {
+            if !app.view.persisted.report_dir.is_empty() {
+                app.session.report_dir = PathBuf::from(&app.view.persisted.report_dir);
+            } else if let Some(home) = std::env::var_os("HOME") {
                 app.session.report_dir = PathBuf::from(home).join("pns-station-reports");
             }
             if let Some((path, baud, mode)) = &start.port {

@@ -38,10 +38,7 @@ pub fn source_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mu
             .on_hover_text("CSV files and a PNG chart of the day shown")
             .clicked()
         {
-            out.push(Command::ExportReport);
-        }
-        if !session.report_message.is_empty() {
-            ui.label(&session.report_message);
+            out.push(Command::ShowExport);
         }
     });
     status_ui(ui, session);

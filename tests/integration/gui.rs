@@ -396,6 +396,8 @@ fn export_day_report_writes_the_days_files() {
     }
     h.run_steps(2);
     h.get_by_label("Export day report…").click();
+    h.run_steps(6);
+    h.get_by_label("Export").click();
     h.run_steps(2);
     let dir = h.state().session.report_dir.clone();
     assert!(

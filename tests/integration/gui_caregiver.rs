@@ -351,3 +351,49 @@ fn an_acknowledgement_survives_a_seek_back() {
     assert_eq!(h.get_all_by_label_contains("✔ acknowledged").count(), shown);
     assert_eq!(h.query_all_by_label("Acknowledge").count(), 0);
 }
+
+/// The day report from a replay covers the whole day the log holds, wherever the playhead
+/// is; the dialog takes a folder, lists the files and can open the folder.
+#[test]
+fn the_day_report_covers_the_whole_log_from_any_playhead() {
+    let export = |h: &mut egui_kittest::Harness<'static, pns_station::ui::App>,
+                  dir: &std::path::Path| {
+        h.get_by_label("Export day report…").click();
+        // A window shows a few frames after it is asked for (sized, then faded in).
+        h.run_steps(6);
+        h.get_by_label("Folder").focus();
+        h.run_steps(1);
+        h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+        h.get_by_label("Folder")
+            .type_text(dir.to_str().expect("utf-8"));
+        h.run_steps(2);
+        h.get_by_label("Export").click();
+        h.run_steps(2);
+        std::fs::read_to_string(dir.join("report-2026-03-02-wearers.csv")).expect("wearers.csv")
+    };
+    let mut h = harness("report-any");
+    open_log_at(&mut h, &root().join("sample-logs/square-walk.pnslog"));
+    // At the start (nothing applied yet) and at the end: the same report.
+    let early = export(&mut h, &fresh_dir("report-early"));
+    assert!(early.contains("Test walker,112,"), "{early}");
+    assert!(h.query_by_label_contains("report-2026-03-02.png").is_some());
+    assert!(h.query_by_label("Open folder").is_some());
+    h.get_by_label("Close").click();
+    h.run_steps(2);
+    h.state_mut().session.seek(f64::INFINITY);
+    h.run_steps(2);
+    let late_dir = fresh_dir("report-late");
+    let late = export(&mut h, &late_dir);
+    assert_eq!(early, late);
+    // The replay is where it was.
+    let (_, end) = match &h.state().session.feed {
+        Feed::Log(l) => l.replay.span_s(),
+        _ => panic!("a log"),
+    };
+    assert_eq!(h.state().session.feed.now_unix_s() as i64, end as i64);
+    assert_eq!(
+        h.state().view.persisted.report_dir,
+        late_dir.display().to_string(),
+        "the folder is remembered"
+    );
+}

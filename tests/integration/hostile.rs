@@ -55,7 +55,8 @@ fn logs_journals_settings_and_reports_are_private() {
     let said = s.apply_settings(c);
     assert!(said.starts_with("Applied and saved"), "{said}");
     // A day report.
-    s.export_report();
+    let dir = s.report_dir.clone();
+    s.export_report(&dir);
     assert!(s.report_message.contains("written"), "{}", s.report_message);
     // A recorder's log and an alert journal, in the logs folder.
     let logs = station_dir.join("logs");

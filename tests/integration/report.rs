@@ -112,8 +112,8 @@ fn a_days_report_has_its_figures_its_minutes_its_alerts_and_a_chart() {
         "{alerts}"
     );
 
-    // The chart: a row per wearer, walking green and alert red in it, shading where nothing
-    // was received.
+    // The chart: a row per wearer, walking green and alert red in it, hatching where the log
+    // does not reach.
     let png = image::open(out.join("report-2026-03-02.png"))
         .expect("a PNG")
         .to_rgb8();
@@ -121,9 +121,15 @@ fn a_days_report_has_its_figures_its_minutes_its_alerts_and_a_chart() {
     let has = |c: [u8; 3]| png.pixels().filter(|p| p.0 == c).count();
     assert!(has([0x2e, 0xa0, 0x43]) > 50, "walking bars");
     assert!(has([210, 30, 30]) > 200, "alert marks");
+    // Before 08:00 and after 16:00 the log has no record: hatched "not recorded" (every
+    // other pixel), not the pink of "nothing received" while the station listened.
     assert!(
-        has([250, 228, 228]) > 4 * 900 * 80,
-        "nothing received before 08:00 and after 16:00"
+        has([236, 236, 236]) > 4 * 900 * 40,
+        "not recorded before 08:00 and after 16:00"
+    );
+    assert!(
+        has([250, 228, 228]) < 4 * 100 * 92,
+        "not drawn as nothing received"
     );
 }
 

@@ -1,0 +1,205 @@
+//! A log replayed: its clock, the acknowledgements made live that day and in review, the
+//! true tracks beside it, and the station at the end of any of its days (for the report).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use crate::model::Station;
+use crate::replay::{Playback, Replay};
+
+/// A log being replayed.
+pub struct Log {
+    /// The replay.
+    pub replay: Replay,
+    /// Its clock.
+    pub playback: Playback,
+    /// The file.
+    pub path: PathBuf,
+    /// Acknowledgements from the journal beside the log, made live that day: when, and which
+    /// alert. Applied as the replay passes their time (at 12:11 an alert acknowledged at 12:20
+    /// was waiting).
+    pub acks: Vec<(f64, crate::model::alerts::AlertKey)>,
+    /// Acknowledgements made while replaying (now, or in an earlier replay of this log): facts
+    /// of the review, kept whatever the playhead (a seek back does not make them wait again).
+    /// The time is the playhead's when it was made.
+    pub reviewed: Vec<(f64, crate::model::alerts::AlertKey)>,
+    /// The true tracks from the truth file beside the log (a simulated or recorded walk),
+    /// if any.
+    pub truth: Option<std::sync::Arc<TrueTracks>>,
+    /// Where acknowledgements made while replaying are journaled: a file of the user's own,
+    /// named by the log's identity ([`Self::journal_in`]), never beside a log the user did
+    /// not ask to write to. `None`: not saved.
+    pub journal: Option<PathBuf>,
+}
+
+/// Each wearer's true track, (Unix s, east, north) in time order, grouped once when a log
+/// opens (the map draws a time window of it every frame).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TrueTracks(pub BTreeMap<u16, Vec<(f64, f64, f64)>>);
+
+impl TrueTracks {
+    /// The tracks of a truth file.
+    #[must_use]
+    pub fn of(truth: &crate::sim::truth::Truth) -> Self {
+        let t0 = truth.start_unix_s as f64;
+        let mut by: BTreeMap<u16, Vec<(f64, f64, f64)>> = BTreeMap::new();
+        for p in &truth.track {
+            by.entry(p.wearer)
+                .or_default()
+                .push((t0 + p.t_s, p.east_m, p.north_m));
+        }
+        for v in by.values_mut() {
+            v.sort_by(|a, b| a.0.total_cmp(&b.0));
+        }
+        Self(by)
+    }
+
+    /// A wearer's true track from `since` to `until` (Unix s).
+    #[must_use]
+    pub fn between(&self, wearer: u16, since: f64, until: f64) -> &[(f64, f64, f64)] {
+        let Some(v) = self.0.get(&wearer) else {
+            return &[];
+        };
+        let a = v.partition_point(|p| p.0 < since);
+        let b = v.partition_point(|p| p.0 <= until);
+        &v[a..b.max(a)]
+    }
+}
+
+impl Log {
+    /// Opens a log, with its site if it names one.
+    pub fn open(path: &Path) -> anyhow::Result<Self> {
+        let replay = crate::app::open::open_log_keeping_end(path, None)?;
+        let (t0, _) = replay.span_s();
+        let journal = crate::record::journal::read_beside(path);
+        let mut log = Self {
+            replay,
+            playback: Playback::new(t0),
+            path: path.to_owned(),
+            acks: crate::record::journal::acknowledgements(&journal),
+            reviewed: Vec::new(),
+            truth: crate::sim::truth::Truth::beside(path)
+                .map(|t| std::sync::Arc::new(TrueTracks::of(&t))),
+            journal: None,
+        };
+        log.apply_acks();
+        Ok(log)
+    }
+
+    /// A replay held in memory, at its start, with nothing beside it (no acknowledgements, no
+    /// truth, no journal): a live session's look back, a benchmark.
+    #[must_use]
+    pub fn of_replay(replay: Replay, path: PathBuf) -> Self {
+        let (t0, _) = replay.span_s();
+        Self {
+            replay,
+            playback: Playback::new(t0),
+            path,
+            acks: Vec::new(),
+            reviewed: Vec::new(),
+            truth: None,
+            journal: None,
+        }
+    }
+
+    /// Journals this log's acknowledgements in `dir` (the user's folder of replay journals),
+    /// in a file named by the log's identity (its start and source), and takes in those
+    /// made before.
+    pub fn journal_in(&mut self, dir: &Path) {
+        let h = &self.replay.header;
+        let name = format!(
+            "replay-{}-{:08x}.jsonl",
+            h.start_unix_us,
+            crate::protocol::pns::crc32(h.source.as_bytes())
+        );
+        let path = dir.join(name);
+        let earlier = crate::record::journal::read(&path);
+        self.reviewed
+            .extend(crate::record::journal::acknowledgements(&earlier));
+        self.journal = Some(path);
+        self.apply_acks();
+    }
+
+    /// Marks the alerts acknowledged live by the time the replay has reached, and those
+    /// acknowledged in review whenever they were.
+    pub fn apply_acks(&mut self) {
+        let at = self.replay.position_s().max(self.playback.t_s);
+        let alerts = &mut self.replay.station_mut().alerts;
+        for &(t, key) in &self.acks {
+            if t <= at {
+                alerts.acknowledge(key, t);
+            }
+        }
+        for &(t, key) in &self.reviewed {
+            alerts.acknowledge(key, t);
+        }
+    }
+
+    /// Acknowledges an alert at the replay's time, and writes it to the journal beside the log
+    /// (so the next replay shows it).
+    pub fn acknowledge(&mut self, key: crate::model::alerts::AlertKey) -> Result<(), String> {
+        let t = self.playback.t_s;
+        self.reviewed.push((t, key));
+        self.apply_acks();
+        let alert = self
+            .replay
+            .station()
+            .alerts
+            .list
+            .iter()
+            .find(|a| a.key() == key)
+            .cloned()
+            .ok_or("no such alert")?;
+        let Some(journal) = &self.journal else {
+            return Err("acknowledged, but not saved (no journal for this replay)".into());
+        };
+        crate::record::journal::Journal::open_file(journal)
+            .and_then(|mut j| {
+                j.append(&crate::record::journal::JournalEntry::of(
+                    &alert,
+                    crate::record::journal::JournalEvent::Acknowledged,
+                    t,
+                ))
+            })
+            .map_err(|e| format!("acknowledged, but not saved: {e}"))
+    }
+
+    /// The station at the end of the local day holding `t_s` (or at the log's end, if
+    /// sooner), with its acknowledgements: what a report of that day shows, from any
+    /// playhead. The replay is back at the playhead after.
+    pub fn day_station(&mut self, t_s: f64) -> Station {
+        let zone = self.replay.station().zone().clone();
+        let end = zone.next_day_start(zone.day_start(t_s));
+        let here = self.playback.t_s;
+        // The last instant of the day: a record at midnight is the next day's.
+        self.replay.seek(end - 1e-3);
+        let at = self.playback.t_s;
+        self.playback.t_s = end - 1e-3;
+        self.apply_acks();
+        self.playback.t_s = at;
+        let st = self.replay.station().clone();
+        self.seek(here);
+        st
+    }
+
+    /// Advances the clock by real time and applies the log up to it.
+    pub fn tick(&mut self, real_dt_s: f64) {
+        let (t0, t1) = self.replay.span_s();
+        let t = self.playback.tick(real_dt_s).clamp(t0, t1);
+        self.playback.t_s = t;
+        if t >= t1 {
+            self.playback.playing = false;
+        }
+        self.replay.advance_to(t);
+        self.apply_acks();
+    }
+
+    /// Moves to a time.
+    pub fn seek(&mut self, t_s: f64) {
+        let (t0, t1) = self.replay.span_s();
+        let t = t_s.clamp(t0, t1);
+        self.playback.t_s = t;
+        self.replay.seek(t);
+        self.apply_acks();
+    }
+}
