@@ -192,6 +192,31 @@ impl Session {
         }
     }
 
+    /// How far the corrected tracks have got towards the time shown, as a fraction of the
+    /// time from the source's start to it; `None` when they are complete up to it (a track
+    /// computed to 11:42 shown at 12:30 would put a wearer where they were at 11:42).
+    #[must_use]
+    pub fn tracks_progress(&self) -> Option<f64> {
+        /// A live feed's newest bytes take the worker a moment: not worth a word.
+        const SLACK_S: f64 = 2.0;
+        let st = self.feed.station()?;
+        if !st.fusion_on() || st.wearers.is_empty() {
+            return None;
+        }
+        let shown = self.feed.now_unix_s();
+        let until = self.tracks.complete_until();
+        if until >= shown - SLACK_S {
+            return None;
+        }
+        let start = match &self.feed {
+            Feed::Log(l) => l.replay.span_s().0,
+            Feed::Demo(d) => d.history.start_unix_s(),
+            Feed::Serial(s) => s.history.start_unix_s(),
+            Feed::None(_) => return None,
+        };
+        Some(((until.max(start) - start) / (shown - start).max(1e-9)).clamp(0.0, 1.0))
+    }
+
     /// The clock of the site shown: its `timezone`, else the system's.
     #[must_use]
     pub fn zone(&self) -> &crate::days::Zone {

@@ -73,6 +73,9 @@ struct Shared {
     /// Each filter thread: every one of its filters at the newest input taken in, and what
     /// changed sent.
     synced: Vec<AtomicBool>,
+    /// Each filter thread: when the first input one of its filters has not run yet was
+    /// received (f64 bits, Unix s; infinite when all are run, −∞ until it looked).
+    pending_from: Vec<AtomicU64>,
     /// Rung when a job was taken in (the filter threads wait on it when synced).
     news: (Mutex<u64>, Condvar),
     stop: AtomicBool,
@@ -145,6 +148,9 @@ impl Tracks {
             sent: AtomicU64::new(0),
             taken: AtomicU64::new(0),
             synced: (0..THREADS).map(|_| AtomicBool::new(true)).collect(),
+            pending_from: (0..THREADS)
+                .map(|_| AtomicU64::new(f64::INFINITY.to_bits()))
+                .collect(),
             news: (Mutex::new(0), Condvar::new()),
             stop: AtomicBool::new(false),
         });
@@ -270,6 +276,21 @@ impl Tracks {
         self.by_wearer.get(&wearer)
     }
 
+    /// The time the corrected tracks are complete up to, Unix s (infinite when every filter
+    /// has run every input taken in): a map of a later time would show a position not yet
+    /// corrected.
+    #[must_use]
+    pub fn complete_until(&self) -> f64 {
+        if self.caught_up() {
+            return f64::INFINITY;
+        }
+        self.shared
+            .pending_from
+            .iter()
+            .map(|p| f64::from_bits(p.load(Ordering::SeqCst)))
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// Whether every job sent has been taken in, every filter is at the newest input and
     /// what changed has been taken in by [`Self::update`].
     #[must_use]
@@ -343,6 +364,12 @@ fn work(k: u16, jobs: Option<&Receiver<Job>>, out: &Sender<Change>, shared: &Sha
                 None => true,
             };
             changes_of(&cache, &mut sent, epoch, &mut backlog);
+            let pending = match &*model {
+                Some((st, _)) => cache.pending_from(st, (k, THREADS)),
+                None => None,
+            };
+            shared.pending_from[usize::from(k)]
+                .store(pending.unwrap_or(f64::INFINITY).to_bits(), Ordering::SeqCst);
             // Said while the model is held: a job taken in after this clears it. Changes not
             // yet handed over are not caught up.
             shared.synced[usize::from(k)].store(synced && backlog.is_empty(), Ordering::SeqCst);
@@ -429,6 +456,9 @@ fn take(job: Job, shared: &Shared) {
             Job::Start(start) => {
                 *model = Some(*start);
                 shared.epoch.fetch_add(1, Ordering::SeqCst);
+                for p in &shared.pending_from {
+                    p.store(f64::NEG_INFINITY.to_bits(), Ordering::SeqCst);
+                }
             }
             Job::Bytes(t, b) => {
                 if let Some((st, dec)) = &mut *model {

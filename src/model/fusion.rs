@@ -347,6 +347,29 @@ impl FusionCache {
             })
     }
 
+    /// When the first input one of the share's filters has not run yet was received, Unix s
+    /// (the tracks are complete before it); `None` when every filter has run every input.
+    #[must_use]
+    pub fn pending_from(&self, st: &crate::model::Station, share: (u16, u16)) -> Option<f64> {
+        if !st.fusion_on() {
+            return None;
+        }
+        let ours = |id: u16| id % share.1.max(1) == share.0;
+        st.wearers
+            .iter()
+            .filter(|(id, _)| ours(**id))
+            .filter_map(|(id, w)| {
+                let next = self.runners.get(id).map_or(0, |r| r.next);
+                // A change of the radio model has no time: the next input's is its.
+                (next..w.fusion_inputs.len()).find_map(|i| match w.fusion_inputs.get(i) {
+                    Some(Input::Step(k)) => w.steps.get(*k as usize).map(|s| s.t_s),
+                    Some(Input::Relay { t_s, .. }) => Some(*t_s),
+                    Some(Input::Radio(_)) | None => None,
+                })
+            })
+            .min_by(f64::total_cmp)
+    }
+
     /// Every wearer's filter, with the settings version it follows.
     pub fn filters(&self) -> impl Iterator<Item = (u16, u64, &Fusion)> {
         self.runners

@@ -153,30 +153,26 @@ fn map_plot(ui: &mut egui::Ui, session: &Session, view: &mut View) {
     let show_raw = view.persisted.show_raw;
     let show_truth = view.persisted.show_truth;
     let truth = session.feed.truth();
-    let mut site = egui_plot::PlotBounds::NOTHING;
-    for b in st.beacons.values().filter_map(|b| b.config.as_ref()) {
-        site.extend_with(&PlotPoint::new(b.east_m, b.north_m));
-    }
-    for w in st.wearers.values() {
-        site.extend_with(&PlotPoint::new(w.config.start.0, w.config.start.1));
-    }
+    let site = site_bounds(st, texture.as_ref());
     let fit = std::mem::take(&mut view.fit_map) && site.is_valid();
+    // Complete up to the time shown, or the map would put wearers where a correction not yet
+    // run leaves them: meanwhile it shows plain dead reckoning, and says so.
+    let corrected_ready = session.tracks_progress().is_none();
     let plot = Plot::new("map")
         .data_aspect(1.0)
         .show_crosshair(false)
-        .auto_bounds(egui::Vec2b::FALSE);
-    plot.show(ui, |p| {
+        .auto_bounds(egui::Vec2b::FALSE)
+        // The wheel zooms about the pointer (as map users expect); a drag pans.
+        .allow_scroll(false);
+    let shown = plot.show(ui, |p| {
         if let Some((fp, id, px)) = &texture {
             p.image(floor_plan_image(fp, *id, *px));
         }
         if fit {
-            let (min, max) = (site.min(), site.max());
-            p.set_plot_bounds(egui_plot::PlotBounds::from_min_max(
-                [min[0] - 5.0, min[1] - 5.0],
-                [max[0] + 5.0, max[1] + 5.0],
-            ));
+            p.set_plot_bounds(fitted(&site, p.transform().frame().size()));
         }
-        beacons_on_map(p, st, selected);
+        wheel_zoom(p);
+        let mut labels = beacons_on_map(p, st, selected);
         if let Some(truth) = truth.filter(|_| show_truth) {
             for id in st.wearers.keys() {
                 let pts: PlotPoints = truth
@@ -194,26 +190,112 @@ fn map_plot(ui: &mut egui::Ui, session: &Session, view: &mut View) {
         for (k, (id, w)) in st.wearers.iter().enumerate() {
             let view = MapView {
                 since,
-                fusion: session.tracks.get(*id),
+                fusion: session.tracks.get(*id).filter(|_| corrected_ready),
                 now,
                 selected: selected == Some(*id),
                 rotation_deg: st.rotation_deg,
                 show_raw,
             };
-            let bounds = wearer_on_map(p, k, *id, w, &view);
+            let bounds = wearer_on_map(p, k, *id, w, &view, &mut labels);
             if follow && selected == Some(*id) {
                 p.set_plot_bounds(bounds);
             }
         }
+        // Names last, over every line and mark.
+        for t in labels {
+            p.text(t);
+        }
     });
+    let b = shown.transform.bounds();
+    view.map_bounds = Some([b.min()[0], b.min()[1], b.max()[0], b.max()[1]]);
+    progress_hint(ui, session, shown.response.rect);
 }
 
-/// The beacons, named, with the RSSI at which each last heard the selected wearer.
+/// What *Fit site* shows: every beacon, every wearer's start and the whole floor plan.
+fn site_bounds(
+    st: &crate::model::Station,
+    texture: Option<&(crate::model::FloorPlan, egui::TextureId, egui::Vec2)>,
+) -> egui_plot::PlotBounds {
+    let mut site = egui_plot::PlotBounds::NOTHING;
+    for b in st.beacons.values().filter_map(|b| b.config.as_ref()) {
+        site.extend_with(&PlotPoint::new(b.east_m, b.north_m));
+    }
+    for w in st.wearers.values() {
+        site.extend_with(&PlotPoint::new(w.config.start.0, w.config.start.1));
+    }
+    // The whole floor plan is the site too (rooms no beacon stands in).
+    if let Some((fp, _, px)) = texture {
+        let c = image_center(fp, *px);
+        let half = (
+            f64::from(px.x) * fp.m_per_px / 2.0,
+            f64::from(px.y) * fp.m_per_px / 2.0,
+        );
+        site.extend_with(&PlotPoint::new(c.x - half.0, c.y - half.1));
+        site.extend_with(&PlotPoint::new(c.x + half.0, c.y + half.1));
+    }
+    site
+}
+
+/// "Computing corrected tracks … N %" over the map's corner, while they are.
+fn progress_hint(ui: &egui::Ui, session: &Session, r: egui::Rect) {
+    if let Some(done) = session.tracks_progress() {
+        egui::Area::new(egui::Id::unique("tracks-progress"))
+            .fixed_pos(r.left_top() + egui::vec2(60.0, 10.0))
+            .interactable(false)
+            .show(ui.ctx(), |ui| {
+                egui::Frame::popup(ui.style()).show(ui, |ui| {
+                    ui.label(format!(
+                        "Computing corrected tracks … {:.0} % (plain dead reckoning meanwhile)",
+                        done * 100.0
+                    ));
+                });
+            });
+        ui.ctx().request_repaint();
+    }
+}
+
+/// Bounds showing all of `site` with a margin in a plot `size` points big, at one metre
+/// east as long as one north: the narrower side sets the scale, so nothing is cut off.
+fn fitted(site: &egui_plot::PlotBounds, px: egui::Vec2) -> egui_plot::PlotBounds {
+    let (min, max) = (site.min(), site.max());
+    let margin = 2.0;
+    let (w, h) = (
+        (max[0] - min[0]).max(1.0) + 2.0 * margin,
+        (max[1] - min[1]).max(1.0) + 2.0 * margin,
+    );
+    let aspect = f64::from(px.x.max(1.0)) / f64::from(px.y.max(1.0));
+    let (w, h) = if w / h > aspect {
+        (w, w / aspect)
+    } else {
+        (h * aspect, h)
+    };
+    let c = [f64::midpoint(min[0], max[0]), f64::midpoint(min[1], max[1])];
+    egui_plot::PlotBounds::from_min_max(
+        [c[0] - w / 2.0, c[1] - h / 2.0],
+        [c[0] + w / 2.0, c[1] + h / 2.0],
+    )
+}
+
+/// The mouse wheel zooms about the pointer (Ctrl + wheel, and pinching, zoom as the plot
+/// does).
+fn wheel_zoom(p: &mut egui_plot::PlotUi<'_>) {
+    if !p.response().contains_pointer() {
+        return;
+    }
+    let dy = p.ctx().input(|i| i.smooth_scroll_delta.y);
+    if dy != 0.0 {
+        p.zoom_bounds_around_hovered(egui::Vec2::splat((dy / 200.0).exp()));
+    }
+}
+
+/// The beacons, with their names (with the RSSI at which each last heard the selected
+/// wearer) to draw over everything else.
 fn beacons_on_map(
     p: &mut egui_plot::PlotUi<'_>,
     st: &crate::model::Station,
     selected: Option<u16>,
-) {
+) -> Vec<Text> {
+    let mut labels = Vec::new();
     for (id, b) in &st.beacons {
         let Some(c) = &b.config else { continue };
         p.points(
@@ -226,15 +308,20 @@ fn beacons_on_map(
         if let Some((rssi, _)) = selected.and_then(|w| b.rssi.get(&w)) {
             label = format!("{label}\n{rssi} dBm");
         }
-        p.text(
-            Text::new(
-                format!("beacon label {id}"),
-                PlotPoint::new(c.east_m, c.north_m + 1.2),
-                label,
-            )
-            .color(Color32::DARK_GRAY),
-        );
+        labels.push(Text::new(
+            format!("beacon label {id}"),
+            PlotPoint::new(c.east_m, c.north_m + 1.2),
+            on_paper(label, Color32::DARK_GRAY),
+        ));
     }
+    labels
+}
+
+/// A label that stays legible over lines and the floor plan: on a pale backing.
+fn on_paper(text: String, color: Color32) -> RichText {
+    RichText::new(text)
+        .color(color)
+        .background_color(Color32::from_rgba_unmultiplied(255, 255, 255, 200))
 }
 
 /// The floor plan's texture (loaded by the app before drawing).
@@ -252,6 +339,14 @@ fn floor_plan_texture(
     }
 }
 
+/// The middle of the floor plan on the map, m.
+fn image_center(fp: &crate::model::FloorPlan, px: egui::Vec2) -> PlotPoint {
+    PlotPoint::new(
+        fp.origin.0 + f64::from(px.x) * fp.m_per_px / 2.0,
+        fp.origin.1 + f64::from(px.y) * fp.m_per_px / 2.0,
+    )
+}
+
 /// The floor plan placed on the map at its scale and origin.
 fn floor_plan_image(
     fp: &crate::model::FloorPlan,
@@ -262,11 +357,7 @@ fn floor_plan_image(
         (f64::from(px.x) * fp.m_per_px) as f32,
         (f64::from(px.y) * fp.m_per_px) as f32,
     );
-    let center = PlotPoint::new(
-        fp.origin.0 + f64::from(extent.x) / 2.0,
-        fp.origin.1 + f64::from(extent.y) / 2.0,
-    );
-    egui_plot::PlotImage::new("floor plan", id, center, extent)
+    egui_plot::PlotImage::new("floor plan", id, image_center(fp, px), extent)
 }
 
 /// One wearer on the map: the fading track since `since`, the position, the heading arrow and
@@ -384,6 +475,7 @@ fn wearer_on_map(
     id: u16,
     w: &WearerState,
     view: &MapView<'_>,
+    labels: &mut Vec<Text>,
 ) -> egui_plot::PlotBounds {
     let color = wearer_color(index);
     let width = if view.selected { 2.5 } else { 1.5 };
@@ -442,13 +534,10 @@ fn wearer_on_map(
             .color(color),
         );
     }
-    plot.text(
-        Text::new(
-            format!("name {id}"),
-            PlotPoint::new(east + 0.8, north - 0.8),
-            w.config.name.clone(),
-        )
-        .color(color),
-    );
+    labels.push(Text::new(
+        format!("name {id}"),
+        PlotPoint::new(east + 0.8, north - 0.8),
+        on_paper(w.config.name.clone(), color),
+    ));
     egui_plot::PlotBounds::from_min_max([east - 15.0, north - 15.0], [east + 15.0, north + 15.0])
 }

@@ -105,6 +105,8 @@ pub struct View {
     pub ports: Vec<String>,
     /// The *Export day report* dialog, when open.
     pub export: Option<export::ExportDialog>,
+    /// What the map showed last, m: west, south, east, north.
+    pub map_bounds: Option<[f64; 4]>,
 }
 
 /// The application: a [`Session`] and the [`View`] of it.
@@ -185,6 +187,7 @@ impl App {
                 node_confirm: None,
                 ports: Vec::new(),
                 export: None,
+                map_bounds: None,
             },
             commands: Vec::new(),
             last_time: None,

@@ -397,3 +397,84 @@ fn the_day_report_covers_the_whole_log_from_any_playhead() {
         "the folder is remembered"
     );
 }
+
+fn map_width(h: &egui_kittest::Harness<'static, pns_station::ui::App>) -> f64 {
+    let b = h.state().view.map_bounds.expect("the map was drawn");
+    b[2] - b[0]
+}
+
+/// The wheel zooms the map about the pointer (it does not pan); a drag pans.
+#[test]
+fn the_wheel_zooms_the_map_and_a_drag_pans_it() {
+    let mut h = harness("zoom");
+    open_log_at(&mut h, &root().join("sample-logs/square-walk.pnslog"));
+    h.run_steps(3);
+    let before = h.state().view.map_bounds.expect("bounds");
+    let width = map_width(&h);
+    // The middle of the window is on the map.
+    let middle = egui::pos2(600.0, 450.0);
+    h.event(egui::Event::PointerMoved(middle));
+    h.run_steps(1);
+    h.event(egui::Event::MouseWheel {
+        unit: egui::MouseWheelUnit::Line,
+        delta: egui::vec2(0.0, 3.0),
+        phase: egui::TouchPhase::Move,
+        source: egui::MouseWheelSource::Unknown,
+        modifiers: egui::Modifiers::NONE,
+    });
+    h.run_steps(30);
+    let zoomed = map_width(&h);
+    assert!(
+        zoomed < width * 0.9,
+        "wheel up zooms in: {width:.1} m → {zoomed:.1} m"
+    );
+    let after = h.state().view.map_bounds.expect("bounds");
+    // About the pointer: the map's middle stays where it was (within a few metres).
+    let centre = |b: [f64; 4]| (f64::midpoint(b[0], b[2]), f64::midpoint(b[1], b[3]));
+    let (c0, c1) = (centre(before), centre(after));
+    assert!((c0.0 - c1.0).abs() < width * 0.2 && (c0.1 - c1.1).abs() < width * 0.2);
+    // A drag pans, the scale kept.
+    h.drag_at(middle);
+    h.run_steps(1);
+    for k in 1..=10 {
+        h.hover_at(middle + egui::vec2(20.0 * k as f32, 0.0));
+        h.run_steps(1);
+    }
+    h.drop_at(middle + egui::vec2(200.0, 0.0));
+    h.run_steps(2);
+    let panned = h.state().view.map_bounds.expect("bounds");
+    assert!(panned[0] < after[0] - 1.0, "{after:?} → {panned:?}");
+    assert_eq!((map_width(&h) * 100.0) as i64, (zoomed * 100.0) as i64);
+}
+
+/// Right after a jump to 12:30 the corrected tracks are not there yet: the map says so (with
+/// how far they are) and shows plain dead reckoning, until they are.
+#[test]
+fn the_map_says_while_corrected_tracks_are_computed() {
+    let mut h = harness("computing");
+    open_log_at(&mut h, &root().join("sample-logs/care-home-day.pnslog.gz"));
+    let day = h
+        .state()
+        .session
+        .zone()
+        .day_start(h.state().session.feed.now_unix_s());
+    h.state_mut().session.seek(day + 12.5 * 3600.0);
+    h.run_steps(2);
+    let p = h.state().session.tracks_progress();
+    assert!(p.is_some_and(|p| p < 1.0), "{p:?}");
+    assert!(
+        h.query_by_label_contains("Computing corrected tracks")
+            .is_some()
+    );
+    let until = std::time::Instant::now() + std::time::Duration::from_mins(2);
+    while h.state().session.tracks_progress().is_some() && std::time::Instant::now() < until {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        h.run_steps(1);
+    }
+    h.run_steps(2);
+    assert!(h.state().session.tracks_progress().is_none());
+    assert!(
+        h.query_by_label_contains("Computing corrected tracks")
+            .is_none()
+    );
+}
