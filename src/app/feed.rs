@@ -152,9 +152,14 @@ pub struct Demo {
     /// Where each wearer is by the drift correction (kept current by the session): a new
     /// day starts there.
     pub origins: BTreeMap<u16, Position>,
+    /// Simulated seconds per real second (*Fast-forward*).
+    pub speed: f64,
 }
 
 impl Demo {
+    /// The paces the demo offers (faster would simulate more than a frame can).
+    pub const SPEEDS: [f64; 5] = [1.0, 10.0, 60.0, 300.0, 600.0];
+
     /// Starts `scenario`, fast-forwarded to `from_s` of its day.
     #[must_use]
     pub fn new(scenario: Scenario, from_s: f64) -> Self {
@@ -177,6 +182,7 @@ impl Demo {
             history,
             back: None,
             origins: BTreeMap::new(),
+            speed: 1.0,
         };
         demo.write(&crate::model::node::query_frames(mode));
         demo.advance(from_s);
@@ -240,6 +246,16 @@ pub enum Feed {
 }
 
 impl Feed {
+    /// When a live source's session began, Unix s (how far back one can look).
+    #[must_use]
+    pub fn live_start_unix_s(&self) -> Option<f64> {
+        match self {
+            Feed::Demo(d) => Some(d.history.start_unix_s()),
+            Feed::Serial(s) => Some(s.history.start_unix_s()),
+            Feed::Log(_) | Feed::None(_) => None,
+        }
+    }
+
     /// The view back in time of a live source, if the caregiver is looking back.
     #[must_use]
     pub fn back(&self) -> Option<&Log> {

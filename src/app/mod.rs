@@ -319,7 +319,7 @@ impl Session {
         match &mut self.feed {
             Feed::Demo(d) => {
                 d.origins = origins;
-                let t = d.time_s() + dt_s;
+                let t = d.time_s() + dt_s * d.speed;
                 d.advance(t);
             }
             Feed::Serial(s) => {

@@ -301,16 +301,17 @@ impl Replay {
 pub struct Playback {
     /// Playing (else paused).
     pub playing: bool,
-    /// Log seconds per real second, 0.25 ..= 10 000.
+    /// Log seconds per real second, 1 ..= 10 000.
     pub speed: f64,
     /// Current log time, Unix seconds.
     pub t_s: f64,
 }
 
 impl Playback {
-    /// The allowed speeds.
-    pub const SPEEDS: [f64; 12] = [
-        0.25, 0.5, 1.0, 2.0, 5.0, 10.0, 30.0, 60.0, 300.0, 1000.0, 3600.0, 10_000.0,
+    /// The allowed speeds: real time to a day in under ten seconds, in steps a caregiver
+    /// can tell apart.
+    pub const SPEEDS: [f64; 11] = [
+        1.0, 2.0, 5.0, 10.0, 30.0, 60.0, 100.0, 300.0, 1000.0, 3600.0, 10_000.0,
     ];
 
     /// Paused at `t_s`, 1×.

@@ -85,10 +85,58 @@ pub fn bottom_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mu
     .y_axis_label("counts/min")
     .show(ui, |p| {
         p.bar_chart(BarChart::new("counts", bars));
-        p.hline(HLine::new("walking", f64::from(cuts.walking)).color(level_color(Level::Walking)));
-        p.hline(HLine::new("running", f64::from(cuts.running)).color(level_color(Level::Running)));
+        cut_lines(p, cuts, x0);
     });
     view.persisted.activity_day = whole_day;
+}
+
+/// The cut points as lines across the bars, each saying what it divides.
+fn cut_lines(p: &mut egui_plot::PlotUi<'_>, cuts: crate::algo::counts::CutPoints, x0: f64) {
+    for (level, at) in [
+        (Level::Walking, cuts.walking),
+        (Level::Running, cuts.running),
+    ] {
+        let y = f64::from(at);
+        p.hline(HLine::new(level.name(), y).color(level_color(level)));
+        // Said on the line, at its left end: what it divides.
+        p.text(
+            egui_plot::Text::new(
+                format!("{} cut", level.name()),
+                egui_plot::PlotPoint::new(x0, y),
+                RichText::new(format!("{} from {at}", level.name()))
+                    .small()
+                    .color(level_color(level)),
+            )
+            .anchor(egui::Align2::LEFT_BOTTOM),
+        );
+    }
+}
+
+/// The demo's pace: real time, or faster to see a day's events (07:00 is quiet).
+fn demo_speed_ui(ui: &mut egui::Ui, speed: f64, out: &mut Vec<Command>) {
+    let fast = speed > 1.0;
+    if ui
+        .selectable_label(fast, "Fast-forward")
+        .on_hover_text("Run the simulated day at 60×, a minute a second (again: real time)")
+        .clicked()
+    {
+        out.push(Command::DemoSpeed(if fast { 1.0 } else { 60.0 }));
+    }
+    let l = ui.label("Speed");
+    egui::ComboBox::from_id_salt("demo speed")
+        .selected_text(format!("{speed}×"))
+        .show_ui(ui, |ui| {
+            for s in crate::app::Demo::SPEEDS {
+                if ui
+                    .selectable_label((speed - s).abs() < 1e-9, format!("{s}×"))
+                    .clicked()
+                {
+                    out.push(Command::DemoSpeed(s));
+                }
+            }
+        })
+        .response
+        .labelled_by(l.id);
 }
 
 /// For a live source: a slider back through this session and a Live button.
@@ -104,22 +152,24 @@ fn live_bar_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
         .back()
         .map(|b| (b.playback.t_s, b.playback.playing));
     ui.horizontal(|ui| {
-        if ui
-            .add_enabled(back.is_some(), egui::Button::new("Live"))
-            .clicked()
-        {
-            out.push(Command::Live);
-        }
-        if let Some((_, playing)) = back
-            && ui.button(if playing { "Pause" } else { "Play" }).clicked()
-        {
-            out.push(Command::TogglePlay);
-        }
-        ui.label(if back.is_some() {
-            "Looking back; live goes on"
+        if let Some((_, playing)) = back {
+            if ui.button("Back to live").clicked() {
+                out.push(Command::Live);
+            }
+            if ui.button(if playing { "Pause" } else { "Play" }).clicked() {
+                out.push(Command::TogglePlay);
+            }
+            ui.label("Looking back; live goes on");
         } else {
-            "Live"
-        });
+            ui.label(
+                RichText::new("● Live")
+                    .strong()
+                    .color(egui::Color32::from_rgb(0x2e, 0xa0, 0x43)),
+            );
+        }
+        if let Feed::Demo(d) = &session.feed {
+            demo_speed_ui(ui, d.speed, out);
+        }
         let tl = ui.label("Time");
         let mut t = back.map_or(now, |b| b.0);
         ui.spacing_mut().slider_width = (ui.available_width() - 90.0).max(200.0);

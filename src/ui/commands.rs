@@ -55,6 +55,8 @@ pub enum Command {
     RefreshPorts,
     /// Back to the live picture.
     Live,
+    /// The demo's pace, simulated seconds per real second.
+    DemoSpeed(f64),
     /// Stop watching the serial port (the demo is shown).
     Disconnect,
     /// The answer to "stop watching the port live?": yes switches to the source asked for.
@@ -80,9 +82,18 @@ impl App {
         for c in std::mem::take(&mut self.commands) {
             self.apply_one(c, wake);
         }
-        if self.session.generation != generation {
+        let fresh = self.session.generation != generation;
+        if fresh {
             self.view.fit_map = true;
             self.remember_source();
+        }
+        // A new replay plays at the speed last chosen; a speed chosen is remembered.
+        if let Feed::Log(l) = &mut self.session.feed {
+            if fresh {
+                l.playback.speed = self.view.persisted.replay_speed();
+            } else {
+                self.view.persisted.replay_speed = l.playback.speed;
+            }
         }
         // What this window saved is no news to its own form.
         self.settings_seen = self.session.settings.version;
@@ -119,6 +130,11 @@ impl App {
             Command::StepMinute(forward) => s.step_minute(forward),
             Command::Faster(up) => s.faster(up),
             Command::Speed(v) => s.set_speed(v),
+            Command::DemoSpeed(v) => {
+                if let Feed::Demo(d) = &mut s.feed {
+                    d.speed = v;
+                }
+            }
             Command::Apply(c) => {
                 let msg = s.apply_settings(c);
                 self.say(msg);

@@ -12,6 +12,7 @@ mod settings;
 mod source;
 
 pub use commands::Command;
+pub use panels::battery_level;
 pub use settings::SettingsForm;
 
 use std::path::PathBuf;
@@ -60,6 +61,19 @@ pub struct Persisted {
     pub show_truth: bool,
     /// The folder day reports were last exported into (empty: the default).
     pub report_dir: String,
+    /// The replay speed last chosen, log seconds per real second.
+    pub replay_speed: f64,
+}
+
+impl Persisted {
+    /// The remembered replay speed, if it is one offered (else 1×).
+    #[must_use]
+    pub fn replay_speed(&self) -> f64 {
+        crate::replay::Playback::SPEEDS
+            .into_iter()
+            .find(|s| (s - self.replay_speed).abs() < 1e-9)
+            .unwrap_or(1.0)
+    }
 }
 
 impl Default for Persisted {
@@ -77,6 +91,7 @@ impl Default for Persisted {
             activity_day: false,
             show_truth: true,
             report_dir: String::new(),
+            replay_speed: 1.0,
         }
     }
 }
@@ -174,6 +189,10 @@ impl App {
     #[must_use]
     pub fn new(persisted: Persisted, feed: Feed, settings_path: PathBuf) -> Self {
         let log_field = persisted.log_path.clone();
+        let mut feed = feed;
+        if let Feed::Log(l) = &mut feed {
+            l.playback.speed = persisted.replay_speed();
+        }
         Self {
             session: Session::new(feed, settings_path),
             view: View {

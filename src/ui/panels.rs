@@ -39,10 +39,38 @@ fn current_level(w: &WearerState, now: f64) -> Option<Level> {
         .map(|(_, m)| w.config.cut_points.level(m.counts))
 }
 
-/// Keyboard: Space play/pause, ←/→ a minute back/forward, +/− speed.
+/// Keyboard: Space play/pause, ←/→ a minute back/forward, +/− speed, Home/End the start and
+/// end of the day shown (for a live source: the day's start, and live again).
 pub fn keys(ui: &egui::Ui, session: &Session, out: &mut Vec<Command>) {
-    if !matches!(session.feed, Feed::Log(_)) || ui.ctx().egui_wants_keyboard_input() {
+    if ui.ctx().egui_wants_keyboard_input() {
         return;
+    }
+    let zone = session.zone();
+    let now = session.feed.now_unix_s();
+    let (home, end) = (
+        ui.input(|i| i.key_pressed(egui::Key::Home)),
+        ui.input(|i| i.key_pressed(egui::Key::End)),
+    );
+    let Feed::Log(l) = &session.feed else {
+        if let Some(start) = session.feed.live_start_unix_s() {
+            if home {
+                out.push(Command::LookBack(zone.day_start(now).max(start)));
+            }
+            if end {
+                out.push(Command::Live);
+            }
+        }
+        return;
+    };
+    let (t0, t1) = l.replay.span_s();
+    if home {
+        out.push(Command::Seek(zone.day_start(now).max(t0)));
+    }
+    if end {
+        // The last instant of the day (a record at midnight is the next day's).
+        out.push(Command::Seek(
+            (zone.next_day_start(zone.day_start(now)) - 1e-3).min(t1),
+        ));
     }
     ui.input(|i| {
         if i.key_pressed(egui::Key::Space) {
@@ -156,6 +184,8 @@ pub fn wearers_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &m
         for (k, (id, w)) in st.wearers.iter().enumerate() {
             let selected = view.persisted.selected == Some(*id);
             egui::Frame::group(ui.style()).show(ui, |ui| {
+                // As wide as the panel, whatever the figures say this second.
+                ui.set_width(ui.available_width());
                 ui.horizontal(|ui| {
                     let (rect, _) =
                         ui.allocate_exact_size(egui::vec2(12.0, 12.0), egui::Sense::hover());
@@ -202,27 +232,82 @@ pub fn wearers_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &m
                         }
                     },
                 );
-                let battery = w.battery_mv.map_or_else(
-                    || "battery ?".into(),
-                    |mv| format!("{:.2} V", f64::from(mv) / 1000.0),
-                );
-                let sync = match w.sync {
-                    ConfigSync::Unknown => "settings: unit's own",
-                    ConfigSync::Pending { .. } => "settings: pending",
-                    ConfigSync::InSync => "settings: applied",
-                    ConfigSync::Rejected => "settings: REJECTED",
-                    ConfigSync::Undelivered(_) => "settings: not delivered",
-                };
+                ui.horizontal_wrapped(|ui| {
+                    ui.label(seen);
+                    battery_ui(ui, w);
+                    let (sync, why) = sync_words(w.sync);
+                    ui.label(sync).on_hover_text(why);
+                });
                 let radio = match w.encrypted {
                     Some(true) => " · encrypted",
                     Some(false) => " · not encrypted",
                     None => "",
                 };
-                ui.label(format!(
-                    "{seen} · {battery} · loss {:.1} % · {sync}{radio}",
-                    w.loss_pct()
-                ));
+                ui.label(
+                    RichText::new(format!("messages lost {:.1} %{radio}", w.loss_pct())).small(),
+                );
             });
         }
     });
+}
+
+/// The battery as a caregiver reads it: full, ok, low (the wearer's low-battery alert) or
+/// replace (so low the unit may stop soon), with the volts on hover.
+fn battery_ui(ui: &mut egui::Ui, w: &WearerState) {
+    let Some(mv) = w.battery_mv else {
+        ui.label("battery: not reported yet");
+        return;
+    };
+    let low = w.config.alerts.low_battery_mv;
+    let (word, color) = battery_level(mv, low);
+    ui.label(RichText::new(format!("battery {word}")).color(color))
+        .on_hover_text(format!(
+            "{:.2} V (low under {:.2} V)",
+            f64::from(mv) / 1000.0,
+            f64::from(low) / 1000.0
+        ));
+}
+
+/// The battery's level in words, by the wearer's low-battery threshold (a lithium cell:
+/// full from 0.5 V over it, replace from 0.2 V under it).
+#[must_use]
+pub fn battery_level(mv: u16, low_mv: u16) -> (&'static str, Color32) {
+    let mv = u32::from(mv);
+    let low = u32::from(low_mv);
+    if low > 0 && mv + 200 < low {
+        ("replace", Color32::from_rgb(200, 30, 30))
+    } else if mv < low {
+        ("low", Color32::from_rgb(200, 120, 0))
+    } else if mv >= low + 500 {
+        ("full", Color32::from_rgb(0x2e, 0xa0, 0x43))
+    } else {
+        ("ok", Color32::from_rgb(0x2e, 0xa0, 0x43))
+    }
+}
+
+/// The settings' state in words, and what it means.
+fn sync_words(sync: ConfigSync) -> (&'static str, &'static str) {
+    match sync {
+        ConfigSync::Unknown => (
+            "settings: none sent",
+            "No settings sent to this unit this session: it uses what it had.",
+        ),
+        ConfigSync::Pending { .. } => (
+            "settings: pending",
+            "Sent; waiting for the unit to say it took them.",
+        ),
+        ConfigSync::InSync => (
+            "settings: as sent",
+            "The unit reports the settings that were sent.",
+        ),
+        ConfigSync::Rejected => (
+            "settings: refused",
+            "The unit refused the settings sent: check them, and send again.",
+        ),
+        ConfigSync::Undelivered(_) => (
+            "settings: not delivered",
+            "The station node could not deliver the settings (the unit out of range?): send \
+             them again once it is heard.",
+        ),
+    }
 }

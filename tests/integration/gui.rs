@@ -231,7 +231,7 @@ fn a_live_source_can_be_looked_back_on_while_it_runs() {
     if let Feed::Demo(d) = &mut h.state_mut().session.feed {
         d.advance(120.0);
     }
-    h.get_by_label("Live").click();
+    h.get_by_label("Back to live").click();
     h.run_steps(3);
     assert!(h.state().session.feed.back().is_none());
     assert!(label_containing(&h, "steps ·").starts_with("112 steps"));

@@ -478,3 +478,97 @@ fn the_map_says_while_corrected_tracks_are_computed() {
             .is_none()
     );
 }
+
+/// Plain words on the wearer cards: the battery as a level (volts on hover), the settings as
+/// sent or not; no volts or jargon in the card's text.
+#[test]
+fn wearer_cards_speak_plainly() {
+    assert_eq!(pns_station::ui::battery_level(4100, 3400).0, "full");
+    assert_eq!(pns_station::ui::battery_level(3700, 3400).0, "ok");
+    assert_eq!(pns_station::ui::battery_level(3300, 3400).0, "low");
+    assert_eq!(pns_station::ui::battery_level(3100, 3400).0, "replace");
+    let mut h = harness("cards");
+    open_log_at(&mut h, &root().join("sample-logs/care-home-day.pnslog.gz"));
+    h.state_mut().session.seek(f64::INFINITY);
+    h.run_steps(3);
+    let labels: Vec<String> = h
+        .get_all_by_role(egui::accesskit::Role::Label)
+        .filter_map(|n| n.value())
+        .collect();
+    assert!(
+        labels.iter().any(|l| l.starts_with("battery ")),
+        "{labels:?}"
+    );
+    assert!(
+        labels.iter().any(|l| l == "settings: none sent"),
+        "{labels:?}"
+    );
+    assert!(
+        !labels
+            .iter()
+            .any(|l| l.contains(" V ·") || l.contains("unit's own") || l.contains("Live Live")),
+        "{labels:?}"
+    );
+}
+
+/// Home and End go to the day's start and end; a replay speed chosen is kept for the next
+/// log; the speeds offered include 100×.
+#[test]
+fn home_end_and_a_remembered_speed() {
+    let speeds = pns_station::replay::Playback::SPEEDS;
+    assert_eq!(
+        speeds.map(|s| s as i64),
+        [1, 2, 5, 10, 30, 60, 100, 300, 1000, 3600, 10_000]
+    );
+    let mut h = harness("home-end");
+    open_log_at(&mut h, &root().join("sample-logs/care-home-day.pnslog.gz"));
+    let (t0, t1) = match &h.state().session.feed {
+        Feed::Log(l) => l.replay.span_s(),
+        _ => panic!("a log"),
+    };
+    h.key_press(egui::Key::End);
+    h.run_steps(2);
+    assert_eq!(h.state().session.feed.now_unix_s() as i64, t1 as i64);
+    h.key_press(egui::Key::Home);
+    h.run_steps(2);
+    assert_eq!(h.state().session.feed.now_unix_s() as i64, t0 as i64);
+    h.get_by_label("Speed").click();
+    h.run_steps(2);
+    h.get_by_label("100×").click();
+    h.run_steps(2);
+    assert_eq!(h.state().view.persisted.replay_speed as i64, 100);
+    h.state_mut().view.log_field.clear();
+    open_log_at(&mut h, &root().join("sample-logs/square-walk.pnslog"));
+    let speed = match &h.state().session.feed {
+        Feed::Log(l) => l.playback.speed,
+        _ => panic!("a log"),
+    };
+    assert_eq!(speed as i64, 100, "the next log plays at the speed chosen");
+}
+
+/// The demo can be fast-forwarded (at 07:00 nothing happens for a while).
+#[test]
+fn the_demo_fast_forwards() {
+    let mut h = harness("fast-forward");
+    h.get_by_label("Demo").click();
+    h.run_steps(3);
+    let demo_time =
+        |h: &egui_kittest::Harness<'static, pns_station::ui::App>| match &h.state().session.feed {
+            Feed::Demo(d) => d.time_s(),
+            _ => panic!("the demo"),
+        };
+    let before = demo_time(&h);
+    h.run_steps(30);
+    let real = demo_time(&h) - before;
+    h.get_by_label("Fast-forward").click();
+    h.run_steps(2);
+    let before = demo_time(&h);
+    h.run_steps(30);
+    let fast = demo_time(&h) - before;
+    assert!(
+        fast > 30.0 * real,
+        "real time {real:.2} s, fast-forward {fast:.2} s"
+    );
+    assert!(h.query_by_label("Live Live").is_none());
+    assert!(h.query_by_label("● Live").is_some());
+}
