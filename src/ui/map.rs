@@ -208,6 +208,7 @@ fn map_plot(ui: &mut egui::Ui, session: &Session, view: &mut View) {
     });
     let b = shown.transform.bounds();
     view.map_bounds = Some([b.min()[0], b.min()[1], b.max()[0], b.max()[1]]);
+    view.map_rect = Some(shown.response.rect);
     progress_hint(ui, session, shown.response.rect);
 }
 

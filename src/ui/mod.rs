@@ -5,6 +5,7 @@
 mod bar;
 mod commands;
 mod export;
+mod layout;
 mod map;
 mod node;
 mod panels;
@@ -12,6 +13,7 @@ mod settings;
 mod source;
 
 pub use commands::Command;
+pub use layout::WIDE_PT;
 pub use panels::battery_level;
 pub use settings::SettingsForm;
 
@@ -122,6 +124,12 @@ pub struct View {
     pub export: Option<export::ExportDialog>,
     /// What the map showed last, m: west, south, east, north.
     pub map_bounds: Option<[f64; 4]>,
+    /// Where the map was drawn last, points.
+    pub map_rect: Option<egui::Rect>,
+    /// The side panel in front when they take turns (a narrow window).
+    pub side_tab: Option<layout::Side>,
+    /// The side panels open last frame (one opened since comes to the front).
+    pub sides_before: Vec<layout::Side>,
 }
 
 /// The application: a [`Session`] and the [`View`] of it.
@@ -207,6 +215,9 @@ impl App {
                 ports: Vec::new(),
                 export: None,
                 map_bounds: None,
+                map_rect: None,
+                side_tab: None,
+                sides_before: Vec::new(),
             },
             commands: Vec::new(),
             last_time: None,
@@ -357,48 +368,7 @@ impl App {
             ui.ctx().request_repaint_after(Duration::from_millis(50));
         }
         panels::keys(ui, &self.session, &mut self.commands);
-        egui::Panel::top("source").show(ui, |ui| {
-            source::source_ui(ui, &self.session, &mut self.view, &mut self.commands);
-        });
-        egui::Panel::bottom("activity")
-            .resizable(true)
-            .min_size(230.0)
-            .default_size(280.0)
-            .show(ui, |ui| {
-                bar::bottom_ui(ui, &self.session, &mut self.view, &mut self.commands);
-            });
-        egui::Panel::left("wearers")
-            .resizable(true)
-            .default_size(330.0)
-            .show(ui, |ui| {
-                panels::wearers_ui(ui, &self.session, &mut self.view, &mut self.commands);
-            });
-        self.load_floor_plan(ui.ctx());
-        if self.view.show_alerts {
-            egui::Panel::right("alerts")
-                .resizable(true)
-                .default_size(330.0)
-                .show(ui, |ui| {
-                    panels::alerts_ui(ui, &self.session, &mut self.commands);
-                });
-        }
-        if self.view.show_node {
-            egui::Panel::right("station node")
-                .resizable(true)
-                .default_size(330.0)
-                .show(ui, |ui| {
-                    node::node_ui(ui, &self.session, &mut self.view, &mut self.commands);
-                });
-        }
-        if self.view.form.is_some() {
-            egui::Panel::right("settings")
-                .resizable(true)
-                .default_size(290.0)
-                .show(ui, |ui| {
-                    settings::settings_ui(ui, &self.session, &mut self.view, &mut self.commands);
-                });
-        }
-        egui::CentralPanel::default().show(ui, |ui| map::map_ui(ui, &self.session, &mut self.view));
+        self.panels(ui);
         source::switch_question(ui.ctx(), &self.session, &mut self.commands);
         export::export_ui(ui.ctx(), &self.session, &mut self.view, &mut self.commands);
         let ctx = ui.ctx().clone();

@@ -110,11 +110,10 @@ pub fn alerts_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
         ui.label("No alerts.");
         return;
     }
-    egui::ScrollArea::vertical().show(ui, |ui| {
-        for a in st.alerts.list.iter().rev() {
-            alert_card(ui, st, a, out);
-        }
-    });
+    // The side panel scrolls.
+    for a in st.alerts.list.iter().rev() {
+        alert_card(ui, st, a, out);
+    }
 }
 
 /// One alert: open ones in colour with an *Acknowledge* button; acknowledged ones faded,
@@ -186,7 +185,7 @@ pub fn wearers_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &m
             egui::Frame::group(ui.style()).show(ui, |ui| {
                 // As wide as the panel, whatever the figures say this second.
                 ui.set_width(ui.available_width());
-                ui.horizontal(|ui| {
+                ui.horizontal_wrapped(|ui| {
                     let (rect, _) =
                         ui.allocate_exact_size(egui::vec2(12.0, 12.0), egui::Sense::hover());
                     ui.painter()

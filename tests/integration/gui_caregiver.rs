@@ -572,3 +572,63 @@ fn the_demo_fast_forwards() {
     assert!(h.query_by_label("Live Live").is_none());
     assert!(h.query_by_label("● Live").is_some());
 }
+
+/// At 1024×700, 1366×768, 1920×1080 and at 150 % on 1920×1080, with the settings and the
+/// alerts open, the map keeps a usable share of the window, the side panels take turns when
+/// there is no room for both, and *Fit site* shows every beacon.
+#[test]
+fn every_screen_keeps_the_map_usable_and_fits_the_site() {
+    // The layout is in points: 1920×1080 pixels at 150 % is a window of 1280×720 points.
+    for (w, h_px, scale) in [
+        (1024.0, 700.0, 1.0),
+        (1366.0, 768.0, 1.0),
+        (1920.0, 1080.0, 1.0),
+        (1920.0, 1080.0, 1.5),
+    ] {
+        let mut h = harness(&format!("screen-{w}-{scale}"));
+        let size = egui::vec2(w / scale, h_px / scale);
+        h.set_size(size);
+        h.run_steps(2);
+        open_log_at(&mut h, &root().join("sample-logs/care-home-day.pnslog.gz"));
+        h.state_mut().session.seek(f64::INFINITY);
+        h.run_steps(2);
+        h.get_by_label("Mrs Kim").click();
+        h.run_steps(3);
+        h.get_by_label_contains("Alerts:").click();
+        h.run_steps(4);
+        let map = h.state().view.map_rect.expect("the map is drawn");
+        let what = format!("{w}×{h_px} at {scale}: map {map:?} in {size:?}");
+        assert!(map.width() >= 0.35 * size.x, "{what}");
+        assert!(map.height() >= 0.3 * size.y, "{what}");
+        let both = size.x >= pns_station::ui::WIDE_PT;
+        // Both panels side by side, or one at a time with tabs (the one opened last in front).
+        let shown = |h: &egui_kittest::Harness<'static, pns_station::ui::App>| {
+            (
+                h.query_by_label("Wearer settings").is_some(),
+                h.query_by_label("Acknowledge all").is_some(),
+            )
+        };
+        if both {
+            assert_eq!(shown(&h), (true, true), "{what}");
+        } else {
+            assert_eq!(shown(&h), (false, true), "{what}");
+            h.get_by_label("Settings").click();
+            h.run_steps(3);
+            assert_eq!(shown(&h), (true, false), "{what}");
+        }
+        // Fit site: every beacon inside the map.
+        h.get_by_label("Fit site").click();
+        h.run_steps(3);
+        let b = h.state().view.map_bounds.expect("bounds");
+        let st = h.state().session.feed.station().expect("station");
+        for beacon in st.beacons.values().filter_map(|b| b.config.as_ref()) {
+            assert!(
+                (b[0]..=b[2]).contains(&beacon.east_m) && (b[1]..=b[3]).contains(&beacon.north_m),
+                "{what}: {} at ({}, {}) outside {b:?}",
+                beacon.name,
+                beacon.east_m,
+                beacon.north_m
+            );
+        }
+    }
+}

@@ -1,0 +1,131 @@
+//! How the window is shared out at any size: the source bar on top, the activity and replay
+//! bar at the bottom, the wearers on the left, the side panels (settings, alerts, station
+//! node) on the right, the map in what is left. A window too narrow for several side panels
+//! side by side shows one at a time, with tabs; panels never take more than their share, so
+//! the map keeps a usable part of the window; a long panel scrolls instead of running under
+//! the bars.
+
+use super::{App, bar, map, node, panels, settings, source};
+
+/// A panel on the right.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Side {
+    /// The selected wearer's settings.
+    Settings,
+    /// The alert list.
+    Alerts,
+    /// The station node.
+    Node,
+}
+
+impl Side {
+    fn title(self) -> &'static str {
+        match self {
+            Side::Settings => "Settings",
+            Side::Alerts => "Alerts",
+            Side::Node => "Station node",
+        }
+    }
+}
+
+/// Wide enough (points) for every side panel open at once beside the wearers and the map.
+pub const WIDE_PT: f32 = 1600.0;
+/// Below this height (points) the activity bars get less of the window.
+const LOW_PT: f32 = 800.0;
+
+impl App {
+    /// The side panels open, in the order they are drawn.
+    fn sides_open(&self) -> Vec<Side> {
+        let v = &self.view;
+        [
+            (v.form.is_some(), Side::Settings),
+            (v.show_alerts, Side::Alerts),
+            (v.show_node, Side::Node),
+        ]
+        .into_iter()
+        .filter_map(|(open, s)| open.then_some(s))
+        .collect()
+    }
+
+    /// Lays out and draws the panels around the map, and the map.
+    pub(super) fn panels(&mut self, ui: &mut egui::Ui) {
+        let size = ui.ctx().content_rect().size();
+        let low = size.y < LOW_PT;
+        egui::Panel::top("source").show(ui, |ui| {
+            source::source_ui(ui, &self.session, &mut self.view, &mut self.commands);
+        });
+        egui::Panel::bottom("activity")
+            .resizable(true)
+            .min_size(if low { 170.0 } else { 230.0 })
+            .default_size(if low { 200.0 } else { 280.0 })
+            .max_size(size.y * 0.45)
+            .show(ui, |ui| {
+                bar::bottom_ui(ui, &self.session, &mut self.view, &mut self.commands);
+            });
+        egui::Panel::left("wearers")
+            .resizable(true)
+            .default_size(330.0_f32.min(size.x * 0.26))
+            .max_size(size.x * 0.3)
+            .show(ui, |ui| {
+                panels::wearers_ui(ui, &self.session, &mut self.view, &mut self.commands);
+            });
+        self.load_floor_plan(ui.ctx());
+        self.side_panels(ui, size.x);
+        egui::CentralPanel::default().show(ui, |ui| map::map_ui(ui, &self.session, &mut self.view));
+    }
+
+    /// The side panels: side by side in a wide window, else one at a time with tabs (the
+    /// one opened last in front).
+    fn side_panels(&mut self, ui: &mut egui::Ui, width: f32) {
+        let open = self.sides_open();
+        if let Some(new) = open.iter().find(|s| !self.view.sides_before.contains(s)) {
+            self.view.side_tab = Some(*new);
+        }
+        if self.view.side_tab.is_none_or(|t| !open.contains(&t)) {
+            self.view.side_tab = open.last().copied();
+        }
+        self.view.sides_before.clone_from(&open);
+        let wide = width >= WIDE_PT;
+        let shown: Vec<Side> = if wide {
+            open.clone()
+        } else {
+            self.view.side_tab.into_iter().collect()
+        };
+        let max = if wide { width * 0.22 } else { width * 0.34 };
+        for side in shown {
+            let id = if wide { side.title() } else { "side" };
+            egui::Panel::right(id)
+                .resizable(true)
+                .default_size(320.0_f32.min(max))
+                .max_size(max)
+                .show(ui, |ui| {
+                    if !wide && open.len() > 1 {
+                        ui.horizontal_wrapped(|ui| {
+                            for s in &open {
+                                if ui
+                                    .selectable_label(self.view.side_tab == Some(*s), s.title())
+                                    .clicked()
+                                {
+                                    self.view.side_tab = Some(*s);
+                                }
+                            }
+                        });
+                        ui.separator();
+                    }
+                    egui::ScrollArea::vertical()
+                        .id_salt(side.title())
+                        .auto_shrink([false, false])
+                        .show(ui, |ui| self.side(ui, side));
+                });
+        }
+    }
+
+    fn side(&mut self, ui: &mut egui::Ui, side: Side) {
+        let (s, v, out) = (&self.session, &mut self.view, &mut self.commands);
+        match side {
+            Side::Settings => settings::settings_ui(ui, s, v, out),
+            Side::Alerts => panels::alerts_ui(ui, s, out),
+            Side::Node => node::node_ui(ui, s, v, out),
+        }
+    }
+}
