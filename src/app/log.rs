@@ -167,17 +167,19 @@ impl Log {
     /// The station at the end of the local day holding `t_s` (or at the log's end, if
     /// sooner), with its acknowledgements: what a report of that day shows, from any
     /// playhead. The replay is back at the playhead after.
-    pub fn day_station(&mut self, t_s: f64) -> Station {
+    ///
+    /// `settings` puts the settings in force onto the model there (a checkpoint holds the
+    /// log's own); the caller puts them back onto the model at the playhead too.
+    pub fn day_station(&mut self, t_s: f64, settings: impl FnOnce(&mut Station)) -> Station {
         let zone = self.replay.station().zone().clone();
         let end = zone.next_day_start(zone.day_start(t_s));
         let here = self.playback.t_s;
         // The last instant of the day: a record at midnight is the next day's.
         self.replay.seek(end - 1e-3);
-        let at = self.playback.t_s;
         self.playback.t_s = end - 1e-3;
         self.apply_acks();
-        self.playback.t_s = at;
-        let st = self.replay.station().clone();
+        let mut st = self.replay.station().clone();
+        settings(&mut st);
         self.seek(here);
         st
     }

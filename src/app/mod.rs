@@ -84,6 +84,9 @@ pub struct Session {
     pub pending: Option<Pending>,
     /// The last word on choosing a source ("cannot open …"): the source shown stays.
     pub source_message: String,
+    /// Every port connected is tried for ever, even one that has not opened yet (a station
+    /// PC started with `--port`, before its adapter is found).
+    pub keep_trying: bool,
 }
 
 /// A source waiting for the user's yes before it replaces a live one.
@@ -106,6 +109,28 @@ pub fn alert_text(st: &Station, a: &Alert) -> String {
         a.kind.label(),
         a.detail
     )
+}
+
+/// Puts the caregiver's settings onto a model (a replay's checkpoints hold the log's own);
+/// returns those that changed.
+fn settings_onto(
+    settings: &std::collections::BTreeMap<u16, WearerConfig>,
+    st: &mut Station,
+) -> Vec<WearerConfig> {
+    let mut changed = Vec::new();
+    for (id, c) in settings {
+        if let Some(w) = st.wearers.get_mut(id)
+            && w.config != *c
+        {
+            w.set_config(c.clone());
+            changed.push(c.clone());
+        }
+    }
+    if !changed.is_empty() {
+        // New alert thresholds may make a silence due sooner than last reckoned.
+        st.alerts.recheck();
+    }
+    changed
 }
 
 impl Session {
@@ -138,6 +163,7 @@ impl Session {
             generation: 0,
             pending: None,
             source_message: String::new(),
+            keep_trying: false,
         };
         s.check_site();
         if let Feed::Log(l) = &mut s.feed {
@@ -192,29 +218,29 @@ impl Session {
         }
     }
 
-    /// How far the corrected tracks have got towards the time shown, as a fraction of the
-    /// time from the source's start to it; `None` when they are complete up to it (a track
-    /// computed to 11:42 shown at 12:30 would put a wearer where they were at 11:42).
+    /// Whether `wearer`'s corrected track reaches the time shown (else the map shows plain
+    /// dead reckoning: a track computed to 11:42 shown at 12:30 would put them where they
+    /// were at 11:42).
     #[must_use]
-    pub fn tracks_progress(&self) -> Option<f64> {
+    pub fn corrected_ready(&self, wearer: u16) -> bool {
         /// A live feed's newest bytes take the worker a moment: not worth a word.
         const SLACK_S: f64 = 2.0;
+        // Stopped tracks do not come: what there is is shown (the status says they stopped).
+        self.tracks.failed()
+            || self
+                .tracks
+                .complete_until(wearer, self.feed.now_unix_s() - SLACK_S)
+    }
+
+    /// While a wearer's corrected track does not reach the time shown: the share of the
+    /// corrected tracks' work done, 0 to 1. `None` when every track shown is ready.
+    #[must_use]
+    pub fn tracks_progress(&self) -> Option<f64> {
         let st = self.feed.station()?;
-        if !st.fusion_on() || st.wearers.is_empty() {
+        if !st.fusion_on() || st.wearers.keys().all(|id| self.corrected_ready(*id)) {
             return None;
         }
-        let shown = self.feed.now_unix_s();
-        let until = self.tracks.complete_until();
-        if until >= shown - SLACK_S {
-            return None;
-        }
-        let start = match &self.feed {
-            Feed::Log(l) => l.replay.span_s().0,
-            Feed::Demo(d) => d.history.start_unix_s(),
-            Feed::Serial(s) => s.history.start_unix_s(),
-            Feed::None(_) => return None,
-        };
-        Some(((until.max(start) - start) / (shown - start).max(1e-9)).clamp(0.0, 1.0))
+        Some(self.tracks.done_fraction())
     }
 
     /// The clock of the site shown: its `timezone`, else the system's.
@@ -268,22 +294,7 @@ impl Session {
     /// has the settings already.
     fn reapply_settings(&mut self) {
         let settings = &self.settings.wearers;
-        let apply = |st: &mut Station| {
-            let mut changed = Vec::new();
-            for (id, c) in settings {
-                if let Some(w) = st.wearers.get_mut(id)
-                    && w.config != *c
-                {
-                    w.set_config(c.clone());
-                    changed.push(c.clone());
-                }
-            }
-            if !changed.is_empty() {
-                // New alert thresholds may make a silence due sooner than last reckoned.
-                st.alerts.recheck();
-            }
-            changed
-        };
+        let apply = |st: &mut Station| settings_onto(settings, st);
         if let Some(b) = self.feed.back_mut() {
             apply(b.replay.station_mut());
         }
@@ -397,7 +408,7 @@ impl Session {
     /// Sets the replay speed.
     pub fn set_speed(&mut self, speed: f64) {
         if let Feed::Log(l) = &mut self.feed {
-            l.playback.speed = speed.clamp(0.25, 10_000.0);
+            l.playback.speed = speed.clamp(1.0, 10_000.0);
         }
     }
 
@@ -428,13 +439,19 @@ impl Session {
     /// source, the day until now. Returns the files written; [`Self::report_message`] says
     /// what happened.
     pub fn export_report(&mut self, dir: &std::path::Path) -> Vec<PathBuf> {
-        let now = self.feed.now_unix_s();
         let report = match &mut self.feed {
             Feed::Log(l) => {
+                let now = l.playback.t_s;
                 let (t0, t1) = l.replay.span_s();
-                crate::report::DayReport::of(&l.day_station(now), now).covering(t0, t1)
+                let settings = &self.settings.wearers;
+                let st = l.day_station(now, |st| {
+                    settings_onto(settings, st);
+                });
+                crate::report::DayReport::of(&st, now).covering(t0, t1)
             }
             feed => {
+                // The live day until now, even while looking back.
+                let now = feed.live_now_unix_s();
                 let from = feed
                     .history_and_back()
                     .map_or(now, |(h, _)| h.start_unix_s());
@@ -445,6 +462,8 @@ impl Session {
                 crate::report::DayReport::of(st, now).covering(from, now)
             }
         };
+        // The replay is back at its playhead, from a checkpoint with the log's settings.
+        self.reapply_settings();
         dir.clone_into(&mut self.report_dir);
         match report.write(dir) {
             Ok(files) => {

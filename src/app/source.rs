@@ -12,6 +12,9 @@ impl Session {
     pub fn set_feed(&mut self, feed: Feed, journal_dir: Option<PathBuf>) {
         self.feed = feed;
         self.generation += 1;
+        // What was said of, or asked about, the source before is past.
+        self.source_message.clear();
+        self.pending = None;
         self.node_message.clear();
         self.watch = AlertWatch::default();
         self.journal = None;
@@ -73,6 +76,13 @@ impl Session {
         cfg.baud = baud;
         cfg.mode = mode;
         cfg.record_dir = Some(logs.clone());
+        // A port open earlier in this session (a Reconnect while it is briefly away), or the
+        // one a station PC was started on, is tried for ever.
+        let known = matches!(&self.feed, Feed::Serial(s)
+            if s.path == port.trim() && s.connected_at.is_some());
+        if self.keep_trying || known {
+            cfg.tries_until_opened = None;
+        }
         let (station, note) = crate::config::site_station_from(&self.site_path);
         let station = if note.is_some() {
             self.last_site.clone().unwrap_or(station)

@@ -73,9 +73,10 @@ struct Shared {
     /// Each filter thread: every one of its filters at the newest input taken in, and what
     /// changed sent.
     synced: Vec<AtomicBool>,
-    /// Each filter thread: when the first input one of its filters has not run yet was
-    /// received (f64 bits, Unix s; infinite when all are run, −∞ until it looked).
-    pending_from: Vec<AtomicU64>,
+    /// Each wearer's filter: the model's epoch it was measured in, when the first input it
+    /// has not run yet was received (Unix s; infinite when all are run), its inputs run and in
+    /// all. A wearer not here has not been looked at since its settings changed.
+    progress: Mutex<BTreeMap<u16, Progress>>,
     /// Rung when a job was taken in (the filter threads wait on it when synced).
     news: (Mutex<u64>, Condvar),
     stop: AtomicBool,
@@ -118,6 +119,10 @@ impl Corrected {
     }
 }
 
+/// How far one wearer's filter has got: the epoch, the time of its first input not yet run,
+/// its inputs run and in all.
+type Progress = (u64, f64, usize, usize);
+
 /// The owner of the corrected-tracks worker, and the session's copy of its tracks.
 pub struct Tracks {
     jobs: Sender<Job>,
@@ -148,9 +153,7 @@ impl Tracks {
             sent: AtomicU64::new(0),
             taken: AtomicU64::new(0),
             synced: (0..THREADS).map(|_| AtomicBool::new(true)).collect(),
-            pending_from: (0..THREADS)
-                .map(|_| AtomicU64::new(f64::INFINITY.to_bits()))
-                .collect(),
+            progress: Mutex::new(BTreeMap::new()),
             news: (Mutex::new(0), Condvar::new()),
             stop: AtomicBool::new(false),
         });
@@ -203,6 +206,7 @@ impl Tracks {
     pub fn start_with(&mut self, station: Station, decoder: Decoder) {
         self.epoch += 1;
         self.by_wearer.clear();
+        self.forget_progress(None);
         self.send(Job::Start(Box::new((station, decoder))));
     }
 
@@ -219,6 +223,7 @@ impl Tracks {
             super::feed::Arrival::NewDay(st) => {
                 self.epoch += 1;
                 self.by_wearer.clear();
+                self.forget_progress(None);
                 self.send(Job::NewDay(st));
             }
         }
@@ -235,6 +240,7 @@ impl Tracks {
 
     /// A wearer's new settings.
     pub fn config(&mut self, c: WearerConfig) {
+        self.forget_progress(Some(c.id));
         self.send(Job::Config(c));
     }
 
@@ -276,19 +282,43 @@ impl Tracks {
         self.by_wearer.get(&wearer)
     }
 
-    /// The time the corrected tracks are complete up to, Unix s (infinite when every filter
-    /// has run every input taken in): a map of a later time would show a position not yet
-    /// corrected.
+    /// Whether `wearer`'s corrected track is complete up to `t_s` (Unix s): a map of a later
+    /// time would show a position the correction has not reached yet.
     #[must_use]
-    pub fn complete_until(&self) -> f64 {
-        if self.caught_up() {
-            return f64::INFINITY;
+    pub fn complete_until(&self, wearer: u16, t_s: f64) -> bool {
+        // Only what was measured on the model the session follows (a pass over the model
+        // before may still report).
+        self.caught_up()
+            || lock(&self.shared.progress)
+                .get(&wearer)
+                .is_some_and(|p| p.0 == self.epoch && p.1 >= t_s)
+    }
+
+    /// The share of all inputs the filters have run, 0 to 1 (0 before they have said).
+    #[must_use]
+    pub fn done_fraction(&self) -> f64 {
+        let p = lock(&self.shared.progress);
+        let (done, all) = p
+            .values()
+            .filter(|v| v.0 == self.epoch)
+            .fold((0, 0), |(d, a), v| (d + v.2, a + v.3));
+        if all == 0 {
+            // Not measured yet.
+            0.0
+        } else {
+            done as f64 / all as f64
         }
-        self.shared
-            .pending_from
-            .iter()
-            .map(|p| f64::from_bits(p.load(Ordering::SeqCst)))
-            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The model changed under the filters: none is complete until they say so again.
+    fn forget_progress(&self, wearer: Option<u16>) {
+        let mut p = lock(&self.shared.progress);
+        match wearer {
+            Some(id) => {
+                p.remove(&id);
+            }
+            None => p.clear(),
+        }
     }
 
     /// Whether every job sent has been taken in, every filter is at the newest input and
@@ -364,12 +394,15 @@ fn work(k: u16, jobs: Option<&Receiver<Job>>, out: &Sender<Change>, shared: &Sha
                 None => true,
             };
             changes_of(&cache, &mut sent, epoch, &mut backlog);
-            let pending = match &*model {
-                Some((st, _)) => cache.pending_from(st, (k, THREADS)),
-                None => None,
-            };
-            shared.pending_from[usize::from(k)]
-                .store(pending.unwrap_or(f64::INFINITY).to_bits(), Ordering::SeqCst);
+            if let Some((st, _)) = &*model {
+                let mine = cache.progress(st, (k, THREADS));
+                let mut p = lock(&shared.progress);
+                p.retain(|id, _| id % THREADS != k);
+                p.extend(
+                    mine.into_iter()
+                        .map(|(id, t, done, all)| (id, (epoch, t, done, all))),
+                );
+            }
             // Said while the model is held: a job taken in after this clears it. Changes not
             // yet handed over are not caught up.
             shared.synced[usize::from(k)].store(synced && backlog.is_empty(), Ordering::SeqCst);
@@ -456,9 +489,6 @@ fn take(job: Job, shared: &Shared) {
             Job::Start(start) => {
                 *model = Some(*start);
                 shared.epoch.fetch_add(1, Ordering::SeqCst);
-                for p in &shared.pending_from {
-                    p.store(f64::NEG_INFINITY.to_bits(), Ordering::SeqCst);
-                }
             }
             Job::Bytes(t, b) => {
                 if let Some((st, dec)) = &mut *model {

@@ -26,7 +26,8 @@ pub struct Cli {
     /// GUI: open this log instead of the built-in demo
     #[arg(long, global = false)]
     pub log: Option<PathBuf>,
-    /// GUI: with --log, start at this time of day (HH:MM or HH:MM:SS, UTC)
+    /// GUI: with --log, start at this time of day (HH:MM or HH:MM:SS, the site's local time;
+    /// the first such time at or after the log's start)
     #[arg(long)]
     pub at: Option<String>,
     /// GUI: select this wearer (node id)
@@ -162,7 +163,7 @@ pub enum Command {
         /// The logs (.pnslog or .pnslog.gz): one, or a day split over several
         #[arg(required = true)]
         logs: Vec<PathBuf>,
-        /// The day, YYYY-MM-DD (UTC; default: the day the first log starts)
+        /// The day, YYYY-MM-DD (the site's local day; default: the day the first log starts)
         #[arg(long)]
         day: Option<String>,
         /// Folder for the report's files

@@ -69,7 +69,7 @@ fn feed(
     Ok(())
 }
 
-/// Parses "2026-03-02" into its midnight UTC, Unix s.
+/// Parses "2026-03-02" into its local midnight on the site's clock, Unix s.
 pub fn parse_day(s: &str, zone: &crate::days::Zone) -> anyhow::Result<f64> {
     zone.parse_day(s)
         .map_err(|e| anyhow::anyhow!("--day {s:?}: expected YYYY-MM-DD ({e})"))

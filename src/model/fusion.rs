@@ -347,27 +347,36 @@ impl FusionCache {
             })
     }
 
-    /// When the first input one of the share's filters has not run yet was received, Unix s
-    /// (the tracks are complete before it); `None` when every filter has run every input.
+    /// How far each of the share's filters has got: the wearer, when the first input it has
+    /// not run yet was received (Unix s; infinite when it has run them all: its track is
+    /// complete before that time), and its inputs run and in all.
     #[must_use]
-    pub fn pending_from(&self, st: &crate::model::Station, share: (u16, u16)) -> Option<f64> {
+    pub fn progress(
+        &self,
+        st: &crate::model::Station,
+        share: (u16, u16),
+    ) -> Vec<(u16, f64, usize, usize)> {
         if !st.fusion_on() {
-            return None;
+            return Vec::new();
         }
         let ours = |id: u16| id % share.1.max(1) == share.0;
         st.wearers
             .iter()
             .filter(|(id, _)| ours(**id))
-            .filter_map(|(id, w)| {
-                let next = self.runners.get(id).map_or(0, |r| r.next);
+            .map(|(id, w)| {
+                let len = w.fusion_inputs.len();
+                let next = self.runners.get(id).map_or(0, |r| r.next).min(len);
                 // A change of the radio model has no time: the next input's is its.
-                (next..w.fusion_inputs.len()).find_map(|i| match w.fusion_inputs.get(i) {
-                    Some(Input::Step(k)) => w.steps.get(*k as usize).map(|s| s.t_s),
-                    Some(Input::Relay { t_s, .. }) => Some(*t_s),
-                    Some(Input::Radio(_)) | None => None,
-                })
+                let pending = (next..len)
+                    .find_map(|i| match w.fusion_inputs.get(i) {
+                        Some(Input::Step(k)) => w.steps.get(*k as usize).map(|s| s.t_s),
+                        Some(Input::Relay { t_s, .. }) => Some(*t_s),
+                        Some(Input::Radio(_)) | None => None,
+                    })
+                    .unwrap_or(f64::INFINITY);
+                (*id, pending, next, len)
             })
-            .min_by(f64::total_cmp)
+            .collect()
     }
 
     /// Every wearer's filter, with the settings version it follows.

@@ -159,7 +159,11 @@ pub fn png(report: &DayReport) -> Result<Vec<u8>, String> {
     // Hours along the bottom.
     let axis_y = TOP + rows * ROW;
     let hours = report.minutes_in_day() as u32 / 60;
-    for h in (0..=hours).step_by(3) {
+    // Every third hour, and the day's end (25 hours on the day the clocks go back).
+    for h in (0..=hours)
+        .step_by(3)
+        .chain((!hours.is_multiple_of(3)).then_some(hours))
+    {
         let x = LEFT + h * 60;
         // The hour the local clock shows there (on a day the clocks change, 03:00 may be
         // two hours after 00:00).

@@ -40,30 +40,18 @@ pub fn bottom_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mu
     });
     let minute_now = (now / 60.0).floor() as i64;
     let day_minute = (today / 60.0).floor() as i64;
+    // 23, 24 or 25 hours: the day the clocks change is as long as it is.
+    let day_hours = (zone.next_day_start(today) - today) / 3600.0;
     let range = if whole_day {
-        day_minute..=day_minute + 1439
+        day_minute..=day_minute + (day_hours * 60.0).round() as i64 - 1
     } else {
         minute_now - 60..=minute_now
     };
-    let bars: Vec<Bar> = w
-        .minutes
-        .range(range)
-        .map(|(m, v)| {
-            let l = w.config.cut_points.level(v.counts);
-            let (x, width) = if whole_day {
-                ((*m - day_minute) as f64 / 60.0, 1.0 / 60.0)
-            } else {
-                ((*m - minute_now) as f64, 0.9)
-            };
-            Bar::new(x, f64::from(v.counts))
-                .width(width)
-                .fill(level_color(l))
-        })
-        .collect();
+    let bars = activity_bars(w, range, whole_day, day_minute, minute_now);
     let cuts = w.config.cut_points;
     let hour_label = format!("hour of the day ({})", zone.abbreviation(now));
     let (x0, x1, label) = if whole_day {
-        (0.0, 24.0, hour_label.as_str())
+        (0.0, day_hours, hour_label.as_str())
     } else {
         (-60.0, 0.5, "minutes before now")
     };
@@ -82,12 +70,46 @@ pub fn bottom_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mu
     .allow_scroll(false)
     .show_crosshair(false)
     .x_axis_label(label)
+    // Hours since midnight, written as the local clock shows them (on the day the clocks
+    // go back, 03:00 comes twice).
+    .x_axis_formatter(move |mark, _| {
+        if whole_day {
+            zone.hm(today + mark.value * 3600.0)
+        } else {
+            format!("{:.0}", mark.value)
+        }
+    })
     .y_axis_label("counts/min")
     .show(ui, |p| {
         p.bar_chart(BarChart::new("counts", bars));
         cut_lines(p, cuts, x0);
     });
     view.persisted.activity_day = whole_day;
+}
+
+/// The wearer's minutes in `range` as bars coloured by level: at hours since midnight for
+/// the whole day, else at minutes before now.
+fn activity_bars(
+    w: &crate::model::WearerState,
+    range: std::ops::RangeInclusive<i64>,
+    whole_day: bool,
+    day_minute: i64,
+    minute_now: i64,
+) -> Vec<Bar> {
+    w.minutes
+        .range(range)
+        .map(|(m, v)| {
+            let l = w.config.cut_points.level(v.counts);
+            let (x, width) = if whole_day {
+                ((*m - day_minute) as f64 / 60.0, 1.0 / 60.0)
+            } else {
+                ((*m - minute_now) as f64, 0.9)
+            };
+            Bar::new(x, f64::from(v.counts))
+                .width(width)
+                .fill(level_color(l))
+        })
+        .collect()
 }
 
 /// The cut points as lines across the bars, each saying what it divides.

@@ -155,9 +155,9 @@ fn map_plot(ui: &mut egui::Ui, session: &Session, view: &mut View) {
     let truth = session.feed.truth();
     let site = site_bounds(st, texture.as_ref());
     let fit = std::mem::take(&mut view.fit_map) && site.is_valid();
-    // Complete up to the time shown, or the map would put wearers where a correction not yet
-    // run leaves them: meanwhile it shows plain dead reckoning, and says so.
-    let corrected_ready = session.tracks_progress().is_none();
+    // A corrected track is drawn once it reaches the time shown, or the map would put the
+    // wearer where a correction not yet run leaves them: meanwhile plain dead reckoning, and
+    // the map says so.
     let plot = Plot::new("map")
         .data_aspect(1.0)
         .show_crosshair(false)
@@ -190,7 +190,10 @@ fn map_plot(ui: &mut egui::Ui, session: &Session, view: &mut View) {
         for (k, (id, w)) in st.wearers.iter().enumerate() {
             let view = MapView {
                 since,
-                fusion: session.tracks.get(*id).filter(|_| corrected_ready),
+                fusion: session
+                    .tracks
+                    .get(*id)
+                    .filter(|_| session.corrected_ready(*id)),
                 now,
                 selected: selected == Some(*id),
                 rotation_deg: st.rotation_deg,

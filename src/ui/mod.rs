@@ -417,7 +417,13 @@ fn first_source(start: &Start, persisted: &mut Persisted) -> anyhow::Result<Feed
             let t0 = log.replay.span_s().0;
             // A wall-clock time of the log's first local day.
             let zone = log.replay.station().zone();
-            let t = zone.at_minute(t0, (at / 60.0).floor() as u32) + at.rem_euclid(60.0);
+            // The first time the local clock shows it at or after the log's start (a log
+            // split at UTC midnight starts at 09:00 in Seoul: 08:00 is the next morning).
+            let minute = (at / 60.0).floor() as u32;
+            let mut t = zone.at_minute(t0, minute) + at.rem_euclid(60.0);
+            if t < t0 {
+                t = zone.at_minute(zone.next_day_start(t0), minute) + at.rem_euclid(60.0);
+            }
             log.seek(t);
         }
         persisted.source = SourceKind::Log;
@@ -469,6 +475,7 @@ pub fn run(start: Start) -> anyhow::Result<()> {
                 app.session.report_dir = PathBuf::from(home).join("pns-station-reports");
             }
             if let Some((path, baud, mode)) = &start.port {
+                app.session.keep_trying = true;
                 app.view.persisted.port_path.clone_from(path);
                 app.view.persisted.baud = *baud;
                 app.view.persisted.api_mode = *mode;

@@ -63,6 +63,8 @@ pub struct SettingsForm {
     pub fitted: Option<crate::algo::heading::Deviation>,
     /// The last refusal: the field, and why (shown in red beside it).
     pub refusal: Option<(Field, String)>,
+    /// Open the *Advanced* fold on the next frame (a refusal in it).
+    pub open_advanced: bool,
 }
 
 impl SettingsForm {
@@ -92,6 +94,7 @@ impl SettingsForm {
                 crate::algo::heading::Compensation::PaperA(_) => None,
             },
             refusal: None,
+            open_advanced: false,
         }
     }
 
@@ -114,6 +117,7 @@ impl SettingsForm {
         let mut good = Self::of(base);
         std::mem::swap(self.text_mut(field), good.text_mut(field));
         let kept = self.text_mut(field).clone();
+        self.open_advanced = matches!(field, Field::Threshold | Field::Window | Field::CompA);
         self.refusal = Some((
             field,
             format!("Refused: {why}. Back to {kept}; nothing was saved."),
@@ -186,8 +190,14 @@ impl SettingsForm {
                 as u32,
         };
         if !cuts.is_valid() {
+            // The one typed anew is the one refused.
+            let walking_typed = self.cut_walking.trim() != base.cut_points.walking.to_string();
             return Err((
-                Field::CutRunning,
+                if walking_typed {
+                    Field::CutWalking
+                } else {
+                    Field::CutRunning
+                },
                 "Cut points: walking must be below running".into(),
             ));
         }
@@ -391,11 +401,8 @@ fn form_fields(ui: &mut egui::Ui, form: &mut SettingsForm, out: &mut Vec<Command
         "Running from (counts/min)",
         "1170",
     );
-    // A refusal in a folded field opens the fold.
-    let advanced = matches!(
-        form.refusal,
-        Some((Field::Threshold | Field::Window | Field::CompA, _))
-    );
+    // A refusal in a folded field opens the fold (once: it can be folded again).
+    let advanced = std::mem::take(&mut form.open_advanced);
     egui::CollapsingHeader::new("Advanced")
         .id_salt("advanced settings")
         .open(advanced.then_some(true))

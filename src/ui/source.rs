@@ -108,7 +108,15 @@ fn status_ui(ui: &mut egui::Ui, session: &Session) {
                 zone.name(),
                 zone.offset_label(now)
             ));
-        ui.label(session.feed.describe());
+        match &session.feed {
+            // A link that gave up is not watching: said in red.
+            Feed::Serial(s) if s.status.starts_with("stopped") => {
+                ui.colored_label(Color32::from_rgb(200, 30, 30), session.feed.describe());
+            }
+            _ => {
+                ui.label(session.feed.describe());
+            }
+        }
         if let Feed::Serial(s) = &session.feed {
             ui.label(format!(
                 "{:.0} B/s · frames ok {} · rejected {}",
@@ -250,7 +258,7 @@ pub fn switch_question(ctx: &egui::Context, session: &Session, out: &mut Vec<Com
     let (Some(p), Feed::Serial(s)) = (&session.pending, &session.feed) else {
         return;
     };
-    egui::Modal::new(egui::Id::unique("switch source")).show(ctx, |ui| {
+    let modal = egui::Modal::new(egui::Id::unique("switch source")).show(ctx, |ui| {
         ui.set_max_width(420.0);
         ui.heading("Stop live monitoring?");
         ui.label(format!(
@@ -270,4 +278,8 @@ pub fn switch_question(ctx: &egui::Context, session: &Session, out: &mut Vec<Com
             }
         });
     });
+    // Escape, or a click beside it: keep watching.
+    if modal.should_close() {
+        out.push(Command::ConfirmSwitch(false));
+    }
 }

@@ -373,9 +373,35 @@ fn the_day_report_covers_the_whole_log_from_any_playhead() {
     };
     let mut h = harness("report-any");
     open_log_at(&mut h, &root().join("sample-logs/square-walk.pnslog"));
+    // The caregiver's settings count in the report (a checkpoint of the replay holds the
+    // log's own), and stay on the screen after it.
+    h.get_by_label("Test walker").click();
+    h.run_steps(3);
+    h.get_by_label("Name").focus();
+    h.run_steps(1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.get_by_label("Name").type_text("Mrs Han");
+    h.run_steps(2);
+    h.get_by_label("Apply").click();
+    h.run_steps(3);
+    h.get_by_label("Close").click();
+    h.run_steps(2);
     // At the start (nothing applied yet) and at the end: the same report.
     let early = export(&mut h, &fresh_dir("report-early"));
-    assert!(early.contains("Test walker,112,"), "{early}");
+    assert!(early.contains("Mrs Han,112,"), "{early}");
+    assert!(
+        h.query_all_by_label("Mrs Han").count() > 0,
+        "the new name is still shown"
+    );
+    let start = match &h.state().session.feed {
+        Feed::Log(l) => l.replay.span_s().0,
+        _ => panic!("a log"),
+    };
+    assert_eq!(
+        h.state().session.feed.now_unix_s() as i64,
+        start as i64,
+        "the replay is back where it was"
+    );
     assert!(h.query_by_label_contains("report-2026-03-02.png").is_some());
     assert!(h.query_by_label("Open folder").is_some());
     h.get_by_label("Close").click();
@@ -537,6 +563,30 @@ fn home_end_and_a_remembered_speed() {
     h.get_by_label("100×").click();
     h.run_steps(2);
     assert_eq!(h.state().view.persisted.replay_speed as i64, 100);
+    // A log on a site in Seoul holds two local days (it starts at 09:00 there): End stops at
+    // local midnight, not at the log's end; Home then goes back to the log's start.
+    let seoul = log_with_site(
+        "home-end-seoul",
+        "care-home-day.pnslog.gz",
+        "care-home-day.ron",
+        |t| t.replace("timezone: \"UTC\"", "timezone: \"Asia/Seoul\""),
+    );
+    h.state_mut().view.log_field.clear();
+    open_log_at(&mut h, &seoul);
+    let zone = h.state().session.zone().clone();
+    let t0 = h.state().session.feed.now_unix_s();
+    h.key_press(egui::Key::End);
+    h.run_steps(2);
+    let end = h.state().session.feed.now_unix_s();
+    assert_eq!(
+        (end + 0.5) as i64,
+        zone.next_day_start(zone.day_start(t0)) as i64,
+        "End is the local day's end"
+    );
+    assert_eq!(zone.hm(end + 0.5), "00:00");
+    h.key_press(egui::Key::Home);
+    h.run_steps(2);
+    assert_eq!(h.state().session.feed.now_unix_s() as i64, t0 as i64);
     h.state_mut().view.log_field.clear();
     open_log_at(&mut h, &root().join("sample-logs/square-walk.pnslog"));
     let speed = match &h.state().session.feed {
@@ -631,4 +681,29 @@ fn every_screen_keeps_the_map_usable_and_fits_the_site() {
             );
         }
     }
+}
+
+/// A port that was open and went away (the adapter pulled) is tried for ever, however long
+/// it stays away: only a port that never opened is given up.
+#[test]
+fn a_port_that_was_open_is_retried_past_the_give_up() {
+    let mut h = harness("keeps-trying");
+    let master = connect_pty(&mut h);
+    drop(master);
+    let until = std::time::Instant::now() + std::time::Duration::from_secs(5);
+    let mut seen = Vec::new();
+    while std::time::Instant::now() < until {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        h.run_steps(1);
+        let now = h.state().session.feed.describe();
+        if seen.last() != Some(&now) {
+            seen.push(now);
+        }
+    }
+    assert!(
+        seen.iter()
+            .any(|s| s.contains("reconnecting") || s.contains("trying again")),
+        "{seen:#?}"
+    );
+    assert!(!seen.iter().any(|s| s.contains("stopped")), "{seen:#?}");
 }

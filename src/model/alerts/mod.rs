@@ -19,16 +19,17 @@
 //! so one stretch does not raise both. A minute re-sent late (the unit was out of range) is
 //! judged where it was measured.
 //!
-//! **Hours** are of the day in UTC, as the station shows times; `from == to` is all day, and
-//! `from > to` wraps past midnight. An inactivity stretch counts from the start of the hours at
-//! the earliest: someone asleep at 06:30 is inactive from 07:00.
+//! **Hours** are of the site's local day, as the station shows times; `from == to` is all
+//! day, and `from > to` wraps past midnight. An inactivity stretch counts from the start of
+//! the hours at the earliest: someone asleep at 06:30 is inactive from 07:00.
 
 use std::collections::BTreeMap;
 
 use super::{BeaconState, WearerState};
 pub use crate::days::Zone;
 
-/// Hours of the day when a rule applies, minutes since midnight UTC.
+/// Hours of the day when a rule applies, minutes since local midnight by the wall clock (on
+/// the day the clocks change, 07:00 is still 07:00).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Hours {
     /// Start, minutes after midnight (0..1440).
