@@ -9,12 +9,14 @@
 //! * [`resample`]: jittery timestamps onto a fixed rate;
 //! * [`fusion`]: the beacon-assisted drift correction (a particle filter) and its radio model;
 //! * [`walls`]: a site's walkable cells, which the drift correction keeps its steps to;
+//! * [`rooms`]: a site's rooms, and which one a wearer is in (with hysteresis);
 //! * [`solve`]: the small linear solver the radio fits use.
 
 pub mod counts;
 pub mod fusion;
 pub mod heading;
 pub mod resample;
+pub mod rooms;
 pub mod solve;
 pub mod steps;
 pub mod stride;

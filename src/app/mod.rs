@@ -8,6 +8,7 @@ pub mod feed;
 mod log;
 mod node;
 pub(crate) mod open;
+mod presence;
 mod serial;
 mod source;
 pub mod tracks;
@@ -61,6 +62,8 @@ pub struct Session {
     next_frame_id: u8,
     /// The beacon-corrected tracks of the feed, computed on their own threads.
     pub tracks: tracks::Tracks,
+    /// Which room each wearer is in ([`Self::presence`]).
+    rooms: presence::Rooms,
     /// The site file for a serial port (`site.ron` beside the settings).
     pub site_path: PathBuf,
     /// Where a serial port's logs and alert journal go (`logs` beside the settings).
@@ -164,6 +167,7 @@ impl Session {
             pending: None,
             source_message: String::new(),
             keep_trying: false,
+            rooms: presence::Rooms::default(),
         };
         s.check_site();
         if let Feed::Log(l) = &mut s.feed {
@@ -352,6 +356,7 @@ impl Session {
         }
         self.forward_bytes();
         self.tracks.update();
+        self.refresh_rooms(dt_s);
     }
 
     /// Where a new day would start each wearer: the corrected track's last point once the
@@ -439,6 +444,7 @@ impl Session {
     /// source, the day until now. Returns the files written; [`Self::report_message`] says
     /// what happened.
     pub fn export_report(&mut self, dir: &std::path::Path) -> Vec<PathBuf> {
+        let tracks = &self.tracks;
         let report = match &mut self.feed {
             Feed::Log(l) => {
                 let now = l.playback.t_s;
@@ -447,7 +453,16 @@ impl Session {
                 let st = l.day_station(now, |st| {
                     settings_onto(settings, st);
                 });
-                crate::report::DayReport::of(&st, now).covering(t0, t1)
+                let report = crate::report::DayReport::of(&st, now).covering(t0, t1);
+                let end = report.day_end_s.min(t1);
+                // The corrected track where it reaches the day's end, else dead reckoning.
+                report.with_rooms(&st.rooms, |id| {
+                    let w = st.wearers.get(&id)?;
+                    Some(match tracks.get(id) {
+                        Some(c) if tracks.complete_until(id, end - 2.0) => c.track_until(end),
+                        _ => w.track.as_slice(),
+                    })
+                })
             }
             feed => {
                 // The live day until now, even while looking back.
@@ -459,7 +474,17 @@ impl Session {
                     self.report_message = "No source to report on.".into();
                     return Vec::new();
                 };
-                crate::report::DayReport::of(st, now).covering(from, now)
+                crate::report::DayReport::of(st, now)
+                    .covering(from, now)
+                    .with_rooms(&st.rooms, |id| {
+                        Some(
+                            tracks
+                                .get(id)
+                                .map_or(st.wearers.get(&id)?.track.as_slice(), |c| {
+                                    c.track_until(now)
+                                }),
+                        )
+                    })
             }
         };
         // The replay is back at its playhead, from a checkpoint with the log's settings.

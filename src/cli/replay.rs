@@ -47,6 +47,20 @@ pub fn add_errors(
         let corrected = fusion
             .get(w.config.id)
             .and_then(|f| truth.position_errors(w.config.id, &f.track, start, until_unix_s));
+        if !st.rooms.is_empty() {
+            let track = fusion.get(w.config.id).map_or(&w.track, |f| &f.track);
+            let shown = crate::algo::rooms::presence_of(&st.rooms, track);
+            let heard = |t: f64| {
+                let m = (t / 60.0).floor() as i64;
+                w.minutes.range(m - 2..=m).next().is_some()
+            };
+            if let Some((share, minutes)) =
+                truth.room_accuracy(w.config.id, &st.rooms, &shown, heard, until_unix_s)
+            {
+                item["room_accuracy"] = json!((share * 1000.0).round() / 1000.0);
+                item["room_samples"] = json!(minutes);
+            }
+        }
         for (prefix, e) in [("", corrected), ("raw_", raw)] {
             if let Some(e) = e {
                 item[format!("{prefix}error_p50_m")] = json!(round2(e.p50_m));

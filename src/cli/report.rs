@@ -144,8 +144,15 @@ pub fn run(
         Some(d) => parse_day(d, station.zone())?,
         None => files[0].0 as f64 / 1e6,
     };
-    let report =
-        DayReport::of(&station, day_start).covering(files[0].0 as f64 / 1e6, station.now_s);
+    let fusion = crate::model::fusion::FusionCache::of(&station);
+    let report = DayReport::of(&station, day_start)
+        .covering(files[0].0 as f64 / 1e6, station.now_s)
+        .with_rooms(&station.rooms, |id| {
+            fusion
+                .get(id)
+                .map(|f| f.track.as_slice())
+                .or_else(|| station.wearers.get(&id).map(|w| w.track.as_slice()))
+        });
     let written = report
         .write(out)
         .with_context(|| format!("cannot write the report to {}", out.display()))?;

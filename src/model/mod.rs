@@ -136,6 +136,8 @@ pub struct Station {
     pub beacon_radio: BTreeMap<u16, fusion::BeaconRadio>,
     /// What of the site's configuration could not be used, in words (shown on the map).
     pub site_problems: Vec<String>,
+    /// The site's rooms (those that can be used).
+    pub rooms: std::sync::Arc<Vec<crate::algo::rooms::Room>>,
 }
 
 impl Station {

@@ -63,6 +63,15 @@ pub fn station_for(s: &Scenario) -> Station {
         .filter_map(|b| Some((b.id, b.height_m?)))
         .collect();
     station.set_survey(s.site.survey.clone(), &heights);
+    // A room that cannot be used is named; the others are kept.
+    let mut rooms = Vec::new();
+    for r in &s.site.rooms {
+        match r.problem() {
+            Some(p) => station.site_problems.push(format!("{p} (left out)")),
+            None => rooms.push(r.clone()),
+        }
+    }
+    station.rooms = std::sync::Arc::new(rooms);
     if let Some(spec) = &s.site.walls {
         match survey::Walls::load(spec) {
             Ok(w) => station.walls = Some(std::sync::Arc::new(w)),

@@ -11,6 +11,7 @@
 //!   sitting level and without steps; a minute the station never received ends a run.
 
 pub mod chart;
+pub mod rooms;
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -74,6 +75,10 @@ pub struct DayReport {
     /// last; a live day until now): a minute outside it was not recorded, which is not the
     /// same as nothing received from a wearer while the station listened.
     pub covered_s: (f64, f64),
+    /// Each wearer's stays in the site's rooms ([`Self::with_rooms`]).
+    pub stays: Vec<rooms::Stay>,
+    /// Whether the site has rooms (the report then has their files).
+    pub has_rooms: bool,
 }
 
 impl DayReport {
@@ -137,6 +142,8 @@ impl DayReport {
             wearers,
             alerts,
             covered_s: (day_start_s, st.now_s.clamp(day_start_s, end)),
+            stays: Vec::new(),
+            has_rooms: false,
         }
     }
 
@@ -253,12 +260,13 @@ impl DayReport {
         out
     }
 
-    /// Writes the three CSV files and the PNG chart into `dir` (created), each atomically;
+    /// Writes the CSV files (three, and two of rooms when the site has rooms) and the PNG
+    /// chart into `dir` (created), each atomically;
     /// returns their paths.
     pub fn write(&self, dir: &Path) -> std::io::Result<Vec<PathBuf>> {
         crate::files::private_dir_all(dir)?;
         let base = format!("report-{}", self.date());
-        let files = [
+        let mut files = vec![
             (format!("{base}-wearers.csv"), with_bom(&self.wearers_csv())),
             (format!("{base}-minutes.csv"), with_bom(&self.minutes_csv())),
             (format!("{base}-alerts.csv"), with_bom(&self.alerts_csv())),
@@ -267,6 +275,13 @@ impl DayReport {
                 chart::png(self).map_err(std::io::Error::other)?,
             ),
         ];
+        if self.has_rooms {
+            files.push((format!("{base}-rooms.csv"), with_bom(&self.stays_csv())));
+            files.push((
+                format!("{base}-room-minutes.csv"),
+                with_bom(&self.room_minutes_csv()),
+            ));
+        }
         let mut paths = Vec::new();
         for (name, bytes) in files {
             let p = dir.join(name);

@@ -80,6 +80,9 @@ pub struct Site {
     /// The site's walls, for the drift correction (a person does not walk through them).
     #[serde(default)]
     pub walls: Option<crate::model::survey::WallsSpec>,
+    /// The site's rooms and zones: where each wearer is, in words.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub rooms: Vec<crate::algo::rooms::Room>,
     /// The site's radio from a survey (`pns-station radio-fit`): the drift correction's model
     /// of it, with each beacon's own offset. (Not the simulator's radio: that is `radio`.)
     #[serde(default)]

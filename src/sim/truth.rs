@@ -135,6 +135,42 @@ impl Truth {
         .and_then(|p| Self::load(&p).ok())
     }
 
+    /// How often the room shown matches the room of the true position: once a minute, at
+    /// the minute's middle, over every minute the wearer was `heard` (a closure of the minute's
+    /// middle, Unix s: heard in the two minutes before); outside every room is a room of its
+    /// own, and a minute the presence does not reach counts as a miss. Returns the fraction
+    /// and the minutes it rests on.
+    #[must_use]
+    pub fn room_accuracy(
+        &self,
+        wearer: u16,
+        rooms: &[crate::algo::rooms::Room],
+        shown: &crate::algo::rooms::Presence,
+        heard: impl Fn(f64) -> bool,
+        until_unix_s: f64,
+    ) -> Option<(f64, usize)> {
+        let t0 = self.start_unix_s as f64;
+        let truth: Vec<&TruthPoint> = self.track.iter().filter(|p| p.wearer == wearer).collect();
+        let first = truth.first()?;
+        let mut t = ((t0 + first.t_s) / 60.0).floor() * 60.0 + 30.0;
+        let (mut ti, mut hits, mut all) = (0usize, 0usize, 0usize);
+        while t <= until_unix_s {
+            while ti + 1 < truth.len() && t0 + truth[ti + 1].t_s <= t {
+                ti += 1;
+            }
+            if t0 + truth[ti].t_s <= t && heard(t) {
+                let true_room =
+                    crate::algo::rooms::room_at(rooms, truth[ti].east_m, truth[ti].north_m);
+                all += 1;
+                if shown.at(t) == Some(true_room) {
+                    hits += 1;
+                }
+            }
+            t += 60.0;
+        }
+        (all > 0).then(|| (hits as f64 / all as f64, all))
+    }
+
     /// How far an estimated track (`(Unix s, east, north)`, in time order) is from this
     /// wearer's true track: sampled every [`ERROR_SAMPLE_S`] from the first true point to
     /// `until_unix_s`, each sample comparing the latest true point with the latest estimate at

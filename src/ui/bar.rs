@@ -29,15 +29,7 @@ pub fn bottom_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mu
     let today = zone.day_start(now);
     let levels = w.minutes_per_level(today, now);
     let mut whole_day = view.persisted.activity_day;
-    ui.horizontal(|ui| {
-        ui.colored_label(wearer_color(k), RichText::new(&w.config.name).strong());
-        ui.selectable_value(&mut whole_day, false, "Last hour");
-        ui.selectable_value(&mut whole_day, true, "Whole day");
-        ui.label(format!(
-            "counts/min · today: sitting {} min, walking {} min, running {} min",
-            levels[0], levels[1], levels[2]
-        ));
-    });
+    activity_header(ui, wearer_color(k), &w.config.name, levels, &mut whole_day);
     let minute_now = (now / 60.0).floor() as i64;
     let day_minute = (today / 60.0).floor() as i64;
     // 23, 24 or 25 hours: the day the clocks change is as long as it is.
@@ -49,6 +41,7 @@ pub fn bottom_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mu
     };
     let bars = activity_bars(w, range, whole_day, day_minute, minute_now);
     let cuts = w.config.cut_points;
+    let presence = view.persisted.selected.and_then(|id| session.presence(id));
     let hour_label = format!("hour of the day ({})", zone.abbreviation(now));
     let (x0, x1, label) = if whole_day {
         (0.0, day_hours, hour_label.as_str())
@@ -65,6 +58,12 @@ pub fn bottom_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mu
     .include_x(x1)
     .include_y(0.0)
     .include_y(f64::from(cuts.running) * 1.3)
+    // Below the bars, the rooms the wearer was in.
+    .include_y(if presence.is_some() {
+        -0.16 * f64::from(cuts.running) * 1.3
+    } else {
+        0.0
+    })
     .allow_drag(false)
     .allow_zoom(false)
     .allow_scroll(false)
@@ -83,8 +82,36 @@ pub fn bottom_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mu
     .show(ui, |p| {
         p.bar_chart(BarChart::new("counts", bars));
         cut_lines(p, cuts, x0);
+        if let Some(presence) = presence {
+            let span = Span {
+                whole_day,
+                today,
+                minute_now,
+                x: (x0, x1),
+            };
+            room_strip(p, st, presence, &span, f64::from(cuts.running) * 1.3);
+        }
     });
     view.persisted.activity_day = whole_day;
+}
+
+/// The activity's title line: whose, last hour or whole day, the minutes at each level.
+fn activity_header(
+    ui: &mut egui::Ui,
+    color: egui::Color32,
+    name: &str,
+    levels: [u32; 3],
+    whole_day: &mut bool,
+) {
+    ui.horizontal(|ui| {
+        ui.colored_label(color, RichText::new(name).strong());
+        ui.selectable_value(whole_day, false, "Last hour");
+        ui.selectable_value(whole_day, true, "Whole day");
+        ui.label(format!(
+            "counts/min · today: sitting {} min, walking {} min, running {} min",
+            levels[0], levels[1], levels[2]
+        ));
+    });
 }
 
 /// The wearer's minutes in `range` as bars coloured by level: at hours since midnight for
@@ -110,6 +137,67 @@ fn activity_bars(
                 .fill(level_color(l))
         })
         .collect()
+}
+
+/// What the activity plot's x axis spans.
+struct Span {
+    /// Hours since `today` (else minutes before `minute_now`).
+    whole_day: bool,
+    today: f64,
+    minute_now: i64,
+    /// Its ends.
+    x: (f64, f64),
+}
+
+impl Span {
+    /// A time, Unix s, on the x axis.
+    fn x_of(&self, t: f64) -> f64 {
+        if self.whole_day {
+            (t - self.today) / 3600.0
+        } else {
+            t / 60.0 - self.minute_now as f64
+        }
+    }
+}
+
+/// The rooms the wearer was in, as a band of colours under the bars, each stay named where
+/// it is wide enough.
+fn room_strip(
+    p: &mut egui_plot::PlotUi<'_>,
+    st: &crate::model::Station,
+    presence: &crate::algo::rooms::Presence,
+    span: &Span,
+    top: f64,
+) {
+    let (x0, x1) = span.x;
+    let to_x = |t: f64| span.x_of(t);
+    let (y0, y1) = (-0.15 * top, -0.04 * top);
+    for (k, v) in presence.visits().iter().enumerate() {
+        let (a, b) = (to_x(v.from_s).max(x0), to_x(v.to_s).min(x1));
+        if b <= a {
+            continue;
+        }
+        let color = super::panels::room_color(v.room);
+        p.polygon(
+            egui_plot::Polygon::new(
+                format!("stay {k}"),
+                egui_plot::PlotPoints::from(vec![[a, y0], [b, y0], [b, y1], [a, y1]]),
+            )
+            .fill_color(color)
+            .stroke(egui::Stroke::new(0.5, color)),
+        );
+        if (b - a) / (x1 - x0) > 0.08 {
+            let name = v
+                .room
+                .and_then(|i| st.rooms.get(i))
+                .map_or("outside", |r| r.name.as_str());
+            p.text(egui_plot::Text::new(
+                format!("stay name {k}"),
+                egui_plot::PlotPoint::new(f64::midpoint(a, b), f64::midpoint(y0, y1)),
+                RichText::new(name).small().color(egui::Color32::BLACK),
+            ));
+        }
+    }
 }
 
 /// The cut points as lines across the bars, each saying what it divides.

@@ -171,6 +171,7 @@ fn map_plot(ui: &mut egui::Ui, session: &Session, view: &mut View) {
         if fit {
             p.set_plot_bounds(fitted(&site, p.transform().frame().size()));
         }
+        rooms_on_map(p, st);
         wheel_zoom(p);
         let mut labels = beacons_on_map(p, st, selected);
         if let Some(truth) = truth.filter(|_| show_truth) {
@@ -289,6 +290,25 @@ fn wheel_zoom(p: &mut egui_plot::PlotUi<'_>) {
     let dy = p.ctx().input(|i| i.smooth_scroll_delta.y);
     if dy != 0.0 {
         p.zoom_bounds_around_hovered(egui::Vec2::splat((dy / 200.0).exp()));
+    }
+}
+
+/// The site's rooms: a faint fill and outline each, the name in the middle.
+fn rooms_on_map(p: &mut egui_plot::PlotUi<'_>, st: &crate::model::Station) {
+    for (i, r) in st.rooms.iter().enumerate() {
+        let c = super::panels::room_color(Some(i));
+        let pts: PlotPoints = r.polygon.iter().map(|&(e, n)| [e, n]).collect();
+        p.polygon(
+            egui_plot::Polygon::new(format!("room {}", r.name), pts)
+                .fill_color(with_alpha(c, 28))
+                .stroke(egui::Stroke::new(1.0, with_alpha(c, 120))),
+        );
+        let (e, n) = r.middle();
+        p.text(Text::new(
+            format!("room name {i}"),
+            PlotPoint::new(e, n),
+            RichText::new(&r.name).small().color(with_alpha(c, 220)),
+        ));
     }
 }
 

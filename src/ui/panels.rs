@@ -215,6 +215,10 @@ pub fn wearers_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &m
                         );
                     }
                 });
+                if let Some(v) = session.presence(*id).and_then(|p| p.current()) {
+                    let zone = st.zone();
+                    ui.label(RichText::new(room_words(st, v, zone)).strong());
+                }
                 let steps = w.steps_between(today, now);
                 ui.label(format!(
                     "{steps} steps · {:.0} m today",
@@ -309,4 +313,33 @@ fn sync_words(sync: ConfigSync) -> (&'static str, &'static str) {
              them again once it is heard.",
         ),
     }
+}
+
+/// "in the Lounge since 10:12", "outside every room since 02:40".
+#[must_use]
+pub fn room_words(
+    st: &crate::model::Station,
+    v: &crate::algo::rooms::Visit,
+    zone: &crate::days::Zone,
+) -> String {
+    match v.room.and_then(|i| st.rooms.get(i)) {
+        Some(r) => format!("in {} since {}", r.name, zone.hm(v.from_s)),
+        None => format!("outside every room since {}", zone.hm(v.from_s)),
+    }
+}
+
+/// A pale colour of its own for each room (the map's fill, the timeline's bands).
+#[must_use]
+pub fn room_color(index: Option<usize>) -> Color32 {
+    const PALE: [Color32; 8] = [
+        Color32::from_rgb(0xa6, 0xce, 0xe3),
+        Color32::from_rgb(0xb2, 0xdf, 0x8a),
+        Color32::from_rgb(0xfb, 0x9a, 0x99),
+        Color32::from_rgb(0xfd, 0xbf, 0x6f),
+        Color32::from_rgb(0xca, 0xb2, 0xd6),
+        Color32::from_rgb(0xff, 0xff, 0x99),
+        Color32::from_rgb(0x8d, 0xd3, 0xc7),
+        Color32::from_rgb(0xfc, 0xcd, 0xe5),
+    ];
+    index.map_or(Color32::from_gray(120), |i| PALE[i % PALE.len()])
 }

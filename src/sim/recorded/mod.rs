@@ -483,6 +483,7 @@ fn site_scenario(
             floor_plan: None,
             beacons,
             walls: None,
+            rooms: Vec::new(),
             survey: None,
             require_encrypted: false,
             // A recording's clock is its own: shown as it is, on any machine.

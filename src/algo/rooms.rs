@@ -1,0 +1,344 @@
+//! Rooms and presence: which room of a site a position is in, and which room a wearer is in
+//! over time, with hysteresis so that a wearer standing in a doorway does not flicker
+//! between two rooms.
+//!
+//! A room is a simple polygon on the map (east, north, m). Rooms may nest (a bathroom inside
+//! a bedroom): a position is in the smallest room that holds it. A wearer's room changes only
+//! when their position has left the room they are in by more than [`MARGIN_M`] (a doorway is
+//! within it: a corrected position trembles by about that much) and has stayed in the new
+//! room, or outside every room, for [`DWELL_S`]; the visit then starts when they crossed.
+
+use serde::{Deserialize, Serialize};
+
+/// How far past a room's edge a position must be before the wearer counts as having left
+/// it, m: about the tremble of a corrected position, and half a doorway's depth.
+pub const MARGIN_M: f64 = 0.5;
+/// How long a position must stay in the new room (or outside every room) before the wearer
+/// counts as there, s: a few steps.
+pub const DWELL_S: f64 = 5.0;
+
+/// What a room is, for the rules that apply to it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RoomKind {
+    /// A room like any other.
+    #[default]
+    Room,
+    /// A bathroom (a long stay is a worry).
+    Bathroom,
+    /// An exit door's zone (entering it at night is a worry).
+    Exit,
+    /// A garden, outside the building but on the site.
+    Garden,
+    /// Out of bounds.
+    OutOfBounds,
+}
+
+impl RoomKind {
+    /// The kind in words.
+    #[must_use]
+    pub fn label(self) -> &'static str {
+        match self {
+            RoomKind::Room => "room",
+            RoomKind::Bathroom => "bathroom",
+            RoomKind::Exit => "exit",
+            RoomKind::Garden => "garden",
+            RoomKind::OutOfBounds => "out of bounds",
+        }
+    }
+}
+
+/// A room of a site.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Room {
+    /// Its name ("Lounge").
+    pub name: String,
+    /// What it is.
+    #[serde(default)]
+    pub kind: RoomKind,
+    /// Its outline, (east, north) m, in order around it (the last point joins the first).
+    pub polygon: Vec<(f64, f64)>,
+}
+
+impl Room {
+    /// Why the room cannot be used, if it cannot: fewer than three corners, a corner not a
+    /// number, no area.
+    #[must_use]
+    pub fn problem(&self) -> Option<String> {
+        if self.name.trim().is_empty() {
+            return Some("a room without a name".into());
+        }
+        if self.polygon.len() < 3 {
+            return Some(format!(
+                "room {:?}: {} corner(s); a room needs at least three",
+                self.name,
+                self.polygon.len()
+            ));
+        }
+        if self
+            .polygon
+            .iter()
+            .any(|(e, n)| !e.is_finite() || !n.is_finite())
+        {
+            return Some(format!("room {:?}: a corner is not a number", self.name));
+        }
+        if self.area_m2() < 0.01 {
+            return Some(format!("room {:?}: its corners enclose no area", self.name));
+        }
+        None
+    }
+
+    /// The area, m².
+    #[must_use]
+    pub fn area_m2(&self) -> f64 {
+        let p = &self.polygon;
+        let mut twice = 0.0;
+        for i in 0..p.len() {
+            let (a, b) = (p[i], p[(i + 1) % p.len()]);
+            twice += a.0 * b.1 - b.0 * a.1;
+        }
+        (twice / 2.0).abs()
+    }
+
+    /// Whether `(east, north)` is inside (even-odd rule; a point on the edge may fall
+    /// either way).
+    #[must_use]
+    pub fn contains(&self, east: f64, north: f64) -> bool {
+        let corners = &self.polygon;
+        let mut inside = false;
+        let mut prev = corners.len().wrapping_sub(1);
+        for (here, &now) in corners.iter().enumerate() {
+            let before = corners[prev];
+            if (now.1 > north) != (before.1 > north) {
+                let crossing = now.0 + (north - now.1) * (before.0 - now.0) / (before.1 - now.1);
+                if east < crossing {
+                    inside = !inside;
+                }
+            }
+            prev = here;
+        }
+        inside
+    }
+
+    /// The distance from `(east, north)` to the room's outline, m.
+    #[must_use]
+    pub fn distance_to_edge_m(&self, east: f64, north: f64) -> f64 {
+        let p = &self.polygon;
+        (0..p.len())
+            .map(|i| segment_distance((east, north), p[i], p[(i + 1) % p.len()]))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The middle of the room's corners (where its name is written).
+    #[must_use]
+    pub fn middle(&self) -> (f64, f64) {
+        let n = self.polygon.len().max(1) as f64;
+        let (e, no) = self
+            .polygon
+            .iter()
+            .fold((0.0, 0.0), |(a, b), (e, n)| (a + e, b + n));
+        (e / n, no / n)
+    }
+}
+
+/// The distance from `point` to the segment `from`–`to`.
+fn segment_distance(point: (f64, f64), from: (f64, f64), to: (f64, f64)) -> f64 {
+    let (dx, dy) = (to.0 - from.0, to.1 - from.1);
+    let len2 = dx * dx + dy * dy;
+    let along = if len2 > 0.0 {
+        (((point.0 - from.0) * dx + (point.1 - from.1) * dy) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let nearest = (from.0 + along * dx, from.1 + along * dy);
+    (point.0 - nearest.0).hypot(point.1 - nearest.1)
+}
+
+/// The room a position is in, without hysteresis: the smallest room holding it (rooms may
+/// nest), or `None` outside every room.
+#[must_use]
+pub fn room_at(rooms: &[Room], east: f64, north: f64) -> Option<usize> {
+    rooms
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| r.contains(east, north))
+        .min_by(|a, b| a.1.area_m2().total_cmp(&b.1.area_m2()))
+        .map(|(i, _)| i)
+}
+
+/// A stay: in a room (its index; `None`: outside every room) from a time to a time, Unix s.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Visit {
+    /// The room, or `None` outside every room.
+    pub room: Option<usize>,
+    /// When it began.
+    pub from_s: f64,
+    /// When it ended (the time of the last position, for the stay going on).
+    pub to_s: f64,
+}
+
+/// Which room a wearer is in, fed their positions in time order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Presence {
+    visits: Vec<Visit>,
+    /// A room the position has been in since a time, not yet long enough to count.
+    candidate: Option<(Option<usize>, f64)>,
+}
+
+impl Presence {
+    /// Takes the position at `t_s`.
+    pub fn push(&mut self, rooms: &[Room], t_s: f64, east: f64, north: f64) {
+        let here = room_at(rooms, east, north);
+        let Some(last) = self.visits.last_mut() else {
+            self.visits.push(Visit {
+                room: here,
+                from_s: t_s,
+                to_s: t_s,
+            });
+            return;
+        };
+        last.to_s = last.to_s.max(t_s);
+        let current = last.room;
+        // Still where they are, or not far enough out of it (a doorway).
+        let stays = here == current
+            || current.is_some_and(|c| {
+                rooms[c].contains(east, north)
+                    || rooms[c].distance_to_edge_m(east, north) <= MARGIN_M
+            });
+        if stays {
+            self.candidate = None;
+            return;
+        }
+        match self.candidate {
+            Some((room, since)) if room == here => {
+                if t_s - since >= DWELL_S {
+                    last.to_s = since;
+                    self.visits.push(Visit {
+                        room: here,
+                        from_s: since,
+                        to_s: t_s,
+                    });
+                    self.candidate = None;
+                }
+            }
+            _ => self.candidate = Some((here, t_s)),
+        }
+    }
+
+    /// The stays so far, in time order (the last goes on).
+    #[must_use]
+    pub fn visits(&self) -> &[Visit] {
+        &self.visits
+    }
+
+    /// The room now, and since when.
+    #[must_use]
+    pub fn current(&self) -> Option<&Visit> {
+        self.visits.last()
+    }
+
+    /// The room at `t_s` (the stay holding it), if the positions reach that far.
+    #[must_use]
+    pub fn at(&self, t_s: f64) -> Option<Option<usize>> {
+        let i = self.visits.partition_point(|v| v.from_s <= t_s);
+        let v = self.visits.get(i.checked_sub(1)?)?;
+        (t_s <= v.to_s).then_some(v.room)
+    }
+}
+
+/// The stays along a track of (Unix s, east, north) points in time order.
+#[must_use]
+pub fn presence_of(rooms: &[Room], track: &[(f64, f64, f64)]) -> Presence {
+    let mut p = Presence::default();
+    for &(t, e, n) in track {
+        p.push(rooms, t, e, n);
+    }
+    p
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square(name: &str, x0: f64, y0: f64, x1: f64, y1: f64) -> Room {
+        Room {
+            name: name.into(),
+            kind: RoomKind::Room,
+            polygon: vec![(x0, y0), (x1, y0), (x1, y1), (x0, y1)],
+        }
+    }
+
+    #[test]
+    fn the_smallest_room_holding_a_point_is_its_room() {
+        let rooms = [
+            square("bedroom", 0.0, 0.0, 10.0, 10.0),
+            square("bathroom", 7.0, 7.0, 10.0, 10.0),
+        ];
+        assert_eq!(room_at(&rooms, 2.0, 2.0), Some(0));
+        assert_eq!(room_at(&rooms, 8.0, 8.0), Some(1));
+        assert_eq!(room_at(&rooms, 12.0, 8.0), None);
+        assert!((rooms[0].distance_to_edge_m(5.0, 3.0) - 3.0).abs() < 1e-9);
+        assert!(rooms[0].problem().is_none());
+        let two = Room {
+            polygon: vec![(0.0, 0.0), (1.0, 1.0)],
+            ..rooms[0].clone()
+        };
+        assert!(two.problem().expect("refused").contains("at least three"));
+        let flat = Room {
+            polygon: vec![(0.0, 0.0), (1.0, 1.0), (2.0, 2.0)],
+            ..rooms[0].clone()
+        };
+        assert!(flat.problem().expect("refused").contains("no area"));
+    }
+
+    /// A wearer standing in a doorway, the position trembling across it, stays in one room;
+    /// one who walks through goes into the next, from when they crossed.
+    #[test]
+    fn a_doorway_does_not_flicker_and_a_walk_through_moves() {
+        let rooms = [
+            square("lounge", 0.0, 0.0, 10.0, 10.0),
+            square("corridor", 10.0, 0.0, 20.0, 10.0),
+        ];
+        let mut p = Presence::default();
+        // In the lounge, then at the door (x = 10), trembling ±0.3 m for a minute.
+        for k in 0..60 {
+            p.push(&rooms, f64::from(k), 5.0, 5.0);
+        }
+        for k in 0..120 {
+            let x = 10.0 + if k % 2 == 0 { 0.3 } else { -0.3 };
+            p.push(&rooms, 60.0 + f64::from(k) * 0.5, x, 5.0);
+        }
+        assert_eq!(p.visits().len(), 1, "{:?}", p.visits());
+        // Then through: a step a second to x = 15, and on.
+        for k in 0..10 {
+            p.push(&rooms, 121.0 + f64::from(k), 10.5 + f64::from(k) * 0.5, 5.0);
+        }
+        let v = p.visits();
+        assert_eq!(v.len(), 2, "{v:?}");
+        assert_eq!(v[1].room, Some(1));
+        // The corridor from when the position was past the margin (10.5 m is at the margin;
+        // 11.0 at 122 s is past it).
+        assert!((v[1].from_s - 122.0).abs() < 1e-9, "{v:?}");
+        assert_eq!(p.at(100.0), Some(Some(0)));
+        assert_eq!(p.at(125.0), Some(Some(1)));
+        assert_eq!(p.at(1000.0), None, "not that far yet");
+        // A short excursion (3 s) out of every room does not count.
+        let mut q = presence_of(
+            &rooms,
+            &[
+                (0.0, 15.0, 5.0),
+                (10.0, 15.0, 5.0),
+                (11.0, 25.0, 5.0),
+                (13.0, 25.0, 5.0),
+                (14.0, 15.0, 5.0),
+                (30.0, 15.0, 5.0),
+            ],
+        );
+        assert_eq!(q.visits().len(), 1, "{:?}", q.visits());
+        // A long one does.
+        q.push(&rooms, 31.0, 25.0, 5.0);
+        q.push(&rooms, 40.0, 25.0, 5.0);
+        assert_eq!(q.current().map(|v| v.room), Some(None));
+    }
+}

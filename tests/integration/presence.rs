@@ -1,0 +1,155 @@
+//! Rooms and presence as a caregiver meets them: the care-home day's rooms, each resident's
+//! room shown against the room of their true position, the day report's minutes per room,
+//! the wearer list saying where each one is, and rooms that cannot be used named.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use egui_kittest::kittest::Queryable as _;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// `replay --summary` on the care-home day: the room shown (the corrected track, with the
+/// doorway hysteresis) is the room of the true position for at least 95 % of each
+/// resident's heard minutes.
+#[test]
+fn the_room_shown_is_the_true_room_on_the_care_home_day() {
+    let _children = crate::util::children();
+    let out = Command::new(env!("CARGO_BIN_EXE_pns-station"))
+        .args(["replay", "--summary"])
+        .arg(root().join("sample-logs/care-home-day.pnslog.gz"))
+        .output()
+        .expect("runs");
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    for w in v["wearers"].as_array().expect("wearers") {
+        let share = w["room_accuracy"].as_f64().expect("room_accuracy");
+        let minutes = w["room_samples"].as_u64().expect("room_samples");
+        assert!(minutes > 1000, "{}: {minutes} minutes", w["name"]);
+        assert!(share >= 0.95, "{}: {share}", w["name"]);
+    }
+}
+
+/// The day report has each resident's stays and minutes per room; Mr Park's twenty minutes
+/// in the garden are there, and everyone's minutes add up to the day.
+#[test]
+fn the_day_report_has_minutes_per_room_and_the_stays() {
+    let _children = crate::util::children();
+    let out = std::env::temp_dir().join(format!("pns-presence-report-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let o = Command::new(env!("CARGO_BIN_EXE_pns-station"))
+        .arg("report")
+        .arg(root().join("sample-logs/care-home-day.pnslog.gz"))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .expect("run");
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let read = |f: &str| {
+        std::fs::read_to_string(out.join(format!("report-2026-03-02-{f}.csv")))
+            .unwrap_or_else(|e| panic!("{f}: {e}"))
+            .trim_start_matches('\u{feff}')
+            .to_owned()
+    };
+    let minutes = read("room-minutes");
+    let rows: Vec<Vec<&str>> = minutes
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    for who in ["Mrs Kim", "Mr Park", "Mrs Lee", "Mr Choi"] {
+        let total: f64 = rows
+            .iter()
+            .filter(|r| r[0] == who)
+            .map(|r| r[2].parse::<f64>().expect("minutes"))
+            .sum();
+        assert!(
+            (1400.0..=1440.5).contains(&total),
+            "{who}: {total} min\n{minutes}"
+        );
+    }
+    let garden: f64 = rows
+        .iter()
+        .filter(|r| r[0] == "Mr Park" && r[1] == "Garden")
+        .map(|r| r[2].parse::<f64>().expect("minutes"))
+        .sum();
+    // Truly 22 minutes (the truth file); the room shown may be wrong for up to 5 % of the
+    // day's minutes (the target above), and out there no beacon hears him.
+    let truth =
+        pns_station::sim::truth::Truth::beside(&root().join("sample-logs/care-home-day.pnslog.gz"))
+            .expect("truth");
+    let pts: Vec<_> = truth.track.iter().filter(|p| p.wearer == 2).collect();
+    let true_garden: f64 = pts
+        .windows(2)
+        .filter(|w| w[0].north_m > 20.0)
+        .map(|w| (w[1].t_s - w[0].t_s) / 60.0)
+        .sum();
+    assert!(true_garden > 15.0, "{true_garden}");
+    assert!(
+        garden > 0.0 && (garden - true_garden).abs() <= 0.05 * 1440.0,
+        "Mr Park in the garden {garden:.1} min, truly {true_garden:.1}\n{minutes}"
+    );
+    let stays = read("rooms");
+    assert!(
+        stays.starts_with("who,room,kind,from,to,minutes\n"),
+        "{stays}"
+    );
+    assert!(
+        stays.contains("Mr Park,Garden,garden,2026-03-02T"),
+        "{stays}"
+    );
+}
+
+/// The wearer list says where each resident is and since when; a room the site file gets
+/// wrong is named and the others are used.
+#[test]
+fn the_wearer_list_says_where_each_one_is() {
+    let mut h = crate::gui::harness("rooms-list");
+    crate::gui::open_log(&mut h, "care-home-day.pnslog.gz");
+    h.state_mut().session.seek(1_772_409_600.0 + 3.0 * 3600.0);
+    // The corrected tracks reach 03:00, and the rooms are worked out.
+    let until = std::time::Instant::now() + std::time::Duration::from_mins(2);
+    while h.state().session.tracks_progress().is_some() && std::time::Instant::now() < until {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        h.run_steps(1);
+    }
+    h.run_steps(70);
+    let said = h
+        .get_by_label_contains("in Room 1 since")
+        .value()
+        .unwrap_or_default();
+    assert!(said.starts_with("in Room 1 since 00:"), "{said}");
+    assert!(h.query_by_label_contains("in Room 2 since").is_some());
+
+    let bad = pns_station::algo::rooms::Room {
+        name: "Hall".into(),
+        kind: pns_station::algo::rooms::RoomKind::Room,
+        polygon: vec![(0.0, 0.0), (1.0, 1.0)],
+    };
+    let mut sc = pns_station::sim::scenario::Scenario::load(
+        &root().join("assets/scenarios/care-home-day.ron"),
+    )
+    .expect("scenario");
+    sc.site.rooms.push(bad);
+    let st = pns_station::model::site::station_for(&sc);
+    assert_eq!(st.rooms.len(), 9, "the good rooms are kept");
+    assert!(
+        st.site_problems
+            .iter()
+            .any(|p| p.contains("\"Hall\"") && p.contains("three")),
+        "{:?}",
+        st.site_problems
+    );
+}
