@@ -300,14 +300,15 @@ fn rooms_on_map(p: &mut egui_plot::PlotUi<'_>, st: &crate::model::Station) {
         let pts: PlotPoints = r.polygon.iter().map(|&(e, n)| [e, n]).collect();
         p.polygon(
             egui_plot::Polygon::new(format!("room {}", r.name), pts)
-                .fill_color(with_alpha(c, 28))
+                .fill_color(with_alpha(c, 40))
                 .stroke(egui::Stroke::new(1.0, with_alpha(c, 120))),
         );
         let (e, n) = r.middle();
         p.text(Text::new(
             format!("room name {i}"),
             PlotPoint::new(e, n),
-            RichText::new(&r.name).small().color(with_alpha(c, 220)),
+            // Dark on the pale fill, quieter than the beacons' and wearers' names.
+            RichText::new(&r.name).small().color(Color32::from_gray(70)),
         ));
     }
 }
