@@ -54,6 +54,7 @@ fn map_header(ui: &mut egui::Ui, session: &Session, view: &mut View) {
         if ui.button("Fit site").clicked() {
             view.fit_map = true;
         }
+        where_is_ui(ui, session, view);
     });
     if let Some(st) = session.feed.station() {
         let (text, hover) = radio_status(st);
@@ -63,6 +64,45 @@ fn map_header(ui: &mut egui::Ui, session: &Session, view: &mut View) {
             let text = RichText::new(problem).small().color(Color32::LIGHT_RED);
             ui.add(egui::Label::new(text).wrap());
         }
+    }
+}
+
+/// "Where is …": a name (or part of it) typed, Enter: the map centres on that wearer, who
+/// is selected, and the line says where they are.
+fn where_is_ui(ui: &mut egui::Ui, session: &Session, view: &mut View) {
+    let l = ui.label("Where is");
+    let r = ui
+        .add(
+            egui::TextEdit::singleline(&mut view.find_field)
+                .hint_text("a name")
+                .desired_width(110.0),
+        )
+        .labelled_by(l.id);
+    let asked = r.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+    if asked && !view.find_field.trim().is_empty() {
+        let typed = view.find_field.trim().to_lowercase();
+        let found = session.feed.station().and_then(|st| {
+            st.wearers
+                .iter()
+                .find(|(_, w)| w.config.name.to_lowercase().contains(&typed))
+                .map(|(id, w)| (*id, w.config.name.clone(), st))
+        });
+        view.find_message = match found {
+            Some((id, name, st)) => {
+                view.center_on = Some(id);
+                view.persisted.selected = Some(id);
+                let room = session
+                    .presence(id)
+                    .and_then(|p| p.current())
+                    .map(|v| format!(": {}", super::panels::room_words(st, v, st.zone())))
+                    .unwrap_or_default();
+                format!("{name}{room}")
+            }
+            None => format!("No wearer named {:?}", view.find_field.trim()),
+        };
+    }
+    if !view.find_message.is_empty() {
+        ui.label(&view.find_message);
     }
 }
 
@@ -150,6 +190,7 @@ fn map_plot(ui: &mut egui::Ui, session: &Session, view: &mut View) {
     };
     let selected = view.persisted.selected;
     let follow = view.persisted.follow;
+    let center_on = view.center_on.take();
     let show_raw = view.persisted.show_raw;
     let show_truth = view.persisted.show_truth;
     let truth = session.feed.truth();
@@ -201,7 +242,7 @@ fn map_plot(ui: &mut egui::Ui, session: &Session, view: &mut View) {
                 show_raw,
             };
             let bounds = wearer_on_map(p, k, *id, w, &view, &mut labels);
-            if follow && selected == Some(*id) {
+            if (follow && selected == Some(*id)) || center_on == Some(*id) {
                 p.set_plot_bounds(bounds);
             }
         }

@@ -126,6 +126,12 @@ pub struct View {
     pub map_bounds: Option<[f64; 4]>,
     /// Where the map was drawn last, points.
     pub map_rect: Option<egui::Rect>,
+    /// The "Where is" field.
+    pub find_field: String,
+    /// What "Where is" found.
+    pub find_message: String,
+    /// Centre the map on this wearer on the next frame.
+    pub center_on: Option<u16>,
     /// The side panel in front when they take turns (a narrow window).
     pub side_tab: Option<layout::Side>,
     /// The side panels open last frame (one opened since comes to the front).
@@ -216,6 +222,9 @@ impl App {
                 export: None,
                 map_bounds: None,
                 map_rect: None,
+                find_field: String::new(),
+                find_message: String::new(),
+                center_on: None,
                 side_tab: None,
                 sides_before: Vec::new(),
             },

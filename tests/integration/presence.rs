@@ -153,3 +153,40 @@ fn the_wearer_list_says_where_each_one_is() {
         st.site_problems
     );
 }
+
+/// "Where is": part of a name, Enter: the map centres on that wearer, who is selected, and
+/// the line says which room they are in.
+#[test]
+fn where_is_centres_the_map_on_a_wearer() {
+    let mut h = crate::gui::harness("where-is");
+    crate::gui::open_log(&mut h, "care-home-day.pnslog.gz");
+    h.state_mut().session.seek(1_772_409_600.0 + 3.0 * 3600.0);
+    let until = std::time::Instant::now() + std::time::Duration::from_mins(2);
+    while h.state().session.tracks_progress().is_some() && std::time::Instant::now() < until {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        h.run_steps(1);
+    }
+    h.run_steps(70);
+    h.get_by_label("Where is").click();
+    h.run_steps(1);
+    h.get_by_label("Where is").type_text("park");
+    h.run_steps(1);
+    h.key_press(egui::Key::Enter);
+    h.run_steps(3);
+    assert_eq!(h.state().view.persisted.selected, Some(2));
+    let said = h.state().view.find_message.clone();
+    assert!(said.starts_with("Mr Park: in Room 2 since"), "{said}");
+    // Mr Park is in bed in room 2, about (12, 18): the middle of the map.
+    let b = h.state().view.map_bounds.expect("bounds");
+    let (e, n) = (f64::midpoint(b[0], b[2]), f64::midpoint(b[1], b[3]));
+    assert!((e - 12.0).abs() < 4.0 && (n - 18.0).abs() < 4.0, "{b:?}");
+    // Nobody of that name: said so.
+    h.get_by_label("Where is").click();
+    h.run_steps(1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.get_by_label("Where is").type_text("Nobody");
+    h.run_steps(1);
+    h.key_press(egui::Key::Enter);
+    h.run_steps(2);
+    assert_eq!(h.state().view.find_message, "No wearer named \"Nobody\"");
+}
