@@ -50,9 +50,14 @@ pub fn add_errors(
         if !st.rooms.is_empty() {
             let track = fusion.get(w.config.id).map_or(&w.track, |f| &f.track);
             let shown = crate::algo::rooms::presence_of(&st.rooms, track);
+            // Heard in the two minutes before: a minute's record, or a step.
             let heard = |t: f64| {
                 let m = (t / 60.0).floor() as i64;
+                let step = w.steps.partition_point(|s| s.t_s <= t);
                 w.minutes.range(m - 2..=m).next().is_some()
+                    || step
+                        .checked_sub(1)
+                        .is_some_and(|i| w.steps[i].t_s > t - 120.0)
             };
             if let Some((share, minutes)) =
                 truth.room_accuracy(w.config.id, &st.rooms, &shown, heard, until_unix_s)

@@ -136,10 +136,11 @@ impl Truth {
     }
 
     /// How often the room shown matches the room of the true position: once a minute, at
-    /// the minute's middle, over every minute the wearer was `heard` (a closure of the minute's
-    /// middle, Unix s: heard in the two minutes before); outside every room is a room of its
-    /// own, and a minute the presence does not reach counts as a miss. Returns the fraction
-    /// and the minutes it rests on.
+    /// the minute's middle, over every minute the wearer was `heard` (a closure of the
+    /// sample's time, Unix s: heard in the two minutes before) — once a second for a walk
+    /// shorter than an hour (a recorded walk lasts a minute or two); outside every room is a
+    /// room of its own, and a sample the presence does not reach counts as a miss. Returns
+    /// the fraction and the samples it rests on.
     #[must_use]
     pub fn room_accuracy(
         &self,
@@ -152,7 +153,14 @@ impl Truth {
         let t0 = self.start_unix_s as f64;
         let truth: Vec<&TruthPoint> = self.track.iter().filter(|p| p.wearer == wearer).collect();
         let first = truth.first()?;
-        let mut t = ((t0 + first.t_s) / 60.0).floor() * 60.0 + 30.0;
+        let last = truth.last()?;
+        let short = last.t_s - first.t_s < 3600.0;
+        let every = if short { 1.0 } else { 60.0 };
+        let mut t = if short {
+            (t0 + first.t_s).ceil()
+        } else {
+            ((t0 + first.t_s) / 60.0).floor() * 60.0 + 30.0
+        };
         let (mut ti, mut hits, mut all) = (0usize, 0usize, 0usize);
         while t <= until_unix_s {
             while ti + 1 < truth.len() && t0 + truth[ti + 1].t_s <= t {
@@ -166,7 +174,7 @@ impl Truth {
                     hits += 1;
                 }
             }
-            t += 60.0;
+            t += every;
         }
         (all > 0).then(|| (hits as f64 / all as f64, all))
     }

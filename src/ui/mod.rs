@@ -7,6 +7,7 @@ mod commands;
 mod export;
 mod layout;
 mod map;
+mod map_header;
 mod node;
 mod panels;
 mod settings;

@@ -1,0 +1,169 @@
+//! The map's header: the track span, follow, true path, dead reckoning, *Fit site*, *Where
+//! is*, and the line on the site's radio and what of the site could not be used.
+
+use egui::{Color32, RichText};
+
+use super::{Session, View};
+
+/// The map's header: track span, follow, dead reckoning, fit.
+pub(super) fn map_header(ui: &mut egui::Ui, session: &Session, view: &mut View) {
+    // Wrapped: a narrow window puts the toggles on a second line instead of cutting them off.
+    ui.horizontal_wrapped(|ui| {
+        ui.strong("Site map");
+        let l = ui.label("Track");
+        egui::ComboBox::from_id_salt("track-span")
+            .selected_text(if view.persisted.track_minutes == 0 {
+                "whole day".to_owned()
+            } else {
+                format!("last {} min", view.persisted.track_minutes)
+            })
+            .show_ui(ui, |ui| {
+                for m in [10, 30, 60, 180, 0] {
+                    let text = if m == 0 {
+                        "whole day".to_owned()
+                    } else {
+                        format!("last {m} min")
+                    };
+                    ui.selectable_value(&mut view.persisted.track_minutes, m, text);
+                }
+            })
+            .response
+            .labelled_by(l.id);
+        ui.checkbox(&mut view.persisted.follow, "Follow selected");
+        if session.feed.truth().is_some() {
+            ui.checkbox(&mut view.persisted.show_truth, "True path")
+                .on_hover_text(
+                    "Thin grey: where the wearer truly was (the truth file beside this log), to \
+                 judge the corrected track by.",
+                );
+        }
+        ui.checkbox(&mut view.persisted.show_raw, "Dead reckoning")
+            .on_hover_text(
+                "Solid: the position corrected by the beacons. Dashed: plain dead reckoning \
+                 from steps and headings. Rings: where a beacon pass pulled the estimate back.",
+            );
+        if ui.button("Fit site").clicked() {
+            view.fit_map = true;
+        }
+        where_is_ui(ui, session, view);
+    });
+    if let Some(st) = session.feed.station() {
+        let (text, hover) = radio_status(st);
+        ui.add(egui::Label::new(RichText::new(text).small()).wrap())
+            .on_hover_text(hover);
+        for problem in &st.site_problems {
+            let text = RichText::new(problem).small().color(Color32::LIGHT_RED);
+            ui.add(egui::Label::new(text).wrap());
+        }
+    }
+}
+
+/// "Where is …": a name (or part of it) typed, Enter: the map centres on that wearer, who
+/// is selected, and the line says where they are.
+fn where_is_ui(ui: &mut egui::Ui, session: &Session, view: &mut View) {
+    let l = ui.label("Where is");
+    let r = ui
+        .add(
+            egui::TextEdit::singleline(&mut view.find_field)
+                .hint_text("a name")
+                .desired_width(110.0),
+        )
+        .labelled_by(l.id);
+    let asked = r.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+    if asked && !view.find_field.trim().is_empty() {
+        let typed = view.find_field.trim().to_lowercase();
+        let found = session.feed.station().and_then(|st| {
+            st.wearers
+                .iter()
+                .find(|(_, w)| w.config.name.to_lowercase().contains(&typed))
+                .map(|(id, w)| (*id, w.config.name.clone(), st))
+        });
+        view.find_message = match found {
+            Some((id, name, st)) => {
+                view.center_on = Some(id);
+                view.persisted.selected = Some(id);
+                let room = session
+                    .presence(id)
+                    .and_then(|p| p.current())
+                    .map(|v| format!(": {}", super::panels::room_words(st, v, st.zone())))
+                    .unwrap_or_default();
+                format!("{name}{room}")
+            }
+            None => format!("No wearer named {:?}", view.find_field.trim()),
+        };
+    }
+    if !view.find_message.is_empty() {
+        ui.label(&view.find_message);
+    }
+}
+
+/// The site's radio as the drift correction models it, in a line: where it comes from and
+/// what it rests on, or that it is not yet known (and the typical values in use meanwhile).
+#[must_use]
+pub fn radio_status(st: &crate::model::Station) -> (String, String) {
+    let r = &st.radio;
+    let model = format!(
+        "P0 {:.1} dBm, exponent {:.2}, spread {:.1} dB",
+        r.p0_dbm, r.exponent, r.sigma_db
+    );
+    if !st.fusion_on() {
+        return (
+            "Radio: no placed beacons, no correction".to_owned(),
+            "The site has no beacons with positions: the map shows plain dead reckoning.".into(),
+        );
+    }
+    if let Some(s) = &st.survey {
+        let n = st
+            .beacons
+            .values()
+            .filter_map(|b| b.config.as_ref())
+            .filter(|c| {
+                s.offset_of(&crate::sim::recorded::mac_of_address(c.address))
+                    .is_some()
+            })
+            .count();
+        return (
+            format!(
+                "Radio: surveyed — {model}; {n} of {} beacons' own offsets; {} readings",
+                st.beacon_radio.len(),
+                s.readings
+            ),
+            format!(
+                "From the site survey ({}). Readings of one beacon count as independent \
+                 every {:.1} s. Offsets are refined while wearers walk.",
+                if s.sources.is_empty() {
+                    "radio-fit".to_owned()
+                } else {
+                    s.sources.join(", ")
+                },
+                s.correlation_s
+            ),
+        );
+    }
+    let fitted = st.start_offsets.len();
+    if fitted > 0 {
+        (
+            format!(
+                "Radio: fitted at the wearers' starts — {model}; {fitted} of {} beacons' \
+                 offsets; {} readings",
+                st.beacon_radio.len().max(fitted),
+                st.radio_fit.samples()
+            ),
+            "Fitted from what the beacons heard while each wearer was still at their \
+             configured start (a known place). Beacons without an offset use the site's P0."
+                .into(),
+        )
+    } else {
+        (
+            format!(
+                "Radio: not yet fitted — typical indoor values ({model}); {} readings so far",
+                st.radio_fit.samples()
+            ),
+            "The site's radio is fitted once at least three beacons have heard wearers at \
+             their configured starts at different distances, nearly every message. Until then \
+             the correction uses values measured on real 2.4 GHz recordings, and a survey \
+             (pns-station radio-fit) would pin each beacon's own offset."
+                .into(),
+        )
+    }
+}
