@@ -6,7 +6,9 @@
 //! a bedroom): a position is in the smallest room that holds it. A wearer's room changes only
 //! when their position has left the room they are in by more than [`MARGIN_M`] (a doorway is
 //! within it: a corrected position trembles by about that much) and has stayed in the new
-//! room, or outside every room, for [`DWELL_S`]; the visit then starts when they crossed.
+//! room, or outside every room, for [`DWELL_S`] — or for a step's time, [`DEEP_DWELL_S`],
+//! when it is well past the edge (twice the margin: no tremble reaches that far). The visit
+//! starts when they crossed.
 
 use serde::{Deserialize, Serialize};
 
@@ -16,6 +18,9 @@ pub const MARGIN_M: f64 = 0.5;
 /// How long a position must stay in the new room (or outside every room) before the wearer
 /// counts as there, s: a few steps.
 pub const DWELL_S: f64 = 5.0;
+/// The same, for a position well past the room's edge (more than twice [`MARGIN_M`]), s: a
+/// step's time.
+pub const DEEP_DWELL_S: f64 = 1.0;
 
 /// What a room is, for the rules that apply to it.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -210,9 +215,17 @@ impl Presence {
             self.candidate = None;
             return;
         }
+        // Well past the edge (of the room left, or into the room entered from outside every
+        // room): no tremble reaches that far.
+        let deep = match (current, here) {
+            (Some(c), _) => rooms[c].distance_to_edge_m(east, north) > 2.0 * MARGIN_M,
+            (None, Some(h)) => rooms[h].distance_to_edge_m(east, north) > 2.0 * MARGIN_M,
+            (None, None) => false,
+        };
+        let dwell = if deep { DEEP_DWELL_S } else { DWELL_S };
         match self.candidate {
             Some((room, since)) if room == here => {
-                if t_s - since >= DWELL_S {
+                if t_s - since >= dwell {
                     last.to_s = since;
                     self.visits.push(Visit {
                         room: here,
@@ -323,22 +336,36 @@ mod tests {
         assert_eq!(p.at(100.0), Some(Some(0)));
         assert_eq!(p.at(125.0), Some(Some(1)));
         assert_eq!(p.at(1000.0), None, "not that far yet");
-        // A short excursion (3 s) out of every room does not count.
+        // Short excursions out of every room do not count: 3 s just past the edge (0.8 m),
+        // half a second far out (a jump of the estimate).
         let mut q = presence_of(
             &rooms,
             &[
                 (0.0, 15.0, 5.0),
                 (10.0, 15.0, 5.0),
-                (11.0, 25.0, 5.0),
-                (13.0, 25.0, 5.0),
-                (14.0, 15.0, 5.0),
+                (11.0, 15.0, 10.8),
+                (14.0, 15.0, 10.8),
+                (14.5, 15.0, 5.0),
+                (20.0, 15.0, 5.0),
+                (20.5, 25.0, 5.0),
+                (21.0, 15.0, 5.0),
                 (30.0, 15.0, 5.0),
             ],
         );
         assert_eq!(q.visits().len(), 1, "{:?}", q.visits());
-        // A long one does.
-        q.push(&rooms, 31.0, 25.0, 5.0);
-        q.push(&rooms, 40.0, 25.0, 5.0);
+        // Just past the edge for 5 s does; far out for a step's time too.
+        q.push(&rooms, 31.0, 15.0, 10.8);
+        q.push(&rooms, 36.0, 15.0, 10.8);
         assert_eq!(q.current().map(|v| v.room), Some(None));
+        q.push(&rooms, 40.0, 15.0, 5.0);
+        q.push(&rooms, 50.0, 15.0, 5.0);
+        q.push(&rooms, 51.0, 25.0, 5.0);
+        q.push(&rooms, 52.0, 25.0, 5.0);
+        let v = q.visits();
+        assert_eq!(
+            v.last().map(|v| (v.room, v.from_s as i64)),
+            Some((None, 51)),
+            "{v:?}"
+        );
     }
 }

@@ -49,7 +49,6 @@ pub fn add_errors(
             .and_then(|f| truth.position_errors(w.config.id, &f.track, start, until_unix_s));
         if !st.rooms.is_empty() {
             let track = fusion.get(w.config.id).map_or(&w.track, |f| &f.track);
-            let shown = crate::algo::rooms::presence_of(&st.rooms, track);
             // Heard in the two minutes before: a minute's record, or a step.
             let heard = |t: f64| {
                 let m = (t / 60.0).floor() as i64;
@@ -60,7 +59,7 @@ pub fn add_errors(
                         .is_some_and(|i| w.steps[i].t_s > t - 120.0)
             };
             if let Some((share, minutes)) =
-                truth.room_accuracy(w.config.id, &st.rooms, &shown, heard, until_unix_s)
+                truth.room_accuracy(w.config.id, &st.rooms, track, heard, until_unix_s)
             {
                 item["room_accuracy"] = json!((share * 1000.0).round() / 1000.0);
                 item["room_samples"] = json!(minutes);

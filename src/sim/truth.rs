@@ -139,17 +139,21 @@ impl Truth {
     /// the minute's middle, over every minute the wearer was `heard` (a closure of the
     /// sample's time, Unix s: heard in the two minutes before) — once a second for a walk
     /// shorter than an hour (a recorded walk lasts a minute or two); outside every room is a
-    /// room of its own, and a sample the presence does not reach counts as a miss. Returns
-    /// the fraction and the samples it rests on.
+    /// room of its own, and a sample before the first position counts as a miss. The room
+    /// shown is the one the station showed then: of the `track` (Unix s, east, north, time
+    /// order) up to that time, with the presence hysteresis (a room entered 3 s ago is not
+    /// shown yet). Returns the fraction and the samples it rests on.
     #[must_use]
     pub fn room_accuracy(
         &self,
         wearer: u16,
         rooms: &[crate::algo::rooms::Room],
-        shown: &crate::algo::rooms::Presence,
+        track: &[(f64, f64, f64)],
         heard: impl Fn(f64) -> bool,
         until_unix_s: f64,
     ) -> Option<(f64, usize)> {
+        let mut shown = crate::algo::rooms::Presence::default();
+        let mut fed = 0;
         let t0 = self.start_unix_s as f64;
         let truth: Vec<&TruthPoint> = self.track.iter().filter(|p| p.wearer == wearer).collect();
         let first = truth.first()?;
@@ -166,11 +170,15 @@ impl Truth {
             while ti + 1 < truth.len() && t0 + truth[ti + 1].t_s <= t {
                 ti += 1;
             }
+            while let Some(&(tp, e, n)) = track.get(fed).filter(|p| p.0 <= t) {
+                shown.push(rooms, tp, e, n);
+                fed += 1;
+            }
             if t0 + truth[ti].t_s <= t && heard(t) {
                 let true_room =
                     crate::algo::rooms::room_at(rooms, truth[ti].east_m, truth[ti].north_m);
                 all += 1;
-                if shown.at(t) == Some(true_room) {
+                if shown.current().map(|v| v.room) == Some(true_room) {
                     hits += 1;
                 }
             }
