@@ -44,7 +44,8 @@ impl Session {
     /// a caregiver does not stop live monitoring by a slip.
     fn switch_to(&mut self, feed: Feed, what: String) {
         self.source_message.clear();
-        if matches!(self.feed, Feed::Serial(_)) {
+        // A port that never opened is not live monitoring: nothing to stop.
+        if matches!(&self.feed, Feed::Serial(s) if s.connected_at.is_some()) {
             self.pending = Some(Pending { feed, what });
         } else {
             self.pending = None;
@@ -71,6 +72,20 @@ impl Session {
         mode: ApiMode,
         wake: impl Fn() + Send + 'static,
     ) -> Option<String> {
+        // A mistyped name does not replace what is shown (a replay, the demo) with nothing:
+        // said, and the source shown stays. A station started on its port waits for it.
+        let path = port.trim();
+        if !self.keep_trying
+            && !std::path::Path::new(path).exists()
+            && !matches!(&self.feed, Feed::Serial(s) if s.path == path)
+        {
+            self.source_message = format!(
+                "Not connected: {path} does not exist (check the name, and that the adapter is \
+                 plugged in). Still showing: {}",
+                self.feed.describe()
+            );
+            return None;
+        }
         let logs = self.logs_dir.clone();
         let mut cfg = crate::link::LinkConfig::new(port.trim());
         cfg.baud = baud;

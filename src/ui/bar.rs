@@ -261,22 +261,36 @@ fn live_bar_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
         .feed
         .back()
         .map(|b| (b.playback.t_s, b.playback.playing));
+    // The same controls whether looking back or not: the slider does not move under the
+    // pointer as a drag starts looking back.
+    let playing = back.is_some_and(|b| b.1);
     ui.horizontal(|ui| {
-        if let Some((_, playing)) = back {
-            if ui.button("Back to live").clicked() {
-                out.push(Command::Live);
-            }
-            if ui.button(if playing { "Pause" } else { "Play" }).clicked() {
-                out.push(Command::TogglePlay);
-            }
-            ui.label("Looking back; live goes on");
-        } else {
-            ui.label(
-                RichText::new("● Live")
-                    .strong()
-                    .color(egui::Color32::from_rgb(0x2e, 0xa0, 0x43)),
-            );
+        if ui
+            .add_enabled(back.is_some(), egui::Button::new("Back to live"))
+            .clicked()
+        {
+            out.push(Command::Live);
         }
+        if ui
+            .add_enabled(
+                back.is_some(),
+                egui::Button::new(if playing { "Pause" } else { "Play" }),
+            )
+            .clicked()
+        {
+            out.push(Command::TogglePlay);
+        }
+        let (word, color) = match &session.feed {
+            Feed::Serial(s) if s.status.starts_with("stopped") => {
+                ("■ Not watching", egui::Color32::from_rgb(200, 30, 30))
+            }
+            Feed::Serial(s) if s.connected_at.is_none() || !s.status.starts_with("connected") => {
+                ("● Connecting…", egui::Color32::from_rgb(200, 120, 0))
+            }
+            _ if back.is_some() => ("Looking back; live goes on", ui.visuals().text_color()),
+            _ => ("● Live", egui::Color32::from_rgb(0x2e, 0xa0, 0x43)),
+        };
+        ui.label(RichText::new(word).strong().color(color));
         if let Feed::Demo(d) = &session.feed {
             demo_speed_ui(ui, d.speed, out);
         }

@@ -85,6 +85,7 @@ impl App {
         let fresh = self.session.generation != generation;
         if fresh {
             self.view.fit_map = true;
+            self.view.find_message.clear();
             self.remember_source();
         }
         // A new replay plays at the speed last chosen; a speed chosen is remembered.

@@ -64,6 +64,8 @@ impl App {
             });
         egui::Panel::left("wearers")
             .resizable(true)
+            // Never squeezed to a word a line (a source without wearers leaves it narrow).
+            .min_size(190.0_f32.min(size.x * 0.25))
             .default_size(330.0_f32.min(size.x * 0.26))
             .max_size(size.x * 0.3)
             .show(ui, |ui| {

@@ -5,7 +5,7 @@
 use egui::{Color32, RichText};
 use egui_plot::{HLine, Line, Plot, PlotPoints};
 
-use super::{Command, Session, View};
+use super::{Command, Feed, Session, View};
 use crate::config::ranges;
 use crate::model::WearerConfig;
 
@@ -231,7 +231,12 @@ pub fn settings_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &
                 Err((field, why)) => form.refuse(field, &why, &base),
             }
         }
-        if ui.button("Send to wearer").clicked() {
+        let live = !matches!(session.feed, Feed::Log(_));
+        if ui
+            .add_enabled(live, egui::Button::new("Send to wearer"))
+            .on_disabled_hover_text("A replay cannot send to a wearer: connect the station")
+            .clicked()
+        {
             out.push(Command::Send(form.wearer));
         }
         close = ui.button("Close").clicked();

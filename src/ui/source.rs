@@ -18,17 +18,16 @@ pub fn source_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mu
         serial_ui(ui, session, view, out);
         ui.separator();
         let log_label = ui.label("Log");
-        ui.add(
-            egui::TextEdit::singleline(&mut view.log_field)
-                .hint_text("sample-logs/care-home-day.pnslog.gz")
-                .desired_width(240.0),
-        )
-        .labelled_by(log_label.id);
-        if ui.button("Open log").clicked() && !view.log_field.trim().is_empty() {
+        let log_edit = ui
+            .add(
+                egui::TextEdit::singleline(&mut view.log_field)
+                    .hint_text("sample-logs/care-home-day.pnslog.gz")
+                    .desired_width(240.0),
+            )
+            .labelled_by(log_label.id);
+        let enter = log_edit.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+        if (ui.button("Open log").clicked() || enter) && !view.log_field.trim().is_empty() {
             out.push(Command::OpenLog(view.log_field.trim().into()));
-        }
-        if !session.source_message.is_empty() {
-            ui.colored_label(Color32::from_rgb(200, 30, 30), &session.source_message);
         }
         ui.separator();
         alert_badge(ui, session, view, out);
@@ -42,6 +41,16 @@ pub fn source_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mu
         }
     });
     status_ui(ui, session);
+    // What choosing a source said (a log that could not be read): on a line of its own, so
+    // the bar above keeps its place.
+    if !session.source_message.is_empty() {
+        ui.add(
+            egui::Label::new(
+                RichText::new(&session.source_message).color(Color32::from_rgb(200, 30, 30)),
+            )
+            .wrap(),
+        );
+    }
 }
 
 /// The serial port: the port list, the typed path, baud, API mode, connect and disconnect.
@@ -80,7 +89,9 @@ fn serial_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mut Ve
     ui.add(egui::DragValue::new(&mut view.persisted.baud).range(1200..=921_600))
         .labelled_by(baud.id);
     api_mode_ui(ui, view);
-    let connected = matches!(session.feed, Feed::Serial(_));
+    // A link that gave up is not connected: Connect, not Reconnect (Disconnect still leaves).
+    let serial = matches!(session.feed, Feed::Serial(_));
+    let connected = matches!(&session.feed, Feed::Serial(s) if !s.status.starts_with("stopped"));
     if ui
         .add_enabled(
             !view.persisted.port_path.trim().is_empty(),
@@ -90,7 +101,7 @@ fn serial_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mut Ve
     {
         out.push(Command::ConnectSerial);
     }
-    if connected && ui.button("Disconnect").clicked() {
+    if serial && ui.button("Disconnect").clicked() {
         out.push(Command::Disconnect);
     }
 }

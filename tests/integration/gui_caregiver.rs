@@ -259,11 +259,13 @@ fn a_refusal_is_beside_its_field_which_is_back_to_its_last_good_value() {
     assert!(why.contains("Window"), "{why}");
 }
 
-/// A port that never opened says why and stops after a short back-off it shows, instead of
+/// A port name that does not exist is refused at once and the replay shown stays; a port
+/// that exists but never opens says why and stops after a short back-off it shows, instead of
 /// "reconnecting…" for ever; the port list does not call a typed name "listed".
 #[test]
 fn a_port_that_does_not_exist_is_named_and_not_retried_for_ever() {
     let mut h = harness("no-port");
+    open_log_at(&mut h, &root().join("sample-logs/square-walk.pnslog"));
     h.get_by_label("Serial port").click();
     h.run_steps(1);
     h.get_by_label("Serial port").type_text("/dev/ttyNOSUCH9");
@@ -273,6 +275,27 @@ fn a_port_that_does_not_exist_is_named_and_not_retried_for_ever() {
         h.query_by_value("not listed").is_some(),
         "the port list says a typed name is not listed"
     );
+    h.get_by_label("Connect").click();
+    h.run_steps(2);
+    assert!(
+        matches!(h.state().session.feed, Feed::Log(_)),
+        "{}",
+        h.state().session.feed.describe()
+    );
+    let said = h
+        .get_by_label_contains("Not connected")
+        .value()
+        .unwrap_or_default();
+    assert!(
+        said.contains("/dev/ttyNOSUCH9 does not exist") && said.contains("Replay of"),
+        "{said}"
+    );
+
+    // A file that is not a serial port: tried, the back-off shown, then given up, in red.
+    let not_a_port = fresh_dir("not-a-port").join("ttyFAKE");
+    std::fs::write(&not_a_port, b"").expect("file");
+    h.state_mut().view.persisted.port_path = not_a_port.display().to_string();
+    h.run_steps(1);
     h.get_by_label("Connect").click();
     let mut seen = Vec::new();
     let until = std::time::Instant::now() + std::time::Duration::from_secs(10);
@@ -289,12 +312,21 @@ fn a_port_that_does_not_exist_is_named_and_not_retried_for_ever() {
     }
     let last = seen.last().cloned().unwrap_or_default();
     assert!(
-        last.contains("stopped") && last.contains("cannot open /dev/ttyNOSUCH9 (no such device)"),
+        last.contains("stopped") && last.contains("cannot open") && last.contains("ttyFAKE"),
         "{seen:#?}"
     );
     assert!(
         seen.iter().any(|s| s.contains("trying again in")),
         "the back-off is shown: {seen:#?}"
+    );
+    h.run_steps(2);
+    assert!(
+        h.query_by_label("■ Not watching").is_some(),
+        "not shown as live"
+    );
+    assert!(
+        h.query_by_label("Connect").is_some(),
+        "Connect, not Reconnect"
     );
 }
 
