@@ -381,7 +381,15 @@ impl Session {
     /// Plays or pauses the replay (or the view back in time).
     pub fn toggle_play(&mut self) {
         if let Feed::Log(l) = &mut self.feed {
-            l.playback.playing = !l.playback.playing;
+            let (t0, t1) = l.replay.span_s();
+            // Play at the end plays the log again from its start, as a player does.
+            let again = !l.playback.playing && l.playback.t_s >= t1 - 0.5;
+            if again {
+                self.seek(t0);
+            }
+            if let Feed::Log(l) = &mut self.feed {
+                l.playback.playing = !l.playback.playing;
+            }
         } else if let Some(b) = self.feed.back_mut() {
             b.playback.playing = !b.playback.playing;
         }

@@ -273,9 +273,12 @@ fn row(canvas: &mut Canvas<'_>, report: &DayReport, w: &WearerDay, row_y: u32) {
             ALERT,
         );
         canvas.rect(LEFT + from, top - 12, 2, 12 + BARS, ALERT);
-        // Labels that would overlap the one before go a line lower, inside the bars.
+        // Labels that would overlap the one before go a line lower, inside the bars; one with
+        // room on neither line is left to its tick (the alerts CSV lists every alert).
         let x = (LEFT + from + 4) as f32;
-        let line = usize::from(x < label_end[0]);
+        let Some(line) = (0..2).find(|l| x >= label_end[*l]) else {
+            continue;
+        };
         let y = if line == 0 { top - 12 } else { top + 10 };
         label_end[line] = canvas.text(x, y as f32, 12.0, ALERT, a.kind.label()) + 4.0;
     }

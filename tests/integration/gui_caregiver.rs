@@ -590,6 +590,20 @@ fn home_end_and_a_remembered_speed() {
     h.key_press(egui::Key::Home);
     h.run_steps(2);
     assert_eq!(h.state().session.feed.now_unix_s() as i64, t0 as i64);
+    // Play at the end plays again from the start.
+    h.key_press(egui::Key::End);
+    h.run_steps(2);
+    h.key_press(egui::Key::Space);
+    h.run_steps(1);
+    match &h.state().session.feed {
+        Feed::Log(l) => {
+            assert!(l.playback.playing);
+            assert!(l.playback.t_s - t0 < 60.0, "{} s in", l.playback.t_s - t0);
+        }
+        _ => panic!("a log"),
+    }
+    h.key_press(egui::Key::Space);
+    h.run_steps(1);
     h.get_by_label("Speed").click();
     h.run_steps(2);
     h.get_by_label("100×").click();
