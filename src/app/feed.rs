@@ -246,6 +246,16 @@ pub enum Feed {
 }
 
 impl Feed {
+    /// The time a day report is of: a replay's playhead; for a live source, now, even while
+    /// looking back (its report is of the live day until now).
+    #[must_use]
+    pub fn report_now_unix_s(&self) -> f64 {
+        match self {
+            Feed::Log(_) => self.now_unix_s(),
+            _ => self.live_now_unix_s(),
+        }
+    }
+
     /// When a live source's session began, Unix s (how far back one can look).
     #[must_use]
     pub fn live_start_unix_s(&self) -> Option<f64> {

@@ -473,8 +473,7 @@ impl Session {
                 })
             }
             feed => {
-                // The live day until now, even while looking back.
-                let now = feed.live_now_unix_s();
+                let now = feed.report_now_unix_s();
                 let from = feed
                     .history_and_back()
                     .map_or(now, |(h, _)| h.start_unix_s());

@@ -1,7 +1,7 @@
 //! Which room each wearer is in, for the time shown: from their corrected track (or plain
 //! dead reckoning while it is computed), with the hysteresis of [`crate::algo::rooms`].
-//! Worked out anew about once a second of real time (a day's track of thousands of points
-//! against a few rooms is well under a millisecond a wearer), and at once after a jump.
+//! Worked out anew about once a second of real time (a day's track is a few thousand points
+//! against a few rooms), and at once after a jump.
 
 use std::collections::BTreeMap;
 

@@ -232,16 +232,35 @@ fn demo_speed_ui(ui: &mut egui::Ui, speed: f64, out: &mut Vec<Command>) {
     {
         out.push(Command::DemoSpeed(if fast { 1.0 } else { 60.0 }));
     }
+    speed_combo(
+        ui,
+        "demo speed",
+        speed,
+        &crate::app::Demo::SPEEDS,
+        out,
+        Command::DemoSpeed,
+    );
+}
+
+/// A "Speed" list of `speeds` (× real time), `speed` chosen; a pick pushes `command(s)`.
+fn speed_combo(
+    ui: &mut egui::Ui,
+    id: &str,
+    speed: f64,
+    speeds: &[f64],
+    out: &mut Vec<Command>,
+    command: fn(f64) -> Command,
+) {
     let l = ui.label("Speed");
-    egui::ComboBox::from_id_salt("demo speed")
+    egui::ComboBox::from_id_salt(id)
         .selected_text(format!("{speed}×"))
         .show_ui(ui, |ui| {
-            for s in crate::app::Demo::SPEEDS {
+            for &s in speeds {
                 if ui
                     .selectable_label((speed - s).abs() < 1e-9, format!("{s}×"))
                     .clicked()
                 {
-                    out.push(Command::DemoSpeed(s));
+                    out.push(command(s));
                 }
             }
         })
@@ -333,21 +352,14 @@ fn replay_bar_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
         if ui.button("Step").clicked() {
             out.push(Command::StepMinute(true));
         }
-        let sl = ui.label("Speed");
-        egui::ComboBox::from_id_salt("speed")
-            .selected_text(format!("{speed}×"))
-            .show_ui(ui, |ui| {
-                for s in crate::replay::Playback::SPEEDS {
-                    if ui
-                        .selectable_label((speed - s).abs() < 1e-9, format!("{s}×"))
-                        .clicked()
-                    {
-                        out.push(Command::Speed(s));
-                    }
-                }
-            })
-            .response
-            .labelled_by(sl.id);
+        speed_combo(
+            ui,
+            "speed",
+            speed,
+            &crate::replay::Playback::SPEEDS,
+            out,
+            Command::Speed,
+        );
         let tl = ui.label("Time");
         ui.spacing_mut().slider_width = (ui.available_width() - 90.0).max(200.0);
         let r = ui

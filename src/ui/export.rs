@@ -88,12 +88,7 @@ pub fn export_ui(ctx: &egui::Context, session: &Session, view: &mut View, out: &
 /// "The whole of 2026-03-02 (Asia/Seoul) that the log holds", or "today until now".
 fn what_is_reported(session: &Session) -> String {
     let zone = session.zone();
-    // A live report is of the day until now, even while looking back.
-    let now = if matches!(session.feed, Feed::Log(_)) {
-        session.feed.now_unix_s()
-    } else {
-        session.feed.live_now_unix_s()
-    };
+    let now = session.feed.report_now_unix_s();
     let day = zone.date(now);
     match session.feed {
         Feed::Log(_) => format!(

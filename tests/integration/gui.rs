@@ -135,23 +135,9 @@ fn a_new_stride_changes_the_distance_and_a_bad_one_is_refused() {
 
 #[test]
 fn a_serial_port_fed_by_the_simulator_shows_its_wearer() {
-    let (mut master, slave) = serialport::TTYPort::pair().expect("pty");
-    let path = serialport::SerialPort::name(&slave).expect("name");
     let mut h = harness("serial");
-    h.get_by_label("Serial port").click();
-    h.run_steps(1);
-    h.get_by_label("Serial port").type_text(&path);
-    h.run_steps(1);
-    h.get_by_label("Connect").click();
-    h.run_steps(2);
-    // Wait for the link to open, then feed it.
-    let until = std::time::Instant::now() + std::time::Duration::from_secs(5);
-    while !h.state().session.feed.describe().contains("connected to")
-        && std::time::Instant::now() < until
-    {
-        std::thread::sleep(std::time::Duration::from_millis(20));
-        h.run_steps(1);
-    }
+    // Connected, then fed.
+    let mut master = crate::gui_caregiver::connect_pty(&mut h);
     let scenario = pns_station::sim::scenario::Scenario::load(
         &root().join("assets/scenarios/square-walk.ron"),
     )
@@ -166,7 +152,6 @@ fn a_serial_port_fed_by_the_simulator_shows_its_wearer() {
     }
     assert!(h.query_by_label("Wearer 1").is_some(), "the wearer appears");
     assert!(h.state().session.feed.describe().starts_with("Serial port"));
-    drop(slave);
 }
 
 #[test]

@@ -109,8 +109,41 @@ fn korean_names_are_drawn_with_a_loaded_font_and_a_letter_no_font_has_is_named()
     assert!(status.contains("𐀀𐀁 walker"), "{status}");
 }
 
+/// What the source line said, each change once, for up to `secs` s or until `done` holds.
+fn watch_source(
+    h: &mut egui_kittest::Harness<'static, pns_station::ui::App>,
+    secs: f64,
+    done: impl Fn(&str) -> bool,
+) -> Vec<String> {
+    let mut seen: Vec<String> = Vec::new();
+    let until = std::time::Instant::now() + std::time::Duration::from_secs_f64(secs);
+    while std::time::Instant::now() < until {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        h.run_steps(1);
+        let now = h.state().session.feed.describe();
+        if seen.last() != Some(&now) {
+            seen.push(now.clone());
+        }
+        if done(&now) {
+            break;
+        }
+    }
+    seen
+}
+
+/// Runs frames until every corrected track reaches the time shown (at most two minutes).
+pub(crate) fn wait_for_corrected_tracks(
+    h: &mut egui_kittest::Harness<'static, pns_station::ui::App>,
+) {
+    let until = std::time::Instant::now() + std::time::Duration::from_mins(2);
+    while h.state().session.tracks_progress().is_some() && std::time::Instant::now() < until {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        h.run_steps(1);
+    }
+}
+
 /// Connects the harness to a fresh pseudo-terminal and waits until the link is open.
-fn connect_pty(
+pub(crate) fn connect_pty(
     h: &mut egui_kittest::Harness<'static, pns_station::ui::App>,
 ) -> serialport::TTYPort {
     let (master, slave) = serialport::TTYPort::pair().expect("pty");
@@ -297,19 +330,7 @@ fn a_port_that_does_not_exist_is_named_and_not_retried_for_ever() {
     h.state_mut().view.persisted.port_path = not_a_port.display().to_string();
     h.run_steps(1);
     h.get_by_label("Connect").click();
-    let mut seen = Vec::new();
-    let until = std::time::Instant::now() + std::time::Duration::from_secs(10);
-    while std::time::Instant::now() < until {
-        std::thread::sleep(std::time::Duration::from_millis(20));
-        h.run_steps(1);
-        let now = h.state().session.feed.describe();
-        if seen.last() != Some(&now) {
-            seen.push(now.clone());
-        }
-        if now.contains("stopped") {
-            break;
-        }
-    }
+    let seen = watch_source(&mut h, 10.0, |s| s.contains("stopped"));
     let last = seen.last().cloned().unwrap_or_default();
     assert!(
         last.contains("stopped") && last.contains("cannot open") && last.contains("ttyFAKE"),
@@ -524,11 +545,7 @@ fn the_map_says_while_corrected_tracks_are_computed() {
         h.query_by_label_contains("Computing corrected tracks")
             .is_some()
     );
-    let until = std::time::Instant::now() + std::time::Duration::from_mins(2);
-    while h.state().session.tracks_progress().is_some() && std::time::Instant::now() < until {
-        std::thread::sleep(std::time::Duration::from_millis(50));
-        h.run_steps(1);
-    }
+    wait_for_corrected_tracks(&mut h);
     h.run_steps(2);
     assert!(h.state().session.tracks_progress().is_none());
     assert!(
@@ -736,16 +753,7 @@ fn a_port_that_was_open_is_retried_past_the_give_up() {
     let mut h = harness("keeps-trying");
     let master = connect_pty(&mut h);
     drop(master);
-    let until = std::time::Instant::now() + std::time::Duration::from_secs(5);
-    let mut seen = Vec::new();
-    while std::time::Instant::now() < until {
-        std::thread::sleep(std::time::Duration::from_millis(50));
-        h.run_steps(1);
-        let now = h.state().session.feed.describe();
-        if seen.last() != Some(&now) {
-            seen.push(now);
-        }
-    }
+    let seen = watch_source(&mut h, 5.0, |_| false);
     assert!(
         seen.iter()
             .any(|s| s.contains("reconnecting") || s.contains("trying again")),

@@ -120,11 +120,7 @@ fn the_wearer_list_says_where_each_one_is() {
     crate::gui::open_log(&mut h, "care-home-day.pnslog.gz");
     h.state_mut().session.seek(1_772_409_600.0 + 3.0 * 3600.0);
     // The corrected tracks reach 03:00, and the rooms are worked out.
-    let until = std::time::Instant::now() + std::time::Duration::from_mins(2);
-    while h.state().session.tracks_progress().is_some() && std::time::Instant::now() < until {
-        std::thread::sleep(std::time::Duration::from_millis(50));
-        h.run_steps(1);
-    }
+    crate::gui_caregiver::wait_for_corrected_tracks(&mut h);
     h.run_steps(70);
     let said = h
         .get_by_label_contains("in Room 1 since")
@@ -161,11 +157,7 @@ fn where_is_centres_the_map_on_a_wearer() {
     let mut h = crate::gui::harness("where-is");
     crate::gui::open_log(&mut h, "care-home-day.pnslog.gz");
     h.state_mut().session.seek(1_772_409_600.0 + 3.0 * 3600.0);
-    let until = std::time::Instant::now() + std::time::Duration::from_mins(2);
-    while h.state().session.tracks_progress().is_some() && std::time::Instant::now() < until {
-        std::thread::sleep(std::time::Duration::from_millis(50));
-        h.run_steps(1);
-    }
+    crate::gui_caregiver::wait_for_corrected_tracks(&mut h);
     h.run_steps(70);
     h.get_by_label("Where is").click();
     h.run_steps(1);
