@@ -1,12 +1,13 @@
 //! Which room each wearer is in, for the time shown: from their corrected track (or plain
 //! dead reckoning while it is computed), with the hysteresis of [`crate::algo::rooms`].
-//! Worked out anew about once a second of real time (a day's track is a few thousand points
-//! against a few rooms), and at once after a jump.
+//! Worked out about once a second of real time, and at once after a jump; followed point by
+//! point while the time shown goes forward (a replay at 3600× moves an hour a second), and
+//! anew when it goes back or the track is another.
 
 use std::collections::BTreeMap;
 
 use super::Session;
-use crate::algo::rooms::{Presence, presence_of};
+use crate::algo::rooms::Presence;
 
 /// How often the rooms are worked out again, real s.
 const EVERY_S: f64 = 1.0;
@@ -16,12 +17,62 @@ const JUMP_S: f64 = 30.0;
 /// The wearers' stays, as last worked out.
 #[derive(Debug, Default)]
 pub struct Rooms {
-    by_wearer: BTreeMap<u16, Presence>,
+    by_wearer: BTreeMap<u16, Followed>,
     since_s: f64,
     /// The time shown they were worked out for, Unix s.
     shown_s: f64,
     /// The feed they were worked out on ([`Session::generation`]).
     generation: u64,
+}
+
+/// One wearer's stays, followed along their track.
+#[derive(Debug, Default)]
+struct Followed {
+    /// The stays along all points of the track but the last (which a still wearer's
+    /// correction moves in place).
+    settled: Presence,
+    /// The points in `settled`.
+    fed: usize,
+    /// The track's first point and last settled one, and whether it is the corrected track:
+    /// another is a new track (new settings redraw it).
+    first: Option<(f64, f64, f64)>,
+    last_settled: Option<(f64, f64, f64)>,
+    corrected: bool,
+    /// `settled` and the track's last point: what is shown.
+    shown: Presence,
+}
+
+impl Followed {
+    /// Follows `track` (time order; all but its last point as before, or a new one).
+    fn follow(
+        &mut self,
+        rooms: &[crate::algo::rooms::Room],
+        track: &[(f64, f64, f64)],
+        corrected: bool,
+    ) {
+        let first = track.first().copied();
+        let same = first == self.first
+            && corrected == self.corrected
+            && track.len() > self.fed
+            && self.fed.checked_sub(1).map(|i| track[i]) == self.last_settled;
+        if !same {
+            *self = Self {
+                first,
+                corrected,
+                ..Self::default()
+            };
+        }
+        let settled = track.len().saturating_sub(1);
+        for &(t, e, n) in &track[self.fed..settled] {
+            self.settled.push(rooms, t, e, n);
+        }
+        self.fed = settled;
+        self.last_settled = settled.checked_sub(1).map(|i| track[i]);
+        self.shown = self.settled.clone();
+        if let Some(&(t, e, n)) = track.last() {
+            self.shown.push(rooms, t, e, n);
+        }
+    }
 }
 
 impl Session {
@@ -36,30 +87,37 @@ impl Session {
         if !due {
             return;
         }
+        // Another source, or back in time: followed anew.
+        if r.generation != self.generation || now < r.shown_s {
+            r.by_wearer.clear();
+        }
+        r.since_s = 0.0;
+        r.shown_s = now;
+        r.generation = self.generation;
         let Some(st) = self.feed.station() else {
             return;
         };
-        let mut fresh = BTreeMap::new();
-        if !st.rooms.is_empty() {
-            for (id, w) in &st.wearers {
-                let corrected = self
-                    .tracks
-                    .get(*id)
-                    .filter(|_| self.corrected_ready(*id))
-                    .map(|c| c.track_until(now));
-                let track = corrected.unwrap_or_else(|| {
-                    let n = w.track.partition_point(|p| p.0 <= now);
-                    &w.track[..n]
-                });
-                fresh.insert(*id, presence_of(&st.rooms, track));
-            }
+        if st.rooms.is_empty() {
+            r.by_wearer.clear();
+            return;
         }
-        self.rooms = Rooms {
-            by_wearer: fresh,
-            since_s: 0.0,
-            shown_s: now,
-            generation: self.generation,
-        };
+        r.by_wearer.retain(|id, _| st.wearers.contains_key(id));
+        for (id, w) in &st.wearers {
+            let corrected = self
+                .tracks
+                .get(*id)
+                .filter(|_| self.corrected_ready(*id))
+                .map(|c| c.track_until(now));
+            let track = corrected.unwrap_or_else(|| {
+                let n = w.track.partition_point(|p| p.0 <= now);
+                &w.track[..n]
+            });
+            self.rooms.by_wearer.entry(*id).or_default().follow(
+                &st.rooms,
+                track,
+                corrected.is_some(),
+            );
+        }
     }
 
     /// A wearer's stays in the site's rooms up to the time shown (`None`: the site has no
@@ -69,6 +127,7 @@ impl Session {
         self.rooms
             .by_wearer
             .get(&wearer)
+            .map(|f| &f.shown)
             .filter(|p| !p.visits().is_empty())
     }
 }
