@@ -226,6 +226,96 @@ pub fn utc_day_start(t_unix_s: f64) -> f64 {
     (t_unix_s / DAY_S).floor() * DAY_S
 }
 
+/// Hours of the day when a rule applies, minutes since local midnight by the wall clock (on
+/// the day the clocks change, 07:00 is still 07:00).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Hours {
+    /// Start, minutes after midnight (0..1440).
+    pub from_min: u16,
+    /// End, minutes after midnight (0..1440); equal to `from_min` for all day.
+    pub to_min: u16,
+}
+
+impl Hours {
+    /// All day.
+    pub const ALL_DAY: Self = Self {
+        from_min: 0,
+        to_min: 0,
+    };
+    /// The day hours, 07:00–22:00.
+    pub const DAY: Self = Self {
+        from_min: 7 * 60,
+        to_min: 22 * 60,
+    };
+
+    /// Whether these are all day.
+    #[must_use]
+    pub fn all_day(self) -> bool {
+        self.from_min % 1440 == self.to_min % 1440
+    }
+
+    /// Whether time `t_s` (Unix seconds) falls within the hours, read on the site's clock.
+    #[must_use]
+    pub fn contains(self, t_s: f64, zone: &Zone) -> bool {
+        self.window_at(t_s, zone).is_some()
+    }
+
+    /// The window of these hours that contains `t_s`: its start and end, Unix seconds.
+    #[must_use]
+    pub fn window_at(self, t_s: f64, zone: &Zone) -> Option<(f64, f64)> {
+        if self.all_day() {
+            return Some((f64::NEG_INFINITY, f64::INFINITY));
+        }
+        let day = zone.day_start(t_s);
+        [zone.day_start_after(day, -1), day]
+            .into_iter()
+            .map(|d| self.window_of_day(d, zone))
+            .find(|&(a, b)| a <= t_s && t_s < b)
+    }
+
+    /// The window that starts on the local day starting at `day_s`: wall-clock times, so a
+    /// window ends at its hour on the days the clocks change.
+    fn window_of_day(self, day_s: f64, zone: &Zone) -> (f64, f64) {
+        let from = zone.at_minute(day_s, u32::from(self.from_min));
+        let mut to = zone.at_minute(day_s, u32::from(self.to_min));
+        if to <= from {
+            to = zone.at_minute(zone.next_day_start(day_s), u32::from(self.to_min));
+        }
+        (from, to)
+    }
+
+    /// The first time a condition that has held since `since_s` has held for `need_s` within
+    /// one window of these hours (counting from the window's start at the earliest), if that is
+    /// no later than `until_s`.
+    #[must_use]
+    pub fn due(self, since_s: f64, need_s: f64, until_s: f64, zone: &Zone) -> Option<f64> {
+        if self.all_day() {
+            let due = since_s + need_s;
+            return (due <= until_s).then_some(due);
+        }
+        let mut day = zone.day_start_after(since_s, -1);
+        while day <= until_s {
+            let (a, b) = self.window_of_day(day, zone);
+            let due = a.max(since_s) + need_s;
+            if due <= b && b > since_s {
+                return (due <= until_s).then_some(due);
+            }
+            day = zone.next_day_start(day);
+        }
+        None
+    }
+
+    /// "07:00–22:00", or "all day".
+    #[must_use]
+    pub fn label(self) -> String {
+        if self.all_day() {
+            return "all day".into();
+        }
+        let hm = |m: u16| format!("{:02}:{:02}", m / 60, m % 60);
+        format!("{}–{}", hm(self.from_min), hm(self.to_min))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -12,6 +12,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::days::Hours;
+
 /// How far past a room's edge a position must be before the wearer counts as having left
 /// it, m: about the tremble of a corrected position, and half a doorway's depth.
 pub const MARGIN_M: f64 = 0.5;
@@ -64,6 +66,83 @@ pub struct Room {
     pub kind: RoomKind,
     /// Its outline, (east, north) m, in order around it (the last point joins the first).
     pub polygon: Vec<(f64, f64)>,
+    /// What raises an alert about it (none: it only names where people are).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub rules: Vec<ZoneRule>,
+}
+
+/// A rule of a room or zone: a condition, the hours it applies in, and whom it applies to.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ZoneRule {
+    /// The condition.
+    pub when: ZoneWhen,
+    /// When it applies, on the site's clock (all day unless said).
+    #[serde(default = "all_day")]
+    pub hours: Hours,
+    /// The wearers (node ids) it applies to; empty: everyone.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub wearers: Vec<u16>,
+}
+
+fn all_day() -> Hours {
+    Hours::ALL_DAY
+}
+
+impl ZoneRule {
+    /// Whether it applies to this wearer.
+    #[must_use]
+    pub fn applies_to(&self, wearer: u16) -> bool {
+        self.wearers.is_empty() || self.wearers.contains(&wearer)
+    }
+
+    /// Why it cannot be used, if it cannot.
+    #[must_use]
+    pub fn problem(&self) -> Option<String> {
+        let h = self.hours;
+        if h.from_min >= 1440 || h.to_min >= 1440 {
+            return Some(format!("hours {}: past midnight", h.label()));
+        }
+        match self.when {
+            ZoneWhen::StayedOver { min } | ZoneWhen::Empty { min } if min == 0 => {
+                Some(format!("{}: zero minutes", self.when.label()))
+            }
+            _ => None,
+        }
+    }
+}
+
+/// What a zone rule looks for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ZoneWhen {
+    /// A wearer comes in (an exit door at night, out of bounds); cleared when they leave.
+    Entered,
+    /// A wearer goes out (the building, the garden); cleared when they come back.
+    Left,
+    /// A wearer has been in for longer than this (a bathroom); cleared when they leave.
+    StayedOver {
+        /// Minutes.
+        min: u32,
+    },
+    /// No wearer the rule applies to has been in for this long; cleared when one comes.
+    Empty {
+        /// Minutes.
+        min: u32,
+    },
+}
+
+impl ZoneWhen {
+    /// The condition in words ("in for over 30 min").
+    #[must_use]
+    pub fn label(self) -> String {
+        match self {
+            Self::Entered => "entered".into(),
+            Self::Left => "left".into(),
+            Self::StayedOver { min } => format!("in for over {min} min"),
+            Self::Empty { min } => format!("nobody in for {min} min"),
+        }
+    }
 }
 
 impl Room {
@@ -91,7 +170,10 @@ impl Room {
         if self.area_m2() < 0.01 {
             return Some(format!("room {:?}: its corners enclose no area", self.name));
         }
-        None
+        self.rules
+            .iter()
+            .find_map(ZoneRule::problem)
+            .map(|p| format!("room {:?}: a rule {p}", self.name))
     }
 
     /// The area, m².
@@ -279,6 +361,7 @@ mod tests {
             name: name.into(),
             kind: RoomKind::Room,
             polygon: vec![(x0, y0), (x1, y0), (x1, y1), (x0, y1)],
+            rules: Vec::new(),
         }
     }
 

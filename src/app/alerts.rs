@@ -32,8 +32,7 @@ impl Session {
         }
         let entry = st
             .alerts
-            .list
-            .iter()
+            .all()
             .find(|a| a.key() == key)
             .map(|a| JournalEntry::of(a, JournalEvent::Acknowledged, now));
         if let (Some(j), Some(e)) = (&mut self.journal, entry)
@@ -66,6 +65,20 @@ impl Session {
         for (i, a) in list.iter().enumerate() {
             if let Some(c) = a.cleared_s
                 && self.watch.cleared.insert(i)
+            {
+                entries.push(JournalEntry::of(a, JournalEvent::Cleared, c));
+            }
+        }
+        for a in st.alerts.zone_alerts() {
+            let key = a.key();
+            if self.watch.zones_raised.insert(key) {
+                entries.push(JournalEntry::of(a, JournalEvent::Raised, a.raised_s));
+                if !first {
+                    fresh.push(alert_text(st, a));
+                }
+            }
+            if let Some(c) = a.cleared_s
+                && self.watch.zones_cleared.insert(key)
             {
                 entries.push(JournalEntry::of(a, JournalEvent::Cleared, c));
             }

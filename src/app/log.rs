@@ -145,8 +145,7 @@ impl Log {
             .replay
             .station()
             .alerts
-            .list
-            .iter()
+            .all()
             .find(|a| a.key() == key)
             .cloned()
             .ok_or("no such alert")?;

@@ -37,6 +37,10 @@ struct AlertWatch {
     raised: Option<usize>,
     /// Alerts whose clearing was handled.
     cleared: std::collections::BTreeSet<usize>,
+    /// The zone rules' alerts whose raising, and whose clearing, was handled (they are worked
+    /// out anew each time, so they are known by key).
+    zones_raised: std::collections::BTreeSet<crate::model::alerts::AlertKey>,
+    zones_cleared: std::collections::BTreeSet<crate::model::alerts::AlertKey>,
 }
 
 /// One watched site: its feed, settings, journal and corrected tracks.
@@ -458,19 +462,23 @@ impl Session {
                 let now = l.playback.t_s;
                 let (t0, t1) = l.replay.span_s();
                 let settings = &self.settings.wearers;
-                let st = l.day_station(now, |st| {
+                let mut st = l.day_station(now, |st| {
                     settings_onto(settings, st);
                 });
-                let report = crate::report::DayReport::of(&st, now).covering(t0, t1);
-                let end = report.day_end_s.min(t1);
+                let end = st.zone().next_day_start(st.zone().day_start(now)).min(t1);
                 // The corrected track where it reaches the day's end, else dead reckoning.
-                report.with_rooms(&st.rooms, |id| {
-                    let w = st.wearers.get(&id)?;
-                    Some(match tracks.get(id) {
-                        Some(c) if tracks.complete_until(id, end - 2.0) => c.track_until(end),
-                        _ => w.track.as_slice(),
-                    })
-                })
+                let zone_alerts = crate::model::alerts::zones::alerts_of_tracks(
+                    &st.rooms,
+                    st.wearers
+                        .keys()
+                        .filter_map(|&id| Some((id, tracks.day_track(&st, end, id)?))),
+                    end,
+                    st.zone(),
+                );
+                st.alerts.set_zones(zone_alerts);
+                crate::report::DayReport::of(&st, now)
+                    .covering(t0, t1)
+                    .with_rooms(&st.rooms, |id| tracks.day_track(&st, end, id))
             }
             feed => {
                 let now = feed.report_now_unix_s();

@@ -8,6 +8,7 @@ use std::collections::BTreeMap;
 
 use super::Session;
 use crate::algo::rooms::Presence;
+use crate::model::alerts::zones;
 
 /// How often the rooms are worked out again, real s.
 const EVERY_S: f64 = 1.0;
@@ -40,6 +41,9 @@ struct Followed {
     corrected: bool,
     /// `settled` and the track's last point: what is shown.
     shown: Presence,
+    /// The same in each zone that has rules, alone (zones may overlap rooms): (the zone's
+    /// index, settled, shown).
+    zones: Vec<(usize, Presence, Presence)>,
 }
 
 impl Followed {
@@ -62,15 +66,38 @@ impl Followed {
                 ..Self::default()
             };
         }
+        let ruled: Vec<usize> = zones::ruled(rooms).collect();
+        if self.zones.len() != ruled.len() || self.zones.iter().zip(&ruled).any(|(z, r)| z.0 != *r)
+        {
+            // Another site's zones: followed from the start.
+            *self = Self {
+                first,
+                corrected,
+                zones: ruled
+                    .iter()
+                    .map(|&r| (r, Presence::default(), Presence::default()))
+                    .collect(),
+                ..Self::default()
+            };
+        }
         let settled = track.len().saturating_sub(1);
         for &(t, e, n) in &track[self.fed..settled] {
             self.settled.push(rooms, t, e, n);
+            for (r, p, _) in &mut self.zones {
+                p.push(std::slice::from_ref(&rooms[*r]), t, e, n);
+            }
         }
         self.fed = settled;
         self.last_settled = settled.checked_sub(1).map(|i| track[i]);
         self.shown = self.settled.clone();
+        for (_, settled, shown) in &mut self.zones {
+            shown.clone_from(settled);
+        }
         if let Some(&(t, e, n)) = track.last() {
             self.shown.push(rooms, t, e, n);
+            for (r, _, shown) in &mut self.zones {
+                shown.push(std::slice::from_ref(&rooms[*r]), t, e, n);
+            }
         }
     }
 }
@@ -118,6 +145,48 @@ impl Session {
                 corrected.is_some(),
             );
         }
+        let fresh = self.zone_alerts(now);
+        if let Some(st) = self.feed.station_mut() {
+            st.alerts.set_zones(fresh);
+        }
+        if let super::Feed::Log(l) = &mut self.feed {
+            l.apply_acks();
+        }
+    }
+
+    /// The zone rules' alerts up to `now_s`, from the wearers' stays: only of wearers whose
+    /// corrected track is there (plain dead reckoning drifts into zones nobody entered), and a
+    /// zone's "nobody in" only when every wearer's is.
+    fn zone_alerts(&self, now_s: f64) -> Vec<crate::model::alerts::Alert> {
+        use crate::model::alerts::Subject;
+        let Some(st) = self.feed.station() else {
+            return Vec::new();
+        };
+        // Without beacons to correct it, dead reckoning is all there is.
+        let plain = !st.fusion_on();
+        let ready = |f: &Followed| (f.corrected || plain) && !f.zones.is_empty();
+        let stays: Vec<zones::InZone<'_>> = self
+            .rooms
+            .by_wearer
+            .iter()
+            .filter(|(_, f)| ready(f))
+            .flat_map(|(&wearer, f)| {
+                f.zones
+                    .iter()
+                    .map(move |(room, _, presence)| zones::InZone {
+                        wearer,
+                        room: *room,
+                        presence,
+                    })
+            })
+            .collect();
+        if stays.is_empty() {
+            return Vec::new();
+        }
+        let everyone = self.rooms.by_wearer.values().all(ready);
+        let mut out = zones::alerts(&st.rooms, &stays, now_s, st.zone());
+        out.retain(|a| everyone || !matches!(a.subject, Subject::Room(_)));
+        out
     }
 
     /// A wearer's stays in the site's rooms up to the time shown (`None`: the site has no

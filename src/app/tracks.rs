@@ -294,6 +294,22 @@ impl Tracks {
                 .is_some_and(|p| p.0 == self.epoch && p.1 >= t_s)
     }
 
+    /// A wearer's track up to `end_s` for a report: the corrected one where it reaches that
+    /// far, else dead reckoning.
+    #[must_use]
+    pub fn day_track<'a>(
+        &'a self,
+        st: &'a Station,
+        end_s: f64,
+        wearer: u16,
+    ) -> Option<&'a [(f64, f64, f64)]> {
+        let w = st.wearers.get(&wearer)?;
+        Some(match self.get(wearer) {
+            Some(c) if self.complete_until(wearer, end_s - 2.0) => c.track_until(end_s),
+            _ => w.track.as_slice(),
+        })
+    }
+
     /// The share of all inputs the filters have run, 0 to 1 (0 before they have said).
     #[must_use]
     pub fn done_fraction(&self) -> f64 {

@@ -13,6 +13,8 @@ pub fn summary(log: &Path, site: Option<&Path>) -> anyhow::Result<()> {
         .with_context(|| format!("cannot replay {}", log.display()))?;
     r.run_to_end();
     let fusion = crate::model::fusion::FusionCache::of(r.station());
+    let now = r.station().now_s;
+    crate::model::alerts::zones::set_from_tracks(r.station_mut(), &fusion, now);
     let mut out = summary_with(r.station(), &fusion);
     if let Some(truth) = crate::sim::truth::Truth::beside(log) {
         add_errors(&mut out, r.station(), &fusion, &truth, r.span_s().1);
@@ -160,18 +162,23 @@ pub fn summary_with(st: &Station, fusion: &crate::model::fusion::FusionCache) ->
 pub fn alerts_json(st: &Station) -> serde_json::Value {
     use crate::model::alerts::Subject;
     st.alerts
-        .list
-        .iter()
+        .all()
         .map(|a| {
-            let (wearer, beacon) = match a.subject {
-                Subject::Wearer(id) => (Some(id), None),
-                Subject::Beacon(id) => (None, Some(id)),
-                Subject::Site => (None, None),
+            let (wearer, beacon, room) = match a.subject {
+                Subject::Wearer(id) => (Some(id), None, None),
+                Subject::Beacon(id) => (None, Some(id), None),
+                Subject::Site => (None, None, None),
+                Subject::InRoom { wearer, room } => (Some(wearer), None, Some(room)),
+                Subject::Room(r) => (None, None, Some(r)),
             };
+            let room = room
+                .and_then(|r| st.rooms.get(usize::from(r)))
+                .map(|r| &r.name);
             json!({
                 "kind": a.kind,
                 "wearer": wearer,
                 "beacon": beacon,
+                "room": room,
                 "raised_unix_s": round2(a.raised_s),
                 "cleared_unix_s": a.cleared_s.map(round2),
                 "acknowledged_unix_s": a.acked_s.map(round2),

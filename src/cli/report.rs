@@ -145,6 +145,8 @@ pub fn run(
         None => files[0].0 as f64 / 1e6,
     };
     let fusion = crate::model::fusion::FusionCache::of(&station);
+    let now = station.now_s;
+    crate::model::alerts::zones::set_from_tracks(&mut station, &fusion, now);
     let report = DayReport::of(&station, day_start)
         .covering(files[0].0 as f64 / 1e6, station.now_s)
         .with_rooms(&station.rooms, |id| {

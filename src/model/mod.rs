@@ -218,7 +218,7 @@ impl Station {
     #[must_use]
     pub fn name_of(&self, s: alerts::Subject) -> String {
         match s {
-            alerts::Subject::Wearer(id) => self
+            alerts::Subject::Wearer(id) | alerts::Subject::InRoom { wearer: id, .. } => self
                 .wearers
                 .get(&id)
                 .map_or_else(|| format!("Wearer {id}"), |w| w.config.name.clone()),
@@ -228,6 +228,10 @@ impl Station {
                 .and_then(|b| b.config.as_ref())
                 .map_or_else(|| format!("Beacon {id}"), |c| format!("beacon {}", c.name)),
             alerts::Subject::Site => "Site".to_owned(),
+            alerts::Subject::Room(r) => self
+                .rooms
+                .get(usize::from(r))
+                .map_or_else(|| format!("Room {r}"), |r| r.name.clone()),
         }
     }
 

@@ -8,7 +8,6 @@ use image::{Rgb, RgbImage};
 
 use super::{DAY_MIN, DayReport, WearerDay};
 use crate::algo::counts::Level;
-use crate::model::alerts::Subject;
 
 const LEFT: u32 = 200;
 const RIGHT: u32 = 24;
@@ -260,7 +259,7 @@ fn row(canvas: &mut Canvas<'_>, report: &DayReport, w: &WearerDay, row_y: u32) {
     for (_, a) in report
         .alerts
         .iter()
-        .filter(|(_, a)| a.subject == Subject::Wearer(w.id))
+        .filter(|(_, a)| a.subject.wearer() == Some(w.id))
     {
         let from = ((a.raised_s - report.day_start_s) / 60.0).max(0.0) as u32;
         let to = ((a.cleared_s.unwrap_or(day_end).min(day_end) - report.day_start_s) / 60.0)

@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 use crate::algo::counts::Level;
 use crate::days::Zone;
 use crate::model::Station;
-use crate::model::alerts::{Alert, Subject};
+use crate::model::alerts::Alert;
 
 /// Minutes in a day without a clock change (the chart's width).
 pub const DAY_MIN: usize = 1440;
@@ -117,10 +117,9 @@ impl DayReport {
                     }),
                     alerts: st
                         .alerts
-                        .list
-                        .iter()
+                        .all()
                         .filter(|a| {
-                            a.subject == Subject::Wearer(w.config.id)
+                            a.subject.wearer() == Some(w.config.id)
                                 && (day_start_s..end).contains(&a.raised_s)
                         })
                         .count(),
@@ -130,8 +129,7 @@ impl DayReport {
             .collect();
         let alerts = st
             .alerts
-            .list
-            .iter()
+            .all()
             .filter(|a| (day_start_s..end).contains(&a.raised_s))
             .map(|a| (st.name_of(a.subject), a.clone()))
             .collect();

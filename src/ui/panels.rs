@@ -106,12 +106,14 @@ pub fn alerts_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
         ui.label("No source.");
         return;
     };
-    if st.alerts.list.is_empty() {
+    let mut list: Vec<_> = st.alerts.all().collect();
+    if list.is_empty() {
         ui.label("No alerts.");
         return;
     }
-    // The side panel scrolls.
-    for a in st.alerts.list.iter().rev() {
+    // Newest first; the side panel scrolls.
+    list.sort_by(|a, b| b.raised_s.total_cmp(&a.raised_s));
+    for a in list {
         alert_card(ui, st, a, out);
     }
 }
@@ -204,9 +206,11 @@ pub fn wearers_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &m
                         );
                     }
                     // Ongoing alerts about this wearer.
-                    for a in st.alerts.list.iter().filter(|a| {
-                        a.active() && a.subject == crate::model::alerts::Subject::Wearer(*id)
-                    }) {
+                    for a in st
+                        .alerts
+                        .all()
+                        .filter(|a| a.active() && a.subject.wearer() == Some(*id))
+                    {
                         ui.label(
                             RichText::new(a.kind.label())
                                 .strong()

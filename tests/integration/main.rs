@@ -23,3 +23,4 @@ mod sim;
 mod simulate;
 mod station_node;
 mod util;
+mod zones;

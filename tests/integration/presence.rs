@@ -133,6 +133,7 @@ fn the_wearer_list_says_where_each_one_is() {
         name: "Hall".into(),
         kind: pns_station::algo::rooms::RoomKind::Room,
         polygon: vec![(0.0, 0.0), (1.0, 1.0)],
+        rules: Vec::new(),
     };
     let mut sc = pns_station::sim::scenario::Scenario::load(
         &root().join("assets/scenarios/care-home-day.ron"),

@@ -27,14 +27,46 @@ impl Alerts {
             .map(|&(_, _, i)| i)
     }
 
+    /// Every alert: the station's, then the zone rules'.
+    #[must_use]
+    pub fn all(&self) -> impl DoubleEndedIterator<Item = &Alert> + Clone {
+        self.list.iter().chain(&self.zones)
+    }
+
+    /// The zone rules' alerts.
+    #[must_use]
+    pub fn zone_alerts(&self) -> &[Alert] {
+        &self.zones
+    }
+
+    /// The zone rules' alerts anew (worked out again from where the wearers were); those
+    /// already there keep their acknowledgement.
+    pub fn set_zones(&mut self, mut fresh: Vec<Alert>) {
+        for a in &mut fresh {
+            if let Some(&t) = self.zone_acks.get(&a.key()) {
+                a.acked_s = a.acked_s.or(Some(t));
+            }
+        }
+        self.zones = fresh;
+    }
+
     /// Alerts raised and not yet acknowledged.
     pub fn unacknowledged(&self) -> impl Iterator<Item = &Alert> {
-        self.list.iter().filter(|a| a.needs_attention())
+        self.all().filter(|a| a.needs_attention())
     }
 
     /// Acknowledges the alert with this key at `t_s`; false when there is no such alert.
+    /// A zone alert's acknowledgement is kept even while the alert is not there.
     pub fn acknowledge(&mut self, key: AlertKey, t_s: f64) -> bool {
-        match self.list.iter_mut().find(|a| a.key() == key) {
+        if key.kind.of_zone() {
+            self.zone_acks.entry(key).or_insert(t_s);
+        }
+        match self
+            .list
+            .iter_mut()
+            .chain(&mut self.zones)
+            .find(|a| a.key() == key)
+        {
             Some(a) => {
                 if a.acked_s.is_none() {
                     a.acked_s = Some(t_s);

@@ -26,97 +26,7 @@
 use std::collections::BTreeMap;
 
 use super::{BeaconState, WearerState};
-pub use crate::days::Zone;
-
-/// Hours of the day when a rule applies, minutes since local midnight by the wall clock (on
-/// the day the clocks change, 07:00 is still 07:00).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub struct Hours {
-    /// Start, minutes after midnight (0..1440).
-    pub from_min: u16,
-    /// End, minutes after midnight (0..1440); equal to `from_min` for all day.
-    pub to_min: u16,
-}
-
-impl Hours {
-    /// All day.
-    pub const ALL_DAY: Self = Self {
-        from_min: 0,
-        to_min: 0,
-    };
-    /// The day hours, 07:00–22:00.
-    pub const DAY: Self = Self {
-        from_min: 7 * 60,
-        to_min: 22 * 60,
-    };
-
-    /// Whether these are all day.
-    #[must_use]
-    pub fn all_day(self) -> bool {
-        self.from_min % 1440 == self.to_min % 1440
-    }
-
-    /// Whether time `t_s` (Unix seconds) falls within the hours, read on the site's clock.
-    #[must_use]
-    pub fn contains(self, t_s: f64, zone: &Zone) -> bool {
-        self.window_at(t_s, zone).is_some()
-    }
-
-    /// The window of these hours that contains `t_s`: its start and end, Unix seconds.
-    #[must_use]
-    pub fn window_at(self, t_s: f64, zone: &Zone) -> Option<(f64, f64)> {
-        if self.all_day() {
-            return Some((f64::NEG_INFINITY, f64::INFINITY));
-        }
-        let day = zone.day_start(t_s);
-        [zone.day_start_after(day, -1), day]
-            .into_iter()
-            .map(|d| self.window_of_day(d, zone))
-            .find(|&(a, b)| a <= t_s && t_s < b)
-    }
-
-    /// The window that starts on the local day starting at `day_s`: wall-clock times, so a
-    /// window ends at its hour on the days the clocks change.
-    fn window_of_day(self, day_s: f64, zone: &Zone) -> (f64, f64) {
-        let from = zone.at_minute(day_s, u32::from(self.from_min));
-        let mut to = zone.at_minute(day_s, u32::from(self.to_min));
-        if to <= from {
-            to = zone.at_minute(zone.next_day_start(day_s), u32::from(self.to_min));
-        }
-        (from, to)
-    }
-
-    /// The first time a condition that has held since `since_s` has held for `need_s` within
-    /// one window of these hours (counting from the window's start at the earliest), if that is
-    /// no later than `until_s`.
-    #[must_use]
-    pub fn due(self, since_s: f64, need_s: f64, until_s: f64, zone: &Zone) -> Option<f64> {
-        if self.all_day() {
-            let due = since_s + need_s;
-            return (due <= until_s).then_some(due);
-        }
-        let mut day = zone.day_start_after(since_s, -1);
-        while day <= until_s {
-            let (a, b) = self.window_of_day(day, zone);
-            let due = a.max(since_s) + need_s;
-            if due <= b && b > since_s {
-                return (due <= until_s).then_some(due);
-            }
-            day = zone.next_day_start(day);
-        }
-        None
-    }
-
-    /// "07:00–22:00", or "all day".
-    #[must_use]
-    pub fn label(self) -> String {
-        if self.all_day() {
-            return "all day".into();
-        }
-        let hm = |m: u16| format!("{:02}:{:02}", m / 60, m % 60);
-        format!("{}–{}", hm(self.from_min), hm(self.to_min))
-    }
-}
+pub use crate::days::{Hours, Zone};
 
 /// A wearer's alert thresholds. A zero duration or threshold turns its rule off.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -205,11 +115,19 @@ pub enum AlertKind {
     /// Frames arrive unencrypted at a site that requires encryption: someone may be sending
     /// forged messages; they are not believed.
     Untrusted,
+    /// A wearer came into a zone whose rule watches for that (an exit at night).
+    Entered,
+    /// A wearer went out of a zone whose rule watches for that (the building).
+    Left,
+    /// A wearer has been in a zone for longer than its rule allows (a bathroom).
+    StayedLong,
+    /// Nobody has been in a zone for as long as its rule allows.
+    NobodyIn,
 }
 
 impl AlertKind {
     /// Every kind, in display order.
-    pub const ALL: [Self; 10] = [
+    pub const ALL: [Self; 14] = [
         Self::Inactivity,
         Self::NotWorn,
         Self::WearerSilent,
@@ -220,6 +138,10 @@ impl AlertKind {
         Self::UnknownUnits,
         Self::RecordingStopped,
         Self::Untrusted,
+        Self::Entered,
+        Self::Left,
+        Self::StayedLong,
+        Self::NobodyIn,
     ];
 
     /// A short name for lists.
@@ -236,13 +158,29 @@ impl AlertKind {
             Self::UnknownUnits => "unknown units",
             Self::RecordingStopped => "recording stopped",
             Self::Untrusted => "untrusted frames",
+            Self::Entered => "entered",
+            Self::Left => "left",
+            Self::StayedLong => "long stay",
+            Self::NobodyIn => "nobody in",
         }
+    }
+
+    /// Whether a zone rule raises it.
+    #[must_use]
+    pub fn of_zone(self) -> bool {
+        matches!(
+            self,
+            Self::Entered | Self::Left | Self::StayedLong | Self::NobodyIn
+        )
     }
 
     /// Whether it may be someone in danger (shown first, flashed).
     #[must_use]
     pub fn urgent(self) -> bool {
-        matches!(self, Self::Inactivity | Self::WearerSilent)
+        matches!(
+            self,
+            Self::Inactivity | Self::WearerSilent | Self::Entered | Self::Left | Self::StayedLong
+        )
     }
 }
 
@@ -258,6 +196,26 @@ pub enum Subject {
     Beacon(u16),
     /// The site as a whole.
     Site,
+    /// A wearer in a room or zone of the site (its index in the site's rooms).
+    InRoom {
+        /// The wearer's node id.
+        wearer: u16,
+        /// The room's index.
+        room: u16,
+    },
+    /// A room or zone of the site, by its index.
+    Room(u16),
+}
+
+impl Subject {
+    /// The wearer it is about, if it is about one.
+    #[must_use]
+    pub fn wearer(self) -> Option<u16> {
+        match self {
+            Self::Wearer(w) | Self::InRoom { wearer: w, .. } => Some(w),
+            _ => None,
+        }
+    }
 }
 
 /// Identifies an alert across sessions (live, replay, the journal): kind, subject and the
@@ -320,6 +278,12 @@ impl Alert {
 pub struct Alerts {
     /// Every alert, in the order raised.
     pub list: Vec<Alert>,
+    /// The zone rules' alerts, worked out from where the wearers were ([`zones`]) and set
+    /// whole ([`Self::set_zones`]), in the order raised.
+    zones: Vec<Alert>,
+    /// Acknowledgements of zone alerts, kept apart: a zone alert is worked out anew each time
+    /// (and may be missing a while, as a wearer's track is worked out again).
+    zone_acks: BTreeMap<AlertKey, f64>,
     /// Station-wide thresholds.
     pub rules: StationRules,
     /// What is ongoing: (subject, kind, index in `list`). Few at a time, so a short list is
@@ -334,4 +298,5 @@ pub struct Alerts {
 }
 
 mod engine;
+pub mod zones;
 pub use engine::LOOK_BACK_MIN;
