@@ -134,14 +134,24 @@ pub enum Command {
         wait: bool,
     },
     /// Fit a site's radio (P0, exponent, spread, each beacon's offset) from recorded walks
-    /// with truth, for the drift correction (a site survey)
+    /// with truth, or from a survey's readings (CSV), for the drift correction
     RadioFit {
         /// The recorded walks (.mbd or .mbd.gz)
-        #[arg(required = true)]
+        #[arg(required_unless_present = "survey_csv")]
         tracks: Vec<PathBuf>,
-        /// The receivers file (.dev)
+        /// The receivers file (.dev) of the recorded walks
+        #[arg(long, required_unless_present = "survey_csv")]
+        devices: Option<PathBuf>,
+        /// A survey's readings: CSV east_m,north_m,beacon,rssi_dbm (site coordinates; beacon
+        /// the node id or the 64-bit address in hex); needs --site
+        #[arg(long, requires = "site", conflicts_with = "tracks")]
+        survey_csv: Option<PathBuf>,
+        /// With --survey-csv: the site (a scenario or site file) whose beacons were read
         #[arg(long)]
-        devices: PathBuf,
+        site: Option<PathBuf>,
+        /// With --survey-csv: the unit's height above the floor while surveying, m
+        #[arg(long, default_value_t = 1.0)]
+        unit_height: f64,
         /// Write the survey here (RON)
         #[arg(long)]
         out: PathBuf,
@@ -404,8 +414,17 @@ fn run(command: Command) -> anyhow::Result<()> {
         Command::RadioFit {
             tracks,
             devices,
+            survey_csv,
+            site,
+            unit_height,
             out,
-        } => simulate::radio_fit(&tracks, &devices, &out),
+        } => match (survey_csv, site, devices) {
+            (Some(csv), Some(site), _) => simulate::survey_fit(&csv, &site, unit_height, &out),
+            (_, _, Some(devices)) => simulate::radio_fit(&tracks, &devices, &out),
+            _ => Err(anyhow::anyhow!(
+                "radio-fit needs recorded walks and --devices, or --survey-csv and --site"
+            )),
+        },
         Command::Track {
             file,
             stride_m,

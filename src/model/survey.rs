@@ -22,6 +22,39 @@ pub struct BeaconOffset {
     pub offset_db: f64,
     /// Readings it rests on.
     pub readings: u64,
+    /// The spread of its readings about the fitted model, dB (one much above the site's σ
+    /// does not follow the model: a beacon behind a metal door, or moved).
+    #[serde(default)]
+    pub residual_db: f64,
+    /// How far its offset may be off, dB: one standard error, from its readings' spread and
+    /// how many independent readings they amount to.
+    #[serde(default)]
+    pub offset_error_db: f64,
+}
+
+impl BeaconOffset {
+    /// Whether this beacon stands out among `all`: its offset or its readings' spread more
+    /// than 2.5 robust standard deviations (1.4826 × the median absolute deviation, at least
+    /// 1 dB) from the beacons' median — the threshold Leys et al. (2013, "Detecting outliers:
+    /// do not use standard deviation around the mean, use absolute deviation around the
+    /// median") recommend.
+    #[must_use]
+    pub fn stands_out(&self, all: &[Self]) -> bool {
+        let robust_far = |v: f64, of: &dyn Fn(&Self) -> f64| {
+            let mut xs: Vec<f64> = all.iter().map(of).collect();
+            if xs.len() < 3 {
+                return false;
+            }
+            xs.sort_by(f64::total_cmp);
+            let median = xs[xs.len() / 2];
+            let mut dev: Vec<f64> = xs.iter().map(|x| (x - median).abs()).collect();
+            dev.sort_by(f64::total_cmp);
+            let scale = (1.4826 * dev[dev.len() / 2]).max(1.0);
+            (v - median).abs() > 2.5 * scale
+        };
+        robust_far(self.offset_db, &|b| b.offset_db)
+            || robust_far(self.residual_db, &|b| b.residual_db)
+    }
 }
 
 /// A site's radio from a survey.
@@ -142,9 +175,7 @@ pub fn fit(readings: &[SurveyReading], beacons: &[String]) -> Option<RadioSurvey
     if readings.len() < 50 || nb == 0 {
         return None;
     }
-    let mut heights: Vec<f64> = readings.iter().map(|r| r.unit_pos[2]).collect();
-    heights.sort_by(f64::total_cmp);
-    let unit_h = heights[heights.len() / 2];
+    let unit_h = median_height(readings);
     let x_of = |r: &SurveyReading| {
         let d = ((r.beacon_pos[0] - r.unit_pos[0]).powi(2)
             + (r.beacon_pos[1] - r.unit_pos[1]).powi(2)
@@ -190,13 +221,17 @@ pub fn fit(readings: &[SurveyReading], beacons: &[String]) -> Option<RadioSurvey
         .filter(|r| r.beacon < nb)
         .map(residual)
         .collect();
-    let (correlation_s, gap_s) = correlation_time(readings, nb, &residual);
+    // Readings without times (a survey typed in, one reading a row) are each their own.
+    let (correlation_s, gap_s) = match correlation_time(readings, nb, &residual) {
+        (_, g) if g <= 0.0 => (1.0, 1.0),
+        t => t,
+    };
+    let spread = spread_per_beacon(readings, &count, &residual);
+    let independent = (gap_s / correlation_s).min(1.0);
     let sigma = (res.iter().map(|v| v * v).sum::<f64>() / res.len() as f64).sqrt();
     res.retain(|v| v.abs() > 2.0 * sigma);
     let beyond = res.len() as f64 / readings.len() as f64;
-    if !(exponent.is_finite() && sigma.is_finite()) {
-        return None;
-    }
+    (exponent.is_finite() && sigma.is_finite()).then_some(())?;
     Some(RadioSurvey {
         p0_dbm: round2(p0),
         exponent: round2(exponent),
@@ -213,9 +248,120 @@ pub fn fit(readings: &[SurveyReading], beacons: &[String]) -> Option<RadioSurvey
                 beacon: beacons[i].clone(),
                 offset_db: round2(sol[i] - p0),
                 readings: count[i],
+                residual_db: round2(spread[i]),
+                offset_error_db: round2(spread[i] / (count[i] as f64 * independent).sqrt()),
             })
             .collect(),
     })
+}
+
+/// A beacon of the site, as a survey's readings name it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SurveyBeacon {
+    /// Its node id.
+    pub id: u16,
+    /// Its 64-bit address.
+    pub address: u64,
+    /// Where it is, (east, north, height) m.
+    pub pos: [f64; 3],
+}
+
+/// Readings typed in or exported from another tool, CSV `east_m,north_m,beacon,rssi_dbm`
+/// (site coordinates; `beacon` the beacon's node id or its 64-bit address in hex), taken
+/// with the unit at `unit_height_m`. Returns the readings (beacons by index into `beacons`)
+/// and what was left out, each naming `name`, the line and why. An error when nothing is
+/// usable.
+pub fn readings_of_csv(
+    text: &str,
+    name: &str,
+    beacons: &[SurveyBeacon],
+    unit_height_m: f64,
+) -> Result<(Vec<SurveyReading>, Vec<String>), String> {
+    let mut out = Vec::new();
+    let mut notes = Vec::new();
+    let text = text.trim_start_matches('\u{feff}');
+    for (i, line) in text.lines().enumerate() {
+        let n = i + 1;
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let cols: Vec<&str> = line.split(',').map(str::trim).collect();
+        if n == 1
+            && cols
+                .first()
+                .is_some_and(|c| c.eq_ignore_ascii_case("east_m"))
+        {
+            if cols != ["east_m", "north_m", "beacon", "rssi_dbm"] {
+                return Err(format!(
+                    "{name}:1: the columns are east_m,north_m,beacon,rssi_dbm (found {line})"
+                ));
+            }
+            continue;
+        }
+        let parsed = (|| {
+            let [e, no, b, r] = cols.as_slice() else {
+                return Err(format!("{} columns, want 4", cols.len()));
+            };
+            let num = |v: &str, what: &str| {
+                v.parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| format!("{what} {v:?} is not a number"))
+            };
+            let (east, north, rssi) = (num(e, "east_m")?, num(no, "north_m")?, num(r, "rssi_dbm")?);
+            if !(-130.0..=20.0).contains(&rssi) {
+                return Err(format!("rssi_dbm {rssi} is not a received level"));
+            }
+            let hex = b.trim_start_matches("0x").trim_start_matches("0X");
+            let beacon = beacons
+                .iter()
+                .position(|s| {
+                    b.parse::<u16>().is_ok_and(|id| id == s.id)
+                        || (hex.len() > 4 && u64::from_str_radix(hex, 16) == Ok(s.address))
+                })
+                .ok_or_else(|| format!("no beacon {b} in the site"))?;
+            Ok(SurveyReading {
+                beacon,
+                beacon_pos: beacons[beacon].pos,
+                unit_pos: [east, north, unit_height_m],
+                rssi_dbm: rssi,
+                t_s: 0.0,
+                session: i,
+            })
+        })();
+        match parsed {
+            Ok(r) => out.push(r),
+            Err(why) => notes.push(format!("{name}:{n}: {why} (line left out)")),
+        }
+    }
+    if out.is_empty() {
+        return Err(format!("{name}: no usable reading"));
+    }
+    Ok((out, notes))
+}
+
+/// The unit's median height in the readings, m.
+fn median_height(readings: &[SurveyReading]) -> f64 {
+    let mut heights: Vec<f64> = readings.iter().map(|r| r.unit_pos[2]).collect();
+    heights.sort_by(f64::total_cmp);
+    heights[heights.len() / 2]
+}
+
+/// Each beacon's RMS residual, dB (`count`: its readings).
+fn spread_per_beacon(
+    readings: &[SurveyReading],
+    count: &[u64],
+    residual: &dyn Fn(&SurveyReading) -> f64,
+) -> Vec<f64> {
+    let mut spread = vec![0.0; count.len()];
+    for r in readings.iter().filter(|r| r.beacon < count.len()) {
+        spread[r.beacon] += residual(r).powi(2);
+    }
+    for (s, &c) in spread.iter_mut().zip(count) {
+        *s = (*s / c.max(1) as f64).sqrt();
+    }
+    spread
 }
 
 fn default_gap() -> f64 {

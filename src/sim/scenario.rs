@@ -87,6 +87,11 @@ pub struct Site {
     /// of it, with each beacon's own offset. (Not the simulator's radio: that is `radio`.)
     #[serde(default)]
     pub survey: Option<crate::model::survey::RadioSurvey>,
+    /// The site's radio survey as a file of its own (`radio-fit`'s output), relative to the
+    /// site file: read when the site is, in place of `survey` (a survey of the site made on
+    /// the spot replaces one shipped with it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub survey_file: Option<String>,
     /// Believe only frames encrypted on their last hop (receive option 0x20): a guard
     /// against forged messages, for a network with encryption on (`EE` = 1).
     #[serde(default)]
@@ -421,7 +426,21 @@ impl Scenario {
             path: path.display().to_string(),
             cause,
         })?;
-        Self::from_ron(&text, &path.display().to_string())
+        let mut s = Self::from_ron(&text, &path.display().to_string())?;
+        if let Some(file) = &s.site.survey_file {
+            let at = path
+                .parent()
+                .unwrap_or(std::path::Path::new("."))
+                .join(file);
+            let survey = crate::model::survey::RadioSurvey::load(&at).map_err(|message| {
+                ScenarioError::Invalid {
+                    path: path.display().to_string(),
+                    message: format!("survey_file: {message}"),
+                }
+            })?;
+            s.site.survey = Some(survey);
+        }
+        Ok(s)
     }
 
     /// The same site with every wearer `times` times over (new ids and addresses), each copy's

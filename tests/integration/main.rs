@@ -22,5 +22,6 @@ mod session;
 mod sim;
 mod simulate;
 mod station_node;
+mod survey;
 mod util;
 mod zones;

@@ -485,6 +485,7 @@ fn site_scenario(
             walls: None,
             rooms: Vec::new(),
             survey: None,
+            survey_file: None,
             require_encrypted: false,
             // A recording's clock is its own: shown as it is, on any machine.
             timezone: Some("UTC".into()),

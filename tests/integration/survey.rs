@@ -1,0 +1,226 @@
+//! The radio survey: the fit recovers each beacon's offset from readings with a real radio's
+//! spread (σ 6 dB, 50 readings a beacon), a beacon behind a metal door stands out, and a
+//! survey typed in as CSV goes through `radio-fit --survey-csv` into a site that names it.
+
+use std::fmt::Write as _;
+use std::process::Command;
+
+use pns_station::model::survey::{SurveyBeacon, SurveyReading, fit, readings_of_csv};
+use pns_station::rng::Rng;
+
+/// Eight beacons around a 20 m × 14 m floor, with offsets of zero mean; the fifth is behind a
+/// metal door (−12 dB).
+fn beacons() -> (Vec<SurveyBeacon>, Vec<f64>) {
+    let pos = [
+        (1.0, 1.0),
+        (10.0, 0.5),
+        (19.0, 1.0),
+        (19.5, 7.0),
+        (19.0, 13.0),
+        (10.0, 13.5),
+        (1.0, 13.0),
+        (0.5, 7.0),
+    ];
+    let mut offsets = vec![2.0, -3.0, 4.5, -1.0, -12.0, 3.0, 1.5, 0.0];
+    let mean = offsets.iter().sum::<f64>() / offsets.len() as f64;
+    for o in &mut offsets {
+        *o -= mean;
+    }
+    let b = pos
+        .iter()
+        .enumerate()
+        .map(|(i, &(e, n))| SurveyBeacon {
+            id: 101 + u16::try_from(i).expect("few"),
+            address: 0x0013_A200_40A1_0065 + i as u64,
+            pos: [e, n, 2.3],
+        })
+        .collect();
+    (b, offsets)
+}
+
+/// Readings at random points of the floor, `per_beacon` for each beacon, Gaussian σ 6 dB
+/// about the log-distance model (P0 −59 dBm, n 1.7) plus the beacon's offset.
+fn readings(seed: u64, per_beacon: usize) -> Vec<SurveyReading> {
+    let (beacons, offsets) = beacons();
+    let mut rng = Rng::new(seed);
+    let mut out = Vec::new();
+    for (i, b) in beacons.iter().enumerate() {
+        for k in 0..per_beacon {
+            let unit = [rng.f64() * 20.0, rng.f64() * 14.0, 1.0];
+            let d = ((b.pos[0] - unit[0]).powi(2)
+                + (b.pos[1] - unit[1]).powi(2)
+                + (b.pos[2] - unit[2]).powi(2))
+            .sqrt()
+            .max(0.5);
+            out.push(SurveyReading {
+                beacon: i,
+                beacon_pos: b.pos,
+                unit_pos: unit,
+                rssi_dbm: -59.0 + offsets[i] - 17.0 * d.log10() + 6.0 * rng.normal(),
+                t_s: 0.0,
+                session: i * per_beacon + k,
+            });
+        }
+    }
+    out
+}
+
+fn names() -> Vec<String> {
+    beacons()
+        .0
+        .iter()
+        .map(|b| format!("{:016x}", b.address))
+        .collect()
+}
+
+/// With σ 6 dB and 50 readings a beacon, one offset's standard error is 6/√50 = 0.85 dB: no
+/// fit holds every beacon within 1 dB on every survey, so this asks what a fit can give, on
+/// 20 surveys: the offsets' error 1 dB or less as an RMS over all of them, every offset within
+/// three of its own stated standard errors, and the stated errors honest (the errors' RMS
+/// in units of them near 1).
+#[test]
+fn the_fit_recovers_each_beacons_offset_from_readings_with_a_real_spread() {
+    let (_, truth) = beacons();
+    let (mut sq, mut n, mut z2) = (0.0, 0.0, 0.0);
+    for seed in 1..=20 {
+        let survey = fit(&readings(seed, 50), &names()).expect("fits");
+        assert!((survey.sigma_db - 6.0).abs() < 0.6, "{survey:?}");
+        assert!((survey.exponent - 1.7).abs() < 0.5, "{survey:?}");
+        for (b, want) in survey.beacons.iter().zip(&truth) {
+            let err = b.offset_db - want;
+            assert!(b.offset_error_db > 0.5 && b.offset_error_db < 1.5, "{b:?}");
+            assert!(
+                err.abs() <= 3.0 * b.offset_error_db,
+                "seed {seed}: {} off by {err:.2} dB (± {:.2})",
+                b.beacon,
+                b.offset_error_db
+            );
+            sq += err * err;
+            z2 += (err / b.offset_error_db).powi(2);
+            n += 1.0;
+        }
+    }
+    let rms = (sq / n).sqrt();
+    let z = (z2 / n).sqrt();
+    eprintln!("offset error {rms:.2} dB RMS, {z:.2} standard errors RMS");
+    assert!(rms <= 1.0, "offsets off by {rms:.2} dB RMS");
+    assert!(
+        (0.7..=1.3).contains(&z),
+        "errors in standard errors: {z:.2} RMS"
+    );
+}
+
+/// On 20 surveys the beacon behind the door stands out every time, and an ordinary one
+/// (offsets within ±4.5 dB, as antennas and mountings give) at most once in twenty.
+#[test]
+fn a_beacon_behind_a_metal_door_stands_out_and_the_others_do_not() {
+    let door = names()[4].clone();
+    let mut false_alarms = 0;
+    for seed in 1..=20 {
+        let survey = fit(&readings(seed, 50), &names()).expect("fits");
+        let out: Vec<&str> = survey
+            .beacons
+            .iter()
+            .filter(|b| b.stands_out(&survey.beacons))
+            .map(|b| b.beacon.as_str())
+            .collect();
+        assert!(out.contains(&door.as_str()), "seed {seed}: {survey:#?}");
+        false_alarms += out.len() - 1;
+    }
+    assert!(
+        false_alarms <= 7,
+        "{false_alarms} of 140 ordinary beacons stood out"
+    );
+}
+
+/// A survey typed in as CSV: beacons by node id or address, a bad line named and left out;
+/// `radio-fit --survey-csv` writes the fit, and a site naming it (`survey_file`) reads it in
+/// place of the one it carries.
+#[test]
+fn a_csv_survey_is_fitted_and_a_site_that_names_it_uses_it() {
+    let (beacons, _) = beacons();
+    let mut csv = String::from("east_m,north_m,beacon,rssi_dbm\n");
+    for (k, r) in readings(3, 50).iter().enumerate() {
+        let b = &beacons[r.beacon];
+        let who = if k % 2 == 0 {
+            b.id.to_string()
+        } else {
+            format!("{:016X}", b.address)
+        };
+        writeln!(
+            csv,
+            "{:.2},{:.2},{who},{:.1}",
+            r.unit_pos[0], r.unit_pos[1], r.rssi_dbm
+        )
+        .expect("write");
+    }
+    csv.push_str("3.0,4.0,999,-70\n3.0,four,101,-70\n");
+    let (got, notes) = readings_of_csv(&csv, "s.csv", &beacons, 1.0).expect("reads");
+    assert_eq!(got.len(), 400);
+    assert_eq!(notes.len(), 2, "{notes:?}");
+    assert!(
+        notes[0].starts_with("s.csv:402: no beacon 999"),
+        "{notes:?}"
+    );
+    assert!(
+        notes[1].contains("s.csv:403") && notes[1].contains("north_m"),
+        "{notes:?}"
+    );
+
+    let dir = crate::gui::fresh_dir("survey-csv");
+    let csv_path = dir.join("survey.csv");
+    std::fs::write(&csv_path, &csv).expect("csv");
+    // The site: a scenario's, with these beacons.
+    let mut sc = crate::util::scenario("care-home-day");
+    sc.site.beacons = beacons
+        .iter()
+        .map(|b| pns_station::sim::scenario::Beacon {
+            id: b.id,
+            name: format!("B{}", b.id),
+            address: b.address,
+            east_m: b.pos[0],
+            north_m: b.pos[1],
+            height_m: Some(b.pos[2]),
+            ..sc.site.beacons[0].clone()
+        })
+        .collect();
+    let site = dir.join("site.ron");
+    let text = ron::ser::to_string_pretty(&sc, ron::ser::PrettyConfig::default()).expect("ron");
+    std::fs::write(&site, &text).expect("site");
+    let out = dir.join("fit.ron");
+    let o = Command::new(env!("CARGO_BIN_EXE_pns-station"))
+        .args(["radio-fit", "--survey-csv"])
+        .arg(&csv_path)
+        .arg("--site")
+        .arg(&site)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .expect("runs");
+    let said = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{said}");
+    assert!(said.contains("survey.csv:402: no beacon 999"), "{said}");
+    assert!(said.contains("stands out"), "{said}");
+    let fitted = pns_station::model::survey::RadioSurvey::load(&out).expect("survey");
+    assert_eq!(fitted.beacons.len(), 8);
+
+    // The site names the file: loading it takes that survey.
+    sc.site.survey_file = Some("fit.ron".into());
+    let named = dir.join("named.ron");
+    std::fs::write(
+        &named,
+        ron::ser::to_string_pretty(&sc, ron::ser::PrettyConfig::default()).expect("ron"),
+    )
+    .expect("site");
+    let loaded = pns_station::sim::scenario::Scenario::load(&named).expect("loads");
+    assert_eq!(loaded.site.survey.as_ref(), Some(&fitted));
+    // A survey file that is not there is named.
+    std::fs::remove_file(&out).expect("rm");
+    let err = pns_station::sim::scenario::Scenario::load(&named)
+        .expect_err("refused")
+        .to_string();
+    assert!(
+        err.contains("survey_file") && err.contains("fit.ron"),
+        "{err}"
+    );
+}
