@@ -42,6 +42,15 @@ pub enum RoomKind {
 }
 
 impl RoomKind {
+    /// Every kind, in the order offered.
+    pub const ALL: [Self; 5] = [
+        Self::Room,
+        Self::Bathroom,
+        Self::Exit,
+        Self::Garden,
+        Self::OutOfBounds,
+    ];
+
     /// The kind in words.
     #[must_use]
     pub fn label(self) -> &'static str {

@@ -3,6 +3,9 @@
 
 use super::track::Position;
 
+/// The cell size of walls drawn as lines on a site with no grid, m.
+pub const LINE_CELL_M: f64 = 0.1;
+
 /// A site's walls: which places a person can stand on, on a grid.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Walls {
@@ -71,6 +74,78 @@ impl Walls {
         }
     }
 
+    /// The walls of `base` (if any) with walls drawn as polylines added: a grid over both, at
+    /// `base`'s cell size (else [`LINE_CELL_M`]), whose cells within one cell of a line are
+    /// walls (two cells thick, so no step slips between the corners of a slanted one).
+    #[must_use]
+    pub fn with_lines(base: Option<&Self>, lines: &[Vec<(f64, f64)>]) -> Option<Self> {
+        let points = lines.iter().flatten();
+        if lines.is_empty() {
+            return base.cloned();
+        }
+        let cell = base.map_or(LINE_CELL_M, |b| b.cell_m);
+        let (mut lo, mut hi) = (
+            (f64::INFINITY, f64::INFINITY),
+            (f64::NEG_INFINITY, f64::NEG_INFINITY),
+        );
+        for &(e, n) in points {
+            lo = (lo.0.min(e - 2.0 * cell), lo.1.min(n - 2.0 * cell));
+            hi = (hi.0.max(e + 2.0 * cell), hi.1.max(n + 2.0 * cell));
+        }
+        if let Some(b) = base {
+            lo = (lo.0.min(b.origin.0), lo.1.min(b.origin.1));
+            hi = (
+                hi.0.max(b.origin.0 + b.size.0 as f64 * cell),
+                hi.1.max(b.origin.1 + b.size.1 as f64 * cell),
+            );
+        }
+        let size = (
+            ((hi.0 - lo.0) / cell).ceil() as usize,
+            ((hi.1 - lo.1) / cell).ceil() as usize,
+        );
+        // A drawing of a town, not a building: refused rather than filling the memory.
+        if size.0.saturating_mul(size.1) > 50_000_000 {
+            return base.cloned();
+        }
+        let mut walkable = vec![true; size.0 * size.1];
+        for j in 0..size.1 {
+            for i in 0..size.0 {
+                let p = Position::new(
+                    lo.0 + (i as f64 + 0.5) * cell,
+                    lo.1 + (j as f64 + 0.5) * cell,
+                );
+                if base.is_some_and(|b| !b.walkable(p)) {
+                    walkable[j * size.0 + i] = false;
+                }
+            }
+        }
+        for line in lines {
+            for w in line.windows(2) {
+                let (start, end) = (w[0], w[1]);
+                let len = (end.0 - start.0).hypot(end.1 - start.1);
+                let looks = (len / (0.25 * cell)).ceil().max(1.0) as usize;
+                for k in 0..=looks {
+                    let frac = k as f64 / looks as f64;
+                    let (e, n) = (
+                        start.0 + frac * (end.0 - start.0),
+                        start.1 + frac * (end.1 - start.1),
+                    );
+                    let ci = ((e - lo.0) / cell).floor() as i64;
+                    let cj = ((n - lo.1) / cell).floor() as i64;
+                    for dj in -1..=1 {
+                        for di in -1..=1 {
+                            let (x, y) = (ci + di, cj + dj);
+                            if x >= 0 && y >= 0 && (x as usize) < size.0 && (y as usize) < size.1 {
+                                walkable[y as usize * size.0 + x as usize] = false;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        Some(Self::from_cells(lo, cell, size, walkable))
+    }
+
     /// Parses an occupancy grid: a header `[[x0, y0], [x1, y1]]::cell_m`, then a line
     /// `[x, y]::0|1` per cell (`walkable_cell` marks a walkable one), `x, y` the cell's
     /// lower-left corner. Cells the file does not list are walls.
@@ -125,5 +200,42 @@ impl Walls {
             walkable[cj as usize * cols + ci as usize] = v;
         }
         Ok(Self::from_cells((x0, y0), cell, (cols, rows), walkable))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_drawn_wall_blocks_a_step_through_it_and_not_one_beside_it() {
+        let lines = vec![vec![(0.0, 0.0), (10.0, 0.0)], vec![(0.0, 2.0), (6.0, 8.0)]];
+        let w = Walls::with_lines(None, &lines).expect("walls");
+        let p = Position::new;
+        assert!(w.blocked(p(5.0, -0.4), p(5.0, 0.4)));
+        assert!(!w.blocked(p(5.0, 0.5), p(6.0, 0.5)));
+        // The slanted one, crossed at every place along it.
+        for k in 0..50 {
+            let x = 0.5 + 0.1 * f64::from(k);
+            let on = (x, 2.0 + x);
+            assert!(
+                w.blocked(p(on.0 + 0.3, on.1 - 0.3), p(on.0 - 0.3, on.1 + 0.3)),
+                "through at {on:?}"
+            );
+        }
+        // Past its end, nothing.
+        assert!(!w.blocked(p(11.0, -0.4), p(11.0, 0.4)));
+    }
+
+    #[test]
+    fn drawn_walls_keep_the_grid_walls_they_join() {
+        // A grid 2 m × 2 m, a wall cell at (0.5, 0.5); a line far off.
+        let mut cells = vec![true; 400];
+        cells[5 * 20 + 5] = false;
+        let grid = Walls::from_cells((0.0, 0.0), 0.1, (20, 20), cells);
+        let w = Walls::with_lines(Some(&grid), &[vec![(5.0, 5.0), (6.0, 5.0)]]).expect("walls");
+        assert!(!w.walkable(Position::new(0.55, 0.55)));
+        assert!(w.walkable(Position::new(1.0, 1.0)));
+        assert!(!w.walkable(Position::new(5.5, 5.0)));
     }
 }

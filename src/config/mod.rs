@@ -6,6 +6,7 @@
 pub mod calibration;
 pub mod numbers;
 pub mod ranges;
+pub mod site_doc;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

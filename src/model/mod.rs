@@ -80,6 +80,8 @@ pub struct BeaconState {
     pub relayed: u64,
     /// Per wearer: last RSSI (dBm) and when, s.
     pub rssi: BTreeMap<u16, (i8, f64)>,
+    /// Its 64-bit address, as its last frame gave it (for placing a beacon the site lacks).
+    pub address: Option<u64>,
 }
 
 /// The whole station.
@@ -360,11 +362,13 @@ impl Station {
         match &r.packet {
             Packet::Relay(relay) => {
                 if !self.admit(relay.header.node, true, None, t_s) {
+                    self.unknown.address(relay.header.node, r.link.src64);
                     // The message still counts; who relayed it is not known.
                     self.wearer_message(t_s, &relay.inner, None);
                     return;
                 }
                 let beacon = self.beacons.entry(relay.header.node).or_default();
+                beacon.address = r.link.src64.or(beacon.address);
                 beacon.last_heard_s = Some(t_s);
                 beacon.relayed += 1;
                 beacon
@@ -376,9 +380,11 @@ impl Station {
             Packet::Message(m) => {
                 if let Body::BeaconStatus(s) = m.body {
                     if !self.admit(m.header.node, true, None, t_s) {
+                        self.unknown.address(m.header.node, r.link.src64);
                         return;
                     }
                     let beacon = self.beacons.entry(m.header.node).or_default();
+                    beacon.address = r.link.src64.or(beacon.address);
                     beacon.last_heard_s = Some(t_s);
                     beacon.battery_mv = Some(s.battery_mv);
                     beacon.mains = Some(s.flags & crate::protocol::pns::BEACON_MAINS != 0);

@@ -82,6 +82,10 @@ pub fn station_for(s: &Scenario) -> Station {
             }
         }
     }
+    if !s.site.wall_lines.is_empty() {
+        station.walls = survey::Walls::with_lines(station.walls.as_deref(), &s.site.wall_lines)
+            .map(std::sync::Arc::new);
+    }
     station
 }
 

@@ -23,6 +23,8 @@ pub struct UnknownUnit {
     pub last_rssi_dbm: Option<i8>,
     /// When it was last heard, s.
     pub last_s: f64,
+    /// Its 64-bit address, when its frames gave it.
+    pub address: Option<u64>,
 }
 
 /// The units heard that the station does not follow.
@@ -51,6 +53,7 @@ impl Unknown {
                     heard: 1,
                     last_rssi_dbm: rssi,
                     last_s: t_s,
+                    address: None,
                 },
             );
             new = true;
@@ -58,6 +61,13 @@ impl Unknown {
             self.more += 1;
         }
         new
+    }
+
+    /// Notes the 64-bit address a unit's frame came from.
+    pub fn address(&mut self, node: u16, src64: Option<u64>) {
+        if let (Some(u), Some(a)) = (self.units.get_mut(&node), src64) {
+            u.address = Some(a);
+        }
     }
 
     /// The list in a line: "3 units not followed (ids 901, 902, 77000…)".

@@ -26,6 +26,9 @@ use crate::sim::body::Placement;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
+    /// The file format's version ([`VERSION`]); a file of a newer one is refused by name.
+    #[serde(default = "version_one")]
+    pub version: u32,
     /// Short name, used for files.
     pub name: String,
     /// Simulated time, s.
@@ -54,6 +57,13 @@ pub struct Scenario {
     pub wearers: Vec<Wearer>,
 }
 
+/// The version of the scenario and site file format this program writes and reads.
+pub const VERSION: u32 = 1;
+
+fn version_one() -> u32 {
+    1
+}
+
 fn default_start() -> i64 {
     // 2026-03-02 00:00:00 UTC, a Monday.
     1_772_409_600
@@ -80,6 +90,10 @@ pub struct Site {
     /// The site's walls, for the drift correction (a person does not walk through them).
     #[serde(default)]
     pub walls: Option<crate::model::survey::WallsSpec>,
+    /// Walls drawn as polylines, (east, north) m: joined with `walls` for the drift
+    /// correction.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub wall_lines: Vec<Vec<(f64, f64)>>,
     /// The site's rooms and zones: where each wearer is, in words.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub rooms: Vec<crate::algo::rooms::Room>,
@@ -468,6 +482,20 @@ impl Scenario {
     /// Every rule a scenario must follow; the first broken one is named.
     pub fn validate(&self) -> Result<(), String> {
         let finite = |v: f64| v.is_finite();
+        if self.version > VERSION {
+            return Err(format!(
+                "version {} is of a newer pns-station (this one reads up to {VERSION})",
+                self.version
+            ));
+        }
+        for (i, line) in self.site.wall_lines.iter().enumerate() {
+            if line.len() < 2 || line.iter().any(|p| !finite(p.0) || !finite(p.1)) {
+                return Err(format!(
+                    "wall {}: a wall needs two or more points, each a finite number",
+                    i + 1
+                ));
+            }
+        }
         if !(self.duration_s > 0.0 && self.duration_s <= 7.0 * 86_400.0) {
             return Err(format!(
                 "duration_s {} must be in (0, 604800]",
@@ -541,6 +569,29 @@ impl Radio {
 }
 
 impl Wearer {
+    /// A wearer of a real site: a unit at the waist, the defaults for everything else.
+    #[must_use]
+    pub fn new(id: u16, name: &str, address: u64) -> Self {
+        let mut config = default_config();
+        config.stride_mm = (default_stride() * 1000.0).round() as u16;
+        Self {
+            id,
+            name: name.to_owned(),
+            address,
+            placement: Placement::Waist,
+            stride_m: default_stride(),
+            compasses: one_compass(),
+            start: (0.0, 0.0),
+            battery_mv: default_wearer_mv(),
+            drain_mv_per_h: default_drain(),
+            boot_time_ms: 0,
+            first_seq: 0,
+            config,
+            alerts: crate::model::alerts::AlertRules::default(),
+            schedule: Vec::new(),
+        }
+    }
+
     /// A wearer's rules (beside the uniqueness of ids and addresses); the first broken one
     /// is named.
     fn validate(&self) -> Result<(), String> {

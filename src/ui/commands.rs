@@ -45,6 +45,8 @@ pub enum Command {
     ToggleAlerts,
     /// Open the *Export day report* dialog.
     ShowExport,
+    /// Open the site editor.
+    EditSite,
     /// Write the day report of the day shown into this folder.
     ExportReport(PathBuf),
     /// Open this folder in the desktop's file manager.
@@ -174,6 +176,7 @@ impl App {
             c @ (Command::ShowExport | Command::ExportReport(_) | Command::OpenFolder(_)) => {
                 self.apply_export(c);
             }
+            Command::EditSite => self.open_editor(),
             Command::Disconnect => s.disconnect(),
             Command::ConfirmSwitch(yes) => s.confirm_switch(yes),
         }

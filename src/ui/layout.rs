@@ -76,6 +76,39 @@ impl App {
         egui::CentralPanel::default().show(ui, |ui| map::map_ui(ui, &self.session, &mut self.view));
     }
 
+    /// Opens the site editor on the serial station's site file (a file that cannot be read
+    /// is named and left as it is).
+    pub(super) fn open_editor(&mut self) {
+        match crate::config::site_doc::SiteDoc::open(&self.session.site_path) {
+            Ok(doc) => self.editor = Some(super::editor::Editor::new(doc)),
+            Err(e) => self.session.source_message = format!("The site cannot be edited: {e}"),
+        }
+    }
+
+    /// The site editor's panels: its bar, its lists and its map.
+    pub(super) fn editor_panels(&mut self, ui: &mut egui::Ui) {
+        let Some(e) = self.editor.as_mut() else {
+            return;
+        };
+        let size = ui.ctx().content_rect().size();
+        let mut close = false;
+        egui::Panel::top("editor tools").show(ui, |ui| {
+            close = super::editor::tools_ui(ui, e);
+        });
+        egui::Panel::left("editor lists")
+            .resizable(true)
+            .default_size(470.0_f32.min(size.x * 0.4))
+            .max_size(size.x * 0.5)
+            .show(ui, |ui| {
+                super::editor::lists_ui(ui, e, self.session.feed.station());
+            });
+        egui::CentralPanel::default().show(ui, |ui| super::editor_map::map_ui(ui, e));
+        if close {
+            self.editor = None;
+            self.view.fit_map = true;
+        }
+    }
+
     /// The side panels: side by side in a wide window, else one at a time with tabs (the
     /// one opened last in front).
     fn side_panels(&mut self, ui: &mut egui::Ui, width: f32) {

@@ -139,7 +139,7 @@ fn progress_hint(ui: &egui::Ui, session: &Session, r: egui::Rect) {
 
 /// Bounds showing all of `site` with a margin in a plot `size` points big, at one metre
 /// east as long as one north: the narrower side sets the scale, so nothing is cut off.
-fn fitted(site: &egui_plot::PlotBounds, px: egui::Vec2) -> egui_plot::PlotBounds {
+pub(super) fn fitted(site: &egui_plot::PlotBounds, px: egui::Vec2) -> egui_plot::PlotBounds {
     let (min, max) = (site.min(), site.max());
     let margin = 2.0;
     let (w, h) = (
@@ -161,7 +161,7 @@ fn fitted(site: &egui_plot::PlotBounds, px: egui::Vec2) -> egui_plot::PlotBounds
 
 /// The mouse wheel zooms about the pointer (Ctrl + wheel, and pinching, zoom as the plot
 /// does).
-fn wheel_zoom(p: &mut egui_plot::PlotUi<'_>) {
+pub(super) fn wheel_zoom(p: &mut egui_plot::PlotUi<'_>) {
     if !p.response().contains_pointer() {
         return;
     }
@@ -276,7 +276,7 @@ struct MapView<'a> {
     show_raw: bool,
 }
 
-fn with_alpha(c: Color32, alpha: u8) -> Color32 {
+pub(super) fn with_alpha(c: Color32, alpha: u8) -> Color32 {
     Color32::from_rgba_unmultiplied(c.r(), c.g(), c.b(), alpha)
 }
 

@@ -4,6 +4,9 @@
 
 mod bar;
 mod commands;
+pub mod editor;
+mod editor_lists;
+mod editor_map;
 mod export;
 mod layout;
 mod map;
@@ -158,6 +161,8 @@ pub struct App {
     fonts_installed: bool,
     /// The session's feed the settings form was filled from ([`Session::generation`]).
     form_generation: u64,
+    /// The site editor, while it is open.
+    pub editor: Option<editor::Editor>,
 }
 
 /// Loads a floor-plan image (relative paths are looked up in `assets/` here, then beside the
@@ -237,6 +242,7 @@ impl App {
             settings_seen: 0,
             fonts_installed: false,
             form_generation: 0,
+            editor: None,
         }
     }
 
@@ -377,8 +383,12 @@ impl App {
             // The corrected tracks are being computed: show them as they come.
             ui.ctx().request_repaint_after(Duration::from_millis(50));
         }
-        panels::keys(ui, &self.session, &mut self.commands);
-        self.panels(ui);
+        if self.editor.is_some() {
+            self.editor_panels(ui);
+        } else {
+            panels::keys(ui, &self.session, &mut self.commands);
+            self.panels(ui);
+        }
         source::switch_question(ui.ctx(), &self.session, &mut self.commands);
         export::export_ui(ui.ctx(), &self.session, &mut self.view, &mut self.commands);
         let ctx = ui.ctx().clone();

@@ -33,6 +33,15 @@ pub fn source_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mu
         alert_badge(ui, session, view, out);
         node_button(ui, session, view, out);
         if ui
+            .button("Edit site")
+            .on_hover_text(
+                "The floor plan, beacons, walls, rooms and wearers of the serial station's site",
+            )
+            .clicked()
+        {
+            out.push(Command::EditSite);
+        }
+        if ui
             .button("Export day report…")
             .on_hover_text("CSV files and a PNG chart of the day shown")
             .clicked()

@@ -21,6 +21,7 @@ mod report;
 mod session;
 mod sim;
 mod simulate;
+mod site_editor;
 mod station_node;
 mod survey;
 mod util;

@@ -471,6 +471,7 @@ fn site_scenario(
         .collect();
     let emitter = devices.emitters.first().cloned().unwrap_or_default();
     Scenario {
+        version: crate::sim::scenario::VERSION,
         name: opts.name.clone(),
         duration_s: end_s,
         seed: opts.seed,
@@ -486,6 +487,7 @@ fn site_scenario(
             rooms: Vec::new(),
             survey: None,
             survey_file: None,
+            wall_lines: Vec::new(),
             require_encrypted: false,
             // A recording's clock is its own: shown as it is, on any machine.
             timezone: Some("UTC".into()),

@@ -1,0 +1,582 @@
+//! A site being edited ([`SiteDoc`]): the site file (the scenario format: the site's floor
+//! plan, beacons, walls, rooms and zones, and its wearers), every change checked as it is
+//! made, undo and redo, and a save that is validated, versioned and atomic, so that opening
+//! the file again gives the very same site.
+
+use std::path::{Path, PathBuf};
+
+use crate::algo::rooms::{Room, RoomKind};
+use crate::sim::scenario::{Beacon, FloorPlan, Scenario, Site, VERSION, Wearer};
+
+/// Changes kept for undo.
+const UNDO_DEPTH: usize = 200;
+
+/// The first node id given to a beacon placed in the editor (wearers count from 1).
+pub const FIRST_BEACON_ID: u16 = 101;
+
+/// A site file being edited.
+#[derive(Clone, Debug)]
+pub struct SiteDoc {
+    /// Where it is saved.
+    pub path: PathBuf,
+    /// The site as it stands.
+    site: Scenario,
+    /// As it was before each change, the latest last.
+    undo: Vec<Scenario>,
+    /// Changes undone, the latest undone last.
+    redo: Vec<Scenario>,
+    /// As last saved or opened.
+    saved: Scenario,
+}
+
+/// A new site: nothing on it yet.
+#[must_use]
+pub fn empty_site(name: &str) -> Scenario {
+    Scenario {
+        version: VERSION,
+        name: name.to_owned(),
+        duration_s: 86_400.0,
+        seed: 0,
+        start_unix_s: 1_772_409_600,
+        rate_hz: 50.0,
+        api_mode: 2,
+        node: crate::sim::node::NodeSpec::default(),
+        site: Site {
+            rotation_deg: 0.0,
+            floor_plan: None,
+            beacons: Vec::new(),
+            walls: None,
+            wall_lines: Vec::new(),
+            rooms: Vec::new(),
+            survey: None,
+            survey_file: None,
+            require_encrypted: false,
+            timezone: None,
+        },
+        radio: crate::sim::scenario::Radio::default(),
+        wearers: Vec::new(),
+    }
+}
+
+impl SiteDoc {
+    /// The site file at `path`, or a new empty site there when there is none. An error
+    /// (naming the file, line and problem) when the file is there but unusable: it is left
+    /// as it is.
+    pub fn open(path: &Path) -> Result<Self, String> {
+        let site = if path.exists() {
+            Scenario::load(path).map_err(|e| e.to_string())?
+        } else {
+            empty_site("site")
+        };
+        Ok(Self::of(path, site))
+    }
+
+    /// A site to edit, to be saved at `path`.
+    #[must_use]
+    pub fn of(path: &Path, site: Scenario) -> Self {
+        Self {
+            path: path.to_owned(),
+            saved: site.clone(),
+            site,
+            undo: Vec::new(),
+            redo: Vec::new(),
+        }
+    }
+
+    /// The site as it stands.
+    #[must_use]
+    pub fn site(&self) -> &Scenario {
+        &self.site
+    }
+
+    /// Whether there are changes not saved.
+    #[must_use]
+    pub fn dirty(&self) -> bool {
+        self.site != self.saved
+    }
+
+    /// Whether a change can be undone, or redone.
+    #[must_use]
+    pub fn can_undo(&self) -> bool {
+        !self.undo.is_empty()
+    }
+
+    /// Whether an undone change can be made again.
+    #[must_use]
+    pub fn can_redo(&self) -> bool {
+        !self.redo.is_empty()
+    }
+
+    /// Makes a change: `f` on a copy of the site; kept (and undoable) only when it says yes.
+    pub fn edit(
+        &mut self,
+        f: impl FnOnce(&mut Scenario) -> Result<(), String>,
+    ) -> Result<(), String> {
+        let mut next = self.site.clone();
+        f(&mut next)?;
+        if next == self.site {
+            return Ok(());
+        }
+        self.undo.push(std::mem::replace(&mut self.site, next));
+        if self.undo.len() > UNDO_DEPTH {
+            self.undo.remove(0);
+        }
+        self.redo.clear();
+        Ok(())
+    }
+
+    /// Undoes the last change; false when there is none.
+    pub fn undo(&mut self) -> bool {
+        let Some(before) = self.undo.pop() else {
+            return false;
+        };
+        self.redo.push(std::mem::replace(&mut self.site, before));
+        true
+    }
+
+    /// Makes the last undone change again; false when there is none.
+    pub fn redo(&mut self) -> bool {
+        let Some(after) = self.redo.pop() else {
+            return false;
+        };
+        self.undo.push(std::mem::replace(&mut self.site, after));
+        true
+    }
+
+    /// Why the site cannot be saved, if it cannot: the site file's own rules, and rooms the
+    /// station could not use.
+    #[must_use]
+    pub fn problem(&self) -> Option<String> {
+        let s = &self.site;
+        if let Some(p) = s.site.rooms.iter().find_map(Room::problem) {
+            return Some(p);
+        }
+        if let Some(f) = &s.site.floor_plan
+            && !(f.m_per_px.is_finite() && f.m_per_px > 0.0)
+        {
+            return Some("the floor plan has no scale".into());
+        }
+        let mut ids = std::collections::HashSet::new();
+        if let Some(w) = s
+            .wearers
+            .iter()
+            .find(|w| !ids.insert(w.name.trim().to_lowercase()))
+        {
+            return Some(format!("two wearers are named {:?}", w.name));
+        }
+        s.validate().err()
+    }
+
+    /// Saves the site, validated, versioned and atomically (a crash leaves the old file or
+    /// the new one, never half of one); refused with the reason when it is not valid.
+    pub fn save(&mut self) -> Result<(), String> {
+        if let Some(p) = self.problem() {
+            return Err(format!("not saved: {p}"));
+        }
+        self.site.version = VERSION;
+        let text = ron::ser::to_string_pretty(&self.site, ron::ser::PrettyConfig::default())
+            .map_err(|e| format!("not saved: {e}"))?;
+        let head = "// The site of a pns-station: its floor plan, beacons, walls, rooms and \
+                    wearers, as the site editor saved it.\n";
+        if let Some(dir) = self.path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| format!("not saved: cannot make {}: {e}", dir.display()))?;
+        }
+        crate::record::write_atomically(&self.path, format!("{head}{text}\n").as_bytes())
+            .map_err(|e| format!("not saved: cannot write {}: {e}", self.path.display()))?;
+        self.saved = self.site.clone();
+        Ok(())
+    }
+
+    // ---- the floor plan
+
+    /// Puts a floor-plan image on the site (its scale kept, or 0.05 m a pixel for a first).
+    pub fn set_floor_plan(&mut self, image: &str) -> Result<(), String> {
+        if image.trim().is_empty() {
+            return Err("no image named".into());
+        }
+        self.edit(|s| {
+            let (m_per_px, origin) = s
+                .site
+                .floor_plan
+                .as_ref()
+                .map_or((0.05, (0.0, 0.0)), |f| (f.m_per_px, f.origin));
+            s.site.floor_plan = Some(FloorPlan {
+                image: image.trim().to_owned(),
+                m_per_px,
+                origin,
+            });
+            Ok(())
+        })
+    }
+
+    /// Sets the scale so that the two map points `a` and `b` (as the plan is drawn now) are
+    /// `metres` apart; the plan's lower-left corner stays where it is, and so does everything
+    /// on it relative to the plan.
+    pub fn scale_by_points(
+        &mut self,
+        a: (f64, f64),
+        b: (f64, f64),
+        metres: f64,
+    ) -> Result<(), String> {
+        let now = (b.0 - a.0).hypot(b.1 - a.1);
+        if !(metres.is_finite() && metres > 0.0) {
+            return Err(format!("a distance of {metres} m: give one above zero"));
+        }
+        if now < 1e-6 {
+            return Err("the two points are the same: click two points apart".into());
+        }
+        self.rescale(metres / now)
+    }
+
+    /// Sets the plan's metres per pixel.
+    pub fn set_m_per_px(&mut self, m_per_px: f64) -> Result<(), String> {
+        if !(m_per_px.is_finite() && m_per_px > 0.0) {
+            return Err(format!(
+                "a scale of {m_per_px} m a pixel: give one above zero"
+            ));
+        }
+        let now = self
+            .site
+            .site
+            .floor_plan
+            .as_ref()
+            .map(|f| f.m_per_px)
+            .ok_or("no floor plan")?;
+        self.rescale(m_per_px / now)
+    }
+
+    /// Scales the plan by `k` about its lower-left corner, with what is on it.
+    fn rescale(&mut self, k: f64) -> Result<(), String> {
+        if !(k.is_finite() && k > 0.0) {
+            return Err("that scale is not a number".into());
+        }
+        self.edit(|s| {
+            let f = s
+                .site
+                .floor_plan
+                .as_mut()
+                .ok_or("load a floor plan first")?;
+            let o = f.origin;
+            f.m_per_px *= k;
+            map_points(s, |(e, n)| (o.0 + (e - o.0) * k, o.1 + (n - o.1) * k));
+            Ok(())
+        })
+    }
+
+    /// Makes the map point `p` the site's origin (0, 0): the plan and everything on it move.
+    pub fn set_origin_at(&mut self, p: (f64, f64)) -> Result<(), String> {
+        if !(p.0.is_finite() && p.1.is_finite()) {
+            return Err("that point is not a number".into());
+        }
+        self.edit(|s| {
+            if let Some(f) = s.site.floor_plan.as_mut() {
+                f.origin = (f.origin.0 - p.0, f.origin.1 - p.1);
+            }
+            map_points(s, |(e, n)| (e - p.0, n - p.1));
+            Ok(())
+        })
+    }
+
+    /// Sets the map's rotation from north, degrees (the compass headings are turned by it).
+    pub fn set_rotation(&mut self, deg: f64) -> Result<(), String> {
+        if !(deg.is_finite() && (-360.0..=360.0).contains(&deg)) {
+            return Err(format!("{deg}°: give −360 to 360"));
+        }
+        self.edit(|s| {
+            s.site.rotation_deg = deg;
+            Ok(())
+        })
+    }
+
+    // ---- beacons
+
+    /// Places a beacon at `p`: with this address (a beacon the station heard) or a new one.
+    /// Returns its node id.
+    pub fn add_beacon(
+        &mut self,
+        p: (f64, f64),
+        address: Option<u64>,
+        id: Option<u16>,
+    ) -> Result<u16, String> {
+        let s = &self.site;
+        let used = |i: u16| {
+            s.site.beacons.iter().any(|b| b.id == i) || s.wearers.iter().any(|w| w.id == i)
+        };
+        let id = match id {
+            Some(i) if used(i) => return Err(format!("node id {i} is used already")),
+            Some(i) => i,
+            None => (FIRST_BEACON_ID..u16::MAX)
+                .find(|&i| !used(i))
+                .ok_or("no node id left")?,
+        };
+        let address = address.unwrap_or(0x0013_A200_0000_0000 | u64::from(id));
+        if s.site.beacons.iter().any(|b| b.address == address) {
+            return Err(format!(
+                "a beacon with address {address:016X} is placed already"
+            ));
+        }
+        self.edit(|s| {
+            s.site.beacons.push(Beacon {
+                id,
+                name: format!("Beacon {id}"),
+                address,
+                east_m: p.0,
+                north_m: p.1,
+                height_m: None,
+                mains: true,
+                battery_mv: 3300,
+                off_from_s: None,
+            });
+            Ok(())
+        })?;
+        Ok(id)
+    }
+
+    /// Moves a beacon.
+    pub fn move_beacon(&mut self, id: u16, p: (f64, f64)) -> Result<(), String> {
+        self.edit(|s| {
+            let b = beacon_mut(s, id)?;
+            (b.east_m, b.north_m) = p;
+            Ok(())
+        })
+    }
+
+    /// Renames a beacon.
+    pub fn rename_beacon(&mut self, id: u16, name: &str) -> Result<(), String> {
+        if name.trim().is_empty() {
+            return Err("a beacon needs a name".into());
+        }
+        self.edit(|s| {
+            name.trim().clone_into(&mut beacon_mut(s, id)?.name);
+            Ok(())
+        })
+    }
+
+    /// Sets a beacon's address (16 hex digits).
+    pub fn set_beacon_address(&mut self, id: u16, hex: &str) -> Result<(), String> {
+        let address = parse_address(hex)?;
+        if self
+            .site
+            .site
+            .beacons
+            .iter()
+            .any(|b| b.address == address && b.id != id)
+        {
+            return Err(format!("another beacon has address {address:016X}"));
+        }
+        self.edit(|s| {
+            beacon_mut(s, id)?.address = address;
+            Ok(())
+        })
+    }
+
+    /// Deletes a beacon.
+    pub fn delete_beacon(&mut self, id: u16) -> Result<(), String> {
+        self.edit(|s| {
+            let n = s.site.beacons.len();
+            s.site.beacons.retain(|b| b.id != id);
+            if s.site.beacons.len() == n {
+                return Err(format!("no beacon {id}"));
+            }
+            Ok(())
+        })
+    }
+
+    // ---- walls, rooms
+
+    /// Adds a wall along these points.
+    pub fn add_wall(&mut self, line: Vec<(f64, f64)>) -> Result<(), String> {
+        if line.len() < 2 {
+            return Err(format!(
+                "a wall needs two points or more, not {}",
+                line.len()
+            ));
+        }
+        self.edit(|s| {
+            s.site.wall_lines.push(line);
+            Ok(())
+        })
+    }
+
+    /// Deletes a drawn wall (by its place in the list).
+    pub fn delete_wall(&mut self, i: usize) -> Result<(), String> {
+        self.edit(|s| {
+            if i >= s.site.wall_lines.len() {
+                return Err(format!("no wall {}", i + 1));
+            }
+            s.site.wall_lines.remove(i);
+            Ok(())
+        })
+    }
+
+    /// Takes the site's walls from an occupancy grid file (the format of
+    /// `ble_tracks/occ/`), whose `walkable_cell` value marks free floor; it is read now, so a
+    /// grid that cannot be used is refused with the reason.
+    pub fn set_walls_grid(&mut self, file: &str, walkable_cell: u8) -> Result<(), String> {
+        let spec = crate::model::survey::WallsSpec {
+            file: file.trim().to_owned(),
+            m_per_px: None,
+            origin: (0.0, 0.0),
+            walkable_cell,
+        };
+        crate::model::survey::Walls::load(&spec)?;
+        self.edit(|s| {
+            s.site.walls = Some(spec);
+            Ok(())
+        })
+    }
+
+    /// Adds a room or zone; refused with the reason when it cannot be used.
+    pub fn add_room(
+        &mut self,
+        name: &str,
+        kind: RoomKind,
+        polygon: Vec<(f64, f64)>,
+    ) -> Result<(), String> {
+        let room = Room {
+            name: name.trim().to_owned(),
+            kind,
+            polygon,
+            rules: Vec::new(),
+        };
+        if let Some(p) = room.problem() {
+            return Err(p);
+        }
+        if self
+            .site
+            .site
+            .rooms
+            .iter()
+            .any(|r| r.name.eq_ignore_ascii_case(&room.name))
+        {
+            return Err(format!("there is a room {:?} already", room.name));
+        }
+        self.edit(|s| {
+            s.site.rooms.push(room);
+            Ok(())
+        })
+    }
+
+    /// Changes a room (by its place in the list): `f` on it, kept when the room can be used.
+    pub fn change_room(&mut self, i: usize, f: impl FnOnce(&mut Room)) -> Result<(), String> {
+        self.edit(|s| {
+            let r = s
+                .site
+                .rooms
+                .get_mut(i)
+                .ok_or_else(|| format!("no room {}", i + 1))?;
+            f(r);
+            r.name = r.name.trim().to_owned();
+            r.problem().map_or(Ok(()), Err)
+        })
+    }
+
+    /// Deletes a room.
+    pub fn delete_room(&mut self, i: usize) -> Result<(), String> {
+        self.edit(|s| {
+            if i >= s.site.rooms.len() {
+                return Err(format!("no room {}", i + 1));
+            }
+            s.site.rooms.remove(i);
+            Ok(())
+        })
+    }
+
+    // ---- wearers
+
+    /// Adds a wearer with this name and unit address; returns the node id.
+    pub fn add_wearer(&mut self, name: &str, hex: &str) -> Result<u16, String> {
+        if name.trim().is_empty() {
+            return Err("a wearer needs a name".into());
+        }
+        let address = parse_address(hex)?;
+        let s = &self.site;
+        if s.wearers.iter().any(|w| w.address == address)
+            || s.site.beacons.iter().any(|b| b.address == address)
+        {
+            return Err(format!("address {address:016X} is used already"));
+        }
+        let used = |i: u16| {
+            s.site.beacons.iter().any(|b| b.id == i) || s.wearers.iter().any(|w| w.id == i)
+        };
+        let id = (1..FIRST_BEACON_ID)
+            .find(|&i| !used(i))
+            .ok_or("no wearer id left")?;
+        let name = name.trim().to_owned();
+        self.edit(|s| {
+            s.wearers.push(Wearer::new(id, &name, address));
+            Ok(())
+        })?;
+        Ok(id)
+    }
+
+    /// Changes a wearer (by node id): `f` on it, kept when it follows the rules.
+    pub fn change_wearer(&mut self, id: u16, f: impl FnOnce(&mut Wearer)) -> Result<(), String> {
+        self.edit(|s| {
+            let w = s
+                .wearers
+                .iter_mut()
+                .find(|w| w.id == id)
+                .ok_or_else(|| format!("no wearer {id}"))?;
+            f(w);
+            w.config.stride_mm = (w.stride_m * 1000.0).round() as u16;
+            crate::config::ranges::STRIDE_M.check(w.stride_m)?;
+            if w.name.trim().is_empty() {
+                return Err("a wearer needs a name".into());
+            }
+            Ok(())
+        })
+    }
+
+    /// Deletes a wearer.
+    pub fn delete_wearer(&mut self, id: u16) -> Result<(), String> {
+        self.edit(|s| {
+            let n = s.wearers.len();
+            s.wearers.retain(|w| w.id != id);
+            if s.wearers.len() == n {
+                return Err(format!("no wearer {id}"));
+            }
+            Ok(())
+        })
+    }
+}
+
+/// A 64-bit address from hex ("0013A20040A10065", "0x…", spaces and colons allowed).
+pub fn parse_address(hex: &str) -> Result<u64, String> {
+    let digits: String = hex
+        .trim()
+        .trim_start_matches("0x")
+        .trim_start_matches("0X")
+        .chars()
+        .filter(|c| !matches!(c, ' ' | ':' | '-'))
+        .collect();
+    if digits.is_empty() || digits.len() > 16 {
+        return Err(format!("address {hex:?}: give up to 16 hex digits"));
+    }
+    u64::from_str_radix(&digits, 16).map_err(|_| format!("address {hex:?}: not hex digits"))
+}
+
+fn beacon_mut(s: &mut Scenario, id: u16) -> Result<&mut Beacon, String> {
+    s.site
+        .beacons
+        .iter_mut()
+        .find(|b| b.id == id)
+        .ok_or_else(|| format!("no beacon {id}"))
+}
+
+/// Moves every point on the site (beacons, walls, rooms, wearers' starts) by `f`.
+fn map_points(s: &mut Scenario, f: impl Fn((f64, f64)) -> (f64, f64)) {
+    for b in &mut s.site.beacons {
+        (b.east_m, b.north_m) = f((b.east_m, b.north_m));
+    }
+    for p in s.site.wall_lines.iter_mut().flatten() {
+        *p = f(*p);
+    }
+    for p in s.site.rooms.iter_mut().flat_map(|r| r.polygon.iter_mut()) {
+        *p = f(*p);
+    }
+    for w in &mut s.wearers {
+        w.start = f(w.start);
+    }
+}

@@ -1,0 +1,492 @@
+//! The site editor: a mode of the window in which the site file (floor plan, beacons, walls,
+//! rooms and zones, wearers) is built on the map, with undo and redo, and saved validated and
+//! atomically ([`SiteDoc`]). The live session goes on underneath; a saved site is taken up
+//! by the next Connect. Its map is [`super::editor_map`].
+
+use std::collections::BTreeMap;
+
+use egui::{Color32, RichText};
+
+use crate::algo::rooms::RoomKind;
+use crate::config::site_doc::SiteDoc;
+use crate::model::Station;
+
+/// What a click on the editor's map does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Tool {
+    /// Click a beacon to select it, then click where it goes (or drag it).
+    Move,
+    /// Click to place a beacon.
+    Beacon,
+    /// Click the corners of a wall, then *Finish wall*.
+    Wall,
+    /// Click the corners of a room, then name it and *Finish room*.
+    Room,
+    /// Click two points a known distance apart, then type the distance.
+    Scale,
+    /// Click the point that is to be the site's (0, 0).
+    Origin,
+}
+
+impl Tool {
+    /// Every tool, in the order shown.
+    pub const ALL: [Self; 6] = [
+        Self::Move,
+        Self::Beacon,
+        Self::Wall,
+        Self::Room,
+        Self::Scale,
+        Self::Origin,
+    ];
+
+    /// Its button's label.
+    #[must_use]
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Move => "Move",
+            Self::Beacon => "Place beacon",
+            Self::Wall => "Draw wall",
+            Self::Room => "Draw room",
+            Self::Scale => "Scale",
+            Self::Origin => "Origin",
+        }
+    }
+
+    /// What to do with it, in a line.
+    #[must_use]
+    pub fn hint(self) -> &'static str {
+        match self {
+            Self::Move => "Click a beacon, then click where it goes (or drag it).",
+            Self::Beacon => "Click where a beacon is.",
+            Self::Wall => "Click the wall's corners, then Finish wall.",
+            Self::Room => "Click the room's corners, name it, then Finish room.",
+            Self::Scale => "Click two points a known distance apart, then type the distance.",
+            Self::Origin => "Click the point that is to be (0, 0).",
+        }
+    }
+}
+
+/// The site editor's state.
+pub struct Editor {
+    /// The site being edited.
+    pub doc: SiteDoc,
+    /// What a click does.
+    pub tool: Tool,
+    /// The points clicked for the wall, room or scale being drawn, (east, north) m.
+    pub drawing: Vec<(f64, f64)>,
+    /// The beacon selected with *Move*.
+    pub selected: Option<u16>,
+    /// A beacon the station hears that the site lacks, to be placed by the next click:
+    /// its node id and address.
+    pub placing: Option<(u16, Option<u64>)>,
+    /// What the last action said, and whether it was a refusal.
+    pub message: (String, bool),
+    /// Fields being typed.
+    pub fields: Fields,
+    /// The map's last transform (tests click through it).
+    pub transform: Option<egui_plot::PlotTransform>,
+    /// Fit the map to the site on the next frame.
+    pub fit: bool,
+    /// The floor plan's texture, by image path (or why it could not be loaded).
+    pub(super) texture: Option<(String, Result<egui::TextureHandle, String>)>,
+    /// A beacon being dragged, and where to.
+    pub(super) dragging: Option<(u16, (f64, f64))>,
+}
+
+/// The editor's text fields.
+#[derive(Default)]
+pub struct Fields {
+    /// The floor plan's image.
+    pub plan: String,
+    /// Metres per pixel.
+    pub m_per_px: String,
+    /// Rotation to north, degrees.
+    pub rotation: String,
+    /// The distance between the two scale points, m.
+    pub distance: String,
+    /// An occupancy grid for the walls, and the value of its walkable cells.
+    pub grid: String,
+    /// The walkable cells' value in the grid (0 or 1).
+    pub grid_walkable: u8,
+    /// The room being drawn: name and kind.
+    pub room_name: String,
+    /// The room being drawn: kind.
+    pub room_kind: RoomKind,
+    /// A point typed for the tool: "east, north".
+    pub at: String,
+    /// A new wearer: name and address.
+    pub wearer_name: String,
+    /// A new wearer's address.
+    pub wearer_address: String,
+    /// Names, addresses and strides as typed, by node id.
+    pub beacon_names: BTreeMap<u16, String>,
+    /// Beacon addresses as typed.
+    pub beacon_addresses: BTreeMap<u16, String>,
+    /// Wearer names as typed.
+    pub wearer_names: BTreeMap<u16, String>,
+    /// Wearer strides as typed, m.
+    pub wearer_strides: BTreeMap<u16, String>,
+    /// Room names as typed, by place in the list.
+    pub room_names: BTreeMap<usize, String>,
+}
+
+impl Editor {
+    /// The editor on a site file.
+    #[must_use]
+    pub fn new(doc: SiteDoc) -> Self {
+        let mut e = Self {
+            doc,
+            tool: Tool::Move,
+            drawing: Vec::new(),
+            selected: None,
+            placing: None,
+            message: (String::new(), false),
+            fields: Fields {
+                room_name: String::new(),
+                grid_walkable: 1,
+                ..Fields::default()
+            },
+            transform: None,
+            fit: true,
+            texture: None,
+            dragging: None,
+        };
+        e.refill();
+        e
+    }
+
+    /// The fields anew from the site (after an undo, a redo, a change).
+    pub fn refill(&mut self) {
+        let s = self.doc.site();
+        let f = &mut self.fields;
+        if let Some(p) = &s.site.floor_plan {
+            f.plan.clone_from(&p.image);
+            f.m_per_px = format!("{}", p.m_per_px);
+        }
+        f.rotation = format!("{}", s.site.rotation_deg);
+        f.beacon_names = s
+            .site
+            .beacons
+            .iter()
+            .map(|b| (b.id, b.name.clone()))
+            .collect();
+        f.beacon_addresses = s
+            .site
+            .beacons
+            .iter()
+            .map(|b| (b.id, format!("{:016X}", b.address)))
+            .collect();
+        f.wearer_names = s.wearers.iter().map(|w| (w.id, w.name.clone())).collect();
+        f.wearer_strides = s
+            .wearers
+            .iter()
+            .map(|w| (w.id, format!("{:.2}", w.stride_m)))
+            .collect();
+        f.room_names = s
+            .site
+            .rooms
+            .iter()
+            .enumerate()
+            .map(|(i, r)| (i, r.name.clone()))
+            .collect();
+    }
+
+    /// Says how an action went: a refusal in red, else what was done.
+    pub fn said(&mut self, r: Result<String, String>) {
+        self.message = match r {
+            Ok(m) => (m, false),
+            Err(m) => (m, true),
+        };
+        self.refill();
+    }
+
+    /// Switches tool (what was being drawn is dropped).
+    pub fn use_tool(&mut self, t: Tool) {
+        if self.tool != t {
+            self.drawing.clear();
+            self.placing = None;
+        }
+        self.tool = t;
+        self.message = (t.hint().to_owned(), false);
+    }
+
+    /// A click (or a typed point) on the map at `p`, (east, north) m.
+    pub fn click(&mut self, p: (f64, f64)) {
+        let r = match self.tool {
+            Tool::Move => {
+                if let Some(id) = self.beacon_near(p, 1.0) {
+                    self.selected = Some(id);
+                    Ok(format!("Beacon {id} selected: click where it goes."))
+                } else if let Some(id) = self.selected {
+                    self.doc
+                        .move_beacon(id, p)
+                        .map(|()| format!("Beacon {id} moved to {:.2}, {:.2}.", p.0, p.1))
+                } else {
+                    return;
+                }
+            }
+            Tool::Beacon => {
+                let (id, address) = self
+                    .placing
+                    .take()
+                    .map_or((None, None), |(i, a)| (Some(i), a));
+                self.doc
+                    .add_beacon(p, address, id)
+                    .map(|id| format!("Beacon {id} placed at {:.2}, {:.2}.", p.0, p.1))
+            }
+            Tool::Wall | Tool::Room => {
+                self.drawing.push(p);
+                Ok(format!("{} corner(s).", self.drawing.len()))
+            }
+            Tool::Scale => {
+                if self.drawing.len() == 2 {
+                    self.drawing.clear();
+                }
+                self.drawing.push(p);
+                Ok(if self.drawing.len() == 2 {
+                    "Now type the distance between the two points, and Set scale.".into()
+                } else {
+                    "Now click the second point.".into()
+                })
+            }
+            Tool::Origin => self
+                .doc
+                .set_origin_at(p)
+                .map(|()| "That point is now (0, 0).".to_owned()),
+        };
+        self.said(r);
+    }
+
+    /// The beacon nearest `p` within `within_m`.
+    #[must_use]
+    pub fn beacon_near(&self, p: (f64, f64), within_m: f64) -> Option<u16> {
+        self.doc
+            .site()
+            .site
+            .beacons
+            .iter()
+            .map(|b| (b.id, (b.east_m - p.0).hypot(b.north_m - p.1)))
+            .filter(|(_, d)| *d <= within_m)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(id, _)| id)
+    }
+
+    /// Finishes the wall or room being drawn.
+    pub fn finish(&mut self) {
+        let points = std::mem::take(&mut self.drawing);
+        let r = match self.tool {
+            Tool::Wall => self
+                .doc
+                .add_wall(points.clone())
+                .map(|()| "Wall added.".to_owned()),
+            Tool::Room => {
+                let name = self.fields.room_name.trim().to_owned();
+                let kind = self.fields.room_kind;
+                self.doc
+                    .add_room(&name, kind, points.clone())
+                    .map(|()| format!("Room {name:?} added."))
+            }
+            _ => return,
+        };
+        if r.is_err() {
+            // Keep the corners, so one more can be added.
+            self.drawing = points;
+        } else if self.tool == Tool::Room {
+            self.fields.room_name.clear();
+        }
+        self.said(r);
+    }
+
+    /// Sets the scale from the two points clicked and the distance typed.
+    pub fn set_scale(&mut self) {
+        let r = match (self.drawing.as_slice(), parse_number(&self.fields.distance)) {
+            (&[a, b], Ok(d)) => self
+                .doc
+                .scale_by_points(a, b, d)
+                .map(|()| format!("Scale set: those points are {d} m apart.")),
+            (&[_, _], Err(e)) => Err(format!("distance: {e}")),
+            _ => Err("click two points first".into()),
+        };
+        if r.is_ok() {
+            self.drawing.clear();
+            self.fit = true;
+        }
+        self.said(r);
+    }
+
+    /// Undoes the last change.
+    pub fn undo(&mut self) {
+        let done = self.doc.undo();
+        self.said(Ok(if done { "Undone." } else { "Nothing to undo." }.into()));
+    }
+
+    /// Makes the last undone change again.
+    pub fn redo(&mut self) {
+        let done = self.doc.redo();
+        self.said(Ok(if done { "Redone." } else { "Nothing to redo." }.into()));
+    }
+
+    /// Saves the site.
+    pub fn save(&mut self) {
+        let path = self.doc.path.display().to_string();
+        let r = self.doc.save().map(|()| format!("Saved to {path}."));
+        self.said(r);
+    }
+}
+
+/// A number typed in a field.
+pub fn parse_number(text: &str) -> Result<f64, String> {
+    text.trim()
+        .replace(',', ".")
+        .parse::<f64>()
+        .ok()
+        .filter(|v| v.is_finite())
+        .ok_or_else(|| format!("{:?} is not a number", text.trim()))
+}
+
+/// "east, north" typed in a field.
+pub fn parse_point(text: &str) -> Result<(f64, f64), String> {
+    let parts: Vec<&str> = text
+        .split([',', ';', ' '])
+        .filter(|s| !s.is_empty())
+        .collect();
+    match parts.as_slice() {
+        [e, n] => Ok((parse_number(e)?, parse_number(n)?)),
+        _ => Err(format!(
+            "{:?}: type east, north in metres (3.5, 7)",
+            text.trim()
+        )),
+    }
+}
+
+/// The editor's bar: tools, undo and redo, save and close, what the tool needs typed, and
+/// what the last action said. Returns true when the editor is to close.
+pub fn tools_ui(ui: &mut egui::Ui, e: &mut Editor) -> bool {
+    let mut close = false;
+    ui.horizontal_wrapped(|ui| {
+        ui.strong("Site editor");
+        ui.label(RichText::new(e.doc.path.display().to_string()).weak());
+        ui.separator();
+        for t in Tool::ALL {
+            if ui.selectable_label(e.tool == t, t.label()).clicked() {
+                e.use_tool(t);
+            }
+        }
+        ui.separator();
+        if ui
+            .add_enabled(e.doc.can_undo(), egui::Button::new("Undo"))
+            .clicked()
+            || ui.input_mut(|i| i.consume_key(egui::Modifiers::COMMAND, egui::Key::Z))
+        {
+            e.undo();
+        }
+        if ui
+            .add_enabled(e.doc.can_redo(), egui::Button::new("Redo"))
+            .clicked()
+            || ui.input_mut(|i| {
+                i.consume_key(
+                    egui::Modifiers::COMMAND | egui::Modifiers::SHIFT,
+                    egui::Key::Z,
+                )
+            })
+        {
+            e.redo();
+        }
+        if ui
+            .button("Save site")
+            .on_hover_text("Checked, then written in one piece")
+            .clicked()
+        {
+            e.save();
+        }
+        if e.doc.dirty() {
+            ui.label(RichText::new("changes not saved").italics());
+        }
+        if ui.button("Close editor").clicked() {
+            close = true;
+        }
+    });
+    ui.horizontal_wrapped(|ui| drawing_ui(ui, e));
+    let (text, refused) = &e.message;
+    if !text.is_empty() {
+        let color = if *refused {
+            Color32::from_rgb(200, 30, 30)
+        } else {
+            ui.visuals().text_color()
+        };
+        ui.label(RichText::new(text).color(color));
+    }
+    close
+}
+
+/// What the tool in hand needs besides clicks: the room's name and kind, the distance, a
+/// point typed rather than clicked.
+fn drawing_ui(ui: &mut egui::Ui, e: &mut Editor) {
+    match e.tool {
+        Tool::Wall | Tool::Room => {
+            ui.label(format!("{} corner(s)", e.drawing.len()));
+            if e.tool == Tool::Room {
+                let l = ui.label("Room name");
+                ui.add(egui::TextEdit::singleline(&mut e.fields.room_name).desired_width(140.0))
+                    .labelled_by(l.id);
+                egui::ComboBox::from_label("Kind")
+                    .selected_text(e.fields.room_kind.label())
+                    .show_ui(ui, |ui| {
+                        for k in RoomKind::ALL {
+                            ui.selectable_value(&mut e.fields.room_kind, k, k.label());
+                        }
+                    });
+            }
+            let finish = if e.tool == Tool::Wall {
+                "Finish wall"
+            } else {
+                "Finish room"
+            };
+            if ui.button(finish).clicked() {
+                e.finish();
+            }
+            if ui
+                .add_enabled(!e.drawing.is_empty(), egui::Button::new("Drop last corner"))
+                .clicked()
+            {
+                e.drawing.pop();
+            }
+        }
+        Tool::Scale => {
+            let l = ui.label("Distance (m)");
+            ui.add(egui::TextEdit::singleline(&mut e.fields.distance).desired_width(60.0))
+                .labelled_by(l.id);
+            if ui.button("Set scale").clicked() {
+                e.set_scale();
+            }
+        }
+        _ => {}
+    }
+    if e.tool != Tool::Move {
+        let l = ui.label("At (east, north)");
+        ui.add(
+            egui::TextEdit::singleline(&mut e.fields.at)
+                .hint_text("3.5, 7")
+                .desired_width(90.0),
+        )
+        .labelled_by(l.id)
+        .on_hover_text("A point typed in metres, for a measured position");
+        if ui.button("Click there").clicked() {
+            match parse_point(&e.fields.at) {
+                Ok(p) => e.click(p),
+                Err(m) => e.message = (m, true),
+            }
+        }
+    }
+}
+
+/// The editor's lists: the floor plan, beacons (and those heard but not placed), walls, rooms
+/// and wearers, each editable.
+pub fn lists_ui(ui: &mut egui::Ui, e: &mut Editor, heard: Option<&Station>) {
+    egui::ScrollArea::vertical().show(ui, |ui| {
+        super::editor_lists::plan_ui(ui, e);
+        super::editor_lists::beacons_ui(ui, e, heard);
+        super::editor_lists::walls_rooms_ui(ui, e);
+        super::editor_lists::wearers_ui(ui, e);
+    });
+}
