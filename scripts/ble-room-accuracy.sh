@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Room accuracy on real radio: each walk of ../shared/data/ble_tracks through the station
-# (`simulate --recorded-track`, seeds 1-5), its site given four rooms — the quadrants of the
-# receivers' extent, split at its middle — and replayed with `replay --summary`. Prints each
+# (`simulate --recorded-track`, seeds 1-5) with the room's site, assets/sites/ble-lab.ron,
+# whose rooms are four quadrants of the plan split at the middle of the receivers' extent,
+# and replayed with `replay --summary`. Prints each
 # run's room_accuracy (the room shown, causally, against the true room, once a second) and
 # the share over all runs' seconds.
 # Usage: scripts/ble-room-accuracy.sh [OUT_DIR]
@@ -17,20 +18,6 @@ for trk in "$data"/trk/*.mbd.gz; do
     log=$out/$name-$seed.pnslog
     target/release/pns-station simulate --recorded-track "$trk" --devices "$data/cnf/tetam.dev" \
       --out "$log" --seed "$seed" >/dev/null
-    python3 - "$log.site.ron" <<'PY'
-import re, sys
-p = sys.argv[1]
-s = open(p).read()
-es = [float(x) for x in re.findall(r'east_m: (-?[0-9.]+)', s)]
-ns = [float(x) for x in re.findall(r'north_m: (-?[0-9.]+)', s)]
-me, mn, far = (min(es) + max(es)) / 2, (min(ns) + max(ns)) / 2, 100.0
-def q(name, x0, y0, x1, y1):
-    return f'(name: "{name}", polygon: [({x0}, {y0}), ({x1}, {y0}), ({x1}, {y1}), ({x0}, {y1})])'
-rooms = ",\n".join([q("SW", -far, -far, me, mn), q("SE", me, -far, far, mn),
-                    q("NW", -far, mn, me, far), q("NE", me, mn, far, far)])
-s = s.replace("        beacons: [", "        rooms: [\n" + rooms + "\n        ],\n        beacons: [", 1)
-open(p, "w").write(s)
-PY
     target/release/pns-station replay "$log" --summary | python3 -c "
 import json, sys
 w = json.load(sys.stdin)['wearers'][0]

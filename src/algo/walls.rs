@@ -48,6 +48,12 @@ impl Walls {
         })
     }
 
+    /// Whether each cell is walkable, row by row from the south (`size.0` across).
+    #[must_use]
+    pub fn cells(&self) -> &[bool] {
+        &self.walkable
+    }
+
     /// Share of the grid that is walkable.
     #[must_use]
     pub fn walkable_share(&self) -> f64 {

@@ -133,9 +133,9 @@ pub struct RecordedArgs {
 
 pub use crate::app::site_path;
 
-/// A site the project ships (`assets/sites/NAME/site.ron`: the beacons, floor plan and walls
-/// of a room that recordings were made in, and `survey.ron` beside it, its radio survey), whose beacons are every one of `devices`'
-/// receivers, by address.
+/// A site the project ships (`assets/sites/NAME.ron`, as the site editor saved it: the
+/// beacons, floor plan, walls, rooms and radio survey of a room that recordings were made
+/// in), whose beacons are every one of `devices`' receivers, by address.
 #[must_use]
 pub fn shipped_room(devices: &crate::sim::recorded::Devices) -> Option<crate::sim::scenario::Site> {
     use crate::sim::recorded::eui64_of_mac;
@@ -149,25 +149,19 @@ pub fn shipped_room(devices: &crate::sim::recorded::Devices) -> Option<crate::si
         Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/sites"),
     ];
     let root = roots.iter().find(|p| p.is_dir())?;
-    let mut dirs: Vec<_> = std::fs::read_dir(root)
+    let mut files: Vec<_> = std::fs::read_dir(root)
         .ok()?
         .flatten()
         .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "ron"))
         .collect();
-    dirs.sort();
-    dirs.into_iter().find_map(|d| {
-        let text = std::fs::read_to_string(d.join("site.ron")).ok()?;
-        let mut site: crate::sim::scenario::Site = ron::from_str(&text).ok()?;
+    files.sort();
+    files.into_iter().find_map(|f| {
+        // A site file as the editor saves it (its survey named in it).
+        let site = Scenario::load(&f).ok()?.site;
         let have: std::collections::BTreeSet<u64> =
             site.beacons.iter().map(|b| b.address).collect();
-        if wanted.is_empty() || wanted != have {
-            return None;
-        }
-        // Its survey, as radio-fit wrote it.
-        if site.survey.is_none() {
-            site.survey = crate::model::survey::RadioSurvey::load(&d.join("survey.ron")).ok();
-        }
-        Some(site)
+        (!wanted.is_empty() && wanted == have).then_some(site)
     })
 }
 
@@ -220,6 +214,8 @@ pub fn recorded_simulation(
     if let Some(room) = room {
         sim.site.site.floor_plan = room.floor_plan;
         sim.site.site.walls = room.walls;
+        sim.site.site.wall_lines = room.wall_lines;
+        sim.site.site.rooms = room.rooms;
     }
     Ok((sim, readings.len()))
 }

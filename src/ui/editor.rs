@@ -26,17 +26,20 @@ pub enum Tool {
     Scale,
     /// Click the point that is to be the site's (0, 0).
     Origin,
+    /// Carry a unit to a point and click where you stand: its readings are taken there.
+    Survey,
 }
 
 impl Tool {
     /// Every tool, in the order shown.
-    pub const ALL: [Self; 6] = [
+    pub const ALL: [Self; 7] = [
         Self::Move,
         Self::Beacon,
         Self::Wall,
         Self::Room,
         Self::Scale,
         Self::Origin,
+        Self::Survey,
     ];
 
     /// Its button's label.
@@ -49,6 +52,7 @@ impl Tool {
             Self::Room => "Draw room",
             Self::Scale => "Scale",
             Self::Origin => "Origin",
+            Self::Survey => "Survey",
         }
     }
 
@@ -62,6 +66,10 @@ impl Tool {
             Self::Room => "Click the room's corners, name it, then Finish room.",
             Self::Scale => "Click two points a known distance apart, then type the distance.",
             Self::Origin => "Click the point that is to be (0, 0).",
+            Self::Survey => {
+                "Choose the unit you carry, stand still and click where you stand; its readings \
+                 are taken until the next point or Stop point."
+            }
         }
     }
 }
@@ -91,11 +99,36 @@ pub struct Editor {
     pub(super) texture: Option<(String, Result<egui::TextureHandle, String>)>,
     /// A beacon being dragged, and where to.
     pub(super) dragging: Option<(u16, (f64, f64))>,
+    /// The radio survey being taken.
+    pub survey: crate::config::site_doc::survey::Survey,
+    /// The survey's unit (a wearer's node id), and a point clicked for it, not yet started.
+    pub survey_unit: Option<u16>,
+    /// A point clicked with *Survey*, to be started where the station is at hand.
+    pub survey_click: Option<(f64, f64)>,
+    /// The last fit of the survey.
+    pub survey_fit: Option<crate::model::survey::RadioSurvey>,
+    /// The occupancy grid's walls as an image, by the grid they show: the texture, its
+    /// lower-left corner and its size, m (`None`: the grid could not be read).
+    pub walls_texture: Option<(crate::model::survey::WallsSpec, Option<GridImage>)>,
+}
+
+/// An occupancy grid drawn as an image.
+pub struct GridImage {
+    /// The texture.
+    pub texture: egui::TextureHandle,
+    /// Its lower-left corner, m.
+    pub origin: (f64, f64),
+    /// Its size, m.
+    pub size_m: (f64, f64),
 }
 
 /// The editor's text fields.
 #[derive(Default)]
 pub struct Fields {
+    /// The site's name.
+    pub name: String,
+    /// The site's time zone.
+    pub timezone: String,
     /// The floor plan's image.
     pub plan: String,
     /// Metres per pixel.
@@ -128,6 +161,22 @@ pub struct Fields {
     pub wearer_strides: BTreeMap<u16, String>,
     /// Room names as typed, by place in the list.
     pub room_names: BTreeMap<usize, String>,
+    /// Beacon heights as typed, m (empty: not known).
+    pub beacon_heights: BTreeMap<u16, String>,
+    /// The radio survey's file, relative to the site file.
+    pub survey: String,
+    /// A survey's readings to import, CSV.
+    pub survey_csv: String,
+    /// A new zone rule: its condition (0 entered, 1 left, 2 stayed over, 3 empty for).
+    pub rule_when: usize,
+    /// A new zone rule: minutes (stayed over, empty for).
+    pub rule_min: String,
+    /// A new zone rule: from and to, HH:MM (both empty: all day).
+    pub rule_from: String,
+    /// A new zone rule: to, HH:MM.
+    pub rule_to: String,
+    /// A new zone rule: the wearers' node ids (empty: everyone).
+    pub rule_wearers: String,
 }
 
 impl Editor {
@@ -150,6 +199,11 @@ impl Editor {
             fit: true,
             texture: None,
             dragging: None,
+            walls_texture: None,
+            survey: crate::config::site_doc::survey::Survey::default(),
+            survey_unit: None,
+            survey_click: None,
+            survey_fit: None,
         };
         e.refill();
         e
@@ -164,6 +218,20 @@ impl Editor {
             f.m_per_px = format!("{}", p.m_per_px);
         }
         f.rotation = format!("{}", s.site.rotation_deg);
+        f.name.clone_from(&s.name);
+        f.timezone = s.site.timezone.clone().unwrap_or_default();
+        f.survey = s.site.survey_file.clone().unwrap_or_default();
+        f.beacon_heights = s
+            .site
+            .beacons
+            .iter()
+            .map(|b| {
+                (
+                    b.id,
+                    b.height_m.map_or_else(String::new, |h| format!("{h}")),
+                )
+            })
+            .collect();
         f.beacon_names = s
             .site
             .beacons
@@ -253,6 +321,10 @@ impl Editor {
                 .doc
                 .set_origin_at(p)
                 .map(|()| "That point is now (0, 0).".to_owned()),
+            Tool::Survey => {
+                self.survey_click = Some(p);
+                return;
+            }
         };
         self.said(r);
     }
@@ -484,9 +556,17 @@ fn drawing_ui(ui: &mut egui::Ui, e: &mut Editor) {
 /// and wearers, each editable.
 pub fn lists_ui(ui: &mut egui::Ui, e: &mut Editor, heard: Option<&Station>) {
     egui::ScrollArea::vertical().show(ui, |ui| {
+        // The survey first while one is being taken: it is what the installer looks at.
+        let surveying = e.tool == Tool::Survey;
+        if surveying {
+            super::editor_survey::survey_ui(ui, e, heard);
+        }
         super::editor_lists::plan_ui(ui, e);
         super::editor_lists::beacons_ui(ui, e, heard);
         super::editor_lists::walls_rooms_ui(ui, e);
         super::editor_lists::wearers_ui(ui, e);
+        if !surveying {
+            super::editor_survey::survey_ui(ui, e, heard);
+        }
     });
 }

@@ -24,6 +24,21 @@ pub fn plan_ui(ui: &mut egui::Ui, e: &mut Editor) {
         .default_open(true)
         .show(ui, |ui| {
             ui.horizontal(|ui| {
+                if field(ui, "Site name", &mut e.fields.name, 120.0) {
+                    let n = e.fields.name.clone();
+                    let r = e
+                        .doc
+                        .set_name(&n)
+                        .map(|()| format!("The site is {:?}.", n.trim()));
+                    e.said(r);
+                }
+                if field(ui, "Time zone", &mut e.fields.timezone, 120.0) {
+                    let z = e.fields.timezone.clone();
+                    let r = e.doc.set_timezone(&z).map(|()| "Time zone set.".to_owned());
+                    e.said(r);
+                }
+            });
+            ui.horizontal(|ui| {
                 let l = ui.label("Floor plan image");
                 ui.add(
                     egui::TextEdit::singleline(&mut e.fields.plan)
@@ -67,30 +82,53 @@ pub fn plan_ui(ui: &mut egui::Ui, e: &mut Editor) {
                     e.said(r);
                 }
             });
-            ui.horizontal(|ui| {
-                let l = ui.label("Walls from grid");
-                ui.add(
-                    egui::TextEdit::singleline(&mut e.fields.grid)
-                        .hint_text(".occ or .occ.gz")
-                        .desired_width(140.0),
-                )
-                .labelled_by(l.id);
-                egui::ComboBox::from_id_salt("grid walkable")
-                    .selected_text(format!("floor = {}", e.fields.grid_walkable))
-                    .show_ui(ui, |ui| {
-                        ui.selectable_value(&mut e.fields.grid_walkable, 1, "floor = 1");
-                        ui.selectable_value(&mut e.fields.grid_walkable, 0, "floor = 0");
-                    });
-                if ui.button("Use grid").clicked() {
-                    let file = e.fields.grid.clone();
-                    let r = e
-                        .doc
-                        .set_walls_grid(&file, e.fields.grid_walkable)
-                        .map(|()| "Walls taken from the grid.".to_owned());
-                    e.said(r);
-                }
-            });
+            grid_survey_ui(ui, e);
         });
+}
+
+/// The walls from an occupancy grid, and the radio survey's file.
+fn grid_survey_ui(ui: &mut egui::Ui, e: &mut Editor) {
+    ui.horizontal(|ui| {
+        let l = ui.label("Walls from grid");
+        ui.add(
+            egui::TextEdit::singleline(&mut e.fields.grid)
+                .hint_text(".occ or .occ.gz")
+                .desired_width(140.0),
+        )
+        .labelled_by(l.id);
+        egui::ComboBox::from_label("Grid's floor cells")
+            .selected_text(format!("floor = {}", e.fields.grid_walkable))
+            .show_ui(ui, |ui| {
+                ui.selectable_value(&mut e.fields.grid_walkable, 1, "floor = 1");
+                ui.selectable_value(&mut e.fields.grid_walkable, 0, "floor = 0");
+            });
+        if ui.button("Use grid").clicked() {
+            e.walls_texture = None;
+            let file = e.fields.grid.clone();
+            let r = e
+                .doc
+                .set_walls_grid(&file, e.fields.grid_walkable)
+                .map(|()| "Walls taken from the grid.".to_owned());
+            e.said(r);
+        }
+    });
+    ui.horizontal(|ui| {
+        let l = ui.label("Radio survey file");
+        ui.add(
+            egui::TextEdit::singleline(&mut e.fields.survey)
+                .hint_text("survey.ron, beside the site")
+                .desired_width(140.0),
+        )
+        .labelled_by(l.id);
+        if ui.button("Use survey").clicked() {
+            let file = e.fields.survey.clone();
+            let r = e
+                .doc
+                .set_survey_file(&file)
+                .map(|()| "The site's radio is taken from that survey.".to_owned());
+            e.said(r);
+        }
+    });
 }
 
 /// The beacons placed, and those heard that the site lacks.
@@ -104,6 +142,7 @@ pub fn beacons_ui(ui: &mut egui::Ui, e: &mut Editor, heard: Option<&Station>) {
         .map(|b| (b.id, b.address, b.east_m, b.north_m))
         .collect();
     egui::CollapsingHeader::new(format!("Beacons ({})", placed.len()))
+        .id_salt("beacons")
         .default_open(true)
         .show(ui, |ui| {
             for (id, _, east, north) in &placed {
@@ -131,6 +170,16 @@ pub fn beacons_ui(ui: &mut egui::Ui, e: &mut Editor, heard: Option<&Station>) {
                             .map(|()| format!("Beacon {id}'s address set."));
                         e.said(r);
                     }
+                    let height = e.fields.beacon_heights.entry(*id).or_default();
+                    if field(ui, "Height (m)", height, 40.0) {
+                        let h = height.trim().to_owned();
+                        let r = if h.is_empty() {
+                            e.doc.set_beacon_height(*id, None)
+                        } else {
+                            parse_number(&h).and_then(|v| e.doc.set_beacon_height(*id, Some(v)))
+                        };
+                        e.said(r.map(|()| format!("Beacon {id}'s height set.")));
+                    }
                     ui.label(RichText::new(format!("{east:.1}, {north:.1}")).weak());
                     if ui.button(format!("Delete beacon {id}")).clicked() {
                         let r = e
@@ -147,6 +196,7 @@ pub fn beacons_ui(ui: &mut egui::Ui, e: &mut Editor, heard: Option<&Station>) {
         return;
     }
     egui::CollapsingHeader::new(format!("Heard, not placed ({})", unplaced.len()))
+        .id_salt("unplaced")
         .default_open(true)
         .show(ui, |ui| {
             for (id, address, rssi) in unplaced {
@@ -192,20 +242,22 @@ fn unplaced(e: &Editor, heard: Option<&Station>) -> Vec<(u16, Option<u64>, Optio
 /// The walls drawn, and the rooms and zones.
 pub fn walls_rooms_ui(ui: &mut egui::Ui, e: &mut Editor) {
     let walls = e.doc.site().site.wall_lines.len();
-    egui::CollapsingHeader::new(format!("Walls ({walls})")).show(ui, |ui| {
-        if e.doc.site().site.walls.is_some() {
-            ui.label("and the occupancy grid's");
-        }
-        for i in 0..walls {
-            if ui.button(format!("Delete wall {}", i + 1)).clicked() {
-                let r = e
-                    .doc
-                    .delete_wall(i)
-                    .map(|()| format!("Wall {} deleted.", i + 1));
-                e.said(r);
+    egui::CollapsingHeader::new(format!("Walls ({walls})"))
+        .id_salt("walls")
+        .show(ui, |ui| {
+            if e.doc.site().site.walls.is_some() {
+                ui.label("and the occupancy grid's");
             }
-        }
-    });
+            for i in 0..walls {
+                if ui.button(format!("Delete wall {}", i + 1)).clicked() {
+                    let r = e
+                        .doc
+                        .delete_wall(i)
+                        .map(|()| format!("Wall {} deleted.", i + 1));
+                    e.said(r);
+                }
+            }
+        });
     let rooms: Vec<(usize, RoomKind, usize)> = e
         .doc
         .site()
@@ -216,6 +268,7 @@ pub fn walls_rooms_ui(ui: &mut egui::Ui, e: &mut Editor) {
         .map(|(i, r)| (i, r.kind, r.rules.len()))
         .collect();
     egui::CollapsingHeader::new(format!("Rooms and zones ({})", rooms.len()))
+        .id_salt("rooms")
         .default_open(true)
         .show(ui, |ui| {
             for (i, kind, rules) in rooms {
@@ -252,8 +305,129 @@ pub fn walls_rooms_ui(ui: &mut egui::Ui, e: &mut Editor) {
                         e.said(r);
                     }
                 });
+                rules_ui(ui, e, i);
             }
         });
+}
+
+/// A room's zone rules: each in words with *Delete*, and a form for a new one.
+fn rules_ui(ui: &mut egui::Ui, e: &mut Editor, room: usize) {
+    let Some(r) = e.doc.site().site.rooms.get(room) else {
+        return;
+    };
+    let name = r.name.clone();
+    let rules: Vec<String> = r.rules.iter().map(rule_words).collect();
+    egui::CollapsingHeader::new(format!("Rules of {name} ({})", rules.len()))
+        .id_salt(("rules", room))
+        .show(ui, |ui| {
+            for (k, words) in rules.iter().enumerate() {
+                ui.horizontal(|ui| {
+                    ui.label(words);
+                    if ui
+                        .button(format!("Delete rule {} of {name}", k + 1))
+                        .clicked()
+                    {
+                        let r = e
+                            .doc
+                            .change_room(room, |r| {
+                                r.rules.remove(k);
+                            })
+                            .map(|()| "Rule deleted.".to_owned());
+                        e.said(r);
+                    }
+                });
+            }
+            ui.horizontal_wrapped(|ui| {
+                let f = &mut e.fields;
+                egui::ComboBox::from_id_salt(("rule when", room))
+                    .selected_text(WHEN[f.rule_when])
+                    .show_ui(ui, |ui| {
+                        for (k, w) in WHEN.iter().enumerate() {
+                            ui.selectable_value(&mut f.rule_when, k, *w);
+                        }
+                    });
+                if f.rule_when >= 2 {
+                    field(ui, "Minutes", &mut f.rule_min, 40.0);
+                }
+                field(ui, "From", &mut f.rule_from, 50.0);
+                field(ui, "To", &mut f.rule_to, 50.0);
+                field(ui, "Wearers (ids)", &mut f.rule_wearers, 70.0);
+                if ui.button(format!("Add rule to {name}")).clicked() {
+                    let r = new_rule(&e.fields).and_then(|rule| {
+                        let words = rule_words(&rule);
+                        e.doc
+                            .change_room(room, |r| r.rules.push(rule))
+                            .map(|()| format!("{name}: {words}."))
+                    });
+                    e.said(r);
+                }
+            });
+        });
+}
+
+/// The conditions a new rule may have, in the order of [`super::editor::Fields::rule_when`].
+const WHEN: [&str; 4] = ["entered", "left", "stayed over", "empty for"];
+
+/// A rule in words: "in for over 30 min, 22:00–07:00, wearers 2, 3".
+fn rule_words(r: &crate::algo::rooms::ZoneRule) -> String {
+    let who = if r.wearers.is_empty() {
+        String::new()
+    } else {
+        let ids: Vec<String> = r.wearers.iter().map(u16::to_string).collect();
+        format!(", wearers {}", ids.join(", "))
+    };
+    format!("{}, {}{who}", r.when.label(), r.hours.label())
+}
+
+/// The rule the form holds, or why it cannot be one.
+fn new_rule(f: &super::editor::Fields) -> Result<crate::algo::rooms::ZoneRule, String> {
+    use crate::algo::rooms::{ZoneRule, ZoneWhen};
+    let min = || {
+        f.rule_min
+            .trim()
+            .parse::<u32>()
+            .ok()
+            .filter(|m| *m > 0)
+            .ok_or_else(|| format!("minutes {:?}: a whole number above 0", f.rule_min.trim()))
+    };
+    let when = match f.rule_when {
+        0 => ZoneWhen::Entered,
+        1 => ZoneWhen::Left,
+        2 => ZoneWhen::StayedOver { min: min()? },
+        _ => ZoneWhen::Empty { min: min()? },
+    };
+    let hm = |t: &str| -> Result<u16, String> {
+        let (h, m) = t
+            .trim()
+            .split_once(':')
+            .ok_or_else(|| format!("{:?}: give a time as HH:MM", t.trim()))?;
+        match (h.parse::<u16>(), m.parse::<u16>()) {
+            (Ok(h), Ok(m)) if h < 24 && m < 60 => Ok(h * 60 + m),
+            _ => Err(format!("{:?}: give a time as HH:MM", t.trim())),
+        }
+    };
+    let hours = match (f.rule_from.trim(), f.rule_to.trim()) {
+        ("", "") => crate::days::Hours::ALL_DAY,
+        (a, b) => crate::days::Hours {
+            from_min: hm(a)?,
+            to_min: hm(b)?,
+        },
+    };
+    let wearers = f
+        .rule_wearers
+        .split([',', ' '])
+        .filter(|s| !s.is_empty())
+        .map(|s| {
+            s.parse::<u16>()
+                .map_err(|_| format!("wearer {s:?}: a node id"))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let rule = ZoneRule {
+        when,
+        hours,
+        wearers,
+    };
+    rule.problem().map_or(Ok(rule), Err)
 }
 
 /// The wearers: name, unit address, stride.
@@ -266,6 +440,7 @@ pub fn wearers_ui(ui: &mut egui::Ui, e: &mut Editor) {
         .map(|w| (w.id, w.address))
         .collect();
     egui::CollapsingHeader::new(format!("Wearers ({})", wearers.len()))
+        .id_salt("wearers")
         .default_open(true)
         .show(ui, |ui| {
             for (id, address) in wearers {

@@ -23,6 +23,35 @@ fn texture(ctx: &egui::Context, e: &mut Editor) -> Option<(egui::TextureId, egui
     }
 }
 
+/// The occupancy grid's walls as an image (loaded when the site's grid changed).
+fn grid_image(ctx: &egui::Context, e: &mut Editor) {
+    let Some(spec) = e.doc.site().site.walls.clone() else {
+        e.walls_texture = None;
+        return;
+    };
+    if e.walls_texture.as_ref().is_some_and(|(s, _)| *s == spec) {
+        return;
+    }
+    let image = crate::model::survey::Walls::load(&spec).ok().map(|w| {
+        let (cols, rows) = w.size;
+        let mut pixels = vec![Color32::TRANSPARENT; cols * rows];
+        for (k, walkable) in w.cells().iter().enumerate() {
+            if !walkable {
+                let (i, j) = (k % cols, k / cols);
+                pixels[(rows - 1 - j) * cols + i] =
+                    Color32::from_rgba_unmultiplied(120, 60, 30, 150);
+            }
+        }
+        let img = egui::ColorImage::new([cols, rows], pixels);
+        super::editor::GridImage {
+            texture: ctx.load_texture("walls grid", img, egui::TextureOptions::NEAREST),
+            origin: w.origin,
+            size_m: (cols as f64 * w.cell_m, rows as f64 * w.cell_m),
+        }
+    });
+    e.walls_texture = Some((spec, image));
+}
+
 /// The site's extent: plan, beacons, rooms and walls (and a 10 m square when empty).
 fn extent(e: &Editor, px: Option<egui::Vec2>) -> egui_plot::PlotBounds {
     let s = &e.doc.site().site;
@@ -52,6 +81,7 @@ fn extent(e: &Editor, px: Option<egui::Vec2>) -> egui_plot::PlotBounds {
 /// The editor's map.
 pub fn map_ui(ui: &mut egui::Ui, e: &mut Editor) {
     let tex = texture(ui.ctx(), e);
+    grid_image(ui.ctx(), e);
     let fit = std::mem::take(&mut e.fit);
     let site = extent(e, tex.map(|t| t.1));
     let plot = Plot::new("site editor map")
@@ -106,8 +136,8 @@ pub fn map_ui(ui: &mut egui::Ui, e: &mut Editor) {
     }
 }
 
-/// The plan, rooms, walls, beacons and what is being drawn.
-fn draw_site(
+/// The floor plan and the occupancy grid's walls.
+fn draw_images(
     plot: &mut egui_plot::PlotUi<'_>,
     ed: &Editor,
     tex: Option<(egui::TextureId, egui::Vec2)>,
@@ -124,6 +154,25 @@ fn draw_site(
         );
         plot.image(egui_plot::PlotImage::new("floor plan", id, centre, size));
     }
+    if let Some((_, Some(g))) = &ed.walls_texture {
+        let centre = PlotPoint::new(g.origin.0 + g.size_m.0 / 2.0, g.origin.1 + g.size_m.1 / 2.0);
+        plot.image(egui_plot::PlotImage::new(
+            "walls grid",
+            g.texture.id(),
+            centre,
+            egui::vec2(g.size_m.0 as f32, g.size_m.1 as f32),
+        ));
+    }
+}
+
+/// The plan, rooms, walls, beacons and what is being drawn.
+fn draw_site(
+    plot: &mut egui_plot::PlotUi<'_>,
+    ed: &Editor,
+    tex: Option<(egui::TextureId, egui::Vec2)>,
+) {
+    draw_images(plot, ed, tex);
+    let held = &ed.doc.site().site;
     for (i, r) in held.rooms.iter().enumerate() {
         let c = super::panels::room_color(Some(i));
         let pts: PlotPoints = r.polygon.iter().map(|&(x, y)| [x, y]).collect();

@@ -7,6 +7,7 @@ mod commands;
 pub mod editor;
 mod editor_lists;
 mod editor_map;
+mod editor_survey;
 mod export;
 mod layout;
 mod map;

@@ -164,6 +164,220 @@ fn a_site_is_built_from_nothing_saved_and_opened_again_the_same() {
     assert!(h.state().editor.is_none());
 }
 
+/// Presses Enter in the `nth` field with this label after typing `text` into it (a field of
+/// a list commits when left).
+fn enter_into(h: &mut Harness<'static, App>, label: &str, nth: usize, text: &str) {
+    h.get_all_by_label(label).nth(nth).expect(label).click();
+    h.run_steps(1);
+    h.get_all_by_label(label)
+        .nth(nth)
+        .expect(label)
+        .type_text(text);
+    h.run_steps(1);
+    h.key_press(egui::Key::Enter);
+    h.run_steps(2);
+}
+
+/// Clears a list's field (select all, delete) before it is typed into.
+fn clear(h: &mut Harness<'static, App>, label: &str, nth: usize) {
+    h.get_all_by_label(label).nth(nth).expect(label).click();
+    h.run_steps(1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.key_press(egui::Key::Backspace);
+    h.run_steps(1);
+}
+
+/// The room of the real BLE recordings (`../shared/data/ble_tracks/`), built in the editor
+/// from its receivers file as an installer would (names, addresses and heights typed, every
+/// position typed as measured), its turned floor plan at its scale, its occupancy grid as
+/// walls, its rooms as four quadrants and its radio survey: the site saved is
+/// `assets/sites/ble-lab.ron`, which a recorded track of that room opens with. Set
+/// `PNS_WRITE_SHIPPED_SITE=1` to write it anew.
+#[test]
+fn the_ble_lab_site_is_the_one_the_editor_makes() {
+    let dev = pns_station::sim::recorded::load_devices(
+        &crate::gui::root().join("../shared/data/ble_tracks/cnf/tetam.dev"),
+    )
+    .expect("devices");
+    let dir = crate::gui::fresh_dir("ble-lab");
+    // The survey, beside the site as it ships.
+    std::fs::create_dir_all(dir.join("tetam")).expect("dir");
+    std::fs::copy(
+        crate::gui::root().join("assets/sites/tetam/survey.ron"),
+        dir.join("tetam/survey.ron"),
+    )
+    .expect("survey");
+    let mut h = crate::gui::harness_in(&dir);
+    h.set_size(egui::vec2(1900.0, 1200.0));
+    h.run_steps(2);
+    press(&mut h, "Edit site");
+    clear(&mut h, "Site name", 0);
+    enter_into(&mut h, "Site name", 0, "ble-lab");
+    type_into(&mut h, "Floor plan image", "sites/tetam/floorplan.png");
+    press(&mut h, "Load plan");
+    clear(&mut h, "Metres per pixel", 0);
+    enter_into(&mut h, "Metres per pixel", 0, "0.029599051601892735");
+    // The plan's corner at pixel (22, 9) of the original is the area's origin.
+    press(&mut h, "Origin");
+    type_into(&mut h, "At (east, north)", "0.2664, 0.6808");
+    press(&mut h, "Click there");
+    assert!(!said(&h).1, "{:?}", said(&h));
+    press(&mut h, "Place beacon");
+    for (k, r) in dev.receivers.iter().enumerate() {
+        clear(&mut h, "At (east, north)", 0);
+        type_into(
+            &mut h,
+            "At (east, north)",
+            &format!("{}, {}", r.pos[0], r.pos[1]),
+        );
+        press(&mut h, "Click there");
+        clear(&mut h, "Name", k);
+        enter_into(&mut h, "Name", k, &r.alias);
+        let address = pns_station::sim::recorded::eui64_of_mac(&r.mac).expect("mac");
+        clear(&mut h, "Address", k);
+        enter_into(&mut h, "Address", k, &format!("{address:016X}"));
+        enter_into(&mut h, "Height (m)", k, &format!("{}", r.pos[2]));
+        assert!(!said(&h).1, "{}: {:?}", r.alias, said(&h));
+    }
+    type_into(&mut h, "Walls from grid", "sites/tetam/walls_0.1.occ.gz");
+    h.get_by_label("Grid's floor cells").click();
+    h.run_steps(2);
+    h.get_by_label("floor = 0").click();
+    h.run_steps(2);
+    press(&mut h, "Use grid");
+    assert!(!said(&h).1, "{:?}", said(&h));
+    // Four quadrants of the plan, split at the middle of the receivers' extent.
+    let xs = dev.receivers.iter().map(|r| r.pos[0]);
+    let ys = dev.receivers.iter().map(|r| r.pos[1]);
+    let mid = |v: Vec<f64>| {
+        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        f64::midpoint(lo, hi)
+    };
+    let (mx, my) = (mid(xs.collect()), mid(ys.collect()));
+    let (x0, y0, x1, y1) = (-0.3, -0.7, 21.0, 18.3);
+    press(&mut h, "Draw room");
+    for (name, a, b) in [
+        ("South-west", (x0, y0), (mx, my)),
+        ("South-east", (mx, y0), (x1, my)),
+        ("North-west", (x0, my), (mx, y1)),
+        ("North-east", (mx, my), (x1, y1)),
+    ] {
+        for corner in [(a.0, a.1), (b.0, a.1), (b.0, b.1), (a.0, b.1)] {
+            clear(&mut h, "At (east, north)", 0);
+            type_into(
+                &mut h,
+                "At (east, north)",
+                &format!("{}, {}", corner.0, corner.1),
+            );
+            press(&mut h, "Click there");
+        }
+        type_into(&mut h, "Room name", name);
+        press(&mut h, "Finish room");
+        assert!(!said(&h).1, "{name}: {:?}", said(&h));
+    }
+    type_into(&mut h, "Radio survey file", "tetam/survey.ron");
+    press(&mut h, "Use survey");
+    assert!(!said(&h).1, "{:?}", said(&h));
+    press(&mut h, "Save site");
+    assert!(!said(&h).1, "{:?}", said(&h));
+
+    let made = pns_station::sim::scenario::Scenario::load(&dir.join("site.ron")).expect("made");
+    let shipped_path = crate::gui::root().join("assets/sites/ble-lab.ron");
+    if std::env::var_os("PNS_WRITE_SHIPPED_SITE").is_some() {
+        std::fs::copy(dir.join("site.ron"), &shipped_path).expect("write");
+    }
+    let shipped = pns_station::sim::scenario::Scenario::load(&shipped_path).expect("shipped");
+    assert_eq!(made, shipped);
+    assert_eq!(shipped.site.beacons.len(), 12);
+    assert_eq!(shipped.site.rooms.len(), 4);
+    // A recorded track of that room opens with it.
+    let room = pns_station::cli::simulate::shipped_room(&dev).expect("the room is known");
+    assert_eq!(room, shipped.site);
+}
+
+/// A radio survey taken in the editor on the built-in simulation: the residents sit still
+/// at 07:00, so each one's unit is carried to a point where they sit (its true place)
+/// and read there; the fit has the simulated radio's exponent and spread near, is saved
+/// beside the site, and the saved site names it.
+#[test]
+fn a_survey_taken_in_the_editor_is_fitted_saved_and_named_by_the_site() {
+    let dir = crate::gui::fresh_dir("editor-survey");
+    std::fs::copy(
+        crate::gui::root().join("assets/scenarios/care-home-day.ron"),
+        dir.join("site.ron"),
+    )
+    .expect("site");
+    let mut h = crate::gui::harness_in(&dir);
+    press(&mut h, "Demo");
+    if let pns_station::app::Feed::Demo(d) = &mut h.state_mut().session.feed {
+        d.speed = 60.0;
+    }
+    press(&mut h, "Edit site");
+    press(&mut h, "Survey");
+    // Where each sits from before 07:00 until after 07:12.
+    for (who, at) in [
+        ("Mrs Kim", (4.0, 18.0)),
+        ("Mr Choi", (36.0, 18.0)),
+        ("Mrs Lee", (28.0, 18.0)),
+    ] {
+        // The list opens on a click (a click on an open one closes it).
+        for _ in 0..3 {
+            if h.query_by_label(who).is_some() {
+                break;
+            }
+            h.get_by_label("Unit carried").click();
+            h.run_steps(2);
+        }
+        h.get_by_label(who).click();
+        h.run_steps(2);
+        click_map(&mut h, at);
+        let mut steps = 0;
+        while h
+            .state()
+            .editor
+            .as_ref()
+            .expect("editor")
+            .survey
+            .at_current()
+            < 20
+            && steps < 2000
+        {
+            h.run_steps(1);
+            steps += 1;
+        }
+        let got = h
+            .state()
+            .editor
+            .as_ref()
+            .expect("editor")
+            .survey
+            .at_current();
+        assert!(got >= 20, "{who}: {got} readings in {steps} frames");
+    }
+    press(&mut h, "Stop point");
+    press(&mut h, "Fit survey");
+    let (m, refused) = said(&h);
+    assert!(!refused, "{m}");
+    let fit = h
+        .state()
+        .editor
+        .as_ref()
+        .and_then(|e| e.survey_fit.clone())
+        .expect("fitted");
+    // The simulated radio: exponent 1.7, spread 5.35 dB (and three points: roughly).
+    assert!((0.8..=2.6).contains(&fit.exponent), "{fit:?}");
+    assert!((3.0..=8.0).contains(&fit.sigma_db), "{fit:?}");
+    assert_eq!(fit.beacons.len(), 5, "{fit:?}");
+    press(&mut h, "Save survey");
+    assert!(!said(&h).1, "{:?}", said(&h));
+    press(&mut h, "Save site");
+    assert!(!said(&h).1, "{:?}", said(&h));
+    let saved = pns_station::sim::scenario::Scenario::load(&dir.join("site.ron")).expect("site");
+    assert_eq!(saved.site.survey_file.as_deref(), Some("survey.ron"));
+    assert_eq!(saved.site.survey.as_ref(), Some(&fit));
+}
+
 /// Undo and redo over every kind of change, and a save that is refused leaves the file as
 /// it was.
 #[test]

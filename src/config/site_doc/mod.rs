@@ -5,8 +5,11 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::algo::rooms::{Room, RoomKind};
-use crate::sim::scenario::{Beacon, FloorPlan, Scenario, Site, VERSION, Wearer};
+mod items;
+pub mod survey;
+
+use crate::algo::rooms::Room;
+use crate::sim::scenario::{Beacon, FloorPlan, Scenario, Site, VERSION};
 
 /// Changes kept for undo.
 const UNDO_DEPTH: usize = 200;
@@ -174,7 +177,12 @@ impl SiteDoc {
             return Err(format!("not saved: {p}"));
         }
         self.site.version = VERSION;
-        let text = ron::ser::to_string_pretty(&self.site, ron::ser::PrettyConfig::default())
+        // A survey of its own file is named, not copied in.
+        let mut written = self.site.clone();
+        if written.site.survey_file.is_some() {
+            written.site.survey = None;
+        }
+        let text = ron::ser::to_string_pretty(&written, ron::ser::PrettyConfig::default())
             .map_err(|e| format!("not saved: {e}"))?;
         let head = "// The site of a pns-station: its floor plan, beacons, walls, rooms and \
                     wearers, as the site editor saved it.\n";
@@ -186,6 +194,29 @@ impl SiteDoc {
             .map_err(|e| format!("not saved: cannot write {}: {e}", self.path.display()))?;
         self.saved = self.site.clone();
         Ok(())
+    }
+
+    /// Names the site (files and topics are named after it).
+    pub fn set_name(&mut self, name: &str) -> Result<(), String> {
+        if name.trim().is_empty() {
+            return Err("a site needs a name".into());
+        }
+        self.edit(|s| {
+            name.trim().clone_into(&mut s.name);
+            Ok(())
+        })
+    }
+
+    /// Sets the site's time zone, an IANA name ("Europe/London"; empty: the system's).
+    pub fn set_timezone(&mut self, zone: &str) -> Result<(), String> {
+        let zone = zone.trim();
+        if !zone.is_empty() {
+            crate::days::Zone::named(zone)?;
+        }
+        self.edit(|s| {
+            s.site.timezone = (!zone.is_empty()).then(|| zone.to_owned());
+            Ok(())
+        })
     }
 
     // ---- the floor plan
@@ -289,6 +320,46 @@ impl SiteDoc {
         })
     }
 
+    /// Takes the site's radio from a survey file (`radio-fit`'s output, or the editor's
+    /// survey), named relative to the site file; it is read now, so one that cannot be used
+    /// is refused with the reason.
+    pub fn set_survey_file(&mut self, file: &str) -> Result<(), String> {
+        let dir = self.path.parent().unwrap_or(Path::new("."));
+        let survey = crate::model::survey::RadioSurvey::load(&dir.join(file.trim()))?;
+        self.edit(|s| {
+            s.site.survey_file = Some(file.trim().to_owned());
+            s.site.survey = Some(survey);
+            Ok(())
+        })
+    }
+
+    /// Writes a fitted survey beside the site file (`survey.ron`, atomically) and has the
+    /// site name it.
+    pub fn save_survey(
+        &mut self,
+        survey: &crate::model::survey::RadioSurvey,
+    ) -> Result<(), String> {
+        let dir = self.path.parent().unwrap_or(Path::new("."));
+        std::fs::create_dir_all(dir).map_err(|e| format!("cannot make {}: {e}", dir.display()))?;
+        let at = dir.join("survey.ron");
+        crate::record::write_atomically(&at, survey.to_ron().as_bytes())
+            .map_err(|e| format!("cannot write {}: {e}", at.display()))?;
+        self.set_survey_file("survey.ron")
+    }
+
+    /// Sets a beacon's mounting height above the floor, m (`None`: not known).
+    pub fn set_beacon_height(&mut self, id: u16, height_m: Option<f64>) -> Result<(), String> {
+        if let Some(h) = height_m
+            && !(h.is_finite() && (0.0..=20.0).contains(&h))
+        {
+            return Err(format!("a height of {h} m: give 0 to 20"));
+        }
+        self.edit(|s| {
+            beacon_mut(s, id)?.height_m = height_m;
+            Ok(())
+        })
+    }
+
     // ---- beacons
 
     /// Places a beacon at `p`: with this address (a beacon the station heard) or a new one.
@@ -378,164 +449,6 @@ impl SiteDoc {
             s.site.beacons.retain(|b| b.id != id);
             if s.site.beacons.len() == n {
                 return Err(format!("no beacon {id}"));
-            }
-            Ok(())
-        })
-    }
-
-    // ---- walls, rooms
-
-    /// Adds a wall along these points.
-    pub fn add_wall(&mut self, line: Vec<(f64, f64)>) -> Result<(), String> {
-        if line.len() < 2 {
-            return Err(format!(
-                "a wall needs two points or more, not {}",
-                line.len()
-            ));
-        }
-        self.edit(|s| {
-            s.site.wall_lines.push(line);
-            Ok(())
-        })
-    }
-
-    /// Deletes a drawn wall (by its place in the list).
-    pub fn delete_wall(&mut self, i: usize) -> Result<(), String> {
-        self.edit(|s| {
-            if i >= s.site.wall_lines.len() {
-                return Err(format!("no wall {}", i + 1));
-            }
-            s.site.wall_lines.remove(i);
-            Ok(())
-        })
-    }
-
-    /// Takes the site's walls from an occupancy grid file (the format of
-    /// `ble_tracks/occ/`), whose `walkable_cell` value marks free floor; it is read now, so a
-    /// grid that cannot be used is refused with the reason.
-    pub fn set_walls_grid(&mut self, file: &str, walkable_cell: u8) -> Result<(), String> {
-        let spec = crate::model::survey::WallsSpec {
-            file: file.trim().to_owned(),
-            m_per_px: None,
-            origin: (0.0, 0.0),
-            walkable_cell,
-        };
-        crate::model::survey::Walls::load(&spec)?;
-        self.edit(|s| {
-            s.site.walls = Some(spec);
-            Ok(())
-        })
-    }
-
-    /// Adds a room or zone; refused with the reason when it cannot be used.
-    pub fn add_room(
-        &mut self,
-        name: &str,
-        kind: RoomKind,
-        polygon: Vec<(f64, f64)>,
-    ) -> Result<(), String> {
-        let room = Room {
-            name: name.trim().to_owned(),
-            kind,
-            polygon,
-            rules: Vec::new(),
-        };
-        if let Some(p) = room.problem() {
-            return Err(p);
-        }
-        if self
-            .site
-            .site
-            .rooms
-            .iter()
-            .any(|r| r.name.eq_ignore_ascii_case(&room.name))
-        {
-            return Err(format!("there is a room {:?} already", room.name));
-        }
-        self.edit(|s| {
-            s.site.rooms.push(room);
-            Ok(())
-        })
-    }
-
-    /// Changes a room (by its place in the list): `f` on it, kept when the room can be used.
-    pub fn change_room(&mut self, i: usize, f: impl FnOnce(&mut Room)) -> Result<(), String> {
-        self.edit(|s| {
-            let r = s
-                .site
-                .rooms
-                .get_mut(i)
-                .ok_or_else(|| format!("no room {}", i + 1))?;
-            f(r);
-            r.name = r.name.trim().to_owned();
-            r.problem().map_or(Ok(()), Err)
-        })
-    }
-
-    /// Deletes a room.
-    pub fn delete_room(&mut self, i: usize) -> Result<(), String> {
-        self.edit(|s| {
-            if i >= s.site.rooms.len() {
-                return Err(format!("no room {}", i + 1));
-            }
-            s.site.rooms.remove(i);
-            Ok(())
-        })
-    }
-
-    // ---- wearers
-
-    /// Adds a wearer with this name and unit address; returns the node id.
-    pub fn add_wearer(&mut self, name: &str, hex: &str) -> Result<u16, String> {
-        if name.trim().is_empty() {
-            return Err("a wearer needs a name".into());
-        }
-        let address = parse_address(hex)?;
-        let s = &self.site;
-        if s.wearers.iter().any(|w| w.address == address)
-            || s.site.beacons.iter().any(|b| b.address == address)
-        {
-            return Err(format!("address {address:016X} is used already"));
-        }
-        let used = |i: u16| {
-            s.site.beacons.iter().any(|b| b.id == i) || s.wearers.iter().any(|w| w.id == i)
-        };
-        let id = (1..FIRST_BEACON_ID)
-            .find(|&i| !used(i))
-            .ok_or("no wearer id left")?;
-        let name = name.trim().to_owned();
-        self.edit(|s| {
-            s.wearers.push(Wearer::new(id, &name, address));
-            Ok(())
-        })?;
-        Ok(id)
-    }
-
-    /// Changes a wearer (by node id): `f` on it, kept when it follows the rules.
-    pub fn change_wearer(&mut self, id: u16, f: impl FnOnce(&mut Wearer)) -> Result<(), String> {
-        self.edit(|s| {
-            let w = s
-                .wearers
-                .iter_mut()
-                .find(|w| w.id == id)
-                .ok_or_else(|| format!("no wearer {id}"))?;
-            f(w);
-            w.config.stride_mm = (w.stride_m * 1000.0).round() as u16;
-            crate::config::ranges::STRIDE_M.check(w.stride_m)?;
-            if w.name.trim().is_empty() {
-                return Err("a wearer needs a name".into());
-            }
-            Ok(())
-        })
-    }
-
-    /// Deletes a wearer.
-    pub fn delete_wearer(&mut self, id: u16) -> Result<(), String> {
-        self.edit(|s| {
-            let n = s.wearers.len();
-            s.wearers.retain(|w| w.id != id);
-            if s.wearers.len() == n {
-                return Err(format!("no wearer {id}"));
             }
             Ok(())
         })

@@ -1,0 +1,163 @@
+//! The site editor's radio survey: the unit carried, the point being read and its readings,
+//! readings imported from CSV, the fit with each beacon's offset and spread (a beacon that
+//! stands out said so), and saving it as the site's survey.
+
+use egui::{Color32, RichText};
+
+use super::editor::{Editor, Tool};
+use crate::model::Station;
+
+/// The survey's section of the editor's lists. Takes the readings that came since the last
+/// frame.
+pub fn survey_ui(ui: &mut egui::Ui, e: &mut Editor, heard: Option<&Station>) {
+    if let Some(p) = e.survey_click.take() {
+        match e.survey_unit {
+            Some(w) => {
+                e.survey.start_point(p, w, heard);
+                e.message = (
+                    format!(
+                        "Point {} at {:.2}, {:.2}: stand still.",
+                        e.survey.points, p.0, p.1
+                    ),
+                    false,
+                );
+            }
+            None => e.message = ("Choose the unit you carry first.".into(), true),
+        }
+    }
+    if let Some(st) = heard {
+        e.survey.take(st);
+    }
+    egui::CollapsingHeader::new(format!("Radio survey ({} readings)", e.survey.taken.len()))
+        .id_salt("radio survey")
+        .open((e.tool == Tool::Survey).then_some(true))
+        .show(ui, |ui| {
+            taking_ui(ui, e, heard);
+            import_ui(ui, e);
+            ui.horizontal(|ui| {
+                if ui.button("Fit survey").clicked() {
+                    match e.survey.fit(e.doc.site(), 1.0) {
+                        Ok(s) => {
+                            e.message = (
+                                format!(
+                                    "Fitted: P0 {:.1} dBm, exponent {:.2}, σ {:.1} dB, {} readings.",
+                                    s.p0_dbm, s.exponent, s.sigma_db, s.readings
+                                ),
+                                false,
+                            );
+                            e.survey_fit = Some(s);
+                        }
+                        Err(m) => e.message = (m, true),
+                    }
+                }
+                if let Some(s) = e.survey_fit.clone()
+                    && ui.button("Save survey").clicked()
+                {
+                    let r = e
+                        .doc
+                        .save_survey(&s)
+                        .map(|()| "Survey saved beside the site, and the site names it.".to_owned());
+                    e.said(r);
+                }
+            });
+            if let Some(s) = &e.survey_fit {
+                fit_table(ui, e, s);
+            }
+        });
+}
+
+/// The unit carried and the point being read.
+fn taking_ui(ui: &mut egui::Ui, e: &mut Editor, heard: Option<&Station>) {
+    ui.horizontal_wrapped(|ui| {
+        let name = |id: u16| {
+            heard
+                .and_then(|st| st.wearers.get(&id))
+                .map_or_else(|| format!("Wearer {id}"), |w| w.config.name.clone())
+        };
+        egui::ComboBox::from_label("Unit carried")
+            .selected_text(e.survey_unit.map_or_else(|| "choose".into(), name))
+            .show_ui(ui, |ui| {
+                for id in heard
+                    .map(|st| st.wearers.keys().copied().collect::<Vec<_>>())
+                    .unwrap_or_default()
+                {
+                    ui.selectable_value(&mut e.survey_unit, Some(id), name(id));
+                }
+            });
+        if e.tool != Tool::Survey && ui.button("Start survey").clicked() {
+            e.use_tool(Tool::Survey);
+        }
+        if let Some((at, _)) = e.survey.current {
+            ui.label(format!(
+                "point {} at {:.1}, {:.1}: {} readings",
+                e.survey.points,
+                at.0,
+                at.1,
+                e.survey.at_current()
+            ));
+            if ui.button("Stop point").clicked() {
+                e.survey.stop();
+            }
+        }
+    });
+}
+
+/// Readings imported from a CSV file.
+fn import_ui(ui: &mut egui::Ui, e: &mut Editor) {
+    ui.horizontal(|ui| {
+        let l = ui.label("Survey CSV");
+        ui.add(
+            egui::TextEdit::singleline(&mut e.fields.survey_csv)
+                .hint_text("east_m,north_m,beacon,rssi_dbm")
+                .desired_width(160.0),
+        )
+        .labelled_by(l.id);
+        if ui.button("Import readings").clicked() {
+            let path = e.fields.survey_csv.trim().to_owned();
+            let r = std::fs::read_to_string(&path)
+                .map_err(|err| format!("cannot read {path}: {err}"))
+                .and_then(|text| e.survey.import_csv(&text, &path, e.doc.site()));
+            e.message = match r {
+                Ok(notes) if notes.is_empty() => ("Readings imported.".into(), false),
+                Ok(notes) => (format!("Imported; left out: {}", notes.join("; ")), true),
+                Err(m) => (m, true),
+            };
+        }
+    });
+}
+
+/// Each beacon's offset, its uncertainty and its readings' spread; one that stands out in red.
+fn fit_table(ui: &mut egui::Ui, e: &Editor, s: &crate::model::survey::RadioSurvey) {
+    egui::Grid::new("survey fit").striped(true).show(ui, |ui| {
+        for h in ["beacon", "offset (dB)", "spread (dB)", "readings", ""] {
+            ui.strong(h);
+        }
+        ui.end_row();
+        for b in &s.beacons {
+            let name = e
+                .doc
+                .site()
+                .site
+                .beacons
+                .iter()
+                .find(|x| crate::sim::recorded::mac_of_address(x.address) == b.beacon)
+                .map_or_else(|| b.beacon.clone(), |x| x.name.clone());
+            let odd = b.stands_out(&s.beacons);
+            let color = if odd {
+                Color32::from_rgb(200, 30, 30)
+            } else {
+                ui.visuals().text_color()
+            };
+            ui.label(RichText::new(name).color(color));
+            ui.label(format!("{:+.1} ± {:.1}", b.offset_db, b.offset_error_db));
+            ui.label(format!("{:.1}", b.residual_db));
+            ui.label(format!("{}", b.readings));
+            ui.label(if odd {
+                RichText::new("stands out: look at what is around it").color(color)
+            } else {
+                RichText::new("")
+            });
+            ui.end_row();
+        }
+    });
+}
