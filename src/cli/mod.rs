@@ -42,6 +42,10 @@ pub struct Cli {
     /// GUI: with --port, the station node's API mode, 1 or 2
     #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(1..=2))]
     pub api_mode: u8,
+    /// GUI: open the site editor at start (the serial station's site, `site.ron` in the
+    /// config folder)
+    #[arg(long)]
+    pub edit_site: bool,
 }
 
 /// The subcommands.
@@ -351,6 +355,7 @@ pub fn main() -> i32 {
                 at_s: at,
                 select: cli.select,
                 port: cli.port.map(|p| (p, cli.baud, cli.api_mode)),
+                edit_site: cli.edit_site,
             })
         }),
     };

@@ -221,6 +221,10 @@ impl Editor {
         f.name.clone_from(&s.name);
         f.timezone = s.site.timezone.clone().unwrap_or_default();
         f.survey = s.site.survey_file.clone().unwrap_or_default();
+        if let Some(w) = &s.site.walls {
+            f.grid.clone_from(&w.file);
+            f.grid_walkable = w.walkable_cell;
+        }
         f.beacon_heights = s
             .site
             .beacons

@@ -339,7 +339,7 @@ fn rules_ui(ui: &mut egui::Ui, e: &mut Editor, room: usize) {
             }
             ui.horizontal_wrapped(|ui| {
                 let f = &mut e.fields;
-                egui::ComboBox::from_id_salt(("rule when", room))
+                egui::ComboBox::from_label("Condition")
                     .selected_text(WHEN[f.rule_when])
                     .show_ui(ui, |ui| {
                         for (k, w) in WHEN.iter().enumerate() {

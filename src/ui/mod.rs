@@ -428,6 +428,8 @@ pub struct Start {
     pub select: Option<u16>,
     /// Connect to this serial port at start: path, baud, API mode.
     pub port: Option<(String, u32, u8)>,
+    /// Open the site editor at start.
+    pub edit_site: bool,
 }
 
 /// The source a start asks for, or the persisted one, or the demo.
@@ -504,6 +506,9 @@ pub fn run(start: Start) -> anyhow::Result<()> {
             }
             if let Some(id) = start.select {
                 app.commands.push(Command::Select(id));
+            }
+            if start.edit_site {
+                app.commands.push(Command::EditSite);
             }
             Ok(Box::new(EframeApp(app)))
         }),

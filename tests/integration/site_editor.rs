@@ -130,6 +130,34 @@ fn a_site_is_built_from_nothing_saved_and_opened_again_the_same() {
     assert!(!said(&h).1, "{:?}", said(&h));
     assert_eq!(site(&h).site.rooms.len(), 2);
 
+    // A rule for the lounge: nobody there for an hour at night; a time that is none refused.
+    press(&mut h, "Rules of Lounge (0)");
+    h.get_by_label("Condition").click();
+    h.run_steps(2);
+    h.get_by_label("empty for").click();
+    h.run_steps(2);
+    type_into(&mut h, "Minutes", "60");
+    type_into(&mut h, "From", "25:00");
+    type_into(&mut h, "To", "07:00");
+    press(&mut h, "Add rule to Lounge");
+    let (m, refused) = said(&h);
+    assert!(refused && m.contains("HH:MM"), "{m}");
+    clear(&mut h, "From", 0);
+    type_into(&mut h, "From", "22:00");
+    press(&mut h, "Add rule to Lounge");
+    assert!(!said(&h).1, "{:?}", said(&h));
+    assert_eq!(
+        site(&h).site.rooms[0].rules,
+        [pns_station::algo::rooms::ZoneRule {
+            when: pns_station::algo::rooms::ZoneWhen::Empty { min: 60 },
+            hours: pns_station::days::Hours {
+                from_min: 22 * 60,
+                to_min: 7 * 60
+            },
+            wearers: Vec::new(),
+        }]
+    );
+
     // A wall, undone and redone.
     press(&mut h, "Draw wall");
     click_map(&mut h, (0.0, 15.0));
@@ -376,6 +404,51 @@ fn a_survey_taken_in_the_editor_is_fitted_saved_and_named_by_the_site() {
     let saved = pns_station::sim::scenario::Scenario::load(&dir.join("site.ron")).expect("site");
     assert_eq!(saved.site.survey_file.as_deref(), Some("survey.ron"));
     assert_eq!(saved.site.survey.as_ref(), Some(&fit));
+}
+
+/// A beacon the station hears that the site lacks is listed with its address and RSSI, and
+/// placed with them by a click.
+#[test]
+fn a_beacon_heard_but_not_placed_is_dropped_onto_the_map() {
+    let dir = crate::gui::fresh_dir("editor-unplaced");
+    let text =
+        std::fs::read_to_string(crate::gui::root().join("assets/scenarios/care-home-day.ron"))
+            .expect("scenario");
+    let without: String = text
+        .lines()
+        .filter(|l| !l.contains("id: 105,"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    std::fs::write(dir.join("site.ron"), without).expect("site");
+    let mut h = crate::gui::harness_in(&dir);
+    press(&mut h, "Demo");
+    if let pns_station::app::Feed::Demo(d) = &mut h.state_mut().session.feed {
+        d.speed = 60.0;
+    }
+    press(&mut h, "Edit site");
+    assert_eq!(site(&h).site.beacons.len(), 4);
+    let mut steps = 0;
+    while h.query_by_label("Place beacon 105").is_none() && steps < 600 {
+        h.run_steps(1);
+        steps += 1;
+    }
+    // Its address, as its frames gave it, and the level it heard a wearer at.
+    assert!(
+        h.query_by_label_contains("Beacon 105: 0013A20040A10069, -")
+            .is_some(),
+        "not listed with its address and RSSI"
+    );
+    press(&mut h, "Place beacon 105");
+    click_map(&mut h, (32.0, 19.0));
+    let placed = site(&h)
+        .site
+        .beacons
+        .into_iter()
+        .find(|b| b.id == 105)
+        .expect("placed");
+    assert_eq!(placed.address, 0x0013_A200_40A1_0069);
+    assert!((placed.east_m - 32.0).abs() < 0.2 && (placed.north_m - 19.0).abs() < 0.2);
+    assert!(h.query_by_label("Place beacon 105").is_none());
 }
 
 /// Undo and redo over every kind of change, and a save that is refused leaves the file as
