@@ -414,11 +414,11 @@ fn a_beacon_heard_but_not_placed_is_dropped_onto_the_map() {
     let text =
         std::fs::read_to_string(crate::gui::root().join("assets/scenarios/care-home-day.ron"))
             .expect("scenario");
-    let without: String = text
+    let without = text
         .lines()
         .filter(|l| !l.contains("id: 105,"))
-        .map(|l| format!("{l}\n"))
-        .collect();
+        .collect::<Vec<_>>()
+        .join("\n");
     std::fs::write(dir.join("site.ron"), without).expect("site");
     let mut h = crate::gui::harness_in(&dir);
     press(&mut h, "Demo");
