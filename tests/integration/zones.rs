@@ -164,3 +164,66 @@ fn the_session_raises_the_same_zone_alerts_and_keeps_an_acknowledgement() {
     h.run_steps(4);
     assert!(zone_alerts(&h).is_empty(), "{:#?}", zone_alerts(&h));
 }
+
+/// A live feed journals its zone alerts as it does the others: the night exit raised once
+/// (however many times the stays are worked out again), cleared when Mr Park is back, and an
+/// acknowledgement; the journal's lines name the wearer and the zone.
+#[test]
+fn a_live_feed_journals_each_zone_alert_once() {
+    let dir = crate::gui::fresh_dir("zones-journal");
+    let mut h = crate::gui::harness_in(&dir);
+    let demo = pns_station::app::Demo::new(scenario("zones-night"), 2.0 * 3600.0 + 35.0 * 60.0);
+    h.state_mut().session.set_feed(
+        pns_station::app::Feed::Demo(Box::new(demo)),
+        Some(dir.clone()),
+    );
+    if let pns_station::app::Feed::Demo(d) = &mut h.state_mut().session.feed {
+        d.speed = 60.0;
+    }
+    let journal = dir.join("alerts.jsonl");
+    let read = || std::fs::read_to_string(&journal).unwrap_or_default();
+    // 02:35 to past 02:52, when he is back from the garden: a simulated second a frame.
+    let mut steps = 0;
+    while !read().contains("\"cleared\",\"kind\":\"entered\"") && steps < 3000 {
+        h.run_steps(1);
+        steps += 1;
+    }
+    let text = read();
+    let of = |event: &str| {
+        text.lines()
+            .filter(|l| l.contains(&format!("\"event\":\"{event}\",\"kind\":\"entered\"")))
+            .count()
+    };
+    assert_eq!(of("raised"), 1, "{text}");
+    assert_eq!(of("cleared"), 1, "{text}");
+    assert!(
+        text.contains("\"subject\":{\"in_room\":{\"wearer\":2,\"room\":"),
+        "{text}"
+    );
+    let key = h
+        .state()
+        .session
+        .feed
+        .station()
+        .and_then(|st| {
+            st.alerts
+                .zone_alerts()
+                .first()
+                .map(pns_station::model::alerts::Alert::key)
+        })
+        .expect("the exit");
+    h.state_mut().session.acknowledge(key);
+    h.run_steps(30);
+    let text = read();
+    assert!(
+        text.contains("\"event\":\"acknowledged\",\"kind\":\"entered\""),
+        "{text}"
+    );
+    assert_eq!(
+        text.lines()
+            .filter(|l| l.contains("\"event\":\"raised\",\"kind\":\"entered\""))
+            .count(),
+        1,
+        "{text}"
+    );
+}
