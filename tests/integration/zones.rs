@@ -205,12 +205,7 @@ fn a_live_feed_journals_each_zone_alert_once() {
         .session
         .feed
         .station()
-        .and_then(|st| {
-            st.alerts
-                .zone_alerts()
-                .first()
-                .map(pns_station::model::alerts::Alert::key)
-        })
+        .and_then(|st| st.alerts.zone_alerts().first().map(Alert::key))
         .expect("the exit");
     h.state_mut().session.acknowledge(key);
     h.run_steps(30);
