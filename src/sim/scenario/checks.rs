@@ -1,0 +1,133 @@
+//! The rules a scenario or site file must follow, each broken one named.
+
+use super::{Activity, LATEST_START_S, Radio, Scenario, VERSION, Wearer};
+
+impl Scenario {
+    /// Every rule a scenario must follow; the first broken one is named.
+    pub fn validate(&self) -> Result<(), String> {
+        let finite = |v: f64| v.is_finite();
+        if self.version > VERSION {
+            return Err(format!(
+                "version {} is of a newer pns-station (this one reads up to {VERSION})",
+                self.version
+            ));
+        }
+        for (i, line) in self.site.wall_lines.iter().enumerate() {
+            if line.len() < 2 || line.iter().any(|p| !finite(p.0) || !finite(p.1)) {
+                return Err(format!(
+                    "wall {}: a wall needs two or more points, each a finite number",
+                    i + 1
+                ));
+            }
+        }
+        if !(self.duration_s > 0.0 && self.duration_s <= 7.0 * 86_400.0) {
+            return Err(format!(
+                "duration_s {} must be in (0, 604800]",
+                self.duration_s
+            ));
+        }
+        if !(0..=LATEST_START_S).contains(&self.start_unix_s) {
+            return Err(format!(
+                "start_unix_s {} must be in 0..={LATEST_START_S} (1970 to 2100)",
+                self.start_unix_s
+            ));
+        }
+        if !(1.0..=200.0).contains(&self.rate_hz) {
+            return Err(format!("rate_hz {} must be in 1..=200", self.rate_hz));
+        }
+        self.node.validate()?;
+        if !matches!(self.api_mode, 1 | 2) {
+            return Err(format!("api_mode {} must be 1 or 2", self.api_mode));
+        }
+        if self.site.beacons.is_empty() {
+            return Err("the site has no beacons".into());
+        }
+        let mut ids = std::collections::HashSet::new();
+        let mut addrs = std::collections::HashSet::new();
+        for b in &self.site.beacons {
+            if !ids.insert(b.id) || !addrs.insert(b.address) {
+                return Err(format!(
+                    "beacon {} ({}): id or address used twice",
+                    b.id, b.name
+                ));
+            }
+            if !finite(b.east_m) || !finite(b.north_m) {
+                return Err(format!("beacon {}: position is not finite", b.id));
+            }
+        }
+        self.radio.validate()?;
+        for w in &self.wearers {
+            if !ids.insert(w.id) || !addrs.insert(w.address) {
+                return Err(format!(
+                    "wearer {} ({}): id or address used twice",
+                    w.id, w.name
+                ));
+            }
+            w.validate()?;
+        }
+        Ok(())
+    }
+}
+
+impl Radio {
+    /// The radio's rules; the first broken one is named.
+    fn validate(&self) -> Result<(), String> {
+        let r = self;
+        if !(r.exponent > 0.0 && (0.0..1.0).contains(&r.loss) && r.shadowing_db >= 0.0) {
+            return Err("radio: exponent must be > 0, loss in [0, 1), shadowing_db >= 0".into());
+        }
+        if !(r.beacon_offset_db >= 0.0
+            && (0.0..=1.0).contains(&r.slow_share)
+            && r.slow_s > 0.0
+            && (0.0..=1.0).contains(&r.tail_share)
+            && r.outside_loss_db >= 0.0)
+        {
+            return Err(
+                "radio: beacon_offset_db >= 0, slow_share and tail_share in [0, 1], slow_s > 0, \
+                 outside_loss_db >= 0"
+                    .into(),
+            );
+        }
+        Ok(())
+    }
+}
+
+impl Wearer {
+    /// A wearer's rules (beside the uniqueness of ids and addresses); the first broken one
+    /// is named.
+    fn validate(&self) -> Result<(), String> {
+        let stride = crate::config::ranges::STRIDE_M;
+        if !stride.contains(self.stride_m) {
+            return Err(format!(
+                "wearer {}: stride_m {} must be in {}",
+                self.id,
+                self.stride_m,
+                stride.span()
+            ));
+        }
+        if !(1..=2).contains(&self.compasses.len()) {
+            return Err(format!("wearer {}: one or two compasses", self.id));
+        }
+        if let Err(e) = self.config.check() {
+            return Err(format!("wearer {}: config: {e}", self.id));
+        }
+        for a in &self.schedule {
+            let ok = match a {
+                Activity::Sit { s }
+                | Activity::Lie { s }
+                | Activity::WalkInPlace { s }
+                | Activity::RunInPlace { s }
+                | Activity::TakeOff { s } => *s >= 0.0 && s.is_finite(),
+                Activity::Walk { path, laps } => {
+                    !path.is_empty()
+                        && *laps >= 1
+                        && path.iter().all(|p| p.0.is_finite() && p.1.is_finite())
+                }
+            };
+            if !ok {
+                return Err(format!("wearer {}: bad schedule item {a:?}", self.id));
+            }
+        }
+        Ok(())
+    }
+}
