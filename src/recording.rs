@@ -44,6 +44,9 @@ pub struct Recording {
     pub headings: Vec<[Option<f64>; 2]>,
     /// Step times the file itself records as ground truth (Oxford validation), s.
     pub truth_step_times_s: Vec<f64>,
+    /// The first sample's time in the file's own clock, s (Unix time for a `t_unix_s`
+    /// file): the samples' times are from it.
+    pub start_s: f64,
 }
 
 /// A file that could not be read or understood.
@@ -316,6 +319,7 @@ pub fn parse(
         return Err(bad(0, "fewer than two samples".into()));
     }
     let t0 = rec.samples[0].t_s;
+    rec.start_s = t0;
     for s in &mut rec.samples {
         s.t_s -= t0;
         for v in &mut s.a_g {

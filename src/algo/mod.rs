@@ -3,6 +3,7 @@
 //!
 //! * [`steps`]: the paper's step detector (eq. 2) and our default, rate-independent one;
 //! * [`counts`]: activity counts/min (eq. 1) and the sitting/walking/running classifier;
+//! * [`actigraph`]: ActiGraph-compatible counts per epoch (the open agcounts method);
 //! * [`heading`]: compass compensation (eqs. 5 and 6) and the five-coefficient deviation fit;
 //! * [`stride`]: stride length and the paper's age-and-sex suggestions;
 //! * [`track`]: dead reckoning (eqs. 3 and 4) in the frames of protocol.md §4;
@@ -12,6 +13,7 @@
 //! * [`rooms`]: a site's rooms, and which one a wearer is in (with hysteresis);
 //! * [`solve`]: the small linear solver the radio fits use.
 
+pub mod actigraph;
 pub mod counts;
 pub mod fusion;
 pub mod heading;

@@ -85,6 +85,60 @@ pub fn counts(file: &Path, rate_hz: f64, units: Option<Units>) -> anyhow::Result
     Ok(())
 }
 
+/// What `counts` counts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum CountsMethod {
+    /// The unit's own counts per minute (the paper's eq. 1), with its levels.
+    Unit,
+    /// ActiGraph-compatible counts per epoch (the open agcounts method).
+    Actigraph,
+}
+
+/// `pns-station counts --method actigraph`: counts per epoch on each axis with ActiGraph's
+/// names (axis 1 the file's y, axis 2 its x, axis 3 its z) and the vector magnitude; each
+/// epoch's start in the recording's own time. A rate the method does not take (30 to 100 Hz
+/// in tens) is first resampled to 30 Hz, and said.
+pub fn actigraph_counts(file: &Path, epoch_s: u32, units: Option<Units>) -> anyhow::Result<()> {
+    use crate::algo::actigraph::{axis_counts, supported_rate};
+    if !(1..=3600).contains(&epoch_s) {
+        bail!("--epoch must be 1 to 3600 s, got {epoch_s}");
+    }
+    let rec = load(file, units, None)?;
+    let n = rec.samples.len();
+    let span = rec.samples[n - 1].t_s - rec.samples[0].t_s;
+    let measured = (n - 1) as f64 / span.max(1e-9);
+    let (rate, samples, resampled) = match supported_rate(measured) {
+        Some(r) => (r, rec.samples.clone(), false),
+        None => (30, resample(&rec.samples, 30.0), true),
+    };
+    let axis = |k: usize| -> Vec<f64> { samples.iter().map(|s| s.a_g[k]).collect() };
+    let counts = |k: usize| axis_counts(&axis(k), rate, epoch_s).unwrap_or_default();
+    let (x, y, z) = (counts(0), counts(1), counts(2));
+    let per_epoch: Vec<_> = (0..x.len().min(y.len()).min(z.len()))
+        .map(|i| {
+            let (a1, a2, a3) = (f64::from(y[i]), f64::from(x[i]), f64::from(z[i]));
+            json!({
+                "start_s": rec.start_s + f64::from(epoch_s) * i as f64,
+                "axis1": y[i],
+                "axis2": x[i],
+                "axis3": z[i],
+                "vm": ((a1 * a1 + a2 * a2 + a3 * a3).sqrt() * 100.0).round() / 100.0,
+            })
+        })
+        .collect();
+    let mut out = json!({
+        "epochs": per_epoch,
+        "epoch_s": epoch_s,
+        "rate_hz": rate,
+        "method": "actigraph",
+    });
+    if resampled {
+        out["resampled_from_hz"] = json!((measured * 10.0).round() / 10.0);
+    }
+    super::print_line(format_args!("{out}"))?;
+    Ok(())
+}
+
 /// `pns-station compass-fit`.
 pub fn compass_fit(file: &Path) -> anyhow::Result<()> {
     let (pairs, dual) = swing_pairs(file)?;

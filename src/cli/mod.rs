@@ -84,9 +84,16 @@ pub enum Command {
     Counts {
         /// The recording
         file: PathBuf,
-        /// Rate the input is resampled to, Hz
+        /// Rate the input is resampled to, Hz (the unit's counts)
         #[arg(long = "rate", default_value_t = 50.0)]
         rate_hz: f64,
+        /// The unit's own counts per minute (the paper's eq. 1), or ActiGraph-compatible
+        /// counts per epoch (the open agcounts method), comparable with published cut points
+        #[arg(long, value_enum, default_value_t = measure::CountsMethod::Unit)]
+        method: measure::CountsMethod,
+        /// With --method actigraph: the epoch, s
+        #[arg(long, default_value_t = 60)]
+        epoch: u32,
         /// Acceleration units (recognised when absent)
         #[arg(long, value_enum)]
         units: Option<crate::recording::Units>,
@@ -370,6 +377,28 @@ pub fn main() -> i32 {
 }
 
 /// Runs one command.
+/// `radio-fit`: to recorded walks, or to a survey's readings.
+fn radio_fit_command(c: Command) -> anyhow::Result<()> {
+    let Command::RadioFit {
+        tracks,
+        devices,
+        survey_csv,
+        site,
+        unit_height,
+        out,
+    } = c
+    else {
+        return Ok(());
+    };
+    match (survey_csv, site, devices) {
+        (Some(csv), Some(site), _) => simulate::survey_fit(&csv, &site, unit_height, &out),
+        (_, _, Some(devices)) => simulate::radio_fit(&tracks, &devices, &out),
+        _ => Err(anyhow::anyhow!(
+            "radio-fit needs recorded walks and --devices, or --survey-csv and --site"
+        )),
+    }
+}
+
 fn run(command: Command) -> anyhow::Result<()> {
     match command {
         Command::Decode { api_mode, file } => decode::run(api_mode, file.as_deref()),
@@ -384,8 +413,13 @@ fn run(command: Command) -> anyhow::Result<()> {
         Command::Counts {
             file,
             rate_hz,
+            method,
+            epoch,
             units,
-        } => measure::counts(&file, rate_hz, units),
+        } => match method {
+            measure::CountsMethod::Actigraph => measure::actigraph_counts(&file, epoch, units),
+            measure::CountsMethod::Unit => measure::counts(&file, rate_hz, units),
+        },
         Command::CompassFit { file } => measure::compass_fit(&file),
         Command::Record {
             port,
@@ -416,20 +450,7 @@ fn run(command: Command) -> anyhow::Result<()> {
             site,
         } => report::run(&logs, day.as_deref(), &out, site.as_deref()),
         c @ Command::Simulate { .. } => simulate_command(c),
-        Command::RadioFit {
-            tracks,
-            devices,
-            survey_csv,
-            site,
-            unit_height,
-            out,
-        } => match (survey_csv, site, devices) {
-            (Some(csv), Some(site), _) => simulate::survey_fit(&csv, &site, unit_height, &out),
-            (_, _, Some(devices)) => simulate::radio_fit(&tracks, &devices, &out),
-            _ => Err(anyhow::anyhow!(
-                "radio-fit needs recorded walks and --devices, or --survey-csv and --site"
-            )),
-        },
+        c @ Command::RadioFit { .. } => radio_fit_command(c),
         Command::Track {
             file,
             stride_m,

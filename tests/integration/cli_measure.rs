@@ -119,3 +119,54 @@ fn bad_files_say_where_and_exit_2() {
     assert_eq!(code, 2);
     assert!(err.contains("/nonexistent.csv"));
 }
+
+/// ActiGraph-compatible counts against the vendor's own counts (its software's) of the same raw
+/// recordings, every epoch of both files at 5 s and the 60 s file: within 1 % of the vendor's
+/// value or 5 counts, whichever is larger, on each axis; each epoch starts where the vendor's
+/// does, in the recording's own time.
+#[test]
+fn actigraph_counts_match_the_vendors_per_epoch() {
+    let data = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data/actigraph_counts_bhelsel");
+    for (raw, epoch) in [
+        ("wrist100hz_3min", 5),
+        ("wrist90hz_5min", 5),
+        ("wrist90hz_5min", 60),
+    ] {
+        let file = data.join(format!("{raw}_raw_g.csv.gz"));
+        let (code, v, err) = run(&[
+            "counts",
+            file.to_str().expect("utf-8"),
+            "--method",
+            "actigraph",
+            "--epoch",
+            &epoch.to_string(),
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let vendor = std::fs::read_to_string(data.join(format!("{raw}_counts_{epoch}s.csv")))
+            .expect("vendor counts");
+        let rows: Vec<Vec<f64>> = vendor
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|f| f.parse().expect("number")).collect())
+            .collect();
+        let epochs = v["epochs"].as_array().expect("epochs");
+        assert_eq!(epochs.len(), rows.len(), "{raw} {epoch} s");
+        for (e, r) in epochs.iter().zip(&rows) {
+            assert!(
+                (e["start_s"].as_f64().expect("start") - r[0]).abs() < 0.01,
+                "{e} {r:?}"
+            );
+            for (k, axis) in ["axis1", "axis2", "axis3"].iter().enumerate() {
+                let (got, want) = (e[axis].as_f64().expect("count"), r[k + 1]);
+                assert!(
+                    (got - want).abs() <= (0.01 * want).max(5.0),
+                    "{raw} {epoch} s at {}: {axis} {got}, the vendor's {want}",
+                    r[0]
+                );
+            }
+            let vm = (r[1] * r[1] + r[2] * r[2] + r[3] * r[3]).sqrt();
+            assert!((e["vm"].as_f64().expect("vm") - vm).abs() <= (0.01 * vm).max(5.0));
+        }
+    }
+}
