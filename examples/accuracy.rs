@@ -14,22 +14,33 @@ struct Walk {
     label: String,
     sensor: Option<&'static str>,
     truth: u64,
+    /// Listed in a truth file (the targets are over these).
+    listed: bool,
 }
 
 fn walks(data: &Path) -> Vec<Walk> {
     let mut out = Vec::new();
-    let text = std::fs::read_to_string(data.join("steps_truth.csv")).expect("steps_truth.csv");
-    for line in text.lines().skip(1) {
-        let f: Vec<&str> = line.split(',').collect();
-        if f.len() < 4 {
-            continue;
+    for truth_file in ["steps_truth.csv", "steps_truth_more.csv"] {
+        let text = std::fs::read_to_string(data.join(truth_file)).expect(truth_file);
+        for line in text.lines().skip(1) {
+            let f: Vec<&str> = line.split(',').collect();
+            if f.len() < 4 {
+                continue;
+            }
+            out.push(Walk {
+                file: data.join(f[0]),
+                label: format!(
+                    "{} ({})",
+                    f[1],
+                    f[0].split('/')
+                        .nth(2)
+                        .unwrap_or(f[0].split('/').nth(1).unwrap_or(""))
+                ),
+                sensor: None,
+                truth: f[3].parse().expect("true_steps"),
+                listed: true,
+            });
         }
-        out.push(Walk {
-            file: data.join(f[0]),
-            label: format!("{} ({})", f[1], f[0].split('/').nth(1).unwrap_or("")),
-            sensor: None,
-            truth: f[3].parse().expect("true_steps"),
-        });
     }
     // gaitmap: one IMU on each foot; 28 left and 30 right hand-labelled strides, so the walk
     // has 58 steps, and each foot's sensor should report them all.
@@ -39,6 +50,7 @@ fn walks(data: &Path) -> Vec<Walk> {
             label: format!("foot ({sensor})"),
             sensor: Some(sensor),
             truth: 58,
+            listed: false,
         });
     }
     out
@@ -53,16 +65,28 @@ fn main() {
         .map_or_else(|| PathBuf::from("../shared/data"), PathBuf::from);
     let rates = [25.0, 50.0, 100.0];
     println!(
-        "| walk | rate in | true | paper 25 Hz | paper 50 Hz | paper 100 Hz | default | default err | default, input at 25 Hz | default, input at 100 Hz |"
+        "| walk | rate in | true | paper 25 Hz | paper 50 Hz | paper 100 Hz | default | default err | default, input at 25 Hz | at 50 Hz | at 100 Hz |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|");
-    let mut abs = vec![Vec::new(); rates.len() + 3];
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    // Per column: the absolute errors of the truth files' walks, and of every walk.
+    let mut abs = vec![Vec::new(); 2 * rates.len() + 1];
+    let mut all = vec![Vec::new(); 2 * rates.len() + 1];
+    let mut outside = Vec::new();
     for w in walks(&data) {
         let rec = match load(&w.file, None, w.sensor) {
             Ok(r) => r,
             Err(e) => {
                 eprintln!("skipping: {e}");
                 continue;
+            }
+        };
+        let mut note = |k: usize, e: f64, what: String| {
+            all[k].push(e.abs());
+            if w.listed {
+                abs[k].push(e.abs());
+                if e.abs() > 3.0 && k >= rates.len() {
+                    outside.push(format!("{} {what} {e:+.1} %", w.label));
+                }
             }
         };
         let mut cells = Vec::new();
@@ -78,18 +102,21 @@ fn main() {
             )
             .len();
             let e = pct(n, w.truth);
-            abs[k].push(e.abs());
-            cells.push(format!("{n} ({e:+.1} %)"));
+            cells.push((k, e, format!("{n} ({e:+.1} %)")));
         }
+        for (k, e, _) in &cells {
+            note(*k, *e, "paper".into());
+        }
+        let cells: Vec<String> = cells.into_iter().map(|c| c.2).collect();
         let n = default_steps(&rec.samples, StepParams::default()).len();
         let e = pct(n, w.truth);
-        abs[rates.len()].push(e.abs());
+        note(rates.len(), e, "as recorded".into());
         // The same walk as a slower or faster unit would have recorded it.
         let mut at = Vec::new();
-        for (k, rate) in [25.0, 100.0].iter().enumerate() {
+        for (k, rate) in rates.iter().enumerate() {
             let m = default_steps(&resample(&rec.samples, *rate), StepParams::default()).len();
             let e = pct(m, w.truth);
-            abs[rates.len() + 1 + k].push(e.abs());
+            note(rates.len() + 1 + k, e, format!("at {rate} Hz"));
             at.push(format!("{m} ({e:+.1} %)"));
         }
         println!(
@@ -102,13 +129,28 @@ fn main() {
         );
     }
     let mean = |v: &Vec<f64>| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    for (what, v) in [
+        ("the truth files' walks", &abs),
+        ("every walk, the feet too", &all),
+    ] {
+        println!(
+            "| **mean absolute error, {what}** | | | {:.1} % | {:.1} % | {:.1} % | | {:.2} % | {:.2} % | {:.2} % | {:.2} % |",
+            mean(&v[0]),
+            mean(&v[1]),
+            mean(&v[2]),
+            mean(&v[3]),
+            mean(&v[4]),
+            mean(&v[5]),
+            mean(&v[6])
+        );
+    }
+    println!();
     println!(
-        "| **mean absolute error** | | | {:.1} % | {:.1} % | {:.1} % | | {:.2} % | {:.2} % | {:.2} % |",
-        mean(&abs[0]),
-        mean(&abs[1]),
-        mean(&abs[2]),
-        mean(&abs[3]),
-        mean(&abs[4]),
-        mean(&abs[5])
+        "truth-file walks outside ±3 % with the default method: {}",
+        if outside.is_empty() {
+            "none".to_owned()
+        } else {
+            outside.join("; ")
+        }
     );
 }

@@ -21,7 +21,10 @@
 //!    until their rhythm confirms a walk (strides, i.e. two-step spans so that unequal left and
 //!    right steps still qualify, within 1.5× of each other), then released together; a walk ends
 //!    at a pause longer than 2.5× its own step interval or 2 s. Standing up, gesturing, putting
-//!    the unit down or a bag swinging after the walk does not add steps.
+//!    the unit down or a bag swinging after the walk does not add steps;
+//! 7. within a walk, a gap of twice its step interval (within 15 %) between two steps is a
+//!    step too soft to trigger (a swinging arm's backward swing, the far foot of an ankle
+//!    unit): it is counted where the rhythm puts it, halfway.
 //!
 //! Sensitivity 1–10 (default 5) sets the floor of h: 1 counts only firm steps (0.12 g bounces),
 //! 10 counts very gentle ones (0.02 g). A caregiver raises it for a wearer with a shuffling
@@ -281,7 +284,16 @@ impl StepDetector {
         }
         if self.in_bout {
             if let Some(m) = &mut self.mean_interval_s {
-                *m += 0.2 * (gap - *m);
+                // Two intervals where one was due: a step too soft to trigger (a swinging
+                // arm's backward swing, the far foot of an ankle unit) between two that did.
+                // Walking goes on in its rhythm, so the step is put where the rhythm has it.
+                let missed = (gap / *m).round();
+                if missed == 2.0 && (gap / (2.0 * *m) - 1.0).abs() <= MISSED_SLACK {
+                    self.out.push(t_s - gap / 2.0);
+                    *m += 0.2 * (gap / 2.0 - *m);
+                } else {
+                    *m += 0.2 * (gap - *m);
+                }
             }
             self.out.push(t_s);
             return;
@@ -299,6 +311,10 @@ impl StepDetector {
         }
     }
 }
+
+/// How far from twice the walk's step interval a gap may be to hold one step missed (a
+/// walk's step intervals vary by about a tenth).
+const MISSED_SLACK: f64 = 0.15;
 
 /// How much longer than the walk's mean step interval a gap may be before the walk ends.
 const PAUSE_FACTOR: f64 = 2.5;
@@ -370,4 +386,57 @@ pub fn threshold_range(samples: &[[f64; 3]], window: usize, steps: usize) -> Opt
         }
     }
     best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A walk at 2 steps/s, a 0.3 g bounce of the magnitude a step, but one step in ten
+    /// `soft` g (the backward swing of an arm), sampled at 100 Hz for 60 s.
+    fn limping_walk(soft: f64) -> Vec<Sample> {
+        (0..6000)
+            .map(|i| {
+                let t = f64::from(i) / 100.0;
+                let step = (t * 2.0).floor() as i64;
+                let amp = if step % 10 == 5 { soft } else { 0.3 };
+                let phase = (t * 2.0).fract();
+                Sample {
+                    t_s: t,
+                    a_g: [
+                        0.0,
+                        0.0,
+                        1.0 + amp * (2.0 * std::f64::consts::PI * phase).sin(),
+                    ],
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_step_too_soft_to_trigger_between_two_that_did_is_counted_in_rhythm() {
+        // 120 steps; the soft ones (0.03 g) do not reach the trigger.
+        let n = default_steps(&limping_walk(0.03), StepParams::default()).len();
+        assert!((117..=121).contains(&n), "{n} of 120");
+        // Steps all alike count as they are (nothing is added).
+        let even = default_steps(&limping_walk(0.3), StepParams::default()).len();
+        assert!((117..=121).contains(&even), "{even} of 120");
+    }
+
+    #[test]
+    fn a_pause_of_several_steps_adds_nothing() {
+        // Walk 10 s, stand 3 s, walk 10 s, at 2 steps/s.
+        let walk = limping_walk(0.3);
+        let mut samples: Vec<Sample> = walk[..1000].to_vec();
+        samples.extend((1000..1300).map(|i| Sample {
+            t_s: f64::from(i) / 100.0,
+            a_g: [0.0, 0.0, 1.0],
+        }));
+        samples.extend(walk[..1000].iter().map(|s| Sample {
+            t_s: s.t_s + 13.0,
+            ..*s
+        }));
+        let n = default_steps(&samples, StepParams::default()).len();
+        assert!((37..=41).contains(&n), "{n} of 40");
+    }
 }
