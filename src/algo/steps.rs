@@ -287,8 +287,7 @@ impl StepDetector {
                 // Two intervals where one was due: a step too soft to trigger (a swinging
                 // arm's backward swing, the far foot of an ankle unit) between two that did.
                 // Walking goes on in its rhythm, so the step is put where the rhythm has it.
-                let missed = (gap / *m).round();
-                if missed == 2.0 && (gap / (2.0 * *m) - 1.0).abs() <= MISSED_SLACK {
+                if (gap / (2.0 * *m) - 1.0).abs() <= MISSED_SLACK {
                     self.out.push(t_s - gap / 2.0);
                     *m += 0.2 * (gap / 2.0 - *m);
                 } else {
