@@ -56,6 +56,25 @@ fn walks(data: &Path) -> Vec<Walk> {
     out
 }
 
+/// The paper's method on the walk resampled to each rate.
+fn paper_counts(rec: &pns_station::recording::Recording, rates: &[f64]) -> Vec<usize> {
+    rates
+        .iter()
+        .map(|rate| {
+            let a: Vec<[f64; 3]> = resample(&rec.samples, *rate)
+                .iter()
+                .map(|s| s.a_g)
+                .collect();
+            paper_steps(
+                &a,
+                PaperDetector::DEFAULT_WINDOW,
+                PaperDetector::DEFAULT_THRESHOLD_G2,
+            )
+            .len()
+        })
+        .collect()
+}
+
 fn pct(got: usize, truth: u64) -> f64 {
     100.0 * (got as f64 - truth as f64) / truth as f64
 }
@@ -90,24 +109,11 @@ fn main() {
             }
         };
         let mut cells = Vec::new();
-        for (k, rate) in rates.iter().enumerate() {
-            let a: Vec<[f64; 3]> = resample(&rec.samples, *rate)
-                .iter()
-                .map(|s| s.a_g)
-                .collect();
-            let n = paper_steps(
-                &a,
-                PaperDetector::DEFAULT_WINDOW,
-                PaperDetector::DEFAULT_THRESHOLD_G2,
-            )
-            .len();
+        for (k, n) in paper_counts(&rec, &rates).into_iter().enumerate() {
             let e = pct(n, w.truth);
-            cells.push((k, e, format!("{n} ({e:+.1} %)")));
+            note(k, e, "paper".into());
+            cells.push(format!("{n} ({e:+.1} %)"));
         }
-        for (k, e, _) in &cells {
-            note(*k, *e, "paper".into());
-        }
-        let cells: Vec<String> = cells.into_iter().map(|c| c.2).collect();
         let n = default_steps(&rec.samples, StepParams::default()).len();
         let e = pct(n, w.truth);
         note(rates.len(), e, "as recorded".into());
