@@ -24,7 +24,8 @@
 //!    the unit down or a bag swinging after the walk does not add steps;
 //! 7. within a walk, a gap of twice its step interval (within 15 %) between two steps is a
 //!    step too soft to trigger (a swinging arm's backward swing, the far foot of an ankle
-//!    unit): it is counted where the rhythm puts it, halfway.
+//!    unit): it is counted where the rhythm puts it, halfway (twice in a row is the walk
+//!    slowing down: its rhythm is taken anew, and nothing is added).
 //!
 //! Sensitivity 1–10 (default 5) sets the floor of h: 1 counts only firm steps (0.12 g bounces),
 //! 10 counts very gentle ones (0.02 g). A caregiver raises it for a wearer with a shuffling
@@ -207,6 +208,8 @@ pub struct StepDetector {
     in_bout: bool,
     /// Mean step interval of the walk under way, s.
     mean_interval_s: Option<f64>,
+    /// Gaps in a row taken as a missed step (0 or 1).
+    fills_in_row: u8,
     /// Confirmed steps not yet taken out.
     out: Vec<f64>,
 }
@@ -227,6 +230,7 @@ impl StepDetector {
             pending: Vec::new(),
             in_bout: false,
             mean_interval_s: None,
+            fills_in_row: 0,
             out: Vec::new(),
         }
     }
@@ -287,11 +291,19 @@ impl StepDetector {
                 // Two intervals where one was due: a step too soft to trigger (a swinging
                 // arm's backward swing, the far foot of an ankle unit) between two that did.
                 // Walking goes on in its rhythm, so the step is put where the rhythm has it.
-                if (gap / (2.0 * *m) - 1.0).abs() <= MISSED_SLACK {
+                // Twice in a row is the walk slowing down, not two soft steps: its rhythm is
+                // taken anew from this gap.
+                let double = (gap / (2.0 * *m) - 1.0).abs() <= MISSED_SLACK;
+                if double && self.fills_in_row == 0 {
                     self.out.push(t_s - gap / 2.0);
                     *m += 0.2 * (gap / 2.0 - *m);
+                    self.fills_in_row = 1;
+                } else if double {
+                    *m = gap;
+                    self.fills_in_row = 0;
                 } else {
                     *m += 0.2 * (gap - *m);
+                    self.fills_in_row = 0;
                 }
             }
             self.out.push(t_s);
@@ -420,6 +432,26 @@ mod tests {
         // Steps all alike count as they are (nothing is added).
         let even = default_steps(&limping_walk(0.3), StepParams::default()).len();
         assert!((117..=121).contains(&even), "{even} of 120");
+    }
+
+    #[test]
+    fn a_walk_that_slows_to_half_its_cadence_is_not_counted_double() {
+        // 20 s at 2 steps/s, then 20 s at 1 step/s: 40 + 20 steps.
+        let mut samples: Vec<Sample> = limping_walk(0.3)[..2000].to_vec();
+        samples.extend((0..2000).map(|i| {
+            let t = f64::from(i) / 100.0;
+            let phase = t.fract();
+            Sample {
+                t_s: 20.0 + t,
+                a_g: [
+                    0.0,
+                    0.0,
+                    1.0 + 0.3 * (2.0 * std::f64::consts::PI * phase).sin(),
+                ],
+            }
+        }));
+        let n = default_steps(&samples, StepParams::default()).len();
+        assert!((57..=62).contains(&n), "{n} of 60");
     }
 
     #[test]

@@ -180,12 +180,33 @@ impl Session {
                     })
             })
             .collect();
-        if stays.is_empty() {
-            return Vec::new();
-        }
         let everyone = self.rooms.by_wearer.values().all(ready);
-        let mut out = zones::alerts(&st.rooms, &stays, now_s, st.zone());
+        let mut out = if stays.is_empty() {
+            Vec::new()
+        } else {
+            zones::alerts(&st.rooms, &stays, now_s, st.zone())
+        };
         out.retain(|a| everyone || !matches!(a.subject, Subject::Room(_)));
+        // What is not worked out now (a wearer whose corrected track lags behind the time
+        // shown for a moment) keeps what it was, up to the time shown: no alert comes and
+        // goes while a track catches up.
+        let now_ready = |w: u16| self.rooms.by_wearer.get(&w).is_some_and(ready);
+        let kept = st.alerts.zone_alerts().iter().filter(|a| {
+            let not_now = match a.subject {
+                Subject::InRoom { wearer, .. } => !now_ready(wearer),
+                Subject::Room(_) => !everyone,
+                _ => false,
+            };
+            not_now && a.raised_s <= now_s
+        });
+        for a in kept {
+            let mut a = a.clone();
+            if a.cleared_s.is_some_and(|c| c > now_s) {
+                a.cleared_s = None;
+            }
+            out.push(a);
+        }
+        out.sort_by(|a, b| a.raised_s.total_cmp(&b.raised_s));
         out
     }
 

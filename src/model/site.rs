@@ -49,6 +49,7 @@ pub fn station_for(s: &Scenario) -> Station {
     let (zone, problem) = crate::days::Zone::of_site(s.site.timezone.as_deref());
     station.set_zone(zone);
     station.site_problems.extend(problem);
+    station.site_problems.extend(s.load_notes.iter().cloned());
     station.floor_plan = s.site.floor_plan.as_ref().map(|f| super::FloorPlan {
         image: f.image.clone(),
         m_per_px: f.m_per_px,

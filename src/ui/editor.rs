@@ -99,6 +99,8 @@ pub struct Editor {
     pub(super) texture: Option<(String, Result<egui::TextureHandle, String>)>,
     /// A beacon being dragged, and where to.
     pub(super) dragging: Option<(u16, (f64, f64))>,
+    /// *Close editor* was pressed once with changes not saved.
+    pub closing: bool,
     /// The radio survey being taken.
     pub survey: crate::config::site_doc::survey::Survey,
     /// The survey's unit (a wearer's node id), and a point clicked for it, not yet started.
@@ -200,12 +202,16 @@ impl Editor {
             texture: None,
             dragging: None,
             walls_texture: None,
+            closing: false,
             survey: crate::config::site_doc::survey::Survey::default(),
             survey_unit: None,
             survey_click: None,
             survey_fit: None,
         };
         e.refill();
+        if !e.doc.site().load_notes.is_empty() {
+            e.message = (e.doc.site().load_notes.join("; "), true);
+        }
         e
     }
 
@@ -265,6 +271,7 @@ impl Editor {
 
     /// Says how an action went: a refusal in red, else what was done.
     pub fn said(&mut self, r: Result<String, String>) {
+        self.closing = false;
         self.message = match r {
             Ok(m) => (m, false),
             Err(m) => (m, true),
@@ -289,7 +296,8 @@ impl Editor {
                 if let Some(id) = self.beacon_near(p, 1.0) {
                     self.selected = Some(id);
                     Ok(format!("Beacon {id} selected: click where it goes."))
-                } else if let Some(id) = self.selected {
+                } else if let Some(id) = self.selected.take() {
+                    // Moved once: a later click on the map selects again first.
                     self.doc
                         .move_beacon(id, p)
                         .map(|()| format!("Beacon {id} moved to {:.2}, {:.2}.", p.0, p.1))
@@ -321,10 +329,10 @@ impl Editor {
                     "Now click the second point.".into()
                 })
             }
-            Tool::Origin => self
-                .doc
-                .set_origin_at(p)
-                .map(|()| "That point is now (0, 0).".to_owned()),
+            Tool::Origin => self.doc.set_origin_at(p).map(|()| {
+                self.survey_moved();
+                "That point is now (0, 0).".to_owned()
+            }),
             Tool::Survey => {
                 self.survey_click = Some(p);
                 return;
@@ -386,8 +394,15 @@ impl Editor {
         if r.is_ok() {
             self.drawing.clear();
             self.fit = true;
+            self.survey_moved();
         }
         self.said(r);
+    }
+
+    /// The map moved under the survey: its points are no longer where they were taken.
+    pub(super) fn survey_moved(&mut self) {
+        self.survey = crate::config::site_doc::survey::Survey::default();
+        self.survey_fit = None;
     }
 
     /// Undoes the last change.
@@ -449,22 +464,29 @@ pub fn tools_ui(ui: &mut egui::Ui, e: &mut Editor) -> bool {
             }
         }
         ui.separator();
+        // Ctrl+Shift+Z first (a Ctrl+Z check would take it too); a field being typed in keeps
+        // its own undo.
+        let typing = ui.ctx().egui_wants_keyboard_input();
+        let redo_key = !typing
+            && ui.input_mut(|i| {
+                i.consume_key(
+                    egui::Modifiers::COMMAND | egui::Modifiers::SHIFT,
+                    egui::Key::Z,
+                )
+            });
+        let undo_key =
+            !typing && ui.input_mut(|i| i.consume_key(egui::Modifiers::COMMAND, egui::Key::Z));
         if ui
             .add_enabled(e.doc.can_undo(), egui::Button::new("Undo"))
             .clicked()
-            || ui.input_mut(|i| i.consume_key(egui::Modifiers::COMMAND, egui::Key::Z))
+            || undo_key
         {
             e.undo();
         }
         if ui
             .add_enabled(e.doc.can_redo(), egui::Button::new("Redo"))
             .clicked()
-            || ui.input_mut(|i| {
-                i.consume_key(
-                    egui::Modifiers::COMMAND | egui::Modifiers::SHIFT,
-                    egui::Key::Z,
-                )
-            })
+            || redo_key
         {
             e.redo();
         }
@@ -479,7 +501,17 @@ pub fn tools_ui(ui: &mut egui::Ui, e: &mut Editor) -> bool {
             ui.label(RichText::new("changes not saved").italics());
         }
         if ui.button("Close editor").clicked() {
-            close = true;
+            // Unsaved changes are not dropped on one click: the first says so.
+            if e.doc.dirty() && !e.closing {
+                e.closing = true;
+                e.message = (
+                    "The site has changes not saved: Save site, or Close editor again to drop them."
+                        .into(),
+                    true,
+                );
+            } else {
+                close = true;
+            }
         }
     });
     ui.horizontal_wrapped(|ui| drawing_ui(ui, e));

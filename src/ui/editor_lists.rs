@@ -47,6 +47,8 @@ pub fn plan_ui(ui: &mut egui::Ui, e: &mut Editor) {
                 )
                 .labelled_by(l.id);
                 if ui.button("Load plan").clicked() {
+                    // Read anew (the file may have been replaced under the same name).
+                    e.texture = None;
                     let image = e.fields.plan.clone();
                     let found = crate::model::site::find_asset(image.trim())
                         .ok_or_else(|| format!("floor plan {:?} not found", image.trim()))
@@ -71,6 +73,9 @@ pub fn plan_ui(ui: &mut egui::Ui, e: &mut Editor) {
                                 .set_m_per_px(m)
                                 .map(|()| format!("Scale: {m} m a pixel."))
                         });
+                        if r.is_ok() {
+                            e.survey_moved();
+                        }
                         e.said(r);
                     }
                 });

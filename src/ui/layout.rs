@@ -79,6 +79,9 @@ impl App {
     /// Opens the site editor on the serial station's site file (a file that cannot be read
     /// is named and left as it is).
     pub(super) fn open_editor(&mut self) {
+        if self.editor.is_some() {
+            return;
+        }
         match crate::config::site_doc::SiteDoc::open(&self.session.site_path) {
             Ok(doc) => self.editor = Some(super::editor::Editor::new(doc)),
             Err(e) => self.session.source_message = format!("The site cannot be edited: {e}"),
@@ -92,6 +95,21 @@ impl App {
         };
         let size = ui.ctx().content_rect().size();
         let mut close = false;
+        // The station goes on watching: its source bar, status and alerts stay in sight.
+        egui::Panel::top("source").show(ui, |ui| {
+            source::source_ui(ui, &self.session, &mut self.view, &mut self.commands);
+        });
+        if self.view.show_alerts {
+            egui::Panel::right("editor alerts")
+                .resizable(true)
+                .default_size(300.0_f32.min(size.x * 0.25))
+                .max_size(size.x * 0.3)
+                .show(ui, |ui| {
+                    egui::ScrollArea::vertical().show(ui, |ui| {
+                        panels::alerts_ui(ui, &self.session, &mut self.commands);
+                    });
+                });
+        }
         egui::Panel::top("editor tools").show(ui, |ui| {
             close = super::editor::tools_ui(ui, e);
         });

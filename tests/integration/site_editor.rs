@@ -168,6 +168,19 @@ fn a_site_is_built_from_nothing_saved_and_opened_again_the_same() {
     assert!(site(&h).site.wall_lines.is_empty());
     press(&mut h, "Redo");
     assert_eq!(site(&h).site.wall_lines.len(), 1);
+    // The keys: Ctrl+Z undoes, Ctrl+Shift+Z makes it again.
+    h.hover_at(egui::pos2(5.0, 5.0));
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run_steps(2);
+    assert!(site(&h).site.wall_lines.is_empty(), "{:?}", said(&h));
+    h.key_press_modifiers(egui::Modifiers::COMMAND | egui::Modifiers::SHIFT, egui::Key::Z);
+    h.run_steps(2);
+    assert_eq!(site(&h).site.wall_lines.len(), 1, "{:?}", said(&h));
+    // Closing with changes not saved asks first.
+    press(&mut h, "Close editor");
+    assert!(h.state().editor.is_some());
+    let (m, refused) = said(&h);
+    assert!(refused && m.contains("not saved"), "{m}");
 
     // A wearer.
     type_into(&mut h, "New wearer", "Mrs Kim");

@@ -214,13 +214,19 @@ fn a_csv_survey_is_fitted_and_a_site_that_names_it_uses_it() {
     .expect("site");
     let loaded = pns_station::sim::scenario::Scenario::load(&named).expect("loads");
     assert_eq!(loaded.site.survey.as_ref(), Some(&fitted));
-    // A survey file that is not there is named.
+    // A survey file that is not there is named, and the rest of the site is used.
     std::fs::remove_file(&out).expect("rm");
-    let err = pns_station::sim::scenario::Scenario::load(&named)
-        .expect_err("refused")
-        .to_string();
+    let without = pns_station::sim::scenario::Scenario::load(&named).expect("still a site");
+    assert_eq!(without.site.beacons.len(), 8);
+    let said = without.load_notes.join("; ");
     assert!(
-        err.contains("survey_file") && err.contains("fit.ron"),
-        "{err}"
+        said.contains("survey_file") && said.contains("fit.ron"),
+        "{said}"
+    );
+    let st = pns_station::model::site::station_for(&without);
+    assert!(
+        st.site_problems.iter().any(|p| p.contains("fit.ron")),
+        "{:?}",
+        st.site_problems
     );
 }

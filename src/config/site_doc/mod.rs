@@ -58,6 +58,7 @@ pub fn empty_site(name: &str) -> Scenario {
         },
         radio: crate::sim::scenario::Radio::default(),
         wearers: Vec::new(),
+        load_notes: Vec::new(),
     }
 }
 
@@ -277,11 +278,25 @@ impl SiteDoc {
         self.rescale(m_per_px / now)
     }
 
+    /// Why the map may not move under what is on it now, if it may not: an occupancy grid
+    /// keeps coordinates of its own.
+    fn fixed_by_grid(&self) -> Result<(), String> {
+        match &self.site.site.walls {
+            Some(w) => Err(format!(
+                "the walls from {} have coordinates of their own: set the scale and origin \
+                 before taking walls from a grid",
+                w.file
+            )),
+            None => Ok(()),
+        }
+    }
+
     /// Scales the plan by `k` about its lower-left corner, with what is on it.
     fn rescale(&mut self, k: f64) -> Result<(), String> {
         if !(k.is_finite() && k > 0.0) {
             return Err("that scale is not a number".into());
         }
+        self.fixed_by_grid()?;
         self.edit(|s| {
             let f = s
                 .site
@@ -300,6 +315,7 @@ impl SiteDoc {
         if !(p.0.is_finite() && p.1.is_finite()) {
             return Err("that point is not a number".into());
         }
+        self.fixed_by_grid()?;
         self.edit(|s| {
             if let Some(f) = s.site.floor_plan.as_mut() {
                 f.origin = (f.origin.0 - p.0, f.origin.1 - p.1);

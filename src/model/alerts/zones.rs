@@ -60,6 +60,10 @@ pub fn alerts(rooms: &[Room], stays: &[InZone<'_>], now_s: f64, zone: &Zone) -> 
         }
     }
     out.sort_by(|a, b| a.raised_s.total_cmp(&b.raised_s));
+    // Two rules of one zone that both see a condition (one for a wearer at night, one for
+    // everyone) raise one alert.
+    let mut seen = std::collections::BTreeSet::new();
+    out.retain(|a| seen.insert(a.key()));
     out
 }
 
@@ -141,17 +145,26 @@ fn wearer_alerts(
         // When the stay ended: the next one's start (`None`: it goes on).
         let end = visits.get(i + 1).map(|n| n.from_s);
         let inside = v.room.is_some();
+        // Entered or left within the hours, or before them and still so when they begin
+        // (into the garden at 21:59 is still out there at 22:00).
+        let within = || rule.hours.due(v.from_s, 0.0, end.unwrap_or(now_s), zone);
         let (kind, raised, detail) = match rule.when {
-            ZoneWhen::Entered if inside && i > 0 && rule.hours.contains(v.from_s, zone) => (
-                AlertKind::Entered,
-                v.from_s,
-                format!("went into {} at {}", room.name, zone.hm(v.from_s)),
-            ),
-            ZoneWhen::Left if !inside && i > 0 && rule.hours.contains(v.from_s, zone) => (
-                AlertKind::Left,
-                v.from_s,
-                format!("went out of {} at {}", room.name, zone.hm(v.from_s)),
-            ),
+            ZoneWhen::Entered if inside && i > 0 => {
+                let Some(at) = within() else { continue };
+                (
+                    AlertKind::Entered,
+                    at,
+                    format!("went into {} at {}", room.name, zone.hm(v.from_s)),
+                )
+            }
+            ZoneWhen::Left if !inside && i > 0 => {
+                let Some(at) = within() else { continue };
+                (
+                    AlertKind::Left,
+                    at,
+                    format!("went out of {} at {}", room.name, zone.hm(v.from_s)),
+                )
+            }
             ZoneWhen::StayedOver { min } if inside => {
                 let until = end.unwrap_or(now_s);
                 let Some(due) = rule.hours.due(v.from_s, f64::from(min) * 60.0, until, zone) else {
@@ -322,6 +335,19 @@ mod tests {
         // The same an hour later: outside the hours.
         let late: Vec<_> = t.iter().map(|&(s, e, n)| (s + 3600.0, e, n)).collect();
         assert!(alerts_of_tracks(&rooms, [(1, late.as_slice())], 4800.0, &utc()).is_empty());
+        // In at 23:50 and still in at 00:05: raised when the hours begin.
+        let before: Vec<_> = track(600.0, 2000.0, 2200.0)
+            .into_iter()
+            .map(|(s, e, n)| (s + 86_400.0 - 1200.0, e, n))
+            .collect();
+        let a = alerts_of_tracks(&rooms, [(1, before.as_slice())], 87_400.0, &utc());
+        assert_eq!(a.len(), 1, "{a:?}");
+        assert!((a[0].raised_s - 86_400.0).abs() < 1e-6, "{a:?}");
+        // Two rules seeing the same entry raise one alert.
+        let mut twice = rooms[0].clone();
+        twice.rules.push(twice.rules[0].clone());
+        let a = alerts_of_tracks(&[twice], [(1, t.as_slice())], 1200.0, &utc());
+        assert_eq!(a.len(), 1, "{a:?}");
         // Heard first inside: not an entry.
         let inside = track(0.0, 900.0, 1200.0);
         assert!(alerts_of_tracks(&rooms, [(1, inside.as_slice())], 1200.0, &utc()).is_empty());

@@ -513,5 +513,6 @@ fn site_scenario(
             alerts: crate::model::alerts::AlertRules::default(),
             schedule: Vec::new(),
         }],
+        load_notes: Vec::new(),
     }
 }

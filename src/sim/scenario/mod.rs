@@ -57,6 +57,10 @@ pub struct Scenario {
     pub radio: Radio,
     /// The wearers.
     pub wearers: Vec<Wearer>,
+    /// What could not be used when the file was read, each in words (a survey file that
+    /// is not there): the rest of the site is.
+    #[serde(skip)]
+    pub load_notes: Vec<String>,
 }
 
 /// The version of the scenario and site file format this program writes and reads.
@@ -448,13 +452,14 @@ impl Scenario {
                 .parent()
                 .unwrap_or(std::path::Path::new("."))
                 .join(file);
-            let survey = crate::model::survey::RadioSurvey::load(&at).map_err(|message| {
-                ScenarioError::Invalid {
-                    path: path.display().to_string(),
-                    message: format!("survey_file: {message}"),
-                }
-            })?;
-            s.site.survey = Some(survey);
+            // A survey that cannot be read leaves the site usable, without it.
+            match crate::model::survey::RadioSurvey::load(&at) {
+                Ok(survey) => s.site.survey = Some(survey),
+                Err(message) => s.load_notes.push(format!(
+                    "{}: survey_file: {message} (the site is used without its survey)",
+                    path.display()
+                )),
+            }
         }
         Ok(s)
     }
