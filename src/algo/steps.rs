@@ -24,8 +24,8 @@
 //!    the unit down or a bag swinging after the walk does not add steps;
 //! 7. within a walk, a gap of twice its step interval (within 15 %) between two steps is a
 //!    step too soft to trigger (a swinging arm's backward swing, the far foot of an ankle
-//!    unit): it is counted where the rhythm puts it, halfway (twice in a row is the walk
-//!    slowing down: its rhythm is taken anew, and nothing is added).
+//!    unit): it is counted where the rhythm puts it, halfway (a third such gap in a row is
+//!    the walk slowing down to half its cadence: nothing is added, and the rhythm follows).
 //!
 //! Sensitivity 1–10 (default 5) sets the floor of h: 1 counts only firm steps (0.12 g bounces),
 //! 10 counts very gentle ones (0.02 g). A caregiver raises it for a wearer with a shuffling
@@ -208,7 +208,7 @@ pub struct StepDetector {
     in_bout: bool,
     /// Mean step interval of the walk under way, s.
     mean_interval_s: Option<f64>,
-    /// Gaps in a row taken as a missed step (0 or 1).
+    /// Gaps in a row taken as a missed step (at most [`MAX_FILLS_IN_ROW`]).
     fills_in_row: u8,
     /// Confirmed steps not yet taken out.
     out: Vec<f64>,
@@ -291,15 +291,17 @@ impl StepDetector {
                 // Two intervals where one was due: a step too soft to trigger (a swinging
                 // arm's backward swing, the far foot of an ankle unit) between two that did.
                 // Walking goes on in its rhythm, so the step is put where the rhythm has it.
-                // Twice in a row is the walk slowing down, not two soft steps: its rhythm is
-                // taken anew from this gap.
+                // More than twice in a row is the walk slowing down, not soft steps: then
+                // nothing is added.
                 let double = (gap / (2.0 * *m) - 1.0).abs() <= MISSED_SLACK;
-                if double && self.fills_in_row == 0 {
+                if double && self.fills_in_row < MAX_FILLS_IN_ROW {
                     self.out.push(t_s - gap / 2.0);
                     *m += 0.2 * (gap / 2.0 - *m);
-                    self.fills_in_row = 1;
+                    self.fills_in_row += 1;
                 } else if double {
-                    *m = gap;
+                    // The rhythm follows the slower one as at any other step (a fifth of
+                    // the way): past 15 % it is no longer twice the interval.
+                    *m += 0.2 * (gap - *m);
                     self.fills_in_row = 0;
                 } else {
                     *m += 0.2 * (gap - *m);
@@ -326,6 +328,11 @@ impl StepDetector {
 /// How far from twice the walk's step interval a gap may be to hold one step missed (a
 /// walk's step intervals vary by about a tenth).
 const MISSED_SLACK: f64 = 0.15;
+
+/// Missed steps taken in a row at most: more is the walk slowing down (to half its cadence),
+/// not soft steps (a soft backward swing may miss twice running, a slowed walk does not stop
+/// being slow).
+const MAX_FILLS_IN_ROW: u8 = 2;
 
 /// How much longer than the walk's mean step interval a gap may be before the walk ends.
 const PAUSE_FACTOR: f64 = 2.5;
