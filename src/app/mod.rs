@@ -469,8 +469,11 @@ impl Session {
                 // The corrected track where it reaches the day's end, else dead reckoning.
                 let zone_alerts = crate::model::alerts::zones::alerts_of_tracks(
                     &st.rooms,
+                    // As live: a wearer's zone alerts from the corrected track only (dead
+                    // reckoning drifts into zones nobody entered).
                     st.wearers
                         .keys()
+                        .filter(|&&id| !st.fusion_on() || tracks.complete_until(id, end - 2.0))
                         .filter_map(|&id| Some((id, tracks.day_track(&st, end, id)?))),
                     end,
                     st.zone(),
