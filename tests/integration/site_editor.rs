@@ -173,7 +173,10 @@ fn a_site_is_built_from_nothing_saved_and_opened_again_the_same() {
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
     h.run_steps(2);
     assert!(site(&h).site.wall_lines.is_empty(), "{:?}", said(&h));
-    h.key_press_modifiers(egui::Modifiers::COMMAND | egui::Modifiers::SHIFT, egui::Key::Z);
+    h.key_press_modifiers(
+        egui::Modifiers::COMMAND | egui::Modifiers::SHIFT,
+        egui::Key::Z,
+    );
     h.run_steps(2);
     assert_eq!(site(&h).site.wall_lines.len(), 1, "{:?}", said(&h));
     // Closing with changes not saved asks first.
