@@ -111,7 +111,7 @@ impl App {
                 });
         }
         egui::Panel::top("editor tools").show(ui, |ui| {
-            close = super::editor::tools_ui(ui, e);
+            close = super::editor_bar::tools_ui(ui, e);
         });
         egui::Panel::left("editor lists")
             .resizable(true)

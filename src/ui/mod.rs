@@ -5,6 +5,7 @@
 mod bar;
 mod commands;
 pub mod editor;
+mod editor_bar;
 mod editor_lists;
 mod editor_map;
 mod editor_survey;
