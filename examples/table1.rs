@@ -55,6 +55,50 @@ fn main() {
     }
     println!();
     ranges();
+    println!();
+    slow_gaits();
+}
+
+/// The slow and shuffling gaits: six 100-step walks per placement and gait, at 25, 50 and
+/// 100 Hz, counted by the paper's method and the default detector (mean error).
+fn slow_gaits() {
+    use pns_station::sim::body::{Gait, counted_walk_with};
+    println!(
+        "| gait | speed | placement | rate | paper (mean of 6) | default (mean of 6) | default, worst walk |"
+    );
+    println!("|---|---|---|---|---|---|---|");
+    for gait in [Gait::Normal, Gait::Slow, Gait::Shuffle] {
+        for placement in [Placement::Chest, Placement::Waist, Placement::Ankle] {
+            for rate in [25.0, 50.0, 100.0] {
+                let (mut paper, mut ours, mut worst, mut keen) = (0.0, 0.0, 0.0f64, 0.0);
+                let sensitive = StepParams {
+                    sensitivity: 10,
+                    ..StepParams::default()
+                };
+                for seed in 0..6 {
+                    let s = counted_walk_with(placement, 2000 + seed, 100, rate, gait);
+                    let a: Vec<[f64; 3]> = s.iter().map(|x| x.a_g).collect();
+                    let window =
+                        (PaperDetector::DEFAULT_WINDOW as f64 * rate / RATE_HZ).round() as usize;
+                    let p = paper_steps(&a, window, PaperDetector::DEFAULT_THRESHOLD_G2).len();
+                    let d = default_steps(&s, StepParams::default()).len();
+                    keen += default_steps(&s, sensitive).len() as f64 - 100.0;
+                    paper += p as f64 - 100.0;
+                    ours += d as f64 - 100.0;
+                    if (d as f64 - 100.0).abs() > worst.abs() {
+                        worst = d as f64 - 100.0;
+                    }
+                }
+                println!(
+                    "| {gait:?} | {:.2} m/s | {placement:?} | {rate} Hz | {:+.1} % | {:+.1} % | {worst:+.0} % | {:+.1} % |",
+                    gait.cadence_hz() * gait.step_m(),
+                    paper / 6.0,
+                    ours / 6.0,
+                    keen / 6.0
+                );
+            }
+        }
+    }
 }
 
 /// Each walk's calibration range: the thresholds at which the paper's method counts it exactly.

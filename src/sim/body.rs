@@ -14,7 +14,9 @@
 //! * **ankle**: a sharp impact of up to 2 g when its own foot lands, the forefoot's slap
 //!   0.24 s later, a weaker impact when the other foot lands, and the swing of its own leg in
 //!   between;
-//! * **running**: faster (2.7 steps/s) and about three times stronger, clipped at ±2 g.
+//! * **running**: faster (2.7 steps/s) and about three times stronger, clipped at ±2 g;
+//! * **slow** and **shuffling** walks ([`Gait`]): an elderly resident's 0.5 m/s and a
+//!   shuffle's 0.45 m/s, slower and much softer (a third and a sixth of the bounce).
 //!
 //! Sitting adds breathing, small fidgets and sensor noise; lying turns gravity onto x; a unit
 //! taken off lies still on a table.
@@ -64,6 +66,56 @@ impl Motion {
     #[must_use]
     pub fn is_stepping(self) -> bool {
         matches!(self, Self::Walking | Self::Running)
+    }
+}
+
+/// How a walker walks: the walking motion's pace and strength.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum Gait {
+    /// An adult's ordinary walk: 1.8 steps/s of about 0.65 m (1.2 m/s).
+    #[default]
+    Normal,
+    /// An elderly resident's slow walk, about 0.5 m/s: 1.3 steps/s of about 0.4 m. The trunk's
+    /// vertical acceleration falls steeply with speed (about with its square at these speeds),
+    /// so the bounce is a third of the ordinary walk's (±0.15 g at the chest).
+    Slow,
+    /// A shuffle, feet barely lifted: 1.5 steps/s of about 0.3 m (0.45 m/s), a bounce a sixth
+    /// of the ordinary (±0.08 g at the chest) and heel strikes as soft.
+    Shuffle,
+}
+
+impl Gait {
+    /// Steps per second.
+    #[must_use]
+    pub fn cadence_hz(self) -> f64 {
+        match self {
+            Self::Normal => Motion::Walking.cadence_hz(),
+            Self::Slow => 1.3,
+            Self::Shuffle => 1.5,
+        }
+    }
+
+    /// A step's length, m.
+    #[must_use]
+    pub fn step_m(self) -> f64 {
+        match self {
+            Self::Normal => 0.65,
+            Self::Slow => 0.4,
+            Self::Shuffle => 0.3,
+        }
+    }
+
+    /// The vertical bounce against the ordinary walk's.
+    #[must_use]
+    pub fn bounce(self) -> f64 {
+        match self {
+            Self::Normal => 1.0,
+            Self::Slow => 0.35,
+            Self::Shuffle => 0.18,
+        }
     }
 }
 
@@ -160,6 +212,8 @@ pub struct Body {
     /// The length of the steps begun from now on, s, when a recorded walk sets the pace
     /// (else the motion's cadence with a few per cent of jitter).
     pace: Option<Pace>,
+    /// How the walking motion walks.
+    gait: Gait,
 }
 
 /// Waist running: weight of the second harmonic, 0..1.
@@ -199,7 +253,13 @@ impl Body {
             fidget: [0.0; 3],
             fidget_until_s: 0.0,
             pace: None,
+            gait: Gait::Normal,
         }
+    }
+
+    /// Sets how the walking motion walks from the next step on.
+    pub fn set_gait(&mut self, gait: Gait) {
+        self.gait = gait;
     }
 
     /// Steps begun so far (ground truth).
@@ -260,8 +320,13 @@ impl Body {
             return false;
         }
         let start = self.step.map_or(t_s, |s| s.start_s + s.duration_s);
-        let period = 1.0 / self.motion.cadence_hz();
         let running = self.motion == Motion::Running;
+        let (cadence, bounce) = if running {
+            (self.motion.cadence_hz(), RUN_BOUNCE_G)
+        } else {
+            (self.gait.cadence_hz(), WALK_BOUNCE_G * self.gait.bounce())
+        };
+        let period = 1.0 / cadence;
         let right = self.right_next;
         let hump = match (self.motion, self.placement) {
             (Motion::Walking, Placement::Ankle) => {
@@ -284,8 +349,7 @@ impl Body {
                 || period * (1.0 + 0.03 * self.rng.normal()).clamp(0.85, 1.15),
                 |p| p.step_s,
             ),
-            strength: if running { RUN_BOUNCE_G } else { WALK_BOUNCE_G }
-                * (1.0 + 0.08 * self.rng.normal()).clamp(0.7, 1.3),
+            strength: bounce * (1.0 + 0.08 * self.rng.normal()).clamp(0.7, 1.3),
             hump,
             right,
             offset: waist_mean(hump),
@@ -413,7 +477,20 @@ pub fn counted_walk(
     steps: u64,
     rate_hz: f64,
 ) -> Vec<crate::algo::Sample> {
+    counted_walk_with(placement, seed, steps, rate_hz, Gait::Normal)
+}
+
+/// [`counted_walk`] in a gait.
+#[must_use]
+pub fn counted_walk_with(
+    placement: Placement,
+    seed: u64,
+    steps: u64,
+    rate_hz: f64,
+    gait: Gait,
+) -> Vec<crate::algo::Sample> {
     let mut body = Body::new(placement, seed);
+    body.set_gait(gait);
     let mut s = Vec::new();
     let mut t = body.record(0.0, 3.0, rate_hz, &mut s);
     body.set_motion(Motion::Walking);

@@ -94,3 +94,40 @@ fn the_papers_method_counts_simulated_walks_in_the_pattern_of_table_1() {
     );
     assert!((103.0..=110.0).contains(&waist), "waist {waist}");
 }
+
+/// An elderly resident's slow walk (0.5 m/s, a third of the bounce) is counted within ±5 % by
+/// the default method at every placement and at 25, 50 and 100 Hz, on every one of six
+/// 100-step walks; at 50 Hz the paper's fixed threshold loses most of them at the chest and
+/// waist.
+#[test]
+fn the_default_method_counts_a_slow_walk_within_5_percent() {
+    use pns_station::algo::steps::{PaperDetector, StepParams, default_steps, paper_steps};
+    use pns_station::sim::body::{Gait, Placement, counted_walk_with};
+    for placement in [Placement::Chest, Placement::Waist, Placement::Ankle] {
+        for rate in [25.0, 50.0, 100.0] {
+            let mut paper = 0;
+            for seed in 0..6 {
+                let s = counted_walk_with(placement, 2000 + seed, 100, rate, Gait::Slow);
+                let n = default_steps(&s, StepParams::default()).len();
+                assert!(
+                    (95..=105).contains(&n),
+                    "{placement:?} at {rate} Hz, seed {seed}: {n} of 100"
+                );
+                let a: Vec<[f64; 3]> = s.iter().map(|x| x.a_g).collect();
+                paper += paper_steps(
+                    &a,
+                    PaperDetector::DEFAULT_WINDOW,
+                    PaperDetector::DEFAULT_THRESHOLD_G2,
+                )
+                .len();
+            }
+            // At the paper's own rate (its window is 10 samples, 0.2 s at 50 Hz).
+            if placement != Placement::Ankle && (rate - 50.0_f64).abs() < 1e-9 {
+                assert!(
+                    paper < 300,
+                    "{placement:?} at {rate} Hz: the paper counted {paper} of 600"
+                );
+            }
+        }
+    }
+}
