@@ -51,12 +51,15 @@ pub fn survey_ui(ui: &mut egui::Ui, e: &mut Editor, heard: Option<&Station>) {
                     }
                 }
                 if let Some(s) = e.survey_fit.clone()
-                    && ui.button("Save survey").clicked()
+                    && ui
+                        .button("Use survey fit")
+                        .on_hover_text("The site's radio from now on: Save site writes it, as survey.ron beside the site")
+                        .clicked()
                 {
-                    let r = e
-                        .doc
-                        .save_survey(&s)
-                        .map(|()| "Survey saved beside the site, and the site names it.".to_owned());
+                    let r = e.doc.use_survey(&s).map(|()| {
+                        "The site's radio is this survey: Save site writes it (survey.ron beside the site)."
+                            .to_owned()
+                    });
                     e.said(r);
                 }
             });

@@ -413,13 +413,21 @@ fn a_survey_taken_in_the_editor_is_fitted_saved_and_named_by_the_site() {
     assert!((0.8..=2.6).contains(&fit.exponent), "{fit:?}");
     assert!((3.0..=8.0).contains(&fit.sigma_db), "{fit:?}");
     assert_eq!(fit.beacons.len(), 5, "{fit:?}");
-    press(&mut h, "Save survey");
+    press(&mut h, "Use survey fit");
     assert!(!said(&h).1, "{:?}", said(&h));
+    // Nothing is written before the site is saved, and an undo takes it back.
+    assert!(!dir.join("survey.ron").exists());
+    press(&mut h, "Undo");
+    assert_eq!(site(&h).site.survey_file, None);
+    press(&mut h, "Redo");
     press(&mut h, "Save site");
     assert!(!said(&h).1, "{:?}", said(&h));
     let saved = pns_station::sim::scenario::Scenario::load(&dir.join("site.ron")).expect("site");
     assert_eq!(saved.site.survey_file.as_deref(), Some("survey.ron"));
     assert_eq!(saved.site.survey.as_ref(), Some(&fit));
+    let written =
+        pns_station::model::survey::RadioSurvey::load(&dir.join("survey.ron")).expect("written");
+    assert_eq!(written, fit);
 }
 
 /// A beacon the station hears that the site lacks is listed with its address and RSSI, and

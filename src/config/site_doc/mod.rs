@@ -14,6 +14,9 @@ use crate::sim::scenario::{Beacon, FloorPlan, Scenario, Site, VERSION};
 /// Changes kept for undo.
 const UNDO_DEPTH: usize = 200;
 
+/// The file a survey taken in the editor is saved in, beside the site file.
+pub const SURVEY_FILE: &str = "survey.ron";
+
 /// The first node id given to a beacon placed in the editor (wearers count from 1).
 pub const FIRST_BEACON_ID: u16 = 101;
 
@@ -178,6 +181,7 @@ impl SiteDoc {
             return Err(format!("not saved: {p}"));
         }
         self.site.version = VERSION;
+        self.write_survey()?;
         // A survey of its own file is named, not copied in.
         let mut written = self.site.clone();
         if written.site.survey_file.is_some() {
@@ -218,6 +222,24 @@ impl SiteDoc {
             s.site.timezone = (!zone.is_empty()).then(|| zone.to_owned());
             Ok(())
         })
+    }
+
+    /// Writes the site's survey to the file it names, when that file does not hold it
+    /// already (a survey taken in the editor; a shipped one is left as it is).
+    fn write_survey(&self) -> Result<(), String> {
+        let (Some(file), Some(survey)) = (&self.site.site.survey_file, &self.site.site.survey)
+        else {
+            return Ok(());
+        };
+        let dir = self.path.parent().unwrap_or(Path::new("."));
+        let at = dir.join(file);
+        if crate::model::survey::RadioSurvey::load(&at).ok().as_ref() == Some(survey) {
+            return Ok(());
+        }
+        std::fs::create_dir_all(dir)
+            .map_err(|e| format!("not saved: cannot make {}: {e}", dir.display()))?;
+        crate::record::write_atomically(&at, survey.to_ron().as_bytes())
+            .map_err(|e| format!("not saved: cannot write {}: {e}", at.display()))
     }
 
     // ---- the floor plan
@@ -349,18 +371,15 @@ impl SiteDoc {
         })
     }
 
-    /// Writes a fitted survey beside the site file (`survey.ron`, atomically) and has the
-    /// site name it.
-    pub fn save_survey(
-        &mut self,
-        survey: &crate::model::survey::RadioSurvey,
-    ) -> Result<(), String> {
-        let dir = self.path.parent().unwrap_or(Path::new("."));
-        std::fs::create_dir_all(dir).map_err(|e| format!("cannot make {}: {e}", dir.display()))?;
-        let at = dir.join("survey.ron");
-        crate::record::write_atomically(&at, survey.to_ron().as_bytes())
-            .map_err(|e| format!("cannot write {}: {e}", at.display()))?;
-        self.set_survey_file("survey.ron")
+    /// Takes a fitted survey as the site's, named `survey.ron` beside the site file: written
+    /// there when the site is saved (so an undo takes it back like any other change).
+    pub fn use_survey(&mut self, survey: &crate::model::survey::RadioSurvey) -> Result<(), String> {
+        survey.check()?;
+        self.edit(|s| {
+            s.site.survey = Some(survey.clone());
+            s.site.survey_file = Some(SURVEY_FILE.to_owned());
+            Ok(())
+        })
     }
 
     /// Sets a beacon's mounting height above the floor, m (`None`: not known).
