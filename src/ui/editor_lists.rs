@@ -23,7 +23,7 @@ pub fn plan_ui(ui: &mut egui::Ui, e: &mut Editor) {
     egui::CollapsingHeader::new("Floor plan")
         .default_open(true)
         .show(ui, |ui| {
-            ui.horizontal(|ui| {
+            ui.horizontal_wrapped(|ui| {
                 if field(ui, "Site name", &mut e.fields.name, 120.0) {
                     let n = e.fields.name.clone();
                     let r = e
@@ -38,7 +38,7 @@ pub fn plan_ui(ui: &mut egui::Ui, e: &mut Editor) {
                     e.said(r);
                 }
             });
-            ui.horizontal(|ui| {
+            ui.horizontal_wrapped(|ui| {
                 let l = ui.label("Floor plan image");
                 ui.add(
                     egui::TextEdit::singleline(&mut e.fields.plan)
@@ -66,7 +66,7 @@ pub fn plan_ui(ui: &mut egui::Ui, e: &mut Editor) {
                 }
             });
             if e.doc.site().site.floor_plan.is_some() {
-                ui.horizontal(|ui| {
+                ui.horizontal_wrapped(|ui| {
                     if field(ui, "Metres per pixel", &mut e.fields.m_per_px, 80.0) {
                         let r = parse_number(&e.fields.m_per_px).and_then(|m| {
                             e.doc
@@ -80,7 +80,7 @@ pub fn plan_ui(ui: &mut egui::Ui, e: &mut Editor) {
                     }
                 });
             }
-            ui.horizontal(|ui| {
+            ui.horizontal_wrapped(|ui| {
                 if field(ui, "Rotation to north (°)", &mut e.fields.rotation, 60.0) {
                     let r = parse_number(&e.fields.rotation)
                         .and_then(|d| e.doc.set_rotation(d).map(|()| format!("Rotation {d}°.")));
@@ -93,7 +93,7 @@ pub fn plan_ui(ui: &mut egui::Ui, e: &mut Editor) {
 
 /// The walls from an occupancy grid, and the radio survey's file.
 fn grid_survey_ui(ui: &mut egui::Ui, e: &mut Editor) {
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         let l = ui.label("Walls from grid");
         ui.add(
             egui::TextEdit::singleline(&mut e.fields.grid)
@@ -117,7 +117,7 @@ fn grid_survey_ui(ui: &mut egui::Ui, e: &mut Editor) {
             e.said(r);
         }
     });
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         let l = ui.label("Radio survey file");
         ui.add(
             egui::TextEdit::singleline(&mut e.fields.survey)
@@ -151,7 +151,7 @@ pub fn beacons_ui(ui: &mut egui::Ui, e: &mut Editor, heard: Option<&Station>) {
         .default_open(true)
         .show(ui, |ui| {
             for (id, _, east, north) in &placed {
-                ui.horizontal(|ui| {
+                ui.horizontal_wrapped(|ui| {
                     let selected = e.selected == Some(*id);
                     if ui.selectable_label(selected, format!("{id}")).clicked() {
                         e.selected = Some(*id);
@@ -205,7 +205,7 @@ pub fn beacons_ui(ui: &mut egui::Ui, e: &mut Editor, heard: Option<&Station>) {
         .default_open(true)
         .show(ui, |ui| {
             for (id, address, rssi) in unplaced {
-                ui.horizontal(|ui| {
+                ui.horizontal_wrapped(|ui| {
                     let a =
                         address.map_or_else(|| "address not known".into(), |a| format!("{a:016X}"));
                     let r = rssi.map_or_else(String::new, |r| format!(", {r} dBm"));
@@ -277,7 +277,7 @@ pub fn walls_rooms_ui(ui: &mut egui::Ui, e: &mut Editor) {
         .default_open(true)
         .show(ui, |ui| {
             for (i, kind, rules) in rooms {
-                ui.horizontal(|ui| {
+                ui.horizontal_wrapped(|ui| {
                     let name = e.fields.room_names.entry(i).or_default();
                     if field(ui, "Room", name, 110.0) {
                         let n = name.clone();
@@ -326,7 +326,7 @@ fn rules_ui(ui: &mut egui::Ui, e: &mut Editor, room: usize) {
         .id_salt(("rules", room))
         .show(ui, |ui| {
             for (k, words) in rules.iter().enumerate() {
-                ui.horizontal(|ui| {
+                ui.horizontal_wrapped(|ui| {
                     ui.label(words);
                     if ui
                         .button(format!("Delete rule {} of {name}", k + 1))
@@ -449,7 +449,7 @@ pub fn wearers_ui(ui: &mut egui::Ui, e: &mut Editor) {
         .default_open(true)
         .show(ui, |ui| {
             for (id, address) in wearers {
-                ui.horizontal(|ui| {
+                ui.horizontal_wrapped(|ui| {
                     ui.label(format!("{id}"));
                     let name = e.fields.wearer_names.entry(id).or_default();
                     if field(ui, "Wearer", name, 100.0) {
@@ -479,7 +479,7 @@ pub fn wearers_ui(ui: &mut egui::Ui, e: &mut Editor) {
                     }
                 });
             }
-            ui.horizontal(|ui| {
+            ui.horizontal_wrapped(|ui| {
                 field(ui, "New wearer", &mut e.fields.wearer_name, 100.0);
                 field(ui, "Unit address", &mut e.fields.wearer_address, 130.0);
                 if ui.button("Add wearer").clicked() {

@@ -34,7 +34,7 @@ pub fn survey_ui(ui: &mut egui::Ui, e: &mut Editor, heard: Option<&Station>) {
         .show(ui, |ui| {
             taking_ui(ui, e, heard);
             import_ui(ui, e);
-            ui.horizontal(|ui| {
+            ui.horizontal_wrapped(|ui| {
                 if ui.button("Fit survey").clicked() {
                     match e.survey.fit(e.doc.site(), 1.0) {
                         Ok(s) => {
@@ -107,7 +107,7 @@ fn taking_ui(ui: &mut egui::Ui, e: &mut Editor, heard: Option<&Station>) {
 
 /// Readings imported from a CSV file.
 fn import_ui(ui: &mut egui::Ui, e: &mut Editor) {
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         let l = ui.label("Survey CSV");
         ui.add(
             egui::TextEdit::singleline(&mut e.fields.survey_csv)
