@@ -303,40 +303,30 @@ pub fn radio_fit(tracks: &[std::path::PathBuf], devices: &Path, out: &Path) -> a
 /// `radio-fit --survey-csv CSV --site SITE --out FILE`: the site's radio fitted to readings
 /// taken at known points.
 pub fn survey_fit(csv: &Path, site: &Path, unit_height_m: f64, out: &Path) -> anyhow::Result<()> {
-    use crate::model::survey::{SurveyBeacon, fit, readings_of_csv};
+    use crate::config::site_doc::survey::{Survey, survey_beacons};
     if !(0.0..=5.0).contains(&unit_height_m) {
         bail!("--unit-height {unit_height_m} m: a unit is carried 0 to 5 m above the floor");
     }
     let sc = Scenario::load(site)?;
-    let beacons: Vec<SurveyBeacon> = sc
-        .site
-        .beacons
-        .iter()
-        .map(|b| SurveyBeacon {
-            id: b.id,
-            address: b.address,
-            pos: [b.east_m, b.north_m, b.height_m.unwrap_or(unit_height_m)],
-        })
-        .collect();
     let text =
         std::fs::read_to_string(csv).with_context(|| format!("cannot read {}", csv.display()))?;
     let name = csv.display().to_string();
-    let (readings, notes) =
-        readings_of_csv(&text, &name, &beacons, unit_height_m).map_err(anyhow::Error::msg)?;
+    // The editor's survey, its readings typed in: one fit for both.
+    let mut taken = Survey::default();
+    let notes = taken
+        .import_csv(&text, &name, &sc)
+        .map_err(anyhow::Error::msg)?;
     for n in &notes {
         eprintln!("pns-station: {n}");
     }
+    let mut survey = taken
+        .fit(&sc, unit_height_m)
+        .map_err(|m| anyhow::anyhow!("{name}: {m}"))?;
+    let beacons = survey_beacons(&sc, unit_height_m);
     let names: Vec<String> = beacons
         .iter()
         .map(|b| crate::sim::recorded::mac_of_address(b.address))
         .collect();
-    let Some(mut survey) = fit(&readings, &names) else {
-        bail!(
-            "{name}: {} readings are too few to fit (at least 50, from three beacons, at \
-             distances that differ)",
-            readings.len()
-        );
-    };
     survey.sources = vec![
         csv.file_name()
             .map_or_else(String::new, |n| n.to_string_lossy().into_owned()),

@@ -90,9 +90,7 @@ fn drawing_ui(ui: &mut egui::Ui, e: &mut Editor) {
         Tool::Wall | Tool::Room => {
             ui.label(format!("{} corner(s)", e.drawing.len()));
             if e.tool == Tool::Room {
-                let l = ui.label("Room name");
-                ui.add(egui::TextEdit::singleline(&mut e.fields.room_name).desired_width(140.0))
-                    .labelled_by(l.id);
+                super::editor_lists::labelled(ui, "Room name", &mut e.fields.room_name, "", 140.0);
                 egui::ComboBox::from_label("Kind")
                     .selected_text(e.fields.room_kind.label())
                     .show_ui(ui, |ui| {
@@ -117,9 +115,7 @@ fn drawing_ui(ui: &mut egui::Ui, e: &mut Editor) {
             }
         }
         Tool::Scale => {
-            let l = ui.label("Distance (m)");
-            ui.add(egui::TextEdit::singleline(&mut e.fields.distance).desired_width(60.0))
-                .labelled_by(l.id);
+            super::editor_lists::labelled(ui, "Distance (m)", &mut e.fields.distance, "", 60.0);
             if ui.button("Set scale").clicked() {
                 e.set_scale();
             }
@@ -127,14 +123,8 @@ fn drawing_ui(ui: &mut egui::Ui, e: &mut Editor) {
         _ => {}
     }
     if e.tool != Tool::Move {
-        let l = ui.label("At (east, north)");
-        ui.add(
-            egui::TextEdit::singleline(&mut e.fields.at)
-                .hint_text("3.5, 7")
-                .desired_width(90.0),
-        )
-        .labelled_by(l.id)
-        .on_hover_text("A point typed in metres, for a measured position");
+        super::editor_lists::labelled(ui, "At (east, north)", &mut e.fields.at, "3.5, 7", 90.0)
+            .on_hover_text("A point typed in metres, for a measured position");
         if ui.button("Click there").clicked() {
             match parse_point(&e.fields.at) {
                 Ok(p) => e.click(p),

@@ -11,11 +11,25 @@ use crate::model::Station;
 
 /// A field that commits when left (or on Enter): true then.
 fn field(ui: &mut egui::Ui, label: &str, text: &mut String, width: f32) -> bool {
+    labelled(ui, label, text, "", width).lost_focus()
+}
+
+/// A text field after its label (which names it to assistive tools and tests), with a hint
+/// shown while it is empty.
+pub(super) fn labelled(
+    ui: &mut egui::Ui,
+    label: &str,
+    text: &mut String,
+    hint: &str,
+    width: f32,
+) -> egui::Response {
     let l = ui.label(label);
-    let r = ui
-        .add(egui::TextEdit::singleline(text).desired_width(width))
-        .labelled_by(l.id);
-    r.lost_focus()
+    ui.add(
+        egui::TextEdit::singleline(text)
+            .hint_text(hint)
+            .desired_width(width),
+    )
+    .labelled_by(l.id)
 }
 
 /// The floor plan: its image, scale and rotation; walls from an occupancy grid.
@@ -39,13 +53,13 @@ pub fn plan_ui(ui: &mut egui::Ui, e: &mut Editor) {
                 }
             });
             ui.horizontal_wrapped(|ui| {
-                let l = ui.label("Floor plan image");
-                ui.add(
-                    egui::TextEdit::singleline(&mut e.fields.plan)
-                        .hint_text("PNG or JPEG")
-                        .desired_width(170.0),
-                )
-                .labelled_by(l.id);
+                labelled(
+                    ui,
+                    "Floor plan image",
+                    &mut e.fields.plan,
+                    "PNG or JPEG",
+                    170.0,
+                );
                 if ui.button("Load plan").clicked() {
                     // Read anew (the file may have been replaced under the same name).
                     e.texture = None;
@@ -94,13 +108,13 @@ pub fn plan_ui(ui: &mut egui::Ui, e: &mut Editor) {
 /// The walls from an occupancy grid, and the radio survey's file.
 fn grid_survey_ui(ui: &mut egui::Ui, e: &mut Editor) {
     ui.horizontal_wrapped(|ui| {
-        let l = ui.label("Walls from grid");
-        ui.add(
-            egui::TextEdit::singleline(&mut e.fields.grid)
-                .hint_text(".occ or .occ.gz")
-                .desired_width(140.0),
-        )
-        .labelled_by(l.id);
+        labelled(
+            ui,
+            "Walls from grid",
+            &mut e.fields.grid,
+            ".occ or .occ.gz",
+            140.0,
+        );
         egui::ComboBox::from_label("Grid's floor cells")
             .selected_text(format!("floor = {}", e.fields.grid_walkable))
             .show_ui(ui, |ui| {
@@ -118,13 +132,13 @@ fn grid_survey_ui(ui: &mut egui::Ui, e: &mut Editor) {
         }
     });
     ui.horizontal_wrapped(|ui| {
-        let l = ui.label("Radio survey file");
-        ui.add(
-            egui::TextEdit::singleline(&mut e.fields.survey)
-                .hint_text("survey.ron, beside the site")
-                .desired_width(140.0),
-        )
-        .labelled_by(l.id);
+        labelled(
+            ui,
+            "Radio survey file",
+            &mut e.fields.survey,
+            "survey.ron, beside the site",
+            140.0,
+        );
         if ui.button("Use survey").clicked() {
             let file = e.fields.survey.clone();
             let r = e

@@ -108,13 +108,13 @@ fn taking_ui(ui: &mut egui::Ui, e: &mut Editor, heard: Option<&Station>) {
 /// Readings imported from a CSV file.
 fn import_ui(ui: &mut egui::Ui, e: &mut Editor) {
     ui.horizontal_wrapped(|ui| {
-        let l = ui.label("Survey CSV");
-        ui.add(
-            egui::TextEdit::singleline(&mut e.fields.survey_csv)
-                .hint_text("east_m,north_m,beacon,rssi_dbm")
-                .desired_width(160.0),
-        )
-        .labelled_by(l.id);
+        super::editor_lists::labelled(
+            ui,
+            "Survey CSV",
+            &mut e.fields.survey_csv,
+            "east_m,north_m,beacon,rssi_dbm",
+            160.0,
+        );
         if ui.button("Import readings").clicked() {
             let path = e.fields.survey_csv.trim().to_owned();
             let r = std::fs::read_to_string(&path)
