@@ -13,6 +13,7 @@ pub mod files;
 pub mod fonts;
 pub mod link;
 pub mod model;
+pub mod mqtt;
 pub mod protocol;
 pub mod record;
 pub mod recording;

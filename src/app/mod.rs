@@ -94,6 +94,9 @@ pub struct Session {
     /// Every port connected is tried for ever, even one that has not opened yet (a station
     /// PC started with `--port`, before its adapter is found).
     pub keep_trying: bool,
+    /// The bytes the feed delivered, with their time, for a broker's `raw` topic
+    /// ([`Self::take_raw`]; `None` until first taken).
+    raw_tap: Option<Vec<(f64, Vec<u8>)>>,
 }
 
 /// A source waiting for the user's yes before it replaces a live one.
@@ -172,6 +175,7 @@ impl Session {
             source_message: String::new(),
             keep_trying: false,
             rooms: presence::Rooms::default(),
+            raw_tap: None,
         };
         s.check_site();
         if let Feed::Log(l) = &mut s.feed {
@@ -222,8 +226,16 @@ impl Session {
             Feed::Log(_) | Feed::None(_) => return,
         };
         for a in history.take_new() {
+            if let (Some(tap), feed::Arrival::Bytes(t, b)) = (&mut self.raw_tap, &a) {
+                tap.push((*t, b.clone()));
+            }
             self.tracks.arrival(a);
         }
+    }
+
+    /// The bytes delivered since the last call (from the first call on), Unix s.
+    pub fn take_raw(&mut self) -> Vec<(f64, Vec<u8>)> {
+        std::mem::take(self.raw_tap.get_or_insert_with(Vec::new))
     }
 
     /// Whether `wearer`'s corrected track reaches the time shown (else the map shows plain

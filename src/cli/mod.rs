@@ -143,6 +143,32 @@ pub enum Command {
         /// Wait for a port that is not there yet (else: exit 2)
         #[arg(long)]
         wait: bool,
+        /// Publish to this MQTT broker as well: mqtt://[user[:password]@]host[:port], or
+        /// mqtts://…[?ca=FILE] for TLS (docs/mqtt.md); the password may come from
+        /// PNS_MQTT_PASSWORD instead
+        #[arg(long)]
+        mqtt: Option<String>,
+        /// With --mqtt: publish the serial bytes too (pns/<site>/raw)
+        #[arg(long, requires = "mqtt")]
+        mqtt_raw: bool,
+        /// With --mqtt: the site file (default: site.ron in the config folder)
+        #[arg(long, requires = "mqtt")]
+        site: Option<PathBuf>,
+    },
+    /// Watch every station under an MQTT broker: the GUI's broker view, or with --summary
+    /// the retained state as JSON
+    Watch {
+        /// The broker: mqtt://[user[:password]@]host[:port], or mqtts://…[?ca=FILE]
+        url: String,
+        /// Print the state of every site (or of --site) as JSON and exit
+        #[arg(long)]
+        summary: bool,
+        /// With --summary: only this site (its topic name, as in pns/<site>/…)
+        #[arg(long, requires = "summary")]
+        site: Option<String>,
+        /// With --summary: how long to collect, s
+        #[arg(long, default_value_t = 3.0, requires = "summary")]
+        seconds: f64,
     },
     /// Fit a site's radio (P0, exponent, spread, each beacon's offset) from recorded walks
     /// with truth, or from a survey's readings (CSV), for the drift correction
@@ -377,6 +403,51 @@ pub fn main() -> i32 {
 }
 
 /// Runs one command.
+/// `record` (publishing to a broker with `--mqtt`) and `watch`.
+fn broker_command(c: Command) -> anyhow::Result<()> {
+    match c {
+        Command::Record {
+            port,
+            baud,
+            api_mode,
+            out,
+            seconds,
+            wait,
+            mqtt,
+            mqtt_raw,
+            site,
+        } => match mqtt {
+            Some(url) => record::run_publishing(
+                &record::Recording {
+                    port,
+                    baud,
+                    api_mode,
+                    out,
+                    seconds,
+                    wait,
+                },
+                &url,
+                mqtt_raw,
+                site,
+            ),
+            None => record::run(&port, baud, api_mode, &out, seconds, wait),
+        },
+        Command::Watch {
+            url,
+            summary,
+            site,
+            seconds,
+        } => {
+            if summary {
+                record::watch_summary(&url, site.as_deref(), seconds)
+            } else {
+                Err(anyhow::anyhow!("watch needs --summary"))
+            }
+        }
+        _ => Ok(()),
+    }
+}
+
 /// `radio-fit`: to recorded walks, or to a survey's readings.
 fn radio_fit_command(c: Command) -> anyhow::Result<()> {
     let Command::RadioFit {
@@ -421,14 +492,7 @@ fn run(command: Command) -> anyhow::Result<()> {
             measure::CountsMethod::Unit => measure::counts(&file, rate_hz, units),
         },
         Command::CompassFit { file } => measure::compass_fit(&file),
-        Command::Record {
-            port,
-            baud,
-            api_mode,
-            out,
-            seconds,
-            wait,
-        } => record::run(&port, baud, api_mode, &out, seconds, wait),
+        c @ (Command::Record { .. } | Command::Watch { .. }) => broker_command(c),
         Command::Replay { log, summary, site } => {
             if summary {
                 replay::summary(&log, site.as_deref())

@@ -126,3 +126,113 @@ fn check_port(port: &str, baud: u32, wait: bool) -> anyhow::Result<()> {
         Err(e) => anyhow::bail!("{port}: cannot be opened as a serial device ({e})"),
     }
 }
+
+/// What `record` records.
+pub struct Recording {
+    /// The port.
+    pub port: String,
+    /// Its baud.
+    pub baud: u32,
+    /// The node's API mode.
+    pub api_mode: u8,
+    /// The logs' folder.
+    pub out: std::path::PathBuf,
+    /// Stop after this long.
+    pub seconds: Option<f64>,
+    /// Wait for a port not there yet.
+    pub wait: bool,
+}
+
+/// `record --mqtt`: records as [`run`] does, and also builds the station's picture, as the
+/// GUI does (site, alerts journaled in the logs' folder, corrected tracks), and publishes it
+/// to the broker (`crate::mqtt::publish`). The broker being away changes nothing of the
+/// recording: events wait in the logs' folder (`mqtt-outbox.jsonl`) until it is back.
+pub fn run_publishing(
+    r: &Recording,
+    url: &str,
+    raw: bool,
+    site: Option<std::path::PathBuf>,
+) -> anyhow::Result<()> {
+    use crate::app::{Feed, Session};
+    use crate::mqtt::publish::{Options, Publisher};
+    let url = crate::mqtt::BrokerUrl::parse(url).map_err(anyhow::Error::msg)?;
+    let mode =
+        ApiMode::from_ap(r.api_mode).ok_or_else(|| anyhow::anyhow!("API mode must be 1 or 2"))?;
+    check_folder(&r.out)?;
+    check_port(&r.port, r.baud, r.wait)?;
+    let dir = crate::config::config_dir();
+    let mut session = Session::new(Feed::None("starting".into()), dir.join("wearers.ron"));
+    if let Some(site) = site {
+        if !site.exists() {
+            anyhow::bail!("{}: no such site file", site.display());
+        }
+        session.site_path = site;
+    }
+    session.logs_dir.clone_from(&r.out);
+    session.keep_trying = true;
+    if let Some(note) = session.connect_serial(&r.port, r.baud, mode, || {}) {
+        anyhow::bail!("{note}");
+    }
+    let outbox = r.out.join(crate::mqtt::outbox::FILE_NAME);
+    let mut publisher = Publisher::start(
+        Options {
+            url,
+            raw,
+            outbox: Some(outbox),
+        },
+        &session,
+    )
+    .map_err(anyhow::Error::msg)?;
+    for n in &publisher.notes {
+        eprintln!("pns-station: {n}");
+    }
+    let started = Instant::now();
+    let mut last = Instant::now();
+    let (mut said_link, mut said_broker) = (String::new(), String::new());
+    while r
+        .seconds
+        .is_none_or(|s| started.elapsed().as_secs_f64() < s)
+    {
+        std::thread::sleep(Duration::from_millis(50));
+        let dt = last.elapsed().as_secs_f64();
+        last = Instant::now();
+        session.tick(dt);
+        session.watch_alerts();
+        publisher.tick(&mut session, dt);
+        if let Feed::Serial(s) = &session.feed
+            && s.status != said_link
+        {
+            said_link.clone_from(&s.status);
+            eprintln!("pns-station: {said_link}");
+            if s.status.starts_with("stopped") {
+                anyhow::bail!("{}", s.status);
+            }
+        }
+        let b = publisher.status();
+        if b != said_broker {
+            eprintln!("pns-station: {b}");
+            said_broker = b;
+        }
+    }
+    // What is still waiting stays in the outbox for the next run.
+    Ok(())
+}
+
+/// `watch URL --summary`: connects, collects the retained state for `seconds`, prints it.
+pub fn watch_summary(url: &str, site: Option<&str>, seconds: f64) -> anyhow::Result<()> {
+    let url = crate::mqtt::BrokerUrl::parse(url).map_err(anyhow::Error::msg)?;
+    let mut w = crate::mqtt::watch::Watcher::start(&url, None).map_err(anyhow::Error::msg)?;
+    let started = Instant::now();
+    let mut was_connected = false;
+    while started.elapsed().as_secs_f64() < seconds.max(0.1) {
+        std::thread::sleep(Duration::from_millis(50));
+        w.poll();
+        was_connected |= w.connected();
+    }
+    if !was_connected {
+        anyhow::bail!("{}", w.status());
+    }
+    let out = w.summary(site, crate::mqtt::now_unix_s());
+    println!("{}", serde_json::to_string_pretty(&out)?);
+    Ok(())
+}

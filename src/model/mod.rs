@@ -140,6 +140,8 @@ pub struct Station {
     pub site_problems: Vec<String>,
     /// The site's rooms (those that can be used).
     pub rooms: std::sync::Arc<Vec<crate::algo::rooms::Room>>,
+    /// The site's name (empty without a site file).
+    pub site_name: String,
 }
 
 impl Station {

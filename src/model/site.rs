@@ -46,6 +46,7 @@ pub fn station_for(s: &Scenario) -> Station {
         .collect();
     let mut station = Station::new(beacons, wearers, s.site.rotation_deg);
     station.require_encrypted = s.site.require_encrypted;
+    station.site_name.clone_from(&s.name);
     let (zone, problem) = crate::days::Zone::of_site(s.site.timezone.as_deref());
     station.set_zone(zone);
     station.site_problems.extend(problem);

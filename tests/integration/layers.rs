@@ -51,7 +51,7 @@ fn offenders(dirs: &[&str], words: &[&str]) -> Vec<String> {
 fn the_core_uses_no_gui() {
     let found = offenders(
         &[
-            "app", "config", "model", "algo", "protocol", "replay", "record", "link", "sim",
+            "app", "config", "model", "algo", "protocol", "replay", "record", "link", "sim", "mqtt",
         ],
         &["egui", "eframe", "crate::ui"],
     );
@@ -66,7 +66,7 @@ fn the_core_uses_no_gui() {
 fn only_main_and_the_command_line_use_the_command_line() {
     let dirs = [
         "app", "config", "model", "algo", "protocol", "replay", "record", "link", "sim", "ui",
-        "report",
+        "report", "mqtt",
     ];
     let found = offenders(&dirs, &["crate::cli"]);
     assert!(found.is_empty(), "reaches into cli:\n{}", found.join("\n"));

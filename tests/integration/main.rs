@@ -13,6 +13,7 @@ mod hostile;
 mod json_lines;
 mod layers;
 mod link;
+mod mqtt;
 mod presence;
 mod protocol;
 mod recorded;

@@ -1,0 +1,197 @@
+//! The payloads a station publishes, as JSON (`docs/mqtt.md`). Each carries `"v"`
+//! ([`super::VERSION`]) and its site. A wearer's state has the fields of `replay --summary`'s
+//! wearers, and what a caregiver looks at: room, activity level, open alerts.
+
+use serde_json::{Value, json};
+
+use crate::app::Session;
+use crate::model::Station;
+use crate::model::alerts::{Alert, Subject};
+use crate::model::{BeaconState, ConfigSync, WearerState};
+use crate::record::journal::JournalEvent;
+
+fn round2(v: f64) -> f64 {
+    (v * 100.0).round() / 100.0
+}
+
+/// An alert: its key (what an acknowledgement names), kind, subject, times and words.
+#[must_use]
+pub fn alert(st: &Station, a: &Alert) -> Value {
+    let (wearer, beacon, room) = match a.subject {
+        Subject::Wearer(id) => (Some(id), None, None),
+        Subject::Beacon(id) => (None, Some(id), None),
+        Subject::Site => (None, None, None),
+        Subject::InRoom { wearer, room } => (Some(wearer), None, Some(room)),
+        Subject::Room(r) => (None, None, Some(r)),
+    };
+    json!({
+        "key": a.key(),
+        "kind": a.kind,
+        "urgent": a.kind.urgent(),
+        "wearer": wearer,
+        "beacon": beacon,
+        "room": room.and_then(|r| st.rooms.get(usize::from(r))).map(|r| &r.name),
+        "text": crate::app::alert_text(st, a),
+        "raised_unix_s": round2(a.raised_s),
+        "cleared_unix_s": a.cleared_s.map(round2),
+        "acknowledged_unix_s": a.acked_s.map(round2),
+    })
+}
+
+/// Alerts still open (ongoing, or not yet acknowledged) about what `pick` selects.
+fn open_alerts(st: &Station, pick: impl Fn(Subject) -> bool) -> Vec<Value> {
+    st.alerts
+        .all()
+        .filter(|a| (a.active() || a.needs_attention()) && pick(a.subject))
+        .map(|a| alert(st, a))
+        .collect()
+}
+
+/// A wearer's retained state.
+#[must_use]
+pub fn wearer(session: &Session, st: &Station, site: &str, w: &WearerState) -> Value {
+    let id = w.config.id;
+    let now = st.now_s;
+    let corrected = session
+        .tracks
+        .get(id)
+        .filter(|_| session.corrected_ready(id))
+        .map(|c| c.position_at(now));
+    let p = corrected.unwrap_or_else(|| w.position());
+    let levels = w.minutes_per_level(f64::NEG_INFINITY, f64::INFINITY);
+    let minute = (now / 60.0).floor() as i64;
+    let latest = w.minutes.range(minute - 3..=minute).next_back();
+    let room = session.presence(id).and_then(|p| p.current()).map(|v| {
+        json!({
+            "name": v.room.and_then(|r| st.rooms.get(r)).map(|r| &r.name),
+            "since_unix_s": round2(v.from_s),
+        })
+    });
+    json!({
+        "v": super::VERSION,
+        "site": site,
+        "id": id,
+        "name": w.config.name,
+        "room": room,
+        "east_m": round2(p.east_m),
+        "north_m": round2(p.north_m),
+        "position": if corrected.is_some() { "corrected" } else { "dead_reckoning" },
+        "level": latest.map(|(_, m)| w.config.cut_points.level(m.counts)),
+        "counts_per_min": latest.map(|(_, m)| m.counts),
+        "steps": w.total_steps(),
+        "distance_m": round2(w.distance_between_m(f64::NEG_INFINITY, f64::INFINITY)),
+        "minutes": {"sitting": levels[0], "walking": levels[1], "running": levels[2]},
+        "battery_mv": w.battery_mv,
+        "last_seen_unix_s": w.last_seen_s.map(round2),
+        "loss_pct": round2(w.loss_pct()),
+        "config": sync_word(w.sync),
+        "alerts": open_alerts(st, |s| s.wearer() == Some(id)),
+    })
+}
+
+/// A beacon's retained state.
+#[must_use]
+pub fn beacon(st: &Station, site: &str, id: u16, b: &BeaconState) -> Value {
+    let c = b.config.as_ref();
+    json!({
+        "v": super::VERSION,
+        "site": site,
+        "id": id,
+        "name": c.map_or_else(|| format!("Beacon {id}"), |c| c.name.clone()),
+        "east_m": c.map(|c| round2(c.east_m)),
+        "north_m": c.map(|c| round2(c.north_m)),
+        "relayed": b.relayed,
+        "battery_mv": b.battery_mv,
+        "mains": b.mains,
+        "last_heard_unix_s": b.last_heard_s.map(round2),
+        "alerts": open_alerts(st, |s| s == Subject::Beacon(id)),
+    })
+}
+
+/// The station's retained status (its last will says `"online": false`).
+#[must_use]
+pub fn status(session: &Session, st: &Station, site: &str, name: &str) -> Value {
+    json!({
+        "v": super::VERSION,
+        "site": site,
+        "name": name,
+        "online": true,
+        "source": session.feed.describe(),
+        "timezone": st.zone().name(),
+        "wearers": st.wearers.len(),
+        "beacons": st.beacons.len(),
+        "problems": session.problems(),
+        "alerts": open_alerts(st, |s| matches!(s, Subject::Site | Subject::Room(_))),
+    })
+}
+
+/// The station's last will: published by the broker when the station is gone.
+#[must_use]
+pub fn offline(site: &str) -> Value {
+    json!({"v": super::VERSION, "site": site, "online": false})
+}
+
+/// The config state in a word.
+fn sync_word(s: ConfigSync) -> &'static str {
+    match s {
+        ConfigSync::Unknown => "unit's own",
+        ConfigSync::Pending { .. } => "sent",
+        ConfigSync::InSync => "applied",
+        ConfigSync::Rejected => "rejected",
+        ConfigSync::Undelivered(_) => "undelivered",
+    }
+}
+
+/// An alert's event: its id (the same whenever and however often it is made) and JSON.
+#[must_use]
+pub fn alert_event(st: &Station, site: &str, a: &Alert, event: JournalEvent) -> (String, Value) {
+    let word = match event {
+        JournalEvent::Raised => "raised",
+        JournalEvent::Cleared => "cleared",
+        JournalEvent::Acknowledged => "acknowledged",
+    };
+    let t = match event {
+        JournalEvent::Raised => Some(a.raised_s),
+        JournalEvent::Cleared => a.cleared_s,
+        JournalEvent::Acknowledged => a.acked_s,
+    };
+    let key = serde_json::to_string(&a.key()).unwrap_or_default();
+    let id = format!("{site}/{word}/{key}");
+    let v = json!({
+        "v": super::VERSION,
+        "site": site,
+        "id": id,
+        "event": word,
+        "t_unix_s": t.map(round2),
+        "alert": alert(st, a),
+    });
+    (id, v)
+}
+
+/// A configuration event: sent, applied, rejected or undelivered, for a wearer, at `t`.
+#[must_use]
+pub fn config_event(site: &str, w: &WearerState, t_unix_s: f64) -> Option<(String, Value)> {
+    let word = match w.sync {
+        ConfigSync::Unknown => return None,
+        ConfigSync::Pending { .. } => "config_sent",
+        ConfigSync::InSync => "config_applied",
+        ConfigSync::Rejected => "config_rejected",
+        ConfigSync::Undelivered(_) => "config_undelivered",
+    };
+    let id = format!(
+        "{site}/{word}/{}/{}",
+        w.config.id,
+        (t_unix_s * 1000.0).round() as i64
+    );
+    let v = json!({
+        "v": super::VERSION,
+        "site": site,
+        "id": id,
+        "event": word,
+        "t_unix_s": round2(t_unix_s),
+        "wearer": w.config.id,
+        "name": w.config.name,
+        "stride_m": w.config.stride_m,
+    });
+    Some((id, v))
+}

@@ -1,0 +1,332 @@
+//! A station publishing to a broker, beside its live [`Session`]: retained state of the
+//! station, each wearer and each beacon at connect and within a second of a change; the
+//! alerts' and configurations' events through the on-disk [`Outbox`]; and the
+//! acknowledgements viewers send, applied to the session (which journals them) and published
+//! back as events. Optionally the serial bytes as they arrived (`raw`).
+
+use std::collections::{BTreeMap, HashMap, HashSet};
+use std::path::PathBuf;
+use std::time::Instant;
+
+use rumqttc::{LastWill, QoS};
+
+use super::net::{Link, LinkSpec, Net};
+use super::outbox::Outbox;
+use super::{BrokerUrl, payload, topic, topic_safe};
+use crate::app::Session;
+use crate::model::ConfigSync;
+use crate::model::alerts::AlertKey;
+use crate::record::journal::JournalEvent;
+
+/// How often the retained state is looked at for changes, s.
+pub const STATE_EVERY_S: f64 = 0.5;
+/// How often the station's status is published even without a change, s (a viewer calls a
+/// site stale when it hears nothing for three of these).
+pub const HEARTBEAT_S: f64 = 10.0;
+/// An event not confirmed this long after it was sent is sent again, s.
+pub const RESEND_AFTER_S: f64 = 5.0;
+/// Events sent and not yet confirmed, at most.
+pub const MAX_UNCONFIRMED: usize = 32;
+
+/// What to publish, and where.
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// The broker.
+    pub url: BrokerUrl,
+    /// Publish the serial bytes too (`pns/<site>/raw`).
+    pub raw: bool,
+    /// The outbox file (`None`: in memory only).
+    pub outbox: Option<PathBuf>,
+}
+
+/// A station's publisher.
+pub struct Publisher {
+    options: Options,
+    link: Link,
+    /// The site's topic name.
+    pub site: String,
+    outbox: Outbox,
+    /// What each retained topic holds as last published in this connection.
+    retained: HashMap<String, Vec<u8>>,
+    /// Events already put in the outbox, by id.
+    emitted: HashSet<String>,
+    /// Each wearer's configuration state as last seen.
+    syncs: BTreeMap<u16, ConfigSync>,
+    since_state_s: f64,
+    since_heartbeat_s: f64,
+    /// Who acknowledged which alert, from viewers' messages.
+    by: HashMap<AlertKey, String>,
+    /// What the outbox file said when it was opened (lines left out).
+    pub notes: Vec<String>,
+    /// Events the broker confirmed.
+    pub delivered: u64,
+    /// Acknowledgements from viewers applied.
+    pub acknowledgements: u64,
+}
+
+impl Publisher {
+    /// Starts publishing `session`'s site to `options.url` (connecting in the background).
+    pub fn start(options: Options, session: &Session) -> Result<Self, String> {
+        let site = site_of(session);
+        let (outbox, notes) = match &options.outbox {
+            Some(p) => Outbox::open(p, super::outbox::CAP),
+            None => (Outbox::in_memory(super::outbox::CAP), Vec::new()),
+        };
+        let link = connect(&options.url, &site)?;
+        Ok(Self {
+            options,
+            link,
+            site,
+            outbox,
+            retained: HashMap::new(),
+            emitted: HashSet::new(),
+            syncs: BTreeMap::new(),
+            since_state_s: STATE_EVERY_S,
+            since_heartbeat_s: 0.0,
+            by: HashMap::new(),
+            notes,
+            delivered: 0,
+            acknowledgements: 0,
+        })
+    }
+
+    /// Connected to the broker now.
+    #[must_use]
+    pub fn connected(&self) -> bool {
+        self.link.connected
+    }
+
+    /// Events waiting for the broker.
+    #[must_use]
+    pub fn waiting(&self) -> usize {
+        self.outbox.len()
+    }
+
+    /// The publisher in one line: "Broker: connected to `mqtt://h:1883` (as pns/care-home);
+    /// 3 events waiting".
+    #[must_use]
+    pub fn status(&self) -> String {
+        use std::fmt::Write as _;
+        let mut s = format!(
+            "Broker: {} (as {}/{})",
+            self.link.status,
+            super::ROOT,
+            self.site
+        );
+        if !self.outbox.is_empty() {
+            let _ = write!(s, "; {} events waiting", self.outbox.len());
+        }
+        if self.outbox.dropped > 0 {
+            let _ = write!(s, "; {} events dropped (outbox full)", self.outbox.dropped);
+        }
+        if let Some(p) = &self.outbox.problem {
+            let _ = write!(s, "; {p}");
+        }
+        s
+    }
+
+    /// Does what is due: takes the broker's news, puts new events in the outbox, sends what
+    /// is due, and the retained state that changed. `dt_s`: real seconds since the last call.
+    pub fn tick(&mut self, session: &mut Session, dt_s: f64) {
+        let site = site_of(session);
+        if site != self.site {
+            // A new site file: its own topics (and its own last will).
+            if let Ok(link) = connect(&self.options.url, &site) {
+                self.link = link;
+                self.site = site;
+                self.retained.clear();
+                self.outbox.connection_lost();
+            }
+        }
+        for n in self.link.poll() {
+            match n {
+                Net::Up { .. } => {
+                    self.retained.clear();
+                    self.outbox.connection_lost();
+                    self.since_state_s = STATE_EVERY_S;
+                }
+                Net::Message { topic, payload, .. } => self.take(session, &topic, &payload),
+                Net::Down(_) => {}
+            }
+        }
+        self.collect_events(session);
+        if !self.link.connected {
+            return;
+        }
+        let events = topic(&self.site, "events");
+        for (id, p) in self
+            .outbox
+            .due(Instant::now(), RESEND_AFTER_S, MAX_UNCONFIRMED)
+        {
+            if !self.link.publish(&events, QoS::AtLeastOnce, false, p) {
+                self.outbox.unsend(&id);
+            }
+        }
+        if self.options.raw {
+            let raw = topic(&self.site, "raw");
+            for (t, bytes) in session.take_raw() {
+                let mut p = ((t * 1e6).round() as i64).to_le_bytes().to_vec();
+                p.extend_from_slice(&bytes);
+                // At most once: a byte stream a moment late is of no use.
+                let _ = self.link.publish(&raw, QoS::AtMostOnce, false, p);
+            }
+        }
+        self.since_state_s += dt_s;
+        self.since_heartbeat_s += dt_s;
+        if self.since_state_s >= STATE_EVERY_S {
+            self.since_state_s = 0.0;
+            self.publish_state(session);
+        }
+    }
+
+    /// A message from the broker: one of our events back (the broker has it), or a viewer's
+    /// acknowledgement.
+    fn take(&mut self, session: &mut Session, t: &str, payload: &[u8]) {
+        if t == topic(&self.site, "events") {
+            if let Some(id) = super::outbox::event_id(payload)
+                && self.outbox.confirm(&id)
+            {
+                self.delivered += 1;
+            }
+        } else if t == topic(&self.site, "ack") {
+            let Ok(v) = serde_json::from_slice::<serde_json::Value>(payload) else {
+                return;
+            };
+            let Some(key) = v
+                .get("key")
+                .and_then(|k| serde_json::from_value::<AlertKey>(k.clone()).ok())
+            else {
+                return;
+            };
+            if let Some(by) = v.get("by").and_then(serde_json::Value::as_str) {
+                self.by.insert(key, by.to_owned());
+            }
+            session.acknowledge(key);
+            self.acknowledgements += 1;
+        }
+    }
+
+    /// New events of the live station into the outbox.
+    fn collect_events(&mut self, session: &Session) {
+        let Some(st) = session.feed.live_station() else {
+            return;
+        };
+        let mut new = Vec::new();
+        for a in st.alerts.all() {
+            let happened = [
+                (JournalEvent::Raised, true),
+                (JournalEvent::Cleared, a.cleared_s.is_some()),
+                (JournalEvent::Acknowledged, a.acked_s.is_some()),
+            ];
+            for (e, did) in happened {
+                if !did {
+                    continue;
+                }
+                let (id, mut v) = payload::alert_event(st, &self.site, a, e);
+                if self.emitted.insert(id.clone()) {
+                    if e == JournalEvent::Acknowledged
+                        && let Some(by) = self.by.get(&a.key())
+                    {
+                        v["by"] = by.clone().into();
+                    }
+                    new.push((id, v));
+                }
+            }
+        }
+        for w in st.wearers.values() {
+            let before = self.syncs.insert(w.config.id, w.sync);
+            if before.is_some_and(|b| b != w.sync)
+                && let Some((id, v)) = payload::config_event(&self.site, w, st.now_s)
+                && self.emitted.insert(id.clone())
+            {
+                new.push((id, v));
+            }
+        }
+        let now = super::now_unix_s();
+        for (id, mut v) in new {
+            v["published_unix_s"] = now.into();
+            self.outbox.push(id, v.to_string().into_bytes());
+        }
+    }
+
+    /// The retained topics whose payload changed (all of them after a connect).
+    fn publish_state(&mut self, session: &Session) {
+        let Some(st) = session.feed.station() else {
+            return;
+        };
+        let name = if st.site_name.is_empty() {
+            "default".to_owned()
+        } else {
+            st.site_name.clone()
+        };
+        let mut state = vec![(
+            topic(&self.site, "status"),
+            payload::status(session, st, &self.site, &name),
+        )];
+        for w in st.wearers.values() {
+            state.push((
+                topic(&self.site, &format!("wearers/{}/state", w.config.id)),
+                payload::wearer(session, st, &self.site, w),
+            ));
+        }
+        for (id, b) in &st.beacons {
+            state.push((
+                topic(&self.site, &format!("beacons/{id}/state")),
+                payload::beacon(st, &self.site, *id, b),
+            ));
+        }
+        let heartbeat = self.since_heartbeat_s >= HEARTBEAT_S;
+        if heartbeat {
+            self.since_heartbeat_s = 0.0;
+        }
+        for (t, v) in state {
+            let bytes = v.to_string().into_bytes();
+            let changed = self.retained.get(&t) != Some(&bytes);
+            let is_status = t.ends_with("/status");
+            if !(changed || is_status && heartbeat) {
+                continue;
+            }
+            // Each says when it was sent (outside the comparison: the status's heartbeat).
+            let mut sent = v;
+            sent["sent_unix_s"] = super::now_unix_s().into();
+            if self
+                .link
+                .publish(&t, QoS::AtLeastOnce, true, sent.to_string().into_bytes())
+            {
+                self.retained.insert(t, bytes);
+            }
+        }
+    }
+}
+
+/// The session's site as a topic name.
+fn site_of(session: &Session) -> String {
+    topic_safe(
+        session
+            .feed
+            .station()
+            .map_or("", |st| st.site_name.as_str()),
+    )
+}
+
+fn connect(url: &BrokerUrl, site: &str) -> Result<Link, String> {
+    let will = LastWill::new(
+        topic(site, "status"),
+        payload::offline(site).to_string(),
+        QoS::AtLeastOnce,
+        true,
+    );
+    Link::start(
+        url,
+        LinkSpec {
+            role: "station",
+            site: site.to_owned(),
+            subscriptions: vec![
+                (topic(site, "events"), QoS::AtLeastOnce),
+                (topic(site, "ack"), QoS::AtLeastOnce),
+            ],
+            will: Some(will),
+            wake: None,
+        },
+    )
+}
