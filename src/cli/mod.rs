@@ -389,6 +389,7 @@ pub fn main() -> i32 {
                 select: cli.select,
                 port: cli.port.map(|p| (p, cli.baud, cli.api_mode)),
                 edit_site: cli.edit_site,
+                broker: None,
             })
         }),
     };
@@ -441,7 +442,10 @@ fn broker_command(c: Command) -> anyhow::Result<()> {
             if summary {
                 record::watch_summary(&url, site.as_deref(), seconds)
             } else {
-                Err(anyhow::anyhow!("watch needs --summary"))
+                crate::ui::run(crate::ui::Start {
+                    broker: Some(url),
+                    ..crate::ui::Start::default()
+                })
             }
         }
         _ => Ok(()),

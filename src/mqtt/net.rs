@@ -169,13 +169,31 @@ struct Run {
 impl Run {
     fn run(self, connection: &mut rumqttc::Connection) {
         let mut backoff = BACKOFF_FIRST_S;
-        while !self.stop.load(Ordering::Relaxed) {
+        let mut connected = false;
+        // Once told to stop, what was asked before (a last status, the disconnect) still
+        // goes out, for a moment.
+        let mut stopping: Option<std::time::Instant> = None;
+        loop {
+            if self.stop.load(Ordering::Relaxed) {
+                let since = *stopping.get_or_insert_with(std::time::Instant::now);
+                if !connected || since.elapsed() > Duration::from_secs(2) {
+                    break;
+                }
+            }
             let Ok(got) = connection.recv_timeout(Duration::from_millis(200)) else {
                 continue;
             };
+            if matches!(got, Ok(Event::Outgoing(rumqttc::Outgoing::Disconnect))) {
+                break;
+            }
+            connected &= got.is_ok();
+            if got.is_err() && stopping.is_some() {
+                break;
+            }
             let note = match got {
                 Ok(Event::Incoming(Packet::ConnAck(ack))) => {
                     backoff = BACKOFF_FIRST_S;
+                    connected = true;
                     if !self.subs.is_empty() {
                         let _ = self.client.try_subscribe_many(
                             self.subs

@@ -299,6 +299,20 @@ impl Publisher {
     }
 }
 
+impl Drop for Publisher {
+    /// A station that stops says so (a station that dies is said gone by its last will).
+    fn drop(&mut self) {
+        if self.link.connected {
+            let _ = self.link.publish(
+                &topic(&self.site, "status"),
+                QoS::AtLeastOnce,
+                true,
+                payload::offline(&self.site).to_string().into_bytes(),
+            );
+        }
+    }
+}
+
 /// The session's site as a topic name.
 fn site_of(session: &Session) -> String {
     topic_safe(

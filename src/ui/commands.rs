@@ -75,6 +75,12 @@ pub enum Command {
     SwitchNodeToApi(u32),
     /// Connect again at this baud and API mode.
     UseLink(u32, ApiMode),
+    /// Open the broker view (every station under the broker of the settings).
+    WatchBroker,
+    /// Close the broker view.
+    CloseBroker,
+    /// Acknowledge an alert of a station under the broker: its site and key.
+    AcknowledgeRemote(String, serde_json::Value),
 }
 
 impl App {
@@ -177,6 +183,9 @@ impl App {
                 self.apply_export(c);
             }
             Command::EditSite => self.open_editor(),
+            c @ (Command::WatchBroker | Command::CloseBroker | Command::AcknowledgeRemote(..)) => {
+                self.apply_broker(c, wake);
+            }
             Command::Disconnect => s.disconnect(),
             Command::ConfirmSwitch(yes) => s.confirm_switch(yes),
         }

@@ -53,6 +53,7 @@ impl App {
         let low = size.y < LOW_PT;
         egui::Panel::top("source").show(ui, |ui| {
             source::source_ui(ui, &self.session, &mut self.view, &mut self.commands);
+            super::broker::broker_row(ui, &self.broker, &mut self.view, &mut self.commands);
         });
         egui::Panel::bottom("activity")
             .resizable(true)

@@ -3,6 +3,7 @@
 //! only the view, and pushes [`Command`]s, applied once after drawing in [`App::apply`].
 
 mod bar;
+mod broker;
 mod commands;
 pub mod editor;
 mod editor_bar;
@@ -71,6 +72,12 @@ pub struct Persisted {
     pub report_dir: String,
     /// The replay speed last chosen, log seconds per real second.
     pub replay_speed: f64,
+    /// The MQTT broker's URL (`docs/mqtt.md`).
+    pub broker_url: String,
+    /// Publish this station to the broker.
+    pub publish: bool,
+    /// Publish the serial bytes too.
+    pub publish_raw: bool,
 }
 
 impl Persisted {
@@ -100,6 +107,9 @@ impl Default for Persisted {
             show_truth: true,
             report_dir: String::new(),
             replay_speed: 1.0,
+            broker_url: String::new(),
+            publish: false,
+            publish_raw: false,
         }
     }
 }
@@ -165,6 +175,8 @@ pub struct App {
     form_generation: u64,
     /// The site editor, while it is open.
     pub editor: Option<editor::Editor>,
+    /// The broker: publishing this station, and the view of every station under it.
+    pub broker: broker::Broker,
 }
 
 /// Loads a floor-plan image (relative paths are looked up in `assets/` here, then beside the
@@ -245,6 +257,7 @@ impl App {
             fonts_installed: false,
             form_generation: 0,
             editor: None,
+            broker: broker::Broker::default(),
         }
     }
 
@@ -376,6 +389,7 @@ impl App {
         let dt = self.last_time.map_or(0.0, |t| now - t);
         self.last_time = Some(now);
         self.session.tick(dt);
+        self.tick_broker(dt);
         self.follow_settings_file();
         self.follow_selection();
         let fresh = self.session.watch_alerts();
@@ -387,6 +401,8 @@ impl App {
         }
         if self.editor.is_some() {
             self.editor_panels(ui);
+        } else if self.broker.watcher.is_some() {
+            self.broker_panels(ui);
         } else {
             panels::keys(ui, &self.session, &mut self.commands);
             self.panels(ui);
@@ -431,6 +447,8 @@ pub struct Start {
     pub port: Option<(String, u32, u8)>,
     /// Open the site editor at start.
     pub edit_site: bool,
+    /// Open the broker view of this broker at start (`pns-station watch URL`).
+    pub broker: Option<String>,
 }
 
 /// The source a start asks for, or the persisted one, or the demo.
@@ -468,6 +486,10 @@ fn first_source(start: &Start, persisted: &mut Persisted) -> anyhow::Result<Feed
 
 /// Opens the GUI window (blocks until it is closed).
 pub fn run(start: Start) -> anyhow::Result<()> {
+    if let Some(url) = &start.broker {
+        // A URL that cannot be used is said on the command line, before any window.
+        crate::mqtt::BrokerUrl::parse(url).map_err(anyhow::Error::msg)?;
+    }
     if let Some(p) = &start.log {
         // Fail on the command line, before any window, if the log cannot be read.
         crate::files::read_maybe_gz(p)
@@ -510,6 +532,10 @@ pub fn run(start: Start) -> anyhow::Result<()> {
             }
             if start.edit_site {
                 app.commands.push(Command::EditSite);
+            }
+            if let Some(url) = &start.broker {
+                app.view.persisted.broker_url.clone_from(url);
+                app.commands.push(Command::WatchBroker);
             }
             Ok(Box::new(EframeApp(app)))
         }),

@@ -607,3 +607,108 @@ fn tls_to_the_broker_with_the_sites_own_ca() {
     assert!(!stranger.connected());
     assert!(stranger.sites.is_empty());
 }
+
+#[test]
+fn the_window_publishes_its_station_and_watches_every_station_under_the_broker() {
+    use egui_kittest::kittest::Queryable as _;
+    let dir = fresh_dir("gui");
+    let broker = Mosquitto::start(&dir, "allow_anonymous true", "");
+    let url = format!("mqtt://127.0.0.1:{}", broker.port);
+    // A window on the demo publishes it, as set in the Broker row.
+    let mut a = crate::gui::harness_in(&dir.join("a"));
+    a.get_by_label("Demo").click();
+    a.run_steps(2);
+    a.get_by_label("Broker").click();
+    a.run_steps(1);
+    a.get_by_label("Broker").type_text(&url);
+    a.run_steps(1);
+    a.get_by_label("Publish this station").click();
+    let until = Instant::now() + Duration::from_secs(20);
+    while !a
+        .state()
+        .broker
+        .publisher
+        .as_ref()
+        .is_some_and(Publisher::connected)
+    {
+        assert!(Instant::now() < until, "the window never published");
+        a.run_steps(1);
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    // A station with alerts, without a window.
+    let mut s = station(&dir.join("b"), 3.5 * 3600.0);
+    let mut p = publisher(broker.url(), &s, &dir.join("b"));
+    // The viewer: another window, on its broker view.
+    let mut v = crate::gui::harness_in(&dir.join("v"));
+    v.get_by_label("Broker").click();
+    v.run_steps(1);
+    v.get_by_label("Broker").type_text(&url);
+    v.run_steps(1);
+    v.get_by_label("Watch broker").click();
+    let step = |a: &mut egui_kittest::Harness<'static, pns_station::ui::App>,
+                v: &mut egui_kittest::Harness<'static, pns_station::ui::App>,
+                s: &mut Session,
+                p: &mut Publisher| {
+        a.run_steps(1);
+        v.run_steps(1);
+        s.tick(0.02);
+        s.watch_alerts();
+        p.tick(s, 0.02);
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    let until = Instant::now() + Duration::from_secs(30);
+    loop {
+        step(&mut a, &mut v, &mut s, &mut p);
+        let both = v.query_by_label_contains("(care-home-day)").is_some()
+            && v.query_by_label_contains("(alerts-day)").is_some()
+            && v.query_all_by_label("Mrs Kim").count() == 2
+            && v.query_all_by_label("Acknowledge").next().is_some();
+        if both {
+            break;
+        }
+        assert!(
+            Instant::now() < until,
+            "the broker view never showed both sites"
+        );
+    }
+    assert!(
+        v.query_all_by_label_contains("stale since")
+            .next()
+            .is_none()
+    );
+    // Acknowledged in the viewer: the station has it, and says so back.
+    let open_before = s
+        .feed
+        .live_station()
+        .map_or(0, |st| st.alerts.unacknowledged().count());
+    v.get_all_by_label("Acknowledge")
+        .next()
+        .expect("an alert to acknowledge")
+        .click();
+    let until = Instant::now() + Duration::from_secs(20);
+    while p.acknowledgements == 0 || v.query_all_by_label("acknowledged").next().is_none() {
+        assert!(
+            Instant::now() < until,
+            "the acknowledgement never came back"
+        );
+        step(&mut a, &mut v, &mut s, &mut p);
+    }
+    let open_after = s
+        .feed
+        .live_station()
+        .map_or(0, |st| st.alerts.unacknowledged().count());
+    assert_eq!(open_after + 1, open_before);
+    // The station goes away: its site goes stale in the viewer (its last will).
+    drop(p);
+    drop(a);
+    let until = Instant::now() + Duration::from_secs(30);
+    while v
+        .query_all_by_label_contains("stale since")
+        .next()
+        .is_none()
+    {
+        assert!(Instant::now() < until, "no site went stale");
+        v.run_steps(1);
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}

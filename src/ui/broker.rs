@@ -1,0 +1,301 @@
+//! The MQTT broker in the window (`docs/mqtt.md`): a row under the source bar to publish
+//! this station to a broker, and the broker view, which watches every station under it:
+//! a site selector, the wearers grouped by site with each site's "stale since …", and the
+//! alerts of all sites in one list, acknowledged from here.
+
+use egui::{Color32, RichText};
+
+use super::{App, Command, Feed, View};
+use crate::mqtt::BrokerUrl;
+use crate::mqtt::publish::{Options, Publisher};
+use crate::mqtt::watch::Watcher;
+
+/// The window's broker state.
+#[derive(Default)]
+pub struct Broker {
+    /// Publishing this station, while *Publish* is on and the source is live.
+    pub publisher: Option<Publisher>,
+    /// What the publisher was started for: URL and source generation.
+    started_for: Option<(String, bool, u64)>,
+    /// Why publishing could not start.
+    pub publish_error: String,
+    /// The broker view, while open.
+    pub watcher: Option<Watcher>,
+    /// Why the broker view could not open.
+    pub watch_error: String,
+    /// The site shown in the broker view (`None`: all).
+    pub site: Option<String>,
+}
+
+impl App {
+    /// Keeps the publisher as the choices want it, and runs it and the broker view.
+    pub(super) fn tick_broker(&mut self, dt_s: f64) {
+        let p = &self.view.persisted;
+        let live = matches!(self.session.feed, Feed::Serial(_) | Feed::Demo(_));
+        let want = (p.publish && live).then(|| {
+            (
+                p.broker_url.trim().to_owned(),
+                p.publish_raw,
+                self.session.generation,
+            )
+        });
+        if want != self.broker.started_for {
+            self.broker.publisher = None;
+            self.broker.publish_error.clear();
+            self.broker.started_for.clone_from(&want);
+            if let Some((url, raw, _)) = want {
+                let outbox = matches!(self.session.feed, Feed::Serial(_))
+                    .then(|| self.session.logs_dir.join(crate::mqtt::outbox::FILE_NAME));
+                match BrokerUrl::parse(&url)
+                    .and_then(|url| Publisher::start(Options { url, raw, outbox }, &self.session))
+                {
+                    Ok(p) => self.broker.publisher = Some(p),
+                    Err(e) => self.broker.publish_error = e,
+                }
+            }
+        }
+        if let Some(p) = &mut self.broker.publisher {
+            p.tick(&mut self.session, dt_s);
+        }
+        if let Some(w) = &mut self.broker.watcher {
+            w.poll();
+        }
+    }
+
+    /// The broker's commands.
+    pub(super) fn apply_broker(&mut self, c: Command, wake: &(impl Fn() + Clone + Send + 'static)) {
+        match c {
+            Command::WatchBroker => {
+                self.broker.watch_error.clear();
+                let wake = wake.clone();
+                match BrokerUrl::parse(&self.view.persisted.broker_url)
+                    .and_then(|url| Watcher::start(&url, Some(Box::new(wake))))
+                {
+                    Ok(w) => self.broker.watcher = Some(w),
+                    Err(e) => self.broker.watch_error = e,
+                }
+            }
+            Command::CloseBroker => self.broker.watcher = None,
+            Command::AcknowledgeRemote(site, key) => {
+                if let Some(w) = &mut self.broker.watcher {
+                    w.acknowledge(&site, &key);
+                }
+            }
+            _ => {}
+        }
+    }
+
+    /// The broker view: the source bar, the alerts of all sites, the sites' wearers.
+    pub(super) fn broker_panels(&mut self, ui: &mut egui::Ui) {
+        egui::Panel::top("source").show(ui, |ui| {
+            super::source::source_ui(ui, &self.session, &mut self.view, &mut self.commands);
+            broker_row(ui, &self.broker, &mut self.view, &mut self.commands);
+        });
+        let Some(w) = &self.broker.watcher else {
+            return;
+        };
+        let width = ui.ctx().content_rect().width();
+        egui::Panel::right("broker alerts")
+            .resizable(true)
+            .default_size(380.0_f32.min(width * 0.4))
+            .show(ui, |ui| alerts_ui(ui, w, &mut self.commands));
+        egui::CentralPanel::default().show(ui, |ui| {
+            sites_ui(ui, w, &mut self.broker.site);
+        });
+    }
+}
+
+/// The row under the source bar: the broker's URL, *Publish*, *Watch broker*, and how the
+/// publisher is doing.
+pub(super) fn broker_row(ui: &mut egui::Ui, b: &Broker, view: &mut View, out: &mut Vec<Command>) {
+    ui.horizontal_wrapped(|ui| {
+        let label = ui.label("Broker");
+        ui.add(
+            egui::TextEdit::singleline(&mut view.persisted.broker_url)
+                .hint_text("mqtt://broker.local:1883")
+                .desired_width(240.0),
+        )
+        .labelled_by(label.id)
+        .on_hover_text(
+            "mqtt://[user[:password]@]host[:port], or mqtts://…?ca=FILE for TLS; the password \
+             may come from PNS_MQTT_PASSWORD",
+        );
+        ui.checkbox(&mut view.persisted.publish, "Publish this station")
+            .on_hover_text("Wearers, beacons and alerts under pns/<site>/… (the station goes on the same without the broker)");
+        ui.checkbox(&mut view.persisted.publish_raw, "with raw bytes");
+        if b.watcher.is_some() {
+            if ui.button("Close broker view").clicked() {
+                out.push(Command::CloseBroker);
+            }
+        } else if ui
+            .add_enabled(
+                !view.persisted.broker_url.trim().is_empty(),
+                egui::Button::new("Watch broker"),
+            )
+            .on_hover_text("Every station under the broker: their wearers and alerts")
+            .clicked()
+        {
+            out.push(Command::WatchBroker);
+        }
+        let red = Color32::from_rgb(200, 30, 30);
+        if let Some(p) = &b.publisher {
+            let text = RichText::new(p.status());
+            ui.label(if p.connected() { text } else { text.color(red) });
+        } else if !b.publish_error.is_empty() {
+            ui.label(RichText::new(format!("Not publishing: {}", b.publish_error)).color(red));
+        }
+        if !b.watch_error.is_empty() {
+            ui.label(RichText::new(format!("Broker view: {}", b.watch_error)).color(red));
+        }
+    });
+}
+
+fn hms(t: f64) -> String {
+    static ZONE: std::sync::LazyLock<crate::days::Zone> =
+        std::sync::LazyLock::new(crate::days::Zone::system);
+    ZONE.hms(t)
+}
+
+/// The alerts of every site, newest first.
+fn alerts_ui(ui: &mut egui::Ui, w: &Watcher, out: &mut Vec<Command>) {
+    let alerts = w.alerts();
+    let open = alerts.iter().filter(|a| !a.acknowledged()).count();
+    ui.heading(format!("Alerts, all sites ({open} to acknowledge)"));
+    if !w.message.is_empty() {
+        ui.colored_label(Color32::from_rgb(200, 30, 30), &w.message);
+    }
+    egui::ScrollArea::vertical().show(ui, |ui| {
+        if alerts.is_empty() {
+            ui.label("No alerts.");
+        }
+        for a in alerts {
+            ui.horizontal_wrapped(|ui| {
+                let urgent = a.alert["urgent"].as_bool().unwrap_or(false) && !a.acknowledged();
+                let site = w
+                    .sites
+                    .get(&a.site)
+                    .and_then(|v| v.name())
+                    .unwrap_or(&a.site);
+                let text = RichText::new(format!("{}  {site}: {}", hms(a.raised_s()), a.text()));
+                ui.label(if urgent {
+                    text.strong().color(Color32::from_rgb(200, 30, 30))
+                } else {
+                    text
+                });
+                if a.cleared() {
+                    ui.weak("(over)");
+                }
+                if a.acknowledged() {
+                    ui.weak("acknowledged");
+                } else if a.ack_sent {
+                    ui.weak("acknowledgement sent…");
+                } else if ui.button("Acknowledge").clicked() {
+                    out.push(Command::AcknowledgeRemote(
+                        a.site.clone(),
+                        a.alert["key"].clone(),
+                    ));
+                }
+            });
+            ui.separator();
+        }
+    });
+}
+
+/// The sites: a selector, then each site's wearers.
+fn sites_ui(ui: &mut egui::Ui, w: &Watcher, selected: &mut Option<String>) {
+    ui.horizontal_wrapped(|ui| {
+        ui.heading("Broker");
+        ui.label(w.status());
+        let label = ui.label("Site");
+        egui::ComboBox::from_id_salt("broker site")
+            .selected_text(selected.as_deref().unwrap_or("All sites"))
+            .show_ui(ui, |ui| {
+                ui.selectable_value(selected, None, "All sites");
+                for name in w.sites.keys() {
+                    ui.selectable_value(selected, Some(name.clone()), name);
+                }
+            })
+            .response
+            .labelled_by(label.id);
+    });
+    if w.sites.is_empty() {
+        ui.label(if w.connected() {
+            "No station publishes to this broker yet."
+        } else {
+            "Not connected."
+        });
+    }
+    let now = crate::mqtt::now_unix_s();
+    egui::ScrollArea::vertical().show(ui, |ui| {
+        for (name, v) in &w.sites {
+            if selected.as_ref().is_some_and(|s| s != name) {
+                continue;
+            }
+            ui.separator();
+            ui.horizontal_wrapped(|ui| {
+                ui.strong(format!("{} ({name})", v.name().unwrap_or(name)));
+                match v.stale_since(now) {
+                    Some(t) => ui.colored_label(
+                        Color32::from_rgb(200, 30, 30),
+                        format!("stale since {}", hms(t)),
+                    ),
+                    None => ui.label("live"),
+                };
+                ui.weak(format!(
+                    "{} wearers, {} beacons",
+                    v.wearers.len(),
+                    v.beacons.len()
+                ));
+            });
+            wearers_grid(ui, name, v);
+        }
+    });
+}
+
+fn wearers_grid(ui: &mut egui::Ui, name: &str, v: &crate::mqtt::watch::SiteView) {
+    let text = |x: &serde_json::Value| match x {
+        serde_json::Value::Null => "—".to_owned(),
+        serde_json::Value::String(s) => s.clone(),
+        x => x.to_string(),
+    };
+    egui::Grid::new(("broker wearers", name))
+        .striped(true)
+        .num_columns(7)
+        .show(ui, |ui| {
+            for h in [
+                "Wearer",
+                "Room",
+                "Activity",
+                "Steps",
+                "Battery",
+                "Last heard",
+                "Alerts",
+            ] {
+                ui.strong(h);
+            }
+            ui.end_row();
+            for w in v.wearers.values() {
+                ui.label(text(&w["name"]));
+                ui.label(text(&w["room"]["name"]));
+                ui.label(text(&w["level"]));
+                ui.label(text(&w["steps"]));
+                ui.label(
+                    w["battery_mv"]
+                        .as_f64()
+                        .map_or_else(|| "—".into(), |mv| format!("{:.2} V", mv / 1000.0)),
+                );
+                ui.label(
+                    w["last_seen_unix_s"]
+                        .as_f64()
+                        .map_or_else(|| "—".into(), hms),
+                );
+                let n = w["alerts"].as_array().map_or(0, Vec::len);
+                if n > 0 {
+                    ui.colored_label(Color32::from_rgb(200, 30, 30), n.to_string());
+                } else {
+                    ui.label("0");
+                }
+                ui.end_row();
+            }
+        });
+}
