@@ -229,7 +229,7 @@ impl Run {
                     backoff = (backoff * 2.0).min(BACKOFF_CAP_S);
                     let _ = self
                         .tx
-                        .send(Net::Down(format!("{why}; trying again in {wait:.0} s")));
+                        .send(Net::Down(format!("{why}; trying again in {wait:.1} s")));
                     self.woken();
                     sleep_unless(&self.stop, wait);
                     continue;

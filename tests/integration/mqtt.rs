@@ -712,3 +712,87 @@ fn the_window_publishes_its_station_and_watches_every_station_under_the_broker()
         std::thread::sleep(Duration::from_millis(20));
     }
 }
+
+#[test]
+fn record_publishes_a_serial_station_and_waits_for_a_broker_down_at_its_start() {
+    use pns_station::sim::network::Simulation;
+    let dir = fresh_dir("record");
+    let mut broker = Mosquitto::start(&dir, "allow_anonymous true", "");
+    // Down at the station's start.
+    broker.stop();
+    let (mut master, slave) = serialport::TTYPort::pair().expect("pty");
+    let path = serialport::SerialPort::name(&slave).expect("name");
+    let logs = dir.join("logs");
+    let _children = crate::util::children();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_pns-station"))
+        .args(["record", "--port", &path, "--out"])
+        .arg(&logs)
+        .args(["--seconds", "40", "--mqtt"])
+        .arg(format!("mqtt://127.0.0.1:{}", broker.port))
+        .arg("--site")
+        .arg(crate::gui::root().join("assets/scenarios/square-walk.ron"))
+        .env("XDG_CONFIG_HOME", dir.join("config"))
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("record starts");
+    // What it says, line by line (it says when the port is open).
+    let (tx, said) = std::sync::mpsc::channel();
+    let err = child.stderr.take().expect("stderr");
+    std::thread::spawn(move || {
+        for l in std::io::BufReader::new(err).lines().map_while(Result::ok) {
+            let _ = tx.send(l);
+        }
+    });
+    let mut lines = Vec::new();
+    while !lines
+        .iter()
+        .any(|l: &String| l.contains("connected to /dev"))
+    {
+        let l = said
+            .recv_timeout(Duration::from_secs(10))
+            .unwrap_or_else(|_| panic!("the port never opened: {lines:#?}"));
+        lines.push(l);
+    }
+    let logged = || {
+        std::fs::read_dir(&logs).map_or(0, |d| {
+            d.flatten()
+                .filter(|e| e.file_name().to_string_lossy().contains(".pnslog"))
+                .count()
+        })
+    };
+    let mut sim = Simulation::new(scenario("square-walk"));
+    sim.run_until(60.0);
+    master.write_all(&sim.take_wire()).expect("write");
+    // The broker comes up: the station, which kept recording, publishes what it has.
+    std::thread::sleep(Duration::from_millis(500));
+    broker.run();
+    let mut w = Watcher::start(&broker.url(), None).expect("viewer");
+    let until = Instant::now() + Duration::from_secs(30);
+    let steps = |w: &Watcher| {
+        w.sites
+            .get("square-walk")
+            .and_then(|v| v.wearers.values().next())
+            .and_then(|x| x["steps"].as_u64())
+            .unwrap_or(0)
+    };
+    while steps(&w) == 0 {
+        assert!(
+            Instant::now() < until,
+            "the station never published: {}",
+            w.status()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+        w.poll();
+    }
+    assert!(w.sites["square-walk"].online());
+    lines.extend(said.try_iter());
+    assert!(
+        lines.iter().any(|l| l.contains("cannot reach the broker")),
+        "it said the broker was away: {lines:#?}"
+    );
+    let _ = child.kill();
+    let _ = child.wait();
+    drop(slave);
+    // What it recorded meanwhile is in its log, broker or not.
+    assert!(logged() >= 1);
+}
