@@ -736,13 +736,16 @@ fn record_publishes_a_serial_station_and_waits_for_a_broker_down_at_its_start() 
         .spawn()
         .expect("record starts");
     // What it says, line by line (it says when the port is open).
-    let (tx, said) = std::sync::mpsc::channel();
+    let (tx, said) = crossbeam_channel::bounded(1024);
     let err = child.stderr.take().expect("stderr");
-    std::thread::spawn(move || {
-        for l in std::io::BufReader::new(err).lines().map_while(Result::ok) {
-            let _ = tx.send(l);
-        }
-    });
+    std::thread::Builder::new()
+        .name("record's stderr".into())
+        .spawn(move || {
+            for l in std::io::BufReader::new(err).lines().map_while(Result::ok) {
+                let _ = tx.send(l);
+            }
+        })
+        .expect("thread");
     let mut lines = Vec::new();
     while !lines
         .iter()
