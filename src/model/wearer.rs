@@ -180,6 +180,8 @@ pub struct WearerState {
     /// Counts the settings given by [`Self::set_config`] (views that follow the settings
     /// compare this number, not the settings).
     pub config_version: u64,
+    /// Configurations sent to the unit so far.
+    pub configs_sent: u64,
     /// Whether the frame that last carried one of its messages was encrypted on its last
     /// hop (receive option 0x20); `None` until a frame that can say (0x90, 0x91) arrives.
     pub encrypted: Option<bool>,
@@ -238,6 +240,7 @@ impl WearerState {
             raw_rate_hz: None,
             fusion_inputs: super::fusion::InputLog::default(),
             config_version: 0,
+            configs_sent: 0,
             encrypted: None,
             origin: None,
         }
@@ -559,6 +562,7 @@ impl WearerState {
     /// The station sent a CONFIG with this CRC in downlink frame `frame_id`.
     pub fn config_sent(&mut self, crc: u32, frame_id: u8) {
         self.sync = ConfigSync::Pending { crc, frame_id };
+        self.configs_sent += 1;
     }
 
     /// A 0x8B arrived for `frame_id`.

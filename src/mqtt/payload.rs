@@ -168,20 +168,21 @@ pub fn alert_event(st: &Station, site: &str, a: &Alert, event: JournalEvent) -> 
     (id, v)
 }
 
-/// A configuration event: sent, applied, rejected or undelivered, for a wearer, at `t`.
+/// A configuration event of a wearer: `word` (`config_sent`, `config_applied`,
+/// `config_rejected`, `config_undelivered`) of the configuration the station sent at
+/// `sent_unix_s` (which, with the word and wearer, makes its id), happening at `t_unix_s`.
 #[must_use]
-pub fn config_event(site: &str, w: &WearerState, t_unix_s: f64) -> Option<(String, Value)> {
-    let word = match w.sync {
-        ConfigSync::Unknown => return None,
-        ConfigSync::Pending { .. } => "config_sent",
-        ConfigSync::InSync => "config_applied",
-        ConfigSync::Rejected => "config_rejected",
-        ConfigSync::Undelivered(_) => "config_undelivered",
-    };
+pub fn config_event(
+    site: &str,
+    w: &WearerState,
+    word: &str,
+    sent_unix_s: f64,
+    t_unix_s: f64,
+) -> (String, Value) {
     let id = format!(
         "{site}/{word}/{}/{}",
         w.config.id,
-        (t_unix_s * 1000.0).round() as i64
+        (sent_unix_s * 1000.0).round() as i64
     );
     let v = json!({
         "v": super::VERSION,
@@ -193,5 +194,16 @@ pub fn config_event(site: &str, w: &WearerState, t_unix_s: f64) -> Option<(Strin
         "name": w.config.name,
         "stride_m": w.config.stride_m,
     });
-    Some((id, v))
+    (id, v)
+}
+
+/// The word for what became of the configuration last sent (`None` while it is on its way).
+#[must_use]
+pub fn config_outcome(s: ConfigSync) -> Option<&'static str> {
+    match s {
+        ConfigSync::Unknown | ConfigSync::Pending { .. } => None,
+        ConfigSync::InSync => Some("config_applied"),
+        ConfigSync::Rejected => Some("config_rejected"),
+        ConfigSync::Undelivered(_) => Some("config_undelivered"),
+    }
 }

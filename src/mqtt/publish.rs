@@ -14,7 +14,6 @@ use super::net::{Link, LinkSpec, Net};
 use super::outbox::Outbox;
 use super::{BrokerUrl, payload, topic, topic_safe};
 use crate::app::Session;
-use crate::model::ConfigSync;
 use crate::model::alerts::AlertKey;
 use crate::record::journal::JournalEvent;
 
@@ -50,8 +49,9 @@ pub struct Publisher {
     retained: HashMap<String, Vec<u8>>,
     /// Events already put in the outbox, by id.
     emitted: HashSet<String>,
-    /// Each wearer's configuration state as last seen.
-    syncs: BTreeMap<u16, ConfigSync>,
+    /// Each wearer's configurations sent, the station's time of the last, and whether its
+    /// outcome was published.
+    syncs: BTreeMap<u16, (u64, f64, bool)>,
     since_state_s: f64,
     since_heartbeat_s: f64,
     /// Who acknowledged which alert, from viewers' messages.
@@ -94,6 +94,11 @@ impl Publisher {
     #[must_use]
     pub fn connected(&self) -> bool {
         self.link.connected
+    }
+
+    /// The ids of every event made since the publisher started.
+    pub fn made(&self) -> impl Iterator<Item = &str> {
+        self.emitted.iter().map(String::as_str)
     }
 
     /// Events waiting for the broker.
@@ -233,12 +238,32 @@ impl Publisher {
                 }
             }
         }
+        let mut configs = Vec::new();
         for w in st.wearers.values() {
-            let before = self.syncs.insert(w.config.id, w.sync);
-            if before.is_some_and(|b| b != w.sync)
-                && let Some((id, v)) = payload::config_event(&self.site, w, st.now_s)
-                && self.emitted.insert(id.clone())
+            // Sent and applied may both happen between two looks: each is an event.
+            let seen = self
+                .syncs
+                .entry(w.config.id)
+                .or_insert((w.configs_sent, 0.0, true));
+            if w.configs_sent > seen.0 {
+                *seen = (w.configs_sent, st.now_s, false);
+                configs.push(payload::config_event(
+                    &self.site,
+                    w,
+                    "config_sent",
+                    st.now_s,
+                    st.now_s,
+                ));
+            }
+            if !seen.2
+                && let Some(word) = payload::config_outcome(w.sync)
             {
+                seen.2 = true;
+                configs.push(payload::config_event(&self.site, w, word, seen.1, st.now_s));
+            }
+        }
+        for (id, v) in configs {
+            if self.emitted.insert(id.clone()) {
                 new.push((id, v));
             }
         }

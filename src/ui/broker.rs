@@ -232,6 +232,14 @@ fn sites_ui(ui: &mut egui::Ui, w: &Watcher, selected: &mut Option<String>) {
                 continue;
             }
             ui.separator();
+            // A site out of sight is only its space (twenty sites of twenty wearers laid out
+            // every frame would cost the frame most of its time).
+            let row = ui.spacing().interact_size.y + ui.spacing().item_spacing.y;
+            let size = egui::vec2(ui.available_width(), row * (v.wearers.len() as f32 + 2.0));
+            if !ui.is_rect_visible(egui::Rect::from_min_size(ui.cursor().min, size)) {
+                ui.allocate_space(size);
+                continue;
+            }
             ui.horizontal_wrapped(|ui| {
                 ui.strong(format!("{} ({name})", v.name().unwrap_or(name)));
                 match v.stale_since(now) {

@@ -5,7 +5,7 @@
 
 use std::io::{BufRead as _, Write as _};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use pns_station::app::{Demo, Feed, Session};
@@ -15,114 +15,9 @@ use pns_station::mqtt::watch::Watcher;
 
 use crate::util::scenario;
 
-/// A Mosquitto of the test's own.
-struct Mosquitto {
-    child: Option<Child>,
-    port: u16,
-    dir: PathBuf,
-}
-
-fn mosquitto_bin() -> PathBuf {
-    for d in ["/usr/sbin", "/usr/bin", "/usr/local/sbin"] {
-        let p = Path::new(d).join("mosquitto");
-        if p.exists() {
-            return p;
-        }
-    }
-    PathBuf::from("mosquitto")
-}
-
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .and_then(|l| l.local_addr())
-        .expect("a free port")
-        .port()
-}
-
-fn fresh_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("pns-mqtt-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("dir");
-    dir
-}
-
-impl Mosquitto {
-    /// Starts a broker with `extra` lines in its config (listener options follow the
-    /// `listener` line).
-    fn start(dir: &Path, listener_extra: &str, extra: &str) -> Self {
-        let port = free_port();
-        let root =
-            std::os::unix::fs::MetadataExt::uid(&std::fs::metadata("/proc/self").expect("proc"))
-                == 0;
-        let conf = format!(
-            "listener {port} 127.0.0.1\n{listener_extra}\npersistence true\n\
-             persistence_location {}/\nlog_dest file {}/mosquitto.log\nlog_type all\n{}{extra}\n",
-            dir.display(),
-            dir.display(),
-            if root { "user root\n" } else { "" },
-        );
-        std::fs::write(dir.join("mosquitto.conf"), conf).expect("conf");
-        let mut m = Self {
-            child: None,
-            port,
-            dir: dir.to_owned(),
-        };
-        m.run();
-        m
-    }
-
-    fn run(&mut self) {
-        let child = Command::new(mosquitto_bin())
-            .arg("-c")
-            .arg(self.dir.join("mosquitto.conf"))
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("mosquitto (Debian package mosquitto) runs");
-        self.child = Some(child);
-        // Ready when it takes connections, not after a sleep.
-        let until = Instant::now() + Duration::from_secs(20);
-        while std::net::TcpStream::connect(("127.0.0.1", self.port)).is_err() {
-            assert!(Instant::now() < until, "mosquitto never listened");
-            std::thread::sleep(Duration::from_millis(20));
-        }
-    }
-
-    /// Stops it as a service manager does (SIGTERM: it saves its sessions), and waits.
-    fn stop(&mut self) {
-        if let Some(mut c) = self.child.take() {
-            let _ = Command::new("kill")
-                .arg("-TERM")
-                .arg(c.id().to_string())
-                .status();
-            let _ = c.wait();
-        }
-    }
-
-    fn url(&self) -> BrokerUrl {
-        BrokerUrl::parse(&format!("mqtt://127.0.0.1:{}", self.port)).expect("url")
-    }
-
-    /// Lines of its log containing `what`.
-    fn log_lines(&self, what: &str) -> usize {
-        std::fs::File::open(self.dir.join("mosquitto.log")).map_or(0, |f| {
-            std::io::BufReader::new(f)
-                .lines()
-                .map_while(Result::ok)
-                .filter(|l| l.contains(what))
-                .count()
-        })
-    }
-}
-
-impl Drop for Mosquitto {
-    fn drop(&mut self) {
-        if let Some(mut c) = self.child.take() {
-            let _ = c.kill();
-            let _ = c.wait();
-        }
-    }
-}
+#[path = "../support/mosquitto.rs"]
+mod mosquitto;
+use mosquitto::{Mosquitto, fresh_dir};
 
 /// A station on the alerts day from `from_s` into it, its files in `dir`.
 fn station(dir: &Path, from_s: f64) -> Session {
