@@ -241,7 +241,11 @@ fn sites_ui(ui: &mut egui::Ui, w: &Watcher, selected: &mut Option<String>) {
                 continue;
             }
             ui.horizontal_wrapped(|ui| {
-                ui.strong(format!("{} ({name})", v.name().unwrap_or(name)));
+                // The topic's name beside the station's own when they differ.
+                match v.name().filter(|n| n != name) {
+                    Some(n) => ui.strong(format!("{n} ({name})")),
+                    None => ui.strong(name),
+                };
                 match v.stale_since(now) {
                     Some(t) => ui.colored_label(
                         Color32::from_rgb(200, 30, 30),

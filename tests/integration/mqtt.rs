@@ -554,8 +554,8 @@ fn the_window_publishes_its_station_and_watches_every_station_under_the_broker()
     let until = Instant::now() + Duration::from_secs(30);
     loop {
         step(&mut a, &mut v, &mut s, &mut p);
-        let both = v.query_by_label_contains("(care-home-day)").is_some()
-            && v.query_by_label_contains("(alerts-day)").is_some()
+        let both = v.query_by_label("care-home-day").is_some()
+            && v.query_by_label("alerts-day").is_some()
             && v.query_all_by_label("Mrs Kim").count() == 2
             && v.query_all_by_label("Acknowledge").next().is_some();
         if both {
