@@ -694,3 +694,127 @@ fn record_publishes_a_serial_station_and_waits_for_a_broker_down_at_its_start() 
     // What it recorded meanwhile is in its log, broker or not.
     assert!(logged() >= 1);
 }
+
+/// A network cable between a client and the broker: a TCP relay that can be cut (bytes are
+/// dropped both ways and the connections stay open, as when a cable is pulled or a switch
+/// dies: no reset reaches either end) and mended (new connections pass again; those of
+/// before the cut stay dead).
+struct Cable {
+    port: u16,
+    cut: std::sync::Arc<std::sync::atomic::AtomicU64>,
+}
+
+impl Cable {
+    /// Odd: cut. Each cut or mend moves it on; a connection passes bytes only while it is
+    /// even and the same as when the connection was made.
+    fn new(broker_port: u16) -> Self {
+        use std::sync::atomic::Ordering;
+        let listener = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
+        let port = listener.local_addr().expect("addr").port();
+        let cut = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
+        let state = cut.clone();
+        std::thread::Builder::new()
+            .name("cable".into())
+            .spawn(move || {
+                for client in listener.incoming().flatten() {
+                    let Ok(server) = std::net::TcpStream::connect(("127.0.0.1", broker_port))
+                    else {
+                        continue;
+                    };
+                    let born = state.load(Ordering::SeqCst);
+                    for (from, to) in [
+                        (client.try_clone(), server.try_clone()),
+                        (server.try_clone(), client.try_clone()),
+                    ] {
+                        let (Ok(mut from), Ok(mut to)) = (from, to) else {
+                            continue;
+                        };
+                        let state = state.clone();
+                        let _ =
+                            std::thread::Builder::new()
+                                .name("cable end".into())
+                                .spawn(move || {
+                                    let mut buf = [0_u8; 16384];
+                                    while let Ok(n) = std::io::Read::read(&mut from, &mut buf) {
+                                        if n == 0 {
+                                            break;
+                                        }
+                                        let now = state.load(Ordering::SeqCst);
+                                        if now == born
+                                            && now % 2 == 0
+                                            && to.write_all(&buf[..n]).is_err()
+                                        {
+                                            break;
+                                        }
+                                    }
+                                });
+                    }
+                }
+            })
+            .expect("thread");
+        Self { port, cut }
+    }
+
+    fn cut(&self) {
+        self.cut.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+    }
+
+    fn mend(&self) {
+        self.cut.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+    }
+}
+
+#[test]
+fn a_cut_network_is_noticed_and_what_happened_meanwhile_arrives_once_after() {
+    let dir = fresh_dir("cut");
+    let broker = Mosquitto::start(&dir, "allow_anonymous true", "");
+    let cable = Cable::new(broker.port);
+    let mut s = station(&dir, 13_000.0);
+    let through_cable = BrokerUrl::parse(&format!("mqtt://127.0.0.1:{}", cable.port)).expect("url");
+    let mut p = publisher(through_cable, &s, &dir);
+    let mut w = Watcher::start(&broker.url(), None).expect("viewer");
+    run_until(&mut s, &mut p, &mut w, 20.0, "first events", |_, p, w| {
+        p.connected() && p.waiting() == 0 && !w.events.is_empty()
+    });
+    cable.cut();
+    // Nothing says the connection is gone: the station finds out by its keep-alive.
+    if let Feed::Demo(d) = &mut s.feed {
+        d.speed = 100.0;
+    }
+    run_until(
+        &mut s,
+        &mut p,
+        &mut w,
+        30.0,
+        "the cut noticed",
+        |s, p, _| {
+            !p.connected()
+                && s.feed
+                    .live_station()
+                    .is_some_and(|st| st.now_s > 1_772_438_400.0 + 13_600.0)
+        },
+    );
+    assert!(p.waiting() >= 1, "the low battery waits: {}", p.status());
+    assert!(
+        !w.events.iter().any(|e| e.id.contains("low_battery")),
+        "nothing passed the cut"
+    );
+    cable.mend();
+    run_until(
+        &mut s,
+        &mut p,
+        &mut w,
+        40.0,
+        "delivered after",
+        |_, p, w| {
+            p.connected()
+                && p.waiting() == 0
+                && w.events.iter().any(|e| e.id.contains("low_battery"))
+        },
+    );
+    let ids = alert_ids(&w);
+    let mut unique = ids.clone();
+    unique.sort();
+    unique.dedup();
+    assert_eq!(ids.len(), unique.len(), "{ids:#?}");
+}
