@@ -741,7 +741,7 @@ impl Cable {
                                         }
                                         let now = state.load(Ordering::SeqCst);
                                         if now == born
-                                            && now % 2 == 0
+                                            && now.is_multiple_of(2)
                                             && to.write_all(&buf[..n]).is_err()
                                         {
                                             break;
