@@ -75,6 +75,7 @@ fn station(
         Options {
             url,
             raw: false,
+            home_assistant: false,
             outbox: Some(dir.join("logs").join(pns_station::mqtt::outbox::FILE_NAME)),
         },
         &s,

@@ -151,6 +151,10 @@ pub enum Command {
         /// With --mqtt: publish the serial bytes too (pns/<site>/raw)
         #[arg(long, requires = "mqtt")]
         mqtt_raw: bool,
+        /// With --mqtt: Home Assistant discovery messages too (each wearer's battery, room,
+        /// activity and steps as sensors)
+        #[arg(long, requires = "mqtt")]
+        home_assistant: bool,
         /// With --mqtt: the site file (default: site.ron in the config folder)
         #[arg(long, requires = "mqtt")]
         site: Option<PathBuf>,
@@ -416,6 +420,7 @@ fn broker_command(c: Command) -> anyhow::Result<()> {
             wait,
             mqtt,
             mqtt_raw,
+            home_assistant,
             site,
         } => match mqtt {
             Some(url) => record::run_publishing(
@@ -428,7 +433,7 @@ fn broker_command(c: Command) -> anyhow::Result<()> {
                     wait,
                 },
                 &url,
-                mqtt_raw,
+                (mqtt_raw, home_assistant),
                 site,
             ),
             None => record::run(&port, baud, api_mode, &out, seconds, wait),

@@ -150,7 +150,7 @@ pub struct Recording {
 pub fn run_publishing(
     r: &Recording,
     url: &str,
-    raw: bool,
+    (raw, home_assistant): (bool, bool),
     site: Option<std::path::PathBuf>,
 ) -> anyhow::Result<()> {
     use crate::app::{Feed, Session};
@@ -178,6 +178,7 @@ pub fn run_publishing(
         Options {
             url,
             raw,
+            home_assistant,
             outbox: Some(outbox),
         },
         &session,

@@ -207,3 +207,63 @@ pub fn config_outcome(s: ConfigSync) -> Option<&'static str> {
         ConfigSync::Undelivered(_) => Some("config_undelivered"),
     }
 }
+
+/// Home Assistant's MQTT discovery messages for a wearer (retained, under `homeassistant/`):
+/// battery, room, activity and steps as sensors of one device, read from the wearer's state
+/// topic, available while the station's status says online.
+#[must_use]
+pub fn home_assistant(site: &str, w: &WearerState) -> Vec<(String, Value)> {
+    let id = w.config.id;
+    let unique = format!("pns_{}_{id}", site.replace('-', "_"));
+    let state = super::topic(site, &format!("wearers/{id}/state"));
+    let sensors = [
+        (
+            "battery",
+            "Battery",
+            "{{ (value_json.battery_mv / 1000) | round(2) if value_json.battery_mv is not none }}",
+            Some(("V", "voltage")),
+        ),
+        (
+            "room",
+            "Room",
+            "{{ value_json.room.name if value_json.room and value_json.room.name else 'none' }}",
+            None,
+        ),
+        (
+            "activity",
+            "Activity",
+            "{{ value_json.level or 'unknown' }}",
+            None,
+        ),
+        ("steps", "Steps today", "{{ value_json.steps }}", None),
+    ];
+    sensors
+        .into_iter()
+        .map(|(key, name, template, unit)| {
+            let mut v = json!({
+                "name": name,
+                "unique_id": format!("{unique}_{key}"),
+                "object_id": format!("{unique}_{key}"),
+                "state_topic": state,
+                "value_template": template,
+                "availability_topic": super::topic(site, "status"),
+                "availability_template": "{{ 'online' if value_json.online else 'offline' }}",
+                "device": {
+                    "identifiers": [unique],
+                    "name": w.config.name,
+                    "manufacturer": "pns-station",
+                    "model": "wearer unit",
+                    "suggested_area": site,
+                },
+            });
+            if let Some((u, class)) = unit {
+                v["unit_of_measurement"] = u.into();
+                v["device_class"] = class.into();
+            }
+            if key == "steps" {
+                v["state_class"] = "total_increasing".into();
+            }
+            (format!("homeassistant/sensor/{unique}/{key}/config"), v)
+        })
+        .collect()
+}

@@ -34,6 +34,9 @@ pub struct Options {
     pub url: BrokerUrl,
     /// Publish the serial bytes too (`pns/<site>/raw`).
     pub raw: bool,
+    /// Publish Home Assistant discovery messages, so that its MQTT integration shows each
+    /// wearer's battery, room, activity and steps.
+    pub home_assistant: bool,
     /// The outbox file (`None`: in memory only).
     pub outbox: Option<PathBuf>,
 }
@@ -293,6 +296,9 @@ impl Publisher {
                 topic(&self.site, &format!("wearers/{}/state", w.config.id)),
                 payload::wearer(session, st, &self.site, w),
             ));
+            if self.options.home_assistant {
+                state.extend(payload::home_assistant(&self.site, w));
+            }
         }
         for (id, b) in &st.beacons {
             state.push((
@@ -311,9 +317,12 @@ impl Publisher {
             if !(changed || is_status && heartbeat) {
                 continue;
             }
-            // Each says when it was sent (outside the comparison: the status's heartbeat).
+            // Each of ours says when it was sent (outside the comparison: the status's
+            // heartbeat); Home Assistant's discovery messages are its own format.
             let mut sent = v;
-            sent["sent_unix_s"] = super::now_unix_s().into();
+            if t.starts_with(super::ROOT) {
+                sent["sent_unix_s"] = super::now_unix_s().into();
+            }
             if self
                 .link
                 .publish(&t, QoS::AtLeastOnce, true, sent.to_string().into_bytes())

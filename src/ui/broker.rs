@@ -15,8 +15,8 @@ use crate::mqtt::watch::Watcher;
 pub struct Broker {
     /// Publishing this station, while *Publish* is on and the source is live.
     pub publisher: Option<Publisher>,
-    /// What the publisher was started for: URL and source generation.
-    started_for: Option<(String, bool, u64)>,
+    /// What the publisher was started for: URL, raw and Home Assistant, source generation.
+    started_for: Option<(String, (bool, bool), u64)>,
     /// Why publishing could not start.
     pub publish_error: String,
     /// The broker view, while open.
@@ -35,7 +35,7 @@ impl App {
         let want = (p.publish && live).then(|| {
             (
                 p.broker_url.trim().to_owned(),
-                p.publish_raw,
+                (p.publish_raw, p.publish_home_assistant),
                 self.session.generation,
             )
         });
@@ -43,12 +43,20 @@ impl App {
             self.broker.publisher = None;
             self.broker.publish_error.clear();
             self.broker.started_for.clone_from(&want);
-            if let Some((url, raw, _)) = want {
+            if let Some((url, (raw, home_assistant), _)) = want {
                 let outbox = matches!(self.session.feed, Feed::Serial(_))
                     .then(|| self.session.logs_dir.join(crate::mqtt::outbox::FILE_NAME));
-                match BrokerUrl::parse(&url)
-                    .and_then(|url| Publisher::start(Options { url, raw, outbox }, &self.session))
-                {
+                match BrokerUrl::parse(&url).and_then(|url| {
+                    Publisher::start(
+                        Options {
+                            url,
+                            raw,
+                            outbox,
+                            home_assistant,
+                        },
+                        &self.session,
+                    )
+                }) {
                     Ok(p) => self.broker.publisher = Some(p),
                     Err(e) => self.broker.publish_error = e,
                 }
@@ -123,6 +131,8 @@ pub(super) fn broker_row(ui: &mut egui::Ui, b: &Broker, view: &mut View, out: &m
         ui.checkbox(&mut view.persisted.publish, "Publish this station")
             .on_hover_text("Wearers, beacons and alerts under pns/<site>/… (the station goes on the same without the broker)");
         ui.checkbox(&mut view.persisted.publish_raw, "with raw bytes");
+        ui.checkbox(&mut view.persisted.publish_home_assistant, "Home Assistant")
+            .on_hover_text("Discovery messages: each wearer's battery, room, activity and steps as sensors in Home Assistant");
         if b.watcher.is_some() {
             if ui.button("Close broker view").clicked() {
                 out.push(Command::CloseBroker);

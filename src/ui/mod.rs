@@ -78,6 +78,8 @@ pub struct Persisted {
     pub publish: bool,
     /// Publish the serial bytes too.
     pub publish_raw: bool,
+    /// Publish Home Assistant discovery messages too.
+    pub publish_home_assistant: bool,
 }
 
 impl Persisted {
@@ -110,6 +112,7 @@ impl Default for Persisted {
             broker_url: String::new(),
             publish: false,
             publish_raw: false,
+            publish_home_assistant: false,
         }
     }
 }

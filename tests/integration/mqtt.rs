@@ -35,6 +35,7 @@ fn publisher(url: BrokerUrl, session: &Session, dir: &Path) -> Publisher {
         Options {
             url,
             raw: false,
+            home_assistant: false,
             outbox: Some(dir.join("logs").join(pns_station::mqtt::outbox::FILE_NAME)),
         },
         session,
@@ -304,6 +305,7 @@ fn a_broker_restarted_mid_stream_loses_no_event_and_shows_each_once() {
         Options {
             url: broker.url(),
             raw: false,
+            home_assistant: false,
             outbox: Some(again),
         },
         &s,
@@ -817,4 +819,68 @@ fn a_cut_network_is_noticed_and_what_happened_meanwhile_arrives_once_after() {
     unique.sort();
     unique.dedup();
     assert_eq!(ids.len(), unique.len(), "{ids:#?}");
+}
+
+#[test]
+fn home_assistant_discovery_names_each_wearers_sensors_on_its_state_topic() {
+    let dir = fresh_dir("ha");
+    let broker = Mosquitto::start(&dir, "allow_anonymous true", "");
+    let mut s = station(&dir, 3600.0);
+    let mut p = Publisher::start(
+        Options {
+            url: broker.url(),
+            raw: false,
+            outbox: None,
+            home_assistant: true,
+        },
+        &s,
+    )
+    .expect("publisher");
+    let mut w = Watcher::start(&broker.url(), None).expect("viewer");
+    run_until(&mut s, &mut p, &mut w, 20.0, "state", |_, _, w| {
+        w.sites
+            .get("alerts-day")
+            .is_some_and(|v| v.wearers.len() == 4)
+    });
+    // What Home Assistant reads: a plain client on homeassistant/#, late (retained).
+    let mut opts = rumqttc::MqttOptions::new("ha-test", "127.0.0.1", broker.port);
+    opts.set_keep_alive(Duration::from_secs(5));
+    let (client, mut conn) = rumqttc::Client::new(opts, 16);
+    client
+        .subscribe("homeassistant/#", rumqttc::QoS::AtLeastOnce)
+        .expect("subscribe");
+    let mut configs = std::collections::BTreeMap::new();
+    let until = Instant::now() + Duration::from_secs(10);
+    while configs.len() < 16 && Instant::now() < until {
+        if let Ok(Ok(rumqttc::Event::Incoming(rumqttc::Packet::Publish(m)))) =
+            conn.recv_timeout(Duration::from_millis(200))
+        {
+            assert!(m.retain, "discovery is retained");
+            let v: serde_json::Value = serde_json::from_slice(&m.payload).expect("json");
+            configs.insert(m.topic, v);
+        }
+    }
+    assert_eq!(
+        configs.len(),
+        16,
+        "four sensors a wearer: {:#?}",
+        configs.keys()
+    );
+    let kim = &configs["homeassistant/sensor/pns_alerts_day_1/battery/config"];
+    assert_eq!(kim["state_topic"], "pns/alerts-day/wearers/1/state");
+    assert_eq!(kim["device"]["name"], "Mrs Kim");
+    assert_eq!(kim["unit_of_measurement"], "V");
+    assert_eq!(kim["availability_topic"], "pns/alerts-day/status");
+    // The templates read fields the state has.
+    let state = &w.sites["alerts-day"].wearers[&1];
+    for field in ["battery_mv", "room", "level", "steps"] {
+        assert!(state.get(field).is_some(), "{field} in {state}");
+        assert!(
+            configs.values().any(|c| c["value_template"]
+                .as_str()
+                .is_some_and(|t| t.contains(field))),
+            "a template reads {field}"
+        );
+    }
+    assert!(state["battery_mv"].as_f64().is_some());
 }
