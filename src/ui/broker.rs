@@ -51,8 +51,8 @@ impl App {
                         Options {
                             url,
                             raw,
-                            outbox,
                             home_assistant,
+                            outbox,
                         },
                         &self.session,
                     )
