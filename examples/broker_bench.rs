@@ -279,7 +279,7 @@ fn outage(dir: &std::path::Path, outage_s: f64) {
     let mut broker = mosquitto::Mosquitto::start(&d, "allow_anonymous true", "");
     let url = broker.url();
     // The viewer subscribes first (its session is kept by the broker through the outage).
-    let mut w = Watcher::start(&url, None).expect("viewer");
+    let mut w = Watcher::start(&url, None, Some("pns-bench-outage-viewer".into())).expect("viewer");
     let until = Instant::now() + Duration::from_secs(10);
     while !w.connected() && Instant::now() < until {
         w.poll();

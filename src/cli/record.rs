@@ -222,7 +222,7 @@ pub fn run_publishing(
 /// `watch URL --summary`: connects, collects the retained state for `seconds`, prints it.
 pub fn watch_summary(url: &str, site: Option<&str>, seconds: f64) -> anyhow::Result<()> {
     let url = crate::mqtt::BrokerUrl::parse(url).map_err(anyhow::Error::msg)?;
-    let mut w = crate::mqtt::watch::Watcher::start(&url, None).map_err(anyhow::Error::msg)?;
+    let mut w = crate::mqtt::watch::Watcher::start(&url, None, None).map_err(anyhow::Error::msg)?;
     let started = Instant::now();
     let mut was_connected = false;
     while started.elapsed().as_secs_f64() < seconds.max(0.1) {

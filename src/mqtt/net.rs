@@ -69,21 +69,25 @@ pub struct LinkSpec {
     pub will: Option<LastWill>,
     /// Wakes the caller when something happened (a window's repaint).
     pub wake: Option<Box<dyn Fn() + Send>>,
+    /// A persistent session under this client id: the broker keeps the subscriptions and
+    /// queues the QoS 1 messages missed while away, even across this program's restarts.
+    /// `None`: a clean session under an id of this process's own.
+    pub persistent_id: Option<String>,
 }
 
 impl Link {
     /// Starts connecting to `url` in the background. Fails only when the URL's options cannot
     /// be used (an unreadable CA file).
     pub fn start(url: &BrokerUrl, spec: LinkSpec) -> Result<Self, String> {
-        let mut opts = MqttOptions::new(
-            super::client_id(spec.role, &spec.site),
-            url.host.clone(),
-            url.port,
-        );
+        let id = spec
+            .persistent_id
+            .clone()
+            .unwrap_or_else(|| super::client_id(spec.role, &spec.site));
+        let mut opts = MqttOptions::new(id, url.host.clone(), url.port);
         opts.set_keep_alive(Duration::from_secs(5));
-        // The broker keeps what this client subscribed to and what it missed while the
-        // connection was cut (QoS 1), for as long as this process runs.
-        opts.set_clean_session(false);
+        // A persistent session only under an id that lasts (a new id each run would leave the
+        // broker a session to keep for ever each time).
+        opts.set_clean_session(spec.persistent_id.is_none());
         opts.set_max_packet_size(1 << 20, 1 << 20);
         opts.set_inflight(64);
         if let Some(u) = &url.user {
@@ -169,38 +173,39 @@ struct Run {
 impl Run {
     fn run(self, connection: &mut rumqttc::Connection) {
         let mut backoff = BACKOFF_FIRST_S;
-        let mut connected = false;
-        // Once told to stop, what was asked before (a last status, the disconnect) still
-        // goes out, for a moment.
-        let mut stopping: Option<std::time::Instant> = None;
-        loop {
-            if self.stop.load(Ordering::Relaxed) {
-                let since = *stopping.get_or_insert_with(std::time::Instant::now);
-                if !connected || since.elapsed() > Duration::from_secs(2) {
-                    break;
-                }
+        // Since when the connection is up: the back-off starts again from the shortest only
+        // after a connection that lasted (one a poison message breaks at once does not).
+        let mut up_since: Option<std::time::Instant> = None;
+        let mut subscribe_due = false;
+        let mut stop_seen: Option<std::time::Instant> = None;
+        // Blocking: an event comes at least each keep-alive while connected, and each
+        // connect attempt ends within its timeout. (Polling with a timeout would cancel a
+        // connect, a TLS handshake or a write half done.)
+        while let Ok(got) = connection.recv() {
+            let stopping = self.stop.load(Ordering::Relaxed);
+            if stopping {
+                stop_seen.get_or_insert_with(std::time::Instant::now);
             }
-            let Ok(got) = connection.recv_timeout(Duration::from_millis(200)) else {
-                continue;
-            };
-            if matches!(got, Ok(Event::Outgoing(rumqttc::Outgoing::Disconnect))) {
+            // Stopped: once the goodbye went out (or could not), or after a few seconds.
+            if matches!(got, Ok(Event::Outgoing(rumqttc::Outgoing::Disconnect)))
+                || (stopping && got.is_err())
+                || stop_seen.is_some_and(|t| t.elapsed() > Duration::from_secs(3))
+            {
                 break;
             }
-            connected &= got.is_ok();
-            if got.is_err() && stopping.is_some() {
-                break;
+            if subscribe_due {
+                subscribe_due = !self.subscribe();
+            }
+            if up_since.is_some_and(|t| t.elapsed() > Duration::from_secs(10)) {
+                backoff = BACKOFF_FIRST_S;
+            }
+            if got.is_err() {
+                up_since = None;
             }
             let note = match got {
                 Ok(Event::Incoming(Packet::ConnAck(ack))) => {
-                    backoff = BACKOFF_FIRST_S;
-                    connected = true;
-                    if !self.subs.is_empty() {
-                        let _ = self.client.try_subscribe_many(
-                            self.subs
-                                .iter()
-                                .map(|(t, q)| rumqttc::SubscribeFilter::new(t.clone(), *q)),
-                        );
-                    }
+                    up_since = Some(std::time::Instant::now());
+                    subscribe_due = !self.subscribe();
                     Net::Up {
                         session_present: ack.session_present,
                     }
@@ -240,6 +245,20 @@ impl Run {
             }
             self.woken();
         }
+    }
+
+    /// Asks for the subscriptions; false when the client could not take the request now
+    /// (it is asked again at the next event).
+    fn subscribe(&self) -> bool {
+        self.subs.is_empty()
+            || self
+                .client
+                .try_subscribe_many(
+                    self.subs
+                        .iter()
+                        .map(|(t, q)| rumqttc::SubscribeFilter::new(t.clone(), *q)),
+                )
+                .is_ok()
     }
 
     fn woken(&self) {

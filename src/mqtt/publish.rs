@@ -375,6 +375,9 @@ fn connect(url: &BrokerUrl, site: &str) -> Result<Link, String> {
             ],
             will: Some(will),
             wake: None,
+            // A clean session: what the station must not lose waits in its own outbox, and
+            // it subscribes anew at each connect.
+            persistent_id: None,
         },
     )
 }

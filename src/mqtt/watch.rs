@@ -120,6 +120,23 @@ impl ViewAlert {
     }
 }
 
+/// A viewer id that stays the same from run to run: made once and kept in `dir` (the
+/// station's config folder) as `mqtt-viewer-id`, so that the broker keeps one session for
+/// this viewer, not one per run.
+#[must_use]
+pub fn viewer_id(dir: &std::path::Path) -> String {
+    let path = dir.join("mqtt-viewer-id");
+    if let Ok(id) = std::fs::read_to_string(&path)
+        && !id.trim().is_empty()
+    {
+        return id.trim().to_owned();
+    }
+    let id = super::client_id("viewer", "all");
+    let _ = crate::files::private_dir_all(dir)
+        .and_then(|()| crate::record::write_atomically(&path, id.as_bytes()));
+    id
+}
+
 /// A viewer.
 pub struct Watcher {
     link: Link,
@@ -142,21 +159,32 @@ pub struct Watcher {
 }
 
 impl Watcher {
-    /// Starts watching every site under `url` (connecting in the background).
-    pub fn start(url: &BrokerUrl, wake: Option<Box<dyn Fn() + Send>>) -> Result<Self, String> {
+    /// Starts watching every site under `url` (connecting in the background). With a
+    /// `persistent_id` the broker keeps this viewer's subscriptions and queues the events it
+    /// misses while away (give the same id each run: [`viewer_id`]); without, it starts clean
+    /// (`watch --summary`).
+    pub fn start(
+        url: &BrokerUrl,
+        wake: Option<Box<dyn Fn() + Send>>,
+        persistent_id: Option<String>,
+    ) -> Result<Self, String> {
         let link = Link::start(
             url,
             LinkSpec {
                 role: "viewer",
                 site: "all".into(),
+                // State at QoS 0: the broker does not queue it for a viewer that is away (it
+                // would crowd out the events), and the retained copy is sent at each
+                // subscribe.
                 subscriptions: vec![
-                    (format!("{ROOT}/+/status"), QoS::AtLeastOnce),
-                    (format!("{ROOT}/+/wearers/+/state"), QoS::AtLeastOnce),
-                    (format!("{ROOT}/+/beacons/+/state"), QoS::AtLeastOnce),
+                    (format!("{ROOT}/+/status"), QoS::AtMostOnce),
+                    (format!("{ROOT}/+/wearers/+/state"), QoS::AtMostOnce),
+                    (format!("{ROOT}/+/beacons/+/state"), QoS::AtMostOnce),
                     (format!("{ROOT}/+/events"), QoS::AtLeastOnce),
                 ],
                 will: None,
                 wake,
+                persistent_id,
             },
         )?;
         let host = std::fs::read_to_string("/etc/hostname").unwrap_or_default();

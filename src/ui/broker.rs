@@ -76,9 +76,18 @@ impl App {
             Command::WatchBroker => {
                 self.broker.watch_error.clear();
                 let wake = wake.clone();
-                match BrokerUrl::parse(&self.view.persisted.broker_url)
-                    .and_then(|url| Watcher::start(&url, Some(Box::new(wake))))
-                {
+                match BrokerUrl::parse(&self.view.persisted.broker_url).and_then(|url| {
+                    Watcher::start(
+                        &url,
+                        Some(Box::new(wake)),
+                        Some(crate::mqtt::watch::viewer_id(
+                            self.session
+                                .site_path
+                                .parent()
+                                .unwrap_or(std::path::Path::new(".")),
+                        )),
+                    )
+                }) {
                     Ok(w) => self.broker.watcher = Some(w),
                     Err(e) => self.broker.watch_error = e,
                 }

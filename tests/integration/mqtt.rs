@@ -81,7 +81,7 @@ fn a_late_viewer_sees_every_wearer_at_once_and_each_alert_once() {
     let raised = s.feed.live_station().expect("live").alerts.all().count();
     assert!(raised >= 2, "the day has alerts by then: {raised}");
     let mut p = publisher(broker.url(), &s, &dir);
-    let mut early = Watcher::start(&broker.url(), None).expect("viewer");
+    let mut early = Watcher::start(&broker.url(), None, None).expect("viewer");
     run_until(
         &mut s,
         &mut p,
@@ -92,7 +92,7 @@ fn a_late_viewer_sees_every_wearer_at_once_and_each_alert_once() {
     );
     assert_eq!(p.site, "alerts-day");
     // A viewer that starts now has the state at once, from the broker's retained store.
-    let mut late = Watcher::start(&broker.url(), None).expect("late viewer");
+    let mut late = Watcher::start(&broker.url(), None, None).expect("late viewer");
     let until = Instant::now() + Duration::from_secs(10);
     while late
         .sites
@@ -151,7 +151,7 @@ fn an_acknowledgement_in_the_viewer_reaches_the_station_and_its_journal() {
     let broker = Mosquitto::start(&dir, "allow_anonymous true", "");
     let mut s = station(&dir, 3.5 * 3600.0);
     let mut p = publisher(broker.url(), &s, &dir);
-    let mut w = Watcher::start(&broker.url(), None).expect("viewer");
+    let mut w = Watcher::start(&broker.url(), None, None).expect("viewer");
     run_until(
         &mut s,
         &mut p,
@@ -217,7 +217,13 @@ fn a_broker_restarted_mid_stream_loses_no_event_and_shows_each_once() {
     // silent at about 14580 s, both while the broker is away or just back.
     let mut s = station(&dir, 13_000.0);
     let mut p = publisher(broker.url(), &s, &dir);
-    let mut w = Watcher::start(&broker.url(), None).expect("viewer");
+    // A viewer whose session the broker keeps (it saves it when it stops).
+    let mut w = Watcher::start(
+        &broker.url(),
+        None,
+        Some(format!("pns-test-viewer-{}", std::process::id())),
+    )
+    .expect("viewer");
     run_until(&mut s, &mut p, &mut w, 20.0, "first events", |_, p, w| {
         p.connected() && p.waiting() == 0 && !w.events.is_empty()
     });
@@ -345,6 +351,7 @@ fn a_wrong_password_is_said_plainly_and_not_retried_in_a_storm() {
     let mut p = publisher(good, &s, &dir);
     let mut w = Watcher::start(
         &BrokerUrl::parse(&format!("mqtt://nurse:wrong@127.0.0.1:{}", broker.port)).expect("url"),
+        None,
         None,
     )
     .expect("viewer");
@@ -476,7 +483,7 @@ fn tls_to_the_broker_with_the_sites_own_ca() {
     .expect("url");
     let mut s = station(&dir, 3600.0);
     let mut p = publisher(url.clone(), &s, &dir);
-    let mut w = Watcher::start(&url, None).expect("viewer");
+    let mut w = Watcher::start(&url, None, None).expect("viewer");
     run_until(&mut s, &mut p, &mut w, 20.0, "state over TLS", |_, _, w| {
         w.sites
             .get("alerts-day")
@@ -485,6 +492,7 @@ fn tls_to_the_broker_with_the_sites_own_ca() {
     // Without the site's CA the broker is not believed: said, not connected.
     let stranger = Watcher::start(
         &BrokerUrl::parse(&format!("mqtts://127.0.0.1:{}", broker.port)).expect("url"),
+        None,
         None,
     );
     // (A machine without any CA certificates says so at once.)
@@ -666,7 +674,7 @@ fn record_publishes_a_serial_station_and_waits_for_a_broker_down_at_its_start() 
     // The broker comes up: the station, which kept recording, publishes what it has.
     std::thread::sleep(Duration::from_millis(500));
     broker.run();
-    let mut w = Watcher::start(&broker.url(), None).expect("viewer");
+    let mut w = Watcher::start(&broker.url(), None, None).expect("viewer");
     let until = Instant::now() + Duration::from_secs(30);
     let steps = |w: &Watcher| {
         w.sites
@@ -774,7 +782,7 @@ fn a_cut_network_is_noticed_and_what_happened_meanwhile_arrives_once_after() {
     let mut s = station(&dir, 13_000.0);
     let through_cable = BrokerUrl::parse(&format!("mqtt://127.0.0.1:{}", cable.port)).expect("url");
     let mut p = publisher(through_cable, &s, &dir);
-    let mut w = Watcher::start(&broker.url(), None).expect("viewer");
+    let mut w = Watcher::start(&broker.url(), None, None).expect("viewer");
     run_until(&mut s, &mut p, &mut w, 20.0, "first events", |_, p, w| {
         p.connected() && p.waiting() == 0 && !w.events.is_empty()
     });
@@ -836,7 +844,7 @@ fn home_assistant_discovery_names_each_wearers_sensors_on_its_state_topic() {
         &s,
     )
     .expect("publisher");
-    let mut w = Watcher::start(&broker.url(), None).expect("viewer");
+    let mut w = Watcher::start(&broker.url(), None, None).expect("viewer");
     run_until(&mut s, &mut p, &mut w, 20.0, "state", |_, _, w| {
         w.sites
             .get("alerts-day")
