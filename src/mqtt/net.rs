@@ -70,7 +70,7 @@ pub struct LinkSpec {
     /// Wakes the caller when something happened (a window's repaint).
     pub wake: Option<Box<dyn Fn() + Send>>,
     /// A persistent session under this client id: the broker keeps the subscriptions and
-    /// queues the QoS 1 messages missed while away, even across this program's restarts.
+    /// queues the `QoS` 1 messages missed while away, even across this program's restarts.
     /// `None`: a clean session under an id of this process's own.
     pub persistent_id: Option<String>,
 }
