@@ -227,6 +227,10 @@ impl Session {
         };
         for a in history.take_new() {
             if let (Some(tap), feed::Arrival::Bytes(t, b)) = (&mut self.raw_tap, &a) {
+                // Bounded: a tap nobody takes from keeps only its newest reads.
+                if tap.len() >= 4096 {
+                    tap.drain(..2048);
+                }
                 tap.push((*t, b.clone()));
             }
             self.tracks.arrival(a);

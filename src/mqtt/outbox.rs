@@ -44,6 +44,8 @@ pub struct Outbox {
     pub dropped: u64,
     /// Confirmed since the file was last rewritten.
     confirmed_since_rewrite: usize,
+    /// Lines in the file (it is rewritten when they pass twice the cap).
+    lines: usize,
     /// Why the file cannot be written (the events are still held in memory).
     pub problem: Option<String>,
 }
@@ -59,6 +61,7 @@ impl Outbox {
             cap: cap.max(1),
             dropped: 0,
             confirmed_since_rewrite: 0,
+            lines: 0,
             problem: None,
         }
     }
@@ -70,13 +73,14 @@ impl Outbox {
         let mut notes = Vec::new();
         let mut out = Self::in_memory(cap);
         out.path = Some(path.to_owned());
-        match std::fs::read_to_string(path) {
+        match std::fs::read(path) {
             Ok(text) => {
-                for (i, line) in text.lines().enumerate() {
-                    if line.trim().is_empty() {
+                // Line by line, as bytes: a torn or garbled line is that line alone.
+                for (i, line) in text.split(|b| *b == b'\n').enumerate() {
+                    if line.iter().all(u8::is_ascii_whitespace) {
                         continue;
                     }
-                    let v: Option<serde_json::Value> = serde_json::from_str(line).ok();
+                    let v: Option<serde_json::Value> = serde_json::from_slice(line).ok();
                     let confirmed = v
                         .as_ref()
                         .and_then(|v| v.get("confirmed"))
@@ -87,7 +91,7 @@ impl Outbox {
                         .and_then(serde_json::Value::as_str);
                     match (confirmed, id) {
                         (Some(c), _) => out.waiting.retain(|w| w.id != c),
-                        (None, Some(id)) => out.hold(id.to_owned(), line.as_bytes().to_vec()),
+                        (None, Some(id)) => out.hold(id.to_owned(), line.to_vec()),
                         (None, None) => notes.push(format!(
                             "{} line {}: not an event; left out",
                             path.display(),
@@ -97,7 +101,18 @@ impl Outbox {
                 }
             }
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-            Err(e) => notes.push(format!("{}: cannot be read ({e})", path.display())),
+            Err(e) => {
+                // Not read, so not rewritten: the file is left for someone to look at, and
+                // this run's events go to a new one beside it.
+                let aside = path.with_extension("jsonl.unreadable");
+                let _ = std::fs::rename(path, &aside);
+                notes.push(format!(
+                    "{}: cannot be read ({e}); moved to {}",
+                    path.display(),
+                    aside.display()
+                ));
+                return (out, notes);
+            }
         }
         // What was confirmed, torn or dropped goes from the file too.
         out.rewrite();
@@ -109,17 +124,21 @@ impl Outbox {
         if self.waiting.iter().any(|w| w.id == id) {
             return;
         }
-        let full = self.waiting.len() >= self.cap;
+        // When full, the oldest goes from memory at once and from the file at the next
+        // rewrite (a reader of the file keeps the newest `cap` too).
         self.hold(id, payload.clone());
-        if full {
-            self.rewrite();
-            return;
-        }
         self.append_line(payload);
     }
 
+    /// Appends a line saying what memory already holds (an event added, one confirmed); or,
+    /// when the file has grown to twice the cap, writes it anew from memory instead.
     fn append_line(&mut self, mut line: Vec<u8>) {
+        if self.lines >= 2 * self.cap {
+            self.rewrite();
+            return;
+        }
         if self.path.is_some() {
+            self.lines += 1;
             line.push(b'\n');
             let written = self
                 .append_file()
@@ -147,7 +166,14 @@ impl Outbox {
         };
         self.waiting.remove(i);
         self.confirmed_since_rewrite += 1;
-        if self.waiting.is_empty() || self.confirmed_since_rewrite >= COMPACT_EVERY {
+        if self.waiting.is_empty() {
+            // Nothing waits: the file is emptied where it is (cheaper than a rewrite, which
+            // would follow almost every event).
+            self.confirmed_since_rewrite = 0;
+            self.lines = 0;
+            let emptied = self.append_file().and_then(|f| f.set_len(0));
+            self.note(emptied);
+        } else if self.confirmed_since_rewrite >= COMPACT_EVERY {
             self.rewrite();
         } else {
             self.append_line(
@@ -228,6 +254,7 @@ impl Outbox {
     /// Writes the file anew with what waits (atomically: a crash leaves the old or the new).
     fn rewrite(&mut self) {
         self.confirmed_since_rewrite = 0;
+        self.lines = self.waiting.len();
         let Some(path) = self.path.clone() else {
             return;
         };
@@ -291,9 +318,10 @@ mod tests {
             .append(true)
             .open(&path)
             .expect("open");
-        f.write_all(b"{\"id\":\"d").expect("write");
+        f.write_all(b"\xff\xfe not text\n{\"id\":\"d")
+            .expect("write");
         let (mut o, notes) = Outbox::open(&path, 10);
-        assert_eq!(notes.len(), 1, "{notes:?}");
+        assert_eq!(notes.len(), 2, "a garbled line and a torn one: {notes:?}");
         assert!(notes[0].contains("line"), "{notes:?}");
         let now = Instant::now();
         let due: Vec<String> = o.due(now, 5.0, 8).into_iter().map(|(i, _)| i).collect();
@@ -318,6 +346,24 @@ mod tests {
         }
         assert_eq!(o.len(), 3);
         assert_eq!(o.dropped, 2);
+        // On disk too, the file stays within twice the cap and a reader keeps the newest.
+        let dir = std::env::temp_dir().join(format!("pns-outbox-full-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let path = dir.join(FILE_NAME);
+        let (mut f, _) = Outbox::open(&path, 3);
+        for i in 0..50 {
+            let (id, p) = ev(&i.to_string());
+            f.push(id, p);
+        }
+        let lines = std::fs::read_to_string(&path)
+            .expect("file")
+            .lines()
+            .count();
+        assert!(lines <= 6, "{lines} lines");
+        let (g, _) = Outbox::open(&path, 3);
+        let kept: Vec<String> = g.waiting.iter().map(|w| w.id.clone()).collect();
+        assert_eq!(kept, ["47", "48", "49"]);
+        let _ = std::fs::remove_dir_all(&dir);
         let ids: Vec<String> = o
             .due(Instant::now(), 1.0, 2)
             .into_iter()

@@ -58,7 +58,9 @@ pub fn wearer(session: &Session, st: &Station, site: &str, w: &WearerState) -> V
         .filter(|_| session.corrected_ready(id))
         .map(|c| c.position_at(now));
     let p = corrected.unwrap_or_else(|| w.position());
-    let levels = w.minutes_per_level(f64::NEG_INFINITY, f64::INFINITY);
+    // Today on the site's clock (a wearer's model keeps yesterday's last minutes too).
+    let today = st.zone().day_start(now);
+    let levels = w.minutes_per_level(today, f64::INFINITY);
     let minute = (now / 60.0).floor() as i64;
     let latest = w.minutes.range(minute - 3..=minute).next_back();
     let room = session.presence(id).and_then(|p| p.current()).map(|v| {
@@ -78,8 +80,8 @@ pub fn wearer(session: &Session, st: &Station, site: &str, w: &WearerState) -> V
         "position": if corrected.is_some() { "corrected" } else { "dead_reckoning" },
         "level": latest.map(|(_, m)| w.config.cut_points.level(m.counts)),
         "counts_per_min": latest.map(|(_, m)| m.counts),
-        "steps": w.total_steps(),
-        "distance_m": round2(w.distance_between_m(f64::NEG_INFINITY, f64::INFINITY)),
+        "steps": w.steps_between(today, f64::INFINITY),
+        "distance_m": round2(w.distance_between_m(today, f64::INFINITY)),
         "minutes": {"sitting": levels[0], "walking": levels[1], "running": levels[2]},
         "battery_mv": w.battery_mv,
         "last_seen_unix_s": w.last_seen_s.map(round2),

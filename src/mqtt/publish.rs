@@ -159,6 +159,10 @@ impl Publisher {
         }
         self.collect_events(session);
         if !self.link.connected {
+            // The raw bytes of a time without the broker are in the logs, not sent later.
+            if self.options.raw {
+                session.take_raw();
+            }
             return;
         }
         let events = topic(&self.site, "events");
@@ -279,7 +283,8 @@ impl Publisher {
 
     /// The retained topics whose payload changed (all of them after a connect).
     fn publish_state(&mut self, session: &Session) {
-        let Some(st) = session.feed.station() else {
+        // The live picture, not the past a caregiver may be looking back at.
+        let Some(st) = session.feed.live_station() else {
             return;
         };
         let name = if st.site_name.is_empty() {
@@ -305,6 +310,20 @@ impl Publisher {
                 topic(&self.site, &format!("beacons/{id}/state")),
                 payload::beacon(st, &self.site, *id, b),
             ));
+        }
+        // A wearer or beacon no longer in the site: its retained state is cleared (an empty
+        // retained message deletes it at the broker).
+        let now_topics: HashSet<&String> = state.iter().map(|(t, _)| t).collect();
+        let gone: Vec<String> = self
+            .retained
+            .keys()
+            .filter(|t| !now_topics.contains(t))
+            .cloned()
+            .collect();
+        for t in gone {
+            if self.link.publish(&t, QoS::AtLeastOnce, true, Vec::new()) {
+                self.retained.remove(&t);
+            }
         }
         let heartbeat = self.since_heartbeat_s >= HEARTBEAT_S;
         if heartbeat {
