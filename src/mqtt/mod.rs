@@ -145,18 +145,35 @@ fn percent_decoded(s: &str) -> String {
 }
 
 /// A site's name made topic-safe: lower case, `[a-z0-9-]`, runs of anything else one `-`;
-/// `default` when nothing is left (a station without a site file).
+/// `default` for no name (a station without a site file). A name with letters that are not
+/// ASCII ("서울 요양원", "Zoë") keeps what it can and gains a short hash of the whole name, so
+/// that two such names do not meet on one topic ("site-1f3a9c", "zo-7be210").
 #[must_use]
 pub fn topic_safe(name: &str) -> String {
+    let name = name.trim();
     let mut out = String::new();
-    for c in name.trim().chars().flat_map(char::to_lowercase) {
+    let mut lost = false;
+    for c in name.chars().flat_map(char::to_lowercase) {
         if c.is_ascii_lowercase() || c.is_ascii_digit() {
             out.push(c);
-        } else if !out.is_empty() && !out.ends_with('-') {
-            out.push('-');
+        } else {
+            lost |= c.is_alphanumeric();
+            if !out.is_empty() && !out.ends_with('-') {
+                out.push('-');
+            }
         }
     }
-    let out = out.trim_end_matches('-').to_owned();
+    let mut out = out.trim_end_matches('-').to_owned();
+    if lost {
+        // FNV-1a of the name's bytes: stable across runs and machines.
+        let h = name.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| {
+            (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+        });
+        if out.is_empty() {
+            out.push_str("site");
+        }
+        out = format!("{out}-{:06x}", h & 0xff_ffff);
+    }
     if out.is_empty() {
         "default".into()
     } else {
@@ -226,7 +243,23 @@ mod tests {
     fn site_names_become_topic_safe() {
         assert_eq!(topic_safe("Care Home — Wing B"), "care-home-wing-b");
         assert_eq!(topic_safe("  "), "default");
-        assert_eq!(topic_safe("ÅS/#+"), "s");
+        let korean = topic_safe("서울 요양원");
+        assert!(
+            korean.starts_with("site-") && korean.len() == 11,
+            "{korean}"
+        );
+        assert_ne!(korean, topic_safe("부산 요양원"), "two names, two topics");
+        assert_eq!(korean, topic_safe(" 서울 요양원 "), "the same each time");
+        assert!(
+            topic_safe("Zoë").starts_with("zo-"),
+            "{}",
+            topic_safe("Zoë")
+        );
+        assert!(
+            topic_safe("a/b#c+d")
+                .chars()
+                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-')
+        );
         assert_eq!(topic_safe("a/b#c+d"), "a-b-c-d");
         assert_ne!(client_id("station", "x"), "");
     }

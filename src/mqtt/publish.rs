@@ -211,7 +211,19 @@ impl Publisher {
                 return;
             };
             if let Some(by) = v.get("by").and_then(serde_json::Value::as_str) {
-                self.by.insert(key, by.to_owned());
+                // Who, in a few words (a name, not a document).
+                self.by.insert(key, by.chars().take(80).collect());
+            }
+            // Already acknowledged (the viewer missed the word of it): said again.
+            if let Some(st) = session.feed.live_station()
+                && let Some(a) = st
+                    .alerts
+                    .all()
+                    .find(|a| a.key() == key && a.acked_s.is_some())
+            {
+                let (id, _) = payload::alert_event(st, &self.site, a, JournalEvent::Acknowledged);
+                self.emitted.remove(&id);
+                return;
             }
             session.acknowledge(key);
             self.acknowledgements += 1;

@@ -17,6 +17,10 @@ pub const STALE_AFTER_S: f64 = 3.0 * super::publish::HEARTBEAT_S;
 /// Events kept, at most (the oldest go first).
 pub const EVENTS_KEPT: usize = 10_000;
 
+/// Sites followed, at most (a broker shared with other systems, or a misbehaving peer,
+/// cannot grow the viewer without end).
+pub const MAX_SITES: usize = 1000;
+
 /// What a viewer knows of one site.
 #[derive(Clone, Debug, Default)]
 pub struct SiteView {
@@ -29,6 +33,17 @@ pub struct SiteView {
     /// When anything last came from the station (not from the broker's retained store), on
     /// the viewer's clock, Unix s.
     pub last_heard_s: Option<f64>,
+    /// The keys of the open alerts each state topic lists now.
+    open: BTreeMap<String, Vec<String>>,
+}
+
+/// How a site's picture is stale.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stale {
+    /// The station said it went (its status, or its last will), rather than fell silent.
+    pub offline: bool,
+    /// The last word from it that this viewer knows the time of, Unix s.
+    pub since_s: Option<f64>,
 }
 
 impl SiteView {
@@ -48,21 +63,29 @@ impl SiteView {
             .unwrap_or(false)
     }
 
-    /// Since when the site's picture is stale (the station is offline, or silent for
-    /// [`STALE_AFTER_S`]): the time of the last word from it.
+    /// Whether the site's picture is stale: the station is offline, or silent for
+    /// [`STALE_AFTER_S`] on this viewer's clock. (The station's own clock is used only for a
+    /// site heard of only from the broker's retained store.)
     #[must_use]
-    pub fn stale_since(&self, now_s: f64) -> Option<f64> {
+    pub fn stale(&self, now_s: f64) -> Option<Stale> {
         let sent = self
             .status
             .as_ref()
             .and_then(|s| s.get("sent_unix_s"))
             .and_then(Value::as_f64);
-        let last = match (self.last_heard_s, sent) {
-            (Some(a), Some(b)) => Some(a.max(b)),
-            (a, b) => a.or(b),
-        };
+        let last = self.last_heard_s.or(sent);
+        let offline = !self.online();
         let silent = last.is_none_or(|t| now_s - t > STALE_AFTER_S);
-        (!self.online() || silent).then(|| last.unwrap_or(now_s))
+        (offline || silent).then_some(Stale {
+            offline,
+            since_s: last,
+        })
+    }
+
+    /// Whether an alert (by its key's JSON) is among the open alerts the site's states list.
+    #[must_use]
+    pub fn lists(&self, key: &str) -> bool {
+        self.open.values().any(|keys| keys.iter().any(|k| k == key))
     }
 }
 
@@ -86,11 +109,30 @@ pub struct ViewAlert {
     pub site: String,
     /// The alert's JSON (as the station published it, with its key).
     pub alert: Value,
-    /// An acknowledgement was sent from here and the station has not confirmed it yet.
-    pub ack_sent: bool,
+    /// When an acknowledgement was sent from here (until the station confirms it).
+    pub ack_sent_s: Option<f64>,
+    /// When this viewer first had it, Unix s.
+    pub first_seen_s: f64,
+    /// Still open at the station (ongoing or not yet acknowledged): listed in its site's
+    /// retained states now, or just arrived.
+    pub open: bool,
 }
 
+/// An acknowledgement not confirmed by the station within this long may be sent again, s.
+pub const ACK_WAIT_S: f64 = 15.0;
+
 impl ViewAlert {
+    /// An acknowledgement was sent from here less than [`ACK_WAIT_S`] ago and is not yet
+    /// confirmed.
+    #[must_use]
+    pub fn ack_pending(&self, now_s: f64) -> bool {
+        !self.acknowledged() && self.ack_sent_s.is_some_and(|t| now_s - t < ACK_WAIT_S)
+    }
+    /// Urgent (a fall, a silent wearer: what a nurse goes to first).
+    #[must_use]
+    pub fn urgent(&self) -> bool {
+        self.alert["urgent"].as_bool().unwrap_or(false)
+    }
     /// Acknowledged at the station.
     #[must_use]
     pub fn acknowledged(&self) -> bool {
@@ -153,6 +195,10 @@ pub struct Watcher {
     pub messages: u64,
     /// Events that came again and were not listed twice.
     pub duplicates: u64,
+    /// Messages not believed or over a cap (another site's payload under a site's topic, a
+    /// site or wearer past the caps).
+    pub refused: u64,
+    fresh: Vec<String>,
     /// The last word on acknowledging ("not sent: …").
     pub message: String,
     viewer: String,
@@ -197,6 +243,8 @@ impl Watcher {
             latencies_s: Vec::new(),
             messages: 0,
             duplicates: 0,
+            refused: 0,
+            fresh: Vec::new(),
             message: String::new(),
             viewer: format!("viewer on {}", host.trim()),
         })
@@ -236,28 +284,71 @@ impl Watcher {
 
     fn take(&mut self, t: &str, payload: &[u8], retained: bool, now: f64) {
         let parts: Vec<&str> = t.split('/').collect();
-        let (Some(&site), Ok(v)) = (parts.get(1), serde_json::from_slice::<Value>(payload)) else {
+        let Some(&site) = parts.get(1) else {
             return;
         };
+        if !self.sites.contains_key(site) && self.sites.len() >= MAX_SITES {
+            self.refused += 1;
+            return;
+        }
         let site = site.to_owned();
+        // An empty retained message: the station cleared a wearer or beacon gone.
+        if payload.is_empty() {
+            if let (Some(view), [_, _, kind @ ("wearers" | "beacons"), id, "state"]) =
+                (self.sites.get_mut(&site), parts.as_slice())
+                && let Ok(id) = id.parse::<u16>()
+            {
+                let map = if *kind == "wearers" {
+                    &mut view.wearers
+                } else {
+                    &mut view.beacons
+                };
+                map.remove(&id);
+                view.open.remove(t);
+            }
+            return;
+        }
+        let Ok(v) = serde_json::from_slice::<Value>(payload) else {
+            return;
+        };
+        // A payload of another site than its topic's is not believed.
+        if v.get("site")
+            .and_then(Value::as_str)
+            .is_some_and(|s| s != site)
+        {
+            self.refused += 1;
+            return;
+        }
         let view = self.sites.entry(site.clone()).or_default();
         if !retained {
             view.last_heard_s = Some(now);
         }
         match parts.as_slice() {
             [_, _, "status"] => {
-                self.alerts_of_state(&site, &v);
+                self.alerts_of_state(&site, t, &v, now);
                 self.sites.entry(site).or_default().status = Some(v);
             }
-            [_, _, "wearers" | "beacons", id, "state"] => {
+            [_, _, kind @ ("wearers" | "beacons"), id, "state"] => {
                 let Ok(id) = id.parse::<u16>() else { return };
-                self.alerts_of_state(&site, &v);
-                let view = self.sites.entry(site).or_default();
-                if parts[2] == "wearers" {
-                    view.wearers.insert(id, v);
+                let view = self.sites.entry(site.clone()).or_default();
+                let map = if *kind == "wearers" {
+                    &mut view.wearers
                 } else {
-                    view.beacons.insert(id, v);
+                    &mut view.beacons
+                };
+                // The reliability cap, per site.
+                if !map.contains_key(&id) && map.len() >= crate::model::unknown::MAX_WEARERS {
+                    self.refused += 1;
+                    return;
                 }
+                self.alerts_of_state(&site, t, &v, now);
+                let view = self.sites.entry(site).or_default();
+                let map = if *kind == "wearers" {
+                    &mut view.wearers
+                } else {
+                    &mut view.beacons
+                };
+                map.insert(id, v);
             }
             [_, _, "events"] => self.event(site, v, now),
             _ => {}
@@ -276,7 +367,17 @@ impl Watcher {
             self.latencies_s.push(now - p);
         }
         if let Some(a) = v.get("alert") {
-            self.alert(&site, a);
+            self.alert(&site, a, now);
+            if v["event"] == "raised" {
+                self.fresh.push(format!(
+                    "{}: {}",
+                    self.sites
+                        .get(&site)
+                        .and_then(SiteView::name)
+                        .unwrap_or(&site),
+                    a["text"].as_str().unwrap_or("")
+                ));
+            }
         }
         self.events.push(Seen {
             site,
@@ -290,17 +391,30 @@ impl Watcher {
         }
     }
 
-    fn alerts_of_state(&mut self, site: &str, v: &Value) {
-        if let Some(list) = v.get("alerts").and_then(Value::as_array) {
-            for a in list {
-                self.alert(site, a);
-            }
+    /// The open alerts a state topic lists: each known, and the topic's list replaced.
+    fn alerts_of_state(&mut self, site: &str, topic: &str, v: &Value, now: f64) {
+        let list = v
+            .get("alerts")
+            .and_then(Value::as_array)
+            .cloned()
+            .unwrap_or_default();
+        let keys = list
+            .iter()
+            .filter_map(|a| a.get("key").map(Value::to_string))
+            .collect();
+        self.sites
+            .entry(site.to_owned())
+            .or_default()
+            .open
+            .insert(topic.to_owned(), keys);
+        for a in &list {
+            self.alert(site, a, now);
         }
     }
 
     /// An alert as a station published it: the later word on it wins (acknowledged and
     /// cleared only ever get set).
-    fn alert(&mut self, site: &str, a: &Value) {
+    fn alert(&mut self, site: &str, a: &Value, now: f64) {
         let Some(key) = a.get("key").map(Value::to_string) else {
             return;
         };
@@ -310,7 +424,9 @@ impl Watcher {
             .or_insert_with(|| ViewAlert {
                 site: site.to_owned(),
                 alert: a.clone(),
-                ack_sent: false,
+                ack_sent_s: None,
+                first_seen_s: now,
+                open: true,
             });
         let mut merged = a.clone();
         for f in ["cleared_unix_s", "acknowledged_unix_s"] {
@@ -322,16 +438,40 @@ impl Watcher {
         }
         e.alert = merged;
         if e.acknowledged() {
-            e.ack_sent = false;
+            e.ack_sent_s = None;
         }
     }
 
-    /// Every alert of every site, newest first.
+    /// Every alert of every site: those still open first, the ones to acknowledge before
+    /// the ongoing, urgent before the rest, newest first; then the closed, newest first. An
+    /// alert is open while its site's retained states list it (or for a moment after it
+    /// arrived, before they do): an event missed while away does not leave one open here
+    /// for ever.
     #[must_use]
-    pub fn alerts(&self) -> Vec<&ViewAlert> {
-        let mut v: Vec<&ViewAlert> = self.alerts.values().collect();
-        v.sort_by(|a, b| b.raised_s().total_cmp(&a.raised_s()));
+    pub fn alerts(&self) -> Vec<ViewAlert> {
+        let now = super::now_unix_s();
+        let mut v: Vec<ViewAlert> = self
+            .alerts
+            .iter()
+            .map(|((site, key), a)| {
+                let mut a = a.clone();
+                a.open = now - a.first_seen_s < 3.0 * super::publish::STATE_EVERY_S + 1.0
+                    || self.sites.get(site).is_some_and(|v| v.lists(key));
+                a
+            })
+            .collect();
+        let rank = |a: &ViewAlert| (!a.open, a.acknowledged(), !a.urgent());
+        v.sort_by(|a, b| {
+            rank(a)
+                .cmp(&rank(b))
+                .then(b.raised_s().total_cmp(&a.raised_s()))
+        });
         v
+    }
+
+    /// The alerts raised since the last call, in words, for notifications.
+    pub fn take_fresh(&mut self) -> Vec<String> {
+        std::mem::take(&mut self.fresh)
     }
 
     /// Sends an acknowledgement of `alert` to its station, which journals it and publishes
@@ -355,7 +495,7 @@ impl Watcher {
             format!("acknowledgement not sent: {}", self.link.status)
         };
         if sent && let Some(a) = self.alerts.get_mut(&(site.to_owned(), key.to_string())) {
-            a.ack_sent = true;
+            a.ack_sent_s = Some(super::now_unix_s());
         }
         sent
     }
@@ -368,14 +508,14 @@ impl Watcher {
                 "site": name,
                 "name": v.name(),
                 "online": v.online(),
-                "stale_since_unix_s": v.stale_since(now_s),
+                "stale_since_unix_s": v.stale(now_s).map(|x| x.since_s),
                 "wearers": v.wearers.values().collect::<Vec<_>>(),
                 "beacons": v.beacons.values().collect::<Vec<_>>(),
                 "alerts": self
                     .alerts()
-                    .iter()
-                    .filter(|a| a.site == name)
-                    .map(|a| &a.alert)
+                    .into_iter()
+                    .filter(|a| a.site == name && a.open)
+                    .map(|a| a.alert)
                     .collect::<Vec<_>>(),
             })
         };

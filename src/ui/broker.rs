@@ -67,6 +67,9 @@ impl App {
         }
         if let Some(w) = &mut self.broker.watcher {
             w.poll();
+            // Alerts of other sites reach the desktop as the station's own do.
+            let fresh = w.take_fresh();
+            self.notify_alerts(fresh);
         }
     }
 
@@ -115,7 +118,9 @@ impl App {
         egui::Panel::right("broker alerts")
             .resizable(true)
             .default_size(380.0_f32.min(width * 0.4))
-            .show(ui, |ui| alerts_ui(ui, w, &mut self.commands));
+            .show(ui, |ui| {
+                alerts_ui(ui, w, self.broker.site.as_deref(), &mut self.commands);
+            });
         egui::CentralPanel::default().show(ui, |ui| {
             sites_ui(ui, w, &mut self.broker.site);
         });
@@ -169,59 +174,124 @@ pub(super) fn broker_row(ui: &mut egui::Ui, b: &Broker, view: &mut View, out: &m
     });
 }
 
-fn hms(t: f64) -> String {
+/// A time on this machine's clock: the time of day, with the date when it is not today.
+fn when(t: f64) -> String {
     static ZONE: std::sync::LazyLock<crate::days::Zone> =
         std::sync::LazyLock::new(crate::days::Zone::system);
-    ZONE.hms(t)
+    if (ZONE.day_start(t) - ZONE.day_start(crate::mqtt::now_unix_s())).abs() < 1.0 {
+        ZONE.hms(t)
+    } else {
+        ZONE.date_hm(t)
+    }
 }
 
-/// The alerts of every site, newest first.
-fn alerts_ui(ui: &mut egui::Ui, w: &Watcher, out: &mut Vec<Command>) {
-    let alerts = w.alerts();
-    let open = alerts.iter().filter(|a| !a.acknowledged()).count();
-    ui.heading(format!("Alerts, all sites ({open} to acknowledge)"));
+const RED: Color32 = Color32::from_rgb(200, 30, 30);
+
+/// The alerts of every site (or of the site chosen): the open ones to acknowledge first,
+/// urgent first; then the ongoing acknowledged; the closed ones folded away.
+fn alerts_ui(ui: &mut egui::Ui, w: &Watcher, site: Option<&str>, out: &mut Vec<Command>) {
+    let now = crate::mqtt::now_unix_s();
+    let alerts: Vec<_> = w
+        .alerts()
+        .into_iter()
+        .filter(|a| site.is_none_or(|s| s == a.site))
+        .collect();
+    let to_ack = alerts
+        .iter()
+        .filter(|a| a.open && !a.acknowledged())
+        .count();
+    ui.heading(format!(
+        "Alerts, {} ({to_ack} to acknowledge)",
+        site.unwrap_or("all sites")
+    ));
     if !w.message.is_empty() {
-        ui.colored_label(Color32::from_rgb(200, 30, 30), &w.message);
+        ui.colored_label(RED, &w.message);
     }
+    let (open, closed): (Vec<_>, Vec<_>) = alerts.into_iter().partition(|a| a.open);
     egui::ScrollArea::vertical().show(ui, |ui| {
-        if alerts.is_empty() {
-            ui.label("No alerts.");
+        if open.is_empty() {
+            ui.label("No open alerts.");
         }
-        for a in alerts {
-            ui.horizontal_wrapped(|ui| {
-                let urgent = a.alert["urgent"].as_bool().unwrap_or(false) && !a.acknowledged();
-                let site = w
-                    .sites
-                    .get(&a.site)
-                    .and_then(|v| v.name())
-                    .unwrap_or(&a.site);
-                let text = RichText::new(format!("{}  {site}: {}", hms(a.raised_s()), a.text()));
-                ui.label(if urgent {
-                    text.strong().color(Color32::from_rgb(200, 30, 30))
-                } else {
-                    text
+        for a in &open {
+            alert_row(ui, w, a, now, out);
+        }
+        if !closed.is_empty() {
+            egui::CollapsingHeader::new(format!("Closed ({})", closed.len()))
+                .id_salt("closed alerts")
+                .show(ui, |ui| {
+                    for a in &closed {
+                        alert_row(ui, w, a, now, out);
+                    }
                 });
-                if a.cleared() {
-                    ui.weak("(over)");
-                }
-                if a.acknowledged() {
-                    ui.weak("acknowledged");
-                } else if a.ack_sent {
-                    ui.weak("acknowledgement sent…");
-                } else if ui.button("Acknowledge").clicked() {
-                    out.push(Command::AcknowledgeRemote(
-                        a.site.clone(),
-                        a.alert["key"].clone(),
-                    ));
-                }
-            });
-            ui.separator();
         }
     });
 }
 
-/// The sites: a selector, then each site's wearers.
+fn alert_row(
+    ui: &mut egui::Ui,
+    w: &Watcher,
+    a: &crate::mqtt::watch::ViewAlert,
+    now: f64,
+    out: &mut Vec<Command>,
+) {
+    let view = w.sites.get(&a.site);
+    let stale = view.and_then(|v| v.stale(now));
+    ui.horizontal_wrapped(|ui| {
+        let site = view.and_then(|v| v.name()).unwrap_or(&a.site);
+        let text = RichText::new(format!("{}  {site}: {}", when(a.raised_s()), a.text()));
+        ui.label(if a.open && a.urgent() && !a.acknowledged() {
+            text.strong().color(RED)
+        } else if a.open {
+            text
+        } else {
+            text.weak()
+        });
+        if a.cleared() {
+            ui.weak("(over)");
+        }
+        if stale.is_some() && a.open {
+            ui.colored_label(RED, "(site stale: may have changed)");
+        }
+        if a.acknowledged() {
+            ui.weak("acknowledged");
+        } else if a.ack_pending(now) {
+            ui.weak("acknowledgement sent…");
+        } else if a.open {
+            let label = if a.ack_sent_s.is_some() {
+                "Acknowledge again"
+            } else {
+                "Acknowledge"
+            };
+            let b = ui.button(label);
+            let b = if stale.is_some() {
+                b.on_hover_text("The site is stale: its station may not get this until it is back")
+            } else {
+                b
+            };
+            if b.clicked() {
+                out.push(Command::AcknowledgeRemote(
+                    a.site.clone(),
+                    a.alert["key"].clone(),
+                ));
+            }
+        }
+    });
+    ui.separator();
+}
+
+/// The sites: the connection, a selector (with each site's alerts to acknowledge), then
+/// each site's wearers.
 fn sites_ui(ui: &mut egui::Ui, w: &Watcher, selected: &mut Option<String>) {
+    let now = crate::mqtt::now_unix_s();
+    // Each site's alerts to acknowledge, counted once a frame.
+    let mut counts = std::collections::BTreeMap::<String, usize>::new();
+    for a in w.alerts() {
+        if a.open && !a.acknowledged() {
+            *counts.entry(a.site).or_default() += 1;
+        }
+    }
+    let to_ack = |site: &str| counts.get(site).copied().unwrap_or(0);
+    connection_banner(ui, w);
     ui.horizontal_wrapped(|ui| {
         ui.heading("Broker");
         ui.label(w.status());
@@ -231,7 +301,13 @@ fn sites_ui(ui: &mut egui::Ui, w: &Watcher, selected: &mut Option<String>) {
             .show_ui(ui, |ui| {
                 ui.selectable_value(selected, None, "All sites");
                 for name in w.sites.keys() {
-                    ui.selectable_value(selected, Some(name.clone()), name);
+                    let n = to_ack(name);
+                    let text = if n > 0 {
+                        format!("{name} ({n} to acknowledge)")
+                    } else {
+                        name.clone()
+                    };
+                    ui.selectable_value(selected, Some(name.clone()), text);
                 }
             })
             .response
@@ -244,7 +320,6 @@ fn sites_ui(ui: &mut egui::Ui, w: &Watcher, selected: &mut Option<String>) {
             "Not connected."
         });
     }
-    let now = crate::mqtt::now_unix_s();
     egui::ScrollArea::vertical().show(ui, |ui| {
         for (name, v) in &w.sites {
             if selected.as_ref().is_some_and(|s| s != name) {
@@ -259,27 +334,77 @@ fn sites_ui(ui: &mut egui::Ui, w: &Watcher, selected: &mut Option<String>) {
                 ui.allocate_space(size);
                 continue;
             }
-            ui.horizontal_wrapped(|ui| {
-                // The topic's name beside the station's own when they differ.
-                match v.name().filter(|n| n != name) {
-                    Some(n) => ui.strong(format!("{n} ({name})")),
-                    None => ui.strong(name),
-                };
-                match v.stale_since(now) {
-                    Some(t) => ui.colored_label(
-                        Color32::from_rgb(200, 30, 30),
-                        format!("stale since {}", hms(t)),
-                    ),
-                    None => ui.label("live"),
-                };
-                ui.weak(format!(
-                    "{} wearers, {} beacons",
-                    v.wearers.len(),
-                    v.beacons.len()
-                ));
+            let stale = v.stale(now);
+            site_header(ui, name, v, stale, to_ack(name));
+            // A stale site's wearers are as they were: greyed.
+            ui.scope(|ui| {
+                if stale.is_some() {
+                    ui.set_opacity(0.5);
+                }
+                wearers_grid(ui, name, v);
             });
-            wearers_grid(ui, name, v);
         }
+    });
+}
+
+/// When the viewer has lost the broker: said above everything, with the time of the
+/// picture shown.
+fn connection_banner(ui: &mut egui::Ui, w: &Watcher) {
+    if w.connected() {
+        return;
+    }
+    let heard = w
+        .sites
+        .values()
+        .filter_map(|v| v.last_heard_s)
+        .reduce(f64::max);
+    ui.colored_label(
+        RED,
+        RichText::new(format!(
+            "Not connected to the broker: {}. What is shown is as of {}.",
+            w.status(),
+            heard.map_or_else(|| "nothing yet".to_owned(), when)
+        ))
+        .strong(),
+    );
+}
+
+/// A site's line: its name, live or stale since when, alerts to acknowledge, its size.
+fn site_header(
+    ui: &mut egui::Ui,
+    name: &str,
+    v: &crate::mqtt::watch::SiteView,
+    stale: Option<crate::mqtt::watch::Stale>,
+    to_ack: usize,
+) {
+    ui.horizontal_wrapped(|ui| {
+        // The topic's name beside the station's own when they differ.
+        match v.name().filter(|n| *n != name) {
+            Some(n) => ui.strong(format!("{n} ({name})")),
+            None => ui.strong(name),
+        };
+        match stale {
+            Some(x) => {
+                let what = if x.offline { "offline" } else { "stale" };
+                ui.colored_label(
+                    RED,
+                    RichText::new(match x.since_s {
+                        Some(t) => format!("{what} since {}", when(t)),
+                        None => what.to_owned(),
+                    })
+                    .strong(),
+                )
+            }
+            None => ui.label("live"),
+        };
+        if to_ack > 0 {
+            ui.colored_label(RED, format!("{to_ack} to acknowledge"));
+        }
+        ui.weak(format!(
+            "{} wearers, {} beacons",
+            v.wearers.len(),
+            v.beacons.len()
+        ));
     });
 }
 
@@ -318,7 +443,7 @@ fn wearers_grid(ui: &mut egui::Ui, name: &str, v: &crate::mqtt::watch::SiteView)
                 ui.label(
                     w["last_seen_unix_s"]
                         .as_f64()
-                        .map_or_else(|| "—".into(), hms),
+                        .map_or_else(|| "—".into(), when),
                 );
                 let n = w["alerts"].as_array().map_or(0, Vec::len);
                 if n > 0 {

@@ -245,7 +245,13 @@ fn a_broker_restarted_mid_stream_loses_no_event_and_shows_each_once() {
         p.tick(&mut s, 0.25);
         w.poll();
     }
-    assert!(!p.connected(), "the broker is down");
+    // (The station's link finds the broker gone on its own thread.)
+    let until = Instant::now() + Duration::from_secs(20);
+    while p.connected() {
+        assert!(Instant::now() < until, "the broker's going never noticed");
+        std::thread::sleep(Duration::from_millis(20));
+        p.tick(&mut s, 0.02);
+    }
     assert!(p.waiting() >= 1, "the low battery waits: {}", p.status());
     let outbox = dir.join("logs").join(pns_station::mqtt::outbox::FILE_NAME);
     let held = std::fs::read_to_string(&outbox).expect("outbox on disk");
@@ -285,6 +291,10 @@ fn a_broker_restarted_mid_stream_loses_no_event_and_shows_each_once() {
         assert!(ids.contains(&id), "{id} never reached the viewer: {ids:#?}");
     }
     assert!(ids.iter().any(|i| i.contains("low_battery")), "{ids:#?}");
+    // Every event of every kind the station made (raised, cleared), not only the raised.
+    for id in p.made() {
+        assert!(ids.iter().any(|i| i == id), "{id} never reached the viewer");
+    }
     assert!(
         std::fs::read_to_string(&outbox)
             .unwrap_or_default()
@@ -580,6 +590,8 @@ fn the_window_publishes_its_station_and_watches_every_station_under_the_broker()
         v.query_all_by_label_contains("stale since")
             .next()
             .is_none()
+            && v.query_all_by_label_contains("offline").next().is_none(),
+        "both sites live"
     );
     // Acknowledged in the viewer: the station has it, and says so back.
     let open_before = s
@@ -603,16 +615,13 @@ fn the_window_publishes_its_station_and_watches_every_station_under_the_broker()
         .live_station()
         .map_or(0, |st| st.alerts.unacknowledged().count());
     assert_eq!(open_after + 1, open_before);
-    // The station goes away: its site goes stale in the viewer (its last will).
+    // The stations go away, saying so: their sites are offline in the viewer, since when
+    // they were last heard.
     drop(p);
     drop(a);
     let until = Instant::now() + Duration::from_secs(30);
-    while v
-        .query_all_by_label_contains("stale since")
-        .next()
-        .is_none()
-    {
-        assert!(Instant::now() < until, "no site went stale");
+    while v.query_all_by_label_contains("offline since").count() < 2 {
+        assert!(Instant::now() < until, "both sites never showed offline");
         v.run_steps(1);
         std::thread::sleep(Duration::from_millis(20));
     }
@@ -891,4 +900,73 @@ fn home_assistant_discovery_names_each_wearers_sensors_on_its_state_topic() {
         );
     }
     assert!(state["battery_mv"].as_f64().is_some());
+}
+
+#[test]
+fn a_viewer_believes_what_a_sites_states_say_now_and_nothing_from_another_site() {
+    let dir = fresh_dir("believe");
+    let broker = Mosquitto::start(&dir, "allow_anonymous true", "");
+    // A station played by hand: a plain client.
+    let mut opts = rumqttc::MqttOptions::new("hand", "127.0.0.1", broker.port);
+    opts.set_keep_alive(Duration::from_secs(5));
+    let (client, mut conn) = rumqttc::Client::new(opts, 64);
+    std::thread::Builder::new()
+        .name("hand".into())
+        .spawn(move || for _ in conn.iter() {})
+        .expect("thread");
+    let put = |topic: &str, v: &serde_json::Value| {
+        client
+            .publish(topic, rumqttc::QoS::AtLeastOnce, true, v.to_string())
+            .expect("publish");
+    };
+    let alert = serde_json::json!({
+        "key": {"kind": "inactivity", "subject": {"wearer": 1}, "raised_ms": 1},
+        "kind": "inactivity", "urgent": true, "text": "A: inactive", "raised_unix_s": 1.0,
+        "cleared_unix_s": null, "acknowledged_unix_s": null,
+    });
+    put(
+        "pns/x/wearers/1/state",
+        &serde_json::json!({"v": 1, "site": "x", "id": 1, "name": "A", "alerts": [alert]}),
+    );
+    let mut w = Watcher::start(&broker.url(), None, None).expect("viewer");
+    let until = Instant::now() + Duration::from_secs(10);
+    let open = |w: &Watcher| w.alerts().iter().filter(|a| a.open).count();
+    while open(&w) == 0 {
+        assert!(Instant::now() < until, "the alert never came");
+        w.poll();
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // Closed at the station, and the viewer missed the events: the state no longer lists it.
+    put(
+        "pns/x/wearers/1/state",
+        &serde_json::json!({"v": 1, "site": "x", "id": 1, "name": "A", "alerts": []}),
+    );
+    // Another site's payload under this site's topic is not believed.
+    put(
+        "pns/x/wearers/2/state",
+        &serde_json::json!({"v": 1, "site": "y", "id": 2, "name": "B", "alerts": []}),
+    );
+    let until = Instant::now() + Duration::from_secs(10);
+    while open(&w) > 0 || w.refused == 0 {
+        assert!(Instant::now() < until, "still open: {:?}", w.alerts());
+        w.poll();
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    assert_eq!(w.alerts().len(), 1, "kept, as closed");
+    assert!(!w.sites["x"].wearers.contains_key(&2));
+    // A wearer the station cleared (an empty retained message) leaves the view.
+    client
+        .publish(
+            "pns/x/wearers/1/state",
+            rumqttc::QoS::AtLeastOnce,
+            true,
+            Vec::new(),
+        )
+        .expect("publish");
+    let until = Instant::now() + Duration::from_secs(10);
+    while w.sites["x"].wearers.contains_key(&1) {
+        assert!(Instant::now() < until, "the wearer stayed");
+        w.poll();
+        std::thread::sleep(Duration::from_millis(20));
+    }
 }
