@@ -138,7 +138,17 @@ impl Publisher {
     pub fn tick(&mut self, session: &mut Session, dt_s: f64) {
         let site = site_of(session);
         if site != self.site {
-            // A new site file: its own topics (and its own last will).
+            // A new site file: its own topics (and its own last will). The old name's wearers
+            // and beacons are cleared, and it says it is offline.
+            for t in self.retained.keys().filter(|t| !t.ends_with("/status")) {
+                let _ = self.link.publish(t, QoS::AtLeastOnce, true, Vec::new());
+            }
+            let _ = self.link.publish(
+                &topic(&self.site, "status"),
+                QoS::AtLeastOnce,
+                true,
+                payload::offline(&self.site).to_string().into_bytes(),
+            );
             if let Ok(link) = connect(&self.options.url, &site) {
                 self.link = link;
                 self.site = site;
