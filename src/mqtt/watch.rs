@@ -73,7 +73,15 @@ impl SiteView {
             .as_ref()
             .and_then(|s| s.get("sent_unix_s"))
             .and_then(Value::as_f64);
-        let last = self.last_heard_s.or(sent);
+        // Heard of only from the retained store: the latest its states say they were sent
+        // (a last will carries no time).
+        let retained = self
+            .wearers
+            .values()
+            .chain(self.beacons.values())
+            .filter_map(|v| v.get("sent_unix_s").and_then(Value::as_f64))
+            .reduce(f64::max);
+        let last = self.last_heard_s.or(sent).or(retained);
         let offline = !self.online();
         let silent = last.is_none_or(|t| now_s - t > STALE_AFTER_S);
         (offline || silent).then_some(Stale {
