@@ -211,8 +211,19 @@ fn an_acknowledgement_in_the_viewer_reaches_the_station_and_its_journal() {
 
 #[test]
 fn a_broker_restarted_mid_stream_loses_no_event_and_shows_each_once() {
-    let dir = fresh_dir("restart");
-    let mut broker = Mosquitto::start(&dir, "allow_anonymous true", "");
+    restarted_mid_stream(false);
+}
+
+#[test]
+fn a_broker_killed_mid_stream_loses_no_event_and_shows_each_once() {
+    restarted_mid_stream(true);
+}
+
+/// The broker stopped (SIGTERM: it saves its sessions), or killed (SIGKILL: it has saved
+/// them, as `autosave_interval 1` has it do each second), mid-stream, and started again.
+fn restarted_mid_stream(kill: bool) {
+    let dir = fresh_dir(if kill { "killed" } else { "restart" });
+    let mut broker = Mosquitto::start(&dir, "allow_anonymous true", "autosave_interval 1");
     // 13000 s in: Mr Choi's battery runs low at 13500 s and the East rooms beacon falls
     // silent at about 14580 s, both while the broker is away or just back.
     let mut s = station(&dir, 13_000.0);
@@ -228,7 +239,13 @@ fn a_broker_restarted_mid_stream_loses_no_event_and_shows_each_once() {
         p.connected() && p.waiting() == 0 && !w.events.is_empty()
     });
     let before = w.events.len();
-    broker.stop();
+    if kill {
+        // Its sessions saved a second ago at most.
+        std::thread::sleep(Duration::from_millis(1500));
+        broker.kill();
+    } else {
+        broker.stop();
+    }
     // The station goes on: 600 simulated seconds a second, while the broker is down.
     if let Feed::Demo(d) = &mut s.feed {
         d.speed = 600.0;

@@ -94,6 +94,14 @@ impl Mosquitto {
         }
     }
 
+    /// Kills it (SIGKILL: it saves nothing more), and waits.
+    pub fn kill(&mut self) {
+        if let Some(mut c) = self.child.take() {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+
     pub fn url(&self) -> BrokerUrl {
         BrokerUrl::parse(&format!("mqtt://127.0.0.1:{}", self.port)).expect("url")
     }
