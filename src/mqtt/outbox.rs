@@ -31,6 +31,8 @@ pub struct Waiting {
     pub payload: Vec<u8>,
     /// When it was last sent in this connection.
     pub sent: Option<Instant>,
+    /// When it was first sent (in any connection of this run).
+    pub first_sent: Option<Instant>,
 }
 
 /// Events not yet confirmed, oldest first.
@@ -156,6 +158,7 @@ impl Outbox {
             id,
             payload,
             sent: None,
+            first_sent: None,
         });
     }
 
@@ -201,6 +204,7 @@ impl Outbox {
                 .is_none_or(|s| now.duration_since(s).as_secs_f64() >= resend_after_s);
             if due {
                 w.sent = Some(now);
+                w.first_sent.get_or_insert(now);
                 out.push((w.id.clone(), w.payload.clone()));
             }
         }
@@ -219,6 +223,16 @@ impl Outbox {
         if let Some(w) = self.waiting.iter_mut().find(|w| w.id == id) {
             w.sent = None;
         }
+    }
+
+    /// How long the oldest event sent and not yet confirmed has been going out, s.
+    #[must_use]
+    pub fn unconfirmed_for_s(&self, now: Instant) -> Option<f64> {
+        self.waiting
+            .iter()
+            .filter_map(|w| w.first_sent)
+            .min()
+            .map(|t| now.duration_since(t).as_secs_f64())
     }
 
     /// Events waiting.

@@ -24,6 +24,8 @@ pub const STATE_EVERY_S: f64 = 0.5;
 pub const HEARTBEAT_S: f64 = 10.0;
 /// An event not confirmed this long after it was sent is sent again, s.
 pub const RESEND_AFTER_S: f64 = 5.0;
+/// An event going out this long without the broker taking it is said in the status, s.
+pub const UNTAKEN_WARN_S: f64 = 30.0;
 /// Events sent and not yet confirmed, at most.
 pub const MAX_UNCONFIRMED: usize = 32;
 
@@ -123,6 +125,21 @@ impl Publisher {
         );
         if !self.outbox.is_empty() {
             let _ = write!(s, "; {} events waiting", self.outbox.len());
+        }
+        // Sent again and again and never taken: a broker that lets this station connect but
+        // not publish its events (MQTT 3.1.1 drops such a message without a word).
+        if self.link.connected
+            && let Some(t) = self
+                .outbox
+                .unconfirmed_for_s(Instant::now())
+                .filter(|t| *t > UNTAKEN_WARN_S)
+        {
+            let _ = write!(
+                s,
+                "; the broker has not taken the events for {t:.0} s: does its ACL let this \
+                 station publish to {}?",
+                topic(&self.site, "events")
+            );
         }
         if self.outbox.dropped > 0 {
             let _ = write!(s, "; {} events dropped (outbox full)", self.outbox.dropped);

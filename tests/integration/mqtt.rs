@@ -987,3 +987,48 @@ fn a_viewer_believes_what_a_sites_states_say_now_and_nothing_from_another_site()
         std::thread::sleep(Duration::from_millis(20));
     }
 }
+
+#[test]
+fn a_broker_that_will_not_take_the_events_is_said_and_the_events_wait() {
+    let dir = fresh_dir("acl");
+    let passwords = dir.join("passwords");
+    let ok = Command::new("mosquitto_passwd")
+        .args(["-c", "-b"])
+        .arg(&passwords)
+        .args(["wing", "pw"])
+        .status()
+        .expect("mosquitto_passwd");
+    assert!(ok.success());
+    // This station may read its events but not write them: Mosquitto drops them silently.
+    std::fs::write(
+        dir.join("acl"),
+        "user wing\ntopic read pns/alerts-day/events\ntopic readwrite pns/alerts-day/status\n\
+         topic readwrite pns/alerts-day/wearers/#\ntopic readwrite pns/alerts-day/beacons/#\n",
+    )
+    .expect("acl");
+    let broker = Mosquitto::start(
+        &dir,
+        &format!(
+            "allow_anonymous false\npassword_file {}\nacl_file {}",
+            passwords.display(),
+            dir.join("acl").display()
+        ),
+        "",
+    );
+    let url = BrokerUrl::parse(&format!("mqtt://wing:pw@127.0.0.1:{}", broker.port)).expect("url");
+    let mut s = station(&dir, 3.5 * 3600.0);
+    let mut p = publisher(url.clone(), &s, &dir);
+    let mut w = Watcher::start(&url, None, None).expect("viewer");
+    let wait = pns_station::mqtt::publish::UNTAKEN_WARN_S + 20.0;
+    run_until(
+        &mut s,
+        &mut p,
+        &mut w,
+        wait,
+        "the refusal said",
+        |_, p, _| p.status().contains("ACL"),
+    );
+    assert!(p.connected());
+    assert!(p.waiting() >= 1, "the events still wait: {}", p.status());
+    assert!(w.events.is_empty(), "none got through");
+}
