@@ -237,12 +237,18 @@ impl Run {
                         .send(Net::Down(format!("{why}; trying again in {wait:.1} s")));
                     self.woken();
                     sleep_unless(&self.stop, wait);
+                    if self.stop.load(Ordering::Relaxed) {
+                        // Not one more connect for a link that is gone (a persistent id would
+                        // take the session from the link that replaced it).
+                        break;
+                    }
                     continue;
                 }
             };
-            if self.tx.send(note).is_err() {
-                break;
-            }
+            // The caller is gone (the link dropped): not a break, which would leave without a
+            // goodbye and have the broker publish the last will later, over a new link's
+            // "online"; the goodbye, or the 3 s above, ends the loop.
+            let _ = self.tx.send(note);
             self.woken();
         }
     }

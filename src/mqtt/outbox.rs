@@ -174,8 +174,10 @@ impl Outbox {
             // would follow almost every event).
             self.confirmed_since_rewrite = 0;
             self.lines = 0;
-            let emptied = self.append_file().and_then(|f| f.set_len(0));
-            self.note(emptied);
+            if self.path.is_some() {
+                let emptied = self.append_file().and_then(|f| f.set_len(0));
+                self.note(emptied);
+            }
         } else if self.confirmed_since_rewrite >= COMPACT_EVERY {
             self.rewrite();
         } else {
@@ -215,6 +217,9 @@ impl Outbox {
     pub fn connection_lost(&mut self) {
         for w in &mut self.waiting {
             w.sent = None;
+            // Its time going out counts from this connection (a long outage is not a broker
+            // refusing it).
+            w.first_sent = None;
         }
     }
 

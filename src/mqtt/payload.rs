@@ -122,6 +122,10 @@ pub fn status(session: &Session, st: &Station, site: &str, name: &str) -> Value 
         "timezone": st.zone().name(),
         "wearers": st.wearers.len(),
         "beacons": st.beacons.len(),
+        // Which are the site's: a viewer forgets any other it still holds (one whose clear
+        // it missed).
+        "wearer_ids": st.wearers.keys().collect::<Vec<_>>(),
+        "beacon_ids": st.beacons.keys().collect::<Vec<_>>(),
         "problems": session.problems(),
         "alerts": open_alerts(st, |s| matches!(s, Subject::Site | Subject::Room(_))),
     })

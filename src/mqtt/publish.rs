@@ -237,11 +237,8 @@ impl Publisher {
             else {
                 return;
             };
-            if let Some(by) = v.get("by").and_then(serde_json::Value::as_str) {
-                // Who, in a few words (a name, not a document).
-                self.by.insert(key, by.chars().take(80).collect());
-            }
-            // Already acknowledged (the viewer missed the word of it): said again.
+            // Already acknowledged (the viewer missed the word of it): said again, naming who
+            // did acknowledge it.
             if let Some(st) = session.feed.live_station()
                 && let Some(a) = st
                     .alerts
@@ -251,6 +248,10 @@ impl Publisher {
                 let (id, _) = payload::alert_event(st, &self.site, a, JournalEvent::Acknowledged);
                 self.emitted.remove(&id);
                 return;
+            }
+            if let Some(by) = v.get("by").and_then(serde_json::Value::as_str) {
+                // Who, in a few words (a name, not a document).
+                self.by.insert(key, by.chars().take(80).collect());
             }
             session.acknowledge(key);
             self.acknowledgements += 1;
@@ -410,7 +411,7 @@ fn site_of(session: &Session) -> String {
     topic_safe(
         session
             .feed
-            .station()
+            .live_station()
             .map_or("", |st| st.site_name.as_str()),
     )
 }

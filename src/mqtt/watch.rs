@@ -328,12 +328,17 @@ impl Watcher {
             return;
         }
         let view = self.sites.entry(site.clone()).or_default();
-        if !retained {
+        // (An event may be an old one the broker kept for this viewer: it says when below.)
+        if !retained && parts.get(2) != Some(&"events") {
             view.last_heard_s = Some(now);
         }
         match parts.as_slice() {
             [_, _, "status"] => {
-                self.alerts_of_state(&site, t, &v, now);
+                // A station gone says nothing of its alerts: what was open stays so.
+                if v.get("online").and_then(Value::as_bool) == Some(true) {
+                    self.alerts_of_state(&site, t, &v, now);
+                    self.forget_others(&site, &v);
+                }
                 self.sites.entry(site).or_default().status = Some(v);
             }
             [_, _, kind @ ("wearers" | "beacons"), id, "state"] => {
@@ -371,12 +376,19 @@ impl Watcher {
             self.duplicates += 1;
             return;
         }
-        if let Some(p) = v.get("published_unix_s").and_then(Value::as_f64) {
+        let published = v.get("published_unix_s").and_then(Value::as_f64);
+        if let Some(p) = published {
             self.latencies_s.push(now - p);
+        }
+        // Made in the last two minutes: news (else one the broker kept while this viewer
+        // was away: listed, not notified, and no word of the station being alive now).
+        let recent = published.is_none_or(|p| now - p < 120.0);
+        if recent && let Some(view) = self.sites.get_mut(&site) {
+            view.last_heard_s = Some(now);
         }
         if let Some(a) = v.get("alert") {
             self.alert(&site, a, now);
-            if v["event"] == "raised" {
+            if v["event"] == "raised" && recent {
                 self.fresh.push(format!(
                     "{}: {}",
                     self.sites
@@ -396,6 +408,42 @@ impl Watcher {
         if self.events.len() > EVENTS_KEPT {
             let gone = self.events.len() - EVENTS_KEPT;
             self.events.drain(..gone);
+        }
+    }
+
+    /// Forgets the wearers and beacons an online status does not list (cleared while this
+    /// viewer was away).
+    fn forget_others(&mut self, site: &str, status: &Value) {
+        let ids = |k: &str| -> Option<HashSet<u16>> {
+            status.get(k)?.as_array().map(|a| {
+                a.iter()
+                    .filter_map(|x| x.as_u64().and_then(|x| u16::try_from(x).ok()))
+                    .collect()
+            })
+        };
+        let Some(view) = self.sites.get_mut(site) else {
+            return;
+        };
+        for (kind, listed) in [
+            ("wearers", ids("wearer_ids")),
+            ("beacons", ids("beacon_ids")),
+        ] {
+            let Some(listed) = listed else { continue };
+            let map = if kind == "wearers" {
+                &mut view.wearers
+            } else {
+                &mut view.beacons
+            };
+            let gone: Vec<u16> = map
+                .keys()
+                .filter(|id| !listed.contains(id))
+                .copied()
+                .collect();
+            for id in gone {
+                map.remove(&id);
+                view.open
+                    .remove(&format!("{ROOT}/{site}/{kind}/{id}/state"));
+            }
         }
     }
 
