@@ -244,6 +244,21 @@ fn summary(
             latencies.push((r - p) * 1000.0);
         }
     }
+    // The latency of each kind of event (p50, p99), outside the restart.
+    let mut by: std::collections::BTreeMap<String, Vec<f64>> = std::collections::BTreeMap::new();
+    for e in &w.events {
+        if let Some(p) = e.payload["published_unix_s"].as_f64()
+            && (p < d0 - 0.5 || p > d1)
+        {
+            by.entry(e.payload["event"].as_str().unwrap_or("?").to_owned())
+                .or_default()
+                .push((e.received_s - p) * 1000.0);
+        }
+    }
+    let by_kind: serde_json::Map<String, serde_json::Value> = by
+        .into_iter()
+        .map(|(k, mut v)| (k, serde_json::json!([pct(&mut v, 0.5), pct(&mut v, 0.99)])))
+        .collect();
     serde_json::json!({
         "stations": stations,
         "wearers_per_station": 20,
@@ -258,6 +273,7 @@ fn summary(
             "max": pct(&mut latencies, 1.0), "events": latencies.len(),
             "made_around_the_restart_left_out": around_restart,
         },
+    "latency_ms_p50_p99_by_kind": by_kind,
         "events_by_kind": w.events.iter().fold(std::collections::BTreeMap::<String, usize>::new(), |mut m, e| {
             *m.entry(e.payload["event"].as_str().unwrap_or("?").to_owned()).or_default() += 1;
             m
