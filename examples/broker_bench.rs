@@ -32,15 +32,6 @@ use pns_station::ui::{App, Command, Persisted};
 #[path = "common/mod.rs"]
 mod common;
 
-fn arg(name: &str, default: f64) -> f64 {
-    let args: Vec<String> = std::env::args().collect();
-    args.iter()
-        .position(|a| a == name)
-        .and_then(|i| args.get(i + 1))
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
-}
-
 fn pct(v: &mut [f64], q: f64) -> f64 {
     if v.is_empty() {
         return f64::NAN;
@@ -123,25 +114,10 @@ fn station(
     }
 }
 
-fn frame(ctx: &egui::Context, app: &mut App, t: f64) -> f64 {
-    let input = egui::RawInput {
-        screen_rect: Some(egui::Rect::from_min_size(
-            egui::Pos2::ZERO,
-            egui::vec2(1400.0, 880.0),
-        )),
-        time: Some(t),
-        ..egui::RawInput::default()
-    };
-    let start = Instant::now();
-    let out = ctx.run_ui(input, |ui| app.ui(ui));
-    std::hint::black_box(ctx.tessellate(out.shapes, out.pixels_per_point));
-    start.elapsed().as_secs_f64() * 1000.0
-}
-
 fn main() {
-    let stations = arg("--stations", 20.0) as usize;
-    let seconds = arg("--seconds", 60.0);
-    let outage_s = arg("--outage-s", 0.0);
+    let stations = common::arg("--stations", 20.0) as usize;
+    let seconds = common::arg("--seconds", 60.0);
+    let outage_s = common::arg("--outage-s", 0.0);
     let dir = mosquitto::fresh_dir("bench");
     let mut broker = mosquitto::Mosquitto::start(&dir, "allow_anonymous true", "");
     let url = broker.url();
@@ -171,7 +147,7 @@ fn main() {
     let (mut down_from, mut down_to) = (None, None);
     while started.elapsed().as_secs_f64() < seconds {
         let t = started.elapsed().as_secs_f64();
-        let ms = frame(&ctx, &mut app, t);
+        let ms = common::frame(&ctx, &mut app, t);
         // The first seconds build the stations' days: not the steady state.
         if t > 5.0 {
             frames.push(ms);
@@ -201,7 +177,7 @@ fn main() {
             .unwrap_or_default()
     };
     while settle.elapsed() < Duration::from_secs(20) && !all.is_subset(&listed(&app)) {
-        frame(&ctx, &mut app, started.elapsed().as_secs_f64());
+        common::frame(&ctx, &mut app, started.elapsed().as_secs_f64());
         std::thread::sleep(Duration::from_millis(16));
     }
     let out = summary(

@@ -138,15 +138,6 @@ fn calm_days(scenario: &Scenario, end_s: f64) -> Calm {
     }
 }
 
-fn arg(name: &str, default: f64) -> f64 {
-    let args: Vec<String> = std::env::args().collect();
-    args.iter()
-        .position(|a| a == name)
-        .and_then(|i| args.get(i + 1))
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
-}
-
 /// A new pseudo-terminal under the stable name `link`.
 fn plug_in(link: &std::path::Path) -> (serialport::TTYPort, serialport::TTYPort) {
     let (master, slave) = serialport::TTYPort::pair().expect("pty");
@@ -165,8 +156,8 @@ fn wait_connected(serial: &mut Serial) {
 
 #[allow(clippy::too_many_lines)] // one scripted run, read top to bottom
 fn main() {
-    let speed = arg("--speed", 100.0);
-    let hours = arg("--hours", 48.0);
+    let speed = common::arg("--speed", 100.0);
+    let hours = common::arg("--hours", 48.0);
     let scenario =
         Scenario::from_ron(pns_station::app::DEMO_SCENARIO, "care-home-day.ron").expect("demo");
     let start = scenario.start_unix_s as f64;

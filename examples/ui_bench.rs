@@ -24,31 +24,6 @@ fn stats(mut v: Vec<f64>) -> serde_json::Value {
     serde_json::json!({"median_ms": p(0.5), "p99_ms": p(0.99), "max_ms": p(1.0)})
 }
 
-/// One frame at time `t`: its cost, ms, and the delay the app asked before the next repaint.
-fn paced_frame(ctx: &egui::Context, app: &mut App, t: f64) -> (f64, std::time::Duration) {
-    let input = egui::RawInput {
-        screen_rect: Some(egui::Rect::from_min_size(
-            egui::Pos2::ZERO,
-            egui::vec2(1400.0, 880.0),
-        )),
-        time: Some(t),
-        ..egui::RawInput::default()
-    };
-    let start = Instant::now();
-    let out = ctx.run_ui(input, |ui| app.ui(ui));
-    let delay = out
-        .viewport_output
-        .get(&egui::ViewportId::ROOT)
-        .map_or(std::time::Duration::ZERO, |v| v.repaint_delay);
-    let prims = ctx.tessellate(out.shapes, out.pixels_per_point);
-    std::hint::black_box(prims);
-    (start.elapsed().as_secs_f64() * 1000.0, delay)
-}
-
-fn frame(ctx: &egui::Context, app: &mut App, t: f64) -> f64 {
-    paced_frame(ctx, app, t).0
-}
-
 fn main() {
     let (scenario, cache, bytes) = common::twenty_wearer_log();
     let replay = Replay::from_bytes(bytes, station_for(&scenario)).expect("log");
@@ -70,7 +45,7 @@ fn main() {
     let mut t = 0.0;
     let mut catch_up_frames = Vec::new();
     loop {
-        let (ms, delay) = paced_frame(&ctx, &mut app, t);
+        let (ms, delay) = common::paced_frame(&ctx, &mut app, t);
         catch_up_frames.push(ms);
         if app.session.tracks_caught_up() || catch_up_frames.len() > 5000 {
             break;
@@ -83,7 +58,7 @@ fn main() {
     let mut still = Vec::new();
     for _ in 0..300 {
         t += 1.0 / 60.0;
-        still.push(frame(&ctx, &mut app, t));
+        still.push(common::frame(&ctx, &mut app, t));
     }
     // Replay at 3600x from 07:00.
     if let Feed::Log(l) = &mut app.session.feed {
@@ -94,7 +69,7 @@ fn main() {
     let mut playing = Vec::new();
     for _ in 0..600 {
         t += 1.0 / 60.0;
-        playing.push(frame(&ctx, &mut app, t));
+        playing.push(common::frame(&ctx, &mut app, t));
     }
     println!(
         "{}",

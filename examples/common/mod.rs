@@ -45,3 +45,44 @@ pub fn memory_mb(key: &str) -> f64 {
         })
         .map_or(0.0, |kb| kb / 1024.0)
 }
+
+/// The number after `name` on the command line (`--seconds 60`), or `default`.
+pub fn arg(name: &str, default: f64) -> f64 {
+    let args: Vec<String> = std::env::args().collect();
+    args.iter()
+        .position(|a| a == name)
+        .and_then(|i| args.get(i + 1))
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
+/// One headless frame (logic, layout, tessellation; no GPU) at time `t`, 1400 × 880 points:
+/// its cost, ms, and the delay the app asked before the next repaint.
+pub fn paced_frame(
+    ctx: &egui::Context,
+    app: &mut pns_station::ui::App,
+    t: f64,
+) -> (f64, std::time::Duration) {
+    let input = egui::RawInput {
+        screen_rect: Some(egui::Rect::from_min_size(
+            egui::Pos2::ZERO,
+            egui::vec2(1400.0, 880.0),
+        )),
+        time: Some(t),
+        ..egui::RawInput::default()
+    };
+    let start = std::time::Instant::now();
+    let out = ctx.run_ui(input, |ui| app.ui(ui));
+    let delay = out
+        .viewport_output
+        .get(&egui::ViewportId::ROOT)
+        .map_or(std::time::Duration::ZERO, |v| v.repaint_delay);
+    let prims = ctx.tessellate(out.shapes, out.pixels_per_point);
+    std::hint::black_box(prims);
+    (start.elapsed().as_secs_f64() * 1000.0, delay)
+}
+
+/// One headless frame at time `t`: its cost, ms.
+pub fn frame(ctx: &egui::Context, app: &mut pns_station::ui::App, t: f64) -> f64 {
+    paced_frame(ctx, app, t).0
+}

@@ -407,7 +407,6 @@ pub fn main() -> i32 {
     }
 }
 
-/// Runs one command.
 /// `record` (publishing to a broker with `--mqtt`) and `watch`.
 fn broker_command(c: Command) -> anyhow::Result<()> {
     match c {
@@ -422,22 +421,20 @@ fn broker_command(c: Command) -> anyhow::Result<()> {
             mqtt_raw,
             home_assistant,
             site,
-        } => match mqtt {
-            Some(url) => record::run_publishing(
-                &record::Recording {
-                    port,
-                    baud,
-                    api_mode,
-                    out,
-                    seconds,
-                    wait,
-                },
-                &url,
-                (mqtt_raw, home_assistant),
-                site,
-            ),
-            None => record::run(&port, baud, api_mode, &out, seconds, wait),
-        },
+        } => {
+            let r = record::Recording {
+                port,
+                baud,
+                api_mode,
+                out,
+                seconds,
+                wait,
+            };
+            match mqtt {
+                Some(url) => record::run_publishing(&r, &url, (mqtt_raw, home_assistant), site),
+                None => record::run(&r),
+            }
+        }
         Command::Watch {
             url,
             summary,
@@ -479,6 +476,7 @@ fn radio_fit_command(c: Command) -> anyhow::Result<()> {
     }
 }
 
+/// Runs one command.
 fn run(command: Command) -> anyhow::Result<()> {
     match command {
         Command::Decode { api_mode, file } => decode::run(api_mode, file.as_deref()),

@@ -11,23 +11,14 @@ use crate::protocol::xbee::ApiMode;
 /// Records `port` into `out` until killed (or for `seconds`). A port that is not a serial
 /// device, one absent at the start (unless `wait`), or a folder the logs cannot be written in
 /// is one line and exit 2; a port lost later is reconnected, as the link does.
-pub fn run(
-    port: &str,
-    baud: u32,
-    ap: u8,
-    out: &Path,
-    seconds: Option<f64>,
-    wait: bool,
-) -> anyhow::Result<()> {
-    let mode = ApiMode::from_ap(ap).ok_or_else(|| anyhow::anyhow!("API mode must be 1 or 2"))?;
-    check_folder(out)?;
-    check_port(port, baud, wait)?;
+pub fn run(r: &Recording) -> anyhow::Result<()> {
+    let mode = checked(r)?;
     let config = LinkConfig {
-        path: port.to_owned(),
-        baud,
+        path: r.port.clone(),
+        baud: r.baud,
         mode,
         usb_serial: None,
-        record_dir: Some(out.to_owned()),
+        record_dir: Some(r.out.clone()),
         log_opener: None,
         clock: None,
         // `--wait` waited for the port already; once recording, a lost port is sought for
@@ -37,7 +28,9 @@ pub fn run(
     let mut serial = Serial::headless(config)?;
     let started = Instant::now();
     loop {
-        if seconds.is_some_and(|s| started.elapsed().as_secs_f64() >= s) {
+        if r.seconds
+            .is_some_and(|s| started.elapsed().as_secs_f64() >= s)
+        {
             break;
         }
         serial.wait(Duration::from_millis(200));
@@ -49,7 +42,7 @@ pub fn run(
         {
             match note {
                 LinkNote::Connected(dev) => {
-                    eprintln!("pns-station: recording {dev} into {}", out.display());
+                    eprintln!("pns-station: recording {dev} into {}", r.out.display());
                 }
                 LinkNote::Disconnected(why) | LinkNote::Recording(Some(why)) => {
                     eprintln!("pns-station: {why}");
@@ -74,6 +67,15 @@ pub fn run(
         }
     }
     Ok(())
+}
+
+/// The API mode, once the logs' folder and the port are found fit to record.
+fn checked(r: &Recording) -> anyhow::Result<ApiMode> {
+    let mode =
+        ApiMode::from_ap(r.api_mode).ok_or_else(|| anyhow::anyhow!("API mode must be 1 or 2"))?;
+    check_folder(&r.out)?;
+    check_port(&r.port, r.baud, r.wait)?;
+    Ok(mode)
 }
 
 /// The logs' folder can be written in (made, private, if missing).
@@ -156,10 +158,7 @@ pub fn run_publishing(
     use crate::app::{Feed, Session};
     use crate::mqtt::publish::{Options, Publisher};
     let url = crate::mqtt::BrokerUrl::parse(url).map_err(anyhow::Error::msg)?;
-    let mode =
-        ApiMode::from_ap(r.api_mode).ok_or_else(|| anyhow::anyhow!("API mode must be 1 or 2"))?;
-    check_folder(&r.out)?;
-    check_port(&r.port, r.baud, r.wait)?;
+    let mode = checked(r)?;
     let dir = crate::config::config_dir();
     let mut session = Session::new(Feed::None("starting".into()), dir.join("wearers.ron"));
     if let Some(site) = site {

@@ -160,17 +160,10 @@ pub fn summary_with(st: &Station, fusion: &crate::model::fusion::FusionCache) ->
 /// Every alert: kind, subject, when raised, cleared and acknowledged (Unix s), and in words.
 #[must_use]
 pub fn alerts_json(st: &Station) -> serde_json::Value {
-    use crate::model::alerts::Subject;
     st.alerts
         .all()
         .map(|a| {
-            let (wearer, beacon, room) = match a.subject {
-                Subject::Wearer(id) => (Some(id), None, None),
-                Subject::Beacon(id) => (None, Some(id), None),
-                Subject::Site => (None, None, None),
-                Subject::InRoom { wearer, room } => (Some(wearer), None, Some(room)),
-                Subject::Room(r) => (None, None, Some(r)),
-            };
+            let (wearer, beacon, room) = a.subject.parts();
             let room = room
                 .and_then(|r| st.rooms.get(usize::from(r)))
                 .map(|r| &r.name);

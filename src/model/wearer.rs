@@ -542,6 +542,17 @@ impl WearerState {
         self.steps_between(from_s, to_s) as f64 * self.config.stride_m
     }
 
+    /// The latest minute at `now_s` (Unix s), if one came in the last three: what the wearer
+    /// is doing now.
+    #[must_use]
+    pub fn latest_minute(&self, now_s: f64) -> Option<&Minute> {
+        let minute = (now_s / 60.0).floor() as i64;
+        self.minutes
+            .range(minute - 3..=minute)
+            .next_back()
+            .map(|(_, m)| m)
+    }
+
     /// Minutes at each level in a time range (Unix seconds).
     #[must_use]
     pub fn minutes_per_level(&self, from_s: f64, to_s: f64) -> [u32; 3] {

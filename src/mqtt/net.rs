@@ -26,11 +26,8 @@ pub const REFUSED_WAIT_S: f64 = 30.0;
 /// What happened on the connection.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Net {
-    /// Connected; whether the broker kept this client's session.
-    Up {
-        /// The broker kept the session (its subscriptions and queued messages).
-        session_present: bool,
-    },
+    /// Connected (and subscribed anew).
+    Up,
     /// A message arrived.
     Message {
         /// Its topic.
@@ -132,7 +129,7 @@ impl Link {
         let got: Vec<Net> = self.rx.try_iter().collect();
         for n in &got {
             match n {
-                Net::Up { .. } => {
+                Net::Up => {
                     self.connected = true;
                     self.status = format!("connected to {}", self.shown);
                 }
@@ -203,12 +200,10 @@ impl Run {
                 up_since = None;
             }
             let note = match got {
-                Ok(Event::Incoming(Packet::ConnAck(ack))) => {
+                Ok(Event::Incoming(Packet::ConnAck(_))) => {
                     up_since = Some(std::time::Instant::now());
                     subscribe_due = !self.subscribe();
-                    Net::Up {
-                        session_present: ack.session_present,
-                    }
+                    Net::Up
                 }
                 Ok(Event::Incoming(Packet::Publish(p))) => Net::Message {
                     topic: p.topic,

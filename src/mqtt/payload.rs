@@ -17,13 +17,7 @@ fn round2(v: f64) -> f64 {
 /// An alert: its key (what an acknowledgement names), kind, subject, times and words.
 #[must_use]
 pub fn alert(st: &Station, a: &Alert) -> Value {
-    let (wearer, beacon, room) = match a.subject {
-        Subject::Wearer(id) => (Some(id), None, None),
-        Subject::Beacon(id) => (None, Some(id), None),
-        Subject::Site => (None, None, None),
-        Subject::InRoom { wearer, room } => (Some(wearer), None, Some(room)),
-        Subject::Room(r) => (None, None, Some(r)),
-    };
+    let (wearer, beacon, room) = a.subject.parts();
     json!({
         "key": a.key(),
         "kind": a.kind,
@@ -61,8 +55,7 @@ pub fn wearer(session: &Session, st: &Station, site: &str, w: &WearerState) -> V
     // Today on the site's clock (a wearer's model keeps yesterday's last minutes too).
     let today = st.zone().day_start(now);
     let levels = w.minutes_per_level(today, f64::INFINITY);
-    let minute = (now / 60.0).floor() as i64;
-    let latest = w.minutes.range(minute - 3..=minute).next_back();
+    let latest = w.latest_minute(now);
     let room = session.presence(id).and_then(|p| p.current()).map(|v| {
         json!({
             "name": v.room.and_then(|r| st.rooms.get(r)).map(|r| &r.name),
@@ -78,8 +71,8 @@ pub fn wearer(session: &Session, st: &Station, site: &str, w: &WearerState) -> V
         "east_m": round2(p.east_m),
         "north_m": round2(p.north_m),
         "position": if corrected.is_some() { "corrected" } else { "dead_reckoning" },
-        "level": latest.map(|(_, m)| w.config.cut_points.level(m.counts)),
-        "counts_per_min": latest.map(|(_, m)| m.counts),
+        "level": latest.map(|m| w.config.cut_points.level(m.counts)),
+        "counts_per_min": latest.map(|m| m.counts),
         "steps": w.steps_between(today, f64::INFINITY),
         "distance_m": round2(w.distance_between_m(today, f64::INFINITY)),
         "minutes": {"sitting": levels[0], "walking": levels[1], "running": levels[2]},
@@ -151,27 +144,36 @@ fn sync_word(s: ConfigSync) -> &'static str {
 /// An alert's event: its id (the same whenever and however often it is made) and JSON.
 #[must_use]
 pub fn alert_event(st: &Station, site: &str, a: &Alert, event: JournalEvent) -> (String, Value) {
-    let word = match event {
-        JournalEvent::Raised => "raised",
-        JournalEvent::Cleared => "cleared",
-        JournalEvent::Acknowledged => "acknowledged",
-    };
     let t = match event {
         JournalEvent::Raised => Some(a.raised_s),
         JournalEvent::Cleared => a.cleared_s,
         JournalEvent::Acknowledged => a.acked_s,
     };
-    let key = serde_json::to_string(&a.key()).unwrap_or_default();
-    let id = format!("{site}/{word}/{key}");
+    let id = alert_event_id(site, a, event);
     let v = json!({
         "v": super::VERSION,
         "site": site,
         "id": id,
-        "event": word,
+        "event": event_word(event),
         "t_unix_s": t.map(round2),
         "alert": alert(st, a),
     });
     (id, v)
+}
+
+/// The id of [`alert_event`], without making the event: the site, the event and the key.
+#[must_use]
+pub fn alert_event_id(site: &str, a: &Alert, event: JournalEvent) -> String {
+    let key = serde_json::to_string(&a.key()).unwrap_or_default();
+    format!("{site}/{}/{key}", event_word(event))
+}
+
+fn event_word(event: JournalEvent) -> &'static str {
+    match event {
+        JournalEvent::Raised => "raised",
+        JournalEvent::Cleared => "cleared",
+        JournalEvent::Acknowledged => "acknowledged",
+    }
 }
 
 /// A configuration event of a wearer: `word` (`config_sent`, `config_applied`,

@@ -175,7 +175,7 @@ impl Publisher {
         }
         for n in self.link.poll() {
             match n {
-                Net::Up { .. } => {
+                Net::Up => {
                     self.retained.clear();
                     self.outbox.connection_lost();
                     self.since_state_s = STATE_EVERY_S;
@@ -245,7 +245,7 @@ impl Publisher {
                     .all()
                     .find(|a| a.key() == key && a.acked_s.is_some())
             {
-                let (id, _) = payload::alert_event(st, &self.site, a, JournalEvent::Acknowledged);
+                let id = payload::alert_event_id(&self.site, a, JournalEvent::Acknowledged);
                 self.emitted.remove(&id);
                 return;
             }
@@ -274,8 +274,13 @@ impl Publisher {
                 if !did {
                     continue;
                 }
-                let (id, mut v) = payload::alert_event(st, &self.site, a, e);
-                if self.emitted.insert(id.clone()) {
+                // The id first: the event is made only when it is new (this runs every tick
+                // over every alert of the day).
+                if self
+                    .emitted
+                    .insert(payload::alert_event_id(&self.site, a, e))
+                {
+                    let (id, mut v) = payload::alert_event(st, &self.site, a, e);
                     if e == JournalEvent::Acknowledged
                         && let Some(by) = self.by.get(&a.key())
                     {

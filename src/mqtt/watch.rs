@@ -197,8 +197,6 @@ pub struct Watcher {
     ids: HashSet<(String, String)>,
     /// Alerts by (site, key), from events and from the retained states.
     alerts: BTreeMap<(String, String), ViewAlert>,
-    /// Event latencies, station's publish to arrival here, s (for the benchmark).
-    pub latencies_s: Vec<f64>,
     /// Messages taken.
     pub messages: u64,
     /// Events that came again and were not listed twice.
@@ -248,7 +246,6 @@ impl Watcher {
             events: Vec::new(),
             ids: HashSet::new(),
             alerts: BTreeMap::new(),
-            latencies_s: Vec::new(),
             messages: 0,
             duplicates: 0,
             refused: 0,
@@ -377,9 +374,6 @@ impl Watcher {
             return;
         }
         let published = v.get("published_unix_s").and_then(Value::as_f64);
-        if let Some(p) = published {
-            self.latencies_s.push(now - p);
-        }
         // Made in the last two minutes: news (else one the broker kept while this viewer
         // was away: listed, not notified, and no word of the station being alive now).
         let recent = published.is_none_or(|p| now - p < 120.0);

@@ -8,7 +8,7 @@ use egui::{Color32, RichText};
 use super::{App, Command, Feed, View};
 use crate::mqtt::BrokerUrl;
 use crate::mqtt::publish::{Options, Publisher};
-use crate::mqtt::watch::Watcher;
+use crate::mqtt::watch::{ViewAlert, Watcher};
 
 /// The window's broker state.
 #[derive(Default)]
@@ -115,14 +115,22 @@ impl App {
             return;
         };
         let width = ui.ctx().content_rect().width();
+        // Worked out once a frame, for both panels.
+        let alerts = w.alerts();
         egui::Panel::right("broker alerts")
             .resizable(true)
             .default_size(380.0_f32.min(width * 0.4))
             .show(ui, |ui| {
-                alerts_ui(ui, w, self.broker.site.as_deref(), &mut self.commands);
+                alerts_ui(
+                    ui,
+                    w,
+                    &alerts,
+                    self.broker.site.as_deref(),
+                    &mut self.commands,
+                );
             });
         egui::CentralPanel::default().show(ui, |ui| {
-            sites_ui(ui, w, &mut self.broker.site);
+            sites_ui(ui, w, &alerts, &mut self.broker.site);
         });
     }
 }
@@ -189,11 +197,16 @@ const RED: Color32 = Color32::from_rgb(200, 30, 30);
 
 /// The alerts of every site (or of the site chosen): the open ones to acknowledge first,
 /// urgent first; then the ongoing acknowledged; the closed ones folded away.
-fn alerts_ui(ui: &mut egui::Ui, w: &Watcher, site: Option<&str>, out: &mut Vec<Command>) {
+fn alerts_ui(
+    ui: &mut egui::Ui,
+    w: &Watcher,
+    alerts: &[ViewAlert],
+    site: Option<&str>,
+    out: &mut Vec<Command>,
+) {
     let now = crate::mqtt::now_unix_s();
-    let alerts: Vec<_> = w
-        .alerts()
-        .into_iter()
+    let alerts: Vec<&ViewAlert> = alerts
+        .iter()
         .filter(|a| site.is_none_or(|s| s == a.site))
         .collect();
     let to_ack = alerts
@@ -227,13 +240,7 @@ fn alerts_ui(ui: &mut egui::Ui, w: &Watcher, site: Option<&str>, out: &mut Vec<C
     });
 }
 
-fn alert_row(
-    ui: &mut egui::Ui,
-    w: &Watcher,
-    a: &crate::mqtt::watch::ViewAlert,
-    now: f64,
-    out: &mut Vec<Command>,
-) {
+fn alert_row(ui: &mut egui::Ui, w: &Watcher, a: &ViewAlert, now: f64, out: &mut Vec<Command>) {
     let view = w.sites.get(&a.site);
     let stale = view.and_then(|v| v.stale(now));
     ui.horizontal_wrapped(|ui| {
@@ -281,13 +288,13 @@ fn alert_row(
 
 /// The sites: the connection, a selector (with each site's alerts to acknowledge), then
 /// each site's wearers.
-fn sites_ui(ui: &mut egui::Ui, w: &Watcher, selected: &mut Option<String>) {
+fn sites_ui(ui: &mut egui::Ui, w: &Watcher, alerts: &[ViewAlert], selected: &mut Option<String>) {
     let now = crate::mqtt::now_unix_s();
-    // Each site's alerts to acknowledge, counted once a frame.
-    let mut counts = std::collections::BTreeMap::<String, usize>::new();
-    for a in w.alerts() {
+    // Each site's alerts to acknowledge.
+    let mut counts = std::collections::BTreeMap::<&str, usize>::new();
+    for a in alerts {
         if a.open && !a.acknowledged() {
-            *counts.entry(a.site).or_default() += 1;
+            *counts.entry(&a.site).or_default() += 1;
         }
     }
     let to_ack = |site: &str| counts.get(site).copied().unwrap_or(0);

@@ -32,11 +32,8 @@ pub(super) fn level_color(l: Level) -> Color32 {
 
 /// The level of the wearer's latest minute.
 fn current_level(w: &WearerState, now: f64) -> Option<Level> {
-    let minute = (now / 60.0).floor() as i64;
-    w.minutes
-        .range(minute - 3..=minute)
-        .next_back()
-        .map(|(_, m)| w.config.cut_points.level(m.counts))
+    w.latest_minute(now)
+        .map(|m| w.config.cut_points.level(m.counts))
 }
 
 /// Keyboard: Space play/pause, ←/→ a minute back/forward, +/− speed, Home/End the start and

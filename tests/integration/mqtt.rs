@@ -349,14 +349,7 @@ fn restarted_mid_stream(kill: bool) {
 #[test]
 fn a_wrong_password_is_said_plainly_and_not_retried_in_a_storm() {
     let dir = fresh_dir("password");
-    let passwords = dir.join("passwords");
-    let ok = Command::new("mosquitto_passwd")
-        .args(["-c", "-b"])
-        .arg(&passwords)
-        .args(["nurse", "night shift"])
-        .status()
-        .expect("mosquitto_passwd");
-    assert!(ok.success());
+    let passwords = mosquitto::password_file(&dir, "nurse", "night shift");
     let broker = Mosquitto::start(
         &dir,
         &format!(
@@ -996,14 +989,7 @@ fn a_viewer_believes_what_a_sites_states_say_now_and_nothing_from_another_site()
 #[test]
 fn a_broker_that_will_not_take_the_events_is_said_and_the_events_wait() {
     let dir = fresh_dir("acl");
-    let passwords = dir.join("passwords");
-    let ok = Command::new("mosquitto_passwd")
-        .args(["-c", "-b"])
-        .arg(&passwords)
-        .args(["wing", "pw"])
-        .status()
-        .expect("mosquitto_passwd");
-    assert!(ok.success());
+    let passwords = mosquitto::password_file(&dir, "wing", "pw");
     // This station may read its events but not write them: Mosquitto drops them silently.
     std::fs::write(
         dir.join("acl"),

@@ -34,6 +34,19 @@ fn free_port() -> u16 {
         .port()
 }
 
+/// A Mosquitto password file in `dir` with one user, made by `mosquitto_passwd`.
+pub fn password_file(dir: &Path, user: &str, password: &str) -> PathBuf {
+    let path = dir.join("passwords");
+    let ok = Command::new("mosquitto_passwd")
+        .args(["-c", "-b"])
+        .arg(&path)
+        .args([user, password])
+        .status()
+        .expect("mosquitto_passwd");
+    assert!(ok.success());
+    path
+}
+
 pub fn fresh_dir(tag: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("pns-mqtt-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);

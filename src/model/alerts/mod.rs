@@ -216,6 +216,18 @@ impl Subject {
             _ => None,
         }
     }
+
+    /// The wearer, beacon and room (its index in the site's rooms) it names, each if any.
+    #[must_use]
+    pub fn parts(self) -> (Option<u16>, Option<u16>, Option<u16>) {
+        match self {
+            Self::Wearer(id) => (Some(id), None, None),
+            Self::Beacon(id) => (None, Some(id), None),
+            Self::Site => (None, None, None),
+            Self::InRoom { wearer, room } => (Some(wearer), None, Some(room)),
+            Self::Room(r) => (None, None, Some(r)),
+        }
+    }
 }
 
 /// Identifies an alert across sessions (live, replay, the journal): kind, subject and the
