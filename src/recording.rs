@@ -386,3 +386,47 @@ pub fn numeric_csv(file: &Path, want: &[&[&str]]) -> anyhow::Result<(usize, Vec<
     }
     Ok((layout, rows))
 }
+
+/// Reads an Oxford `stepcounter.csv` (`timestamp_ns, foot1_switch, foot2_switch`, no header,
+/// plain or gzip) into each foot's landings (0→1 changes), s from the file's first line.
+///
+/// # Errors
+/// The file cannot be read, or a line has other than three fields or a field that is not a
+/// number: the message names the file and line.
+pub fn read_stepcounter(path: &Path) -> anyhow::Result<[Vec<f64>; 2]> {
+    let text = read_text(path)?;
+    let mut feet = [Vec::new(), Vec::new()];
+    let mut last = [None::<bool>; 2];
+    let mut t0 = None;
+    for (i, line) in text.lines().enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let f: Vec<&str> = line.split(',').map(str::trim).collect();
+        anyhow::ensure!(
+            f.len() == 3,
+            "{}:{}: {} fields, expected 3 (timestamp_ns, foot1_switch, foot2_switch)",
+            path.display(),
+            i + 1,
+            f.len()
+        );
+        let num = |k: usize| {
+            f[k].parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    anyhow::anyhow!("{}:{}: {:?} is not a number", path.display(), i + 1, f[k])
+                })
+        };
+        let t_ns = num(0)?;
+        let t = (t_ns - *t0.get_or_insert(t_ns)) * 1e-9;
+        for foot in 0..2 {
+            let closed = num(foot + 1)? >= 0.5;
+            if closed && last[foot] == Some(false) {
+                feet[foot].push(t);
+            }
+            last[foot] = Some(closed);
+        }
+    }
+    Ok(feet)
+}

@@ -22,6 +22,7 @@ pub mod rooms;
 pub mod solve;
 pub mod steps;
 pub mod stride;
+pub mod switches;
 pub mod track;
 pub mod walls;
 

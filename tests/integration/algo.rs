@@ -323,40 +323,115 @@ fn shared_data() -> Option<std::path::PathBuf> {
     None
 }
 
-#[test]
-fn default_method_is_within_3_percent_on_every_real_walk() {
-    let Some(dir) = shared_data() else { return };
-    let truth = std::fs::read_to_string(dir.join("steps_truth.csv")).expect("truth");
-    let mut errors = Vec::new();
-    let mut walks: Vec<(std::path::PathBuf, Option<&str>, f64)> = truth
-        .lines()
-        .skip(1)
-        .filter_map(|l| {
+/// Every walk of both truth files and each foot of the gaitmap walk, with its true steps. A
+/// walk whose foot switches are beside it (`stepcounter.csv.gz`, the Oxford optimisation walks)
+/// is held to the count its feet allow: the listed count less the switches' bounces plus their
+/// missed landings (`algo::switches`), which is the listed count on walks whose switches are
+/// clean. The listed count is returned beside it.
+fn real_walks(dir: &std::path::Path) -> Vec<(std::path::PathBuf, Option<&'static str>, f64, f64)> {
+    let mut walks = Vec::new();
+    for file in ["steps_truth.csv", "steps_truth_more.csv"] {
+        let truth = std::fs::read_to_string(dir.join(file)).expect("truth");
+        for l in truth.lines().skip(1) {
             let f: Vec<&str> = l.split(',').collect();
-            Some((dir.join(f.first()?), None, f.get(3)?.parse().ok()?))
-        })
-        .collect();
+            let (Some(name), Some(listed)) = (f.first(), f.get(3).and_then(|v| v.parse().ok()))
+            else {
+                continue;
+            };
+            let path = dir.join(name);
+            let switches = path.with_file_name("stepcounter.csv.gz");
+            let checked = if switches.exists() {
+                let feet = pns_station::recording::read_stepcounter(&switches).expect("switches");
+                pns_station::algo::switches::check([&feet[0], &feet[1]]).checked() as f64
+            } else {
+                listed
+            };
+            walks.push((path, None, checked, listed));
+        }
+    }
     for sensor in ["left_sensor", "right_sensor"] {
         walks.push((
             dir.join("gaitmap_foot_example/imu_sample.csv.gz"),
             Some(sensor),
             58.0,
+            58.0,
         ));
     }
-    assert!(walks.len() >= 15);
-    for (file, sensor, steps) in walks {
+    assert!(walks.len() >= 19, "{} walks", walks.len());
+    walks
+}
+
+/// The default method within ±3 % on every real walk, fed as recorded or resampled to
+/// `rate_hz`, with a mean absolute error of at most `mae_limit` %.
+fn every_real_walk_within_3_percent(rate_hz: Option<f64>, mae_limit: f64) {
+    let Some(dir) = shared_data() else { return };
+    let mut errors = Vec::new();
+    for (file, sensor, steps, listed) in real_walks(&dir) {
         let rec = pns_station::recording::load(&file, None, sensor).expect("loads");
-        let n = default_steps(&rec.samples, StepParams::default()).len() as f64;
+        let samples = match rate_hz {
+            Some(r) => pns_station::algo::resample::resample(&rec.samples, r),
+            None => rec.samples,
+        };
+        let n = default_steps(&samples, StepParams::default()).len() as f64;
         let e = 100.0 * (n - steps) / steps;
         assert!(
             e.abs() <= 3.0,
-            "{}: {n} of {steps} ({e:+.1} %)",
+            "{} at {rate_hz:?} Hz: {n} of {steps} ({e:+.1} %; {listed} listed)",
             file.display()
         );
         errors.push(e.abs());
     }
     let mae = errors.iter().sum::<f64>() / errors.len() as f64;
-    assert!(mae <= 1.5, "mean absolute error {mae:.2} %");
+    assert!(
+        mae <= mae_limit,
+        "mean absolute error {mae:.2} % at {rate_hz:?} Hz"
+    );
+}
+
+#[test]
+fn default_method_is_within_3_percent_on_every_real_walk() {
+    every_real_walk_within_3_percent(None, 1.0);
+}
+
+#[test]
+fn default_method_is_within_3_percent_on_every_real_walk_at_25_hz() {
+    every_real_walk_within_3_percent(Some(25.0), 1.5);
+}
+
+#[test]
+fn default_method_is_within_3_percent_on_every_real_walk_at_50_hz() {
+    every_real_walk_within_3_percent(Some(50.0), 1.5);
+}
+
+#[test]
+fn default_method_is_within_3_percent_on_every_real_walk_at_100_hz() {
+    every_real_walk_within_3_percent(Some(100.0), 1.5);
+}
+
+#[test]
+fn the_swinging_arms_foot_switches_bounce_and_the_clean_walks_do_not() {
+    // The check that the real-walk tests lean on, on the files themselves: the swinging arm's
+    // listed 270 holds 15 closings of a switch within half a stride of that foot's last
+    // landing; the walks with clean switches are left as listed.
+    let Some(dir) = shared_data() else { return };
+    let sub = dir.join("oxford_step_counter/optimisation_subset");
+    let check = |walk: &str| {
+        let feet =
+            pns_station::recording::read_stepcounter(&sub.join(walk).join("stepcounter.csv.gz"))
+                .expect("switches");
+        pns_station::algo::switches::check([&feet[0], &feet[1]])
+    };
+    let arm = check("Pixel_Jamie_Hard_SwingingArm_2");
+    assert_eq!(arm.listed, 270);
+    assert!(arm.bounces >= 10, "{arm:?}");
+    for clean in [
+        "Samsung_Dario_Hard_InHand_1",
+        "Samsung_Carmelo_Hard_Purse_2",
+        "Nexus_Jamie_Hard_InHand_1",
+    ] {
+        let c = check(clean);
+        assert_eq!((c.bounces, c.missed), (0, 0), "{clean}: {c:?}");
+    }
 }
 
 #[test]
@@ -373,4 +448,32 @@ fn calibration_walk_gives_the_range_of_thresholds_that_count_it() {
         "just above the range miscounts"
     );
     assert!(pns_station::algo::steps::threshold_range(&a, 10, 1000).is_none());
+}
+
+#[test]
+fn a_stepcounter_file_reads_as_landings_and_a_bad_line_is_named() {
+    let dir = std::env::temp_dir().join(format!("pns-switches-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("io");
+    let good = dir.join("stepcounter.csv");
+    std::fs::write(
+        &good,
+        "1000000000,1,1\n1100000000,0,1\n1200000000,1,0\n1300000000,0,1\n1400000000,1,1\n",
+    )
+    .expect("io");
+    let feet = pns_station::recording::read_stepcounter(&good).expect("io");
+    assert_eq!(feet[0].len(), 2);
+    assert_eq!(feet[1].len(), 1);
+    assert!((feet[0][0] - 0.2).abs() < 1e-9);
+    let bad = dir.join("bad.csv");
+    std::fs::write(&bad, "1000000000,1,1\n1100000000,x,1\n").expect("io");
+    let e = pns_station::recording::read_stepcounter(&bad)
+        .expect_err("refused")
+        .to_string();
+    assert!(e.contains("bad.csv:2:") && e.contains("\"x\""), "{e}");
+    std::fs::write(&bad, "1000000000,1\n").expect("io");
+    let e = pns_station::recording::read_stepcounter(&bad)
+        .expect_err("refused")
+        .to_string();
+    assert!(e.contains("bad.csv:1:") && e.contains("2 fields"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
 }
