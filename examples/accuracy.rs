@@ -7,7 +7,8 @@ use std::path::{Path, PathBuf};
 
 use pns_station::algo::resample::{median_rate_hz, resample};
 use pns_station::algo::steps::{PaperDetector, StepParams, default_steps, paper_steps};
-use pns_station::recording::load;
+use pns_station::algo::switches::{SwitchCheck, check};
+use pns_station::recording::{load, read_stepcounter};
 
 struct Walk {
     file: PathBuf,
@@ -16,6 +17,16 @@ struct Walk {
     truth: u64,
     /// Listed in a truth file (the targets are over these).
     listed: bool,
+}
+
+/// The default method's counts of one walk: as recorded, then at each resample rate.
+struct Counted {
+    label: String,
+    truth: u64,
+    listed: bool,
+    default: Vec<usize>,
+    /// The walk's foot switches, checked (Oxford optimisation walks).
+    switches: Option<SwitchCheck>,
 }
 
 fn walks(data: &Path) -> Vec<Walk> {
@@ -91,6 +102,7 @@ fn main() {
     let mut abs = vec![Vec::new(); 2 * rates.len() + 1];
     let mut all = vec![Vec::new(); 2 * rates.len() + 1];
     let mut outside = Vec::new();
+    let mut counted = Vec::new();
     for w in walks(&data) {
         let rec = match load(&w.file, None, w.sensor) {
             Ok(r) => r,
@@ -119,11 +131,13 @@ fn main() {
         note(rates.len(), e, "as recorded".into());
         // The same walk as a slower or faster unit would have recorded it.
         let mut at = Vec::new();
+        let mut default = vec![n];
         for (k, rate) in rates.iter().enumerate() {
             let m = default_steps(&resample(&rec.samples, *rate), StepParams::default()).len();
             let e = pct(m, w.truth);
             note(rates.len() + 1 + k, e, format!("at {rate} Hz"));
             at.push(format!("{m} ({e:+.1} %)"));
+            default.push(m);
         }
         println!(
             "| {} | {:.0} Hz | {} | {} | {n} | {e:+.1} % | {} |",
@@ -133,11 +147,24 @@ fn main() {
             cells.join(" | "),
             at.join(" | ")
         );
+        counted.push(Counted {
+            label: w.label.clone(),
+            truth: w.truth,
+            listed: w.listed,
+            default,
+            switches: switches(&w.file),
+        });
     }
+    summary(&abs, &all, &outside);
+    checked_table(&counted, &rates);
+}
+
+/// The mean absolute errors per column and the walks outside ±3 %.
+fn summary(abs: &[Vec<f64>], all: &[Vec<f64>], outside: &[String]) {
     let mean = |v: &Vec<f64>| v.iter().sum::<f64>() / v.len().max(1) as f64;
     for (what, v) in [
-        ("the truth files' walks", &abs),
-        ("every walk, the feet too", &all),
+        ("the truth files' walks", abs),
+        ("every walk, the feet too", all),
     ] {
         println!(
             "| **mean absolute error, {what}** | | | {:.1} % | {:.1} % | {:.1} % | | {:.2} % | {:.2} % | {:.2} % | {:.2} % |",
@@ -153,6 +180,74 @@ fn main() {
     println!();
     println!(
         "truth-file walks outside ±3 % with the default method: {}",
+        if outside.is_empty() {
+            "none".to_owned()
+        } else {
+            outside.join("; ")
+        }
+    );
+}
+
+/// The walk's foot switches checked, when a `stepcounter.csv.gz` is beside it.
+fn switches(walk: &Path) -> Option<SwitchCheck> {
+    let file = walk.with_file_name("stepcounter.csv.gz");
+    if !file.exists() {
+        return None;
+    }
+    match read_stepcounter(&file) {
+        Ok(feet) => Some(check([&feet[0], &feet[1]])),
+        Err(e) => {
+            eprintln!("{e}");
+            None
+        }
+    }
+}
+
+/// The default method against the truth as the feet allow it: each walk's foot switches
+/// checked for bounces and missed landings (`algo::switches`); a walk with no switch file
+/// keeps its listed count.
+fn checked_table(counted: &[Counted], rates: &[f64]) {
+    println!();
+    println!(
+        "| walk | listed | switch bounces | missed landings | checked | default | err, listed | err, checked | at 25 Hz | at 50 Hz | at 100 Hz |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    let mut abs = vec![Vec::new(); rates.len() + 1];
+    let mut outside = Vec::new();
+    for c in counted.iter().filter(|c| c.listed) {
+        let truth = c.switches.map_or(c.truth, |s| s.checked() as u64);
+        let errs: Vec<f64> = c.default.iter().map(|n| pct(*n, truth)).collect();
+        for (k, e) in errs.iter().enumerate() {
+            abs[k].push(e.abs());
+            if e.abs() > 3.0 {
+                outside.push(format!("{} {e:+.1} %", c.label));
+            }
+        }
+        let (b, m) = c.switches.map_or(("–".to_owned(), "–".to_owned()), |s| {
+            (s.bounces.to_string(), s.missed.to_string())
+        });
+        let at: Vec<String> = errs[1..].iter().map(|e| format!("{e:+.1} %")).collect();
+        println!(
+            "| {} | {} | {b} | {m} | {truth} | {} | {:+.1} % | {:+.1} % | {} |",
+            c.label,
+            c.truth,
+            c.default[0],
+            pct(c.default[0], c.truth),
+            errs[0],
+            at.join(" | ")
+        );
+    }
+    let mean = |v: &Vec<f64>| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    println!(
+        "| **mean absolute error against the checked truth** | | | | | | | {:.2} % | {:.2} % | {:.2} % | {:.2} % |",
+        mean(&abs[0]),
+        mean(&abs[1]),
+        mean(&abs[2]),
+        mean(&abs[3])
+    );
+    println!();
+    println!(
+        "truth-file walks outside ±3 % of the checked truth: {}",
         if outside.is_empty() {
             "none".to_owned()
         } else {
