@@ -50,7 +50,20 @@ pub fn add_errors(
             .get(w.config.id)
             .and_then(|f| truth.position_errors(w.config.id, &f.track, start, until_unix_s));
         if !st.rooms.is_empty() {
-            let track = fusion.get(w.config.id).map_or(&w.track, |f| &f.track);
+            // Each point from when the station first showed it (a still wearer's last point
+            // is moved on in place, its time with it: the GUI cuts the track by that first
+            // time too, so this is the room it showed).
+            let shown: Vec<(f64, f64, f64)> = fusion.get(w.config.id).map_or_else(
+                || w.track.clone(),
+                |f| {
+                    f.track
+                        .iter()
+                        .zip(&f.track_added)
+                        .map(|(p, added)| (*added, p.1, p.2))
+                        .collect()
+                },
+            );
+            let track = &shown;
             // Heard in the two minutes before: a minute's record, or a step.
             let heard = |t: f64| {
                 let m = (t / 60.0).floor() as i64;
@@ -142,6 +155,7 @@ pub fn summary_with(st: &Station, fusion: &crate::model::fusion::FusionCache) ->
             "sigma_db": round2(st.radio.sigma_db),
             "calibrated_from": st.radio_fit.samples(),
             "surveyed": st.survey.is_some(),
+            "mapped_beacons": st.beacon_maps.len(),
             "beacon_offsets_db": st
                 .beacons
                 .keys()

@@ -384,5 +384,22 @@ fn write_survey(survey: &crate::model::survey::RadioSurvey, out: &Path) -> anyho
             .fold(f64::NEG_INFINITY, f64::max),
         out.display()
     );
+    match &survey.map {
+        Some(m) => eprintln!(
+            "pns-station: radio map of the floor ({} × {} cells of {} m, smoothed over {} m, a prior \
+             of {} readings): held-out walks' residuals {:.2} dB RMS without it, {:.2} dB with it",
+            m.cols,
+            m.rows,
+            m.cell_m,
+            m.scale_m,
+            m.prior,
+            m.held_out_rms_db[0],
+            m.held_out_rms_db[1]
+        ),
+        None => eprintln!(
+            "pns-station: no radio map (it needs three walks of 100 readings or more, and must \
+             predict a walk left out better than none)"
+        ),
+    }
     Ok(())
 }

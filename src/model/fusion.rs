@@ -191,7 +191,7 @@ impl Runner {
                     rssi_dbm,
                     beacon,
                 }) => {
-                    self.filter.observe(
+                    self.filter.observe_mapped(
                         *t_s,
                         *beacon,
                         (f64::from(pos.0), f64::from(pos.1)),
@@ -205,6 +205,7 @@ impl Runner {
                             }
                             b
                         },
+                        st.beacon_maps.get(beacon).map(|m| &**m),
                     );
                 }
                 Some(Input::Radio(k)) => {

@@ -24,6 +24,7 @@ pub mod fusion;
 pub mod node;
 pub mod site;
 pub mod survey;
+pub mod survey_map;
 pub mod unknown;
 mod wearer;
 
@@ -136,6 +137,8 @@ pub struct Station {
     pub survey: Option<survey::RadioSurvey>,
     /// Per beacon: its surveyed offset and mounting height.
     pub beacon_radio: BTreeMap<u16, fusion::BeaconRadio>,
+    /// Each configured beacon's radio map, from the site's survey (when it has one).
+    pub beacon_maps: BTreeMap<u16, std::sync::Arc<fusion::RadioGrid>>,
     /// What of the site's configuration could not be used, in words (shown on the map).
     pub site_problems: Vec<String>,
     /// The site's rooms (those that can be used).
@@ -274,6 +277,7 @@ impl Station {
         heights: &BTreeMap<u16, f64>,
     ) {
         self.beacon_radio.clear();
+        self.beacon_maps.clear();
         let unit_h = survey
             .as_ref()
             .map_or(fusion::UNIT_HEIGHT_M, |s| s.unit_height_m);
@@ -287,6 +291,10 @@ impl Station {
                 Some((b.offset_db, b.readings as f64 * independent))
             });
             let (offset, evidence) = surveyed.unwrap_or((0.0, 0.0));
+            let mac = crate::sim::recorded::mac_of_address(c.address);
+            if let Some(grid) = survey.as_ref().and_then(|s| s.map.as_ref()?.grid(&mac)) {
+                self.beacon_maps.insert(*id, std::sync::Arc::new(grid));
+            }
             let dz = heights.get(id).map_or(0.0, |h| h - unit_h);
             self.beacon_radio.insert(
                 *id,

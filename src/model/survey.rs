@@ -87,6 +87,10 @@ pub struct RadioSurvey {
     pub sources: Vec<String>,
     /// Per-beacon offsets.
     pub beacons: Vec<BeaconOffset>,
+    /// What each beacon reads beyond the model over the floor, when the survey's walks pin it
+    /// ([`super::survey_map`]).
+    #[serde(default)]
+    pub map: Option<super::survey_map::RadioMap>,
 }
 
 impl RadioSurvey {
@@ -122,6 +126,9 @@ impl RadioSurvey {
 
     /// Every rule a survey must follow.
     pub fn check(&self) -> Result<(), String> {
+        if let Some(m) = &self.map {
+            m.check()?;
+        }
         let ok = self.p0_dbm.is_finite()
             && (0.3..=6.0).contains(&self.exponent)
             && (0.5..=20.0).contains(&self.sigma_db)
@@ -242,6 +249,7 @@ pub fn fit(readings: &[SurveyReading], beacons: &[String]) -> Option<RadioSurvey
         reading_gap_s: round2(gap_s),
         readings: readings.len() as u64,
         sources: Vec::new(),
+        map: super::survey_map::fit_map(readings, beacons, &residual, independent),
         beacons: heard
             .iter()
             .map(|&i| BeaconOffset {

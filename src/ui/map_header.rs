@@ -97,6 +97,31 @@ fn where_is_ui(ui: &mut egui::Ui, session: &Session, view: &mut View) {
     }
 }
 
+/// The survey's map of the floor, for the site line: a clause for the line and a sentence for
+/// its tooltip.
+fn map_status(
+    st: &crate::model::Station,
+    s: &crate::model::survey::RadioSurvey,
+) -> (String, String) {
+    match &s.map {
+        Some(m) => (
+            format!("; {} beacons mapped over the floor", st.beacon_maps.len()),
+            format!(
+                " Where each beacon reads beyond the model is mapped over the floor in {} m \
+                 cells, smoothed over {} m; on walks the map never saw it brings the readings' \
+                 spread from {:.2} to {:.2} dB.",
+                m.cell_m, m.scale_m, m.held_out_rms_db[0], m.held_out_rms_db[1]
+            ),
+        ),
+        None => (
+            String::new(),
+            " No map of the floor: the survey's walks do not pin one (it needs three walks of \
+             100 readings)."
+                .to_owned(),
+        ),
+    }
+}
+
 /// The site's radio as the drift correction models it, in a line: where it comes from and
 /// what it rests on, or that it is not yet known (and the typical values in use meanwhile).
 #[must_use]
@@ -122,15 +147,16 @@ pub fn radio_status(st: &crate::model::Station) -> (String, String) {
                     .is_some()
             })
             .count();
+        let (mapped, map_note) = map_status(st, s);
         return (
             format!(
-                "Radio: surveyed — {model}; {n} of {} beacons' own offsets; {} readings",
+                "Radio: surveyed — {model}; {n} of {} beacons' own offsets{mapped}; {} readings",
                 st.beacon_radio.len(),
                 s.readings
             ),
             format!(
                 "From the site survey ({}). Readings of one beacon count as independent \
-                 every {:.1} s. Offsets are refined while wearers walk.",
+                 every {:.1} s. Offsets are refined while wearers walk.{map_note}",
                 if s.sources.is_empty() {
                     "radio-fit".to_owned()
                 } else {

@@ -230,3 +230,135 @@ fn a_csv_survey_is_fitted_and_a_site_that_names_it_uses_it() {
         st.site_problems
     );
 }
+
+/// Per beacon, bumps of its readings: (east, north, dB).
+type Field = Vec<Vec<(f64, f64, f64)>>;
+
+/// What the room does to each beacon's readings, the same on every walk: per beacon six
+/// bumps of ±6 dB at most, 1.5 m wide, at random places of the floor (furniture, pillars).
+fn room_field(seed: u64) -> Field {
+    let mut rng = Rng::new(seed);
+    (0..8)
+        .map(|_| {
+            (0..6)
+                .map(|_| (rng.f64() * 20.0, rng.f64() * 14.0, 12.0 * rng.f64() - 6.0))
+                .collect()
+        })
+        .collect()
+}
+
+fn field_at(bumps: &[(f64, f64, f64)], e: f64, n: f64) -> f64 {
+    bumps
+        .iter()
+        .map(|(x, y, a)| a * (-((e - x).powi(2) + (n - y).powi(2)) / (2.0 * 1.5 * 1.5)).exp())
+        .sum()
+}
+
+/// Four walks of 400 readings a beacon at random points, σ 6 dB, with `field` added (or
+/// none).
+fn walks(seed: u64, field: Option<&Field>) -> Vec<SurveyReading> {
+    let (beacons, offsets) = beacons();
+    let mut rng = Rng::new(seed);
+    let mut out = Vec::new();
+    for walk in 0..4 {
+        for (i, b) in beacons.iter().enumerate() {
+            for k in 0..400 {
+                let unit = [rng.f64() * 20.0, rng.f64() * 14.0, 1.0];
+                let d = ((b.pos[0] - unit[0]).powi(2)
+                    + (b.pos[1] - unit[1]).powi(2)
+                    + (b.pos[2] - unit[2]).powi(2))
+                .sqrt()
+                .max(0.5);
+                let extra = field.map_or(0.0, |f| field_at(&f[i], unit[0], unit[1]));
+                out.push(SurveyReading {
+                    beacon: i,
+                    beacon_pos: b.pos,
+                    unit_pos: unit,
+                    rssi_dbm: -59.0 + offsets[i] - 17.0 * d.log10() + extra + 6.0 * rng.normal(),
+                    t_s: f64::from(k) * 0.5,
+                    session: walk,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// Where the room makes beacons read high or low, the same on every walk, the fit maps it:
+/// at each bump of 4 dB or more the map has the bump's sign and some of its size, and the
+/// map predicts walks left out better than none; the same walks in an even room give no map
+/// (noise is not mapped).
+#[test]
+fn the_survey_maps_what_a_room_does_to_each_beacon_and_not_noise() {
+    let field = room_field(3);
+    let survey = fit(&walks(7, Some(&field)), &names()).expect("fits");
+    let map = survey.map.as_ref().expect("a map");
+    assert!(
+        map.held_out_rms_db[1] < map.held_out_rms_db[0],
+        "{:?}",
+        map.held_out_rms_db
+    );
+    let (mut right, mut bumps) = (0, 0);
+    for (i, beacon) in field.iter().enumerate() {
+        let grid = map.grid(&names()[i]).expect("each beacon's map");
+        for &(x, y, _) in beacon.iter().filter(|b| b.2.abs() >= 4.0) {
+            let (want, got) = (field_at(beacon, x, y), grid.at(x, y));
+            bumps += 1;
+            // (Four walks at 1.4 readings a square metre each pin a bump's sign, and a share
+            // of its size: the map is shrunk where readings are few, as it should be.)
+            if got * want > 0.0 && got.abs() >= 0.15 * want.abs() {
+                right += 1;
+            }
+        }
+    }
+    assert!(
+        bumps >= 10 && right * 10 >= bumps * 8,
+        "{right} of {bumps} bumps mapped"
+    );
+    for seed in [7, 8] {
+        assert!(
+            fit(&walks(seed, None), &names())
+                .expect("fits")
+                .map
+                .is_none(),
+            "seed {seed}"
+        );
+    }
+}
+
+/// A survey file whose map has a row of the wrong length, or a cell that is not a number, is
+/// refused with the beacon and the row named.
+#[test]
+fn a_survey_with_a_broken_map_is_named_by_beacon_and_row() {
+    let survey = fit(&walks(8, Some(&room_field(4))), &names()).expect("fits");
+    let text = survey.to_ron();
+    let dir = std::env::temp_dir().join(format!("pns-survey-map-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let ok = dir.join("ok.ron");
+    std::fs::write(&ok, &text).expect("write");
+    assert_eq!(
+        pns_station::model::survey::RadioSurvey::load(&ok).expect("loads"),
+        survey
+    );
+    let first_row = text.find("rows: [\n").expect("a map row") + "rows: [\n".len();
+    let quote = first_row + text[first_row..].find('"').expect("a quoted row") + 1;
+    for (bad, why) in [
+        (
+            format!("{}x {}", &text[..quote], &text[quote..]),
+            "\"x\" is not a whole number",
+        ),
+        (
+            format!("{}5 {}", &text[..quote], &text[quote..]),
+            "cells, expected",
+        ),
+    ] {
+        let path = dir.join("bad.ron");
+        std::fs::write(&path, bad).expect("write");
+        let e = pns_station::model::survey::RadioSurvey::load(&path).expect_err("refused");
+        assert!(
+            e.contains("bad.ron") && e.contains("row 1") && e.contains(why),
+            "{e}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -39,8 +39,8 @@
 pub mod radio;
 
 pub use radio::{
-    BeaconOffsets, BeaconRadio, NU, RadioCalibration, RadioModel, UNCENSORED_SHARE, UNIT_HEIGHT_M,
-    normal_cdf,
+    BeaconOffsets, BeaconRadio, NU, RadioCalibration, RadioGrid, RadioModel, UNCENSORED_SHARE,
+    UNIT_HEIGHT_M, normal_cdf,
 };
 
 use crate::algo::track::Position;
@@ -378,6 +378,22 @@ impl Fusion {
         radio: &RadioModel,
         beacon_radio: BeaconRadio,
     ) {
+        self.observe_mapped(t_s, beacon, beacon_pos, rssi_dbm, radio, beacon_radio, None);
+    }
+
+    /// [`Self::observe`] with the beacon's radio map, when the site's survey has one: at each
+    /// particle, what the beacon reads there beyond the model is taken off the reading.
+    #[allow(clippy::too_many_arguments)]
+    pub fn observe_mapped(
+        &mut self,
+        t_s: f64,
+        beacon: u16,
+        beacon_pos: (f64, f64),
+        rssi_dbm: f64,
+        radio: &RadioModel,
+        beacon_radio: BeaconRadio,
+        map: Option<&RadioGrid>,
+    ) {
         let learnt = self.offsets.get(&beacon).copied().unwrap_or(0.0);
         let rssi = rssi_dbm - beacon_radio.offset_db - learnt;
         let proximity = rssi >= radio.expected_dbm(PROXIMITY_M);
@@ -424,7 +440,8 @@ impl Fusion {
                 }
             }
             let (de, dn) = (p.east - beacon_pos.0, p.north - beacon_pos.1);
-            let ll = weight * radio.log_likelihood_d2(de * de + dn * dn + dz2, rssi);
+            let here = map.map_or(rssi, |m| rssi - m.at(p.east, p.north));
+            let ll = weight * radio.log_likelihood_d2(de * de + dn * dn + dz2, here);
             best = best.max(ll);
             self.scratch.push(ll);
         }
@@ -439,7 +456,8 @@ impl Fusion {
         // dead-reckoned geometry pins the estimate better than any one reading), within
         // [`OFFSET_MAX_DB`] of the survey's.
         let (de, dn) = (after.0 - beacon_pos.0, after.1 - beacon_pos.1);
-        let expected = radio.expected_dbm((de * de + dn * dn + dz2).sqrt());
+        let expected = radio.expected_dbm((de * de + dn * dn + dz2).sqrt())
+            + map.map_or(0.0, |m| m.at(after.0, after.1));
         // Only while walking: the geometry of a walk tells a beacon's offset from where the
         // wearer is; a still wearer's readings would confirm whatever the estimate says.
         let walking = t_s - self.last_step_s <= LEARN_AFTER_STEP_S;

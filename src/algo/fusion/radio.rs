@@ -73,6 +73,52 @@ pub const NU: f64 = 4.0;
 /// The unit's height above the floor when a site's survey does not say, m (worn at the waist).
 pub const UNIT_HEIGHT_M: f64 = 1.0;
 
+/// What one beacon reads beyond the site's model over the floor (a survey's radio map), dB:
+/// cells of `cell_m`, row by row from the south-west, `origin` the centre of the first.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RadioGrid {
+    /// East, north of cell (0, 0)'s centre, m.
+    pub origin: (f64, f64),
+    /// The cell's side, m.
+    pub cell_m: f64,
+    /// Cells east.
+    pub cols: usize,
+    /// Cells north.
+    pub rows: usize,
+    /// dB per cell, `cols × rows`.
+    pub db: Vec<f32>,
+}
+
+impl RadioGrid {
+    /// The map at (east, north), interpolated between the four nearest cells' centres; 0
+    /// off the map (nothing was surveyed there).
+    #[must_use]
+    pub fn at(&self, east: f64, north: f64) -> f64 {
+        let inv = 1.0 / self.cell_m;
+        let x = (east - self.origin.0) * inv;
+        let y = (north - self.origin.1) * inv;
+        // (Negative and NaN coordinates fail here; past the far edges `get` below fails.)
+        if !(x >= 0.0 && y >= 0.0) {
+            return 0.0;
+        }
+        let (ix, iy) = (x as usize, y as usize);
+        if ix + 1 >= self.cols {
+            return 0.0;
+        }
+        let at = iy * self.cols + ix;
+        let (Some(s), Some(n)) = (
+            self.db.get(at..at + 2),
+            self.db.get(at + self.cols..at + self.cols + 2),
+        ) else {
+            return 0.0;
+        };
+        let (fx, fy) = ((x - ix as f64) as f32, (y - iy as f64) as f32);
+        let south = s[0] + (s[1] - s[0]) * fx;
+        let north_ = n[0] + (n[1] - n[0]) * fx;
+        f64::from(south + (north_ - south) * fy)
+    }
+}
+
 /// What the site knows of one beacon's radio.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BeaconRadio {
@@ -263,3 +309,35 @@ impl RadioCalibration {
 
 /// Each beacon's offset from a fit at the wearers' starts: dB, and the readings behind it.
 pub type BeaconOffsets = std::collections::BTreeMap<u16, (f64, f64)>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_radio_grid_interpolates_between_cell_centres_and_is_zero_off_the_map() {
+        // 3 × 2 cells of 0.5 m, the first centred at (1, 2).
+        let g = RadioGrid {
+            origin: (1.0, 2.0),
+            cell_m: 0.5,
+            cols: 3,
+            rows: 2,
+            db: vec![0.0, 2.0, 4.0, 10.0, 12.0, 14.0],
+        };
+        let near = |a: f64, b: f64| (a - b).abs() < 1e-6;
+        assert!(near(g.at(1.0, 2.0), 0.0));
+        assert!(near(g.at(1.25, 2.0), 1.0));
+        assert!(near(g.at(1.5, 2.25), 7.0));
+        // x 1.48 cells, y 0.98: south 2 + 2·0.48, north 12 + 2·0.48, then 0.98 of the way north.
+        assert!(near(g.at(1.74, 2.49), 2.96 + 10.0 * 0.98));
+        for (e, n) in [
+            (0.9, 2.1),
+            (1.2, 1.9),
+            (2.1, 2.1),
+            (1.2, 2.6),
+            (f64::NAN, 2.0),
+        ] {
+            assert!(near(g.at(e, n), 0.0), "({e}, {n}): {}", g.at(e, n));
+        }
+    }
+}
