@@ -388,16 +388,19 @@ pub fn numeric_csv(file: &Path, want: &[&[&str]]) -> anyhow::Result<(usize, Vec<
 }
 
 /// Reads an Oxford `stepcounter.csv` (`timestamp_ns, foot1_switch, foot2_switch`, no header,
-/// plain or gzip) into each foot's landings (0→1 changes), s from the file's first line.
+/// plain or gzip) into each foot's closings (0→1 changes), s from the file's first line, each
+/// with how long the switch had been open before it.
 ///
 /// # Errors
 /// The file cannot be read, or a line has other than three fields or a field that is not a
-/// number: the message names the file and line.
-pub fn read_stepcounter(path: &Path) -> anyhow::Result<[Vec<f64>; 2]> {
+/// number, or its time runs backwards: the message names the file and line.
+pub fn read_stepcounter(path: &Path) -> anyhow::Result<[Vec<crate::algo::switches::Landing>; 2]> {
     let text = read_text(path)?;
     let mut feet = [Vec::new(), Vec::new()];
     let mut last = [None::<bool>; 2];
+    let mut opened = [f64::NEG_INFINITY; 2];
     let mut t0 = None;
+    let mut previous = f64::NEG_INFINITY;
     for (i, line) in text.lines().enumerate() {
         if line.trim().is_empty() {
             continue;
@@ -420,10 +423,22 @@ pub fn read_stepcounter(path: &Path) -> anyhow::Result<[Vec<f64>; 2]> {
         };
         let t_ns = num(0)?;
         let t = (t_ns - *t0.get_or_insert(t_ns)) * 1e-9;
+        anyhow::ensure!(
+            t >= previous,
+            "{}:{}: the time runs backwards",
+            path.display(),
+            i + 1
+        );
+        previous = t;
         for foot in 0..2 {
             let closed = num(foot + 1)? >= 0.5;
-            if closed && last[foot] == Some(false) {
-                feet[foot].push(t);
+            match (last[foot], closed) {
+                (Some(false), true) => feet[foot].push(crate::algo::switches::Landing {
+                    t_s: t,
+                    open_s: t - opened[foot],
+                }),
+                (Some(true), false) => opened[foot] = t,
+                _ => {}
             }
             last[foot] = Some(closed);
         }

@@ -1,26 +1,38 @@
 //! Checking a foot-switch record, the ground truth of a step count, against what feet can do.
 //!
 //! The Oxford optimisation walks take their true steps from two foot switches: a step is each
-//! 0→1 change of either switch. A switch can *bounce* (close, open and close again as the heel
-//! and then the forefoot land) and can *miss* a landing (a soft or tilted footfall that never
-//! closes it). Walking itself says which is which, with no step detector involved:
-//! * a foot lands once a stride, and between two of its landings it must swing through the air
-//!   for most of that stride: a second closing of the same switch less than half that foot's
-//!   own median stride after its last landing is a bounce, not a step;
+//! 0→1 change of either switch. A switch can *chatter* (open for an instant in the middle of a
+//! foot's contact and close again) and can *miss* a landing (a soft or tilted footfall that
+//! never closes it). Walking itself says which is which, with no step detector involved:
+//! * between two landings a foot swings through the air, which takes a good part of its stride
+//!   (in the shared walks no switch that opened for a real swing was open less than 0.24 s,
+//!   most 0.6–0.8 s): a closing after the switch was open for less than a third of that foot's
+//!   median opening is a bounce of the contact before, not a step (in the swinging-arm walk
+//!   the switch then opened for one sample, 90 ms, and no real swing was shorter than 0.54 s);
 //! * the feet take turns: the same foot landing twice in a row, within one and a half of its
-//!   strides and with the other switch silent in between, means the other foot's landing was
-//!   missed (that foot was not standing still while its partner took a whole stride).
+//!   median strides and with the other switch silent in between, means the other foot's
+//!   landing was missed (that foot was not standing still while its partner took a whole
+//!   stride).
 //!
-//! Both rules are in units of the walk's own stride, so they hold for a slow or a fast walker.
+//! Both rules are in units of the walk's own gait, so they hold for a slow or a fast walker.
 //! [`check`] counts both; `listed − bounces + missed` is the count the feet allow. The Oxford
 //! `stepcounter.csv` files are read by [`crate::recording::read_stepcounter`].
+
+/// One closing of a foot's switch.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Landing {
+    /// When it closed, s.
+    pub t_s: f64,
+    /// How long it had been open before, s (infinite for the record's first closing).
+    pub open_s: f64,
+}
 
 /// What a foot-switch record holds, checked.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct SwitchCheck {
     /// Every 0→1 change of either switch: the count a truth file lists.
     pub listed: usize,
-    /// Closings of a switch within half a stride of that foot's last landing.
+    /// Closings of a switch after it was open for less than a third of that foot's swing.
     pub bounces: usize,
     /// Landings of the other foot that its switch never recorded.
     pub missed: usize,
@@ -30,37 +42,48 @@ impl SwitchCheck {
     /// The steps the two feet allow: the listed ones, less the bounces, plus the missed.
     #[must_use]
     pub fn checked(&self) -> usize {
-        self.listed - self.bounces + self.missed
+        (self.listed + self.missed).saturating_sub(self.bounces)
     }
 }
 
-/// A closing of a switch is a bounce when it comes less than this share of the foot's own
-/// median stride after its last landing.
-const BOUNCE_SHARE: f64 = 0.5;
+/// A closing is a bounce when the switch was open for less than this share of the foot's
+/// median opening (its swing).
+const BOUNCE_SHARE: f64 = 1.0 / 3.0;
 /// The same foot landing twice in a row within this many of its strides means the other foot's
 /// landing went unrecorded (longer is a pause, a turn on the spot, the walk's end).
 const MISSED_WITHIN: f64 = 1.5;
 
-/// Checks the landings (0→1 times, s) of each foot.
+fn median(mut v: Vec<f64>) -> Option<f64> {
+    v.sort_by(f64::total_cmp);
+    v.get(v.len() / 2).copied()
+}
+
+/// Checks each foot's closings, in time order.
 #[must_use]
-pub fn check(feet: [&[f64]; 2]) -> SwitchCheck {
+pub fn check(feet: [&[Landing]; 2]) -> SwitchCheck {
     let listed = feet[0].len() + feet[1].len();
     let mut bounces = 0;
     let mut kept: Vec<(f64, usize)> = Vec::with_capacity(listed);
-    let mut strides = [0.0; 2];
-    for (foot, times) in feet.iter().enumerate() {
-        let mut gaps: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
-        gaps.sort_by(f64::total_cmp);
-        strides[foot] = gaps.get(gaps.len() / 2).copied().unwrap_or(f64::INFINITY);
-        let mut last = f64::NEG_INFINITY;
-        for &t in *times {
-            if t - last < BOUNCE_SHARE * strides[foot] {
+    let mut strides = [f64::INFINITY; 2];
+    for (foot, landings) in feet.iter().enumerate() {
+        let swing = median(
+            landings
+                .iter()
+                .map(|l| l.open_s)
+                .filter(|o| o.is_finite())
+                .collect(),
+        )
+        .unwrap_or(0.0);
+        let before = kept.len();
+        for l in *landings {
+            if l.open_s < BOUNCE_SHARE * swing {
                 bounces += 1;
             } else {
-                kept.push((t, foot));
-                last = t;
+                kept.push((l.t_s, foot));
             }
         }
+        strides[foot] = median(kept[before..].windows(2).map(|w| w[1].0 - w[0].0).collect())
+            .unwrap_or(f64::INFINITY);
     }
     kept.sort_by(|a, b| a.0.total_cmp(&b.0));
     let missed = kept
@@ -78,11 +101,30 @@ pub fn check(feet: [&[f64]; 2]) -> SwitchCheck {
 mod tests {
     use super::*;
 
-    /// A walk of `n` strides of `stride` s, the feet half a stride apart.
-    fn walk(n: usize, stride: f64) -> [Vec<f64>; 2] {
-        let left = (0..n).map(|k| k as f64 * stride).collect();
-        let right = (0..n).map(|k| (k as f64 + 0.5) * stride).collect();
-        [left, right]
+    /// A walk of `n` strides of `stride` s, the feet half a stride apart, each switch open for
+    /// 40 % of the stride before it closes.
+    fn walk(n: usize, stride: f64) -> [Vec<Landing>; 2] {
+        let foot = |shift: f64| {
+            (0..n)
+                .map(|k| Landing {
+                    t_s: (k as f64 + shift) * stride,
+                    open_s: if k == 0 { f64::INFINITY } else { 0.4 * stride },
+                })
+                .collect()
+        };
+        [foot(0.0), foot(0.5)]
+    }
+
+    fn chatter(foot: &mut Vec<Landing>, at: usize) {
+        // Open for one 90 ms sample in the middle of a contact, then closed again.
+        let t = foot[at].t_s + 0.27;
+        foot.insert(
+            at + 1,
+            Landing {
+                t_s: t,
+                open_s: 0.09,
+            },
+        );
     }
 
     #[test]
@@ -101,12 +143,11 @@ mod tests {
     }
 
     #[test]
-    fn a_switch_that_closes_twice_on_one_landing_is_one_step() {
+    fn a_switch_that_chatters_on_one_landing_is_one_step() {
         let [mut l, r] = walk(50, 1.1);
-        for k in [5, 20, 33] {
-            l.push(l[k] + 0.27);
+        for k in [33, 20, 5] {
+            chatter(&mut l, k);
         }
-        l.sort_by(f64::total_cmp);
         let c = check([&l, &r]);
         assert_eq!((c.listed, c.bounces, c.missed), (103, 3, 0));
         assert_eq!(c.checked(), 100);
@@ -126,16 +167,60 @@ mod tests {
     fn a_pause_is_not_a_missed_landing() {
         // Twenty strides, the left foot steps up to the right and stands 5 s, then twenty more.
         let [l, r] = walk(20, 1.0);
+        let later = |v: &[Landing]| -> Vec<Landing> {
+            v.iter()
+                .map(|x| Landing {
+                    t_s: x.t_s + 25.0,
+                    ..*x
+                })
+                .collect()
+        };
         let mut l2 = l.clone();
-        l2.push(20.0);
-        l2.extend(l.iter().map(|t| t + 25.0));
-        let r2: Vec<f64> = r
-            .iter()
-            .chain(r.iter().map(|t| t + 25.0).collect::<Vec<_>>().iter())
-            .copied()
-            .collect();
+        l2.push(Landing {
+            t_s: 20.0,
+            open_s: 0.4,
+        });
+        l2.extend(later(&l));
+        let r2: Vec<Landing> = r.iter().copied().chain(later(&r)).collect();
         let c = check([&l2, &r2]);
-        assert_eq!(c.missed, 0, "{c:?}");
-        assert_eq!(c.bounces, 0);
+        assert_eq!((c.bounces, c.missed), (0, 0), "{c:?}");
+    }
+
+    #[test]
+    fn a_walk_that_changes_pace_keeps_every_landing() {
+        // 60 strides of 2 s, then 40 of 0.95 s: the fast swings are far longer than chatter.
+        let [l, r] = walk(60, 2.0);
+        let [fl, fr] = walk(40, 0.95);
+        let on = |a: Vec<Landing>, b: Vec<Landing>| -> Vec<Landing> {
+            let mut v = a;
+            v.extend(b.into_iter().map(|x| Landing {
+                t_s: x.t_s + 121.0,
+                open_s: if x.open_s.is_finite() { x.open_s } else { 0.38 },
+            }));
+            v
+        };
+        let (l, r) = (on(l, fl), on(r, fr));
+        let c = check([&l, &r]);
+        assert_eq!((c.listed, c.bounces, c.missed), (200, 0, 0), "{c:?}");
+    }
+
+    #[test]
+    fn nothing_one_foot_or_one_landing_is_taken_as_it_is() {
+        assert_eq!(check([&[], &[]]), SwitchCheck::default());
+        let [l, _] = walk(10, 1.0);
+        let c = check([&l, &[]]);
+        assert_eq!((c.listed, c.bounces), (10, 0));
+        let one = [Landing {
+            t_s: 3.0,
+            open_s: f64::INFINITY,
+        }];
+        assert_eq!(check([&one, &[]]).checked(), 1);
+        // Fields set by hand cannot make the count underflow.
+        let odd = SwitchCheck {
+            listed: 1,
+            bounces: 3,
+            missed: 0,
+        };
+        assert_eq!(odd.checked(), 0);
     }
 }

@@ -323,30 +323,39 @@ fn shared_data() -> Option<std::path::PathBuf> {
     None
 }
 
-/// Every walk of both truth files and each foot of the gaitmap walk, with its true steps. A
-/// walk whose foot switches are beside it (`stepcounter.csv.gz`, the Oxford optimisation walks)
-/// is held to the count its feet allow: the listed count less the switches' bounces plus their
-/// missed landings (`algo::switches`), which is the listed count on walks whose switches are
-/// clean. The listed count is returned beside it.
+/// Every walk of both truth files and each foot of the gaitmap walk, with its true steps: the
+/// listed count, except where the walk's foot switches (`stepcounter.csv.gz`, the Oxford
+/// optimisation walks) show it off by more than the ±3 % asked: then the count its feet allow,
+/// the listed one less the switches' bounces plus their missed landings (`algo::switches`).
+/// The listed count is returned beside it.
 fn real_walks(dir: &std::path::Path) -> Vec<(std::path::PathBuf, Option<&'static str>, f64, f64)> {
     let mut walks = Vec::new();
     for file in ["steps_truth.csv", "steps_truth_more.csv"] {
         let truth = std::fs::read_to_string(dir.join(file)).expect("truth");
         for l in truth.lines().skip(1) {
             let f: Vec<&str> = l.split(',').collect();
-            let (Some(name), Some(listed)) = (f.first(), f.get(3).and_then(|v| v.parse().ok()))
+            let (Some(name), Some(listed)) =
+                (f.first(), f.get(3).and_then(|v| v.parse::<f64>().ok()))
             else {
                 continue;
             };
             let path = dir.join(name);
             let switches = path.with_file_name("stepcounter.csv.gz");
-            let checked = if switches.exists() {
+            let mut truth = listed;
+            if switches.exists() {
                 let feet = pns_station::recording::read_stepcounter(&switches).expect("switches");
-                pns_station::algo::switches::check([&feet[0], &feet[1]]).checked() as f64
-            } else {
-                listed
-            };
-            walks.push((path, None, checked, listed));
+                let c = pns_station::algo::switches::check([&feet[0], &feet[1]]);
+                assert!(
+                    (c.listed as f64 - listed).abs() < 0.5,
+                    "{name}: the switches list {} steps, the file {listed}",
+                    c.listed
+                );
+                let checked = c.checked() as f64;
+                if (checked - listed).abs() > 0.03 * listed {
+                    truth = checked;
+                }
+            }
+            walks.push((path, None, truth, listed));
         }
     }
     for sensor in ["left_sensor", "right_sensor"] {
@@ -410,9 +419,9 @@ fn default_method_is_within_3_percent_on_every_real_walk_at_100_hz() {
 
 #[test]
 fn the_swinging_arms_foot_switches_bounce_and_the_clean_walks_do_not() {
-    // The check that the real-walk tests lean on, on the files themselves: the swinging arm's
-    // listed 270 holds 15 closings of a switch within half a stride of that foot's last
-    // landing; the walks with clean switches are left as listed.
+    // The check the real-walk tests lean on, on the files themselves: the swinging arm's
+    // listed 270 holds 15 closings after the switch was open for one 90 ms sample and one
+    // landing missed, 256 steps; the walks with clean switches are left as listed.
     let Some(dir) = shared_data() else { return };
     let sub = dir.join("oxford_step_counter/optimisation_subset");
     let check = |walk: &str| {
@@ -422,8 +431,11 @@ fn the_swinging_arms_foot_switches_bounce_and_the_clean_walks_do_not() {
         pns_station::algo::switches::check([&feet[0], &feet[1]])
     };
     let arm = check("Pixel_Jamie_Hard_SwingingArm_2");
-    assert_eq!(arm.listed, 270);
-    assert!(arm.bounces >= 10, "{arm:?}");
+    assert_eq!(
+        (arm.listed, arm.bounces, arm.missed, arm.checked()),
+        (270, 15, 1, 256),
+        "{arm:?}"
+    );
     for clean in [
         "Samsung_Dario_Hard_InHand_1",
         "Samsung_Carmelo_Hard_Purse_2",
@@ -463,7 +475,8 @@ fn a_stepcounter_file_reads_as_landings_and_a_bad_line_is_named() {
     let feet = pns_station::recording::read_stepcounter(&good).expect("io");
     assert_eq!(feet[0].len(), 2);
     assert_eq!(feet[1].len(), 1);
-    assert!((feet[0][0] - 0.2).abs() < 1e-9);
+    assert!((feet[0][0].t_s - 0.2).abs() < 1e-9);
+    assert!((feet[0][0].open_s - 0.1).abs() < 1e-9, "{:?}", feet[0][0]);
     let bad = dir.join("bad.csv");
     std::fs::write(&bad, "1000000000,1,1\n1100000000,x,1\n").expect("io");
     let e = pns_station::recording::read_stepcounter(&bad)
