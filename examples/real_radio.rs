@@ -109,21 +109,53 @@ struct Run {
     walked_s: f64,
 }
 
-/// The room's survey fitted on every track but `left_out`, written to a temporary file (a
-/// survey that never saw the walk it is scored on).
-fn survey_without(dev: &Devices, tracks: &[PathBuf], left_out: &std::path::Path) -> PathBuf {
+/// The tracks that walk any of `track`'s path: a fifth of its true positions or more within
+/// 0.5 m of theirs (the track itself among them).
+fn retracing(dev: &Devices, tracks: &[PathBuf], track: &std::path::Path) -> Vec<PathBuf> {
+    let path = |t: &std::path::Path| -> Vec<[f64; 2]> {
+        let (readings, _) = load_track(t, dev).expect("track");
+        let mut p: Vec<[f64; 2]> = readings.iter().map(|r| [r.truth[0], r.truth[1]]).collect();
+        p.dedup_by(|a, b| (a[0] - b[0]).hypot(a[1] - b[1]) < 0.1);
+        p
+    };
+    let mine = path(track);
+    tracks
+        .iter()
+        .filter(|other| {
+            let theirs = path(other);
+            let near = mine
+                .iter()
+                .filter(|a| {
+                    theirs
+                        .iter()
+                        .any(|b| (a[0] - b[0]).hypot(a[1] - b[1]) < 0.5)
+                })
+                .count();
+            5 * near >= mine.len()
+        })
+        .cloned()
+        .collect()
+}
+
+/// The room's survey fitted on every track but those `left_out`, written to a temporary file
+/// (a survey that never saw the walk it is scored on, or never walked its path).
+fn survey_without(dev: &Devices, tracks: &[PathBuf], left_out: &[PathBuf], tag: &str) -> PathBuf {
     use pns_station::model::survey::fit;
     let mut all = Vec::new();
-    for (session, t) in tracks.iter().enumerate().filter(|(_, t)| *t != left_out) {
+    for (session, t) in tracks
+        .iter()
+        .enumerate()
+        .filter(|(_, t)| !left_out.contains(t))
+    {
         let (readings, _) = load_track(t, dev).expect("track");
         all.extend(readings.iter().map(|r| r.survey(dev, session)));
     }
     let macs: Vec<String> = dev.receivers.iter().map(|r| r.mac.clone()).collect();
     let survey = fit(&all, &macs).expect("fit");
     let path = std::env::temp_dir().join(format!(
-        "pns-real-radio-{}-{}.ron",
+        "pns-real-radio-{}-{tag}-{}.ron",
         std::process::id(),
-        left_out
+        left_out[0]
             .file_name()
             .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
     ));
@@ -179,6 +211,43 @@ fn run_seeds(
     run
 }
 
+/// The five seeds of `left_out[0]`, with a survey of every track but those of `left_out`.
+fn held_out(
+    dev: &Devices,
+    tracks: &[PathBuf],
+    left_out: &[PathBuf],
+    devices: &std::path::Path,
+) -> Run {
+    let file = survey_without(dev, tracks, left_out, &left_out.len().to_string());
+    let run = run_seeds(&left_out[0], devices, Some(&file));
+    let _ = std::fs::remove_file(&file);
+    run
+}
+
+/// A track's name without the recording's suffix.
+fn short(track: &std::path::Path) -> String {
+    track.file_name().map_or_else(String::new, |n| {
+        n.to_string_lossy().replace("_all_sensors.mbd.gz", "")
+    })
+}
+
+/// The medians, worsts and runs over 1.2 m of the two held-out columns.
+fn held_out_summary(off_path: &[f64], others: &[f64]) {
+    for (what, v) in [
+        ("the tracks off each one's path", off_path),
+        ("the other six tracks", others),
+    ] {
+        println!(
+            "with the survey of {what}: median corrected p75 {:.2} m, worst {:.2} m, {} of {} \
+             runs over 1.2 m",
+            percentile(v.to_vec(), 0.5),
+            v.iter().copied().fold(0.0, f64::max),
+            v.iter().filter(|p| **p > 1.2).count(),
+            v.len()
+        );
+    }
+}
+
 /// The tracks named on the command line, or every shared one.
 fn tracks_asked(data: &std::path::Path) -> Vec<PathBuf> {
     let mut tracks: Vec<PathBuf> = std::env::args().skip(1).map(PathBuf::from).collect();
@@ -217,23 +286,31 @@ fn main() {
     println!(
         "| track | dead reckoning p75 (5 seeds) | RSSI-only p75: strongest, centroid, grid ML \
          | corrected p75 (5 seeds) | worst seed p50 / max | corrected p75, survey of the other \
-         six tracks |"
+         six tracks | corrected p75, survey of the tracks off its path (left out with it) |"
     );
-    println!("|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|");
     let (mut corrected, mut raw, mut best_rssi) = (Vec::new(), Vec::new(), Vec::new());
     let mut corrected_loo = Vec::new();
+    let mut corrected_off_path = Vec::new();
     let (mut filter_cpu_s, mut walked_s) = (0.0, 0.0);
     let mut survey = None;
     for track in &tracks {
-        let name = track.file_name().map_or_else(String::new, |n| {
-            n.to_string_lossy().replace("_all_sensors.mbd.gz", "")
-        });
+        let name = short(track);
         let (readings, _) = load_track(track, &dev).expect("track");
         let run = run_seeds(track, &devices, None);
-        let loo_path = survey_without(&dev, &tracks, track);
-        let loo = run_seeds(track, &devices, Some(&loo_path));
-        let _ = std::fs::remove_file(&loo_path);
+        let loo = held_out(&dev, &tracks, std::slice::from_ref(track), &devices);
         corrected_loo.extend(loo.cor_p75.iter().copied());
+        // A survey of only the walks that never walked this one's path.
+        let mut group = retracing(&dev, &tracks, track);
+        group.retain(|t| t != track);
+        group.insert(0, track.clone());
+        let off_path = held_out(&dev, &tracks, &group, &devices);
+        corrected_off_path.extend(off_path.cor_p75.iter().copied());
+        let left_with: Vec<String> = group
+            .iter()
+            .filter(|t| *t != track)
+            .map(|t| short(t))
+            .collect();
         survey.clone_from(&run.survey);
         filter_cpu_s += run.filter_cpu_s;
         walked_s += run.walked_s;
@@ -246,7 +323,7 @@ fn main() {
                 .join(" ")
         };
         println!(
-            "| {name} | {} | {:.2}, {:.2}, {:.2} | {} | {:.2} / {:.2} | {} |",
+            "| {name} | {} | {:.2}, {:.2}, {:.2} | {} | {:.2} / {:.2} | {} | {} ({}) |",
             list(&raw_p75),
             rssi[0],
             rssi[1],
@@ -254,21 +331,22 @@ fn main() {
             list(&cor_p75),
             worst.1,
             worst.2,
-            list(&loo.cor_p75)
+            list(&loo.cor_p75),
+            list(&off_path.cor_p75),
+            if left_with.is_empty() {
+                "none".to_owned()
+            } else {
+                left_with.join(", ")
+            }
         );
         best_rssi.push(rssi.iter().copied().fold(f64::INFINITY, f64::min));
         raw.extend(raw_p75);
         corrected.extend(cor_p75);
     }
     let worst = corrected.iter().copied().fold(0.0, f64::max);
-    let worst_loo = corrected_loo.iter().copied().fold(0.0, f64::max);
+    held_out_summary(&corrected_off_path, &corrected_loo);
     println!(
-        "\nwith the survey of the other six tracks: median corrected p75 {:.2} m, worst \
-         {worst_loo:.2} m",
-        percentile(corrected_loo, 0.5)
-    );
-    println!(
-        "median corrected p75 {:.2} m, worst {worst:.2} m; median dead reckoning {:.2} m; \
+        "\nmedian corrected p75 {:.2} m, worst {worst:.2} m; median dead reckoning {:.2} m; \
          the best of the three RSSI-only methods per track, median {:.2} m",
         percentile(corrected, 0.5),
         percentile(raw, 0.5),

@@ -23,6 +23,10 @@ pub const CELL_M: f64 = 0.5;
 const SCALES_M: [f64; 3] = [0.5, 1.0, 2.0];
 /// Priors tried, independent readings' worth.
 const PRIORS: [f64; 3] = [1.0, 3.0, 10.0];
+/// The most cells a map may have.
+const MAX_CELLS: usize = 250_000;
+/// The largest value a cell may hold, tenths of a dB.
+const MAX_TENTHS: i16 = 400;
 /// Walks needed, each with at least [`MIN_WALK_READINGS`], to tell a map from noise.
 const MIN_WALKS: usize = 3;
 const MIN_WALK_READINGS: usize = 100;
@@ -102,12 +106,23 @@ impl RadioMap {
     pub fn check(&self) -> Result<(), String> {
         let ok = (0.05..=10.0).contains(&self.cell_m)
             && self.origin_m.iter().all(|v| v.is_finite())
-            && self.cols.saturating_mul(self.rows) <= 4_000_000;
+            && self.cols.saturating_mul(self.rows) <= MAX_CELLS;
         if !ok {
-            return Err("radio map: cell_m 0.05..=10, a finite origin, at most 4 M cells".into());
+            return Err(format!(
+                "radio map: cell_m 0.05..=10, a finite origin, at most {MAX_CELLS} cells"
+            ));
         }
         for b in &self.beacons {
-            b.cells(self.cols, self.rows)?;
+            if b.cells(self.cols, self.rows)?
+                .iter()
+                .any(|v| v.abs() > MAX_TENTHS)
+            {
+                return Err(format!(
+                    "radio map of {}: a cell beyond ±{} dB",
+                    b.beacon,
+                    MAX_TENTHS / 10
+                ));
+            }
         }
         Ok(())
     }
@@ -311,6 +326,11 @@ pub fn fit_map(
         return None;
     }
     let (origin, cols, rows) = extent(readings);
+    // (A floor of more than 250,000 cells, 250 m × 250 m, is not a room: a truth point far
+    // off, most likely; no map rather than gigabytes of one.)
+    if cols * rows > MAX_CELLS {
+        return None;
+    }
     let floor = Floor { origin, cols, rows };
     let mut total = Sums::new(nb, cols * rows);
     let mut by_walk: Vec<Sums> = vec![Sums::new(nb, cols * rows); walks.len()];
@@ -345,7 +365,10 @@ pub fn fit_map(
             let tenths: Vec<String> = floor
                 .map(&total.w[b], &total.wr[b], scale, prior)
                 .iter()
-                .map(|db| ((10.0 * db).round().clamp(-400.0, 400.0) as i16).to_string())
+                .map(|db| {
+                    let limit = f64::from(MAX_TENTHS);
+                    ((10.0 * db).round().clamp(-limit, limit) as i16).to_string()
+                })
                 .collect();
             BeaconMap {
                 beacon: names[b].clone(),

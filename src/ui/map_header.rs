@@ -108,15 +108,16 @@ fn map_status(
             format!("; {} beacons mapped over the floor", st.beacon_maps.len()),
             format!(
                 " Where each beacon reads beyond the model is mapped over the floor in {} m \
-                 cells, smoothed over {} m; on walks the map never saw it brings the readings' \
-                 spread from {:.2} to {:.2} dB.",
+                 cells, smoothed over {} m; on each survey walk left out of it, it brings the \
+                 readings' spread from {:.2} to {:.2} dB (it knows the floor the survey walked, \
+                 not the rest).",
                 m.cell_m, m.scale_m, m.held_out_rms_db[0], m.held_out_rms_db[1]
             ),
         ),
         None => (
             String::new(),
             " No map of the floor: the survey's walks do not pin one (it needs three walks of \
-             100 readings)."
+             100 readings, and a map that predicts a walk left out better than none)."
                 .to_owned(),
         ),
     }

@@ -97,14 +97,12 @@ impl RadioGrid {
         let inv = 1.0 / self.cell_m;
         let x = (east - self.origin.0) * inv;
         let y = (north - self.origin.1) * inv;
-        // (Negative and NaN coordinates fail here; past the far edges `get` below fails.)
-        if !(x >= 0.0 && y >= 0.0) {
+        // (NaN and infinite coordinates fail here too.)
+        let inside = |v: f64, n: usize| v >= 0.0 && v < n.saturating_sub(1) as f64;
+        if !(inside(x, self.cols) && inside(y, self.rows)) {
             return 0.0;
         }
         let (ix, iy) = (x as usize, y as usize);
-        if ix + 1 >= self.cols {
-            return 0.0;
-        }
         let at = iy * self.cols + ix;
         let (Some(s), Some(n)) = (
             self.db.get(at..at + 2),
