@@ -292,8 +292,23 @@ impl Station {
             });
             let (offset, evidence) = surveyed.unwrap_or((0.0, 0.0));
             let mac = crate::sim::recorded::mac_of_address(c.address);
-            if let Some(grid) = survey.as_ref().and_then(|s| s.map.as_ref()?.grid(&mac)) {
-                self.beacon_maps.insert(*id, std::sync::Arc::new(grid));
+            if let Some(map) = survey.as_ref().and_then(|s| s.map.as_ref()) {
+                let moved = map
+                    .beacon(&mac)
+                    .and_then(|b| b.at_m)
+                    .map(|[e, n]| (e - c.east_m).hypot(n - c.north_m));
+                match (map.grid(&mac), moved) {
+                    (Some(_), Some(d)) if d > survey_map::MOVED_M => {
+                        self.site_problems.push(format!(
+                            "beacon {id} is {d:.1} m from where the survey mapped it: its map \
+                             of the floor is not used (survey it again)"
+                        ));
+                    }
+                    (Some(grid), _) => {
+                        self.beacon_maps.insert(*id, std::sync::Arc::new(grid));
+                    }
+                    (None, _) => {}
+                }
             }
             let dz = heights.get(id).map_or(0.0, |h| h - unit_h);
             self.beacon_radio.insert(

@@ -23,6 +23,8 @@ pub const CELL_M: f64 = 0.5;
 const SCALES_M: [f64; 3] = [0.5, 1.0, 2.0];
 /// Priors tried, independent readings' worth.
 const PRIORS: [f64; 3] = [1.0, 3.0, 10.0];
+/// A beacon further than this from where it was surveyed has moved: its map is not used, m.
+pub const MOVED_M: f64 = 0.5;
 /// The most cells a map may have.
 const MAX_CELLS: usize = 250_000;
 /// The largest value a cell may hold, tenths of a dB.
@@ -61,6 +63,10 @@ pub struct RadioMap {
 pub struct BeaconMap {
     /// The beacon, as the survey's offsets name it.
     pub beacon: String,
+    /// Where the beacon stood when it was surveyed (east, north, m): a map is of a beacon in
+    /// its place, and one that has been moved since no longer has it.
+    #[serde(default)]
+    pub at_m: Option<[f64; 2]>,
     /// What it reads beyond the model in each cell, tenths of a dB: a line per row of cells,
     /// the southmost first, `cols` whole numbers apart by spaces, westmost first.
     pub rows: Vec<String>,
@@ -127,13 +133,18 @@ impl RadioMap {
         Ok(())
     }
 
+    /// The beacon with this name's map, as surveyed.
+    #[must_use]
+    pub fn beacon(&self, beacon: &str) -> Option<&BeaconMap> {
+        self.beacons
+            .iter()
+            .find(|b| b.beacon.eq_ignore_ascii_case(beacon))
+    }
+
     /// The map of the beacon with this name, for the filter.
     #[must_use]
     pub fn grid(&self, beacon: &str) -> Option<RadioGrid> {
-        let b = self
-            .beacons
-            .iter()
-            .find(|b| b.beacon.eq_ignore_ascii_case(beacon))?;
+        let b = self.beacon(beacon)?;
         let cells = b.cells(self.cols, self.rows).ok()?;
         Some(RadioGrid {
             origin: (self.origin_m[0], self.origin_m[1]),
@@ -372,6 +383,10 @@ pub fn fit_map(
                 .collect();
             BeaconMap {
                 beacon: names[b].clone(),
+                at_m: readings
+                    .iter()
+                    .find(|r| r.beacon == b)
+                    .map(|r| [r.beacon_pos[0], r.beacon_pos[1]]),
                 rows: tenths.chunks(cols).map(|row| row.join(" ")).collect(),
             }
         })
