@@ -9,7 +9,7 @@
 //! `map(p) = Σ K(p, pᵢ)·wᵢ·rᵢ / (Σ K(p, pᵢ)·wᵢ + k)`, `wᵢ` a reading's share of an independent
 //! one. ℓ and `k` are chosen by leaving each walk out in turn and scoring the map the others
 //! make on it; a map that does not predict held-out walks better than none, by three standard
-//! errors of the gain, is not kept. So
+//! errors of the gain (counted by readings and by walks, the larger), is not kept. So
 //! the map is only as detailed as the walks show it repeats.
 
 use serde::{Deserialize, Serialize};
@@ -249,12 +249,29 @@ impl Floor {
     }
 }
 
-/// Each setting's (scale, prior) squared residuals on the walks left out, and the sums of
-/// squares of each reading's gain (for the gain's standard error); `base` without a map.
+/// Each setting's (scale, prior) squared residuals on the walks left out, the sums of squares
+/// of each reading's gain, and each walk's gain (for the gain's standard error, counted by
+/// readings and by walks); `base` without a map.
 struct Scores {
     base: f64,
     sse: Vec<f64>,
     gain_sq: Vec<f64>,
+    by_walk: Vec<Vec<f64>>,
+}
+
+impl Scores {
+    /// The standard error of setting `i`'s total gain: the larger of the readings' (each worth
+    /// `independent` of an independent one) and the walks' (their gains as alike draws: the
+    /// twelve beacons heard at one instant, and a walk's own path, are one draw).
+    fn gain_se(&self, i: usize, independent: f64) -> f64 {
+        let by_readings = (self.gain_sq[i] / independent.max(1e-3)).sqrt();
+        let g = &self.by_walk[i];
+        let w = g.len() as f64;
+        let mean = g.iter().sum::<f64>() / w.max(1.0);
+        let spread = g.iter().map(|x| (x - mean).powi(2)).sum::<f64>();
+        let by_walks = (w / (w - 1.0).max(1.0) * spread).sqrt();
+        by_readings.max(by_walks)
+    }
 }
 
 /// Leaves each walk out in turn and scores, on it, every setting's map of the other walks.
@@ -271,6 +288,7 @@ fn cross_validate(
         base: 0.0,
         sse: vec![0.0; settings],
         gain_sq: vec![0.0; settings],
+        by_walk: vec![vec![0.0; walks.len()]; settings],
     };
     let nb = total.w.len();
     for (k, walk) in walks.iter().enumerate() {
@@ -303,7 +321,9 @@ fn cross_validate(
                         let m = bwr[c] / (bw[c] + prior);
                         let i = si * PRIORS.len() + pi;
                         scores.sse[i] += (res - m).powi(2);
-                        scores.gain_sq[i] += (res * res - (res - m).powi(2)).powi(2);
+                        let gain = res * res - (res - m).powi(2);
+                        scores.gain_sq[i] += gain * gain;
+                        scores.by_walk[i][k] += gain;
                     }
                 }
             }
@@ -362,9 +382,7 @@ pub fn fit_map(
         .copied()
         .enumerate()
         .min_by(|a, b| a.1.total_cmp(&b.1))?;
-    // Readings close together are not independent: the gain's standard error counts them as
-    // `independent` of one each.
-    let se = (scores.gain_sq[best] / independent.max(1e-3)).sqrt();
+    let se = scores.gain_se(best, independent);
     if scores.base - best_sse <= MIN_GAIN_SE * se || se.is_nan() {
         return None;
     }
