@@ -18,6 +18,9 @@ use pns_station::model::survey::RadioSurvey;
 use pns_station::replay::Replay;
 use pns_station::sim::recorded::{Devices, Reading, load_devices, load_track};
 
+#[path = "common/mod.rs"]
+mod common;
+
 /// (seed, stride error, compass bias °): the five.
 const SEEDS: [(u64, f64, f64); 5] = [
     (1, 0.08, 6.0),
@@ -250,17 +253,12 @@ fn held_out_summary(off_path: &[f64], others: &[f64]) {
 
 /// The tracks named on the command line, or every shared one.
 fn tracks_asked(data: &std::path::Path) -> Vec<PathBuf> {
-    let mut tracks: Vec<PathBuf> = std::env::args().skip(1).map(PathBuf::from).collect();
+    let tracks: Vec<PathBuf> = std::env::args().skip(1).map(PathBuf::from).collect();
     if tracks.is_empty() {
-        tracks = std::fs::read_dir(data.join("trk"))
-            .expect("ble_tracks/trk")
-            .flatten()
-            .map(|e| e.path())
-            .filter(|p| p.to_string_lossy().ends_with(".mbd.gz"))
-            .collect();
-        tracks.sort();
+        common::ble_tracks(data)
+    } else {
+        tracks
     }
-    tracks
 }
 
 /// The room's survey in a line.

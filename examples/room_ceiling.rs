@@ -10,15 +10,12 @@ use pns_station::cli::simulate::{RecordedArgs, recorded_simulation};
 use pns_station::model::site::station_for;
 use pns_station::replay::Replay;
 
+#[path = "common/mod.rs"]
+mod common;
+
 fn main() {
     let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/ble_tracks");
-    let mut tracks: Vec<PathBuf> = std::fs::read_dir(data.join("trk"))
-        .expect("ble_tracks/trk")
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| p.to_string_lossy().ends_with(".mbd.gz"))
-        .collect();
-    tracks.sort();
+    let tracks = common::ble_tracks(&data);
     let (mut hits, mut all) = (0.0, 0usize);
     for track in &tracks {
         let args = RecordedArgs {

@@ -38,6 +38,18 @@ fn beacons() -> (Vec<SurveyBeacon>, Vec<f64>) {
     (b, offsets)
 }
 
+/// A random point of the floor (the unit at 1 m) and what beacon `b`, with `offset`, reads
+/// there by the log-distance model (P0 −59 dBm, n 1.7).
+fn random_point(rng: &mut Rng, b: &SurveyBeacon, offset: f64) -> ([f64; 3], f64) {
+    let unit = [rng.f64() * 20.0, rng.f64() * 14.0, 1.0];
+    let d = ((b.pos[0] - unit[0]).powi(2)
+        + (b.pos[1] - unit[1]).powi(2)
+        + (b.pos[2] - unit[2]).powi(2))
+    .sqrt()
+    .max(0.5);
+    (unit, -59.0 + offset - 17.0 * d.log10())
+}
+
 /// Readings at random points of the floor, `per_beacon` for each beacon, Gaussian σ 6 dB
 /// about the log-distance model (P0 −59 dBm, n 1.7) plus the beacon's offset.
 fn readings(seed: u64, per_beacon: usize) -> Vec<SurveyReading> {
@@ -46,17 +58,12 @@ fn readings(seed: u64, per_beacon: usize) -> Vec<SurveyReading> {
     let mut out = Vec::new();
     for (i, b) in beacons.iter().enumerate() {
         for k in 0..per_beacon {
-            let unit = [rng.f64() * 20.0, rng.f64() * 14.0, 1.0];
-            let d = ((b.pos[0] - unit[0]).powi(2)
-                + (b.pos[1] - unit[1]).powi(2)
-                + (b.pos[2] - unit[2]).powi(2))
-            .sqrt()
-            .max(0.5);
+            let (unit, model) = random_point(&mut rng, b, offsets[i]);
             out.push(SurveyReading {
                 beacon: i,
                 beacon_pos: b.pos,
                 unit_pos: unit,
-                rssi_dbm: -59.0 + offsets[i] - 17.0 * d.log10() + 6.0 * rng.normal(),
+                rssi_dbm: model + 6.0 * rng.normal(),
                 t_s: 0.0,
                 session: i * per_beacon + k,
             });
@@ -263,18 +270,13 @@ fn walks(seed: u64, field: Option<&Field>) -> Vec<SurveyReading> {
     for walk in 0..4 {
         for (i, b) in beacons.iter().enumerate() {
             for k in 0..400 {
-                let unit = [rng.f64() * 20.0, rng.f64() * 14.0, 1.0];
-                let d = ((b.pos[0] - unit[0]).powi(2)
-                    + (b.pos[1] - unit[1]).powi(2)
-                    + (b.pos[2] - unit[2]).powi(2))
-                .sqrt()
-                .max(0.5);
+                let (unit, model) = random_point(&mut rng, b, offsets[i]);
                 let extra = field.map_or(0.0, |f| field_at(&f[i], unit[0], unit[1]));
                 out.push(SurveyReading {
                     beacon: i,
                     beacon_pos: b.pos,
                     unit_pos: unit,
-                    rssi_dbm: -59.0 + offsets[i] - 17.0 * d.log10() + extra + 6.0 * rng.normal(),
+                    rssi_dbm: model + extra + 6.0 * rng.normal(),
                     t_s: f64::from(k) * 0.5,
                     session: walk,
                 });
