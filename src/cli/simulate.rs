@@ -107,10 +107,20 @@ pub fn to_pty(scenario: Scenario, speed: f64) -> anyhow::Result<()> {
         .context("cannot open a pseudo-terminal pair")?;
     super::print_line(serde_json::json!({ "pty": node.path() }))?;
     let started = Instant::now();
+    let mut said_dropped = 0;
     while !node.sim.is_done() {
         let target = started.elapsed().as_secs_f64() * speed;
         node.step(target)
             .context("cannot write the pseudo-terminal")?;
+        // Nobody reading is no reason to stop, as for a real node: what was lost is said.
+        if node.dropped > said_dropped && started.elapsed().as_secs_f64() >= 1.0 {
+            eprintln!(
+                "pns-station: nobody reads {}: {} bytes lost so far",
+                node.path(),
+                node.dropped
+            );
+            said_dropped = node.dropped + 64 * 1024;
+        }
         std::thread::sleep(Duration::from_millis(5));
     }
     // Keep the slave open until the bytes have been read.

@@ -19,7 +19,16 @@ pub struct PtyNode {
     /// The network behind the node.
     pub sim: Simulation,
     buf: Vec<u8>,
+    /// What the node said and the station has not read yet, in the node's own buffer.
+    pending: std::collections::VecDeque<u8>,
+    /// Bytes lost because nobody read them and the node's buffer was full.
+    pub dropped: u64,
 }
+
+/// What the node holds for a station that does not read, bytes: a few kilobytes, as a
+/// radio module's UART buffer does. Past it, what the radio hears is lost (counted in
+/// [`PtyNode::dropped`]), and the node goes on: a real node never stops for its reader.
+pub const NODE_BUFFER: usize = 4096;
 
 /// A byte as a UART at another speed reads it: a fixed scramble, so that no frame survives.
 #[must_use]
@@ -40,6 +49,8 @@ impl PtyNode {
             slave,
             sim,
             buf: vec![0; 4096],
+            pending: std::collections::VecDeque::new(),
+            dropped: 0,
         })
     }
 
@@ -57,10 +68,11 @@ impl PtyNode {
     }
 
     /// Takes what the station wrote, runs the network to `until_s` and writes what the node
-    /// says; returns the bytes written.
+    /// says, as much as the terminal takes now (the rest waits in the node's buffer, or is
+    /// lost when that is full); returns the bytes the network said.
     ///
     /// # Errors
-    /// When the pseudo-terminal cannot be written.
+    /// When the pseudo-terminal fails (not when it is merely full).
     pub fn step(&mut self, until_s: f64) -> std::io::Result<usize> {
         let same = self.speeds_match();
         loop {
@@ -84,7 +96,39 @@ impl PtyNode {
                 *b = garble(*b);
             }
         }
-        self.master.write_all(&out)?;
-        Ok(out.len())
+        let said = out.len();
+        let room = NODE_BUFFER.saturating_sub(self.pending.len());
+        if out.len() > room {
+            self.dropped += (out.len() - room) as u64;
+            out.truncate(room);
+        }
+        self.pending.extend(out);
+        self.flush()?;
+        Ok(said)
+    }
+
+    /// Bytes waiting in the node's buffer.
+    #[must_use]
+    pub fn waiting(&self) -> usize {
+        self.pending.len()
+    }
+
+    /// Writes what the terminal takes now.
+    fn flush(&mut self) -> std::io::Result<()> {
+        use std::io::ErrorKind as K;
+        while !self.pending.is_empty() {
+            let (head, _) = self.pending.as_slices();
+            match self.master.write(head) {
+                Ok(0) => break,
+                Ok(n) => {
+                    self.pending.drain(..n);
+                }
+                Err(e) if matches!(e.kind(), K::TimedOut | K::WouldBlock | K::Interrupted) => {
+                    break;
+                }
+                Err(e) => return Err(e),
+            }
+        }
+        Ok(())
     }
 }
