@@ -79,15 +79,21 @@ impl Alerts {
 
     /// The session log cannot be written (`Some`: why, kept up to date), or can again.
     pub fn recording(&mut self, t_s: f64, problem: Option<String>) {
-        let ongoing = self.ongoing_index(Subject::Site, AlertKind::RecordingStopped);
+        self.site_condition(AlertKind::RecordingStopped, t_s, problem);
+    }
+
+    /// A condition of the site as a whole (the log, the receiver): `Some` while it holds
+    /// (why, kept up to date), `None` once it ended.
+    pub fn site_condition(&mut self, kind: AlertKind, t_s: f64, problem: Option<String>) {
+        let ongoing = self.ongoing_index(Subject::Site, kind);
         match (problem, ongoing) {
             (Some(why), Some(i)) => {
                 if let Some(a) = self.list.get_mut(i) {
                     a.detail = why;
                 }
             }
-            (Some(why), None) => self.raise(Subject::Site, AlertKind::RecordingStopped, t_s, why),
-            (None, Some(_)) => self.clear(Subject::Site, AlertKind::RecordingStopped, t_s),
+            (Some(why), None) => self.raise(Subject::Site, kind, t_s, why),
+            (None, Some(_)) => self.clear(Subject::Site, kind, t_s),
             (None, None) => {}
         }
     }

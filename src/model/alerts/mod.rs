@@ -115,6 +115,12 @@ pub enum AlertKind {
     /// Frames arrive unencrypted at a site that requires encryption: someone may be sending
     /// forged messages; they are not believed.
     Untrusted,
+    /// The station node's port went away (the receiver unplugged, its cable or hub failed):
+    /// nobody is watched until it is back.
+    ReceiverLost,
+    /// The port is open, but nothing in it decodes (a wrong baud or API mode): nobody is
+    /// watched.
+    NoFrames,
     /// A wearer came into a zone whose rule watches for that (an exit at night).
     Entered,
     /// A wearer went out of a zone whose rule watches for that (the building).
@@ -127,7 +133,7 @@ pub enum AlertKind {
 
 impl AlertKind {
     /// Every kind, in display order.
-    pub const ALL: [Self; 14] = [
+    pub const ALL: [Self; 16] = [
         Self::Inactivity,
         Self::NotWorn,
         Self::WearerSilent,
@@ -138,6 +144,8 @@ impl AlertKind {
         Self::UnknownUnits,
         Self::RecordingStopped,
         Self::Untrusted,
+        Self::ReceiverLost,
+        Self::NoFrames,
         Self::Entered,
         Self::Left,
         Self::StayedLong,
@@ -158,6 +166,8 @@ impl AlertKind {
             Self::UnknownUnits => "unknown units",
             Self::RecordingStopped => "recording stopped",
             Self::Untrusted => "untrusted frames",
+            Self::ReceiverLost => "receiver unplugged",
+            Self::NoFrames => "no frames",
             Self::Entered => "entered",
             Self::Left => "left",
             Self::StayedLong => "long stay",
@@ -179,7 +189,13 @@ impl AlertKind {
     pub fn urgent(self) -> bool {
         matches!(
             self,
-            Self::Inactivity | Self::WearerSilent | Self::Entered | Self::Left | Self::StayedLong
+            Self::Inactivity
+                | Self::WearerSilent
+                | Self::Entered
+                | Self::Left
+                | Self::StayedLong
+                | Self::ReceiverLost
+                | Self::NoFrames
         )
     }
 }
