@@ -30,7 +30,10 @@ fn frame(ctx: &egui::Context, app: &mut App, t: f64, events: Vec<egui::Event>) -
         ..egui::RawInput::default()
     };
     let start = Instant::now();
-    let out = ctx.run_ui(input, |ui| app.ui(ui));
+    let out = ctx.run_ui(input, |ui| {
+        app.step_core(ui);
+        app.ui(ui);
+    });
     let prims = ctx.tessellate(out.shapes, out.pixels_per_point);
     std::hint::black_box(prims);
     start.elapsed().as_secs_f64() * 1000.0

@@ -47,7 +47,7 @@ fn main() {
     loop {
         let (ms, delay) = common::paced_frame(&ctx, &mut app, t);
         catch_up_frames.push(ms);
-        if app.session.tracks_caught_up() || catch_up_frames.len() > 5000 {
+        if app.session().tracks_caught_up() || catch_up_frames.len() > 5000 {
             break;
         }
         let wait = delay.as_secs_f64().max(1.0 / 60.0 - ms / 1000.0).max(0.0);
@@ -61,7 +61,7 @@ fn main() {
         still.push(common::frame(&ctx, &mut app, t));
     }
     // Replay at 3600x from 07:00.
-    if let Feed::Log(l) = &mut app.session.feed {
+    if let Feed::Log(l) = &mut app.session().feed {
         l.seek((t0 / 86_400.0).floor() * 86_400.0 + 7.0 * 3600.0);
         l.playback.speed = 3600.0;
         l.playback.playing = true;

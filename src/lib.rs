@@ -22,4 +22,5 @@ pub mod report;
 pub mod rng;
 pub mod sample;
 pub mod sim;
+pub mod station;
 pub mod ui;

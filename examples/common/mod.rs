@@ -72,7 +72,12 @@ pub fn paced_frame(
         ..egui::RawInput::default()
     };
     let start = std::time::Instant::now();
-    let out = ctx.run_ui(input, |ui| app.ui(ui));
+    // The core's step and the drawing, one after the other, as before the core had a
+    // thread of its own (the figures stay comparable).
+    let out = ctx.run_ui(input, |ui| {
+        app.step_core(ui);
+        app.ui(ui);
+    });
     let delay = out
         .viewport_output
         .get(&egui::ViewportId::ROOT)

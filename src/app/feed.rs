@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 
 pub use super::log::{Log, TrueTracks};
 
-pub use super::serial::{LinkNote, Serial};
+pub use super::serial::Serial;
 use crate::algo::track::Position;
 use crate::model::Station;
 use crate::model::site::station_for;
@@ -18,7 +18,8 @@ use crate::sim::scenario::Scenario;
 /// What a live source has delivered so far, as a log in memory, so that the caregiver can look
 /// back in time while it keeps running.
 pub struct History {
-    /// Whether bytes are kept at all (not by a headless recorder, which writes its log).
+    /// Whether bytes are kept to look back on (not without a window: `serve` has its logs
+    /// on disk). What arrives is handed on ([`Self::take_new`]) either way.
     pub keep: bool,
     /// The log, in chunks of [`HISTORY_CHUNK`] (a day of a large site is hundreds of MB:
     /// growing one buffer would copy it all at each doubling, on the GUI's thread, and leave
@@ -60,7 +61,7 @@ impl History {
     #[must_use]
     pub fn day_ends_before(&self, t_unix_s: f64) -> bool {
         let zone = self.initial.zone();
-        self.keep && zone.day_start(t_unix_s) > zone.day_start(self.start_unix_s)
+        zone.day_start(t_unix_s) > zone.day_start(self.start_unix_s)
     }
 
     /// Starts the history anew at `t_unix_s` from `station` (the model at the day's start,
@@ -69,12 +70,17 @@ impl History {
     pub fn new_day(&mut self, t_unix_s: f64, station: Station) {
         let next = Self::new(self.mode, t_unix_s, &self.source, station.clone());
         let outbox = std::mem::take(&mut self.outbox);
-        *self = Self { outbox, ..next };
+        *self = Self {
+            outbox,
+            keep: self.keep,
+            ..next
+        };
         self.outbox.push(Arrival::NewDay(Box::new(station)));
     }
 
     /// Adds bytes received at `t_unix_s`.
     pub fn push(&mut self, t_unix_s: f64, bytes: &[u8]) {
+        self.outbox.push(Arrival::Bytes(t_unix_s, bytes.to_vec()));
         if !self.keep {
             return;
         }
@@ -91,7 +97,6 @@ impl History {
         if let Some(chunk) = self.log.last_mut() {
             crate::record::write_record(chunk, t_us, bytes);
         }
-        self.outbox.push(Arrival::Bytes(t_unix_s, bytes.to_vec()));
     }
 
     /// What arrived since the last call, in order.
@@ -117,9 +122,12 @@ impl History {
         self.start_unix_s
     }
 
-    /// A replay of everything so far.
+    /// A replay of everything so far (none when the bytes are not kept).
     #[must_use]
     pub fn replay(&self) -> Option<Replay> {
+        if !self.keep {
+            return None;
+        }
         Replay::from_bytes(self.log.concat(), self.initial.clone()).ok()
     }
 }

@@ -4,6 +4,7 @@
 //! clicks into calls on it; the command line uses the same code. No egui in here.
 
 mod alerts;
+mod export;
 pub mod feed;
 mod log;
 mod node;
@@ -16,7 +17,7 @@ pub mod tracks;
 use std::path::PathBuf;
 use std::time::Duration;
 
-pub use feed::{Demo, Feed, History, LinkNote, Log, Serial, TrueTracks};
+pub use feed::{Demo, Feed, History, Log, Serial, TrueTracks};
 pub use open::{feed_log, open_log, scenario_of, site_path};
 
 use crate::config::WearerSettings;
@@ -84,6 +85,12 @@ pub struct Session {
     /// The site file's modification time when last read (it is read at the start and
     /// again when it changes, so its errors show before a port is connected).
     site_seen: Option<std::time::SystemTime>,
+    /// The site file's modification time when the serial port shown was connected (a new
+    /// port continues its day while the site is the same).
+    site_of_serial: Option<SiteStamp>,
+    /// How many wearers the live model had at the last tick (one more is given its saved
+    /// settings).
+    wearers_seen: usize,
     /// Counts the feeds watched: a view of one wearer knows when the source changed under it.
     pub generation: u64,
     /// A source asked for while a serial port is watched live: it waits for a yes
@@ -98,6 +105,10 @@ pub struct Session {
     /// ([`Self::take_raw`]; `None` until first taken).
     raw_tap: Option<Vec<(f64, Vec<u8>)>>,
 }
+
+/// A site file as it was when read: its modification time (none: no file).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct SiteStamp(Option<std::time::SystemTime>);
 
 /// A source waiting for the user's yes before it replaces a live one.
 pub struct Pending {
@@ -170,6 +181,8 @@ impl Session {
             last_site: None,
             since_settings_check_s: 0.0,
             site_seen: None,
+            site_of_serial: None,
+            wearers_seen: 0,
             generation: 0,
             pending: None,
             source_message: String::new(),
@@ -364,6 +377,7 @@ impl Session {
                 let now = std::time::SystemTime::now()
                     .duration_since(std::time::SystemTime::UNIX_EPOCH)
                     .map_or(0.0, |d| d.as_secs_f64());
+                s.watch_link(now);
                 s.station.tick(now);
             }
             Feed::Log(l) => l.tick(dt_s),
@@ -373,6 +387,13 @@ impl Session {
             && b.playback.playing
         {
             b.tick(dt_s);
+        }
+        // A wearer first heard over a live link gets the settings saved for it, as one
+        // named in the site does (the window and `serve` alike: this is their one path).
+        let wearers = self.feed.live_station().map_or(0, |st| st.wearers.len());
+        if wearers != self.wearers_seen {
+            self.wearers_seen = wearers;
+            self.reapply_settings();
         }
         self.forward_bytes();
         self.tracks.update();
@@ -464,80 +485,6 @@ impl Session {
     pub fn live(&mut self) {
         if let Some((_, back)) = self.feed.history_and_back() {
             *back = None;
-        }
-    }
-
-    /// Writes the day report of the day shown into `dir` (remembered as the report folder):
-    /// from a replay, the whole local day the log holds, whatever the playhead; from a live
-    /// source, the day until now. Returns the files written; [`Self::report_message`] says
-    /// what happened.
-    pub fn export_report(&mut self, dir: &std::path::Path) -> Vec<PathBuf> {
-        let tracks = &self.tracks;
-        let report = match &mut self.feed {
-            Feed::Log(l) => {
-                let now = l.playback.t_s;
-                let (t0, t1) = l.replay.span_s();
-                let settings = &self.settings.wearers;
-                let mut st = l.day_station(now, |st| {
-                    settings_onto(settings, st);
-                });
-                let end = st.zone().next_day_start(st.zone().day_start(now)).min(t1);
-                // The corrected track where it reaches the day's end, else dead reckoning.
-                let zone_alerts = crate::model::alerts::zones::alerts_of_tracks(
-                    &st.rooms,
-                    // As live: a wearer's zone alerts from the corrected track only (dead
-                    // reckoning drifts into zones nobody entered).
-                    st.wearers
-                        .keys()
-                        .filter(|&&id| !st.fusion_on() || tracks.complete_until(id, end - 2.0))
-                        .filter_map(|&id| Some((id, tracks.day_track(&st, end, id)?))),
-                    end,
-                    st.zone(),
-                );
-                st.alerts.set_zones(zone_alerts);
-                crate::report::DayReport::of(&st, now)
-                    .covering(t0, t1)
-                    .with_rooms(&st.rooms, |id| tracks.day_track(&st, end, id))
-            }
-            feed => {
-                let now = feed.report_now_unix_s();
-                let from = feed
-                    .history_and_back()
-                    .map_or(now, |(h, _)| h.start_unix_s());
-                let Some(st) = feed.live_station() else {
-                    self.report_message = "No source to report on.".into();
-                    return Vec::new();
-                };
-                crate::report::DayReport::of(st, now)
-                    .covering(from, now)
-                    .with_rooms(&st.rooms, |id| {
-                        Some(
-                            tracks
-                                .get(id)
-                                .map_or(st.wearers.get(&id)?.track.as_slice(), |c| {
-                                    c.track_until(now)
-                                }),
-                        )
-                    })
-            }
-        };
-        // The replay is back at its playhead, from a checkpoint with the log's settings.
-        self.reapply_settings();
-        dir.clone_into(&mut self.report_dir);
-        match report.write(dir) {
-            Ok(files) => {
-                self.report_message = format!(
-                    "Day report {} written to {} ({} files)",
-                    report.date(),
-                    dir.display(),
-                    files.len()
-                );
-                files
-            }
-            Err(e) => {
-                self.report_message = format!("Day report not written into {}: {e}", dir.display());
-                Vec::new()
-            }
         }
     }
 

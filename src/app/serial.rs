@@ -2,6 +2,7 @@
 
 use crate::link::{LinkConfig, LinkEvent, LinkHandle, LinkStats};
 use crate::model::Station;
+use crate::model::alerts::AlertKind;
 use crate::protocol::xbee::ApiMode;
 
 use super::feed::{History, Log};
@@ -40,39 +41,27 @@ pub struct Serial {
     /// Where each wearer is by the drift correction (kept current by the session): a new
     /// day starts there.
     pub origins: std::collections::BTreeMap<u16, crate::algo::track::Position>,
-    /// Without a window: what the link said (connected, reconnecting, stopped), in order,
-    /// for the command line to print; no history is kept and no model built.
-    pub notes: Option<Vec<LinkNote>>,
+    /// Something decoded since the port last opened (else, after [`NO_FRAMES_S`], the
+    /// station says so: a wrong baud or API mode).
+    pub heard: bool,
+    /// When the port went away, while it is away (Unix s).
+    pub lost_at: Option<f64>,
+}
+
+/// How long an open port may decode nothing before the station says so, s.
+pub const NO_FRAMES_S: f64 = 10.0;
+
+/// This machine's clock, Unix s.
+fn wall_now() -> f64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::SystemTime::UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64())
 }
 
 /// How long the node has to answer the queries at connect before the station says so, s.
 pub const NO_ANSWER_S: f64 = 3.0;
 
-/// What the link said, for a headless session to print.
-#[derive(Clone, Debug, PartialEq)]
-pub enum LinkNote {
-    /// The port is open.
-    Connected(String),
-    /// The port went away; reconnecting.
-    Disconnected(String),
-    /// New counters.
-    Stats,
-    /// The link ended (with the error that ended it).
-    Stopped(Option<String>),
-    /// The log cannot be written (why), or can again (`None`).
-    Recording(Option<String>),
-}
-
 impl Serial {
-    /// A serial session without a window (`record`): no history to look back on, and what
-    /// the link says kept in [`Self::notes`].
-    pub fn headless(config: LinkConfig) -> std::io::Result<Self> {
-        let mut s = Self::connect(config, Station::unconfigured(), || {})?;
-        s.history.keep = false;
-        s.notes = Some(Vec::new());
-        Ok(s)
-    }
-
     /// Waits up to `timeout` for the link to say something, then drains what it said.
     pub fn wait(&mut self, timeout: std::time::Duration) {
         if let Some(ev) = self.link.recv_timeout(timeout) {
@@ -115,8 +104,35 @@ impl Serial {
             probing: false,
             probe: None,
             baud,
-            notes: None,
+            heard: false,
+            lost_at: None,
         })
+    }
+
+    /// Reads another port (or the same one at another baud or mode) and goes on with the
+    /// day: the model, its tracks, steps and names, the history and the alerts stay. The old
+    /// port is closed (its log ends; the new port's starts).
+    ///
+    /// # Errors
+    /// When the link's thread cannot start (the old link then goes on).
+    pub fn relink(
+        &mut self,
+        config: LinkConfig,
+        wake: impl Fn() + Send + 'static,
+    ) -> std::io::Result<()> {
+        let (path, mode, baud) = (config.path.clone(), config.mode, config.baud);
+        self.link = LinkHandle::start(config, wake)?;
+        if mode != self.mode {
+            // A history holds bytes of one mode: looking back starts here.
+            self.history = History::new(mode, wall_now(), &path, self.station.clone());
+        }
+        self.path = path;
+        self.mode = mode;
+        self.baud = baud;
+        self.status = "connecting…".into();
+        self.probing = false;
+        self.probe = None;
+        Ok(())
     }
 
     /// Drains the link's events into the model, for at most `budget`.
@@ -131,7 +147,7 @@ impl Serial {
     }
 
     fn take(&mut self, ev: LinkEvent) {
-        let note = match ev {
+        match ev {
             LinkEvent::Connected(d) => {
                 self.status = format!("connected to {d}");
                 // A node may have been swapped while the port was away: ask it again.
@@ -140,26 +156,43 @@ impl Serial {
                 self.answered = false;
                 // What another node said is not this one's.
                 self.station.node = crate::model::node::NodeInfo::default();
-                Some(LinkNote::Connected(d))
+                self.heard = false;
+                if self.lost_at.take().is_some() {
+                    self.station
+                        .alerts
+                        .site_condition(AlertKind::ReceiverLost, wall_now(), None);
+                }
             }
             LinkEvent::Disconnected(why) => {
                 self.probing = false;
                 self.status.clone_from(&why);
-                Some(LinkNote::Disconnected(why))
+                // A port that was open and went away: nobody is watched until it is back.
+                if self.connected_at.is_some() {
+                    let t = *self.lost_at.get_or_insert_with(wall_now);
+                    self.station.alerts.site_condition(
+                        AlertKind::ReceiverLost,
+                        t,
+                        Some(format!("{}: {why}", self.path)),
+                    );
+                    self.station
+                        .alerts
+                        .site_condition(AlertKind::NoFrames, t, None);
+                }
             }
             LinkEvent::Events(batch) => {
-                // A headless recorder counts what it hears; its log is the record, and a
-                // model grown over days of recording would serve nobody.
                 self.answered |= batch
                     .iter()
                     .any(|(_, e)| matches!(e, crate::protocol::Event::AtResponse(_)));
-                if self.notes.is_none() {
-                    for (t, e) in &batch {
-                        self.station.apply(*t, e);
-                    }
+                if !batch.is_empty() && !self.heard {
+                    self.heard = true;
+                    self.station
+                        .alerts
+                        .site_condition(AlertKind::NoFrames, wall_now(), None);
+                }
+                for (t, e) in &batch {
+                    self.station.apply(*t, e);
                 }
                 self.events += batch.len() as u64;
-                None
             }
             LinkEvent::Stats(s) => {
                 let was = self.stats.recording_problem.take();
@@ -167,12 +200,8 @@ impl Serial {
                 let now = self.stats.recording_problem.clone();
                 if now != was {
                     let t = self.station.now_s.max(self.history.start_unix_s());
-                    self.station.alerts.recording(t, now.clone());
-                    if let (Some(notes), true) = (&mut self.notes, now.is_some() != was.is_some()) {
-                        notes.push(LinkNote::Recording(now));
-                    }
+                    self.station.alerts.recording(t, now);
                 }
-                Some(LinkNote::Stats)
             }
             LinkEvent::Bytes(t, b) => {
                 self.bytes += b.len() as u64;
@@ -183,7 +212,6 @@ impl Serial {
                     self.history.new_day(t, self.station.clone());
                 }
                 self.history.push(t, &b);
-                None
             }
             LinkEvent::Probe(found) => {
                 self.probing = false;
@@ -192,17 +220,12 @@ impl Serial {
                     let _ = self.link.new_log();
                 }
                 self.probe = Some(found);
-                None
             }
             LinkEvent::Stopped(e) => {
                 self.status = e
                     .as_ref()
                     .map_or_else(|| "stopped".into(), |e| format!("stopped: {e}"));
-                Some(LinkNote::Stopped(e))
             }
-        };
-        if let (Some(notes), Some(n)) = (&mut self.notes, note) {
-            notes.push(n);
         }
     }
 
@@ -226,6 +249,29 @@ impl Serial {
     pub fn unanswered_s(&self) -> Option<f64> {
         let s = self.connected_at?.elapsed().as_secs_f64();
         (!self.answered && s >= NO_ANSWER_S).then_some(s)
+    }
+
+    /// Seconds the port has been open with nothing decoded (from [`NO_FRAMES_S`] on).
+    #[must_use]
+    pub fn no_frames_s(&self) -> Option<f64> {
+        let s = self.connected_at?.elapsed().as_secs_f64();
+        (self.lost_at.is_none() && !self.heard && s >= NO_FRAMES_S).then_some(s)
+    }
+
+    /// What must be said of the link as time passes, with no event to say it: a port open
+    /// that decodes nothing is an alert.
+    pub fn watch_link(&mut self, now_unix_s: f64) {
+        if let Some(s) = self.no_frames_s() {
+            self.station.alerts.site_condition(
+                AlertKind::NoFrames,
+                now_unix_s - s,
+                Some(format!(
+                    "{} is open at {} baud, but nothing in it decodes: wrong baud or API mode? \
+                     (the station node panel can look for the right ones)",
+                    self.path, self.baud
+                )),
+            );
+        }
     }
 
     /// Starts a new log file with the next bytes.

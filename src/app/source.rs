@@ -99,6 +99,28 @@ impl Session {
             cfg.tries_until_opened = None;
         }
         let (station, note) = crate::config::site_station_from(&self.site_path);
+        // A live port's day goes on over a new port path, baud or mode (the receiver moved
+        // to another USB socket), unless the site changed since it was connected.
+        let site_now = super::SiteStamp(
+            std::fs::metadata(&self.site_path)
+                .and_then(|m| m.modified())
+                .ok(),
+        );
+        if note.is_none()
+            && self.site_of_serial == Some(site_now)
+            && let Feed::Serial(s) = &mut self.feed
+            && s.connected_at.is_some()
+        {
+            self.pending = None;
+            return match s.relink(cfg, wake) {
+                Ok(()) => None,
+                Err(e) => {
+                    self.source_message = format!("Not connected: cannot start the link: {e}");
+                    None
+                }
+            };
+        }
+        self.site_of_serial = note.is_none().then_some(site_now);
         let station = if note.is_some() {
             self.last_site.clone().unwrap_or(station)
         } else {

@@ -3,9 +3,9 @@
 
 mod decode;
 pub mod measure;
-mod record;
 pub mod replay;
 pub mod report;
+mod serve;
 pub mod simulate;
 
 use std::path::PathBuf;
@@ -123,42 +123,11 @@ pub enum Command {
         #[arg(long, value_enum)]
         units: Option<crate::recording::Units>,
     },
-    /// Record a serial port into session logs, without the GUI
-    Record {
-        /// The port: /dev/ttyUSB0, /dev/serial/by-id/..., or a pseudo-terminal
-        #[arg(long)]
-        port: String,
-        /// Baud rate
-        #[arg(long, default_value_t = 115_200)]
-        baud: u32,
-        /// XBee API mode of the station node: 1 or 2
-        #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(1..=2))]
-        api_mode: u8,
-        /// Folder for the logs (one per session, a new one each day or at 256 MB)
-        #[arg(long)]
-        out: PathBuf,
-        /// Stop after this many seconds (default: run until killed)
-        #[arg(long)]
-        seconds: Option<f64>,
-        /// Wait for a port that is not there yet (else: exit 2)
-        #[arg(long)]
-        wait: bool,
-        /// Publish to this MQTT broker as well: mqtt://[user[:password]@]host[:port], or
-        /// mqtts://…[?ca=FILE] for TLS (docs/mqtt.md); the password may come from
-        /// PNS_MQTT_PASSWORD instead
-        #[arg(long)]
-        mqtt: Option<String>,
-        /// With --mqtt: publish the serial bytes too (pns/<site>/raw)
-        #[arg(long, requires = "mqtt")]
-        mqtt_raw: bool,
-        /// With --mqtt: Home Assistant discovery messages too (each wearer's battery, room,
-        /// activity and steps as sensors)
-        #[arg(long, requires = "mqtt")]
-        home_assistant: bool,
-        /// With --mqtt: the site file (default: site.ron in the config folder)
-        #[arg(long, requires = "mqtt")]
-        site: Option<PathBuf>,
-    },
+    /// Keep watch on a serial port without the GUI, as a service: logs, alerts (journaled,
+    /// and published with --mqtt), the wearers' settings and the site, as the GUI does
+    /// (`record` is its old name)
+    #[command(alias = "record")]
+    Serve(serve::ServeArgs),
     /// Watch every station under an MQTT broker: the GUI's broker view, or with --summary
     /// the retained state as JSON
     Watch {
@@ -407,34 +376,10 @@ pub fn main() -> i32 {
     }
 }
 
-/// `record` (publishing to a broker with `--mqtt`) and `watch`.
+/// `serve` (publishing to a broker with `--mqtt`) and `watch`.
 fn broker_command(c: Command) -> anyhow::Result<()> {
     match c {
-        Command::Record {
-            port,
-            baud,
-            api_mode,
-            out,
-            seconds,
-            wait,
-            mqtt,
-            mqtt_raw,
-            home_assistant,
-            site,
-        } => {
-            let r = record::Recording {
-                port,
-                baud,
-                api_mode,
-                out,
-                seconds,
-                wait,
-            };
-            match mqtt {
-                Some(url) => record::run_publishing(&r, &url, (mqtt_raw, home_assistant), site),
-                None => record::run(&r),
-            }
-        }
+        Command::Serve(a) => serve::run(&a),
         Command::Watch {
             url,
             summary,
@@ -442,7 +387,7 @@ fn broker_command(c: Command) -> anyhow::Result<()> {
             seconds,
         } => {
             if summary {
-                record::watch_summary(&url, site.as_deref(), seconds)
+                serve::watch_summary(&url, site.as_deref(), seconds)
             } else {
                 crate::ui::run(crate::ui::Start {
                     broker: Some(url),
@@ -499,7 +444,7 @@ fn run(command: Command) -> anyhow::Result<()> {
             measure::CountsMethod::Unit => measure::counts(&file, rate_hz, units),
         },
         Command::CompassFit { file } => measure::compass_fit(&file),
-        c @ (Command::Record { .. } | Command::Watch { .. }) => broker_command(c),
+        c @ (Command::Serve(_) | Command::Watch { .. }) => broker_command(c),
         Command::Replay { log, summary, site } => {
             if summary {
                 replay::summary(&log, site.as_deref())

@@ -1,80 +1,246 @@
-//! `pns-station record`: headless recording of a serial port into session logs, through the
-//! same serial feed the GUI watches (`app::Serial`).
+//! `pns-station serve` (and its old name, `record`): the station core with no window, for a
+//! PC where the station runs as a service. It is the GUI's live path line for line
+//! ([`crate::station`]): the port, the site, the wearers' settings, the logs, the alert
+//! journal and the broker. One line per change of state goes to standard error; a JSON
+//! status goes to standard output every `--status-interval` seconds.
 
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use crate::app::feed::{LinkNote, Serial};
-use crate::link::LinkConfig;
+use crate::app::{Feed, Session};
 use crate::protocol::xbee::ApiMode;
+use crate::station::{Core, PublishChoice, Running, Shared};
 
-/// Records `port` into `out` until killed (or for `seconds`). A port that is not a serial
-/// device, one absent at the start (unless `wait`), or a folder the logs cannot be written in
-/// is one line and exit 2; a port lost later is reconnected, as the link does.
-pub fn run(r: &Recording) -> anyhow::Result<()> {
-    let mode = checked(r)?;
-    let config = LinkConfig {
-        path: r.port.clone(),
-        baud: r.baud,
-        mode,
-        usb_serial: None,
-        record_dir: Some(r.out.clone()),
-        log_opener: None,
-        clock: None,
-        // `--wait` waited for the port already; once recording, a lost port is sought for
-        // ever.
-        tries_until_opened: None,
-    };
-    let mut serial = Serial::headless(config)?;
-    let started = Instant::now();
-    loop {
-        if r.seconds
-            .is_some_and(|s| started.elapsed().as_secs_f64() >= s)
-        {
-            break;
+/// `serve`'s arguments (`record` takes the same).
+#[derive(Debug, clap::Args)]
+#[allow(clippy::struct_excessive_bools)] // each is one of the command line's switches
+pub struct ServeArgs {
+    /// The port: /dev/ttyUSB0, /dev/serial/by-id/..., or a pseudo-terminal
+    #[arg(long)]
+    pub port: String,
+    /// Baud rate
+    #[arg(long, default_value_t = 115_200)]
+    pub baud: u32,
+    /// XBee API mode of the station node: 1 or 2
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(1..=2))]
+    pub api_mode: u8,
+    /// Folder for the logs and the alert journal (one log per session, a new one each day
+    /// or at 256 MB; default: logs in the config folder)
+    #[arg(long)]
+    pub out: Option<std::path::PathBuf>,
+    /// Stop after this many seconds (default: run until killed)
+    #[arg(long)]
+    pub seconds: Option<f64>,
+    /// Wait for a port that is not there yet (else: exit 2)
+    #[arg(long)]
+    pub wait: bool,
+    /// The site file (default: site.ron in the config folder)
+    #[arg(long)]
+    pub site: Option<std::path::PathBuf>,
+    /// The wearers' settings (default: wearers.ron in the config folder)
+    #[arg(long)]
+    pub settings: Option<std::path::PathBuf>,
+    /// Print the station's status as one JSON line on standard output every S seconds
+    #[arg(long, value_name = "S")]
+    pub status_interval: Option<f64>,
+    /// Publish to this MQTT broker as well: mqtt://[user[:password]@]host[:port], or
+    /// mqtts://…[?ca=FILE] for TLS (docs/mqtt.md); the password may come from
+    /// `PNS_MQTT_PASSWORD` instead
+    #[arg(long)]
+    pub mqtt: Option<String>,
+    /// With --mqtt: publish the serial bytes too (pns/<site>/raw)
+    #[arg(long, requires = "mqtt")]
+    pub mqtt_raw: bool,
+    /// With --mqtt: Home Assistant discovery messages too (each wearer's battery, room,
+    /// activity and steps as sensors)
+    #[arg(long, requires = "mqtt")]
+    pub home_assistant: bool,
+}
+
+/// Keeps watch on `a.port` until killed (or for `a.seconds`). A port that is not a serial
+/// device, one absent at the start (unless `wait`), a folder the logs cannot be written in,
+/// or a broker URL that cannot be used is one line and exit 2; a port lost later is
+/// reconnected, and said (an alert, journaled and published).
+pub fn run(a: &ServeArgs) -> anyhow::Result<()> {
+    let dir = crate::config::config_dir();
+    let out = a.out.clone().unwrap_or_else(|| dir.join("logs"));
+    let mode = checked(a, &out)?;
+    let choice = match &a.mqtt {
+        Some(url) => {
+            crate::mqtt::BrokerUrl::parse(url).map_err(anyhow::Error::msg)?;
+            Some(PublishChoice {
+                url: url.clone(),
+                raw: a.mqtt_raw,
+                home_assistant: a.home_assistant,
+                demo: false,
+            })
         }
-        serial.wait(Duration::from_millis(200));
-        for note in serial
-            .notes
-            .as_mut()
-            .map(std::mem::take)
-            .unwrap_or_default()
-        {
-            match note {
-                LinkNote::Connected(dev) => {
-                    eprintln!("pns-station: recording {dev} into {}", r.out.display());
-                }
-                LinkNote::Disconnected(why) | LinkNote::Recording(Some(why)) => {
-                    eprintln!("pns-station: {why}");
-                }
-                LinkNote::Stats => {
-                    let s = &serial.stats;
-                    if let Some(p) = &s.recording {
-                        eprintln!(
-                            "pns-station: {:.0} B/s, {} frames ok, {} rejected, {} events, log {}",
-                            s.bytes_per_s,
-                            s.frames.accepted_total(),
-                            s.frames.rejected_total(),
-                            serial.events,
-                            p.display()
-                        );
-                    }
-                }
-                LinkNote::Recording(None) => eprintln!("pns-station: recording again"),
-                LinkNote::Stopped(Some(e)) => anyhow::bail!("{e}"),
-                LinkNote::Stopped(None) => return Ok(()),
-            }
+        None => None,
+    };
+    let settings = a
+        .settings
+        .clone()
+        .unwrap_or_else(|| dir.join("wearers.ron"));
+    let mut session = Session::new(Feed::None("starting".into()), settings);
+    if let Some(site) = &a.site {
+        if !site.exists() {
+            anyhow::bail!("{}: no such site file", site.display());
+        }
+        session.site_path.clone_from(site);
+    }
+    session.logs_dir.clone_from(&out);
+    session.keep_trying = true;
+    let mut core = Core::new(session);
+    core.publishing.choose(choice);
+    let shared = Shared::new(core);
+    let running = Running::spawn(shared.clone(), |_| {})?;
+    {
+        let mut core = shared.lock();
+        let wake = core.waker().as_fn();
+        if let Some(note) = core.session.connect_serial(&a.port, a.baud, mode, wake) {
+            anyhow::bail!("{note}");
+        }
+        // No window to look back in: the day is in the logs on disk, not in memory.
+        if let Feed::Serial(s) = &mut core.session.feed {
+            s.history.keep = false;
         }
     }
+    let started = Instant::now();
+    let mut said = Said::default();
+    let mut status_at = Instant::now();
+    while a
+        .seconds
+        .is_none_or(|s| started.elapsed().as_secs_f64() < s)
+    {
+        std::thread::sleep(Duration::from_millis(100));
+        let mut core = shared.lock();
+        if let Some(e) = said.changes(&mut core, &out) {
+            anyhow::bail!("{e}");
+        }
+        if let Some(every) = a.status_interval
+            && status_at.elapsed().as_secs_f64() >= every.max(0.1)
+        {
+            status_at = Instant::now();
+            let line = status(&core).to_string();
+            drop(core);
+            super::print_line(line)?;
+        }
+    }
+    // What is still waiting for the broker stays in the outbox for the next run.
+    drop(running);
     Ok(())
 }
 
+/// What was said on standard error, so that each change is said once.
+#[derive(Default)]
+struct Said {
+    link: String,
+    recording: Option<String>,
+    broker: Option<String>,
+}
+
+impl Said {
+    /// Says what changed; the error that ended the link, if it ended.
+    fn changes(&mut self, core: &mut Core, out: &Path) -> Option<String> {
+        for text in core.take_raised() {
+            eprintln!("pns-station: alert: {text}");
+        }
+        if let Feed::Serial(s) = &core.session.feed {
+            if s.status != self.link {
+                self.link.clone_from(&s.status);
+                if s.status.starts_with("connected") {
+                    eprintln!(
+                        "pns-station: {}; recording into {}",
+                        s.status,
+                        out.display()
+                    );
+                } else {
+                    eprintln!("pns-station: {}", s.status);
+                }
+                if s.status.starts_with("stopped") {
+                    return Some(s.status.clone());
+                }
+            }
+            if s.stats.recording_problem != self.recording {
+                self.recording.clone_from(&s.stats.recording_problem);
+                match &self.recording {
+                    Some(why) => eprintln!("pns-station: {why}"),
+                    None => eprintln!("pns-station: recording again"),
+                }
+            }
+        }
+        // The broker's state in words, not its counts of events ("…; 3 events waiting"):
+        // said when it changes.
+        let p = &core.publishing;
+        let broker = p.publisher.as_ref().map_or_else(
+            || (!p.error.is_empty()).then(|| format!("Not publishing: {}", p.error)),
+            |p| Some(p.status()),
+        );
+        let state = |b: &Option<String>| {
+            b.as_deref()
+                .map(|b| b.split(';').next().unwrap_or(b).to_owned())
+        };
+        if state(&broker) != state(&self.broker) {
+            if let Some(text) = &broker {
+                eprintln!("pns-station: {text}");
+            }
+            self.broker = broker;
+        }
+        None
+    }
+}
+
+/// The station's status as JSON: the link, the log, the wearers, the open alerts, the broker.
+#[must_use]
+pub fn status(core: &Core) -> serde_json::Value {
+    let s = &core.session;
+    let mut v = serde_json::json!({
+        "t_unix_s": crate::mqtt::now_unix_s(),
+        "source": s.feed.describe(),
+        "steps": core.steps,
+    });
+    if let Feed::Serial(l) = &s.feed {
+        v["link"] = serde_json::json!({
+            "port": l.path,
+            "status": l.status,
+            "connected": l.lost_at.is_none() && l.status.starts_with("connected"),
+            "frames_decoded": l.heard,
+            "bytes": l.bytes,
+            "events": l.events,
+            "frames_ok": l.stats.frames.accepted_total(),
+            "frames_rejected": l.stats.frames.rejected_total(),
+            "bytes_per_s": l.stats.bytes_per_s,
+            "log": l.stats.recording.as_ref().map(|p| p.display().to_string()),
+            "recording_problem": l.stats.recording_problem,
+        });
+    }
+    if let Some(st) = s.feed.live_station() {
+        let open: Vec<String> = st
+            .alerts
+            .all()
+            .filter(|a| a.cleared_s.is_none())
+            .map(|a| crate::app::alert_text(st, a))
+            .collect();
+        v["site"] = serde_json::json!(st.site_name);
+        v["wearers"] = serde_json::json!(st.wearers.len());
+        v["beacons"] = serde_json::json!(st.beacons.len());
+        v["open_alerts"] = serde_json::json!(open);
+    }
+    let p = &core.publishing;
+    if let Some(pb) = &p.publisher {
+        v["broker"] = serde_json::json!({"connected": pb.connected(), "status": pb.status()});
+    } else if !p.error.is_empty() {
+        v["broker"] = serde_json::json!({"connected": false, "status": p.error});
+    }
+    v
+}
+
 /// The API mode, once the logs' folder and the port are found fit to record.
-fn checked(r: &Recording) -> anyhow::Result<ApiMode> {
+fn checked(a: &ServeArgs, out: &Path) -> anyhow::Result<ApiMode> {
     let mode =
-        ApiMode::from_ap(r.api_mode).ok_or_else(|| anyhow::anyhow!("API mode must be 1 or 2"))?;
-    check_folder(&r.out)?;
-    check_port(&r.port, r.baud, r.wait)?;
+        ApiMode::from_ap(a.api_mode).ok_or_else(|| anyhow::anyhow!("API mode must be 1 or 2"))?;
+    check_folder(out)?;
+    check_port(&a.port, a.baud, a.wait)?;
     Ok(mode)
 }
 
@@ -127,95 +293,6 @@ fn check_port(port: &str, baud: u32, wait: bool) -> anyhow::Result<()> {
         }
         Err(e) => anyhow::bail!("{port}: cannot be opened as a serial device ({e})"),
     }
-}
-
-/// What `record` records.
-pub struct Recording {
-    /// The port.
-    pub port: String,
-    /// Its baud.
-    pub baud: u32,
-    /// The node's API mode.
-    pub api_mode: u8,
-    /// The logs' folder.
-    pub out: std::path::PathBuf,
-    /// Stop after this long.
-    pub seconds: Option<f64>,
-    /// Wait for a port not there yet.
-    pub wait: bool,
-}
-
-/// `record --mqtt`: records as [`run`] does, and also builds the station's picture, as the
-/// GUI does (site, alerts journaled in the logs' folder, corrected tracks), and publishes it
-/// to the broker (`crate::mqtt::publish`). The broker being away changes nothing of the
-/// recording: events wait in the logs' folder (`mqtt-outbox.jsonl`) until it is back.
-pub fn run_publishing(
-    r: &Recording,
-    url: &str,
-    (raw, home_assistant): (bool, bool),
-    site: Option<std::path::PathBuf>,
-) -> anyhow::Result<()> {
-    use crate::app::{Feed, Session};
-    use crate::mqtt::publish::{Options, Publisher};
-    let url = crate::mqtt::BrokerUrl::parse(url).map_err(anyhow::Error::msg)?;
-    let mode = checked(r)?;
-    let dir = crate::config::config_dir();
-    let mut session = Session::new(Feed::None("starting".into()), dir.join("wearers.ron"));
-    if let Some(site) = site {
-        if !site.exists() {
-            anyhow::bail!("{}: no such site file", site.display());
-        }
-        session.site_path = site;
-    }
-    session.logs_dir.clone_from(&r.out);
-    session.keep_trying = true;
-    if let Some(note) = session.connect_serial(&r.port, r.baud, mode, || {}) {
-        anyhow::bail!("{note}");
-    }
-    let outbox = r.out.join(crate::mqtt::outbox::FILE_NAME);
-    let mut publisher = Publisher::start(
-        Options {
-            url,
-            raw,
-            home_assistant,
-            outbox: Some(outbox),
-        },
-        &session,
-    )
-    .map_err(anyhow::Error::msg)?;
-    for n in &publisher.notes {
-        eprintln!("pns-station: {n}");
-    }
-    let started = Instant::now();
-    let mut last = Instant::now();
-    let (mut said_link, mut said_broker) = (String::new(), String::new());
-    while r
-        .seconds
-        .is_none_or(|s| started.elapsed().as_secs_f64() < s)
-    {
-        std::thread::sleep(Duration::from_millis(50));
-        let dt = last.elapsed().as_secs_f64();
-        last = Instant::now();
-        session.tick(dt);
-        session.watch_alerts();
-        publisher.tick(&mut session, dt);
-        if let Feed::Serial(s) = &session.feed
-            && s.status != said_link
-        {
-            said_link.clone_from(&s.status);
-            eprintln!("pns-station: {said_link}");
-            if s.status.starts_with("stopped") {
-                anyhow::bail!("{}", s.status);
-            }
-        }
-        let b = publisher.status();
-        if b != said_broker {
-            eprintln!("pns-station: {b}");
-            said_broker = b;
-        }
-    }
-    // What is still waiting stays in the outbox for the next run.
-    Ok(())
 }
 
 /// `watch URL --summary`: connects, collects the retained state for `seconds`, prints it.

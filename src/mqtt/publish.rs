@@ -411,14 +411,17 @@ impl Drop for Publisher {
     }
 }
 
-/// The session's site as a topic name.
+/// The session's site as a topic name; the built-in demo's says it is the demo
+/// (`demo-care-home-day`), so that a viewer never takes its invented residents for real ones.
 fn site_of(session: &Session) -> String {
-    topic_safe(
-        session
-            .feed
-            .live_station()
-            .map_or("", |st| st.site_name.as_str()),
-    )
+    let name = session
+        .feed
+        .live_station()
+        .map_or("", |st| st.site_name.as_str());
+    match session.feed {
+        crate::app::Feed::Demo(_) => topic_safe(&format!("demo-{name}")),
+        _ => topic_safe(name),
+    }
 }
 
 fn connect(url: &BrokerUrl, site: &str) -> Result<Link, String> {

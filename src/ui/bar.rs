@@ -303,9 +303,17 @@ fn live_bar_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
             Feed::Serial(s) if s.status.starts_with("stopped") => {
                 ("■ Not watching", egui::Color32::from_rgb(200, 30, 30))
             }
+            Feed::Serial(s) if s.lost_at.is_some() => (
+                "● Receiver unplugged: nobody is watched",
+                egui::Color32::from_rgb(200, 30, 30),
+            ),
             Feed::Serial(s) if s.connected_at.is_none() || !s.status.starts_with("connected") => {
                 ("● Connecting…", egui::Color32::from_rgb(200, 120, 0))
             }
+            Feed::Serial(s) if s.no_frames_s().is_some() => (
+                "● No frames: wrong baud or API mode?",
+                egui::Color32::from_rgb(200, 30, 30),
+            ),
             _ if back.is_some() => ("Looking back; live goes on", ui.visuals().text_color()),
             _ => ("● Live", egui::Color32::from_rgb(0x2e, 0xa0, 0x43)),
         };

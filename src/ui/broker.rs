@@ -5,20 +5,14 @@
 
 use egui::{Color32, RichText};
 
-use super::{App, Command, Feed, View};
+use super::{App, Command, Core, Feed, Session, View};
 use crate::mqtt::BrokerUrl;
-use crate::mqtt::publish::{Options, Publisher};
 use crate::mqtt::watch::{ViewAlert, Watcher};
+use crate::station::{PublishChoice, Publishing};
 
-/// The window's broker state.
+/// The window's broker state (publishing is the core's: [`crate::station::Publishing`]).
 #[derive(Default)]
 pub struct Broker {
-    /// Publishing this station, while *Publish* is on and the source is live.
-    pub publisher: Option<Publisher>,
-    /// What the publisher was started for: URL, raw and Home Assistant, source generation.
-    started_for: Option<(String, (bool, bool), u64)>,
-    /// Why publishing could not start.
-    pub publish_error: String,
     /// The broker view, while open.
     pub watcher: Option<Watcher>,
     /// Why the broker view could not open.
@@ -28,53 +22,42 @@ pub struct Broker {
 }
 
 impl App {
-    /// Keeps the publisher as the choices want it, and runs it and the broker view.
-    pub(super) fn tick_broker(&mut self, dt_s: f64) {
+    /// Tells the core what the window's choices ask it to publish (it publishes on its own
+    /// thread, drawn or not): a serial station while *Publish this station* is ticked, the
+    /// demo only while *Publish the demo* is; a viewer-only window asks for nothing.
+    pub(super) fn choose_publishing(&self, core: &mut Core) {
         let p = &self.view.persisted;
-        let live = matches!(self.session.feed, Feed::Serial(_) | Feed::Demo(_));
-        let want = (p.publish && live).then(|| {
-            (
-                p.broker_url.trim().to_owned(),
-                (p.publish_raw, p.publish_home_assistant),
-                self.session.generation,
-            )
-        });
-        if want != self.broker.started_for {
-            self.broker.publisher = None;
-            self.broker.publish_error.clear();
-            self.broker.started_for.clone_from(&want);
-            if let Some((url, (raw, home_assistant), _)) = want {
-                let outbox = matches!(self.session.feed, Feed::Serial(_))
-                    .then(|| self.session.logs_dir.join(crate::mqtt::outbox::FILE_NAME));
-                match BrokerUrl::parse(&url).and_then(|url| {
-                    Publisher::start(
-                        Options {
-                            url,
-                            raw,
-                            home_assistant,
-                            outbox,
-                        },
-                        &self.session,
-                    )
-                }) {
-                    Ok(p) => self.broker.publisher = Some(p),
-                    Err(e) => self.broker.publish_error = e,
-                }
-            }
-        }
-        if let Some(p) = &mut self.broker.publisher {
-            p.tick(&mut self.session, dt_s);
-        }
+        let wanted = match core.session.feed {
+            Feed::Serial(_) => p.publish,
+            Feed::Demo(_) => p.publish_demo,
+            Feed::Log(_) | Feed::None(_) => false,
+        };
+        core.publishing
+            .choose((wanted && !self.view.viewer_only).then(|| PublishChoice {
+                url: p.broker_url.trim().to_owned(),
+                raw: p.publish_raw,
+                home_assistant: p.publish_home_assistant,
+                demo: p.publish_demo,
+            }));
+    }
+
+    /// Takes the broker view's news (alerts of other sites reach the desktop as the
+    /// station's own do).
+    pub(super) fn poll_watcher(&mut self, core: &mut Core) {
         if let Some(w) = &mut self.broker.watcher {
             w.poll();
-            // Alerts of other sites reach the desktop as the station's own do.
             let fresh = w.take_fresh();
-            self.notify_alerts(fresh);
+            core.notify_alerts(&fresh);
         }
     }
 
     /// The broker's commands.
-    pub(super) fn apply_broker(&mut self, c: Command, wake: &(impl Fn() + Clone + Send + 'static)) {
+    pub(super) fn apply_broker(
+        &mut self,
+        c: Command,
+        session: &Session,
+        wake: &(impl Fn() + Clone + Send + 'static),
+    ) {
         match c {
             Command::WatchBroker => {
                 self.broker.watch_error.clear();
@@ -84,7 +67,7 @@ impl App {
                         &url,
                         Some(Box::new(wake)),
                         Some(crate::mqtt::watch::viewer_id(
-                            self.session
+                            session
                                 .site_path
                                 .parent()
                                 .unwrap_or(std::path::Path::new(".")),
@@ -106,10 +89,18 @@ impl App {
     }
 
     /// The broker view: the source bar, the alerts of all sites, the sites' wearers.
-    pub(super) fn broker_panels(&mut self, ui: &mut egui::Ui) {
+    pub(super) fn broker_panels(&mut self, ui: &mut egui::Ui, core: &mut Core) {
         egui::Panel::top("source").show(ui, |ui| {
-            super::source::source_ui(ui, &self.session, &mut self.view, &mut self.commands);
-            broker_row(ui, &self.broker, &mut self.view, &mut self.commands);
+            super::source::source_ui(ui, &core.session, &mut self.view, &mut self.commands);
+            let demo = matches!(core.session.feed, Feed::Demo(_));
+            broker_row(
+                ui,
+                &self.broker,
+                &core.publishing,
+                demo,
+                &mut self.view,
+                &mut self.commands,
+            );
         });
         let Some(w) = &self.broker.watcher else {
             return;
@@ -137,7 +128,14 @@ impl App {
 
 /// The row under the source bar: the broker's URL, *Publish*, *Watch broker*, and how the
 /// publisher is doing.
-pub(super) fn broker_row(ui: &mut egui::Ui, b: &Broker, view: &mut View, out: &mut Vec<Command>) {
+pub(super) fn broker_row(
+    ui: &mut egui::Ui,
+    b: &Broker,
+    publishing: &Publishing,
+    demo: bool,
+    view: &mut View,
+    out: &mut Vec<Command>,
+) {
     ui.horizontal_wrapped(|ui| {
         let label = ui.label("Broker");
         ui.add(
@@ -150,8 +148,15 @@ pub(super) fn broker_row(ui: &mut egui::Ui, b: &Broker, view: &mut View, out: &m
             "mqtt://[user[:password]@]host[:port], or mqtts://…?ca=FILE for TLS; the password \
              may come from PNS_MQTT_PASSWORD",
         );
-        ui.checkbox(&mut view.persisted.publish, "Publish this station")
-            .on_hover_text("Wearers, beacons and alerts under pns/<site>/… (the station goes on the same without the broker)");
+        if view.viewer_only {
+            ui.label("Viewer only: this window publishes nothing");
+        } else if demo {
+            ui.checkbox(&mut view.persisted.publish_demo, "Publish the demo")
+                .on_hover_text("The simulated residents, under pns/demo-<site>/… so that no viewer takes them for real ones");
+        } else {
+            ui.checkbox(&mut view.persisted.publish, "Publish this station")
+                .on_hover_text("Wearers, beacons and alerts under pns/<site>/… (the station goes on the same without the broker)");
+        }
         ui.checkbox(&mut view.persisted.publish_raw, "with raw bytes");
         ui.checkbox(&mut view.persisted.publish_home_assistant, "Home Assistant")
             .on_hover_text("Discovery messages: each wearer's battery, room, activity and steps as sensors in Home Assistant");
@@ -170,11 +175,11 @@ pub(super) fn broker_row(ui: &mut egui::Ui, b: &Broker, view: &mut View, out: &m
             out.push(Command::WatchBroker);
         }
         let red = Color32::from_rgb(200, 30, 30);
-        if let Some(p) = &b.publisher {
+        if let Some(p) = &publishing.publisher {
             let text = RichText::new(p.status());
             ui.label(if p.connected() { text } else { text.color(red) });
-        } else if !b.publish_error.is_empty() {
-            ui.label(RichText::new(format!("Not publishing: {}", b.publish_error)).color(red));
+        } else if !publishing.error.is_empty() {
+            ui.label(RichText::new(format!("Not publishing: {}", publishing.error)).color(red));
         }
         if !b.watch_error.is_empty() {
             ui.label(RichText::new(format!("Broker view: {}", b.watch_error)).color(red));

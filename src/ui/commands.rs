@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use super::{App, Feed, SettingsForm, SourceKind};
+use super::{App, Core, Feed, Session, SettingsForm, SourceKind};
 use crate::model::WearerConfig;
 use crate::protocol::xbee::ApiMode;
 
@@ -85,19 +85,22 @@ pub enum Command {
 
 impl App {
     /// Applies the commands pushed while drawing.
-    pub fn apply(&mut self, wake: &(impl Fn() + Send + Clone + 'static)) {
-        let generation = self.session.generation;
-        for c in std::mem::take(&mut self.commands) {
-            self.apply_one(c, wake);
+    pub fn apply(&mut self, core: &mut Core, wake: &(impl Fn() + Send + Clone + 'static)) {
+        let generation = core.session.generation;
+        // Commands may push more (a link setting connects again): all are applied.
+        while !self.commands.is_empty() {
+            for c in std::mem::take(&mut self.commands) {
+                self.apply_one(c, core, wake);
+            }
         }
-        let fresh = self.session.generation != generation;
+        let fresh = core.session.generation != generation;
         if fresh {
             self.view.fit_map = true;
             self.view.find_message.clear();
-            self.remember_source();
+            self.remember_source(&core.session);
         }
         // A new replay plays at the speed last chosen; a speed chosen is remembered.
-        if let Feed::Log(l) = &mut self.session.feed {
+        if let Feed::Log(l) = &mut core.session.feed {
             if fresh {
                 l.playback.speed = self.view.persisted.replay_speed();
             } else {
@@ -105,11 +108,18 @@ impl App {
             }
         }
         // What this window saved is no news to its own form.
-        self.settings_seen = self.session.settings.version;
+        self.settings_seen = core.session.settings.version;
     }
 
-    fn apply_one(&mut self, c: Command, wake: &(impl Fn() + Send + Clone + 'static)) {
-        let s = &mut self.session;
+    fn apply_one(
+        &mut self,
+        c: Command,
+        core: &mut Core,
+        wake: &(impl Fn() + Send + Clone + 'static),
+    ) {
+        // The link wakes the core, which keeps watch; the window follows it.
+        let link_wake = core.waker().as_fn();
+        let s = &mut core.session;
         match c {
             Command::Select(id) => {
                 self.view.persisted.selected = Some(id);
@@ -126,7 +136,7 @@ impl App {
                     &self.view.persisted.port_path,
                     self.view.persisted.baud,
                     ApiMode::from_ap(self.view.persisted.api_mode).unwrap_or_default(),
-                    wake.clone(),
+                    link_wake,
                 ) {
                     self.say(note);
                 }
@@ -144,26 +154,10 @@ impl App {
                     d.speed = v;
                 }
             }
-            Command::Apply(c) => {
-                let msg = s.apply_settings(c);
-                self.say(msg);
-            }
-            Command::Send(id) => {
-                let msg = s.send_settings(id);
-                self.say(msg);
-            }
-            Command::Stream(id, on) => {
-                let msg = s.stream(id, on);
-                self.say(msg);
-            }
-            Command::UseThreshold(id, th) => {
-                if let Some(msg) = s.use_threshold(id, th) {
-                    if let Some(f) = &mut self.view.form {
-                        f.threshold_g2 = format!("{th:.2}");
-                    }
-                    self.say(msg);
-                }
-            }
+            c @ (Command::Apply(_)
+            | Command::Send(_)
+            | Command::Stream(..)
+            | Command::UseThreshold(..)) => self.apply_wearer(c, s),
             Command::LoadCalibration(file) => self.load_calibration(&file),
             Command::RefreshPorts => self.ports_listed_at = None,
             Command::Acknowledge(key) => s.acknowledge(key),
@@ -180,29 +174,49 @@ impl App {
             Command::QueryNode => s.node_message = s.query_node(),
             Command::FixNode(commands) => s.node_message = s.fix_node(&commands),
             c @ (Command::ShowExport | Command::ExportReport(_) | Command::OpenFolder(_)) => {
-                self.apply_export(c);
+                self.apply_export(c, s);
             }
-            Command::EditSite => self.open_editor(),
+            Command::EditSite => self.open_editor(s),
             c @ (Command::WatchBroker | Command::CloseBroker | Command::AcknowledgeRemote(..)) => {
-                self.apply_broker(c, wake);
+                self.apply_broker(c, s, wake);
             }
             Command::Disconnect => s.disconnect(),
             Command::ConfirmSwitch(yes) => s.confirm_switch(yes),
         }
     }
 
+    /// A wearer's settings: applied, sent, streamed; the word on it in the form.
+    fn apply_wearer(&mut self, c: Command, s: &mut Session) {
+        let msg = match c {
+            Command::Apply(c) => s.apply_settings(c),
+            Command::Send(id) => s.send_settings(id),
+            Command::Stream(id, on) => s.stream(id, on),
+            Command::UseThreshold(id, th) => {
+                let Some(msg) = s.use_threshold(id, th) else {
+                    return;
+                };
+                if let Some(f) = &mut self.view.form {
+                    f.threshold_g2 = format!("{th:.2}");
+                }
+                msg
+            }
+            _ => return,
+        };
+        self.say(msg);
+    }
+
     /// The *Export day report* dialog's commands.
-    fn apply_export(&mut self, c: Command) {
+    fn apply_export(&mut self, c: Command, session: &mut Session) {
         match c {
             Command::ShowExport => {
                 self.view.export = Some(super::export::ExportDialog {
-                    folder: self.session.report_dir.display().to_string(),
+                    folder: session.report_dir.display().to_string(),
                     ..Default::default()
                 });
-                self.session.report_message.clear();
+                session.report_message.clear();
             }
             Command::ExportReport(dir) => {
-                let written = self.session.export_report(&dir);
+                let written = session.export_report(&dir);
                 if !written.is_empty() {
                     self.view.persisted.report_dir = dir.display().to_string();
                 }
@@ -211,7 +225,7 @@ impl App {
                 }
             }
             Command::OpenFolder(dir) => match super::export::open_folder(&dir) {
-                Ok(child) => self.notifiers.push(child),
+                Ok(child) => self.children.push(child),
                 Err(why) => {
                     if let Some(d) = &mut self.view.export {
                         d.open_message = why;
@@ -224,9 +238,9 @@ impl App {
 
     /// What is remembered for the next start is the source shown (a refused switch, or one
     /// still waiting for a yes, changes nothing).
-    fn remember_source(&mut self) {
+    fn remember_source(&mut self, session: &Session) {
         let p = &mut self.view.persisted;
-        match &self.session.feed {
+        match &session.feed {
             Feed::Demo(_) => p.source = SourceKind::Demo,
             Feed::Serial(_) => p.source = SourceKind::Serial,
             Feed::Log(l) => {

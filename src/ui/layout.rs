@@ -5,7 +5,7 @@
 //! the map keeps a usable part of the window; a long panel scrolls instead of running under
 //! the bars.
 
-use super::{App, bar, map, node, panels, settings, source};
+use super::{App, Core, Feed, Session, bar, map, node, panels, settings, source};
 
 /// A panel on the right.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -48,12 +48,20 @@ impl App {
     }
 
     /// Lays out and draws the panels around the map, and the map.
-    pub(super) fn panels(&mut self, ui: &mut egui::Ui) {
+    pub(super) fn panels(&mut self, ui: &mut egui::Ui, core: &mut Core) {
         let size = ui.ctx().content_rect().size();
         let low = size.y < LOW_PT;
         egui::Panel::top("source").show(ui, |ui| {
-            source::source_ui(ui, &self.session, &mut self.view, &mut self.commands);
-            super::broker::broker_row(ui, &self.broker, &mut self.view, &mut self.commands);
+            source::source_ui(ui, &core.session, &mut self.view, &mut self.commands);
+            let demo = matches!(core.session.feed, Feed::Demo(_));
+            super::broker::broker_row(
+                ui,
+                &self.broker,
+                &core.publishing,
+                demo,
+                &mut self.view,
+                &mut self.commands,
+            );
         });
         egui::Panel::bottom("activity")
             .resizable(true)
@@ -61,7 +69,7 @@ impl App {
             .default_size(if low { 200.0 } else { 280.0 })
             .max_size(size.y * 0.45)
             .show(ui, |ui| {
-                bar::bottom_ui(ui, &self.session, &mut self.view, &mut self.commands);
+                bar::bottom_ui(ui, &core.session, &mut self.view, &mut self.commands);
             });
         egui::Panel::left("wearers")
             .resizable(true)
@@ -70,27 +78,27 @@ impl App {
             .default_size(330.0_f32.min(size.x * 0.26))
             .max_size(size.x * 0.3)
             .show(ui, |ui| {
-                panels::wearers_ui(ui, &self.session, &mut self.view, &mut self.commands);
+                panels::wearers_ui(ui, &core.session, &mut self.view, &mut self.commands);
             });
-        self.load_floor_plan(ui.ctx());
-        self.side_panels(ui, size.x);
-        egui::CentralPanel::default().show(ui, |ui| map::map_ui(ui, &self.session, &mut self.view));
+        self.load_floor_plan(ui.ctx(), &core.session);
+        self.side_panels(ui, size.x, &core.session);
+        egui::CentralPanel::default().show(ui, |ui| map::map_ui(ui, &core.session, &mut self.view));
     }
 
     /// Opens the site editor on the serial station's site file (a file that cannot be read
     /// is named and left as it is).
-    pub(super) fn open_editor(&mut self) {
+    pub(super) fn open_editor(&mut self, session: &mut Session) {
         if self.editor.is_some() {
             return;
         }
-        match crate::config::site_doc::SiteDoc::open(&self.session.site_path) {
+        match crate::config::site_doc::SiteDoc::open(&session.site_path) {
             Ok(doc) => self.editor = Some(super::editor::Editor::new(doc)),
-            Err(e) => self.session.source_message = format!("The site cannot be edited: {e}"),
+            Err(e) => session.source_message = format!("The site cannot be edited: {e}"),
         }
     }
 
     /// The site editor's panels: its bar, its lists and its map.
-    pub(super) fn editor_panels(&mut self, ui: &mut egui::Ui) {
+    pub(super) fn editor_panels(&mut self, ui: &mut egui::Ui, core: &mut Core) {
         let Some(e) = self.editor.as_mut() else {
             return;
         };
@@ -98,7 +106,7 @@ impl App {
         let mut close = false;
         // The station goes on watching: its source bar, status and alerts stay in sight.
         egui::Panel::top("source").show(ui, |ui| {
-            source::source_ui(ui, &self.session, &mut self.view, &mut self.commands);
+            source::source_ui(ui, &core.session, &mut self.view, &mut self.commands);
         });
         if self.view.show_alerts {
             egui::Panel::right("editor alerts")
@@ -107,7 +115,7 @@ impl App {
                 .max_size(size.x * 0.3)
                 .show(ui, |ui| {
                     egui::ScrollArea::vertical().show(ui, |ui| {
-                        panels::alerts_ui(ui, &self.session, &mut self.commands);
+                        panels::alerts_ui(ui, &core.session, &mut self.commands);
                     });
                 });
         }
@@ -119,7 +127,7 @@ impl App {
             .default_size(470.0_f32.min(size.x * 0.4))
             .max_size(size.x * 0.5)
             .show(ui, |ui| {
-                super::editor::lists_ui(ui, e, self.session.feed.station());
+                super::editor::lists_ui(ui, e, core.session.feed.station());
             });
         egui::CentralPanel::default().show(ui, |ui| super::editor_map::map_ui(ui, e));
         if close {
@@ -130,7 +138,7 @@ impl App {
 
     /// The side panels: side by side in a wide window, else one at a time with tabs (the
     /// one opened last in front).
-    fn side_panels(&mut self, ui: &mut egui::Ui, width: f32) {
+    fn side_panels(&mut self, ui: &mut egui::Ui, width: f32, session: &Session) {
         let open = self.sides_open();
         if let Some(new) = open.iter().find(|s| !self.view.sides_before.contains(s)) {
             self.view.side_tab = Some(*new);
@@ -169,13 +177,13 @@ impl App {
                     egui::ScrollArea::vertical()
                         .id_salt(side.title())
                         .auto_shrink([false, false])
-                        .show(ui, |ui| self.side(ui, side));
+                        .show(ui, |ui| self.side(ui, side, session));
                 });
         }
     }
 
-    fn side(&mut self, ui: &mut egui::Ui, side: Side) {
-        let (s, v, out) = (&self.session, &mut self.view, &mut self.commands);
+    fn side(&mut self, ui: &mut egui::Ui, side: Side, s: &Session) {
+        let (v, out) = (&mut self.view, &mut self.commands);
         match side {
             Side::Settings => settings::settings_ui(ui, s, v, out),
             Side::Alerts => panels::alerts_ui(ui, s, out),

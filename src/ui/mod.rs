@@ -28,6 +28,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 pub use crate::app::{DEMO_SCENARIO, DEMO_START_S, Feed, Session, alert_text};
+pub use crate::station::{Core, Shared};
 
 /// The kind of source, as persisted.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -74,8 +75,10 @@ pub struct Persisted {
     pub replay_speed: f64,
     /// The MQTT broker's URL (`docs/mqtt.md`).
     pub broker_url: String,
-    /// Publish this station to the broker.
+    /// Publish this station to the broker (a serial port's).
     pub publish: bool,
+    /// Publish the built-in demo too, as `demo-…` (never unless asked for the demo itself).
+    pub publish_demo: bool,
     /// Publish the serial bytes too.
     pub publish_raw: bool,
     /// Publish Home Assistant discovery messages too.
@@ -111,6 +114,7 @@ impl Default for Persisted {
             replay_speed: 1.0,
             broker_url: String::new(),
             publish: false,
+            publish_demo: false,
             publish_raw: false,
             publish_home_assistant: false,
         }
@@ -120,6 +124,7 @@ impl Default for Persisted {
 /// What the window shows beside the session: choices, fields being typed, textures. The
 /// panels draw a [`Session`] and change only this; what they ask of the session they push
 /// as [`Command`]s, applied once after drawing.
+#[allow(clippy::struct_excessive_bools)] // each is one of the window's on/off states
 pub struct View {
     /// Persisted state.
     pub persisted: Persisted,
@@ -155,20 +160,26 @@ pub struct View {
     pub side_tab: Option<layout::Side>,
     /// The side panels open last frame (one opened since comes to the front).
     pub sides_before: Vec<layout::Side>,
+    /// A viewer only (`pns-station watch URL`): this window publishes nothing.
+    pub viewer_only: bool,
 }
 
-/// The application: a [`Session`] and the [`View`] of it.
+/// The application: a view of the station core ([`crate::station`]), which keeps watch on
+/// its own thread, and the [`View`] the window adds. Drawing locks the core for the frame,
+/// reads it, and applies what the user asked for; it never advances it.
 pub struct App {
-    /// What is watched, and everything about it that is not drawing.
-    pub session: Session,
+    /// The watch: the session, the broker publisher, the notifications.
+    pub core: Shared,
+    /// The core's own thread (none in tests and benchmarks, which step it themselves with
+    /// [`Self::step_core`]).
+    running: Option<crate::station::Running>,
     /// What the window adds.
     pub view: View,
     /// Commands pushed while drawing.
     pub commands: Vec<Command>,
     last_time: Option<f64>,
-    /// Send desktop notifications of new alerts (off in tests).
-    pub notify: bool,
-    notifiers: Vec<std::process::Child>,
+    /// Programs the window started (a file manager): reaped as they end.
+    children: Vec<std::process::Child>,
     ports_listed_at: Option<f64>,
     /// The settings' version the form was filled from.
     settings_seen: u64,
@@ -231,7 +242,8 @@ impl App {
             l.playback.speed = persisted.replay_speed();
         }
         Self {
-            session: Session::new(feed, settings_path),
+            core: Shared::new(Core::new(Session::new(feed, settings_path))),
+            running: None,
             view: View {
                 persisted,
                 form: None,
@@ -250,17 +262,51 @@ impl App {
                 center_on: None,
                 side_tab: None,
                 sides_before: Vec::new(),
+                viewer_only: false,
             },
             commands: Vec::new(),
             last_time: None,
-            notify: false,
-            notifiers: Vec::new(),
+            children: Vec::new(),
             ports_listed_at: None,
             settings_seen: 0,
             fonts_installed: false,
             form_generation: 0,
             editor: None,
             broker: broker::Broker::default(),
+        }
+    }
+
+    /// The session, locked (the core's thread waits meanwhile: let go soon, and never hold
+    /// it across a frame).
+    #[must_use]
+    pub fn session(&self) -> SessionGuard<'_> {
+        SessionGuard(self.core.lock())
+    }
+
+    /// Starts the core's own thread: from then on it keeps watch whether or not a frame is
+    /// drawn, and `after_step` (a repaint request) is called after each of its steps.
+    ///
+    /// # Errors
+    /// When the system will not start a thread.
+    pub fn start_core(&mut self, after_step: impl Fn() + Send + 'static) -> std::io::Result<()> {
+        if self.running.is_none() {
+            self.running = Some(crate::station::Running::spawn(
+                self.core.clone(),
+                move |_| after_step(),
+            )?);
+        }
+        Ok(())
+    }
+
+    /// Steps the core by the time the window's input says passed since the last call, when
+    /// it has no thread of its own (tests and benchmarks drive it so, frame by frame, for
+    /// repeatable runs). With its thread running this does nothing.
+    pub fn step_core(&mut self, ui: &egui::Ui) {
+        let now = ui.input(|i| i.time);
+        let dt = self.last_time.map_or(0.0, |t| now - t);
+        self.last_time = Some(now);
+        if self.running.is_none() {
+            self.core.lock().step(dt);
         }
     }
 
@@ -287,9 +333,8 @@ impl App {
     }
 
     /// Loads the floor plan of the site shown into a texture, once per image.
-    fn load_floor_plan(&mut self, ctx: &egui::Context) {
-        let Some(image) = self
-            .session
+    fn load_floor_plan(&mut self, ctx: &egui::Context, session: &Session) {
+        let Some(image) = session
             .feed
             .station()
             .and_then(|st| st.floor_plan.as_ref())
@@ -311,11 +356,11 @@ impl App {
     /// The open settings form is always of the selected wearer as the source shown has it:
     /// after a change of source (another site's wearer 1 is not this one) it is filled
     /// again, or closed when the new source has no such wearer.
-    fn follow_selection(&mut self) {
+    fn follow_selection(&mut self, session: &Session) {
         let Some(form) = &self.view.form else {
             return;
         };
-        let generation = self.session.generation;
+        let generation = session.generation;
         if form.wearer == self.view.persisted.selected.unwrap_or(form.wearer)
             && self.form_generation == generation
         {
@@ -323,8 +368,7 @@ impl App {
         }
         self.form_generation = generation;
         let wanted = self.view.persisted.selected.unwrap_or(form.wearer);
-        self.view.form = self
-            .session
+        self.view.form = session
             .feed
             .station()
             .and_then(|st| st.wearers.get(&wanted))
@@ -333,8 +377,8 @@ impl App {
 
     /// When the settings file changed outside the program, the open form shows its values
     /// (an Apply from a stale form would put the old ones back).
-    fn follow_settings_file(&mut self) {
-        let version = self.session.settings.version;
+    fn follow_settings_file(&mut self, session: &Session) {
+        let version = session.settings.version;
         if version == self.settings_seen {
             return;
         }
@@ -342,7 +386,7 @@ impl App {
         let Some(form) = &self.view.form else {
             return;
         };
-        let Some(saved) = self.session.settings.wearers.get(&form.wearer) else {
+        let Some(saved) = session.settings.wearers.get(&form.wearer) else {
             return;
         };
         let mut fresh = SettingsForm::of(saved);
@@ -361,66 +405,63 @@ impl App {
         }
     }
 
-    /// Notifies the desktop of alerts just raised (where it offers notifications:
-    /// notify-send, libnotify; else the window's badge and flash are the alert).
-    fn notify_alerts(&mut self, fresh: Vec<String>) {
-        self.notifiers
-            .retain_mut(|c| c.try_wait().is_ok_and(|done| done.is_none()));
-        if !self.notify {
-            return;
-        }
-        for text in fresh {
-            if let Ok(child) = std::process::Command::new("notify-send")
-                .args(["--app-name=pns-station", "pns-station alert", &text])
-                .stdin(std::process::Stdio::null())
-                .stdout(std::process::Stdio::null())
-                .stderr(std::process::Stdio::null())
-                .spawn()
-            {
-                self.notifiers.push(child);
-            }
-        }
-    }
-
-    /// Draws the whole window (and applies commands, and advances time).
+    /// Draws the whole window, and applies what the user asked for. The watch goes on
+    /// without it ([`crate::station`]): nothing here advances time.
     pub fn ui(&mut self, ui: &mut egui::Ui) {
         if !self.fonts_installed {
             install_fonts(ui.ctx());
             self.fonts_installed = true;
         }
         let now = ui.input(|i| i.time);
-        let dt = self.last_time.map_or(0.0, |t| now - t);
-        self.last_time = Some(now);
-        self.session.tick(dt);
-        self.tick_broker(dt);
-        self.follow_settings_file();
-        self.follow_selection();
-        let fresh = self.session.watch_alerts();
-        self.notify_alerts(fresh);
+        self.children
+            .retain_mut(|c| c.try_wait().is_ok_and(|done| done.is_none()));
+        let shared = self.core.clone();
+        let mut core = shared.lock();
+        self.choose_publishing(&mut core);
+        self.poll_watcher(&mut core);
+        self.follow_settings_file(&core.session);
+        self.follow_selection(&core.session);
         self.refresh_ports(now);
-        if !self.session.tracks_caught_up() {
+        if !core.session.tracks.caught_up() {
             // The corrected tracks are being computed: show them as they come.
             ui.ctx().request_repaint_after(Duration::from_millis(50));
         }
         if self.editor.is_some() {
-            self.editor_panels(ui);
+            self.editor_panels(ui, &mut core);
         } else if self.broker.watcher.is_some() {
-            self.broker_panels(ui);
+            self.broker_panels(ui, &mut core);
         } else {
-            panels::keys(ui, &self.session, &mut self.commands);
-            self.panels(ui);
+            panels::keys(ui, &core.session, &mut self.commands);
+            self.panels(ui, &mut core);
         }
-        source::switch_question(ui.ctx(), &self.session, &mut self.commands);
-        export::export_ui(ui.ctx(), &self.session, &mut self.view, &mut self.commands);
+        source::switch_question(ui.ctx(), &core.session, &mut self.commands);
+        export::export_ui(ui.ctx(), &core.session, &mut self.view, &mut self.commands);
         let ctx = ui.ctx().clone();
         let wake = move || ctx.request_repaint();
-        self.apply(&wake);
+        self.apply(&mut core, &wake);
         ui.ctx()
             .send_viewport_cmd(egui::ViewportCommand::Title(format!(
                 "pns-station — {}",
-                self.session.feed.describe()
+                core.session.feed.describe()
             )));
+        drop(core);
         ui.ctx().request_repaint_after(Duration::from_millis(100));
+    }
+}
+
+/// The session of a locked core ([`App::session`]).
+pub struct SessionGuard<'a>(std::sync::MutexGuard<'a, Core>);
+
+impl std::ops::Deref for SessionGuard<'_> {
+    type Target = Session;
+    fn deref(&self) -> &Session {
+        &self.0.session
+    }
+}
+
+impl std::ops::DerefMut for SessionGuard<'_> {
+    fn deref_mut(&mut self) -> &mut Session {
+        &mut self.0.session
     }
 }
 
@@ -517,14 +558,27 @@ pub fn run(start: Start) -> anyhow::Result<()> {
                 first_source(&start, &mut persisted).unwrap_or_else(|e| Feed::None(e.to_string()));
             let settings = crate::config::config_dir().join("wearers.ron");
             let mut app = App::new(persisted, feed, settings);
-            app.notify = true;
-            if !app.view.persisted.report_dir.is_empty() {
-                app.session.report_dir = PathBuf::from(&app.view.persisted.report_dir);
-            } else if let Some(home) = std::env::var_os("HOME") {
-                app.session.report_dir = PathBuf::from(home).join("pns-station-reports");
+            {
+                let mut core = app.core.lock();
+                core.notify = true;
+                let s = &mut core.session;
+                if !app.view.persisted.report_dir.is_empty() {
+                    s.report_dir = PathBuf::from(&app.view.persisted.report_dir);
+                } else if let Some(home) = std::env::var_os("HOME") {
+                    s.report_dir = PathBuf::from(home).join("pns-station-reports");
+                }
+                s.keep_trying = start.port.is_some();
             }
+            if let Some(url) = &start.broker {
+                // `pns-station watch URL` is a viewer: it publishes nothing, whatever the
+                // window saved.
+                app.view.viewer_only = true;
+                app.view.persisted.broker_url.clone_from(url);
+                app.commands.push(Command::WatchBroker);
+            }
+            let ctx = cc.egui_ctx.clone();
+            app.start_core(move || ctx.request_repaint())?;
             if let Some((path, baud, mode)) = &start.port {
-                app.session.keep_trying = true;
                 app.view.persisted.port_path.clone_from(path);
                 app.view.persisted.baud = *baud;
                 app.view.persisted.api_mode = *mode;
@@ -535,10 +589,6 @@ pub fn run(start: Start) -> anyhow::Result<()> {
             }
             if start.edit_site {
                 app.commands.push(Command::EditSite);
-            }
-            if let Some(url) = &start.broker {
-                app.view.persisted.broker_url.clone_from(url);
-                app.commands.push(Command::WatchBroker);
             }
             Ok(Box::new(EframeApp(app)))
         }),

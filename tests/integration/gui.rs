@@ -51,9 +51,9 @@ fn open_a_sample_log_play_and_seek() {
     let mut h = harness("log");
     open_log(&mut h, "square-walk.pnslog");
     assert!(
-        matches!(h.state().session.feed, Feed::Log(_)),
+        matches!(h.state().session().feed, Feed::Log(_)),
         "{}",
-        h.state().session.feed.describe()
+        h.state().session().feed.describe()
     );
     let before = clock(&h);
     assert_eq!(before, "00:00:00");
@@ -116,7 +116,7 @@ fn a_new_stride_changes_the_distance_and_a_bad_one_is_refused() {
         "refused with a reason"
     );
     assert_eq!(label_containing(&h, "steps ·"), before);
-    assert!(!h.state().session.settings.path.exists(), "nothing saved");
+    assert!(!h.state().session().settings.path.exists(), "nothing saved");
     // A good one applies at once and is saved.
     h.get_by_label("Stride (m)").focus();
     h.run_steps(1);
@@ -128,8 +128,8 @@ fn a_new_stride_changes_the_distance_and_a_bad_one_is_refused() {
     h.run_steps(3);
     let after = label_containing(&h, "steps ·");
     assert!(after.contains(" 90 m today"), "{after}");
-    assert!(h.state().session.settings.path.exists(), "saved");
-    let saved = std::fs::read_to_string(&h.state().session.settings.path).expect("settings");
+    assert!(h.state().session().settings.path.exists(), "saved");
+    let saved = std::fs::read_to_string(&h.state().session().settings.path).expect("settings");
     assert!(saved.contains("stride_m: 0.8"), "{saved}");
 }
 
@@ -151,7 +151,13 @@ fn a_serial_port_fed_by_the_simulator_shows_its_wearer() {
         h.run_steps(1);
     }
     assert!(h.query_by_label("Wearer 1").is_some(), "the wearer appears");
-    assert!(h.state().session.feed.describe().starts_with("Serial port"));
+    assert!(
+        h.state()
+            .session()
+            .feed
+            .describe()
+            .starts_with("Serial port")
+    );
 }
 
 #[test]
@@ -196,7 +202,7 @@ fn a_live_source_can_be_looked_back_on_while_it_runs() {
     .expect("scenario");
     let start = sc.start_unix_s as f64;
     let mut h = harness("back");
-    h.state_mut().session.set_feed(
+    h.state_mut().session().set_feed(
         Feed::Demo(Box::new(pns_station::app::Demo::new(sc, 80.0))),
         None,
     );
@@ -208,17 +214,17 @@ fn a_live_source_can_be_looked_back_on_while_it_runs() {
     h.get_by_role_and_label(egui::accesskit::Role::Slider, "Time")
         .set_value_accesskit(start + 30.0);
     h.run_steps(3);
-    assert!(h.state().session.feed.back().is_some(), "looking back");
+    assert!(h.state().session().feed.back().is_some(), "looking back");
     let back = label_containing(&h, "steps ·");
     assert_ne!(back, live, "{back} vs {live}");
-    assert!(h.state().session.feed.describe().contains("looking back"));
+    assert!(h.state().session().feed.describe().contains("looking back"));
     // The demo keeps running meanwhile.
-    if let Feed::Demo(d) = &mut h.state_mut().session.feed {
+    if let Feed::Demo(d) = &mut h.state_mut().session().feed {
         d.advance(120.0);
     }
     h.get_by_label("Back to live").click();
     h.run_steps(3);
-    assert!(h.state().session.feed.back().is_none());
+    assert!(h.state().session().feed.back().is_none());
     assert!(label_containing(&h, "steps ·").starts_with("112 steps"));
 }
 
@@ -257,7 +263,7 @@ fn floor_plan_whole_day_and_a_fitted_calibration() {
     h.run_steps(2);
     h.get_by_label("Apply").click();
     h.run_steps(3);
-    let c = &h.state().session.settings.wearers[&1];
+    let c = &h.state().session().settings.wearers[&1];
     assert!(
         matches!(c.compensation, pns_station::algo::heading::Compensation::Fitted(d) if (d.b - 11.0).abs() < 1e-9),
         "{:?}",
@@ -316,7 +322,7 @@ fn alerts_show_in_a_badge_and_a_list_and_an_acknowledgement_is_saved_and_replaye
     open_log_at(&mut h, &path);
     assert!(badge(&h).contains("none waiting"));
     // To the end of the day: five alerts wait.
-    if let Feed::Log(l) = &mut h.state_mut().session.feed {
+    if let Feed::Log(l) = &mut h.state_mut().session().feed {
         l.seek(f64::INFINITY);
     }
     h.run_steps(3);
@@ -342,9 +348,9 @@ fn alerts_show_in_a_badge_and_a_list_and_an_acknowledgement_is_saved_and_replaye
     assert_eq!(h.get_all_by_label("Acknowledge").count(), 4);
     assert!(badge(&h).contains("4 waiting"));
     assert!(
-        h.state().session.alert_message.is_empty(),
+        h.state().session().alert_message.is_empty(),
         "{}",
-        h.state().session.alert_message
+        h.state().session().alert_message
     );
     // Saved in the station's own folder, not beside the log (which is not ours to write)...
     assert!(
@@ -365,7 +371,7 @@ fn alerts_show_in_a_badge_and_a_list_and_an_acknowledgement_is_saved_and_replaye
     // ...and replayed: open the log again and go to the end.
     let mut h = harness_in(&station_dir);
     open_log_at(&mut h, &path);
-    if let Feed::Log(l) = &mut h.state_mut().session.feed {
+    if let Feed::Log(l) = &mut h.state_mut().session().feed {
         l.seek(f64::INFINITY);
     }
     h.run_steps(3);
@@ -376,7 +382,7 @@ fn alerts_show_in_a_badge_and_a_list_and_an_acknowledgement_is_saved_and_replaye
 fn export_day_report_writes_the_days_files() {
     let mut h = harness("export");
     open_log(&mut h, "square-walk.pnslog");
-    if let Feed::Log(l) = &mut h.state_mut().session.feed {
+    if let Feed::Log(l) = &mut h.state_mut().session().feed {
         l.seek(f64::INFINITY);
     }
     h.run_steps(2);
@@ -384,11 +390,11 @@ fn export_day_report_writes_the_days_files() {
     h.run_steps(6);
     h.get_by_label("Export").click();
     h.run_steps(2);
-    let dir = h.state().session.report_dir.clone();
+    let dir = h.state().session().report_dir.clone();
     assert!(
-        h.state().session.report_message.contains("written to"),
+        h.state().session().report_message.contains("written to"),
         "{}",
-        h.state().session.report_message
+        h.state().session().report_message
     );
     for f in ["wearers.csv", "minutes.csv", "alerts.csv"] {
         let text = std::fs::read_to_string(dir.join(format!("report-2026-03-02-{f}")))
@@ -425,17 +431,20 @@ fn a_recorded_walk_opens_with_its_receivers_its_true_path_and_its_surveyed_radio
     let mut h = harness("recorded");
     open_log_at(&mut h, &log);
     // The receivers are the site's beacons, the radio is the survey's, the truth can be drawn.
-    if let Feed::None(e) = &h.state().session.feed {
+    if let Feed::None(e) = &h.state().session().feed {
         panic!("{e}");
     }
-    let st = h.state().session.feed.station().expect("station");
-    assert_eq!(
-        st.beacons.values().filter(|b| b.config.is_some()).count(),
-        12
-    );
-    assert!(st.walls.is_some());
+    {
+        let session = h.state().session();
+        let st = session.feed.station().expect("station");
+        assert_eq!(
+            st.beacons.values().filter(|b| b.config.is_some()).count(),
+            12
+        );
+        assert!(st.walls.is_some());
+    }
     assert!(label_containing(&h, "Radio:").contains("surveyed"));
-    assert!(h.state().session.feed.truth().is_some());
+    assert!(h.state().session().feed.truth().is_some());
     h.get_by_label("True path").click();
     h.run_steps(2);
     assert!(!h.state().view.persisted.show_truth);
@@ -449,7 +458,13 @@ pub(crate) fn harness_in(dir: &std::path::Path) -> Harness<'static, App> {
         Feed::None("test".into()),
         dir.join("wearers.ron"),
     );
-    let mut h = Harness::new_ui_state(|ui, app: &mut App| app.ui(ui), app);
+    let mut h = Harness::new_ui_state(
+        |ui, app: &mut App| {
+            app.step_core(ui);
+            app.ui(ui);
+        },
+        app,
+    );
     h.set_size(egui::vec2(1400.0, 900.0));
     h.run_steps(2);
     h
@@ -529,28 +544,34 @@ fn a_settings_file_broken_while_running_keeps_the_last_good_settings() {
     assert!(good.contains("stride_m: 0.8"), "{good}");
     // Half written by an editor: reported, the settings held stay, the file is not touched.
     std::fs::write(dir.join("wearers.ron"), &good[..good.len() / 2]).expect("write");
-    h.state_mut().session.tick(1.0);
-    h.state_mut().session.tick(1.0);
-    h.state_mut().session.tick(1.0);
+    h.state_mut().session().tick(1.0);
+    h.state_mut().session().tick(1.0);
+    h.state_mut().session().tick(1.0);
     h.run_steps(2);
     let status = label_containing(&h, "Wearer settings not loaded");
     assert!(names_line_and_column(&status, "wearers.ron"), "{status}");
-    let held = &h.state().session.settings.wearers[&1];
-    assert!((held.stride_m - 0.8).abs() < 1e-9, "{}", held.stride_m);
-    let st = h.state().session.feed.station().expect("station");
-    assert!((st.wearers[&1].config.stride_m - 0.8).abs() < 1e-9);
+    {
+        let session = h.state().session();
+        let held = &session.settings.wearers[&1];
+        assert!((held.stride_m - 0.8).abs() < 1e-9, "{}", held.stride_m);
+        let st = session.feed.station().expect("station");
+        assert!((st.wearers[&1].config.stride_m - 0.8).abs() < 1e-9);
+    }
     // Mended: read again.
     std::fs::write(dir.join("wearers.ron"), good.replace("0.8", "0.7")).expect("write");
     for _ in 0..3 {
-        h.state_mut().session.tick(1.0);
+        h.state_mut().session().tick(1.0);
     }
     h.run_steps(2);
     assert!(
         h.query_by_label_contains("Wearer settings not loaded")
             .is_none()
     );
-    let st = h.state().session.feed.station().expect("station");
-    assert!((st.wearers[&1].config.stride_m - 0.7).abs() < 1e-9);
+    {
+        let session = h.state().session();
+        let st = session.feed.station().expect("station");
+        assert!((st.wearers[&1].config.stride_m - 0.7).abs() < 1e-9);
+    }
     // The open form shows what the file holds now (an Apply from it keeps 0.7).
     let form = h.state().view.form.clone().expect("the form is open");
     assert_eq!(form.stride_m, "0.700");
@@ -599,7 +620,7 @@ fn a_broken_site_file_is_reported_at_start_and_when_it_changes() {
         std::fs::read_to_string(root().join("assets/scenarios/square-walk.ron")).expect("scenario");
     std::fs::write(dir.join("site.ron"), good).expect("write");
     for _ in 0..3 {
-        h.state_mut().session.tick(1.0);
+        h.state_mut().session().tick(1.0);
     }
     h.run_steps(2);
     assert!(h.query_by_label_contains("Site not loaded").is_none());
@@ -618,7 +639,13 @@ fn the_station_node_panel_names_a_mistake_and_fixes_it_once_confirmed() {
         Feed::Demo(Box::new(pns_station::app::Demo::new(scenario, 0.0))),
         dir.join("wearers.ron"),
     );
-    let mut h = Harness::new_ui_state(|ui, app: &mut App| app.ui(ui), app);
+    let mut h = Harness::new_ui_state(
+        |ui, app: &mut App| {
+            app.step_core(ui);
+            app.ui(ui);
+        },
+        app,
+    );
     h.set_size(egui::vec2(1400.0, 900.0));
     h.run_steps(5);
     h.get_by_label_contains("Station node: 1 to check").click();
@@ -638,7 +665,7 @@ fn the_station_node_panel_names_a_mistake_and_fixes_it_once_confirmed() {
     h.run_steps(2);
     assert!(h.query_by_label_contains("send AO0 and WR").is_some());
     {
-        let Feed::Demo(d) = &h.state().session.feed else {
+        let Feed::Demo(d) = &h.state().session().feed else {
             panic!("a demo")
         };
         assert_eq!(d.station.node.number(*b"AO"), Some(1), "not sent yet");
@@ -652,7 +679,7 @@ fn the_station_node_panel_names_a_mistake_and_fixes_it_once_confirmed() {
         h.query_by_label("Nothing to fix.").is_some(),
         "the node asked again"
     );
-    let Feed::Demo(d) = &h.state().session.feed else {
+    let Feed::Demo(d) = &h.state().session().feed else {
         panic!("a demo")
     };
     assert_eq!(d.station.node.number(*b"AO"), Some(0));

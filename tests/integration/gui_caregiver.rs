@@ -33,14 +33,14 @@ fn a_site_in_seoul_shows_seoul_time() {
     let mut h = harness("seoul");
     open_log_at(&mut h, &log);
     assert!(
-        matches!(h.state().session.feed, Feed::Log(_)),
+        matches!(h.state().session().feed, Feed::Log(_)),
         "{}",
-        h.state().session.feed.describe()
+        h.state().session().feed.describe()
     );
     assert_eq!(clock(&h), "09:00:00");
-    let zone = h.state().session.zone().clone();
+    let zone = h.state().session().zone().clone();
     assert_eq!(zone.name(), "Asia/Seoul");
-    let now = h.state().session.feed.now_unix_s();
+    let now = h.state().session().feed.now_unix_s();
     assert_eq!(zone.day_start(now) as i64, 1_772_409_600 - 9 * 3600);
     // The replay bar's time is Seoul's too.
     let values: Vec<String> = h
@@ -120,7 +120,7 @@ fn watch_source(
     while std::time::Instant::now() < until {
         std::thread::sleep(std::time::Duration::from_millis(20));
         h.run_steps(1);
-        let now = h.state().session.feed.describe();
+        let now = h.state().session().feed.describe();
         if seen.last() != Some(&now) {
             seen.push(now.clone());
         }
@@ -136,7 +136,7 @@ pub(crate) fn wait_for_corrected_tracks(
     h: &mut egui_kittest::Harness<'static, pns_station::ui::App>,
 ) {
     let until = std::time::Instant::now() + std::time::Duration::from_mins(2);
-    while h.state().session.tracks_progress().is_some() && std::time::Instant::now() < until {
+    while h.state().session().tracks_progress().is_some() && std::time::Instant::now() < until {
         std::thread::sleep(std::time::Duration::from_millis(50));
         h.run_steps(1);
     }
@@ -155,16 +155,16 @@ pub(crate) fn connect_pty(
     h.get_by_label("Connect").click();
     h.run_steps(2);
     let until = std::time::Instant::now() + std::time::Duration::from_secs(5);
-    while !h.state().session.feed.describe().contains("connected to")
+    while !h.state().session().feed.describe().contains("connected to")
         && std::time::Instant::now() < until
     {
         std::thread::sleep(std::time::Duration::from_millis(20));
         h.run_steps(1);
     }
     assert!(
-        h.state().session.feed.describe().contains("connected to"),
+        h.state().session().feed.describe().contains("connected to"),
         "{}",
-        h.state().session.feed.describe()
+        h.state().session().feed.describe()
     );
     drop(slave);
     master
@@ -178,9 +178,9 @@ fn a_bad_log_path_keeps_the_live_port_and_a_good_one_asks_first() {
     let _master = connect_pty(&mut h);
     open_log_at(&mut h, std::path::Path::new("/nonexistent/typo.pnslog"));
     assert!(
-        matches!(h.state().session.feed, Feed::Serial(_)),
+        matches!(h.state().session().feed, Feed::Serial(_)),
         "{}",
-        h.state().session.feed.describe()
+        h.state().session().feed.describe()
     );
     let said = h
         .get_by_label_contains("Not opened")
@@ -194,22 +194,22 @@ fn a_bad_log_path_keeps_the_live_port_and_a_good_one_asks_first() {
     h.state_mut().view.log_field.clear();
     open_log_at(&mut h, &root().join("sample-logs/square-walk.pnslog"));
     assert!(h.query_by_label("Stop live monitoring?").is_some());
-    assert!(matches!(h.state().session.feed, Feed::Serial(_)));
+    assert!(matches!(h.state().session().feed, Feed::Serial(_)));
     h.get_by_label("Keep watching live").click();
     h.run_steps(2);
-    assert!(matches!(h.state().session.feed, Feed::Serial(_)));
+    assert!(matches!(h.state().session().feed, Feed::Serial(_)));
     assert!(h.query_by_label("Stop live monitoring?").is_none());
 
     // The demo asks too; yes shows it.
     h.get_by_label("Demo").click();
     h.run_steps(2);
-    assert!(matches!(h.state().session.feed, Feed::Serial(_)));
+    assert!(matches!(h.state().session().feed, Feed::Serial(_)));
     h.get_by_label_contains("Stop live and show").click();
     h.run_steps(2);
     assert!(
-        matches!(h.state().session.feed, Feed::Demo(_)),
+        matches!(h.state().session().feed, Feed::Demo(_)),
         "{}",
-        h.state().session.feed.describe()
+        h.state().session().feed.describe()
     );
 }
 
@@ -311,9 +311,9 @@ fn a_port_that_does_not_exist_is_named_and_not_retried_for_ever() {
     h.get_by_label("Connect").click();
     h.run_steps(2);
     assert!(
-        matches!(h.state().session.feed, Feed::Log(_)),
+        matches!(h.state().session().feed, Feed::Log(_)),
         "{}",
-        h.state().session.feed.describe()
+        h.state().session().feed.describe()
     );
     let said = h
         .get_by_label_contains("Not connected")
@@ -364,7 +364,7 @@ fn an_acknowledgement_survives_a_seek_back() {
     std::fs::write(&path, log).expect("write");
     let mut h = harness("ack-seek");
     open_log_at(&mut h, &path);
-    h.state_mut().session.seek(f64::INFINITY);
+    h.state_mut().session().seek(f64::INFINITY);
     h.run_steps(3);
     assert!(badge(&h).contains("5 waiting"), "{}", badge(&h));
     h.get_by_label_contains("Alerts:").click();
@@ -377,7 +377,7 @@ fn an_acknowledgement_survives_a_seek_back() {
     // names, when what it says has lasted long enough): fewer alerts, all still acknowledged.
     let mut raised: Vec<f64> = h
         .state()
-        .session
+        .session()
         .feed
         .live_station()
         .expect("station")
@@ -388,11 +388,11 @@ fn an_acknowledgement_survives_a_seek_back() {
         .collect();
     assert_eq!(raised.len(), 5);
     raised.sort_by(f64::total_cmp);
-    h.state_mut().session.seek(raised[3] + 1.0);
+    h.state_mut().session().seek(raised[3] + 1.0);
     h.run_steps(3);
     let shown = h
         .state()
-        .session
+        .session()
         .feed
         .live_station()
         .expect("station")
@@ -446,12 +446,12 @@ fn the_day_report_covers_the_whole_log_from_any_playhead() {
         h.query_all_by_label("Mrs Han").count() > 0,
         "the new name is still shown"
     );
-    let start = match &h.state().session.feed {
+    let start = match &h.state().session().feed {
         Feed::Log(l) => l.replay.span_s().0,
         _ => panic!("a log"),
     };
     assert_eq!(
-        h.state().session.feed.now_unix_s() as i64,
+        h.state().session().feed.now_unix_s() as i64,
         start as i64,
         "the replay is back where it was"
     );
@@ -459,17 +459,17 @@ fn the_day_report_covers_the_whole_log_from_any_playhead() {
     assert!(h.query_by_label("Open folder").is_some());
     h.get_by_label("Close").click();
     h.run_steps(2);
-    h.state_mut().session.seek(f64::INFINITY);
+    h.state_mut().session().seek(f64::INFINITY);
     h.run_steps(2);
     let late_dir = fresh_dir("report-late");
     let late = export(&mut h, &late_dir);
     assert_eq!(early, late);
     // The replay is where it was.
-    let (_, end) = match &h.state().session.feed {
+    let (_, end) = match &h.state().session().feed {
         Feed::Log(l) => l.replay.span_s(),
         _ => panic!("a log"),
     };
-    assert_eq!(h.state().session.feed.now_unix_s() as i64, end as i64);
+    assert_eq!(h.state().session().feed.now_unix_s() as i64, end as i64);
     assert_eq!(
         h.state().view.persisted.report_dir,
         late_dir.display().to_string(),
@@ -532,14 +532,13 @@ fn the_wheel_zooms_the_map_and_a_drag_pans_it() {
 fn the_map_says_while_corrected_tracks_are_computed() {
     let mut h = harness("computing");
     open_log_at(&mut h, &root().join("sample-logs/care-home-day.pnslog.gz"));
-    let day = h
-        .state()
-        .session
-        .zone()
-        .day_start(h.state().session.feed.now_unix_s());
-    h.state_mut().session.seek(day + 12.5 * 3600.0);
+    let day = {
+        let s = h.state().session();
+        s.zone().day_start(s.feed.now_unix_s())
+    };
+    h.state_mut().session().seek(day + 12.5 * 3600.0);
     h.run_steps(2);
-    let p = h.state().session.tracks_progress();
+    let p = h.state().session().tracks_progress();
     assert!(p.is_some_and(|p| p < 1.0), "{p:?}");
     assert!(
         h.query_by_label_contains("Computing corrected tracks")
@@ -547,7 +546,7 @@ fn the_map_says_while_corrected_tracks_are_computed() {
     );
     wait_for_corrected_tracks(&mut h);
     h.run_steps(2);
-    assert!(h.state().session.tracks_progress().is_none());
+    assert!(h.state().session().tracks_progress().is_none());
     assert!(
         h.query_by_label_contains("Computing corrected tracks")
             .is_none()
@@ -564,7 +563,7 @@ fn wearer_cards_speak_plainly() {
     assert_eq!(pns_station::ui::battery_level(3100, 3400).0, "replace");
     let mut h = harness("cards");
     open_log_at(&mut h, &root().join("sample-logs/care-home-day.pnslog.gz"));
-    h.state_mut().session.seek(f64::INFINITY);
+    h.state_mut().session().seek(f64::INFINITY);
     h.run_steps(3);
     let labels: Vec<String> = h
         .get_all_by_role(egui::accesskit::Role::Label)
@@ -597,22 +596,22 @@ fn home_end_and_a_remembered_speed() {
     );
     let mut h = harness("home-end");
     open_log_at(&mut h, &root().join("sample-logs/care-home-day.pnslog.gz"));
-    let (t0, t1) = match &h.state().session.feed {
+    let (t0, t1) = match &h.state().session().feed {
         Feed::Log(l) => l.replay.span_s(),
         _ => panic!("a log"),
     };
     h.key_press(egui::Key::End);
     h.run_steps(2);
-    assert_eq!(h.state().session.feed.now_unix_s() as i64, t1 as i64);
+    assert_eq!(h.state().session().feed.now_unix_s() as i64, t1 as i64);
     h.key_press(egui::Key::Home);
     h.run_steps(2);
-    assert_eq!(h.state().session.feed.now_unix_s() as i64, t0 as i64);
+    assert_eq!(h.state().session().feed.now_unix_s() as i64, t0 as i64);
     // Play at the end plays again from the start.
     h.key_press(egui::Key::End);
     h.run_steps(2);
     h.key_press(egui::Key::Space);
     h.run_steps(1);
-    match &h.state().session.feed {
+    match &h.state().session().feed {
         Feed::Log(l) => {
             assert!(l.playback.playing);
             assert!(l.playback.t_s - t0 < 60.0, "{} s in", l.playback.t_s - t0);
@@ -636,11 +635,11 @@ fn home_end_and_a_remembered_speed() {
     );
     h.state_mut().view.log_field.clear();
     open_log_at(&mut h, &seoul);
-    let zone = h.state().session.zone().clone();
-    let t0 = h.state().session.feed.now_unix_s();
+    let zone = h.state().session().zone().clone();
+    let t0 = h.state().session().feed.now_unix_s();
     h.key_press(egui::Key::End);
     h.run_steps(2);
-    let end = h.state().session.feed.now_unix_s();
+    let end = h.state().session().feed.now_unix_s();
     assert_eq!(
         (end + 0.5) as i64,
         zone.next_day_start(zone.day_start(t0)) as i64,
@@ -649,10 +648,10 @@ fn home_end_and_a_remembered_speed() {
     assert_eq!(zone.hm(end + 0.5), "00:00");
     h.key_press(egui::Key::Home);
     h.run_steps(2);
-    assert_eq!(h.state().session.feed.now_unix_s() as i64, t0 as i64);
+    assert_eq!(h.state().session().feed.now_unix_s() as i64, t0 as i64);
     h.state_mut().view.log_field.clear();
     open_log_at(&mut h, &root().join("sample-logs/square-walk.pnslog"));
-    let speed = match &h.state().session.feed {
+    let speed = match &h.state().session().feed {
         Feed::Log(l) => l.playback.speed,
         _ => panic!("a log"),
     };
@@ -665,11 +664,14 @@ fn the_demo_fast_forwards() {
     let mut h = harness("fast-forward");
     h.get_by_label("Demo").click();
     h.run_steps(3);
-    let demo_time =
-        |h: &egui_kittest::Harness<'static, pns_station::ui::App>| match &h.state().session.feed {
-            Feed::Demo(d) => d.time_s(),
-            _ => panic!("the demo"),
-        };
+    let demo_time = |h: &egui_kittest::Harness<'static, pns_station::ui::App>| match &h
+        .state()
+        .session()
+        .feed
+    {
+        Feed::Demo(d) => d.time_s(),
+        _ => panic!("the demo"),
+    };
     let before = demo_time(&h);
     h.run_steps(30);
     let real = demo_time(&h) - before;
@@ -703,7 +705,7 @@ fn every_screen_keeps_the_map_usable_and_fits_the_site() {
         h.set_size(size);
         h.run_steps(2);
         open_log_at(&mut h, &root().join("sample-logs/care-home-day.pnslog.gz"));
-        h.state_mut().session.seek(f64::INFINITY);
+        h.state_mut().session().seek(f64::INFINITY);
         h.run_steps(2);
         h.get_by_label("Mrs Kim").click();
         h.run_steps(3);
@@ -733,7 +735,8 @@ fn every_screen_keeps_the_map_usable_and_fits_the_site() {
         h.get_by_label("Fit site").click();
         h.run_steps(3);
         let b = h.state().view.map_bounds.expect("bounds");
-        let st = h.state().session.feed.station().expect("station");
+        let session = h.state().session();
+        let st = session.feed.station().expect("station");
         for beacon in st.beacons.values().filter_map(|b| b.config.as_ref()) {
             assert!(
                 (b[0]..=b[2]).contains(&beacon.east_m) && (b[1]..=b[3]).contains(&beacon.north_m),

@@ -62,6 +62,8 @@ fn logged_bytes(dir: &std::path::Path) -> Vec<u8> {
         .expect("dir")
         .flatten()
         .map(|e| e.path())
+        // The logs, not the alert journal beside them.
+        .filter(|p| p.to_string_lossy().contains(".pnslog"))
         .collect();
     files.sort();
     let mut out = Vec::new();

@@ -23,6 +23,7 @@ mod session;
 mod sim;
 mod simulate;
 mod site_editor;
+mod station_core;
 mod station_node;
 mod survey;
 mod util;

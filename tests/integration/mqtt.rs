@@ -16,7 +16,7 @@ use pns_station::mqtt::watch::Watcher;
 use crate::util::scenario;
 
 #[path = "../support/mosquitto.rs"]
-mod mosquitto;
+pub(crate) mod mosquitto;
 use mosquitto::{Mosquitto, fresh_dir};
 
 /// A station on the alerts day from `from_s` into it, its files in `dir`.
@@ -90,21 +90,22 @@ fn a_late_viewer_sees_every_wearer_at_once_and_each_alert_once() {
         "events delivered",
         |_, p, w| p.connected() && p.waiting() == 0 && w.events.len() >= raised,
     );
-    assert_eq!(p.site, "alerts-day");
+    assert_eq!(p.site, "demo-alerts-day");
     // A viewer that starts now has the state at once, from the broker's retained store.
     let mut late = Watcher::start(&broker.url(), None, None).expect("late viewer");
     let until = Instant::now() + Duration::from_secs(10);
     while late
         .sites
-        .get("alerts-day")
+        .get("demo-alerts-day")
         .is_none_or(|v| v.wearers.len() < 4)
     {
         assert!(Instant::now() < until, "late viewer: {}", late.status());
         std::thread::sleep(Duration::from_millis(20));
         late.poll();
     }
-    let site = &late.sites["alerts-day"];
+    let site = &late.sites["demo-alerts-day"];
     assert!(site.online());
+    // The topic says it is the demo; the name is the scenario's own.
     assert_eq!(site.name(), Some("alerts-day"));
     assert_eq!(site.beacons.len(), 5);
     let kim = &site.wearers[&1];
@@ -132,12 +133,12 @@ fn a_late_viewer_sees_every_wearer_at_once_and_each_alert_once() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
     let sites = v["sites"].as_array().expect("sites");
     assert_eq!(sites.len(), 1, "{v}");
-    assert_eq!(sites[0]["site"], "alerts-day");
+    assert_eq!(sites[0]["site"], "demo-alerts-day");
     assert_eq!(sites[0]["wearers"].as_array().map(Vec::len), Some(4), "{v}");
     assert_eq!(sites[0]["wearers"][0]["name"], "Mrs Kim");
     let out = Command::new(env!("CARGO_BIN_EXE_pns-station"))
         .args(["watch", &format!("mqtt://127.0.0.1:{}", broker.port)])
-        .args(["--summary", "--seconds", "1", "--site", "alerts-day"])
+        .args(["--summary", "--seconds", "1", "--site", "demo-alerts-day"])
         .output()
         .expect("watch one site");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
@@ -297,7 +298,7 @@ fn restarted_mid_stream(kill: bool) {
     for a in st.alerts.all() {
         let (id, _) = pns_station::mqtt::payload::alert_event(
             st,
-            "alerts-day",
+            "demo-alerts-day",
             a,
             pns_station::record::journal::JournalEvent::Raised,
         );
@@ -502,7 +503,7 @@ fn tls_to_the_broker_with_the_sites_own_ca() {
     let mut w = Watcher::start(&url, None, None).expect("viewer");
     run_until(&mut s, &mut p, &mut w, 20.0, "state over TLS", |_, _, w| {
         w.sites
-            .get("alerts-day")
+            .get("demo-alerts-day")
             .is_some_and(|v| v.wearers.len() == 4)
     });
     // Without the site's CA the broker is not believed: said, not connected.
@@ -543,11 +544,15 @@ fn the_window_publishes_its_station_and_watches_every_station_under_the_broker()
     a.run_steps(1);
     a.get_by_label("Broker").type_text(&url);
     a.run_steps(1);
-    a.get_by_label("Publish this station").click();
+    // The demo is published only by its own box, and as the demo.
+    assert!(a.query_by_label("Publish this station").is_none());
+    a.get_by_label("Publish the demo").click();
     let until = Instant::now() + Duration::from_secs(20);
     while !a
         .state()
-        .broker
+        .core
+        .lock()
+        .publishing
         .publisher
         .as_ref()
         .is_some_and(Publisher::connected)
@@ -580,8 +585,11 @@ fn the_window_publishes_its_station_and_watches_every_station_under_the_broker()
     let until = Instant::now() + Duration::from_secs(30);
     loop {
         step(&mut a, &mut v, &mut s, &mut p);
-        let both = v.query_by_label("care-home-day").is_some()
-            && v.query_by_label("alerts-day").is_some()
+        // Each under its name, beside a topic that says it is a simulation.
+        let both = v
+            .query_by_label("care-home-day (demo-care-home-day)")
+            .is_some()
+            && v.query_by_label("alerts-day (demo-alerts-day)").is_some()
             && v.query_all_by_label("Mrs Kim").count() == 2
             && v.query_all_by_label("Acknowledge").next().is_some();
         if both {
@@ -864,7 +872,7 @@ fn home_assistant_discovery_names_each_wearers_sensors_on_its_state_topic() {
     let mut w = Watcher::start(&broker.url(), None, None).expect("viewer");
     run_until(&mut s, &mut p, &mut w, 20.0, "state", |_, _, w| {
         w.sites
-            .get("alerts-day")
+            .get("demo-alerts-day")
             .is_some_and(|v| v.wearers.len() == 4)
     });
     // What Home Assistant reads: a plain client on homeassistant/#, late (retained).
@@ -891,13 +899,13 @@ fn home_assistant_discovery_names_each_wearers_sensors_on_its_state_topic() {
         "four sensors a wearer: {:#?}",
         configs.keys()
     );
-    let kim = &configs["homeassistant/sensor/pns_alerts_day_1/battery/config"];
-    assert_eq!(kim["state_topic"], "pns/alerts-day/wearers/1/state");
+    let kim = &configs["homeassistant/sensor/pns_demo_alerts_day_1/battery/config"];
+    assert_eq!(kim["state_topic"], "pns/demo-alerts-day/wearers/1/state");
     assert_eq!(kim["device"]["name"], "Mrs Kim");
     assert_eq!(kim["unit_of_measurement"], "V");
-    assert_eq!(kim["availability_topic"], "pns/alerts-day/status");
+    assert_eq!(kim["availability_topic"], "pns/demo-alerts-day/status");
     // The templates read fields the state has.
-    let state = &w.sites["alerts-day"].wearers[&1];
+    let state = &w.sites["demo-alerts-day"].wearers[&1];
     for field in ["battery_mv", "room", "level", "steps"] {
         assert!(state.get(field).is_some(), "{field} in {state}");
         assert!(
@@ -993,8 +1001,8 @@ fn a_broker_that_will_not_take_the_events_is_said_and_the_events_wait() {
     // This station may read its events but not write them: Mosquitto drops them silently.
     std::fs::write(
         dir.join("acl"),
-        "user wing\ntopic read pns/alerts-day/events\ntopic readwrite pns/alerts-day/status\n\
-         topic readwrite pns/alerts-day/wearers/#\ntopic readwrite pns/alerts-day/beacons/#\n",
+        "user wing\ntopic read pns/demo-alerts-day/events\ntopic readwrite pns/demo-alerts-day/status\n\
+         topic readwrite pns/demo-alerts-day/wearers/#\ntopic readwrite pns/demo-alerts-day/beacons/#\n",
     )
     .expect("acl");
     let broker = Mosquitto::start(

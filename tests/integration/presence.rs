@@ -118,7 +118,7 @@ fn the_day_report_has_minutes_per_room_and_the_stays() {
 fn the_wearer_list_says_where_each_one_is() {
     let mut h = crate::gui::harness("rooms-list");
     crate::gui::open_log(&mut h, "care-home-day.pnslog.gz");
-    h.state_mut().session.seek(1_772_409_600.0 + 3.0 * 3600.0);
+    h.state_mut().session().seek(1_772_409_600.0 + 3.0 * 3600.0);
     // The corrected tracks reach 03:00, and the rooms are worked out.
     crate::gui_caregiver::wait_for_corrected_tracks(&mut h);
     h.run_steps(70);
@@ -157,7 +157,7 @@ fn the_wearer_list_says_where_each_one_is() {
 fn where_is_centres_the_map_on_a_wearer() {
     let mut h = crate::gui::harness("where-is");
     crate::gui::open_log(&mut h, "care-home-day.pnslog.gz");
-    h.state_mut().session.seek(1_772_409_600.0 + 3.0 * 3600.0);
+    h.state_mut().session().seek(1_772_409_600.0 + 3.0 * 3600.0);
     crate::gui_caregiver::wait_for_corrected_tracks(&mut h);
     h.run_steps(70);
     h.get_by_label("Where is").click();

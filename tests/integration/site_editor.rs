@@ -74,7 +74,7 @@ fn a_site_is_built_from_nothing_saved_and_opened_again_the_same() {
     assert!(
         h.state().editor.is_some(),
         "{}",
-        h.state().session.source_message
+        h.state().session().source_message
     );
 
     // The plan: 420 × 220 px, at first 0.05 m a pixel (21 m × 11 m on the map).
@@ -354,7 +354,7 @@ fn a_survey_taken_in_the_editor_is_fitted_saved_and_named_by_the_site() {
     .expect("site");
     let mut h = crate::gui::harness_in(&dir);
     press(&mut h, "Demo");
-    if let pns_station::app::Feed::Demo(d) = &mut h.state_mut().session.feed {
+    if let pns_station::app::Feed::Demo(d) = &mut h.state_mut().session().feed {
         d.speed = 60.0;
     }
     press(&mut h, "Edit site");
@@ -446,7 +446,7 @@ fn a_beacon_heard_but_not_placed_is_dropped_onto_the_map() {
     std::fs::write(dir.join("site.ron"), without).expect("site");
     let mut h = crate::gui::harness_in(&dir);
     press(&mut h, "Demo");
-    if let pns_station::app::Feed::Demo(d) = &mut h.state_mut().session.feed {
+    if let pns_station::app::Feed::Demo(d) = &mut h.state_mut().session().feed {
         d.speed = 60.0;
     }
     press(&mut h, "Edit site");

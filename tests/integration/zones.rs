@@ -123,12 +123,12 @@ fn the_session_raises_the_same_zone_alerts_and_keeps_an_acknowledgement() {
     crate::gui::open_log_at(&mut h, &path);
     let start = 1_772_409_600.0;
     // In the bathroom, 35 minutes in: the long stay is raised and goes on.
-    h.state_mut().session.seek(start + 11_400.0 + 35.0 * 60.0);
+    h.state_mut().session().seek(start + 11_400.0 + 35.0 * 60.0);
     crate::gui_caregiver::wait_for_corrected_tracks(&mut h);
     h.run_steps(4);
     let zone_alerts = |h: &egui_kittest::Harness<'static, pns_station::ui::App>| {
         h.state()
-            .session
+            .session()
             .feed
             .station()
             .map(|st| st.alerts.zone_alerts().to_vec())
@@ -146,10 +146,10 @@ fn the_session_raises_the_same_zone_alerts_and_keeps_an_acknowledgement() {
         "the card or list names the long stay"
     );
     let key = stay.key();
-    h.state_mut().session.acknowledge(key);
+    h.state_mut().session().acknowledge(key);
 
     // At the end: the same alerts, keys and times, as the replay worked out at once.
-    h.state_mut().session.seek(start + 18_000.0);
+    h.state_mut().session().seek(start + 18_000.0);
     crate::gui_caregiver::wait_for_corrected_tracks(&mut h);
     h.run_steps(4);
     let end = zone_alerts(&h);
@@ -159,7 +159,7 @@ fn the_session_raises_the_same_zone_alerts_and_keeps_an_acknowledgement() {
     assert!(acked.acked_s.is_some(), "{acked:?}");
 
     // Back before the night exit: no zone alert yet.
-    h.state_mut().session.seek(start + 9_000.0);
+    h.state_mut().session().seek(start + 9_000.0);
     crate::gui_caregiver::wait_for_corrected_tracks(&mut h);
     h.run_steps(4);
     assert!(zone_alerts(&h).is_empty(), "{:#?}", zone_alerts(&h));
@@ -173,11 +173,11 @@ fn a_live_feed_journals_each_zone_alert_once() {
     let dir = crate::gui::fresh_dir("zones-journal");
     let mut h = crate::gui::harness_in(&dir);
     let demo = pns_station::app::Demo::new(scenario("zones-night"), 2.0 * 3600.0 + 35.0 * 60.0);
-    h.state_mut().session.set_feed(
+    h.state_mut().session().set_feed(
         pns_station::app::Feed::Demo(Box::new(demo)),
         Some(dir.clone()),
     );
-    if let pns_station::app::Feed::Demo(d) = &mut h.state_mut().session.feed {
+    if let pns_station::app::Feed::Demo(d) = &mut h.state_mut().session().feed {
         d.speed = 60.0;
     }
     let journal = dir.join("alerts.jsonl");
@@ -202,12 +202,12 @@ fn a_live_feed_journals_each_zone_alert_once() {
     );
     let key = h
         .state()
-        .session
+        .session()
         .feed
         .station()
         .and_then(|st| st.alerts.zone_alerts().first().map(Alert::key))
         .expect("the exit");
-    h.state_mut().session.acknowledge(key);
+    h.state_mut().session().acknowledge(key);
     h.run_steps(30);
     let text = read();
     assert!(

@@ -1,0 +1,219 @@
+//! The station core: the one owner of the watch. A [`Core`] is a [`Session`] (link, decoder,
+//! model, alerts, journal, recorder, corrected tracks, wearers' settings and site) with the
+//! broker publisher and the desktop's alert notifications beside it; [`Core::step`] does
+//! everything a live station must do, and nothing of it waits on a window.
+//!
+//! [`Running`] steps a core on its own named thread, for as long as the program runs: the
+//! window (`ui`) and `pns-station serve` lock it to read it or to ask for something, and let
+//! go. A window that is minimised, hidden, or slow to draw changes nothing upstream: the link
+//! thread writes every byte to the log before anything else looks at it, and this thread
+//! drains the link whether or not a frame is drawn.
+
+mod publishing;
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::time::{Duration, Instant};
+
+pub use publishing::{PublishChoice, Publishing};
+
+use crate::app::Session;
+
+/// How often the core steps when nothing wakes it, s (silence alerts, the demo's clock and
+/// the broker's heartbeat need time to pass even when no byte arrives).
+pub const STEP_EVERY: Duration = Duration::from_millis(50);
+/// The shortest time between two steps: a link that wakes the core at each read does not
+/// make it spin.
+pub const MIN_STEP: Duration = Duration::from_millis(10);
+
+/// The watch: a session and what must run beside it.
+pub struct Core {
+    /// What is watched, with everything about it that is not drawing.
+    pub session: Session,
+    /// Publishing this station to a broker.
+    pub publishing: Publishing,
+    /// Send desktop notifications of new alerts (off in tests and in `serve`).
+    pub notify: bool,
+    notifiers: Vec<std::process::Child>,
+    /// Alerts raised since the last [`Self::take_raised`], in words.
+    raised: Vec<String>,
+    /// Steps taken.
+    pub steps: u64,
+    waker: Waker,
+}
+
+/// Wakes a core's thread early (the link calls it when bytes arrive).
+#[derive(Clone)]
+pub struct Waker(crossbeam_channel::Sender<()>);
+
+impl Waker {
+    /// Asks for a step soon.
+    pub fn wake(&self) {
+        let _ = self.0.try_send(());
+    }
+
+    /// As a plain function, for the link.
+    pub fn as_fn(&self) -> impl Fn() + Send + Clone + 'static {
+        let w = self.clone();
+        move || w.wake()
+    }
+}
+
+impl Core {
+    /// A core for `session`; stepped by the caller until [`Running::spawn`] takes it.
+    #[must_use]
+    pub fn new(session: Session) -> Self {
+        let (tx, rx) = crossbeam_channel::bounded(1);
+        // Held until a thread takes over: a wake with nobody to wake is dropped.
+        drop(rx);
+        Self {
+            session,
+            publishing: Publishing::default(),
+            notify: false,
+            notifiers: Vec::new(),
+            raised: Vec::new(),
+            steps: 0,
+            waker: Waker(tx),
+        }
+    }
+
+    /// What the link calls when bytes arrive (wakes the core's thread, once it has one).
+    #[must_use]
+    pub fn waker(&self) -> Waker {
+        self.waker.clone()
+    }
+
+    /// Does what a live station must do in `dt_s` real seconds: drains the link into the
+    /// model, advances the demo or the replay clock, journals and notifies alerts, publishes
+    /// to the broker.
+    pub fn step(&mut self, dt_s: f64) {
+        self.steps += 1;
+        self.session.tick(dt_s);
+        let fresh = self.session.watch_alerts();
+        self.notify_alerts(&fresh);
+        self.raised.extend(fresh);
+        // Bounded: nobody may take them (`serve` without a reader).
+        if self.raised.len() > MAX_RAISED {
+            let extra = self.raised.len() - MAX_RAISED;
+            self.raised.drain(..extra);
+        }
+        self.publishing.tick(&mut self.session, dt_s);
+    }
+
+    /// The alerts raised since the last call, in words (the window flashes; `serve` prints).
+    pub fn take_raised(&mut self) -> Vec<String> {
+        std::mem::take(&mut self.raised)
+    }
+
+    /// Notifies the desktop of alerts just raised (where it offers notifications:
+    /// notify-send, libnotify; else the window's badge and flash are the alert).
+    pub fn notify_alerts(&mut self, fresh: &[String]) {
+        self.notifiers
+            .retain_mut(|c| c.try_wait().is_ok_and(|done| done.is_none()));
+        if !self.notify {
+            return;
+        }
+        for text in fresh {
+            if let Ok(child) = std::process::Command::new("notify-send")
+                .args(["--app-name=pns-station", "pns-station alert", text])
+                .stdin(std::process::Stdio::null())
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::null())
+                .spawn()
+            {
+                self.notifiers.push(child);
+            }
+        }
+    }
+}
+
+/// Alerts kept for a reader that does not come.
+const MAX_RAISED: usize = 1000;
+
+/// A core shared between its thread and its readers.
+#[derive(Clone)]
+pub struct Shared(Arc<Mutex<Core>>);
+
+impl Shared {
+    /// Shares `core`.
+    #[must_use]
+    pub fn new(core: Core) -> Self {
+        Self(Arc::new(Mutex::new(core)))
+    }
+
+    /// The core, to read or to change. Hold it briefly: the watch waits meanwhile (the
+    /// link does not: it records and queues). A reader that panicked while holding it
+    /// leaves the core as it was, and the watch goes on.
+    pub fn lock(&self) -> MutexGuard<'_, Core> {
+        self.0
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+}
+
+/// A core stepped on its own thread until dropped.
+pub struct Running {
+    shared: Shared,
+    stop: Arc<AtomicBool>,
+    waker: Waker,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Running {
+    /// Starts stepping `shared` on a thread named `station core`; `after_step` is called
+    /// after each step with the lock let go (the window asks for a repaint there).
+    ///
+    /// # Errors
+    /// When the system will not start a thread.
+    pub fn spawn(
+        shared: Shared,
+        after_step: impl Fn(&Shared) + Send + 'static,
+    ) -> std::io::Result<Self> {
+        let (tx, rx) = crossbeam_channel::bounded(1);
+        let waker = Waker(tx);
+        shared.lock().waker = waker.clone();
+        let stop = Arc::new(AtomicBool::new(false));
+        let thread = {
+            let (shared, stop) = (shared.clone(), stop.clone());
+            std::thread::Builder::new()
+                .name("station core".into())
+                .spawn(move || {
+                    let mut last = Instant::now();
+                    while !stop.load(Ordering::Relaxed) {
+                        let _ = rx.recv_timeout(STEP_EVERY);
+                        let since = last.elapsed();
+                        if let Some(rest) = MIN_STEP.checked_sub(since) {
+                            std::thread::sleep(rest);
+                        }
+                        let now = Instant::now();
+                        let dt = now.duration_since(last).as_secs_f64();
+                        last = now;
+                        shared.lock().step(dt);
+                        after_step(&shared);
+                    }
+                })?
+        };
+        Ok(Self {
+            shared,
+            stop,
+            waker,
+            thread: Some(thread),
+        })
+    }
+
+    /// The core.
+    #[must_use]
+    pub fn shared(&self) -> &Shared {
+        &self.shared
+    }
+}
+
+impl Drop for Running {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        self.waker.wake();
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}

@@ -1,0 +1,306 @@
+//! The station core keeps watch with no window drawn: a simulated station node on a real
+//! pseudo-terminal, fed fast, with the GUI's app built but never drawn (no `ui` call at all);
+//! every byte reaches the log, every alert the journal and a real Mosquitto, and the node is
+//! never kept from writing. Unplugging the receiver is an alert within seconds; a new port
+//! continues the day; `serve` is the same core without a window; a viewer never publishes.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use pns_station::app::Feed;
+use pns_station::model::alerts::AlertKind;
+use pns_station::mqtt::watch::Watcher;
+use pns_station::protocol::xbee::ApiMode;
+use pns_station::record::journal::{self, JournalEvent};
+use pns_station::record::{Records, parse_header};
+use pns_station::sim::network::Simulation;
+use pns_station::sim::pty::PtyNode;
+use pns_station::station::PublishChoice;
+use pns_station::ui::{App, Persisted};
+
+use crate::mqtt::mosquitto::{Mosquitto, fresh_dir};
+use crate::util::scenario;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// An app (never drawn) whose station's site is the alerts day, in `dir`.
+fn app_in(dir: &Path) -> App {
+    std::fs::create_dir_all(dir).expect("dir");
+    std::fs::copy(
+        root().join("assets/scenarios/alerts-day.ron"),
+        dir.join("site.ron"),
+    )
+    .expect("site");
+    App::new(
+        Persisted::default(),
+        Feed::None("test".into()),
+        dir.join("wearers.ron"),
+    )
+}
+
+/// The alerts day's node, fast-forwarded to `from_s` (what it said before is not sent).
+fn node_from(from_s: f64) -> PtyNode {
+    let mut sim = Simulation::new(scenario("alerts-day"));
+    sim.run_until(from_s);
+    let _ = sim.take_wire();
+    PtyNode::open(sim).expect("pty")
+}
+
+/// Every byte the logs in `dir` hold, in order.
+fn logged(dir: &Path) -> Vec<u8> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map(|d| d.flatten().map(|e| e.path()).collect())
+        .unwrap_or_default();
+    files.retain(|p| p.to_string_lossy().contains(".pnslog"));
+    files.sort();
+    let mut out = Vec::new();
+    for f in files {
+        let b = std::fs::read(&f).expect("log");
+        let (_, start) = parse_header(&b).expect("header");
+        for r in Records::new(&b, start) {
+            out.extend_from_slice(r.bytes);
+        }
+    }
+    out
+}
+
+fn connect(app: &App, path: &str) {
+    let mut core = app.core.lock();
+    let wake = core.waker().as_fn();
+    let note = core
+        .session
+        .connect_serial(path, 115_200, ApiMode::Escaped, wake);
+    assert!(note.is_none(), "{note:?}");
+}
+
+fn wait_for(what: &str, secs: f64, mut done: impl FnMut() -> bool) {
+    let until = Instant::now() + Duration::from_secs_f64(secs);
+    while !done() {
+        assert!(Instant::now() < until, "{what}");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn the_watch_goes_on_for_ten_simulated_minutes_with_no_frame_drawn() {
+    let dir = fresh_dir("core-undrawn");
+    let broker = Mosquitto::start(&dir, "allow_anonymous true", "");
+    let mut app = app_in(&dir.join("station"));
+    // Mr Choi's battery goes under 3400 mV in these ten minutes (13:40 into the day).
+    let (from_s, to_s) = (13_200.0, 13_800.0);
+    let mut node = node_from(from_s);
+    connect(&app, &node.path());
+    app.core.lock().publishing.choose(Some(PublishChoice {
+        url: format!("mqtt://127.0.0.1:{}", broker.port),
+        ..PublishChoice::default()
+    }));
+    let mut viewer = Watcher::start(&broker.url(), None, None).expect("viewer");
+    app.start_core(|| {}).expect("core thread");
+    // 30 simulated seconds a real second, as fast as a day at 30x.
+    let started = Instant::now();
+    let mut said = 0usize;
+    while node.sim.time_s() < to_s {
+        let t = (from_s + started.elapsed().as_secs_f64() * 30.0).min(to_s);
+        said += node.step(t).expect("the node writes");
+        assert_eq!(node.dropped, 0, "the station kept reading");
+        viewer.poll();
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    // The last bytes through the link, the model and the log.
+    wait_for("the core took every byte", 20.0, || {
+        let _ = node.step(to_s);
+        let core = app.core.lock();
+        matches!(&core.session.feed, Feed::Serial(s) if s.bytes >= said as u64)
+    });
+    assert_eq!(node.waiting(), 0);
+    let logs = dir.join("station/logs");
+    wait_for("the log holds every byte", 10.0, || {
+        logged(&logs).len() >= said
+    });
+    assert_eq!(logged(&logs).len(), said, "every byte in the log, once");
+    // Every alert raised is in the journal and reached the broker.
+    let (keys, made): (Vec<_>, Vec<String>) = {
+        let core = app.core.lock();
+        let st = core.session.feed.live_station().expect("station");
+        let keys: Vec<_> = st.alerts.all().map(|a| (a.key(), a.kind)).collect();
+        let p = core.publishing.publisher.as_ref().expect("publishing");
+        (keys, p.made().map(str::to_owned).collect())
+    };
+    assert!(
+        keys.iter().any(|(_, k)| *k == AlertKind::LowBattery),
+        "the low battery was seen: {keys:?}"
+    );
+    let entries = journal::read(&logs.join(journal::FILE_NAME));
+    for (key, _) in &keys {
+        assert!(
+            entries
+                .iter()
+                .any(|e| e.key == *key && e.event == JournalEvent::Raised),
+            "{key:?} journaled"
+        );
+    }
+    wait_for("every event reached the broker", 20.0, || {
+        viewer.poll();
+        made.iter()
+            .all(|id| viewer.events.iter().any(|e| e.id == *id))
+    });
+    assert!(!made.is_empty());
+    assert!(app.core.lock().steps > 100, "the core stepped on its own");
+}
+
+#[test]
+fn an_unplugged_receiver_is_an_alert_within_5_s_and_a_new_port_continues_the_day() {
+    let dir = fresh_dir("core-unplug");
+    let mut app = app_in(&dir.join("station"));
+    let mut node = node_from(3600.0);
+    connect(&app, &node.path());
+    app.start_core(|| {}).expect("core thread");
+    let started = Instant::now();
+    while started.elapsed() < Duration::from_secs(3) {
+        let _ = node.step(3600.0 + started.elapsed().as_secs_f64() * 20.0);
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    // What the day knows of each wearer: when first heard, and the steps so far.
+    let day_of = |app: &App| -> Vec<(u16, Option<f64>, u64)> {
+        let core = app.core.lock();
+        core.session
+            .feed
+            .live_station()
+            .map(|st| {
+                st.wearers
+                    .iter()
+                    .map(|(id, w)| (*id, w.first_seen_s, w.total_steps()))
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
+    wait_for("wearers heard", 10.0, || {
+        day_of(&app).iter().filter(|w| w.1.is_some()).count() >= 2
+    });
+    let before = day_of(&app);
+    let lost = |app: &App| {
+        let core = app.core.lock();
+        core.session.feed.live_station().is_some_and(|st| {
+            st.alerts
+                .all()
+                .any(|a| a.kind == AlertKind::ReceiverLost && a.cleared_s.is_none())
+        })
+    };
+    // Unplugged: the node and its terminal are gone.
+    let unplugged = Instant::now();
+    drop(node);
+    wait_for("an alert within 5 s", 5.0, || lost(&app));
+    assert!(unplugged.elapsed() < Duration::from_secs(5));
+    let raised = app.core.lock().take_raised();
+    assert!(
+        raised.iter().any(|r| r.contains("receiver unplugged")),
+        "{raised:?}"
+    );
+    let logs = dir.join("station/logs");
+    let journaled = |kind: &str, event: &str| {
+        std::fs::read_to_string(logs.join(journal::FILE_NAME))
+            .unwrap_or_default()
+            .lines()
+            .any(|l| l.contains(kind) && l.contains(event))
+    };
+    assert!(journaled("receiver_lost", "raised"));
+    // Plugged into another socket: a new path, the same day.
+    let mut node = node_from(3700.0);
+    connect(&app, &node.path());
+    let again = Instant::now();
+    wait_for("back", 10.0, || {
+        let _ = node.step(3700.0 + again.elapsed().as_secs_f64() * 20.0);
+        !lost(&app)
+    });
+    assert!(journaled("receiver_lost", "cleared"));
+    let after = day_of(&app);
+    for (id, first, steps) in before.iter().filter(|w| w.1.is_some()) {
+        let (_, first_now, steps_now) = after
+            .iter()
+            .find(|w| w.0 == *id)
+            .copied()
+            .expect("still there");
+        assert_eq!(first_now, *first, "wearer {id}'s day goes on");
+        assert!(
+            steps_now >= *steps,
+            "wearer {id}'s steps: {steps} then {steps_now}"
+        );
+    }
+}
+
+#[test]
+fn serve_keeps_watch_without_a_window_and_says_its_status_as_json() {
+    use std::io::BufRead as _;
+    let dir = fresh_dir("serve");
+    let mut node = node_from(3600.0);
+    let _children = crate::util::children();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_pns-station"))
+        .args(["serve", "--port", &node.path(), "--out"])
+        .arg(dir.join("logs"))
+        .arg("--site")
+        .arg(root().join("assets/scenarios/alerts-day.ron"))
+        .args(["--status-interval", "0.5", "--seconds", "6"])
+        .env("XDG_CONFIG_HOME", dir.join("config"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("serve starts");
+    let started = Instant::now();
+    while started.elapsed() < Duration::from_secs(7) && child.try_wait().ok().flatten().is_none() {
+        let _ = node.step(3600.0 + started.elapsed().as_secs_f64() * 10.0);
+        assert_eq!(node.dropped, 0);
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let out = child.wait_with_output().expect("serve ends");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("connected to /dev"), "{err}");
+    let last: serde_json::Value = out
+        .stdout
+        .lines()
+        .map_while(Result::ok)
+        .last()
+        .and_then(|l| serde_json::from_str(&l).ok())
+        .expect("a JSON status line");
+    assert_eq!(last["link"]["connected"], true, "{last}");
+    assert!(last["link"]["events"].as_u64().unwrap_or(0) > 0, "{last}");
+    assert_eq!(last["site"], "alerts-day", "{last}");
+    assert_eq!(last["wearers"], 4, "{last}");
+}
+
+#[test]
+fn a_viewer_and_the_demo_publish_nothing_unless_asked() {
+    let dir = fresh_dir("viewer");
+    let broker = Mosquitto::start(&dir, "allow_anonymous true", "");
+    // A window that saved "Publish this station", showing the demo: the demo is not a
+    // station, and is not published.
+    let persisted = Persisted {
+        broker_url: format!("mqtt://127.0.0.1:{}", broker.port),
+        publish: true,
+        ..Persisted::default()
+    };
+    let app = App::new(
+        persisted,
+        pns_station::app::Session::demo_feed(pns_station::app::DEMO_START_S),
+        dir.join("a/wearers.ron"),
+    );
+    let mut h = egui_kittest::Harness::new_ui_state(
+        |ui, app: &mut App| {
+            app.step_core(ui);
+            app.ui(ui);
+        },
+        app,
+    );
+    let mut viewer = Watcher::start(&broker.url(), None, None).expect("viewer");
+    let until = Instant::now() + Duration::from_secs(3);
+    while Instant::now() < until {
+        h.run_steps(1);
+        viewer.poll();
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(h.state().core.lock().publishing.publisher.is_none());
+    assert!(viewer.connected(), "{}", viewer.status());
+    assert!(viewer.sites.is_empty(), "{:?}", viewer.sites.keys());
+}
