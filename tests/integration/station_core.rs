@@ -304,3 +304,63 @@ fn a_viewer_and_the_demo_publish_nothing_unless_asked() {
     assert!(viewer.connected(), "{}", viewer.status());
     assert!(viewer.sites.is_empty(), "{:?}", viewer.sites.keys());
 }
+
+#[test]
+fn the_settings_saved_for_a_wearer_apply_when_it_is_first_heard_over_a_live_link() {
+    use egui_kittest::kittest::Queryable as _;
+    let dir = fresh_dir("first-heard");
+    // Saved earlier, for a wearer this station has not heard yet (no site file names it).
+    let mut saved = pns_station::config::WearerSettings::load(dir.join("wearers.ron"));
+    let mut c = pns_station::model::WearerConfig::unconfigured(2);
+    c.name = "Mr Resident".into();
+    c.stride_m = 0.75;
+    saved.set(c).expect("saved");
+    let app = App::new(
+        Persisted::default(),
+        Feed::None("test".into()),
+        dir.join("wearers.ron"),
+    );
+    let mut h = egui_kittest::Harness::new_ui_state(
+        |ui, app: &mut App| {
+            app.step_core(ui);
+            app.ui(ui);
+        },
+        app,
+    );
+    h.set_size(egui::vec2(1400.0, 900.0));
+    let mut node = node_from(3600.0);
+    connect(h.state(), &node.path());
+    let started = Instant::now();
+    let heard = |h: &egui_kittest::Harness<'static, App>| {
+        let s = h.state().session();
+        s.feed
+            .live_station()
+            .and_then(|st| st.wearers.get(&2))
+            .is_some_and(|w| w.last_seen_s.is_some())
+    };
+    while !heard(&h) {
+        assert!(
+            started.elapsed() < Duration::from_secs(20),
+            "wearer 2 never heard"
+        );
+        let _ = node.step(3600.0 + started.elapsed().as_secs_f64() * 10.0);
+        h.run_steps(1);
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    h.run_steps(2);
+    {
+        let s = h.state().session();
+        let w = &s.feed.live_station().expect("station").wearers[&2];
+        assert_eq!(w.config.name, "Mr Resident");
+        assert!(
+            (w.config.stride_m - 0.75).abs() < 1e-9,
+            "{}",
+            w.config.stride_m
+        );
+    }
+    assert!(
+        h.query_by_label("Mr Resident").is_some(),
+        "the card names him"
+    );
+    assert!(h.query_by_label_contains("Wearer 2").is_none());
+}
