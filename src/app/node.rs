@@ -2,6 +2,7 @@
 //! node (the serial port's, or the built-in simulation's).
 
 use super::{Feed, Session};
+pub use crate::link::probe::ProbeResult;
 use crate::model::node;
 use crate::protocol::xbee::ApiMode;
 
@@ -111,4 +112,10 @@ impl Session {
             Err(e) => format!("Not sent: {e}"),
         }
     }
+}
+
+/// The serial ports this machine offers (the window lists them to choose from).
+#[must_use]
+pub fn serial_ports() -> Vec<String> {
+    crate::link::available_ports()
 }

@@ -4,7 +4,6 @@
 //! it is; the settings held before it stay.
 
 pub mod calibration;
-pub mod numbers;
 pub mod ranges;
 pub mod site_doc;
 
@@ -36,7 +35,7 @@ pub fn site_station_from(path: &Path) -> (Station, Option<String>) {
         return (Station::unconfigured(), None);
     }
     match crate::sim::scenario::Scenario::load(path) {
-        Ok(s) => (crate::model::site::station_for(&s), None),
+        Ok(s) => (crate::sim::scenario::station_for(&s), None),
         Err(e) => (
             Station::unconfigured(),
             Some(format!("Site not loaded: {e}")),
@@ -63,31 +62,7 @@ struct SettingsOut<'a> {
     wearers: Vec<&'a WearerConfig>,
 }
 
-/// A RON file's syntax error as `PATH:LINE:COLUMN: what`; a file that stops before it is
-/// complete (an editor's half-written save) says so, rather than what the parser expected
-/// past its end.
-#[must_use]
-pub fn ron_error(path: &Path, text: &str, e: &ron::error::SpannedError) -> String {
-    let rest_blank = text
-        .lines()
-        .skip(e.position.line.saturating_sub(1))
-        .collect::<Vec<_>>()
-        .concat()
-        .chars()
-        .skip(e.position.col.saturating_sub(1))
-        .all(char::is_whitespace);
-    let what = if rest_blank {
-        format!("the file ends before it is complete ({})", e.code)
-    } else {
-        e.code.to_string()
-    };
-    format!(
-        "{}:{}:{}: {what}",
-        path.display(),
-        e.position.line,
-        e.position.col
-    )
-}
+pub use crate::ron_text::ron_error;
 
 /// Checks one wearer's settings against the table of ranges.
 pub fn check_wearer(c: &WearerConfig) -> Result<(), String> {
@@ -122,7 +97,7 @@ pub fn check_wearer(c: &WearerConfig) -> Result<(), String> {
 /// column (of the file, or of the wearer whose values are out of range).
 pub fn parse_settings(text: &str, path: &Path) -> Result<Vec<WearerConfig>, String> {
     let at = |e: ron::error::SpannedError| ron_error(path, text, &e);
-    if let Some((line, col, token)) = numbers::first_non_finite(text) {
+    if let Some((line, col, token)) = crate::ron_text::first_non_finite(text) {
         return Err(format!(
             "{}:{line}:{col}: {token} is not a finite number",
             path.display()

@@ -22,7 +22,7 @@
 pub mod alerts;
 pub mod fusion;
 pub mod node;
-pub mod site;
+
 pub mod survey;
 pub mod survey_map;
 pub mod unknown;
@@ -260,6 +260,8 @@ impl Station {
             .collect();
         self.modem_status = Vec::new();
         self.radio_history = vec![(self.radio, self.start_offsets.clone())];
+        self.alerts
+            .archive_closed_before(self.now_s - crate::limits::ALERT_ARCHIVE_AFTER_S);
         self
     }
 
@@ -284,14 +286,14 @@ impl Station {
         for (id, b) in &self.beacons {
             let Some(c) = &b.config else { continue };
             let surveyed = survey.as_ref().and_then(|s| {
-                let b = s.beacon(&crate::sim::recorded::mac_of_address(c.address))?;
+                let b = s.beacon(&crate::site::mac_of_address(c.address))?;
                 // Its readings as independent ones: a beacon reads a unit every `gap` s, and
                 // readings are independent over the correlation time.
                 let independent = (s.reading_gap_s / s.correlation_s).min(1.0);
                 Some((b.offset_db, b.readings as f64 * independent))
             });
             let (offset, evidence) = surveyed.unwrap_or((0.0, 0.0));
-            let mac = crate::sim::recorded::mac_of_address(c.address);
+            let mac = crate::site::mac_of_address(c.address);
             if let Some(map) = survey.as_ref().and_then(|s| s.map.as_ref()) {
                 let moved = map
                     .beacon(&mac)
@@ -345,7 +347,12 @@ impl Station {
         self.tick(t_s);
         match event {
             Event::Received(r) => self.received(t_s, r),
-            Event::ModemStatus(code) => self.modem_status.push((t_s, *code)),
+            Event::ModemStatus(code) => {
+                if self.modem_status.len() >= crate::limits::MODEM_STATUS_KEPT {
+                    self.modem_status.remove(0);
+                }
+                self.modem_status.push((t_s, *code));
+            }
             Event::TransmitStatus {
                 frame_id, delivery, ..
             } => {

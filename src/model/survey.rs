@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 #[serde(deny_unknown_fields)]
 pub struct BeaconOffset {
     /// The beacon's MAC-48 (12 hex digits), or its EUI-64 (16): see
-    /// [`crate::sim::recorded::mac_of_address`].
+    /// [`crate::site::mac_of_address`].
     pub beacon: String,
     /// dB above the site's P0 (a receiver that reads 5 dB low: −5).
     pub offset_db: f64,
@@ -112,14 +112,14 @@ impl RadioSurvey {
     pub fn load(path: &std::path::Path) -> Result<Self, String> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        if let Some((line, col, token)) = crate::config::numbers::first_non_finite(&text) {
+        if let Some((line, col, token)) = crate::ron_text::first_non_finite(&text) {
             return Err(format!(
                 "{}:{line}:{col}: {token} is not a finite number",
                 path.display()
             ));
         }
         let s: Self =
-            ron::from_str(&text).map_err(|e| crate::config::ron_error(path, &text, &e))?;
+            ron::from_str(&text).map_err(|e| crate::ron_text::ron_error(path, &text, &e))?;
         s.check().map_err(|m| format!("{}: {m}", path.display()))?;
         Ok(s)
     }
@@ -485,7 +485,7 @@ fn one() -> u8 {
 impl Walls {
     /// Reads walls as a site file gives them; errors name the file and line.
     pub fn load(spec: &WallsSpec) -> Result<Self, String> {
-        let path = crate::model::site::find_asset(&spec.file)
+        let path = crate::site::find_asset(&spec.file)
             .ok_or_else(|| format!("walls: cannot find {}", spec.file))?;
         let name = path.display().to_string();
         let lower = name.to_ascii_lowercase();

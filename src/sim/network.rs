@@ -156,7 +156,7 @@ impl Simulation {
             slow,
             building: None,
         };
-        sim.building = crate::model::site::floor_plan_bounds(&sim.scenario);
+        sim.building = crate::site::floor_plan_bounds(&sim.scenario.site);
         for i in 0..sim.wearers.len() {
             sim.start_item(i);
         }

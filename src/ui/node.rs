@@ -8,7 +8,7 @@ use crate::app::{Feed, Session};
 
 /// A node that does not answer: say so, look for its baud and mode, and offer what was found.
 fn link_ui(ui: &mut egui::Ui, s: &crate::app::Serial, view: &mut View, out: &mut Vec<Command>) {
-    use crate::link::probe::ProbeResult;
+    use crate::app::ProbeResult;
     if s.probing {
         ui.horizontal(|ui| {
             ui.spinner();

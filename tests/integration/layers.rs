@@ -51,13 +51,34 @@ fn offenders(dirs: &[&str], words: &[&str]) -> Vec<String> {
 fn the_core_uses_no_gui() {
     let found = offenders(
         &[
-            "app", "config", "model", "algo", "protocol", "replay", "record", "link", "sim", "mqtt",
+            "app", "config", "model", "algo", "protocol", "replay", "record", "link", "sim",
+            "mqtt", "station", "site",
         ],
         &["egui", "eframe", "crate::ui"],
     );
     assert!(
         found.is_empty(),
         "the core reaches for the GUI:\n{}",
+        found.join("\n")
+    );
+}
+
+#[test]
+fn the_window_reaches_the_link_only_through_the_core() {
+    let found = offenders(&["ui"], &["crate::link"]);
+    assert!(
+        found.is_empty(),
+        "the GUI reaches for the link:\n{}",
+        found.join("\n")
+    );
+}
+
+#[test]
+fn the_model_knows_neither_the_simulator_nor_the_config_files() {
+    let found = offenders(&["model", "site"], &["crate::sim", "crate::config"]);
+    assert!(
+        found.is_empty(),
+        "the model reaches for the simulator or the config files:\n{}",
         found.join("\n")
     );
 }

@@ -9,7 +9,8 @@ mod items;
 pub mod survey;
 
 use crate::algo::rooms::Room;
-use crate::sim::scenario::{Beacon, FloorPlan, Scenario, Site, VERSION};
+use crate::sim::scenario::{Scenario, VERSION};
+use crate::site::{Beacon, FloorPlan, Site};
 
 /// Changes kept for undo.
 const UNDO_DEPTH: usize = 200;

@@ -54,16 +54,7 @@ pub fn eui64_of_mac(mac: &str) -> Option<u64> {
     Some(((v >> 24) << 40) | (0xFFFE << 24) | (v & 0xFF_FFFF))
 }
 
-/// The MAC-48 inside an EUI-64 made by [`eui64_of_mac`], else the EUI-64 itself, as hex:
-/// the name a survey gives a beacon.
-#[must_use]
-pub fn mac_of_address(address: u64) -> String {
-    if (address >> 24) & 0xFFFF == 0xFFFE {
-        format!("{:012x}", ((address >> 40) << 24) | (address & 0xFF_FFFF))
-    } else {
-        format!("{address:016x}")
-    }
-}
+pub use crate::site::mac_of_address;
 
 /// Reads a `.dev` file: lines `Dongles:{MAC: [[x, y, z], colour, alias], ...}` (the receivers)
 /// and `Beacons:{MAC: [...], ...}` (the emitters). Errors name the file and line.

@@ -22,7 +22,12 @@ use crate::algo::stride::DEFAULT_STRIDE_M;
 use crate::protocol::pns::Config;
 use crate::sim::body::Placement;
 
+pub use crate::site::{Beacon, FloorPlan, Site};
+
 mod checks;
+mod station;
+
+pub use station::station_for;
 
 /// A whole simulated network and its day.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -79,110 +84,6 @@ fn default_rate() -> f64 {
 }
 fn default_api_mode() -> u8 {
     2
-}
-
-/// The site: beacons on a map.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Site {
-    /// Map rotation: degrees clockwise from magnetic north to the map's up.
-    #[serde(default)]
-    pub rotation_deg: f64,
-    /// A floor plan image in `assets/`, and its scale.
-    #[serde(default)]
-    pub floor_plan: Option<FloorPlan>,
-    /// The beacons.
-    pub beacons: Vec<Beacon>,
-    /// The site's walls, for the drift correction (a person does not walk through them).
-    #[serde(default)]
-    pub walls: Option<crate::model::survey::WallsSpec>,
-    /// Walls drawn as polylines, (east, north) m: joined with `walls` for the drift
-    /// correction.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub wall_lines: Vec<Vec<(f64, f64)>>,
-    /// The site's rooms and zones: where each wearer is, in words.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub rooms: Vec<crate::algo::rooms::Room>,
-    /// The site's radio from a survey (`pns-station radio-fit`): the drift correction's model
-    /// of it, with each beacon's own offset. (Not the simulator's radio: that is `radio`.)
-    #[serde(default)]
-    pub survey: Option<crate::model::survey::RadioSurvey>,
-    /// The site's radio survey as a file of its own (`radio-fit`'s output), relative to the
-    /// site file: read when the site is, in place of `survey` (a survey of the site made on
-    /// the spot replaces one shipped with it).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub survey_file: Option<String>,
-    /// Believe only frames encrypted on their last hop (receive option 0x20): a guard
-    /// against forged messages, for a network with encryption on (`EE` = 1).
-    #[serde(default)]
-    pub require_encrypted: bool,
-    /// The site's time zone, an IANA name (`timezone: "Asia/Seoul"`): every time shown, typed
-    /// and reported is on its clock. None: the system's zone.
-    #[serde(
-        default,
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "plain_string",
-        deserialize_with = "some_string"
-    )]
-    pub timezone: Option<String>,
-}
-
-/// An optional text written as the text itself (`timezone: "UTC"`, not `Some("UTC")`).
-#[allow(clippy::ref_option)] // the signature serde's `serialize_with` calls
-fn plain_string<S: serde::Serializer>(v: &Option<String>, s: S) -> Result<S::Ok, S::Error> {
-    s.serialize_str(v.as_deref().unwrap_or_default())
-}
-
-fn some_string<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<String>, D::Error> {
-    String::deserialize(d).map(Some)
-}
-
-/// A floor-plan image placed on the map.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FloorPlan {
-    /// Image path, relative to `assets/`.
-    pub image: String,
-    /// Metres per image pixel.
-    pub m_per_px: f64,
-    /// Map position of the image's bottom-left corner, (east, north) m.
-    #[serde(default)]
-    pub origin: (f64, f64),
-}
-
-/// A fixed beacon.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Beacon {
-    /// PNS node id.
-    pub id: u16,
-    /// Name shown on the map.
-    pub name: String,
-    /// 64-bit XBee address.
-    pub address: u64,
-    /// Position, m east on the map.
-    pub east_m: f64,
-    /// Position, m north on the map.
-    pub north_m: f64,
-    /// Mounting height above the floor, m (unknown: the unit's own height).
-    #[serde(default)]
-    pub height_m: Option<f64>,
-    /// Mains powered (else on battery).
-    #[serde(default = "yes")]
-    pub mains: bool,
-    /// Battery voltage, mV.
-    #[serde(default = "default_beacon_mv")]
-    pub battery_mv: u16,
-    /// Switched off for good from this time on, s (to test "beacon silent").
-    #[serde(default)]
-    pub off_from_s: Option<f64>,
-}
-
-fn yes() -> bool {
-    true
-}
-fn default_beacon_mv() -> u16 {
-    3300
 }
 
 /// The radio between wearers and beacons: log-distance path loss with shadowing, as real
@@ -419,7 +320,7 @@ pub const LATEST_START_S: i64 = 4_102_444_800;
 impl Scenario {
     /// Parses and validates RON text; `path` names it in errors.
     pub fn from_ron(text: &str, path: &str) -> Result<Self, ScenarioError> {
-        if let Some((line, col, token)) = crate::config::numbers::first_non_finite(text) {
+        if let Some((line, col, token)) = crate::ron_text::first_non_finite(text) {
             return Err(ScenarioError::Syntax {
                 path: path.to_owned(),
                 line,

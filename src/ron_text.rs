@@ -1,4 +1,5 @@
-//! Numbers in the station's text files must be finite: RON reads `NaN`, `inf` and a literal
+//! The station's text files (RON): their errors by line and column, and numbers that must
+//! be finite. Numbers in the station's text files must be finite: RON reads `NaN`, `inf` and a literal
 //! too large for an f64 (`1e999`) as numbers, and one of them in a rotation, a radio or a
 //! stride blanks the map or stalls a loop that steps through time. This finds the first, by
 //! line and column, before the file is used.
@@ -68,6 +69,32 @@ pub fn first_non_finite(text: &str) -> Option<(usize, usize, String)> {
         }
     }
     None
+}
+
+/// A RON file's syntax error as `PATH:LINE:COLUMN: what`; a file that stops before it is
+/// complete (an editor's half-written save) says so, rather than what the parser expected
+/// past its end.
+#[must_use]
+pub fn ron_error(path: &std::path::Path, text: &str, e: &ron::error::SpannedError) -> String {
+    let rest_blank = text
+        .lines()
+        .skip(e.position.line.saturating_sub(1))
+        .collect::<Vec<_>>()
+        .concat()
+        .chars()
+        .skip(e.position.col.saturating_sub(1))
+        .all(char::is_whitespace);
+    let what = if rest_blank {
+        format!("the file ends before it is complete ({})", e.code)
+    } else {
+        e.code.to_string()
+    };
+    format!(
+        "{}:{}:{}: {what}",
+        path.display(),
+        e.position.line,
+        e.position.col
+    )
 }
 
 #[cfg(test)]
