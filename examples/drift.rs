@@ -10,9 +10,9 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use pns_station::cli::simulate::simulate_to_log;
-use pns_station::model::site::station_for;
 use pns_station::replay::Replay;
 use pns_station::sim::scenario::Scenario;
+use pns_station::sim::scenario::station_for;
 
 fn main() {
     let path = std::env::args().nth(1).map_or_else(

@@ -8,7 +8,7 @@ fn main() {
     let (scenario, _, bytes) = common::twenty_wearer_log();
     let mut replay = pns_station::replay::Replay::from_bytes(
         bytes,
-        pns_station::model::site::station_for(&scenario),
+        pns_station::sim::scenario::station_for(&scenario),
     )
     .expect("log");
     replay.run_to_end();

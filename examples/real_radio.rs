@@ -13,10 +13,10 @@ use std::path::PathBuf;
 
 use pns_station::cli::simulate::{RecordedArgs, recorded_simulation};
 use pns_station::model::fusion::FusionCache;
-use pns_station::model::site::station_for;
 use pns_station::model::survey::RadioSurvey;
 use pns_station::replay::Replay;
 use pns_station::sim::recorded::{Devices, Reading, load_devices, load_track};
+use pns_station::sim::scenario::station_for;
 
 #[path = "common/mod.rs"]
 mod common;

@@ -1,31 +1,37 @@
-//! Days of the live station under trouble, through a real pseudo-terminal: the care-home
-//! day simulated at `--speed` times real time (default 100), day after day for `--hours`
-//! (default 48), the plug pulled every 10 simulated minutes, a burst of radio noise every 7,
-//! and the log disk full from 13:00 to 14:00. The station's clock runs at the simulated pace.
+//! Days of the live station under trouble, through its core ([`pns_station::station`]) and a
+//! real pseudo-terminal, as a window would watch them: the care-home day simulated at
+//! `--speed` times real time (default 3000), day after day for `--days` (default 30), the
+//! plug pulled every `--pull-every-s` simulated seconds (default 3600), a burst of radio
+//! noise every 7 minutes, and the log disk full from 13:00 to 14:00. The core steps on its
+//! own thread; the window's app is built on it and draws only when measured. The station's
+//! clock runs at the simulated pace.
+//!
 //! Prints, each simulated hour, the bytes written and received and the process's resident
 //! memory, then one JSON object: whether every byte written reached the model and the logs,
-//! every event, and every alert the same days raise when decoded without any trouble (plus
-//! the "recording stopped" of the full hours); and the resident memory of each day (the
-//! live station holds one day at a time, so the second day's should be the first's).
+//! every event, and every alert the same days raise when decoded without any trouble (from
+//! the alert journal: the live list keeps a day or two); the resident memory of each day
+//! (flat: the live station holds one day, its alerts a day past closing); and the window's
+//! frame drawing the first day and the last, at the same hour.
 //!
 //! What the days should give is worked out first, in a pass of its own, so that the
 //! measured process holds nothing of its own beside the station (only counts and hashes).
 //!
-//! `cargo run --release --example soak [-- --speed 100 --hours 48]`
+//! `cargo run --release --example soak [-- --speed 3000 --days 30 --pull-every-s 3600]`
 
 use std::io::Write as _;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use pns_station::app::Serial;
+use pns_station::app::Feed;
 use pns_station::link::LinkConfig;
 use pns_station::model::alerts::{AlertKind, Subject};
-use pns_station::model::site::station_for;
 use pns_station::protocol::Decoder;
 use pns_station::protocol::xbee::ApiMode;
 use pns_station::sim::network::Simulation;
 use pns_station::sim::scenario::Scenario;
+use pns_station::sim::scenario::station_for;
+use pns_station::ui::App;
 
 #[path = "common/mod.rs"]
 mod common;
@@ -147,37 +153,83 @@ fn plug_in(link: &std::path::Path) -> (serialport::TTYPort, serialport::TTYPort)
     (master, slave)
 }
 
-fn wait_connected(serial: &mut Serial) {
-    let until = Instant::now() + Duration::from_secs(10);
-    while !serial.status.starts_with("connected") && Instant::now() < until {
-        serial.wait(Duration::from_millis(5));
+/// The link's counts: bytes and events received, and when the port last opened.
+fn link_of(app: &App) -> (u64, u64, Option<Instant>) {
+    match &app.core.lock().session.feed {
+        Feed::Serial(s) => (s.bytes, s.events, s.connected_at),
+        _ => (0, 0, None),
     }
+}
+
+/// Waits until the port opened after `after` (the core reconnects on its own).
+fn wait_connected(app: &App, after: Option<Instant>) {
+    let until = Instant::now() + Duration::from_secs(20);
+    while Instant::now() < until {
+        let (_, _, at) = link_of(app);
+        if at.is_some() && at != after {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+}
+
+/// The window drawing the station now: the median and the 95th percentile of `n` frames, ms.
+fn frames(ctx: &egui::Context, app: &mut App, t: &mut f64, n: usize) -> (f64, f64) {
+    let mut ms: Vec<f64> = (0..n)
+        .map(|_| {
+            *t += 1.0 / 60.0;
+            common::frame(ctx, app, *t)
+        })
+        .collect();
+    ms.sort_by(f64::total_cmp);
+    let round = |v: f64| (v * 100.0).round() / 100.0;
+    (round(ms[n / 2]), round(ms[n * 95 / 100]))
 }
 
 #[allow(clippy::too_many_lines)] // one scripted run, read top to bottom
 fn main() {
-    let speed = common::arg("--speed", 100.0);
-    let hours = common::arg("--hours", 48.0);
+    let speed = common::arg("--speed", 3000.0);
+    let days = common::arg("--days", 30.0);
+    let pull_every = common::arg("--pull-every-s", 3600.0).max(60.0).round();
     let scenario =
         Scenario::from_ron(pns_station::app::DEMO_SCENARIO, "care-home-day.ron").expect("demo");
     let start = scenario.start_unix_s as f64;
-    let end_s = hours * 3600.0;
+    let end_s = days * 86_400.0;
     let calm = calm_days(&scenario, end_s);
     let dir = std::env::temp_dir().join(format!("pns-soak-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("dir");
+    std::fs::write(dir.join("site.ron"), pns_station::app::DEMO_SCENARIO).expect("site");
     let link_path = dir.join("ttyPNS");
     let (mut master, mut slave) = plug_in(&link_path);
     let full = Arc::new(AtomicBool::new(false));
     let wall0 = Instant::now();
     let mut config = LinkConfig::new(link_path.to_str().expect("utf-8"));
-    config.record_dir = Some(dir.join("logs"));
     config.clock = Some(Arc::new(move || {
         start + wall0.elapsed().as_secs_f64() * speed
     }));
     config.log_opener = Some(pns_station::record::writer::filling(full.clone()));
-    let mut serial = Serial::connect(config, station_for(&scenario), || {}).expect("link");
-    wait_connected(&mut serial);
+    config.tries_until_opened = None;
+    let mut app = App::new(
+        pns_station::ui::Persisted {
+            track_minutes: 0,
+            ..Default::default()
+        },
+        Feed::None("soak".into()),
+        dir.join("wearers.ron"),
+    );
+    {
+        let mut core = app.core.lock();
+        core.session.logs_dir = dir.join("logs");
+        core.session.keep_trying = true;
+        let wake = core.waker().as_fn();
+        assert!(core.session.connect_link(config, wake).is_none());
+    }
+    app.start_core(|| {}).expect("core thread");
+    wait_connected(&app, None);
+    let ctx = egui::Context::default();
+    let mut frame_t = 0.0;
+    let mut drawn = Vec::new();
     let mut wire = Wire::new(&scenario);
     let (mut written, mut hash, mut pulls, mut bursts) = (0u64, Fnv::new(), 0, 0);
     let mut rss: Vec<f64> = Vec::new();
@@ -192,75 +244,88 @@ fn main() {
         full.store((13.0..14.0).contains(&hour_of_day), Ordering::SeqCst);
         // Keep pace with the simulated clock.
         let due = Duration::from_secs_f64(t / speed);
-        while wall0.elapsed() < due {
-            serial.drain(Duration::from_millis(2));
-            std::thread::sleep(Duration::from_micros(500));
+        if let Some(rest) = due.checked_sub(wall0.elapsed()) {
+            std::thread::sleep(rest);
         }
         if !bytes.is_empty() {
             master.write_all(&bytes).expect("write");
             written += bytes.len() as u64;
             hash.add(&bytes);
         }
-        serial.drain(Duration::from_millis(2));
-        // What a window's session hands on to its corrected tracks each frame.
-        drop(serial.history.take_new());
-        if t % 600.0 == 0.0 && t < end_s {
+        if t % pull_every == 0.0 && t < end_s {
             // Pull the plug; a new device appears under the same name. What was written
             // before is read first.
             let until = Instant::now() + Duration::from_secs(5);
-            while serial.bytes < written && Instant::now() < until {
-                serial.wait(Duration::from_millis(2));
+            while link_of(&app).0 < written && Instant::now() < until {
+                std::thread::sleep(Duration::from_millis(1));
             }
             pulls += 1;
+            let was = link_of(&app).2;
             drop(master);
             drop(slave);
             (master, slave) = plug_in(&link_path);
-            serial.wait(Duration::from_millis(5));
-            wait_connected(&mut serial);
+            wait_connected(&app, was);
+        }
+        // The window, the first day and the last, at 20:00: the day's tracks drawn whole.
+        let day = ((t - 1.0) / 86_400.0).floor();
+        let (sec, last_day) = (t as u64, days.round() as u64);
+        if sec % 86_400 == 20 * 3600 && (day as u64 == 0 || day as u64 + 1 == last_day) {
+            let (median, p95) = frames(&ctx, &mut app, &mut frame_t, 300);
+            drawn.push(serde_json::json!({"day": day + 1.0, "median_ms": median, "p95_ms": p95}));
         }
         if t % 3600.0 == 0.0 {
             let mb = common::memory_mb("VmRSS:");
             rss.push((mb * 10.0).round() / 10.0);
-            eprintln!(
-                "day {} {:02}:00: {written} bytes written, {} received, {} events, {} STEPs \
-                 held, {mb:.1} MB resident{}",
-                ((t - 1.0) / 86_400.0).floor() + 1.0,
-                ((t - 1.0) / 3600.0) as u64 % 24 + 1,
-                serial.bytes,
-                serial.events,
-                serial
-                    .station
-                    .wearers
-                    .values()
-                    .map(|w| w.steps.len())
-                    .sum::<usize>(),
-                serial
-                    .stats
-                    .recording_problem
-                    .as_deref()
-                    .map_or(String::new(), |p| format!(", {p}"))
-            );
+            let (received, events, _) = link_of(&app);
+            if t % 21_600.0 == 0.0 {
+                eprintln!(
+                    "day {} {:02}:00: {written} bytes written, {received} received, {events} \
+                     events, {mb:.1} MB resident",
+                    day + 1.0,
+                    ((t - 1.0) / 3600.0) as u64 % 24 + 1,
+                );
+            }
         }
     }
-    let until = Instant::now() + Duration::from_secs(10);
-    while (serial.bytes < written || serial.events < calm.events) && Instant::now() < until {
-        serial.wait(Duration::from_millis(5));
+    let until = Instant::now() + Duration::from_secs(20);
+    while (link_of(&app).0 < written || link_of(&app).1 < calm.events) && Instant::now() < until {
+        std::thread::sleep(Duration::from_millis(5));
     }
-    let (bytes_received, events) = (serial.bytes, serial.events);
-    let live_alerts = serial.station.alerts.list.clone();
-    drop(serial);
+    let (bytes_received, events, _) = link_of(&app);
+    let held_alerts = app
+        .core
+        .lock()
+        .session
+        .feed
+        .live_station()
+        .map_or(0, |st| st.alerts.all().count());
+    drop(app);
+    let journal = pns_station::record::journal::read(
+        &dir.join("logs")
+            .join(pns_station::record::journal::FILE_NAME),
+    );
+    let raised: Vec<_> = journal
+        .iter()
+        .filter(|e| e.event == pns_station::record::journal::JournalEvent::Raised)
+        .collect();
     let (logged_hash, logged) = logged_bytes(&dir.join("logs"));
-    let live: std::collections::BTreeSet<_> =
-        live_alerts.iter().map(|a| (a.kind, a.subject)).collect();
+    let live: std::collections::BTreeSet<_> = raised
+        .iter()
+        .map(|e| (e.key.kind, e.key.subject))
+        .filter(|(k, _)| *k != AlertKind::RecordingStopped && *k != AlertKind::ReceiverLost)
+        .collect();
+    let calm_kinds: std::collections::BTreeSet<_> = calm.alerts.iter().copied().collect();
     let show = |k: &(AlertKind, Subject)| format!("{:?} {:?}", k.0, k.1);
-    let missing: Vec<String> = calm.alerts.difference(&live).map(show).collect();
-    let extra: Vec<String> = live.difference(&calm.alerts).map(show).collect();
+    let missing: Vec<String> = calm_kinds.difference(&live).map(show).collect();
+    let extra: Vec<String> = live.difference(&calm_kinds).map(show).collect();
+    let count = |kind: AlertKind| raised.iter().filter(|e| e.key.kind == kind).count();
     let peak = |day: &[f64]| day.iter().copied().fold(0.0, f64::max);
-    let days: Vec<f64> = rss.chunks(24).map(peak).collect();
+    let peaks: Vec<f64> = rss.chunks(24).map(peak).collect();
+    let after_day_2 = peaks.iter().skip(2).copied().fold(0.0, f64::max);
     println!(
         "{}",
         serde_json::json!({
-            "simulated_hours": hours,
+            "simulated_days": days,
             "speed": speed,
             "wall_s": (wall0.elapsed().as_secs_f64() * 10.0).round() / 10.0,
             "plug_pulls": pulls,
@@ -273,12 +338,16 @@ fn main() {
             "the_logs_hold_every_byte": logged == written && logged_hash == hash,
             "events": events,
             "events_expected": calm.events,
-            "alerts_live": live_alerts.len(),
+            "alerts_journaled": raised.len(),
             "alerts_calm": calm.alert_count,
             "alerts_missing": missing,
             "alerts_extra": extra,
-            "rss_mb_each_hour": rss,
-            "rss_mb_peak_each_day": days,
+            "recording_stopped_journaled": count(AlertKind::RecordingStopped),
+            "receiver_unplugged_journaled": count(AlertKind::ReceiverLost),
+            "alerts_held_at_the_end": held_alerts,
+            "rss_mb_peak_each_day": peaks,
+            "rss_mb_peak_after_day_2_over_day_2": peaks.get(1).map(|d2| after_day_2 / d2),
+            "frames": drawn,
         })
     );
     drop(slave);

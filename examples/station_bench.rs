@@ -15,10 +15,10 @@ use std::time::{Duration, Instant};
 
 use pns_station::link::{LinkConfig, LinkEvent, LinkHandle};
 use pns_station::model::Station;
-use pns_station::model::site::station_for;
 use pns_station::protocol::xbee::{ApiMode, Frame};
 use pns_station::protocol::{Decoder, pns};
 use pns_station::replay::Replay;
+use pns_station::sim::scenario::station_for;
 
 #[path = "common/mod.rs"]
 mod common;

@@ -11,8 +11,8 @@
 use std::time::Instant;
 
 use pns_station::app::{Feed, Log};
-use pns_station::model::site::station_for;
 use pns_station::replay::Replay;
+use pns_station::sim::scenario::station_for;
 use pns_station::ui::{App, Command, Persisted};
 
 #[path = "common/mod.rs"]

@@ -51,39 +51,34 @@ impl Session {
         let Some(st) = self.feed.live_station() else {
             return Vec::new();
         };
-        let list = &st.alerts.list;
-        let first = self.watch.raised.is_none();
-        let from = self.watch.raised.unwrap_or(0);
+        let first = !self.watch.looked;
+        self.watch.looked = true;
         let mut entries = Vec::new();
         let mut fresh = Vec::new();
-        for a in list.iter().skip(from) {
-            entries.push(JournalEntry::of(a, JournalEvent::Raised, a.raised_s));
-            if !first {
-                fresh.push(alert_text(st, a));
-            }
-        }
-        for (i, a) in list.iter().enumerate() {
-            if let Some(c) = a.cleared_s
-                && self.watch.cleared.insert(i)
-            {
-                entries.push(JournalEntry::of(a, JournalEvent::Cleared, c));
-            }
-        }
-        for a in st.alerts.zone_alerts() {
+        for a in st.alerts.all() {
             let key = a.key();
-            if self.watch.zones_raised.insert(key) {
+            if self.watch.raised.insert(key) {
                 entries.push(JournalEntry::of(a, JournalEvent::Raised, a.raised_s));
                 if !first {
                     fresh.push(alert_text(st, a));
                 }
             }
             if let Some(c) = a.cleared_s
-                && self.watch.zones_cleared.insert(key)
+                && self.watch.cleared.insert(key)
             {
                 entries.push(JournalEntry::of(a, JournalEvent::Cleared, c));
             }
         }
-        self.watch.raised = Some(list.len());
+        // Those archived out of the live list are forgotten here too (a zone alert absent a
+        // while, as its track is worked out again, is journaled once all the same: it is
+        // archived only a day after it closed).
+        let held = st.alerts.all().count();
+        if self.watch.raised.len() > 2 * held + 64 {
+            let keys: std::collections::HashSet<AlertKey> =
+                st.alerts.all().map(Alert::key).collect();
+            self.watch.raised.retain(|k| keys.contains(k));
+            self.watch.cleared.retain(|k| keys.contains(k));
+        }
         if let Some(j) = &mut self.journal {
             for e in &entries {
                 if let Err(err) = j.append(e) {

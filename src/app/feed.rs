@@ -8,12 +8,12 @@ pub use super::log::{Log, TrueTracks};
 pub use super::serial::Serial;
 use crate::algo::track::Position;
 use crate::model::Station;
-use crate::model::site::station_for;
 use crate::protocol::Decoder;
 use crate::protocol::xbee::{ApiMode, Frame};
 use crate::replay::Replay;
 use crate::sim::network::Simulation;
 use crate::sim::scenario::Scenario;
+use crate::sim::scenario::station_for;
 
 /// What a live source has delivered so far, as a log in memory, so that the caregiver can look
 /// back in time while it keeps running.

@@ -8,6 +8,7 @@ mod export;
 pub mod feed;
 mod log;
 mod node;
+pub use node::{ProbeResult, serial_ports};
 pub(crate) mod open;
 mod presence;
 mod serial;
@@ -31,17 +32,16 @@ pub const DEMO_SCENARIO: &str = include_str!("../../assets/scenarios/care-home-d
 /// Where in its day the demo starts: 07:00, as the residents get up.
 pub const DEMO_START_S: f64 = 7.0 * 3600.0;
 
-/// What of a live feed's alerts has been journaled and notified.
+/// What of a live feed's alerts has been journaled and notified, by key (an alert leaves
+/// the live list a day after it closed: [`crate::limits::ALERT_ARCHIVE_AFTER_S`]).
 #[derive(Debug, Default)]
 struct AlertWatch {
-    /// Alerts seen so far (indices below are handled); `None` before the first look.
-    raised: Option<usize>,
+    /// Whether the first look was taken (it journals what is there, and notifies nothing).
+    looked: bool,
+    /// Alerts whose raising was handled.
+    raised: std::collections::HashSet<crate::model::alerts::AlertKey>,
     /// Alerts whose clearing was handled.
-    cleared: std::collections::BTreeSet<usize>,
-    /// The zone rules' alerts whose raising, and whose clearing, was handled (they are worked
-    /// out anew each time, so they are known by key).
-    zones_raised: std::collections::BTreeSet<crate::model::alerts::AlertKey>,
-    zones_cleared: std::collections::BTreeSet<crate::model::alerts::AlertKey>,
+    cleared: std::collections::HashSet<crate::model::alerts::AlertKey>,
 }
 
 /// One watched site: its feed, settings, journal and corrected tracks.
@@ -374,9 +374,7 @@ impl Session {
                 s.origins = origins;
                 s.drain(Duration::from_millis(10));
                 // Silence is an alert even when nothing at all arrives.
-                let now = std::time::SystemTime::now()
-                    .duration_since(std::time::SystemTime::UNIX_EPOCH)
-                    .map_or(0.0, |d| d.as_secs_f64());
+                let now = s.now_unix_s();
                 s.watch_link(now);
                 s.station.tick(now);
             }

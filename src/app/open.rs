@@ -2,10 +2,11 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::model::{Station, site::station_for};
+use crate::model::Station;
 use crate::protocol::Decoder;
 use crate::replay::Replay;
 use crate::sim::scenario::Scenario;
+use crate::sim::scenario::station_for;
 
 /// Where the site of a log goes: `LOG.site.ron` (`X.site.ron` for `X.gz`).
 #[must_use]

@@ -46,13 +46,15 @@ pub struct Serial {
     pub heard: bool,
     /// When the port went away, while it is away (Unix s).
     pub lost_at: Option<f64>,
+    /// The link's clock (the system's when `None`; a soak runs its days faster).
+    clock: Option<std::sync::Arc<dyn Fn() -> f64 + Send + Sync>>,
 }
 
 /// How long an open port may decode nothing before the station says so, s.
 pub const NO_FRAMES_S: f64 = 10.0;
 
 /// This machine's clock, Unix s.
-fn wall_now() -> f64 {
+fn system_now() -> f64 {
     std::time::SystemTime::now()
         .duration_since(std::time::SystemTime::UNIX_EPOCH)
         .map_or(0.0, |d| d.as_secs_f64())
@@ -76,14 +78,8 @@ impl Serial {
         wake: impl Fn() + Send + 'static,
     ) -> std::io::Result<Self> {
         let path = config.path.clone();
-        let now = config.clock.as_ref().map_or_else(
-            || {
-                std::time::SystemTime::now()
-                    .duration_since(std::time::SystemTime::UNIX_EPOCH)
-                    .map_or(0.0, |d| d.as_secs_f64())
-            },
-            |c| c(),
-        );
+        let clock = config.clock.clone();
+        let now = clock.as_ref().map_or_else(system_now, |c| c());
         let mode = config.mode;
         let baud = config.baud;
         let history = History::new(mode, now, &path, station.clone());
@@ -106,6 +102,7 @@ impl Serial {
             baud,
             heard: false,
             lost_at: None,
+            clock,
         })
     }
 
@@ -121,10 +118,11 @@ impl Serial {
         wake: impl Fn() + Send + 'static,
     ) -> std::io::Result<()> {
         let (path, mode, baud) = (config.path.clone(), config.mode, config.baud);
+        self.clock.clone_from(&config.clock);
         self.link = LinkHandle::start(config, wake)?;
         if mode != self.mode {
             // A history holds bytes of one mode: looking back starts here.
-            self.history = History::new(mode, wall_now(), &path, self.station.clone());
+            self.history = History::new(mode, self.now_unix_s(), &path, self.station.clone());
         }
         self.path = path;
         self.mode = mode;
@@ -158,9 +156,11 @@ impl Serial {
                 self.station.node = crate::model::node::NodeInfo::default();
                 self.heard = false;
                 if self.lost_at.take().is_some() {
-                    self.station
-                        .alerts
-                        .site_condition(AlertKind::ReceiverLost, wall_now(), None);
+                    self.station.alerts.site_condition(
+                        AlertKind::ReceiverLost,
+                        self.now_unix_s(),
+                        None,
+                    );
                 }
             }
             LinkEvent::Disconnected(why) => {
@@ -168,7 +168,8 @@ impl Serial {
                 self.status.clone_from(&why);
                 // A port that was open and went away: nobody is watched until it is back.
                 if self.connected_at.is_some() {
-                    let t = *self.lost_at.get_or_insert_with(wall_now);
+                    let now = self.now_unix_s();
+                    let t = *self.lost_at.get_or_insert(now);
                     self.station.alerts.site_condition(
                         AlertKind::ReceiverLost,
                         t,
@@ -185,9 +186,11 @@ impl Serial {
                     .any(|(_, e)| matches!(e, crate::protocol::Event::AtResponse(_)));
                 if !batch.is_empty() && !self.heard {
                     self.heard = true;
-                    self.station
-                        .alerts
-                        .site_condition(AlertKind::NoFrames, wall_now(), None);
+                    self.station.alerts.site_condition(
+                        AlertKind::NoFrames,
+                        self.now_unix_s(),
+                        None,
+                    );
                 }
                 for (t, e) in &batch {
                     self.station.apply(*t, e);
@@ -249,6 +252,12 @@ impl Serial {
     pub fn unanswered_s(&self) -> Option<f64> {
         let s = self.connected_at?.elapsed().as_secs_f64();
         (!self.answered && s >= NO_ANSWER_S).then_some(s)
+    }
+
+    /// Now, by the link's clock, Unix s (silence is reckoned on it).
+    #[must_use]
+    pub fn now_unix_s(&self) -> f64 {
+        self.clock.as_ref().map_or_else(system_now, |c| c())
     }
 
     /// Seconds the port has been open with nothing decoded (from [`NO_FRAMES_S`] on).

@@ -86,11 +86,9 @@ impl Session {
             );
             return None;
         }
-        let logs = self.logs_dir.clone();
         let mut cfg = crate::link::LinkConfig::new(port.trim());
         cfg.baud = baud;
         cfg.mode = mode;
-        cfg.record_dir = Some(logs.clone());
         // A port open earlier in this session (a Reconnect while it is briefly away), or the
         // one a station PC was started on, is tried for ever.
         let known = matches!(&self.feed, Feed::Serial(s)
@@ -98,6 +96,19 @@ impl Session {
         if self.keep_trying || known {
             cfg.tries_until_opened = None;
         }
+        self.connect_link(cfg, wake)
+    }
+
+    /// Connects with a link configured in full (its logs go to [`Self::logs_dir`]); what
+    /// [`Self::connect_serial`] does once the port is found, for a soak or a test that sets
+    /// the link's clock or its log files.
+    pub fn connect_link(
+        &mut self,
+        mut cfg: crate::link::LinkConfig,
+        wake: impl Fn() + Send + 'static,
+    ) -> Option<String> {
+        let logs = self.logs_dir.clone();
+        cfg.record_dir = Some(logs.clone());
         let (station, note) = crate::config::site_station_from(&self.site_path);
         // A live port's day goes on over a new port path, baud or mode (the receiver moved
         // to another USB socket), unless the site changed since it was connected.

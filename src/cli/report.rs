@@ -10,11 +10,11 @@ use anyhow::Context as _;
 use serde_json::json;
 
 use crate::model::Station;
-use crate::model::site::station_for;
 use crate::protocol::Decoder;
 use crate::record::{Records, parse_header};
 use crate::report::DayReport;
 use crate::sim::scenario::Scenario;
+use crate::sim::scenario::station_for;
 
 /// A progress bar on standard error, drawn only when it is a terminal.
 struct Progress {

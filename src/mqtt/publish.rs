@@ -249,6 +249,14 @@ impl Publisher {
                 self.emitted.remove(&id);
                 return;
             }
+            // Only for an alert the station holds: a stranger's keys are not kept.
+            let held = session
+                .feed
+                .live_station()
+                .is_some_and(|st| st.alerts.all().any(|a| a.key() == key));
+            if !held {
+                return;
+            }
             if let Some(by) = v.get("by").and_then(serde_json::Value::as_str) {
                 // Who, in a few words (a name, not a document).
                 self.by.insert(key, by.chars().take(80).collect());
@@ -324,6 +332,36 @@ impl Publisher {
             v["published_unix_s"] = now.into();
             self.outbox.push(id, v.to_string().into_bytes());
         }
+        self.forget_archived(st);
+    }
+
+    /// Forgets the ids of events of alerts the station no longer holds (archived a day after
+    /// they closed), and who acknowledged them: what a publisher remembers is bounded by
+    /// what the station holds.
+    fn forget_archived(&mut self, st: &crate::model::Station) {
+        let held = st.alerts.all().count();
+        if self.emitted.len() <= 3 * held + crate::limits::PUBLISHED_IDS_SLACK {
+            return;
+        }
+        let mut ids = HashSet::new();
+        for a in st.alerts.all() {
+            for e in [
+                JournalEvent::Raised,
+                JournalEvent::Cleared,
+                JournalEvent::Acknowledged,
+            ] {
+                ids.insert(payload::alert_event_id(&self.site, a, e));
+            }
+        }
+        // A configuration's outcome is published once, by the counts in `syncs`: its ids
+        // need not be remembered.
+        self.emitted.retain(|id| ids.contains(id));
+        let keys: HashSet<AlertKey> = st
+            .alerts
+            .all()
+            .map(crate::model::alerts::Alert::key)
+            .collect();
+        self.by.retain(|k, _| keys.contains(k));
     }
 
     /// The retained topics whose payload changed (all of them after a connect).

@@ -93,8 +93,8 @@ impl Core {
         self.notify_alerts(&fresh);
         self.raised.extend(fresh);
         // Bounded: nobody may take them (`serve` without a reader).
-        if self.raised.len() > MAX_RAISED {
-            let extra = self.raised.len() - MAX_RAISED;
+        if self.raised.len() > crate::limits::RAISED_KEPT {
+            let extra = self.raised.len() - crate::limits::RAISED_KEPT;
             self.raised.drain(..extra);
         }
         self.publishing.tick(&mut self.session, dt_s);
@@ -126,9 +126,6 @@ impl Core {
         }
     }
 }
-
-/// Alerts kept for a reader that does not come.
-const MAX_RAISED: usize = 1000;
 
 /// A core shared between its thread and its readers.
 #[derive(Clone)]

@@ -64,7 +64,7 @@ pub fn plan_ui(ui: &mut egui::Ui, e: &mut Editor) {
                     // Read anew (the file may have been replaced under the same name).
                     e.texture = None;
                     let image = e.fields.plan.clone();
-                    let found = crate::model::site::find_asset(image.trim())
+                    let found = crate::site::find_asset(image.trim())
                         .ok_or_else(|| format!("floor plan {:?} not found", image.trim()))
                         .and_then(|p| {
                             image::image_dimensions(&p)

@@ -196,8 +196,8 @@ pub struct App {
 /// Loads a floor-plan image (relative paths are looked up in `assets/` here, then beside the
 /// program's sources) into a texture.
 pub fn load_floor_plan(ctx: &egui::Context, image: &str) -> Result<egui::TextureHandle, String> {
-    let path = crate::model::site::find_asset(image)
-        .ok_or_else(|| format!("floor plan {image} not found"))?;
+    let path =
+        crate::site::find_asset(image).ok_or_else(|| format!("floor plan {image} not found"))?;
     let bytes = std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     let img = image::load_from_memory(&bytes)
         .map_err(|e| format!("{}: {e}", path.display()))?
@@ -400,7 +400,7 @@ impl App {
             .ports_listed_at
             .is_none_or(|t| now - t >= PORTS_EVERY_S || now < t)
         {
-            self.view.ports = crate::link::available_ports();
+            self.view.ports = crate::app::serial_ports();
             self.ports_listed_at = Some(now);
         }
     }

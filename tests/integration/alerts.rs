@@ -6,13 +6,13 @@
 use pns_station::cli::simulate::simulate_to_log;
 use pns_station::model::Station;
 use pns_station::model::alerts::{Alert, AlertKind, Hours, Subject, Zone};
-use pns_station::model::site::station_for;
 use pns_station::protocol::Decoder;
 use pns_station::protocol::pns::{Body, Config, ConfigAck, Header, Message, Packet, Relay, Status};
 use pns_station::protocol::xbee::{ApiMode, Frame};
 use pns_station::replay::Replay;
 use pns_station::sim::network::Simulation;
 use pns_station::sim::scenario::Scenario;
+use pns_station::sim::scenario::station_for;
 
 use crate::util::scenario;
 
@@ -479,4 +479,53 @@ fn a_unit_rebooted_soon_after_its_last_boot_has_its_minutes_filed_on_its_new_clo
             "minute {k} after the reboot, filed at {key}: {minutes:?}"
         );
     }
+}
+
+/// A station that runs for months holds a day or two of alerts: at each local midnight the
+/// alerts closed a day before leave the live list, the ongoing ones stay (and still clear),
+/// and what is held does not grow with the days.
+#[test]
+fn closed_alerts_leave_the_live_list_a_day_after_they_closed_and_ongoing_ones_stay() {
+    let mut st = Station::default();
+    let day = 86_400.0;
+    let t0 = 1_772_409_600.0;
+    // Ongoing for the whole time: the receiver is away.
+    st.alerts
+        .site_condition(AlertKind::ReceiverLost, t0, Some("away".into()));
+    let mut held = Vec::new();
+    for d in 0..40 {
+        let t = t0 + f64::from(d) * day;
+        // A few each day, each closed within the hour.
+        for k in 0..5 {
+            let at = t + 3600.0 * f64::from(k);
+            st.alerts.recording(at, Some("the disk is full".into()));
+            st.alerts.recording(at + 600.0, None);
+        }
+        st.now_s = t + day - 1.0;
+        st = st.next_day(|_| None);
+        held.push(st.alerts.list.len());
+    }
+    // Each midnight: yesterday's five, today's five are not yet a day old, and the one
+    // ongoing.
+    assert!(held.iter().all(|n| *n <= 11), "{held:?}");
+    assert_eq!(held[39], held[10], "flat: {held:?}");
+    let ongoing = st
+        .alerts
+        .ongoing(Subject::Site, AlertKind::ReceiverLost)
+        .expect("still ongoing");
+    assert!((ongoing.raised_s - t0).abs() < 1e-6);
+    // It still clears, where it is now.
+    st.alerts
+        .site_condition(AlertKind::ReceiverLost, t0 + 41.0 * day, None);
+    let a = st
+        .alerts
+        .all()
+        .find(|a| a.kind == AlertKind::ReceiverLost)
+        .expect("kept");
+    assert!(a.cleared_s.is_some());
+    assert!(
+        st.alerts
+            .ongoing(Subject::Site, AlertKind::ReceiverLost)
+            .is_none()
+    );
 }

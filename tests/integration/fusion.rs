@@ -244,7 +244,7 @@ fn a_seek_back_rewinds_the_correction_to_exactly_what_playing_gives() {
     let log =
         pns_station::files::read_maybe_gz(&root().join("sample-logs/care-home-day.pnslog.gz"))
             .expect("log");
-    let site = pns_station::model::site::station_for(&sc);
+    let site = pns_station::sim::scenario::station_for(&sc);
     let mut played = Replay::from_bytes(log.clone(), site.clone()).expect("log");
     played.run_to_end();
     let whole = FusionCache::of(played.station());

@@ -447,7 +447,7 @@ fn a_flood_of_wearer_and_beacon_ids_keeps_the_state_bounded_and_raises_one_alert
         &PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/square-walk.ron"),
     )
     .expect("scenario");
-    let mut site = pns_station::model::site::station_for(&sc);
+    let mut site = pns_station::sim::scenario::station_for(&sc);
     let (wearers, beacons) = (site.wearers.len(), site.beacons.len());
     let mut dec =
         pns_station::protocol::Decoder::new(pns_station::protocol::xbee::ApiMode::Escaped);

@@ -8,10 +8,10 @@ use std::time::{Duration, Instant};
 
 use pns_station::link::{LinkConfig, LinkEvent, LinkHandle};
 use pns_station::model::Station;
-use pns_station::model::site::station_for;
 use pns_station::protocol::Event;
 use pns_station::record::{Records, parse_header};
 use pns_station::sim::network::Simulation;
+use pns_station::sim::scenario::station_for;
 
 use crate::util::scenario;
 

@@ -1031,3 +1031,55 @@ fn a_broker_that_will_not_take_the_events_is_said_and_the_events_wait() {
     assert!(p.waiting() >= 1, "the events still wait: {}", p.status());
     assert!(w.events.is_empty(), "none got through");
 }
+
+#[test]
+fn acknowledgements_of_alerts_the_station_does_not_hold_change_nothing() {
+    let dir = fresh_dir("stranger-acks");
+    let broker = Mosquitto::start(&dir, "allow_anonymous true", "");
+    let mut s = station(&dir, 3.5 * 3600.0);
+    let mut p = publisher(broker.url(), &s, &dir);
+    let until = Instant::now() + Duration::from_secs(10);
+    while !p.connected() {
+        assert!(Instant::now() < until, "{}", p.status());
+        s.tick(0.02);
+        p.tick(&mut s, 0.02);
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let open = |s: &Session| {
+        s.feed
+            .live_station()
+            .map_or(0, |st| st.alerts.unacknowledged().count())
+    };
+    let before = open(&s);
+    assert!(before > 0, "the station has alerts to acknowledge");
+    // A stranger on the broker: many acknowledgements of alerts that never were.
+    let mut opts = rumqttc::MqttOptions::new("stranger", "127.0.0.1", broker.port);
+    opts.set_keep_alive(Duration::from_secs(5));
+    let (client, mut conn) = rumqttc::Client::new(opts, 1024);
+    std::thread::Builder::new()
+        .name("stranger".into())
+        .spawn(move || for _ in conn.iter() {})
+        .expect("thread");
+    for i in 0..500 {
+        let ack = serde_json::json!({
+            "key": {"kind": "inactivity", "subject": {"wearer": 1}, "raised_ms": i},
+            "by": "x".repeat(1000),
+        });
+        client
+            .publish(
+                format!("pns/{}/ack", p.site),
+                rumqttc::QoS::AtLeastOnce,
+                false,
+                ack.to_string(),
+            )
+            .expect("publish");
+    }
+    let until = Instant::now() + Duration::from_secs(4);
+    while Instant::now() < until {
+        s.tick(0.02);
+        p.tick(&mut s, 0.02);
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert_eq!(p.acknowledgements, 0, "none applied");
+    assert_eq!(open(&s), before, "nothing acknowledged");
+}

@@ -140,7 +140,7 @@ fn the_wearer_list_says_where_each_one_is() {
     )
     .expect("scenario");
     sc.site.rooms.push(bad);
-    let st = pns_station::model::site::station_for(&sc);
+    let st = pns_station::sim::scenario::station_for(&sc);
     assert_eq!(st.rooms.len(), 9, "the good rooms are kept");
     assert!(
         st.site_problems

@@ -404,7 +404,7 @@ fn a_site_whose_walls_cannot_be_read_still_replays_and_says_so() {
         "{err}"
     );
     let scenario = pns_station::sim::scenario::Scenario::load(&site).expect("site");
-    let st = pns_station::model::site::station_for(&scenario);
+    let st = pns_station::sim::scenario::station_for(&scenario);
     assert!(st.walls.is_none());
     assert_eq!(st.site_problems.len(), 1, "{:?}", st.site_problems);
     let _ = std::fs::remove_dir_all(&dir);
@@ -419,12 +419,12 @@ fn a_beacon_moved_since_the_survey_loses_its_map_and_the_site_says_so() {
     simulate(&track("straight_01"), &log, 1, 0.08, 6.0);
     let site = pns_station::app::site_path(&log);
     let mut scenario = pns_station::sim::scenario::Scenario::load(&site).expect("site");
-    let st = pns_station::model::site::station_for(&scenario);
+    let st = pns_station::sim::scenario::station_for(&scenario);
     assert_eq!(st.beacon_maps.len(), 12, "{:?}", st.site_problems);
     assert!(st.site_problems.is_empty(), "{:?}", st.site_problems);
     let moved = scenario.site.beacons[3].id;
     scenario.site.beacons[3].east_m += 2.0;
-    let st = pns_station::model::site::station_for(&scenario);
+    let st = pns_station::sim::scenario::station_for(&scenario);
     assert_eq!(st.beacon_maps.len(), 11);
     assert!(!st.beacon_maps.contains_key(&moved));
     assert!(st.beacon_radio.contains_key(&moved), "its offset is kept");

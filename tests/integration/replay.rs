@@ -6,11 +6,11 @@ use std::process::Command;
 
 use pns_station::cli::replay::summary_json;
 use pns_station::cli::simulate::simulate_to_log;
-use pns_station::model::site::station_for;
 use pns_station::protocol::Decoder;
 use pns_station::replay::Replay;
 use pns_station::sim::network::Simulation;
 use pns_station::sim::scenario::Scenario;
+use pns_station::sim::scenario::station_for;
 
 use crate::util::scenario;
 

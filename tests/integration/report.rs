@@ -7,10 +7,10 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use pns_station::cli::simulate::simulate_to_log;
-use pns_station::model::site::station_for;
 use pns_station::record::{Records, parse_header, write_record};
 use pns_station::replay::Replay;
 use pns_station::sim::scenario::Scenario;
+use pns_station::sim::scenario::station_for;
 use serde_json::Value;
 
 fn root() -> PathBuf {

@@ -319,7 +319,7 @@ fn raw_streaming_feeds_a_calibration_walk() {
     sc.duration_s = 50.0;
     let (log, truth) = simulate_to_log(sc.clone());
     let mut r =
-        pns_station::replay::Replay::from_bytes(log, pns_station::model::site::station_for(&sc))
+        pns_station::replay::Replay::from_bytes(log, pns_station::sim::scenario::station_for(&sc))
             .expect("log");
     r.run_to_end();
     let w = &r.station().wearers[&1];

@@ -10,7 +10,6 @@ use pns_station::link::LinkConfig;
 use pns_station::link::probe::ProbeResult;
 use pns_station::model::alerts::AlertKind;
 use pns_station::model::node;
-use pns_station::model::site::station_for;
 use pns_station::protocol::xbee::{
     ApiMode, DATA_CLUSTER, DATA_ENDPOINT, DIGI_PROFILE, Frame, FrameKind,
 };
@@ -18,6 +17,7 @@ use pns_station::protocol::{Decoder, Event};
 use pns_station::sim::network::Simulation;
 use pns_station::sim::pty::PtyNode;
 use pns_station::sim::scenario::Scenario;
+use pns_station::sim::scenario::station_for;
 
 use crate::util::scenario;
 

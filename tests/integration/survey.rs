@@ -230,7 +230,7 @@ fn a_csv_survey_is_fitted_and_a_site_that_names_it_uses_it() {
         said.contains("survey_file") && said.contains("fit.ron"),
         "{said}"
     );
-    let st = pns_station::model::site::station_for(&without);
+    let st = pns_station::sim::scenario::station_for(&without);
     assert!(
         st.site_problems.iter().any(|p| p.contains("fit.ron")),
         "{:?}",

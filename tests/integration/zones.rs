@@ -8,8 +8,8 @@ use pns_station::algo::rooms::Room;
 use pns_station::cli::simulate::simulate_to_log;
 use pns_station::model::alerts::{Alert, AlertKind, Subject, zones};
 use pns_station::model::fusion::FusionCache;
-use pns_station::model::site::station_for;
 use pns_station::replay::Replay;
+use pns_station::sim::scenario::station_for;
 use pns_station::sim::truth::Truth;
 
 use crate::util::scenario;

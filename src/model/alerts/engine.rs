@@ -153,6 +153,42 @@ impl Alerts {
         }
     }
 
+    /// Takes out of the live list the alerts closed before `t_s` (they are in the journal
+    /// and the logs), and the zone acknowledgements of alerts raised long before it; returns
+    /// how many alerts left. Ongoing alerts always stay.
+    pub fn archive_closed_before(&mut self, t_s: f64) -> usize {
+        let keep_ack_from_ms = ((t_s - crate::limits::ZONE_ACK_KEEP_S
+            + crate::limits::ALERT_ARCHIVE_AFTER_S)
+            * 1000.0) as i64;
+        self.zone_acks
+            .retain(|k, _| k.raised_ms >= keep_ack_from_ms);
+        let keep: Vec<bool> = self
+            .list
+            .iter()
+            .map(|a| a.cleared_s.is_none_or(|c| c >= t_s))
+            .collect();
+        let gone = keep.iter().filter(|k| !**k).count();
+        if gone == 0 {
+            return 0;
+        }
+        // Where each kept alert moves to (the ongoing ones are kept, so found).
+        let mut moved = vec![0; keep.len()];
+        let mut n = 0;
+        for (i, k) in keep.iter().enumerate() {
+            moved[i] = n;
+            n += usize::from(*k);
+        }
+        for o in &mut self.ongoing {
+            o.2 = moved[o.2];
+        }
+        let mut i = 0;
+        self.list.retain(|_| {
+            i += 1;
+            keep[i - 1]
+        });
+        gone
+    }
+
     /// Notes that something arrived at `t_s` (before it is processed).
     pub fn seen_event(&mut self, t_s: f64) {
         self.first_s.get_or_insert(t_s);

@@ -3,6 +3,8 @@
 //! least once, and a station sends again what it was not sure the broker had); the alerts
 //! of all sites in one list; acknowledgements sent to the station that raised the alert.
 
+mod alerts;
+
 use std::collections::{BTreeMap, HashSet};
 
 use rumqttc::QoS;
@@ -195,6 +197,9 @@ pub struct Watcher {
     /// Events, each once, in the order they arrived.
     pub events: Vec<Seen>,
     ids: HashSet<(String, String)>,
+    /// The same ids in the order they came, to forget the oldest
+    /// ([`crate::limits::VIEWER_EVENT_IDS`]).
+    id_order: std::collections::VecDeque<(String, String)>,
     /// Alerts by (site, key), from events and from the retained states.
     alerts: BTreeMap<(String, String), ViewAlert>,
     /// Messages taken.
@@ -245,6 +250,7 @@ impl Watcher {
             sites: BTreeMap::new(),
             events: Vec::new(),
             ids: HashSet::new(),
+            id_order: std::collections::VecDeque::new(),
             alerts: BTreeMap::new(),
             messages: 0,
             duplicates: 0,
@@ -365,13 +371,19 @@ impl Watcher {
         }
     }
 
-    fn event(&mut self, site: String, v: Value, now: f64) {
+    pub(super) fn event(&mut self, site: String, v: Value, now: f64) {
         let Some(id) = v.get("id").and_then(Value::as_str).map(str::to_owned) else {
             return;
         };
         if !self.ids.insert((site.clone(), id.clone())) {
             self.duplicates += 1;
             return;
+        }
+        self.id_order.push_back((site.clone(), id.clone()));
+        if self.id_order.len() > crate::limits::VIEWER_EVENT_IDS
+            && let Some(old) = self.id_order.pop_front()
+        {
+            self.ids.remove(&old);
         }
         let published = v.get("published_unix_s").and_then(Value::as_f64);
         // Made in the last two minutes: news (else one the broker kept while this viewer
@@ -439,84 +451,6 @@ impl Watcher {
                     .remove(&format!("{ROOT}/{site}/{kind}/{id}/state"));
             }
         }
-    }
-
-    /// The open alerts a state topic lists: each known, and the topic's list replaced.
-    fn alerts_of_state(&mut self, site: &str, topic: &str, v: &Value, now: f64) {
-        let list = v
-            .get("alerts")
-            .and_then(Value::as_array)
-            .cloned()
-            .unwrap_or_default();
-        let keys = list
-            .iter()
-            .filter_map(|a| a.get("key").map(Value::to_string))
-            .collect();
-        self.sites
-            .entry(site.to_owned())
-            .or_default()
-            .open
-            .insert(topic.to_owned(), keys);
-        for a in &list {
-            self.alert(site, a, now);
-        }
-    }
-
-    /// An alert as a station published it: the later word on it wins (acknowledged and
-    /// cleared only ever get set).
-    fn alert(&mut self, site: &str, a: &Value, now: f64) {
-        let Some(key) = a.get("key").map(Value::to_string) else {
-            return;
-        };
-        let e = self
-            .alerts
-            .entry((site.to_owned(), key))
-            .or_insert_with(|| ViewAlert {
-                site: site.to_owned(),
-                alert: a.clone(),
-                ack_sent_s: None,
-                first_seen_s: now,
-                open: true,
-            });
-        let mut merged = a.clone();
-        for f in ["cleared_unix_s", "acknowledged_unix_s"] {
-            if merged.get(f).is_none_or(Value::is_null)
-                && let Some(old) = e.alert.get(f).filter(|o| !o.is_null())
-            {
-                merged[f] = old.clone();
-            }
-        }
-        e.alert = merged;
-        if e.acknowledged() {
-            e.ack_sent_s = None;
-        }
-    }
-
-    /// Every alert of every site: those still open first, the ones to acknowledge before
-    /// the ongoing, urgent before the rest, newest first; then the closed, newest first. An
-    /// alert is open while its site's retained states list it (or for a moment after it
-    /// arrived, before they do): an event missed while away does not leave one open here
-    /// for ever.
-    #[must_use]
-    pub fn alerts(&self) -> Vec<ViewAlert> {
-        let now = super::now_unix_s();
-        let mut v: Vec<ViewAlert> = self
-            .alerts
-            .iter()
-            .map(|((site, key), a)| {
-                let mut a = a.clone();
-                a.open = now - a.first_seen_s < 3.0 * super::publish::STATE_EVERY_S + 1.0
-                    || self.sites.get(site).is_some_and(|v| v.lists(key));
-                a
-            })
-            .collect();
-        let rank = |a: &ViewAlert| (!a.open, a.acknowledged(), !a.urgent());
-        v.sort_by(|a, b| {
-            rank(a)
-                .cmp(&rank(b))
-                .then(b.raised_s().total_cmp(&a.raised_s()))
-        });
-        v
     }
 
     /// The alerts raised since the last call, in words, for notifications.

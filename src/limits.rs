@@ -1,0 +1,31 @@
+//! Every bound on what grows with time or with what others send, in one place: a station PC
+//! runs for months, and nothing it keeps may grow with the months or with a stranger's
+//! messages. Each user names its bound from here.
+//!
+//! What grows with the day (a wearer's steps and track, the day's bytes to look back on) is
+//! started anew at the site's local midnight ([`crate::model::Station::next_day`]); the days
+//! before are in the logs on disk.
+
+/// Closed alerts leave the live list this long after they closed, s (they stay in the alert
+/// journal and the logs).
+pub const ALERT_ARCHIVE_AFTER_S: f64 = 86_400.0;
+
+/// A zone alert's acknowledgement is kept this long after the alert was raised, s (a zone
+/// alert is worked out anew from the tracks; its acknowledgement must outlive a recompute,
+/// not the months).
+pub const ZONE_ACK_KEEP_S: f64 = 2.0 * 86_400.0;
+
+/// Modem status frames kept in a day (a node that resets in a loop sends one a second).
+pub const MODEM_STATUS_KEPT: usize = 1000;
+
+/// Alerts raised and not yet taken by a reader, in words ([`crate::station::Core`]).
+pub const RAISED_KEPT: usize = 1000;
+
+/// Event ids a publisher remembers beyond those of the alerts it still holds.
+pub const PUBLISHED_IDS_SLACK: usize = 1000;
+
+/// Event ids a viewer remembers (to show each event once), over every site.
+pub const VIEWER_EVENT_IDS: usize = 50_000;
+
+/// Alerts a viewer keeps of one site (the closed ones go first, oldest first).
+pub const VIEWER_ALERTS_PER_SITE: usize = 500;
