@@ -4,7 +4,7 @@
 //! plug pulled every `--pull-every-s` simulated seconds (default 3600), a burst of radio
 //! noise every 7 minutes, and the log disk full from 13:00 to 14:00. The core steps on its
 //! own thread; the window's app is built on it and draws only when measured. The station's
-//! clock runs at the simulated pace.
+//! clock is the simulated one (the second whose bytes are being written).
 //!
 //! Prints, each simulated hour, the bytes written and received and the process's resident
 //! memory, then one JSON object: whether every byte written reached the model and the logs,
@@ -116,6 +116,8 @@ struct Calm {
     events: u64,
     alerts: std::collections::BTreeSet<(AlertKind, Subject)>,
     alert_count: usize,
+    /// When each was raised, by kind and subject, Unix s.
+    raised: Vec<(AlertKind, Subject, f64)>,
 }
 
 fn calm_days(scenario: &Scenario, end_s: f64) -> Calm {
@@ -141,6 +143,12 @@ fn calm_days(scenario: &Scenario, end_s: f64) -> Calm {
         events,
         alerts: st.alerts.list.iter().map(|a| (a.kind, a.subject)).collect(),
         alert_count: st.alerts.list.len(),
+        raised: st
+            .alerts
+            .list
+            .iter()
+            .map(|a| (a.kind, a.subject, a.raised_s))
+            .collect(),
     }
 }
 
@@ -205,8 +213,12 @@ fn main() {
     let full = Arc::new(AtomicBool::new(false));
     let wall0 = Instant::now();
     let mut config = LinkConfig::new(link_path.to_str().expect("utf-8"));
+    // The station's clock is the wire's: the simulated second being written (a reconnect
+    // takes real time, which at 3000x would be minutes of the day arriving at once).
+    let wire_s = Arc::new(std::sync::atomic::AtomicU64::new(0f64.to_bits()));
+    let clock_s = wire_s.clone();
     config.clock = Some(Arc::new(move || {
-        start + wall0.elapsed().as_secs_f64() * speed
+        start + f64::from_bits(clock_s.load(Ordering::Relaxed))
     }));
     config.log_opener = Some(pns_station::record::writer::filling(full.clone()));
     config.tries_until_opened = None;
@@ -247,6 +259,7 @@ fn main() {
         if let Some(rest) = due.checked_sub(wall0.elapsed()) {
             std::thread::sleep(rest);
         }
+        wire_s.store(t.to_bits(), Ordering::Relaxed);
         if !bytes.is_empty() {
             master.write_all(&bytes).expect("write");
             written += bytes.len() as u64;
@@ -292,6 +305,26 @@ fn main() {
         std::thread::sleep(Duration::from_millis(5));
     }
     let (bytes_received, events, _) = link_of(&app);
+    if std::env::var_os("PNS_SOAK_KEEP").is_some() {
+        let core = app.core.lock();
+        if let Some(st) = core.session.feed.live_station() {
+            for a in st.alerts.all() {
+                eprintln!(
+                    "held: {:?} {:?} {} {:?}",
+                    a.kind,
+                    a.subject,
+                    a.raised_s - start,
+                    a.cleared_s.map(|c| c - start)
+                );
+            }
+            let w = &st.wearers[&2];
+            eprintln!(
+                "w2 silent_s {} last_seen {:?}",
+                w.config.alerts.silent_s,
+                w.last_seen_s.map(|t| t - start)
+            );
+        }
+    }
     let held_alerts = app
         .core
         .lock()
@@ -319,6 +352,20 @@ fn main() {
     let missing: Vec<String> = calm_kinds.difference(&live).map(show).collect();
     let extra: Vec<String> = live.difference(&calm_kinds).map(show).collect();
     let count = |kind: AlertKind| raised.iter().filter(|e| e.key.kind == kind).count();
+    // Each alert of the calm days, and whether the journal has it raised within a minute of
+    // the same time.
+    let unmatched: Vec<String> = calm
+        .raised
+        .iter()
+        .filter(|(k, who, t)| {
+            !raised.iter().any(|e| {
+                e.key.kind == *k
+                    && e.key.subject == *who
+                    && (e.key.raised_ms as f64 / 1000.0 - t).abs() <= 60.0
+            })
+        })
+        .map(|(k, who, t)| format!("{k:?} {who:?} at {:.0} s", t - start))
+        .collect();
     let peak = |day: &[f64]| day.iter().copied().fold(0.0, f64::max);
     let peaks: Vec<f64> = rss.chunks(24).map(peak).collect();
     let after_day_2 = peaks.iter().skip(2).copied().fold(0.0, f64::max);
@@ -342,6 +389,7 @@ fn main() {
             "alerts_calm": calm.alert_count,
             "alerts_missing": missing,
             "alerts_extra": extra,
+            "calm_alerts_not_journaled_within_a_minute": unmatched,
             "recording_stopped_journaled": count(AlertKind::RecordingStopped),
             "receiver_unplugged_journaled": count(AlertKind::ReceiverLost),
             "alerts_held_at_the_end": held_alerts,
@@ -351,5 +399,9 @@ fn main() {
         })
     );
     drop(slave);
-    let _ = std::fs::remove_dir_all(&dir);
+    if std::env::var_os("PNS_SOAK_KEEP").is_none() {
+        let _ = std::fs::remove_dir_all(&dir);
+    } else {
+        eprintln!("kept {}", dir.display());
+    }
 }

@@ -251,14 +251,24 @@ fn a_wearer_heard_only_by_the_station_node_is_heard_by_no_beacon() {
         "it is not silent"
     );
     feed(&mut st, &mut dec, t0 + 631.0, 40, status(4000), Some(102));
+    let again = only(&st.alerts.list, Subject::Wearer(7), AlertKind::NoBeacon);
     near(
         "still the same alert",
-        Some(st.alerts.list[0].raised_s),
+        Some(again.raised_s),
         a.raised_s,
         0.0,
     );
-    assert_eq!(st.alerts.list[0].cleared_s, Some(t0 + 631.0));
-    assert_eq!(st.alerts.list.len(), 1, "{:#?}", st.alerts.list);
+    assert_eq!(again.cleared_s, Some(t0 + 631.0));
+    // Beacon 101, which relayed the first message, has been silent since: said once, when
+    // its silence became due.
+    let beacon = only(
+        &st.alerts.list,
+        Subject::Beacon(101),
+        AlertKind::BeaconSilent,
+    );
+    let after = f64::from(st.alerts.rules.beacon_silent_s);
+    near("beacon silent", Some(beacon.raised_s), t0 + after, 0.01);
+    assert_eq!(st.alerts.list.len(), 2, "{:#?}", st.alerts.list);
 }
 
 #[test]
@@ -528,4 +538,71 @@ fn closed_alerts_leave_the_live_list_a_day_after_they_closed_and_ongoing_ones_st
             .ongoing(Subject::Site, AlertKind::ReceiverLost)
             .is_none()
     );
+}
+
+/// A live station ticks before anything arrives (its window, or `serve`, steps from the
+/// start): the first silence after that is still raised, by the clock alone, when due.
+#[test]
+fn a_station_ticked_before_anything_arrived_still_raises_the_first_silence() {
+    let mut st = Station::default();
+    let mut dec = Decoder::new(ApiMode::Escaped);
+    let t0 = 1_772_438_400.0;
+    // Nothing yet: ticks from the start.
+    for k in 0..10 {
+        st.tick(t0 - 10.0 + f64::from(k));
+    }
+    feed(&mut st, &mut dec, t0, 1, status(4000), Some(101));
+    let silent_s = f64::from(st.wearers[&7].config.alerts.silent_s);
+    assert!(silent_s > 0.0);
+    // Then nothing more from it: only the clock moves, each second.
+    let mut t = t0;
+    while t < t0 + silent_s + 5.0 {
+        t += 1.0;
+        st.tick(t);
+    }
+    let a = st
+        .alerts
+        .ongoing(Subject::Wearer(7), AlertKind::WearerSilent)
+        .expect("silent");
+    near("silent", Some(a.raised_s), t0 + silent_s, 0.01);
+}
+
+/// While the receiver is away nobody can be heard: that is one alert, the receiver's, not one
+/// for each wearer and beacon; once it is back, each silence is reckoned from then.
+#[test]
+fn an_unplugged_receiver_is_one_alert_and_silence_counts_from_its_return() {
+    let mut st = Station::default();
+    let mut dec = Decoder::new(ApiMode::Escaped);
+    let t0 = 1_772_438_400.0;
+    feed(&mut st, &mut dec, t0, 1, status(4000), Some(101));
+    let silent_s = f64::from(st.wearers[&7].config.alerts.silent_s);
+    st.alerts
+        .site_condition(AlertKind::ReceiverLost, t0 + 10.0, Some("unplugged".into()));
+    let away = 10.0 * silent_s;
+    let mut t = t0 + 10.0;
+    while t < t0 + away {
+        t += 1.0;
+        st.tick(t);
+    }
+    assert_eq!(st.alerts.list.len(), 1, "{:#?}", st.alerts.list);
+    let back = t;
+    st.alerts
+        .site_condition(AlertKind::ReceiverLost, back, None);
+    // Just back: not silent yet.
+    st.tick(back + 1.0);
+    assert!(
+        st.alerts
+            .ongoing(Subject::Wearer(7), AlertKind::WearerSilent)
+            .is_none()
+    );
+    // Still nothing from the wearer, with the receiver back: silent, counted from its return.
+    while t < back + silent_s + 5.0 {
+        t += 1.0;
+        st.tick(t);
+    }
+    let a = st
+        .alerts
+        .ongoing(Subject::Wearer(7), AlertKind::WearerSilent)
+        .expect("silent");
+    near("silent", Some(a.raised_s), back + silent_s, 0.01);
 }

@@ -96,6 +96,19 @@ impl Alerts {
             (None, Some(_)) => self.clear(Subject::Site, kind, t_s),
             (None, None) => {}
         }
+        let deaf = [AlertKind::ReceiverLost, AlertKind::NoFrames]
+            .into_iter()
+            .any(|k| self.ongoing_index(Subject::Site, k).is_some());
+        match (deaf, self.deaf_since) {
+            (true, None) => self.deaf_since = Some(t_s),
+            (false, Some(_)) => {
+                // Heard again: each silence is reckoned anew from now.
+                self.deaf_since = None;
+                self.hears_from_s = t_s;
+                self.recheck();
+            }
+            _ => {}
+        }
     }
 
     /// Units the site does not list are heard: one alert, its words kept up to date.
@@ -191,12 +204,26 @@ impl Alerts {
 
     /// Notes that something arrived at `t_s` (before it is processed).
     pub fn seen_event(&mut self, t_s: f64) {
-        self.first_s.get_or_insert(t_s);
+        if self.first_s.is_none() {
+            self.first_s = Some(t_s);
+            // Beacons never heard are reckoned silent from the first event on.
+            self.due_by(t_s, self.rules.beacon_silent_s);
+        }
+    }
+
+    /// A silence that may become due `after_s` past `t_s` is looked for then at the latest
+    /// (a station ticked before anything arrived has nothing to wait for, and must not sleep
+    /// through the first silence).
+    fn due_by(&mut self, t_s: f64, after_s: u32) {
+        if after_s > 0 {
+            self.next_check_s = self.next_check_s.min(t_s + f64::from(after_s));
+        }
     }
 
     /// A beacon was heard at `t_s`.
     pub fn beacon_heard(&mut self, beacon: u16, t_s: f64) {
         self.clear(Subject::Beacon(beacon), AlertKind::BeaconSilent, t_s);
+        self.due_by(t_s, self.rules.beacon_silent_s);
     }
 
     /// After a wearer's message was processed: `via` is the beacon that relayed it (`None` or
@@ -214,6 +241,7 @@ impl Alerts {
         let who = Subject::Wearer(id);
         let rules = w.config.alerts;
         self.clear(who, AlertKind::WearerSilent, t_s);
+        self.due_by(t_s, rules.silent_s);
         let relayed = via.is_some_and(|b| b != 0);
         if relayed {
             self.clear(who, AlertKind::NoBeacon, t_s);
@@ -350,7 +378,7 @@ impl Alerts {
         wearers: &BTreeMap<u16, WearerState>,
         beacons: &BTreeMap<u16, BeaconState>,
     ) {
-        if t_s < self.next_check_s {
+        if t_s < self.next_check_s || self.deaf_since.is_some() {
             return;
         }
         let mut next = f64::INFINITY;
@@ -362,7 +390,7 @@ impl Alerts {
             if rules.silent_s == 0 {
                 continue;
             }
-            let due = last + f64::from(rules.silent_s);
+            let due = last.max(self.hears_from_s) + f64::from(rules.silent_s);
             if due <= t_s {
                 self.raise(
                     Subject::Wearer(w.config.id),
@@ -379,6 +407,7 @@ impl Alerts {
                 let Some(last) = b.last_heard_s.or(self.first_s) else {
                     continue;
                 };
+                let last = last.max(self.hears_from_s);
                 let due = last + f64::from(self.rules.beacon_silent_s);
                 if due <= t_s {
                     let text = b.last_heard_s.map_or_else(

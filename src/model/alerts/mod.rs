@@ -321,6 +321,12 @@ pub struct Alerts {
     first_s: Option<f64>,
     /// No time-based condition can become true before this.
     next_check_s: f64,
+    /// Since when the station cannot hear anyone (its receiver unplugged, or nothing in the
+    /// port decodes): silence is then the receiver's alert, not each wearer's and beacon's.
+    deaf_since: Option<f64>,
+    /// When the station last could hear again: silence is reckoned from then at the
+    /// earliest.
+    hears_from_s: f64,
     /// The site's clock: alert hours and the times in alert texts are read on it.
     pub zone: Zone,
 }
