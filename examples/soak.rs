@@ -246,6 +246,7 @@ fn main() {
     let (mut written, mut hash, mut pulls, mut bursts) = (0u64, Fnv::new(), 0, 0);
     let mut rss: Vec<f64> = Vec::new();
     let mut t = 0.0;
+    let mut paced_from = Duration::ZERO;
     while t < end_s {
         t += 1.0;
         let bytes = wire.second(t);
@@ -254,10 +255,14 @@ fn main() {
         }
         let hour_of_day = (t % 86_400.0) / 3600.0;
         full.store((13.0..14.0).contains(&hour_of_day), Ordering::SeqCst);
-        // Keep pace with the simulated clock.
-        let due = Duration::from_secs_f64(t / speed);
-        if let Some(rest) = due.checked_sub(wall0.elapsed()) {
-            std::thread::sleep(rest);
+        // Keep pace with the simulated clock (from where the last reconnect left it: a
+        // station node does not send a minute of the day at once after its port is back).
+        let due = paced_from + Duration::from_secs_f64(t / speed);
+        match due.checked_sub(wall0.elapsed()) {
+            Some(rest) => std::thread::sleep(rest),
+            // Behind (the next day's simulation being built): go on from here rather than
+            // send what is late all at once, ahead of what the station has read.
+            None => paced_from += wall0.elapsed().saturating_sub(due),
         }
         wire_s.store(t.to_bits(), Ordering::Relaxed);
         if !bytes.is_empty() {
@@ -274,10 +279,12 @@ fn main() {
             }
             pulls += 1;
             let was = link_of(&app).2;
+            let pulled = Instant::now();
             drop(master);
             drop(slave);
             (master, slave) = plug_in(&link_path);
             wait_connected(&app, was);
+            paced_from += pulled.elapsed();
         }
         // The window, the first day and the last, at 20:00: the day's tracks drawn whole.
         let day = ((t - 1.0) / 86_400.0).floor();
@@ -305,26 +312,6 @@ fn main() {
         std::thread::sleep(Duration::from_millis(5));
     }
     let (bytes_received, events, _) = link_of(&app);
-    if std::env::var_os("PNS_SOAK_KEEP").is_some() {
-        let core = app.core.lock();
-        if let Some(st) = core.session.feed.live_station() {
-            for a in st.alerts.all() {
-                eprintln!(
-                    "held: {:?} {:?} {} {:?}",
-                    a.kind,
-                    a.subject,
-                    a.raised_s - start,
-                    a.cleared_s.map(|c| c - start)
-                );
-            }
-            let w = &st.wearers[&2];
-            eprintln!(
-                "w2 silent_s {} last_seen {:?}",
-                w.config.alerts.silent_s,
-                w.last_seen_s.map(|t| t - start)
-            );
-        }
-    }
     let held_alerts = app
         .core
         .lock()
@@ -366,6 +353,31 @@ fn main() {
         })
         .map(|(k, who, t)| format!("{k:?} {who:?} at {:.0} s", t - start))
         .collect();
+    // And the other way: what the journal has that the calm days do not (but for the
+    // trouble's own alerts).
+    let unexpected: Vec<String> = raised
+        .iter()
+        .filter(|e| {
+            !matches!(
+                e.key.kind,
+                AlertKind::RecordingStopped | AlertKind::ReceiverLost
+            )
+        })
+        .filter(|e| {
+            let t = e.key.raised_ms as f64 / 1000.0;
+            !calm.raised.iter().any(|(k, who, tc)| {
+                *k == e.key.kind && *who == e.key.subject && (t - tc).abs() <= 60.0
+            })
+        })
+        .map(|e| {
+            format!(
+                "{:?} {:?} at {:.0} s",
+                e.key.kind,
+                e.key.subject,
+                e.key.raised_ms as f64 / 1000.0 - start
+            )
+        })
+        .collect();
     let peak = |day: &[f64]| day.iter().copied().fold(0.0, f64::max);
     let peaks: Vec<f64> = rss.chunks(24).map(peak).collect();
     let after_day_2 = peaks.iter().skip(2).copied().fold(0.0, f64::max);
@@ -390,6 +402,7 @@ fn main() {
             "alerts_missing": missing,
             "alerts_extra": extra,
             "calm_alerts_not_journaled_within_a_minute": unmatched,
+            "journaled_not_in_the_calm_days": unexpected,
             "recording_stopped_journaled": count(AlertKind::RecordingStopped),
             "receiver_unplugged_journaled": count(AlertKind::ReceiverLost),
             "alerts_held_at_the_end": held_alerts,
