@@ -69,15 +69,20 @@ impl Session {
                 entries.push(JournalEntry::of(a, JournalEvent::Cleared, c));
             }
         }
-        // Those archived out of the live list are forgotten here too (a zone alert absent a
-        // while, as its track is worked out again, is journaled once all the same: it is
-        // archived only a day after it closed).
+        // Those archived out of the live list are forgotten here too.
         let held = st.alerts.all().count();
         if self.watch.raised.len() > 2 * held + 64 {
             let keys: std::collections::HashSet<AlertKey> =
                 st.alerts.all().map(Alert::key).collect();
-            self.watch.raised.retain(|k| keys.contains(k));
-            self.watch.cleared.retain(|k| keys.contains(k));
+            // A zone alert may be missing a while, as its track is worked out again: its key
+            // is kept two days (else it would be journaled and notified again).
+            let now_ms = (st.now_s * 1000.0) as i64;
+            let keep_ms = (crate::limits::ZONE_ACK_KEEP_S * 1000.0) as i64;
+            let keep = |k: &AlertKey| {
+                keys.contains(k) || (k.kind.of_zone() && k.raised_ms > now_ms - keep_ms)
+            };
+            self.watch.raised.retain(keep);
+            self.watch.cleared.retain(keep);
         }
         if let Some(j) = &mut self.journal {
             for e in &entries {

@@ -88,6 +88,8 @@ pub struct Session {
     /// The site file's modification time when the serial port shown was connected (a new
     /// port continues its day while the site is the same).
     site_of_serial: Option<SiteStamp>,
+    /// Why the station core's last step failed, if one did (said in the status line).
+    pub core_fault: Option<String>,
     /// How many wearers the live model had at the last tick (one more is given its saved
     /// settings).
     wearers_seen: usize,
@@ -183,6 +185,7 @@ impl Session {
             site_seen: None,
             site_of_serial: None,
             wearers_seen: 0,
+            core_fault: None,
             generation: 0,
             pending: None,
             source_message: String::new(),
@@ -306,8 +309,10 @@ impl Session {
              only; restart the program"
                 .to_owned()
         });
-        settings
+        self.core_fault
+            .clone()
             .into_iter()
+            .chain(settings)
             .chain(self.site_problem.clone())
             .chain(recording)
             .chain(tracks)

@@ -128,6 +128,9 @@ impl Serial {
         self.mode = mode;
         self.baud = baud;
         self.status = "connecting…".into();
+        // Not yet open: the new port failing to open at first (the old one still held a
+        // moment) is not the receiver unplugged.
+        self.connected_at = None;
         self.probing = false;
         self.probe = None;
         Ok(())
@@ -212,7 +215,9 @@ impl Serial {
                 if self.history.day_ends_before(t) {
                     let day = std::mem::take(&mut self.station);
                     self.station = day.next_day(|id| self.origins.get(&id).copied());
-                    self.history.new_day(t, self.station.clone());
+                    let mut start = self.station.clone();
+                    start.alerts.forget_deafness();
+                    self.history.new_day(t, start);
                 }
                 self.history.push(t, &b);
             }

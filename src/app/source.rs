@@ -123,8 +123,15 @@ impl Session {
             && s.connected_at.is_some()
         {
             self.pending = None;
+            let mode_was = s.mode;
             return match s.relink(cfg, wake) {
-                Ok(()) => None,
+                Ok(()) => {
+                    // The corrected tracks decode the bytes anew in the new mode.
+                    if s.mode != mode_was {
+                        self.restart_tracks();
+                    }
+                    None
+                }
                 Err(e) => {
                     self.source_message = format!("Not connected: cannot start the link: {e}");
                     None

@@ -72,6 +72,7 @@ pub fn run(a: &ServeArgs) -> anyhow::Result<()> {
                 url: url.clone(),
                 raw: a.mqtt_raw,
                 home_assistant: a.home_assistant,
+                serial: true,
                 demo: false,
             })
         }

@@ -185,7 +185,23 @@ impl Running {
                         let now = Instant::now();
                         let dt = now.duration_since(last).as_secs_f64();
                         last = now;
-                        shared.lock().step(dt);
+                        // A step that fails is said, loudly, and the watch goes on stepping
+                        // (the link keeps recording meanwhile).
+                        let stepped =
+                            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                                shared.lock().step(dt)
+                            }));
+                        if let Err(e) = stepped {
+                            let why = e
+                                .downcast_ref::<&str>()
+                                .map(|s| (*s).to_owned())
+                                .or_else(|| e.downcast_ref::<String>().cloned())
+                                .unwrap_or_default();
+                            shared.lock().session.core_fault = Some(format!(
+                                "The station core failed ({why}): alerts may not be raised; \
+                                 restart the program (the log goes on)"
+                            ));
+                        }
                         after_step(&shared);
                     }
                 })?

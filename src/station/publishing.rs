@@ -19,7 +19,9 @@ pub struct PublishChoice {
     pub raw: bool,
     /// Home Assistant discovery too.
     pub home_assistant: bool,
-    /// The built-in demo may be published (as `demo-…`); else only a serial station is.
+    /// A serial station may be published (*Publish this station*, `serve --mqtt`).
+    pub serial: bool,
+    /// The built-in demo may be published (as `demo-…`).
     pub demo: bool,
 }
 
@@ -47,12 +49,12 @@ impl Publishing {
         self.choice.as_ref()
     }
 
-    /// Whether the source shown would be published under the choice (a serial port; the
-    /// demo only when the choice says so).
+    /// Whether the source shown would be published under the choice: each kind only when
+    /// the choice names it (the demo's permission does not publish a real station).
     #[must_use]
     pub fn publishes(choice: &PublishChoice, session: &Session) -> bool {
         match session.feed {
-            Feed::Serial(_) => true,
+            Feed::Serial(_) => choice.serial,
             Feed::Demo(_) => choice.demo,
             Feed::Log(_) | Feed::None(_) => false,
         }

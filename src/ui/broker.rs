@@ -27,16 +27,14 @@ impl App {
     /// demo only while *Publish the demo* is; a viewer-only window asks for nothing.
     pub(super) fn choose_publishing(&self, core: &mut Core) {
         let p = &self.view.persisted;
-        let wanted = match core.session.feed {
-            Feed::Serial(_) => p.publish,
-            Feed::Demo(_) => p.publish_demo,
-            Feed::Log(_) | Feed::None(_) => false,
-        };
+        // Each kind of source only by its own box (the core checks the source it steps).
+        let wanted = p.publish || p.publish_demo;
         core.publishing
             .choose((wanted && !self.view.viewer_only).then(|| PublishChoice {
                 url: p.broker_url.trim().to_owned(),
                 raw: p.publish_raw,
                 home_assistant: p.publish_home_assistant,
+                serial: p.publish,
                 demo: p.publish_demo,
             }));
     }

@@ -94,6 +94,7 @@ fn the_watch_goes_on_for_ten_simulated_minutes_with_no_frame_drawn() {
     connect(&app, &node.path());
     app.core.lock().publishing.choose(Some(PublishChoice {
         url: format!("mqtt://127.0.0.1:{}", broker.port),
+        serial: true,
         ..PublishChoice::default()
     }));
     let mut viewer = Watcher::start(&broker.url(), None, None).expect("viewer");
@@ -363,4 +364,53 @@ fn the_settings_saved_for_a_wearer_apply_when_it_is_first_heard_over_a_live_link
         "the card names him"
     );
     assert!(h.query_by_label_contains("Wearer 2").is_none());
+}
+
+#[test]
+fn the_demos_permission_never_publishes_a_real_station() {
+    let dir = fresh_dir("demo-permission");
+    let broker = Mosquitto::start(&dir, "allow_anonymous true", "");
+    // Publish the demo ticked, Publish this station not: then a port is connected.
+    let persisted = Persisted {
+        broker_url: format!("mqtt://127.0.0.1:{}", broker.port),
+        publish_demo: true,
+        ..Persisted::default()
+    };
+    let app = App::new(
+        persisted,
+        pns_station::app::Session::demo_feed(pns_station::app::DEMO_START_S),
+        dir.join("a/wearers.ron"),
+    );
+    let mut h = egui_kittest::Harness::new_ui_state(
+        |ui, app: &mut App| {
+            app.step_core(ui);
+            app.ui(ui);
+        },
+        app,
+    );
+    h.run_steps(2);
+    let mut node = node_from(3600.0);
+    connect(h.state(), &node.path());
+    let mut viewer = Watcher::start(&broker.url(), None, None).expect("viewer");
+    let started = Instant::now();
+    while started.elapsed() < Duration::from_secs(4) {
+        let _ = node.step(3600.0 + started.elapsed().as_secs_f64() * 10.0);
+        // The core steps on its own between frames, with the choice the last frame made.
+        h.state().core.lock().step(0.02);
+        assert!(h.state().core.lock().publishing.publisher.is_none());
+        if started.elapsed() > Duration::from_secs(2) {
+            h.run_steps(1);
+        }
+        viewer.poll();
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(matches!(h.state().session().feed, Feed::Serial(_)));
+    assert!(h.state().core.lock().publishing.publisher.is_none());
+    assert!(viewer.connected(), "{}", viewer.status());
+    // The demo, published while it was shown, and nothing else.
+    assert!(
+        viewer.sites.keys().all(|k| k.starts_with("demo-")),
+        "{:?}",
+        viewer.sites.keys()
+    );
 }

@@ -423,6 +423,12 @@ impl Alerts {
         self.next_check_s = next;
     }
 
+    /// Forgets that the station could not hear (for a copy that replays a day from here: a
+    /// replay has no link to say when the receiver came back).
+    pub fn forget_deafness(&mut self) {
+        self.deaf_since = None;
+    }
+
     /// Makes the next [`Self::tick`] look at everything (a setting changed).
     pub fn recheck(&mut self) {
         self.next_check_s = f64::NEG_INFINITY;
