@@ -147,42 +147,46 @@ impl Serial {
         }
     }
 
+    /// The port opened.
+    fn connected(&mut self, d: &str) {
+        self.status = format!("connected to {d}");
+        // A node may have been swapped while the port was away: ask it again.
+        self.write(crate::model::node::query_frames(self.mode));
+        self.connected_at = Some(std::time::Instant::now());
+        self.answered = false;
+        // What another node said is not this one's.
+        self.station.node = crate::model::node::NodeInfo::default();
+        self.heard = false;
+        if self.lost_at.take().is_some() {
+            self.station
+                .alerts
+                .site_condition(AlertKind::ReceiverLost, self.now_unix_s(), None);
+        }
+    }
+
+    /// The port went away (or did not open).
+    fn disconnected(&mut self, why: &str) {
+        self.probing = false;
+        why.clone_into(&mut self.status);
+        // A port that was open and went away: nobody is watched until it is back.
+        if self.connected_at.is_some() {
+            let now = self.now_unix_s();
+            let t = *self.lost_at.get_or_insert(now);
+            self.station.alerts.site_condition(
+                AlertKind::ReceiverLost,
+                t,
+                Some(format!("{}: {why}", self.path)),
+            );
+            self.station
+                .alerts
+                .site_condition(AlertKind::NoFrames, t, None);
+        }
+    }
+
     fn take(&mut self, ev: LinkEvent) {
         match ev {
-            LinkEvent::Connected(d) => {
-                self.status = format!("connected to {d}");
-                // A node may have been swapped while the port was away: ask it again.
-                self.write(crate::model::node::query_frames(self.mode));
-                self.connected_at = Some(std::time::Instant::now());
-                self.answered = false;
-                // What another node said is not this one's.
-                self.station.node = crate::model::node::NodeInfo::default();
-                self.heard = false;
-                if self.lost_at.take().is_some() {
-                    self.station.alerts.site_condition(
-                        AlertKind::ReceiverLost,
-                        self.now_unix_s(),
-                        None,
-                    );
-                }
-            }
-            LinkEvent::Disconnected(why) => {
-                self.probing = false;
-                self.status.clone_from(&why);
-                // A port that was open and went away: nobody is watched until it is back.
-                if self.connected_at.is_some() {
-                    let now = self.now_unix_s();
-                    let t = *self.lost_at.get_or_insert(now);
-                    self.station.alerts.site_condition(
-                        AlertKind::ReceiverLost,
-                        t,
-                        Some(format!("{}: {why}", self.path)),
-                    );
-                    self.station
-                        .alerts
-                        .site_condition(AlertKind::NoFrames, t, None);
-                }
-            }
+            LinkEvent::Connected(d) => self.connected(&d),
+            LinkEvent::Disconnected(why) => self.disconnected(&why),
             LinkEvent::Events(batch) => {
                 self.answered |= batch
                     .iter()

@@ -189,7 +189,7 @@ impl Running {
                         // (the link keeps recording meanwhile).
                         let stepped =
                             std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                                shared.lock().step(dt)
+                                shared.lock().step(dt);
                             }));
                         if let Err(e) = stepped {
                             let why = e

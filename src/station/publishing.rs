@@ -12,6 +12,7 @@ use crate::mqtt::publish::{Options, Publisher};
 
 /// What the user asked to publish.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[allow(clippy::struct_excessive_bools)] // each is one of the user's on/off choices
 pub struct PublishChoice {
     /// The broker's URL.
     pub url: String,
