@@ -1,5 +1,5 @@
 //! Step-count accuracy of the paper's method and the default method on every real walk in
-//! `../shared/data` (or `PNS_DATA_DIR`): `cargo run --release --example accuracy`.
+//! `data` (or `PNS_DATA_DIR`): `cargo run --release --example accuracy`.
 //!
 //! Prints a Markdown table (the one in docs/accuracy.md) and the mean absolute error per method.
 
@@ -91,8 +91,10 @@ fn pct(got: usize, truth: u64) -> f64 {
 }
 
 fn main() {
-    let data = std::env::var_os("PNS_DATA_DIR")
-        .map_or_else(|| PathBuf::from("../shared/data"), PathBuf::from);
+    let data = std::env::var_os("PNS_DATA_DIR").map_or_else(
+        || PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data"),
+        PathBuf::from,
+    );
     let rates = [25.0, 50.0, 100.0];
     println!(
         "| walk | rate in | true | paper 25 Hz | paper 50 Hz | paper 100 Hz | default | default err | default, input at 25 Hz | at 50 Hz | at 100 Hz |"

@@ -7,7 +7,7 @@
 //! worst seed; then the medians and worsts, and the filter's CPU time per wearer-day.
 //!
 //! `cargo run --release --example real_radio [-- TRACK...]` (default: the seven tracks of
-//! `../shared/data/ble_tracks/trk/`)
+//! `data/ble_tracks/trk/`)
 
 use std::path::PathBuf;
 
@@ -277,7 +277,7 @@ fn print_survey(s: &RadioSurvey) {
 }
 
 fn main() {
-    let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/ble_tracks");
+    let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/ble_tracks");
     let devices = data.join("cnf/tetam.dev");
     let tracks = tracks_asked(&data);
     let dev = load_devices(&devices).expect("devices");

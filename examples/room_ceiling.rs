@@ -14,7 +14,7 @@ use pns_station::sim::scenario::station_for;
 mod common;
 
 fn main() {
-    let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/ble_tracks");
+    let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/ble_tracks");
     let tracks = common::ble_tracks(&data);
     let (mut hits, mut all) = (0.0, 0usize);
     for track in &tracks {

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Room accuracy on real radio: each walk of ../shared/data/ble_tracks through the station
+# Room accuracy on real radio: each walk of data/ble_tracks through the station
 # (`simulate --recorded-track`, seeds 1-5) with the room's site, assets/sites/ble-lab.ron,
 # whose rooms are four quadrants of the plan split at the middle of the receivers' extent,
 # and replayed with `replay --summary`. Prints each
@@ -8,7 +8,7 @@
 # Usage: scripts/ble-room-accuracy.sh [OUT_DIR]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-data=../shared/data/ble_tracks
+data=data/ble_tracks
 out=${1:-$(mktemp -d)}
 mkdir -p "$out"
 cargo build --release --quiet

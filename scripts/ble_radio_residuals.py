@@ -2,7 +2,7 @@
 """The room's radio residuals on the shared BLE tracks, for docs/accuracy.md.
 
     python3 -m venv V && V/bin/pip install numpy
-    V/bin/python scripts/ble_radio_residuals.py [../shared/data/ble_tracks]
+    V/bin/python scripts/ble_radio_residuals.py [data/ble_tracks]
 
 Fits rssi = P0 + o_b - 10 n log10(d) (d in 3-D to the unit at 1.83 m, offsets zero-mean) to
 every reading at its true position, as `pns-station radio-fit` does, and prints:
@@ -22,7 +22,7 @@ import sys
 
 import numpy as np
 
-ROOT = sys.argv[1] if len(sys.argv) > 1 else "../shared/data/ble_tracks"
+ROOT = sys.argv[1] if len(sys.argv) > 1 else "data/ble_tracks"
 UNIT_H = 1.83
 
 dev = open(f"{ROOT}/cnf/tetam.dev").read()

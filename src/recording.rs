@@ -161,7 +161,7 @@ pub fn parse(
         Format::Csv => {
             let header: Vec<String> = first.split(',').map(|c| c.trim().to_lowercase()).collect();
             let want = ["t_s", "ax", "ay", "az"];
-            // The ActiGraph raw exports of ../shared/data: unix time, acceleration in g.
+            // The ActiGraph raw exports of data: unix time, acceleration in g.
             let actigraph = ["t_unix_s", "x_g", "y_g", "z_g"];
             let is_actigraph = header.len() == 4 && header[..] == actigraph;
             if is_actigraph && units.is_none() {

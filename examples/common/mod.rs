@@ -92,7 +92,7 @@ pub fn frame(ctx: &egui::Context, app: &mut pns_station::ui::App, t: f64) -> f64
     paced_frame(ctx, app, t).0
 }
 
-/// The shared BLE tracks (`../shared/data/ble_tracks/trk/*.mbd.gz` under `data`), sorted.
+/// The shared BLE tracks (`data/ble_tracks/trk/*.mbd.gz` under `data`), sorted.
 pub fn ble_tracks(data: &std::path::Path) -> Vec<PathBuf> {
     let mut tracks: Vec<PathBuf> = std::fs::read_dir(data.join("trk"))
         .expect("ble_tracks/trk")

@@ -308,19 +308,13 @@ fn the_papers_square_closes_within_1_5_m_and_within_0_5_m_when_fitted() {
     assert!(raw > 3.0 * paper.max(fitted), "uncorrected: {raw} m");
 }
 
-/// The real walks of `../shared/data` (present beside the project in CI and on the developers'
-/// machines; required when `CI` is set).
+/// The real walks, copied into the project with their licences (`data/`, see its README): a
+/// missing file fails its test with the path it wanted.
 fn shared_data() -> Option<std::path::PathBuf> {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
-    if dir.join("steps_truth.csv").exists() {
-        return Some(dir);
-    }
-    assert!(
-        std::env::var_os("CI").is_none(),
-        "CI must have ../shared/data"
-    );
-    eprintln!("../shared/data is absent: skipping the real-walk test");
-    None
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data");
+    let truth = dir.join("steps_truth.csv");
+    assert!(truth.exists(), "missing {}", truth.display());
+    Some(dir)
 }
 
 /// Every walk of both truth files and each foot of the gaitmap walk, with its true steps: the

@@ -126,8 +126,8 @@ fn bad_files_say_where_and_exit_2() {
 /// does, in the recording's own time.
 #[test]
 fn actigraph_counts_match_the_vendors_per_epoch() {
-    let data = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/data/actigraph_counts_bhelsel");
+    let data =
+        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/actigraph_counts_bhelsel");
     for (raw, epoch) in [
         ("wrist100hz_3min", 5),
         ("wrist90hz_5min", 5),

@@ -411,7 +411,7 @@ fn a_recorded_walk_opens_with_its_receivers_its_true_path_and_its_surveyed_radio
     let dir = std::env::temp_dir().join(format!("pns-gui-walk-log-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("dir");
-    let data = root().join("../shared/data/ble_tracks");
+    let data = root().join("data/ble_tracks");
     let log = dir.join("straight_04.pnslog");
     let o = {
         let _children = crate::util::children();

@@ -1,4 +1,4 @@
-//! Real radio through the station: a recorded walk (`../shared/data/ble_tracks/`, real RSSI
+//! Real radio through the station: a recorded walk (`data/ble_tracks/`, real RSSI
 //! from twelve receivers, centimetre truth) becomes a station log whose relays are the
 //! recording reading for reading; its truth is the recorded positions; the drift correction
 //! beats plain dead reckoning on it; the site's radio is fitted from recordings with truth;
@@ -15,7 +15,7 @@ use pns_station::sim::recorded;
 use serde_json::Value;
 
 fn data() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/ble_tracks")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/ble_tracks")
 }
 
 fn devices() -> PathBuf {

@@ -231,7 +231,7 @@ fn clear(h: &mut Harness<'static, App>, label: &str, nth: usize) {
     h.run_steps(1);
 }
 
-/// The room of the real BLE recordings (`../shared/data/ble_tracks/`), built in the editor
+/// The room of the real BLE recordings (`data/ble_tracks/`), built in the editor
 /// from its receivers file as an installer would (names, addresses and heights typed, every
 /// position typed as measured), its turned floor plan at its scale, its occupancy grid as
 /// walls, its rooms as four quadrants and its radio survey: the site saved is
@@ -240,7 +240,7 @@ fn clear(h: &mut Harness<'static, App>, label: &str, nth: usize) {
 #[test]
 fn the_ble_lab_site_is_the_one_the_editor_makes() {
     let dev = pns_station::sim::recorded::load_devices(
-        &crate::gui::root().join("../shared/data/ble_tracks/cnf/tetam.dev"),
+        &crate::gui::root().join("data/ble_tracks/cnf/tetam.dev"),
     )
     .expect("devices");
     let dir = crate::gui::fresh_dir("ble-lab");
