@@ -86,20 +86,23 @@ impl App {
         }
     }
 
+    /// The source bar and the Broker row under it (the main screen and the broker view).
+    pub(super) fn source_and_broker_rows(&mut self, ui: &mut egui::Ui, core: &Core) {
+        super::source::source_ui(ui, &core.session, &mut self.view, &mut self.commands);
+        let demo = matches!(core.session.feed, Feed::Demo(_));
+        broker_row(
+            ui,
+            &self.broker,
+            &core.publishing,
+            demo,
+            &mut self.view,
+            &mut self.commands,
+        );
+    }
+
     /// The broker view: the source bar, the alerts of all sites, the sites' wearers.
     pub(super) fn broker_panels(&mut self, ui: &mut egui::Ui, core: &mut Core) {
-        egui::Panel::top("source").show(ui, |ui| {
-            super::source::source_ui(ui, &core.session, &mut self.view, &mut self.commands);
-            let demo = matches!(core.session.feed, Feed::Demo(_));
-            broker_row(
-                ui,
-                &self.broker,
-                &core.publishing,
-                demo,
-                &mut self.view,
-                &mut self.commands,
-            );
-        });
+        egui::Panel::top("source").show(ui, |ui| self.source_and_broker_rows(ui, core));
         let Some(w) = &self.broker.watcher else {
             return;
         };

@@ -5,7 +5,7 @@
 //! the map keeps a usable part of the window; a long panel scrolls instead of running under
 //! the bars.
 
-use super::{App, Core, Feed, Session, bar, map, node, panels, settings, source};
+use super::{App, Core, Session, bar, map, node, panels, settings, source};
 
 /// A panel on the right.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -51,18 +51,7 @@ impl App {
     pub(super) fn panels(&mut self, ui: &mut egui::Ui, core: &mut Core) {
         let size = ui.ctx().content_rect().size();
         let low = size.y < LOW_PT;
-        egui::Panel::top("source").show(ui, |ui| {
-            source::source_ui(ui, &core.session, &mut self.view, &mut self.commands);
-            let demo = matches!(core.session.feed, Feed::Demo(_));
-            super::broker::broker_row(
-                ui,
-                &self.broker,
-                &core.publishing,
-                demo,
-                &mut self.view,
-                &mut self.commands,
-            );
-        });
+        egui::Panel::top("source").show(ui, |ui| self.source_and_broker_rows(ui, core));
         egui::Panel::bottom("activity")
             .resizable(true)
             .min_size(if low { 170.0 } else { 230.0 })

@@ -310,11 +310,11 @@ fn the_papers_square_closes_within_1_5_m_and_within_0_5_m_when_fitted() {
 
 /// The real walks, copied into the project with their licences (`data/`, see its README): a
 /// missing file fails its test with the path it wanted.
-fn shared_data() -> Option<std::path::PathBuf> {
+fn data_dir() -> std::path::PathBuf {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data");
     let truth = dir.join("steps_truth.csv");
     assert!(truth.exists(), "missing {}", truth.display());
-    Some(dir)
+    dir
 }
 
 /// Every walk of both truth files and each foot of the gaitmap walk, with its true steps: the
@@ -367,7 +367,7 @@ fn real_walks(dir: &std::path::Path) -> Vec<(std::path::PathBuf, Option<&'static
 /// The default method within ±3 % on every real walk, fed as recorded or resampled to
 /// `rate_hz`, with a mean absolute error of at most `mae_limit` %.
 fn every_real_walk_within_3_percent(rate_hz: Option<f64>, mae_limit: f64) {
-    let Some(dir) = shared_data() else { return };
+    let dir = data_dir();
     let mut errors = Vec::new();
     for (file, sensor, steps, listed) in real_walks(&dir) {
         let rec = pns_station::recording::load(&file, None, sensor).expect("loads");
@@ -416,7 +416,7 @@ fn the_swinging_arms_foot_switches_bounce_and_the_clean_walks_do_not() {
     // The check the real-walk tests lean on, on the files themselves: the swinging arm's
     // listed 270 holds 15 closings after the switch was open for one 90 ms sample and one
     // landing missed, 256 steps; the walks with clean switches are left as listed.
-    let Some(dir) = shared_data() else { return };
+    let dir = data_dir();
     let sub = dir.join("oxford_step_counter/optimisation_subset");
     let check = |walk: &str| {
         let feet =

@@ -452,19 +452,25 @@ fn a_recorded_walk_opens_with_its_receivers_its_true_path_and_its_surveyed_radio
 }
 
 /// A harness whose station files live in `dir` (left as the test made it).
+/// A window on `app` whose core is stepped frame by frame, by the time its input says (no
+/// thread of its own: the runs repeat).
+pub(crate) fn driven(app: App) -> Harness<'static, App> {
+    Harness::new_ui_state(
+        |ui, app: &mut App| {
+            app.step_core(ui);
+            app.ui(ui);
+        },
+        app,
+    )
+}
+
 pub(crate) fn harness_in(dir: &std::path::Path) -> Harness<'static, App> {
     let app = App::new(
         Persisted::default(),
         Feed::None("test".into()),
         dir.join("wearers.ron"),
     );
-    let mut h = Harness::new_ui_state(
-        |ui, app: &mut App| {
-            app.step_core(ui);
-            app.ui(ui);
-        },
-        app,
-    );
+    let mut h = driven(app);
     h.set_size(egui::vec2(1400.0, 900.0));
     h.run_steps(2);
     h
@@ -639,13 +645,7 @@ fn the_station_node_panel_names_a_mistake_and_fixes_it_once_confirmed() {
         Feed::Demo(Box::new(pns_station::app::Demo::new(scenario, 0.0))),
         dir.join("wearers.ron"),
     );
-    let mut h = Harness::new_ui_state(
-        |ui, app: &mut App| {
-            app.step_core(ui);
-            app.ui(ui);
-        },
-        app,
-    );
+    let mut h = driven(app);
     h.set_size(egui::vec2(1400.0, 900.0));
     h.run_steps(5);
     h.get_by_label_contains("Station node: 1 to check").click();

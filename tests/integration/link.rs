@@ -57,7 +57,8 @@ fn wait_connected(link: &LinkHandle) {
     panic!("the link did not connect");
 }
 
-fn logged_bytes(dir: &std::path::Path) -> Vec<u8> {
+/// Every byte the logs in `dir` hold, in order (not the alert journal beside them).
+pub(crate) fn logged_bytes(dir: &std::path::Path) -> Vec<u8> {
     let mut files: Vec<_> = std::fs::read_dir(dir)
         .expect("dir")
         .flatten()

@@ -12,7 +12,6 @@ use pns_station::model::alerts::AlertKind;
 use pns_station::mqtt::watch::Watcher;
 use pns_station::protocol::xbee::ApiMode;
 use pns_station::record::journal::{self, JournalEvent};
-use pns_station::record::{Records, parse_header};
 use pns_station::sim::network::Simulation;
 use pns_station::sim::pty::PtyNode;
 use pns_station::station::PublishChoice;
@@ -46,24 +45,6 @@ fn node_from(from_s: f64) -> PtyNode {
     sim.run_until(from_s);
     let _ = sim.take_wire();
     PtyNode::open(sim).expect("pty")
-}
-
-/// Every byte the logs in `dir` hold, in order.
-fn logged(dir: &Path) -> Vec<u8> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map(|d| d.flatten().map(|e| e.path()).collect())
-        .unwrap_or_default();
-    files.retain(|p| p.to_string_lossy().contains(".pnslog"));
-    files.sort();
-    let mut out = Vec::new();
-    for f in files {
-        let b = std::fs::read(&f).expect("log");
-        let (_, start) = parse_header(&b).expect("header");
-        for r in Records::new(&b, start) {
-            out.extend_from_slice(r.bytes);
-        }
-    }
-    out
 }
 
 fn connect(app: &App, path: &str) {
@@ -118,9 +99,13 @@ fn the_watch_goes_on_for_ten_simulated_minutes_with_no_frame_drawn() {
     assert_eq!(node.waiting(), 0);
     let logs = dir.join("station/logs");
     wait_for("the log holds every byte", 10.0, || {
-        logged(&logs).len() >= said
+        crate::link::logged_bytes(&logs).len() >= said
     });
-    assert_eq!(logged(&logs).len(), said, "every byte in the log, once");
+    assert_eq!(
+        crate::link::logged_bytes(&logs).len(),
+        said,
+        "every byte in the log, once"
+    );
     // Every alert raised is in the journal and reached the broker.
     let (keys, made): (Vec<_>, Vec<String>) = {
         let core = app.core.lock();
@@ -287,13 +272,7 @@ fn a_viewer_and_the_demo_publish_nothing_unless_asked() {
         pns_station::app::Session::demo_feed(pns_station::app::DEMO_START_S),
         dir.join("a/wearers.ron"),
     );
-    let mut h = egui_kittest::Harness::new_ui_state(
-        |ui, app: &mut App| {
-            app.step_core(ui);
-            app.ui(ui);
-        },
-        app,
-    );
+    let mut h = crate::gui::driven(app);
     let mut viewer = Watcher::start(&broker.url(), None, None).expect("viewer");
     let until = Instant::now() + Duration::from_secs(3);
     while Instant::now() < until {
@@ -321,13 +300,7 @@ fn the_settings_saved_for_a_wearer_apply_when_it_is_first_heard_over_a_live_link
         Feed::None("test".into()),
         dir.join("wearers.ron"),
     );
-    let mut h = egui_kittest::Harness::new_ui_state(
-        |ui, app: &mut App| {
-            app.step_core(ui);
-            app.ui(ui);
-        },
-        app,
-    );
+    let mut h = crate::gui::driven(app);
     h.set_size(egui::vec2(1400.0, 900.0));
     let mut node = node_from(3600.0);
     connect(h.state(), &node.path());
@@ -381,13 +354,7 @@ fn the_demos_permission_never_publishes_a_real_station() {
         pns_station::app::Session::demo_feed(pns_station::app::DEMO_START_S),
         dir.join("a/wearers.ron"),
     );
-    let mut h = egui_kittest::Harness::new_ui_state(
-        |ui, app: &mut App| {
-            app.step_core(ui);
-            app.ui(ui);
-        },
-        app,
-    );
+    let mut h = crate::gui::driven(app);
     h.run_steps(2);
     let mut node = node_from(3600.0);
     connect(h.state(), &node.path());
