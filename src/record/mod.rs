@@ -14,7 +14,7 @@ use std::io::Write;
 pub mod journal;
 pub mod writer;
 
-use crate::protocol::pns::crc32;
+use crate::protocol::pns::crc32_of;
 use crate::protocol::xbee::ApiMode;
 
 /// The magic at the start of every log.
@@ -108,14 +108,11 @@ pub fn write_record(out: &mut Vec<u8>, t_us: u64, bytes: &[u8]) {
     for chunk in bytes.chunks(usize::from(u16::MAX)) {
         let len = (chunk.len() as u16).to_le_bytes();
         let t = t_us.to_le_bytes();
-        let mut crc_input = Vec::with_capacity(10 + chunk.len());
-        crc_input.extend_from_slice(&t);
-        crc_input.extend_from_slice(&len);
-        crc_input.extend_from_slice(chunk);
+        let crc = crc32_of(&[&t, &len, chunk]);
         out.push(RECORD_MARK);
         out.extend_from_slice(&t);
         out.extend_from_slice(&len);
-        out.extend_from_slice(&crc32(&crc_input).to_le_bytes());
+        out.extend_from_slice(&crc.to_le_bytes());
         out.extend_from_slice(chunk);
     }
 }
@@ -166,10 +163,7 @@ impl<'a> Records<'a> {
             .b
             .get(at + RECORD_HEADER..at + RECORD_HEADER + len)
             .ok_or(true)?;
-        let mut input = Vec::with_capacity(10 + len);
-        input.extend_from_slice(&h[1..11]);
-        input.extend_from_slice(payload);
-        if crc32(&input) != crc || len == 0 {
+        if len == 0 || crc32_of(&[&h[1..11], payload]) != crc {
             return Err(false);
         }
         Ok(Record {

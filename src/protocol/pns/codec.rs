@@ -296,33 +296,22 @@ fn decode_raw(body: &[u8]) -> Result<Body, MessageError> {
     }))
 }
 
-/// CRC-32/ISO-HDLC (the zlib and Ethernet CRC), bitwise over a table built at compile time.
+/// CRC-32/ISO-HDLC (the zlib and Ethernet CRC): gzip's own, as `flate2` computes it (with
+/// the processor's carry-less multiply where it has one: a month of logs is checked in a
+/// fraction of a second).
 #[must_use]
 pub fn crc32(bytes: &[u8]) -> u32 {
-    const TABLE: [u32; 256] = {
-        let mut t = [0u32; 256];
-        let mut i = 0;
-        while i < 256 {
-            let mut c = i as u32;
-            let mut k = 0;
-            while k < 8 {
-                c = if c & 1 != 0 {
-                    0xEDB8_8320 ^ (c >> 1)
-                } else {
-                    c >> 1
-                };
-                k += 1;
-            }
-            t[i] = c;
-            i += 1;
-        }
-        t
-    };
-    let mut crc = !0u32;
-    for &b in bytes {
-        crc = TABLE[((crc ^ u32::from(b)) & 0xFF) as usize] ^ (crc >> 8);
+    crc32_of(&[bytes])
+}
+
+/// The CRC-32 of pieces read one after the other, as if joined.
+#[must_use]
+pub fn crc32_of(pieces: &[&[u8]]) -> u32 {
+    let mut crc = flate2::Crc::new();
+    for p in pieces {
+        crc.update(p);
     }
-    !crc
+    crc.sum()
 }
 
 #[cfg(test)]
@@ -333,6 +322,8 @@ mod tests {
     fn crc32_check_value() {
         // The catalogue check value of CRC-32/ISO-HDLC.
         assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
+        assert_eq!(crc32_of(&[b"1234", b"", b"56789"]), 0xCBF4_3926);
+        assert_eq!(crc32(b""), 0);
     }
 
     #[test]

@@ -466,4 +466,4 @@ pub enum Packet {
 
 mod codec;
 
-pub use codec::crc32;
+pub use codec::{crc32, crc32_of};
