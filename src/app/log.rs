@@ -69,17 +69,42 @@ impl TrueTracks {
 impl Log {
     /// Opens a log, with its site if it names one.
     pub fn open(path: &Path) -> anyhow::Result<Self> {
-        let replay = crate::app::open::open_log_keeping_end(path, None)?;
+        Self::open_many(std::slice::from_ref(&path.to_path_buf()), None)
+    }
+
+    /// Opens logs as one replay (a month of daily logs, a day split over files), with `site`
+    /// or the site they name ([`crate::app::open_logs`]), the acknowledgements journaled
+    /// beside each, and the truth beside the first given.
+    pub fn open_many(paths: &[PathBuf], site: Option<&Path>) -> anyhow::Result<Self> {
+        let replay = crate::app::open::open_logs(paths, site)?;
         let (t0, _) = replay.span_s();
-        let journal = crate::record::journal::read_beside(path);
+        let path = paths.first().cloned().unwrap_or_default();
+        // The journal beside each log (one a folder: the recorder's logs share theirs).
+        let mut folders: Vec<&Path> = Vec::new();
+        for p in paths {
+            let dir = p.parent().unwrap_or_else(|| Path::new(""));
+            if !folders.contains(&dir) {
+                folders.push(dir);
+            }
+        }
+        let mut acks: Vec<_> = folders
+            .iter()
+            .flat_map(|dir| {
+                let beside = dir.join("log");
+                crate::record::journal::acknowledgements(&crate::record::journal::read_beside(
+                    &beside,
+                ))
+            })
+            .collect();
+        acks.sort_by(|a, b| a.0.total_cmp(&b.0));
         let mut log = Self {
             replay,
             playback: Playback::new(t0),
-            path: path.to_owned(),
-            acks: crate::record::journal::acknowledgements(&journal),
-            reviewed: Vec::new(),
-            truth: crate::sim::truth::Truth::beside(path)
+            truth: crate::sim::truth::Truth::beside(&path)
                 .map(|t| std::sync::Arc::new(TrueTracks::of(&t))),
+            path,
+            acks,
+            reviewed: Vec::new(),
             journal: None,
         };
         log.apply_acks();

@@ -88,6 +88,9 @@ pub struct Session {
     /// The site file's modification time when the serial port shown was connected (a new
     /// port continues its day while the site is the same).
     site_of_serial: Option<SiteStamp>,
+    /// The days a replay had loaded when its corrected tracks started (another day shown
+    /// starts them anew).
+    log_loads: u64,
     /// Why the station core's last step failed, if one did (said in the status line).
     pub core_fault: Option<String>,
     /// How many wearers the live model had at the last tick (one more is given its saved
@@ -186,6 +189,7 @@ impl Session {
             site_of_serial: None,
             wearers_seen: 0,
             core_fault: None,
+            log_loads: 0,
             generation: 0,
             pending: None,
             source_message: String::new(),
@@ -207,6 +211,7 @@ impl Session {
         match &mut self.feed {
             Feed::Log(l) => {
                 let mode = l.replay.header.mode;
+                self.log_loads = l.replay.loads();
                 let end = l
                     .replay
                     .take_end()
@@ -399,8 +404,19 @@ impl Session {
             self.reapply_settings();
         }
         self.forward_bytes();
+        self.follow_log_day();
         self.tracks.update();
         self.refresh_rooms(dt_s);
+    }
+
+    /// Starts the corrected tracks anew when the replay shows another day (a replay holds
+    /// one day at a time, as a live station does).
+    fn follow_log_day(&mut self) {
+        if let Feed::Log(l) = &self.feed
+            && l.replay.loads() != self.log_loads
+        {
+            self.restart_tracks();
+        }
     }
 
     /// Where a new day would start each wearer: the corrected track's last point once the
@@ -445,6 +461,7 @@ impl Session {
             l.seek(t);
         }
         self.reapply_settings();
+        self.follow_log_day();
     }
 
     /// Moves the replay a minute forward or back.

@@ -44,31 +44,27 @@ pub fn scenario_of(source: &str) -> Option<PathBuf> {
 /// `LOG.site.ron` beside it, else the scenario its header names, else an unconfigured
 /// station.
 pub fn open_log(log: &Path, site: Option<&Path>) -> anyhow::Result<Replay> {
-    open_log_as(log, site, false)
+    open_logs(std::slice::from_ref(&log.to_path_buf()), site)
 }
 
-/// Like [`open_log`], keeping the model at the log's end ([`Replay::take_end`]).
-pub fn open_log_keeping_end(log: &Path, site: Option<&Path>) -> anyhow::Result<Replay> {
-    open_log_as(log, site, true)
-}
-
-fn open_log_as(log: &Path, site: Option<&Path>, keep_end: bool) -> anyhow::Result<Replay> {
-    let beside = site_path(log);
+/// Opens logs as one replay ([`Replay::open_many`]: a month of daily logs, a day split over
+/// files) with the site they belong to: `site` if given, else the site file beside the first
+/// log given that has one, else the scenario the first log's header names, else an
+/// unconfigured station.
+pub fn open_logs(logs: &[PathBuf], site: Option<&Path>) -> anyhow::Result<Replay> {
     let given = match site {
         Some(p) => Some(Scenario::load(p)?),
-        None if beside.is_file() => Some(Scenario::load(&beside)?),
-        None => None,
+        None => match logs.iter().map(|l| site_path(l)).find(|p| p.is_file()) {
+            Some(beside) => Some(Scenario::load(&beside)?),
+            None => None,
+        },
     };
     let initial = |header: &crate::record::LogHeader| {
         given
             .or_else(|| scenario_of(&header.source).and_then(|p| Scenario::load(&p).ok()))
             .map_or_else(Station::unconfigured, |s| station_for(&s))
     };
-    Ok(if keep_end {
-        Replay::open_keeping_end(log, initial)?
-    } else {
-        Replay::open_with(log, initial)?
-    })
+    Ok(Replay::open_many(logs, initial)?)
 }
 
 /// Feeds one log's records into `station` in one pass (no checkpoints: a report, a day of

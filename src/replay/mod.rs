@@ -1,15 +1,34 @@
-//! Replay of a session log through the same decoder → model path as live: open and index,
+//! Replay of session logs through the same decoder → model path as live: open and index,
 //! then play, pause, change speed, seek, step. Time is passed in; nothing here reads a clock.
 //!
-//! Opening decodes the whole log once and keeps a checkpoint (model and decoder state) every
-//! [`CHECKPOINT_S`] of log time. Seeking restores the checkpoint at or before the target and
-//! replays the records up to it, so the model at time t is the same however t was reached.
+//! A replay is of one log or of several (a month of the recorder's daily files), read as one
+//! stream in time order, and held **a day at a time**, as the live station holds it: at each
+//! local midnight of the site the model starts a new day ([`Station::next_day`]), so a month
+//! costs what a day does. Opening reads every log once, as a stream, and keeps an index of
+//! the local days: where each one's first record is. Showing a time loads its day: the day
+//! before is run from the site's configuration (the alerts look back a day) and begins the
+//! day, whose records are then read and kept, with a checkpoint (model and decoder) every
+//! [`CHECKPOINT_S`] of it. Seeking restores the checkpoint at or before the target and replays
+//! the records up to it. The model at time t is thus a function of t and the logs alone, the
+//! same however t was reached (played through midnight, or sought), and a day deep in a long
+//! log costs what two days cost.
+//!
+//! What is older than the day before is not carried into a day: each wearer starts it where
+//! its track of the day before ended (a live station starts it where its drift correction
+//! put it), and an alert still open from two days back is raised again when its condition
+//! is first seen in the day before.
 
 use std::path::Path;
 
 use crate::model::Station;
 use crate::protocol::Decoder;
-use crate::record::{LogHeader, Records, parse_header};
+use crate::record::LogHeader;
+
+mod playback;
+pub mod stream;
+
+pub use playback::Playback;
+use stream::LogFile;
 
 /// Log time between checkpoints, s.
 pub const CHECKPOINT_S: f64 = 1800.0;
@@ -33,11 +52,17 @@ pub enum ReplayError {
         /// Why.
         source: crate::record::LogError,
     },
+    /// No log was given.
+    #[error("no log to replay")]
+    Empty,
 }
 
+/// A record of the day loaded: its wall-clock time, its log, and its payload in the day's
+/// bytes.
 #[derive(Clone, Copy, Debug)]
 struct RecordRef {
-    t_us: u64,
+    wall_us: i64,
+    file: usize,
     start: usize,
     len: usize,
 }
@@ -50,23 +75,43 @@ struct Checkpoint {
     decoder: Decoder,
 }
 
-/// A log opened for replay.
+/// A local day of the logs, as the index keeps it.
+struct Day {
+    /// The log its first record is in, and where in its content.
+    file: usize,
+    offset: u64,
+    /// Its records (they may run on into the next logs).
+    records: usize,
+    /// Wall-clock time of its first and last record, Unix µs.
+    first_us: i64,
+    last_us: i64,
+}
+
+/// Logs opened for replay.
 pub struct Replay {
-    bytes: Vec<u8>,
-    /// The log's header.
+    files: Vec<LogFile>,
+    /// The model as the site configures it, before any byte.
+    initial: Station,
+    /// The header of the first log.
     pub header: LogHeader,
+    days: Vec<Day>,
+    /// The day loaded, its records' payloads, its records and its checkpoints.
+    day: usize,
+    bytes: Vec<u8>,
     records: Vec<RecordRef>,
     checkpoints: Vec<Checkpoint>,
-    /// Records applied so far.
+    /// Records of the day applied so far.
     next_record: usize,
     station: Station,
     decoder: Decoder,
-    /// Bytes skipped because they were damaged, and whether the tail was torn.
+    /// Bytes skipped because they were damaged, and whether a tail was torn.
     pub damage: (usize, bool),
-    /// The model at the log's end, as the checkpoints' pass left it (until taken), when
-    /// asked for ([`Self::open_keeping_end`]).
+    /// The model at the end of the day loaded (until taken).
     end: Option<Box<Station>>,
-    keep_end: bool,
+    /// Days loaded so far.
+    loads: u64,
+    /// Why the day loaded could not be read again, if it could not.
+    problem: Option<String>,
 }
 
 impl Replay {
@@ -75,102 +120,213 @@ impl Replay {
         Self::open_with(path, |_| initial)
     }
 
-    /// Opens and indexes a log, reading it once (a FIFO can be read only once); `initial`
-    /// gives the station as configured before any byte, from the log's header.
+    /// Opens and indexes a log, reading it once as a stream (a FIFO, read once, is held in
+    /// memory); `initial` gives the station as configured before any byte, from the log's
+    /// header.
     pub fn open_with(
         path: &Path,
         initial: impl FnOnce(&LogHeader) -> Station,
     ) -> Result<Self, ReplayError> {
-        Self::open_as(path, initial, false)
+        Self::open_many(&[path.to_owned()], initial)
     }
 
-    /// Like [`Self::open_with`], keeping the model at the log's end for [`Self::take_end`]
-    /// (a view that runs a worker over the whole log).
-    pub fn open_keeping_end(
-        path: &Path,
+    /// Opens logs as one replay, in the time order of their first records (a month of daily
+    /// logs, a day split over files); `initial` gives the station before any byte, from the
+    /// first log's header. Each log is read once here, and again only for the days shown.
+    pub fn open_many(
+        paths: &[std::path::PathBuf],
         initial: impl FnOnce(&LogHeader) -> Station,
     ) -> Result<Self, ReplayError> {
-        Self::open_as(path, initial, true)
-    }
-
-    fn open_as(
-        path: &Path,
-        initial: impl FnOnce(&LogHeader) -> Station,
-        keep_end: bool,
-    ) -> Result<Self, ReplayError> {
-        let bytes = crate::files::read_maybe_gz_within(
-            path,
-            crate::files::max_input(),
-            Some((crate::record::MAGIC, "a pns-station log")),
-        )
-        .map_err(|cause| ReplayError::Io {
-            path: path.display().to_string(),
+        let cap = crate::files::max_input();
+        let mut files = Vec::new();
+        for path in paths {
+            let io = |cause| ReplayError::Io {
+                path: path.display().to_string(),
+                cause,
+            };
+            let file = stream::open_log_file(path, cap).map_err(|e| match e {
+                stream::OpenError::Io(cause) => io(cause),
+                stream::OpenError::Format(source) => ReplayError::Format {
+                    path: path.display().to_string(),
+                    source,
+                },
+            })?;
+            // Ordered by the wall-clock time of their first record (a log's header may
+            // start before its first bytes arrived).
+            let first = file
+                .source
+                .records_from(file.records_at)
+                .map_err(io)?
+                .next_record()
+                .map_or(0, |r| r.t_us);
+            let key = file
+                .header
+                .start_unix_us
+                .saturating_add(i64::try_from(first).unwrap_or(i64::MAX));
+            files.push((key, path.display().to_string(), file));
+        }
+        files.sort_by_key(|f| f.0);
+        let header = files.first().ok_or(ReplayError::Empty)?.2.header.clone();
+        let station = initial(&header);
+        let names: Vec<String> = files.iter().map(|f| f.1.clone()).collect();
+        let files = files.into_iter().map(|f| f.2).collect();
+        Self::index(files, station, Some(cap)).map_err(|(k, cause)| ReplayError::Io {
+            path: names[k].clone(),
             cause,
-        })?;
-        let format = |source| ReplayError::Format {
-            path: path.display().to_string(),
-            source,
-        };
-        let (header, _) = parse_header(&bytes).map_err(format)?;
-        Self::index(bytes, initial(&header), keep_end).map_err(format)
+        })
     }
 
     /// Indexes a log held in memory.
     pub fn from_bytes(bytes: Vec<u8>, initial: Station) -> Result<Self, crate::record::LogError> {
-        Self::index(bytes, initial, false)
+        let (header, at) = crate::record::parse_header(&bytes)?;
+        let file = LogFile {
+            records_at: at as u64,
+            header,
+            source: stream::Source::Memory(bytes.into()),
+        };
+        // Memory cannot fail to be read.
+        Self::index(vec![file], initial, None).map_err(|_| crate::record::LogError::BadHeader)
     }
 
+    /// Reads every log once, in order, and keeps where each local day starts (no model runs
+    /// here: a day is modelled when it is shown). Fails on the first log that cannot be read
+    /// (its index, and why).
     fn index(
-        bytes: Vec<u8>,
+        files: Vec<LogFile>,
         initial: Station,
-        keep_end: bool,
-    ) -> Result<Self, crate::record::LogError> {
-        let (header, start) = parse_header(&bytes)?;
-        let mut it = Records::new(&bytes, start);
-        let records: Vec<RecordRef> = it
-            .by_ref()
-            .map(|r| RecordRef {
-                t_us: r.t_us,
-                start: r.offset + crate::record::RECORD_HEADER,
-                len: r.bytes.len(),
-            })
-            .collect();
-        let damage = (it.skipped_bytes, it.torn_tail);
-        let decoder = Decoder::new(header.mode);
+        cap: Option<u64>,
+    ) -> Result<Self, (usize, std::io::Error)> {
+        let header = files[0].header.clone();
+        let mut days: Vec<Day> = Vec::new();
+        let mut damage = (0, false);
+        let mut clock = DayClock::default();
+        for (k, file) in files.iter().enumerate() {
+            let mut records = file
+                .source
+                .records_capped(file.records_at, cap)
+                .map_err(|e| (k, e))?;
+            while let Some(r) = records.next_record() {
+                let wall_us = wall_us(&file.header, r.t_us);
+                if clock.is_new_day(initial.zone(), wall_us) || days.is_empty() {
+                    days.push(Day {
+                        file: k,
+                        offset: r.offset,
+                        records: 0,
+                        first_us: wall_us,
+                        last_us: wall_us,
+                    });
+                }
+                if let Some(d) = days.last_mut() {
+                    d.records += 1;
+                    d.last_us = d.last_us.max(wall_us);
+                }
+            }
+            if let Some(e) = records.problem.take() {
+                return Err((k, e));
+            }
+            damage.0 += records.skipped_bytes;
+            damage.1 |= records.torn_tail;
+        }
         let mut replay = Self {
-            bytes,
+            decoder: Decoder::new(header.mode),
+            station: initial.clone(),
+            initial,
+            files,
             header,
-            records,
+            days,
+            day: 0,
+            bytes: Vec::new(),
+            records: Vec::new(),
             checkpoints: Vec::new(),
             next_record: 0,
-            station: initial,
-            decoder,
             damage,
             end: None,
-            keep_end,
+            loads: 0,
+            problem: None,
         };
-        replay.build_checkpoints();
+        replay.load(0);
         Ok(replay)
     }
 
+    /// Loads day `k` and stands at its start: the model of the day before is run from the
+    /// site's configuration (the alerts look back a day: a stretch that runs through midnight
+    /// goes on being judged) and begins the day ([`Station::next_day`]); the day's records
+    /// are read again, its checkpoints kept, and the model at its end kept
+    /// ([`Self::take_end`]).
+    fn load(&mut self, k: usize) {
+        self.loads += 1;
+        self.day = k;
+        self.bytes = Vec::new();
+        self.records = Vec::new();
+        self.checkpoints = Vec::new();
+        self.next_record = 0;
+        self.problem = None;
+        self.station = self.initial.clone();
+        self.decoder = Decoder::new(self.header.mode);
+        let Some(day) = self.days.get(k) else {
+            return;
+        };
+        let from = k
+            .checked_sub(1)
+            .and_then(|b| self.days.get(b))
+            .unwrap_or(day);
+        let before = if k == 0 { 0 } else { from.records };
+        let wanted = before + day.records;
+        let mut seen = 0;
+        let (station, decoder) = (&mut self.station, &mut self.decoder);
+        let (bytes, records) = (&mut self.bytes, &mut self.records);
+        let read = each_record(
+            &self.files,
+            (from.file, from.offset),
+            wanted,
+            |file, mode, wall_us, payload| {
+                if decoder.mode() != mode {
+                    // A log of another API mode: its bytes start anew.
+                    *decoder = Decoder::new(mode);
+                }
+                if seen < before {
+                    station.ingest(decoder, wall_us as f64 / 1e6, payload);
+                } else {
+                    if seen == before && k > 0 {
+                        *station = std::mem::take(station).next_day(|_| None);
+                    }
+                    records.push(RecordRef {
+                        wall_us,
+                        file,
+                        start: bytes.len(),
+                        len: payload.len(),
+                    });
+                    bytes.extend_from_slice(payload);
+                }
+                seen += 1;
+            },
+        );
+        self.problem = match read {
+            Err(e) => Some(format!("cannot read the day again: {e}")),
+            Ok(n) if n < wanted => Some("the log changed since it was opened".into()),
+            Ok(_) => None,
+        };
+        self.build_checkpoints();
+    }
+
     fn build_checkpoints(&mut self) {
-        let mut next_checkpoint_us = 0u64;
-        let step_us = (CHECKPOINT_S * 1e6) as u64;
+        let mut next_checkpoint_us = i64::MIN;
+        let step_us = (CHECKPOINT_S * 1e6) as i64;
         for i in 0..self.records.len() {
-            if self.records[i].t_us >= next_checkpoint_us {
+            if self.records[i].wall_us >= next_checkpoint_us {
                 self.checkpoints.push(self.checkpoint());
-                next_checkpoint_us = self.records[i].t_us + step_us;
+                next_checkpoint_us = self.records[i].wall_us.saturating_add(step_us);
             }
             self.apply_record(i);
         }
-        // Back to the start, keeping the end when asked for.
-        if let Some(first) = self.checkpoints.first().cloned() {
-            let end = std::mem::replace(&mut self.station, first.station.clone());
-            if self.keep_end {
-                self.end = Some(Box::new(end));
-            }
-            self.restore(first);
+        if self.checkpoints.is_empty() {
+            self.checkpoints.push(self.checkpoint());
         }
+        // Back to the day's start, keeping its end.
+        let first = self.checkpoints[0].clone();
+        let end = std::mem::replace(&mut self.station, first.station.clone());
+        self.end = Some(Box::new(end));
+        self.restore(first);
     }
 
     fn checkpoint(&self) -> Checkpoint {
@@ -187,24 +343,47 @@ impl Replay {
         self.decoder = c.decoder;
     }
 
-    /// Wall-clock time of log time `t_us`, Unix seconds.
-    fn wall_s(&self, t_us: u64) -> f64 {
-        self.header.start_unix_us as f64 / 1e6 + t_us as f64 / 1e6
-    }
-
     fn apply_record(&mut self, i: usize) {
         let r = self.records[i];
-        let t = self.wall_s(r.t_us);
+        let mode = self.files[r.file].header.mode;
+        if self.decoder.mode() != mode {
+            // A log of another API mode: its bytes start anew.
+            self.decoder = Decoder::new(mode);
+        }
         if let Some(bytes) = self.bytes.get(r.start..r.start + r.len) {
-            self.station.ingest(&mut self.decoder, t, bytes);
+            self.station
+                .ingest(&mut self.decoder, r.wall_us as f64 / 1e6, bytes);
         }
         self.next_record = i + 1;
     }
 
-    /// The model at the log's end, once (the corrected tracks' worker starts from it rather
-    /// than decoding the log again).
+    /// The model at the end of the day loaded, once per day loaded (the corrected tracks'
+    /// worker starts from it rather than decoding the day again).
     pub fn take_end(&mut self) -> Option<Station> {
         self.end.take().map(|b| *b)
+    }
+
+    /// Counts the days loaded: when it changes, the day shown is another, and a view of the
+    /// whole day (the corrected tracks) starts anew from [`Self::take_end`].
+    #[must_use]
+    pub fn loads(&self) -> u64 {
+        self.loads
+    }
+
+    /// The local days the logs hold: each one's first and last record, Unix s.
+    #[must_use]
+    pub fn days(&self) -> Vec<(f64, f64)> {
+        self.days
+            .iter()
+            .map(|d| (d.first_us as f64 / 1e6, d.last_us as f64 / 1e6))
+            .collect()
+    }
+
+    /// Why the day shown could not be read again (a log changed or removed since it was
+    /// opened), if it could not.
+    #[must_use]
+    pub fn problem(&self) -> Option<&str> {
+        self.problem.as_deref()
     }
 
     /// The model as of the current position.
@@ -225,54 +404,86 @@ impl Replay {
         &self.decoder
     }
 
-    /// Wall-clock span of the log, Unix seconds.
+    /// Wall-clock span of the logs, Unix seconds: the first log's start to the last record.
     #[must_use]
     pub fn span_s(&self) -> (f64, f64) {
-        let last = self.records.last().map_or(0, |r| r.t_us);
-        (self.wall_s(0), self.wall_s(last))
+        let t0 = self.header.start_unix_us as f64 / 1e6;
+        let t1 = self.days.last().map_or(t0, |d| d.last_us as f64 / 1e6);
+        (t0, t1.max(t0))
     }
 
     /// Wall-clock time of the current position (the last record applied), Unix seconds.
     #[must_use]
     pub fn position_s(&self) -> f64 {
-        self.next_record
-            .checked_sub(1)
-            .and_then(|i| self.records.get(i))
-            .map_or_else(|| self.span_s().0, |r| self.wall_s(r.t_us))
+        match self.next_record.checked_sub(1) {
+            Some(i) => self.records[i].wall_us as f64 / 1e6,
+            None => self
+                .day
+                .checked_sub(1)
+                .and_then(|d| self.days.get(d))
+                .map_or_else(|| self.span_s().0, |d| d.last_us as f64 / 1e6),
+        }
     }
 
     /// Whether every record has been applied.
     #[must_use]
     pub fn at_end(&self) -> bool {
+        self.day + 1 >= self.days.len() && self.next_record >= self.records.len()
+    }
+
+    /// Whether the day loaded is played out and the next one starts by `t_us`.
+    fn next_day_by(&self, t_us: i64) -> bool {
         self.next_record >= self.records.len()
+            && self
+                .days
+                .get(self.day + 1)
+                .is_some_and(|d| d.first_us <= t_us)
     }
 
     /// Applies every record up to and including wall-clock time `t_s`.
     pub fn advance_to(&mut self, t_s: f64) {
-        while let Some(r) = self.records.get(self.next_record) {
-            if self.wall_s(r.t_us) > t_s {
-                break;
+        let until_us = to_us(t_s);
+        loop {
+            while let Some(r) = self.records.get(self.next_record) {
+                if r.wall_us > until_us {
+                    return;
+                }
+                self.apply_record(self.next_record);
             }
-            self.apply_record(self.next_record);
+            if !self.next_day_by(until_us) {
+                return;
+            }
+            self.load(self.day + 1);
         }
     }
 
     /// Applies the next record only (the "step" of the replay bar).
     pub fn step(&mut self) {
-        if !self.at_end() {
+        if self.next_day_by(i64::MAX) {
+            self.load(self.day + 1);
+        }
+        if self.next_record < self.records.len() {
             self.apply_record(self.next_record);
         }
     }
 
     /// Moves to wall-clock time `t_s`, forwards or backwards.
     pub fn seek(&mut self, t_s: f64) {
-        let target = self.records.partition_point(|r| self.wall_s(r.t_us) <= t_s);
+        let to = to_us(t_s);
+        let k = self
+            .days
+            .partition_point(|d| d.first_us <= to)
+            .saturating_sub(1);
+        if k != self.day {
+            self.load(k);
+        }
+        let target = self.records.partition_point(|r| r.wall_us <= to);
         if target < self.next_record || self.checkpoint_after(self.next_record, target) {
-            let k = self
+            let c = self
                 .checkpoints
                 .partition_point(|c| c.next_record <= target)
                 .saturating_sub(1);
-            if let Some(c) = self.checkpoints.get(k).cloned() {
+            if let Some(c) = self.checkpoints.get(c).cloned() {
                 self.restore(c);
             }
         }
@@ -289,60 +500,78 @@ impl Replay {
 
     /// Plays to the end.
     pub fn run_to_end(&mut self) {
-        while !self.at_end() {
+        let last = self.days.len().saturating_sub(1);
+        if self.day != last {
+            self.load(last);
+        }
+        while self.next_record < self.records.len() {
             self.apply_record(self.next_record);
         }
     }
 }
 
-/// A replay clock: play, pause, speed, the position it has reached. Pure: pass the real
-/// elapsed time in.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Playback {
-    /// Playing (else paused).
-    pub playing: bool,
-    /// Log seconds per real second, 1 ..= 10 000.
-    pub speed: f64,
-    /// Current log time, Unix seconds.
-    pub t_s: f64,
+/// Reads `n` records from log `from.0`, content offset `from.1`, running on into the logs
+/// after it; gives each its log, that log's API mode, its wall-clock time (Unix µs) and its
+/// bytes. Returns how many were read.
+fn each_record(
+    files: &[LogFile],
+    from: (usize, u64),
+    n: usize,
+    mut f: impl FnMut(usize, crate::protocol::xbee::ApiMode, i64, &[u8]),
+) -> std::io::Result<usize> {
+    let (mut file, mut offset) = from;
+    let mut done = 0;
+    while done < n
+        && let Some(log) = files.get(file)
+    {
+        let mut records = log.source.records_from(offset)?;
+        while done < n
+            && let Some(r) = records.next_record()
+        {
+            f(
+                file,
+                log.header.mode,
+                wall_us(&log.header, r.t_us),
+                records.bytes(&r),
+            );
+            done += 1;
+        }
+        file += 1;
+        offset = files.get(file).map_or(0, |l| l.records_at);
+    }
+    Ok(done)
 }
 
-impl Playback {
-    /// The allowed speeds: real time to a day in under ten seconds, in steps a caregiver
-    /// can tell apart.
-    pub const SPEEDS: [f64; 11] = [
-        1.0, 2.0, 5.0, 10.0, 30.0, 60.0, 100.0, 300.0, 1000.0, 3600.0, 10_000.0,
-    ];
+/// Wall-clock time of a log's record, Unix µs.
+fn wall_us(header: &LogHeader, t_us: u64) -> i64 {
+    header
+        .start_unix_us
+        .saturating_add(i64::try_from(t_us).unwrap_or(i64::MAX))
+}
 
-    /// Paused at `t_s`, 1×.
-    #[must_use]
-    pub fn new(t_s: f64) -> Self {
-        Self {
-            playing: false,
-            speed: 1.0,
-            t_s,
+/// Unix s as µs, rounded as the records' times are.
+fn to_us(t_s: f64) -> i64 {
+    (t_s * 1e6).floor() as i64
+}
+
+/// Which local day the records are in, reckoned only when one crosses the day's end.
+#[derive(Default)]
+struct DayClock {
+    /// The day's end, Unix µs (`None` before the first record).
+    ends_us: Option<i64>,
+}
+
+impl DayClock {
+    /// Whether a record at `wall_us` begins a new local day (a record back in time does not
+    /// go back a day). The first record begins the first.
+    fn is_new_day(&mut self, zone: &crate::days::Zone, wall_us: i64) -> bool {
+        match self.ends_us {
+            Some(end) if wall_us < end => false,
+            was => {
+                let t = wall_us as f64 / 1e6;
+                self.ends_us = Some(to_us(zone.next_day_start(t)));
+                was.is_some()
+            }
         }
-    }
-
-    /// Advances by `real_dt_s` real seconds; returns the new log time.
-    pub fn tick(&mut self, real_dt_s: f64) -> f64 {
-        if self.playing {
-            self.t_s += real_dt_s.max(0.0) * self.speed;
-        }
-        self.t_s
-    }
-
-    /// One speed step up or down.
-    pub fn faster(&mut self, up: bool) {
-        let i = Self::SPEEDS
-            .iter()
-            .position(|s| *s >= self.speed)
-            .unwrap_or(Self::SPEEDS.len() - 1);
-        let j = if up {
-            (i + 1).min(Self::SPEEDS.len() - 1)
-        } else {
-            i.saturating_sub(1)
-        };
-        self.speed = Self::SPEEDS[j];
     }
 }

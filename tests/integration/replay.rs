@@ -188,3 +188,185 @@ fn minutes_lost_out_of_range_are_complete_after_re_sends() {
     assert_eq!(w.minutes.len(), sent.len());
     assert!(w.loss_pct() > 0.0);
 }
+
+/// The square walk's log again on each of `days` days, one day apart, in one log.
+fn days_log(days: u32) -> (Vec<u8>, Scenario) {
+    let sc = scenario("square-walk");
+    let (one, _) = simulate_to_log(sc.clone());
+    let (header, start) = pns_station::record::parse_header(&one).expect("header");
+    let mut log = header.to_bytes();
+    for d in 0..days {
+        for r in pns_station::record::Records::new(&one, start) {
+            pns_station::record::write_record(
+                &mut log,
+                r.t_us + u64::from(d) * 86_400_000_000,
+                r.bytes,
+            );
+        }
+    }
+    (log, sc)
+}
+
+/// A log of several days is held a day at a time, as the live station holds it: each day
+/// starts anew at local midnight, a day sought is the day played to, and a day deep in the
+/// log is the same wherever the replay came from.
+#[test]
+fn a_log_of_days_is_held_a_day_at_a_time_and_a_day_sought_is_the_day_played() {
+    let (log, sc) = days_log(3);
+    let t0 = sc.start_unix_s as f64;
+    let mut sought = Replay::from_bytes(log.clone(), station_for(&sc)).expect("log");
+    let days = sought.days();
+    assert_eq!(days.len(), 3, "{days:?}");
+    for (k, d) in days.iter().enumerate() {
+        assert!((d.0 - (t0 + k as f64 * 86_400.0)).abs() < 1.0, "{days:?}");
+    }
+    // Each day's own steps, not the log's.
+    for k in [2, 0, 1] {
+        sought.seek(days[k].1);
+        assert_eq!(sought.station().wearers[&1].total_steps(), 112, "day {k}");
+    }
+    // Played from the start through both midnights, or sought: the same model.
+    let mut played = Replay::from_bytes(log, station_for(&sc)).expect("log");
+    for t in [
+        days[0].1,
+        days[1].0 - 1.0,
+        days[1].1,
+        days[2].0 + 30.0,
+        days[2].1,
+    ] {
+        played.advance_to(t);
+        sought.seek(t);
+        assert_eq!(
+            summary_json(played.station()),
+            summary_json(sought.station()),
+            "at {t}"
+        );
+    }
+    assert!(played.at_end());
+    // The third day starts where the second day's track ended, the second day modelled from
+    // the site's configuration (as a log of that one day ends).
+    let w = &played.station().wearers[&1];
+    assert_eq!(w.total_steps(), 112);
+    let mut second = Replay::from_bytes(days_log(1).0, station_for(&sc)).expect("log");
+    second.run_to_end();
+    let end = second.station().wearers[&1].position();
+    assert!(
+        end.east_m.hypot(end.north_m) > 0.5,
+        "the walk ends away from its start"
+    );
+    assert!(
+        (w.origin().east_m - end.east_m).abs() < 1e-9
+            && (w.origin().north_m - end.north_m).abs() < 1e-9,
+        "{:?} vs {end:?}",
+        w.origin()
+    );
+}
+
+/// A month of daily logs, given in any order, replays as the one log they make; so does a
+/// gzip of it, read again for each day shown.
+#[test]
+fn daily_logs_given_in_any_order_and_gzip_replay_as_one_log() {
+    let (log, sc) = days_log(3);
+    let dir = std::env::temp_dir().join(format!("pns-replay-days-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("dir");
+    let (header, start) = pns_station::record::parse_header(&log).expect("header");
+    // One file a day, each with its own header starting at its day.
+    let mut files: Vec<Vec<u8>> = Vec::new();
+    for r in pns_station::record::Records::new(&log, start) {
+        let day = (r.t_us / 86_400_000_000) as usize;
+        if files.len() <= day {
+            let mut h = header.clone();
+            h.start_unix_us += day as i64 * 86_400_000_000;
+            files.push(h.to_bytes());
+        }
+        pns_station::record::write_record(&mut files[day], r.t_us % 86_400_000_000, r.bytes);
+    }
+    assert_eq!(files.len(), 3);
+    let mut paths = Vec::new();
+    for (k, f) in files.iter().enumerate() {
+        let p = dir.join(format!("day-{k}.pnslog"));
+        std::fs::write(&p, f).expect("write");
+        paths.push(p);
+    }
+    paths.reverse();
+    let gz = dir.join("all.pnslog.gz");
+    {
+        use std::io::Write as _;
+        let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+        e.write_all(&log).expect("gzip");
+        std::fs::write(&gz, e.finish().expect("gzip")).expect("write");
+    }
+    let mut one = Replay::from_bytes(log, station_for(&sc)).expect("log");
+    let mut split = Replay::open_many(&paths, |_| station_for(&sc)).expect("daily logs");
+    let mut zipped = Replay::open(&gz, station_for(&sc)).expect("gzip");
+    assert_eq!(split.days(), one.days());
+    assert_eq!(zipped.days(), one.days());
+    for (k, d) in one.days().into_iter().enumerate().rev() {
+        for t in [d.0 + 40.0, d.1] {
+            one.seek(t);
+            split.seek(t);
+            zipped.seek(t);
+            let want = summary_json(one.station());
+            assert_eq!(summary_json(split.station()), want, "day {k} at {t}");
+            assert_eq!(summary_json(zipped.station()), want, "day {k} at {t}");
+        }
+    }
+    assert_eq!(split.problem(), None);
+}
+
+/// Local days across the changes of the clock: the replay's days and the live station's
+/// new days begin at the same local midnights, a 23-hour day in spring and a 25-hour one in
+/// autumn (Berlin), over months.
+#[test]
+fn days_begin_at_local_midnight_across_the_clock_changes() {
+    let zone = pns_station::days::Zone::named("Europe/Berlin").expect("zone");
+    let mut initial = pns_station::model::Station::unconfigured();
+    initial.set_zone(zone.clone());
+    let mode = pns_station::protocol::xbee::ApiMode::default();
+    // A record every 30 minutes from 27 March to 27 October 2026 (UTC).
+    let start = 1_774_569_600_i64; // 2026-03-27T00:00:00Z
+    let end = 1_793_059_200_i64; // 2026-10-28T00:00:00Z
+    let header = pns_station::record::LogHeader {
+        version: pns_station::record::VERSION,
+        mode,
+        start_unix_us: start * 1_000_000,
+        source: "clock changes".into(),
+    };
+    let mut log = header.to_bytes();
+    let mut history = pns_station::app::History::new(mode, start as f64, "x", initial.clone());
+    let mut live_days = vec![start as f64];
+    let mut t = start;
+    while t < end {
+        pns_station::record::write_record(&mut log, ((t - start) * 1_000_000) as u64, b"~");
+        if history.day_ends_before(t as f64) {
+            history.new_day(t as f64, initial.clone());
+            live_days.push(t as f64);
+        }
+        t += 1800;
+    }
+    let replay = Replay::from_bytes(log, initial).expect("log");
+    let days: Vec<f64> = replay.days().iter().map(|d| d.0).collect();
+    assert_eq!(days, live_days);
+    // Every day but the first begins at a local midnight, each on a date of its own.
+    for d in &days[1..] {
+        assert_eq!(zone.hms(*d), "00:00:00", "{}", zone.iso(*d));
+    }
+    let lengths: Vec<f64> = days.windows(2).map(|w| (w[1] - w[0]) / 3600.0).collect();
+    let date = |t: f64| zone.date(t);
+    let len_of = |day: &str| {
+        days.iter()
+            .position(|d| date(*d) == day)
+            .map(|i| lengths[i])
+            .unwrap_or_else(|| panic!("no day {day}"))
+    };
+    assert_eq!(len_of("2026-03-29"), 23.0);
+    assert_eq!(len_of("2026-03-30"), 24.0);
+    assert_eq!(len_of("2026-10-25"), 25.0);
+    assert_eq!(len_of("2026-07-01"), 24.0);
+    let mut dates: Vec<String> = (0..(end - start) / 1800)
+        .map(|k| date((start + k * 1800) as f64))
+        .collect();
+    dates.dedup();
+    assert_eq!(days.len(), dates.len());
+}
