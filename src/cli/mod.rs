@@ -176,6 +176,10 @@ pub enum Command {
         /// The site and wearers (a scenario file); a simulated log finds its own
         #[arg(long)]
         site: Option<PathBuf>,
+        /// With --summary: the wearers' settings (default: wearers.ron in the config
+        /// folder, as the window's)
+        #[arg(long, requires = "summary")]
+        settings: Option<PathBuf>,
     },
     /// The day report of session logs: per-wearer figures, counts/min per minute (CSV) and a
     /// PNG chart
@@ -192,6 +196,9 @@ pub enum Command {
         /// The site and wearers (a scenario file); a simulated log finds its own
         #[arg(long)]
         site: Option<PathBuf>,
+        /// The wearers' settings (default: wearers.ron in the config folder, as the window's)
+        #[arg(long)]
+        settings: Option<PathBuf>,
     },
     /// Simulate wearers, beacons and the station node: to a log, or live on a pseudo-terminal;
     /// or turn a recorded walk with real RSSI (--recorded-track) into a log
@@ -445,9 +452,14 @@ fn run(command: Command) -> anyhow::Result<()> {
         },
         Command::CompassFit { file } => measure::compass_fit(&file),
         c @ (Command::Serve(_) | Command::Watch { .. }) => broker_command(c),
-        Command::Replay { log, summary, site } => {
+        Command::Replay {
+            log,
+            summary,
+            site,
+            settings,
+        } => {
             if summary {
-                replay::summary(&log, site.as_deref())
+                replay::summary(&log, site.as_deref(), settings.as_deref())
             } else if site.is_some() {
                 Err(anyhow::anyhow!(
                     "--site is for --summary; the GUI uses the site beside the log"
@@ -464,7 +476,14 @@ fn run(command: Command) -> anyhow::Result<()> {
             day,
             out,
             site,
-        } => report::run(&logs, day.as_deref(), &out, site.as_deref()),
+            settings,
+        } => report::run(
+            &logs,
+            day.as_deref(),
+            &out,
+            site.as_deref(),
+            settings.as_deref(),
+        ),
         c @ Command::Simulate { .. } => simulate_command(c),
         c @ Command::RadioFit { .. } => radio_fit_command(c),
         Command::Track {

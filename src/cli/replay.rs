@@ -7,17 +7,49 @@ use serde_json::json;
 
 use crate::model::Station;
 
-/// `replay LOG --summary`.
-pub fn summary(log: &Path, site: Option<&Path>) -> anyhow::Result<()> {
-    let mut r = crate::app::open_log(log, site)
+/// A wearer's corrected track, from either source of it: the session's corrected tracks
+/// (the command line, the window) or a drift correction run here ([`summary_json`]).
+#[derive(Clone, Copy)]
+pub struct Shown<'a> {
+    /// Where it starts.
+    pub start: crate::algo::track::Position,
+    /// (Unix s, east, north), in time order.
+    pub track: &'a [(f64, f64, f64)],
+    /// When each point was first shown, Unix s.
+    pub added: &'a [f64],
+}
+
+impl Shown<'_> {
+    fn position(&self) -> crate::algo::track::Position {
+        self.track.last().map_or(self.start, |&(_, e, n)| {
+            crate::algo::track::Position::new(e, n)
+        })
+    }
+}
+
+/// `replay LOG --summary`: on a session of the log as the window opens it, at its end, the
+/// day shown as the window's day report takes it ([`crate::app::Session::replay_day`]).
+pub fn summary(log: &Path, site: Option<&Path>, settings: Option<&Path>) -> anyhow::Result<()> {
+    let mut l = super::report::open_logs(&[log.to_owned()], site)
         .with_context(|| format!("cannot replay {}", log.display()))?;
-    r.run_to_end();
-    let fusion = crate::model::fusion::FusionCache::of(r.station());
-    let now = r.station().now_s;
-    crate::model::alerts::zones::set_from_tracks(r.station_mut(), &fusion, now);
-    let mut out = summary_with(r.station(), &fusion);
+    let end = l.replay.span_s().1;
+    l.seek(end);
+    let mut session = super::report::session_of(l, settings);
+    super::report::wait_for_tracks(&mut session);
+    let (st, until) = session
+        .replay_day()
+        .context("the replay has no day to show")?;
+    let tracks = &session.tracks;
+    let corrected = |id: u16| {
+        tracks.get(id).map(|c| Shown {
+            start: c.start,
+            track: &c.track,
+            added: &c.added,
+        })
+    };
+    let mut out = summary_with(&st, &corrected);
     if let Some(truth) = crate::sim::truth::Truth::beside(log) {
-        add_errors(&mut out, r.station(), &fusion, &truth, r.span_s().1);
+        add_errors(&mut out, &st, &corrected, &truth, until);
     }
     super::print_line(format_args!("{out}"))?;
     Ok(())
@@ -26,10 +58,10 @@ pub fn summary(log: &Path, site: Option<&Path>) -> anyhow::Result<()> {
 /// Adds to each wearer of a summary its position errors against the simulator's truth:
 /// `error_*` for the corrected track, `raw_error_*` for plain dead reckoning, and the distance
 /// truly walked.
-pub fn add_errors(
+pub fn add_errors<'t>(
     summary: &mut serde_json::Value,
     st: &Station,
-    fusion: &crate::model::fusion::FusionCache,
+    corrected: &dyn Fn(u16) -> Option<Shown<'t>>,
     truth: &crate::sim::truth::Truth,
     until_unix_s: f64,
 ) {
@@ -46,19 +78,19 @@ pub fn add_errors(
         };
         let start = w.config.start;
         let raw = truth.position_errors(w.config.id, &w.track, start, until_unix_s);
-        let corrected = fusion
-            .get(w.config.id)
-            .and_then(|f| truth.position_errors(w.config.id, &f.track, start, until_unix_s));
+        let shown_track = corrected(w.config.id);
+        let corrected_errors = shown_track
+            .and_then(|f| truth.position_errors(w.config.id, f.track, start, until_unix_s));
         if !st.rooms.is_empty() {
             // Each point from when the station first showed it (a still wearer's last point
             // is moved on in place, its time with it: the GUI cuts the track by that first
             // time too, so this is the room it showed).
-            let shown: Vec<(f64, f64, f64)> = fusion.get(w.config.id).map_or_else(
+            let shown: Vec<(f64, f64, f64)> = shown_track.map_or_else(
                 || w.track.clone(),
                 |f| {
                     f.track
                         .iter()
-                        .zip(&f.track_added)
+                        .zip(f.added)
                         .map(|(p, added)| (*added, p.1, p.2))
                         .collect()
                 },
@@ -80,7 +112,7 @@ pub fn add_errors(
                 item["room_samples"] = json!(minutes);
             }
         }
-        for (prefix, e) in [("", corrected), ("raw_", raw)] {
+        for (prefix, e) in [("", corrected_errors), ("raw_", raw)] {
             if let Some(e) = e {
                 item[format!("{prefix}error_p50_m")] = json!(round2(e.p50_m));
                 item[format!("{prefix}error_p75_m")] = json!(round2(e.p75_m));
@@ -96,12 +128,22 @@ pub fn add_errors(
 /// The summary object of a station's state.
 #[must_use]
 pub fn summary_json(st: &Station) -> serde_json::Value {
-    summary_with(st, &crate::model::fusion::FusionCache::of(st))
+    let fusion = crate::model::fusion::FusionCache::of(st);
+    summary_with(st, &|id| {
+        fusion.get(id).map(|f| Shown {
+            start: f.start(),
+            track: &f.track,
+            added: &f.track_added,
+        })
+    })
 }
 
-/// [`summary_json`] with the corrected positions already computed.
+/// [`summary_json`] with the corrected tracks already computed.
 #[must_use]
-pub fn summary_with(st: &Station, fusion: &crate::model::fusion::FusionCache) -> serde_json::Value {
+pub fn summary_with<'t>(
+    st: &Station,
+    corrected: &dyn Fn(u16) -> Option<Shown<'t>>,
+) -> serde_json::Value {
     let wearers: Vec<_> = st
         .wearers
         .values()
@@ -112,9 +154,7 @@ pub fn summary_with(st: &Station, fusion: &crate::model::fusion::FusionCache) ->
             } = w.position();
             let levels = w.minutes_per_level(f64::NEG_INFINITY, f64::INFINITY);
             let onboard = w.onboard_position();
-            let corrected = fusion
-                .get(w.config.id)
-                .map(crate::model::fusion::Fusion::position);
+            let corrected = corrected(w.config.id).map(|c| c.position());
             json!({
                 "id": w.config.id,
                 "name": w.config.name,

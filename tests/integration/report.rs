@@ -31,6 +31,8 @@ fn report(args: &[&Path], out: &Path) -> (i32, String, String) {
         .args(args)
         .arg("--out")
         .arg(out)
+        // No wearers' settings of this machine's user.
+        .env("XDG_CONFIG_HOME", out.join("config"))
         .output()
         .expect("run");
     (
@@ -226,7 +228,7 @@ fn bad_input_gets_a_clear_message_and_exit_2() {
     std::fs::write(&text, "not a log").expect("write");
     let (code, _, err) = report(&[&text], &dir);
     assert_eq!(code, 2);
-    assert!(err.contains("not a session log"), "{err}");
+    assert!(err.contains("not a pns-station log"), "{err}");
     let log = root().join("sample-logs/square-walk.pnslog");
     let _children = crate::util::children();
     let o = Command::new(env!("CARGO_BIN_EXE_pns-station"))
@@ -237,4 +239,170 @@ fn bad_input_gets_a_clear_message_and_exit_2() {
         .expect("run");
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("YYYY-MM-DD"));
+}
+
+/// `report` on the command line and *Export day report* in the window are one function on
+/// one session: with the site beside the log (a room renamed in it), a wearer's stride saved
+/// by the caregiver, an alert acknowledged live and another in an earlier review, and the
+/// zone alerts from the corrected tracks, they write the same files, byte for byte.
+#[test]
+fn the_command_line_report_is_the_windows_export_byte_for_byte() {
+    use egui_kittest::kittest::Queryable as _;
+    let dir = temp("same");
+    let logs = dir.join("logs");
+    let station = dir.join("station");
+    std::fs::create_dir_all(&logs).expect("logs");
+    let log = logs.join("care-home-day.pnslog.gz");
+    std::fs::copy(root().join("sample-logs/care-home-day.pnslog.gz"), &log).expect("log");
+    let site = std::fs::read_to_string(root().join("assets/scenarios/care-home-day.ron"))
+        .expect("site")
+        .replace("Room(name: \"Lounge\"", "Room(name: \"Day room\"");
+    std::fs::write(pns_station::app::site_path(&log), site).expect("site beside");
+    // The caregiver's stride for Mrs Kim (the site says 0.6 m).
+    let replay = pns_station::app::open_log(&log, None).expect("replay");
+    let mut kim = replay.station().wearers[&1].config.clone();
+    kim.stride_m = 0.75;
+    let mut settings = pns_station::config::WearerSettings::load(station.join("wearers.ron"));
+    settings.set(kim).expect("settings saved");
+    // Two alerts of the day: one acknowledged live (the journal beside the log), one in an
+    // earlier review (the station's replay journal, as the window writes it).
+    let mut end = pns_station::app::open_log(&log, None).expect("replay");
+    end.run_to_end();
+    let alerts: Vec<_> = end.station().alerts.all().cloned().collect();
+    assert!(alerts.len() >= 2, "{alerts:?}");
+    let ack = |a: &pns_station::model::alerts::Alert| {
+        pns_station::record::journal::JournalEntry::of(
+            a,
+            pns_station::record::journal::JournalEvent::Acknowledged,
+            a.raised_s + 90.0,
+        )
+    };
+    let mut live = pns_station::record::journal::Journal::open_file(
+        &logs.join(pns_station::record::journal::FILE_NAME),
+    )
+    .expect("journal");
+    live.append(&ack(&alerts[0])).expect("ack");
+    let header = &end.header;
+    let review = station.join("replays").join(format!(
+        "replay-{}-{:08x}.jsonl",
+        header.start_unix_us,
+        pns_station::protocol::pns::crc32(header.source.as_bytes())
+    ));
+    std::fs::create_dir_all(review.parent().expect("dir")).expect("replays");
+    pns_station::record::journal::Journal::open_file(&review)
+        .expect("review journal")
+        .append(&ack(&alerts[1]))
+        .expect("ack");
+
+    let cli = dir.join("cli");
+    let o = {
+        let _children = crate::util::children();
+        Command::new(env!("CARGO_BIN_EXE_pns-station"))
+            .arg("report")
+            .arg(&log)
+            .arg("--settings")
+            .arg(station.join("wearers.ron"))
+            .arg("--out")
+            .arg(&cli)
+            .env("XDG_CONFIG_HOME", dir.join("no-config"))
+            .output()
+            .expect("report")
+    };
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+
+    let gui = dir.join("gui");
+    let mut h = crate::gui::harness_in(&station);
+    crate::gui::open_log_at(&mut h, &log);
+    for _ in 0..2000 {
+        if h.state_mut().session().tracks_caught_up() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    assert!(
+        h.state_mut().session().tracks_caught_up(),
+        "the tracks never caught up"
+    );
+    h.get_by_label("Export day report…").click();
+    h.run_steps(6);
+    h.get_by_label("Folder").focus();
+    h.run_steps(1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.get_by_label("Folder")
+        .type_text(gui.to_str().expect("utf-8"));
+    h.run_steps(2);
+    h.get_by_label("Export").click();
+    h.run_steps(2);
+
+    let names = |d: &Path| -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(d)
+            .expect("report folder")
+            .filter_map(|e| e.ok()?.file_name().into_string().ok())
+            .filter(|n| n.starts_with("report-"))
+            .collect();
+        v.sort();
+        v
+    };
+    assert_eq!(names(&cli), names(&gui));
+    assert_eq!(names(&cli).len(), 6, "{:?}", names(&cli));
+    for n in names(&cli) {
+        assert!(
+            std::fs::read(cli.join(&n)).expect("cli") == std::fs::read(gui.join(&n)).expect("gui"),
+            "{n} differs between the command line and the window"
+        );
+    }
+    // And they are of what was set up: the site beside, the stride, both acknowledgements.
+    let rooms = std::fs::read_to_string(cli.join("report-2026-03-02-rooms.csv")).expect("rooms");
+    assert!(
+        rooms.contains("Day room") && !rooms.contains("Lounge"),
+        "{rooms}"
+    );
+    let wearers =
+        std::fs::read_to_string(cli.join("report-2026-03-02-wearers.csv")).expect("wearers");
+    let kim_row = wearers
+        .lines()
+        .find(|l| l.contains("Mrs Kim"))
+        .expect("Mrs Kim");
+    let field = |row: &str, i: usize| -> f64 {
+        row.split(',')
+            .nth(i)
+            .and_then(|v| v.parse().ok())
+            .expect("number")
+    };
+    let header_row = wearers.lines().next().expect("header");
+    let col = |name: &str| {
+        header_row
+            .split(',')
+            .position(|h| h.contains(name))
+            .unwrap_or_else(|| panic!("no {name} in {header_row}"))
+    };
+    let (steps, metres) = (
+        field(kim_row, col("steps")),
+        field(kim_row, col("distance")),
+    );
+    assert!(
+        (metres - steps * 0.75).abs() < 0.1 * steps.max(1.0),
+        "Mrs Kim walked {metres} m in {steps} steps: not the caregiver's 0.75 m stride"
+    );
+    let alerts_csv =
+        std::fs::read_to_string(cli.join("report-2026-03-02-alerts.csv")).expect("alerts");
+    let acked = alerts_csv
+        .lines()
+        .skip(1)
+        .filter(|l| {
+            l.split(',')
+                .nth(col_of(&alerts_csv, "acknowledged"))
+                .is_some_and(|v| !v.is_empty())
+        })
+        .count();
+    assert!(acked >= 2, "{alerts_csv}");
+}
+
+/// The column of a CSV's header row whose name contains `name`.
+fn col_of(csv: &str, name: &str) -> usize {
+    let header = csv.lines().next().unwrap_or_default();
+    header
+        .split(',')
+        .position(|h| h.contains(name))
+        .unwrap_or_else(|| panic!("no {name} in {header}"))
 }
