@@ -76,6 +76,7 @@ impl Log {
     /// or the site they name ([`crate::app::open_logs`]), the acknowledgements journaled
     /// beside each, and the truth beside the first given.
     pub fn open_many(paths: &[PathBuf], site: Option<&Path>) -> anyhow::Result<Self> {
+        let paths = &crate::app::open::logs_in(paths)?;
         let replay = crate::app::open::open_logs(paths, site)?;
         let (t0, _) = replay.span_s();
         let path = paths.first().cloned().unwrap_or_default();

@@ -19,7 +19,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 pub use feed::{Demo, Feed, History, Log, Serial, TrueTracks};
-pub use open::{feed_log, open_log, scenario_of, site_path};
+pub use open::{logs_in, open_log, open_logs, scenario_of, site_path};
 
 use crate::config::WearerSettings;
 use crate::model::alerts::Alert;

@@ -3,7 +3,6 @@
 use std::path::{Path, PathBuf};
 
 use crate::model::Station;
-use crate::protocol::Decoder;
 use crate::replay::Replay;
 use crate::sim::scenario::Scenario;
 use crate::sim::scenario::station_for;
@@ -52,6 +51,7 @@ pub fn open_log(log: &Path, site: Option<&Path>) -> anyhow::Result<Replay> {
 /// log given that has one, else the scenario the first log's header names, else an
 /// unconfigured station.
 pub fn open_logs(logs: &[PathBuf], site: Option<&Path>) -> anyhow::Result<Replay> {
+    let logs = &logs_in(logs)?;
     let given = match site {
         Some(p) => Some(Scenario::load(p)?),
         None => match logs.iter().map(|l| site_path(l)).find(|p| p.is_file()) {
@@ -67,30 +67,31 @@ pub fn open_logs(logs: &[PathBuf], site: Option<&Path>) -> anyhow::Result<Replay
     Ok(Replay::open_many(logs, initial)?)
 }
 
-/// Feeds one log's records into `station` in one pass (no checkpoints: a report, a day of
-/// several logs). The decoder carries on from the log before (a frame cut by a log's
-/// rotation is still whole), unless the API mode changed. `progress` is told each stretch of
-/// the log's bytes read; returns the damaged bytes skipped.
-pub fn feed_log(
-    bytes: &[u8],
-    decoder: &mut Option<Decoder>,
-    station: &mut Station,
-    mut progress: impl FnMut(usize),
-) -> Result<usize, crate::record::LogError> {
-    let (header, start) = crate::record::parse_header(bytes)?;
-    let decoder = match decoder {
-        Some(d) if d.mode() == header.mode => d,
-        _ => decoder.insert(Decoder::new(header.mode)),
-    };
-    let t0 = header.start_unix_us as f64 / 1e6;
-    let mut last = start;
-    let mut records = crate::record::Records::new(bytes, start);
-    for r in records.by_ref() {
-        station.ingest(decoder, t0 + r.t_us as f64 / 1e6, r.bytes);
-        let end = r.offset + crate::record::RECORD_HEADER + r.bytes.len();
-        progress(end.saturating_sub(last));
-        last = end;
+/// The logs named: a file as it is, a folder as the session logs in it (`*.pnslog`,
+/// `*.pnslog.gz`: the recorder's daily files), in name order.
+pub fn logs_in(paths: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for p in paths {
+        if !p.is_dir() {
+            out.push(p.clone());
+            continue;
+        }
+        let mut found: Vec<PathBuf> = std::fs::read_dir(p)
+            .map_err(|e| anyhow::anyhow!("cannot read the folder {}: {e}", p.display()))?
+            .filter_map(|e| Some(e.ok()?.path()))
+            .filter(|f| {
+                let name = f.file_name().map(|n| n.to_string_lossy().into_owned());
+                f.is_file()
+                    && name.is_some_and(|n| n.ends_with(".pnslog") || n.ends_with(".pnslog.gz"))
+            })
+            .collect();
+        anyhow::ensure!(
+            !found.is_empty(),
+            "the folder {} holds no session logs (*.pnslog, *.pnslog.gz)",
+            p.display()
+        );
+        found.sort();
+        out.append(&mut found);
     }
-    progress(bytes.len().saturating_sub(last));
-    Ok(records.skipped_bytes)
+    Ok(out)
 }

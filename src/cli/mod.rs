@@ -168,7 +168,7 @@ pub enum Command {
     },
     /// Replay a session log; with --summary print the state it ends in as JSON
     Replay {
-        /// The log (.pnslog, or .pnslog.gz)
+        /// The log (.pnslog, or .pnslog.gz), or a folder of logs (a month of daily files)
         log: PathBuf,
         /// Print the final state as one JSON object
         #[arg(long)]
@@ -184,7 +184,8 @@ pub enum Command {
     /// The day report of session logs: per-wearer figures, counts/min per minute (CSV) and a
     /// PNG chart
     Report {
-        /// The logs (.pnslog or .pnslog.gz): one, or a day split over several
+        /// The logs (.pnslog or .pnslog.gz): one, a day split over several, or folders of
+        /// them (a month of daily files)
         #[arg(required = true)]
         logs: Vec<PathBuf>,
         /// The day, YYYY-MM-DD (the site's local day; default: the day the first log starts)

@@ -368,12 +368,42 @@ fn replay_bar_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
             out,
             Command::Speed,
         );
+        // A replay of several days (a month of daily logs): a day at a time.
+        let days = l.replay.days();
+        if days.len() > 1 {
+            let k = days.partition_point(|d| d.0 <= t).saturating_sub(1);
+            if ui
+                .add_enabled(k > 0, egui::Button::new("Previous day"))
+                .clicked()
+            {
+                out.push(Command::Seek(days[k - 1].0));
+            }
+            ui.label(format!(
+                "{} (day {} of {})",
+                zone.date(t),
+                k + 1,
+                days.len()
+            ));
+            if ui
+                .add_enabled(k + 1 < days.len(), egui::Button::new("Next day"))
+                .clicked()
+            {
+                out.push(Command::Seek(days[k + 1].0));
+            }
+        }
         let tl = ui.label("Time");
         ui.spacing_mut().slider_width = (ui.available_width() - 90.0).max(200.0);
+        let several = days.len() > 1;
         let r = ui
             .add(
                 egui::Slider::new(&mut t, t0..=t1.max(t0 + 1.0))
-                    .custom_formatter(|v, _| zone.hms(v))
+                    .custom_formatter(|v, _| {
+                        if several {
+                            zone.date_hm(v)
+                        } else {
+                            zone.hms(v)
+                        }
+                    })
                     .show_value(true),
             )
             .labelled_by(tl.id);

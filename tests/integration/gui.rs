@@ -684,3 +684,45 @@ fn the_station_node_panel_names_a_mistake_and_fixes_it_once_confirmed() {
     };
     assert_eq!(d.station.node.number(*b"AO"), Some(0));
 }
+
+/// A folder of daily logs opens as one replay, a day at a time: the bar says which day of
+/// how many, and steps a day on and back.
+#[test]
+fn a_folder_of_daily_logs_replays_a_day_at_a_time() {
+    let dir = fresh_dir("days");
+    let one = std::fs::read(root().join("sample-logs/square-walk.pnslog")).expect("log");
+    let (header, start) = pns_station::record::parse_header(&one).expect("header");
+    for d in 0..3i64 {
+        let mut h = header.clone();
+        h.start_unix_us += d * 86_400_000_000;
+        let mut log = h.to_bytes();
+        for r in pns_station::record::Records::new(&one, start) {
+            pns_station::record::write_record(&mut log, r.t_us, r.bytes);
+        }
+        std::fs::write(dir.join(format!("pns-2026030{}.pnslog", d + 2)), log).expect("write");
+    }
+    let mut h = harness("days-gui");
+    open_log_at(&mut h, &dir);
+    if let Feed::None(e) = &h.state().session().feed {
+        panic!("{e}");
+    }
+    assert!(label_containing(&h, "(day 1 of 3)").contains("2026-03-02"));
+    h.get_by_label("Next day").click();
+    h.run_steps(3);
+    assert!(label_containing(&h, "(day 2 of 3)").contains("2026-03-03"));
+    h.get_by_label("Next day").click();
+    h.run_steps(3);
+    assert!(label_containing(&h, "(day 3 of 3)").contains("2026-03-04"));
+    if let Feed::Log(l) = &mut h.state_mut().session().feed {
+        l.seek(f64::INFINITY);
+    }
+    h.run_steps(2);
+    {
+        let session = h.state().session();
+        let st = session.feed.station().expect("station");
+        assert_eq!(st.wearers[&1].total_steps(), 112, "the day's own steps");
+    }
+    h.get_by_label("Previous day").click();
+    h.run_steps(3);
+    assert!(label_containing(&h, "(day 2 of 3)").contains("2026-03-03"));
+}

@@ -352,18 +352,21 @@ fn days_begin_at_local_midnight_across_the_clock_changes() {
     for d in &days[1..] {
         assert_eq!(zone.hms(*d), "00:00:00", "{}", zone.iso(*d));
     }
-    let lengths: Vec<f64> = days.windows(2).map(|w| (w[1] - w[0]) / 3600.0).collect();
+    // Whole hours (the records are on the half hour, the days begin on the hour).
+    let lengths: Vec<i64> = days
+        .windows(2)
+        .map(|w| ((w[1] - w[0]) / 3600.0).round() as i64)
+        .collect();
     let date = |t: f64| zone.date(t);
     let len_of = |day: &str| {
         days.iter()
             .position(|d| date(*d) == day)
-            .map(|i| lengths[i])
-            .unwrap_or_else(|| panic!("no day {day}"))
+            .map_or_else(|| panic!("no day {day}"), |i| lengths[i])
     };
-    assert_eq!(len_of("2026-03-29"), 23.0);
-    assert_eq!(len_of("2026-03-30"), 24.0);
-    assert_eq!(len_of("2026-10-25"), 25.0);
-    assert_eq!(len_of("2026-07-01"), 24.0);
+    assert_eq!(len_of("2026-03-29"), 23);
+    assert_eq!(len_of("2026-03-30"), 24);
+    assert_eq!(len_of("2026-10-25"), 25);
+    assert_eq!(len_of("2026-07-01"), 24);
     let mut dates: Vec<String> = (0..(end - start) / 1800)
         .map(|k| date((start + k * 1800) as f64))
         .collect();
