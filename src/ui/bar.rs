@@ -392,8 +392,10 @@ fn replay_bar_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
             }
         }
         let tl = ui.label("Time");
-        ui.spacing_mut().slider_width = (ui.available_width() - 90.0).max(200.0);
         let several = days.len() > 1;
+        // Room for the value beside it: a time, or a date and time.
+        let value_w = if several { 150.0 } else { 90.0 };
+        ui.spacing_mut().slider_width = (ui.available_width() - value_w).max(200.0);
         let r = ui
             .add(
                 egui::Slider::new(&mut t, t0..=t1.max(t0 + 1.0))
