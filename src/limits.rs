@@ -10,6 +10,10 @@
 /// journal and the logs).
 pub const ALERT_ARCHIVE_AFTER_S: f64 = 86_400.0;
 
+/// Alerts the live list holds at most: past it the oldest closed ones leave it early (a unit
+/// that flaps raises and clears an alert every few seconds; a day of it is tens of thousands).
+pub const ALERTS_KEPT: usize = 2000;
+
 /// A zone alert's acknowledgement is kept this long after the alert was raised, s (a zone
 /// alert is worked out anew from the tracks; its acknowledgement must outlive a recompute,
 /// not the months).

@@ -540,6 +540,52 @@ fn closed_alerts_leave_the_live_list_a_day_after_they_closed_and_ongoing_ones_st
     );
 }
 
+/// A unit that flaps (its recording fails and recovers every few seconds all day) does not
+/// grow the live list past its bound: the oldest closed alerts leave it early, the ongoing
+/// ones stay wherever they are, and the newest are there.
+#[test]
+fn a_flapping_condition_does_not_grow_the_live_list_past_its_bound() {
+    let mut st = Station::default();
+    let t0 = 1_772_409_600.0;
+    st.alerts
+        .site_condition(AlertKind::ReceiverLost, t0, Some("away".into()));
+    let cap = pns_station::limits::ALERTS_KEPT;
+    let mut most = 0;
+    for k in 0..(3 * cap) {
+        let at = t0 + 10.0 * k as f64;
+        st.alerts.recording(at, Some("the disk is full".into()));
+        st.alerts.recording(at + 5.0, None);
+        most = most.max(st.alerts.list.len());
+    }
+    assert!(most <= cap, "{most} alerts held, the bound is {cap}");
+    assert!(st.alerts.list.len() > cap / 2, "{}", st.alerts.list.len());
+    let newest = st
+        .alerts
+        .all()
+        .map(|a| a.raised_s)
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert!((newest - (t0 + 10.0 * (3 * cap - 1) as f64)).abs() < 1e-6);
+    // The ongoing one is still found, and still clears.
+    assert!(
+        st.alerts
+            .ongoing(Subject::Site, AlertKind::ReceiverLost)
+            .is_some_and(|a| (a.raised_s - t0).abs() < 1e-6)
+    );
+    st.alerts.recording(t0 + 1e6, Some("again".into()));
+    assert!(
+        st.alerts
+            .ongoing(Subject::Site, AlertKind::RecordingStopped)
+            .is_some()
+    );
+    st.alerts
+        .site_condition(AlertKind::ReceiverLost, t0 + 1e6, None);
+    assert!(
+        st.alerts
+            .ongoing(Subject::Site, AlertKind::ReceiverLost)
+            .is_none()
+    );
+}
+
 /// A live station ticks before anything arrives (its window, or `serve`, steps from the
 /// start): the first silence after that is still raised, by the clock alone, when due.
 #[test]

@@ -146,6 +146,7 @@ impl Alerts {
             acked_s: None,
             detail,
         });
+        self.bound_list();
     }
 
     fn clear(&mut self, subject: Subject, kind: AlertKind, t_s: f64) {
@@ -180,6 +181,11 @@ impl Alerts {
             .iter()
             .map(|a| a.cleared_s.is_none_or(|c| c >= t_s))
             .collect();
+        self.keep_only(&keep)
+    }
+
+    /// Keeps the alerts marked (every ongoing one must be); returns how many left.
+    fn keep_only(&mut self, keep: &[bool]) -> usize {
         let gone = keep.iter().filter(|k| !**k).count();
         if gone == 0 {
             return 0;
@@ -200,6 +206,30 @@ impl Alerts {
             keep[i - 1]
         });
         gone
+    }
+
+    /// Holds the live list to [`crate::limits::ALERTS_KEPT`] (a unit that flaps raises and
+    /// clears an alert every few seconds): past it, the oldest closed alerts leave it, a
+    /// tenth of the bound at a time (they stay in the journal and the logs).
+    fn bound_list(&mut self) {
+        let cap = crate::limits::ALERTS_KEPT;
+        if self.list.len() <= cap {
+            return;
+        }
+        let mut extra = self.list.len() - cap + cap / 10;
+        let keep: Vec<bool> = self
+            .list
+            .iter()
+            .map(|a| {
+                if extra > 0 && a.cleared_s.is_some() {
+                    extra -= 1;
+                    false
+                } else {
+                    true
+                }
+            })
+            .collect();
+        self.keep_only(&keep);
     }
 
     /// Notes that something arrived at `t_s` (before it is processed).
