@@ -170,8 +170,9 @@ fn main() {
     let settle = Instant::now();
     let all: BTreeSet<String> = made.iter().flat_map(|m| m.ids.iter().cloned()).collect();
     let listed = |app: &App| -> BTreeSet<String> {
-        app.broker
-            .watcher
+        app.core
+            .lock()
+            .viewing
             .as_ref()
             .map(|w| w.events.iter().map(|e| e.id.clone()).collect())
             .unwrap_or_default()
@@ -204,7 +205,8 @@ fn summary(
     (stations, seconds): (usize, f64),
     frames: &mut [f64],
 ) -> serde_json::Value {
-    let w = app.broker.watcher.as_ref().expect("watcher");
+    let core = app.core.lock();
+    let w = core.viewing.as_ref().expect("watcher");
     let seen: BTreeSet<String> = w.events.iter().map(|e| e.id.clone()).collect();
     let lost = all.difference(&seen).count();
     let (d0, d1) = (down_from.unwrap_or(0.0), down_to.unwrap_or(0.0) + 1.0);

@@ -32,6 +32,9 @@ pub struct Core {
     pub session: Session,
     /// Publishing this station to a broker.
     pub publishing: Publishing,
+    /// The broker view: every station under a broker, watched (its alerts reach the desktop
+    /// as this station's own do, drawn or not).
+    pub viewing: Option<crate::mqtt::watch::Watcher>,
     /// Send desktop notifications of new alerts (off in tests and in `serve`).
     pub notify: bool,
     notifiers: Vec<std::process::Child>,
@@ -69,6 +72,7 @@ impl Core {
         Self {
             session,
             publishing: Publishing::default(),
+            viewing: None,
             notify: false,
             notifiers: Vec::new(),
             raised: Vec::new(),
@@ -98,6 +102,11 @@ impl Core {
             self.raised.drain(..extra);
         }
         self.publishing.tick(&mut self.session, dt_s);
+        if let Some(w) = &mut self.viewing {
+            w.poll();
+            let fresh = w.take_fresh();
+            self.notify_alerts(&fresh);
+        }
     }
 
     /// The alerts raised since the last call, in words (the window flashes; `serve` prints).

@@ -10,11 +10,10 @@ use crate::mqtt::BrokerUrl;
 use crate::mqtt::watch::{ViewAlert, Watcher};
 use crate::station::{PublishChoice, Publishing};
 
-/// The window's broker state (publishing is the core's: [`crate::station::Publishing`]).
+/// The window's broker state (publishing and the broker view's watcher are the core's:
+/// [`crate::station::Publishing`], [`Core::viewing`]).
 #[derive(Default)]
 pub struct Broker {
-    /// The broker view, while open.
-    pub watcher: Option<Watcher>,
     /// Why the broker view could not open.
     pub watch_error: String,
     /// The site shown in the broker view (`None`: all).
@@ -39,20 +38,11 @@ impl App {
             }));
     }
 
-    /// Takes the broker view's news (alerts of other sites reach the desktop as the
-    /// station's own do).
-    pub(super) fn poll_watcher(&mut self, core: &mut Core) {
-        if let Some(w) = &mut self.broker.watcher {
-            w.poll();
-            let fresh = w.take_fresh();
-            core.notify_alerts(&fresh);
-        }
-    }
-
     /// The broker's commands.
     pub(super) fn apply_broker(
         &mut self,
         c: Command,
+        viewing: &mut Option<Watcher>,
         session: &Session,
         wake: &(impl Fn() + Clone + Send + 'static),
     ) {
@@ -72,13 +62,13 @@ impl App {
                         )),
                     )
                 }) {
-                    Ok(w) => self.broker.watcher = Some(w),
+                    Ok(w) => *viewing = Some(w),
                     Err(e) => self.broker.watch_error = e,
                 }
             }
-            Command::CloseBroker => self.broker.watcher = None,
+            Command::CloseBroker => *viewing = None,
             Command::AcknowledgeRemote(site, key) => {
-                if let Some(w) = &mut self.broker.watcher {
+                if let Some(w) = viewing {
                     w.acknowledge(&site, &key);
                 }
             }
@@ -92,7 +82,7 @@ impl App {
         let demo = matches!(core.session.feed, Feed::Demo(_));
         broker_row(
             ui,
-            &self.broker,
+            (core.viewing.is_some(), &self.broker.watch_error),
             &core.publishing,
             demo,
             &mut self.view,
@@ -103,7 +93,7 @@ impl App {
     /// The broker view: the source bar, the alerts of all sites, the sites' wearers.
     pub(super) fn broker_panels(&mut self, ui: &mut egui::Ui, core: &mut Core) {
         egui::Panel::top("source").show(ui, |ui| self.source_and_broker_rows(ui, core));
-        let Some(w) = &self.broker.watcher else {
+        let Some(w) = &core.viewing else {
             return;
         };
         let width = ui.ctx().content_rect().width();
@@ -131,7 +121,7 @@ impl App {
 /// publisher is doing.
 pub(super) fn broker_row(
     ui: &mut egui::Ui,
-    b: &Broker,
+    (viewing, watch_error): (bool, &str),
     publishing: &Publishing,
     demo: bool,
     view: &mut View,
@@ -161,7 +151,7 @@ pub(super) fn broker_row(
         ui.checkbox(&mut view.persisted.publish_raw, "with raw bytes");
         ui.checkbox(&mut view.persisted.publish_home_assistant, "Home Assistant")
             .on_hover_text("Discovery messages: each wearer's battery, room, activity and steps as sensors in Home Assistant");
-        if b.watcher.is_some() {
+        if viewing {
             if ui.button("Close broker view").clicked() {
                 out.push(Command::CloseBroker);
             }
@@ -182,8 +172,8 @@ pub(super) fn broker_row(
         } else if !publishing.error.is_empty() {
             ui.label(RichText::new(format!("Not publishing: {}", publishing.error)).color(red));
         }
-        if !b.watch_error.is_empty() {
-            ui.label(RichText::new(format!("Broker view: {}", b.watch_error)).color(red));
+        if !watch_error.is_empty() {
+            ui.label(RichText::new(format!("Broker view: {watch_error}")).color(red));
         }
     });
 }

@@ -178,7 +178,7 @@ impl App {
             }
             Command::EditSite => self.open_editor(s),
             c @ (Command::WatchBroker | Command::CloseBroker | Command::AcknowledgeRemote(..)) => {
-                self.apply_broker(c, s, wake);
+                self.apply_broker(c, &mut core.viewing, s, wake);
             }
             Command::Disconnect => s.disconnect(),
             Command::ConfirmSwitch(yes) => s.confirm_switch(yes),

@@ -418,7 +418,6 @@ impl App {
         let shared = self.core.clone();
         let mut core = shared.lock();
         self.choose_publishing(&mut core);
-        self.poll_watcher(&mut core);
         self.follow_settings_file(&core.session);
         self.follow_selection(&core.session);
         self.refresh_ports(now);
@@ -428,7 +427,7 @@ impl App {
         }
         if self.editor.is_some() {
             self.editor_panels(ui, &mut core);
-        } else if self.broker.watcher.is_some() {
+        } else if core.viewing.is_some() {
             self.broker_panels(ui, &mut core);
         } else {
             panels::keys(ui, &core.session, &mut self.commands);

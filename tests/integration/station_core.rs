@@ -381,3 +381,42 @@ fn the_demos_permission_never_publishes_a_real_station() {
         viewer.sites.keys()
     );
 }
+
+/// The broker view belongs to the core: with no frame drawn, it still takes in what the
+/// stations under the broker publish (their alerts reach the desktop as the station's own).
+#[test]
+fn the_broker_view_takes_in_the_stations_news_with_no_frame_drawn() {
+    use pns_station::app::{Demo, Session};
+    use pns_station::mqtt::publish::{Options, Publisher};
+    let dir = fresh_dir("view-undrawn");
+    let broker = Mosquitto::start(&dir, "allow_anonymous true", "");
+    // A station with alerts, publishing.
+    let mut s = Session::new(Feed::None("start".into()), dir.join("b/wearers.ron"));
+    s.set_feed(
+        Feed::Demo(Box::new(Demo::new(scenario("alerts-day"), 3.5 * 3600.0))),
+        Some(dir.join("b/logs")),
+    );
+    let mut p = Publisher::start(
+        Options {
+            url: broker.url(),
+            raw: false,
+            home_assistant: false,
+            outbox: None,
+        },
+        &s,
+    )
+    .expect("publisher");
+    // A window's core on its broker view, never drawn.
+    let app = app_in(&dir.join("v"));
+    app.core.lock().viewing = Some(Watcher::start(&broker.url(), None, None).expect("viewer"));
+    wait_for("the view to hold the station's alerts", 30.0, || {
+        s.tick(0.02);
+        s.watch_alerts();
+        p.tick(&mut s, 0.02);
+        let mut core = app.core.lock();
+        core.step(0.02);
+        core.viewing
+            .as_ref()
+            .is_some_and(|w| !w.sites.is_empty() && !w.alerts().is_empty())
+    });
+}
