@@ -398,7 +398,18 @@ fn site_header(
                     .strong(),
                 )
             }
-            None => ui.label("live"),
+            // Live on the broker, but hearing nobody: said as plainly as offline.
+            None => match v.deaf() {
+                Some((what, since)) => ui.colored_label(
+                    RED,
+                    RichText::new(match since {
+                        Some(t) => format!("{what} since {}: nobody is watched", when(t)),
+                        None => format!("{what}: nobody is watched"),
+                    })
+                    .strong(),
+                ),
+                None => ui.label("live"),
+            },
         };
         if to_ack > 0 {
             ui.colored_label(RED, format!("{to_ack} to acknowledge"));

@@ -92,6 +92,27 @@ impl SiteView {
         })
     }
 
+    /// Whether the station cannot hear its wearers: its receiver is unplugged, or its port
+    /// decodes nothing (an ongoing site alert its status lists); the alert's label and since
+    /// when, Unix s.
+    #[must_use]
+    pub fn deaf(&self) -> Option<(&'static str, Option<f64>)> {
+        let alerts = self.status.as_ref()?.get("alerts")?.as_array()?;
+        alerts.iter().find_map(|a| {
+            let kind: crate::model::alerts::AlertKind =
+                serde_json::from_value(a.get("kind")?.clone()).ok()?;
+            let ongoing = a.get("cleared_unix_s").is_none_or(Value::is_null);
+            matches!(
+                kind,
+                crate::model::alerts::AlertKind::ReceiverLost
+                    | crate::model::alerts::AlertKind::NoFrames
+            )
+            .then_some(())
+            .filter(|()| ongoing)?;
+            Some((kind.label(), a.get("raised_unix_s").and_then(Value::as_f64)))
+        })
+    }
+
     /// Whether an alert (by its key's JSON) is among the open alerts the site's states list.
     #[must_use]
     pub fn lists(&self, key: &str) -> bool {
@@ -493,6 +514,8 @@ impl Watcher {
                 "name": v.name(),
                 "online": v.online(),
                 "stale_since_unix_s": v.stale(now_s).map(|x| x.since_s),
+                // Why it hears nobody, while it does not ("receiver unplugged", "no frames").
+                "deaf": v.deaf().map(|(what, since)| json!({"why": what, "since_unix_s": since})),
                 "wearers": v.wearers.values().collect::<Vec<_>>(),
                 "beacons": v.beacons.values().collect::<Vec<_>>(),
                 "alerts": self
@@ -512,5 +535,49 @@ impl Watcher {
                 "sites": self.sites.iter().map(|(n, v)| one(n, v)).collect::<Vec<_>>(),
             }),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SiteView;
+    use crate::model::Station;
+    use crate::model::alerts::AlertKind;
+
+    /// A station whose receiver is unplugged is live on the broker but hears nobody: its
+    /// status lists the ongoing site alert, and the viewer says so until it clears.
+    #[test]
+    fn a_station_whose_receiver_is_unplugged_is_not_shown_live() {
+        let mut st = Station::default();
+        let t = 1_772_409_600.0;
+        st.alerts.site_condition(
+            AlertKind::ReceiverLost,
+            t,
+            Some("/dev/ttyUSB0 is gone".into()),
+        );
+        let status = |st: &Station| {
+            let alerts: Vec<_> = st
+                .alerts
+                .all()
+                .map(|a| crate::mqtt::payload::alert(st, a))
+                .collect();
+            serde_json::json!({"online": true, "alerts": alerts})
+        };
+        let mut v = SiteView {
+            status: Some(status(&st)),
+            ..SiteView::default()
+        };
+        assert_eq!(v.deaf(), Some(("receiver unplugged", Some(t))));
+        st.alerts
+            .site_condition(AlertKind::ReceiverLost, t + 60.0, None);
+        v.status = Some(status(&st));
+        assert_eq!(v.deaf(), None);
+        st.alerts.site_condition(
+            AlertKind::NoFrames,
+            t + 90.0,
+            Some("nothing decodes".into()),
+        );
+        v.status = Some(status(&st));
+        assert_eq!(v.deaf(), Some(("no frames", Some(t + 90.0))));
     }
 }
