@@ -16,7 +16,7 @@ use pns_station::sim::scenario::station_for;
 
 use crate::util::scenario;
 
-fn replayed(sc: &Scenario) -> (Replay, pns_station::sim::truth::Truth) {
+pub(crate) fn replayed(sc: &Scenario) -> (Replay, pns_station::sim::truth::Truth) {
     let (log, truth) = simulate_to_log(sc.clone());
     let mut r = Replay::from_bytes(log, station_for(sc)).expect("log");
     r.run_to_end();
@@ -25,7 +25,11 @@ fn replayed(sc: &Scenario) -> (Replay, pns_station::sim::truth::Truth) {
 
 /// The first and one-past-last minute (Unix s) of each run of `motion` for `wearer` in the
 /// truth.
-fn runs(truth: &pns_station::sim::truth::Truth, wearer: u16, motion: &str) -> Vec<(f64, f64)> {
+pub(crate) fn runs(
+    truth: &pns_station::sim::truth::Truth,
+    wearer: u16,
+    motion: &str,
+) -> Vec<(f64, f64)> {
     let mut out: Vec<(f64, f64)> = Vec::new();
     let t0 = truth.start_unix_s as f64;
     for (w, minute, m) in &truth.minute_motion {
@@ -41,7 +45,7 @@ fn runs(truth: &pns_station::sim::truth::Truth, wearer: u16, motion: &str) -> Ve
     out
 }
 
-fn only(alerts: &[Alert], subject: Subject, kind: AlertKind) -> &Alert {
+pub(crate) fn only(alerts: &[Alert], subject: Subject, kind: AlertKind) -> &Alert {
     let of: Vec<&Alert> = alerts
         .iter()
         .filter(|a| a.subject == subject && a.kind == kind)
@@ -50,7 +54,7 @@ fn only(alerts: &[Alert], subject: Subject, kind: AlertKind) -> &Alert {
     of[0]
 }
 
-fn near(what: &str, got: Option<f64>, want: f64, within_s: f64) {
+pub(crate) fn near(what: &str, got: Option<f64>, want: f64, within_s: f64) {
     let got = got.unwrap_or_else(|| panic!("{what}: none, want {want}"));
     assert!(
         (got - want).abs() <= within_s,
@@ -164,7 +168,14 @@ fn seeking_and_playing_agree_on_the_alerts() {
 
 /// Feeds a wearer message framed as the station node would (heard directly when `beacon` is
 /// `None`, else relayed by that beacon) through the real decoder.
-fn feed(st: &mut Station, dec: &mut Decoder, t_s: f64, seq: u16, body: Body, beacon: Option<u16>) {
+pub(crate) fn feed(
+    st: &mut Station,
+    dec: &mut Decoder,
+    t_s: f64,
+    seq: u16,
+    body: Body,
+    beacon: Option<u16>,
+) {
     let inner = Message {
         header: Header {
             node: 7,
@@ -177,7 +188,7 @@ fn feed(st: &mut Station, dec: &mut Decoder, t_s: f64, seq: u16, body: Body, bea
 }
 
 /// Feeds one message of wearer 7 as [`feed`] does, its header as given.
-fn feed_message(
+pub(crate) fn feed_message(
     st: &mut Station,
     dec: &mut Decoder,
     t_s: f64,
@@ -212,7 +223,7 @@ fn feed_message(
     }
 }
 
-fn status(mv: u16) -> Body {
+pub(crate) fn status(mv: u16) -> Body {
     Body::Status(Status {
         battery_mv: mv,
         flags: 0,
@@ -489,166 +500,4 @@ fn a_unit_rebooted_soon_after_its_last_boot_has_its_minutes_filed_on_its_new_clo
             "minute {k} after the reboot, filed at {key}: {minutes:?}"
         );
     }
-}
-
-/// A station that runs for months holds a day or two of alerts: at each local midnight the
-/// alerts closed a day before leave the live list, the ongoing ones stay (and still clear),
-/// and what is held does not grow with the days.
-#[test]
-fn closed_alerts_leave_the_live_list_a_day_after_they_closed_and_ongoing_ones_stay() {
-    let mut st = Station::default();
-    let day = 86_400.0;
-    let t0 = 1_772_409_600.0;
-    // Ongoing for the whole time: the receiver is away.
-    st.alerts
-        .site_condition(AlertKind::ReceiverLost, t0, Some("away".into()));
-    let mut held = Vec::new();
-    for d in 0..40 {
-        let t = t0 + f64::from(d) * day;
-        // A few each day, each closed within the hour.
-        for k in 0..5 {
-            let at = t + 3600.0 * f64::from(k);
-            st.alerts.recording(at, Some("the disk is full".into()));
-            st.alerts.recording(at + 600.0, None);
-        }
-        st.now_s = t + day - 1.0;
-        st = st.next_day(|_| None);
-        held.push(st.alerts.list.len());
-    }
-    // Each midnight: yesterday's five, today's five are not yet a day old, and the one
-    // ongoing.
-    assert!(held.iter().all(|n| *n <= 11), "{held:?}");
-    assert_eq!(held[39], held[10], "flat: {held:?}");
-    let ongoing = st
-        .alerts
-        .ongoing(Subject::Site, AlertKind::ReceiverLost)
-        .expect("still ongoing");
-    assert!((ongoing.raised_s - t0).abs() < 1e-6);
-    // It still clears, where it is now.
-    st.alerts
-        .site_condition(AlertKind::ReceiverLost, t0 + 41.0 * day, None);
-    let a = st
-        .alerts
-        .all()
-        .find(|a| a.kind == AlertKind::ReceiverLost)
-        .expect("kept");
-    assert!(a.cleared_s.is_some());
-    assert!(
-        st.alerts
-            .ongoing(Subject::Site, AlertKind::ReceiverLost)
-            .is_none()
-    );
-}
-
-/// A unit that flaps (its recording fails and recovers every few seconds all day) does not
-/// grow the live list past its bound: the oldest closed alerts leave it early, the ongoing
-/// ones stay wherever they are, and the newest are there.
-#[test]
-fn a_flapping_condition_does_not_grow_the_live_list_past_its_bound() {
-    let mut st = Station::default();
-    let t0 = 1_772_409_600.0;
-    st.alerts
-        .site_condition(AlertKind::ReceiverLost, t0, Some("away".into()));
-    let cap = pns_station::limits::ALERTS_KEPT;
-    let mut most = 0;
-    for k in 0..(3 * cap) {
-        let at = t0 + 10.0 * k as f64;
-        st.alerts.recording(at, Some("the disk is full".into()));
-        st.alerts.recording(at + 5.0, None);
-        most = most.max(st.alerts.list.len());
-    }
-    assert!(most <= cap, "{most} alerts held, the bound is {cap}");
-    assert!(st.alerts.list.len() > cap / 2, "{}", st.alerts.list.len());
-    let newest = st
-        .alerts
-        .all()
-        .map(|a| a.raised_s)
-        .fold(f64::NEG_INFINITY, f64::max);
-    assert!((newest - (t0 + 10.0 * (3 * cap - 1) as f64)).abs() < 1e-6);
-    // The ongoing one is still found, and still clears.
-    assert!(
-        st.alerts
-            .ongoing(Subject::Site, AlertKind::ReceiverLost)
-            .is_some_and(|a| (a.raised_s - t0).abs() < 1e-6)
-    );
-    st.alerts.recording(t0 + 1e6, Some("again".into()));
-    assert!(
-        st.alerts
-            .ongoing(Subject::Site, AlertKind::RecordingStopped)
-            .is_some()
-    );
-    st.alerts
-        .site_condition(AlertKind::ReceiverLost, t0 + 1e6, None);
-    assert!(
-        st.alerts
-            .ongoing(Subject::Site, AlertKind::ReceiverLost)
-            .is_none()
-    );
-}
-
-/// A live station ticks before anything arrives (its window, or `serve`, steps from the
-/// start): the first silence after that is still raised, by the clock alone, when due.
-#[test]
-fn a_station_ticked_before_anything_arrived_still_raises_the_first_silence() {
-    let mut st = Station::default();
-    let mut dec = Decoder::new(ApiMode::Escaped);
-    let t0 = 1_772_438_400.0;
-    // Nothing yet: ticks from the start.
-    for k in 0..10 {
-        st.tick(t0 - 10.0 + f64::from(k));
-    }
-    feed(&mut st, &mut dec, t0, 1, status(4000), Some(101));
-    let silent_s = f64::from(st.wearers[&7].config.alerts.silent_s);
-    assert!(silent_s > 0.0);
-    // Then nothing more from it: only the clock moves, each second.
-    let mut t = t0;
-    while t < t0 + silent_s + 5.0 {
-        t += 1.0;
-        st.tick(t);
-    }
-    let a = st
-        .alerts
-        .ongoing(Subject::Wearer(7), AlertKind::WearerSilent)
-        .expect("silent");
-    near("silent", Some(a.raised_s), t0 + silent_s, 0.01);
-}
-
-/// While the receiver is away nobody can be heard: that is one alert, the receiver's, not one
-/// for each wearer and beacon; once it is back, each silence is reckoned from then.
-#[test]
-fn an_unplugged_receiver_is_one_alert_and_silence_counts_from_its_return() {
-    let mut st = Station::default();
-    let mut dec = Decoder::new(ApiMode::Escaped);
-    let t0 = 1_772_438_400.0;
-    feed(&mut st, &mut dec, t0, 1, status(4000), Some(101));
-    let silent_s = f64::from(st.wearers[&7].config.alerts.silent_s);
-    st.alerts
-        .site_condition(AlertKind::ReceiverLost, t0 + 10.0, Some("unplugged".into()));
-    let away = 10.0 * silent_s;
-    let mut t = t0 + 10.0;
-    while t < t0 + away {
-        t += 1.0;
-        st.tick(t);
-    }
-    assert_eq!(st.alerts.list.len(), 1, "{:#?}", st.alerts.list);
-    let back = t;
-    st.alerts
-        .site_condition(AlertKind::ReceiverLost, back, None);
-    // Just back: not silent yet.
-    st.tick(back + 1.0);
-    assert!(
-        st.alerts
-            .ongoing(Subject::Wearer(7), AlertKind::WearerSilent)
-            .is_none()
-    );
-    // Still nothing from the wearer, with the receiver back: silent, counted from its return.
-    while t < back + silent_s + 5.0 {
-        t += 1.0;
-        st.tick(t);
-    }
-    let a = st
-        .alerts
-        .ongoing(Subject::Wearer(7), AlertKind::WearerSilent)
-        .expect("silent");
-    near("silent", Some(a.raised_s), back + silent_s, 0.01);
 }

@@ -2,6 +2,7 @@
 #![allow(clippy::too_many_lines)] // test tables and scripted walks read best whole
 
 mod alerts;
+mod alerts_bounds;
 mod algo;
 mod cli_decode;
 mod cli_measure;
@@ -9,11 +10,14 @@ mod corpus;
 mod fusion;
 mod gui;
 mod gui_caregiver;
+mod gui_caregiver_more;
+mod gui_replay;
 mod hostile;
 mod json_lines;
 mod layers;
 mod link;
 mod mqtt;
+mod mqtt_window;
 mod presence;
 mod protocol;
 mod recorded;
