@@ -6,6 +6,7 @@
 
 pub mod algo;
 pub mod app;
+pub mod assets;
 pub mod cli;
 pub mod config;
 pub mod days;

@@ -20,23 +20,15 @@ pub fn site_path(log: &Path) -> PathBuf {
     s.into()
 }
 
-/// The scenario a simulated log names in its header ("simulation NAME seed N"), looked up in
-/// `assets/scenarios/` here and beside the program's sources.
+/// The scenario a simulated log names in its header ("simulation NAME seed N"), among the
+/// shipped ones ([`crate::assets::find`]: on disk, else embedded).
 #[must_use]
 pub fn scenario_of(source: &str) -> Option<PathBuf> {
     let name = source
         .strip_prefix("simulation ")?
         .split_whitespace()
         .next()?;
-    let file = format!("{name}.ron");
-    [
-        PathBuf::from("assets/scenarios").join(&file),
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("assets/scenarios")
-            .join(&file),
-    ]
-    .into_iter()
-    .find(|p| p.exists())
+    crate::assets::find(&format!("scenarios/{name}.ron"))
 }
 
 /// Opens a log with the site it belongs to: `site` (a scenario file) if given, else the

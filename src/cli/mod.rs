@@ -26,6 +26,10 @@ pub struct Cli {
     /// GUI: open this log instead of the built-in demo
     #[arg(long, global = false)]
     pub log: Option<PathBuf>,
+    /// GUI: with --log, the site and wearers of the log (a scenario or site file; default:
+    /// the LOG.site.ron beside it, or the scenario a simulated log names)
+    #[arg(long, requires = "log")]
+    pub site: Option<PathBuf>,
     /// GUI: with --log, start at this time of day (HH:MM or HH:MM:SS, the site's local time;
     /// the first such time at or after the log's start)
     #[arg(long)]
@@ -173,7 +177,8 @@ pub enum Command {
         /// Print the final state as one JSON object
         #[arg(long)]
         summary: bool,
-        /// The site and wearers (a scenario file); a simulated log finds its own
+        /// The site and wearers (a scenario or site file; default: LOG.site.ron beside it, or
+        /// the scenario a simulated log names)
         #[arg(long)]
         site: Option<PathBuf>,
         /// With --summary: the wearers' settings (default: wearers.ron in the config
@@ -366,6 +371,7 @@ pub fn main() -> i32 {
         None => parse_at(cli.at.as_deref()).and_then(|at| {
             crate::ui::run(crate::ui::Start {
                 log: cli.log,
+                site: cli.site,
                 at_s: at,
                 select: cli.select,
                 port: cli.port.map(|p| (p, cli.baud, cli.api_mode)),
@@ -461,13 +467,10 @@ fn run(command: Command) -> anyhow::Result<()> {
         } => {
             if summary {
                 replay::summary(&log, site.as_deref(), settings.as_deref())
-            } else if site.is_some() {
-                Err(anyhow::anyhow!(
-                    "--site is for --summary; the GUI uses the site beside the log"
-                ))
             } else {
                 crate::ui::run(crate::ui::Start {
                     log: Some(log),
+                    site,
                     ..crate::ui::Start::default()
                 })
             }

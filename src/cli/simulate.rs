@@ -65,23 +65,47 @@ fn gzip(bytes: &[u8]) -> Vec<u8> {
 /// `--out LOG` (gzip-compressed, log and truth, when LOG ends in `.gz`).
 pub fn to_log(scenario: Scenario, out: &Path) -> anyhow::Result<()> {
     let name = scenario.name.clone();
+    // The site beside the log, whole (its survey in it): the log opens with its wearers'
+    // names and its map wherever it goes.
+    let site_text =
+        ron::ser::to_string_pretty(&scenario, ron::ser::PrettyConfig::default()).context("site")?;
     let (log, truth) = simulate_to_log(scenario);
     let json = serde_json::to_vec(&truth).context("truth")?;
     let truth_path = truth_path(out);
+    let site_path = site_path(out);
     let (log, json) = if is_gz(out) {
         (gzip(&log), gzip(&json))
     } else {
         (log, json)
     };
-    write_atomically(out, &log).with_context(|| format!("cannot write {}", out.display()))?;
-    write_atomically(&truth_path, &json)
-        .with_context(|| format!("cannot write {}", truth_path.display()))?;
+    write_together(&[
+        (&site_path, site_text.as_bytes()),
+        (&truth_path, &json),
+        (out, &log),
+    ])?;
     super::print_line(serde_json::json!({
         "scenario": name,
         "log": out.display().to_string(),
         "log_bytes": log.len(),
         "truth": truth_path.display().to_string(),
+        "site": site_path.display().to_string(),
     }))
+}
+
+/// Writes files, each atomically, in order (the log last): a failure takes back what was
+/// written of them, so no log is left without its site and truth.
+fn write_together(files: &[(&Path, &[u8])]) -> anyhow::Result<()> {
+    let mut written: Vec<&Path> = Vec::new();
+    for (path, bytes) in files {
+        if let Err(e) = write_atomically(path, bytes) {
+            for p in written {
+                let _ = std::fs::remove_file(p);
+            }
+            bail!("cannot write {}: {e}", path.display());
+        }
+        written.push(path);
+    }
+    Ok(())
 }
 
 /// Where the truth of a log goes: `LOG.truth.json` (`X.truth.json.gz` for `X.gz`).
@@ -154,18 +178,10 @@ pub fn shipped_room(devices: &crate::sim::recorded::Devices) -> Option<crate::si
         .iter()
         .filter_map(|r| eui64_of_mac(&r.mac))
         .collect();
-    let roots = [
-        std::path::PathBuf::from("assets/sites"),
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/sites"),
-    ];
-    let root = roots.iter().find(|p| p.is_dir())?;
-    let mut files: Vec<_> = std::fs::read_dir(root)
-        .ok()?
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|x| x == "ron"))
+    let files: Vec<_> = crate::assets::names_in("sites", ".ron")
+        .iter()
+        .filter_map(|n| crate::assets::find(n))
         .collect();
-    files.sort();
     files.into_iter().find_map(|f| {
         // A site file as the editor saves it (its survey named in it).
         let site = Scenario::load(&f).ok()?.site;
@@ -251,22 +267,11 @@ pub fn recorded_to_log(
     };
     let truth_path = truth_path(out);
     let site_path = site_path(out);
-    // The site and truth first, the log last: a failure leaves no log without its site, and
-    // what was written of the three is taken back.
-    let mut written: Vec<&Path> = Vec::new();
-    for (path, bytes) in [
-        (site_path.as_path(), ron_text.as_bytes()),
-        (truth_path.as_path(), json.as_slice()),
-        (out, log.as_slice()),
-    ] {
-        if let Err(e) = write_atomically(path, bytes) {
-            for p in written {
-                let _ = std::fs::remove_file(p);
-            }
-            bail!("cannot write {}: {e}", path.display());
-        }
-        written.push(path);
-    }
+    write_together(&[
+        (&site_path, ron_text.as_bytes()),
+        (&truth_path, &json),
+        (out, &log),
+    ])?;
     super::print_line(serde_json::json!({
         "recorded_track": name,
         "readings": readings,

@@ -25,6 +25,18 @@ pub fn config_dir() -> PathBuf {
         .join("pns-station")
 }
 
+/// The user's cache folder for the program: `$XDG_CACHE_HOME/pns-station`, or
+/// `~/.cache/pns-station` (what can be made again: the embedded assets written out).
+#[must_use]
+pub fn cache_dir() -> PathBuf {
+    std::env::var_os("XDG_CACHE_HOME")
+        .map(PathBuf::from)
+        .filter(|p| p.is_absolute())
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))
+        .unwrap_or_else(std::env::temp_dir)
+        .join("pns-station")
+}
+
 /// The real site for a serial port from its file (`site.ron` in the config folder: the format
 /// of a scenario file; its site — beacons, floor plan, rotation — and wearers are used), or an
 /// empty station that learns wearers and beacons as they speak. Returns a note when the file

@@ -194,19 +194,15 @@ pub fn floor_plan_bounds(site: &Site) -> Option<[f64; 4]> {
     })
 }
 
-/// An asset (a floor-plan image): the path as given, else under `assets/` here, else beside
-/// the program's sources.
+/// An asset (a floor-plan image, walls, a survey): the path as given, else the shipped file
+/// of that name ([`crate::assets::find`]).
 #[must_use]
 pub fn find_asset(image: &str) -> Option<std::path::PathBuf> {
-    [
-        std::path::PathBuf::from(image),
-        std::path::PathBuf::from("assets").join(image),
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("assets")
-            .join(image),
-    ]
-    .into_iter()
-    .find(|p| p.is_file())
+    let given = std::path::PathBuf::from(image);
+    if given.is_file() {
+        return Some(given);
+    }
+    crate::assets::find(image)
 }
 
 /// The MAC-48 inside an EUI-64 made from one (`FF FE` in its middle), else the EUI-64

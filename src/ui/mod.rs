@@ -482,6 +482,9 @@ impl eframe::App for EframeApp {
 pub struct Start {
     /// Open this log instead of the demo.
     pub log: Option<PathBuf>,
+    /// With a log: its site and wearers (a scenario or site file), instead of the one it
+    /// finds.
+    pub site: Option<PathBuf>,
     /// With a log: seek to this time of its first day, s.
     pub at_s: Option<f64>,
     /// Select this wearer.
@@ -497,7 +500,8 @@ pub struct Start {
 /// The source a start asks for, or the persisted one, or the demo.
 fn first_source(start: &Start, persisted: &mut Persisted) -> anyhow::Result<Feed> {
     if let Some(p) = &start.log {
-        let mut log = crate::app::Log::open(p).map_err(|e| anyhow::anyhow!("{e:#}"))?;
+        let mut log = crate::app::Log::open_many(std::slice::from_ref(p), start.site.as_deref())
+            .map_err(|e| anyhow::anyhow!("{e:#}"))?;
         if let Some(at) = start.at_s {
             let t0 = log.replay.span_s().0;
             // A wall-clock time of the log's first local day.

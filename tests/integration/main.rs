@@ -13,6 +13,7 @@ mod gui_caregiver;
 mod gui_caregiver_more;
 mod gui_replay;
 mod hostile;
+mod installs;
 mod json_lines;
 mod layers;
 mod link;
