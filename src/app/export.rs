@@ -8,7 +8,7 @@ use crate::report::DayReport;
 
 impl Session {
     /// The day shown by a replay, as its report and its summary show it: the model at the end
-    /// of the local day holding the playhead (or at the logs' end, if sooner), with the
+    /// of the local day it has loaded (or at the logs' end, if sooner), with the
     /// settings in force, the acknowledgements, and each wearer's zone alerts from its
     /// corrected track where that reaches the day's end (else from dead reckoning); and that
     /// end, Unix s. `None` for a live source. The replay is back at its playhead after.
@@ -16,13 +16,13 @@ impl Session {
         let Feed::Log(l) = &mut self.feed else {
             return None;
         };
-        let now = l.playback.t_s;
         let (_, t1) = l.replay.span_s();
+        let (first, _) = l.replay.day_shown();
         let settings = &self.settings.wearers;
-        let mut st = l.day_station(now, |st| {
+        let mut st = l.day_station(|st| {
             settings_onto(settings, st);
         });
-        let end = st.zone().next_day_start(st.zone().day_start(now)).min(t1);
+        let end = st.zone().next_day_start(st.zone().day_start(first)).min(t1);
         let tracks = &self.tracks;
         let zone_alerts = crate::model::alerts::zones::alerts_of_tracks(
             &st.rooms,
@@ -49,12 +49,12 @@ impl Session {
             let Feed::Log(l) = &self.feed else {
                 return None;
             };
-            let (t0, t1) = l.replay.span_s();
-            let now = l.playback.t_s;
+            let covered = l.replay.covered();
+            let (first, _) = l.replay.day_shown();
             let tracks = &self.tracks;
             return Some(
-                DayReport::of(&st, now)
-                    .covering(t0, t1)
+                DayReport::of(&st, first)
+                    .covering_all(&covered)
                     .with_rooms(&st.rooms, |id| tracks.day_track(&st, end, id)),
             );
         }

@@ -189,18 +189,19 @@ impl Log {
             .map_err(|e| format!("acknowledged, but not saved: {e}"))
     }
 
-    /// The station at the end of the local day holding `t_s` (or at the log's end, if
-    /// sooner), with its acknowledgements: what a report of that day shows, from any
-    /// playhead. The replay is back at the playhead after.
+    /// The station at the end of the day shown (the local day the replay has loaded, or at
+    /// the logs' end, if sooner), with its acknowledgements: what a report of that day
+    /// shows, from any playhead. The replay is back at the playhead after.
     ///
     /// `settings` puts the settings in force onto the model there (a checkpoint holds the
     /// log's own); the caller puts them back onto the model at the playhead too.
-    pub fn day_station(&mut self, t_s: f64, settings: impl FnOnce(&mut Station)) -> Station {
+    pub fn day_station(&mut self, settings: impl FnOnce(&mut Station)) -> Station {
         let zone = self.replay.station().zone().clone();
-        let end = zone.next_day_start(zone.day_start(t_s));
+        let (first, _) = self.replay.day_shown();
+        let end = zone.next_day_start(zone.day_start(first));
         let here = self.playback.t_s;
-        // The last instant of the day: a record at midnight is the next day's.
-        self.replay.seek(end - 1e-3);
+        self.replay.run_day();
+        // Acknowledged live by the day's end (a record at midnight is the next day's).
         self.playback.t_s = end - 1e-3;
         self.apply_acks();
         let mut st = self.replay.station().clone();

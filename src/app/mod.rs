@@ -409,12 +409,15 @@ impl Session {
         self.refresh_rooms(dt_s);
     }
 
-    /// Starts the corrected tracks anew when the replay shows another day (a replay holds
-    /// one day at a time, as a live station does).
+    /// Puts the settings back and starts the corrected tracks anew when the replay shows
+    /// another day (a replay holds one day at a time, as a live station does).
     fn follow_log_day(&mut self) {
         if let Feed::Log(l) = &self.feed
             && l.replay.loads() != self.log_loads
         {
+            // The new day's model starts from the site's configuration: the caregiver's
+            // settings go onto it again.
+            self.reapply_settings();
             self.restart_tracks();
         }
     }

@@ -83,6 +83,15 @@ pub fn logs_in(paths: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
             p.display()
         );
         found.sort();
+        // A log and its gzip beside it are one log (the plain one is read).
+        let plain: std::collections::BTreeSet<PathBuf> = found
+            .iter()
+            .filter(|f| f.extension().is_some_and(|e| e == "pnslog"))
+            .cloned()
+            .collect();
+        found.retain(|f| {
+            f.extension().is_none_or(|e| e != "gz") || !plain.contains(&f.with_extension(""))
+        });
         out.append(&mut found);
     }
     Ok(out)

@@ -34,6 +34,9 @@ pub fn summary(log: &Path, site: Option<&Path>, settings: Option<&Path>) -> anyh
         .with_context(|| format!("cannot replay {}", log.display()))?;
     let end = l.replay.span_s().1;
     l.seek(end);
+    if let Some(p) = l.replay.problem() {
+        anyhow::bail!("cannot replay {}: {p}", log.display());
+    }
     let mut session = super::report::session_of(l, settings);
     super::report::wait_for_tracks(&mut session);
     let (st, until) = session

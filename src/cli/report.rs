@@ -67,11 +67,7 @@ pub fn run(
         None => zone.day_start(first),
     };
     let day_end = zone.next_day_start(day_start);
-    let Some(&(at, _)) = days
-        .iter()
-        .find(|d| d.0 >= day_start && d.0 < day_end)
-        .or_else(|| days.iter().find(|d| d.0 < day_end && d.1 >= day_start))
-    else {
+    let Some(&(at, _)) = days.iter().find(|d| d.0 >= day_start && d.0 < day_end) else {
         let (a, b) = l.replay.span_s();
         anyhow::bail!(
             "the logs hold nothing of {} (they run from {} to {})",
@@ -82,6 +78,9 @@ pub fn run(
     };
     // Shown before the session starts, so that its corrected tracks start on that day.
     l.seek(at.max(day_start));
+    if let Some(p) = l.replay.problem() {
+        anyhow::bail!("{}: {p}", zone.date(day_start));
+    }
     let mut session = session_of(l, settings);
     wait_for_tracks(&mut session);
     let Some(report) = session.day_report() else {

@@ -112,6 +112,8 @@ pub struct Replay {
     loads: u64,
     /// Why the day loaded could not be read again, if it could not.
     problem: Option<String>,
+    /// Each log's last record, Unix s (its start when it has none).
+    file_ends_s: Vec<f64>,
 }
 
 impl Replay {
@@ -153,12 +155,14 @@ impl Replay {
             })?;
             // Ordered by the wall-clock time of their first record (a log's header may
             // start before its first bytes arrived).
-            let first = file
+            let mut probe = file
                 .source
-                .records_from(file.records_at)
-                .map_err(io)?
-                .next_record()
-                .map_or(0, |r| r.t_us);
+                .records_capped(file.records_at, Some(cap))
+                .map_err(io)?;
+            let first = probe.next_record().map_or(0, |r| r.t_us);
+            if let Some(cause) = probe.problem.take() {
+                return Err(io(cause));
+            }
             let key = file
                 .header
                 .start_unix_us
@@ -200,13 +204,16 @@ impl Replay {
         let mut days: Vec<Day> = Vec::new();
         let mut damage = (0, false);
         let mut clock = DayClock::default();
+        let mut file_ends_s = Vec::new();
         for (k, file) in files.iter().enumerate() {
             let mut records = file
                 .source
                 .records_capped(file.records_at, cap)
                 .map_err(|e| (k, e))?;
+            let mut last_us = file.header.start_unix_us;
             while let Some(r) = records.next_record() {
                 let wall_us = wall_us(&file.header, r.t_us);
+                last_us = last_us.max(wall_us);
                 if clock.is_new_day(initial.zone(), wall_us) || days.is_empty() {
                     days.push(Day {
                         file: k,
@@ -226,6 +233,7 @@ impl Replay {
             }
             damage.0 += records.skipped_bytes;
             damage.1 |= records.torn_tail;
+            file_ends_s.push(last_us as f64 / 1e6);
         }
         let mut replay = Self {
             decoder: Decoder::new(header.mode),
@@ -243,6 +251,7 @@ impl Replay {
             end: None,
             loads: 0,
             problem: None,
+            file_ends_s,
         };
         replay.load(0);
         Ok(replay)
@@ -273,18 +282,22 @@ impl Replay {
         let before = if k == 0 { 0 } else { from.records };
         let wanted = before + day.records;
         let mut seen = 0;
+        let mut moved = false;
         let (station, decoder) = (&mut self.station, &mut self.decoder);
         let (bytes, records) = (&mut self.bytes, &mut self.records);
         let read = each_record(
             &self.files,
             (from.file, from.offset),
             wanted,
-            |file, mode, wall_us, payload| {
-                if decoder.mode() != mode {
-                    // A log of another API mode: its bytes start anew.
-                    *decoder = Decoder::new(mode);
+            |file, at, mode, wall_us, payload| {
+                if seen == 0 && (at, wall_us) != (from.offset, from.first_us) {
+                    moved = true;
                 }
                 if seen < before {
+                    if decoder.mode() != mode {
+                        // A log of another API mode: its bytes start anew.
+                        *decoder = Decoder::new(mode);
+                    }
                     station.ingest(decoder, wall_us as f64 / 1e6, payload);
                 } else {
                     if seen == before && k > 0 {
@@ -303,7 +316,9 @@ impl Replay {
         );
         self.problem = match read {
             Err(e) => Some(format!("cannot read the day again: {e}")),
-            Ok(n) if n < wanted => Some("the log changed since it was opened".into()),
+            Ok(n) if n < wanted || moved => {
+                Some("the logs changed since they were opened: open them again".into())
+            }
             Ok(_) => None,
         };
         self.build_checkpoints();
@@ -377,6 +392,33 @@ impl Replay {
             .iter()
             .map(|d| (d.first_us as f64 / 1e6, d.last_us as f64 / 1e6))
             .collect()
+    }
+
+    /// The day loaded: its first and last record, Unix s.
+    #[must_use]
+    pub fn day_shown(&self) -> (f64, f64) {
+        self.days.get(self.day).map_or_else(
+            || self.span_s(),
+            |d| (d.first_us as f64 / 1e6, d.last_us as f64 / 1e6),
+        )
+    }
+
+    /// What the logs cover: each one from its start to its last record, Unix s (the hours
+    /// between them were not recorded).
+    #[must_use]
+    pub fn covered(&self) -> Vec<(f64, f64)> {
+        self.files
+            .iter()
+            .map(|f| f.header.start_unix_us as f64 / 1e6)
+            .zip(self.file_ends_s.iter().copied())
+            .collect()
+    }
+
+    /// Applies every record of the day loaded (its end: what a report of it shows).
+    pub fn run_day(&mut self) {
+        while self.next_record < self.records.len() {
+            self.apply_record(self.next_record);
+        }
     }
 
     /// Why the day shown could not be read again (a log changed or removed since it was
@@ -512,12 +554,12 @@ impl Replay {
 
 /// Reads `n` records from log `from.0`, content offset `from.1`, running on into the logs
 /// after it; gives each its log, that log's API mode, its wall-clock time (Unix µs) and its
-/// bytes. Returns how many were read.
+/// bytes (and where it starts in its log). Returns how many were read.
 fn each_record(
     files: &[LogFile],
     from: (usize, u64),
     n: usize,
-    mut f: impl FnMut(usize, crate::protocol::xbee::ApiMode, i64, &[u8]),
+    mut f: impl FnMut(usize, u64, crate::protocol::xbee::ApiMode, i64, &[u8]),
 ) -> std::io::Result<usize> {
     let (mut file, mut offset) = from;
     let mut done = 0;
@@ -530,11 +572,15 @@ fn each_record(
         {
             f(
                 file,
+                r.offset,
                 log.header.mode,
                 wall_us(&log.header, r.t_us),
                 records.bytes(&r),
             );
             done += 1;
+        }
+        if let Some(e) = records.problem.take() {
+            return Err(e);
         }
         file += 1;
         offset = files.get(file).map_or(0, |l| l.records_at);

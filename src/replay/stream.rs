@@ -68,7 +68,11 @@ impl Source {
 
     /// The same, reading no more than `cap` bytes of content in all.
     pub fn records_capped(&self, at: u64, cap: Option<u64>) -> std::io::Result<RecordStream> {
-        Ok(RecordStream::new(self.reader_at(at)?, at, cap))
+        let mut s = RecordStream::new(self.reader_at(at)?, at, cap);
+        // A gzip cut short or damaged past some point yields what came before (as a torn
+        // plain log does); a plain file that cannot be read on is a problem.
+        s.gzip = matches!(self, Source::File { gzip: true, .. });
+        Ok(s)
     }
 }
 
@@ -164,6 +168,8 @@ pub struct RecordStream {
     pub torn_tail: bool,
     /// Why reading stopped early (an I/O error, the cap), if it did.
     pub problem: Option<std::io::Error>,
+    /// A gzip stream: an error past its first bytes ends it quietly.
+    gzip: bool,
 }
 
 impl RecordStream {
@@ -182,6 +188,7 @@ impl RecordStream {
             skipped_bytes: 0,
             torn_tail: false,
             problem: None,
+            gzip: false,
         }
     }
 
@@ -226,7 +233,7 @@ impl RecordStream {
                 Err(e) => {
                     self.buf.truncate(old);
                     // A gzip cut short or damaged past some point: what came before.
-                    if self.read == self.base && self.buf.is_empty() {
+                    if !self.gzip || self.read == self.base {
                         self.problem = Some(e);
                     }
                     self.eof = true;

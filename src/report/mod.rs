@@ -71,10 +71,10 @@ pub struct DayReport {
     pub wearers: Vec<WearerDay>,
     /// Alerts raised that day (about wearers and beacons), with the name of whom they concern.
     pub alerts: Vec<(String, Alert)>,
-    /// The part of the day the source covers, Unix s (a log from its first record to its
-    /// last; a live day until now): a minute outside it was not recorded, which is not the
-    /// same as nothing received from a wearer while the station listened.
-    pub covered_s: (f64, f64),
+    /// The parts of the day the source covers, Unix s (each log from its start to its last
+    /// record; a live day until now): a minute outside them was not recorded, which is not
+    /// the same as nothing received from a wearer while the station listened.
+    pub covered_s: Vec<(f64, f64)>,
     /// Each wearer's stays in the site's rooms ([`Self::with_rooms`]).
     pub stays: Vec<rooms::Stay>,
     /// Whether the site has rooms (the report then has their files).
@@ -139,7 +139,7 @@ impl DayReport {
             zone,
             wearers,
             alerts,
-            covered_s: (day_start_s, st.now_s.clamp(day_start_s, end)),
+            covered_s: vec![(day_start_s, st.now_s.clamp(day_start_s, end))],
             stays: Vec::new(),
             has_rooms: false,
         }
@@ -147,16 +147,29 @@ impl DayReport {
 
     /// The same report, saying the source covers `from`..`to` (Unix s) of the day.
     #[must_use]
-    pub fn covering(mut self, from: f64, to: f64) -> Self {
+    pub fn covering(self, from: f64, to: f64) -> Self {
+        self.covering_all(&[(from, to)])
+    }
+
+    /// The same, for a source of several parts (a folder of logs, with the hours between
+    /// them not recorded).
+    #[must_use]
+    pub fn covering_all(mut self, parts: &[(f64, f64)]) -> Self {
         let (a, b) = (self.day_start_s, self.day_end_s);
-        self.covered_s = (from.clamp(a, b), to.clamp(a, b).max(from.clamp(a, b)));
+        self.covered_s = parts
+            .iter()
+            .map(|&(from, to)| (from.clamp(a, b), to.clamp(a, b).max(from.clamp(a, b))))
+            .filter(|(from, to)| to > from)
+            .collect();
         self
     }
 
     /// Whether the minute starting at `t_s` lies in what the source covers.
     #[must_use]
     pub fn recorded(&self, t_s: f64) -> bool {
-        t_s + 60.0 > self.covered_s.0 && t_s < self.covered_s.1
+        self.covered_s
+            .iter()
+            .any(|&(from, to)| t_s + 60.0 > from && t_s < to)
     }
 
     /// The day, "2026-03-02".

@@ -137,6 +137,12 @@ fn status_ui(ui: &mut egui::Ui, session: &Session) {
                 ui.label(session.feed.describe());
             }
         }
+        // A day of the logs that could not be read again (a log moved or rewritten since).
+        if let Feed::Log(l) = &session.feed
+            && let Some(p) = l.replay.problem()
+        {
+            ui.colored_label(Color32::from_rgb(200, 30, 30), p);
+        }
         if let Feed::Serial(s) = &session.feed {
             ui.label(format!(
                 "{:.0} B/s · frames ok {} · rejected {}",

@@ -484,6 +484,22 @@ fn a_gzip_bomb_is_stopped_at_the_cap_and_what_is_not_a_log_at_once() {
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
         assert!(err.contains("more than 8 MB"), "{args:?}: {err}");
     }
+    // A real header and nothing after it but zeros: no record to find, refused at the cap
+    // all the same (not read to its end).
+    let (_, start) = pns_station::record::parse_header(&log).expect("header");
+    let mut empty = log[..start].to_vec();
+    empty.resize(64 << 20, 0);
+    let hollow = dir.join("hollow.pnslog.gz");
+    std::fs::write(&hollow, gzip(&empty)).expect("write");
+    let o = station()
+        .args(["replay", "--summary"])
+        .arg(&hollow)
+        .env("PNS_STATION_MAX_INPUT_MB", "8")
+        .output()
+        .expect("run");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("more than 8 MB"), "{err}");
     // Gzipped zeros are not a log: refused after the first bytes, whatever their size.
     let zeros = dir.join("zeros.pnslog.gz");
     std::fs::write(&zeros, gzip(&vec![0u8; 32 << 20])).expect("write");

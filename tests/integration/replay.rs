@@ -373,3 +373,76 @@ fn days_begin_at_local_midnight_across_the_clock_changes() {
     dates.dedup();
     assert_eq!(days.len(), dates.len());
 }
+
+/// Played through midnight, the next day keeps the caregiver's settings (its model starts
+/// from the site's configuration, and the settings go onto it again).
+#[test]
+fn the_caregivers_settings_hold_on_the_next_day_played_into() {
+    let (log, _) = days_log(2);
+    let dir = std::env::temp_dir().join(format!("pns-replay-settings-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("dir");
+    let path = dir.join("two-days.pnslog");
+    std::fs::write(&path, log).expect("write");
+    let l = pns_station::app::Log::open(&path).expect("log");
+    let mut c = l.replay.station().wearers[&1].config.clone();
+    c.stride_m = 0.8;
+    let mut settings = pns_station::config::WearerSettings::load(dir.join("wearers.ron"));
+    settings.set(c).expect("saved");
+    let mut s = pns_station::app::Session::new(
+        pns_station::app::Feed::Log(Box::new(l)),
+        dir.join("wearers.ron"),
+    );
+    let stride = |s: &pns_station::app::Session| match &s.feed {
+        pns_station::app::Feed::Log(l) => l.replay.station().wearers[&1].config.stride_m,
+        _ => f64::NAN,
+    };
+    assert!((stride(&s) - 0.8).abs() < 1e-9);
+    if let pns_station::app::Feed::Log(l) = &mut s.feed {
+        l.playback.speed = 10_000.0;
+        l.playback.playing = true;
+    }
+    let mut days_seen = std::collections::BTreeSet::new();
+    for _ in 0..200 {
+        s.tick(1.0);
+        if let pns_station::app::Feed::Log(l) = &s.feed {
+            days_seen.insert(l.replay.loads());
+        }
+        assert!(
+            (stride(&s) - 0.8).abs() < 1e-9,
+            "the stride went back to the site's"
+        );
+    }
+    assert!(
+        days_seen.len() >= 2,
+        "played into the second day: {days_seen:?}"
+    );
+}
+
+/// A log rewritten after it was opened: the day that cannot be read again says so, rather
+/// than showing another day's records or half of one.
+#[test]
+fn a_log_changed_since_it_was_opened_is_said_not_shown() {
+    let (log, sc) = days_log(3);
+    let dir = std::env::temp_dir().join(format!("pns-replay-changed-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("dir");
+    let path = dir.join("days.pnslog");
+    std::fs::write(&path, &log).expect("write");
+    let mut r = Replay::open(&path, station_for(&sc)).expect("log");
+    let days = r.days();
+    assert_eq!(r.problem(), None);
+    // Cut to its first day and a half.
+    std::fs::write(&path, &log[..log.len() / 2]).expect("rewrite");
+    r.seek(days[2].0 + 10.0);
+    assert!(
+        r.problem().is_some_and(|p| p.contains("changed")),
+        "{:?}",
+        r.problem()
+    );
+    // Another log of the same name: refused too.
+    let (other, _) = days_log(1);
+    std::fs::write(&path, other).expect("rewrite");
+    r.seek(days[1].0 + 10.0);
+    assert!(r.problem().is_some(), "another log read as this one");
+}

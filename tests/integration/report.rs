@@ -406,3 +406,32 @@ fn col_of(csv: &str, name: &str) -> usize {
         .position(|h| h.contains(name))
         .unwrap_or_else(|| panic!("no {name} in {header}"))
 }
+
+/// A day split over two logs with the station off between them: the hours between are not
+/// recorded (not "nothing received"), in the report of the folder.
+#[test]
+fn the_hours_between_two_logs_of_a_day_are_not_recorded() {
+    let dir = temp("gap");
+    let one = std::fs::read(root().join("sample-logs/square-walk.pnslog")).expect("log");
+    let (header, start) = parse_header(&one).expect("header");
+    for (k, shift_h) in [(0, 0i64), (1, 3)] {
+        let mut h = header.clone();
+        h.start_unix_us += shift_h * 3_600_000_000;
+        let mut log = h.to_bytes();
+        for r in Records::new(&one, start) {
+            write_record(&mut log, r.t_us, r.bytes);
+        }
+        std::fs::write(dir.join(format!("part-{k}.pnslog")), log).expect("write");
+    }
+    let l = pns_station::app::Log::open(&dir).expect("the folder");
+    let mut s = pns_station::app::Session::new(
+        pns_station::app::Feed::Log(Box::new(l)),
+        dir.join("station/wearers.ron"),
+    );
+    let report = s.day_report().expect("a report");
+    let t0 = header.start_unix_us as f64 / 1e6;
+    assert!(report.recorded(t0 + 60.0));
+    assert!(!report.recorded(t0 + 3600.0), "the gap is not recorded");
+    assert!(report.recorded(t0 + 3.0 * 3600.0 + 60.0));
+    assert!(!report.recorded(t0 + 5.0 * 3600.0));
+}

@@ -209,26 +209,27 @@ impl Alerts {
     }
 
     /// Holds the live list to [`crate::limits::ALERTS_KEPT`] (a unit that flaps raises and
-    /// clears an alert every few seconds): past it, the oldest closed alerts leave it, a
-    /// tenth of the bound at a time (they stay in the journal and the logs).
+    /// clears an alert every few seconds): past it, the oldest closed alerts leave it (the
+    /// acknowledged ones first), a tenth of the bound at a time (they stay in the journal and
+    /// the logs).
     fn bound_list(&mut self) {
         let cap = crate::limits::ALERTS_KEPT;
         if self.list.len() <= cap {
             return;
         }
         let mut extra = self.list.len() - cap + cap / 10;
-        let keep: Vec<bool> = self
-            .list
-            .iter()
-            .map(|a| {
-                if extra > 0 && a.cleared_s.is_some() {
+        let mut keep = vec![true; self.list.len()];
+        // The acknowledged first, then (still too many) the others closed, oldest first: an
+        // alert that waits for a caregiver is the last to go.
+        for acked in [true, false] {
+            for (k, a) in self.list.iter().enumerate() {
+                if extra > 0 && keep[k] && a.cleared_s.is_some() && (a.acked_s.is_some() || !acked)
+                {
+                    keep[k] = false;
                     extra -= 1;
-                    false
-                } else {
-                    true
                 }
-            })
-            .collect();
+            }
+        }
         self.keep_only(&keep);
     }
 
