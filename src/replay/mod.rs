@@ -97,7 +97,8 @@ pub struct Replay {
     days: Vec<Day>,
     /// The day loaded, its records' payloads, its records and its checkpoints.
     day: usize,
-    bytes: Vec<u8>,
+    /// The day's payloads (a log held in memory: the log itself, nothing copied).
+    bytes: std::sync::Arc<[u8]>,
     records: Vec<RecordRef>,
     checkpoints: Vec<Checkpoint>,
     /// Records of the day applied so far.
@@ -243,7 +244,7 @@ impl Replay {
             header,
             days,
             day: 0,
-            bytes: Vec::new(),
+            bytes: std::sync::Arc::from(Vec::new()),
             records: Vec::new(),
             checkpoints: Vec::new(),
             next_record: 0,
@@ -265,7 +266,7 @@ impl Replay {
     fn load(&mut self, k: usize) {
         self.loads += 1;
         self.day = k;
-        self.bytes = Vec::new();
+        self.bytes = std::sync::Arc::from(Vec::new());
         self.records = Vec::new();
         self.checkpoints = Vec::new();
         self.next_record = 0;
@@ -284,7 +285,16 @@ impl Replay {
         let mut seen = 0;
         let mut moved = false;
         let (station, decoder) = (&mut self.station, &mut self.decoder);
-        let (bytes, records) = (&mut self.bytes, &mut self.records);
+        // One log in memory: its records are read where they are.
+        let in_memory = match self.files.as_slice() {
+            [f] => match &f.source {
+                stream::Source::Memory(b) => Some(b.clone()),
+                stream::Source::File { .. } => None,
+            },
+            _ => None,
+        };
+        let mut bytes: Vec<u8> = Vec::new();
+        let records = &mut self.records;
         let read = each_record(
             &self.files,
             (from.file, from.offset),
@@ -303,17 +313,23 @@ impl Replay {
                     if seen == before && k > 0 {
                         *station = std::mem::take(station).next_day(|_| None);
                     }
+                    let start = if in_memory.is_some() {
+                        usize::try_from(at).unwrap_or(usize::MAX) + crate::record::RECORD_HEADER
+                    } else {
+                        bytes.extend_from_slice(payload);
+                        bytes.len() - payload.len()
+                    };
                     records.push(RecordRef {
                         wall_us,
                         file,
-                        start: bytes.len(),
+                        start,
                         len: payload.len(),
                     });
-                    bytes.extend_from_slice(payload);
                 }
                 seen += 1;
             },
         );
+        self.bytes = in_memory.unwrap_or_else(|| bytes.into());
         self.problem = match read {
             Err(e) => Some(format!("cannot read the day again: {e}")),
             Ok(n) if n < wanted || moved => {
