@@ -260,15 +260,9 @@ pub enum CompassArg {
 /// Parses `HH:MM[:SS]` into seconds of the day.
 fn parse_at(at: Option<&str>) -> anyhow::Result<Option<f64>> {
     let Some(at) = at else { return Ok(None) };
-    let parts: Vec<&str> = at.split(':').collect();
-    let nums: Option<Vec<u32>> = parts.iter().map(|p| p.parse().ok()).collect();
-    match nums.as_deref() {
-        Some([h, m]) if *h < 24 && *m < 60 => Ok(Some(f64::from(h * 3600 + m * 60))),
-        Some([h, m, s]) if *h < 24 && *m < 60 && *s < 60 => {
-            Ok(Some(f64::from(h * 3600 + m * 60 + s)))
-        }
-        _ => anyhow::bail!("--at {at:?}: expected HH:MM or HH:MM:SS"),
-    }
+    crate::days::parse_time_of_day(at)
+        .map(Some)
+        .map_err(|_| anyhow::anyhow!("--at {at:?}: expected HH:MM or HH:MM:SS"))
 }
 
 /// `simulate`: a scenario to a log or a pseudo-terminal, or a recorded walk to a log.

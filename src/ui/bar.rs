@@ -9,7 +9,7 @@ use crate::algo::counts::Level;
 
 /// Activity bars for the selected wearer, and the replay bar.
 pub fn bottom_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mut Vec<Command>) {
-    replay_bar_ui(ui, session, out);
+    replay_bar_ui(ui, session, &mut view.goto, out);
     ui.separator();
     let now = session.feed.now_unix_s();
     let Some(st) = session.feed.station() else {
@@ -340,7 +340,12 @@ fn live_bar_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
     });
 }
 
-fn replay_bar_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
+fn replay_bar_ui(
+    ui: &mut egui::Ui,
+    session: &Session,
+    goto: &mut (String, String),
+    out: &mut Vec<Command>,
+) {
     let Feed::Log(l) = &session.feed else {
         live_bar_ui(ui, session, out);
         return;
@@ -390,6 +395,32 @@ fn replay_bar_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
             {
                 out.push(Command::Seek(days[k + 1].0));
             }
+        }
+        // A time typed for the day shown: "12:30", Enter.
+        let gl = ui.label("Go to");
+        let field = ui
+            .add(
+                egui::TextEdit::singleline(&mut goto.0)
+                    .hint_text("12:30")
+                    .desired_width(56.0),
+            )
+            .labelled_by(gl.id)
+            .on_hover_text("A time of the day shown, HH:MM or HH:MM:SS, then Enter");
+        if field.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter)) {
+            match crate::days::parse_time_of_day(&goto.0) {
+                Ok(s) => {
+                    goto.1.clear();
+                    let day = l.replay.day_shown().0;
+                    let minute = (s / 60.0).floor() as u32;
+                    out.push(Command::Seek(
+                        zone.at_minute(day, minute) + s.rem_euclid(60.0),
+                    ));
+                }
+                Err(e) => goto.1 = e,
+            }
+        }
+        if !goto.1.is_empty() {
+            ui.colored_label(egui::Color32::from_rgb(200, 30, 30), &goto.1);
         }
         let tl = ui.label("Time");
         let several = days.len() > 1;

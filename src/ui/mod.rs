@@ -162,6 +162,8 @@ pub struct View {
     pub sides_before: Vec<layout::Side>,
     /// A viewer only (`pns-station watch URL`): this window publishes nothing.
     pub viewer_only: bool,
+    /// The replay bar's *Go to* field ("12:30"), and why its last entry was not a time.
+    pub goto: (String, String),
 }
 
 /// The application: a view of the station core ([`crate::station`]), which keeps watch on
@@ -259,6 +261,7 @@ impl App {
                 map_rect: None,
                 find_field: String::new(),
                 find_message: String::new(),
+                goto: (String::new(), String::new()),
                 center_on: None,
                 side_tab: None,
                 sides_before: Vec::new(),

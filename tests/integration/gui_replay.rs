@@ -298,3 +298,45 @@ fn a_folder_of_daily_logs_replays_a_day_at_a_time() {
     h.run_steps(3);
     assert!(label_containing(&h, "(day 2 of 3)").contains("2026-03-03"));
 }
+
+/// The replay's time is typed: "HH:MM[:SS]" and Enter goes there on the day shown; a time
+/// that is not one says how to type it, and the replay stays where it was.
+#[test]
+fn a_typed_time_goes_there_on_the_day_shown() {
+    let mut h = harness("goto");
+    open_log(&mut h, "square-walk.pnslog");
+    let (t0, zone) = {
+        let s = h.state().session();
+        let Feed::Log(l) = &s.feed else {
+            panic!("no replay");
+        };
+        (l.replay.span_s().0, l.replay.station().zone().clone())
+    };
+    let at = |h: &egui_kittest::Harness<'static, App>| match &h.state().session().feed {
+        Feed::Log(l) => l.playback.t_s,
+        _ => f64::NAN,
+    };
+    let target = (t0 + 90.0).floor();
+    let typed = zone.hms(target);
+    h.get_by_label("Go to").click();
+    h.run_steps(1);
+    h.get_by_label("Go to").type_text(&typed);
+    h.run_steps(1);
+    h.key_press(egui::Key::Enter);
+    h.run_steps(3);
+    assert!(
+        (at(&h) - target).abs() < 1.0,
+        "{typed}: at {}",
+        zone.hms(at(&h))
+    );
+    // Not a time: said, and the replay stays.
+    h.get_by_label("Go to").click();
+    h.run_steps(1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.get_by_label("Go to").type_text("25:99");
+    h.run_steps(1);
+    h.key_press(egui::Key::Enter);
+    h.run_steps(3);
+    assert!(h.query_by_label_contains("HH:MM").is_some());
+    assert!((at(&h) - target).abs() < 1.0);
+}
