@@ -316,6 +316,24 @@ impl Hours {
     }
 }
 
+/// Parses a time of day typed as `HH:MM` or `HH:MM:SS` (24-hour) into seconds after
+/// midnight.
+///
+/// # Errors
+/// Anything else, in words.
+pub fn parse_time_of_day(text: &str) -> Result<f64, String> {
+    let parts: Vec<&str> = text.trim().split(':').collect();
+    let nums: Option<Vec<u32>> = parts.iter().map(|p| p.trim().parse().ok()).collect();
+    match nums.as_deref() {
+        Some([h, m]) if *h < 24 && *m < 60 => Ok(f64::from(h * 3600 + m * 60)),
+        Some([h, m, s]) if *h < 24 && *m < 60 && *s < 60 => Ok(f64::from(h * 3600 + m * 60 + s)),
+        _ => Err(format!(
+            "{:?}: type a time as HH:MM or HH:MM:SS",
+            text.trim()
+        )),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -339,23 +357,5 @@ mod tests {
         assert!(Zone::named("Mars/Olympus").is_err());
         assert_eq!(Zone::utc().day_start(86_400.0 * 3.5) as i64, 86_400 * 3);
         assert_eq!(utc_day_start(86_400.0 * 3.5) as i64, 86_400 * 3);
-    }
-}
-
-/// Parses a time of day typed as `HH:MM` or `HH:MM:SS` (24-hour) into seconds after
-/// midnight.
-///
-/// # Errors
-/// Anything else, in words.
-pub fn parse_time_of_day(text: &str) -> Result<f64, String> {
-    let parts: Vec<&str> = text.trim().split(':').collect();
-    let nums: Option<Vec<u32>> = parts.iter().map(|p| p.trim().parse().ok()).collect();
-    match nums.as_deref() {
-        Some([h, m]) if *h < 24 && *m < 60 => Ok(f64::from(h * 3600 + m * 60)),
-        Some([h, m, s]) if *h < 24 && *m < 60 && *s < 60 => Ok(f64::from(h * 3600 + m * 60 + s)),
-        _ => Err(format!(
-            "{:?}: type a time as HH:MM or HH:MM:SS",
-            text.trim()
-        )),
     }
 }

@@ -375,53 +375,8 @@ fn replay_bar_ui(
         );
         // A replay of several days (a month of daily logs): a day at a time.
         let days = l.replay.days();
-        if days.len() > 1 {
-            let k = days.partition_point(|d| d.0 <= t).saturating_sub(1);
-            if ui
-                .add_enabled(k > 0, egui::Button::new("Previous day"))
-                .clicked()
-            {
-                out.push(Command::Seek(days[k - 1].0));
-            }
-            ui.label(format!(
-                "{} (day {} of {})",
-                zone.date(t),
-                k + 1,
-                days.len()
-            ));
-            if ui
-                .add_enabled(k + 1 < days.len(), egui::Button::new("Next day"))
-                .clicked()
-            {
-                out.push(Command::Seek(days[k + 1].0));
-            }
-        }
-        // A time typed for the day shown: "12:30", Enter.
-        let gl = ui.label("Go to");
-        let field = ui
-            .add(
-                egui::TextEdit::singleline(&mut goto.0)
-                    .hint_text("12:30")
-                    .desired_width(56.0),
-            )
-            .labelled_by(gl.id)
-            .on_hover_text("A time of the day shown, HH:MM or HH:MM:SS, then Enter");
-        if field.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter)) {
-            match crate::days::parse_time_of_day(&goto.0) {
-                Ok(s) => {
-                    goto.1.clear();
-                    let day = l.replay.day_shown().0;
-                    let minute = (s / 60.0).floor() as u32;
-                    out.push(Command::Seek(
-                        zone.at_minute(day, minute) + s.rem_euclid(60.0),
-                    ));
-                }
-                Err(e) => goto.1 = e,
-            }
-        }
-        if !goto.1.is_empty() {
-            ui.colored_label(egui::Color32::from_rgb(200, 30, 30), &goto.1);
-        }
+        day_steps_ui(ui, &days, t, zone, out);
+        goto_ui(ui, l.replay.day_shown().0, zone, goto, out);
         let tl = ui.label("Time");
         let several = days.len() > 1;
         // Room for the value beside it: a time, or a date and time.
@@ -444,4 +399,71 @@ fn replay_bar_ui(
             out.push(Command::Seek(t));
         }
     });
+}
+
+/// *Previous day*, the day shown of how many, *Next day*: for a replay of several days.
+fn day_steps_ui(
+    ui: &mut egui::Ui,
+    days: &[(f64, f64)],
+    t: f64,
+    zone: &crate::days::Zone,
+    out: &mut Vec<Command>,
+) {
+    if days.len() < 2 {
+        return;
+    }
+    let k = days.partition_point(|d| d.0 <= t).saturating_sub(1);
+    if ui
+        .add_enabled(k > 0, egui::Button::new("Previous day"))
+        .clicked()
+    {
+        out.push(Command::Seek(days[k - 1].0));
+    }
+    ui.label(format!(
+        "{} (day {} of {})",
+        zone.date(t),
+        k + 1,
+        days.len()
+    ));
+    if ui
+        .add_enabled(k + 1 < days.len(), egui::Button::new("Next day"))
+        .clicked()
+    {
+        out.push(Command::Seek(days[k + 1].0));
+    }
+}
+
+/// *Go to*: a time typed for the day shown (its first record at `day_s`), "12:30", Enter;
+/// a mistyped one said beside it.
+fn goto_ui(
+    ui: &mut egui::Ui,
+    day_s: f64,
+    zone: &crate::days::Zone,
+    goto: &mut (String, String),
+    out: &mut Vec<Command>,
+) {
+    let gl = ui.label("Go to");
+    let field = ui
+        .add(
+            egui::TextEdit::singleline(&mut goto.0)
+                .hint_text("12:30")
+                .desired_width(56.0),
+        )
+        .labelled_by(gl.id)
+        .on_hover_text("A time of the day shown, HH:MM or HH:MM:SS, then Enter");
+    if field.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter)) {
+        match crate::days::parse_time_of_day(&goto.0) {
+            Ok(s) => {
+                goto.1.clear();
+                let minute = (s / 60.0).floor() as u32;
+                out.push(Command::Seek(
+                    zone.at_minute(day_s, minute) + s.rem_euclid(60.0),
+                ));
+            }
+            Err(e) => goto.1 = e,
+        }
+    }
+    if !goto.1.is_empty() {
+        ui.colored_label(egui::Color32::from_rgb(200, 30, 30), &goto.1);
+    }
 }

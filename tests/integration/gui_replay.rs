@@ -312,7 +312,7 @@ fn a_typed_time_goes_there_on_the_day_shown() {
         };
         (l.replay.span_s().0, l.replay.station().zone().clone())
     };
-    let at = |h: &egui_kittest::Harness<'static, App>| match &h.state().session().feed {
+    let at = |h: &Harness<'static, App>| match &h.state().session().feed {
         Feed::Log(l) => l.playback.t_s,
         _ => f64::NAN,
     };
