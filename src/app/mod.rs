@@ -91,6 +91,8 @@ pub struct Session {
     /// The days a replay had loaded when its corrected tracks started (another day shown
     /// starts them anew).
     log_loads: u64,
+    /// A desktop helper that is missing (`notify-send`), said once in the status line.
+    pub desktop_note: Option<String>,
     /// Why the station core's last step failed, if one did (said in the status line).
     pub core_fault: Option<String>,
     /// How many wearers the live model had at the last tick (one more is given its saved
@@ -189,6 +191,7 @@ impl Session {
             site_of_serial: None,
             wearers_seen: 0,
             core_fault: None,
+            desktop_note: None,
             log_loads: 0,
             generation: 0,
             pending: None,

@@ -37,6 +37,8 @@ pub struct Core {
     pub viewing: Option<crate::mqtt::watch::Watcher>,
     /// Send desktop notifications of new alerts (off in tests and in `serve`).
     pub notify: bool,
+    /// The program that sends them (`notify-send`).
+    pub notifier: String,
     notifiers: Vec<std::process::Child>,
     /// Alerts raised since the last [`Self::take_raised`], in words.
     raised: Vec<String>,
@@ -74,6 +76,7 @@ impl Core {
             publishing: Publishing::default(),
             viewing: None,
             notify: false,
+            notifier: "notify-send".into(),
             notifiers: Vec::new(),
             raised: Vec::new(),
             steps: 0,
@@ -123,14 +126,22 @@ impl Core {
             return;
         }
         for text in fresh {
-            if let Ok(child) = std::process::Command::new("notify-send")
+            match std::process::Command::new(&self.notifier)
                 .args(["--app-name=pns-station", "pns-station alert", text])
                 .stdin(std::process::Stdio::null())
                 .stdout(std::process::Stdio::null())
                 .stderr(std::process::Stdio::null())
                 .spawn()
             {
-                self.notifiers.push(child);
+                Ok(child) => self.notifiers.push(child),
+                // Said once, in the status line: the badge and its flash still alert.
+                Err(_) if self.session.desktop_note.is_none() => {
+                    self.session.desktop_note = Some(format!(
+                        "No desktop notifications: {} is missing (Debian: libnotify-bin);                          the Alerts badge still flashes",
+                        self.notifier
+                    ));
+                }
+                Err(_) => {}
             }
         }
     }

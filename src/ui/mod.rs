@@ -11,6 +11,7 @@ mod editor_lists;
 mod editor_map;
 mod editor_survey;
 mod export;
+pub mod help;
 mod layout;
 mod map;
 mod map_header;
@@ -164,6 +165,8 @@ pub struct View {
     pub viewer_only: bool,
     /// The replay bar's *Go to* field ("12:30"), and why its last entry was not a time.
     pub goto: (String, String),
+    /// The help window is open (F1, *Help*), at this page.
+    pub help: (bool, help::Page),
 }
 
 /// The application: a view of the station core ([`crate::station`]), which keeps watch on
@@ -262,6 +265,7 @@ impl App {
                 find_field: String::new(),
                 find_message: String::new(),
                 goto: (String::new(), String::new()),
+                help: (false, help::Page::default()),
                 center_on: None,
                 side_tab: None,
                 sides_before: Vec::new(),
@@ -438,6 +442,11 @@ impl App {
         }
         source::switch_question(ui.ctx(), &core.session, &mut self.commands);
         export::export_ui(ui.ctx(), &core.session, &mut self.view, &mut self.commands);
+        if ui.input(|i| i.key_pressed(egui::Key::F1)) {
+            self.view.help.0 = !self.view.help.0;
+        }
+        let (open, page) = &mut self.view.help;
+        help::help_ui(ui.ctx(), open, page);
         let ctx = ui.ctx().clone();
         let wake = move || ctx.request_repaint();
         self.apply(&mut core, &wake);
@@ -480,124 +489,5 @@ impl eframe::App for EframeApp {
     }
 }
 
-/// How the GUI starts (from the command line).
-#[derive(Clone, Debug, Default)]
-pub struct Start {
-    /// Open this log instead of the demo.
-    pub log: Option<PathBuf>,
-    /// With a log: its site and wearers (a scenario or site file), instead of the one it
-    /// finds.
-    pub site: Option<PathBuf>,
-    /// With a log: seek to this time of its first day, s.
-    pub at_s: Option<f64>,
-    /// Select this wearer.
-    pub select: Option<u16>,
-    /// Connect to this serial port at start: path, baud, API mode.
-    pub port: Option<(String, u32, u8)>,
-    /// Open the site editor at start.
-    pub edit_site: bool,
-    /// Open the broker view of this broker at start (`pns-station watch URL`).
-    pub broker: Option<String>,
-}
-
-/// The source a start asks for, or the persisted one, or the demo.
-fn first_source(start: &Start, persisted: &mut Persisted) -> anyhow::Result<Feed> {
-    if let Some(p) = &start.log {
-        let mut log = crate::app::Log::open_many(std::slice::from_ref(p), start.site.as_deref())
-            .map_err(|e| anyhow::anyhow!("{e:#}"))?;
-        if let Some(at) = start.at_s {
-            let t0 = log.replay.span_s().0;
-            // A wall-clock time of the log's first local day.
-            let zone = log.replay.station().zone();
-            // The first time the local clock shows it at or after the log's start (a log
-            // split at UTC midnight starts at 09:00 in Seoul: 08:00 is the next morning).
-            let minute = (at / 60.0).floor() as u32;
-            let mut t = zone.at_minute(t0, minute) + at.rem_euclid(60.0);
-            if t < t0 {
-                t = zone.at_minute(zone.next_day_start(t0), minute) + at.rem_euclid(60.0);
-            }
-            log.seek(t);
-        }
-        persisted.source = SourceKind::Log;
-        persisted.log_path = p.display().to_string();
-        return Ok(Feed::Log(Box::new(log)));
-    }
-    Ok(match persisted.source {
-        SourceKind::Log if !persisted.log_path.is_empty() => {
-            match crate::app::Log::open(std::path::Path::new(&persisted.log_path)) {
-                Ok(l) => Feed::Log(Box::new(l)),
-                Err(_) => Session::demo_feed(DEMO_START_S),
-            }
-        }
-        // A serial port is never opened unasked: start on the demo.
-        _ => Session::demo_feed(DEMO_START_S),
-    })
-}
-
-/// Opens the GUI window (blocks until it is closed).
-pub fn run(start: Start) -> anyhow::Result<()> {
-    if let Some(url) = &start.broker {
-        // A URL that cannot be used is said on the command line, before any window.
-        crate::mqtt::BrokerUrl::parse(url).map_err(anyhow::Error::msg)?;
-    }
-    if let Some(p) = &start.log {
-        // Fail on the command line, before any window, if the log cannot be read.
-        crate::files::read_maybe_gz(p)
-            .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", p.display()))?;
-    }
-    let options = eframe::NativeOptions {
-        viewport: egui::ViewportBuilder::default()
-            .with_inner_size([1400.0, 880.0])
-            .with_min_inner_size([900.0, 600.0])
-            .with_title("pns-station"),
-        ..eframe::NativeOptions::default()
-    };
-    eframe::run_native(
-        "pns-station",
-        options,
-        Box::new(move |cc| {
-            let mut persisted: Persisted = cc
-                .storage
-                .and_then(|s| eframe::get_value(s, eframe::APP_KEY))
-                .unwrap_or_default();
-            let feed =
-                first_source(&start, &mut persisted).unwrap_or_else(|e| Feed::None(e.to_string()));
-            let settings = crate::config::config_dir().join("wearers.ron");
-            let mut app = App::new(persisted, feed, settings);
-            {
-                let mut core = app.core.lock();
-                core.notify = true;
-                let s = &mut core.session;
-                if !app.view.persisted.report_dir.is_empty() {
-                    s.report_dir = PathBuf::from(&app.view.persisted.report_dir);
-                } else if let Some(home) = std::env::var_os("HOME") {
-                    s.report_dir = PathBuf::from(home).join("pns-station-reports");
-                }
-                s.keep_trying = start.port.is_some();
-            }
-            if let Some(url) = &start.broker {
-                // `pns-station watch URL` is a viewer: it publishes nothing, whatever the
-                // window saved.
-                app.view.viewer_only = true;
-                app.view.persisted.broker_url.clone_from(url);
-                app.commands.push(Command::WatchBroker);
-            }
-            let ctx = cc.egui_ctx.clone();
-            app.start_core(move || ctx.request_repaint())?;
-            if let Some((path, baud, mode)) = &start.port {
-                app.view.persisted.port_path.clone_from(path);
-                app.view.persisted.baud = *baud;
-                app.view.persisted.api_mode = *mode;
-                app.commands.push(Command::ConnectSerial);
-            }
-            if let Some(id) = start.select {
-                app.commands.push(Command::Select(id));
-            }
-            if start.edit_site {
-                app.commands.push(Command::EditSite);
-            }
-            Ok(Box::new(EframeApp(app)))
-        }),
-    )
-    .map_err(|e| anyhow::anyhow!("cannot open the window: {e}"))
-}
+mod start;
+pub use start::{Start, run};

@@ -48,6 +48,13 @@ pub fn source_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mu
         {
             out.push(Command::ShowExport);
         }
+        if ui
+            .button("Help")
+            .on_hover_text("What the map, the activity and each alert mean (F1)")
+            .clicked()
+        {
+            view.help.0 = !view.help.0;
+        }
     });
     status_ui(ui, session);
     // What choosing a source said (a log that could not be read): on a line of its own, so
@@ -136,6 +143,9 @@ fn status_ui(ui: &mut egui::Ui, session: &Session) {
             _ => {
                 ui.label(session.feed.describe());
             }
+        }
+        if let Some(note) = &session.desktop_note {
+            ui.colored_label(Color32::from_rgb(200, 120, 0), note);
         }
         // A day of the logs that could not be read again (a log moved or rewritten since).
         if let Feed::Log(l) = &session.feed

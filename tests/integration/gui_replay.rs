@@ -340,3 +340,60 @@ fn a_typed_time_goes_there_on_the_day_shown() {
     assert!(h.query_by_label_contains("HH:MM").is_some());
     assert!((at(&h) - target).abs() < 1.0);
 }
+
+/// Help is in the program: F1 (or *Help*) opens it, for the caregiver (each alert, what to
+/// do) and for the installer (the station node, dialout, the site editor, the broker).
+#[test]
+fn help_opens_with_f1_and_speaks_to_caregivers_and_installers() {
+    let mut h = harness("help");
+    assert!(h.query_by_label("What each alert means").is_none());
+    // The button opens it, F1 closes it, F1 opens it again.
+    h.get_by_label("Help").click();
+    h.run_steps(4);
+    assert!(h.query_by_label("What each alert means").is_some());
+    h.key_press(egui::Key::F1);
+    h.run_steps(4);
+    assert!(h.query_by_label("What each alert means").is_none());
+    h.key_press(egui::Key::F1);
+    h.run_steps(4);
+    assert!(h.query_by_label("What each alert means").is_some());
+    assert_eq!(
+        h.query_all_by_label_contains("NOBODY IS WATCHED").count(),
+        2
+    );
+    assert!(h.query_by_label_contains("Counts per minute").is_some());
+    h.get_by_label("For installers").click();
+    h.run_steps(3);
+    assert!(h.query_by_label_contains("dialout").is_some());
+    h.key_press(egui::Key::F1);
+    h.run_steps(4);
+    assert!(
+        h.query_by_label_contains("dialout").is_none(),
+        "closed again"
+    );
+}
+
+/// A desktop without notify-send is told so once, in the status line (the badge still
+/// flashes).
+#[test]
+fn a_missing_notifier_is_said_once_in_the_status_line() {
+    let mut h = harness("notifier");
+    {
+        let mut core = h.state().core.lock();
+        core.notify = true;
+        core.notifier = "pns-station-no-such-notifier".into();
+        core.notify_alerts(&["Mrs Kim: inactive".into(), "Mr Park: silent".into()]);
+    }
+    h.run_steps(2);
+    let said = h
+        .get_all_by_label_contains("No desktop notifications")
+        .count();
+    assert_eq!(said, 1);
+    assert!(
+        h.state()
+            .session()
+            .desktop_note
+            .as_deref()
+            .is_some_and(|n| n.contains("libnotify-bin"))
+    );
+}
