@@ -57,8 +57,8 @@ const CHANGES: usize = 16_384;
 /// Inputs a filter thread runs between looks for jobs and sending what changed (a few
 /// milliseconds' work: a STEP moves 200 particles, a reading weighs them).
 const SLICE: usize = 1000;
-/// Filter threads: the wearers are split between them by id (two: this machine's cores; the
-/// GUI thread needs only part of one).
+/// Filter threads: the wearers are split between them by their work ([`Owners`]; two: this
+/// machine's cores; the GUI thread needs only part of one).
 const THREADS: u16 = 2;
 
 /// The worker's state, shared by its threads.
@@ -80,6 +80,54 @@ struct Shared {
     /// Rung when a job was taken in (the filter threads wait on it when synced).
     news: (Mutex<u64>, Condvar),
     stop: AtomicBool,
+    /// Which thread runs each wearer's filter.
+    owners: Mutex<Owners>,
+}
+
+/// Which filter thread runs each wearer's filter, for one model (epoch): shared, so that the
+/// threads never disagree, and kept for the model's life (a filter's state lives on its
+/// thread). A new model's wearers are dealt out largest first (by their inputs) to the
+/// thread with the least work; a wearer first heard later goes to the one with the least
+/// work then. (By id alone, one thread of the 20-wearer day had 36 % of the work and the
+/// other 26 %.)
+#[derive(Default)]
+struct Owners {
+    epoch: u64,
+    by: BTreeMap<u16, u16>,
+}
+
+impl Owners {
+    /// The owners for `epoch`'s model `st`, brought up to date.
+    fn of(&mut self, epoch: u64, st: &Station) -> &BTreeMap<u16, u16> {
+        // (Epochs only grow: a thread still on the model before leaves it as it is.)
+        if epoch > self.epoch {
+            self.epoch = epoch;
+            self.by.clear();
+        }
+        let work = |id: &u16| st.wearers.get(id).map_or(0, |w| w.fusion_inputs.len());
+        let mut new: Vec<u16> = st
+            .wearers
+            .keys()
+            .filter(|id| !self.by.contains_key(id))
+            .copied()
+            .collect();
+        if new.is_empty() {
+            return &self.by;
+        }
+        new.sort_by_key(|id| std::cmp::Reverse(work(id)));
+        let mut load = vec![0usize; usize::from(THREADS)];
+        for (id, k) in &self.by {
+            load[usize::from(*k)] += work(id);
+        }
+        for id in new {
+            let k = (0..THREADS)
+                .min_by_key(|k| load[usize::from(*k)])
+                .unwrap_or(0);
+            load[usize::from(k)] += work(&id);
+            self.by.insert(id, k);
+        }
+        &self.by
+    }
 }
 
 /// One wearer's corrected track, as the session holds it.
@@ -156,6 +204,7 @@ impl Tracks {
             progress: Mutex::new(BTreeMap::new()),
             news: (Mutex::new(0), Condvar::new()),
             stop: AtomicBool::new(false),
+            owners: Mutex::new(Owners::default()),
         });
         let threads = (0..THREADS)
             .map(|k| {
@@ -380,12 +429,7 @@ fn work(k: u16, jobs: Option<&Receiver<Job>>, out: &Sender<Change>, shared: &Sha
     // Changes the session has not room for yet: the thread never waits on the session.
     let mut backlog: std::collections::VecDeque<Change> = std::collections::VecDeque::new();
     while !shared.stop.load(Ordering::SeqCst) {
-        while let Some(c) = backlog.pop_front() {
-            if let Err(crossbeam_channel::TrySendError::Full(c)) = out.try_send(c) {
-                backlog.push_front(c);
-                break;
-            }
-        }
+        hand_over(&mut backlog, out);
         if let Some(rx) = jobs
             && !rx.is_empty()
         {
@@ -405,15 +449,19 @@ fn work(k: u16, jobs: Option<&Receiver<Job>>, out: &Sender<Change>, shared: &Sha
                 cache = FusionCache::default();
                 sent.clear();
             }
+            let owners = model
+                .as_ref()
+                .map(|(st, _)| lock(&shared.owners).of(epoch, st).clone());
+            let ours = |id: u16| owners.as_ref().and_then(|o| o.get(&id)) == Some(&k);
             let synced = match &*model {
-                Some((st, _)) => cache.sync_share(st, Some(SLICE), (k, THREADS)),
+                Some((st, _)) => cache.sync_share(st, Some(SLICE), &ours),
                 None => true,
             };
             changes_of(&cache, &mut sent, epoch, &mut backlog);
             if let Some((st, _)) = &*model {
-                let mine = cache.progress(st, (k, THREADS));
+                let mine = cache.progress(st, &ours);
                 let mut p = lock(&shared.progress);
-                p.retain(|id, _| id % THREADS != k);
+                p.retain(|id, _| !ours(*id));
                 p.extend(
                     mine.into_iter()
                         .map(|(id, t, done, all)| (id, (epoch, t, done, all))),
@@ -424,12 +472,8 @@ fn work(k: u16, jobs: Option<&Receiver<Job>>, out: &Sender<Change>, shared: &Sha
             shared.synced[usize::from(k)].store(synced && backlog.is_empty(), Ordering::SeqCst);
             synced
         };
-        while let Some(c) = backlog.pop_front() {
-            if let Err(crossbeam_channel::TrySendError::Full(c)) = out.try_send(c) {
-                backlog.push_front(c);
-                std::thread::sleep(Duration::from_millis(1));
-                break;
-            }
+        if !hand_over(&mut backlog, out) {
+            std::thread::sleep(Duration::from_millis(1));
         }
         if !backlog.is_empty() {
             continue;
@@ -453,6 +497,17 @@ fn work(k: u16, jobs: Option<&Receiver<Job>>, out: &Sender<Change>, shared: &Sha
             seen = *n;
         }
     }
+}
+
+/// Hands the session what it has room for; whether all of it went.
+fn hand_over(backlog: &mut std::collections::VecDeque<Change>, out: &Sender<Change>) -> bool {
+    while let Some(c) = backlog.pop_front() {
+        if let Err(crossbeam_channel::TrySendError::Full(c)) = out.try_send(c) {
+            backlog.push_front(c);
+            return false;
+        }
+    }
+    true
 }
 
 /// What changed in each track since the last time, into `backlog`: the points after the

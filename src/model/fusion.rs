@@ -284,18 +284,17 @@ impl FusionCache {
     /// wearer after the last one served, so every wearer catches up. Returns whether every
     /// wearer is up to date. (No clock: the caller sizes the slice.)
     pub fn sync_within(&mut self, st: &crate::model::Station, budget: Option<usize>) -> bool {
-        self.sync_share(st, budget, (0, 1))
+        self.sync_share(st, budget, &|_| true)
     }
 
-    /// Like [`Self::sync_within`], for the wearers whose id is `share.0` modulo `share.1`
-    /// only (one of several caches that split the wearers between threads).
+    /// Like [`Self::sync_within`], for the wearers `ours` picks only (one of several caches
+    /// that split the wearers between threads).
     pub fn sync_share(
         &mut self,
         st: &crate::model::Station,
         budget: Option<usize>,
-        share: (u16, u16),
+        ours: &dyn Fn(u16) -> bool,
     ) -> bool {
-        let ours = |id: u16| id % share.1.max(1) == share.0;
         if !st.fusion_on() {
             self.runners.clear();
             return true;
@@ -355,12 +354,11 @@ impl FusionCache {
     pub fn progress(
         &self,
         st: &crate::model::Station,
-        share: (u16, u16),
+        ours: &dyn Fn(u16) -> bool,
     ) -> Vec<(u16, f64, usize, usize)> {
         if !st.fusion_on() {
             return Vec::new();
         }
-        let ours = |id: u16| id % share.1.max(1) == share.0;
         st.wearers
             .iter()
             .filter(|(id, _)| ours(**id))
