@@ -13,7 +13,7 @@ pub struct Log {
     pub replay: Replay,
     /// Its clock.
     pub playback: Playback,
-    /// The file.
+    /// The log (or the folder of logs) as it was given.
     pub path: PathBuf,
     /// Acknowledgements from the journal beside the log, made live that day: when, and which
     /// alert. Applied as the replay passes their time (at 12:11 an alert acknowledged at 12:20
@@ -75,11 +75,11 @@ impl Log {
     /// Opens logs as one replay (a month of daily logs, a day split over files), with `site`
     /// or the site they name ([`crate::app::open_logs`]), the acknowledgements journaled
     /// beside each, and the truth beside the first given.
-    pub fn open_many(paths: &[PathBuf], site: Option<&Path>) -> anyhow::Result<Self> {
-        let paths = &crate::app::open::logs_in(paths)?;
+    pub fn open_many(given: &[PathBuf], site: Option<&Path>) -> anyhow::Result<Self> {
+        let paths = &crate::app::open::logs_in(given)?;
         let replay = crate::app::open::open_logs(paths, site)?;
         let (t0, _) = replay.span_s();
-        let path = paths.first().cloned().unwrap_or_default();
+        let first = paths.first().cloned().unwrap_or_default();
         // The journal beside each log (one a folder: the recorder's logs share theirs).
         let mut folders: Vec<&Path> = Vec::new();
         for p in paths {
@@ -101,9 +101,10 @@ impl Log {
         let mut log = Self {
             replay,
             playback: Playback::new(t0),
-            truth: crate::sim::truth::Truth::beside(&path)
+            truth: crate::sim::truth::Truth::beside(&first)
                 .map(|t| std::sync::Arc::new(TrueTracks::of(&t))),
-            path,
+            // What was given (a folder is opened again as a folder).
+            path: given.first().cloned().unwrap_or(first),
             acks,
             reviewed: Vec::new(),
             journal: None,

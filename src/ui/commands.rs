@@ -246,6 +246,7 @@ impl App {
             Feed::Log(l) => {
                 p.source = SourceKind::Log;
                 p.log_path = l.path.display().to_string();
+                p.log_at_s = Some(l.playback.t_s);
             }
             Feed::None(_) => {}
         }

@@ -58,6 +58,8 @@ pub struct Persisted {
     pub api_mode: u8,
     /// The last log opened.
     pub log_path: String,
+    /// Where its replay was left, Unix s (a second start opens it there).
+    pub log_at_s: Option<f64>,
     /// The selected wearer.
     pub selected: Option<u16>,
     /// Minutes of track shown (0 = the whole day).
@@ -105,6 +107,7 @@ impl Default for Persisted {
             baud: 115_200,
             api_mode: 2,
             log_path: String::new(),
+            log_at_s: None,
             selected: None,
             track_minutes: 60,
             show_raw: true,
@@ -280,6 +283,17 @@ impl App {
             form_generation: 0,
             editor: None,
             broker: broker::Broker::default(),
+        }
+    }
+
+    /// Notes where the replay shown is, for the next start (saved with the other choices).
+    pub fn remember_playhead(&mut self) {
+        let at = match &self.session().feed {
+            Feed::Log(l) => Some(l.playback.t_s),
+            _ => None,
+        };
+        if let Some(t) = at {
+            self.view.persisted.log_at_s = Some(t);
         }
     }
 
@@ -485,9 +499,10 @@ impl eframe::App for EframeApp {
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        self.0.remember_playhead();
         eframe::set_value(storage, eframe::APP_KEY, &self.0.view.persisted);
     }
 }
 
 mod start;
-pub use start::{Start, run};
+pub use start::{Start, first_source, run};

@@ -419,6 +419,8 @@ fn form_fields(ui: &mut egui::Ui, form: &mut SettingsForm, out: &mut Vec<Command
                 "Step threshold (g²)",
                 &ranges::THRESHOLD_G2.span(),
             );
+            // The unit counts the steps: a new threshold counts once the unit has it.
+            ui.weak("The threshold and window count on the unit once it has them: Send to wearer.");
             field(
                 ui,
                 form,

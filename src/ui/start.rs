@@ -24,8 +24,9 @@ pub struct Start {
     pub broker: Option<String>,
 }
 
-/// The source a start asks for, or the persisted one, or the demo.
-fn first_source(start: &Start, persisted: &mut Persisted) -> anyhow::Result<Feed> {
+/// The source a start asks for, or the persisted one (a log opened where its replay was
+/// left), or the demo.
+pub fn first_source(start: &Start, persisted: &mut Persisted) -> anyhow::Result<Feed> {
     if let Some(p) = &start.log {
         let mut log = crate::app::Log::open_many(std::slice::from_ref(p), start.site.as_deref())
             .map_err(|e| anyhow::anyhow!("{e:#}"))?;
@@ -49,7 +50,12 @@ fn first_source(start: &Start, persisted: &mut Persisted) -> anyhow::Result<Feed
     Ok(match persisted.source {
         SourceKind::Log if !persisted.log_path.is_empty() => {
             match crate::app::Log::open(std::path::Path::new(&persisted.log_path)) {
-                Ok(l) => Feed::Log(Box::new(l)),
+                Ok(mut l) => {
+                    if let Some(t) = persisted.log_at_s {
+                        l.seek(t);
+                    }
+                    Feed::Log(Box::new(l))
+                }
                 Err(_) => Session::demo_feed(DEMO_START_S),
             }
         }

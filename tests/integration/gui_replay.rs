@@ -397,3 +397,36 @@ fn a_missing_notifier_is_said_once_in_the_status_line() {
             .is_some_and(|n| n.contains("libnotify-bin"))
     );
 }
+
+/// A second start reopens the last log where its replay was left.
+#[test]
+fn a_second_start_reopens_the_last_log_where_it_was_left() {
+    let mut h = harness("reopen");
+    open_log(&mut h, "square-walk.pnslog");
+    let t0 = match &h.state().session().feed {
+        Feed::Log(l) => l.replay.span_s().0,
+        _ => panic!("no replay"),
+    };
+    if let Feed::Log(l) = &mut h.state_mut().session().feed {
+        l.seek(t0 + 100.0);
+    }
+    h.run_steps(2);
+    // What eframe saves at the window's close.
+    h.state_mut().remember_playhead();
+    let mut persisted = h.state().view.persisted.clone();
+    assert!(
+        persisted
+            .log_at_s
+            .is_some_and(|t| (t - (t0 + 100.0)).abs() < 1e-6)
+    );
+    let feed = pns_station::ui::first_source(&pns_station::ui::Start::default(), &mut persisted)
+        .expect("the last log");
+    let Feed::Log(l) = feed else {
+        panic!("not the last log");
+    };
+    assert!(
+        (l.playback.t_s - (t0 + 100.0)).abs() < 1e-6,
+        "{}",
+        l.playback.t_s - t0
+    );
+}
