@@ -87,8 +87,8 @@ struct Shared {
 /// Which filter thread runs each wearer's filter, for one model (epoch): shared, so that the
 /// threads never disagree, and kept for the model's life (a filter's state lives on its
 /// thread). A new model's wearers are dealt out largest first (by their inputs) to the
-/// thread with the least work; a wearer first heard later goes to the one with the least
-/// work then. (By id alone, one thread of the 20-wearer day had 36 % of the work and the
+/// thread with the least work (of equal work, the fewest wearers); a wearer first heard
+/// later goes to the one with the least then. (By id alone, one thread of the 20-wearer day had 36 % of the work and the
 /// other 26 %.)
 #[derive(Default)]
 struct Owners {
@@ -115,15 +115,19 @@ impl Owners {
             return &self.by;
         }
         new.sort_by_key(|id| std::cmp::Reverse(work(id)));
-        let mut load = vec![0usize; usize::from(THREADS)];
+        // Each thread's work, then its number of wearers (a live day starts with none of
+        // them heard yet: they are dealt out in turn).
+        let mut load = vec![(0usize, 0usize); usize::from(THREADS)];
         for (id, k) in &self.by {
-            load[usize::from(*k)] += work(id);
+            let l = &mut load[usize::from(*k)];
+            *l = (l.0 + work(id), l.1 + 1);
         }
         for id in new {
             let k = (0..THREADS)
                 .min_by_key(|k| load[usize::from(*k)])
                 .unwrap_or(0);
-            load[usize::from(k)] += work(&id);
+            let l = &mut load[usize::from(k)];
+            *l = (l.0 + work(&id), l.1 + 1);
             self.by.insert(id, k);
         }
         &self.by
@@ -585,4 +589,30 @@ fn take(job: Job, shared: &Shared) {
     shared.taken.fetch_add(1, Ordering::SeqCst);
     *lock(&shared.news.0) += 1;
     shared.news.1.notify_all();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Owners, THREADS};
+    use crate::model::{Station, WearerConfig};
+
+    /// Wearers with no work yet (a live day's start) are dealt out in turn, not all to one
+    /// thread; a model with work is split by it.
+    #[test]
+    fn the_wearers_are_dealt_to_the_threads_evenly() {
+        let wearers: Vec<WearerConfig> = (1..=6)
+            .map(|id| WearerConfig {
+                id,
+                ..WearerConfig::default()
+            })
+            .collect();
+        let st = Station::new(Vec::new(), wearers, 0.0);
+        let mut o = Owners::default();
+        let by = o.of(1, &st).clone();
+        for k in 0..THREADS {
+            assert_eq!(by.values().filter(|v| **v == k).count(), 3, "{by:?}");
+        }
+        // The same table for the same model, whichever thread asks.
+        assert_eq!(o.of(1, &st), &by);
+    }
 }
