@@ -10,6 +10,7 @@ mod log;
 mod node;
 pub use node::{ProbeResult, serial_ports};
 pub(crate) mod open;
+mod owners;
 mod presence;
 mod serial;
 mod source;

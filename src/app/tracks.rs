@@ -81,57 +81,7 @@ struct Shared {
     news: (Mutex<u64>, Condvar),
     stop: AtomicBool,
     /// Which thread runs each wearer's filter.
-    owners: Mutex<Owners>,
-}
-
-/// Which filter thread runs each wearer's filter, for one model (epoch): shared, so that the
-/// threads never disagree, and kept for the model's life (a filter's state lives on its
-/// thread). A new model's wearers are dealt out largest first (by their inputs) to the
-/// thread with the least work (of equal work, the fewest wearers); a wearer first heard
-/// later goes to the one with the least then. (By id alone, one thread of the 20-wearer day had 36 % of the work and the
-/// other 26 %.)
-#[derive(Default)]
-struct Owners {
-    epoch: u64,
-    by: BTreeMap<u16, u16>,
-}
-
-impl Owners {
-    /// The owners for `epoch`'s model `st`, brought up to date.
-    fn of(&mut self, epoch: u64, st: &Station) -> &BTreeMap<u16, u16> {
-        // (Epochs only grow: a thread still on the model before leaves it as it is.)
-        if epoch > self.epoch {
-            self.epoch = epoch;
-            self.by.clear();
-        }
-        let work = |id: &u16| st.wearers.get(id).map_or(0, |w| w.fusion_inputs.len());
-        let mut new: Vec<u16> = st
-            .wearers
-            .keys()
-            .filter(|id| !self.by.contains_key(id))
-            .copied()
-            .collect();
-        if new.is_empty() {
-            return &self.by;
-        }
-        new.sort_by_key(|id| std::cmp::Reverse(work(id)));
-        // Each thread's work, then its number of wearers (a live day starts with none of
-        // them heard yet: they are dealt out in turn).
-        let mut load = vec![(0usize, 0usize); usize::from(THREADS)];
-        for (id, k) in &self.by {
-            let l = &mut load[usize::from(*k)];
-            *l = (l.0 + work(id), l.1 + 1);
-        }
-        for id in new {
-            let k = (0..THREADS)
-                .min_by_key(|k| load[usize::from(*k)])
-                .unwrap_or(0);
-            let l = &mut load[usize::from(k)];
-            *l = (l.0 + work(&id), l.1 + 1);
-            self.by.insert(id, k);
-        }
-        &self.by
-    }
+    owners: Mutex<super::owners::Owners>,
 }
 
 /// One wearer's corrected track, as the session holds it.
@@ -208,7 +158,7 @@ impl Tracks {
             progress: Mutex::new(BTreeMap::new()),
             news: (Mutex::new(0), Condvar::new()),
             stop: AtomicBool::new(false),
-            owners: Mutex::new(Owners::default()),
+            owners: Mutex::new(super::owners::Owners::default()),
         });
         let threads = (0..THREADS)
             .map(|k| {
@@ -455,7 +405,7 @@ fn work(k: u16, jobs: Option<&Receiver<Job>>, out: &Sender<Change>, shared: &Sha
             }
             let owners = model
                 .as_ref()
-                .map(|(st, _)| lock(&shared.owners).of(epoch, st).clone());
+                .map(|(st, _)| lock(&shared.owners).of(epoch, st, THREADS).clone());
             let ours = |id: u16| owners.as_ref().and_then(|o| o.get(&id)) == Some(&k);
             let synced = match &*model {
                 Some((st, _)) => cache.sync_share(st, Some(SLICE), &ours),
@@ -589,30 +539,4 @@ fn take(job: Job, shared: &Shared) {
     shared.taken.fetch_add(1, Ordering::SeqCst);
     *lock(&shared.news.0) += 1;
     shared.news.1.notify_all();
-}
-
-#[cfg(test)]
-mod tests {
-    use super::{Owners, THREADS};
-    use crate::model::{Station, WearerConfig};
-
-    /// Wearers with no work yet (a live day's start) are dealt out in turn, not all to one
-    /// thread; a model with work is split by it.
-    #[test]
-    fn the_wearers_are_dealt_to_the_threads_evenly() {
-        let wearers: Vec<WearerConfig> = (1..=6)
-            .map(|id| WearerConfig {
-                id,
-                ..WearerConfig::default()
-            })
-            .collect();
-        let st = Station::new(Vec::new(), wearers, 0.0);
-        let mut o = Owners::default();
-        let by = o.of(1, &st).clone();
-        for k in 0..THREADS {
-            assert_eq!(by.values().filter(|v| **v == k).count(), 3, "{by:?}");
-        }
-        // The same table for the same model, whichever thread asks.
-        assert_eq!(o.of(1, &st), &by);
-    }
 }
