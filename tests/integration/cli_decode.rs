@@ -11,7 +11,7 @@ use pns_station::protocol::xbee::{ApiMode, Frame};
 use serde_json::{Value, json};
 
 fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_pns-station"))
+    crate::util::station_command()
 }
 
 fn run_stdin(args: &[&str], input: &[u8]) -> (i32, String, String) {

@@ -1,13 +1,12 @@
 //! `steps`, `counts`, `compass-fit` and `track` run as a user runs them.
 
 use std::fmt::Write as _;
-use std::process::Command;
 
 use serde_json::Value;
 
 fn run(args: &[&str]) -> (i32, Value, String) {
     let _children = crate::util::children();
-    let out = Command::new(env!("CARGO_BIN_EXE_pns-station"))
+    let out = crate::util::station_command()
         .args(args)
         .output()
         .expect("runs");

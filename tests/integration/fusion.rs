@@ -5,7 +5,6 @@
 //! a beacon pass pulls the estimate back and is marked).
 
 use std::path::PathBuf;
-use std::process::Command;
 
 use pns_station::model::fusion::{BeaconRadio, Fusion, RadioCalibration, RadioModel, normal_cdf};
 use serde_json::Value;
@@ -17,7 +16,7 @@ fn root() -> PathBuf {
 #[test]
 fn the_care_home_day_is_corrected_within_the_targets_where_dead_reckoning_drifts() {
     let _children = crate::util::children();
-    let o = Command::new(env!("CARGO_BIN_EXE_pns-station"))
+    let o = crate::util::station_command()
         .args(["replay", "--summary"])
         .arg(root().join("sample-logs/care-home-day.pnslog.gz"))
         .output()
@@ -78,7 +77,7 @@ fn a_log_without_truth_has_no_error_fields() {
     let log = dir.join("walk.pnslog");
     std::fs::copy(root().join("sample-logs/square-walk.pnslog"), &log).expect("copy");
     let _children = crate::util::children();
-    let o = Command::new(env!("CARGO_BIN_EXE_pns-station"))
+    let o = crate::util::station_command()
         .args(["replay", "--summary"])
         .arg(&log)
         .output()

@@ -19,7 +19,7 @@ fn a_recorded_walk_opens_with_its_receivers_its_true_path_and_its_surveyed_radio
     let log = dir.join("straight_04.pnslog");
     let o = {
         let _children = crate::util::children();
-        std::process::Command::new(env!("CARGO_BIN_EXE_pns-station"))
+        crate::util::station_command()
             .arg("simulate")
             .arg("--recorded-track")
             .arg(data.join("trk/straight_04_all_sensors.mbd.gz"))

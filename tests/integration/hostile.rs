@@ -82,7 +82,7 @@ fn logs_journals_settings_and_reports_are_private() {
 }
 
 fn station() -> std::process::Command {
-    std::process::Command::new(env!("CARGO_BIN_EXE_pns-station"))
+    crate::util::station_command()
 }
 
 fn sample(name: &str) -> PathBuf {

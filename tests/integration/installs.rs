@@ -12,7 +12,7 @@ fn root() -> PathBuf {
 
 /// The program, run in `dir` with every XDG folder inside it (nothing of this machine's).
 fn station_in(dir: &Path) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_pns-station"));
+    let mut c = crate::util::station_command();
     c.current_dir(dir)
         .env("HOME", dir.join("home"))
         .env("XDG_CONFIG_HOME", dir.join("config"))

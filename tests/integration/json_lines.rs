@@ -3,7 +3,6 @@
 //! log valid JSON.
 
 use std::path::PathBuf;
-use std::process::Command;
 
 use pns_station::protocol::json::{write_counts, write_received};
 use pns_station::protocol::pns::{
@@ -316,7 +315,7 @@ fn every_line_of_the_decoded_sample_logs_is_json() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("sample-logs");
     for log in ["square-walk.pnslog", "care-home-day.pnslog.gz"] {
         let _children = crate::util::children();
-        let out = Command::new(env!("CARGO_BIN_EXE_pns-station"))
+        let out = crate::util::station_command()
             .arg("decode")
             .arg(root.join(log))
             .output()

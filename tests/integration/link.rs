@@ -227,7 +227,7 @@ fn what_arrived_a_second_before_kill_9_is_in_the_log() {
     let (mut master, slave) = serialport::TTYPort::pair().expect("pty");
     let path = serialport::SerialPort::name(&slave).expect("name");
     let _children = crate::util::children();
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_pns-station"))
+    let mut child = crate::util::station_command()
         .args(["record", "--port", &path, "--out"])
         .arg(&dir)
         .stderr(std::process::Stdio::null())

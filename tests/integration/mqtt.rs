@@ -120,7 +120,7 @@ fn a_late_viewer_sees_every_wearer_at_once_and_each_alert_once() {
     }
 
     // The command line prints the same.
-    let out = Command::new(env!("CARGO_BIN_EXE_pns-station"))
+    let out = crate::util::station_command()
         .args(["watch", &format!("mqtt://127.0.0.1:{}", broker.port)])
         .args(["--summary", "--seconds", "1.5"])
         .output()
@@ -136,7 +136,7 @@ fn a_late_viewer_sees_every_wearer_at_once_and_each_alert_once() {
     assert_eq!(sites[0]["site"], "demo-alerts-day");
     assert_eq!(sites[0]["wearers"].as_array().map(Vec::len), Some(4), "{v}");
     assert_eq!(sites[0]["wearers"][0]["name"], "Mrs Kim");
-    let out = Command::new(env!("CARGO_BIN_EXE_pns-station"))
+    let out = crate::util::station_command()
         .args(["watch", &format!("mqtt://127.0.0.1:{}", broker.port)])
         .args(["--summary", "--seconds", "1", "--site", "demo-alerts-day"])
         .output()
@@ -396,7 +396,7 @@ fn a_wrong_password_is_said_plainly_and_not_retried_in_a_storm() {
     }
     assert!(attempts() <= before + 1, "{} attempts", attempts() - before);
     // The command line says it in one line, exit 2.
-    let out = Command::new(env!("CARGO_BIN_EXE_pns-station"))
+    let out = crate::util::station_command()
         .args([
             "watch",
             &format!("mqtt://nurse:wrong@127.0.0.1:{}", broker.port),

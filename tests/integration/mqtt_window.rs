@@ -11,7 +11,7 @@ use pns_station::mqtt::BrokerUrl;
 use pns_station::mqtt::publish::{Options, Publisher};
 use pns_station::mqtt::watch::Watcher;
 use std::io::{BufRead as _, Write as _};
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 #[test]
@@ -136,7 +136,7 @@ fn record_publishes_a_serial_station_and_waits_for_a_broker_down_at_its_start() 
     let path = serialport::SerialPort::name(&slave).expect("name");
     let logs = dir.join("logs");
     let _children = crate::util::children();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_pns-station"))
+    let mut child = crate::util::station_command()
         .args(["record", "--port", &path, "--out"])
         .arg(&logs)
         .args(["--seconds", "40", "--mqtt"])

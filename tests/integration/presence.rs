@@ -3,7 +3,6 @@
 //! the wearer list saying where each one is, and rooms that cannot be used named.
 
 use std::path::PathBuf;
-use std::process::Command;
 
 use egui_kittest::kittest::Queryable as _;
 
@@ -17,7 +16,7 @@ fn root() -> PathBuf {
 #[test]
 fn the_room_shown_is_the_true_room_on_the_care_home_day() {
     let _children = crate::util::children();
-    let out = Command::new(env!("CARGO_BIN_EXE_pns-station"))
+    let out = crate::util::station_command()
         .args(["replay", "--summary"])
         .arg(root().join("sample-logs/care-home-day.pnslog.gz"))
         .output()
@@ -44,7 +43,7 @@ fn the_day_report_has_minutes_per_room_and_the_stays() {
     let _children = crate::util::children();
     let out = std::env::temp_dir().join(format!("pns-presence-report-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let o = Command::new(env!("CARGO_BIN_EXE_pns-station"))
+    let o = crate::util::station_command()
         .arg("report")
         .arg(root().join("sample-logs/care-home-day.pnslog.gz"))
         .arg("--out")

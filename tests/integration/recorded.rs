@@ -6,7 +6,6 @@
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use pns_station::protocol::pns::Packet;
 use pns_station::protocol::{Decoder, Event};
@@ -35,7 +34,7 @@ fn tmp(tag: &str) -> PathBuf {
 
 fn run(args: &[&std::ffi::OsStr]) -> std::process::Output {
     let _children = crate::util::children();
-    Command::new(env!("CARGO_BIN_EXE_pns-station"))
+    crate::util::station_command()
         .args(args)
         .output()
         .expect("run")

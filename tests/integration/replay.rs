@@ -2,7 +2,6 @@
 //! as playing; a log cut anywhere replays up to the cut; `replay --summary` as a user runs it.
 
 use std::path::PathBuf;
-use std::process::Command;
 
 use pns_station::cli::replay::summary_json;
 use pns_station::cli::simulate::simulate_to_log;
@@ -117,7 +116,7 @@ fn a_log_cut_anywhere_replays_up_to_the_cut() {
 #[test]
 fn summary_command_prints_the_day() {
     let _children = crate::util::children();
-    let out = Command::new(env!("CARGO_BIN_EXE_pns-station"))
+    let out = crate::util::station_command()
         .args(["replay", "--summary"])
         .arg(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("sample-logs/square-walk.pnslog"))
         .output()
@@ -145,7 +144,7 @@ fn summary_command_prints_the_day() {
     }
     assert_eq!(v["beacons"].as_array().expect("beacons").len(), 4);
     let _children = crate::util::children();
-    let bad = Command::new(env!("CARGO_BIN_EXE_pns-station"))
+    let bad = crate::util::station_command()
         .args(["replay", "--summary", "/nonexistent.pnslog"])
         .output()
         .expect("runs");

@@ -4,7 +4,6 @@
 //! Export button writes the same files.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use pns_station::cli::simulate::simulate_to_log;
 use pns_station::record::{Records, parse_header, write_record};
@@ -26,7 +25,7 @@ fn temp(tag: &str) -> PathBuf {
 
 fn report(args: &[&Path], out: &Path) -> (i32, String, String) {
     let _children = crate::util::children();
-    let o = Command::new(env!("CARGO_BIN_EXE_pns-station"))
+    let o = crate::util::station_command()
         .arg("report")
         .args(args)
         .arg("--out")
@@ -148,7 +147,7 @@ fn with_tz_seoul_the_reports_day_and_times_are_seouls() {
     std::fs::write(&site, text.replace("timezone: \"UTC\",", "")).expect("site");
     let out = dir.join("out");
     let _children = crate::util::children();
-    let o = Command::new(env!("CARGO_BIN_EXE_pns-station"))
+    let o = crate::util::station_command()
         .arg("report")
         .arg(&log)
         .arg("--site")
@@ -231,7 +230,7 @@ fn bad_input_gets_a_clear_message_and_exit_2() {
     assert!(err.contains("not a pns-station log"), "{err}");
     let log = root().join("sample-logs/square-walk.pnslog");
     let _children = crate::util::children();
-    let o = Command::new(env!("CARGO_BIN_EXE_pns-station"))
+    let o = crate::util::station_command()
         .args(["report", log.to_str().expect("utf-8"), "--day", "March 2nd"])
         .arg("--out")
         .arg(&dir)
@@ -297,7 +296,7 @@ fn the_command_line_report_is_the_windows_export_byte_for_byte() {
     let cli = dir.join("cli");
     let o = {
         let _children = crate::util::children();
-        Command::new(env!("CARGO_BIN_EXE_pns-station"))
+        crate::util::station_command()
             .arg("report")
             .arg(&log)
             .arg("--settings")

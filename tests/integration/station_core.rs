@@ -222,7 +222,7 @@ fn serve_keeps_watch_without_a_window_and_says_its_status_as_json() {
     let dir = fresh_dir("serve");
     let mut node = node_from(3600.0);
     let _children = crate::util::children();
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_pns-station"))
+    let mut child = crate::util::station_command()
         .args(["serve", "--port", &node.path(), "--out"])
         .arg(dir.join("logs"))
         .arg("--site")

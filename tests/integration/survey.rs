@@ -3,7 +3,6 @@
 //! survey typed in as CSV goes through `radio-fit --survey-csv` into a site that names it.
 
 use std::fmt::Write as _;
-use std::process::Command;
 
 use pns_station::model::survey::{SurveyBeacon, SurveyReading, fit, readings_of_csv};
 use pns_station::rng::Rng;
@@ -195,7 +194,7 @@ fn a_csv_survey_is_fitted_and_a_site_that_names_it_uses_it() {
     let text = ron::ser::to_string_pretty(&sc, ron::ser::PrettyConfig::default()).expect("ron");
     std::fs::write(&site, &text).expect("site");
     let out = dir.join("fit.ron");
-    let o = Command::new(env!("CARGO_BIN_EXE_pns-station"))
+    let o = crate::util::station_command()
         .args(["radio-fit", "--survey-csv"])
         .arg(&csv_path)
         .arg("--site")

@@ -86,3 +86,15 @@ pub fn scenario(name: &str) -> pns_station::sim::scenario::Scenario {
     )
     .expect("scenario")
 }
+
+/// The program, with a config folder of its own (empty): no settings, site or review
+/// journals of this machine's user reach a test. A test that wants one sets
+/// `XDG_CONFIG_HOME` again.
+pub fn station_command() -> std::process::Command {
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_pns-station"));
+    c.env(
+        "XDG_CONFIG_HOME",
+        std::env::temp_dir().join(format!("pns-no-config-{}", std::process::id())),
+    );
+    c
+}
