@@ -2,7 +2,7 @@
 //! plans, walls and surveys), found wherever the program is: a file of that name on disk
 //! first (in the working folder's `assets/`, beside the executable, or in the XDG data
 //! folders `~/.local/share/pns-station` and `/usr/share/pns-station`), else the copy embedded
-//! in the binary, written once into the user's cache (`~/.cache/pns-station/assets`) for
+//! in the binary, written once into the user's cache (`~/.cache/pns-station/assets-VERSION`) for
 //! what wants a path. Never through the folder the program was built in: a binary copied
 //! or installed anywhere has them all.
 
@@ -123,25 +123,29 @@ pub fn find(name: &str) -> Option<PathBuf> {
 /// there together (once, atomically), so that a file naming another beside it (a site its
 /// survey) finds it. A cache that cannot be written falls back to the temporary folder.
 fn embedded_file(name: &str) -> Option<PathBuf> {
+    // Checked and written once a process (a site's station is made at every open).
+    static ROOT: std::sync::OnceLock<Option<PathBuf>> = std::sync::OnceLock::new();
     if !EMBEDDED.iter().any(|(n, _)| *n == name) {
         return None;
     }
-    let version = env!("CARGO_PKG_VERSION");
-    let caches = [
-        crate::config::cache_dir().join(format!("assets-{version}")),
-        std::env::temp_dir().join(format!("pns-station-assets-{version}")),
-    ];
-    let root = caches.iter().find(|dir| {
-        EMBEDDED.iter().all(|(n, bytes)| {
-            let path = dir.join(n);
-            std::fs::read(&path).is_ok_and(|have| have == *bytes)
-                || path.parent().is_some_and(|d| {
-                    crate::files::private_dir_all(d).is_ok()
-                        && crate::record::write_atomically(&path, bytes).is_ok()
-                })
+    let root = ROOT.get_or_init(|| {
+        let version = env!("CARGO_PKG_VERSION");
+        let caches = [
+            crate::config::cache_dir().join(format!("assets-{version}")),
+            std::env::temp_dir().join(format!("pns-station-assets-{version}")),
+        ];
+        caches.into_iter().find(|dir| {
+            EMBEDDED.iter().all(|(n, bytes)| {
+                let path = dir.join(n);
+                std::fs::read(&path).is_ok_and(|have| have == *bytes)
+                    || path.parent().is_some_and(|d| {
+                        crate::files::private_dir_all(d).is_ok()
+                            && crate::record::write_atomically(&path, bytes).is_ok()
+                    })
+            })
         })
-    })?;
-    Some(root.join(name))
+    });
+    root.as_ref().map(|r| r.join(name))
 }
 
 /// The names of the shipped files under `dir/` ending in `ext` (".ron"), on disk or

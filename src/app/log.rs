@@ -77,7 +77,7 @@ impl Log {
     /// beside each, and the truth beside the first given.
     pub fn open_many(given: &[PathBuf], site: Option<&Path>) -> anyhow::Result<Self> {
         let paths = &crate::app::open::logs_in(given)?;
-        let replay = crate::app::open::open_logs(paths, site)?;
+        let replay = crate::app::open::open_files(paths, site)?;
         let (t0, _) = replay.span_s();
         let first = paths.first().cloned().unwrap_or_default();
         // The journal beside each log (one a folder: the recorder's logs share theirs).
@@ -91,9 +91,8 @@ impl Log {
         let mut acks: Vec<_> = folders
             .iter()
             .flat_map(|dir| {
-                let beside = dir.join("log");
-                crate::record::journal::acknowledgements(&crate::record::journal::read_beside(
-                    &beside,
+                crate::record::journal::acknowledgements(&crate::record::journal::read(
+                    &dir.join(crate::record::journal::FILE_NAME),
                 ))
             })
             .collect();

@@ -43,7 +43,11 @@ pub fn open_log(log: &Path, site: Option<&Path>) -> anyhow::Result<Replay> {
 /// log given that has one, else the scenario the first log's header names, else an
 /// unconfigured station.
 pub fn open_logs(logs: &[PathBuf], site: Option<&Path>) -> anyhow::Result<Replay> {
-    let logs = &logs_in(logs)?;
+    open_files(&logs_in(logs)?, site)
+}
+
+/// [`open_logs`] of log files, folders already read ([`logs_in`]).
+pub(crate) fn open_files(logs: &[PathBuf], site: Option<&Path>) -> anyhow::Result<Replay> {
     let given = match site {
         Some(p) => Some(Scenario::load(p)?),
         None => match logs.iter().map(|l| site_path(l)).find(|p| p.is_file()) {

@@ -437,3 +437,18 @@ pub(crate) fn fresh_dir(tag: &str) -> PathBuf {
     std::fs::create_dir_all(&dir).expect("dir");
     dir
 }
+
+/// Exports the day report through the window's dialog into `dir` (typed into its Folder).
+pub(crate) fn export_into(h: &mut Harness<'static, App>, dir: &std::path::Path) {
+    h.get_by_label("Export day report…").click();
+    // A window shows a few frames after it is asked for (sized, then faded in).
+    h.run_steps(6);
+    h.get_by_label("Folder").focus();
+    h.run_steps(1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.get_by_label("Folder")
+        .type_text(dir.to_str().expect("utf-8"));
+    h.run_steps(2);
+    h.get_by_label("Export").click();
+    h.run_steps(2);
+}

@@ -411,17 +411,7 @@ fn an_acknowledgement_survives_a_seek_back() {
 fn the_day_report_covers_the_whole_log_from_any_playhead() {
     let export = |h: &mut egui_kittest::Harness<'static, pns_station::ui::App>,
                   dir: &std::path::Path| {
-        h.get_by_label("Export day report…").click();
-        // A window shows a few frames after it is asked for (sized, then faded in).
-        h.run_steps(6);
-        h.get_by_label("Folder").focus();
-        h.run_steps(1);
-        h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
-        h.get_by_label("Folder")
-            .type_text(dir.to_str().expect("utf-8"));
-        h.run_steps(2);
-        h.get_by_label("Export").click();
-        h.run_steps(2);
+        crate::gui::export_into(h, dir);
         std::fs::read_to_string(dir.join("report-2026-03-02-wearers.csv")).expect("wearers.csv")
     };
     let mut h = harness("report-any");

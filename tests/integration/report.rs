@@ -246,7 +246,6 @@ fn bad_input_gets_a_clear_message_and_exit_2() {
 /// zone alerts from the corrected tracks, they write the same files, byte for byte.
 #[test]
 fn the_command_line_report_is_the_windows_export_byte_for_byte() {
-    use egui_kittest::kittest::Queryable as _;
     let dir = temp("same");
     let logs = dir.join("logs");
     let station = dir.join("station");
@@ -322,16 +321,7 @@ fn the_command_line_report_is_the_windows_export_byte_for_byte() {
         h.state_mut().session().tracks_caught_up(),
         "the tracks never caught up"
     );
-    h.get_by_label("Export day report…").click();
-    h.run_steps(6);
-    h.get_by_label("Folder").focus();
-    h.run_steps(1);
-    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
-    h.get_by_label("Folder")
-        .type_text(gui.to_str().expect("utf-8"));
-    h.run_steps(2);
-    h.get_by_label("Export").click();
-    h.run_steps(2);
+    crate::gui::export_into(&mut h, &gui);
 
     let names = |d: &Path| -> Vec<String> {
         let mut v: Vec<String> = std::fs::read_dir(d)
