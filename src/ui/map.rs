@@ -1,9 +1,10 @@
 //! The site map: the floor plan, beacons, every wearer's corrected and dead-reckoned track,
 //! the true path beside a log that has one, and the site's radio in a line.
 
-use egui::{Color32, RichText};
-use egui_plot::{Arrows, Line, MarkerShape, Plot, PlotPoint, PlotPoints, Points, Text};
+use egui::Color32;
+use egui_plot::{Arrows, Line, MarkerShape, Plot, PlotPoint, PlotPoints, Points};
 
+use super::map_labels;
 use super::panels::wearer_color;
 use super::{Session, View};
 use crate::model::WearerState;
@@ -42,6 +43,7 @@ fn map_plot(ui: &mut egui::Ui, session: &Session, view: &mut View) {
         .auto_bounds(egui::Vec2b::FALSE)
         // The wheel zooms about the pointer (as map users expect); a drag pans.
         .allow_scroll(false);
+    let mut dots = Vec::new();
     let shown = plot.show(ui, |p| {
         if let Some((fp, id, px)) = &texture {
             p.image(floor_plan_image(fp, *id, *px));
@@ -51,7 +53,7 @@ fn map_plot(ui: &mut egui::Ui, session: &Session, view: &mut View) {
         }
         rooms_on_map(p, st);
         wheel_zoom(p);
-        let mut labels = beacons_on_map(p, st, selected);
+        let beacons = beacons_on_map(p, st, selected);
         if let Some(truth) = truth.filter(|_| show_truth) {
             for id in st.wearers.keys() {
                 let pts: PlotPoints = truth
@@ -78,23 +80,66 @@ fn map_plot(ui: &mut egui::Ui, session: &Session, view: &mut View) {
                 rotation_deg: st.rotation_deg,
                 show_raw,
             };
-            let bounds = wearer_on_map(p, k, *id, w, &view, &mut labels);
+            let (at, bounds) = wearer_on_map(p, k, *id, w, &view);
             if (follow && selected == Some(*id)) || center_on == Some(*id) {
                 p.set_plot_bounds(bounds);
             }
+            dots.push((*id, k, at));
         }
         // Names last, over every line and mark.
-        for t in labels {
-            p.text(t);
-        }
+        labels_on_map(p, session, st, std::mem::take(&mut dots), beacons, selected)
     });
+    view.map_labels = shown.inner;
     let b = shown.transform.bounds();
     view.map_bounds = Some([b.min()[0], b.min()[1], b.max()[0], b.max()[1]]);
     view.map_rect = Some(shown.response.rect);
     progress_hint(ui, session, shown.response.rect);
 }
 
-/// What *Fit site* shows: every beacon, every wearer's start and the whole floor plan.
+/// The names of residents, beacons and rooms, placed on the screen as the bounds now are.
+fn labels_on_map(
+    p: &mut egui_plot::PlotUi<'_>,
+    session: &Session,
+    st: &crate::model::Station,
+    dots: Vec<(u16, usize, PlotPoint)>,
+    beacons: Vec<(PlotPoint, String)>,
+    selected: Option<u16>,
+) -> map_labels::Drawn {
+    let t = *p.transform();
+    let dots: Vec<map_labels::Dot> = dots
+        .into_iter()
+        .map(|(id, k, at)| map_labels::Dot {
+            name: st.wearers[&id].config.name.clone(),
+            color: wearer_color(k),
+            at: t.position_from_point(&at),
+            radius: if selected == Some(id) { 7.0 } else { 5.0 },
+            selected: selected == Some(id),
+            room: session
+                .presence(id)
+                .and_then(|p| p.current())
+                .and_then(|v| v.room),
+        })
+        .collect();
+    let beacons: Vec<(egui::Pos2, String)> = beacons
+        .into_iter()
+        .map(|(at, text)| (t.position_from_point(&at), text))
+        .collect();
+    let rooms: Vec<(egui::Rect, String)> = st
+        .rooms
+        .iter()
+        .filter_map(|r| {
+            let mut b = egui::Rect::NOTHING;
+            for &(e, n) in &r.polygon {
+                b.extend_with(t.position_from_point(&PlotPoint::new(e, n)));
+            }
+            b.is_positive().then(|| (b, r.name.clone()))
+        })
+        .collect();
+    map_labels::draw(p, &dots, &beacons, &rooms)
+}
+
+/// What *Fit site* shows: every beacon, every wearer's start and the whole floor plan (not
+/// every room: a garden around the building would make the building small).
 fn site_bounds(
     st: &crate::model::Station,
     texture: Option<&(crate::model::FloorPlan, egui::TextureId, egui::Vec2)>,
@@ -171,7 +216,8 @@ pub(super) fn wheel_zoom(p: &mut egui_plot::PlotUi<'_>) {
     }
 }
 
-/// The site's rooms: a faint fill and outline each, the name in the middle.
+/// The site's rooms: a faint fill and outline each (their names are placed with the
+/// other labels).
 fn rooms_on_map(p: &mut egui_plot::PlotUi<'_>, st: &crate::model::Station) {
     for (i, r) in st.rooms.iter().enumerate() {
         let c = super::panels::room_color(Some(i));
@@ -181,23 +227,16 @@ fn rooms_on_map(p: &mut egui_plot::PlotUi<'_>, st: &crate::model::Station) {
                 .fill_color(with_alpha(c, 40))
                 .stroke(egui::Stroke::new(1.0, with_alpha(c, 120))),
         );
-        let (e, n) = r.middle();
-        p.text(Text::new(
-            format!("room name {i}"),
-            PlotPoint::new(e, n),
-            // Dark on the pale fill, quieter than the beacons' and wearers' names.
-            RichText::new(&r.name).small().color(Color32::from_gray(70)),
-        ));
     }
 }
 
-/// The beacons, with their names (with the RSSI at which each last heard the selected
-/// wearer) to draw over everything else.
+/// The beacons: where each is and its name (with the RSSI at which it last heard the
+/// selected wearer), to place over everything else.
 fn beacons_on_map(
     p: &mut egui_plot::PlotUi<'_>,
     st: &crate::model::Station,
     selected: Option<u16>,
-) -> Vec<Text> {
+) -> Vec<(PlotPoint, String)> {
     let mut labels = Vec::new();
     for (id, b) in &st.beacons {
         let Some(c) = &b.config else { continue };
@@ -211,20 +250,9 @@ fn beacons_on_map(
         if let Some((rssi, _)) = selected.and_then(|w| b.rssi.get(&w)) {
             label = format!("{label}\n{rssi} dBm");
         }
-        labels.push(Text::new(
-            format!("beacon label {id}"),
-            PlotPoint::new(c.east_m, c.north_m + 1.2),
-            on_paper(label, Color32::DARK_GRAY),
-        ));
+        labels.push((PlotPoint::new(c.east_m, c.north_m), label));
     }
     labels
-}
-
-/// A label that stays legible over lines and the floor plan: on a pale backing.
-fn on_paper(text: String, color: Color32) -> RichText {
-    RichText::new(text)
-        .color(color)
-        .background_color(Color32::from_rgba_unmultiplied(255, 255, 255, 200))
 }
 
 /// The floor plan's texture (loaded by the app before drawing).
@@ -378,8 +406,7 @@ fn wearer_on_map(
     id: u16,
     w: &WearerState,
     view: &MapView<'_>,
-    labels: &mut Vec<Text>,
-) -> egui_plot::PlotBounds {
+) -> (PlotPoint, egui_plot::PlotBounds) {
     let color = wearer_color(index);
     let width = if view.selected { 2.5 } else { 1.5 };
     let corrected = view.fusion;
@@ -437,10 +464,11 @@ fn wearer_on_map(
             .color(color),
         );
     }
-    labels.push(Text::new(
-        format!("name {id}"),
-        PlotPoint::new(east + 0.8, north - 0.8),
-        on_paper(w.config.name.clone(), color),
-    ));
-    egui_plot::PlotBounds::from_min_max([east - 15.0, north - 15.0], [east + 15.0, north + 15.0])
+    (
+        PlotPoint::new(east, north),
+        egui_plot::PlotBounds::from_min_max(
+            [east - 15.0, north - 15.0],
+            [east + 15.0, north + 15.0],
+        ),
+    )
 }

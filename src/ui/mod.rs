@@ -15,6 +15,7 @@ pub mod help;
 mod layout;
 mod map;
 mod map_header;
+pub mod map_labels;
 mod node;
 mod panels;
 mod settings;
@@ -154,6 +155,8 @@ pub struct View {
     pub map_bounds: Option<[f64; 4]>,
     /// Where the map was drawn last, points.
     pub map_rect: Option<egui::Rect>,
+    /// The labels the map placed last (names of residents, beacons, rooms), points.
+    pub map_labels: map_labels::Drawn,
     /// The "Where is" field.
     pub find_field: String,
     /// What "Where is" found.
@@ -265,6 +268,7 @@ impl App {
                 export: None,
                 map_bounds: None,
                 map_rect: None,
+                map_labels: map_labels::Drawn::default(),
                 find_field: String::new(),
                 find_message: String::new(),
                 goto: (String::new(), String::new()),

@@ -289,3 +289,119 @@ fn a_port_that_was_open_is_retried_past_the_give_up() {
     );
     assert!(!seen.iter().any(|s| s.contains("stopped")), "{seen:#?}");
 }
+
+/// The care-home day at 12:30, at 1024×700 and 1920×1080, Mrs Kim selected (her beacons'
+/// labels carry a second line): no label covers another or a resident's dot or a beacon's
+/// square, every resident is named, those in one room share a list, every label is inside
+/// the map, and at the large size every room is named.
+#[test]
+fn the_map_labels_overlap_nothing_on_small_and_large_screens() {
+    for (w, h_px) in [(1024.0, 700.0), (1920.0, 1080.0)] {
+        let mut h = harness(&format!("labels-{w}"));
+        h.set_size(egui::vec2(w, h_px));
+        h.run_steps(2);
+        open_log_at(&mut h, &root().join("sample-logs/care-home-day.pnslog.gz"));
+        h.get_by_label("Go to").click();
+        h.run_steps(1);
+        h.get_by_label("Go to").type_text("12:30");
+        h.run_steps(1);
+        h.key_press(egui::Key::Enter);
+        h.run_steps(3);
+        wait_for_corrected_tracks(&mut h);
+        h.get_by_label("Mrs Kim").click();
+        h.get_by_label("Fit site").click();
+        h.run_steps(4);
+        let what = format!("{w}×{h_px}");
+        let drawn = h.state().view.map_labels.clone();
+        let map = h.state().view.map_rect.expect("the map is drawn");
+        let labels = &drawn.labels;
+        assert!(!labels.is_empty(), "{what}: no labels");
+        let overlap = |a: &egui::Rect, b: &egui::Rect| a.intersect(*b).is_positive();
+        for (i, a) in labels.iter().enumerate() {
+            assert!(
+                map.contains_rect(a.rect),
+                "{what}: {:?} at {:?} outside the map {map:?}",
+                a.text,
+                a.rect
+            );
+            for m in &drawn.marks {
+                assert!(!overlap(&a.rect, m), "{what}: {:?} covers a mark", a.text);
+            }
+            for b in &labels[i + 1..] {
+                assert!(
+                    !overlap(&a.rect, &b.rect),
+                    "{what}: {:?} and {:?} overlap",
+                    a.text,
+                    b.text
+                );
+            }
+        }
+        let session = h.state().session();
+        let st = session.feed.station().expect("station");
+        let residents: Vec<&str> = labels
+            .iter()
+            .filter(|l| !l.room)
+            .map(|l| l.text.as_str())
+            .collect();
+        for (id, wearer) in &st.wearers {
+            let name = wearer.config.name.as_str();
+            let with: Vec<&&str> = residents
+                .iter()
+                .filter(|t| t.lines().any(|l| l == name))
+                .collect();
+            if drawn.off_map.iter().any(|n| n == name) {
+                // Named at the map's edge, with an arrow towards them.
+                assert!(with.is_empty(), "{what}: {name} is off the map but named");
+                let edge = residents
+                    .iter()
+                    .filter(|t| t.ends_with(&format!(" {name}")));
+                assert_eq!(
+                    edge.count(),
+                    1,
+                    "{what}: {name} not at the edge: {residents:?}"
+                );
+                continue;
+            }
+            assert_eq!(with.len(), 1, "{what}: {name} named {} times", with.len());
+            // Those in the same room (as the cards say) are on the same list.
+            let room = |id: u16| {
+                session
+                    .presence(id)
+                    .and_then(|p| p.current())
+                    .and_then(|v| v.room)
+            };
+            for (other, o) in &st.wearers {
+                if other != id && room(*other).is_some() && room(*other) == room(*id) {
+                    assert!(
+                        with[0].lines().any(|l| l == o.config.name),
+                        "{what}: {name} and {} share a room, not a label",
+                        o.config.name
+                    );
+                }
+            }
+        }
+        assert!(
+            drawn.off_map.len() < st.wearers.len(),
+            "{what}: nobody on the map"
+        );
+        let rooms = labels.iter().filter(|l| l.room).count();
+        // The rooms whose middle is on the map.
+        let b = h.state().view.map_bounds.expect("bounds");
+        let in_view = st
+            .rooms
+            .iter()
+            .filter(|r| {
+                let (e, n) = r.middle();
+                (b[0]..=b[2]).contains(&e) && (b[1]..=b[3]).contains(&n)
+            })
+            .count();
+        if w > 1500.0 {
+            assert_eq!(rooms, in_view, "{what}: {labels:?}");
+        } else {
+            assert!(
+                2 * rooms >= in_view,
+                "{what}: {rooms} room names of {in_view}"
+            );
+        }
+    }
+}
