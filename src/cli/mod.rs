@@ -211,7 +211,7 @@ pub enum Command {
     #[command(group = clap::ArgGroup::new("sink").required(true).args(["out", "pty"]))]
     #[command(group = clap::ArgGroup::new("source").required(true).args(["scenario", "recorded_track"]))]
     Simulate {
-        /// The scenario (RON), e.g. assets/scenarios/care-home-day.ron
+        /// The scenario: a RON file, or the name of a shipped one (care-home-day, square-walk, alerts-day, …)
         #[arg(long)]
         scenario: Option<PathBuf>,
         /// A recorded walk (.mbd or .mbd.gz, the format of ble_tracks/): its receivers become

@@ -11,9 +11,40 @@ use crate::record::{LogHeader, VERSION, write_atomically, write_record};
 use crate::sim::network::Simulation;
 use crate::sim::scenario::Scenario;
 
-/// Loads a scenario and applies a seed override.
+/// Loads a scenario and applies a seed override. A name that is no file ("care-home-day",
+/// "square-walk.ron") is a shipped scenario's, found wherever the program's assets are (an
+/// installed program has no `assets/` in the working folder).
 pub fn load_scenario(path: &Path, seed: Option<u64>) -> anyhow::Result<Scenario> {
-    let mut s = Scenario::load(path)?;
+    let shipped = |name: &str| {
+        let file = if Path::new(name)
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("ron"))
+        {
+            name.to_owned()
+        } else {
+            format!("{name}.ron")
+        };
+        crate::assets::find(&format!("scenarios/{file}"))
+    };
+    let bare = path.components().count() == 1;
+    let path = match path.to_str() {
+        Some(name) if bare && !path.exists() => shipped(name).ok_or_else(|| {
+            let names: Vec<String> = crate::assets::names_in("scenarios", ".ron")
+                .iter()
+                .map(|n| {
+                    n.trim_start_matches("scenarios/")
+                        .trim_end_matches(".ron")
+                        .to_owned()
+                })
+                .collect();
+            anyhow::anyhow!(
+                "no scenario file {name:?} here, nor a shipped scenario of that name (shipped: {})",
+                names.join(", ")
+            )
+        })?,
+        _ => path.to_owned(),
+    };
+    let mut s = Scenario::load(&path)?;
     if let Some(seed) = seed {
         s.seed = seed;
     }
