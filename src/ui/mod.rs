@@ -509,4 +509,4 @@ impl eframe::App for EframeApp {
 }
 
 mod start;
-pub use start::{Start, first_source, run};
+pub use start::{APP_ID, Start, first_source, run, window_icon};

@@ -64,6 +64,29 @@ pub fn first_source(start: &Start, persisted: &mut Persisted) -> anyhow::Result<
     })
 }
 
+/// The program's name on the desktop: the window's app id (X11 `WM_CLASS`, Wayland
+/// `app_id`), the desktop entry `pns-station.desktop` and the icon `pns-station`.
+pub const APP_ID: &str = "pns-station";
+
+/// The window's icon: the package's 128 px hicolor icon, built into the program.
+#[must_use]
+pub fn window_icon() -> egui::IconData {
+    let png = include_bytes!("../../assets/icons/hicolor/128x128/apps/pns-station.png");
+    match image::load_from_memory(png) {
+        Ok(i) => {
+            let i = i.to_rgba8();
+            egui::IconData {
+                width: i.width(),
+                height: i.height(),
+                rgba: i.into_raw(),
+            }
+        }
+        // Cannot happen with the file built in (a test decodes it); no icon rather than none
+        // of the program.
+        Err(_) => egui::IconData::default(),
+    }
+}
+
 /// Opens the GUI window (blocks until it is closed).
 pub fn run(start: Start) -> anyhow::Result<()> {
     if let Some(url) = &start.broker {
@@ -79,11 +102,15 @@ pub fn run(start: Start) -> anyhow::Result<()> {
         viewport: egui::ViewportBuilder::default()
             .with_inner_size([1400.0, 880.0])
             .with_min_inner_size([900.0, 600.0])
-            .with_title("pns-station"),
+            .with_title("pns-station")
+            // The desktop entry's name (StartupWMClass) and icon: the task bar groups the
+            // window under the installed launcher and shows its icon.
+            .with_app_id(APP_ID)
+            .with_icon(window_icon()),
         ..eframe::NativeOptions::default()
     };
     eframe::run_native(
-        "pns-station",
+        APP_ID,
         options,
         Box::new(move |cc| {
             let mut persisted: Persisted = cc
