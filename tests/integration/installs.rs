@@ -101,3 +101,68 @@ fn from_an_empty_folder_the_shipped_sites_are_found_and_a_simulated_log_carries_
     // binary, into the cache.
     assert!(dir.join("cache/pns-station").is_dir());
 }
+
+/// The desktop entry, the window's app id and the icons agree: the entry's `StartupWMClass` is
+/// the window's app id, its Icon names the hicolor icons, each PNG is as big as its folder
+/// says, and the window's own icon decodes.
+#[test]
+fn the_desktop_entry_the_window_and_the_icons_share_one_name() {
+    let entry = std::fs::read_to_string(root().join("packaging/pns-station.desktop"))
+        .expect("the desktop entry");
+    let key = |k: &str| {
+        entry
+            .lines()
+            .find_map(|l| l.strip_prefix(&format!("{k}=")))
+            .unwrap_or_else(|| panic!("no {k} in the desktop entry"))
+            .to_owned()
+    };
+    assert_eq!(key("StartupWMClass"), pns_station::ui::APP_ID);
+    assert_eq!(key("Exec").split(' ').next(), Some("pns-station"));
+    let icon = key("Icon");
+    for size in [16u32, 24, 32, 48, 64, 128, 256] {
+        let path = root().join(format!(
+            "assets/icons/hicolor/{size}x{size}/apps/{icon}.png"
+        ));
+        let img = image::open(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert_eq!(
+            (img.width(), img.height()),
+            (size, size),
+            "{}",
+            path.display()
+        );
+    }
+    let svg = root().join(format!("assets/icons/hicolor/scalable/apps/{icon}.svg"));
+    assert!(std::fs::read_to_string(&svg).expect("svg").contains("<svg"));
+    let w = pns_station::ui::window_icon();
+    assert_eq!((w.width, w.height), (128, 128));
+    assert_eq!(w.rgba.len(), 128 * 128 * 4);
+    // Opaque in the middle, clear in the corners (a rounded tile).
+    assert_eq!(w.rgba[(64 * 128 + 64) * 4 + 3], 255);
+    assert_eq!(w.rgba[3], 0);
+}
+
+/// From a folder with no `assets/`, a shipped scenario is simulated by its name; a name that
+/// is neither a file nor a shipped scenario says which are shipped.
+#[test]
+fn a_shipped_scenario_is_simulated_by_its_name_from_anywhere() {
+    let dir = std::env::temp_dir().join(format!("pns-by-name-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("dir");
+    let v =
+        run(station_in(&dir).args(["simulate", "--scenario", "square-walk", "--out", "w.pnslog"]));
+    assert_eq!(v["scenario"], "square-walk", "{v}");
+    assert!(dir.join("w.pnslog").is_file() && dir.join("w.pnslog.site.ron").is_file());
+    let _children = crate::util::children();
+    let o = station_in(&dir)
+        .args(["simulate", "--scenario", "no-such-day", "--out", "x.pnslog"])
+        .output()
+        .expect("run");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("\"no-such-day\"") && err.contains("care-home-day"),
+        "{err}"
+    );
+    assert!(!dir.join("x.pnslog").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
