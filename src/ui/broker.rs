@@ -148,9 +148,13 @@ pub(super) fn broker_row(
             ui.checkbox(&mut view.persisted.publish, "Publish this station")
                 .on_hover_text("Wearers, beacons and alerts under pns/<site>/… (the station goes on the same without the broker)");
         }
-        ui.checkbox(&mut view.persisted.publish_raw, "with raw bytes");
-        ui.checkbox(&mut view.persisted.publish_home_assistant, "Home Assistant")
-            .on_hover_text("Discovery messages: each wearer's battery, room, activity and steps as sensors in Home Assistant");
+        // The installer's choices, folded away.
+        ui.menu_button("Broker options", |ui| {
+            ui.checkbox(&mut view.persisted.publish_raw, "Publish the raw serial bytes too")
+                .on_hover_text("pns/<site>/raw: every byte from the station node, for a remote look at the radio");
+            ui.checkbox(&mut view.persisted.publish_home_assistant, "Home Assistant")
+                .on_hover_text("Discovery messages: each wearer's battery, room, activity and steps as sensors in Home Assistant");
+        });
         if viewing {
             if ui.button("Close broker view").clicked() {
                 out.push(Command::CloseBroker);

@@ -202,9 +202,9 @@ fn installer(ui: &mut egui::Ui) {
         ui,
         "The station node",
         &[
-            "The receiver is an XBee on USB. Serial port, Baud and API mode (top bar) must \
-             match it; Station node (top right) asks it what it is set to, finds a wrong \
-             speed or mode, and can set it right once you confirm. On Linux the user needs \
+            "The receiver is an XBee on USB: pick its serial port (top bar) and Connect. Its \
+             baud and API mode are set in Station node (top right), which asks the node what \
+             it is set to, finds a wrong speed or mode, and can set it right once you confirm. On Linux the user needs \
              to be in the dialout group to open the port (sudo adduser $USER dialout, then \
              log in again).",
             "Its log, alert journal and settings are in ~/.config/pns-station (logs/, \
@@ -227,7 +227,8 @@ fn installer(ui: &mut egui::Ui) {
         &[
             "Broker (under the top bar): an MQTT broker's address. Publish this station sends \
              its wearers, beacons and alerts there; Watch broker shows every station under \
-             it, their alerts acknowledged from here; Home Assistant adds discovery messages. \
+             it, their alerts acknowledged from here; Broker options adds Home Assistant's \
+             discovery messages or the raw bytes. \
              pns-station serve runs the same station without a window, as a service.",
         ],
     );
@@ -235,9 +236,9 @@ fn installer(ui: &mut egui::Ui) {
         ui,
         "When something is wrong",
         &[
-            "Frames ok and rejected, the radio's fit and the raw bytes are in the status line \
-             and the Station node panel. docs/ in the source has the protocol, the log format, \
-             the alerts and the broker's topics.",
+            "Frames ok and rejected (and why), the site's radio model and each unit's messages \
+             lost and encryption are in the Station node panel. docs/ in the source has the \
+             protocol, the log format, the alerts and the broker's topics.",
         ],
     );
 }

@@ -1,5 +1,6 @@
 //! The map's header: the track span, follow, true path, dead reckoning, *Fit site*, *Where
-//! is*, and the line on the site's radio and what of the site could not be used.
+//! is*, and what of the site could not be used; and the site's radio in a line, for the
+//! Station node panel.
 
 use egui::{Color32, RichText};
 
@@ -47,10 +48,9 @@ pub(super) fn map_header(ui: &mut egui::Ui, session: &Session, view: &mut View) 
         }
         where_is_ui(ui, session, view);
     });
+    // The site's radio model is the installer's (Station node panel); what of the site
+    // could not be used stays here, for whoever reads the map.
     if let Some(st) = session.feed.station() {
-        let (text, hover) = radio_status(st);
-        ui.add(egui::Label::new(RichText::new(text).small()).wrap())
-            .on_hover_text(hover);
         for problem in &st.site_problems {
             let text = RichText::new(problem).small().color(Color32::LIGHT_RED);
             ui.add(egui::Label::new(text).wrap());

@@ -1,5 +1,7 @@
-//! The *Station node* panel: what the XBee on the serial port says of itself, in plain words,
-//! the classic mistakes its answers show, and their fixes (sent only once confirmed).
+//! The *Station node* panel, the installer's: the serial port's baud and API mode, what the
+//! XBee on it says of itself in plain words, the classic mistakes its answers show and their
+//! fixes (sent only once confirmed), the radio link's counters, the site's radio model and
+//! each wearer's unit on the radio. The caregiver's screen keeps none of these figures.
 
 use egui::{Color32, RichText};
 
@@ -71,6 +73,93 @@ fn link_ui(ui: &mut egui::Ui, s: &crate::app::Serial, view: &mut View, out: &mut
     }
 }
 
+/// The station node's API mode, as the station reads it.
+fn api_mode_ui(ui: &mut egui::Ui, view: &mut View) {
+    let label = ui.label("API mode");
+    egui::ComboBox::from_id_salt("api mode")
+        .selected_text(view.persisted.api_mode.to_string())
+        .show_ui(ui, |ui| {
+            ui.selectable_value(&mut view.persisted.api_mode, 2, "2 (escaped)");
+            ui.selectable_value(&mut view.persisted.api_mode, 1, "1");
+        })
+        .response
+        .labelled_by(label.id)
+        .on_hover_text("The station node's API mode (AP)");
+}
+
+/// The serial port's settings, used at the next *Connect*.
+fn port_settings_ui(ui: &mut egui::Ui, view: &mut View) {
+    ui.horizontal_wrapped(|ui| {
+        ui.label("Serial port settings:");
+        let baud = ui.label("Baud");
+        ui.add(egui::DragValue::new(&mut view.persisted.baud).range(1200..=921_600))
+            .labelled_by(baud.id);
+        api_mode_ui(ui, view);
+    })
+    .response
+    .on_hover_text("Used at the next Connect; Find the node's settings looks for them");
+}
+
+/// The radio link: bytes per second, frames read and refused (by reason), messages.
+fn link_counters_ui(ui: &mut egui::Ui, session: &Session) {
+    let (frames, messages) = match &session.feed {
+        Feed::Serial(s) => {
+            ui.label(format!("{:.0} bytes/s", s.stats.bytes_per_s));
+            (s.stats.frames.clone(), None)
+        }
+        Feed::Demo(d) => (
+            d.decoder().frame_stats().clone(),
+            Some(d.decoder().message_stats().accepted_total()),
+        ),
+        Feed::Log(l) => (
+            l.replay.decoder().frame_stats().clone(),
+            Some(l.replay.decoder().message_stats().accepted_total()),
+        ),
+        Feed::None(_) => return,
+    };
+    let mut line = format!(
+        "Frames ok {} · rejected {}",
+        frames.accepted_total(),
+        frames.rejected_total()
+    );
+    if let Some(m) = messages {
+        line = format!("{line} · messages {m}");
+    }
+    ui.label(line);
+    let reasons: Vec<String> =
+        <crate::protocol::xbee::Reject as crate::protocol::counters::Counted>::ALL
+            .iter()
+            .filter(|r| frames.rejected(**r) > 0)
+            .map(|r| format!("{r:?} {}", frames.rejected(*r)))
+            .collect();
+    if !reasons.is_empty() {
+        ui.label(RichText::new(format!("Rejected: {}", reasons.join(", "))).small());
+    }
+}
+
+/// Each wearer's unit on the radio: messages lost, encryption.
+fn units_ui(ui: &mut egui::Ui, st: &crate::model::Station) {
+    egui::Grid::new("units radio")
+        .num_columns(3)
+        .striped(true)
+        .show(ui, |ui| {
+            ui.strong("Unit");
+            ui.strong("Messages lost");
+            ui.strong("Encryption");
+            ui.end_row();
+            for w in st.wearers.values() {
+                ui.label(&w.config.name);
+                ui.label(format!("{:.1} %", w.loss_pct()));
+                ui.label(match w.encrypted {
+                    Some(true) => "encrypted",
+                    Some(false) => "not encrypted",
+                    None => "not known yet",
+                });
+                ui.end_row();
+            }
+        });
+}
+
 /// The panel.
 pub fn node_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mut Vec<Command>) {
     ui.horizontal(|ui| {
@@ -101,6 +190,7 @@ pub fn node_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mut 
     if let Feed::Serial(s) = &session.feed {
         link_ui(ui, s, view, out);
     }
+    port_settings_ui(ui, view);
     ui.separator();
     let facts = st.node.facts();
     if facts.is_empty() {
@@ -130,6 +220,14 @@ pub fn node_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mut 
         ));
     }
     findings_ui(ui, session, view, out);
+    ui.separator();
+    ui.strong("Radio link");
+    link_counters_ui(ui, session);
+    let (radio, why) = super::map_header::radio_status(st);
+    ui.add(egui::Label::new(radio).wrap()).on_hover_text(why);
+    ui.separator();
+    ui.strong("Wearers' units");
+    units_ui(ui, st);
 }
 
 /// What the node's answers show is wrong, each with its fix (confirmed before it is sent).

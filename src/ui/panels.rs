@@ -242,18 +242,33 @@ pub fn wearers_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &m
                     let (sync, why) = sync_words(w.sync);
                     ui.label(sync).on_hover_text(why);
                 });
-                let radio = match w.encrypted {
-                    Some(true) => " · encrypted",
-                    Some(false) => " · not encrypted",
-                    None => "",
-                };
-                ui.label(
-                    RichText::new(format!("messages lost {:.1} %{radio}", w.loss_pct())).small(),
-                );
+                weak_signal_ui(ui, w);
             });
         }
     });
 }
+
+/// Reception in a caregiver's words, only when it matters (the figures and the encryption
+/// are in the Station node panel).
+fn weak_signal_ui(ui: &mut egui::Ui, w: &WearerState) {
+    let lost = w.loss_pct();
+    if lost >= WEAK_SIGNAL_LOSS_PCT {
+        ui.label(
+            RichText::new(format!(
+                "weak signal: {lost:.0} % of its messages do not arrive"
+            ))
+            .color(Color32::from_rgb(200, 120, 0)),
+        )
+        .on_hover_text(
+            "The unit is often out of the beacons' reach, or a beacon near its usual places \
+             has failed. What does arrive is shown.",
+        );
+    }
+}
+
+/// The share of a unit's messages lost from which its card says its signal is weak, %: a
+/// unit in reach loses a few (collisions), one often out of reach loses many.
+const WEAK_SIGNAL_LOSS_PCT: f64 = 10.0;
 
 /// The battery as a caregiver reads it: full, ok, low (the wearer's low-battery alert) or
 /// replace (so low the unit may stop soon), with the volts on hover.

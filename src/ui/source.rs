@@ -69,7 +69,8 @@ pub fn source_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mu
     }
 }
 
-/// The serial port: the port list, the typed path, baud, API mode, connect and disconnect.
+/// The serial port: the port list, the typed path, connect and disconnect (its baud and API
+/// mode are set in the Station node panel).
 fn serial_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mut Vec<Command>) {
     let label = ui.label("Serial port");
     let combo = egui::ComboBox::from_id_salt("ports")
@@ -101,10 +102,7 @@ fn serial_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mut Ve
             .desired_width(170.0),
     )
     .labelled_by(label.id);
-    let baud = ui.label("Baud");
-    ui.add(egui::DragValue::new(&mut view.persisted.baud).range(1200..=921_600))
-        .labelled_by(baud.id);
-    api_mode_ui(ui, view);
+    // The baud and API mode are the installer's: in the Station node panel.
     // A link that gave up is not connected: Connect, not Reconnect (Disconnect still leaves).
     let serial = matches!(session.feed, Feed::Serial(_));
     let connected = matches!(&session.feed, Feed::Serial(s) if !s.status.starts_with("stopped"));
@@ -153,26 +151,15 @@ fn status_ui(ui: &mut egui::Ui, session: &Session) {
         {
             ui.colored_label(Color32::from_rgb(200, 30, 30), p);
         }
-        if let Feed::Serial(s) = &session.feed {
-            ui.label(format!(
-                "{:.0} B/s · frames ok {} · rejected {}",
-                s.stats.bytes_per_s,
-                s.stats.frames.accepted_total(),
-                s.stats.frames.rejected_total()
-            ));
-        }
-        let decoder = match &session.feed {
-            Feed::Demo(d) => Some(d.decoder()),
-            Feed::Log(l) => Some(l.replay.decoder()),
-            _ => None,
-        };
-        if let Some(d) = decoder {
-            ui.label(format!(
-                "frames ok {} · rejected {} · messages {}",
-                d.frame_stats().accepted_total(),
-                d.frame_stats().rejected_total(),
-                d.message_stats().accepted_total()
-            ));
+        // The frame counters are the installer's (Station node panel); a caregiver is told
+        // only that the radio brings what cannot be read, when it does.
+        if let Some((ok, rejected)) = frame_counts(session)
+            && rejected * 50 > ok + rejected
+        {
+            ui.colored_label(
+                Color32::from_rgb(200, 120, 0),
+                "Some of what the receiver hears cannot be read: see Station node",
+            );
         }
     });
     for problem in session.problems() {
@@ -190,6 +177,25 @@ fn status_ui(ui: &mut egui::Ui, session: &Session) {
         && st.untrusted.messages > 0
     {
         ui.colored_label(Color32::from_rgb(200, 120, 0), st.untrusted.summary());
+    }
+}
+
+/// The frames read well and the frames refused since the source opened.
+pub(super) fn frame_counts(session: &Session) -> Option<(u64, u64)> {
+    match &session.feed {
+        Feed::Serial(s) => Some((
+            s.stats.frames.accepted_total(),
+            s.stats.frames.rejected_total(),
+        )),
+        Feed::Demo(d) => Some((
+            d.decoder().frame_stats().accepted_total(),
+            d.decoder().frame_stats().rejected_total(),
+        )),
+        Feed::Log(l) => Some((
+            l.replay.decoder().frame_stats().accepted_total(),
+            l.replay.decoder().frame_stats().rejected_total(),
+        )),
+        Feed::None(_) => None,
     }
 }
 
@@ -258,18 +264,6 @@ fn alert_badge(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mut 
     if ui.selectable_label(view.show_alerts, text).clicked() {
         out.push(Command::ToggleAlerts);
     }
-}
-
-/// The station node's API mode, as the station reads it.
-fn api_mode_ui(ui: &mut egui::Ui, view: &mut View) {
-    egui::ComboBox::from_id_salt("api mode")
-        .selected_text(format!("API {}", view.persisted.api_mode))
-        .show_ui(ui, |ui| {
-            ui.selectable_value(&mut view.persisted.api_mode, 2, "API 2 (escaped)");
-            ui.selectable_value(&mut view.persisted.api_mode, 1, "API 1");
-        })
-        .response
-        .on_hover_text("The station node's API mode (AP)");
 }
 
 /// The station node button: names what the node's answers show is wrong, if anything.

@@ -405,3 +405,44 @@ fn the_map_labels_overlap_nothing_on_small_and_large_screens() {
         }
     }
 }
+
+/// The caregiver's screen speaks in their words: no frame counters, radio fit, baud, API mode,
+/// encryption or raw bytes on it; all of those are in the Station node panel.
+#[test]
+fn engineering_terms_are_in_the_installers_panel_not_on_the_main_screen() {
+    let mut h = harness("words");
+    h.set_size(egui::vec2(1366.0, 768.0));
+    open_log_at(&mut h, &root().join("sample-logs/care-home-day.pnslog.gz"));
+    h.run_steps(3);
+    let terms = [
+        "Frames ok",
+        "frames ok",
+        "Radio:",
+        "Baud",
+        "API 2",
+        "encrypted",
+        "raw",
+        "messages lost",
+    ];
+    let shown = |h: &egui_kittest::Harness<'static, pns_station::ui::App>, t: &str| {
+        h.query_by_label_contains(t).is_some()
+    };
+    for t in terms {
+        assert!(!shown(&h, t), "{t:?} on the main screen");
+    }
+    h.get_all_by_label("Station node")
+        .next()
+        .expect("the button")
+        .click();
+    h.run_steps(3);
+    for t in [
+        "Frames ok",
+        "Radio:",
+        "Baud",
+        "API mode",
+        "Encryption",
+        "Messages lost",
+    ] {
+        assert!(shown(&h, t), "{t:?} not in the Station node panel");
+    }
+}

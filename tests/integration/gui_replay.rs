@@ -47,7 +47,19 @@ fn a_recorded_walk_opens_with_its_receivers_its_true_path_and_its_surveyed_radio
         );
         assert!(st.walls.is_some());
     }
+    // The site's radio is the installer's: in the Station node panel, not on the main screen.
+    assert!(h.query_by_label_contains("Radio:").is_none());
+    h.get_all_by_label("Station node")
+        .next()
+        .expect("the button")
+        .click();
+    h.run_steps(2);
     assert!(label_containing(&h, "Radio:").contains("surveyed"));
+    h.get_all_by_label("Station node")
+        .next()
+        .expect("the button")
+        .click();
+    h.run_steps(2);
     assert!(h.state().session().feed.truth().is_some());
     h.get_by_label("True path").click();
     h.run_steps(2);
