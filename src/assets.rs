@@ -180,7 +180,9 @@ pub fn names_in(dir: &str, ext: &str) -> Vec<String> {
 mod tests {
     use super::*;
 
-    /// Every file in `assets/` is embedded (a new one cannot be forgotten), byte for byte.
+    /// Every file in `assets/` is embedded (a new one cannot be forgotten), byte for byte;
+    /// but the desktop's icons (`assets/icons/`, installed into the icon theme, the window's
+    /// own built in by `ui::window_icon`).
     #[test]
     fn every_shipped_file_is_embedded() {
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
@@ -189,6 +191,9 @@ mod tests {
         while let Some(d) = stack.pop() {
             for e in std::fs::read_dir(&d).expect("assets").flatten() {
                 let p = e.path();
+                if p == root.join("icons") {
+                    continue;
+                }
                 if p.is_dir() {
                     stack.push(p);
                 } else {
