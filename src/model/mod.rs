@@ -25,12 +25,13 @@ pub mod node;
 
 pub mod survey;
 pub mod survey_map;
+pub mod trust;
 pub mod unknown;
 mod wearer;
 
 use std::collections::BTreeMap;
 
-pub use wearer::{ConfigSync, Minute, StepEvent, WearerConfig, WearerState};
+pub use wearer::{ConfigSync, Heard, Minute, StepEvent, WearerConfig, WearerState};
 
 use crate::algo::track::Position;
 use crate::protocol::pns::{Body, Message, Packet};
@@ -83,6 +84,8 @@ pub struct BeaconState {
     pub rssi: BTreeMap<u16, (i8, f64)>,
     /// Its 64-bit address, as its last frame gave it (for placing a beacon the site lacks).
     pub address: Option<u64>,
+    /// Its clock, for telling its status from an old one sent again ([`trust`]).
+    pub clock: trust::UnitClock,
 }
 
 /// The whole station.
@@ -108,8 +111,11 @@ pub struct Station {
     pub node: node::NodeInfo,
     /// The site requires encrypted frames: others are not believed ([`unknown::Untrusted`]).
     pub require_encrypted: bool,
-    /// What was not believed.
+    /// What was not believed for want of encryption.
     pub untrusted: unknown::Untrusted,
+    /// What was not believed for its address, its relay, as a replay or as impossible
+    /// ([`trust`]).
+    pub refused: trust::Refused,
     /// Duplicate relays dropped.
     pub duplicates: u64,
     /// The site's floor plan, if configured.
@@ -384,8 +390,28 @@ impl Station {
         };
         if self.require_encrypted && encrypted != Some(true) {
             if self.untrusted.count(r.link.src64, wearer) {
-                self.alerts.untrusted(t_s, self.untrusted.summary());
+                self.alerts.untrusted(t_s, self.trust_words());
             }
+            return;
+        }
+        // From the address the site gives the unit whose frame it is (a relay is the
+        // beacon's frame; a wearer's own message, heard directly, is the wearer's).
+        let (sender, is_beacon) = match &r.packet {
+            Packet::Relay(relay) => (relay.header.node, true),
+            Packet::Message(m) => (m.header.node, matches!(m.body, Body::BeaconStatus(_))),
+        };
+        let given = if is_beacon {
+            self.beacons
+                .get(&sender)
+                .and_then(|b| b.config.as_ref())
+                .map(|c| c.address)
+        } else {
+            self.wearers.get(&sender).map(|w| w.config.address)
+        };
+        if let Some(address) = given.filter(|a| *a != 0)
+            && r.link.src64 != Some(address)
+        {
+            self.refuse(t_s, trust::Refusal::WrongAddress, sender, r.link.src64);
             return;
         }
         if let (Some(e), Some(w)) = (encrypted, self.wearers.get_mut(&wearer)) {
@@ -395,8 +421,19 @@ impl Station {
             Packet::Relay(relay) => {
                 if !self.admit(relay.header.node, true, None, t_s) {
                     self.unknown.address(relay.header.node, r.link.src64);
-                    // The message still counts; who relayed it is not known.
-                    self.wearer_message(t_s, &relay.inner, None);
+                    // A site that lists its beacons believes relays only from them.
+                    if self.listed.1 {
+                        let node = relay.header.node;
+                        self.refuse(t_s, trust::Refusal::UnlistedRelay, node, r.link.src64);
+                    } else {
+                        self.wearer_message(t_s, &relay.inner, None, r.link.src64);
+                    }
+                    return;
+                }
+                // The wearer's message first: a relay of a message refused (an old one sent
+                // again) does not make its beacon look heard either.
+                let via = Some((relay.header.node, relay.rssi_dbm));
+                if !self.wearer_message(t_s, &relay.inner, via, r.link.src64) {
                     return;
                 }
                 let beacon = self.beacons.entry(relay.header.node).or_default();
@@ -407,7 +444,6 @@ impl Station {
                     .rssi
                     .insert(relay.inner.header.node, (relay.rssi_dbm, t_s));
                 self.alerts.beacon_heard(relay.header.node, t_s);
-                self.wearer_message(t_s, &relay.inner, Some((relay.header.node, relay.rssi_dbm)));
             }
             Packet::Message(m) => {
                 if let Body::BeaconStatus(s) = m.body {
@@ -416,6 +452,11 @@ impl Station {
                         return;
                     }
                     let beacon = self.beacons.entry(m.header.node).or_default();
+                    if !beacon.clock.admit(t_s, m.header.seq, m.header.time_ms) {
+                        let node = m.header.node;
+                        self.refuse(t_s, trust::Refusal::Replayed, node, r.link.src64);
+                        return;
+                    }
                     beacon.address = r.link.src64.or(beacon.address);
                     beacon.last_heard_s = Some(t_s);
                     beacon.battery_mv = Some(s.battery_mv);
@@ -424,18 +465,100 @@ impl Station {
                 } else {
                     // A wearer heard directly by the station node.
                     let rssi = r.link.rssi_dbm.map(|v| (0u16, v.clamp(-128, 0) as i8));
-                    self.wearer_message(t_s, m, rssi);
+                    self.wearer_message(t_s, m, rssi, r.link.src64);
                 }
             }
         }
     }
 
-    fn wearer_message(&mut self, t_s: f64, m: &Message, via: Option<(u16, i8)>) {
+    /// Drift correction's inputs of a wearer's message: a new step, and every relay by a
+    /// placed beacon (with the site's radio refitted while wearers are at their starts).
+    fn fusion_inputs(
+        &mut self,
+        t_s: f64,
+        m: &Message,
+        via: Option<(u16, i8)>,
+        fresh: bool,
+        at_start: bool,
+    ) {
+        let Some(w) = self.wearers.get_mut(&m.header.node) else {
+            return;
+        };
+        // Drift correction's inputs: a new step, and every relay by a placed beacon.
+        if fresh && at_start {
+            self.radio_fit.message_at_start(w.config.id);
+        }
+        if fresh && matches!(m.body, Body::Step(_)) && !w.steps.is_empty() {
+            let i = u32::try_from(w.steps.len() - 1).unwrap_or(u32::MAX);
+            w.fusion_inputs.push(fusion::Input::Step(i));
+        }
+        let beacon = via.and_then(|(b, rssi)| {
+            self.beacons
+                .get(&b)
+                .and_then(|s| s.config.as_ref())
+                .map(|c| (b, (c.east_m, c.north_m), f64::from(rssi)))
+        });
+        if let Some((b, pos, rssi)) = beacon {
+            let mut radio = fusion::RadioModel {
+                sensitivity_dbm: self.radio.sensitivity_dbm.min(rssi - 0.5),
+                ..self.radio
+            };
+            // Calibration: the wearer has not stepped yet (on its first day), so is at the
+            // configured start.
+            // (A surveyed site's radio is the survey's.)
+            if w.steps.is_empty() && w.origin.is_none() && self.survey.is_none() {
+                let (se, sn) = w.config.start;
+                let d = (pos.0 - se).hypot(pos.1 - sn);
+                if let Some((model, offsets)) =
+                    self.radio_fit.relay_at_start(w.config.id, b, d, rssi)
+                {
+                    radio = fusion::RadioModel {
+                        sensitivity_dbm: radio.sensitivity_dbm,
+                        ..model
+                    };
+                    self.start_offsets = std::sync::Arc::new(offsets);
+                }
+            }
+            if radio != self.radio
+                || !std::sync::Arc::ptr_eq(
+                    &self.start_offsets,
+                    self.radio_history
+                        .last()
+                        .map_or(&self.start_offsets, |h| &h.1),
+                )
+            {
+                self.radio = radio;
+                self.radio_history.push((radio, self.start_offsets.clone()));
+                let k = u32::try_from(self.radio_history.len() - 1).unwrap_or(u32::MAX);
+                for other in self.wearers.values_mut() {
+                    other.fusion_inputs.push(fusion::Input::Radio(k));
+                }
+            }
+            if let Some(w) = self.wearers.get_mut(&m.header.node) {
+                w.fusion_inputs.push(fusion::Input::Relay {
+                    t_s,
+                    pos: (pos.0 as f32, pos.1 as f32),
+                    rssi_dbm: rssi as f32,
+                    beacon: b,
+                });
+            }
+        }
+    }
+
+    /// A wearer's message (relayed by `via`: beacon id and RSSI). Returns false when it was
+    /// refused ([`trust`]).
+    fn wearer_message(
+        &mut self,
+        t_s: f64,
+        m: &Message,
+        via: Option<(u16, i8)>,
+        src64: Option<u64>,
+    ) -> bool {
         if matches!(m.body, Body::Config(_)) {
-            return; // our own downlink echoed: not a wearer's word
+            return true; // our own downlink echoed: not a wearer's word
         }
         if !self.admit(m.header.node, false, via.map(|v| v.1), t_s) {
-            return;
+            return true;
         }
         let rotation = self.rotation_deg;
         let fusion_on = self.fusion_on();
@@ -443,75 +566,24 @@ impl Station {
             WearerState::new(WearerConfig::unconfigured(m.header.node), rotation)
         });
         let at_start = w.steps.is_empty();
-        let fresh = w.observe(t_s, m, via);
-        if !fresh {
-            self.duplicates += 1;
-        }
-        if fusion_on {
-            // Drift correction's inputs: a new step, and every relay by a placed beacon.
-            if fresh && at_start {
-                self.radio_fit.message_at_start(w.config.id);
+        let fresh = match w.observe(t_s, m, via) {
+            Heard::Fresh => true,
+            Heard::Duplicate => {
+                self.duplicates += 1;
+                false
             }
-            if fresh && matches!(m.body, Body::Step(_)) && !w.steps.is_empty() {
-                let i = u32::try_from(w.steps.len() - 1).unwrap_or(u32::MAX);
-                w.fusion_inputs.push(fusion::Input::Step(i));
+            Heard::Refused(why) => {
+                self.refuse(t_s, why, m.header.node, src64);
+                return false;
             }
-            let beacon = via.and_then(|(b, rssi)| {
-                self.beacons
-                    .get(&b)
-                    .and_then(|s| s.config.as_ref())
-                    .map(|c| (b, (c.east_m, c.north_m), f64::from(rssi)))
-            });
-            if let Some((b, pos, rssi)) = beacon {
-                let mut radio = fusion::RadioModel {
-                    sensitivity_dbm: self.radio.sensitivity_dbm.min(rssi - 0.5),
-                    ..self.radio
-                };
-                // Calibration: the wearer has not stepped yet (on its first day), so is at the
-                // configured start.
-                // (A surveyed site's radio is the survey's.)
-                if w.steps.is_empty() && w.origin.is_none() && self.survey.is_none() {
-                    let (se, sn) = w.config.start;
-                    let d = (pos.0 - se).hypot(pos.1 - sn);
-                    if let Some((model, offsets)) =
-                        self.radio_fit.relay_at_start(w.config.id, b, d, rssi)
-                    {
-                        radio = fusion::RadioModel {
-                            sensitivity_dbm: radio.sensitivity_dbm,
-                            ..model
-                        };
-                        self.start_offsets = std::sync::Arc::new(offsets);
-                    }
-                }
-                if radio != self.radio
-                    || !std::sync::Arc::ptr_eq(
-                        &self.start_offsets,
-                        self.radio_history
-                            .last()
-                            .map_or(&self.start_offsets, |h| &h.1),
-                    )
-                {
-                    self.radio = radio;
-                    self.radio_history.push((radio, self.start_offsets.clone()));
-                    let k = u32::try_from(self.radio_history.len() - 1).unwrap_or(u32::MAX);
-                    for other in self.wearers.values_mut() {
-                        other.fusion_inputs.push(fusion::Input::Radio(k));
-                    }
-                }
-                if let Some(w) = self.wearers.get_mut(&m.header.node) {
-                    w.fusion_inputs.push(fusion::Input::Relay {
-                        t_s,
-                        pos: (pos.0 as f32, pos.1 as f32),
-                        rssi_dbm: rssi as f32,
-                        beacon: b,
-                    });
-                }
-            }
-        }
-        let Some(w) = self.wearers.get(&m.header.node) else {
-            return;
         };
-        self.alerts
-            .wearer_message(t_s, w, &m.body, via.map(|v| v.0), fresh);
+        if fusion_on {
+            self.fusion_inputs(t_s, m, via, fresh, at_start);
+        }
+        if let Some(w) = self.wearers.get(&m.header.node) {
+            self.alerts
+                .wearer_message(t_s, w, &m.body, via.map(|v| v.0), fresh);
+        }
+        true
     }
 }

@@ -56,8 +56,10 @@ pub fn meaning(kind: AlertKind) -> &'static str {
              watches and alerts, but the day is not being kept: tell the installer today."
         }
         AlertKind::Untrusted => {
-            "Messages arrive without the site's encryption and are not believed: someone may \
-             be sending false ones. Tell the installer."
+            "Messages arrive that are not believed: without the site's encryption, from \
+             another radio using a resident's or a beacon's id, or old ones sent again. \
+             Someone may be sending false ones; what they say is not shown. Tell the \
+             installer."
         }
         AlertKind::ReceiverLost => {
             "The receiver (the USB stick of the station node) is unplugged or its cable has \

@@ -174,9 +174,9 @@ fn status_ui(ui: &mut egui::Ui, session: &Session) {
         ui.colored_label(Color32::from_rgb(200, 120, 0), unknown);
     }
     if let Some(st) = session.feed.station()
-        && st.untrusted.messages > 0
+        && (st.untrusted.messages > 0 || st.refused.total() > 0)
     {
-        ui.colored_label(Color32::from_rgb(200, 120, 0), st.untrusted.summary());
+        ui.colored_label(Color32::from_rgb(200, 120, 0), st.trust_words());
     }
 }
 

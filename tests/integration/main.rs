@@ -31,5 +31,6 @@ mod site_editor;
 mod station_core;
 mod station_node;
 mod survey;
+mod trust;
 mod util;
 mod zones;

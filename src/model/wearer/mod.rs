@@ -7,6 +7,8 @@ use crate::algo::heading::{self, CompassMode, Compensation};
 use crate::algo::track::{DeadReckoner, Position};
 use crate::protocol::pns::{Body, Config, Message, NO_HEADING};
 
+mod clock;
+
 use super::DEDUP_WINDOW_S;
 use super::alerts::AlertRules;
 
@@ -127,6 +129,17 @@ pub struct Minute {
     pub device_index: u32,
 }
 
+/// What became of a message a wearer sent ([`WearerState::observe`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Heard {
+    /// New: taken in.
+    Fresh,
+    /// Already had (another beacon's relay of it, or a repeat within the dedup window).
+    Duplicate,
+    /// Not believed ([`super::trust`]).
+    Refused(super::trust::Refusal),
+}
+
 /// What the station knows of a wearer.
 #[derive(Clone, Debug)]
 pub struct WearerState {
@@ -185,6 +198,8 @@ pub struct WearerState {
     /// Whether the frame that last carried one of its messages was encrypted on its last
     /// hop (receive option 0x20); `None` until a frame that can say (0x90, 0x91) arrives.
     pub encrypted: Option<bool>,
+    /// The device time of the last STEP taken in, s (for [`Self::refusal`]).
+    last_step_device_s: Option<f64>,
     /// Where today's tracks start when the wearer was followed before today: the position at
     /// the end of the day before ([`super::Station::next_day`]); `None` on the first day,
     /// whose tracks start at the configured start.
@@ -243,12 +258,19 @@ impl WearerState {
             configs_sent: 0,
             encrypted: None,
             origin: None,
+            last_step_device_s: None,
         }
     }
 
     /// Processes one of the wearer's messages (relayed by `via`: beacon id and RSSI). Returns
-    /// false for a duplicate, which only adds its observation.
-    pub fn observe(&mut self, t_s: f64, m: &Message, via: Option<(u16, i8)>) -> bool {
+    /// whether it was new, a duplicate (which only adds its observation) or refused (which
+    /// changes nothing: [`crate::model::trust`]).
+    pub fn observe(&mut self, t_s: f64, m: &Message, via: Option<(u16, i8)>) -> Heard {
+        // Refused before anything of it is kept: a replay must not make a silent unit look
+        // heard, nor an impossible step count.
+        if let Some(why) = self.refusal(t_s, m) {
+            return Heard::Refused(why);
+        }
         if let Some((beacon, rssi)) = via {
             let e = self.rssi.entry(beacon).or_insert((rssi, t_s, 0));
             *e = (rssi, t_s, e.2 + 1);
@@ -268,52 +290,14 @@ impl WearerState {
         let seq = m.header.seq;
         let (word, bit) = (usize::from(seq >> 6), 1u64 << (seq & 63));
         if self.seen[word] & bit != 0 {
-            return false;
+            return Heard::Duplicate;
         }
         self.seen[word] |= bit;
         self.recent.push_back((seq, t_s));
         self.count_sequence(seq);
         self.clock_offset(t_s, f64::from(m.header.time_ms) / 1000.0);
         self.apply_body(t_s, m);
-        true
-    }
-
-    /// Learns the unit's clock from a message received at `t_s` stamped `device_s`. A message
-    /// is only ever late (the radio, a beacon's queue, a busy port, a reconnect), never early,
-    /// so the smallest receive − device difference is the truest: the offset follows a
-    /// smaller one at once and a larger one only as fast as a unit's crystal can drift
-    /// ([`OFFSET_CREEP`]); a jump of more than [`OFFSET_JUMP_S`] is a reboot or a wrapped
-    /// clock, and is taken as it is.
-    ///
-    /// A unit that reboots soon after its last boot moves its clock by less than that: when
-    /// every message for [`OFFSET_NEW_CLOCK_S`] of receive time has been later than the
-    /// offset by more than [`OFFSET_LATE_S`], the least of them is the new clock (a burst of
-    /// late messages arrives at one moment, and carries prompt ones at its end).
-    fn clock_offset(&mut self, t_s: f64, device_s: f64) {
-        let sample = t_s - device_s;
-        self.offset_s = Some(match self.offset_s {
-            Some((o, at)) => {
-                let crept = o + OFFSET_CREEP * (t_s - at).max(0.0);
-                if (sample - crept).abs() > OFFSET_JUMP_S {
-                    self.offset_above = None;
-                    (sample, t_s)
-                } else if sample > crept + OFFSET_LATE_S {
-                    let (since, least) = self.offset_above.unwrap_or((t_s, sample));
-                    let least = least.min(sample);
-                    if t_s - since >= OFFSET_NEW_CLOCK_S {
-                        self.offset_above = None;
-                        (least, t_s)
-                    } else {
-                        self.offset_above = Some((since, least));
-                        (crept, t_s)
-                    }
-                } else {
-                    self.offset_above = None;
-                    (sample.min(crept), t_s)
-                }
-            }
-            None => (sample, t_s),
-        });
+        Heard::Fresh
     }
 
     /// What a new (not duplicate) message says, into the wearer's state.
@@ -328,6 +312,7 @@ impl WearerState {
                     onboard: (f64::from(s.east_cm) / 100.0, f64::from(s.north_cm) / 100.0),
                 };
                 self.steps.push(ev);
+                self.last_step_device_s = Some(f64::from(m.header.time_ms) / 1000.0);
                 self.extend_track(ev);
             }
             Body::Activity(a) => {
