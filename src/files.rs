@@ -115,3 +115,87 @@ pub fn private_file() -> std::fs::OpenOptions {
     std::os::unix::fs::OpenOptionsExt::mode(&mut o, 0o600);
     o
 }
+
+/// Reads a text file of at most `cap` bytes: a larger one is refused before it is read
+/// (the error says the cap and what it is for), so a stray gigabyte freezes nothing.
+pub fn read_text_capped(path: &Path, cap: u64, what: &str) -> std::io::Result<String> {
+    use std::io::Read as _;
+    let file = std::fs::File::open(path)?;
+    let too_big = || {
+        std::io::Error::new(
+            std::io::ErrorKind::FileTooLarge,
+            format!("more than {} MB (the cap on {what})", cap >> 20),
+        )
+    };
+    if file.metadata().is_ok_and(|m| m.len() > cap) {
+        return Err(too_big());
+    }
+    let mut text = String::new();
+    file.take(cap.saturating_add(1)).read_to_string(&mut text)?;
+    if text.len() as u64 > cap {
+        return Err(too_big());
+    }
+    Ok(text)
+}
+
+/// Writes a set of files into `dir` whole or not at all: every file first to a temporary name
+/// beside its place (written by `write`, which syncs it), and only when all are written are
+/// they renamed into place, then the folder synced. A failure while writing (a disk that
+/// fills) removes the temporary files and leaves what was there before whole; a rename does
+/// not take space, so the set is replaced as one. Returns the files' paths.
+pub fn write_set(
+    dir: &Path,
+    files: &[(String, Vec<u8>)],
+    mut write: impl FnMut(&Path, &[u8]) -> std::io::Result<()>,
+) -> std::io::Result<Vec<std::path::PathBuf>> {
+    let stamp = format!("{}.tmp", std::process::id());
+    let temps: Vec<std::path::PathBuf> = files
+        .iter()
+        .map(|(name, _)| dir.join(format!(".{name}.{stamp}")))
+        .collect();
+    let cleanup = |upto: usize| {
+        for t in &temps[..upto] {
+            let _ = std::fs::remove_file(t);
+        }
+    };
+    for (k, ((_, bytes), tmp)) in files.iter().zip(&temps).enumerate() {
+        if let Err(e) = write(tmp, bytes) {
+            cleanup(k + 1);
+            return Err(e);
+        }
+    }
+    let mut paths = Vec::with_capacity(files.len());
+    for (k, ((name, _), tmp)) in files.iter().zip(&temps).enumerate() {
+        let p = dir.join(name);
+        if let Err(e) = std::fs::rename(tmp, &p) {
+            for t in &temps[k..] {
+                let _ = std::fs::remove_file(t);
+            }
+            return Err(e);
+        }
+        paths.push(p);
+    }
+    sync_dir(dir);
+    Ok(paths)
+}
+
+/// Writes `bytes` to a new private file at `path` and syncs it (the writer of
+/// [`write_set`]).
+pub fn write_synced(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write as _;
+    let mut f = private_file()
+        .write(true)
+        .create(true)
+        .truncate(true)
+        .open(path)?;
+    f.write_all(bytes)?;
+    f.sync_all()
+}
+
+/// Syncs a folder, so that the renames in it survive a crash (best effort: not every
+/// platform can open a folder).
+pub fn sync_dir(dir: &Path) {
+    if let Ok(d) = std::fs::File::open(dir) {
+        let _ = d.sync_all();
+    }
+}

@@ -33,3 +33,22 @@ pub const VIEWER_EVENT_IDS: usize = 50_000;
 
 /// Alerts a viewer keeps of one site (the closed ones go first, oldest first).
 pub const VIEWER_ALERTS_PER_SITE: usize = 500;
+
+/// A site or scenario file is read up to this many bytes (a real site is a few hundred KB).
+pub const SITE_FILE_MAX_BYTES: u64 = 16 << 20;
+
+/// A site's radio survey file is read up to this many bytes (a surveyed room is ~100 KB).
+pub const SURVEY_FILE_MAX_BYTES: u64 = 64 << 20;
+
+/// Rooms a site may list.
+pub const SITE_ROOMS_MAX: usize = 500;
+
+/// Corners a room's outline may have.
+pub const ROOM_POINTS_MAX: usize = 1000;
+
+/// Points all of a site's wall lines may have together.
+pub const WALL_POINTS_MAX: usize = 100_000;
+
+/// How far from the map's origin anything of a site may be, m (east and north): a campus is
+/// a few hundred metres; 1e30 m is a typing error.
+pub const SITE_EXTENT_M: f64 = 10_000.0;

@@ -166,7 +166,11 @@ impl WearerSettings {
     /// [`Self::problem`] says why (also on stderr).
     pub fn reload(&mut self) {
         self.seen = modified(&self.path);
-        let text = match std::fs::read_to_string(&self.path) {
+        let text = match crate::files::read_text_capped(
+            &self.path,
+            crate::limits::SITE_FILE_MAX_BYTES,
+            "a settings file",
+        ) {
             Ok(t) => t,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
                 self.problem = None;

@@ -110,8 +110,12 @@ impl RadioSurvey {
 
     /// Reads a survey (RON); errors name the file and where.
     pub fn load(path: &std::path::Path) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let text = crate::files::read_text_capped(
+            path,
+            crate::limits::SURVEY_FILE_MAX_BYTES,
+            "a survey file",
+        )
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
         if let Some((line, col, token)) = crate::ron_text::first_non_finite(&text) {
             return Err(format!(
                 "{}:{line}:{col}: {token} is not a finite number",

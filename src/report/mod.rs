@@ -272,9 +272,18 @@ impl DayReport {
     }
 
     /// Writes the CSV files (three, and two of rooms when the site has rooms) and the PNG
-    /// chart into `dir` (created), each atomically;
-    /// returns their paths.
+    /// chart into `dir` (created), as one set ([`crate::files::write_set`]: an older report
+    /// of the day stays whole if this one cannot be written); returns their paths.
     pub fn write(&self, dir: &Path) -> std::io::Result<Vec<PathBuf>> {
+        self.write_with(dir, crate::files::write_synced)
+    }
+
+    /// [`Self::write`] with `write` writing each file (a test's failing disk).
+    pub fn write_with(
+        &self,
+        dir: &Path,
+        write: impl FnMut(&Path, &[u8]) -> std::io::Result<()>,
+    ) -> std::io::Result<Vec<PathBuf>> {
         crate::files::private_dir_all(dir)?;
         let base = format!("report-{}", self.date());
         let mut files = vec![
@@ -293,13 +302,7 @@ impl DayReport {
                 with_bom(&self.room_minutes_csv()),
             ));
         }
-        let mut paths = Vec::new();
-        for (name, bytes) in files {
-            let p = dir.join(name);
-            crate::record::write_atomically(&p, &bytes)?;
-            paths.push(p);
-        }
-        Ok(paths)
+        crate::files::write_set(dir, &files, write)
     }
 }
 

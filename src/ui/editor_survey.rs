@@ -117,7 +117,8 @@ fn import_ui(ui: &mut egui::Ui, e: &mut Editor) {
         );
         if ui.button("Import readings").clicked() {
             let path = e.fields.survey_csv.trim().to_owned();
-            let r = std::fs::read_to_string(&path)
+            let cap = crate::limits::SURVEY_FILE_MAX_BYTES;
+            let r = crate::files::read_text_capped(std::path::Path::new(&path), cap, "readings")
                 .map_err(|err| format!("cannot read {path}: {err}"))
                 .and_then(|text| e.survey.import_csv(&text, &path, e.doc.site()));
             e.message = match r {

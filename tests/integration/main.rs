@@ -27,6 +27,7 @@ mod report;
 mod session;
 mod sim;
 mod simulate;
+mod site_bounds;
 mod site_editor;
 mod station_core;
 mod station_node;

@@ -12,6 +12,7 @@ impl Scenario {
                 self.version
             ));
         }
+        self.site_bounds()?;
         for (i, line) in self.site.wall_lines.iter().enumerate() {
             if line.len() < 2 || line.iter().any(|p| !finite(p.0) || !finite(p.1)) {
                 return Err(format!(
@@ -64,6 +65,71 @@ impl Scenario {
                 ));
             }
             w.validate()?;
+        }
+        Ok(())
+    }
+}
+
+impl Scenario {
+    /// The site's sizes and extent within [`crate::limits`]; the first one past its cap is
+    /// named.
+    fn site_bounds(&self) -> Result<(), String> {
+        use crate::limits::{ROOM_POINTS_MAX, SITE_EXTENT_M, SITE_ROOMS_MAX, WALL_POINTS_MAX};
+        use crate::model::unknown::{MAX_BEACONS, MAX_WEARERS};
+        let site = &self.site;
+        let far = |p: (f64, f64)| !(p.0.abs() <= SITE_EXTENT_M && p.1.abs() <= SITE_EXTENT_M);
+        let extent = format!("within {SITE_EXTENT_M} m of the map's origin");
+        let count = |what: &str, n: usize, max: usize| {
+            if n > max {
+                Err(format!("{n} {what}: a site lists at most {max}"))
+            } else {
+                Ok(())
+            }
+        };
+        count("beacons", site.beacons.len(), MAX_BEACONS)?;
+        count("wearers", self.wearers.len(), MAX_WEARERS)?;
+        count("rooms", site.rooms.len(), SITE_ROOMS_MAX)?;
+        for b in &site.beacons {
+            if far((b.east_m, b.north_m)) {
+                return Err(format!(
+                    "beacon {} ({}): its position must be {extent}",
+                    b.id, b.name
+                ));
+            }
+        }
+        for (i, r) in site.rooms.iter().enumerate() {
+            let what = format!("room {} ({})", i + 1, r.name);
+            if r.polygon.len() > ROOM_POINTS_MAX {
+                return Err(format!(
+                    "{what}: {} corners, at most {ROOM_POINTS_MAX}",
+                    r.polygon.len()
+                ));
+            }
+            if r.polygon.iter().any(|p| far(*p)) {
+                return Err(format!("{what}: every corner must be {extent}"));
+            }
+        }
+        let wall_points: usize = site.wall_lines.iter().map(Vec::len).sum();
+        if wall_points > WALL_POINTS_MAX {
+            return Err(format!(
+                "walls: {wall_points} points in all, at most {WALL_POINTS_MAX}"
+            ));
+        }
+        if site.wall_lines.iter().flatten().any(|p| far(*p)) {
+            return Err(format!("walls: every point must be {extent}"));
+        }
+        if let Some(fp) = &site.floor_plan
+            && far(fp.origin)
+        {
+            return Err(format!("floor_plan: its origin must be {extent}"));
+        }
+        for w in &self.wearers {
+            if far(w.start) {
+                return Err(format!(
+                    "wearer {} ({}): its start must be {extent}",
+                    w.id, w.name
+                ));
+            }
         }
         Ok(())
     }

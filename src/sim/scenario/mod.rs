@@ -343,7 +343,12 @@ impl Scenario {
 
     /// Reads and validates a scenario file.
     pub fn load(path: &std::path::Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|cause| ScenarioError::Io {
+        let text = crate::files::read_text_capped(
+            path,
+            crate::limits::SITE_FILE_MAX_BYTES,
+            "a site or scenario file",
+        )
+        .map_err(|cause| ScenarioError::Io {
             path: path.display().to_string(),
             cause,
         })?;
