@@ -162,3 +162,49 @@ fn a_report_on_a_disk_that_fills_leaves_the_older_set_whole() {
     assert!(wearers.contains("(renamed)"));
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// A site and its survey saved as a pair: a new survey goes to a file of its own before the
+/// site names it, so a save cut off between them (injected: the site's temporary file cannot
+/// be made) leaves the old site with its old survey; a save that ends leaves the new pair,
+/// and the old survey file is gone.
+#[test]
+fn a_site_and_its_survey_are_saved_as_a_pair() {
+    use pns_station::config::site_doc::SiteDoc;
+    let d = dir("pair");
+    let path = d.join("site.ron");
+    let sc = scenario("care-home-day");
+    let shipped = pns_station::model::survey::RadioSurvey::load(
+        &crate::gui::root().join("assets/sites/tetam/survey.ron"),
+    )
+    .expect("survey");
+    let mut doc = SiteDoc::of(&path, sc);
+    doc.use_survey(&shipped).expect("survey");
+    doc.save().expect("first save");
+    let old_site = std::fs::read(&path).expect("site");
+    let old_survey = std::fs::read(d.join("survey.ron")).expect("survey.ron");
+    // Another survey; the save is cut off after the survey is written.
+    let mut other = shipped.clone();
+    other.p0_dbm -= 3.0;
+    doc.use_survey(&other).expect("survey");
+    std::fs::create_dir(d.join("site.ron.tmp")).expect("block the site's rename");
+    assert!(doc.save().is_err());
+    assert_eq!(std::fs::read(&path).expect("site"), old_site);
+    assert_eq!(
+        std::fs::read(d.join("survey.ron")).expect("survey"),
+        old_survey
+    );
+    let loaded = Scenario::load(&path).expect("the old pair");
+    assert_eq!(loaded.site.survey.as_ref(), Some(&shipped));
+    // Saved whole: the new pair, and the old survey file gone.
+    std::fs::remove_dir(d.join("site.ron.tmp")).expect("unblock");
+    doc.save().expect("second save");
+    let loaded = Scenario::load(&path).expect("the new pair");
+    assert_eq!(loaded.site.survey.as_ref(), Some(&other));
+    let named = loaded.site.survey_file.clone().expect("named");
+    assert!(
+        named.starts_with("survey-") && d.join(&named).is_file(),
+        "{named}"
+    );
+    assert!(!d.join("survey.ron").exists());
+    let _ = std::fs::remove_dir_all(&d);
+}

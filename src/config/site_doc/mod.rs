@@ -18,6 +18,16 @@ const UNDO_DEPTH: usize = 200;
 /// The file a survey taken in the editor is saved in, beside the site file.
 pub const SURVEY_FILE: &str = "survey.ron";
 
+/// Whether a survey file's name is one the editor writes ([`SURVEY_FILE`], or
+/// `survey-CRC32.ron` for a survey that replaced another).
+fn is_editors_survey(name: &str) -> bool {
+    name == SURVEY_FILE
+        || name
+            .strip_prefix("survey-")
+            .and_then(|r| r.strip_suffix(".ron"))
+            .is_some_and(|h| h.len() == 8 && h.bytes().all(|b| b.is_ascii_hexdigit()))
+}
+
 /// The first node id given to a beacon placed in the editor (wearers count from 1).
 pub const FIRST_BEACON_ID: u16 = 101;
 
@@ -182,9 +192,15 @@ impl SiteDoc {
             return Err(format!("not saved: {p}"));
         }
         self.site.version = VERSION;
-        self.write_survey()?;
+        // The survey first, under a name of its own when the file named holds another one:
+        // a crash before the site's rename leaves the old site with its old survey, after
+        // it the new site with the new one, never a new site with an old survey.
+        let replaced = self.write_survey()?;
         // A survey of its own file is named, not copied in.
         let mut written = self.site.clone();
+        if let Some((_, new)) = &replaced {
+            written.site.survey_file = Some(new.clone());
+        }
         if written.site.survey_file.is_some() {
             written.site.survey = None;
         }
@@ -198,6 +214,16 @@ impl SiteDoc {
         }
         crate::record::write_atomically(&self.path, format!("{head}{text}\n").as_bytes())
             .map_err(|e| format!("not saved: cannot write {}: {e}", self.path.display()))?;
+        let dir = self.path.parent().unwrap_or(Path::new("."));
+        crate::files::sync_dir(dir);
+        // The survey the old site named goes once nothing names it (only one the editor
+        // wrote: a survey of the user's own is left as it is).
+        if let Some((old, new)) = replaced {
+            if is_editors_survey(&old) {
+                let _ = std::fs::remove_file(dir.join(old));
+            }
+            self.site.site.survey_file = Some(new);
+        }
         self.saved = self.site.clone();
         Ok(())
     }
@@ -226,21 +252,35 @@ impl SiteDoc {
     }
 
     /// Writes the site's survey to the file it names, when that file does not hold it
-    /// already (a survey taken in the editor; a shipped one is left as it is).
-    fn write_survey(&self) -> Result<(), String> {
+    /// already (a survey taken in the editor; a shipped one is left as it is). When that
+    /// file holds another survey, the new one goes to a file of its own,
+    /// `survey-CRC32.ron`: returns (the old name, the new name).
+    fn write_survey(&self) -> Result<Option<(String, String)>, String> {
         let (Some(file), Some(survey)) = (&self.site.site.survey_file, &self.site.site.survey)
         else {
-            return Ok(());
+            return Ok(None);
         };
         let dir = self.path.parent().unwrap_or(Path::new("."));
         let at = dir.join(file);
         if crate::model::survey::RadioSurvey::load(&at).ok().as_ref() == Some(survey) {
-            return Ok(());
+            return Ok(None);
         }
         std::fs::create_dir_all(dir)
             .map_err(|e| format!("not saved: cannot make {}: {e}", dir.display()))?;
-        crate::record::write_atomically(&at, survey.to_ron().as_bytes())
-            .map_err(|e| format!("not saved: cannot write {}: {e}", at.display()))
+        let text = survey.to_ron();
+        let (name, replaced) = if at.exists() {
+            let mut crc = flate2::Crc::new();
+            crc.update(text.as_bytes());
+            let new = format!("survey-{:08x}.ron", crc.sum());
+            (new.clone(), Some((file.clone(), new)))
+        } else {
+            (file.clone(), None)
+        };
+        let to = dir.join(&name);
+        crate::record::write_atomically(&to, text.as_bytes())
+            .map_err(|e| format!("not saved: cannot write {}: {e}", to.display()))?;
+        crate::files::sync_dir(dir);
+        Ok(replaced)
     }
 
     // ---- the floor plan
