@@ -178,7 +178,10 @@ fn progress_hint(ui: &egui::Ui, session: &Session, r: egui::Rect) {
                     ));
                 });
             });
-        ui.ctx().request_repaint();
+        // The figure moves by a per cent every few hundred milliseconds: four frames a
+        // second show it, and leave the cores to the work it reports on.
+        ui.ctx()
+            .request_repaint_after(std::time::Duration::from_millis(250));
     }
 }
 

@@ -173,6 +173,8 @@ pub struct View {
     pub goto: (String, String),
     /// The help window is open (F1, *Help*), at this page.
     pub help: (bool, help::Page),
+    /// The window's title as last sent.
+    pub title: String,
 }
 
 /// The application: a view of the station core ([`crate::station`]), which keeps watch on
@@ -273,6 +275,7 @@ impl App {
                 find_message: String::new(),
                 goto: (String::new(), String::new()),
                 help: (false, help::Page::default()),
+                title: String::new(),
                 center_on: None,
                 side_tab: None,
                 sides_before: Vec::new(),
@@ -468,11 +471,14 @@ impl App {
         let ctx = ui.ctx().clone();
         let wake = move || ctx.request_repaint();
         self.apply(&mut core, &wake);
-        ui.ctx()
-            .send_viewport_cmd(egui::ViewportCommand::Title(format!(
-                "pns-station — {}",
-                core.session.feed.describe()
-            )));
+        // Sent only when it changes: a viewport command asks for the next frame at once, so
+        // a title sent every frame kept the window drawing 60 frames a second, idle or not.
+        let title = format!("pns-station — {}", core.session.feed.describe());
+        if title != self.view.title {
+            ui.ctx()
+                .send_viewport_cmd(egui::ViewportCommand::Title(title.clone()));
+            self.view.title = title;
+        }
         drop(core);
         ui.ctx().request_repaint_after(Duration::from_millis(100));
     }

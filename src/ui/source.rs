@@ -93,6 +93,11 @@ fn serial_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mut Ve
                 ui.selectable_value(&mut view.persisted.port_path, p.clone(), p);
             }
         });
+    // Its name for screen readers (and tests): the ports it lists.
+    let enabled = ui.is_enabled();
+    combo.response.widget_info(|| {
+        egui::WidgetInfo::labeled(egui::Role::ComboBox, enabled, "Serial ports found")
+    });
     if combo.response.clicked() {
         out.push(Command::RefreshPorts);
     }

@@ -452,3 +452,45 @@ pub(crate) fn export_into(h: &mut Harness<'static, App>, dir: &std::path::Path) 
     h.get_by_label("Export").click();
     h.run_steps(2);
 }
+
+/// A window with nothing moving asks for its next frame only when the clock's second can
+/// change (10 a second), not at once: the title, sent only when it changes, used to ask for a
+/// frame at once every frame, and an idle window drew 60 frames a second.
+#[test]
+fn an_idle_window_does_not_draw_every_frame() {
+    let dir = fresh_dir("idle");
+    let log =
+        pns_station::app::Log::open(&root().join("sample-logs/square-walk.pnslog")).expect("log");
+    let mut app = App::new(
+        Persisted::default(),
+        Feed::Log(Box::new(log)),
+        dir.join("wearers.ron"),
+    );
+    let ctx = egui::Context::default();
+    let mut delays = Vec::new();
+    for k in 0..20 {
+        let input = egui::RawInput {
+            screen_rect: Some(egui::Rect::from_min_size(
+                egui::Pos2::ZERO,
+                egui::vec2(1280.0, 800.0),
+            )),
+            time: Some(f64::from(k) * 0.1),
+            ..egui::RawInput::default()
+        };
+        let mut out = ctx.run_ui(input, |ui| {
+            app.step_core(ui);
+            app.ui(ui);
+        });
+        out.textures_delta.clear();
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        delays.push(out.viewport_output[&egui::ViewportId::ROOT].repaint_delay);
+    }
+    // Once the corrected tracks are done and the title is set, no frame is asked for at once.
+    let settled = &delays[10..];
+    assert!(
+        settled
+            .iter()
+            .all(|d| *d >= std::time::Duration::from_millis(40)),
+        "{delays:?}"
+    );
+}
