@@ -299,7 +299,9 @@ fn check_port(port: &str, baud: u32, wait: bool) -> anyhow::Result<()> {
 /// `watch URL --summary`: connects, collects the retained state for `seconds`, prints it.
 pub fn watch_summary(url: &str, site: Option<&str>, seconds: f64) -> anyhow::Result<()> {
     let url = crate::mqtt::BrokerUrl::parse(url).map_err(anyhow::Error::msg)?;
-    let mut w = crate::mqtt::watch::Watcher::start(&url, None, None).map_err(anyhow::Error::msg)?;
+    // A site named is subscribed to alone: no number of other sites can hide it.
+    let mut w = crate::mqtt::watch::Watcher::start_for(&url, None, None, site)
+        .map_err(anyhow::Error::msg)?;
     let started = Instant::now();
     let mut was_connected = false;
     while started.elapsed().as_secs_f64() < seconds.max(0.1) {

@@ -18,6 +18,7 @@ mod json_lines;
 mod layers;
 mod link;
 mod mqtt;
+mod mqtt_sites;
 mod mqtt_window;
 mod presence;
 mod protocol;

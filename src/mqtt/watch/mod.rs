@@ -230,6 +230,9 @@ pub struct Watcher {
     /// Messages not believed or over a cap (another site's payload under a site's topic, a
     /// site or wearer past the caps).
     pub refused: u64,
+    /// Messages of sites past [`MAX_SITES`], not shown (a broker holding more sites than
+    /// a viewer follows: name one with `--site`).
+    pub sites_over_cap: u64,
     fresh: Vec<String>,
     /// The last word on acknowledging ("not sent: …").
     pub message: String,
@@ -246,19 +249,39 @@ impl Watcher {
         wake: Option<Box<dyn Fn() + Send>>,
         persistent_id: Option<String>,
     ) -> Result<Self, String> {
+        Self::start_for(url, wake, persistent_id, None)
+    }
+
+    /// [`Self::start`], for one site only when `only` names it: only its subtree is
+    /// subscribed to, so the sites cap ([`MAX_SITES`]) never hides it, however many others
+    /// the broker holds.
+    pub fn start_for(
+        url: &BrokerUrl,
+        wake: Option<Box<dyn Fn() + Send>>,
+        persistent_id: Option<String>,
+        only: Option<&str>,
+    ) -> Result<Self, String> {
+        // A site name with a topic's wildcards or levels in it names no one site.
+        let site = only
+            .filter(|s| !s.is_empty() && !s.contains(['+', '#', '/']))
+            .unwrap_or("+");
         let link = Link::start(
             url,
             LinkSpec {
                 role: "viewer",
-                site: "all".into(),
+                site: if site == "+" {
+                    "all".into()
+                } else {
+                    site.to_owned()
+                },
                 // State at QoS 0: the broker does not queue it for a viewer that is away (it
                 // would crowd out the events), and the retained copy is sent at each
                 // subscribe.
                 subscriptions: vec![
-                    (format!("{ROOT}/+/status"), QoS::AtMostOnce),
-                    (format!("{ROOT}/+/wearers/+/state"), QoS::AtMostOnce),
-                    (format!("{ROOT}/+/beacons/+/state"), QoS::AtMostOnce),
-                    (format!("{ROOT}/+/events"), QoS::AtLeastOnce),
+                    (format!("{ROOT}/{site}/status"), QoS::AtMostOnce),
+                    (format!("{ROOT}/{site}/wearers/+/state"), QoS::AtMostOnce),
+                    (format!("{ROOT}/{site}/beacons/+/state"), QoS::AtMostOnce),
+                    (format!("{ROOT}/{site}/events"), QoS::AtLeastOnce),
                 ],
                 will: None,
                 wake,
@@ -276,6 +299,7 @@ impl Watcher {
             messages: 0,
             duplicates: 0,
             refused: 0,
+            sites_over_cap: 0,
             fresh: Vec::new(),
             message: String::new(),
             viewer: format!("viewer on {}", host.trim()),
@@ -321,6 +345,7 @@ impl Watcher {
         };
         if !self.sites.contains_key(site) && self.sites.len() >= MAX_SITES {
             self.refused += 1;
+            self.sites_over_cap += 1;
             return;
         }
         let site = site.to_owned();
@@ -504,39 +529,9 @@ impl Watcher {
         }
         sent
     }
-
-    /// What `watch --summary` prints: every site's wearers and beacons, or one site's.
-    #[must_use]
-    pub fn summary(&self, site: Option<&str>, now_s: f64) -> Value {
-        let one = |name: &str, v: &SiteView| {
-            json!({
-                "site": name,
-                "name": v.name(),
-                "online": v.online(),
-                "stale_since_unix_s": v.stale(now_s).map(|x| x.since_s),
-                // Why it hears nobody, while it does not ("receiver unplugged", "no frames").
-                "deaf": v.deaf().map(|(what, since)| json!({"why": what, "since_unix_s": since})),
-                "wearers": v.wearers.values().collect::<Vec<_>>(),
-                "beacons": v.beacons.values().collect::<Vec<_>>(),
-                "alerts": self
-                    .alerts()
-                    .into_iter()
-                    .filter(|a| a.site == name && a.open)
-                    .map(|a| a.alert)
-                    .collect::<Vec<_>>(),
-            })
-        };
-        match site {
-            Some(s) => self
-                .sites
-                .get(s)
-                .map_or_else(|| json!({"wearers": [], "beacons": []}), |v| one(s, v)),
-            None => json!({
-                "sites": self.sites.iter().map(|(n, v)| one(n, v)).collect::<Vec<_>>(),
-            }),
-        }
-    }
 }
+
+mod summary;
 
 #[cfg(test)]
 mod tests {
