@@ -52,6 +52,24 @@ pub const MAX_STRIDE_M: f64 = 2.5;
 /// See [`MAX_STRIDE_M`].
 pub const POSITION_SLACK_M: f64 = 5.0;
 
+/// Whether sequence number `seq` is ahead of `last` (within half the space, as wrapping
+/// counters are compared).
+#[must_use]
+pub fn seq_ahead(seq: u16, last: u16) -> bool {
+    (1..0x8000).contains(&seq.wrapping_sub(last))
+}
+
+/// Whether a unit's message is an old one sent again ([`self`]'s rule): its implied boot
+/// `boot_s` (receive time − device time) more than [`REPLAY_LATE_S`] off the unit's clock
+/// `clock_s`, its sequence number not ahead of the newest, and it not a reboot (whose boot
+/// comes after the unit's last message, `last_seen_s`).
+#[must_use]
+pub fn replayed(boot_s: f64, clock_s: f64, seq: u16, last_seq: u16, last_seen_s: f64) -> bool {
+    (boot_s - clock_s).abs() > REPLAY_LATE_S
+        && !seq_ahead(seq, last_seq)
+        && boot_s < last_seen_s - REBOOT_SLACK_S
+}
+
 /// Why a message was refused.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Refusal {
@@ -121,7 +139,7 @@ impl Refused {
     /// In words, each reason refused at least once, with `name` for a node id ("Mrs Kim",
     /// "beacon Lounge").
     #[must_use]
-    pub fn summary(&self, name: impl Fn(u16, Refusal) -> String) -> String {
+    pub fn summary(&self, name: impl Fn(u16) -> String) -> String {
         let mut parts = Vec::new();
         for why in Refusal::ALL {
             let n = self.of(why);
@@ -135,7 +153,7 @@ impl Refused {
                 } else {
                     format!(" ({n} messages)")
                 };
-                parts.push(Self::words(why, &name(node, why), node, &from, &times));
+                parts.push(Self::words(why, &name(node), node, &from, &times));
             }
         }
         parts.join("; ")
@@ -184,11 +202,11 @@ impl UnitClock {
         let reboot = self
             .last_seen_s
             .is_none_or(|last| boot >= last - REBOOT_SLACK_S);
-        if let (Some(crept), Some(last_seq)) = (crept, self.last_seq) {
-            let ahead = (1..0x8000).contains(&seq.wrapping_sub(last_seq));
-            if (boot - crept).abs() > REPLAY_LATE_S && !ahead && !reboot {
-                return false;
-            }
+        if let (Some(crept), Some(last_seq), Some(last_seen)) =
+            (crept, self.last_seq, self.last_seen_s)
+            && replayed(boot, crept, seq, last_seq, last_seen)
+        {
+            return false;
         }
         // The offset follows an earlier one at once, a later one on a reboot or a jump.
         let offset = match crept {
@@ -223,8 +241,7 @@ impl super::Station {
             parts.push(self.untrusted.summary());
         }
         if self.refused.total() > 0 {
-            parts.push(self.refused.summary(|node, why| {
-                let _ = why;
+            parts.push(self.refused.summary(|node| {
                 let beacon = self.beacons.get(&node).is_some_and(|b| b.config.is_some())
                     && !self.wearers.contains_key(&node);
                 if beacon {

@@ -9,8 +9,6 @@
 //! The CRC covers time, length and bytes. A reader stops cleanly at a torn last record and
 //! skips a damaged one by hunting for the next record whose CRC is right.
 
-use std::io::Write;
-
 pub mod journal;
 pub mod writer;
 
@@ -219,14 +217,6 @@ pub fn write_atomically(path: &std::path::Path, bytes: &[u8]) -> std::io::Result
         "{}.tmp",
         path.extension().and_then(|e| e.to_str()).unwrap_or("")
     ));
-    {
-        let mut f = crate::files::private_file()
-            .write(true)
-            .create(true)
-            .truncate(true)
-            .open(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-    }
+    crate::files::write_synced(&tmp, bytes)?;
     std::fs::rename(&tmp, path)
 }

@@ -164,7 +164,8 @@ fn site_bounds(
     site
 }
 
-/// "Computing corrected tracks … N %" over the map's corner, while they are.
+/// "Computing corrected tracks … N %" over the map's corner, while they are (the app asks
+/// for frames meanwhile).
 fn progress_hint(ui: &egui::Ui, session: &Session, r: egui::Rect) {
     if let Some(done) = session.tracks_progress() {
         egui::Area::new(egui::Id::unique("tracks-progress"))
@@ -178,10 +179,6 @@ fn progress_hint(ui: &egui::Ui, session: &Session, r: egui::Rect) {
                     ));
                 });
             });
-        // The figure moves by a per cent every few hundred milliseconds: four frames a
-        // second show it, and leave the cores to the work it reports on.
-        ui.ctx()
-            .request_repaint_after(std::time::Duration::from_millis(250));
     }
 }
 

@@ -102,20 +102,11 @@ fn port_settings_ui(ui: &mut egui::Ui, view: &mut View) {
 
 /// The radio link: bytes per second, frames read and refused (by reason), messages.
 fn link_counters_ui(ui: &mut egui::Ui, session: &Session) {
-    let (frames, messages) = match &session.feed {
-        Feed::Serial(s) => {
-            ui.label(format!("{:.0} bytes/s", s.stats.bytes_per_s));
-            (s.stats.frames.clone(), None)
-        }
-        Feed::Demo(d) => (
-            d.decoder().frame_stats().clone(),
-            Some(d.decoder().message_stats().accepted_total()),
-        ),
-        Feed::Log(l) => (
-            l.replay.decoder().frame_stats().clone(),
-            Some(l.replay.decoder().message_stats().accepted_total()),
-        ),
-        Feed::None(_) => return,
+    if let Feed::Serial(s) = &session.feed {
+        ui.label(format!("{:.0} bytes/s", s.stats.bytes_per_s));
+    }
+    let Some((frames, messages)) = super::source::frame_stats(session) else {
+        return;
     };
     let mut line = format!(
         "Frames ok {} · rejected {}",

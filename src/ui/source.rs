@@ -158,8 +158,8 @@ fn status_ui(ui: &mut egui::Ui, session: &Session) {
         }
         // The frame counters are the installer's (Station node panel); a caregiver is told
         // only that the radio brings what cannot be read, when it does.
-        if let Some((ok, rejected)) = frame_counts(session)
-            && rejected * 50 > ok + rejected
+        if let Some((f, _)) = frame_stats(session)
+            && f.rejected_total() * 50 > f.accepted_total() + f.rejected_total()
         {
             ui.colored_label(
                 Color32::from_rgb(200, 120, 0),
@@ -185,21 +185,18 @@ fn status_ui(ui: &mut egui::Ui, session: &Session) {
     }
 }
 
-/// The frames read well and the frames refused since the source opened.
-pub(super) fn frame_counts(session: &Session) -> Option<(u64, u64)> {
+/// The source's frame counters since it opened, and the messages decoded (a serial link
+/// counts frames only).
+pub(super) fn frame_stats(
+    session: &Session,
+) -> Option<(&crate::protocol::xbee::FrameStats, Option<u64>)> {
+    fn decoded(d: &crate::protocol::Decoder) -> (&crate::protocol::xbee::FrameStats, Option<u64>) {
+        (d.frame_stats(), Some(d.message_stats().accepted_total()))
+    }
     match &session.feed {
-        Feed::Serial(s) => Some((
-            s.stats.frames.accepted_total(),
-            s.stats.frames.rejected_total(),
-        )),
-        Feed::Demo(d) => Some((
-            d.decoder().frame_stats().accepted_total(),
-            d.decoder().frame_stats().rejected_total(),
-        )),
-        Feed::Log(l) => Some((
-            l.replay.decoder().frame_stats().accepted_total(),
-            l.replay.decoder().frame_stats().rejected_total(),
-        )),
+        Feed::Serial(s) => Some((&s.stats.frames, None)),
+        Feed::Demo(d) => Some(decoded(d.decoder())),
+        Feed::Log(l) => Some(decoded(l.replay.decoder())),
         Feed::None(_) => None,
     }
 }

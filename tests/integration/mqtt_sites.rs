@@ -10,13 +10,7 @@ use std::time::{Duration, Instant};
 fn a_named_site_is_shown_however_many_sites_the_broker_holds() {
     let dir = fresh_dir("many-sites");
     let broker = Mosquitto::start(&dir, "allow_anonymous true", "");
-    let mut opts = rumqttc::MqttOptions::new("hand", "127.0.0.1", broker.port);
-    opts.set_keep_alive(Duration::from_secs(5));
-    let (client, mut conn) = rumqttc::Client::new(opts, 64);
-    std::thread::Builder::new()
-        .name("hand".into())
-        .spawn(move || for _ in conn.iter() {})
-        .expect("thread");
+    let client = broker.publishing_client("hand", 64);
     let wearer = |site: &str| {
         serde_json::json!({"v": 1, "site": site, "id": 1, "name": format!("{site} A")}).to_string()
     };

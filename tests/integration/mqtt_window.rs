@@ -407,13 +407,7 @@ fn a_viewer_believes_what_a_sites_states_say_now_and_nothing_from_another_site()
     let dir = fresh_dir("believe");
     let broker = Mosquitto::start(&dir, "allow_anonymous true", "");
     // A station played by hand: a plain client.
-    let mut opts = rumqttc::MqttOptions::new("hand", "127.0.0.1", broker.port);
-    opts.set_keep_alive(Duration::from_secs(5));
-    let (client, mut conn) = rumqttc::Client::new(opts, 64);
-    std::thread::Builder::new()
-        .name("hand".into())
-        .spawn(move || for _ in conn.iter() {})
-        .expect("thread");
+    let client = broker.publishing_client("hand", 64);
     let put = |topic: &str, v: &serde_json::Value| {
         client
             .publish(topic, rumqttc::QoS::AtLeastOnce, true, v.to_string())
@@ -537,13 +531,7 @@ fn acknowledgements_of_alerts_the_station_does_not_hold_change_nothing() {
     let before = open(&s);
     assert!(before > 0, "the station has alerts to acknowledge");
     // A stranger on the broker: many acknowledgements of alerts that never were.
-    let mut opts = rumqttc::MqttOptions::new("stranger", "127.0.0.1", broker.port);
-    opts.set_keep_alive(Duration::from_secs(5));
-    let (client, mut conn) = rumqttc::Client::new(opts, 1024);
-    std::thread::Builder::new()
-        .name("stranger".into())
-        .spawn(move || for _ in conn.iter() {})
-        .expect("thread");
+    let client = broker.publishing_client("stranger", 1024);
     for i in 0..500 {
         let ack = serde_json::json!({
             "key": {"kind": "inactivity", "subject": {"wearer": 1}, "raised_ms": i},

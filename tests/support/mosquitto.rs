@@ -55,6 +55,19 @@ pub fn fresh_dir(tag: &str) -> PathBuf {
 }
 
 impl Mosquitto {
+    /// A plain client that only publishes (a station or a stranger played by hand), its
+    /// connection driven on a thread of its own; `queue` requests may wait.
+    pub fn publishing_client(&self, id: &str, queue: usize) -> rumqttc::Client {
+        let mut opts = rumqttc::MqttOptions::new(id, "127.0.0.1", self.port);
+        opts.set_keep_alive(Duration::from_secs(5));
+        let (client, mut conn) = rumqttc::Client::new(opts, queue);
+        std::thread::Builder::new()
+            .name(id.to_owned())
+            .spawn(move || for _ in conn.iter() {})
+            .expect("thread");
+        client
+    }
+
     /// Starts a broker with `extra` lines in its config (listener options follow the
     /// `listener` line).
     pub fn start(dir: &Path, listener_extra: &str, extra: &str) -> Self {

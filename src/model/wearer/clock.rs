@@ -10,21 +10,23 @@ impl WearerState {
     /// ([`crate::model::trust`]): an old one sent again, or a step count or move no one can make.
     pub(super) fn refusal(&self, t_s: f64, m: &Message) -> Option<crate::model::trust::Refusal> {
         use crate::model::trust::{
-            MAX_CADENCE_HZ, MAX_STRIDE_M, POSITION_SLACK_M, REBOOT_SLACK_S, REPLAY_LATE_S, Refusal,
-            STEP_SLACK,
+            MAX_CADENCE_HZ, MAX_STRIDE_M, POSITION_SLACK_M, REPLAY_LATE_S, Refusal, STEP_SLACK,
+            replayed,
         };
         let boot = t_s - f64::from(m.header.time_ms) / 1000.0;
+        // Late beyond any delay, or early (a boot before the unit's clock): another boot's
+        // message, and not one after a reboot.
         if let (Some((o, at)), Some(last_seq), Some(last_seen)) =
             (self.offset_s, self.last_seq, self.last_seen_s)
+            && replayed(
+                boot,
+                o + OFFSET_CREEP * (t_s - at).max(0.0),
+                m.header.seq,
+                last_seq,
+                last_seen,
+            )
         {
-            let late = boot - (o + OFFSET_CREEP * (t_s - at).max(0.0));
-            let ahead = (1..0x8000).contains(&m.header.seq.wrapping_sub(last_seq));
-            let reboot = boot >= last_seen - REBOOT_SLACK_S;
-            // Late beyond any delay, or early (a boot before the unit's clock): another
-            // boot's message, and not one after a reboot.
-            if late.abs() > REPLAY_LATE_S && !ahead && !reboot {
-                return Some(Refusal::Replayed);
-            }
+            return Some(Refusal::Replayed);
         }
         if let (Body::Step(s), Some(prev)) = (&m.body, self.steps.last())
             && s.step_total > prev.step_total

@@ -386,9 +386,8 @@ impl WearerState {
                 self.last_seq = Some(seq);
             }
             Some(last) => {
-                let ahead = seq.wrapping_sub(last);
-                if (1..0x8000).contains(&ahead) {
-                    self.expected += u64::from(ahead);
+                if crate::model::trust::seq_ahead(seq, last) {
+                    self.expected += u64::from(seq.wrapping_sub(last));
                     self.last_seq = Some(seq);
                 }
                 // Otherwise an older message arriving late: it fills a gap already counted.
