@@ -135,6 +135,7 @@ fn main() {
     let mut app = App::new(
         Persisted {
             broker_url: format!("mqtt://127.0.0.1:{}", broker.port),
+            insecure_broker: true,
             ..Persisted::default()
         },
         Feed::None("viewer".into()),

@@ -43,6 +43,12 @@ pub const SURVEY_FILE_MAX_BYTES: u64 = 64 << 20;
 /// Rooms a site may list.
 pub const SITE_ROOMS_MAX: usize = 500;
 
+/// Caregivers a site may list (who may acknowledge from a viewer), and the characters of
+/// each name.
+pub const SITE_CAREGIVERS_MAX: usize = 1000;
+/// The characters of a caregiver's name, at most (an acknowledgement's `by` is cut there).
+pub const CAREGIVER_NAME_MAX_CHARS: usize = 80;
+
 /// Corners a room's outline may have.
 pub const ROOM_POINTS_MAX: usize = 1000;
 

@@ -135,8 +135,12 @@ pub enum Command {
     /// Watch every station under an MQTT broker: the GUI's broker view, or with --summary
     /// the retained state as JSON
     Watch {
-        /// The broker: mqtt://[user[:password]@]host[:port], or mqtts://…[?ca=FILE]
+        /// The broker (docs/mqtt.md): `mqtts://USER@host[:port]?password_file=FILE&key_file=FILE`
         url: String,
+        /// Use a broker with no login, or plain text over a network (anyone who reaches it
+        /// can read the alerts and forge them)
+        #[arg(long)]
+        insecure_broker: bool,
         /// Print the state of every site (or of --site) as JSON and exit
         #[arg(long)]
         summary: bool,
@@ -146,6 +150,12 @@ pub enum Command {
         /// With --summary: how long to collect, s
         #[arg(long, default_value_t = 3.0, requires = "summary")]
         seconds: f64,
+    },
+    /// Print a new line for a broker key file, `SITE SECRET` (32 random bytes as hex), for
+    /// signing and checking every broker message of the site (docs/mqtt.md)
+    BrokerKey {
+        /// The site's topic name (as in pns/<site>/…), or * for any site
+        site: String,
     },
     /// Fit a site's radio (P0, exponent, spread, each beacon's offset) from recorded walks
     /// with truth, or from a survey's readings (CSV), for the drift correction
@@ -371,6 +381,7 @@ pub fn main() -> i32 {
                 port: cli.port.map(|p| (p, cli.baud, cli.api_mode)),
                 edit_site: cli.edit_site,
                 broker: None,
+                insecure_broker: false,
             })
         }),
     };
@@ -390,21 +401,36 @@ fn broker_command(c: Command) -> anyhow::Result<()> {
         Command::Serve(a) => serve::run(&a),
         Command::Watch {
             url,
+            insecure_broker,
             summary,
             site,
             seconds,
         } => {
             if summary {
-                serve::watch_summary(&url, site.as_deref(), seconds)
+                serve::watch_summary(&url, insecure_broker, site.as_deref(), seconds)
             } else {
                 crate::ui::run(crate::ui::Start {
                     broker: Some(url),
+                    insecure_broker,
                     ..crate::ui::Start::default()
                 })
             }
         }
         _ => Ok(()),
     }
+}
+
+/// `broker-key SITE`: a new line for a key file (`docs/mqtt.md`).
+fn broker_key(site: &str) -> anyhow::Result<()> {
+    if site != "*" && crate::mqtt::topic_safe(site) != site {
+        anyhow::bail!(
+            "{site} is not a site's topic name (it would be {})",
+            crate::mqtt::topic_safe(site)
+        );
+    }
+    let secret = crate::mqtt::sign::new_secret().map_err(anyhow::Error::msg)?;
+    println!("{site} {secret}");
+    Ok(())
 }
 
 /// `radio-fit`: to recorded walks, or to a survey's readings.
@@ -453,6 +479,7 @@ fn run(command: Command) -> anyhow::Result<()> {
         },
         Command::CompassFit { file } => measure::compass_fit(&file),
         c @ (Command::Serve(_) | Command::Watch { .. }) => broker_command(c),
+        Command::BrokerKey { site } => broker_key(&site),
         Command::Replay {
             log,
             summary,

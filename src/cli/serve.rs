@@ -43,11 +43,15 @@ pub struct ServeArgs {
     /// Print the station's status as one JSON line on standard output every S seconds
     #[arg(long, value_name = "S")]
     pub status_interval: Option<f64>,
-    /// Publish to this MQTT broker as well: mqtt://[user[:password]@]host[:port], or
-    /// mqtts://…[?ca=FILE] for TLS (docs/mqtt.md); the password may come from
-    /// `PNS_MQTT_PASSWORD` instead
+    /// Publish to this MQTT broker as well (docs/mqtt.md):
+    /// `mqtts://USER@host[:port]?password_file=FILE&key_file=FILE`; the password may come
+    /// from `PNS_MQTT_PASSWORD` instead, never from the command line
     #[arg(long)]
     pub mqtt: Option<String>,
+    /// With --mqtt: use a broker with no login, or plain text over a network (anyone who
+    /// reaches it can read the alerts and forge them)
+    #[arg(long, requires = "mqtt")]
+    pub insecure_broker: bool,
     /// With --mqtt: publish the serial bytes too (pns/<site>/raw)
     #[arg(long, requires = "mqtt")]
     pub mqtt_raw: bool,
@@ -64,20 +68,25 @@ pub struct ServeArgs {
 pub fn run(a: &ServeArgs) -> anyhow::Result<()> {
     let dir = crate::config::config_dir();
     let out = a.out.clone().unwrap_or_else(|| dir.join("logs"));
-    let mode = checked(a, &out)?;
     let choice = match &a.mqtt {
         Some(url) => {
-            crate::mqtt::BrokerUrl::parse(url).map_err(anyhow::Error::msg)?;
+            let parsed = crate::mqtt::BrokerUrl::parse(url).map_err(anyhow::Error::msg)?;
+            if let Some(why) = parsed.trust_problem().filter(|_| !a.insecure_broker) {
+                anyhow::bail!("{why}");
+            }
             Some(PublishChoice {
                 url: url.clone(),
                 raw: a.mqtt_raw,
                 home_assistant: a.home_assistant,
                 serial: true,
                 demo: false,
+                insecure: a.insecure_broker,
             })
         }
         None => None,
     };
+    // The port after the broker: a URL that cannot be used is said before a port is opened.
+    let mode = checked(a, &out)?;
     let settings = a
         .settings
         .clone()
@@ -229,7 +238,7 @@ pub fn status(core: &Core) -> serde_json::Value {
     }
     let p = &core.publishing;
     if let Some(pb) = &p.publisher {
-        v["broker"] = serde_json::json!({"connected": pb.connected(), "status": pb.status()});
+        v["broker"] = serde_json::json!({"connected": pb.connected(), "status": pb.status(), "trust": pb.guard.json()});
     } else if !p.error.is_empty() {
         v["broker"] = serde_json::json!({"connected": false, "status": p.error});
     }
@@ -297,8 +306,14 @@ fn check_port(port: &str, baud: u32, wait: bool) -> anyhow::Result<()> {
 }
 
 /// `watch URL --summary`: connects, collects the retained state for `seconds`, prints it.
-pub fn watch_summary(url: &str, site: Option<&str>, seconds: f64) -> anyhow::Result<()> {
-    let url = crate::mqtt::BrokerUrl::parse(url).map_err(anyhow::Error::msg)?;
+pub fn watch_summary(
+    url: &str,
+    insecure: bool,
+    site: Option<&str>,
+    seconds: f64,
+) -> anyhow::Result<()> {
+    let mut url = crate::mqtt::BrokerUrl::parse(url).map_err(anyhow::Error::msg)?;
+    url.insecure = insecure;
     // A site named is subscribed to alone: no number of other sites can hide it.
     let mut w = crate::mqtt::watch::Watcher::start_for(&url, None, None, site)
         .map_err(anyhow::Error::msg)?;

@@ -151,6 +151,9 @@ pub struct Station {
     pub rooms: std::sync::Arc<Vec<crate::algo::rooms::Room>>,
     /// The site's name (empty without a site file).
     pub site_name: String,
+    /// Who may acknowledge an alert from a viewer through the broker, as the viewer names
+    /// them (the site's `caregivers`); an acknowledgement naming anyone else is refused.
+    pub caregivers: Vec<String>,
 }
 
 impl Station {

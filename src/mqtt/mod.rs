@@ -14,13 +14,15 @@
 //!
 //! The station never depends on the broker: it records and alerts the same with none.
 
+pub mod guard;
 pub mod net;
 pub mod outbox;
 pub mod payload;
 pub mod publish;
+pub mod sign;
 pub mod watch;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// The version of the topic layout and payloads (`"v"` in every payload).
 pub const VERSION: u32 = 1;
@@ -39,15 +41,22 @@ pub struct BrokerUrl {
     pub port: u16,
     /// User name.
     pub user: Option<String>,
-    /// Password (from the URL, else `PNS_MQTT_PASSWORD` when a user is given).
+    /// Password: the first line of `?password_file=FILE`, else `PNS_MQTT_PASSWORD` when a
+    /// user is given (never in the URL: a command line is seen by every user of the PC).
     pub password: Option<String>,
     /// A CA certificate file (PEM) to trust for TLS, instead of the system's.
     pub ca: Option<PathBuf>,
+    /// The sites' keys that sign and check every message (`?key_file=FILE`, [`sign`]).
+    pub keys: Option<sign::Keys>,
+    /// The user said this broker may be used though [`Self::trust_problem`] finds it open
+    /// (`--insecure-broker`, or the window's *Insecure broker*).
+    pub insecure: bool,
 }
 
 impl BrokerUrl {
-    /// Parses `mqtt://[user[:password]@]host[:port][?ca=FILE]` (or `mqtts://`, `tcp://`,
-    /// `ssl://`). The error says what is wrong.
+    /// Parses `mqtt://[user@]host[:port][?password_file=FILE][&key_file=FILE][&ca=FILE]`
+    /// (or `mqtts://`, `tcp://`, `ssl://`), reading the files it names. The error says what
+    /// is wrong, never a password.
     pub fn parse(text: &str) -> Result<Self, String> {
         let url = url::Url::parse(text.trim())
             .map_err(|e| format!("{}: not a broker URL ({e})", shown(text)))?;
@@ -68,22 +77,41 @@ impl BrokerUrl {
             .trim_matches(['[', ']'])
             .to_owned();
         let user = Some(percent_decoded(url.username())).filter(|u| !u.is_empty());
-        let password = url.password().map(percent_decoded).or_else(|| {
-            user.as_ref()
-                .and_then(|_| std::env::var("PNS_MQTT_PASSWORD").ok())
-        });
+        if url.password().is_some() {
+            return Err(format!(
+                "{}: a password in the URL is seen by every user of this PC (the process \
+                 list, the shell's history): put it in a file named by ?password_file=FILE, or \
+                 in PNS_MQTT_PASSWORD",
+                shown(text)
+            ));
+        }
+        let mut password = None;
         let mut ca = None;
+        let mut keys = None;
         for (k, v) in url.query_pairs() {
             match k.as_ref() {
                 "ca" => ca = Some(PathBuf::from(v.as_ref())),
+                "password_file" => password = Some(read_password(Path::new(v.as_ref()))?),
+                "key_file" => keys = Some(sign::Keys::load(Path::new(v.as_ref()))?),
                 other => {
                     return Err(format!(
-                        "{}: unknown option {other} (the options are: ca)",
+                        "{}: unknown option {other} (the options are: password_file, \
+                         key_file, ca)",
                         shown(text)
                     ));
                 }
             }
         }
+        if password.is_some() && user.is_none() {
+            return Err(format!(
+                "{}: a password_file with no user (mqtt://USER@host)",
+                shown(text)
+            ));
+        }
+        let password = password.or_else(|| {
+            user.as_ref()
+                .and_then(|_| std::env::var("PNS_MQTT_PASSWORD").ok())
+        });
         if ca.is_some() && !tls {
             return Err(format!("{}: ca= is for TLS; use mqtts://", shown(text)));
         }
@@ -94,7 +122,39 @@ impl BrokerUrl {
             user,
             password,
             ca,
+            keys,
+            insecure: false,
         })
+    }
+
+    /// Why this broker cannot be trusted with residents' alerts, if it cannot: no login
+    /// (anyone who reaches it reads every alert and publishes forged ones), or a login in
+    /// plain text over a network (the password and every alert readable on the way). A
+    /// plain connection to this PC's own broker is not a network.
+    #[must_use]
+    pub fn trust_problem(&self) -> Option<String> {
+        let loopback = self.host == "localhost"
+            || self
+                .host
+                .parse::<std::net::IpAddr>()
+                .is_ok_and(|a| a.is_loopback());
+        if self.user.is_none() {
+            Some(format!(
+                "{}: no login, so anyone who can reach the broker reads every resident's alerts \
+                 and can publish forged ones; give a user (mqtt://USER@host, the password in \
+                 ?password_file=FILE or PNS_MQTT_PASSWORD) and an ACL (docs/mqtt.md), or say \
+                 it may be used so (--insecure-broker)",
+                self.shown()
+            ))
+        } else if !self.tls && !loopback {
+            Some(format!(
+                "{}: plain text over the network, so the password and every alert can be read \
+                 on the way; use mqtts://, or say it may be used so (--insecure-broker)",
+                self.shown()
+            ))
+        } else {
+            None
+        }
     }
 
     /// The URL as shown: no password.
@@ -108,6 +168,20 @@ impl BrokerUrl {
         let scheme = if self.tls { "mqtts" } else { "mqtt" };
         format!("{scheme}://{user}{}:{}", self.host, self.port)
     }
+}
+
+/// The first line of a password file.
+fn read_password(path: &Path) -> Result<String, String> {
+    let text = crate::files::read_text_capped(path, 1 << 20, "a password file")
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let p = text.lines().next().unwrap_or("").trim_end_matches('\r');
+    if p.is_empty() {
+        return Err(format!(
+            "{}: the first line, the password, is empty",
+            path.display()
+        ));
+    }
+    Ok(p.to_owned())
 }
 
 /// A URL as typed, without its password.
@@ -218,13 +292,20 @@ mod tests {
         let u = BrokerUrl::parse("mqtt://localhost:1884").expect("plain");
         assert_eq!((u.tls, u.host.as_str(), u.port), (false, "localhost", 1884));
         assert_eq!(u.user, None);
-        let u =
-            BrokerUrl::parse("mqtts://nurse:p%40ss@broker.example?ca=/tmp/ca.pem").expect("tls");
+        let dir = std::env::temp_dir().join(format!("pns-url-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        std::fs::write(dir.join("pw"), "p@ss\nnot this\n").expect("pw");
+        let u = BrokerUrl::parse(&format!(
+            "mqtts://night%20nurse@broker.example?ca=/tmp/ca.pem&password_file={}",
+            dir.join("pw").display()
+        ))
+        .expect("tls");
         assert_eq!((u.tls, u.port), (true, 8883));
-        assert_eq!(u.user.as_deref(), Some("nurse"));
+        assert_eq!(u.user.as_deref(), Some("night nurse"));
         assert_eq!(u.password.as_deref(), Some("p@ss"));
+        assert_eq!(u.trust_problem(), None);
         assert_eq!(u.ca, Some(PathBuf::from("/tmp/ca.pem")));
-        assert_eq!(u.shown(), "mqtts://nurse@broker.example:8883");
+        assert_eq!(u.shown(), "mqtts://night nurse@broker.example:8883");
         assert_eq!(BrokerUrl::parse("mqtt://[::1]").expect("v6").host, "::1");
         for bad in [
             "localhost:1883",
@@ -232,11 +313,32 @@ mod tests {
             "mqtt://",
             "mqtt://h?client_id=a",
             "mqtt://h?ca=x",
+            "mqtt://u:secret@h",
+            "mqtt://h?password_file=/nonexistent",
+            "mqtt://h?key_file=/nonexistent",
         ] {
             assert!(BrokerUrl::parse(bad).is_err(), "{bad}");
         }
-        let e = BrokerUrl::parse("http://u:secret@x").expect_err("scheme");
-        assert!(!e.contains("secret"), "{e}");
+        for bad in ["http://u:secret@x", "mqtt://u:secret@x"] {
+            let e = BrokerUrl::parse(bad).expect_err("refused");
+            assert!(!e.contains("secret"), "{e}");
+        }
+        // Open brokers: anonymous anywhere, plain text over a network.
+        let anon = BrokerUrl::parse("mqtts://broker.example").expect("anonymous");
+        assert!(anon.trust_problem().is_some_and(|p| p.contains("no login")));
+        let plain = BrokerUrl::parse("mqtt://u@broker.example").expect("plain");
+        assert!(
+            plain
+                .trust_problem()
+                .is_some_and(|p| p.contains("plain text"))
+        );
+        for local in ["mqtt://u@127.0.0.1", "mqtt://u@localhost", "mqtt://u@[::1]"] {
+            assert_eq!(
+                BrokerUrl::parse(local).expect(local).trust_problem(),
+                None,
+                "{local}"
+            );
+        }
     }
 
     #[test]

@@ -23,6 +23,14 @@ pub const BACKOFF_CAP_S: f64 = 10.0;
 /// again at once.
 pub const REFUSED_WAIT_S: f64 = 30.0;
 
+/// A message's payload, at most (bytes): one over it is dropped and counted by its topic.
+/// Ours are under 64 KB; the broker may hold bigger ones from anyone who can publish.
+pub const MAX_PAYLOAD: usize = 1 << 20;
+/// The largest packet MQTT can carry (a remaining length of 4 bytes): taken off the wire and
+/// dropped rather than refused, since a client that refuses a packet is cut off, and one
+/// retained under a topic it subscribes to would cut it off at every reconnect.
+const MQTT_MAX_PACKET: usize = 268_435_455;
+
 /// What happened on the connection.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Net {
@@ -36,6 +44,13 @@ pub enum Net {
         payload: Vec<u8>,
         /// It was retained.
         retained: bool,
+    },
+    /// A message over [`MAX_PAYLOAD`] arrived and was dropped.
+    Oversized {
+        /// Its topic.
+        topic: String,
+        /// Its payload's size.
+        bytes: usize,
     },
     /// The connection is down (why, and when the next try is, in words).
     Down(String),
@@ -76,6 +91,11 @@ impl Link {
     /// Starts connecting to `url` in the background. Fails only when the URL's options cannot
     /// be used (an unreadable CA file).
     pub fn start(url: &BrokerUrl, spec: LinkSpec) -> Result<Self, String> {
+        if !url.insecure
+            && let Some(why) = url.trust_problem()
+        {
+            return Err(why);
+        }
         let id = spec
             .persistent_id
             .clone()
@@ -85,7 +105,7 @@ impl Link {
         // A persistent session only under an id that lasts (a new id each run would leave the
         // broker a session to keep for ever each time).
         opts.set_clean_session(spec.persistent_id.is_none());
-        opts.set_max_packet_size(1 << 20, 1 << 20);
+        opts.set_max_packet_size(MQTT_MAX_PACKET, MAX_PAYLOAD + 64 * 1024);
         opts.set_inflight(64);
         if let Some(u) = &url.user {
             opts.set_credentials(u.clone(), url.password.clone().unwrap_or_default());
@@ -137,7 +157,7 @@ impl Link {
                     self.connected = false;
                     self.status.clone_from(why);
                 }
-                Net::Message { .. } => {}
+                Net::Message { .. } | Net::Oversized { .. } => {}
             }
         }
         got
@@ -204,6 +224,12 @@ impl Run {
                     up_since = Some(std::time::Instant::now());
                     subscribe_due = !self.subscribe();
                     Net::Up
+                }
+                Ok(Event::Incoming(Packet::Publish(p))) if p.payload.len() > MAX_PAYLOAD => {
+                    Net::Oversized {
+                        topic: p.topic.chars().take(200).collect(),
+                        bytes: p.payload.len(),
+                    }
                 }
                 Ok(Event::Incoming(Packet::Publish(p))) => Net::Message {
                     topic: p.topic,

@@ -10,6 +10,7 @@ use std::time::Instant;
 
 use rumqttc::{LastWill, QoS};
 
+use super::guard::Guard;
 use super::net::{Link, LinkSpec, Net};
 use super::outbox::Outbox;
 use super::{BrokerUrl, payload, topic, topic_safe};
@@ -67,6 +68,8 @@ pub struct Publisher {
     pub delivered: u64,
     /// Acknowledgements from viewers applied.
     pub acknowledgements: u64,
+    /// What came from the broker and was not believed (not signed, no caregiver, too big).
+    pub guard: Guard,
 }
 
 impl Publisher {
@@ -78,6 +81,7 @@ impl Publisher {
             None => (Outbox::in_memory(super::outbox::CAP), Vec::new()),
         };
         let link = connect(&options.url, &site)?;
+        let guard = Guard::new(options.url.keys.clone());
         Ok(Self {
             options,
             link,
@@ -92,7 +96,15 @@ impl Publisher {
             notes,
             delivered: 0,
             acknowledgements: 0,
+            guard,
         })
+    }
+
+    /// Who acknowledged which alert, as viewers said: how many held (never more than the
+    /// alerts the station holds).
+    #[must_use]
+    pub fn acknowledgers_held(&self) -> usize {
+        self.by.len()
     }
 
     /// Connected to the broker now.
@@ -147,7 +159,31 @@ impl Publisher {
         if let Some(p) = &self.outbox.problem {
             let _ = write!(s, "; {p}");
         }
+        if self.options.url.insecure && self.options.url.trust_problem().is_some() {
+            s.push_str(
+                "; INSECURE broker (no login or plain text): anyone on the way can read and forge",
+            );
+        }
+        if self.guard.keys.is_none() {
+            s.push_str("; messages not signed (no key_file)");
+        }
+        let guarded = self.guard.words();
+        if !guarded.is_empty() {
+            let _ = write!(s, "; {guarded}");
+        }
         s
+    }
+
+    /// Publishes one of ours, signed when there is a key (the serial bytes and Home
+    /// Assistant's discovery messages are not ours to sign; empty retained messages clear).
+    fn send(&self, t: &str, qos: QoS, retain: bool, body: Vec<u8>) -> bool {
+        let ours = t.starts_with(super::ROOT) && !t.ends_with("/raw") && !body.is_empty();
+        let p = if ours {
+            self.guard.seal(&self.site, t, body)
+        } else {
+            body
+        };
+        self.link.publish(t, qos, retain, p)
     }
 
     /// Does what is due: takes the broker's news, puts new events in the outbox, sends what
@@ -160,7 +196,7 @@ impl Publisher {
             for t in self.retained.keys().filter(|t| !t.ends_with("/status")) {
                 let _ = self.link.publish(t, QoS::AtLeastOnce, true, Vec::new());
             }
-            let _ = self.link.publish(
+            let _ = self.send(
                 &topic(&self.site, "status"),
                 QoS::AtLeastOnce,
                 true,
@@ -181,6 +217,7 @@ impl Publisher {
                     self.since_state_s = STATE_EVERY_S;
                 }
                 Net::Message { topic, payload, .. } => self.take(session, &topic, &payload),
+                Net::Oversized { topic, bytes } => self.guard.oversized(&topic, bytes),
                 Net::Down(_) => {}
             }
         }
@@ -197,6 +234,7 @@ impl Publisher {
             .outbox
             .due(Instant::now(), RESEND_AFTER_S, MAX_UNCONFIRMED)
         {
+            // (Signed as it went into the outbox.)
             if !self.link.publish(&events, QoS::AtLeastOnce, false, p) {
                 self.outbox.unsend(&id);
             }
@@ -222,45 +260,61 @@ impl Publisher {
     /// acknowledgement.
     fn take(&mut self, session: &mut Session, t: &str, payload: &[u8]) {
         if t == topic(&self.site, "events") {
-            if let Some(id) = super::outbox::event_id(payload)
+            // Checked too: a forged copy of an event would take it out of the outbox unsent.
+            if let Some(body) = self.guard.open(&self.site, t, payload)
+                && let Some(id) = super::outbox::event_id(&body)
                 && self.outbox.confirm(&id)
             {
                 self.delivered += 1;
             }
         } else if t == topic(&self.site, "ack") {
-            let Ok(v) = serde_json::from_slice::<serde_json::Value>(payload) else {
+            let Some(body) = self.guard.open(&self.site, t, payload) else {
+                return;
+            };
+            let Ok(v) = serde_json::from_slice::<serde_json::Value>(&body) else {
+                self.guard.refuse("not JSON");
                 return;
             };
             let Some(key) = v
                 .get("key")
                 .and_then(|k| serde_json::from_value::<AlertKey>(k.clone()).ok())
             else {
+                self.guard.refuse("acknowledgements of no alert");
                 return;
             };
+            let Some(st) = session.feed.live_station() else {
+                return;
+            };
+            // Who, in a few words (a name, not a document), and one the site lists.
+            let by: String = v
+                .get("by")
+                .and_then(serde_json::Value::as_str)
+                .unwrap_or("")
+                .chars()
+                .take(crate::limits::CAREGIVER_NAME_MAX_CHARS)
+                .collect();
+            if !st.caregivers.iter().any(|c| c.trim() == by.trim()) {
+                self.guard
+                    .refuse("acknowledgements by no caregiver the site lists");
+                return;
+            }
             // Already acknowledged (the viewer missed the word of it): said again, naming who
             // did acknowledge it.
-            if let Some(st) = session.feed.live_station()
-                && let Some(a) = st
-                    .alerts
-                    .all()
-                    .find(|a| a.key() == key && a.acked_s.is_some())
+            if let Some(a) = st
+                .alerts
+                .all()
+                .find(|a| a.key() == key && a.acked_s.is_some())
             {
                 let id = payload::alert_event_id(&self.site, a, JournalEvent::Acknowledged);
                 self.emitted.remove(&id);
                 return;
             }
             // Only for an alert the station holds: a stranger's keys are not kept.
-            let held = session
-                .feed
-                .live_station()
-                .is_some_and(|st| st.alerts.all().any(|a| a.key() == key));
-            if !held {
+            if !st.alerts.all().any(|a| a.key() == key) {
+                self.guard.refuse("acknowledgements of an alert not held");
                 return;
             }
-            if let Some(by) = v.get("by").and_then(serde_json::Value::as_str) {
-                // Who, in a few words (a name, not a document).
-                self.by.insert(key, by.chars().take(80).collect());
-            }
+            self.by.insert(key, by);
             session.acknowledge(key);
             self.acknowledgements += 1;
         }
@@ -328,9 +382,13 @@ impl Publisher {
             }
         }
         let now = super::now_unix_s();
+        let events = topic(&self.site, "events");
         for (id, mut v) in new {
             v["published_unix_s"] = now.into();
-            self.outbox.push(id, v.to_string().into_bytes());
+            let p = self
+                .guard
+                .seal(&self.site, &events, v.to_string().into_bytes());
+            self.outbox.push(id, p);
         }
         self.forget_archived(st);
     }
@@ -425,10 +483,7 @@ impl Publisher {
             if t.starts_with(super::ROOT) {
                 sent["sent_unix_s"] = super::now_unix_s().into();
             }
-            if self
-                .link
-                .publish(&t, QoS::AtLeastOnce, true, sent.to_string().into_bytes())
-            {
+            if self.send(&t, QoS::AtLeastOnce, true, sent.to_string().into_bytes()) {
                 self.retained.insert(t, bytes);
             }
         }
@@ -439,7 +494,7 @@ impl Drop for Publisher {
     /// A station that stops says so (a station that dies is said gone by its last will).
     fn drop(&mut self) {
         if self.link.connected {
-            let _ = self.link.publish(
+            let _ = self.send(
                 &topic(&self.site, "status"),
                 QoS::AtLeastOnce,
                 true,
@@ -463,12 +518,13 @@ fn site_of(session: &Session) -> String {
 }
 
 fn connect(url: &BrokerUrl, site: &str) -> Result<Link, String> {
-    let will = LastWill::new(
-        topic(site, "status"),
-        payload::offline(site).to_string(),
-        QoS::AtLeastOnce,
-        true,
-    );
+    let status = topic(site, "status");
+    let offline = payload::offline(site).to_string().into_bytes();
+    let offline = match &url.keys {
+        Some(k) => k.sign(site, &status, offline),
+        None => offline,
+    };
+    let will = LastWill::new(status, offline, QoS::AtLeastOnce, true);
     Link::start(
         url,
         LinkSpec {

@@ -53,6 +53,11 @@ pub struct Site {
         deserialize_with = "some_string"
     )]
     pub timezone: Option<String>,
+    /// Who may acknowledge an alert from a viewer through the broker (`docs/mqtt.md`): the
+    /// names viewers acknowledge as. With none, an acknowledgement from a viewer is refused
+    /// (the station's own screen acknowledges as ever).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub caregivers: Vec<String>,
 }
 
 /// An optional text written as the text itself (`timezone: "UTC"`, not `Some("UTC")`).
@@ -135,6 +140,7 @@ pub fn station_of(
         .collect();
     let mut station = Station::new(beacons, wearers, site.rotation_deg);
     station.require_encrypted = site.require_encrypted;
+    station.caregivers.clone_from(&site.caregivers);
     name.clone_into(&mut station.site_name);
     let (zone, problem) = crate::days::Zone::of_site(site.timezone.as_deref());
     station.set_zone(zone);

@@ -24,6 +24,9 @@ pub struct PublishChoice {
     pub serial: bool,
     /// The built-in demo may be published (as `demo-…`).
     pub demo: bool,
+    /// The user said a broker with no login, or plain text over a network, may be used
+    /// (`--insecure-broker`, the window's *Insecure broker*).
+    pub insecure: bool,
 }
 
 /// The publisher, as the choice and the source want it.
@@ -75,7 +78,8 @@ impl Publishing {
             if let Some((c, _)) = want {
                 let outbox = matches!(session.feed, Feed::Serial(_))
                     .then(|| session.logs_dir.join(crate::mqtt::outbox::FILE_NAME));
-                match BrokerUrl::parse(c.url.trim()).and_then(|url| {
+                match BrokerUrl::parse(c.url.trim()).and_then(|mut url| {
+                    url.insecure = c.insecure;
                     Publisher::start(
                         Options {
                             url,

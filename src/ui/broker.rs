@@ -35,6 +35,7 @@ impl App {
                 home_assistant: p.publish_home_assistant,
                 serial: p.publish,
                 demo: p.publish_demo,
+                insecure: p.insecure_broker,
             }));
     }
 
@@ -50,7 +51,9 @@ impl App {
             Command::WatchBroker => {
                 self.broker.watch_error.clear();
                 let wake = wake.clone();
-                match BrokerUrl::parse(&self.view.persisted.broker_url).and_then(|url| {
+                let p = &self.view.persisted;
+                match BrokerUrl::parse(&p.broker_url).and_then(|mut url| {
+                    url.insecure = p.insecure_broker;
                     Watcher::start(
                         &url,
                         Some(Box::new(wake)),
@@ -62,13 +65,28 @@ impl App {
                         )),
                     )
                 }) {
-                    Ok(w) => *viewing = Some(w),
+                    Ok(mut w) => {
+                        self.broker.site.clone_from(&p.broker_site);
+                        // The site last chosen is followed past the sites cap.
+                        w.named.extend(p.broker_site.iter().cloned());
+                        if !p.caregiver.trim().is_empty() {
+                            p.caregiver.trim().clone_into(&mut w.caregiver);
+                        }
+                        *viewing = Some(w);
+                    }
                     Err(e) => self.broker.watch_error = e,
                 }
             }
             Command::CloseBroker => *viewing = None,
             Command::AcknowledgeRemote(site, key) => {
                 if let Some(w) = viewing {
+                    if !self.view.persisted.caregiver.trim().is_empty() {
+                        self.view
+                            .persisted
+                            .caregiver
+                            .trim()
+                            .clone_into(&mut w.caregiver);
+                    }
                     w.acknowledge(&site, &key);
                 }
             }
@@ -114,6 +132,10 @@ impl App {
         egui::CentralPanel::default().show(ui, |ui| {
             sites_ui(ui, w, &alerts, &mut self.broker.site);
         });
+        // Remembered: the next broker view follows it whatever the sites cap.
+        if let Some(s) = &self.broker.site {
+            self.view.persisted.broker_site = Some(s.clone());
+        }
     }
 }
 
@@ -136,8 +158,9 @@ pub(super) fn broker_row(
         )
         .labelled_by(label.id)
         .on_hover_text(
-            "mqtt://[user[:password]@]host[:port], or mqtts://…?ca=FILE for TLS; the password \
-             may come from PNS_MQTT_PASSWORD",
+            "mqtts://USER@host[:port]?password_file=FILE&key_file=FILE (docs/mqtt.md): the \
+             password from a file or PNS_MQTT_PASSWORD, the site's key to sign and check every \
+             message; ca=FILE to trust another CA",
         );
         if view.viewer_only {
             ui.label("Viewer only: this window publishes nothing");
@@ -154,8 +177,28 @@ pub(super) fn broker_row(
                 .on_hover_text("pns/<site>/raw: every byte from the station node, for a remote look at the radio");
             ui.checkbox(&mut view.persisted.publish_home_assistant, "Home Assistant")
                 .on_hover_text("Discovery messages: each wearer's battery, room, activity and steps as sensors in Home Assistant");
+            ui.checkbox(&mut view.persisted.insecure_broker, "Insecure broker")
+                .on_hover_text("Use a broker with no login, or plain text over a network: anyone who reaches it can read the residents' alerts and forge them. For a trial only.");
         });
+        let red = Color32::from_rgb(200, 30, 30);
+        if view.persisted.insecure_broker
+            && let Ok(u) = BrokerUrl::parse(&view.persisted.broker_url)
+            && let Some(why) = u.trust_problem()
+        {
+            ui.label(RichText::new(format!("INSECURE broker — {why}")).color(red).strong());
+        }
         if viewing {
+            let label = ui.label("Acknowledging as");
+            ui.add(
+                egui::TextEdit::singleline(&mut view.persisted.caregiver)
+                    .hint_text("your name, as the site lists it")
+                    .desired_width(140.0),
+            )
+            .labelled_by(label.id)
+            .on_hover_text(
+                "A station takes an acknowledgement only from a caregiver its site lists \
+                 (caregivers in site.ron); empty: the broker user's name",
+            );
             if ui.button("Close broker view").clicked() {
                 out.push(Command::CloseBroker);
             }
@@ -169,7 +212,6 @@ pub(super) fn broker_row(
         {
             out.push(Command::WatchBroker);
         }
-        let red = Color32::from_rgb(200, 30, 30);
         if let Some(p) = &publishing.publisher {
             let text = RichText::new(p.status());
             ui.label(if p.connected() { text } else { text.color(red) });
@@ -299,6 +341,11 @@ fn sites_ui(ui: &mut egui::Ui, w: &Watcher, alerts: &[ViewAlert], selected: &mut
     }
     let to_ack = |site: &str| counts.get(site).copied().unwrap_or(0);
     connection_banner(ui, w);
+    // What this viewer does not trust, and what it refused: in red, above the sites.
+    let trust = w.trust_words();
+    if !trust.is_empty() {
+        ui.label(RichText::new(trust).color(RED));
+    }
     ui.horizontal_wrapped(|ui| {
         ui.heading("Broker");
         ui.label(w.status());

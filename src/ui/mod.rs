@@ -87,6 +87,12 @@ pub struct Persisted {
     pub publish_raw: bool,
     /// Publish Home Assistant discovery messages too.
     pub publish_home_assistant: bool,
+    /// Use the broker though it has no login, or is plain text over a network.
+    pub insecure_broker: bool,
+    /// The name this window acknowledges broker alerts as (empty: the broker user's).
+    pub caregiver: String,
+    /// The site last chosen in the broker view: always followed, whatever the sites cap.
+    pub broker_site: Option<String>,
 }
 
 impl Persisted {
@@ -122,6 +128,9 @@ impl Default for Persisted {
             publish_demo: false,
             publish_raw: false,
             publish_home_assistant: false,
+            insecure_broker: false,
+            caregiver: String::new(),
+            broker_site: None,
         }
     }
 }

@@ -22,6 +22,9 @@ pub struct Start {
     pub edit_site: bool,
     /// Open the broker view of this broker at start (`pns-station watch URL`).
     pub broker: Option<String>,
+    /// It may be a broker with no login, or plain text over a network
+    /// (`--insecure-broker`).
+    pub insecure_broker: bool,
 }
 
 /// The source a start asks for, or the persisted one (a log opened where its replay was
@@ -91,7 +94,10 @@ pub fn window_icon() -> egui::IconData {
 pub fn run(start: Start) -> anyhow::Result<()> {
     if let Some(url) = &start.broker {
         // A URL that cannot be used is said on the command line, before any window.
-        crate::mqtt::BrokerUrl::parse(url).map_err(anyhow::Error::msg)?;
+        let parsed = crate::mqtt::BrokerUrl::parse(url).map_err(anyhow::Error::msg)?;
+        if let Some(why) = parsed.trust_problem().filter(|_| !start.insecure_broker) {
+            anyhow::bail!("{why}");
+        }
     }
     if let Some(p) = &start.log {
         // Fail on the command line, before any window, if the log cannot be read.
@@ -137,6 +143,7 @@ pub fn run(start: Start) -> anyhow::Result<()> {
                 // window saved.
                 app.view.viewer_only = true;
                 app.view.persisted.broker_url.clone_from(url);
+                app.view.persisted.insecure_broker = start.insecure_broker;
                 app.commands.push(Command::WatchBroker);
             }
             let ctx = cc.egui_ctx.clone();

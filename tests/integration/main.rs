@@ -19,6 +19,7 @@ mod layers;
 mod link;
 mod mqtt;
 mod mqtt_sites;
+mod mqtt_trust;
 mod mqtt_window;
 mod presence;
 mod protocol;

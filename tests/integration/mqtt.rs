@@ -121,7 +121,11 @@ fn a_late_viewer_sees_every_wearer_at_once_and_each_alert_once() {
 
     // The command line prints the same.
     let out = crate::util::station_command()
-        .args(["watch", &format!("mqtt://127.0.0.1:{}", broker.port)])
+        .args([
+            "watch",
+            &format!("mqtt://127.0.0.1:{}", broker.port),
+            "--insecure-broker",
+        ])
         .args(["--summary", "--seconds", "1.5"])
         .output()
         .expect("watch");
@@ -137,7 +141,11 @@ fn a_late_viewer_sees_every_wearer_at_once_and_each_alert_once() {
     assert_eq!(sites[0]["wearers"].as_array().map(Vec::len), Some(4), "{v}");
     assert_eq!(sites[0]["wearers"][0]["name"], "Mrs Kim");
     let out = crate::util::station_command()
-        .args(["watch", &format!("mqtt://127.0.0.1:{}", broker.port)])
+        .args([
+            "watch",
+            &format!("mqtt://127.0.0.1:{}", broker.port),
+            "--insecure-broker",
+        ])
         .args(["--summary", "--seconds", "1", "--site", "demo-alerts-day"])
         .output()
         .expect("watch one site");
@@ -166,6 +174,18 @@ fn an_acknowledgement_in_the_viewer_reaches_the_station_and_its_journal() {
         .find(|a| !a.acknowledged())
         .expect("unacknowledged")
         .clone();
+    // A name the site does not list is refused, and counted.
+    assert!(w.acknowledge(&a.site, &a.alert["key"]), "{}", w.message);
+    run_until(&mut s, &mut p, &mut w, 20.0, "refused", |_, p, _| {
+        p.guard.refused_total() == 1
+    });
+    assert_eq!(p.acknowledgements, 0);
+    assert!(
+        p.status().contains("no caregiver the site lists"),
+        "{}",
+        p.status()
+    );
+    "Nurse Ada".clone_into(&mut w.caregiver);
     assert!(w.acknowledge(&a.site, &a.alert["key"]), "{}", w.message);
     let key = a.alert["key"].clone();
     run_until(
@@ -202,11 +222,7 @@ fn an_acknowledgement_in_the_viewer_reaches_the_station_and_its_journal() {
         .filter(|e| e.payload["event"] == "acknowledged")
         .collect();
     assert_eq!(acks.len(), 1);
-    assert!(
-        acks[0].payload["by"]
-            .as_str()
-            .is_some_and(|b| b.starts_with("viewer"))
-    );
+    assert_eq!(acks[0].payload["by"], "Nurse Ada");
 }
 
 #[test]
@@ -359,19 +375,10 @@ fn a_wrong_password_is_said_plainly_and_not_retried_in_a_storm() {
         ),
         "",
     );
-    let good = BrokerUrl::parse(&format!(
-        "mqtt://nurse:night%20shift@127.0.0.1:{}",
-        broker.port
-    ))
-    .expect("url");
+    let good = broker.url_as("nurse", "night shift", "");
     let mut s = station(&dir, 3600.0);
     let mut p = publisher(good, &s, &dir);
-    let mut w = Watcher::start(
-        &BrokerUrl::parse(&format!("mqtt://nurse:wrong@127.0.0.1:{}", broker.port)).expect("url"),
-        None,
-        None,
-    )
-    .expect("viewer");
+    let mut w = Watcher::start(&broker.url_as("nurse", "wrong", ""), None, None).expect("viewer");
     let attempts = || broker.log_lines("New connection from");
     run_until(
         &mut s,
@@ -399,7 +406,7 @@ fn a_wrong_password_is_said_plainly_and_not_retried_in_a_storm() {
     let out = crate::util::station_command()
         .args([
             "watch",
-            &format!("mqtt://nurse:wrong@127.0.0.1:{}", broker.port),
+            &broker.url_text_as("nurse", "wrong", ""),
             "--summary",
             "--seconds",
             "1",
@@ -492,12 +499,14 @@ fn tls_to_the_broker_with_the_sites_own_ca() {
         ),
         "",
     );
-    let url = BrokerUrl::parse(&format!(
+    let mut url = BrokerUrl::parse(&format!(
         "mqtts://127.0.0.1:{}?ca={}",
         broker.port,
         ca.display()
     ))
     .expect("url");
+    // (No login: the test says it may be used so.)
+    url.insecure = true;
     let mut s = station(&dir, 3600.0);
     let mut p = publisher(url.clone(), &s, &dir);
     let mut w = Watcher::start(&url, None, None).expect("viewer");
@@ -507,11 +516,9 @@ fn tls_to_the_broker_with_the_sites_own_ca() {
             .is_some_and(|v| v.wearers.len() == 4)
     });
     // Without the site's CA the broker is not believed: said, not connected.
-    let stranger = Watcher::start(
-        &BrokerUrl::parse(&format!("mqtts://127.0.0.1:{}", broker.port)).expect("url"),
-        None,
-        None,
-    );
+    let mut no_ca = BrokerUrl::parse(&format!("mqtts://127.0.0.1:{}", broker.port)).expect("url");
+    no_ca.insecure = true;
+    let stranger = Watcher::start(&no_ca, None, None);
     // (A machine without any CA certificates says so at once.)
     let mut stranger = match stranger {
         Ok(v) => v,

@@ -14,6 +14,21 @@ use std::io::{BufRead as _, Write as _};
 use std::process::Stdio;
 use std::time::{Duration, Instant};
 
+/// Ticks *Insecure broker* (the test's broker has no login), and the window says so in red.
+fn insecure(h: &mut egui_kittest::Harness<'static, pns_station::ui::App>) {
+    use egui_kittest::kittest::Queryable as _;
+    h.get_by_label("Broker options").click();
+    h.run_steps(2);
+    h.get_by_label("Insecure broker").click();
+    h.run_steps(1);
+    h.key_press(egui::Key::Escape);
+    h.run_steps(2);
+    assert!(
+        h.query_by_label_contains("INSECURE broker").is_some(),
+        "the window says the broker is insecure"
+    );
+}
+
 #[test]
 fn the_window_publishes_its_station_and_watches_every_station_under_the_broker() {
     use egui_kittest::kittest::Queryable as _;
@@ -28,6 +43,7 @@ fn the_window_publishes_its_station_and_watches_every_station_under_the_broker()
     a.run_steps(1);
     a.get_by_label("Broker").type_text(&url);
     a.run_steps(1);
+    insecure(&mut a);
     // The demo is published only by its own box, and as the demo.
     assert!(a.query_by_label("Publish this station").is_none());
     a.get_by_label("Publish the demo").click();
@@ -54,6 +70,7 @@ fn the_window_publishes_its_station_and_watches_every_station_under_the_broker()
     v.run_steps(1);
     v.get_by_label("Broker").type_text(&url);
     v.run_steps(1);
+    insecure(&mut v);
     v.get_by_label("Watch broker").click();
     let step = |a: &mut egui_kittest::Harness<'static, pns_station::ui::App>,
                 v: &mut egui_kittest::Harness<'static, pns_station::ui::App>,
@@ -96,6 +113,11 @@ fn the_window_publishes_its_station_and_watches_every_station_under_the_broker()
         .feed
         .live_station()
         .map_or(0, |st| st.alerts.unacknowledged().count());
+    // As a caregiver the site lists (its caregivers).
+    v.get_by_label("Acknowledging as").click();
+    v.run_steps(1);
+    v.get_by_label("Acknowledging as").type_text("Nurse Ada");
+    v.run_steps(1);
     v.get_all_by_label("Acknowledge")
         .next()
         .expect("an alert to acknowledge")
@@ -139,7 +161,7 @@ fn record_publishes_a_serial_station_and_waits_for_a_broker_down_at_its_start() 
     let mut child = crate::util::station_command()
         .args(["record", "--port", &path, "--out"])
         .arg(&logs)
-        .args(["--seconds", "40", "--mqtt"])
+        .args(["--seconds", "40", "--insecure-broker", "--mqtt"])
         .arg(format!("mqtt://127.0.0.1:{}", broker.port))
         .arg("--site")
         .arg(crate::gui::root().join("assets/scenarios/square-walk.ron"))
@@ -287,7 +309,9 @@ fn a_cut_network_is_noticed_and_what_happened_meanwhile_arrives_once_after() {
     let broker = Mosquitto::start(&dir, "allow_anonymous true", "");
     let cable = Cable::new(broker.port);
     let mut s = station(&dir, 13_000.0);
-    let through_cable = BrokerUrl::parse(&format!("mqtt://127.0.0.1:{}", cable.port)).expect("url");
+    let mut through_cable =
+        BrokerUrl::parse(&format!("mqtt://127.0.0.1:{}", cable.port)).expect("url");
+    through_cable.insecure = true;
     let mut p = publisher(through_cable, &s, &dir);
     let mut w = Watcher::start(&broker.url(), None, None).expect("viewer");
     run_until(&mut s, &mut p, &mut w, 20.0, "first events", |_, p, w| {
@@ -492,7 +516,7 @@ fn a_broker_that_will_not_take_the_events_is_said_and_the_events_wait() {
         ),
         "",
     );
-    let url = BrokerUrl::parse(&format!("mqtt://wing:pw@127.0.0.1:{}", broker.port)).expect("url");
+    let url = broker.url_as("wing", "pw", "");
     let mut s = station(&dir, 3.5 * 3600.0);
     let mut p = publisher(url.clone(), &s, &dir);
     let mut w = Watcher::start(&url, None, None).expect("viewer");

@@ -58,6 +58,12 @@ fn sizes_counts_and_positions_past_their_caps_are_named() {
     let mut s = base.clone();
     s.site.wall_lines = vec![vec![(0.0, 0.0); 1000]; 101];
     assert!(refusal("walls", &s).contains("101000 points"));
+    let mut s = base.clone();
+    s.site.caregivers = vec!["Nurse".into(); 1001];
+    assert!(refusal("caregivers", &s).contains("1001 caregivers"));
+    let mut s = base.clone();
+    s.site.caregivers = vec!["x".repeat(81)];
+    assert!(refusal("caregiver", &s).contains("a name of 1 to 80 characters"));
 }
 
 #[test]

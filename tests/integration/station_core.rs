@@ -76,6 +76,7 @@ fn the_watch_goes_on_for_ten_simulated_minutes_with_no_frame_drawn() {
     app.core.lock().publishing.choose(Some(PublishChoice {
         url: format!("mqtt://127.0.0.1:{}", broker.port),
         serial: true,
+        insecure: true,
         ..PublishChoice::default()
     }));
     let mut viewer = Watcher::start(&broker.url(), None, None).expect("viewer");
@@ -264,6 +265,7 @@ fn a_viewer_and_the_demo_publish_nothing_unless_asked() {
     // station, and is not published.
     let persisted = Persisted {
         broker_url: format!("mqtt://127.0.0.1:{}", broker.port),
+        insecure_broker: true,
         publish: true,
         ..Persisted::default()
     };
@@ -346,6 +348,7 @@ fn the_demos_permission_never_publishes_a_real_station() {
     // Publish the demo ticked, Publish this station not: then a port is connected.
     let persisted = Persisted {
         broker_url: format!("mqtt://127.0.0.1:{}", broker.port),
+        insecure_broker: true,
         publish_demo: true,
         ..Persisted::default()
     };

@@ -58,8 +58,23 @@ impl Mosquitto {
     /// A plain client that only publishes (a station or a stranger played by hand), its
     /// connection driven on a thread of its own; `queue` requests may wait.
     pub fn publishing_client(&self, id: &str, queue: usize) -> rumqttc::Client {
+        self.client_as(id, queue, None)
+    }
+
+    /// [`Self::publishing_client`] logged in as `user` with `password`; it may send
+    /// messages of up to 64 MB.
+    pub fn client_as(
+        &self,
+        id: &str,
+        queue: usize,
+        login: Option<(&str, &str)>,
+    ) -> rumqttc::Client {
         let mut opts = rumqttc::MqttOptions::new(id, "127.0.0.1", self.port);
         opts.set_keep_alive(Duration::from_secs(5));
+        opts.set_max_packet_size(64 << 20, 64 << 20);
+        if let Some((u, p)) = login {
+            opts.set_credentials(u, p);
+        }
         let (client, mut conn) = rumqttc::Client::new(opts, queue);
         std::thread::Builder::new()
             .name(id.to_owned())
@@ -128,8 +143,30 @@ impl Mosquitto {
         }
     }
 
+    /// Its URL, anonymous (the user said so: `--insecure-broker`).
     pub fn url(&self) -> BrokerUrl {
-        BrokerUrl::parse(&format!("mqtt://127.0.0.1:{}", self.port)).expect("url")
+        let mut u = BrokerUrl::parse(&format!("mqtt://127.0.0.1:{}", self.port)).expect("url");
+        u.insecure = true;
+        u
+    }
+
+    /// Its URL as `user` (percent-encoded as in a URL), the password in a file of its own;
+    /// `extra` query options (`&key_file=…`) after it.
+    pub fn url_as(&self, user: &str, password: &str, extra: &str) -> BrokerUrl {
+        BrokerUrl::parse(&self.url_text_as(user, password, extra)).expect("url")
+    }
+
+    /// [`Self::url_as`] as text, for a command line.
+    pub fn url_text_as(&self, user: &str, password: &str, extra: &str) -> String {
+        let file = self
+            .dir
+            .join(format!("password-of-{}", user.replace('%', "_")));
+        std::fs::write(&file, format!("{password}\n")).expect("password file");
+        format!(
+            "mqtt://{user}@127.0.0.1:{}?password_file={}{extra}",
+            self.port,
+            file.display()
+        )
     }
 
     /// Lines of its log containing `what`.

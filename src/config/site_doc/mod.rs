@@ -68,6 +68,7 @@ pub fn empty_site(name: &str) -> Scenario {
             survey: None,
             survey_file: None,
             require_encrypted: false,
+            caregivers: Vec::new(),
             timezone: None,
         },
         radio: crate::sim::scenario::Radio::default(),

@@ -59,7 +59,7 @@ impl Watcher {
     }
 
     /// At most [`crate::limits::VIEWER_ALERTS_PER_SITE`] alerts of a site: the closed go
-    /// first, oldest first (then the oldest of all).
+    /// first, oldest first (then the oldest of all), nine tenths of the cap kept.
     fn cap_alerts(&mut self, site: &str) {
         let of_site = || {
             self.alerts
@@ -78,9 +78,11 @@ impl Watcher {
             .collect();
         // Closed before open, then oldest first.
         held.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+        // Down to nine tenths: a site sending alert after alert is sorted once in a while,
+        // not at each.
         for (_, _, k) in held
             .into_iter()
-            .take(n - crate::limits::VIEWER_ALERTS_PER_SITE)
+            .take(n - crate::limits::VIEWER_ALERTS_PER_SITE * 9 / 10)
         {
             self.alerts.remove(&(site.to_owned(), k));
         }
@@ -124,7 +126,8 @@ mod tests {
     #[test]
     fn a_site_that_sends_alert_after_alert_is_held_to_its_cap_closed_first() {
         // No broker at this address: the viewer is fed by hand.
-        let url = crate::mqtt::BrokerUrl::parse("mqtt://127.0.0.1:9").expect("url");
+        let mut url = crate::mqtt::BrokerUrl::parse("mqtt://127.0.0.1:9").expect("url");
+        url.insecure = true;
         let mut w = Watcher::start(&url, None, None).expect("viewer");
         let n = VIEWER_ALERTS_PER_SITE + 300;
         for i in 0..n {
@@ -149,7 +152,11 @@ mod tests {
             10.0,
         );
         let of = |site: &str| w.alerts.keys().filter(|(s, _)| s == site).count();
-        assert_eq!(of("s"), VIEWER_ALERTS_PER_SITE);
+        let held = of("s");
+        assert!(
+            (VIEWER_ALERTS_PER_SITE * 9 / 10..=VIEWER_ALERTS_PER_SITE).contains(&held),
+            "{held}"
+        );
         assert_eq!(of("t"), 1);
         // Every open one is still there.
         let open = w

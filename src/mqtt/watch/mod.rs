@@ -10,6 +10,7 @@ use std::collections::{BTreeMap, HashSet};
 use rumqttc::QoS;
 use serde_json::{Value, json};
 
+use super::guard::Guard;
 use super::net::{Link, LinkSpec, Net};
 use super::{BrokerUrl, ROOT, topic};
 
@@ -23,175 +24,8 @@ pub const EVENTS_KEPT: usize = 10_000;
 /// cannot grow the viewer without end).
 pub const MAX_SITES: usize = 1000;
 
-/// What a viewer knows of one site.
-#[derive(Clone, Debug, Default)]
-pub struct SiteView {
-    /// The station's status, as last published.
-    pub status: Option<Value>,
-    /// Wearers' states by id.
-    pub wearers: BTreeMap<u16, Value>,
-    /// Beacons' states by id.
-    pub beacons: BTreeMap<u16, Value>,
-    /// When anything last came from the station (not from the broker's retained store), on
-    /// the viewer's clock, Unix s.
-    pub last_heard_s: Option<f64>,
-    /// The keys of the open alerts each state topic lists now.
-    open: BTreeMap<String, Vec<String>>,
-}
-
-/// How a site's picture is stale.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Stale {
-    /// The station said it went (its status, or its last will), rather than fell silent.
-    pub offline: bool,
-    /// The last word from it that this viewer knows the time of, Unix s.
-    pub since_s: Option<f64>,
-}
-
-impl SiteView {
-    /// The station's own name for the site.
-    #[must_use]
-    pub fn name(&self) -> Option<&str> {
-        self.status.as_ref()?.get("name")?.as_str()
-    }
-
-    /// The station says it is online (its last will says otherwise when it goes).
-    #[must_use]
-    pub fn online(&self) -> bool {
-        self.status
-            .as_ref()
-            .and_then(|s| s.get("online"))
-            .and_then(Value::as_bool)
-            .unwrap_or(false)
-    }
-
-    /// Whether the site's picture is stale: the station is offline, or silent for
-    /// [`STALE_AFTER_S`] on this viewer's clock. (The station's own clock is used only for a
-    /// site heard of only from the broker's retained store.)
-    #[must_use]
-    pub fn stale(&self, now_s: f64) -> Option<Stale> {
-        let sent = self
-            .status
-            .as_ref()
-            .and_then(|s| s.get("sent_unix_s"))
-            .and_then(Value::as_f64);
-        // Heard of only from the retained store: the latest its states say they were sent
-        // (a last will carries no time).
-        let retained = self
-            .wearers
-            .values()
-            .chain(self.beacons.values())
-            .filter_map(|v| v.get("sent_unix_s").and_then(Value::as_f64))
-            .reduce(f64::max);
-        let last = self.last_heard_s.or(sent).or(retained);
-        let offline = !self.online();
-        let silent = last.is_none_or(|t| now_s - t > STALE_AFTER_S);
-        (offline || silent).then_some(Stale {
-            offline,
-            since_s: last,
-        })
-    }
-
-    /// Whether the station cannot hear its wearers: its receiver is unplugged, or its port
-    /// decodes nothing (an ongoing site alert its status lists); the alert's label and since
-    /// when, Unix s.
-    #[must_use]
-    pub fn deaf(&self) -> Option<(&'static str, Option<f64>)> {
-        let alerts = self.status.as_ref()?.get("alerts")?.as_array()?;
-        alerts.iter().find_map(|a| {
-            let kind: crate::model::alerts::AlertKind =
-                serde_json::from_value(a.get("kind")?.clone()).ok()?;
-            let ongoing = a.get("cleared_unix_s").is_none_or(Value::is_null);
-            matches!(
-                kind,
-                crate::model::alerts::AlertKind::ReceiverLost
-                    | crate::model::alerts::AlertKind::NoFrames
-            )
-            .then_some(())
-            .filter(|()| ongoing)?;
-            Some((kind.label(), a.get("raised_unix_s").and_then(Value::as_f64)))
-        })
-    }
-
-    /// Whether an alert (by its key's JSON) is among the open alerts the site's states list.
-    #[must_use]
-    pub fn lists(&self, key: &str) -> bool {
-        self.open.values().any(|keys| keys.iter().any(|k| k == key))
-    }
-}
-
-/// An event as the viewer keeps it.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Seen {
-    /// The site's topic name.
-    pub site: String,
-    /// The event's id.
-    pub id: String,
-    /// The event's JSON.
-    pub payload: Value,
-    /// When it arrived, Unix s (viewer's clock).
-    pub received_s: f64,
-}
-
-/// An alert in the viewer's list.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ViewAlert {
-    /// The site's topic name.
-    pub site: String,
-    /// The alert's JSON (as the station published it, with its key).
-    pub alert: Value,
-    /// When an acknowledgement was sent from here (until the station confirms it).
-    pub ack_sent_s: Option<f64>,
-    /// When this viewer first had it, Unix s.
-    pub first_seen_s: f64,
-    /// Still open at the station (ongoing or not yet acknowledged): listed in its site's
-    /// retained states now, or just arrived.
-    pub open: bool,
-}
-
-/// An acknowledgement not confirmed by the station within this long may be sent again, s.
-pub const ACK_WAIT_S: f64 = 15.0;
-
-impl ViewAlert {
-    /// An acknowledgement was sent from here less than [`ACK_WAIT_S`] ago and is not yet
-    /// confirmed.
-    #[must_use]
-    pub fn ack_pending(&self, now_s: f64) -> bool {
-        !self.acknowledged() && self.ack_sent_s.is_some_and(|t| now_s - t < ACK_WAIT_S)
-    }
-    /// Urgent (a fall, a silent wearer: what a nurse goes to first).
-    #[must_use]
-    pub fn urgent(&self) -> bool {
-        self.alert["urgent"].as_bool().unwrap_or(false)
-    }
-    /// Acknowledged at the station.
-    #[must_use]
-    pub fn acknowledged(&self) -> bool {
-        self.alert
-            .get("acknowledged_unix_s")
-            .is_some_and(|v| !v.is_null())
-    }
-    /// Cleared (the condition ended).
-    #[must_use]
-    pub fn cleared(&self) -> bool {
-        self.alert
-            .get("cleared_unix_s")
-            .is_some_and(|v| !v.is_null())
-    }
-    /// In words.
-    #[must_use]
-    pub fn text(&self) -> &str {
-        self.alert.get("text").and_then(Value::as_str).unwrap_or("")
-    }
-    /// When raised, Unix s.
-    #[must_use]
-    pub fn raised_s(&self) -> f64 {
-        self.alert
-            .get("raised_unix_s")
-            .and_then(Value::as_f64)
-            .unwrap_or(0.0)
-    }
-}
+mod types;
+pub use types::{ACK_WAIT_S, Seen, SiteView, Stale, ViewAlert};
 
 /// A viewer id that stays the same from run to run: made once and kept in `dir` (the
 /// station's config folder) as `mqtt-viewer-id`, so that the broker keeps one session for
@@ -233,10 +67,19 @@ pub struct Watcher {
     /// Messages of sites past [`MAX_SITES`], not shown (a broker holding more sites than
     /// a viewer follows: name one with `--site`).
     pub sites_over_cap: u64,
+    /// Sites admitted whatever the cap (the ones the user named).
+    pub named: Vec<String>,
+    /// What was not believed: not signed with the site's key, older than what is shown,
+    /// too big.
+    pub guard: Guard,
+    /// The broker's URL, for the status line.
+    insecure: bool,
     fresh: Vec<String>,
     /// The last word on acknowledging ("not sent: …").
     pub message: String,
-    viewer: String,
+    /// Who acknowledges from here: a name the site lists among its caregivers (the broker
+    /// user's name unless told another).
+    pub caregiver: String,
 }
 
 impl Watcher {
@@ -289,6 +132,10 @@ impl Watcher {
             },
         )?;
         let host = std::fs::read_to_string("/etc/hostname").unwrap_or_default();
+        let caregiver = url
+            .user
+            .clone()
+            .unwrap_or_else(|| format!("viewer on {}", host.trim()));
         Ok(Self {
             link,
             sites: BTreeMap::new(),
@@ -300,9 +147,12 @@ impl Watcher {
             duplicates: 0,
             refused: 0,
             sites_over_cap: 0,
+            named: only.map(str::to_owned).into_iter().collect(),
+            guard: Guard::new(url.keys.clone()),
+            insecure: url.insecure && url.trust_problem().is_some(),
             fresh: Vec::new(),
             message: String::new(),
-            viewer: format!("viewer on {}", host.trim()),
+            caregiver,
         })
     }
 
@@ -318,20 +168,51 @@ impl Watcher {
         &self.link.status
     }
 
+    /// What it holds of what others sent: events listed, event ids remembered, alerts (each
+    /// bounded: [`EVENTS_KEPT`], [`crate::limits::VIEWER_EVENT_IDS`], and
+    /// [`crate::limits::VIEWER_ALERTS_PER_SITE`] a site).
+    #[must_use]
+    pub fn held(&self) -> (usize, usize, usize) {
+        (self.events.len(), self.ids.len(), self.alerts.len())
+    }
+
+    /// What this viewer does not trust, and what it refused, in words ("" when all is well).
+    #[must_use]
+    pub fn trust_words(&self) -> String {
+        let mut parts = Vec::new();
+        if self.insecure {
+            parts.push(
+                "INSECURE broker (no login or plain text): anyone on the way can read and forge"
+                    .to_owned(),
+            );
+        }
+        if self.guard.keys.is_none() {
+            parts.push("messages not checked (no key_file): a forged alert would be shown".into());
+        }
+        let g = self.guard.words();
+        if !g.is_empty() {
+            parts.push(g);
+        }
+        parts.join("; ")
+    }
+
     /// Takes what arrived; how many messages.
     pub fn poll(&mut self) -> usize {
         let got = self.link.poll();
         let now = super::now_unix_s();
         let mut n = 0;
         for net in got {
-            if let Net::Message {
-                topic,
-                payload,
-                retained,
-            } = net
-            {
-                n += 1;
-                self.take(&topic, &payload, retained, now);
+            match net {
+                Net::Message {
+                    topic,
+                    payload,
+                    retained,
+                } => {
+                    n += 1;
+                    self.take(&topic, &payload, retained, now);
+                }
+                Net::Oversized { topic, bytes } => self.guard.oversized(&topic, bytes),
+                Net::Up | Net::Down(_) => {}
             }
         }
         self.messages += n as u64;
@@ -343,29 +224,24 @@ impl Watcher {
         let Some(&site) = parts.get(1) else {
             return;
         };
-        if !self.sites.contains_key(site) && self.sites.len() >= MAX_SITES {
+        if !self.sites.contains_key(site)
+            && self.sites.len() >= MAX_SITES
+            && !self.named.iter().any(|n| n == site)
+        {
             self.refused += 1;
             self.sites_over_cap += 1;
             return;
         }
         let site = site.to_owned();
-        // An empty retained message: the station cleared a wearer or beacon gone.
         if payload.is_empty() {
-            if let (Some(view), [_, _, kind @ ("wearers" | "beacons"), id, "state"]) =
-                (self.sites.get_mut(&site), parts.as_slice())
-                && let Ok(id) = id.parse::<u16>()
-            {
-                let map = if *kind == "wearers" {
-                    &mut view.wearers
-                } else {
-                    &mut view.beacons
-                };
-                map.remove(&id);
-                view.open.remove(t);
-            }
+            self.cleared(&site, t, &parts);
             return;
         }
-        let Ok(v) = serde_json::from_slice::<Value>(payload) else {
+        let Some(body) = self.guard.open(&site, t, payload) else {
+            return;
+        };
+        let Ok(v) = serde_json::from_slice::<Value>(&body) else {
+            self.guard.refuse("not JSON");
             return;
         };
         // A payload of another site than its topic's is not believed.
@@ -383,6 +259,10 @@ impl Watcher {
         }
         match parts.as_slice() {
             [_, _, "status"] => {
+                if older(self.sites.get(&site).and_then(|v| v.status.as_ref()), &v) {
+                    self.guard.refuse("older than the state shown (replayed)");
+                    return;
+                }
                 // A station gone says nothing of its alerts: what was open stays so.
                 if v.get("online").and_then(Value::as_bool) == Some(true) {
                     self.alerts_of_state(&site, t, &v, now);
@@ -403,6 +283,12 @@ impl Watcher {
                     self.refused += 1;
                     return;
                 }
+                // An older state than the one shown: a copy played back (a signed message
+                // can be replayed, not made).
+                if older(map.get(&id), &v) {
+                    self.guard.refuse("older than the state shown (replayed)");
+                    return;
+                }
                 self.alerts_of_state(&site, t, &v, now);
                 let view = self.sites.entry(site).or_default();
                 let map = if *kind == "wearers" {
@@ -414,6 +300,26 @@ impl Watcher {
             }
             [_, _, "events"] => self.event(site, v, now),
             _ => {}
+        }
+    }
+
+    /// An empty retained message: the station cleared a wearer or beacon gone. (With keys
+    /// it cannot be told from anyone's: the signed status's lists forget them instead.)
+    fn cleared(&mut self, site: &str, t: &str, parts: &[&str]) {
+        if self.guard.keys.is_some() {
+            return;
+        }
+        if let (Some(view), [_, _, kind @ ("wearers" | "beacons"), id, "state"]) =
+            (self.sites.get_mut(site), parts)
+            && let Ok(id) = id.parse::<u16>()
+        {
+            let map = if *kind == "wearers" {
+                &mut view.wearers
+            } else {
+                &mut view.beacons
+            };
+            map.remove(&id);
+            view.open.remove(t);
         }
     }
 
@@ -457,8 +363,10 @@ impl Watcher {
             payload: v,
             received_s: now,
         });
+        // The oldest tenth at once, not one at a time (a flood would move the whole list
+        // for each event).
         if self.events.len() > EVENTS_KEPT {
-            let gone = self.events.len() - EVENTS_KEPT;
+            let gone = self.events.len() - EVENTS_KEPT * 9 / 10;
             self.events.drain(..gone);
         }
     }
@@ -510,15 +418,12 @@ impl Watcher {
         let body = json!({
             "v": super::VERSION,
             "key": key,
-            "by": self.viewer,
+            "by": self.caregiver,
             "t_unix_s": super::now_unix_s(),
         });
-        let sent = self.link.publish(
-            &topic(site, "ack"),
-            QoS::AtLeastOnce,
-            false,
-            body.to_string().into_bytes(),
-        );
+        let t = topic(site, "ack");
+        let p = self.guard.seal(site, &t, body.to_string().into_bytes());
+        let sent = self.link.publish(&t, QoS::AtLeastOnce, false, p);
         self.message = if sent {
             String::new()
         } else {
@@ -529,6 +434,12 @@ impl Watcher {
         }
         sent
     }
+}
+
+/// `new` says it was sent before what is held was (both stations' own clocks).
+fn older(held: Option<&Value>, new: &Value) -> bool {
+    let sent = |v: &Value| v.get("sent_unix_s").and_then(Value::as_f64);
+    matches!((held.and_then(sent), sent(new)), (Some(h), Some(n)) if n < h)
 }
 
 mod summary;

@@ -26,14 +26,18 @@ impl Watcher {
                     .collect::<Vec<_>>(),
             })
         };
+        let trust = self.guard.json();
         if let Some(s) = site {
-            return self
+            let mut out = self
                 .sites
                 .get(s)
                 .map_or_else(|| json!({"wearers": [], "beacons": []}), |v| one(s, v));
+            out["trust"] = trust;
+            return out;
         }
         let mut out = json!({
             "sites": self.sites.iter().map(|(n, v)| one(n, v)).collect::<Vec<_>>(),
+            "trust": trust,
         });
         if self.sites_over_cap > 0 {
             out["warning"] = format!(

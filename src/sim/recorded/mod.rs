@@ -489,6 +489,7 @@ fn site_scenario(
             survey_file: None,
             wall_lines: Vec::new(),
             require_encrypted: false,
+            caregivers: Vec::new(),
             // A recording's clock is its own: shown as it is, on any machine.
             timezone: Some("UTC".into()),
         },

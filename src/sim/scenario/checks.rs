@@ -89,6 +89,20 @@ impl Scenario {
         count("beacons", site.beacons.len(), MAX_BEACONS)?;
         count("wearers", self.wearers.len(), MAX_WEARERS)?;
         count("rooms", site.rooms.len(), SITE_ROOMS_MAX)?;
+        count(
+            "caregivers",
+            site.caregivers.len(),
+            crate::limits::SITE_CAREGIVERS_MAX,
+        )?;
+        if let Some(c) = site.caregivers.iter().find(|c| {
+            c.trim().is_empty() || c.chars().count() > crate::limits::CAREGIVER_NAME_MAX_CHARS
+        }) {
+            return Err(format!(
+                "caregivers: \"{}\": a name of 1 to {} characters",
+                c.chars().take(40).collect::<String>(),
+                crate::limits::CAREGIVER_NAME_MAX_CHARS
+            ));
+        }
         for b in &site.beacons {
             if far((b.east_m, b.north_m)) {
                 return Err(format!(
