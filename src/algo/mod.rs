@@ -3,6 +3,7 @@
 //!
 //! * [`steps`]: the paper's step detector (eq. 2) and our default, rate-independent one;
 //! * [`counts`]: activity counts/min (eq. 1) and the sitting/walking/running classifier;
+//! * [`falls`]: a fall (a drop, an impact, a turn, no walking after) from the accelerometer;
 //! * [`actigraph`]: ActiGraph-compatible counts per epoch (the open agcounts method);
 //! * [`heading`]: compass compensation (eqs. 5 and 6) and the five-coefficient deviation fit;
 //! * [`stride`]: stride length and the paper's age-and-sex suggestions;
@@ -15,6 +16,7 @@
 
 pub mod actigraph;
 pub mod counts;
+pub mod falls;
 pub mod fusion;
 pub mod heading;
 pub mod resample;

@@ -2,6 +2,7 @@
 //! standard error and exit code 2.
 
 mod decode;
+pub mod falls;
 pub mod measure;
 pub mod replay;
 pub mod report;
@@ -83,6 +84,14 @@ pub enum Command {
         /// Acceleration units of a t_s,ax,ay,az file (recognised when absent)
         #[arg(long, value_enum)]
         units: Option<crate::recording::Units>,
+    },
+    /// Falls in a recording (the unit's fall detector), as JSON
+    Falls {
+        /// The recording
+        file: PathBuf,
+        /// Its layout (recognised when auto)
+        #[arg(long, value_enum, default_value_t = falls::FallsFormat::Auto)]
+        format: falls::FallsFormat,
     },
     /// Activity counts per minute and level of a recording
     Counts {
@@ -478,6 +487,7 @@ fn run(command: Command) -> anyhow::Result<()> {
             measure::CountsMethod::Unit => measure::counts(&file, rate_hz, units),
         },
         Command::CompassFit { file } => measure::compass_fit(&file),
+        Command::Falls { file, format } => falls::run(&file, format),
         c @ (Command::Serve(_) | Command::Watch { .. }) => broker_command(c),
         Command::BrokerKey { site } => broker_key(&site),
         Command::Replay {
