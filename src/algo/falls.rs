@@ -115,8 +115,8 @@ impl Detector {
         while self.buf.front().is_some_and(|f| s.t_s - f.t_s > keep) {
             self.buf.pop_front();
         }
-        // The impact's peak: the largest magnitude within half a second of the first
-        // sample over the threshold.
+        // The impact's peak: the largest magnitude, each within half a second of the
+        // larger one before it, from the first sample over the threshold.
         match &mut self.pending {
             Some((t, peak)) if s.t_s - *t < 0.5 && m > *peak => {
                 *t = s.t_s;
@@ -161,9 +161,9 @@ impl Detector {
         let mags: Vec<f64> = window(t + p.after_s.0, t + p.after_s.1)
             .map(|s| super::norm2(s.a_g).sqrt())
             .collect();
-        let mean_m = mags.iter().sum::<f64>() / mags.len() as f64;
+        let rest = mags.iter().sum::<f64>() / mags.len() as f64;
         let spread =
-            (mags.iter().map(|m| (m - mean_m).powi(2)).sum::<f64>() / mags.len() as f64).sqrt();
+            (mags.iter().map(|m| (m - rest).powi(2)).sum::<f64>() / mags.len() as f64).sqrt();
         // The descent: the weight lost over the second before the impact.
         let mut descent = 0.0;
         let mut last: Option<f64> = None;
@@ -180,23 +180,28 @@ impl Detector {
             impact_g: peak,
             tilt_deg: tilt,
             descent_mps: descent,
-            still_s: self.still_since(t, mean_m),
+            still_s: still_for(&self.buf, t, rest, p.still_g),
         })
     }
+}
 
-    /// How long the body has lain still after the impact at `t`, as far as seen: from the
-    /// impact to the first sample whose magnitude leaves `rest` by more than
-    /// [`Params::still_g`] after the landing's second.
-    fn still_since(&self, t: f64, rest: f64) -> f64 {
-        let end = self
-            .buf
-            .iter()
-            .filter(|s| s.t_s > t + 1.0)
-            .find(|s| (super::norm2(s.a_g).sqrt() - rest).abs() > self.p.still_g)
-            .or(self.buf.back())
-            .map_or(t, |s| s.t_s);
-        (end - t).max(0.0)
+/// How long the body has lain still after the impact at `t`, as far as `samples` go: from
+/// the impact to the first sample after the landing's second whose magnitude leaves `rest`
+/// (the after-window's mean) by more than `still_g`, else to the last sample.
+fn still_for<'a>(
+    samples: impl IntoIterator<Item = &'a Sample>,
+    t: f64,
+    rest: f64,
+    still_g: f64,
+) -> f64 {
+    let mut end = t;
+    for s in samples {
+        end = s.t_s;
+        if s.t_s > t + 1.0 && (super::norm2(s.a_g).sqrt() - rest).abs() > still_g {
+            break;
+        }
     }
+    (end - t).max(0.0)
 }
 
 /// The angle between two vectors, degrees (0 when either is zero).
@@ -221,7 +226,7 @@ pub fn detect(samples: &[Sample], p: Params) -> Vec<Fall> {
     out
 }
 
-/// [`Detector::still_since`] over the whole recording.
+/// [`still_for`] over the whole recording, from the after-window's mean.
 fn still_after(samples: &[Sample], f: &Fall, p: Params) -> f64 {
     let after: Vec<f64> = samples
         .iter()
@@ -232,13 +237,7 @@ fn still_after(samples: &[Sample], f: &Fall, p: Params) -> f64 {
         return 0.0;
     }
     let rest = after.iter().sum::<f64>() / after.len() as f64;
-    let end = samples
-        .iter()
-        .filter(|s| s.t_s > f.t_s + 1.0)
-        .find(|s| (super::norm2(s.a_g).sqrt() - rest).abs() > p.still_g)
-        .or(samples.last())
-        .map_or(f.t_s, |s| s.t_s);
-    (end - f.t_s).max(0.0)
+    still_for(samples, f.t_s, rest, p.still_g)
 }
 
 #[cfg(test)]

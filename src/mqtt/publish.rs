@@ -520,10 +520,7 @@ fn site_of(session: &Session) -> String {
 fn connect(url: &BrokerUrl, site: &str) -> Result<Link, String> {
     let status = topic(site, "status");
     let offline = payload::offline(site).to_string().into_bytes();
-    let offline = match &url.keys {
-        Some(k) => k.sign(site, &status, offline),
-        None => offline,
-    };
+    let offline = Guard::new(url.keys.clone()).seal(site, &status, offline);
     let will = LastWill::new(status, offline, QoS::AtLeastOnce, true);
     Link::start(
         url,

@@ -68,6 +68,22 @@ pub(crate) fn run_until(
     }
 }
 
+/// `pns-station watch ARGS --summary`: it succeeds, and what it printed.
+pub(crate) fn watch_summary(args: &[&str]) -> serde_json::Value {
+    let out = crate::util::station_command()
+        .arg("watch")
+        .args(args)
+        .arg("--summary")
+        .output()
+        .expect("watch");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("json")
+}
+
 pub(crate) fn alert_ids(w: &Watcher) -> Vec<String> {
     w.events.iter().map(|e| e.id.clone()).collect()
 }
@@ -120,21 +136,12 @@ fn a_late_viewer_sees_every_wearer_at_once_and_each_alert_once() {
     }
 
     // The command line prints the same.
-    let out = crate::util::station_command()
-        .args([
-            "watch",
-            &format!("mqtt://127.0.0.1:{}", broker.port),
-            "--insecure-broker",
-        ])
-        .args(["--summary", "--seconds", "1.5"])
-        .output()
-        .expect("watch");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    let v = watch_summary(&[
+        &format!("mqtt://127.0.0.1:{}", broker.port),
+        "--insecure-broker",
+        "--seconds",
+        "1.5",
+    ]);
     let sites = v["sites"].as_array().expect("sites");
     assert_eq!(sites.len(), 1, "{v}");
     assert_eq!(sites[0]["site"], "demo-alerts-day");

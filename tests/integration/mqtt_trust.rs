@@ -15,7 +15,7 @@ use rumqttc::QoS;
 use serde_json::json;
 
 use crate::mqtt::mosquitto::{Mosquitto, fresh_dir};
-use crate::mqtt::{publisher, run_until, station};
+use crate::mqtt::{publisher, run_until, station, watch_summary};
 
 const SITE: &str = "demo-alerts-day";
 
@@ -261,17 +261,11 @@ fn with_the_sites_key_forged_alerts_and_acknowledgements_are_refused_and_counted
         p.acknowledgements == 1
     });
     // What the CLI viewer prints says what it refused.
-    let out = crate::util::station_command()
-        .args(["watch", &broker.url_text_as("nurse", "nurse-pw", &key)])
-        .args(["--summary", "--seconds", "1.5"])
-        .output()
-        .expect("watch");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    let v = watch_summary(&[
+        &broker.url_text_as("nurse", "nurse-pw", &key),
+        "--seconds",
+        "1.5",
+    ]);
     assert_eq!(v["trust"]["signed"], true, "{v}");
     assert_eq!(
         v["sites"][0]["wearers"].as_array().map(Vec::len),
@@ -341,21 +335,12 @@ fn ten_megabyte_retained_messages_on_every_subscribed_topic_are_dropped_and_coun
         p.connected() && w.connected()
     });
     // The command-line viewer too.
-    let out = crate::util::station_command()
-        .args([
-            "watch",
-            &format!("mqtt://127.0.0.1:{}", broker.port),
-            "--insecure-broker",
-        ])
-        .args(["--summary", "--seconds", "2"])
-        .output()
-        .expect("watch");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    let v = watch_summary(&[
+        &format!("mqtt://127.0.0.1:{}", broker.port),
+        "--insecure-broker",
+        "--seconds",
+        "2",
+    ]);
     assert!(
         v["trust"]["oversized"]
             .as_array()

@@ -72,7 +72,8 @@ pub struct Watcher {
     /// What was not believed: not signed with the site's key, older than what is shown,
     /// too big.
     pub guard: Guard,
-    /// The broker's URL, for the status line.
+    /// The user took this broker though it is open ([`BrokerUrl::trust_problem`]): said in
+    /// [`Self::trust_words`].
     insecure: bool,
     fresh: Vec<String>,
     /// The last word on acknowledging ("not sent: …").
