@@ -1,5 +1,5 @@
 //! Accelerometer recordings from files: our CSV (`t_s,ax,ay,az[,heading1_deg[,heading2_deg]]`,
-//! g or m/s²), the two Oxford step-counter formats and the gaitmap foot-IMU format, plain or
+//! g or m/s²; the ActiGraph raw export and the BROAD trials' `t_s,acc_x_ms2,…`), the two Oxford step-counter formats and the gaitmap foot-IMU format, plain or
 //! gzip-compressed (recognised by content, not by name).
 //!
 //! Errors say what is wrong and where: `FILE:LINE: message`.
@@ -167,7 +167,14 @@ pub fn parse(
             if is_actigraph && units.is_none() {
                 return parse(text, path, Some(Units::G), sensor);
             }
-            if !is_actigraph && (header.len() < 4 || header[..4] != want) {
+            // The BROAD trials: time, then acceleration in m/s² (gyroscope, magnetometer,
+            // orientation and position after it).
+            let broad = ["t_s", "acc_x_ms2", "acc_y_ms2", "acc_z_ms2"];
+            let is_broad = header.len() >= 4 && header[..4] == broad;
+            if is_broad && units.is_none() {
+                return parse(text, path, Some(Units::Ms2), sensor);
+            }
+            if !is_actigraph && !is_broad && (header.len() < 4 || header[..4] != want) {
                 return Err(bad(
                     1,
                     format!("header must start t_s,ax,ay,az; found {first:?}"),

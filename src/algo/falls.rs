@@ -11,9 +11,11 @@
 //! 3. **the body's orientation changed**: the mean acceleration (gravity, for a body at rest)
 //!    seconds after the impact points at least [`Params::tilt_deg`] away from before the
 //!    fall (upright to lying is about 90°; sitting down leans the trunk 10–30°);
-//! 4. **no walking after**: the magnitude's spread over the seconds after is under
-//!    [`Params::moving_g`] (lying still, or struggling; a walk or a run goes on at several
-//!    tenths of a g).
+//! 4. **lying after**: the magnitude's spread over the seconds after is under
+//!    [`Params::moving_g`] (a walk or a run goes on at several tenths of a g), and for at
+//!    least [`Params::lie_s`] of them in one stretch it stays within [`Params::still_g`] of
+//!    where it rests: someone who fell lies still a while before trying to get up; a hand
+//!    or a wrist swinging on never rests that long.
 //!
 //! An impact strong enough ([`Params::hard_impact_g`]) stands for the drop: a slip or a trip
 //! may hit the ground before the body has lost much weight. A jump lands hard but keeps its
@@ -49,6 +51,10 @@ pub struct Params {
     pub after_s: (f64, f64),
     /// Lying still: the magnitude within this of its resting value, g (for `still_s`).
     pub still_g: f64,
+    /// Lying after: of the seconds from 1 s after the impact to the after-window's end, at
+    /// least this long in one stretch lying still, s (someone who fell lies a while before
+    /// trying to get up; an arm swinging on never rests that long).
+    pub lie_s: f64,
 }
 
 impl Default for Params {
@@ -62,6 +68,7 @@ impl Default for Params {
             before_s: (2.5, 1.0),
             after_s: (1.5, 3.5),
             still_g: 0.1,
+            lie_s: 1.5,
         }
     }
 }
@@ -175,7 +182,19 @@ impl Detector {
             last = Some(s.t_s);
         }
         let dropped = descent >= p.descent_mps || peak >= p.hard_impact_g;
-        (dropped && tilt >= p.tilt_deg && spread < p.moving_g).then(|| Fall {
+        // Lying: the longest stretch, from a second after the impact, whose magnitude
+        // stays within `still_g` of where it rests.
+        let mut lain = 0.0f64;
+        let mut since: Option<f64> = None;
+        for s in window(t + 1.0, t + p.after_s.1) {
+            if (super::norm2(s.a_g).sqrt() - rest).abs() <= p.still_g {
+                lain = lain.max(s.t_s - *since.get_or_insert(s.t_s));
+            } else {
+                since = None;
+            }
+        }
+        let lying = lain >= p.lie_s;
+        (dropped && tilt >= p.tilt_deg && spread < p.moving_g && lying).then(|| Fall {
             t_s: t,
             impact_g: peak,
             tilt_deg: tilt,

@@ -24,12 +24,18 @@ const SISFALL_HZ: f64 = 200.0;
 /// ADXL345 at ±16 g in 13 bits: g per count.
 const ADXL345_G_PER_COUNT: f64 = 32.0 / 8192.0;
 
-/// Whether a text is in the waist-worn (`sisfall`) layout: its first data line nine integers and a `;`.
+/// Whether a text is in the waist-worn (`sisfall`) layout: most of its first data lines nine
+/// integers and a `;` (one cut short does not hide the layout).
 fn looks_sisfall(text: &str) -> bool {
-    text.lines()
+    let first: Vec<&str> = text
+        .lines()
         .map(str::trim)
-        .find(|l| !l.is_empty())
-        .is_some_and(|l| {
+        .filter(|l| !l.is_empty())
+        .take(5)
+        .collect();
+    let good = first
+        .iter()
+        .filter(|l| {
             l.ends_with(';')
                 && l.trim_end_matches(';')
                     .split(',')
@@ -37,35 +43,48 @@ fn looks_sisfall(text: &str) -> bool {
                     .count()
                     == 9
         })
+        .count();
+    good > 0 && 2 * good > first.len()
 }
 
-/// Parses the waist-worn (`sisfall`) layout; the error names the file and line.
-fn parse_sisfall(path: &Path, text: &str) -> anyhow::Result<Vec<Sample>> {
-    let mut out = Vec::new();
+/// The samples of a waist-worn (`sisfall`) recording, and the lines that were not nine
+/// integers (each named `FILE:LINE: why`; the good lines around them are kept).
+struct Waist {
+    samples: Vec<Sample>,
+    bad: Vec<String>,
+}
+
+/// Parses the waist-worn (`sisfall`) layout. A line that is not nine integers is skipped and
+/// named (a recording cut short mid-line keeps what was recorded); a time is the line's
+/// place among the good ones, at 200 Hz.
+fn parse_sisfall(path: &Path, text: &str) -> Waist {
+    let mut out = Waist {
+        samples: Vec::new(),
+        bad: Vec::new(),
+    };
     for (n, line) in text.lines().enumerate() {
         let line = line.trim();
         if line.is_empty() {
             continue;
         }
-        let cols: Vec<&str> = line
+        let nums: Option<Vec<i64>> = line
             .trim_end_matches(';')
             .split(',')
-            .map(str::trim)
+            .map(|c| c.trim().parse().ok())
             .collect();
-        let nums: Option<Vec<i64>> = cols.iter().map(|c| c.parse().ok()).collect();
         match nums {
-            Some(v) if v.len() == 9 => out.push(Sample {
-                t_s: out.len() as f64 / SISFALL_HZ,
+            Some(v) if v.len() == 9 => out.samples.push(Sample {
+                t_s: out.samples.len() as f64 / SISFALL_HZ,
                 a_g: [v[0], v[1], v[2]].map(|c| c as f64 * ADXL345_G_PER_COUNT),
             }),
-            _ => anyhow::bail!(
+            _ => out.bad.push(format!(
                 "{}:{}: not nine comma-separated integers ending with ';'",
                 path.display(),
                 n + 1
-            ),
+            )),
         }
     }
-    Ok(out)
+    out
 }
 
 /// Runs the detector on `file` and prints the JSON.
@@ -83,11 +102,25 @@ pub fn falls_json(file: &Path, format: FallsFormat) -> anyhow::Result<serde_json
         FallsFormat::Csv => false,
         FallsFormat::Auto => looks_sisfall(&text),
     };
-    let samples = if sisfall {
-        parse_sisfall(file, &text)?
+    let (samples, bad) = if sisfall {
+        let w = parse_sisfall(file, &text);
+        (w.samples, w.bad)
     } else {
-        crate::recording::parse(&text, file, None, None)?.samples
+        (
+            crate::recording::parse(&text, file, None, None)?.samples,
+            Vec::new(),
+        )
     };
+    if let Some(first) = bad.first() {
+        eprintln!(
+            "{first} (skipped{})",
+            if bad.len() > 1 {
+                format!("; {} lines in all", bad.len())
+            } else {
+                String::new()
+            }
+        );
+    }
     if samples.len() < 2 {
         anyhow::bail!("{}: fewer than two samples", file.display());
     }
@@ -98,6 +131,7 @@ pub fn falls_json(file: &Path, format: FallsFormat) -> anyhow::Result<serde_json
         "rate_hz": (rate_hz * 100.0).round() / 100.0,
         "seconds": (seconds * 1000.0).round() / 1000.0,
         "falls": falls,
+        "skipped_lines": bad.len(),
     }))
 }
 
@@ -110,11 +144,16 @@ mod tests {
         let text = "17,-256,5,1,2,3,10,-2048,5;\n 0, 256, 0, 0,0,0, 0,0,0;\n";
         assert!(looks_sisfall(text));
         assert!(!looks_sisfall("t_s,ax,ay,az\n0,0,0,1\n"));
-        let s = parse_sisfall(Path::new("f.txt"), text).expect("parsed");
+        let w = parse_sisfall(Path::new("f.txt"), text);
+        let s = &w.samples;
         assert_eq!(s.len(), 2);
+        assert!(w.bad.is_empty());
         assert!((s[0].a_g[1] + 1.0).abs() < 1e-12, "{:?}", s[0]);
         assert!((s[1].t_s - 0.005).abs() < 1e-12);
-        let e = parse_sisfall(Path::new("f.txt"), "1,2,3;\n").expect_err("short");
-        assert!(e.to_string().contains("f.txt:1:"), "{e}");
+        let w = parse_sisfall(Path::new("f.txt"), "1,2,3;\n0,256,0,0,0,0,0,0,0;\n5,5");
+        assert_eq!(w.samples.len(), 1, "the good line is kept");
+        assert_eq!(w.bad.len(), 2);
+        assert!(w.bad[0].starts_with("f.txt:1:"), "{:?}", w.bad);
+        assert!(w.bad[1].starts_with("f.txt:3:"), "{:?}", w.bad);
     }
 }

@@ -162,6 +162,14 @@ fn message(out: &mut Vec<u8>, m: &Message) {
             field(out, b",\"config_crc\":", a.config_crc.into());
             field(out, b",\"result\":", a.result.into());
         }
+        Body::Fall(f) => {
+            field(out, b",\"fall_id\":", f.fall_id.into());
+            field(out, b",\"impact_mg\":", f.impact_mg.into());
+            field(out, b",\"tilt_ddeg\":", f.tilt_ddeg.into());
+            field(out, b",\"still_s\":", f.still_s.into());
+            field(out, b",\"flags\":", f.flags.into());
+        }
+        Body::FallAck(a) => field(out, b",\"fall_id\":", a.fall_id.into()),
     }
     out.push(b'}');
 }

@@ -7,6 +7,7 @@ mod algo;
 mod cli_decode;
 mod cli_measure;
 mod corpus;
+mod falls;
 mod fusion;
 mod gui;
 mod gui_caregiver;

@@ -8,6 +8,7 @@ use crate::algo::track::{DeadReckoner, Position};
 use crate::protocol::pns::{Body, Config, Message, NO_HEADING};
 
 mod clock;
+pub mod falls;
 
 use super::DEDUP_WINDOW_S;
 use super::alerts::AlertRules;
@@ -204,6 +205,8 @@ pub struct WearerState {
     /// the end of the day before ([`super::Station::next_day`]); `None` on the first day,
     /// whose tracks start at the configured start.
     pub origin: Option<Position>,
+    /// The falls its unit reported, oldest first, at most [`falls::FALLS_KEPT`].
+    pub falls: Vec<falls::FallSeen>,
 }
 
 /// How fast the clock offset may grow without a message to show it, s per s: 200 ppm, four
@@ -258,6 +261,7 @@ impl WearerState {
             configs_sent: 0,
             encrypted: None,
             origin: None,
+            falls: Vec::new(),
             last_step_device_s: None,
         }
     }
@@ -349,7 +353,8 @@ impl WearerState {
                 }
             }
             Body::Raw(r) => self.add_raw(t_s, m, &r),
-            Body::BeaconStatus(_) | Body::Config(_) => {}
+            Body::Fall(f) => self.fall_heard(t_s, m, f),
+            Body::BeaconStatus(_) | Body::Config(_) | Body::FallAck(_) => {}
         }
     }
 

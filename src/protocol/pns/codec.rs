@@ -1,9 +1,9 @@
 //! Reading and writing PNS messages: the bytes of each message kind, the relay envelope and
 //! CRC-32.
 use super::{
-    Activity, BeaconStatus, Body, Config, ConfigAck, HEADER_LEN, HEADING_MAX, Header, Message,
-    MessageError, MessageKind, NO_HEADING, Packet, RAW_MAX_RATE_HZ, RAW_MAX_SAMPLES,
-    RELAY_INNER_LEN, Raw, Relay, Status, Step, VERSION, msg_type,
+    Activity, BeaconStatus, Body, Config, ConfigAck, FALL_MOVED, FALL_TILT_MAX, Fall, FallAck,
+    HEADER_LEN, HEADING_MAX, Header, Message, MessageError, MessageKind, NO_HEADING, Packet,
+    RAW_MAX_RATE_HZ, RAW_MAX_SAMPLES, RELAY_INNER_LEN, Raw, Relay, Status, Step, VERSION, msg_type,
 };
 
 impl Packet {
@@ -129,6 +129,13 @@ impl Message {
                 out.extend_from_slice(&a.config_crc.to_be_bytes());
                 out.push(a.result);
             }
+            Body::Fall(f) => {
+                out.extend_from_slice(&f.fall_id.to_be_bytes());
+                out.extend_from_slice(&f.impact_mg.to_be_bytes());
+                out.extend_from_slice(&f.tilt_ddeg.to_be_bytes());
+                out.extend_from_slice(&[f.still_s, f.flags]);
+            }
+            Body::FallAck(a) => out.extend_from_slice(&a.fall_id.to_be_bytes()),
         }
     }
 
@@ -261,6 +268,26 @@ fn decode_body(ty: u8, body: &[u8]) -> Result<Body, MessageError> {
             Body::ConfigAck(ConfigAck {
                 config_crc: u32_at(b, 0),
                 result: b[4],
+            })
+        }
+        msg_type::FALL => {
+            let b = exact::<8>(body)?;
+            let fall = Fall {
+                fall_id: u16_at(b, 0),
+                impact_mg: u16_at(b, 2),
+                tilt_ddeg: u16_at(b, 4),
+                still_s: b[6],
+                flags: b[7],
+            };
+            if fall.tilt_ddeg > FALL_TILT_MAX || fall.flags & !FALL_MOVED != 0 {
+                return Err(MessageError::BadFall);
+            }
+            Body::Fall(fall)
+        }
+        msg_type::FALL_ACK => {
+            let b = exact::<2>(body)?;
+            Body::FallAck(FallAck {
+                fall_id: u16_at(b, 0),
             })
         }
         _ => return Err(MessageError::UnknownType),

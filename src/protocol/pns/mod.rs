@@ -45,7 +45,16 @@ pub mod msg_type {
     pub const CONFIG: u8 = 0x20;
     /// Wearer's answer to a configuration.
     pub const CONFIG_ACK: u8 = 0x21;
+    /// A fall the wearer's unit detected (sent at once, then repeated).
+    pub const FALL: u8 = 0x05;
+    /// Station-to-wearer: a FALL was received.
+    pub const FALL_ACK: u8 = 0x22;
 }
+
+/// The largest FALL `tilt_ddeg`: 180.0°.
+pub const FALL_TILT_MAX: u16 = 1800;
+/// FALL flag: the wearer moved again after the impact.
+pub const FALL_MOVED: u8 = 1 << 0;
 
 /// Why a PNS message was rejected (§3). Cheap to copy and count.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -70,11 +79,13 @@ pub enum MessageError {
     NestedRelay,
     /// RELAY whose inner message is invalid.
     BadInner,
+    /// FALL with `tilt_ddeg` above 1800 or a flag bit other than bit 0 set.
+    BadFall,
 }
 
 impl MessageError {
     /// Every reason, in the order counters list them.
-    pub const ALL: [Self; 10] = [
+    pub const ALL: [Self; 11] = [
         Self::ShortHeader,
         Self::BadVersion,
         Self::UnknownType,
@@ -85,6 +96,7 @@ impl MessageError {
         Self::BadRelayLength,
         Self::NestedRelay,
         Self::BadInner,
+        Self::BadFall,
     ];
 
     /// The name used in counters and JSON.
@@ -101,6 +113,7 @@ impl MessageError {
             Self::BadRelayLength => "bad_relay_length",
             Self::NestedRelay => "nested_relay",
             Self::BadInner => "bad_inner",
+            Self::BadFall => "bad_fall",
         }
     }
 
@@ -330,6 +343,38 @@ pub struct ConfigAck {
     pub result: u8,
 }
 
+/// FALL: a fall the unit detected; repeats carry the same `fall_id` with `still_s` and
+/// `flags` brought up to date.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Fall {
+    /// +1 for each fall the unit detects since boot, wrapping.
+    pub fall_id: u16,
+    /// Peak acceleration magnitude of the impact, milli-g.
+    pub impact_mg: u16,
+    /// Change of the unit's orientation across the fall, tenths of a degree, 0..=1800.
+    pub tilt_ddeg: u16,
+    /// Seconds the wearer has lain still since the impact when this copy was sent (255 = 255
+    /// or more).
+    pub still_s: u8,
+    /// [`FALL_MOVED`], or 0.
+    pub flags: u8,
+}
+
+impl Fall {
+    /// Whether the wearer moved again after the impact.
+    #[must_use]
+    pub fn moved_again(&self) -> bool {
+        self.flags & FALL_MOVED != 0
+    }
+}
+
+/// `FALL_ACK`: the station received this fall.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FallAck {
+    /// The `fall_id` of the FALL received.
+    pub fall_id: u16,
+}
+
 /// The body of a node's own message (every type but RELAY).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Body {
@@ -347,6 +392,10 @@ pub enum Body {
     Config(Config),
     /// 0x21.
     ConfigAck(ConfigAck),
+    /// 0x05.
+    Fall(Fall),
+    /// 0x22.
+    FallAck(FallAck),
 }
 
 impl Body {
@@ -361,6 +410,8 @@ impl Body {
             Body::BeaconStatus(_) => msg_type::BEACON_STATUS,
             Body::Config(_) => msg_type::CONFIG,
             Body::ConfigAck(_) => msg_type::CONFIG_ACK,
+            Body::Fall(_) => msg_type::FALL,
+            Body::FallAck(_) => msg_type::FALL_ACK,
         }
     }
 
@@ -375,6 +426,8 @@ impl Body {
             Body::BeaconStatus(_) => MessageKind::BeaconStatus,
             Body::Config(_) => MessageKind::Config,
             Body::ConfigAck(_) => MessageKind::ConfigAck,
+            Body::Fall(_) => MessageKind::Fall,
+            Body::FallAck(_) => MessageKind::FallAck,
         }
     }
 }
@@ -398,11 +451,15 @@ pub enum MessageKind {
     Config,
     /// CONFIG_ACK.
     ConfigAck,
+    /// FALL.
+    Fall,
+    /// `FALL_ACK`.
+    FallAck,
 }
 
 impl MessageKind {
     /// Every kind, in the order counters list them.
-    pub const ALL: [Self; 8] = [
+    pub const ALL: [Self; 10] = [
         Self::Step,
         Self::Activity,
         Self::Raw,
@@ -411,6 +468,8 @@ impl MessageKind {
         Self::BeaconStatus,
         Self::Config,
         Self::ConfigAck,
+        Self::Fall,
+        Self::FallAck,
     ];
 
     /// The name used in counters and JSON.
@@ -425,6 +484,8 @@ impl MessageKind {
             Self::BeaconStatus => "beacon_status",
             Self::Config => "config",
             Self::ConfigAck => "config_ack",
+            Self::Fall => "fall",
+            Self::FallAck => "fall_ack",
         }
     }
 
