@@ -23,6 +23,10 @@ pub const EMBEDDED: &[(&str, &[u8])] = &[
         include_bytes!("../assets/scenarios/care-home-day.ron"),
     ),
     (
+        "scenarios/falls.ron",
+        include_bytes!("../assets/scenarios/falls.ron"),
+    ),
+    (
         "scenarios/quiet-day.ron",
         include_bytes!("../assets/scenarios/quiet-day.ron"),
     ),

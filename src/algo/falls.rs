@@ -224,7 +224,8 @@ fn still_for<'a>(
 }
 
 /// The angle between two vectors, degrees (0 when either is zero).
-fn angle_deg(a: [f64; 3], b: [f64; 3]) -> f64 {
+#[must_use]
+pub fn angle_deg(a: [f64; 3], b: [f64; 3]) -> f64 {
     let dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
     let n = (super::norm2(a) * super::norm2(b)).sqrt();
     if n <= 0.0 {

@@ -45,3 +45,10 @@ pub struct Sample {
 pub fn norm2(a: [f64; 3]) -> f64 {
     a[0] * a[0] + a[1] * a[1] + a[2] * a[2]
 }
+
+/// `a` scaled to length 1 (zero stays zero).
+#[must_use]
+pub fn unit(a: [f64; 3]) -> [f64; 3] {
+    let n = norm2(a).sqrt();
+    if n > 0.0 { a.map(|x| x / n) } else { a }
+}

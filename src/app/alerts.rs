@@ -5,12 +5,19 @@ use crate::model::alerts::{Alert, AlertKey};
 use crate::record::journal::{JournalEntry, JournalEvent};
 
 impl Session {
-    /// Acknowledges every alert not yet acknowledged.
+    /// Acknowledges every alert not yet acknowledged but falls: each of those is
+    /// acknowledged alone, by someone with the wearer, saying what it was.
     pub fn acknowledge_all(&mut self) {
         let keys: Vec<_> = self
             .feed
             .live_station()
-            .map(|st| st.alerts.unacknowledged().map(Alert::key).collect())
+            .map(|st| {
+                st.alerts
+                    .unacknowledged()
+                    .filter(|a| a.kind != crate::model::alerts::AlertKind::Fall)
+                    .map(Alert::key)
+                    .collect()
+            })
             .unwrap_or_default();
         for k in keys {
             self.acknowledge(k);
@@ -68,6 +75,31 @@ impl Session {
             {
                 entries.push(JournalEntry::of(a, JournalEvent::Cleared, c));
             }
+            // A fall nobody has acknowledged: raised again, and escalated, each once.
+            if let Some(f) = &a.fall
+                && a.acked_s.is_none()
+            {
+                let seen = self.watch.falls.entry(key).or_insert((0, false));
+                if f.reminders > seen.0 {
+                    seen.0 = f.reminders;
+                    entries.push(JournalEntry::of(a, JournalEvent::Reminded, st.now_s));
+                    if !first {
+                        fresh.push(format!(
+                            "{} (not acknowledged: raised again)",
+                            alert_text(st, a)
+                        ));
+                    }
+                }
+                if let Some(at) = f.escalated_s
+                    && !seen.1
+                {
+                    seen.1 = true;
+                    entries.push(JournalEntry::of(a, JournalEvent::Escalated, at));
+                    if !first {
+                        fresh.push(alert_text(st, a));
+                    }
+                }
+            }
         }
         // Those archived out of the live list are forgotten here too.
         let held = st.alerts.all().count();
@@ -83,6 +115,7 @@ impl Session {
             };
             self.watch.raised.retain(keep);
             self.watch.cleared.retain(keep);
+            self.watch.falls.retain(|k, _| keep(k));
         }
         if let Some(j) = &mut self.journal {
             for e in &entries {

@@ -381,12 +381,30 @@ impl Feed {
         }
     }
 
-    /// Sends a CONFIG to a wearer as a 0x10 Transmit Request. Returns the frame id used.
+    /// Sends a CONFIG to a wearer as a 0x10 Transmit Request with this frame id.
     pub fn send_config(
         &mut self,
         wearer: u16,
         frame_id: u8,
         config: crate::protocol::pns::Config,
+    ) -> Result<(), String> {
+        self.send_down(wearer, frame_id, crate::protocol::pns::Body::Config(config))?;
+        if let Some(w) = self
+            .station_mut()
+            .and_then(|st| st.wearers.get_mut(&wearer))
+        {
+            w.config_sent(config.crc(), frame_id);
+        }
+        Ok(())
+    }
+
+    /// Sends a station-to-wearer message (CONFIG, `FALL_ACK`) as a 0x10 Transmit Request with
+    /// this frame id.
+    pub fn send_down(
+        &mut self,
+        wearer: u16,
+        frame_id: u8,
+        body: crate::protocol::pns::Body,
     ) -> Result<(), String> {
         let Some(st) = self.station() else {
             return Err("no source".into());
@@ -404,7 +422,7 @@ impl Feed {
                 seq: u16::from(frame_id),
                 time_ms: 0,
             },
-            body: crate::protocol::pns::Body::Config(config),
+            body,
         }
         .to_bytes();
         let mut frame = Vec::new();
@@ -433,12 +451,6 @@ impl Feed {
             Feed::Log(_) | Feed::None(_) => {
                 return Err("a replay cannot send to a wearer".into());
             }
-        }
-        if let Some(w) = self
-            .station_mut()
-            .and_then(|st| st.wearers.get_mut(&wearer))
-        {
-            w.config_sent(config.crc(), frame_id);
         }
         Ok(())
     }

@@ -5,6 +5,7 @@
 
 mod alerts;
 mod export;
+mod falls;
 pub mod feed;
 mod log;
 mod node;
@@ -43,6 +44,8 @@ struct AlertWatch {
     raised: std::collections::HashSet<crate::model::alerts::AlertKey>,
     /// Alerts whose clearing was handled.
     cleared: std::collections::HashSet<crate::model::alerts::AlertKey>,
+    /// Fall alerts: reminders handled, and whether their escalation was.
+    falls: std::collections::HashMap<crate::model::alerts::AlertKey, (u32, bool)>,
 }
 
 /// One watched site: its feed, settings, journal and corrected tracks.
@@ -57,6 +60,8 @@ pub struct Session {
     watch: AlertWatch,
     /// The last word on alerts ("acknowledged, but not saved: …").
     pub alert_message: String,
+    /// Who acknowledges falls at this screen (journaled with each).
+    pub acknowledger: String,
     /// Where day reports go.
     pub report_dir: PathBuf,
     /// The last word on the day report ("written to …").
@@ -176,6 +181,7 @@ impl Session {
             journal: None,
             watch: AlertWatch::default(),
             alert_message: String::new(),
+            acknowledger: String::new(),
             report_dir: dir.join("reports"),
             site_path: dir.join("site.ron"),
             logs_dir: dir.join("logs"),
@@ -407,6 +413,7 @@ impl Session {
             self.wearers_seen = wearers;
             self.reapply_settings();
         }
+        self.answer_falls();
         self.forward_bytes();
         self.follow_log_day();
         self.tracks.update();

@@ -29,6 +29,18 @@ pub fn alert(st: &Station, a: &Alert) -> Value {
         "raised_unix_s": round2(a.raised_s),
         "cleared_unix_s": a.cleared_s.map(round2),
         "acknowledged_unix_s": a.acked_s.map(round2),
+        "fall": a.fall.as_ref().map(|f| json!({
+            "fall_id": f.fall_id,
+            "impact_g": round2(f.impact_g),
+            "tilt_deg": f.tilt_deg.round(),
+            "lying_still_s": f.still_s.round(),
+            "moved_again_unix_s": f.moved_again_s.map(round2),
+            "place": f.place,
+            "reminders": f.reminders,
+            "escalated_unix_s": f.escalated_s.map(round2),
+            "by": (!f.by.is_empty()).then_some(&f.by),
+            "cause": f.cause.map(crate::model::alerts::FallCause::label),
+        })),
     })
 }
 
@@ -148,6 +160,8 @@ pub fn alert_event(st: &Station, site: &str, a: &Alert, event: JournalEvent) -> 
         JournalEvent::Raised => Some(a.raised_s),
         JournalEvent::Cleared => a.cleared_s,
         JournalEvent::Acknowledged => a.acked_s,
+        JournalEvent::Reminded => Some(st.now_s),
+        JournalEvent::Escalated => a.fall.as_ref().and_then(|f| f.escalated_s),
     };
     let id = alert_event_id(site, a, event);
     let v = json!({
@@ -173,6 +187,8 @@ fn event_word(event: JournalEvent) -> &'static str {
         JournalEvent::Raised => "raised",
         JournalEvent::Cleared => "cleared",
         JournalEvent::Acknowledged => "acknowledged",
+        JournalEvent::Reminded => "reminded",
+        JournalEvent::Escalated => "escalated",
     }
 }
 

@@ -23,6 +23,8 @@ pub const STATE_EVERY_S: f64 = 0.5;
 /// How often the station's status is published even without a change, s (a viewer calls a
 /// site stale when it hears nothing for three of these).
 pub const HEARTBEAT_S: f64 = 10.0;
+/// Escalations held while the broker is away (each is in the outbox's events as well).
+const ESCALATIONS_HELD: usize = 64;
 /// An event not confirmed this long after it was sent is sent again, s.
 pub const RESEND_AFTER_S: f64 = 5.0;
 /// An event going out this long without the broker taking it is said in the status, s.
@@ -55,6 +57,9 @@ pub struct Publisher {
     retained: HashMap<String, Vec<u8>>,
     /// Events already put in the outbox, by id.
     emitted: HashSet<String>,
+    /// Escalations not yet handed to the broker's client (`pns/<site>/escalations`), at most
+    /// [`ESCALATIONS_HELD`].
+    escalations: Vec<Vec<u8>>,
     /// Each wearer's configurations sent, the station's time of the last, and whether its
     /// outcome was published.
     syncs: BTreeMap<u16, (u64, f64, bool)>,
@@ -89,6 +94,7 @@ impl Publisher {
             outbox,
             retained: HashMap::new(),
             emitted: HashSet::new(),
+            escalations: Vec::new(),
             syncs: BTreeMap::new(),
             since_state_s: STATE_EVERY_S,
             since_heartbeat_s: 0.0,
@@ -229,6 +235,16 @@ impl Publisher {
             }
             return;
         }
+        let escalations = topic(&self.site, "escalations");
+        while let Some(p) = self.escalations.first() {
+            if !self
+                .link
+                .publish(&escalations, QoS::AtLeastOnce, false, p.clone())
+            {
+                break;
+            }
+            self.escalations.remove(0);
+        }
         let events = topic(&self.site, "events");
         for (id, p) in self
             .outbox
@@ -331,6 +347,10 @@ impl Publisher {
                 (JournalEvent::Raised, true),
                 (JournalEvent::Cleared, a.cleared_s.is_some()),
                 (JournalEvent::Acknowledged, a.acked_s.is_some()),
+                (
+                    JournalEvent::Escalated,
+                    a.fall.as_ref().is_some_and(|f| f.escalated_s.is_some()),
+                ),
             ];
             for (e, did) in happened {
                 if !did {
@@ -383,8 +403,19 @@ impl Publisher {
         }
         let now = super::now_unix_s();
         let events = topic(&self.site, "events");
+        let escalations = topic(&self.site, "escalations");
         for (id, mut v) in new {
             v["published_unix_s"] = now.into();
+            if v["event"] == "escalated" {
+                // Also on a topic of its own, for a phone that listens for nothing else.
+                let p = self
+                    .guard
+                    .seal(&self.site, &escalations, v.to_string().into_bytes());
+                if self.escalations.len() >= ESCALATIONS_HELD {
+                    self.escalations.remove(0);
+                }
+                self.escalations.push(p);
+            }
             let p = self
                 .guard
                 .seal(&self.site, &events, v.to_string().into_bytes());

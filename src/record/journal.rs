@@ -26,6 +26,10 @@ pub enum JournalEvent {
     Cleared,
     /// A caregiver acknowledged it.
     Acknowledged,
+    /// Raised again: nobody has acknowledged it (falls).
+    Reminded,
+    /// Escalated: nobody acknowledged it in time (falls).
+    Escalated,
 }
 
 /// One line of the journal.
@@ -38,7 +42,7 @@ pub struct JournalEntry {
     /// Which alert.
     #[serde(flatten)]
     pub key: AlertKey,
-    /// The alert in words (raised only).
+    /// The alert in words (raised, reminded, escalated; who and what, acknowledged).
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub detail: String,
 }
@@ -51,10 +55,23 @@ impl JournalEntry {
             t_unix_s,
             event,
             key: alert.key(),
-            detail: if event == JournalEvent::Raised {
-                alert.detail.clone()
-            } else {
-                String::new()
+            detail: match event {
+                JournalEvent::Raised | JournalEvent::Reminded | JournalEvent::Escalated => {
+                    alert.detail.clone()
+                }
+                JournalEvent::Acknowledged => alert
+                    .fall
+                    .as_ref()
+                    .and_then(|f| {
+                        let cause = f.cause?.label();
+                        Some(if f.by.is_empty() {
+                            cause.to_owned()
+                        } else {
+                            format!("by {}: {cause}", f.by)
+                        })
+                    })
+                    .unwrap_or_default(),
+                JournalEvent::Cleared => String::new(),
             },
         }
     }

@@ -271,7 +271,45 @@ impl DayReport {
         out
     }
 
-    /// Writes the CSV files (three, and two of rooms when the site has rooms) and the PNG
+    /// One row per fall that day: when and where, how hard, how long the wearer lay, and how
+    /// fast someone came (`response_s`: from the station hearing of it to a caregiver's
+    /// acknowledgement; `since_fall_s`: from the impact).
+    #[must_use]
+    pub fn falls_csv(&self) -> String {
+        let mut out = String::from(
+            "fell,who,place,impact_g,tilt_deg,lay_s,got_up,reminders,escalated,acknowledged,\
+             response_s,since_fall_s,by,cause\n",
+        );
+        let stamp = |t: Option<f64>| t.map_or_else(String::new, |t| self.zone.iso(t));
+        for (who, a) in self.alerts.iter().filter(|(_, a)| a.fall.is_some()) {
+            let Some(f) = &a.fall else { continue };
+            let secs = |t: Option<f64>, from: f64| {
+                t.map_or_else(String::new, |t| format!("{:.0}", (t - from).max(0.0)))
+            };
+            let _ = writeln!(
+                out,
+                "{},{},{},{:.2},{:.0},{:.0},{},{},{},{},{},{},{},{}",
+                stamp(Some(a.raised_s)),
+                csv_field(who),
+                csv_field(f.place.as_deref().unwrap_or_default()),
+                f.impact_g,
+                f.tilt_deg,
+                f.still_s,
+                stamp(f.moved_again_s),
+                f.reminders,
+                stamp(f.escalated_s),
+                stamp(a.acked_s),
+                secs(a.acked_s, f.heard_s),
+                secs(a.acked_s, a.raised_s),
+                csv_field(&f.by),
+                f.cause.map_or("", crate::model::alerts::FallCause::label),
+            );
+        }
+        out
+    }
+
+    /// Writes the CSV files (three, one of falls when there were any, and two of rooms when
+    /// the site has rooms) and the PNG
     /// chart into `dir` (created), as one set ([`crate::files::write_set`]: an older report
     /// of the day stays whole if this one cannot be written); returns their paths.
     pub fn write(&self, dir: &Path) -> std::io::Result<Vec<PathBuf>> {
@@ -295,6 +333,9 @@ impl DayReport {
                 chart::png(self).map_err(std::io::Error::other)?,
             ),
         ];
+        if self.alerts.iter().any(|(_, a)| a.fall.is_some()) {
+            files.push((format!("{base}-falls.csv"), with_bom(&self.falls_csv())));
+        }
         if self.has_rooms {
             files.push((format!("{base}-rooms.csv"), with_bom(&self.stays_csv())));
             files.push((

@@ -197,6 +197,13 @@ pub fn quantise(a_g: f64) -> f64 {
     (a_g.clamp(-2.0, 2.0 - 1.0 / 256.0) * 256.0).round() / 256.0
 }
 
+/// The unit's high-g accelerometer (the fall detector's, as the ADXL345 of waist-worn fall
+/// units: ±16 g, 13 bits, 3.9 mg steps).
+#[must_use]
+pub fn quantise_high_g(a_g: f64) -> f64 {
+    (a_g.clamp(-16.0, 16.0 - 1.0 / 256.0) * 256.0).round() / 256.0
+}
+
 /// A body and its unit, sampled in time order.
 #[derive(Clone, Debug)]
 pub struct Body {
@@ -214,6 +221,12 @@ pub struct Body {
     pace: Option<Pace>,
     /// How the walking motion walks.
     gait: Gait,
+    /// A fall or near-miss under way: when it began, what it is, its two random draws.
+    moving: Option<(f64, crate::sim::moves::Move, [f64; 2])>,
+    /// Gravity on the unit's axes while lying (on the back unless a fall landed otherwise).
+    lying_g: [f64; 3],
+    /// The latest sample as the high-g accelerometer read it.
+    high_g: [f64; 3],
 }
 
 /// Waist running: weight of the second harmonic, 0..1.
@@ -254,7 +267,36 @@ impl Body {
             fidget_until_s: 0.0,
             pace: None,
             gait: Gait::Normal,
+            moving: None,
+            lying_g: [1.0, 0.0, 0.0],
+            high_g: [0.0, 0.0, 1.0],
         }
+    }
+
+    /// Starts a fall or a near-miss at `t_s`: the samples follow it for its duration, then
+    /// the body is in the motion it ends in (lying where it landed, seated, upright).
+    pub fn start_move(&mut self, t_s: f64, m: crate::sim::moves::Move) {
+        let var = [self.rng.f64(), self.rng.f64()];
+        self.moving = Some((t_s, m, var));
+        let (motion, lying) = m.ends();
+        self.set_motion(motion);
+        if motion == Motion::Lying {
+            self.lying_g = lying;
+        }
+    }
+
+    /// Whether a fall or near-miss is under way at `t_s`.
+    #[must_use]
+    pub fn in_move(&self, t_s: f64) -> bool {
+        self.moving
+            .is_some_and(|(t0, m, _)| t_s < t0 + m.duration_s())
+    }
+
+    /// The latest sample as the unit's high-g accelerometer read it (the fall detector's;
+    /// the ±2 g one clips an impact).
+    #[must_use]
+    pub fn high_g(&self) -> [f64; 3] {
+        self.high_g
     }
 
     /// Sets how the walking motion walks from the next step on.
@@ -273,6 +315,9 @@ impl Body {
         if motion != self.motion {
             self.motion = motion;
             self.step = None;
+            if motion != Motion::Lying {
+                self.lying_g = [1.0, 0.0, 0.0];
+            }
         }
     }
 
@@ -291,10 +336,17 @@ impl Body {
     /// The acceleration at time `t_s` (call with increasing times), quantised as the unit
     /// reads it. Returns it and whether a step began since the last call.
     pub fn sample(&mut self, t_s: f64) -> ([f64; 3], bool) {
+        if let Some((t0, m, var)) = self.moving {
+            if t_s < t0 + m.duration_s() {
+                let a = m.accel(t_s - t0, var);
+                return (self.read(a, NOISE_G), false);
+            }
+            self.moving = None;
+        }
         let mut began = false;
         let mut a = match self.motion {
             Motion::NotWorn | Motion::Sitting => [0.0, 0.0, 1.0],
-            Motion::Lying => [1.0, 0.0, 0.0],
+            Motion::Lying => self.lying_g,
             Motion::Walking | Motion::Running => {
                 began = self.advance_step(t_s);
                 self.gait(t_s)
@@ -308,10 +360,15 @@ impl Body {
         } else {
             NOISE_G
         };
-        for v in &mut a {
-            *v = quantise(*v + noise * self.rng.normal());
-        }
-        (a, began)
+        (self.read(a, noise), began)
+    }
+
+    /// The true specific force `a` as both accelerometers read it, with `noise`; the ±2 g
+    /// reading returned, the high-g one kept for [`Self::high_g`].
+    fn read(&mut self, a: [f64; 3], noise: f64) -> [f64; 3] {
+        let felt = a.map(|v| v + noise * self.rng.normal());
+        self.high_g = felt.map(quantise_high_g);
+        felt.map(quantise)
     }
 
     fn advance_step(&mut self, t_s: f64) -> bool {

@@ -11,6 +11,8 @@
 //! * [`recorded`]: a recorded walk with real RSSI as the source instead of a scenario.
 
 pub mod body;
+pub mod fall_watch;
+pub mod moves;
 pub mod network;
 pub mod node;
 pub mod pty;

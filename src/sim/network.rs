@@ -187,6 +187,15 @@ impl Simulation {
         &self.truth
     }
 
+    /// Falls wearer `id`'s unit keeps unanswered (no `FALL_ACK` yet).
+    #[must_use]
+    pub fn unanswered_falls(&self, id: u16) -> usize {
+        self.wearers
+            .iter()
+            .find(|w| w.spec.id == id)
+            .map_or(0, |w| w.unit.unanswered_falls())
+    }
+
     /// Takes the truth out (at the end).
     #[must_use]
     pub fn into_truth(mut self) -> Truth {
@@ -218,13 +227,16 @@ impl Simulation {
         let target = self.wearers.iter().position(|w| w.spec.address == dst64);
         let reachable = target.is_some_and(|i| !self.hearers(i).is_empty());
         if let (Some(i), true) = (target, reachable)
-            && let Ok(Packet::Message(Message {
-                body: Body::Config(c),
-                ..
-            })) = Packet::decode(data)
+            && let Ok(Packet::Message(m)) = Packet::decode(data)
         {
-            let ack = self.wearers[i].unit.configure(self.t_s, c);
-            self.transmit(i, ack, false);
+            match m.body {
+                Body::Config(c) => {
+                    let ack = self.wearers[i].unit.configure(self.t_s, c);
+                    self.transmit(i, ack, false);
+                }
+                Body::FallAck(a) => self.wearers[i].unit.fall_answered(a.fall_id),
+                _ => {}
+            }
         }
         if frame_id != 0 {
             self.node.emit(
@@ -267,7 +279,7 @@ impl Simulation {
     fn beacon_status(&mut self, i: usize) {
         let t = self.t_s;
         let b = &mut self.beacons[i];
-        if b.spec.off_from_s.is_some_and(|off| t >= off) {
+        if b.spec.off_at(t) {
             return;
         }
         let m = Message {
@@ -320,6 +332,16 @@ impl Simulation {
             Some(Activity::TakeOff { s }) => {
                 w.item_until_s = t + s;
                 Motion::NotWorn
+            }
+            Some(Activity::Move { kind, s }) => {
+                w.item_until_s = t + kind.duration_s() + s;
+                w.body.start_move(t, *kind);
+                let name = serde_json::to_value(kind)
+                    .ok()
+                    .and_then(|v| v.as_str().map(str::to_owned))
+                    .unwrap_or_default();
+                self.truth.moves.push((w.spec.id, t, name, kind.is_fall()));
+                kind.ends().0
             }
             Some(Activity::Walk { path, laps }) => {
                 w.item_until_s = f64::INFINITY;
@@ -419,7 +441,9 @@ impl Simulation {
             w.minute_motion.push(w.body.motion());
         }
         let mut out = Vec::new();
-        w.unit.sample(t, a, compass, battery, &mut out);
+        let high_g = w.body.high_g();
+        w.unit
+            .sample_with_high_g(t, a, high_g, compass, battery, &mut out);
         for m in out {
             self.transmit(i, m, true);
         }
@@ -440,7 +464,7 @@ impl Simulation {
         let walls = if outside { radio.outside_loss_db } else { 0.0 };
         let mut out = Vec::new();
         for (k, b) in self.beacons.iter().enumerate() {
-            if b.spec.off_from_s.is_some_and(|off| now >= off) {
+            if b.spec.off_at(now) {
                 continue;
             }
             let dz = b.spec.height_m.map_or(0.0, |h| h - UNIT_HEIGHT_M);

@@ -79,6 +79,10 @@ pub struct Truth {
     /// Each beacon's own radio offset as simulated, dB (beacon id, offset).
     #[serde(default)]
     pub beacon_offsets_db: Vec<(u16, f64)>,
+    /// Falls and near-misses as scheduled: wearer, scenario time the movement began, s, its
+    /// name, and whether it is a fall.
+    #[serde(default)]
+    pub moves: Vec<(u16, f64, String, bool)>,
 }
 
 impl Truth {

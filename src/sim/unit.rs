@@ -10,7 +10,9 @@
 //!   lost too, so the station sees repeats), re-sent a few at a time after the next message that
 //!   gets through, at most [`MEMORY_MINUTES`] kept (older ones are dropped and flagged);
 //! * STATUS at boot and every 30 s; RAW while streaming is on;
-//! * CONFIG applied when in range, answered with CONFIG_ACK.
+//! * CONFIG applied when in range, answered with CONFIG_ACK;
+//! * falls: the detector on the high-g accelerometer, FALL sent and repeated until `FALL_ACK`
+//!   ([`super::fall_watch`]).
 
 use std::collections::VecDeque;
 
@@ -50,6 +52,7 @@ pub struct Unit {
     raw: Vec<[i16; 3]>,
     raw_start_ms: u32,
     raw_headings: (u16, u16),
+    falls: super::fall_watch::FallWatch,
 }
 
 impl Unit {
@@ -77,6 +80,7 @@ impl Unit {
             raw: Vec::new(),
             raw_start_ms: 0,
             raw_headings: (0, NO_HEADING),
+            falls: super::fall_watch::FallWatch::default(),
         }
     }
 
@@ -125,7 +129,28 @@ impl Unit {
         battery_mv: u16,
         out: &mut Vec<Message>,
     ) {
+        self.sample_with_high_g(t_s, a_g, a_g, compass, battery_mv, out);
+    }
+
+    /// [`Self::sample`] with the high-g accelerometer's reading of the same moment (the fall
+    /// detector's: the ±2 g one clips an impact).
+    pub fn sample_with_high_g(
+        &mut self,
+        t_s: f64,
+        a_g: [f64; 3],
+        high_g: [f64; 3],
+        compass: (f64, Option<f64>),
+        battery_mv: u16,
+        out: &mut Vec<Message>,
+    ) {
         let now_ms = u64::from(self.device_ms(t_s));
+        let mut falls = Vec::new();
+        self.falls
+            .sample(now_ms as f64 / 1000.0, high_g, &mut falls);
+        for f in falls {
+            let m = self.message(t_s, Body::Fall(f));
+            out.push(m);
+        }
         if t_s * 1000.0 >= self.next_status_ms as f64 {
             self.next_status_ms = (t_s * 1000.0) as u64 + 30_000;
             let s = self.status(battery_mv);
@@ -180,6 +205,17 @@ impl Unit {
             let m = self.message(t_s, Body::Step(step));
             out.push(m);
         }
+        self.raw_sample(t_s, a_g, (h1, h2), out);
+    }
+
+    /// RAW while streaming is on: eight samples a message.
+    fn raw_sample(
+        &mut self,
+        t_s: f64,
+        a_g: [f64; 3],
+        (h1, h2): (u16, u16),
+        out: &mut Vec<Message>,
+    ) {
         if self.config.raw_stream == 1 {
             if self.raw.is_empty() {
                 self.raw_start_ms = self.device_ms(t_s);
@@ -227,24 +263,45 @@ impl Unit {
 
     /// The radio acknowledged `sent` (a beacon heard it): a stored ACTIVITY leaves memory.
     pub fn acknowledged(&mut self, sent: &Message) {
-        if let Body::Activity(a) = sent.body {
-            self.memory.retain(|m| m.minute != a.minute);
+        match sent.body {
+            Body::Activity(a) => self.memory.retain(|m| m.minute != a.minute),
+            Body::Fall(f) => self.falls.delivered(f.fall_id),
+            _ => {}
         }
+    }
+
+    /// A `FALL_ACK` arrived for `fall_id`: its copies stop.
+    pub fn fall_answered(&mut self, fall_id: u16) {
+        self.falls.answered(fall_id);
+    }
+
+    /// Falls the station has not answered.
+    #[must_use]
+    pub fn unanswered_falls(&self) -> usize {
+        self.falls.unanswered()
     }
 
     /// After a message got through: up to [`RESEND_PER_CONTACT`] stored minutes, oldest first,
     /// to send again now.
     pub fn resends(&mut self, t_s: f64) -> Vec<Message> {
+        let now_s = f64::from(self.device_ms(t_s)) / 1000.0;
+        let falls = self.falls.resends(now_s);
+        let mut out: Vec<Message> = falls
+            .into_iter()
+            .map(|f| self.message(t_s, Body::Fall(f)))
+            .collect();
         let minutes: Vec<Activity> = self
             .memory
             .iter()
             .take(RESEND_PER_CONTACT)
             .copied()
             .collect();
-        minutes
-            .into_iter()
-            .map(|a| self.message(t_s, Body::Activity(a)))
-            .collect()
+        out.extend(
+            minutes
+                .into_iter()
+                .map(|a| self.message(t_s, Body::Activity(a))),
+        );
+        out
     }
 
     /// A CONFIG arrived: apply it if every field is in range. Returns the CONFIG_ACK.

@@ -58,6 +58,33 @@ pub struct Site {
     /// (the station's own screen acknowledges as ever).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub caregivers: Vec<String>,
+    /// A fall alert nobody has acknowledged is raised again this often, minutes (0: once).
+    #[serde(
+        default = "fall_remind_min",
+        skip_serializing_if = "is_fall_remind_min"
+    )]
+    pub fall_remind_min: u32,
+    /// A fall alert nobody has acknowledged is escalated after this long, minutes (0: never).
+    #[serde(
+        default = "fall_escalate_min",
+        skip_serializing_if = "is_fall_escalate_min"
+    )]
+    pub fall_escalate_min: u32,
+}
+
+fn fall_remind_min() -> u32 {
+    crate::model::alerts::StationRules::default().fall_remind_min
+}
+fn fall_escalate_min() -> u32 {
+    crate::model::alerts::StationRules::default().fall_escalate_min
+}
+#[allow(clippy::trivially_copy_pass_by_ref)] // the signature serde's `skip_serializing_if` calls
+fn is_fall_remind_min(v: &u32) -> bool {
+    *v == fall_remind_min()
+}
+#[allow(clippy::trivially_copy_pass_by_ref)] // the signature serde's `skip_serializing_if` calls
+fn is_fall_escalate_min(v: &u32) -> bool {
+    *v == fall_escalate_min()
 }
 
 /// An optional text written as the text itself (`timezone: "UTC"`, not `Some("UTC")`).
@@ -106,9 +133,20 @@ pub struct Beacon {
     /// Battery voltage, mV.
     #[serde(default = "default_beacon_mv")]
     pub battery_mv: u16,
-    /// Switched off for good from this time on, s (to test "beacon silent").
+    /// Switched off from this time on, s (to test "beacon silent").
     #[serde(default)]
     pub off_from_s: Option<f64>,
+    /// Switched on again at this time, s (`None`: off for good).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub off_until_s: Option<f64>,
+}
+
+impl Beacon {
+    /// Whether the simulation has it switched off at `t_s`.
+    #[must_use]
+    pub fn off_at(&self, t_s: f64) -> bool {
+        self.off_from_s.is_some_and(|off| t_s >= off) && self.off_until_s.is_none_or(|on| t_s < on)
+    }
 }
 
 fn yes() -> bool {
@@ -141,6 +179,8 @@ pub fn station_of(
     let mut station = Station::new(beacons, wearers, site.rotation_deg);
     station.require_encrypted = site.require_encrypted;
     station.caregivers.clone_from(&site.caregivers);
+    station.alerts.rules.fall_remind_min = site.fall_remind_min;
+    station.alerts.rules.fall_escalate_min = site.fall_escalate_min;
     name.clone_into(&mut station.site_name);
     let (zone, problem) = crate::days::Zone::of_site(site.timezone.as_deref());
     station.set_zone(zone);

@@ -39,7 +39,11 @@ pub enum Command {
     LookBack(f64),
     /// Acknowledge an alert.
     Acknowledge(crate::model::alerts::AlertKey),
-    /// Acknowledge every alert not yet acknowledged.
+    /// Acknowledge a fall alert as the session's acknowledger, saying what it was.
+    AcknowledgeFall(crate::model::alerts::AlertKey, crate::model::alerts::FallCause),
+    /// Who acknowledges falls at this screen.
+    Acknowledger(String),
+    /// Acknowledge every alert not yet acknowledged (but falls, each acknowledged alone).
     AcknowledgeAll,
     /// Show or hide the alert list.
     ToggleAlerts,
@@ -161,6 +165,11 @@ impl App {
             Command::LoadCalibration(file) => self.load_calibration(&file),
             Command::RefreshPorts => self.ports_listed_at = None,
             Command::Acknowledge(key) => s.acknowledge(key),
+            Command::AcknowledgeFall(key, cause) => {
+                let by = s.acknowledger.clone();
+                s.acknowledge_fall(key, &by, cause);
+            }
+            Command::Acknowledger(who) => s.acknowledger = who,
             Command::AcknowledgeAll => s.acknowledge_all(),
             Command::ToggleAlerts => self.view.show_alerts = !self.view.show_alerts,
             Command::ToggleNode => self.view.show_node = !self.view.show_node,

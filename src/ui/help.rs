@@ -21,6 +21,14 @@ pub enum Page {
 #[must_use]
 pub fn meaning(kind: AlertKind) -> &'static str {
     match kind {
+        AlertKind::Fall => {
+            "The wearer's unit felt a fall: a drop, a hard impact and the body turned. Go to \
+             them now (the alert names the room and the time). \"Lying still for\" counts up \
+             while they have not moved; \"got up again\" means the unit felt them move. Do not \
+             lift someone who may be hurt: check, call for help. Acknowledge when you are \
+             with them, saying who you are and what it was: a fall, a near-miss or a false \
+             alarm. Until then it is raised again every few minutes, and escalated."
+        }
         AlertKind::Inactivity => {
             "No steps and very little movement for longer than the wearer's limit (in the \
              hours it applies). Go and see them: they may be unwell, or have fallen."

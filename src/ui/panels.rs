@@ -1,5 +1,6 @@
 //! The panels: each reads the session, changes only the view, and pushes commands.
 
+use crate::model::alerts::{AlertKind, FallCause};
 use egui::{Color32, RichText};
 
 use super::{Command, Feed, Session, View};
@@ -108,8 +109,26 @@ pub fn alerts_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
         ui.label("No alerts.");
         return;
     }
-    // Newest first; the side panel scrolls.
-    list.sort_by(|a, b| b.raised_s.total_cmp(&a.raised_s));
+    // Falls nobody has acknowledged first, then newest first; the side panel scrolls.
+    let waiting_fall =
+        |a: &crate::model::alerts::Alert| a.kind == AlertKind::Fall && a.acked_s.is_none();
+    list.sort_by(|a, b| {
+        waiting_fall(b)
+            .cmp(&waiting_fall(a))
+            .then(b.raised_s.total_cmp(&a.raised_s))
+    });
+    if list.iter().any(|a| waiting_fall(a)) {
+        ui.horizontal(|ui| {
+            ui.label("Acknowledging as");
+            let mut who = session.acknowledger.clone();
+            if ui
+                .add(egui::TextEdit::singleline(&mut who).hint_text("your name"))
+                .changed()
+            {
+                out.push(Command::Acknowledger(who));
+            }
+        });
+    }
     for a in list {
         alert_card(ui, st, a, out);
     }
@@ -156,6 +175,22 @@ fn alert_card(
                     RichText::new(format!("✔ acknowledged {}", zone.hms(t)))
                         .color(Color32::from_rgb(0x2e, 0xa0, 0x43)),
                 );
+            } else if a.kind == AlertKind::Fall {
+                // A fall is acknowledged by someone who is with the wearer, saying what it was.
+                for cause in FallCause::ALL {
+                    let name = format!(
+                        "Acknowledge {}'s fall as {}",
+                        st.name_of(a.subject),
+                        cause.label()
+                    );
+                    if ui
+                        .add(egui::Button::new(format!("Acknowledge: {}", cause.label())))
+                        .on_hover_text(&name)
+                        .clicked()
+                    {
+                        out.push(Command::AcknowledgeFall(a.key(), cause));
+                    }
+                }
             } else {
                 let name = format!("Acknowledge {} {}", st.name_of(a.subject), a.kind.label());
                 if ui

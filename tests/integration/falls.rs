@@ -218,3 +218,61 @@ fn fall_and_fall_ack_are_the_bytes_of_the_contract_and_bad_ones_are_refused() {
     relay.extend_from_slice(&inner);
     assert_eq!(Packet::decode(&relay), Err(MessageError::BadInner));
 }
+
+/// The simulator's body at the waist: `before` s upright, the movement, `after` s in the
+/// state it ends in; the high-g accelerometer's samples at the unit's 50 Hz.
+fn moved(
+    m: pns_station::sim::moves::Move,
+    seed: u64,
+    before: f64,
+    after: f64,
+) -> Vec<pns_station::algo::Sample> {
+    use pns_station::sim::body::{Body, Motion, Placement};
+    let mut body = Body::new(Placement::Waist, seed);
+    body.set_motion(Motion::Sitting);
+    let mut out = Vec::new();
+    let rate = 50.0;
+    let mut t = 0.0;
+    let mut push = |body: &mut Body, t: f64| {
+        body.sample(t);
+        out.push(pns_station::algo::Sample {
+            t_s: t,
+            a_g: body.high_g(),
+        });
+    };
+    while t < before {
+        push(&mut body, t);
+        t += 1.0 / rate;
+    }
+    body.start_move(t, m);
+    let end = t + m.duration_s() + after;
+    while t < end {
+        push(&mut body, t);
+        t += 1.0 / rate;
+    }
+    out
+}
+
+#[test]
+fn every_simulated_fall_is_found_and_no_near_miss_is() {
+    use pns_station::algo::falls::{Params, detect};
+    use pns_station::sim::moves::Move;
+    let mut wrong = Vec::new();
+    for m in Move::ALL {
+        for seed in 1..=12 {
+            let s = moved(m, seed, 6.0, 15.0);
+            let found = detect(&s, Params::default());
+            let want = usize::from(m.is_fall());
+            if found.len() != want {
+                wrong.push(format!("{m:?} seed {seed}: {found:?}"));
+            }
+            if let Some(f) = found.first() {
+                // The impact is placed where the movement hit, and the lying is timed.
+                let hit = 6.0 + m.duration_s() - 0.48;
+                assert!((f.t_s - hit).abs() < 0.6, "{m:?} {seed}: {f:?} vs {hit}");
+                assert!(f.still_s > 12.0, "{m:?} {seed}: {f:?}");
+            }
+        }
+    }
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+}

@@ -8,6 +8,7 @@ mod cli_decode;
 mod cli_measure;
 mod corpus;
 mod falls;
+mod falls_station;
 mod fusion;
 mod gui;
 mod gui_caregiver;

@@ -2,8 +2,8 @@
 //! protocol.md §3 with its own reason, wrap points, and random and mutated input.
 
 use pns_station::protocol::pns::{
-    Activity, BeaconStatus, Body, Config, ConfigAck, Header, Message, MessageError, MessageKind,
-    NO_HEADING, Packet, Raw, Relay, Status, Step,
+    Activity, BeaconStatus, Body, Config, ConfigAck, Fall, FallAck, Header, Message, MessageError,
+    MessageKind, NO_HEADING, Packet, Raw, Relay, Status, Step,
 };
 use pns_station::protocol::xbee::{ApiMode, Frame, FrameDecoder, MAX_CANDIDATE_WIRE_BYTES};
 use pns_station::protocol::{Decoder, Event, Received};
@@ -82,6 +82,14 @@ fn every_body() -> Vec<Body> {
             config_crc: 0x1311_7D7E,
             result: 1,
         }),
+        Body::Fall(Fall {
+            fall_id: 0x7E7D,
+            impact_mg: 4100,
+            tilt_ddeg: 1800,
+            still_s: 255,
+            flags: 1,
+        }),
+        Body::FallAck(FallAck { fall_id: 0x1113 }),
     ]
 }
 
@@ -93,7 +101,7 @@ fn every_packet() -> Vec<Packet> {
             body,
         };
         out.push(Packet::Message(msg));
-        if !matches!(body, Body::Config(_)) {
+        if !matches!(body, Body::Config(_) | Body::FallAck(_)) {
             out.push(Packet::Relay(Relay {
                 header: header(101, i as u16, 5000),
                 rssi_dbm: -62,
@@ -389,6 +397,26 @@ fn every_invalid_kind_is_rejected_with_its_own_reason() {
             "relay of bad heading",
             relay_of(None, &raw_message(1, 0x01, &step_body(3600, 0))),
             MessageError::BadInner,
+        ),
+        (
+            "fall tilt 1801",
+            raw_message(1, 0x05, &[0, 1, 0x10, 0, 0x07, 0x09, 3, 0]),
+            MessageError::BadFall,
+        ),
+        (
+            "fall flag bit 1",
+            raw_message(1, 0x05, &[0, 1, 0x10, 0, 0x03, 0x84, 3, 2]),
+            MessageError::BadFall,
+        ),
+        (
+            "fall short",
+            raw_message(1, 0x05, &[0, 1, 0x10, 0, 0x03, 0x84, 3]),
+            MessageError::BadLength,
+        ),
+        (
+            "fall_ack long",
+            raw_message(1, 0x22, &[0, 1, 0]),
+            MessageError::BadLength,
         ),
         (
             "relay of short step",

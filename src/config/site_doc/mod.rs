@@ -69,6 +69,8 @@ pub fn empty_site(name: &str) -> Scenario {
             survey_file: None,
             require_encrypted: false,
             caregivers: Vec::new(),
+            fall_remind_min: 2,
+            fall_escalate_min: 5,
             timezone: None,
         },
         radio: crate::sim::scenario::Radio::default(),
@@ -475,6 +477,7 @@ impl SiteDoc {
                 mains: true,
                 battery_mv: 3300,
                 off_from_s: None,
+                off_until_s: None,
             });
             Ok(())
         })?;

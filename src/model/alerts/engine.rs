@@ -71,6 +71,7 @@ impl Alerts {
                 if a.acked_s.is_none() {
                     a.acked_s = Some(t_s);
                 }
+                self.next_fall_s = f64::NEG_INFINITY;
                 true
             }
             None => false,
@@ -133,7 +134,7 @@ impl Alerts {
         }
     }
 
-    fn raise(&mut self, subject: Subject, kind: AlertKind, t_s: f64, detail: String) {
+    pub(super) fn raise(&mut self, subject: Subject, kind: AlertKind, t_s: f64, detail: String) {
         if self.ongoing_index(subject, kind).is_some() {
             return;
         }
@@ -145,11 +146,12 @@ impl Alerts {
             cleared_s: None,
             acked_s: None,
             detail,
+            fall: None,
         });
         self.bound_list();
     }
 
-    fn clear(&mut self, subject: Subject, kind: AlertKind, t_s: f64) {
+    pub(super) fn clear(&mut self, subject: Subject, kind: AlertKind, t_s: f64) {
         if self.ongoing.is_empty() {
             return; // the usual case, on the hot path of every message
         }
@@ -318,6 +320,19 @@ impl Alerts {
                 }
             }
             Body::Activity(_) => self.rest(w),
+            Body::Fall(f) => {
+                self.fall_heard(t_s, w, f.fall_id);
+                self.next_fall_s = f64::NEG_INFINITY;
+            }
+            // A step may say a wearer who fell got up.
+            Body::Step(_) if self.ongoing_index(who, AlertKind::Fall).is_some() => {
+                self.next_fall_s = f64::NEG_INFINITY;
+                if self.ongoing_index(who, AlertKind::Inactivity).is_some()
+                    || self.ongoing_index(who, AlertKind::NotWorn).is_some()
+                {
+                    self.rest(w);
+                }
+            }
             // A step only ends a stretch (a new minute decides whether one began).
             Body::Step(_)
                 if self.ongoing_index(who, AlertKind::Inactivity).is_some()
@@ -409,6 +424,9 @@ impl Alerts {
         wearers: &BTreeMap<u16, WearerState>,
         beacons: &BTreeMap<u16, BeaconState>,
     ) {
+        if t_s >= self.next_fall_s {
+            self.next_fall_s = self.falls_tick(t_s, wearers);
+        }
         if t_s < self.next_check_s || self.deaf_since.is_some() {
             return;
         }

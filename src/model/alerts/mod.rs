@@ -77,12 +77,18 @@ pub const BATTERY_CLEAR_MARGIN_MV: u16 = 100;
 pub struct StationRules {
     /// Beacon silent: seconds without anything from a beacon (0: off).
     pub beacon_silent_s: u32,
+    /// A fall nobody acknowledged is raised again this often, minutes (0: once).
+    pub fall_remind_min: u32,
+    /// A fall nobody acknowledged is escalated after this long, minutes (0: never).
+    pub fall_escalate_min: u32,
 }
 
 impl Default for StationRules {
     fn default() -> Self {
         Self {
             beacon_silent_s: 180,
+            fall_remind_min: 2,
+            fall_escalate_min: 5,
         }
     }
 }
@@ -93,6 +99,8 @@ impl Default for StationRules {
 )]
 #[serde(rename_all = "snake_case")]
 pub enum AlertKind {
+    /// The wearer's unit detected a fall (0x05 FALL).
+    Fall,
     /// No steps and very low counts for long.
     Inactivity,
     /// No motion at all for long: the unit is off the body.
@@ -133,7 +141,8 @@ pub enum AlertKind {
 
 impl AlertKind {
     /// Every kind, in display order.
-    pub const ALL: [Self; 16] = [
+    pub const ALL: [Self; 17] = [
+        Self::Fall,
         Self::Inactivity,
         Self::NotWorn,
         Self::WearerSilent,
@@ -156,6 +165,7 @@ impl AlertKind {
     #[must_use]
     pub fn label(self) -> &'static str {
         match self {
+            Self::Fall => "FALL",
             Self::Inactivity => "inactive",
             Self::NotWorn => "not worn",
             Self::WearerSilent => "silent",
@@ -189,7 +199,8 @@ impl AlertKind {
     pub fn urgent(self) -> bool {
         matches!(
             self,
-            Self::Inactivity
+            Self::Fall
+                | Self::Inactivity
                 | Self::WearerSilent
                 | Self::Entered
                 | Self::Left
@@ -275,6 +286,63 @@ pub struct Alert {
     pub acked_s: Option<f64>,
     /// What was seen, in words ("no steps, under 35 counts/min since 10:02").
     pub detail: String,
+    /// A fall's own facts (fall alerts only).
+    pub fall: Option<FallAlert>,
+}
+
+/// What a caregiver found a fall to be, when acknowledging it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FallCause {
+    /// The wearer fell.
+    Fall,
+    /// Nearly fell, or went down on purpose and could not get up.
+    NearMiss,
+    /// Nothing happened (the unit was dropped, knocked).
+    FalseAlarm,
+}
+
+impl FallCause {
+    /// Every cause, in the order offered.
+    pub const ALL: [Self; 3] = [Self::Fall, Self::NearMiss, Self::FalseAlarm];
+
+    /// In words.
+    #[must_use]
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Fall => "fall",
+            Self::NearMiss => "near-miss",
+            Self::FalseAlarm => "false alarm",
+        }
+    }
+}
+
+/// A fall alert's facts beside its words.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FallAlert {
+    /// The unit's number for the fall.
+    pub fall_id: u16,
+    /// Peak of the impact, g.
+    pub impact_g: f64,
+    /// How far the unit turned, degrees.
+    pub tilt_deg: f64,
+    /// When the station first heard of it, Unix s (reminders and escalation count from it).
+    pub heard_s: f64,
+    /// Lying still for, s, as of the latest look.
+    pub still_s: f64,
+    /// When the wearer moved again (the unit said so), Unix s.
+    pub moved_again_s: Option<f64>,
+    /// Times raised again while nobody acknowledged it.
+    pub reminders: u32,
+    /// When it was escalated (nobody acknowledged it in time), Unix s.
+    pub escalated_s: Option<f64>,
+    /// Who acknowledged it, and what they found.
+    pub by: String,
+    /// What it was, as the caregiver who acknowledged it said.
+    pub cause: Option<FallCause>,
+    /// Where it happened in words ("in the Bathroom", "at 3.2 m east, 4.0 m north"), once
+    /// the station has worked it out.
+    pub place: Option<String>,
 }
 
 impl Alert {
@@ -329,8 +397,11 @@ pub struct Alerts {
     hears_from_s: f64,
     /// The site's clock: alert hours and the times in alert texts are read on it.
     pub zone: Zone,
+    /// When a fall alert next needs a look (its reminder, escalation, "lying still for").
+    next_fall_s: f64,
 }
 
 mod engine;
+mod falls;
 pub mod zones;
 pub use engine::LOOK_BACK_MIN;

@@ -189,6 +189,7 @@ fn wearer_alerts(
             cleared_s: end,
             acked_s: None,
             detail,
+            fall: None,
         });
     }
 }
@@ -245,6 +246,7 @@ fn empty<'a>(
                 cleared_s: (!goes_on).then_some(b),
                 acked_s: None,
                 detail: format!("nobody in {} since {}", room.name, zone.hm(a)),
+                fall: None,
             });
         }
     }

@@ -18,6 +18,10 @@ pub const FALLS_KEPT: usize = 16;
 /// counts from 1 again), s. A fall's copies span 120 s at most, or a stored one's journey.
 pub const SAME_FALL_WITHIN_S: f64 = 6.0 * 3600.0;
 
+/// A step this long after an impact is walking again (the impact's own jolts and the
+/// detector's seconds are before it), s.
+pub const WALKED_AFTER_S: f64 = 5.0;
+
 /// One fall as the station knows it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FallSeen {
@@ -39,6 +43,11 @@ pub struct FallSeen {
     pub last_heard_s: f64,
     /// Copies received (the first and its repeats).
     pub copies: u32,
+    /// Whether a copy came while the wearer still lay (its `still_s` times the impact
+    /// exactly; copies sent after they moved only bound it).
+    pub exact: bool,
+    /// When the station last answered `FALL_ACK` for it (after a caregiver acknowledged it).
+    pub answered_s: Option<f64>,
 }
 
 impl FallSeen {
@@ -68,7 +77,14 @@ impl WearerState {
                 r.fall_id == f.fall_id && (r.impact_s - impact_s).abs() < SAME_FALL_WITHIN_S
             });
         if let Some(r) = rec {
-            r.impact_s = r.impact_s.min(impact_s);
+            if moved && r.exact {
+                // The lying copy's time stands; a later bound does not move it.
+            } else if !moved && !r.exact {
+                r.impact_s = impact_s;
+                r.exact = true;
+            } else {
+                r.impact_s = r.impact_s.min(impact_s);
+            }
             r.copies += 1;
             r.last_heard_s = r.last_heard_s.max(t_s);
             r.still_s = r.still_s.max(f.still_s);
@@ -89,7 +105,22 @@ impl WearerState {
                 first_heard_s: t_s,
                 last_heard_s: t_s,
                 copies: 1,
+                answered_s: None,
+                exact: !moved,
             });
+        }
+    }
+
+    /// A step at `t_s`: a wearer who walks has got up from every fall before it (the unit
+    /// repeats a fall for 120 s only; a step says so later too).
+    pub(super) fn walked_after_falls(&mut self, t_s: f64) {
+        for r in self.falls.iter_mut().rev() {
+            if r.moved_again_s.is_some() {
+                break;
+            }
+            if t_s > r.impact_s + WALKED_AFTER_S {
+                r.moved_again_s = Some(t_s);
+            }
         }
     }
 

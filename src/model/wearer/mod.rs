@@ -318,6 +318,7 @@ impl WearerState {
                 self.steps.push(ev);
                 self.last_step_device_s = Some(f64::from(m.header.time_ms) / 1000.0);
                 self.extend_track(ev);
+                self.walked_after_falls(t_s);
             }
             Body::Activity(a) => {
                 let offset = self.offset_s.map_or(0.0, |o| o.0);

@@ -347,7 +347,7 @@ impl Watcher {
         }
         if let Some(a) = v.get("alert") {
             self.alert(&site, a, now);
-            if v["event"] == "raised" && recent {
+            if (v["event"] == "raised" || v["event"] == "escalated") && recent {
                 self.fresh.push(format!(
                     "{}: {}",
                     self.sites

@@ -467,6 +467,7 @@ fn site_scenario(
             mains: true,
             battery_mv: 3300,
             off_from_s: None,
+            off_until_s: None,
         })
         .collect();
     let emitter = devices.emitters.first().cloned().unwrap_or_default();
@@ -490,6 +491,8 @@ fn site_scenario(
             wall_lines: Vec::new(),
             require_encrypted: false,
             caregivers: Vec::new(),
+            fall_remind_min: 2,
+            fall_escalate_min: 5,
             // A recording's clock is its own: shown as it is, on any machine.
             timezone: Some("UTC".into()),
         },

@@ -197,7 +197,8 @@ impl Wearer {
                 | Activity::Lie { s }
                 | Activity::WalkInPlace { s }
                 | Activity::RunInPlace { s }
-                | Activity::TakeOff { s } => *s >= 0.0 && s.is_finite(),
+                | Activity::TakeOff { s }
+                | Activity::Move { s, .. } => *s >= 0.0 && s.is_finite(),
                 Activity::Walk { path, laps } => {
                     !path.is_empty()
                         && *laps >= 1

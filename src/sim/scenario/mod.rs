@@ -274,6 +274,15 @@ pub enum Activity {
         /// Seconds.
         s: f64,
     },
+    /// A fall or a near-miss (`Move(kind: fall_backward, s: 600.0)`), then `s` seconds in the
+    /// state it ends in: lying where the fall landed, seated, or upright (the next item is
+    /// the getting up).
+    Move {
+        /// Which movement.
+        kind: crate::sim::moves::Move,
+        /// Seconds after it.
+        s: f64,
+    },
 }
 
 fn one_lap() -> u32 {

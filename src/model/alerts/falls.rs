@@ -1,0 +1,186 @@
+//! Fall alerts: raised from the unit's FALL (at the impact's time), brought up to date by its
+//! repeats ("lying still for", "got up again"), raised again every `fall_remind_min` and
+//! escalated after `fall_escalate_min` while nobody acknowledges them.
+//!
+//! A fall alert is ongoing while the wearer lies (it clears when the unit says they moved
+//! again), and needs a caregiver until acknowledged, whether or not they got up. A second fall
+//! of the same wearer ends the first's ongoing part.
+
+use super::{Alert, AlertKind, Alerts, BTreeMap, FallAlert, FallCause, Subject, WearerState};
+use crate::model::wearer::falls::{FallSeen, SAME_FALL_WITHIN_S};
+
+impl Alerts {
+    /// A FALL copy about `fall_id` was taken into `w`.
+    pub(super) fn fall_heard(&mut self, t_s: f64, w: &WearerState, fall_id: u16) {
+        let Some(rec) = w.fall(fall_id).copied() else {
+            return;
+        };
+        let who = Subject::Wearer(w.config.id);
+        let zone = self.zone.clone();
+        if let Some(a) = self.fall_alert_mut(who, &rec) {
+            if let Some(f) = &mut a.fall {
+                f.still_s = rec.lying_still_s(t_s);
+                f.moved_again_s = rec.moved_again_s;
+            }
+            a.detail = fall_words(&zone, a, &rec);
+            if let Some(moved) = rec.moved_again_s {
+                self.clear(who, AlertKind::Fall, moved);
+            }
+            return;
+        }
+        self.clear(who, AlertKind::Fall, rec.impact_s);
+        self.raise(who, AlertKind::Fall, rec.impact_s, String::new());
+        let Some(a) = self.list.last_mut() else {
+            return;
+        };
+        a.fall = Some(FallAlert {
+            fall_id,
+            impact_g: rec.impact_g,
+            tilt_deg: rec.tilt_deg,
+            heard_s: t_s,
+            still_s: rec.lying_still_s(t_s),
+            moved_again_s: rec.moved_again_s,
+            reminders: 0,
+            escalated_s: None,
+            by: String::new(),
+            cause: None,
+            place: None,
+        });
+        a.detail = fall_words(&zone, a, &rec);
+        if let Some(moved) = rec.moved_again_s {
+            self.clear(who, AlertKind::Fall, moved);
+        }
+    }
+
+    fn fall_alert_mut(&mut self, who: Subject, rec: &FallSeen) -> Option<&mut Alert> {
+        self.list.iter_mut().rev().find(|a| {
+            a.kind == AlertKind::Fall
+                && a.subject == who
+                && a.fall.as_ref().is_some_and(|f| f.fall_id == rec.fall_id)
+                && (a.raised_s - rec.impact_s).abs() < SAME_FALL_WITHIN_S
+        })
+    }
+
+    /// Fall alerts as of `t_s`: "lying still for" grows, reminders and escalation fall due.
+    /// Returns when the next of them is due.
+    pub(super) fn falls_tick(&mut self, t_s: f64, wearers: &BTreeMap<u16, WearerState>) -> f64 {
+        let (remind, escalate) = (self.rules.fall_remind_min, self.rules.fall_escalate_min);
+        let zone = self.zone.clone();
+        let mut next = f64::INFINITY;
+        let mut got_up = Vec::new();
+        for a in self.list.iter_mut().filter(|a| a.kind == AlertKind::Fall) {
+            let Some(f) = a.fall.as_mut() else { continue };
+            if a.acked_s.is_some() {
+                continue;
+            }
+            let waited = t_s - f.heard_s;
+            if remind > 0 {
+                let every = f64::from(remind) * 60.0;
+                let due = (waited / every).floor().max(0.0) as u32;
+                f.reminders = f.reminders.max(due);
+                next = next.min(f.heard_s + f64::from(f.reminders + 1) * every);
+            }
+            if escalate > 0 && f.escalated_s.is_none() {
+                let at = f.heard_s + f64::from(escalate) * 60.0;
+                if t_s >= at {
+                    f.escalated_s = Some(at);
+                } else {
+                    next = next.min(at);
+                }
+            }
+            let Some(w) = a.subject.wearer().and_then(|id| wearers.get(&id)) else {
+                continue;
+            };
+            if let Some(rec) = w.falls.iter().rev().find(|r| r.fall_id == f.fall_id) {
+                f.still_s = rec.lying_still_s(t_s);
+                f.moved_again_s = rec.moved_again_s;
+                let rec = *rec;
+                a.detail = fall_words(&zone, a, &rec);
+                match rec.moved_again_s {
+                    // "Lying still for" is shown to the second.
+                    None => next = next.min(t_s + 1.0),
+                    Some(m) if a.cleared_s.is_none() => got_up.push((a.subject, m)),
+                    Some(_) => {}
+                }
+            }
+        }
+        for (who, m) in got_up {
+            self.clear(who, AlertKind::Fall, m);
+        }
+        next
+    }
+
+    /// Says where the fall alert with this key happened, in words.
+    pub fn fall_place(&mut self, key: super::AlertKey, place: String) {
+        if let Some(f) = self
+            .list
+            .iter_mut()
+            .find(|a| a.key() == key)
+            .and_then(|a| a.fall.as_mut())
+        {
+            f.place = Some(place);
+        }
+        self.next_fall_s = f64::NEG_INFINITY;
+    }
+
+    /// Records who acknowledged the fall alert raised at `raised_ms` for `wearer`, and what
+    /// they found; false when there is no such alert.
+    pub fn fall_answered(&mut self, key: super::AlertKey, by: &str, cause: FallCause) -> bool {
+        let Some(a) = self.list.iter_mut().find(|a| a.key() == key) else {
+            return false;
+        };
+        let Some(f) = a.fall.as_mut() else {
+            return false;
+        };
+        by.trim().clone_into(&mut f.by);
+        f.cause = Some(cause);
+        true
+    }
+}
+
+/// A fall alert in words: when, how hard, and how the wearer is now.
+fn fall_words(zone: &crate::days::Zone, a: &Alert, rec: &FallSeen) -> String {
+    let Some(f) = &a.fall else {
+        return String::new();
+    };
+    let now = match rec.moved_again_s {
+        Some(_) => format!("got up again after {}", seconds(f.still_s)),
+        // The unit repeats for 120 s: past its last copy, the count goes on from the station.
+        None if f.still_s - f64::from(rec.still_s) > QUIET_S => format!(
+            "lying still for {} (last word from the unit at {})",
+            seconds(f.still_s),
+            zone.hms(rec.last_heard_s)
+        ),
+        None => format!("lying still for {}", seconds(f.still_s)),
+    };
+    let when = if rec.exact { "at" } else { "by" };
+    let escalated = if f.escalated_s.is_some() && a.acked_s.is_none() {
+        "ESCALATED: nobody has acknowledged it. "
+    } else {
+        ""
+    };
+    let place = f
+        .place
+        .as_deref()
+        .map(|p| format!(" {p}"))
+        .unwrap_or_default();
+    format!(
+        "{escalated}fell{place} {when} {} ({:.1} g, turned {:.0}°), {now}",
+        zone.hms(rec.impact_s),
+        rec.impact_g,
+        rec.tilt_deg
+    )
+}
+
+/// Past the unit's latest word by more than its repeat interval and a margin, s.
+const QUIET_S: f64 = 15.0;
+
+/// Seconds as a caregiver reads them: "40 s", "3 min 5 s", "4 h 10 min".
+fn seconds(s: f64) -> String {
+    let s = s.max(0.0).round() as u64;
+    match s {
+        0..60 => format!("{s} s"),
+        60..3600 => format!("{} min {} s", s / 60, s % 60),
+        _ => format!("{} h {} min", s / 3600, (s % 3600) / 60),
+    }
+}

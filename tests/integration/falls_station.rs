@@ -1,0 +1,240 @@
+//! Falls at the station: the simulated units' FALL taken in, raised at the impact's time,
+//! "lying still for" kept up to date, raised again and escalated at the site's times while
+//! nobody acknowledges it, a stored FALL of a wearer out of range raised with its true time,
+//! near-misses raising nothing; over a real pseudo-terminal, the caregiver's acknowledgement
+//! answered `FALL_ACK`, which stops the unit's repeats.
+
+use std::time::{Duration, Instant};
+
+use pns_station::model::alerts::{AlertKind, FallCause, Subject};
+use pns_station::protocol::Decoder;
+use pns_station::sim::network::Simulation;
+
+use crate::util::scenario;
+
+/// The falls scenario run into a station with no downlink (no `FALL_ACK` ever), to `to_s`.
+fn station_after(to_s: f64) -> (pns_station::model::Station, Simulation) {
+    let sc = scenario("falls");
+    let start = sc.start_unix_s as f64;
+    let mut st = pns_station::sim::scenario::station_for(&sc);
+    let mut sim = Simulation::new(sc);
+    let mut dec = Decoder::new(pns_station::protocol::xbee::ApiMode::Escaped);
+    let mut t = 0.0;
+    while t < to_s {
+        t += 0.5;
+        sim.run_until(t);
+        let bytes = sim.take_wire();
+        st.ingest(&mut dec, start + t, &bytes);
+        st.tick(start + t);
+    }
+    (st, sim)
+}
+
+/// When the scenario's movement of `wearer` hit the floor (its start, plus the time to the
+/// impact), Unix s.
+fn impact_of(sim: &Simulation, wearer: u16, start: f64) -> f64 {
+    let t = sim
+        .truth()
+        .moves
+        .iter()
+        .find(|m| m.0 == wearer)
+        .expect("a move")
+        .1;
+    // The drop and perturbation before the impact: 0.55 s ±15 % for a backward fall, 0.6 s
+    // for a forward one.
+    start + t + 0.6
+}
+
+#[test]
+fn a_fall_is_raised_at_its_impact_reminded_and_escalated_at_the_sites_times() {
+    let start = scenario("falls").start_unix_s as f64;
+    let (st, sim) = station_after(420.0);
+    let falls: Vec<_> = st
+        .alerts
+        .all()
+        .filter(|a| a.kind == AlertKind::Fall)
+        .collect();
+    // Mrs Lee and Mr Haddad fell; Mr Ortiz's near-misses raised nothing.
+    let who: Vec<_> = falls.iter().map(|a| a.subject).collect();
+    assert_eq!(
+        who,
+        vec![Subject::Wearer(1), Subject::Wearer(3)],
+        "{falls:#?}"
+    );
+    let lee = falls[0];
+    let hit = impact_of(&sim, 1, start);
+    assert!(
+        (lee.raised_s - hit).abs() < 1.5,
+        "raised at the impact: {} vs {hit}",
+        lee.raised_s
+    );
+    let f = lee.fall.as_ref().expect("fall facts");
+    assert!(f.impact_g > 2.5 && f.tilt_deg > 60.0, "{f:?}");
+    // Heard within seconds of the impact (the detector waits 3.5 s for the lying).
+    assert!(f.heard_s - hit < 6.0, "{f:?}");
+    // Nobody acknowledged it: raised again every 2 min, escalated after 5.
+    let waited = start + 420.0 - f.heard_s;
+    assert_eq!(f.reminders, (waited / 120.0).floor() as u32, "{f:?}");
+    assert!(
+        (f.escalated_s.expect("escalated") - (f.heard_s + 300.0)).abs() < 1e-6,
+        "{f:?}"
+    );
+    assert!(lee.detail.starts_with("ESCALATED"), "{}", lee.detail);
+    // The unit repeats for 120 s (and the beacons went off at 90 s); then nothing says she
+    // got up, and the station counts on, saying when it last heard.
+    assert!(
+        lee.detail.contains("lying still for 6 min"),
+        "{}",
+        lee.detail
+    );
+    assert!(
+        lee.detail.contains("last word from the unit at 00:01:"),
+        "{}",
+        lee.detail
+    );
+    assert!(
+        lee.cleared_s.is_none(),
+        "for all the station knows, she still lies"
+    );
+    assert!(lee.needs_attention(), "and nobody came");
+    // Mr Haddad fell out of range: his unit's stored FALL arrived once the beacons were
+    // back at 250 s, and the alert is at the time he fell, not when it was heard.
+    let haddad = falls[1];
+    let hit = impact_of(&sim, 3, start);
+    let f = haddad.fall.as_ref().expect("fall facts");
+    assert!(
+        f.heard_s >= start + 250.0,
+        "heard when the beacons came back: {f:?}"
+    );
+    assert!(
+        (haddad.raised_s - hit).abs() < 2.0,
+        "raised at its true time: {} vs {hit}",
+        haddad.raised_s
+    );
+    assert!(
+        haddad.detail.contains("got up again after 3 min"),
+        "{}",
+        haddad.detail
+    );
+}
+
+#[test]
+fn a_fall_is_raised_within_two_seconds_and_a_caregivers_acknowledgement_stops_the_repeats() {
+    use pns_station::app::Feed;
+    use pns_station::sim::pty::PtyNode;
+    let dir = crate::mqtt::mosquitto::fresh_dir("falls-pty");
+    let station_dir = dir.join("station");
+    std::fs::create_dir_all(&station_dir).expect("dir");
+    std::fs::copy(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/falls.ron"),
+        station_dir.join("site.ron"),
+    )
+    .expect("site");
+    let mut app = pns_station::ui::App::new(
+        pns_station::ui::Persisted::default(),
+        Feed::None("test".into()),
+        station_dir.join("wearers.ron"),
+    );
+    let mut sim = Simulation::new(scenario("falls"));
+    sim.run_until(12.0);
+    let _ = sim.take_wire();
+    let mut node = PtyNode::open(sim).expect("pty");
+    {
+        let mut core = app.core.lock();
+        let wake = core.waker().as_fn();
+        let problem = core.session.connect_serial(
+            &node.path(),
+            115_200,
+            pns_station::protocol::xbee::ApiMode::Escaped,
+            wake,
+        );
+        assert!(problem.is_none(), "{problem:?}");
+    }
+    app.start_core(|| {}).expect("core");
+    let fall_sent = |node: &PtyNode| {
+        node.sim
+            .truth()
+            .messages
+            .iter()
+            .filter(|m| m.node == 1 && m.kind == "fall")
+            .map(|m| m.t_s)
+            .collect::<Vec<_>>()
+    };
+    // Real time, twice as fast, until Mrs Lee's unit sends its FALL.
+    let started = Instant::now();
+    let sim_at = |started: Instant| 12.0 + started.elapsed().as_secs_f64() * 2.0;
+    while fall_sent(&node).is_empty() {
+        node.step(sim_at(started)).expect("node");
+        std::thread::sleep(Duration::from_millis(5));
+        assert!(started.elapsed() < Duration::from_secs(30), "no fall sent");
+    }
+    let sent_at = Instant::now();
+    let key = loop {
+        node.step(sim_at(started)).expect("node");
+        let found = app.core.lock().session.feed.live_station().and_then(|st| {
+            st.alerts
+                .all()
+                .find(|a| a.kind == AlertKind::Fall)
+                .map(pns_station::model::alerts::Alert::key)
+        });
+        if let Some(k) = found {
+            break k;
+        }
+        assert!(
+            sent_at.elapsed() < Duration::from_secs(2),
+            "no fall alert within 2 s"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    // A caregiver comes, and says who and what.
+    app.core
+        .lock()
+        .session
+        .acknowledge_fall(key, "Nurse Ada", FallCause::Fall);
+    let acked_sim_s = sim_at(started);
+    // 30 more simulated seconds: no copy after the FALL_ACK reached the unit.
+    while sim_at(started) < acked_sim_s + 30.0 {
+        node.step(sim_at(started)).expect("node");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let copies = fall_sent(&node);
+    assert!(
+        copies.iter().all(|&t| t < acked_sim_s + 2.0),
+        "repeats stopped at the FALL_ACK ({acked_sim_s:.1} s): {copies:?}"
+    );
+    assert_eq!(node.sim.unanswered_falls(1), 0, "the unit was answered");
+    let journal =
+        std::fs::read_to_string(station_dir.join("logs/alerts.jsonl")).unwrap_or_default();
+    assert!(
+        journal.contains("\"acknowledged\"") && journal.contains("by Nurse Ada: fall"),
+        "{journal}"
+    );
+}
+
+#[test]
+fn the_day_report_lists_each_fall_with_who_came_how_fast_and_what_it_was() {
+    let start = scenario("falls").start_unix_s as f64;
+    let (mut st, _) = station_after(200.0);
+    let key = st
+        .alerts
+        .all()
+        .find(|a| a.kind == AlertKind::Fall)
+        .map(pns_station::model::alerts::Alert::key)
+        .expect("a fall");
+    let heard = st.alerts.all().find_map(|a| a.fall.as_ref()).expect("fall").heard_s;
+    assert!(st.alerts.fall_answered(key, " Nurse Ada ", FallCause::NearMiss));
+    assert!(st.alerts.acknowledge(key, heard + 95.0));
+    let report = pns_station::report::DayReport::of(&st, start + 200.0);
+    let csv = report.falls_csv();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let row: Vec<&str> = lines.next().expect("Mrs Lee's fall").split(',').collect();
+    let col = |name: &str| row[header.iter().position(|h| *h == name).expect(name)];
+    assert_eq!(col("who"), "Mrs Lee");
+    assert_eq!(col("response_s"), "95", "{csv}");
+    assert_eq!(col("by"), "Nurse Ada");
+    assert_eq!(col("cause"), "near-miss");
+    assert!(col("since_fall_s").parse::<f64>().expect("s") > 95.0, "{csv}");
+    // Mr Haddad's fall is not heard yet at 200 s (his beacons are off until 250 s).
+    assert!(lines.next().is_none(), "{csv}");
+}
