@@ -70,6 +70,10 @@ pub const EMBEDDED: &[(&str, &[u8])] = &[
         "sites/tetam/walls_0.1.occ.gz",
         include_bytes!("../assets/sites/tetam/walls_0.1.occ.gz"),
     ),
+    (
+        "sounds/fall-alert.wav",
+        crate::station::sound::FALL_ALERT_WAV,
+    ),
 ];
 
 /// The folders a shipped file is looked for in, in order: `assets/` in the working

@@ -68,6 +68,9 @@ impl Session {
                 entries.push(JournalEntry::of(a, JournalEvent::Raised, a.raised_s));
                 if !first {
                     fresh.push(alert_text(st, a));
+                    if a.kind == crate::model::alerts::AlertKind::Fall {
+                        self.fall_news += 1;
+                    }
                 }
             }
             if let Some(c) = a.cleared_s
@@ -88,6 +91,7 @@ impl Session {
                             "{} (not acknowledged: raised again)",
                             alert_text(st, a)
                         ));
+                        self.fall_news += 1;
                     }
                 }
                 if let Some(at) = f.escalated_s
@@ -97,6 +101,7 @@ impl Session {
                     entries.push(JournalEntry::of(a, JournalEvent::Escalated, at));
                     if !first {
                         fresh.push(alert_text(st, a));
+                        self.fall_news += 1;
                     }
                 }
             }

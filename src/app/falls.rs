@@ -25,8 +25,7 @@ impl Session {
             let Some(rec) = st.wearers.get(&id).and_then(|w| w.fall(f.fall_id)) else {
                 continue;
             };
-            if live && a.acked_s.is_some() && rec.answered_s.is_none_or(|s| rec.last_heard_s > s)
-            {
+            if live && a.acked_s.is_some() && rec.answered_s.is_none_or(|s| rec.last_heard_s > s) {
                 owed.push((id, f.fall_id));
             }
         }

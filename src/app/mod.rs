@@ -62,6 +62,11 @@ pub struct Session {
     pub alert_message: String,
     /// Who acknowledges falls at this screen (journaled with each).
     pub acknowledger: String,
+    /// Falls raised, raised again or escalated since the session began (each one is a
+    /// sound).
+    pub fall_news: u64,
+    /// Why the fall alert's sound is not heard, once known (said once, in the status line).
+    pub sound_note: Option<String>,
     /// Where day reports go.
     pub report_dir: PathBuf,
     /// The last word on the day report ("written to …").
@@ -182,6 +187,8 @@ impl Session {
             watch: AlertWatch::default(),
             alert_message: String::new(),
             acknowledger: String::new(),
+            fall_news: 0,
+            sound_note: None,
             report_dir: dir.join("reports"),
             site_path: dir.join("site.ron"),
             logs_dir: dir.join("logs"),

@@ -10,6 +10,7 @@
 //! drains the link whether or not a frame is drawn.
 
 mod publishing;
+pub mod sound;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
@@ -42,6 +43,10 @@ pub struct Core {
     notifiers: Vec<std::process::Child>,
     /// Alerts raised since the last [`Self::take_raised`], in words.
     raised: Vec<String>,
+    /// The fall alert's sound (with `notify`).
+    pub sound: sound::Sound,
+    /// Fall news ([`Session::fall_news`]) the sound has been played for.
+    fall_news_played: u64,
     /// Steps taken.
     pub steps: u64,
     waker: Waker,
@@ -79,6 +84,8 @@ impl Core {
             notifier: "notify-send".into(),
             notifiers: Vec::new(),
             raised: Vec::new(),
+            sound: sound::Sound::default(),
+            fall_news_played: 0,
             steps: 0,
             waker: Waker(tx),
         }
@@ -98,6 +105,17 @@ impl Core {
         self.session.tick(dt_s);
         let fresh = self.session.watch_alerts();
         self.notify_alerts(&fresh);
+        if self.session.fall_news > self.fall_news_played {
+            self.fall_news_played = self.session.fall_news;
+            if self.notify {
+                self.sound.play();
+            }
+        }
+        if self.session.sound_note.is_none()
+            && let Some(why) = self.sound.problem()
+        {
+            self.session.sound_note = Some(why);
+        }
         self.raised.extend(fresh);
         // Bounded: nobody may take them (`serve` without a reader).
         if self.raised.len() > crate::limits::RAISED_KEPT {

@@ -40,7 +40,10 @@ pub enum Command {
     /// Acknowledge an alert.
     Acknowledge(crate::model::alerts::AlertKey),
     /// Acknowledge a fall alert as the session's acknowledger, saying what it was.
-    AcknowledgeFall(crate::model::alerts::AlertKey, crate::model::alerts::FallCause),
+    AcknowledgeFall(
+        crate::model::alerts::AlertKey,
+        crate::model::alerts::FallCause,
+    ),
     /// Who acknowledges falls at this screen.
     Acknowledger(String),
     /// Acknowledge every alert not yet acknowledged (but falls, each acknowledged alone).

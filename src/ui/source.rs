@@ -147,7 +147,10 @@ fn status_ui(ui: &mut egui::Ui, session: &Session) {
                 ui.label(session.feed.describe());
             }
         }
-        if let Some(note) = &session.desktop_note {
+        for note in [&session.desktop_note, &session.sound_note]
+            .into_iter()
+            .flatten()
+        {
             ui.colored_label(Color32::from_rgb(200, 120, 0), note);
         }
         // A day of the logs that could not be read again (a log moved or rewritten since).

@@ -221,8 +221,16 @@ fn the_day_report_lists_each_fall_with_who_came_how_fast_and_what_it_was() {
         .find(|a| a.kind == AlertKind::Fall)
         .map(pns_station::model::alerts::Alert::key)
         .expect("a fall");
-    let heard = st.alerts.all().find_map(|a| a.fall.as_ref()).expect("fall").heard_s;
-    assert!(st.alerts.fall_answered(key, " Nurse Ada ", FallCause::NearMiss));
+    let heard = st
+        .alerts
+        .all()
+        .find_map(|a| a.fall.as_ref())
+        .expect("fall")
+        .heard_s;
+    assert!(
+        st.alerts
+            .fall_answered(key, " Nurse Ada ", FallCause::NearMiss)
+    );
     assert!(st.alerts.acknowledge(key, heard + 95.0));
     let report = pns_station::report::DayReport::of(&st, start + 200.0);
     let csv = report.falls_csv();
@@ -234,7 +242,41 @@ fn the_day_report_lists_each_fall_with_who_came_how_fast_and_what_it_was() {
     assert_eq!(col("response_s"), "95", "{csv}");
     assert_eq!(col("by"), "Nurse Ada");
     assert_eq!(col("cause"), "near-miss");
-    assert!(col("since_fall_s").parse::<f64>().expect("s") > 95.0, "{csv}");
+    assert!(
+        col("since_fall_s").parse::<f64>().expect("s") > 95.0,
+        "{csv}"
+    );
     // Mr Haddad's fall is not heard yet at 200 s (his beacons are off until 250 s).
     assert!(lines.next().is_none(), "{csv}");
+}
+
+#[test]
+fn the_fall_chime_plays_or_says_once_why_it_cannot_and_nothing_waits_on_it() {
+    let mut s = pns_station::station::sound::Sound::default();
+    let asked = Instant::now();
+    s.play();
+    s.play();
+    s.play();
+    assert!(
+        asked.elapsed() < Duration::from_millis(500),
+        "asking never waits"
+    );
+    if std::path::Path::new("/dev/snd").exists() {
+        return; // a machine with sound hears it
+    }
+    let until = Instant::now() + Duration::from_secs(10);
+    let why = loop {
+        if let Some(w) = s.problem() {
+            break w;
+        }
+        assert!(
+            Instant::now() < until,
+            "no word on the missing sound device"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert!(why.starts_with("No sound for falls"), "{why}");
+    // Asked again: nothing new, nothing fails.
+    s.play();
+    assert_eq!(s.problem().as_deref(), Some(why.as_str()));
 }
