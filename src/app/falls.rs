@@ -1,39 +1,30 @@
-//! A session's falls: where each happened, the `FALL_ACK` its unit is owed once a caregiver
-//! has acknowledged it, and acknowledging one with who and what it was.
+//! A session's falls: the `FALL_ACK` its unit is owed once a caregiver has acknowledged it,
+//! and acknowledging one with who and what it was.
 
 use super::{Feed, Session};
 use crate::model::alerts::{AlertKey, AlertKind, FallCause};
 use crate::protocol::pns::{Body, FallAck};
 
 impl Session {
-    /// Each tick: names where new falls happened, and answers `FALL_ACK` for each acknowledged
-    /// fall whose unit has sent it since the last answer (the first answer may be lost).
+    /// Each tick: answers `FALL_ACK` for each acknowledged fall whose unit has sent it since
+    /// the last answer (the first answer may be lost).
     pub(super) fn answer_falls(&mut self) {
-        let live = !matches!(self.feed, Feed::Log(_) | Feed::None(_));
-        let Some(st) = self.feed.station() else {
+        if matches!(self.feed, Feed::Log(_) | Feed::None(_)) {
+            return;
+        }
+        let Some(st) = self.feed.live_station() else {
             return;
         };
-        let mut places = Vec::new();
         let mut owed = Vec::new();
         for a in st.alerts.list.iter().filter(|a| a.kind == AlertKind::Fall) {
             let (Some(f), Some(id)) = (&a.fall, a.subject.wearer()) else {
                 continue;
             };
-            if f.place.is_none() {
-                places.push((a.key(), id, a.raised_s));
-            }
             let Some(rec) = st.wearers.get(&id).and_then(|w| w.fall(f.fall_id)) else {
                 continue;
             };
-            if live && a.acked_s.is_some() && rec.answered_s.is_none_or(|s| rec.last_heard_s > s) {
+            if a.acked_s.is_some() && rec.answered_s.is_none_or(|s| rec.last_heard_s > s) {
                 owed.push((id, f.fall_id));
-            }
-        }
-        for (key, id, t) in places {
-            if let Some(p) = self.place_of(id, t)
-                && let Some(st) = self.feed.station_mut()
-            {
-                st.alerts.fall_place(key, p);
             }
         }
         let now = self.feed.live_now_unix_s();
@@ -56,31 +47,6 @@ impl Session {
                 rec.answered_s = Some(now);
             }
         }
-    }
-
-    /// Where wearer `id` was at `t_s`, in words: the room they were in, else their position.
-    fn place_of(&self, id: u16, t_s: f64) -> Option<String> {
-        let st = self.feed.station()?;
-        if let Some(p) = self.presence(id) {
-            let visit = p
-                .visits()
-                .iter()
-                .rev()
-                .find(|v| v.from_s <= t_s)
-                .or_else(|| p.visits().first())?;
-            return Some(match visit.room.and_then(|r| st.rooms.get(r)) {
-                Some(room) => format!("in {}", room.name),
-                None => "outside every room".to_owned(),
-            });
-        }
-        let w = st.wearers.get(&id)?;
-        let &(_, e, n) = w
-            .track
-            .iter()
-            .rev()
-            .find(|p| p.0 <= t_s)
-            .or_else(|| w.track.last())?;
-        Some(format!("at {e:.1} m east, {n:.1} m north"))
     }
 
     /// Acknowledges a fall alert as `by`, who found it was `cause` (journaled with both; the

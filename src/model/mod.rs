@@ -584,8 +584,9 @@ impl Station {
             self.fusion_inputs(t_s, m, via, fresh, at_start);
         }
         if let Some(w) = self.wearers.get(&m.header.node) {
+            let rooms = &self.rooms;
             self.alerts
-                .wearer_message(t_s, w, &m.body, via.map(|v| v.0), fresh);
+                .wearer_message(t_s, w, &m.body, via.map(|v| v.0), fresh, rooms);
         }
         true
     }

@@ -118,11 +118,16 @@ pub fn alerts_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
             .then(b.raised_s.total_cmp(&a.raised_s))
     });
     if list.iter().any(|a| waiting_fall(a)) {
-        ui.horizontal(|ui| {
-            ui.label("Acknowledging as");
+        ui.horizontal_wrapped(|ui| {
+            let label = ui.label("Acknowledging as");
             let mut who = session.acknowledger.clone();
             if ui
-                .add(egui::TextEdit::singleline(&mut who).hint_text("your name"))
+                .add(
+                    egui::TextEdit::singleline(&mut who)
+                        .hint_text("your name")
+                        .desired_width(140.0),
+                )
+                .labelled_by(label.id)
                 .changed()
             {
                 out.push(Command::Acknowledger(who));
@@ -165,7 +170,7 @@ fn alert_card(
             ui.strong(st.name_of(a.subject));
         });
         ui.label(&a.detail);
-        ui.horizontal(|ui| {
+        ui.horizontal_wrapped(|ui| {
             ui.label(a.cleared_s.map_or_else(
                 || "ongoing".to_owned(),
                 |c| format!("over at {}", zone.hms(c)),

@@ -6,6 +6,7 @@
 
 use std::time::{Duration, Instant};
 
+use egui_kittest::kittest::Queryable as _;
 use pns_station::model::alerts::{AlertKind, FallCause, Subject};
 use pns_station::protocol::Decoder;
 use pns_station::sim::network::Simulation;
@@ -236,9 +237,13 @@ fn the_day_report_lists_each_fall_with_who_came_how_fast_and_what_it_was() {
     let csv = report.falls_csv();
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().expect("header").split(',').collect();
-    let row: Vec<&str> = lines.next().expect("Mrs Lee's fall").split(',').collect();
-    let col = |name: &str| row[header.iter().position(|h| *h == name).expect(name)];
+    let row = split_csv(lines.next().expect("Mrs Lee's fall"));
+    let col = |name: &str| row[header.iter().position(|h| *h == name).expect(name)].as_str();
     assert_eq!(col("who"), "Mrs Lee");
+    assert!(
+        col("place").starts_with("near ") && col("place").ends_with(" m north"),
+        "{csv}"
+    );
     assert_eq!(col("response_s"), "95", "{csv}");
     assert_eq!(col("by"), "Nurse Ada");
     assert_eq!(col("cause"), "near-miss");
@@ -279,4 +284,65 @@ fn the_fall_chime_plays_or_says_once_why_it_cannot_and_nothing_waits_on_it() {
     // Asked again: nothing new, nothing fails.
     s.play();
     assert_eq!(s.problem().as_deref(), Some(why.as_str()));
+}
+
+#[test]
+fn a_caregiver_sees_the_fall_first_and_acknowledges_it_as_what_it_was() {
+    use pns_station::app::Feed;
+    let dir = crate::mqtt::mosquitto::fresh_dir("falls-gui");
+    let mut h = crate::gui::harness_in(&dir);
+    h.state_mut().session().set_feed(
+        Feed::Demo(Box::new(pns_station::app::Demo::new(
+            scenario("falls"),
+            0.0,
+        ))),
+        None,
+    );
+    h.run_steps(2);
+    // 40 s in: Mrs Lee has fallen.
+    if let Feed::Demo(d) = &mut h.state_mut().session().feed {
+        d.advance(40.0);
+    }
+    h.run_steps(3);
+    h.get_by_label_contains("Alerts:").click();
+    h.run_steps(4);
+    // The card says when, and how long she has lain.
+    h.get_by_label_contains("lying still for");
+    h.get_by_label_contains("fell near");
+    h.get_by_label_contains("north at 00:00:");
+    // Acknowledged by name, as a fall.
+    h.get_by_label("Acknowledging as").click();
+    h.run_steps(1);
+    h.get_by_label("Acknowledging as").type_text("Nurse Ada");
+    h.run_steps(2);
+    h.get_by_label("Acknowledge: fall").click();
+    h.run_steps(3);
+    let (acked, by, cause) = {
+        let session = h.state().session();
+        let st = session.feed.live_station().expect("station");
+        let a = st
+            .alerts
+            .all()
+            .find(|a| a.kind == AlertKind::Fall)
+            .expect("the fall");
+        let f = a.fall.as_ref().expect("fall");
+        (a.acked_s.is_some(), f.by.clone(), f.cause)
+    };
+    assert!(acked);
+    assert_eq!((by.as_str(), cause), ("Nurse Ada", Some(FallCause::Fall)));
+    assert_eq!(h.query_all_by_label("Acknowledge: fall").count(), 0);
+}
+
+/// A CSV line's fields, quotes taken off.
+fn split_csv(line: &str) -> Vec<String> {
+    let mut out = vec![String::new()];
+    let mut quoted = false;
+    for c in line.chars() {
+        match c {
+            '"' => quoted = !quoted,
+            ',' if !quoted => out.push(String::new()),
+            c => out.last_mut().expect("a field").push(c),
+        }
+    }
+    out
 }

@@ -268,6 +268,7 @@ impl Alerts {
         body: &crate::protocol::pns::Body,
         via: Option<u16>,
         fresh: bool,
+        rooms: &[crate::algo::rooms::Room],
     ) {
         use crate::protocol::pns::Body;
         let id = w.config.id;
@@ -321,7 +322,7 @@ impl Alerts {
             }
             Body::Activity(_) => self.rest(w),
             Body::Fall(f) => {
-                self.fall_heard(t_s, w, f.fall_id);
+                self.fall_heard(t_s, w, f.fall_id, rooms);
                 self.next_fall_s = f64::NEG_INFINITY;
             }
             // A step may say a wearer who fell got up.

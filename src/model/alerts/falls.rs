@@ -11,7 +11,13 @@ use crate::model::wearer::falls::{FallSeen, SAME_FALL_WITHIN_S};
 
 impl Alerts {
     /// A FALL copy about `fall_id` was taken into `w`.
-    pub(super) fn fall_heard(&mut self, t_s: f64, w: &WearerState, fall_id: u16) {
+    pub(super) fn fall_heard(
+        &mut self,
+        t_s: f64,
+        w: &WearerState,
+        fall_id: u16,
+        rooms: &[crate::algo::rooms::Room],
+    ) {
         let Some(rec) = w.fall(fall_id).copied() else {
             return;
         };
@@ -44,7 +50,7 @@ impl Alerts {
             escalated_s: None,
             by: String::new(),
             cause: None,
-            place: None,
+            place: place_of(w, rec.impact_s, rooms),
         });
         a.detail = fall_words(&zone, a, &rec);
         if let Some(moved) = rec.moved_again_s {
@@ -110,19 +116,6 @@ impl Alerts {
         next
     }
 
-    /// Says where the fall alert with this key happened, in words.
-    pub fn fall_place(&mut self, key: super::AlertKey, place: String) {
-        if let Some(f) = self
-            .list
-            .iter_mut()
-            .find(|a| a.key() == key)
-            .and_then(|a| a.fall.as_mut())
-        {
-            f.place = Some(place);
-        }
-        self.next_fall_s = f64::NEG_INFINITY;
-    }
-
     /// Records who acknowledged the fall alert raised at `raised_ms` for `wearer`, and what
     /// they found; false when there is no such alert.
     pub fn fall_answered(&mut self, key: super::AlertKey, by: &str, cause: FallCause) -> bool {
@@ -136,6 +129,24 @@ impl Alerts {
         f.cause = Some(cause);
         true
     }
+}
+
+/// Where `w` was at `t_s`, in words: the room of the site its track was in then (its last
+/// point before), else the position.
+fn place_of(w: &WearerState, t_s: f64, rooms: &[crate::algo::rooms::Room]) -> Option<String> {
+    let &(_, e, n) = w
+        .track
+        .iter()
+        .rev()
+        .find(|p| p.0 <= t_s)
+        .or_else(|| w.track.first())?;
+    if rooms.is_empty() {
+        return Some(format!("near {e:.1} m east, {n:.1} m north"));
+    }
+    Some(match crate::algo::rooms::room_at(rooms, e, n) {
+        Some(r) => format!("in {}", rooms[r].name),
+        None => format!("outside every room, near {e:.1} m east, {n:.1} m north"),
+    })
 }
 
 /// A fall alert in words: when, how hard, and how the wearer is now.

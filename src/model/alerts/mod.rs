@@ -340,7 +340,7 @@ pub struct FallAlert {
     pub by: String,
     /// What it was, as the caregiver who acknowledged it said.
     pub cause: Option<FallCause>,
-    /// Where it happened in words ("in the Bathroom", "at 3.2 m east, 4.0 m north"), once
+    /// Where it happened in words ("in Bathroom", "near 3.2 m east, 4.0 m north"), once
     /// the station has worked it out.
     pub place: Option<String>,
 }
