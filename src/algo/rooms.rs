@@ -113,7 +113,9 @@ impl ZoneRule {
             return Some(format!("hours {}: past midnight", h.label()));
         }
         match self.when {
-            ZoneWhen::StayedOver { min } | ZoneWhen::Empty { min } if min == 0 => {
+            ZoneWhen::StayedOver { min } | ZoneWhen::Empty { min } | ZoneWhen::StillFor { min }
+                if min == 0 =>
+            {
                 Some(format!("{}: zero minutes", self.when.label()))
             }
             _ => None,
@@ -139,6 +141,12 @@ pub enum ZoneWhen {
         /// Minutes.
         min: u32,
     },
+    /// A wearer in it has not moved for this long (no step, every minute quieter than their
+    /// inactivity level): a possible collapse, fallen or not; cleared when they move or leave.
+    StillFor {
+        /// Minutes.
+        min: u32,
+    },
 }
 
 impl ZoneWhen {
@@ -150,6 +158,7 @@ impl ZoneWhen {
             Self::Left => "left".into(),
             Self::StayedOver { min } => format!("in for over {min} min"),
             Self::Empty { min } => format!("nobody in for {min} min"),
+            Self::StillFor { min } => format!("not moving for {min} min"),
         }
     }
 }

@@ -177,6 +177,7 @@ impl Session {
                         wearer,
                         room: *room,
                         presence,
+                        state: st.wearers.get(&wearer),
                     })
             })
             .collect();

@@ -385,7 +385,13 @@ fn rules_ui(ui: &mut egui::Ui, e: &mut Editor, room: usize) {
 }
 
 /// The conditions a new rule may have, in the order of [`super::editor::Fields::rule_when`].
-const WHEN: [&str; 4] = ["entered", "left", "stayed over", "empty for"];
+const WHEN: [&str; 5] = [
+    "entered",
+    "left",
+    "stayed over",
+    "empty for",
+    "not moving for",
+];
 
 /// A rule in words: "in for over 30 min, 22:00–07:00, wearers 2, 3".
 fn rule_words(r: &crate::algo::rooms::ZoneRule) -> String {
@@ -413,7 +419,8 @@ fn new_rule(f: &super::editor::Fields) -> Result<crate::algo::rooms::ZoneRule, S
         0 => ZoneWhen::Entered,
         1 => ZoneWhen::Left,
         2 => ZoneWhen::StayedOver { min: min()? },
-        _ => ZoneWhen::Empty { min: min()? },
+        3 => ZoneWhen::Empty { min: min()? },
+        _ => ZoneWhen::StillFor { min: min()? },
     };
     let hm = |t: &str| -> Result<u16, String> {
         let (h, m) = t

@@ -29,6 +29,13 @@ pub fn meaning(kind: AlertKind) -> &'static str {
              with them, saying who you are and what it was: a fall, a near-miss or a false \
              alarm. Until then it is raised again every few minutes, and escalated."
         }
+        AlertKind::Collapse => {
+            "A resident in a room whose rule watches for it has not moved for as long as it \
+             allows (no step, hardly any movement): they may have fainted or collapsed, with \
+             no fall for the unit to feel. Go and see them. The alert says whether the unit \
+             still feels them breathe (worn) or feels nothing at all (probably taken off and \
+             left there): go either way."
+        }
         AlertKind::Inactivity => {
             "No steps and very little movement for longer than the wearer's limit (in the \
              hours it applies). Go and see them: they may be unwell, or have fallen."

@@ -346,3 +346,89 @@ fn split_csv(line: &str) -> Vec<String> {
     }
     out
 }
+
+#[test]
+fn a_resident_not_moving_in_the_bathroom_is_a_possible_collapse_worn_or_taken_off() {
+    use pns_station::algo::rooms::{Room, RoomKind, ZoneRule, ZoneWhen, presence_of};
+    use pns_station::model::alerts::zones::{InZone, alerts};
+    use pns_station::model::{Minute, WearerConfig, WearerState};
+    let bathroom = Room {
+        name: "Bathroom".into(),
+        kind: RoomKind::Bathroom,
+        polygon: vec![(0.0, 0.0), (3.0, 0.0), (3.0, 3.0), (0.0, 3.0)],
+        rules: vec![ZoneRule {
+            when: ZoneWhen::StillFor { min: 10 },
+            hours: pns_station::days::Hours::ALL_DAY,
+            wearers: Vec::new(),
+        }],
+    };
+    let rooms = vec![bathroom];
+    // Thirty minutes in the bathroom.
+    let track: Vec<(f64, f64, f64)> = (0..=180).map(|i| (f64::from(i) * 10.0, 1.0, 1.0)).collect();
+    let presence = presence_of(&rooms, &track);
+    // Five lively minutes, then twenty still ones at `still` counts/min (`gap`: a minute not
+    // heard), then moving again.
+    let state = |id: u16, still: u32, gap: Option<i64>| {
+        let mut w = WearerState::new(WearerConfig::unconfigured(id), 0.0);
+        for k in 0..30i64 {
+            if Some(k) == gap {
+                continue;
+            }
+            let lively = !(5..25).contains(&k);
+            w.minutes.insert(
+                k,
+                Minute {
+                    counts: if lively { 400 } else { still },
+                    steps: if lively { 20 } else { 0 },
+                    device_index: k as u32,
+                },
+            );
+        }
+        w
+    };
+    let worn = state(1, 25, None);
+    let off = state(2, 3, None);
+    let broken = state(3, 25, Some(12));
+    let stays: Vec<InZone<'_>> = [(1, &worn), (2, &off), (3, &broken)]
+        .into_iter()
+        .map(|(wearer, w)| InZone {
+            wearer,
+            room: 0,
+            presence: &presence,
+            state: Some(w),
+        })
+        .collect();
+    let zone = pns_station::days::Zone::utc();
+    let got: Vec<_> = alerts(&rooms, &stays, 1800.0, &zone)
+        .into_iter()
+        .filter(|a| a.kind == AlertKind::Collapse)
+        .collect();
+    let of = |id: u16| {
+        got.iter()
+            .filter(|a| a.subject.wearer() == Some(id))
+            .collect::<Vec<_>>()
+    };
+    // Worn and still from 00:05: raised ten minutes in, over when they moved at 00:25.
+    let a = of(1);
+    assert_eq!(a.len(), 1, "{got:#?}");
+    assert!((a[0].raised_s - 900.0).abs() < 1e-6, "{:?}", a[0]);
+    assert_eq!(a[0].cleared_s, Some(1500.0));
+    assert!(
+        a[0].detail.contains("feels them breathe: worn"),
+        "{}",
+        a[0].detail
+    );
+    assert!(AlertKind::Collapse.urgent());
+    // Taken off and left there: raised too, and said so.
+    let a = of(2);
+    assert_eq!(a.len(), 1, "{got:#?}");
+    assert!(
+        a[0].detail.contains("probably taken off"),
+        "{}",
+        a[0].detail
+    );
+    // A minute not heard ends the stretch: 00:13 to 00:25 is twelve minutes, raised at 00:23.
+    let a = of(3);
+    assert_eq!(a.len(), 1, "{got:#?}");
+    assert!((a[0].raised_s - 1380.0).abs() < 1e-6, "{:?}", a[0]);
+}

@@ -117,8 +117,8 @@ fn the_day_report_has_minutes_per_room_and_the_stays() {
 fn the_wearer_list_says_where_each_one_is() {
     let mut h = crate::gui::harness("rooms-list");
     crate::gui::open_log(&mut h, "care-home-day.pnslog.gz");
-    h.state_mut().session().seek(1_772_409_600.0 + 3.0 * 3600.0);
-    // The corrected tracks reach 03:00, and the rooms are worked out.
+    h.state_mut().session().seek(1_772_409_600.0 + 2.5 * 3600.0);
+    // The corrected tracks reach 02:30, and the rooms are worked out.
     crate::gui_caregiver::wait_for_corrected_tracks(&mut h);
     h.run_steps(70);
     let said = h
@@ -140,7 +140,7 @@ fn the_wearer_list_says_where_each_one_is() {
     .expect("scenario");
     sc.site.rooms.push(bad);
     let st = pns_station::sim::scenario::station_for(&sc);
-    assert_eq!(st.rooms.len(), 9, "the good rooms are kept");
+    assert_eq!(st.rooms.len(), 10, "the good rooms are kept");
     assert!(
         st.site_problems
             .iter()

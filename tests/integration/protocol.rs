@@ -260,8 +260,13 @@ fn every_invalid_kind_is_rejected_with_its_own_reason() {
             MessageError::BadVersion,
         ),
         (
-            "type 0x05",
-            raw_message(1, 0x05, &[0; 10]),
+            "type 0x06",
+            raw_message(1, 0x06, &[0; 10]),
+            MessageError::UnknownType,
+        ),
+        (
+            "type 0x23",
+            raw_message(1, 0x23, &[0; 2]),
             MessageError::UnknownType,
         ),
         (

@@ -333,7 +333,8 @@ fn the_command_line_report_is_the_windows_export_byte_for_byte() {
         v
     };
     assert_eq!(names(&cli), names(&gui));
-    assert_eq!(names(&cli).len(), 6, "{:?}", names(&cli));
+    // Six, and the falls of the day (Mrs Kim in the bathroom at 03:00).
+    assert_eq!(names(&cli).len(), 7, "{:?}", names(&cli));
     for n in names(&cli) {
         assert!(
             std::fs::read(cli.join(&n)).expect("cli") == std::fs::read(gui.join(&n)).expect("gui"),

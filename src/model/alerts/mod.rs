@@ -137,11 +137,14 @@ pub enum AlertKind {
     StayedLong,
     /// Nobody has been in a zone for as long as its rule allows.
     NobodyIn,
+    /// A wearer in a zone has not moved for as long as its rule allows: a possible collapse
+    /// (fainting in a chair has no fall in it).
+    Collapse,
 }
 
 impl AlertKind {
     /// Every kind, in display order.
-    pub const ALL: [Self; 17] = [
+    pub const ALL: [Self; 18] = [
         Self::Fall,
         Self::Inactivity,
         Self::NotWorn,
@@ -159,6 +162,7 @@ impl AlertKind {
         Self::Left,
         Self::StayedLong,
         Self::NobodyIn,
+        Self::Collapse,
     ];
 
     /// A short name for lists.
@@ -182,6 +186,7 @@ impl AlertKind {
             Self::Left => "left",
             Self::StayedLong => "long stay",
             Self::NobodyIn => "nobody in",
+            Self::Collapse => "not moving",
         }
     }
 
@@ -190,7 +195,7 @@ impl AlertKind {
     pub fn of_zone(self) -> bool {
         matches!(
             self,
-            Self::Entered | Self::Left | Self::StayedLong | Self::NobodyIn
+            Self::Entered | Self::Left | Self::StayedLong | Self::NobodyIn | Self::Collapse
         )
     }
 
@@ -205,6 +210,7 @@ impl AlertKind {
                 | Self::Entered
                 | Self::Left
                 | Self::StayedLong
+                | Self::Collapse
                 | Self::ReceiverLost
                 | Self::NoFrames
         )

@@ -11,6 +11,13 @@
 //! | left | when a wearer went out, within the hours | when they come back |
 //! | stayed over N min | N minutes into a stay (counted from the hours' start at the earliest) | when they leave |
 //! | empty for N min | N minutes after the last wearer the rule applies to left (or since the first was heard) | when one comes |
+//! | not moving for N min | N minutes into a stretch, within a stay, of no step and every minute under the wearer's inactivity level (35 counts/min): a possible collapse | a step or a livelier minute, or when they leave |
+//!
+//! **Worn and still, or taken off?** A worn unit feels breathing and small movements even on
+//! someone slumped in a chair (about 25 counts/min lying, 50 sitting); one taken off and left
+//! feels nothing (at most the wearer's not-worn level, 12). A "not moving" alert says which the
+//! minutes were, and is raised either way: a unit taken off in a bathroom is no proof that
+//! its wearer is well.
 //!
 //! A stay that was going on when the wearer was first heard was not *entered*; the last stay
 //! goes on until the time shown (a wearer who fell silent in the bathroom is still there).
@@ -27,6 +34,9 @@ pub struct InZone<'a> {
     pub room: usize,
     /// The stays.
     pub presence: &'a Presence,
+    /// The wearer's minutes and thresholds (a not-moving rule looks at them; `None`: it
+    /// raises nothing).
+    pub state: Option<&'a crate::model::WearerState>,
 }
 
 /// The indices of the rooms that have rules.
@@ -52,6 +62,10 @@ pub fn alerts(rooms: &[Room], stays: &[InZone<'_>], now_s: f64, zone: &Zone) -> 
             };
             if let ZoneWhen::Empty { min } = rule.when {
                 empty(&mut out, room, r, rule, min, of_rule(), now_s, zone);
+            } else if let ZoneWhen::StillFor { min } = rule.when {
+                for s in of_rule() {
+                    not_moving(&mut out, room, rule, min, s, now_s, zone);
+                }
             } else {
                 for s in of_rule() {
                     wearer_alerts(&mut out, room, rule, s, now_s, zone);
@@ -76,6 +90,24 @@ pub fn alerts_of_tracks<'a>(
     now_s: f64,
     zone: &Zone,
 ) -> Vec<Alert> {
+    alerts_of_tracks_with(
+        rooms,
+        tracks,
+        now_s,
+        zone,
+        &std::collections::BTreeMap::new(),
+    )
+}
+
+/// [`alerts_of_tracks`] with the wearers' states (their minutes, for a not-moving rule).
+#[must_use]
+pub fn alerts_of_tracks_with<'a>(
+    rooms: &[Room],
+    tracks: impl IntoIterator<Item = (u16, &'a [(f64, f64, f64)])>,
+    now_s: f64,
+    zone: &Zone,
+    states: &std::collections::BTreeMap<u16, crate::model::WearerState>,
+) -> Vec<Alert> {
     let ruled: Vec<usize> = ruled(rooms).collect();
     if ruled.is_empty() {
         return Vec::new();
@@ -97,6 +129,7 @@ pub fn alerts_of_tracks<'a>(
             wearer: *wearer,
             room: *room,
             presence,
+            state: states.get(wearer),
         })
         .collect();
     alerts(rooms, &stays, now_s, zone)
@@ -111,7 +144,7 @@ pub fn set_from_tracks(
     now_s: f64,
 ) {
     let plain = !st.fusion_on();
-    let fresh = alerts_of_tracks(
+    let fresh = alerts_of_tracks_with(
         &st.rooms,
         st.wearers.iter().filter_map(|(&id, w)| {
             let track = match fusion.get(id) {
@@ -123,8 +156,87 @@ pub fn set_from_tracks(
         }),
         now_s,
         st.zone(),
+        &st.wearers,
     );
     st.alerts.set_zones(fresh);
+}
+
+/// A wearer's alerts under a not-moving rule: in each stay, each stretch of whole minutes
+/// with no step and counts under their inactivity level (a minute not heard ends one: what
+/// it held is not known), raised `min` minutes into it.
+fn not_moving(
+    out: &mut Vec<Alert>,
+    room: &Room,
+    rule: &ZoneRule,
+    min: u32,
+    s: &InZone<'_>,
+    now_s: f64,
+    zone: &Zone,
+) {
+    let Some(w) = s.state else { return };
+    let rules = w.config.alerts;
+    let quiet_under = rules.inactive_counts.max(rules.not_worn_counts + 1);
+    let need = f64::from(min) * 60.0;
+    let subject = Subject::InRoom {
+        wearer: s.wearer,
+        room: u16::try_from(s.room).unwrap_or(u16::MAX),
+    };
+    let visits = s.presence.visits();
+    for (i, v) in visits.iter().enumerate() {
+        if v.room.is_none() {
+            continue;
+        }
+        let end = visits.get(i + 1).map(|n| n.from_s);
+        let until = end.unwrap_or(now_s);
+        let first = (v.from_s / 60.0).floor() as i64;
+        let last = (until / 60.0).floor() as i64;
+        // (start, minutes so far at most the not-worn level, last quiet minute).
+        let mut run: Option<(f64, bool, i64)> = None;
+        let close = |run: Option<(f64, bool, i64)>, stop: Option<f64>, out: &mut Vec<Alert>| {
+            let Some((start, off, last_quiet)) = run else {
+                return;
+            };
+            let known = ((last_quiet + 1) as f64 * 60.0).min(until);
+            let Some(due) = rule.hours.due(start, need, known, zone) else {
+                return;
+            };
+            let feel = if off {
+                "the unit feels nothing at all: probably taken off and left there; go and see"
+            } else {
+                "the unit feels them breathe: worn"
+            };
+            out.push(Alert {
+                kind: AlertKind::Collapse,
+                subject,
+                raised_s: due,
+                cleared_s: stop,
+                acked_s: None,
+                detail: format!(
+                    "not moving in {} since {}, over {min} min ({feel})",
+                    room.name,
+                    zone.hm(start)
+                ),
+                fall: None,
+            });
+        };
+        let mut expect = first;
+        for (&k, m) in w.minutes.range(first..=last) {
+            let quiet = m.steps == 0 && m.counts < quiet_under;
+            if k != expect || !quiet {
+                // A minute not heard ends it where that minute began.
+                let stop = expect.min(k) as f64 * 60.0;
+                close(run.take(), Some(stop.max(v.from_s)), out);
+            }
+            expect = k + 1;
+            if quiet {
+                let r = run.get_or_insert((v.from_s.max(k as f64 * 60.0), true, k));
+                r.1 &= m.counts <= rules.not_worn_counts;
+                r.2 = k;
+            }
+        }
+        // The stretch the stay ended in ends with it; one still going is ongoing.
+        close(run.take(), end, out);
+    }
 }
 
 /// A wearer's alerts under an entered, left or stayed-over rule.
