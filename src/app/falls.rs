@@ -20,15 +20,15 @@ impl Session {
             let (Some(f), Some(id)) = (&a.fall, a.subject.wearer()) else {
                 continue;
             };
-            let Some(rec) = st.wearers.get(&id).and_then(|w| w.fall(f.fall_id)) else {
+            let Some(rec) = st.wearers.get(&id).and_then(|w| w.fall_serial(f.serial)) else {
                 continue;
             };
             if a.acked_s.is_some() && rec.answered_s.is_none_or(|s| rec.last_heard_s > s) {
-                owed.push((id, f.fall_id));
+                owed.push((id, f.fall_id, f.serial));
             }
         }
         let now = self.feed.live_now_unix_s();
-        for (id, fall_id) in owed {
+        for (id, fall_id, serial) in owed {
             let frame_id = self.next_frame_id;
             self.next_frame_id = self.next_frame_id.checked_add(1).unwrap_or(1);
             let sent = self
@@ -42,7 +42,7 @@ impl Session {
                 .feed
                 .station_mut()
                 .and_then(|st| st.wearers.get_mut(&id))
-                .and_then(|w| w.falls.iter_mut().rev().find(|r| r.fall_id == fall_id))
+                .and_then(|w| w.falls.iter_mut().rev().find(|r| r.serial == serial))
             {
                 rec.answered_s = Some(now);
             }

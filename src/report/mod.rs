@@ -277,7 +277,7 @@ impl DayReport {
     #[must_use]
     pub fn falls_csv(&self) -> String {
         let mut out = String::from(
-            "fell,who,place,impact_g,tilt_deg,lay_s,got_up,reminders,escalated,acknowledged,\
+            "fell,who,place,impact_g,tilt_deg,lay_s,moved_again,reminders,escalated,acknowledged,\
              response_s,since_fall_s,by,cause\n",
         );
         let stamp = |t: Option<f64>| t.map_or_else(String::new, |t| self.zone.iso(t));

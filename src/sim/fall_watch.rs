@@ -142,9 +142,8 @@ impl FallWatch {
         };
         self.next_id = self.next_id.wrapping_add(1);
         if self.owed.len() >= KEPT {
-            // The oldest answered one goes first, else the oldest.
-            let at = self.owed.iter().position(|o| o.answered).unwrap_or(0);
-            self.owed.remove(at);
+            // (Answered ones have left already.)
+            self.owed.pop_front();
         }
         self.owed.push_back(Owed {
             fall,

@@ -24,7 +24,7 @@ pub fn meaning(kind: AlertKind) -> &'static str {
         AlertKind::Fall => {
             "The wearer's unit felt a fall: a drop, a hard impact and the body turned. Go to \
              them now (the alert names the room and the time). \"Lying still for\" counts up \
-             while they have not moved; \"got up again\" means the unit felt them move. Do not \
+             while they have not moved; \"moved again\" means the unit felt them move or they walked (they may still be on the floor). Do not \
              lift someone who may be hurt: check, call for help. Acknowledge when you are \
              with them, saying who you are and what it was: a fall, a near-miss or a false \
              alarm. Until then it is raised again every few minutes, and escalated."
@@ -33,7 +33,7 @@ pub fn meaning(kind: AlertKind) -> &'static str {
             "A resident in a room whose rule watches for it has not moved for as long as it \
              allows (no step, hardly any movement): they may have fainted or collapsed, with \
              no fall for the unit to feel. Go and see them. The alert says whether the unit \
-             still feels them breathe (worn) or feels nothing at all (probably taken off and \
+             still feels slight movement (probably worn) or nothing at all (probably taken off and \
              left there): go either way."
         }
         AlertKind::Inactivity => {

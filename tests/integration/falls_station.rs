@@ -113,7 +113,7 @@ fn a_fall_is_raised_at_its_impact_reminded_and_escalated_at_the_sites_times() {
         haddad.raised_s
     );
     assert!(
-        haddad.detail.contains("got up again after 3 min"),
+        haddad.detail.contains("moved again after 3 min"),
         "{}",
         haddad.detail
     );
@@ -414,7 +414,7 @@ fn a_resident_not_moving_in_the_bathroom_is_a_possible_collapse_worn_or_taken_of
     assert!((a[0].raised_s - 900.0).abs() < 1e-6, "{:?}", a[0]);
     assert_eq!(a[0].cleared_s, Some(1500.0));
     assert!(
-        a[0].detail.contains("feels them breathe: worn"),
+        a[0].detail.contains("slight movement: probably worn"),
         "{}",
         a[0].detail
     );
@@ -431,4 +431,105 @@ fn a_resident_not_moving_in_the_bathroom_is_a_possible_collapse_worn_or_taken_of
     let a = of(3);
     assert_eq!(a.len(), 1, "{got:#?}");
     assert!((a[0].raised_s - 1380.0).abs() < 1e-6, "{:?}", a[0]);
+}
+
+#[test]
+fn falls_are_told_apart_across_a_reboot_heard_out_of_order_and_past_255_s() {
+    use pns_station::protocol::pns::{Body, Fall, Header, Message};
+    use pns_station::protocol::xbee::{ApiMode, Frame};
+    let sc = scenario("falls");
+    let start = sc.start_unix_s as f64;
+    let mut st = pns_station::sim::scenario::station_for(&sc);
+    let mut dec = Decoder::new(ApiMode::Escaped);
+    let mut seq = 100u16;
+    let mut send = |st: &mut pns_station::model::Station, t: f64, time_ms: u32, fall: Fall| {
+        seq += 1;
+        let rf = Message {
+            header: Header {
+                node: 1,
+                seq,
+                time_ms,
+            },
+            body: Body::Fall(fall),
+        }
+        .to_bytes();
+        let mut wire = Vec::new();
+        Frame::ZigbeeRx {
+            src64: 0x0013_A200_40B2_0001,
+            src16: 0x1234,
+            options: 1,
+            data: &rf,
+        }
+        .encode(ApiMode::Escaped, &mut wire);
+        st.ingest(&mut dec, start + t, &wire);
+        st.tick(start + t);
+    };
+    let fall = |fall_id, still_s, flags| Fall {
+        fall_id,
+        impact_mg: 3000,
+        tilt_ddeg: 900,
+        still_s,
+        flags,
+    };
+    let falls = |st: &pns_station::model::Station| {
+        st.alerts
+            .all()
+            .filter(|a| a.kind == AlertKind::Fall)
+            .cloned()
+            .collect::<Vec<_>>()
+    };
+    // Fall 1 of a unit booted 500 s before.
+    send(&mut st, 1000.0, 500_000, fall(1, 3, 0));
+    let a = &falls(&st)[0];
+    assert!((a.raised_s - (start + 997.0)).abs() < 0.01, "{a:?}");
+    // A caregiver comes at 1100 s: the lying is over then, its count stops there.
+    assert!(st.alerts.acknowledge(a.key(), start + 1100.0));
+    st.tick(start + 1101.0);
+    let a = &falls(&st)[0];
+    assert_eq!(a.cleared_s, Some(start + 1100.0), "{a:?}");
+    assert!(
+        a.detail
+            .contains("had lain still for 1 min 43 s when acknowledged"),
+        "{}",
+        a.detail
+    );
+    // The unit rebooted (booted at 4980 s) and counts falls from 1 again: a new fall.
+    send(&mut st, 5000.0, 20_000, fall(1, 4, 0));
+    let all = falls(&st);
+    assert_eq!(all.len(), 2, "a new fall, not the old one again: {all:#?}");
+    assert!(all[1].needs_attention() && all[1].active());
+    // Fall 3 at 5995 s ends fall 1's ongoing part; fall 2, kept in the unit and heard only
+    // now, is older: listed, closed, and fall 3 stays ongoing.
+    send(&mut st, 6000.0, 1_020_000, fall(3, 5, 0));
+    send(&mut st, 6020.0, 1_040_000, fall(2, 200, 0));
+    // A late copy of fall 1 saying they moved does not end fall 3.
+    send(&mut st, 6030.0, 1_050_000, fall(1, 60, 1));
+    let all = falls(&st);
+    assert_eq!(all.len(), 4, "{all:#?}");
+    let by_id = |id: u16| {
+        all.iter()
+            .rfind(|a| a.fall.as_ref().is_some_and(|f| f.fall_id == id))
+            .expect("listed")
+    };
+    assert!(by_id(3).active(), "fall 3 is ongoing: {:?}", by_id(3));
+    assert!(
+        (by_id(2).raised_s - (start + 5820.0)).abs() < 0.01,
+        "{:?}",
+        by_id(2)
+    );
+    assert!(!by_id(2).active() && by_id(2).needs_attention());
+    assert!(
+        by_id(1).detail.contains("moved again after 1 min"),
+        "{}",
+        by_id(1).detail
+    );
+    // 255 is "255 s or more": the impact is only bounded.
+    send(&mut st, 8000.0, 3_040_000, fall(4, 255, 0));
+    let f4 = falls(&st).into_iter().last().expect("fall 4");
+    assert!(f4.detail.contains("fell by "), "{}", f4.detail);
+    assert!(
+        f4.detail.contains("lying still for over 4 min 15 s"),
+        "{}",
+        f4.detail
+    );
 }

@@ -151,6 +151,12 @@ impl Alerts {
         self.bound_list();
     }
 
+    /// Lists an alert already over (an older fall heard after a newer one).
+    pub(super) fn push_closed(&mut self, a: Alert) {
+        self.list.push(a);
+        self.bound_list();
+    }
+
     pub(super) fn clear(&mut self, subject: Subject, kind: AlertKind, t_s: f64) {
         if self.ongoing.is_empty() {
             return; // the usual case, on the hot path of every message

@@ -1,5 +1,5 @@
 //! Fall alerts: raised from the unit's FALL (at the impact's time), brought up to date by its
-//! repeats ("lying still for", "got up again"), raised again every `fall_remind_min` and
+//! repeats ("lying still for", "moved again"), raised again every `fall_remind_min` and
 //! escalated after `fall_escalate_min` while nobody acknowledges them.
 //!
 //! A fall alert is ongoing while the wearer lies (it clears when the unit says they moved
@@ -7,7 +7,7 @@
 //! of the same wearer ends the first's ongoing part.
 
 use super::{Alert, AlertKind, Alerts, BTreeMap, FallAlert, FallCause, Subject, WearerState};
-use crate::model::wearer::falls::{FallSeen, SAME_FALL_WITHIN_S};
+use crate::model::wearer::falls::FallSeen;
 
 impl Alerts {
     /// A FALL copy about `fall_id` was taken into `w`.
@@ -23,94 +23,126 @@ impl Alerts {
         };
         let who = Subject::Wearer(w.config.id);
         let zone = self.zone.clone();
-        if let Some(a) = self.fall_alert_mut(who, &rec) {
+        if let Some(a) = self.fall_alert_mut(who, rec.serial) {
             if let Some(f) = &mut a.fall {
                 f.still_s = rec.lying_still_s(t_s);
                 f.moved_again_s = rec.moved_again_s;
             }
             a.detail = fall_words(&zone, a, &rec);
-            if let Some(moved) = rec.moved_again_s {
+            // Only this fall's own ongoing part ends (a second fall may be ongoing now).
+            if let Some(moved) = rec.moved_again_s
+                && a.cleared_s.is_none()
+            {
                 self.clear(who, AlertKind::Fall, moved);
             }
             return;
         }
+        let newer = self
+            .ongoing(who, AlertKind::Fall)
+            .is_some_and(|a| a.raised_s > rec.impact_s);
+        let mut alert = Alert {
+            kind: AlertKind::Fall,
+            subject: who,
+            raised_s: rec.impact_s,
+            cleared_s: None,
+            acked_s: None,
+            detail: String::new(),
+            fall: Some(FallAlert {
+                serial: rec.serial,
+                fall_id,
+                impact_g: rec.impact_g,
+                tilt_deg: rec.tilt_deg,
+                heard_s: t_s,
+                still_s: rec.lying_still_s(t_s),
+                moved_again_s: rec.moved_again_s,
+                reminders: 0,
+                escalated_s: None,
+                by: String::new(),
+                cause: None,
+                place: place_of(w, rec.impact_s, rooms),
+            }),
+        };
+        alert.detail = fall_words(&zone, &alert, &rec);
+        if newer {
+            // An older fall heard after a newer one (kept in the unit while out of range):
+            // listed, needing a caregiver, its lying over by the newer fall at the latest.
+            let until = self
+                .ongoing(who, AlertKind::Fall)
+                .map_or(rec.impact_s, |a| a.raised_s);
+            alert.cleared_s = Some(rec.moved_again_s.unwrap_or(until).min(until));
+            self.push_closed(alert);
+            return;
+        }
         self.clear(who, AlertKind::Fall, rec.impact_s);
         self.raise(who, AlertKind::Fall, rec.impact_s, String::new());
-        let Some(a) = self.list.last_mut() else {
-            return;
-        };
-        a.fall = Some(FallAlert {
-            fall_id,
-            impact_g: rec.impact_g,
-            tilt_deg: rec.tilt_deg,
-            heard_s: t_s,
-            still_s: rec.lying_still_s(t_s),
-            moved_again_s: rec.moved_again_s,
-            reminders: 0,
-            escalated_s: None,
-            by: String::new(),
-            cause: None,
-            place: place_of(w, rec.impact_s, rooms),
-        });
-        a.detail = fall_words(&zone, a, &rec);
+        if let Some(a) = self.list.last_mut() {
+            *a = alert;
+        }
         if let Some(moved) = rec.moved_again_s {
             self.clear(who, AlertKind::Fall, moved);
         }
     }
 
-    fn fall_alert_mut(&mut self, who: Subject, rec: &FallSeen) -> Option<&mut Alert> {
+    fn fall_alert_mut(&mut self, who: Subject, serial: u64) -> Option<&mut Alert> {
         self.list.iter_mut().rev().find(|a| {
             a.kind == AlertKind::Fall
                 && a.subject == who
-                && a.fall.as_ref().is_some_and(|f| f.fall_id == rec.fall_id)
-                && (a.raised_s - rec.impact_s).abs() < SAME_FALL_WITHIN_S
+                && a.fall.as_ref().is_some_and(|f| f.serial == serial)
         })
     }
 
-    /// Fall alerts as of `t_s`: "lying still for" grows, reminders and escalation fall due.
-    /// Returns when the next of them is due.
+    /// Fall alerts as of `t_s`: "lying still for" grows, reminders and escalation fall due;
+    /// an acknowledged fall's lying is over (someone is with them). Returns when the next of
+    /// these is due.
     pub(super) fn falls_tick(&mut self, t_s: f64, wearers: &BTreeMap<u16, WearerState>) -> f64 {
         let (remind, escalate) = (self.rules.fall_remind_min, self.rules.fall_escalate_min);
         let zone = self.zone.clone();
         let mut next = f64::INFINITY;
-        let mut got_up = Vec::new();
+        let mut over = Vec::new();
         for a in self.list.iter_mut().filter(|a| a.kind == AlertKind::Fall) {
             let Some(f) = a.fall.as_mut() else { continue };
-            if a.acked_s.is_some() {
-                continue;
+            if a.acked_s.is_some() && a.cleared_s.is_some() {
+                continue; // done with
             }
-            let waited = t_s - f.heard_s;
-            if remind > 0 {
-                let every = f64::from(remind) * 60.0;
-                let due = (waited / every).floor().max(0.0) as u32;
-                f.reminders = f.reminders.max(due);
-                next = next.min(f.heard_s + f64::from(f.reminders + 1) * every);
-            }
-            if escalate > 0 && f.escalated_s.is_none() {
-                let at = f.heard_s + f64::from(escalate) * 60.0;
-                if t_s >= at {
-                    f.escalated_s = Some(at);
-                } else {
-                    next = next.min(at);
+            if a.acked_s.is_none() {
+                let waited = t_s - f.heard_s;
+                if remind > 0 {
+                    let every = f64::from(remind) * 60.0;
+                    let due = (waited / every).floor().max(0.0) as u32;
+                    f.reminders = f.reminders.max(due);
+                    next = next.min(f.heard_s + f64::from(f.reminders + 1) * every);
+                }
+                if escalate > 0 && f.escalated_s.is_none() {
+                    let at = f.heard_s + f64::from(escalate) * 60.0;
+                    if t_s >= at {
+                        f.escalated_s = Some(at);
+                    } else {
+                        next = next.min(at);
+                    }
                 }
             }
-            let Some(w) = a.subject.wearer().and_then(|id| wearers.get(&id)) else {
+            let Some(rec) = a
+                .subject
+                .wearer()
+                .and_then(|id| wearers.get(&id))
+                .and_then(|w| w.fall_serial(f.serial))
+                .copied()
+            else {
                 continue;
             };
-            if let Some(rec) = w.falls.iter().rev().find(|r| r.fall_id == f.fall_id) {
-                f.still_s = rec.lying_still_s(t_s);
-                f.moved_again_s = rec.moved_again_s;
-                let rec = *rec;
-                a.detail = fall_words(&zone, a, &rec);
-                match rec.moved_again_s {
-                    // "Lying still for" is shown to the second.
-                    None => next = next.min(t_s + 1.0),
-                    Some(m) if a.cleared_s.is_none() => got_up.push((a.subject, m)),
-                    Some(_) => {}
-                }
+            // The count stops when someone came.
+            f.still_s = rec.lying_still_s(a.acked_s.map_or(t_s, |k| k.min(t_s)));
+            f.moved_again_s = rec.moved_again_s;
+            a.detail = fall_words(&zone, a, &rec);
+            match (rec.moved_again_s, a.acked_s) {
+                (Some(m), _) if a.cleared_s.is_none() => over.push((a.subject, m)),
+                (None, Some(k)) if a.cleared_s.is_none() => over.push((a.subject, k)),
+                // "Lying still for" is shown to the second.
+                (None, None) => next = next.min(t_s + 1.0),
+                _ => {}
             }
         }
-        for (who, m) in got_up {
+        for (who, m) in over {
             self.clear(who, AlertKind::Fall, m);
         }
         next
@@ -154,17 +186,28 @@ fn fall_words(zone: &crate::days::Zone, a: &Alert, rec: &FallSeen) -> String {
     let Some(f) = &a.fall else {
         return String::new();
     };
+    let when = if rec.exact { "at" } else { "by" };
+    let over = if rec.exact || rec.moved_again_s.is_some() {
+        ""
+    } else {
+        "over "
+    };
     let now = match rec.moved_again_s {
-        Some(_) => format!("got up again after {}", seconds(f.still_s)),
+        Some(_) => format!("moved again after {}", seconds(f.still_s)),
+        None if a.acked_s.is_some() => {
+            format!(
+                "had lain still for {} when acknowledged",
+                seconds(f.still_s)
+            )
+        }
         // The unit repeats for 120 s: past its last copy, the count goes on from the station.
         None if f.still_s - f64::from(rec.still_s) > QUIET_S => format!(
-            "lying still for {} (last word from the unit at {})",
+            "lying still for {over}{} (last word from the unit at {})",
             seconds(f.still_s),
             zone.hms(rec.last_heard_s)
         ),
-        None => format!("lying still for {}", seconds(f.still_s)),
+        None => format!("lying still for {over}{}", seconds(f.still_s)),
     };
-    let when = if rec.exact { "at" } else { "by" };
     let escalated = if f.escalated_s.is_some() && a.acked_s.is_none() {
         "ESCALATED: nobody has acknowledged it. "
     } else {

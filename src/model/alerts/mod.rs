@@ -326,6 +326,8 @@ impl FallCause {
 /// A fall alert's facts beside its words.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FallAlert {
+    /// The station's number for the fall ([`crate::model::wearer::falls::FallSeen::serial`]).
+    pub serial: u64,
     /// The unit's number for the fall.
     pub fall_id: u16,
     /// Peak of the impact, g.

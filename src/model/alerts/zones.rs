@@ -15,7 +15,8 @@
 //!
 //! **Worn and still, or taken off?** A worn unit feels breathing and small movements even on
 //! someone slumped in a chair (about 25 counts/min lying, 50 sitting); one taken off and left
-//! feels nothing (at most the wearer's not-worn level, 12). A "not moving" alert says which the
+//! feels nothing (at most the wearer's not-worn level, 12): slight movement is no proof of
+//! breathing, and the words say "probably". A "not moving" alert says which the
 //! minutes were, and is raised either way: a unit taken off in a bathroom is no proof that
 //! its wearer is well.
 //!
@@ -190,6 +191,9 @@ fn not_moving(
         let until = end.unwrap_or(now_s);
         let first = (v.from_s / 60.0).floor() as i64;
         let last = (until / 60.0).floor() as i64;
+        if first > last {
+            continue;
+        }
         // (start, minutes so far at most the not-worn level, last quiet minute).
         let mut run: Option<(f64, bool, i64)> = None;
         let close = |run: Option<(f64, bool, i64)>, stop: Option<f64>, out: &mut Vec<Alert>| {
@@ -203,7 +207,7 @@ fn not_moving(
             let feel = if off {
                 "the unit feels nothing at all: probably taken off and left there; go and see"
             } else {
-                "the unit feels them breathe: worn"
+                "the unit feels slight movement: probably worn; go and see"
             };
             out.push(Alert {
                 kind: AlertKind::Collapse,

@@ -14,9 +14,13 @@ use crate::protocol::pns::{Fall, Message};
 
 /// The falls kept per wearer (the unit keeps 8 unanswered; a few answered ones beside).
 pub const FALLS_KEPT: usize = 16;
-/// Two reports with the same `fall_id` this far apart are two falls (the unit rebooted and
-/// counts from 1 again), s. A fall's copies span 120 s at most, or a stored one's journey.
-pub const SAME_FALL_WITHIN_S: f64 = 6.0 * 3600.0;
+/// Two reports with the same `fall_id` whose units' boots (receive time − device time) are
+/// this far apart are two falls: the unit rebooted and counts from 1 again, s (the clock
+/// offset's own jump for a new clock).
+pub const SAME_BOOT_WITHIN_S: f64 = super::OFFSET_JUMP_S;
+/// This many steps, the first more than [`WALKED_AFTER_S`] after an impact, are walking again
+/// (one step may be a struggle on the floor).
+pub const WALKED_STEPS: usize = 3;
 
 /// A step this long after an impact is walking again (the impact's own jolts and the
 /// detector's seconds are before it), s.
@@ -25,8 +29,13 @@ pub const WALKED_AFTER_S: f64 = 5.0;
 /// One fall as the station knows it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FallSeen {
+    /// The station's own number for it, unique for the wearer (`fall_id` restarts at a
+    /// reboot): what alerts refer to.
+    pub serial: u64,
     /// The unit's number for it.
     pub fall_id: u16,
+    /// When the unit that sent it booted, station clock (receive time − device time).
+    pub boot_s: f64,
     /// When the impact happened, station clock (Unix s): the earliest estimate so far.
     pub impact_s: f64,
     /// Peak of the impact, g.
@@ -72,14 +81,17 @@ impl WearerState {
         let sent_s = offset + f64::from(m.header.time_ms) / 1000.0;
         let impact_s = (sent_s - f64::from(f.still_s)).min(t_s);
         let moved = f.moved_again();
-        let rec =
-            self.falls.iter_mut().rev().find(|r| {
-                r.fall_id == f.fall_id && (r.impact_s - impact_s).abs() < SAME_FALL_WITHIN_S
-            });
+        // 255 is "255 or more": the impact was earlier still.
+        let exact = !moved && f.still_s < u8::MAX;
+        let rec = self
+            .falls
+            .iter_mut()
+            .rev()
+            .find(|r| r.fall_id == f.fall_id && (r.boot_s - offset).abs() < SAME_BOOT_WITHIN_S);
         if let Some(r) = rec {
-            if moved && r.exact {
+            if !exact && r.exact {
                 // The lying copy's time stands; a later bound does not move it.
-            } else if !moved && !r.exact {
+            } else if exact && !r.exact {
                 r.impact_s = impact_s;
                 r.exact = true;
             } else {
@@ -95,8 +107,11 @@ impl WearerState {
             if self.falls.len() >= FALLS_KEPT {
                 self.falls.remove(0);
             }
+            self.fall_serial += 1;
             self.falls.push(FallSeen {
+                serial: self.fall_serial,
                 fall_id: f.fall_id,
+                boot_s: offset,
                 impact_s,
                 impact_g: f64::from(f.impact_mg) / 1000.0,
                 tilt_deg: f64::from(f.tilt_ddeg) / 10.0,
@@ -106,27 +121,44 @@ impl WearerState {
                 last_heard_s: t_s,
                 copies: 1,
                 answered_s: None,
-                exact: !moved,
+                exact,
             });
         }
     }
 
-    /// A step at `t_s`: a wearer who walks has got up from every fall before it (the unit
-    /// repeats a fall for 120 s only; a step says so later too).
-    pub(super) fn walked_after_falls(&mut self, t_s: f64) {
-        for r in self.falls.iter_mut().rev() {
+    /// A step was taken in: a wearer who walks ([`WALKED_STEPS`] steps, the first more than
+    /// [`WALKED_AFTER_S`] after the impact) has moved again since every fall before it (the
+    /// unit repeats a fall for 120 s only; steps say so later too).
+    pub(super) fn walked_after_falls(&mut self) {
+        let Some(last) = self.falls.iter().rposition(|r| r.moved_again_s.is_none()) else {
+            return;
+        };
+        for k in 0..=last {
+            let r = self.falls[k];
             if r.moved_again_s.is_some() {
-                break;
+                continue;
             }
-            if t_s > r.impact_s + WALKED_AFTER_S {
-                r.moved_again_s = Some(t_s);
+            let from = self
+                .steps
+                .partition_point(|s| s.t_s <= r.impact_s + WALKED_AFTER_S);
+            if self.steps.len() - from >= WALKED_STEPS {
+                self.falls[k].moved_again_s = Some(self.steps[from].t_s);
             }
         }
     }
 
-    /// The fall with this id most recently reported.
+    /// The latest fall with this id (the one a copy just updated).
     #[must_use]
     pub fn fall(&self, fall_id: u16) -> Option<&FallSeen> {
-        self.falls.iter().rev().find(|r| r.fall_id == fall_id)
+        self.falls
+            .iter()
+            .filter(|r| r.fall_id == fall_id)
+            .max_by(|a, b| a.last_heard_s.total_cmp(&b.last_heard_s))
+    }
+
+    /// The fall with this serial.
+    #[must_use]
+    pub fn fall_serial(&self, serial: u64) -> Option<&FallSeen> {
+        self.falls.iter().rev().find(|r| r.serial == serial)
     }
 }

@@ -207,6 +207,8 @@ pub struct WearerState {
     pub origin: Option<Position>,
     /// The falls its unit reported, oldest first, at most [`falls::FALLS_KEPT`].
     pub falls: Vec<falls::FallSeen>,
+    /// Falls taken in so far (their serials).
+    fall_serial: u64,
 }
 
 /// How fast the clock offset may grow without a message to show it, s per s: 200 ppm, four
@@ -262,6 +264,7 @@ impl WearerState {
             encrypted: None,
             origin: None,
             falls: Vec::new(),
+            fall_serial: 0,
             last_step_device_s: None,
         }
     }
@@ -318,7 +321,7 @@ impl WearerState {
                 self.steps.push(ev);
                 self.last_step_device_s = Some(f64::from(m.header.time_ms) / 1000.0);
                 self.extend_track(ev);
-                self.walked_after_falls(t_s);
+                self.walked_after_falls();
             }
             Body::Activity(a) => {
                 let offset = self.offset_s.map_or(0.0, |o| o.0);
