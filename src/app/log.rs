@@ -23,6 +23,13 @@ pub struct Log {
     /// of the review, kept whatever the playhead (a seek back does not make them wait again).
     /// The time is the playhead's when it was made.
     pub reviewed: Vec<(f64, crate::model::alerts::AlertKey)>,
+    /// Who acknowledged each fall and what they found, from the journals (live and review).
+    pub fall_answers: Vec<(
+        f64,
+        crate::model::alerts::AlertKey,
+        String,
+        crate::model::alerts::FallCause,
+    )>,
     /// The true tracks from the truth file beside the log (a simulated or recorded walk),
     /// if any.
     pub truth: Option<std::sync::Arc<TrueTracks>>,
@@ -88,13 +95,17 @@ impl Log {
                 folders.push(dir);
             }
         }
-        let mut acks: Vec<_> = folders
+        let journals: Vec<_> = folders
             .iter()
-            .flat_map(|dir| {
-                crate::record::journal::acknowledgements(&crate::record::journal::read(
-                    &dir.join(crate::record::journal::FILE_NAME),
-                ))
-            })
+            .map(|dir| crate::record::journal::read(&dir.join(crate::record::journal::FILE_NAME)))
+            .collect();
+        let mut acks: Vec<_> = journals
+            .iter()
+            .flat_map(|j| crate::record::journal::acknowledgements(j))
+            .collect();
+        let fall_answers = journals
+            .iter()
+            .flat_map(|j| crate::record::journal::fall_answers(j))
             .collect();
         acks.sort_by(|a, b| a.0.total_cmp(&b.0));
         let mut log = Self {
@@ -106,6 +117,7 @@ impl Log {
             path: given.first().cloned().unwrap_or(first),
             acks,
             reviewed: Vec::new(),
+            fall_answers,
             journal: None,
         };
         log.apply_acks();
@@ -123,6 +135,7 @@ impl Log {
             path,
             acks: Vec::new(),
             reviewed: Vec::new(),
+            fall_answers: Vec::new(),
             truth: None,
             journal: None,
         }
@@ -142,6 +155,8 @@ impl Log {
         let earlier = crate::record::journal::read(&path);
         self.reviewed
             .extend(crate::record::journal::acknowledgements(&earlier));
+        self.fall_answers
+            .extend(crate::record::journal::fall_answers(&earlier));
         self.journal = Some(path);
         self.apply_acks();
     }
@@ -159,6 +174,11 @@ impl Log {
         for &(t, key) in &self.reviewed {
             alerts.acknowledge(key, t);
         }
+        for (t, key, by, cause) in &self.fall_answers {
+            if *t <= at || self.reviewed.iter().any(|r| r.1 == *key) {
+                alerts.fall_answered(*key, by, *cause);
+            }
+        }
     }
 
     /// Acknowledges an alert at the replay's time, and writes it to the journal beside the log
@@ -175,6 +195,12 @@ impl Log {
             .find(|a| a.key() == key)
             .cloned()
             .ok_or("no such alert")?;
+        // Who and what, kept whatever the playhead does next (a seek rebuilds the model).
+        if let Some(f) = &alert.fall
+            && let Some(cause) = f.cause
+        {
+            self.fall_answers.push((t, key, f.by.clone(), cause));
+        }
         let Some(journal) = &self.journal else {
             return Err("acknowledged, but not saved (no journal for this replay)".into());
         };

@@ -138,6 +138,27 @@ pub fn read(path: &Path) -> Vec<JournalEntry> {
         .collect()
 }
 
+/// Who acknowledged each fall in a journal and what they found (its `acknowledged` line's
+/// words, "by Nurse Ada: fall" or "false alarm"): when, which alert, who, what.
+#[must_use]
+pub fn fall_answers(
+    entries: &[JournalEntry],
+) -> Vec<(f64, AlertKey, String, crate::model::alerts::FallCause)> {
+    use crate::model::alerts::{AlertKind, FallCause};
+    entries
+        .iter()
+        .filter(|e| e.event == JournalEvent::Acknowledged && e.key.kind == AlertKind::Fall)
+        .filter_map(|e| {
+            let (by, what) = match e.detail.strip_prefix("by ") {
+                Some(rest) => rest.rsplit_once(": ")?,
+                None => ("", e.detail.as_str()),
+            };
+            let cause = FallCause::ALL.into_iter().find(|c| c.label() == what)?;
+            Some((e.t_unix_s, e.key, by.to_owned(), cause))
+        })
+        .collect()
+}
+
 /// The acknowledgements in a journal: when, and which alert.
 #[must_use]
 pub fn acknowledgements(entries: &[JournalEntry]) -> Vec<(f64, AlertKey)> {

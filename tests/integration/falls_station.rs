@@ -533,3 +533,36 @@ fn falls_are_told_apart_across_a_reboot_heard_out_of_order_and_past_255_s() {
         f4.detail
     );
 }
+
+#[test]
+fn the_journal_keeps_who_acknowledged_a_fall_and_what_it_was_for_the_replay() {
+    use pns_station::record::journal::{JournalEntry, JournalEvent, fall_answers, read};
+    let (mut st, _) = station_after(60.0);
+    let key = st
+        .alerts
+        .all()
+        .find(|a| a.kind == AlertKind::Fall)
+        .map(pns_station::model::alerts::Alert::key)
+        .expect("a fall");
+    let at = key.raised_ms as f64 / 1000.0 + 30.0;
+    assert!(
+        st.alerts
+            .fall_answered(key, "Dr Osei", FallCause::FalseAlarm)
+    );
+    assert!(st.alerts.acknowledge(key, at));
+    let a = st.alerts.all().find(|a| a.key() == key).expect("alert");
+    let entry = JournalEntry::of(a, JournalEvent::Acknowledged, at);
+    assert_eq!(entry.detail, "by Dr Osei: false alarm");
+    let dir = crate::mqtt::mosquitto::fresh_dir("falls-journal");
+    let path = dir.join("alerts.jsonl");
+    let mut j = pns_station::record::journal::Journal::open_file(&path).expect("journal");
+    j.append(&entry).expect("append");
+    drop(j);
+    let back = fall_answers(&read(&path));
+    assert_eq!(back.len(), 1);
+    assert_eq!(back[0].1, key);
+    assert_eq!(
+        (back[0].2.as_str(), back[0].3),
+        ("Dr Osei", FallCause::FalseAlarm)
+    );
+}
