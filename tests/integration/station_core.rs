@@ -91,8 +91,9 @@ fn the_watch_goes_on_for_ten_simulated_minutes_with_no_frame_drawn() {
         viewer.poll();
         std::thread::sleep(Duration::from_millis(5));
     }
-    // The last bytes through the link, the model and the log.
-    wait_for("the core took every byte", 20.0, || {
+    // The last bytes through the link, the model and the log (a deadline, not a speed: the
+    // other tests share the two cores meanwhile).
+    wait_for("the core took every byte", 60.0, || {
         let _ = node.step(to_s);
         let core = app.core.lock();
         matches!(&core.session.feed, Feed::Serial(s) if s.bytes >= said as u64)
