@@ -330,8 +330,22 @@ impl Publisher {
                 self.guard.refuse("acknowledgements of an alert not held");
                 return;
             }
+            let cause = v
+                .get("cause")
+                .and_then(serde_json::Value::as_str)
+                .and_then(|c| {
+                    crate::model::alerts::FallCause::ALL
+                        .into_iter()
+                        .find(|k| k.label() == c)
+                });
+            match cause {
+                // A fall: who came and what it was, journaled like the station's own.
+                Some(cause) if key.kind == crate::model::alerts::AlertKind::Fall => {
+                    session.acknowledge_fall(key, by.trim(), cause);
+                }
+                _ => session.acknowledge(key),
+            }
             self.by.insert(key, by);
-            session.acknowledge(key);
             self.acknowledgements += 1;
         }
     }

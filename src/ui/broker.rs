@@ -78,7 +78,7 @@ impl App {
                 }
             }
             Command::CloseBroker => *viewing = None,
-            Command::AcknowledgeRemote(site, key) => {
+            Command::AcknowledgeRemote(site, key, cause) => {
                 if let Some(w) = viewing {
                     if !self.view.persisted.caregiver.trim().is_empty() {
                         self.view
@@ -87,7 +87,7 @@ impl App {
                             .trim()
                             .clone_into(&mut w.caregiver);
                     }
-                    w.acknowledge(&site, &key);
+                    w.acknowledge_as(&site, &key, cause);
                 }
             }
             _ => {}
@@ -311,17 +311,33 @@ fn alert_row(ui: &mut egui::Ui, w: &Watcher, a: &ViewAlert, now: f64, out: &mut 
             } else {
                 "Acknowledge"
             };
-            let b = ui.button(label);
-            let b = if stale.is_some() {
-                b.on_hover_text("The site is stale: its station may not get this until it is back")
+            // A fall is acknowledged saying what it was.
+            let causes: Vec<Option<crate::model::alerts::FallCause>> = if a.alert["kind"] == "fall"
+            {
+                crate::model::alerts::FallCause::ALL.map(Some).to_vec()
             } else {
-                b
+                vec![None]
             };
-            if b.clicked() {
-                out.push(Command::AcknowledgeRemote(
-                    a.site.clone(),
-                    a.alert["key"].clone(),
-                ));
+            for cause in causes {
+                let text = match cause {
+                    Some(c) => format!("{label}: {}", c.label()),
+                    None => label.to_owned(),
+                };
+                let b = ui.button(text);
+                let b = if stale.is_some() {
+                    b.on_hover_text(
+                        "The site is stale: its station may not get this until it is back",
+                    )
+                } else {
+                    b
+                };
+                if b.clicked() {
+                    out.push(Command::AcknowledgeRemote(
+                        a.site.clone(),
+                        a.alert["key"].clone(),
+                        cause,
+                    ));
+                }
             }
         }
     });

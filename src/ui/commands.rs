@@ -87,7 +87,11 @@ pub enum Command {
     /// Close the broker view.
     CloseBroker,
     /// Acknowledge an alert of a station under the broker: its site and key.
-    AcknowledgeRemote(String, serde_json::Value),
+    AcknowledgeRemote(
+        String,
+        serde_json::Value,
+        Option<crate::model::alerts::FallCause>,
+    ),
 }
 
 impl App {

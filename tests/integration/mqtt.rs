@@ -543,3 +543,64 @@ fn tls_to_the_broker_with_the_sites_own_ca() {
     assert!(!stranger.connected());
     assert!(stranger.sites.is_empty());
 }
+
+#[test]
+fn a_fall_acknowledged_in_the_viewer_says_who_and_what_at_the_station() {
+    use pns_station::model::alerts::{AlertKind, FallCause};
+    let dir = fresh_dir("ack-fall");
+    let broker = Mosquitto::start(&dir, "allow_anonymous true", "");
+    let mut s = Session::new(Feed::None("start".into()), dir.join("wearers.ron"));
+    s.set_feed(
+        Feed::Demo(Box::new(Demo::new(scenario("falls"), 0.0))),
+        Some(dir.join("logs")),
+    );
+    if let Feed::Demo(d) = &mut s.feed {
+        d.speed = 10.0;
+    }
+    let mut p = publisher(broker.url(), &s, &dir);
+    let mut w = Watcher::start(&broker.url(), None, None).expect("viewer");
+    run_until(
+        &mut s,
+        &mut p,
+        &mut w,
+        30.0,
+        "a fall in the viewer",
+        |_, _, w| w.alerts().iter().any(|a| a.alert["kind"] == "fall"),
+    );
+    let fell = w
+        .alerts()
+        .into_iter()
+        .find(|a| a.alert["kind"] == "fall")
+        .expect("fall")
+        .clone();
+    "Nurse Ada".clone_into(&mut w.caregiver);
+    assert!(
+        w.acknowledge_as(&fell.site, &fell.alert["key"], Some(FallCause::NearMiss)),
+        "{}",
+        w.message
+    );
+    run_until(&mut s, &mut p, &mut w, 20.0, "acknowledged", |s, _, _| {
+        s.feed.live_station().is_some_and(|st| {
+            st.alerts
+                .all()
+                .any(|a| a.kind == AlertKind::Fall && a.acked_s.is_some())
+        })
+    });
+    let st = s.feed.live_station().expect("station");
+    let f = st
+        .alerts
+        .all()
+        .find(|a| a.kind == AlertKind::Fall)
+        .and_then(|a| a.fall.clone())
+        .expect("fall");
+    assert_eq!(
+        (f.by.as_str(), f.cause),
+        ("Nurse Ada", Some(FallCause::NearMiss))
+    );
+    let journal = std::fs::read_to_string(
+        dir.join("logs")
+            .join(pns_station::record::journal::FILE_NAME),
+    )
+    .expect("journal");
+    assert!(journal.contains("by Nurse Ada: near-miss"), "{journal}");
+}

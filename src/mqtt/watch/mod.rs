@@ -416,10 +416,21 @@ impl Watcher {
     /// Sends an acknowledgement of `alert` to its station, which journals it and publishes
     /// it back as an event. False (with [`Self::message`] saying why) when it cannot go now.
     pub fn acknowledge(&mut self, site: &str, key: &Value) -> bool {
+        self.acknowledge_as(site, key, None)
+    }
+
+    /// [`Self::acknowledge`], saying what a fall was (a fall, a near-miss, a false alarm).
+    pub fn acknowledge_as(
+        &mut self,
+        site: &str,
+        key: &Value,
+        cause: Option<crate::model::alerts::FallCause>,
+    ) -> bool {
         let body = json!({
             "v": super::VERSION,
             "key": key,
             "by": self.caregiver,
+            "cause": cause.map(crate::model::alerts::FallCause::label),
             "t_unix_s": super::now_unix_s(),
         });
         let t = topic(site, "ack");
