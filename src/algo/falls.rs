@@ -86,6 +86,10 @@ pub struct Fall {
     pub descent_mps: f64,
     /// Lying still since the impact for this long, s (as far as has been seen).
     pub still_s: f64,
+    /// Where the body ended: the mean acceleration of the after-window, g (the unit watches
+    /// for the wearer moving away from it).
+    #[serde(skip)]
+    pub lying_g: [f64; 3],
 }
 
 /// The streaming detector.
@@ -200,6 +204,7 @@ impl Detector {
             tilt_deg: tilt,
             descent_mps: descent,
             still_s: still_for(&self.buf, t, rest, p.still_g),
+            lying_g: after,
         })
     }
 }

@@ -59,8 +59,6 @@ pub struct FallWatch {
     params: Params,
     next_id: u16,
     owed: VecDeque<Owed>,
-    /// Samples since the latest fall, for its lying orientation (device time, g).
-    recent: VecDeque<Sample>,
 }
 
 impl Default for FallWatch {
@@ -71,7 +69,6 @@ impl Default for FallWatch {
             params,
             next_id: 1,
             owed: VecDeque::new(),
-            recent: VecDeque::new(),
         }
     }
 }
@@ -81,10 +78,6 @@ impl FallWatch {
     /// repeats).
     pub fn sample(&mut self, t_s: f64, a_g: [f64; 3], out: &mut Vec<Fall>) {
         let s = Sample { t_s, a_g };
-        self.recent.push_back(s);
-        while self.recent.front().is_some_and(|f| t_s - f.t_s > 3.0) {
-            self.recent.pop_front();
-        }
         let m = crate::algo::norm2(a_g).sqrt();
         let still_g = self.params.still_g;
         for o in &mut self.owed {
@@ -121,18 +114,7 @@ impl FallWatch {
     }
 
     fn found(&mut self, t_s: f64, f: &crate::algo::falls::Fall) {
-        let (mut sum, mut n) = ([0.0; 3], 0.0);
-        for s in self
-            .recent
-            .iter()
-            .filter(|s| s.t_s >= f.t_s + self.params.after_s.0)
-        {
-            for (acc, x) in sum.iter_mut().zip(s.a_g) {
-                *acc += x;
-            }
-            n += 1.0;
-        }
-        let lying = sum.map(|x| x / f64::max(n, 1.0));
+        let lying = f.lying_g;
         let fall = Fall {
             fall_id: self.next_id,
             impact_mg: (f.impact_g * 1000.0).round().clamp(0.0, 65535.0) as u16,

@@ -27,7 +27,10 @@ impl Sound {
                 .name("alert sound".into())
                 .spawn(move || player(&rx, &problem));
             if let Err(e) = started {
-                self.say(format!("No sound: cannot start its thread ({e})"));
+                say(
+                    &self.problem,
+                    format!("No sound: cannot start its thread ({e})"),
+                );
                 return;
             }
             self.tx = Some(tx);
@@ -45,29 +48,27 @@ impl Sound {
             .unwrap_or_else(std::sync::PoisonError::into_inner)
             .clone()
     }
+}
 
-    fn say(&self, why: String) {
-        *self
-            .problem
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner) = Some(why);
-    }
+/// Says why no sound is heard.
+fn say(problem: &Mutex<Option<String>>, why: String) {
+    *problem
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner) = Some(why);
 }
 
 /// Opens the default output and plays the chime each time asked, until the station ends.
 fn player(rx: &crossbeam_channel::Receiver<()>, problem: &Mutex<Option<String>>) {
-    let say = |why: String| {
-        *problem
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner) = Some(why);
-    };
     let mut stream = match rodio::OutputStreamBuilder::open_default_stream() {
         Ok(s) => s,
         Err(e) => {
-            say(format!(
-                "No sound for falls: no audio output ({e}); the notification and the \
-                 flashing badge still alert"
-            ));
+            say(
+                problem,
+                format!(
+                    "No sound for falls: no audio output ({e}); the notification and the \
+                     flashing badge still alert"
+                ),
+            );
             return;
         }
     };
@@ -76,7 +77,10 @@ fn player(rx: &crossbeam_channel::Receiver<()>, problem: &Mutex<Option<String>>)
         match rodio::play(stream.mixer(), std::io::Cursor::new(FALL_ALERT_WAV)) {
             Ok(sink) => sink.sleep_until_end(),
             Err(e) => {
-                say(format!("No sound for falls: the chime does not play ({e})"));
+                say(
+                    problem,
+                    format!("No sound for falls: the chime does not play ({e})"),
+                );
                 return;
             }
         }
