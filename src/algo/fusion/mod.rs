@@ -125,7 +125,7 @@ fn normal_pair(rng: &mut Rng) -> (f64, f64) {
         let v = 2.0 * rng.f64() - 1.0;
         let s = u * u + v * v;
         if s > 0.0 && s < 1.0 {
-            let f = (-2.0 * s.ln() / s).sqrt();
+            let f = (-2.0 * radio::ln(s) / s).sqrt();
             return (u * f, v * f);
         }
     }

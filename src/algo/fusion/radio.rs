@@ -44,7 +44,7 @@ impl RadioModel {
 
     /// The RSSI expected at a squared distance.
     fn expected_d2(&self, d2_m2: f64) -> f64 {
-        self.p0_dbm - 5.0 * self.exponent * d2_m2.max(0.25).log10()
+        self.p0_dbm - 5.0 * self.exponent * std::f64::consts::LOG10_E * ln(d2_m2.max(0.25))
     }
 
     /// The log-likelihood of hearing `rssi_dbm` at a squared distance `d2_m2` (no square
@@ -63,8 +63,58 @@ impl RadioModel {
         } else {
             normal_cdf(margin).max(1e-3).ln()
         };
-        -0.5 * (NU + 1.0) * (z * z / NU).ln_1p() - heard
+        -0.5 * (NU + 1.0) * ln(1.0 + z * z / NU) - heard
     }
+}
+
+/// Mantissa bits [`ln`] looks up.
+const LN_BITS: u32 = 10;
+/// ln(1 + i / 2¹⁰) for i in 0..=2¹⁰, built at compile time.
+static LN_TABLE: [f64; (1 << LN_BITS) + 1] = ln_table();
+
+const fn ln_table() -> [f64; (1 << LN_BITS) + 1] {
+    let mut table = [0.0; (1 << LN_BITS) + 1];
+    let mut i = 0;
+    while i < table.len() {
+        // ln m = 2 atanh((m − 1)/(m + 1)), |s| ≤ 1/3: forty terms are exact to the last bit.
+        let m = 1.0 + i as f64 / (1 << LN_BITS) as f64;
+        let s = (m - 1.0) / (m + 1.0);
+        let (mut sum, mut power, mut k) = (0.0, s, 0);
+        while k < 40 {
+            sum += power / (2 * k + 1) as f64;
+            power *= s * s;
+            k += 1;
+        }
+        table[i] = 2.0 * sum;
+        i += 1;
+    }
+    table
+}
+
+/// The natural logarithm to within 1.2e-7 (absolute) of [`f64::ln`], at a fraction of its
+/// cost: the filter takes two for every particle at every reading, and the library's were
+/// most of its time, while a log-likelihood needs no more than a few digits (its particles
+/// weigh with a Monte Carlo error of several per cent). The exponent is read from the bits,
+/// the mantissa's top bits index [`LN_TABLE`], and the rest interpolates linearly (the
+/// error of that is h²/8 with h = 2⁻¹⁰). Zero, negative, subnormal, infinite and NaN
+/// arguments go to [`f64::ln`].
+#[must_use]
+#[inline]
+pub fn ln(x: f64) -> f64 {
+    const FRAC: u32 = 52 - LN_BITS;
+    if !(x.is_normal() && x > 0.0) {
+        return x.ln();
+    }
+    let bits = x.to_bits();
+    // (An 11-bit exponent: exact in i32 and in f64.)
+    #[allow(clippy::cast_possible_truncation, clippy::cast_possible_wrap)]
+    let e = ((bits >> 52) & 0x7ff) as i32 - 1023;
+    #[allow(clippy::cast_possible_truncation)]
+    let i = ((bits >> FRAC) & ((1 << LN_BITS) - 1)) as usize;
+    #[allow(clippy::cast_precision_loss)]
+    let frac = (bits & ((1 << FRAC) - 1)) as f64 * (1.0 / (1_u64 << FRAC) as f64);
+    let (t0, t1) = (LN_TABLE[i], LN_TABLE[i + 1]);
+    f64::from(e) * std::f64::consts::LN_2 + t0 + (t1 - t0) * frac
 }
 
 /// Degrees of freedom of the measurement's Student's t.
@@ -311,6 +361,32 @@ pub type BeaconOffsets = std::collections::BTreeMap<u16, (f64, f64)>;
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_fast_logarithm_is_within_its_bound_of_the_librarys_everywhere() {
+        let mut x = 1e-300_f64;
+        let mut worst = 0.0_f64;
+        while x < 1e300 {
+            for k in [1.0, 1.000_001, 1.000_7, 1.414, 1.5, 1.999_999, 2.7] {
+                let v = x * k;
+                worst = worst.max((ln(v) - v.ln()).abs());
+            }
+            x *= 3.7;
+        }
+        for i in 0..100_000 {
+            let v = 1.0 + f64::from(i) / 100_000.0;
+            worst = worst.max((ln(v) - v.ln()).abs());
+        }
+        assert!(worst <= 1.2e-7, "worst error {worst}");
+        assert!(ln(1.0) == 0.0 && (ln(2.0) - std::f64::consts::LN_2).abs() < 1e-15);
+        for v in [0.0, -1.0, f64::INFINITY, f64::NAN, 1e-310] {
+            let (got, want) = (ln(v), v.ln());
+            assert!(
+                got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+                "ln({v}): {got} against {want}"
+            );
+        }
+    }
 
     #[test]
     fn a_radio_grid_interpolates_between_cell_centres_and_is_zero_off_the_map() {
