@@ -79,27 +79,56 @@ fn the_day_report_has_minutes_per_room_and_the_stays() {
             "{who}: {total} min\n{minutes}"
         );
     }
-    let garden: f64 = rows
-        .iter()
-        .filter(|r| r[0] == "Mr Park" && r[1] == "Garden")
-        .map(|r| r[2].parse::<f64>().expect("minutes"))
-        .sum();
-    // Truly 22 minutes (the truth file); the room shown may be wrong for up to 5 % of the
-    // day's minutes (the target above), and out there no beacon hears him.
+    // Every resident's minutes in every room, held to the truth's (the truth file's true
+    // positions through the same rooms, no hysteresis): within three minutes, or 2 % of a
+    // long stay. Mr Park's 22 minutes in the garden, where no beacon hears him, among them.
     let truth =
         pns_station::sim::truth::Truth::beside(&root().join("sample-logs/care-home-day.pnslog.gz"))
             .expect("truth");
-    let pts: Vec<_> = truth.track.iter().filter(|p| p.wearer == 2).collect();
-    let true_garden: f64 = pts
-        .windows(2)
-        .filter(|w| w[0].north_m > 20.0)
-        .map(|w| (w[1].t_s - w[0].t_s) / 60.0)
-        .sum();
-    assert!(true_garden > 15.0, "{true_garden}");
-    assert!(
-        garden > 0.0 && (garden - true_garden).abs() <= 0.05 * 1440.0,
-        "Mr Park in the garden {garden:.1} min, truly {true_garden:.1}\n{minutes}"
+    let st = pns_station::sim::scenario::station_for(
+        &pns_station::sim::scenario::Scenario::load(
+            &root().join("assets/scenarios/care-home-day.ron"),
+        )
+        .expect("scenario"),
     );
+    let mut true_minutes: std::collections::BTreeMap<(String, String), f64> =
+        std::collections::BTreeMap::new();
+    for (id, w) in &st.wearers {
+        let pts: Vec<_> = truth.track.iter().filter(|p| p.wearer == *id).collect();
+        // (A true point holds until the next, the last until the day's end.)
+        for (k, p) in pts.iter().enumerate() {
+            let until = pts.get(k + 1).map_or(86_400.0, |q| q.t_s);
+            let room = pns_station::algo::rooms::room_at(&st.rooms, p.east_m, p.north_m)
+                .map_or_else(|| "outside".to_owned(), |r| st.rooms[r].name.clone());
+            *true_minutes
+                .entry((w.config.name.clone(), room))
+                .or_default() += (until - p.t_s) / 60.0;
+        }
+    }
+    let shown = |who: &str, room: &str| -> f64 {
+        rows.iter()
+            .filter(|r| r[0] == who && r[1] == room)
+            .map(|r| r[2].parse::<f64>().expect("minutes"))
+            .sum()
+    };
+    assert!(
+        true_minutes[&("Mr Park".to_owned(), "Garden".to_owned())] > 15.0,
+        "{true_minutes:?}"
+    );
+    for ((who, room), want) in &true_minutes {
+        let got = shown(who, room);
+        assert!(
+            (got - want).abs() <= 3.0_f64.max(0.02 * want),
+            "{who} in {room}: {got:.1} min shown, truly {want:.1}\n{minutes}"
+        );
+    }
+    for r in &rows {
+        assert!(
+            true_minutes.contains_key(&(r[0].to_owned(), r[1].to_owned()))
+                || r[2].parse::<f64>().expect("minutes") <= 3.0,
+            "{r:?}: a room they were never in\n{minutes}"
+        );
+    }
     let stays = read("rooms");
     assert!(
         stays.starts_with("who,room,kind,from,to,minutes\n"),
