@@ -162,24 +162,58 @@ fn a_recorded_track_becomes_a_log_whose_relays_are_the_recording() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Each walk twice: with the room's shipped survey (fitted on all seven walks, the scored
+/// one among them), and with a survey `radio-fit` makes of the other six walks only, as a
+/// site's survey would be: one that never saw the walk it is scored on.
 #[test]
 fn on_real_radio_the_correction_beats_dead_reckoning() {
     let dir = tmp("beats");
+    let all: Vec<PathBuf> = std::fs::read_dir(data().join("trk"))
+        .expect("tracks")
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.to_string_lossy().ends_with(".mbd.gz"))
+        .collect();
+    assert_eq!(all.len(), 7, "{all:?}");
     for (name, seed, se, hb) in [
         ("straight_01", 3, 0.08, -6.0),
         ("rectangular_with_rotation", 5, 0.08, -6.0),
     ] {
-        let log = dir.join(format!("{name}.pnslog"));
-        simulate(&track(name), &log, seed, se, hb);
-        let s = summary(&log);
-        let w = &s["wearers"][0];
-        let f = |k: &str| w[k].as_f64().unwrap_or_else(|| panic!("{k} in {w}"));
-        assert!(
-            f("error_p75_m") < f("raw_error_p75_m") && f("error_p75_m") < 1.6,
-            "{name}: corrected p75 {} vs dead reckoning {}",
-            f("error_p75_m"),
-            f("raw_error_p75_m")
-        );
+        let scored = track(name);
+        let survey = dir.join(format!("{name}-other-six.ron"));
+        let mut args: Vec<&std::ffi::OsStr> = vec!["radio-fit".as_ref()];
+        args.extend(all.iter().filter(|t| **t != scored).map(|t| t.as_os_str()));
+        let dev = devices();
+        args.extend(["--devices".as_ref(), dev.as_os_str()]);
+        args.extend(["--out".as_ref(), survey.as_os_str()]);
+        assert_eq!(args.len(), 1 + 6 + 4);
+        let o = run(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        for (which, bound, extra) in [
+            ("the room's survey", 1.0, None),
+            ("a survey of the other six", 1.2, Some(&survey)),
+        ] {
+            let log = dir.join(format!("{name}-{}.pnslog", extra.is_some()));
+            let seed = format!("--seed={seed}");
+            let stride = format!("--stride-error={se}");
+            let bias = format!("--heading-bias-deg={hb}");
+            let mut flags: Vec<&std::ffi::OsStr> =
+                vec![seed.as_ref(), stride.as_ref(), bias.as_ref()];
+            if let Some(file) = extra {
+                flags.extend(["--radio-calibration".as_ref(), file.as_os_str()]);
+            }
+            let o = simulate_walk(&scored, &log, &flags);
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            let s = summary(&log);
+            let w = &s["wearers"][0];
+            let f = |k: &str| w[k].as_f64().unwrap_or_else(|| panic!("{k} in {w}"));
+            assert!(
+                f("error_p75_m") < f("raw_error_p75_m") && f("error_p75_m") < bound,
+                "{name} with {which}: corrected p75 {} (bound {bound}) vs dead reckoning {}",
+                f("error_p75_m"),
+                f("raw_error_p75_m")
+            );
+        }
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
