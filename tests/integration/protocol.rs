@@ -504,9 +504,12 @@ proptest! {
         for c in bytes.chunks(chunk) {
             dec.push(c);
             drain_all(&mut dec);
+            prop_assert!(dec.buffered() <= MAX_CANDIDATE_WIRE_BYTES,
+                         "{} bytes held", dec.buffered());
         }
         dec.finish();
         drain_all(&mut dec);
+        prop_assert_eq!(dec.buffered(), 0);
         let s = dec.frame_stats();
         prop_assert_eq!(s.bytes, bytes.len() as u64);
     }
@@ -531,9 +534,14 @@ proptest! {
         for c in wire.chunks(chunk) {
             dec.push(c);
             drain_all(&mut dec);
+            // Memory bounded: what is held back between pushes is at most one candidate.
+            prop_assert!(dec.buffered() <= MAX_CANDIDATE_WIRE_BYTES,
+                         "{} bytes held", dec.buffered());
         }
         dec.finish();
         drain_all(&mut dec);
+        prop_assert_eq!(dec.buffered(), 0);
+        prop_assert_eq!(dec.frame_stats().bytes, wire.len() as u64);
     }
 
     /// Garbage without a delimiter between frames costs nothing: every frame comes through.
