@@ -46,6 +46,7 @@ struct Change {
     keep: usize,
     points: Vec<(f64, f64, f64)>,
     added: Vec<f64>,
+    spread: Vec<f32>,
     /// Marks to add.
     fixes: Vec<Fix>,
 }
@@ -94,6 +95,8 @@ pub struct Corrected {
     /// When each point was first added, Unix s (a still wearer's last point is moved on in
     /// place, its time with it, for up to a minute).
     pub added: Vec<f64>,
+    /// How sure the estimate was at each point: its spread, m.
+    pub spread: Vec<f32>,
     /// Where beacon passes pulled the estimate back.
     pub fixes: Vec<Fix>,
 }
@@ -104,6 +107,13 @@ impl Corrected {
     #[must_use]
     pub fn track_until(&self, t_s: f64) -> &[(f64, f64, f64)] {
         &self.track[..self.added.partition_point(|a| *a <= t_s)]
+    }
+
+    /// The track up to `t_s` (Unix s), with each point's spread.
+    #[must_use]
+    pub fn until_sure(&self, t_s: f64) -> crate::algo::rooms::SureTrack<'_> {
+        let track = self.track_until(t_s);
+        (track, &self.spread[..track.len().min(self.spread.len())])
     }
 
     /// The marks up to `t_s` (Unix s).
@@ -272,8 +282,10 @@ impl Tracks {
             }
             t.track.truncate(c.keep);
             t.added.truncate(c.keep);
+            t.spread.truncate(c.keep);
             t.track.extend(c.points);
             t.added.extend(c.added);
+            t.spread.extend(c.spread);
             t.fixes.extend(c.fixes);
         }
         any
@@ -310,6 +322,21 @@ impl Tracks {
         Some(match self.get(wearer) {
             Some(c) if self.complete_until(wearer, end_s - 2.0) => c.track_until(end_s),
             _ => w.track.as_slice(),
+        })
+    }
+
+    /// [`Self::day_track`] with each point's spread (empty for dead reckoning).
+    #[must_use]
+    pub fn day_track_sure<'a>(
+        &'a self,
+        st: &'a Station,
+        end_s: f64,
+        wearer: u16,
+    ) -> Option<crate::algo::rooms::SureTrack<'a>> {
+        let w = st.wearers.get(&wearer)?;
+        Some(match self.get(wearer) {
+            Some(c) if self.complete_until(wearer, end_s - 2.0) => c.until_sure(end_s),
+            _ => (w.track.as_slice(), &[][..]),
         })
     }
 
@@ -497,6 +524,7 @@ fn changes_of(
             keep,
             points: f.track[keep..].to_vec(),
             added: f.track_added[keep.min(f.track_added.len())..].to_vec(),
+            spread: f.track_spread[keep.min(f.track_spread.len())..].to_vec(),
             fixes: f.fixes[marks.min(f.fixes.len())..].to_vec(),
         });
         sent.insert(wearer, now);

@@ -96,6 +96,8 @@ struct Checkpoint {
     /// move that point).
     track_len: usize,
     track_last: Option<(f64, f64, f64)>,
+    /// Its spread then.
+    spread_last: Option<f32>,
     marks: usize,
 }
 
@@ -141,9 +143,10 @@ impl Runner {
         }
         self.checkpoints.truncate(k);
         let c = &self.checkpoints[k - 1];
-        let (track, added, fixes) = (
+        let (track, added, spread, fixes) = (
             std::mem::take(&mut self.filter.track),
             std::mem::take(&mut self.filter.track_added),
+            std::mem::take(&mut self.filter.track_spread),
             std::mem::take(&mut self.filter.fixes),
         );
         self.filter = c.filter.clone();
@@ -155,7 +158,12 @@ impl Runner {
         self.filter.track.truncate(c.track_len);
         self.filter.track_added = added;
         self.filter.track_added.truncate(c.track_len);
+        self.filter.track_spread = spread;
+        self.filter.track_spread.truncate(c.track_len);
         if let (Some(p), Some(q)) = (self.filter.track.last_mut(), c.track_last) {
+            *p = q;
+        }
+        if let (Some(p), Some(q)) = (self.filter.track_spread.last_mut(), c.spread_last) {
             *p = q;
         }
         self.filter.fixes = fixes;
@@ -180,6 +188,7 @@ impl Runner {
                     start_offsets: self.start_offsets.clone(),
                     track_len: self.filter.track.len(),
                     track_last: self.filter.track.last().copied(),
+                    spread_last: self.filter.track_spread.last().copied(),
                     marks: self.filter.fixes.len(),
                 });
             }

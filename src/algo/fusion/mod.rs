@@ -165,6 +165,9 @@ pub struct Fusion {
     /// When each track point was first added, Unix s (a still wearer's last point is moved
     /// on in place, its time with it, for up to [`POINT_EVERY_S`]).
     pub track_added: Vec<f64>,
+    /// The estimate's spread at each track point (the particles' RMS distance from it), m:
+    /// how sure the filter was (a room is changed sooner on a sure estimate).
+    pub track_spread: Vec<f32>,
     /// Beacon passes that pulled the estimate.
     pub fixes: Vec<Fix>,
     start: Position,
@@ -195,6 +198,7 @@ impl Fusion {
             rng: self.rng.clone(),
             track: Vec::new(),
             track_added: Vec::new(),
+            track_spread: Vec::new(),
             fixes: Vec::new(),
             start: self.start,
             last_was_step: self.last_was_step,
@@ -232,6 +236,7 @@ impl Fusion {
             rng,
             track: Vec::new(),
             track_added: Vec::new(),
+            track_spread: Vec::new(),
             fixes: Vec::new(),
             start,
             last_was_step: false,
@@ -265,12 +270,14 @@ impl Fusion {
     /// last point instead of adding one, unless it moved the estimate or the last point is
     /// [`POINT_EVERY_S`] old (the track stays about one point per step).
     fn push_point(&mut self, t_s: f64, from_step: bool) {
-        let (at, _) = self.estimate();
-        self.push_point_at(t_s, from_step, at);
+        let (at, spread) = self.estimate();
+        self.push_point_at(t_s, from_step, at, spread);
     }
 
     /// [`Self::push_point`] with the estimate already computed.
-    fn push_point_at(&mut self, t_s: f64, from_step: bool, (e, n): (f64, f64)) {
+    fn push_point_at(&mut self, t_s: f64, from_step: bool, (e, n): (f64, f64), spread: f64) {
+        #[allow(clippy::cast_possible_truncation)]
+        let spread = spread as f32;
         // (How old the last point is counts from when it was added, not last moved: a still
         // wearer's track gets a point a minute, so that it says where the estimate was.)
         match self.track.last_mut() {
@@ -281,10 +288,14 @@ impl Fusion {
                     && (e - last.1).hypot(n - last.2) < 0.3 =>
             {
                 *last = (t_s, e, n);
+                if let Some(s) = self.track_spread.last_mut() {
+                    *s = spread;
+                }
             }
             _ => {
                 self.track.push((t_s, e, n));
                 self.track_added.push(t_s);
+                self.track_spread.push(spread);
                 self.point_since_s = t_s;
             }
         }
@@ -483,7 +494,7 @@ impl Fusion {
                 });
             }
         }
-        self.push_point_at(t_s, false, after);
+        self.push_point_at(t_s, false, after, spread);
     }
 
     fn resample_if_needed(&mut self) {
