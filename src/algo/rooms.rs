@@ -3,26 +3,43 @@
 //! between two rooms.
 //!
 //! A room is a simple polygon on the map (east, north, m). Rooms may nest (a bathroom inside
-//! a bedroom): a position is in the smallest room that holds it. A wearer's room changes only
-//! when their position has left the room they are in by more than [`MARGIN_M`] (a doorway is
-//! within it: a corrected position trembles by about that much) and has stayed in the new
-//! room, or outside every room, for [`DWELL_S`] — or for a step's time, [`DEEP_DWELL_S`],
-//! when it is well past the edge (twice the margin: no tremble reaches that far). The visit
-//! starts when they crossed.
+//! a bedroom): a position is in the smallest room that holds it.
+//!
+//! A wearer's room changes when the presence is sure enough they have left it, and how sure
+//! depends on how sure the position is ([`Presence::push_sure`]): a position `d` past the edge
+//! whose estimate has the spread σ (the filter's own, floored by [`TREMBLE_M`]) is out with
+//! probability p = Φ(d/σ). Two positions in a row each out with at least [`LEVEL`] change the
+//! room at once; otherwise each position held out with at least [`HOLD`] adds logit(p) to the
+//! log-odds of having left for each second held (one look at most: a still wearer's repeated
+//! position is not new evidence), and [`SURE`] (19 to 1) changes it. The new room is shown
+//! from when the position crossed: a sure estimate well past a doorway changes room within a
+//! second, an uncertain one just past it waits, and a position trembling across a doorway
+//! never collects enough. A track without a spread is taken as [`UNKNOWN_SPREAD_M`] sure.
 
 use serde::{Deserialize, Serialize};
 
+use crate::algo::fusion::normal_cdf;
 use crate::days::Hours;
 
-/// How far past a room's edge a position must be before the wearer counts as having left
-/// it, m: about the tremble of a corrected position, and half a doorway's depth.
-pub const MARGIN_M: f64 = 0.5;
-/// How long a position must stay in the new room (or outside every room) before the wearer
-/// counts as there, s: a few steps.
-pub const DWELL_S: f64 = 5.0;
-/// The same, for a position well past the room's edge (more than twice [`MARGIN_M`]), s: a
-/// step's time.
-pub const DEEP_DWELL_S: f64 = 1.0;
+/// The least uncertainty of a position, per axis, m: a corrected estimate trembles by about
+/// this much even when its particles agree, and the unit sits on a body a torso wide.
+pub const TREMBLE_M: f64 = 0.25;
+/// The spread taken for a track that gives none (plain dead reckoning), m.
+pub const UNKNOWN_SPREAD_M: f64 = 1.0;
+/// How sure the presence must be that a wearer has left a room before it shows the next:
+/// log-odds of 19 to 1.
+pub const SURE: f64 = 2.944_438_979_166_44;
+/// A position counts as evidence of having left only when it is out with at least this
+/// probability (nearer the edge than that, the incumbent room holds).
+pub const HOLD: f64 = 0.6;
+/// How likely out two positions in a row must each be for the room to change at once: twice
+/// as likely out as in (positions nearer the edge wait for [`SURE`]).
+pub const LEVEL: f64 = 2.0 / 3.0;
+/// The time over which a position's errors decorrelate: a position held this long is one
+/// independent look, s.
+pub const LOOK_S: f64 = 1.0;
+/// The most one look can say (p ≤ 0.999): no single position is surer than that.
+const MOST: f64 = 6.906_754_778_648_554;
 
 /// What a room is, for the rules that apply to it.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -272,6 +289,10 @@ pub fn room_at(rooms: &[Room], east: f64, north: f64) -> Option<usize> {
         .map(|(i, _)| i)
 }
 
+/// A track's points (Unix s, east, north) and each one's spread, m (shorter or empty: not
+/// known for the rest).
+pub type SureTrack<'a> = (&'a [(f64, f64, f64)], &'a [f32]);
+
 /// A stay: in a room (its index; `None`: outside every room) from a time to a time, Unix s.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Visit {
@@ -281,61 +302,122 @@ pub struct Visit {
     pub from_s: f64,
     /// When it ended (the time of the last position, for the stay going on).
     pub to_s: f64,
+    /// When it was first shown: once the presence was sure (after `from_s`, when the
+    /// position crossed).
+    pub shown_s: f64,
 }
 
 /// Which room a wearer is in, fed their positions in time order.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Presence {
+    /// How likely out two positions in a row must each be for the room to change at once
+    /// ([`LEVEL`]).
+    level: f64,
     visits: Vec<Visit>,
-    /// A room the position has been in since a time, not yet long enough to count.
-    candidate: Option<(Option<usize>, f64)>,
+    /// A room the position has been in since a time, not yet sure enough to count: the room,
+    /// since when, the log-odds gathered, and its last position's time and log-odds.
+    candidate: Option<Candidate>,
+}
+
+impl Default for Presence {
+    fn default() -> Self {
+        Self::with_level(LEVEL)
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Candidate {
+    room: Option<usize>,
+    since_s: f64,
+    evidence: f64,
+    last_s: f64,
+    last_logit: f64,
 }
 
 impl Presence {
-    /// Takes the position at `t_s`.
+    /// A presence that changes room at once when two positions in a row are each out with
+    /// at least probability `level` (above [`HOLD`], below 1; [`LEVEL`] by default).
+    #[must_use]
+    pub fn with_level(level: f64) -> Self {
+        Self {
+            level: level.clamp(HOLD, 0.999),
+            visits: Vec::new(),
+            candidate: None,
+        }
+    }
+
+    /// Takes the position at `t_s` of a track that says nothing of its spread.
     pub fn push(&mut self, rooms: &[Room], t_s: f64, east: f64, north: f64) {
+        self.push_sure(rooms, t_s, east, north, UNKNOWN_SPREAD_M);
+    }
+
+    /// Takes the position at `t_s`, whose estimate's spread (the RMS distance of the
+    /// filter's particles from it, m) is `spread_m`; 0 for a true position.
+    pub fn push_sure(&mut self, rooms: &[Room], t_s: f64, east: f64, north: f64, spread_m: f64) {
         let here = room_at(rooms, east, north);
         let Some(last) = self.visits.last_mut() else {
             self.visits.push(Visit {
                 room: here,
                 from_s: t_s,
                 to_s: t_s,
+                shown_s: t_s,
             });
             return;
         };
         last.to_s = last.to_s.max(t_s);
         let current = last.room;
-        // Still where they are, or not far enough out of it (a doorway).
-        let stays = here == current
-            || current.is_some_and(|c| {
-                rooms[c].contains(east, north)
-                    || rooms[c].distance_to_edge_m(east, north) <= MARGIN_M
-            });
-        if stays {
+        if here == current {
             self.candidate = None;
             return;
         }
-        // Well past the edge (of the room left, or into the room entered from outside every
-        // room): no tremble reaches that far.
-        let deep = match (current, here) {
-            (Some(c), _) => rooms[c].distance_to_edge_m(east, north) > 2.0 * MARGIN_M,
-            (None, Some(h)) => rooms[h].distance_to_edge_m(east, north) > 2.0 * MARGIN_M,
-            (None, None) => false,
-        };
-        let dwell = if deep { DEEP_DWELL_S } else { DWELL_S };
-        match self.candidate {
-            Some((room, since)) if room == here => {
-                if t_s - since >= dwell {
-                    last.to_s = since;
-                    self.visits.push(Visit {
-                        room: here,
-                        from_s: since,
-                        to_s: t_s,
-                    });
-                    self.candidate = None;
-                }
+        // How far the position is on the new side of the line between the two: out of the
+        // room left, or into a room nested in it, or into a room from outside every room.
+        let past = match (current, here) {
+            (Some(c), Some(h)) if rooms[c].contains(east, north) => {
+                rooms[h].distance_to_edge_m(east, north)
             }
-            _ => self.candidate = Some((here, t_s)),
+            (Some(c), _) => rooms[c].distance_to_edge_m(east, north),
+            (None, Some(h)) => rooms[h].distance_to_edge_m(east, north),
+            (None, None) => return,
+        };
+        // Per axis: the spread is the particles' RMS distance in two dimensions.
+        let sigma = (spread_m.max(0.0).powi(2) / 2.0 + TREMBLE_M * TREMBLE_M).sqrt();
+        let p = normal_cdf(past / sigma);
+        let logit = if p >= HOLD {
+            (p / (1.0 - p)).ln().min(MOST)
+        } else {
+            0.0
+        };
+        let mut c = match self.candidate {
+            Some(c) if c.room == here => c,
+            _ => Candidate {
+                room: here,
+                since_s: t_s,
+                evidence: 0.0,
+                last_s: t_s,
+                last_logit: logit,
+            },
+        };
+        // The position held since the last one: that long a look at the last one's odds, one
+        // look at most (a still wearer's position repeated a minute on is not a minute of
+        // independent looks: the fading that put it there has not changed).
+        c.evidence += c.last_logit * ((t_s - c.last_s).max(0.0) / LOOK_S).min(1.0);
+        // Two positions in a row each sure on its own (not one jump of the estimate).
+        let lq = (self.level / (1.0 - self.level)).ln();
+        let both_sure = t_s > c.last_s && c.last_logit >= lq && logit >= lq;
+        c.last_s = t_s;
+        c.last_logit = logit;
+        if c.evidence >= SURE || both_sure {
+            last.to_s = c.since_s;
+            self.visits.push(Visit {
+                room: here,
+                from_s: c.since_s,
+                to_s: t_s,
+                shown_s: t_s,
+            });
+            self.candidate = None;
+        } else {
+            self.candidate = Some(c);
         }
     }
 
@@ -363,9 +445,17 @@ impl Presence {
 /// The stays along a track of (Unix s, east, north) points in time order.
 #[must_use]
 pub fn presence_of(rooms: &[Room], track: &[(f64, f64, f64)]) -> Presence {
+    presence_of_sure(rooms, track, &[])
+}
+
+/// [`presence_of`] with each point's spread, m (a point without one is taken as
+/// [`UNKNOWN_SPREAD_M`] sure).
+#[must_use]
+pub fn presence_of_sure(rooms: &[Room], track: &[(f64, f64, f64)], spread: &[f32]) -> Presence {
     let mut p = Presence::default();
-    for &(t, e, n) in track {
-        p.push(rooms, t, e, n);
+    for (i, &(t, e, n)) in track.iter().enumerate() {
+        let s = spread.get(i).map_or(UNKNOWN_SPREAD_M, |s| f64::from(*s));
+        p.push_sure(rooms, t, e, n, s);
     }
     p
 }
@@ -431,21 +521,22 @@ mod tests {
         let v = p.visits();
         assert_eq!(v.len(), 2, "{v:?}");
         assert_eq!(v[1].room, Some(1));
-        // The corridor from when the position was past the margin (10.5 m is at the margin;
-        // 11.0 at 122 s is past it).
-        assert!((v[1].from_s - 122.0).abs() < 1e-9, "{v:?}");
+        // The corridor from the first position past the door (10.5 m: out with 0.75 at the
+        // unknown spread, 11.0 m with 0.91: two in a row, so shown at 122 s).
+        assert!((v[1].from_s - 121.0).abs() < 1e-9, "{v:?}");
+        assert!((v[1].shown_s - 122.0).abs() < 1e-9, "{v:?}");
         assert_eq!(p.at(100.0), Some(Some(0)));
         assert_eq!(p.at(125.0), Some(Some(1)));
         assert_eq!(p.at(1000.0), None, "not that far yet");
-        // Short excursions out of every room do not count: 3 s just past the edge (0.8 m),
-        // half a second far out (a jump of the estimate).
+        // Short excursions out of every room do not count: one position far out (a jump of
+        // the estimate), and positions on the fence (0.1 m out: 0.55).
         let mut q = presence_of(
             &rooms,
             &[
                 (0.0, 15.0, 5.0),
                 (10.0, 15.0, 5.0),
-                (11.0, 15.0, 10.8),
-                (14.0, 15.0, 10.8),
+                (11.0, 15.0, 10.1),
+                (14.0, 15.0, 10.1),
                 (14.5, 15.0, 5.0),
                 (20.0, 15.0, 5.0),
                 (20.5, 25.0, 5.0),
@@ -454,19 +545,54 @@ mod tests {
             ],
         );
         assert_eq!(q.visits().len(), 1, "{:?}", q.visits());
-        // Just past the edge for 5 s does; far out for a step's time too.
-        q.push(&rooms, 31.0, 15.0, 10.8);
-        q.push(&rooms, 36.0, 15.0, 10.8);
-        assert_eq!(q.current().map(|v| v.room), Some(None));
-        q.push(&rooms, 40.0, 15.0, 5.0);
-        q.push(&rooms, 50.0, 15.0, 5.0);
+        // Far out twice in a row does, from the first.
         q.push(&rooms, 51.0, 25.0, 5.0);
-        q.push(&rooms, 52.0, 25.0, 5.0);
+        q.push(&rooms, 51.5, 25.0, 5.0);
         let v = q.visits();
         assert_eq!(
-            v.last().map(|v| (v.room, v.from_s as i64)),
-            Some((None, 51)),
+            v.last().map(|v| (v.room, v.from_s, v.shown_s)),
+            Some((None, 51.0, 51.5)),
             "{v:?}"
         );
+    }
+
+    /// How sure the estimate is decides how soon the room changes: the same walk through a
+    /// door at 0.5 m/s, a point a step (0.5 s), shows the next room within a second of the
+    /// crossing on a sure estimate, seconds later on an unsure one, and a position held on
+    /// the fence just past the door only once the evidence has built up.
+    #[test]
+    fn a_sure_estimate_changes_room_sooner_than_an_unsure_one() {
+        let rooms = [
+            square("lounge", 0.0, 0.0, 10.0, 10.0),
+            square("corridor", 10.0, 0.0, 20.0, 10.0),
+        ];
+        let walk = |spread: f64| {
+            let mut p = Presence::default();
+            for k in 0..60 {
+                let t = f64::from(k) * 0.5;
+                p.push_sure(&rooms, t, 10.0 + 0.5 * (t - 20.0), 5.0, spread);
+            }
+            let v = p.visits().last().copied().expect("visits");
+            assert_eq!(v.room, Some(1), "{:?}", p.visits());
+            v.shown_s - 20.0
+        };
+        let (sure, unsure) = (walk(0.2), walk(2.0));
+        assert!(sure <= 1.0, "sure: shown {sure} s after the crossing");
+        assert!(unsure >= sure + 1.0, "unsure: {unsure} s, sure {sure} s");
+        // Held 0.2 m past the door with a spread of 1 m (out with 0.61: under the level,
+        // over the hold): shown once the looks add up to 19 to 1.
+        let mut p = Presence::default();
+        p.push_sure(&rooms, 0.0, 5.0, 5.0, 1.0);
+        for k in 0..40 {
+            p.push_sure(&rooms, 10.0 + f64::from(k) * 0.5, 10.2, 5.0, 1.0);
+        }
+        let v = p.visits();
+        assert_eq!(v.len(), 2, "{v:?}");
+        let out = normal_cdf(0.2 / (0.5 + TREMBLE_M * TREMBLE_M).sqrt());
+        assert!(out > HOLD && out < LEVEL, "{out}");
+        let logit = (out / (1.0 - out)).ln();
+        let want = 10.0 + SURE / logit;
+        assert!((v[1].shown_s - want).abs() <= 0.6, "{v:?}: about {want}");
+        assert!((v[1].from_s - 10.0).abs() < 1e-9, "{v:?}");
     }
 }

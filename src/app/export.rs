@@ -24,16 +24,20 @@ impl Session {
         });
         let end = st.zone().next_day_start(st.zone().day_start(first)).min(t1);
         let tracks = &self.tracks;
-        let zone_alerts = crate::model::alerts::zones::alerts_of_tracks(
+        let zone_alerts = crate::model::alerts::zones::alerts_of_tracks_with(
             &st.rooms,
             // As live: a wearer's zone alerts from the corrected track only (dead reckoning
             // drifts into zones nobody entered).
             st.wearers
                 .keys()
                 .filter(|&&id| !st.fusion_on() || tracks.complete_until(id, end - 2.0))
-                .filter_map(|&id| Some((id, tracks.day_track(&st, end, id)?))),
+                .filter_map(|&id| {
+                    let (track, spread) = tracks.day_track_sure(&st, end, id)?;
+                    Some((id, track, spread))
+                }),
             end,
             st.zone(),
+            &std::collections::BTreeMap::new(),
         );
         st.alerts.set_zones(zone_alerts);
         // The replay is back at its playhead, from a checkpoint with the log's settings.
@@ -55,7 +59,7 @@ impl Session {
             return Some(
                 DayReport::of(&st, first)
                     .covering_all(&covered)
-                    .with_rooms(&st.rooms, |id| tracks.day_track(&st, end, id)),
+                    .with_rooms(&st.rooms, |id| tracks.day_track_sure(&st, end, id)),
             );
         }
         let tracks = &self.tracks;
@@ -72,8 +76,8 @@ impl Session {
                     Some(
                         tracks
                             .get(id)
-                            .map_or(st.wearers.get(&id)?.track.as_slice(), |c| {
-                                c.track_until(now)
+                            .map_or((st.wearers.get(&id)?.track.as_slice(), &[][..]), |c| {
+                                c.until_sure(now)
                             }),
                     )
                 }),

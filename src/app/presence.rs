@@ -52,8 +52,14 @@ impl Followed {
         &mut self,
         rooms: &[crate::algo::rooms::Room],
         track: &[(f64, f64, f64)],
+        spread: &[f32],
         corrected: bool,
     ) {
+        let sure = |i: usize| {
+            spread
+                .get(i)
+                .map_or(crate::algo::rooms::UNKNOWN_SPREAD_M, |s| f64::from(*s))
+        };
         let first = track.first().copied();
         let same = first == self.first
             && corrected == self.corrected
@@ -81,10 +87,10 @@ impl Followed {
             };
         }
         let settled = track.len().saturating_sub(1);
-        for &(t, e, n) in &track[self.fed..settled] {
-            self.settled.push(rooms, t, e, n);
+        for (i, &(t, e, n)) in track.iter().enumerate().take(settled).skip(self.fed) {
+            self.settled.push_sure(rooms, t, e, n, sure(i));
             for (r, p, _) in &mut self.zones {
-                p.push(std::slice::from_ref(&rooms[*r]), t, e, n);
+                p.push_sure(std::slice::from_ref(&rooms[*r]), t, e, n, sure(i));
             }
         }
         self.fed = settled;
@@ -94,9 +100,10 @@ impl Followed {
             shown.clone_from(settled);
         }
         if let Some(&(t, e, n)) = track.last() {
-            self.shown.push(rooms, t, e, n);
+            let s = sure(track.len() - 1);
+            self.shown.push_sure(rooms, t, e, n, s);
             for (r, _, shown) in &mut self.zones {
-                shown.push(std::slice::from_ref(&rooms[*r]), t, e, n);
+                shown.push_sure(std::slice::from_ref(&rooms[*r]), t, e, n, s);
             }
         }
     }
@@ -134,14 +141,15 @@ impl Session {
                 .tracks
                 .get(*id)
                 .filter(|_| self.corrected_ready(*id))
-                .map(|c| c.track_until(now));
-            let track = corrected.unwrap_or_else(|| {
+                .map(|c| c.until_sure(now));
+            let (track, spread) = corrected.unwrap_or_else(|| {
                 let n = w.track.partition_point(|p| p.0 <= now);
-                &w.track[..n]
+                (&w.track[..n], &[][..])
             });
             self.rooms.by_wearer.entry(*id).or_default().follow(
                 &st.rooms,
                 track,
+                spread,
                 corrected.is_some(),
             );
         }

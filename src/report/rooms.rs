@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 
 use super::{DayReport, csv_field};
-use crate::algo::rooms::{Room, presence_of};
+use crate::algo::rooms::{Room, presence_of_sure};
 
 /// One stay in the day report.
 #[derive(Clone, Debug, PartialEq)]
@@ -36,7 +36,7 @@ impl DayReport {
     pub fn with_rooms<'a>(
         mut self,
         rooms: &[Room],
-        track_of: impl Fn(u16) -> Option<&'a [(f64, f64, f64)]>,
+        track_of: impl Fn(u16) -> Option<crate::algo::rooms::SureTrack<'a>>,
     ) -> Self {
         self.stays.clear();
         self.has_rooms = !rooms.is_empty();
@@ -44,10 +44,10 @@ impl DayReport {
             return self;
         }
         for w in &self.wearers {
-            let Some(track) = track_of(w.id) else {
+            let Some((track, spread)) = track_of(w.id) else {
                 continue;
             };
-            let p = presence_of(rooms, track);
+            let p = presence_of_sure(rooms, track, spread);
             for v in p.visits() {
                 let (a, b) = (v.from_s.max(self.day_start_s), v.to_s.min(self.day_end_s));
                 if b <= a {

@@ -24,7 +24,7 @@
 //! goes on until the time shown (a wearer who fell silent in the bathroom is still there).
 
 use super::{Alert, AlertKind, Subject, Zone};
-use crate::algo::rooms::{Presence, Room, ZoneRule, ZoneWhen, presence_of};
+use crate::algo::rooms::{Presence, Room, ZoneRule, ZoneWhen, presence_of_sure};
 
 /// One wearer's stays in one zone: `Some(_)` in it, `None` out.
 #[derive(Clone, Copy, Debug)]
@@ -93,18 +93,19 @@ pub fn alerts_of_tracks<'a>(
 ) -> Vec<Alert> {
     alerts_of_tracks_with(
         rooms,
-        tracks,
+        tracks.into_iter().map(|(id, t)| (id, t, &[][..])),
         now_s,
         zone,
         &std::collections::BTreeMap::new(),
     )
 }
 
-/// [`alerts_of_tracks`] with the wearers' states (their minutes, for a not-moving rule).
+/// [`alerts_of_tracks`] with each point's spread (m; empty: not known, as dead reckoning)
+/// and the wearers' states (their minutes, for a not-moving rule).
 #[must_use]
 pub fn alerts_of_tracks_with<'a>(
     rooms: &[Room],
-    tracks: impl IntoIterator<Item = (u16, &'a [(f64, f64, f64)])>,
+    tracks: impl IntoIterator<Item = (u16, &'a [(f64, f64, f64)], &'a [f32])>,
     now_s: f64,
     zone: &Zone,
     states: &std::collections::BTreeMap<u16, crate::model::WearerState>,
@@ -114,13 +115,17 @@ pub fn alerts_of_tracks_with<'a>(
         return Vec::new();
     }
     let mut held = Vec::new();
-    for (wearer, track) in tracks {
+    for (wearer, track, spread) in tracks {
         let n = track.partition_point(|p| p.0 <= now_s);
         for &r in &ruled {
             held.push((
                 wearer,
                 r,
-                presence_of(std::slice::from_ref(&rooms[r]), &track[..n]),
+                presence_of_sure(
+                    std::slice::from_ref(&rooms[r]),
+                    &track[..n],
+                    &spread[..n.min(spread.len())],
+                ),
             ));
         }
     }
@@ -148,12 +153,12 @@ pub fn set_from_tracks(
     let fresh = alerts_of_tracks_with(
         &st.rooms,
         st.wearers.iter().filter_map(|(&id, w)| {
-            let track = match fusion.get(id) {
-                Some(f) => f.track.as_slice(),
-                None if plain => w.track.as_slice(),
+            let (track, spread) = match fusion.get(id) {
+                Some(f) => (f.track.as_slice(), f.track_spread.as_slice()),
+                None if plain => (w.track.as_slice(), &[][..]),
                 None => return None,
             };
-            Some((id, track))
+            Some((id, track, spread))
         }),
         now_s,
         st.zone(),
