@@ -140,32 +140,6 @@ fn retracing(dev: &Devices, tracks: &[PathBuf], track: &std::path::Path) -> Vec<
         .collect()
 }
 
-/// The room's survey fitted on every track but those `left_out`, written to a temporary file
-/// (a survey that never saw the walk it is scored on, or never walked its path).
-fn survey_without(dev: &Devices, tracks: &[PathBuf], left_out: &[PathBuf], tag: &str) -> PathBuf {
-    use pns_station::model::survey::fit;
-    let mut all = Vec::new();
-    for (session, t) in tracks
-        .iter()
-        .enumerate()
-        .filter(|(_, t)| !left_out.contains(t))
-    {
-        let (readings, _) = load_track(t, dev).expect("track");
-        all.extend(readings.iter().map(|r| r.survey(dev, session)));
-    }
-    let macs: Vec<String> = dev.receivers.iter().map(|r| r.mac.clone()).collect();
-    let survey = fit(&all, &macs).expect("fit");
-    let path = std::env::temp_dir().join(format!(
-        "pns-real-radio-{}-{tag}-{}.ron",
-        std::process::id(),
-        left_out[0]
-            .file_name()
-            .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
-    ));
-    std::fs::write(&path, survey.to_ron()).expect("survey file");
-    path
-}
-
 fn run_seeds(
     track: &std::path::Path,
     devices: &std::path::Path,
@@ -221,7 +195,7 @@ fn held_out(
     left_out: &[PathBuf],
     devices: &std::path::Path,
 ) -> Run {
-    let file = survey_without(dev, tracks, left_out, &left_out.len().to_string());
+    let file = common::survey_without(dev, tracks, left_out, &left_out.len().to_string());
     let run = run_seeds(&left_out[0], devices, Some(&file));
     let _ = std::fs::remove_file(&file);
     run

@@ -1,6 +1,6 @@
 //! The room accuracy a perfect position would get on the shared BLE tracks: each walk's true
-//! path fed to the same presence (0.5 m past a room's edge and 5 s there, or 1 m past and
-//! 1 s) and scored as `replay --summary` scores the corrected track, with the lab's
+//! path fed to the same presence (as a position with no spread: sure once it has been a
+//! second or so past the edge) and scored as `replay --summary` scores the corrected track, with the lab's
 //! quadrants (`assets/sites/ble-lab.ron`). What the hysteresis costs, whatever the filter:
 //! `cargo run --release --example room_ceiling`.
 
@@ -40,11 +40,25 @@ fn main() {
             .map(|p| (t0 + p.t_s, p.east_m, p.north_m))
             .collect();
         let end = path.last().map_or(t0, |p| p.0);
-        if let Some((share, n)) = sim
-            .truth
-            .room_accuracy(wearer, &st.rooms, &path, |_| true, end)
-        {
-            println!("{}: {share:.3} of {n} s", track.display());
+        // (A true position: no spread.)
+        let exact = vec![0.0_f32; path.len()];
+        if let Some(r) = sim.truth.room_score(
+            pns_station::algo::rooms::LEVEL,
+            wearer,
+            &st.rooms,
+            (&path, &exact),
+            |_| true,
+            end,
+        ) {
+            let (share, n) = (r.share, r.samples);
+            println!(
+                "{}: {share:.3} of {n} s, room changes {} (truly {}), delay median {:.1} s, p90 {:.1} s",
+                track.display(),
+                r.shown_changes,
+                r.true_changes,
+                r.delay_quantile_s(0.5).unwrap_or(f64::NAN),
+                r.delay_quantile_s(0.9).unwrap_or(f64::NAN)
+            );
             hits += share * n as f64;
             all += n;
         }

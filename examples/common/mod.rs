@@ -103,3 +103,35 @@ pub fn ble_tracks(data: &std::path::Path) -> Vec<PathBuf> {
     tracks.sort();
     tracks
 }
+
+/// The room's survey fitted on every track but those `left_out`, written to a temporary file
+/// (a survey that never saw the walk it is scored on, or never walked its path).
+pub fn survey_without(
+    dev: &pns_station::sim::recorded::Devices,
+    tracks: &[PathBuf],
+    left_out: &[PathBuf],
+    tag: &str,
+) -> PathBuf {
+    use pns_station::model::survey::fit;
+    use pns_station::sim::recorded::load_track;
+    let mut all = Vec::new();
+    for (session, t) in tracks
+        .iter()
+        .enumerate()
+        .filter(|(_, t)| !left_out.contains(t))
+    {
+        let (readings, _) = load_track(t, dev).expect("track");
+        all.extend(readings.iter().map(|r| r.survey(dev, session)));
+    }
+    let macs: Vec<String> = dev.receivers.iter().map(|r| r.mac.clone()).collect();
+    let survey = fit(&all, &macs).expect("fit");
+    let path = std::env::temp_dir().join(format!(
+        "pns-real-radio-{}-{tag}-{}.ron",
+        std::process::id(),
+        left_out[0]
+            .file_name()
+            .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+    ));
+    std::fs::write(&path, survey.to_ron()).expect("survey file");
+    path
+}

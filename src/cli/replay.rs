@@ -17,6 +17,8 @@ pub struct Shown<'a> {
     pub track: &'a [(f64, f64, f64)],
     /// When each point was first shown, Unix s.
     pub added: &'a [f64],
+    /// Each point's spread, m (empty: not known).
+    pub spread: &'a [f32],
 }
 
 impl Shown<'_> {
@@ -48,6 +50,7 @@ pub fn summary(log: &Path, site: Option<&Path>, settings: Option<&Path>) -> anyh
             start: c.start,
             track: &c.track,
             added: &c.added,
+            spread: &c.spread,
         })
     };
     let mut out = summary_with(&st, &corrected);
@@ -108,11 +111,23 @@ pub fn add_errors<'t>(
                         .checked_sub(1)
                         .is_some_and(|i| w.steps[i].t_s > t - 120.0)
             };
-            if let Some((share, minutes)) =
-                truth.room_accuracy(w.config.id, &st.rooms, track, heard, until_unix_s)
-            {
-                item["room_accuracy"] = json!((share * 1000.0).round() / 1000.0);
-                item["room_samples"] = json!(minutes);
+            let spread = shown_track.map_or(&[][..], |f| f.spread);
+            if let Some(r) = truth.room_score(
+                crate::algo::rooms::LEVEL,
+                w.config.id,
+                &st.rooms,
+                (track, spread),
+                heard,
+                until_unix_s,
+            ) {
+                item["room_accuracy"] = json!((r.share * 1000.0).round() / 1000.0);
+                item["room_samples"] = json!(r.samples);
+                item["room_changes"] = json!(r.shown_changes);
+                item["true_room_changes"] = json!(r.true_changes);
+                item["room_changes_missed"] = json!(r.missed_changes);
+                item["room_change_delays_s"] =
+                    json!(r.delays_s.iter().map(|d| round2(*d)).collect::<Vec<_>>());
+                item["room_hours"] = json!(r.hours);
             }
         }
         for (prefix, e) in [("", corrected_errors), ("raw_", raw)] {
@@ -137,6 +152,7 @@ pub fn summary_json(st: &Station) -> serde_json::Value {
             start: f.start(),
             track: &f.track,
             added: &f.track_added,
+            spread: &f.track_spread,
         })
     })
 }

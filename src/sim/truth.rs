@@ -145,18 +145,23 @@ impl Truth {
     /// shorter than an hour (a recorded walk lasts a minute or two); outside every room is a
     /// room of its own, and a sample before the first position counts as a miss. The room
     /// shown is the one the station showed then: of the `track` (Unix s, east, north, time
-    /// order) up to that time, with the presence hysteresis (a room entered 3 s ago is not
-    /// shown yet). Returns the fraction and the samples it rests on.
+    /// order) up to that time, each point with its estimate's `spread` (m; none: unknown),
+    /// through the presence at `level` ([`crate::algo::rooms::LEVEL`] as the station shows
+    /// it; a room entered is shown once the presence is sure of it). With
+    /// it, how late each true room change was shown and how often the room shown changed
+    /// ([`RoomScore`]).
     #[must_use]
-    pub fn room_accuracy(
+    pub fn room_score(
         &self,
+        level: f64,
         wearer: u16,
         rooms: &[crate::algo::rooms::Room],
-        track: &[(f64, f64, f64)],
+        (track, spread): crate::algo::rooms::SureTrack<'_>,
         heard: impl Fn(f64) -> bool,
         until_unix_s: f64,
-    ) -> Option<(f64, usize)> {
-        let mut shown = crate::algo::rooms::Presence::default();
+    ) -> Option<RoomScore> {
+        use crate::algo::rooms::{UNKNOWN_SPREAD_M, room_at};
+        let mut shown = crate::algo::rooms::Presence::with_level(level);
         let mut fed = 0;
         let t0 = self.start_unix_s as f64;
         let truth: Vec<&TruthPoint> = self.track.iter().filter(|p| p.wearer == wearer).collect();
@@ -170,17 +175,20 @@ impl Truth {
             ((t0 + first.t_s) / 60.0).floor() * 60.0 + 30.0
         };
         let (mut ti, mut hits, mut all) = (0usize, 0usize, 0usize);
+        let take_points = |shown: &mut crate::algo::rooms::Presence, fed: &mut usize, t: f64| {
+            while let Some(&(tp, e, n)) = track.get(*fed).filter(|p| p.0 <= t) {
+                let s = spread.get(*fed).map_or(UNKNOWN_SPREAD_M, |s| f64::from(*s));
+                shown.push_sure(rooms, tp, e, n, s);
+                *fed += 1;
+            }
+        };
         while t <= until_unix_s {
             while ti + 1 < truth.len() && t0 + truth[ti + 1].t_s <= t {
                 ti += 1;
             }
-            while let Some(&(tp, e, n)) = track.get(fed).filter(|p| p.0 <= t) {
-                shown.push(rooms, tp, e, n);
-                fed += 1;
-            }
+            take_points(&mut shown, &mut fed, t);
             if t0 + truth[ti].t_s <= t && heard(t) {
-                let true_room =
-                    crate::algo::rooms::room_at(rooms, truth[ti].east_m, truth[ti].north_m);
+                let true_room = room_at(rooms, truth[ti].east_m, truth[ti].north_m);
                 all += 1;
                 if shown.current().map(|v| v.room) == Some(true_room) {
                     hits += 1;
@@ -188,7 +196,68 @@ impl Truth {
             }
             t += every;
         }
-        (all > 0).then(|| (hits as f64 / all as f64, all))
+        take_points(&mut shown, &mut fed, until_unix_s);
+        if all == 0 {
+            return None;
+        }
+        let (changes, delays, missed) =
+            self.change_delays(wearer, rooms, shown.visits(), until_unix_s);
+        let span_h = ((until_unix_s - (t0 + first.t_s)) / 3600.0).max(1e-9);
+        Some(RoomScore {
+            share: hits as f64 / all as f64,
+            samples: all,
+            delays_s: delays,
+            missed_changes: missed,
+            true_changes: changes,
+            shown_changes: shown.visits().len().saturating_sub(1),
+            hours: span_h,
+        })
+    }
+
+    /// The true room changes of `wearer` up to `until_unix_s`, how long after each one the
+    /// room shown (the stays `visits`) first became it before the next, s (0: shown already),
+    /// and how many it never followed: the room shown at a time is that of the last stay
+    /// shown by then.
+    fn change_delays(
+        &self,
+        wearer: u16,
+        rooms: &[crate::algo::rooms::Room],
+        visits: &[crate::algo::rooms::Visit],
+        until_unix_s: f64,
+    ) -> (usize, Vec<f64>, usize) {
+        use crate::algo::rooms::room_at;
+        let t0 = self.start_unix_s as f64;
+        let truth = self.track.iter().filter(|p| p.wearer == wearer);
+        let changes: Vec<(f64, Option<usize>)> = truth
+            .map(|p| (t0 + p.t_s, room_at(rooms, p.east_m, p.north_m)))
+            .filter(|p| p.0 <= until_unix_s)
+            .collect::<Vec<_>>()
+            .windows(2)
+            .filter(|w| w[0].1 != w[1].1)
+            .map(|w| w[1])
+            .collect();
+        let room_shown_at = |t: f64| {
+            let i = visits.partition_point(|v| v.shown_s <= t);
+            i.checked_sub(1).map(|i| visits[i].room)
+        };
+        let mut delays = Vec::new();
+        let mut missed = 0;
+        for (k, &(tc, room)) in changes.iter().enumerate() {
+            let next = changes.get(k + 1).map_or(until_unix_s, |c| c.0);
+            let became = std::iter::once(tc)
+                .chain(
+                    visits
+                        .iter()
+                        .map(|v| v.shown_s)
+                        .filter(|s| *s > tc && *s < next),
+                )
+                .find(|s| room_shown_at(*s) == Some(room));
+            match became {
+                Some(s) => delays.push(s - tc),
+                None => missed += 1,
+            }
+        }
+        (changes.len(), delays, missed)
     }
 
     /// How far an estimated track (`(Unix s, east, north)`, in time order) is from this
@@ -242,6 +311,40 @@ impl Truth {
 
 /// How often [`Truth::position_errors`] samples the error, s.
 pub const ERROR_SAMPLE_S: f64 = 1.0;
+
+/// How the room shown followed the true room ([`Truth::room_score`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RoomScore {
+    /// The share of samples whose room shown was the true room.
+    pub share: f64,
+    /// The samples.
+    pub samples: usize,
+    /// For each true room change the room shown followed before the next: how long after
+    /// it, s (0 when it was shown already).
+    pub delays_s: Vec<f64>,
+    /// True room changes the room shown never followed before the next.
+    pub missed_changes: usize,
+    /// True room changes (the true position crossing into another room) over `hours`.
+    pub true_changes: usize,
+    /// Changes of the room shown over `hours`.
+    pub shown_changes: usize,
+    /// The span scored, h.
+    pub hours: f64,
+}
+
+impl RoomScore {
+    /// The `q` quantile of the delays (misses counted as never: infinite), s.
+    #[must_use]
+    pub fn delay_quantile_s(&self, q: f64) -> Option<f64> {
+        let mut d = self.delays_s.clone();
+        d.extend(std::iter::repeat_n(f64::INFINITY, self.missed_changes));
+        if d.is_empty() {
+            return None;
+        }
+        d.sort_by(f64::total_cmp);
+        Some(d[((d.len() - 1) as f64 * q).round() as usize])
+    }
+}
 
 /// Position error statistics of a track against the truth, m.
 #[derive(Clone, Copy, Debug, PartialEq)]
