@@ -17,22 +17,40 @@
 //!    (0.65 × the RMS over the last ~3 s, so a soft shuffle and a hard run both count once per bounce)
 //!    but never drops below a floor set by the per-wearer *sensitivity*;
 //! 5. a step is at least 0.25 s after the last (no one takes four steps a second walking);
-//! 6. steps count only in walks: the first [`StepParams::min_bout`] (4) steps are held back
+//! 6. steps count only in walks: the first [`StepParams::min_bout`] (5) steps are held back
 //!    until their rhythm confirms a walk (strides, i.e. two-step spans so that unequal left and
-//!    right steps still qualify, within 1.5× of each other), then released together; a walk ends
-//!    at a pause longer than 2.5× its own step interval or 2 s. Standing up, gesturing, putting
-//!    the unit down or a bag swinging after the walk does not add steps;
-//! 7. within a walk, a gap of twice its step interval (within 15 %) between two steps is a
+//!    right steps still qualify, within 1.4× of each other: a walk's strides vary by a few per
+//!    cent, a little more as it gets going, while a phone being put in a purse or a pocket
+//!    jerks at any time), then released
+//!    together; a walk ends at a pause longer than 2.5× its own step interval or 2 s. Standing
+//!    up, gesturing, putting the unit down or a bag swinging after the walk does not add steps;
+//! 7. a walk's first steps are often softer and less even than the rest (gait initiation):
+//!    once its rhythm is confirmed, the candidates the confirmation let go just before it are
+//!    its steps too, back for as long as each is one step interval (within 20 %) or two (a
+//!    soft step between, item 8) before the next; handling before the walk has no rhythm and
+//!    stops the look back;
+//! 8. within a walk, a gap of twice its step interval (within 15 %) between two steps is a
 //!    step too soft to trigger (a swinging arm's backward swing, the far foot of an ankle
 //!    unit): it is counted where the rhythm puts it, halfway (a third such gap in a row is
-//!    the walk slowing down to half its cadence: nothing is added, and the rhythm follows).
+//!    the walk slowing down to half its cadence: nothing is added, and the rhythm follows);
+//! 9. a walk's last steps are soft too (the body slows down, the last step brings the feet
+//!    together), often below the trigger: after the last firm step, a bounce one step interval
+//!    on (within 30 %) that stands out 0.5 h above the mean and above the trough before it is
+//!    a step, and so is one a further interval on; they count when the walk ends there (a walk
+//!    that goes on drops them: its next firm step says what happened, item 8).
+//!
+//! The constants of items 6, 7 and 9 were chosen by leave-one-out over the real walks in
+//! `data/` (docs/accuracy.md): each walk scored with the setting chosen on the others.
 //!
 //! Sensitivity 1–10 (default 5) sets the floor of h: 1 counts only firm steps (0.12 g bounces),
 //! 10 counts very gentle ones (0.02 g). A caregiver raises it for a wearer with a shuffling
 //! gait whose steps are missed, and lowers it when sitting fidgets are counted.
 
+mod tail;
+
 use super::Sample;
 use super::resample::Resampler;
+use tail::Tail;
 
 /// The paper's step detector (eq. 2 and the crossing rule), on samples at a fixed rate.
 #[derive(Clone, Debug)]
@@ -128,7 +146,7 @@ impl Default for StepParams {
         Self {
             sensitivity: 5,
             min_interval_s: 0.25,
-            min_bout: 4,
+            min_bout: 5,
             max_gap_s: 2.0,
         }
     }
@@ -210,6 +228,11 @@ pub struct StepDetector {
     mean_interval_s: Option<f64>,
     /// Gaps in a row taken as a missed step (at most [`MAX_FILLS_IN_ROW`]).
     fills_in_row: u8,
+    /// Candidates let go from the front of the onset window since the last pause, oldest
+    /// first (at most [`MAX_DROPPED`]): a walk's first steps, when its rhythm is confirmed late.
+    dropped: Vec<f64>,
+    /// The soft steps found after the walk's last firm one, counted if the walk ends there.
+    tail: Tail,
     /// Confirmed steps not yet taken out.
     out: Vec<f64>,
 }
@@ -231,6 +254,8 @@ impl StepDetector {
             in_bout: false,
             mean_interval_s: None,
             fills_in_row: 0,
+            dropped: Vec::new(),
+            tail: Tail::default(),
             out: Vec::new(),
         }
     }
@@ -250,6 +275,33 @@ impl StepDetector {
         self.out.drain(..)
     }
 
+    /// Ends the input (the recording stops): a walk under way ends here, with any soft last
+    /// steps it had; returns the steps confirmed by that.
+    pub fn finish(&mut self) -> std::vec::Drain<'_, f64> {
+        self.end_walk();
+        self.out.drain(..)
+    }
+
+    /// The walk under way ends: its soft last steps count, and the next needs confirming.
+    fn end_walk(&mut self) {
+        if self.in_bout {
+            self.out.append(&mut self.tail.found);
+        }
+        self.tail.open = false;
+        self.pending.clear();
+        self.dropped.clear();
+        self.in_bout = false;
+        self.mean_interval_s = None;
+    }
+
+    /// The longest gap between two steps of the walk under way, s.
+    fn pause_limit_s(&self) -> f64 {
+        match self.mean_interval_s {
+            Some(m) if self.in_bout => (PAUSE_FACTOR * m).min(self.params.max_gap_s),
+            _ => self.params.max_gap_s,
+        }
+    }
+
     fn step_internal(&mut self, s: Sample) {
         let dt = 1.0 / INTERNAL_RATE_HZ;
         let m = super::norm2(s.a_g).sqrt();
@@ -263,6 +315,13 @@ impl StepDetector {
         let d = lp - self.mean;
         self.ms += (d * d - self.ms) * (dt / RMS_TAU_S);
         let h = (RMS_FRACTION * self.ms.sqrt()).max(self.params.floor_g());
+        if let Some(m) = self.mean_interval_s.filter(|_| self.in_bout) {
+            self.tail.push(s.t_s, d, h, m);
+            // The walk ends at a pause (once the search for its soft last steps is over).
+            if !self.tail.open && s.t_s - self.last_candidate_s > self.pause_limit_s() {
+                self.end_walk();
+            }
+        }
         if d < -0.5 * h {
             self.armed = true;
         } else if self.armed && d > h && s.t_s - self.last_candidate_s >= self.params.min_interval_s
@@ -277,16 +336,11 @@ impl StepDetector {
         self.last_candidate_s = t_s;
         // A walk goes on while steps keep their rhythm: a gap much longer than the walk's own
         // step interval (or than `max_gap_s`) ends it.
-        let limit = match self.mean_interval_s {
-            Some(m) if self.in_bout => (PAUSE_FACTOR * m).min(self.params.max_gap_s),
-            _ => self.params.max_gap_s,
-        };
-        if gap > limit {
-            self.pending.clear();
-            self.in_bout = false;
-            self.mean_interval_s = None;
+        if gap > self.pause_limit_s() {
+            self.end_walk();
         }
         if self.in_bout {
+            self.tail.restart(t_s);
             if let Some(m) = &mut self.mean_interval_s {
                 // Two intervals where one was due: a step too soft to trigger (a swinging
                 // arm's backward swing, the far foot of an ankle unit) between two that did.
@@ -314,14 +368,43 @@ impl StepDetector {
         self.pending.push(t_s);
         let need = self.params.min_bout.max(1);
         if self.pending.len() > need {
-            self.pending.remove(0);
+            self.dropped.push(self.pending.remove(0));
+            if self.dropped.len() > MAX_DROPPED {
+                self.dropped.remove(0);
+            }
         }
         if self.pending.len() == need && regular(&self.pending) {
             self.in_bout = true;
             let span = self.pending.last().copied().unwrap_or(t_s) - self.pending[0];
-            self.mean_interval_s = Some(span / (need.max(2) - 1) as f64);
+            let m = span / (need.max(2) - 1) as f64;
+            self.mean_interval_s = Some(m);
+            self.out.extend(self.onset(m));
+            self.dropped.clear();
             self.out.append(&mut self.pending);
+            self.tail.restart(t_s);
         }
+    }
+
+    /// The walk's first steps, before the confirmed ones: the candidates let go just before,
+    /// back for as long as each is one step interval (within [`ONSET_SLACK`]) or two (within
+    /// [`MISSED_SLACK`]: then with the soft step between) before the next; oldest first.
+    fn onset(&self, step_s: f64) -> Vec<f64> {
+        let mut first = self.pending.first().copied().unwrap_or(f64::INFINITY);
+        let mut before = Vec::new();
+        for &c in self.dropped.iter().rev() {
+            let gap = first - c;
+            if (gap / step_s - 1.0).abs() <= ONSET_SLACK {
+                before.push(c);
+            } else if (gap / (2.0 * step_s) - 1.0).abs() <= MISSED_SLACK {
+                before.push(c + gap / 2.0);
+                before.push(c);
+            } else {
+                break;
+            }
+            first = c;
+        }
+        before.reverse();
+        before
     }
 }
 
@@ -334,10 +417,18 @@ const MISSED_SLACK: f64 = 0.15;
 /// being slow).
 const MAX_FILLS_IN_ROW: u8 = 2;
 
+/// How far from the walk's step interval the gap before a candidate let go from the onset
+/// window may be, for it to be the walk's first step.
+const ONSET_SLACK: f64 = 0.2;
+
+/// Onset candidates kept for looking back (a walk's first steps are a few).
+const MAX_DROPPED: usize = 16;
+
 /// How much longer than the walk's mean step interval a gap may be before the walk ends.
 const PAUSE_FACTOR: f64 = 2.5;
-/// How much the strides of a starting walk may differ.
-const REGULARITY: f64 = 1.6;
+/// How much the strides of a starting walk may differ (a walk's strides differ by a few per
+/// cent, its first ones by more; handling the unit before the walk has no stride at all).
+const REGULARITY: f64 = 1.4;
 
 /// Whether these step times are alike enough to be a walk: the strides (spans of two steps, so
 /// that a foot or waist unit whose left and right steps differ is still regular) differ by at
@@ -361,6 +452,7 @@ pub fn default_steps(samples: &[Sample], params: StepParams) -> Vec<f64> {
     for s in samples {
         out.extend(d.push(*s));
     }
+    out.extend(d.finish());
     out
 }
 

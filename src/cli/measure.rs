@@ -204,20 +204,24 @@ pub fn track(
     let mut n = 0u64;
     // Headings at each input sample, to look up the heading at each step's time.
     let times: Vec<f64> = rec.samples.iter().map(|s| s.t_s).collect();
+    let mut steps = Vec::new();
     for s in &rec.samples {
-        for t in det.push(*s).collect::<Vec<_>>() {
-            let i = times.partition_point(|x| *x < t).min(times.len() - 1);
-            let [h1, h2] = rec.headings[i];
-            let Some(h1) = h1 else { continue };
-            let phi = heading::heading(h1, h2, compass, comp);
-            let p = dr.step(stride, phi);
-            n += 1;
-            out.push(json!([
-                (t * 1000.0).round() / 1000.0,
-                round_cm(p.east_m),
-                round_cm(p.north_m)
-            ]));
-        }
+        steps.extend(det.push(*s));
+    }
+    // The end of the file ends a walk under way (its soft last steps count).
+    steps.extend(det.finish());
+    for t in steps {
+        let i = times.partition_point(|x| *x < t).min(times.len() - 1);
+        let [h1, h2] = rec.headings[i];
+        let Some(h1) = h1 else { continue };
+        let phi = heading::heading(h1, h2, compass, comp);
+        let p = dr.step(stride, phi);
+        n += 1;
+        out.push(json!([
+            (t * 1000.0).round() / 1000.0,
+            round_cm(p.east_m),
+            round_cm(p.north_m)
+        ]));
     }
     super::print_line(format_args!(
         "{}",
