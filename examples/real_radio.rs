@@ -21,15 +21,6 @@ use pns_station::sim::scenario::station_for;
 #[path = "common/mod.rs"]
 mod common;
 
-/// (seed, stride error, compass bias °): the five.
-const SEEDS: [(u64, f64, f64); 5] = [
-    (1, 0.08, 6.0),
-    (2, -0.08, 6.0),
-    (3, 0.08, -6.0),
-    (4, -0.08, -6.0),
-    (5, 0.08, -6.0),
-];
-
 fn percentile(mut v: Vec<f64>, p: f64) -> f64 {
     v.sort_by(f64::total_cmp);
     v[((v.len() - 1) as f64 * p).round() as usize]
@@ -153,7 +144,7 @@ fn run_seeds(
         filter_cpu_s: 0.0,
         walked_s: 0.0,
     };
-    for (seed, stride_error, bias) in SEEDS {
+    for (seed, stride_error, bias) in common::SEEDS {
         let args = RecordedArgs {
             seed,
             stride_error: Some(stride_error),

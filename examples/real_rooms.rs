@@ -27,15 +27,6 @@ use pns_station::sim::truth::RoomScore;
 #[path = "common/mod.rs"]
 mod common;
 
-/// (seed, stride error, compass bias °): the five, as `real_radio` runs them.
-const SEEDS: [(u64, f64, f64); 5] = [
-    (1, 0.08, 6.0),
-    (2, -0.08, 6.0),
-    (3, 0.08, -6.0),
-    (4, -0.08, -6.0),
-    (5, 0.08, -6.0),
-];
-
 /// The levels the presence is tried at, for choosing it by leaving each walk out.
 const LEVELS: [f64; 6] = [0.6, 2.0 / 3.0, 0.7, 0.8, 0.9, 0.95];
 
@@ -230,7 +221,7 @@ fn main() {
             let survey = (which != "the room's survey").then(|| {
                 common::survey_without(&dev, &tracks, std::slice::from_ref(track), "rooms")
             });
-            let runs: Vec<Shown> = SEEDS
+            let runs: Vec<Shown> = common::SEEDS
                 .iter()
                 .map(|s| run(track, &devices, *s, survey.as_deref()))
                 .collect();

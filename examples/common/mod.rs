@@ -135,3 +135,13 @@ pub fn survey_without(
     std::fs::write(&path, survey.to_ron()).expect("survey file");
     path
 }
+
+/// The real-radio runs' (seed, stride error, compass bias °): the five, the same for
+/// `real_radio` and `real_rooms`.
+pub const SEEDS: [(u64, f64, f64); 5] = [
+    (1, 0.08, 6.0),
+    (2, -0.08, 6.0),
+    (3, 0.08, -6.0),
+    (4, -0.08, -6.0),
+    (5, 0.08, -6.0),
+];

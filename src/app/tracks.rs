@@ -309,23 +309,8 @@ impl Tracks {
                 .is_some_and(|p| p.0 == self.epoch && p.1 >= t_s)
     }
 
-    /// A wearer's track up to `end_s` for a report: the corrected one where it reaches that
-    /// far, else dead reckoning.
-    #[must_use]
-    pub fn day_track<'a>(
-        &'a self,
-        st: &'a Station,
-        end_s: f64,
-        wearer: u16,
-    ) -> Option<&'a [(f64, f64, f64)]> {
-        let w = st.wearers.get(&wearer)?;
-        Some(match self.get(wearer) {
-            Some(c) if self.complete_until(wearer, end_s - 2.0) => c.track_until(end_s),
-            _ => w.track.as_slice(),
-        })
-    }
-
-    /// [`Self::day_track`] with each point's spread (empty for dead reckoning).
+    /// A wearer's track up to `end_s` for a report, with each point's spread: the corrected
+    /// one where it reaches that far, else dead reckoning (no spread).
     #[must_use]
     pub fn day_track_sure<'a>(
         &'a self,
