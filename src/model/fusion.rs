@@ -179,6 +179,7 @@ impl Runner {
         until: usize,
     ) {
         self.filter.bounds = st.site_bounds;
+        self.filter.walls.clone_from(&st.walls);
         while self.next < log.len().min(until) {
             if self.next.is_multiple_of(CHECKPOINT_EVERY) {
                 self.checkpoints.push(Checkpoint {

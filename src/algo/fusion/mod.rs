@@ -12,7 +12,9 @@
 //! the particle's weight; a step out of the building's outline [`OUTSIDE`], and staying out
 //! fades over [`OUTSIDE_STAY_S`]. After the first step the particles diffuse slowly
 //! ([`DIFFUSION_M_PER_SQRT_S`]): a still wearer shifts about, and an estimate that cannot move
-//! cannot be corrected; before it the wearer is at their known start.
+//! cannot be corrected; before it the wearer is at their known start. A particle that
+//! diffuses through a wall or out of the building is weighed as a step that did: a wearer
+//! lying in bed by an outer wall does not drift into the garden on the radio's word.
 //!
 //! **Measurement** (at each beacon relay, [`radio`]): the RSSI's likelihood under the site's
 //! log-distance model with the beacon's own offset and height, Student's t about it, given
@@ -178,6 +180,9 @@ pub struct Fusion {
     point_since_s: f64,
     /// The building's outline (min east, min north, max east, max north), m.
     pub bounds: Option<[f64; 4]>,
+    /// The site's walls, if it has them: the particles of a still wearer diffuse, but not
+    /// through a wall any more than a step goes through one.
+    pub walls: Option<std::sync::Arc<crate::algo::walls::Walls>>,
     diffused_s: f64,
     /// When each beacon last heard the wearer, s.
     last_heard: std::collections::BTreeMap<u16, f64>,
@@ -205,6 +210,7 @@ impl Fusion {
             last_step_s: self.last_step_s,
             point_since_s: self.point_since_s,
             bounds: self.bounds,
+            walls: self.walls.clone(),
             diffused_s: self.diffused_s,
             last_heard: self.last_heard.clone(),
             offsets: self.offsets.clone(),
@@ -243,6 +249,7 @@ impl Fusion {
             last_step_s: f64::NEG_INFINITY,
             point_since_s: f64::NEG_INFINITY,
             bounds: None,
+            walls: None,
             diffused_s: f64::NEG_INFINITY,
             last_heard: std::collections::BTreeMap::new(),
             offsets: std::collections::BTreeMap::new(),
@@ -421,35 +428,11 @@ impl Fusion {
             Some(prev) => ((t_s - prev) / STILL_CORRELATION_S).clamp(0.0, 1.0),
             None => 1.0,
         };
-        // Between steps a wearer still shifts about a little, and the estimate must stay
-        // open to being wrong: the particles diffuse with time.
-        // (Applied at most every few seconds: the same spread, a fraction of the work.)
-        let dt = (t_s - self.diffused_s).clamp(0.0, 600.0);
-        // (Not before the first step: the wearer is still at their known start.)
-        let sd = if dt >= DIFFUSE_EVERY_S && self.last_step_s.is_finite() {
-            self.diffused_s = t_s;
-            DIFFUSION_M_PER_SQRT_S * dt.sqrt()
-        } else {
-            0.0
-        };
+        self.diffuse(t_s);
         let dz2 = beacon_radio.dz_m * beacon_radio.dz_m;
         let mut best = f64::NEG_INFINITY;
         self.scratch.clear();
-        // A wearer seldom stays out of the building for long: over the time diffused, a
-        // particle outside keeps exp(−dt / OUTSIDE_STAY_S) of its weight.
-        let stay = (-dt / OUTSIDE_STAY_S).exp();
-        let bounds = self.bounds;
-        for p in &mut self.particles {
-            if sd > 0.0 {
-                let (ne, nn) = normal_pair(&mut self.rng);
-                p.east += sd * ne;
-                p.north += sd * nn;
-                if let Some([e0, n0, e1, n1]) = bounds
-                    && !((e0..=e1).contains(&p.east) && (n0..=n1).contains(&p.north))
-                {
-                    p.w *= stay;
-                }
-            }
+        for p in &self.particles {
             let (de, dn) = (p.east - beacon_pos.0, p.north - beacon_pos.1);
             let here = map.map_or(rssi, |m| rssi - m.at(p.east, p.north));
             let ll = weight * radio.log_likelihood_d2(de * de + dn * dn + dz2, here);
@@ -495,6 +478,44 @@ impl Fusion {
             }
         }
         self.push_point_at(t_s, false, after, spread);
+    }
+
+    /// Between steps a wearer still shifts about a little, and the estimate must stay open
+    /// to being wrong: the particles diffuse with time (applied at most every
+    /// [`DIFFUSE_EVERY_S`]: the same spread, a fraction of the work; not before the first
+    /// step, when the wearer is still at their known start). A still wearer does not go
+    /// through walls: a particle that diffused through one, or out of the building, is as
+    /// unlikely as a step that did; and a wearer seldom stays out of the building for long:
+    /// over the time diffused, a particle outside keeps exp(−dt / [`OUTSIDE_STAY_S`]).
+    fn diffuse(&mut self, t_s: f64) {
+        let dt = (t_s - self.diffused_s).clamp(0.0, 600.0);
+        if dt < DIFFUSE_EVERY_S || !self.last_step_s.is_finite() {
+            return;
+        }
+        self.diffused_s = t_s;
+        let sd = DIFFUSION_M_PER_SQRT_S * dt.sqrt();
+        let stay = (-dt / OUTSIDE_STAY_S).exp();
+        let bounds = self.bounds;
+        let walls = self.walls.as_deref();
+        let inside = |e: f64, n: f64| {
+            bounds.is_none_or(|[e0, n0, e1, n1]| (e0..=e1).contains(&e) && (n0..=n1).contains(&n))
+        };
+        for p in &mut self.particles {
+            let (ne, nn) = normal_pair(&mut self.rng);
+            let from = Position::new(p.east, p.north);
+            p.east += sd * ne;
+            p.north += sd * nn;
+            if walls.is_some_and(|w| w.blocked(from, Position::new(p.east, p.north))) {
+                p.w *= THROUGH_WALL;
+            }
+            if !inside(p.east, p.north) {
+                p.w *= if inside(from.east_m, from.north_m) {
+                    OUTSIDE
+                } else {
+                    stay
+                };
+            }
+        }
     }
 
     fn resample_if_needed(&mut self) {
