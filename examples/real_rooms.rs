@@ -46,7 +46,7 @@ impl Shown {
             .room_score(
                 level,
                 self.wearer,
-                &self.rooms,
+                (&self.rooms, &pns_station::algo::rooms::Told::default()),
                 (&self.track, &self.spread),
                 |_| true,
                 self.end_s,

@@ -45,7 +45,7 @@ fn main() {
         if let Some(r) = sim.truth.room_score(
             pns_station::algo::rooms::LEVEL,
             wearer,
-            &st.rooms,
+            (&st.rooms, &st.told()),
             (&path, &exact),
             |_| true,
             end,

@@ -21,6 +21,9 @@ pub const ZONE_ACK_KEEP_S: f64 = 2.0 * 86_400.0;
 
 /// Modem status frames kept in a day (a node that resets in a loop sends one a second).
 pub const MODEM_STATUS_KEPT: usize = 1000;
+/// Silences kept per beacon (the oldest go first): a beacon that fails every hour for a
+/// month.
+pub const BEACON_SILENCES_KEPT: usize = 1000;
 
 /// Alerts raised and not yet taken by a reader, in words ([`crate::station::Core`]).
 pub const RAISED_KEPT: usize = 1000;

@@ -38,6 +38,7 @@ impl Session {
             end,
             st.zone(),
             &std::collections::BTreeMap::new(),
+            &st.told(),
         );
         st.alerts.set_zones(zone_alerts);
         // The replay is back at its playhead, from a checkpoint with the log's settings.
@@ -56,11 +57,11 @@ impl Session {
             let covered = l.replay.covered();
             let (first, _) = l.replay.day_shown();
             let tracks = &self.tracks;
-            return Some(
-                DayReport::of(&st, first)
-                    .covering_all(&covered)
-                    .with_rooms(&st.rooms, |id| tracks.day_track_sure(&st, end, id)),
-            );
+            return Some(DayReport::of(&st, first).covering_all(&covered).with_rooms(
+                &st.rooms,
+                &st.told(),
+                |id| tracks.day_track_sure(&st, end, id),
+            ));
         }
         let tracks = &self.tracks;
         let feed = &mut self.feed;
@@ -72,7 +73,7 @@ impl Session {
         Some(
             DayReport::of(st, now)
                 .covering(from, now)
-                .with_rooms(&st.rooms, |id| {
+                .with_rooms(&st.rooms, &st.told(), |id| {
                     Some(
                         tracks
                             .get(id)

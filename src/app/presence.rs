@@ -54,6 +54,7 @@ impl Followed {
         track: &[(f64, f64, f64)],
         spread: &[f32],
         corrected: bool,
+        told: &crate::algo::rooms::Told,
     ) {
         let sure = |i: usize| {
             spread
@@ -88,9 +89,10 @@ impl Followed {
         }
         let settled = track.len().saturating_sub(1);
         for (i, &(t, e, n)) in track.iter().enumerate().take(settled).skip(self.fed) {
-            self.settled.push_sure(rooms, t, e, n, sure(i));
+            let heard = told.at(t, e, n);
+            self.settled.push_told(rooms, t, e, n, sure(i), heard);
             for (r, p, _) in &mut self.zones {
-                p.push_sure(std::slice::from_ref(&rooms[*r]), t, e, n, sure(i));
+                p.push_told(std::slice::from_ref(&rooms[*r]), t, e, n, sure(i), heard);
             }
         }
         self.fed = settled;
@@ -101,9 +103,10 @@ impl Followed {
         }
         if let Some(&(t, e, n)) = track.last() {
             let s = sure(track.len() - 1);
-            self.shown.push_sure(rooms, t, e, n, s);
+            let heard = told.at(t, e, n);
+            self.shown.push_told(rooms, t, e, n, s, heard);
             for (r, _, shown) in &mut self.zones {
-                shown.push_sure(std::slice::from_ref(&rooms[*r]), t, e, n, s);
+                shown.push_told(std::slice::from_ref(&rooms[*r]), t, e, n, s, heard);
             }
         }
     }
@@ -136,6 +139,7 @@ impl Session {
             return;
         }
         r.by_wearer.retain(|id, _| st.wearers.contains_key(id));
+        let told = st.told();
         for (id, w) in &st.wearers {
             let corrected = self
                 .tracks
@@ -151,6 +155,7 @@ impl Session {
                 track,
                 spread,
                 corrected.is_some(),
+                &told,
             );
         }
         let fresh = self.zone_alerts(now);

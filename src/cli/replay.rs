@@ -115,13 +115,15 @@ pub fn add_errors<'t>(
             if let Some(r) = truth.room_score(
                 crate::algo::rooms::LEVEL,
                 w.config.id,
-                &st.rooms,
+                (&st.rooms, &st.told()),
                 (track, spread),
                 heard,
                 until_unix_s,
             ) {
                 item["room_accuracy"] = json!((r.share * 1000.0).round() / 1000.0);
                 item["room_samples"] = json!(r.samples);
+                item["room_wrong_samples"] = json!(r.wrong);
+                item["room_unknown_samples"] = json!(r.unknown);
                 item["room_changes"] = json!(r.shown_changes);
                 item["true_room_changes"] = json!(r.true_changes);
                 item["room_changes_missed"] = json!(r.missed_changes);

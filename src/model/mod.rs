@@ -25,6 +25,7 @@ pub mod node;
 
 pub mod survey;
 pub mod survey_map;
+mod told;
 pub mod trust;
 pub mod unknown;
 mod wearer;
@@ -86,6 +87,8 @@ pub struct BeaconState {
     pub address: Option<u64>,
     /// Its clock, for telling its status from an old one sent again ([`trust`]).
     pub clock: trust::UnitClock,
+    /// When it was silent ([`crate::algo::rooms::SILENT_AFTER_S`] on), Unix s; see [`told`].
+    pub silences: Vec<(f64, f64)>,
 }
 
 /// The whole station.
@@ -441,7 +444,7 @@ impl Station {
                 }
                 let beacon = self.beacons.entry(relay.header.node).or_default();
                 beacon.address = r.link.src64.or(beacon.address);
-                beacon.last_heard_s = Some(t_s);
+                beacon.heard(t_s, self.alerts.first_event_s());
                 beacon.relayed += 1;
                 beacon
                     .rssi
@@ -461,7 +464,7 @@ impl Station {
                         return;
                     }
                     beacon.address = r.link.src64.or(beacon.address);
-                    beacon.last_heard_s = Some(t_s);
+                    beacon.heard(t_s, self.alerts.first_event_s());
                     beacon.battery_mv = Some(s.battery_mv);
                     beacon.mains = Some(s.flags & crate::protocol::pns::BEACON_MAINS != 0);
                     self.alerts.beacon_heard(m.header.node, t_s);

@@ -69,8 +69,12 @@ pub fn wearer(session: &Session, st: &Station, site: &str, w: &WearerState) -> V
     let levels = w.minutes_per_level(today, f64::INFINITY);
     let latest = w.latest_minute(now);
     let room = session.presence(id).and_then(|p| p.current()).map(|v| {
+        let name = v.room.and_then(|r| st.rooms.get(r)).map(|r| &r.name);
+        // Unknown (the beacon that would tell is silent): no room, only where it points.
         json!({
-            "name": v.room.and_then(|r| st.rooms.get(r)).map(|r| &r.name),
+            "name": if v.known { name } else { None },
+            "known": v.known,
+            "near": if v.known { None } else { name },
             "since_unix_s": round2(v.from_s),
         })
     });

@@ -4,16 +4,17 @@
 use std::fmt::Write as _;
 
 use super::{DayReport, csv_field};
-use crate::algo::rooms::{Room, presence_of_sure};
+use crate::algo::rooms::{Room, Told, presence_of_told};
 
 /// One stay in the day report.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Stay {
     /// The wearer's node id.
     pub wearer: u16,
-    /// The room's name ("outside" when in none).
+    /// The room's name ("outside" when in none; "unknown, near" it when the beacon that would
+    /// tell was silent).
     pub room: String,
-    /// The room's kind, in words ("outside" when in none).
+    /// The room's kind, in words ("outside" when in none, "unknown" for an unknown stay).
     pub kind: String,
     /// From, to: Unix s, within the day.
     pub from_s: f64,
@@ -31,11 +32,13 @@ impl Stay {
 
 impl DayReport {
     /// The same report with each wearer's stays in `rooms` that day, along the tracks
-    /// `track_of` gives (a wearer's corrected track, time order).
+    /// `track_of` gives (a wearer's corrected track, time order), where the beacons could
+    /// `told` them (a stay on a silent beacon's account is "unknown, near" its room).
     #[must_use]
     pub fn with_rooms<'a>(
         mut self,
         rooms: &[Room],
+        told: &Told,
         track_of: impl Fn(u16) -> Option<crate::algo::rooms::SureTrack<'a>>,
     ) -> Self {
         self.stays.clear();
@@ -47,17 +50,24 @@ impl DayReport {
             let Some((track, spread)) = track_of(w.id) else {
                 continue;
             };
-            let p = presence_of_sure(rooms, track, spread);
+            let p = presence_of_told(rooms, (track, spread), told);
             for v in p.visits() {
                 let (a, b) = (v.from_s.max(self.day_start_s), v.to_s.min(self.day_end_s));
                 if b <= a {
                     continue;
                 }
                 let room = v.room.and_then(|i| rooms.get(i));
+                let name = room.map_or_else(|| "outside".to_owned(), |r| r.name.clone());
+                let (room, kind) = if v.known {
+                    let kind = room.map_or_else(|| "outside".to_owned(), |r| r.kind.label().into());
+                    (name, kind)
+                } else {
+                    (format!("unknown, near {name}"), "unknown".to_owned())
+                };
                 self.stays.push(Stay {
                     wearer: w.id,
-                    room: room.map_or_else(|| "outside".to_owned(), |r| r.name.clone()),
-                    kind: room.map_or_else(|| "outside".to_owned(), |r| r.kind.label().to_owned()),
+                    room,
+                    kind,
                     from_s: a,
                     to_s: b,
                 });

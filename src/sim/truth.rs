@@ -147,15 +147,16 @@ impl Truth {
     /// shown is the one the station showed then: of the `track` (Unix s, east, north, time
     /// order) up to that time, each point with its estimate's `spread` (m; none: unknown),
     /// through the presence at `level` ([`crate::algo::rooms::LEVEL`] as the station shows
-    /// it; a room entered is shown once the presence is sure of it). With
-    /// it, how late each true room change was shown and how often the room shown changed
-    /// ([`RoomScore`]).
+    /// it; a room entered is shown once the presence is sure of it), where the beacons
+    /// could tell (`told`: a room change on a silent beacon's account is an unknown stay,
+    /// neither right nor a wrong room). With it, how late each true room change was shown and
+    /// how often the room shown changed ([`RoomScore`]).
     #[must_use]
     pub fn room_score(
         &self,
         level: f64,
         wearer: u16,
-        rooms: &[crate::algo::rooms::Room],
+        (rooms, told): (&[crate::algo::rooms::Room], &crate::algo::rooms::Told),
         (track, spread): crate::algo::rooms::SureTrack<'_>,
         heard: impl Fn(f64) -> bool,
         until_unix_s: f64,
@@ -175,10 +176,11 @@ impl Truth {
             ((t0 + first.t_s) / 60.0).floor() * 60.0 + 30.0
         };
         let (mut ti, mut hits, mut all) = (0usize, 0usize, 0usize);
+        let (mut wrong, mut unknown) = (0usize, 0usize);
         let take_points = |shown: &mut crate::algo::rooms::Presence, fed: &mut usize, t: f64| {
             while let Some(&(tp, e, n)) = track.get(*fed).filter(|p| p.0 <= t) {
                 let s = spread.get(*fed).map_or(UNKNOWN_SPREAD_M, |s| f64::from(*s));
-                shown.push_sure(rooms, tp, e, n, s);
+                shown.push_told(rooms, tp, e, n, s, told.at(tp, e, n));
                 *fed += 1;
             }
         };
@@ -190,8 +192,18 @@ impl Truth {
             if t0 + truth[ti].t_s <= t && heard(t) {
                 let true_room = room_at(rooms, truth[ti].east_m, truth[ti].north_m);
                 all += 1;
-                if shown.current().map(|v| v.room) == Some(true_room) {
-                    hits += 1;
+                match shown.current().map(crate::algo::rooms::Visit::sure_room) {
+                    Some(Some(r)) if r == true_room => hits += 1,
+                    Some(None) => unknown += 1,
+                    _ => {
+                        wrong += 1;
+                        if std::env::var_os("PNS_DEBUG_ROOMS").is_some() {
+                            eprintln!(
+                                "{wearer} {t} shown {:?} true {true_room:?}",
+                                shown.current()
+                            );
+                        }
+                    }
                 }
             }
             t += every;
@@ -206,6 +218,8 @@ impl Truth {
         Some(RoomScore {
             share: hits as f64 / all as f64,
             samples: all,
+            wrong,
+            unknown,
             delays_s: delays,
             missed_changes: missed,
             true_changes: changes,
@@ -238,7 +252,8 @@ impl Truth {
             .collect();
         let room_shown_at = |t: f64| {
             let i = visits.partition_point(|v| v.shown_s <= t);
-            i.checked_sub(1).map(|i| visits[i].room)
+            // An unknown stay is no room: a change is followed once a told stay shows it.
+            i.checked_sub(1).and_then(|i| visits[i].sure_room())
         };
         let mut delays = Vec::new();
         let mut missed = 0;
@@ -319,6 +334,10 @@ pub struct RoomScore {
     pub share: f64,
     /// The samples.
     pub samples: usize,
+    /// Samples shown in a room the wearer was not in (or none before the first position).
+    pub wrong: usize,
+    /// Samples shown as unknown (near a room), the beacon that would tell being silent.
+    pub unknown: usize,
     /// For each true room change the room shown followed before the next: how long after
     /// it, s (0 when it was shown already).
     pub delays_s: Vec<f64>,

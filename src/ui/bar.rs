@@ -177,7 +177,12 @@ fn room_strip(
         if b <= a {
             continue;
         }
-        let color = super::panels::room_color(v.room);
+        // An unknown stay (a beacon silent) is pale grey, whatever it was near.
+        let color = if v.known {
+            super::panels::room_color(v.room)
+        } else {
+            egui::Color32::from_gray(215)
+        };
         p.polygon(
             egui_plot::Polygon::new(
                 format!("stay {k}"),
@@ -191,6 +196,11 @@ fn room_strip(
                 .room
                 .and_then(|i| st.rooms.get(i))
                 .map_or("outside", |r| r.name.as_str());
+            let name = if v.known {
+                name.to_owned()
+            } else {
+                format!("unknown, near {name}")
+            };
             p.text(egui_plot::Text::new(
                 format!("stay name {k}"),
                 egui_plot::PlotPoint::new(f64::midpoint(a, b), f64::midpoint(y0, y1)),

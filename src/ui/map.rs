@@ -117,7 +117,7 @@ fn labels_on_map(
             room: session
                 .presence(id)
                 .and_then(|p| p.current())
-                .and_then(|v| v.room),
+                .and_then(|v| v.sure_room().flatten()),
         })
         .collect();
     let beacons: Vec<(egui::Pos2, String)> = beacons

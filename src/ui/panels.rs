@@ -378,9 +378,19 @@ pub fn room_words(
     v: &crate::algo::rooms::Visit,
     zone: &crate::days::Zone,
 ) -> String {
-    match v.room.and_then(|i| st.rooms.get(i)) {
-        Some(r) => format!("in {} since {}", r.name, zone.hm(v.from_s)),
-        None => format!("outside every room since {}", zone.hm(v.from_s)),
+    match (v.known, v.room.and_then(|i| st.rooms.get(i))) {
+        (true, Some(r)) => format!("in {} since {}", r.name, zone.hm(v.from_s)),
+        (true, None) => format!("outside every room since {}", zone.hm(v.from_s)),
+        // The beacon that would tell is silent: where the position points, not a room.
+        (false, Some(r)) => format!(
+            "room unknown (a beacon is silent), near {} since {}",
+            r.name,
+            zone.hm(v.from_s)
+        ),
+        (false, None) => format!(
+            "room unknown (a beacon is silent) since {}",
+            zone.hm(v.from_s)
+        ),
     }
 }
 

@@ -211,3 +211,99 @@ fn where_is_centres_the_map_on_a_wearer() {
     h.run_steps(2);
     assert_eq!(h.state().view.find_message, "No wearer named \"Nobody\"");
 }
+
+/// The care-home day with the West rooms' beacon (104, beside Rooms 1 and 2) switched off
+/// from 06:00 to 18:00: nobody spends a minute more in a room they are not in than with it
+/// on (a silent beacon moves nobody into the next room); the residents whose rooms it told
+/// are shown as "unknown, near" a room for part of the day instead, and the summary says how
+/// long.
+#[test]
+fn a_beacon_switched_off_moves_nobody_into_the_next_room() {
+    let _children = crate::util::children();
+    let dir = std::env::temp_dir().join(format!("pns-beacon-off-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("dir");
+    let text = std::fs::read_to_string(root().join("assets/scenarios/care-home-day.ron"))
+        .expect("scenario");
+    let west = "east_m: 8.0, north_m: 19.0)";
+    assert!(text.contains(west), "the West rooms' beacon has moved");
+    let off = text
+        .replace(
+            west,
+            "east_m: 8.0, north_m: 19.0, off_from_s: Some(21600.0), off_until_s: Some(64800.0))",
+        )
+        .replace(
+            "floorplans/care-home.png",
+            &root()
+                .join("assets/floorplans/care-home.png")
+                .display()
+                .to_string(),
+        );
+    let scenario = dir.join("care-home-beacon-off.ron");
+    std::fs::write(&scenario, off).expect("write");
+    let log = dir.join("off.pnslog");
+    let made = crate::util::station_command()
+        .args(["simulate", "--scenario"])
+        .arg(&scenario)
+        .arg("--out")
+        .arg(&log)
+        .output()
+        .expect("simulate");
+    assert!(
+        made.status.success(),
+        "{}",
+        String::from_utf8_lossy(&made.stderr)
+    );
+    let summary = |log: &std::path::Path| -> serde_json::Value {
+        let out = crate::util::station_command()
+            .args(["replay", "--summary"])
+            .arg(log)
+            .output()
+            .expect("runs");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).expect("JSON")
+    };
+    let on = summary(&root().join("sample-logs/care-home-day.pnslog.gz"));
+    let off = summary(&log);
+    let by_name = |v: &serde_json::Value, name: &str, key: &str| -> u64 {
+        v["wearers"]
+            .as_array()
+            .expect("wearers")
+            .iter()
+            .find(|w| w["name"] == name)
+            .and_then(|w| w[key].as_u64())
+            .unwrap_or_else(|| panic!("{name}: no {key} in {v}"))
+    };
+    for name in ["Mrs Kim", "Mr Park", "Mrs Lee", "Mr Choi"] {
+        let (wrong_on, wrong_off) = (
+            by_name(&on, name, "room_wrong_samples"),
+            by_name(&off, name, "room_wrong_samples"),
+        );
+        assert!(
+            wrong_off <= wrong_on,
+            "{name}: {wrong_off} minutes in a room not theirs with the beacon off, {wrong_on} with it on"
+        );
+        assert_eq!(
+            by_name(&on, name, "room_unknown_samples"),
+            0,
+            "{name}: all beacons on"
+        );
+    }
+    // Rooms 1 and 2 are the beacon's: their residents' rooms were unknown for hours of the
+    // twelve (asleep until about 07:00, then in and out of them), the east wing's never.
+    for name in ["Mrs Kim", "Mr Park"] {
+        let unknown = by_name(&off, name, "room_unknown_samples");
+        assert!(
+            (60..=720).contains(&unknown),
+            "{name}: {unknown} minutes unknown"
+        );
+    }
+    for name in ["Mrs Lee", "Mr Choi"] {
+        assert_eq!(by_name(&off, name, "room_unknown_samples"), 0, "{name}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,45 +1,20 @@
-//! Rooms and presence: which room of a site a position is in, and which room a wearer is in
-//! over time, with hysteresis so that a wearer standing in a doorway does not flicker
-//! between two rooms.
+//! Rooms and presence: which room of a site a position is in ([`room_at`]), and which room a
+//! wearer is in over time ([`presence`]), with hysteresis so that a wearer standing in a
+//! doorway does not flicker between two rooms.
 //!
 //! A room is a simple polygon on the map (east, north, m). Rooms may nest (a bathroom inside
 //! a bedroom): a position is in the smallest room that holds it.
-//!
-//! A wearer's room changes when the presence is sure enough they have left it, and how sure
-//! depends on how sure the position is ([`Presence::push_sure`]): a position `d` past the edge
-//! whose estimate has the spread σ (the filter's own, floored by [`TREMBLE_M`]) is out with
-//! probability p = Φ(d/σ). Two positions in a row each out with at least [`LEVEL`] change the
-//! room at once; otherwise each position held out with at least [`HOLD`] adds logit(p) to the
-//! log-odds of having left for each second held (one look at most: a still wearer's repeated
-//! position is not new evidence), and [`SURE`] (19 to 1) changes it. The new room is shown
-//! from when the position crossed: a sure estimate well past a doorway changes room within a
-//! second, an uncertain one just past it waits, and a position trembling across a doorway
-//! never collects enough. A track without a spread is taken as [`UNKNOWN_SPREAD_M`] sure.
 
 use serde::{Deserialize, Serialize};
 
-use crate::algo::fusion::normal_cdf;
 use crate::days::Hours;
 
-/// The least uncertainty of a position, per axis, m: a corrected estimate trembles by about
-/// this much even when its particles agree, and the unit sits on a body a torso wide.
-pub const TREMBLE_M: f64 = 0.25;
-/// The spread taken for a track that gives none (plain dead reckoning), m.
-pub const UNKNOWN_SPREAD_M: f64 = 1.0;
-/// How sure the presence must be that a wearer has left a room before it shows the next:
-/// log-odds of 19 to 1.
-pub const SURE: f64 = 2.944_438_979_166_44;
-/// A position counts as evidence of having left only when it is out with at least this
-/// probability (nearer the edge than that, the incumbent room holds).
-pub const HOLD: f64 = 0.6;
-/// How likely out two positions in a row must each be for the room to change at once: twice
-/// as likely out as in (positions nearer the edge wait for [`SURE`]).
-pub const LEVEL: f64 = 2.0 / 3.0;
-/// The time over which a position's errors decorrelate: a position held this long is one
-/// independent look, s.
-pub const LOOK_S: f64 = 1.0;
-/// The most one look can say (p ≤ 0.999): no single position is surer than that.
-const MOST: f64 = 6.906_754_778_648_554;
+pub mod presence;
+
+pub use presence::{
+    HOLD, LEVEL, LOOK_S, PlacedBeacon, Presence, SILENT_AFTER_S, SURE, SureTrack, TREMBLE_M, Told,
+    UNKNOWN_SPREAD_M, Visit, presence_of, presence_of_sure, presence_of_told,
+};
 
 /// What a room is, for the rules that apply to it.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -289,180 +264,10 @@ pub fn room_at(rooms: &[Room], east: f64, north: f64) -> Option<usize> {
         .map(|(i, _)| i)
 }
 
-/// A track's points (Unix s, east, north) and each one's spread, m (shorter or empty: not
-/// known for the rest).
-pub type SureTrack<'a> = (&'a [(f64, f64, f64)], &'a [f32]);
-
-/// A stay: in a room (its index; `None`: outside every room) from a time to a time, Unix s.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Visit {
-    /// The room, or `None` outside every room.
-    pub room: Option<usize>,
-    /// When it began.
-    pub from_s: f64,
-    /// When it ended (the time of the last position, for the stay going on).
-    pub to_s: f64,
-    /// When it was first shown: once the presence was sure (after `from_s`, when the
-    /// position crossed).
-    pub shown_s: f64,
-}
-
-/// Which room a wearer is in, fed their positions in time order.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Presence {
-    /// How likely out two positions in a row must each be for the room to change at once
-    /// ([`LEVEL`]).
-    level: f64,
-    visits: Vec<Visit>,
-    /// A room the position has been in since a time, not yet sure enough to count: the room,
-    /// since when, the log-odds gathered, and its last position's time and log-odds.
-    candidate: Option<Candidate>,
-}
-
-impl Default for Presence {
-    fn default() -> Self {
-        Self::with_level(LEVEL)
-    }
-}
-
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Candidate {
-    room: Option<usize>,
-    since_s: f64,
-    evidence: f64,
-    last_s: f64,
-    last_logit: f64,
-}
-
-impl Presence {
-    /// A presence that changes room at once when two positions in a row are each out with
-    /// at least probability `level` (above [`HOLD`], below 1; [`LEVEL`] by default).
-    #[must_use]
-    pub fn with_level(level: f64) -> Self {
-        Self {
-            level: level.clamp(HOLD, 0.999),
-            visits: Vec::new(),
-            candidate: None,
-        }
-    }
-
-    /// Takes the position at `t_s` of a track that says nothing of its spread.
-    pub fn push(&mut self, rooms: &[Room], t_s: f64, east: f64, north: f64) {
-        self.push_sure(rooms, t_s, east, north, UNKNOWN_SPREAD_M);
-    }
-
-    /// Takes the position at `t_s`, whose estimate's spread (the RMS distance of the
-    /// filter's particles from it, m) is `spread_m`; 0 for a true position.
-    pub fn push_sure(&mut self, rooms: &[Room], t_s: f64, east: f64, north: f64, spread_m: f64) {
-        let here = room_at(rooms, east, north);
-        let Some(last) = self.visits.last_mut() else {
-            self.visits.push(Visit {
-                room: here,
-                from_s: t_s,
-                to_s: t_s,
-                shown_s: t_s,
-            });
-            return;
-        };
-        last.to_s = last.to_s.max(t_s);
-        let current = last.room;
-        if here == current {
-            self.candidate = None;
-            return;
-        }
-        // How far the position is on the new side of the line between the two: out of the
-        // room left, or into a room nested in it, or into a room from outside every room.
-        let past = match (current, here) {
-            (Some(c), Some(h)) if rooms[c].contains(east, north) => {
-                rooms[h].distance_to_edge_m(east, north)
-            }
-            (Some(c), _) => rooms[c].distance_to_edge_m(east, north),
-            (None, Some(h)) => rooms[h].distance_to_edge_m(east, north),
-            (None, None) => return,
-        };
-        // Per axis: the spread is the particles' RMS distance in two dimensions.
-        let sigma = (spread_m.max(0.0).powi(2) / 2.0 + TREMBLE_M * TREMBLE_M).sqrt();
-        let p = normal_cdf(past / sigma);
-        let logit = if p >= HOLD {
-            (p / (1.0 - p)).ln().min(MOST)
-        } else {
-            0.0
-        };
-        let mut c = match self.candidate {
-            Some(c) if c.room == here => c,
-            _ => Candidate {
-                room: here,
-                since_s: t_s,
-                evidence: 0.0,
-                last_s: t_s,
-                last_logit: logit,
-            },
-        };
-        // The position held since the last one: that long a look at the last one's odds, one
-        // look at most (a still wearer's position repeated a minute on is not a minute of
-        // independent looks: the fading that put it there has not changed).
-        c.evidence += c.last_logit * ((t_s - c.last_s).max(0.0) / LOOK_S).min(1.0);
-        // Two positions in a row each sure on its own (not one jump of the estimate).
-        let lq = (self.level / (1.0 - self.level)).ln();
-        let both_sure = t_s > c.last_s && c.last_logit >= lq && logit >= lq;
-        c.last_s = t_s;
-        c.last_logit = logit;
-        if c.evidence >= SURE || both_sure {
-            last.to_s = c.since_s;
-            self.visits.push(Visit {
-                room: here,
-                from_s: c.since_s,
-                to_s: t_s,
-                shown_s: t_s,
-            });
-            self.candidate = None;
-        } else {
-            self.candidate = Some(c);
-        }
-    }
-
-    /// The stays so far, in time order (the last goes on).
-    #[must_use]
-    pub fn visits(&self) -> &[Visit] {
-        &self.visits
-    }
-
-    /// The room now, and since when.
-    #[must_use]
-    pub fn current(&self) -> Option<&Visit> {
-        self.visits.last()
-    }
-
-    /// The room at `t_s` (the stay holding it), if the positions reach that far.
-    #[must_use]
-    pub fn at(&self, t_s: f64) -> Option<Option<usize>> {
-        let i = self.visits.partition_point(|v| v.from_s <= t_s);
-        let v = self.visits.get(i.checked_sub(1)?)?;
-        (t_s <= v.to_s).then_some(v.room)
-    }
-}
-
-/// The stays along a track of (Unix s, east, north) points in time order.
-#[must_use]
-pub fn presence_of(rooms: &[Room], track: &[(f64, f64, f64)]) -> Presence {
-    presence_of_sure(rooms, track, &[])
-}
-
-/// [`presence_of`] with each point's spread, m (a point without one is taken as
-/// [`UNKNOWN_SPREAD_M`] sure).
-#[must_use]
-pub fn presence_of_sure(rooms: &[Room], track: &[(f64, f64, f64)], spread: &[f32]) -> Presence {
-    let mut p = Presence::default();
-    for (i, &(t, e, n)) in track.iter().enumerate() {
-        let s = spread.get(i).map_or(UNKNOWN_SPREAD_M, |s| f64::from(*s));
-        p.push_sure(rooms, t, e, n, s);
-    }
-    p
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::algo::fusion::normal_cdf;
 
     fn square(name: &str, x0: f64, y0: f64, x1: f64, y1: f64) -> Room {
         Room {

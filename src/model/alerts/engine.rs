@@ -241,6 +241,12 @@ impl Alerts {
         self.keep_only(&keep);
     }
 
+    /// When the first event arrived, s (a beacon never heard is silent from then).
+    #[must_use]
+    pub fn first_event_s(&self) -> Option<f64> {
+        self.first_s
+    }
+
     /// Notes that something arrived at `t_s` (before it is processed).
     pub fn seen_event(&mut self, t_s: f64) {
         if self.first_s.is_none() {

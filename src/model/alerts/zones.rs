@@ -24,7 +24,7 @@
 //! goes on until the time shown (a wearer who fell silent in the bathroom is still there).
 
 use super::{Alert, AlertKind, Subject, Zone};
-use crate::algo::rooms::{Presence, Room, ZoneRule, ZoneWhen, presence_of_sure};
+use crate::algo::rooms::{Presence, Room, Told, ZoneRule, ZoneWhen, presence_of_told};
 
 /// One wearer's stays in one zone: `Some(_)` in it, `None` out.
 #[derive(Clone, Copy, Debug)]
@@ -97,11 +97,13 @@ pub fn alerts_of_tracks<'a>(
         now_s,
         zone,
         &std::collections::BTreeMap::new(),
+        &Told::default(),
     )
 }
 
-/// [`alerts_of_tracks`] with each point's spread (m; empty: not known, as dead reckoning)
-/// and the wearers' states (their minutes, for a not-moving rule).
+/// [`alerts_of_tracks`] with each point's spread (m; empty: not known, as dead reckoning),
+/// the wearers' states (their minutes, for a not-moving rule) and where the beacons could
+/// tell (a wearer is not put into a zone on a silent beacon's account).
 #[must_use]
 pub fn alerts_of_tracks_with<'a>(
     rooms: &[Room],
@@ -109,6 +111,7 @@ pub fn alerts_of_tracks_with<'a>(
     now_s: f64,
     zone: &Zone,
     states: &std::collections::BTreeMap<u16, crate::model::WearerState>,
+    told: &Told,
 ) -> Vec<Alert> {
     let ruled: Vec<usize> = ruled(rooms).collect();
     if ruled.is_empty() {
@@ -121,10 +124,10 @@ pub fn alerts_of_tracks_with<'a>(
             held.push((
                 wearer,
                 r,
-                presence_of_sure(
+                presence_of_told(
                     std::slice::from_ref(&rooms[r]),
-                    &track[..n],
-                    &spread[..n.min(spread.len())],
+                    (&track[..n], &spread[..n.min(spread.len())]),
+                    told,
                 ),
             ));
         }
@@ -150,6 +153,7 @@ pub fn set_from_tracks(
     now_s: f64,
 ) {
     let plain = !st.fusion_on();
+    let told = st.told();
     let fresh = alerts_of_tracks_with(
         &st.rooms,
         st.wearers.iter().filter_map(|(&id, w)| {
@@ -163,6 +167,7 @@ pub fn set_from_tracks(
         now_s,
         st.zone(),
         &st.wearers,
+        &told,
     );
     st.alerts.set_zones(fresh);
 }
@@ -189,7 +194,7 @@ fn not_moving(
     };
     let visits = s.presence.visits();
     for (i, v) in visits.iter().enumerate() {
-        if v.room.is_none() {
+        if v.sure_room().flatten().is_none() {
             continue;
         }
         let end = visits.get(i + 1).map(|n| n.from_s);
@@ -262,15 +267,22 @@ fn wearer_alerts(
         room: u16::try_from(s.room).unwrap_or(u16::MAX),
     };
     let visits = s.presence.visits();
+    // Whether the last stay the beacons told was inside (an unknown stay, on a silent
+    // beacon's account, neither enters nor leaves: the next told one does, if it differs).
+    let mut was_inside = None;
     for (i, v) in visits.iter().enumerate() {
         // When the stay ended: the next one's start (`None`: it goes on).
         let end = visits.get(i + 1).map(|n| n.from_s);
-        let inside = v.room.is_some();
+        let Some(room_now) = v.sure_room() else {
+            continue;
+        };
+        let inside = room_now.is_some();
+        let changed = was_inside.replace(inside).is_some_and(|w| w != inside);
         // Entered or left within the hours, or before them and still so when they begin
         // (into the garden at 21:59 is still out there at 22:00).
         let within = || rule.hours.due(v.from_s, 0.0, end.unwrap_or(now_s), zone);
         let (kind, raised, detail) = match rule.when {
-            ZoneWhen::Entered if inside && i > 0 => {
+            ZoneWhen::Entered if inside && changed => {
                 let Some(at) = within() else { continue };
                 (
                     AlertKind::Entered,
@@ -278,7 +290,7 @@ fn wearer_alerts(
                     format!("went into {} at {}", room.name, zone.hm(v.from_s)),
                 )
             }
-            ZoneWhen::Left if !inside && i > 0 => {
+            ZoneWhen::Left if !inside && changed => {
                 let Some(at) = within() else { continue };
                 (
                     AlertKind::Left,
@@ -336,7 +348,7 @@ fn empty<'a>(
             first = first.min(v.from_s);
         }
         for (i, v) in visits.iter().enumerate() {
-            if v.room.is_some() {
+            if v.sure_room().flatten().is_some() {
                 inside.push((v.from_s, visits.get(i + 1).map_or(now_s, |n| n.from_s)));
             }
         }
