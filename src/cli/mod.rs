@@ -1,6 +1,7 @@
 //! The command line: argument parsing and one module per subcommand. Errors are one line on
 //! standard error and exit code 2.
 
+mod days;
 mod decode;
 pub mod falls;
 pub mod measure;
@@ -217,6 +218,22 @@ pub enum Command {
         day: Option<String>,
         /// Folder for the report's files
         #[arg(long, default_value = ".")]
+        out: PathBuf,
+        /// The site and wearers (a scenario file); a simulated log finds its own
+        #[arg(long)]
+        site: Option<PathBuf>,
+        /// The wearers' settings (default: wearers.ron in the config folder, as the window's)
+        #[arg(long)]
+        settings: Option<PathBuf>,
+    },
+    /// Keep a summary of each resident's day (steps, rooms, nights, alerts) in a folder of
+    /// days, one file a day: the days of the logs not there yet are built, the others kept
+    Days {
+        /// The logs (.pnslog or .pnslog.gz), or folders of them
+        #[arg(required = true)]
+        logs: Vec<PathBuf>,
+        /// The folder of days (YYYY-MM-DD.json)
+        #[arg(long)]
         out: PathBuf,
         /// The site and wearers (a scenario file); a simulated log finds its own
         #[arg(long)]
@@ -506,6 +523,12 @@ fn run(command: Command) -> anyhow::Result<()> {
                 })
             }
         }
+        Command::Days {
+            logs,
+            out,
+            site,
+            settings,
+        } => days::run(&logs, &out, site.as_deref(), settings.as_deref()),
         Command::Report {
             logs,
             day,

@@ -9,6 +9,7 @@
 //! thread writes every byte to the log before anything else looks at it, and this thread
 //! drains the link whether or not a frame is drawn.
 
+pub mod days;
 mod publishing;
 pub mod sound;
 
@@ -49,6 +50,8 @@ pub struct Core {
     fall_news_played: u64,
     /// Steps taken.
     pub steps: u64,
+    /// The days kept: each day's summaries, built once it is over.
+    pub daily: days::Daily,
     waker: Waker,
 }
 
@@ -87,6 +90,7 @@ impl Core {
             sound: sound::Sound::default(),
             fall_news_played: 0,
             steps: 0,
+            daily: days::Daily::default(),
             waker: Waker(tx),
         }
     }
@@ -123,6 +127,7 @@ impl Core {
             self.raised.drain(..extra);
         }
         self.publishing.tick(&mut self.session, dt_s);
+        self.daily.tick(&self.session);
         if let Some(w) = &mut self.viewing {
             w.poll();
             let fresh = w.take_fresh();
