@@ -127,3 +127,80 @@ fn the_care_home_day_is_kept_as_the_day_report_has_it() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A live station (its core on its own thread, no window drawn) on a serial port, whose logs
+/// folder holds a day that is over: the core builds that day's summaries beside its logs, on
+/// its own, the same as `pns-station days` builds them from the same log and site.
+#[test]
+fn a_live_station_keeps_the_days_its_logs_hold() {
+    use pns_station::app::Feed;
+    let _children = crate::util::children();
+    let dir = std::env::temp_dir().join(format!("pns-days-live-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let station = dir.join("station");
+    let logs = station.join("logs");
+    std::fs::create_dir_all(&logs).expect("dirs");
+    // The station's site is the care home's (its floor plan found where it is).
+    let site = std::fs::read_to_string(root().join("assets/scenarios/care-home-day.ron"))
+        .expect("scenario")
+        .replace(
+            "floorplans/care-home.png",
+            &root()
+                .join("assets/floorplans/care-home.png")
+                .display()
+                .to_string(),
+        );
+    std::fs::write(station.join("site.ron"), &site).expect("site");
+    let log = root().join("sample-logs/care-home-day.pnslog.gz");
+    let bytes = pns_station::files::read_maybe_gz(&log).expect("log");
+    std::fs::write(logs.join("pns-20260302-000000.000.pnslog"), bytes).expect("copy");
+    let mut app = pns_station::ui::App::new(
+        pns_station::ui::Persisted::default(),
+        Feed::None("test".into()),
+        station.join("wearers.ron"),
+    );
+    let mut sim =
+        pns_station::sim::network::Simulation::new(crate::util::scenario("care-home-day"));
+    sim.run_until(10.0);
+    let node = pns_station::sim::pty::PtyNode::open(sim).expect("pty");
+    {
+        let mut core = app.core.lock();
+        let wake = core.waker().as_fn();
+        let refused = core.session.connect_serial(
+            &node.path(),
+            115_200,
+            pns_station::protocol::xbee::ApiMode::Escaped,
+            wake,
+        );
+        assert!(refused.is_none(), "{refused:?}");
+    }
+    app.start_core(|| {}).expect("core thread");
+    let until = std::time::Instant::now() + std::time::Duration::from_mins(2);
+    let built = loop {
+        if let Some(last) = app.core.lock().daily.last.clone() {
+            break last;
+        }
+        assert!(std::time::Instant::now() < until, "no days built");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    let built = built.expect("built");
+    assert_eq!(built.written.len(), 1, "{built:?}");
+    let live = std::fs::read_to_string(logs.join("days/2026-03-02.json")).expect("live");
+    // The command on the same log with the same site.
+    let copy = dir.join("copy");
+    std::fs::create_dir_all(&copy).expect("copy dir");
+    std::fs::write(
+        copy.join("care-home-day.pnslog"),
+        pns_station::files::read_maybe_gz(&log).expect("log"),
+    )
+    .expect("copy");
+    std::fs::write(copy.join("care-home-day.pnslog.site.ron"), &site).expect("site");
+    days(&copy.join("care-home-day.pnslog"), &dir.join("days"));
+    assert_eq!(
+        std::fs::read_to_string(dir.join("days/2026-03-02.json")).expect("command"),
+        live
+    );
+    drop(app);
+    drop(node);
+    let _ = std::fs::remove_dir_all(&dir);
+}
