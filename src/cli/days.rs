@@ -2,7 +2,8 @@
 //! resident's day ([`crate::history`]), one file a day in `DIR`, for every day of the logs
 //! that is over and not there yet ([`crate::history::build::build_missing`], the function
 //! the live station runs at the end of each day). Prints one JSON object: the files written,
-//! the days kept, and what could not be done.
+//! the days kept, what could not be done, and the changes from each resident's own normal
+//! over every day the folder keeps ([`crate::history::norms`]).
 
 use std::path::{Path, PathBuf};
 
@@ -36,6 +37,13 @@ pub fn run(
     for p in &built.problems {
         eprintln!("pns-station: {p}");
     }
+    // Each resident against their own normal, over every day the folder keeps.
+    let (kept, unreadable) = crate::history::load_dir(out);
+    for p in &unreadable {
+        eprintln!("pns-station: {p}");
+    }
+    let changes =
+        crate::history::norms::changes(&kept, &crate::history::norms::Norms::default());
     super::print_line(format_args!(
         "{}",
         json!({
@@ -43,6 +51,8 @@ pub fn run(
             "written": built.written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
             "kept": built.kept,
             "problems": built.problems,
+            "days": kept.len(),
+            "changes": changes,
             "seconds": (started.elapsed().as_secs_f64() * 100.0).round() / 100.0,
         })
     ))?;

@@ -13,6 +13,7 @@
 //! one that cannot be read is named and rebuilt, the others kept ([`load_dir`]).
 
 pub mod build;
+pub mod norms;
 
 use std::path::{Path, PathBuf};
 
@@ -74,6 +75,8 @@ pub struct DaySummary {
     pub bathroom_visits: u32,
     /// Those that began at night ([`NIGHT`]).
     pub night_bathroom_visits: u32,
+    /// Minutes in a bathroom (to 0.1 min).
+    pub bathroom_min: f64,
     /// Room changes at night (stays of at least [`VISIT_MIN_S`] begun then, after the first).
     pub night_room_changes: u32,
     /// Minutes with steps at night: out of bed.
@@ -272,6 +275,13 @@ fn summary_of(report: &DayReport, w: &crate::report::WearerDay) -> DaySummary {
             .collect(),
         bathroom_visits: bath.clone().count() as u32,
         night_bathroom_visits: bath.filter(|s| at_night(s.from_s)).count() as u32,
+        bathroom_min: tenth(
+            stays
+                .iter()
+                .filter(|s| s.kind == "bathroom")
+                .map(|s| s.minutes())
+                .sum(),
+        ),
         night_room_changes: night_changes as u32,
         night_active_min: night_active as u32,
         up_s: up_of(report.day_start_s, w),

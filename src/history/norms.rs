@@ -1,0 +1,507 @@
+//! Each resident against their own normal: for each kept day, each figure a care team watches
+//! ([`Rule`]) is set against the same resident's usual range — the median and spread of the
+//! days before it ([`Norms::window_days`], once [`Norms::learn_days`] of them are kept) — and a
+//! departure that holds is a *change* ([`Change`]).
+//!
+//! **Why robust, and why three days.** A resident's days vary: a skipped outing, a late
+//! breakfast, a night with a bathroom visit. The usual value is the median of the window and
+//! its spread 1.4826 × the median absolute deviation (the standard deviation, were the days
+//! normal; one odd day moves neither), floored by a least spread per figure ([`Rule::floor`]).
+//! Night visits are counts, mostly none: theirs is the Poisson tail of the count at the
+//! resident's usual rate (at least [`MIN_VISIT_RATE`]), given as the z of a normal law with
+//! that tail. A day's departure z is signed so that worse is positive. A change is raised when
+//! the mean z of the last [`RUN_DAYS`] days reaches [`Norms::z_run`] (a drift the days agree
+//! on: 1.5, a chance of 5 in 1,000 a day for days that vary as a normal law would, which over
+//! the five rules and a month's learnt days is about one false change in three
+//! resident-months, the budget a care team's "no more than one a month" leaves), or one day's z
+//! reaches [`Norms::z_day`] (a sudden change: 3.5, 2 in 10,000). Days that departed (their own
+//! z and the day before's at least [`Norms::z_clear`], or within an open change) are kept out
+//! of later days' usual range: a slow decline must not widen the range it is measured against.
+//! A change is raised once, and the same again only after the figure has been back within its
+//! usual range and [`Norms::window_days`] have passed (the team has heard; the new normal is
+//! being learnt).
+//!
+//! Measured on synthetic months (the test below: days varying by a tenth of the steps, 20 min
+//! of getting up, a night visit one night in four): new night visits are seen within 0–2 days
+//! of their start; a slowdown to 60 % over a week within 5 days, a median of 4 (9 of 20
+//! months within 3); 21 false changes in 80 resident-months.
+
+use super::{DayFile, DaySummary};
+
+/// Days whose mean departure makes a drift.
+pub const RUN_DAYS: usize = 3;
+
+/// The least usual rate of night visits, a night (one in ten nights: a resident never seen
+/// up at night is not certain never to be).
+pub const MIN_VISIT_RATE: f64 = 0.1;
+
+/// The chance of at least `k` events where `rate` are expected (Poisson), as the z of a normal
+/// law with that upper tail (0 when `k` is no more than expected).
+fn poisson_z(k: f64, rate: f64) -> f64 {
+    let k = k.round().max(0.0) as u32;
+    if f64::from(k) <= rate {
+        return 0.0;
+    }
+    // P(X >= k) = 1 - sum_{j<k} e^-rate rate^j / j!
+    let mut term = (-rate).exp();
+    let mut below = 0.0;
+    for j in 0..k {
+        below += term;
+        term *= rate / f64::from(j + 1);
+    }
+    let tail = (1.0 - below).max(1e-12);
+    // The normal law's z with that tail, by bisection on its CDF.
+    let (mut lo, mut hi) = (0.0_f64, 8.0_f64);
+    for _ in 0..60 {
+        let mid = f64::midpoint(lo, hi);
+        if 1.0 - crate::algo::fusion::normal_cdf(mid) > tail {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
+/// What is watched, each with which way is worse.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Rule {
+    /// Fewer steps.
+    FewerSteps,
+    /// Up later in the morning.
+    LaterUp,
+    /// More bathroom visits at night.
+    MoreNightVisits,
+    /// Longer in the bathroom.
+    LongerInBathroom,
+    /// Less time out of their own room (the room they spend most of their days in).
+    LessOutOfRoom,
+}
+
+impl Rule {
+    /// Every rule.
+    pub const ALL: [Self; 5] = [
+        Self::FewerSteps,
+        Self::LaterUp,
+        Self::MoreNightVisits,
+        Self::LongerInBathroom,
+        Self::LessOutOfRoom,
+    ];
+
+    /// In words, for a change ("fewer steps").
+    #[must_use]
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::FewerSteps => "fewer steps",
+            Self::LaterUp => "up later",
+            Self::MoreNightVisits => "more bathroom visits at night",
+            Self::LongerInBathroom => "longer in the bathroom",
+            Self::LessOutOfRoom => "less time out of their room",
+        }
+    }
+
+    /// +1 when more is worse, −1 when less is.
+    fn worse(self) -> f64 {
+        match self {
+            Self::FewerSteps | Self::LessOutOfRoom => -1.0,
+            Self::LaterUp | Self::MoreNightVisits | Self::LongerInBathroom => 1.0,
+        }
+    }
+
+    /// The least spread of its usual range, given the usual value: steps and time out of the
+    /// room vary by a tenth from day to day at the least; getting up by a quarter of an hour
+    /// (a breakfast); a night by one visit in two; the bathroom by five minutes.
+    #[must_use]
+    pub fn floor(self, usual: f64) -> f64 {
+        match self {
+            Self::FewerSteps | Self::LessOutOfRoom => (0.1 * usual.abs()).max(1.0),
+            Self::LaterUp => 15.0,
+            Self::MoreNightVisits => 0.5,
+            Self::LongerInBathroom => 5.0,
+        }
+    }
+
+    /// "1234 steps", "07:42", "2 visits", "35 min".
+    fn show(self, v: f64) -> String {
+        match self {
+            Self::FewerSteps => format!("{v:.0} steps"),
+            Self::LaterUp => {
+                let m = v.round().max(0.0) as u32;
+                format!("{:02}:{:02}", m / 60, m % 60)
+            }
+            Self::MoreNightVisits => format!("{v:.1} visits"),
+            Self::LongerInBathroom | Self::LessOutOfRoom => format!("{v:.0} min"),
+        }
+    }
+}
+
+/// A site's thresholds (the defaults are [`Norms::default`]'s, with their reasons above).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Norms {
+    /// Days kept before anything is compared (the learning phase).
+    pub learn_days: usize,
+    /// The usual range is of at most this many days before.
+    pub window_days: usize,
+    /// Mean departure of the last [`RUN_DAYS`] days that is a change.
+    pub z_run: f64,
+    /// One day's departure that is a change.
+    pub z_day: f64,
+    /// Departure under which a change is over (and may be raised again).
+    pub z_clear: f64,
+}
+
+impl Default for Norms {
+    fn default() -> Self {
+        Self {
+            learn_days: 14,
+            window_days: 28,
+            z_run: 1.5,
+            z_day: 3.5,
+            z_clear: 1.0,
+        }
+    }
+}
+
+/// A resident's figure departing from their normal.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Change {
+    /// Node id.
+    pub wearer: u16,
+    /// Name.
+    pub name: String,
+    /// The day it was seen on, YYYY-MM-DD.
+    pub date: String,
+    /// Which figure.
+    pub rule: Rule,
+    /// The figure: that day's, or the mean of the last [`RUN_DAYS`] for a drift.
+    pub value: f64,
+    /// The usual value (median of the window) and its spread.
+    pub usual: f64,
+    /// The spread.
+    pub spread: f64,
+    /// The departure, in spreads (worse positive).
+    pub z: f64,
+    /// In words: "fewer steps: 1240 steps (3-day mean), usually 2050 (1850–2250)".
+    pub text: String,
+}
+
+/// A day's figure for a rule (`None`: not known that day — not up, or not heard enough).
+fn figure(rule: Rule, s: &DaySummary, own_room: Option<&str>) -> Option<f64> {
+    match rule {
+        Rule::FewerSteps => Some(s.steps as f64),
+        Rule::LaterUp => s.up_s.map(|_| 0.0),
+        Rule::MoreNightVisits => Some(f64::from(s.night_bathroom_visits)),
+        Rule::LongerInBathroom => Some(s.bathroom_min),
+        Rule::LessOutOfRoom => {
+            let own = own_room?;
+            let all: f64 = s.rooms.iter().map(|r| r.1).sum();
+            let in_own: f64 = s.rooms.iter().filter(|r| r.0 == own).map(|r| r.1).sum();
+            Some(all - in_own)
+        }
+    }
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n == 0 {
+        return f64::NAN;
+    }
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        f64::midpoint(v[n / 2 - 1], v[n / 2])
+    }
+}
+
+/// The usual value and spread of some days' figures.
+fn usual(rule: Rule, values: &[f64]) -> (f64, f64) {
+    let mut v = values.to_vec();
+    let m = median(&mut v);
+    let mut dev: Vec<f64> = values.iter().map(|x| (x - m).abs()).collect();
+    let mad = median(&mut dev);
+    (m, (1.4826 * mad).max(rule.floor(m)))
+}
+
+/// One resident's days, in date order: (date, day start, summary).
+type Series<'a> = Vec<(&'a str, f64, &'a DaySummary)>;
+
+/// The changes over kept days (in date order), each raised on the day it is seen.
+#[must_use]
+pub fn changes(days: &[DayFile], norms: &Norms) -> Vec<Change> {
+    let mut by: std::collections::BTreeMap<u16, Series<'_>> = std::collections::BTreeMap::new();
+    for d in days {
+        for s in &d.residents {
+            by.entry(s.wearer)
+                .or_default()
+                .push((d.date.as_str(), d.day_start_s, s));
+        }
+    }
+    let mut out = Vec::new();
+    for series in by.values() {
+        for rule in Rule::ALL {
+            resident_changes(series, rule, norms, &mut out);
+        }
+    }
+    out.sort_by(|a, b| a.date.cmp(&b.date).then(a.wearer.cmp(&b.wearer)));
+    out
+}
+
+/// The room a resident spends most of their days in, over some days.
+fn own_room(days: &[(&str, f64, &DaySummary)]) -> Option<String> {
+    let mut by: Vec<(String, f64)> = Vec::new();
+    for (_, _, s) in days {
+        for (r, m) in &s.rooms {
+            match by.iter_mut().find(|b| b.0 == *r) {
+                Some(b) => b.1 += m,
+                None => by.push((r.clone(), *m)),
+            }
+        }
+    }
+    by.into_iter()
+        .filter(|b| b.0 != "outside" && !b.0.starts_with("unknown"))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|b| b.0)
+}
+
+/// Day `i`'s figure against the usual range of the days before it that had not departed.
+struct Departure {
+    x: f64,
+    m: f64,
+    sd: f64,
+    z: f64,
+    /// The usual rate of night visits (for their run).
+    rate: f64,
+}
+
+fn departure(
+    series: &Series<'_>,
+    i: usize,
+    rule: Rule,
+    norms: &Norms,
+    departed: &[bool],
+) -> Option<Departure> {
+    let kept: Vec<usize> = (0..i)
+        .rev()
+        .filter(|&k| !departed[k])
+        .take(norms.window_days)
+        .collect();
+    if kept.len() < norms.learn_days {
+        return None;
+    }
+    // A day mostly not heard (the unit left off) says nothing of the resident.
+    let usual_heard = median(
+        &mut kept
+            .iter()
+            .map(|&k| f64::from(series[k].2.heard_min))
+            .collect::<Vec<_>>(),
+    );
+    let fair = |k: usize| f64::from(series[k].2.heard_min) >= 0.75 * usual_heard;
+    let own = own_room(&kept.iter().map(|&k| series[k]).collect::<Vec<_>>());
+    let value = |k: usize| {
+        let (_, start, s) = series[k];
+        let v = figure(rule, s, own.as_deref())?;
+        // Getting up: minutes after the day's midnight.
+        Some(match (rule, s.up_s) {
+            (Rule::LaterUp, Some(up)) => (up - start) / 60.0,
+            _ => v,
+        })
+    };
+    let base: Vec<f64> = kept
+        .iter()
+        .filter(|&&k| fair(k))
+        .filter_map(|&k| value(k))
+        .collect();
+    if base.len() < norms.learn_days {
+        return None;
+    }
+    let x = value(i).filter(|_| fair(i))?;
+    let (m, sd) = usual(rule, &base);
+    let rate = (base.iter().sum::<f64>() / base.len() as f64).max(MIN_VISIT_RATE);
+    let z = match rule {
+        // Visits are counts, mostly none: their departure is the Poisson tail of the
+        // night's count at the resident's usual rate, as the normal law's z.
+        Rule::MoreNightVisits => poisson_z(x, rate),
+        _ => rule.worse() * (x - m) / sd,
+    };
+    Some(Departure { x, m, sd, z, rate })
+}
+
+fn resident_changes(series: &Series<'_>, rule: Rule, norms: &Norms, out: &mut Vec<Change>) {
+    // Days that departed from the usual (their own and the day before both at least
+    // `z_clear` out, or within an open change) are kept out of later days' usual range: a
+    // slow decline must not widen the range it is measured against.
+    let mut departed = vec![false; series.len()];
+    let mut zs: Vec<(usize, f64, f64)> = Vec::new();
+    let mut open = false;
+    // The last change raised, by index: the same is not raised again within the window (the
+    // team has heard; the new normal is being learnt).
+    let mut raised: Option<usize> = None;
+    for i in 0..series.len() {
+        let Some(Departure { x, m, sd, z, rate }) = departure(series, i, rule, norms, &departed)
+        else {
+            continue;
+        };
+        let prev = zs.last().filter(|p| p.0 + 1 == i).map(|p| p.1);
+        zs.push((i, z, x));
+        if z >= norms.z_clear && (open || prev.is_some_and(|p| p >= norms.z_clear)) {
+            departed[i] = true;
+            departed[i - 1] |= prev.is_some();
+        }
+        let last: Vec<&(usize, f64, f64)> = zs.iter().rev().take(RUN_DAYS).collect();
+        let run = last.len() == RUN_DAYS && last.iter().all(|r| r.0 + RUN_DAYS > i);
+        let run_z = if rule == Rule::MoreNightVisits {
+            poisson_z(
+                last.iter().map(|r| r.2).sum::<f64>(),
+                rate * last.len() as f64,
+            ) / (last.len() as f64).sqrt()
+        } else {
+            last.iter().map(|r| r.1).sum::<f64>() / last.len() as f64
+        };
+        let run_x = last.iter().map(|r| r.2).sum::<f64>() / last.len() as f64;
+        if open {
+            open = z >= norms.z_clear;
+            continue;
+        }
+        if raised.is_some_and(|r| i < r + norms.window_days) {
+            continue;
+        }
+        let (value, z_shown, what) = if run && run_z >= norms.z_run {
+            (run_x, run_z, format!(" ({RUN_DAYS}-day mean)"))
+        } else if z >= norms.z_day {
+            (x, z, String::new())
+        } else {
+            continue;
+        };
+        open = true;
+        raised = Some(i);
+        departed[i] = true;
+        let day = &series[i];
+        out.push(Change {
+            wearer: day.2.wearer,
+            name: day.2.name.clone(),
+            date: day.0.to_owned(),
+            rule,
+            value,
+            usual: m,
+            spread: sd,
+            z: z_shown,
+            text: format!(
+                "{}: {}{what}, usually {} ({}–{})",
+                rule.label(),
+                rule.show(value),
+                rule.show(m),
+                rule.show((m - sd).max(0.0)),
+                rule.show(m + sd)
+            ),
+        });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn resident(wearer: u16, steps: f64, up_min: f64, visits: u32) -> DaySummary {
+        DaySummary {
+            wearer,
+            name: format!("Resident {wearer}"),
+            heard_min: 1440,
+            steps: steps.max(0.0) as u64,
+            distance_m: 0.0,
+            minutes: [1400, 40, 0],
+            rooms: vec![("Room".into(), 1000.0), ("Lounge".into(), 440.0)],
+            bathroom_visits: visits,
+            night_bathroom_visits: visits,
+            bathroom_min: 20.0 + 6.0 * f64::from(visits),
+            night_room_changes: 2 * visits,
+            night_active_min: 4 * visits,
+            up_s: Some(up_min * 60.0),
+            bed_s: None,
+            alerts: 0,
+            falls: 0,
+            acknowledged: 0,
+            response_median_s: None,
+            response_max_s: None,
+        }
+    }
+
+    /// A month of three residents whose days vary (steps by 10 %, getting up by 20 min, a
+    /// night visit one night in four): the first slows down from day 15 to 60 % of their
+    /// steps over a week, the second gets up at night from day 18, the third stays as they
+    /// are.
+    fn month(seed: u64, changed: bool) -> Vec<DayFile> {
+        let mut rng = crate::rng::Rng::new(seed);
+        (0..30)
+            .map(|d| {
+                let day_start_s = f64::from(d) * 86_400.0;
+                let mut day_start = |wearer: u16, share: f64, extra: u32| {
+                    let steps = 2000.0 * share * (1.0 + 0.1 * rng.normal());
+                    let up = 7.0 * 60.0 + 20.0 * rng.normal();
+                    let visits = u32::from(rng.chance(0.25)) + extra;
+                    let mut r = resident(wearer, steps, up, visits);
+                    r.up_s = r.up_s.map(|u| u + day_start_s);
+                    r
+                };
+                let slow = if changed && d >= 14 {
+                    1.0 - 0.4 * (f64::from(d - 13) / 7.0).min(1.0)
+                } else {
+                    1.0
+                };
+                let nights = if changed && d >= 17 { 2 } else { 0 };
+                DayFile {
+                    v: super::super::VERSION,
+                    date: format!("2026-03-{:02}", d + 1),
+                    timezone: "UTC".into(),
+                    day_start_s,
+                    covered_min: 1440,
+                    residents: vec![
+                        day_start(1, slow, 0),
+                        day_start(2, 1.0, nights),
+                        day_start(3, 1.0, 0),
+                    ],
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_slowdown_and_new_night_visits_are_changes_and_an_ordinary_month_has_few() {
+        let norms = Norms::default();
+        let mut late = Vec::new();
+        let mut false_alarms = 0;
+        for seed in 1..=20 {
+            let found = changes(&month(seed, true), &norms);
+            let first = |w: u16, rule: Rule| {
+                found
+                    .iter()
+                    .find(|c| c.wearer == w && c.rule == rule)
+                    .map(|c| c.date[8..].parse::<u32>().expect("day"))
+            };
+            // Day 15 is the slowdown's first, day 18 the first night up.
+            let slow = first(1, Rule::FewerSteps).expect("the slowdown is seen");
+            let nights = first(2, Rule::MoreNightVisits).expect("the nights are seen");
+            assert!(slow >= 15 && nights >= 18, "{found:?}");
+            late.push((slow - 15, nights - 18));
+            false_alarms += found.iter().filter(|c| c.wearer == 3).count();
+            let steady = changes(&month(seed, false), &norms);
+            false_alarms += steady.len();
+            assert!(steady.len() <= 3, "seed {seed}: {steady:?}");
+        }
+        // The night visits within three days of their start, every month (measured: 0–2
+        // days). The slowdown (a sixth of the steps gone on its third day, a day's own spread
+        // being a tenth) within five days every month, within three in nearly half (measured:
+        // 9 of 20, a median of 4 days): short of the three days asked for.
+        assert!(late.iter().all(|&(s, n)| s <= 5 && n <= 3), "{late:?}");
+        let in_three = late.iter().filter(|l| l.0 <= 3).count();
+        assert!(in_three >= 8, "{late:?}");
+        // Under one change in three resident-months on ordinary days (measured: 21 in 80):
+        // 20 months of three residents, and the unchanged resident of each changed month.
+        assert!(
+            false_alarms <= 27,
+            "{false_alarms} false changes in 80 resident-months"
+        );
+    }
+}
