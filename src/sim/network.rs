@@ -286,7 +286,7 @@ impl Simulation {
             header: Header {
                 node: b.spec.id,
                 seq: b.seq,
-                time_ms: b.boot_ms.wrapping_add((t * 1000.0) as u32),
+                time_ms: b.boot_ms.wrapping_add((t * 1000.0) as u64 as u32),
             },
             body: Body::BeaconStatus(BeaconStatus {
                 battery_mv: b.spec.battery_mv,
@@ -522,7 +522,7 @@ impl Simulation {
                 header: Header {
                     node: b.spec.id,
                     seq: b.seq,
-                    time_ms: b.boot_ms.wrapping_add((t * 1000.0) as u32),
+                    time_ms: b.boot_ms.wrapping_add((t * 1000.0) as u64 as u32),
                 },
                 rssi_dbm: *rssi,
                 inner: m,

@@ -102,8 +102,17 @@ impl Unit {
         self.memory.len()
     }
 
+    /// The unit's clock, ms: a 32-bit count that wraps every 49.7 days, as the ATmega's.
     fn device_ms(&self, t_s: f64) -> u32 {
-        self.boot_ms.wrapping_add((t_s * 1000.0).round() as u32)
+        self.boot_ms
+            .wrapping_add((t_s * 1000.0).round() as u64 as u32)
+    }
+
+    /// Time since the unit's clock was 0, s, without the wrap: what the firmware's
+    /// wrap-safe interval arithmetic amounts to (the fall watch measures its windows and
+    /// repeats by it; a clock going back at the wrap would stop them).
+    fn uptime_s(&self, t_s: f64) -> f64 {
+        (u64::from(self.boot_ms) + (t_s * 1000.0).round() as u64) as f64 / 1000.0
     }
 
     fn message(&mut self, t_s: f64, body: Body) -> Message {
@@ -145,8 +154,7 @@ impl Unit {
     ) {
         let now_ms = u64::from(self.device_ms(t_s));
         let mut falls = Vec::new();
-        self.falls
-            .sample(now_ms as f64 / 1000.0, high_g, &mut falls);
+        self.falls.sample(self.uptime_s(t_s), high_g, &mut falls);
         for f in falls {
             let m = self.message(t_s, Body::Fall(f));
             out.push(m);
@@ -284,8 +292,7 @@ impl Unit {
     /// After a message got through: up to [`RESEND_PER_CONTACT`] stored minutes, oldest first,
     /// to send again now.
     pub fn resends(&mut self, t_s: f64) -> Vec<Message> {
-        let now_s = f64::from(self.device_ms(t_s)) / 1000.0;
-        let falls = self.falls.resends(now_s);
+        let falls = self.falls.resends(self.uptime_s(t_s));
         let mut out: Vec<Message> = falls
             .into_iter()
             .map(|f| self.message(t_s, Body::Fall(f)))
