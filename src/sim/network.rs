@@ -434,8 +434,13 @@ impl Simulation {
         }
         let compass = self.compass_reading(i);
         let w = &mut self.wearers[i];
+        // Full again at each charge, if the unit is charged.
+        let since = w
+            .spec
+            .charged_every_h
+            .map_or(t, |h| t.rem_euclid(h * 3600.0));
         let battery =
-            (w.spec.battery_mv - w.spec.drain_mv_per_h * t / 3600.0).clamp(0.0, 65535.0) as u16;
+            (w.spec.battery_mv - w.spec.drain_mv_per_h * since / 3600.0).clamp(0.0, 65535.0) as u16;
         let minute = (t / 60.0) as usize;
         if w.minute_motion.len() <= minute {
             w.minute_motion.push(w.body.motion());

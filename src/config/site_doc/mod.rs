@@ -75,6 +75,7 @@ pub fn empty_site(name: &str) -> Scenario {
         },
         radio: crate::sim::scenario::Radio::default(),
         wearers: Vec::new(),
+        days: None,
         load_notes: Vec::new(),
     }
 }

@@ -515,8 +515,10 @@ fn site_scenario(
             first_seq: 0,
             config,
             alerts: crate::model::alerts::AlertRules::default(),
+            charged_every_h: None,
             schedule: Vec::new(),
         }],
+        days: None,
         load_notes: Vec::new(),
     }
 }

@@ -21,10 +21,12 @@ impl Scenario {
                 ));
             }
         }
-        if !(self.duration_s > 0.0 && self.duration_s <= 7.0 * 86_400.0) {
+        let longest = f64::from(super::days::MAX_DAYS) * super::days::DAY_S;
+        if !(self.duration_s > 0.0 && self.duration_s <= longest) {
             return Err(format!(
-                "duration_s {} must be in (0, 604800]",
-                self.duration_s
+                "duration_s {} must be in (0, {longest}] ({} days)",
+                self.duration_s,
+                super::days::MAX_DAYS
             ));
         }
         if !(0..=LATEST_START_S).contains(&self.start_unix_s) {
@@ -187,6 +189,14 @@ impl Wearer {
         }
         if !(1..=2).contains(&self.compasses.len()) {
             return Err(format!("wearer {}: one or two compasses", self.id));
+        }
+        if let Some(h) = self.charged_every_h
+            && !(h > 0.0 && h <= 24.0 * 366.0)
+        {
+            return Err(format!(
+                "wearer {}: charged_every_h {h} must be in (0, 8784] hours",
+                self.id
+            ));
         }
         if let Err(e) = self.config.check() {
             return Err(format!("wearer {}: config: {e}", self.id));

@@ -25,6 +25,7 @@ use crate::sim::body::Placement;
 pub use crate::site::{Beacon, FloorPlan, Site};
 
 mod checks;
+pub mod days;
 mod station;
 
 pub use station::station_for;
@@ -62,6 +63,12 @@ pub struct Scenario {
     pub radio: Radio,
     /// The wearers.
     pub wearers: Vec<Wearer>,
+    /// Many days ([`days`]): each wearer's `schedule` is one day, repeated `count` times with
+    /// day-to-day variation and scripted changes. Expanded into the plain schedules when the
+    /// file is read ([`Self::from_ron`]) and kept here for what reads the plan; never written
+    /// back (a scenario written out is its expanded plain schedule).
+    #[serde(default, skip_serializing)]
+    pub days: Option<days::Days>,
     /// What could not be used when the file was read, each in words (a survey file that
     /// is not there): the rest of the site is.
     #[serde(skip)]
@@ -218,6 +225,12 @@ pub struct Wearer {
     /// The station's alert thresholds for this wearer (the station's defaults if absent).
     #[serde(default)]
     pub alerts: crate::model::alerts::AlertRules,
+    /// Hours between charges of the unit: at each multiple of them from the start its battery
+    /// is full again (`battery_mv`; the charge itself takes no time, as a unit charged while
+    /// its wearer sleeps). None: never charged (a day's scenario). A scenario of many days
+    /// charges every unit each day (24) unless its wearer says otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub charged_every_h: Option<f64>,
     /// The day, in order; after the last item the wearer sits.
     pub schedule: Vec<Activity>,
 }
@@ -343,10 +356,14 @@ impl Scenario {
             col: e.position.col,
             message: e.code.to_string(),
         })?;
-        s.validate().map_err(|message| ScenarioError::Invalid {
+        let invalid = |message| ScenarioError::Invalid {
             path: path.to_owned(),
             message,
-        })?;
+        };
+        // The template day first (its items named as written), then the days made of it.
+        s.validate().map_err(invalid)?;
+        let s = days::expand(&s).map_err(invalid)?;
+        s.validate().map_err(invalid)?;
         Ok(s)
     }
 
@@ -422,6 +439,7 @@ impl Wearer {
             first_seq: 0,
             config,
             alerts: crate::model::alerts::AlertRules::default(),
+            charged_every_h: None,
             schedule: Vec::new(),
         }
     }
