@@ -15,6 +15,8 @@ use crate::sim::scenario::{Activity, Compass, Scenario, TAIL_SCALE};
 use crate::sim::truth::{Truth, TruthMessage, TruthMinute, TruthPoint};
 use crate::sim::unit::Unit;
 
+mod day_truth;
+
 /// Chance that a beacon hears a message but its MAC acknowledgement is lost (the unit then
 /// re-sends a stored minute the station already has).
 const ACK_LOSS: f64 = 0.03;
@@ -69,6 +71,8 @@ pub struct Simulation {
     /// The building's outline (the floor plan's extent): min east, min north, max east, max
     /// north, m.
     building: Option<[f64; 4]>,
+    /// Where the truth taken a day at a time ([`Self::take_truth_until`]) was last cut.
+    taken: day_truth::Taken,
 }
 
 impl SimWearer {
@@ -155,6 +159,7 @@ impl Simulation {
             beacon_offsets: offsets,
             slow,
             building: None,
+            taken: day_truth::Taken::default(),
         };
         sim.building = crate::site::floor_plan_bounds(&sim.scenario.site);
         for i in 0..sim.wearers.len() {
