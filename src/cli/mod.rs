@@ -227,7 +227,7 @@ pub enum Command {
     },
     /// Simulate wearers, beacons and the station node: to a log, or live on a pseudo-terminal;
     /// or turn a recorded walk with real RSSI (--recorded-track) into a log
-    #[command(group = clap::ArgGroup::new("sink").required(true).args(["out", "pty"]))]
+    #[command(group = clap::ArgGroup::new("sink").required(true).args(["out", "out_dir", "pty"]))]
     #[command(group = clap::ArgGroup::new("source").required(true).args(["scenario", "recorded_track"]))]
     Simulate {
         /// The scenario: a RON file, or the name of a shipped one (care-home-day, square-walk, alerts-day, …)
@@ -255,6 +255,12 @@ pub enum Command {
         /// Write the log here as fast as possible (the truth goes to LOG.truth.json)
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Write one log a day into this folder (new or empty), as the station's recorder
+        /// does: a new file at each UTC midnight, named pns-YYYYMMDD-HHMMSS.mmm.pnslog, each
+        /// with that day's truth (LOG.truth.json) and the site and wearers (LOG.site.ron); for
+        /// a scenario of many days (`days` in its file)
+        #[arg(long, conflicts_with = "recorded_track")]
+        out_dir: Option<PathBuf>,
         /// Open a pseudo-terminal, print its path, and stream in real time
         #[arg(long)]
         pty: bool,
@@ -294,6 +300,7 @@ fn simulate_command(c: Command) -> anyhow::Result<()> {
         heading_bias_deg,
         radio_calibration,
         out,
+        out_dir,
         pty,
         speed,
         seed,
@@ -301,6 +308,9 @@ fn simulate_command(c: Command) -> anyhow::Result<()> {
     else {
         return Ok(());
     };
+    if let (Some(scenario), Some(dir)) = (&scenario, &out_dir) {
+        return simulate::load_scenario(scenario, seed).and_then(|s| simulate::to_dir(s, dir));
+    }
     match (scenario, recorded_track, devices, out) {
         (None, Some(track), Some(devices), Some(out)) => simulate::recorded_to_log(
             &track,
@@ -317,7 +327,7 @@ fn simulate_command(c: Command) -> anyhow::Result<()> {
             simulate::load_scenario(&scenario, seed).and_then(|s| match (out, pty) {
                 (Some(out), false) => simulate::to_log(s, &out),
                 (None, true) => simulate::to_pty(s, speed),
-                _ => anyhow::bail!("give --out LOG or --pty"),
+                _ => anyhow::bail!("give --out LOG, --out-dir DIR or --pty"),
             })
         }
         _ => Err(anyhow::anyhow!(

@@ -11,6 +11,9 @@ use crate::record::{LogHeader, VERSION, write_atomically, write_record};
 use crate::sim::network::Simulation;
 use crate::sim::scenario::Scenario;
 
+mod dir;
+pub use dir::to_dir;
+
 /// Loads a scenario and applies a seed override. A name that is no file ("care-home-day",
 /// "square-walk.ron") is a shipped scenario's, found wherever the program's assets are (an
 /// installed program has no `assets/` in the working folder).

@@ -91,6 +91,17 @@ pub fn filling(full: Arc<std::sync::atomic::AtomicBool>) -> Opener {
     })
 }
 
+/// The name of a log file begun at `start_us` (Unix µs), without its `.pnslog`:
+/// `pns-YYYYMMDD-HHMMSS.mmm`. Names sort in time order: fixed-width UTC time to the
+/// millisecond ("~" sorts after ".", for the rare second file in the same millisecond).
+#[must_use]
+pub fn file_stem(start_us: i64) -> String {
+    let secs = start_us.div_euclid(1_000_000);
+    let ms = start_us.rem_euclid(1_000_000) / 1000;
+    let when = jiff::Timestamp::from_second(secs).unwrap_or(jiff::Timestamp::UNIX_EPOCH);
+    format!("pns-{}.{ms:03}", when.strftime("%Y%m%d-%H%M%S"))
+}
+
 /// The file of the current segment, once created.
 struct Open {
     w: Box<dyn LogFile>,
@@ -191,12 +202,7 @@ impl Recorder {
 
     /// The path of a new file begun at `start_us`.
     fn new_path(&self) -> PathBuf {
-        let secs = self.start_us.div_euclid(1_000_000);
-        let ms = self.start_us.rem_euclid(1_000_000) / 1000;
-        let when = jiff::Timestamp::from_second(secs).unwrap_or(jiff::Timestamp::UNIX_EPOCH);
-        // Names sort in time order: fixed-width UTC time to the millisecond ("~" sorts after
-        // ".", for the rare second file in the same millisecond).
-        let stem = format!("pns-{}.{ms:03}", when.strftime("%Y%m%d-%H%M%S"));
+        let stem = file_stem(self.start_us);
         let mut path = self.dir.join(format!("{stem}.pnslog"));
         let mut k = 1;
         while path.exists() {
