@@ -23,6 +23,14 @@ pub const EMBEDDED: &[(&str, &[u8])] = &[
         include_bytes!("../assets/scenarios/care-home-day.ron"),
     ),
     (
+        "scenarios/care-home-month-steady.ron",
+        include_bytes!("../assets/scenarios/care-home-month-steady.ron"),
+    ),
+    (
+        "scenarios/care-home-month.ron",
+        include_bytes!("../assets/scenarios/care-home-month.ron"),
+    ),
+    (
         "scenarios/falls.ron",
         include_bytes!("../assets/scenarios/falls.ron"),
     ),
