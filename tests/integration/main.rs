@@ -30,6 +30,7 @@ mod replay;
 mod report;
 mod session;
 mod sim;
+mod sim_month;
 mod simulate;
 mod site_bounds;
 mod site_editor;
