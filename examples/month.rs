@@ -85,17 +85,21 @@ fn truth(dir: &Path) {
         let mut next: BTreeMap<u16, u32> = BTreeMap::new();
         for &id in names.keys() {
             let steps = t.step_times.iter().filter(|s| s.0 == id).count();
-            let (mut was_in, mut visits) = (false, carry.get(&id).copied().unwrap_or(0));
+            let (mut was_in, mut visits) = (None, carry.get(&id).copied().unwrap_or(0));
             for p in t.track.iter().filter(|p| p.wearer == id) {
                 let inside = room_at(rooms, p.east_m, p.north_m)
                     .is_some_and(|i| rooms[i].kind == RoomKind::Bathroom);
+                // The day's first point is where the day before left the wearer.
+                let Some(was) = was_in.replace(inside) else {
+                    continue;
+                };
+                let was_in = was;
                 let h = p.t_s.rem_euclid(86_400.0) / 3600.0;
                 if inside && !was_in && h < 6.0 {
                     visits += 1;
                 } else if inside && !was_in && h >= 23.0 {
                     *next.entry(id).or_default() += 1;
                 }
-                was_in = inside;
             }
             print!(" {steps} | {visits} |");
         }

@@ -215,18 +215,20 @@ const TWO_DAYS: &str = r#"Scenario(
         ])],
 )"#;
 
-/// Entries into the bathroom between midnight and 06:00 in a day's truth.
+/// Entries into the bathroom between midnight and 06:00 in a day's truth (its first point is
+/// where the day before left the wearer, no entry).
 fn night_entries(s: &Scenario, t: &Truth) -> usize {
-    let mut was_in = false;
-    let mut n = 0;
-    for p in &t.track {
-        let inside = in_bathroom(s, (p.east_m, p.north_m));
-        if inside && !was_in && p.t_s < 6.0 * 3600.0 {
-            n += 1;
-        }
-        was_in = inside;
-    }
-    n
+    let inside: Vec<bool> = t
+        .track
+        .iter()
+        .map(|p| in_bathroom(s, (p.east_m, p.north_m)))
+        .collect();
+    t.track
+        .iter()
+        .skip(1)
+        .zip(inside.windows(2))
+        .filter(|(p, w)| w[1] && !w[0] && p.t_s < 6.0 * 3600.0)
+        .count()
 }
 
 fn run(args: &[&str]) -> (i32, String, String) {
