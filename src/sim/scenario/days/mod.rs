@@ -99,8 +99,8 @@ pub struct Days {
 #[serde(deny_unknown_fields, default)]
 pub struct Vary {
     /// Standard deviation of the wake-up time, minutes (cut at 2.5 of it). 20: residents
-    /// woken by the morning round still get up over an hour or so, and actigraphy studies of
-    /// older adults find the rise time varying by 20–40 min from night to night.
+    /// woken by the morning round still get up over an hour or so (±50 min at the cut), the
+    /// time one chooses varying more than the meals the home sets.
     pub wake_min: f64,
     /// Standard deviation of the bedtime, minutes (cut at 2.5 of it). 25: a programme on the
     /// television, a visitor, tiredness.
@@ -145,8 +145,8 @@ pub struct Resident {
     /// bathroom; the way back is the same reversed, to where the wearer lay.
     pub bathroom: Vec<(f64, f64)>,
     /// Chance of one visit to the bathroom on a night (23:00–06:00), at a time drawn across
-    /// it. Getting up once a night is common past 65 (nocturia: over half of people in their
-    /// seventies void at night at least once), so a resident's usual nights may hold one.
+    /// it. Getting up once a night to void (nocturia) is common in old age, so a resident's
+    /// usual nights may hold one; two or more every night is what a change looks like.
     #[serde(default)]
     pub night_visit: f64,
     /// How long a visit stays in the bathroom, minutes: drawn between the two (default 3 to 8).
@@ -169,9 +169,10 @@ pub enum Change {
     /// days, to the share `to` of their usual day's, and stay there. The outings and exercise
     /// go first (fewer laps, more of them skipped, a shorter session), since the trips to
     /// meals and to bed remain; a share lower than the trips alone allow is refused. The pace
-    /// is not slowed: the unit's firmware (the paper's detector) misses 30–99 % of the steps
-    /// of the body model's slow gait (`docs/accuracy.md`), so a slower pace would show the
-    /// station a collapse of the steps, not a slowdown to the share asked for.
+    /// is not slowed: the unit's firmware (the paper's detector) misses from a third to nearly
+    /// all of the steps of the body model's slow gait (`docs/accuracy.md`, at the paper's
+    /// threshold), so a slower pace would show the station a collapse of the steps, not a
+    /// slowdown to the share asked for.
     Slowdown {
         /// The wearer's id.
         wearer: u16,
