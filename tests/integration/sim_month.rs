@@ -384,6 +384,16 @@ fn a_bad_days_block_is_refused_naming_what_is_wrong() {
             .to_string();
         assert!(e.contains(want), "{days}\n  said: {e}\n  want: {want}");
     }
+    // A file whose days would expand into gigabytes is refused before it is expanded.
+    let walk = "Walk(path: [(36.0, 13.0), (36.0, 18.0)]), ";
+    let huge = with_days("Some(Days(count: 92))").replace(
+        "Lie(s: 25200.0),",
+        &format!("Lie(s: 25200.0), {}", walk.repeat(10_000)),
+    );
+    let e = Scenario::from_ron(&huge, "bad.ron")
+        .expect_err("huge")
+        .to_string();
+    assert!(e.contains("the days may hold at most 2000000"), "{e}");
     // A day that does not end where it began cannot repeat; nor a day longer than a day.
     let elsewhere = TWO_DAYS.replace(
         "(36.0, 13.0), (36.0, 18.0)]),\n            Lie",

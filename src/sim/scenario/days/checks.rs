@@ -92,6 +92,24 @@ impl Days {
             ));
         }
         self.vary.check("days: vary")?;
+        let size: usize = s
+            .wearers
+            .iter()
+            .flat_map(|w| &w.schedule)
+            .map(|a| match a {
+                Activity::Walk { path, .. } => 1 + path.len(),
+                _ => 1,
+            })
+            .sum();
+        let expanded = size.saturating_mul(self.count as usize);
+        if expanded > super::MAX_EXPANDED {
+            return Err(format!(
+                "days: count {} times the schedules' {size} items and waypoints is {expanded}: \
+                 the days may hold at most {}",
+                self.count,
+                super::MAX_EXPANDED
+            ));
+        }
         for (i, r) in self.residents.iter().enumerate() {
             r.check(s)?;
             if self.residents[..i].iter().any(|o| o.wearer == r.wearer) {

@@ -64,6 +64,10 @@ pub use plan::{PlannedDay, Timed, by_day, timeline};
 /// The most days a scenario may hold (a quarter of a year: weeks of trends, a few minutes a
 /// simulated month).
 pub const MAX_DAYS: u32 = 92;
+/// The most items and waypoints the days of a scenario expand to, all wearers together (the
+/// care home's month is under 10,000): a bigger file is refused rather than expanded into
+/// gigabytes.
+pub const MAX_EXPANDED: usize = 2_000_000;
 /// A rest this long or longer (s) is anchored to the clock (45 min: a meal, a nap, the
 /// lounge's morning; the short sits between two walks of a routine are not).
 pub const ANCHOR_S: f64 = 2700.0;

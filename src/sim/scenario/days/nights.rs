@@ -116,41 +116,42 @@ fn visits(w: &Wearer, days: &Days, seed: u64) -> Result<Vec<Visit>, String> {
     Ok(out)
 }
 
-/// The expanded schedule `items` with the wearer's night visits and falls in it.
+/// The expanded schedule `items` with the wearer's night visits and falls in it. A visit
+/// takes its time out of the `Lie` it is in, so nothing after it moves: the schedule is timed
+/// once.
 pub(super) fn insert(
     w: &Wearer,
     days: &Days,
     seed: u64,
-    mut items: Vec<Activity>,
+    items: Vec<Activity>,
 ) -> Result<Vec<Activity>, String> {
     let Some(way) = days.resident(w.id).map(|r| r.bathroom.clone()) else {
         return Ok(items);
     };
+    let timed = timeline_from(w.stride_m, w.start, 0.0, &items);
+    // The visits placed: the item each is in, when it begins, the trip and its length.
+    let mut placed: Vec<(usize, f64, Vec<Activity>, f64)> = Vec::new();
     let mut free_from = f64::NEG_INFINITY;
     for v in visits(w, days, seed)? {
         let at_s = v.at_s.max(free_from);
-        let timed = timeline_from(w.stride_m, w.start, 0.0, &items);
-        let place = timed.iter().position(|t| t.holds(at_s)).and_then(|i| {
-            let Activity::Lie { .. } = items[i] else {
-                return None;
-            };
-            let trip = trip(&way, timed[i].from, v.there);
-            let long = timeline_from(w.stride_m, timed[i].from, at_s, &trip)
-                .last()
-                .map_or(0.0, |t| t.end_s - at_s);
-            let fits =
-                timed[i].end_s - at_s >= long + MIN_REST_S && at_s - timed[i].start_s >= MIN_REST_S;
-            fits.then_some((i, trip, long))
-        });
+        let i = timed
+            .partition_point(|t| t.start_s <= at_s)
+            .saturating_sub(1);
+        let place = timed
+            .get(i)
+            .filter(|t| t.holds(at_s) && matches!(items[i], Activity::Lie { .. }))
+            .and_then(|t| {
+                let trip = trip(&way, t.from, v.there);
+                let long = timeline_from(w.stride_m, t.from, at_s, &trip)
+                    .last()
+                    .map_or(0.0, |x| x.end_s - at_s);
+                // (A visit before it in the same item ended before `free_from`.)
+                let fits = t.end_s - at_s >= long + MIN_REST_S && at_s - t.start_s >= MIN_REST_S;
+                fits.then_some((trip, long))
+            });
         match place {
-            Some((i, trip, long)) => {
-                let (start, end) = (timed[i].start_s, timed[i].end_s);
-                let mut with = vec![Activity::Lie { s: at_s - start }];
-                with.extend(trip);
-                with.push(Activity::Lie {
-                    s: end - at_s - long,
-                });
-                items.splice(i..=i, with);
+            Some((trip, long)) => {
+                placed.push((i, at_s, trip, long));
                 free_from = at_s + long + VISIT_GAP_S;
             }
             None if v.must => {
@@ -167,7 +168,24 @@ pub(super) fn insert(
             None => {}
         }
     }
-    Ok(items)
+    let mut out = Vec::with_capacity(items.len() + 4 * placed.len());
+    let mut next = placed.into_iter().peekable();
+    for (i, item) in items.into_iter().enumerate() {
+        if next.peek().is_none_or(|p| p.0 != i) {
+            out.push(item);
+            continue;
+        }
+        let mut from = timed[i].start_s;
+        while let Some((_, at_s, trip, long)) = next.next_if(|p| p.0 == i) {
+            out.push(Activity::Lie { s: at_s - from });
+            out.extend(trip);
+            from = at_s + long;
+        }
+        out.push(Activity::Lie {
+            s: timed[i].end_s - from,
+        });
+    }
+    Ok(out)
 }
 
 /// The way from `bed` to the bathroom, what happens there, and the way back.
