@@ -15,6 +15,8 @@ use crate::sim::scenario::{Activity, Compass, Scenario, TAIL_SCALE};
 use crate::sim::truth::{Truth, TruthMessage, TruthMinute, TruthPoint};
 use crate::sim::unit::Unit;
 
+mod day_truth;
+
 /// Chance that a beacon hears a message but its MAC acknowledgement is lost (the unit then
 /// re-sends a stored minute the station already has).
 const ACK_LOSS: f64 = 0.03;
@@ -69,6 +71,8 @@ pub struct Simulation {
     /// The building's outline (the floor plan's extent): min east, min north, max east, max
     /// north, m.
     building: Option<[f64; 4]>,
+    /// Where the truth taken a day at a time ([`Self::take_truth_until`]) was last cut.
+    taken: day_truth::Taken,
 }
 
 impl SimWearer {
@@ -155,6 +159,7 @@ impl Simulation {
             beacon_offsets: offsets,
             slow,
             building: None,
+            taken: day_truth::Taken::default(),
         };
         sim.building = crate::site::floor_plan_bounds(&sim.scenario.site);
         for i in 0..sim.wearers.len() {
@@ -286,7 +291,7 @@ impl Simulation {
             header: Header {
                 node: b.spec.id,
                 seq: b.seq,
-                time_ms: b.boot_ms.wrapping_add((t * 1000.0) as u32),
+                time_ms: b.boot_ms.wrapping_add((t * 1000.0) as u64 as u32),
             },
             body: Body::BeaconStatus(BeaconStatus {
                 battery_mv: b.spec.battery_mv,
@@ -434,8 +439,13 @@ impl Simulation {
         }
         let compass = self.compass_reading(i);
         let w = &mut self.wearers[i];
+        // Full again at each charge, if the unit is charged.
+        let since = w
+            .spec
+            .charged_every_h
+            .map_or(t, |h| t.rem_euclid(h * 3600.0));
         let battery =
-            (w.spec.battery_mv - w.spec.drain_mv_per_h * t / 3600.0).clamp(0.0, 65535.0) as u16;
+            (w.spec.battery_mv - w.spec.drain_mv_per_h * since / 3600.0).clamp(0.0, 65535.0) as u16;
         let minute = (t / 60.0) as usize;
         if w.minute_motion.len() <= minute {
             w.minute_motion.push(w.body.motion());
@@ -522,7 +532,7 @@ impl Simulation {
                 header: Header {
                     node: b.spec.id,
                     seq: b.seq,
-                    time_ms: b.boot_ms.wrapping_add((t * 1000.0) as u32),
+                    time_ms: b.boot_ms.wrapping_add((t * 1000.0) as u64 as u32),
                 },
                 rssi_dbm: *rssi,
                 inner: m,

@@ -31,6 +31,7 @@ mod replay;
 mod report;
 mod session;
 mod sim;
+mod sim_month;
 mod simulate;
 mod site_bounds;
 mod site_editor;
