@@ -70,9 +70,13 @@ pub fn build_missing(src: &Sources<'_>, out: &Path, before_s: f64) -> anyhow::Re
     if todo.is_empty() {
         return Ok(built);
     }
-    let mut session = Session::new(Feed::Log(Box::new(log)), src.settings.to_path_buf());
+    drop(log);
     for (first, start) in todo {
-        session.seek(first.max(start));
+        // Each day on a session of its own, the log shown at the day before the session
+        // starts (as `report` does): its corrected tracks start on that day.
+        let mut log = Log::open_many(src.logs, src.site)?;
+        log.seek(first.max(start));
+        let mut session = Session::new(Feed::Log(Box::new(log)), src.settings.to_path_buf());
         while !session.tracks_caught_up() && !session.tracks.failed() {
             std::thread::sleep(std::time::Duration::from_millis(5));
         }

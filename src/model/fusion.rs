@@ -83,6 +83,8 @@ struct Runner {
     start_offsets: std::sync::Arc<BeaconOffsets>,
     next: usize,
     checkpoints: Vec<Checkpoint>,
+    /// How unsure the start is, m (0: the configured start or a corrected position).
+    start_spread_m: f64,
 }
 
 #[derive(Clone, Debug)]
@@ -108,21 +110,27 @@ impl Runner {
     /// A runner at the start of the log, with the station's first radio model (a survey's,
     /// or the typical one) in force.
     fn new(w: &crate::model::WearerState, version: u64, st: &crate::model::Station) -> Self {
-        Self::at(&w.config, version, w.origin(), st)
+        Self::at(&w.config, version, (w.origin(), w.origin_spread_m), st)
     }
 
     /// A runner from `origin` (the wearer's [`crate::model::WearerState::origin`]).
     fn at(
         config: &crate::model::WearerConfig,
         version: u64,
-        origin: crate::algo::track::Position,
+        (origin, spread_m): (crate::algo::track::Position, f64),
         st: &crate::model::Station,
     ) -> Self {
+        let seed = u64::from(config.id);
         Self {
             config: config.clone(),
             config_version: version,
             rotation_deg: st.rotation_deg,
-            filter: Fusion::new(origin, u64::from(config.id)),
+            filter: if spread_m > 0.0 {
+                Fusion::unsure(origin, spread_m, seed, st.site_bounds)
+            } else {
+                Fusion::new(origin, seed)
+            },
+            start_spread_m: spread_m,
             radio: st.radio_history.first().map(|h| h.0).unwrap_or_default(),
             start_offsets: st
                 .radio_history
@@ -138,7 +146,8 @@ impl Runner {
     fn rewind(&mut self, n: usize, st: &crate::model::Station) {
         let k = self.checkpoints.partition_point(|c| c.next <= n);
         if k == 0 {
-            *self = Self::at(&self.config, self.config_version, self.filter.start(), st);
+            let start = (self.filter.start(), self.start_spread_m);
+            *self = Self::at(&self.config, self.config_version, start, st);
             return;
         }
         self.checkpoints.truncate(k);

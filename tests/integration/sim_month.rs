@@ -306,6 +306,17 @@ fn days_are_written_one_log_a_day_with_their_truth_and_the_nights_show_in_it() {
     assert_eq!(code, 0, "{stderr}");
     let summary: serde_json::Value = serde_json::from_str(stdout.trim()).expect("json");
     assert_eq!(summary["wearers"][0]["name"], "Mr Choi", "{summary}");
+    // Its days summarised, one file a day.
+    let kept = dir.join("days");
+    let (code, stdout, stderr) = run(&[
+        "days",
+        out.to_str().expect("utf-8"),
+        "--out",
+        kept.to_str().expect("utf-8"),
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let said: serde_json::Value = serde_json::from_str(stdout.trim()).expect("json");
+    assert_eq!(said["written"].as_array().map(Vec::len), Some(2), "{said}");
     // A second run into the same folder is refused: a replay would mix the two.
     let (code, _, stderr) = run(&[&args[..], &[out.to_str().expect("utf-8")]].concat());
     assert_eq!(code, 2, "{stderr}");

@@ -258,6 +258,31 @@ impl Fusion {
         }
     }
 
+    /// A filter starting near `start`, known only to `spread_m` (a day's dead-reckoned end):
+    /// the particles spread that wide, and free to diffuse from the first reading (the
+    /// wearer is not held at a known start). A guess outside the building's outline
+    /// (`bounds`: dead reckoning that ran away) says nothing: the particles then cover the
+    /// building, where the beacons that hear the wearer are.
+    #[must_use]
+    pub fn unsure(start: Position, spread_m: f64, seed: u64, bounds: Option<[f64; 4]>) -> Self {
+        let mut f = Self::new(start, seed);
+        let inside = bounds.is_none_or(|[e0, n0, e1, n1]| {
+            (e0..=e1).contains(&start.east_m) && (n0..=n1).contains(&start.north_m)
+        });
+        for p in &mut f.particles {
+            if let Some([e0, n0, e1, n1]) = bounds.filter(|_| !inside) {
+                p.east = e0 + (e1 - e0) * f.rng.f64();
+                p.north = n0 + (n1 - n0) * f.rng.f64();
+            } else {
+                let (ne, nn) = normal_pair(&mut f.rng);
+                p.east = start.east_m + spread_m * ne;
+                p.north = start.north_m + spread_m * nn;
+            }
+        }
+        f.last_step_s = 0.0;
+        f
+    }
+
     /// The estimate: the weighted mean of the particles, and their spread (m).
     #[must_use]
     pub fn estimate(&self) -> ((f64, f64), f64) {

@@ -203,8 +203,11 @@ pub struct WearerState {
     last_step_device_s: Option<f64>,
     /// Where today's tracks start when the wearer was followed before today: the position at
     /// the end of the day before ([`super::Station::next_day`]); `None` on the first day,
-    /// whose tracks start at the configured start.
+    /// whose tracks start at the configured start. Its spread, m: 0 for a corrected
+    /// position or the configured start, more for a dead-reckoned guess.
     pub origin: Option<Position>,
+    /// How unsure [`Self::origin`] is, m (0: known).
+    pub origin_spread_m: f64,
     /// The falls its unit reported, oldest first, at most [`falls::FALLS_KEPT`].
     pub falls: Vec<falls::FallSeen>,
     /// Falls taken in so far (their serials).
@@ -263,6 +266,7 @@ impl WearerState {
             configs_sent: 0,
             encrypted: None,
             origin: None,
+            origin_spread_m: 0.0,
             falls: Vec::new(),
             fall_serial: 0,
             last_step_device_s: None,
@@ -469,8 +473,9 @@ impl WearerState {
     /// through midnight goes on being judged, and its alert is not ended by the date); the
     /// day's steps, track and filter inputs are not.
     #[must_use]
-    pub fn into_next_day(self, origin: Position, minutes_from: i64) -> Self {
+    pub fn into_next_day(self, (origin, spread_m): (Position, f64), minutes_from: i64) -> Self {
         let mut w = self;
+        w.origin_spread_m = spread_m;
         w.steps = Vec::new();
         w.track = Vec::new();
         w.minutes = w.minutes.split_off(&minutes_from);
