@@ -116,7 +116,8 @@ pub struct DayFile {
 }
 
 fn tenth(x: f64) -> f64 {
-    (x * 10.0).round() / 10.0
+    // (+ 0.0: an empty sum is −0.0, written "-0.0".)
+    (x * 10.0).round() / 10.0 + 0.0
 }
 
 impl DayFile {

@@ -32,17 +32,20 @@ impl Daily {
     /// Looks whether a day has ended since the last look (a station's first look counts):
     /// if so, builds the missing days on a thread. Only a serial port's session keeps days
     /// (its logs are the station's own).
-    pub fn tick(&mut self, session: &Session) {
+    pub fn tick(&mut self, session: &mut Session) {
         if self
             .job
             .as_ref()
             .is_some_and(std::thread::JoinHandle::is_finished)
             && let Some(job) = self.job.take()
         {
-            self.last = Some(
-                job.join()
-                    .unwrap_or_else(|_| Err("the days' builder failed".into())),
-            );
+            let done = job
+                .join()
+                .unwrap_or_else(|_| Err("the days' builder failed".into()));
+            if let Ok(built) = &done {
+                raise_changes(session, built);
+            }
+            self.last = Some(done);
         }
         let Feed::Serial(serial) = &session.feed else {
             return;
@@ -74,6 +77,33 @@ impl Daily {
     #[must_use]
     pub fn busy(&self) -> bool {
         self.job.is_some()
+    }
+}
+
+/// The changes from each resident's own normal seen on the days just built
+/// ([`crate::history::norms`]), as "changed" alerts of the live station, each at the end of
+/// its day.
+fn raise_changes(session: &mut Session, built: &Built) {
+    if built.written.is_empty() {
+        return;
+    }
+    let (days, _) = crate::history::load_dir(&days_dir(&session.logs_dir));
+    let fresh: Vec<String> = built
+        .written
+        .iter()
+        .filter_map(|p| p.file_stem()?.to_str().map(str::to_owned))
+        .collect();
+    let found = crate::history::norms::changes(&days, &crate::history::norms::Norms::default());
+    let Some(st) = session.feed.station_mut() else {
+        return;
+    };
+    for c in found.iter().filter(|c| fresh.contains(&c.date)) {
+        let Some(day) = days.iter().find(|d| d.date == c.date) else {
+            continue;
+        };
+        let end = st.zone().next_day_start(day.day_start_s);
+        st.alerts
+            .changed(c.wearer, end, format!("{} — {}", c.date, c.text));
     }
 }
 

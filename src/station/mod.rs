@@ -127,7 +127,7 @@ impl Core {
             self.raised.drain(..extra);
         }
         self.publishing.tick(&mut self.session, dt_s);
-        self.daily.tick(&self.session);
+        self.daily.tick(&mut self.session);
         if let Some(w) = &mut self.viewing {
             w.poll();
             let fresh = w.take_fresh();

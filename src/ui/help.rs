@@ -17,6 +17,12 @@ pub enum Page {
     Installer,
 }
 
+/// What a "changed" alert means.
+const CHANGED: &str = "A resident's day was unlike their own usual days: fewer steps, up \
+     later, more bathroom visits at night, longer in the bathroom or less time out of their \
+     room, with the figure and their usual range. Nothing is wrong now: mention it at the \
+     handover, and to their nurse or doctor if it goes on.";
+
 /// What an alert means and what to do, in a caregiver's words.
 #[must_use]
 pub fn meaning(kind: AlertKind) -> &'static str {
@@ -95,6 +101,7 @@ pub fn meaning(kind: AlertKind) -> &'static str {
         AlertKind::NobodyIn => {
             "Nobody has been in a zone for as long as its rule allows (a lounge at lunch)."
         }
+        AlertKind::Changed => CHANGED,
     }
 }
 

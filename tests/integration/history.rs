@@ -204,3 +204,41 @@ fn a_live_station_keeps_the_days_its_logs_hold() {
     drop(node);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A resident's change is a "changed" alert: listed at once and over (a note, not a
+/// condition), needing an acknowledgement like any other, listed once for the same words, and
+/// two changes of one resident on one day are two alerts.
+#[test]
+fn a_change_from_the_usual_is_a_gentle_alert_listed_once() {
+    use pns_station::model::alerts::{AlertKind, Alerts};
+    let mut alerts = Alerts::default();
+    let end = 1_772_582_400.0;
+    alerts.changed(
+        2,
+        end,
+        "2026-03-20 — fewer steps: 900 steps (3-day mean), usually 1325".into(),
+    );
+    alerts.changed(
+        2,
+        end,
+        "2026-03-20 — fewer steps: 900 steps (3-day mean), usually 1325".into(),
+    );
+    alerts.changed(
+        2,
+        end,
+        "2026-03-20 — up later: 07:53 (3-day mean), usually 07:17".into(),
+    );
+    let listed: Vec<_> = alerts
+        .all()
+        .filter(|a| a.kind == AlertKind::Changed)
+        .collect();
+    assert_eq!(listed.len(), 2, "{listed:?}");
+    assert_ne!(listed[0].key(), listed[1].key());
+    assert!(
+        listed
+            .iter()
+            .all(|a| a.cleared_s.is_some() && a.needs_attention())
+    );
+    assert!(!AlertKind::Changed.urgent());
+    assert_eq!(alerts.unacknowledged().count(), 2);
+}

@@ -247,6 +247,36 @@ impl Alerts {
         self.first_s
     }
 
+    /// A resident's day departed from their normal ([`AlertKind::Changed`]): listed at `t_s`,
+    /// over at once (a note for the team, not a condition that holds), with `text` saying
+    /// what and the usual range. The same words for the same wearer are listed once.
+    pub fn changed(&mut self, wearer: u16, t_s: f64, text: String) {
+        let subject = Subject::Wearer(wearer);
+        if self
+            .list
+            .iter()
+            .any(|a| a.kind == AlertKind::Changed && a.subject == subject && a.detail == text)
+        {
+            return;
+        }
+        // Two changes of one resident on one day are two alerts: a millisecond apart.
+        let mut t = t_s;
+        while self.list.iter().any(|a| {
+            a.subject == subject && a.kind == AlertKind::Changed && (a.raised_s - t).abs() < 5e-4
+        }) {
+            t += 1e-3;
+        }
+        self.push_closed(Alert {
+            kind: AlertKind::Changed,
+            subject,
+            raised_s: t,
+            cleared_s: Some(t),
+            acked_s: None,
+            detail: text,
+            fall: None,
+        });
+    }
+
     /// Notes that something arrived at `t_s` (before it is processed).
     pub fn seen_event(&mut self, t_s: f64) {
         if self.first_s.is_none() {

@@ -140,11 +140,15 @@ pub enum AlertKind {
     /// A wearer in a zone has not moved for as long as its rule allows: a possible collapse
     /// (fainting in a chair has no fall in it).
     Collapse,
+    /// A resident's day departed from their own normal (fewer steps, up later, more night
+    /// visits, longer in the bathroom, less out of their room): a gentle note, once a day at
+    /// most per resident and figure ([`crate::history::norms`]).
+    Changed,
 }
 
 impl AlertKind {
     /// Every kind, in display order.
-    pub const ALL: [Self; 18] = [
+    pub const ALL: [Self; 19] = [
         Self::Fall,
         Self::Inactivity,
         Self::NotWorn,
@@ -163,6 +167,7 @@ impl AlertKind {
         Self::StayedLong,
         Self::NobodyIn,
         Self::Collapse,
+        Self::Changed,
     ];
 
     /// A short name for lists.
@@ -187,6 +192,7 @@ impl AlertKind {
             Self::StayedLong => "long stay",
             Self::NobodyIn => "nobody in",
             Self::Collapse => "not moving",
+            Self::Changed => "changed",
         }
     }
 
