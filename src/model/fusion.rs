@@ -103,6 +103,12 @@ struct Checkpoint {
     marks: usize,
 }
 
+/// How unsure a day's start is when it is where the day before's dead reckoning ended, m
+/// (a replay of many days, which has no corrected track at the day's turn): a day's dead
+/// reckoning drifts by metres to tens of metres, so the corrected track starts from a cloud
+/// that wide and the beacons find the wearer.
+pub const UNSURE_ORIGIN_M: f64 = 8.0;
+
 /// Inputs between the runner's checkpoints.
 const CHECKPOINT_EVERY: usize = 500;
 

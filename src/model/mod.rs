@@ -159,12 +159,6 @@ pub struct Station {
     pub caregivers: Vec<String>,
 }
 
-/// How unsure a day's start is when it is where the day before's dead reckoning ended, m
-/// (a replay of many days, which has no corrected track at the day's turn): a day's dead
-/// reckoning drifts by metres to tens of metres, so the corrected track starts from a cloud
-/// that wide and the beacons find the wearer.
-pub const UNSURE_ORIGIN_M: f64 = 8.0;
-
 impl Station {
     /// A station with configured beacons and wearers.
     #[must_use]
@@ -273,7 +267,8 @@ impl Station {
             .into_iter()
             .map(|(id, w)| {
                 // Without a corrected position, the day's dead-reckoned end: a guess.
-                let at = origin(id).map_or_else(|| (w.position(), UNSURE_ORIGIN_M), |p| (p, 0.0));
+                let at = origin(id)
+                    .map_or_else(|| (w.position(), fusion::UNSURE_ORIGIN_M), |p| (p, 0.0));
                 (id, w.into_next_day(at, minutes_from))
             })
             .collect();
