@@ -452,6 +452,14 @@ impl Session {
         }
     }
 
+    /// Waits until the corrected tracks have caught up with the day shown (they are computed
+    /// on their own threads, as in the window), or failed.
+    pub fn wait_for_tracks(&mut self) {
+        while !self.tracks_caught_up() && !self.tracks.failed() {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+
     /// Takes in the corrected tracks computed since the last look; whether they have caught
     /// up with everything the feed delivered.
     pub fn tracks_caught_up(&mut self) -> bool {

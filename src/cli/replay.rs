@@ -40,7 +40,7 @@ pub fn summary(log: &Path, site: Option<&Path>, settings: Option<&Path>) -> anyh
         anyhow::bail!("cannot replay {}: {p}", log.display());
     }
     let mut session = super::report::session_of(l, settings);
-    super::report::wait_for_tracks(&mut session);
+    session.wait_for_tracks();
     let (st, until) = session
         .replay_day()
         .context("the replay has no day to show")?;

@@ -41,14 +41,6 @@ pub fn session_of(log: Log, settings: Option<&Path>) -> Session {
     Session::new(Feed::Log(Box::new(log)), settings)
 }
 
-/// Waits until the session's corrected tracks have caught up with the day shown (they are
-/// computed on their own threads, as in the window).
-pub fn wait_for_tracks(session: &mut Session) {
-    while !session.tracks_caught_up() && !session.tracks.failed() {
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    }
-}
-
 /// `report`.
 pub fn run(
     logs: &[PathBuf],
@@ -82,7 +74,7 @@ pub fn run(
         anyhow::bail!("{}: {p}", zone.date(day_start));
     }
     let mut session = session_of(l, settings);
-    wait_for_tracks(&mut session);
+    session.wait_for_tracks();
     let Some(report) = session.day_report() else {
         anyhow::bail!("nothing to report on");
     };

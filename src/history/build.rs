@@ -77,9 +77,7 @@ pub fn build_missing(src: &Sources<'_>, out: &Path, before_s: f64) -> anyhow::Re
         let mut log = Log::open_many(src.logs, src.site)?;
         log.seek(first.max(start));
         let mut session = Session::new(Feed::Log(Box::new(log)), src.settings.to_path_buf());
-        while !session.tracks_caught_up() && !session.tracks.failed() {
-            std::thread::sleep(std::time::Duration::from_millis(5));
-        }
+        session.wait_for_tracks();
         let problem = match &session.feed {
             Feed::Log(l) => l.replay.problem().map(str::to_owned),
             _ => None,

@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::days::{Hours, Zone};
+use crate::days::Hours;
 use crate::model::alerts::AlertKind;
 use crate::report::DayReport;
 
@@ -327,14 +327,6 @@ fn bed_of(day_start_s: f64, w: &crate::report::WearerDay) -> Option<f64> {
     let heard = rest.iter().filter(|m| m.is_some()).count();
     (last >= BED_FROM_MIN && rest.len() >= BED_STILL_MIN && heard * 10 >= rest.len() * 9)
         .then(|| day_start_s + (last + 1) as f64 * 60.0)
-}
-
-/// The zone of a folder's days, from its first file (UTC without one).
-#[must_use]
-pub fn zone_of(days: &[DayFile]) -> Zone {
-    days.first()
-        .and_then(|d| Zone::named(&d.timezone).ok())
-        .unwrap_or_default()
 }
 
 #[cfg(test)]

@@ -189,11 +189,13 @@ pub struct Change {
     pub text: String,
 }
 
-/// A day's figure for a rule (`None`: not known that day — not up, or not heard enough).
-fn figure(rule: Rule, s: &DaySummary, own_room: Option<&str>) -> Option<f64> {
+/// A day's figure for a rule, the day starting at `day_start_s` (`None`: not known that day —
+/// not up, or no room of their own yet).
+fn figure(rule: Rule, s: &DaySummary, day_start_s: f64, own_room: Option<&str>) -> Option<f64> {
     match rule {
         Rule::FewerSteps => Some(s.steps as f64),
-        Rule::LaterUp => s.up_s.map(|_| 0.0),
+        // Minutes after the day's midnight.
+        Rule::LaterUp => s.up_s.map(|up| (up - day_start_s) / 60.0),
         Rule::MoreNightVisits => Some(f64::from(s.night_bathroom_visits)),
         Rule::LongerInBathroom => Some(s.bathroom_min),
         Rule::LessOutOfRoom => {
@@ -304,12 +306,7 @@ fn departure(
     let own = own_room(&kept.iter().map(|&k| series[k]).collect::<Vec<_>>());
     let value = |k: usize| {
         let (_, start, s) = series[k];
-        let v = figure(rule, s, own.as_deref())?;
-        // Getting up: minutes after the day's midnight.
-        Some(match (rule, s.up_s) {
-            (Rule::LaterUp, Some(up)) => (up - start) / 60.0,
-            _ => v,
-        })
+        figure(rule, s, start, own.as_deref())
     };
     let base: Vec<f64> = kept
         .iter()

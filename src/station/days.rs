@@ -72,12 +72,6 @@ impl Daily {
             Err(e) => self.last = Some(Err(format!("cannot start the days' builder: {e}"))),
         }
     }
-
-    /// Whether a build is going on.
-    #[must_use]
-    pub fn busy(&self) -> bool {
-        self.job.is_some()
-    }
 }
 
 /// The changes from each resident's own normal seen on the days just built

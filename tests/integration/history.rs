@@ -9,19 +9,12 @@ fn root() -> PathBuf {
 }
 
 fn days(logs: &Path, out: &Path) -> serde_json::Value {
-    let out = crate::util::station_command()
-        .arg("days")
-        .arg(logs)
-        .arg("--out")
-        .arg(out)
-        .output()
-        .expect("runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("JSON")
+    crate::util::station_json(&[
+        "days".as_ref(),
+        logs.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ])
 }
 
 fn resident<'a>(day: &'a serde_json::Value, name: &str) -> &'a serde_json::Value {
@@ -67,19 +60,12 @@ fn the_care_home_day_is_kept_as_the_day_report_has_it() {
     assert_eq!(park["night_bathroom_visits"], 0, "{park}");
     // The day report of the same logs says the same steps.
     let report_dir = dir.join("report");
-    let out = crate::util::station_command()
-        .arg("report")
-        .arg(&log)
-        .arg("--out")
-        .arg(&report_dir)
-        .output()
-        .expect("report");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let report = crate::util::station_json(&[
+        "report".as_ref(),
+        log.as_os_str(),
+        "--out".as_ref(),
+        report_dir.as_os_str(),
+    ]);
     for w in report["wearers"].as_array().expect("wearers") {
         let name = w["name"].as_str().expect("name");
         assert_eq!(resident(&day, name)["steps"], w["steps"], "{name}");

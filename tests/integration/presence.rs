@@ -254,18 +254,8 @@ fn a_beacon_switched_off_moves_nobody_into_the_next_room() {
         "{}",
         String::from_utf8_lossy(&made.stderr)
     );
-    let summary = |log: &std::path::Path| -> serde_json::Value {
-        let out = crate::util::station_command()
-            .args(["replay", "--summary"])
-            .arg(log)
-            .output()
-            .expect("runs");
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        serde_json::from_slice(&out.stdout).expect("JSON")
+    let summary = |log: &std::path::Path| {
+        crate::util::station_json(&["replay".as_ref(), "--summary".as_ref(), log.as_os_str()])
     };
     let on = summary(&root().join("sample-logs/care-home-day.pnslog.gz"));
     let off = summary(&log);

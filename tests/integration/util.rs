@@ -87,6 +87,18 @@ pub fn scenario(name: &str) -> pns_station::sim::scenario::Scenario {
     .expect("scenario")
 }
 
+/// Runs the station's command line with `args`, asserts it succeeded (saying its stderr),
+/// and reads the JSON it printed.
+pub fn station_json<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> serde_json::Value {
+    let out = station_command().args(args).output().expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("JSON")
+}
+
 /// The program, with a config folder of its own (empty): no settings, site or review
 /// journals of this machine's user reach a test. A test that wants one sets
 /// `XDG_CONFIG_HOME` again.

@@ -265,11 +265,12 @@ pub fn room_at(rooms: &[Room], east: f64, north: f64) -> Option<usize> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::algo::fusion::normal_cdf;
 
-    fn square(name: &str, x0: f64, y0: f64, x1: f64, y1: f64) -> Room {
+    /// A square room from (x0, y0) to (x1, y1).
+    pub(crate) fn square(name: &str, x0: f64, y0: f64, x1: f64, y1: f64) -> Room {
         Room {
             name: name.into(),
             kind: RoomKind::Room,

@@ -307,16 +307,7 @@ pub fn presence_of_told(rooms: &[Room], (track, spread): SureTrack<'_>, told: &T
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::algo::rooms::RoomKind;
-
-    fn square(name: &str, x0: f64, y0: f64, x1: f64, y1: f64) -> Room {
-        Room {
-            name: name.into(),
-            kind: RoomKind::Room,
-            polygon: vec![(x0, y0), (x1, y0), (x1, y1), (x0, y1)],
-            rules: Vec::new(),
-        }
-    }
+    use crate::algo::rooms::tests::square;
 
     /// Two rooms, a beacon in each; the west one silent from 100 s to 500 s.
     fn site() -> ([Room; 2], Told) {
