@@ -42,7 +42,7 @@ pub fn run(
     for p in &unreadable {
         eprintln!("pns-station: {p}");
     }
-    let changes = crate::history::norms::changes(&kept, &crate::history::norms::Norms::default());
+    let changes = crate::history::norms::changes(&kept, &built.norms.unwrap_or_default());
     super::print_line(format_args!(
         "{}",
         json!({

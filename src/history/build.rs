@@ -20,6 +20,8 @@ pub struct Built {
     /// What could not be done, in words (a day file that could not be read, and was rebuilt;
     /// a day that could not be replayed).
     pub problems: Vec<String>,
+    /// The site's thresholds for changes from a resident's normal, when it sets them.
+    pub norms: Option<super::norms::Norms>,
 }
 
 /// What to build from.
@@ -42,7 +44,10 @@ pub fn build_missing(src: &Sources<'_>, out: &Path, before_s: f64) -> anyhow::Re
     let log = Log::open_many(src.logs, src.site)?;
     let zone = log.replay.station().zone().clone();
     let days = log.replay.days();
-    let mut built = Built::default();
+    let mut built = Built {
+        norms: log.replay.station().norms,
+        ..Built::default()
+    };
     let mut todo = Vec::new();
     for &(first, _) in &days {
         let start = zone.day_start(first);

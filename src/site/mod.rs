@@ -70,6 +70,12 @@ pub struct Site {
         skip_serializing_if = "is_fall_escalate_min"
     )]
     pub fall_escalate_min: u32,
+    /// The thresholds for a resident's changes from their own normal: the learning phase,
+    /// the window and the departures that are a change (`docs/alerts.md`; `None`: the
+    /// defaults, [`crate::history::norms::Norms::default`]). Written
+    /// `norms: Some((learn_days: 21))`; a field left out keeps its default.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub norms: Option<crate::history::norms::Norms>,
 }
 
 fn fall_remind_min() -> u32 {
@@ -181,6 +187,7 @@ pub fn station_of(
     station.caregivers.clone_from(&site.caregivers);
     station.alerts.rules.fall_remind_min = site.fall_remind_min;
     station.alerts.rules.fall_escalate_min = site.fall_escalate_min;
+    station.norms = site.norms;
     name.clone_into(&mut station.site_name);
     let (zone, problem) = crate::days::Zone::of_site(site.timezone.as_deref());
     station.set_zone(zone);

@@ -87,10 +87,11 @@ fn raise_changes(session: &mut Session, built: &Built) {
         .iter()
         .filter_map(|p| p.file_stem()?.to_str().map(str::to_owned))
         .collect();
-    let found = crate::history::norms::changes(&days, &crate::history::norms::Norms::default());
     let Some(st) = session.feed.station_mut() else {
         return;
     };
+    let found =
+        crate::history::norms::changes(&days, &st.norms.or(built.norms).unwrap_or_default());
     for c in found.iter().filter(|c| fresh.contains(&c.date)) {
         let Some(day) = days.iter().find(|d| d.date == c.date) else {
             continue;

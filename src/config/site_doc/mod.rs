@@ -71,6 +71,7 @@ pub fn empty_site(name: &str) -> Scenario {
             caregivers: Vec::new(),
             fall_remind_min: 2,
             fall_escalate_min: 5,
+            norms: None,
             timezone: None,
         },
         radio: crate::sim::scenario::Radio::default(),

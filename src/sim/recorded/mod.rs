@@ -493,6 +493,7 @@ fn site_scenario(
             caregivers: Vec::new(),
             fall_remind_min: 2,
             fall_escalate_min: 5,
+            norms: None,
             // A recording's clock is its own: shown as it is, on any machine.
             timezone: Some("UTC".into()),
         },
