@@ -125,7 +125,8 @@ impl Rule {
     }
 
     /// "1234 steps", "07:42", "2 visits", "35 min".
-    fn show(self, v: f64) -> String {
+    #[must_use]
+    pub fn show(self, v: f64) -> String {
         match self {
             Self::FewerSteps => format!("{v:.0} steps"),
             Self::LaterUp => {
@@ -235,6 +236,18 @@ type Series<'a> = Vec<(&'a str, f64, &'a DaySummary)>;
 /// The changes over kept days (in date order), each raised on the day it is seen.
 #[must_use]
 pub fn changes(days: &[DayFile], norms: &Norms) -> Vec<Change> {
+    let mut out = Vec::new();
+    for series in by_resident(days).values() {
+        for rule in Rule::ALL {
+            resident_changes(series, rule, norms, &mut out);
+        }
+    }
+    out.sort_by(|a, b| a.date.cmp(&b.date).then(a.wearer.cmp(&b.wearer)));
+    out
+}
+
+/// Each resident's days, in the order kept.
+fn by_resident(days: &[DayFile]) -> std::collections::BTreeMap<u16, Series<'_>> {
     let mut by: std::collections::BTreeMap<u16, Series<'_>> = std::collections::BTreeMap::new();
     for d in days {
         for s in &d.residents {
@@ -243,14 +256,48 @@ pub fn changes(days: &[DayFile], norms: &Norms) -> Vec<Change> {
                 .push((d.date.as_str(), d.day_start_s, s));
         }
     }
-    let mut out = Vec::new();
-    for series in by.values() {
-        for rule in Rule::ALL {
-            resident_changes(series, rule, norms, &mut out);
-        }
-    }
-    out.sort_by(|a, b| a.date.cmp(&b.date).then(a.wearer.cmp(&b.wearer)));
-    out
+    by
+}
+
+/// A resident's figure on one kept day against their usual range then: the very range a
+/// change is raised against ([`changes`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Usual {
+    /// The day, YYYY-MM-DD.
+    pub date: String,
+    /// Its local midnight, Unix s.
+    pub day_start_s: f64,
+    /// That day's figure (`None`: not known that day).
+    pub value: Option<f64>,
+    /// The usual value and its spread (`None`: still learning, or the day not fairly heard).
+    pub usual: Option<(f64, f64)>,
+    /// The day's departure, in spreads, worse positive.
+    pub z: Option<f64>,
+}
+
+/// A resident's figure for `rule` on each day kept, with the usual range it was measured
+/// against (the days that departed kept out of it, as for the changes).
+#[must_use]
+pub fn usual_ranges(days: &[DayFile], wearer: u16, rule: Rule, norms: &Norms) -> Vec<Usual> {
+    let by = by_resident(days);
+    let Some(series) = by.get(&wearer) else {
+        return Vec::new();
+    };
+    let mut ignored = Vec::new();
+    let found = resident_changes(series, rule, norms, &mut ignored);
+    // The days' own figures, their own room that of all the days kept.
+    let own = own_room(series);
+    series
+        .iter()
+        .zip(found)
+        .map(|(&(date, start, s), d)| Usual {
+            date: date.to_owned(),
+            day_start_s: start,
+            value: figure(rule, s, start, own.as_deref()),
+            usual: d.as_ref().map(|d| (d.m, d.sd)),
+            z: d.map(|d| d.z),
+        })
+        .collect()
 }
 
 /// The room a resident spends most of their days in, over some days.
@@ -271,6 +318,7 @@ fn own_room(days: &[(&str, f64, &DaySummary)]) -> Option<String> {
 }
 
 /// Day `i`'s figure against the usual range of the days before it that had not departed.
+#[derive(Clone, Copy, Debug)]
 struct Departure {
     x: f64,
     m: f64,
@@ -328,7 +376,14 @@ fn departure(
     Some(Departure { x, m, sd, z, rate })
 }
 
-fn resident_changes(series: &Series<'_>, rule: Rule, norms: &Norms, out: &mut Vec<Change>) {
+/// The changes of one resident's figure, into `out`; and each day's departure (`None`: still
+/// learning, or not fairly heard).
+fn resident_changes(
+    series: &Series<'_>,
+    rule: Rule,
+    norms: &Norms,
+    out: &mut Vec<Change>,
+) -> Vec<Option<Departure>> {
     // Days that departed from the usual (their own and the day before both at least
     // `z_clear` out, or within an open change) are kept out of later days' usual range: a
     // slow decline must not widen the range it is measured against.
@@ -338,11 +393,13 @@ fn resident_changes(series: &Series<'_>, rule: Rule, norms: &Norms, out: &mut Ve
     // The last change raised, by index: the same is not raised again within the window (the
     // team has heard; the new normal is being learnt).
     let mut raised: Option<usize> = None;
+    let mut each = vec![None; series.len()];
     for i in 0..series.len() {
-        let Some(Departure { x, m, sd, z, rate }) = departure(series, i, rule, norms, &departed)
-        else {
+        let Some(d) = departure(series, i, rule, norms, &departed) else {
             continue;
         };
+        each[i] = Some(d);
+        let Departure { x, m, sd, z, rate } = d;
         let prev = zs.last().filter(|p| p.0 + 1 == i).map(|p| p.1);
         zs.push((i, z, x));
         if z >= norms.z_clear && (open || prev.is_some_and(|p| p >= norms.z_clear)) {
@@ -399,6 +456,7 @@ fn resident_changes(series: &Series<'_>, rule: Rule, norms: &Norms, out: &mut Ve
             ),
         });
     }
+    each
 }
 
 #[cfg(test)]
