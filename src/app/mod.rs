@@ -12,6 +12,7 @@ mod node;
 pub use node::{ProbeResult, serial_ports};
 pub(crate) mod open;
 mod owners;
+pub mod past;
 mod presence;
 mod serial;
 mod source;

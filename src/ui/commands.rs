@@ -52,6 +52,12 @@ pub enum Command {
     ToggleAlerts,
     /// Open the *Export day report* dialog.
     ShowExport,
+    /// Open the *Trends* window.
+    ShowTrends,
+    /// Build the days the logs hold and the folder of days lacks (on a thread).
+    BuildDays,
+    /// Show the day starting at this local midnight (Unix s) as a replay.
+    OpenDay(f64),
     /// Open the site editor.
     EditSite,
     /// Write the day report of the day shown into this folder.
@@ -193,6 +199,9 @@ impl App {
                 self.apply_export(c, s);
             }
             Command::EditSite => self.open_editor(s),
+            c @ (Command::ShowTrends | Command::BuildDays | Command::OpenDay(_)) => {
+                self.apply_trends(&c, s);
+            }
             c @ (Command::WatchBroker | Command::CloseBroker | Command::AcknowledgeRemote(..)) => {
                 self.apply_broker(c, &mut core.viewing, s, wake);
             }

@@ -20,6 +20,8 @@ mod node;
 mod panels;
 mod settings;
 mod source;
+mod trends;
+mod trends_chart;
 
 pub use commands::Command;
 pub use layout::WIDE_PT;
@@ -160,6 +162,8 @@ pub struct View {
     pub ports: Vec<String>,
     /// The *Export day report* dialog, when open.
     pub export: Option<export::ExportDialog>,
+    /// The *Trends* window, when open.
+    pub trends: Option<trends::TrendsView>,
     /// What the map showed last, m: west, south, east, north.
     pub map_bounds: Option<[f64; 4]>,
     /// Where the map was drawn last, points.
@@ -277,6 +281,7 @@ impl App {
                 node_confirm: None,
                 ports: Vec::new(),
                 export: None,
+                trends: None,
                 map_bounds: None,
                 map_rect: None,
                 map_labels: map_labels::Drawn::default(),
@@ -472,6 +477,8 @@ impl App {
         }
         source::switch_question(ui.ctx(), &core.session, &mut self.commands);
         export::export_ui(ui.ctx(), &core.session, &mut self.view, &mut self.commands);
+        self.trends_done(&mut core.session);
+        trends::trends_ui(ui.ctx(), &core.session, &mut self.view, &mut self.commands);
         if ui.input(|i| i.key_pressed(egui::Key::F1)) {
             self.view.help.0 = !self.view.help.0;
         }

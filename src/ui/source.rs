@@ -42,6 +42,13 @@ pub fn source_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mu
             out.push(Command::EditSite);
         }
         if ui
+            .button("Trends")
+            .on_hover_text("Each resident's days against their own normal, most changed first")
+            .clicked()
+        {
+            out.push(Command::ShowTrends);
+        }
+        if ui
             .button("Export day report…")
             .on_hover_text("CSV files and a PNG chart of the day shown")
             .clicked()

@@ -100,9 +100,14 @@ pub fn run(start: Start) -> anyhow::Result<()> {
         }
     }
     if let Some(p) = &start.log {
-        // Fail on the command line, before any window, if the log cannot be read.
-        crate::files::read_maybe_gz(p)
-            .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", p.display()))?;
+        // Fail on the command line, before any window, if the log (or a folder of them)
+        // cannot be read.
+        if p.is_dir() {
+            crate::app::open::logs_in(std::slice::from_ref(p))?;
+        } else {
+            crate::files::read_maybe_gz(p)
+                .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", p.display()))?;
+        }
     }
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()

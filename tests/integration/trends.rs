@@ -1,0 +1,165 @@
+//! The *Trends* window (issue 31): the days kept beside the logs shown, the residents listed
+//! most changed first or by name, the chart's day in words against the usual range, and the
+//! day chosen shown — in place of a replay, or beside a live source whose watch goes on.
+
+use std::path::Path;
+
+use egui_kittest::kittest::Queryable as _;
+use pns_station::app::Feed;
+use pns_station::history::{DayFile, DaySummary};
+
+use crate::gui::{fresh_dir, harness_in, open_log_at, root};
+
+fn resident(wearer: u16, name: &str, steps: u64) -> DaySummary {
+    DaySummary {
+        wearer,
+        name: name.into(),
+        heard_min: 1440,
+        steps,
+        distance_m: steps as f64 * 0.6,
+        minutes: [1380, 60, 0],
+        rooms: vec![("Room 1".into(), 1200.0), ("Lounge".into(), 240.0)],
+        bathroom_visits: 4,
+        night_bathroom_visits: 0,
+        bathroom_min: 20.0,
+        night_room_changes: 0,
+        night_active_min: 0,
+        up_s: None,
+        bed_s: None,
+        alerts: 0,
+        falls: 0,
+        acknowledged: 0,
+        response_median_s: None,
+        response_max_s: None,
+    }
+}
+
+/// Twenty days ending on 2026-03-02 (the sample logs' day): Mrs Lee walks 3000 steps a day,
+/// varying, and a third of that on the last three; Mr Ahn and Test walker as ever.
+fn keep_days(dir: &Path) {
+    let last = 1_772_409_600.0;
+    for back in 0..20_u32 {
+        let day_start_s = last - f64::from(back) * 86_400.0;
+        let wiggle = u64::from((back * 37) % 11) * 30;
+        let lee = if back < 3 {
+            1000 + wiggle
+        } else {
+            3000 + wiggle
+        };
+        let date = pns_station::days::Zone::utc().date(day_start_s);
+        DayFile {
+            v: pns_station::history::VERSION,
+            date,
+            timezone: "UTC".into(),
+            day_start_s,
+            covered_min: 1440,
+            residents: vec![
+                resident(1, "Test walker", 2000 + wiggle),
+                resident(2, "Mrs Lee", lee),
+                resident(3, "Mr Ahn", 2500 + wiggle),
+            ],
+        }
+        .write(dir)
+        .expect("a day written");
+    }
+}
+
+/// Where a resident's row of the *Trends* window is (the wearer list beside it names them
+/// too).
+fn top_of(h: &egui_kittest::Harness<'static, pns_station::ui::App>, name: &str) -> f32 {
+    h.get_by_role_and_label(egui::accesskit::Role::Window, "Trends")
+        .get_by_label(name)
+        .rect()
+        .top()
+}
+
+#[test]
+fn the_trends_list_the_most_changed_first_and_show_a_day_as_its_replay() {
+    let dir = fresh_dir("trends");
+    let logs = dir.join("logs-here");
+    std::fs::create_dir_all(&logs).expect("dir");
+    for f in ["square-walk.pnslog", "square-walk.pnslog.site.ron"] {
+        std::fs::copy(root().join("sample-logs").join(f), logs.join(f)).expect("copy");
+    }
+    keep_days(&logs.join("days"));
+    let mut h = harness_in(&dir);
+    open_log_at(&mut h, &logs);
+    assert!(matches!(h.state().session().feed, Feed::Log(_)));
+    h.get_by_label("Trends").click();
+    h.run_steps(3);
+    h.get_by_label_contains("20 days kept in");
+    // Mrs Lee's steps fell to a third: she is first, with the change in words.
+    assert!(top_of(&h, "Mrs Lee") < top_of(&h, "Mr Ahn"));
+    assert!(top_of(&h, "Mrs Lee") < top_of(&h, "Test walker"));
+    h.get_by_label_contains("fewer steps: ");
+    h.get_by_label("By name").click();
+    h.run_steps(2);
+    assert!(top_of(&h, "Mr Ahn") < top_of(&h, "Mrs Lee"));
+    assert!(top_of(&h, "Mrs Lee") < top_of(&h, "Test walker"));
+    // Her last day in words, against the range the earlier days taught.
+    h.get_by_role_and_label(egui::accesskit::Role::Window, "Trends")
+        .get_by_label("Mrs Lee")
+        .click();
+    h.run_steps(2);
+    let words = h
+        .get_by_label_contains("2026-03-02: ")
+        .value()
+        .unwrap_or_default();
+    assert!(words.contains("usually 3"), "{words}");
+    // A day the logs do not hold is said so; the day they hold is shown.
+    h.get_by_label("◀").click();
+    h.run_steps(1);
+    h.get_by_label("Show this day").click();
+    wait_for(&mut h, "The logs hold nothing of 2026-03-01");
+    h.get_by_label("▶").click();
+    h.run_steps(1);
+    h.get_by_label("Show this day").click();
+    h.run_steps(3);
+    let s = h.state().session();
+    let Feed::Log(l) = &s.feed else {
+        panic!("a replay");
+    };
+    assert_eq!(l.replay.station().zone().date(l.playback.t_s), "2026-03-02");
+}
+
+/// A day chosen while a live source is shown opens beside it: the live watch goes on.
+#[test]
+fn a_day_shown_beside_the_live_demo_keeps_the_demo_watching() {
+    let dir = fresh_dir("trends-live");
+    let logs = dir.join("logs");
+    std::fs::create_dir_all(&logs).expect("dir");
+    for f in ["square-walk.pnslog", "square-walk.pnslog.site.ron"] {
+        std::fs::copy(root().join("sample-logs").join(f), logs.join(f)).expect("copy");
+    }
+    keep_days(&logs.join("days"));
+    let mut h = harness_in(&dir);
+    h.get_by_label("Demo").click();
+    h.run_steps(3);
+    h.get_by_label("Trends").click();
+    h.run_steps(3);
+    h.get_by_label("Show this day (the watch goes on)").click();
+    for _ in 0..400 {
+        h.run_steps(1);
+        if h.state().session().feed.back().is_some() {
+            break;
+        }
+    }
+    let s = h.state().session();
+    assert!(matches!(s.feed, Feed::Demo(_)), "{}", s.feed.describe());
+    let back = s.feed.back().expect("the day shown beside the demo");
+    assert_eq!(
+        back.replay.station().zone().date(back.playback.t_s),
+        "2026-03-02"
+    );
+}
+
+fn wait_for(h: &mut egui_kittest::Harness<'static, pns_station::ui::App>, text: &str) {
+    for _ in 0..400 {
+        h.run_steps(1);
+        if h.query_by_label_contains(text).is_some() {
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    panic!("never said {text:?}");
+}
