@@ -163,3 +163,32 @@ fn wait_for(h: &mut egui_kittest::Harness<'static, pns_station::ui::App>, text: 
     }
     panic!("never said {text:?}");
 }
+
+/// A site sets its own thresholds (`norms`): what it sets is used, the rest kept at their
+/// defaults, and a misspelt one is refused by name and line.
+#[test]
+fn a_site_sets_its_own_thresholds_for_changes() {
+    let dir = fresh_dir("trends-norms");
+    let text = std::fs::read_to_string(root().join("sample-logs/square-walk.pnslog.site.ron"))
+        .expect("site");
+    let with = |norms: &str| {
+        let path = dir.join("site.ron");
+        std::fs::write(&path, text.replacen("site: (", &format!("site: (\n{norms}"), 1))
+            .expect("write");
+        pns_station::sim::scenario::Scenario::load(&path)
+    };
+    let s = with("norms: Some((learn_days: 21, z_run: 2.0)),").expect("a site with norms");
+    let st = pns_station::site::station_of(&s.site, "test", Vec::new(), &[]);
+    let norms = st.norms.expect("the site's");
+    assert_eq!(norms.learn_days, 21);
+    assert!((norms.z_run - 2.0).abs() < 1e-9);
+    assert_eq!(
+        norms.window_days,
+        pns_station::history::norms::Norms::default().window_days
+    );
+    let bad = with("norms: Some((learn: 21)),")
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(bad.contains("learn") && bad.contains("site.ron"), "{bad}");
+}
