@@ -5,6 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
+pub mod coverage;
 mod items;
 pub mod survey;
 

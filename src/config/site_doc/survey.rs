@@ -1,6 +1,9 @@
 //! A radio survey taken in the site editor: an installer carries a unit to points and clicks
 //! where they stand; every beacon's reading of that unit from then until the next point is
-//! kept with the point. The readings (or a survey imported from CSV) are fitted with the
+//! kept with the point. Or they walk a path ([`Walk`]), clicking each waypoint as they reach
+//! it: a reading between two waypoints is placed between them by its time, as a steady walk
+//! would have it, and the walk is one session of the survey (its radio map is scored by
+//! leaving each walk out). The readings (or a survey imported from CSV) are fitted with the
 //! site's beacons ([`crate::model::survey::fit`]) into the calibration format `radio-fit`
 //! writes, which the site then names.
 
@@ -34,24 +37,101 @@ pub struct Survey {
     pub current: Option<((f64, f64), u16)>,
     /// Points so far.
     pub points: usize,
+    /// The path being walked, if one is.
+    pub walk: Option<Walk>,
     /// The time of the last reading taken from each beacon of the unit, Unix s.
     seen: BTreeMap<u16, f64>,
+}
+
+/// A path being walked with a unit: the waypoints clicked, each where and when the installer
+/// reached it, and the readings since the last one, placed once the next is clicked.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Walk {
+    /// The unit carried (a wearer's node id).
+    pub wearer: u16,
+    /// The survey's session the walk's readings belong to.
+    pub session: usize,
+    /// Each waypoint: where, (east, north) m, and when it was reached, Unix s.
+    pub waypoints: Vec<((f64, f64), f64)>,
+    /// Readings since the last waypoint: beacon, RSSI dBm, when.
+    pub waiting: Vec<(u16, f64, f64)>,
 }
 
 impl Survey {
     /// Starts a point where the unit `wearer` stands now; readings the station had before
     /// are not taken.
     pub fn start_point(&mut self, at: (f64, f64), wearer: u16, st: Option<&Station>) {
-        self.seen = st
-            .map(|st| {
-                st.beacons
-                    .iter()
-                    .filter_map(|(id, b)| Some((*id, b.rssi.get(&wearer)?.1)))
-                    .collect()
-            })
-            .unwrap_or_default();
+        self.walk = None;
+        self.seen = Self::heard_before(wearer, st);
         self.current = Some((at, wearer));
         self.points += 1;
+    }
+
+    /// Starts walking a path with the unit `wearer`: the first waypoint clicked starts it.
+    pub fn start_walk(&mut self, wearer: u16, st: Option<&Station>) {
+        self.current = None;
+        self.seen = Self::heard_before(wearer, st);
+        self.points += 1;
+        self.walk = Some(Walk {
+            wearer,
+            session: self.points,
+            ..Walk::default()
+        });
+    }
+
+    /// The installer reached `at` at `now_s` (the station's clock): the readings since the
+    /// last waypoint are placed between it and this one by their time. Readings before the
+    /// first waypoint are not placed (where the unit was is not known). Returns how many
+    /// were placed.
+    pub fn waypoint(&mut self, at: (f64, f64), now_s: f64) -> usize {
+        let Some(w) = &mut self.walk else {
+            return 0;
+        };
+        let waiting = std::mem::take(&mut w.waiting);
+        let mut placed = 0;
+        if let Some(&(from, t0)) = w.waypoints.last() {
+            let span = now_s - t0;
+            for (beacon, rssi_dbm, t) in waiting {
+                if t < t0 || t > now_s {
+                    continue;
+                }
+                let f = if span > 0.0 { (t - t0) / span } else { 1.0 };
+                self.taken.push(Taken {
+                    at: (from.0 + f * (at.0 - from.0), from.1 + f * (at.1 - from.1)),
+                    beacon,
+                    rssi_dbm,
+                    t_s: t,
+                    point: w.session,
+                });
+                placed += 1;
+            }
+        }
+        w.waypoints.push((at, now_s));
+        placed
+    }
+
+    /// Ends the walk (readings after its last waypoint are not placed).
+    pub fn end_walk(&mut self) {
+        self.walk = None;
+    }
+
+    /// Readings placed on the walk so far.
+    #[must_use]
+    pub fn walk_placed(&self) -> usize {
+        self.walk.as_ref().map_or(0, |w| {
+            self.taken.iter().filter(|t| t.point == w.session).count()
+        })
+    }
+
+    /// The last reading each beacon had of `wearer`, Unix s (those are not taken again).
+    fn heard_before(wearer: u16, st: Option<&Station>) -> BTreeMap<u16, f64> {
+        st.map(|st| {
+            st.beacons
+                .iter()
+                .filter_map(|(id, b)| Some((*id, b.rssi.get(&wearer)?.1)))
+                .collect()
+        })
+        .unwrap_or_default()
     }
 
     /// Ends the point being read.
@@ -61,8 +141,10 @@ impl Survey {
 
     /// Takes the readings of the unit the station has had since the last look.
     pub fn take(&mut self, st: &Station) {
-        let Some((at, wearer)) = self.current else {
-            return;
+        let wearer = match (&self.walk, self.current) {
+            (Some(w), _) => w.wearer,
+            (None, Some((_, wearer))) => wearer,
+            (None, None) => return,
         };
         for (id, b) in &st.beacons {
             let Some(&(rssi, t)) = b.rssi.get(&wearer) else {
@@ -72,13 +154,17 @@ impl Survey {
                 continue;
             }
             self.seen.insert(*id, t);
-            self.taken.push(Taken {
-                at,
-                beacon: *id,
-                rssi_dbm: f64::from(rssi),
-                t_s: t,
-                point: self.points,
-            });
+            if let Some(w) = &mut self.walk {
+                w.waiting.push((*id, f64::from(rssi), t));
+            } else if let Some((at, _)) = self.current {
+                self.taken.push(Taken {
+                    at,
+                    beacon: *id,
+                    rssi_dbm: f64::from(rssi),
+                    t_s: t,
+                    point: self.points,
+                });
+            }
         }
     }
 
