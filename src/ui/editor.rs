@@ -111,6 +111,8 @@ pub struct Editor {
     /// The occupancy grid's walls as an image, by the grid they show: the texture, its
     /// lower-left corner and its size, m (`None`: the grid could not be read).
     pub walls_texture: Option<(crate::model::survey::WallsSpec, Option<GridImage>)>,
+    /// The floor not yet surveyed, by what it was worked out from, and drawn as an image.
+    pub coverage: Option<super::editor_coverage::Shown>,
 }
 
 /// An occupancy grid drawn as an image.
@@ -206,6 +208,7 @@ impl Editor {
             survey_unit: None,
             survey_click: None,
             survey_fit: None,
+            coverage: None,
         };
         e.refill();
         if !e.doc.site().load_notes.is_empty() {

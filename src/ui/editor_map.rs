@@ -82,6 +82,7 @@ fn extent(e: &Editor, px: Option<egui::Vec2>) -> egui_plot::PlotBounds {
 pub fn map_ui(ui: &mut egui::Ui, e: &mut Editor) {
     let tex = texture(ui.ctx(), e);
     grid_image(ui.ctx(), e);
+    super::editor_coverage::refresh(ui.ctx(), e, tex.map(|t| t.1));
     let fit = std::mem::take(&mut e.fit);
     let site = extent(e, tex.map(|t| t.1));
     let plot = Plot::new("site editor map")
@@ -172,6 +173,10 @@ fn draw_site(
     tex: Option<(egui::TextureId, egui::Vec2)>,
 ) {
     draw_images(plot, ed, tex);
+    // The survey's reach while one is taken (or has readings): the floor still to walk.
+    if ed.tool == Tool::Survey || !ed.survey.taken.is_empty() {
+        super::editor_coverage::draw(plot, ed);
+    }
     let held = &ed.doc.site().site;
     for (i, r) in held.rooms.iter().enumerate() {
         let c = super::panels::room_color(Some(i));

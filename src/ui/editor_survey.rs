@@ -12,6 +12,7 @@ use crate::model::Station;
 pub fn survey_ui(ui: &mut egui::Ui, e: &mut Editor, heard: Option<&Station>) {
     if let Some(p) = e.survey_click.take() {
         match e.survey_unit {
+            Some(_) if e.survey.walk.is_some() => waypoint(e, p, heard),
             Some(w) => {
                 e.survey.start_point(p, w, heard);
                 e.message = (
@@ -33,6 +34,10 @@ pub fn survey_ui(ui: &mut egui::Ui, e: &mut Editor, heard: Option<&Station>) {
         .open((e.tool == Tool::Survey).then_some(true))
         .show(ui, |ui| {
             taking_ui(ui, e, heard);
+            walk_ui(ui, e, heard);
+            if let Some(c) = &e.coverage {
+                ui.add(egui::Label::new(c.coverage.words()).wrap());
+            }
             import_ui(ui, e);
             ui.horizontal_wrapped(|ui| {
                 if ui.button("Fit survey").clicked() {
@@ -100,6 +105,79 @@ fn taking_ui(ui: &mut egui::Ui, e: &mut Editor, heard: Option<&Station>) {
             ));
             if ui.button("Stop point").clicked() {
                 e.survey.stop();
+            }
+        }
+    });
+}
+
+/// A waypoint of the walk clicked at `p`: the readings since the last one placed.
+fn waypoint(e: &mut Editor, p: (f64, f64), heard: Option<&Station>) {
+    let Some(now) = heard
+        .map(|st| st.now_s)
+        .filter(|t| t.is_finite() && *t > 0.0)
+    else {
+        e.message = (
+            "Nothing is heard yet: the walk waits for the station.".into(),
+            true,
+        );
+        return;
+    };
+    if let Some(st) = heard {
+        // What came up to the click belongs before it.
+        e.survey.take(st);
+    }
+    let placed = e.survey.waypoint(p, now);
+    let n = e.survey.walk.as_ref().map_or(0, |w| w.waypoints.len());
+    e.message = (
+        if n == 1 {
+            format!(
+                "Walk started at {:.1}, {:.1}: walk on, and click each turn as you reach it.",
+                p.0, p.1
+            )
+        } else {
+            format!(
+                "Waypoint {n} at {:.1}, {:.1}: {placed} readings placed on the way.",
+                p.0, p.1
+            )
+        },
+        false,
+    );
+}
+
+/// Walking a path with the unit: started, its waypoints and readings, ended.
+fn walk_ui(ui: &mut egui::Ui, e: &mut Editor, heard: Option<&Station>) {
+    ui.horizontal_wrapped(|ui| {
+        match &e.survey.walk {
+            None => {
+                let unit = e.survey_unit;
+                if ui
+                    .add_enabled(unit.is_some(), egui::Button::new("Walk a path"))
+                    .on_hover_text(
+                        "Carry the unit along a path and click each turn on the map as you reach                          it: the readings between two clicks are placed between them",
+                    )
+                    .on_disabled_hover_text("Choose the unit you carry first")
+                    .clicked()
+                    && let Some(w) = unit
+                {
+                    e.survey.start_walk(w, heard);
+                    e.use_tool(Tool::Survey);
+                    e.message = (
+                        "Click where you stand to start the walk, then each turn as you reach it."
+                            .into(),
+                        false,
+                    );
+                }
+            }
+            Some(w) => {
+                ui.label(format!(
+                    "walk: {} waypoints, {} readings placed, {} waiting for the next click",
+                    w.waypoints.len(),
+                    e.survey.walk_placed(),
+                    w.waiting.len()
+                ));
+                if ui.button("End walk").clicked() {
+                    e.survey.end_walk();
+                }
             }
         }
     });

@@ -7,6 +7,7 @@ mod broker;
 mod commands;
 pub mod editor;
 mod editor_bar;
+mod editor_coverage;
 mod editor_lists;
 mod editor_map;
 mod editor_survey;

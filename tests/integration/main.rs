@@ -38,6 +38,7 @@ mod site_editor;
 mod station_core;
 mod station_node;
 mod survey;
+mod survey_walk;
 mod trends;
 mod trust;
 mod util;

@@ -9,7 +9,7 @@ use pns_station::config::site_doc::SiteDoc;
 use pns_station::ui::App;
 
 /// Clicks the editor's map at the site point (east, north), m.
-fn click_map(h: &mut Harness<'static, App>, p: (f64, f64)) {
+pub(crate) fn click_map(h: &mut Harness<'static, App>, p: (f64, f64)) {
     let t = h
         .state()
         .editor
@@ -47,12 +47,12 @@ fn type_into(h: &mut Harness<'static, App>, label: &str, text: &str) {
     h.run_steps(1);
 }
 
-fn press(h: &mut Harness<'static, App>, label: &str) {
+pub(crate) fn press(h: &mut Harness<'static, App>, label: &str) {
     h.get_by_label(label).click();
     h.run_steps(3);
 }
 
-fn said(h: &Harness<'static, App>) -> (String, bool) {
+pub(crate) fn said(h: &Harness<'static, App>) -> (String, bool) {
     h.state().editor.as_ref().expect("editor").message.clone()
 }
 

@@ -173,8 +173,11 @@ fn a_site_sets_its_own_thresholds_for_changes() {
         .expect("site");
     let with = |norms: &str| {
         let path = dir.join("site.ron");
-        std::fs::write(&path, text.replacen("site: (", &format!("site: (\n{norms}"), 1))
-            .expect("write");
+        std::fs::write(
+            &path,
+            text.replacen("site: (", &format!("site: (\n{norms}"), 1),
+        )
+        .expect("write");
         pns_station::sim::scenario::Scenario::load(&path)
     };
     let s = with("norms: Some((learn_days: 21, z_run: 2.0)),").expect("a site with norms");
@@ -187,8 +190,7 @@ fn a_site_sets_its_own_thresholds_for_changes() {
         pns_station::history::norms::Norms::default().window_days
     );
     let bad = with("norms: Some((learn: 21)),")
-        .err()
-        .expect("refused")
+        .expect_err("refused")
         .to_string();
     assert!(bad.contains("learn") && bad.contains("site.ron"), "{bad}");
 }
