@@ -1,6 +1,6 @@
 //! The site editor's survey coverage on its map: the floor no reading has reached yet
-//! ([`crate::config::site_doc::coverage`]) shaded red, the spots read as dots, the path being
-//! walked as a line through its waypoints. Worked out again only when the readings or the
+//! ([`crate::config::site_doc::coverage`]) shaded red and what readings reached green, the
+//! spots read as dots, the path being walked as a line through its waypoints. Worked out again only when the readings or the
 //! rooms change.
 
 use egui::Color32;
@@ -49,11 +49,12 @@ pub fn refresh(ctx: &egui::Context, e: &mut Editor, plan_px: Option<egui::Vec2>)
     let image = (cols * rows > 0).then(|| {
         let mut pixels = vec![Color32::TRANSPARENT; cols * rows];
         for (k, cell) in c.cells.iter().enumerate() {
-            if *cell == Some(true) {
-                let (i, j) = (k % cols, k / cols);
-                pixels[(rows - 1 - j) * cols + i] =
-                    Color32::from_rgba_unmultiplied(220, 40, 40, 70);
-            }
+            let (i, j) = (k % cols, k / cols);
+            pixels[(rows - 1 - j) * cols + i] = match cell {
+                Some(true) => Color32::from_rgba_unmultiplied(220, 40, 40, 70),
+                Some(false) => Color32::from_rgba_unmultiplied(40, 170, 70, 60),
+                None => Color32::TRANSPARENT,
+            };
         }
         let cell = crate::model::survey_map::CELL_M;
         GridImage {
@@ -103,11 +104,14 @@ pub fn draw(plot: &mut egui_plot::PlotUi<'_>, e: &Editor) {
     }
     if let Some(w) = &e.survey.walk {
         let path: Vec<[f64; 2]> = w.waypoints.iter().map(|(p, _)| [p.0, p.1]).collect();
-        plot.line(
-            Line::new("walk", PlotPoints::from(path.clone()))
-                .color(color)
-                .width(2.0),
-        );
+        // A line a leg (a path of three points or more was drawn filled).
+        for (k, leg) in path.windows(2).enumerate() {
+            plot.line(
+                Line::new(format!("walk leg {k}"), PlotPoints::from(leg.to_vec()))
+                    .color(color)
+                    .width(2.0),
+            );
+        }
         plot.points(Points::new("waypoints", path).radius(4.0).color(color));
     }
 }

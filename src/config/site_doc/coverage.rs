@@ -65,7 +65,12 @@ impl Coverage {
                 }
             })
             .collect();
-        let share = 100.0 * open as f64 / floor as f64;
+        // Never "100 %" once a spot is surveyed, nor "0 %" while one is not.
+        let share = if open == floor {
+            100.0
+        } else {
+            (100.0 * open as f64 / floor as f64).clamp(1.0, 99.0)
+        };
         let more = match rooms.len().saturating_sub(named.len()) {
             0 => String::new(),
             n => format!(" and {n} more"),
