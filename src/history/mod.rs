@@ -14,6 +14,7 @@
 
 pub mod build;
 pub mod norms;
+pub mod synthetic;
 pub mod trend;
 
 use std::path::{Path, PathBuf};
