@@ -37,6 +37,32 @@ pub struct Log {
     /// named by the log's identity ([`Self::journal_in`]), never beside a log the user did
     /// not ask to write to. `None`: not saved.
     pub journal: Option<PathBuf>,
+    /// The changes from each resident's own normal the days kept beside the logs show
+    /// ([`crate::history::norms`]): when the live station raised each (the end of its day),
+    /// who, and in words. Raised as the replay passes them, as the live station did.
+    pub changes: Vec<(f64, u16, String)>,
+}
+
+/// The changes the days kept in `days/` beside `folder` show, as the live station raised
+/// them: at the end of each one's day, "DATE — what".
+#[must_use]
+pub fn changes_beside(
+    folder: &Path,
+    norms: &crate::history::norms::Norms,
+    zone: &crate::days::Zone,
+) -> Vec<(f64, u16, String)> {
+    let (days, _) = crate::history::load_dir(&crate::station::days::days_dir(folder));
+    crate::history::norms::changes(&days, norms)
+        .into_iter()
+        .filter_map(|c| {
+            let day = days.iter().find(|d| d.date == c.date)?;
+            Some((
+                zone.next_day_start(day.day_start_s),
+                c.wearer,
+                format!("{} — {}", c.date, c.text),
+            ))
+        })
+        .collect()
 }
 
 /// Each wearer's true track, (Unix s, east, north) in time order, grouped once when a log
@@ -119,7 +145,14 @@ impl Log {
             reviewed: Vec::new(),
             fall_answers,
             journal: None,
+            changes: Vec::new(),
         };
+        let st = log.replay.station();
+        log.changes = changes_beside(
+            folders.first().copied().unwrap_or_else(|| Path::new("")),
+            &st.norms.unwrap_or_default(),
+            &st.zone().clone(),
+        );
         log.apply_acks();
         Ok(log)
     }
@@ -138,6 +171,7 @@ impl Log {
             fall_answers: Vec::new(),
             truth: None,
             journal: None,
+            changes: Vec::new(),
         }
     }
 
@@ -161,11 +195,21 @@ impl Log {
         self.apply_acks();
     }
 
-    /// Marks the alerts acknowledged live by the time the replay has reached, and those
-    /// acknowledged in review whenever they were.
+    /// Raises the changes the days kept showed by the time the replay has reached, and marks
+    /// the alerts acknowledged live by then, and those acknowledged in review whenever they
+    /// were.
     pub fn apply_acks(&mut self) {
         let at = self.replay.position_s().max(self.playback.t_s);
+        let (day_start, _) = self.replay.day_shown();
+        let zone = self.replay.station().zone().clone();
         let alerts = &mut self.replay.station_mut().alerts;
+        // The changes the station raised on this day (at its midnight) by now.
+        let today = zone.day_start(day_start);
+        for (t, wearer, text) in &self.changes {
+            if *t >= today && *t <= at {
+                alerts.changed(*wearer, *t, text.clone());
+            }
+        }
         for &(t, key) in &self.acks {
             if t <= at {
                 alerts.acknowledge(key, t);

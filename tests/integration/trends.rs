@@ -85,6 +85,22 @@ fn the_trends_list_the_most_changed_first_and_show_a_day_as_its_replay() {
     let mut h = harness_in(&dir);
     open_log_at(&mut h, &logs);
     assert!(matches!(h.state().session().feed, Feed::Log(_)));
+    // The replay raises the change the live station raised at the end of its day.
+    {
+        let s = h.state().session();
+        let st = s.feed.station().expect("a station");
+        let changed: Vec<&str> = st
+            .alerts
+            .all()
+            .filter(|a| a.kind == pns_station::model::alerts::AlertKind::Changed)
+            .map(|a| a.detail.as_str())
+            .collect();
+        assert_eq!(changed.len(), 1, "{changed:?}");
+        assert!(
+            changed[0].starts_with("2026-03-01 — fewer steps"),
+            "{changed:?}"
+        );
+    }
     h.get_by_label("Trends").click();
     h.run_steps(3);
     h.get_by_label_contains("20 days kept in");
