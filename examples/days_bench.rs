@@ -78,6 +78,34 @@ fn main() -> anyhow::Result<()> {
         opens[0] * 1000.0,
         opens[4] * 1000.0
     );
+    // What the Trends window works out: the residents most changed over 90 days (on opening
+    // and when the span changes), and one resident's chart (each frame it is drawn).
+    let (days, _) = load_dir(&year);
+    let norms = pns_station::history::norms::Norms::default();
+    let mut standing = Vec::new();
+    let mut chart = Vec::new();
+    for _ in 0..5 {
+        let t = std::time::Instant::now();
+        let list = pns_station::history::trend::most_changed(&days, 90, &norms);
+        standing.push(t.elapsed().as_secs_f64());
+        assert_eq!(list.len(), 20);
+        let t = std::time::Instant::now();
+        let series = pns_station::history::trend::trend(
+            &days,
+            1,
+            pns_station::history::trend::Figure::Steps,
+            &norms,
+        );
+        chart.push(t.elapsed().as_secs_f64());
+        assert_eq!(series.len(), 365);
+    }
+    standing.sort_by(f64::total_cmp);
+    chart.sort_by(f64::total_cmp);
+    println!(
+        "trends of that year: the 20 residents most changed first in {:.0} ms, a resident's chart in {:.2} ms (medians of 5)",
+        standing[2] * 1000.0,
+        chart[2] * 1000.0
+    );
     let _ = std::fs::remove_dir_all(&dir);
     Ok(())
 }
