@@ -275,7 +275,8 @@ impl Hours {
 
     /// The window that starts on the local day starting at `day_s`: wall-clock times, so a
     /// window ends at its hour on the days the clocks change.
-    fn window_of_day(self, day_s: f64, zone: &Zone) -> (f64, f64) {
+    #[must_use]
+    pub fn window_of_day(self, day_s: f64, zone: &Zone) -> (f64, f64) {
         let from = zone.at_minute(day_s, u32::from(self.from_min));
         let mut to = zone.at_minute(day_s, u32::from(self.to_min));
         if to <= from {

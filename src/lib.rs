@@ -12,6 +12,7 @@ pub mod config;
 pub mod days;
 pub mod files;
 pub mod fonts;
+pub mod handover;
 pub mod history;
 pub mod limits;
 pub mod link;

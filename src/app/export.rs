@@ -1,8 +1,10 @@
-//! The day report of the day shown, as the window's *Export day report* writes it.
+//! The day report of the day shown, as the window's *Export day report* writes it (with the
+//! handover of the night that ended on its morning).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use super::{Feed, Session, settings_onto};
+use crate::handover::{Part, Shift};
 use crate::model::Station;
 use crate::report::DayReport;
 
@@ -50,6 +52,13 @@ impl Session {
     /// whatever the playhead ([`Self::replay_day`]); from a live source, the day until now.
     /// `None` without a source.
     pub fn day_report(&mut self) -> Option<DayReport> {
+        self.day_part().map(|p| p.report)
+    }
+
+    /// The day shown as a share of a shift's handover: its day report ([`Self::day_report`])
+    /// and every alert the station knows of at its end (a replay's: at the day's end; live:
+    /// now).
+    pub fn day_part(&mut self) -> Option<Part> {
         if let Some((st, end)) = self.replay_day() {
             let Feed::Log(l) = &self.feed else {
                 return None;
@@ -57,12 +66,23 @@ impl Session {
             let covered = l.replay.covered();
             let (first, _) = l.replay.day_shown();
             let tracks = &self.tracks;
-            return Some(DayReport::of(&st, first).covering_all(&covered).with_rooms(
+            let report = DayReport::of(&st, first).covering_all(&covered).with_rooms(
                 &st.rooms,
                 &st.told(),
                 |id| tracks.day_track_sure(&st, end, id),
-            ));
+            );
+            return Some(Part {
+                report,
+                alerts: known_alerts(&st),
+            });
         }
+        let now = self.feed.report_now_unix_s();
+        self.live_part(now)
+    }
+
+    /// A live source's report of the local day holding `t_s` (today, or yesterday as far as
+    /// the station still holds it), until now, with the alerts known now.
+    pub(super) fn live_part(&mut self, t_s: f64) -> Option<Part> {
         let tracks = &self.tracks;
         let feed = &mut self.feed;
         let now = feed.report_now_unix_s();
@@ -70,8 +90,8 @@ impl Session {
             .history_and_back()
             .map_or(now, |(h, _)| h.start_unix_s());
         let st = feed.live_station()?;
-        Some(
-            DayReport::of(st, now)
+        let report =
+            DayReport::of(st, t_s)
                 .covering(from, now)
                 .with_rooms(&st.rooms, &st.told(), |id| {
                     Some(
@@ -81,21 +101,48 @@ impl Session {
                                 c.until_sure(now)
                             }),
                     )
-                }),
-        )
+                });
+        Some(Part {
+            report,
+            alerts: known_alerts(st),
+        })
+    }
+
+    /// Writes the day report of the day shown ([`Self::day_report`]) into `dir`, and beside
+    /// it the handover of the night that ended on that day's morning (22:00 the day before
+    /// to 07:00: what a caregiver reading the morning's report wants), when the source holds
+    /// any of that night. The report, and the files written.
+    ///
+    /// # Errors
+    /// No source, or the files cannot be written: in words.
+    pub fn write_day_report(&mut self, dir: &Path) -> Result<(DayReport, Vec<PathBuf>), String> {
+        let Some(part) = self.day_part() else {
+            return Err("No source to report on.".into());
+        };
+        let report = part.report.clone();
+        let mut files = report
+            .write(dir)
+            .map_err(|e| format!("Day report not written into {}: {e}", dir.display()))?;
+        let handover = self.handover_with(Shift::NIGHT, Some(part))?;
+        if handover.recorded() {
+            files.push(handover.write(dir).map_err(|e| {
+                format!("Handover not written into {}: {e}", dir.display())
+            })?);
+        }
+        Ok((report, files))
     }
 
     /// Writes the day report of the day shown ([`Self::day_report`]) into `dir` (remembered
     /// as the report folder). Returns the files written; [`Self::report_message`] says what
     /// happened.
-    pub fn export_report(&mut self, dir: &std::path::Path) -> Vec<PathBuf> {
-        let Some(report) = self.day_report() else {
+    pub fn export_report(&mut self, dir: &Path) -> Vec<PathBuf> {
+        if matches!(self.feed, Feed::None(_)) {
             self.report_message = "No source to report on.".into();
             return Vec::new();
-        };
+        }
         dir.clone_into(&mut self.report_dir);
-        match report.write(dir) {
-            Ok(files) => {
+        match self.write_day_report(dir) {
+            Ok((report, files)) => {
                 self.report_message = format!(
                     "Day report {} written to {} ({} files)",
                     report.date(),
@@ -105,9 +152,17 @@ impl Session {
                 files
             }
             Err(e) => {
-                self.report_message = format!("Day report not written into {}: {e}", dir.display());
+                self.report_message = e;
                 Vec::new()
             }
         }
     }
+}
+
+/// Every alert a station knows of, with whom each concerns.
+fn known_alerts(st: &Station) -> Vec<(String, crate::model::alerts::Alert)> {
+    st.alerts
+        .all()
+        .map(|a| (st.name_of(a.subject), a.clone()))
+        .collect()
 }

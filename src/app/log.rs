@@ -37,6 +37,9 @@ pub struct Log {
     /// named by the log's identity ([`Self::journal_in`]), never beside a log the user did
     /// not ask to write to. `None`: not saved.
     pub journal: Option<PathBuf>,
+    /// What it was opened from: the logs given and the site (none: found beside them), to
+    /// open another of their days on its own (a handover's evening before).
+    pub opened: (Vec<PathBuf>, Option<PathBuf>),
 }
 
 /// Each wearer's true track, (Unix s, east, north) in time order, grouped once when a log
@@ -119,6 +122,7 @@ impl Log {
             reviewed: Vec::new(),
             fall_answers,
             journal: None,
+            opened: (given.to_vec(), site.map(Path::to_path_buf)),
         };
         log.apply_acks();
         Ok(log)
@@ -138,6 +142,7 @@ impl Log {
             fall_answers: Vec::new(),
             truth: None,
             journal: None,
+            opened: (Vec::new(), None),
         }
     }
 

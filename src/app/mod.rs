@@ -6,6 +6,7 @@
 mod alerts;
 mod export;
 mod falls;
+pub mod handover;
 pub mod feed;
 mod log;
 mod node;

@@ -3,6 +3,7 @@
 
 mod days;
 mod decode;
+pub mod handover;
 pub mod falls;
 pub mod measure;
 pub mod replay;
@@ -226,6 +227,9 @@ pub enum Command {
         #[arg(long)]
         settings: Option<PathBuf>,
     },
+    /// The shift handover of session logs: per resident and for the site, as a printable
+    /// HTML page (handover-DATE.html)
+    Handover(handover::Args),
     /// Keep a summary of each resident's day (steps, rooms, nights, alerts) in a folder of
     /// days, one file a day: the days of the logs not there yet are built, the others kept
     Days {
@@ -533,6 +537,7 @@ fn run(command: Command) -> anyhow::Result<()> {
                 })
             }
         }
+        Command::Handover(a) => handover::run(&a),
         Command::Days {
             logs,
             out,

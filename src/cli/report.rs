@@ -3,7 +3,9 @@
 //! any order), written by the very function the window's *Export day report* calls, on a
 //! session of the logs as the window opens them: the site beside the logs, the wearers'
 //! settings, the acknowledgements made live and in review, the zone rules from the corrected
-//! tracks. Prints one JSON object naming the files written and each wearer's figures.
+//! tracks — and beside it the handover of the night that ended on the day's morning
+//! ([`crate::handover`]). Prints one JSON object naming the files written and each wearer's
+//! figures.
 
 use std::path::{Path, PathBuf};
 
@@ -75,12 +77,10 @@ pub fn run(
     }
     let mut session = session_of(l, settings);
     session.wait_for_tracks();
-    let Some(report) = session.day_report() else {
-        anyhow::bail!("nothing to report on");
-    };
-    let written = report
-        .write(out)
-        .map_err(|e| anyhow::anyhow!("cannot write the report to {}: {e}", out.display()))?;
+    // The report and the handover of the night before, as the window's export writes them.
+    let (report, written) = session
+        .write_day_report(out)
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
     let wearers: Vec<_> = report
         .wearers
         .iter()

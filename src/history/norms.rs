@@ -39,7 +39,7 @@ pub const MIN_VISIT_RATE: f64 = 0.1;
 
 /// The chance of at least `k` events where `rate` are expected (Poisson), as the z of a normal
 /// law with that upper tail (0 when `k` is no more than expected).
-fn poisson_z(k: f64, rate: f64) -> f64 {
+pub(crate) fn poisson_z(k: f64, rate: f64) -> f64 {
     let k = k.round().max(0.0) as u32;
     if f64::from(k) <= rate {
         return 0.0;
@@ -207,7 +207,8 @@ fn figure(rule: Rule, s: &DaySummary, day_start_s: f64, own_room: Option<&str>) 
     }
 }
 
-fn median(v: &mut [f64]) -> f64 {
+/// The median (NaN of none).
+pub(crate) fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     let n = v.len();
     if n == 0 {

@@ -56,6 +56,12 @@ pub enum Command {
     EditSite,
     /// Write the day report of the day shown into this folder.
     ExportReport(PathBuf),
+    /// Open the *Shift handover* window (last night's).
+    ShowHandover,
+    /// Work out the handover of this shift in the window.
+    WorkOutHandover(crate::handover::Shift),
+    /// Save the handover shown as HTML into this folder.
+    SaveHandover(PathBuf),
     /// Open this folder in the desktop's file manager.
     OpenFolder(PathBuf),
     /// Load a compass calibration file into the settings form.
@@ -192,6 +198,9 @@ impl App {
             c @ (Command::ShowExport | Command::ExportReport(_) | Command::OpenFolder(_)) => {
                 self.apply_export(c, s);
             }
+            c @ (Command::ShowHandover
+            | Command::WorkOutHandover(_)
+            | Command::SaveHandover(_)) => self.apply_handover(c, s),
             Command::EditSite => self.open_editor(s),
             c @ (Command::WatchBroker | Command::CloseBroker | Command::AcknowledgeRemote(..)) => {
                 self.apply_broker(c, &mut core.viewing, s, wake);

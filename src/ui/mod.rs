@@ -11,6 +11,7 @@ mod editor_lists;
 mod editor_map;
 mod editor_survey;
 mod export;
+mod handover;
 pub mod help;
 mod layout;
 mod map;
@@ -160,6 +161,8 @@ pub struct View {
     pub ports: Vec<String>,
     /// The *Export day report* dialog, when open.
     pub export: Option<export::ExportDialog>,
+    /// The *Shift handover* window, when open.
+    pub handover: Option<handover::HandoverWindow>,
     /// What the map showed last, m: west, south, east, north.
     pub map_bounds: Option<[f64; 4]>,
     /// Where the map was drawn last, points.
@@ -277,6 +280,7 @@ impl App {
                 node_confirm: None,
                 ports: Vec::new(),
                 export: None,
+                handover: None,
                 map_bounds: None,
                 map_rect: None,
                 map_labels: map_labels::Drawn::default(),
@@ -472,6 +476,7 @@ impl App {
         }
         source::switch_question(ui.ctx(), &core.session, &mut self.commands);
         export::export_ui(ui.ctx(), &core.session, &mut self.view, &mut self.commands);
+        handover::handover_ui(ui.ctx(), &mut self.view, &mut self.commands);
         if ui.input(|i| i.key_pressed(egui::Key::F1)) {
             self.view.help.0 = !self.view.help.0;
         }

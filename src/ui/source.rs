@@ -49,6 +49,13 @@ pub fn source_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mu
             out.push(Command::ShowExport);
         }
         if ui
+            .button("Shift handover…")
+            .on_hover_text("Last night per resident and for the site: up, bathroom, falls, alerts")
+            .clicked()
+        {
+            out.push(Command::ShowHandover);
+        }
+        if ui
             .button("Help")
             .on_hover_text("What the map, the activity and each alert mean (F1)")
             .clicked()

@@ -14,6 +14,7 @@ mod gui;
 mod gui_caregiver;
 mod gui_caregiver_more;
 mod gui_replay;
+mod handover;
 mod history;
 mod hostile;
 mod installs;

@@ -1,0 +1,130 @@
+//! A session's shift handover ([`crate::handover`]): of a replay, the shift that ends on the
+//! day shown (last night, for a night shift); live, the latest shift begun by now. A shift
+//! crosses midnight, so its evening and its morning are two local days: the day shown is the
+//! session's own; another day the logs hold is replayed on a session of its own (the logs and
+//! site the replay was opened from, the same settings, its corrected tracks), as
+//! `pns-station report` replays a day; live, the station's own model holds the day before as
+//! far as it looks back. The days kept beside the logs (`logs/days`) give each resident's
+//! normal.
+
+use std::path::{Path, PathBuf};
+
+use super::{Feed, Log, Session};
+use crate::handover::{Handover, Part, Shift};
+
+/// The day of the logs starting at local midnight `day_s`, replayed on its own session as the
+/// window's replay shows it (the site beside the logs or `site`, the wearers' `settings`, the
+/// acknowledgements, the corrected tracks): its report and the alerts known at its end.
+/// `None` when the logs hold nothing of that day.
+///
+/// # Errors
+/// The logs cannot be opened, or that day cannot be read again: in words.
+pub fn day_part_of_logs(
+    logs: &[PathBuf],
+    site: Option<&Path>,
+    settings: &Path,
+    day_s: f64,
+) -> Result<Option<Part>, String> {
+    let mut log = Log::open_many(logs, site).map_err(|e| format!("{e:#}"))?;
+    let zone = log.replay.station().zone().clone();
+    let end = zone.next_day_start(day_s);
+    let Some(&(at, _)) = log
+        .replay
+        .days()
+        .iter()
+        .find(|d| d.0 >= day_s && d.0 < end)
+    else {
+        return Ok(None);
+    };
+    // Shown before the session starts, so that its corrected tracks start on that day.
+    log.seek(at.max(day_s));
+    if let Some(p) = log.replay.problem() {
+        return Err(format!("{}: {p}", zone.date(day_s)));
+    }
+    let mut session = Session::new(Feed::Log(Box::new(log)), settings.to_path_buf());
+    session.wait_for_tracks();
+    Ok(session.day_part())
+}
+
+/// The local days (their midnights) that `from`..`to` touches.
+#[must_use]
+pub fn days_of(zone: &crate::days::Zone, from_s: f64, to_s: f64) -> Vec<f64> {
+    let mut out = Vec::new();
+    let mut d = zone.day_start(from_s);
+    while d < to_s {
+        out.push(d);
+        d = zone.next_day_start(d);
+    }
+    out
+}
+
+/// The folder of days kept for logs given as `path` (a log, or a folder of them): `days`
+/// beside the logs, where the station keeps them.
+#[must_use]
+pub fn days_dir_of(path: &Path) -> PathBuf {
+    if path.is_dir() {
+        path.join("days")
+    } else {
+        path.parent().unwrap_or_else(|| Path::new(".")).join("days")
+    }
+}
+
+impl Session {
+    /// The handover of `shift` ([`crate::handover`]): of a replay, the one ending on the day
+    /// shown; live, the latest begun by now.
+    ///
+    /// # Errors
+    /// No source, or another day of the logs could not be replayed: in words.
+    pub fn handover(&mut self, shift: Shift) -> Result<Handover, String> {
+        self.handover_with(shift, None)
+    }
+
+    /// [`Self::handover`], with the day shown's part when it is at hand already.
+    pub(super) fn handover_with(
+        &mut self,
+        shift: Shift,
+        mut shown: Option<Part>,
+    ) -> Result<Handover, String> {
+        let zone = self.zone().clone();
+        let norms = crate::history::norms::Norms::default();
+        let settings = self.settings.path.clone();
+        let mut parts = Vec::new();
+        if matches!(self.feed, Feed::None(_)) {
+            return Err("No source: open a log or connect the station.".into());
+        }
+        let replay = match &self.feed {
+            Feed::Log(l) => {
+                let (logs, site) = l.opened.clone();
+                let logs = if logs.is_empty() { vec![l.path.clone()] } else { logs };
+                Some((l.replay.day_shown().0, logs, site))
+            }
+            _ => None,
+        };
+        let (start, days_dir) = if let Some((first, logs, site)) = replay {
+            let shown_day = zone.day_start(first);
+            let start = shift.start_day_ending_on(&zone, first);
+            let (from, to) = shift.window(&zone, start);
+            for d in days_of(&zone, from, to) {
+                if (d - shown_day).abs() < 1.0 {
+                    if shown.is_none() {
+                        shown = self.day_part();
+                    }
+                    parts.extend(shown.take());
+                } else if let Some(p) = day_part_of_logs(&logs, site.as_deref(), &settings, d)? {
+                    parts.push(p);
+                }
+            }
+            (start, days_dir_of(&logs[0]))
+        } else {
+            let now = self.feed.report_now_unix_s();
+            let start = shift.start_day_latest(&zone, now);
+            let (from, to) = shift.window(&zone, start);
+            for d in days_of(&zone, from, to.min(now)) {
+                parts.extend(self.live_part(d));
+            }
+            (start, self.logs_dir.join("days"))
+        };
+        let (days, _) = crate::history::load_dir(&days_dir);
+        Ok(Handover::of(&parts, shift, &zone, start, &days, &norms))
+    }
+}

@@ -1,0 +1,188 @@
+//! The *Shift handover* window: the handover ([`crate::handover`]) of the last shift (live)
+//! or of the night that ended on the replayed day's morning — the site's summary on top, then
+//! each resident — for a shift typed as its start and end, and *Save as HTML* into a folder
+//! typed in the window (as the export dialog: no native file dialog), the page a browser
+//! prints.
+
+use std::path::PathBuf;
+
+use egui::{Color32, RichText};
+
+use super::{App, Command, Session, View};
+use crate::handover::{Handover, Shift};
+
+/// The window's state while it is open.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct HandoverWindow {
+    /// The shift's start typed ("22:00").
+    pub from: String,
+    /// Its end typed ("07:00").
+    pub to: String,
+    /// The folder typed.
+    pub folder: String,
+    /// The handover shown, or why there is none.
+    pub shown: Option<Result<Handover, String>>,
+    /// What the last save said.
+    pub message: String,
+    /// The file the last save wrote.
+    pub saved: Option<PathBuf>,
+}
+
+impl HandoverWindow {
+    /// The shift typed, or what is wrong with it.
+    ///
+    /// # Errors
+    /// Not a shift, in words.
+    pub fn shift(&self) -> Result<Shift, String> {
+        Shift::parse(&format!("{}-{}", self.from.trim(), self.to.trim()))
+    }
+}
+
+/// The marked lines' colour (a fall, an alert still open, a night out of the usual).
+const MARKED: Color32 = Color32::from_rgb(190, 30, 30);
+
+/// The window, when open.
+pub fn handover_ui(ctx: &egui::Context, view: &mut View, out: &mut Vec<Command>) {
+    let Some(w) = &mut view.handover else {
+        return;
+    };
+    let mut open = true;
+    let mut close = false;
+    let height = (ctx.content_rect().height() - 140.0).max(240.0);
+    egui::Window::new("Shift handover")
+        .open(&mut open)
+        .collapsible(false)
+        .resizable(true)
+        .default_width(640.0)
+        .max_height(height)
+        .anchor(egui::Align2::CENTER_TOP, [0.0, 50.0])
+        .show(ctx, |ui| {
+            ui.horizontal(|ui| {
+                let l = ui.label("Shift from");
+                ui.add(egui::TextEdit::singleline(&mut w.from).desired_width(48.0))
+                    .labelled_by(l.id);
+                let l = ui.label("until");
+                ui.add(egui::TextEdit::singleline(&mut w.to).desired_width(48.0))
+                    .labelled_by(l.id)
+                    .on_hover_text("A night shift ends the next morning");
+                let shift = w.shift();
+                if ui
+                    .add_enabled(shift.is_ok(), egui::Button::new("Show handover"))
+                    .clicked()
+                    && let Ok(s) = shift
+                {
+                    out.push(Command::WorkOutHandover(s));
+                }
+                if let Err(e) = w.shift() {
+                    ui.colored_label(MARKED, e);
+                }
+            });
+            match &w.shown {
+                None => {
+                    ui.label("Working it out…");
+                }
+                Some(Err(e)) => {
+                    ui.colored_label(MARKED, e);
+                }
+                Some(Ok(h)) => {
+                    ui.label(RichText::new(h.title()).strong());
+                    ui.separator();
+                    egui::ScrollArea::vertical()
+                        .max_height((height - 150.0).max(120.0))
+                        .auto_shrink([false, true])
+                        .show(ui, |ui| sections_ui(ui, h));
+                }
+            }
+            ui.separator();
+            ui.horizontal(|ui| {
+                let l = ui.label("Handover folder");
+                ui.add(egui::TextEdit::singleline(&mut w.folder).desired_width(300.0))
+                    .labelled_by(l.id);
+                let can = !w.folder.trim().is_empty() && matches!(w.shown, Some(Ok(_)));
+                if ui
+                    .add_enabled(can, egui::Button::new("Save as HTML"))
+                    .on_hover_text("One page a browser prints (A4): the site, then each resident")
+                    .clicked()
+                {
+                    out.push(Command::SaveHandover(PathBuf::from(w.folder.trim())));
+                }
+                close = ui.button("Close").clicked();
+            });
+            if !w.message.is_empty() {
+                let color = if w.saved.is_some() {
+                    ui.visuals().text_color()
+                } else {
+                    MARKED
+                };
+                ui.label(RichText::new(&w.message).color(color));
+            }
+        });
+    if !open || close {
+        view.handover = None;
+    }
+}
+
+/// The site's section, then each resident's.
+fn sections_ui(ui: &mut egui::Ui, h: &Handover) {
+    for (i, s) in h.sections().iter().enumerate() {
+        if i > 0 {
+            ui.add_space(6.0);
+        }
+        ui.label(RichText::new(&s.title).strong().size(16.0));
+        for l in &s.lines {
+            let mut text = RichText::new(&l.text);
+            if l.marked {
+                text = text.color(MARKED).strong();
+            }
+            ui.horizontal_wrapped(|ui| {
+                ui.add_space(if l.detail { 24.0 } else { 8.0 });
+                ui.add(egui::Label::new(text).wrap());
+            });
+        }
+    }
+}
+
+impl App {
+    /// The window's commands.
+    pub(super) fn apply_handover(&mut self, c: Command, session: &mut Session) {
+        match c {
+            Command::ShowHandover => {
+                let shift = Shift::NIGHT;
+                self.view.handover = Some(HandoverWindow {
+                    from: shift.from_label(),
+                    to: shift.to_label(),
+                    folder: session.report_dir.display().to_string(),
+                    shown: Some(session.handover(shift)),
+                    ..HandoverWindow::default()
+                });
+            }
+            Command::WorkOutHandover(shift) => {
+                let shown = session.handover(shift);
+                if let Some(w) = &mut self.view.handover {
+                    w.shown = Some(shown);
+                    w.message.clear();
+                    w.saved = None;
+                }
+            }
+            Command::SaveHandover(dir) => {
+                let Some(w) = &mut self.view.handover else {
+                    return;
+                };
+                let Some(Ok(h)) = &w.shown else {
+                    return;
+                };
+                match h.write(&dir) {
+                    Ok(p) => {
+                        w.message = format!("Saved as {}", p.display());
+                        w.saved = Some(p);
+                    }
+                    Err(e) => {
+                        w.message = format!("Not saved into {}: {e}", dir.display());
+                        w.saved = None;
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+}

@@ -1,0 +1,250 @@
+//! The shift handover (`pns-station handover`, the day report's export, the *Shift handover*
+//! window): the care-home day's night — 김영희 (the scenario's Mrs Kim) to the bathroom at
+//! 03:00, where she falls, acknowledged by Nurse Ada in the journal beside the log — as a
+//! page a browser prints, read back as text: the names as written (Korean, and one with `<`
+//! and `&`), who acknowledged the fall and how fast, the bathroom visits the day summary
+//! counts.
+
+use std::path::{Path, PathBuf};
+
+use egui_kittest::kittest::Queryable as _;
+use pns_station::model::alerts::{Alert, AlertKind, FallCause};
+use pns_station::record::journal::{FILE_NAME, Journal, JournalEntry, JournalEvent};
+
+const KIM: &str = "김영희";
+const PARK: &str = "Mr <Park> & Sons";
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A folder with the care-home day's log, its site beside it (the residents renamed), and the
+/// journal saying Nurse Ada acknowledged the fall, `answer_s` after it, as a near-miss.
+/// Returns the log and the fall.
+fn night_log(dir: &Path, answer_s: f64) -> (PathBuf, Alert) {
+    let logs = dir.join("logs");
+    std::fs::create_dir_all(&logs).expect("logs");
+    let log = logs.join("care-home-day.pnslog.gz");
+    std::fs::copy(root().join("sample-logs/care-home-day.pnslog.gz"), &log).expect("log");
+    let site = std::fs::read_to_string(root().join("assets/scenarios/care-home-day.ron"))
+        .expect("site")
+        .replace("\"Mrs Kim\"", &format!("{KIM:?}"))
+        .replace("\"Mr Park\"", &format!("{PARK:?}"))
+        .replace(
+            "floorplans/care-home.png",
+            &root()
+                .join("assets/floorplans/care-home.png")
+                .display()
+                .to_string(),
+        );
+    std::fs::write(pns_station::app::site_path(&log), site).expect("site beside");
+    let mut replay = pns_station::app::open_log(&log, None).expect("replay");
+    replay.run_to_end();
+    let fall = replay
+        .station()
+        .alerts
+        .all()
+        .find(|a| a.kind == AlertKind::Fall)
+        .cloned()
+        .expect("the fall");
+    let mut answered = fall.clone();
+    let f = answered.fall.as_mut().expect("fall facts");
+    f.by = "Nurse Ada".into();
+    f.cause = Some(FallCause::NearMiss);
+    Journal::open_file(&logs.join(FILE_NAME))
+        .expect("journal")
+        .append(&JournalEntry::of(
+            &answered,
+            JournalEvent::Acknowledged,
+            fall.raised_s + answer_s,
+        ))
+        .expect("ack");
+    (log, fall)
+}
+
+fn temp(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("pns-handover-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("dir");
+    dir
+}
+
+fn resident<'a>(v: &'a serde_json::Value, key: &str, name: &str) -> &'a serde_json::Value {
+    v[key]
+        .as_array()
+        .expect("residents")
+        .iter()
+        .find(|r| r["name"] == name)
+        .unwrap_or_else(|| panic!("no {name} in {v}"))
+}
+
+#[test]
+fn the_handover_page_names_who_answered_the_fall_and_counts_the_days_visits() {
+    let _children = crate::util::children();
+    let dir = temp("cli");
+    let answer_s = 200.0;
+    let (log, fall) = night_log(&dir, answer_s);
+    let zone = pns_station::days::Zone::utc();
+    let out = dir.join("out");
+    let v = crate::util::station_json(&[
+        "handover".as_ref(),
+        log.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "--days".as_ref(),
+        dir.join("no-days").as_os_str(),
+    ]);
+    // The latest night the log holds whole: the one ending on its day's morning.
+    assert_eq!(v["date"], "2026-03-01", "{v}");
+    assert_eq!(v["shift"], "22:00-07:00", "{v}");
+    let file = out.join("handover-2026-03-01.html");
+    assert_eq!(v["file"], file.display().to_string(), "{v}");
+    let page = std::fs::read_to_string(&file).expect("page");
+    let text = pns_station::handover::html::visible_text(&page);
+    // The names as written: Korean as is, the other escaped in the page and read back whole.
+    assert!(text.contains(KIM) && text.contains(PARK), "{text}");
+    assert!(page.contains("Mr &lt;Park&gt; &amp; Sons") && !page.contains("<Park>"));
+    assert!(page.contains("<meta charset=\"utf-8\">") && page.contains("size: A4"));
+    // The fall: when, where, who answered and after how long, what it was.
+    let answer = format!(
+        "fall at {} in Bathroom — acknowledged by Nurse Ada at {}, after {} min: near-miss",
+        zone.hm(fall.raised_s),
+        zone.hm(fall.raised_s + answer_s),
+        (answer_s / 60.0).round()
+    );
+    assert!(text.contains(&answer), "no {answer:?} in {text}");
+    let kim = resident(&v, "residents", KIM);
+    assert_eq!(kim["falls"], 1, "{kim}");
+    // The log starts at midnight: the two hours before it were not recorded.
+    let log_start = zone.parse_day("2026-03-02").expect("day");
+    let from = zone.parse_day("2026-03-01").expect("day") + 22.0 * 3600.0;
+    assert_eq!(
+        v["not_recorded_min"].as_f64(),
+        Some(((log_start - from) / 60.0).round()),
+        "{v}"
+    );
+    assert!(text.contains("still learning (0 of 14 days kept)"), "{text}");
+
+    // The day summary of the same log counts the same night-time bathroom visits (the
+    // scenario has none after 22:00, so the day's night visits are this shift's).
+    let days = dir.join("days");
+    crate::util::station_json(&[
+        "days".as_ref(),
+        log.as_os_str(),
+        "--out".as_ref(),
+        days.as_os_str(),
+    ]);
+    let day: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(days.join("2026-03-02.json")).expect("day file"),
+    )
+    .expect("JSON");
+    let summary = resident(&day, "residents", KIM);
+    let visits = summary["night_bathroom_visits"].as_u64().expect("visits");
+    assert!(visits >= 1, "{summary}");
+    assert_eq!(kim["bathroom_visits"].as_u64(), Some(visits), "{kim} {summary}");
+    assert!(
+        text.contains(&format!("Bathroom visits: {visits} — ")),
+        "{text}"
+    );
+    assert_eq!(summary["falls"], kim["falls"]);
+
+    // The day report writes the same page beside its files.
+    let report = dir.join("report");
+    let r = crate::util::station_json(&[
+        "report".as_ref(),
+        log.as_os_str(),
+        "--out".as_ref(),
+        report.as_os_str(),
+    ]);
+    let beside = report.join("handover-2026-03-01.html");
+    assert!(
+        r["files"]
+            .as_array()
+            .expect("files")
+            .iter()
+            .any(|f| f.as_str() == Some(beside.to_str().expect("utf-8"))),
+        "{r}"
+    );
+    // The days kept are beside the log in neither run: the same page.
+    assert_eq!(std::fs::read_to_string(&beside).expect("beside"), page);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_bad_shift_or_date_gets_a_clear_message_and_exit_2() {
+    let _children = crate::util::children();
+    let log = root().join("sample-logs/square-walk.pnslog");
+    for (args, says) in [
+        (vec!["--shift", "25:00-07:00"], "HH:MM-HH:MM"),
+        (vec!["--shift", "07:00-07:00"], "must differ"),
+        (vec!["--date", "2026-13-01"], "--date"),
+        (vec!["--date", "1999-01-01"], "the logs hold nothing of the shift"),
+    ] {
+        let o = crate::util::station_command()
+            .arg("handover")
+            .arg(&log)
+            .args(&args)
+            .arg("--out")
+            .arg(std::env::temp_dir().join("pns-handover-never"))
+            .output()
+            .expect("runs");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(says), "{args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+    }
+}
+
+/// The window: *Shift handover…* opens last night's handover of the replayed day, the site
+/// on top and each resident's lines (the Korean name as written), another shift typed is
+/// worked out again, and *Save as HTML* writes the page the command writes.
+#[test]
+fn the_window_shows_last_nights_handover_and_saves_it() {
+    let dir = temp("gui");
+    let (log, fall) = night_log(&dir, 200.0);
+    let station = dir.join("station");
+    let mut h = crate::gui::harness_in(&station);
+    crate::gui::open_log_at(&mut h, &log);
+    for _ in 0..6000 {
+        if h.state_mut().session().tracks_caught_up() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    assert!(h.state_mut().session().tracks_caught_up(), "no tracks");
+    h.get_by_label("Shift handover…").click();
+    h.run_steps(6);
+    let zone = pns_station::days::Zone::utc();
+    h.get_by_label_contains("Shift of 2026-03-01, 22:00 to 07:00 on 2026-03-02");
+    h.get_by_label_contains(&format!("Falls: 1 — {KIM} at"));
+    let answer = format!(
+        "fall at {} in Bathroom — acknowledged by Nurse Ada",
+        zone.hm(fall.raised_s)
+    );
+    h.get_by_label_contains(&answer);
+    h.get_by_label_contains("Bathroom visits: 1 — ");
+    // Saved as the command saves it.
+    let saved = dir.join("saved");
+    h.get_by_label("Handover folder").focus();
+    h.run_steps(1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.get_by_label("Handover folder")
+        .type_text(saved.to_str().expect("utf-8"));
+    h.run_steps(2);
+    h.get_by_label("Save as HTML").click();
+    h.run_steps(3);
+    let page = std::fs::read_to_string(saved.join("handover-2026-03-01.html")).expect("saved");
+    let text = pns_station::handover::html::visible_text(&page);
+    assert!(text.contains(KIM) && text.contains(&answer), "{text}");
+    h.get_by_label_contains("Saved as");
+    // Another shift: the small hours only.
+    h.get_by_label("until").focus();
+    h.run_steps(1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.get_by_label("until").type_text("02:00");
+    h.run_steps(2);
+    h.get_by_label("Show handover").click();
+    h.run_steps(3);
+    h.get_by_label_contains("22:00 to 02:00 on 2026-03-02 (4 h");
+    let _ = std::fs::remove_dir_all(&dir);
+}
