@@ -125,9 +125,11 @@ impl Session {
             .map_err(|e| format!("Day report not written into {}: {e}", dir.display()))?;
         let handover = self.handover_with(Shift::NIGHT, Some(part))?;
         if handover.recorded() {
-            files.push(handover.write(dir).map_err(|e| {
-                format!("Handover not written into {}: {e}", dir.display())
-            })?);
+            files.push(
+                handover
+                    .write(dir)
+                    .map_err(|e| format!("Handover not written into {}: {e}", dir.display()))?,
+            );
         }
         Ok((report, files))
     }

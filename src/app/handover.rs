@@ -28,12 +28,7 @@ pub fn day_part_of_logs(
     let mut log = Log::open_many(logs, site).map_err(|e| format!("{e:#}"))?;
     let zone = log.replay.station().zone().clone();
     let end = zone.next_day_start(day_s);
-    let Some(&(at, _)) = log
-        .replay
-        .days()
-        .iter()
-        .find(|d| d.0 >= day_s && d.0 < end)
-    else {
+    let Some(&(at, _)) = log.replay.days().iter().find(|d| d.0 >= day_s && d.0 < end) else {
         return Ok(None);
     };
     // Shown before the session starts, so that its corrected tracks start on that day.
@@ -95,7 +90,11 @@ impl Session {
         let replay = match &self.feed {
             Feed::Log(l) => {
                 let (logs, site) = l.opened.clone();
-                let logs = if logs.is_empty() { vec![l.path.clone()] } else { logs };
+                let logs = if logs.is_empty() {
+                    vec![l.path.clone()]
+                } else {
+                    logs
+                };
                 Some((l.replay.day_shown().0, logs, site))
             }
             _ => None,

@@ -6,8 +6,8 @@
 mod alerts;
 mod export;
 mod falls;
-pub mod handover;
 pub mod feed;
+pub mod handover;
 mod log;
 mod node;
 pub use node::{ProbeResult, serial_ports};

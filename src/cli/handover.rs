@@ -48,24 +48,11 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
     let held = log.replay.days();
     let (t0, t1) = log.replay.span_s();
     drop(log);
-    let start = match &a.date {
-        Some(d) => zone
-            .parse_day(d)
-            .map_err(|e| anyhow::anyhow!("--date {d:?}: expected YYYY-MM-DD ({e})"))?,
-        None => {
-            // The latest shift over by the logs' end, else the first they touch.
-            let last = shift.start_day_ending_on(&zone, t1);
-            let last = if shift.window(&zone, last).1 <= t1 + 1.0 {
-                last
-            } else {
-                zone.day_start_after(last, -1)
-            };
-            if shift.window(&zone, last).1 > t0 {
-                last
-            } else {
-                shift.start_day_latest(&zone, t0)
-            }
-        }
+    let start = if let Some(d) = &a.date {
+        zone.parse_day(d)
+            .map_err(|e| anyhow::anyhow!("--date {d:?}: expected YYYY-MM-DD ({e})"))?
+    } else {
+        latest_shift(shift, &zone, (t0, t1))
     };
     let (from, to) = shift.window(&zone, start);
     let days: Vec<f64> = days_of(&zone, from, to)
@@ -83,9 +70,10 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
         zone.date_hm(t0),
         zone.date_hm(t1)
     );
-    let settings = a.settings.clone().unwrap_or_else(|| {
-        crate::config::config_dir().join("wearers.ron")
-    });
+    let settings = a
+        .settings
+        .clone()
+        .unwrap_or_else(|| crate::config::config_dir().join("wearers.ron"));
     let mut parts = Vec::new();
     for d in days {
         if let Some(p) = day_part_of_logs(&a.logs, a.site.as_deref(), &settings, d)
@@ -106,6 +94,22 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
         .map_err(|e| anyhow::anyhow!("cannot write the handover to {}: {e}", a.out.display()))?;
     super::print_line(format_args!("{}", summary(&h, &file)))?;
     Ok(())
+}
+
+/// The day the latest shift that ends by the logs' end starts on, else the first shift they
+/// touch.
+fn latest_shift(shift: Shift, zone: &crate::days::Zone, (t0, t1): (f64, f64)) -> f64 {
+    let last = shift.start_day_ending_on(zone, t1);
+    let last = if shift.window(zone, last).1 <= t1 + 1.0 {
+        last
+    } else {
+        zone.day_start_after(last, -1)
+    };
+    if shift.window(zone, last).1 > t0 {
+        last
+    } else {
+        shift.start_day_latest(zone, t0)
+    }
 }
 
 /// The JSON printed.

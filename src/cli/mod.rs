@@ -3,8 +3,8 @@
 
 mod days;
 mod decode;
-pub mod handover;
 pub mod falls;
+pub mod handover;
 pub mod measure;
 pub mod replay;
 pub mod report;
@@ -523,20 +523,15 @@ fn run(command: Command) -> anyhow::Result<()> {
         Command::BrokerKey { site } => broker_key(&site),
         Command::Replay {
             log,
-            summary,
+            summary: true,
             site,
             settings,
-        } => {
-            if summary {
-                replay::summary(&log, site.as_deref(), settings.as_deref())
-            } else {
-                crate::ui::run(crate::ui::Start {
-                    log: Some(log),
-                    site,
-                    ..crate::ui::Start::default()
-                })
-            }
-        }
+        } => replay::summary(&log, site.as_deref(), settings.as_deref()),
+        Command::Replay { log, site, .. } => crate::ui::run(crate::ui::Start {
+            log: Some(log),
+            site,
+            ..crate::ui::Start::default()
+        }),
         Command::Handover(a) => handover::run(&a),
         Command::Days {
             logs,

@@ -90,7 +90,11 @@ pub fn page(h: &Handover) -> String {
     let _ = writeln!(out, "<title>Shift handover {}</title>", escape(&h.date));
     let _ = writeln!(out, "<style>{}</style>", STYLE.replace("FONTS", FONTS));
     out.push_str("</head>\n<body>\n");
-    let _ = writeln!(out, "<h1>Shift handover</h1>\n<p class=\"sub\">{}</p>", escape(&h.title()));
+    let _ = writeln!(
+        out,
+        "<h1>Shift handover</h1>\n<p class=\"sub\">{}</p>",
+        escape(&h.title())
+    );
     let mut sections = h.sections().into_iter();
     if let Some(site) = sections.next() {
         section(&mut out, &site, "site");
@@ -137,7 +141,10 @@ mod tests {
     fn a_name_is_escaped_and_read_back_as_written() {
         let name = "Mr <b>Park</b> & \"Sons\" 'Ltd'";
         let e = escape(name);
-        assert!(!e.contains('<') && !e.contains('"') && !e.contains('\''), "{e}");
+        assert!(
+            !e.contains('<') && !e.contains('"') && !e.contains('\''),
+            "{e}"
+        );
         assert_eq!(visible_text(&format!("<body><h2>{e}</h2>")), name);
         assert!(hangul("김영희") && !hangul("Mrs Kim"));
     }

@@ -101,7 +101,10 @@ impl AlertLine {
             raised_s: a.raised_s,
             cleared_s: a.cleared_s,
             acked_s: a.acked_s,
-            by: fall.map(|f| f.by.trim()).filter(|b| !b.is_empty()).map(str::to_owned),
+            by: fall
+                .map(|f| f.by.trim())
+                .filter(|b| !b.is_empty())
+                .map(str::to_owned),
             cause: fall.and_then(|f| f.cause),
             place: fall.and_then(|f| f.place.clone()),
             detail: a.detail.clone(),
@@ -205,7 +208,9 @@ fn join(parts: &[Part], from_s: f64, to_s: f64) -> Joined {
     for p in parts {
         let r = &p.report;
         for w in &r.wearers {
-            let entry = minutes.entry(w.id).or_insert_with(|| (w.name.clone(), BTreeMap::new()));
+            let entry = minutes
+                .entry(w.id)
+                .or_insert_with(|| (w.name.clone(), BTreeMap::new()));
             for (i, m) in w.by_minute.iter().enumerate() {
                 let t = r.day_start_s + i as f64 * 60.0;
                 if let Some(m) = m
@@ -215,9 +220,16 @@ fn join(parts: &[Part], from_s: f64, to_s: f64) -> Joined {
                 }
             }
         }
-        stays.extend(r.stays.iter().filter(|s| s.to_s > from_s && s.from_s < to_s).cloned());
+        stays.extend(
+            r.stays
+                .iter()
+                .filter(|s| s.to_s > from_s && s.from_s < to_s)
+                .cloned(),
+        );
         for (who, a) in p.alerts.iter().chain(&r.alerts) {
-            let known = alerts.entry(a.key()).or_insert_with(|| (who.clone(), a.clone()));
+            let known = alerts
+                .entry(a.key())
+                .or_insert_with(|| (who.clone(), a.clone()));
             // The one that knows more: acknowledged, over, a fall's answer.
             let more = |x: &Alert| {
                 usize::from(x.acked_s.is_some())
@@ -302,17 +314,75 @@ fn ups_of(steps: &BTreeMap<i64, u16>, stays: &[&Stay]) -> Vec<Up> {
     ups
 }
 
+/// One resident's shift from the joined parts: `window` the shift's, `normal` what their
+/// night is against.
+fn resident_of(
+    j: &Joined,
+    id: u16,
+    (name, steps): &(String, BTreeMap<i64, u16>),
+    (from_s, to_s): (f64, f64),
+    normal: impl FnOnce(normal::Tonight) -> Normal,
+) -> ResidentShift {
+    let in_shift = |t: f64| (from_s..to_s).contains(&t);
+    let long: Vec<&Stay> = j
+        .stays
+        .iter()
+        .filter(|s| s.wearer == id && s.to_s - s.from_s >= VISIT_MIN_S)
+        .collect();
+    let begun: Vec<&Stay> = long
+        .iter()
+        .skip(1)
+        .filter(|s| in_shift(s.from_s))
+        .copied()
+        .collect();
+    let mine = |fall: bool| {
+        j.alerts
+            .iter()
+            .filter(|(_, a)| a.subject.wearer() == Some(id) && in_shift(a.raised_s))
+            .filter(|(_, a)| (a.kind == AlertKind::Fall) == fall)
+            .map(|(who, a)| AlertLine::of(who, a))
+            .collect::<Vec<_>>()
+    };
+    let up_min = steps.values().filter(|&&n| n > 0).count() as u32;
+    let bathroom: Vec<(f64, f64)> = long
+        .iter()
+        .filter(|s| s.kind == "bathroom" && in_shift(s.from_s))
+        .map(|s| (s.from_s, s.minutes()))
+        .collect();
+    let tonight = normal::Tonight {
+        bathroom_visits: bathroom.len() as u32,
+        up_min,
+    };
+    ResidentShift {
+        id,
+        name: name.clone(),
+        heard_min: steps.len() as u32,
+        steps: steps.values().map(|&n| u64::from(n)).sum(),
+        up_min,
+        ups: ups_of(steps, &begun),
+        first_room: long.first().map(|s| (s.room.clone(), s.from_s)),
+        moves: begun
+            .iter()
+            .map(|s| (s.room.clone(), s.from_s, s.minutes()))
+            .collect(),
+        bathroom,
+        falls: mine(true),
+        alerts: mine(false),
+        normal: normal(tonight),
+    }
+}
+
 impl Handover {
     /// The handover of the shift starting on the local day holding `day_s`, from the parts
-    /// of the days it touches (the days not given were not recorded), against the `days`
-    /// kept before it.
+    /// of the days it touches (the days not given were not recorded), against the days
+    /// `kept` before it.
     #[must_use]
     pub fn of(
         parts: &[Part],
         shift: Shift,
         zone: &Zone,
         day_s: f64,
-        days: &[DayFile],
+        kept: &[DayFile],
         norms: &crate::history::norms::Norms,
     ) -> Self {
         let (from_s, to_s) = shift.window(zone, day_s);
@@ -322,49 +392,14 @@ impl Handover {
         let residents = j
             .minutes
             .iter()
-            .map(|(&id, (name, steps))| {
-                let long: Vec<&Stay> = j
-                    .stays
-                    .iter()
-                    .filter(|s| s.wearer == id && s.to_s - s.from_s >= VISIT_MIN_S)
-                    .collect();
-                let begun: Vec<&Stay> = long.iter().skip(1).filter(|s| in_shift(s.from_s)).copied().collect();
-                let mine = |fall: bool| {
-                    j.alerts
-                        .iter()
-                        .filter(|(_, a)| a.subject.wearer() == Some(id) && in_shift(a.raised_s))
-                        .filter(|(_, a)| (a.kind == AlertKind::Fall) == fall)
-                        .map(|(who, a)| AlertLine::of(who, a))
-                        .collect::<Vec<_>>()
-                };
-                let up_min = steps.values().filter(|&&n| n > 0).count() as u32;
-                let bathroom: Vec<(f64, f64)> = long
-                    .iter()
-                    .filter(|s| s.kind == "bathroom" && in_shift(s.from_s))
-                    .map(|s| (s.from_s, s.minutes()))
-                    .collect();
-                let night = normal::Tonight {
-                    bathroom_visits: bathroom.len() as u32,
-                    up_min,
-                };
-                ResidentShift {
-                    id,
-                    name: name.clone(),
-                    heard_min: steps.len() as u32,
-                    steps: steps.values().map(|&n| u64::from(n)).sum(),
-                    up_min,
-                    ups: ups_of(steps, &begun),
-                    first_room: long.first().map(|s| (s.room.clone(), s.from_s)),
-                    moves: begun.iter().map(|s| (s.room.clone(), s.from_s, s.minutes())).collect(),
-                    bathroom,
-                    falls: mine(true),
-                    alerts: mine(false),
-                    normal: if shift == Shift::NIGHT {
-                        normal::against(id, night, &date, days, norms)
+            .map(|(&id, minutes)| {
+                resident_of(&j, id, minutes, (from_s, to_s), |tonight| {
+                    if shift == Shift::NIGHT {
+                        normal::against(id, tonight, &date, kept, norms)
                     } else {
                         Normal::NightOnly
-                    },
-                }
+                    }
+                })
             })
             .collect::<Vec<_>>();
         let lines = |f: &dyn Fn(&Alert) -> bool| {
@@ -387,7 +422,9 @@ impl Handover {
                     && a.cleared_s.is_none_or(|c| c > from_s)
             }),
             alerts: lines(&|a| {
-                a.subject.wearer().is_none() && a.kind != AlertKind::BeaconSilent && in_shift(a.raised_s)
+                a.subject.wearer().is_none()
+                    && a.kind != AlertKind::BeaconSilent
+                    && in_shift(a.raised_s)
             }),
             not_recorded: gaps(from_s, to_s, &j.covered),
         };

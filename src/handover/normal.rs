@@ -81,7 +81,13 @@ impl Normal {
 
 /// Resident `wearer`'s night starting on `date` (YYYY-MM-DD) against the days kept before it.
 #[must_use]
-pub fn against(wearer: u16, tonight: Tonight, date: &str, days: &[DayFile], norms: &Norms) -> Normal {
+pub fn against(
+    wearer: u16,
+    tonight: Tonight,
+    date: &str,
+    days: &[DayFile],
+    norms: &Norms,
+) -> Normal {
     let mut before: Vec<&crate::history::DaySummary> = days
         .iter()
         .filter(|d| d.date.as_str() < date)
@@ -108,7 +114,10 @@ pub fn against(wearer: u16, tonight: Tonight, date: &str, days: &[DayFile], norm
         .iter()
         .map(|s| f64::from(s.night_bathroom_visits))
         .collect();
-    let up: Vec<f64> = before.iter().map(|s| f64::from(s.night_active_min)).collect();
+    let up: Vec<f64> = before
+        .iter()
+        .map(|s| f64::from(s.night_active_min))
+        .collect();
     let visits_fig = {
         let (m, sd) = usual(&visits, 0.5);
         let rate = (visits.iter().sum::<f64>() / visits.len() as f64).max(MIN_VISIT_RATE);
@@ -206,7 +215,13 @@ mod tests {
             bathroom_visits: 1,
             up_min: 2,
         };
-        let often = against(1, usual_night, "2026-03-01", &days(20, |d| u32::from(d % 3 != 0)), &norms);
+        let often = against(
+            1,
+            usual_night,
+            "2026-03-01",
+            &days(20, |d| u32::from(d % 3 != 0)),
+            &norms,
+        );
         assert!(often.unusual().is_empty(), "{often:?}");
         assert!(matches!(often, Normal::Known { days: 20, .. }));
     }

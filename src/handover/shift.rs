@@ -153,7 +153,13 @@ mod tests {
         assert_eq!(day.label(), "07:00-15:30");
         assert_eq!(Shift::parse(&day.label()), Ok(day));
         for bad in [
-            "", "22:00", "22-07", "25:00-07:00", "22:60-07:00", "22:00-07:00-08:00", "a:b-c:d",
+            "",
+            "22:00",
+            "22-07",
+            "25:00-07:00",
+            "22:60-07:00",
+            "22:00-07:00-08:00",
+            "a:b-c:d",
             "22:00-",
         ] {
             let e = Shift::parse(bad).expect_err(bad);
@@ -168,7 +174,10 @@ mod tests {
         let berlin = Zone::named("Europe/Berlin").expect("zone");
         let hours = |date: &str| {
             let (a, b) = Shift::NIGHT.window(&berlin, berlin.parse_day(date).expect("date"));
-            assert_eq!((berlin.hm(a), berlin.hm(b)), ("22:00".into(), "07:00".into()));
+            assert_eq!(
+                (berlin.hm(a), berlin.hm(b)),
+                ("22:00".into(), "07:00".into())
+            );
             (b - a) / 3600.0
         };
         // The clocks go forward on 2026-03-29 (a 23-hour day), back on 2026-10-25 (25 hours).

@@ -26,7 +26,11 @@ fn wearer(id: u16, name: &str, day: f64, heard: (f64, f64), steps: &[(f64, u16)]
                 MinuteRow {
                     counts: if n > 0 { 900 } else { 10 },
                     steps: n,
-                    level: if n > 0 { Level::Walking } else { Level::Sitting },
+                    level: if n > 0 {
+                        Level::Walking
+                    } else {
+                        Level::Sitting
+                    },
                 }
             })
         })
@@ -92,22 +96,44 @@ fn night() -> Vec<Part> {
         D1,
         (at(D1, 20.0, 0.0), D2),
         vec![
-            wearer(1, KIM, D1, (at(D1, 20.0, 0.0), D2), &[(at(D1, 23.0, 50.0), 10)]),
+            wearer(
+                1,
+                KIM,
+                D1,
+                (at(D1, 20.0, 0.0), D2),
+                &[(at(D1, 23.0, 50.0), 10)],
+            ),
             wearer(2, PARK, D1, (at(D1, 20.0, 0.0), D2), &[]),
         ],
         vec![
-            stay(1, "Room 1", "bedroom", at(D1, 20.0, 0.0), at(D1, 23.0, 50.0)),
+            stay(
+                1,
+                "Room 1",
+                "bedroom",
+                at(D1, 20.0, 0.0),
+                at(D1, 23.0, 50.0),
+            ),
             stay(1, "Bathroom", "bathroom", at(D1, 23.0, 50.0), D2),
         ],
     );
-    let silent = alert(AlertKind::WearerSilent, Subject::Wearer(2), at(D1, 23.0, 50.0));
+    let silent = alert(
+        AlertKind::WearerSilent,
+        Subject::Wearer(2),
+        at(D1, 23.0, 50.0),
+    );
     let mut evening = Part::of_report(evening);
     evening.alerts.push((PARK.into(), silent.clone()));
     let mut morning = report(
         D2,
         (D2, at(D2, 5.0, 0.0)),
         vec![
-            wearer(1, KIM, D2, (D2, at(D2, 5.0, 0.0)), &[(at(D2, 0.0, 3.0), 12)]),
+            wearer(
+                1,
+                KIM,
+                D2,
+                (D2, at(D2, 5.0, 0.0)),
+                &[(at(D2, 0.0, 3.0), 12)],
+            ),
             wearer(2, PARK, D2, (D2, at(D2, 5.0, 0.0)), &[]),
         ],
         vec![
@@ -115,25 +141,14 @@ fn night() -> Vec<Part> {
             stay(1, "Room 1", "bedroom", at(D2, 0.0, 4.0), at(D2, 5.0, 0.0)),
         ],
     );
-    let mut fall = alert(AlertKind::Fall, Subject::Wearer(1), at(D2, 2.0, 0.0));
-    fall.acked_s = Some(at(D2, 2.0, 3.0));
-    fall.fall = Some(FallAlert {
-        serial: 1,
-        fall_id: 1,
-        impact_g: 3.1,
-        tilt_deg: 80.0,
-        heard_s: at(D2, 2.0, 0.0),
-        still_s: 60.0,
-        moved_again_s: None,
-        reminders: 0,
-        escalated_s: None,
-        by: "Nurse Ada".into(),
-        cause: Some(FallCause::NearMiss),
-        place: Some("in Room 1".into()),
-    });
+    let fall = answered_fall(at(D2, 2.0, 0.0), at(D2, 2.0, 3.0));
     let mut battery = alert(AlertKind::LowBattery, Subject::Wearer(2), at(D2, 4.0, 0.0));
     battery.detail = "3390 mV".into();
-    let mut beacon = alert(AlertKind::BeaconSilent, Subject::Beacon(101), at(D2, 1.0, 0.0));
+    let mut beacon = alert(
+        AlertKind::BeaconSilent,
+        Subject::Beacon(101),
+        at(D2, 1.0, 0.0),
+    );
     beacon.cleared_s = Some(at(D2, 1.0, 30.0));
     morning.alerts = vec![
         (KIM.into(), fall),
@@ -146,6 +161,27 @@ fn night() -> Vec<Part> {
     answered.acked_s = Some(at(D2, 0.0, 10.0));
     morning.alerts.push((PARK.into(), answered));
     vec![evening, morning]
+}
+
+/// A fall at `t` in Room 1 that Nurse Ada acknowledged at `acked` as a near-miss.
+fn answered_fall(t: f64, acked: f64) -> Alert {
+    let mut fall = alert(AlertKind::Fall, Subject::Wearer(1), t);
+    fall.acked_s = Some(acked);
+    fall.fall = Some(FallAlert {
+        serial: 1,
+        fall_id: 1,
+        impact_g: 3.1,
+        tilt_deg: 80.0,
+        heard_s: t,
+        still_s: 60.0,
+        moved_again_s: None,
+        reminders: 0,
+        escalated_s: None,
+        by: "Nurse Ada".into(),
+        cause: Some(FallCause::NearMiss),
+        place: Some("in Room 1".into()),
+    });
+    fall
 }
 
 fn handover() -> Handover {
@@ -164,7 +200,10 @@ fn a_night_of_two_day_reports_is_one_shift() {
     assert_eq!(kim.bathroom.len(), 1, "{kim:?}");
     assert!((kim.bathroom[0].0 - at(D1, 23.0, 50.0)).abs() < 1.0);
     assert!((kim.bathroom[0].1 - 14.0).abs() < 1e-6);
-    assert_eq!(kim.first_room.as_ref().map(|r| r.0.as_str()), Some("Room 1"));
+    assert_eq!(
+        kim.first_room.as_ref().map(|r| r.0.as_str()),
+        Some("Room 1")
+    );
     let moves: Vec<&str> = kim.moves.iter().map(|m| m.0.as_str()).collect();
     assert_eq!(moves, ["Bathroom", "Room 1"]);
     // Up twice (twelve minutes apart), to the bathroom and back.
@@ -178,7 +217,11 @@ fn a_night_of_two_day_reports_is_one_shift() {
     let park = &h.residents[1];
     assert_eq!(park.alerts.len(), 2, "{:?}", park.alerts);
     let silent = &park.alerts[0];
-    assert_eq!(silent.acked_s, Some(at(D2, 0.0, 10.0)), "the later station's word");
+    assert_eq!(
+        silent.acked_s,
+        Some(at(D2, 0.0, 10.0)),
+        "the later station's word"
+    );
     assert_eq!(silent.by, None);
     // The site: the beacon (back, but nobody acknowledged it) and the battery nobody
     // acknowledged, the two hours not recorded.
@@ -195,32 +238,63 @@ fn the_words_name_who_acknowledged_only_when_the_station_knows() {
     let h = handover();
     let text = h.text();
     assert!(
-        text.contains("fall at 02:00 in Room 1 — acknowledged by Nurse Ada at 02:03, after 3 min: near-miss"),
+        text.contains(
+            "fall at 02:00 in Room 1 — acknowledged by Nurse Ada at 02:03, after 3 min: near-miss"
+        ),
         "{text}"
     );
     assert!(
         text.contains("silent at 23:50 — acknowledged at 00:10, after 20 min"),
         "{text}"
     );
-    assert!(text.contains("low battery at 04:00 (3390 mV) — NOT acknowledged"), "{text}");
-    assert!(text.contains("Bathroom visits: 1 — 23:50 (14 min)"), "{text}");
-    assert!(text.contains("Not recorded: 120 min (05:00–07:00)"), "{text}");
-    assert!(text.contains("beacon Lounge silent from 01:00 to 01:30"), "{text}");
+    assert!(
+        text.contains("low battery at 04:00 (3390 mV) — NOT acknowledged"),
+        "{text}"
+    );
+    assert!(
+        text.contains("Bathroom visits: 1 — 23:50 (14 min)"),
+        "{text}"
+    );
+    assert!(
+        text.contains("Not recorded: 120 min (05:00–07:00)"),
+        "{text}"
+    );
+    assert!(
+        text.contains("beacon Lounge silent from 01:00 to 01:30"),
+        "{text}"
+    );
     assert!(text.contains("Alerts open at 07:00: 2"), "{text}");
-    assert!(text.contains("beacon Lounge: beacon silent raised 01:00 (over at 01:30)"), "{text}");
-    assert!(text.contains(&format!("{PARK}: low battery raised 04:00 (still going on)")), "{text}");
-    assert!(text.contains("still learning (0 of 14 days kept)"), "{text}");
+    assert!(
+        text.contains("beacon Lounge: beacon silent raised 01:00 (over at 01:30)"),
+        "{text}"
+    );
+    assert!(
+        text.contains(&format!(
+            "{PARK}: low battery raised 04:00 (still going on)"
+        )),
+        "{text}"
+    );
+    assert!(
+        text.contains("still learning (0 of 14 days kept)"),
+        "{text}"
+    );
     assert!(text.contains(PARK) && text.contains(KIM), "{text}");
     // The page: UTF-8, A4, the names as written (escaped), Korean marked as such.
     let page = html::page(&h);
     assert!(page.contains("<meta charset=\"utf-8\">") && page.contains("size: A4"));
     assert!(page.contains("Noto Sans CJK KR"));
-    assert!(page.contains(&format!("<h2 lang=\"ko\">{KIM}</h2>")), "{page}");
+    assert!(
+        page.contains(&format!("<h2 lang=\"ko\">{KIM}</h2>")),
+        "{page}"
+    );
     assert!(!page.contains("<Park>") && page.contains("Mr &lt;Park&gt; &amp; &quot;Sons&quot;"));
     assert!(!page.contains("http://") && !page.contains("https://") && !page.contains("<script"));
     let seen = html::visible_text(&page);
     assert!(seen.contains(PARK), "{seen}");
-    assert!(seen.contains("acknowledged by Nurse Ada at 02:03, after 3 min"), "{seen}");
+    assert!(
+        seen.contains("acknowledged by Nurse Ada at 02:03, after 3 min"),
+        "{seen}"
+    );
 }
 
 #[test]
@@ -228,6 +302,10 @@ fn a_shift_the_source_missed_is_not_recorded() {
     let norms = crate::history::norms::Norms::default();
     let h = Handover::of(&night(), Shift::NIGHT, &Zone::utc(), D2, &[], &norms);
     assert!(!h.recorded());
-    assert!(h.residents.iter().all(|r| r.heard_min == 0 && r.falls.is_empty()));
+    assert!(
+        h.residents
+            .iter()
+            .all(|r| r.heard_min == 0 && r.falls.is_empty())
+    );
     assert_eq!(h.site.not_recorded_min(), 9 * 60);
 }

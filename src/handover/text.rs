@@ -84,9 +84,17 @@ impl Handover {
         let Some(k) = a.acked_s else {
             return "NOT acknowledged".into();
         };
-        let by = a.by.as_ref().map_or_else(String::new, |b| format!(" by {b}"));
-        let late = if k > self.to_s { " (after the shift)" } else { "" };
-        let cause = a.cause.map_or_else(String::new, |c| format!(": {}", c.label()));
+        let by =
+            a.by.as_ref()
+                .map_or_else(String::new, |b| format!(" by {b}"));
+        let late = if k > self.to_s {
+            " (after the shift)"
+        } else {
+            ""
+        };
+        let cause = a
+            .cause
+            .map_or_else(String::new, |c| format!(": {}", c.label()));
         format!(
             "acknowledged{by} at {}{late}, after {}{cause}",
             self.when(k),
@@ -95,9 +103,16 @@ impl Handover {
     }
 
     fn alert_line(&self, a: &AlertLine, with_who: bool) -> Line {
-        let who = if with_who { format!("{}: ", a.who) } else { String::new() };
+        let who = if with_who {
+            format!("{}: ", a.who)
+        } else {
+            String::new()
+        };
         let what = if a.kind == AlertKind::Fall {
-            let place = a.place.as_ref().map_or_else(String::new, |p| format!(" {p}"));
+            let place = a
+                .place
+                .as_ref()
+                .map_or_else(String::new, |p| format!(" {p}"));
             format!("{who}fall at {}{place}", self.when(a.raised_s))
         } else {
             let detail = if a.detail.is_empty() {
@@ -105,7 +120,11 @@ impl Handover {
             } else {
                 format!(" ({})", a.detail)
             };
-            format!("{who}{} at {}{detail}", a.kind.label(), self.when(a.raised_s))
+            format!(
+                "{who}{} at {}{detail}",
+                a.kind.label(),
+                self.when(a.raised_s)
+            )
         };
         marked(
             format!("{what} — {}", self.answer(a)),
@@ -113,15 +132,16 @@ impl Handover {
         )
     }
 
-    /// The site's section.
-    #[must_use]
-    pub fn site_section(&self) -> Section {
-        let s = &self.site;
-        let mut lines = vec![line(format!("Residents: {}", s.residents))];
+    /// The residents at a glance: falls, who was up, who had a night out of the usual.
+    fn overview_lines(&self, lines: &mut Vec<Line>) {
         let falls: Vec<String> = self
             .residents
             .iter()
-            .flat_map(|r| r.falls.iter().map(|f| format!("{} at {}", r.name, self.when(f.raised_s))))
+            .flat_map(|r| {
+                r.falls
+                    .iter()
+                    .map(|f| format!("{} at {}", r.name, self.when(f.raised_s)))
+            })
             .collect();
         lines.push(marked(
             if falls.is_empty() {
@@ -149,13 +169,24 @@ impl Handover {
             .map(|r| r.name.as_str())
             .collect();
         if !unusual.is_empty() {
-            lines.push(marked(format!("Unusual against their normal: {}", unusual.join(", ")), true));
+            lines.push(marked(
+                format!("Unusual against their normal: {}", unusual.join(", ")),
+                true,
+            ));
         }
+    }
+
+    /// The alerts still open at the shift's end, the beacons silent, the site's alerts.
+    fn open_lines(&self, lines: &mut Vec<Line>) {
+        let s = &self.site;
         let end = self.when(self.to_s);
         if s.open_at_end.is_empty() {
             lines.push(line(format!("Alerts open at {end}: none")));
         } else {
-            lines.push(marked(format!("Alerts open at {end}: {}", s.open_at_end.len()), true));
+            lines.push(marked(
+                format!("Alerts open at {end}: {}", s.open_at_end.len()),
+                true,
+            ));
             for a in &s.open_at_end {
                 let going = match a.cleared_s {
                     Some(c) if c <= self.to_s => format!("over at {}", self.when(c)),
@@ -185,6 +216,15 @@ impl Handover {
         for a in &s.alerts {
             lines.push(self.alert_line(a, true));
         }
+    }
+
+    /// The site's section.
+    #[must_use]
+    pub fn site_section(&self) -> Section {
+        let s = &self.site;
+        let mut lines = vec![line(format!("Residents: {}", s.residents))];
+        self.overview_lines(&mut lines);
+        self.open_lines(&mut lines);
         let gaps: Vec<String> = s
             .not_recorded
             .iter()
@@ -194,7 +234,11 @@ impl Handover {
             if gaps.is_empty() {
                 "Recorded throughout the shift".into()
             } else {
-                format!("Not recorded: {} min ({})", s.not_recorded_min(), gaps.join(", "))
+                format!(
+                    "Not recorded: {} min ({})",
+                    s.not_recorded_min(),
+                    gaps.join(", ")
+                )
             },
             !gaps.is_empty(),
         ));
@@ -204,20 +248,25 @@ impl Handover {
         }
     }
 
-    /// A resident's section.
-    #[must_use]
-    pub fn resident_section(&self, r: &ResidentShift) -> Section {
-        let mut lines = Vec::new();
+    /// When they were up.
+    fn up_lines(&self, r: &ResidentShift, lines: &mut Vec<Line>) {
         if r.heard_min == 0 {
             lines.push(marked(
                 "Not heard in the shift (the unit off, out of range, or not recorded)".into(),
                 true,
             ));
         } else if r.ups.is_empty() {
-            lines.push(line(format!("Not up: no steps in the shift ({} min heard)", r.heard_min)));
+            lines.push(line(format!(
+                "Not up: no steps in the shift ({} min heard)",
+                r.heard_min
+            )));
         } else {
             let times = if r.ups.len() == 1 { "once" } else { "times" };
-            let n = if r.ups.len() == 1 { String::new() } else { format!("{} ", r.ups.len()) };
+            let n = if r.ups.len() == 1 {
+                String::new()
+            } else {
+                format!("{} ", r.ups.len())
+            };
             lines.push(line(format!(
                 "Up {n}{times}: {} min with steps, {} steps",
                 r.up_min, r.steps
@@ -236,16 +285,34 @@ impl Handover {
                 )));
             }
         }
+    }
+
+    /// Where they were, and went.
+    fn where_lines(&self, r: &ResidentShift, lines: &mut Vec<Line>) {
         if let Some((room, since)) = &r.first_room {
+            let began_recording = self
+                .site
+                .not_recorded
+                .iter()
+                .any(|g| (g.1 - since).abs() < 60.0);
             let at = if *since <= self.from_s + 60.0 {
                 format!("In {room} as the shift began")
+            } else if began_recording {
+                format!("In {room} as the recording began ({})", self.when(*since))
             } else {
                 format!("In {room} from {}", self.when(*since))
             };
             let moves: Vec<String> = r
                 .moves
                 .iter()
-                .map(|(room, t, m)| format!("{} {room} ({})", self.when(*t), duration(m * 60.0)))
+                .map(|(room, t, m)| {
+                    let stay = if t + m * 60.0 >= self.to_s - 1.0 {
+                        format!("still there at {}", self.when(self.to_s))
+                    } else {
+                        duration(m * 60.0)
+                    };
+                    format!("{} {room} ({stay})", self.when(*t))
+                })
                 .collect();
             lines.push(line(if moves.is_empty() {
                 format!("{at}; stayed there")
@@ -253,6 +320,14 @@ impl Handover {
                 format!("{at}; then {}", moves.join(" · "))
             }));
         }
+    }
+
+    /// A resident's section.
+    #[must_use]
+    pub fn resident_section(&self, r: &ResidentShift) -> Section {
+        let mut lines = Vec::new();
+        self.up_lines(r, &mut lines);
+        self.where_lines(r, &mut lines);
         lines.push(line(if r.bathroom.is_empty() {
             "Bathroom visits: none".into()
         } else {
@@ -261,7 +336,11 @@ impl Handover {
                 .iter()
                 .map(|(t, m)| format!("{} ({})", self.when(*t), duration(m * 60.0)))
                 .collect();
-            format!("Bathroom visits: {} — {}", r.bathroom.len(), each.join(", "))
+            format!(
+                "Bathroom visits: {} — {}",
+                r.bathroom.len(),
+                each.join(", ")
+            )
         }));
         if r.falls.is_empty() {
             lines.push(line("Falls: none".into()));
@@ -315,9 +394,15 @@ fn normal_lines(n: &Normal) -> Vec<Line> {
             "Against their normal: the days kept know the night shift (22:00-07:00) only".into(),
         )],
         Normal::Known { days, figures } => {
-            let mut v = vec![line(format!("Against their normal (the last {days} nights kept):"))];
+            let mut v = vec![line(format!(
+                "Against their normal (the last {days} nights kept):"
+            ))];
             for f in figures {
-                let more = if f.unusual { " — more than usual" } else { "" };
+                let more = if f.unusual {
+                    " — more than usual"
+                } else {
+                    ""
+                };
                 v.push(Line {
                     text: format!(
                         "{} {:.0}, usually {:.0} ({:.1}–{:.1}){more}",

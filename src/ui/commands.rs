@@ -198,9 +198,10 @@ impl App {
             c @ (Command::ShowExport | Command::ExportReport(_) | Command::OpenFolder(_)) => {
                 self.apply_export(c, s);
             }
-            c @ (Command::ShowHandover
-            | Command::WorkOutHandover(_)
-            | Command::SaveHandover(_)) => self.apply_handover(c, s),
+            c
+            @ (Command::ShowHandover | Command::WorkOutHandover(_) | Command::SaveHandover(_)) => {
+                self.apply_handover(c, s);
+            }
             Command::EditSite => self.open_editor(s),
             c @ (Command::WatchBroker | Command::CloseBroker | Command::AcknowledgeRemote(..)) => {
                 self.apply_broker(c, &mut core.viewing, s, wake);

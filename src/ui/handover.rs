@@ -126,7 +126,7 @@ pub fn handover_ui(ctx: &egui::Context, view: &mut View, out: &mut Vec<Command>)
 fn sections_ui(ui: &mut egui::Ui, h: &Handover) {
     for (i, s) in h.sections().iter().enumerate() {
         if i > 0 {
-            ui.add_space(6.0);
+            ui.separator();
         }
         ui.label(RichText::new(&s.title).strong().size(16.0));
         for l in &s.lines {
@@ -134,10 +134,14 @@ fn sections_ui(ui: &mut egui::Ui, h: &Handover) {
             if l.marked {
                 text = text.color(MARKED).strong();
             }
-            ui.horizontal_wrapped(|ui| {
-                ui.add_space(if l.detail { 24.0 } else { 8.0 });
-                ui.add(egui::Label::new(text).wrap());
-            });
+            // Indented, a long line wrapping under its own start.
+            let left = if l.detail { 26 } else { 8 };
+            egui::Frame::NONE
+                .inner_margin(egui::Margin {
+                    left,
+                    ..egui::Margin::ZERO
+                })
+                .show(ui, |ui| ui.add(egui::Label::new(text).wrap()));
         }
     }
 }

@@ -123,7 +123,10 @@ fn the_handover_page_names_who_answered_the_fall_and_counts_the_days_visits() {
         Some(((log_start - from) / 60.0).round()),
         "{v}"
     );
-    assert!(text.contains("still learning (0 of 14 days kept)"), "{text}");
+    assert!(
+        text.contains("still learning (0 of 14 days kept)"),
+        "{text}"
+    );
 
     // The day summary of the same log counts the same night-time bathroom visits (the
     // scenario has none after 22:00, so the day's night visits are this shift's).
@@ -141,7 +144,11 @@ fn the_handover_page_names_who_answered_the_fall_and_counts_the_days_visits() {
     let summary = resident(&day, "residents", KIM);
     let visits = summary["night_bathroom_visits"].as_u64().expect("visits");
     assert!(visits >= 1, "{summary}");
-    assert_eq!(kim["bathroom_visits"].as_u64(), Some(visits), "{kim} {summary}");
+    assert_eq!(
+        kim["bathroom_visits"].as_u64(),
+        Some(visits),
+        "{kim} {summary}"
+    );
     assert!(
         text.contains(&format!("Bathroom visits: {visits} — ")),
         "{text}"
@@ -178,7 +185,10 @@ fn a_bad_shift_or_date_gets_a_clear_message_and_exit_2() {
         (vec!["--shift", "25:00-07:00"], "HH:MM-HH:MM"),
         (vec!["--shift", "07:00-07:00"], "must differ"),
         (vec!["--date", "2026-13-01"], "--date"),
-        (vec!["--date", "1999-01-01"], "the logs hold nothing of the shift"),
+        (
+            vec!["--date", "1999-01-01"],
+            "the logs hold nothing of the shift",
+        ),
     ] {
         let o = crate::util::station_command()
             .arg("handover")
