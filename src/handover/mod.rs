@@ -35,6 +35,14 @@ pub use text::{Line, Section, duration};
 /// Minutes without a step that end a time up (a pause at the basin is not back in bed).
 pub const UP_GAP_MIN: usize = 5;
 
+/// Stays of one room this close either side of midnight are one stay, s (a day report's
+/// stays end at its last track point, the next day's begin at its first).
+pub const MIDNIGHT_GAP_S: f64 = 60.0;
+
+/// A stay elsewhere shorter than this, begun as a new day's track starts, between two stays in
+/// one room, is not a move, s (one in a bathroom is kept: it may be a visit).
+pub const MIDNIGHT_BLIP_S: f64 = 180.0;
+
 /// One local day's share of a shift: its day report (with its rooms) and every alert the
 /// station at the end of that day knows of, with whom each concerns (those raised the day
 /// before too, and acknowledgements made after the day's alerts were raised).
@@ -249,14 +257,34 @@ fn join(parts: &[Part], from_s: f64, to_s: f64) -> Joined {
     }
     // A stay the day reports cut at midnight is one stay.
     stays.sort_by(|a, b| a.wearer.cmp(&b.wearer).then(a.from_s.total_cmp(&b.from_s)));
+    let midnights: Vec<f64> = parts.iter().map(|p| p.report.day_start_s).collect();
     let mut whole: Vec<Stay> = Vec::new();
     for s in stays {
-        match whole.last_mut() {
-            Some(l) if l.wearer == s.wearer && l.room == s.room && s.from_s - l.to_s < 1.0 => {
-                l.to_s = l.to_s.max(s.to_s);
-            }
-            _ => whole.push(s),
+        let n = whole.len();
+        let same = |l: &Stay| l.wearer == s.wearer && l.room == s.room;
+        if let Some(l) = whole.last_mut()
+            && same(l)
+            && s.from_s - l.to_s < MIDNIGHT_GAP_S
+        {
+            l.to_s = l.to_s.max(s.to_s);
+            continue;
         }
+        // The same room before and after a moment elsewhere as a new day's track starts
+        // (where the day before's ended, unsure for a moment): the same stay.
+        if n >= 2 && same(&whole[n - 2]) && whole[n - 1].wearer == s.wearer {
+            let blip = &whole[n - 1];
+            let at_midnight = midnights
+                .iter()
+                .any(|&m| (-1.0..MIDNIGHT_GAP_S).contains(&(blip.from_s - m)));
+            if at_midnight && blip.to_s - blip.from_s < MIDNIGHT_BLIP_S && blip.kind != "bathroom" {
+                whole.pop();
+                if let Some(l) = whole.last_mut() {
+                    l.to_s = l.to_s.max(s.to_s);
+                }
+                continue;
+            }
+        }
+        whole.push(s);
     }
     covered.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut alerts: Vec<(String, Alert)> = alerts.into_values().collect();
@@ -305,7 +333,9 @@ fn ups_of(steps: &BTreeMap<i64, u16>, stays: &[&Stay]) -> Vec<Up> {
     }
     for u in &mut ups {
         for s in stays {
-            if s.from_s >= u.from_s - 60.0 && s.from_s < u.to_s + 60.0 && !u.rooms.contains(&s.room)
+            if s.from_s >= u.from_s - 60.0
+                && s.from_s < u.to_s + 120.0
+                && !u.rooms.contains(&s.room)
             {
                 u.rooms.push(s.room.clone());
             }

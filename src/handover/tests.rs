@@ -87,8 +87,9 @@ const KIM: &str = "김영희";
 const PARK: &str = "Mr <Park> & \"Sons\"";
 
 /// The evening (recorded from 20:00) and the morning (the station off at 05:00) of a night:
-/// 김영희 to the bathroom at 23:50 (a stay the day reports cut at midnight), up again at
-/// 00:03, a fall at 02:00 acknowledged by Nurse Ada; Mr <Park>'s unit silent at 23:50,
+/// 김영희 to the bathroom at 23:50 (a stay the day reports cut at midnight, a moment apart),
+/// up again at 00:03, a fall at 02:00 acknowledged by Nurse Ada; Mr <Park> in his room all
+/// night (a moment in the corridor as the morning's track starts); his unit silent at 23:50,
 /// acknowledged at 00:10 (known only to the morning's station), his battery low at 04:00 and
 /// nobody acknowledged it; a beacon silent 01:00–01:30.
 fn night() -> Vec<Part> {
@@ -113,7 +114,8 @@ fn night() -> Vec<Part> {
                 at(D1, 20.0, 0.0),
                 at(D1, 23.0, 50.0),
             ),
-            stay(1, "Bathroom", "bathroom", at(D1, 23.0, 50.0), D2),
+            stay(1, "Bathroom", "bathroom", at(D1, 23.0, 50.0), D2 - 2.0),
+            stay(2, "Room 2", "bedroom", at(D1, 20.0, 0.0), D2 - 1.0),
         ],
     );
     let silent = alert(
@@ -137,8 +139,11 @@ fn night() -> Vec<Part> {
             wearer(2, PARK, D2, (D2, at(D2, 5.0, 0.0)), &[]),
         ],
         vec![
-            stay(1, "Bathroom", "bathroom", D2, at(D2, 0.0, 4.0)),
+            stay(1, "Bathroom", "bathroom", D2 + 3.0, at(D2, 0.0, 4.0)),
             stay(1, "Room 1", "bedroom", at(D2, 0.0, 4.0), at(D2, 5.0, 0.0)),
+            // The new day's track unsure for a moment: not a move.
+            stay(2, "Corridor", "corridor", D2 + 2.0, at(D2, 0.0, 2.0)),
+            stay(2, "Room 2", "bedroom", at(D2, 0.0, 2.0), at(D2, 5.0, 0.0)),
         ],
     );
     let fall = answered_fall(at(D2, 2.0, 0.0), at(D2, 2.0, 3.0));
@@ -215,6 +220,11 @@ fn a_night_of_two_day_reports_is_one_shift() {
     // Heard 22:00–05:00.
     assert_eq!(kim.heard_min, 7 * 60);
     let park = &h.residents[1];
+    assert!(park.moves.is_empty(), "{:?}", park.moves);
+    assert_eq!(
+        park.first_room.as_ref().map(|r| r.0.as_str()),
+        Some("Room 2")
+    );
     assert_eq!(park.alerts.len(), 2, "{:?}", park.alerts);
     let silent = &park.alerts[0];
     assert_eq!(

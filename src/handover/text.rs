@@ -306,8 +306,16 @@ impl Handover {
                 .moves
                 .iter()
                 .map(|(room, t, m)| {
-                    let stay = if t + m * 60.0 >= self.to_s - 1.0 {
+                    let end = t + m * 60.0;
+                    let stay = if end >= self.to_s - 1.0 {
                         format!("still there at {}", self.when(self.to_s))
+                    } else if self
+                        .site
+                        .not_recorded
+                        .iter()
+                        .any(|g| (g.0 - end).abs() < 60.0)
+                    {
+                        format!("{}, as the recording ended", duration(m * 60.0))
                     } else {
                         duration(m * 60.0)
                     };

@@ -258,3 +258,102 @@ fn the_window_shows_last_nights_handover_and_saves_it() {
     h.get_by_label_contains("22:00 to 02:00 on 2026-03-02 (4 h");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A night the simulator recorded from 23:00 to 05:00 (the zones night, begun an hour before
+/// midnight): Mrs Lee in her bathroom at 23:30, before midnight; Mr Park out into the garden
+/// in the small hours. The handover joins the evening's day and the morning's: the visit is
+/// counted (the two days' summaries count it once between them), Mr Park's zone alert is
+/// there, not acknowledged, and the hours before and after the recording are not recorded;
+/// the day report of the morning writes the very same page.
+#[test]
+fn a_night_across_midnight_joins_the_evening_and_the_morning() {
+    let _children = crate::util::children();
+    let dir = temp("midnight");
+    let start = 1_772_406_000_i64; // 2026-03-01 23:00 UTC
+    let text = std::fs::read_to_string(root().join("assets/scenarios/zones-night.ron"))
+        .expect("scenario")
+        .replace(
+            "start_unix_s: 1772409600",
+            &format!("start_unix_s: {start}"),
+        )
+        .replace("duration_s: 18000.0", "duration_s: 21600.0")
+        .replace("Lie(s: 11400.0)", "Lie(s: 1800.0)")
+        .replace("Sit(s: 2400.0)", "Sit(s: 1200.0)")
+        .replace(
+            "floorplans/care-home.png",
+            &root()
+                .join("assets/floorplans/care-home.png")
+                .display()
+                .to_string(),
+        );
+    let logs = dir.join("logs");
+    std::fs::create_dir_all(&logs).expect("logs");
+    let log = logs.join("night.pnslog");
+    std::fs::write(pns_station::app::site_path(&log), &text).expect("site");
+    let sc = pns_station::sim::scenario::Scenario::load(&pns_station::app::site_path(&log))
+        .expect("scenario");
+    let (bytes, _) = pns_station::cli::simulate::simulate_to_log(sc);
+    std::fs::write(&log, bytes).expect("log");
+
+    let out = dir.join("out");
+    let v = crate::util::station_json(&[
+        "handover".as_ref(),
+        log.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]);
+    assert_eq!(v["date"], "2026-03-01", "{v}");
+    // 22:00–23:00 and 05:00–07:00.
+    let (from, to) = (1_772_402_400.0, 1_772_434_800.0);
+    let (a, b) = (start as f64, start as f64 + 21_600.0);
+    assert_eq!(
+        v["not_recorded_min"].as_f64(),
+        Some(((a - from + to - b) / 60.0).round()),
+        "{v}"
+    );
+    let lee = resident(&v, "residents", "Mrs Lee");
+    let park = resident(&v, "residents", "Mr Park");
+    assert!(park["alerts"].as_u64() >= Some(1), "{park}");
+    let page = std::fs::read_to_string(out.join("handover-2026-03-01.html")).expect("page");
+    let seen = pns_station::handover::html::visible_text(&page);
+    assert!(seen.contains("entered at 0"), "{seen}");
+    assert!(seen.contains("NOT acknowledged"), "{seen}");
+
+    let days = dir.join("days");
+    crate::util::station_json(&[
+        "days".as_ref(),
+        log.as_os_str(),
+        "--out".as_ref(),
+        days.as_os_str(),
+    ]);
+    let visits: u64 = ["2026-03-01", "2026-03-02"]
+        .iter()
+        .map(|d| {
+            let day: serde_json::Value = serde_json::from_str(
+                &std::fs::read_to_string(days.join(format!("{d}.json"))).expect("day file"),
+            )
+            .expect("JSON");
+            resident(&day, "residents", "Mrs Lee")["night_bathroom_visits"]
+                .as_u64()
+                .expect("visits")
+        })
+        .sum();
+    assert_eq!(visits, 1, "the scenario's one visit");
+    assert_eq!(lee["bathroom_visits"].as_u64(), Some(visits), "{lee}");
+    assert!(seen.contains("Bathroom visits: 1 — 23:3"), "{seen}");
+
+    let report = dir.join("report");
+    crate::util::station_json(&[
+        "report".as_ref(),
+        log.as_os_str(),
+        "--day".as_ref(),
+        "2026-03-02".as_ref(),
+        "--out".as_ref(),
+        report.as_os_str(),
+    ]);
+    assert_eq!(
+        std::fs::read_to_string(report.join("handover-2026-03-01.html")).expect("beside"),
+        page
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
