@@ -124,6 +124,10 @@ impl Session {
             (start, self.logs_dir.join("days"))
         };
         let (days, _) = crate::history::load_dir(&days_dir);
-        Ok(Handover::of(&parts, shift, &zone, start, &days, &norms))
+        let h = Handover::of(&parts, shift, &zone, start, &days, &norms);
+        Ok(match self.feed {
+            Feed::Log(_) => h,
+            _ => h.so_far(self.feed.report_now_unix_s()),
+        })
     }
 }

@@ -191,6 +191,8 @@ pub struct Handover {
     pub from_s: f64,
     /// Its end.
     pub to_s: f64,
+    /// What it tells of ends here: its end, or now for a shift going on ([`Self::so_far`]).
+    pub until_s: f64,
     /// The site's clock.
     pub zone: Zone,
     /// Each resident, by node id.
@@ -463,6 +465,7 @@ impl Handover {
             date,
             from_s,
             to_s,
+            until_s: to_s,
             zone: zone.clone(),
             residents,
             site,
@@ -480,13 +483,34 @@ impl Handover {
         } else {
             format!("{} on {end_date}", z.hm(self.to_s))
         };
+        let so_far = if self.until_s < self.to_s {
+            format!("; so far, until {}", z.hm(self.until_s))
+        } else {
+            String::new()
+        };
         format!(
-            "Shift of {}, {} to {to} ({} h, {})",
+            "Shift of {}, {} to {to} ({} h, {}{so_far})",
             self.date,
             z.hm(self.from_s),
             fmt_hours(hours),
             z.name()
         )
+    }
+
+    /// The same, of a shift going on at `now_s`: what is after now is not yet, rather than
+    /// not recorded.
+    #[must_use]
+    pub fn so_far(mut self, now_s: f64) -> Self {
+        if now_s < self.to_s {
+            self.until_s = now_s.max(self.from_s);
+            let until = self.until_s;
+            self.site.not_recorded = std::mem::take(&mut self.site.not_recorded)
+                .into_iter()
+                .map(|(a, b)| (a, b.min(until)))
+                .filter(|(a, b)| b - a >= 60.0)
+                .collect();
+        }
+        self
     }
 
     /// Whether the source holds any of the shift.

@@ -128,7 +128,7 @@ impl Handover {
         };
         marked(
             format!("{what} — {}", self.answer(a)),
-            a.kind == AlertKind::Fall || a.open_at(self.to_s),
+            a.kind == AlertKind::Fall || a.open_at(self.until_s),
         )
     }
 
@@ -179,7 +179,7 @@ impl Handover {
     /// The alerts still open at the shift's end, the beacons silent, the site's alerts.
     fn open_lines(&self, lines: &mut Vec<Line>) {
         let s = &self.site;
-        let end = self.when(self.to_s);
+        let end = self.when(self.until_s);
         if s.open_at_end.is_empty() {
             lines.push(line(format!("Alerts open at {end}: none")));
         } else {
@@ -189,7 +189,7 @@ impl Handover {
             ));
             for a in &s.open_at_end {
                 let going = match a.cleared_s {
-                    Some(c) if c <= self.to_s => format!("over at {}", self.when(c)),
+                    Some(c) if c <= self.until_s => format!("over at {}", self.when(c)),
                     _ => "still going on".into(),
                 };
                 lines.push(detail(format!(
@@ -205,7 +205,7 @@ impl Handover {
         }
         for b in &s.beacons_silent {
             let until = match b.cleared_s {
-                Some(c) if c <= self.to_s => format!("to {}", self.when(c)),
+                Some(c) if c <= self.until_s => format!("to {}", self.when(c)),
                 _ => format!("still silent at {end}"),
             };
             lines.push(marked(
@@ -307,8 +307,8 @@ impl Handover {
                 .iter()
                 .map(|(room, t, m)| {
                     let end = t + m * 60.0;
-                    let stay = if end >= self.to_s - 1.0 {
-                        format!("still there at {}", self.when(self.to_s))
+                    let stay = if end >= self.until_s - 1.0 {
+                        format!("still there at {}", self.when(self.until_s))
                     } else if self
                         .site
                         .not_recorded

@@ -357,3 +357,37 @@ fn a_night_across_midnight_joins_the_evening_and_the_morning() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Live (the demo, the care-home day at 03:30): the handover is of the shift going on, until
+/// now — Mrs Kim's fall at 03:00 in the bathroom, nobody has acknowledged it yet, her visit
+/// there — and the evening before, which this station did not see, is not recorded.
+#[test]
+fn a_live_station_hands_over_the_shift_going_on() {
+    let dir = temp("live");
+    let demo = pns_station::app::Demo::new(crate::util::scenario("care-home-day"), 3.5 * 3600.0);
+    let mut s = pns_station::app::Session::new(
+        pns_station::app::Feed::Demo(Box::new(demo)),
+        dir.join("wearers.ron"),
+    );
+    s.wait_for_tracks();
+    let h = s
+        .handover(pns_station::handover::Shift::NIGHT)
+        .expect("handover");
+    assert_eq!(h.date, "2026-03-01");
+    let kim = h
+        .residents
+        .iter()
+        .find(|r| r.name == "Mrs Kim")
+        .expect("Mrs Kim");
+    assert_eq!(kim.falls.len(), 1, "{kim:?}");
+    assert_eq!(kim.falls[0].acked_s, None);
+    assert_eq!(kim.bathroom.len(), 1, "{kim:?}");
+    let text = h.text();
+    assert!(text.contains("in Bathroom — NOT acknowledged"), "{text}");
+    assert!(
+        text.contains("Not recorded: 120 min (22:00–00:00)"),
+        "{text}"
+    );
+    assert!(text.contains("so far, until 03:30"), "{text}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
