@@ -257,9 +257,23 @@ fn join(parts: &[Part], from_s: f64, to_s: f64) -> Joined {
                 .filter(|(a, b)| b > a),
         );
     }
-    // A stay the day reports cut at midnight is one stay.
-    stays.sort_by(|a, b| a.wearer.cmp(&b.wearer).then(a.from_s.total_cmp(&b.from_s)));
     let midnights: Vec<f64> = parts.iter().map(|p| p.report.day_start_s).collect();
+    let whole = whole_stays(stays, &midnights);
+    covered.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut alerts: Vec<(String, Alert)> = alerts.into_values().collect();
+    alerts.sort_by(|a, b| a.1.raised_s.total_cmp(&b.1.raised_s));
+    Joined {
+        minutes,
+        stays: whole,
+        alerts,
+        covered,
+    }
+}
+
+/// The stays of the parts as one night: a stay the day reports cut at `midnights` is one
+/// stay.
+fn whole_stays(mut stays: Vec<Stay>, midnights: &[f64]) -> Vec<Stay> {
+    stays.sort_by(|a, b| a.wearer.cmp(&b.wearer).then(a.from_s.total_cmp(&b.from_s)));
     let mut whole: Vec<Stay> = Vec::new();
     for s in stays {
         let n = whole.len();
@@ -288,15 +302,7 @@ fn join(parts: &[Part], from_s: f64, to_s: f64) -> Joined {
         }
         whole.push(s);
     }
-    covered.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let mut alerts: Vec<(String, Alert)> = alerts.into_values().collect();
-    alerts.sort_by(|a, b| a.1.raised_s.total_cmp(&b.1.raised_s));
-    Joined {
-        minutes,
-        stays: whole,
-        alerts,
-        covered,
-    }
+    whole
 }
 
 /// The stretches of `from`..`to` outside `covered` (sorted).
@@ -472,7 +478,7 @@ impl Handover {
         }
     }
 
-    /// The shift in words: "night of 2026-03-01, 22:00 to 07:00 on 2026-03-02 (9 h, UTC)".
+    /// The shift in words: "Shift of 2026-03-01, 22:00 to 07:00 on 2026-03-02 (9 h, UTC)".
     #[must_use]
     pub fn title(&self) -> String {
         let z = &self.zone;

@@ -93,7 +93,8 @@ fn what_is_reported(session: &Session) -> String {
     match session.feed {
         Feed::Log(_) => format!(
             "The day report of {day} ({}): all of that local day the log holds, wherever the \
-             replay is.",
+             replay is; and the handover of the night before (22:00–07:00), as far as the logs \
+             hold it.",
             zone.name()
         ),
         Feed::None(_) => "No source to report on.".into(),

@@ -193,7 +193,12 @@ fn caregiver(ui: &mut egui::Ui) {
             "The slider under the map goes back through the day; Back to live returns. Open \
              log shows an earlier day (or a folder of days: Previous day, Next day). Go to \
              takes a time (12:30, then Enter). Export day report writes the day's figures \
-             for a spreadsheet.",
+             for a spreadsheet, and last night's handover beside them.",
+            "Shift handover shows last night for the next shift: the site on top (falls, \
+             alerts nobody acknowledged, beacons silent, hours not recorded), then each \
+             resident (when they were up and where, bathroom visits, falls and alerts with \
+             who acknowledged them and how fast, anything unusual against their normal). \
+             Save as HTML writes a page to print.",
             "Keys: Space plays or pauses, ← and → a minute, + and − the speed, Home and End \
              the day's start and end, F1 this help.",
         ],
