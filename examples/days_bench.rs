@@ -78,9 +78,15 @@ fn main() -> anyhow::Result<()> {
         opens[0] * 1000.0,
         opens[4] * 1000.0
     );
-    // What the Trends window works out: the residents most changed over 90 days (on opening
-    // and when the span changes), and one resident's chart (each frame it is drawn).
-    let (days, _) = load_dir(&year);
+    trends(&year);
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(())
+}
+
+/// What the Trends window works out: the residents most changed over 90 days (on opening and
+/// when the span changes), and one resident's chart (each frame it is drawn).
+fn trends(year: &std::path::Path) {
+    let (days, _) = load_dir(year);
     let norms = pns_station::history::norms::Norms::default();
     let mut standing = Vec::new();
     let mut chart = Vec::new();
@@ -106,6 +112,4 @@ fn main() -> anyhow::Result<()> {
         standing[2] * 1000.0,
         chart[2] * 1000.0
     );
-    let _ = std::fs::remove_dir_all(&dir);
-    Ok(())
 }

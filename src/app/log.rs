@@ -37,6 +37,9 @@ pub struct Log {
     /// named by the log's identity ([`Self::journal_in`]), never beside a log the user did
     /// not ask to write to. `None`: not saved.
     pub journal: Option<PathBuf>,
+    /// What it was opened from: the logs given and the site (none: found beside them), to
+    /// open another of their days on its own (a handover's evening before).
+    pub opened: (Vec<PathBuf>, Option<PathBuf>),
     /// The changes from each resident's own normal the days kept beside the logs show
     /// ([`crate::history::norms`]): when the live station raised each (the end of its day),
     /// who, and in words. Raised as the replay passes them, as the live station did.
@@ -146,6 +149,7 @@ impl Log {
             fall_answers,
             journal: None,
             changes: Vec::new(),
+            opened: (given.to_vec(), site.map(Path::to_path_buf)),
         };
         let st = log.replay.station();
         log.changes = changes_beside(
@@ -172,6 +176,7 @@ impl Log {
             truth: None,
             journal: None,
             changes: Vec::new(),
+            opened: (Vec::new(), None),
         }
     }
 

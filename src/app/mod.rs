@@ -7,6 +7,7 @@ mod alerts;
 mod export;
 mod falls;
 pub mod feed;
+pub mod handover;
 mod log;
 mod node;
 pub use node::{ProbeResult, serial_ports};

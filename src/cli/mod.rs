@@ -4,6 +4,7 @@
 mod days;
 mod decode;
 pub mod falls;
+pub mod handover;
 pub mod measure;
 pub mod replay;
 pub mod report;
@@ -226,6 +227,9 @@ pub enum Command {
         #[arg(long)]
         settings: Option<PathBuf>,
     },
+    /// The shift handover of session logs: per resident and for the site, as a printable
+    /// HTML page (handover-DATE.html)
+    Handover(handover::Args),
     /// Keep a summary of each resident's day (steps, rooms, nights, alerts) in a folder of
     /// days, one file a day: the days of the logs not there yet are built, the others kept
     Days {
@@ -519,20 +523,16 @@ fn run(command: Command) -> anyhow::Result<()> {
         Command::BrokerKey { site } => broker_key(&site),
         Command::Replay {
             log,
-            summary,
+            summary: true,
             site,
             settings,
-        } => {
-            if summary {
-                replay::summary(&log, site.as_deref(), settings.as_deref())
-            } else {
-                crate::ui::run(crate::ui::Start {
-                    log: Some(log),
-                    site,
-                    ..crate::ui::Start::default()
-                })
-            }
-        }
+        } => replay::summary(&log, site.as_deref(), settings.as_deref()),
+        Command::Replay { log, site, .. } => crate::ui::run(crate::ui::Start {
+            log: Some(log),
+            site,
+            ..crate::ui::Start::default()
+        }),
+        Command::Handover(a) => handover::run(&a),
         Command::Days {
             logs,
             out,

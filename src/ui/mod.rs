@@ -12,6 +12,7 @@ mod editor_lists;
 mod editor_map;
 mod editor_survey;
 mod export;
+mod handover;
 pub mod help;
 mod layout;
 mod map;
@@ -165,6 +166,8 @@ pub struct View {
     pub export: Option<export::ExportDialog>,
     /// The *Trends* window, when open.
     pub trends: Option<trends::TrendsView>,
+    /// The *Shift handover* window, when open.
+    pub handover: Option<handover::HandoverWindow>,
     /// What the map showed last, m: west, south, east, north.
     pub map_bounds: Option<[f64; 4]>,
     /// Where the map was drawn last, points.
@@ -283,6 +286,7 @@ impl App {
                 ports: Vec::new(),
                 export: None,
                 trends: None,
+                handover: None,
                 map_bounds: None,
                 map_rect: None,
                 map_labels: map_labels::Drawn::default(),
@@ -480,6 +484,7 @@ impl App {
         export::export_ui(ui.ctx(), &core.session, &mut self.view, &mut self.commands);
         self.trends_done(&mut core.session);
         trends::trends_ui(ui.ctx(), &core.session, &mut self.view, &mut self.commands);
+        handover::handover_ui(ui.ctx(), &mut self.view, &mut self.commands);
         if ui.input(|i| i.key_pressed(egui::Key::F1)) {
             self.view.help.0 = !self.view.help.0;
         }
