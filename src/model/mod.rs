@@ -139,8 +139,7 @@ pub struct Station {
     /// The building's outline, (min east, min north, max east, max north) m: a wearer a beacon
     /// hears is most likely inside it.
     pub site_bounds: Option<[f64; 4]>,
-    /// The site's thresholds for a resident's changes from their own normal (`None`: the
-    /// defaults, [`crate::history::norms::Norms::default`]).
+    /// The site's thresholds for changes from a resident's own normal (`None`: the defaults).
     pub norms: Option<crate::history::norms::Norms>,
     /// The site's walls, when its configuration has them.
     pub walls: Option<std::sync::Arc<survey::Walls>>,
