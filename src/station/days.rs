@@ -29,10 +29,22 @@ pub struct Daily {
 }
 
 impl Daily {
+    /// A build is going on.
+    #[must_use]
+    pub fn building(&self) -> bool {
+        self.job.is_some()
+    }
+
     /// Looks whether a day has ended since the last look (a station's first look counts):
     /// if so, builds the missing days on a thread. Only a serial port's session keeps days
     /// (its logs are the station's own).
     pub fn tick(&mut self, session: &mut Session) {
+        let now = session.feed.live_now_unix_s();
+        self.tick_at(session, now);
+    }
+
+    /// [`Self::tick`] at `now` (Unix s) on the station's clock (tests pass a midnight).
+    pub fn tick_at(&mut self, session: &mut Session, now: f64) {
         if self
             .job
             .as_ref()
@@ -51,7 +63,6 @@ impl Daily {
             return;
         };
         let zone = serial.station.zone().clone();
-        let now = session.feed.live_now_unix_s();
         if !now.is_finite() || now <= 0.0 {
             return;
         }

@@ -228,3 +228,69 @@ fn a_change_from_the_usual_is_a_gentle_alert_listed_once() {
     assert!(!AlertKind::Changed.urgent());
     assert_eq!(alerts.unacknowledged().count(), 2);
 }
+
+/// The live station's builder at midnight: during the day it builds nothing of it (the day is
+/// not over), and the first look after midnight builds it; later looks that day build nothing
+/// again. The station's clock is given (a day's midnight cannot be waited for in a test).
+#[test]
+fn a_live_station_builds_the_day_once_its_midnight_has_passed() {
+    use pns_station::app::Feed;
+    let _children = crate::util::children();
+    let dir = std::env::temp_dir().join(format!("pns-days-midnight-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let station = dir.join("station");
+    let logs = station.join("logs");
+    std::fs::create_dir_all(&logs).expect("dirs");
+    let log = root().join("sample-logs/square-walk.pnslog");
+    std::fs::copy(&log, logs.join("pns-20260302-000000.000.pnslog")).expect("copy");
+    std::fs::copy(
+        root().join("sample-logs/square-walk.pnslog.site.ron"),
+        logs.join("pns-20260302-000000.000.pnslog.site.ron"),
+    )
+    .expect("copy");
+    let app = pns_station::ui::App::new(
+        pns_station::ui::Persisted::default(),
+        Feed::None("test".into()),
+        station.join("wearers.ron"),
+    );
+    let mut sim = pns_station::sim::network::Simulation::new(crate::util::scenario("square-walk"));
+    sim.run_until(1.0);
+    let node = pns_station::sim::pty::PtyNode::open(sim).expect("pty");
+    let mut core = app.core.lock();
+    let wake = core.waker().as_fn();
+    let refused = core.session.connect_serial(
+        &node.path(),
+        115_200,
+        pns_station::protocol::xbee::ApiMode::Escaped,
+        wake,
+    );
+    assert!(refused.is_none(), "{refused:?}");
+    // The station's clock: 2026-03-02 (UTC, the site's zone) at noon, then past midnight.
+    let noon = 1_772_409_600.0 + 12.0 * 3600.0;
+    let look = |core: &mut pns_station::station::Core, t: f64| {
+        let pns_station::station::Core { daily, session, .. } = core;
+        daily.tick_at(session, t);
+        let until = std::time::Instant::now() + std::time::Duration::from_mins(2);
+        while daily.building() {
+            assert!(std::time::Instant::now() < until, "the build never ended");
+            std::thread::sleep(std::time::Duration::from_millis(20));
+            daily.tick_at(session, t);
+        }
+        daily.last.clone().expect("a build").expect("built")
+    };
+    let day = logs.join("days/2026-03-02.json");
+    let at_noon = look(&mut core, noon);
+    assert!(at_noon.written.is_empty(), "{at_noon:?}");
+    assert!(!day.exists());
+    let after = look(&mut core, noon + 12.0 * 3600.0 + 5.0);
+    assert_eq!(after.written, vec![day.clone()], "{after:?}");
+    let kept = std::fs::read_to_string(&day).expect("the day");
+    assert!(kept.contains("\"date\": \"2026-03-02\"") || kept.contains("\"date\":\"2026-03-02\""));
+    // Later that day: no second build (the last one stands).
+    let pns_station::station::Core { daily, session, .. } = &mut *core;
+    daily.tick_at(session, noon + 13.0 * 3600.0);
+    assert!(!daily.building());
+    drop(core);
+    drop(node);
+    let _ = std::fs::remove_dir_all(&dir);
+}
