@@ -148,7 +148,11 @@ pub fn write_set(
     files: &[(String, Vec<u8>)],
     mut write: impl FnMut(&Path, &[u8]) -> std::io::Result<()>,
 ) -> std::io::Result<Vec<std::path::PathBuf>> {
-    let stamp = format!("{}.tmp", std::process::id());
+    // Unique to the call: two threads of one process writing the same files (a day built
+    // by the window and by the live station) never share a temporary file.
+    static CALLS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let stamp = format!("{}-{call}.tmp", std::process::id());
     let temps: Vec<std::path::PathBuf> = files
         .iter()
         .map(|(name, _)| dir.join(format!(".{name}.{stamp}")))

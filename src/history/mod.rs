@@ -189,6 +189,26 @@ impl DayFile {
                 f.v
             ));
         }
+        // The date is the file's own name, YYYY-MM-DD (it orders and names the days).
+        let stem = path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or_default();
+        let well_formed = f.date.len() == 10
+            && f.date.bytes().enumerate().all(|(i, b)| {
+                if i == 4 || i == 7 {
+                    b == b'-'
+                } else {
+                    b.is_ascii_digit()
+                }
+            });
+        if !well_formed || f.date != stem || !f.day_start_s.is_finite() {
+            return Err(format!(
+                "{}: its date {:?} is not YYYY-MM-DD, the file's name",
+                path.display(),
+                f.date
+            ));
+        }
         Ok(f)
     }
 }

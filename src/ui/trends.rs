@@ -73,22 +73,31 @@ impl TrendsView {
         self.days = days;
         self.problems = problems;
         self.restand();
-        if self
-            .day
-            .as_ref()
-            .is_none_or(|d| !self.days.iter().any(|x| &x.date == d))
-        {
-            self.day = self.days.last().map(|d| d.date.clone());
-        }
         if self.wearer.is_none() {
             self.wearer = self.standings.first().map(|s| s.wearer);
         }
     }
 
-    /// Works out the standings again (the days or the span changed).
+    /// Works out the standings again (the days or the span changed), and the day chosen
+    /// kept among those shown.
     fn restand(&mut self) {
         self.standings = crate::history::trend::most_changed(&self.days, self.span, &self.norms);
-        if !self.by_change {
+        self.resort();
+        let shown = self.shown();
+        if self
+            .day
+            .as_ref()
+            .is_none_or(|d| !shown.iter().any(|x| &x.date == d))
+        {
+            self.day = shown.last().map(|d| d.date.clone());
+        }
+    }
+
+    /// The list in the order chosen (no working out again).
+    fn resort(&mut self) {
+        if self.by_change {
+            crate::history::trend::sort_most_changed(&mut self.standings);
+        } else {
             self.standings.sort_by(|a, b| a.name.cmp(&b.name));
         }
     }
@@ -212,11 +221,11 @@ fn residents_ui(ui: &mut egui::Ui, t: &mut TrendsView) {
     ui.horizontal(|ui| {
         if ui.selectable_label(t.by_change, "Most changed").clicked() && !t.by_change {
             t.by_change = true;
-            t.restand();
+            t.resort();
         }
         if ui.selectable_label(!t.by_change, "By name").clicked() && t.by_change {
             t.by_change = false;
-            t.restand();
+            t.resort();
         }
     });
     egui::ScrollArea::vertical().show(ui, |ui| {
@@ -237,7 +246,12 @@ fn residents_ui(ui: &mut egui::Ui, t: &mut TrendsView) {
             for c in s.changes.iter().take(2) {
                 ui.add(
                     egui::Label::new(
-                        RichText::new(format!("{}: {}", &c.date[5..], c.text)).small(),
+                        RichText::new(format!(
+                            "{}: {}",
+                            c.date.get(5..).unwrap_or(&c.date),
+                            c.text
+                        ))
+                        .small(),
                     )
                     .wrap(),
                 );
@@ -287,9 +301,15 @@ fn day_ui(ui: &mut egui::Ui, session: &Session, t: &mut TrendsView, out: &mut Ve
 
 impl super::App {
     /// The *Trends* window's commands.
-    pub(super) fn apply_trends(&mut self, c: &Command, s: &mut Session) {
+    /// `daily_busy`: the live station's own builder is at work (the same files: not twice).
+    pub(super) fn apply_trends(&mut self, c: &Command, s: &mut Session, daily_busy: bool) {
         match c {
             Command::ShowTrends => {
+                // Open already: read again (what its threads are doing goes on).
+                if let Some(t) = &mut self.view.trends {
+                    t.reload();
+                    return;
+                }
                 let dir = crate::app::past::days_folder(s);
                 self.view.trends = Some(TrendsView::load(dir, site_norms(s)));
             }
@@ -297,6 +317,11 @@ impl super::App {
                 let Some(t) = &mut self.view.trends else {
                     return;
                 };
+                if daily_busy || t.building.is_some() {
+                    "The station is building the days already: they show when it is done."
+                        .clone_into(&mut t.message);
+                    return;
+                }
                 let logs = vec![crate::app::past::logs_folder(s)];
                 let site = matches!(s.feed, super::Feed::Serial(_))
                     .then(|| s.site_path.clone())

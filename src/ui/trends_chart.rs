@@ -144,7 +144,7 @@ fn plot_ui(
             }
             dates
                 .get(i as usize)
-                .map(|d| d[5..].to_owned())
+                .map(|d| d.get(5..).unwrap_or(d).to_owned())
                 .unwrap_or_default()
         })
         .y_axis_formatter(move |mark, _| {
