@@ -66,7 +66,9 @@ pub(crate) fn poisson_z(k: f64, rate: f64) -> f64 {
 }
 
 /// What is watched, each with which way is worse.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Rule {
     /// Fewer steps.
@@ -164,6 +166,38 @@ impl Default for Norms {
             z_day: 3.5,
             z_clear: 1.0,
         }
+    }
+}
+
+impl Norms {
+    /// Whether the thresholds make sense: a learning phase of 1 to 3650 days within the
+    /// window, and departures finite and above zero.
+    ///
+    /// # Errors
+    /// The first that does not, in words.
+    pub fn check(&self) -> Result<(), String> {
+        if !(1..=3650).contains(&self.learn_days) {
+            return Err(format!(
+                "learn_days {} must be in 1..=3650",
+                self.learn_days
+            ));
+        }
+        if !(self.learn_days..=3650).contains(&self.window_days) {
+            return Err(format!(
+                "window_days {} must be in learn_days..=3650 ({}..=3650)",
+                self.window_days, self.learn_days
+            ));
+        }
+        for (name, v) in [
+            ("z_run", self.z_run),
+            ("z_day", self.z_day),
+            ("z_clear", self.z_clear),
+        ] {
+            if !(v.is_finite() && v > 0.0 && v <= 20.0) {
+                return Err(format!("{name} {v} must be above 0 and at most 20"));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -280,17 +314,46 @@ pub struct Usual {
 /// against (the days that departed kept out of it, as for the changes).
 #[must_use]
 pub fn usual_ranges(days: &[DayFile], wearer: u16, rule: Rule, norms: &Norms) -> Vec<Usual> {
-    let by = by_resident(days);
-    let Some(series) = by.get(&wearer) else {
-        return Vec::new();
-    };
-    let mut ignored = Vec::new();
-    let found = resident_changes(series, rule, norms, &mut ignored);
+    by_resident(days)
+        .get(&wearer)
+        .map(|series| series_usual(series, rule, norms, &mut Vec::new()))
+        .unwrap_or_default()
+}
+
+/// Each resident's figures against their usual ranges, by resident and rule.
+pub type Ranges = std::collections::BTreeMap<(u16, Rule), Vec<Usual>>;
+
+/// Every resident's figures against their usual ranges, by resident and rule, and the
+/// changes (as [`changes`] gives them): one pass over the days.
+#[must_use]
+pub fn usual_ranges_all(days: &[DayFile], norms: &Norms) -> (Ranges, Vec<Change>) {
+    let mut out = std::collections::BTreeMap::new();
+    let mut found = Vec::new();
+    for (wearer, series) in &by_resident(days) {
+        for rule in Rule::ALL {
+            out.insert(
+                (*wearer, rule),
+                series_usual(series, rule, norms, &mut found),
+            );
+        }
+    }
+    found.sort_by(|a, b| a.date.cmp(&b.date).then(a.wearer.cmp(&b.wearer)));
+    (out, found)
+}
+
+/// One resident's days against their usual range for `rule`; their changes into `found`.
+fn series_usual(
+    series: &Series<'_>,
+    rule: Rule,
+    norms: &Norms,
+    found: &mut Vec<Change>,
+) -> Vec<Usual> {
+    let departures = resident_changes(series, rule, norms, found);
     // The days' own figures, their own room that of all the days kept.
     let own = own_room(series);
     series
         .iter()
-        .zip(found)
+        .zip(departures)
         .map(|(&(date, start, s), d)| Usual {
             date: date.to_owned(),
             day_start_s: start,
@@ -422,7 +485,7 @@ fn resident_changes(
             open = z >= norms.z_clear;
             continue;
         }
-        if raised.is_some_and(|r| i < r + norms.window_days) {
+        if raised.is_some_and(|r| i < r.saturating_add(norms.window_days)) {
             continue;
         }
         // A drift is days that agree: most of them out, not one odd day pulling the mean.

@@ -208,28 +208,32 @@ impl Standing {
 pub fn most_changed(days: &[DayFile], span: usize, norms: &Norms) -> Vec<Standing> {
     let shown = &days[days.len().saturating_sub(span)..];
     let first = shown.first().map(|d| d.date.as_str()).unwrap_or_default();
-    let found = norms::changes(days, norms);
-    let mut who: Vec<(u16, String)> = Vec::new();
+    let (ranges, found) = norms::usual_ranges_all(days, norms);
+    let mut who: Vec<(u16, String, usize)> = Vec::new();
     for s in days.iter().flat_map(|d| &d.residents) {
         match who.iter_mut().find(|w| w.0 == s.wearer) {
-            Some(w) => w.1.clone_from(&s.name),
-            None => who.push((s.wearer, s.name.clone())),
+            Some(w) => {
+                w.1.clone_from(&s.name);
+                w.2 += 1;
+            }
+            None => who.push((s.wearer, s.name.clone(), 1)),
         }
     }
     let mut out: Vec<Standing> = who
         .into_iter()
-        .map(|(wearer, name)| {
+        .map(|(wearer, name, kept)| {
             let mut changes: Vec<Change> = found
                 .iter()
                 .filter(|c| c.wearer == wearer && c.date.as_str() >= first)
                 .cloned()
                 .collect();
             changes.reverse();
+            // Against the range of every day kept before (not only those shown).
             let furthest = Rule::ALL
                 .into_iter()
                 .filter_map(|rule| {
-                    // Against the range of every day kept before (not only those shown).
-                    let z = norms::usual_ranges(days, wearer, rule, norms)
+                    let z = ranges
+                        .get(&(wearer, rule))?
                         .iter()
                         .rev()
                         .take_while(|u| u.date.as_str() >= first)
@@ -240,15 +244,18 @@ pub fn most_changed(days: &[DayFile], span: usize, norms: &Norms) -> Vec<Standin
             Standing {
                 wearer,
                 name,
-                kept: days
-                    .iter()
-                    .filter(|d| d.residents.iter().any(|s| s.wearer == wearer))
-                    .count(),
+                kept,
                 changes,
                 furthest,
             }
         })
         .collect();
+    sort_most_changed(&mut out);
+    out
+}
+
+/// Most changes first, then the figure furthest out, then by name.
+pub fn sort_most_changed(out: &mut [Standing]) {
     out.sort_by(|a, b| {
         b.changes
             .len()
@@ -259,7 +266,6 @@ pub fn most_changed(days: &[DayFile], span: usize, norms: &Norms) -> Vec<Standin
             })
             .then_with(|| a.name.cmp(&b.name))
     });
-    out
 }
 
 #[cfg(test)]

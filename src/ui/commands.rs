@@ -210,7 +210,8 @@ impl App {
             }
             Command::EditSite => self.open_editor(s),
             c @ (Command::ShowTrends | Command::BuildDays | Command::OpenDay(_)) => {
-                self.apply_trends(&c, s);
+                let busy = core.daily.building();
+                self.apply_trends(&c, &mut core.session, busy);
             }
             c @ (Command::WatchBroker | Command::CloseBroker | Command::AcknowledgeRemote(..)) => {
                 self.apply_broker(c, &mut core.viewing, s, wake);
@@ -251,13 +252,22 @@ impl App {
                 session.report_message.clear();
             }
             Command::ExportReport(dir) => {
-                let written = session.export_report(&dir);
+                let (written, job) = session.export_report(&dir);
+                // The handover beside it on a thread of its own: the watch does not wait.
+                let pending = job.and_then(|job| {
+                    let dir = dir.clone();
+                    std::thread::Builder::new()
+                        .name("pns-handover-export".into())
+                        .spawn(move || job.write(&dir))
+                        .ok()
+                });
                 if !written.is_empty() {
                     self.view.persisted.report_dir = dir.display().to_string();
                 }
                 if let Some(d) = &mut self.view.export {
                     d.written = written;
                 }
+                self.view.export_handover = pending;
             }
             Command::OpenFolder(dir) => match super::export::open_folder(&dir) {
                 Ok(child) => self.children.push(child),

@@ -209,4 +209,16 @@ fn a_site_sets_its_own_thresholds_for_changes() {
         .expect_err("refused")
         .to_string();
     assert!(bad.contains("learn") && bad.contains("site.ron"), "{bad}");
+    // Thresholds that make no sense are refused, by name.
+    for (norms, named) in [
+        ("norms: Some((learn_days: 0)),", "learn_days"),
+        (
+            "norms: Some((learn_days: 30, window_days: 20)),",
+            "window_days",
+        ),
+        ("norms: Some((z_run: -1.0)),", "z_run"),
+    ] {
+        let e = with(norms).expect_err("refused").to_string();
+        assert!(e.contains(named), "{norms}: {e}");
+    }
 }

@@ -13,6 +13,9 @@ impl Scenario {
             ));
         }
         self.site_bounds()?;
+        if let Some(n) = &self.site.norms {
+            n.check().map_err(|e| format!("norms: {e}"))?;
+        }
         for (i, line) in self.site.wall_lines.iter().enumerate() {
             if line.len() < 2 || line.iter().any(|p| !finite(p.0) || !finite(p.1)) {
                 return Err(format!(
