@@ -3,6 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
+use super::handover::HandoverJob;
 use super::{Feed, Session, settings_onto};
 use crate::handover::{Part, Shift};
 use crate::model::Station;
@@ -108,54 +109,51 @@ impl Session {
         })
     }
 
-    /// Writes the day report of the day shown ([`Self::day_report`]) into `dir`, and beside
-    /// it the handover of the night that ended on that day's morning (22:00 the day before
-    /// to 07:00: what a caregiver reading the morning's report wants), when the source holds
-    /// any of that night. The report, and the files written.
+    /// Writes the day report of the day shown ([`Self::day_report`]) into `dir`; the report,
+    /// the files written, and the handover to write beside it: the night that ended on that
+    /// day's morning (22:00 the day before to 07:00, what a caregiver reading the morning's
+    /// report wants), worked out by [`HandoverJob::write`] (seconds on a month of logs: the
+    /// window runs it on a thread of its own).
     ///
     /// # Errors
-    /// No source, or the files cannot be written: in words.
-    pub fn write_day_report(&mut self, dir: &Path) -> Result<(DayReport, Vec<PathBuf>), String> {
+    /// No source, or the report's files cannot be written: in words.
+    pub fn write_day_report(
+        &mut self,
+        dir: &Path,
+    ) -> Result<(DayReport, Vec<PathBuf>, Option<HandoverJob>), String> {
         let Some(part) = self.day_part() else {
             return Err("No source to report on.".into());
         };
         let report = part.report.clone();
-        let mut files = report
+        let files = report
             .write(dir)
             .map_err(|e| format!("Day report not written into {}: {e}", dir.display()))?;
-        let handover = self.handover_with(Shift::NIGHT, Some(part))?;
-        if handover.recorded() {
-            files.push(
-                handover
-                    .write(dir)
-                    .map_err(|e| format!("Handover not written into {}: {e}", dir.display()))?,
-            );
-        }
-        Ok((report, files))
+        let job = self.handover_job(Shift::NIGHT, Some(part), true).ok();
+        Ok((report, files, job))
     }
 
     /// Writes the day report of the day shown ([`Self::day_report`]) into `dir` (remembered
-    /// as the report folder). Returns the files written; [`Self::report_message`] says what
-    /// happened.
-    pub fn export_report(&mut self, dir: &Path) -> Vec<PathBuf> {
+    /// as the report folder). Returns the files written and the handover still to write
+    /// beside them; [`Self::report_message`] says what happened.
+    pub fn export_report(&mut self, dir: &Path) -> (Vec<PathBuf>, Option<HandoverJob>) {
         if matches!(self.feed, Feed::None(_)) {
             self.report_message = "No source to report on.".into();
-            return Vec::new();
+            return (Vec::new(), None);
         }
         dir.clone_into(&mut self.report_dir);
         match self.write_day_report(dir) {
-            Ok((report, files)) => {
+            Ok((report, files, job)) => {
                 self.report_message = format!(
                     "Day report {} written to {} ({} files)",
                     report.date(),
                     dir.display(),
                     files.len()
                 );
-                files
+                (files, job)
             }
             Err(e) => {
                 self.report_message = e;
-                Vec::new()
+                (Vec::new(), None)
             }
         }
     }

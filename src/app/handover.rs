@@ -64,6 +64,75 @@ pub fn days_dir_of(path: &Path) -> PathBuf {
     }
 }
 
+/// A piece of a shift: a day's part at hand, or a day still to replay from the logs.
+enum Piece {
+    Ready(Part),
+    Fetch(f64),
+}
+
+/// A handover being worked out: the parts at hand and the days of the logs still to replay
+/// (seconds on a month of logs: [`Self::run`] it off the window's thread, where the watch
+/// does not wait for it).
+pub struct HandoverJob {
+    shift: Shift,
+    zone: crate::days::Zone,
+    start: f64,
+    pieces: Vec<Piece>,
+    /// The logs and site to replay other days from, and the wearers' settings.
+    logs: (Vec<PathBuf>, Option<PathBuf>, PathBuf),
+    days_dir: PathBuf,
+    norms: crate::history::norms::Norms,
+    /// Live: the shift is told so far, until then.
+    so_far: Option<f64>,
+}
+
+impl HandoverJob {
+    /// Works the handover out and writes its page into `dir` when the source recorded any of
+    /// the shift: the file written, or `None`.
+    ///
+    /// # Errors
+    /// Another day could not be replayed, or the page not written: in words.
+    pub fn write(self, dir: &Path) -> Result<Option<PathBuf>, String> {
+        let h = self.run()?;
+        if !h.recorded() {
+            return Ok(None);
+        }
+        h.write(dir)
+            .map(Some)
+            .map_err(|e| format!("Handover not written into {}: {e}", dir.display()))
+    }
+
+    /// Replays the days still to replay and works the handover out.
+    ///
+    /// # Errors
+    /// Another day of the logs could not be replayed: in words.
+    pub fn run(self) -> Result<Handover, String> {
+        let (logs, site, settings) = &self.logs;
+        let mut parts = Vec::new();
+        for piece in self.pieces {
+            match piece {
+                Piece::Ready(p) => parts.push(p),
+                Piece::Fetch(d) => {
+                    parts.extend(day_part_of_logs(logs, site.as_deref(), settings, d)?);
+                }
+            }
+        }
+        let (days, _) = crate::history::load_dir(&self.days_dir);
+        let h = Handover::of(
+            &parts,
+            self.shift,
+            &self.zone,
+            self.start,
+            &days,
+            &self.norms,
+        );
+        Ok(match self.so_far {
+            Some(now) => h.so_far(now),
+            None => h,
+        })
+    }
+}
+
 impl Session {
     /// The handover of `shift` ([`crate::handover`]): of a replay, the one ending on the day
     /// shown; live, the latest begun by now.
@@ -71,19 +140,29 @@ impl Session {
     /// # Errors
     /// No source, or another day of the logs could not be replayed: in words.
     pub fn handover(&mut self, shift: Shift) -> Result<Handover, String> {
-        self.handover_with(shift, None)
+        self.handover_job(shift, None, false)?.run()
     }
 
-    /// [`Self::handover`], with the day shown's part when it is at hand already.
-    pub(super) fn handover_with(
+    /// What [`Self::handover`] works out, taken from the session at once (quick); the slow
+    /// part is [`HandoverJob::run`]. `shown`: the day shown's part when it is at hand
+    /// already. `ended`: live, the latest shift that has ended by now (the one a day report
+    /// goes with) rather than the one going on.
+    ///
+    /// # Errors
+    /// No source: in words.
+    pub fn handover_job(
         &mut self,
         shift: Shift,
         mut shown: Option<Part>,
-    ) -> Result<Handover, String> {
+        ended: bool,
+    ) -> Result<HandoverJob, String> {
         let zone = self.zone().clone();
-        let norms = crate::history::norms::Norms::default();
+        let norms = self
+            .feed
+            .station()
+            .and_then(|st| st.norms)
+            .unwrap_or_default();
         let settings = self.settings.path.clone();
-        let mut parts = Vec::new();
         if matches!(self.feed, Feed::None(_)) {
             return Err("No source: open a log or connect the station.".into());
         }
@@ -99,7 +178,8 @@ impl Session {
             }
             _ => None,
         };
-        let (start, days_dir) = if let Some((first, logs, site)) = replay {
+        let mut pieces = Vec::new();
+        if let Some((first, logs, site)) = replay {
             let shown_day = zone.day_start(first);
             let start = shift.start_day_ending_on(&zone, first);
             let (from, to) = shift.window(&zone, start);
@@ -108,26 +188,43 @@ impl Session {
                     if shown.is_none() {
                         shown = self.day_part();
                     }
-                    parts.extend(shown.take());
-                } else if let Some(p) = day_part_of_logs(&logs, site.as_deref(), &settings, d)? {
-                    parts.push(p);
+                    pieces.extend(shown.take().map(Piece::Ready));
+                } else {
+                    pieces.push(Piece::Fetch(d));
                 }
             }
-            (start, days_dir_of(&logs[0]))
+            let days_dir = days_dir_of(&logs[0]);
+            return Ok(HandoverJob {
+                shift,
+                zone,
+                start,
+                pieces,
+                logs: (logs, site, settings),
+                days_dir,
+                norms,
+                so_far: None,
+            });
+        }
+        let now = self.feed.report_now_unix_s();
+        let start = if ended {
+            shift.start_day_ending_on(&zone, now)
         } else {
-            let now = self.feed.report_now_unix_s();
-            let start = shift.start_day_latest(&zone, now);
-            let (from, to) = shift.window(&zone, start);
-            for d in days_of(&zone, from, to.min(now)) {
-                parts.extend(self.live_part(d));
-            }
-            (start, self.logs_dir.join("days"))
+            shift.start_day_latest(&zone, now)
         };
-        let (days, _) = crate::history::load_dir(&days_dir);
-        let h = Handover::of(&parts, shift, &zone, start, &days, &norms);
-        Ok(match self.feed {
-            Feed::Log(_) => h,
-            _ => h.so_far(self.feed.report_now_unix_s()),
+        let (from, to) = shift.window(&zone, start);
+        for d in days_of(&zone, from, to.min(now)) {
+            pieces.extend(self.live_part(d).map(Piece::Ready));
+        }
+        drop(shown);
+        Ok(HandoverJob {
+            shift,
+            zone,
+            start,
+            pieces,
+            logs: (Vec::new(), None, settings),
+            days_dir: self.logs_dir.join("days"),
+            norms,
+            so_far: Some(now),
         })
     }
 }

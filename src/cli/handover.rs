@@ -45,6 +45,7 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
     let shift = Shift::parse(&a.shift).map_err(|e| anyhow::anyhow!("--shift: {e}"))?;
     let log = super::report::open_logs(&a.logs, a.site.as_deref())?;
     let zone = log.replay.station().zone().clone();
+    let norms = log.replay.station().norms.unwrap_or_default();
     let held = log.replay.days();
     let (t0, t1) = log.replay.span_s();
     drop(log);
@@ -87,7 +88,6 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
     for p in problems {
         eprintln!("pns-station: {p}");
     }
-    let norms = crate::history::norms::Norms::default();
     let h = Handover::of(&parts, shift, &zone, start, &kept, &norms);
     let file = h
         .write(&a.out)

@@ -78,9 +78,15 @@ pub fn run(
     let mut session = session_of(l, settings);
     session.wait_for_tracks();
     // The report and the handover of the night before, as the window's export writes them.
-    let (report, written) = session
+    let (report, mut written, job) = session
         .write_day_report(out)
         .map_err(|e| anyhow::anyhow!("{e}"))?;
+    // The report is written whatever becomes of the handover (said, not fatal).
+    match job.map(|j| j.write(out)) {
+        Some(Ok(Some(p))) => written.push(p),
+        Some(Err(e)) => eprintln!("pns-station: {e}"),
+        Some(Ok(None)) | None => {}
+    }
     let wearers: Vec<_> = report
         .wearers
         .iter()

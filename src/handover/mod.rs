@@ -450,7 +450,9 @@ impl Handover {
         let site = SiteShift {
             residents: residents.len(),
             open_at_end: lines(&|a| {
-                a.raised_s < to_s
+                // A change from a resident's normal is a note, not an alert left open.
+                a.kind != AlertKind::Changed
+                    && a.raised_s < to_s
                     && a.raised_s >= to_s - crate::limits::ALERT_ARCHIVE_AFTER_S
                     && a.acked_s.is_none_or(|k| k > to_s)
             }),
@@ -523,7 +525,8 @@ impl Handover {
     #[must_use]
     pub fn recorded(&self) -> bool {
         let gaps: f64 = self.site.not_recorded.iter().map(|(a, b)| b - a).sum();
-        gaps < self.to_s - self.from_s - 59.0
+        // Of the shift so far (live: until now, not the hours still to come).
+        gaps < self.until_s - self.from_s - 59.0
     }
 
     /// The file it is saved as: `handover-YYYY-MM-DD.html`, the date the shift starts.

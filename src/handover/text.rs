@@ -126,6 +126,13 @@ impl Handover {
                 self.when(a.raised_s)
             )
         };
+        // A change from their normal is a note to read, not a call to answer.
+        if a.kind == AlertKind::Changed {
+            return marked(
+                format!("{who}noted against their normal: {}", a.detail),
+                false,
+            );
+        }
         marked(
             format!("{what} — {}", self.answer(a)),
             a.kind == AlertKind::Fall || a.open_at(self.until_s),

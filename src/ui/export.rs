@@ -21,6 +21,8 @@ pub struct ExportDialog {
 
 /// The dialog, when open.
 pub fn export_ui(ctx: &egui::Context, session: &Session, view: &mut View, out: &mut Vec<Command>) {
+    take_handover(view);
+    let working = view.export_handover.is_some();
     let Some(dialog) = &mut view.export else {
         return;
     };
@@ -76,6 +78,12 @@ pub fn export_ui(ctx: &egui::Context, session: &Session, view: &mut View, out: &
                     .monospace(),
                 );
             }
+            if working {
+                ui.horizontal(|ui| {
+                    ui.spinner();
+                    ui.label("writing last night's handover beside it…");
+                });
+            }
             if !dialog.open_message.is_empty() {
                 ui.colored_label(Color32::from_rgb(200, 120, 0), &dialog.open_message);
             }
@@ -128,4 +136,25 @@ pub fn open_folder(dir: &std::path::Path) -> Result<std::process::Child, String>
                 dir.display()
             )
         })
+}
+
+/// The handover written beside the report, once its thread is done: in the dialog's list.
+fn take_handover(view: &mut View) {
+    if view
+        .export_handover
+        .as_ref()
+        .is_some_and(std::thread::JoinHandle::is_finished)
+        && let Some(job) = view.export_handover.take()
+    {
+        let done = job
+            .join()
+            .unwrap_or_else(|_| Err("the handover failed".into()));
+        if let Some(d) = &mut view.export {
+            match done {
+                Ok(Some(p)) => d.written.push(p),
+                Ok(None) => {}
+                Err(e) => d.open_message = e,
+            }
+        }
+    }
 }

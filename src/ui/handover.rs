@@ -12,7 +12,7 @@ use super::{App, Command, Session, View};
 use crate::handover::{Handover, Shift};
 
 /// The window's state while it is open.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Debug, Default)]
 pub struct HandoverWindow {
     /// The shift's start typed ("22:00").
     pub from: String,
@@ -26,9 +26,46 @@ pub struct HandoverWindow {
     pub message: String,
     /// The file the last save wrote.
     pub saved: Option<PathBuf>,
+    /// The handover being worked out, on its thread (the watch does not wait for it).
+    pub working: Option<std::thread::JoinHandle<Result<Handover, String>>>,
 }
 
 impl HandoverWindow {
+    /// Starts working the handover of `shift` out: what the session holds now, then the
+    /// rest (another day of the logs replayed) on a thread of its own.
+    pub fn work_out(&mut self, session: &mut Session, shift: Shift) {
+        self.shown = None;
+        let job = match session.handover_job(shift, None, false) {
+            Ok(job) => job,
+            Err(e) => {
+                self.shown = Some(Err(e));
+                return;
+            }
+        };
+        match std::thread::Builder::new()
+            .name("pns-handover".into())
+            .spawn(move || job.run())
+        {
+            Ok(j) => self.working = Some(j),
+            Err(e) => self.shown = Some(Err(format!("cannot work the handover out: {e}"))),
+        }
+    }
+
+    /// Takes in the handover once its thread is done.
+    pub fn take_done(&mut self) {
+        if self
+            .working
+            .as_ref()
+            .is_some_and(std::thread::JoinHandle::is_finished)
+            && let Some(job) = self.working.take()
+        {
+            self.shown = Some(
+                job.join()
+                    .unwrap_or_else(|_| Err("working the handover out failed".into())),
+            );
+        }
+    }
+
     /// The shift typed, or what is wrong with it.
     ///
     /// # Errors
@@ -46,6 +83,7 @@ pub fn handover_ui(ctx: &egui::Context, view: &mut View, out: &mut Vec<Command>)
     let Some(w) = &mut view.handover else {
         return;
     };
+    w.take_done();
     let mut open = true;
     let mut close = false;
     let height = (ctx.content_rect().height() - 140.0).max(240.0);
@@ -151,19 +189,22 @@ impl App {
     pub(super) fn apply_handover(&mut self, c: Command, session: &mut Session) {
         match c {
             Command::ShowHandover => {
+                if self.view.handover.is_some() {
+                    return;
+                }
                 let shift = Shift::NIGHT;
-                self.view.handover = Some(HandoverWindow {
+                let mut w = HandoverWindow {
                     from: shift.from_label(),
                     to: shift.to_label(),
                     folder: session.report_dir.display().to_string(),
-                    shown: Some(session.handover(shift)),
                     ..HandoverWindow::default()
-                });
+                };
+                w.work_out(session, shift);
+                self.view.handover = Some(w);
             }
             Command::WorkOutHandover(shift) => {
-                let shown = session.handover(shift);
                 if let Some(w) = &mut self.view.handover {
-                    w.shown = Some(shown);
+                    w.work_out(session, shift);
                     w.message.clear();
                     w.saved = None;
                 }

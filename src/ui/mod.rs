@@ -164,6 +164,8 @@ pub struct View {
     pub ports: Vec<String>,
     /// The *Export day report* dialog, when open.
     pub export: Option<export::ExportDialog>,
+    /// The handover written beside an exported day report, on its thread: the file written.
+    pub export_handover: Option<std::thread::JoinHandle<Result<Option<PathBuf>, String>>>,
     /// The *Trends* window, when open.
     pub trends: Option<trends::TrendsView>,
     /// The *Shift handover* window, when open.
@@ -285,6 +287,7 @@ impl App {
                 node_confirm: None,
                 ports: Vec::new(),
                 export: None,
+                export_handover: None,
                 trends: None,
                 handover: None,
                 map_bounds: None,

@@ -205,6 +205,19 @@ fn a_bad_shift_or_date_gets_a_clear_message_and_exit_2() {
     }
 }
 
+/// Frames until the window shows `text` (the handover is worked out off the window's thread).
+fn shown(h: &mut egui_kittest::Harness<'static, pns_station::ui::App>, text: &str) {
+    use egui_kittest::kittest::Queryable as _;
+    for _ in 0..3000 {
+        h.run_steps(1);
+        if h.query_by_label_contains(text).is_some() {
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    panic!("the window never showed {text:?}");
+}
+
 /// The window: *Shift handover…* opens last night's handover of the replayed day, the site
 /// on top and each resident's lines (the Korean name as written), another shift typed is
 /// worked out again, and *Save as HTML* writes the page the command writes.
@@ -223,9 +236,10 @@ fn the_window_shows_last_nights_handover_and_saves_it() {
     }
     assert!(h.state_mut().session().tracks_caught_up(), "no tracks");
     h.get_by_label("Shift handover…").click();
-    h.run_steps(6);
+    // Worked out on a thread of its own: the window says so meanwhile.
+    shown(&mut h, "Shift of 2026-03-01, 22:00 to 07:00 on 2026-03-02");
+    h.run_steps(4);
     let zone = pns_station::days::Zone::utc();
-    h.get_by_label_contains("Shift of 2026-03-01, 22:00 to 07:00 on 2026-03-02");
     h.get_by_label_contains(&format!("Falls: 1 — {KIM} at"));
     let answer = format!(
         "fall at {} in Bathroom — acknowledged by Nurse Ada",
@@ -254,8 +268,7 @@ fn the_window_shows_last_nights_handover_and_saves_it() {
     h.get_by_label("until").type_text("02:00");
     h.run_steps(2);
     h.get_by_label("Show handover").click();
-    h.run_steps(3);
-    h.get_by_label_contains("22:00 to 02:00 on 2026-03-02 (4 h");
+    shown(&mut h, "22:00 to 02:00 on 2026-03-02 (4 h");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
