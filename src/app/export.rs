@@ -143,12 +143,9 @@ impl Session {
         dir.clone_into(&mut self.report_dir);
         match self.write_day_report(dir) {
             Ok((report, files, job)) => {
-                self.report_message = format!(
-                    "Day report {} written to {} ({} files)",
-                    report.date(),
-                    dir.display(),
-                    files.len()
-                );
+                // (The handover's page is added to the list when its thread is done.)
+                self.report_message =
+                    format!("Day report {} written to {}:", report.date(), dir.display());
                 (files, job)
             }
             Err(e) => {
