@@ -57,11 +57,7 @@ pub fn days_of(zone: &crate::days::Zone, from_s: f64, to_s: f64) -> Vec<f64> {
 /// beside the logs, where the station keeps them.
 #[must_use]
 pub fn days_dir_of(path: &Path) -> PathBuf {
-    if path.is_dir() {
-        path.join("days")
-    } else {
-        path.parent().unwrap_or_else(|| Path::new(".")).join("days")
-    }
+    crate::station::days::days_dir(&super::past::folder_of(path))
 }
 
 /// A piece of a shift: a day's part at hand, or a day still to replay from the logs.
@@ -157,11 +153,7 @@ impl Session {
         ended: bool,
     ) -> Result<HandoverJob, String> {
         let zone = self.zone().clone();
-        let norms = self
-            .feed
-            .station()
-            .and_then(|st| st.norms)
-            .unwrap_or_default();
+        let norms = self.norms();
         let settings = self.settings.path.clone();
         if matches!(self.feed, Feed::None(_)) {
             return Err("No source: open a log or connect the station.".into());

@@ -11,12 +11,19 @@ use super::{Feed, Log, Session};
 #[must_use]
 pub fn logs_folder(session: &Session) -> PathBuf {
     match &session.feed {
-        Feed::Log(l) if l.path.is_dir() => l.path.clone(),
-        Feed::Log(l) => l
-            .path
-            .parent()
-            .map_or_else(|| PathBuf::from("."), Path::to_path_buf),
+        Feed::Log(l) => folder_of(&l.path),
         _ => session.logs_dir.clone(),
+    }
+}
+
+/// The folder of logs given as `path`: the folder itself, or the one holding the log.
+#[must_use]
+pub fn folder_of(path: &Path) -> PathBuf {
+    if path.is_dir() {
+        path.to_path_buf()
+    } else {
+        path.parent()
+            .map_or_else(|| PathBuf::from("."), Path::to_path_buf)
     }
 }
 
@@ -57,6 +64,15 @@ pub fn logs_of_day(folder: &Path, (start_s, end_s): (f64, f64)) -> anyhow::Resul
 }
 
 impl Session {
+    /// The thresholds for changes from a resident's normal: the site's, else the defaults.
+    #[must_use]
+    pub fn norms(&self) -> crate::history::norms::Norms {
+        self.feed
+            .station()
+            .and_then(|st| st.norms)
+            .unwrap_or_default()
+    }
+
     /// Shows the replay's own day starting at `day_start_s`, if its logs hold it: `false`
     /// when they do not (or no replay is shown).
     pub fn show_day_held(&mut self, day_start_s: f64) -> bool {

@@ -136,9 +136,9 @@ pub fn trend(days: &[DayFile], wearer: u16, figure: Figure, norms: &Norms) -> Ve
         let value = figure.value(s, d.day_start_s);
         let window = &before[before.len().saturating_sub(norms.window_days)..];
         let usual = (window.len() >= norms.learn_days).then(|| {
-            let m = median(window);
-            let dev: Vec<f64> = window.iter().map(|x| (x - m).abs()).collect();
-            (m, (1.4826 * median(&dev)).max(figure.floor(m)))
+            let m = norms::median(&mut window.to_vec());
+            let mut dev: Vec<f64> = window.iter().map(|x| (x - m).abs()).collect();
+            (m, (1.4826 * norms::median(&mut dev)).max(figure.floor(m)))
         });
         out.push(Usual {
             date: d.date.clone(),
@@ -150,17 +150,6 @@ pub fn trend(days: &[DayFile], wearer: u16, figure: Figure, norms: &Norms) -> Ve
         before.extend(value);
     }
     out
-}
-
-fn median(v: &[f64]) -> f64 {
-    let mut v = v.to_vec();
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    match n {
-        0 => f64::NAN,
-        _ if n % 2 == 1 => v[n / 2],
-        _ => f64::midpoint(v[n / 2 - 1], v[n / 2]),
-    }
 }
 
 /// How a resident stands against their own normal over the last days shown.

@@ -311,7 +311,7 @@ impl super::App {
                     return;
                 }
                 let dir = crate::app::past::days_folder(s);
-                self.view.trends = Some(TrendsView::load(dir, site_norms(s)));
+                self.view.trends = Some(TrendsView::load(dir, s.norms()));
             }
             Command::BuildDays => {
                 let Some(t) = &mut self.view.trends else {
@@ -434,9 +434,4 @@ impl super::App {
             }
         }
     }
-}
-
-/// The thresholds of the site shown (its `norms`), else the defaults.
-fn site_norms(s: &Session) -> Norms {
-    s.feed.station().and_then(|st| st.norms).unwrap_or_default()
 }
