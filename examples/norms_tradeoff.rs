@@ -34,9 +34,10 @@ fn folders(dirs: &[String]) {
         for p in problems {
             eprintln!("{p}");
         }
-        for z_run in [1.0, 1.25, 1.5] {
+        for (z_run, z_run_steps) in [(1.5, 1.5), (1.5, 1.0), (1.0, 1.0)] {
             let norms = Norms {
                 z_run,
+                z_run_steps,
                 ..Norms::default()
             };
             let found: Vec<String> = changes(&days, &norms)
@@ -44,7 +45,7 @@ fn folders(dirs: &[String]) {
                 .map(|c| format!("{} {} {:?}", c.date, c.name, c.rule))
                 .collect();
             println!(
-                "{dir} z_run {z_run}: {} — {}",
+                "{dir} z_run {z_run}, steps {z_run_steps}: {} — {}",
                 found.len(),
                 found.join("; ")
             );
@@ -59,17 +60,26 @@ fn main() {
         return;
     }
     println!(
-        "steps cv | z_run | z_day | slowdown seen: median day after start, within 3 days, missed | nights: median | false per resident-month"
+        "steps cv | z_run | z_run_steps | z_day | slowdown seen: median day after start, within 3 days, missed | nights: median | false per resident-month (of them fewer steps)"
     );
     for cv in [0.1, 0.2, 0.3] {
-        for (z_run, z_day) in [(1.0, 3.5), (1.25, 3.5), (1.5, 3.5), (1.5, 2.5), (2.0, 3.5)] {
+        for (z_run, z_run_steps, z_day) in [
+            (1.0, 1.0, 3.5),
+            (1.25, 1.25, 3.5),
+            (1.5, 1.5, 3.5),
+            (1.5, 1.25, 3.5),
+            (1.5, 1.0, 3.5),
+            (1.5, 1.0, 2.5),
+            (2.0, 2.0, 3.5),
+        ] {
             let norms = Norms {
                 z_run,
+                z_run_steps,
                 z_day,
                 ..Norms::default()
             };
-            let (mut slow, mut nights, mut missed, mut false_changes) =
-                (Vec::new(), Vec::new(), 0, 0);
+            let (mut slow, mut nights, mut missed, mut false_changes, mut false_steps) =
+                (Vec::new(), Vec::new(), 0, 0_usize, 0_usize);
             for seed in 1..=SEEDS {
                 let found = changes(&month_varying(seed, true, cv), &norms);
                 match first(&found, 1, Rule::FewerSteps) {
@@ -79,17 +89,21 @@ fn main() {
                 if let Some(d) = first(&found, 2, Rule::MoreNightVisits).filter(|&d| d >= 18) {
                     nights.push(f64::from(d - 18));
                 }
-                false_changes += found.iter().filter(|c| c.wearer == 3).count();
-                false_changes += changes(&month_varying(seed, false, cv), &norms).len();
+                let steady = changes(&month_varying(seed, false, cv), &norms);
+                for c in found.iter().filter(|c| c.wearer == 3).chain(&steady) {
+                    false_changes += 1;
+                    false_steps += usize::from(c.rule == Rule::FewerSteps);
+                }
             }
             let within = slow.iter().filter(|&&d| d <= 3.0).count();
             // Each seed: a steady month of three residents and the changed month's third.
             let resident_months = SEEDS as f64 * 4.0;
             println!(
-                "{cv:.1} | {z_run:.2} | {z_day:.1} | {:.1}, {within} of {SEEDS}, {missed} | {:.1} | {:.2}",
+                "{cv:.1} | {z_run:.2} | {z_run_steps:.2} | {z_day:.1} | {:.1}, {within} of {SEEDS}, {missed} | {:.1} | {:.2} ({:.2})",
                 median(&mut slow),
                 median(&mut nights),
-                false_changes as f64 / resident_months
+                false_changes as f64 / resident_months,
+                false_steps as f64 / resident_months
             );
         }
     }

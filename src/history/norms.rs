@@ -13,10 +13,13 @@
 //! that tail. A day's departure z is signed so that worse is positive. A change is raised when
 //! the mean z of the last [`RUN_DAYS`] days reaches [`Norms::z_run`] (a drift the days agree
 //! on: 1.5, a chance of 5 in 1,000 a day for days that vary as a normal law would, which over
-//! the five rules and a month's learnt days is about one false change in three
-//! resident-months, the budget a care team's "no more than one a month" leaves), or two days
-//! in a row reach [`Norms::z_day`] (a sudden change that holds: 3.5; one odd day — an exercise
-//! session skipped, a long bath — is not a change). Days that departed (their own
+//! a month's learnt days is about one false change in twenty resident-months a rule), for
+//! fewer steps [`Norms::z_run_steps`] (1.0: a slowdown is the decline most worth hearing
+//! early — walking less comes before falls and admissions — and it comes as a slide of a few
+//! percent a day that no single day shows, so this rule spends most of the false-change budget:
+//! about one in four resident-months, and all five rules together under one in two), or two
+//! days in a row reach [`Norms::z_day`] (a sudden change that holds: 3.5; one odd day — an
+//! exercise session skipped, a long bath — is not a change). Days that departed (their own
 //! z and the day before's at least [`Norms::z_clear`], or within an open change) are kept out
 //! of later days' usual range: a slow decline must not widen the range it is measured against.
 //! A change is raised once, and the same again only after the figure has been back within its
@@ -25,8 +28,12 @@
 //!
 //! Measured on synthetic months (the test below: days varying by a tenth of the steps, 20 min
 //! of getting up, a night visit one night in four): new night visits are seen within 0–2 days
-//! of their start; a slowdown to 60 % over a week within 5 days, a median of 3.5 (9 of 20
-//! months within 3); 19 false changes in 80 resident-months.
+//! of their start; a slowdown to 60 % over a week within 5 days, a median of 3 (14 of 20
+//! months within 3); 34 false changes in 80 resident-months, two at most in one. Other ways
+//! to gather the days' evidence (Page's CUSUM, a scan over 1–5 days, a test matched to a
+//! ramp, each standardised for the usual value's own uncertainty) were tried against this
+//! rule on the same months at the same false-change rate (`scripts/norms-detectors.py`): none
+//! saw the slowdown within three days in more of them.
 
 use super::{DayFile, DaySummary};
 
@@ -149,8 +156,12 @@ pub struct Norms {
     pub learn_days: usize,
     /// The usual range is of at most this many days before.
     pub window_days: usize,
-    /// Mean departure of the last [`RUN_DAYS`] days that is a change.
+    /// Mean departure of the last [`RUN_DAYS`] days that is a change (every rule but fewer
+    /// steps).
     pub z_run: f64,
+    /// Mean departure of the last [`RUN_DAYS`] days of fewer steps that is a change: lower
+    /// than [`Norms::z_run`], a slowdown being the decline most worth hearing early.
+    pub z_run_steps: f64,
     /// A departure two days in a row that is a change.
     pub z_day: f64,
     /// Departure under which a change is over (and may be raised again).
@@ -163,6 +174,7 @@ impl Default for Norms {
             learn_days: 14,
             window_days: 28,
             z_run: 1.5,
+            z_run_steps: 1.0,
             z_day: 3.5,
             z_clear: 1.0,
         }
@@ -170,6 +182,16 @@ impl Default for Norms {
 }
 
 impl Norms {
+    /// The mean departure of the last [`RUN_DAYS`] days that is a change of `rule`.
+    #[must_use]
+    pub fn run_for(&self, rule: Rule) -> f64 {
+        if rule == Rule::FewerSteps {
+            self.z_run_steps
+        } else {
+            self.z_run
+        }
+    }
+
     /// Whether the thresholds make sense: a learning phase of 1 to 3650 days within the
     /// window, and departures finite and above zero.
     ///
@@ -190,6 +212,7 @@ impl Norms {
         }
         for (name, v) in [
             ("z_run", self.z_run),
+            ("z_run_steps", self.z_run_steps),
             ("z_day", self.z_day),
             ("z_clear", self.z_clear),
         ] {
@@ -490,7 +513,7 @@ fn resident_changes(
         }
         // A drift is days that agree: most of them out, not one odd day pulling the mean.
         let agree = last.iter().filter(|r| r.1 >= norms.z_clear).count() * 3 >= RUN_DAYS * 2;
-        let (value, z_shown, what) = if run && agree && run_z >= norms.z_run {
+        let (value, z_shown, what) = if run && agree && run_z >= norms.run_for(rule) {
             (run_x, run_z, format!(" ({RUN_DAYS}-day mean)"))
         } else if z >= norms.z_day && prev.is_some_and(|p| p >= norms.z_day) {
             (x, z, String::new())
@@ -533,6 +556,7 @@ mod tests {
         let norms = Norms::default();
         let mut late = Vec::new();
         let mut false_alarms = 0;
+        let mut most_of_one = 0;
         for seed in 1..=20 {
             let found = changes(&month(seed, true), &norms);
             let first = |w: u16, rule: Rule| {
@@ -549,20 +573,27 @@ mod tests {
             false_alarms += found.iter().filter(|c| c.wearer == 3).count();
             let steady = changes(&month(seed, false), &norms);
             false_alarms += steady.len();
-            assert!(steady.len() <= 3, "seed {seed}: {steady:?}");
+            for w in 1..=3 {
+                let of = steady.iter().filter(|c| c.wearer == w).count();
+                most_of_one = most_of_one.max(of);
+            }
         }
         // The night visits within three days of their start, every month (measured: 0–2
         // days). The slowdown (a sixth of the steps gone on its third day, a day's own spread
-        // being a tenth) within five days every month, within three in nearly half (measured:
-        // 9 of 20, a median of 3.5 days): short of the three days asked for.
+        // being a tenth) within five days every month, within three in most (measured: 14 of
+        // 20, a median of 3 days): not every month, for the information is not there — a
+        // slowdown's first three days are 6, 11 and 17 % of the steps, about one day's own
+        // spread (`examples/norms_tradeoff` sets the delay against the false changes).
         assert!(late.iter().all(|&(s, n)| s <= 5 && n <= 3), "{late:?}");
         let in_three = late.iter().filter(|l| l.0 <= 3).count();
-        assert!(in_three >= 8, "{late:?}");
-        // Under one change in three resident-months on ordinary days (measured: 19 in 80):
+        assert!(in_three >= 12, "{late:?}");
+        // Under one change in two resident-months on ordinary days (measured: 34 in 80):
         // 20 months of three residents, and the unchanged resident of each changed month.
         assert!(
-            false_alarms <= 27,
+            false_alarms <= 40,
             "{false_alarms} false changes in 80 resident-months"
         );
+        // No ordinary resident-month with more than two (measured: two at most).
+        assert!(most_of_one <= 2, "{most_of_one} in one resident-month");
     }
 }

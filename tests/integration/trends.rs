@@ -217,8 +217,61 @@ fn a_site_sets_its_own_thresholds_for_changes() {
             "window_days",
         ),
         ("norms: Some((z_run: -1.0)),", "z_run"),
+        ("norms: Some((z_run_steps: 0.0)),", "z_run_steps"),
     ] {
         let e = with(norms).expect_err("refused").to_string();
         assert!(e.contains(named), "{norms}: {e}");
     }
+}
+
+/// The check on the simulated month: each scripted change seen within three days of
+/// its start, and the month without them no more than one change a resident.
+#[test]
+fn the_simulated_months_changes_are_seen_within_three_days_and_its_steady_twin_is_quiet() {
+    use pns_station::history::norms::{Norms, Rule, changes};
+    let load = |name: &str| {
+        let (days, problems) =
+            pns_station::history::load_dir(&root().join("tests/data/days").join(name));
+        assert!(problems.is_empty(), "{problems:?}");
+        assert_eq!(days.len(), 30);
+        days
+    };
+    let found = changes(&load("care-home-month"), &Norms::default());
+    let first = |name: &str, rule: Rule| {
+        found
+            .iter()
+            .find(|c| c.name == name && c.rule == rule)
+            .map(|c| c.date.clone())
+    };
+    // Mr Park slows from day 15 (2026-03-16), Mr Choi is up at night from day 18 (03-19).
+    let slow = first("Mr Park", Rule::FewerSteps).expect("the slowdown is seen");
+    assert!(
+        ("2026-03-16".."2026-03-20").contains(&slow.as_str()),
+        "{slow}: {found:?}"
+    );
+    let nights = first("Mr Choi", Rule::MoreNightVisits).expect("the nights are seen");
+    assert!(
+        ("2026-03-19".."2026-03-23").contains(&nights.as_str()),
+        "{nights}: {found:?}"
+    );
+    let steady = changes(&load("care-home-month-steady"), &Norms::default());
+    for name in ["Mrs Kim", "Mr Park", "Mrs Lee", "Mr Choi"] {
+        let of = steady.iter().filter(|c| c.name == name).count();
+        assert!(
+            of <= 1,
+            "{name}: {of} changes on the steady month: {steady:?}"
+        );
+    }
+    // The same month at the stricter threshold for steps sees the slowdown a day later: the
+    // default is what makes three days.
+    let strict = Norms {
+        z_run_steps: 1.5,
+        ..Norms::default()
+    };
+    let late = changes(&load("care-home-month"), &strict);
+    let late = late
+        .iter()
+        .find(|c| c.name == "Mr Park" && c.rule == Rule::FewerSteps)
+        .expect("seen later");
+    assert!(late.date.as_str() > slow.as_str(), "{late:?}");
 }
