@@ -141,6 +141,15 @@ impl Zone {
             .map_or(day_s + f64::from(minute) * 60.0, |t| t.as_second() as f64)
     }
 
+    /// The clock's minutes from the local midnight starting the day of `day_s` to `t_unix_s`:
+    /// 07:00 is 420 on the days the clocks change too, 00:30 the day after 1470.
+    #[must_use]
+    pub fn clock_minutes(&self, day_s: f64, t_unix_s: f64) -> f64 {
+        let from = self.civil(self.day_start(day_s));
+        let to = self.civil(t_unix_s);
+        to.duration_since(from).as_secs_f64() / 60.0 + (t_unix_s - t_unix_s.floor()) / 60.0
+    }
+
     /// Seconds from local midnight to `t_unix_s` on its local day.
     #[must_use]
     pub fn seconds_of_day(&self, t_unix_s: f64) -> f64 {
@@ -354,6 +363,17 @@ mod tests {
         let day = berlin.parse_day("2026-03-29").expect("date");
         assert_eq!((berlin.next_day_start(day + 1.0) - day) as i64, 23 * 3600);
         assert_eq!(berlin.hm(berlin.at_minute(day, 7 * 60)), "07:00");
+        // Up at 07:00 that day is 420 minutes after its midnight by the clock (six hours
+        // after it by the watch), and 00:30 after it 1470; in October's 25-hour day too.
+        let up = berlin.at_minute(day, 7 * 60);
+        assert!((up - day - 6.0 * 3600.0).abs() < 1e-9);
+        assert!((berlin.clock_minutes(day, up) - 420.0).abs() < 1e-9);
+        let late = berlin.at_minute(day, 24 * 60 + 30);
+        assert!((berlin.clock_minutes(day, late) - 1470.0).abs() < 1e-9);
+        let autumn = berlin.parse_day("2026-10-25").expect("date");
+        let up = berlin.at_minute(autumn, 7 * 60);
+        assert!((up - autumn - 8.0 * 3600.0).abs() < 1e-9);
+        assert!((berlin.clock_minutes(autumn, up + 30.0) - 420.5).abs() < 1e-9);
         assert_eq!((berlin.at_minute(day, 7 * 60) - day) as i64, 6 * 3600);
         assert!(Zone::named("Mars/Olympus").is_err());
         assert_eq!(Zone::utc().day_start(86_400.0 * 3.5) as i64, 86_400 * 3);

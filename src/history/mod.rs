@@ -123,6 +123,30 @@ fn tenth(x: f64) -> f64 {
 }
 
 impl DayFile {
+    /// The clock's minutes after this day's midnight at `t_unix_s`, in the day's own zone
+    /// (07:00 is 420 on the days the clocks change too; a zone not known is taken as UTC).
+    #[must_use]
+    pub fn clock_min(&self, t_unix_s: f64) -> f64 {
+        if self.timezone == "UTC" {
+            return (t_unix_s - self.day_start_s) / 60.0;
+        }
+        thread_local! {
+            static ZONES: std::cell::RefCell<std::collections::HashMap<String, crate::days::Zone>> =
+                std::cell::RefCell::default();
+        }
+        ZONES.with(|zones| {
+            let mut zones = zones.borrow_mut();
+            if let Some(zone) = zones.get(&self.timezone) {
+                return zone.clock_minutes(self.day_start_s, t_unix_s);
+            }
+            let zone = crate::days::Zone::named(&self.timezone)
+                .unwrap_or_else(|_| crate::days::Zone::utc());
+            let minutes = zone.clock_minutes(self.day_start_s, t_unix_s);
+            zones.insert(self.timezone.clone(), zone);
+            minutes
+        })
+    }
+
     /// The summary of a day report (with its rooms, if the site has them).
     #[must_use]
     pub fn of(report: &DayReport) -> Self {

@@ -247,13 +247,14 @@ pub struct Change {
     pub text: String,
 }
 
-/// A day's figure for a rule, the day starting at `day_start_s` (`None`: not known that day —
-/// not up, or no room of their own yet).
-fn figure(rule: Rule, s: &DaySummary, day_start_s: f64, own_room: Option<&str>) -> Option<f64> {
+/// A day's figure for a rule on `day` (`None`: not known that day — not up, or no room of
+/// their own yet).
+fn figure(rule: Rule, s: &DaySummary, day: &DayFile, own_room: Option<&str>) -> Option<f64> {
     match rule {
         Rule::FewerSteps => Some(s.steps as f64),
-        // Minutes after the day's midnight.
-        Rule::LaterUp => s.up_s.map(|up| (up - day_start_s) / 60.0),
+        // The clock's minutes after the day's midnight (07:00 is 420 on the days the clocks
+        // change too).
+        Rule::LaterUp => s.up_s.map(|up| day.clock_min(up)),
         Rule::MoreNightVisits => Some(f64::from(s.night_bathroom_visits)),
         Rule::LongerInBathroom => Some(s.bathroom_min),
         Rule::LessOutOfRoom => {
@@ -289,7 +290,7 @@ fn usual(rule: Rule, values: &[f64]) -> (f64, f64) {
 }
 
 /// One resident's days, in date order: (date, day start, summary).
-type Series<'a> = Vec<(&'a str, f64, &'a DaySummary)>;
+type Series<'a> = Vec<(&'a str, &'a DayFile, &'a DaySummary)>;
 
 /// The changes over kept days (in date order), each raised on the day it is seen.
 #[must_use]
@@ -311,7 +312,7 @@ fn by_resident(days: &[DayFile]) -> std::collections::BTreeMap<u16, Series<'_>> 
         for s in &d.residents {
             by.entry(s.wearer)
                 .or_default()
-                .push((d.date.as_str(), d.day_start_s, s));
+                .push((d.date.as_str(), d, s));
         }
     }
     by
@@ -377,10 +378,10 @@ fn series_usual(
     series
         .iter()
         .zip(departures)
-        .map(|(&(date, start, s), d)| Usual {
+        .map(|(&(date, day, s), d)| Usual {
             date: date.to_owned(),
-            day_start_s: start,
-            value: figure(rule, s, start, own.as_deref()),
+            day_start_s: day.day_start_s,
+            value: figure(rule, s, day, own.as_deref()),
             usual: d.as_ref().map(|d| (d.m, d.sd)),
             z: d.map(|d| d.z),
         })
@@ -388,7 +389,7 @@ fn series_usual(
 }
 
 /// The room a resident spends most of their days in, over some days.
-fn own_room(days: &[(&str, f64, &DaySummary)]) -> Option<String> {
+fn own_room(days: &[(&str, &DayFile, &DaySummary)]) -> Option<String> {
     let mut by: Vec<(String, f64)> = Vec::new();
     for (_, _, s) in days {
         for (r, m) in &s.rooms {
@@ -440,8 +441,8 @@ fn departure(
     let fair = |k: usize| f64::from(series[k].2.heard_min) >= 0.75 * usual_heard;
     let own = own_room(&kept.iter().map(|&k| series[k]).collect::<Vec<_>>());
     let value = |k: usize| {
-        let (_, start, s) = series[k];
-        figure(rule, s, start, own.as_deref())
+        let (_, day, s) = series[k];
+        figure(rule, s, day, own.as_deref())
     };
     let base: Vec<f64> = kept
         .iter()

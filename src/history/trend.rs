@@ -97,14 +97,14 @@ impl Figure {
     }
 
     /// The day's value of a figure no rule watches.
-    fn value(self, s: &DaySummary, day_start_s: f64) -> Option<f64> {
+    fn value(self, s: &DaySummary, day: &DayFile) -> Option<f64> {
         match self {
             Self::Distance => Some(s.distance_m),
             Self::Active => Some(f64::from(s.minutes[1] + s.minutes[2])),
-            Self::Bed => s.bed_s.map(|b| (b - day_start_s) / 60.0),
+            Self::Bed => s.bed_s.map(|b| day.clock_min(b)),
             Self::NightUp => Some(f64::from(s.night_active_min)),
             Self::Steps => Some(s.steps as f64),
-            Self::Up => s.up_s.map(|u| (u - day_start_s) / 60.0),
+            Self::Up => s.up_s.map(|u| day.clock_min(u)),
             Self::NightVisits => Some(f64::from(s.night_bathroom_visits)),
             Self::Bathroom => Some(s.bathroom_min),
             Self::OutOfRoom => None,
@@ -133,7 +133,7 @@ pub fn trend(days: &[DayFile], wearer: u16, figure: Figure, norms: &Norms) -> Ve
         let Some(s) = d.residents.iter().find(|s| s.wearer == wearer) else {
             continue;
         };
-        let value = figure.value(s, d.day_start_s);
+        let value = figure.value(s, d);
         let window = &before[before.len().saturating_sub(norms.window_days)..];
         let usual = (window.len() >= norms.learn_days).then(|| {
             let m = norms::median(&mut window.to_vec());
@@ -334,5 +334,32 @@ mod tests {
         // Within the learning phase, they are learning.
         let young = most_changed(&all[..5], 7, &norms);
         assert_eq!(young[0].words(&norms), "learning: 5 of 14 days");
+    }
+
+    #[test]
+    fn up_at_is_the_clocks_time_on_the_days_the_clocks_change() {
+        // Berlin's 2026-03-29 has 23 hours: up at 07:00 is six hours after its midnight.
+        let zone = crate::days::Zone::named("Europe/Berlin").expect("zone");
+        let mut all: Vec<DayFile> = (0..20).map(|d| day(d, [2000, 2000], 420.0)).collect();
+        for (i, d) in all.iter_mut().enumerate() {
+            let date = format!("2026-03-{:02}", 10 + i);
+            d.day_start_s = zone.parse_day(&date).expect("date");
+            d.date = date;
+            d.timezone = "Europe/Berlin".into();
+            for r in &mut d.residents {
+                r.up_s = Some(zone.at_minute(d.day_start_s, 7 * 60));
+            }
+        }
+        let up = trend(&all, 1, Figure::Up, &Norms::default());
+        assert_eq!(up[19].date, "2026-03-29");
+        assert!(up.iter().all(|u| u.value == Some(420.0)), "{up:?}");
+        // So the rule sees nothing later about it either.
+        let norms = Norms::default();
+        assert!(
+            !norms::changes(&all, &norms)
+                .iter()
+                .any(|c| c.rule == Rule::LaterUp)
+        );
+        assert_eq!(Figure::Up.show(up[19].value.expect("up")), "07:00");
     }
 }
