@@ -50,6 +50,9 @@ pub struct TrendsView {
     pub building: Option<JoinHandle<Result<Built, String>>>,
     /// A past day's logs opening, on their thread, and where to show them.
     pub opening: Option<(JoinHandle<anyhow::Result<crate::app::Log>>, f64)>,
+    /// Closed while a thread of its was at work: not drawn, kept until the thread is done
+    /// (the day opening is shown; what went wrong opens the window again to say so).
+    pub hidden: bool,
 }
 
 impl TrendsView {
@@ -125,7 +128,7 @@ impl TrendsView {
 
 /// The window, when open.
 pub fn trends_ui(ctx: &egui::Context, session: &Session, view: &mut View, out: &mut Vec<Command>) {
-    let Some(t) = &mut view.trends else {
+    let Some(t) = view.trends.as_mut().filter(|t| !t.hidden) else {
         return;
     };
     let mut open = true;
@@ -150,7 +153,11 @@ pub fn trends_ui(ctx: &egui::Context, session: &Session, view: &mut View, out: &
             });
         });
     if !open {
-        view.trends = None;
+        if t.building.is_some() || t.opening.is_some() {
+            t.hidden = true;
+        } else {
+            view.trends = None;
+        }
     }
 }
 
@@ -307,6 +314,7 @@ impl super::App {
             Command::ShowTrends => {
                 // Open already: read again (what its threads are doing goes on).
                 if let Some(t) = &mut self.view.trends {
+                    t.hidden = false;
                     t.reload();
                     return;
                 }
@@ -394,18 +402,21 @@ impl super::App {
         if t.building.as_ref().is_some_and(JoinHandle::is_finished)
             && let Some(job) = t.building.take()
         {
-            t.message = match job.join() {
+            let (built, message) = match job.join() {
                 Ok(Ok(b)) => {
                     let mut m = format!("{} days built, {} kept", b.written.len(), b.kept.len());
                     for p in b.problems.iter().take(3) {
                         m.push_str("; ");
                         m.push_str(p);
                     }
-                    m
+                    (b.problems.is_empty(), m)
                 }
-                Ok(Err(e)) => format!("The days were not built: {e}"),
-                Err(_) => "The days' builder failed".to_owned(),
+                Ok(Err(e)) => (false, format!("The days were not built: {e}")),
+                Err(_) => (false, "The days' builder failed".to_owned()),
             };
+            t.message = message;
+            // Closed meanwhile: what went wrong is said in the window opened again.
+            t.hidden &= built;
             t.reload();
         }
         if t.opening.as_ref().is_some_and(|o| o.0.is_finished())
@@ -432,6 +443,11 @@ impl super::App {
                 Ok(Err(e)) => t.message = format!("The day cannot be shown: {e:#}"),
                 Err(_) => "Opening the day failed".clone_into(&mut t.message),
             }
+            // Closed meanwhile: what went wrong is said in the window opened again.
+            t.hidden &= t.message.is_empty();
+        }
+        if t.hidden && t.building.is_none() && t.opening.is_none() {
+            self.view.trends = None;
         }
     }
 }

@@ -169,6 +169,63 @@ fn a_day_shown_beside_the_live_demo_keeps_the_demo_watching() {
     );
 }
 
+/// The window closed while the day opens: the day is shown all the same, and the window
+/// gone once it is.
+#[test]
+fn a_day_asked_for_is_shown_though_the_trends_window_is_closed_meanwhile() {
+    let dir = fresh_dir("trends-closed");
+    let logs = dir.join("logs");
+    std::fs::create_dir_all(&logs).expect("dir");
+    for f in ["square-walk.pnslog", "square-walk.pnslog.site.ron"] {
+        std::fs::copy(root().join("sample-logs").join(f), logs.join(f)).expect("copy");
+    }
+    keep_days(&logs.join("days"));
+    let mut h = harness_in(&dir);
+    h.get_by_label("Demo").click();
+    h.run_steps(3);
+    h.get_by_label("Trends").click();
+    h.run_steps(3);
+    h.get_by_label("Show this day (the watch goes on)").click();
+    h.run_steps(1);
+    let opening = h
+        .state()
+        .view
+        .trends
+        .as_ref()
+        .is_some_and(|t| t.opening.is_some());
+    h.get_by_role_and_label(egui::accesskit::Role::Window, "Trends")
+        .get_by_label("Close window")
+        .click();
+    h.run_steps(3);
+    assert!(
+        h.query_by_label_contains("days kept in").is_none(),
+        "the window is closed"
+    );
+    for _ in 0..400 {
+        h.run_steps(1);
+        if h.state().session().feed.back().is_some() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    {
+        let s = h.state().session();
+        let back = s
+            .feed
+            .back()
+            .expect("the day shown though the window closed");
+        assert_eq!(
+            back.replay.station().zone().date(back.playback.t_s),
+            "2026-03-02"
+        );
+    }
+    // It was still opening when the window closed (else this shows nothing), and the
+    // window, its work done, is gone.
+    assert!(opening, "the day had opened before the window closed");
+    h.run_steps(2);
+    assert!(h.state().view.trends.is_none());
+}
+
 fn wait_for(h: &mut egui_kittest::Harness<'static, pns_station::ui::App>, text: &str) {
     for _ in 0..400 {
         h.run_steps(1);
