@@ -11,11 +11,19 @@ use pns_station::history::synthetic::month_varying;
 
 const SEEDS: u64 = 40;
 
-fn first(found: &[pns_station::history::norms::Change], wearer: u16, rule: Rule) -> Option<u32> {
+/// The day of the month of the first change of `rule` about `wearer` on day `from` or later
+/// (one before is a false change, and does not hide the change that comes).
+fn first(
+    found: &[pns_station::history::norms::Change],
+    wearer: u16,
+    rule: Rule,
+    from: u32,
+) -> Option<u32> {
     found
         .iter()
-        .find(|c| c.wearer == wearer && c.rule == rule)
-        .and_then(|c| c.date[8..].parse().ok())
+        .filter(|c| c.wearer == wearer && c.rule == rule)
+        .filter_map(|c| c.date[8..].parse().ok())
+        .find(|&d| d >= from)
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -82,11 +90,11 @@ fn main() {
                 (Vec::new(), Vec::new(), 0, 0_usize, 0_usize);
             for seed in 1..=SEEDS {
                 let found = changes(&month_varying(seed, true, cv), &norms);
-                match first(&found, 1, Rule::FewerSteps) {
-                    Some(d) if d >= 15 => slow.push(f64::from(d - 15)),
-                    _ => missed += 1,
+                match first(&found, 1, Rule::FewerSteps, 15) {
+                    Some(d) => slow.push(f64::from(d - 15)),
+                    None => missed += 1,
                 }
-                if let Some(d) = first(&found, 2, Rule::MoreNightVisits).filter(|&d| d >= 18) {
+                if let Some(d) = first(&found, 2, Rule::MoreNightVisits, 18) {
                     nights.push(f64::from(d - 18));
                 }
                 let steady = changes(&month_varying(seed, false, cv), &norms);

@@ -163,14 +163,14 @@ pub struct Standing {
     pub kept: usize,
     /// The changes raised about them within the days shown, newest first.
     pub changes: Vec<Change>,
-    /// The figure furthest out on the last day shown that has one, and how far (spreads,
-    /// worse positive).
-    pub furthest: Option<(Rule, f64)>,
+    /// The figure furthest out on the last day shown that has one: how far (spreads, worse
+    /// positive), the day's figure and the usual value.
+    pub furthest: Option<(Rule, f64, f64, f64)>,
 }
 
 impl Standing {
-    /// A line for the resident list: "2 changes · fewer steps 2.1 spreads out", "as usual",
-    /// "learning: 5 of 14 days".
+    /// A line for the resident list: "2 changes · fewer steps: 1124 steps, usually 1294
+    /// steps", "as usual", "learning: 5 of 14 days".
     #[must_use]
     pub fn words(&self, norms: &Norms) -> String {
         if self.kept < norms.learn_days {
@@ -182,9 +182,12 @@ impl Standing {
             n => format!("{n} changes · "),
         };
         match self.furthest {
-            Some((rule, z)) if z >= norms.z_clear => {
-                format!("{changes}{} ({z:.1} spreads out)", rule.label())
-            }
+            Some((rule, z, x, m)) if z >= norms.z_clear => format!(
+                "{changes}{}: {}, usually {}",
+                rule.label(),
+                rule.show(x),
+                rule.show(m)
+            ),
             _ if changes.is_empty() => "as usual".to_owned(),
             _ => format!("{changes}now as usual"),
         }
@@ -226,8 +229,8 @@ pub fn most_changed(days: &[DayFile], span: usize, norms: &Norms) -> Vec<Standin
                         .iter()
                         .rev()
                         .take_while(|u| u.date.as_str() >= first)
-                        .find_map(|u| u.z)?;
-                    Some((rule, z))
+                        .find_map(|u| Some((u.z?, u.value?, u.usual?.0)))?;
+                    Some((rule, z.0, z.1, z.2))
                 })
                 .max_by(|a, b| a.1.total_cmp(&b.1));
             Standing {
@@ -329,7 +332,10 @@ mod tests {
         let list = most_changed(&all, 7, &norms);
         assert_eq!(list[0].wearer, 2, "{list:?}");
         assert_eq!(list[0].changes[0].rule, Rule::FewerSteps);
-        assert!(list[0].words(&norms).starts_with("1 change"), "{list:?}");
+        // Resident 2's last day: 1000 steps and a wiggle, against about 2000.
+        let words = list[0].words(&norms);
+        assert!(words.starts_with("1 change · fewer steps: 1"), "{words}");
+        assert!(words.contains(" steps, usually 2"), "{words}");
         assert_eq!(list[1].words(&norms), "as usual");
         // Within the learning phase, they are learning.
         let young = most_changed(&all[..5], 7, &norms);
