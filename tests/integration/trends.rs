@@ -107,7 +107,7 @@ fn the_trends_list_the_most_changed_first_and_show_a_day_as_its_replay() {
     // Mrs Lee's steps fell to a third: she is first, with the change in words.
     assert!(top_of(&h, "Mrs Lee") < top_of(&h, "Mr Ahn"));
     assert!(top_of(&h, "Mrs Lee") < top_of(&h, "Test walker"));
-    h.get_by_label_contains("fewer steps: ");
+    h.get_by_label_contains("change · fewer steps: ");
     h.get_by_label("By name").click();
     h.run_steps(2);
     assert!(top_of(&h, "Mr Ahn") < top_of(&h, "Mrs Lee"));
