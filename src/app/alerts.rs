@@ -24,17 +24,24 @@ impl Session {
         }
     }
 
-    /// Acknowledges an alert (journaled for a live feed; beside the log for a replay).
+    /// Acknowledges an alert as the window's acknowledger (journaled for a live feed;
+    /// beside the log for a replay).
     pub fn acknowledge(&mut self, key: AlertKey) {
+        let by = self.acknowledger.clone();
+        self.acknowledge_as(key, &by);
+    }
+
+    /// Acknowledges an alert by `by` (a caregiver's name; empty: not given).
+    pub fn acknowledge_as(&mut self, key: AlertKey, by: &str) {
         if let Feed::Log(l) = &mut self.feed {
-            self.alert_message = l.acknowledge(key).err().unwrap_or_default();
+            self.alert_message = l.acknowledge(key, by).err().unwrap_or_default();
             return;
         }
         let now = self.feed.live_now_unix_s();
         let Some(st) = self.feed.station_mut() else {
             return;
         };
-        if !st.alerts.acknowledge(key, now) {
+        if !st.alerts.acknowledge_by(key, now, by) {
             return;
         }
         let entry = st

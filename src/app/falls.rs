@@ -55,6 +55,6 @@ impl Session {
         if let Some(st) = self.feed.station_mut() {
             st.alerts.fall_answered(key, by, cause);
         }
-        self.acknowledge(key);
+        self.acknowledge_as(key, by);
     }
 }

@@ -18,11 +18,12 @@ pub struct Log {
     /// Acknowledgements from the journal beside the log, made live that day: when, and which
     /// alert. Applied as the replay passes their time (at 12:11 an alert acknowledged at 12:20
     /// was waiting).
-    pub acks: Vec<(f64, crate::model::alerts::AlertKey)>,
+    /// Who, when they gave their name (else empty).
+    pub acks: Vec<(f64, crate::model::alerts::AlertKey, String)>,
     /// Acknowledgements made while replaying (now, or in an earlier replay of this log): facts
     /// of the review, kept whatever the playhead (a seek back does not make them wait again).
     /// The time is the playhead's when it was made.
-    pub reviewed: Vec<(f64, crate::model::alerts::AlertKey)>,
+    pub reviewed: Vec<(f64, crate::model::alerts::AlertKey, String)>,
     /// Who acknowledged each fall and what they found, from the journals (live and review).
     pub fall_answers: Vec<(
         f64,
@@ -215,13 +216,13 @@ impl Log {
                 alerts.changed(*wearer, *t, text.clone());
             }
         }
-        for &(t, key) in &self.acks {
-            if t <= at {
-                alerts.acknowledge(key, t);
+        for (t, key, by) in &self.acks {
+            if *t <= at {
+                alerts.acknowledge_by(*key, *t, by);
             }
         }
-        for &(t, key) in &self.reviewed {
-            alerts.acknowledge(key, t);
+        for (t, key, by) in &self.reviewed {
+            alerts.acknowledge_by(*key, *t, by);
         }
         for (t, key, by, cause) in &self.fall_answers {
             if *t <= at || self.reviewed.iter().any(|r| r.1 == *key) {
@@ -232,9 +233,13 @@ impl Log {
 
     /// Acknowledges an alert at the replay's time, and writes it to the journal beside the log
     /// (so the next replay shows it).
-    pub fn acknowledge(&mut self, key: crate::model::alerts::AlertKey) -> Result<(), String> {
+    pub fn acknowledge(
+        &mut self,
+        key: crate::model::alerts::AlertKey,
+        by: &str,
+    ) -> Result<(), String> {
         let t = self.playback.t_s;
-        self.reviewed.push((t, key));
+        self.reviewed.push((t, key, by.trim().to_owned()));
         self.apply_acks();
         let alert = self
             .replay

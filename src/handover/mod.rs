@@ -89,8 +89,8 @@ pub struct AlertLine {
     pub cleared_s: Option<f64>,
     /// When acknowledged, Unix s.
     pub acked_s: Option<f64>,
-    /// Who acknowledged it, when the station knows (a fall's answer): `None` otherwise —
-    /// never made up.
+    /// Who acknowledged it, when the station knows (a fall's answer, the name the window
+    /// was acknowledging as, a viewer's): `None` otherwise — never made up.
     pub by: Option<String>,
     /// What a fall was, as the caregiver who acknowledged it said.
     pub cause: Option<FallCause>,
@@ -112,6 +112,7 @@ impl AlertLine {
             by: fall
                 .map(|f| f.by.trim())
                 .filter(|b| !b.is_empty())
+                .or(Some(a.acked_by.trim()).filter(|b| !b.is_empty()))
                 .map(str::to_owned),
             cause: fall.and_then(|f| f.cause),
             place: fall.and_then(|f| f.place.clone()),

@@ -65,6 +65,7 @@ fn alert(kind: AlertKind, subject: Subject, raised_s: f64) -> Alert {
         raised_s,
         cleared_s: None,
         acked_s: None,
+        acked_by: String::new(),
         detail: String::new(),
         fall: None,
     }

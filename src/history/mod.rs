@@ -122,6 +122,22 @@ fn tenth(x: f64) -> f64 {
     (x * 10.0).round() / 10.0 + 0.0
 }
 
+/// `f` of the zone of this name (UTC when not known), each zone looked up once a thread.
+fn with_zone<R>(name: &str, f: impl FnOnce(&crate::days::Zone) -> R) -> R {
+    thread_local! {
+        static ZONES: std::cell::RefCell<std::collections::HashMap<String, crate::days::Zone>> =
+            std::cell::RefCell::default();
+    }
+    ZONES.with(|zones| {
+        let mut zones = zones.borrow_mut();
+        if !zones.contains_key(name) {
+            let zone = crate::days::Zone::named(name).unwrap_or_else(|_| crate::days::Zone::utc());
+            zones.insert(name.to_owned(), zone);
+        }
+        f(&zones[name])
+    })
+}
+
 impl DayFile {
     /// The clock's minutes after this day's midnight at `t_unix_s`, in the day's own zone
     /// (07:00 is 420 on the days the clocks change too; a zone not known is taken as UTC).
@@ -130,20 +146,8 @@ impl DayFile {
         if self.timezone == "UTC" {
             return (t_unix_s - self.day_start_s) / 60.0;
         }
-        thread_local! {
-            static ZONES: std::cell::RefCell<std::collections::HashMap<String, crate::days::Zone>> =
-                std::cell::RefCell::default();
-        }
-        ZONES.with(|zones| {
-            let mut zones = zones.borrow_mut();
-            if let Some(zone) = zones.get(&self.timezone) {
-                return zone.clock_minutes(self.day_start_s, t_unix_s);
-            }
-            let zone = crate::days::Zone::named(&self.timezone)
-                .unwrap_or_else(|_| crate::days::Zone::utc());
-            let minutes = zone.clock_minutes(self.day_start_s, t_unix_s);
-            zones.insert(self.timezone.clone(), zone);
-            minutes
+        with_zone(&self.timezone, |zone| {
+            zone.clock_minutes(self.day_start_s, t_unix_s)
         })
     }
 

@@ -343,7 +343,7 @@ impl Publisher {
                 Some(cause) if key.kind == crate::model::alerts::AlertKind::Fall => {
                     session.acknowledge_fall(key, by.trim(), cause);
                 }
-                _ => session.acknowledge(key),
+                _ => session.acknowledge_as(key, by.trim()),
             }
             self.by.insert(key, by);
             self.acknowledgements += 1;
@@ -351,6 +351,15 @@ impl Publisher {
     }
 
     /// New events of the live station into the outbox.
+    /// Who acknowledged an alert: as the remote acknowledgement named them, or as the
+    /// window's acknowledger gave their name.
+    fn acknowledged_by(&self, a: &crate::model::alerts::Alert) -> Option<String> {
+        self.by
+            .get(&a.key())
+            .or(Some(&a.acked_by).filter(|b| !b.trim().is_empty()))
+            .cloned()
+    }
+
     fn collect_events(&mut self, session: &Session) {
         let Some(st) = session.feed.live_station() else {
             return;
@@ -378,9 +387,9 @@ impl Publisher {
                 {
                     let (id, mut v) = payload::alert_event(st, &self.site, a, e);
                     if e == JournalEvent::Acknowledged
-                        && let Some(by) = self.by.get(&a.key())
+                        && let Some(by) = self.acknowledged_by(a)
                     {
-                        v["by"] = by.clone().into();
+                        v["by"] = by.into();
                     }
                     new.push((id, v));
                 }

@@ -70,6 +70,10 @@ impl JournalEntry {
                             format!("by {}: {cause}", f.by)
                         })
                     })
+                    .or_else(|| {
+                        let by = alert.acked_by.trim();
+                        (!by.is_empty() && alert.fall.is_none()).then(|| format!("by {by}"))
+                    })
                     .unwrap_or_default(),
                 JournalEvent::Cleared => String::new(),
             },
@@ -159,12 +163,22 @@ pub fn fall_answers(
         .collect()
 }
 
-/// The acknowledgements in a journal: when, and which alert.
+/// The acknowledgements in a journal: when, which alert, and who (their `acknowledged`
+/// line's "by Nurse Ada", or a fall's "by Nurse Ada: fall"; empty when not given).
 #[must_use]
-pub fn acknowledgements(entries: &[JournalEntry]) -> Vec<(f64, AlertKey)> {
+pub fn acknowledgements(entries: &[JournalEntry]) -> Vec<(f64, AlertKey, String)> {
     entries
         .iter()
         .filter(|e| e.event == JournalEvent::Acknowledged)
-        .map(|e| (e.t_unix_s, e.key))
+        .map(|e| {
+            let by = e.detail.strip_prefix("by ").map_or("", |rest| {
+                if e.key.kind == crate::model::alerts::AlertKind::Fall {
+                    rest.rsplit_once(": ").map_or(rest, |(by, _)| by)
+                } else {
+                    rest
+                }
+            });
+            (e.t_unix_s, e.key, by.to_owned())
+        })
         .collect()
 }

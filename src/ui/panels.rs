@@ -117,7 +117,9 @@ pub fn alerts_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
             .cmp(&waiting_fall(a))
             .then(b.raised_s.total_cmp(&a.raised_s))
     });
-    if list.iter().any(|a| waiting_fall(a)) {
+    // Who is answering: their name goes with each acknowledgement (the journal, the
+    // handover, the broker).
+    if list.iter().any(|a| a.acked_s.is_none()) {
         ui.horizontal_wrapped(|ui| {
             let label = ui.label("Acknowledging as");
             let mut who = session.acknowledger.clone();
@@ -177,8 +179,12 @@ fn alert_card(
             ));
             if let Some(t) = a.acked_s {
                 ui.label(
-                    RichText::new(format!("✔ acknowledged {}", zone.hms(t)))
-                        .color(Color32::from_rgb(0x2e, 0xa0, 0x43)),
+                    RichText::new(if a.acked_by.is_empty() {
+                        format!("✔ acknowledged {}", zone.hms(t))
+                    } else {
+                        format!("✔ acknowledged {} by {}", zone.hms(t), a.acked_by)
+                    })
+                    .color(Color32::from_rgb(0x2e, 0xa0, 0x43)),
                 );
             } else if a.kind == AlertKind::Fall {
                 // A fall is acknowledged by someone who is with the wearer, saying what it was.

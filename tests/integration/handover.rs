@@ -177,6 +177,76 @@ fn the_handover_page_names_who_answered_the_fall_and_counts_the_days_visits() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Any alert acknowledged by a caregiver who gave their name is handed over with it: the
+/// day shift's first inactivity, acknowledged by Nurse Ben two minutes on.
+#[test]
+fn an_alert_acknowledged_by_name_is_handed_over_with_the_name() {
+    let _children = crate::util::children();
+    let dir = temp("by-name");
+    let (log, _) = night_log(&dir, 200.0);
+    let mut replay = pns_station::app::open_log(&log, None).expect("replay");
+    replay.run_to_end();
+    let zone = pns_station::days::Zone::utc();
+    let day = zone.parse_day("2026-03-02").expect("day");
+    let mut inactive = replay
+        .station()
+        .alerts
+        .all()
+        .filter(|a| a.kind == AlertKind::Inactivity && a.raised_s > day + 7.0 * 3600.0)
+        .min_by(|a, b| a.raised_s.total_cmp(&b.raised_s))
+        .cloned()
+        .expect("an inactivity in the day shift");
+    inactive.acked_by = "Nurse Ben".into();
+    let entry = JournalEntry::of(
+        &inactive,
+        JournalEvent::Acknowledged,
+        inactive.raised_s + 120.0,
+    );
+    assert_eq!(entry.detail, "by Nurse Ben");
+    let journal = log.parent().expect("folder").join(FILE_NAME);
+    Journal::open_file(&journal)
+        .expect("journal")
+        .append(&entry)
+        .expect("ack");
+    // Read back: who, for this alert and for the fall (whose line says what it was too).
+    let acks = pns_station::record::journal::acknowledgements(&pns_station::record::journal::read(
+        &journal,
+    ));
+    assert!(
+        acks.iter()
+            .any(|a| a.1 == inactive.key() && a.2 == "Nurse Ben"),
+        "{acks:?}"
+    );
+    assert!(
+        acks.iter()
+            .any(|a| a.1.kind == AlertKind::Fall && a.2 == "Nurse Ada"),
+        "{acks:?}"
+    );
+    let out = dir.join("out");
+    crate::util::station_json(&[
+        "handover".as_ref(),
+        log.as_os_str(),
+        "--shift".as_ref(),
+        "07:00-22:00".as_ref(),
+        "--date".as_ref(),
+        "2026-03-02".as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "--days".as_ref(),
+        dir.join("no-days").as_os_str(),
+    ]);
+    let page = std::fs::read_to_string(out.join("handover-2026-03-02.html")).expect("page");
+    let text = pns_station::handover::html::visible_text(&page);
+    let answer = format!(
+        "inactive at {} ({}) — acknowledged by Nurse Ben at {}, after 2 min",
+        zone.hm(inactive.raised_s),
+        inactive.detail,
+        zone.hm(inactive.raised_s + 120.0)
+    );
+    assert!(text.contains(&answer), "no {answer:?} in {text}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn a_bad_shift_or_date_gets_a_clear_message_and_exit_2() {
     let _children = crate::util::children();

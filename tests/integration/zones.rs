@@ -146,7 +146,11 @@ fn the_session_raises_the_same_zone_alerts_and_keeps_an_acknowledgement() {
         "the card or list names the long stay"
     );
     let key = stay.key();
-    h.state_mut().session().acknowledge(key);
+    {
+        let mut s = h.state_mut().session();
+        "Nurse Ben".clone_into(&mut s.acknowledger);
+        s.acknowledge(key);
+    }
 
     // At the end: the same alerts, keys and times, as the replay worked out at once.
     h.state_mut().session().seek(start + 18_000.0);
@@ -157,6 +161,8 @@ fn the_session_raises_the_same_zone_alerts_and_keeps_an_acknowledgement() {
     assert_eq!(keys(&end), keys(&want));
     let acked = end.iter().find(|a| a.key() == key).expect("still there");
     assert!(acked.acked_s.is_some(), "{acked:?}");
+    // Who, kept through the zone alerts worked out again.
+    assert_eq!(acked.acked_by, "Nurse Ben", "{acked:?}");
 
     // Back before the night exit: no zone alert yet.
     h.state_mut().session().seek(start + 9_000.0);

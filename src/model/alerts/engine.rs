@@ -43,8 +43,11 @@ impl Alerts {
     /// already there keep their acknowledgement.
     pub fn set_zones(&mut self, mut fresh: Vec<Alert>) {
         for a in &mut fresh {
-            if let Some(&t) = self.zone_acks.get(&a.key()) {
-                a.acked_s = a.acked_s.or(Some(t));
+            if let Some((t, by)) = self.zone_acks.get(&a.key())
+                && a.acked_s.is_none()
+            {
+                a.acked_s = Some(*t);
+                by.clone_into(&mut a.acked_by);
             }
         }
         self.zones = fresh;
@@ -58,8 +61,17 @@ impl Alerts {
     /// Acknowledges the alert with this key at `t_s`; false when there is no such alert.
     /// A zone alert's acknowledgement is kept even while the alert is not there.
     pub fn acknowledge(&mut self, key: AlertKey, t_s: f64) -> bool {
+        self.acknowledge_by(key, t_s, "")
+    }
+
+    /// [`Self::acknowledge`], by a caregiver who gave their name (`by`, empty: not given).
+    /// The first acknowledgement stands: its time and who.
+    pub fn acknowledge_by(&mut self, key: AlertKey, t_s: f64, by: &str) -> bool {
+        let by = by.trim();
         if key.kind.of_zone() {
-            self.zone_acks.entry(key).or_insert(t_s);
+            self.zone_acks
+                .entry(key)
+                .or_insert_with(|| (t_s, by.to_owned()));
         }
         match self
             .list
@@ -70,6 +82,7 @@ impl Alerts {
             Some(a) => {
                 if a.acked_s.is_none() {
                     a.acked_s = Some(t_s);
+                    by.clone_into(&mut a.acked_by);
                 }
                 self.next_fall_s = f64::NEG_INFINITY;
                 true
@@ -145,6 +158,7 @@ impl Alerts {
             raised_s: t_s,
             cleared_s: None,
             acked_s: None,
+            acked_by: String::new(),
             detail,
             fall: None,
         });
@@ -272,6 +286,7 @@ impl Alerts {
             raised_s: t,
             cleared_s: Some(t),
             acked_s: None,
+            acked_by: String::new(),
             detail: text,
             fall: None,
         });

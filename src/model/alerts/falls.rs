@@ -46,6 +46,7 @@ impl Alerts {
             raised_s: rec.impact_s,
             cleared_s: None,
             acked_s: None,
+            acked_by: String::new(),
             detail: String::new(),
             fall: Some(FallAlert {
                 serial: rec.serial,

@@ -296,6 +296,8 @@ pub struct Alert {
     pub cleared_s: Option<f64>,
     /// When a caregiver acknowledged it, Unix s.
     pub acked_s: Option<f64>,
+    /// Who acknowledged it, as they gave their name (empty: not given).
+    pub acked_by: String,
     /// What was seen, in words ("no steps, under 35 counts/min since 10:02").
     pub detail: String,
     /// A fall's own facts (fall alerts only).
@@ -393,7 +395,7 @@ pub struct Alerts {
     zones: Vec<Alert>,
     /// Acknowledgements of zone alerts, kept apart: a zone alert is worked out anew each time
     /// (and may be missing a while, as a wearer's track is worked out again).
-    zone_acks: BTreeMap<AlertKey, f64>,
+    zone_acks: BTreeMap<AlertKey, (f64, String)>,
     /// Station-wide thresholds.
     pub rules: StationRules,
     /// What is ongoing: (subject, kind, index in `list`). Few at a time, so a short list is

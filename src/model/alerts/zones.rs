@@ -225,6 +225,7 @@ fn not_moving(
                 raised_s: due,
                 cleared_s: stop,
                 acked_s: None,
+                acked_by: String::new(),
                 detail: format!(
                     "not moving in {} since {}, over {min} min ({feel})",
                     room.name,
@@ -321,6 +322,7 @@ fn wearer_alerts(
             raised_s: raised,
             cleared_s: end,
             acked_s: None,
+            acked_by: String::new(),
             detail,
             fall: None,
         });
@@ -378,6 +380,7 @@ fn empty<'a>(
                 raised_s: due,
                 cleared_s: (!goes_on).then_some(b),
                 acked_s: None,
+                acked_by: String::new(),
                 detail: format!("nobody in {} since {}", room.name, zone.hm(a)),
                 fall: None,
             });
