@@ -35,6 +35,31 @@ impl HandoverWindow {
     /// rest (another day of the logs replayed) on a thread of its own.
     pub fn work_out(&mut self, session: &mut Session, shift: Shift) {
         self.shown = None;
+        self.start(session, shift);
+    }
+
+    /// Works a live shift going on out again, the one shown kept until the new one is done:
+    /// a minute after what it tells of ends (the window keeps up while it is open).
+    pub fn keep_up(&mut self, session: &mut Session) {
+        let Some(Ok(h)) = &self.shown else {
+            return;
+        };
+        let live = matches!(
+            session.feed,
+            crate::app::Feed::Demo(_) | crate::app::Feed::Serial(_)
+        );
+        if self.working.is_some() || !live || h.until_s >= h.to_s {
+            return;
+        }
+        if session.feed.live_now_unix_s() - h.until_s < KEEP_UP_S {
+            return;
+        }
+        if let Ok(shift) = self.shift() {
+            self.start(session, shift);
+        }
+    }
+
+    fn start(&mut self, session: &mut Session, shift: Shift) {
         let job = match session.handover_job(shift, None, false) {
             Ok(job) => job,
             Err(e) => {
@@ -74,6 +99,9 @@ impl HandoverWindow {
         Shift::parse(&format!("{}-{}", self.from.trim(), self.to.trim()))
     }
 }
+
+/// How often a shift going on is worked out again while the window is open, s.
+const KEEP_UP_S: f64 = 60.0;
 
 /// The marked lines' colour (a fall, an alert still open, a night out of the usual).
 const MARKED: Color32 = Color32::from_rgb(190, 30, 30);

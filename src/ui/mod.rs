@@ -487,6 +487,9 @@ impl App {
         export::export_ui(ui.ctx(), &core.session, &mut self.view, &mut self.commands);
         self.trends_done(&mut core.session);
         trends::trends_ui(ui.ctx(), &core.session, &mut self.view, &mut self.commands);
+        if let Some(w) = &mut self.view.handover {
+            w.keep_up(&mut core.session);
+        }
         handover::handover_ui(ui.ctx(), &mut self.view, &mut self.commands);
         if ui.input(|i| i.key_pressed(egui::Key::F1)) {
             self.view.help.0 = !self.view.help.0;

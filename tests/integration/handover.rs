@@ -474,3 +474,27 @@ fn a_live_station_hands_over_the_shift_going_on() {
     assert!(text.contains("so far, until 03:30"), "{text}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The window keeps up with a live shift going on: a minute on, it is worked out again
+/// (the one shown kept meanwhile) and tells of the shift until the new now.
+#[test]
+fn the_window_keeps_up_with_a_live_shift_going_on() {
+    use pns_station::app::Feed;
+    let dir = temp("keep-up");
+    let mut h = crate::gui::harness_in(&dir);
+    h.state_mut().session().set_feed(
+        Feed::Demo(Box::new(pns_station::app::Demo::new(
+            crate::util::scenario("care-home-day"),
+            3.5 * 3600.0,
+        ))),
+        None,
+    );
+    h.run_steps(2);
+    h.get_by_label("Shift handover…").click();
+    shown(&mut h, "so far, until 03:30");
+    if let Feed::Demo(d) = &mut h.state_mut().session().feed {
+        d.advance(3.5 * 3600.0 + 150.0);
+    }
+    shown(&mut h, "so far, until 03:32");
+    let _ = std::fs::remove_dir_all(&dir);
+}
