@@ -41,6 +41,36 @@ pub fn day_part_of_logs(
     Ok(session.day_part())
 }
 
+/// [`day_part_of_logs`], and when the logs given do not hold the day, from the other logs
+/// of the folder they lie in (a daily log opened alone: the evening before a night is in
+/// yesterday's, as the recorder writes them). `None` when neither holds it.
+///
+/// # Errors
+/// As [`day_part_of_logs`].
+pub fn day_part_or_beside(
+    logs: &[PathBuf],
+    site: Option<&Path>,
+    settings: &Path,
+    zone: &crate::days::Zone,
+    day_s: f64,
+) -> Result<Option<Part>, String> {
+    if let Some(p) = day_part_of_logs(logs, site, settings, day_s)? {
+        return Ok(Some(p));
+    }
+    let Some(first) = logs.first().filter(|p| p.is_file()) else {
+        return Ok(None);
+    };
+    let folder = super::past::folder_of(first);
+    let Ok(others) = super::past::logs_of_day(&folder, (day_s, zone.next_day_start(day_s))) else {
+        return Ok(None);
+    };
+    let others: Vec<PathBuf> = others.into_iter().filter(|p| !logs.contains(p)).collect();
+    if others.is_empty() {
+        return Ok(None);
+    }
+    day_part_of_logs(&others, site, settings, day_s)
+}
+
 /// The local days (their midnights) that `from`..`to` touches.
 #[must_use]
 pub fn days_of(zone: &crate::days::Zone, from_s: f64, to_s: f64) -> Vec<f64> {
@@ -102,14 +132,20 @@ impl HandoverJob {
     ///
     /// # Errors
     /// Another day of the logs could not be replayed: in words.
-    pub fn run(self) -> Result<Handover, String> {
+    pub fn run(mut self) -> Result<Handover, String> {
         let (logs, site, settings) = &self.logs;
         let mut parts = Vec::new();
-        for piece in self.pieces {
+        for piece in std::mem::take(&mut self.pieces) {
             match piece {
                 Piece::Ready(p) => parts.push(p),
                 Piece::Fetch(d) => {
-                    parts.extend(day_part_of_logs(logs, site.as_deref(), settings, d)?);
+                    parts.extend(day_part_or_beside(
+                        logs,
+                        site.as_deref(),
+                        settings,
+                        &self.zone,
+                        d,
+                    )?);
                 }
             }
         }

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::json;
 
-use crate::app::handover::{day_part_of_logs, days_dir_of, days_of};
+use crate::app::handover::{day_part_or_beside, days_dir_of, days_of};
 use crate::handover::{Handover, Shift};
 
 /// The handover's arguments.
@@ -56,15 +56,12 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
         latest_shift(shift, &zone, (t0, t1))
     };
     let (from, to) = shift.window(&zone, start);
-    let days: Vec<f64> = days_of(&zone, from, to)
-        .into_iter()
-        .filter(|&d| {
+    let days = days_of(&zone, from, to);
+    anyhow::ensure!(
+        days.iter().any(|&d| {
             let end = zone.next_day_start(d);
             held.iter().any(|h| h.0 < end && h.1 >= d)
-        })
-        .collect();
-    anyhow::ensure!(
-        !days.is_empty(),
+        }),
         "the logs hold nothing of the shift {} on {} (they run from {} to {})",
         shift.label(),
         zone.date(start),
@@ -77,7 +74,8 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
         .unwrap_or_else(|| crate::config::config_dir().join("wearers.ron"));
     let mut parts = Vec::new();
     for d in days {
-        if let Some(p) = day_part_of_logs(&a.logs, a.site.as_deref(), &settings, d)
+        // A day the logs given do not hold may be in the folder's other logs.
+        if let Some(p) = day_part_or_beside(&a.logs, a.site.as_deref(), &settings, &zone, d)
             .map_err(|e| anyhow::anyhow!(e))?
         {
             parts.push(p);

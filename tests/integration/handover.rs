@@ -498,3 +498,57 @@ fn the_window_keeps_up_with_a_live_shift_going_on() {
     shown(&mut h, "so far, until 03:32");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A daily log opened alone (the morning's): the evening before is taken from the folder's
+/// log of the day before, as the recorder wrote them, so the night is recorded whole.
+#[test]
+fn a_daily_log_opened_alone_takes_the_evening_from_the_log_before() {
+    let _children = crate::util::children();
+    let dir = temp("daily");
+    let start = 1_772_406_000_i64; // 2026-03-01 23:00 UTC
+    let text = std::fs::read_to_string(root().join("assets/scenarios/zones-night.ron"))
+        .expect("scenario")
+        .replace(
+            "start_unix_s: 1772409600",
+            &format!("start_unix_s: {start}"),
+        )
+        .replace("duration_s: 18000.0", "duration_s: 21600.0")
+        .replace(
+            "floorplans/care-home.png",
+            &root()
+                .join("assets/floorplans/care-home.png")
+                .display()
+                .to_string(),
+        );
+    let scenario = dir.join("night.ron");
+    std::fs::write(&scenario, &text).expect("scenario");
+    let logs = dir.join("logs");
+    pns_station::cli::simulate::to_dir(
+        pns_station::sim::scenario::Scenario::load(&scenario).expect("scenario"),
+        &logs,
+    )
+    .expect("daily logs");
+    let mut daily: Vec<_> = std::fs::read_dir(&logs)
+        .expect("logs")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| p.extension().is_some_and(|x| x == "pnslog"))
+        .collect();
+    daily.sort();
+    assert_eq!(daily.len(), 2, "{daily:?}");
+    let v = crate::util::station_json(&[
+        "handover".as_ref(),
+        daily[1].as_os_str(),
+        "--out".as_ref(),
+        dir.join("out").as_os_str(),
+    ]);
+    assert_eq!(v["date"], "2026-03-01", "{v}");
+    // Only 22:00–23:00 and 05:00–07:00 not recorded: 23:00–00:00 is in the evening's log.
+    let (from, to) = (1_772_402_400.0, 1_772_434_800.0);
+    let (a, b) = (start as f64, start as f64 + 21_600.0);
+    assert_eq!(
+        v["not_recorded_min"].as_f64(),
+        Some(((a - from + to - b) / 60.0).round()),
+        "{v}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
