@@ -69,16 +69,10 @@ impl Alerts {
     pub fn acknowledge_by(&mut self, key: AlertKey, t_s: f64, by: &str) -> bool {
         let by = by.trim();
         if key.kind.of_zone() {
-            self.zone_acks
-                .entry(key)
-                .or_insert_with(|| (t_s, by.to_owned()));
+            self.zone_acks.entry(key).or_insert((t_s, by.to_owned()));
         }
-        match self
-            .list
-            .iter_mut()
-            .chain(&mut self.zones)
-            .find(|a| a.key() == key)
-        {
+        let mut all = self.list.iter_mut().chain(&mut self.zones);
+        match all.find(|a| a.key() == key) {
             Some(a) => {
                 if a.acked_s.is_none() {
                     a.acked_s = Some(t_s);
