@@ -431,15 +431,10 @@ fn beacon_statuses(
     out
 }
 
-/// The message sent nearest in time to `t` (messages are in time order).
+/// The latest message sent at or before `t` (messages are in time order): a receiver relays
+/// what has been sent, never a message still to come.
 fn nearest(messages: &[(f64, Message)], t: f64) -> Option<usize> {
-    let k = messages.partition_point(|m| m.0 < t);
-    match (k.checked_sub(1), messages.get(k)) {
-        (Some(a), Some(b)) if t - messages[a].0 <= b.0 - t => Some(a),
-        (_, Some(_)) => Some(k),
-        (Some(a), None) => Some(a),
-        (None, None) => None,
-    }
+    messages.partition_point(|m| m.0 <= t).checked_sub(1)
 }
 
 /// The site and wearer a recording makes, as a scenario: the receivers as beacons, the
