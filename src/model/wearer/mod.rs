@@ -88,6 +88,9 @@ impl WearerConfig {
 pub struct StepEvent {
     /// Receive time, s.
     pub t_s: f64,
+    /// When the unit took it, on the receive clock: its own time through the clock's offset
+    /// (the least delay seen), at most the receive time, s.
+    pub taken_s: f64,
     /// Steps since boot, this one included.
     pub step_total: u32,
     /// Compass 1, degrees.
@@ -315,8 +318,10 @@ impl WearerState {
     fn apply_body(&mut self, t_s: f64, m: &Message) {
         match m.body {
             Body::Step(s) => {
+                let device_s = f64::from(m.header.time_ms) / 1000.0;
                 let ev = StepEvent {
                     t_s,
+                    taken_s: self.offset_s.map_or(t_s, |o| (o.0 + device_s).min(t_s)),
                     step_total: s.step_total,
                     heading1_deg: f64::from(s.heading1) / 10.0,
                     heading2_deg: (s.heading2 != NO_HEADING).then(|| f64::from(s.heading2) / 10.0),
