@@ -116,6 +116,9 @@ const OUTSIDE: f64 = 0.5;
 const OUTSIDE_STAY_S: f64 = 1800.0;
 /// A still wearer's corrected track gets a point at least this often, s.
 pub const POINT_EVERY_S: f64 = 60.0;
+/// Readings closer together than this are of one message (its relays by the beacons that
+/// heard it arrive within milliseconds of each other), s.
+const TOGETHER_S: f64 = 0.1;
 /// RSSI at or above this distance's expected value is proximity, m.
 pub const PROXIMITY_M: f64 = 2.5;
 
@@ -287,12 +290,17 @@ impl Fusion {
         #[allow(clippy::cast_possible_truncation)]
         let spread = spread as f32;
         // (How old the last point is counts from when it was added, not last moved: a still
-        // wearer's track gets a point a minute, so that it says where the estimate was.)
+        // wearer's track gets a point a minute, so that it says where the estimate was.) A
+        // walking wearer's reading is a point of its own: moved in place, the point would be
+        // shown from when the walker was not yet there, and the rooms would see one position
+        // a step; only the relays of one message, which arrive together, move it.
+        let walking = t_s - self.last_step_s <= STILL_AFTER_S;
         match self.track.last_mut() {
             Some(last)
                 if !from_step
                     && !self.last_was_step
                     && t_s - self.point_since_s < POINT_EVERY_S
+                    && (!walking || t_s - last.0 < TOGETHER_S)
                     && (e - last.1).hypot(n - last.2) < 0.3 =>
             {
                 *last = (t_s, e, n);
