@@ -286,3 +286,52 @@ fn a_still_wearers_track_says_where_the_estimate_was_every_minute() {
         "a {gap} s gap between track points"
     );
 }
+
+#[test]
+fn a_walking_wearers_readings_are_points_of_their_own_from_when_they_came() {
+    // A walker stepping every 1.5 s, heard by three beacons (one message's relays together)
+    // three times between steps: each hearing is a point of its own, first shown when it came,
+    // so the rooms see the estimate every reading and none from before the walker was there;
+    // the relays of one message move one point. Standing still afterwards, a minute's
+    // hearings move the last point in place as before.
+    let radio = RadioModel::default();
+    let mut f = Fusion::new((10.0, 10.0).into(), 5);
+    let mut t = 0.0;
+    for k in 0..10 {
+        t = 1.5 * f64::from(k + 1);
+        f.step(t, 0.6, 0.0, None);
+        for j in 1..=3 {
+            let at = (10.0, 10.0 + 0.6 * f64::from(k) + 0.15 * f64::from(j));
+            hear(&mut f, t + 0.45 * f64::from(j), at, &radio);
+        }
+    }
+    assert_eq!(
+        f.track.len(),
+        10 * 4,
+        "a point a step and a point a hearing"
+    );
+    for w in f.track_added.windows(2) {
+        assert!(
+            w[1] > w[0],
+            "each point first shown later than the one before: {w:?}"
+        );
+    }
+    for (p, added) in f.track.iter().zip(&f.track_added) {
+        assert!(
+            p.0 - added < 0.1,
+            "a walking point moved on from {added} to {}",
+            p.0
+        );
+    }
+    let walking = f.track.len();
+    let mut still = t + 10.0;
+    while still < t + 50.0 {
+        still += 5.0;
+        hear(&mut f, still, (10.0, 16.0), &radio);
+    }
+    assert!(
+        f.track.len() <= walking + 1,
+        "{} points still",
+        f.track.len() - walking
+    );
+}
