@@ -68,7 +68,10 @@ pub fn day_part_or_beside(
     if others.is_empty() {
         return Ok(None);
     }
-    day_part_of_logs(&others, site, settings, day_s)
+    // Best effort: a neighbour that cannot be read leaves the day not recorded, as before.
+    Ok(day_part_of_logs(&others, site, settings, day_s)
+        .ok()
+        .flatten())
 }
 
 /// The local days (their midnights) that `from`..`to` touches.

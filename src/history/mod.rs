@@ -122,32 +122,34 @@ fn tenth(x: f64) -> f64 {
     (x * 10.0).round() / 10.0 + 0.0
 }
 
-/// `f` of the zone of this name (UTC when not known), each zone looked up once a thread.
-fn with_zone<R>(name: &str, f: impl FnOnce(&crate::days::Zone) -> R) -> R {
+/// `f` of the zone of this name (`None`: not in the time zone database), each zone looked
+/// up once a thread.
+fn with_zone<R>(name: &str, f: impl FnOnce(Option<&crate::days::Zone>) -> R) -> R {
+    type Zones = std::collections::HashMap<String, Option<crate::days::Zone>>;
     thread_local! {
-        static ZONES: std::cell::RefCell<std::collections::HashMap<String, crate::days::Zone>> =
-            std::cell::RefCell::default();
+        static ZONES: std::cell::RefCell<Zones> = std::cell::RefCell::default();
     }
     ZONES.with(|zones| {
         let mut zones = zones.borrow_mut();
         if !zones.contains_key(name) {
-            let zone = crate::days::Zone::named(name).unwrap_or_else(|_| crate::days::Zone::utc());
-            zones.insert(name.to_owned(), zone);
+            zones.insert(name.to_owned(), crate::days::Zone::named(name).ok());
         }
-        f(&zones[name])
+        f(zones[name].as_ref())
     })
 }
 
 impl DayFile {
     /// The clock's minutes after this day's midnight at `t_unix_s`, in the day's own zone
-    /// (07:00 is 420 on the days the clocks change too; a zone not known is taken as UTC).
+    /// (07:00 is 420 on the days the clocks change too; in a zone not known, the minutes
+    /// since its midnight).
     #[must_use]
     pub fn clock_min(&self, t_unix_s: f64) -> f64 {
         if self.timezone == "UTC" {
             return (t_unix_s - self.day_start_s) / 60.0;
         }
-        with_zone(&self.timezone, |zone| {
-            zone.clock_minutes(self.day_start_s, t_unix_s)
+        with_zone(&self.timezone, |zone| match zone {
+            Some(zone) => zone.clock_minutes(self.day_start_s, t_unix_s),
+            None => (t_unix_s - self.day_start_s) / 60.0,
         })
     }
 

@@ -289,7 +289,7 @@ fn usual(rule: Rule, values: &[f64]) -> (f64, f64) {
     (m, (1.4826 * mad).max(rule.floor(m)))
 }
 
-/// One resident's days, in date order: (date, day start, summary).
+/// One resident's days, in date order: (date, the day's file, the resident's summary).
 type Series<'a> = Vec<(&'a str, &'a DayFile, &'a DaySummary)>;
 
 /// The changes over kept days (in date order), each raised on the day it is seen.

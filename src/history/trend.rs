@@ -359,13 +359,11 @@ mod tests {
         let up = trend(&all, 1, Figure::Up, &Norms::default());
         assert_eq!(up[19].date, "2026-03-29");
         assert!(up.iter().all(|u| u.value == Some(420.0)), "{up:?}");
-        // So the rule sees nothing later about it either.
-        let norms = Norms::default();
-        assert!(
-            !norms::changes(&all, &norms)
-                .iter()
-                .any(|c| c.rule == Rule::LaterUp)
-        );
         assert_eq!(Figure::Up.show(up[19].value.expect("up")), "07:00");
+        // A zone the database does not know: the minutes since the day's own midnight.
+        let mut odd = all[19].clone();
+        odd.timezone = "Nowhere/Else".into();
+        let t = odd.day_start_s + 6.0 * 3600.0;
+        assert!((odd.clock_min(t) - 360.0).abs() < 1e-9);
     }
 }

@@ -350,7 +350,6 @@ impl Publisher {
         }
     }
 
-    /// New events of the live station into the outbox.
     /// Who acknowledged an alert: as the remote acknowledgement named them, or as the
     /// window's acknowledger gave their name.
     fn acknowledged_by(&self, a: &crate::model::alerts::Alert) -> Option<String> {
@@ -360,6 +359,7 @@ impl Publisher {
             .cloned()
     }
 
+    /// New events of the live station into the outbox.
     fn collect_events(&mut self, session: &Session) {
         let Some(st) = session.feed.live_station() else {
             return;

@@ -72,7 +72,7 @@ impl JournalEntry {
                     })
                     .or_else(|| {
                         let by = alert.acked_by.trim();
-                        (!by.is_empty() && alert.fall.is_none()).then(|| format!("by {by}"))
+                        (!by.is_empty()).then(|| format!("by {by}"))
                     })
                     .unwrap_or_default(),
                 JournalEvent::Cleared => String::new(),
@@ -171,14 +171,58 @@ pub fn acknowledgements(entries: &[JournalEntry]) -> Vec<(f64, AlertKey, String)
         .iter()
         .filter(|e| e.event == JournalEvent::Acknowledged)
         .map(|e| {
-            let by = e.detail.strip_prefix("by ").map_or("", |rest| {
-                if e.key.kind == crate::model::alerts::AlertKind::Fall {
-                    rest.rsplit_once(": ").map_or(rest, |(by, _)| by)
-                } else {
-                    rest
-                }
-            });
+            // A fall's line ends with what it was (": near-miss"); a name may hold ": " too.
+            let by = e
+                .detail
+                .strip_prefix("by ")
+                .map_or("", |rest| match rest.rsplit_once(": ") {
+                    Some((by, what))
+                        if e.key.kind == crate::model::alerts::AlertKind::Fall
+                            && crate::model::alerts::FallCause::ALL
+                                .iter()
+                                .any(|c| c.label() == what) =>
+                    {
+                        by
+                    }
+                    _ => rest,
+                });
             (e.t_unix_s, e.key, by.to_owned())
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::alerts::{AlertKind, FallCause};
+
+    fn line(kind: AlertKind, detail: &str) -> JournalEntry {
+        serde_json::from_value(serde_json::json!({
+            "t_unix_s": 10.0, "event": "acknowledged", "kind": kind, "subject": {"wearer": 1},
+            "raised_ms": 0, "detail": detail,
+        }))
+        .expect("entry")
+    }
+
+    #[test]
+    fn who_acknowledged_is_read_back_whole() {
+        let entries = [
+            line(AlertKind::Inactivity, "by Sr: Ada"),
+            line(AlertKind::Fall, "by Sr: Ada: near-miss"),
+            line(AlertKind::Fall, "by Nurse Ben"),
+            line(AlertKind::Fall, "false alarm"),
+            line(AlertKind::Inactivity, ""),
+        ];
+        let by: Vec<String> = acknowledgements(&entries)
+            .into_iter()
+            .map(|a| a.2)
+            .collect();
+        assert_eq!(by, ["Sr: Ada", "Sr: Ada", "Nurse Ben", "", ""]);
+        let falls = fall_answers(&entries);
+        assert_eq!(falls.len(), 2);
+        assert_eq!(
+            (falls[0].2.as_str(), falls[0].3),
+            ("Sr: Ada", FallCause::NearMiss)
+        );
+    }
 }

@@ -28,6 +28,9 @@ pub struct HandoverWindow {
     pub saved: Option<PathBuf>,
     /// The handover being worked out, on its thread (the watch does not wait for it).
     pub working: Option<std::thread::JoinHandle<Result<Handover, String>>>,
+    /// The shift worked out last (not the fields, which may be half typed), and whether
+    /// the work going on is only keeping it up (a failure then keeps the one shown).
+    pub worked: Option<(Shift, bool)>,
 }
 
 impl HandoverWindow {
@@ -35,6 +38,7 @@ impl HandoverWindow {
     /// rest (another day of the logs replayed) on a thread of its own.
     pub fn work_out(&mut self, session: &mut Session, shift: Shift) {
         self.shown = None;
+        self.worked = Some((shift, false));
         self.start(session, shift);
     }
 
@@ -54,7 +58,8 @@ impl HandoverWindow {
         if session.feed.live_now_unix_s() - h.until_s < KEEP_UP_S {
             return;
         }
-        if let Ok(shift) = self.shift() {
+        if let Some((shift, _)) = self.worked {
+            self.worked = Some((shift, true));
             self.start(session, shift);
         }
     }
@@ -84,10 +89,15 @@ impl HandoverWindow {
             .is_some_and(std::thread::JoinHandle::is_finished)
             && let Some(job) = self.working.take()
         {
-            self.shown = Some(
-                job.join()
-                    .unwrap_or_else(|_| Err("working the handover out failed".into())),
-            );
+            let done = job
+                .join()
+                .unwrap_or_else(|_| Err("working the handover out failed".into()));
+            let keeping_up = self.worked.is_some_and(|w| w.1);
+            match done {
+                // Keeping up failed: the one shown stays, and says why it is not newer.
+                Err(e) if keeping_up && matches!(self.shown, Some(Ok(_))) => self.message = e,
+                done => self.shown = Some(done),
+            }
         }
     }
 
