@@ -142,23 +142,34 @@ pub fn read(path: &Path) -> Vec<JournalEntry> {
         .collect()
 }
 
+/// An `acknowledged` line's words read back: who ("by Nurse Ada", empty when not given)
+/// and, for a fall, what it was (its line ends ": near-miss", or is "false alarm" alone; a
+/// name may hold ": " too).
+fn who_and_what(e: &JournalEntry) -> (&str, Option<crate::model::alerts::FallCause>) {
+    use crate::model::alerts::{AlertKind, FallCause};
+    let cause = |w: &str| FallCause::ALL.into_iter().find(|c| c.label() == w);
+    let fall = e.key.kind == AlertKind::Fall;
+    match e.detail.strip_prefix("by ") {
+        Some(rest) => match rest.rsplit_once(": ") {
+            Some((by, what)) if fall && cause(what).is_some() => (by, cause(what)),
+            _ => (rest, None),
+        },
+        None => ("", cause(&e.detail).filter(|_| fall)),
+    }
+}
+
 /// Who acknowledged each fall in a journal and what they found (its `acknowledged` line's
 /// words, "by Nurse Ada: fall" or "false alarm"): when, which alert, who, what.
 #[must_use]
 pub fn fall_answers(
     entries: &[JournalEntry],
 ) -> Vec<(f64, AlertKey, String, crate::model::alerts::FallCause)> {
-    use crate::model::alerts::{AlertKind, FallCause};
     entries
         .iter()
-        .filter(|e| e.event == JournalEvent::Acknowledged && e.key.kind == AlertKind::Fall)
+        .filter(|e| e.event == JournalEvent::Acknowledged)
         .filter_map(|e| {
-            let (by, what) = match e.detail.strip_prefix("by ") {
-                Some(rest) => rest.rsplit_once(": ")?,
-                None => ("", e.detail.as_str()),
-            };
-            let cause = FallCause::ALL.into_iter().find(|c| c.label() == what)?;
-            Some((e.t_unix_s, e.key, by.to_owned(), cause))
+            let (by, what) = who_and_what(e);
+            Some((e.t_unix_s, e.key, by.to_owned(), what?))
         })
         .collect()
 }
@@ -170,24 +181,7 @@ pub fn acknowledgements(entries: &[JournalEntry]) -> Vec<(f64, AlertKey, String)
     entries
         .iter()
         .filter(|e| e.event == JournalEvent::Acknowledged)
-        .map(|e| {
-            // A fall's line ends with what it was (": near-miss"); a name may hold ": " too.
-            let by = e
-                .detail
-                .strip_prefix("by ")
-                .map_or("", |rest| match rest.rsplit_once(": ") {
-                    Some((by, what))
-                        if e.key.kind == crate::model::alerts::AlertKind::Fall
-                            && crate::model::alerts::FallCause::ALL
-                                .iter()
-                                .any(|c| c.label() == what) =>
-                    {
-                        by
-                    }
-                    _ => rest,
-                });
-            (e.t_unix_s, e.key, by.to_owned())
-        })
+        .map(|e| (e.t_unix_s, e.key, who_and_what(e).0.to_owned()))
         .collect()
 }
 

@@ -342,6 +342,30 @@ fn the_window_shows_last_nights_handover_and_saves_it() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// The zones night begun at 23:00 (2026-03-01, UTC) and six hours long, its floor plan found.
+fn night_from_23() -> String {
+    std::fs::read_to_string(root().join("assets/scenarios/zones-night.ron"))
+        .expect("scenario")
+        .replace(
+            "start_unix_s: 1772409600",
+            &format!("start_unix_s: {NIGHT_START}"),
+        )
+        .replace("duration_s: 18000.0", "duration_s: 21600.0")
+        .replace(
+            "floorplans/care-home.png",
+            &root()
+                .join("assets/floorplans/care-home.png")
+                .display()
+                .to_string(),
+        )
+}
+
+/// [`night_from_23`]'s start: 2026-03-01 23:00 UTC.
+const NIGHT_START: i64 = 1_772_406_000;
+
+/// The night shift's minutes [`night_from_23`] does not record: 22:00–23:00 and 05:00–07:00.
+const NOT_RECORDED_MIN: f64 = 180.0;
+
 /// A night the simulator recorded from 23:00 to 05:00 (the zones night, begun an hour before
 /// midnight): Mrs Lee in her bathroom at 23:30, before midnight; Mr Park out into the garden
 /// in the small hours. The handover joins the evening's day and the morning's: the visit is
@@ -352,23 +376,9 @@ fn the_window_shows_last_nights_handover_and_saves_it() {
 fn a_night_across_midnight_joins_the_evening_and_the_morning() {
     let _children = crate::util::children();
     let dir = temp("midnight");
-    let start = 1_772_406_000_i64; // 2026-03-01 23:00 UTC
-    let text = std::fs::read_to_string(root().join("assets/scenarios/zones-night.ron"))
-        .expect("scenario")
-        .replace(
-            "start_unix_s: 1772409600",
-            &format!("start_unix_s: {start}"),
-        )
-        .replace("duration_s: 18000.0", "duration_s: 21600.0")
+    let text = night_from_23()
         .replace("Lie(s: 11400.0)", "Lie(s: 1800.0)")
-        .replace("Sit(s: 2400.0)", "Sit(s: 1200.0)")
-        .replace(
-            "floorplans/care-home.png",
-            &root()
-                .join("assets/floorplans/care-home.png")
-                .display()
-                .to_string(),
-        );
+        .replace("Sit(s: 2400.0)", "Sit(s: 1200.0)");
     let logs = dir.join("logs");
     std::fs::create_dir_all(&logs).expect("logs");
     let log = logs.join("night.pnslog");
@@ -387,11 +397,9 @@ fn a_night_across_midnight_joins_the_evening_and_the_morning() {
     ]);
     assert_eq!(v["date"], "2026-03-01", "{v}");
     // 22:00–23:00 and 05:00–07:00.
-    let (from, to) = (1_772_402_400.0, 1_772_434_800.0);
-    let (a, b) = (start as f64, start as f64 + 21_600.0);
     assert_eq!(
         v["not_recorded_min"].as_f64(),
-        Some(((a - from + to - b) / 60.0).round()),
+        Some(NOT_RECORDED_MIN),
         "{v}"
     );
     let lee = resident(&v, "residents", "Mrs Lee");
@@ -505,21 +513,7 @@ fn the_window_keeps_up_with_a_live_shift_going_on() {
 fn a_daily_log_opened_alone_takes_the_evening_from_the_log_before() {
     let _children = crate::util::children();
     let dir = temp("daily");
-    let start = 1_772_406_000_i64; // 2026-03-01 23:00 UTC
-    let text = std::fs::read_to_string(root().join("assets/scenarios/zones-night.ron"))
-        .expect("scenario")
-        .replace(
-            "start_unix_s: 1772409600",
-            &format!("start_unix_s: {start}"),
-        )
-        .replace("duration_s: 18000.0", "duration_s: 21600.0")
-        .replace(
-            "floorplans/care-home.png",
-            &root()
-                .join("assets/floorplans/care-home.png")
-                .display()
-                .to_string(),
-        );
+    let text = night_from_23();
     let scenario = dir.join("night.ron");
     std::fs::write(&scenario, &text).expect("scenario");
     let logs = dir.join("logs");
@@ -543,11 +537,9 @@ fn a_daily_log_opened_alone_takes_the_evening_from_the_log_before() {
     ]);
     assert_eq!(v["date"], "2026-03-01", "{v}");
     // Only 22:00–23:00 and 05:00–07:00 not recorded: 23:00–00:00 is in the evening's log.
-    let (from, to) = (1_772_402_400.0, 1_772_434_800.0);
-    let (a, b) = (start as f64, start as f64 + 21_600.0);
     assert_eq!(
         v["not_recorded_min"].as_f64(),
-        Some(((a - from + to - b) / 60.0).round()),
+        Some(NOT_RECORDED_MIN),
         "{v}"
     );
     let _ = std::fs::remove_dir_all(&dir);

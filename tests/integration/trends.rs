@@ -64,6 +64,17 @@ fn keep_days(dir: &Path) {
     }
 }
 
+/// A folder `name` in `dir` with the square walk's log and site, and its days kept.
+fn logs_kept(dir: &Path, name: &str) -> std::path::PathBuf {
+    let logs = dir.join(name);
+    std::fs::create_dir_all(&logs).expect("dir");
+    for f in ["square-walk.pnslog", "square-walk.pnslog.site.ron"] {
+        std::fs::copy(root().join("sample-logs").join(f), logs.join(f)).expect("copy");
+    }
+    keep_days(&logs.join("days"));
+    logs
+}
+
 /// Where a resident's row of the *Trends* window is (the wearer list beside it names them
 /// too).
 fn top_of(h: &egui_kittest::Harness<'static, pns_station::ui::App>, name: &str) -> f32 {
@@ -76,12 +87,7 @@ fn top_of(h: &egui_kittest::Harness<'static, pns_station::ui::App>, name: &str) 
 #[test]
 fn the_trends_list_the_most_changed_first_and_show_a_day_as_its_replay() {
     let dir = fresh_dir("trends");
-    let logs = dir.join("logs-here");
-    std::fs::create_dir_all(&logs).expect("dir");
-    for f in ["square-walk.pnslog", "square-walk.pnslog.site.ron"] {
-        std::fs::copy(root().join("sample-logs").join(f), logs.join(f)).expect("copy");
-    }
-    keep_days(&logs.join("days"));
+    let logs = logs_kept(&dir, "logs-here");
     let mut h = harness_in(&dir);
     open_log_at(&mut h, &logs);
     assert!(matches!(h.state().session().feed, Feed::Log(_)));
@@ -142,12 +148,7 @@ fn the_trends_list_the_most_changed_first_and_show_a_day_as_its_replay() {
 #[test]
 fn a_day_shown_beside_the_live_demo_keeps_the_demo_watching() {
     let dir = fresh_dir("trends-live");
-    let logs = dir.join("logs");
-    std::fs::create_dir_all(&logs).expect("dir");
-    for f in ["square-walk.pnslog", "square-walk.pnslog.site.ron"] {
-        std::fs::copy(root().join("sample-logs").join(f), logs.join(f)).expect("copy");
-    }
-    keep_days(&logs.join("days"));
+    logs_kept(&dir, "logs");
     let mut h = harness_in(&dir);
     h.get_by_label("Demo").click();
     h.run_steps(3);
@@ -174,12 +175,7 @@ fn a_day_shown_beside_the_live_demo_keeps_the_demo_watching() {
 #[test]
 fn a_day_asked_for_is_shown_though_the_trends_window_is_closed_meanwhile() {
     let dir = fresh_dir("trends-closed");
-    let logs = dir.join("logs");
-    std::fs::create_dir_all(&logs).expect("dir");
-    for f in ["square-walk.pnslog", "square-walk.pnslog.site.ron"] {
-        std::fs::copy(root().join("sample-logs").join(f), logs.join(f)).expect("copy");
-    }
-    keep_days(&logs.join("days"));
+    logs_kept(&dir, "logs");
     let mut h = harness_in(&dir);
     h.get_by_label("Demo").click();
     h.run_steps(3);
