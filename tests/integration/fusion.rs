@@ -335,3 +335,41 @@ fn a_walking_wearers_readings_are_points_of_their_own_from_when_they_came() {
         f.track.len() - walking
     );
 }
+
+/// A wearer just inside the building's north wall, with beacons on that wall to the west and
+/// east: the radio alone cannot tell the place from its mirror just outside (the same
+/// distances), but the outer wall takes a few dB from a unit outside, so readings as strong
+/// as the indoor model expects put the estimate inside. The estimate starts on the wall line,
+/// as an unsure one would after a walk in the garden. (Without the wall's loss it ends at
+/// 9.7 m; with it, 8.7 m.)
+#[test]
+fn readings_as_strong_as_indoors_put_an_estimate_by_the_outer_wall_inside() {
+    let radio = RadioModel::default();
+    let truth: (f64, f64) = (10.0, 9.3);
+    let beacons = [(1, (4.0, 10.0)), (2, (16.0, 10.0))];
+    let building = Some([0.0, 0.0, 20.0, 10.0]);
+    let mut f = Fusion::unsure((10.0, 10.0).into(), 1.5, 7, building);
+    f.bounds = building;
+    // Half a second apart for four seconds: a few independent readings, before the
+    // particles diffuse (which would weigh the outside by itself).
+    let mut t = 0.0;
+    for _ in 0..8 {
+        t += 0.5;
+        for (id, pos) in beacons {
+            let d = (truth.0 - pos.0).hypot(truth.1 - pos.1);
+            f.observe(
+                t,
+                id,
+                pos,
+                radio.expected_dbm(d),
+                &radio,
+                BeaconRadio::default(),
+            );
+        }
+    }
+    let north = f.position().north_m;
+    assert!(
+        north < 9.3,
+        "the estimate is at {north:.2} m north, the wall at 10 m"
+    );
+}

@@ -114,6 +114,13 @@ const OUTSIDE: f64 = 0.5;
 /// How long a wearer stays out of the building, typically, s (a walk in the garden): the
 /// longer an estimate stays outside, the less likely it is.
 const OUTSIDE_STAY_S: f64 = 1800.0;
+/// How much weaker a beacon inside hears a unit out of the building's outline than the
+/// indoor model says, dB: the outer wall is in the way. A brick wall takes about 10 dB at
+/// 2.4 GHz and concrete or coated glass more, so this is the least to expect (a door left
+/// open takes less; the likelihood's heavy tails carry that). Without it a wearer back in a
+/// room by the outer wall reads the same as one just outside it, and an estimate left in the
+/// garden after a walk there is kept there by the walls alone.
+pub const OUTSIDE_WALL_DB: f64 = 10.0;
 /// A still wearer's corrected track gets a point at least this often, s.
 pub const POINT_EVERY_S: f64 = 60.0;
 /// Readings closer together than this are of one message (its relays by the beacons that
@@ -441,9 +448,18 @@ impl Fusion {
         let dz2 = beacon_radio.dz_m * beacon_radio.dz_m;
         let mut best = f64::NEG_INFINITY;
         self.scratch.clear();
+        let bounds = self.bounds;
+        let inside = |e: f64, n: f64| {
+            bounds.is_none_or(|[e0, n0, e1, n1]| (e0..=e1).contains(&e) && (n0..=n1).contains(&n))
+        };
+        let beacon_inside = inside(beacon_pos.0, beacon_pos.1);
         for p in &self.particles {
             let (de, dn) = (p.east - beacon_pos.0, p.north - beacon_pos.1);
-            let here = map.map_or(rssi, |m| rssi - m.at(p.east, p.north));
+            let mut here = map.map_or(rssi, |m| rssi - m.at(p.east, p.north));
+            // The outer wall between the particle and the beacon.
+            if inside(p.east, p.north) != beacon_inside {
+                here += OUTSIDE_WALL_DB;
+            }
             let ll = weight * radio.log_likelihood_d2(de * de + dn * dn + dz2, here);
             best = best.max(ll);
             self.scratch.push(ll);
