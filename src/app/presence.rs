@@ -89,7 +89,7 @@ impl Followed {
         }
         let settled = track.len().saturating_sub(1);
         for (i, &(t, e, n)) in track.iter().enumerate().take(settled).skip(self.fed) {
-            let heard = told.at(t, e, n);
+            let heard = told.at(t, e, n, sure(i));
             self.settled.push_told(rooms, t, e, n, sure(i), heard);
             for (r, p, _) in &mut self.zones {
                 p.push_told(std::slice::from_ref(&rooms[*r]), t, e, n, sure(i), heard);
@@ -103,7 +103,7 @@ impl Followed {
         }
         if let Some(&(t, e, n)) = track.last() {
             let s = sure(track.len() - 1);
-            let heard = told.at(t, e, n);
+            let heard = told.at(t, e, n, s);
             self.shown.push_told(rooms, t, e, n, s, heard);
             for (r, _, shown) in &mut self.zones {
                 shown.push_told(std::slice::from_ref(&rooms[*r]), t, e, n, s, heard);

@@ -180,7 +180,7 @@ impl Truth {
         let take_points = |shown: &mut crate::algo::rooms::Presence, fed: &mut usize, t: f64| {
             while let Some(&(tp, e, n)) = track.get(*fed).filter(|p| p.0 <= t) {
                 let s = spread.get(*fed).map_or(UNKNOWN_SPREAD_M, |s| f64::from(*s));
-                shown.push_told(rooms, tp, e, n, s, told.at(tp, e, n));
+                shown.push_told(rooms, tp, e, n, s, told.at(tp, e, n, s));
                 *fed += 1;
             }
         };

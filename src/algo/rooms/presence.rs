@@ -17,9 +17,12 @@
 //! The far beacons' ranges are metres wide and their offsets a few dB off (3 dB is half as far
 //! again at 13 m), so the estimate can drift into the next room with a spread that does not
 //! show it. There, a room change the position would make is shown as *unknown, near* the room
-//! it points to ([`Visit::known`] false): never as a room the beacons did not tell. The room a
-//! wearer was surely in holds as long as the position stays in it, and an unknown stay becomes
-//! known again where a beacon that hears tells it.
+//! it points to ([`Visit::known`] false): never as a room the beacons did not tell. An unsure
+//! estimate is told only if all of it is: no place within its spread has the silent beacon for
+//! its nearest ([`Told::at`]). The room a wearer was surely in holds while the position stays
+//! in it within [`MOVED_UNTOLD_M`] of where the beacons last told it (asleep in bed when the
+//! beacon fell silent); moved on from there, it is unknown near the room. An unknown stay
+//! becomes known again where a beacon that hears tells it.
 
 use super::{Room, room_at};
 use crate::algo::fusion::normal_cdf;
@@ -41,6 +44,9 @@ pub const LEVEL: f64 = 2.0 / 3.0;
 /// The time over which a position's errors decorrelate: a position held this long is one
 /// independent look, s.
 pub const LOOK_S: f64 = 1.0;
+/// How far a position the beacons do not tell may move from where they last told it, at
+/// least, before its room is unknown, m: a still wearer's estimate trembles by less.
+pub const MOVED_UNTOLD_M: f64 = 1.0;
 /// The most one look can say (p ≤ 0.999): no single position is surer than that.
 const MOST: f64 = 6.906_754_778_648_554;
 
@@ -85,7 +91,7 @@ pub const SILENT_AFTER_S: f64 = 150.0;
 pub type PlacedBeacon = ((f64, f64), Vec<(f64, f64)>);
 
 /// Where the site's beacons can tell the rooms apart, over time: a position is *told* unless
-/// its nearest beacon was silent then.
+/// its nearest beacon, or that of a place within its estimate's spread, was silent then.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Told {
     /// Each beacon's position and silences.
@@ -102,18 +108,35 @@ impl Told {
         Self { beacons, any }
     }
 
-    /// The position (east, north) at `t_s` is told: its nearest beacon was not silent then
-    /// (a site without beacons tells every position: dead reckoning is all it has).
+    /// The position (east, north) at `t_s`, whose estimate spreads `spread_m` (the RMS
+    /// distance of the filter's particles from it; 0 for a sure one), is told: no place
+    /// within that spread of it has a silent beacon for its nearest (a site without beacons
+    /// tells every position: dead reckoning is all it has). An unsure estimate beside a
+    /// silent beacon's part of the floor may be in it: the beacons that hear cannot say.
     #[must_use]
-    pub fn at(&self, t_s: f64, east: f64, north: f64) -> bool {
+    pub fn at(&self, t_s: f64, east: f64, north: f64, spread_m: f64) -> bool {
         if !self.any {
             return true;
         }
-        let nearest = self.beacons.iter().min_by(|a, b| {
-            let d = |p: (f64, f64)| (p.0 - east).hypot(p.1 - north);
-            d(a.0).total_cmp(&d(b.0))
-        });
-        nearest.is_none_or(|(_, silent)| !silent.iter().any(|&(a, b)| a <= t_s && t_s < b))
+        let told_at = |east: f64, north: f64| {
+            let nearest = self.beacons.iter().min_by(|a, b| {
+                let d = |p: (f64, f64)| (p.0 - east).hypot(p.1 - north);
+                d(a.0).total_cmp(&d(b.0))
+            });
+            nearest.is_none_or(|(_, silent)| !silent.iter().any(|&(a, b)| a <= t_s && t_s < b))
+        };
+        let r = if spread_m.is_finite() {
+            spread_m.max(0.0)
+        } else {
+            0.0
+        };
+        // The centre, and eight places around it at the spread.
+        told_at(east, north)
+            && (r == 0.0
+                || (0..8).all(|k| {
+                    let a = f64::from(k) * std::f64::consts::FRAC_PI_4;
+                    told_at(east + r * a.cos(), north + r * a.sin())
+                }))
     }
 }
 
@@ -127,6 +150,8 @@ pub struct Presence {
     /// A room the position has been in since a time, not yet sure enough to count: the room,
     /// since when, the log-odds gathered, and its last position's time and log-odds.
     candidate: Option<Candidate>,
+    /// Where the beacons last told the stay going on (east, north).
+    told_at: Option<(f64, f64)>,
 }
 
 impl Default for Presence {
@@ -153,6 +178,7 @@ impl Presence {
             level: level.clamp(HOLD, 0.999),
             visits: Vec::new(),
             candidate: None,
+            told_at: None,
         }
     }
 
@@ -179,6 +205,9 @@ impl Presence {
         told: bool,
     ) {
         let here = room_at(rooms, east, north);
+        if told {
+            self.told_at = Some((east, north));
+        }
         let Some(last) = self.visits.last_mut() else {
             self.visits.push(Visit {
                 room: here,
@@ -193,15 +222,25 @@ impl Presence {
         let current = last.room;
         if here == current {
             self.candidate = None;
-            if told && !last.known {
-                // The beacons tell again, and the room is the one it was near.
+            // Untold, the room holds while the position stays where the beacons last told it
+            // (a wearer asleep when the beacon fell silent is still in bed); moved on from
+            // there (the estimate moves with the wearer's steps, however unsure it is where),
+            // the wearer may have gone on to the next room unseen, and the stay is unknown
+            // near it.
+            let moved = !told
+                && last.known
+                && self
+                    .told_at
+                    .is_none_or(|(e, n)| (e - east).hypot(n - north) > MOVED_UNTOLD_M);
+            if (told && !last.known) || moved {
+                // The beacons tell again, and the room is the one it was near; or not.
                 last.to_s = t_s;
                 self.visits.push(Visit {
                     room: here,
                     from_s: t_s,
                     to_s: t_s,
                     shown_s: t_s,
-                    known: true,
+                    known: told,
                 });
             }
             return;
@@ -299,7 +338,7 @@ pub fn presence_of_told(rooms: &[Room], (track, spread): SureTrack<'_>, told: &T
     let mut p = Presence::default();
     for (i, &(t, e, n)) in track.iter().enumerate() {
         let s = spread.get(i).map_or(UNKNOWN_SPREAD_M, |s| f64::from(*s));
-        p.push_told(rooms, t, e, n, s, told.at(t, e, n));
+        p.push_told(rooms, t, e, n, s, told.at(t, e, n, s));
     }
     p
 }
@@ -325,13 +364,19 @@ mod tests {
     #[test]
     fn a_position_is_told_unless_its_nearest_beacon_is_silent() {
         let (_, told) = site();
-        assert!(told.at(50.0, 2.0, 5.0), "before the silence");
-        assert!(!told.at(100.0, 2.0, 5.0), "from its start");
-        assert!(!told.at(499.0, 9.9, 5.0));
-        assert!(told.at(499.0, 10.1, 5.0), "nearer the east beacon");
-        assert!(told.at(500.0, 2.0, 5.0), "heard again");
+        assert!(told.at(50.0, 2.0, 5.0, 0.0), "before the silence");
+        assert!(!told.at(100.0, 2.0, 5.0, 0.0), "from its start");
+        assert!(!told.at(499.0, 9.9, 5.0, 0.0));
+        assert!(told.at(499.0, 10.1, 5.0, 0.0), "nearer the east beacon");
         assert!(
-            Told::default().at(200.0, 2.0, 5.0),
+            !told.at(499.0, 10.4, 5.0, 0.5),
+            "unsure enough to be nearer the west one"
+        );
+        assert!(told.at(499.0, 11.0, 5.0, 0.5), "sure enough not to be");
+        assert!(told.at(499.0, 10.4, 5.0, f64::NAN), "no spread: the place");
+        assert!(told.at(500.0, 2.0, 5.0, 0.0), "heard again");
+        assert!(
+            Told::default().at(200.0, 2.0, 5.0, 3.0),
             "no beacons: dead reckoning tells"
         );
     }
@@ -358,22 +403,32 @@ mod tests {
         for k in 0..200 {
             let t = f64::from(k) * 2.0;
             let e = drift(t);
-            silent.push_told(&rooms, t, e, 5.0, 0.3, told.at(t, e, 5.0));
+            silent.push_told(&rooms, t, e, 5.0, 0.3, told.at(t, e, 5.0, 0.3));
         }
+        // Once the estimate has moved a metre from where the beacons last told it, the west
+        // room is unknown (near it), and past the wall unknown near the east.
         let v = silent.visits();
-        assert_eq!(v.len(), 2, "{v:?}");
+        assert_eq!(v.len(), 3, "{v:?}");
+        assert_eq!((v[1].room, v[1].known), (Some(0), false), "{v:?}");
         assert_eq!(
-            (v[1].room, v[1].known),
+            (v[2].room, v[2].known),
             (Some(1), false),
             "unknown, near east"
         );
-        assert_eq!(v[1].sure_room(), None);
+        assert_eq!(v[2].sure_room(), None);
         assert_eq!(v[0].sure_room(), Some(Some(0)));
         // The beacon heard again at 500 s: the east room is told, and known from then.
-        silent.push_told(&rooms, 502.0, 12.0, 5.0, 0.3, told.at(502.0, 12.0, 5.0));
+        silent.push_told(
+            &rooms,
+            502.0,
+            12.0,
+            5.0,
+            0.3,
+            told.at(502.0, 12.0, 5.0, 0.3),
+        );
         let v = silent.visits();
-        assert_eq!(v.len(), 3, "{v:?}");
-        assert_eq!((v[2].room, v[2].known, v[2].from_s), (Some(1), true, 502.0));
+        assert_eq!(v.len(), 4, "{v:?}");
+        assert_eq!((v[3].room, v[3].known, v[3].from_s), (Some(1), true, 502.0));
         // Heard all along, the same drift changes room to the east, known.
         let mut heard = Presence::default();
         for k in 0..200 {
@@ -397,17 +452,54 @@ mod tests {
             (300.0, 5.0),
             (302.0, 5.0),
         ] {
-            b.push_told(&rooms, t, e, 5.0, 0.3, told.at(t, e, 5.0));
+            b.push_told(&rooms, t, e, 5.0, 0.3, told.at(t, e, 5.0, 0.3));
         }
         assert_eq!(
             rooms_of(&b),
             [(Some(0), true), (Some(1), false), (Some(0), false)]
         );
-        // A position in the room it was surely in is that room, told or not.
+        // A position in the room it was surely in is that room, told or not, while it stays
+        // where the beacons last told it (trembling by less than a metre).
         let mut stayed = Presence::default();
-        for t in [0.0, 200.0, 300.0] {
-            stayed.push_told(&rooms, t, 5.0, 5.0, 0.3, told.at(t, 5.0, 5.0));
+        for (t, e) in [(0.0, 5.0), (200.0, 5.5), (300.0, 4.6)] {
+            stayed.push_told(&rooms, t, e, 5.0, 0.3, told.at(t, e, 5.0, 0.3));
         }
         assert_eq!(rooms_of(&stayed), [(Some(0), true)]);
+        // Walking on in it, untold, the wearer may have gone next door unseen: unknown near
+        // it, from the place two metres on; known again where a beacon that hears tells it.
+        let mut walked = Presence::default();
+        for (t, e) in [(0.0, 5.0), (200.0, 6.0), (202.0, 7.0), (600.0, 7.0)] {
+            walked.push_told(&rooms, t, e, 5.0, 0.3, told.at(t, e, 5.0, 0.3));
+        }
+        assert_eq!(
+            rooms_of(&walked),
+            [(Some(0), true), (Some(0), false), (Some(0), true)]
+        );
+        assert!((walked.visits()[1].from_s - 202.0).abs() < 1e-9);
+    }
+
+    /// An unsure estimate beside a silent beacon's part of the floor is not told, though its
+    /// nearest beacon hears: the wearer may be on the silent one's side.
+    #[test]
+    fn an_unsure_estimate_near_a_silent_beacons_floor_is_not_told() {
+        let (rooms, told) = site();
+        // The west beacon (5, 5) silent from 100 s; the east one (15, 5) hears. At 11 m east
+        // the east beacon is nearest; within 1.5 m of it the west one is, at 9.5 m.
+        assert!(told.at(200.0, 11.0, 5.0, 0.5));
+        assert!(!told.at(200.0, 11.0, 5.0, 1.5));
+        // A drift from east into the west room with that spread: unknown, near the west.
+        let mut p = Presence::default();
+        for (t, e) in [
+            (0.0, 12.0),
+            (200.0, 11.0),
+            (202.0, 9.0),
+            (204.0, 8.0),
+            (206.0, 7.5),
+        ] {
+            p.push_told(&rooms, t, e, 5.0, 1.5, told.at(t, e, 5.0, 1.5));
+        }
+        let v: Vec<_> = p.visits().iter().map(|v| (v.room, v.known)).collect();
+        assert_eq!(v.last(), Some(&(Some(0), false)), "{v:?}");
+        assert!(!v.contains(&(Some(0), true)), "{v:?}");
     }
 }
