@@ -284,7 +284,8 @@ fn a_beacon_switched_off_moves_nobody_into_the_next_room() {
         );
     }
     // Rooms 1 and 2 are the beacon's: their residents' rooms were unknown for hours of the
-    // twelve (asleep until about 07:00, then in and out of them), the east wing's never.
+    // twelve (asleep until about 07:00, then in and out of them); the east wing's residents
+    // only for a minute or two at most, as they walk past the west rooms to the lounge.
     for name in ["Mrs Kim", "Mr Park"] {
         let unknown = by_name(&off, name, "room_unknown_samples");
         assert!(
@@ -293,7 +294,8 @@ fn a_beacon_switched_off_moves_nobody_into_the_next_room() {
         );
     }
     for name in ["Mrs Lee", "Mr Choi"] {
-        assert_eq!(by_name(&off, name, "room_unknown_samples"), 0, "{name}");
+        let unknown = by_name(&off, name, "room_unknown_samples");
+        assert!(unknown <= 3, "{name}: {unknown} minutes unknown");
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
