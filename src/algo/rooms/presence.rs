@@ -20,8 +20,10 @@
 //! it points to ([`Visit::known`] false): never as a room the beacons did not tell. An unsure
 //! estimate is told only if all of it is: no place within its spread has the silent beacon for
 //! its nearest ([`Told::at`]). The room a wearer was surely in holds while the position stays
-//! in it within [`MOVED_UNTOLD_M`] of where the beacons last told it (asleep in bed when the
-//! beacon fell silent); moved on from there, it is unknown near the room. An unknown stay
+//! in it (asleep in bed when the beacon fell silent, or lying on the floor: an estimate that
+//! drifts is no reason to doubt the room); once the position walks on, at a walking pace
+//! ([`WALKING_M_PER_S`]), more than [`MOVED_UNTOLD_M`] from where the beacons last told it,
+//! the wearer may go next door unseen, and the stay is unknown near the room. An unknown stay
 //! becomes known again where a beacon that hears tells it.
 
 use super::{Room, room_at};
@@ -47,6 +49,10 @@ pub const LOOK_S: f64 = 1.0;
 /// How far a position the beacons do not tell may move from where they last told it, at
 /// least, before its room is unknown, m: a still wearer's estimate trembles by less.
 pub const MOVED_UNTOLD_M: f64 = 1.0;
+/// The least speed of a position between two points that is walking, m/s: a slow walker
+/// goes 0.4–0.5 m/s; a still wearer's estimate drifts at a few centimetres a second at most,
+/// and a correction's jump comes with the reading, not at a pace.
+pub const WALKING_M_PER_S: f64 = 0.2;
 /// The most one look can say (p ≤ 0.999): no single position is surer than that.
 const MOST: f64 = 6.906_754_778_648_554;
 
@@ -66,8 +72,9 @@ pub struct Visit {
     /// When it was first shown: once the presence was sure (after `from_s`, when the
     /// position crossed).
     pub shown_s: f64,
-    /// The beacons told it. `false`: the nearest beacon was silent, and the room is only
-    /// where the position points (shown as "unknown, near" it, counted in no room).
+    /// The beacons told it. `false`: a beacon that would tell was silent (the position's
+    /// nearest, or that of a place within its spread), and the room is only where the
+    /// position points (shown as "unknown, near" it, counted in no room).
     pub known: bool,
 }
 
@@ -125,11 +132,14 @@ impl Told {
             });
             nearest.is_none_or(|(_, silent)| !silent.iter().any(|&(a, b)| a <= t_s && t_s < b))
         };
-        let r = if spread_m.is_finite() {
-            spread_m.max(0.0)
-        } else {
-            0.0
-        };
+        if !spread_m.is_finite() {
+            // Unsure without bound: any silent beacon may be the one that would tell.
+            return !self
+                .beacons
+                .iter()
+                .any(|(_, silent)| silent.iter().any(|&(a, b)| a <= t_s && t_s < b));
+        }
+        let r = spread_m.max(0.0);
         // The centre, and eight places around it at the spread.
         told_at(east, north)
             && (r == 0.0
@@ -152,6 +162,8 @@ pub struct Presence {
     candidate: Option<Candidate>,
     /// Where the beacons last told the stay going on (east, north).
     told_at: Option<(f64, f64)>,
+    /// The last position taken (Unix s, east, north).
+    last: Option<(f64, f64, f64)>,
 }
 
 impl Default for Presence {
@@ -179,6 +191,7 @@ impl Presence {
             visits: Vec::new(),
             candidate: None,
             told_at: None,
+            last: None,
         }
     }
 
@@ -193,8 +206,9 @@ impl Presence {
         self.push_told(rooms, t_s, east, north, spread_m, true);
     }
 
-    /// [`Self::push_sure`] of a position the beacons may not tell (`told` false: its nearest
-    /// beacon is silent): a room change it makes is to an unknown stay near the new room.
+    /// [`Self::push_sure`] of a position the beacons may not tell (`told` false, from
+    /// [`Told::at`]): a room change it makes is to an unknown stay near the new room, and a
+    /// walk on in the room it was surely in makes that room unknown (near it).
     pub fn push_told(
         &mut self,
         rooms: &[Room],
@@ -205,9 +219,7 @@ impl Presence {
         told: bool,
     ) {
         let here = room_at(rooms, east, north);
-        if told {
-            self.told_at = Some((east, north));
-        }
+        let walking = self.walked_to(t_s, east, north, told);
         let Some(last) = self.visits.last_mut() else {
             self.visits.push(Visit {
                 room: here,
@@ -223,11 +235,11 @@ impl Presence {
         if here == current {
             self.candidate = None;
             // Untold, the room holds while the position stays where the beacons last told it
-            // (a wearer asleep when the beacon fell silent is still in bed); moved on from
-            // there (the estimate moves with the wearer's steps, however unsure it is where),
-            // the wearer may have gone on to the next room unseen, and the stay is unknown
-            // near it.
+            // (a wearer asleep when the beacon fell silent is still in bed, one on the floor
+            // still there however the estimate drifts); walked on from there, the wearer may
+            // have gone on to the next room unseen, and the stay is unknown near it.
             let moved = !told
+                && walking
                 && last.known
                 && self
                     .told_at
@@ -297,6 +309,20 @@ impl Presence {
         }
     }
 
+    /// Notes the position at `t_s` (and where the beacons told it, if they did): whether it
+    /// moved there from the last one at a walker's pace.
+    fn walked_to(&mut self, t_s: f64, east: f64, north: f64, told: bool) -> bool {
+        if told {
+            self.told_at = Some((east, north));
+        }
+        let walking = self.last.is_some_and(|(t0, e0, n0)| {
+            let dt = t_s - t0;
+            dt > 0.0 && (east - e0).hypot(north - n0) >= WALKING_M_PER_S * dt
+        });
+        self.last = Some((t_s, east, north));
+        walking
+    }
+
     /// The stays so far, in time order (the last goes on).
     #[must_use]
     pub fn visits(&self) -> &[Visit] {
@@ -332,7 +358,7 @@ pub fn presence_of_sure(rooms: &[Room], track: &[(f64, f64, f64)], spread: &[f32
 }
 
 /// [`presence_of_sure`] where the beacons' silences are known: no room changes on a
-/// position its nearest beacon, silent, could not tell.
+/// position a silent beacon would have told ([`Told::at`]).
 #[must_use]
 pub fn presence_of_told(rooms: &[Room], (track, spread): SureTrack<'_>, told: &Told) -> Presence {
     let mut p = Presence::default();
@@ -373,7 +399,11 @@ mod tests {
             "unsure enough to be nearer the west one"
         );
         assert!(told.at(499.0, 11.0, 5.0, 0.5), "sure enough not to be");
-        assert!(told.at(499.0, 10.4, 5.0, f64::NAN), "no spread: the place");
+        assert!(!told.at(499.0, 14.0, 5.0, f64::NAN), "unsure without bound");
+        assert!(
+            told.at(600.0, 14.0, 5.0, f64::INFINITY),
+            "nothing silent then"
+        );
         assert!(told.at(500.0, 2.0, 5.0, 0.0), "heard again");
         assert!(
             Told::default().at(200.0, 2.0, 5.0, 3.0),
@@ -405,17 +435,16 @@ mod tests {
             let e = drift(t);
             silent.push_told(&rooms, t, e, 5.0, 0.3, told.at(t, e, 5.0, 0.3));
         }
-        // Once the estimate has moved a metre from where the beacons last told it, the west
-        // room is unknown (near it), and past the wall unknown near the east.
+        // A drift (0.1 m/s) is not a walk: the west room holds until the position is past
+        // the wall, and there it is unknown near the east.
         let v = silent.visits();
-        assert_eq!(v.len(), 3, "{v:?}");
-        assert_eq!((v[1].room, v[1].known), (Some(0), false), "{v:?}");
+        assert_eq!(v.len(), 2, "{v:?}");
         assert_eq!(
-            (v[2].room, v[2].known),
+            (v[1].room, v[1].known),
             (Some(1), false),
             "unknown, near east"
         );
-        assert_eq!(v[2].sure_room(), None);
+        assert_eq!(v[1].sure_room(), None);
         assert_eq!(v[0].sure_room(), Some(Some(0)));
         // The beacon heard again at 500 s: the east room is told, and known from then.
         silent.push_told(
@@ -427,8 +456,8 @@ mod tests {
             told.at(502.0, 12.0, 5.0, 0.3),
         );
         let v = silent.visits();
-        assert_eq!(v.len(), 4, "{v:?}");
-        assert_eq!((v[3].room, v[3].known, v[3].from_s), (Some(1), true, 502.0));
+        assert_eq!(v.len(), 3, "{v:?}");
+        assert_eq!((v[2].room, v[2].known, v[2].from_s), (Some(1), true, 502.0));
         // Heard all along, the same drift changes room to the east, known.
         let mut heard = Presence::default();
         for k in 0..200 {
@@ -442,22 +471,6 @@ mod tests {
                 .collect::<Vec<_>>()
         };
         assert_eq!(rooms_of(&heard), [(Some(0), true), (Some(1), true)]);
-        // Drifting back while still silent is unknown too (near the west): only a beacon
-        // that hears tells a room.
-        let mut b = Presence::default();
-        for (t, e) in [
-            (0.0, 5.0),
-            (200.0, 12.0),
-            (202.0, 12.0),
-            (300.0, 5.0),
-            (302.0, 5.0),
-        ] {
-            b.push_told(&rooms, t, e, 5.0, 0.3, told.at(t, e, 5.0, 0.3));
-        }
-        assert_eq!(
-            rooms_of(&b),
-            [(Some(0), true), (Some(1), false), (Some(0), false)]
-        );
         // A position in the room it was surely in is that room, told or not, while it stays
         // where the beacons last told it (trembling by less than a metre).
         let mut stayed = Presence::default();
@@ -476,6 +489,44 @@ mod tests {
             [(Some(0), true), (Some(0), false), (Some(0), true)]
         );
         assert!((walked.visits()[1].from_s - 202.0).abs() < 1e-9);
+        // A wearer lying still while the estimate drifts 3 m over ten minutes keeps the room.
+        let mut lying = Presence::default();
+        for k in 0..=60 {
+            let (t, e) = (f64::from(k) * 10.0, 5.0 + f64::from(k) * 0.05);
+            lying.push_told(&rooms, t, e, 5.0, 0.3, told.at(t, e, 5.0, 0.3));
+        }
+        assert_eq!(rooms_of(&lying), [(Some(0), true)]);
+    }
+
+    /// Drifting back while still silent is unknown too (near the west): only a beacon that
+    /// hears tells a room.
+    #[test]
+    fn a_drift_back_while_silent_is_unknown_too() {
+        let (rooms, _) = site();
+        let told = Told::new(vec![
+            ((9.0, 5.0), vec![(100.0, 500.0)]),
+            ((19.0, 5.0), Vec::new()),
+        ]);
+        let rooms_of = |p: &Presence| {
+            p.visits()
+                .iter()
+                .map(|v| (v.room, v.known))
+                .collect::<Vec<_>>()
+        };
+        let mut b = Presence::default();
+        for (t, e) in [
+            (0.0, 5.0),
+            (200.0, 12.0),
+            (202.0, 12.0),
+            (300.0, 5.0),
+            (302.0, 5.0),
+        ] {
+            b.push_told(&rooms, t, e, 5.0, 0.3, told.at(t, e, 5.0, 0.3));
+        }
+        assert_eq!(
+            rooms_of(&b),
+            [(Some(0), true), (Some(1), false), (Some(0), false)]
+        );
     }
 
     /// An unsure estimate beside a silent beacon's part of the floor is not told, though its
@@ -487,14 +538,23 @@ mod tests {
         // the east beacon is nearest; within 1.5 m of it the west one is, at 9.5 m.
         assert!(told.at(200.0, 11.0, 5.0, 0.5));
         assert!(!told.at(200.0, 11.0, 5.0, 1.5));
-        // A drift from east into the west room with that spread: unknown, near the west.
+        // A walk from the east room into the west one, with beacons where the centre of
+        // the last positions has the hearing one nearest: with the west beacon at (5, 5)
+        // silent and a hearing one at (13, 5), 9.5 m east is nearest the hearing beacon
+        // (a known room change by the centre alone), but within 1.5 m of it the silent one is.
+        let told = Told::new(vec![
+            ((5.0, 5.0), vec![(100.0, 500.0)]),
+            ((13.0, 5.0), Vec::new()),
+        ]);
+        assert!(told.at(200.0, 9.5, 5.0, 0.0));
+        assert!(!told.at(200.0, 9.5, 5.0, 1.5));
         let mut p = Presence::default();
         for (t, e) in [
             (0.0, 12.0),
             (200.0, 11.0),
-            (202.0, 9.0),
-            (204.0, 8.0),
-            (206.0, 7.5),
+            (202.0, 9.6),
+            (203.0, 9.5),
+            (204.0, 9.5),
         ] {
             p.push_told(&rooms, t, e, 5.0, 1.5, told.at(t, e, 5.0, 1.5));
         }
