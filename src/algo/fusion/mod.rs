@@ -114,8 +114,8 @@ const OUTSIDE: f64 = 0.5;
 /// How long a wearer stays out of the building, typically, s (a walk in the garden): the
 /// longer an estimate stays outside, the less likely it is.
 const OUTSIDE_STAY_S: f64 = 1800.0;
-/// How much weaker a beacon inside hears a unit out of the building's outline than the
-/// indoor model says, dB: the outer wall is in the way. A brick wall takes about 10 dB at
+/// How much weaker a beacon inside hears a unit out of the building's outline (the floor
+/// plan's extent, `bounds`) than the indoor model says, dB: the outer wall is in the way. A brick wall takes about 10 dB at
 /// 2.4 GHz and concrete or coated glass more, so this is the least to expect (a door left
 /// open takes less; the likelihood's heavy tails carry that). Without it a wearer back in a
 /// room by the outer wall reads the same as one just outside it, and an estimate left in the
@@ -480,7 +480,12 @@ impl Fusion {
         // Only while walking: the geometry of a walk tells a beacon's offset from where the
         // wearer is; a still wearer's readings would confirm whatever the estimate says.
         let walking = t_s - self.last_step_s <= LEARN_AFTER_STEP_S;
-        if walking && spread < LEARN_SPREAD_M && rssi - radio.sensitivity_dbm > 2.0 * radio.sigma_db
+        // Nor outside the building: what the outer wall takes is not known well enough to
+        // learn a beacon's offset through it.
+        if walking
+            && inside(after.0, after.1)
+            && spread < LEARN_SPREAD_M
+            && rssi - radio.sensitivity_dbm > 2.0 * radio.sigma_db
         {
             // The mean residual beyond the survey's offset, over the independent readings so
             // far and [`OFFSET_PRIOR`] more of none (the survey's word weighs that much).
