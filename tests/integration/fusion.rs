@@ -344,9 +344,22 @@ fn a_walking_wearers_readings_are_points_of_their_own_from_when_they_came() {
 /// 9.7 m; with it, 8.7 m.)
 #[test]
 fn readings_as_strong_as_indoors_put_an_estimate_by_the_outer_wall_inside() {
+    for beacons_north in [10.0, 10.3] {
+        let north = north_after_readings(beacons_north);
+        assert!(
+            north < 9.3,
+            "beacons at {beacons_north} m: the estimate is at {north:.2} m north, the wall at 10 m"
+        );
+    }
+}
+
+/// Where the estimate of a wearer at (10, 9.3), started unsure on the north wall line of a
+/// building [0, 0, 20, 10], ends after four seconds of readings from beacons at (4, N) and
+/// (16, N) (a beacon mounted on the wall's outside, N a little over 10, is inside).
+fn north_after_readings(beacons_north: f64) -> f64 {
     let radio = RadioModel::default();
     let truth: (f64, f64) = (10.0, 9.3);
-    let beacons = [(1, (4.0, 10.0)), (2, (16.0, 10.0))];
+    let beacons = [(1, (4.0, beacons_north)), (2, (16.0, beacons_north))];
     let building = Some([0.0, 0.0, 20.0, 10.0]);
     let mut f = Fusion::unsure((10.0, 10.0).into(), 1.5, 7, building);
     f.bounds = building;
@@ -367,9 +380,5 @@ fn readings_as_strong_as_indoors_put_an_estimate_by_the_outer_wall_inside() {
             );
         }
     }
-    let north = f.position().north_m;
-    assert!(
-        north < 9.3,
-        "the estimate is at {north:.2} m north, the wall at 10 m"
-    );
+    f.position().north_m
 }

@@ -121,6 +121,9 @@ const OUTSIDE_STAY_S: f64 = 1800.0;
 /// room by the outer wall reads the same as one just outside it, and an estimate left in the
 /// garden after a walk there is kept there by the walls alone.
 pub const OUTSIDE_WALL_DB: f64 = 10.0;
+/// How far past the building's outline a beacon may stand and still be inside it, m: one
+/// placed on the outer wall, or a little out as a plan is drawn.
+const BEACON_ON_WALL_M: f64 = 0.5;
 /// A still wearer's corrected track gets a point at least this often, s.
 pub const POINT_EVERY_S: f64 = 60.0;
 /// Readings closer together than this are of one message (its relays by the beacons that
@@ -452,7 +455,11 @@ impl Fusion {
         let inside = |e: f64, n: f64| {
             bounds.is_none_or(|[e0, n0, e1, n1]| (e0..=e1).contains(&e) && (n0..=n1).contains(&n))
         };
-        let beacon_inside = inside(beacon_pos.0, beacon_pos.1);
+        // A beacon on the outline's line, or just past it (mounted on the wall), is inside.
+        let beacon_inside = bounds.is_none_or(|[e0, n0, e1, n1]| {
+            let m = BEACON_ON_WALL_M;
+            (e0 - m..=e1 + m).contains(&beacon_pos.0) && (n0 - m..=n1 + m).contains(&beacon_pos.1)
+        });
         for p in &self.particles {
             let (de, dn) = (p.east - beacon_pos.0, p.north - beacon_pos.1);
             let mut here = map.map_or(rssi, |m| rssi - m.at(p.east, p.north));
