@@ -17,6 +17,7 @@ pub mod norms;
 pub mod synthetic;
 pub mod trend;
 
+use crate::report::rooms::Stay;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -282,14 +283,44 @@ fn is_day_file(p: &Path) -> bool {
     })
 }
 
+/// A wearer's visits from their stays: a stay and an unknown one near the same room next to
+/// it (a beacon that would tell fell silent, or was heard again, while the wearer was there)
+/// are one visit, of the room's kind as the beacons told it.
+fn visits_of(stays: &[&Stay]) -> Vec<Stay> {
+    let base = |s: &Stay| -> String {
+        s.room
+            .strip_prefix("unknown, near ")
+            .unwrap_or(&s.room)
+            .to_owned()
+    };
+    let mut out: Vec<Stay> = Vec::new();
+    let mut last_unknown = false;
+    for &s in stays {
+        let unknown = s.kind == "unknown";
+        let joins = last_unknown || unknown;
+        last_unknown = unknown;
+        match out.last_mut() {
+            Some(v) if joins && base(v) == base(s) => {
+                v.to_s = v.to_s.max(s.to_s);
+                if v.kind == "unknown" {
+                    v.kind.clone_from(&s.kind);
+                    v.room.clone_from(&s.room);
+                }
+            }
+            _ => out.push(s.clone()),
+        }
+    }
+    out
+}
+
 fn summary_of(report: &DayReport, w: &crate::report::WearerDay) -> DaySummary {
     let zone = &report.zone;
-    let stays: Vec<&crate::report::rooms::Stay> =
-        report.stays.iter().filter(|s| s.wearer == w.id).collect();
-    let long = |s: &&&crate::report::rooms::Stay| s.to_s - s.from_s >= VISIT_MIN_S;
+    let stays: Vec<&Stay> = report.stays.iter().filter(|s| s.wearer == w.id).collect();
+    let visits = visits_of(&stays);
+    let long = |s: &&Stay| s.to_s - s.from_s >= VISIT_MIN_S;
     let at_night = |t: f64| NIGHT.contains(t, zone);
-    let bath = stays.iter().filter(long).filter(|s| s.kind == "bathroom");
-    let night_changes = stays
+    let bath = visits.iter().filter(long).filter(|s| s.kind == "bathroom");
+    let night_changes = visits
         .iter()
         .filter(long)
         .skip(1)
@@ -386,6 +417,44 @@ mod tests {
     use super::*;
     use crate::algo::counts::Level;
     use crate::report::{MinuteRow, WearerDay};
+
+    /// A bathroom stay that turns unknown (the beacon fell silent) and known again is one
+    /// visit; a stay unknown near another room, or the corridor between, is not joined.
+    #[test]
+    fn a_stay_and_its_unknown_part_are_one_visit() {
+        let stay = |room: &str, kind: &str, from_s: f64, to_s: f64| Stay {
+            wearer: 1,
+            room: room.into(),
+            kind: kind.into(),
+            from_s,
+            to_s,
+        };
+        let stays = [
+            stay("Corridor", "room", 0.0, 100.0),
+            stay("Bathroom", "bathroom", 100.0, 400.0),
+            stay("unknown, near Bathroom", "unknown", 400.0, 700.0),
+            stay("Bathroom", "bathroom", 700.0, 900.0),
+            stay("Corridor", "room", 900.0, 950.0),
+            stay("unknown, near Room 1", "unknown", 950.0, 1000.0),
+            stay("Bathroom", "bathroom", 1000.0, 1200.0),
+        ];
+        let refs: Vec<&Stay> = stays.iter().collect();
+        let v = visits_of(&refs);
+        let names: Vec<(&str, &str, f64, f64)> = v
+            .iter()
+            .map(|s| (s.room.as_str(), s.kind.as_str(), s.from_s, s.to_s))
+            .collect();
+        assert_eq!(
+            names,
+            [
+                ("Corridor", "room", 0.0, 100.0),
+                ("Bathroom", "bathroom", 100.0, 900.0),
+                ("Corridor", "room", 900.0, 950.0),
+                ("unknown, near Room 1", "unknown", 950.0, 1000.0),
+                ("Bathroom", "bathroom", 1000.0, 1200.0),
+            ]
+        );
+    }
 
     /// A day of minutes: `steps` at the given minutes, heard all day.
     fn day(steps: &[(usize, u16)]) -> WearerDay {
