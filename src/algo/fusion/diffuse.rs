@@ -2,7 +2,7 @@
 
 use super::{
     DIFFUSE_EVERY_S, DIFFUSION_M_PER_SQRT_S, Fusion, OUTSIDE, OUTSIDE_STAY_S, THROUGH_WALL,
-    normal_pair,
+    normal_pair, within,
 };
 use crate::algo::track::Position;
 
@@ -15,9 +15,7 @@ impl Fusion {
     #[must_use]
     pub fn unsure(start: Position, spread_m: f64, seed: u64, bounds: Option<[f64; 4]>) -> Self {
         let mut f = Self::new(start, seed);
-        let inside = bounds.is_none_or(|[e0, n0, e1, n1]| {
-            (e0..=e1).contains(&start.east_m) && (n0..=n1).contains(&start.north_m)
-        });
+        let inside = within(bounds, start.east_m, start.north_m, 0.0);
         for p in &mut f.particles {
             if let Some([e0, n0, e1, n1]) = bounds.filter(|_| !inside) {
                 p.east = e0 + (e1 - e0) * f.rng.f64();
@@ -49,9 +47,7 @@ impl Fusion {
         let stay = (-dt / OUTSIDE_STAY_S).exp();
         let bounds = self.bounds;
         let walls = self.walls.as_deref();
-        let inside = |e: f64, n: f64| {
-            bounds.is_none_or(|[e0, n0, e1, n1]| (e0..=e1).contains(&e) && (n0..=n1).contains(&n))
-        };
+        let inside = |e: f64, n: f64| within(bounds, e, n, 0.0);
         for p in &mut self.particles {
             let (ne, nn) = normal_pair(&mut self.rng);
             let from = Position::new(p.east, p.north);

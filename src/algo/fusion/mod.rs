@@ -132,6 +132,15 @@ const TOGETHER_S: f64 = 0.1;
 /// RSSI at or above this distance's expected value is proximity, m.
 pub const PROXIMITY_M: f64 = 2.5;
 
+/// Whether (east, north) is within the building's outline `bounds` (min east, min north, max
+/// east, max north), or `margin_m` past it; everywhere when there is no outline.
+fn within(bounds: Option<[f64; 4]>, east: f64, north: f64, margin_m: f64) -> bool {
+    bounds.is_none_or(|[e0, n0, e1, n1]| {
+        (e0 - margin_m..=e1 + margin_m).contains(&east)
+            && (n0 - margin_m..=n1 + margin_m).contains(&north)
+    })
+}
+
 /// Two independent standard normal deviates from one draw (the filter needs them in pairs,
 /// and half the transcendental work).
 fn normal_pair(rng: &mut Rng) -> (f64, f64) {
@@ -339,9 +348,7 @@ impl Fusion {
         walls: Option<&crate::algo::walls::Walls>,
     ) {
         let bounds = self.bounds;
-        let inside = |e: f64, n: f64| {
-            bounds.is_none_or(|[e0, n0, e1, n1]| (e0..=e1).contains(&e) && (n0..=n1).contains(&n))
-        };
+        let inside = |e: f64, n: f64| within(bounds, e, n, 0.0);
         if !self.last_step_s.is_finite() {
             self.diffused_s = t_s; // the start was known until now
         }
@@ -452,14 +459,9 @@ impl Fusion {
         let mut best = f64::NEG_INFINITY;
         self.scratch.clear();
         let bounds = self.bounds;
-        let inside = |e: f64, n: f64| {
-            bounds.is_none_or(|[e0, n0, e1, n1]| (e0..=e1).contains(&e) && (n0..=n1).contains(&n))
-        };
+        let inside = |e: f64, n: f64| within(bounds, e, n, 0.0);
         // A beacon on the outline's line, or just past it (mounted on the wall), is inside.
-        let beacon_inside = bounds.is_none_or(|[e0, n0, e1, n1]| {
-            let m = BEACON_ON_WALL_M;
-            (e0 - m..=e1 + m).contains(&beacon_pos.0) && (n0 - m..=n1 + m).contains(&beacon_pos.1)
-        });
+        let beacon_inside = within(bounds, beacon_pos.0, beacon_pos.1, BEACON_ON_WALL_M);
         for p in &self.particles {
             let (de, dn) = (p.east - beacon_pos.0, p.north - beacon_pos.1);
             let mut here = map.map_or(rssi, |m| rssi - m.at(p.east, p.north));

@@ -122,7 +122,8 @@ impl Told {
     /// silent beacon's part of the floor may be in it: the beacons that hear cannot say.
     #[must_use]
     pub fn at(&self, t_s: f64, east: f64, north: f64, spread_m: f64) -> bool {
-        if !self.any {
+        let silent_now = |silent: &[(f64, f64)]| silent.iter().any(|&(a, b)| a <= t_s && t_s < b);
+        if !self.any || !self.beacons.iter().any(|(_, s)| silent_now(s)) {
             return true;
         }
         let told_at = |east: f64, north: f64| {
@@ -130,14 +131,11 @@ impl Told {
                 let d = |p: (f64, f64)| (p.0 - east).hypot(p.1 - north);
                 d(a.0).total_cmp(&d(b.0))
             });
-            nearest.is_none_or(|(_, silent)| !silent.iter().any(|&(a, b)| a <= t_s && t_s < b))
+            nearest.is_none_or(|(_, silent)| !silent_now(silent))
         };
         if !spread_m.is_finite() {
             // Unsure without bound: any silent beacon may be the one that would tell.
-            return !self
-                .beacons
-                .iter()
-                .any(|(_, silent)| silent.iter().any(|&(a, b)| a <= t_s && t_s < b));
+            return false;
         }
         let r = spread_m.max(0.0);
         // The centre, and eight places around it at the spread.
@@ -411,6 +409,20 @@ mod tests {
         );
     }
 
+    /// The site's beacons moved beside the wall: the west one (9, 5), silent from 100 s to
+    /// 500 s, and the east one (19, 5).
+    fn told_by_the_wall() -> Told {
+        Told::new(vec![
+            ((9.0, 5.0), vec![(100.0, 500.0)]),
+            ((19.0, 5.0), Vec::new()),
+        ])
+    }
+
+    /// Each stay's room, and whether the beacons told it.
+    fn rooms_of(p: &Presence) -> Vec<(Option<usize>, bool)> {
+        p.visits().iter().map(|v| (v.room, v.known)).collect()
+    }
+
     /// The estimate of a wearer lying in the west room drifts east, past the wall, while the
     /// west beacon (beside the wall) is silent: the room is unknown near the east, never the
     /// east; told again, the east is known from then. The same drift with the beacon heard
@@ -418,10 +430,7 @@ mod tests {
     #[test]
     fn a_silent_beacon_moves_nobody_into_the_next_room() {
         let (rooms, _) = site();
-        let told = Told::new(vec![
-            ((9.0, 5.0), vec![(100.0, 500.0)]),
-            ((19.0, 5.0), Vec::new()),
-        ]);
+        let told = told_by_the_wall();
         let drift = |t: f64| {
             if t < 150.0 {
                 5.0
@@ -464,12 +473,6 @@ mod tests {
             let t = f64::from(k) * 2.0;
             heard.push_sure(&rooms, t, drift(t), 5.0, 0.3);
         }
-        let rooms_of = |p: &Presence| {
-            p.visits()
-                .iter()
-                .map(|v| (v.room, v.known))
-                .collect::<Vec<_>>()
-        };
         assert_eq!(rooms_of(&heard), [(Some(0), true), (Some(1), true)]);
         // A position in the room it was surely in is that room, told or not, while it stays
         // where the beacons last told it (trembling by less than a metre).
@@ -503,16 +506,7 @@ mod tests {
     #[test]
     fn a_drift_back_while_silent_is_unknown_too() {
         let (rooms, _) = site();
-        let told = Told::new(vec![
-            ((9.0, 5.0), vec![(100.0, 500.0)]),
-            ((19.0, 5.0), Vec::new()),
-        ]);
-        let rooms_of = |p: &Presence| {
-            p.visits()
-                .iter()
-                .map(|v| (v.room, v.known))
-                .collect::<Vec<_>>()
-        };
+        let told = told_by_the_wall();
         let mut b = Presence::default();
         for (t, e) in [
             (0.0, 5.0),
