@@ -81,6 +81,13 @@ fn the_watch_goes_on_for_ten_simulated_minutes_with_no_frame_drawn() {
     }));
     let mut viewer = Watcher::start(&broker.url(), None, None).expect("viewer");
     app.start_core(|| {}).expect("core thread");
+    // The link empties the port's input when it opens it (what waited there is an old
+    // node's): the node speaks only once the port is open, or its first bytes are not counted.
+    wait_for(
+        "the link opened the port",
+        30.0,
+        || matches!(&app.core.lock().session.feed, Feed::Serial(s) if s.connected_at.is_some()),
+    );
     // 30 simulated seconds a real second, as fast as a day at 30x.
     let started = Instant::now();
     let mut said = 0usize;
