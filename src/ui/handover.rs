@@ -43,7 +43,9 @@ impl HandoverWindow {
     }
 
     /// Works a live shift going on out again, the one shown kept until the new one is done:
-    /// a minute after what it tells of ends (the window keeps up while it is open).
+    /// a minute after what it tells of ends (the window keeps up while it is open); and once
+    /// the next shift of those hours has begun, that one, as *Show handover* would (a window
+    /// opened at 06:00 for 07:00–19:00 shows yesterday's until 07:00, then today's).
     pub fn keep_up(&mut self, session: &mut Session) {
         let Some(Ok(h)) = &self.shown else {
             return;
@@ -52,13 +54,18 @@ impl HandoverWindow {
             session.feed,
             crate::app::Feed::Demo(_) | crate::app::Feed::Serial(_)
         );
-        if self.working.is_some() || !live || h.until_s >= h.to_s {
+        let Some((shift, _)) = self.worked else {
+            return;
+        };
+        if self.working.is_some() || !live {
             return;
         }
-        if session.feed.live_now_unix_s() - h.until_s < KEEP_UP_S {
-            return;
-        }
-        if let Some((shift, _)) = self.worked {
+        let now = session.feed.live_now_unix_s();
+        let zone = session.zone();
+        let latest = shift.window(zone, shift.start_day_latest(zone, now)).0;
+        let newer = latest > h.from_s + 1.0;
+        let going_on = h.until_s < h.to_s && now - h.until_s >= KEEP_UP_S;
+        if newer || going_on {
             self.worked = Some((shift, true));
             self.start(session, shift);
         }

@@ -507,6 +507,41 @@ fn the_window_keeps_up_with_a_live_shift_going_on() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A shift that has ended gives way to the next of its hours once that begins: opened at
+/// 06:54 for 07:00–19:00 the window shows yesterday's day shift, and from 07:00 today's.
+#[test]
+fn the_window_moves_on_to_the_next_shift_once_it_begins() {
+    use pns_station::app::Feed;
+    let dir = temp("next-shift");
+    let mut h = crate::gui::harness_in(&dir);
+    h.state_mut().session().set_feed(
+        Feed::Demo(Box::new(pns_station::app::Demo::new(
+            crate::util::scenario("care-home-day"),
+            6.9 * 3600.0,
+        ))),
+        None,
+    );
+    h.run_steps(2);
+    h.get_by_label("Shift handover…").click();
+    shown(&mut h, "so far, until");
+    for (field, at) in [("Shift from", "07:00"), ("until", "19:00")] {
+        h.get_by_label(field).focus();
+        h.run_steps(1);
+        h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+        h.get_by_label(field).type_text(at);
+        h.run_steps(1);
+    }
+    h.run_steps(2);
+    h.get_by_label("Show handover").click();
+    // Yesterday's, ended: nothing of it recorded, and not "so far".
+    shown(&mut h, "Not recorded: 720 min");
+    if let Feed::Demo(d) = &mut h.state_mut().session().feed {
+        d.advance(7.0 * 3600.0 + 150.0);
+    }
+    shown(&mut h, "so far, until 07:0");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// A daily log opened alone (the morning's): the evening before is taken from the folder's
 /// log of the day before, as the recorder wrote them, so the night is recorded whole.
 #[test]
