@@ -41,12 +41,13 @@ pub fn day_part_of_logs(
     Ok(session.day_part())
 }
 
-/// [`day_part_of_logs`], and when the logs given do not hold the day, from the other logs
-/// of the folder they lie in (a daily log opened alone: the evening before a night is in
-/// yesterday's, as the recorder writes them). `None` when neither holds it.
+/// [`day_part_of_logs`], with the other logs of the folder the logs lie in that hold some of
+/// the day: the recorder starts a daily log at UTC midnight, so a site off UTC has part of
+/// each local day in the log before (a daily log opened alone: the evening before a night,
+/// and the local day's first hours east of UTC). `None` when none of them holds the day.
 ///
 /// # Errors
-/// As [`day_part_of_logs`].
+/// As [`day_part_of_logs`], of the logs given.
 pub fn day_part_or_beside(
     logs: &[PathBuf],
     site: Option<&Path>,
@@ -54,24 +55,23 @@ pub fn day_part_or_beside(
     zone: &crate::days::Zone,
     day_s: f64,
 ) -> Result<Option<Part>, String> {
-    if let Some(p) = day_part_of_logs(logs, site, settings, day_s)? {
-        return Ok(Some(p));
+    let folder = logs
+        .first()
+        .filter(|p| p.is_file())
+        .map(|first| super::past::folder_of(first));
+    let of_day = folder
+        .and_then(|f| super::past::logs_of_day(&f, (day_s, zone.next_day_start(day_s))).ok())
+        .unwrap_or_default();
+    if of_day.iter().any(|p| !logs.contains(p)) {
+        // Best effort: a neighbour that cannot be read leaves its hours not recorded.
+        let mut all: Vec<PathBuf> = logs.to_vec();
+        all.extend(of_day.into_iter().filter(|p| !logs.contains(p)));
+        all.sort();
+        if let Ok(Some(p)) = day_part_of_logs(&all, site, settings, day_s) {
+            return Ok(Some(p));
+        }
     }
-    let Some(first) = logs.first().filter(|p| p.is_file()) else {
-        return Ok(None);
-    };
-    let folder = super::past::folder_of(first);
-    let Ok(others) = super::past::logs_of_day(&folder, (day_s, zone.next_day_start(day_s))) else {
-        return Ok(None);
-    };
-    let others: Vec<PathBuf> = others.into_iter().filter(|p| !logs.contains(p)).collect();
-    if others.is_empty() {
-        return Ok(None);
-    }
-    // Best effort: a neighbour that cannot be read leaves the day not recorded, as before.
-    Ok(day_part_of_logs(&others, site, settings, day_s)
-        .ok()
-        .flatten())
+    day_part_of_logs(logs, site, settings, day_s)
 }
 
 /// The local days (their midnights) that `from`..`to` touches.
@@ -91,6 +91,14 @@ pub fn days_of(zone: &crate::days::Zone, from_s: f64, to_s: f64) -> Vec<f64> {
 #[must_use]
 pub fn days_dir_of(path: &Path) -> PathBuf {
     crate::station::days::days_dir(&super::past::folder_of(path))
+}
+
+/// Whether a day's part is recorded from the day's first minute.
+fn from_midnight(p: &Part) -> bool {
+    p.report
+        .covered_s
+        .first()
+        .is_some_and(|c| c.0 <= p.report.day_start_s + 60.0)
 }
 
 /// A piece of a shift: a day's part at hand, or a day still to replay from the logs.
@@ -219,7 +227,12 @@ impl Session {
                     if shown.is_none() {
                         shown = self.day_part();
                     }
-                    pieces.extend(shown.take().map(Piece::Ready));
+                    // Held from its midnight, the day shown is at hand; else the rest of it
+                    // may be in the log before (a site off UTC), replayed with it.
+                    match shown.take() {
+                        Some(p) if from_midnight(&p) => pieces.push(Piece::Ready(p)),
+                        _ => pieces.push(Piece::Fetch(d)),
+                    }
                 } else {
                     pieces.push(Piece::Fetch(d));
                 }

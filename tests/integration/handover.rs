@@ -360,6 +360,41 @@ fn night_from_23() -> String {
         )
 }
 
+/// The same night at a site an hour east of UTC (Berlin, 00:00–06:00 local): the morning's
+/// daily log begins at 01:00 local, the local day's first hour is in the log before; opened
+/// alone, that hour is taken from there, and only 22:00–00:00 and 06:00–07:00 are not recorded.
+#[test]
+fn a_daily_log_east_of_utc_takes_its_days_first_hour_from_the_log_before() {
+    let _children = crate::util::children();
+    let dir = temp("daily-east");
+    let text = night_from_23().replace(r#"timezone: "UTC""#, r#"timezone: "Europe/Berlin""#);
+    assert!(text.contains("Europe/Berlin"));
+    let scenario = dir.join("night.ron");
+    std::fs::write(&scenario, &text).expect("scenario");
+    let logs = dir.join("logs");
+    pns_station::cli::simulate::to_dir(
+        pns_station::sim::scenario::Scenario::load(&scenario).expect("scenario"),
+        &logs,
+    )
+    .expect("daily logs");
+    let mut daily: Vec<_> = std::fs::read_dir(&logs)
+        .expect("logs")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| p.extension().is_some_and(|x| x == "pnslog"))
+        .collect();
+    daily.sort();
+    assert_eq!(daily.len(), 2, "{daily:?}");
+    let v = crate::util::station_json(&[
+        "handover".as_ref(),
+        daily[1].as_os_str(),
+        "--out".as_ref(),
+        dir.join("out").as_os_str(),
+    ]);
+    assert_eq!(v["date"], "2026-03-01", "{v}");
+    assert_eq!(v["not_recorded_min"].as_f64(), Some(180.0), "{v}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// [`night_from_23`]'s start: 2026-03-01 23:00 UTC.
 const NIGHT_START: i64 = 1_772_406_000;
 
