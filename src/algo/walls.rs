@@ -17,6 +17,10 @@ pub struct Walls {
     pub size: (usize, usize),
     /// Walkable cells, row by row from the south.
     walkable: Vec<bool>,
+    /// Per cell, at most the distance from any point of it to any wall, m (from the cells'
+    /// distance transform): a move shorter than that from a point of the cell meets no wall,
+    /// which is most particles' most moves, told at one look instead of one a half cell.
+    clearance: Vec<f32>,
 }
 
 impl Walls {
@@ -34,9 +38,21 @@ impl Walls {
     }
 
     /// Whether the straight move from `a` to `b` goes through a wall, looked at every half
-    /// cell.
+    /// cell (at once when no wall is as near `from` as the move is long).
     #[must_use]
     pub fn blocked(&self, from: Position, to: Position) -> bool {
+        let len = from.distance(to);
+        if self
+            .cell_of(from)
+            .is_some_and(|c| f64::from(self.clearance[c]) > len)
+        {
+            return false;
+        }
+        self.blocked_looking(from, to)
+    }
+
+    /// [`Self::blocked`] by looking every half cell along the move.
+    fn blocked_looking(&self, from: Position, to: Position) -> bool {
         let len = from.distance(to);
         let looks = (len / (0.5 * self.cell_m)).ceil().clamp(1.0, 200.0) as usize;
         (1..=looks).any(|k| {
@@ -46,6 +62,17 @@ impl Walls {
                 from.north_m + f * (to.north_m - from.north_m),
             ))
         })
+    }
+
+    /// The cell holding `p`, if the grid does.
+    fn cell_of(&self, p: Position) -> Option<usize> {
+        let i = (p.east_m - self.origin.0) / self.cell_m;
+        let j = (p.north_m - self.origin.1) / self.cell_m;
+        if !(i >= 0.0 && j >= 0.0) {
+            return None;
+        }
+        let (i, j) = (i as usize, j as usize);
+        (i < self.size.0 && j < self.size.1).then(|| j * self.size.0 + i)
     }
 
     /// Whether each cell is walkable, row by row from the south (`size.0` across).
@@ -72,11 +99,13 @@ impl Walls {
         walkable: Vec<bool>,
     ) -> Self {
         assert_eq!(walkable.len(), size.0 * size.1, "a cell for every place");
+        let clearance = clearance(size, cell_m, &walkable);
         Self {
             origin,
             cell_m,
             size,
             walkable,
+            clearance,
         }
     }
 
@@ -209,6 +238,50 @@ impl Walls {
     }
 }
 
+/// Per cell of a grid `size.0` across, at most the distance from any point of it to any point
+/// of a wall cell, m: the chamfer distance between cell centres (steps of 1 and √2 cells, two
+/// passes), which is at most 8.3 % over the straight one (1/cos 22.5°), less √2 cells for the
+/// points' places in their cells (half a diagonal each).
+fn clearance(size: (usize, usize), cell_m: f64, walkable: &[bool]) -> Vec<f32> {
+    let (across, up) = size;
+    let mut dist: Vec<f32> = walkable
+        .iter()
+        .map(|&free| if free { f32::INFINITY } else { 0.0 })
+        .collect();
+    let diag = std::f32::consts::SQRT_2;
+    // The distance at (i, j) through its neighbour (i + di, j + dj), `step` cells on.
+    let relax = |dist: &mut Vec<f32>, (i, j): (usize, usize), (di, dj): (isize, isize), step| {
+        let (ni, nj) = (i as isize + di, j as isize + dj);
+        if ni >= 0 && nj >= 0 && (ni as usize) < across && (nj as usize) < up {
+            let via = dist[nj as usize * across + ni as usize] + step;
+            let here = &mut dist[j * across + i];
+            if via < *here {
+                *here = via;
+            }
+        }
+    };
+    for j in 0..up {
+        for i in 0..across {
+            relax(&mut dist, (i, j), (-1, 0), 1.0);
+            relax(&mut dist, (i, j), (0, -1), 1.0);
+            relax(&mut dist, (i, j), (-1, -1), diag);
+            relax(&mut dist, (i, j), (1, -1), diag);
+        }
+    }
+    for j in (0..up).rev() {
+        for i in (0..across).rev() {
+            relax(&mut dist, (i, j), (1, 0), 1.0);
+            relax(&mut dist, (i, j), (0, 1), 1.0);
+            relax(&mut dist, (i, j), (1, 1), diag);
+            relax(&mut dist, (i, j), (-1, 1), diag);
+        }
+    }
+    let cell = cell_m as f32;
+    dist.into_iter()
+        .map(|c| (c / 1.083 - diag) * cell)
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -231,6 +304,39 @@ mod tests {
         }
         // Past its end, nothing.
         assert!(!w.blocked(p(11.0, -0.4), p(11.0, 0.4)));
+    }
+
+    #[test]
+    fn a_move_is_blocked_as_looking_along_it_says_however_near_the_walls() {
+        // A grid 6 m × 4 m with scattered walls and a room's walls; moves from everywhere,
+        // of every length a step or a diffusion makes, in every direction.
+        let (w, h) = (60, 40);
+        let mut cells = vec![true; w * h];
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            (seed >> 33) as f64 / f64::from(1u32 << 31)
+        };
+        for (k, cell) in cells.iter_mut().enumerate() {
+            if next() < 0.01 || k % w == 30 {
+                *cell = false;
+            }
+        }
+        let walls = Walls::from_cells((-1.0, -1.0), 0.1, (w, h), cells);
+        let (mut free, mut blocked) = (0, 0);
+        for _ in 0..20_000 {
+            let from = Position::new(-1.5 + 7.0 * next(), -1.5 + 5.0 * next());
+            let len = 1.2 * next();
+            let a = std::f64::consts::TAU * next();
+            let to = Position::new(from.east_m + len * a.cos(), from.north_m + len * a.sin());
+            let said = walls.blocked(from, to);
+            assert_eq!(said, walls.blocked_looking(from, to), "{from:?} → {to:?}");
+            if said { blocked += 1 } else { free += 1 }
+        }
+        assert!(
+            free > 1000 && blocked > 1000,
+            "{free} free, {blocked} blocked"
+        );
     }
 
     #[test]
