@@ -60,12 +60,19 @@ pub fn day_part_or_beside(
         .filter(|p| p.is_file())
         .map(|first| super::past::folder_of(first));
     let of_day = folder
-        .and_then(|f| super::past::logs_of_day(&f, (day_s, zone.next_day_start(day_s))).ok())
+        .as_ref()
+        .and_then(|f| super::past::logs_of_day(f, (day_s, zone.next_day_start(day_s))).ok())
         .unwrap_or_default();
     if of_day.iter().any(|p| !logs.contains(p)) {
-        // Best effort: a neighbour that cannot be read leaves its hours not recorded.
-        let mut all: Vec<PathBuf> = logs.to_vec();
-        all.extend(of_day.into_iter().filter(|p| !logs.contains(p)));
+        // The folder's logs as the folder reads them (a log and its gzip are one), and any
+        // given from elsewhere. Best effort: a neighbour that cannot be read leaves its hours
+        // not recorded.
+        let mut all = of_day;
+        all.extend(
+            logs.iter()
+                .filter(|p| p.parent() != folder.as_deref())
+                .cloned(),
+        );
         all.sort();
         if let Ok(Some(p)) = day_part_of_logs(&all, site, settings, day_s) {
             return Ok(Some(p));
