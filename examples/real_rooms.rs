@@ -2,7 +2,9 @@
 //! each with the issue's errors (stride ±0.08, compass ±6°), through the station as
 //! `simulate --recorded-track` and `replay --summary` run them, the corrected track's room
 //! shown (causally: each point from when it was first shown, with its estimate's spread)
-//! against the room of the true position, once a second, with the lab's four quadrants
+//! against the room of the true position, once a second from when the station first heard the
+//! wearer (the recording's first reading of the unit, a fraction of a second into the walk:
+//! before it no station can know anything of it), with the lab's four quadrants
 //! (`assets/sites/ble-lab.ron`). Twice: with the room's shipped survey (fitted on all seven
 //! walks), and with a survey of the other six walks only (one that never saw the scored walk).
 //! Per run and over all: the share of seconds right, the delay of each room change after the
@@ -38,6 +40,8 @@ struct Shown {
     track: Vec<(f64, f64, f64)>,
     spread: Vec<f32>,
     end_s: f64,
+    /// When the station first heard the wearer (the recording's first reading of the unit).
+    first_heard_s: f64,
 }
 
 impl Shown {
@@ -48,7 +52,7 @@ impl Shown {
                 self.wearer,
                 (&self.rooms, &pns_station::algo::rooms::Told::default()),
                 (&self.track, &self.spread),
-                |_| true,
+                |t| t >= self.first_heard_s,
                 self.end_s,
             )
             .expect("scored")
@@ -88,6 +92,7 @@ fn run(
             .collect(),
         spread: f.track_spread.clone(),
         end_s: t1,
+        first_heard_s: w.first_seen_s.unwrap_or(f64::NEG_INFINITY),
     }
 }
 
@@ -193,9 +198,9 @@ fn table(tracks: &[PathBuf], scores: &Scores, pick: &dyn Fn(usize) -> usize) {
     }
     let (h, n, s, t) = totals(all.iter().copied());
     println!(
-        "\nall runs: {:.3} of {n} seconds right; {} of {} runs at 0.90 or more; room change \
-         delay median {:.1} s, p90 {:.1} s ({} changes); room changes shown {s} against {t} \
-         true ({:.2}×)",
+        "\nall runs: {:.3} of {n} seconds right ({h:.0}); {} of {} runs at 0.90 or more; room \
+         change delay median {:.1} s, p90 {:.1} s ({} changes); room changes shown {s} against \
+         {t} true ({:.2}×)",
         h / n.max(1) as f64,
         all.iter().filter(|r| r.share >= 0.90).count(),
         all.len(),
