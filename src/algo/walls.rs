@@ -41,11 +41,12 @@ impl Walls {
     /// cell (at once when no wall is as near `from` as the move is long).
     #[must_use]
     pub fn blocked(&self, from: Position, to: Position) -> bool {
-        let len = from.distance(to);
-        if self
-            .cell_of(from)
-            .is_some_and(|c| f64::from(self.clearance[c]) > len)
-        {
+        // Squared, without a square root: this is most of the walls' cost to the filter.
+        let (de, dn) = (to.east_m - from.east_m, to.north_m - from.north_m);
+        if self.cell_of(from).is_some_and(|c| {
+            let r = f64::from(self.clearance[c]);
+            r > 0.0 && r * r > de * de + dn * dn
+        }) {
             return false;
         }
         self.blocked_looking(from, to)
