@@ -14,7 +14,7 @@ use pns_station::record::journal::{FILE_NAME, Journal, JournalEntry, JournalEven
 const KIM: &str = "김영희";
 const PARK: &str = "Mr <Park> & Sons";
 
-fn root() -> PathBuf {
+pub(crate) fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
@@ -62,7 +62,7 @@ fn night_log(dir: &Path, answer_s: f64) -> (PathBuf, Alert) {
     (log, fall)
 }
 
-fn temp(tag: &str) -> PathBuf {
+pub(crate) fn temp(tag: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("pns-handover-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("dir");
@@ -276,7 +276,7 @@ fn a_bad_shift_or_date_gets_a_clear_message_and_exit_2() {
 }
 
 /// Frames until the window shows `text` (the handover is worked out off the window's thread).
-fn shown(h: &mut egui_kittest::Harness<'static, pns_station::ui::App>, text: &str) {
+pub(crate) fn shown(h: &mut egui_kittest::Harness<'static, pns_station::ui::App>, text: &str) {
     use egui_kittest::kittest::Queryable as _;
     for _ in 0..3000 {
         h.run_steps(1);
@@ -343,7 +343,7 @@ fn the_window_shows_last_nights_handover_and_saves_it() {
 }
 
 /// The zones night begun at 23:00 (2026-03-01, UTC) and six hours long, its floor plan found.
-fn night_from_23() -> String {
+pub(crate) fn night_from_23() -> String {
     std::fs::read_to_string(root().join("assets/scenarios/zones-night.ron"))
         .expect("scenario")
         .replace(
@@ -360,46 +360,11 @@ fn night_from_23() -> String {
         )
 }
 
-/// The same night at a site an hour east of UTC (Berlin, 00:00–06:00 local): the morning's
-/// daily log begins at 01:00 local, the local day's first hour is in the log before; opened
-/// alone, that hour is taken from there, and only 22:00–00:00 and 06:00–07:00 are not recorded.
-#[test]
-fn a_daily_log_east_of_utc_takes_its_days_first_hour_from_the_log_before() {
-    let _children = crate::util::children();
-    let dir = temp("daily-east");
-    let text = night_from_23().replace(r#"timezone: "UTC""#, r#"timezone: "Europe/Berlin""#);
-    assert!(text.contains("Europe/Berlin"));
-    let scenario = dir.join("night.ron");
-    std::fs::write(&scenario, &text).expect("scenario");
-    let logs = dir.join("logs");
-    pns_station::cli::simulate::to_dir(
-        pns_station::sim::scenario::Scenario::load(&scenario).expect("scenario"),
-        &logs,
-    )
-    .expect("daily logs");
-    let mut daily: Vec<_> = std::fs::read_dir(&logs)
-        .expect("logs")
-        .map(|e| e.expect("entry").path())
-        .filter(|p| p.extension().is_some_and(|x| x == "pnslog"))
-        .collect();
-    daily.sort();
-    assert_eq!(daily.len(), 2, "{daily:?}");
-    let v = crate::util::station_json(&[
-        "handover".as_ref(),
-        daily[1].as_os_str(),
-        "--out".as_ref(),
-        dir.join("out").as_os_str(),
-    ]);
-    assert_eq!(v["date"], "2026-03-01", "{v}");
-    assert_eq!(v["not_recorded_min"].as_f64(), Some(180.0), "{v}");
-    let _ = std::fs::remove_dir_all(&dir);
-}
-
 /// [`night_from_23`]'s start: 2026-03-01 23:00 UTC.
 const NIGHT_START: i64 = 1_772_406_000;
 
 /// The night shift's minutes [`night_from_23`] does not record: 22:00–23:00 and 05:00–07:00.
-const NOT_RECORDED_MIN: f64 = 180.0;
+pub(crate) const NOT_RECORDED_MIN: f64 = 180.0;
 
 /// A night the simulator recorded from 23:00 to 05:00 (the zones night, begun an hour before
 /// midnight): Mrs Lee in her bathroom at 23:30, before midnight; Mr Park out into the garden
@@ -574,43 +539,5 @@ fn the_window_moves_on_to_the_next_shift_once_it_begins() {
         d.advance(7.0 * 3600.0 + 150.0);
     }
     shown(&mut h, "so far, until 07:0");
-    let _ = std::fs::remove_dir_all(&dir);
-}
-
-/// A daily log opened alone (the morning's): the evening before is taken from the folder's
-/// log of the day before, as the recorder wrote them, so the night is recorded whole.
-#[test]
-fn a_daily_log_opened_alone_takes_the_evening_from_the_log_before() {
-    let _children = crate::util::children();
-    let dir = temp("daily");
-    let text = night_from_23();
-    let scenario = dir.join("night.ron");
-    std::fs::write(&scenario, &text).expect("scenario");
-    let logs = dir.join("logs");
-    pns_station::cli::simulate::to_dir(
-        pns_station::sim::scenario::Scenario::load(&scenario).expect("scenario"),
-        &logs,
-    )
-    .expect("daily logs");
-    let mut daily: Vec<_> = std::fs::read_dir(&logs)
-        .expect("logs")
-        .map(|e| e.expect("entry").path())
-        .filter(|p| p.extension().is_some_and(|x| x == "pnslog"))
-        .collect();
-    daily.sort();
-    assert_eq!(daily.len(), 2, "{daily:?}");
-    let v = crate::util::station_json(&[
-        "handover".as_ref(),
-        daily[1].as_os_str(),
-        "--out".as_ref(),
-        dir.join("out").as_os_str(),
-    ]);
-    assert_eq!(v["date"], "2026-03-01", "{v}");
-    // Only 22:00–23:00 and 05:00–07:00 not recorded: 23:00–00:00 is in the evening's log.
-    assert_eq!(
-        v["not_recorded_min"].as_f64(),
-        Some(NOT_RECORDED_MIN),
-        "{v}"
-    );
     let _ = std::fs::remove_dir_all(&dir);
 }

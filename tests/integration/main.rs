@@ -15,6 +15,7 @@ mod gui_caregiver;
 mod gui_caregiver_more;
 mod gui_replay;
 mod handover;
+mod handover_daily;
 mod history;
 mod hostile;
 mod installs;
