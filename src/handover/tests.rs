@@ -320,3 +320,21 @@ fn a_shift_the_source_missed_is_not_recorded() {
     );
     assert_eq!(h.site.not_recorded_min(), 9 * 60);
 }
+
+#[test]
+fn a_shift_just_begun_has_heard_nobody_yet_and_does_not_say_so_in_red() {
+    let norms = crate::history::norms::Norms::default();
+    let missed = Handover::of(&night(), Shift::NIGHT, &Zone::utc(), D2, &[], &norms);
+    let whole = missed.text();
+    assert!(whole.contains("Not heard in the shift"), "{whole}");
+    let begun = missed.clone().so_far(missed.from_s + 40.0);
+    let text = begun.text();
+    assert!(!text.contains("Not heard in the shift"), "{text}");
+    assert!(
+        text.contains("Nothing heard yet: the shift began under a minute ago"),
+        "{text}"
+    );
+    // Three minutes on, a unit not heard is one to look for.
+    let later = missed.clone().so_far(missed.from_s + 200.0).text();
+    assert!(later.contains("Not heard in the shift"), "{later}");
+}

@@ -27,6 +27,10 @@ pub struct Section {
     pub lines: Vec<Line>,
 }
 
+/// Minutes into a shift going on before a resident not heard in it is marked: each minute is
+/// told at its end, and a record may come a minute late.
+const FIRST_MIN: f64 = 3.0;
+
 fn line(text: String) -> Line {
     Line {
         text,
@@ -257,7 +261,15 @@ impl Handover {
 
     /// When they were up.
     fn up_lines(&self, r: &ResidentShift, lines: &mut Vec<Line>) {
-        if r.heard_min == 0 {
+        let so_far_min = ((self.until_s - self.from_s) / 60.0).floor();
+        if r.heard_min == 0 && self.until_s < self.to_s && so_far_min < FIRST_MIN {
+            // A minute is told at its end (the unit's ACTIVITY): a shift just begun has none.
+            lines.push(line(if so_far_min < 1.0 {
+                "Nothing heard yet: the shift began under a minute ago".into()
+            } else {
+                format!("Nothing heard yet: the shift began {so_far_min} min ago")
+            }));
+        } else if r.heard_min == 0 {
             lines.push(marked(
                 "Not heard in the shift (the unit off, out of range, or not recorded)".into(),
                 true,
