@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 
 use super::{Feed, Log, Session};
 use crate::handover::{Handover, Part, Shift};
+use crate::model::alerts::Alert;
 
 /// The day of the logs starting at local midnight `day_s`, replayed on its own session as the
 /// window's replay shows it (the site beside the logs or `site`, the wearers' `settings`, the
@@ -41,10 +42,12 @@ pub fn day_part_of_logs(
     Ok(session.day_part())
 }
 
-/// [`day_part_of_logs`], with the other logs of the folder the logs lie in that hold some of
-/// the day: the recorder starts a daily log at UTC midnight, so a site off UTC has part of
-/// each local day in the log before (a daily log opened alone: the evening before a night,
-/// and the local day's first hours east of UTC). `None` when none of them holds the day.
+/// [`day_part_of_logs`], with the recorder's other logs in the folder of the first log given
+/// that hold some of the day: the recorder starts a daily log at UTC midnight, so a site off
+/// UTC has part of each local day in the log before or after (a daily log opened alone: the
+/// evening before a night, and the local day's first hours east of UTC). `None` when none of
+/// them holds the day. When the logs together cannot be replayed (a neighbour unreadable),
+/// the day is of the logs given alone.
 ///
 /// # Errors
 /// As [`day_part_of_logs`], of the logs given.
@@ -55,30 +58,46 @@ pub fn day_part_or_beside(
     zone: &crate::days::Zone,
     day_s: f64,
 ) -> Result<Option<Part>, String> {
-    let folder = logs
-        .first()
-        .filter(|p| p.is_file())
-        .map(|first| super::past::folder_of(first));
-    let of_day = folder
-        .as_ref()
-        .and_then(|f| super::past::logs_of_day(f, (day_s, zone.next_day_start(day_s))).ok())
-        .unwrap_or_default();
-    if of_day.iter().any(|p| !logs.contains(p)) {
-        // The folder's logs as the folder reads them (a log and its gzip are one), and any
-        // given from elsewhere. Best effort: a neighbour that cannot be read leaves its hours
-        // not recorded.
-        let mut all = of_day;
-        all.extend(
-            logs.iter()
-                .filter(|p| p.parent() != folder.as_deref())
-                .cloned(),
-        );
-        all.sort();
+    let neighbours = neighbours_of_day(logs, zone, day_s);
+    if !neighbours.is_empty() {
+        let mut all = logs.to_vec();
+        all.extend(neighbours);
+        all.sort_by_key(|p| p.file_name().map(std::ffi::OsStr::to_os_string));
         if let Ok(Some(p)) = day_part_of_logs(&all, site, settings, day_s) {
             return Ok(Some(p));
         }
     }
     day_part_of_logs(logs, site, settings, day_s)
+}
+
+/// The recorder's logs (named `pns-YYYYMMDD-HHMMSS…` as it names them: no other file of the
+/// folder is taken for the station's) in the folder of the first of `logs` that may hold
+/// some of the local day at `day_s`, but for those given (a log and its gzip are one).
+fn neighbours_of_day(logs: &[PathBuf], zone: &crate::days::Zone, day_s: f64) -> Vec<PathBuf> {
+    let Some(first) = logs.first().filter(|p| p.is_file()) else {
+        return Vec::new();
+    };
+    let folder = match first.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let Ok(of_day) = super::past::logs_of_day(&folder, (day_s, zone.next_day_start(day_s))) else {
+        return Vec::new();
+    };
+    // One file, however it is spelt: the plain log and its gzip beside it too.
+    let same = |p: &Path| {
+        let plain = |p: &Path| {
+            let p = std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+            let s = p.to_string_lossy();
+            PathBuf::from(s.strip_suffix(".gz").unwrap_or(&s))
+        };
+        let p = plain(p);
+        logs.iter().any(|l| plain(l) == p)
+    };
+    of_day
+        .into_iter()
+        .filter(|p| super::past::named_start(p).is_some() && !same(p))
+        .collect()
 }
 
 /// The local days (their midnights) that `from`..`to` touches.
@@ -100,18 +119,47 @@ pub fn days_dir_of(path: &Path) -> PathBuf {
     crate::station::days::days_dir(&super::past::folder_of(path))
 }
 
-/// Whether a day's part is recorded from the day's first minute.
-fn from_midnight(p: &Part) -> bool {
-    p.report
-        .covered_s
+/// Whether a day's part is recorded from the day's first minute to its last.
+fn whole_day(p: &Part) -> bool {
+    let r = &p.report;
+    r.covered_s
         .first()
-        .is_some_and(|c| c.0 <= p.report.day_start_s + 60.0)
+        .is_some_and(|c| c.0 <= r.day_start_s + 60.0)
+        && r.covered_s
+            .last()
+            .is_some_and(|c| c.1 >= r.day_end_s - 60.0)
 }
 
-/// A piece of a shift: a day's part at hand, or a day still to replay from the logs.
+/// The day shown, `fetched` again with its neighbours' hours: the alerts as the session
+/// knows them (acknowledged or answered while reviewing) over the replay's own, in the part
+/// and in its report. One alert is of one kind and subject, raised within a minute in both (a
+/// replay begun an hour earlier may time it a little differently).
+fn with_shown_alerts(fetched: Part, shown: Part) -> Part {
+    let same = |s: &Alert, a: &Alert| {
+        s.kind == a.kind && s.subject == a.subject && (s.raised_s - a.raised_s).abs() < 60.0
+    };
+    let mut report = fetched.report;
+    for (_, a) in &mut report.alerts {
+        if let Some((_, s)) = shown.alerts.iter().find(|(_, s)| same(s, a)) {
+            *a = s.clone();
+        }
+    }
+    let mut alerts = shown.alerts;
+    for (name, a) in fetched.alerts {
+        if !alerts.iter().any(|(_, s)| same(s, &a)) {
+            alerts.push((name, a));
+        }
+    }
+    alerts.sort_by(|a, b| a.1.raised_s.total_cmp(&b.1.raised_s));
+    Part { report, alerts }
+}
+
+/// A piece of a shift: a day's part at hand, or a day still to replay from the logs, or the
+/// day shown, held in part, to replay with its neighbours (kept as it is if they add nothing).
 enum Piece {
     Ready(Part),
     Fetch(f64),
+    Again(f64, Box<Part>),
 }
 
 /// A handover being worked out: the parts at hand and the days of the logs still to replay
@@ -156,6 +204,18 @@ impl HandoverJob {
         for piece in std::mem::take(&mut self.pieces) {
             match piece {
                 Piece::Ready(p) => parts.push(p),
+                Piece::Again(d, shown) => {
+                    let fetched =
+                        day_part_or_beside(logs, site.as_deref(), settings, &self.zone, d);
+                    let covered =
+                        |p: &Part| p.report.covered_s.iter().map(|c| c.1 - c.0).sum::<f64>();
+                    parts.push(match fetched {
+                        Ok(Some(f)) if covered(&f) > covered(&shown) + 30.0 => {
+                            with_shown_alerts(f, *shown)
+                        }
+                        _ => *shown,
+                    });
+                }
                 Piece::Fetch(d) => {
                     parts.extend(day_part_or_beside(
                         logs,
@@ -234,11 +294,12 @@ impl Session {
                     if shown.is_none() {
                         shown = self.day_part();
                     }
-                    // Held from its midnight, the day shown is at hand; else the rest of it
-                    // may be in the log before (a site off UTC), replayed with it.
+                    // Held whole, the day shown is at hand; else the rest of it may be in the
+                    // log before or after (a site off UTC), replayed with it.
                     match shown.take() {
-                        Some(p) if from_midnight(&p) => pieces.push(Piece::Ready(p)),
-                        _ => pieces.push(Piece::Fetch(d)),
+                        Some(p) if whole_day(&p) => pieces.push(Piece::Ready(p)),
+                        Some(p) => pieces.push(Piece::Again(d, Box::new(p))),
+                        None => pieces.push(Piece::Fetch(d)),
                     }
                 } else {
                     pieces.push(Piece::Fetch(d));

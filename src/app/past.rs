@@ -34,7 +34,7 @@ pub fn days_folder(session: &Session) -> PathBuf {
 }
 
 /// When a log named as the recorder names them ("pns-20260302-060000.000…") began, Unix s.
-fn named_start(path: &Path) -> Option<f64> {
+pub(crate) fn named_start(path: &Path) -> Option<f64> {
     let name = path.file_name()?.to_str()?;
     let stamp = name.strip_prefix("pns-")?.get(..15)?;
     let t = jiff::civil::DateTime::strptime("%Y%m%d-%H%M%S", stamp).ok()?;

@@ -331,7 +331,7 @@ fn a_shift_just_begun_has_heard_nobody_yet_and_does_not_say_so_in_red() {
     let text = begun.text();
     assert!(!text.contains("Not heard in the shift"), "{text}");
     assert!(
-        text.contains("Nothing heard yet: the shift began under a minute ago"),
+        text.contains("Nothing heard yet (the shift began at 22:00, told until 22:00)"),
         "{text}"
     );
     // Three minutes on, a unit not heard is one to look for.

@@ -264,11 +264,11 @@ impl Handover {
         let so_far_min = ((self.until_s - self.from_s) / 60.0).floor();
         if r.heard_min == 0 && self.until_s < self.to_s && so_far_min < FIRST_MIN {
             // A minute is told at its end (the unit's ACTIVITY): a shift just begun has none.
-            lines.push(line(if so_far_min < 1.0 {
-                "Nothing heard yet: the shift began under a minute ago".into()
-            } else {
-                format!("Nothing heard yet: the shift began {so_far_min} min ago")
-            }));
+            lines.push(line(format!(
+                "Nothing heard yet (the shift began at {}, told until {})",
+                self.zone.hm(self.from_s),
+                self.zone.hm(self.until_s)
+            )));
         } else if r.heard_min == 0 {
             lines.push(marked(
                 "Not heard in the shift (the unit off, out of range, or not recorded)".into(),

@@ -95,3 +95,39 @@ fn the_window_takes_the_days_first_hour_from_the_log_before_east_of_utc() {
     shown(&mut h, "Not recorded: 180 min");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Alerts acknowledged while reviewing that Berlin morning are handed over acknowledged: the
+/// day shown, replayed again with the log before, keeps what the review said of its alerts.
+#[test]
+fn alerts_acknowledged_in_review_stay_acknowledged_when_the_day_is_replayed_again() {
+    let _children = crate::util::children();
+    let dir = temp("daily-east-acks");
+    let daily = daily_logs(&dir, "Europe/Berlin");
+    let mut h = crate::gui::harness_in(&dir.join("station"));
+    crate::gui::open_log_at(&mut h, &daily[1]);
+    h.state_mut().session().seek(f64::INFINITY);
+    for _ in 0..6000 {
+        if h.state_mut().session().tracks_caught_up() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    h.run_steps(3);
+    h.get_by_label_contains("Alerts:").click();
+    h.run_steps(3);
+    h.get_by_label("Acknowledge all").click();
+    h.run_steps(3);
+    h.get_by_label("Shift handover…").click();
+    shown(&mut h, "Not recorded: 180 min");
+    h.run_steps(2);
+    assert!(
+        h.query_all_by_label_contains("acknowledged at").count() > 0,
+        "the alerts' answers are handed over"
+    );
+    assert_eq!(
+        h.query_all_by_label_contains("NOT acknowledged").count(),
+        0,
+        "an alert acknowledged in review is handed over as not"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
