@@ -85,18 +85,15 @@ fn neighbours_of_day(logs: &[PathBuf], zone: &crate::days::Zone, day_s: f64) -> 
         return Vec::new();
     };
     // One file, however it is spelt: the plain log and its gzip beside it too.
-    let same = |p: &Path| {
-        let plain = |p: &Path| {
-            let p = std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
-            let s = p.to_string_lossy();
-            PathBuf::from(s.strip_suffix(".gz").unwrap_or(&s))
-        };
-        let p = plain(p);
-        logs.iter().any(|l| plain(l) == p)
+    let plain = |p: &Path| {
+        let p = std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+        let s = p.to_string_lossy();
+        PathBuf::from(s.strip_suffix(".gz").unwrap_or(&s))
     };
+    let given: Vec<PathBuf> = logs.iter().map(|l| plain(l)).collect();
     of_day
         .into_iter()
-        .filter(|p| super::past::named_start(p).is_some() && !same(p))
+        .filter(|p| super::past::named_start(p).is_some() && !given.contains(&plain(p)))
         .collect()
 }
 

@@ -34,6 +34,17 @@ pub(crate) fn open_log_at(h: &mut Harness<'static, App>, path: &std::path::Path)
     h.run_steps(3);
 }
 
+/// Waits (up to a minute) until the replay's corrected tracks have caught up; whether they did.
+pub(crate) fn tracks_caught_up(h: &mut Harness<'static, App>) -> bool {
+    for _ in 0..6000 {
+        if h.state_mut().session().tracks_caught_up() {
+            return true;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    h.state_mut().session().tracks_caught_up()
+}
+
 pub(crate) fn label_containing(h: &Harness<'static, App>, part: &str) -> String {
     h.get_by_label_contains(part).value().unwrap_or_default()
 }

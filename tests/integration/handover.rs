@@ -298,13 +298,7 @@ fn the_window_shows_last_nights_handover_and_saves_it() {
     let station = dir.join("station");
     let mut h = crate::gui::harness_in(&station);
     crate::gui::open_log_at(&mut h, &log);
-    for _ in 0..6000 {
-        if h.state_mut().session().tracks_caught_up() {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(10));
-    }
-    assert!(h.state_mut().session().tracks_caught_up(), "no tracks");
+    assert!(crate::gui::tracks_caught_up(&mut h), "no tracks");
     h.get_by_label("Shift handover…").click();
     // Worked out on a thread of its own: the window says so meanwhile.
     shown(&mut h, "Shift of 2026-03-01, 22:00 to 07:00 on 2026-03-02");
@@ -483,21 +477,27 @@ fn a_live_station_hands_over_the_shift_going_on() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A window on the live demo of the care-home day begun at `at_s` into it (nothing drawn yet).
+fn live_demo_at(dir: &Path, at_s: f64) -> egui_kittest::Harness<'static, pns_station::ui::App> {
+    let mut h = crate::gui::harness_in(dir);
+    h.state_mut().session().set_feed(
+        pns_station::app::Feed::Demo(Box::new(pns_station::app::Demo::new(
+            crate::util::scenario("care-home-day"),
+            at_s,
+        ))),
+        None,
+    );
+    h.run_steps(2);
+    h
+}
+
 /// The window keeps up with a live shift going on: a minute on, it is worked out again
 /// (the one shown kept meanwhile) and tells of the shift until the new now.
 #[test]
 fn the_window_keeps_up_with_a_live_shift_going_on() {
     use pns_station::app::Feed;
     let dir = temp("keep-up");
-    let mut h = crate::gui::harness_in(&dir);
-    h.state_mut().session().set_feed(
-        Feed::Demo(Box::new(pns_station::app::Demo::new(
-            crate::util::scenario("care-home-day"),
-            3.5 * 3600.0,
-        ))),
-        None,
-    );
-    h.run_steps(2);
+    let mut h = live_demo_at(&dir, 3.5 * 3600.0);
     h.get_by_label("Shift handover…").click();
     shown(&mut h, "so far, until 03:30");
     if let Feed::Demo(d) = &mut h.state_mut().session().feed {
@@ -513,15 +513,7 @@ fn the_window_keeps_up_with_a_live_shift_going_on() {
 fn the_window_moves_on_to_the_next_shift_once_it_begins() {
     use pns_station::app::Feed;
     let dir = temp("next-shift");
-    let mut h = crate::gui::harness_in(&dir);
-    h.state_mut().session().set_feed(
-        Feed::Demo(Box::new(pns_station::app::Demo::new(
-            crate::util::scenario("care-home-day"),
-            6.9 * 3600.0,
-        ))),
-        None,
-    );
-    h.run_steps(2);
+    let mut h = live_demo_at(&dir, 6.9 * 3600.0);
     h.get_by_label("Shift handover…").click();
     shown(&mut h, "so far, until");
     for (field, at) in [("Shift from", "07:00"), ("until", "19:00")] {

@@ -84,12 +84,7 @@ fn the_window_takes_the_days_first_hour_from_the_log_before_east_of_utc() {
     let daily = daily_logs(&dir, "Europe/Berlin");
     let mut h = crate::gui::harness_in(&dir.join("station"));
     crate::gui::open_log_at(&mut h, &daily[1]);
-    for _ in 0..6000 {
-        if h.state_mut().session().tracks_caught_up() {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(10));
-    }
+    crate::gui::tracks_caught_up(&mut h);
     h.get_by_label("Shift handover…").click();
     shown(&mut h, "Shift of 2026-03-01, 22:00 to 07:00 on 2026-03-02");
     shown(&mut h, "Not recorded: 180 min");
@@ -106,12 +101,7 @@ fn alerts_acknowledged_in_review_stay_acknowledged_when_the_day_is_replayed_agai
     let mut h = crate::gui::harness_in(&dir.join("station"));
     crate::gui::open_log_at(&mut h, &daily[1]);
     h.state_mut().session().seek(f64::INFINITY);
-    for _ in 0..6000 {
-        if h.state_mut().session().tracks_caught_up() {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(10));
-    }
+    crate::gui::tracks_caught_up(&mut h);
     h.run_steps(3);
     h.get_by_label_contains("Alerts:").click();
     h.run_steps(3);
