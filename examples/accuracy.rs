@@ -206,14 +206,14 @@ fn switches(walk: &Path) -> Option<SwitchCheck> {
 }
 
 /// The default method against the truth as the feet allow it: each walk's foot switches
-/// checked for bounces and missed landings (`algo::switches`); a walk with no switch file
+/// checked for bounces, scuffs and missed landings (`algo::switches`); a walk with no switch file
 /// keeps its listed count.
 fn checked_table(counted: &[Counted], rates: &[f64]) {
     println!();
     println!(
-        "| walk | listed | switch bounces | missed landings | checked | default | err, listed | err, checked | at 25 Hz | at 50 Hz | at 100 Hz |"
+        "| walk | listed | switch bounces | scuffs | missed landings | checked | default | err, listed | err, checked | at 25 Hz | at 50 Hz | at 100 Hz |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut abs = vec![Vec::new(); rates.len() + 1];
     let mut outside = Vec::new();
     for c in counted.iter().filter(|c| c.listed) {
@@ -225,12 +225,18 @@ fn checked_table(counted: &[Counted], rates: &[f64]) {
                 outside.push(format!("{} {e:+.1} %", c.label));
             }
         }
-        let (b, m) = c.switches.map_or(("–".to_owned(), "–".to_owned()), |s| {
-            (s.bounces.to_string(), s.missed.to_string())
-        });
+        let (b, sc, m) = c
+            .switches
+            .map_or(("–".into(), "–".into(), "–".into()), |s| {
+                (
+                    s.bounces.to_string(),
+                    s.scuffs.to_string(),
+                    s.missed.to_string(),
+                )
+            });
         let at: Vec<String> = errs[1..].iter().map(|e| format!("{e:+.1} %")).collect();
         println!(
-            "| {} | {} | {b} | {m} | {truth} | {} | {:+.1} % | {:+.1} % | {} |",
+            "| {} | {} | {b} | {sc} | {m} | {truth} | {} | {:+.1} % | {:+.1} % | {} |",
             c.label,
             c.truth,
             c.default[0],
@@ -241,7 +247,7 @@ fn checked_table(counted: &[Counted], rates: &[f64]) {
     }
     let mean = |v: &Vec<f64>| v.iter().sum::<f64>() / v.len().max(1) as f64;
     println!(
-        "| **mean absolute error against the checked truth** | | | | | | | {:.2} % | {:.2} % | {:.2} % | {:.2} % |",
+        "| **mean absolute error against the checked truth** | | | | | | | | {:.2} % | {:.2} % | {:.2} % | {:.2} % |",
         mean(&abs[0]),
         mean(&abs[1]),
         mean(&abs[2]),

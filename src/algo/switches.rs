@@ -9,13 +9,21 @@
 //!   most 0.6–0.8 s): a closing after the switch was open for less than a third of that foot's
 //!   median opening is a bounce of the contact before, not a step (in the swinging-arm walk
 //!   the switch then opened for one sample, 90 ms, and no real swing was shorter than 0.54 s);
+//! * a swinging foot can *scuff*: touch the floor for an instant early in its swing and swing
+//!   on. A closing after the switch was open for less than half the foot's median opening,
+//!   that opens again within half the foot's median contact, is such a touch, not a step:
+//!   neither the swing before it nor the stance it would begin is long enough to be one
+//!   (in the front-pocket walk the switch opened for 0.19–0.20 s, closed for one 0.1 s sample
+//!   and opened for 0.28–0.29 s more, the three together one 0.59 s swing, six times; the
+//!   bounce rule's third caught the three at 0.19 s and let the three at 0.20 s through);
 //! * the feet take turns: the same foot landing twice in a row, within one and a half of its
-//!   median strides and with the other switch silent in between, means the other foot's
-//!   landing was missed (that foot was not standing still while its partner took a whole
-//!   stride).
+//!   median strides (and more than half of one: a whole stride lies between a foot's
+//!   landings, the other foot's landing in it) and with the other switch silent in between,
+//!   means the other foot's landing was missed (that foot was not standing still while its
+//!   partner took a whole stride).
 //!
-//! Both rules are in units of the walk's own gait, so they hold for a slow or a fast walker.
-//! [`check`] counts both; `listed − bounces + missed` is the count the feet allow. The Oxford
+//! Every rule is in units of the walk's own gait, so they hold for a slow or a fast walker.
+//! [`check`] counts each; `listed − bounces − scuffs + missed` is the count the feet allow. The Oxford
 //! `stepcounter.csv` files are read by [`crate::recording::read_stepcounter`].
 
 /// One closing of a foot's switch.
@@ -34,24 +42,34 @@ pub struct SwitchCheck {
     pub listed: usize,
     /// Closings of a switch after it was open for less than a third of that foot's swing.
     pub bounces: usize,
+    /// Touches of a swinging foot: a closing after less than half the foot's swing that
+    /// lasts less than half its contact.
+    pub scuffs: usize,
     /// Landings of the other foot that its switch never recorded.
     pub missed: usize,
 }
 
 impl SwitchCheck {
-    /// The steps the two feet allow: the listed ones, less the bounces, plus the missed.
+    /// The steps the two feet allow: the listed ones, less the bounces and scuffs, plus the
+    /// missed.
     #[must_use]
     pub fn checked(&self) -> usize {
-        (self.listed + self.missed).saturating_sub(self.bounces)
+        (self.listed + self.missed).saturating_sub(self.bounces + self.scuffs)
     }
 }
 
 /// A closing is a bounce when the switch was open for less than this share of the foot's
 /// median opening (its swing).
 const BOUNCE_SHARE: f64 = 1.0 / 3.0;
+/// A closing is a scuff when the switch was open for less than this share of the foot's
+/// median opening and closed for less than this share of its median contact.
+const SCUFF_SHARE: f64 = 0.5;
 /// The same foot landing twice in a row within this many of its strides means the other foot's
 /// landing went unrecorded (longer is a pause, a turn on the spot, the walk's end).
 const MISSED_WITHIN: f64 = 1.5;
+/// ... and more than this many (a foot's two landings with the other's between are a stride
+/// apart).
+const MISSED_BEYOND: f64 = 0.5;
 
 fn median(mut v: Vec<f64>) -> Option<f64> {
     v.sort_by(f64::total_cmp);
@@ -62,22 +80,31 @@ fn median(mut v: Vec<f64>) -> Option<f64> {
 #[must_use]
 pub fn check(feet: [&[Landing]; 2]) -> SwitchCheck {
     let listed = feet[0].len() + feet[1].len();
-    let mut bounces = 0;
+    let (mut bounces, mut scuffs) = (0, 0);
     let mut kept: Vec<(f64, usize)> = Vec::with_capacity(listed);
     let mut strides = [f64::INFINITY; 2];
     for (foot, landings) in feet.iter().enumerate() {
-        let swing = median(
-            landings
-                .iter()
-                .map(|l| l.open_s)
-                .filter(|o| o.is_finite())
-                .collect(),
-        )
-        .unwrap_or(0.0);
+        let finite = |v: f64| v.is_finite().then_some(v);
+        let swing = median(landings.iter().filter_map(|l| finite(l.open_s)).collect());
+        // A landing's contact lasts until the switch opens before the next one (unknown for
+        // the last).
+        let contact: Vec<f64> = landings
+            .iter()
+            .enumerate()
+            .map(|(k, l)| {
+                landings
+                    .get(k + 1)
+                    .map_or(f64::INFINITY, |n| n.t_s - n.open_s - l.t_s)
+            })
+            .collect();
+        let stance = median(contact.iter().copied().filter_map(finite).collect());
+        let (swing, stance) = (swing.unwrap_or(0.0), stance.unwrap_or(0.0));
         let before = kept.len();
-        for l in *landings {
+        for (l, c) in landings.iter().zip(&contact) {
             if l.open_s < BOUNCE_SHARE * swing {
                 bounces += 1;
+            } else if l.open_s < SCUFF_SHARE * swing && *c < SCUFF_SHARE * stance {
+                scuffs += 1;
             } else {
                 kept.push((l.t_s, foot));
             }
@@ -88,11 +115,15 @@ pub fn check(feet: [&[Landing]; 2]) -> SwitchCheck {
     kept.sort_by(|a, b| a.0.total_cmp(&b.0));
     let missed = kept
         .windows(2)
-        .filter(|w| w[0].1 == w[1].1 && w[1].0 - w[0].0 < MISSED_WITHIN * strides[w[0].1])
+        .filter(|w| {
+            let (gap, stride) = (w[1].0 - w[0].0, strides[w[0].1]);
+            w[0].1 == w[1].1 && gap < MISSED_WITHIN * stride && gap > MISSED_BEYOND * stride
+        })
         .count();
     SwitchCheck {
         listed,
         bounces,
+        scuffs,
         missed,
     }
 }
@@ -136,6 +167,7 @@ mod tests {
             SwitchCheck {
                 listed: 100,
                 bounces: 0,
+                scuffs: 0,
                 missed: 0
             }
         );
@@ -150,6 +182,38 @@ mod tests {
         }
         let c = check([&l, &r]);
         assert_eq!((c.listed, c.bounces, c.missed), (103, 3, 0));
+        assert_eq!(c.checked(), 100);
+    }
+
+    /// The foot of `walk` touches the floor for 0.1 s 0.15 s into the swing before landing
+    /// `at`, and swings on: three openings and a closing where one opening was.
+    fn scuff(foot: &mut Vec<Landing>, at: usize) {
+        let open = foot[at].open_s;
+        let from = foot[at].t_s - open;
+        foot.insert(
+            at,
+            Landing {
+                t_s: from + 0.15,
+                open_s: 0.15,
+            },
+        );
+        foot[at + 1].open_s = open - 0.15 - 0.1;
+    }
+
+    #[test]
+    fn a_foot_that_scuffs_in_its_swing_takes_one_step() {
+        // The touch's opening is over a third of the swing, so it is no bounce, and the
+        // landing after it opened for less than half a swing but stands: one step each.
+        let [l, mut r] = walk(50, 1.1);
+        for k in [40, 22, 7] {
+            scuff(&mut r, k);
+        }
+        let c = check([&l, &r]);
+        assert_eq!(
+            (c.listed, c.bounces, c.scuffs, c.missed),
+            (103, 0, 3, 0),
+            "{c:?}"
+        );
         assert_eq!(c.checked(), 100);
     }
 
@@ -219,6 +283,7 @@ mod tests {
         let odd = SwitchCheck {
             listed: 1,
             bounces: 3,
+            scuffs: 0,
             missed: 0,
         };
         assert_eq!(odd.checked(), 0);

@@ -318,10 +318,10 @@ fn data_dir() -> std::path::PathBuf {
 }
 
 /// Every walk of both truth files and each foot of the gaitmap walk, with its true steps: the
-/// listed count, except where the walk's foot switches (`stepcounter.csv.gz`, the Oxford
-/// optimisation walks) show it off by more than the ±3 % asked: then the count its feet allow,
-/// the listed one less the switches' bounces plus their missed landings (`algo::switches`).
-/// The listed count is returned beside it.
+/// listed count, except where the walk has foot switches (`stepcounter.csv.gz`, the Oxford
+/// optimisation walks): then the count its feet allow, the listed one less the switches'
+/// bounces and scuffs plus their missed landings (`algo::switches`). The listed count is
+/// returned beside it.
 fn real_walks(dir: &std::path::Path) -> Vec<(std::path::PathBuf, Option<&'static str>, f64, f64)> {
     let mut walks = Vec::new();
     for file in ["steps_truth.csv", "steps_truth_more.csv"] {
@@ -344,10 +344,7 @@ fn real_walks(dir: &std::path::Path) -> Vec<(std::path::PathBuf, Option<&'static
                     "{name}: the switches list {} steps, the file {listed}",
                     c.listed
                 );
-                let checked = c.checked() as f64;
-                if (checked - listed).abs() > 0.03 * listed {
-                    truth = checked;
-                }
+                truth = c.checked() as f64;
             }
             walks.push((path, None, truth, listed));
         }
@@ -393,22 +390,22 @@ fn every_real_walk_within_3_percent(rate_hz: Option<f64>, mae_limit: f64) {
 
 #[test]
 fn default_method_is_within_3_percent_on_every_real_walk() {
-    every_real_walk_within_3_percent(None, 1.0);
+    every_real_walk_within_3_percent(None, 0.8);
 }
 
 #[test]
 fn default_method_is_within_3_percent_on_every_real_walk_at_25_hz() {
-    every_real_walk_within_3_percent(Some(25.0), 1.5);
+    every_real_walk_within_3_percent(Some(25.0), 0.8);
 }
 
 #[test]
 fn default_method_is_within_3_percent_on_every_real_walk_at_50_hz() {
-    every_real_walk_within_3_percent(Some(50.0), 1.5);
+    every_real_walk_within_3_percent(Some(50.0), 0.8);
 }
 
 #[test]
 fn default_method_is_within_3_percent_on_every_real_walk_at_100_hz() {
-    every_real_walk_within_3_percent(Some(100.0), 1.5);
+    every_real_walk_within_3_percent(Some(100.0), 0.8);
 }
 
 #[test]
@@ -438,6 +435,26 @@ fn the_swinging_arms_foot_switches_bounce_and_the_clean_walks_do_not() {
         let c = check(clean);
         assert_eq!((c.bounces, c.missed), (0, 0), "{clean}: {c:?}");
     }
+}
+
+#[test]
+fn the_front_pockets_swinging_foot_touches_the_floor_and_is_no_step() {
+    // The front pocket's second switch opens at toe-off, closes for one 0.1 s sample
+    // 0.19–0.20 s into the swing and opens again for the rest of it, five times: two of them
+    // open under a third of the median swing (bounces, with one chatter of the first switch),
+    // three just over (scuffs). Neither is a step, and neither leaves a landing of the other
+    // foot missed; 15 real ones are.
+    let dir = data_dir();
+    let feet = pns_station::recording::read_stepcounter(
+        &dir.join("oxford_step_counter/optimisation_subset/Samsung_Dario_Hard_FrontPocket_1/stepcounter.csv.gz"),
+    )
+    .expect("switches");
+    let c = pns_station::algo::switches::check([&feet[0], &feet[1]]);
+    assert_eq!(
+        (c.listed, c.bounces, c.scuffs, c.missed, c.checked()),
+        (306, 3, 3, 15, 315),
+        "{c:?}"
+    );
 }
 
 #[test]
