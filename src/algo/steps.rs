@@ -152,6 +152,32 @@ impl Default for StepParams {
     }
 }
 
+/// The onset and last-step rules' settings (items 6, 7 and 9 above), each chosen by leaving
+/// each shared walk out in turn (`cargo run --release --example steps_loo`); the default is
+/// what ships. Not a user's setting: the examples that choose it set it.
+#[doc(hidden)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepTuning {
+    /// How much the strides of a starting walk may differ.
+    pub regularity: f64,
+    /// How far from the walk's step interval the gap before a candidate let go from the onset
+    /// window may be, for it to be the walk's first step.
+    pub onset_slack: f64,
+    /// The soft last steps' level and window (shares of the trigger level and of the step
+    /// interval), or none looked for.
+    pub tail: Option<(f64, f64)>,
+}
+
+impl Default for StepTuning {
+    fn default() -> Self {
+        Self {
+            regularity: REGULARITY,
+            onset_slack: ONSET_SLACK,
+            tail: Some((tail::TAIL_LEVEL, tail::TAIL_WINDOW)),
+        }
+    }
+}
+
 impl StepParams {
     /// The floor of the trigger level for this sensitivity, g.
     #[must_use]
@@ -213,6 +239,7 @@ impl Biquad {
 /// The default step detector: feed raw samples with their own timestamps, at any rate.
 #[derive(Clone, Debug)]
 pub struct StepDetector {
+    tuning: StepTuning,
     params: StepParams,
     resampler: Resampler,
     lowpass: Biquad,
@@ -241,8 +268,16 @@ impl StepDetector {
     /// A detector with the given settings.
     #[must_use]
     pub fn new(params: StepParams) -> Self {
+        Self::tuned(params, StepTuning::default())
+    }
+
+    /// A detector with the given settings and rules' settings.
+    #[doc(hidden)]
+    #[must_use]
+    pub fn tuned(params: StepParams, tuning: StepTuning) -> Self {
         Self {
             params,
+            tuning,
             resampler: Resampler::new(INTERNAL_RATE_HZ),
             lowpass: Biquad::lowpass(LOWPASS_HZ, INTERNAL_RATE_HZ),
             started: false,
@@ -255,7 +290,7 @@ impl StepDetector {
             mean_interval_s: None,
             fills_in_row: 0,
             dropped: Vec::new(),
-            tail: Tail::default(),
+            tail: Tail::new(tuning.tail),
             out: Vec::new(),
         }
     }
@@ -373,7 +408,7 @@ impl StepDetector {
                 self.dropped.remove(0);
             }
         }
-        if self.pending.len() == need && regular(&self.pending) {
+        if self.pending.len() == need && regular(&self.pending, self.tuning.regularity) {
             self.in_bout = true;
             let span = self.pending.last().copied().unwrap_or(t_s) - self.pending[0];
             let m = span / (need.max(2) - 1) as f64;
@@ -393,7 +428,7 @@ impl StepDetector {
         let mut before = Vec::new();
         for &c in self.dropped.iter().rev() {
             let gap = first - c;
-            if (gap / step_s - 1.0).abs() <= ONSET_SLACK {
+            if (gap / step_s - 1.0).abs() <= self.tuning.onset_slack {
                 before.push(c);
             } else if (gap / (2.0 * step_s) - 1.0).abs() <= MISSED_SLACK {
                 before.push(c + gap / 2.0);
@@ -432,8 +467,8 @@ const REGULARITY: f64 = 1.4;
 
 /// Whether these step times are alike enough to be a walk: the strides (spans of two steps, so
 /// that a foot or waist unit whose left and right steps differ is still regular) differ by at
-/// most [`REGULARITY`] times.
-fn regular(times: &[f64]) -> bool {
+/// most `regularity` ([`REGULARITY`]) times.
+fn regular(times: &[f64], regularity: f64) -> bool {
     let mut lo = f64::INFINITY;
     let mut hi = 0.0f64;
     for w in times.windows(3) {
@@ -441,13 +476,20 @@ fn regular(times: &[f64]) -> bool {
         lo = lo.min(d);
         hi = hi.max(d);
     }
-    times.len() < 3 || hi <= REGULARITY * lo
+    times.len() < 3 || hi <= regularity * lo
 }
 
 /// Runs the default detector over a whole recording; returns the step times, s.
 #[must_use]
 pub fn default_steps(samples: &[Sample], params: StepParams) -> Vec<f64> {
-    let mut d = StepDetector::new(params);
+    tuned_steps(samples, params, StepTuning::default())
+}
+
+/// [`default_steps`] with other rules' settings (for choosing them).
+#[doc(hidden)]
+#[must_use]
+pub fn tuned_steps(samples: &[Sample], params: StepParams, tuning: StepTuning) -> Vec<f64> {
+    let mut d = StepDetector::tuned(params, tuning);
     let mut out = Vec::new();
     for s in samples {
         out.extend(d.push(*s));

@@ -2,11 +2,11 @@
 
 /// How far from one step interval after the last step a soft last step's bounce may be, as a
 /// share of the interval (below ⅓, so that one window ends before the next begins).
-const TAIL_WINDOW: f64 = 0.3;
+pub(super) const TAIL_WINDOW: f64 = 0.3;
 
 /// A soft last step's bounce stands above the mean, and above the trough before it, by this
 /// share of the trigger level.
-const TAIL_LEVEL: f64 = 0.5;
+pub(super) const TAIL_LEVEL: f64 = 0.5;
 
 /// Soft last steps of a walk at most: a walk comes to a stop within two steps (and the search
 /// holds the end of the walk back by at most two step intervals and a bit).
@@ -16,8 +16,11 @@ const MAX_TAIL: usize = 2;
 /// for one step interval on (within [`TAIL_WINDOW`] of it), and after a soft one found, the
 /// next. A walk that goes on throws them away (a firm step came, and a gap of two intervals is
 /// filled by the rule of item 8); a walk that ends counts them.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub(super) struct Tail {
+    /// The bounce's level and the window (shares of the trigger level and the step
+    /// interval); none: no soft last steps are looked for.
+    rule: Option<(f64, f64)>,
     /// Still looking.
     pub(super) open: bool,
     /// The last step (firm or soft), s.
@@ -40,8 +43,23 @@ pub(super) struct Tail {
 }
 
 impl Tail {
+    pub(super) fn new(rule: Option<(f64, f64)>) -> Self {
+        Self {
+            rule,
+            open: false,
+            anchor_s: 0.0,
+            low: f64::INFINITY,
+            best: None,
+            low_since_best: f64::INFINITY,
+            best_first: false,
+            best_last: false,
+            in_window: 0,
+            found: Vec::new(),
+        }
+    }
+
     pub(super) fn restart(&mut self, anchor_s: f64) {
-        self.open = true;
+        self.open = self.rule.is_some();
         self.anchor_s = anchor_s;
         self.low = f64::INFINITY;
         self.best = None;
@@ -51,13 +69,13 @@ impl Tail {
 
     /// Feeds the signal `d` at `t_s` with trigger level `h`, in a walk of step interval `step_s`.
     pub(super) fn push(&mut self, t_s: f64, d: f64, h: f64, step_s: f64) {
-        if !self.open {
+        let Some((level_share, window)) = self.rule.filter(|_| self.open) else {
             return;
-        }
+        };
         self.low = self.low.min(d);
         self.low_since_best = self.low_since_best.min(d);
-        let lo = self.anchor_s + (1.0 - TAIL_WINDOW) * step_s;
-        let hi = self.anchor_s + (1.0 + TAIL_WINDOW) * step_s;
+        let lo = self.anchor_s + (1.0 - window) * step_s;
+        let hi = self.anchor_s + (1.0 + window) * step_s;
         if t_s < lo {
             return;
         }
@@ -78,8 +96,8 @@ impl Tail {
         let step = self.best.filter(|&(_, v, level, trough)| {
             !self.best_first
                 && !self.best_last
-                && v > TAIL_LEVEL * level
-                && v - trough > TAIL_LEVEL * level
+                && v > level_share * level
+                && v - trough > level_share * level
         });
         match step {
             Some((t, ..)) => {

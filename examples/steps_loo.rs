@@ -1,0 +1,246 @@
+//! How the default step detector's rules' settings are chosen: by leaving each walk out in
+//! turn. `cargo run --release --example steps_loo` (data from `data`, or `PNS_DATA_DIR`).
+//!
+//! Over the 17 truth-file walks and the gaitmap walk's two feet, each walk as recorded and
+//! resampled to 25, 50 and 100 Hz, against its checked truth (the foot switches' count less
+//! their bounces and scuffs plus their missed landings, `algo::switches`; the listed count
+//! where a walk has no switches; 58 for the feet), every setting of the grid below is scored.
+//! For each walk the setting chosen on the other 18 (fewest walk-rates outside ±2 %, then
+//! the lowest mean absolute error) scores it. Prints the table of `docs/accuracy.md`, the
+//! left-out means, and the setting chosen on all walks beside the one that ships.
+
+use std::path::{Path, PathBuf};
+
+use pns_station::algo::Sample;
+use pns_station::algo::resample::resample;
+use pns_station::algo::steps::{StepParams, StepTuning, tuned_steps};
+use pns_station::algo::switches::check;
+use pns_station::recording::{load, read_stepcounter};
+
+/// One walk: its name, whether a truth file lists it, its true steps, and its samples as
+/// recorded and at 25, 50 and 100 Hz.
+struct Walk {
+    name: String,
+    listed: bool,
+    truth: f64,
+    inputs: Vec<Vec<Sample>>,
+}
+
+const RATES: [Option<f64>; 4] = [None, Some(25.0), Some(50.0), Some(100.0)];
+
+fn walks(data: &Path) -> Vec<Walk> {
+    let mut out = Vec::new();
+    let inputs = |s: &[Sample]| -> Vec<Vec<Sample>> {
+        RATES
+            .iter()
+            .map(|r| r.map_or_else(|| s.to_vec(), |r| resample(s, r)))
+            .collect()
+    };
+    for file in ["steps_truth.csv", "steps_truth_more.csv"] {
+        let text = std::fs::read_to_string(data.join(file)).expect(file);
+        for line in text.lines().skip(1) {
+            let f: Vec<&str> = line.split(',').collect();
+            let (Some(path), Some(listed)) =
+                (f.first(), f.get(3).and_then(|v| v.parse::<f64>().ok()))
+            else {
+                continue;
+            };
+            let path = data.join(path);
+            let switches = path.with_file_name("stepcounter.csv.gz");
+            let truth = if switches.exists() {
+                let feet = read_stepcounter(&switches).expect("switches");
+                check([&feet[0], &feet[1]]).checked() as f64
+            } else {
+                listed
+            };
+            let name = path
+                .parent()
+                .filter(|_| switches.exists())
+                .and_then(Path::file_name)
+                .or_else(|| path.file_name())
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let rec = load(&path, None, None).expect("loads");
+            out.push(Walk {
+                name,
+                listed: true,
+                truth,
+                inputs: inputs(&rec.samples),
+            });
+        }
+    }
+    for sensor in ["left_sensor", "right_sensor"] {
+        let rec = load(
+            &data.join("gaitmap_foot_example/imu_sample.csv.gz"),
+            None,
+            Some(sensor),
+        )
+        .expect("loads");
+        out.push(Walk {
+            name: format!("foot_{sensor}"),
+            listed: false,
+            truth: 58.0,
+            inputs: inputs(&rec.samples),
+        });
+    }
+    out
+}
+
+/// One setting of the grid: onset stride ratio, onset steps, first-step slack, last-step
+/// rule (level, window).
+#[derive(Clone, Copy, PartialEq)]
+struct Setting {
+    tuning: StepTuning,
+    min_bout: usize,
+}
+
+impl Setting {
+    fn label(&self) -> String {
+        let t = &self.tuning;
+        let tail = t.tail.map_or_else(
+            || "no last-step rule".to_owned(),
+            |(l, w)| format!("{l} h, {:.0} %", 100.0 * w),
+        );
+        format!(
+            "{}×, {} steps, {}, {tail}",
+            t.regularity, self.min_bout, t.onset_slack
+        )
+    }
+}
+
+fn grid() -> Vec<Setting> {
+    let mut out = Vec::new();
+    for regularity in [1.2, 1.3, 1.4, 1.6] {
+        for min_bout in [4, 5] {
+            for onset_slack in [0.2, 0.3] {
+                let tails = [None, Some((0.3, 0.2)), Some((0.3, 0.3)), Some((0.5, 0.2))];
+                for tail in tails.into_iter().chain([Some((0.5, 0.3))]) {
+                    out.push(Setting {
+                        tuning: StepTuning {
+                            regularity,
+                            onset_slack,
+                            tail,
+                        },
+                        min_bout,
+                    });
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Per cent error of each walk at each rate, for one setting.
+fn errors(s: &Setting, walks: &[Walk]) -> Vec<[f64; 4]> {
+    let params = StepParams {
+        min_bout: s.min_bout,
+        ..StepParams::default()
+    };
+    walks
+        .iter()
+        .map(|w| {
+            let mut e = [0.0; 4];
+            for (k, input) in w.inputs.iter().enumerate() {
+                let n = tuned_steps(input, params, s.tuning).len() as f64;
+                e[k] = 100.0 * (n - w.truth) / w.truth;
+            }
+            e
+        })
+        .collect()
+}
+
+/// A setting's score on the walks `on`: walk-rates outside ±2 %, then mean absolute error.
+fn score(errs: &[[f64; 4]], on: impl Iterator<Item = usize>) -> (usize, f64) {
+    let (mut outside, mut sum, mut n) = (0, 0.0, 0);
+    for w in on {
+        for e in errs[w] {
+            outside += usize::from(e.abs() > 2.0);
+            sum += e.abs();
+            n += 1;
+        }
+    }
+    (outside, sum / f64::from(n.max(1)))
+}
+
+/// The setting (an index of `all`) with the best score on `on`; the first of equals.
+fn choose(all: &[Vec<[f64; 4]>], on: &[usize]) -> usize {
+    let mut best = (0, (usize::MAX, f64::INFINITY));
+    for (k, errs) in all.iter().enumerate() {
+        let s = score(errs, on.iter().copied());
+        if s.0 < best.1.0 || (s.0 == best.1.0 && s.1 < best.1.1 - 1e-9) {
+            best = (k, s);
+        }
+    }
+    best.0
+}
+
+fn main() {
+    let data = std::env::var_os("PNS_DATA_DIR").map_or_else(
+        || PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data"),
+        PathBuf::from,
+    );
+    let walks = walks(&data);
+    let grid = grid();
+    let all: Vec<Vec<[f64; 4]>> = grid.iter().map(|s| errors(s, &walks)).collect();
+    println!(
+        "| walk | setting chosen on the others | as recorded | at 25 Hz | at 50 Hz | at 100 Hz |"
+    );
+    println!("|---|---|---|---|---|---|");
+    let mut left_out = Vec::new();
+    let every: Vec<usize> = (0..walks.len()).collect();
+    let on_all = choose(&all, &every);
+    let mut same = 0;
+    for (w, walk) in walks.iter().enumerate() {
+        let others: Vec<usize> = every.iter().copied().filter(|&k| k != w).collect();
+        let k = choose(&all, &others);
+        same += usize::from(k == on_all);
+        let e = all[k][w];
+        println!(
+            "| {} | {} | {:+.1} % | {:+.1} % | {:+.1} % | {:+.1} % |",
+            walk.name,
+            grid[k].label(),
+            e[0],
+            e[1],
+            e[2],
+            e[3]
+        );
+        if walk.listed {
+            left_out.push(e);
+        }
+    }
+    let mean =
+        |v: &[[f64; 4]], r: usize| v.iter().map(|e| e[r].abs()).sum::<f64>() / v.len() as f64;
+    println!();
+    println!(
+        "left out, mean absolute error over the {} truth-file walks: {:.2} % as recorded, {:.2} % at 25 Hz, {:.2} % at 50 Hz, {:.2} % at 100 Hz; walk-rates outside ±2 %: {}",
+        left_out.len(),
+        mean(&left_out, 0),
+        mean(&left_out, 1),
+        mean(&left_out, 2),
+        mean(&left_out, 3),
+        left_out.iter().flatten().filter(|e| e.abs() > 2.0).count()
+    );
+    let shipped = Setting {
+        tuning: StepTuning::default(),
+        min_bout: StepParams::default().min_bout,
+    };
+    let listed: Vec<usize> = every.iter().copied().filter(|&k| walks[k].listed).collect();
+    for (what, s) in [("chosen on all walks", grid[on_all]), ("shipped", shipped)] {
+        let errs = errors(&s, &walks);
+        let (outside, _) = score(&errs, every.iter().copied());
+        let truth_files: Vec<[f64; 4]> = listed.iter().map(|&k| errs[k]).collect();
+        println!(
+            "{what}: {}; over the truth-file walks {:.2} / {:.2} / {:.2} / {:.2} % (as recorded / 25 / 50 / 100 Hz); walk-rates outside ±2 %, the feet too: {outside}",
+            s.label(),
+            mean(&truth_files, 0),
+            mean(&truth_files, 1),
+            mean(&truth_files, 2),
+            mean(&truth_files, 3),
+        );
+    }
+    println!(
+        "{same} of the {} left-out choices are the setting chosen on all walks; it is {}the shipped one",
+        walks.len(),
+        if grid[on_all] == shipped { "" } else { "NOT " }
+    );
+}
