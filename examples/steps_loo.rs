@@ -101,11 +101,23 @@ impl Setting {
             || "no last-step rule".to_owned(),
             |(l, w)| format!("{l} h, {:.0} %", 100.0 * w),
         );
+        let turn = t
+            .turn_deg
+            .map_or_else(|| "any turn".to_owned(), |d| format!("turn ≤ {d}°"));
         format!(
-            "{}×, {} steps, {}, {tail}",
+            "{}×, {} steps, {}, {tail}, {turn}",
             t.regularity, self.min_bout, t.onset_slack
         )
     }
+}
+
+/// The unit's turn over a walk's onset: no limit, or one of these (degrees). `PNS_TURNS`
+/// (comma-separated, `none` for no limit) sets them.
+fn turns() -> Vec<Option<f64>> {
+    std::env::var("PNS_TURNS").map_or_else(
+        |_| vec![None, Some(30.0), Some(45.0), Some(60.0)],
+        |v| v.split(',').map(|x| x.trim().parse().ok()).collect(),
+    )
 }
 
 fn grid() -> Vec<Setting> {
@@ -115,14 +127,17 @@ fn grid() -> Vec<Setting> {
             for onset_slack in [0.2, 0.3] {
                 let tails = [None, Some((0.3, 0.2)), Some((0.3, 0.3)), Some((0.5, 0.2))];
                 for tail in tails.into_iter().chain([Some((0.5, 0.3))]) {
-                    out.push(Setting {
-                        tuning: StepTuning {
-                            regularity,
-                            onset_slack,
-                            tail,
-                        },
-                        min_bout,
-                    });
+                    for turn_deg in turns() {
+                        out.push(Setting {
+                            tuning: StepTuning {
+                                regularity,
+                                onset_slack,
+                                tail,
+                                turn_deg,
+                            },
+                            min_bout,
+                        });
+                    }
                 }
             }
         }

@@ -21,7 +21,11 @@
 //!    until their rhythm confirms a walk (strides, i.e. two-step spans so that unequal left and
 //!    right steps still qualify, within 1.4× of each other: a walk's strides vary by a few per
 //!    cent, a little more as it gets going, while a phone being put in a purse or a pocket
-//!    jerks at any time), then released
+//!    jerks at any time), and the unit's slow mean (gravity in its frame, 1.5 s) turned by at
+//!    most 30° over them (a worn or carried unit keeps its orientation while walking: over 3 s
+//!    of the shared walks it turned less than 13° 95 % of the time, while a phone being put in
+//!    a purse or a pocket turned 45–115°; a walk's first steps taken while it still turned
+//!    come back by item 7), then released
 //!    together; a walk ends at a pause longer than 2.5× its own step interval or 2 s. Standing
 //!    up, gesturing, putting the unit down or a bag swinging after the walk does not add steps;
 //! 7. a walk's first steps are often softer and less even than the rest (gait initiation):
@@ -166,6 +170,9 @@ pub struct StepTuning {
     /// The soft last steps' level and window (shares of the trigger level and of the step
     /// interval), or none looked for.
     pub tail: Option<(f64, f64)>,
+    /// How far the unit may turn (its slow mean's direction, degrees) over the steps that
+    /// confirm a walk, or no limit.
+    pub turn_deg: Option<f64>,
 }
 
 impl Default for StepTuning {
@@ -174,6 +181,7 @@ impl Default for StepTuning {
             regularity: REGULARITY,
             onset_slack: ONSET_SLACK,
             tail: Some((tail::TAIL_LEVEL, tail::TAIL_WINDOW)),
+            turn_deg: TURN_DEG,
         }
     }
 }
@@ -250,6 +258,10 @@ pub struct StepDetector {
     last_candidate_s: f64,
     /// Candidate steps of a walk not yet confirmed.
     pending: Vec<f64>,
+    /// The slow mean's direction at each pending candidate.
+    pending_down: Vec<[f64; 3]>,
+    /// The slow mean of the acceleration vector (gravity, in the unit's frame), g.
+    down: [f64; 3],
     in_bout: bool,
     /// Mean step interval of the walk under way, s.
     mean_interval_s: Option<f64>,
@@ -286,6 +298,8 @@ impl StepDetector {
             armed: false,
             last_candidate_s: f64::NEG_INFINITY,
             pending: Vec::new(),
+            pending_down: Vec::new(),
+            down: [0.0; 3],
             in_bout: false,
             mean_interval_s: None,
             fills_in_row: 0,
@@ -324,6 +338,7 @@ impl StepDetector {
         }
         self.tail.open = false;
         self.pending.clear();
+        self.pending_down.clear();
         self.dropped.clear();
         self.in_bout = false;
         self.mean_interval_s = None;
@@ -344,6 +359,10 @@ impl StepDetector {
             self.started = true;
             self.lowpass.reset_to(m);
             self.mean = m;
+            self.down = s.a_g;
+        }
+        for (d, a) in self.down.iter_mut().zip(s.a_g) {
+            *d += (a - *d) * (dt / MEAN_TAU_S);
         }
         let lp = self.lowpass.push(m);
         self.mean += (lp - self.mean) * (dt / MEAN_TAU_S);
@@ -401,14 +420,22 @@ impl StepDetector {
             return;
         }
         self.pending.push(t_s);
+        self.pending_down.push(self.down);
         let need = self.params.min_bout.max(1);
         if self.pending.len() > need {
             self.dropped.push(self.pending.remove(0));
+            self.pending_down.remove(0);
             if self.dropped.len() > MAX_DROPPED {
                 self.dropped.remove(0);
             }
         }
-        if self.pending.len() == need && regular(&self.pending, self.tuning.regularity) {
+        if self.pending.len() == need
+            && regular(&self.pending, self.tuning.regularity)
+            && self
+                .tuning
+                .turn_deg
+                .is_none_or(|l| turn_deg(&self.pending_down) <= l)
+        {
             self.in_bout = true;
             let span = self.pending.last().copied().unwrap_or(t_s) - self.pending[0];
             let m = span / (need.max(2) - 1) as f64;
@@ -416,6 +443,7 @@ impl StepDetector {
             self.out.extend(self.onset(m));
             self.dropped.clear();
             self.out.append(&mut self.pending);
+            self.pending_down.clear();
             self.tail.restart(t_s);
         }
     }
@@ -464,6 +492,26 @@ const PAUSE_FACTOR: f64 = 2.5;
 /// How much the strides of a starting walk may differ (a walk's strides differ by a few per
 /// cent, its first ones by more; handling the unit before the walk has no stride at all).
 const REGULARITY: f64 = 1.4;
+
+/// How far a unit may turn over the steps that confirm a walk, degrees: walking keeps a worn
+/// or carried unit's mean orientation (a swinging arm or purse swings about it), while
+/// putting a phone in a purse or a pocket, or clipping a unit on, turns it over.
+const TURN_DEG: Option<f64> = Some(30.0);
+
+/// The widest angle between any two of these directions, degrees.
+fn turn_deg(downs: &[[f64; 3]]) -> f64 {
+    let mut widest = 0.0f64;
+    for (k, a) in downs.iter().enumerate() {
+        for b in &downs[k + 1..] {
+            let dot: f64 = a.iter().zip(b).map(|(x, y)| x * y).sum();
+            let norms = (super::norm2(*a) * super::norm2(*b)).sqrt();
+            if norms > 0.0 {
+                widest = widest.max((dot / norms).clamp(-1.0, 1.0).acos().to_degrees());
+            }
+        }
+    }
+    widest
+}
 
 /// Whether these step times are alike enough to be a walk: the strides (spans of two steps, so
 /// that a foot or waist unit whose left and right steps differ is still regular) differ by at

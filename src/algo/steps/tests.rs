@@ -114,3 +114,39 @@ fn a_pause_of_several_steps_adds_nothing() {
     let n = default_steps(&samples, StepParams::default()).len();
     assert!((37..=41).contains(&n), "{n} of 40");
 }
+
+#[test]
+fn a_unit_turned_over_in_rhythm_before_a_walk_takes_no_steps() {
+    // Picked up and turned upright over 3 s, jogged at the rhythm of steps as it turns (a
+    // rhythm the stride rule cannot tell from a walk's), set still for 3 s, then 40 steps.
+    let samples: Vec<Sample> = (0..1500)
+        .map(|i| {
+            let t = f64::from(i) / 50.0;
+            let (bounce, tilt) = if t < 3.0 {
+                (
+                    steps_at(t, 0.0, 6.0, 0.3),
+                    (1.0 - t / 3.0) * 90f64.to_radians(),
+                )
+            } else {
+                (steps_at(t, 6.0, 40.0, 0.3), 0.0)
+            };
+            let g = 1.0 + bounce;
+            Sample {
+                t_s: t,
+                a_g: [g * tilt.sin(), 0.0, g * tilt.cos()],
+            }
+        })
+        .collect();
+    let n = default_steps(&samples, StepParams::default()).len();
+    assert!((39..=41).contains(&n), "{n} of 40");
+    // The turn is what tells: without its rule the jogging counts.
+    let any_turn = StepTuning {
+        turn_deg: None,
+        ..StepTuning::default()
+    };
+    let n = tuned_steps(&samples, StepParams::default(), any_turn).len();
+    assert!(
+        n >= 44,
+        "{n}: the jogging was not taken for steps without the turn rule"
+    );
+}
