@@ -289,7 +289,7 @@ fn is_day_file(p: &Path) -> bool {
 fn visits_of(stays: &[&Stay]) -> Vec<Stay> {
     let base = |s: &Stay| -> String {
         s.room
-            .strip_prefix("unknown, near ")
+            .strip_prefix(crate::algo::rooms::presence::UNKNOWN_NEAR)
             .unwrap_or(&s.room)
             .to_owned()
     };

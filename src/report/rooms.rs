@@ -62,7 +62,10 @@ impl DayReport {
                     let kind = room.map_or_else(|| "outside".to_owned(), |r| r.kind.label().into());
                     (name, kind)
                 } else {
-                    (format!("unknown, near {name}"), "unknown".to_owned())
+                    (
+                        format!("{}{name}", crate::algo::rooms::presence::UNKNOWN_NEAR),
+                        "unknown".to_owned(),
+                    )
                 };
                 self.stays.push(Stay {
                     wearer: w.id,

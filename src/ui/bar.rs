@@ -199,7 +199,7 @@ fn room_strip(
             let name = if v.known {
                 name.to_owned()
             } else {
-                format!("unknown, near {name}")
+                format!("{}{name}", crate::algo::rooms::presence::UNKNOWN_NEAR)
             };
             p.text(egui_plot::Text::new(
                 format!("stay name {k}"),

@@ -32,6 +32,9 @@ use crate::algo::fusion::normal_cdf;
 /// The least uncertainty of a position, per axis, m: a corrected estimate trembles by about
 /// this much even when its particles agree, and the unit sits on a body a torso wide.
 pub const TREMBLE_M: f64 = 0.25;
+/// How a stay in no known room is named, before the room it is near (reports and the
+/// history read it back by this prefix).
+pub const UNKNOWN_NEAR: &str = "unknown, near ";
 /// The spread taken for a track that gives none (plain dead reckoning), m.
 pub const UNKNOWN_SPREAD_M: f64 = 1.0;
 /// How sure the presence must be that a wearer has left a room before it shows the next:
