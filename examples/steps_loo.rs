@@ -5,8 +5,10 @@
 //! resampled to 25, 50 and 100 Hz, against its checked truth (the foot switches' count less
 //! their bounces and scuffs plus their missed landings, `algo::switches`; the listed count
 //! where a walk has no switches; 58 for the feet), every setting of the grid below is scored.
-//! For each walk the setting chosen on the other 18 (fewest walk-rates outside ±2 %, then
-//! the lowest mean absolute error) scores it. Prints the table of `docs/accuracy.md`, the
+//! For each walk the setting chosen on the others (fewest walk-rates outside ±2 %, then the
+//! lowest mean absolute error; of equals the first in the grid's order, which starts with no
+//! turn limit, the loosest stride ratio and no last-step rule) scores it. The two feet are one
+//! walk: each is left out with the other. Prints the table of `docs/accuracy.md`, the
 //! left-out means, and the setting chosen on all walks beside the one that ships.
 
 use std::path::{Path, PathBuf};
@@ -21,6 +23,8 @@ use pns_station::recording::{load, read_stepcounter};
 /// recorded and at 25, 50 and 100 Hz.
 struct Walk {
     name: String,
+    /// Walks of one group are left out together (the two feet of one walk).
+    group: String,
     listed: bool,
     truth: f64,
     inputs: Vec<Vec<Sample>>,
@@ -62,6 +66,7 @@ fn walks(data: &Path) -> Vec<Walk> {
                 .unwrap_or_default();
             let rec = load(&path, None, None).expect("loads");
             out.push(Walk {
+                group: name.clone(),
                 name,
                 listed: true,
                 truth,
@@ -77,6 +82,7 @@ fn walks(data: &Path) -> Vec<Walk> {
         )
         .expect("loads");
         out.push(Walk {
+            group: "gaitmap_foot_example".to_owned(),
             name: format!("foot_{sensor}"),
             listed: false,
             truth: 58.0,
@@ -206,7 +212,11 @@ fn main() {
     let on_all = choose(&all, &every);
     let mut same = 0;
     for (w, walk) in walks.iter().enumerate() {
-        let others: Vec<usize> = every.iter().copied().filter(|&k| k != w).collect();
+        let others: Vec<usize> = every
+            .iter()
+            .copied()
+            .filter(|&k| walks[k].group != walk.group)
+            .collect();
         let k = choose(&all, &others);
         same += usize::from(k == on_all);
         let e = all[k][w];

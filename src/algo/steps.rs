@@ -318,6 +318,11 @@ impl StepDetector {
     /// Feeds one raw sample; returns the times (s) of the steps confirmed by it (usually none,
     /// sometimes several when a walk is confirmed).
     pub fn push(&mut self, s: Sample) -> std::vec::Drain<'_, f64> {
+        // A sample with a number missing (a damaged line, a sensor fault) is skipped: one NaN
+        // in the filters would stop them for good.
+        if !(s.t_s.is_finite() && s.a_g.iter().all(|a| a.is_finite())) {
+            return self.out.drain(..);
+        }
         let mut resampler = self.resampler;
         resampler.push(s, |r| self.step_internal(r));
         self.resampler = resampler;

@@ -9,22 +9,22 @@
 //!   most 0.6–0.8 s): a closing after the switch was open for less than a third of that foot's
 //!   median opening is a bounce of the contact before, not a step (in the swinging-arm walk
 //!   the switch then opened for one sample, 90 ms, and no real swing was shorter than 0.54 s);
-//! * a swinging foot can *scuff*: touch the floor for an instant early in its swing and swing
-//!   on. A closing after the switch was open for less than half the foot's median opening,
-//!   that opens again within half the foot's median contact, is such a touch, not a step:
-//!   neither the swing before it nor the stance it would begin is long enough to be one
-//!   (in the front-pocket walk the switch opened for 0.19–0.20 s, closed for one 0.1 s sample
-//!   and opened for 0.28–0.29 s more, the three together one 0.59 s swing, six times; the
-//!   bounce rule's third caught the three at 0.19 s and let the three at 0.20 s through);
+//! * a switch can close for an instant early in a swing and open again with no stance after
+//!   it (push-off chatter, or the toe touching): a *scuff* here. A closing after the switch
+//!   was open for less than half the foot's median opening, that opens again within half the
+//!   foot's median contact, is no step: neither the swing before it nor the stance it would
+//!   begin is long enough for one (in the front-pocket walk one switch opened for 0.19–0.20 s,
+//!   closed for one 0.1 s sample and opened again, five times, each 0.3–0.4 s before that foot's
+//!   next landing; the bounce rule's third, 0.195 s, caught two and let three
+//!   through);
 //! * the feet take turns: the same foot landing twice in a row, within one and a half of its
-//!   median strides (and more than half of one: a whole stride lies between a foot's
-//!   landings, the other foot's landing in it) and with the other switch silent in between,
-//!   means the other foot's landing was missed (that foot was not standing still while its
-//!   partner took a whole stride).
+//!   median strides and with the other switch silent in between, means the other foot's
+//!   landing was missed (that foot was not standing still while its partner took a whole
+//!   stride).
 //!
 //! Every rule is in units of the walk's own gait, so they hold for a slow or a fast walker.
-//! [`check`] counts each; `listed − bounces − scuffs + missed` is the count the feet allow. The Oxford
-//! `stepcounter.csv` files are read by [`crate::recording::read_stepcounter`].
+//! [`check`] counts each; `listed − bounces − scuffs + missed` is the count the feet allow.
+//! The Oxford `stepcounter.csv` files are read by [`crate::recording::read_stepcounter`].
 
 /// One closing of a foot's switch.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -67,9 +67,6 @@ const SCUFF_SHARE: f64 = 0.5;
 /// The same foot landing twice in a row within this many of its strides means the other foot's
 /// landing went unrecorded (longer is a pause, a turn on the spot, the walk's end).
 const MISSED_WITHIN: f64 = 1.5;
-/// ... and more than this many (a foot's two landings with the other's between are a stride
-/// apart).
-const MISSED_BEYOND: f64 = 0.5;
 
 fn median(mut v: Vec<f64>) -> Option<f64> {
     v.sort_by(f64::total_cmp);
@@ -115,10 +112,7 @@ pub fn check(feet: [&[Landing]; 2]) -> SwitchCheck {
     kept.sort_by(|a, b| a.0.total_cmp(&b.0));
     let missed = kept
         .windows(2)
-        .filter(|w| {
-            let (gap, stride) = (w[1].0 - w[0].0, strides[w[0].1]);
-            w[0].1 == w[1].1 && gap < MISSED_WITHIN * stride && gap > MISSED_BEYOND * stride
-        })
+        .filter(|w| w[0].1 == w[1].1 && w[1].0 - w[0].0 < MISSED_WITHIN * strides[w[0].1])
         .count();
     SwitchCheck {
         listed,
@@ -201,9 +195,10 @@ mod tests {
     }
 
     #[test]
-    fn a_foot_that_scuffs_in_its_swing_takes_one_step() {
+    fn a_switch_that_closes_for_an_instant_in_a_swing_takes_one_step() {
         // The touch's opening is over a third of the swing, so it is no bounce, and the
-        // landing after it opened for less than half a swing but stands: one step each.
+        // landing after it opened for less than half a swing but stands: one step each (without
+        // the scuff rule the touch counts, and makes a landing of the other foot missed).
         let [l, mut r] = walk(50, 1.1);
         for k in [40, 22, 7] {
             scuff(&mut r, k);

@@ -362,10 +362,13 @@ fn real_walks(dir: &std::path::Path) -> Vec<(std::path::PathBuf, Option<&'static
 }
 
 /// The default method within ±3 % on every real walk, fed as recorded or resampled to
-/// `rate_hz`, with a mean absolute error of at most `mae_limit` %.
+/// `rate_hz`, with a mean absolute error of at most `mae_limit` %, and of at most 1.5 %
+/// against the listed counts (the checked truth of a walk moved onto the method's own count on
+/// three walks: the listed counts hold the method where the check cannot).
 fn every_real_walk_within_3_percent(rate_hz: Option<f64>, mae_limit: f64) {
     let dir = data_dir();
     let mut errors = Vec::new();
+    let mut against_listed = Vec::new();
     for (file, sensor, steps, listed) in real_walks(&dir) {
         let rec = pns_station::recording::load(&file, None, sensor).expect("loads");
         let samples = match rate_hz {
@@ -380,11 +383,17 @@ fn every_real_walk_within_3_percent(rate_hz: Option<f64>, mae_limit: f64) {
             file.display()
         );
         errors.push(e.abs());
+        against_listed.push((100.0 * (n - listed) / listed).abs());
     }
     let mae = errors.iter().sum::<f64>() / errors.len() as f64;
     assert!(
         mae <= mae_limit,
         "mean absolute error {mae:.2} % at {rate_hz:?} Hz"
+    );
+    let listed_mae = against_listed.iter().sum::<f64>() / against_listed.len() as f64;
+    assert!(
+        listed_mae <= 1.5,
+        "mean absolute error {listed_mae:.2} % against the listed counts at {rate_hz:?} Hz"
     );
 }
 

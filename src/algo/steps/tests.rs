@@ -150,3 +150,52 @@ fn a_unit_turned_over_in_rhythm_before_a_walk_takes_no_steps() {
         "{n}: the jogging was not taken for steps without the turn rule"
     );
 }
+
+#[test]
+fn a_sample_with_a_number_missing_does_not_stop_the_count() {
+    let mut samples = limping_walk(0.3);
+    samples[1500].a_g[1] = f64::NAN;
+    samples[3000].t_s = f64::NAN;
+    samples[4500].a_g[2] = f64::INFINITY;
+    let n = default_steps(&samples, StepParams::default()).len();
+    assert!((117..=121).contains(&n), "{n} of 120");
+}
+
+/// A unit in a thigh pocket, the wearer sitting (the thigh level) until 3 s and standing up
+/// over 0.8 s, walking `n` bounces 0.55 s apart from 3.5 s, as they rise.
+fn sit_to_walk(n: usize) -> Vec<Sample> {
+    let (t0, interval) = (3.5, 0.55);
+    (0..(50.0 * (t0 + n as f64 * interval + 4.0)) as usize)
+        .map(|i| {
+            let t = i as f64 / 50.0;
+            let tilt = 90f64.to_radians() * (1.0 - ((t - 3.0) / 0.8).clamp(0.0, 1.0));
+            let bounce = if (t0..t0 + n as f64 * interval).contains(&t) {
+                0.3 * (2.0 * std::f64::consts::PI * (t - t0) / interval).sin()
+            } else {
+                0.0
+            };
+            let g = 1.0 + bounce;
+            Sample {
+                t_s: t,
+                a_g: [g * tilt.sin(), 0.0, g * tilt.cos()],
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn a_walk_begun_while_standing_up_keeps_its_first_steps() {
+    // The unit still turns as the walk begins, so its first onsets are let go; once it is
+    // steady the look back takes them (a walk of five is lost: see docs/accuracy.md).
+    let any_turn = StepTuning {
+        turn_deg: None,
+        ..StepTuning::default()
+    };
+    for n in [7, 8, 12, 30] {
+        let samples = sit_to_walk(n);
+        let with = default_steps(&samples, StepParams::default()).len();
+        let without = tuned_steps(&samples, StepParams::default(), any_turn).len();
+        assert_eq!(with, without, "{n} bounces");
+        assert!(with + 1 >= n, "{with} of {n}");
+    }
+}
