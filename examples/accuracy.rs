@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 
 use pns_station::algo::resample::{median_rate_hz, resample};
 use pns_station::algo::steps::{PaperDetector, StepParams, default_steps, paper_steps};
-use pns_station::algo::switches::{SwitchCheck, check};
-use pns_station::recording::{load, read_stepcounter};
+use pns_station::algo::switches::SwitchCheck;
+use pns_station::recording::{load, switches_beside, truth_walks};
 
 struct Walk {
     file: PathBuf,
@@ -30,29 +30,21 @@ struct Counted {
 }
 
 fn walks(data: &Path) -> Vec<Walk> {
-    let mut out = Vec::new();
-    for truth_file in ["steps_truth.csv", "steps_truth_more.csv"] {
-        let text = std::fs::read_to_string(data.join(truth_file)).expect(truth_file);
-        for line in text.lines().skip(1) {
-            let f: Vec<&str> = line.split(',').collect();
-            if f.len() < 4 {
-                continue;
-            }
-            out.push(Walk {
-                file: data.join(f[0]),
-                label: format!(
-                    "{} ({})",
-                    f[1],
-                    f[0].split('/')
-                        .nth(2)
-                        .unwrap_or(f[0].split('/').nth(1).unwrap_or(""))
-                ),
+    let mut out: Vec<Walk> = truth_walks(data)
+        .unwrap_or_else(|e| panic!("{e:#}"))
+        .into_iter()
+        .map(|w| {
+            let mut parts = w.file.split('/');
+            let folder = parts.nth(1).unwrap_or("");
+            Walk {
+                label: format!("{} ({})", w.placement, parts.next().unwrap_or(folder)),
+                file: w.path,
                 sensor: None,
-                truth: f[3].parse().expect("true_steps"),
+                truth: w.listed,
                 listed: true,
-            });
-        }
-    }
+            }
+        })
+        .collect();
     // gaitmap: one IMU on each foot; 28 left and 30 right hand-labelled strides, so the walk
     // has 58 steps, and each foot's sensor should report them all.
     for sensor in ["left_sensor", "right_sensor"] {
@@ -192,17 +184,10 @@ fn summary(abs: &[Vec<f64>], all: &[Vec<f64>], outside: &[String]) {
 
 /// The walk's foot switches checked, when a `stepcounter.csv.gz` is beside it.
 fn switches(walk: &Path) -> Option<SwitchCheck> {
-    let file = walk.with_file_name("stepcounter.csv.gz");
-    if !file.exists() {
-        return None;
-    }
-    match read_stepcounter(&file) {
-        Ok(feet) => Some(check([&feet[0], &feet[1]])),
-        Err(e) => {
-            eprintln!("{e}");
-            None
-        }
-    }
+    switches_beside(walk).unwrap_or_else(|e| {
+        eprintln!("{e}");
+        None
+    })
 }
 
 /// The default method against the truth as the feet allow it: each walk's foot switches

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use pns_station::algo::Sample;
 use pns_station::algo::resample::{Resampler, resample};
 use pns_station::algo::steps::{INTERNAL_RATE_HZ, StepParams, default_steps};
-use pns_station::recording::{load, read_stepcounter, read_text};
+use pns_station::recording::{load, read_stepcounter, read_text, truth_walks};
 
 /// The first field of a file's first line, ns.
 fn first_ns(path: &Path) -> f64 {
@@ -53,39 +53,32 @@ fn main() {
     let out = std::env::var_os("PNS_DUMP_DIR")
         .map_or_else(|| PathBuf::from("/tmp/steps_dump"), PathBuf::from);
     std::fs::create_dir_all(&out).expect("dump dir");
-    for truth_file in ["steps_truth.csv", "steps_truth_more.csv"] {
-        let text = std::fs::read_to_string(data.join(truth_file)).expect(truth_file);
-        for line in text.lines().skip(1) {
-            let f: Vec<&str> = line.split(',').collect();
-            if f.len() < 4 {
-                continue;
-            }
-            let file = data.join(f[0]);
-            let name = if f[0].contains("optimisation_subset") {
-                f[0].split('/').nth(2).unwrap_or("x").to_owned()
-            } else {
-                format!("validation_{}", f[1])
-            };
-            let rec = load(&file, None, None).expect("loads");
-            let mut truth = String::new();
-            let switches = file.with_file_name("stepcounter.csv.gz");
-            if switches.exists() {
-                let offset = (first_ns(&switches) - first_ns(&file)) * 1e-9;
-                let feet = read_stepcounter(&switches).expect("switches");
-                for (foot, landings) in feet.iter().enumerate() {
-                    for l in landings {
-                        writeln!(truth, "{},{foot},{}", l.t_s + offset, l.open_s).ok();
-                    }
-                }
-            } else {
-                for t in &rec.truth_step_times_s {
-                    writeln!(truth, "{t},0,inf").ok();
+    for w in truth_walks(&data).unwrap_or_else(|e| panic!("{e:#}")) {
+        let file = w.path;
+        let name = if w.file.contains("optimisation_subset") {
+            w.file.split('/').nth(2).unwrap_or("x").to_owned()
+        } else {
+            format!("validation_{}", w.placement)
+        };
+        let rec = load(&file, None, None).expect("loads");
+        let mut truth = String::new();
+        let switches = file.with_file_name("stepcounter.csv.gz");
+        if switches.exists() {
+            let offset = (first_ns(&switches) - first_ns(&file)) * 1e-9;
+            let feet = read_stepcounter(&switches).expect("switches");
+            for (foot, landings) in feet.iter().enumerate() {
+                for l in landings {
+                    writeln!(truth, "{},{foot},{}", l.t_s + offset, l.open_s).ok();
                 }
             }
-            std::fs::write(out.join(format!("{name}.truth.csv")), truth).expect("write");
-            dump(&out, &name, &rec.samples);
-            println!("{name}: {} listed", f[3]);
+        } else {
+            for t in &rec.truth_step_times_s {
+                writeln!(truth, "{t},0,inf").ok();
+            }
         }
+        std::fs::write(out.join(format!("{name}.truth.csv")), truth).expect("write");
+        dump(&out, &name, &rec.samples);
+        println!("{name}: {} listed", w.listed);
     }
     // The gaitmap foot walk: 58 steps (28 left and 30 right strides labelled), each foot.
     for sensor in ["left_sensor", "right_sensor"] {

@@ -16,8 +16,7 @@ use std::path::{Path, PathBuf};
 use pns_station::algo::Sample;
 use pns_station::algo::resample::resample;
 use pns_station::algo::steps::{StepParams, StepTuning, tuned_steps};
-use pns_station::algo::switches::check;
-use pns_station::recording::{load, read_stepcounter};
+use pns_station::recording::{load, switches_beside, truth_walks};
 
 /// One walk: its name, whether a truth file lists it, its true steps, and its samples as
 /// recorded and at 25, 50 and 100 Hz.
@@ -40,39 +39,25 @@ fn walks(data: &Path) -> Vec<Walk> {
             .map(|r| r.map_or_else(|| s.to_vec(), |r| resample(s, r)))
             .collect()
     };
-    for file in ["steps_truth.csv", "steps_truth_more.csv"] {
-        let text = std::fs::read_to_string(data.join(file)).expect(file);
-        for line in text.lines().skip(1) {
-            let f: Vec<&str> = line.split(',').collect();
-            let (Some(path), Some(listed)) =
-                (f.first(), f.get(3).and_then(|v| v.parse::<f64>().ok()))
-            else {
-                continue;
-            };
-            let path = data.join(path);
-            let switches = path.with_file_name("stepcounter.csv.gz");
-            let truth = if switches.exists() {
-                let feet = read_stepcounter(&switches).expect("switches");
-                check([&feet[0], &feet[1]]).checked() as f64
-            } else {
-                listed
-            };
-            let name = path
-                .parent()
-                .filter(|_| switches.exists())
-                .and_then(Path::file_name)
-                .or_else(|| path.file_name())
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            let rec = load(&path, None, None).expect("loads");
-            out.push(Walk {
-                group: name.clone(),
-                name,
-                listed: true,
-                truth,
-                inputs: inputs(&rec.samples),
-            });
-        }
+    for w in truth_walks(data).unwrap_or_else(|e| panic!("{e:#}")) {
+        let switches = switches_beside(&w.path).unwrap_or_else(|e| panic!("{e:#}"));
+        let truth = switches.map_or(w.listed as f64, |c| c.checked() as f64);
+        let name = w
+            .path
+            .parent()
+            .filter(|_| switches.is_some())
+            .and_then(Path::file_name)
+            .or_else(|| w.path.file_name())
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let rec = load(&w.path, None, None).expect("loads");
+        out.push(Walk {
+            group: name.clone(),
+            name,
+            listed: true,
+            truth,
+            inputs: inputs(&rec.samples),
+        });
     }
     for sensor in ["left_sensor", "right_sensor"] {
         let rec = load(
@@ -183,6 +168,17 @@ fn score(errs: &[[f64; 4]], on: impl Iterator<Item = usize>) -> (usize, f64) {
     (outside, sum / f64::from(n.max(1)))
 }
 
+/// The mean absolute error at each rate.
+fn means(errs: &[[f64; 4]]) -> [f64; 4] {
+    let mut m = [0.0; 4];
+    for e in errs {
+        for (m, e) in m.iter_mut().zip(e) {
+            *m += e.abs() / errs.len() as f64;
+        }
+    }
+    m
+}
+
 /// The setting (an index of `all`) with the best score on `on`; the first of equals.
 fn choose(all: &[Vec<[f64; 4]>], on: &[usize]) -> usize {
     let mut best = (0, (usize::MAX, f64::INFINITY));
@@ -233,16 +229,15 @@ fn main() {
             left_out.push(e);
         }
     }
-    let mean =
-        |v: &[[f64; 4]], r: usize| v.iter().map(|e| e[r].abs()).sum::<f64>() / v.len() as f64;
+    let m = means(&left_out);
     println!();
     println!(
         "left out, mean absolute error over the {} truth-file walks: {:.2} % as recorded, {:.2} % at 25 Hz, {:.2} % at 50 Hz, {:.2} % at 100 Hz; walk-rates outside ±2 %: {}",
         left_out.len(),
-        mean(&left_out, 0),
-        mean(&left_out, 1),
-        mean(&left_out, 2),
-        mean(&left_out, 3),
+        m[0],
+        m[1],
+        m[2],
+        m[3],
         left_out.iter().flatten().filter(|e| e.abs() > 2.0).count()
     );
     let shipped = Setting {
@@ -250,17 +245,25 @@ fn main() {
         min_bout: StepParams::default().min_bout,
     };
     let listed: Vec<usize> = every.iter().copied().filter(|&k| walks[k].listed).collect();
-    for (what, s) in [("chosen on all walks", grid[on_all]), ("shipped", shipped)] {
-        let errs = errors(&s, &walks);
-        let (outside, _) = score(&errs, every.iter().copied());
+    // The shipped setting is scored already when the grid holds it.
+    let shipped_errs = grid
+        .iter()
+        .position(|g| *g == shipped)
+        .map_or_else(|| errors(&shipped, &walks), |k| all[k].clone());
+    for (what, s, errs) in [
+        ("chosen on all walks", grid[on_all], &all[on_all]),
+        ("shipped", shipped, &shipped_errs),
+    ] {
+        let (outside, _) = score(errs, every.iter().copied());
         let truth_files: Vec<[f64; 4]> = listed.iter().map(|&k| errs[k]).collect();
+        let m = means(&truth_files);
         println!(
             "{what}: {}; over the truth-file walks {:.2} / {:.2} / {:.2} / {:.2} % (as recorded / 25 / 50 / 100 Hz); walk-rates outside ±2 %, the feet too: {outside}",
             s.label(),
-            mean(&truth_files, 0),
-            mean(&truth_files, 1),
-            mean(&truth_files, 2),
-            mean(&truth_files, 3),
+            m[0],
+            m[1],
+            m[2],
+            m[3],
         );
     }
     println!(

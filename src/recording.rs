@@ -452,3 +452,74 @@ pub fn read_stepcounter(path: &Path) -> anyhow::Result<[Vec<crate::algo::switche
     }
     Ok(feet)
 }
+
+/// One walk a truth file lists (`data/steps_truth.csv`, `steps_truth_more.csv`: `file,
+/// placement, median_rate_hz, true_steps, …`, the file relative to the data folder).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct TruthWalk {
+    /// The recording, under the data folder.
+    pub path: PathBuf,
+    /// The file as the truth file names it.
+    pub file: String,
+    /// Where the phone was carried.
+    pub placement: String,
+    /// The true steps the truth file lists.
+    pub listed: u64,
+}
+
+/// The walks both truth files of the data folder `data` list, in their order.
+///
+/// # Errors
+/// A truth file cannot be read, or a line has fewer than four fields or a count that is not
+/// a whole number: the message names the file and line.
+pub fn truth_walks(data: &Path) -> anyhow::Result<Vec<TruthWalk>> {
+    let mut out = Vec::new();
+    for name in ["steps_truth.csv", "steps_truth_more.csv"] {
+        let file = data.join(name);
+        let text = std::fs::read_to_string(&file)
+            .with_context(|| format!("{}: cannot be read", file.display()))?;
+        for (i, line) in text.lines().enumerate().skip(1) {
+            if line.trim().is_empty() {
+                continue;
+            }
+            let f: Vec<&str> = line.split(',').map(str::trim).collect();
+            let (Some(walk), Some(placement), Some(steps)) = (f.first(), f.get(1), f.get(3)) else {
+                bail!(
+                    "{}:{}: {} fields, expected 4 or more",
+                    file.display(),
+                    i + 1,
+                    f.len()
+                );
+            };
+            let listed = steps.parse().with_context(|| {
+                format!(
+                    "{}:{}: {steps:?} is not a step count",
+                    file.display(),
+                    i + 1
+                )
+            })?;
+            out.push(TruthWalk {
+                path: data.join(walk),
+                file: (*walk).to_owned(),
+                placement: (*placement).to_owned(),
+                listed,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// The foot switches recorded beside the walk `walk` (`stepcounter.csv.gz` in its folder, the
+/// Oxford optimisation walks), checked ([`crate::algo::switches::check`]); none when it has
+/// none.
+///
+/// # Errors
+/// The switch file cannot be read ([`read_stepcounter`]).
+pub fn switches_beside(walk: &Path) -> anyhow::Result<Option<crate::algo::switches::SwitchCheck>> {
+    let file = walk.with_file_name("stepcounter.csv.gz");
+    if !file.exists() {
+        return Ok(None);
+    }
+    let feet = read_stepcounter(&file)?;
+    Ok(Some(crate::algo::switches::check([&feet[0], &feet[1]])))
+}

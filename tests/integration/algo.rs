@@ -324,30 +324,19 @@ fn data_dir() -> std::path::PathBuf {
 /// returned beside it.
 fn real_walks(dir: &std::path::Path) -> Vec<(std::path::PathBuf, Option<&'static str>, f64, f64)> {
     let mut walks = Vec::new();
-    for file in ["steps_truth.csv", "steps_truth_more.csv"] {
-        let truth = std::fs::read_to_string(dir.join(file)).expect("truth");
-        for l in truth.lines().skip(1) {
-            let f: Vec<&str> = l.split(',').collect();
-            let (Some(name), Some(listed)) =
-                (f.first(), f.get(3).and_then(|v| v.parse::<f64>().ok()))
-            else {
-                continue;
-            };
-            let path = dir.join(name);
-            let switches = path.with_file_name("stepcounter.csv.gz");
-            let mut truth = listed;
-            if switches.exists() {
-                let feet = pns_station::recording::read_stepcounter(&switches).expect("switches");
-                let c = pns_station::algo::switches::check([&feet[0], &feet[1]]);
-                assert!(
-                    (c.listed as f64 - listed).abs() < 0.5,
-                    "{name}: the switches list {} steps, the file {listed}",
-                    c.listed
-                );
-                truth = c.checked() as f64;
-            }
-            walks.push((path, None, truth, listed));
+    for w in pns_station::recording::truth_walks(dir).expect("truth files") {
+        let listed = w.listed as f64;
+        let mut truth = listed;
+        if let Some(c) = pns_station::recording::switches_beside(&w.path).expect("switches") {
+            assert!(
+                (c.listed as f64 - listed).abs() < 0.5,
+                "{}: the switches list {} steps, the file {listed}",
+                w.file,
+                c.listed
+            );
+            truth = c.checked() as f64;
         }
+        walks.push((w.path, None, truth, listed));
     }
     for sensor in ["left_sensor", "right_sensor"] {
         walks.push((
@@ -464,6 +453,36 @@ fn the_front_pockets_swinging_foot_touches_the_floor_and_is_no_step() {
         (306, 3, 3, 15, 315),
         "{c:?}"
     );
+}
+
+#[test]
+fn a_truth_file_with_a_bad_line_is_named_with_its_line() {
+    let dir = crate::handover::temp("truth-files");
+    let header = "file,placement,median_rate_hz,true_steps\n";
+    std::fs::write(
+        dir.join("steps_truth.csv"),
+        format!("{header}a.csv,hand,100,12\n"),
+    )
+    .expect("write");
+    std::fs::write(
+        dir.join("steps_truth_more.csv"),
+        format!("{header}b.csv,bag,100,12\nc.csv,bag,100,many\n"),
+    )
+    .expect("write");
+    let e = format!(
+        "{:#}",
+        pns_station::recording::truth_walks(&dir).expect_err("a bad count")
+    );
+    assert!(
+        e.contains("steps_truth_more.csv:3") && e.contains("\"many\""),
+        "{e}"
+    );
+    std::fs::write(dir.join("steps_truth_more.csv"), header).expect("write");
+    let walks = pns_station::recording::truth_walks(&dir).expect("reads");
+    assert_eq!(walks.len(), 1);
+    assert_eq!((walks[0].placement.as_str(), walks[0].listed), ("hand", 12));
+    assert_eq!(walks[0].path, dir.join("a.csv"));
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
