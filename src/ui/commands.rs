@@ -120,6 +120,7 @@ impl App {
         if fresh {
             self.view.fit_map = true;
             self.view.find_message.clear();
+            self.view.find_found = None;
             self.remember_source(&core.session);
         }
         // A new replay plays at the speed last chosen; a speed chosen is remembered.

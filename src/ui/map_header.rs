@@ -59,7 +59,8 @@ pub(super) fn map_header(ui: &mut egui::Ui, session: &Session, view: &mut View) 
 }
 
 /// "Where is …": a name (or part of it) typed, Enter: the map centres on that wearer, who
-/// is selected, and the line says where they are.
+/// is selected, and the line says where they are, as the time shown goes on (a line written
+/// once would keep an old room while the resident moved on).
 fn where_is_ui(ui: &mut egui::Ui, session: &Session, view: &mut View) {
     let l = ui.label("Where is");
     let r = ui
@@ -76,25 +77,38 @@ fn where_is_ui(ui: &mut egui::Ui, session: &Session, view: &mut View) {
             st.wearers
                 .iter()
                 .find(|(_, w)| w.config.name.to_lowercase().contains(&typed))
-                .map(|(id, w)| (*id, w.config.name.clone(), st))
+                .map(|(id, _)| *id)
         });
-        view.find_message = match found {
-            Some((id, name, st)) => {
-                view.center_on = Some(id);
-                view.persisted.selected = Some(id);
-                let room = session
-                    .presence(id)
-                    .and_then(|p| p.current())
-                    .map(|v| format!(": {}", super::panels::room_words(st, v, st.zone())))
-                    .unwrap_or_default();
-                format!("{name}{room}")
-            }
-            None => format!("No wearer named {:?}", view.find_field.trim()),
-        };
+        view.find_found = found;
+        if let Some(id) = found {
+            view.center_on = Some(id);
+            view.persisted.selected = Some(id);
+        } else {
+            view.find_message = format!("No wearer named {:?}", view.find_field.trim());
+        }
+    }
+    if let Some(id) = view.find_found {
+        view.find_message = where_words(session, id);
     }
     if !view.find_message.is_empty() {
         ui.label(&view.find_message);
     }
+}
+
+/// Where wearer `id` is at the time shown, in a line: their name and room.
+fn where_words(session: &Session, id: u16) -> String {
+    let Some(st) = session.feed.station() else {
+        return String::new();
+    };
+    let Some(w) = st.wearers.get(&id) else {
+        return String::new();
+    };
+    let room = session
+        .presence(id)
+        .and_then(|p| p.current())
+        .map(|v| format!(": {}", super::panels::room_words(st, v, st.zone())))
+        .unwrap_or_default();
+    format!("{}{room}", w.config.name)
 }
 
 /// The survey's map of the floor, for the site line: a clause for the line and a sentence for

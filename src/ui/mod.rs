@@ -178,8 +178,10 @@ pub struct View {
     pub map_labels: map_labels::Drawn,
     /// The "Where is" field.
     pub find_field: String,
-    /// What "Where is" found.
+    /// What "Where is" says (the wearer found, where they are now; or that nobody was).
     pub find_message: String,
+    /// The wearer "Where is" found, followed as time goes on.
+    pub find_found: Option<u16>,
     /// Centre the map on this wearer on the next frame.
     pub center_on: Option<u16>,
     /// The side panel in front when they take turns (a narrow window).
@@ -295,6 +297,7 @@ impl App {
                 map_labels: map_labels::Drawn::default(),
                 find_field: String::new(),
                 find_message: String::new(),
+                find_found: None,
                 goto: (String::new(), String::new()),
                 help: (false, help::Page::default()),
                 title: String::new(),

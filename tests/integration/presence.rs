@@ -201,6 +201,12 @@ fn where_is_centres_the_map_on_a_wearer() {
     let b = h.state().view.map_bounds.expect("bounds");
     let (e, n) = (f64::midpoint(b[0], b[2]), f64::midpoint(b[1], b[3]));
     assert!((e - 12.0).abs() < 4.0 && (n - 18.0).abs() < 4.0, "{b:?}");
+    // At 09:00 he sits in the lounge: the line follows him (it said Room 2 all day, once).
+    h.state_mut().session().seek(1_772_409_600.0 + 9.0 * 3600.0);
+    crate::gui_caregiver::wait_for_corrected_tracks(&mut h);
+    h.run_steps(70);
+    let later = h.state().view.find_message.clone();
+    assert!(later.starts_with("Mr Park: in Lounge since"), "{later}");
     // Nobody of that name: said so.
     h.get_by_label("Where is").click();
     h.run_steps(1);
