@@ -186,6 +186,7 @@ fn answered_fall(t: f64, acked: f64) -> Alert {
         by: "Nurse Ada".into(),
         cause: Some(FallCause::NearMiss),
         place: Some("in Room 1".into()),
+        worded_acked: true,
     });
     fall
 }

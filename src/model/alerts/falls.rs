@@ -61,6 +61,7 @@ impl Alerts {
                 by: String::new(),
                 cause: None,
                 place: place_of(w, rec.impact_s, rooms),
+                worded_acked: false,
             }),
         };
         alert.detail = fall_words(&zone, &alert, &rec);
@@ -102,7 +103,7 @@ impl Alerts {
         let mut over = Vec::new();
         for a in self.list.iter_mut().filter(|a| a.kind == AlertKind::Fall) {
             let Some(f) = a.fall.as_mut() else { continue };
-            if a.acked_s.is_some() && a.cleared_s.is_some() {
+            if a.acked_s.is_some() && a.cleared_s.is_some() && f.worded_acked {
                 continue; // done with
             }
             if a.acked_s.is_none() {
@@ -135,6 +136,9 @@ impl Alerts {
             f.still_s = rec.lying_still_s(a.acked_s.map_or(t_s, |k| k.min(t_s)));
             f.moved_again_s = rec.moved_again_s;
             a.detail = fall_words(&zone, a, &rec);
+            if let Some(f) = a.fall.as_mut() {
+                f.worded_acked = a.acked_s.is_some();
+            }
             match (rec.moved_again_s, a.acked_s) {
                 (Some(m), _) if a.cleared_s.is_none() => over.push((a.subject, m)),
                 (None, Some(k)) if a.cleared_s.is_none() => over.push((a.subject, k)),

@@ -359,6 +359,9 @@ pub struct FallAlert {
     /// Where it happened in words ("in Bathroom", "near 3.2 m east, 4.0 m north"), once
     /// the station has worked it out.
     pub place: Option<String>,
+    /// Its words were written after it was acknowledged (an acknowledged fall that is over
+    /// is worded once more, without "nobody has acknowledged it", then left alone).
+    pub worded_acked: bool,
 }
 
 impl Alert {
