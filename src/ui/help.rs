@@ -160,11 +160,13 @@ fn caregiver(ui: &mut egui::Ui) {
         ui,
         "When an alert comes",
         &[
-            "The Alerts badge at the top right turns red and flashes, and a desktop \
+            "The Alerts badge in the top bar turns red and flashes, and a desktop \
              notification goes out. Open it: each alert says who, what was seen and since \
-             when. Go and see the resident first; then press Acknowledge, so the others \
-             know someone has seen to it. An alert stays in the list until its condition \
-             ends.",
+             when. Go and see the resident first; then type your name in Acknowledging as \
+             and press Acknowledge, so the others know who has seen to it (a fall needs the \
+             name, and what it was). An alert says \"ongoing\" while its condition lasts and \
+             \"over at\" once it ends; either way it waits in the list, and on the \
+             resident's card, until someone acknowledges it.",
         ],
     );
     alerts_table(ui);
@@ -232,7 +234,7 @@ fn installer(ui: &mut egui::Ui) {
         "The station node",
         &[
             "The receiver is an XBee on USB: pick its serial port (top bar) and Connect. Its \
-             baud and API mode are set in Station node (top right), which asks the node what \
+             baud and API mode are set in Station node (top bar), which asks the node what \
              it is set to, finds a wrong speed or mode, and can set it right once you confirm. On Linux the user needs \
              to be in the dialout group to open the port (sudo adduser $USER dialout, then \
              log in again).",

@@ -129,7 +129,16 @@ impl App {
     /// one opened last in front).
     fn side_panels(&mut self, ui: &mut egui::Ui, width: f32, session: &Session) {
         let open = self.sides_open();
-        if let Some(new) = open.iter().find(|s| !self.view.sides_before.contains(s)) {
+        // A wearer's settings, opened by selecting them to read their activity, do not hide
+        // alerts that wait for a caregiver: the Settings tab is one click away.
+        let waiting = session
+            .feed
+            .live_station()
+            .is_some_and(|st| st.alerts.unacknowledged().next().is_some());
+        let keep_alerts = waiting && self.view.side_tab == Some(Side::Alerts);
+        if let Some(new) = open.iter().find(|s| !self.view.sides_before.contains(s))
+            && !(keep_alerts && *new == Side::Settings)
+        {
             self.view.side_tab = Some(*new);
         }
         if self.view.side_tab.is_none_or(|t| !open.contains(&t)) {

@@ -137,7 +137,7 @@ pub fn alerts_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
         });
     }
     for a in list {
-        alert_card(ui, st, a, out);
+        alert_card(ui, st, a, &session.acknowledger, out);
     }
 }
 
@@ -147,6 +147,7 @@ fn alert_card(
     ui: &mut egui::Ui,
     st: &crate::model::Station,
     a: &crate::model::alerts::Alert,
+    by: &str,
     out: &mut Vec<Command>,
 ) {
     let zone = st.zone();
@@ -187,7 +188,15 @@ fn alert_card(
                     .color(Color32::from_rgb(0x2e, 0xa0, 0x43)),
                 );
             } else if a.kind == AlertKind::Fall {
-                // A fall is acknowledged by someone who is with the wearer, saying what it was.
+                // A fall is acknowledged by someone who is with the wearer, by name, saying
+                // what it was (the handover and the journal tell who came).
+                let named = !by.trim().is_empty();
+                if !named {
+                    ui.label(
+                        RichText::new("Type your name in \"Acknowledging as\" to acknowledge it")
+                            .color(Color32::from_rgb(200, 120, 0)),
+                    );
+                }
                 for cause in FallCause::ALL {
                     let name = format!(
                         "Acknowledge {}'s fall as {}",
@@ -195,8 +204,15 @@ fn alert_card(
                         cause.label()
                     );
                     if ui
-                        .add(egui::Button::new(format!("Acknowledge: {}", cause.label())))
+                        .add_enabled(
+                            named,
+                            egui::Button::new(format!("Acknowledge: {}", cause.label())),
+                        )
                         .on_hover_text(&name)
+                        .on_disabled_hover_text(
+                            "A fall is acknowledged by whoever is with the resident: type your \
+                             name in \"Acknowledging as\" first.",
+                        )
                         .clicked()
                     {
                         out.push(Command::AcknowledgeFall(a.key(), cause));
@@ -261,6 +277,7 @@ pub fn wearers_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &m
                                 .background_color(Color32::from_rgb(200, 30, 30)),
                         );
                     }
+                    waiting_ui(ui, st, *id);
                 });
                 if let Some(v) = session.presence(*id).and_then(|p| p.current()) {
                     let zone = st.zone();
@@ -292,6 +309,47 @@ pub fn wearers_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &m
             });
         }
     });
+}
+
+/// Alerts about wearer `id` that are over but nobody has acknowledged, a badge a kind ("FALL
+/// 03:00 not acknowledged", "inactive ×3 not acknowledged"), the details on hover: the card
+/// of a resident whose fall at 03:00 waits since says so, not only the alert list.
+fn waiting_ui(ui: &mut egui::Ui, st: &crate::model::Station, id: u16) {
+    let mut kinds: Vec<(AlertKind, Vec<&crate::model::alerts::Alert>)> = Vec::new();
+    for a in st
+        .alerts
+        .all()
+        .filter(|a| !a.active() && a.needs_attention() && a.subject.wearer() == Some(id))
+    {
+        match kinds.iter_mut().find(|(k, _)| *k == a.kind) {
+            Some((_, v)) => v.push(a),
+            None => kinds.push((a.kind, vec![a])),
+        }
+    }
+    let zone = st.zone();
+    for (kind, list) in kinds {
+        let text = match list.as_slice() {
+            [one] => format!(
+                "{} {} not acknowledged",
+                kind.label(),
+                zone.hm(one.raised_s)
+            ),
+            many => format!("{} ×{} not acknowledged", kind.label(), many.len()),
+        };
+        let details: Vec<String> = list
+            .iter()
+            .map(|a| format!("{}: {}", zone.hm(a.raised_s), a.detail))
+            .collect();
+        ui.label(
+            RichText::new(text)
+                .color(Color32::BLACK)
+                .background_color(Color32::from_rgb(240, 170, 40)),
+        )
+        .on_hover_text(format!(
+            "Over, and waiting for someone to acknowledge it in the Alerts list.\n{}",
+            details.join("\n")
+        ));
+    }
 }
 
 /// Reception in a caregiver's words, only when it matters (the figures and the encryption

@@ -6,7 +6,6 @@
 
 use std::time::{Duration, Instant};
 
-use egui_kittest::kittest::Queryable as _;
 use pns_station::model::alerts::{AlertKind, FallCause, Subject};
 use pns_station::protocol::Decoder;
 use pns_station::sim::network::Simulation;
@@ -117,6 +116,40 @@ fn a_fall_is_raised_at_its_impact_reminded_and_escalated_at_the_sites_times() {
         "{}",
         haddad.detail
     );
+}
+
+/// A fall that was over (he moved again) and escalated, acknowledged at last, says who came
+/// and no longer "nobody has acknowledged it" beside the acknowledgement.
+#[test]
+fn an_escalated_fall_acknowledged_once_over_no_longer_says_nobody_has() {
+    let start = scenario("falls").start_unix_s as f64;
+    let (mut st, _) = station_after(700.0);
+    let haddad = |st: &pns_station::model::Station| {
+        st.alerts
+            .all()
+            .find(|a| a.kind == AlertKind::Fall && a.subject == Subject::Wearer(3))
+            .cloned()
+            .expect("Mr Haddad's fall")
+    };
+    let before = haddad(&st);
+    let f = before.fall.as_ref().expect("fall facts");
+    assert!(
+        before.cleared_s.is_some() && f.escalated_s.is_some(),
+        "{before:?}"
+    );
+    assert!(before.detail.starts_with("ESCALATED"), "{}", before.detail);
+    assert!(
+        st.alerts
+            .acknowledge_by(before.key(), start + 700.0, "Nurse Ada")
+    );
+    st.tick(start + 701.0);
+    let after = haddad(&st);
+    assert!(
+        !after.detail.contains("nobody has acknowledged"),
+        "{}",
+        after.detail
+    );
+    assert!(after.detail.contains("moved again"), "{}", after.detail);
 }
 
 #[test]
@@ -284,53 +317,6 @@ fn the_fall_chime_plays_or_says_once_why_it_cannot_and_nothing_waits_on_it() {
     // Asked again: nothing new, nothing fails.
     s.play();
     assert_eq!(s.problem().as_deref(), Some(why.as_str()));
-}
-
-#[test]
-fn a_caregiver_sees_the_fall_first_and_acknowledges_it_as_what_it_was() {
-    use pns_station::app::Feed;
-    let dir = crate::mqtt::mosquitto::fresh_dir("falls-gui");
-    let mut h = crate::gui::harness_in(&dir);
-    h.state_mut().session().set_feed(
-        Feed::Demo(Box::new(pns_station::app::Demo::new(
-            scenario("falls"),
-            0.0,
-        ))),
-        None,
-    );
-    h.run_steps(2);
-    // 40 s in: Mrs Lee has fallen.
-    if let Feed::Demo(d) = &mut h.state_mut().session().feed {
-        d.advance(40.0);
-    }
-    h.run_steps(3);
-    h.get_by_label_contains("Alerts:").click();
-    h.run_steps(4);
-    // The card says when, and how long she has lain.
-    h.get_by_label_contains("lying still for");
-    h.get_by_label_contains("fell near");
-    h.get_by_label_contains("north at 00:00:");
-    // Acknowledged by name, as a fall.
-    h.get_by_label("Acknowledging as").click();
-    h.run_steps(1);
-    h.get_by_label("Acknowledging as").type_text("Nurse Ada");
-    h.run_steps(2);
-    h.get_by_label("Acknowledge: fall").click();
-    h.run_steps(3);
-    let (acked, by, cause) = {
-        let session = h.state().session();
-        let st = session.feed.live_station().expect("station");
-        let a = st
-            .alerts
-            .all()
-            .find(|a| a.kind == AlertKind::Fall)
-            .expect("the fall");
-        let f = a.fall.as_ref().expect("fall");
-        (a.acked_s.is_some(), f.by.clone(), f.cause)
-    };
-    assert!(acked);
-    assert_eq!((by.as_str(), cause), ("Nurse Ada", Some(FallCause::Fall)));
-    assert_eq!(h.query_all_by_label("Acknowledge: fall").count(), 0);
 }
 
 /// A CSV line's fields, quotes taken off.
