@@ -293,6 +293,15 @@ impl Feed {
         }
     }
 
+    /// The playback shown: a replay's, or the look-back's of a live source (whose own pace
+    /// is not a playback's).
+    pub fn playback_mut(&mut self) -> Option<&mut crate::replay::Playback> {
+        match self {
+            Feed::Log(l) => Some(&mut l.playback),
+            live => live.back_mut().map(|b| &mut b.playback),
+        }
+    }
+
     /// A live source's history and its view back (to set or clear).
     pub fn history_and_back(&mut self) -> Option<(&History, &mut Option<Box<Log>>)> {
         match self {

@@ -481,8 +481,8 @@ impl Session {
             if let Feed::Log(l) = &mut self.feed {
                 l.playback.playing = !l.playback.playing;
             }
-        } else if let Some(b) = self.feed.back_mut() {
-            b.playback.playing = !b.playback.playing;
+        } else if let Some(p) = self.feed.playback_mut() {
+            p.playing = !p.playing;
         }
     }
 
@@ -505,15 +505,15 @@ impl Session {
 
     /// Replay speed one notch up or down.
     pub fn faster(&mut self, up: bool) {
-        if let Feed::Log(l) = &mut self.feed {
-            l.playback.faster(up);
+        if let Some(p) = self.feed.playback_mut() {
+            p.faster(up);
         }
     }
 
-    /// Sets the replay speed.
+    /// Sets the replay speed (looking back at a live feed, the look-back's).
     pub fn set_speed(&mut self, speed: f64) {
-        if let Feed::Log(l) = &mut self.feed {
-            l.playback.speed = speed.clamp(1.0, 10_000.0);
+        if let Some(p) = self.feed.playback_mut() {
+            p.speed = speed.clamp(1.0, 10_000.0);
         }
     }
 
@@ -523,7 +523,11 @@ impl Session {
             // A fresh snapshot when looking past the one held.
             let stale = back.as_ref().is_none_or(|b| t > b.replay.span_s().1);
             if stale && let Some(replay) = history.replay() {
-                *back = Some(Box::new(Log::of_replay(replay, "this session".into())));
+                let mut fresh = Log::of_replay(replay, "this session".into());
+                fresh.playback.speed = back
+                    .as_ref()
+                    .map_or(fresh.playback.speed, |b| b.playback.speed);
+                *back = Some(Box::new(fresh));
             }
             if let Some(b) = back {
                 b.seek(t);

@@ -53,7 +53,9 @@ pub fn bottom_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mu
     } else {
         "activity-hour"
     })
-    .height((ui.available_height() - 4.0).clamp(80.0, 400.0))
+    // (The panel's own margin is below it: a plot as tall as all the room left had its
+    // axis's name cut in half.)
+    .height((ui.available_height() - 12.0).clamp(80.0, 400.0))
     .include_x(x0)
     .include_x(x1)
     .include_y(0.0)
@@ -278,6 +280,31 @@ fn speed_combo(
         .labelled_by(l.id);
 }
 
+/// The pace beside Play. Looking back, it is the look-back's; the demo's own (the live
+/// day's) is shown only while live, so a fast-forward is never taken for the other.
+fn pace_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
+    match (session.feed.back(), &session.feed) {
+        (Some(b), feed) => {
+            speed_combo(
+                ui,
+                "look-back speed",
+                b.playback.speed,
+                &crate::replay::Playback::SPEEDS,
+                out,
+                Command::Speed,
+            );
+            if let Feed::Demo(d) = feed
+                && d.speed > 1.0
+            {
+                ui.label(format!("(live runs at {}×)", d.speed))
+                    .on_hover_text("The simulated day goes on meanwhile at this pace.");
+            }
+        }
+        (None, Feed::Demo(d)) => demo_speed_ui(ui, d.speed, out),
+        (None, _) => {}
+    }
+}
+
 /// For a live source: a slider back through this session and a Live button.
 fn live_bar_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
     let zone = session.zone();
@@ -328,9 +355,7 @@ fn live_bar_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
             _ => ("● Live", egui::Color32::from_rgb(0x2e, 0xa0, 0x43)),
         };
         ui.label(RichText::new(word).strong().color(color));
-        if let Feed::Demo(d) = &session.feed {
-            demo_speed_ui(ui, d.speed, out);
-        }
+        pace_ui(ui, session, out);
         let tl = ui.label("Time");
         let mut t = back.map_or(now, |b| b.0);
         ui.spacing_mut().slider_width = (ui.available_width() - 90.0).max(200.0);

@@ -174,3 +174,40 @@ fn a_live_day_ends_at_midnight_and_the_next_starts_where_the_wearers_are() {
     assert_eq!(s.tracks.get(1).expect("track").start, before);
     assert_same_tracks(&s, &d.station);
 }
+
+/// Looking back at the demo, the speed chosen is the look-back's: it plays an hour ago at
+/// 60× while the live day goes on at its own pace (before, the speed beside Play sped up the
+/// hidden live day and the look-back stayed at 1×).
+#[test]
+fn a_look_back_plays_at_the_speed_chosen_and_the_live_day_keeps_its_own() {
+    let mut s = Session::new(Session::demo_feed(8.0 * 3600.0), settings_in("look-back"));
+    s.tick(1.0);
+    let live = s.feed.live_now_unix_s();
+    s.look_back(live - 3600.0);
+    s.set_speed(60.0);
+    s.toggle_play();
+    let from = s.feed.now_unix_s();
+    for _ in 0..10 {
+        s.tick(1.0);
+    }
+    let looked = s.feed.now_unix_s() - from;
+    let lived = s.feed.live_now_unix_s() - live;
+    assert!(
+        (looked - 600.0).abs() < 2.0,
+        "the look-back played {looked} s in 10 s"
+    );
+    assert!(
+        (lived - 10.0).abs() < 1.5,
+        "the live day ran {lived} s in 10 s"
+    );
+    // Looking back again keeps the pace chosen.
+    s.look_back(live + 5.0);
+    let Some(b) = s.feed.back() else {
+        panic!("looking back")
+    };
+    assert!(
+        (b.playback.speed - 60.0).abs() < 1e-9,
+        "{}",
+        b.playback.speed
+    );
+}
