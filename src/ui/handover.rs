@@ -113,8 +113,39 @@ impl HandoverWindow {
     /// # Errors
     /// Not a shift, in words.
     pub fn shift(&self) -> Result<Shift, String> {
+        for (field, t) in [("Shift from", &self.from), ("until", &self.to)] {
+            if !is_time_of_day(t) {
+                return Err(format!(
+                    "{field}: {:?} is not a time of day: type it as HH:MM, like 07:00",
+                    t.trim()
+                ));
+            }
+        }
         Shift::parse(&format!("{}-{}", self.from.trim(), self.to.trim()))
+            .map_err(|_| "The shift must end at another time than it starts.".to_owned())
     }
+
+    /// The hours typed, when they are not those of the handover shown (which *Show
+    /// handover* would bring): a page saved now would be of the other shift.
+    fn typed_not_shown(&self) -> Option<Shift> {
+        let typed = self.shift().ok()?;
+        let (shown, _) = self.worked?;
+        (typed != shown).then_some(typed)
+    }
+}
+
+/// "7:00", "07:00", "23:59": a time of day on a 24-hour clock.
+fn is_time_of_day(t: &str) -> bool {
+    let Some((h, m)) = t.trim().split_once(':') else {
+        return false;
+    };
+    let digits = |s: &str, n: std::ops::RangeInclusive<usize>| {
+        n.contains(&s.len()) && s.bytes().all(|b| b.is_ascii_digit())
+    };
+    digits(h, 1..=2)
+        && digits(m, 2..=2)
+        && h.parse::<u16>().is_ok_and(|h| h < 24)
+        && m.parse::<u16>().is_ok_and(|m| m < 60)
 }
 
 /// How often a shift going on is worked out again while the window is open, s.
@@ -140,26 +171,7 @@ pub fn handover_ui(ctx: &egui::Context, view: &mut View, out: &mut Vec<Command>)
         .max_height(height)
         .anchor(egui::Align2::CENTER_TOP, [0.0, 50.0])
         .show(ctx, |ui| {
-            ui.horizontal(|ui| {
-                let l = ui.label("Shift from");
-                ui.add(egui::TextEdit::singleline(&mut w.from).desired_width(48.0))
-                    .labelled_by(l.id);
-                let l = ui.label("until");
-                ui.add(egui::TextEdit::singleline(&mut w.to).desired_width(48.0))
-                    .labelled_by(l.id)
-                    .on_hover_text("A night shift ends the next morning");
-                let shift = w.shift();
-                if ui
-                    .add_enabled(shift.is_ok(), egui::Button::new("Show handover"))
-                    .clicked()
-                    && let Ok(s) = shift
-                {
-                    out.push(Command::WorkOutHandover(s));
-                }
-                if let Err(e) = w.shift() {
-                    ui.colored_label(MARKED, e);
-                }
-            });
+            let stale = shift_ui(ui, w, out);
             match &w.shown {
                 None => {
                     ui.label("Working it out…");
@@ -181,10 +193,15 @@ pub fn handover_ui(ctx: &egui::Context, view: &mut View, out: &mut Vec<Command>)
                 let l = ui.label("Handover folder");
                 ui.add(egui::TextEdit::singleline(&mut w.folder).desired_width(300.0))
                     .labelled_by(l.id);
-                let can = !w.folder.trim().is_empty() && matches!(w.shown, Some(Ok(_)));
+                let can = !w.folder.trim().is_empty()
+                    && matches!(w.shown, Some(Ok(_)))
+                    && stale.is_none();
                 if ui
                     .add_enabled(can, egui::Button::new("Save as HTML"))
                     .on_hover_text("One page a browser prints (A4): the site, then each resident")
+                    .on_disabled_hover_text(
+                        "Show the handover of the hours typed first (and name a folder)",
+                    )
                     .clicked()
                 {
                     out.push(Command::SaveHandover(PathBuf::from(w.folder.trim())));
@@ -203,6 +220,43 @@ pub fn handover_ui(ctx: &egui::Context, view: &mut View, out: &mut Vec<Command>)
     if !open || close {
         view.handover = None;
     }
+}
+
+/// The shift's hours typed and *Show handover*; when the hours typed are not those shown,
+/// a line says so. Returns those hours then.
+fn shift_ui(ui: &mut egui::Ui, w: &mut HandoverWindow, out: &mut Vec<Command>) -> Option<Shift> {
+    ui.horizontal(|ui| {
+        let l = ui.label("Shift from");
+        ui.add(egui::TextEdit::singleline(&mut w.from).desired_width(48.0))
+            .labelled_by(l.id);
+        let l = ui.label("until");
+        ui.add(egui::TextEdit::singleline(&mut w.to).desired_width(48.0))
+            .labelled_by(l.id)
+            .on_hover_text("A night shift ends the next morning");
+        let shift = w.shift();
+        if ui
+            .add_enabled(shift.is_ok(), egui::Button::new("Show handover"))
+            .clicked()
+            && let Ok(s) = shift
+        {
+            out.push(Command::WorkOutHandover(s));
+        }
+        if let Err(e) = w.shift() {
+            ui.colored_label(MARKED, e);
+        }
+    });
+    let stale = w.typed_not_shown();
+    if let (Some(typed), Some((shown, _))) = (stale, w.worked) {
+        ui.colored_label(
+            MARKED,
+            format!(
+                "Below is the handover of {}: press Show handover for {}.",
+                shown.label(),
+                typed.label()
+            ),
+        );
+    }
+    stale
 }
 
 /// The site's section, then each resident's.

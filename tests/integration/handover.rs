@@ -331,6 +331,27 @@ fn the_window_shows_last_nights_handover_and_saves_it() {
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
     h.get_by_label("until").type_text("02:00");
     h.run_steps(2);
+    // Not shown yet: the window says the page below is of the other hours, and saves none.
+    h.get_by_label_contains("press Show handover for 22:00-02:00");
+    std::fs::remove_file(saved.join("handover-2026-03-01.html")).expect("remove");
+    h.get_by_label("Save as HTML").click();
+    h.run_steps(3);
+    assert!(
+        !saved.join("handover-2026-03-01.html").exists(),
+        "the night's page saved for other hours"
+    );
+    // Half typed: which box, and how.
+    h.get_by_label("until").focus();
+    h.run_steps(1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.get_by_label("until").type_text("2");
+    h.run_steps(2);
+    h.get_by_label_contains("until: \"2\" is not a time of day");
+    h.get_by_label("until").focus();
+    h.run_steps(1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.get_by_label("until").type_text("02:00");
+    h.run_steps(2);
     h.get_by_label("Show handover").click();
     shown(&mut h, "22:00 to 02:00 on 2026-03-02 (4 h");
     let _ = std::fs::remove_dir_all(&dir);
