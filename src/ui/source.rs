@@ -17,18 +17,7 @@ pub fn source_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mu
         ui.separator();
         serial_ui(ui, session, view, out);
         ui.separator();
-        let log_label = ui.label("Log");
-        let log_edit = ui
-            .add(
-                egui::TextEdit::singleline(&mut view.log_field)
-                    .hint_text("sample-logs/care-home-day.pnslog.gz")
-                    .desired_width(240.0),
-            )
-            .labelled_by(log_label.id);
-        let enter = log_edit.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
-        if (ui.button("Open log").clicked() || enter) && !view.log_field.trim().is_empty() {
-            out.push(Command::OpenLog(view.log_field.trim().into()));
-        }
+        log_ui(ui, view, out);
         ui.separator();
         alert_badge(ui, session, view, out);
         node_button(ui, session, view, out);
@@ -253,6 +242,31 @@ fn unshown_names(st: &crate::model::Station) -> Option<String> {
             .collect::<Vec<_>>()
             .join(", ")
     ))
+}
+
+/// The log to open: its path typed, *Open log* (or Enter).
+fn log_ui(ui: &mut egui::Ui, view: &mut View, out: &mut Vec<Command>) {
+    let log_label = ui.label("Log");
+    let log_edit = ui
+        .add(
+            egui::TextEdit::singleline(&mut view.log_field)
+                .hint_text("path of a log or a folder of logs")
+                .desired_width(240.0),
+        )
+        .labelled_by(log_label.id)
+        .on_hover_text(
+            "A session log (.pnslog or .pnslog.gz, such as sample-logs/care-home-day.pnslog.gz) \
+             or a folder of the recorder's daily logs",
+        );
+    let enter = log_edit.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+    let typed = !view.log_field.trim().is_empty();
+    let open = ui
+        .add_enabled(typed, egui::Button::new("Open log"))
+        .on_disabled_hover_text("Type the path of a log, or of a folder of logs, first")
+        .clicked();
+    if (open || enter) && typed {
+        out.push(Command::OpenLog(view.log_field.trim().into()));
+    }
 }
 
 /// The alert badge: how many alerts wait for a caregiver, flashing red while any does.

@@ -132,9 +132,14 @@ pub fn trends_ui(ctx: &egui::Context, session: &Session, view: &mut View, out: &
         return;
     };
     let mut open = true;
+    // At the right, under the top bar: the clock, the alert line and the wearers stay in
+    // sight beside it.
+    let screen = ctx.content_rect();
     egui::Window::new("Trends")
         .open(&mut open)
-        .default_size([900.0, 560.0])
+        .pivot(egui::Align2::RIGHT_TOP)
+        .default_pos(egui::pos2(screen.right() - 8.0, screen.top() + 120.0))
+        .default_size([900.0_f32.min(screen.width() - 340.0).max(520.0), 560.0])
         .min_width(520.0)
         .show(ctx, |ui| {
             header_ui(ui, t, out);
@@ -330,7 +335,17 @@ impl super::App {
                         .clone_into(&mut t.message);
                     return;
                 }
-                let logs = vec![crate::app::past::logs_folder(s)];
+                let folder = crate::app::past::logs_folder(s);
+                if !folder.is_dir() {
+                    t.message = format!(
+                        "No logs to build days from: {} does not exist yet. A station keeps \
+                         its logs there while it watches a serial port (the demo keeps none); \
+                         open a log to build the days it holds.",
+                        folder.display()
+                    );
+                    return;
+                }
+                let logs = vec![folder];
                 let site = matches!(s.feed, super::Feed::Serial(_))
                     .then(|| s.site_path.clone())
                     .filter(|p| p.is_file());
