@@ -191,12 +191,6 @@ fn alert_card(
                 // A fall is acknowledged by someone who is with the wearer, by name, saying
                 // what it was (the handover and the journal tell who came).
                 let named = !by.trim().is_empty();
-                if !named {
-                    ui.label(
-                        RichText::new("Type your name in \"Acknowledging as\" to acknowledge it")
-                            .color(Color32::from_rgb(200, 120, 0)),
-                    );
-                }
                 for cause in FallCause::ALL {
                     let name = format!(
                         "Acknowledge {}'s fall as {}",
@@ -217,6 +211,14 @@ fn alert_card(
                     {
                         out.push(Command::AcknowledgeFall(a.key(), cause));
                     }
+                }
+                // After the buttons, so that they stay where they are when it goes: a name
+                // typed must not move another button under the pointer.
+                if !named {
+                    ui.label(
+                        RichText::new("Type your name in \"Acknowledging as\" to acknowledge it")
+                            .color(Color32::from_rgb(200, 120, 0)),
+                    );
                 }
             } else {
                 let name = format!("Acknowledge {} {}", st.name_of(a.subject), a.kind.label());
@@ -277,7 +279,12 @@ pub fn wearers_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &m
                                 .background_color(Color32::from_rgb(200, 30, 30)),
                         );
                     }
-                    waiting_ui(ui, st, *id);
+                    waiting_ui(
+                        ui,
+                        session.feed.live_station(),
+                        *id,
+                        session.feed.live_now_unix_s(),
+                    );
                 });
                 if let Some(v) = session.presence(*id).and_then(|p| p.current()) {
                     let zone = st.zone();
@@ -313,8 +320,15 @@ pub fn wearers_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &m
 
 /// Alerts about wearer `id` that are over but nobody has acknowledged, a badge a kind ("FALL
 /// 03:00 not acknowledged", "inactive ×3 not acknowledged"), the details on hover: the card
-/// of a resident whose fall at 03:00 waits since says so, not only the alert list.
-fn waiting_ui(ui: &mut egui::Ui, st: &crate::model::Station, id: u16) {
+/// of a resident whose fall at 03:00 waits since says so, not only the alert list. Of the
+/// live station `live` (what waits now, as the Alerts list shows it, even while looking back),
+/// its times with the date when not of today (`now`).
+fn waiting_ui(ui: &mut egui::Ui, live: Option<&crate::model::Station>, id: u16, now: f64) {
+    /// Alerts listed on hover at most (the rest counted).
+    const LISTED: usize = 5;
+    let Some(st) = live else {
+        return;
+    };
     let mut kinds: Vec<(AlertKind, Vec<&crate::model::alerts::Alert>)> = Vec::new();
     for a in st
         .alerts
@@ -327,26 +341,36 @@ fn waiting_ui(ui: &mut egui::Ui, st: &crate::model::Station, id: u16) {
         }
     }
     let zone = st.zone();
+    let today = zone.day_start(now);
+    let when = |t: f64| {
+        if t >= today {
+            zone.hm(t)
+        } else {
+            zone.date_hm(t)
+        }
+    };
     for (kind, list) in kinds {
         let text = match list.as_slice() {
-            [one] => format!(
-                "{} {} not acknowledged",
-                kind.label(),
-                zone.hm(one.raised_s)
-            ),
+            [one] => format!("{} {} not acknowledged", kind.label(), when(one.raised_s)),
             many => format!("{} ×{} not acknowledged", kind.label(), many.len()),
         };
-        let details: Vec<String> = list
+        let mut details: Vec<String> = list
             .iter()
-            .map(|a| format!("{}: {}", zone.hm(a.raised_s), a.detail))
+            .rev()
+            .take(LISTED)
+            .map(|a| format!("{}: {}", when(a.raised_s), a.detail))
             .collect();
+        if list.len() > LISTED {
+            details.push(format!("and {} more", list.len() - LISTED));
+        }
         ui.label(
             RichText::new(text)
                 .color(Color32::BLACK)
                 .background_color(Color32::from_rgb(240, 170, 40)),
         )
         .on_hover_text(format!(
-            "Over, and waiting for someone to acknowledge it in the Alerts list.\n{}",
+            "Over, and waiting for someone to acknowledge it in the Alerts list (newest \
+             first):\n{}",
             details.join("\n")
         ));
     }
