@@ -130,6 +130,12 @@ impl Alerts {
                 .and_then(|w| w.fall_serial(f.serial))
                 .copied()
             else {
+                // Its record is gone (a wearer's oldest falls make room, a wearer removed):
+                // what the acknowledgement ended leaves its words all the same.
+                if a.acked_s.is_some() && !f.worded_acked {
+                    a.detail = a.detail.replacen(ESCALATED, "", 1);
+                    f.worded_acked = true;
+                }
                 continue;
             };
             // The count stops when someone came.
@@ -214,7 +220,7 @@ fn fall_words(zone: &crate::days::Zone, a: &Alert, rec: &FallSeen) -> String {
         None => format!("lying still for {over}{}", seconds(f.still_s)),
     };
     let escalated = if f.escalated_s.is_some() && a.acked_s.is_none() {
-        "ESCALATED: nobody has acknowledged it. "
+        ESCALATED
     } else {
         ""
     };
@@ -230,6 +236,9 @@ fn fall_words(zone: &crate::days::Zone, a: &Alert, rec: &FallSeen) -> String {
         rec.tilt_deg
     )
 }
+
+/// The words that open a fall nobody acknowledged in time.
+const ESCALATED: &str = "ESCALATED: nobody has acknowledged it. ";
 
 /// Past the unit's latest word by more than its repeat interval and a margin, s.
 const QUIET_S: f64 = 15.0;
