@@ -14,6 +14,7 @@ pub use node::{ProbeResult, serial_ports};
 pub(crate) mod open;
 mod owners;
 pub mod past;
+mod playing;
 mod presence;
 mod serial;
 mod source;
@@ -410,11 +411,7 @@ impl Session {
             Feed::Log(l) => l.tick(dt_s),
             Feed::None(_) => {}
         }
-        if let Some(b) = self.feed.back_mut()
-            && b.playback.playing
-        {
-            b.tick(dt_s);
-        }
+        self.play_back(dt_s);
         // A wearer first heard over a live link gets the settings saved for it, as one
         // named in the site does (the window and `serve` alike: this is their one path).
         let wearers = self.feed.live_station().map_or(0, |st| st.wearers.len());
@@ -467,80 +464,6 @@ impl Session {
     pub fn tracks_caught_up(&mut self) -> bool {
         self.tracks.update();
         self.tracks.caught_up()
-    }
-
-    /// Plays or pauses the replay (or the view back in time).
-    pub fn toggle_play(&mut self) {
-        if let Feed::Log(l) = &mut self.feed {
-            let (t0, t1) = l.replay.span_s();
-            // Play at the end plays the log again from its start, as a player does.
-            let again = !l.playback.playing && l.playback.t_s >= t1 - 0.5;
-            if again {
-                self.seek(t0);
-            }
-            if let Feed::Log(l) = &mut self.feed {
-                l.playback.playing = !l.playback.playing;
-            }
-        } else if let Some(p) = self.feed.playback_mut() {
-            p.playing = !p.playing;
-        }
-    }
-
-    /// Seeks the replay to `t` (Unix s).
-    pub fn seek(&mut self, t: f64) {
-        if let Feed::Log(l) = &mut self.feed {
-            l.seek(t);
-        }
-        self.reapply_settings();
-        self.follow_log_day();
-    }
-
-    /// Moves the replay a minute forward or back.
-    pub fn step_minute(&mut self, forward: bool) {
-        if let Feed::Log(l) = &self.feed {
-            let t = l.playback.t_s + if forward { 60.0 } else { -60.0 };
-            self.seek(t);
-        }
-    }
-
-    /// Replay speed one notch up or down.
-    pub fn faster(&mut self, up: bool) {
-        if let Some(p) = self.feed.playback_mut() {
-            p.faster(up);
-        }
-    }
-
-    /// Sets the replay speed (looking back at a live feed, the look-back's).
-    pub fn set_speed(&mut self, speed: f64) {
-        if let Some(p) = self.feed.playback_mut() {
-            p.speed = speed.clamp(1.0, 10_000.0);
-        }
-    }
-
-    /// Looks back to `t` (Unix s) while a live feed keeps running.
-    pub fn look_back(&mut self, t: f64) {
-        if let Some((history, back)) = self.feed.history_and_back() {
-            // A fresh snapshot when looking past the one held.
-            let stale = back.as_ref().is_none_or(|b| t > b.replay.span_s().1);
-            if stale && let Some(replay) = history.replay() {
-                let mut fresh = Log::of_replay(replay, "this session".into());
-                fresh.playback.speed = back
-                    .as_ref()
-                    .map_or(fresh.playback.speed, |b| b.playback.speed);
-                *back = Some(Box::new(fresh));
-            }
-            if let Some(b) = back {
-                b.seek(t);
-            }
-        }
-        self.reapply_settings();
-    }
-
-    /// Back to the live picture.
-    pub fn live(&mut self) {
-        if let Some((_, back)) = self.feed.history_and_back() {
-            *back = None;
-        }
     }
 
     /// Applies new settings to a wearer and saves them; the word on it.

@@ -211,3 +211,29 @@ fn a_look_back_plays_at_the_speed_chosen_and_the_live_day_keeps_its_own() {
         b.playback.speed
     );
 }
+
+/// A look-back played fast reaches the moment it began (the end of its snapshot of the day):
+/// it plays on through what came since, and is live again once it has caught up (it stayed
+/// paused there, "looking back", while the live day went on).
+#[test]
+fn a_fast_look_back_plays_on_past_its_start_and_catches_up_with_live() {
+    let mut s = Session::new(Session::demo_feed(8.0 * 3600.0), settings_in("catch-up"));
+    s.tick(1.0);
+    let began = s.feed.live_now_unix_s();
+    s.look_back(began - 120.0);
+    s.set_speed(60.0);
+    s.toggle_play();
+    s.tick(1.0);
+    let Some(b) = s.feed.back() else {
+        panic!("still looking back")
+    };
+    assert!(
+        b.playback.playing && b.playback.t_s < began - 30.0,
+        "{}",
+        b.playback.t_s
+    );
+    for _ in 0..4 {
+        s.tick(1.0);
+    }
+    assert!(s.feed.back().is_none(), "caught up, and live again");
+}
