@@ -22,7 +22,9 @@ pub fn folder_of(path: &Path) -> PathBuf {
     if path.is_dir() {
         path.to_path_buf()
     } else {
+        // A bare file name's folder is ".", not "" (which no folder is).
         path.parent()
+            .filter(|p| !p.as_os_str().is_empty())
             .map_or_else(|| PathBuf::from("."), Path::to_path_buf)
     }
 }
@@ -109,5 +111,16 @@ impl Session {
         self.set_feed(Feed::Log(Box::new(log)), None);
         self.source_message = format!("Showing {what}");
         self.seek(t);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_bare_file_names_folder_is_the_current_one() {
+        assert_eq!(folder_of(Path::new("x.pnslog")), PathBuf::from("."));
+        assert_eq!(folder_of(Path::new("logs/x.pnslog")), PathBuf::from("logs"));
     }
 }

@@ -113,16 +113,22 @@ impl HandoverWindow {
     /// # Errors
     /// Not a shift, in words.
     pub fn shift(&self) -> Result<Shift, String> {
-        for (field, t) in [("Shift from", &self.from), ("until", &self.to)] {
-            if !is_time_of_day(t) {
-                return Err(format!(
+        let mut minutes = [0; 2];
+        for (k, (field, t)) in [("Shift from", &self.from), ("until", &self.to)]
+            .into_iter()
+            .enumerate()
+        {
+            minutes[k] = minute_of_day(t).ok_or_else(|| {
+                format!(
                     "{field}: {:?} is not a time of day: type it as HH:MM, like 07:00",
                     t.trim()
-                ));
-            }
+                )
+            })?;
+        }
+        if minutes[0] == minutes[1] {
+            return Err("The shift must end at another time than it starts.".to_owned());
         }
         Shift::parse(&format!("{}-{}", self.from.trim(), self.to.trim()))
-            .map_err(|_| "The shift must end at another time than it starts.".to_owned())
     }
 
     /// The hours typed, when they are not those of the handover shown (which *Show
@@ -134,18 +140,17 @@ impl HandoverWindow {
     }
 }
 
-/// "7:00", "07:00", "23:59": a time of day on a 24-hour clock.
-fn is_time_of_day(t: &str) -> bool {
-    let Some((h, m)) = t.trim().split_once(':') else {
-        return false;
-    };
+/// "7:00", "07:00", "23:59": a time of day on a 24-hour clock, in minutes after midnight.
+fn minute_of_day(t: &str) -> Option<u16> {
+    let (h, m) = t.trim().split_once(':')?;
     let digits = |s: &str, n: std::ops::RangeInclusive<usize>| {
         n.contains(&s.len()) && s.bytes().all(|b| b.is_ascii_digit())
     };
-    digits(h, 1..=2)
-        && digits(m, 2..=2)
-        && h.parse::<u16>().is_ok_and(|h| h < 24)
-        && m.parse::<u16>().is_ok_and(|m| m < 60)
+    if !(digits(h, 1..=2) && digits(m, 2..=2)) {
+        return None;
+    }
+    let (h, m): (u16, u16) = (h.parse().ok()?, m.parse().ok()?);
+    (h < 24 && m < 60).then_some(h * 60 + m)
 }
 
 /// How often a shift going on is worked out again while the window is open, s.
@@ -195,7 +200,8 @@ pub fn handover_ui(ctx: &egui::Context, view: &mut View, out: &mut Vec<Command>)
                     .labelled_by(l.id);
                 let can = !w.folder.trim().is_empty()
                     && matches!(w.shown, Some(Ok(_)))
-                    && stale.is_none();
+                    && stale.is_none()
+                    && w.shift().is_ok();
                 if ui
                     .add_enabled(can, egui::Button::new("Save as HTML"))
                     .on_hover_text("One page a browser prints (A4): the site, then each resident")
