@@ -133,6 +133,17 @@ impl Level {
             Self::Running => "running",
         }
     }
+
+    /// The word shown to a caregiver: a minute under the walking cut is someone sitting,
+    /// lying or standing still, which the counts cannot tell apart ("resting"; files and
+    /// messages keep [`Self::name`]).
+    #[must_use]
+    pub fn shown(self) -> &'static str {
+        match self {
+            Self::Sitting => "resting",
+            other => other.name(),
+        }
+    }
 }
 
 /// Per-wearer cut points, counts/min.

@@ -185,7 +185,7 @@ pub fn png(report: &DayReport) -> Result<Vec<u8>, String> {
 fn legend(c: &mut Canvas<'_>, x: f32, y: f32) {
     let mut x = x;
     for (label, color) in [
-        ("sitting", level_rgb(Level::Sitting)),
+        (Level::Sitting.shown(), level_rgb(Level::Sitting)),
         ("walking", level_rgb(Level::Walking)),
         ("running", level_rgb(Level::Running)),
         ("nothing received", NO_DATA),

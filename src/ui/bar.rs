@@ -110,7 +110,7 @@ fn activity_header(
         ui.selectable_value(whole_day, false, "Last hour");
         ui.selectable_value(whole_day, true, "Whole day");
         ui.label(format!(
-            "counts/min · today: sitting {} min, walking {} min, running {} min",
+            "counts/min · today: resting {} min, walking {} min, running {} min",
             levels[0], levels[1], levels[2]
         ));
     });

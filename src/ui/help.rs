@@ -149,7 +149,7 @@ fn caregiver(ui: &mut egui::Ui) {
         "Activity",
         &[
             "Counts per minute measure how much a wearer moved in each minute, as activity \
-             monitors do. The bars are coloured by level: sitting or lying (grey), walking \
+             monitors do. The bars are coloured by level: resting, that is sitting, lying or standing still (grey), walking \
              (green), running (orange). The lines are the walking and running cut points set \
              for the wearer.",
             "Steps and metres are today's; the wearer's card says when they were last heard \

@@ -31,6 +31,25 @@ pub(super) fn level_color(l: Level) -> Color32 {
     }
 }
 
+/// What a level on a card means, by the wearer's cut points.
+fn level_hover(l: Level, cuts: &crate::algo::counts::CutPoints) -> String {
+    match l {
+        Level::Sitting => format!(
+            "The last minute was under {} counts/min: sitting, lying or standing still",
+            cuts.walking
+        ),
+        Level::Walking => format!(
+            "The last minute was {}–{} counts/min: walking",
+            cuts.walking,
+            cuts.running.saturating_sub(1)
+        ),
+        Level::Running => format!(
+            "The last minute was {} counts/min or more: running",
+            cuts.running
+        ),
+    }
+}
+
 /// The level of the wearer's latest minute.
 fn current_level(w: &WearerState, now: f64) -> Option<Level> {
     w.latest_minute(now)
@@ -261,10 +280,11 @@ pub fn wearers_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &m
                     }
                     if let Some(l) = current_level(w, now) {
                         ui.label(
-                            RichText::new(l.name())
+                            RichText::new(l.shown())
                                 .color(Color32::WHITE)
                                 .background_color(level_color(l)),
-                        );
+                        )
+                        .on_hover_text(level_hover(l, &w.config.cut_points));
                     }
                     // Ongoing alerts about this wearer.
                     for a in st
