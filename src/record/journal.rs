@@ -4,7 +4,7 @@
 //! `alerts.jsonl` in their folder, so a replay of any of them finds its acknowledgements.
 //!
 //! ```text
-//! {"t_unix_s":1772443860.0,"event":"raised","kind":"inactivity","subject":{"wearer":1},"raised_ms":1772443860000,"detail":"no steps, under 35 counts/min since 08:31"}
+//! {"t_unix_s":1772443860.0,"event":"raised","kind":"inactivity","subject":{"wearer":1},"raised_ms":1772443860000,"detail":"no steps, hardly moving since 08:31 (every minute under 35 counts/min)"}
 //! {"t_unix_s":1772444100.5,"event":"acknowledged","kind":"inactivity","subject":{"wearer":1},"raised_ms":1772443860000}
 //! ```
 

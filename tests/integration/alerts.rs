@@ -82,6 +82,13 @@ fn a_day_with_one_of_each_event_raises_each_alert_once_at_its_time() {
         90.0,
     );
     near("inactivity cleared", a.cleared_s, lying[0].1, 90.0);
+    // Said as a caregiver reads it, the rule's measure after.
+    assert!(
+        a.detail.starts_with("no steps, hardly moving since ")
+            && a.detail.ends_with(" (every minute under 35 counts/min)"),
+        "{}",
+        a.detail
+    );
 
     // Mr Park's unit on the table: not worn after 90 minutes, and not "inactive".
     let off = runs(&truth, 2, "notworn");

@@ -102,6 +102,9 @@ fn wearer_cards_speak_plainly() {
         labels.iter().any(|l| l == "settings: none sent"),
         "{labels:?}"
     );
+    // A quiet minute is "resting": the counts cannot tell sitting from lying in bed.
+    assert!(labels.iter().any(|l| l == "resting"), "{labels:?}");
+    assert!(!labels.iter().any(|l| l == "sitting"), "{labels:?}");
     assert!(
         !labels
             .iter()
@@ -211,6 +214,34 @@ fn the_demo_fast_forwards() {
     );
     assert!(h.query_by_label("Live Live").is_none());
     assert!(h.query_by_label("● Live").is_some());
+
+    // Looking back, the Speed beside Play is the look-back's: a pick paces it and leaves
+    // the live day at its own, which is said beside it.
+    let live = h.state().session().feed.live_now_unix_s();
+    h.state_mut().session().look_back(live - 600.0);
+    h.run_steps(2);
+    assert!(h.query_by_label("(live runs at 60×)").is_some());
+    h.get_by_label("Speed").click();
+    h.run_steps(2);
+    h.get_by_label("10×").click();
+    h.run_steps(2);
+    let session = h.state().session();
+    let Some(back) = session.feed.back() else {
+        panic!("looking back")
+    };
+    assert!(
+        (back.playback.speed - 10.0).abs() < 1e-9,
+        "{}",
+        back.playback.speed
+    );
+    let Feed::Demo(d) = &session.feed else {
+        panic!("the demo")
+    };
+    assert!(
+        (d.speed - 60.0).abs() < 1e-9,
+        "the live day at {}×",
+        d.speed
+    );
 }
 
 /// At 1024×700, 1366×768, 1920×1080 and at 150 % on 1920×1080, with the settings and the

@@ -414,20 +414,24 @@ impl Alerts {
         let last_step = w.steps.last().map(|s| s.t_s);
         let inactive = Stretch::back_from(w, last, rules.inactive_counts.saturating_sub(1));
         let still = Stretch::back_from(w, last, rules.not_worn_counts);
-        for (kind, stretch, need_min, hours, detail) in [
+        // What a caregiver reads first, then the rule's own measure.
+        for (kind, stretch, need_min, hours, (detail, measure)) in [
             (
                 AlertKind::Inactivity,
                 inactive,
                 rules.inactivity_min,
                 rules.inactivity_hours,
-                format!("no steps, under {} counts/min", rules.inactive_counts),
+                (
+                    "no steps, hardly moving",
+                    format!(" (every minute under {} counts/min)", rules.inactive_counts),
+                ),
             ),
             (
                 AlertKind::NotWorn,
                 still,
                 rules.not_worn_min,
                 rules.not_worn_hours,
-                "no motion at all".to_owned(),
+                ("no motion at all", String::new()),
             ),
         ] {
             if rules.inactive_counts == 0 && kind == AlertKind::Inactivity {
@@ -459,7 +463,7 @@ impl Alerts {
                         && !held
                     {
                         let text = format!(
-                            "{detail} since {}",
+                            "{detail} since {}{measure}",
                             self.zone.hm(since.max(due - f64::from(need_min) * 60.0))
                         );
                         self.raise(who, kind, due, text);

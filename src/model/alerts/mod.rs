@@ -298,7 +298,8 @@ pub struct Alert {
     pub acked_s: Option<f64>,
     /// Who acknowledged it, as they gave their name (empty: not given).
     pub acked_by: String,
-    /// What was seen, in words ("no steps, under 35 counts/min since 10:02").
+    /// What was seen, in words ("no steps, hardly moving since 10:02 (every minute under 35
+    /// counts/min)").
     pub detail: String,
     /// A fall's own facts (fall alerts only).
     pub fall: Option<FallAlert>,
