@@ -32,7 +32,7 @@ pub(super) fn level_color(l: Level) -> Color32 {
 }
 
 /// What a level on a card means, by the wearer's cut points.
-fn level_hover(l: Level, cuts: &crate::algo::counts::CutPoints) -> String {
+fn level_hover(l: Level, cuts: crate::algo::counts::CutPoints) -> String {
     match l {
         Level::Sitting => format!(
             "The last minute was under {} counts/min: sitting, lying or standing still",
@@ -284,7 +284,7 @@ pub fn wearers_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &m
                                 .color(Color32::WHITE)
                                 .background_color(level_color(l)),
                         )
-                        .on_hover_text(level_hover(l, &w.config.cut_points));
+                        .on_hover_text(level_hover(l, w.config.cut_points));
                     }
                     // Ongoing alerts about this wearer.
                     for a in st
