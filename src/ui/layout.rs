@@ -6,6 +6,7 @@
 //! the bars.
 
 use super::{App, Core, Session, bar, map, node, panels, settings, source};
+use crate::app::Feed;
 
 /// A panel on the right.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -128,14 +129,11 @@ impl App {
     /// The side panels: side by side in a wide window, else one at a time with tabs (the
     /// one opened last in front).
     fn side_panels(&mut self, ui: &mut egui::Ui, width: f32, session: &Session) {
+        let waiting = self.new_alerts_to_the_front(session);
         let open = self.sides_open();
         // A wearer's settings, opened by selecting them to read their activity, do not hide
         // alerts that wait for a caregiver: the Settings tab is one click away.
-        let waiting = session
-            .feed
-            .live_station()
-            .is_some_and(|st| st.alerts.unacknowledged().next().is_some());
-        let keep_alerts = waiting && self.view.side_tab == Some(Side::Alerts);
+        let keep_alerts = waiting > 0 && self.view.side_tab == Some(Side::Alerts);
         if let Some(new) = open.iter().find(|s| !self.view.sides_before.contains(s))
             && !(keep_alerts && *new == Side::Settings)
         {
@@ -162,8 +160,16 @@ impl App {
                     if !wide && open.len() > 1 {
                         ui.horizontal_wrapped(|ui| {
                             for s in &open {
+                                // The alerts' tab says how many wait, in red, from behind.
+                                let title = if *s == Side::Alerts && waiting > 0 {
+                                    egui::RichText::new(format!("Alerts ({waiting} waiting)"))
+                                        .strong()
+                                        .color(egui::Color32::from_rgb(220, 40, 40))
+                                } else {
+                                    egui::RichText::new(s.title())
+                                };
                                 if ui
-                                    .selectable_label(self.view.side_tab == Some(*s), s.title())
+                                    .selectable_label(self.view.side_tab == Some(*s), title)
                                     .clicked()
                                 {
                                     self.view.side_tab = Some(*s);
@@ -178,6 +184,24 @@ impl App {
                         .show(ui, |ui| self.side(ui, side, session));
                 });
         }
+    }
+
+    /// The alerts waiting for a caregiver, as the badge counts them. One more than last
+    /// frame, of a live source (also while looking back), opens the alert list and brings it
+    /// in front of a wearer's settings or the station node: a caregiver reading one resident
+    /// must not miss another's. The first count seen of a source opens nothing.
+    fn new_alerts_to_the_front(&mut self, session: &Session) -> usize {
+        let waiting = session
+            .feed
+            .live_station()
+            .map_or(0, |st| st.alerts.unacknowledged().count());
+        let live = matches!(session.feed, Feed::Demo(_) | Feed::Serial(_));
+        let before = std::mem::replace(&mut self.view.waiting_before, live.then_some(waiting));
+        if live && before.is_some_and(|b| waiting > b) {
+            self.view.show_alerts = true;
+            self.view.side_tab = Some(Side::Alerts);
+        }
+        waiting
     }
 
     fn side(&mut self, ui: &mut egui::Ui, side: Side, s: &Session) {

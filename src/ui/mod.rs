@@ -188,6 +188,9 @@ pub struct View {
     pub side_tab: Option<layout::Side>,
     /// The side panels open last frame (one opened since comes to the front).
     pub sides_before: Vec<layout::Side>,
+    /// How many alerts of the live source waited last frame (none yet seen: `None`): one
+    /// more opens the alert list in front.
+    pub waiting_before: Option<usize>,
     /// A viewer only (`pns-station watch URL`): this window publishes nothing.
     pub viewer_only: bool,
     /// The replay bar's *Go to* field ("12:30"), and why its last entry was not a time.
@@ -298,6 +301,7 @@ impl App {
                 find_field: String::new(),
                 find_message: String::new(),
                 find_found: None,
+                waiting_before: None,
                 goto: (String::new(), String::new()),
                 help: (false, help::Page::default()),
                 title: String::new(),

@@ -11,6 +11,7 @@ mod falls;
 mod falls_station;
 mod fusion;
 mod gui;
+mod gui_alerts;
 mod gui_caregiver;
 mod gui_caregiver_more;
 mod gui_replay;
