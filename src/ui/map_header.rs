@@ -72,19 +72,28 @@ fn where_is_ui(ui: &mut egui::Ui, session: &Session, view: &mut View) {
         .labelled_by(l.id);
     let asked = r.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
     if asked && !view.find_field.trim().is_empty() {
-        let typed = view.find_field.trim().to_lowercase();
-        let found = session.feed.station().and_then(|st| {
-            st.wearers
-                .iter()
-                .find(|(_, w)| w.config.name.to_lowercase().contains(&typed))
-                .map(|(id, _)| *id)
+        let typed = view.find_field.trim();
+        let found = session.feed.station().map_or(Err(Vec::new()), |st| {
+            named(
+                st.wearers
+                    .iter()
+                    .map(|(id, w)| (*id, w.config.name.as_str())),
+                typed,
+            )
         });
-        view.find_found = found;
-        if let Some(id) = found {
-            view.center_on = Some(id);
-            view.persisted.selected = Some(id);
-        } else {
-            view.find_message = format!("No wearer named {:?}", view.find_field.trim());
+        view.find_found = found.as_ref().ok().copied();
+        match found {
+            Ok(id) => {
+                view.center_on = Some(id);
+                view.persisted.selected = Some(id);
+            }
+            Err(several) if several.len() > 1 => {
+                view.find_message = format!(
+                    "{} match {typed:?}: type more of the name",
+                    several.join(", ")
+                );
+            }
+            Err(_) => view.find_message = format!("No wearer named {typed:?}"),
         }
     }
     if let Some(id) = view.find_found {
@@ -92,6 +101,41 @@ fn where_is_ui(ui: &mut egui::Ui, session: &Session, view: &mut View) {
     }
     if !view.find_message.is_empty() {
         ui.label(&view.find_message);
+    }
+}
+
+/// The one wearer of `wearers` (id, name) that `typed` names, whatever its case: the name
+/// itself; else the only name holding it; else, of those, the only one holding it as whole
+/// words ("mr park" is Mr Park, not Mrs Kim). Not one: the names it could be, in order
+/// (none, or several).
+pub(crate) fn named<'a>(
+    wearers: impl Iterator<Item = (u16, &'a str)>,
+    typed: &str,
+) -> Result<u16, Vec<String>> {
+    let typed = typed.trim().to_lowercase();
+    let words = |s: &str| s.split_whitespace().map(str::to_owned).collect::<Vec<_>>();
+    let want = words(&typed);
+    let mut holding: Vec<(u16, &str)> = wearers
+        .filter(|(_, n)| n.to_lowercase().contains(&typed))
+        .collect();
+    holding.sort_by_key(|(_, n)| n.to_lowercase());
+    if let Some((id, _)) = holding.iter().find(|(_, n)| n.to_lowercase() == typed) {
+        return Ok(*id);
+    }
+    let whole: Vec<&(u16, &str)> = holding
+        .iter()
+        .filter(|(_, n)| {
+            let have = words(&n.to_lowercase());
+            !want.is_empty() && have.windows(want.len()).any(|w| w == want.as_slice())
+        })
+        .collect();
+    let names = |of: &mut dyn Iterator<Item = &(u16, &str)>| -> Vec<String> {
+        of.map(|(_, n)| (*n).to_owned()).collect()
+    };
+    match (holding.as_slice(), whole.as_slice()) {
+        ([(id, _)], _) | (_, [(id, _)]) => Ok(*id),
+        (all, []) => Err(names(&mut all.iter())),
+        (_, some) => Err(names(&mut some.iter().copied())),
     }
 }
 
@@ -206,5 +250,31 @@ pub fn radio_status(st: &crate::model::Station) -> (String, String) {
              (pns-station radio-fit) would pin each beacon's own offset."
                 .into(),
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::named;
+
+    #[test]
+    fn where_is_names_one_wearer_or_says_who_it_could_be() {
+        let people = [
+            (1, "Mrs Kim"),
+            (2, "Mr Park"),
+            (3, "Mrs Lee"),
+            (4, "Mr Choi"),
+        ];
+        let find = |typed: &str| named(people.iter().copied(), typed);
+        assert_eq!(find("park"), Ok(2));
+        assert_eq!(find("  KIM "), Ok(1));
+        assert_eq!(find("mr park"), Ok(2));
+        assert_eq!(find("mr"), Err(vec!["Mr Choi".into(), "Mr Park".into()]));
+        assert_eq!(find("mrs"), Err(vec!["Mrs Kim".into(), "Mrs Lee".into()]));
+        assert_eq!(find("nobody"), Err(vec![]));
+        // A name held whole in another is still found.
+        let ann = [(1, "Ann"), (2, "Joanne")];
+        assert_eq!(named(ann.iter().copied(), "ann"), Ok(1));
+        assert_eq!(named(ann.iter().copied(), "jo"), Ok(2));
     }
 }

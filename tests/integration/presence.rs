@@ -216,6 +216,19 @@ fn where_is_centres_the_map_on_a_wearer() {
     h.key_press(egui::Key::Enter);
     h.run_steps(2);
     assert_eq!(h.state().view.find_message, "No wearer named \"Nobody\"");
+    // Part of two names: neither is taken, both are said (it took Mrs Kim for "mr").
+    h.get_by_label("Where is").click();
+    h.run_steps(1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.get_by_label("Where is").type_text("mr");
+    h.run_steps(1);
+    h.key_press(egui::Key::Enter);
+    h.run_steps(2);
+    assert_eq!(
+        h.state().view.find_message,
+        "Mr Choi, Mr Park match \"mr\": type more of the name"
+    );
+    assert_eq!(h.state().view.find_found, None);
 }
 
 /// The care-home day with the West rooms' beacon (104, beside Rooms 1 and 2) switched off
