@@ -162,6 +162,11 @@ pub struct Demo {
     pub origins: BTreeMap<u16, Position>,
     /// Simulated seconds per real second (*Fast-forward*).
     pub speed: f64,
+    /// The latest time of day asked for, s: the demo's clock. The simulation runs in whole
+    /// samples, so it may stand up to one past it; the next step counts from here, not from
+    /// there, or each step would gain that much (at 20 steps a second, the demo's day ran
+    /// 18 % fast).
+    asked_s: f64,
 }
 
 impl Demo {
@@ -191,6 +196,7 @@ impl Demo {
             back: None,
             origins: BTreeMap::new(),
             speed: 1.0,
+            asked_s: 0.0,
         };
         demo.write(&crate::model::node::query_frames(mode));
         demo.advance(from_s);
@@ -199,6 +205,7 @@ impl Demo {
 
     /// Advances the simulation to `t_s` of its day, feeding the model as bytes arrive.
     pub fn advance(&mut self, t_s: f64) {
+        self.asked_s = self.asked_s.max(t_s);
         while self.sim.time_s() < t_s && !self.sim.is_done() {
             let next = (self.sim.time_s() + 0.1).min(t_s);
             self.sim.run_until(next);
@@ -221,6 +228,13 @@ impl Demo {
     #[must_use]
     pub fn time_s(&self) -> f64 {
         self.sim.time_s()
+    }
+
+    /// The demo's clock, time of day, s: the latest time it was advanced to (the simulation
+    /// may stand a sample past it).
+    #[must_use]
+    pub fn clock_s(&self) -> f64 {
+        self.asked_s.max(0.0)
     }
 
     /// Wall-clock time shown, Unix s.

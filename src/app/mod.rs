@@ -397,7 +397,7 @@ impl Session {
         match &mut self.feed {
             Feed::Demo(d) => {
                 d.origins = origins;
-                let t = d.time_s() + dt_s * d.speed;
+                let t = d.clock_s() + dt_s * d.speed;
                 d.advance(t);
             }
             Feed::Serial(s) => {

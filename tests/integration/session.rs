@@ -118,8 +118,9 @@ fn a_live_day_ends_at_midnight_and_the_next_starts_where_the_wearers_are() {
         Feed::Demo(d) => d.now_unix_s(),
         _ => panic!("a demo"),
     };
-    while time(&s) < midnight as f64 - 1.0 {
-        s.tick(1.0);
+    // Half a second before midnight, then the tracks caught up: the next step crosses it.
+    while time(&s) < midnight as f64 - 0.5 {
+        s.tick(0.5);
     }
     wait_for_tracks(&mut s);
     let before = s.tracks.positions()[&1];
@@ -209,6 +210,24 @@ fn a_look_back_plays_at_the_speed_chosen_and_the_live_day_keeps_its_own() {
         (b.playback.speed - 60.0).abs() < 1e-9,
         "{}",
         b.playback.speed
+    );
+}
+
+/// The demo's clock keeps real time at 1×, stepped as the station core steps it (every 50
+/// ms): the simulation runs in whole samples, and each step counted from the sample it
+/// stopped on gained a part of one (18 % fast).
+#[test]
+fn the_demo_keeps_real_time_step_by_step() {
+    let mut s = Session::new(Session::demo_feed(8.0 * 3600.0), settings_in("demo-clock"));
+    s.tick(0.05);
+    let from = s.feed.now_unix_s();
+    for _ in 0..200 {
+        s.tick(0.05);
+    }
+    let ran = s.feed.now_unix_s() - from;
+    assert!(
+        (ran - 10.0).abs() < 0.05,
+        "10 s stepped, the demo ran {ran} s"
     );
 }
 
