@@ -29,11 +29,22 @@ impl Session {
         self.follow_log_day();
     }
 
-    /// Moves the replay a minute forward or back.
+    /// Moves the replay, or the look-back at a live feed, a minute forward or back (a
+    /// look-back stepped up to the present is live again).
     pub fn step_minute(&mut self, forward: bool) {
+        let by = if forward { 60.0 } else { -60.0 };
         if let Feed::Log(l) = &self.feed {
-            let t = l.playback.t_s + if forward { 60.0 } else { -60.0 };
+            let t = l.playback.t_s + by;
             self.seek(t);
+        } else if let Some(b) = self.feed.back() {
+            let t = b.playback.t_s + by;
+            // Within a couple of seconds of the present, as the live day ran on meanwhile.
+            if t >= self.feed.live_now_unix_s() - 2.0 {
+                self.live();
+            } else {
+                let start = self.feed.live_start_unix_s().unwrap_or(t);
+                self.look_back(t.max(start));
+            }
         }
     }
 

@@ -57,7 +57,8 @@ fn current_level(w: &WearerState, now: f64) -> Option<Level> {
 }
 
 /// Keyboard: Space play/pause, ←/→ a minute back/forward, +/− speed, Home/End the start and
-/// end of the day shown (for a live source: the day's start, and live again).
+/// end of the day shown. For a live source Home is the day's start and End live again; live,
+/// ← looks back a minute; looking back, the keys play the look-back as they play a log.
 pub fn keys(ui: &egui::Ui, session: &Session, out: &mut Vec<Command>) {
     if ui.ctx().egui_wants_keyboard_input() {
         return;
@@ -68,26 +69,32 @@ pub fn keys(ui: &egui::Ui, session: &Session, out: &mut Vec<Command>) {
         ui.input(|i| i.key_pressed(egui::Key::Home)),
         ui.input(|i| i.key_pressed(egui::Key::End)),
     );
-    let Feed::Log(l) = &session.feed else {
-        if let Some(start) = session.feed.live_start_unix_s() {
-            if home {
-                out.push(Command::LookBack(zone.day_start(now).max(start)));
-            }
-            if end {
-                out.push(Command::Live);
-            }
+    if let Feed::Log(l) = &session.feed {
+        let (t0, t1) = l.replay.span_s();
+        if home {
+            out.push(Command::Seek(zone.day_start(now).max(t0)));
         }
+        if end {
+            // The last instant of the day (a record at midnight is the next day's).
+            out.push(Command::Seek(
+                (zone.next_day_start(zone.day_start(now)) - 1e-3).min(t1),
+            ));
+        }
+    } else if let Some(start) = session.feed.live_start_unix_s() {
+        if home {
+            out.push(Command::LookBack(zone.day_start(now).max(start)));
+        }
+        if end {
+            out.push(Command::Live);
+        }
+        if session.feed.back().is_none() {
+            if !home && ui.input(|i| i.key_pressed(egui::Key::ArrowLeft)) {
+                out.push(Command::LookBack((now - 60.0).max(start)));
+            }
+            return;
+        }
+    } else {
         return;
-    };
-    let (t0, t1) = l.replay.span_s();
-    if home {
-        out.push(Command::Seek(zone.day_start(now).max(t0)));
-    }
-    if end {
-        // The last instant of the day (a record at midnight is the next day's).
-        out.push(Command::Seek(
-            (zone.next_day_start(zone.day_start(now)) - 1e-3).min(t1),
-        ));
     }
     ui.input(|i| {
         if i.key_pressed(egui::Key::Space) {

@@ -186,6 +186,55 @@ fn home_end_and_a_remembered_speed() {
     assert_eq!(speed as i64, 100, "the next log plays at the speed chosen");
 }
 
+/// Live, ← looks back a minute; looking back, Space plays and pauses it, + and − change its
+/// pace and → steps on, to live again (the keys did nothing but on a log).
+#[test]
+fn the_keys_play_a_look_back_as_they_play_a_log() {
+    let mut h = harness("look-back-keys");
+    h.state_mut()
+        .session()
+        .set_feed(pns_station::app::Session::demo_feed(8.0 * 3600.0), None);
+    h.run_steps(3);
+    let back = |h: &egui_kittest::Harness<'static, pns_station::ui::App>| {
+        h.state()
+            .session()
+            .feed
+            .back()
+            .map(|b| (b.playback.t_s, b.playback.playing, b.playback.speed))
+    };
+    let live = h.state().session().feed.live_now_unix_s();
+    h.key_press(egui::Key::ArrowLeft);
+    h.run_steps(2);
+    let Some((t, playing, speed)) = back(&h) else {
+        panic!("← looks back")
+    };
+    assert!((t - (live - 60.0)).abs() < 2.0, "{} s back", live - t);
+    assert!(!playing);
+    h.key_press(egui::Key::Space);
+    h.run_steps(1);
+    assert_eq!(back(&h).map(|b| b.1), Some(true), "Space plays");
+    h.key_press(egui::Key::Plus);
+    h.run_steps(1);
+    assert!(back(&h).is_some_and(|b| b.2 > speed), "+ is faster");
+    h.key_press(egui::Key::Space);
+    h.run_steps(1);
+    assert_eq!(back(&h).map(|b| b.1), Some(false), "Space pauses");
+    h.key_press(egui::Key::ArrowLeft);
+    h.run_steps(1);
+    let Some((t2, ..)) = back(&h) else {
+        panic!("still looking back")
+    };
+    assert!(
+        (t - t2 - 60.0).abs() < 5.0,
+        "← a minute further back: {t} → {t2}"
+    );
+    h.key_press(egui::Key::ArrowRight);
+    h.run_steps(1);
+    h.key_press(egui::Key::ArrowRight);
+    h.run_steps(1);
+    assert!(back(&h).is_none(), "→ steps on to live again");
+}
+
 /// The demo can be fast-forwarded (at 07:00 nothing happens for a while).
 #[test]
 fn the_demo_fast_forwards() {
