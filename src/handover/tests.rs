@@ -339,3 +339,14 @@ fn a_shift_just_begun_has_heard_nobody_yet_and_does_not_say_so_in_red() {
     let later = missed.clone().so_far(missed.from_s + 200.0).text();
     assert!(later.contains("Not heard in the shift"), "{later}");
 }
+
+/// A fall the caregiver who came found to be a near-miss is not counted among the falls at
+/// the top, but said beside them.
+#[test]
+fn a_near_miss_is_said_beside_the_falls_not_counted_among_them() {
+    let text = handover().text();
+    assert!(
+        text.contains("Falls: none · near-misses: 1 — 김영희 at 02:00"),
+        "{text}"
+    );
+}

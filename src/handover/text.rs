@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 
 use super::{AlertLine, Handover, Normal, ResidentShift};
-use crate::model::alerts::AlertKind;
+use crate::model::alerts::{AlertKind, FallCause};
 
 /// One line; `marked` for what needs someone's eye (a fall, an alert still open, a night out
 /// of the usual).
@@ -145,23 +145,36 @@ impl Handover {
 
     /// The residents at a glance: falls, who was up, who had a night out of the usual.
     fn overview_lines(&self, lines: &mut Vec<Line>) {
-        let falls: Vec<String> = self
-            .residents
-            .iter()
-            .flat_map(|r| {
-                r.falls
-                    .iter()
-                    .map(|f| format!("{} at {}", r.name, self.when(f.raised_s)))
-            })
-            .collect();
-        lines.push(marked(
-            if falls.is_empty() {
-                "Falls: none".into()
-            } else {
-                format!("Falls: {} — {}", falls.len(), falls.join(", "))
-            },
-            !falls.is_empty(),
-        ));
+        // By what the caregiver who came found: a near-miss or a false alarm is not counted
+        // as a fall, but said beside them.
+        let of = |want: &dyn Fn(Option<FallCause>) -> bool| -> Vec<String> {
+            self.residents
+                .iter()
+                .flat_map(|r| {
+                    r.falls
+                        .iter()
+                        .filter(|f| want(f.cause))
+                        .map(|f| format!("{} at {}", r.name, self.when(f.raised_s)))
+                })
+                .collect()
+        };
+        let falls = of(&|c| matches!(c, None | Some(FallCause::Fall)));
+        let mut text = if falls.is_empty() {
+            "Falls: none".to_owned()
+        } else {
+            format!("Falls: {} — {}", falls.len(), falls.join(", "))
+        };
+        for (cause, title) in [
+            (FallCause::NearMiss, "near-misses"),
+            (FallCause::FalseAlarm, "false alarms"),
+        ] {
+            let these = of(&|c| c == Some(cause));
+            if !these.is_empty() {
+                let _ = write!(text, " · {title}: {} — {}", these.len(), these.join(", "));
+            }
+        }
+        let any = self.residents.iter().any(|r| !r.falls.is_empty());
+        lines.push(marked(text, any));
         let up: Vec<String> = self
             .residents
             .iter()

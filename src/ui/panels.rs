@@ -167,6 +167,22 @@ pub fn alerts_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
     }
 }
 
+/// "✔ acknowledged 03:04:05 by Nurse Ada as a near-miss": who, and for a fall what the
+/// caregiver who came found it to be.
+fn acknowledged(a: &crate::model::alerts::Alert, at: &str) -> String {
+    let found = a
+        .fall
+        .as_ref()
+        .and_then(|f| f.cause)
+        .map(|c| format!(" as a {}", c.label()))
+        .unwrap_or_default();
+    if a.acked_by.is_empty() {
+        format!("✔ acknowledged {at}{found}")
+    } else {
+        format!("✔ acknowledged {at} by {}{found}", a.acked_by)
+    }
+}
+
 /// One alert: open ones in colour with an *Acknowledge* button; acknowledged ones faded,
 /// with a tick and when; over ones with a grey badge.
 fn alert_card(
@@ -206,12 +222,8 @@ fn alert_card(
             ));
             if let Some(t) = a.acked_s {
                 ui.label(
-                    RichText::new(if a.acked_by.is_empty() {
-                        format!("✔ acknowledged {}", zone.hms(t))
-                    } else {
-                        format!("✔ acknowledged {} by {}", zone.hms(t), a.acked_by)
-                    })
-                    .color(Color32::from_rgb(0x2e, 0xa0, 0x43)),
+                    RichText::new(acknowledged(a, &zone.hms(t)))
+                        .color(Color32::from_rgb(0x2e, 0xa0, 0x43)),
                 );
             } else if a.kind == AlertKind::Fall {
                 // A fall is acknowledged by someone who is with the wearer, by name, saying

@@ -105,6 +105,8 @@ fn a_caregiver_sees_the_fall_first_and_acknowledges_it_as_what_it_was() {
         )
     );
     assert_eq!(h.query_all_by_label("Acknowledge: fall").count(), 0);
+    // The card says what she was found to be.
+    h.get_by_label_contains("by Nurse Ada as a fall");
 }
 
 /// A caregiver reading one resident's settings (the side panels take turns in a narrow

@@ -304,7 +304,8 @@ fn the_window_shows_last_nights_handover_and_saves_it() {
     shown(&mut h, "Shift of 2026-03-01, 22:00 to 07:00 on 2026-03-02");
     h.run_steps(4);
     let zone = pns_station::days::Zone::utc();
-    h.get_by_label_contains(&format!("Falls: 1 — {KIM} at"));
+    // She was found to have had a near-miss: not counted among the falls, said beside them.
+    h.get_by_label_contains(&format!("Falls: none · near-misses: 1 — {KIM} at"));
     let answer = format!(
         "fall at {} in Bathroom — acknowledged by Nurse Ada",
         zone.hm(fall.raised_s)
