@@ -1,27 +1,58 @@
 //! A session's alerts: acknowledging them, and journaling what a live feed's alerts do.
 
 use super::{Feed, Session, alert_text};
-use crate::model::alerts::{Alert, AlertKey};
+use crate::model::alerts::{Alert, AlertKey, AlertKind};
 use crate::record::journal::{JournalEntry, JournalEvent};
 
 impl Session {
     /// Acknowledges every alert not yet acknowledged but falls: each of those is
     /// acknowledged alone, by someone with the wearer, saying what it was.
     pub fn acknowledge_all(&mut self) {
-        let keys: Vec<_> = self
+        let (keys, falls): (Vec<_>, usize) = self
             .feed
             .live_station()
             .map(|st| {
-                st.alerts
-                    .unacknowledged()
-                    .filter(|a| a.kind != crate::model::alerts::AlertKind::Fall)
-                    .map(Alert::key)
-                    .collect()
+                let waiting: Vec<&Alert> = st.alerts.unacknowledged().collect();
+                let falls = waiting.iter().filter(|a| a.kind == AlertKind::Fall).count();
+                let keys = waiting
+                    .iter()
+                    .filter(|a| a.kind != AlertKind::Fall)
+                    .map(|a| a.key())
+                    .collect();
+                (keys, falls)
             })
             .unwrap_or_default();
+        let done = keys.len();
         for k in keys {
             self.acknowledge(k);
         }
+        // Said, so a caregiver does not take the list for cleared (a save error said by an
+        // acknowledgement comes first).
+        if !self.alert_message.is_empty() {
+            return;
+        }
+        let them = |n: usize, one: &str, many: &str| {
+            if n == 1 {
+                format!("1 {one}")
+            } else {
+                format!("{n} {many}")
+            }
+        };
+        self.alert_message = match (done, falls) {
+            (0, 0) => "Nothing waits to be acknowledged.".to_owned(),
+            (_, 0) => format!("Acknowledged {}.", them(done, "alert", "alerts")),
+            (d, f) => format!(
+                "{}{} still {}: a fall is acknowledged on its own card, by someone who is with \
+                 the resident, saying what it was.",
+                if d == 0 {
+                    String::new()
+                } else {
+                    format!("Acknowledged {}; ", them(d, "alert", "alerts"))
+                },
+                them(f, "fall", "falls"),
+                if f == 1 { "waits" } else { "wait" },
+            ),
+        };
     }
 
     /// Acknowledges an alert as the window's acknowledger (journaled for a live feed;
@@ -44,6 +75,8 @@ impl Session {
         if !st.alerts.acknowledge_by(key, now, by) {
             return;
         }
+        // What was said of an earlier acknowledgement is old news.
+        self.alert_message.clear();
         let entry = st
             .alerts
             .all()
@@ -75,7 +108,7 @@ impl Session {
                 entries.push(JournalEntry::of(a, JournalEvent::Raised, a.raised_s));
                 if !first {
                     fresh.push(alert_text(st, a));
-                    if a.kind == crate::model::alerts::AlertKind::Fall {
+                    if a.kind == AlertKind::Fall {
                         self.fall_news += 1;
                     }
                 }

@@ -78,6 +78,10 @@ fn a_caregiver_sees_the_fall_first_and_acknowledges_it_as_what_it_was() {
             .any(|a| a.kind == pns_station::model::alerts::AlertKind::Fall && a.acked_s.is_none()),
         "acknowledged with no name"
     );
+    // Nor all at once: the list says the fall still waits, and why.
+    h.get_by_label("Acknowledge all").click();
+    h.run_steps(3);
+    h.get_by_label_contains("1 fall still waits: a fall is acknowledged on its own card");
     // Acknowledged by name, as a fall.
     h.get_by_label("Acknowledging as").click();
     h.run_steps(1);
