@@ -149,7 +149,7 @@ fn night() -> Vec<Part> {
     );
     let fall = answered_fall(at(D2, 2.0, 0.0), at(D2, 2.0, 3.0));
     let mut battery = alert(AlertKind::LowBattery, Subject::Wearer(2), at(D2, 4.0, 0.0));
-    battery.detail = "3390 mV".into();
+    battery.detail = "3.39 V, low under 3.40 V: charge or change the battery".into();
     let mut beacon = alert(
         AlertKind::BeaconSilent,
         Subject::Beacon(101),
@@ -260,7 +260,7 @@ fn the_words_name_who_acknowledged_only_when_the_station_knows() {
         "{text}"
     );
     assert!(
-        text.contains("low battery at 04:00 (3390 mV) — NOT acknowledged"),
+        text.contains("low battery at 04:00 (3.39 V, low under 3.40 V: charge or change the battery) — NOT acknowledged"),
         "{text}"
     );
     assert!(

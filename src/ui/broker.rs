@@ -518,8 +518,9 @@ fn wearers_grid(ui: &mut egui::Ui, name: &str, v: &crate::mqtt::watch::SiteView)
                 ui.label(text(&w["steps"]));
                 ui.label(
                     w["battery_mv"]
-                        .as_f64()
-                        .map_or_else(|| "—".into(), |mv| format!("{:.2} V", mv / 1000.0)),
+                        .as_u64()
+                        .and_then(|mv| u16::try_from(mv).ok())
+                        .map_or_else(|| "—".into(), crate::model::alerts::volts),
                 );
                 ui.label(
                     w["last_seen_unix_s"]

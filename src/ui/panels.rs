@@ -448,9 +448,9 @@ fn battery_ui(ui: &mut egui::Ui, w: &WearerState) {
     let (word, color) = battery_level(mv, low);
     ui.label(RichText::new(format!("battery {word}")).color(color))
         .on_hover_text(format!(
-            "{:.2} V (low under {:.2} V)",
-            f64::from(mv) / 1000.0,
-            f64::from(low) / 1000.0
+            "{} (low under {})",
+            crate::model::alerts::volts(mv),
+            crate::model::alerts::volts(low)
         ));
 }
 

@@ -141,6 +141,11 @@ fn a_day_with_one_of_each_event_raises_each_alert_once_at_its_time() {
 
     // Mr Choi's battery: 3550 mV draining 40 mV/h passes 3400 after 3 h 45 min; it stays low.
     let a = only(alerts, Subject::Wearer(4), AlertKind::LowBattery);
+    // In volts, as the card says it: just under the threshold it passed.
+    assert_eq!(
+        a.detail,
+        "3.39 V, low under 3.40 V: charge or change the battery"
+    );
     near("low battery", Some(a.raised_s), t0 + 3.75 * 3600.0, 60.0);
     assert!(a.cleared_s.is_none());
 

@@ -351,7 +351,7 @@ impl Alerts {
                         who,
                         AlertKind::LowBattery,
                         t_s,
-                        format!("battery {} mV", s.battery_mv),
+                        super::low_battery_words(s.battery_mv, rules.low_battery_mv),
                     );
                 } else if s.battery_mv
                     >= rules.low_battery_mv.saturating_add(BATTERY_CLEAR_MARGIN_MV)
@@ -501,11 +501,7 @@ impl Alerts {
                     Subject::Wearer(w.config.id),
                     AlertKind::WearerSilent,
                     due,
-                    format!(
-                        "nothing heard since {}{}",
-                        self.zone.hm(last),
-                        last_heard_by(w, last, beacons)
-                    ),
+                    super::silent_words(&self.zone, w, last, beacons),
                 );
             } else {
                 next = next.min(due);
@@ -600,31 +596,5 @@ fn first_lively_after(
     match (minute, step) {
         (Some(a), Some(b)) => Some(a.min(b)),
         (a, b) => a.or(b),
-    }
-}
-
-/// Where to look first for a wearer gone silent at `last_s`: ", last near beacon West rooms",
-/// the beacon that heard its last messages loudest (the nearest; unlike the dead-reckoned
-/// position it does not drift over a day); ", last heard by the station node only" when no
-/// beacon relayed them; nothing when none is known.
-fn last_heard_by(w: &WearerState, last_s: f64, beacons: &BTreeMap<u16, BeaconState>) -> String {
-    // The last messages: those of the last half minute heard (every beacon that hears one
-    // message relays it within a second or two of the others).
-    const LAST_S: f64 = 30.0;
-    let recent = w.rssi.iter().filter(|(_, (_, t, _))| *t >= last_s - LAST_S);
-    let loudest = recent
-        .clone()
-        .filter(|(id, _)| **id != 0)
-        .max_by_key(|(_, (rssi, _, _))| *rssi);
-    match loudest {
-        Some((id, _)) => {
-            let name = beacons
-                .get(id)
-                .and_then(|b| b.config.as_ref())
-                .map_or_else(|| format!("{id}"), |c| c.name.clone());
-            format!(", last near beacon {name}")
-        }
-        None if recent.count() > 0 => ", last heard by the station node only".to_owned(),
-        None => String::new(),
     }
 }

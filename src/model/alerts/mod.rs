@@ -71,6 +71,13 @@ impl Default for AlertRules {
 /// How far over the low-battery threshold a battery must be again to clear the alert, mV.
 pub const BATTERY_CLEAR_MARGIN_MV: u16 = 100;
 
+/// A battery's voltage as a caregiver reads it, to the hundredth of a volt rounded down, so
+/// a cell just under its low mark reads under it ("3.39 V" for 3399 mV, not "3.40 V").
+#[must_use]
+pub fn volts(mv: u16) -> String {
+    format!("{}.{:02} V", mv / 1000, mv % 1000 / 10)
+}
+
 /// Station-wide thresholds.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default)]
@@ -425,3 +432,63 @@ mod engine;
 mod falls;
 pub mod zones;
 pub use engine::LOOK_BACK_MIN;
+
+/// A low battery in volts, as the resident's card says it on hover.
+fn low_battery_words(mv: u16, low_mv: u16) -> String {
+    format!(
+        "{}, low under {}: charge or change the battery",
+        volts(mv),
+        volts(low_mv)
+    )
+}
+
+/// "nothing heard since 10:02, last near beacon West rooms".
+fn silent_words(
+    zone: &Zone,
+    w: &WearerState,
+    last_s: f64,
+    beacons: &BTreeMap<u16, BeaconState>,
+) -> String {
+    format!(
+        "nothing heard since {}{}",
+        zone.hm(last_s),
+        last_heard_by(w, last_s, beacons)
+    )
+}
+
+/// Where to look first for a wearer gone silent at `last_s`: ", last near beacon West rooms",
+/// the beacon that heard its last messages loudest (the nearest; unlike the dead-reckoned
+/// position it does not drift over a day); ", last heard by the station node only" when no
+/// beacon relayed them; nothing when none is known.
+fn last_heard_by(w: &WearerState, last_s: f64, beacons: &BTreeMap<u16, BeaconState>) -> String {
+    // The last messages: those of the last half minute heard (every beacon that hears one
+    // message relays it within a second or two of the others).
+    const LAST_S: f64 = 30.0;
+    let recent = w.rssi.iter().filter(|(_, (_, t, _))| *t >= last_s - LAST_S);
+    let loudest = recent
+        .clone()
+        .filter(|(id, _)| **id != 0)
+        .max_by_key(|(_, (rssi, _, _))| *rssi);
+    match loudest {
+        Some((id, _)) => {
+            let name = beacons
+                .get(id)
+                .and_then(|b| b.config.as_ref())
+                .map_or_else(|| format!("{id}"), |c| c.name.clone());
+            format!(", last near beacon {name}")
+        }
+        None if recent.count() > 0 => ", last heard by the station node only".to_owned(),
+        None => String::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_battery_just_under_its_mark_reads_under_it() {
+        assert_eq!(super::volts(3399), "3.39 V");
+        assert_eq!(super::volts(3400), "3.40 V");
+        assert_eq!(super::volts(4005), "4.00 V");
+        assert_eq!(super::volts(950), "0.95 V");
+    }
+}
