@@ -7,6 +7,7 @@
 
 use super::{App, Core, Session, bar, map, node, panels, settings, source};
 use crate::app::Feed;
+use egui::{Color32, RichText};
 
 /// A panel on the right.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -109,8 +110,21 @@ impl App {
                     });
                 });
         }
+        // The demo runs on a site of its own, built in: what it hears (offered for placing,
+        // surveyed with, to learn how) is not your station's radio.
+        let demo = matches!(core.session.feed, Feed::Demo(_));
         egui::Panel::top("editor tools").show(ui, |ui| {
             close = super::editor_bar::tools_ui(ui, e);
+            if demo {
+                ui.label(
+                    RichText::new(
+                        "The demo is running: what is heard here comes from its own built-in \
+                         site, not from your station's radio. This edits your station's site, \
+                         the one the serial port's network uses.",
+                    )
+                    .color(Color32::from_rgb(200, 120, 0)),
+                );
+            }
         });
         egui::Panel::left("editor lists")
             .resizable(true)
@@ -162,11 +176,11 @@ impl App {
                             for s in &open {
                                 // The alerts' tab says how many wait, in red, from behind.
                                 let title = if *s == Side::Alerts && waiting > 0 {
-                                    egui::RichText::new(format!("Alerts ({waiting} waiting)"))
+                                    RichText::new(format!("Alerts ({waiting} waiting)"))
                                         .strong()
-                                        .color(egui::Color32::from_rgb(220, 40, 40))
+                                        .color(Color32::from_rgb(220, 40, 40))
                                 } else {
-                                    egui::RichText::new(s.title())
+                                    RichText::new(s.title())
                                 };
                                 if ui
                                     .selectable_label(self.view.side_tab == Some(*s), title)

@@ -451,6 +451,8 @@ fn a_beacon_heard_but_not_placed_is_dropped_onto_the_map() {
     }
     press(&mut h, "Edit site");
     assert_eq!(site(&h).site.beacons.len(), 4);
+    // What the demo hears is said not to be the station's own radio.
+    h.get_by_label_contains("The demo is running: what is heard here comes from its own");
     let mut steps = 0;
     while h.query_by_label("Place beacon 105").is_none() && steps < 600 {
         h.run_steps(1);
