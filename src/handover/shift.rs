@@ -14,6 +14,10 @@ pub struct Shift {
     pub to_min: u16,
 }
 
+/// How long after a shift's end its handover is still the one a caregiver opening the
+/// window wants (the morning's reading of the night), s.
+pub const READ_AFTER_S: f64 = 3.0 * 3600.0;
+
 impl Default for Shift {
     /// The night shift, 22:00–07:00 ([`crate::history::NIGHT`]).
     fn default() -> Self {
@@ -104,6 +108,30 @@ impl Shift {
     #[must_use]
     pub fn window(self, zone: &Zone, day_s: f64) -> (f64, f64) {
         self.hours().window_of_day(zone.day_start(day_s), zone)
+    }
+
+    /// The rest of the day: from this shift's end to its start (07:00–22:00 for the night).
+    #[must_use]
+    pub fn other(self) -> Self {
+        Self {
+            from_min: self.to_min,
+            to_min: self.from_min,
+        }
+    }
+
+    /// Of this shift and [`Self::other`], the one a caregiver opening the handover at `t_s`
+    /// hands over or reads: the one going on [`READ_AFTER_S`] before (with the night,
+    /// 22:00–07:00, the night's until 10:00, read in the morning, then the day's so far, and
+    /// the day's until 01:00).
+    #[must_use]
+    pub fn to_hand_over(self, zone: &Zone, t_s: f64) -> Self {
+        let t = t_s - READ_AFTER_S;
+        let (from, to) = self.window(zone, self.start_day_latest(zone, t));
+        if from <= t && t < to {
+            self
+        } else {
+            self.other()
+        }
     }
 
     /// The local day (its midnight, Unix s) the shift that ends on the day holding `day_s`

@@ -350,3 +350,30 @@ fn a_near_miss_is_said_beside_the_falls_not_counted_among_them() {
         "{text}"
     );
 }
+
+/// The window opens on the shift being handed over: the night's until three hours after it
+/// ends, then the day's, until three hours after that ends.
+#[test]
+fn the_shift_handed_over_is_the_one_going_on_three_hours_before() {
+    let zone = Zone::utc();
+    let day = 1_772_323_200.0; // 2026-03-01 00:00 UTC
+    let day_shift = Shift::parse("07:00-22:00").expect("shift");
+    assert_eq!(Shift::NIGHT.other(), day_shift);
+    for (hh, want) in [
+        (1.5, Shift::NIGHT),
+        (6.9, Shift::NIGHT),
+        (7.5, Shift::NIGHT),
+        (9.9, Shift::NIGHT),
+        (10.1, day_shift),
+        (18.0, day_shift),
+        (22.5, day_shift),
+        (24.9, day_shift),
+        (25.1, Shift::NIGHT),
+    ] {
+        assert_eq!(
+            Shift::NIGHT.to_hand_over(&zone, day + hh * 3600.0),
+            want,
+            "at {hh} h"
+        );
+    }
+}

@@ -297,7 +297,14 @@ impl App {
                 if self.view.handover.is_some() {
                     return;
                 }
-                let shift = Shift::NIGHT;
+                // Live, the shift being handed over now (the day's at 18:00, not last
+                // night's); a replay's is last night's.
+                let shift = match session.feed {
+                    crate::app::Feed::Demo(_) | crate::app::Feed::Serial(_) => {
+                        Shift::NIGHT.to_hand_over(session.zone(), session.feed.live_now_unix_s())
+                    }
+                    _ => Shift::NIGHT,
+                };
                 let mut w = HandoverWindow {
                     from: shift.from_label(),
                     to: shift.to_label(),

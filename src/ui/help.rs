@@ -196,7 +196,8 @@ fn caregiver(ui: &mut egui::Ui) {
              log shows an earlier day (or a folder of days: Previous day, Next day). Go to \
              takes a time (12:30, then Enter). Export day report writes the day's figures \
              for a spreadsheet, and last night's handover beside them.",
-            "Shift handover shows last night for the next shift: the site on top (falls, \
+            "Shift handover shows the shift being handed over (live: the night, 22:00–07:00, \
+             until 10:00, then the day, 07:00–22:00; a replay: last night): the site on top (falls, \
              alerts nobody acknowledged, beacons silent, hours not recorded), then each \
              resident (when they were up and where, bathroom visits, falls and alerts with \
              who acknowledged them and how fast, anything unusual against their normal). \

@@ -529,6 +529,18 @@ fn the_window_keeps_up_with_a_live_shift_going_on() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Opened in the afternoon, the window shows the day's shift so far, the one being handed
+/// over, not last night's.
+#[test]
+fn opened_in_the_afternoon_the_window_shows_the_days_shift_so_far() {
+    let dir = temp("afternoon");
+    let mut h = live_demo_at(&dir, 15.0 * 3600.0);
+    h.get_by_label("Shift handover…").click();
+    shown(&mut h, "07:00 to 22:00");
+    shown(&mut h, "so far, until 15:00");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// A shift that has ended gives way to the next of its hours once that begins: opened at
 /// 06:54 for 07:00–19:00 the window shows yesterday's day shift, and from 07:00 today's.
 #[test]
