@@ -12,7 +12,7 @@ use crate::app::{Feed, Session};
 fn link_ui(ui: &mut egui::Ui, s: &crate::app::Serial, view: &mut View, out: &mut Vec<Command>) {
     use crate::app::ProbeResult;
     if s.probing {
-        ui.horizontal(|ui| {
+        ui.horizontal_wrapped(|ui| {
             ui.spinner();
             ui.label(
                 "Looking for the node: each baud in API mode 1 and 2, then transparent mode \
@@ -192,13 +192,17 @@ pub fn node_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mut 
             "The node's answers are not in this log."
         });
     } else {
+        // Long answers ("joined (coordinator: network formed) (0x00)") wrap in the panel,
+        // which a narrow window makes a third of its width.
+        let width = ui.available_width();
         egui::Grid::new("node facts")
             .num_columns(2)
             .striped(true)
+            .max_col_width((width * 0.6).max(80.0))
             .show(ui, |ui| {
                 for f in &facts {
                     ui.label(f.label).on_hover_text(format!("AT {}", f.command));
-                    ui.label(&f.value);
+                    ui.add(egui::Label::new(&f.value).wrap());
                     ui.end_row();
                 }
             });
