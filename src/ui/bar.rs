@@ -317,8 +317,7 @@ fn live_bar_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
         .feed
         .back()
         .map(|b| (b.playback.t_s, b.playback.playing));
-    // The same controls whether looking back or not: the slider does not move under the
-    // pointer as a drag starts looking back.
+    // The same controls whether looking back or not.
     let playing = back.is_some_and(|b| b.1);
     ui.horizontal(|ui| {
         if ui
@@ -356,6 +355,10 @@ fn live_bar_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
         };
         ui.label(RichText::new(word).strong().color(color));
         pace_ui(ui, session, out);
+    });
+    // On a row of its own: the words and the pace before it differ looking back, and the
+    // slider must not move under the pointer as a drag starts looking back (it jumped hours).
+    ui.horizontal(|ui| {
         let tl = ui.label("Time");
         let mut t = back.map_or(now, |b| b.0);
         ui.spacing_mut().slider_width = (ui.available_width() - 90.0).max(200.0);
