@@ -182,6 +182,8 @@ pub fn node_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mut 
         link_ui(ui, s, view, out);
     }
     port_settings_ui(ui, view);
+    // What is wrong first, with its fix: the badge "1 to check" opened the panel for it.
+    findings_ui(ui, session, view, out);
     ui.separator();
     let facts = st.node.facts();
     if facts.is_empty() {
@@ -214,7 +216,6 @@ pub fn node_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &mut 
             if st.untrusted.messages == 1 { "" } else { "s" }
         ));
     }
-    findings_ui(ui, session, view, out);
     ui.separator();
     ui.strong("Radio link");
     link_counters_ui(ui, session);
