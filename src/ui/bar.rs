@@ -305,6 +305,11 @@ fn pace_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
     }
 }
 
+/// Play or Pause, as wide either way: what follows it keeps its place as it turns.
+fn play_button(playing: bool) -> egui::Button<'static> {
+    egui::Button::new(if playing { "Pause" } else { "Play" }).min_size(egui::vec2(52.0, 0.0))
+}
+
 /// For a live source: a slider back through this session and a Live button.
 fn live_bar_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
     let zone = session.zone();
@@ -327,10 +332,7 @@ fn live_bar_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
             out.push(Command::Live);
         }
         if ui
-            .add_enabled(
-                back.is_some(),
-                egui::Button::new(if playing { "Pause" } else { "Play" }),
-            )
+            .add_enabled(back.is_some(), play_button(playing))
             .clicked()
         {
             out.push(Command::TogglePlay);
@@ -394,7 +396,7 @@ fn replay_bar_ui(
     let playing = l.playback.playing;
     let speed = l.playback.speed;
     ui.horizontal(|ui| {
-        if ui.button(if playing { "Pause" } else { "Play" }).clicked() {
+        if ui.add(play_button(playing)).clicked() {
             out.push(Command::TogglePlay);
         }
         if ui.button("Step back").clicked() {
