@@ -109,7 +109,17 @@ pub fn place(labels: &[(Vec2, Place)], marks: &[Rect], frame: Rect) -> Vec<Optio
                     .min_by(|a, b| a.0.total_cmp(&b.0))
                     .map(|(_, r)| r)
             }),
-            Place::Inside(area) => inside(area, size).into_iter().find(|r| fits(r)),
+            // A room too small for its name (a bathroom at a zoom showing the whole floor)
+            // still gets it, over its middle, where that covers nothing.
+            Place::Inside(area) => inside(area, size)
+                .into_iter()
+                .find(|r| fits(r))
+                .or_else(|| {
+                    let middle = Rect::from_center_size(area.center(), size);
+                    (area.width() < size.x || area.height() < size.y)
+                        .then_some(middle)
+                        .filter(|r| fits(r))
+                }),
         };
         if let Some(r) = chosen {
             taken.push(r);
@@ -193,7 +203,7 @@ mod tests {
     }
 
     #[test]
-    fn a_room_name_moves_off_a_dot_in_its_middle_and_is_left_out_of_a_full_room() {
+    fn a_room_name_moves_off_a_dot_in_its_middle_and_is_left_out_of_a_full_room_not_a_small_one() {
         let room = Rect::from_min_size(Pos2::new(100.0, 100.0), vec2(120.0, 80.0));
         let dot = mark(room.center(), 6.0);
         let r = place(&[(vec2(40.0, 12.0), Place::Inside(room))], &[dot], frame())[0]
@@ -215,9 +225,13 @@ mod tests {
             place(&[(vec2(40.0, 12.0), Place::Inside(room))], &dots, frame()),
             vec![None]
         );
-        // A name wider than its room is left out too.
+        // A name wider than its room (a bathroom at a zoom showing the whole floor) goes
+        // over its middle; but not over a mark there.
+        let r = place(&[(vec2(200.0, 12.0), Place::Inside(room))], &[], frame())[0]
+            .expect("over the middle");
+        assert_eq!(r.center(), room.center());
         assert_eq!(
-            place(&[(vec2(200.0, 12.0), Place::Inside(room))], &[], frame()),
+            place(&[(vec2(200.0, 12.0), Place::Inside(room))], &[dot], frame()),
             vec![None]
         );
     }
