@@ -26,11 +26,7 @@ impl Session {
         for k in keys {
             self.acknowledge(k);
         }
-        // Said, so a caregiver does not take the list for cleared (a save error said by an
-        // acknowledgement comes first).
-        if !self.alert_message.is_empty() {
-            return;
-        }
+        // Said, so a caregiver does not take the list for cleared.
         let them = |n: usize, one: &str, many: &str| {
             if n == 1 {
                 format!("1 {one}")
@@ -38,7 +34,7 @@ impl Session {
                 format!("{n} {many}")
             }
         };
-        self.alert_message = match (done, falls) {
+        self.alert_note = match (done, falls) {
             (0, 0) => "Nothing waits to be acknowledged.".to_owned(),
             (_, 0) => format!("Acknowledged {}.", them(done, "alert", "alerts")),
             (d, f) => format!(
@@ -64,8 +60,14 @@ impl Session {
 
     /// Acknowledges an alert by `by` (a caregiver's name; empty: not given).
     pub fn acknowledge_as(&mut self, key: AlertKey, by: &str) {
+        // What was said of an earlier Acknowledge all is old news.
+        self.alert_note.clear();
         if let Feed::Log(l) = &mut self.feed {
-            self.alert_message = l.acknowledge(key, by).err().unwrap_or_default();
+            // A failure stays said (a later success in the same Acknowledge all does not
+            // hide it).
+            if let Err(e) = l.acknowledge(key, by) {
+                self.alert_message = e;
+            }
             return;
         }
         let now = self.feed.live_now_unix_s();
@@ -75,8 +77,6 @@ impl Session {
         if !st.alerts.acknowledge_by(key, now, by) {
             return;
         }
-        // What was said of an earlier acknowledgement is old news.
-        self.alert_message.clear();
         let entry = st
             .alerts
             .all()

@@ -61,8 +61,12 @@ pub struct Session {
     /// Where a serial session's alerts are journaled.
     pub journal: Option<Journal>,
     watch: AlertWatch,
-    /// The last word on alerts ("acknowledged, but not saved: …").
+    /// A problem with the alerts that lasts until the source changes ("acknowledged, but not
+    /// saved: …", "alerts will not be saved: …").
     pub alert_message: String,
+    /// What the last *Acknowledge all* did ("Acknowledged 5 alerts."; "1 fall still
+    /// waits: …"); gone with the next acknowledgement.
+    pub alert_note: String,
     /// Who acknowledges falls at this screen (journaled with each).
     pub acknowledger: String,
     /// Falls raised, raised again or escalated since the session began (each one is a
@@ -189,6 +193,7 @@ impl Session {
             journal: None,
             watch: AlertWatch::default(),
             alert_message: String::new(),
+            alert_note: String::new(),
             acknowledger: String::new(),
             fall_news: 0,
             sound_note: None,

@@ -19,6 +19,7 @@ impl Session {
         self.watch = AlertWatch::default();
         self.journal = None;
         self.alert_message.clear();
+        self.alert_note.clear();
         if let Some(dir) = journal_dir {
             match Journal::open_in(&dir) {
                 Ok(j) => self.journal = Some(j),

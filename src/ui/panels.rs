@@ -126,6 +126,9 @@ pub fn alerts_ui(ui: &mut egui::Ui, session: &Session, out: &mut Vec<Command>) {
     if !session.alert_message.is_empty() {
         ui.colored_label(Color32::from_rgb(200, 120, 0), &session.alert_message);
     }
+    if !session.alert_note.is_empty() {
+        ui.label(&session.alert_note);
+    }
     let Some(st) = session.feed.live_station() else {
         ui.label("No source.");
         return;

@@ -373,6 +373,11 @@ fn an_acknowledgement_survives_a_seek_back() {
     h.run_steps(3);
     assert!(badge(&h).contains("none waiting"), "{}", badge(&h));
     h.get_by_label("Acknowledged 5 alerts.");
+    // Again: what it says is of this press, not the last.
+    h.get_by_label("Acknowledge all").click();
+    h.run_steps(3);
+    h.get_by_label("Nothing waits to be acknowledged.");
+    assert!(h.query_by_label("Acknowledged 5 alerts.").is_none());
     assert_eq!(h.get_all_by_label_contains("✔ acknowledged").count(), 5);
     // Back to just after the fourth alert's time (an alert may be raised later than the time it
     // names, when what it says has lasted long enough): fewer alerts, all still acknowledged.
