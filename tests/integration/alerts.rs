@@ -117,11 +117,11 @@ fn a_day_with_one_of_each_event_raises_each_alert_once_at_its_time() {
     let a = only(alerts, Subject::Wearer(3), AlertKind::WearerSilent);
     near("silent raised", Some(a.raised_s), gap_from + 120.0, 1.0);
     near("silent cleared", a.cleared_s, gap_to, 1.0);
-    // It says where to look first: the beacon that heard her last messages loudest.
+    // It says where to look first: the beacon that heard her last message loudest.
     let loudest = truth
         .messages
         .iter()
-        .filter(|m| m.node == 3 && (gap_from - 30.0..=gap_from).contains(&(t0 + m.t_s)))
+        .filter(|m| m.node == 3 && (t0 + m.t_s - gap_from).abs() < 1e-6)
         .flat_map(|m| m.relayed_by.iter().zip(&m.rssi_dbm))
         .max_by_key(|(_, rssi)| **rssi)
         .map(|(b, _)| *b)

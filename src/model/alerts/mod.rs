@@ -452,24 +452,28 @@ fn silent_words(
     format!(
         "nothing heard since {}{}",
         zone.hm(last_s),
-        last_heard_by(w, last_s, beacons)
+        last_heard_by(w, beacons)
     )
 }
 
-/// Where to look first for a wearer gone silent at `last_s`: ", last near beacon West rooms",
-/// the beacon that heard its last messages loudest (the nearest; unlike the dead-reckoned
-/// position it does not drift over a day); ", last heard by the station node only" when no
-/// beacon relayed them; nothing when none is known.
-fn last_heard_by(w: &WearerState, last_s: f64, beacons: &BTreeMap<u16, BeaconState>) -> String {
-    // The last messages: those of the last half minute heard (every beacon that hears one
-    // message relays it within a second or two of the others).
-    const LAST_S: f64 = 30.0;
-    let recent = w.rssi.iter().filter(|(_, (_, t, _))| *t >= last_s - LAST_S);
-    let loudest = recent
-        .clone()
-        .filter(|(id, _)| **id != 0)
+/// Where to look first for a wearer gone silent: ", last near beacon West rooms", the
+/// receiver that heard its last message loudest (the nearest; unlike the dead-reckoned
+/// position it does not drift over a day), or ", last heard nearest the station's own
+/// receiver" when that was the station node itself; nothing when none is known.
+fn last_heard_by(w: &WearerState, beacons: &BTreeMap<u16, BeaconState>) -> String {
+    // The last message: every receiver that hears one message passes it on within a second
+    // or two of the others; an older reading is of where the wearer was before.
+    const ONE_MESSAGE_S: f64 = 2.0;
+    let Some(latest) = w.rssi.values().map(|e| e.1).max_by(f64::total_cmp) else {
+        return String::new();
+    };
+    let loudest = w
+        .rssi
+        .iter()
+        .filter(|(_, (_, t, _))| *t >= latest - ONE_MESSAGE_S)
         .max_by_key(|(_, (rssi, _, _))| *rssi);
     match loudest {
+        Some((0, _)) => ", last heard nearest the station's own receiver".to_owned(),
         Some((id, _)) => {
             let name = beacons
                 .get(id)
@@ -477,13 +481,35 @@ fn last_heard_by(w: &WearerState, last_s: f64, beacons: &BTreeMap<u16, BeaconSta
                 .map_or_else(|| format!("{id}"), |c| c.name.clone());
             format!(", last near beacon {name}")
         }
-        None if recent.count() > 0 => ", last heard by the station node only".to_owned(),
         None => String::new(),
     }
 }
 
 #[cfg(test)]
 mod tests {
+    use super::{BTreeMap, WearerState, last_heard_by};
+
+    /// Where a silent wearer was last heard: by its last message's receivers only, the
+    /// station's own among them.
+    #[test]
+    fn a_silent_wearer_was_last_near_the_loudest_receiver_of_its_last_message() {
+        let mut w = WearerState::new(crate::model::WearerConfig::default(), 0.0);
+        let beacons = BTreeMap::new();
+        assert_eq!(last_heard_by(&w, &beacons), "", "never heard");
+        // Beacon 7 heard it loudly half a minute before; its last message only beacon 9
+        // (weakly, a second after the station's own receiver, weaker still).
+        w.rssi.insert(7, (-50, 70.0, 3));
+        w.rssi.insert(0, (-95, 99.0, 1));
+        w.rssi.insert(9, (-90, 100.0, 5));
+        assert_eq!(last_heard_by(&w, &beacons), ", last near beacon 9");
+        // The station's receiver louder: nearest it.
+        w.rssi.insert(0, (-60, 99.5, 2));
+        assert_eq!(
+            last_heard_by(&w, &beacons),
+            ", last heard nearest the station's own receiver"
+        );
+    }
+
     #[test]
     fn a_battery_just_under_its_mark_reads_under_it() {
         assert_eq!(super::volts(3399), "3.39 V");
