@@ -3,8 +3,10 @@
 //!
 //! The residents in one room share one label, a name a line, each in their colour, beside
 //! their dots; a beacon's name goes beside its square; a room's name goes inside the room,
-//! where no dot is, and is left out when the room has no such place at this zoom (the room
-//! is still drawn; zooming in brings its name back). A resident's or a beacon's label is
+//! where no dot is; a room too small for its name at this zoom (a bathroom with the whole
+//! floor shown) has it over its middle, after every other label is placed, where that covers
+//! nothing; else it is left out (the room is still drawn; zooming in brings its name
+//! back). A resident's or a beacon's label is
 //! never left out: when every place beside the marks is taken (a crowd at a small zoom), it
 //! goes where it covers least.
 //!
@@ -21,8 +23,8 @@ use egui::{Pos2, Rect, Vec2, vec2};
 pub enum Place {
     /// Beside these marks (a box around them): always shown.
     Beside(Rect),
-    /// Inside this area (a room's box on the screen), from its middle outwards; left out
-    /// when no place inside is clear.
+    /// Inside this area (a room's box on the screen), from its middle outwards; for an area
+    /// smaller than the label, over its middle; left out when no such place is clear.
     Inside(Rect),
 }
 
@@ -96,7 +98,9 @@ fn covered(r: &Rect, others: &[Rect]) -> f32 {
 pub fn place(labels: &[(Vec2, Place)], marks: &[Rect], frame: Rect) -> Vec<Option<Rect>> {
     let mut taken: Vec<Rect> = marks.to_vec();
     let mut out = Vec::with_capacity(labels.len());
-    for &(size, where_) in labels {
+    // Rooms too small for their names, for after every other label has its place.
+    let mut small = Vec::new();
+    for (k, &(size, where_)) in labels.iter().enumerate() {
         let fits = |r: &Rect| frame.contains_rect(*r) && covered(r, &taken) == 0.0;
         let chosen = match where_ {
             Place::Beside(around) => beside(around, size).find(|r| fits(r)).or_else(|| {
@@ -109,22 +113,27 @@ pub fn place(labels: &[(Vec2, Place)], marks: &[Rect], frame: Rect) -> Vec<Optio
                     .min_by(|a, b| a.0.total_cmp(&b.0))
                     .map(|(_, r)| r)
             }),
-            // A room too small for its name (a bathroom at a zoom showing the whole floor)
-            // still gets it, over its middle, where that covers nothing.
-            Place::Inside(area) => inside(area, size)
-                .into_iter()
-                .find(|r| fits(r))
-                .or_else(|| {
-                    let middle = Rect::from_center_size(area.center(), size);
-                    (area.width() < size.x || area.height() < size.y)
-                        .then_some(middle)
-                        .filter(|r| fits(r))
-                }),
+            Place::Inside(area) => {
+                let found = inside(area, size).into_iter().find(|r| fits(r));
+                if found.is_none() && (area.width() < size.x || area.height() < size.y) {
+                    small.push((k, area, size));
+                }
+                found
+            }
         };
         if let Some(r) = chosen {
             taken.push(r);
         }
         out.push(chosen);
+    }
+    // A room too small for its name (a bathroom at a zoom showing the whole floor) still
+    // gets it, over its middle, where that covers nothing, and takes no other room's place.
+    for (k, area, size) in small {
+        let middle = Rect::from_center_size(area.center(), size);
+        if frame.contains_rect(middle) && covered(&middle, &taken) == 0.0 {
+            taken.push(middle);
+            out[k] = Some(middle);
+        }
     }
     out
 }
