@@ -248,7 +248,7 @@ pub fn home_assistant(site: &str, w: &WearerState) -> Vec<(String, Value)> {
         (
             "battery",
             "Battery",
-            "{{ (value_json.battery_mv / 1000) | round(2) if value_json.battery_mv is not none }}",
+            "{{ (value_json.battery_mv / 1000) | round(2, 'floor') if value_json.battery_mv is not none }}",
             Some(("V", "voltage")),
         ),
         (
