@@ -12,6 +12,7 @@ use serde_json::json;
 
 use crate::app::handover::{day_part_or_beside, days_dir_of, days_of};
 use crate::handover::{Handover, Shift};
+use crate::model::alerts::FallCause;
 
 /// The handover's arguments.
 #[derive(Debug, clap::Args)]
@@ -124,7 +125,10 @@ fn summary(h: &Handover, file: &Path) -> serde_json::Value {
                 "up_min": r.up_min,
                 "times_up": r.ups.len(),
                 "bathroom_visits": r.bathroom.len(),
-                "falls": r.falls.len(),
+                // As the page counts them: by what the caregiver who came found.
+                "falls": r.falls.iter().filter(|f| matches!(f.cause, None | Some(FallCause::Fall))).count(),
+                "near_misses": r.falls.iter().filter(|f| f.cause == Some(FallCause::NearMiss)).count(),
+                "false_alarms": r.falls.iter().filter(|f| f.cause == Some(FallCause::FalseAlarm)).count(),
                 "alerts": r.alerts.len(),
                 "unusual": r.normal.unusual().iter().map(|f| f.what).collect::<Vec<_>>(),
             })

@@ -173,7 +173,12 @@ impl Handover {
                 let _ = write!(text, " · {title}: {} — {}", these.len(), these.join(", "));
             }
         }
-        let any = self.residents.iter().any(|r| !r.falls.is_empty());
+        // Marked for a fall or a near-miss; a false alarm alone needs nobody's eye.
+        let any = self
+            .residents
+            .iter()
+            .flat_map(|r| &r.falls)
+            .any(|f| f.cause != Some(FallCause::FalseAlarm));
         lines.push(marked(text, any));
         let up: Vec<String> = self
             .residents

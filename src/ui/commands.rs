@@ -62,7 +62,7 @@ pub enum Command {
     EditSite,
     /// Write the day report of the day shown into this folder.
     ExportReport(PathBuf),
-    /// Open the *Shift handover* window (last night's).
+    /// Open the *Shift handover* window (on the shift being handed over).
     ShowHandover,
     /// Work out the handover of this shift in the window.
     WorkOutHandover(crate::handover::Shift),

@@ -1,5 +1,5 @@
-//! The *Shift handover* window: the handover ([`crate::handover`]) of the last shift (live)
-//! or of the night that ended on the replayed day's morning — the site's summary on top, then
+//! The *Shift handover* window: the handover ([`crate::handover`]) of the shift being handed
+//! over (live) or of the night that ended on the replayed day's morning — the site's summary on top, then
 //! each resident — for a shift typed as its start and end, and *Save as HTML* into a folder
 //! typed in the window (as the export dialog: no native file dialog), the page a browser
 //! prints.
@@ -14,6 +14,9 @@ use crate::handover::{Handover, Shift};
 /// The window's state while it is open.
 #[derive(Debug, Default)]
 pub struct HandoverWindow {
+    /// Whether the hours are the window's own choice (the night or the day, by the time),
+    /// not typed: live, it then moves on to the one being handed over as time goes on.
+    pub picked: bool,
     /// The shift's start typed ("22:00").
     pub from: String,
     /// Its end typed ("07:00").
@@ -62,6 +65,17 @@ impl HandoverWindow {
         }
         let now = session.feed.live_now_unix_s();
         let zone = session.zone();
+        // Hours the window chose follow the one being handed over (left open all day, it
+        // shows the night again from 22:00, still at 07:00).
+        if self.picked {
+            let want = Shift::NIGHT.to_hand_over(zone, now);
+            if want != shift {
+                self.from = want.from_label();
+                self.to = want.to_label();
+                self.work_out(session, want);
+                return;
+            }
+        }
         let latest = shift.window(zone, shift.start_day_latest(zone, now)).0;
         let newer = latest > h.from_s + 1.0;
         let going_on = h.until_s < h.to_s && now - h.until_s >= KEEP_UP_S;
@@ -306,6 +320,7 @@ impl App {
                     _ => Shift::NIGHT,
                 };
                 let mut w = HandoverWindow {
+                    picked: true,
                     from: shift.from_label(),
                     to: shift.to_label(),
                     folder: session.report_dir.display().to_string(),
@@ -316,6 +331,8 @@ impl App {
             }
             Command::WorkOutHandover(shift) => {
                 if let Some(w) = &mut self.view.handover {
+                    // Typed: kept as typed.
+                    w.picked = false;
                     w.work_out(session, shift);
                     w.message.clear();
                     w.saved = None;

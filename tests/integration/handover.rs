@@ -114,7 +114,16 @@ fn the_handover_page_names_who_answered_the_fall_and_counts_the_days_visits() {
     );
     assert!(text.contains(&answer), "no {answer:?} in {text}");
     let kim = resident(&v, "residents", KIM);
-    assert_eq!(kim["falls"], 1, "{kim}");
+    // A near-miss, as the page counts it: beside the falls, not among them.
+    assert_eq!(
+        (&kim["falls"], &kim["near_misses"], &kim["false_alarms"]),
+        (
+            &serde_json::json!(0),
+            &serde_json::json!(1),
+            &serde_json::json!(0)
+        ),
+        "{kim}"
+    );
     // The log starts at midnight: the two hours before it were not recorded.
     let log_start = zone.parse_day("2026-03-02").expect("day");
     let from = zone.parse_day("2026-03-01").expect("day") + 22.0 * 3600.0;
@@ -153,7 +162,12 @@ fn the_handover_page_names_who_answered_the_fall_and_counts_the_days_visits() {
         text.contains(&format!("Bathroom visits: {visits} — ")),
         "{text}"
     );
-    assert_eq!(summary["falls"], kim["falls"]);
+    // The days kept count the fall alerts raised; the handover, what they were found to be.
+    let found = ["falls", "near_misses", "false_alarms"]
+        .iter()
+        .map(|k| kim[*k].as_u64().expect("a count"))
+        .sum::<u64>();
+    assert_eq!(summary["falls"].as_u64(), Some(found), "{kim} {summary}");
 
     // The day report writes the same page beside its files.
     let report = dir.join("report");
@@ -538,6 +552,23 @@ fn opened_in_the_afternoon_the_window_shows_the_days_shift_so_far() {
     h.get_by_label("Shift handover…").click();
     shown(&mut h, "07:00 to 22:00");
     shown(&mut h, "so far, until 15:00");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A window left open on hours it chose moves on to the shift being handed over: opened at
+/// 09:54 on the night, it shows the day's so far from 10:00.
+#[test]
+fn a_window_left_open_moves_on_to_the_shift_being_handed_over() {
+    use pns_station::app::Feed;
+    let dir = temp("left-open");
+    let mut h = live_demo_at(&dir, 9.9 * 3600.0);
+    h.get_by_label("Shift handover…").click();
+    shown(&mut h, "22:00 to 07:00");
+    if let Feed::Demo(d) = &mut h.state_mut().session().feed {
+        d.advance(10.0 * 3600.0 + 90.0);
+    }
+    shown(&mut h, "07:00 to 22:00");
+    shown(&mut h, "so far, until 10:01");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
