@@ -353,6 +353,25 @@ fn ups_of(steps: &BTreeMap<i64, u16>, stays: &[&Stay]) -> Vec<Up> {
     ups
 }
 
+/// The rooms gone into after the first, each (room, from, minutes), of the stays begun in
+/// the shift: a stay in the room the resident was already in (back after under a minute
+/// elsewhere, which is no stay) goes on the one before ("Lounge · Lounge" said nothing).
+fn moves_of(long: &[&Stay], in_shift: impl Fn(f64) -> bool) -> Vec<(String, f64, f64)> {
+    let mut joined: Vec<(String, f64, f64)> = Vec::new();
+    for s in long {
+        match joined.last_mut() {
+            Some(last) if last.0 == s.room => last.2 = s.to_s,
+            _ => joined.push((s.room.clone(), s.from_s, s.to_s)),
+        }
+    }
+    joined
+        .into_iter()
+        .skip(1)
+        .filter(|m| in_shift(m.1))
+        .map(|(room, from, to)| (room, from, (to - from) / 60.0))
+        .collect()
+}
+
 /// One resident's shift from the joined parts: `window` the shift's, `normal` what their
 /// night is against.
 fn resident_of(
@@ -400,10 +419,7 @@ fn resident_of(
         up_min,
         ups: ups_of(steps, &begun),
         first_room: long.first().map(|s| (s.room.clone(), s.from_s)),
-        moves: begun
-            .iter()
-            .map(|s| (s.room.clone(), s.from_s, s.minutes()))
-            .collect(),
+        moves: moves_of(&long, in_shift),
         bathroom,
         falls: mine(true),
         alerts: mine(false),

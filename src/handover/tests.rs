@@ -377,3 +377,33 @@ fn the_shift_handed_over_is_the_one_going_on_three_hours_before() {
         );
     }
 }
+
+/// Back in the room after under a minute elsewhere (no stay) is the same stay, not a move
+/// to the room the resident was in.
+#[test]
+fn a_room_gone_back_to_after_under_a_minute_is_not_a_move() {
+    let stays = [
+        stay(1, "Room 1", "bedroom", at(D1, 22.0, 0.0), at(D1, 23.0, 0.0)),
+        stay(1, "Lounge", "living", at(D1, 23.0, 0.0), at(D1, 23.0, 20.0)),
+        // (30 s in the corridor between: no stay)
+        stay(
+            1,
+            "Lounge",
+            "living",
+            at(D1, 23.0, 20.5),
+            at(D1, 23.0, 50.0),
+        ),
+        stay(
+            1,
+            "Room 1",
+            "bedroom",
+            at(D1, 23.0, 50.0),
+            at(D1, 23.0, 59.0),
+        ),
+    ];
+    let long: Vec<&Stay> = stays.iter().collect();
+    let moves = moves_of(&long, |_| true);
+    let rooms: Vec<&str> = moves.iter().map(|m| m.0.as_str()).collect();
+    assert_eq!(rooms, ["Lounge", "Room 1"]);
+    assert!((moves[0].2 - 50.0).abs() < 1e-9, "{moves:?}");
+}
