@@ -337,25 +337,34 @@ pub fn wearers_ui(ui: &mut egui::Ui, session: &Session, view: &mut View, out: &m
                     "{steps} steps · {:.0} m today",
                     steps as f64 * w.config.stride_m
                 ));
-                let seen = w.last_seen_s.map_or_else(
-                    || "never heard".into(),
-                    |t| {
-                        let ago = (now - t).max(0.0);
-                        if ago < 90.0 {
-                            format!("seen {ago:.0} s ago")
-                        } else {
-                            format!("seen {:.0} min ago", ago / 60.0)
-                        }
-                    },
-                );
-                ui.horizontal_wrapped(|ui| {
-                    ui.label(seen);
-                    battery_ui(ui, w);
-                    let (sync, why) = sync_words(w.sync);
-                    ui.label(sync).on_hover_text(why);
-                });
+                status_ui(ui, w, now);
                 weak_signal_ui(ui, w);
             });
+        }
+    });
+}
+
+/// When the unit was last heard, its battery, and its settings once some were sent.
+fn status_ui(ui: &mut egui::Ui, w: &WearerState, now: f64) {
+    let seen = w.last_seen_s.map_or_else(
+        || "never heard".into(),
+        |t| {
+            let ago = (now - t).max(0.0);
+            if ago < 90.0 {
+                format!("seen {ago:.0} s ago")
+            } else {
+                format!("seen {:.0} min ago", ago / 60.0)
+            }
+        },
+    );
+    ui.horizontal_wrapped(|ui| {
+        ui.label(seen);
+        battery_ui(ui, w);
+        // Said once settings were sent: "none sent" is the usual state, and
+        // nothing for a caregiver to do.
+        if w.sync != ConfigSync::Unknown {
+            let (sync, why) = sync_words(w.sync);
+            ui.label(sync).on_hover_text(why);
         }
     });
 }

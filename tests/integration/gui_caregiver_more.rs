@@ -98,8 +98,9 @@ fn wearer_cards_speak_plainly() {
         labels.iter().any(|l| l.starts_with("battery ")),
         "{labels:?}"
     );
+    // No settings sent: nothing said of them (it is the usual state, nothing to do).
     assert!(
-        labels.iter().any(|l| l == "settings: none sent"),
+        !labels.iter().any(|l| l.starts_with("settings: ")),
         "{labels:?}"
     );
     // A quiet minute is "resting": the counts cannot tell sitting from lying in bed.
