@@ -182,6 +182,7 @@ pub fn handover_ui(ctx: &egui::Context, view: &mut View, out: &mut Vec<Command>)
     let mut open = true;
     let mut close = false;
     let height = (ctx.content_rect().height() - 140.0).max(240.0);
+    let width = (ctx.content_rect().width() - 60.0).clamp(300.0, 620.0);
     egui::Window::new("Shift handover")
         .open(&mut open)
         .collapsible(false)
@@ -190,6 +191,9 @@ pub fn handover_ui(ctx: &egui::Context, view: &mut View, out: &mut Vec<Command>)
         .max_height(height)
         .anchor(egui::Align2::CENTER_TOP, [0.0, 50.0])
         .show(ctx, |ui| {
+            // As wide whatever it shows (it shrank to a line when an error showed, and the
+            // fields jumped under the pointer).
+            ui.set_min_width(width);
             let stale = shift_ui(ui, w, out);
             match &w.shown {
                 None => {
@@ -261,10 +265,12 @@ fn shift_ui(ui: &mut egui::Ui, w: &mut HandoverWindow, out: &mut Vec<Command>) -
         {
             out.push(Command::WorkOutHandover(s));
         }
-        if let Err(e) = w.shift() {
-            ui.colored_label(MARKED, e);
-        }
     });
+    // On a line of its own, wrapped: beside the fields it widened the window, which moved
+    // the fields being typed in.
+    if let Err(e) = w.shift() {
+        ui.add(egui::Label::new(RichText::new(e).color(MARKED)).wrap());
+    }
     let stale = w.typed_not_shown();
     if let (Some(typed), Some((shown, _))) = (stale, w.worked) {
         ui.colored_label(
