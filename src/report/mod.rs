@@ -7,8 +7,10 @@
 //! clocks change has 23 or 25 hours, and the minutes file has that many rows):
 //! * **active minutes**: minutes at the walking or running level (the wearer's cut points);
 //! * **longest inactive stretch**: the longest run of consecutive minutes, within the wearer's
-//!   inactivity hours (07:00–22:00 by default, so a night's sleep does not count), at the
-//!   sitting level and without steps; a minute the station never received ends a run.
+//!   inactivity hours (07:00–22:00 by default, so a night's sleep does not count), as the
+//!   inactivity alert measures it: every minute under the wearer's inactivity counts (35
+//!   counts/min by default) and without steps (with that alert off, at the resting level); a
+//!   minute the station never received ends a run.
 
 pub mod chart;
 pub mod rooms;
@@ -112,9 +114,12 @@ impl DayReport {
                     distance_m: w.distance_between_m(day_start_s, end),
                     minutes,
                     active_min: minutes[1] + minutes[2],
-                    longest_inactive: longest_inactive(&by_minute, day_start_s, |t| {
-                        hours.contains(t, &zone)
-                    }),
+                    longest_inactive: longest_inactive(
+                        &by_minute,
+                        day_start_s,
+                        |t| hours.contains(t, &zone),
+                        w.config.alerts.inactive_counts,
+                    ),
                     alerts: st
                         .alerts
                         .all()
@@ -366,18 +371,28 @@ pub fn csv_field(s: &str) -> String {
     }
 }
 
-/// The longest run of received minutes at the sitting level without steps whose minutes all
-/// fall within `applies`: length in minutes and start time.
+/// The longest run of received minutes without steps, each under `under_counts` counts/min
+/// (the inactivity alert's rule; 0: that alert is off, and the resting level is taken),
+/// whose minutes all fall within `applies`: length in minutes and start time.
 fn longest_inactive(
     by_minute: &[Option<MinuteRow>],
     day_start_s: f64,
     applies: impl Fn(f64) -> bool,
+    under_counts: u32,
 ) -> Option<(u32, f64)> {
+    let quiet = |m: &MinuteRow| {
+        m.steps == 0
+            && if under_counts > 0 {
+                m.counts < under_counts
+            } else {
+                m.level == Level::Sitting
+            }
+    };
     let mut best: Option<(u32, f64)> = None;
     let mut run: Option<(u32, f64)> = None;
     for (i, m) in by_minute.iter().enumerate() {
         let t = day_start_s + i as f64 * 60.0;
-        let inactive = applies(t) && m.is_some_and(|m| m.level == Level::Sitting && m.steps == 0);
+        let inactive = applies(t) && m.is_some_and(|m| quiet(&m));
         run = if inactive {
             Some(run.map_or((1, t), |(n, from)| (n + 1, from)))
         } else {
@@ -390,4 +405,32 @@ fn longest_inactive(
         }
     }
     best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Level, MinuteRow, longest_inactive};
+
+    /// The longest inactive stretch is the inactivity alert's: a resting minute over the
+    /// alert's counts, or a minute with a step, ends it; a minute not received too.
+    #[test]
+    fn the_longest_inactive_stretch_is_measured_as_the_alert_measures_it() {
+        let row = |counts, steps| {
+            Some(MinuteRow {
+                counts,
+                steps,
+                level: Level::Sitting,
+            })
+        };
+        let mut minutes = vec![row(10, 0); 30];
+        minutes[10] = row(60, 0); // resting, but over 35 counts/min
+        minutes[20] = row(5, 1);
+        minutes[25] = None;
+        let always = |_| true;
+        assert_eq!(longest_inactive(&minutes, 0.0, always, 35), Some((10, 0.0)));
+        // The alert off: every resting minute without steps counts.
+        assert_eq!(longest_inactive(&minutes, 0.0, always, 0), Some((20, 0.0)));
+        // Out of the alert's hours: nothing.
+        assert_eq!(longest_inactive(&minutes, 0.0, |_| false, 35), None);
+    }
 }
