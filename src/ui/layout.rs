@@ -54,10 +54,12 @@ impl App {
         let size = ui.ctx().content_rect().size();
         let low = size.y < LOW_PT;
         egui::Panel::top("source").show(ui, |ui| self.source_and_broker_rows(ui, core));
+        // The live bar takes two rows (its Time slider has one of its own): the chart keeps
+        // its height and its axis's name under them.
         egui::Panel::bottom("activity")
             .resizable(true)
-            .min_size(if low { 170.0 } else { 230.0 })
-            .default_size(if low { 200.0 } else { 280.0 })
+            .min_size(if low { 195.0 } else { 255.0 })
+            .default_size(if low { 225.0 } else { 305.0 })
             .max_size(size.y * 0.45)
             .show(ui, |ui| {
                 bar::bottom_ui(ui, &core.session, &mut self.view, &mut self.commands);
