@@ -278,6 +278,12 @@ impl Feed {
         }
     }
 
+    /// Whether it is a live source (the demo or a serial port), not a replay.
+    #[must_use]
+    pub fn is_live(&self) -> bool {
+        matches!(self, Feed::Demo(_) | Feed::Serial(_))
+    }
+
     /// When a live source's session began, Unix s (how far back one can look).
     #[must_use]
     pub fn live_start_unix_s(&self) -> Option<f64> {

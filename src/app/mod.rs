@@ -370,7 +370,7 @@ impl Session {
         if let Some(b) = self.feed.back_mut() {
             apply(b.replay.station_mut());
         }
-        let live = matches!(self.feed, Feed::Demo(_) | Feed::Serial(_));
+        let live = self.feed.is_live();
         let changed = self.feed.station_mut().map(apply).unwrap_or_default();
         if live {
             for c in changed {

@@ -117,6 +117,7 @@ fn summary(h: &Handover, file: &Path) -> serde_json::Value {
         .residents
         .iter()
         .map(|r| {
+            let found = |c: FallCause| r.falls.iter().filter(|f| f.found() == c).count();
             json!({
                 "id": r.id,
                 "name": r.name,
@@ -126,9 +127,9 @@ fn summary(h: &Handover, file: &Path) -> serde_json::Value {
                 "times_up": r.ups.len(),
                 "bathroom_visits": r.bathroom.len(),
                 // As the page counts them: by what the caregiver who came found.
-                "falls": r.falls.iter().filter(|f| matches!(f.cause, None | Some(FallCause::Fall))).count(),
-                "near_misses": r.falls.iter().filter(|f| f.cause == Some(FallCause::NearMiss)).count(),
-                "false_alarms": r.falls.iter().filter(|f| f.cause == Some(FallCause::FalseAlarm)).count(),
+                "falls": found(FallCause::Fall),
+                "near_misses": found(FallCause::NearMiss),
+                "false_alarms": found(FallCause::FalseAlarm),
                 "alerts": r.alerts.len(),
                 "unusual": r.normal.unusual().iter().map(|f| f.what).collect::<Vec<_>>(),
             })

@@ -101,6 +101,13 @@ pub struct AlertLine {
 }
 
 impl AlertLine {
+    /// What a fall was found to be by the caregiver who came: a fall until they say
+    /// otherwise (the page and the command's JSON count by it).
+    #[must_use]
+    pub fn found(&self) -> FallCause {
+        self.cause.unwrap_or(FallCause::Fall)
+    }
+
     fn of(who: &str, a: &Alert) -> Self {
         let fall = a.fall.as_ref();
         Self {

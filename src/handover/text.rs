@@ -147,18 +147,18 @@ impl Handover {
     fn overview_lines(&self, lines: &mut Vec<Line>) {
         // By what the caregiver who came found: a near-miss or a false alarm is not counted
         // as a fall, but said beside them.
-        let of = |want: &dyn Fn(Option<FallCause>) -> bool| -> Vec<String> {
+        let of = |want: FallCause| -> Vec<String> {
             self.residents
                 .iter()
                 .flat_map(|r| {
                     r.falls
                         .iter()
-                        .filter(|f| want(f.cause))
+                        .filter(|f| f.found() == want)
                         .map(|f| format!("{} at {}", r.name, self.when(f.raised_s)))
                 })
                 .collect()
         };
-        let falls = of(&|c| matches!(c, None | Some(FallCause::Fall)));
+        let falls = of(FallCause::Fall);
         let mut text = if falls.is_empty() {
             "Falls: none".to_owned()
         } else {
@@ -168,7 +168,7 @@ impl Handover {
             (FallCause::NearMiss, "near-misses"),
             (FallCause::FalseAlarm, "false alarms"),
         ] {
-            let these = of(&|c| c == Some(cause));
+            let these = of(cause);
             if !these.is_empty() {
                 let _ = write!(text, " · {title}: {} — {}", these.len(), these.join(", "));
             }
@@ -178,7 +178,7 @@ impl Handover {
             .residents
             .iter()
             .flat_map(|r| &r.falls)
-            .any(|f| f.cause != Some(FallCause::FalseAlarm));
+            .any(|f| f.found() != FallCause::FalseAlarm);
         lines.push(marked(text, any));
         let up: Vec<String> = self
             .residents

@@ -53,10 +53,7 @@ impl HandoverWindow {
         let Some(Ok(h)) = &self.shown else {
             return;
         };
-        let live = matches!(
-            session.feed,
-            crate::app::Feed::Demo(_) | crate::app::Feed::Serial(_)
-        );
+        let live = session.feed.is_live();
         let Some((shift, _)) = self.worked else {
             return;
         };
@@ -319,11 +316,10 @@ impl App {
                 }
                 // Live, the shift being handed over now (the day's at 18:00, not last
                 // night's); a replay's is last night's.
-                let shift = match session.feed {
-                    crate::app::Feed::Demo(_) | crate::app::Feed::Serial(_) => {
-                        Shift::NIGHT.to_hand_over(session.zone(), session.feed.live_now_unix_s())
-                    }
-                    _ => Shift::NIGHT,
+                let shift = if session.feed.is_live() {
+                    Shift::NIGHT.to_hand_over(session.zone(), session.feed.live_now_unix_s())
+                } else {
+                    Shift::NIGHT
                 };
                 let mut w = HandoverWindow {
                     picked: true,

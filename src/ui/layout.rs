@@ -211,7 +211,7 @@ impl App {
             .feed
             .live_station()
             .map_or(0, |st| st.alerts.unacknowledged().count());
-        let live = matches!(session.feed, Feed::Demo(_) | Feed::Serial(_));
+        let live = session.feed.is_live();
         let before = std::mem::replace(&mut self.view.waiting_before, live.then_some(waiting));
         if live && before.is_some_and(|b| waiting > b) {
             self.view.show_alerts = true;

@@ -129,13 +129,15 @@ pub(crate) fn named<'a>(
             !want.is_empty() && have.windows(want.len()).any(|w| w == want.as_slice())
         })
         .collect();
-    let names = |of: &mut dyn Iterator<Item = &(u16, &str)>| -> Vec<String> {
-        of.map(|(_, n)| (*n).to_owned()).collect()
+    // Those held as whole words when any are, else all that hold it.
+    let could: Vec<&(u16, &str)> = if whole.is_empty() {
+        holding.iter().collect()
+    } else {
+        whole
     };
-    match (holding.as_slice(), whole.as_slice()) {
-        ([(id, _)], _) | (_, [(id, _)]) => Ok(*id),
-        (all, []) => Err(names(&mut all.iter())),
-        (_, some) => Err(names(&mut some.iter().copied())),
+    match could.as_slice() {
+        [(id, _)] => Ok(*id),
+        _ => Err(could.iter().map(|(_, n)| (*n).to_owned()).collect()),
     }
 }
 

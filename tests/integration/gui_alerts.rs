@@ -5,6 +5,17 @@ use crate::gui::harness;
 use egui_kittest::kittest::Queryable as _;
 use pns_station::app::Feed;
 
+/// The window on the live demo of the falls scenario, from its start.
+fn falls_demo(h: &mut egui_kittest::Harness<'static, pns_station::ui::App>) {
+    h.state_mut().session().set_feed(
+        Feed::Demo(Box::new(pns_station::app::Demo::new(
+            crate::util::scenario("falls"),
+            0.0,
+        ))),
+        None,
+    );
+}
+
 /// At 07:00 of the demo day, Mrs Kim's fall at 03:00 is over and nobody has acknowledged it:
 /// her card says so, not only the alert list. Selecting her with the alerts in front (a
 /// window too narrow for both panels) keeps them in front; her settings are a tab away.
@@ -41,16 +52,9 @@ fn a_fall_waiting_shows_on_the_card_and_selecting_keeps_the_alerts_in_front() {
 /// as what it was.
 #[test]
 fn a_caregiver_sees_the_fall_first_and_acknowledges_it_as_what_it_was() {
-    use pns_station::app::Feed;
     let dir = crate::mqtt::mosquitto::fresh_dir("falls-gui");
     let mut h = crate::gui::harness_in(&dir);
-    h.state_mut().session().set_feed(
-        Feed::Demo(Box::new(pns_station::app::Demo::new(
-            crate::util::scenario("falls"),
-            0.0,
-        ))),
-        None,
-    );
+    falls_demo(&mut h);
     h.run_steps(2);
     // 40 s in: Mrs Lee has fallen.
     if let Feed::Demo(d) = &mut h.state_mut().session().feed {
@@ -121,13 +125,7 @@ fn a_new_alert_comes_in_front_of_a_residents_settings() {
     let dir = crate::mqtt::mosquitto::fresh_dir("alert-front");
     let mut h = crate::gui::harness_in(&dir);
     h.set_size(egui::vec2(1024.0, 700.0));
-    h.state_mut().session().set_feed(
-        Feed::Demo(Box::new(pns_station::app::Demo::new(
-            crate::util::scenario("falls"),
-            0.0,
-        ))),
-        None,
-    );
+    falls_demo(&mut h);
     h.run_steps(3);
     h.get_by_label_contains("Alerts:").click();
     h.run_steps(3);

@@ -527,18 +527,22 @@ fn live_demo_at(dir: &Path, at_s: f64) -> egui_kittest::Harness<'static, pns_sta
     h
 }
 
+/// Runs the live demo on to `t_s` of its day.
+fn advance_demo(h: &mut egui_kittest::Harness<'static, pns_station::ui::App>, t_s: f64) {
+    if let pns_station::app::Feed::Demo(d) = &mut h.state_mut().session().feed {
+        d.advance(t_s);
+    }
+}
+
 /// The window keeps up with a live shift going on: a minute on, it is worked out again
 /// (the one shown kept meanwhile) and tells of the shift until the new now.
 #[test]
 fn the_window_keeps_up_with_a_live_shift_going_on() {
-    use pns_station::app::Feed;
     let dir = temp("keep-up");
     let mut h = live_demo_at(&dir, 3.5 * 3600.0);
     h.get_by_label("Shift handover…").click();
     shown(&mut h, "so far, until 03:30");
-    if let Feed::Demo(d) = &mut h.state_mut().session().feed {
-        d.advance(3.5 * 3600.0 + 150.0);
-    }
+    advance_demo(&mut h, 3.5 * 3600.0 + 150.0);
     shown(&mut h, "so far, until 03:32");
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -559,14 +563,11 @@ fn opened_in_the_afternoon_the_window_shows_the_days_shift_so_far() {
 /// 09:54 on the night, it shows the day's so far from 10:00.
 #[test]
 fn a_window_left_open_moves_on_to_the_shift_being_handed_over() {
-    use pns_station::app::Feed;
     let dir = temp("left-open");
     let mut h = live_demo_at(&dir, 9.9 * 3600.0);
     h.get_by_label("Shift handover…").click();
     shown(&mut h, "22:00 to 07:00");
-    if let Feed::Demo(d) = &mut h.state_mut().session().feed {
-        d.advance(10.0 * 3600.0 + 90.0);
-    }
+    advance_demo(&mut h, 10.0 * 3600.0 + 90.0);
     shown(&mut h, "07:00 to 22:00");
     shown(&mut h, "so far, until 10:01");
     let _ = std::fs::remove_dir_all(&dir);
@@ -576,7 +577,6 @@ fn a_window_left_open_moves_on_to_the_shift_being_handed_over() {
 /// 06:54 for 07:00–19:00 the window shows yesterday's day shift, and from 07:00 today's.
 #[test]
 fn the_window_moves_on_to_the_next_shift_once_it_begins() {
-    use pns_station::app::Feed;
     let dir = temp("next-shift");
     let mut h = live_demo_at(&dir, 6.9 * 3600.0);
     h.get_by_label("Shift handover…").click();
@@ -592,9 +592,7 @@ fn the_window_moves_on_to_the_next_shift_once_it_begins() {
     h.get_by_label("Show handover").click();
     // Yesterday's, ended: nothing of it recorded, and not "so far".
     shown(&mut h, "Not recorded: 720 min");
-    if let Feed::Demo(d) = &mut h.state_mut().session().feed {
-        d.advance(7.0 * 3600.0 + 150.0);
-    }
+    advance_demo(&mut h, 7.0 * 3600.0 + 150.0);
     shown(&mut h, "so far, until 07:0");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -179,6 +179,17 @@ fn the_wearer_list_says_where_each_one_is() {
     );
 }
 
+/// Types `name` over what the *Where is* field holds, and presses Enter.
+fn ask_where_is(h: &mut egui_kittest::Harness<'static, pns_station::ui::App>, name: &str) {
+    h.get_by_label("Where is").click();
+    h.run_steps(1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.get_by_label("Where is").type_text(name);
+    h.run_steps(1);
+    h.key_press(egui::Key::Enter);
+    h.run_steps(2);
+}
+
 /// "Where is": part of a name, Enter: the map centres on that wearer, who is selected, and
 /// the line says which room they are in.
 #[test]
@@ -208,22 +219,10 @@ fn where_is_centres_the_map_on_a_wearer() {
     let later = h.state().view.find_message.clone();
     assert!(later.starts_with("Mr Park: in Lounge since"), "{later}");
     // Nobody of that name: said so.
-    h.get_by_label("Where is").click();
-    h.run_steps(1);
-    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
-    h.get_by_label("Where is").type_text("Nobody");
-    h.run_steps(1);
-    h.key_press(egui::Key::Enter);
-    h.run_steps(2);
+    ask_where_is(&mut h, "Nobody");
     assert_eq!(h.state().view.find_message, "No wearer named \"Nobody\"");
     // Part of two names: neither is taken, both are said (it took Mrs Kim for "mr").
-    h.get_by_label("Where is").click();
-    h.run_steps(1);
-    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
-    h.get_by_label("Where is").type_text("mr");
-    h.run_steps(1);
-    h.key_press(egui::Key::Enter);
-    h.run_steps(2);
+    ask_where_is(&mut h, "mr");
     assert_eq!(
         h.state().view.find_message,
         "Mr Choi, Mr Park match \"mr\": type more of the name"
